@@ -1,0 +1,179 @@
+"""The mode-function backbone curve (paper section 4.2, eqs. 1-4) and the solve for its coefficients.
+
+In the backbone frame {XYZ} the unit tangent is ``u = (sin phi cos mu, cos phi cos mu, sin mu)`` and the curve is
+``X(s) = l * integral_0^s u(sigma) d sigma`` for s in [0, 1], l the curve length.  The paper's three modes
+
+    phi(s) = a1 sin(2 pi s) + a2 (1 - cos 2 pi s),    mu(s) = a3 (1 - cos 2 pi s)
+
+start and end along +Y whatever the coefficients.  hyperik adds two end-direction modes with the weight
+``w(s) = sin^2(pi s / 2)`` (0 at s = 0, 1 at s = 1, flat at both ends):
+
+    phi(s) += e_phi w(s),    mu(s) += e_mu w(s)
+
+so the curve can arrive along any chosen end tangent ``(sin e_phi cos e_mu, cos e_phi cos e_mu, sin e_mu)``.
+With ``e_phi = e_mu = 0`` it is the paper's backbone.  The end coefficients are set from the wanted end
+tangent; a1..a3 are then solved from ``X(1) = target`` by Newton's method from several starts at once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(64)
+GL_S = 0.5 * (_GL_NODES + 1.0)
+GL_W = 0.5 * _GL_WEIGHTS
+
+
+@dataclass(frozen=True)
+class ModeCoefficients:
+    """Mode coefficients (rad): the paper's a1, a2, a3 and the end-direction pair e_phi, e_mu."""
+
+    a1: float
+    a2: float
+    a3: float
+    e_phi: float = 0.0
+    e_mu: float = 0.0
+
+    def as_array(self) -> np.ndarray:
+        return np.array([self.a1, self.a2, self.a3, self.e_phi, self.e_mu])
+
+
+def mode_angles(coeffs: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """phi(s), mu(s) for coefficient rows ``coeffs`` (..., 5) at parameters ``s`` (S,): each (..., S)."""
+    c = np.asarray(coeffs, dtype=float)[..., None]
+    two_pi_s = 2 * np.pi * s
+    w = np.sin(0.5 * np.pi * s) ** 2
+    one_minus_cos = 1 - np.cos(two_pi_s)
+    phi = c[..., 0, :] * np.sin(two_pi_s) + c[..., 1, :] * one_minus_cos + c[..., 3, :] * w
+    mu = c[..., 2, :] * one_minus_cos + c[..., 4, :] * w
+    return phi, mu
+
+
+def tangent(phi: np.ndarray, mu: np.ndarray) -> np.ndarray:
+    """Unit tangent (..., 3) in the backbone frame from the angles phi, mu (...)."""
+    cm = np.cos(mu)
+    return np.stack([np.sin(phi) * cm, np.cos(phi) * cm, np.sin(mu)], axis=-1)
+
+
+def end_direction_coefficients(tau_bb: np.ndarray) -> tuple[float, float]:
+    """(e_phi, e_mu) that make the backbone end along the unit vector ``tau_bb`` (3,) of the backbone frame."""
+    tau = np.asarray(tau_bb, dtype=float)
+    tau = tau / np.linalg.norm(tau)
+    e_mu = float(np.arcsin(np.clip(tau[2], -1.0, 1.0)))
+    e_phi = float(np.arctan2(tau[0], tau[1])) if np.hypot(tau[0], tau[1]) > 1e-12 else 0.0
+    return e_phi, e_mu
+
+
+def end_point(coeffs: np.ndarray, length_m: float) -> np.ndarray:
+    """X(1) (..., 3) in the backbone frame by 64-point Gauss-Legendre quadrature."""
+    phi, mu = mode_angles(coeffs, GL_S)
+    return length_m * np.einsum("...sk,s->...k", tangent(phi, mu), GL_W)
+
+
+def end_point_jacobian(coeffs: np.ndarray, length_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """X(1) (..., 3) and its Jacobian (..., 3, 3) with respect to a1, a2, a3."""
+    phi, mu = mode_angles(coeffs, GL_S)
+    sp, cp, sm, cm = np.sin(phi), np.cos(phi), np.sin(mu), np.cos(mu)
+    u = np.stack([sp * cm, cp * cm, sm], axis=-1)
+    du_dphi = np.stack([cp * cm, -sp * cm, np.zeros_like(cm)], axis=-1)
+    du_dmu = np.stack([-sp * sm, -cp * sm, cm], axis=-1)
+    m1 = np.sin(2 * np.pi * GL_S)
+    m2 = 1 - np.cos(2 * np.pi * GL_S)
+    wl = GL_W * length_m
+    x = np.einsum("...sk,s->...k", u, wl)
+    jac = np.stack(
+        [
+            np.einsum("...sk,s->...k", du_dphi, wl * m1),
+            np.einsum("...sk,s->...k", du_dphi, wl * m2),
+            np.einsum("...sk,s->...k", du_dmu, wl * m2),
+        ],
+        axis=-1,
+    )
+    return x, jac
+
+
+def default_starts() -> np.ndarray:
+    """(S, 3) starting guesses for a1..a3: a small grid of the backbone's bending modes."""
+    vals = np.array([0.0, -1.2, 1.2, -2.5, 2.5])
+    g = np.stack(np.meshgrid(vals, vals, vals[:3], indexing="ij"), axis=-1).reshape(-1, 3)
+    return g
+
+
+def solve_coefficients(
+    target_bb: np.ndarray,
+    length_m: float,
+    e_phi: float = 0.0,
+    e_mu: float = 0.0,
+    starts: np.ndarray | None = None,
+    tol_m: float = 1e-10,
+    max_iter: int = 40,
+) -> np.ndarray:
+    """All distinct roots (R, 5) of ``X(1) = target_bb`` found by damped Newton from ``starts`` (S, 3).
+
+    Rows are ordered by bending energy ``integral (phi'^2 + mu'^2) ds`` (the gentlest curve first); an empty
+    array when no start converged.  ``target_bb`` (3,) is in the backbone frame, metres.
+    """
+    a = np.array(default_starts() if starts is None else starts, dtype=float)
+    c = np.concatenate([a, np.tile([e_phi, e_mu], (a.shape[0], 1))], axis=1)
+    target = np.asarray(target_bb, dtype=float)
+    alive = np.ones(a.shape[0], dtype=bool)
+    for _ in range(max_iter):
+        x, jac = end_point_jacobian(c[alive], length_m)
+        r = x - target
+        try:
+            step = np.linalg.solve(jac, -r[..., None])[..., 0]
+        except np.linalg.LinAlgError:
+            step = np.array([np.linalg.lstsq(j, -ri, rcond=None)[0] for j, ri in zip(jac, r)])
+        norm = np.linalg.norm(step, axis=-1, keepdims=True)
+        step = np.where(norm > 0.5, step * 0.5 / np.maximum(norm, 1e-300), step)
+        idx = np.flatnonzero(alive)
+        c[idx, :3] += step
+        bad = ~np.all(np.isfinite(c[idx]), axis=1) | (np.abs(c[idx, :3]).max(axis=1) > 8.0)
+        alive[idx[bad]] = False
+        if np.all(np.linalg.norm(r, axis=-1)[~bad] < tol_m * 1e-2):
+            break
+    c = c[alive]
+    if c.shape[0] == 0:
+        return c
+    err = np.linalg.norm(end_point(c, length_m) - target, axis=-1)
+    c = c[err < max(tol_m, 1e-9 * length_m)]
+    if c.shape[0] == 0:
+        return c
+    # Deduplicate roots and order them by bending energy.
+    keep: list[np.ndarray] = []
+    for row in c[np.argsort(bending_energy(c))]:
+        if all(np.max(np.abs(row - k)) > 1e-6 for k in keep):
+            keep.append(row)
+    return np.array(keep)
+
+
+def bending_energy(coeffs: np.ndarray) -> np.ndarray:
+    """integral_0^1 (phi'(s)^2 + mu'(s)^2) ds for coefficient rows (..., 5): (...)."""
+    c = np.asarray(coeffs, dtype=float)[..., None]
+    s = GL_S
+    dphi = (
+        c[..., 0, :] * 2 * np.pi * np.cos(2 * np.pi * s)
+        + c[..., 1, :] * 2 * np.pi * np.sin(2 * np.pi * s)
+        + c[..., 3, :] * 0.5 * np.pi * np.sin(np.pi * s)
+    )
+    dmu = c[..., 2, :] * 2 * np.pi * np.sin(2 * np.pi * s) + c[..., 4, :] * 0.5 * np.pi * np.sin(np.pi * s)
+    return np.einsum("...s,s->...", dphi**2 + dmu**2, GL_W)
+
+
+def sample_curve(coeffs: np.ndarray, length_m: float, samples: int = 1024) -> np.ndarray:
+    """The backbone as a polyline (samples+1, 3) in its own frame, X(0) = 0, at s = j / samples.
+
+    Each interval is integrated with 3-point Gauss-Legendre, so the polyline vertices lie on the curve to
+    quadrature accuracy.
+    """
+    g, gw = np.polynomial.legendre.leggauss(3)
+    h = 1.0 / samples
+    s = (np.arange(samples)[:, None] + 0.5 * (g[None, :] + 1)) * h
+    phi, mu = mode_angles(coeffs, s.ravel())
+    u = tangent(phi, mu).reshape(samples, 3, 3)
+    steps = length_m * 0.5 * h * np.einsum("jqk,q->jk", u, gw)
+    pts = np.zeros((samples + 1, 3))
+    np.cumsum(steps, axis=0, out=pts[1:])
+    return pts

@@ -1,0 +1,143 @@
+"""The PY-YP hyper-redundant chain: its Denavit-Hartenberg model and forward kinematics.
+
+Convention (standard DH, ``A_i = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i)``), rows repeating every four:
+``alpha = +90, 0, -90, 0`` deg, ``a = 0, L, 0, L``, ``d = 0``.  The n = 2M joints form M universal joints
+U1..UM; U-joint j owns rows 2j-1 and 2j.  U1 sits at the base origin, every U-joint is followed by one link of
+length L, the end point T is the origin of frame n and the end direction k is its x-axis.  All thetas zero is
+the straight arm along the base x-axis.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hyperik.errors import InvalidInputError
+
+MIN_DOF = 4
+MAX_DOF = 400
+
+
+@dataclass(frozen=True)
+class Chain:
+    """An n-DOF PY-YP chain of M = n/2 universal joints, each followed by a link of ``link_length_m``.
+
+    ``joint_limit_rad`` bounds every revolute axis symmetrically: ``|theta_i| <= joint_limit_rad``.
+    """
+
+    dof: int
+    link_length_m: float
+    joint_limit_rad: float = np.pi / 2
+
+    def __post_init__(self) -> None:
+        if isinstance(self.dof, bool) or not isinstance(self.dof, (int, np.integer)):
+            raise InvalidInputError(f"dof: must be an integer, got {self.dof!r}")
+        if self.dof % 2 or not MIN_DOF <= self.dof <= MAX_DOF:
+            raise InvalidInputError(
+                f"dof: must be even and between {MIN_DOF} and {MAX_DOF}, got {self.dof}"
+            )
+        length = float(self.link_length_m)
+        if not np.isfinite(length) or length <= 0:
+            raise InvalidInputError(f"link_length_m: must be a positive finite number, got {self.link_length_m!r}")
+        limit = float(self.joint_limit_rad)
+        if not np.isfinite(limit) or not 0 < limit <= np.pi:
+            raise InvalidInputError(
+                f"joint_limit: must lie in (0, 180] deg, got {np.degrees(limit) if np.isfinite(limit) else limit}"
+            )
+        object.__setattr__(self, "dof", int(self.dof))
+        object.__setattr__(self, "link_length_m", length)
+        object.__setattr__(self, "joint_limit_rad", limit)
+
+    @property
+    def n_ujoints(self) -> int:
+        """M, the number of universal joints."""
+        return self.dof // 2
+
+    @property
+    def total_length_m(self) -> float:
+        return self.n_ujoints * self.link_length_m
+
+    @property
+    def dh_alpha_rad(self) -> np.ndarray:
+        """(n,) DH twist of every row."""
+        return np.resize(np.array([np.pi / 2, 0.0, -np.pi / 2, 0.0]), self.dof)
+
+    @property
+    def dh_a_m(self) -> np.ndarray:
+        """(n,) DH link length of every row."""
+        return np.resize(np.array([0.0, 1.0, 0.0, 1.0]), self.dof) * self.link_length_m
+
+    def check_joints(self, q: np.ndarray) -> np.ndarray:
+        """Return ``q`` as a float array of shape (n,) or (B, n), or raise naming the problem."""
+        q = np.asarray(q, dtype=float)
+        if q.ndim not in (1, 2) or q.shape[-1] != self.dof:
+            raise InvalidInputError(f"joints: expected {self.dof} values per joint vector, got shape {q.shape}")
+        if not np.all(np.isfinite(q)):
+            raise InvalidInputError("joints: every joint value must be finite")
+        return q
+
+
+@dataclass(frozen=True)
+class ChainPose:
+    """Forward kinematics of a batch of joint vectors.
+
+    Shapes, with B the batch size (absent for a single joint vector), n the DOF and M = n/2:
+    ``T_base_frame`` (B, n+1, 4, 4), frame 0 (the base) first; ``p_base_ujoint`` (B, M, 3), U1..UM;
+    ``p_base_tip`` (B, 3), the end point T; ``k_base_tip`` (B, 3), the unit end direction.  Metres.
+    """
+
+    T_base_frame: np.ndarray
+    p_base_ujoint: np.ndarray
+    p_base_tip: np.ndarray
+    k_base_tip: np.ndarray
+
+    @property
+    def p_base_points(self) -> np.ndarray:
+        """(B, M+1, 3): U1..UM then T, the polyline of the arm's axis."""
+        return np.concatenate([self.p_base_ujoint, self.p_base_tip[..., None, :]], axis=-2)
+
+
+def dh_transforms(theta: np.ndarray, alpha: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """Standard DH matrices ``Rz(theta) Tx(a) Rx(alpha)`` (d = 0), broadcast over leading axes.
+
+    theta, alpha, a: (..., ) radians and metres.  Returns (..., 4, 4).
+    """
+    ct, st = np.cos(theta), np.sin(theta)
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    ca, sa, a = (np.broadcast_to(x, ct.shape) for x in (ca, sa, a))
+    out = np.zeros(ct.shape + (4, 4))
+    out[..., 0, 0] = ct
+    out[..., 0, 1] = -st * ca
+    out[..., 0, 2] = st * sa
+    out[..., 0, 3] = a * ct
+    out[..., 1, 0] = st
+    out[..., 1, 1] = ct * ca
+    out[..., 1, 2] = -ct * sa
+    out[..., 1, 3] = a * st
+    out[..., 2, 1] = sa
+    out[..., 2, 2] = ca
+    out[..., 3, 3] = 1.0
+    return out
+
+
+def forward_kinematics(chain: Chain, q: np.ndarray) -> ChainPose:
+    """Every frame of the chain for joint vector(s) ``q`` (rad), shape (n,) or (B, n)."""
+    q = chain.check_joints(q)
+    single = q.ndim == 1
+    qb = np.atleast_2d(q)
+    A = dh_transforms(qb, chain.dh_alpha_rad, chain.dh_a_m)  # (B, n, 4, 4)
+    frames = np.empty((qb.shape[0], chain.dof + 1, 4, 4))
+    frames[:, 0] = np.eye(4)
+    for i in range(chain.dof):
+        frames[:, i + 1] = frames[:, i] @ A[:, i]
+    p_ujoint = frames[:, 0 : chain.dof : 2, :3, 3]
+    pose = ChainPose(
+        T_base_frame=frames,
+        p_base_ujoint=p_ujoint,
+        p_base_tip=frames[:, -1, :3, 3].copy(),
+        k_base_tip=frames[:, -1, :3, 0].copy(),
+    )
+    if single:
+        pose = ChainPose(*(x[0] for x in (pose.T_base_frame, pose.p_base_ujoint, pose.p_base_tip, pose.k_base_tip)))
+    return pose
