@@ -143,6 +143,17 @@ def backbone_frame(start_direction: np.ndarray, roll_rad: float) -> np.ndarray:
 
 
 @dataclass
+class _Closed:
+    """The outcome of fitting and closing one backbone: joint positions, angles, or why not."""
+
+    points: np.ndarray | None
+    failure: Failure | None
+    delta: float | None = None
+    reason: str | None = None
+    q: np.ndarray | None = None
+
+
+@dataclass
 class _Fit:
     points: np.ndarray | None  # (M+1, 3); arm-angle positions not yet placed
     failure: Failure | None
@@ -230,22 +241,21 @@ def _attempt(chain: Chain, target: Target, params: IKParameters, q_reference: np
         if r >= roots.shape[0]:
             return IKResult.failed(Failure.BACKBONE, f"root {r} does not exist ({roots.shape[0]} found)", params)
         curve = bb.sample_curve(roots[r], length, CURVE_SAMPLES) @ R.T
-        attempt = _fit_and_close(chain, layout, target, curve, psi, rho0, params, q_reference)
+        closed = _fit_and_close(chain, layout, target, curve, psi, rho0, params, q_reference)
         solved = SolvedParameters.from_points(
             psi=psi,
-            points=attempt[0] if attempt[0] is not None else None,
+            points=closed.points,
             link_length_m=L,
             layout=layout,
-            delta=attempt[2],
+            delta=closed.delta,
             curve_length_m=length,
             coefficients=roots[r],
             root=r,
             params=params,
         )
-        pts, failure, _, reason, q = attempt
-        if failure is None:
-            return verify(chain, target, q, solved, pts)
-        last = IKResult.failed(failure, reason, params, solved)
+        if closed.failure is None:
+            return verify(chain, target, closed.q, solved, closed.points)
+        last = IKResult.failed(closed.failure, closed.reason, params, solved)
     assert last is not None
     return last
 
@@ -274,11 +284,8 @@ def _fit_and_close(
     rho0: np.ndarray,
     params: IKParameters,
     q_reference: np.ndarray | None,
-):
-    """Fit the backbone joints with the rho adjustment, place the arm-angle joints, solve the angles.
-
-    Returns (points, failure, delta, reason, q).
-    """
+) -> _Closed:
+    """Fit the backbone joints with the rho adjustment, place the arm-angle joints, solve the angles."""
     L = chain.link_length_m
     g_count = layout.n_groups
     delta = 0.0
@@ -298,7 +305,8 @@ def _fit_and_close(
         fit = None
         for i in range(len(grid) - 1):
             if np.isfinite(vals[i]) and np.isfinite(vals[i + 1]) and vals[i] * vals[i + 1] <= 0:
-                d = brentq(lambda x: _nan_to(residual(x)[0], vals[i]), grid[i], grid[i + 1], xtol=1e-13)
+                fallback = vals[i]
+                d = brentq(lambda x, fb=fallback: _nan_to(residual(x)[0], fb), grid[i], grid[i + 1], xtol=1e-13)
                 f, cand = residual(d)
                 if np.isfinite(f) and abs(f) < 1e-7:
                     delta, fit = d, cand
@@ -315,35 +323,32 @@ def _fit_and_close(
             if best is None:
                 failed = [e[1] for e in evals if e[1].points is None]
                 if failed and len(failed) == len(evals):
-                    return None, Failure.FIT, None, f"fitting failed at U{failed[0].joint}", None
-                return None, Failure.RHO, None, "no rho adjustment brings rho_1 into [sqrt 2, 2] L", None
+                    return _Closed(None, Failure.FIT, reason=f"fitting failed at U{failed[0].joint}")
+                return _Closed(None, Failure.RHO, reason="no rho adjustment brings rho_1 into [sqrt 2, 2] L")
             delta, _, fit = best
     else:
         fit = _fit_backbone_joints(chain, layout, target, curve, rho0 * L)
         if fit.points is None:
-            return None, Failure.FIT, None, f"fitting failed at U{fit.joint}", None
+            return _Closed(None, Failure.FIT, reason=f"fitting failed at U{fit.joint}")
     pts = fit.points
     leftover = _leftover(layout, pts, L)
     if g_count >= 1:
         if not RHO_MIN - 1e-12 <= leftover <= RHO_MAX:
-            return pts, Failure.RHO, delta, f"rho_1 = {leftover:.4f} L lies outside [sqrt 2, 2] L", None
+            return _Closed(pts, Failure.RHO, delta, f"rho_1 = {leftover:.4f} L lies outside [sqrt 2, 2] L")
         for g in range(g_count):
             pts[2 * g + 1] = place_arm_joint(pts[2 * g], pts[2 * g + 2], psi[g], L, pts[0])
     elif abs(leftover - 1.0) > 1e-9:
-        return pts, Failure.FIT, delta, f"|U1 U2| = {leftover:.6f} L, not one link", None
+        return _Closed(pts, Failure.FIT, delta, f"|U1 U2| = {leftover:.6f} L, not one link")
     q, in_limits = joint_angles_from_points(chain, pts, q_reference)
     if not in_limits:
         over = np.flatnonzero(np.abs(q) > chain.joint_limit_rad)
         j = int(over[0]) if over.size else 0
-        return (
-            pts,
-            Failure.JOINT_LIMIT,
-            delta,
+        reason = (
             f"joint {j + 1} (U{j // 2 + 1}) needs {np.degrees(q[j]):.2f} deg, beyond the "
-            f"{np.degrees(chain.joint_limit_rad):.4g} deg limit",
-            None,
+            f"{np.degrees(chain.joint_limit_rad):.4g} deg limit"
         )
-    return pts, None, delta, None, q
+        return _Closed(pts, Failure.JOINT_LIMIT, delta, reason)
+    return _Closed(pts, None, delta, None, q)
 
 
 def _nan_to(x: float, fallback: float) -> float:

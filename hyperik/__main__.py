@@ -1,0 +1,5 @@
+import sys
+
+from hyperik.cli.main import main
+
+sys.exit(main())

@@ -1,0 +1,131 @@
+"""``hyperik fk`` and ``hyperik solve``: the kinematic core from the shell."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import typer
+
+from hyperik.chain import Chain, forward_kinematics
+from hyperik.cli.app import app
+from hyperik.cli.parse import float_list
+from hyperik.errors import InvalidInputError
+from hyperik.ik import IKParameters, Target, solve
+from hyperik.result import IKResult
+from hyperik.targets_csv import read_targets_csv, write_solutions_csv
+
+DOF = typer.Option(..., "--dof", help="Number of joints n (even, 4..400).")
+LINK = typer.Option(..., "--link-length", help="Link length L in metres.")
+LIMIT = typer.Option(90.0, "--joint-limit-deg", help="Limit of every joint, +/- degrees.")
+
+
+def _chain(dof: int, link_length: float, joint_limit_deg: float) -> Chain:
+    return Chain(dof, link_length, np.radians(joint_limit_deg))
+
+
+@app.command()
+def fk(
+    dof: int = DOF,
+    link_length: float = LINK,
+    joints_deg: str = typer.Option(..., "--joints-deg", help="n joint angles in degrees, comma-separated."),
+    joint_limit_deg: float = LIMIT,
+    as_json: bool = typer.Option(False, "--json", help="Print JSON: position, direction, joint_positions."),
+) -> None:
+    """Forward kinematics: end point, end direction and joint positions for given joint angles."""
+    chain = _chain(dof, link_length, joint_limit_deg)
+    q = np.radians(float_list(joints_deg, "--joints-deg"))
+    if q.size != chain.dof:
+        raise InvalidInputError(f"--joints-deg: expected {chain.dof} joint angles for --dof {chain.dof}, got {q.size}")
+    pose = forward_kinematics(chain, q)
+    out = {
+        "position": pose.p_base_tip.tolist(),
+        "direction": pose.k_base_tip.tolist(),
+        "joint_positions": pose.p_base_points.tolist(),
+    }
+    if as_json:
+        typer.echo(json.dumps(out, indent=2))
+        return
+    typer.echo(f"position (m):  {_fmt(pose.p_base_tip)}")
+    typer.echo(f"direction:     {_fmt(pose.k_base_tip)}")
+    for j, p in enumerate(pose.p_base_points):
+        name = f"U{j + 1}" if j < chain.n_ujoints else "T"
+        typer.echo(f"{name:>4}  {_fmt(p)}")
+
+
+def _fmt(v: np.ndarray) -> str:
+    return "  ".join(f"{x:+.9f}" for x in v)
+
+
+def _params(psi_deg: str | None, rho: str | None, rho_target: float) -> IKParameters:
+    psi = tuple(np.radians(float_list(psi_deg, "--psi-deg"))) if psi_deg else 0.0
+    rhos = tuple(float_list(rho, "--rho")) if rho else 1.7
+    psi_v = psi[0] if isinstance(psi, tuple) and len(psi) == 1 else psi
+    rho_v = rhos[0] if isinstance(rhos, tuple) and len(rhos) == 1 else rhos
+    try:
+        return IKParameters(psi_rad=psi_v, rho=rho_v, rho_target=rho_target)
+    except InvalidInputError as exc:
+        raise InvalidInputError(f"--{str(exc).replace('_', '-', 1)}") from None
+
+
+def _result_json(r: IKResult) -> dict:
+    return {
+        "success": r.success,
+        "joints_rad": None if r.q_rad is None else r.q_rad.tolist(),
+        "joints_deg": None if r.q_rad is None else np.degrees(r.q_rad).tolist(),
+        "position_error_m": None if not np.isfinite(r.position_error_m) else r.position_error_m,
+        "direction_error_rad": None if not np.isfinite(r.direction_error_rad) else r.direction_error_rad,
+        "reason": r.reason,
+        "parameters": None if r.parameters is None else r.parameters.to_dict(),
+        "solve_time_s": r.solve_time_s,
+        "attempts": r.attempts,
+    }
+
+
+@app.command("solve")
+def solve_cmd(
+    dof: int = DOF,
+    link_length: float = LINK,
+    position: str | None = typer.Option(None, "--position", help="Target end point x,y,z in metres."),
+    direction: str | None = typer.Option(None, "--direction", help="Target end direction kx,ky,kz."),
+    targets: Path | None = typer.Option(None, "--targets", help="Batch: CSV with the header x,y,z,kx,ky,kz."),
+    out: Path | None = typer.Option(None, "--out", help="Batch: where to write the solutions CSV."),
+    psi_deg: str | None = typer.Option(None, "--psi-deg", help="Arm angles psi_1..psi_G in degrees (one or G)."),
+    rho: str | None = typer.Option(None, "--rho", help="rho_2..rho_G over L (one or G-1 values; default 1.7)."),
+    rho_target: float = typer.Option(1.7, "--rho-target", help="Wanted rho_1 = |U1 U3| over L."),
+    joint_limit_deg: float = LIMIT,
+    no_search: bool = typer.Option(False, "--no-search", help="One attempt with the given parameters only."),
+    as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
+) -> None:
+    """Inverse kinematics of one target (--position/--direction) or of a CSV of targets (--targets/--out).
+
+    Exit status 0 when every target is solved, 1 when some are not, 2 for bad input.
+    """
+    chain = _chain(dof, link_length, joint_limit_deg)
+    params = _params(psi_deg, rho, rho_target)
+    if targets is not None:
+        if position is not None or direction is not None:
+            raise InvalidInputError("--targets: give either --targets or --position/--direction, not both")
+        if out is None:
+            raise InvalidInputError("--out: a batch (--targets) needs --out for the solutions CSV")
+        batch = read_targets_csv(targets)
+        results = [solve(chain, t, params, search=not no_search) for t in batch]
+        write_solutions_csv(out, results, chain.dof)
+        solved = sum(r.success for r in results)
+        typer.echo(f"{solved} of {len(results)} targets solved; solutions in {out}", err=True)
+        raise typer.Exit(0 if solved == len(results) else 1)
+    if position is None or direction is None:
+        raise InvalidInputError("--position and --direction: both are needed (or --targets for a batch)")
+    target = Target(
+        np.array(float_list(position, "--position", 3)), np.array(float_list(direction, "--direction", 3))
+    )
+    result = solve(chain, target, params, search=not no_search)
+    if as_json:
+        typer.echo(json.dumps(_result_json(result), indent=2))
+    elif result.success:
+        typer.echo("solved: joints (deg) " + ", ".join(f"{x:.6f}" for x in np.degrees(result.q_rad)))
+        typer.echo(f"position error {result.position_error_m:.3e} m, direction error {result.direction_error_rad:.3e} rad")
+    else:
+        typer.echo(f"not solved: {result.reason}")
+    raise typer.Exit(0 if result.success else 1)

@@ -1,0 +1,32 @@
+"""Entry point of the ``hyperik`` command: errors become one clear line and exit status 2."""
+
+from __future__ import annotations
+
+import sys
+
+import typer
+
+from hyperik.cli import kinematics  # noqa: F401  (registers its commands)
+from hyperik.cli.app import app
+from hyperik.errors import HyperikError
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line ``argv`` (default ``sys.argv[1:]``) and return the exit status; the console
+    script passes it to ``sys.exit``.  Usage errors exit 2 (typer's own message), bad values exit 2 with one
+    line naming the problem, ``--debug`` shows the traceback instead."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in args
+    try:
+        app(args=args, prog_name="hyperik")
+    except SystemExit as exc:  # typer's standalone mode always ends this way
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    except HyperikError as exc:
+        if debug:
+            raise
+        typer.echo(f"hyperik: error: {exc}", err=True)
+        return 2
+    except KeyboardInterrupt:
+        typer.echo("hyperik: interrupted", err=True)
+        return 130
+    return 0

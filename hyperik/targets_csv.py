@@ -1,0 +1,83 @@
+"""Batch IK files: targets in (``x,y,z,kx,ky,kz``), one solution row per target out."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from hyperik.atomic import atomic_write_text
+from hyperik.errors import InvalidInputError
+from hyperik.ik import Target
+from hyperik.result import IKResult
+
+TARGET_COLUMNS = ("x", "y", "z", "kx", "ky", "kz")
+
+
+def read_targets_csv(path: Path | str) -> list[Target]:
+    """Targets from a CSV file with the header ``x,y,z,kx,ky,kz`` (metres; directions need not be unit).
+
+    Raises InvalidInputError naming the file, the row (1-based line number) and the field of any problem.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InvalidInputError(f"{path}: targets file not found")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InvalidInputError(f"{path}: cannot be read: {exc}") from None
+    reader = csv.reader(io.StringIO(text))
+    try:
+        header = next(reader)
+    except StopIteration:
+        raise InvalidInputError(f"{path}: the file is empty; expected the header {','.join(TARGET_COLUMNS)}") from None
+    header = [h.strip() for h in header]
+    if tuple(header) != TARGET_COLUMNS:
+        raise InvalidInputError(f"{path}: line 1: expected the header {','.join(TARGET_COLUMNS)}, got {','.join(header)}")
+    targets = []
+    for line_no, row in enumerate(reader, start=2):
+        if not row or all(not c.strip() for c in row):
+            continue
+        if len(row) != len(TARGET_COLUMNS):
+            raise InvalidInputError(f"{path}: line {line_no}: expected 6 values, got {len(row)}")
+        values = []
+        for name, cell in zip(TARGET_COLUMNS, row):
+            try:
+                v = float(cell)
+            except ValueError:
+                raise InvalidInputError(f"{path}: line {line_no}: {name}: not a number: {cell.strip()!r}") from None
+            if not math.isfinite(v):
+                raise InvalidInputError(f"{path}: line {line_no}: {name}: must be finite, got {cell.strip()}")
+            values.append(v)
+        try:
+            targets.append(Target(np.array(values[:3]), np.array(values[3:])))
+        except InvalidInputError as exc:
+            raise InvalidInputError(f"{path}: line {line_no}: {exc}") from None
+    if not targets:
+        raise InvalidInputError(f"{path}: no target rows after the header")
+    return targets
+
+
+def solutions_csv_text(results: Sequence[IKResult], dof: int) -> str:
+    """The solutions table: ``index, success, q1..qn`` (rad), ``position_error_m, direction_error_rad, reason,
+    solve_time_s``; joint and error cells are empty for a failed target."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(
+        ["index", "success", *[f"q{i + 1}" for i in range(dof)], "position_error_m", "direction_error_rad",
+         "reason", "solve_time_s"]
+    )
+    for i, r in enumerate(results):
+        q = [repr(float(x)) for x in r.q_rad] if (r.success and r.q_rad is not None) else [""] * dof
+        errs = [repr(r.position_error_m), repr(r.direction_error_rad)] if r.success else ["", ""]
+        w.writerow([i, "true" if r.success else "false", *q, *errs, r.reason or "", f"{r.solve_time_s:.6f}"])
+    return buf.getvalue()
+
+
+def write_solutions_csv(path: Path | str, results: Sequence[IKResult], dof: int) -> None:
+    """Write the solutions table atomically."""
+    atomic_write_text(path, solutions_csv_text(results, dof))

@@ -1,0 +1,57 @@
+import numpy as np
+
+from hyperik import backbone as bb
+
+
+def test_paper_modes_start_and_end_along_plus_y():
+    c = np.array([0.7, -1.1, 0.4, 0.0, 0.0])
+    phi, mu = bb.mode_angles(c, np.array([0.0, 1.0]))
+    np.testing.assert_allclose(bb.tangent(phi, mu), [[0, 1, 0], [0, 1, 0]], atol=1e-12)
+
+
+def test_end_direction_modes_set_the_end_tangent():
+    tau = np.array([0.3, -0.5, 0.8])
+    tau /= np.linalg.norm(tau)
+    e_phi, e_mu = bb.end_direction_coefficients(tau)
+    c = np.array([0.7, -1.1, 0.4, e_phi, e_mu])
+    phi, mu = bb.mode_angles(c, np.array([0.0, 1.0]))
+    u = bb.tangent(phi, mu)
+    np.testing.assert_allclose(u[0], [0, 1, 0], atol=1e-12)
+    np.testing.assert_allclose(u[1], tau, atol=1e-12)
+
+
+def test_end_point_jacobian_matches_finite_differences():
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        c = np.concatenate([rng.uniform(-2, 2, 3), rng.uniform(-1, 1, 2)])
+        x, jac = bb.end_point_jacobian(c, 1.3)
+        np.testing.assert_allclose(x, bb.end_point(c, 1.3), atol=1e-14)
+        h = 1e-6
+        for k in range(3):
+            dc = np.zeros(5)
+            dc[k] = h
+            fd = (bb.end_point(c + dc, 1.3) - bb.end_point(c - dc, 1.3)) / (2 * h)
+            np.testing.assert_allclose(jac[:, k], fd, atol=1e-8)
+
+
+def test_solved_coefficients_reach_the_target_and_are_ordered_by_energy():
+    target = np.array([0.4, 0.6, -0.3])
+    roots = bb.solve_coefficients(target, 1.2, 0.3, -0.2)
+    assert roots.shape[0] >= 1
+    np.testing.assert_allclose(bb.end_point(roots, 1.2), np.broadcast_to(target, (roots.shape[0], 3)), atol=1e-9)
+    np.testing.assert_allclose(roots[:, 3:], np.broadcast_to([0.3, -0.2], (roots.shape[0], 2)))
+    energy = bb.bending_energy(roots)
+    assert np.all(np.diff(energy) >= 0)
+
+
+def test_no_root_when_the_target_is_beyond_the_curve_length():
+    assert bb.solve_coefficients(np.array([0.0, 2.0, 0.0]), 1.0).shape[0] == 0
+
+
+def test_sampled_curve_agrees_with_quadrature_and_has_the_curve_length():
+    c = np.array([1.0, 0.5, -0.3, 0.4, 0.2])
+    pts = bb.sample_curve(c, 0.9, 512)
+    np.testing.assert_allclose(pts[0], 0.0)
+    np.testing.assert_allclose(pts[-1], bb.end_point(c, 0.9), atol=1e-12)
+    arc = np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1))
+    assert 0.9 * (1 - 1e-4) < arc <= 0.9 + 1e-12

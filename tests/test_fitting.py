@@ -1,0 +1,42 @@
+import numpy as np
+
+from hyperik.fitting import at_distance, first_crossing_below
+
+
+def _helix(samples=400):
+    s = np.linspace(0, 1, samples + 1)
+    return np.stack([0.3 * np.cos(4 * s), 0.3 * np.sin(4 * s), s], axis=1)
+
+
+def test_crossing_is_on_the_sphere_and_below_the_start():
+    curve = _helix()
+    centre = curve[-1]
+    point, pos = first_crossing_below(curve, centre, 0.25, curve.shape[0] - 1)
+    assert abs(np.linalg.norm(point - centre) - 0.25) < 1e-12
+    assert pos < curve.shape[0] - 1
+    # it is the first crossing: every vertex above it is inside the sphere
+    above = curve[int(np.ceil(pos)) :]
+    assert np.all(np.linalg.norm(above - centre, axis=1) <= 0.25 + 1e-12)
+
+
+def test_one_link_trap_the_trivial_root_at_the_end_is_skipped():
+    # A straight backbone ending at T; U_M = T - L k sits one link from T, so |X(1) - U_M| = L at s = 1.
+    curve = np.stack([np.linspace(0, 1, 101), np.zeros(101), np.zeros(101)], axis=1)
+    L = 0.1
+    k = np.array([np.cos(0.4), np.sin(0.4), 0.0])
+    u_m = curve[-1] - L * k
+    point, pos = first_crossing_below(curve, u_m, L, curve.shape[0] - 1 - 1e-9)
+    assert pos < 100 - 1
+    assert abs(np.linalg.norm(point - u_m) - L) < 1e-12
+    assert np.linalg.norm(point - curve[-1]) > 1e-3
+
+
+def test_no_crossing_gives_none():
+    curve = _helix()
+    assert first_crossing_below(curve, curve[-1], 5.0, curve.shape[0] - 1) is None
+
+
+def test_at_distance_is_exact():
+    c = np.array([0.1, 0.2, 0.3])
+    p = at_distance(c, np.array([1.0, -2.0, 0.5]), 0.15)
+    assert abs(np.linalg.norm(p - c) - 0.15) < 1e-15

@@ -1,0 +1,199 @@
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from conftest import PAPER_TRUSS_NODES, random_reachable_targets
+from hyperik.chain import Chain, forward_kinematics
+from hyperik.errors import InvalidInputError
+from hyperik.ik import IKParameters, Target, arm_angles_of_points, solve, solve_with
+from hyperik.layout import Layout
+from hyperik.result import Failure, SolvedParameters, pose_errors, verify
+
+
+def assert_exact(chain, target, result):
+    assert result.success, result.reason
+    pos_err, dir_err = pose_errors(chain, target, result.q_rad)
+    assert pos_err <= 1e-9 and dir_err <= 1e-9
+    assert result.position_error_m == pos_err and result.direction_error_rad == dir_err
+    assert np.max(np.abs(result.q_rad)) <= chain.joint_limit_rad
+    assert result.failure is None and result.reason is None
+
+
+@pytest.mark.parametrize("node", range(4))
+def test_paper_truss_nodes_are_solved_exactly(node, chain20):
+    p, k = PAPER_TRUSS_NODES[node]
+    target = Target(np.array(p), np.array(k))
+    assert_exact(chain20, target, solve(chain20, target))
+
+
+def test_paper_circle_nodes_are_solved_exactly():
+    chain = Chain(12, 1 / 6)
+    k = np.array([0.483, -0.085, 0.872])
+    for j in range(6):
+        tau = j / 5
+        a = 0.5 * np.pi * (3 * tau**2 - 2 * tau**3)
+        p = np.array([0.3 + 0.15 * np.sin(a), 0.3 + 0.15 * np.cos(a), 0.5])
+        target = Target(p, k)
+        assert_exact(chain, target, solve(chain, target))
+
+
+@pytest.mark.parametrize("dof", [12, 14, 20, 22, 40, 100])
+def test_random_targets_at_many_sizes(dof):
+    chain = Chain(dof, 1.5 / (dof // 2))
+    ps, ks = random_reachable_targets(chain, 6, seed=dof)
+    solved = 0
+    for p, k in zip(ps, ks):
+        target = Target(p, k)
+        r = solve(chain, target)
+        if r.success:
+            assert_exact(chain, target, r)
+            solved += 1
+        else:
+            assert r.reason and r.failure is not None and r.q_rad is None
+    assert solved >= 5
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    psi=st.floats(-np.pi, np.pi),
+    rho=st.floats(1.45, 1.95),
+    rho_target=st.floats(1.45, 1.95),
+    dof=st.sampled_from([12, 14, 20, 24]),
+)
+def test_every_reported_success_round_trips(seed, psi, rho, rho_target, dof):
+    chain = Chain(dof, 1.2 / (dof // 2))
+    (p,), (k,) = random_reachable_targets(chain, 1, seed=seed, half_range_deg=60.0)
+    target = Target(p, k)
+    params = IKParameters(psi_rad=psi, rho=rho, rho_target=rho_target)
+    r = solve(chain, target, params)
+    if r.success:
+        assert_exact(chain, target, r)
+        # the user's knobs are kept: psi as given, rho_2..rho_G shifted together by one Delta
+        g = Layout(chain.n_ujoints).n_groups
+        np.testing.assert_allclose(r.parameters.psi_rad[:g], psi)
+        np.testing.assert_allclose(arm_angles_of_points(chain, r.p_base_points), psi, atol=1e-9)
+        if g >= 2:
+            np.testing.assert_allclose(r.parameters.rho[1:g], rho + r.parameters.delta, atol=1e-9)
+    else:
+        assert r.failure is not None and r.reason
+
+
+def test_target_on_the_base_z_axis():
+    chain = Chain(20, 0.15)
+    target = Target(np.array([0.0, 0.0, 0.9]), np.array([0.0, 0.0, 1.0]))
+    assert_exact(chain, target, solve(chain, target))
+
+
+def test_straight_backbone_with_collinear_reference_points():
+    # the straight arm: every odd joint on the base x axis, so every reference plane is degenerate
+    chain = Chain(20, 0.15)
+    target = Target(np.array([1.2, 0.0, 0.0]), np.array([1.0, 0.0, 0.0]))
+    r = solve_with(chain, target, IKParameters(psi_rad=(0.0, np.pi, 0.0, np.pi)))
+    assert_exact(chain, target, r)
+
+
+def test_out_of_reach_says_so():
+    chain = Chain(20, 0.15)
+    r = solve(chain, Target(np.array([1.6, 0.0, 0.0]), np.array([1.0, 0.0, 0.0])))
+    assert not r.success and r.failure is Failure.OUT_OF_REACH and "beyond" in r.reason
+    # the tip within reach but the wrist (U_M = T - L k) not
+    r = solve(chain, Target(np.array([1.45, 0.0, 0.0]), np.array([-1.0, 0.0, 0.0])))
+    assert not r.success and r.failure is Failure.OUT_OF_REACH and "last U-joint" in r.reason
+
+
+def test_tight_joint_limits_fail_with_a_joint_limit_reason():
+    chain = Chain(20, 0.15, np.radians(5))
+    target = Target(np.array([0.6, 0.6, 0.3]), np.array([0.0, 1.0, 0.0]))
+    r = solve(chain, target)
+    assert not r.success
+    assert r.failure in (Failure.JOINT_LIMIT, Failure.RHO, Failure.FIT, Failure.BACKBONE)
+    assert r.attempts > 1
+
+
+def test_limits_narrower_than_90_are_respected():
+    chain = Chain(20, 0.15, np.radians(60))
+    ps, ks = random_reachable_targets(chain, 6, seed=5, half_range_deg=25)
+    for p, k in zip(ps, ks):
+        target = Target(p, k)
+        r = solve(chain, target)
+        if r.success:
+            assert_exact(chain, target, r)
+
+
+def test_verify_refuses_a_wrong_answer(chain20):
+    target = Target(np.array([0.75, 0.2, 0.1]), np.array([0, 1, 1.0]))
+    good = solve(chain20, target)
+    params = good.parameters
+    bad = good.q_rad.copy()
+    bad[3] += 1e-7
+    r = verify(chain20, target, bad, params)
+    assert not r.success and r.failure is Failure.VERIFY and "position error" in r.reason
+    over = good.q_rad.copy()
+    over[0] = np.radians(91)
+    assert not verify(chain20, target, over, params).success
+
+
+def test_solution_is_deterministic(chain20):
+    target = Target(np.array([0.5, -0.4, 0.6]), np.array([0.2, 0.3, 0.9]))
+    a, b = solve(chain20, target), solve(chain20, target)
+    assert a.success
+    np.testing.assert_array_equal(a.q_rad, b.q_rad)
+
+
+def test_warm_start_from_a_neighbour_is_tried_first(chain20):
+    t1 = Target(np.array([0.75, 0.2, 0.1]), np.array([0, 1, 1.0]))
+    first = solve(chain20, t1)
+    warm = IKParameters(
+        start_direction=first.parameters.start_direction,
+        roll_rad=first.parameters.roll_rad,
+        curve_length_m=first.parameters.curve_length_m,
+        end_tangent_weight=first.parameters.end_tangent_weight,
+    )
+    t2 = Target(np.array([0.74, 0.19, 0.1]), np.array([0, 1, 0.98]))
+    r = solve(chain20, t2, warm=warm, q_reference=first.q_rad)
+    assert_exact(chain20, t2, r)
+    assert r.attempts == 1
+    assert np.max(np.abs(r.q_rad - first.q_rad)) < np.radians(10)
+
+
+def test_parameters_describe_the_solution(chain20):
+    target = Target(np.array([0.75, 0.2, 0.1]), np.array([0, 1, 1.0]))
+    r = solve(chain20, target)
+    sp: SolvedParameters = r.parameters
+    g = Layout(10).n_groups
+    assert sp.psi_rad.shape == (g + 1,) and sp.rho.shape == (g + 1,)
+    pts = r.p_base_points
+    np.testing.assert_allclose(pts, forward_kinematics(chain20, r.q_rad).p_base_points, atol=1e-12)
+    np.testing.assert_allclose(sp.rho[0], np.linalg.norm(pts[2]) / 0.15, atol=1e-12)
+    assert np.sqrt(2) <= sp.rho[0] <= 2
+    np.testing.assert_allclose(sp.rho[g], np.linalg.norm(pts[10] - pts[8]) / 0.15, atol=1e-12)
+    d = sp.to_dict()
+    assert set(d) >= {"psi_rad", "rho", "delta", "curve_length_m", "coefficients", "root"}
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        ({"rho_target": 2.5}, "rho_target"),
+        ({"rho": 1.2}, "rho"),
+        ({"psi_rad": float("nan")}, "psi"),
+        ({"start_direction": (0, 0, 0)}, "start_direction"),
+        ({"end_tangent_weight": 1.5}, "end_tangent_weight"),
+    ],
+)
+def test_bad_parameters_name_the_field(kwargs, field):
+    with pytest.raises(InvalidInputError, match=field):
+        IKParameters(**kwargs)
+
+
+def test_wrong_number_of_psi_values(chain20):
+    target = Target(np.array([0.75, 0.2, 0.1]), np.array([0, 1, 1.0]))
+    with pytest.raises(InvalidInputError, match="psi"):
+        solve(chain20, target, IKParameters(psi_rad=(0.1, 0.2)))
+
+
+def test_zero_direction_is_rejected():
+    with pytest.raises(InvalidInputError, match="direction"):
+        Target(np.array([0.5, 0, 0]), np.zeros(3))
