@@ -1,0 +1,211 @@
+"""Reading a mission file: YAML, validation (:mod:`hyperik.mission.schema`), then the plain model.
+
+Every problem is reported as one line ``<file>: <field path>: <problem>``, for instance
+``missions/x.yaml: trajectory.nodes[1].direction: must be a non-zero 3-vector``, all of them in one
+:class:`MissionError`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from hyperik.chain import Chain
+from hyperik.environment import EnvironmentSpec, MeshSpec, Pose, PrimitiveSpec, TrussSpec
+from hyperik.errors import InvalidInputError
+from hyperik.ik import IKParameters
+from hyperik.mission import schema as sc
+from hyperik.mission.model import (
+    Mission,
+    Node,
+    OptimizeSettings,
+    TimingSettings,
+    circle_arc_angles,
+    circle_positions,
+)
+
+
+class MissionError(InvalidInputError):
+    """A mission file that cannot be used.  ``str()`` is one line per problem, each naming the file, the field
+    path and the problem; ``problems`` holds the (field path, problem) pairs, the path "" for the whole
+    file."""
+
+    def __init__(self, source: str, problems: list[tuple[str, str]]) -> None:
+        self.source = source
+        self.problems = tuple(problems)
+        super().__init__(
+            "\n".join(f"{source}: {p}: {m}" if p else f"{source}: {m}" for p, m in self.problems)
+        )
+
+
+def load_mission(path: str | Path) -> Mission:
+    """Read, check and convert the mission file at ``path``; raise :class:`MissionError` naming every problem.
+
+    Relative mesh paths are taken from the mission file's folder.
+    """
+    source = str(path)
+    data = read_yaml(path)
+    return load_mission_dict(data, source)
+
+
+def load_mission_dict(data: object, source: str, base_dir: str | Path | None = None) -> Mission:
+    """Check and convert an already parsed mission mapping.
+
+    ``source`` names the mission in messages and becomes ``Mission.source_path``; relative mesh paths are
+    taken from ``base_dir``, by default the folder of ``source``.
+    """
+    if not isinstance(data, dict):
+        raise MissionError(source, [("", f"the top level must be a mapping of keys, got {_kind_of(data)}")])
+    base = Path(base_dir) if base_dir is not None else Path(source).parent
+    schema, problems = sc.validate(data, base)
+    if problems:
+        raise MissionError(source, problems)
+    try:
+        return _to_mission(schema, source)
+    except InvalidInputError as exc:  # the schema should have caught it; keep the file's name in the message
+        raise MissionError(source, [("", str(exc))]) from exc
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """A safe loader that refuses a key written twice in one mapping (plain YAML keeps the last silently)."""
+
+
+def _construct_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
+    seen: dict = {}
+    for key_node, _ in node.value:
+        if key_node.tag == "tag:yaml.org,2002:merge":
+            continue
+        key = loader.construct_object(key_node, deep=deep)
+        try:
+            first = seen.get(key)
+        except TypeError:  # an unhashable key; the base constructor reports it
+            continue
+        if first is not None:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {key!r} (first given on line {first})", key_node.start_mark
+            )
+        seen[key] = key_node.start_mark.line + 1
+    return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def read_yaml(path: str | Path) -> object:
+    """The parsed content of a mission file, or :class:`MissionError` for a missing, unreadable, empty or
+    malformed file (the YAML line and column included)."""
+    source = str(path)
+    p = Path(path)
+    if not p.exists():
+        raise MissionError(source, [("", "no such file")])
+    if p.is_dir():
+        raise MissionError(source, [("", "is a directory, not a mission file")])
+    try:
+        text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise MissionError(source, [("", "is not UTF-8 text")]) from None
+    except OSError as exc:
+        raise MissionError(source, [("", f"cannot be read: {exc.strerror or exc}")]) from None
+    try:
+        data = yaml.load(text, Loader=_UniqueKeyLoader)
+    except yaml.YAMLError as exc:
+        raise MissionError(source, [("", _yaml_message(exc))]) from None
+    if data is None:
+        raise MissionError(
+            source, [("", "the file is empty; a mission needs at least name, manipulator, trajectory")]
+        )
+    return data
+
+
+def _yaml_message(exc: yaml.YAMLError) -> str:
+    mark = getattr(exc, "problem_mark", None)
+    problem = getattr(exc, "problem", None) or str(exc)
+    context = getattr(exc, "context", None)
+    where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+    return f"{where}invalid YAML: {problem}" + (f" ({context})" if context else "")
+
+
+def _kind_of(value: object) -> str:
+    names = {list: "a list", str: "a string", int: "a number", float: "a number", bool: "true/false"}
+    return names.get(type(value), type(value).__name__)
+
+
+def _pose(block: sc._Placed) -> Pose:
+    return Pose(origin_m=block.origin_m, rpy_rad=tuple(float(a) for a in np.radians(block.rpy_deg)))
+
+
+def _environment(env: sc.EnvironmentSchema) -> EnvironmentSpec:
+    truss = None
+    if env.truss is not None:
+        t = env.truss
+        truss = TrussSpec(t.bay_size_m, t.bays, t.strut_radius_m, t.diagonals, _pose(t))
+    meshes = ([env.mesh] if env.mesh is not None else []) + list(env.meshes)
+    return EnvironmentSpec(
+        truss=truss,
+        meshes=tuple(MeshSpec(Path(m.path), _pose(m)) for m in meshes),
+        primitives=tuple(
+            PrimitiveSpec(p.kind, p.size_m, p.radius_m, p.length_m, _pose(p), p.name) for p in env.primitives
+        ),
+        clearance_margin_m=env.clearance_margin_m,
+    )
+
+
+def _nodes(traj: sc.WaypointsSchema | sc.CircleSchema) -> tuple[Node, ...]:
+    if isinstance(traj, sc.WaypointsSchema):
+        return tuple(Node(n.t_s, n.position_m, n.direction) for n in traj.nodes)
+    arc = circle_arc_angles(np.radians(traj.sweep_deg), traj.segments, traj.spacing)
+    points = circle_positions(np.array(traj.center_m), traj.radius_m, np.radians(traj.start_angle_deg), arc)
+    times = np.linspace(0.0, traj.duration_s, traj.segments + 1)
+    dirs = traj.directions if traj.directions is not None else [traj.direction] * (traj.segments + 1)
+    return tuple(Node(t, p, k) for t, p, k in zip(times, points, dirs))
+
+
+def _to_mission(m: sc.MissionSchema, source: str) -> Mission:
+    arm = m.manipulator
+    ik = m.ik or sc.IKSchema()
+    params = IKParameters(
+        psi_rad=tuple(float(x) for x in np.radians(ik.psi_deg))
+        if ik.psi_deg is not None
+        else float(np.radians(ik.psi_default_deg)),
+        rho_target=float(ik.rho_target) if ik.rho_target is not None else float(ik.rho_default),
+        rho=tuple(ik.rho) if ik.rho is not None else ik.rho_default,
+        rho_adjust=ik.rho_adjust,
+    )
+    opt = m.optimize
+    optimize = (
+        OptimizeSettings(
+            enabled=opt.enabled,
+            clearance=opt.clearance,
+            variables=tuple(opt.variables),
+            method=opt.method,
+            seed=opt.seed if opt.seed is not None else m.seed,
+            max_evaluations=opt.max_evaluations,
+        )
+        if opt is not None
+        else OptimizeSettings(enabled=False, seed=m.seed)
+    )
+    timing = m.timing or sc.TimingSchema()
+    radius = (
+        arm.link_radius_m
+        if arm.link_radius_m is not None
+        else sc.DEFAULT_RADIUS_OVER_LENGTH * arm.link_length_m
+    )
+    return Mission(
+        name=m.name,
+        seed=m.seed,
+        source_path=Path(source),
+        chain=Chain(arm.dof, arm.link_length_m, float(np.radians(arm.joint_limit_deg))),
+        link_radius_m=radius,
+        max_joint_velocity_rad_s=float(np.radians(arm.max_joint_velocity_deg_s)),
+        max_joint_acceleration_rad_s2=float(np.radians(arm.max_joint_acceleration_deg_s2)),
+        ik=params,
+        environment=_environment(m.environment) if m.environment is not None else None,
+        optimize=optimize,
+        nodes=_nodes(m.trajectory),
+        timing=TimingSettings(timing.mode, timing.sample_hz),
+        max_path_deviation_m=m.trajectory.max_path_deviation_m,
+        trajectory_kind=m.trajectory.kind,
+        description=m.description,
+    )

@@ -1,0 +1,202 @@
+"""A mission as the library works on it: plain frozen dataclasses in SI units and radians.
+
+:func:`hyperik.mission.load.load_mission` builds these from a mission file; nothing here knows about YAML or
+pydantic.  The circle of the paper's section 5.1 (eq. 35) is expanded into nodes by :func:`circle_arc_angles`
+and :func:`circle_positions`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from hyperik.chain import Chain
+from hyperik.environment import EnvironmentSpec
+from hyperik.errors import InvalidInputError
+from hyperik.ik import IKParameters, Target
+
+TIMING_MODES = ("toppra", "schedule")
+OPTIMIZE_VARIABLES = ("psi", "rho")
+OPTIMIZE_METHODS = ("differential_evolution",)
+SPACINGS = ("even", "cubic")
+
+
+def _positive(name: str, value: float) -> float:
+    v = float(value)
+    if not np.isfinite(v) or v <= 0:
+        raise InvalidInputError(f"{name}: must be a positive finite number, got {value!r}")
+    return v
+
+
+def _frozen_array(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
+    a = np.array(value, dtype=float)
+    if a.shape != shape or not np.all(np.isfinite(a)):
+        raise InvalidInputError(f"{name}: must be a finite array of shape {shape}, got {value!r}")
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Node:
+    """One node of the trajectory: time ``t_s`` (s), tool point ``p_base_tip`` (3,) m and unit tool direction
+    ``k_base_tip`` (3,), both in the base frame.  The direction is normalized here; the arrays are
+    read-only."""
+
+    t_s: float
+    p_base_tip: np.ndarray
+    k_base_tip: np.ndarray
+
+    def __post_init__(self) -> None:
+        t = float(self.t_s)
+        if not np.isfinite(t) or t < 0:
+            raise InvalidInputError(f"t_s: must be a finite time >= 0, got {self.t_s!r}")
+        k = np.array(self.k_base_tip, dtype=float)
+        if k.shape != (3,) or not np.all(np.isfinite(k)) or np.linalg.norm(k) < 1e-12:
+            raise InvalidInputError(f"direction: must be a non-zero 3-vector, got {self.k_base_tip!r}")
+        object.__setattr__(self, "t_s", t)
+        object.__setattr__(self, "p_base_tip", _frozen_array("position_m", self.p_base_tip, (3,)))
+        object.__setattr__(self, "k_base_tip", _frozen_array("direction", k / np.linalg.norm(k), (3,)))
+
+    @property
+    def target(self) -> Target:
+        """The IK target of this node."""
+        return Target(self.p_base_tip, self.k_base_tip)
+
+
+@dataclass(frozen=True)
+class TimingSettings:
+    """``mode``: ``toppra`` (time-optimal within the joint limits) or ``schedule`` (the nodes' own times,
+    cubic splines); ``sample_hz``: rate of the output samples (Hz)."""
+
+    mode: str = "toppra"
+    sample_hz: float = 50.0
+
+    def __post_init__(self) -> None:
+        if self.mode not in TIMING_MODES:
+            raise InvalidInputError(f"mode: must be one of {', '.join(TIMING_MODES)}, got {self.mode!r}")
+        object.__setattr__(self, "sample_hz", _positive("sample_hz", self.sample_hz))
+
+
+@dataclass(frozen=True)
+class OptimizeSettings:
+    """The search over psi and rho at every node.
+
+    ``enabled`` false keeps the mission's :class:`hyperik.ik.IKParameters`; ``clearance`` puts the arm's
+    clearance in the objective; ``variables`` is a subset of ``("psi", "rho")``; ``seed`` seeds the optimizer;
+    ``max_evaluations`` bounds the objective evaluations per node.
+    """
+
+    enabled: bool = False
+    clearance: bool = True
+    variables: tuple[str, ...] = OPTIMIZE_VARIABLES
+    method: str = "differential_evolution"
+    seed: int = 0
+    max_evaluations: int = 2000
+
+    def __post_init__(self) -> None:
+        variables = tuple(self.variables)
+        if any(v not in OPTIMIZE_VARIABLES for v in variables) or len(set(variables)) != len(variables):
+            raise InvalidInputError(
+                f"variables: must be distinct names out of psi, rho, got {self.variables!r}"
+            )
+        if self.method not in OPTIMIZE_METHODS:
+            raise InvalidInputError(
+                f"method: must be one of {', '.join(OPTIMIZE_METHODS)}, got {self.method!r}"
+            )
+        if int(self.max_evaluations) < 1:
+            raise InvalidInputError(f"max_evaluations: must be >= 1, got {self.max_evaluations!r}")
+        if int(self.seed) < 0:
+            raise InvalidInputError(f"seed: must be >= 0, got {self.seed!r}")
+        object.__setattr__(self, "variables", variables)
+        object.__setattr__(self, "enabled", bool(self.enabled))
+        object.__setattr__(self, "clearance", bool(self.clearance))
+        object.__setattr__(self, "seed", int(self.seed))
+        object.__setattr__(self, "max_evaluations", int(self.max_evaluations))
+
+
+@dataclass(frozen=True, eq=False)
+class Mission:
+    """Everything ``hyperik plan`` needs, checked and in SI units.
+
+    ``source_path`` is the file the mission came from (or the label it was given); ``nodes`` has at least two
+    entries whose times start at 0 and increase strictly; ``environment`` None is free space;
+    ``max_path_deviation_m`` None leaves the tool's path between nodes free.
+    """
+
+    name: str
+    seed: int
+    source_path: Path
+    chain: Chain
+    link_radius_m: float
+    max_joint_velocity_rad_s: float
+    max_joint_acceleration_rad_s2: float
+    ik: IKParameters
+    environment: EnvironmentSpec | None
+    optimize: OptimizeSettings
+    nodes: tuple[Node, ...]
+    timing: TimingSettings
+    max_path_deviation_m: float | None = None
+    trajectory_kind: str = "waypoints"
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise InvalidInputError(f"name: must be a non-empty string, got {self.name!r}")
+        object.__setattr__(self, "source_path", Path(self.source_path))
+        for field in ("link_radius_m", "max_joint_velocity_rad_s", "max_joint_acceleration_rad_s2"):
+            object.__setattr__(self, field, _positive(field, getattr(self, field)))
+        if self.max_path_deviation_m is not None:
+            object.__setattr__(
+                self, "max_path_deviation_m", _positive("max_path_deviation_m", self.max_path_deviation_m)
+            )
+        nodes = tuple(self.nodes)
+        if len(nodes) < 2:
+            raise InvalidInputError(f"nodes: a trajectory needs at least two nodes, got {len(nodes)}")
+        times = np.array([n.t_s for n in nodes])
+        if times[0] != 0 or np.any(np.diff(times) <= 0):
+            raise InvalidInputError(
+                f"nodes: times must start at 0 s and increase strictly, got {times.tolist()}"
+            )
+        object.__setattr__(self, "nodes", nodes)
+
+    @property
+    def times_s(self) -> np.ndarray:
+        """(N,) node times, s."""
+        return np.array([n.t_s for n in self.nodes])
+
+    @property
+    def targets(self) -> tuple[Target, ...]:
+        """The IK target of every node."""
+        return tuple(n.target for n in self.nodes)
+
+
+def circle_arc_angles(sweep_rad: float, segments: int, spacing: str) -> np.ndarray:
+    """(W+1,) arc angles a_j (rad) from 0 to ``sweep_rad``, j = 0..W with W = ``segments``.
+
+    ``even``: a_j = sweep j / W (eq. 35).  ``cubic``: a_j = sweep (3 tau^2 - 2 tau^3), tau = j / W, a time
+    scaling that starts and stops at rest (the spacing of the paper's Table 2).
+    """
+    if spacing not in SPACINGS:
+        raise InvalidInputError(f"spacing: must be one of {', '.join(SPACINGS)}, got {spacing!r}")
+    if int(segments) < 1:
+        raise InvalidInputError(f"segments: must be >= 1, got {segments!r}")
+    tau = np.arange(int(segments) + 1) / int(segments)
+    scale = tau if spacing == "even" else 3 * tau**2 - 2 * tau**3
+    return float(sweep_rad) * scale
+
+
+def circle_positions(
+    center_m: np.ndarray, radius_m: float, start_angle_rad: float, arc_rad: np.ndarray
+) -> np.ndarray:
+    """(W+1, 3) points of the paper's eq. 35 (m): x = xo + R sin(a0 + a_j), y = yo + R cos(a0 + a_j), z = zo.
+
+    ``center_m`` (3,) is (xo, yo, zo), ``radius_m`` R, ``start_angle_rad`` a0, ``arc_rad`` (W+1,) the a_j.
+    """
+    c = np.asarray(center_m, dtype=float).reshape(3)
+    angle = float(start_angle_rad) + np.asarray(arc_rad, dtype=float)
+    return np.stack(
+        [c[0] + radius_m * np.sin(angle), c[1] + radius_m * np.cos(angle), np.full(angle.shape, c[2])],
+        axis=-1,
+    )
