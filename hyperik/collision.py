@@ -1,0 +1,463 @@
+"""Signed clearance between the arm and its environment, and between the arm's own links.
+
+The arm is given by its axis polyline ``points`` (M+1, 3) in the base frame (m): U1..UM, then the tip T.  Link j
+(0-based in arrays) is the segment ``points[j]..points[j+1]``, a capsule of radius ``link_radius_m``.  Names meant
+for people count from 1: "link 1" is the first link, "truss strut 1" the first strut of
+:func:`hyperik.scene.truss_struts`, "box 2" the second primitive of the environment when it has no name.
+
+A clearance is the distance between the two surfaces when they are apart and minus the penetration depth when
+they overlap; it is continuous through contact and never a sentinel.  How each kind of obstacle is measured:
+
+- truss struts (round struts with a ball of the strut radius at every node, i.e. capsules) and spheres:
+  analytic segment-segment distance minus both radii.  Exact; the depth is the translational one (the
+  shortest move that separates the two).
+- boxes: closed form.  Apart: the least of the distances from the link's end points to the box and from the
+  link's axis to the 12 box edges.  Axis inside or through the box: the translational depth of the axis
+  found on the separating-axis directions (3 face normals, 3 edge x axis crosses), plus the radius.  Exact.
+- cylinders: apart, the (convex) signed distance of the solid cylinder minimised along the axis by golden
+  section (about 1e-11 m); axis through the cylinder, fcl's EPA depth of the capsule (GJK solver GST_INDEP,
+  signed distance on; within 1e-6 m of a brute-force minimum over directions).
+- meshes, through an fcl BVH model: apart, fcl's capsule-to-triangles distance (about 1e-7 m).  Touching or
+  inside: the local depth, the minimum along the axis of the signed distance to the surface (negative inside,
+  the side decided by the generalised winding number) minus the radius, from samples every quarter radius
+  refined by golden section.  fcl alone cannot be used there: it reports -1 for a capsule crossing the
+  surface and a positive distance for one wholly inside.  A mesh that is not watertight is a bare surface:
+  it has no inside, and its clearance is the axis-to-surface distance minus the radius.
+
+Self clearance is between non-adjacent links (|i - j| >= 2), analytic, both radii subtracted.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import fcl
+import numpy as np
+
+from hyperik.environment import EnvironmentSpec
+from hyperik.errors import InvalidInputError
+from hyperik.scene import load_mesh, truss_struts
+
+GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
+BATCH_CHUNK = 128  # arms per vectorised pass: larger arrays fall out of cache
+_TINY = 1e-300
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.einsum("...i,...i->...", a, b)
+
+
+def segment_segment_distance(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray) -> np.ndarray:
+    """Distance (m) between segments p1-q1 and p2-q2, arrays (..., 3) that broadcast; returns (...).
+
+    The second segment may have zero length (a point); the first must not.
+    """
+    d1 = q1 - p1
+    d2 = q2 - p2
+    r = p1 - p2
+    a = np.maximum(_dot(d1, d1), _TINY)
+    e = _dot(d2, d2)
+    b = _dot(d1, d2)
+    c = _dot(d1, r)
+    f = _dot(d2, r)
+    denom = a * e - b * b
+    # closest points of the two lines, s clamped to the first segment (0 for parallel lines), then t for that
+    # s clamped to the second, then s again for that t: exact up to rounding
+    s = np.minimum(np.maximum((b * f - c * e) / np.where(denom > 0.0, denom, np.inf), 0.0), 1.0)
+    t = np.minimum(np.maximum((b * s + f) / np.where(e > 0.0, e, np.inf), 0.0), 1.0)
+    s = np.minimum(np.maximum((b * t - c) / a, 0.0), 1.0)
+    gap = r + s[..., None] * d1 - t[..., None] * d2
+    return np.sqrt(_dot(gap, gap))
+
+
+def point_box_distance(p: np.ndarray, half_m: np.ndarray) -> np.ndarray:
+    """Distance (m) from points (..., 3) to the box |x_i| <= half_m_i (0 inside); returns (...)."""
+    out = np.maximum(np.abs(p) - half_m, 0.0)
+    return np.sqrt(_dot(out, out))
+
+
+def _box_edges(half_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """End points (..., 12, 3) of the 12 edges of boxes of half extents ``half_m`` (..., 3)."""
+    starts, ends = [], []
+    for axis in range(3):
+        others = [k for k in range(3) if k != axis]
+        for s1 in (-1.0, 1.0):
+            for s2 in (-1.0, 1.0):
+                sign = np.zeros(3)
+                sign[others[0]], sign[others[1]] = s1, s2
+                lo, hi = sign.copy(), sign.copy()
+                lo[axis], hi[axis] = -1.0, 1.0
+                starts.append(lo)
+                ends.append(hi)
+    return half_m[..., None, :] * np.array(starts), half_m[..., None, :] * np.array(ends)
+
+
+def segment_box_signed_distance(p: np.ndarray, q: np.ndarray, half_m: np.ndarray) -> np.ndarray:
+    """Signed distance (m) from segments p-q (..., 3) to boxes |x_i| <= half_m_i (..., 3), in the box frame.
+
+    Positive: the distance between the segment and the box.  Negative: minus the translational penetration
+    depth of the segment (the shortest move that takes it out of the box).  Returns (...).
+    """
+    p, q, half_m = np.broadcast_arrays(p, q, half_m)
+    e0, e1 = _box_edges(half_m)
+    apart = np.minimum(point_box_distance(p, half_m), point_box_distance(q, half_m))
+    apart = np.minimum(apart, segment_segment_distance(p[..., None, :], q[..., None, :], e0, e1).min(axis=-1))
+    d = q - p
+    crosses = np.cross(np.eye(3), d[..., None, :])  # (..., 3, 3): e_i x d
+    norms = np.linalg.norm(crosses, axis=-1)
+    usable = norms > 1e-9 * np.linalg.norm(d, axis=-1)[..., None]
+    crosses = crosses / np.where(usable, norms, 1.0)[..., None]
+    axes = np.concatenate([np.broadcast_to(np.eye(3), crosses.shape), crosses], axis=-2)  # (..., 6, 3)
+    ok = np.concatenate([np.ones(usable.shape, bool), usable], axis=-1)
+    reach = _dot(np.abs(axes), half_m[..., None, :])
+    sp, sq = _dot(axes, p[..., None, :]), _dot(axes, q[..., None, :])
+    overlap = np.minimum(reach - np.minimum(sp, sq), reach + np.maximum(sp, sq))
+    depth = np.where(ok, overlap, np.inf).min(axis=-1)
+    return np.where(depth > 0.0, -depth, apart)
+
+
+def point_cylinder_signed_distance(x: np.ndarray, radius_m: np.ndarray, half_length_m: np.ndarray) -> np.ndarray:
+    """Signed distance (m) from points (..., 3) to solid cylinders about the z axis, centred, of radius
+    ``radius_m`` and half length ``half_length_m`` (...); negative inside.  Returns (...)."""
+    dr = np.hypot(x[..., 0], x[..., 1]) - radius_m
+    dz = np.abs(x[..., 2]) - half_length_m
+    outside = np.hypot(np.maximum(dr, 0.0), np.maximum(dz, 0.0))
+    return outside + np.minimum(np.maximum(dr, dz), 0.0)
+
+
+def minimize_along_segments(fun, p: np.ndarray, q: np.ndarray, iterations: int = 60) -> np.ndarray:
+    """Minimum over t in [0, 1] of ``fun(p + t (q - p))`` for segments p-q (..., 3), by golden section.
+
+    ``fun`` maps points (..., 3) to values (...) and must be unimodal along each segment (a convex signed
+    distance is).  The bracket shrinks to 0.618**iterations of the segment.  Returns (...).
+    """
+    d = q - p
+    lo = np.zeros(p.shape[:-1])
+    hi = np.ones(p.shape[:-1])
+    best = np.minimum(fun(p), fun(q))
+    x1 = hi - GOLDEN * (hi - lo)
+    x2 = lo + GOLDEN * (hi - lo)
+    f1 = fun(p + x1[..., None] * d)
+    f2 = fun(p + x2[..., None] * d)
+    for _ in range(iterations):
+        left = f1 < f2
+        hi = np.where(left, x2, hi)
+        lo = np.where(left, lo, x1)
+        x_new = np.where(left, hi - GOLDEN * (hi - lo), lo + GOLDEN * (hi - lo))
+        f_new = fun(p + x_new[..., None] * d)
+        x1, x2 = np.where(left, x_new, x2), np.where(left, x1, x_new)
+        f1, f2 = np.where(left, f_new, f2), np.where(left, f1, f_new)
+    return np.minimum(best, np.minimum(f1, f2))
+
+
+def winding_numbers(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Generalised winding number of a closed triangle mesh (F, 3, 3) about points (P, 3): about 1 inside,
+    0 outside (solid angles of the triangles seen from each point over 4 pi).  Returns (P,)."""
+    out = np.empty(len(points))
+    chunk = max(1, 2_000_000 // max(len(triangles), 1))
+    for start in range(0, len(points), chunk):
+        rel = triangles[None, :, :, :] - points[start : start + chunk, None, None, :]
+        a, b, c = rel[:, :, 0], rel[:, :, 1], rel[:, :, 2]
+        la, lb, lc = (np.linalg.norm(v, axis=-1) for v in (a, b, c))
+        num = _dot(a, np.cross(b, c))
+        den = la * lb * lc + _dot(a, b) * lc + _dot(a, c) * lb + _dot(b, c) * la
+        out[start : start + chunk] = np.arctan2(num, den).sum(axis=-1) / (2.0 * np.pi)
+    return out
+
+
+def _rotation_z_to(d: np.ndarray) -> np.ndarray:
+    """(3, 3) rotation whose third column is the unit vector along ``d`` (3,)."""
+    z = d / np.linalg.norm(d)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+@dataclass(frozen=True)
+class ClearanceReport:
+    """The worst place of an arm: its clearance (m), the link (1-based; None when nothing is near) and what
+    that link meets ("truss strut 12", "box 'panel'", "mesh truss.stl", "link 3")."""
+
+    clearance_m: float
+    link: int | None
+    against: str
+
+    def __str__(self) -> str:
+        if self.link is None:
+            return "no obstacle and no pair of non-adjacent links"
+        return f"link {self.link} against {self.against}: clearance {self.clearance_m * 1e3:.2f} mm"
+
+
+class _MeshObstacle:
+    """One mesh in the base frame, with its fcl BVH model and what the signed distance needs."""
+
+    def __init__(self, name: str, mesh) -> None:
+        self.name = name
+        self.triangles = np.asarray(mesh.triangles, dtype=float)
+        self.watertight = bool(mesh.is_watertight)
+        self.bounds = np.asarray(mesh.bounds, dtype=float)
+        bvh = fcl.BVHModel()
+        bvh.beginModel(len(mesh.vertices), len(mesh.faces))
+        bvh.addSubModel(np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=np.int32))
+        bvh.endModel()
+        self.object = fcl.CollisionObject(bvh, fcl.Transform())
+
+    def inside(self, points: np.ndarray) -> np.ndarray:
+        """(P,) bool: which points (P, 3) lie inside (always False for a mesh that is not watertight)."""
+        if not self.watertight:
+            return np.zeros(len(points), bool)
+        candidates = np.all((points >= self.bounds[0]) & (points <= self.bounds[1]), axis=1)
+        result = np.zeros(len(points), bool)
+        if np.any(candidates):
+            result[candidates] = winding_numbers(points[candidates], self.triangles) > 0.5
+        return result
+
+
+class CollisionScene:
+    """The obstacles of an environment, ready to answer clearance queries for an arm of capsule links.
+
+    ``base_dir`` is the folder that relative mesh paths start from (the mission file's folder).
+    """
+
+    def __init__(self, env: EnvironmentSpec, link_radius_m: float, base_dir: Path = Path(".")) -> None:
+        radius = float(link_radius_m)
+        if not np.isfinite(radius) or radius <= 0:
+            raise InvalidInputError(f"link_radius_m: must be a positive finite number, got {link_radius_m!r}")
+        self.env = env
+        self.link_radius_m = radius
+        self._request = fcl.DistanceRequest(
+            enable_nearest_points=False, enable_signed_distance=True, gjk_solver_type=fcl.GJKSolverType.GST_INDEP
+        )
+        self._capsules: dict[float, fcl.Capsule] = {}
+        self._point = fcl.CollisionObject(fcl.Sphere(0.0), fcl.Transform())
+        self.names: list[str] = []
+
+        caps_a, caps_b, caps_r = [], [], []
+        if env.truss is not None:
+            ends, radii = truss_struts(env.truss)
+            caps_a.extend(ends[:, 0])
+            caps_b.extend(ends[:, 1])
+            caps_r.extend(radii)
+            self.names.extend(f"truss strut {k + 1}" for k in range(len(ends)))
+        boxes, cylinders = [], []
+        for k, prim in enumerate(env.primitives):
+            name = f"{prim.kind} {prim.name!r}" if prim.name else f"{prim.kind} {k + 1}"
+            T = prim.pose.T_base_local
+            if prim.kind == "sphere":
+                caps_a.append(T[:3, 3])
+                caps_b.append(T[:3, 3])
+                caps_r.append(prim.radius_m)
+                self.names.append(name)
+            elif prim.kind == "box":
+                boxes.append((name, T, np.array(prim.size_m) / 2.0))
+            else:
+                cylinders.append((name, T, prim.radius_m, prim.length_m))
+        self._cap_a = np.array(caps_a, dtype=float).reshape(-1, 3)
+        self._cap_b = np.array(caps_b, dtype=float).reshape(-1, 3)
+        self._cap_r = np.array(caps_r, dtype=float)
+
+        self._box_offset = len(self.names)
+        self.names.extend(b[0] for b in boxes)
+        self._box_T = np.array([b[1] for b in boxes], dtype=float).reshape(-1, 4, 4)
+        self._box_half = np.array([b[2] for b in boxes], dtype=float).reshape(-1, 3)
+
+        self._cyl_offset = len(self.names)
+        self.names.extend(c[0] for c in cylinders)
+        self._cyl_T = np.array([c[1] for c in cylinders], dtype=float).reshape(-1, 4, 4)
+        self._cyl_radius = np.array([c[2] for c in cylinders], dtype=float)
+        self._cyl_half = np.array([c[3] for c in cylinders], dtype=float) / 2.0
+        self._cyl_objects = [
+            fcl.CollisionObject(fcl.Cylinder(c[2], c[3]), fcl.Transform(c[1][:3, :3], c[1][:3, 3]))
+            for c in cylinders
+        ]
+
+        self._mesh_offset = len(self.names)
+        self._meshes = [_MeshObstacle(f"mesh {m.path}", load_mesh(m, base_dir)) for m in env.meshes]
+        self.names.extend(m.name for m in self._meshes)
+        self._self_pairs: dict[int, np.ndarray] = {}
+
+    # ----------------------------------------------------------------------------------------------------
+    # public queries
+
+    def link_clearances(self, points: np.ndarray) -> np.ndarray:
+        """(M,) signed clearance (m) of each link to the environment; +inf for an empty environment."""
+        points = self._check_points(points)
+        return self._environment(points[None])[0][0]
+
+    def self_clearances(self, points: np.ndarray) -> np.ndarray:
+        """(P,) signed clearance (m) of every pair of non-adjacent links, in the order of :meth:`self_pairs`."""
+        points = self._check_points(points)
+        return self._self(points[None])[0]
+
+    def self_pairs(self, n_links: int) -> np.ndarray:
+        """(P, 2) 0-based link index pairs (i, j), j >= i + 2, that self clearance checks."""
+        if n_links not in self._self_pairs:
+            i, j = np.triu_indices(n_links, k=2)
+            self._self_pairs[n_links] = np.column_stack([i, j])
+        return self._self_pairs[n_links]
+
+    def clearance(self, points: np.ndarray) -> float:
+        """The least clearance (m) of the arm: to the environment and between non-adjacent links."""
+        return float(self.clearance_batch(self._check_points(points)[None])[0])
+
+    def worst(self, points: np.ndarray) -> ClearanceReport:
+        """Where the arm is closest to a collision: the clearance, the link and what it meets."""
+        points = self._check_points(points)
+        env, which = self._environment(points[None])
+        env, which = env[0], which[0]
+        own = self._self(points[None])[0]
+        best = ClearanceReport(np.inf, None, "nothing")
+        if len(env) and np.isfinite(env.min()):
+            j = int(np.argmin(env))
+            best = ClearanceReport(float(env[j]), j + 1, self.names[which[j]])
+        if len(own) and own.min() < best.clearance_m:
+            k = int(np.argmin(own))
+            i, j = self.self_pairs(len(points) - 1)[k]
+            best = ClearanceReport(float(own[k]), int(i) + 1, f"link {int(j) + 1}")
+        return best
+
+    def clearance_batch(self, points: np.ndarray) -> np.ndarray:
+        """(B,) least clearance (m) of each of B arms given as points (B, M+1, 3)."""
+        points = np.asarray(points, dtype=float)
+        if points.ndim != 3 or points.shape[1] < 2 or points.shape[2] != 3:
+            raise InvalidInputError(f"points: expected shape (B, M+1, 3), got {points.shape}")
+        out = np.empty(len(points))
+        for start in range(0, len(points), BATCH_CHUNK):
+            chunk = points[start : start + BATCH_CHUNK]
+            own = self._self(chunk)
+            best = own.min(axis=1) if own.shape[1] else np.full(len(chunk), np.inf)
+            env = self._environment(chunk, bound=best)[0]
+            out[start : start + BATCH_CHUNK] = np.minimum(best, env.min(axis=1))
+        return out
+
+    # ----------------------------------------------------------------------------------------------------
+    # internals
+
+    def _check_points(self, points: np.ndarray) -> np.ndarray:
+        points = np.asarray(points, dtype=float)
+        if points.ndim != 2 or points.shape[0] < 2 or points.shape[1] != 3:
+            raise InvalidInputError(f"points: expected shape (M+1, 3) with M >= 1, got {points.shape}")
+        if not np.all(np.isfinite(points)):
+            raise InvalidInputError("points: every coordinate must be finite")
+        return points
+
+    def _self(self, points: np.ndarray) -> np.ndarray:
+        pairs = self.self_pairs(points.shape[1] - 1)
+        i, j = pairs[:, 0], pairs[:, 1]
+        d = segment_segment_distance(points[:, i], points[:, i + 1], points[:, j], points[:, j + 1])
+        return d - 2.0 * self.link_radius_m
+
+    def _environment(self, points: np.ndarray, bound: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Clearance (B, M) of every link to its nearest obstacle and that obstacle's index in ``names``.
+
+        With ``bound`` (B,), mesh queries whose lower bound already exceeds bound[b] or the least clearance
+        found so far are skipped (their value then stands at that lower bound): the per-arm minimum of
+        min(bound, result) stays exact, the single values do not.
+        """
+        p, q = points[:, :-1], points[:, 1:]
+        shape = p.shape[:2]
+        best = np.full(shape, np.inf)
+        which = np.zeros(shape, dtype=int)
+
+        def merge(values: np.ndarray, offset: int) -> None:
+            k = np.argmin(values, axis=-1)
+            v = np.take_along_axis(values, k[..., None], axis=-1)[..., 0]
+            better = v < best
+            best[better] = v[better]
+            which[better] = k[better] + offset
+
+        r = self.link_radius_m
+        if len(self._cap_r):
+            d = segment_segment_distance(p[..., None, :], q[..., None, :], self._cap_a, self._cap_b)
+            merge(d - self._cap_r - r, 0)
+        if len(self._box_half):
+            R, c = self._box_T[:, :3, :3], self._box_T[:, :3, 3]
+            pl = np.einsum("...ki,kij->...kj", p[..., None, :] - c, R)
+            ql = np.einsum("...ki,kij->...kj", q[..., None, :] - c, R)
+            merge(segment_box_signed_distance(pl, ql, self._box_half) - r, self._box_offset)
+        if len(self._cyl_radius):
+            merge(self._cylinders(p, q), self._cyl_offset)
+        for k, mesh in enumerate(self._meshes):
+            if bound is not None:
+                bound = np.minimum(bound, best.min(axis=1))
+            merge(self._mesh(mesh, p, q, bound)[..., None], self._mesh_offset + k)
+        return best, which
+
+    def _cylinders(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+        R, c = self._cyl_T[:, :3, :3], self._cyl_T[:, :3, 3]
+        pl = np.einsum("...ki,kij->...kj", p[..., None, :] - c, R)
+        ql = np.einsum("...ki,kij->...kj", q[..., None, :] - c, R)
+        sd = minimize_along_segments(
+            lambda x: point_cylinder_signed_distance(x, self._cyl_radius, self._cyl_half), pl, ql
+        )
+        out = sd - self.link_radius_m
+        for idx in zip(*np.nonzero(sd < 0.0)):
+            link = self._capsule(p[idx[:-1]], q[idx[:-1]])
+            out[idx] = min(self._fcl_distance(link, self._cyl_objects[idx[-1]]), -self.link_radius_m)
+        return out
+
+    def _capsule(self, a: np.ndarray, b: np.ndarray) -> fcl.CollisionObject:
+        length = float(np.linalg.norm(b - a))
+        key = round(length, 12)
+        if key not in self._capsules:
+            self._capsules[key] = fcl.Capsule(self.link_radius_m, max(key, 1e-12))
+        return fcl.CollisionObject(self._capsules[key], fcl.Transform(_rotation_z_to(b - a), (a + b) / 2.0))
+
+    def _fcl_distance(self, o1: fcl.CollisionObject, o2: fcl.CollisionObject) -> float:
+        return float(fcl.distance(o1, o2, self._request, fcl.DistanceResult()))
+
+    def _mesh(self, mesh: _MeshObstacle, p: np.ndarray, q: np.ndarray, bound: np.ndarray | None) -> np.ndarray:
+        """(B, M) clearance of every link to one mesh."""
+        r = self.link_radius_m
+        lo = np.minimum(p, q) - mesh.bounds[1]
+        hi = mesh.bounds[0] - np.maximum(p, q)
+        gap = np.maximum(np.maximum(lo, hi), 0.0)
+        lower = np.sqrt(_dot(gap, gap)) - r
+        out = lower.copy()
+        for b, m in np.ndindex(*p.shape[:2]):
+            if bound is not None and lower[b, m] >= bound[b]:
+                continue
+            out[b, m] = self._mesh_link(mesh, p[b, m], q[b, m])
+        return out
+
+    def _mesh_link(self, mesh: _MeshObstacle, a: np.ndarray, b: np.ndarray) -> float:
+        r = self.link_radius_m
+        d = self._fcl_distance(self._capsule(a, b), mesh.object)
+        if d > 0.0 and not mesh.inside(((a + b) / 2.0)[None])[0]:
+            return d
+        return min(self._axis_signed_distance(mesh, a, b) - r, max(0.0, d))
+
+    def _signed_to_mesh(self, mesh: _MeshObstacle, x: np.ndarray) -> np.ndarray:
+        """(P,) signed distance (m) of points (P, 3) to the mesh surface, negative inside."""
+        unsigned = np.empty(len(x))
+        for k, point in enumerate(x):
+            self._point.setTranslation(point)
+            unsigned[k] = max(self._fcl_distance(self._point, mesh.object), 0.0)
+        return np.where(mesh.inside(x), -unsigned, unsigned)
+
+    def _axis_signed_distance(self, mesh: _MeshObstacle, a: np.ndarray, b: np.ndarray) -> float:
+        """Least signed distance to the mesh surface along the segment a-b: samples, then golden section."""
+        length = float(np.linalg.norm(b - a))
+        n = max(9, int(np.ceil(length / (self.link_radius_m / 4.0))) + 1)
+        t = np.linspace(0.0, 1.0, n)
+        values = self._signed_to_mesh(mesh, a + t[:, None] * (b - a))
+        k = int(np.argmin(values))
+        lo, hi = t[max(k - 1, 0)], t[min(k + 1, n - 1)]
+
+        def f(s: float) -> float:
+            return float(self._signed_to_mesh(mesh, (a + s * (b - a))[None])[0])
+
+        x1, x2 = hi - GOLDEN * (hi - lo), lo + GOLDEN * (hi - lo)
+        f1, f2 = f(x1), f(x2)
+        for _ in range(25):
+            if f1 < f2:
+                hi, x2, f2 = x2, x1, f1
+                x1 = hi - GOLDEN * (hi - lo)
+                f1 = f(x1)
+            else:
+                lo, x1, f1 = x1, x2, f2
+                x2 = lo + GOLDEN * (hi - lo)
+                f2 = f(x2)
+        return min(float(values[k]), f1, f2)

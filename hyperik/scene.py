@@ -1,0 +1,135 @@
+"""The geometry around the arm, built from :mod:`hyperik.environment` specifications with trimesh.
+
+Everything is returned in the base frame (m).  The truss is a set of round struts; :func:`truss_struts` gives
+their axes for the collision model, :func:`truss_mesh` their surface for display and export.  Where struts meet,
+the mesh adds a ball of the strut radius at every node, so the solid it shows is exactly the union of capsules
+(round-ended struts) that :mod:`hyperik.collision` checks against.
+"""
+
+from __future__ import annotations
+
+from itertools import product
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from hyperik.environment import EnvironmentSpec, MeshSpec, PrimitiveSpec, TrussSpec
+from hyperik.errors import InvalidInputError
+
+CYLINDER_SECTIONS = 32
+SPHERE_SUBDIVISIONS = 3
+NODE_SUBDIVISIONS = 2
+
+
+def transform_points(T_base_local: np.ndarray, p_local: np.ndarray) -> np.ndarray:
+    """Map points (..., 3) from a local frame to the base frame with the (4, 4) transform ``T_base_local``."""
+    p_local = np.asarray(p_local, dtype=float)
+    return p_local @ T_base_local[:3, :3].T + T_base_local[:3, 3]
+
+
+def truss_struts(spec: TrussSpec) -> tuple[np.ndarray, np.ndarray]:
+    """Strut axes of a truss: end points (S, 2, 3) in the base frame (m) and radii (S,) (m).
+
+    The truss of ``bays`` = (nx, ny, nz) cubic bays of edge a fills [0, nx a] x [0, ny a] x [0, nz a] in its
+    local frame; its nodes are the grid points (i a, j a, k a).  The struts, in this order:
+
+    1. one strut along every bay edge, each edge once even where bays share it: first the edges along x,
+       then along y, then along z, each group ordered by node index (i, j, k), i slowest;
+    2. with ``diagonals``, one diagonal across every bay face that lies on the outside of the truss: for the
+       faces normal to x, then y, then z, at the low side then the high side, ordered by the two in-face bay
+       indices (u, v) of the cyclic axes (x: y, z; y: z, x; z: x, y).  The diagonals zig-zag: a face with u + v
+       even runs from its (low u, low v) corner to its (high u, high v) corner, an odd one from (high u, low v)
+       to (low u, high v).
+
+    Counts: nx (ny+1)(nz+1) + (nx+1) ny (nz+1) + (nx+1)(ny+1) nz edges and 2 (ny nz + nz nx + nx ny) diagonals;
+    a 3 x 1 x 1 truss has 28 + 14 = 42 struts.
+    """
+    n = np.array(spec.bays)
+    a = spec.bay_size_m
+    ends_local: list[tuple[np.ndarray, np.ndarray]] = []
+    for axis in range(3):
+        step = np.eye(3, dtype=int)[axis]
+        counts = n + 1
+        counts[axis] = n[axis]
+        for ijk in product(*(range(c) for c in counts)):
+            start = np.array(ijk)
+            ends_local.append((start * a, (start + step) * a))
+    if spec.diagonals:
+        for axis in range(3):
+            u_axis, v_axis = (axis + 1) % 3, (axis + 2) % 3
+            for side in (0, n[axis]):
+                for u, v in product(range(n[u_axis]), range(n[v_axis])):
+                    low = np.zeros(3)
+                    low[axis], low[u_axis], low[v_axis] = side, u, v
+                    du = np.eye(3)[u_axis]
+                    dv = np.eye(3)[v_axis]
+                    if (u + v) % 2 == 0:
+                        ends_local.append((low * a, (low + du + dv) * a))
+                    else:
+                        ends_local.append(((low + du) * a, (low + dv) * a))
+    ends = transform_points(spec.pose.T_base_local, np.array(ends_local, dtype=float))
+    return ends, np.full(len(ends), spec.strut_radius_m)
+
+
+def truss_nodes(spec: TrussSpec) -> np.ndarray:
+    """(N, 3) truss node positions in the base frame (m): every grid point (i a, j a, k a), i slowest."""
+    n = spec.bays
+    grid = np.array(list(product(range(n[0] + 1), range(n[1] + 1), range(n[2] + 1))), dtype=float)
+    return transform_points(spec.pose.T_base_local, grid * spec.bay_size_m)
+
+
+def truss_mesh(spec: TrussSpec) -> trimesh.Trimesh:
+    """Surface of the truss in the base frame: one cylinder per strut and one ball of the strut radius per
+    node (the union equals the round-ended struts of the collision model, within the tessellation)."""
+    ends, radii = truss_struts(spec)
+    parts = [
+        trimesh.creation.cylinder(radius=r, segment=seg, sections=CYLINDER_SECTIONS)
+        for seg, r in zip(ends, radii)
+    ]
+    ball = trimesh.creation.icosphere(subdivisions=NODE_SUBDIVISIONS, radius=spec.strut_radius_m)
+    for node in truss_nodes(spec):
+        parts.append(ball.copy().apply_translation(node))
+    return trimesh.util.concatenate(parts)
+
+
+def load_mesh(spec: MeshSpec, base_dir: Path) -> trimesh.Trimesh:
+    """Read the mesh file of ``spec`` (path relative to ``base_dir``, the mission file's folder, unless
+    absolute) and pose it in the base frame.  Raises InvalidInputError naming the path when the file is
+    missing, cannot be read, or holds no triangles."""
+    path = Path(spec.path)
+    if not path.is_absolute():
+        path = Path(base_dir) / path
+    if not path.is_file():
+        raise InvalidInputError(f"mesh path: file {str(path)!r} does not exist")
+    try:
+        mesh = trimesh.load(path, force="mesh")
+    except Exception as exc:  # trimesh raises many kinds of errors for unreadable files
+        raise InvalidInputError(f"mesh path: file {str(path)!r} could not be read as a mesh ({exc})") from exc
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise InvalidInputError(f"mesh path: file {str(path)!r} holds no triangles")
+    mesh.apply_transform(spec.pose.T_base_local)
+    return mesh
+
+
+def primitive_mesh(spec: PrimitiveSpec) -> trimesh.Trimesh:
+    """Surface of a box, sphere or cylinder primitive, posed in the base frame."""
+    if spec.kind == "box":
+        mesh = trimesh.creation.box(extents=spec.size_m)
+    elif spec.kind == "sphere":
+        mesh = trimesh.creation.icosphere(subdivisions=SPHERE_SUBDIVISIONS, radius=spec.radius_m)
+    else:
+        mesh = trimesh.creation.cylinder(radius=spec.radius_m, height=spec.length_m, sections=64)
+    return mesh.apply_transform(spec.pose.T_base_local)
+
+
+def scene_mesh(env: EnvironmentSpec, base_dir: Path = Path(".")) -> trimesh.Trimesh | None:
+    """Everything in ``env`` as one mesh in the base frame (for export as ``scene.stl``), or None if empty."""
+    parts = []
+    if env.truss is not None:
+        parts.append(truss_mesh(env.truss))
+    parts.extend(load_mesh(m, base_dir) for m in env.meshes)
+    parts.extend(primitive_mesh(p) for p in env.primitives)
+    if not parts:
+        return None
+    return trimesh.util.concatenate(parts)
