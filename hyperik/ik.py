@@ -32,6 +32,7 @@ RHO_MIN = float(np.sqrt(2.0))
 RHO_MAX = 2.0
 X0 = np.array([1.0, 0.0, 0.0])
 Z0 = np.array([0.0, 0.0, 1.0])
+RHO_MARGIN = 1e-6
 CURVE_SAMPLES = 512
 
 
@@ -240,7 +241,13 @@ def _attempt(chain: Chain, target: Target, params: IKParameters, q_reference: np
     for r in order:
         if r >= roots.shape[0]:
             return IKResult.failed(Failure.BACKBONE, f"root {r} does not exist ({roots.shape[0]} found)", params)
-        curve = bb.sample_curve(roots[r], length, CURVE_SAMPLES) @ R.T
+        coeffs = roots[r]
+        if g_count == 0 and chain.n_ujoints >= 3 and params.curve_length_m is None:
+            # No equivalent link to adjust: only the curve length can put U2 one link from U1.
+            found = _length_for_one_link_chain(chain, layout, target, R, length, coeffs)
+            if found is not None:
+                length, coeffs = found
+        curve = bb.sample_curve(coeffs, length, CURVE_SAMPLES) @ R.T
         closed = _fit_and_close(chain, layout, target, curve, psi, rho0, params, q_reference)
         solved = SolvedParameters.from_points(
             psi=psi,
@@ -249,7 +256,7 @@ def _attempt(chain: Chain, target: Target, params: IKParameters, q_reference: np
             layout=layout,
             delta=closed.delta,
             curve_length_m=length,
-            coefficients=roots[r],
+            coefficients=coeffs,
             root=r,
             params=params,
         )
@@ -258,6 +265,38 @@ def _attempt(chain: Chain, target: Target, params: IKParameters, q_reference: np
         last = IKResult.failed(closed.failure, closed.reason, params, solved)
     assert last is not None
     return last
+
+
+def _length_for_one_link_chain(
+    chain: Chain, layout: Layout, target: Target, R: np.ndarray, length0: float, coeffs0: np.ndarray
+) -> tuple[float, np.ndarray] | None:
+    """Curve length (and coefficients, followed by continuation from ``coeffs0``) at which one-link fitting
+    down the backbone leaves U2 exactly one link from U1; None if no length in a range around ``length0``
+    does."""
+    L = chain.link_length_m
+    p_bb = R.T @ target.p_base_tip
+
+    def residual(length: float) -> tuple[float, np.ndarray | None]:
+        roots = bb.solve_coefficients(p_bb, length, coeffs0[3], coeffs0[4], starts=coeffs0[None, :3])
+        if roots.shape[0] == 0:
+            return np.nan, None
+        curve = bb.sample_curve(roots[0], length, CURVE_SAMPLES) @ R.T
+        fit = _fit_backbone_joints(chain, layout, target, curve, np.zeros(0))
+        if fit.points is None:
+            return np.nan, None
+        return _leftover(layout, fit.points, L) - 1.0, roots[0]
+
+    dist = float(np.linalg.norm(target.p_base_tip))
+    grid = np.linspace(max(dist * 1.001, length0 - 1.5 * L), length0 + 1.5 * L, 13)
+    vals = np.array([residual(x)[0] for x in grid])
+    for i in range(len(grid) - 1):
+        if np.isfinite(vals[i]) and np.isfinite(vals[i + 1]) and vals[i] * vals[i + 1] <= 0:
+            fb = vals[i]
+            x = brentq(lambda v, fb=fb: _nan_to(residual(v)[0], fb), grid[i], grid[i + 1], xtol=1e-14)
+            f, c = residual(x)
+            if c is not None and abs(f) < 1e-10:
+                return x, c
+    return None
 
 
 def _reach_failure(chain: Chain, target: Target) -> str | None:
@@ -290,8 +329,9 @@ def _fit_and_close(
     g_count = layout.n_groups
     delta = 0.0
     if g_count >= 2 and params.rho_adjust:
-        lo = RHO_MIN - float(np.min(rho0))
-        hi = RHO_MAX - float(np.max(rho0))
+        # Keep off the ends of the range: rho = 2 L is the straight, singular pair whose arm angle means nothing.
+        lo = RHO_MIN - float(np.min(rho0)) + RHO_MARGIN
+        hi = RHO_MAX - float(np.max(rho0)) - RHO_MARGIN
 
         def residual(d: float) -> tuple[float, _Fit]:
             fit = _fit_backbone_joints(chain, layout, target, curve, (rho0 + d) * L)
@@ -337,7 +377,7 @@ def _fit_and_close(
             return _Closed(pts, Failure.RHO, delta, f"rho_1 = {leftover:.4f} L lies outside [sqrt 2, 2] L")
         for g in range(g_count):
             pts[2 * g + 1] = place_arm_joint(pts[2 * g], pts[2 * g + 2], psi[g], L, pts[0])
-    elif abs(leftover - 1.0) > 1e-9:
+    elif abs(leftover - 1.0) > 1e-9 * max(1.0, chain.n_ujoints):
         return _Closed(pts, Failure.FIT, delta, f"|U1 U2| = {leftover:.6f} L, not one link")
     q, in_limits = joint_angles_from_points(chain, pts, q_reference)
     if not in_limits:

@@ -64,13 +64,13 @@ class SolvedParameters:
         psi: np.ndarray,
         points: np.ndarray | None,
         link_length_m: float,
-        layout: "Layout",
+        layout: Layout,
         delta: float | None,
         curve_length_m: float,
         coefficients: np.ndarray,
         root: int,
-        params: "IKParameters",
-    ) -> "SolvedParameters":
+        params: IKParameters,
+    ) -> SolvedParameters:
         g = layout.n_groups
         rho = np.full(g + 1, np.nan)
         psi_all = np.concatenate([np.asarray(psi, dtype=float), [np.nan]])
@@ -123,7 +123,7 @@ class IKResult:
     failure: Failure | None
     reason: str | None
     parameters: SolvedParameters | None
-    requested: "IKParameters | None" = None
+    requested: IKParameters | None = None
     p_base_points: np.ndarray | None = field(default=None, repr=False)
     solve_time_s: float = 0.0
     attempts: int = 1
@@ -133,9 +133,9 @@ class IKResult:
         cls,
         failure: Failure,
         reason: str,
-        requested: "IKParameters",
+        requested: IKParameters,
         parameters: SolvedParameters | None = None,
-    ) -> "IKResult":
+    ) -> IKResult:
         return cls(
             success=False,
             q_rad=None,
@@ -152,7 +152,7 @@ class IKResult:
         return None if self.q_rad is None else np.degrees(self.q_rad)
 
 
-def pose_errors(chain: Chain, target: "Target", q: np.ndarray) -> tuple[float, float]:
+def pose_errors(chain: Chain, target: Target, q: np.ndarray) -> tuple[float, float]:
     """(position error m, direction error rad) of joint vector ``q`` (n,) against ``target``."""
     pose = forward_kinematics(chain, q)
     pos_err = float(np.linalg.norm(pose.p_base_tip - target.p_base_tip))
@@ -164,7 +164,7 @@ def pose_errors(chain: Chain, target: "Target", q: np.ndarray) -> tuple[float, f
 
 def verify(
     chain: Chain,
-    target: "Target",
+    target: Target,
     q: np.ndarray,
     parameters: SolvedParameters,
     points: np.ndarray | None = None,

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
-
 from conftest import PAPER_TABLE2_DEG
+
 from hyperik.chain import Chain, dh_transforms, forward_kinematics
 from hyperik.errors import InvalidInputError
 

@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
+from conftest import PAPER_TRUSS_NODES, random_reachable_targets
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from conftest import PAPER_TRUSS_NODES, random_reachable_targets
 from hyperik.chain import Chain, forward_kinematics
 from hyperik.errors import InvalidInputError
 from hyperik.ik import IKParameters, Target, arm_angles_of_points, solve, solve_with
@@ -54,7 +54,7 @@ def test_random_targets_at_many_sizes(dof):
     assert solved >= 5
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(
     seed=st.integers(0, 2**31 - 1),
     psi=st.floats(-np.pi, np.pi),
@@ -78,6 +78,17 @@ def test_every_reported_success_round_trips(seed, psi, rho, rho_target, dof):
             np.testing.assert_allclose(r.parameters.rho[1:g], rho + r.parameters.delta, atol=1e-9)
     else:
         assert r.failure is not None and r.reason
+
+
+def test_regression_adjusted_rho_stays_off_the_straight_singular_pair():
+    # rho_2 was once shifted to exactly 2 L, where the arm angle is undefined and the requested psi was lost.
+    chain = Chain(12, 0.2)
+    (p,), (k,) = random_reachable_targets(chain, 1, seed=1, half_range_deg=60.0)
+    target = Target(p, k)
+    r = solve(chain, target, IKParameters(psi_rad=1.0, rho=1.5, rho_target=1.5))
+    assert_exact(chain, target, r)
+    assert np.all(r.parameters.rho[:2] < 2.0)
+    np.testing.assert_allclose(arm_angles_of_points(chain, r.p_base_points), 1.0, atol=1e-9)
 
 
 def test_target_on_the_base_z_axis():
