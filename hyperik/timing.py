@@ -4,14 +4,15 @@ Two modes turn mission waypoints ``q_nodes_rad`` (W, n) into a :class:`TimedTraj
 ``sample_hz`` with one extra row exactly at each node's time:
 
 ``"toppra"`` (default)
-    A clamped cubic spline q(s) through the waypoints over the path parameter s (s): the cumulative chord
-    length of the waypoints in velocity-scaled joint space, ``|(q_j+1 - q_j) / v_max|``, about the time a
-    segment takes at full speed.  toppra then finds the fastest s(t) under the joint velocity and acceleration
-    limits with the path velocity zero at both ends, so the arm starts and stops at rest.  Its solution
-    (piecewise constant path acceleration between gridpoints) obeys the limits at the gridpoints only; it is
-    checked on ``dense_samples_per_interval`` samples per grid interval and the grid is doubled until the
+    A natural cubic spline q(s) through the waypoints over the path parameter s in [0, 1], the cumulative
+    chord length of the waypoints in velocity-scaled joint space ``|(q_j+1 - q_j) / v_max|`` as a fraction of
+    the whole.  toppra then finds the fastest s(t) under the joint velocity and acceleration limits with the
+    path velocity ds/dt zero at both ends, so the arm starts and stops at rest (zero joint velocity).  Its
+    solution (constant path acceleration on each grid interval) obeys the limits at the gridpoints only; it
+    is checked on ``dense_samples_per_interval`` samples per grid interval and the grid is doubled until the
     dense ratios are within ``1 + limit_tolerance``.  What excess remains over 1 is removed by slowing the
-    whole trajectory uniformly (``time_scale``), so the reported ratios are <= 1 on the dense samples.
+    whole trajectory uniformly (``time_scale``), so the reported ratios are <= 1 on the dense samples.  The
+    joint acceleration is piecewise continuous (it steps at gridpoints); positions and velocities are smooth.
     Waypoints within ``merge_tolerance_rad`` of the previous kept one (max-norm) are merged into it: they
     share its time and row.
 
@@ -174,11 +175,11 @@ class TimedTrajectory:
     ``q_rad``, ``dq_rad_s``, ``ddq_rad_s2`` (K, n) joint positions, velocities, accelerations there.
     ``node_times_s`` (W,) the time of each input node, ``node_rows`` (W,) the row at that time (merged nodes
     share one).  ``max_velocity_rad_s``, ``max_acceleration_rad_s2`` (n,) the limits it was checked against;
-    ``velocity_ratio``, ``acceleration_ratio`` (n,) the largest |dq| / v_max and |ddq| / a_max of each joint on
-    the dense check; ``max_abs_q_rad`` (n,) the largest |q| of each joint there.  ``gridpoints`` is the
-    number of toppra gridpoints (0 in ``"schedule"`` mode), ``time_scale`` (>= 1) the uniform slow-down applied
-    after the grid refinement, ``merged_nodes`` the indices of input nodes merged into an earlier one.
-    Evaluate between rows with :func:`evaluate`.
+    ``velocity_ratio``, ``acceleration_ratio`` (n,) the largest |dq| / v_max and |ddq| / a_max of each joint
+    on the dense check; ``max_abs_q_rad`` (n,) the largest |q| of each joint there.  ``gridpoints`` is the
+    number of toppra gridpoints (0 in ``"schedule"`` mode), ``time_scale`` (>= 1) the uniform slow-down
+    applied after the grid refinement, ``merged_nodes`` the indices of input nodes merged into an earlier one.
+    ``curve`` is the continuous trajectory behind the rows; evaluate it between rows with :func:`evaluate`.
     """
 
     mode: str
@@ -253,7 +254,7 @@ class TimedTrajectory:
 
 
 def evaluate(traj: TimedTrajectory, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Joint positions (K, n) rad, velocities (K, n) rad/s and accelerations (K, n) rad/s^2 at times ``t_s`` (K,).
+    """Joint positions (K, n) rad, velocities (K, n) rad/s, accelerations (K, n) rad/s^2 at ``t_s`` (K,) s.
 
     Before the start and after the end the arm is at rest at its first and last pose (zero velocity and
     acceleration).
@@ -354,7 +355,7 @@ def _sample_times(t_start_s: float, t_end_s: float, node_times_s: np.ndarray, hz
 
 
 def _rows_of(t_s: np.ndarray, node_times_s: np.ndarray) -> np.ndarray:
-    """The row of ``t_s`` (K,) at each of ``node_times_s`` (W,); :class:`TimedTrajectory` checks they match."""
+    """The row of ``t_s`` (K,) at each of ``node_times_s`` (W,); :class:`TimedTrajectory` checks them."""
     return np.searchsorted(t_s, node_times_s)
 
 
@@ -386,7 +387,8 @@ def _path_parameter(q_knots: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> 
         s_knots = np.append(0.0, np.cumsum(chords)) / np.sum(chords)
     if not (np.all(np.isfinite(s_knots)) and np.all(np.diff(s_knots) > 0) and 0 < estimate_s < np.inf):
         raise InvalidInputError(
-            "max_velocity_rad_s, max_acceleration_rad_s2: too small for the size of the path (its duration overflows)"
+            "max_velocity_rad_s, max_acceleration_rad_s2: too small for the size of the path "
+            "(its duration overflows)"
         )
     s_knots[-1] = 1.0
     return s_knots, estimate_s
@@ -403,13 +405,17 @@ def _grid(s_knots: np.ndarray, intervals: int) -> tuple[np.ndarray, np.ndarray]:
     return grid, knot_index
 
 
-def _solve_toppra(q_knots, s_knots, grid, vmax, amax) -> np.ndarray:
-    """Path velocity ds/dt (N+1,) at the gridpoints of the time-optimal profile, at rest at both ends."""
-    geometric = toppra.SplineInterpolator(s_knots, q_knots, bc_type="natural")
-    constraints = [
+def _joint_limit_constraints(vmax: np.ndarray, amax: np.ndarray) -> list:
+    """toppra constraints |dq| <= vmax (n,) and |ddq| <= amax (n,), in toppra's time unit."""
+    return [
         toppra.constraint.JointVelocityConstraint(np.column_stack([-vmax, vmax])),
         toppra.constraint.JointAccelerationConstraint(np.column_stack([-amax, amax])),
     ]
+
+
+def _solve_toppra(q_knots, s_knots, grid, constraints: list) -> np.ndarray:
+    """Path velocity ds/dt (N+1,) at the gridpoints of the time-optimal profile, at rest at both ends."""
+    geometric = toppra.SplineInterpolator(s_knots, q_knots, bc_type="natural")
     try:
         instance = toppra.algorithm.TOPPRA(
             constraints,
@@ -426,10 +432,10 @@ def _solve_toppra(q_knots, s_knots, grid, vmax, amax) -> np.ndarray:
     if trajectory is None:
         code = instance.problem_data.return_code
         raise TimingError(
-            f"toppra found no time parameterization of the {q_knots.shape[0]}-waypoint, {q_knots.shape[1]}-joint "
-            f"path on {len(grid)} gridpoints (return code {code}); with velocity limits "
-            f"{vmax.min():.3g}..{vmax.max():.3g} rad/s and acceleration limits {amax.min():.3g}..{amax.max():.3g} "
-            "rad/s^2 it has no feasible or no numerically tractable path velocity profile"
+            f"toppra found no time parameterization of the {q_knots.shape[0]}-waypoint, "
+            f"{q_knots.shape[1]}-joint path on {len(grid)} gridpoints (return code {code}): under these "
+            "joint velocity and acceleration limits it has no feasible, or no numerically tractable, path "
+            "velocity profile"
         )
     sd = np.asarray(instance.problem_data.sd_vec, dtype=float)
     if sd.shape != grid.shape or not np.all(np.isfinite(sd)) or np.any(sd < 0):
@@ -452,7 +458,7 @@ def _path_timing(path: CubicSpline, grid: np.ndarray, sd: np.ndarray) -> _PathTi
 
 
 def _dense_check(curve, t_grid: np.ndarray, per_interval: int, vmax, amax) -> tuple[np.ndarray, ...]:
-    """Per-joint max |dq| / vmax, |ddq| / amax and |q| (each (n,)) over ``per_interval`` samples per interval."""
+    """Per-joint max |dq| / vmax, |ddq| / amax, |q| (each (n,)) on ``per_interval`` samples per interval."""
     n = vmax.shape[0]
     fractions = np.arange(per_interval) / per_interval
     chunk = max(1, _DENSE_CHUNK_VALUES // (per_interval * n))
@@ -482,10 +488,11 @@ def _time_optimal(q, vmax, amax, hz, options: TimingOptions) -> TimedTrajectory:
         )  # fmt: skip
     s_knots, time_unit_s = _path_parameter(q_knots, vmax, amax)
     path = CubicSpline(s_knots, q_knots, bc_type="natural")
+    constraints = _joint_limit_constraints(vmax * time_unit_s, amax * time_unit_s**2)
     intervals = max(options.min_gridpoints - 1, options.gridpoints_per_segment * (len(kept) - 1))
     while True:
         grid, knot_index = _grid(s_knots, intervals)
-        sd = _solve_toppra(q_knots, s_knots, grid, vmax * time_unit_s, amax * time_unit_s**2)
+        sd = _solve_toppra(q_knots, s_knots, grid, constraints)
         curve = _path_timing(path, grid, sd).stretched(time_unit_s)
         v_ratio, a_ratio, q_abs = _dense_check(
             curve, curve.t_grid, options.dense_samples_per_interval, vmax, amax
@@ -510,8 +517,9 @@ def _time_optimal(q, vmax, amax, hz, options: TimingOptions) -> TimedTrajectory:
 def _cubic_max_abs(spline: CubicSpline) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Exact per-joint max |q|, |dq|, |ddq| (each (n,)) of a cubic spline over its breakpoints.
 
-    On each piece q = c0 h^3 + c1 h^2 + c2 h + c3 (h from the piece start): |ddq| (linear) peaks at a piece end,
-    |dq| also where ddq = 0, |q| also where dq = 0; candidate points outside the piece are clipped onto it.
+    On each piece q = c0 h^3 + c1 h^2 + c2 h + c3 (h from the piece start): |ddq| (linear) peaks at a piece
+    end, |dq| also where ddq = 0, |q| also where dq = 0; candidate points outside the piece are clipped onto
+    it.
     """
     c0, c1, c2, c3 = spline.c
     width = np.diff(spline.x)[:, None] * np.ones_like(c0)
@@ -542,7 +550,8 @@ def _on_schedule(q, vmax, amax, hz, node_times_s) -> TimedTrajectory:
     times = np.array(node_times_s, dtype=float).reshape(-1)
     if times.shape != (q.shape[0],) or not np.all(np.isfinite(times)) or np.any(np.diff(times) <= 0):
         raise InvalidInputError(
-            f"node_times_s: must be {q.shape[0]} finite, strictly increasing times (one per node), got {times!r}"
+            f"node_times_s: must be {q.shape[0]} finite, strictly increasing times (one per node), "
+            f"got {times!r}"
         )
     spline = CubicSpline(times, q, bc_type="clamped")
     curve = _ScheduleCurve(spline)

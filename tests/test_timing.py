@@ -125,7 +125,9 @@ def test_coarse_grid_is_refined_and_a_capped_grid_is_slowed_down_instead():
     coarse = TimingOptions(gridpoints_per_segment=1, min_gridpoints=2)
     refined = time_parameterize(q, vmax, amax, options=coarse)
     assert refined.gridpoints > 7 * 4 + 1  # more than the first grid (4 intervals per segment)
-    capped = time_parameterize(q, vmax, amax, options=TimingOptions(gridpoints_per_segment=1, min_gridpoints=2, max_gridpoints=2))
+    capped = time_parameterize(
+        q, vmax, amax, options=TimingOptions(gridpoints_per_segment=1, min_gridpoints=2, max_gridpoints=2)
+    )
     assert capped.gridpoints == 7 * 4 + 1 and capped.time_scale > 1.0
     for traj in (refined, capped):
         v_fd, a_fd = _finite_differences(traj, per_interval=200)
