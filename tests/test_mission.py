@@ -496,11 +496,12 @@ def test_valid_edge_values_are_accepted():
     data["manipulator"].update(dof=400, joint_limit_deg=180, link_length_m="1e-2", link_radius_m=0.001)
     data["trajectory"]["nodes"] = [
         {"t_s": 0, "position_m": [0.5, 0, 0], "direction": [1, 0, 0]},
-        {"t_s": 0.001, "position_m": [0.5, 0, 0.1], "direction": [1, 0, 0]},
+        {"t_s": 0.001, "position_m": ["5e-1", 0, 0.1], "direction": [1, 0, 0]},
     ]
     m = load_mission_dict(data, "edge")
     assert m.chain.dof == 400 and m.chain.joint_limit_rad == pytest.approx(np.pi)
     assert m.chain.link_length_m == 0.01  # YAML 1.1 reads 1e-2 as a string; it is accepted as the number
+    assert m.nodes[1].p_base_tip[0] == 0.5
 
 
 def test_several_problems_give_one_line_each(tmp_path):

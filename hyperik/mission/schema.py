@@ -239,11 +239,13 @@ def _sweep(value: Any) -> float:
 
 
 def _vector(value: Any) -> tuple[float, float, float]:
-    ok = isinstance(value, (list, tuple)) and len(value) == 3
-    ok = ok and all(not isinstance(x, bool) and isinstance(x, (int, float)) for x in value)
-    if not ok or not all(math.isfinite(float(x)) for x in value):
-        raise _fail("vector", "must be a finite 3-vector [x, y, z], got {value}", value)
-    return (float(value[0]), float(value[1]), float(value[2]))
+    try:
+        if not isinstance(value, (list, tuple)) or len(value) != 3:
+            raise _fail("vector", "", value)
+        x, y, z = (_number(c) for c in value)
+    except PydanticCustomError:
+        raise _fail("vector", "must be a finite 3-vector [x, y, z], got {value}", value) from None
+    return (x, y, z)
 
 
 def _positive_vector(value: Any) -> tuple[float, float, float]:
