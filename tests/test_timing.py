@@ -49,6 +49,18 @@ def test_toppra_keeps_dense_finite_differences_within_one_percent_of_the_limits(
     assert traj.max_velocity_ratio <= 1.0 + 1e-9 and traj.max_acceleration_ratio <= 1.0 + 1e-9
 
 
+@pytest.mark.parametrize("v_scale, a_scale", [(1e-2, 1.0), (1.0, 1e-6), (1e3, 1e-2), (1e4, 1e8)])
+def test_limits_of_any_size_give_the_same_motion_rescaled_in_time(v_scale, a_scale):
+    q, vmax, amax = _random_path(9, 5, 12)
+    reference = time_parameterize(q, vmax, amax, sample_hz=1.0)
+    traj = time_parameterize(q, vmax * v_scale, amax * a_scale, sample_hz=1e-3)
+    v_fd, a_fd = _finite_differences(traj)
+    assert np.all(v_fd <= 1.01 * vmax * v_scale) and np.all(a_fd <= 1.01 * amax * a_scale)
+    if a_scale == v_scale**2:  # the same problem in another time unit: the same motion, k times faster
+        assert traj.duration_s == pytest.approx(reference.duration_s / v_scale, rel=1e-9)
+        assert np.allclose(traj.velocity_ratio, reference.velocity_ratio, rtol=1e-9)
+
+
 def test_rows_at_node_times_equal_the_nodes_and_rows_follow_the_sample_rate():
     q, vmax, amax = _random_path(7, 5, 20)
     hz = 40.0
