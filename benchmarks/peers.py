@@ -36,6 +36,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from importlib import metadata
+from importlib.util import find_spec
 from pathlib import Path
 
 import numpy as np
@@ -54,6 +55,7 @@ LIMIT_SLACK_RAD = 1e-12
 DEFAULT_SIZES = (12, 20, 40, 80)
 SCALING_SIZES = (12, 16, 20, 24, 32, 40, 48, 64, 80, 96, 128, 160, 200)
 ALL_SOLVERS = ("hyperik", "rtb-ik_LM", "ikpy")
+PEER_MODULES = {"rtb-ik_LM": "roboticstoolbox", "ikpy": "ikpy"}
 
 
 def default_count(dof: int) -> int:
@@ -116,6 +118,13 @@ def ikpy_model(chain: Chain):
 # --------------------------------------------------------------------------------------------- solvers
 
 
+def timed(fn, *args, **kwargs):
+    """``(fn(*args, **kwargs), wall-clock seconds, process CPU seconds)`` of one call."""
+    c0, t0 = time.process_time(), time.perf_counter()
+    out = fn(*args, **kwargs)
+    return out, time.perf_counter() - t0, time.process_time() - c0
+
+
 @dataclass
 class HyperikSolver:
     chain: Chain
@@ -124,11 +133,13 @@ class HyperikSolver:
     settings: str = "hyperik.ik.solve, default IKParameters, search on"
 
     def solve(self, T_base_tip: np.ndarray) -> tuple[np.ndarray | None, float, dict]:
-        t0 = time.perf_counter()
-        res = solve(self.chain, Target(T_base_tip[:3, 3], T_base_tip[:3, 0]))
-        elapsed = time.perf_counter() - t0
+        res, elapsed, cpu = timed(solve, self.chain, Target(T_base_tip[:3, 3], T_base_tip[:3, 0]))
         q = res.q_rad if res.success else None
-        return q, elapsed, {"reported_success": bool(res.success), "attempts": int(res.attempts)}
+        return (
+            q,
+            elapsed,
+            {"cpu_s": cpu, "reported_success": bool(res.success), "attempts": int(res.attempts)},
+        )
 
 
 @dataclass
@@ -155,12 +166,16 @@ class RtbLMSolver:
     def solve(self, T_base_tip: np.ndarray) -> tuple[np.ndarray | None, float, dict]:
         lim = self.chain.joint_limit_rad
         q0 = self.rng.uniform(-lim, lim, self.chain.dof)
-        t0 = time.perf_counter()
-        sol = self.model.ik_LM(
-            T_base_tip, q0=q0, ilimit=self.ilimit, slimit=self.slimit, tol=self.tol, joint_limits=True
+        sol, elapsed, cpu = timed(
+            self.model.ik_LM,
+            T_base_tip,
+            q0=q0,
+            ilimit=self.ilimit,
+            slimit=self.slimit,
+            tol=self.tol,
+            joint_limits=True,
         )
-        elapsed = time.perf_counter() - t0
-        extra = {"reported_success": bool(sol.success), "searches": int(sol.searches)}
+        extra = {"cpu_s": cpu, "reported_success": bool(sol.success), "searches": int(sol.searches)}
         return np.asarray(sol.q, dtype=float), elapsed, extra
 
 
@@ -175,10 +190,10 @@ class IkpySolver:
         self.model = ikpy_model(self.chain)
 
     def solve(self, T_base_tip: np.ndarray) -> tuple[np.ndarray | None, float, dict]:
-        t0 = time.perf_counter()
-        q_full = self.model.inverse_kinematics(T_base_tip[:3, 3], T_base_tip[:3, 0], orientation_mode="X")
-        elapsed = time.perf_counter() - t0
-        return np.asarray(q_full[1:-1], dtype=float), elapsed, {}
+        q_full, elapsed, cpu = timed(
+            self.model.inverse_kinematics, T_base_tip[:3, 3], T_base_tip[:3, 0], orientation_mode="X"
+        )
+        return np.asarray(q_full[1:-1], dtype=float), elapsed, {"cpu_s": cpu}
 
 
 def make_solvers(chain: Chain, names: tuple[str, ...], seed: int) -> list:
@@ -256,6 +271,7 @@ def summarize(name: str, constrains: str, settings: str, n: int, records: list[d
         "dof": n,
         "targets": len(records),
         "median_time_s": float(np.median(times)),
+        "median_cpu_s": float(np.median([r["extra"]["cpu_s"] for r in records])),
         "mean_time_s": float(np.mean(times)),
         "p90_time_s": float(np.percentile(times, 90)),
         "max_time_s": float(np.max(times)),
@@ -331,11 +347,12 @@ def run_scaling(sizes: tuple[int, ...], count: int, seed: int) -> dict:
         targets = random_targets(chain, count, seed=seed)
         solver = HyperikSolver(chain)
         solver.solve(targets.T_base_tip[0])
-        times, attempts, ok, fine = [], [], 0, 0
+        times, cpus, attempts, ok, fine = [], [], [], 0, 0
         for T in targets.T_base_tip:
             q, elapsed, extra = solver.solve(T)
             pos_err, _, inside = solution_errors(chain, q, T)
             times.append(elapsed)
+            cpus.append(extra["cpu_s"])
             attempts.append(extra["attempts"])
             ok += bool(inside and pos_err <= SUCCESS_TOL_M)
             fine += bool(inside and pos_err <= FINE_TOL_M)
@@ -347,6 +364,7 @@ def run_scaling(sizes: tuple[int, ...], count: int, seed: int) -> dict:
                 "targets": count,
                 "median_time_s": float(np.median(times_a)),
                 "mean_time_s": float(np.mean(times_a)),
+                "median_cpu_s": float(np.median(cpus)),
                 "median_attempts": float(np.median(attempts)),
                 "median_time_per_attempt_s": float(np.median(per_attempt)),
                 "successes": ok,
@@ -408,6 +426,7 @@ def machine_info() -> dict:
         "platform": platform.platform(),
         "versions": versions,
         "hyperik_commit": commit,
+        "load_average_1min_at_start": round(os.getloadavg()[0], 2),
     }
 
 
@@ -422,22 +441,22 @@ def markdown_report(report: dict) -> str:
     lines = [
         f"Date {m['date']}; CPU {m['cpu']}, {m['cores']} cores; Python {m['python']}; "
         + ", ".join(f"{k} {v}" for k, v in m["versions"].items() if v)
-        + f"; hyperik at {m['hyperik_commit']}.",
+        + f"; hyperik at {m['hyperik_commit']}; 1-min load average at start {m['load_average_1min_at_start']}.",
         "",
     ]
     if "sizes" in report:
         lines += [
             (
-                "| DOF | solver | constrains | targets | median ms | p90 ms | success (1e-6 m) | within 1e-9 m "
-                "| success + k 1e-6 rad |"
+                "| DOF | solver | constrains | targets | median ms | median CPU ms | mean ms | p90 ms "
+                "| success (1e-6 m) | within 1e-9 m | success + k 1e-6 rad |"
             ),
-            "|---:|---|---|---:|---:|---:|---:|---:|---:|",
+            "|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
         ]
         for size in report["sizes"]:
             for r in size["rows"]:
                 lines.append(
                     f"| {r['dof']} | {r['solver']} | {r['constrains']} | {r['targets']} | {_ms(r['median_time_s'])} "
-                    f"| {_ms(r['p90_time_s'])} | {r['successes']}/{r['targets']} ({100 * r['success_rate']:.0f}%) "
+                    f"| {_ms(r['median_cpu_s'])} | {_ms(r['mean_time_s'])} | {_ms(r['p90_time_s'])} | {r['successes']}/{r['targets']} ({100 * r['success_rate']:.0f}%) "
                     f"| {r['within_1e-9_m']} | {r['success_and_direction_1e-6_rad']} |"
                 )
         lines.append("")
@@ -450,14 +469,15 @@ def markdown_report(report: dict) -> str:
         sc = report["scaling"]
         lines += [
             (
-                "| DOF | targets | median ms | mean ms | median attempts | median ms per attempt | success (1e-6 m) "
-                "| within 1e-9 m |"
+                "| DOF | targets | median ms | median CPU ms | mean ms | median attempts | median ms per attempt "
+                "| success (1e-6 m) | within 1e-9 m |"
             ),
-            "|---:|---:|---:|---:|---:|---:|---:|---:|",
+            "|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
         ]
         for r in sc["rows"]:
             lines.append(
-                f"| {r['dof']} | {r['targets']} | {_ms(r['median_time_s'])} | {_ms(r['mean_time_s'])} "
+                f"| {r['dof']} | {r['targets']} | {_ms(r['median_time_s'])} | {_ms(r['median_cpu_s'])} "
+                f"| {_ms(r['mean_time_s'])} "
                 f"| {r['median_attempts']:.0f} | {_ms(r['median_time_per_attempt_s'])} "
                 f"| {r['successes']}/{r['targets']} | {r['within_1e-9_m']} |"
             )
@@ -509,6 +529,12 @@ def main(argv: list[str] | None = None) -> None:
         unknown = [s for s in names if s not in ALL_SOLVERS]
         if unknown:
             ap.error(f"solvers: unknown {unknown}; choose from {', '.join(ALL_SOLVERS)}")
+        missing = [mod for name, mod in PEER_MODULES.items() if name in names and find_spec(mod) is None]
+        if missing:
+            ap.error(
+                f"solvers: {', '.join(missing)} not installed here; use the benchmark environment "
+                "(benchmarks/requirements-bench.txt) or --solvers hyperik"
+            )
         sizes = args.sizes or DEFAULT_SIZES
         report["sizes"] = [run_size(n, args.count or default_count(n), names, args.seed) for n in sizes]
     report["command"] = " ".join([Path(sys.argv[0]).name] + (argv if argv is not None else sys.argv[1:]))
