@@ -33,10 +33,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import toppra
-import toppra.algorithm
-import toppra.constraint
-import toppra.exceptions
 from scipy.interpolate import CubicSpline
 
 from hyperik.errors import HyperikError, InvalidInputError
@@ -46,7 +42,9 @@ MAX_ROWS = 10_000_000  # sample rows a trajectory may have
 _SAMPLE_DEDUP_FRACTION = 1e-6  # a sample this close (in periods) to a node time gives way to the node row
 _DENSE_CHUNK_VALUES = 2_000_000  # bound on samples x joints evaluated at once in the dense check
 
-logging.getLogger("toppra").setLevel(logging.ERROR)
+_TOPPRA_LOGGER = logging.getLogger("toppra")
+if _TOPPRA_LOGGER.level == logging.NOTSET:  # its failures become TimingError; keep its chatter out of the CLI
+    _TOPPRA_LOGGER.setLevel(logging.ERROR)
 
 
 class TimingError(HyperikError):
@@ -407,6 +405,8 @@ def _grid(s_knots: np.ndarray, intervals: int) -> tuple[np.ndarray, np.ndarray]:
 
 def _joint_limit_constraints(vmax: np.ndarray, amax: np.ndarray) -> list:
     """toppra constraints |dq| <= vmax (n,) and |ddq| <= amax (n,), in toppra's time unit."""
+    import toppra.constraint  # imported on first use: importing toppra takes about a second
+
     return [
         toppra.constraint.JointVelocityConstraint(np.column_stack([-vmax, vmax])),
         toppra.constraint.JointAccelerationConstraint(np.column_stack([-amax, amax])),
@@ -415,6 +415,10 @@ def _joint_limit_constraints(vmax: np.ndarray, amax: np.ndarray) -> list:
 
 def _solve_toppra(q_knots, s_knots, grid, constraints: list) -> np.ndarray:
     """Path velocity ds/dt (N+1,) at the gridpoints of the time-optimal profile, at rest at both ends."""
+    import toppra
+    import toppra.algorithm
+    import toppra.exceptions
+
     geometric = toppra.SplineInterpolator(s_knots, q_knots, bc_type="natural")
     try:
         instance = toppra.algorithm.TOPPRA(
