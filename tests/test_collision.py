@@ -1,0 +1,359 @@
+"""Signed clearance of capsule links: analytic sweeps through every kind of obstacle, the fcl traps, an
+independent check against the scene mesh, self clearance and the batched form."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+from hyperik.chain import Chain, forward_kinematics
+from hyperik.collision import (
+    CollisionScene,
+    minimize_along_segments,
+    point_cylinder_signed_distance,
+    segment_box_signed_distance,
+    segment_segment_distance,
+    winding_numbers,
+)
+from hyperik.environment import EnvironmentSpec, MeshSpec, Pose, PrimitiveSpec, TrussSpec
+from hyperik.errors import InvalidInputError
+from hyperik.scene import truss_mesh
+
+R_LINK = 0.0225
+
+
+def _brute_segment_distance(p1, q1, p2, q2, n=20001):
+    """Distance between two segments by dense sampling of the first and exact projection onto the second."""
+    s = np.linspace(0.0, 1.0, n)[:, None]
+    x = p1 + s * (q1 - p1)
+    d2 = q2 - p2
+    e = d2 @ d2
+    t = np.clip((x - p2) @ d2 / e, 0.0, 1.0)[:, None] if e > 0 else np.zeros((n, 1))
+    return np.linalg.norm(x - (p2 + t * d2), axis=1).min()
+
+
+def _sweep(scene: CollisionScene, make_points, values) -> np.ndarray:
+    return np.array([scene.link_clearances(make_points(v))[0] for v in values])
+
+
+def _assert_continuous(clear: np.ndarray, step_m: float) -> None:
+    """A clearance moves at most as fast as the link does (1 m per m of translation), give or take the
+    2e-6 m that the fcl-backed values may be off."""
+    assert np.all(np.abs(np.diff(clear)) <= step_m + 2e-6)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# pure functions
+
+
+def test_segment_segment_distance_matches_brute_force():
+    rng = np.random.default_rng(3)
+    for k in range(150):
+        p1, q1, p2, q2 = rng.normal(size=(4, 3)) * 0.2
+        if k % 3 == 0:  # nearly parallel
+            q2 = p2 + (q1 - p1) * rng.uniform(-2, 2) + rng.normal(size=3) * 10.0 ** rng.uniform(-12, -4)
+        if k % 5 == 0:  # a point
+            q2 = p2.copy()
+        d = segment_segment_distance(p1, q1, p2, q2)
+        brute = _brute_segment_distance(p1, q1, p2, q2)
+        assert d <= brute + 1e-8
+        assert d >= brute - 1e-5  # the sampling error of the brute force, never the other way
+
+
+def test_segment_segment_distance_known_values():
+    a = np.array([[0.0, 0, 0], [1.0, 0, 0]])
+    assert segment_segment_distance(a[0], a[1], np.array([0.5, 0.3, -1.0]), np.array([0.5, 0.3, 1.0])) == 0.3
+    # parallel and overlapping, parallel and apart end to end, a point beyond the end
+    assert np.isclose(segment_segment_distance(a[0], a[1], np.array([0.2, 0.0, 0.4]), np.array([3.0, 0, 0.4])), 0.4)
+    assert np.isclose(segment_segment_distance(a[0], a[1], np.array([4.0, 0, 0]), np.array([5.0, 0, 0])), 3.0)
+    assert np.isclose(segment_segment_distance(a[0], a[1], np.array([-3.0, 4, 0]), np.array([-3.0, 4, 0])), 5.0)
+
+
+def test_box_and_cylinder_functions_match_brute_force():
+    rng = np.random.default_rng(5)
+    half = np.array([0.1, 0.2, 0.05])
+    t = np.linspace(0.0, 1.0, 20001)[:, None]
+    for _ in range(60):
+        c = rng.uniform(-0.3, 0.3, 3)
+        d = rng.normal(size=3)
+        p, q = c - 0.1 * d, c + 0.1 * d
+        x = p + t * (q - p)
+        box = segment_box_signed_distance(p, q, half)
+        if box > 0:
+            outside = np.maximum(np.abs(x) - half, 0.0)
+            brute = np.sqrt((outside**2).sum(axis=1)).min()
+            assert box <= brute + 1e-12 and box >= brute - 1e-5
+        cyl = minimize_along_segments(lambda y: point_cylinder_signed_distance(y, 0.1, 0.2), p, q)
+        brute = point_cylinder_signed_distance(x, 0.1, 0.2).min()
+        assert cyl <= brute + 1e-12 and cyl >= brute - 1e-5
+
+
+def test_winding_number_of_a_closed_mesh():
+    mesh = trimesh.creation.icosphere(subdivisions=2, radius=1.0)
+    w = winding_numbers(np.array([[0.0, 0, 0], [0.5, 0.2, -0.3], [1.5, 0, 0], [0, 3.0, 0]]), mesh.triangles)
+    assert np.allclose(w, [1, 1, 0, 0], atol=1e-9)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# sweeps through each kind of obstacle: analytic value, negative inside, continuous through contact
+
+STEP = 0.002
+SWEEP = np.arange(0.30, -0.0005, -STEP)  # from 0.30 m down to 0
+
+
+def _along_y(x):
+    """A short capsule along y (0.06 m) at (x, 0, 0)."""
+    return np.array([[x, -0.03, 0.0], [x, 0.03, 0.0]])
+
+
+def test_sweep_through_box():
+    scene = CollisionScene(EnvironmentSpec(primitives=(PrimitiveSpec(kind="box", size_m=(0.2, 0.2, 0.2)),)), R_LINK)
+    clear = _sweep(scene, _along_y, SWEEP)
+    # the shortest way out is back along +x: depth 0.1 - x, plus the link radius
+    assert np.allclose(clear, SWEEP - 0.1 - R_LINK, atol=1e-9)
+    assert clear[-1] < -0.1
+    _assert_continuous(clear, STEP)
+
+
+def test_sweep_past_thin_panel_edge():
+    """A link that pierces a thin panel: the depth is the way out past the panel's edge."""
+    panel = PrimitiveSpec(kind="box", size_m=(0.02, 0.4, 0.4), name="panel")
+    scene = CollisionScene(EnvironmentSpec(primitives=(panel,)), R_LINK)
+    ys = np.arange(0.1, 0.3, STEP)
+    clear = _sweep(scene, lambda y: np.array([[-0.1, y, 0.0], [0.1, y, 0.0]]), ys)
+    assert np.allclose(clear, ys - 0.2 - R_LINK, atol=1e-9)
+    _assert_continuous(clear, STEP)
+    report = scene.worst(np.array([[-0.1, 0.15, 0.0], [0.1, 0.15, 0.0]]))
+    assert report.against == "box 'panel'" and report.link == 1
+    assert np.isclose(report.clearance_m, -0.05 - R_LINK)
+
+
+def test_sweep_through_sphere():
+    sphere = PrimitiveSpec(kind="sphere", radius_m=0.1, pose=Pose(origin_m=(0.0, 0.0, 0.0)))
+    scene = CollisionScene(EnvironmentSpec(primitives=(sphere,)), R_LINK)
+    clear = _sweep(scene, _along_y, SWEEP)
+    # the nearest axis point to the centre is (x, 0, 0)
+    assert np.allclose(clear, SWEEP - 0.1 - R_LINK, atol=1e-12)
+    _assert_continuous(clear, STEP)
+
+
+def test_sweep_through_cylinder():
+    cyl = PrimitiveSpec(kind="cylinder", radius_m=0.1, length_m=0.4)
+    scene = CollisionScene(EnvironmentSpec(primitives=(cyl,)), R_LINK)
+    # across the axis: apart, fcl's GJK alone is off by 0.6 mm at x = 0.13 for this pair
+    clear = _sweep(scene, _along_y, SWEEP[SWEEP >= 0.1])
+    assert np.allclose(clear, SWEEP[SWEEP >= 0.1] - 0.1 - R_LINK, atol=1e-9)
+    # parallel to the axis, into it: the shortest way out is radial, depth 0.1 - x
+    clear = _sweep(scene, lambda x: np.array([[x, 0.0, -0.05], [x, 0.0, 0.05]]), SWEEP)
+    assert np.allclose(clear, SWEEP - 0.1 - R_LINK, atol=1e-6)
+    _assert_continuous(clear, STEP)
+    # across the axis near the top cap: the way out is up, depth 0.2 - z
+    zs = np.arange(0.3, 0.1, -STEP)
+    clear = _sweep(scene, lambda z: np.array([[-0.03, 0.0, z], [0.03, 0.0, z]]), zs)
+    assert np.allclose(clear, zs - 0.2 - R_LINK, atol=1e-6)
+    assert clear[-1] < -0.1
+    _assert_continuous(clear, STEP)
+
+
+def test_sweep_across_truss_strut():
+    scene = CollisionScene(EnvironmentSpec(truss=TrussSpec(bay_size_m=0.4, bays=(1, 1, 1))), R_LINK)
+    # a link along z at x = 0.2 crossing y = h; strut 1 runs along x from the origin
+    hs = np.arange(0.06, -0.08, -STEP)
+    clear = _sweep(scene, lambda h: np.array([[0.2, h, -0.05], [0.2, h, 0.05]]), hs)
+    assert np.allclose(clear, np.abs(hs) - 0.01 - R_LINK, atol=1e-12)
+    assert clear.min() < -0.03
+    _assert_continuous(clear, STEP)
+    assert scene.worst(np.array([[0.2, 0.0, -0.05], [0.2, 0.0, 0.05]])).against == "truss strut 1"
+
+
+@pytest.fixture()
+def cube_mesh_dir(tmp_path: Path) -> Path:
+    trimesh.creation.box(extents=(0.2, 0.2, 0.2)).export(tmp_path / "cube.stl")
+    return tmp_path
+
+
+def test_sweep_through_mesh(cube_mesh_dir: Path):
+    scene = CollisionScene(EnvironmentSpec(meshes=(MeshSpec(path=Path("cube.stl")),)), R_LINK, cube_mesh_dir)
+    xs = SWEEP[::3]
+    clear = _sweep(scene, _along_y, xs)
+    # the deepest axis point is (x, 0, 0), at depth 0.1 - x
+    assert np.allclose(clear, xs - 0.1 - R_LINK, atol=1e-6)
+    _assert_continuous(clear, 3 * STEP)
+    assert scene.worst(_along_y(0.05)).against == "mesh cube.stl"
+
+
+def test_capsule_inside_mesh_is_negative_not_a_sentinel(cube_mesh_dir: Path):
+    scene = CollisionScene(EnvironmentSpec(meshes=(MeshSpec(path=Path("cube.stl")),)), R_LINK, cube_mesh_dir)
+    # wholly inside, not touching the surface (fcl alone reports +0.0275 here), and crossing it (fcl: -1)
+    assert np.isclose(scene.link_clearances(_along_y(0.05))[0], -0.05 - R_LINK, atol=1e-6)
+    assert np.isclose(scene.link_clearances(_along_y(0.11))[0], 0.01 - R_LINK, atol=1e-6)
+    # along z through the middle: deepest point at the centre, 0.1 below every face
+    deep = scene.link_clearances(np.array([[0.0, 0.0, -0.05], [0.0, 0.0, 0.05]]))[0]
+    assert np.isclose(deep, -0.1 - R_LINK, atol=1e-6)
+
+
+def test_open_mesh_is_a_surface(tmp_path: Path):
+    sheet = trimesh.Trimesh(
+        vertices=[[0, -1, -1], [0, 1, -1], [0, 1, 1], [0, -1, 1]], faces=[[0, 1, 2], [0, 2, 3]]
+    )
+    sheet.export(tmp_path / "sheet.stl")
+    scene = CollisionScene(EnvironmentSpec(meshes=(MeshSpec(path=Path("sheet.stl")),)), R_LINK, tmp_path)
+    xs = np.arange(0.1, -0.1, -0.01)
+    clear = _sweep(scene, _along_y, xs)
+    assert np.allclose(clear, np.abs(xs) - R_LINK, atol=1e-6)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# the fcl traps
+
+
+def test_far_query_after_close_one_gives_the_larger_value(cube_mesh_dir: Path):
+    env = EnvironmentSpec(
+        meshes=(MeshSpec(path=Path("cube.stl")),),
+        primitives=(PrimitiveSpec(kind="cylinder", radius_m=0.1, length_m=0.4, pose=Pose(origin_m=(0, 5, 0))),),
+    )
+    scene = CollisionScene(env, R_LINK, cube_mesh_dir)
+    for far, near in ((0.5, 0.13), (0.3, 0.05)):
+        scene.link_clearances(_along_y(near))
+        assert np.isclose(scene.link_clearances(_along_y(far))[0], far - 0.1 - R_LINK, atol=1e-6)
+        shift = np.array([0.0, 5.0, 0.0])
+        scene.link_clearances(_along_y(near) + shift)
+        assert np.isclose(scene.link_clearances(_along_y(far) + shift)[0], far - 0.1 - R_LINK, atol=1e-6)
+
+
+def test_several_obstacles_all_counted():
+    """The nearest obstacle wins even when an earlier one already touches (no stop at the first contact)."""
+    env = EnvironmentSpec(
+        primitives=(
+            PrimitiveSpec(kind="sphere", radius_m=0.1, pose=Pose(origin_m=(0.1, 0, 0))),
+            PrimitiveSpec(kind="box", size_m=(0.2, 0.2, 0.2), pose=Pose(origin_m=(-0.05, 0, 0)), name="deep"),
+        )
+    )
+    scene = CollisionScene(env, R_LINK)
+    pts = _along_y(0.0)
+    # sphere: 0.1 - 0.1 - r; box (x from -0.15 to 0.05): depth 0.05 (the way out along +x) plus r
+    assert np.isclose(scene.link_clearances(pts)[0], -0.05 - R_LINK)
+    assert scene.worst(pts).against == "box 'deep'"
+
+
+# ---------------------------------------------------------------------------------------------------------
+# independent check against the exported scene mesh
+
+
+def _distances_to_triangles(tri: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """(P,) distance from points x (P, 3) to the nearest of the triangles (T, 3, 3), by trimesh."""
+    i, k = np.meshgrid(np.arange(len(x)), np.arange(len(tri)), indexing="ij")
+    closest = trimesh.triangles.closest_point(tri[k.ravel()], x[i.ravel()])
+    return np.linalg.norm(closest - x[i.ravel()], axis=1).reshape(len(x), len(tri)).min(axis=1)
+
+
+def _mesh_distance_minus_radius(mesh: trimesh.Trimesh, a: np.ndarray, b: np.ndarray) -> float:
+    """Least distance from points every 0.5 mm along a-b to the triangles of ``mesh``, minus the radius.
+
+    Points every 5 mm first: their least distance bounds the triangles worth testing, and since a distance
+    changes by at most 2.5 mm between them, only the stretches within 5 mm of that least distance are sampled
+    finely."""
+    tri = mesh.triangles
+    coarse_t = np.linspace(0.0, 1.0, int(np.ceil(np.linalg.norm(b - a) / 0.005)) + 1)
+    probe = a + coarse_t[::6, None] * (b - a)
+    bound = _distances_to_triangles(tri, probe).min()
+    lo, hi = np.minimum(a, b) - bound, np.maximum(a, b) + bound
+    tri = tri[np.all((tri.max(axis=1) >= lo) & (tri.min(axis=1) <= hi), axis=1)]
+    coarse = _distances_to_triangles(tri, a + coarse_t[:, None] * (b - a))
+    step = coarse_t[1]
+    fine_t = np.concatenate(
+        [np.linspace(t - step, t + step, 21) for t in coarse_t[coarse <= coarse.min() + 0.005]]
+    )
+    fine_t = np.clip(fine_t, 0.0, 1.0)
+    return float(_distances_to_triangles(tri, a + fine_t[:, None] * (b - a)).min()) - R_LINK
+
+
+def test_link_clearances_agree_with_scene_mesh_near_truss():
+    truss = TrussSpec(bay_size_m=0.4, bays=(3, 1, 1), strut_radius_m=0.01, pose=Pose(origin_m=(-0.2, -0.2, -0.2)))
+    scene = CollisionScene(EnvironmentSpec(truss=truss), R_LINK)
+    mesh = truss_mesh(truss)
+    chain = Chain(dof=20, link_length_m=0.15)
+    rng = np.random.default_rng(11)
+    compared = []
+    for _ in range(8):
+        pts = forward_kinematics(chain, rng.uniform(-np.pi / 4, np.pi / 4, chain.dof)).p_base_points
+        clear = scene.link_clearances(pts)
+        for j in range(chain.n_ujoints):
+            if clear[j] > -R_LINK + 1e-3 and clear[j] < 0.1:  # the axis stays outside the struts; near
+                expected = _mesh_distance_minus_radius(mesh, pts[j], pts[j + 1])
+                compared.append((clear[j], expected))
+    compared = np.array(compared)
+    assert len(compared) >= 20
+    assert np.any(compared[:, 0] < 0), "some links should touch the truss"
+    assert np.max(np.abs(compared[:, 0] - compared[:, 1])) < 1e-3
+
+
+# ---------------------------------------------------------------------------------------------------------
+# self clearance, empty environments, the batched form, input checks
+
+
+def test_self_clearance_of_folded_arm_goes_negative():
+    scene = CollisionScene(EnvironmentSpec(), R_LINK)
+    # a Z fold: links 1 and 3 parallel, 0.03 m apart, overlapping along x
+    folded = np.array([[0.0, 0, 0], [0.15, 0, 0], [0.0, 0.03, 0], [0.15, 0.03, 0]])
+    own = scene.self_clearances(folded)
+    assert scene.self_pairs(3).tolist() == [[0, 2]]
+    assert np.isclose(own[0], 0.03 - 2 * R_LINK)
+    report = scene.worst(folded)
+    assert report.link == 1 and report.against == "link 3" and report.clearance_m < 0
+    straight = np.column_stack([np.arange(6) * 0.15, np.zeros(6), np.zeros(6)])
+    assert np.allclose(scene.self_clearances(straight)[[0, 3, 5]], [0.15 - 2 * R_LINK] * 3)
+    assert np.all(scene.link_clearances(straight) == np.inf)
+    assert scene.clearance(straight) == pytest.approx(0.15 - 2 * R_LINK)
+    assert scene.clearance(straight[:3]) == np.inf
+    assert scene.worst(straight[:3]).link is None
+
+
+def test_coiled_arm_from_forward_kinematics_self_collides():
+    chain = Chain(dof=12, link_length_m=0.1)
+    q = np.tile([np.pi / 2, 0.0, np.pi / 2, 0.0], 3)  # every pitch joint at its limit: the arm folds on itself
+    pts = forward_kinematics(chain, q).p_base_points
+    scene = CollisionScene(EnvironmentSpec(), 0.03)
+    assert scene.self_clearances(pts).min() < 0
+
+
+def test_clearance_batch_matches_single_queries(cube_mesh_dir: Path):
+    env = EnvironmentSpec(
+        truss=TrussSpec(bay_size_m=0.4, bays=(2, 1, 1), pose=Pose(origin_m=(-0.2, -0.2, -0.2))),
+        meshes=(MeshSpec(path=Path("cube.stl"), pose=Pose(origin_m=(0.6, 0.5, 0.0))),),
+        primitives=(
+            PrimitiveSpec(kind="box", size_m=(0.1, 0.1, 0.1), pose=Pose(origin_m=(0.4, -0.4, 0.1))),
+            PrimitiveSpec(kind="cylinder", radius_m=0.05, length_m=0.3, pose=Pose(origin_m=(0.3, 0.3, 0.3))),
+            PrimitiveSpec(kind="sphere", radius_m=0.05, pose=Pose(origin_m=(0.5, 0.0, -0.4))),
+        ),
+    )
+    scene = CollisionScene(env, R_LINK, cube_mesh_dir)
+    chain = Chain(dof=16, link_length_m=0.12)
+    rng = np.random.default_rng(2)
+    arms = np.stack(
+        [forward_kinematics(chain, rng.uniform(-1.2, 1.2, chain.dof)).p_base_points for _ in range(12)]
+    )
+    single = np.array([min(scene.link_clearances(a).min(), scene.self_clearances(a).min()) for a in arms])
+    assert np.allclose(scene.clearance_batch(arms), single, atol=1e-12)
+    assert np.allclose([scene.clearance(a) for a in arms], single, atol=1e-12)
+    assert np.all(np.isfinite(single))
+    worst = scene.worst(arms[0])
+    assert worst.clearance_m == pytest.approx(single[0])
+    assert worst.against in scene.names or worst.against.startswith("link ")
+
+
+def test_invalid_inputs(tmp_path: Path):
+    with pytest.raises(InvalidInputError, match="missing.stl"):
+        CollisionScene(EnvironmentSpec(meshes=(MeshSpec(path=Path("missing.stl")),)), R_LINK, tmp_path)
+    with pytest.raises(InvalidInputError, match="link_radius_m"):
+        CollisionScene(EnvironmentSpec(), 0.0)
+    scene = CollisionScene(EnvironmentSpec(), R_LINK)
+    with pytest.raises(InvalidInputError, match="points"):
+        scene.link_clearances(np.zeros((1, 3)))
+    with pytest.raises(InvalidInputError, match="points"):
+        scene.clearance(np.array([[0.0, 0, 0], [np.nan, 0, 0]]))
+    with pytest.raises(InvalidInputError, match="points"):
+        scene.clearance_batch(np.zeros((4, 3)))
