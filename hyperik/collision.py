@@ -429,25 +429,37 @@ class CollisionScene:
             return d
         return min(self._axis_signed_distance(mesh, a, b) - r, max(0.0, d))
 
-    def _signed_to_mesh(self, mesh: _MeshObstacle, x: np.ndarray) -> np.ndarray:
-        """(P,) signed distance (m) of points (P, 3) to the mesh surface, negative inside."""
+    def _unsigned_to_mesh(self, mesh: _MeshObstacle, x: np.ndarray) -> np.ndarray:
+        """(P,) distance (m) of points (P, 3) to the mesh surface."""
         unsigned = np.empty(len(x))
         for k, point in enumerate(x):
             self._point.setTranslation(point)
             unsigned[k] = max(self._fcl_distance(self._point, mesh.object), 0.0)
-        return np.where(mesh.inside(x), -unsigned, unsigned)
+        return unsigned
 
     def _axis_signed_distance(self, mesh: _MeshObstacle, a: np.ndarray, b: np.ndarray) -> float:
         """Least signed distance to the mesh surface along the segment a-b: samples, then golden section."""
         length = float(np.linalg.norm(b - a))
         n = max(9, int(np.ceil(length / (self.link_radius_m / 4.0))) + 1)
         t = np.linspace(0.0, 1.0, n)
-        values = self._signed_to_mesh(mesh, a + t[:, None] * (b - a))
+        x = a + t[:, None] * (b - a)
+        unsigned = self._unsigned_to_mesh(mesh, x)
+        sign = np.where(mesh.inside(x), -1.0, 1.0)
+        values = sign * unsigned
         k = int(np.argmin(values))
-        lo, hi = t[max(k - 1, 0)], t[min(k + 1, n - 1)]
+        i0, i1 = max(k - 1, 0), min(k + 1, n - 1)
+        lo, hi = t[i0], t[i1]
+        # the surface cannot pass between two samples whose distances to it add up to more than their spacing:
+        # then every point between them is on the same side and needs no inside test
+        spacing = length / (n - 1)
+        same = np.all(sign[i0 : i1 + 1] == sign[k]) and np.all(
+            unsigned[i0:i1] + unsigned[i0 + 1 : i1 + 1] > spacing
+        )
 
         def f(s: float) -> float:
-            return float(self._signed_to_mesh(mesh, (a + s * (b - a))[None])[0])
+            y = (a + s * (b - a))[None]
+            side = sign[k] if same else (-1.0 if mesh.inside(y)[0] else 1.0)
+            return side * float(self._unsigned_to_mesh(mesh, y)[0])
 
         x1, x2 = hi - GOLDEN * (hi - lo), lo + GOLDEN * (hi - lo)
         f1, f2 = f(x1), f(x2)
