@@ -21,8 +21,9 @@ they overlap; it is continuous through contact and never a sentinel.  How each k
   inside: the local depth, the minimum along the axis of the signed distance to the surface (negative inside,
   the side decided by the generalised winding number) minus the radius, from samples every quarter radius
   refined by golden section.  fcl alone cannot be used there: it reports -1 for a capsule crossing the
-  surface and a positive distance for one wholly inside.  A mesh that is not watertight is a bare surface:
-  it has no inside, and its clearance is the axis-to-surface distance minus the radius.
+  surface and a positive distance for one wholly inside.  Inside means a winding number above 1/2, so a mesh
+  of overlapping closed parts (a truss exported as one STL) has the inside of their union, and an open sheet
+  has none: its clearance is the axis-to-surface distance minus the radius.
 
 Self clearance is between non-adjacent links (|i - j| >= 2), analytic, both radii subtracted.
 """
@@ -196,7 +197,6 @@ class _MeshObstacle:
     def __init__(self, name: str, mesh) -> None:
         self.name = name
         self.triangles = np.asarray(mesh.triangles, dtype=float)
-        self.watertight = bool(mesh.is_watertight)
         self.bounds = np.asarray(mesh.bounds, dtype=float)
         bvh = fcl.BVHModel()
         bvh.beginModel(len(mesh.vertices), len(mesh.faces))
@@ -205,9 +205,8 @@ class _MeshObstacle:
         self.object = fcl.CollisionObject(bvh, fcl.Transform())
 
     def inside(self, points: np.ndarray) -> np.ndarray:
-        """(P,) bool: which points (P, 3) lie inside (always False for a mesh that is not watertight)."""
-        if not self.watertight:
-            return np.zeros(len(points), bool)
+        """(P,) bool: which points (P, 3) lie inside: winding number above 1/2.  An open sheet never encloses
+        a point (it subtends at most half the sphere); closed parts that overlap count once."""
         candidates = np.all((points >= self.bounds[0]) & (points <= self.bounds[1]), axis=1)
         result = np.zeros(len(points), bool)
         if np.any(candidates):

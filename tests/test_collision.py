@@ -291,6 +291,24 @@ def test_link_clearances_agree_with_scene_mesh_near_truss():
     assert np.max(np.abs(compared[:, 0] - compared[:, 1])) < 1e-3
 
 
+def test_truss_exported_as_one_mesh_matches_the_analytic_truss(tmp_path: Path):
+    """Overlapping closed parts merged into one STL (not watertight) keep the inside of their union."""
+    truss = TrussSpec(bay_size_m=0.4, bays=(3, 1, 1), strut_radius_m=0.01, pose=Pose(origin_m=(-0.2, -0.2, -0.2)))
+    truss_mesh(truss).export(tmp_path / "truss.stl")
+    as_mesh = CollisionScene(EnvironmentSpec(meshes=(MeshSpec(path=Path("truss.stl")),)), R_LINK, tmp_path)
+    analytic = CollisionScene(EnvironmentSpec(truss=truss), R_LINK)
+    chain = Chain(dof=20, link_length_m=0.15)
+    rng = np.random.default_rng(0)
+    mesh_values, exact = [], []
+    for _ in range(3):
+        pts = forward_kinematics(chain, rng.uniform(-np.pi / 4, np.pi / 4, chain.dof)).p_base_points
+        mesh_values.append(as_mesh.link_clearances(pts))
+        exact.append(analytic.link_clearances(pts))
+    mesh_values, exact = np.concatenate(mesh_values), np.concatenate(exact)
+    assert np.any(exact < -R_LINK), "some link axis should enter a strut"
+    assert np.max(np.abs(mesh_values - exact)) < 1e-3
+
+
 # ---------------------------------------------------------------------------------------------------------
 # self clearance, empty environments, the batched form, input checks
 
