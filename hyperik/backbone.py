@@ -21,9 +21,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(64)
-GL_S = 0.5 * (_GL_NODES + 1.0)
-GL_W = 0.5 * _GL_WEIGHTS
+
+def _gauss_legendre(count: int) -> tuple[np.ndarray, np.ndarray]:
+    nodes, weights = np.polynomial.legendre.leggauss(count)
+    return 0.5 * (nodes + 1.0), 0.5 * weights
+
+
+# 64 points integrate the backbone to ~1e-14 for coefficients up to 8 rad; 32 points (errors up to ~1e-3 at
+# such amplitudes) drive the Newton iterations, which 64 points then polish.
+GL_S, GL_W = _gauss_legendre(64)
+_COARSE_S, _COARSE_W = _gauss_legendre(32)
+COEFF_BOUND_RAD = 8.0
 
 
 @dataclass(frozen=True)
@@ -72,26 +80,25 @@ def end_point(coeffs: np.ndarray, length_m: float) -> np.ndarray:
     return length_m * np.einsum("...sk,s->...k", tangent(phi, mu), GL_W)
 
 
-def end_point_jacobian(coeffs: np.ndarray, length_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """X(1) (..., 3) and its Jacobian (..., 3, 3) with respect to a1, a2, a3."""
-    phi, mu = mode_angles(coeffs, GL_S)
+
+def end_point_jacobian(
+    coeffs: np.ndarray, length_m: float, nodes: np.ndarray = GL_S, weights: np.ndarray = GL_W
+) -> tuple[np.ndarray, np.ndarray]:
+    """X(1) (..., 3) and its Jacobian (..., 3, 3) with respect to a1, a2, a3 (quadrature ``nodes``,
+    ``weights`` on [0, 1], default 64-point Gauss-Legendre)."""
+    phi, mu = mode_angles(coeffs, nodes)
     sp, cp, sm, cm = np.sin(phi), np.cos(phi), np.sin(mu), np.cos(mu)
-    u = np.stack([sp * cm, cp * cm, sm], axis=-1)
-    du_dphi = np.stack([cp * cm, -sp * cm, np.zeros_like(cm)], axis=-1)
-    du_dmu = np.stack([-sp * sm, -cp * sm, cm], axis=-1)
-    m1 = np.sin(2 * np.pi * GL_S)
-    m2 = 1 - np.cos(2 * np.pi * GL_S)
-    wl = GL_W * length_m
-    x = np.einsum("...sk,s->...k", u, wl)
-    jac = np.stack(
-        [
-            np.einsum("...sk,s->...k", du_dphi, wl * m1),
-            np.einsum("...sk,s->...k", du_dphi, wl * m2),
-            np.einsum("...sk,s->...k", du_dmu, wl * m2),
-        ],
-        axis=-1,
-    )
-    return x, jac
+    wl = weights * length_m
+    m1 = np.sin(2 * np.pi * nodes)
+    m2 = 1 - np.cos(2 * np.pi * nodes)
+    spcm, cpcm = sp * cm, cp * cm
+    x = np.stack([spcm @ wl, cpcm @ wl, sm @ wl], axis=-1)
+    w1, w2 = wl * m1, wl * m2
+    zero = np.zeros(x.shape[:-1])
+    d1 = np.stack([cpcm @ w1, -spcm @ w1, zero], axis=-1)
+    d2 = np.stack([cpcm @ w2, -spcm @ w2, zero], axis=-1)
+    d3 = np.stack([-(sp * sm) @ w2, -(cp * sm) @ w2, cm @ w2], axis=-1)
+    return x, np.stack([d1, d2, d3], axis=-1)
 
 
 def default_starts() -> np.ndarray:
@@ -101,50 +108,75 @@ def default_starts() -> np.ndarray:
     return g
 
 
+def _newton(
+    c: np.ndarray, target: np.ndarray, length_m: float, nodes: np.ndarray, weights: np.ndarray, iters: int,
+    tol_m: float, stall_m: float | None = None,
+) -> np.ndarray:
+    """Damped Newton on a1..a3 for rows ``c`` (S, 5); returns the rows that converged to ``tol_m``."""
+    active = c.copy()
+    done = []
+    for it in range(iters):
+        if active.shape[0] == 0:
+            break
+        x, jac = end_point_jacobian(active, length_m, nodes, weights)
+        r = x - target
+        err = np.linalg.norm(r, axis=-1)
+        conv = err < tol_m
+        if np.any(conv):
+            done.append(active[conv])
+        keep = ~conv
+        if stall_m is not None and it >= iters // 2:
+            keep &= err < stall_m
+        active, jac, r = active[keep], jac[keep], r[keep]
+        if active.shape[0] == 0:
+            break
+        det = np.linalg.det(jac)
+        ok = np.abs(det) > 1e-14 * length_m**3
+        active, jac, r = active[ok], jac[ok], r[ok]
+        if active.shape[0] == 0:
+            break
+        step = np.linalg.solve(jac, -r[..., None])[..., 0]
+        norm = np.linalg.norm(step, axis=-1, keepdims=True)
+        step = np.where(norm > 0.5, step * (0.5 / np.maximum(norm, 1e-300)), step)
+        active[:, :3] += step
+        active = active[np.all(np.abs(active[:, :3]) <= COEFF_BOUND_RAD, axis=1)]
+    return np.concatenate(done) if done else np.zeros((0, c.shape[1]))
+
+
 def solve_coefficients(
     target_bb: np.ndarray,
     length_m: float,
     e_phi: float = 0.0,
     e_mu: float = 0.0,
     starts: np.ndarray | None = None,
-    tol_m: float = 1e-10,
-    max_iter: int = 40,
+    tol_m: float | None = None,
 ) -> np.ndarray:
     """All distinct roots (R, 5) of ``X(1) = target_bb`` found by damped Newton from ``starts`` (S, 3).
 
-    Rows are ordered by bending energy ``integral (phi'^2 + mu'^2) ds`` (the gentlest curve first); an empty
-    array when no start converged.  ``target_bb`` (3,) is in the backbone frame, metres.
+    Newton runs on a 32-point quadrature, then polishes on the 64-point one to ``tol_m`` (default 1e-12 of the
+    curve length).  Rows are ordered by bending energy ``integral (phi'^2 + mu'^2) ds`` (the gentlest curve
+    first); an empty array when no start converged.  ``target_bb`` (3,) is in the backbone frame, metres.
     """
-    a = np.array(default_starts() if starts is None else starts, dtype=float)
+    a = np.array(default_starts() if starts is None else starts, dtype=float).reshape(-1, 3)
     c = np.concatenate([a, np.tile([e_phi, e_mu], (a.shape[0], 1))], axis=1)
     target = np.asarray(target_bb, dtype=float)
-    alive = np.ones(a.shape[0], dtype=bool)
-    for _ in range(max_iter):
-        x, jac = end_point_jacobian(c[alive], length_m)
-        r = x - target
-        try:
-            step = np.linalg.solve(jac, -r[..., None])[..., 0]
-        except np.linalg.LinAlgError:
-            step = np.array([np.linalg.lstsq(j, -ri, rcond=None)[0] for j, ri in zip(jac, r)])
-        norm = np.linalg.norm(step, axis=-1, keepdims=True)
-        step = np.where(norm > 0.5, step * 0.5 / np.maximum(norm, 1e-300), step)
-        idx = np.flatnonzero(alive)
-        c[idx, :3] += step
-        bad = ~np.all(np.isfinite(c[idx]), axis=1) | (np.abs(c[idx, :3]).max(axis=1) > 8.0)
-        alive[idx[bad]] = False
-        if np.all(np.linalg.norm(r, axis=-1)[~bad] < tol_m * 1e-2):
-            break
-    c = c[alive]
-    if c.shape[0] == 0:
-        return c
-    err = np.linalg.norm(end_point(c, length_m) - target, axis=-1)
-    c = c[err < max(tol_m, 1e-9 * length_m)]
-    if c.shape[0] == 0:
-        return c
-    # Deduplicate roots and order them by bending energy.
+    tol = 1e-12 * length_m if tol_m is None else tol_m
+    coarse = _newton(c, target, length_m, _COARSE_S, _COARSE_W, 30, 1e-6 * length_m, stall_m=1e-2 * length_m)
+    if coarse.shape[0] == 0:
+        return coarse
+    # Deduplicate before the polish: many starts find the same root.
+    coarse = _unique_rows(coarse, 1e-4)
+    roots = _newton(coarse, target, length_m, GL_S, GL_W, 6, tol)
+    if roots.shape[0] == 0:
+        return roots
+    roots = _unique_rows(roots[np.argsort(bending_energy(roots), kind="stable")], 1e-6)
+    return roots
+
+
+def _unique_rows(rows: np.ndarray, tol: float) -> np.ndarray:
     keep: list[np.ndarray] = []
-    for row in c[np.argsort(bending_energy(c))]:
-        if all(np.max(np.abs(row - k)) > 1e-6 for k in keep):
+    for row in rows:
+        if all(np.max(np.abs(row - k)) > tol for k in keep):
             keep.append(row)
     return np.array(keep)
 
