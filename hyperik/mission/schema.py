@@ -136,7 +136,7 @@ from pydantic import (
 from pydantic_core import PydanticCustomError
 
 from hyperik.chain import MAX_DOF, MIN_DOF
-from hyperik.ik import RHO_MAX, RHO_MIN
+from hyperik.request import RHO_MAX, RHO_MIN
 from hyperik.layout import Layout
 from hyperik.mission.model import circle_arc_angles, circle_positions
 

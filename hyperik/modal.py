@@ -1,0 +1,292 @@
+"""The steps of one modified-modal solution, built once and re-solved cheaply.
+
+A :class:`Backbone` is built for a target and the backbone knobs (:func:`build_backbones`, one per coefficient
+root).  On it, :func:`fit_odd_joints` places U_M (released: ``T - L k``), the one-link fits and the equivalent
+links with the rho adjustment; :func:`place_even_joints` puts the arm-angle joints for given psi; and
+:func:`close_joints` turns the positions into joint angles.  The clearance search re-runs only the last two
+(or the last three) for each trial of psi (and rho), never the backbone solve.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from hyperik import backbone as bb
+from hyperik.armangle import place_arm_joint
+from hyperik.chain import Chain
+from hyperik.fitting import at_distance, first_crossing_below
+from hyperik.joint_angles import joint_angles_from_points
+from hyperik.layout import Layout
+from hyperik.request import RHO_MAX, RHO_MIN, IKParameters, Target
+from hyperik.result import Failure
+
+Z0 = np.array([0.0, 0.0, 1.0])
+RHO_MARGIN = 1e-6
+CURVE_SAMPLES = 512
+
+
+@dataclass(frozen=True)
+class Backbone:
+    """One mode-function backbone for one target.
+
+    ``R_base_bb`` (3, 3) maps backbone-frame vectors to the base frame; ``coefficients`` (5,) are a1, a2, a3,
+    e_phi, e_mu (rad); ``root`` is their index by bending energy; ``p_base_curve`` (K+1, 3) the sampled curve in
+    the base frame (m), X(0) at the origin.
+    """
+
+    R_base_bb: np.ndarray
+    curve_length_m: float
+    coefficients: np.ndarray
+    root: int
+    p_base_curve: np.ndarray
+
+
+@dataclass(frozen=True)
+class OddFit:
+    """Joint positions (M+1, 3) with U_M, the one-link fits and the odd joints placed (the arm-angle positions
+    hold NaN), the common rho shift ``delta`` (in L), or the failure and its reason."""
+
+    points: np.ndarray | None
+    delta: float | None
+    failure: Failure | None = None
+    reason: str | None = None
+
+
+def backbone_frame(start_direction: np.ndarray, roll_rad: float) -> np.ndarray:
+    """R_base_bb (3, 3): columns are the backbone frame's X, Y, Z axes in the base frame.
+
+    Y is the start tangent; with roll 0, Z is the part of +Z0 perpendicular to it (+Y0 where the tangent is
+    along Z0); a roll turns X and Z right-handedly about Y.
+    """
+    y = np.asarray(start_direction, dtype=float)
+    y = y / np.linalg.norm(y)
+    zp = Z0 - (Z0 @ y) * y
+    if np.linalg.norm(zp) < 1e-6:
+        zp = np.array([0.0, 1.0, 0.0]) - y[1] * y
+    zp = zp / np.linalg.norm(zp)
+    x = np.cross(y, zp)
+    c, s = np.cos(roll_rad), np.sin(roll_rad)
+    return np.stack([c * x - s * zp, y, s * x + c * zp], axis=1)
+
+
+def default_curve_length(chain: Chain, params: IKParameters) -> float:
+    """``L (rho_target + sum rho_2..rho_G + links from the last fitted odd joint to T)`` in metres."""
+    layout = Layout(chain.n_ujoints)
+    g = layout.n_groups
+    chords = (params.rho_target + float(np.sum(params.rho_values(g)))) if g >= 1 else 0.0
+    return chain.link_length_m * (chords + layout.tail_links)
+
+
+def reach_failure(chain: Chain, target: Target) -> str | None:
+    """Why the target cannot be reached at all (tip or last U-joint too far from the base), or None."""
+    L = chain.link_length_m
+    m = chain.n_ujoints
+    dist = float(np.linalg.norm(target.p_base_tip))
+    if dist > m * L * (1 + 1e-12):
+        return f"the target is {dist:.4g} m from the base, beyond the arm's length {m * L:.4g} m"
+    wrist = float(np.linalg.norm(target.p_base_tip - L * target.k_base_tip))
+    if wrist > (m - 1) * L * (1 + 1e-12):
+        return (
+            f"the last U-joint would sit {wrist:.4g} m from the base, beyond the {(m - 1) * L:.4g} m "
+            "the other links reach"
+        )
+    return None
+
+
+def build_backbones(
+    chain: Chain, target: Target, params: IKParameters
+) -> tuple[list[Backbone], tuple[Failure, str] | None]:
+    """The backbones for the target and the backbone knobs of ``params``, in the order to try them.
+
+    Returns (backbones, None), or ([], (failure, reason)) when there is none.
+    """
+    length = params.curve_length_m or default_curve_length(chain, params)
+    if length < np.linalg.norm(target.p_base_tip) * (1 + 1e-6):
+        return [], (Failure.BACKBONE, f"curve length {length:.4g} m is shorter than the distance to the target")
+    R = backbone_frame(np.asarray(params.start_direction), params.roll_rad)
+    t0 = R[:, 1]
+    w = params.end_tangent_weight
+    tau = (1 - w) * t0 + w * target.k_base_tip
+    if np.linalg.norm(tau) < 1e-6:
+        tau = t0
+    e_phi, e_mu = bb.end_direction_coefficients(R.T @ tau)
+    p_bb = R.T @ target.p_base_tip
+    starts = bb.default_starts()
+    if params.coefficients_guess is not None:
+        starts = np.vstack([np.asarray(params.coefficients_guess)[None, :], starts])
+    roots = bb.solve_coefficients(p_bb, length, e_phi, e_mu, starts=starts)
+    if roots.shape[0] == 0:
+        return [], (Failure.BACKBONE, "no backbone coefficients reach the target")
+    order = list(range(roots.shape[0]))
+    if params.root is not None:
+        if params.root >= roots.shape[0]:
+            return [], (Failure.BACKBONE, f"root {params.root} does not exist ({roots.shape[0]} found)")
+        order = [params.root]
+    elif params.coefficients_guess is not None:
+        guess = np.asarray(params.coefficients_guess)
+        order.sort(key=lambda r: float(np.max(np.abs(roots[r, :3] - guess))))
+    layout = Layout(chain.n_ujoints)
+    out = []
+    for r in order:
+        coeffs, curve_length = roots[r], length
+        if layout.n_groups == 0 and chain.n_ujoints >= 3 and params.curve_length_m is None:
+            # No equivalent link to adjust: only the curve length can put U2 one link from U1.
+            found = _length_for_one_link_chain(chain, layout, target, R, length, coeffs)
+            if found is not None:
+                curve_length, coeffs = found
+        curve = bb.sample_curve(coeffs, curve_length, CURVE_SAMPLES) @ R.T
+        out.append(Backbone(R, float(curve_length), coeffs, r, curve))
+    return out, None
+
+
+def _fit_down(
+    chain: Chain, layout: Layout, target: Target, curve: np.ndarray, rho_m: np.ndarray
+) -> tuple[np.ndarray | None, int | None]:
+    """Released joint, one-link fits and equivalent links, from the tip down to position 2 (or 1).
+
+    Returns (points, None) or (None, the 1-based U-joint where the backbone ran out)."""
+    L = chain.link_length_m
+    m = chain.n_ujoints
+    pts = np.full((m + 1, 3), np.nan)
+    pts[0] = 0.0
+    pts[m] = target.p_base_tip
+    pts[m - 1] = target.p_base_tip - L * target.k_base_tip
+    pos = float(curve.shape[0] - 1) - 1e-9
+    for j in range(m - 2, max(layout.top, 1) - 1, -1):
+        hit = first_crossing_below(curve, pts[j + 1], L, pos)
+        if hit is None:
+            return None, j + 1
+        pts[j] = at_distance(pts[j + 1], hit[0], L)
+        pos = hit[1]
+    for g in range(layout.n_groups - 1, 0, -1):
+        hit = first_crossing_below(curve, pts[2 * g + 2], rho_m[g - 1], pos)
+        if hit is None:
+            return None, 2 * g + 1
+        pts[2 * g] = at_distance(pts[2 * g + 2], hit[0], rho_m[g - 1])
+        pos = hit[1]
+    return pts, None
+
+
+def _leftover(layout: Layout, pts: np.ndarray, link_length_m: float) -> float:
+    """rho_1 = |U1 U3| over L (G >= 1), or |U1 U2| over L where no equivalent link exists."""
+    return float(np.linalg.norm(pts[2 if layout.n_groups >= 1 else 1])) / link_length_m
+
+
+def _nan_to(x: float, fallback: float) -> float:
+    return x if np.isfinite(x) else fallback
+
+
+def fit_odd_joints(chain: Chain, target: Target, backbone: Backbone, params: IKParameters) -> OddFit:
+    """Fit the backbone joints for ``params.rho`` with the rho adjustment (a root-find on Delta)."""
+    layout = Layout(chain.n_ujoints)
+    L = chain.link_length_m
+    g_count = layout.n_groups
+    rho0 = params.rho_values(g_count)
+    curve = backbone.p_base_curve
+    delta = 0.0
+    if g_count >= 2 and params.rho_adjust:
+        # Keep off the ends of the range: rho = 2 L is the straight, singular pair whose arm angle means nothing.
+        lo = RHO_MIN - float(np.min(rho0)) + RHO_MARGIN
+        hi = RHO_MAX - float(np.max(rho0)) - RHO_MARGIN
+
+        def residual(d: float) -> tuple[float, np.ndarray | None, int | None]:
+            pts, joint = _fit_down(chain, layout, target, curve, (rho0 + d) * L)
+            if pts is None:
+                return np.nan, None, joint
+            return _leftover(layout, pts, L) - params.rho_target, pts, None
+
+        grid = np.linspace(lo, hi, 9)
+        evals = [residual(d) for d in grid]
+        vals = np.array([e[0] for e in evals])
+        pts = None
+        for i in range(len(grid) - 1):
+            if np.isfinite(vals[i]) and np.isfinite(vals[i + 1]) and vals[i] * vals[i + 1] <= 0:
+                fb = vals[i]
+                d = brentq(lambda x, fb=fb: _nan_to(residual(x)[0], fb), grid[i], grid[i + 1], xtol=1e-13)
+                f, cand, _ = residual(d)
+                if np.isfinite(f) and abs(f) < 1e-7:
+                    delta, pts = d, cand
+                    break
+        if pts is None:
+            # rho_1 cannot equal the target: keep the Delta whose rho_1 is nearest it inside the range.
+            inside = [
+                (abs(f), d, cand)
+                for d, (f, cand, _) in zip(grid, evals)
+                if np.isfinite(f) and RHO_MIN <= f + params.rho_target <= RHO_MAX
+            ]
+            if not inside:
+                joints = [e[2] for e in evals if e[1] is None]
+                if len(joints) == len(evals):
+                    return OddFit(None, None, Failure.FIT, f"fitting failed at U{joints[0]}")
+                return OddFit(None, None, Failure.RHO, "no rho adjustment brings rho_1 into [sqrt 2, 2] L")
+            _, delta, pts = min(inside, key=lambda t: t[0])
+    else:
+        pts, joint = _fit_down(chain, layout, target, curve, rho0 * L)
+        if pts is None:
+            return OddFit(None, None, Failure.FIT, f"fitting failed at U{joint}")
+    leftover = _leftover(layout, pts, L)
+    if g_count >= 1 and not RHO_MIN - 1e-12 <= leftover <= RHO_MAX:
+        return OddFit(pts, delta, Failure.RHO, f"rho_1 = {leftover:.4f} L lies outside [sqrt 2, 2] L")
+    if g_count == 0 and abs(leftover - 1.0) > 1e-9 * max(1.0, chain.n_ujoints):
+        return OddFit(pts, delta, Failure.FIT, f"|U1 U2| = {leftover:.6f} L, not one link")
+    return OddFit(pts, float(delta))
+
+
+def place_even_joints(chain: Chain, points: np.ndarray, psi_rad: np.ndarray) -> np.ndarray:
+    """A copy of ``points`` (M+1, 3) with the arm-angle joints U2, U4, ... placed for ``psi_rad`` (G,)."""
+    layout = Layout(chain.n_ujoints)
+    out = points.copy()
+    L = chain.link_length_m
+    for g in range(layout.n_groups):
+        out[2 * g + 1] = place_arm_joint(out[2 * g], out[2 * g + 2], psi_rad[g], L, out[0])
+    return out
+
+
+def close_joints(
+    chain: Chain, points: np.ndarray, q_reference: np.ndarray | None = None
+) -> tuple[np.ndarray, str | None]:
+    """Joint angles (n,) for complete joint positions, and None or the joint-limit reason."""
+    q, in_limits = joint_angles_from_points(chain, points, q_reference)
+    if in_limits:
+        return q, None
+    over = np.flatnonzero(np.abs(q) > chain.joint_limit_rad)
+    j = int(over[0]) if over.size else 0
+    return q, (
+        f"joint {j + 1} (U{j // 2 + 1}) needs {np.degrees(q[j]):.2f} deg, beyond the "
+        f"{np.degrees(chain.joint_limit_rad):.4g} deg limit"
+    )
+
+
+def _length_for_one_link_chain(
+    chain: Chain, layout: Layout, target: Target, R: np.ndarray, length0: float, coeffs0: np.ndarray
+) -> tuple[float, np.ndarray] | None:
+    """Curve length (and coefficients, followed by continuation from ``coeffs0``) at which one-link fitting
+    down the backbone leaves U2 exactly one link from U1; None if no length in a range around ``length0``
+    does."""
+    L = chain.link_length_m
+    p_bb = R.T @ target.p_base_tip
+
+    def residual(length: float) -> tuple[float, np.ndarray | None]:
+        roots = bb.solve_coefficients(p_bb, length, coeffs0[3], coeffs0[4], starts=coeffs0[None, :3])
+        if roots.shape[0] == 0:
+            return np.nan, None
+        curve = bb.sample_curve(roots[0], length, CURVE_SAMPLES) @ R.T
+        pts, _ = _fit_down(chain, layout, target, curve, np.zeros(0))
+        if pts is None:
+            return np.nan, None
+        return _leftover(layout, pts, L) - 1.0, roots[0]
+
+    dist = float(np.linalg.norm(target.p_base_tip))
+    grid = np.linspace(max(dist * 1.001, length0 - 1.5 * L), length0 + 1.5 * L, 13)
+    vals = np.array([residual(x)[0] for x in grid])
+    for i in range(len(grid) - 1):
+        if np.isfinite(vals[i]) and np.isfinite(vals[i + 1]) and vals[i] * vals[i + 1] <= 0:
+            fb = vals[i]
+            x = brentq(lambda v, fb=fb: _nan_to(residual(v)[0], fb), grid[i], grid[i + 1], xtol=1e-14)
+            f, c = residual(x)
+            if c is not None and abs(f) < 1e-10:
+                return x, c
+    return None
