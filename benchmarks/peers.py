@@ -16,6 +16,8 @@ A solve counts as a success when the returned joints are inside the limits and p
 within 1e-6 rad.  Before anything is timed, each peer model's forward kinematics is checked against
 :func:`hyperik.chain.forward_kinematics` to 1e-9 m on random joint vectors.  Per size, the solvers take the
 targets in turn (target 1 with every solver, then target 2, ...), so a drift of the machine hits all alike.
+Every solver runs on one thread (BLAS and OpenMP threads set to 1 unless the environment already sets them);
+the table gives wall-clock and process CPU time per solve, the header the 1-min load average at the start.
 
 Run from the repository root with the benchmark environment (requirements-bench.txt):
 
@@ -26,10 +28,17 @@ Run from the repository root with the benchmark environment (requirements-bench.
 
 from __future__ import annotations
 
+import os
+
+# Every solver runs on one thread: BLAS worker threads that spin between calls would otherwise charge their
+# CPU to the next solver in turn.  Set before numpy loads; an explicit setting in the environment wins.
+THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+for _var in THREAD_VARIABLES:
+    os.environ.setdefault(_var, "1")
+
 import argparse
 import datetime
 import json
-import os
 import platform
 import subprocess
 import sys
@@ -427,6 +436,7 @@ def machine_info() -> dict:
         "versions": versions,
         "hyperik_commit": commit,
         "load_average_1min_at_start": round(os.getloadavg()[0], 2),
+        "threads": {var: os.environ.get(var) for var in THREAD_VARIABLES},
     }
 
 
@@ -441,7 +451,9 @@ def markdown_report(report: dict) -> str:
     lines = [
         f"Date {m['date']}; CPU {m['cpu']}, {m['cores']} cores; Python {m['python']}; "
         + ", ".join(f"{k} {v}" for k, v in m["versions"].items() if v)
-        + f"; hyperik at {m['hyperik_commit']}; 1-min load average at start {m['load_average_1min_at_start']}.",
+        + f"; hyperik at {m['hyperik_commit']}; 1-min load average at start {m['load_average_1min_at_start']}; "
+        + ", ".join(f"{k}={v}" for k, v in m["threads"].items())
+        + ".",
         "",
     ]
     if "sizes" in report:
