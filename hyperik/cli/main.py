@@ -6,7 +6,7 @@ import sys
 
 import typer
 
-from hyperik.cli import kinematics  # noqa: F401  (registers its commands)
+from hyperik.cli import kinematics, plan  # noqa: F401  (registers their commands)
 from hyperik.cli.app import app
 from hyperik.errors import HyperikError
 

@@ -1,0 +1,311 @@
+"""``hyperik plan``: from a mission to a verified, time-parameterized joint trajectory.
+
+1. IK per node with continuity: each node starts from the previous node's backbone and joint branch; with a
+   scene and ``optimize`` on, the clearance search (:mod:`hyperik.clearance_search`) chooses psi and rho.
+2. The joint path through the nodes is timed (:mod:`hyperik.timing`): time-optimal under the joint velocity and
+   acceleration limits (toppra), or on the nodes' own schedule with cubic splines.
+3. The whole path is checked, not only the nodes: forward kinematics of dense samples gives the tool's path,
+   its deviation from the Cartesian segment (or arc) between nodes, the joint limits and the clearance.  Where
+   the clearance drops below the margin, the tool leaves its path by more than ``max_path_deviation_m``, or a
+   joint overshoots its limit, a node is inserted there (solved the same way), and the path is timed and
+   checked again.
+The result is a :class:`Plan` that says whether it succeeded and, if not, where and why.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hyperik.chain import forward_kinematics
+from hyperik.errors import HyperikError
+from hyperik.ik import IKParameters, Target, solve, warm_parameters
+from hyperik.mission import Mission
+from hyperik.path_geometry import (
+    Circle,
+    circle_through,
+    distance_to_arc,
+    distance_to_segment,
+    point_between,
+    slerp,
+)
+from hyperik.result import IKResult
+from hyperik.timing import TimedTrajectory, TimingError, evaluate, time_parameterize
+
+MAX_REFINEMENT_ROUNDS = 6
+MAX_INSERTED_PER_SEGMENT = 16
+
+Progress = Callable[[str, int, int], None]
+
+
+@dataclass(frozen=True)
+class NodePlan:
+    """One node of the plan.  ``source_index`` is the mission node it came from (None for an inserted node);
+    ``t_s`` its time on the mission's schedule (inserted nodes: interpolated); ``clearance_m`` the smallest
+    clearance of the arm there, ``default_clearance_m`` that of the arm with the mission's default psi and rho
+    (+inf without an environment)."""
+
+    source_index: int | None
+    t_s: float
+    target: Target
+    result: IKResult
+    clearance_m: float
+    default_clearance_m: float
+    params: IKParameters
+    solve_time_s: float
+    evaluations: int = 0
+
+    @property
+    def inserted(self) -> bool:
+        return self.source_index is None
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A planned mission.  ``trajectory`` is None when the plan failed before timing.  ``p_base_tip``,
+    ``k_base_tip`` (K, 3) and ``clearance_m`` (K,) belong to the trajectory's rows.  ``reason`` says why a
+    failed plan failed; ``failed_node`` is the plan node index where the failure sits, if any."""
+
+    mission: Mission
+    nodes: tuple[NodePlan, ...]
+    trajectory: TimedTrajectory | None
+    p_base_tip: np.ndarray
+    k_base_tip: np.ndarray
+    clearance_m: np.ndarray
+    success: bool
+    reason: str | None
+    failed_node: int | None = None
+    max_path_deviation_m: float = float("nan")
+    min_clearance_dense_m: float = float("inf")
+    worst: str | None = None
+    stage_times_s: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def solve_time_s(self) -> float:
+        return float(sum(n.solve_time_s for n in self.nodes))
+
+
+class _Context:
+    """What every node solve of one plan shares: the mission, its scene, the search settings."""
+
+    def __init__(self, mission: Mission) -> None:
+        self.mission = mission
+        self.chain = mission.chain
+        self.scene = None
+        self.search = None
+        env = mission.environment
+        if env is not None and not env.is_empty:
+            from hyperik.collision import CollisionScene
+
+            self.scene = CollisionScene(env, mission.link_radius_m, mission.source_path.parent)
+            if mission.optimize.enabled and mission.optimize.clearance:
+                from hyperik.clearance_search import SearchSettings
+
+                self.search = SearchSettings.from_mission(mission)
+        self.margin_m = env.clearance_margin_m if env is not None else 0.0
+        self.circle: Circle | None = None
+        if mission.trajectory_kind == "circle" and len(mission.nodes) >= 3:
+            self.circle = circle_through(np.array([n.p_base_tip for n in mission.nodes]))
+
+    def clearance(self, points: np.ndarray | None) -> float:
+        if self.scene is None or points is None:
+            return float("inf")
+        return float(self.scene.clearance(points))
+
+    def solve(self, source_index: int | None, t_s: float, target: Target, previous: NodePlan | None) -> NodePlan:
+        t0 = time.perf_counter()
+        base = self.mission.ik
+        q_prev = previous.result.q_rad if previous is not None and previous.result.success else None
+        warm = (
+            warm_parameters(previous.result.parameters, base)
+            if previous is not None and previous.result.success
+            else None
+        )
+        if self.search is not None:
+            from hyperik.clearance_search import solve_node
+
+            sol = solve_node(self.chain, target, self.scene, base, self.search, q_previous=q_prev, warm=warm)
+            return NodePlan(
+                source_index, t_s, target, sol.result, sol.clearance_m, sol.default_clearance_m, sol.params,
+                time.perf_counter() - t0, sol.evaluations,
+            )
+        result = solve(self.chain, target, base, q_reference=q_prev, warm=warm)
+        clearance = self.clearance(result.p_base_points) if result.success else float("nan")
+        params = warm_parameters(result.parameters, base) if result.success else base
+        return NodePlan(
+            source_index, t_s, target, result, clearance, clearance, params, time.perf_counter() - t0, result.attempts
+        )
+
+
+def plan_mission(mission: Mission, progress: Progress | None = None) -> Plan:
+    """Plan ``mission``; the returned plan's ``success`` and ``reason`` say how it went."""
+    report = progress or (lambda stage, done, total: None)
+    stages: dict[str, float] = {}
+    t0 = time.perf_counter()
+    ctx = _Context(mission)
+    stages["setup_s"] = time.perf_counter() - t0
+    nodes: list[NodePlan] = []
+    t0 = time.perf_counter()
+    for i, node in enumerate(mission.nodes):
+        report("nodes", i, len(mission.nodes))
+        planned = ctx.solve(i, node.t_s, node.target, nodes[-1] if nodes else None)
+        nodes.append(planned)
+        if not planned.result.success:
+            stages["nodes_s"] = time.perf_counter() - t0
+            return _failed(mission, nodes, f"node {i}: {planned.result.reason}", len(nodes) - 1, stages)
+    report("nodes", len(mission.nodes), len(mission.nodes))
+    stages["nodes_s"] = time.perf_counter() - t0
+    stages["timing_s"] = stages["check_s"] = stages["refine_s"] = 0.0
+    for round_no in range(MAX_REFINEMENT_ROUNDS + 1):
+        report("path", round_no, MAX_REFINEMENT_ROUNDS + 1)
+        t1 = time.perf_counter()
+        try:
+            traj = _time(mission, nodes)
+        except TimingError as exc:
+            stages["timing_s"] += time.perf_counter() - t1
+            return _failed(mission, nodes, f"timing: {exc}", None, stages)
+        stages["timing_s"] += time.perf_counter() - t1
+        t1 = time.perf_counter()
+        check = _check_path(ctx, nodes, traj)
+        stages["check_s"] += time.perf_counter() - t1
+        if not check.bad_segments:
+            report("path", MAX_REFINEMENT_ROUNDS + 1, MAX_REFINEMENT_ROUNDS + 1)
+            return Plan(
+                mission, tuple(nodes), traj, check.p_tip, check.k_tip, check.clearance_rows, True, None,
+                max_path_deviation_m=check.max_deviation_m, min_clearance_dense_m=check.min_clearance_m,
+                worst=check.worst, stage_times_s=stages,
+            )
+        if round_no == MAX_REFINEMENT_ROUNDS:
+            break
+        t1 = time.perf_counter()
+        failure = _refine(ctx, nodes, check.bad_segments)
+        stages["refine_s"] += time.perf_counter() - t1
+        if failure is not None:
+            return _failed(mission, nodes, failure[1], failure[0], stages, traj, check)
+    return _failed(mission, nodes, "the path could not be made good: " + check.describe(), None, stages, traj, check)
+
+
+def _time(mission: Mission, nodes: list[NodePlan]) -> TimedTrajectory:
+    q = np.array([n.result.q_rad for n in nodes])
+    timing = mission.timing
+    n = mission.chain.dof
+    vmax = np.full(n, mission.max_joint_velocity_rad_s)
+    amax = np.full(n, mission.max_joint_acceleration_rad_s2)
+    if timing.mode == "schedule":
+        return time_parameterize(q, vmax, amax, timing.sample_hz, "schedule", np.array([nd.t_s for nd in nodes]))
+    return time_parameterize(q, vmax, amax, timing.sample_hz, "toppra")
+
+
+@dataclass
+class _PathCheck:
+    p_tip: np.ndarray
+    k_tip: np.ndarray
+    clearance_rows: np.ndarray
+    max_deviation_m: float
+    min_clearance_m: float
+    worst: str | None
+    bad_segments: dict[int, str]  # segment index -> why
+
+    def describe(self) -> str:
+        return "; ".join(f"between nodes {i} and {i + 1}: {why}" for i, why in sorted(self.bad_segments.items()))
+
+
+def _check_path(ctx: _Context, nodes: list[NodePlan], traj: TimedTrajectory) -> _PathCheck:
+    """Forward kinematics, deviation, joint limits and clearance on the rows and between them."""
+    chain = ctx.chain
+    rows = forward_kinematics(chain, traj.q_rad)
+    # Dense samples: the rows and the midpoints between them.
+    t_mid = 0.5 * (traj.t_s[1:] + traj.t_s[:-1])
+    q_mid = evaluate(traj, t_mid)[0]
+    mid = forward_kinematics(chain, q_mid)
+    t_all = np.concatenate([traj.t_s, t_mid])
+    order = np.argsort(t_all, kind="stable")
+    t_all = t_all[order]
+    p_all = np.concatenate([rows.p_base_tip, mid.p_base_tip])[order]
+    q_all = np.concatenate([traj.q_rad, q_mid])[order]
+    pts_all = np.concatenate([rows.p_base_points, mid.p_base_points])[order]
+    node_t = traj.t_s[traj.node_rows]
+    seg = np.clip(np.searchsorted(node_t, t_all, side="right") - 1, 0, len(nodes) - 2)
+    bad: dict[int, str] = {}
+    # Deviation of the tool from the Cartesian path between nodes.
+    dev = np.zeros(t_all.size)
+    for i in range(len(nodes) - 1):
+        sel = seg == i
+        a, b = nodes[i].target.p_base_tip, nodes[i + 1].target.p_base_tip
+        if ctx.circle is not None:
+            dev[sel] = distance_to_arc(p_all[sel], ctx.circle, a, b)
+        else:
+            dev[sel] = distance_to_segment(p_all[sel], a, b)
+    limit_dev = ctx.mission.max_path_deviation_m
+    if limit_dev is not None:
+        for i in np.unique(seg[dev > limit_dev]):
+            bad[int(i)] = f"the tool leaves its path by {1e3 * dev[seg == i].max():.2f} mm > {1e3 * limit_dev:.2f} mm"
+    # Joint limits between the nodes (the spline can overshoot).
+    over = np.max(np.abs(q_all), axis=1) > chain.joint_limit_rad + 1e-12
+    for i in np.unique(seg[over]):
+        bad.setdefault(int(i), "a joint overshoots its limit between the nodes")
+    clearance_rows = np.full(traj.t_s.size, np.inf)
+    min_clear = float("inf")
+    worst = None
+    if ctx.scene is not None:
+        clear_all = ctx.scene.clearance_batch(pts_all)
+        clearance_rows = clear_all[np.argsort(order, kind="stable")[: traj.t_s.size]]
+        j = int(np.argmin(clear_all))
+        min_clear = float(clear_all[j])
+        worst = f"t = {t_all[j]:.3f} s: {ctx.scene.worst(pts_all[j])}"
+        low = clear_all < ctx.margin_m
+        for i in np.unique(seg[low]):
+            k = int(np.argmin(np.where(seg == i, clear_all, np.inf)))
+            bad.setdefault(
+                int(i),
+                f"clearance {1e3 * clear_all[k]:.2f} mm < margin {1e3 * ctx.margin_m:.2f} mm at t = {t_all[k]:.3f} s "
+                f"({ctx.scene.worst(pts_all[k])})",
+            )
+    return _PathCheck(rows.p_base_tip, rows.k_base_tip, clearance_rows, float(dev.max(initial=0.0)), min_clear,
+                      worst, bad)
+
+
+def _refine(ctx: _Context, nodes: list[NodePlan], bad_segments: dict[int, str]) -> tuple[int, str] | None:
+    """Insert a node in the middle of every bad segment (in place).  Returns (node, reason) on failure."""
+    for i in sorted(bad_segments, reverse=True):
+        left, right = nodes[i], nodes[i + 1]
+        inserted_here = sum(1 for n in nodes if n.inserted)
+        if inserted_here > MAX_INSERTED_PER_SEGMENT * (len(ctx.mission.nodes) - 1):
+            return i, f"too many nodes inserted; still {bad_segments[i]} between nodes {i} and {i + 1}"
+        p = point_between(left.target.p_base_tip, right.target.p_base_tip, 0.5, ctx.circle)
+        k = slerp(left.target.k_base_tip, right.target.k_base_tip, 0.5)
+        t = 0.5 * (left.t_s + right.t_s)
+        planned = ctx.solve(None, t, Target(p, k), left)
+        if not planned.result.success:
+            return i, f"an intermediate node between nodes {i} and {i + 1} ({bad_segments[i]}): {planned.result.reason}"
+        nodes.insert(i + 1, planned)
+    return None
+
+
+def _failed(
+    mission: Mission,
+    nodes: list[NodePlan],
+    reason: str,
+    failed_node: int | None,
+    stages: dict[str, float],
+    traj: TimedTrajectory | None = None,
+    check: _PathCheck | None = None,
+) -> Plan:
+    empty = np.zeros((0, 3))
+    return Plan(
+        mission, tuple(nodes), traj,
+        check.p_tip if check else empty, check.k_tip if check else empty,
+        check.clearance_rows if check else np.zeros(0),
+        False, reason, failed_node,
+        max_path_deviation_m=check.max_deviation_m if check else float("nan"),
+        min_clearance_dense_m=check.min_clearance_m if check else float("nan"),
+        worst=check.worst if check else None,
+        stage_times_s=stages,
+    )
+
+
+class PlanFailed(HyperikError):
+    """A plan that could not be completed (exit status 1 from the command line)."""

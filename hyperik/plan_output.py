@@ -1,0 +1,143 @@
+"""Writing a plan to its folder: CSV tables, the summary, the mission, the scene, the report.
+
+Everything goes into a temporary folder that replaces the destination only when complete
+(:func:`hyperik.atomic.atomic_directory`): a failed run never damages an earlier result.  A failed plan is
+written instead to the sibling folder ``<out>.failed`` with what diagnoses it.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from hyperik import __version__
+from hyperik.atomic import atomic_directory
+from hyperik.layout import Layout
+from hyperik.plan import Plan
+
+
+def _num(x: float) -> float | None:
+    """JSON has no infinities or NaN: those become null."""
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def summary(plan: Plan) -> dict:
+    m = plan.mission
+    ok_nodes = [n for n in plan.nodes if n.result.success]
+    traj = plan.trajectory
+    env = m.environment
+    return {
+        "mission": m.name,
+        "dof": m.chain.dof,
+        "link_length_m": m.chain.link_length_m,
+        "link_radius_m": m.link_radius_m,
+        "nodes": len(plan.nodes),
+        "mission_nodes": len(m.nodes),
+        "inserted_nodes": sum(n.inserted for n in plan.nodes),
+        "success": plan.success,
+        "reason": plan.reason,
+        "duration_s": _num(traj.duration_s) if traj is not None else None,
+        "timing_mode": m.timing.mode,
+        "min_clearance_m": _num(plan.min_clearance_dense_m),
+        "min_clearance_nodes_m": _num(min((n.clearance_m for n in ok_nodes), default=math.inf)),
+        "min_clearance_default_m": _num(min((n.default_clearance_m for n in ok_nodes), default=math.inf)),
+        "clearance_margin_m": env.clearance_margin_m if env is not None else None,
+        "worst_clearance": plan.worst,
+        "max_position_error_m": max((n.result.position_error_m for n in ok_nodes), default=None),
+        "max_direction_error_rad": max((n.result.direction_error_rad for n in ok_nodes), default=None),
+        "max_velocity_ratio": _num(traj.max_velocity_ratio) if traj is not None else None,
+        "max_acceleration_ratio": _num(traj.max_acceleration_ratio) if traj is not None else None,
+        "max_path_deviation_m": _num(plan.max_path_deviation_m),
+        "max_joint_velocity_rad_s": m.max_joint_velocity_rad_s,
+        "max_joint_acceleration_rad_s2": m.max_joint_acceleration_rad_s2,
+        "solve_time_s": plan.solve_time_s,
+        "stage_times_s": plan.stage_times_s,
+        "seed": m.seed,
+        "optimizer_seed": m.optimize.seed if m.optimize.enabled else None,
+        "version": __version__,
+    }
+
+
+def trajectory_csv(plan: Plan) -> str:
+    traj = plan.trajectory
+    n = plan.mission.chain.dof
+    head = ["t", *[f"q{i}" for i in range(1, n + 1)], *[f"dq{i}" for i in range(1, n + 1)],
+            *[f"ddq{i}" for i in range(1, n + 1)], "ee_x", "ee_y", "ee_z", "ee_kx", "ee_ky", "ee_kz", "clearance_m"]
+    table = np.column_stack(
+        [traj.t_s, traj.q_rad, traj.dq_rad_s, traj.ddq_rad_s2, plan.p_base_tip, plan.k_base_tip, plan.clearance_m]
+    )
+    buf = io.StringIO()
+    buf.write(",".join(head) + "\n")
+    np.savetxt(buf, table, delimiter=",", fmt="%.17g")
+    return buf.getvalue()
+
+
+def nodes_csv(plan: Plan) -> str:
+    n = plan.mission.chain.dof
+    groups = Layout(plan.mission.chain.n_ujoints).n_groups + 1
+    head = ["node", "t", "inserted", "target_x", "target_y", "target_z", "target_kx", "target_ky", "target_kz",
+            *[f"q{i}" for i in range(1, n + 1)], "position_error_m", "direction_error_rad", "clearance_m",
+            "default_clearance_m", *[f"psi_{i}" for i in range(1, groups + 1)],
+            *[f"rho_{i}" for i in range(1, groups + 1)], "solve_time_s", "reason"]
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(head)
+    times = plan.trajectory.t_s[plan.trajectory.node_rows] if plan.trajectory is not None else None
+    for i, node in enumerate(plan.nodes):
+        r = node.result
+        t = times[i] if times is not None else node.t_s
+        q = [repr(float(x)) for x in r.q_rad] if r.success else [""] * n
+        sp = r.parameters
+        psi = [_cell(x) for x in sp.psi_rad] if sp is not None else [""] * groups
+        rho = [_cell(x) for x in sp.rho] if sp is not None else [""] * groups
+        w.writerow([
+            i, repr(float(t)), "true" if node.inserted else "false",
+            *[repr(float(x)) for x in node.target.p_base_tip], *[repr(float(x)) for x in node.target.k_base_tip],
+            *q, _cell(r.position_error_m), _cell(r.direction_error_rad), _cell(node.clearance_m, keep_inf=True),
+            _cell(node.default_clearance_m, keep_inf=True), *psi, *rho, f"{node.solve_time_s:.6f}", r.reason or "",
+        ])
+    return buf.getvalue()
+
+
+def _cell(x: float, keep_inf: bool = False) -> str:
+    x = float(x)
+    if math.isnan(x):
+        return ""
+    if math.isinf(x):
+        return ("inf" if x > 0 else "-inf") if keep_inf else ""
+    return repr(x)
+
+
+def write_plan(plan: Plan, out_dir: Path, mission_text: str, with_report: bool = True) -> Path:
+    """Write ``plan`` into ``out_dir`` (success) or ``<out_dir>.failed`` (failure), whole or not at all.
+
+    Returns the folder written.
+    """
+    out_dir = Path(out_dir)
+    dest = out_dir if plan.success else out_dir.with_name(out_dir.name + ".failed")
+    with atomic_directory(dest) as tmp:
+        (tmp / "mission.yaml").write_text(mission_text, encoding="utf-8")
+        (tmp / "summary.json").write_text(json.dumps(summary(plan), indent=2) + "\n", encoding="utf-8")
+        (tmp / "nodes.csv").write_text(nodes_csv(plan), encoding="utf-8")
+        if plan.trajectory is not None and plan.p_base_tip.shape[0] == plan.trajectory.t_s.size:
+            (tmp / "trajectory.csv").write_text(trajectory_csv(plan), encoding="utf-8")
+        env = plan.mission.environment
+        if env is not None and not env.is_empty:
+            from hyperik.scene import scene_mesh
+
+            mesh = scene_mesh(env, plan.mission.source_path.parent)
+            if mesh is not None:
+                mesh.export(tmp / "scene.stl", file_type="stl")
+        if not plan.success:
+            (tmp / "failure.txt").write_text(f"{plan.reason}\n", encoding="utf-8")
+        if with_report and plan.success:
+            from hyperik.report import build_report
+
+            build_report(tmp)
+    return dest
