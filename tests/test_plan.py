@@ -1,0 +1,148 @@
+import csv
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hyperik.chain import Chain, forward_kinematics
+from hyperik.cli.main import main
+from hyperik.mission import load_mission, load_mission_dict
+from hyperik.plan import plan_mission
+from hyperik.plan_output import write_plan
+
+MISSIONS = Path(__file__).resolve().parent.parent / "missions"
+
+
+def circle_dict(**overrides):
+    d = {
+        "name": "circle-test",
+        "seed": 0,
+        "manipulator": {"dof": 12, "link_length_m": 1 / 6, "link_radius_m": 0.02, "joint_limit_deg": 90,
+                        "max_joint_velocity_deg_s": 10, "max_joint_acceleration_deg_s2": 20},
+        "ik": {"rho_default": 1.7, "psi_default_deg": 0},
+        "trajectory": {"kind": "circle", "center_m": [0.3, 0.3, 0.5], "radius_m": 0.15, "start_angle_deg": 0,
+                       "sweep_deg": 90, "segments": 5, "duration_s": 10, "spacing": "cubic",
+                       "direction": [0.483, -0.085, 0.872]},
+        "timing": {"mode": "toppra", "sample_hz": 50},
+    }
+    for key, value in overrides.items():
+        section, _, name = key.partition(".")
+        if name:
+            d[section][name] = value
+        else:
+            d[section] = value
+    return d
+
+
+def read_csv(path):
+    lines = path.read_text().splitlines()
+    header = lines[0].split(",")
+    data = np.array([[float(x) if x else np.nan for x in ln.split(",")] for ln in lines[1:]])
+    return header, data
+
+
+def test_toppra_plan_is_exact_at_nodes_and_within_the_limits(tmp_path):
+    mission = load_mission_dict(circle_dict(), str(tmp_path / "m.yaml"))
+    plan = plan_mission(mission)
+    assert plan.success, plan.reason
+    out = write_plan(plan, tmp_path / "out", "name: circle-test\n", with_report=False)
+    header, traj = read_csv(out / "trajectory.csv")
+    n = 12
+    assert header[: 1 + 3 * n] == ["t", *[f"q{i}" for i in range(1, n + 1)], *[f"dq{i}" for i in range(1, n + 1)],
+                                   *[f"ddq{i}" for i in range(1, n + 1)]]
+    t, q, dq = traj[:, 0], traj[:, 1 : n + 1], traj[:, n + 1 : 2 * n + 1]
+    ee = traj[:, 3 * n + 1 : 3 * n + 7]
+    pose = forward_kinematics(Chain(12, 1 / 6), q)
+    np.testing.assert_allclose(pose.p_base_tip, ee[:, :3], atol=1e-12)
+    np.testing.assert_allclose(pose.k_base_tip, ee[:, 3:], atol=1e-12)
+    # a row at each node time, on the target
+    with (out / "nodes.csv").open() as fh:
+        nodes = list(csv.DictReader(fh))
+    assert len(nodes) == 6
+    for row in nodes:
+        i = int(np.argmin(np.abs(t - float(row["t"]))))
+        assert abs(t[i] - float(row["t"])) < 1e-12
+        target = np.array([float(row[c]) for c in ("target_x", "target_y", "target_z")])
+        assert np.linalg.norm(pose.p_base_tip[i] - target) < 1e-9
+    # finite differences of the table stay within 1% of the limits
+    vmax, amax = np.radians(10), np.radians(20)
+    fd_v = np.diff(q, axis=0) / np.diff(t)[:, None]
+    assert np.max(np.abs(fd_v)) <= 1.01 * vmax
+    tm = 0.5 * (t[1:] + t[:-1])
+    fd_a = np.diff(fd_v, axis=0) / np.diff(tm)[:, None]
+    assert np.max(np.abs(fd_a)) <= 1.01 * amax
+    assert np.max(np.abs(dq)) <= 1.01 * vmax
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["success"] is True and summary["timing_mode"] == "toppra"
+    assert summary["max_velocity_ratio"] <= 1.01 and summary["max_acceleration_ratio"] <= 1.01
+    assert summary["max_position_error_m"] <= 1e-9
+    for key in ("mission", "dof", "link_length_m", "nodes", "duration_s", "min_clearance_m",
+                "min_clearance_default_m", "max_direction_error_rad", "max_path_deviation_m", "solve_time_s",
+                "seed", "version"):
+        assert key in summary
+
+
+def test_schedule_mode_keeps_the_node_times_and_reports_broken_limits(tmp_path):
+    fast = circle_dict(**{"trajectory.duration_s": 0.5, "timing": {"mode": "schedule", "sample_hz": 100}})
+    mission = load_mission_dict(fast, str(tmp_path / "m.yaml"))
+    plan = plan_mission(mission)
+    assert plan.success
+    node_t = plan.trajectory.t_s[plan.trajectory.node_rows]
+    np.testing.assert_allclose(node_t, mission.times_s)
+    assert plan.trajectory.max_velocity_ratio > 1.0  # 0.5 s for the quarter circle is far too fast
+
+
+def test_path_deviation_limit_inserts_nodes_until_it_holds(tmp_path):
+    free = load_mission_dict(circle_dict(), str(tmp_path / "a.yaml"))
+    loose = plan_mission(free)
+    limit = 0.25 * loose.max_path_deviation_m
+    tight = load_mission_dict(
+        circle_dict(**{"trajectory.max_path_deviation_m": limit}), str(tmp_path / "b.yaml")
+    )
+    plan = plan_mission(tight)
+    assert plan.success, plan.reason
+    assert plan.max_path_deviation_m <= limit
+    assert sum(n.inserted for n in plan.nodes) >= 1
+    for node in plan.nodes:
+        assert node.result.success and node.result.position_error_m <= 1e-9
+
+
+def test_failed_plan_never_touches_an_earlier_result(tmp_path, capsys):
+    good = tmp_path / "good.yaml"
+    shutil.copy(MISSIONS / "circle_12dof.yaml", good)
+    out = tmp_path / "out"
+    assert main(["plan", str(good), "--out", str(out), "--quiet", "--no-report"]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    bad = tmp_path / "bad.yaml"
+    # valid, but no solution within 5 deg joints: the plan itself fails
+    bad.write_text(good.read_text().replace("joint_limit_deg: 90", "joint_limit_deg: 5"))
+    code = main(["plan", str(bad), "--out", str(out), "--quiet", "--no-report"])
+    err = capsys.readouterr().err
+    assert code == 1 and "plan failed" in err and "node" in err
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    failed = tmp_path / "out.failed"
+    assert (failed / "failure.txt").exists() and (failed / "summary.json").exists()
+    assert json.loads((failed / "summary.json").read_text())["success"] is False
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out")]  # no temporary folders left
+
+
+def test_validate_and_invalid_mission_exit_codes(tmp_path, capsys):
+    assert main(["validate", str(MISSIONS / "truss_20dof.yaml")]) == 0
+    assert "valid" in capsys.readouterr().out
+    bad = tmp_path / "x.yaml"
+    bad.write_text((MISSIONS / "circle_12dof.yaml").read_text().replace("dof: 12", "dof: 13"))
+    assert main(["validate", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert str(bad) in err and "manipulator.dof" in err and "Traceback" not in err
+    assert main(["plan", str(bad), "--out", str(tmp_path / "o")]) == 2
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("name", ["circle_12dof.yaml"])
+def test_example_mission_plans(tmp_path, name):
+    mission = load_mission(MISSIONS / name)
+    plan = plan_mission(mission)
+    assert plan.success, plan.reason
+    assert all(n.result.position_error_m <= 1e-9 for n in plan.nodes)
