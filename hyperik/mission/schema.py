@@ -103,7 +103,7 @@ x = xo + R sin(a0 + a_j), y = yo + R cos(a0 + a_j), z = zo, j = 0 .. W.
 - `directions` (list of W + 1 directions): one per node.  Give exactly one of the two.
 
 Both kinds accept `max_path_deviation_m` (m, > 0, optional): how far the tool point may stray from the
-straight segment between consecutive nodes; omitted, the path between nodes is free.
+straight segment (for `circle`, the arc) between consecutive nodes; omitted, the path between nodes is free.
 
 ## `timing`
 
