@@ -1,0 +1,64 @@
+"""Plots and the HTML report of a plan folder, rebuilt from the folder's files alone.
+
+:func:`build_report` reads the folder (:mod:`hyperik.report.plan_files`), draws every plot
+(:mod:`hyperik.report.plots`) and writes ``report.html`` (:mod:`hyperik.report.html`), each file atomically.  Files get the usual mode (0666 less the umask), so the plan folder stays readable.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from hyperik.report.html import render_report
+from hyperik.report.plan_files import PlanFiles, read_plan
+from hyperik.report.plots import (
+    NodeMarks,
+    atomic_write_bytes,
+    plot_clearance,
+    plot_end_effector,
+    plot_joints,
+    plot_snapshots,
+    plot_velocity,
+    save_png,
+)
+
+REPORT_HTML = "report.html"
+
+__all__ = ["REPORT_HTML", "build_report", "draw_plots", "read_plan"]
+
+
+def draw_plots(plan: PlanFiles) -> dict[str, bytes]:
+    """Write the five PNGs of ``plan`` into its folder; return their bytes by file name."""
+    traj, nodes = plan.trajectory, plan.nodes
+    marks = NodeMarks(nodes.t_s, nodes.label, nodes.inserted)
+    name = plan.mission_name
+    scene = plan.scene
+    figures = {
+        "joints.png": plot_joints(traj.t_s, traj.q_rad, marks, plan.joint_limit_rad,
+                                  title=f"Joint angles: {name}"),
+        "end_effector.png": plot_end_effector(traj.t_s, traj.p_base_tip, traj.k_base_tip, marks,
+                                              nodes.p_target, nodes.k_target,
+                                              title=f"End point and end direction: {name}"),
+        "clearance.png": plot_clearance(traj.t_s, traj.clearance_m, plan.number("clearance_margin_m"), marks,
+                                        nodes.clearance_m, nodes.default_clearance_m,
+                                        title=f"Clearance to the environment: {name}"),
+        "velocity.png": plot_velocity(traj.t_s, traj.dq_rad_s, traj.ddq_rad_s2,
+                                      plan.number("max_joint_velocity_rad_s"),
+                                      plan.number("max_joint_acceleration_rad_s2"), marks,
+                                      title=f"Joint velocity and acceleration: {name}"),
+        "snapshots.png": plot_snapshots(
+            plan.chain, nodes.q_rad, nodes.label, nodes.t_s, plan.number("link_radius_m"),
+            None if scene is None else scene.vertices, None if scene is None else scene.faces,
+            nodes.p_target, traj.p_base_tip, title=f"The arm at the nodes: {name}",
+        ),
+    }
+    return {file: save_png(fig, plan.plan_dir / file) for file, fig in figures.items()}
+
+
+def build_report(plan_dir: Path | str) -> list[Path]:
+    """Rebuild ``joints.png``, ``end_effector.png``, ``clearance.png``, ``velocity.png``, ``snapshots.png`` and
+    ``report.html`` in ``plan_dir`` from its files; return the paths written."""
+    plan = read_plan(plan_dir)
+    images = draw_plots(plan)
+    html_path = plan.plan_dir / REPORT_HTML
+    atomic_write_bytes(html_path, render_report(plan, images).encode("utf-8"))
+    return [plan.plan_dir / name for name in images] + [html_path]

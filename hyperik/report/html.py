@@ -1,0 +1,223 @@
+"""``report.html``: one self-contained page (inline CSS, images as base64 data URIs, no external requests)."""
+
+from __future__ import annotations
+
+import base64
+import math
+from html import escape
+
+import numpy as np
+
+from hyperik.report.plan_files import PlanFiles
+
+SUMMARY_ORDER = (
+    "mission", "success", "reason", "dof", "link_length_m", "link_radius_m", "nodes", "duration_s",
+    "timing_mode", "min_clearance_m", "min_clearance_default_m", "clearance_margin_m", "max_position_error_m",
+    "max_direction_error_rad", "max_velocity_ratio", "max_acceleration_ratio", "max_path_deviation_m",
+    "max_joint_velocity_rad_s", "max_joint_acceleration_rad_s2", "solve_time_s", "seed", "version",
+)
+
+# Captions of the images, in the order they appear.
+FIGURES = (
+    ("snapshots.png", "The arm at the nodes, with the environment"),
+    ("joints.png", "Joint angles"),
+    ("end_effector.png", "End point and end direction"),
+    ("clearance.png", "Clearance to the environment"),
+    ("velocity.png", "Joint velocity and acceleration against their limits"),
+)
+
+CSS = """
+body { font-family: system-ui, -apple-system, "Segoe UI", Helvetica, Arial, sans-serif; margin: 0;
+       background: #f5f6f8; color: #1d2330; }
+main { max-width: 1180px; margin: 0 auto; padding: 24px 28px 48px; }
+h1 { font-size: 1.7em; margin: 0 0 4px; } h2 { font-size: 1.25em; margin: 30px 0 10px; }
+.sub { color: #5a6372; margin: 0 0 16px; }
+.banner { padding: 14px 18px; border-radius: 8px; font-size: 1.15em; font-weight: 600; margin: 12px 0 20px; }
+.banner.ok { background: #e3f5e8; color: #17622f; border: 2px solid #5cb97a; }
+.banner.fail { background: #fde8e7; color: #8e1c17; border: 2px solid #e0625a; }
+.banner .why { display: block; font-weight: 400; font-size: 0.9em; margin-top: 4px; }
+table { border-collapse: collapse; background: #fff; font-size: 0.88em; }
+th, td { border: 1px solid #d9dde4; padding: 4px 8px; text-align: right; white-space: nowrap; }
+th { background: #eef1f5; } td.l, th.l { text-align: left; }
+table.summary td:first-child { text-align: left; color: #4a5263; }
+tr.bad td { background: #fff1f0; } tr.inserted td { color: #6b7280; font-style: italic; }
+.scroll { overflow-x: auto; max-width: 100%; }
+figure { margin: 0 0 22px; background: #fff; padding: 10px; border: 1px solid #d9dde4; border-radius: 6px; }
+figure img { max-width: 100%; height: auto; display: block; margin: 0 auto; }
+figcaption { color: #5a6372; font-size: 0.9em; margin-top: 6px; text-align: center; }
+pre { background: #1f2430; color: #e6e6e6; padding: 14px; border-radius: 6px; overflow-x: auto;
+      font-size: 0.85em; line-height: 1.35; }
+details summary { cursor: pointer; color: #2b6cb0; margin: 10px 0; }
+footer { color: #8a93a3; font-size: 0.8em; margin-top: 36px; }
+"""
+
+
+def format_value(key: str, value) -> str:
+    """A summary value as text with the unit its key names (``_m``, ``_rad``, ``_s``, ``_rad_s``, ...)."""
+    if value is None:
+        return "n/a"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, int):
+        return str(value)
+    if not isinstance(value, float):
+        return str(value)
+    if math.isnan(value):
+        return "n/a"
+    if math.isinf(value):
+        return "∞" if value > 0 else "−∞"
+    number = f"{value:.6g}"
+    if key.endswith("_rad_s2"):
+        return f"{number} rad/s² ({math.degrees(value):.4g}°/s²)"
+    if key.endswith("_rad_s"):
+        return f"{number} rad/s ({math.degrees(value):.4g}°/s)"
+    if key.endswith("_rad"):
+        return f"{number} rad ({math.degrees(value):.4g}°)"
+    if key.endswith("_m"):
+        return f"{number} m ({value * 1e3:.4g} mm)" if abs(value) < 1 else f"{number} m"
+    if key.endswith("_s"):
+        return f"{number} s"
+    return number
+
+
+def _cell(value: float, scale: float = 1.0, fmt: str = ".4g") -> str:
+    if value is None or not np.isfinite(value):
+        return "∞" if value is not None and np.isinf(value) and value > 0 else "–"
+    return format(value * scale, fmt)
+
+
+def _summary_rows(plan: PlanFiles) -> str:
+    summary = plan.summary
+    keys = [k for k in SUMMARY_ORDER if k in summary] + sorted(k for k in summary if k not in SUMMARY_ORDER)
+    margin = plan.number("clearance_margin_m")
+    rows = []
+    for key in keys:
+        value = summary[key]
+        bad = False
+        if key in ("max_velocity_ratio", "max_acceleration_ratio") and isinstance(value, (int, float)):
+            bad = value > 1.0
+        elif key == "min_clearance_m" and isinstance(value, (int, float)) and margin is not None:
+            bad = value < margin
+        elif key == "success":
+            bad = value is not True
+        cls = ' class="bad"' if bad else ""
+        text = format_value(key, value) if not isinstance(value, (dict, list)) else str(value)
+        rows.append(f"<tr{cls}><td>{escape(key)}</td><td class=\"l\">{escape(text)}</td></tr>")
+    return "\n".join(rows)
+
+
+def _group_list(values: np.ndarray, scale: float) -> str:
+    return ", ".join(_cell(v, scale, ".3g") for v in values) if values.size else "–"
+
+
+def _node_rows(plan: PlanFiles) -> str:
+    nodes = plan.nodes
+    margin = plan.number("clearance_margin_m")
+    rows = []
+    for i in range(nodes.count):
+        classes = []
+        if nodes.inserted[i]:
+            classes.append("inserted")
+        if margin is not None and np.isfinite(nodes.clearance_m[i]) and nodes.clearance_m[i] < margin:
+            classes.append("bad")
+        if not np.all(np.isfinite(nodes.q_rad[i])):
+            classes.append("bad")
+        cls = f' class="{" ".join(classes)}"' if classes else ""
+        cells = [
+            escape(nodes.label[i]),
+            _cell(nodes.t_s[i], fmt=".6g"),
+            "yes" if nodes.inserted[i] else "",
+            *(_cell(v, fmt=".4f") for v in nodes.p_target[i]),
+            *(_cell(v, fmt=".3f") for v in nodes.k_target[i]),
+            _cell(nodes.position_error_m[i], 1e3, ".3g"),
+            _cell(nodes.direction_error_rad[i], 180 / math.pi, ".3g"),
+            _cell(nodes.clearance_m[i], 1e3, ".4g"),
+            _cell(nodes.default_clearance_m[i], 1e3, ".4g"),
+            escape(_group_list(nodes.psi_rad[i], 180 / math.pi)),
+            escape(_group_list(nodes.rho[i], 1.0)),
+            escape(nodes.reason[i]),
+        ]
+        rows.append(f"<tr{cls}>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
+    return "\n".join(rows)
+
+
+def _joint_rows(plan: PlanFiles) -> tuple[str, str]:
+    nodes = plan.nodes
+    head = "<th class=\"l\">node</th>" + "".join(f"<th>q{j + 1}</th>" for j in range(nodes.q_rad.shape[1]))
+    body = "\n".join(
+        f"<tr><td class=\"l\">{escape(nodes.label[i])}</td>"
+        + "".join(f"<td>{_cell(v, 180 / math.pi, '.2f')}</td>" for v in nodes.q_rad[i]) + "</tr>"
+        for i in range(nodes.count)
+    )
+    return head, body
+
+
+def data_uri_png(data: bytes) -> str:
+    """``data`` (PNG bytes) as a ``data:image/png;base64,...`` URI."""
+    return "data:image/png;base64," + base64.b64encode(data).decode("ascii")
+
+
+def render_report(plan: PlanFiles, images: dict[str, bytes]) -> str:
+    """The whole page for ``plan``; ``images`` maps the PNG file names (see ``FIGURES``) to their bytes."""
+    summary = plan.summary
+    success = summary.get("success") is True
+    reason = summary.get("reason")
+    if success:
+        banner = '<div class="banner ok">&#10004; Plan succeeded</div>'
+    else:
+        why = escape(str(reason)) if reason not in (None, "") else "no reason recorded"
+        banner = f'<div class="banner fail">&#10008; Plan failed<span class="why">{why}</span></div>'
+    dof = summary["dof"]
+    sub = (f"{dof}-DOF arm, link length {format_value('link_length_m', summary['link_length_m'])}, "
+           f"{plan.nodes.count} nodes, {plan.trajectory.samples} trajectory samples")
+    figures = "\n".join(
+        f'<figure><img alt="{escape(caption)}" src="{data_uri_png(images[name])}">'
+        f"<figcaption>{escape(caption)} ({escape(name)})</figcaption></figure>"
+        for name, caption in FIGURES if name in images
+    )
+    joint_head, joint_body = _joint_rows(plan)
+    title = escape(plan.mission_name)
+    version = escape(str(summary.get("version", "")))
+    return f"""<!DOCTYPE html>
+<html lang="en">
+<head>
+<meta charset="utf-8">
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<title>hyperik plan: {title}</title>
+<style>{CSS}</style>
+</head>
+<body>
+<main>
+<h1>Mission: {title}</h1>
+<p class="sub">{escape(sub)}</p>
+{banner}
+<h2>Summary</h2>
+<table class="summary">
+{_summary_rows(plan)}
+</table>
+<h2>Nodes</h2>
+<div class="scroll">
+<table class="nodes">
+<thead><tr><th class="l">node</th><th>t (s)</th><th>inserted</th><th>target x (m)</th><th>target y (m)</th>
+<th>target z (m)</th><th>target kx</th><th>target ky</th><th>target kz</th><th>position error (mm)</th>
+<th>direction error (deg)</th><th>clearance (mm)</th><th>default clearance (mm)</th><th>psi (deg)</th>
+<th>rho (L)</th><th class="l">note</th></tr></thead>
+<tbody>
+{_node_rows(plan)}
+</tbody>
+</table>
+</div>
+<details><summary>Joint angles at the nodes (deg)</summary>
+<div class="scroll"><table class="joints"><thead><tr>{joint_head}</tr></thead><tbody>
+{joint_body}
+</tbody></table></div>
+</details>
+<h2>Plots</h2>
+{figures}
+<h2>Mission file</h2>
+<pre>{escape(plan.mission_yaml)}</pre>
+<footer>Built by hyperik {version} from the files of the plan folder.</footer>
+</main>
+</body>
+</html>
+"""

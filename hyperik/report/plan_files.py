@@ -1,0 +1,334 @@
+"""Read a plan folder (``trajectory.csv``, ``nodes.csv``, ``summary.json``, ``mission.yaml``, ``scene.stl``).
+
+Everything the report shows comes from these files alone, so a report can be rebuilt later.  Every problem is
+raised as :class:`~hyperik.errors.InvalidInputError` naming the file and what is wrong with it.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from hyperik.chain import Chain
+from hyperik.errors import InvalidInputError
+
+TRAJECTORY_CSV = "trajectory.csv"
+NODES_CSV = "nodes.csv"
+SUMMARY_JSON = "summary.json"
+MISSION_YAML = "mission.yaml"
+SCENE_STL = "scene.stl"
+
+
+@dataclass(frozen=True)
+class TrajectoryTable:
+    """The sampled motion, S samples of an n-DOF arm.
+
+    ``t_s`` (S,) s; ``q_rad`` (S, n) rad; ``dq_rad_s`` (S, n) rad/s; ``ddq_rad_s2`` (S, n) rad/s^2;
+    ``p_base_tip`` (S, 3) m and ``k_base_tip`` (S, 3) unit, the end point and direction in the base frame;
+    ``clearance_m`` (S,) m, ``inf`` where there is no environment.
+    """
+
+    t_s: np.ndarray
+    q_rad: np.ndarray
+    dq_rad_s: np.ndarray
+    ddq_rad_s2: np.ndarray
+    p_base_tip: np.ndarray
+    k_base_tip: np.ndarray
+    clearance_m: np.ndarray
+
+    def __post_init__(self) -> None:
+        s = self.t_s.shape[0]
+        n = self.q_rad.shape[1]
+        for name, shape in (("q_rad", (s, n)), ("dq_rad_s", (s, n)), ("ddq_rad_s2", (s, n)),
+                            ("p_base_tip", (s, 3)), ("k_base_tip", (s, 3)), ("clearance_m", (s,))):
+            if getattr(self, name).shape != shape:
+                raise InvalidInputError(f"{name}: expected shape {shape}, got {getattr(self, name).shape}")
+
+    @property
+    def samples(self) -> int:
+        return int(self.t_s.shape[0])
+
+
+@dataclass(frozen=True)
+class NodeTable:
+    """K nodes of the plan (the mission's and any the planner inserted) with G groups.
+
+    ``label`` (K,) the node names as written; ``t_s`` (K,) s; ``p_target`` (K, 3) m; ``k_target`` (K, 3);
+    ``q_rad`` (K, n) rad (NaN rows where a node has no solution); ``position_error_m``, ``direction_error_rad``,
+    ``clearance_m``, ``default_clearance_m`` (K,); ``psi_rad`` (K, G) rad and ``rho`` (K, G) in L, NaN where not
+    defined; ``inserted`` (K,) bool; ``reason`` (K,) why a node has no solution ("" where it has one or where
+    the file does not say).
+    """
+
+    label: tuple[str, ...]
+    t_s: np.ndarray
+    p_target: np.ndarray
+    k_target: np.ndarray
+    q_rad: np.ndarray
+    position_error_m: np.ndarray
+    direction_error_rad: np.ndarray
+    clearance_m: np.ndarray
+    default_clearance_m: np.ndarray
+    psi_rad: np.ndarray
+    rho: np.ndarray
+    inserted: np.ndarray
+    reason: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        k = len(self.label)
+        if not self.reason:
+            object.__setattr__(self, "reason", ("",) * k)
+        if len(self.reason) != k:
+            raise InvalidInputError(f"reason: expected {k} entries, got {len(self.reason)}")
+        for name in ("t_s", "position_error_m", "direction_error_rad", "clearance_m", "default_clearance_m",
+                     "inserted"):
+            if getattr(self, name).shape != (k,):
+                raise InvalidInputError(f"{name}: expected shape ({k},), got {getattr(self, name).shape}")
+        for name in ("p_target", "k_target", "q_rad", "psi_rad", "rho"):
+            arr = getattr(self, name)
+            if arr.ndim != 2 or arr.shape[0] != k:
+                raise InvalidInputError(f"{name}: expected {k} rows, got shape {arr.shape}")
+
+    @property
+    def count(self) -> int:
+        return len(self.label)
+
+
+@dataclass(frozen=True)
+class PlanFiles:
+    """The contents of one plan folder.  ``summary`` is the parsed ``summary.json``; ``scene`` the environment
+    mesh (a ``trimesh.Trimesh``, metres, base frame) or None where the plan has none."""
+
+    plan_dir: Path
+    summary: dict
+    trajectory: TrajectoryTable
+    nodes: NodeTable
+    mission_yaml: str
+    scene: object | None
+
+    @property
+    def chain(self) -> Chain:
+        return Chain(int(self.summary["dof"]), float(self.summary["link_length_m"]))
+
+    @property
+    def mission_name(self) -> str:
+        name = self.summary.get("mission")
+        return str(name) if name not in (None, "") else self.plan_dir.name
+
+    @property
+    def joint_limit_rad(self) -> float | None:
+        """The joint limit from ``mission.yaml`` (``manipulator.joint_limit_deg``), None when it is not there."""
+        try:
+            doc = yaml.safe_load(self.mission_yaml)
+            value = float(doc["manipulator"]["joint_limit_deg"])
+        except (yaml.YAMLError, KeyError, TypeError, ValueError):  # the YAML is only shown: no limit, no line
+            return None
+        return math.radians(value) if math.isfinite(value) and value > 0 else None
+
+    def number(self, key: str) -> float | None:
+        """A numeric summary value as float, None where it is missing or null."""
+        value = self.summary.get(key)
+        if value is None or isinstance(value, bool):
+            return None
+        try:
+            return float(value)
+        except (TypeError, ValueError):
+            raise InvalidInputError(f"{SUMMARY_JSON}: {key}: expected a number, got {value!r}") from None
+
+
+def read_plan(plan_dir: Path | str) -> PlanFiles:
+    """Read and check every file of the plan folder ``plan_dir``."""
+    plan_dir = Path(plan_dir)
+    if not plan_dir.is_dir():
+        raise InvalidInputError(f"plan folder: {plan_dir} is not a directory")
+    summary = read_summary(plan_dir / SUMMARY_JSON)
+    dof = int(summary["dof"])
+    traj_path = plan_dir / TRAJECTORY_CSV
+    if not traj_path.exists() and summary.get("success") is False:
+        trajectory = empty_trajectory(dof)  # a failed plan may stop before its motion is timed
+    else:
+        trajectory = read_trajectory(traj_path, dof)
+    nodes = read_nodes(plan_dir / NODES_CSV, dof)
+    mission_yaml = _read_text(plan_dir / MISSION_YAML)
+    scene_path = plan_dir / SCENE_STL
+    scene = read_scene(scene_path) if scene_path.exists() else None
+    return PlanFiles(plan_dir, summary, trajectory, nodes, mission_yaml, scene)
+
+
+def read_summary(path: Path) -> dict:
+    """``summary.json`` as a dict; ``dof`` and ``link_length_m`` must describe a valid chain."""
+    text = _read_text(path)
+    try:
+        summary = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InvalidInputError(f"{path.name}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
+    if not isinstance(summary, dict):
+        raise InvalidInputError(f"{path.name}: expected a JSON object, got {type(summary).__name__}")
+    for key in ("dof", "link_length_m"):
+        if key not in summary:
+            raise InvalidInputError(f"{path.name}: missing key {key!r}")
+    dof = summary["dof"]
+    if isinstance(dof, float) and dof.is_integer():
+        dof = int(dof)
+    try:
+        Chain(dof, summary["link_length_m"])
+    except (InvalidInputError, TypeError, ValueError) as exc:
+        raise InvalidInputError(f"{path.name}: {exc}") from None
+    summary["dof"] = int(dof)
+    return summary
+
+
+def read_trajectory(path: Path, dof: int) -> TrajectoryTable:
+    """``trajectory.csv`` of an arm with ``dof`` joints."""
+    table = _CsvTable.read(path)
+    table.check_indexed("q", dof)
+    q = table.columns([f"q{i}" for i in range(1, dof + 1)], finite=True)
+    dq = table.columns([f"dq{i}" for i in range(1, dof + 1)], finite=True)
+    ddq = table.columns([f"ddq{i}" for i in range(1, dof + 1)], finite=True)
+    t = table.column("t", finite=True)
+    if t.size > 1 and np.any(np.diff(t) < 0):
+        row = int(np.argmax(np.diff(t) < 0)) + 3
+        raise InvalidInputError(f"{path.name}: line {row}: time t goes backwards")
+    return TrajectoryTable(
+        t_s=t,
+        q_rad=q,
+        dq_rad_s=dq,
+        ddq_rad_s2=ddq,
+        p_base_tip=table.columns(["ee_x", "ee_y", "ee_z"], finite=True),
+        k_base_tip=table.columns(["ee_kx", "ee_ky", "ee_kz"], finite=True),
+        clearance_m=table.column("clearance_m"),
+    )
+
+
+def empty_trajectory(dof: int) -> TrajectoryTable:
+    """A trajectory of no samples for an arm of ``dof`` joints."""
+    joints = np.empty((0, dof))
+    return TrajectoryTable(np.empty(0), joints, joints, joints, np.empty((0, 3)), np.empty((0, 3)), np.empty(0))
+
+
+def read_nodes(path: Path, dof: int) -> NodeTable:
+    """``nodes.csv`` of an arm with ``dof`` joints; empty psi/rho (and q) cells become NaN."""
+    table = _CsvTable.read(path)
+    if not table.rows:
+        raise InvalidInputError(f"{path.name}: no nodes (header only)")
+    table.check_indexed("q", dof)
+    groups = table.count_indexed("psi_")
+    inserted = np.zeros(len(table.rows), dtype=bool)
+    if "inserted" in table.header:
+        for i, cell in enumerate(table.raw("inserted")):
+            word = cell.strip().lower()
+            if word not in ("true", "false", "1", "0", ""):
+                raise InvalidInputError(f"{path.name}: line {i + 2}: inserted: expected true or false, got {cell!r}")
+            inserted[i] = word in ("true", "1")
+    return NodeTable(
+        label=tuple(c.strip() for c in table.raw("node")),
+        t_s=table.column("t", finite=True),
+        p_target=table.columns(["target_x", "target_y", "target_z"], finite=True),
+        k_target=table.columns(["target_kx", "target_ky", "target_kz"], finite=True),
+        q_rad=table.columns([f"q{i}" for i in range(1, dof + 1)]),
+        position_error_m=table.column("position_error_m"),
+        direction_error_rad=table.column("direction_error_rad"),
+        clearance_m=table.column("clearance_m"),
+        default_clearance_m=table.column("default_clearance_m"),
+        psi_rad=table.columns([f"psi_{i}" for i in range(1, groups + 1)]),
+        rho=table.columns([f"rho_{i}" for i in range(1, table.count_indexed("rho_") + 1)]),
+        inserted=inserted,
+        reason=tuple(c.strip() for c in table.raw("reason")) if "reason" in table.header else (),
+    )
+
+
+def read_scene(path: Path):
+    """``scene.stl`` as a ``trimesh.Trimesh`` with at least one face."""
+    import trimesh
+
+    try:
+        mesh = trimesh.load(path, force="mesh")
+    except (ValueError, OSError, KeyError, IndexError, TypeError, AttributeError) as exc:
+        raise InvalidInputError(f"{path.name}: cannot be read as a mesh ({exc})") from None
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise InvalidInputError(f"{path.name}: holds no triangles")
+    if not np.all(np.isfinite(mesh.vertices)):
+        raise InvalidInputError(f"{path.name}: has vertices that are not finite")
+    return mesh
+
+
+def _read_text(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InvalidInputError(f"{path.name}: missing in {path.parent}") from None
+    except UnicodeDecodeError:
+        raise InvalidInputError(f"{path.name}: not UTF-8 text") from None
+    except OSError as exc:
+        raise InvalidInputError(f"{path.name}: cannot be read ({exc.strerror})") from None
+
+
+@dataclass(frozen=True)
+class _CsvTable:
+    """A CSV file as its header and rows of strings, with typed column access that names the file and line."""
+
+    name: str
+    header: tuple[str, ...]
+    rows: tuple[tuple[str, ...], ...]
+
+    @classmethod
+    def read(cls, path: Path) -> _CsvTable:
+        lines = list(csv.reader(_read_text(path).splitlines()))
+        while lines and not any(c.strip() for c in lines[-1]):
+            lines.pop()
+        if not lines:
+            raise InvalidInputError(f"{path.name}: empty file (no header)")
+        header = tuple(c.strip() for c in lines[0])
+        if len(set(header)) != len(header):
+            raise InvalidInputError(f"{path.name}: repeated column names in the header")
+        rows = []
+        for i, row in enumerate(lines[1:], start=2):
+            if len(row) != len(header):
+                raise InvalidInputError(f"{path.name}: line {i}: {len(row)} cells, the header has {len(header)}")
+            rows.append(tuple(row))
+        return cls(path.name, header, tuple(rows))
+
+    def count_indexed(self, prefix: str) -> int:
+        """How many consecutive columns ``prefix1, prefix2, ...`` the header has."""
+        k = 0
+        while f"{prefix}{k + 1}" in self.header:
+            k += 1
+        return k
+
+    def check_indexed(self, prefix: str, expected: int) -> None:
+        found = self.count_indexed(prefix)
+        if found != expected:
+            raise InvalidInputError(
+                f"{self.name}: expected columns {prefix}1..{prefix}{expected} (dof {expected} in {SUMMARY_JSON}), "
+                f"found {found}"
+            )
+
+    def raw(self, name: str) -> list[str]:
+        if name not in self.header:
+            raise InvalidInputError(f"{self.name}: missing column {name!r}")
+        j = self.header.index(name)
+        return [row[j] for row in self.rows]
+
+    def column(self, name: str, finite: bool = False) -> np.ndarray:
+        """Column ``name`` as floats (S,); empty cells are NaN unless ``finite`` asks for finite numbers."""
+        out = np.empty(len(self.rows))
+        for i, cell in enumerate(self.raw(name)):
+            text = cell.strip()
+            try:
+                out[i] = float(text) if text else np.nan
+            except ValueError:
+                raise InvalidInputError(f"{self.name}: line {i + 2}: {name}: not a number: {cell!r}") from None
+            if finite and not np.isfinite(out[i]):
+                raise InvalidInputError(f"{self.name}: line {i + 2}: {name}: expected a finite number, got {cell!r}")
+        return out
+
+    def columns(self, names: list[str], finite: bool = False) -> np.ndarray:
+        """Columns ``names`` as a (S, len(names)) float array."""
+        cols = [self.column(n, finite=finite) for n in names]
+        return np.stack(cols, axis=1) if cols else np.empty((len(self.rows), 0))

@@ -1,0 +1,327 @@
+import base64
+import csv
+import json
+import re
+import shutil
+import subprocess
+
+import matplotlib.image
+import numpy as np
+import pytest
+import trimesh
+
+from hyperik.chain import Chain, forward_kinematics
+from hyperik.cli.main import main
+from hyperik.errors import InvalidInputError
+from hyperik.report import build_report, read_plan
+from hyperik.report.html import format_value
+from hyperik.report.plots import NodeMarks, plot_clearance, plot_joints, plot_snapshots, png_bytes
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+IMAGES = ("joints.png", "end_effector.png", "clearance.png", "velocity.png", "snapshots.png")
+DOF, LINK_M, RADIUS_M, MARGIN_M = 12, 1 / 6, 0.025, 0.01
+BOX_CENTRE_M, BOX_SIDE_M = np.array([0.45, -0.35, 0.3]), 0.2
+
+MISSION_YAML = """# synthetic mission <script>alert(1)</script> see https://example.org/x
+name: box-test
+manipulator:
+  dof: 12
+  link_length_m: 0.16666666666666666
+  joint_limit_deg: 90
+"""
+
+
+def box_clearance_m(points: np.ndarray) -> np.ndarray:
+    """(S,) distance from the arm axis vertices (S, P, 3) to the box, less the link radius (a coarse clearance)."""
+    d = np.abs(points - BOX_CENTRE_M) - BOX_SIDE_M / 2
+    outside = np.linalg.norm(np.maximum(d, 0), axis=-1)
+    inside = np.minimum(d.max(axis=-1), 0)
+    return (outside + inside).min(axis=-1) - RADIUS_M
+
+
+def write_csv(path, header, rows):
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        w.writerows(rows)
+
+
+def make_plan(folder, environment=True, success=True, summary_extra=None):
+    """A plan folder of a real 12-DOF arm: three joint vectors joined by cubic blends, sampled at 20 Hz."""
+    folder.mkdir(parents=True, exist_ok=True)
+    chain = Chain(DOF, LINK_M)
+    rng = np.random.default_rng(7)
+    q_nodes = np.radians(rng.uniform(-40, 40, (3, DOF)))
+    t_nodes = np.array([0.0, 3.0, 6.0])
+    t = np.linspace(0, 6, 121)
+    seg = np.minimum((t // 3).astype(int), 1)
+    tau = (t - t_nodes[seg]) / 3
+    blend = 3 * tau**2 - 2 * tau**3
+    q = q_nodes[seg] + blend[:, None] * (q_nodes[seg + 1] - q_nodes[seg])
+    dq = np.gradient(q, t, axis=0)
+    ddq = np.gradient(dq, t, axis=0)
+    pose = forward_kinematics(chain, q)
+    clearance = box_clearance_m(pose.p_base_points) if environment else np.full(t.size, np.inf)
+    n = range(1, DOF + 1)
+    write_csv(folder / "trajectory.csv",
+              ["t", *[f"q{i}" for i in n], *[f"dq{i}" for i in n], *[f"ddq{i}" for i in n],
+               "ee_x", "ee_y", "ee_z", "ee_kx", "ee_ky", "ee_kz", "clearance_m"],
+              np.column_stack([t, q, dq, ddq, pose.p_base_tip, pose.k_base_tip, clearance]).tolist())
+    # The mission's three nodes and one the planner inserted at t = 1.5 s (row 30).
+    rows_at = [0, 30, 60, 120]
+    inserted = [False, True, False, False]
+    header = ["node", "t", "inserted", "target_x", "target_y", "target_z", "target_kx", "target_ky", "target_kz",
+              *[f"q{i}" for i in n], "position_error_m", "direction_error_rad", "clearance_m",
+              "default_clearance_m", "psi_1", "psi_2", "psi_3", "rho_1", "rho_2", "rho_3"]
+    rows = []
+    for k, (r, ins) in enumerate(zip(rows_at, inserted)):
+        psi = [f"{0.1 * k:.3f}", f"{-0.2 * k:.3f}", ""]  # the last group's arm angle is not defined
+        rho = ["1.7", "1.6", ""]
+        rows.append([k, t[r], "true" if ins else "false", *pose.p_base_tip[r], *pose.k_base_tip[r], *q[r],
+                     1e-12 * (k + 1), 2e-12 * (k + 1), clearance[r], clearance[r] - 0.004 if environment else "inf",
+                     *psi, *rho])
+    write_csv(folder / "nodes.csv", header, rows)
+    finite = clearance[np.isfinite(clearance)]
+    summary = {
+        "mission": "box-test", "dof": DOF, "link_length_m": LINK_M, "link_radius_m": RADIUS_M, "nodes": 4,
+        "success": success, "reason": None if success else "node 2: no solution within limits <q7>",
+        "duration_s": 6.0, "timing_mode": "schedule",
+        "min_clearance_m": float(finite.min()) if finite.size else None,
+        "min_clearance_default_m": float(finite.min()) - 0.004 if finite.size else None,
+        "clearance_margin_m": MARGIN_M if environment else None,
+        "max_position_error_m": 4e-12, "max_direction_error_rad": 8e-12,
+        "max_velocity_ratio": 0.8125, "max_acceleration_ratio": 0.4375, "max_path_deviation_m": None,
+        "solve_time_s": 0.123456, "seed": 3, "version": "0.1.0",
+        "max_joint_velocity_rad_s": float(np.abs(dq).max() / 0.8125),
+        "max_joint_acceleration_rad_s2": float(np.abs(ddq).max() / 0.4375),
+    }
+    summary.update(summary_extra or {})
+    (folder / "summary.json").write_text(json.dumps(summary, indent=2))
+    (folder / "mission.yaml").write_text(MISSION_YAML)
+    if environment:
+        box = trimesh.creation.box(extents=[BOX_SIDE_M] * 3)
+        box.apply_translation(BOX_CENTRE_M)
+        box.export(folder / "scene.stl", file_type="stl")
+    return folder
+
+
+def assert_real_image(path_or_array, min_colours=8):
+    img = matplotlib.image.imread(path_or_array) if not isinstance(path_or_array, np.ndarray) else path_or_array
+    rgb = img[..., :3].reshape(-1, 3)
+    assert rgb.std(axis=0).max() > 0.03, "image is blank"
+    code = np.round(rgb * 255).astype(np.int64) @ np.array([65536, 256, 1])
+    assert np.unique(code).size >= min_colours, "image is one colour"
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    folder = make_plan(tmp_path_factory.mktemp("plan") / "box")
+    paths = build_report(folder)
+    return folder, paths, (folder / "report.html").read_text(encoding="utf-8")
+
+
+def test_every_file_is_written_and_is_a_real_image(built):
+    folder, paths, _ = built
+    assert sorted(p.name for p in paths) == sorted([*IMAGES, "report.html"])
+    assert all(p.parent == folder for p in paths)
+    for name in IMAGES:
+        data = (folder / name).read_bytes()
+        assert data.startswith(PNG_MAGIC), name
+        assert 5_000 < len(data) < 300_000, (name, len(data))
+        assert_real_image(folder / name)
+    assert not [p for p in folder.iterdir() if p.name.endswith(".tmp")]
+
+
+def test_html_is_self_contained_and_embeds_every_image(built):
+    folder, _, html = built
+    assert not re.search(r"""(?:src|href)\s*=\s*["']?\s*(?:https?:)?//""", html, re.IGNORECASE)
+    assert not re.search(r"url\(\s*['\"]?\s*(?:https?:)?//", html, re.IGNORECASE)
+    assert "<script" not in html.lower() and "<link" not in html.lower()
+    srcs = re.findall(r'<img[^>]*\ssrc="([^"]+)"', html)
+    assert len(srcs) == len(IMAGES)
+    for name in IMAGES:
+        uri = "data:image/png;base64," + base64.b64encode((folder / name).read_bytes()).decode()
+        assert uri in srcs, name
+
+
+def test_html_has_the_summary_the_nodes_and_the_escaped_mission(built):
+    folder, _, html = built
+    plan = read_plan(folder)
+    assert "Mission: box-test" in html
+    assert 'class="banner ok"' in html and "Plan succeeded" in html
+    for key in ("solve_time_s", "max_velocity_ratio", "min_clearance_m", "link_length_m", "seed"):
+        assert f"<td>{key}</td>" in html
+        assert format_value(key, plan.summary[key]) in html
+    assert "0.123456 s" in html and "0.8125" in html and "n/a" in html  # null path deviation
+    body = html.split('<table class="nodes">')[1].split("</table>")[0].split("<tbody>")[1]
+    rows = re.findall(r"<tr[^>]*>(.*?)</tr>", body, re.DOTALL)
+    assert len(rows) == 4
+    cells = [re.findall(r"<td>(.*?)</td>", r) for r in rows]
+    assert [c[0] for c in cells] == ["0", "1", "2", "3"]
+    assert [c[1] for c in cells] == ["0", "1.5", "3", "6"]
+    assert [c[2] for c in cells] == ["", "yes", "", ""]
+    assert body.count('class="inserted"') == 1
+    clearance_mm = [float(c[11]) for c in cells]
+    np.testing.assert_allclose(clearance_mm, plan.nodes.clearance_m * 1e3, rtol=1e-3)
+    assert "&lt;script&gt;alert(1)&lt;/script&gt;" in html
+    assert "link_length_m: 0.16666666666666666" in html
+
+
+def test_plan_files_are_read_back_as_written(built):
+    folder, _, _ = built
+    plan = read_plan(folder)
+    assert plan.chain == Chain(DOF, LINK_M)
+    assert plan.trajectory.samples == 121 and plan.nodes.count == 4
+    assert plan.nodes.inserted.tolist() == [False, True, False, False]
+    assert np.isnan(plan.nodes.psi_rad[:, 2]).all() and np.isfinite(plan.nodes.psi_rad[:, :2]).all()
+    assert plan.joint_limit_rad == pytest.approx(np.pi / 2)
+    assert plan.scene is not None and len(plan.scene.faces) == 12
+
+
+def test_failed_plan_without_environment_or_trajectory(tmp_path):
+    folder = make_plan(tmp_path / "failed", environment=False, success=False)
+    (folder / "trajectory.csv").unlink()  # a failed plan may stop before timing
+    build_report(folder)
+    html = (folder / "report.html").read_text()
+    assert 'class="banner fail"' in html
+    assert "node 2: no solution within limits &lt;q7&gt;" in html
+    for name in IMAGES:
+        assert_real_image(folder / name)
+    assert read_plan(folder).scene is None
+
+
+def test_clearance_without_environment_says_so(tmp_path):
+    folder = make_plan(tmp_path / "free", environment=False)
+    build_report(folder)
+    assert_real_image(folder / "clearance.png")
+    plan = read_plan(folder)
+    fig = plot_clearance(plan.trajectory.t_s, plan.trajectory.clearance_m, None, None, plan.nodes.clearance_m)
+    assert any("No environment" in t.get_text() for t in fig.axes[0].texts)
+    assert not fig.axes[0].lines  # nothing plotted
+    with_env = make_plan(tmp_path / "env")
+    plan = read_plan(with_env)
+    fig = plot_clearance(plan.trajectory.t_s, plan.trajectory.clearance_m, MARGIN_M)
+    assert not any("No environment" in t.get_text() for t in fig.axes[0].texts)
+    margin = [ln for ln in fig.axes[0].lines if ln.get_label().startswith("margin")]
+    assert len(margin) == 1 and margin[0].get_ydata()[0] == pytest.approx(MARGIN_M * 1e3)
+    curve = fig.axes[0].lines[0]
+    np.testing.assert_allclose(curve.get_ydata(), plan.trajectory.clearance_m * 1e3)
+
+
+@pytest.mark.parametrize(
+    ("change", "expected"),
+    [
+        (lambda f: (f / "summary.json").unlink(), r"summary\.json: missing"),
+        (lambda f: (f / "nodes.csv").unlink(), r"nodes\.csv: missing"),
+        (lambda f: (f / "trajectory.csv").unlink(), r"trajectory\.csv: missing"),
+        (lambda f: (f / "mission.yaml").unlink(), r"mission\.yaml: missing"),
+        (lambda f: (f / "summary.json").write_text("{not json"), r"summary\.json: not valid JSON"),
+        (lambda f: (f / "summary.json").write_text("[1, 2]"), r"summary\.json: expected a JSON object"),
+        (lambda f: (f / "summary.json").write_text('{"dof": 13, "link_length_m": 0.1}'), r"summary\.json: dof"),
+        (lambda f: (f / "summary.json").write_text('{"dof": 12}'), r"summary\.json: missing key 'link_length_m'"),
+        (lambda f: _edit(f / "trajectory.csv", 5, 3, "abc"), r"trajectory\.csv: line 5: q3: not a number"),
+        (lambda f: _edit(f / "trajectory.csv", 4, 0, "-1"), r"trajectory\.csv: line 4: time t goes backwards"),
+        (lambda f: _edit(f / "nodes.csv", 3, 2, "maybe"), r"nodes\.csv: line 3: inserted"),
+        (lambda f: _drop_column(f / "trajectory.csv", "ee_z"), r"trajectory\.csv: missing column 'ee_z'"),
+        (lambda f: _drop_column(f / "nodes.csv", "q12"), r"nodes\.csv: expected columns q1\.\.q12"),
+        (lambda f: (f / "scene.stl").write_bytes(b"not a mesh"), r"scene\.stl: holds no triangles"),
+    ],
+)
+def test_bad_files_name_the_file_and_the_problem(tmp_path, change, expected):
+    folder = make_plan(tmp_path / "bad")
+    change(folder)
+    with pytest.raises(InvalidInputError, match=expected):
+        build_report(folder)
+    assert not (folder / "report.html").exists()
+
+
+def _edit(path, line, col, value):
+    rows = list(csv.reader(path.read_text().splitlines()))
+    rows[line - 1][col] = value
+    write_csv(path, rows[0], rows[1:])
+
+
+def _drop_column(path, name):
+    rows = list(csv.reader(path.read_text().splitlines()))
+    j = rows[0].index(name)
+    write_csv(path, [c for i, c in enumerate(rows[0]) if i != j], [[c for i, c in enumerate(r) if i != j]
+                                                                     for r in rows[1:]])
+
+
+def test_cli_report_rebuilds_the_files(tmp_path, capsys):
+    folder = make_plan(tmp_path / "cli")
+    assert main(["report", str(folder)]) == 0
+    first = {name: (folder / name).read_bytes() for name in (*IMAGES, "report.html")}
+    for name in first:
+        (folder / name).unlink()
+    assert main(["report", str(folder)]) == 0
+    out = capsys.readouterr().out
+    for name, data in first.items():
+        assert (folder / name).read_bytes().startswith(data[:8])
+        assert str(folder / name) in out
+
+
+def test_cli_report_bad_folder_exits_2(tmp_path, capsys):
+    assert main(["report", str(tmp_path / "nowhere")]) == 2
+    assert "not a directory" in capsys.readouterr().err
+    folder = make_plan(tmp_path / "nosummary")
+    (folder / "summary.json").unlink()
+    assert main(["report", str(folder)]) == 2
+    err = capsys.readouterr().err
+    assert "summary.json" in err and "Traceback" not in err
+
+
+def test_png_size_guard_lowers_the_resolution():
+    t = np.linspace(0, 1, 400)
+    q = np.random.default_rng(0).normal(size=(400, 40))  # noise lines compress badly
+    fig = plot_joints(t, q)
+    full = png_bytes(fig, max_bytes=10**9)
+    small = png_bytes(fig, max_bytes=len(full) // 3)
+    assert len(small) <= len(full) // 3
+    assert small.startswith(PNG_MAGIC)
+
+
+def test_plot_functions_check_shapes():
+    with pytest.raises(InvalidInputError, match="q_rad"):
+        plot_joints(np.arange(5.0), np.zeros((4, 12)))
+    with pytest.raises(InvalidInputError, match="node_q_rad"):
+        plot_snapshots(Chain(12, 0.1), np.zeros((2, 10)))
+    with pytest.raises(InvalidInputError, match="labels"):
+        NodeMarks(np.arange(3.0), ("a", "b"))
+
+
+def test_snapshots_of_a_large_scene_stay_small(tmp_path):
+    chain = Chain(20, 0.15)
+    q = np.radians(np.random.default_rng(1).uniform(-30, 30, (14, 20)))
+    sphere = trimesh.creation.icosphere(subdivisions=5, radius=0.4)  # 20480 faces
+    sphere.apply_translation([1.0, 0.5, 0.0])
+    fig = plot_snapshots(chain, q, tuple(str(i) for i in range(14)), np.arange(14.0), 0.0225,
+                         sphere.vertices, sphere.faces)
+    data = png_bytes(fig)
+    assert len(data) < 300_000
+    path = tmp_path / "s.png"
+    path.write_bytes(data)
+    assert_real_image(path)
+    assert "12 of 14 nodes" in fig.texts[0].get_text()
+
+
+def _browser():
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        if shutil.which(name):
+            return shutil.which(name)
+    return None
+
+
+@pytest.mark.skipif(_browser() is None, reason="no chromium, chromium-browser or google-chrome on PATH")
+def test_report_renders_in_headless_chromium(built, tmp_path):
+    folder, _, _ = built
+    shot = tmp_path / "shot.png"
+    cmd = [_browser(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+           "--disable-background-networking", "--disable-component-update", "--disable-sync",
+           f"--user-data-dir={tmp_path / 'profile'}", f"--screenshot={shot}", "--window-size=1200,2000",
+           (folder / "report.html").as_uri()]
+    proc = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=120)
+    assert shot.exists(), f"no screenshot (exit {proc.returncode}): {proc.stderr[-2000:]}"
+    img = matplotlib.image.imread(shot)
+    assert img.shape[:2] == (2000, 1200)
+    assert_real_image(img, min_colours=50)
