@@ -271,14 +271,23 @@ def test_cli_report_bad_folder_exits_2(tmp_path, capsys):
     assert "summary.json" in err and "Traceback" not in err
 
 
-def test_png_size_guard_lowers_the_resolution():
-    t = np.linspace(0, 1, 400)
-    q = np.random.default_rng(0).normal(size=(400, 40))  # noise lines compress badly
+def _png_header(data):
+    """(width, height, colour type) from the IHDR chunk: colour type 3 is a palette, 2/6 true colour."""
+    return int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big"), data[25]
+
+
+def test_png_size_guard_uses_a_palette_then_lowers_the_resolution():
+    t = np.linspace(0, 1, 250)
+    q = np.random.default_rng(0).normal(size=(250, 12))  # noise lines compress badly
     fig = plot_joints(t, q)
     full = png_bytes(fig, max_bytes=10**9)
-    small = png_bytes(fig, max_bytes=len(full) // 3)
-    assert len(small) <= len(full) // 3
-    assert small.startswith(PNG_MAGIC)
+    width, height, colour = _png_header(full)
+    assert colour in (2, 6) and width == 1100  # 10 in at 110 dpi
+    palette = png_bytes(fig, max_bytes=len(full) - 1)
+    assert len(palette) < len(full) and _png_header(palette) == (width, height, 3)
+    tiny = png_bytes(fig, max_bytes=len(palette) // 2)
+    assert len(tiny) <= len(palette) // 2
+    assert tiny.startswith(PNG_MAGIC) and _png_header(tiny)[0] < width
 
 
 def test_plot_functions_check_shapes():

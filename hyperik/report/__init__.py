@@ -48,7 +48,8 @@ def draw_plots(plan: PlanFiles) -> dict[str, bytes]:
         "snapshots.png": plot_snapshots(
             plan.chain, nodes.q_rad, nodes.label, nodes.t_s, plan.number("link_radius_m"),
             None if scene is None else scene.vertices, None if scene is None else scene.faces,
-            nodes.p_target, traj.p_base_tip, title=f"The arm at the nodes: {name}",
+            nodes.p_target, traj.p_base_tip, title=f"The arm at the nodes: {name}", k_target=nodes.k_target,
+            inserted=nodes.inserted,
         ),
     }
     return {file: save_png(fig, plan.plan_dir / file) for file, fig in figures.items()}

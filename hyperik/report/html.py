@@ -11,8 +11,9 @@ import numpy as np
 from hyperik.report.plan_files import PlanFiles
 
 SUMMARY_ORDER = (
-    "mission", "success", "reason", "dof", "link_length_m", "link_radius_m", "nodes", "duration_s",
-    "timing_mode", "min_clearance_m", "min_clearance_default_m", "clearance_margin_m", "max_position_error_m",
+    "mission", "success", "reason", "dof", "link_length_m", "link_radius_m", "nodes", "mission_nodes",
+    "inserted_nodes", "duration_s", "timing_mode", "min_clearance_m", "min_clearance_nodes_m",
+    "min_clearance_default_m", "clearance_margin_m", "worst_clearance", "max_position_error_m",
     "max_direction_error_rad", "max_velocity_ratio", "max_acceleration_ratio", "max_path_deviation_m",
     "max_joint_velocity_rad_s", "max_joint_acceleration_rad_s2", "solve_time_s", "seed", "version",
 )
@@ -80,6 +81,15 @@ def format_value(key: str, value) -> str:
     return number
 
 
+def _nested(key: str, value) -> str:
+    """A summary value that may be a mapping or a list, as one line of text."""
+    if isinstance(value, dict):
+        return ", ".join(f"{k}: {_nested(str(k), v)}" for k, v in value.items()) or "–"
+    if isinstance(value, list):
+        return "[" + ", ".join(_nested(key, v) for v in value) + "]"
+    return format_value(key, value)
+
+
 def _cell(value: float, scale: float = 1.0, fmt: str = ".4g") -> str:
     if value is None or not np.isfinite(value):
         return "∞" if value is not None and np.isinf(value) and value > 0 else "–"
@@ -101,7 +111,7 @@ def _summary_rows(plan: PlanFiles) -> str:
         elif key == "success":
             bad = value is not True
         cls = ' class="bad"' if bad else ""
-        text = format_value(key, value) if not isinstance(value, (dict, list)) else str(value)
+        text = _nested(key, value)
         rows.append(f"<tr{cls}><td>{escape(key)}</td><td class=\"l\">{escape(text)}</td></tr>")
     return "\n".join(rows)
 

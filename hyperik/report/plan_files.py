@@ -317,8 +317,15 @@ class _CsvTable:
 
     def column(self, name: str, finite: bool = False) -> np.ndarray:
         """Column ``name`` as floats (S,); empty cells are NaN unless ``finite`` asks for finite numbers."""
-        out = np.empty(len(self.rows))
-        for i, cell in enumerate(self.raw(name)):
+        cells = self.raw(name)
+        try:  # the common case, every cell a number: let numpy parse the whole column
+            out = np.asarray(cells, dtype=float).reshape(len(cells))
+            if not finite or np.all(np.isfinite(out)):
+                return out
+        except ValueError:
+            pass
+        out = np.empty(len(cells))
+        for i, cell in enumerate(cells):
             text = cell.strip()
             try:
                 out[i] = float(text) if text else np.nan

@@ -82,15 +82,30 @@ def _umask() -> int:
 
 
 def png_bytes(fig: Figure, max_bytes: int = MAX_PNG_BYTES) -> bytes:
-    """Render ``fig`` to PNG at ``DPI``, lowering the resolution step by step until it fits in ``max_bytes``."""
+    """Render ``fig`` to PNG at ``DPI``.  Where that exceeds ``max_bytes``, the image is stored with a palette of
+    256 colours (max-coverage, no dithering: white stays white, colours move a few levels at most), and only
+    if that is still too large is the resolution lowered step by step."""
     dpi = float(DPI)
     while True:
         buf = io.BytesIO()
         fig.savefig(buf, format="png", dpi=dpi)
         data = buf.getvalue()
+        if len(data) <= max_bytes:
+            return data
+        data = _palette_png(data)
         if len(data) <= max_bytes or dpi <= 40:
             return data
         dpi *= 0.85
+
+
+def _palette_png(data: bytes) -> bytes:
+    from PIL import Image
+
+    with Image.open(io.BytesIO(data)) as img:
+        pal = img.convert("RGB").quantize(colors=256, method=Image.Quantize.MAXCOVERAGE, dither=Image.Dither.NONE)
+    out = io.BytesIO()
+    pal.save(out, format="PNG", optimize=True)
+    return out.getvalue()
 
 
 def save_png(fig: Figure, path: Path | str, max_bytes: int = MAX_PNG_BYTES) -> bytes:
@@ -327,13 +342,15 @@ def _scene_polygons(vertices: np.ndarray, faces: np.ndarray, centre: np.ndarray,
 
 def plot_snapshots(chain: Chain, node_q_rad, labels: tuple[str, ...] = (), node_t_s=None,
                    link_radius_m: float | None = None, scene_vertices_m=None, scene_faces=None, p_target=None,
-                   p_path=None, max_panels: int = 12, title: str = "The arm at the nodes") -> Figure:
+                   p_path=None, max_panels: int = 12, title: str = "The arm at the nodes", k_target=None,
+                   inserted=None) -> Figure:
     """3-D views of the arm at each node (at most ``max_panels``, evenly chosen, when there are more).
 
     ``node_q_rad`` (K, n) rad (a row of NaN: no solution, the panel says so); the arm is the polyline U1..UM, T
     from forward kinematics, drawn about as thick as ``2 * link_radius_m``; the scene is a light translucent
     mesh (``scene_vertices_m`` (V, 3) m, ``scene_faces`` (F, 3) indices, base frame); ``p_target`` (K, 3) the
-    node targets, ``p_path`` (S, 3) the end point's path.  Equal scales on the three axes.
+    node targets (stars) with their directions ``k_target`` (K, 3) (arrows), ``p_path`` (S, 3) the end point's
+    path, ``inserted`` (K,) bool the nodes the planner added.  Equal scales on the three axes.
     """
     q = np.asarray(node_q_rad, dtype=float)
     if q.ndim != 2 or q.shape[1] != chain.dof:
@@ -346,6 +363,8 @@ def plot_snapshots(chain: Chain, node_q_rad, labels: tuple[str, ...] = (), node_
     if np.any(solved):
         points[solved] = forward_kinematics(chain, q[solved]).p_base_points
     targets = None if p_target is None else np.asarray(p_target, dtype=float).reshape(-1, 3)
+    directions = None if k_target is None else np.asarray(k_target, dtype=float).reshape(-1, 3)
+    added = np.zeros(k_nodes, bool) if inserted is None else np.asarray(inserted, bool).reshape(-1)
     path = None if p_path is None else np.asarray(p_path, dtype=float).reshape(-1, 3)
     verts = None if scene_vertices_m is None else np.asarray(scene_vertices_m, dtype=float).reshape(-1, 3)
     centre, half = _view_cube(chain, [points, targets, path], verts)
@@ -354,7 +373,7 @@ def plot_snapshots(chain: Chain, node_q_rad, labels: tuple[str, ...] = (), node_
         polys = _scene_polygons(verts, np.asarray(scene_faces, dtype=int).reshape(-1, 3), centre, half)
 
     pick = np.unique(np.round(np.linspace(0, k_nodes - 1, min(k_nodes, max_panels))).astype(int))
-    ncols = min(3, len(pick))
+    ncols = 2 if len(pick) in (2, 4) else min(3, len(pick))
     nrows = math.ceil(len(pick) / ncols)
     panel_in = 4.2
     fig = _figure(panel_in * ncols, panel_in * nrows + 0.5, layout=None)
@@ -383,6 +402,9 @@ def plot_snapshots(chain: Chain, node_q_rad, labels: tuple[str, ...] = (), node_
         if targets is not None and i < len(targets):
             ax.scatter(*targets[i], s=110, marker="*", color="#d69e2e", edgecolors="0.2", depthshade=False,
                        zorder=6)
+            if directions is not None and i < len(directions):
+                ax.quiver(*targets[i], *directions[i], length=0.25 * half, color="#b7791f", lw=1.6,
+                          arrow_length_ratio=0.35)
         for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre):
             setter(c - half, c + half)
         ax.set_box_aspect((1, 1, 1))
@@ -393,5 +415,6 @@ def plot_snapshots(chain: Chain, node_q_rad, labels: tuple[str, ...] = (), node_
         ax.view_init(elev=22, azim=-58)
         name = labels[i] if i < len(labels) else str(i + 1)
         when = f", t = {node_t_s[i]:.2f} s" if node_t_s is not None else ""
-        ax.set_title(f"node {name}{when}", fontsize=10, pad=0)
+        extra = " (inserted)" if i < added.size and added[i] else ""
+        ax.set_title(f"node {name}{extra}{when}", fontsize=10, pad=0)
     return fig
