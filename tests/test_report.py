@@ -161,7 +161,9 @@ def test_html_has_the_summary_the_nodes_and_the_escaped_mission(built):
     assert [c[1] for c in cells] == ["0", "1.5", "3", "6"]
     assert [c[2] for c in cells] == ["", "yes", "", ""]
     assert body.count('class="inserted"') == 1
-    clearance_mm = [float(c[11]) for c in cells]
+    targets = np.array([[float(x) for x in c[3].split(",")] for c in cells])
+    np.testing.assert_allclose(targets, plan.nodes.p_target, atol=1e-4)
+    clearance_mm = [float(c[7]) for c in cells]
     np.testing.assert_allclose(clearance_mm, plan.nodes.clearance_m * 1e3, rtol=1e-3)
     assert "&lt;script&gt;alert(1)&lt;/script&gt;" in html
     assert "link_length_m: 0.16666666666666666" in html

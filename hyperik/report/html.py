@@ -40,6 +40,7 @@ h1 { font-size: 1.7em; margin: 0 0 4px; } h2 { font-size: 1.25em; margin: 30px 0
 table { border-collapse: collapse; background: #fff; font-size: 0.88em; }
 th, td { border: 1px solid #d9dde4; padding: 4px 8px; text-align: right; white-space: nowrap; }
 th { background: #eef1f5; } td.l, th.l { text-align: left; }
+table.nodes th { white-space: normal; max-width: 9em; vertical-align: bottom; }
 table.summary td:first-child { text-align: left; color: #4a5263; }
 tr.bad td { background: #fff1f0; } tr.inserted td { color: #6b7280; font-style: italic; }
 .scroll { overflow-x: auto; max-width: 100%; }
@@ -137,8 +138,8 @@ def _node_rows(plan: PlanFiles) -> str:
             escape(nodes.label[i]),
             _cell(nodes.t_s[i], fmt=".6g"),
             "yes" if nodes.inserted[i] else "",
-            *(_cell(v, fmt=".4f") for v in nodes.p_target[i]),
-            *(_cell(v, fmt=".3f") for v in nodes.k_target[i]),
+            ", ".join(_cell(v, fmt=".4f") for v in nodes.p_target[i]),
+            ", ".join(_cell(v, fmt=".3f") for v in nodes.k_target[i]),
             _cell(nodes.position_error_m[i], 1e3, ".3g"),
             _cell(nodes.direction_error_rad[i], 180 / math.pi, ".3g"),
             _cell(nodes.clearance_m[i], 1e3, ".4g"),
@@ -208,9 +209,8 @@ def render_report(plan: PlanFiles, images: dict[str, bytes]) -> str:
 <h2>Nodes</h2>
 <div class="scroll">
 <table class="nodes">
-<thead><tr><th class="l">node</th><th>t (s)</th><th>inserted</th><th>target x (m)</th><th>target y (m)</th>
-<th>target z (m)</th><th>target kx</th><th>target ky</th><th>target kz</th><th>position error (mm)</th>
-<th>direction error (deg)</th><th>clearance (mm)</th><th>default clearance (mm)</th><th>psi (deg)</th>
+<thead><tr><th class="l">node</th><th>t (s)</th><th>inserted</th><th>target x, y, z (m)</th>
+<th>target direction kx, ky, kz</th><th>position error (mm)</th><th>direction error (deg)</th><th>clearance (mm)</th><th>default clearance (mm)</th><th>psi (deg)</th>
 <th>rho (L)</th><th class="l">note</th></tr></thead>
 <tbody>
 {_node_rows(plan)}
