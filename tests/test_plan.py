@@ -1,6 +1,8 @@
 import csv
 import json
+import os
 import shutil
+import stat
 from pathlib import Path
 
 import numpy as np
@@ -146,3 +148,18 @@ def test_example_mission_plans(tmp_path, name):
     plan = plan_mission(mission)
     assert plan.success, plan.reason
     assert all(n.result.position_error_m <= 1e-9 for n in plan.nodes)
+
+
+def test_plan_folder_and_files_have_ordinary_permissions(tmp_path):
+    # atomic writes go through mkdtemp/mkstemp, which create private (0700/0600) entries
+    from hyperik.atomic import atomic_directory, atomic_write_text
+
+    old = os.umask(0o022)
+    try:
+        with atomic_directory(tmp_path / "d") as tmp:
+            (tmp / "a.txt").write_text("x")
+        atomic_write_text(tmp_path / "f.txt", "y")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE((tmp_path / "d").stat().st_mode) == 0o755
+    assert stat.S_IMODE((tmp_path / "f.txt").stat().st_mode) == 0o644

@@ -6,8 +6,7 @@ import sys
 
 import typer
 
-import hyperik.cli.report  # noqa: F401  (registers its command)
-from hyperik.cli import kinematics, plan  # noqa: F401  (registers their commands)
+from hyperik.cli import kinematics, plan, report  # noqa: F401  (registers their commands)
 from hyperik.cli.app import app
 from hyperik.errors import HyperikError
 
