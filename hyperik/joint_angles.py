@@ -5,7 +5,10 @@ PY joints (odd j) and -90 deg for the YP joints (even j).  Expressed in the fram
 direction to the next point is ``d = (cos a cos b, sin a cos b, sign * sin b)``, sign = +1 for PY and -1 for YP
 (the paper prints the opposite signs in eqs. 23 and 29).  Each joint has two branches: b = asin(sign d_z) with
 a = atan2(d_y, d_x), or b' = pi - b with a' = a + pi (wrapped).  The branch kept is the one inside the limits
-nearest a reference (the previous node's solution), else the one with the smaller largest angle.
+nearest a reference (the previous node's solution), else the one with the smaller largest angle.  An angle
+within ``LIMIT_ROUNDING_RAD`` beyond its limit (a joint exactly at the limit, computed with rounding) is clipped
+onto it.  Where the next link lies along the joint's first axis (cos b = 0) the angle a is free: the reference's
+value is kept, or 0.
 """
 
 from __future__ import annotations
@@ -13,6 +16,9 @@ from __future__ import annotations
 import numpy as np
 
 from hyperik.chain import Chain, dh_transforms
+
+LIMIT_ROUNDING_RAD = 1e-12
+SINGULAR_TOL = 1e-12
 
 
 def _wrap(x: np.ndarray | float) -> np.ndarray | float:
@@ -37,9 +43,16 @@ def joint_angles_from_points(
         sign = 1.0 if j % 2 == 0 else -1.0
         d = R.T @ (p_base_points[j + 1] - p_base_points[j]) / L
         b = float(np.arcsin(np.clip(sign * d[2], -1.0, 1.0)))
-        a = float(np.arctan2(d[1], d[0]))
+        if np.hypot(d[0], d[1]) < SINGULAR_TOL:
+            a = float(q_reference[2 * j]) if q_reference is not None else 0.0
+        else:
+            a = float(np.arctan2(d[1], d[0]))
         branches = [(a, b), (float(_wrap(a + np.pi)), float(_wrap(np.pi - b)))]
-        inside = [br for br in branches if max(abs(br[0]), abs(br[1])) <= limit]
+        inside = [
+            tuple(float(np.clip(x, -limit, limit)) for x in br)
+            for br in branches
+            if max(abs(br[0]), abs(br[1])) <= limit + LIMIT_ROUNDING_RAD
+        ]
         if inside:
             if q_reference is not None and len(inside) == 2:
                 ref = q_reference[2 * j : 2 * j + 2]

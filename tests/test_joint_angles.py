@@ -36,3 +36,16 @@ def test_branch_nearest_the_reference_when_both_are_inside_wide_limits():
     np.testing.assert_allclose(forward_kinematics(chain, q_other).p_base_points, pts, atol=1e-13)
     q_same, _ = joint_angles_from_points(chain, pts, q_reference=q)
     np.testing.assert_allclose(q_same, q, atol=1e-12)
+
+
+def test_branches_at_exactly_the_limit():
+    # Joints at exactly +/-90 deg: the next link lies on the boundary of the reachable hemisphere, where the
+    # two branches meet the limit; the one kept must be inside the limits and reproduce the positions.
+    chain = Chain(8, 0.1)
+    for q_deg in ([90, 0, 0, -90, 45, 90, -90, 0], [-90, 90, 0, 0, 0, 0, 90, -90], [0, 90, 90, 0, -90, 0, 0, 90]):
+        q = np.radians(q_deg)
+        pts = forward_kinematics(chain, q).p_base_points
+        q2, ok = joint_angles_from_points(chain, pts)
+        assert ok, q_deg
+        assert np.max(np.abs(q2)) <= np.pi / 2
+        np.testing.assert_allclose(forward_kinematics(chain, q2).p_base_points, pts, atol=1e-12)
