@@ -15,12 +15,18 @@ ik:
   rho_default: 1.7
   psi_default_deg: 0
 environment:
+  # Two 0.5 m bays along x, one across, 10 mm struts, a diagonal on every outer face.  The four nodes lie in
+  # the first bay, x 0.35..0.85, y -0.1..0.4, z -0.15..0.35; the base stays outside, 0.35 m before its near
+  # face.  The arm crosses into the bay through its y = -0.1 face, below that face's diagonal and past the
+  # corner post at x = 0.35: the default arm (psi 0, rho 1.7) runs through that post at every node (3 to 28 mm
+  # deep), the clearance search keeps about 29 mm or more at every node and between them
+  # (benchmarks/search_speed.py).
   truss:
     bay_size_m: 0.5
     bays: [2, 1, 1]
     strut_radius_m: 0.01
     diagonals: true
-    origin_m: [0.45, -0.05, -0.2]
+    origin_m: [0.35, -0.1, -0.15]
     rpy_deg: [0, 0, 0]
   clearance_margin_m: 0.01
 optimize:

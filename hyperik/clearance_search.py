@@ -1,0 +1,767 @@
+"""The clearance search: the modal method's free parameters turned into distance from the obstacles.
+
+At one node the pose (T, k) is fixed; the arm angles psi_1..psi_G and the equivalent links rho_2..rho_G (with
+rho_1 what the fitting leaves over) still choose the arm's shape (paper section 4.4).  :func:`solve_node`
+maximizes the arm's smallest signed clearance (environment and self, :class:`hyperik.collision.CollisionScene`)
+over them, every trial an exact modal-method solution on a backbone built once:
+
+- a trial refits the backbone joints for its rho (three sphere crossings for 20 DOF), places the arm-angle
+  joints for its psi and turns the positions into joint angles; the whole population of a generation is one
+  numpy pass (:func:`first_crossings_below`, :func:`place_arm_joints`, :func:`joint_angles_batch`) and one
+  :meth:`~hyperik.collision.CollisionScene.clearance_batch`;
+- the objective, in metres, is ``-min(c, cap) + deficit_weight * max(margin - c, 0) + w * |q - q_ref|`` (c the
+  clearance, ``|q - q_ref|`` the Euclidean joint step in rad from the previous node, or from the default arm at
+  a first node): beyond the cap the search only shortens the step, below the margin clearance counts heavily;
+- a trial that cannot be built scores ``10 m`` plus how far it is from feasible (the backbone too short for the
+  links in L, rho_1 outside [sqrt 2, 2] in L, joints beyond their limits in rad), so the penalty always slopes
+  back towards feasible trials;
+- differential evolution (scipy, seeded, the default parameters and the warm start in the first population),
+  then a local polish of the best (a batched compass search, or Nelder-Mead);
+- when the first backbone cannot be made clear (clearance below the margin), the backbones of the other settings
+  of :func:`hyperik.ik.candidate_parameters` are searched in turn within the evaluation budget.
+
+The answer is rebuilt by the library steps (:func:`hyperik.ik.solve_on_backbone`, verified) and its clearance
+measured again from its joint positions.  With the rho adjustment, (rho_target, rho_2..rho_G) has one
+redundant direction (a common shift of rho_2..rho_G with the matching rho_target gives the same arm); the
+search therefore varies the rho_2..rho_G the fit uses and lets rho_1 follow, and reports them as
+``rho_target = rho_1``, ``rho = rho_2..rho_G``, ``rho_adjust = False``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy.optimize import differential_evolution, minimize
+from scipy.stats import qmc
+
+from hyperik.chain import Chain
+from hyperik.collision import CollisionScene
+from hyperik.errors import InvalidInputError
+from hyperik.ik import candidate_parameters, solve, solve_on_backbone
+from hyperik.layout import Layout
+from hyperik.modal import Backbone, build_backbones, fit_odd_joints
+from hyperik.request import RHO_MAX, RHO_MIN, IKParameters, Target
+from hyperik.result import IKResult
+
+if TYPE_CHECKING:  # pragma: no cover
+    from hyperik.mission.model import OptimizeSettings
+
+VARIABLES = ("psi", "rho")
+METHODS = ("differential_evolution",)
+POLISHES = ("compass", "nelder-mead", "none")
+PENALTY_M = 10.0  # objective of an infeasible trial, before its distance from feasibility is added
+RHO_EDGE = 1e-6  # keep rho off sqrt 2 and 2 (in L): 2 L is the straight, singular pair
+COLLINEAR_TOL = 1e-9  # as in hyperik.armangle
+STALL_GENERATIONS = 12
+
+
+@dataclass(frozen=True)
+class SearchSettings:
+    """How :func:`solve_node` searches one node.
+
+    - ``variables``: a non-empty subset of ``("psi", "rho")``: the arm angles psi_1..psi_G, and the equivalent
+      links rho_2..rho_G (in L, each in [sqrt 2, 2], rho_1 following from the fit, also in [sqrt 2, 2]).
+    - ``method``: the global stage, ``differential_evolution``; ``polish``: ``compass`` (a batched compass
+      search), ``nelder-mead`` or ``none``, run on the best trial with ``polish_fraction`` of the budget.
+    - ``seed``: the optimizer's seed (same seed, same answer); ``max_evaluations``: trials per node, all
+      backbones and the polish together; ``popsize``: population per variable.
+    - ``joint_step_weight_m_per_rad``: metres of clearance one radian of joint step (Euclidean norm) is worth.
+    - ``margin_m``: the clearance that counts as clear (a backbone that reaches it ends the search over
+      backbones; below it clearance weighs ``1 + deficit_weight``); ``clearance_cap_m``: clearance beyond it is
+      not sought (then only the joint step counts).
+    - ``max_backbones``: how many backbones (the first settings' roots, then the other candidate settings) may
+      be searched.
+    """
+
+    variables: tuple[str, ...] = VARIABLES
+    method: str = "differential_evolution"
+    polish: str = "compass"
+    seed: int = 0
+    max_evaluations: int = 2000
+    popsize: int = 6
+    polish_fraction: float = 0.15
+    joint_step_weight_m_per_rad: float = 0.01
+    margin_m: float = 0.01
+    clearance_cap_m: float = 0.03
+    deficit_weight: float = 4.0
+    max_backbones: int = 12
+
+    def __post_init__(self) -> None:
+        variables = tuple(self.variables)
+        if not variables or any(v not in VARIABLES for v in variables) or len(set(variables)) != len(variables):
+            raise InvalidInputError(f"variables: must be distinct names out of psi, rho, got {self.variables!r}")
+        object.__setattr__(self, "variables", variables)
+        if self.method not in METHODS:
+            raise InvalidInputError(f"method: must be one of {', '.join(METHODS)}, got {self.method!r}")
+        if self.polish not in POLISHES:
+            raise InvalidInputError(f"polish: must be one of {', '.join(POLISHES)}, got {self.polish!r}")
+        for name, low in (("seed", 0), ("max_evaluations", 1), ("popsize", 2), ("max_backbones", 1)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
+                raise InvalidInputError(f"{name}: must be a whole number >= {low}, got {v!r}")
+            object.__setattr__(self, name, int(v))
+        for name in ("joint_step_weight_m_per_rad", "margin_m", "deficit_weight"):
+            v = float(getattr(self, name))
+            if not np.isfinite(v) or v < 0:
+                raise InvalidInputError(f"{name}: must be a finite number >= 0, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, v)
+        cap = float(self.clearance_cap_m)
+        if not np.isfinite(cap) or cap < self.margin_m:
+            raise InvalidInputError(f"clearance_cap_m: must be finite and >= margin_m, got {self.clearance_cap_m!r}")
+        object.__setattr__(self, "clearance_cap_m", cap)
+        frac = float(self.polish_fraction)
+        if not 0.0 <= frac < 1.0:
+            raise InvalidInputError(f"polish_fraction: must lie in [0, 1), got {self.polish_fraction!r}")
+        object.__setattr__(self, "polish_fraction", frac)
+
+    @classmethod
+    def from_optimize(cls, optimize: OptimizeSettings, margin_m: float, **overrides) -> SearchSettings | None:
+        """The settings of a mission's ``optimize`` block and clearance margin; None when the search is off
+        (``enabled`` false) or has no clearance in its objective (then the plain solve is what it would keep)."""
+        if not optimize.enabled or not optimize.clearance:
+            return None
+        margin = float(margin_m)
+        fields = {
+            "variables": optimize.variables,
+            "method": optimize.method,
+            "seed": optimize.seed,
+            "max_evaluations": optimize.max_evaluations,
+            "margin_m": margin,
+            "clearance_cap_m": max(3.0 * margin, cls.clearance_cap_m if margin == 0 else 0.0),
+        }
+        fields.update(overrides)
+        return cls(**fields)
+
+
+@dataclass(frozen=True)
+class NodeSolution:
+    """The answer at one node.
+
+    ``result`` is the searched arm (a verified success) or the failure; ``clearance_m`` its smallest signed
+    clearance (environment and self, m; +inf without a scene, nan without an arm); ``default_result`` and
+    ``default_clearance_m`` the same for the mission's own parameters solved by :func:`hyperik.ik.solve`;
+    ``params`` reproduces ``result`` with :func:`hyperik.ik.solve_with` and serves as ``warm`` at the next
+    node; ``evaluations`` counts the trials, ``backbones`` the backbones searched, ``time_s`` the wall time.
+    """
+
+    result: IKResult
+    clearance_m: float
+    default_result: IKResult
+    default_clearance_m: float
+    params: IKParameters
+    evaluations: int
+    time_s: float
+    backbones: int = 0
+
+    @property
+    def success(self) -> bool:
+        return self.result.success
+
+
+# --------------------------------------------------------------------------------------------------------
+# the modal steps for a batch of trials on one backbone (pure numpy)
+
+
+def first_crossings_below(
+    curve: np.ndarray, centre: np.ndarray, radius_m: np.ndarray, start: np.ndarray, window: int = 160
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`hyperik.fitting.first_crossing_below` for B spheres at once.
+
+    ``curve`` (K+1, 3) polyline, ``centre`` (B, 3) m, ``radius_m`` (B,), ``start`` (B,) vertex positions.
+    Returns the crossing points (B, 3) moved to exactly the radius, their positions (B,), whether each was
+    found (B,) and, for each, how far the curve below ``start`` gets outside its sphere (B,) m (negative where
+    it never leaves it: the shortfall of a failed fit; only computed for those).  Rows not found hold NaN.
+    The scan looks at ``window`` vertices below the start first and at the rest only where that finds nothing.
+    """
+    j0 = np.floor(start).astype(int)
+    lo, found = _scan_down(curve, centre, radius_m, j0, window)
+    reach = np.full(len(j0), np.inf)
+    again = ~found & (j0 > window)
+    if np.any(again):
+        lo_a, found_a = _scan_down(curve, centre[again], radius_m[again], j0[again], int(j0[again].max()))
+        lo[again], found[again] = lo_a, found_a
+    missing = ~found
+    if np.any(missing):
+        d = np.linalg.norm(curve[None, :, :] - centre[missing, None, :], axis=-1) - radius_m[missing, None]
+        below = np.arange(curve.shape[0])[None, :] <= j0[missing, None]
+        reach[missing] = np.where(below, d, -np.inf).max(axis=1)
+    lo = np.where(found, lo, 0)
+    a, b = curve[lo], curve[lo + 1]
+    seg = b - a
+    f = a - centre
+    qa = np.einsum("ij,ij->i", seg, seg)
+    qb = 2 * np.einsum("ij,ij->i", f, seg)
+    qc = np.einsum("ij,ij->i", f, f) - radius_m**2
+    sq = np.sqrt(np.maximum(qb * qb - 4 * qa * qc, 0.0))
+    qa_safe = np.where(qa > 0, qa, 1.0)
+    r1, r2 = (-qb - sq) / (2 * qa_safe), (-qb + sq) / (2 * qa_safe)
+    in1 = (r1 >= -1e-9) & (r1 <= 1 + 1e-9)
+    in2 = (r2 >= -1e-9) & (r2 <= 1 + 1e-9)
+    t = np.where(in2, r2, np.where(in1, r1, np.clip(r2, 0.0, 1.0)))
+    t = np.where(qa > 0, np.clip(t, 0.0, 1.0), 1.0)
+    point = a + t[:, None] * seg
+    v = point - centre
+    point = centre + v * (radius_m / np.sqrt(np.einsum("ij,ij->i", v, v)))[:, None]
+    point[~found] = np.nan
+    pos = np.where(found, lo + t, np.nan)
+    return point, pos, found, reach
+
+
+def _scan_down(
+    curve: np.ndarray, centre: np.ndarray, radius_m: np.ndarray, j0: np.ndarray, width: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The lower vertex (B,) of the first segment below vertex ``j0`` (B,) that crosses each sphere, looking at
+    ``width`` segments at most, and whether one was found (B,).  A crossing is a sign change of
+    ``|X - centre| - radius`` or an exact zero at the lower vertex, as in :mod:`hyperik.fitting`."""
+    steps = np.arange(width + 1)
+    idx = j0[:, None] - steps[None, :]  # (B, W+1), descending vertex numbers
+    valid = idx >= 0
+    pts = curve[np.maximum(idx, 0)]
+    diff = pts - centre[:, None, :]
+    s = np.sign(np.sqrt(np.einsum("bkj,bkj->bk", diff, diff)) - radius_m[:, None])
+    cond = ((s[:, :-1] * s[:, 1:] < 0) | (s[:, 1:] == 0)) & valid[:, 1:]
+    found = cond.any(axis=1)
+    first = np.argmax(cond, axis=1)
+    return j0 - first - 1, found
+
+
+def reference_directions(p_a: np.ndarray, p_b: np.ndarray, p_u1: np.ndarray) -> np.ndarray:
+    """:func:`hyperik.armangle.reference_direction` for (B, 3) arrays: the unit in-plane directions (B, 3)."""
+    chord = p_b - p_a
+    chord_n = np.linalg.norm(chord, axis=1)
+    c_hat = chord / chord_n[:, None]
+    away = 0.5 * (p_a + p_b) - p_u1
+    perp = away - np.einsum("ij,ij->i", away, c_hat)[:, None] * c_hat
+    perp_n = np.linalg.norm(perp, axis=1)
+    scale = np.maximum(np.maximum(chord_n, np.linalg.norm(away, axis=1)), 1.0)
+    z0 = np.array([0.0, 0.0, 1.0])
+    x0 = np.array([1.0, 0.0, 0.0])
+    fz = z0 - c_hat[:, 2:3] * c_hat
+    fx = x0 - c_hat[:, 0:1] * c_hat
+    fz_n, fx_n = np.linalg.norm(fz, axis=1), np.linalg.norm(fx, axis=1)
+    fallback = np.where((fz_n > 1e-6)[:, None], fz / fz_n[:, None], fx / fx_n[:, None])
+    use = (perp_n > COLLINEAR_TOL * scale)[:, None]
+    return np.where(use, perp / np.where(perp_n > 0, perp_n, 1.0)[:, None], fallback)
+
+
+def place_arm_joints(
+    p_a: np.ndarray, p_b: np.ndarray, psi_rad: np.ndarray, link_length_m: float, p_u1: np.ndarray
+) -> np.ndarray:
+    """:func:`hyperik.armangle.place_arm_joint` for B joints: p_a, p_b, p_u1 (B, 3), psi (B,); returns (B, 3)."""
+    mid = 0.5 * (p_a + p_b)
+    half = 0.5 * np.linalg.norm(p_b - p_a, axis=1)
+    radius = np.sqrt(np.maximum(link_length_m**2 - half**2, 0.0))
+    z = (p_a - mid) / half[:, None]
+    x = reference_directions(p_a, p_b, p_u1)
+    y = np.cross(z, x)
+    return mid + radius[:, None] * (np.cos(psi_rad)[:, None] * x + np.sin(psi_rad)[:, None] * y)
+
+
+def _wrap(x: np.ndarray) -> np.ndarray:
+    return (x + np.pi) % (2 * np.pi) - np.pi
+
+
+def joint_angles_batch(
+    chain: Chain, points: np.ndarray, q_reference: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`hyperik.joint_angles.joint_angles_from_points` for B arms: points (B, M+1, 3) m.
+
+    Returns the joint angles (B, n) rad, with the same branch choice, and how far each arm's worst joint lies
+    beyond the limit (B,) rad (0 when all are inside).
+    """
+    n_arms = points.shape[0]
+    L, limit = chain.link_length_m, chain.joint_limit_rad
+    alpha = chain.dh_alpha_rad
+    R = np.broadcast_to(np.eye(3), (n_arms, 3, 3))
+    q = np.empty((n_arms, chain.dof))
+    excess = np.zeros(n_arms)
+    for j in range(chain.n_ujoints):
+        sign = 1.0 if j % 2 == 0 else -1.0
+        d = np.einsum("bji,bj->bi", R, points[:, j + 1] - points[:, j]) / L
+        b1 = np.arcsin(np.clip(sign * d[:, 2], -1.0, 1.0))
+        a1 = np.arctan2(d[:, 1], d[:, 0])
+        a2, b2 = _wrap(a1 + np.pi), _wrap(np.pi - b1)
+        m1 = np.maximum(np.abs(a1), np.abs(b1))
+        m2 = np.maximum(np.abs(a2), np.abs(b2))
+        in1, in2 = m1 <= limit, m2 <= limit
+        second = (~in1 & in2) | (~in1 & ~in2 & (m2 < m1))
+        if q_reference is not None:
+            ref_a, ref_b = q_reference[2 * j], q_reference[2 * j + 1]
+            c1 = np.abs(_wrap(a1 - ref_a)) + np.abs(_wrap(b1 - ref_b))
+            c2 = np.abs(_wrap(a2 - ref_a)) + np.abs(_wrap(b2 - ref_b))
+            second |= in1 & in2 & (c2 < c1)
+        ta, tb = np.where(second, a2, a1), np.where(second, b2, b1)
+        excess = np.maximum(excess, np.maximum(np.maximum(np.abs(ta), np.abs(tb)) - limit, 0.0))
+        q[:, 2 * j], q[:, 2 * j + 1] = ta, tb
+        R = R @ _rz_rx(ta, alpha[2 * j]) @ _rz_rx(tb, alpha[2 * j + 1])
+    return q, excess
+
+
+def _rz_rx(theta: np.ndarray, alpha: float) -> np.ndarray:
+    """Rotations Rz(theta) Rx(alpha) (B, 3, 3) for angles theta (B,)."""
+    ct, st = np.cos(theta), np.sin(theta)
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    out = np.zeros(theta.shape + (3, 3))
+    out[:, 0, 0], out[:, 0, 1], out[:, 0, 2] = ct, -st * ca, st * sa
+    out[:, 1, 0], out[:, 1, 1], out[:, 1, 2] = st, ct * ca, -ct * sa
+    out[:, 2, 1], out[:, 2, 2] = sa, ca
+    return out
+
+
+# --------------------------------------------------------------------------------------------------------
+# one backbone, its fixed joints and the objective of a batch of trials
+
+
+def node_objective(
+    clearance_m: np.ndarray, q: np.ndarray, q_step: np.ndarray | None, settings: SearchSettings
+) -> np.ndarray:
+    """The objective (B,) in m of feasible arms: clearance (B,) m, joints (B, n) rad, step reference (n,) or
+    None: ``-min(c, cap) + deficit_weight * max(margin - c, 0) + w * |q - q_step|``."""
+    s = settings
+    c = np.asarray(clearance_m, dtype=float)
+    value = -np.minimum(c, s.clearance_cap_m) + s.deficit_weight * np.maximum(s.margin_m - c, 0.0)
+    if q_step is not None:
+        value = value + s.joint_step_weight_m_per_rad * np.linalg.norm(np.atleast_2d(q) - q_step, axis=1)
+    return value
+
+
+class BackboneTrials:
+    """The trials of one backbone for one target: the joints every trial shares (T, U_M, the one-link fits)
+    computed once, and the objective of batches of variable vectors ``x`` = (psi_1..psi_G, rho_2..rho_G), as
+    far as ``settings.variables`` has them.  ``q_step`` is the joint-step reference, ``q_branch`` the joint
+    branch reference; ``evaluations`` counts the trials."""
+
+    def __init__(
+        self,
+        chain: Chain,
+        target: Target,
+        backbone: Backbone,
+        knobs: IKParameters,
+        scene: CollisionScene,
+        settings: SearchSettings,
+        q_step: np.ndarray | None = None,
+        q_branch: np.ndarray | None = None,
+    ) -> None:
+        self.chain, self.target, self.backbone, self.knobs = chain, target, backbone, knobs
+        self.scene, self.settings, self.q_step, self.q_branch = scene, settings, q_step, q_branch
+        self.layout = Layout(chain.n_ujoints)
+        g = self.layout.n_groups
+        self.n_psi = g if "psi" in settings.variables else 0
+        self.n_rho = g - 1 if "rho" in settings.variables and g >= 2 else 0
+        self.evaluations = 0
+        self.psi_fixed = knobs.psi_values(g)
+        self.fixed_points, self.fixed_pos = self._fixed_joints()
+        self.rho_fixed: np.ndarray | None = None
+        self.fit_fixed: np.ndarray | None = None
+        fit = fit_odd_joints(chain, target, backbone, knobs)
+        if fit.points is not None and g >= 2:
+            self.rho_fixed = knobs.rho_values(g) + (fit.delta or 0.0)
+        if self.n_rho == 0 and fit.failure is None:
+            self.fit_fixed = fit.points
+
+    @property
+    def n_variables(self) -> int:
+        return self.n_psi + self.n_rho
+
+    @property
+    def bounds(self) -> list[tuple[float, float]]:
+        return [(-np.pi, np.pi)] * self.n_psi + [(RHO_MIN + RHO_EDGE, RHO_MAX - RHO_EDGE)] * self.n_rho
+
+    def usable(self) -> bool:
+        """Whether any trial can be built: the shared joints exist, and a fixed rho fits where rho is fixed."""
+        return self.fixed_points is not None and (self.n_rho > 0 or self.fit_fixed is not None)
+
+    def point_of(self, params: IKParameters | None) -> np.ndarray | None:
+        """The variable vector (N,) of ``params``' psi and of the rho_2..rho_G its fit uses, or None."""
+        g = self.layout.n_groups
+        if params is None:
+            return None
+        psi = _wrap(params.psi_values(g))
+        if self.n_rho:
+            if params is self.knobs:
+                rho = self.rho_fixed
+            else:
+                fit = fit_odd_joints(self.chain, self.target, self.backbone, replace(params, **self._backbone_of()))
+                rho = None if fit.points is None else params.rho_values(g) + (fit.delta or 0.0)
+            if rho is None:
+                return None
+            rho = np.clip(rho, RHO_MIN + RHO_EDGE, RHO_MAX - RHO_EDGE)
+            return np.concatenate([psi[: self.n_psi], rho])
+        return psi[: self.n_psi].copy()
+
+    def _backbone_of(self) -> dict:
+        return {
+            "start_direction": self.knobs.start_direction,
+            "roll_rad": self.knobs.roll_rad,
+            "curve_length_m": self.backbone.curve_length_m,
+            "end_tangent_weight": self.knobs.end_tangent_weight,
+            "root": None,
+            "coefficients_guess": tuple(float(c) for c in self.backbone.coefficients[:3]),
+        }
+
+    def _fixed_joints(self) -> tuple[np.ndarray | None, float]:
+        """Joint positions (M+1, 3), NaN where trials differ, with U_M and the one-link fits placed; and the
+        curve position of the last fitted joint.  (None, nan) where the backbone is too short for them."""
+        chain, layout, target = self.chain, self.layout, self.target
+        L, m = chain.link_length_m, chain.n_ujoints
+        curve = self.backbone.p_base_curve
+        pts = np.full((m + 1, 3), np.nan)
+        pts[0] = 0.0
+        pts[m] = target.p_base_tip
+        pts[m - 1] = target.p_base_tip - L * target.k_base_tip
+        pos = float(curve.shape[0] - 1) - 1e-9
+        for j in range(m - 2, max(layout.top, 1) - 1, -1):
+            point, p, found, _ = first_crossings_below(curve, pts[j + 1][None], np.array([L]), np.array([pos]))
+            if not found[0]:
+                return None, np.nan
+            pts[j], pos = point[0], float(p[0])
+        return pts, pos
+
+    def arms(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Joint positions (B, M+1, 3) of trials ``x`` (B, N), and each trial's distance from feasible of the
+        fit (B,): 0 where it fits, else (in L) how far rho_1 lies outside [sqrt 2, 2], or more than 2 plus the
+        shortfall where the backbone runs out."""
+        layout, L = self.layout, self.chain.link_length_m
+        g = layout.n_groups
+        n_arms = x.shape[0]
+        psi = x[:, : self.n_psi] if self.n_psi else np.broadcast_to(self.psi_fixed, (n_arms, g))
+        infeasible = np.zeros(n_arms)
+        if self.n_rho:
+            rho = x[:, self.n_psi :]
+            pts = np.broadcast_to(self.fixed_points, (n_arms,) + self.fixed_points.shape).copy()
+            pos = np.full(n_arms, self.fixed_pos)
+            for k in range(g - 1, 0, -1):
+                point, p, found, reach = first_crossings_below(
+                    self.backbone.p_base_curve, pts[:, 2 * k + 2], rho[:, k - 1] * L, pos
+                )
+                failed = ~found & (infeasible == 0)
+                infeasible[failed] = 2.0 + k + np.maximum(-reach[failed], 0.0) / L
+                pts[:, 2 * k] = np.where(found[:, None], point, pts[:, 2 * k + 2])
+                pos = np.where(found, p, pos)
+            rho1 = np.linalg.norm(pts[:, 2], axis=1) / L
+            off = np.maximum(RHO_MIN - rho1, 0.0) + np.maximum(rho1 - RHO_MAX, 0.0)
+            off = np.where(off > 0, off + 1e-6, 0.0)
+            infeasible = np.where(infeasible > 0, infeasible, off)
+        else:
+            pts = np.broadcast_to(self.fit_fixed, (n_arms,) + self.fit_fixed.shape).copy()
+        ok = infeasible == 0
+        for k in range(g):
+            pts[ok, 2 * k + 1] = place_arm_joints(pts[ok, 2 * k], pts[ok, 2 * k + 2], psi[ok, k], L, pts[ok, 0])
+        return pts, infeasible
+
+    def evaluate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Objective (B,) and clearance (B,) m (nan where infeasible) of trials ``x`` (B, N)."""
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        self.evaluations += x.shape[0]
+        pts, infeasible = self.arms(x)
+        objective = np.full(x.shape[0], np.nan)
+        clearance = np.full(x.shape[0], np.nan)
+        ok = infeasible == 0
+        if np.any(ok):
+            q, excess = joint_angles_batch(self.chain, pts[ok], self.q_branch)
+            in_limits = excess == 0
+            idx = np.flatnonzero(ok)
+            infeasible[idx[~in_limits]] = excess[~in_limits]
+            good = idx[in_limits]
+            if good.size:
+                c = self.scene.clearance_batch(pts[good])
+                clearance[good] = c
+                objective[good] = self._score(c, q[in_limits])
+        bad = infeasible > 0
+        objective[bad] = PENALTY_M + infeasible[bad]
+        return objective, clearance
+
+    def _score(self, clearance: np.ndarray, q: np.ndarray) -> np.ndarray:
+        return node_objective(clearance, q, self.q_step, self.settings)
+
+    def params_of(self, x: np.ndarray) -> IKParameters:
+        """IKParameters that rebuild trial ``x`` (N,) with :func:`hyperik.ik.solve_with`."""
+        psi = x[: self.n_psi] if self.n_psi else self.psi_fixed
+        fields = dict(psi_rad=tuple(float(v) for v in psi), **self._backbone_of())
+        if self.n_rho:
+            pts, _ = self.arms(np.asarray(x, dtype=float)[None])
+            rho1 = float(np.linalg.norm(pts[0, 2]) / self.chain.link_length_m)
+            fields.update(
+                rho_target=min(max(rho1, RHO_MIN), RHO_MAX),
+                rho=tuple(float(v) for v in x[self.n_psi :]),
+                rho_adjust=False,
+            )
+        return replace(self.knobs, **fields)
+
+
+# --------------------------------------------------------------------------------------------------------
+# the optimizers
+
+
+def _initial_population(bounds: np.ndarray, size: int, seeds: list[np.ndarray], seed: int) -> np.ndarray:
+    """(size, N) Latin hypercube population in ``bounds`` (N, 2), its first rows replaced by ``seeds``."""
+    sampler = qmc.LatinHypercube(d=bounds.shape[0], rng=np.random.default_rng(seed))
+    pop = qmc.scale(sampler.random(size), bounds[:, 0], bounds[:, 1])
+    for i, s in enumerate(seeds[: size // 2]):
+        pop[i] = np.clip(s, bounds[:, 0], bounds[:, 1])
+    return pop
+
+
+def _compass_polish(
+    trials: BackboneTrials, x: np.ndarray, f: float, budget: int
+) -> tuple[np.ndarray, float]:
+    """Compass search from ``x``: the 4N steps of +-s and +-s/3 along each axis are one batch; move to the best
+    if it improves, else shrink s ninefold; until the budget is spent or s is below 1e-4 of the bounds."""
+    bounds = np.array(trials.bounds)
+    width = bounds[:, 1] - bounds[:, 0]
+    step = 0.05 * width
+    n = x.size
+    used = 0
+    while used + 4 * n <= budget and np.max(step / width) > 1e-4:
+        moves = np.concatenate([np.diag(step), -np.diag(step), np.diag(step / 3), -np.diag(step / 3)])
+        polls = np.clip(x + moves, bounds[:, 0], bounds[:, 1])
+        values = trials.evaluate(polls)[0]
+        used += 4 * n
+        k = int(np.argmin(values))
+        if values[k] < f - 1e-12:
+            x, f = polls[k], float(values[k])
+        else:
+            step = step / 9.0
+    return x, f
+
+
+def _nelder_mead_polish(
+    trials: BackboneTrials, x: np.ndarray, f: float, budget: int
+) -> tuple[np.ndarray, float]:
+    bounds = np.array(trials.bounds)
+    res = minimize(
+        lambda v: float(trials.evaluate(v[None])[0][0]),
+        x,
+        method="Nelder-Mead",
+        bounds=[tuple(b) for b in bounds],
+        options={"maxfev": max(budget, 1), "xatol": 1e-5, "fatol": 1e-7},
+    )
+    if res.fun < f:
+        return np.asarray(res.x, dtype=float), float(res.fun)
+    return x, f
+
+
+POLISH: dict[str, Callable] = {"compass": _compass_polish, "nelder-mead": _nelder_mead_polish}
+
+
+# --------------------------------------------------------------------------------------------------------
+# the node
+
+
+def _clearance_of(scene: CollisionScene | None, result: IKResult) -> float:
+    if scene is None:
+        return float("inf")
+    if not result.success or result.p_base_points is None:
+        return float("nan")
+    return scene.clearance(result.p_base_points)
+
+
+def _knobs(base: IKParameters, warm: IKParameters | None) -> IKParameters:
+    """``base`` with the backbone knobs of ``warm`` (its psi and rho left out)."""
+    if warm is None:
+        return base
+    return replace(
+        base,
+        start_direction=warm.start_direction,
+        roll_rad=warm.roll_rad,
+        curve_length_m=warm.curve_length_m,
+        end_tangent_weight=warm.end_tangent_weight,
+        root=None,
+        coefficients_guess=warm.coefficients_guess,
+    )
+
+
+def _plain_params(result: IKResult, base: IKParameters) -> IKParameters:
+    """``base`` with the backbone knobs of a solved result (:func:`hyperik.ik.warm_parameters`)."""
+    if result.parameters is None:
+        return base
+    solved = result.parameters
+    return replace(
+        base,
+        start_direction=solved.start_direction,
+        roll_rad=solved.roll_rad,
+        curve_length_m=solved.curve_length_m,
+        end_tangent_weight=solved.end_tangent_weight,
+        root=None,
+        coefficients_guess=tuple(float(c) for c in solved.coefficients[:3]),
+    )
+
+
+def _backbones(
+    chain: Chain, target: Target, base: IKParameters, first: list[IKParameters]
+) -> Iterator[tuple[IKParameters, Backbone]]:
+    """(knobs, backbone) pairs to search, each backbone once: the roots of the settings in ``first`` (the warm
+    start, the default arm's), then those of :func:`hyperik.ik.candidate_parameters`, taken in turns from each
+    (start direction, roll) so that the first few differ in shape, not only in length."""
+    seen: list[np.ndarray] = []
+    groups: dict[tuple, list[IKParameters]] = {}
+    for cand in candidate_parameters(chain, target, base):
+        groups.setdefault((cand.start_direction, round(cand.roll_rad, 9)), []).append(cand)
+    turns = [c for rank in range(max(map(len, groups.values()), default=0)) for g in groups.values()
+             for c in g[rank : rank + 1]]
+    for knobs in [*first, *turns]:
+        backbones, failure = build_backbones(chain, target, knobs)
+        for backbone in backbones if failure is None else []:
+            curve = backbone.p_base_curve
+            if any(np.allclose(curve, c, rtol=0.0, atol=1e-9) for c in seen):
+                continue
+            seen.append(curve)
+            yield knobs, backbone
+
+
+def _differential_evolution(
+    trials: BackboneTrials, budget: int, seeds: list[np.ndarray], settings: SearchSettings, seed: int
+) -> tuple[np.ndarray, float]:
+    """Best variable vector and objective of a seeded, vectorised differential evolution within ``budget``
+    trials; it also stops when the best has not improved by 1e-6 m for ``STALL_GENERATIONS``."""
+    bounds = np.array(trials.bounds)
+    size = min(max(5, settings.popsize * bounds.shape[0]), max(5, budget))
+    init = _initial_population(bounds, size, seeds, seed)
+    generations = max(budget // size - 1, 0)
+    if generations == 0:
+        values = trials.evaluate(init)[0]
+        k = int(np.argmin(values))
+        return init[k], float(values[k])
+    history: list[float] = []
+
+    def stalled(intermediate_result) -> bool:
+        history.append(float(intermediate_result.fun))
+        return len(history) > STALL_GENERATIONS and history[-STALL_GENERATIONS - 1] - history[-1] < 1e-6
+
+    res = differential_evolution(
+        lambda xt: trials.evaluate(xt.T)[0],
+        bounds=[tuple(b) for b in bounds],
+        init=init,
+        maxiter=generations,
+        rng=np.random.default_rng(seed),
+        polish=False,
+        vectorized=True,
+        updating="deferred",
+        tol=0.0,
+        atol=1e-7,
+        callback=stalled,
+    )
+    return np.asarray(res.x, dtype=float), float(res.fun)
+
+
+def solve_node(
+    chain: Chain,
+    target: Target,
+    scene: CollisionScene | None,
+    base: IKParameters,
+    settings: SearchSettings | None,
+    q_previous: np.ndarray | None = None,
+    warm: IKParameters | None = None,
+) -> NodeSolution:
+    """Solve one node, searching psi and rho for clearance when both ``scene`` and ``settings`` are given.
+
+    ``base`` holds the mission's parameters: the default arm is ``solve(chain, target, base, q_previous)``.
+    ``q_previous`` (n,) rad, the previous node's joints, picks joint branches and is the reference of the
+    joint step (at a first node the default arm is); ``warm``, the previous node's :attr:`NodeSolution.params`,
+    gives the backbone searched first and a seed of the search.  Without a scene or settings this is
+    :func:`hyperik.ik.solve` with ``warm`` and ``q_previous``.
+
+    The search: differential evolution on the first backbone with half the budget; if its best is not clear
+    (below ``settings.margin_m``), a first population on each further backbone (up to ``max_backbones``) and
+    differential evolution on the most promising one with the rest; then the polish of the best.  The answer
+    is the default arm where that scores at least as well.
+    """
+    t_start = time.perf_counter()
+    layout = Layout(chain.n_ujoints)
+    if scene is None or settings is None or layout.n_groups == 0:
+        plain = solve(chain, target, base, q_reference=q_previous, warm=warm)
+        clearance = _clearance_of(scene, plain)
+        return NodeSolution(
+            plain, clearance, plain, clearance, _plain_params(plain, base), 1, time.perf_counter() - t_start
+        )
+    default = solve(chain, target, base, q_reference=q_previous)
+    default_clearance = _clearance_of(scene, default)
+    q_step = q_previous if q_previous is not None else (default.q_rad if default.success else None)
+    budget = settings.max_evaluations
+    polish_budget = int(settings.polish_fraction * budget) if settings.polish != "none" else 0
+    search_budget = budget - polish_budget
+    first = [_knobs(base, warm)] if warm is not None else []
+    first.append(_plain_params(default, base) if default.success else base)
+    sources = _backbones(chain, target, base, first)
+    searched: list[BackboneTrials] = []
+    candidates: list[tuple[float, np.ndarray, BackboneTrials]] = []  # (objective, x, trials)
+
+    def used() -> int:
+        return sum(t.evaluations for t in searched)
+
+    for bb_knobs, backbone in sources:
+        if len(searched) >= settings.max_backbones or search_budget - used() < 10:
+            break
+        trials = BackboneTrials(chain, target, backbone, bb_knobs, scene, settings, q_step, q_previous)
+        if not trials.usable():
+            continue
+        searched.append(trials)
+        seeds = [p for p in (trials.point_of(bb_knobs), trials.point_of(warm)) if p is not None]
+        seed = settings.seed + len(searched) - 1
+        if len(searched) == 1:
+            share = search_budget if settings.max_backbones == 1 else search_budget // 2
+            x, f = _differential_evolution(trials, share, seeds, settings, seed)
+            candidates.append((f, x, trials))
+            if _is_clear(trials, x, settings):
+                break
+            continue
+        # a first population: the seeds and a Latin hypercube
+        size = min(max(5, settings.popsize * trials.n_variables), search_budget - used())
+        init = _initial_population(np.array(trials.bounds), size, seeds, seed)
+        values = trials.evaluate(init)[0]
+        k = int(np.argmin(values))
+        candidates.append((float(values[k]), init[k], trials))
+        if values[k] < PENALTY_M and _is_clear(trials, init[k], settings):
+            break
+    if not candidates:
+        return _answer(default, default_clearance, default, default_clearance, base, used(), t_start, 0)
+    f, x, trials = min(candidates, key=lambda c: c[0])
+    if trials is not searched[0] and search_budget - used() >= 10:
+        seeds = [x] + [p for p in (trials.point_of(trials.knobs), trials.point_of(warm)) if p is not None]
+        x2, f2 = _differential_evolution(trials, search_budget - used(), seeds, settings, settings.seed + 101)
+        x, f = (x2, f2) if f2 <= f else (x, f)
+    if polish_budget and f < PENALTY_M:
+        x, f = POLISH[settings.polish](trials, x, f, min(polish_budget, budget - used()))
+    count = len(searched)
+    if f >= PENALTY_M:
+        return _answer(default, default_clearance, default, default_clearance, base, used(), t_start, count)
+    params = trials.params_of(x)
+    result = solve_on_backbone(chain, target, trials.backbone, params, params.psi_values(layout.n_groups), q_previous)
+    clearance = _clearance_of(scene, result)
+    if not result.success or (
+        default.success and _arm_objective(default, default_clearance, q_step, settings)
+        <= _arm_objective(result, clearance, q_step, settings)
+    ):
+        return _answer(default, default_clearance, default, default_clearance, base, used(), t_start, count)
+    return NodeSolution(
+        result, clearance, default, default_clearance, params, used(), time.perf_counter() - t_start, count
+    )
+
+
+def _arm_objective(result: IKResult, clearance: float, q_step: np.ndarray | None, settings: SearchSettings) -> float:
+    return float(node_objective(np.array([clearance]), result.q_rad[None], q_step, settings)[0])
+
+
+def _is_clear(trials: BackboneTrials, x: np.ndarray, settings: SearchSettings) -> bool:
+    clearance = trials.evaluate(x[None])[1][0]
+    return bool(np.isfinite(clearance) and clearance >= settings.margin_m)
+
+
+def _answer(
+    result: IKResult,
+    clearance: float,
+    default: IKResult,
+    default_clearance: float,
+    base: IKParameters,
+    used: int,
+    t_start: float,
+    count: int,
+) -> NodeSolution:
+    return NodeSolution(
+        result, clearance, default, default_clearance, _plain_params(result, base), used,
+        time.perf_counter() - t_start, count,
+    )
