@@ -42,6 +42,7 @@ from hyperik.chain import Chain
 from hyperik.collision import CollisionScene
 from hyperik.errors import InvalidInputError
 from hyperik.ik import candidate_parameters, solve, solve_on_backbone
+from hyperik.joint_angles import LIMIT_ROUNDING_RAD, SINGULAR_TOL
 from hyperik.layout import Layout
 from hyperik.modal import Backbone, build_backbones, fit_odd_joints
 from hyperik.request import RHO_MAX, RHO_MIN, IKParameters, Target
@@ -270,8 +271,9 @@ def joint_angles_batch(
 ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`hyperik.joint_angles.joint_angles_from_points` for B arms: points (B, M+1, 3) m.
 
-    Returns the joint angles (B, n) rad, with the same branch choice, and how far each arm's worst joint lies
-    beyond the limit (B,) rad (0 when all are inside).
+    Returns the joint angles (B, n) rad, with the same branch choice (and the same clipping of a joint at its
+    limit, the same free angle where cos b = 0), and how far each arm's worst joint lies beyond the limit (B,)
+    rad (0 when all are inside).
     """
     n_arms = points.shape[0]
     L, limit = chain.link_length_m, chain.joint_limit_rad
@@ -283,18 +285,22 @@ def joint_angles_batch(
         sign = 1.0 if j % 2 == 0 else -1.0
         d = np.einsum("bji,bj->bi", R, points[:, j + 1] - points[:, j]) / L
         b1 = np.arcsin(np.clip(sign * d[:, 2], -1.0, 1.0))
-        a1 = np.arctan2(d[:, 1], d[:, 0])
+        free = 0.0 if q_reference is None else q_reference[2 * j]
+        a1 = np.where(np.hypot(d[:, 0], d[:, 1]) < SINGULAR_TOL, free, np.arctan2(d[:, 1], d[:, 0]))
         a2, b2 = _wrap(a1 + np.pi), _wrap(np.pi - b1)
         m1 = np.maximum(np.abs(a1), np.abs(b1))
         m2 = np.maximum(np.abs(a2), np.abs(b2))
-        in1, in2 = m1 <= limit, m2 <= limit
+        in1, in2 = m1 <= limit + LIMIT_ROUNDING_RAD, m2 <= limit + LIMIT_ROUNDING_RAD
         second = (~in1 & in2) | (~in1 & ~in2 & (m2 < m1))
         if q_reference is not None:
             ref_a, ref_b = q_reference[2 * j], q_reference[2 * j + 1]
-            c1 = np.abs(_wrap(a1 - ref_a)) + np.abs(_wrap(b1 - ref_b))
-            c2 = np.abs(_wrap(a2 - ref_a)) + np.abs(_wrap(b2 - ref_b))
+            c1 = np.abs(_wrap(np.clip(a1, -limit, limit) - ref_a)) + np.abs(_wrap(np.clip(b1, -limit, limit) - ref_b))
+            c2 = np.abs(_wrap(np.clip(a2, -limit, limit) - ref_a)) + np.abs(_wrap(np.clip(b2, -limit, limit) - ref_b))
             second |= in1 & in2 & (c2 < c1)
         ta, tb = np.where(second, a2, a1), np.where(second, b2, b1)
+        inside = np.where(second, in2, in1)
+        ta = np.where(inside, np.clip(ta, -limit, limit), ta)
+        tb = np.where(inside, np.clip(tb, -limit, limit), tb)
         excess = np.maximum(excess, np.maximum(np.maximum(np.abs(ta), np.abs(tb)) - limit, 0.0))
         q[:, 2 * j], q[:, 2 * j + 1] = ta, tb
         R = R @ _rz_rx(ta, alpha[2 * j]) @ _rz_rx(tb, alpha[2 * j + 1])
