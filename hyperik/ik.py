@@ -149,15 +149,17 @@ def candidate_parameters(chain: Chain, target: Target, params: IKParameters) -> 
     L = chain.link_length_m
     l0 = params.curve_length_m or default_curve_length(chain, params)
     dist = float(np.linalg.norm(target.p_base_tip))
-    lengths = [l0 + L * o for o in (0.0, 0.6, -0.6, 1.2, -1.2, 1.8)]
+    # Measured on 300 random targets at 20 DOF: the successes come mostly from w = 1 and curves longer than the
+    # default, so those come first.
+    lengths = [l0 + L * o for o in (0.0, 0.6, 1.2, 1.8, -0.6, -1.2)]
     lengths = [x for x in lengths if x > dist * 1.02]
     if not lengths:
         lengths = [dist * 1.05, dist * 1.15]
     weights = [params.end_tangent_weight] + [w for w in (0.5, 0.0) if w != params.end_tangent_weight]
     for t0 in _start_directions(target, np.asarray(params.start_direction)):
         for roll in (0.0, 0.5 * np.pi, np.pi, -0.5 * np.pi):
-            for length in lengths:
-                for w in weights:
+            for w in weights:
+                for length in lengths:
                     cand = replace(
                         params,
                         start_direction=tuple(t0),
