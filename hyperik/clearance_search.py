@@ -391,7 +391,7 @@ class BackboneTrials:
             if params is self.knobs:
                 rho = self.rho_fixed
             else:
-                fit = fit_odd_joints(self.chain, self.target, self.backbone, replace(params, **self._backbone_of()))
+                fit = fit_odd_joints(self.chain, self.target, self.backbone, params)
                 rho = None if fit.points is None else params.rho_values(g) + (fit.delta or 0.0)
             if rho is None:
                 return None
@@ -598,18 +598,15 @@ def _plain_params(result: IKResult, base: IKParameters) -> IKParameters:
 
 
 def _backbones(
-    chain: Chain, target: Target, base: IKParameters, first: list[IKParameters]
+    chain: Chain, target: Target, base: IKParameters, first: list[IKParameters], max_settings: int
 ) -> Iterator[tuple[IKParameters, Backbone]]:
     """(knobs, backbone) pairs to search, each backbone once: the roots of the settings in ``first`` (the warm
     start, the default arm's), then those of :func:`hyperik.ik.candidate_parameters`, taken in turns from each
-    (start direction, roll) so that the first few differ in shape, not only in length."""
+    (start direction, roll) so that the first few differ in shape, not only in length; at most
+    ``max_settings`` settings are built."""
     seen: list[np.ndarray] = []
-    groups: dict[tuple, list[IKParameters]] = {}
-    for cand in candidate_parameters(chain, target, base):
-        groups.setdefault((cand.start_direction, round(cand.roll_rad, 9)), []).append(cand)
-    turns = [c for rank in range(max(map(len, groups.values()), default=0)) for g in groups.values()
-             for c in g[rank : rank + 1]]
-    for knobs in [*first, *turns]:
+    settings = [*first, *_in_turns(candidate_parameters(chain, target, base))]
+    for knobs in settings[:max_settings]:
         backbones, failure = build_backbones(chain, target, knobs)
         for backbone in backbones if failure is None else []:
             curve = backbone.p_base_curve
@@ -617,6 +614,16 @@ def _backbones(
                 continue
             seen.append(curve)
             yield knobs, backbone
+
+
+def _in_turns(candidates: Iterator[IKParameters]) -> Iterator[IKParameters]:
+    """The candidates grouped by (start direction, roll), taken one from each group in turn."""
+    groups: dict[tuple, list[IKParameters]] = {}
+    for cand in candidates:
+        groups.setdefault((cand.start_direction, round(cand.roll_rad, 9)), []).append(cand)
+    for rank in range(max(map(len, groups.values()), default=0)):
+        for group in groups.values():
+            yield from group[rank : rank + 1]
 
 
 def _differential_evolution(
@@ -678,7 +685,11 @@ def solve_node(
     """
     t_start = time.perf_counter()
     layout = Layout(chain.n_ujoints)
-    if scene is None or settings is None or layout.n_groups == 0:
+    g = layout.n_groups
+    n_variables = 0 if settings is None else g * ("psi" in settings.variables) + (
+        max(g - 1, 0) * ("rho" in settings.variables)
+    )
+    if scene is None or settings is None or n_variables == 0:
         plain = solve(chain, target, base, q_reference=q_previous, warm=warm)
         clearance = _clearance_of(scene, plain)
         return NodeSolution(
@@ -692,14 +703,13 @@ def solve_node(
     search_budget = budget - polish_budget
     first = [_knobs(base, warm)] if warm is not None else []
     first.append(_plain_params(default, base) if default.success else base)
-    sources = _backbones(chain, target, base, first)
     searched: list[BackboneTrials] = []
     candidates: list[tuple[float, np.ndarray, BackboneTrials]] = []  # (objective, x, trials)
 
     def used() -> int:
         return sum(t.evaluations for t in searched)
 
-    for bb_knobs, backbone in sources:
+    for bb_knobs, backbone in _backbones(chain, target, base, first, 2 * settings.max_backbones):
         if len(searched) >= settings.max_backbones or search_budget - used() < 10:
             break
         trials = BackboneTrials(chain, target, backbone, bb_knobs, scene, settings, q_step, q_previous)
@@ -711,22 +721,18 @@ def solve_node(
         if len(searched) == 1:
             share = search_budget if settings.max_backbones == 1 else search_budget // 2
             x, f = _differential_evolution(trials, share, seeds, settings, seed)
-            candidates.append((f, x, trials))
-            if _is_clear(trials, x, settings):
-                break
-            continue
-        # a first population: the seeds and a Latin hypercube
-        size = min(max(5, settings.popsize * trials.n_variables), search_budget - used())
-        init = _initial_population(np.array(trials.bounds), size, seeds, seed)
-        values = trials.evaluate(init)[0]
-        k = int(np.argmin(values))
-        candidates.append((float(values[k]), init[k], trials))
-        if values[k] < PENALTY_M and _is_clear(trials, init[k], settings):
+        else:  # a first population only: the seeds and a Latin hypercube
+            size = min(max(5, settings.popsize * trials.n_variables), search_budget - used())
+            init = _initial_population(np.array(trials.bounds), size, seeds, seed)
+            values = trials.evaluate(init)[0]
+            x, f = init[int(np.argmin(values))], float(values.min())
+        candidates.append((f, x, trials))
+        if f < PENALTY_M and _is_clear(trials, x, settings):
             break
     if not candidates:
         return _answer(default, default_clearance, default, default_clearance, base, used(), t_start, 0)
     f, x, trials = min(candidates, key=lambda c: c[0])
-    if trials is not searched[0] and search_budget - used() >= 10:
+    if len(searched) > 1 and search_budget - used() >= 10:  # the rest of the budget on the most promising
         seeds = [x] + [p for p in (trials.point_of(trials.knobs), trials.point_of(warm)) if p is not None]
         x2, f2 = _differential_evolution(trials, search_budget - used(), seeds, settings, settings.seed + 101)
         x, f = (x2, f2) if f2 <= f else (x, f)
@@ -736,10 +742,11 @@ def solve_node(
     if f >= PENALTY_M:
         return _answer(default, default_clearance, default, default_clearance, base, used(), t_start, count)
     params = trials.params_of(x)
-    result = solve_on_backbone(chain, target, trials.backbone, params, params.psi_values(layout.n_groups), q_previous)
+    result = solve_on_backbone(chain, target, trials.backbone, params, params.psi_values(g), q_previous)
     clearance = _clearance_of(scene, result)
     if not result.success or (
-        default.success and _arm_objective(default, default_clearance, q_step, settings)
+        default.success
+        and _arm_objective(default, default_clearance, q_step, settings)
         <= _arm_objective(result, clearance, q_step, settings)
     ):
         return _answer(default, default_clearance, default, default_clearance, base, used(), t_start, count)
