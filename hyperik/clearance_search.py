@@ -57,7 +57,8 @@ POLISHES = ("compass", "nelder-mead", "none")
 PENALTY_M = 10.0  # objective of an infeasible trial, before its distance from feasibility is added
 RHO_EDGE = 1e-6  # keep rho off sqrt 2 and 2 (in L): 2 L is the straight, singular pair
 COLLINEAR_TOL = 1e-9  # as in hyperik.armangle
-STALL_GENERATIONS = 12
+STALL_GENERATIONS = 12  # differential evolution stops when its best has not improved for this many
+CAP_MARGINS = 3.0  # the clearance cap of a mission, in clearance margins
 
 
 @dataclass(frozen=True)
@@ -121,8 +122,9 @@ class SearchSettings:
 
     @classmethod
     def from_optimize(cls, optimize: OptimizeSettings, margin_m: float, **overrides) -> SearchSettings | None:
-        """The settings of a mission's ``optimize`` block and clearance margin; None when the search is off
-        (``enabled`` false) or has no clearance in its objective (then the plain solve is what it would keep)."""
+        """The settings of a mission's ``optimize`` block and clearance margin (the cap at ``CAP_MARGINS``
+        margins); None when the search is off (``enabled`` false) or has no clearance in its objective (then the
+        plain solve is what it would keep).  ``overrides`` set any other field."""
         if not optimize.enabled or not optimize.clearance:
             return None
         margin = float(margin_m)
@@ -132,7 +134,7 @@ class SearchSettings:
             "seed": optimize.seed,
             "max_evaluations": optimize.max_evaluations,
             "margin_m": margin,
-            "clearance_cap_m": max(3.0 * margin, cls.clearance_cap_m if margin == 0 else 0.0),
+            "clearance_cap_m": CAP_MARGINS * margin if margin > 0 else cls.clearance_cap_m,
         }
         fields.update(overrides)
         return cls(**fields)
@@ -144,7 +146,8 @@ class NodeSolution:
 
     ``result`` is the searched arm (a verified success) or the failure; ``clearance_m`` its smallest signed
     clearance (environment and self, m; +inf without a scene, nan without an arm); ``default_result`` and
-    ``default_clearance_m`` the same for the mission's own parameters solved by :func:`hyperik.ik.solve`;
+    ``default_clearance_m`` the same for the mission's own parameters (``base``) solved by
+    :func:`hyperik.ik.solve` with ``q_previous`` (the plain solve with ``warm`` where nothing is searched);
     ``params`` reproduces ``result`` with :func:`hyperik.ik.solve_with` and serves as ``warm`` at the next
     node; ``evaluations`` counts the trials, ``backbones`` the backbones searched, ``time_s`` the wall time.
     """
@@ -377,6 +380,14 @@ class BackboneTrials:
     def bounds(self) -> list[tuple[float, float]]:
         return [(-np.pi, np.pi)] * self.n_psi + [(RHO_MIN + RHO_EDGE, RHO_MAX - RHO_EDGE)] * self.n_rho
 
+    def clamp(self, x: np.ndarray) -> np.ndarray:
+        """Trials ``x`` (..., N) brought into the bounds: psi wrapped into [-pi, pi), rho clipped."""
+        x = np.array(x, dtype=float)
+        x[..., : self.n_psi] = _wrap(x[..., : self.n_psi])
+        lo, hi = RHO_MIN + RHO_EDGE, RHO_MAX - RHO_EDGE
+        x[..., self.n_psi :] = np.clip(x[..., self.n_psi :], lo, hi)
+        return x
+
     def usable(self) -> bool:
         """Whether any trial can be built: the shared joints exist, and a fixed rho fits where rho is fixed."""
         return self.fixed_points is not None and (self.n_rho > 0 or self.fit_fixed is not None)
@@ -515,8 +526,9 @@ def _initial_population(bounds: np.ndarray, size: int, seeds: list[np.ndarray], 
 def _compass_polish(
     trials: BackboneTrials, x: np.ndarray, f: float, budget: int
 ) -> tuple[np.ndarray, float]:
-    """Compass search from ``x``: the 4N steps of +-s and +-s/3 along each axis are one batch; move to the best
-    if it improves, else shrink s ninefold; until the budget is spent or s is below 1e-4 of the bounds."""
+    """Compass search from ``x``: the 4N steps of +-s and +-s/3 along each axis are one batch (psi wrapping
+    round); move to the best if it improves, else shrink s ninefold; until the budget is spent or s is below
+    1e-4 of the bounds."""
     bounds = np.array(trials.bounds)
     width = bounds[:, 1] - bounds[:, 0]
     step = 0.05 * width
@@ -524,7 +536,7 @@ def _compass_polish(
     used = 0
     while used + 4 * n <= budget and np.max(step / width) > 1e-4:
         moves = np.concatenate([np.diag(step), -np.diag(step), np.diag(step / 3), -np.diag(step / 3)])
-        polls = np.clip(x + moves, bounds[:, 0], bounds[:, 1])
+        polls = trials.clamp(x + moves)
         values = trials.evaluate(polls)[0]
         used += 4 * n
         k = int(np.argmin(values))
