@@ -38,10 +38,10 @@ import numpy as np
 from scipy.optimize import differential_evolution, minimize
 from scipy.stats import qmc
 
-from hyperik.chain import Chain
+from hyperik.chain import Chain, forward_kinematics
 from hyperik.collision import CollisionScene
 from hyperik.errors import InvalidInputError
-from hyperik.ik import candidate_parameters, solve, solve_on_backbone
+from hyperik.ik import arm_angles_of_points, candidate_parameters, solve, solve_on_backbone
 from hyperik.joint_angles import LIMIT_ROUNDING_RAD, SINGULAR_TOL
 from hyperik.layout import Layout
 from hyperik.modal import Backbone, build_backbones, fit_odd_joints
@@ -49,7 +49,7 @@ from hyperik.request import RHO_MAX, RHO_MIN, IKParameters, Target
 from hyperik.result import IKResult
 
 if TYPE_CHECKING:  # pragma: no cover
-    from hyperik.mission.model import OptimizeSettings
+    from hyperik.mission.model import Mission, OptimizeSettings
 
 VARIABLES = ("psi", "rho")
 METHODS = ("differential_evolution",)
@@ -138,6 +138,13 @@ class SearchSettings:
         }
         fields.update(overrides)
         return cls(**fields)
+
+    @classmethod
+    def from_mission(cls, mission: Mission, **overrides) -> SearchSettings | None:
+        """:meth:`from_optimize` with the mission's ``optimize`` block and its environment's margin."""
+        env = mission.environment
+        margin = env.clearance_margin_m if env is not None else 0.0
+        return cls.from_optimize(mission.optimize, margin, **overrides)
 
 
 @dataclass(frozen=True)
@@ -409,6 +416,17 @@ class BackboneTrials:
             rho = np.clip(rho, RHO_MIN + RHO_EDGE, RHO_MAX - RHO_EDGE)
             return np.concatenate([psi[: self.n_psi], rho])
         return psi[: self.n_psi].copy()
+
+    def point_of_arm(self, q: np.ndarray | None) -> np.ndarray | None:
+        """The variable vector (N,) of an arm's own psi and rho_2..rho_G (measured on its joint positions), e.g.
+        the previous node's, or None."""
+        if q is None:
+            return None
+        points = forward_kinematics(self.chain, q).p_base_points
+        psi = arm_angles_of_points(self.chain, points)[: self.n_psi]
+        odd = points[0 : 2 * self.layout.n_groups + 1 : 2]  # U1, U3, .., U_2G+1
+        rho = np.linalg.norm(np.diff(odd, axis=0), axis=1)[1:] / self.chain.link_length_m  # rho_2..rho_G
+        return self.clamp(np.concatenate([psi, rho[: self.n_rho]]))
 
     def _backbone_of(self) -> dict:
         return {
@@ -728,7 +746,8 @@ def solve_node(
         if not trials.usable():
             continue
         searched.append(trials)
-        seeds = [p for p in (trials.point_of(bb_knobs), trials.point_of(warm)) if p is not None]
+        seeds = [trials.point_of(bb_knobs), trials.point_of(warm), trials.point_of_arm(q_previous)]
+        seeds = [p for p in seeds if p is not None]
         seed = settings.seed + len(searched) - 1
         if len(searched) == 1:
             share = search_budget if settings.max_backbones == 1 else search_budget // 2
@@ -745,7 +764,8 @@ def solve_node(
         return _answer(default, default_clearance, default, default_clearance, base, used(), t_start, 0)
     f, x, trials = min(candidates, key=lambda c: c[0])
     if len(searched) > 1 and search_budget - used() >= 10:  # the rest of the budget on the most promising
-        seeds = [x] + [p for p in (trials.point_of(trials.knobs), trials.point_of(warm)) if p is not None]
+        seeds = [trials.point_of(trials.knobs), trials.point_of(warm), trials.point_of_arm(q_previous)]
+        seeds = [x] + [p for p in seeds if p is not None]
         x2, f2 = _differential_evolution(trials, search_budget - used(), seeds, settings, settings.seed + 101)
         x, f = (x2, f2) if f2 <= f else (x, f)
     if polish_budget and f < PENALTY_M:
