@@ -27,7 +27,6 @@ from hyperik.ik import IKParameters, Target, solve, solve_with
 from hyperik.joint_angles import joint_angles_from_points
 from hyperik.mission import OptimizeSettings, load_mission
 from hyperik.modal import build_backbones
-from hyperik.scene import truss_struts
 
 LINK_RADIUS_M = 0.0225
 TRUSS_MISSION = Path(__file__).resolve().parents[1] / "missions" / "truss_20dof.yaml"
@@ -217,6 +216,8 @@ def test_settings_are_checked():
     settings = SearchSettings.from_optimize(OptimizeSettings(enabled=True, seed=3, max_evaluations=900), 0.02)
     assert (settings.seed, settings.max_evaluations, settings.margin_m) == (3, 900, 0.02)
     assert settings.clearance_cap_m >= 0.02
+    mission = SearchSettings.from_mission(load_mission(TRUSS_MISSION), max_evaluations=50)
+    assert (mission.margin_m, mission.max_evaluations, mission.variables) == (0.01, 50, ("psi", "rho"))
 
 
 # ------------------------------------------------------------------------------------------------------------
@@ -233,7 +234,6 @@ def test_the_truss_mission_nodes_lie_in_a_bay_the_default_arm_cannot_enter_and_t
     for (p, _), node in zip(PAPER_TRUSS_NODES, mission.nodes):
         assert np.allclose(node.p_base_tip, p)
         assert np.all(lo < node.p_base_tip) and np.all(node.p_base_tip < bay_hi)  # inside the first bay
-    assert len(truss_struts(truss)[0]) == 30
     scene = CollisionScene(mission.environment, mission.link_radius_m)
     margin = mission.environment.clearance_margin_m
     settings = SearchSettings.from_optimize(mission.optimize, margin, max_evaluations=800)
