@@ -119,11 +119,8 @@ class _Context:
         t0 = time.perf_counter()
         base = self.mission.ik
         q_prev = previous.result.q_rad if previous is not None and previous.result.success else None
-        warm = (
-            warm_parameters(previous.result.parameters, base)
-            if previous is not None and previous.result.success
-            else None
-        )
+        # The previous node's chosen knobs (backbone, and psi/rho where the search chose them) start this one.
+        warm = previous.params if previous is not None and previous.result.success else None
         if self.search is not None:
             from hyperik.clearance_search import solve_node
 

@@ -1,6 +1,8 @@
 # Truss inspection, the paper's section 5.2: a 20-DOF arm (L = 0.15 m, 1.5 m long, 45 mm envelope) reaches
-# into a truss bay through the four nodes of eqs. 36-39.  The paper does not give the truss; the block below
-# is a plain starting geometry, edit it freely.
+# into a truss bay through the four nodes of eqs. 36-39.  The paper does not give the truss: this one has two
+# 0.5 m bays with 10 mm struts and diagonals; the four nodes lie inside the first bay, the base outside, and the
+# arm enters through the y = -0.1 m face.  With the default psi and rho the arm runs through the bay's corner
+# post at every node; the clearance search keeps it more than 10 mm off.
 name: truss-inspection-20dof
 description: Paper section 5.2, truss inspection, 20 DOF
 seed: 0

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
+from mesh_distance import mesh_distance_along_segment
 
 from hyperik.chain import Chain, forward_kinematics
 from hyperik.collision import (
@@ -243,34 +244,6 @@ def test_several_obstacles_all_counted():
 # independent check against the exported scene mesh
 
 
-def _distances_to_triangles(tri: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """(P,) distance from points x (P, 3) to the nearest of the triangles (T, 3, 3), by trimesh."""
-    i, k = np.meshgrid(np.arange(len(x)), np.arange(len(tri)), indexing="ij")
-    closest = trimesh.triangles.closest_point(tri[k.ravel()], x[i.ravel()])
-    return np.linalg.norm(closest - x[i.ravel()], axis=1).reshape(len(x), len(tri)).min(axis=1)
-
-
-def _mesh_distance_minus_radius(mesh: trimesh.Trimesh, a: np.ndarray, b: np.ndarray) -> float:
-    """Least distance from points every 0.5 mm along a-b to the triangles of ``mesh``, minus the radius.
-
-    Points every 5 mm first: their least distance bounds the triangles worth testing, and since a distance
-    changes by at most 2.5 mm between them, only the stretches within 5 mm of that least distance are sampled
-    finely."""
-    tri = mesh.triangles
-    coarse_t = np.linspace(0.0, 1.0, int(np.ceil(np.linalg.norm(b - a) / 0.005)) + 1)
-    probe = a + coarse_t[::6, None] * (b - a)
-    bound = _distances_to_triangles(tri, probe).min()
-    lo, hi = np.minimum(a, b) - bound, np.maximum(a, b) + bound
-    tri = tri[np.all((tri.max(axis=1) >= lo) & (tri.min(axis=1) <= hi), axis=1)]
-    coarse = _distances_to_triangles(tri, a + coarse_t[:, None] * (b - a))
-    step = coarse_t[1]
-    fine_t = np.concatenate(
-        [np.linspace(t - step, t + step, 21) for t in coarse_t[coarse <= coarse.min() + 0.005]]
-    )
-    fine_t = np.clip(fine_t, 0.0, 1.0)
-    return float(_distances_to_triangles(tri, a + fine_t[:, None] * (b - a)).min()) - R_LINK
-
-
 def test_link_clearances_agree_with_scene_mesh_near_truss():
     truss = TrussSpec(bay_size_m=0.4, bays=(3, 1, 1), strut_radius_m=0.01, pose=Pose(origin_m=(-0.2, -0.2, -0.2)))
     scene = CollisionScene(EnvironmentSpec(truss=truss), R_LINK)
@@ -283,7 +256,7 @@ def test_link_clearances_agree_with_scene_mesh_near_truss():
         clear = scene.link_clearances(pts)
         for j in range(chain.n_ujoints):
             if clear[j] > -R_LINK + 1e-3 and clear[j] < 0.1:  # the axis stays outside the struts; near
-                expected = _mesh_distance_minus_radius(mesh, pts[j], pts[j + 1])
+                expected = mesh_distance_along_segment(mesh, pts[j], pts[j + 1]) - R_LINK
                 compared.append((clear[j], expected))
     compared = np.array(compared)
     assert len(compared) >= 20

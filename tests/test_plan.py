@@ -163,3 +163,35 @@ def test_plan_folder_and_files_have_ordinary_permissions(tmp_path):
         os.umask(old)
     assert stat.S_IMODE((tmp_path / "d").stat().st_mode) == 0o755
     assert stat.S_IMODE((tmp_path / "f.txt").stat().st_mode) == 0o644
+
+
+def test_truss_plan_keeps_its_margin_and_agrees_with_an_independent_distance(tmp_path):
+    import trimesh
+    from mesh_distance import mesh_distance_along_segment
+
+    mission = load_mission(MISSIONS / "truss_20dof.yaml")
+    plan = plan_mission(mission)
+    assert plan.success, plan.reason
+    margin = mission.environment.clearance_margin_m
+    assert plan.min_clearance_dense_m >= margin
+    # with the default psi and rho the arm is not clear: the search is what keeps it off the truss
+    assert min(n.default_clearance_m for n in plan.nodes) < margin
+    assert all(n.clearance_m >= margin for n in plan.nodes)
+    out = write_plan(plan, tmp_path / "truss", (MISSIONS / "truss_20dof.yaml").read_text(), with_report=False)
+    header, table = read_csv(out / "trajectory.csv")
+    n, r = mission.chain.dof, mission.link_radius_m
+    assert np.min(table[:, header.index("clearance_m")]) >= margin
+    mesh = trimesh.load(out / "scene.stl")
+    rows = np.unique(np.r_[np.linspace(0, len(table) - 1, 6).astype(int),
+                           np.argmin(table[:, header.index("clearance_m")])])
+    for i in rows:
+        pts = forward_kinematics(mission.chain, table[i, 1 : n + 1]).p_base_points
+        env = min(mesh_distance_along_segment(mesh, pts[j], pts[j + 1]) for j in range(len(pts) - 1)) - r
+        u = np.linspace(0, 1, 301)[:, None]
+        samples = [pts[j] + u * (pts[j + 1] - pts[j]) for j in range(len(pts) - 1)]  # every 0.5 mm
+        self_ = min(
+            float(np.min(np.linalg.norm(samples[a][:, None] - samples[b][None], axis=2))) - 2 * r
+            for a in range(len(samples)) for b in range(a + 2, len(samples))
+        )
+        assert self_ >= 0.0  # non-adjacent links stay two radii apart
+        assert abs(min(env, self_) - table[i, header.index("clearance_m")]) < 1e-3
