@@ -21,7 +21,8 @@ LIMIT_ROUNDING_RAD = 1e-12
 SINGULAR_TOL = 1e-12
 
 
-def _wrap(x: np.ndarray | float) -> np.ndarray | float:
+def wrap_angle(x: np.ndarray | float) -> np.ndarray | float:
+    """Angles (rad) wrapped into [-pi, pi)."""
     return (np.asarray(x) + np.pi) % (2 * np.pi) - np.pi
 
 
@@ -47,7 +48,7 @@ def joint_angles_from_points(
             a = float(q_reference[2 * j]) if q_reference is not None else 0.0
         else:
             a = float(np.arctan2(d[1], d[0]))
-        branches = [(a, b), (float(_wrap(a + np.pi)), float(_wrap(np.pi - b)))]
+        branches = [(a, b), (float(wrap_angle(a + np.pi)), float(wrap_angle(np.pi - b)))]
         inside = [
             tuple(float(np.clip(x, -limit, limit)) for x in br)
             for br in branches
@@ -56,7 +57,7 @@ def joint_angles_from_points(
         if inside:
             if q_reference is not None and len(inside) == 2:
                 ref = q_reference[2 * j : 2 * j + 2]
-                inside.sort(key=lambda br: abs(_wrap(br[0] - ref[0])) + abs(_wrap(br[1] - ref[1])))
+                inside.sort(key=lambda br: abs(wrap_angle(br[0] - ref[0])) + abs(wrap_angle(br[1] - ref[1])))
             chosen = inside[0]
         else:
             ok = False

@@ -10,15 +10,7 @@ from conftest import PAPER_TRUSS_NODES
 
 from hyperik.armangle import place_arm_joint
 from hyperik.chain import Chain, forward_kinematics
-from hyperik.clearance_search import (
-    PENALTY_M,
-    BackboneTrials,
-    SearchSettings,
-    first_crossings_below,
-    joint_angles_batch,
-    place_arm_joints,
-    solve_node,
-)
+from hyperik.clearance_search import PENALTY_M, BackboneTrials, SearchSettings, solve_node
 from hyperik.collision import CollisionScene
 from hyperik.environment import EnvironmentSpec, Pose, PrimitiveSpec
 from hyperik.errors import InvalidInputError
@@ -27,6 +19,7 @@ from hyperik.ik import IKParameters, Target, solve, solve_with
 from hyperik.joint_angles import joint_angles_from_points
 from hyperik.mission import OptimizeSettings, load_mission
 from hyperik.modal import build_backbones
+from hyperik.modal_batch import first_crossings_below, joint_angles_batch, place_arm_joints
 
 LINK_RADIUS_M = 0.0225
 TRUSS_MISSION = Path(__file__).resolve().parents[1] / "missions" / "truss_20dof.yaml"
