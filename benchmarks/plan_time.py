@@ -1,0 +1,77 @@
+"""``hyperik plan`` cold from the shell: wall time of whole runs and where it goes.
+
+Each run is a fresh process (``hyperik plan MISSION --out TMP --quiet``), so imports are paid every time.  The
+breakdown comes from the plan's own summary.json (``stage_times_s``: setup, nodes (IK and clearance search),
+timing, path check, refinement) and from a separate cold import of the command line.
+
+    python benchmarks/plan_time.py --runs 5 [missions/truss_20dof.yaml missions/circle_12dof.yaml]
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def cold_import_s() -> float:
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-c", "import hyperik.cli.main"], check=True)
+    return time.perf_counter() - t0
+
+
+def run(mission: Path, runs: int) -> dict:
+    walls, bare, stages = [], [], []
+    for _ in range(runs):
+        for extra, into in (([], walls), (["--no-report"], bare)):
+            with tempfile.TemporaryDirectory() as tmp:
+                out = Path(tmp) / "plan"
+                cmd = [sys.executable, "-m", "hyperik", "plan", str(mission), "--out", str(out), "--quiet", *extra]
+                t0 = time.perf_counter()
+                subprocess.run(cmd, check=True, cwd=ROOT)
+                into.append(time.perf_counter() - t0)
+                if not extra:
+                    stages.append(json.loads((out / "summary.json").read_text())["stage_times_s"])
+    keys = stages[0].keys()
+    return {
+        "mission": str(mission),
+        "runs": runs,
+        "wall_s": {"min": min(walls), "median": statistics.median(walls), "max": max(walls)},
+        "wall_no_report_s": statistics.median(bare),
+        "stages_median_s": {k: statistics.median(s[k] for s in stages) for k in keys},
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("missions", nargs="*", type=Path,
+                    default=[ROOT / "missions/truss_20dof.yaml", ROOT / "missions/circle_12dof.yaml"])
+    ap.add_argument("--runs", type=int, default=5)
+    args = ap.parse_args()
+    imports = statistics.median(cold_import_s() for _ in range(3))
+    print(f"# hyperik plan, cold, {datetime.date.today()}, {platform.machine()}, {os.cpu_count()} cores, "
+          f"python {platform.python_version()}")
+    print(f"cold import of the command line: {imports:.2f} s (median of 3)")
+    print("| mission | runs | wall median (min-max) | without report | setup | nodes (IK + search) | timing | "
+          "path check | refine |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for m in args.missions:
+        r = run(m, args.runs)
+        s, w = r["stages_median_s"], r["wall_s"]
+        print(f"| {Path(r['mission']).name} | {r['runs']} | {w['median']:.2f} s ({w['min']:.2f}-{w['max']:.2f}) | "
+              f"{r['wall_no_report_s']:.2f} s | {s['setup_s']:.2f} | {s['nodes_s']:.2f} | {s['timing_s']:.2f} | {s['check_s']:.2f} | "
+              f"{s['refine_s']:.2f} |")
+
+
+if __name__ == "__main__":
+    main()
