@@ -1,0 +1,155 @@
+"""Dotted key paths into a mission mapping: ``ik.rho_default``, ``trajectory.nodes[2].position_m``.
+
+A path is a dot-separated list of names, each optionally followed by list indexes in brackets (from 0).
+:func:`set_key` sets the value a path names in a parsed mission mapping.  The path must exist in the mission,
+except where the mission leaves out a key the mission schema (:mod:`hyperik.mission.schema`) allows: that key
+(and the mappings that hold it, such as ``environment`` for ``environment.truss.bay_size_m``) is added.
+"""
+
+from __future__ import annotations
+
+import difflib
+import re
+import types
+import typing
+from typing import Annotated, Any, Union
+
+from pydantic import BaseModel
+
+from hyperik.errors import InvalidInputError
+from hyperik.mission.schema import MissionSchema
+
+KeyPath = tuple[str | int, ...]
+
+_NAME = r"[A-Za-z_][A-Za-z0-9_]*"
+_PART = re.compile(rf"({_NAME})((?:\[\d+\])*)")
+_INDEX = re.compile(r"\[(\d+)\]")
+
+
+def parse_key(key: str) -> KeyPath:
+    """``"trajectory.nodes[2].position_m"`` -> ``("trajectory", "nodes", 2, "position_m")``.
+
+    Raises InvalidInputError naming the key when it is not such a path.
+    """
+    if not isinstance(key, str) or not key.strip():
+        raise InvalidInputError("sweep key: must be a dotted key path such as ik.rho_default, got nothing")
+    path: list[str | int] = []
+    for part in key.strip().split("."):
+        match = _PART.fullmatch(part)
+        if match is None:
+            raise InvalidInputError(
+                f"sweep key {key!r}: {part!r} is not a key name (letters, digits, _) with optional [index] "
+                "suffixes; write keys like ik.rho_default or trajectory.nodes[2].position_m"
+            )
+        path.append(match.group(1))
+        path.extend(int(i) for i in _INDEX.findall(match.group(2)))
+    return tuple(path)
+
+
+def format_key(path: KeyPath) -> str:
+    """The inverse of :func:`parse_key`."""
+    out = ""
+    for part in path:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else part)
+    return out
+
+
+def set_key(data: dict, path: KeyPath, value: Any) -> None:
+    """Set ``value`` at ``path`` in the mission mapping ``data`` (changed in place).
+
+    Every mapping and list along the path must exist, except a key the schema allows and the mission leaves
+    out (or gives as empty): it is created.  Raises InvalidInputError naming the key and what is wrong.
+    """
+    key = format_key(path)
+    node: Any = data
+    schema: Any = MissionSchema
+    for i, part in enumerate(path):
+        last = i == len(path) - 1
+        here = format_key(path[:i]) or "the mission"
+        if isinstance(part, int):
+            if not isinstance(node, list):
+                raise InvalidInputError(f"sweep key {key}: {here} is not a list, so [{part}] cannot index it")
+            if part >= len(node):
+                raise InvalidInputError(
+                    f"sweep key {key}: index {part} is out of range, {here} has {len(node)} items"
+                )
+            schema = _item_type(schema)
+        else:
+            if not isinstance(node, dict):
+                raise InvalidInputError(f"sweep key {key}: {here} is not a mapping, it has no key '{part}'")
+            fields = _fields(schema, node)
+            known = fields is not None and part in fields
+            if part not in node and not known:
+                raise InvalidInputError(f"sweep key {key}: {_no_such_key(part, here, fields or {})}")
+            if not last and node.get(part) is None:
+                if not known or isinstance(path[i + 1], int):
+                    raise InvalidInputError(
+                        f"sweep key {key}: the mission gives no {format_key(path[: i + 1])} to look into"
+                    )
+                node[part] = {}
+            schema = fields[part].annotation if known else None
+        if last:
+            node[part] = value
+        else:
+            node = node[part]
+
+
+def _no_such_key(part: str, here: str, fields: dict) -> str:
+    text = f"no key '{part}' in {here}, and the mission schema has none there either"
+    close = difflib.get_close_matches(part, list(fields), n=1, cutoff=0.6)
+    if close:
+        return text + f" (did you mean '{close[0]}'?)"
+    return text + (f"; valid keys there: {', '.join(fields)}" if fields else "")
+
+
+def _strip(tp: Any) -> Any:
+    """``tp`` without Annotated and Optional; a true union stays a union."""
+    while True:
+        origin = typing.get_origin(tp)
+        if origin is Annotated:
+            tp = typing.get_args(tp)[0]
+        elif origin in (Union, types.UnionType):
+            members = [a for a in typing.get_args(tp) if a is not type(None)]
+            if len(members) != 1:
+                return tp
+            tp = members[0]
+        else:
+            return tp
+
+
+def _models(tp: Any) -> list[type[BaseModel]]:
+    tp = _strip(tp)
+    if isinstance(tp, type) and issubclass(tp, BaseModel):
+        return [tp]
+    if typing.get_origin(tp) in (Union, types.UnionType):
+        return [m for a in typing.get_args(tp) for m in _models(a)]
+    return []
+
+
+def _fields(tp: Any, node: dict) -> dict | None:
+    """The schema fields of the mapping ``node`` whose schema type is ``tp``; None where unknown.  Of a union
+    of blocks (the trajectory kinds) the one that ``node['kind']`` names."""
+    models = _models(tp) if tp is not None else []
+    if not models:
+        return None
+    if len(models) > 1:
+        tagged = [m for m in models if _tag(m) == node.get("kind")]
+        models = tagged or models
+    fields: dict = {}
+    for m in models:
+        fields.update(m.model_fields)
+    return fields
+
+
+def _tag(model: type[BaseModel]) -> Any:
+    field = model.model_fields.get("kind")
+    args = typing.get_args(field.annotation) if field is not None else ()
+    return args[0] if args else None
+
+
+def _item_type(tp: Any) -> Any:
+    tp = _strip(tp) if tp is not None else None
+    if typing.get_origin(tp) in (list, tuple):
+        args = typing.get_args(tp)
+        return args[0] if args else None
+    return None

@@ -1,0 +1,208 @@
+"""The plots of a sweep: each metric against each swept key, and heat maps when two keys are swept.
+
+Figures are drawn on the Agg canvas (no pyplot) and written by :func:`hyperik.report.plots.save_png`.
+Lengths are shown in mm, times in s.  A numeric key is drawn on a numeric axis; any other (text, true/false,
+lists) as evenly spaced labels.  Cases whose plan failed are marked with a red cross; cases that raised or
+have not run have no metrics and show nowhere.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from hyperik.report.plots import save_png
+from hyperik.sweep.record import METRICS
+from hyperik.sweep.spec import value_text
+from hyperik.sweep.table import Row, SweepResults
+
+PLOTS = "plots"
+DPI = 110
+FAIL_COLOR = "#c0392b"
+MAX_LEGEND_GROUPS = 8
+MAX_CELL_LABELS = 12
+
+# metric -> (label, unit shown, factor from the stored SI value)
+METRIC_AXES = {
+    "min_clearance_m": ("min clearance along the path", "mm", 1e3),
+    "min_clearance_default_m": ("min clearance at the nodes, default psi and rho", "mm", 1e3),
+    "duration_s": ("duration of the trajectory", "s", 1.0),
+    "max_position_error_m": ("max position error at the nodes", "mm", 1e3),
+    "solve_time_s": ("IK solve time", "s", 1.0),
+}
+
+
+def _figure(width_in: float, height_in: float) -> Figure:
+    fig = Figure(figsize=(width_in, height_in), dpi=DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _note(ax, text: str) -> None:
+    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", fontsize=10, color="0.3",
+            bbox={"boxstyle": "round,pad=0.6", "fc": "#f4f4f4", "ec": "0.6"})
+
+
+def is_numeric_key(values: list) -> bool:
+    return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+
+
+def _positions(values: list) -> tuple[np.ndarray, list[str] | None]:
+    """Where the key's values go on an axis: the numbers themselves, or 0..n-1 with labels."""
+    if is_numeric_key(values):
+        return np.array(values, dtype=float), None
+    return np.arange(len(values), dtype=float), [value_text(v) for v in values]
+
+
+def _scaled(row: Row, metric: str) -> float:
+    value = row.metric(metric)
+    return math.nan if value is None else value * METRIC_AXES[metric][2]
+
+
+def plot_against_key(results: SweepResults, index: int) -> Figure:
+    """Every metric (and the share of plans that succeeded) against key ``index``: one line per combination
+    of the other keys' values."""
+    key = results.keys[index]
+    values = results.key_values(index)
+    where, labels = _positions(values)
+    position = {value_text(v): x for v, x in zip(values, where)}
+    groups: dict[tuple, list[Row]] = {}
+    for row in results.rows:
+        rest = tuple(value_text(v) for i, v in enumerate(row.values) if i != index)
+        groups.setdefault(rest, []).append(row)
+    others = [k for i, k in enumerate(results.keys) if i != index]
+    fig = _figure(13, 7.6)
+    axes = fig.subplots(2, 3).ravel()
+    colors = matplotlib.colormaps["viridis"]
+    legend = len(groups) <= MAX_LEGEND_GROUPS
+    for ax, metric in zip(axes, METRICS):
+        label, unit, _ = METRIC_AXES[metric]
+        drawn = False
+        for g, (rest, rows) in enumerate(sorted(groups.items())):
+            xs = np.array([position[value_text(r.values[index])] for r in rows])
+            ys = np.array([_scaled(r, metric) for r in rows])
+            order = np.argsort(xs)
+            color = colors(0.1 + 0.8 * g / max(len(groups) - 1, 1)) if len(groups) > 1 else "#1f77b4"
+            name = ", ".join(f"{k}={v}" for k, v in zip(others, rest)) if legend else None
+            if np.any(np.isfinite(ys)):
+                drawn = True
+                ax.plot(xs[order], ys[order], "o-", color=color, lw=1.4, ms=4, label=name)
+            failed = np.array([r.success is False for r in rows])
+            if np.any(failed & np.isfinite(ys)):
+                ax.plot(xs[failed], ys[failed], "x", color=FAIL_COLOR, ms=9, mew=2)
+        if not drawn:
+            _note(ax, "no value in any case" + (" (free space)" if "clearance" in metric else ""))
+        ax.set_title(label, fontsize=10)
+        ax.set_ylabel(f"{metric} ({unit})", fontsize=9)
+        _key_axis(ax, key, where, labels)
+    ax = axes[len(METRICS)]
+    share = []
+    for v in values:
+        text = value_text(v)
+        rows = [r for r in results.rows if value_text(r.values[index]) == text and r.success is not None]
+        share.append(100.0 * sum(r.success for r in rows) / len(rows) if rows else math.nan)
+    width = 0.6 * (np.min(np.diff(np.sort(where))) if where.size > 1 else 1.0)
+    bars = ax.bar(where, np.nan_to_num(share), width=width, color="#5cb97a", edgecolor="#17622f")
+    for bar, s in zip(bars, share):
+        if s < 100:
+            bar.set_color("#e0625a")
+    ax.set_ylim(0, 105)
+    ax.set_title("plans that succeeded", fontsize=10)
+    ax.set_ylabel("cases (%)", fontsize=9)
+    _key_axis(ax, key, where, labels)
+    if 1 < len(groups) <= MAX_LEGEND_GROUPS:
+        handles, names = next((h for h in (a.get_legend_handles_labels() for a in axes) if h[0]), ([], []))
+        if handles:
+            fig.legend(handles, names, loc="outside lower center", ncols=min(len(handles), 4), fontsize=8,
+                       frameon=False)
+    fig.suptitle(f"Sweep of {key}: {results.mission_name}", fontweight="bold")
+    return fig
+
+
+def _key_axis(ax, key: str, where: np.ndarray, labels: list[str] | None) -> None:
+    ax.set_xlabel(key, fontsize=9)
+    if labels is not None:
+        ax.set_xticks(where, labels, rotation=30 if max(len(s) for s in labels) > 6 else 0, fontsize=8)
+    ax.grid(alpha=0.3)
+    ax.tick_params(labelsize=8)
+
+
+def plot_heatmaps(results: SweepResults) -> Figure:
+    """Two swept keys: each metric as a heat map over their grid (rows: the first key, columns: the second);
+    a failed plan's cell is crossed, a case without a value is blank."""
+    if len(results.keys) != 2:
+        raise ValueError("heat maps need exactly two swept keys")
+    rows_v, cols_v = results.key_values(0), results.key_values(1)
+    r_at = {value_text(v): i for i, v in enumerate(rows_v)}
+    c_at = {value_text(v): j for j, v in enumerate(cols_v)}
+    grid = {m: np.full((len(rows_v), len(cols_v)), np.nan) for m in (*METRICS, "success")}
+    for row in results.rows:
+        i, j = r_at[value_text(row.values[0])], c_at[value_text(row.values[1])]
+        for m in METRICS:
+            grid[m][i, j] = _scaled(row, m)
+        grid["success"][i, j] = math.nan if row.success is None else float(row.success)
+    fig = _figure(14, 8.4)
+    axes = fig.subplots(2, 3).ravel()
+    label_cells = len(rows_v) <= MAX_CELL_LABELS and len(cols_v) <= MAX_CELL_LABELS
+    for ax, m in zip(axes, (*METRICS, "success")):
+        data = grid[m]
+        if m == "success":
+            title, unit, cmap = "plan succeeded (1) or failed (0)", "", "RdYlGn"
+        else:
+            title, unit, _ = METRIC_AXES[m]
+            cmap = "viridis"
+        ax.set_title(title, fontsize=10)
+        if not np.any(np.isfinite(data)):
+            _note(ax, "no value in any case" + (" (free space)" if "clearance" in m else ""))
+        else:
+            finite = data[np.isfinite(data)]
+            lo, hi = (0.0, 1.0) if m == "success" else (float(finite.min()), float(finite.max()))
+            if hi <= lo:  # one value everywhere: a plain colour, not a scale of rounding noise
+                pad = 0.01 * abs(lo) or 1.0
+                lo, hi = lo - pad, hi + pad
+            image = ax.imshow(data, cmap=cmap, vmin=lo, vmax=hi, origin="lower", aspect="auto")
+            fig.colorbar(image, ax=ax, label=f"{m} ({unit})" if unit else m, shrink=0.9)
+            if label_cells:
+                for (i, j), v in np.ndenumerate(data):
+                    if np.isfinite(v):
+                        ax.text(j, i, f"{v:.3g}", ha="center", va="center", fontsize=7, color="w",
+                                path_effects=_outline())
+        failed = grid["success"] == 0.0
+        fi, fj = np.nonzero(failed)
+        ax.plot(fj, fi, "x", color=FAIL_COLOR, ms=12, mew=2.5, linestyle="none")
+        ax.set_xticks(range(len(cols_v)), [value_text(v) for v in cols_v], fontsize=8,
+                      rotation=30 if any(len(value_text(v)) > 6 for v in cols_v) else 0)
+        ax.set_yticks(range(len(rows_v)), [value_text(v) for v in rows_v], fontsize=8)
+        ax.set_xlabel(results.keys[1], fontsize=9)
+        ax.set_ylabel(results.keys[0], fontsize=9)
+    fig.suptitle(f"Sweep of {results.keys[0]} and {results.keys[1]}: {results.mission_name}",
+                 fontweight="bold")
+    return fig
+
+
+def _outline():
+    from matplotlib import patheffects
+
+    return [patheffects.withStroke(linewidth=2, foreground="0.15")]
+
+
+def plot_file_name(key: str) -> str:
+    return "vs_" + re.sub(r"[^A-Za-z0-9._-]+", "_", key).strip("_") + ".png"
+
+
+def draw_sweep_plots(results: SweepResults) -> dict[str, bytes]:
+    """Write every plot of the sweep into ``<sweep folder>/plots``; return the PNG bytes by file name
+    (``plots/vs_<key>.png`` per key, ``plots/heatmap.png`` for two keys), in page order."""
+    folder = Path(results.out_dir) / PLOTS
+    figures: dict[str, Figure] = {}
+    if len(results.keys) == 2:
+        figures["heatmap.png"] = plot_heatmaps(results)
+    for index, key in enumerate(results.keys):
+        figures[plot_file_name(key)] = plot_against_key(results, index)
+    return {f"{PLOTS}/{name}": save_png(fig, folder / name) for name, fig in figures.items()}

@@ -1,0 +1,362 @@
+"""Running the cases of a sweep: a local process pool by default, or a Dask distributed cluster.
+
+Every case is a whole plan (:func:`hyperik.plan.plan_mission`) written into ``DIR/cases/<case id>`` by
+:func:`hyperik.plan_output.write_plan`, then recorded (:mod:`hyperik.sweep.record`).  :func:`run_case` is the
+work of one case, in a worker process: it catches every exception of the case, so a failing case only
+records its failure.  The local pool (spawned processes, one BLAS thread each) survives a worker that dies:
+the cases it held are run again, those that were running one at a time, and a case whose worker dies while it
+runs alone is recorded as an error.  Ctrl-C (or SIGTERM) stops the workers; cases not recorded by then run on
+the next call.  With Dask the sweep folder must be on a file system the workers share.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import socket
+import threading
+import time
+from collections.abc import Callable, Iterator
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from hyperik.errors import InvalidInputError
+from hyperik.sweep import record as rec
+from hyperik.sweep.spec import Case, Sweep, validate_cases, value_text
+
+BLAS_THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+DASK_HINT = "pip install 'hyperik[dask]'"
+
+
+@dataclass(frozen=True)
+class CaseTask:
+    """What a worker needs to run one case: plain data only, so it pickles to any process or host.
+    ``mission_path`` names the mission file (relative mesh paths are taken from its folder); ``out_dir`` is
+    the sweep folder."""
+
+    case_id: str
+    keys: tuple[str, ...]
+    values: list
+    mission_data: dict = field(repr=False)
+    mission_path: str
+    out_dir: str
+    with_report: bool = True
+
+
+@dataclass(frozen=True)
+class Counts:
+    """Progress of a run: cases ``done`` (with a record, this run or before), of them ``failed`` (plan
+    failure or error), and the ``total``."""
+
+    done: int
+    failed: int
+    total: int
+
+    @property
+    def left(self) -> int:
+        return self.total - self.done
+
+
+@dataclass(frozen=True)
+class SweepRun:
+    """The outcome of :func:`run_sweep`: ``records`` of every case that has one (by case id), ``ran`` the ids
+    run by this call, ``skipped`` those recorded before and kept."""
+
+    out_dir: Path
+    cases: tuple[Case, ...]
+    records: dict
+    ran: tuple[str, ...]
+    skipped: tuple[str, ...]
+
+    def ids_with(self, status: str) -> list[str]:
+        return [c.case_id for c in self.cases if self.records.get(c.case_id, {}).get("status") == status]
+
+    @property
+    def not_run(self) -> list[str]:
+        return [c.case_id for c in self.cases if c.case_id not in self.records]
+
+
+def case_mission_text(task: CaseTask) -> str:
+    """The mission of a case as YAML, headed by where it came from."""
+    values = ", ".join(f"{k}={value_text(v)}" for k, v in zip(task.keys, task.values))
+    head = f"# Sweep case {task.case_id} of {task.mission_path}: {values}\n"
+    return head + yaml.safe_dump(task.mission_data, sort_keys=False, allow_unicode=True, width=110)
+
+
+def _base_record(task: CaseTask) -> dict:
+    return {"case": task.case_id, "keys": list(task.keys), "values": task.values,
+            "host": socket.gethostname(), "pid": os.getpid()}
+
+
+def error_record(task: CaseTask, message: str, started: str | None = None) -> dict:
+    """The record of a case that raised instead of giving a plan."""
+    return {**_base_record(task), "status": rec.STATUS_ERROR, "success": False, "reason": f"error: {message}",
+            "folder": None, "metrics": dict.fromkeys(rec.METRICS), "started": started or rec.now_text(),
+            "finished": rec.now_text(), "wall_s": None}
+
+
+def run_case(task: CaseTask) -> dict:
+    """Plan one case, write its folder and then its record; return the record.  Any exception of the case
+    becomes an error record (only a failure to write the record itself propagates)."""
+    from hyperik.mission.load import load_mission_dict
+    from hyperik.plan import plan_mission
+    from hyperik.plan_output import summary, write_plan
+
+    out = Path(task.out_dir)
+    started, t0 = rec.now_text(), time.perf_counter()
+    marker = rec.started_path(out, task.case_id)
+    marker.parent.mkdir(parents=True, exist_ok=True)
+    marker.write_text(json.dumps({"pid": os.getpid(), "started": started}), encoding="utf-8")
+    try:
+        mission = load_mission_dict(task.mission_data, task.mission_path, Path(task.mission_path).parent)
+        plan = plan_mission(mission)
+        folder = write_plan(plan, out / rec.CASES / task.case_id, case_mission_text(task),
+                            with_report=task.with_report)
+        other = task.case_id if folder.name.endswith(".failed") else f"{task.case_id}.failed"
+        _remove_tree(out / rec.CASES / other)  # an earlier outcome of this case
+        s = summary(plan)
+        status = rec.STATUS_SUCCEEDED if plan.success else rec.STATUS_FAILED
+        record = {**_base_record(task), "status": status,
+                  "success": bool(plan.success), "reason": plan.reason,
+                  "folder": folder.relative_to(out).as_posix(), "metrics": {k: s.get(k) for k in rec.METRICS},
+                  "started": started, "finished": rec.now_text(), "wall_s": time.perf_counter() - t0}
+    except Exception as exc:  # noqa: BLE001 - a case's failure, whatever it is, must not stop the sweep
+        record = error_record(task, f"{type(exc).__name__}: {exc}", started)
+        record["wall_s"] = time.perf_counter() - t0
+    rec.write_record(out, record)
+    with contextlib.suppress(FileNotFoundError):
+        marker.unlink()
+    return record
+
+
+def _remove_tree(path: Path) -> None:
+    import shutil
+
+    if path.is_dir():
+        shutil.rmtree(path, ignore_errors=True)
+
+
+def default_workers() -> int:
+    return os.cpu_count() or 1
+
+
+def run_sweep(
+    sweep: Sweep,
+    out_dir: Path | str,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    retry_failed: bool = False,
+    with_report: bool = True,
+    progress: Callable[[Counts], None] | None = None,
+    work: Callable[[CaseTask], dict] = run_case,
+) -> SweepRun:
+    """Run every case of ``sweep`` into ``out_dir`` that has no record yet (and, with ``retry_failed``, those
+    whose plan failed or raised), on ``workers`` local processes (default: one per core) or on the Dask
+    scheduler at ``scheduler``.
+
+    Every case is validated first: an invalid one raises InvalidInputError and nothing runs.  So does an
+    ``out_dir`` holding another sweep.  ``progress`` is called with the :class:`Counts` whenever a case ends;
+    ``work`` runs one case (default :func:`run_case`).  Writes ``sweep.csv`` before returning, also when
+    interrupted.
+    """
+    from hyperik.sweep.table import write_table
+
+    out_dir = Path(out_dir).resolve()
+    cases = sweep.cases()
+    validate_cases(sweep, cases)
+    if workers is not None and workers < 1:
+        raise InvalidInputError(f"--workers: must be 1 or more, got {workers}")
+    with rec.locked(out_dir):
+        rec.claim(out_dir, sweep, cases)
+        rec.clean_leftovers(out_dir)
+        records, todo = {}, []
+        for case in cases:
+            old = rec.read_record(out_dir, case.case_id, list(case.values))
+            if old is not None and (old["status"] == rec.STATUS_SUCCEEDED or not retry_failed):
+                records[case.case_id] = old
+            else:
+                todo.append(case)
+        skipped = tuple(records)
+        mission = str(sweep.mission_path)
+        tasks = [CaseTask(c.case_id, sweep.keys, list(c.values), c.data, mission, str(out_dir), with_report)
+                 for c in todo]
+        for t in tasks:  # a case about to run again loses its old record first
+            with contextlib.suppress(FileNotFoundError):
+                rec.record_path(out_dir, t.case_id).unlink()
+        state = {"failed": sum(r["status"] != rec.STATUS_SUCCEEDED for r in records.values())}
+
+        def on_record(record: dict) -> None:
+            records[record["case"]] = record
+            state["failed"] += record["status"] != rec.STATUS_SUCCEEDED
+            if progress is not None:
+                progress(Counts(len(records), state["failed"], len(cases)))
+
+        if progress is not None:
+            progress(Counts(len(records), state["failed"], len(cases)))
+        try:
+            with _sigterm_as_interrupt():
+                if not tasks:
+                    pass
+                elif scheduler:
+                    _run_dask(tasks, scheduler, work, on_record, out_dir)
+                else:
+                    _run_local(tasks, workers or default_workers(), work, on_record, out_dir)
+        finally:
+            write_table(out_dir)
+    ran = tuple(t.case_id for t in tasks if t.case_id in records)
+    return SweepRun(out_dir, tuple(cases), records, ran, skipped)
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """While running, SIGTERM stops the sweep the way Ctrl-C does (workers stopped, records kept)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+# ---------------------------------------------------------------------------------------------- local pool
+
+
+def _ignore_sigint() -> None:
+    """Worker initializer: Ctrl-C is the parent's to handle (it stops the workers)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@contextlib.contextmanager
+def _one_blas_thread() -> Iterator[None]:
+    """Processes started inside inherit one BLAS/OpenMP thread each (unless the user set otherwise)."""
+    unset = [v for v in BLAS_THREAD_VARIABLES if v not in os.environ]
+    for v in unset:
+        os.environ[v] = "1"
+    try:
+        yield
+    finally:
+        for v in unset:
+            os.environ.pop(v, None)
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    terminate = getattr(pool, "terminate_workers", None)  # Python 3.14
+    if terminate is not None:
+        terminate()
+        return
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        with contextlib.suppress(Exception):
+            process.terminate()
+
+
+def _pool_round(tasks: list[CaseTask], workers: int, work, on_record) -> bool:
+    """Run ``tasks`` on a fresh pool; return whether a worker died (the pool broke)."""
+    import multiprocessing
+
+    broken = False
+    with _one_blas_thread():
+        context = multiprocessing.get_context("spawn")
+        pool = ProcessPoolExecutor(max_workers=max(1, min(workers, len(tasks))), mp_context=context,
+                                   initializer=_ignore_sigint)
+        futures = {pool.submit(work, t): t for t in tasks}
+    try:
+        for future in as_completed(futures):
+            task = futures[future]
+            try:
+                record = future.result()
+            except BrokenProcessPool:
+                broken = True
+                continue
+            except Exception as exc:  # noqa: BLE001 - the work function itself failed (e.g. writing)
+                record = error_record(task, f"{type(exc).__name__}: {exc}")
+                rec.write_record(Path(task.out_dir), record)
+            on_record(record)
+    except BaseException:
+        _stop_workers(pool)
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
+    return broken
+
+
+def _run_local(tasks: list[CaseTask], workers: int, work, on_record, out_dir: Path) -> None:
+    pending, alone = list(tasks), []
+
+    def unrecorded(ts: list[CaseTask]) -> list[CaseTask]:
+        return [t for t in ts if not rec.record_path(out_dir, t.case_id).exists()]
+
+    while pending or alone:
+        if alone:
+            task = alone.pop(0)
+            if _pool_round([task], 1, work, on_record) and unrecorded([task]):
+                record = error_record(task, "the worker process died while running this case "
+                                            "(killed, or out of memory?)")
+                rec.write_record(out_dir, record)
+                on_record(record)
+            continue
+        broken = _pool_round(pending, workers, work, on_record)
+        left = unrecorded(pending)
+        if not broken:
+            break
+        running = [t for t in left if rec.started_path(out_dir, t.case_id).exists()] or left
+        for t in running:
+            with contextlib.suppress(FileNotFoundError):
+                rec.started_path(out_dir, t.case_id).unlink()
+        alone = running
+        pending = [t for t in left if t not in running]
+
+
+# ---------------------------------------------------------------------------------------------------- Dask
+
+
+def _run_dask(tasks: list[CaseTask], scheduler: str, work, on_record, out_dir: Path) -> None:
+    try:
+        from distributed import Client
+        from distributed import as_completed as dask_completed
+    except ImportError:
+        raise InvalidInputError(
+            f"--scheduler needs Dask distributed, which is not installed: {DASK_HINT}"
+        ) from None
+    try:
+        client = Client(scheduler, timeout="20s", set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise InvalidInputError(f"--scheduler {scheduler}: cannot connect: {exc}") from None
+    missing = []
+    with client:
+        run_tag = f"{os.getpid()}-{time.time_ns()}"
+        keys = [f"hyperik-case-{t.case_id}-{run_tag}" for t in tasks]
+        futures = client.map(work, tasks, pure=False, key=keys)
+        by_future = dict(zip(futures, tasks))
+        try:
+            for future in dask_completed(futures, loop=client.loop):
+                task = by_future[future]
+                try:
+                    record = future.result()
+                except Exception as exc:  # noqa: BLE001 - KilledWorker, a lost worker: the case's error
+                    record = error_record(task, f"{type(exc).__name__}: {exc}")
+                    rec.write_record(out_dir, record)
+                if not rec.record_path(out_dir, task.case_id).exists():
+                    missing.append(task.case_id)
+                    continue
+                on_record(record)
+        except BaseException:
+            client.cancel(futures)
+            raise
+    if missing:
+        raise InvalidInputError(
+            f"the Dask workers wrote {len(missing)} cases where this machine cannot see them: the sweep "
+            f"folder {out_dir} must be on a file system the workers share"
+        )

@@ -1,0 +1,346 @@
+"""What a sweep is: a mission, the keys it varies with their values, and the cases (their Cartesian product).
+
+Values on the command line (``--set KEY=VALUES``), each parsed as YAML (numbers, true/false, strings, lists):
+
+- ``KEY=v1,v2,v3``: the listed values; commas inside brackets belong to the value, so
+  ``trajectory.nodes[2].position_m=[0.6,0.3,0.1],[0.6,0.3,0.2]`` gives two positions;
+- ``KEY=v1;v2``: with a semicolon the values are split at semicolons only (each value may hold commas);
+- ``KEY=lo:hi:count``: ``count`` (>= 2) evenly spaced numbers from ``lo`` to ``hi``, both included (whole
+  numbers when ``lo``, ``hi`` and the step are whole: ``manipulator.dof=8:16:5`` gives 8, 10, 12, 14, 16).
+
+A sweep file holds the same in YAML; it is told from a mission file by its top-level ``sweep`` key::
+
+    mission: truss_20dof.yaml          # relative to the sweep file
+    sweep:                             # key: a list of values, or a text in the --set syntax
+      environment.truss.bay_size_m: 0.45:0.55:3
+      manipulator.link_radius_m: [0.02, 0.0225]
+    out: results/sweeps/truss          # optional, relative to the working folder like --out
+    workers: 2                         # optional
+    scheduler: tcp://10.0.0.5:8786     # optional, a Dask scheduler
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import json
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from hyperik.errors import InvalidInputError
+from hyperik.mission.load import MissionError, load_mission_dict, read_yaml
+from hyperik.sweep.keys import KeyPath, format_key, parse_key, set_key
+
+SWEEP_FILE_KEYS = ("mission", "sweep", "out", "workers", "scheduler")
+MAX_CASES = 100_000
+MAX_ID_CHARS = 64
+MAX_LISTED_PROBLEMS = 10
+
+_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+_RANGE = re.compile(rf"\s*({_NUMBER})\s*:\s*({_NUMBER})\s*:\s*(\d+)\s*")
+_FLOAT = re.compile(rf"\s*{_NUMBER}\s*")
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One swept key: ``key`` as written (a dotted path), its parsed ``path``, and its ``values`` (plain
+    YAML/JSON values: numbers, strings, true/false, lists)."""
+
+    key: str
+    values: tuple
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "key", format_key(parse_key(self.key)))
+        values = tuple(_plain(v, self.key) for v in self.values)
+        if not values:
+            raise InvalidInputError(f"sweep key {self.key}: no values given")
+        seen: list = []
+        for v in values:
+            if any(_same(v, s) for s in seen):
+                raise InvalidInputError(f"sweep key {self.key}: the value {value_text(v)} is given twice")
+            seen.append(v)
+        object.__setattr__(self, "values", values)
+
+    @property
+    def path(self) -> KeyPath:
+        return parse_key(self.key)
+
+
+@dataclass(frozen=True)
+class Case:
+    """One case: its 1-based ``index`` in the product, its ``case_id`` (the folder name), the ``values`` of
+    the keys (in the order of the sweep's axes) and the mission mapping with them set."""
+
+    index: int
+    case_id: str
+    values: tuple
+    data: dict = field(repr=False, compare=False)
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A mission file (``mission_path``), its parsed mapping ``mission_data`` and text, and the ``axes``.
+    ``out_dir``, ``workers`` and ``scheduler`` are what the sweep file gave (None: not given)."""
+
+    mission_path: Path
+    mission_data: dict = field(repr=False)
+    mission_text: str = field(repr=False)
+    axes: tuple[Axis, ...]
+    out_dir: Path | None = None
+    workers: int | None = None
+    scheduler: str | None = None
+
+    def __post_init__(self) -> None:
+        if not self.axes:
+            raise InvalidInputError("sweep: no keys to sweep; give at least one --set KEY=VALUES")
+        keys = [a.key for a in self.axes]
+        for k in keys:
+            if keys.count(k) > 1:
+                raise InvalidInputError(f"sweep key {k}: given twice")
+        for a in self.axes:
+            for b in self.axes:
+                if a is not b and b.path[: len(a.path)] == a.path:
+                    raise InvalidInputError(f"sweep keys {a.key} and {b.key}: one lies inside the other")
+        if self.case_count > MAX_CASES:
+            raise InvalidInputError(f"sweep: {self.case_count} cases, more than the {MAX_CASES} allowed")
+        if self.workers is not None and self.workers < 1:
+            raise InvalidInputError(f"workers: must be 1 or more, got {self.workers}")
+
+    @property
+    def keys(self) -> tuple[str, ...]:
+        return tuple(a.key for a in self.axes)
+
+    @property
+    def case_count(self) -> int:
+        return math.prod(len(a.values) for a in self.axes)
+
+    @property
+    def mission_name(self) -> str:
+        name = self.mission_data.get("name")
+        return name.strip() if isinstance(name, str) and name.strip() else self.mission_path.stem
+
+    def mission_digest(self) -> str:
+        """A hash of the mission's content (comments and layout of the file do not count)."""
+        return hashlib.sha256(canonical_json(self.mission_data).encode("utf-8")).hexdigest()
+
+    def cases(self) -> list[Case]:
+        """Every case, the last key varying fastest; each mission mapping is a fresh copy."""
+        total = self.case_count
+        width = max(3, len(str(total)))
+        out = []
+        for index, values in enumerate(itertools.product(*(a.values for a in self.axes)), start=1):
+            data = copy.deepcopy(self.mission_data)
+            for axis, value in zip(self.axes, values):
+                set_key(data, axis.path, copy.deepcopy(value))
+            out.append(Case(index, case_id(index, width, self.keys, values), tuple(values), data))
+        return out
+
+
+def canonical_json(value: Any) -> str:
+    return json.dumps(value, sort_keys=True, separators=(",", ":"), allow_nan=False, default=str)
+
+
+def _same(a: Any, b: Any) -> bool:
+    return canonical_json(a) == canonical_json(b) and type(a) is type(b)
+
+
+def _plain(value: Any, key: str) -> Any:
+    """A value as plain JSON data; YAML's ``1e-3`` (read as text by YAML 1.1) becomes a number."""
+    if isinstance(value, str) and _FLOAT.fullmatch(value):
+        return float(value)
+    if isinstance(value, bool) or value is None or isinstance(value, (int, str)):
+        return value
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            raise InvalidInputError(f"sweep key {key}: values must be finite, got {value}")
+        return value
+    if isinstance(value, (list, tuple)):
+        return [_plain(v, key) for v in value]
+    if isinstance(value, dict):
+        return {str(k): _plain(v, key) for k, v in value.items()}
+    raise InvalidInputError(
+        f"sweep key {key}: {value!r} is not a number, true/false, text or list (quote it to give text)"
+    )
+
+
+def value_text(value: Any) -> str:
+    """A value as one short line of YAML flow text: ``1.6``, ``true``, ``[0.6, 0.3, 0.1]``."""
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, str)) or value is None:
+        return "null" if value is None else str(value)
+    return yaml.safe_dump(value, default_flow_style=True, width=10_000).strip().removesuffix("...").strip()
+
+
+def case_id(index: int, width: int, keys: tuple[str, ...], values: tuple) -> str:
+    """``c003-ik.rho_default=1.6``: the index, then each key=value (characters other than letters, digits and
+    ``._+=-`` become ``_``).  Too long, the keys shorten to their last name, then everything to a hash."""
+    head = f"c{index:0{width}d}"
+    for short in (False, True):
+        parts = []
+        for key, value in zip(keys, values):
+            name = key.rsplit(".", 1)[-1] if short else key
+            text = value_text(value)
+            text = text.replace(", ", "_") if isinstance(value, (list, dict)) else text
+            parts.append(f"{name}={text}")
+        label = re.sub(r"[^A-Za-z0-9._+=-]+", "_", "-".join(parts)).strip("_")
+        if len(head) + 1 + len(label) <= MAX_ID_CHARS:
+            return f"{head}-{label}"
+    digest = hashlib.sha256(canonical_json([list(keys), list(values)]).encode("utf-8")).hexdigest()[:10]
+    return f"{head}-{digest}"
+
+
+def parse_values(text: str, key: str) -> tuple:
+    """The values of one ``--set`` (see the module docstring for the syntax)."""
+    if not isinstance(text, str) or not text.strip():
+        raise InvalidInputError(f"--set {key}: no values after '='")
+    if ";" in text:
+        parts = text.split(";")
+    else:
+        rng = _RANGE.fullmatch(text)
+        if rng is not None:
+            return _range(rng.group(1), rng.group(2), int(rng.group(3)), key)
+        parts = _split_top_level(text, key)
+    values = []
+    for part in parts:
+        if not part.strip():
+            raise InvalidInputError(f"--set {key}: an empty value in {text!r}")
+        try:
+            values.append(yaml.safe_load(part))
+        except yaml.YAMLError as exc:
+            problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+            raise InvalidInputError(f"--set {key}: {part.strip()!r} is not a YAML value: {problem}") from None
+    return tuple(values)
+
+
+def _range(lo_text: str, hi_text: str, count: int, key: str) -> tuple:
+    if count < 2:
+        raise InvalidInputError(f"--set {key}: a range lo:hi:count needs count >= 2, got {count}")
+    lo, hi = float(lo_text), float(hi_text)
+    whole = all(re.fullmatch(r"\s*[-+]?\d+\s*", t) for t in (lo_text, hi_text))
+    if whole and (int(hi) - int(lo)) % (count - 1) == 0:
+        step = (int(hi) - int(lo)) // (count - 1)
+        return tuple(int(lo) + i * step for i in range(count))
+    return tuple(float(f"{lo + (hi - lo) * i / (count - 1):.12g}") for i in range(count))
+
+
+def _split_top_level(text: str, key: str) -> list[str]:
+    """Split at the commas outside brackets, braces and quotes."""
+    parts, depth, quote, start = [], 0, "", 0
+    for i, ch in enumerate(text):
+        if quote:
+            quote = "" if ch == quote else quote
+        elif ch in "'\"":
+            quote = ch
+        elif ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth -= 1
+            if depth < 0:
+                raise InvalidInputError(f"--set {key}: unbalanced brackets in {text!r}")
+        elif ch == "," and depth == 0:
+            parts.append(text[start:i])
+            start = i + 1
+    if depth != 0 or quote:
+        raise InvalidInputError(f"--set {key}: unbalanced brackets or quotes in {text!r}")
+    parts.append(text[start:])
+    return parts
+
+
+def parse_set(option: str) -> Axis:
+    """``"KEY=VALUES"`` (one ``--set``) as an :class:`Axis`."""
+    key, eq, text = option.partition("=")
+    if not eq or not key.strip():
+        raise InvalidInputError(f"--set {option!r}: write KEY=VALUES, e.g. --set ik.rho_default=1.5,1.6,1.7")
+    key = key.strip()
+    parse_key(key)
+    return Axis(key, parse_values(text, key))
+
+
+def is_sweep_file(data: object) -> bool:
+    """Whether a parsed YAML file is a sweep file (its top level has ``sweep``) rather than a mission."""
+    return isinstance(data, dict) and "sweep" in data
+
+
+def load_sweep(path: Path | str, sets: list[str] | tuple[str, ...] = ()) -> Sweep:
+    """A sweep from a mission file plus ``sets`` (``--set`` texts), or from a sweep file (plus ``sets``)."""
+    path = Path(path)
+    data = read_yaml(path)
+    out = workers = scheduler = None
+    axes: list[Axis] = []
+    if is_sweep_file(data):
+        unknown = sorted(str(k) for k in data if k not in SWEEP_FILE_KEYS)
+        if unknown:
+            raise InvalidInputError(
+                f"{path}: unknown key(s) {', '.join(unknown)}; a sweep file has {', '.join(SWEEP_FILE_KEYS)}"
+            )
+        mission = data.get("mission")
+        if not isinstance(mission, str) or not mission.strip():
+            raise InvalidInputError(f"{path}: mission: required, the path of the mission file")
+        block = data["sweep"]
+        if not isinstance(block, dict) or not block:
+            raise InvalidInputError(
+                f"{path}: sweep: must map each key to its values, e.g. ik.rho_default: [1.5, 1.7]"
+            )
+        for key, spec in block.items():
+            try:
+                axes.append(_file_axis(str(key), spec))
+            except InvalidInputError as exc:
+                raise InvalidInputError(f"{path}: sweep: {exc}") from None
+        out = Path(data["out"]) if data.get("out") is not None else None
+        workers = _file_workers(path, data.get("workers"))
+        scheduler = str(data["scheduler"]) if data.get("scheduler") is not None else None
+        mission_path = (path.parent / Path(mission).expanduser()).resolve()
+        mission_data = read_yaml(mission_path)
+    else:
+        mission_path, mission_data = path.resolve(), data
+    if not isinstance(mission_data, dict):
+        raise MissionError(str(mission_path), [("", "the top level must be a mapping of keys")])
+    axes += [parse_set(s) for s in sets]
+    return Sweep(mission_path, mission_data, mission_path.read_text(encoding="utf-8"), tuple(axes),
+                 out, workers, scheduler)
+
+
+def _file_axis(key: str, spec: Any) -> Axis:
+    if isinstance(spec, list):
+        return Axis(key, tuple(spec))
+    if isinstance(spec, str):
+        return Axis(key, parse_values(spec, key))
+    return Axis(key, (spec,))
+
+
+def _file_workers(path: Path, value: Any) -> int | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise InvalidInputError(f"{path}: workers: must be a whole number >= 1, got {value!r}")
+    return value
+
+
+def validate_cases(sweep: Sweep, cases: list[Case]) -> None:
+    """Check every case as a mission; raise InvalidInputError naming each bad case, its key values and the
+    mission's problems (the first few cases when many are bad)."""
+    bad = []
+    for case in cases:
+        try:
+            load_mission_dict(case.data, str(sweep.mission_path), sweep.mission_path.parent)
+        except MissionError as exc:
+            bad.append((case, exc))
+    if not bad:
+        return
+    lines = [f"{len(bad)} of {len(cases)} sweep cases are not valid missions; nothing was run"]
+    for case, exc in bad[:MAX_LISTED_PROBLEMS]:
+        values = ", ".join(f"{k}={value_text(v)}" for k, v in zip(sweep.keys, case.values))
+        problems = "; ".join(f"{p}: {m}" if p else m for p, m in exc.problems)
+        lines.append(f"  case {case.case_id} ({values}): {problems}")
+    if len(bad) > MAX_LISTED_PROBLEMS:
+        lines.append(f"  ... and {len(bad) - MAX_LISTED_PROBLEMS} more")
+    raise InvalidInputError("\n".join(lines))
