@@ -11,10 +11,18 @@ from hyperik.cli.app import app
 
 @app.command("report")
 def report_cmd(
-    plan_dir: Path = typer.Argument(..., help="A plan folder written by 'hyperik plan'."),
+    plan_dir: Path = typer.Argument(..., help="A plan folder ('hyperik plan') or a sweep ('hyperik sweep')."),
 ) -> None:
-    """Rebuild joints.png, end_effector.png, clearance.png, velocity.png, snapshots.png and report.html."""
+    """Rebuild joints.png, end_effector.png, clearance.png, velocity.png, snapshots.png and report.html; of a
+    sweep folder, sweep.csv, its plots and sweep.html."""
     from hyperik.report import build_report  # matplotlib loads only for this command
+    from hyperik.sweep.record import is_sweep_folder
 
-    for path in build_report(plan_dir):
+    if is_sweep_folder(plan_dir):  # a folder of 'hyperik sweep': its table, plots and sweep.html
+        from hyperik.sweep.page import build_sweep_report
+
+        build = build_sweep_report
+    else:
+        build = build_report
+    for path in build(plan_dir):
         typer.echo(str(path))
