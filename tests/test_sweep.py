@@ -8,6 +8,7 @@ import csv
 import json
 import os
 import shutil
+import sys
 from pathlib import Path
 
 import pytest
@@ -316,3 +317,12 @@ def test_dask_cluster_gives_the_same_table_as_local(local_sweep, tmp_path):
         a, b = (_csv(folder / "cases" / row["case"] / "nodes.csv") for folder in (local_sweep, out))
         assert [{k: v for k, v in n.items() if k != "solve_time_s"} for n in a] == [
             {k: v for k, v in n.items() if k != "solve_time_s"} for n in b]
+
+
+def test_without_dask_the_scheduler_option_names_the_extra(tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
+    out = tmp_path / "nodask"
+    args = ["sweep", str(CIRCLE), "--set", SETS[0], "--out", str(out), "--scheduler", "tcp://127.0.0.1:1"]
+    assert main(args) == 2
+    assert "pip install 'hyperik[dask]'" in capsys.readouterr().err
+    assert not out.exists()

@@ -166,13 +166,21 @@ def run_sweep(
     ``work`` runs one case (default :func:`run_case`).  Writes ``sweep.csv`` before returning, also when
     interrupted.
     """
-    from hyperik.sweep.table import write_table
-
     out_dir = Path(out_dir).resolve()
     cases = sweep.cases()
     validate_cases(sweep, cases)
     if workers is not None and workers < 1:
         raise InvalidInputError(f"--workers: must be 1 or more, got {workers}")
+    with contextlib.ExitStack() as stack:
+        client = stack.enter_context(_connect(scheduler)) if scheduler else None  # before anything is written
+        return _run_in(sweep, cases, out_dir, client, workers, retry_failed, with_report, progress, work)
+
+
+def _run_in(sweep: Sweep, cases: list[Case], out_dir: Path, client, workers: int | None, retry_failed: bool,
+            with_report: bool, progress: Callable[[Counts], None] | None, work) -> SweepRun:
+    """:func:`run_sweep` once the cases are valid and the Dask client (if any) is connected."""
+    from hyperik.sweep.table import write_table
+
     with rec.locked(out_dir):
         rec.claim(out_dir, sweep, cases)
         rec.clean_leftovers(out_dir)
@@ -202,11 +210,9 @@ def run_sweep(
             progress(Counts(len(records), state["failed"], len(cases)))
         try:
             with _sigterm_as_interrupt():
-                if not tasks:
-                    pass
-                elif scheduler:
-                    _run_dask(tasks, scheduler, work, on_record, out_dir)
-                else:
+                if tasks and client is not None:
+                    _run_dask(tasks, client, work, on_record, out_dir)
+                elif tasks:
                     _run_local(tasks, workers or default_workers(), work, on_record, out_dir)
         finally:
             write_table(out_dir)
@@ -293,6 +299,15 @@ def _pool_round(tasks: list[CaseTask], workers: int, work, on_record) -> bool:
 
 
 def _run_local(tasks: list[CaseTask], workers: int, work, on_record, out_dir: Path) -> None:
+    """Run ``tasks`` on pools of ``workers`` processes: when a worker dies, the cases it may have held run
+    again one at a time.  Whatever the workers leave unfinished (temporary folders) is removed at the end."""
+    try:
+        _run_pools(tasks, workers, work, on_record, out_dir)
+    finally:  # every worker is stopped by now
+        rec.clean_leftovers(out_dir)
+
+
+def _run_pools(tasks: list[CaseTask], workers: int, work, on_record, out_dir: Path) -> None:
     pending, alone = list(tasks), []
 
     def unrecorded(ts: list[CaseTask]) -> list[CaseTask]:
@@ -322,39 +337,43 @@ def _run_local(tasks: list[CaseTask], workers: int, work, on_record, out_dir: Pa
 # ---------------------------------------------------------------------------------------------------- Dask
 
 
-def _run_dask(tasks: list[CaseTask], scheduler: str, work, on_record, out_dir: Path) -> None:
+def _connect(scheduler: str):
+    """A Dask client of the scheduler at ``scheduler`` (InvalidInputError when Dask is missing or the
+    scheduler cannot be reached)."""
     try:
         from distributed import Client
-        from distributed import as_completed as dask_completed
     except ImportError:
         raise InvalidInputError(
             f"--scheduler needs Dask distributed, which is not installed: {DASK_HINT}"
         ) from None
     try:
-        client = Client(scheduler, timeout="20s", set_as_default=False)
+        return Client(scheduler, timeout="20s", set_as_default=False)
     except (OSError, TimeoutError, ValueError) as exc:
         raise InvalidInputError(f"--scheduler {scheduler}: cannot connect: {exc}") from None
+
+
+def _run_dask(tasks: list[CaseTask], client, work, on_record, out_dir: Path) -> None:
+    from distributed import as_completed as dask_completed
+
+    run_tag = f"{os.getpid()}-{time.time_ns()}"
+    futures = client.map(work, tasks, pure=False, key=[f"hyperik-case-{t.case_id}-{run_tag}" for t in tasks])
+    by_future = dict(zip(futures, tasks))
     missing = []
-    with client:
-        run_tag = f"{os.getpid()}-{time.time_ns()}"
-        keys = [f"hyperik-case-{t.case_id}-{run_tag}" for t in tasks]
-        futures = client.map(work, tasks, pure=False, key=keys)
-        by_future = dict(zip(futures, tasks))
-        try:
-            for future in dask_completed(futures, loop=client.loop):
-                task = by_future[future]
-                try:
-                    record = future.result()
-                except Exception as exc:  # noqa: BLE001 - KilledWorker, a lost worker: the case's error
-                    record = error_record(task, f"{type(exc).__name__}: {exc}")
-                    rec.write_record(out_dir, record)
-                if not rec.record_path(out_dir, task.case_id).exists():
-                    missing.append(task.case_id)
-                    continue
-                on_record(record)
-        except BaseException:
-            client.cancel(futures)
-            raise
+    try:
+        for future in dask_completed(futures, loop=client.loop):
+            task = by_future[future]
+            try:
+                record = future.result()
+            except Exception as exc:  # noqa: BLE001 - KilledWorker, a lost worker: the case's error
+                record = error_record(task, f"{type(exc).__name__}: {exc}")
+                rec.write_record(out_dir, record)
+            if not rec.record_path(out_dir, task.case_id).exists():
+                missing.append(task.case_id)
+                continue
+            on_record(record)
+    except BaseException:
+        client.cancel(futures)
+        raise
     if missing:
         raise InvalidInputError(
             f"the Dask workers wrote {len(missing)} cases where this machine cannot see them: the sweep "
