@@ -19,6 +19,7 @@ from hyperik import __version__
 from hyperik.atomic import atomic_directory
 from hyperik.layout import Layout
 from hyperik.plan import Plan
+from hyperik.trajectory_export import TRAJECTORY_JSON, trajectory_json_of
 
 
 def _num(x: float) -> float | None:
@@ -114,7 +115,8 @@ def _cell(x: float, keep_inf: bool = False) -> str:
     return repr(x)
 
 
-def write_plan(plan: Plan, out_dir: Path, mission_text: str, with_report: bool = True) -> Path:
+def write_plan(plan: Plan, out_dir: Path, mission_text: str, with_report: bool = True,
+               animation: bool = True) -> Path:
     """Write ``plan`` into ``out_dir`` (success) or ``<out_dir>.failed`` (failure), whole or not at all.
 
     Returns the folder written.
@@ -127,6 +129,7 @@ def write_plan(plan: Plan, out_dir: Path, mission_text: str, with_report: bool =
         (tmp / "nodes.csv").write_text(nodes_csv(plan), encoding="utf-8")
         if plan.trajectory is not None and plan.p_base_tip.shape[0] == plan.trajectory.t_s.size:
             (tmp / "trajectory.csv").write_text(trajectory_csv(plan), encoding="utf-8")
+            (tmp / TRAJECTORY_JSON).write_text(trajectory_json_of(plan.trajectory), encoding="utf-8")
         env = plan.mission.environment
         if env is not None and not env.is_empty:
             from hyperik.scene import scene_mesh
@@ -139,5 +142,5 @@ def write_plan(plan: Plan, out_dir: Path, mission_text: str, with_report: bool =
         if with_report and plan.success:
             from hyperik.report import build_report
 
-            build_report(tmp)
+            build_report(tmp, animation=animation)
     return dest

@@ -6,7 +6,7 @@ import sys
 
 import typer
 
-from hyperik.cli import kinematics, plan, report, sweep  # noqa: F401  (registers their commands)
+from hyperik.cli import export, kinematics, plan, report, sweep  # noqa: F401  (registers their commands)
 from hyperik.cli.app import app
 from hyperik.errors import HyperikError
 

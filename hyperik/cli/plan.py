@@ -30,6 +30,7 @@ def plan(
     out: Path | None = typer.Option(None, "--out", help="Output folder (default results/<mission name>)."),
     quiet: bool = typer.Option(False, "--quiet", help="No progress bar and no summary lines."),
     no_report: bool = typer.Option(False, "--no-report", help="Skip the plots and report.html."),
+    no_animation: bool = typer.Option(False, "--no-animation", help="Skip the animation of the motion."),
 ) -> None:
     """Plan a mission: IK per node, timing, whole-path checks; write CSV, plots and an HTML report.
 
@@ -54,7 +55,8 @@ def plan(
             result = plan_mission(m, progress)
     else:
         result = plan_mission(m)
-    written = write_plan(result, dest, mission.read_text(encoding="utf-8"), with_report=not no_report)
+    written = write_plan(result, dest, mission.read_text(encoding="utf-8"), with_report=not no_report,
+                         animation=not no_animation)
     traj = result.trajectory
     if traj is not None and m.timing.mode == "schedule":
         for name, ratio in (("velocity", traj.max_velocity_ratio), ("acceleration", traj.max_acceleration_ratio)):

@@ -12,9 +12,10 @@ from hyperik.cli.app import app
 @app.command("report")
 def report_cmd(
     plan_dir: Path = typer.Argument(..., help="A plan folder ('hyperik plan') or a sweep ('hyperik sweep')."),
+    no_animation: bool = typer.Option(False, "--no-animation", help="Skip the animation of a plan's motion."),
 ) -> None:
-    """Rebuild joints.png, end_effector.png, clearance.png, velocity.png, snapshots.png and report.html; of a
-    sweep folder, sweep.csv, its plots and sweep.html."""
+    """Rebuild joints.png, end_effector.png, clearance.png, velocity.png, snapshots.png, the animation and
+    report.html; of a sweep folder, sweep.csv, its plots and sweep.html."""
     from hyperik.report import build_report  # matplotlib loads only for this command
     from hyperik.sweep.record import is_sweep_folder
 
@@ -23,6 +24,7 @@ def report_cmd(
 
         build = build_sweep_report
     else:
-        build = build_report
+        def build(folder):
+            return build_report(folder, animation=not no_animation)
     for path in build(plan_dir):
         typer.echo(str(path))

@@ -1,13 +1,16 @@
-"""Plots and the HTML report of a plan folder, rebuilt from the folder's files alone.
+"""Plots, the animation and the HTML report of a plan folder, rebuilt from the folder's files alone.
 
 :func:`build_report` reads the folder (:mod:`hyperik.report.plan_files`), draws every plot
-(:mod:`hyperik.report.plots`) and writes ``report.html`` (:mod:`hyperik.report.html`), each file atomically.  Files get the usual mode (0666 less the umask), so the plan folder stays readable.
+(:mod:`hyperik.report.plots`) and the animation (:mod:`hyperik.report.animation`) and writes ``report.html``
+(:mod:`hyperik.report.html`, with the 3-D view of :mod:`hyperik.report.viewer`), each file atomically.  Files
+get the usual mode (0666 less the umask), so the plan folder stays readable.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from hyperik.report.animation import write_animation
 from hyperik.report.html import render_report
 from hyperik.report.plan_files import PlanFiles, read_plan
 from hyperik.report.plots import (
@@ -20,6 +23,7 @@ from hyperik.report.plots import (
     plot_velocity,
     save_png,
 )
+from hyperik.report.viewer import viewer_html
 
 REPORT_HTML = "report.html"
 
@@ -55,11 +59,18 @@ def draw_plots(plan: PlanFiles) -> dict[str, bytes]:
     return {file: save_png(fig, plan.plan_dir / file) for file, fig in figures.items()}
 
 
-def build_report(plan_dir: Path | str) -> list[Path]:
-    """Rebuild ``joints.png``, ``end_effector.png``, ``clearance.png``, ``velocity.png``, ``snapshots.png`` and
-    ``report.html`` in ``plan_dir`` from its files; return the paths written."""
+def build_report(plan_dir: Path | str, animation: bool = True) -> list[Path]:
+    """Rebuild ``joints.png``, ``end_effector.png``, ``clearance.png``, ``velocity.png``, ``snapshots.png``,
+    the animation (``animation.mp4`` or ``animation.gif``, unless ``animation`` is False or the folder has no
+    trajectory) and ``report.html`` in ``plan_dir`` from its files; return the paths written."""
     plan = read_plan(plan_dir)
     images = draw_plots(plan)
+    written = [plan.plan_dir / name for name in images]
+    movie = None
+    if animation and plan.trajectory.samples:
+        path = write_animation(plan)
+        movie = (path.name, path.read_bytes())
+        written.append(path)
     html_path = plan.plan_dir / REPORT_HTML
-    atomic_write_bytes(html_path, render_report(plan, images).encode("utf-8"))
-    return [plan.plan_dir / name for name in images] + [html_path]
+    atomic_write_bytes(html_path, render_report(plan, images, movie, viewer_html(plan)).encode("utf-8"))
+    return written + [html_path]

@@ -1,4 +1,5 @@
-"""``report.html``: one self-contained page (inline CSS, images as base64 data URIs, no external requests)."""
+"""``report.html``: one self-contained page (inline CSS and script, images as base64 data URIs, no external
+requests), with the animation of the motion and the interactive 3-D view (:mod:`hyperik.report.viewer`)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ from html import escape
 import numpy as np
 
 from hyperik.report.plan_files import PlanFiles
+from hyperik.report.viewer import CSS as VIEWER_CSS
 
 SUMMARY_ORDER = (
     "mission", "success", "reason", "dof", "link_length_m", "link_radius_m", "nodes", "mission_nodes",
@@ -45,7 +47,7 @@ table.summary td:first-child { text-align: left; color: #4a5263; }
 tr.bad td { background: #fff1f0; } tr.inserted td { color: #6b7280; font-style: italic; }
 .scroll { overflow-x: auto; max-width: 100%; }
 figure { margin: 0 0 22px; background: #fff; padding: 10px; border: 1px solid #d9dde4; border-radius: 6px; }
-figure img { max-width: 100%; height: auto; display: block; margin: 0 auto; }
+figure img, figure video { max-width: 100%; height: auto; display: block; margin: 0 auto; }
 figcaption { color: #5a6372; font-size: 0.9em; margin-top: 6px; text-align: center; }
 pre { background: #1f2430; color: #e6e6e6; padding: 14px; border-radius: 6px; overflow-x: auto;
       font-size: 0.85em; line-height: 1.35; }
@@ -168,8 +170,32 @@ def data_uri_png(data: bytes) -> str:
     return "data:image/png;base64," + base64.b64encode(data).decode("ascii")
 
 
-def render_report(plan: PlanFiles, images: dict[str, bytes]) -> str:
-    """The whole page for ``plan``; ``images`` maps the PNG file names (see ``FIGURES``) to their bytes."""
+# An animation larger than this is linked by its relative address (works from the plan folder), not embedded.
+MAX_EMBEDDED_ANIMATION_BYTES = 4_000_000
+
+
+def animation_html(name: str, data: bytes) -> str:
+    """The animation file ``name`` (``*.gif`` or ``*.mp4``) of the plan folder as a figure, embedded as a data
+    URI when it has at most ``MAX_EMBEDDED_ANIMATION_BYTES``, else by its relative file name."""
+    video = name.lower().endswith(".mp4")
+    mime = "video/mp4" if video else "image/gif"
+    if len(data) <= MAX_EMBEDDED_ANIMATION_BYTES:
+        src = f"data:{mime};base64," + base64.b64encode(data).decode("ascii")
+    else:
+        src = escape(name)
+    caption = f"The motion over the whole trajectory ({escape(name)})"
+    if video:
+        body = f'<video src="{src}" autoplay loop muted playsinline controls></video>'
+    else:
+        body = f'<img class="animation" alt="The arm moving along the trajectory" src="{src}">'
+    return f"<figure>{body}<figcaption>{caption}</figcaption></figure>"
+
+
+def render_report(plan: PlanFiles, images: dict[str, bytes], animation: tuple[str, bytes] | None = None,
+                  viewer: str = "") -> str:
+    """The whole page for ``plan``; ``images`` maps the PNG file names (see ``FIGURES``) to their bytes,
+    ``animation`` is the animation's file name and bytes (None: no animation section), ``viewer`` the 3-D
+    view's section (:func:`hyperik.report.viewer.viewer_html`; empty: none)."""
     summary = plan.summary
     success = summary.get("success") is True
     reason = summary.get("reason")
@@ -187,6 +213,11 @@ def render_report(plan: PlanFiles, images: dict[str, bytes]) -> str:
         for name, caption in FIGURES if name in images
     )
     joint_head, joint_body = _joint_rows(plan)
+    motion = ""
+    if viewer:
+        motion += f"<h2>3-D view</h2>\n{viewer}\n"
+    if animation is not None:
+        motion += f"<h2>Animation</h2>\n{animation_html(*animation)}\n"
     title = escape(plan.mission_name)
     version = escape(str(summary.get("version", "")))
     return f"""<!DOCTYPE html>
@@ -195,7 +226,7 @@ def render_report(plan: PlanFiles, images: dict[str, bytes]) -> str:
 <meta charset="utf-8">
 <meta name="viewport" content="width=device-width, initial-scale=1">
 <title>hyperik plan: {title}</title>
-<style>{CSS}</style>
+<style>{CSS}{VIEWER_CSS if viewer else ""}</style>
 </head>
 <body>
 <main>
@@ -206,7 +237,7 @@ def render_report(plan: PlanFiles, images: dict[str, bytes]) -> str:
 <table class="summary">
 {_summary_rows(plan)}
 </table>
-<h2>Nodes</h2>
+{motion}<h2>Nodes</h2>
 <div class="scroll">
 <table class="nodes">
 <thead><tr><th class="l">node</th><th>t (s)</th><th>inserted</th><th>target x, y, z (m)</th>
