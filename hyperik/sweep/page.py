@@ -24,6 +24,11 @@ tr.notrun td { color: #8a93a3; font-style: italic; }
 """
 
 
+def _breakable(name: str) -> str:
+    """A key or column name as HTML that may wrap after its dots and underscores."""
+    return escape(name).replace(".", ".<wbr>").replace("_", "_<wbr>")
+
+
 def _metric_cell(row: Row, metric: str) -> str:
     value = row.metric(metric)
     if value is None:
@@ -78,9 +83,9 @@ def render_sweep_page(results: SweepResults, images: dict[str, bytes]) -> str:
         f'<tr><td class="l">{escape(k)}</td><td class="l">{escape(", ".join(map(value_text, v)))}</td></tr>'
         for k, v in zip(results.keys, d["values"])
     )
-    head = ('<th class="l">case</th>' + "".join(f"<th>{escape(k)}</th>" for k in results.keys)
+    head = ('<th class="l">case</th>' + "".join(f"<th>{_breakable(k)}</th>" for k in results.keys)
             + '<th>success</th><th class="l">reason</th>'
-            + "".join(f"<th>{escape(m)} ({METRIC_AXES[m][1]})</th>" for m in METRICS))
+            + "".join(f"<th>{_breakable(m)} ({METRIC_AXES[m][1]})</th>" for m in METRICS))
     figures = "\n".join(
         f'<figure><img alt="{escape(name)}" src="{data_uri_png(data)}">'
         f"<figcaption>{escape(name)}</figcaption></figure>"

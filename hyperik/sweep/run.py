@@ -216,6 +216,10 @@ def _run_in(sweep: Sweep, cases: list[Case], out_dir: Path, client, workers: int
                     _run_local(tasks, workers or default_workers(), work, on_record, out_dir)
         finally:
             write_table(out_dir)
+        for t in tasks:  # recorded by a worker whose result never came back (its pool broke meanwhile)
+            found = None if t.case_id in records else rec.read_record(out_dir, t.case_id, t.values)
+            if found is not None:
+                on_record(found)
     ran = tuple(t.case_id for t in tasks if t.case_id in records)
     return SweepRun(out_dir, tuple(cases), records, ran, skipped)
 
