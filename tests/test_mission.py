@@ -114,8 +114,15 @@ def test_truss_mission_holds_the_papers_nodes():
     np.testing.assert_allclose([n.k_base_tip for n in m.nodes], expected_k, atol=1e-15)
     np.testing.assert_allclose(m.times_s, [0, 5, 10, 20])
     assert m.link_radius_m == pytest.approx(0.0225)
-    assert m.environment.truss.bay_size_m == 0.5
-    assert m.environment.truss.pose.origin_m == (0.45, -0.05, -0.2)
+    truss = m.environment.truss
+    # the paper's nodes sit inside the first bay; the base is outside the truss
+    T_local_base = np.linalg.inv(truss.pose.T_base_local)
+    a = truss.bay_size_m
+    for n in m.nodes:
+        p = (T_local_base @ np.r_[n.p_base_tip, 1.0])[:3]
+        assert np.all(p > truss.strut_radius_m) and np.all(p < a - truss.strut_radius_m)
+    base = T_local_base[:3, 3]
+    assert np.any(base < 0) or np.any(base > a * np.array(truss.bays))
     assert m.optimize.enabled and m.optimize.variables == ("psi", "rho")
 
 

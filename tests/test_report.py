@@ -122,7 +122,8 @@ def built(tmp_path_factory):
 
 def test_every_file_is_written_and_is_a_real_image(built):
     folder, paths, _ = built
-    assert sorted(p.name for p in paths) == sorted([*IMAGES, "report.html"])
+    movie = "animation.mp4" if shutil.which("ffmpeg") else "animation.gif"
+    assert sorted(p.name for p in paths) == sorted([*IMAGES, movie, "report.html"])
     assert all(p.parent == folder for p in paths)
     for name in IMAGES:
         data = (folder / name).read_bytes()
@@ -136,9 +137,9 @@ def test_html_is_self_contained_and_embeds_every_image(built):
     folder, _, html = built
     assert not re.search(r"""(?:src|href)\s*=\s*["']?\s*(?:https?:)?//""", html, re.IGNORECASE)
     assert not re.search(r"url\(\s*['\"]?\s*(?:https?:)?//", html, re.IGNORECASE)
-    assert "<script" not in html.lower() and "<link" not in html.lower()
+    assert not re.search(r"<script[^>]*\ssrc\s*=", html, re.IGNORECASE) and "<link" not in html.lower()
     srcs = re.findall(r'<img[^>]*\ssrc="([^"]+)"', html)
-    assert len(srcs) == len(IMAGES)
+    assert len(srcs) == len(IMAGES) + (0 if shutil.which("ffmpeg") else 1)  # the GIF animation
     for name in IMAGES:
         uri = "data:image/png;base64," + base64.b64encode((folder / name).read_bytes()).decode()
         assert uri in srcs, name
