@@ -89,7 +89,11 @@ def nodes_csv(plan: Plan) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(head)
-    times = plan.trajectory.t_s[plan.trajectory.node_rows] if plan.trajectory is not None else None
+    times = None
+    # A plan that failed while inserting nodes holds more nodes than its last timed trajectory: those keep
+    # their schedule times.
+    if plan.trajectory is not None and plan.trajectory.node_rows.size == len(plan.nodes):
+        times = plan.trajectory.t_s[plan.trajectory.node_rows]
     for i, node in enumerate(plan.nodes):
         r = node.result
         t = times[i] if times is not None else node.t_s

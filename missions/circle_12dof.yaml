@@ -26,4 +26,4 @@ trajectory:
   direction: [0.483, -0.085, 0.872]   # normalized on load
 timing:
   mode: schedule
-  sample_hz: 50
+  sample_hz: 20

@@ -39,4 +39,4 @@ trajectory:
     - {t_s: 24, position_m: [1.12, -0.08, 0.06], direction: [1, 0, 0]}
 timing:
   mode: toppra
-  sample_hz: 50
+  sample_hz: 20

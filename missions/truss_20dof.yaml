@@ -46,4 +46,4 @@ trajectory:
     - {t_s: 20, position_m: [0.65, 0.35, 0.10], direction: [0, 1, 0]}
 timing:
   mode: toppra
-  sample_hz: 50
+  sample_hz: 20

@@ -195,3 +195,17 @@ def test_truss_plan_keeps_its_margin_and_agrees_with_an_independent_distance(tmp
         )
         assert self_ >= 0.0  # non-adjacent links stay two radii apart
         assert abs(min(env, self_) - table[i, header.index("clearance_m")]) < 1e-3
+
+
+def test_regression_failed_plan_with_more_nodes_than_its_last_trajectory_is_written(tmp_path):
+    # A node insertion that failed left the plan with one node more than its last timed trajectory, and
+    # writing nodes.csv crashed with an IndexError instead of reporting the failure.
+    import dataclasses
+
+    mission = load_mission_dict(circle_dict(), str(tmp_path / "m.yaml"))
+    plan = plan_mission(mission)
+    failed = dataclasses.replace(plan, nodes=plan.nodes + (plan.nodes[-1],), success=False, reason="test")
+    out = write_plan(failed, tmp_path / "out", "name: x\n", with_report=False)
+    assert out.name == "out.failed"
+    with (out / "nodes.csv").open() as fh:
+        assert len(list(csv.DictReader(fh))) == len(plan.nodes) + 1
