@@ -18,7 +18,7 @@ from hyperik.cli.main import main
 from hyperik.errors import InvalidInputError
 from hyperik.sweep import load_sweep, parse_set, run_sweep
 from hyperik.sweep.keys import parse_key, set_key
-from hyperik.sweep.record import METRICS, STATUS_ERROR, STATUS_SUCCEEDED, record_path
+from hyperik.sweep.record import METRICS, STATUS_ERROR, STATUS_SUCCEEDED, record_path, started_path
 from hyperik.sweep.run import CaseTask, run_case
 from hyperik.sweep.spec import Axis, Sweep, parse_values
 
@@ -239,31 +239,44 @@ def test_another_sweep_into_the_same_folder_is_refused(local_sweep, capsys):
 
 
 def _dying_work(task: CaseTask) -> dict:
-    """Runs in a worker: the worker process dies at case c002 (the first time only) and at c003 (always)."""
-    once = Path(task.out_dir) / f"died-{task.case_id}"
-    if task.case_id.startswith("c003") or (task.case_id.startswith("c002") and not once.exists()):
+    """Runs in a worker: its process dies in the middle of case c002 (after the case has started), the first
+    time only, or every time when the sweep folder is named "always"."""
+    out = Path(task.out_dir)
+    once = out / f"died-{task.case_id}"
+    if task.case_id.startswith("c002") and (out.name == "always" or not once.exists()):
+        started_path(out, task.case_id).parent.mkdir(parents=True, exist_ok=True)
+        started_path(out, task.case_id).write_text("{}", encoding="utf-8")
         once.touch()
         os._exit(9)
     return run_case(task)
 
 
-def test_a_dying_worker_stops_no_other_case(tmp_path):
+def test_a_worker_killed_in_a_case_runs_that_case_again(tmp_path):
     sweep = load_sweep(CIRCLE, ["ik.rho_default=1.6,1.65,1.7,1.75"])
-    out = tmp_path / "dying"
+    out = tmp_path / "once"
     result = run_sweep(sweep, out, workers=2, with_report=False, work=_dying_work)
-    status = {c.case_id[:4]: result.records[c.case_id]["status"] for c in result.cases}
-    assert status == {"c001": STATUS_SUCCEEDED, "c002": STATUS_SUCCEEDED, "c003": STATUS_ERROR,
-                      "c004": STATUS_SUCCEEDED}
-    c003 = result.cases[2].case_id
-    assert "worker process died" in result.records[c003]["reason"]
-    assert not (out / "cases" / c003).exists() and not list((out / "cases").glob(".*"))
+    assert (out / f"died-{result.cases[1].case_id}").exists()  # its worker did die
+    assert [result.records[c.case_id]["status"] for c in result.cases] == [STATUS_SUCCEEDED] * 4
+    assert sorted(result.ran) == sorted(c.case_id for c in result.cases)
+    assert not list((out / "cases").glob(".*")) and not list((out / "records").glob("*.started"))
+    assert [r["success"] for r in _csv(out / "sweep.csv")] == ["true"] * 4
+
+
+def test_a_case_that_always_kills_its_worker_is_an_error_and_stops_no_other(tmp_path):
+    sweep = load_sweep(CIRCLE, ["ik.rho_default=1.6,1.65,1.7"])
+    out = tmp_path / "always"
+    result = run_sweep(sweep, out, workers=2, with_report=False, work=_dying_work)
+    status = [result.records[c.case_id]["status"] for c in result.cases]
+    assert status == [STATUS_SUCCEEDED, STATUS_ERROR, STATUS_SUCCEEDED]
+    c002 = result.cases[1].case_id
+    assert "worker process died" in result.records[c002]["reason"]
+    assert not (out / "cases" / c002).exists() and not list((out / "cases").glob(".*"))
     rows = _csv(out / "sweep.csv")
-    assert rows[2]["success"] == "false" and rows[2]["reason"].startswith("error:")
-    # a rerun keeps the error; --retry-failed runs that case alone again
-    again = run_sweep(sweep, out, workers=2, with_report=False)
-    assert again.ran == () and again.records[c003]["status"] == STATUS_ERROR
+    assert rows[1]["success"] == "false" and rows[1]["reason"].startswith("error:")
+    # a rerun keeps the error; --retry-failed runs that case (alone) again
+    assert run_sweep(sweep, out, workers=2, with_report=False).ran == ()
     retried = run_sweep(sweep, out, workers=2, with_report=False, retry_failed=True)
-    assert retried.ran == (c003,) and retried.records[c003]["status"] == STATUS_SUCCEEDED
+    assert retried.ran == (c002,) and retried.records[c002]["status"] == STATUS_SUCCEEDED
 
 
 def test_an_exception_in_a_case_becomes_its_record(tmp_path, monkeypatch):
