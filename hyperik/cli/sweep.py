@@ -30,6 +30,7 @@ def sweep_cmd(
     no_report: bool = typer.Option(
         False, "--no-report", help="Skip each case's plots and report.html (the sweep's page is still built)."
     ),
+    no_animation: bool = typer.Option(False, "--no-animation", help="No animation in each case's report."),
     quiet: bool = typer.Option(False, "--quiet", help="No progress bar and no summary lines."),
 ) -> None:
     """Plan the mission once per combination of the --set values (the Cartesian product), each case into
@@ -53,7 +54,7 @@ def sweep_cmd(
     dest = out or sweep.out_dir or Path("results") / "sweeps" / re.sub(r"[\\/]+", "_", sweep.mission_name)
     show = not quiet and sys.stderr.isatty()
     options = {"workers": workers or sweep.workers, "scheduler": scheduler or sweep.scheduler,
-               "retry_failed": retry_failed, "with_report": not no_report}
+               "retry_failed": retry_failed, "with_report": not no_report, "animation": not no_animation}
     try:
         if show:
             result = _run_with_bar(sweep, dest, options)

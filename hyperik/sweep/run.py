@@ -47,6 +47,7 @@ class CaseTask:
     mission_path: str
     out_dir: str
     with_report: bool = True
+    animation: bool = True
 
 
 @dataclass(frozen=True)
@@ -117,7 +118,7 @@ def run_case(task: CaseTask) -> dict:
         mission = load_mission_dict(task.mission_data, task.mission_path, Path(task.mission_path).parent)
         plan = plan_mission(mission)
         folder = write_plan(plan, out / rec.CASES / task.case_id, case_mission_text(task),
-                            with_report=task.with_report)
+                            with_report=task.with_report, animation=task.animation)
         other = task.case_id if folder.name.endswith(".failed") else f"{task.case_id}.failed"
         _remove_tree(out / rec.CASES / other)  # an earlier outcome of this case
         s = summary(plan)
@@ -154,12 +155,13 @@ def run_sweep(
     scheduler: str | None = None,
     retry_failed: bool = False,
     with_report: bool = True,
+    animation: bool = True,
     progress: Callable[[Counts], None] | None = None,
     work: Callable[[CaseTask], dict] = run_case,
 ) -> SweepRun:
     """Run every case of ``sweep`` into ``out_dir`` that has no record yet (and, with ``retry_failed``, those
     whose plan failed or raised), on ``workers`` local processes (default: one per core) or on the Dask
-    scheduler at ``scheduler``.
+    scheduler at ``scheduler``.  ``with_report`` and ``animation`` are passed to each case's ``write_plan``.
 
     Every case is validated first: an invalid one raises InvalidInputError and nothing runs.  So does an
     ``out_dir`` holding another sweep.  ``progress`` is called with the :class:`Counts` whenever a case ends;
@@ -173,11 +175,12 @@ def run_sweep(
         raise InvalidInputError(f"--workers: must be 1 or more, got {workers}")
     with contextlib.ExitStack() as stack:
         client = stack.enter_context(_connect(scheduler)) if scheduler else None  # before anything is written
-        return _run_in(sweep, cases, out_dir, client, workers, retry_failed, with_report, progress, work)
+        options = {"with_report": with_report, "animation": animation}
+        return _run_in(sweep, cases, out_dir, client, workers, retry_failed, options, progress, work)
 
 
 def _run_in(sweep: Sweep, cases: list[Case], out_dir: Path, client, workers: int | None, retry_failed: bool,
-            with_report: bool, progress: Callable[[Counts], None] | None, work) -> SweepRun:
+            options: dict, progress: Callable[[Counts], None] | None, work) -> SweepRun:
     """:func:`run_sweep` once the cases are valid and the Dask client (if any) is connected."""
     from hyperik.sweep.table import write_table
 
@@ -193,7 +196,7 @@ def _run_in(sweep: Sweep, cases: list[Case], out_dir: Path, client, workers: int
                 todo.append(case)
         skipped = tuple(records)
         mission = str(sweep.mission_path)
-        tasks = [CaseTask(c.case_id, sweep.keys, list(c.values), c.data, mission, str(out_dir), with_report)
+        tasks = [CaseTask(c.case_id, sweep.keys, list(c.values), c.data, mission, str(out_dir), **options)
                  for c in todo]
         for t in tasks:  # a case about to run again loses its old record first
             with contextlib.suppress(FileNotFoundError):
