@@ -144,6 +144,12 @@ def _remove_tree(path: Path) -> None:
 
 
 def default_workers() -> int:
+    """The cores this process may use (its CPU affinity where the platform tells it)."""
+    count = getattr(os, "process_cpu_count", None)  # Python 3.13
+    if count is not None:
+        return count() or 1
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0)) or 1
     return os.cpu_count() or 1
 
 

@@ -44,7 +44,7 @@ MAX_LISTED_PROBLEMS = 10
 
 _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _RANGE = re.compile(rf"\s*({_NUMBER})\s*:\s*({_NUMBER})\s*:\s*(\d+)\s*")
-_FLOAT = re.compile(rf"\s*{_NUMBER}\s*")
+_EXPONENT_FLOAT = re.compile(r"\s*[-+]?(?:\d+\.?\d*|\.\d+)[eE][-+]?\d+\s*")  # YAML 1.1 reads 1e-3 as text
 
 
 @dataclass(frozen=True)
@@ -151,8 +151,9 @@ def _same(a: Any, b: Any) -> bool:
 
 
 def _plain(value: Any, key: str) -> Any:
-    """A value as plain JSON data; YAML's ``1e-3`` (read as text by YAML 1.1) becomes a number."""
-    if isinstance(value, str) and _FLOAT.fullmatch(value):
+    """A value as plain JSON data; ``1e-3`` (text to YAML 1.1, a number to the mission schema) becomes a
+    number."""
+    if isinstance(value, str) and _EXPONENT_FLOAT.fullmatch(value):
         return float(value)
     if isinstance(value, bool) or value is None or isinstance(value, (int, str)):
         return value
