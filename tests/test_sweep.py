@@ -238,6 +238,20 @@ def test_another_sweep_into_the_same_folder_is_refused(local_sweep, capsys):
     assert _mtimes(local_sweep) == before
 
 
+def test_a_changed_mission_is_refused_but_not_a_new_comment(tmp_path):
+    mission = tmp_path / "circle.yaml"
+    shutil.copy(CIRCLE, mission)
+    out = tmp_path / "out"
+    first = run_sweep(load_sweep(mission, ["seed=0"]), out, workers=1, with_report=False)
+    assert len(first.ran) == 1
+    mission.write_text("# a new comment\n" + CIRCLE.read_text(encoding="utf-8"), encoding="utf-8")
+    assert run_sweep(load_sweep(mission, ["seed=0"]), out, workers=1, with_report=False).ran == ()
+    mission.write_text(CIRCLE.read_text(encoding="utf-8").replace("radius_m: 0.15", "radius_m: 0.14"),
+                       encoding="utf-8")
+    with pytest.raises(InvalidInputError, match=r"holds another sweep: its mission .* differs"):
+        run_sweep(load_sweep(mission, ["seed=0"]), out, workers=1, with_report=False)
+
+
 def _dying_work(task: CaseTask) -> dict:
     """Runs in a worker: its process dies in the middle of case c002 (after the case has started), the first
     time only, or every time when the sweep folder is named "always"."""
