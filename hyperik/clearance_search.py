@@ -32,19 +32,21 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
+from itertools import islice
 from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.optimize import differential_evolution, minimize
 from scipy.stats import qmc
 
+from hyperik.armangle import arm_angle_of
 from hyperik.chain import Chain, forward_kinematics
 from hyperik.collision import CollisionScene
 from hyperik.errors import InvalidInputError
 from hyperik.ik import arm_angles_of_points, candidate_parameters, solve, solve_on_backbone
 from hyperik.joint_angles import wrap_angle
 from hyperik.layout import Layout
-from hyperik.modal import Backbone, build_backbones, fit_odd_joints
+from hyperik.modal import Backbone, build_backbones, default_curve_length, fit_odd_joints
 from hyperik.modal_batch import first_crossings_below, joint_angles_batch, place_arm_joints
 from hyperik.request import RHO_MAX, RHO_MIN, IKParameters, Target
 from hyperik.result import IKResult
@@ -59,6 +61,13 @@ PENALTY_M = 10.0  # objective of an infeasible trial, before its distance from f
 RHO_EDGE = 1e-6  # keep rho off sqrt 2 and 2 (in L): 2 L is the straight, singular pair
 STALL_GENERATIONS = 12  # differential evolution stops when its best has not improved for this many
 CAP_MARGINS = 3.0  # the clearance cap of a mission, in clearance margins
+LIMIT_WEIGHT_M_PER_RAD = 1.0  # objective per radian a joint goes past its limit less the joint margin
+# Backbones a little longer than the distance to the target: nearly straight, they run along the start
+# direction instead of bowing out sideways the way the default length does for a target much nearer than the
+# arm's length.  The slack is the fraction of the distance added; each with three end-tangent weights.
+SLACK_FRACTIONS = (0.01, 0.02, 0.04)
+SLACK_WEIGHTS = (1.0, 0.5, 0.0)
+SHIFTS = np.linspace(-0.6, 0.6, 49)  # common rho shifts (in L) tried to fit a previous arm's rho to a backbone
 
 
 @dataclass(frozen=True)
@@ -91,6 +100,7 @@ class SearchSettings:
     clearance_cap_m: float = 0.03
     deficit_weight: float = 4.0
     max_backbones: int = 12
+    joint_margin_rad: float = float(np.radians(2.0))
 
     def __post_init__(self) -> None:
         variables = tuple(self.variables)
@@ -106,7 +116,7 @@ class SearchSettings:
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
                 raise InvalidInputError(f"{name}: must be a whole number >= {low}, got {v!r}")
             object.__setattr__(self, name, int(v))
-        for name in ("joint_step_weight_m_per_rad", "margin_m", "deficit_weight"):
+        for name in ("joint_step_weight_m_per_rad", "margin_m", "deficit_weight", "joint_margin_rad"):
             v = float(getattr(self, name))
             if not np.isfinite(v) or v < 0:
                 raise InvalidInputError(f"{name}: must be a finite number >= 0, got {getattr(self, name)!r}")
@@ -273,6 +283,36 @@ class BackboneTrials:
         rho = np.linalg.norm(np.diff(odd, axis=0), axis=1)[1:] / self.chain.link_length_m  # rho_2..rho_G
         return self.clamp(np.concatenate([psi, rho[: self.n_rho]]))
 
+    def point_near_arm(self, q: np.ndarray | None) -> np.ndarray | None:
+        """The variable vector (N,) of the trial on this backbone nearest an arm ``q`` (n,) rad (the previous
+        node's): its rho_2..rho_G are the arm's own, and each psi puts the even joint where it comes nearest the
+        arm's.  Unlike the arm's own psi (:meth:`point_of_arm`), this follows the arm's shape where the
+        reference planes of the arm angles differ, as they do for a nearly straight backbone through the base.
+        None without ``q``, or where the arm's rho does not fit this backbone."""
+        x = self.point_of_arm(q)
+        if x is None or self.n_psi == 0:
+            return x
+        previous = forward_kinematics(self.chain, q).p_base_points
+        if self.n_rho:
+            # The arm's rho shifted together (the rho adjustment's freedom) so that rho_1 comes nearest the
+            # arm's own: a backbone for a nearer or farther target leaves another length to rho_1.
+            shifts = self.clamp(x[None] + np.concatenate(
+                [np.zeros((SHIFTS.size, self.n_psi)), np.repeat(SHIFTS[:, None], self.n_rho, axis=1)], axis=1
+            ))
+            pts, infeasible = self.arms(shifts)
+            rho1 = np.linalg.norm(pts[:, 2], axis=1) / self.chain.link_length_m
+            want = np.linalg.norm(previous[2]) / self.chain.link_length_m
+            miss = np.where(infeasible == 0, np.abs(rho1 - want), np.inf)
+            best = int(np.argmin(miss))
+            if not np.isfinite(miss[best]):
+                return None
+            x, pts = shifts[best], pts[best]
+        else:
+            pts = self.arms(x[None])[0][0]
+        for k in range(self.n_psi):
+            x[k] = arm_angle_of(pts[2 * k], pts[2 * k + 2], previous[2 * k + 1], pts[0])
+        return self.clamp(x)
+
     def _backbone_of(self) -> dict:
         return {
             "start_direction": self.knobs.start_direction,
@@ -351,6 +391,8 @@ class BackboneTrials:
                 c = self.scene.clearance_batch(pts[good])
                 clearance[good] = c
                 objective[good] = self._score(c, q[in_limits])
+                near = np.abs(q[in_limits]) - (self.chain.joint_limit_rad - self.settings.joint_margin_rad)
+                objective[good] += LIMIT_WEIGHT_M_PER_RAD * np.maximum(near, 0.0).sum(axis=1)
         bad = infeasible > 0
         objective[bad] = PENALTY_M + infeasible[bad]
         return objective, clearance
@@ -456,6 +498,47 @@ def _knobs(base: IKParameters, warm: IKParameters | None) -> IKParameters:
     )
 
 
+def _warm_knobs(
+    chain: Chain, target: Target, base: IKParameters, warm: IKParameters | None, q_previous: np.ndarray | None
+) -> list[IKParameters]:
+    """The backbone settings of the previous node to search first: its own; where that was a slack backbone
+    (:func:`slack_backbones`: at most ``1 + max(SLACK_FRACTIONS)`` times the previous arm's distance to its
+    tip), first the same one with its curve length following the distance to this target, so that it stays
+    as nearly straight for a farther or nearer target."""
+    if warm is None:
+        return []
+    knobs = _knobs(base, warm)
+    if warm.curve_length_m is None or q_previous is None:
+        return [knobs]
+    d_previous = float(np.linalg.norm(forward_kinematics(chain, q_previous).p_base_tip))
+    d = float(np.linalg.norm(target.p_base_tip))
+    slack = warm.curve_length_m / d_previous - 1.0 if d_previous > 0 else np.inf
+    if slack > max(SLACK_FRACTIONS) + 1e-9 or abs(d / d_previous - 1.0) < 1e-9:
+        return [knobs]
+    return [replace(knobs, curve_length_m=d * (1.0 + max(slack, 0.0))), knobs]
+
+
+def slack_backbones(chain: Chain, target: Target, base: IKParameters) -> Iterator[IKParameters]:
+    """Backbone settings along ``base``'s start direction that are only a little longer than the distance to
+    the target (``SLACK_FRACTIONS``), for rolls 0, pi/2, pi, -pi/2 and the end-tangent weights
+    ``SLACK_WEIGHTS``; only where that is shorter than the default length (a target nearer than the arm's
+    reach) and long enough for the equivalent links at their shortest, sqrt 2 L each."""
+    layout = Layout(chain.n_ujoints)
+    d = float(np.linalg.norm(target.p_base_tip))
+    longest = base.curve_length_m or default_curve_length(chain, base)
+    shortest = chain.link_length_m * RHO_MIN * layout.n_groups
+    for fraction in SLACK_FRACTIONS:
+        length = d * (1.0 + fraction)
+        if not shortest <= length < longest:
+            continue
+        for w in SLACK_WEIGHTS:
+            for roll in (0.0, 0.5 * np.pi, np.pi, -0.5 * np.pi):
+                yield replace(
+                    base, curve_length_m=length, end_tangent_weight=w, roll_rad=base.roll_rad + roll,
+                    root=None, coefficients_guess=None,
+                )
+
+
 def _plain_params(result: IKResult, base: IKParameters) -> IKParameters:
     """``base`` with the backbone knobs of a solved result (:func:`hyperik.ik.warm_parameters`)."""
     if result.parameters is None:
@@ -476,12 +559,12 @@ def _backbones(
     chain: Chain, target: Target, base: IKParameters, first: list[IKParameters], max_settings: int
 ) -> Iterator[tuple[IKParameters, Backbone]]:
     """(knobs, backbone) pairs to search, each backbone once: the roots of the settings in ``first`` (the warm
-    start, the default arm's), then those of :func:`hyperik.ik.candidate_parameters`, taken in turns from each
-    (start direction, roll) so that the first few differ in shape, not only in length; at most
-    ``max_settings`` settings are built."""
+    start, the slack backbones, the default arm's), then those of :func:`hyperik.ik.candidate_parameters`,
+    taken in turns from each (start direction, roll) so that the first few differ in shape, not only in length;
+    at most ``max_settings`` of the latter are built."""
     seen: list[np.ndarray] = []
-    settings = [*first, *_in_turns(candidate_parameters(chain, target, base))]
-    for knobs in settings[:max_settings]:
+    settings = [*first, *islice(_in_turns(candidate_parameters(chain, target, base)), max_settings)]
+    for knobs in settings:
         backbones, failure = build_backbones(chain, target, knobs)
         for backbone in backbones if failure is None else []:
             curve = backbone.p_base_curve
@@ -576,7 +659,8 @@ def solve_node(
     budget = settings.max_evaluations
     polish_budget = int(settings.polish_fraction * budget) if settings.polish != "none" else 0
     search_budget = budget - polish_budget
-    first = [_knobs(base, warm)] if warm is not None else []
+    first = _warm_knobs(chain, target, base, warm, q_previous)
+    first += list(slack_backbones(chain, target, base))
     first.append(_plain_params(default, base) if default.success else base)
     searched: list[BackboneTrials] = []
     candidates: list[tuple[float, np.ndarray, BackboneTrials]] = []  # (objective, x, trials)
@@ -591,7 +675,8 @@ def solve_node(
         if not trials.usable():
             continue
         searched.append(trials)
-        seeds = [trials.point_of(bb_knobs), trials.point_of(warm), trials.point_of_arm(q_previous)]
+        seeds = [trials.point_near_arm(q_previous), trials.point_of(bb_knobs), trials.point_of(warm),
+                 trials.point_of_arm(q_previous)]
         seeds = [p for p in seeds if p is not None]
         seed = settings.seed + len(searched) - 1
         if len(searched) == 1:
@@ -609,7 +694,8 @@ def solve_node(
         return _answer(default, default_clearance, default, default_clearance, base, used(), t_start, 0)
     f, x, trials = min(candidates, key=lambda c: c[0])
     if len(searched) > 1 and search_budget - used() >= 10:  # the rest of the budget on the most promising
-        seeds = [trials.point_of(trials.knobs), trials.point_of(warm), trials.point_of_arm(q_previous)]
+        seeds = [trials.point_near_arm(q_previous), trials.point_of(trials.knobs), trials.point_of(warm),
+                 trials.point_of_arm(q_previous)]
         seeds = [x] + [p for p in seeds if p is not None]
         x2, f2 = _differential_evolution(trials, search_budget - used(), seeds, settings, settings.seed + 101)
         x, f = (x2, f2) if f2 <= f else (x, f)

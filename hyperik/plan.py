@@ -275,11 +275,29 @@ def _refine(ctx: _Context, nodes: list[NodePlan], bad_segments: dict[int, str]) 
         p = point_between(left.target.p_base_tip, right.target.p_base_tip, 0.5, ctx.circle)
         k = slerp(left.target.k_base_tip, right.target.k_base_tip, 0.5)
         t = 0.5 * (left.t_s + right.t_s)
-        planned = ctx.solve(None, t, Target(p, k), left)
+        planned = _solve_between(ctx, t, Target(p, k), left, right)
         if not planned.result.success:
             return i, f"an intermediate node between nodes {i} and {i + 1} ({bad_segments[i]}): {planned.result.reason}"
         nodes.insert(i + 1, planned)
     return None
+
+
+def _solve_between(ctx: _Context, t_s: float, target: Target, left: NodePlan, right: NodePlan) -> NodePlan:
+    """An inserted node between ``left`` and ``right``.  With the clearance search, the joint-space midpoint of
+    the two neighbours is its joint reference (the branches, the seed and the joint step the search keeps
+    small) and the left neighbour's backbone is searched first, so that the new arm lies between its
+    neighbours instead of wherever the left one would lead; without it, the plain solve from the left one."""
+    if ctx.search is None or not (left.result.success and right.result.success):
+        return ctx.solve(None, t_s, target, left)
+    from hyperik.clearance_search import solve_node
+
+    t0 = time.perf_counter()
+    q_mid = 0.5 * (left.result.q_rad + right.result.q_rad)
+    sol = solve_node(ctx.chain, target, ctx.scene, ctx.mission.ik, ctx.search, q_previous=q_mid, warm=left.params)
+    return NodePlan(
+        None, t_s, target, sol.result, sol.clearance_m, sol.default_clearance_m, sol.params,
+        time.perf_counter() - t0, sol.evaluations,
+    )
 
 
 def _failed(
