@@ -2,8 +2,9 @@
 
 An 8-case sweep of the circle mission (``ik.rho_default`` over 8 values), each run a fresh ``hyperik sweep``
 process into an empty folder, so worker start-up (spawned interpreters importing hyperik) is paid every time.
-Wall time of the whole command, CPU time of it and its workers, and the load average beside it (other work on
-the machine takes cores from the pool).  With ``--no-report`` the cases skip their plots (planning alone).
+Wall time of the whole command, CPU time of it and its workers, and their ratio, the cores the sweep really
+got: near 2 for 2 workers on an idle 2-core machine, near 1 when other work holds a core (the load average
+beside it tells the same).  With ``--no-report`` the cases skip their plots (planning alone).
 
     python benchmarks/sweep_speed.py [--runs 3] [--no-report]
 """
@@ -63,14 +64,15 @@ def main() -> None:
         for workers in (1, 2):
             loads.append(os.getloadavg()[0])
             times[workers].append(one_run(workers, report))
-    print("| workers | runs | wall median (min-max) | CPU median | per case (wall) |")
-    print("|---|---|---|---|---|")
+    print("| workers | runs | wall median (min-max) | CPU median | cores used (CPU/wall) | per case (wall) |")
+    print("|---|---|---|---|---|---|")
     median = {}
     for workers, runs in times.items():
         walls = [w for w, _ in runs]
         median[workers] = statistics.median(walls)
+        cpu = statistics.median(c for _, c in runs)
         print(f"| {workers} | {len(runs)} | {median[workers]:.2f} s ({min(walls):.2f}-{max(walls):.2f}) | "
-              f"{statistics.median(c for _, c in runs):.2f} s | {median[workers] / 8:.2f} s |")
+              f"{cpu:.2f} s | {cpu / median[workers]:.2f} | {median[workers] / 8:.2f} s |")
     speedup = median[1] / median[2]
     print(f"speed-up of 2 workers over 1: {speedup:.2f}x (goal >= 1.6x); load average (1 min) before the "
           f"runs: {min(loads):.2f}-{max(loads):.2f}")
