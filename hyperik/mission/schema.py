@@ -675,3 +675,62 @@ def _reach_problem(p: np.ndarray, k: np.ndarray, n_ujoints: int, link_length_m: 
             f"{reach - link_length_m:.4g} m the other links reach"
         )
     return None
+
+
+# ------------------------------------------------------------------------------------------------------
+# walking the schema (for dotted key paths into a mission)
+
+
+def _strip_optional(tp: Any) -> Any:
+    """``tp`` without Annotated and Optional; a true union stays a union."""
+    while True:
+        origin = typing.get_origin(tp)
+        if origin is Annotated:
+            tp = typing.get_args(tp)[0]
+        elif origin in (Union, types.UnionType):
+            members = [a for a in typing.get_args(tp) if a is not type(None)]
+            if len(members) != 1:
+                return tp
+            tp = members[0]
+        else:
+            return tp
+
+
+def _models(tp: Any) -> list[type[BaseModel]]:
+    tp = _strip_optional(tp)
+    if isinstance(tp, type) and issubclass(tp, BaseModel):
+        return [tp]
+    if typing.get_origin(tp) in (Union, types.UnionType):
+        return [m for a in typing.get_args(tp) for m in _models(a)]
+    return []
+
+
+def schema_fields(tp: Any, node: dict) -> dict[str, Any] | None:
+    """The keys a mission mapping ``node`` may hold where its schema type is ``tp``, each with the schema type
+    of its value; None where unknown.  Of a union of blocks (the trajectory kinds) the one that
+    ``node['kind']`` names.  (The sweep's dotted keys walk the schema with this.)"""
+    models = _models(tp) if tp is not None else []
+    if not models:
+        return None
+    if len(models) > 1:
+        tagged = [m for m in models if _tag(m) == node.get("kind")]
+        models = tagged or models
+    fields: dict[str, Any] = {}
+    for m in models:
+        fields.update({name: f.annotation for name, f in m.model_fields.items()})
+    return fields
+
+
+def _tag(model: type[BaseModel]) -> Any:
+    field = model.model_fields.get("kind")
+    args = typing.get_args(field.annotation) if field is not None else ()
+    return args[0] if args else None
+
+
+def schema_item_type(tp: Any) -> Any:
+    """The schema type of the items of a list whose schema type is ``tp`` (None where unknown)."""
+    tp = _strip_optional(tp) if tp is not None else None
+    if typing.get_origin(tp) in (list, tuple):
+        args = typing.get_args(tp)
+        return args[0] if args else None
+    return None

@@ -10,14 +10,10 @@ from __future__ import annotations
 
 import difflib
 import re
-import types
-import typing
-from typing import Annotated, Any, Union
-
-from pydantic import BaseModel
+from typing import Any
 
 from hyperik.errors import InvalidInputError
-from hyperik.mission.schema import MissionSchema
+from hyperik.mission.schema import MissionSchema, schema_fields, schema_item_type
 
 KeyPath = tuple[str | int, ...]
 
@@ -73,11 +69,11 @@ def set_key(data: dict, path: KeyPath, value: Any) -> None:
                 raise InvalidInputError(
                     f"sweep key {key}: index {part} is out of range, {here} has {len(node)} items"
                 )
-            schema = _item_type(schema)
+            schema = schema_item_type(schema)
         else:
             if not isinstance(node, dict):
                 raise InvalidInputError(f"sweep key {key}: {here} is not a mapping, it has no key '{part}'")
-            fields = _fields(schema, node)
+            fields = schema_fields(schema, node)
             known = fields is not None and part in fields
             if part not in node and not known:
                 raise InvalidInputError(f"sweep key {key}: {_no_such_key(part, here, fields or {})}")
@@ -87,7 +83,7 @@ def set_key(data: dict, path: KeyPath, value: Any) -> None:
                         f"sweep key {key}: the mission gives no {format_key(path[: i + 1])} to look into"
                     )
                 node[part] = {}
-            schema = fields[part].annotation if known else None
+            schema = fields[part] if known else None
         if last:
             node[part] = value
         else:
@@ -100,56 +96,3 @@ def _no_such_key(part: str, here: str, fields: dict) -> str:
     if close:
         return text + f" (did you mean '{close[0]}'?)"
     return text + (f"; valid keys there: {', '.join(fields)}" if fields else "")
-
-
-def _strip(tp: Any) -> Any:
-    """``tp`` without Annotated and Optional; a true union stays a union."""
-    while True:
-        origin = typing.get_origin(tp)
-        if origin is Annotated:
-            tp = typing.get_args(tp)[0]
-        elif origin in (Union, types.UnionType):
-            members = [a for a in typing.get_args(tp) if a is not type(None)]
-            if len(members) != 1:
-                return tp
-            tp = members[0]
-        else:
-            return tp
-
-
-def _models(tp: Any) -> list[type[BaseModel]]:
-    tp = _strip(tp)
-    if isinstance(tp, type) and issubclass(tp, BaseModel):
-        return [tp]
-    if typing.get_origin(tp) in (Union, types.UnionType):
-        return [m for a in typing.get_args(tp) for m in _models(a)]
-    return []
-
-
-def _fields(tp: Any, node: dict) -> dict | None:
-    """The schema fields of the mapping ``node`` whose schema type is ``tp``; None where unknown.  Of a union
-    of blocks (the trajectory kinds) the one that ``node['kind']`` names."""
-    models = _models(tp) if tp is not None else []
-    if not models:
-        return None
-    if len(models) > 1:
-        tagged = [m for m in models if _tag(m) == node.get("kind")]
-        models = tagged or models
-    fields: dict = {}
-    for m in models:
-        fields.update(m.model_fields)
-    return fields
-
-
-def _tag(model: type[BaseModel]) -> Any:
-    field = model.model_fields.get("kind")
-    args = typing.get_args(field.annotation) if field is not None else ()
-    return args[0] if args else None
-
-
-def _item_type(tp: Any) -> Any:
-    tp = _strip(tp) if tp is not None else None
-    if typing.get_origin(tp) in (list, tuple):
-        args = typing.get_args(tp)
-        return args[0] if args else None
-    return None
