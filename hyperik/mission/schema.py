@@ -681,23 +681,8 @@ def _reach_problem(p: np.ndarray, k: np.ndarray, n_ujoints: int, link_length_m: 
 # walking the schema (for dotted key paths into a mission)
 
 
-def _strip_optional(tp: Any) -> Any:
-    """``tp`` without Annotated and Optional; a true union stays a union."""
-    while True:
-        origin = typing.get_origin(tp)
-        if origin is Annotated:
-            tp = typing.get_args(tp)[0]
-        elif origin in (Union, types.UnionType):
-            members = [a for a in typing.get_args(tp) if a is not type(None)]
-            if len(members) != 1:
-                return tp
-            tp = members[0]
-        else:
-            return tp
-
-
 def _models(tp: Any) -> list[type[BaseModel]]:
-    tp = _strip_optional(tp)
+    tp = _unwrap(tp)
     if isinstance(tp, type) and issubclass(tp, BaseModel):
         return [tp]
     if typing.get_origin(tp) in (Union, types.UnionType):
@@ -729,7 +714,7 @@ def _tag(model: type[BaseModel]) -> Any:
 
 def schema_item_type(tp: Any) -> Any:
     """The schema type of the items of a list whose schema type is ``tp`` (None where unknown)."""
-    tp = _strip_optional(tp) if tp is not None else None
+    tp = _unwrap(tp) if tp is not None else None
     if typing.get_origin(tp) in (list, tuple):
         args = typing.get_args(tp)
         return args[0] if args else None
