@@ -17,8 +17,15 @@ over them, every trial an exact modal-method solution on a backbone built once:
   back towards feasible trials;
 - differential evolution (scipy, seeded, the default parameters and the warm start in the first population),
   then a local polish of the best (a batched compass search, or Nelder-Mead);
-- when the first backbone cannot be made clear (clearance below the margin), the backbones of the other settings
-  of :func:`hyperik.ik.candidate_parameters` are searched in turn within the evaluation budget.
+- the backbones, in order: the previous node's (a slack one with its length following the target's distance),
+  the slack backbones (:func:`slack_backbones`: a little longer than the distance to the target, so nearly
+  straight along the start direction, where that is shorter than the default length), the default arm's;
+  when one cannot be made clear (clearance below the margin), the next ones and those of the other settings
+  of :func:`hyperik.ik.candidate_parameters` are searched in turn within the evaluation budget;
+- the seeds of every backbone include the trial nearest the previous arm (:meth:`BackboneTrials.point_near_arm`:
+  its rho shifted together to fit, each psi putting the even joint nearest the previous arm's);
+- joints closer than ``joint_margin_rad`` to their limits cost ``LIMIT_WEIGHT_M_PER_RAD`` per radian, so that
+  the joint spline through the nodes does not overshoot the limits.
 
 The answer is rebuilt by the library steps (:func:`hyperik.ik.solve_on_backbone`, verified) and its clearance
 measured again from its joint positions.  With the rho adjustment, (rho_target, rho_2..rho_G) has one
@@ -86,6 +93,7 @@ class SearchSettings:
       not sought (then only the joint step counts).
     - ``max_backbones``: how many backbones (the first settings' roots, then the other candidate settings) may
       be searched.
+    - ``joint_margin_rad``: joints nearer their limits than this are penalized in the search (not forbidden).
     """
 
     variables: tuple[str, ...] = VARIABLES

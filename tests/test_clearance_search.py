@@ -1,5 +1,6 @@
 """The clearance search: its batched modal steps against the library's, the search at one node (collision
-escape, exactness, determinism, continuity, other backbones), and the truss mission's four nodes."""
+escape, exactness, determinism, continuity, other backbones), the truss mission's four nodes, and the thread
+mission (slack backbones, the seed nearest the previous arm, the whole plan)."""
 
 from dataclasses import replace
 from pathlib import Path
@@ -10,16 +11,17 @@ from conftest import PAPER_TRUSS_NODES
 
 from hyperik.armangle import place_arm_joint
 from hyperik.chain import Chain, forward_kinematics
-from hyperik.clearance_search import PENALTY_M, BackboneTrials, SearchSettings, solve_node
+from hyperik.clearance_search import PENALTY_M, BackboneTrials, SearchSettings, slack_backbones, solve_node
 from hyperik.collision import CollisionScene
 from hyperik.environment import EnvironmentSpec, Pose, PrimitiveSpec
 from hyperik.errors import InvalidInputError
 from hyperik.fitting import first_crossing_below
-from hyperik.ik import IKParameters, Target, solve, solve_with
+from hyperik.ik import IKParameters, Target, solve, solve_on_backbone, solve_with
 from hyperik.joint_angles import joint_angles_from_points
 from hyperik.mission import OptimizeSettings, load_mission
-from hyperik.modal import build_backbones
+from hyperik.modal import build_backbones, default_curve_length
 from hyperik.modal_batch import first_crossings_below, joint_angles_batch, place_arm_joints
+from hyperik.plan import plan_mission
 
 LINK_RADIUS_M = 0.0225
 TRUSS_MISSION = Path(__file__).resolve().parents[1] / "missions" / "truss_20dof.yaml"
@@ -241,3 +243,85 @@ def test_the_truss_mission_nodes_lie_in_a_bay_the_default_arm_cannot_enter_and_t
         q, warm = sol.result.q_rad, sol.params
     assert min(clearances) >= margin
     assert min(defaults) < 0  # the default arm collides
+
+
+# ------------------------------------------------------------------------------------------------------------
+# the thread mission: slack backbones, the seed nearest the previous arm, the whole plan
+
+THREAD_MISSION = Path(__file__).resolve().parents[1] / "missions" / "thread_40dof.yaml"
+
+
+def test_slack_backbones_are_nearly_straight_and_shorter_than_the_default():
+    mission = load_mission(THREAD_MISSION)
+    target = mission.nodes[0].target
+    d = np.linalg.norm(target.p_base_tip)
+    knobs = list(slack_backbones(mission.chain, target, mission.ik))
+    assert knobs and all(d < k.curve_length_m < default_curve_length(mission.chain, mission.ik) for k in knobs)
+    default_bow = max(_bow(b.p_base_curve, target) for b in build_backbones(mission.chain, target, mission.ik)[0])
+    bows = [_bow(b.p_base_curve, target) for k in knobs[:4] for b in build_backbones(mission.chain, target, k)[0]]
+    assert bows and max(bows) < 0.5 * default_bow
+    # a target farther than the default length leaves none
+    far = Target(target.p_base_tip * 1.3 / d, target.k_base_tip)
+    assert not list(slack_backbones(mission.chain, far, mission.ik))
+
+
+def _bow(curve: np.ndarray, target: Target) -> float:
+    """The largest distance (m) of a backbone from the straight line from the base to the target."""
+    u = target.p_base_tip / np.linalg.norm(target.p_base_tip)
+    return float(np.max(np.linalg.norm(curve - np.outer(curve @ u, u), axis=1)))
+
+
+def test_the_seed_nearest_the_previous_arm_fits_another_backbone_where_its_own_rho_does_not():
+    mission = load_mission(THREAD_MISSION)
+    chain, scene = mission.chain, CollisionScene(mission.environment, mission.link_radius_m)
+    settings = SearchSettings.from_mission(mission)
+    target = mission.nodes[0].target
+    knobs = next(iter(slack_backbones(chain, target, mission.ik)))
+    backbone = build_backbones(chain, target, knobs)[0][0]
+    trials = BackboneTrials(chain, target, backbone, knobs, scene, settings)
+    x = trials.clamp(trials.point_of(knobs) + np.r_[np.linspace(-1.0, 1.0, trials.n_psi), np.zeros(trials.n_rho)])
+    params = trials.params_of(x)
+    previous = solve_on_backbone(chain, target, backbone, params, params.psi_values(trials.layout.n_groups))
+    assert previous.success
+    # on the arm's own backbone it gives the arm back
+    again = trials.arms(trials.point_near_arm(previous.q_rad)[None])[0][0]
+    np.testing.assert_allclose(again, previous.p_base_points, atol=1e-9)
+    # 70 mm farther on (the mission's next node), on that target's own slack backbone: the arm's own rho leaves
+    # rho_1 outside [sqrt 2, 2], the nearest trial still fits and keeps the arm's shape
+    moved = mission.nodes[1].target
+    knobs = next(iter(slack_backbones(chain, moved, mission.ik)))
+    trials = BackboneTrials(chain, moved, build_backbones(chain, moved, knobs)[0][0], knobs, scene, settings,
+                            previous.q_rad, previous.q_rad)
+    assert trials.arms(trials.point_of_arm(previous.q_rad)[None])[1][0] > 0
+    near = trials.point_near_arm(previous.q_rad)
+    pts, infeasible = trials.arms(near[None])
+    assert infeasible[0] == 0
+    assert joint_angles_batch(chain, pts, previous.q_rad)[1][0] == 0  # within the joint limits
+    # each even joint is the point of its circle nearest the previous arm's
+    even = slice(1, 2 * trials.n_psi, 2)
+    gap = np.linalg.norm(pts[0, even] - previous.p_base_points[even], axis=1)
+    for turn in (-0.1, 0.1):
+        other = trials.arms(trials.clamp(near + np.r_[np.full(trials.n_psi, turn), np.zeros(trials.n_rho)])[None])[0]
+        assert np.all(np.linalg.norm(other[0, even] - previous.p_base_points[even], axis=1) > gap)
+
+
+def test_the_thread_mission_plans_inside_the_truss_with_its_margin():
+    mission = load_mission(THREAD_MISSION)
+    plan = plan_mission(mission)
+    assert plan.success, plan.reason
+    margin = mission.environment.clearance_margin_m
+    assert plan.min_clearance_dense_m >= margin
+    assert all(n.clearance_m >= margin for n in plan.nodes)
+    assert min(n.default_clearance_m for n in plan.nodes) < margin  # the search is what keeps it clear
+    truss = mission.environment.truss
+    lo = np.array(truss.pose.origin_m)
+    hi = lo + truss.bay_size_m * np.array(truss.bays)
+    limit = mission.chain.joint_limit_rad
+    for node in plan.nodes:
+        pts = node.result.p_base_points
+        inside = pts[:, 0] > lo[0]
+        assert np.count_nonzero(inside) >= 12  # the arm runs along the inside, not in through a side face
+        assert np.all((pts[inside, 1:] > lo[1:]) & (pts[inside, 1:] < hi[1:]))
+        assert np.max(np.abs(node.result.q_rad)) < limit  # kept off the limits, so the spline does not overshoot
+    rows = forward_kinematics(mission.chain, plan.trajectory.q_rad).p_base_points
+    assert np.all(rows[:, :, 0] < hi[0]) and np.max(np.abs(plan.trajectory.q_rad)) <= limit
