@@ -50,7 +50,7 @@ from hyperik.armangle import arm_angle_of
 from hyperik.chain import Chain, forward_kinematics
 from hyperik.collision import CollisionScene
 from hyperik.errors import InvalidInputError
-from hyperik.ik import arm_angles_of_points, candidate_parameters, solve, solve_on_backbone
+from hyperik.ik import arm_angles_of_points, candidate_parameters, solve, solve_on_backbone, warm_parameters
 from hyperik.joint_angles import wrap_angle
 from hyperik.layout import Layout
 from hyperik.modal import Backbone, build_backbones, default_curve_length, fit_odd_joints
@@ -549,18 +549,7 @@ def slack_backbones(chain: Chain, target: Target, base: IKParameters) -> Iterato
 
 def _plain_params(result: IKResult, base: IKParameters) -> IKParameters:
     """``base`` with the backbone knobs of a solved result (:func:`hyperik.ik.warm_parameters`)."""
-    if result.parameters is None:
-        return base
-    solved = result.parameters
-    return replace(
-        base,
-        start_direction=solved.start_direction,
-        roll_rad=solved.roll_rad,
-        curve_length_m=solved.curve_length_m,
-        end_tangent_weight=solved.end_tangent_weight,
-        root=None,
-        coefficients_guess=tuple(float(c) for c in solved.coefficients[:3]),
-    )
+    return base if result.parameters is None else warm_parameters(result.parameters, base)
 
 
 def _backbones(
