@@ -37,6 +37,7 @@ from hyperik.timing import TimedTrajectory, TimingError, evaluate, time_paramete
 
 MAX_REFINEMENT_ROUNDS = 6
 MAX_INSERTED_PER_SEGMENT = 16
+CHECK_STEP_RAD = float(np.radians(0.25))  # the largest joint motion between two samples of the path check
 
 Progress = Callable[[str, int, int], None]
 
@@ -214,8 +215,13 @@ def _check_path(ctx: _Context, nodes: list[NodePlan], traj: TimedTrajectory) -> 
     """Forward kinematics, deviation, joint limits and clearance on the rows and between them."""
     chain = ctx.chain
     rows = forward_kinematics(chain, traj.q_rad)
-    # Dense samples: the rows and the midpoints between them.
+    # Dense samples: the rows, the midpoints between them, and a grid fine enough that no joint moves more than
+    # CHECK_STEP_RAD between samples whatever the output rate.
     t_mid = 0.5 * (traj.t_s[1:] + traj.t_s[:-1])
+    step_s = CHECK_STEP_RAD / ctx.mission.max_joint_velocity_rad_s
+    t_grid = np.arange(traj.t_s[0], traj.t_s[-1], step_s)[1:]
+    t_mid = np.unique(np.concatenate([t_mid, t_grid]))
+    t_mid = t_mid[~np.isin(t_mid, traj.t_s)]
     q_mid = evaluate(traj, t_mid)[0]
     mid = forward_kinematics(chain, q_mid)
     t_all = np.concatenate([traj.t_s, t_mid])

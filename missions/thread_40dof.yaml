@@ -51,4 +51,4 @@ trajectory:
     - {t_s: 24, position_m: [1.16, -0.06, 0.10], direction: [1, -1, 0]}
 timing:
   mode: toppra
-  sample_hz: 20
+  sample_hz: 10
