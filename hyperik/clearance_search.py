@@ -53,7 +53,7 @@ from hyperik.errors import InvalidInputError
 from hyperik.ik import arm_angles_of_points, candidate_parameters, solve, solve_on_backbone, warm_parameters
 from hyperik.joint_angles import wrap_angle
 from hyperik.layout import Layout
-from hyperik.modal import Backbone, build_backbones, default_curve_length, fit_odd_joints
+from hyperik.modal import Backbone, build_backbones, default_curve_length, fit_odd_joints, fit_tail
 from hyperik.modal_batch import first_crossings_below, joint_angles_batch, place_arm_joints
 from hyperik.request import RHO_MAX, RHO_MIN, IKParameters, Target
 from hyperik.result import IKResult
@@ -334,20 +334,8 @@ class BackboneTrials:
     def _fixed_joints(self) -> tuple[np.ndarray | None, float]:
         """Joint positions (M+1, 3), NaN where trials differ, with U_M and the one-link fits placed; and the
         curve position of the last fitted joint.  (None, nan) where the backbone is too short for them."""
-        chain, layout, target = self.chain, self.layout, self.target
-        L, m = chain.link_length_m, chain.n_ujoints
-        curve = self.backbone.p_base_curve
-        pts = np.full((m + 1, 3), np.nan)
-        pts[0] = 0.0
-        pts[m] = target.p_base_tip
-        pts[m - 1] = target.p_base_tip - L * target.k_base_tip
-        pos = float(curve.shape[0] - 1) - 1e-9
-        for j in range(m - 2, max(layout.top, 1) - 1, -1):
-            point, p, found, _ = first_crossings_below(curve, pts[j + 1][None], np.array([L]), np.array([pos]))
-            if not found[0]:
-                return None, np.nan
-            pts[j], pos = point[0], float(p[0])
-        return pts, pos
+        pts, pos = fit_tail(self.chain, self.layout, self.target, self.backbone.p_base_curve)
+        return (None, np.nan) if pts is None else (pts, float(pos))
 
     def arms(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Joint positions (B, M+1, 3) of trials ``x`` (B, N), and each trial's distance from feasible of the

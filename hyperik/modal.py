@@ -142,12 +142,14 @@ def build_backbones(
     return out, None
 
 
-def _fit_down(
-    chain: Chain, layout: Layout, target: Target, curve: np.ndarray, rho_m: np.ndarray
-) -> tuple[np.ndarray | None, int | None]:
-    """Released joint, one-link fits and equivalent links, from the tip down to position 2 (or 1).
+def fit_tail(
+    chain: Chain, layout: Layout, target: Target, curve: np.ndarray
+) -> tuple[np.ndarray, float] | tuple[None, int]:
+    """The joints every trial on a backbone shares: U_M released to ``T - L k`` and the one-link fits below it.
 
-    Returns (points, None) or (None, the 1-based U-joint where the backbone ran out)."""
+    Returns (points (M+1, 3) with U1 at the origin, T, U_M and the one-link fits placed and NaN elsewhere, the
+    curve position of the last fitted joint), or (None, the 1-based U-joint where the backbone ran out).
+    """
     L = chain.link_length_m
     m = chain.n_ujoints
     pts = np.full((m + 1, 3), np.nan)
@@ -161,6 +163,18 @@ def _fit_down(
             return None, j + 1
         pts[j] = at_distance(pts[j + 1], hit[0], L)
         pos = hit[1]
+    return pts, pos
+
+
+def _fit_down(
+    chain: Chain, layout: Layout, target: Target, curve: np.ndarray, rho_m: np.ndarray
+) -> tuple[np.ndarray | None, int | None]:
+    """The tail (:func:`fit_tail`), then the equivalent links down to position 2.
+
+    Returns (points, None) or (None, the 1-based U-joint where the backbone ran out)."""
+    pts, pos = fit_tail(chain, layout, target, curve)
+    if pts is None:
+        return None, pos
     for g in range(layout.n_groups - 1, 0, -1):
         hit = first_crossing_below(curve, pts[2 * g + 2], rho_m[g - 1], pos)
         if hit is None:
