@@ -186,13 +186,17 @@ def solve(
     first success, or of the most informative failure, is returned with the number of attempts made.
     """
     t_start = time.perf_counter()
-    first = solve_with(chain, target, warm if warm is not None else params, q_reference)
+    first_params = warm if warm is not None else params
+    first = solve_with(chain, target, first_params, q_reference)
     attempts = 1
     best = first
     if not first.success and search:
+        tried = _resolved(chain, first_params)
         for cand in candidate_parameters(chain, target, params):
             if first.failure is Failure.OUT_OF_REACH:
                 break
+            if _resolved(chain, cand) == tried:
+                continue  # the first attempt again (the user's own setting, its curve length spelled out)
             res = _attempt(chain, target, cand, q_reference)
             attempts += 1
             if res.success:
@@ -201,6 +205,11 @@ def solve(
             if res.failure.rank > best.failure.rank:
                 best = res
     return replace(best, solve_time_s=time.perf_counter() - t_start, attempts=attempts)
+
+
+def _resolved(chain: Chain, params: IKParameters) -> IKParameters:
+    """``params`` with its default curve length spelled out, so equal settings compare equal."""
+    return replace(params, curve_length_m=params.curve_length_m or default_curve_length(chain, params))
 
 
 def arm_angles_of_points(chain: Chain, points: np.ndarray) -> np.ndarray:

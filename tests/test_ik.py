@@ -208,3 +208,24 @@ def test_wrong_number_of_psi_values(chain20):
 def test_zero_direction_is_rejected():
     with pytest.raises(InvalidInputError, match="direction"):
         Target(np.array([0.5, 0, 0]), np.zeros(3))
+
+
+def test_regression_the_search_does_not_repeat_the_first_attempt(chain20, monkeypatch):
+    # The search's candidates began with the user's own setting (twice: as given, and with its default curve
+    # length spelled out), so every target that needed the search paid two identical attempts more.
+    import hyperik.ik as ik
+
+    seen = []
+    real = ik._attempt
+
+    def counting(chain, target, params, q_reference):
+        seen.append(ik._resolved(chain, params))
+        return real(chain, target, params, q_reference)
+
+    monkeypatch.setattr(ik, "_attempt", counting)
+    ps, ks = random_reachable_targets(chain20, 40, seed=3)
+    for p, k in zip(ps, ks):
+        seen.clear()
+        r = solve(chain20, Target(p, k))
+        assert r.success
+        assert len(seen) == len(set(seen)) == r.attempts
