@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+SCAN_WINDOW = 160  # vertices below the start scanned before the rest of the curve
+
 
 def first_crossing_below(
     curve: np.ndarray, centre: np.ndarray, radius_m: float, start: float
@@ -22,26 +24,27 @@ def first_crossing_below(
     j0 = int(np.floor(start))
     if j0 < 1:
         return None
-    d = np.linalg.norm(curve[: j0 + 1] - centre, axis=1) - radius_m
-    g = d[::-1]  # g[0] is vertex j0, going down
-    sign = np.sign(g)
-    # Skip a leading exact zero (the start vertex itself may sit on the sphere).
-    change = np.flatnonzero(sign[1:] * sign[:-1] < 0)
-    zeros = np.flatnonzero(sign[1:] == 0)
-    cands = []
-    if change.size:
-        cands.append(change[0])
-    if zeros.size:
-        cands.append(zeros[0])
-    if not cands:
+    # The crossing is usually near the start: scan a window below it first, the rest only where that finds none.
+    m = _first_change(curve[max(j0 - SCAN_WINDOW, 0) : j0 + 1], centre, radius_m)
+    if m is None and j0 > SCAN_WINDOW:
+        m = _first_change(curve[: j0 + 1], centre, radius_m)
+    if m is None:
         return None
-    m = min(cands)
     hi = j0 - m  # vertex above the crossing
     lo = hi - 1
     a, b = curve[lo], curve[hi]
     t = _segment_sphere(a, b, centre, radius_m)
     point = a + t * (b - a)
     return point, lo + t
+
+
+def _first_change(part: np.ndarray, centre: np.ndarray, radius_m: float) -> int | None:
+    """Steps down from the last vertex of ``part`` to the first sign change of ``|X - centre| - radius`` (or
+    to an exact zero below the top vertex, which may itself sit on the sphere); None when there is none."""
+    g = (np.linalg.norm(part - centre, axis=1) - radius_m)[::-1]  # g[0] is the top vertex, going down
+    sign = np.sign(g)
+    change = np.flatnonzero((sign[1:] * sign[:-1] < 0) | (sign[1:] == 0))
+    return int(change[0]) if change.size else None
 
 
 def _segment_sphere(a: np.ndarray, b: np.ndarray, c: np.ndarray, r: float) -> float:
