@@ -213,7 +213,7 @@ def test_zero_direction_is_rejected():
 def test_regression_the_search_does_not_repeat_the_first_attempt(chain20, monkeypatch):
     # The search's candidates began with the user's own setting (twice: as given, and with its default curve
     # length spelled out), so every target that needed the search paid two identical attempts more.
-    import hyperik.ik as ik
+    from hyperik import ik
 
     seen = []
     real = ik._attempt
