@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -37,6 +37,7 @@ from hyperik.timing import TimedTrajectory, TimingError, evaluate, time_paramete
 
 MAX_REFINEMENT_ROUNDS = 6
 MAX_INSERTED_PER_SEGMENT = 16
+SEED_RETRIES = 2  # further optimizer seeds a failed plan is tried with, when the clearance search is on
 CHECK_STEP_RAD = float(np.radians(0.25))  # the largest joint motion between two samples of the path check
 
 Progress = Callable[[str, int, int], None]
@@ -83,6 +84,8 @@ class Plan:
     min_clearance_dense_m: float = float("inf")
     worst: str | None = None
     stage_times_s: dict[str, float] = field(default_factory=dict)
+    optimizer_seed: int | None = None
+    optimizer_seeds_tried: tuple[int, ...] = ()
 
     @property
     def solve_time_s(self) -> float:
@@ -92,7 +95,7 @@ class Plan:
 class _Context:
     """What every node solve of one plan shares: the mission, its scene, the search settings."""
 
-    def __init__(self, mission: Mission) -> None:
+    def __init__(self, mission: Mission, search_seed: int | None = None) -> None:
         self.mission = mission
         self.chain = mission.chain
         self.scene = None
@@ -105,7 +108,8 @@ class _Context:
             if mission.optimize.enabled and mission.optimize.clearance:
                 from hyperik.clearance_search import SearchSettings
 
-                self.search = SearchSettings.from_mission(mission)
+                seed = mission.optimize.seed if search_seed is None else search_seed
+                self.search = SearchSettings.from_mission(mission, seed=seed)
         self.margin_m = env.clearance_margin_m if env is not None else 0.0
         self.circle: Circle | None = None
         if mission.trajectory_kind == "circle" and len(mission.nodes) >= 3:
@@ -138,12 +142,36 @@ class _Context:
         )
 
 
-def plan_mission(mission: Mission, progress: Progress | None = None) -> Plan:
-    """Plan ``mission``; the returned plan's ``success`` and ``reason`` say how it went."""
+def plan_mission(mission: Mission, progress: Progress | None = None, seed_retries: int = SEED_RETRIES) -> Plan:
+    """Plan ``mission``; the returned plan's ``success`` and ``reason`` say how it went.
+
+    With the clearance search on, a plan that fails is planned again from the start with the optimizer seeds
+    that follow the mission's (seed + 1, seed + 2, ...), at most ``seed_retries`` times: the seeds are fixed, so
+    the result stays deterministic, and the plan records every seed it tried.
+    """
+    base_seed = mission.optimize.seed
+    env = mission.environment
+    searching = mission.optimize.enabled and mission.optimize.clearance and env is not None and not env.is_empty
+    tried: list[int] = []
+    earlier_s = 0.0
+    for k in range(seed_retries + 1 if searching else 1):
+        t0 = time.perf_counter()
+        plan = _plan_once(mission, progress, base_seed + k if searching else None)
+        tried.append(base_seed + k)
+        if plan.success or not searching:
+            break
+        earlier_s += time.perf_counter() - t0
+    if not searching:
+        return plan
+    stages = dict(plan.stage_times_s, earlier_seeds_s=earlier_s)
+    return replace(plan, optimizer_seed=tried[-1], optimizer_seeds_tried=tuple(tried), stage_times_s=stages)
+
+
+def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | None) -> Plan:
     report = progress or (lambda stage, done, total: None)
     stages: dict[str, float] = {}
     t0 = time.perf_counter()
-    ctx = _Context(mission)
+    ctx = _Context(mission, search_seed)
     stages["setup_s"] = time.perf_counter() - t0
     nodes: list[NodePlan] = []
     t0 = time.perf_counter()

@@ -60,7 +60,8 @@ def summary(plan: Plan) -> dict:
         "solve_time_s": plan.solve_time_s,
         "stage_times_s": plan.stage_times_s,
         "seed": m.seed,
-        "optimizer_seed": m.optimize.seed if m.optimize.enabled else None,
+        "optimizer_seed": plan.optimizer_seed,
+        "optimizer_seeds_tried": list(plan.optimizer_seeds_tried),
         "version": __version__,
     }
 

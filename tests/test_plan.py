@@ -209,3 +209,33 @@ def test_regression_failed_plan_with_more_nodes_than_its_last_trajectory_is_writ
     assert out.name == "out.failed"
     with (out / "nodes.csv").open() as fh:
         assert len(list(csv.DictReader(fh))) == len(plan.nodes) + 1
+
+
+def test_a_failed_search_is_planned_again_with_the_next_seeds(monkeypatch):
+    import dataclasses
+
+    import hyperik.plan as plan_module
+
+    mission = load_mission(MISSIONS / "truss_20dof.yaml")
+    base = mission.optimize.seed
+    real = plan_module._plan_once
+    seeds = []
+
+    def first_seed_fails(m, progress, search_seed):
+        seeds.append(search_seed)
+        result = real(m, progress, search_seed)
+        return dataclasses.replace(result, success=False, reason="made to fail") if search_seed == base else result
+
+    monkeypatch.setattr(plan_module, "_plan_once", first_seed_fails)
+    plan = plan_module.plan_mission(mission)
+    assert plan.success and seeds == [base, base + 1]
+    assert plan.optimizer_seed == base + 1 and plan.optimizer_seeds_tried == (base, base + 1)
+    # the retry is the plan of the next seed, exactly
+    direct = real(mission, None, base + 1)
+    for a, b in zip(plan.nodes, direct.nodes):
+        np.testing.assert_array_equal(a.result.q_rad, b.result.q_rad)
+    # without a search there is nothing to retry
+    free = load_mission_dict(circle_dict(), "free.yaml")
+    seeds.clear()
+    assert plan_module.plan_mission(free).optimizer_seeds_tried == ()
+    assert seeds == [None]

@@ -74,7 +74,9 @@ Present (even as `{}`), the planner searches psi and rho at every node; omitted,
 - `clearance` (true/false, default `true`): put the arm's clearance in the objective.
 - `variables` (list of `psi`, `rho`, default `[psi, rho]`): what the search varies.
 - `method` (string, default `differential_evolution`): the optimizer.
-- `seed` (integer 0 .. 2**32 - 1, default: the mission's `seed`): seed of the optimizer.
+- `seed` (integer 0 .. 2**32 - 1, default: the mission's `seed`): seed of the optimizer.  A plan that fails
+  with the search on is planned again with the next two seeds; summary.json records the seeds tried
+  (`optimizer_seeds_tried`) and the one used (`optimizer_seed`).
 - `max_evaluations` (integer >= 1, default `2000`): budget of objective evaluations per node.
 
 ## `trajectory`
