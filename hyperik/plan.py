@@ -21,7 +21,6 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from hyperik.chain import forward_kinematics
-from hyperik.errors import HyperikError
 from hyperik.ik import IKParameters, Target, solve, warm_parameters
 from hyperik.mission import Mission
 from hyperik.path_geometry import (
@@ -354,7 +353,3 @@ def _failed(
         worst=check.worst if check else None,
         stage_times_s=stages,
     )
-
-
-class PlanFailed(HyperikError):
-    """A plan that could not be completed (exit status 1 from the command line)."""

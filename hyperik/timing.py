@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from hyperik.errors import HyperikError, InvalidInputError
+from hyperik.errors import InvalidInputError, SolverError
 
 MODES = ("toppra", "schedule")
 MAX_ROWS = 10_000_000  # sample rows a trajectory may have
@@ -47,7 +47,7 @@ if _TOPPRA_LOGGER.level == logging.NOTSET:  # its failures become TimingError; k
     _TOPPRA_LOGGER.setLevel(logging.ERROR)
 
 
-class TimingError(HyperikError):
+class TimingError(SolverError):
     """The time parameterization failed (for instance toppra found no feasible path velocity profile)."""
 
 
