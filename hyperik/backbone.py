@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hyperik.jit import njit
+
 
 def _gauss_legendre(count: int) -> tuple[np.ndarray, np.ndarray]:
     nodes, weights = np.polynomial.legendre.leggauss(count)
@@ -115,48 +117,129 @@ def default_starts() -> np.ndarray:
     return np.stack(np.meshgrid(vals, vals, vals, indexing="ij"), axis=-1).reshape(-1, 3)
 
 
-def _newton(
-    c: np.ndarray, target: np.ndarray, length_m: float, nodes: np.ndarray, weights: np.ndarray, iters: int,
-    tol_m: float, stall_m: float | None = None,
-) -> np.ndarray:
-    """Damped Newton on a1..a3 for rows ``c`` (S, 5); returns the rows that converged to ``tol_m``.
+@njit
+def _newton_rows(
+    c: np.ndarray, target: np.ndarray, length_m: float, m1: np.ndarray, m2: np.ndarray, w_end: np.ndarray,
+    wl: np.ndarray, iters: int, tol_m: float, stall_m: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Damped Newton on a1..a3 of every row of ``c`` (S, 5), compiled; each row runs on its own.
 
-    With ``stall_m``, a row is dropped once it has not cut its error by ``PROGRESS`` over the last
+    The quadrature is given by its mode values at the nodes, ``m1 = sin 2 pi s``, ``m2 = 1 - cos 2 pi s``,
+    ``w_end = sin^2(pi s / 2)``, and the weights times the curve length ``wl``.  Returns the rows after the
+    iterations, per row the iteration at which it converged to ``tol_m`` (-1: dropped or not converged), and
+    per row the number of residual evaluations made.
+    With ``stall_m > 0`` a row is dropped once it has not cut its error by ``PROGRESS`` over the last
     ``PROGRESS_WINDOW`` iterations, and from half the iterations on whenever its error exceeds ``stall_m``.
     """
-    active = c.copy()
-    history = np.full((c.shape[0], PROGRESS_WINDOW), np.inf)  # the last errors of every active row
-    done = []
-    for it in range(iters):
-        if active.shape[0] == 0:
-            break
-        x, jac = end_point_jacobian(active, length_m, nodes, weights)
-        r = x - target
-        err = np.linalg.norm(r, axis=-1)
-        conv = err < tol_m
-        if np.any(conv):
-            done.append(active[conv])
-        keep = ~conv
-        if stall_m is not None:
-            keep &= err < PROGRESS * history[:, 0]
-            if it >= iters // 2:
-                keep &= err < stall_m
-        history = np.concatenate([history[:, 1:], err[:, None]], axis=1)
-        active, jac, r, history = active[keep], jac[keep], r[keep], history[keep]
-        if active.shape[0] == 0:
-            break
-        det = np.linalg.det(jac)
-        ok = np.abs(det) > 1e-14 * length_m**3
-        active, jac, r, history = active[ok], jac[ok], r[ok], history[ok]
-        if active.shape[0] == 0:
-            break
-        step = np.linalg.solve(jac, -r[..., None])[..., 0]
-        norm = np.linalg.norm(step, axis=-1, keepdims=True)
-        step = np.where(norm > 0.5, step * (0.5 / np.maximum(norm, 1e-300)), step)
-        active[:, :3] += step
-        inside = np.all(np.abs(active[:, :3]) <= COEFF_BOUND_RAD, axis=1)
-        active, history = active[inside], history[inside]
-    return np.concatenate(done) if done else np.zeros((0, c.shape[1]))
+    rows = c.copy()
+    n_rows = rows.shape[0]
+    n_nodes = m1.shape[0]
+    converged_at = np.full(n_rows, -1, dtype=np.int64)
+    evaluations = np.zeros(n_rows, dtype=np.int64)
+    history = np.empty(PROGRESS_WINDOW)
+    jac = np.empty((3, 3))
+    r = np.empty(3)
+    for i in range(n_rows):
+        a1, a2, a3, e_phi, e_mu = rows[i, 0], rows[i, 1], rows[i, 2], rows[i, 3], rows[i, 4]
+        history[:] = np.inf
+        for it in range(iters):
+            evaluations[i] += 1
+            x0 = x1 = x2 = 0.0
+            j00 = j01 = j10 = j11 = j02 = j12 = j22 = 0.0
+            for k in range(n_nodes):
+                phi = a1 * m1[k] + a2 * m2[k] + e_phi * w_end[k]
+                mu = a3 * m2[k] + e_mu * w_end[k]
+                sp, cp, sm, cm = np.sin(phi), np.cos(phi), np.sin(mu), np.cos(mu)
+                spcm, cpcm = sp * cm * wl[k], cp * cm * wl[k]
+                x0 += spcm
+                x1 += cpcm
+                x2 += sm * wl[k]
+                j00 += cpcm * m1[k]
+                j10 -= spcm * m1[k]
+                j01 += cpcm * m2[k]
+                j11 -= spcm * m2[k]
+                j02 -= sp * sm * wl[k] * m2[k]
+                j12 -= cp * sm * wl[k] * m2[k]
+                j22 += cm * wl[k] * m2[k]
+            r[0], r[1], r[2] = x0 - target[0], x1 - target[1], x2 - target[2]
+            err = np.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+            if err < tol_m:
+                converged_at[i] = it
+                break
+            if stall_m > 0.0:
+                if not err < PROGRESS * history[0]:
+                    break
+                if it >= iters // 2 and not err < stall_m:
+                    break
+            for h in range(PROGRESS_WINDOW - 1):
+                history[h] = history[h + 1]
+            history[PROGRESS_WINDOW - 1] = err
+            jac[0, 0], jac[0, 1], jac[0, 2] = j00, j01, j02
+            jac[1, 0], jac[1, 1], jac[1, 2] = j10, j11, j12
+            jac[2, 0], jac[2, 1], jac[2, 2] = 0.0, 0.0, j22
+            det = j22 * (j00 * j11 - j01 * j10)
+            if not abs(det) > 1e-14 * length_m**3:
+                break
+            step = _solve3(jac, -r)
+            norm = np.sqrt(step[0] ** 2 + step[1] ** 2 + step[2] ** 2)
+            if norm > 0.5:
+                step *= 0.5 / norm
+            a1 += step[0]
+            a2 += step[1]
+            a3 += step[2]
+            rows[i, 0], rows[i, 1], rows[i, 2] = a1, a2, a3
+            if abs(a1) > COEFF_BOUND_RAD or abs(a2) > COEFF_BOUND_RAD or abs(a3) > COEFF_BOUND_RAD:
+                break
+    return rows, converged_at, evaluations
+
+
+@njit
+def _solve3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x (3,) with ``a x = b`` for a (3, 3) by Gaussian elimination with partial pivoting."""
+    m = a.copy()
+    x = b.copy()
+    for col in range(3):
+        piv = col
+        for row in range(col + 1, 3):
+            if abs(m[row, col]) > abs(m[piv, col]):
+                piv = row
+        if piv != col:
+            for k in range(3):
+                m[col, k], m[piv, k] = m[piv, k], m[col, k]
+            x[col], x[piv] = x[piv], x[col]
+        for row in range(col + 1, 3):
+            f = m[row, col] / m[col, col]
+            for k in range(col, 3):
+                m[row, k] -= f * m[col, k]
+            x[row] -= f * x[col]
+    for row in range(2, -1, -1):
+        acc = x[row]
+        for k in range(row + 1, 3):
+            acc -= m[row, k] * x[k]
+        x[row] = acc / m[row, row]
+    return x
+
+
+def _modes(nodes: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    return np.sin(2 * np.pi * nodes), 1 - np.cos(2 * np.pi * nodes), np.sin(0.5 * np.pi * nodes) ** 2, weights
+
+
+_COARSE_MODES = _modes(_COARSE_S, _COARSE_W)
+_FINE_MODES = _modes(GL_S, GL_W)
+
+
+def _newton(
+    c: np.ndarray, target: np.ndarray, length_m: float, modes: tuple, iters: int, tol_m: float,
+    stall_m: float | None = None,
+) -> np.ndarray:
+    """The rows of ``c`` (S, 5) that converge to ``tol_m``, in the order they converged (then row order)."""
+    m1, m2, w_end, weights = modes
+    rows, at, _ = _newton_rows(
+        np.ascontiguousarray(c, dtype=float), np.asarray(target, dtype=float), float(length_m), m1, m2, w_end,
+        weights * length_m, int(iters), float(tol_m), -1.0 if stall_m is None else float(stall_m),
+    )
+    ok = np.flatnonzero(at >= 0)
+    return rows[ok[np.argsort(at[ok], kind="stable")]]
 
 
 def solve_coefficients(
@@ -177,12 +260,12 @@ def solve_coefficients(
     c = np.concatenate([a, np.tile([e_phi, e_mu], (a.shape[0], 1))], axis=1)
     target = np.asarray(target_bb, dtype=float)
     tol = 1e-12 * length_m if tol_m is None else tol_m
-    coarse = _newton(c, target, length_m, _COARSE_S, _COARSE_W, 30, 1e-6 * length_m, stall_m=1e-2 * length_m)
+    coarse = _newton(c, target, length_m, _COARSE_MODES, 30, 1e-6 * length_m, stall_m=1e-2 * length_m)
     if coarse.shape[0] == 0:
         return coarse
     # Deduplicate before the polish: many starts find the same root.
     coarse = _unique_rows(coarse, 1e-4)
-    roots = _newton(coarse, target, length_m, GL_S, GL_W, 6, tol)
+    roots = _newton(coarse, target, length_m, _FINE_MODES, 6, tol)
     if roots.shape[0] == 0:
         return roots
     roots = _unique_rows(roots[np.argsort(bending_energy(roots), kind="stable")], 1e-6)

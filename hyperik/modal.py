@@ -15,9 +15,9 @@ import numpy as np
 from scipy.optimize import brentq
 
 from hyperik import backbone as bb
+from hyperik import odd_joints as odd
 from hyperik.armangle import place_arm_joint
 from hyperik.chain import Chain
-from hyperik.fitting import at_distance, first_crossing_below
 from hyperik.joint_angles import joint_angles_from_points
 from hyperik.layout import Layout
 from hyperik.request import RHO_MAX, RHO_MIN, IKParameters, Target
@@ -142,6 +142,16 @@ def build_backbones(
     return out, None
 
 
+def _base_points(chain: Chain, target: Target) -> np.ndarray:
+    """(M+1, 3): U1 at the origin, U_M released to ``T - L k`` (eq. 5), T; NaN elsewhere."""
+    m = chain.n_ujoints
+    pts = np.full((m + 1, 3), np.nan)
+    pts[0] = 0.0
+    pts[m] = target.p_base_tip
+    pts[m - 1] = target.p_base_tip - chain.link_length_m * target.k_base_tip
+    return pts
+
+
 def fit_tail(
     chain: Chain, layout: Layout, target: Target, curve: np.ndarray
 ) -> tuple[np.ndarray, float] | tuple[None, int]:
@@ -150,47 +160,9 @@ def fit_tail(
     Returns (points (M+1, 3) with U1 at the origin, T, U_M and the one-link fits placed and NaN elsewhere, the
     curve position of the last fitted joint), or (None, the 1-based U-joint where the backbone ran out).
     """
-    L = chain.link_length_m
-    m = chain.n_ujoints
-    pts = np.full((m + 1, 3), np.nan)
-    pts[0] = 0.0
-    pts[m] = target.p_base_tip
-    pts[m - 1] = target.p_base_tip - L * target.k_base_tip
-    pos = float(curve.shape[0] - 1) - 1e-9
-    for j in range(m - 2, max(layout.top, 1) - 1, -1):
-        hit = first_crossing_below(curve, pts[j + 1], L, pos)
-        if hit is None:
-            return None, j + 1
-        pts[j] = at_distance(pts[j + 1], hit[0], L)
-        pos = hit[1]
-    return pts, pos
-
-
-def _fit_down(
-    chain: Chain, layout: Layout, target: Target, curve: np.ndarray, rho_m: np.ndarray
-) -> tuple[np.ndarray | None, int | None]:
-    """The tail (:func:`fit_tail`), then the equivalent links down to position 2.
-
-    Returns (points, None) or (None, the 1-based U-joint where the backbone ran out)."""
-    pts, pos = fit_tail(chain, layout, target, curve)
-    if pts is None:
-        return None, pos
-    for g in range(layout.n_groups - 1, 0, -1):
-        hit = first_crossing_below(curve, pts[2 * g + 2], rho_m[g - 1], pos)
-        if hit is None:
-            return None, 2 * g + 1
-        pts[2 * g] = at_distance(pts[2 * g + 2], hit[0], rho_m[g - 1])
-        pos = hit[1]
-    return pts, None
-
-
-def _leftover(layout: Layout, pts: np.ndarray, link_length_m: float) -> float:
-    """rho_1 = |U1 U3| over L (G >= 1), or |U1 U2| over L where no equivalent link exists."""
-    return float(np.linalg.norm(pts[2 if layout.n_groups >= 1 else 1])) / link_length_m
-
-
-def _nan_to(x: float, fallback: float) -> float:
-    return x if np.isfinite(x) else fallback
+    pts = _base_points(chain, target)
+    joint, pos = odd.fit_down(curve, pts, chain.link_length_m, layout.top, layout.n_groups, np.zeros(0), True)
+    return (None, joint) if joint else (pts, pos)
 
 
 def fit_odd_joints(chain: Chain, target: Target, backbone: Backbone, params: IKParameters) -> OddFit:
@@ -200,48 +172,25 @@ def fit_odd_joints(chain: Chain, target: Target, backbone: Backbone, params: IKP
     g_count = layout.n_groups
     rho0 = params.rho_values(g_count)
     curve = backbone.p_base_curve
+    base = _base_points(chain, target)
     delta = 0.0
     if g_count >= 2 and params.rho_adjust:
         # Keep off the ends of the range: rho = 2 L is the straight, singular pair whose arm angle means nothing.
         lo = RHO_MIN - float(np.min(rho0)) + RHO_MARGIN
         hi = RHO_MAX - float(np.max(rho0)) - RHO_MARGIN
-
-        def residual(d: float) -> tuple[float, np.ndarray | None, int | None]:
-            pts, joint = _fit_down(chain, layout, target, curve, (rho0 + d) * L)
-            if pts is None:
-                return np.nan, None, joint
-            return _leftover(layout, pts, L) - params.rho_target, pts, None
-
-        grid = np.linspace(lo, hi, 9)
-        evals = [residual(d) for d in grid]
-        vals = np.array([e[0] for e in evals])
-        pts = None
-        for i in range(len(grid) - 1):
-            if np.isfinite(vals[i]) and np.isfinite(vals[i + 1]) and vals[i] * vals[i + 1] <= 0:
-                fb = vals[i]
-                d = brentq(lambda x, fb=fb: _nan_to(residual(x)[0], fb), grid[i], grid[i + 1], xtol=1e-13)
-                f, cand, _ = residual(d)
-                if np.isfinite(f) and abs(f) < 1e-7:
-                    delta, pts = d, cand
-                    break
-        if pts is None:
-            # rho_1 cannot equal the target: keep the Delta whose rho_1 is nearest it inside the range.
-            inside = [
-                (abs(f), d, cand)
-                for d, (f, cand, _) in zip(grid, evals)
-                if np.isfinite(f) and RHO_MIN <= f + params.rho_target <= RHO_MAX
-            ]
-            if not inside:
-                joints = [e[2] for e in evals if e[1] is None]
-                if len(joints) == len(evals):
-                    return OddFit(None, None, Failure.FIT, f"fitting failed at U{joints[0]}")
-                return OddFit(None, None, Failure.RHO, "no rho adjustment brings rho_1 into [sqrt 2, 2] L")
-            _, delta, pts = min(inside, key=lambda t: t[0])
-    else:
-        pts, joint = _fit_down(chain, layout, target, curve, rho0 * L)
-        if pts is None:
+        outcome, delta, pts, joint = odd.fit_adjusted(
+            curve, base, L, layout.top, g_count, rho0, float(params.rho_target), RHO_MIN, RHO_MAX, lo, hi
+        )
+        if outcome == odd.FIT_FAILED:
             return OddFit(None, None, Failure.FIT, f"fitting failed at U{joint}")
-    leftover = _leftover(layout, pts, L)
+        if outcome == odd.RHO_OUT:
+            return OddFit(None, None, Failure.RHO, "no rho adjustment brings rho_1 into [sqrt 2, 2] L")
+    else:
+        pts = base
+        joint, _ = odd.fit_down(curve, pts, L, layout.top, g_count, rho0 * L, False)
+        if joint:
+            return OddFit(None, None, Failure.FIT, f"fitting failed at U{joint}")
+    leftover = odd.leftover_rho(pts, g_count, L)
     if g_count >= 1 and not RHO_MIN - 1e-12 <= leftover <= RHO_MAX:
         return OddFit(pts, delta, Failure.RHO, f"rho_1 = {leftover:.4f} L lies outside [sqrt 2, 2] L")
     if g_count == 0 and abs(leftover - 1.0) > 1e-9 * max(1.0, chain.n_ujoints):
@@ -274,6 +223,10 @@ def close_joints(
     )
 
 
+def _nan_to(x: float, fallback: float) -> float:
+    return x if np.isfinite(x) else fallback
+
+
 def _length_for_one_link_chain(
     chain: Chain, layout: Layout, target: Target, R: np.ndarray, length0: float, coeffs0: np.ndarray
 ) -> tuple[float, np.ndarray] | None:
@@ -288,10 +241,11 @@ def _length_for_one_link_chain(
         if roots.shape[0] == 0:
             return np.nan, None
         curve = bb.sample_curve(roots[0], length, CURVE_SAMPLES) @ R.T
-        pts, _ = _fit_down(chain, layout, target, curve, np.zeros(0))
-        if pts is None:
+        pts = _base_points(chain, target)
+        joint, _ = odd.fit_down(curve, pts, L, layout.top, layout.n_groups, np.zeros(0), False)
+        if joint:
             return np.nan, None
-        return _leftover(layout, pts, L) - 1.0, roots[0]
+        return odd.leftover_rho(pts, layout.n_groups, L) - 1.0, roots[0]
 
     dist = float(np.linalg.norm(target.p_base_tip))
     grid = np.linspace(max(dist * 1.001, length0 - 1.5 * L), length0 + 1.5 * L, 13)

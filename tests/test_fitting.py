@@ -43,11 +43,9 @@ def test_at_distance_is_exact():
 
 
 def test_crossing_beyond_the_scan_window_is_found():
-    # a straight curve of 1000 vertices: the crossing lies 700 vertices below the start, past SCAN_WINDOW
-    from hyperik.fitting import SCAN_WINDOW
-
+    # a straight curve of 1000 vertices: the crossing lies 700 vertices below the start
     curve = np.stack([np.linspace(0, 1, 1001), np.zeros(1001), np.zeros(1001)], axis=1)
     point, pos = first_crossing_below(curve, curve[-1], 0.7, 1000)
-    assert 1000 - pos > SCAN_WINDOW
+    assert 1000 - pos > 600
     np.testing.assert_allclose(point, [0.3, 0, 0], atol=1e-12)
     assert abs(pos - 300) < 1e-9

@@ -5,7 +5,7 @@ Targets: forward kinematics of joint vectors uniform in +/-45 deg (benchmarks/ta
 library's own verification, by forward kinematics (1e-9 m, 1e-9 rad) and the joint limits: a success that fails
 this check is a false success.
 
-    python benchmarks/coverage.py --sizes 12,20,40 --count 200 [--json out.json]
+    python benchmarks/ik_coverage.py --sizes 12,20,40 --count 200 [--json out.json]
 """
 
 from __future__ import annotations

@@ -1,0 +1,156 @@
+"""The backbone joints below U_M, compiled: one-link fits, equivalent links and the rho adjustment.
+
+Positions follow :mod:`hyperik.layout`: ``pts`` (M+1, 3) holds U1 at the origin, T at M and U_M at M-1 on entry;
+:func:`fit_down` fills the one-link fits (down to position ``top``) and the equivalent-link joints (positions
+``2g`` for g = G-1 .. 1) by first crossings (:func:`hyperik.fitting.crossing_below`) down the sampled backbone.
+:func:`fit_adjusted` does the rho adjustment: rho_2..rho_G shifted by a common Delta until rho_1 = |U1 U3| / L
+equals its target, a Brent root-find on Delta inside brackets found on a grid of ``DELTA_GRID`` points.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hyperik.fitting import crossing_below, place_at_distance
+from hyperik.jit import njit
+
+DELTA_GRID = 9
+DELTA_XTOL = 1e-13
+DELTA_RTOL = 4 * np.finfo(float).eps
+DELTA_MAXITER = 100
+ROOT_TOL = 1e-7
+
+# fit_adjusted outcomes
+FOUND = 0  # rho_1 equals its target
+NEAREST = 1  # no Delta gives the target: the grid Delta whose rho_1 is nearest it inside [sqrt 2, 2]
+FIT_FAILED = 2  # the backbone ran out at every Delta
+RHO_OUT = 3  # fits exist but rho_1 lies outside [sqrt 2, 2] at all of them
+
+
+@njit
+def fit_down(
+    curve: np.ndarray, pts: np.ndarray, link_length_m: float, top: int, n_groups: int, rho_m: np.ndarray,
+    tail_only: bool,
+) -> tuple[int, float]:
+    """Fill ``pts`` (M+1, 3) in place; returns (0 or the 1-based U-joint where the curve ran out, the curve
+    position of the last joint fitted).  ``rho_m`` (G-1,): rho_2..rho_G in metres; ``tail_only`` stops after
+    the one-link fits."""
+    m = pts.shape[0] - 1
+    pos = float(curve.shape[0] - 1) - 1e-9
+    for j in range(m - 2, max(top, 1) - 1, -1):
+        found, point, hit = crossing_below(curve, pts[j + 1], link_length_m, pos)
+        if not found:
+            return j + 1, pos
+        pts[j] = place_at_distance(pts[j + 1], point, link_length_m)
+        pos = hit
+    if tail_only:
+        return 0, pos
+    for g in range(n_groups - 1, 0, -1):
+        found, point, hit = crossing_below(curve, pts[2 * g + 2], rho_m[g - 1], pos)
+        if not found:
+            return 2 * g + 1, pos
+        pts[2 * g] = place_at_distance(pts[2 * g + 2], point, rho_m[g - 1])
+        pos = hit
+    return 0, pos
+
+
+@njit
+def leftover_rho(pts: np.ndarray, n_groups: int, link_length_m: float) -> float:
+    """rho_1 = |U1 U3| / L (G >= 1), or |U1 U2| / L where no equivalent link exists."""
+    p = pts[2 if n_groups >= 1 else 1]
+    return np.sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) / link_length_m
+
+
+@njit
+def _residual(
+    delta: float, curve: np.ndarray, base: np.ndarray, link_length_m: float, top: int, n_groups: int,
+    rho0: np.ndarray, rho_target: float, out: np.ndarray,
+) -> tuple[float, int]:
+    """rho_1 - target for the shift ``delta`` (NaN where the fit fails), the failing joint; fills ``out``."""
+    out[:] = base
+    joint, _ = fit_down(curve, out, link_length_m, top, n_groups, (rho0 + delta) * link_length_m, False)
+    if joint != 0:
+        return np.nan, joint
+    return leftover_rho(out, n_groups, link_length_m) - rho_target, 0
+
+
+@njit
+def fit_adjusted(
+    curve: np.ndarray, base: np.ndarray, link_length_m: float, top: int, n_groups: int, rho0: np.ndarray,
+    rho_target: float, rho_min: float, rho_max: float, lo: float, hi: float,
+) -> tuple[int, float, np.ndarray, int]:
+    """The rho adjustment on Delta in [lo, hi]: (outcome, Delta, points (M+1, 3), failing joint).
+
+    ``base`` (M+1, 3) holds U1, U_M and T; the outcome is one of FOUND, NEAREST, FIT_FAILED, RHO_OUT (points
+    are only meaningful for the first two; the joint only for FIT_FAILED, the first grid point's)."""
+    grid = np.linspace(lo, hi, DELTA_GRID)
+    vals = np.empty(DELTA_GRID)
+    joints = np.zeros(DELTA_GRID, dtype=np.int64)
+    fits = np.empty((DELTA_GRID, base.shape[0], 3))
+    for i in range(DELTA_GRID):
+        vals[i], joints[i] = _residual(
+            grid[i], curve, base, link_length_m, top, n_groups, rho0, rho_target, fits[i]
+        )
+    pts = np.empty_like(base)
+    for i in range(DELTA_GRID - 1):
+        if np.isfinite(vals[i]) and np.isfinite(vals[i + 1]) and vals[i] * vals[i + 1] <= 0:
+            d = _brent(grid[i], grid[i + 1], vals[i], vals[i + 1], curve, base, link_length_m, top, n_groups,
+                       rho0, rho_target, pts)
+            f, _ = _residual(d, curve, base, link_length_m, top, n_groups, rho0, rho_target, pts)
+            if np.isfinite(f) and abs(f) < ROOT_TOL:
+                return FOUND, d, pts, 0
+    best = -1
+    for i in range(DELTA_GRID):
+        inside = np.isfinite(vals[i]) and rho_min <= vals[i] + rho_target <= rho_max
+        if inside and (best < 0 or abs(vals[i]) < abs(vals[best])):
+            best = i
+    if best >= 0:
+        return NEAREST, grid[best], fits[best].copy(), 0
+    for i in range(DELTA_GRID):
+        if joints[i] == 0:
+            return RHO_OUT, np.nan, pts, 0
+    return FIT_FAILED, np.nan, pts, joints[0]
+
+
+@njit
+def _brent(
+    xa: float, xb: float, fa: float, fb: float, curve: np.ndarray, base: np.ndarray, link_length_m: float,
+    top: int, n_groups: int, rho0: np.ndarray, rho_target: float, work: np.ndarray,
+) -> float:
+    """Brent's root-find of the Delta residual on the bracket [xa, xb] (values fa, fb there); a failed fit
+    inside the bracket counts as the value at xa."""
+    xpre, xcur, fpre, fcur = xa, xb, fa, fb
+    if fpre == 0.0:
+        return xpre
+    if fcur == 0.0:
+        return xcur
+    xblk = fblk = spre = scur = 0.0
+    for _ in range(DELTA_MAXITER):
+        if fpre != 0.0 and fcur != 0.0 and (fpre < 0.0) != (fcur < 0.0):
+            xblk, fblk = xpre, fpre
+            spre = scur = xcur - xpre
+        if abs(fblk) < abs(fcur):
+            xpre, xcur, xblk = xcur, xblk, xcur
+            fpre, fcur, fblk = fcur, fblk, fcur
+        tol = 0.5 * (DELTA_XTOL + DELTA_RTOL * abs(xcur))
+        sbis = 0.5 * (xblk - xcur)
+        if fcur == 0.0 or abs(sbis) < tol:
+            return xcur
+        if abs(spre) > tol and abs(fcur) < abs(fpre):
+            if xpre == xblk:
+                stry = -fcur * (xcur - xpre) / (fcur - fpre)
+            else:
+                dpre = (fpre - fcur) / (xpre - xcur)
+                dblk = (fblk - fcur) / (xblk - xcur)
+                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+            if 2 * abs(stry) < min(abs(spre), 3 * abs(sbis) - tol):
+                spre, scur = scur, stry
+            else:
+                spre = scur = sbis
+        else:
+            spre = scur = sbis
+        xpre, fpre = xcur, fcur
+        xcur += scur if abs(scur) > tol else (tol if sbis > 0 else -tol)
+        f, _ = _residual(xcur, curve, base, link_length_m, top, n_groups, rho0, rho_target, work)
+        fcur = f if np.isfinite(f) else fa
+    return xcur
