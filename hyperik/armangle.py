@@ -16,24 +16,37 @@ from __future__ import annotations
 
 import numpy as np
 
+from hyperik.jit import njit
+
 COLLINEAR_TOL = 1e-9
 
 
 def reference_direction(p_a: np.ndarray, p_b: np.ndarray, p_u1: np.ndarray) -> tuple[np.ndarray, bool]:
     """The unit in-plane direction x (3,) of the reference plane, and whether the fallback plane was used."""
+    return _reference_direction(*(np.asarray(p, dtype=float) for p in (p_a, p_b, p_u1)))
+
+
+@njit
+def _norm(v: np.ndarray) -> float:
+    return np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+
+
+@njit
+def _reference_direction(p_a: np.ndarray, p_b: np.ndarray, p_u1: np.ndarray) -> tuple[np.ndarray, bool]:
     chord = p_b - p_a
-    c_hat = chord / np.linalg.norm(chord)
+    c_hat = chord / _norm(chord)
     mid = 0.5 * (p_a + p_b)
     away = mid - p_u1
     perp = away - (away @ c_hat) * c_hat
-    scale = max(np.linalg.norm(chord), np.linalg.norm(away), 1.0)
-    if np.linalg.norm(perp) > COLLINEAR_TOL * scale:
-        return perp / np.linalg.norm(perp), False
-    for axis in (np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0])):
+    scale = max(_norm(chord), _norm(away), 1.0)
+    if _norm(perp) > COLLINEAR_TOL * scale:
+        return perp / _norm(perp), False
+    for i in range(2):
+        axis = np.array([0.0, 0.0, 1.0]) if i == 0 else np.array([1.0, 0.0, 0.0])
         perp = axis - (axis @ c_hat) * c_hat
-        if np.linalg.norm(perp) > 1e-6:
-            return perp / np.linalg.norm(perp), True
-    raise AssertionError("unreachable: a chord cannot be parallel to both Z0 and X0")
+        if _norm(perp) > 1e-6:
+            return perp / _norm(perp), True
+    return perp, True  # unreachable: a chord cannot be parallel to both Z0 and X0
 
 
 def place_arm_joint(
@@ -43,13 +56,29 @@ def place_arm_joint(
 
     Requires 0 < |p_b - p_a| <= 2 L; the point is exact: both distances equal L to rounding.
     """
+    return arm_joint(
+        np.asarray(p_a, dtype=float), np.asarray(p_b, dtype=float), float(psi_rad), float(link_length_m),
+        np.asarray(p_u1, dtype=float),
+    )
+
+
+@njit
+def arm_joint(p_a: np.ndarray, p_b: np.ndarray, psi_rad: float, link_length_m: float, p_u1: np.ndarray) -> np.ndarray:
+    """:func:`place_arm_joint`, compiled (float arrays (3,))."""
     mid = 0.5 * (p_a + p_b)
-    half = 0.5 * np.linalg.norm(p_b - p_a)
+    half = 0.5 * _norm(p_b - p_a)
     radius = np.sqrt(max(link_length_m**2 - half**2, 0.0))
     z = (p_a - mid) / half
-    x, _ = reference_direction(p_a, p_b, p_u1)
+    x, _ = _reference_direction(p_a, p_b, p_u1)
     y = np.cross(z, x)
     return mid + radius * (np.cos(psi_rad) * x + np.sin(psi_rad) * y)
+
+
+@njit
+def place_arm_joints(points: np.ndarray, psi_rad: np.ndarray, link_length_m: float) -> None:
+    """Put the arm-angle joints U2, U4, ... (positions 1, 3, ..., 2G-1) of ``points`` (M+1, 3) in place."""
+    for g in range(psi_rad.shape[0]):
+        points[2 * g + 1] = arm_joint(points[2 * g], points[2 * g + 2], psi_rad[g], link_length_m, points[0])
 
 
 def arm_angle_of(p_a: np.ndarray, p_b: np.ndarray, p_joint: np.ndarray, p_u1: np.ndarray) -> float:

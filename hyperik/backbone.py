@@ -108,11 +108,15 @@ def end_point_jacobian(
 
 
 def default_starts() -> np.ndarray:
-    """(27, 3) starting guesses for a1..a3: every combination of 0 and +/-1.5 rad.
+    """(27, 3) starting guesses for a1..a3: every combination of 0 and +/-1.5 rad (a fresh copy).
 
     Measured on 100 random targets at 12, 20 and 40 DOF: the same coverage as a 75-start grid with values up
     to +/-2.5 rad, in half the time.
     """
+    return _DEFAULT_STARTS.copy()
+
+
+def _grid_starts() -> np.ndarray:
     vals = np.array([0.0, -1.5, 1.5])
     return np.stack(np.meshgrid(vals, vals, vals, indexing="ij"), axis=-1).reshape(-1, 3)
 
@@ -228,6 +232,9 @@ _COARSE_MODES = _modes(_COARSE_S, _COARSE_W)
 _FINE_MODES = _modes(GL_S, GL_W)
 
 
+_DEFAULT_STARTS = _grid_starts()
+
+
 def _newton(
     c: np.ndarray, target: np.ndarray, length_m: float, modes: tuple, iters: int, tol_m: float,
     stall_m: float | None = None,
@@ -299,12 +306,40 @@ def sample_curve(coeffs: np.ndarray, length_m: float, samples: int = 1024) -> np
     Each interval is integrated with 3-point Gauss-Legendre, so the polyline vertices lie on the curve to
     quadrature accuracy.
     """
-    g, gw = np.polynomial.legendre.leggauss(3)
-    h = 1.0 / samples
-    s = (np.arange(samples)[:, None] + 0.5 * (g[None, :] + 1)) * h
-    phi, mu = mode_angles(coeffs, s.ravel())
-    u = tangent(phi, mu).reshape(samples, 3, 3)
-    steps = length_m * 0.5 * h * np.einsum("jqk,q->jk", u, gw)
+    return _polyline(np.asarray(coeffs, dtype=float), float(length_m), *_interval_rule(int(samples)))
+
+
+_INTERVAL_RULES: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
+
+
+def _interval_rule(samples: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Mode values m1, m2, w_end (samples, 3) at the 3-point Gauss-Legendre nodes of every interval, and the
+    node weights (3,) scaled to an interval."""
+    if samples not in _INTERVAL_RULES:
+        g, gw = np.polynomial.legendre.leggauss(3)
+        h = 1.0 / samples
+        nodes = (np.arange(samples)[:, None] + 0.5 * (g[None, :] + 1)) * h
+        m1, m2, w_end, _ = _modes(nodes, gw)
+        _INTERVAL_RULES[samples] = (m1, m2, w_end, 0.5 * h * gw)
+    return _INTERVAL_RULES[samples]
+
+
+@njit
+def _polyline(
+    c: np.ndarray, length_m: float, m1: np.ndarray, m2: np.ndarray, w_end: np.ndarray, weights: np.ndarray
+) -> np.ndarray:
+    samples = m1.shape[0]
     pts = np.zeros((samples + 1, 3))
-    np.cumsum(steps, axis=0, out=pts[1:])
+    for j in range(samples):
+        sx = sy = sz = 0.0
+        for q in range(weights.shape[0]):
+            phi = c[0] * m1[j, q] + c[1] * m2[j, q] + c[3] * w_end[j, q]
+            mu = c[2] * m2[j, q] + c[4] * w_end[j, q]
+            cm = np.cos(mu)
+            sx += weights[q] * np.sin(phi) * cm
+            sy += weights[q] * np.cos(phi) * cm
+            sz += weights[q] * np.sin(mu)
+        pts[j + 1, 0] = pts[j, 0] + length_m * sx
+        pts[j + 1, 1] = pts[j, 1] + length_m * sy
+        pts[j + 1, 2] = pts[j, 2] + length_m * sz
     return pts

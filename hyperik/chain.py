@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hyperik.errors import InvalidInputError
+from hyperik.jit import njit
 
 MIN_DOF = 4
 MAX_DOF = 400
@@ -125,12 +126,8 @@ def forward_kinematics(chain: Chain, q: np.ndarray) -> ChainPose:
     """Every frame of the chain for joint vector(s) ``q`` (rad), shape (n,) or (B, n)."""
     q = chain.check_joints(q)
     single = q.ndim == 1
-    qb = np.atleast_2d(q)
-    A = dh_transforms(qb, chain.dh_alpha_rad, chain.dh_a_m)  # (B, n, 4, 4)
-    frames = np.empty((qb.shape[0], chain.dof + 1, 4, 4))
-    frames[:, 0] = np.eye(4)
-    for i in range(chain.dof):
-        frames[:, i + 1] = frames[:, i] @ A[:, i]
+    qb = np.ascontiguousarray(np.atleast_2d(q))
+    frames = chain_frames(qb, chain.dh_alpha_rad, chain.dh_a_m)
     p_ujoint = frames[:, 0 : chain.dof : 2, :3, 3]
     pose = ChainPose(
         T_base_frame=frames,
@@ -141,3 +138,32 @@ def forward_kinematics(chain: Chain, q: np.ndarray) -> ChainPose:
     if single:
         pose = ChainPose(*(x[0] for x in (pose.T_base_frame, pose.p_base_ujoint, pose.p_base_tip, pose.k_base_tip)))
     return pose
+
+
+@njit
+def chain_frames(q: np.ndarray, alpha: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """(B, n+1, 4, 4) frames ``A_1 ... A_i`` for joint vectors ``q`` (B, n), DH ``alpha`` (n,) rad, ``a`` (n,) m;
+    the products of :func:`dh_transforms`, compiled."""
+    n_batch, n = q.shape
+    out = np.zeros((n_batch, n + 1, 4, 4))
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    A = np.zeros((4, 4))
+    A[3, 3] = 1.0
+    for b in range(n_batch):
+        for k in range(4):
+            out[b, 0, k, k] = 1.0
+        for i in range(n):
+            ct, st = np.cos(q[b, i]), np.sin(q[b, i])
+            A[0, 0], A[0, 1], A[0, 2], A[0, 3] = ct, -st * ca[i], st * sa[i], a[i] * ct
+            A[1, 0], A[1, 1], A[1, 2], A[1, 3] = st, ct * ca[i], -ct * sa[i], a[i] * st
+            A[2, 1], A[2, 2] = sa[i], ca[i]
+            prev = out[b, i]
+            cur = out[b, i + 1]
+            for r in range(3):
+                for c in range(4):
+                    acc = 0.0
+                    for k in range(4):
+                        acc += prev[r, k] * A[k, c]
+                    cur[r, c] = acc
+            cur[3, 3] = 1.0
+    return out

@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from hyperik.chain import Chain, dh_transforms
+from hyperik.chain import Chain
+from hyperik.jit import njit
 
 LIMIT_ROUNDING_RAD = 1e-12
 SINGULAR_TOL = 1e-12
@@ -34,35 +35,75 @@ def joint_angles_from_points(
     Consecutive points must be exactly one link length apart; then forward kinematics of the result returns
     them to rounding.  ``q_reference`` (n,) picks the branch nearest to it where both are in limits.
     """
-    m = chain.n_ujoints
-    L = chain.link_length_m
-    limit = chain.joint_limit_rad
+    ref = np.zeros(chain.dof) if q_reference is None else np.asarray(q_reference, dtype=float)
+    return close_chain(
+        np.ascontiguousarray(p_base_points, dtype=float), chain.link_length_m, chain.joint_limit_rad, ref,
+        q_reference is not None,
+    )
+
+
+@njit
+def _wrap(x: float) -> float:
+    return (x + np.pi) % (2 * np.pi) - np.pi
+
+
+@njit
+def close_chain(
+    points: np.ndarray, link_length_m: float, limit_rad: float, q_reference: np.ndarray, has_reference: bool
+) -> tuple[np.ndarray, bool]:
+    """:func:`joint_angles_from_points`, compiled: points (M+1, 3) m, q_reference (n,) (read only when
+    ``has_reference``); returns (q (n,), all inside the limits)."""
+    m = points.shape[0] - 1
+    q = np.empty(2 * m)
     R = np.eye(3)
-    q = np.empty(chain.dof)
+    rot = np.empty((3, 3))
     ok = True
+    d = np.empty(3)
     for j in range(m):
         sign = 1.0 if j % 2 == 0 else -1.0
-        d = R.T @ (p_base_points[j + 1] - p_base_points[j]) / L
-        b = float(np.arcsin(np.clip(sign * d[2], -1.0, 1.0)))
+        for k in range(3):
+            acc = 0.0
+            for r in range(3):
+                acc += R[r, k] * (points[j + 1, r] - points[j, r])
+            d[k] = acc / link_length_m
+        b = np.arcsin(min(max(sign * d[2], -1.0), 1.0))
         if np.hypot(d[0], d[1]) < SINGULAR_TOL:
-            a = float(q_reference[2 * j]) if q_reference is not None else 0.0
+            a = q_reference[2 * j] if has_reference else 0.0
         else:
-            a = float(np.arctan2(d[1], d[0]))
-        branches = [(a, b), (float(wrap_angle(a + np.pi)), float(wrap_angle(np.pi - b)))]
-        inside = [
-            tuple(float(np.clip(x, -limit, limit)) for x in br)
-            for br in branches
-            if max(abs(br[0]), abs(br[1])) <= limit + LIMIT_ROUNDING_RAD
-        ]
-        if inside:
-            if q_reference is not None and len(inside) == 2:
-                ref = q_reference[2 * j : 2 * j + 2]
-                inside.sort(key=lambda br: abs(wrap_angle(br[0] - ref[0])) + abs(wrap_angle(br[1] - ref[1])))
-            chosen = inside[0]
+            a = np.arctan2(d[1], d[0])
+        a2, b2 = _wrap(a + np.pi), _wrap(np.pi - b)
+        in1 = max(abs(a), abs(b)) <= limit_rad + LIMIT_ROUNDING_RAD
+        in2 = max(abs(a2), abs(b2)) <= limit_rad + LIMIT_ROUNDING_RAD
+        if in1 and in2 and has_reference:
+            r0, r1 = q_reference[2 * j], q_reference[2 * j + 1]
+            if abs(_wrap(a2 - r0)) + abs(_wrap(b2 - r1)) < abs(_wrap(a - r0)) + abs(_wrap(b - r1)):
+                in1 = False
+        if in1:
+            ca, cb = min(max(a, -limit_rad), limit_rad), min(max(b, -limit_rad), limit_rad)
+        elif in2:
+            ca, cb = min(max(a2, -limit_rad), limit_rad), min(max(b2, -limit_rad), limit_rad)
         else:
             ok = False
-            chosen = min(branches, key=lambda br: max(abs(br[0]), abs(br[1])))
-        q[2 * j], q[2 * j + 1] = chosen
-        A = dh_transforms(np.array(chosen), chain.dh_alpha_rad[2 * j : 2 * j + 2], np.zeros(2))
-        R = R @ A[0, :3, :3] @ A[1, :3, :3]
+            if max(abs(a2), abs(b2)) < max(abs(a), abs(b)):
+                ca, cb = a2, b2
+            else:
+                ca, cb = a, b
+        q[2 * j], q[2 * j + 1] = ca, cb
+        # R <- R Rz(ca) Rx(+-90 deg) Rz(cb), the rotation of DH rows (ca, alpha_a) and (cb, 0)
+        alpha = sign * np.pi / 2
+        c1, s1, c2, s2 = np.cos(ca), np.sin(ca), np.cos(cb), np.sin(cb)
+        cal, sal = np.cos(alpha), np.sin(alpha)
+        # Rz(ca) Rx(alpha)
+        a00, a01, a02 = c1, -s1 * cal, s1 * sal
+        a10, a11, a12 = s1, c1 * cal, -c1 * sal
+        a20, a21, a22 = 0.0, sal, cal
+        # (Rz Rx) Rz(cb) Rx(0)
+        p00, p01, p02 = a00 * c2 + a01 * s2, -a00 * s2 + a01 * c2, a02
+        p10, p11, p12 = a10 * c2 + a11 * s2, -a10 * s2 + a11 * c2, a12
+        p20, p21, p22 = a20 * c2 + a21 * s2, -a20 * s2 + a21 * c2, a22
+        for r in range(3):
+            rot[r, 0] = R[r, 0] * p00 + R[r, 1] * p10 + R[r, 2] * p20
+            rot[r, 1] = R[r, 0] * p01 + R[r, 1] * p11 + R[r, 2] * p21
+            rot[r, 2] = R[r, 0] * p02 + R[r, 1] * p12 + R[r, 2] * p22
+        R[:, :] = rot
     return q, ok

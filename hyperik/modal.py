@@ -16,7 +16,7 @@ from scipy.optimize import brentq
 
 from hyperik import backbone as bb
 from hyperik import odd_joints as odd
-from hyperik.armangle import place_arm_joint
+from hyperik.armangle import place_arm_joints
 from hyperik.chain import Chain
 from hyperik.joint_angles import joint_angles_from_points
 from hyperik.layout import Layout
@@ -201,10 +201,8 @@ def fit_odd_joints(chain: Chain, target: Target, backbone: Backbone, params: IKP
 def place_even_joints(chain: Chain, points: np.ndarray, psi_rad: np.ndarray) -> np.ndarray:
     """A copy of ``points`` (M+1, 3) with the arm-angle joints U2, U4, ... placed for ``psi_rad`` (G,)."""
     layout = Layout(chain.n_ujoints)
-    out = points.copy()
-    L = chain.link_length_m
-    for g in range(layout.n_groups):
-        out[2 * g + 1] = place_arm_joint(out[2 * g], out[2 * g + 2], psi_rad[g], L, out[0])
+    out = np.array(points, dtype=float)
+    place_arm_joints(out, np.asarray(psi_rad, dtype=float)[: layout.n_groups], chain.link_length_m)
     return out
 
 
