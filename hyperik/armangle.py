@@ -84,9 +84,14 @@ def place_arm_joints(points: np.ndarray, psi_rad: np.ndarray, link_length_m: flo
 def arm_angle_of(p_a: np.ndarray, p_b: np.ndarray, p_joint: np.ndarray, p_u1: np.ndarray) -> float:
     """The arm angle (rad, in (-pi, pi]) of a joint position between ``p_a`` and ``p_b``: the inverse of
     :func:`place_arm_joint`."""
+    return _arm_angle(*(np.asarray(p, dtype=float) for p in (p_a, p_b, p_joint, p_u1)))
+
+
+@njit
+def _arm_angle(p_a: np.ndarray, p_b: np.ndarray, p_joint: np.ndarray, p_u1: np.ndarray) -> float:
     mid = 0.5 * (p_a + p_b)
-    z = (p_a - mid) / np.linalg.norm(p_a - mid)
-    x, _ = reference_direction(p_a, p_b, p_u1)
+    z = (p_a - mid) / _norm(p_a - mid)
+    x, _ = _reference_direction(p_a, p_b, p_u1)
     y = np.cross(z, x)
     v = p_joint - mid
-    return float(np.arctan2(v @ y, v @ x))
+    return np.arctan2(v @ y, v @ x)

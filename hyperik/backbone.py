@@ -37,6 +37,8 @@ COEFF_BOUND_RAD = 8.0
 # A Newton start is abandoned when its error has not fallen by 3% over 3 iterations (damped steps that make no
 # headway wander until the iteration limit otherwise: measured, 9,000 of 10,000 starts never converge).
 PROGRESS = 0.97
+# Roots closer than this (max norm, rad) are the same root.
+ROOT_DEDUP = 1e-6
 PROGRESS_WINDOW = 3
 
 
@@ -275,7 +277,7 @@ def solve_coefficients(
     roots = _newton(coarse, target, length_m, _FINE_MODES, 6, tol)
     if roots.shape[0] == 0:
         return roots
-    roots = _unique_rows(roots[np.argsort(bending_energy(roots), kind="stable")], 1e-6)
+    roots = _unique_rows(roots[np.argsort(bending_energy(roots), kind="stable")], ROOT_DEDUP)
     return roots
 
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterator
-from dataclasses import replace
+from dataclasses import fields, replace
 
 import numpy as np
 
@@ -22,12 +22,16 @@ from hyperik.armangle import arm_angle_of
 from hyperik.chain import Chain
 from hyperik.layout import Layout
 from hyperik.modal import (
+    NO_ROOT,
     Backbone,
     backbone_frame,
-    build_backbones,
+    backbone_problem,
     close_joints,
     default_curve_length,
+    first_root,
     fit_odd_joints,
+    make_backbone,
+    ordered_roots,
     place_even_joints,
     reach_failure,
 )
@@ -58,25 +62,56 @@ def solve_with(
     params: IKParameters = IKParameters(),
     q_reference: np.ndarray | None = None,
 ) -> IKResult:
-    """One modified-modal attempt with explicit parameters, verified.  Tries the coefficient roots in order of
-    bending energy (or nearest ``params.coefficients_guess``) unless ``params.root`` names one."""
+    """One modified-modal attempt with explicit parameters, verified.  Tries the coefficient roots in the order
+    of :func:`hyperik.modal.ordered_roots` (the first start's root, then by bending energy or nearest
+    ``params.coefficients_guess``) unless ``params.root`` names one."""
     t_start = time.perf_counter()
     result = _attempt(chain, target, params, q_reference)
     return replace(result, solve_time_s=time.perf_counter() - t_start)
 
 
-def _attempt(chain: Chain, target: Target, params: IKParameters, q_reference: np.ndarray | None) -> IKResult:
+FIRST, REST, ALL = "first", "rest", "all"
+
+
+def _attempt(
+    chain: Chain, target: Target, params: IKParameters, q_reference: np.ndarray | None, roots_tried: str = ALL
+) -> IKResult:
+    """One attempt on the roots ``roots_tried``: FIRST (the first start's root alone), REST (the others) or
+    ALL (both, in that order)."""
     reach = reach_failure(chain, target)
     if reach is not None:
         return IKResult.failed(Failure.OUT_OF_REACH, reach, params)
     layout = Layout(chain.n_ujoints)
     psi = params.psi_values(layout.n_groups)
     params.rho_values(layout.n_groups)  # checks the count before any work
-    backbones, failure = build_backbones(chain, target, params)
-    if failure is not None:
+    problem, failure = backbone_problem(chain, target, params)
+    if problem is None:
         return IKResult.failed(failure[0], failure[1], params)
+    # The root from the first start alone is tried before the other 27 starts are solved at all: it is the
+    # one used in most solves (measured: the gentlest root in 90% of random targets).
+    first = first_root(problem)
     last: IKResult | None = None
-    for backbone in backbones:
+    if roots_tried != REST and first is not None and params.root in (None, 0):
+        backbone = make_backbone(chain, target, params, problem, first, 0)
+        last = solve_on_backbone(chain, target, backbone, params, psi, q_reference)
+        if last.success or params.root == 0:
+            return last
+    if roots_tried == FIRST:
+        return last or IKResult.failed(Failure.BACKBONE, "the first start reaches no backbone coefficients", params)
+    roots = ordered_roots(problem, first)
+    if roots.shape[0] == 0:
+        return IKResult.failed(NO_ROOT[0], NO_ROOT[1], params)
+    if params.root is not None:
+        if params.root >= roots.shape[0]:
+            reason = f"root {params.root} does not exist ({roots.shape[0]} found)"
+            return IKResult.failed(Failure.BACKBONE, reason, params)
+        indices = [params.root] if params.root > 0 or first is None else []
+    else:
+        indices = range(0 if first is None else 1, roots.shape[0])
+    if not indices and last is None:
+        return IKResult.failed(Failure.BACKBONE, "no other backbone coefficients reach the target", params)
+    for r in indices:
+        backbone = make_backbone(chain, target, params, problem, roots[r], r)
         result = solve_on_backbone(chain, target, backbone, params, psi, q_reference)
         if result.success:
             return result
@@ -187,29 +222,39 @@ def solve(
     """
     t_start = time.perf_counter()
     first_params = warm if warm is not None else params
-    first = solve_with(chain, target, first_params, q_reference)
-    attempts = 1
-    best = first
-    if not first.success and search:
-        tried = _resolved(chain, first_params)
-        for cand in candidate_parameters(chain, target, params):
-            if first.failure is Failure.OUT_OF_REACH:
-                break
-            if _resolved(chain, cand) == tried:
-                continue  # the first attempt again (the user's own setting, its curve length spelled out)
-            res = _attempt(chain, target, cand, q_reference)
+    if not search:
+        return replace(solve_with(chain, target, first_params, q_reference), attempts=1)
+    # Two passes over the settings: first each setting's cheap first-start root, then the rest of its roots.
+    tried = _resolved(chain, first_params)
+    attempts = 0
+    best: IKResult | None = None
+    for roots_tried in (FIRST, REST):
+        settings = chain_first(first_params, candidate_parameters(chain, target, params))
+        for i, cand in enumerate(settings):
+            if i > 0 and _resolved(chain, cand) == tried:
+                continue  # the first setting again (the user's own, its curve length spelled out)
+            res = _attempt(chain, target, cand, q_reference, roots_tried)
             attempts += 1
             if res.success:
+                return replace(res, solve_time_s=time.perf_counter() - t_start, attempts=attempts)
+            if best is None or res.failure.rank > best.failure.rank:
                 best = res
-                break
-            if res.failure.rank > best.failure.rank:
-                best = res
+            if res.failure is Failure.OUT_OF_REACH:
+                return replace(best, solve_time_s=time.perf_counter() - t_start, attempts=attempts)
+    assert best is not None
     return replace(best, solve_time_s=time.perf_counter() - t_start, attempts=attempts)
 
 
-def _resolved(chain: Chain, params: IKParameters) -> IKParameters:
-    """``params`` with its default curve length spelled out, so equal settings compare equal."""
-    return replace(params, curve_length_m=params.curve_length_m or default_curve_length(chain, params))
+def chain_first(first: IKParameters, rest: Iterator[IKParameters]) -> Iterator[IKParameters]:
+    yield first
+    yield from rest
+
+
+def _resolved(chain: Chain, params: IKParameters) -> tuple:
+    """The fields of ``params`` with its default curve length spelled out, so equal settings compare equal."""
+    values = {f.name: getattr(params, f.name) for f in fields(params)}
+    values["curve_length_m"] = params.curve_length_m or default_curve_length(chain, params)
+    return tuple(values.values())
 
 
 def arm_angles_of_points(chain: Chain, points: np.ndarray) -> np.ndarray:

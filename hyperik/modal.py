@@ -9,6 +9,7 @@ links with the rho adjustment; :func:`place_even_joints` puts the arm-angle join
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,7 +34,7 @@ class Backbone:
     """One mode-function backbone for one target.
 
     ``R_base_bb`` (3, 3) maps backbone-frame vectors to the base frame; ``coefficients`` (5,) are a1, a2, a3,
-    e_phi, e_mu (rad); ``root`` is their index by bending energy; ``p_base_curve`` (K+1, 3) the sampled curve in
+    e_phi, e_mu (rad); ``root`` is their index in :func:`ordered_roots`; ``p_base_curve`` (K+1, 3) the sampled curve in
     the base frame (m), X(0) at the origin.
     """
 
@@ -62,13 +63,13 @@ def backbone_frame(start_direction: np.ndarray, roll_rad: float) -> np.ndarray:
     along Z0); a roll turns X and Z right-handedly about Y.
     """
     y = np.asarray(start_direction, dtype=float)
-    y = y / np.linalg.norm(y)
-    zp = Z0 - (Z0 @ y) * y
-    if np.linalg.norm(zp) < 1e-6:
+    y = y / math.sqrt(y @ y)
+    zp = Z0 - y[2] * y
+    if math.sqrt(zp @ zp) < 1e-6:
         zp = np.array([0.0, 1.0, 0.0]) - y[1] * y
-    zp = zp / np.linalg.norm(zp)
-    x = np.cross(y, zp)
-    c, s = np.cos(roll_rad), np.sin(roll_rad)
+    zp = zp / math.sqrt(zp @ zp)
+    x = np.array([y[1] * zp[2] - y[2] * zp[1], y[2] * zp[0] - y[0] * zp[2], y[0] * zp[1] - y[1] * zp[0]])
+    c, s = math.cos(roll_rad), math.sin(roll_rad)
     return np.stack([c * x - s * zp, y, s * x + c * zp], axis=1)
 
 
@@ -96,16 +97,31 @@ def reach_failure(chain: Chain, target: Target) -> str | None:
     return None
 
 
-def build_backbones(
-    chain: Chain, target: Target, params: IKParameters
-) -> tuple[list[Backbone], tuple[Failure, str] | None]:
-    """The backbones for the target and the backbone knobs of ``params``, in the order to try them.
+@dataclass(frozen=True)
+class BackboneProblem:
+    """The coefficient solve ``X(1) = target`` for one target and the backbone knobs of ``params``.
 
-    Returns (backbones, None), or ([], (failure, reason)) when there is none.
+    ``R_base_bb`` (3, 3) maps backbone-frame vectors to the base frame; ``p_bb_tip`` (3,) is the target in the
+    backbone frame (m); ``e_phi``, ``e_mu`` (rad) the end-direction coefficients; ``first_start`` (3,) the
+    start tried alone before the others (the coefficients guess, else the straight curve a = 0).
     """
+
+    R_base_bb: np.ndarray
+    curve_length_m: float
+    e_phi: float
+    e_mu: float
+    p_bb_tip: np.ndarray
+    first_start: np.ndarray
+    guess: np.ndarray | None
+
+
+def backbone_problem(
+    chain: Chain, target: Target, params: IKParameters
+) -> tuple[BackboneProblem | None, tuple[Failure, str] | None]:
+    """Build the coefficient solve, or say why there is none (curve shorter than the distance to the target)."""
     length = params.curve_length_m or default_curve_length(chain, params)
     if length < np.linalg.norm(target.p_base_tip) * (1 + 1e-6):
-        return [], (Failure.BACKBONE, f"curve length {length:.4g} m is shorter than the distance to the target")
+        return None, (Failure.BACKBONE, f"curve length {length:.4g} m is shorter than the distance to the target")
     R = backbone_frame(np.asarray(params.start_direction), params.roll_rad)
     t0 = R[:, 1]
     w = params.end_tangent_weight
@@ -113,33 +129,73 @@ def build_backbones(
     if np.linalg.norm(tau) < 1e-6:
         tau = t0
     e_phi, e_mu = bb.end_direction_coefficients(R.T @ tau)
-    p_bb = R.T @ target.p_base_tip
+    guess = None if params.coefficients_guess is None else np.asarray(params.coefficients_guess, dtype=float)
+    first = guess if guess is not None else np.zeros(3)
+    return BackboneProblem(R, float(length), e_phi, e_mu, R.T @ target.p_base_tip, first, guess), None
+
+
+def first_root(problem: BackboneProblem) -> np.ndarray | None:
+    """The root (5,) Newton reaches from ``problem.first_start`` alone, or None."""
+    roots = bb.solve_coefficients(
+        problem.p_bb_tip, problem.curve_length_m, problem.e_phi, problem.e_mu, starts=problem.first_start[None, :]
+    )
+    return roots[0] if roots.shape[0] else None
+
+
+def ordered_roots(problem: BackboneProblem, first: np.ndarray | None) -> np.ndarray:
+    """Every root found (R, 5), in the order to try them: ``first`` (the first start's root) when there is
+    one, then the others nearest the guess first, or by bending energy without a guess."""
     starts = bb.default_starts()
-    if params.coefficients_guess is not None:
-        starts = np.vstack([np.asarray(params.coefficients_guess)[None, :], starts])
-    roots = bb.solve_coefficients(p_bb, length, e_phi, e_mu, starts=starts)
+    if problem.guess is not None:
+        starts = np.vstack([problem.guess[None, :], starts])
+    roots = bb.solve_coefficients(problem.p_bb_tip, problem.curve_length_m, problem.e_phi, problem.e_mu, starts)
+    if problem.guess is not None and roots.shape[0]:
+        dist = np.max(np.abs(roots[:, :3] - problem.guess), axis=1)
+        roots = roots[np.argsort(dist, kind="stable")]
+    if first is None:
+        return roots
+    others = roots[np.max(np.abs(roots - first), axis=1) > bb.ROOT_DEDUP] if roots.shape[0] else roots
+    return np.vstack([first[None, :], others])
+
+
+def make_backbone(
+    chain: Chain, target: Target, params: IKParameters, problem: BackboneProblem, coeffs: np.ndarray, index: int
+) -> Backbone:
+    """The sampled backbone of one root (its index in :func:`ordered_roots`)."""
+    layout = Layout(chain.n_ujoints)
+    curve_length, R = problem.curve_length_m, problem.R_base_bb
+    if layout.n_groups == 0 and chain.n_ujoints >= 3 and params.curve_length_m is None:
+        # No equivalent link to adjust: only the curve length can put U2 one link from U1.
+        found = _length_for_one_link_chain(chain, layout, target, R, curve_length, coeffs)
+        if found is not None:
+            curve_length, coeffs = found
+    curve = bb.sample_curve(coeffs, curve_length, CURVE_SAMPLES) @ R.T
+    return Backbone(R, float(curve_length), coeffs, index, curve)
+
+
+def build_backbones(
+    chain: Chain, target: Target, params: IKParameters
+) -> tuple[list[Backbone], tuple[Failure, str] | None]:
+    """The backbones for the target and the backbone knobs of ``params``, in the order to try them
+    (:func:`ordered_roots`; only ``params.root`` where it names one).
+
+    Returns (backbones, None), or ([], (failure, reason)) when there is none.
+    """
+    problem, failure = backbone_problem(chain, target, params)
+    if problem is None:
+        return [], failure
+    roots = ordered_roots(problem, first_root(problem))
     if roots.shape[0] == 0:
-        return [], (Failure.BACKBONE, "no backbone coefficients reach the target")
+        return [], NO_ROOT
     order = list(range(roots.shape[0]))
     if params.root is not None:
         if params.root >= roots.shape[0]:
             return [], (Failure.BACKBONE, f"root {params.root} does not exist ({roots.shape[0]} found)")
         order = [params.root]
-    elif params.coefficients_guess is not None:
-        guess = np.asarray(params.coefficients_guess)
-        order.sort(key=lambda r: float(np.max(np.abs(roots[r, :3] - guess))))
-    layout = Layout(chain.n_ujoints)
-    out = []
-    for r in order:
-        coeffs, curve_length = roots[r], length
-        if layout.n_groups == 0 and chain.n_ujoints >= 3 and params.curve_length_m is None:
-            # No equivalent link to adjust: only the curve length can put U2 one link from U1.
-            found = _length_for_one_link_chain(chain, layout, target, R, length, coeffs)
-            if found is not None:
-                curve_length, coeffs = found
-        curve = bb.sample_curve(coeffs, curve_length, CURVE_SAMPLES) @ R.T
-        out.append(Backbone(R, float(curve_length), coeffs, r, curve))
-    return out, None
+    return [make_backbone(chain, target, params, problem, roots[r], r) for r in order], None
+
+
+NO_ROOT = (Failure.BACKBONE, "no backbone coefficients reach the target")
 
 
 def _base_points(chain: Chain, target: Target) -> np.ndarray:

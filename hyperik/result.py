@@ -7,6 +7,7 @@ the end point within 1e-9 m and the end direction within 1e-9 rad of the target,
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -45,7 +46,8 @@ class SolvedParameters:
     ``psi_rad`` (N,) and ``rho`` (N,) (in L) hold the G set groups then one derived tail group: rho_N is the
     chord from the last backbone-fitted odd joint two links up the chain (to T where M is even), psi_N the arm
     angle of the joint between, both measured.  ``delta`` is the common rho shift, ``coefficients`` the five
-    mode coefficients (a1, a2, a3, e_phi, e_mu), ``root`` their index by bending energy.
+    mode coefficients (a1, a2, a3, e_phi, e_mu), ``root`` their index in the order tried
+    (:func:`hyperik.modal.ordered_roots`).
     """
 
     psi_rad: np.ndarray
@@ -155,10 +157,11 @@ class IKResult:
 def pose_errors(chain: Chain, target: Target, q: np.ndarray) -> tuple[float, float]:
     """(position error m, direction error rad) of joint vector ``q`` (n,) against ``target``."""
     pose = forward_kinematics(chain, q)
-    pos_err = float(np.linalg.norm(pose.p_base_tip - target.p_base_tip))
-    k = pose.k_base_tip
-    cross = np.linalg.norm(np.cross(k, target.k_base_tip))
-    dir_err = float(np.arctan2(cross, float(k @ target.k_base_tip)))
+    e = pose.p_base_tip - target.p_base_tip
+    pos_err = math.sqrt(e @ e)
+    k, t = pose.k_base_tip, target.k_base_tip
+    c = (k[1] * t[2] - k[2] * t[1], k[2] * t[0] - k[0] * t[2], k[0] * t[1] - k[1] * t[0])
+    dir_err = math.atan2(math.sqrt(c[0] ** 2 + c[1] ** 2 + c[2] ** 2), float(k @ t))
     return pos_err, dir_err
 
 

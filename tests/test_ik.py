@@ -218,9 +218,9 @@ def test_regression_the_search_does_not_repeat_the_first_attempt(chain20, monkey
     seen = []
     real = ik._attempt
 
-    def counting(chain, target, params, q_reference):
-        seen.append(ik._resolved(chain, params))
-        return real(chain, target, params, q_reference)
+    def counting(chain, target, params, q_reference, roots_tried=ik.ALL):
+        seen.append((roots_tried, ik._resolved(chain, params)))
+        return real(chain, target, params, q_reference, roots_tried)
 
     monkeypatch.setattr(ik, "_attempt", counting)
     ps, ks = random_reachable_targets(chain20, 40, seed=3)
@@ -228,4 +228,5 @@ def test_regression_the_search_does_not_repeat_the_first_attempt(chain20, monkey
         seen.clear()
         r = solve(chain20, Target(p, k))
         assert r.success
+        # each setting at most once per pass (its first-start root, then its other roots)
         assert len(seen) == len(set(seen)) == r.attempts
