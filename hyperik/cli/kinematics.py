@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import typer
 
+from hyperik.batch import solve_batch
 from hyperik.chain import Chain, forward_kinematics
 from hyperik.cli.app import app
 from hyperik.cli.parse import float_list
@@ -109,8 +110,10 @@ def solve_cmd(
             raise InvalidInputError("--targets: give either --targets or --position/--direction, not both")
         if out is None:
             raise InvalidInputError("--out: a batch (--targets) needs --out for the solutions CSV")
-        batch = read_targets_csv(targets)
-        results = [solve(chain, t, params, search=not no_search) for t in batch]
+        rows = read_targets_csv(targets)
+        p = np.array([t.p_base_tip for t in rows]).reshape(-1, 3)
+        k = np.array([t.k_base_tip for t in rows]).reshape(-1, 3)
+        results = solve_batch(chain, p, k, params, search=not no_search).results
         write_solutions_csv(out, results, chain.dof)
         solved = sum(r.success for r in results)
         typer.echo(f"{solved} of {len(results)} targets solved; solutions in {out}", err=True)

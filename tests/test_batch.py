@@ -1,0 +1,54 @@
+import numpy as np
+import pytest
+
+from hyperik.batch import solve_batch
+from hyperik.chain import Chain, forward_kinematics
+from hyperik.errors import InvalidInputError
+from hyperik.ik import Target, solve
+
+
+def _targets(chain, count, seed):
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(-np.pi / 4, np.pi / 4, size=(count, chain.dof))
+    pose = forward_kinematics(chain, q)
+    return pose.p_base_tip, pose.k_base_tip
+
+
+def test_batch_equals_one_solve_per_target_and_checks_itself():
+    chain = Chain(20, 0.15)
+    p, k = _targets(chain, 12, seed=4)
+    batch = solve_batch(chain, p, k)
+    assert batch.q_rad.shape == (12, 20) and batch.success.shape == (12,)
+    assert batch.found and batch.success_rate == 1.0
+    assert batch.check(chain, p, k) <= 1e-9
+    for i in range(12):
+        single = solve(chain, Target(p[i], k[i]))
+        np.testing.assert_array_equal(batch.q_rad[i], single.q_rad)
+        assert batch.attempts[i] == single.attempts
+
+
+def test_unsolved_rows_hold_nan_and_say_why():
+    chain = Chain(12, 0.1)
+    p = np.array([[0.3, 0.1, 0.0], [5.0, 0.0, 0.0]])  # the second is out of reach
+    k = np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    batch = solve_batch(chain, p, k)
+    assert not batch.success[1] and np.all(np.isnan(batch.q_rad[1]))
+    assert "out of reach" in batch.results[1].reason
+    assert not batch.found
+
+
+def test_a_solved_row_that_misses_its_target_fails_the_check():
+    chain = Chain(12, 0.1)
+    p, k = _targets(chain, 3, seed=9)
+    batch = solve_batch(chain, p, k)
+    assert batch.found
+    with pytest.raises(AssertionError, match="target 0"):
+        batch.check(chain, p + np.array([1e-6, 0.0, 0.0]), k)
+
+
+def test_bad_shapes_are_named():
+    chain = Chain(12, 0.1)
+    with pytest.raises(InvalidInputError, match="p_base_tip"):
+        solve_batch(chain, np.zeros((3, 2)), np.zeros((3, 2)))
+    with pytest.raises(InvalidInputError, match="k_base_tip"):
+        solve_batch(chain, np.zeros((3, 3)), np.zeros((2, 3)))
