@@ -50,6 +50,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hyperik.batch import solve_batch
 from hyperik.chain import Chain, forward_kinematics
 from hyperik.ik import Target, solve
 
@@ -139,7 +140,7 @@ class HyperikSolver:
     chain: Chain
     name: str = "hyperik"
     constrains: str = "5-D (p + k)"
-    settings: str = "hyperik.ik.solve, default IKParameters, search on"
+    settings: str = "hyperik.ik.solve per target, hyperik.batch.solve_batch for the batch; default IKParameters, search on"
 
     def solve(self, T_base_tip: np.ndarray) -> tuple[np.ndarray | None, float, dict]:
         res, elapsed, cpu = timed(solve, self.chain, Target(T_base_tip[:3, 3], T_base_tip[:3, 0]))
@@ -149,6 +150,10 @@ class HyperikSolver:
             elapsed,
             {"cpu_s": cpu, "reported_success": bool(res.success), "attempts": int(res.attempts)},
         )
+
+    def solve_all(self, T_base_tip: np.ndarray) -> int:
+        """Every target in one :func:`hyperik.batch.solve_batch` call; returns the number solved."""
+        return int(solve_batch(self.chain, T_base_tip[:, :3, 3], T_base_tip[:, :3, 0]).success.sum())
 
 
 @dataclass
@@ -203,6 +208,12 @@ class IkpySolver:
             self.model.inverse_kinematics, T_base_tip[:3, 3], T_base_tip[:3, 0], orientation_mode="X"
         )
         return np.asarray(q_full[1:-1], dtype=float), elapsed, {"cpu_s": cpu}
+
+
+def solve_all_in_turn(solver, T_base_tip: np.ndarray) -> None:
+    """A peer's batch: its solve on every target in turn (no peer has a call for many targets)."""
+    for T in T_base_tip:
+        solver.solve(T)
 
 
 def make_solvers(chain: Chain, names: tuple[str, ...], seed: int) -> list:
@@ -333,6 +344,11 @@ def run_size(n: int, count: int, names: tuple[str, ...], seed: int, progress: bo
                 file=sys.stderr,
             )
     rows = [summarize(s.name, s.constrains, s.settings, n, records[s.name]) for s in solvers]
+    # Batch: all the targets in one call per solver (after the per-target runs, solver after solver).
+    for s, row in zip(solvers, rows):
+        t0 = time.perf_counter()
+        s.solve_all(targets.T_base_tip) if hasattr(s, "solve_all") else solve_all_in_turn(s, targets.T_base_tip)
+        row["batch_time_per_target_s"] = (time.perf_counter() - t0) / len(targets)
     return {
         "dof": n,
         "link_length_m": chain.link_length_m,
@@ -460,15 +476,16 @@ def markdown_report(report: dict) -> str:
         lines += [
             (
                 "| DOF | solver | constrains | targets | median ms | median CPU ms | mean ms | p90 ms "
-                "| success (1e-6 m) | within 1e-9 m | success + k 1e-6 rad |"
+                "| batch ms per target | success (1e-6 m) | within 1e-9 m | success + k 1e-6 rad |"
             ),
-            "|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+            "|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
         ]
         for size in report["sizes"]:
             for r in size["rows"]:
                 lines.append(
                     f"| {r['dof']} | {r['solver']} | {r['constrains']} | {r['targets']} | {_ms(r['median_time_s'])} "
-                    f"| {_ms(r['median_cpu_s'])} | {_ms(r['mean_time_s'])} | {_ms(r['p90_time_s'])} | {r['successes']}/{r['targets']} ({100 * r['success_rate']:.0f}%) "
+                    f"| {_ms(r['median_cpu_s'])} | {_ms(r['mean_time_s'])} | {_ms(r['p90_time_s'])} "
+                    f"| {_ms(r.get('batch_time_per_target_s'))} | {r['successes']}/{r['targets']} ({100 * r['success_rate']:.0f}%) "
                     f"| {r['within_1e-9_m']} | {r['success_and_direction_1e-6_rad']} |"
                 )
         lines.append("")

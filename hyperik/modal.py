@@ -13,7 +13,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from hyperik import backbone as bb
 from hyperik import odd_joints as odd
@@ -287,6 +286,8 @@ def _length_for_one_link_chain(
     """Curve length (and coefficients, followed by continuation from ``coeffs0``) at which one-link fitting
     down the backbone leaves U2 exactly one link from U1; None if no length in a range around ``length0``
     does."""
+    from scipy.optimize import brentq  # only chains without equivalent links (M <= 3) come here
+
     L = chain.link_length_m
     p_bb = R.T @ target.p_base_tip
 
