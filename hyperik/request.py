@@ -49,7 +49,9 @@ class IKParameters:
     - ``curve_length_m``: backbone length l; None takes ``L (rho_target + sum rho + tail links)``.
     - ``end_tangent_weight``: w in [0, 1]; the backbone ends along unit((1 - w) start_direction + w k): 0 is the
       paper's three-mode backbone, 1 arrives along the tool direction.
-    - ``root``: which coefficient root (ordered by bending energy) to use; None tries them in order.
+    - ``root``: which coefficient root to use, numbered in the order tried (0: the root reached from the first
+      start, the coefficients guess or a = 0; then by bending energy, or nearest the guess); None tries them in
+      order.
     - ``coefficients_guess``: a1, a2, a3 of a solved neighbour (the previous node); Newton also starts there
       and, with ``root`` None, the root nearest it is tried first, so consecutive nodes keep the same backbone.
     """

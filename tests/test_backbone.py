@@ -55,3 +55,20 @@ def test_sampled_curve_agrees_with_quadrature_and_has_the_curve_length():
     np.testing.assert_allclose(pts[-1], bb.end_point(c, 0.9), atol=1e-12)
     arc = np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1))
     assert 0.9 * (1 - 1e-4) < arc <= 0.9 + 1e-12
+
+
+def test_compiled_three_by_three_solve_matches_numpy_including_a_zero_pivot():
+    rng = np.random.default_rng(3)
+    mats = [rng.normal(size=(3, 3)) for _ in range(20)]
+    mats.append(np.array([[0.0, 1.0, 2.0], [1.0, 0.0, 3.0], [4.0, -3.0, 8.0]]))  # needs a row swap
+    for a in mats:
+        b = rng.normal(size=3)
+        np.testing.assert_allclose(bb._solve3(a, b), np.linalg.solve(a, b), rtol=1e-10, atol=1e-12)
+
+
+def test_first_start_root_is_among_all_roots():
+    target = np.array([0.4, 0.6, -0.3])
+    first = bb.solve_coefficients(target, 1.2, 0.3, -0.2, starts=np.zeros((1, 3)))
+    roots = bb.solve_coefficients(target, 1.2, 0.3, -0.2)
+    assert first.shape[0] == 1
+    assert np.min(np.max(np.abs(roots - first[0]), axis=1)) < 1e-9

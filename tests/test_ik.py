@@ -230,3 +230,23 @@ def test_regression_the_search_does_not_repeat_the_first_attempt(chain20, monkey
         assert r.success
         # each setting at most once per pass (its first-start root, then its other roots)
         assert len(seen) == len(set(seen)) == r.attempts
+
+
+def test_root_zero_is_the_first_start_root_and_is_not_repeated(chain20):
+    from hyperik.modal import backbone_problem, first_root, ordered_roots
+
+    ps, ks = random_reachable_targets(chain20, 10, seed=8)
+    for p, k in zip(ps, ks):
+        problem, failure = backbone_problem(chain20, Target(p, k), IKParameters())
+        assert failure is None
+        first = first_root(problem)
+        roots = ordered_roots(problem, first)
+        if first is None:
+            continue
+        np.testing.assert_array_equal(roots[0], first)
+        assert np.all(np.max(np.abs(roots[1:] - first), axis=1) > 1e-6)
+        # asking for root 0 by name gives the same answer as the search's first try
+        named = solve_with(chain20, Target(p, k), IKParameters(root=0))
+        plain = solve_with(chain20, Target(p, k), IKParameters())
+        if plain.success and plain.parameters.root == 0:
+            np.testing.assert_array_equal(named.q_rad, plain.q_rad)
