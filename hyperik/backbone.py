@@ -125,13 +125,15 @@ def _grid_starts() -> np.ndarray:
 
 @njit
 def _newton_rows(
-    c: np.ndarray, target: np.ndarray, length_m: float, m1: np.ndarray, m2: np.ndarray, w_end: np.ndarray,
-    wl: np.ndarray, iters: int, tol_m: float, stall_m: float,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Damped Newton on a1..a3 of every row of ``c`` (S, 5), compiled; each row runs on its own.
+    c: np.ndarray, targets: np.ndarray, lengths_m: np.ndarray, m1: np.ndarray, m2: np.ndarray,
+    w_end: np.ndarray, weights: np.ndarray, iters: int, tol_rel: float, stall_rel: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Damped Newton on a1..a3 of every row of ``c`` (S, 5), compiled; each row runs on its own, towards its
+    own target ``targets[i]`` (3,) with its own curve length ``lengths_m[i]``.
 
     The quadrature is given by its mode values at the nodes, ``m1 = sin 2 pi s``, ``m2 = 1 - cos 2 pi s``,
-    ``w_end = sin^2(pi s / 2)``, and the weights times the curve length ``wl``.  Returns the rows after the
+    ``w_end = sin^2(pi s / 2)``, and its weights.  Tolerances are relative to each row's curve length:
+    ``tol_m = tol_rel * l``, ``stall_m = stall_rel * l``.  Returns the rows after the
     iterations, per row the iteration at which it converged to ``tol_m`` (-1: dropped or not converged), and
     per row the number of residual evaluations made.
     With ``stall_m > 0`` a row is dropped once it has not cut its error by ``PROGRESS`` over the last
@@ -145,8 +147,15 @@ def _newton_rows(
     history = np.empty(PROGRESS_WINDOW)
     jac = np.empty((3, 3))
     r = np.empty(3)
+    wl = np.empty(n_nodes)
     for i in range(n_rows):
         a1, a2, a3, e_phi, e_mu = rows[i, 0], rows[i, 1], rows[i, 2], rows[i, 3], rows[i, 4]
+        length_m = lengths_m[i]
+        target = targets[i]
+        tol_m = tol_rel * length_m
+        stall_m = stall_rel * length_m
+        for k in range(n_nodes):
+            wl[k] = weights[k] * length_m
         history[:] = np.inf
         for it in range(iters):
             evaluations[i] += 1
@@ -243,12 +252,38 @@ def _newton(
 ) -> np.ndarray:
     """The rows of ``c`` (S, 5) that converge to ``tol_m``, in the order they converged (then row order)."""
     m1, m2, w_end, weights = modes
+    n = c.shape[0]
     rows, at, _ = _newton_rows(
-        np.ascontiguousarray(c, dtype=float), np.asarray(target, dtype=float), float(length_m), m1, m2, w_end,
-        weights * length_m, int(iters), float(tol_m), -1.0 if stall_m is None else float(stall_m),
+        np.ascontiguousarray(c, dtype=float), np.tile(np.asarray(target, dtype=float), (n, 1)),
+        np.full(n, float(length_m)), m1, m2, w_end, weights, int(iters), tol_m / length_m,
+        -1.0 if stall_m is None else stall_m / length_m,
     )
     ok = np.flatnonzero(at >= 0)
     return rows[ok[np.argsort(at[ok], kind="stable")]]
+
+
+def first_roots(
+    targets_bb: np.ndarray, lengths_m: np.ndarray, end_coeffs: np.ndarray, starts: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """One Newton start per problem, C problems at once: target ``targets_bb`` (C, 3) m, curve length
+    ``lengths_m`` (C,), (e_phi, e_mu) ``end_coeffs`` (C, 2), start ``starts`` (C, 3).  Returns the roots
+    (C, 5) and which were found (C,); each row is what :func:`solve_coefficients` gives from that start alone.
+    """
+    c = np.ascontiguousarray(np.concatenate([starts, end_coeffs], axis=1), dtype=float)
+    t = np.ascontiguousarray(targets_bb, dtype=float)
+    ln = np.ascontiguousarray(lengths_m, dtype=float)
+    m1, m2, w_end, weights = _COARSE_MODES
+    coarse, at, _ = _newton_rows(c, t, ln, m1, m2, w_end, weights, 30, 1e-6, 1e-2)
+    ok = np.flatnonzero(at >= 0)
+    found = np.zeros(c.shape[0], dtype=bool)
+    roots = np.full_like(c, np.nan)
+    if ok.size:
+        m1, m2, w_end, weights = _FINE_MODES
+        fine, at_fine, _ = _newton_rows(coarse[ok], t[ok], ln[ok], m1, m2, w_end, weights, 6, 1e-12, -1.0)
+        good = ok[at_fine >= 0]
+        roots[good] = fine[at_fine >= 0]
+        found[good] = True
+    return roots, found
 
 
 def solve_coefficients(

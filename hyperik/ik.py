@@ -15,10 +15,13 @@ from __future__ import annotations
 import time
 from collections.abc import Iterator
 from dataclasses import fields, replace
+from itertools import chain as chain_iter
+from itertools import islice
 
 import numpy as np
 
 from hyperik.armangle import arm_angle_of
+from hyperik.backbone import first_roots as bb_first_roots
 from hyperik.chain import Chain
 from hyperik.layout import Layout
 from hyperik.modal import (
@@ -33,6 +36,7 @@ from hyperik.modal import (
     make_backbone,
     ordered_roots,
     place_even_joints,
+    problem_for_knobs,
     reach_failure,
 )
 from hyperik.request import RHO_MAX, RHO_MIN, IKParameters, Target
@@ -178,9 +182,8 @@ def _start_directions(target: Target, first: np.ndarray) -> Iterator[np.ndarray]
             yield np.cos(a) * X0 + np.sin(a) * perp
 
 
-def candidate_parameters(chain: Chain, target: Target, params: IKParameters) -> Iterator[IKParameters]:
-    """The deterministic sequence of backbone settings :func:`solve` tries, the user's own first."""
-    yield params
+def _candidate_knobs(chain: Chain, target: Target, params: IKParameters) -> Iterator[tuple]:
+    """(start direction, roll, curve length, end-tangent weight) of each setting after the user's own."""
     L = chain.link_length_m
     l0 = params.curve_length_m or default_curve_length(chain, params)
     dist = float(np.linalg.norm(target.p_base_tip))
@@ -191,19 +194,28 @@ def candidate_parameters(chain: Chain, target: Target, params: IKParameters) -> 
     if not lengths:
         lengths = [dist * 1.05, dist * 1.15]
     weights = [params.end_tangent_weight] + [w for w in (0.5, 0.0) if w != params.end_tangent_weight]
+    own = (params.start_direction, params.roll_rad, params.curve_length_m, params.end_tangent_weight)
     for t0 in _start_directions(target, np.asarray(params.start_direction)):
+        d = tuple(t0)
+        unit = np.asarray(d, dtype=float)
+        unit = tuple(float(x) for x in unit / np.linalg.norm(unit))  # as IKParameters stores it
         for roll in (0.0, 0.5 * np.pi, np.pi, -0.5 * np.pi):
             for w in weights:
                 for length in lengths:
-                    cand = replace(
-                        params,
-                        start_direction=tuple(t0),
-                        roll_rad=params.roll_rad + roll,
-                        curve_length_m=length,
-                        end_tangent_weight=w,
-                    )
-                    if cand != params:
-                        yield cand
+                    if (unit, params.roll_rad + roll, length, w) != own:
+                        yield d, unit, params.roll_rad + roll, length, w
+
+
+def _with_knobs(params: IKParameters, knobs: tuple) -> IKParameters:
+    d, _, roll, length, w = knobs
+    return replace(params, start_direction=d, roll_rad=roll, curve_length_m=length, end_tangent_weight=w)
+
+
+def candidate_parameters(chain: Chain, target: Target, params: IKParameters) -> Iterator[IKParameters]:
+    """The deterministic sequence of backbone settings :func:`solve` tries, the user's own first."""
+    yield params
+    for knobs in _candidate_knobs(chain, target, params):
+        yield _with_knobs(params, knobs)
 
 
 def solve(
@@ -217,37 +229,121 @@ def solve(
     """Solve a pose target, keeping the user's psi and rho.
 
     With ``search`` the backbone freedoms are turned (:func:`candidate_parameters`) until an attempt succeeds;
-    ``warm`` (the parameters of a solved neighbour, e.g. the previous node) is tried first.  The result of the
+    ``warm`` (the parameters of a solved neighbour, e.g. the previous node) is tried first.  The settings are
+    gone through twice: first each one's root from its first Newton start alone (the settings' Newton solves
+    run in chunks of 1, 2, 4, ... up to ``FIRST_CHUNK``, one compiled call each), then each one's other roots.  The result of the
     first success, or of the most informative failure, is returned with the number of attempts made.
     """
     t_start = time.perf_counter()
     first_params = warm if warm is not None else params
+
+    def done(result: IKResult, attempts: int) -> IKResult:
+        return replace(result, solve_time_s=time.perf_counter() - t_start, attempts=attempts)
+
     if not search:
-        return replace(solve_with(chain, target, first_params, q_reference), attempts=1)
-    # Two passes over the settings: first each setting's cheap first-start root, then the rest of its roots.
+        return done(solve_with(chain, target, first_params, q_reference), 1)
     tried = _resolved(chain, first_params)
-    attempts = 0
-    best: IKResult | None = None
-    for roots_tried in (FIRST, REST):
-        settings = chain_first(first_params, candidate_parameters(chain, target, params))
-        for i, cand in enumerate(settings):
+    if params.root is None and first_params.root is None:
+        best, attempts = _first_pass(chain, target, params, first_params, tried, q_reference)
+    else:
+        best, attempts = None, 0
+        for i, cand in enumerate(chain_iter((first_params,), candidate_parameters(chain, target, params))):
             if i > 0 and _resolved(chain, cand) == tried:
-                continue  # the first setting again (the user's own, its curve length spelled out)
-            res = _attempt(chain, target, cand, q_reference, roots_tried)
+                continue
+            res = _attempt(chain, target, cand, q_reference, FIRST)
             attempts += 1
+            if res.success or res.failure is Failure.OUT_OF_REACH:
+                return done(res, attempts)
+            best = res if best is None or res.failure.rank > best.failure.rank else best
+    if best.success or best.failure is Failure.OUT_OF_REACH:
+        return done(best, attempts)
+    for i, cand in enumerate(chain_iter((first_params,), candidate_parameters(chain, target, params))):
+        if i > 0 and _resolved(chain, cand) == tried:
+            continue  # the first setting again (the user's own, its curve length spelled out)
+        res = _attempt(chain, target, cand, q_reference, REST)
+        attempts += 1
+        if res.success:
+            return done(res, attempts)
+        if res.failure.rank > best.failure.rank:
+            best = res
+    return done(best, attempts)
+
+
+FIRST_CHUNK = 16
+NO_FIRST_ROOT = "the first start reaches no backbone coefficients"
+
+
+def _first_pass(
+    chain: Chain, target: Target, params: IKParameters, first_params: IKParameters, tried: tuple,
+    q_reference: np.ndarray | None,
+) -> tuple[IKResult, int]:
+    """The first pass of :func:`solve`: (the first success or the most informative failure, attempts)."""
+    reach = reach_failure(chain, target)
+    if reach is not None:
+        return IKResult.failed(Failure.OUT_OF_REACH, reach, first_params), 1
+    groups = Layout(chain.n_ujoints).n_groups
+    for p in (first_params, params):
+        p.rho_values(groups)  # checks the counts before any work
+    psi = {id(first_params): first_params.psi_values(groups), id(params): params.psi_values(groups)}
+    # Settings as (base parameters, knobs or None for the base itself), in the order of candidate_parameters
+    # after the first setting, none of them the first setting again.
+    def all_settings() -> Iterator[tuple[IKParameters, tuple | None]]:
+        yield first_params, None
+        if _resolved(chain, params) != tried:
+            yield params, None
+        for knobs in _candidate_knobs(chain, target, params):
+            if _knob_key(chain, params, knobs) != tried:
+                yield params, knobs
+
+    settings = all_settings()
+    best: IKResult | None = None
+    attempts = 0
+    size = 1
+    while chunk := list(islice(settings, size)):
+        size = min(2 * size, FIRST_CHUNK)
+        problems = []
+        for base, knobs in chunk:
+            if knobs is None:
+                problems.append(backbone_problem(chain, target, base))
+            else:
+                guess = None if base.coefficients_guess is None else np.asarray(base.coefficients_guess)
+                problems.append(problem_for_knobs(target, np.asarray(knobs[0]), knobs[2], knobs[3], knobs[4], guess))
+        valid = [i for i, (pr, _) in enumerate(problems) if pr is not None]
+        roots = np.full((len(chunk), 5), np.nan)
+        found = np.zeros(len(chunk), dtype=bool)
+        if valid:
+            prs = [problems[i][0] for i in valid]
+            roots[valid], found[valid] = bb_first_roots(
+                np.array([pr.p_bb_tip for pr in prs]),
+                np.array([pr.curve_length_m for pr in prs]),
+                np.array([[pr.e_phi, pr.e_mu] for pr in prs]),
+                np.array([pr.first_start for pr in prs]),
+            )
+        for i, (base, knobs) in enumerate(chunk):
+            attempts += 1
+            problem, failure = problems[i]
+            if problem is None or not found[i]:
+                if best is None:  # a backbone failure: the least informative kind but the first
+                    cand = base if knobs is None else _with_knobs(base, knobs)
+                    best = IKResult.failed(*(failure or (Failure.BACKBONE, NO_FIRST_ROOT)), cand)
+                continue
+            cand = base if knobs is None else _with_knobs(base, knobs)
+            backbone = make_backbone(chain, target, cand, problem, roots[i], 0)
+            res = solve_on_backbone(chain, target, backbone, cand, psi[id(base)], q_reference)
             if res.success:
-                return replace(res, solve_time_s=time.perf_counter() - t_start, attempts=attempts)
+                return res, attempts
             if best is None or res.failure.rank > best.failure.rank:
                 best = res
-            if res.failure is Failure.OUT_OF_REACH:
-                return replace(best, solve_time_s=time.perf_counter() - t_start, attempts=attempts)
     assert best is not None
-    return replace(best, solve_time_s=time.perf_counter() - t_start, attempts=attempts)
+    return best, attempts
 
 
-def chain_first(first: IKParameters, rest: Iterator[IKParameters]) -> Iterator[IKParameters]:
-    yield first
-    yield from rest
+def _knob_key(chain: Chain, base: IKParameters, knobs: tuple) -> tuple:
+    """:func:`_resolved` of ``base`` with ``knobs``, without building the parameters."""
+    values = {f.name: getattr(base, f.name) for f in fields(base)}
+    _, unit, roll, length, w = knobs
+    values.update(start_direction=unit, roll_rad=roll, curve_length_m=length, end_tangent_weight=w)
+    return tuple(values.values())
 
 
 def _resolved(chain: Chain, params: IKParameters) -> tuple:

@@ -119,16 +119,31 @@ def backbone_problem(
 ) -> tuple[BackboneProblem | None, tuple[Failure, str] | None]:
     """Build the coefficient solve, or say why there is none (curve shorter than the distance to the target)."""
     length = params.curve_length_m or default_curve_length(chain, params)
+    guess = None if params.coefficients_guess is None else np.asarray(params.coefficients_guess, dtype=float)
+    return problem_for_knobs(
+        target, np.asarray(params.start_direction), params.roll_rad, length, params.end_tangent_weight, guess
+    )
+
+
+def problem_for_knobs(
+    target: Target,
+    start_direction: np.ndarray,
+    roll_rad: float,
+    curve_length_m: float,
+    end_tangent_weight: float,
+    guess: np.ndarray | None,
+) -> tuple[BackboneProblem | None, tuple[Failure, str] | None]:
+    """:func:`backbone_problem` from the backbone knobs themselves (the curve length spelled out)."""
+    length = curve_length_m
     if length < np.linalg.norm(target.p_base_tip) * (1 + 1e-6):
         return None, (Failure.BACKBONE, f"curve length {length:.4g} m is shorter than the distance to the target")
-    R = backbone_frame(np.asarray(params.start_direction), params.roll_rad)
+    R = backbone_frame(start_direction, roll_rad)
     t0 = R[:, 1]
-    w = params.end_tangent_weight
+    w = end_tangent_weight
     tau = (1 - w) * t0 + w * target.k_base_tip
     if np.linalg.norm(tau) < 1e-6:
         tau = t0
     e_phi, e_mu = bb.end_direction_coefficients(R.T @ tau)
-    guess = None if params.coefficients_guess is None else np.asarray(params.coefficients_guess, dtype=float)
     first = guess if guess is not None else np.zeros(3)
     return BackboneProblem(R, float(length), e_phi, e_mu, R.T @ target.p_base_tip, first, guess), None
 
