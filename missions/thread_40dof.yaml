@@ -39,7 +39,7 @@ optimize:
   clearance: true
   variables: [psi, rho]
   method: differential_evolution
-  seed: 3
+  seed: 5
   max_evaluations: 3000
 trajectory:
   kind: waypoints
