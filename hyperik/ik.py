@@ -195,15 +195,30 @@ def _candidate_knobs(chain: Chain, target: Target, params: IKParameters) -> Iter
         lengths = [dist * 1.05, dist * 1.15]
     weights = [params.end_tangent_weight] + [w for w in (0.5, 0.0) if w != params.end_tangent_weight]
     own = (params.start_direction, params.roll_rad, params.curve_length_m, params.end_tangent_weight)
+    frames = []
     for t0 in _start_directions(target, np.asarray(params.start_direction)):
         d = tuple(t0)
         unit = np.asarray(d, dtype=float)
-        unit = tuple(float(x) for x in unit / np.linalg.norm(unit))  # as IKParameters stores it
-        for roll in (0.0, 0.5 * np.pi, np.pi, -0.5 * np.pi):
-            for w in weights:
-                for length in lengths:
-                    if (unit, params.roll_rad + roll, length, w) != own:
-                        yield d, unit, params.roll_rad + roll, length, w
+        frames.append((d, tuple(float(x) for x in unit / np.linalg.norm(unit))))  # as IKParameters stores it
+    for w in weights:
+        for f, roll in FRAME_ORDER:
+            if f >= len(frames):
+                continue
+            d, unit = frames[f]
+            for length in lengths:
+                if (unit, params.roll_rad + roll, length, w) != own:
+                    yield d, unit, params.roll_rad + roll, length, w
+
+
+# (start direction, roll) in the order the search turns them: the user's start direction (0) and the two
+# tilted towards the target (1: 40 deg, 2: 65 deg), rolled by 0, 90, 180, -90 deg.  Measured on 300 random
+# targets at 12, 20 and 40 DOF: the targets the user's frame does not solve are mostly solved by direction 1
+# unrolled or by the user's direction rolled 90 deg, so those come next (before any other end-tangent weight).
+FRAME_ORDER = tuple(
+    (f, np.radians(r))
+    for f, r in ((0, 0), (1, 0), (0, 90), (1, 90), (2, 0), (0, 180), (0, -90), (1, 180), (1, -90), (2, 90),
+                 (2, 180), (2, -90))
+)
 
 
 def _with_knobs(params: IKParameters, knobs: tuple) -> IKParameters:
