@@ -32,18 +32,28 @@ def _norm(v: np.ndarray) -> float:
 
 
 @njit
+def _dot(u: np.ndarray, v: np.ndarray) -> float:
+    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+
+
+@njit
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return np.array([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]])
+
+
+@njit
 def _reference_direction(p_a: np.ndarray, p_b: np.ndarray, p_u1: np.ndarray) -> tuple[np.ndarray, bool]:
     chord = p_b - p_a
     c_hat = chord / _norm(chord)
     mid = 0.5 * (p_a + p_b)
     away = mid - p_u1
-    perp = away - (away @ c_hat) * c_hat
+    perp = away - _dot(away, c_hat) * c_hat
     scale = max(_norm(chord), _norm(away), 1.0)
     if _norm(perp) > COLLINEAR_TOL * scale:
         return perp / _norm(perp), False
     for i in range(2):
         axis = np.array([0.0, 0.0, 1.0]) if i == 0 else np.array([1.0, 0.0, 0.0])
-        perp = axis - (axis @ c_hat) * c_hat
+        perp = axis - _dot(axis, c_hat) * c_hat
         if _norm(perp) > 1e-6:
             return perp / _norm(perp), True
     return perp, True  # unreachable: a chord cannot be parallel to both Z0 and X0
@@ -70,7 +80,7 @@ def arm_joint(p_a: np.ndarray, p_b: np.ndarray, psi_rad: float, link_length_m: f
     radius = np.sqrt(max(link_length_m**2 - half**2, 0.0))
     z = (p_a - mid) / half
     x, _ = _reference_direction(p_a, p_b, p_u1)
-    y = np.cross(z, x)
+    y = _cross(z, x)
     return mid + radius * (np.cos(psi_rad) * x + np.sin(psi_rad) * y)
 
 
@@ -92,6 +102,6 @@ def _arm_angle(p_a: np.ndarray, p_b: np.ndarray, p_joint: np.ndarray, p_u1: np.n
     mid = 0.5 * (p_a + p_b)
     z = (p_a - mid) / _norm(p_a - mid)
     x, _ = _reference_direction(p_a, p_b, p_u1)
-    y = np.cross(z, x)
+    y = _cross(z, x)
     v = p_joint - mid
-    return np.arctan2(v @ y, v @ x)
+    return np.arctan2(_dot(v, y), _dot(v, x))

@@ -75,10 +75,15 @@ def tangent(phi: np.ndarray, mu: np.ndarray) -> np.ndarray:
 
 def end_direction_coefficients(tau_bb: np.ndarray) -> tuple[float, float]:
     """(e_phi, e_mu) that make the backbone end along the unit vector ``tau_bb`` (3,) of the backbone frame."""
-    tau = np.asarray(tau_bb, dtype=float)
-    tau = tau / np.linalg.norm(tau)
-    e_mu = float(np.arcsin(np.clip(tau[2], -1.0, 1.0)))
-    e_phi = float(np.arctan2(tau[0], tau[1])) if np.hypot(tau[0], tau[1]) > 1e-12 else 0.0
+    return end_coefficients(np.asarray(tau_bb, dtype=float))
+
+
+@njit
+def end_coefficients(tau_bb: np.ndarray) -> tuple[float, float]:
+    """:func:`end_direction_coefficients`, compiled."""
+    tau = tau_bb / np.sqrt(tau_bb[0] ** 2 + tau_bb[1] ** 2 + tau_bb[2] ** 2)
+    e_mu = np.arcsin(min(max(tau[2], -1.0), 1.0))
+    e_phi = np.arctan2(tau[0], tau[1]) if np.hypot(tau[0], tau[1]) > 1e-12 else 0.0
     return e_phi, e_mu
 
 

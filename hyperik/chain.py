@@ -10,6 +10,7 @@ the straight arm along the base x-axis.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -59,15 +60,19 @@ class Chain:
     def total_length_m(self) -> float:
         return self.n_ujoints * self.link_length_m
 
-    @property
+    @cached_property
     def dh_alpha_rad(self) -> np.ndarray:
-        """(n,) DH twist of every row."""
-        return np.resize(np.array([np.pi / 2, 0.0, -np.pi / 2, 0.0]), self.dof)
+        """(n,) DH twist of every row (read only)."""
+        alpha = np.resize(np.array([np.pi / 2, 0.0, -np.pi / 2, 0.0]), self.dof)
+        alpha.flags.writeable = False
+        return alpha
 
-    @property
+    @cached_property
     def dh_a_m(self) -> np.ndarray:
-        """(n,) DH link length of every row."""
-        return np.resize(np.array([0.0, 1.0, 0.0, 1.0]), self.dof) * self.link_length_m
+        """(n,) DH link length of every row (read only)."""
+        a = np.resize(np.array([0.0, 1.0, 0.0, 1.0]), self.dof) * self.link_length_m
+        a.flags.writeable = False
+        return a
 
     def check_joints(self, q: np.ndarray) -> np.ndarray:
         """Return ``q`` as a float array of shape (n,) or (B, n), or raise naming the problem."""
@@ -138,6 +143,12 @@ def forward_kinematics(chain: Chain, q: np.ndarray) -> ChainPose:
     if single:
         pose = ChainPose(*(x[0] for x in (pose.T_base_frame, pose.p_base_ujoint, pose.p_base_tip, pose.k_base_tip)))
     return pose
+
+
+def tip_frame(chain: Chain, q: np.ndarray) -> np.ndarray:
+    """T_base_tip (4, 4), the end frame of one joint vector ``q`` (n,) rad (its origin T, its x-axis k)."""
+    q = chain.check_joints(q)
+    return chain_frames(np.ascontiguousarray(q[None, :]), chain.dh_alpha_rad, chain.dh_a_m)[0, -1]
 
 
 @njit

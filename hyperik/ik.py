@@ -302,12 +302,21 @@ def _first_pass(
     psi = {id(first_params): first_params.psi_values(groups), id(params): params.psi_values(groups)}
     # Settings as (base parameters, knobs or None for the base itself), in the order of candidate_parameters
     # after the first setting, none of them the first setting again.
+    knob_names = ("start_direction", "roll_rad", "curve_length_m", "end_tangent_weight")
+    same_rest = all(
+        getattr(first_params, f.name) == getattr(params, f.name) for f in fields(params) if f.name not in knob_names
+    )
+    first_knobs = (
+        first_params.start_direction, first_params.roll_rad,
+        first_params.curve_length_m or default_curve_length(chain, first_params), first_params.end_tangent_weight,
+    )
+
     def all_settings() -> Iterator[tuple[IKParameters, tuple | None]]:
         yield first_params, None
         if _resolved(chain, params) != tried:
             yield params, None
         for knobs in _candidate_knobs(chain, target, params):
-            if _knob_key(chain, params, knobs) != tried:
+            if not (same_rest and knobs[1:] == first_knobs):
                 yield params, knobs
 
     settings = all_settings()
@@ -351,14 +360,6 @@ def _first_pass(
                 best = res
     assert best is not None
     return best, attempts
-
-
-def _knob_key(chain: Chain, base: IKParameters, knobs: tuple) -> tuple:
-    """:func:`_resolved` of ``base`` with ``knobs``, without building the parameters."""
-    values = {f.name: getattr(base, f.name) for f in fields(base)}
-    _, unit, roll, length, w = knobs
-    values.update(start_direction=unit, roll_rad=roll, curve_length_m=length, end_tangent_weight=w)
-    return tuple(values.values())
 
 
 def _resolved(chain: Chain, params: IKParameters) -> tuple:

@@ -18,6 +18,7 @@ from hyperik import backbone as bb
 from hyperik import odd_joints as odd
 from hyperik.armangle import place_arm_joints
 from hyperik.chain import Chain
+from hyperik.jit import njit
 from hyperik.joint_angles import joint_angles_from_points
 from hyperik.layout import Layout
 from hyperik.request import RHO_MAX, RHO_MIN, IKParameters, Target
@@ -61,15 +62,45 @@ def backbone_frame(start_direction: np.ndarray, roll_rad: float) -> np.ndarray:
     Y is the start tangent; with roll 0, Z is the part of +Z0 perpendicular to it (+Y0 where the tangent is
     along Z0); a roll turns X and Z right-handedly about Y.
     """
-    y = np.asarray(start_direction, dtype=float)
-    y = y / math.sqrt(y @ y)
-    zp = Z0 - y[2] * y
-    if math.sqrt(zp @ zp) < 1e-6:
+    return _frame(np.asarray(start_direction, dtype=float), float(roll_rad))
+
+
+@njit
+def _frame(start_direction: np.ndarray, roll_rad: float) -> np.ndarray:
+    y = start_direction / np.sqrt(start_direction[0] ** 2 + start_direction[1] ** 2 + start_direction[2] ** 2)
+    zp = np.array([0.0, 0.0, 1.0]) - y[2] * y
+    if np.sqrt(zp[0] ** 2 + zp[1] ** 2 + zp[2] ** 2) < 1e-6:
         zp = np.array([0.0, 1.0, 0.0]) - y[1] * y
-    zp = zp / math.sqrt(zp @ zp)
+    zp = zp / np.sqrt(zp[0] ** 2 + zp[1] ** 2 + zp[2] ** 2)
     x = np.array([y[1] * zp[2] - y[2] * zp[1], y[2] * zp[0] - y[0] * zp[2], y[0] * zp[1] - y[1] * zp[0]])
-    c, s = math.cos(roll_rad), math.sin(roll_rad)
-    return np.stack([c * x - s * zp, y, s * x + c * zp], axis=1)
+    c, s = np.cos(roll_rad), np.sin(roll_rad)
+    R = np.empty((3, 3))
+    R[:, 0] = c * x - s * zp
+    R[:, 1] = y
+    R[:, 2] = s * x + c * zp
+    return R
+
+
+@njit
+def _frame_problem(
+    start_direction: np.ndarray, roll_rad: float, k_base_tip: np.ndarray, end_tangent_weight: float,
+    p_base_tip: np.ndarray,
+) -> tuple[np.ndarray, float, float, np.ndarray]:
+    """R_base_bb, (e_phi, e_mu) for the end tangent ``(1 - w) t0 + w k`` and the target in the backbone frame."""
+    R = _frame(start_direction, roll_rad)
+    t0 = R[:, 1]
+    w = end_tangent_weight
+    tau = (1 - w) * t0 + w * k_base_tip
+    if np.sqrt(tau[0] ** 2 + tau[1] ** 2 + tau[2] ** 2) < 1e-6:
+        tau = t0.copy()
+    tau_bb = np.zeros(3)
+    p_bb = np.zeros(3)
+    for i in range(3):
+        for j in range(3):
+            tau_bb[i] += R[j, i] * tau[j]
+            p_bb[i] += R[j, i] * p_base_tip[j]
+    e_phi, e_mu = bb.end_coefficients(tau_bb)
+    return R, e_phi, e_mu, p_bb
 
 
 def default_curve_length(chain: Chain, params: IKParameters) -> float:
@@ -135,17 +166,14 @@ def problem_for_knobs(
 ) -> tuple[BackboneProblem | None, tuple[Failure, str] | None]:
     """:func:`backbone_problem` from the backbone knobs themselves (the curve length spelled out)."""
     length = curve_length_m
-    if length < np.linalg.norm(target.p_base_tip) * (1 + 1e-6):
+    p = target.p_base_tip
+    if length < math.sqrt(p @ p) * (1 + 1e-6):
         return None, (Failure.BACKBONE, f"curve length {length:.4g} m is shorter than the distance to the target")
-    R = backbone_frame(start_direction, roll_rad)
-    t0 = R[:, 1]
-    w = end_tangent_weight
-    tau = (1 - w) * t0 + w * target.k_base_tip
-    if np.linalg.norm(tau) < 1e-6:
-        tau = t0
-    e_phi, e_mu = bb.end_direction_coefficients(R.T @ tau)
+    R, e_phi, e_mu, p_bb = _frame_problem(
+        np.asarray(start_direction, dtype=float), float(roll_rad), target.k_base_tip, float(end_tangent_weight), p
+    )
     first = guess if guess is not None else np.zeros(3)
-    return BackboneProblem(R, float(length), e_phi, e_mu, R.T @ target.p_base_tip, first, guess), None
+    return BackboneProblem(R, float(length), e_phi, e_mu, p_bb, first, guess), None
 
 
 def first_root(problem: BackboneProblem) -> np.ndarray | None:

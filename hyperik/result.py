@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from hyperik.armangle import arm_angle_of
-from hyperik.chain import Chain, forward_kinematics
+from hyperik.chain import Chain, tip_frame
 
 if TYPE_CHECKING:  # pragma: no cover
     from hyperik.ik import IKParameters, Target
@@ -77,8 +77,9 @@ class SolvedParameters:
         rho = np.full(g + 1, np.nan)
         psi_all = np.concatenate([np.asarray(psi, dtype=float), [np.nan]])
         if points is not None:
-            for i in range(g):
-                rho[i] = np.linalg.norm(points[2 * i + 2] - points[2 * i]) / link_length_m
+            if g:
+                chords = points[2 : 2 * g + 1 : 2] - points[0 : 2 * g - 1 : 2]
+                rho[:g] = np.sqrt(np.einsum("ij,ij->i", chords, chords)) / link_length_m
             top = layout.top
             if top + 2 < points.shape[0]:
                 rho[g] = np.linalg.norm(points[top + 2] - points[top]) / link_length_m
@@ -156,10 +157,10 @@ class IKResult:
 
 def pose_errors(chain: Chain, target: Target, q: np.ndarray) -> tuple[float, float]:
     """(position error m, direction error rad) of joint vector ``q`` (n,) against ``target``."""
-    pose = forward_kinematics(chain, q)
-    e = pose.p_base_tip - target.p_base_tip
+    T_base_tip = tip_frame(chain, q)
+    e = T_base_tip[:3, 3] - target.p_base_tip
     pos_err = math.sqrt(e @ e)
-    k, t = pose.k_base_tip, target.k_base_tip
+    k, t = T_base_tip[:3, 0], target.k_base_tip
     c = (k[1] * t[2] - k[2] * t[1], k[2] * t[0] - k[0] * t[2], k[0] * t[1] - k[1] * t[0])
     dir_err = math.atan2(math.sqrt(c[0] ** 2 + c[1] ** 2 + c[2] ** 2), float(k @ t))
     return pos_err, dir_err
