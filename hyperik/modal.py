@@ -26,7 +26,15 @@ from hyperik.result import Failure
 
 Z0 = np.array([0.0, 0.0, 1.0])
 RHO_MARGIN = 1e-6
-CURVE_SAMPLES = 512
+# The backbone is sampled with at least 256 intervals and at least 4 per link (the fitting's sphere radius is a
+# link or more, so a crossing never hides inside one interval).  512 intervals gave the same coverage on 3000
+# targets at 12-40 DOF, 8-10% slower.
+CURVE_SAMPLES = 256
+SAMPLES_PER_LINK = 4
+
+
+def curve_samples(chain: Chain) -> int:
+    return max(CURVE_SAMPLES, SAMPLES_PER_LINK * chain.n_ujoints)
 
 
 @dataclass(frozen=True)
@@ -211,7 +219,7 @@ def make_backbone(
         found = _length_for_one_link_chain(chain, layout, target, R, curve_length, coeffs)
         if found is not None:
             curve_length, coeffs = found
-    curve = bb.sample_curve(coeffs, curve_length, CURVE_SAMPLES) @ R.T
+    curve = bb.sample_curve(coeffs, curve_length, curve_samples(chain)) @ R.T
     return Backbone(R, float(curve_length), coeffs, index, curve)
 
 
@@ -338,7 +346,7 @@ def _length_for_one_link_chain(
         roots = bb.solve_coefficients(p_bb, length, coeffs0[3], coeffs0[4], starts=coeffs0[None, :3])
         if roots.shape[0] == 0:
             return np.nan, None
-        curve = bb.sample_curve(roots[0], length, CURVE_SAMPLES) @ R.T
+        curve = bb.sample_curve(roots[0], length, curve_samples(chain)) @ R.T
         pts = _base_points(chain, target)
         joint, _ = odd.fit_down(curve, pts, L, layout.top, layout.n_groups, np.zeros(0), False)
         if joint:
