@@ -244,8 +244,9 @@ def _modes(nodes: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return np.sin(2 * np.pi * nodes), 1 - np.cos(2 * np.pi * nodes), np.sin(0.5 * np.pi * nodes) ** 2, weights
 
 
-_COARSE_MODES = _modes(_COARSE_S, _COARSE_W)
-_FINE_MODES = _modes(GL_S, GL_W)
+# (m1, m2, w_end, weights) of the 32-point rule the Newton iterations use and of the 64-point polish
+COARSE_MODES = _modes(_COARSE_S, _COARSE_W)
+FINE_MODES = _modes(GL_S, GL_W)
 
 
 _DEFAULT_STARTS = _grid_starts()
@@ -275,19 +276,32 @@ def first_roots(
     (C, 5) and which were found (C,); each row is what :func:`solve_coefficients` gives from that start alone.
     """
     c = np.ascontiguousarray(np.concatenate([starts, end_coeffs], axis=1), dtype=float)
-    t = np.ascontiguousarray(targets_bb, dtype=float)
-    ln = np.ascontiguousarray(lengths_m, dtype=float)
-    m1, m2, w_end, weights = _COARSE_MODES
-    coarse, at, _ = _newton_rows(c, t, ln, m1, m2, w_end, weights, 30, 1e-6, 1e-2)
+    return first_roots_rows(
+        c, np.ascontiguousarray(targets_bb, dtype=float), np.ascontiguousarray(lengths_m, dtype=float),
+        *COARSE_MODES, *FINE_MODES,
+    )
+
+
+@njit
+def first_roots_rows(
+    c: np.ndarray, targets: np.ndarray, lengths_m: np.ndarray, cm1: np.ndarray, cm2: np.ndarray,
+    cw: np.ndarray, cweights: np.ndarray, fm1: np.ndarray, fm2: np.ndarray, fw: np.ndarray,
+    fweights: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`first_roots`, compiled: rows ``c`` (C, 5) are the starts with their end coefficients; the
+    coarse and the fine quadrature are given by their mode values and weights."""
+    coarse, at, _ = _newton_rows(c, targets, lengths_m, cm1, cm2, cw, cweights, 30, 1e-6, 1e-2)
     ok = np.flatnonzero(at >= 0)
-    found = np.zeros(c.shape[0], dtype=bool)
-    roots = np.full_like(c, np.nan)
+    found = np.zeros(c.shape[0], dtype=np.bool_)
+    roots = np.full(c.shape, np.nan)
     if ok.size:
-        m1, m2, w_end, weights = _FINE_MODES
-        fine, at_fine, _ = _newton_rows(coarse[ok], t[ok], ln[ok], m1, m2, w_end, weights, 6, 1e-12, -1.0)
-        good = ok[at_fine >= 0]
-        roots[good] = fine[at_fine >= 0]
-        found[good] = True
+        fine, at_fine, _ = _newton_rows(
+            coarse[ok], targets[ok], lengths_m[ok], fm1, fm2, fw, fweights, 6, 1e-12, -1.0
+        )
+        for j in range(ok.size):
+            if at_fine[j] >= 0:
+                roots[ok[j]] = fine[j]
+                found[ok[j]] = True
     return roots, found
 
 
@@ -309,12 +323,12 @@ def solve_coefficients(
     c = np.concatenate([a, np.tile([e_phi, e_mu], (a.shape[0], 1))], axis=1)
     target = np.asarray(target_bb, dtype=float)
     tol = 1e-12 * length_m if tol_m is None else tol_m
-    coarse = _newton(c, target, length_m, _COARSE_MODES, 30, 1e-6 * length_m, stall_m=1e-2 * length_m)
+    coarse = _newton(c, target, length_m, COARSE_MODES, 30, 1e-6 * length_m, stall_m=1e-2 * length_m)
     if coarse.shape[0] == 0:
         return coarse
     # Deduplicate before the polish: many starts find the same root.
     coarse = _unique_rows(coarse, 1e-4)
-    roots = _newton(coarse, target, length_m, _FINE_MODES, 6, tol)
+    roots = _newton(coarse, target, length_m, FINE_MODES, 6, tol)
     if roots.shape[0] == 0:
         return roots
     roots = _unique_rows(roots[np.argsort(bending_energy(roots), kind="stable")], ROOT_DEDUP)
@@ -348,13 +362,13 @@ def sample_curve(coeffs: np.ndarray, length_m: float, samples: int = 1024) -> np
     Each interval is integrated with 3-point Gauss-Legendre, so the polyline vertices lie on the curve to
     quadrature accuracy.
     """
-    return _polyline(np.asarray(coeffs, dtype=float), float(length_m), *_interval_rule(int(samples)))
+    return _polyline(np.asarray(coeffs, dtype=float), float(length_m), *interval_rule(int(samples)))
 
 
 _INTERVAL_RULES: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
 
 
-def _interval_rule(samples: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def interval_rule(samples: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Mode values m1, m2, w_end (samples, 3) at the 3-point Gauss-Legendre nodes of every interval, and the
     node weights (3,) scaled to an interval."""
     if samples not in _INTERVAL_RULES:

@@ -20,9 +20,11 @@ from itertools import islice
 
 import numpy as np
 
+from hyperik import backbone as bb
+from hyperik import first_pass as fp
 from hyperik.armangle import arm_angle_of
-from hyperik.backbone import first_roots as bb_first_roots
 from hyperik.chain import Chain
+from hyperik.first_pass import first_pass_chunk
 from hyperik.layout import Layout
 from hyperik.modal import (
     NO_ROOT,
@@ -30,17 +32,17 @@ from hyperik.modal import (
     backbone_frame,
     backbone_problem,
     close_joints,
+    curve_samples,
     default_curve_length,
     first_root,
     fit_odd_joints,
     make_backbone,
     ordered_roots,
     place_even_joints,
-    problem_for_knobs,
     reach_failure,
 )
 from hyperik.request import RHO_MAX, RHO_MIN, IKParameters, Target
-from hyperik.result import Failure, IKResult, SolvedParameters, verify
+from hyperik.result import DIRECTION_TOL_RAD, POSITION_TOL_M, Failure, IKResult, SolvedParameters, verify
 
 __all__ = [
     "RHO_MAX",
@@ -245,9 +247,10 @@ def solve(
 
     With ``search`` the backbone freedoms are turned (:func:`candidate_parameters`) until an attempt succeeds;
     ``warm`` (the parameters of a solved neighbour, e.g. the previous node) is tried first.  The settings are
-    gone through twice: first each one's root from its first Newton start alone (the settings' Newton solves
-    run in chunks of 1, 2, 4, ... up to ``FIRST_CHUNK``, one compiled call each), then each one's other roots.  The result of the
-    first success, or of the most informative failure, is returned with the number of attempts made.
+    gone through twice: first each one's root from its first Newton start alone (compiled, the settings in
+    chunks of 1, 2, 4, ... up to ``FIRST_CHUNK`` per call: :mod:`hyperik.first_pass`), then each one's other
+    roots.  The result of the first success, or of the most informative failure, is returned with the number
+    of attempts made.
     """
     t_start = time.perf_counter()
     first_params = warm if warm is not None else params
@@ -257,10 +260,13 @@ def solve(
 
     if not search:
         return done(solve_with(chain, target, first_params, q_reference), 1)
+    compiled = Layout(chain.n_ujoints).n_groups >= 1  # chains without equivalent links search their length
+    if params.root is None and first_params.root is None and compiled:
+        best, attempts = _first_pass(chain, target, params, first_params, q_reference)
+        if best.success or best.failure is Failure.OUT_OF_REACH:
+            return done(best, attempts)
     tried = _resolved(chain, first_params)
-    if params.root is None and first_params.root is None:
-        best, attempts = _first_pass(chain, target, params, first_params, tried, q_reference)
-    else:
+    if not (params.root is None and first_params.root is None and compiled):
         best, attempts = None, 0
         for i, cand in enumerate(chain_iter((first_params,), candidate_parameters(chain, target, params))):
             if i > 0 and _resolved(chain, cand) == tried:
@@ -289,8 +295,7 @@ NO_FIRST_ROOT = "the first start reaches no backbone coefficients"
 
 
 def _first_pass(
-    chain: Chain, target: Target, params: IKParameters, first_params: IKParameters, tried: tuple,
-    q_reference: np.ndarray | None,
+    chain: Chain, target: Target, params: IKParameters, first_params: IKParameters, q_reference: np.ndarray | None
 ) -> tuple[IKResult, int]:
     """The first pass of :func:`solve`: (the first success or the most informative failure, attempts)."""
     reach = reach_failure(chain, target)
@@ -313,53 +318,67 @@ def _first_pass(
 
     def all_settings() -> Iterator[tuple[IKParameters, tuple | None]]:
         yield first_params, None
-        if _resolved(chain, params) != tried:
+        if first_params is not params and _resolved(chain, params) != _resolved(chain, first_params):
             yield params, None
         for knobs in _candidate_knobs(chain, target, params):
             if not (same_rest and knobs[1:] == first_knobs):
                 yield params, knobs
 
     settings = all_settings()
-    best: IKResult | None = None
+    layout = Layout(chain.n_ujoints)
+    L = chain.link_length_m
+    intervals = bb.interval_rule(curve_samples(chain))
+    q_ref = np.zeros(chain.dof) if q_reference is None else np.ascontiguousarray(q_reference, dtype=float)
+    best_rank, best_setting = -1, None
     attempts = 0
     size = 1
     while chunk := list(islice(settings, size)):
         size = min(2 * size, FIRST_CHUNK)
-        problems = []
-        for base, knobs in chunk:
-            if knobs is None:
-                problems.append(backbone_problem(chain, target, base))
-            else:
-                guess = None if base.coefficients_guess is None else np.asarray(base.coefficients_guess)
-                problems.append(problem_for_knobs(target, np.asarray(knobs[0]), knobs[2], knobs[3], knobs[4], guess))
-        valid = [i for i, (pr, _) in enumerate(problems) if pr is not None]
-        roots = np.full((len(chunk), 5), np.nan)
-        found = np.zeros(len(chunk), dtype=bool)
-        if valid:
-            prs = [problems[i][0] for i in valid]
-            roots[valid], found[valid] = bb_first_roots(
-                np.array([pr.p_bb_tip for pr in prs]),
-                np.array([pr.curve_length_m for pr in prs]),
-                np.array([[pr.e_phi, pr.e_mu] for pr in prs]),
-                np.array([pr.first_start for pr in prs]),
+        base = chunk[0][0] if len(chunk) == 1 else params  # the first chunk is the first setting alone
+        knobs = np.array([_knob_row(chain, b, k) for b, k in chunk])
+        starts = np.array(
+            [np.zeros(3) if b.coefficients_guess is None else np.asarray(b.coefficients_guess) for b, _ in chunk]
+        )
+        while knobs.shape[0]:
+            won, outcome, q, pts, delta, coeffs, _ = first_pass_chunk(
+                knobs, starts, target.p_base_tip, target.k_base_tip, L, chain.joint_limit_rad, layout.top,
+                layout.n_groups, psi[id(base)], base.rho_values(layout.n_groups), float(base.rho_target),
+                bool(base.rho_adjust), RHO_MIN, RHO_MAX, q_ref, q_reference is not None, chain.dh_alpha_rad,
+                chain.dh_a_m, bb.COARSE_MODES, bb.FINE_MODES, intervals, POSITION_TOL_M, DIRECTION_TOL_RAD,
             )
-        for i, (base, knobs) in enumerate(chunk):
-            attempts += 1
-            problem, failure = problems[i]
-            if problem is None or not found[i]:
-                if best is None:  # a backbone failure: the least informative kind but the first
-                    cand = base if knobs is None else _with_knobs(base, knobs)
-                    best = IKResult.failed(*(failure or (Failure.BACKBONE, NO_FIRST_ROOT)), cand)
-                continue
-            cand = base if knobs is None else _with_knobs(base, knobs)
-            backbone = make_backbone(chain, target, cand, problem, roots[i], 0)
-            res = solve_on_backbone(chain, target, backbone, cand, psi[id(base)], q_reference)
-            if res.success:
-                return res, attempts
-            if best is None or res.failure.rank > best.failure.rank:
-                best = res
-    assert best is not None
-    return best, attempts
+            tried_here = won + 1 if won >= 0 else knobs.shape[0]
+            attempts += tried_here
+            for i in range(tried_here):
+                if outcome[i] != fp.SOLVED and fp.RANK[outcome[i]] > best_rank:
+                    best_rank, best_setting = fp.RANK[outcome[i]], chunk[i]
+            if won < 0:
+                break
+            b, k = chunk[won]
+            cand = b if k is None else _with_knobs(b, k)
+            solved = SolvedParameters.from_points(
+                psi=psi[id(b)], points=pts, link_length_m=L, layout=layout, delta=float(delta),
+                curve_length_m=float(knobs[won, 4]), coefficients=coeffs, root=0, params=cand,
+            )
+            result = verify(chain, target, q, solved, pts)
+            if result.success:
+                return result, attempts
+            # (the compiled check and the library's verification disagree: go on with the next settings)
+            if fp.RANK[fp.VERIFY] > best_rank:
+                best_rank, best_setting = fp.RANK[fp.VERIFY], chunk[won]
+            chunk, knobs, starts = chunk[won + 1 :], knobs[won + 1 :], starts[won + 1 :]
+    # No setting solved: the most informative failure, with its reason, from the Python steps.
+    b, k = best_setting
+    cand = b if k is None else _with_knobs(b, k)
+    return _attempt(chain, target, cand, q_reference, FIRST), attempts
+
+
+def _knob_row(chain: Chain, base: IKParameters, knobs: tuple | None) -> list[float]:
+    """start direction (3), roll, curve length, end-tangent weight of one setting, as first_pass_chunk takes."""
+    if knobs is None:
+        d = base.start_direction
+        return [*d, base.roll_rad, base.curve_length_m or default_curve_length(chain, base), base.end_tangent_weight]
+    d, _, roll, length, w = knobs
+    return [*(float(x) for x in d), roll, length, w]
 
 
 def _resolved(chain: Chain, params: IKParameters) -> tuple:

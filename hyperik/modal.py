@@ -25,7 +25,6 @@ from hyperik.request import RHO_MAX, RHO_MIN, IKParameters, Target
 from hyperik.result import Failure
 
 Z0 = np.array([0.0, 0.0, 1.0])
-RHO_MARGIN = 1e-6
 # The backbone is sampled with at least 256 intervals and at least 4 per link (the fitting's sphere radius is a
 # link or more, so a crossing never hides inside one interval).  512 intervals gave the same coverage on 3000
 # targets at 12-40 DOF, 8-10% slower.
@@ -90,7 +89,7 @@ def _frame(start_direction: np.ndarray, roll_rad: float) -> np.ndarray:
 
 
 @njit
-def _frame_problem(
+def frame_problem(
     start_direction: np.ndarray, roll_rad: float, k_base_tip: np.ndarray, end_tangent_weight: float,
     p_base_tip: np.ndarray,
 ) -> tuple[np.ndarray, float, float, np.ndarray]:
@@ -123,10 +122,12 @@ def reach_failure(chain: Chain, target: Target) -> str | None:
     """Why the target cannot be reached at all (tip or last U-joint too far from the base), or None."""
     L = chain.link_length_m
     m = chain.n_ujoints
-    dist = float(np.linalg.norm(target.p_base_tip))
+    p = target.p_base_tip
+    dist = math.sqrt(p @ p)
     if dist > m * L * (1 + 1e-12):
         return f"the target is {dist:.4g} m from the base, beyond the arm's length {m * L:.4g} m"
-    wrist = float(np.linalg.norm(target.p_base_tip - L * target.k_base_tip))
+    w = p - L * target.k_base_tip
+    wrist = math.sqrt(w @ w)
     if wrist > (m - 1) * L * (1 + 1e-12):
         return (
             f"the last U-joint would sit {wrist:.4g} m from the base, beyond the {(m - 1) * L:.4g} m "
@@ -177,7 +178,7 @@ def problem_for_knobs(
     p = target.p_base_tip
     if length < math.sqrt(p @ p) * (1 + 1e-6):
         return None, (Failure.BACKBONE, f"curve length {length:.4g} m is shorter than the distance to the target")
-    R, e_phi, e_mu, p_bb = _frame_problem(
+    R, e_phi, e_mu, p_bb = frame_problem(
         np.asarray(start_direction, dtype=float), float(roll_rad), target.k_base_tip, float(end_tangent_weight), p
     )
     first = guess if guess is not None else np.zeros(3)
@@ -274,34 +275,25 @@ def fit_tail(
 def fit_odd_joints(chain: Chain, target: Target, backbone: Backbone, params: IKParameters) -> OddFit:
     """Fit the backbone joints for ``params.rho`` with the rho adjustment (a root-find on Delta)."""
     layout = Layout(chain.n_ujoints)
-    L = chain.link_length_m
-    g_count = layout.n_groups
-    rho0 = params.rho_values(g_count)
-    curve = backbone.p_base_curve
-    base = _base_points(chain, target)
-    delta = 0.0
-    if g_count >= 2 and params.rho_adjust:
-        # Keep off the ends of the range: rho = 2 L is the straight, singular pair whose arm angle means nothing.
-        lo = RHO_MIN - float(np.min(rho0)) + RHO_MARGIN
-        hi = RHO_MAX - float(np.max(rho0)) - RHO_MARGIN
-        outcome, delta, pts, joint = odd.fit_adjusted(
-            curve, base, L, layout.top, g_count, rho0, float(params.rho_target), RHO_MIN, RHO_MAX, lo, hi
-        )
-        if outcome == odd.FIT_FAILED:
-            return OddFit(None, None, Failure.FIT, f"fitting failed at U{joint}")
-        if outcome == odd.RHO_OUT:
-            return OddFit(None, None, Failure.RHO, "no rho adjustment brings rho_1 into [sqrt 2, 2] L")
-    else:
-        pts = base
-        joint, _ = odd.fit_down(curve, pts, L, layout.top, g_count, rho0 * L, False)
-        if joint:
-            return OddFit(None, None, Failure.FIT, f"fitting failed at U{joint}")
-    leftover = odd.leftover_rho(pts, g_count, L)
-    if g_count >= 1 and not RHO_MIN - 1e-12 <= leftover <= RHO_MAX:
-        return OddFit(pts, delta, Failure.RHO, f"rho_1 = {leftover:.4f} L lies outside [sqrt 2, 2] L")
-    if g_count == 0 and abs(leftover - 1.0) > 1e-9 * max(1.0, chain.n_ujoints):
-        return OddFit(pts, delta, Failure.FIT, f"|U1 U2| = {leftover:.6f} L, not one link")
-    return OddFit(pts, float(delta))
+    rho0 = params.rho_values(layout.n_groups)
+    outcome, delta, pts, joint, leftover = odd.fit_odd(
+        backbone.p_base_curve, _base_points(chain, target), chain.link_length_m, layout.top, layout.n_groups,
+        rho0, float(params.rho_target), bool(params.rho_adjust), RHO_MIN, RHO_MAX,
+    )
+    if outcome == odd.FIT_OK:
+        return OddFit(pts, float(delta))
+    return OddFit(*_fit_failure(outcome, delta, pts, joint, leftover))
+
+
+def _fit_failure(outcome: int, delta: float, pts: np.ndarray, joint: int, leftover: float) -> tuple:
+    """(points, delta, failure, reason) of a failed :func:`hyperik.odd_joints.fit_odd`."""
+    if outcome == odd.FIT_RAN_OUT:
+        return None, None, Failure.FIT, f"fitting failed at U{joint}"
+    if outcome == odd.FIT_NO_RHO:
+        return None, None, Failure.RHO, "no rho adjustment brings rho_1 into [sqrt 2, 2] L"
+    if outcome == odd.FIT_LEFTOVER_OUT:
+        return pts, float(delta), Failure.RHO, f"rho_1 = {leftover:.4f} L lies outside [sqrt 2, 2] L"
+    return pts, float(delta), Failure.FIT, f"|U1 U2| = {leftover:.6f} L, not one link"
 
 
 def place_even_joints(chain: Chain, points: np.ndarray, psi_rad: np.ndarray) -> np.ndarray:

@@ -154,3 +154,47 @@ def _brent(
         f, _ = _residual(xcur, curve, base, link_length_m, top, n_groups, rho0, rho_target, work)
         fcur = f if np.isfinite(f) else fa
     return xcur
+
+
+# fit_odd outcomes
+FIT_OK = 0
+FIT_RAN_OUT = 1  # the backbone ran out (at the joint returned)
+FIT_NO_RHO = 2  # no rho adjustment brings rho_1 into [sqrt 2, 2]
+FIT_LEFTOVER_OUT = 3  # rho_1 (the leftover) lies outside [sqrt 2, 2]
+FIT_NOT_ONE_LINK = 4  # no equivalent link: |U1 U2| is not one link
+RHO_MARGIN = 1e-6
+
+
+@njit
+def fit_odd(
+    curve: np.ndarray, base: np.ndarray, link_length_m: float, top: int, n_groups: int, rho0: np.ndarray,
+    rho_target: float, rho_adjust: bool, rho_min: float, rho_max: float,
+) -> tuple[int, float, np.ndarray, int, float]:
+    """All the backbone joints for the set rho (with the rho adjustment where ``rho_adjust`` and G >= 2):
+    (outcome FIT_*, Delta, points (M+1, 3), the joint where the backbone ran out, rho_1).
+
+    ``base`` (M+1, 3) holds U1, U_M and T (it is not changed)."""
+    m = base.shape[0] - 1
+    delta = 0.0
+    if n_groups >= 2 and rho_adjust:
+        # Keep off the ends of the range: rho = 2 L is the straight, singular pair whose arm angle means nothing.
+        lo = rho_min - np.min(rho0) + RHO_MARGIN
+        hi = rho_max - np.max(rho0) - RHO_MARGIN
+        outcome, delta, pts, joint = fit_adjusted(
+            curve, base, link_length_m, top, n_groups, rho0, rho_target, rho_min, rho_max, lo, hi
+        )
+        if outcome == FIT_FAILED:
+            return FIT_RAN_OUT, np.nan, pts, joint, np.nan
+        if outcome == RHO_OUT:
+            return FIT_NO_RHO, np.nan, pts, 0, np.nan
+    else:
+        pts = base.copy()
+        joint, _ = fit_down(curve, pts, link_length_m, top, n_groups, rho0 * link_length_m, False)
+        if joint != 0:
+            return FIT_RAN_OUT, np.nan, pts, joint, np.nan
+    leftover = leftover_rho(pts, n_groups, link_length_m)
+    if n_groups >= 1 and not rho_min - 1e-12 <= leftover <= rho_max:
+        return FIT_LEFTOVER_OUT, delta, pts, 0, leftover
+    if n_groups == 0 and abs(leftover - 1.0) > 1e-9 * max(1.0, m):
+        return FIT_NOT_ONE_LINK, delta, pts, 0, leftover
+    return FIT_OK, delta, pts, 0, leftover

@@ -216,24 +216,19 @@ def test_regression_the_search_does_not_repeat_the_first_attempt(chain20, monkey
     from hyperik import ik
 
     seen, rest = [], []
-    real_problem, real_knobs, real_attempt = ik.backbone_problem, ik.problem_for_knobs, ik._attempt
+    real_chunk, real_attempt = ik.first_pass_chunk, ik._attempt
 
-    def problem(chain, target, params):
-        length = params.curve_length_m or ik.default_curve_length(chain, params)
-        seen.append((params.start_direction, params.roll_rad, round(length, 12), params.end_tangent_weight))
-        return real_problem(chain, target, params)
-
-    def knobs(target, start_direction, roll_rad, curve_length_m, end_tangent_weight, guess):
-        unit = tuple(float(x) for x in start_direction / np.linalg.norm(start_direction))
-        seen.append((unit, roll_rad, round(curve_length_m, 12), end_tangent_weight))
-        return real_knobs(target, start_direction, roll_rad, curve_length_m, end_tangent_weight, guess)
+    def chunk(knobs, *args):
+        won, outcome, *more = real_chunk(knobs, *args)
+        upto = won + 1 if won >= 0 else knobs.shape[0]
+        seen.extend(tuple(np.round(row, 12)) for row in knobs[:upto])
+        return (won, outcome, *more)
 
     def attempt(chain, target, params, q_reference, roots_tried=ik.ALL):
         rest.append(ik._resolved(chain, params))
         return real_attempt(chain, target, params, q_reference, roots_tried)
 
-    monkeypatch.setattr(ik, "backbone_problem", problem)
-    monkeypatch.setattr(ik, "problem_for_knobs", knobs)
+    monkeypatch.setattr(ik, "first_pass_chunk", chunk)
     monkeypatch.setattr(ik, "_attempt", attempt)
     ps, ks = random_reachable_targets(chain20, 40, seed=3)
     for p, k in zip(ps, ks):
@@ -241,11 +236,11 @@ def test_regression_the_search_does_not_repeat_the_first_attempt(chain20, monkey
         rest.clear()
         r = solve(chain20, Target(p, k))
         assert r.success
-        # the first pass builds one problem per setting (in chunks, so a few beyond the winner), none twice
+        # the first pass tries each setting once, none twice; the second pass likewise
         assert len(seen) == len(set(seen))
         assert len(rest) == len(set(rest))
         if not rest:
-            assert r.attempts <= len(seen) < r.attempts + ik.FIRST_CHUNK
+            assert r.attempts == len(seen)
 
 
 def test_root_zero_is_the_first_start_root_and_is_not_repeated(chain20):

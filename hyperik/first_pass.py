@@ -1,0 +1,117 @@
+"""The search's first pass, compiled: one cheap attempt per backbone setting, many settings per call.
+
+An attempt here is the whole modified-modal solution on the root its first Newton start reaches
+(:func:`hyperik.modal.first_root`): backbone frame and end coefficients, the Newton solve, the sampled curve,
+the odd joints with the rho adjustment (:func:`hyperik.odd_joints.fit_odd`), the arm-angle joints, the
+closed-form joint angles and a forward-kinematics check, the same steps as :func:`hyperik.ik.solve_on_backbone`
+takes in Python, from the same compiled pieces.  :func:`first_pass_chunk` goes through the settings in order
+and stops at the first whose answer passes the check; the caller verifies that answer again with
+:func:`hyperik.result.verify` before calling it a success.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hyperik import backbone as bb
+from hyperik.armangle import place_arm_joints
+from hyperik.chain import chain_frames
+from hyperik.jit import njit
+from hyperik.joint_angles import close_chain
+from hyperik.modal import frame_problem
+from hyperik.odd_joints import FIT_LEFTOVER_OUT, FIT_NO_RHO, FIT_OK, fit_odd
+
+# outcome of each setting, in the order of hyperik.result.Failure's rank (0 = solved)
+SOLVED, SHORT_CURVE, NO_FIRST_ROOT, FIT, RHO, JOINT_LIMIT, VERIFY = range(7)
+RANK = np.array([99, 1, 1, 2, 3, 4, 5])  # Failure.rank of each outcome
+
+
+@njit
+def first_pass_chunk(
+    knobs: np.ndarray, starts: np.ndarray, p_tip: np.ndarray, k_tip: np.ndarray, link_length_m: float,
+    limit_rad: float, top: int, n_groups: int, psi: np.ndarray, rho0: np.ndarray, rho_target: float,
+    rho_adjust: bool, rho_min: float, rho_max: float, q_reference: np.ndarray, has_reference: bool,
+    alpha: np.ndarray, a: np.ndarray, coarse: tuple, fine: tuple, intervals: tuple, pos_tol_m: float,
+    dir_tol_rad: float,
+) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray]:
+    """Attempts for C settings ``knobs`` (C, 6): start direction (3), roll (rad), curve length (m), end-tangent
+    weight; ``starts`` (C, 3) the first Newton start of each.  ``coarse`` and ``fine`` are
+    :data:`hyperik.backbone.COARSE_MODES` and ``FINE_MODES``, ``intervals`` the curve's
+    :func:`hyperik.backbone.interval_rule`.
+
+    Returns (index of the first solved setting or -1, outcome (C,) of every setting up to it, joint angles
+    (n,), joint positions (M+1, 3), Delta, mode coefficients (5,), R_base_bb (3, 3)) - the last five only
+    meaningful for a solved setting.
+    """
+    n_set = knobs.shape[0]
+    m = alpha.shape[0] // 2
+    outcome = np.full(n_set, -1, dtype=np.int64)
+    dist = np.sqrt(p_tip[0] ** 2 + p_tip[1] ** 2 + p_tip[2] ** 2)
+    frames = np.empty((n_set, 3, 3))
+    rows = np.empty((n_set, 5))
+    p_bb = np.empty((n_set, 3))
+    valid = np.zeros(n_set, dtype=np.bool_)
+    for i in range(n_set):
+        if knobs[i, 4] < dist * (1 + 1e-6):
+            outcome[i] = SHORT_CURVE
+            continue
+        R, e_phi, e_mu, target_bb = frame_problem(knobs[i, 0:3].copy(), knobs[i, 3], k_tip, knobs[i, 5], p_tip)
+        frames[i] = R
+        p_bb[i] = target_bb
+        rows[i, 0:3] = starts[i]
+        rows[i, 3], rows[i, 4] = e_phi, e_mu
+        valid[i] = True
+    idx = np.flatnonzero(valid)
+    roots = np.full((n_set, 5), np.nan)
+    found = np.zeros(n_set, dtype=np.bool_)
+    if idx.size:
+        cm1, cm2, cw, cweights = coarse
+        fm1, fm2, fw, fweights = fine
+        r, f = bb.first_roots_rows(
+            rows[idx], p_bb[idx], knobs[idx, 4].copy(), cm1, cm2, cw, cweights, fm1, fm2, fw, fweights
+        )
+        for j in range(idx.size):
+            roots[idx[j]] = r[j]
+            found[idx[j]] = f[j]
+    im1, im2, iw, iweights = intervals
+    base = np.full((m + 1, 3), np.nan)
+    base[0] = 0.0
+    base[m] = p_tip
+    base[m - 1] = p_tip - link_length_m * k_tip
+    for i in range(n_set):
+        if outcome[i] >= 0:
+            continue
+        if not found[i]:
+            outcome[i] = NO_FIRST_ROOT
+            continue
+        curve_bb = bb._polyline(roots[i], knobs[i, 4], im1, im2, iw, iweights)
+        curve = np.empty_like(curve_bb)
+        R = frames[i]
+        for v in range(curve.shape[0]):
+            for r_ in range(3):
+                curve[v, r_] = R[r_, 0] * curve_bb[v, 0] + R[r_, 1] * curve_bb[v, 1] + R[r_, 2] * curve_bb[v, 2]
+        fit, delta, pts, _, _ = fit_odd(
+            curve, base, link_length_m, top, n_groups, rho0, rho_target, rho_adjust, rho_min, rho_max
+        )
+        if fit != FIT_OK:
+            outcome[i] = RHO if fit == FIT_NO_RHO or fit == FIT_LEFTOVER_OUT else FIT
+            continue
+        place_arm_joints(pts, psi, link_length_m)
+        q, inside = close_chain(pts, link_length_m, limit_rad, q_reference, has_reference)
+        if not inside:
+            outcome[i] = JOINT_LIMIT
+            continue
+        T = chain_frames(q.reshape(1, -1), alpha, a)[0, -1]
+        e = T[:3, 3] - p_tip
+        k = T[:3, 0]
+        cx = k[1] * k_tip[2] - k[2] * k_tip[1]
+        cy = k[2] * k_tip[0] - k[0] * k_tip[2]
+        cz = k[0] * k_tip[1] - k[1] * k_tip[0]
+        dir_err = np.arctan2(np.sqrt(cx * cx + cy * cy + cz * cz), k[0] * k_tip[0] + k[1] * k_tip[1] + k[2] * k_tip[2])
+        pos_err = np.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)
+        if pos_err > pos_tol_m or dir_err > dir_tol_rad or np.max(np.abs(q)) > limit_rad:
+            outcome[i] = VERIFY
+            continue
+        outcome[i] = SOLVED
+        return i, outcome, q, pts, delta, roots[i], frames[i]
+    return -1, outcome, np.zeros(2 * m), base, np.nan, np.full(5, np.nan), np.eye(3)
