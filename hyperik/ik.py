@@ -224,8 +224,10 @@ FRAME_ORDER = tuple(
 
 
 def _with_knobs(params: IKParameters, knobs: tuple) -> IKParameters:
-    d, _, roll, length, w = knobs
-    return replace(params, start_direction=d, roll_rad=roll, curve_length_m=length, end_tangent_weight=w)
+    """``params`` with the backbone knobs of a candidate (values the search made, valid by construction: the
+    start direction already normalized as IKParameters stores it, so the copy skips the checks)."""
+    _, unit, roll, length, w = knobs
+    return params.with_checked_knobs(start_direction=unit, roll_rad=roll, curve_length_m=length, end_tangent_weight=w)
 
 
 def candidate_parameters(chain: Chain, target: Target, params: IKParameters) -> Iterator[IKParameters]:
@@ -305,6 +307,7 @@ def _first_pass(
     for p in (first_params, params):
         p.rho_values(groups)  # checks the counts before any work
     psi = {id(first_params): first_params.psi_values(groups), id(params): params.psi_values(groups)}
+    rho0 = {id(first_params): first_params.rho_values(groups), id(params): params.rho_values(groups)}
     # Settings as (base parameters, knobs or None for the base itself), in the order of candidate_parameters
     # after the first setting, none of them the first setting again.
     knob_names = ("start_direction", "roll_rad", "curve_length_m", "end_tangent_weight")
@@ -342,7 +345,7 @@ def _first_pass(
         while knobs.shape[0]:
             won, outcome, q, pts, delta, coeffs, _ = first_pass_chunk(
                 knobs, starts, target.p_base_tip, target.k_base_tip, L, chain.joint_limit_rad, layout.top,
-                layout.n_groups, psi[id(base)], base.rho_values(layout.n_groups), float(base.rho_target),
+                layout.n_groups, psi[id(base)], rho0[id(base)], float(base.rho_target),
                 bool(base.rho_adjust), RHO_MIN, RHO_MAX, q_ref, q_reference is not None, chain.dh_alpha_rad,
                 chain.dh_a_m, bb.COARSE_MODES, bb.FINE_MODES, intervals, POSITION_TOL_M, DIRECTION_TOL_RAD,
             )

@@ -93,6 +93,21 @@ class IKParameters:
                 raise InvalidInputError("coefficients_guess: must be three finite numbers (a1, a2, a3)")
             object.__setattr__(self, "coefficients_guess", tuple(float(x) for x in c))
 
+    def with_checked_knobs(
+        self, start_direction: tuple[float, float, float], roll_rad: float, curve_length_m: float,
+        end_tangent_weight: float,
+    ) -> IKParameters:
+        """A copy with new backbone knobs that are known to be valid (a unit start direction of floats, a
+        finite roll, a positive curve length, a weight in [0, 1]): the search's candidates, made without
+        running the checks again (they cost more than the rest of an attempt's bookkeeping)."""
+        new = object.__new__(IKParameters)
+        new.__dict__.update(self.__dict__)
+        new.__dict__.update(
+            start_direction=start_direction, roll_rad=roll_rad, curve_length_m=curve_length_m,
+            end_tangent_weight=end_tangent_weight,
+        )
+        return new
+
     def psi_values(self, n_groups: int) -> np.ndarray:
         psi = np.atleast_1d(np.asarray(self.psi_rad, dtype=float))
         if psi.size == 1:

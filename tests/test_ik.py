@@ -261,3 +261,17 @@ def test_root_zero_is_the_first_start_root_and_is_not_repeated(chain20):
         plain = solve_with(chain20, Target(p, k), IKParameters())
         if plain.success and plain.parameters.root == 0:
             np.testing.assert_array_equal(named.q_rad, plain.q_rad)
+
+
+def test_candidates_made_without_the_checks_equal_checked_ones(chain20):
+    from dataclasses import replace
+
+    from hyperik import ik
+
+    ps, ks = random_reachable_targets(chain20, 3, seed=12)
+    params = IKParameters(rho=1.65, psi_rad=0.2)
+    for p, k in zip(ps, ks):
+        for knobs in ik._candidate_knobs(chain20, Target(p, k), params):
+            d, _, roll, length, w = knobs
+            checked = replace(params, start_direction=d, roll_rad=roll, curve_length_m=length, end_tangent_weight=w)
+            assert ik._with_knobs(params, knobs) == checked
