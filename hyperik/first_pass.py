@@ -47,46 +47,31 @@ def first_pass_chunk(
     m = alpha.shape[0] // 2
     outcome = np.full(n_set, -1, dtype=np.int64)
     dist = np.sqrt(p_tip[0] ** 2 + p_tip[1] ** 2 + p_tip[2] ** 2)
-    frames = np.empty((n_set, 3, 3))
-    rows = np.empty((n_set, 5))
-    p_bb = np.empty((n_set, 3))
-    valid = np.zeros(n_set, dtype=np.bool_)
-    for i in range(n_set):
-        if knobs[i, 4] < dist * (1 + 1e-6):
-            outcome[i] = SHORT_CURVE
-            continue
-        R, e_phi, e_mu, target_bb = frame_problem(knobs[i, 0:3].copy(), knobs[i, 3], k_tip, knobs[i, 5], p_tip)
-        frames[i] = R
-        p_bb[i] = target_bb
-        rows[i, 0:3] = starts[i]
-        rows[i, 3], rows[i, 4] = e_phi, e_mu
-        valid[i] = True
-    idx = np.flatnonzero(valid)
-    roots = np.full((n_set, 5), np.nan)
-    found = np.zeros(n_set, dtype=np.bool_)
-    if idx.size:
-        cm1, cm2, cw, cweights = coarse
-        fm1, fm2, fw, fweights = fine
-        r, f = bb.first_roots_rows(
-            rows[idx], p_bb[idx], knobs[idx, 4].copy(), cm1, cm2, cw, cweights, fm1, fm2, fw, fweights
-        )
-        for j in range(idx.size):
-            roots[idx[j]] = r[j]
-            found[idx[j]] = f[j]
+    cm1, cm2, cw, cweights = coarse
+    fm1, fm2, fw, fweights = fine
     im1, im2, iw, iweights = intervals
     base = np.full((m + 1, 3), np.nan)
     base[0] = 0.0
     base[m] = p_tip
     base[m - 1] = p_tip - link_length_m * k_tip
+    row = np.empty((1, 5))
     for i in range(n_set):
-        if outcome[i] >= 0:
+        # Each setting's Newton start is solved only when its turn comes: the search stops at the first success.
+        if knobs[i, 4] < dist * (1 + 1e-6):
+            outcome[i] = SHORT_CURVE
             continue
-        if not found[i]:
+        R, e_phi, e_mu, target_bb = frame_problem(knobs[i, 0:3].copy(), knobs[i, 3], k_tip, knobs[i, 5], p_tip)
+        row[0, 0:3] = starts[i]
+        row[0, 3], row[0, 4] = e_phi, e_mu
+        roots, found = bb.first_roots_rows(
+            row, target_bb.reshape(1, 3), knobs[i, 4:5].copy(), cm1, cm2, cw, cweights, fm1, fm2, fw, fweights
+        )
+        if not found[0]:
             outcome[i] = NO_FIRST_ROOT
             continue
-        curve_bb = bb._polyline(roots[i], knobs[i, 4], im1, im2, iw, iweights)
+        root = roots[0]
+        curve_bb = bb._polyline(root, knobs[i, 4], im1, im2, iw, iweights)
         curve = np.empty_like(curve_bb)
-        R = frames[i]
         for v in range(curve.shape[0]):
             for r_ in range(3):
                 curve[v, r_] = R[r_, 0] * curve_bb[v, 0] + R[r_, 1] * curve_bb[v, 1] + R[r_, 2] * curve_bb[v, 2]
@@ -113,5 +98,5 @@ def first_pass_chunk(
             outcome[i] = VERIFY
             continue
         outcome[i] = SOLVED
-        return i, outcome, q, pts, delta, roots[i], frames[i]
+        return i, outcome, q, pts, delta, root, R
     return -1, outcome, np.zeros(2 * m), base, np.nan, np.full(5, np.nan), np.eye(3)

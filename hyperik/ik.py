@@ -292,7 +292,7 @@ def solve(
     return done(best, attempts)
 
 
-FIRST_CHUNK = 16
+FIRST_CHUNK = 32
 NO_FIRST_ROOT = "the first start reaches no backbone coefficients"
 
 
