@@ -72,3 +72,18 @@ def test_first_start_root_is_among_all_roots():
     roots = bb.solve_coefficients(target, 1.2, 0.3, -0.2)
     assert first.shape[0] == 1
     assert np.min(np.max(np.abs(roots - first[0]), axis=1)) < 1e-9
+
+
+def test_first_roots_equal_one_start_solves_row_by_row():
+    rng = np.random.default_rng(5)
+    targets = rng.uniform(-0.5, 0.5, (12, 3)) + np.array([0.0, 0.6, 0.0])
+    lengths = np.linalg.norm(targets, axis=1) * rng.uniform(1.05, 1.6, 12)
+    ends = rng.uniform(-1, 1, (12, 2))
+    starts = rng.uniform(-1.5, 1.5, (12, 3))
+    roots, found = bb.first_roots(targets, lengths, ends, starts)
+    assert found.any() and not found.all()
+    for i in range(12):
+        alone = bb.solve_coefficients(targets[i], lengths[i], ends[i, 0], ends[i, 1], starts=starts[i : i + 1])
+        assert found[i] == (alone.shape[0] == 1)
+        if found[i]:
+            np.testing.assert_allclose(roots[i], alone[0], atol=1e-12)

@@ -275,3 +275,24 @@ def test_candidates_made_without_the_checks_equal_checked_ones(chain20):
             d, _, roll, length, w = knobs
             checked = replace(params, start_direction=d, roll_rad=roll, curve_length_m=length, end_tangent_weight=w)
             assert ik._with_knobs(params, knobs) == checked
+
+
+def test_compiled_first_pass_gives_the_python_steps_answer(chain20):
+    # The first pass runs compiled; the same setting through the Python steps (solve_with on its first-start
+    # root) must give the same joints.
+    from hyperik import ik
+
+    ps, ks = random_reachable_targets(chain20, 25, seed=21)
+    for p, k in zip(ps, ks):
+        target = Target(p, k)
+        fast = solve(chain20, target)
+        assert fast.success
+        if fast.parameters.root != 0:
+            continue  # solved in the second pass (another root), which runs the Python steps anyway
+        params = IKParameters(
+            start_direction=fast.parameters.start_direction, roll_rad=fast.parameters.roll_rad,
+            curve_length_m=fast.parameters.curve_length_m, end_tangent_weight=fast.parameters.end_tangent_weight,
+        )
+        slow = ik._attempt(chain20, target, params, None, ik.FIRST)
+        assert slow.success, slow.reason
+        np.testing.assert_allclose(fast.q_rad, slow.q_rad, atol=1e-9)
