@@ -280,6 +280,7 @@ def solve(
             best = res if best is None or res.failure.rank > best.failure.rank else best
     if best.success or best.failure is Failure.OUT_OF_REACH:
         return done(best, attempts)
+    from_first_pass = True  # at equal rank the second pass's failure says more (every start was tried)
     for i, cand in enumerate(chain_iter((first_params,), candidate_parameters(chain, target, params))):
         if i > 0 and _resolved(chain, cand) == tried:
             continue  # the first setting again (the user's own, its curve length spelled out)
@@ -287,8 +288,8 @@ def solve(
         attempts += 1
         if res.success:
             return done(res, attempts)
-        if res.failure.rank > best.failure.rank:
-            best = res
+        if res.failure.rank > best.failure.rank or (from_first_pass and res.failure.rank == best.failure.rank):
+            best, from_first_pass = res, False
     return done(best, attempts)
 
 

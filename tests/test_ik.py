@@ -296,3 +296,16 @@ def test_compiled_first_pass_gives_the_python_steps_answer(chain20):
         slow = ik._attempt(chain20, target, params, None, ik.FIRST)
         assert slow.success, slow.reason
         np.testing.assert_allclose(fast.q_rad, slow.q_rad, atol=1e-9)
+
+
+def test_regression_a_target_no_backbone_reaches_says_so_after_both_passes():
+    # Every setting failed its coefficient solve in both passes, and the result still gave the first pass's
+    # "the first start reaches no backbone coefficients", although all 28 starts had been tried.
+    chain = Chain(64, 1.5 / 32)
+    rng = np.random.default_rng([20170601, 64])
+    q = rng.uniform(-np.pi / 4, np.pi / 4, size=(100, 64))[34]
+    pose = forward_kinematics(chain, q)
+    r = solve(chain, Target(pose.p_base_tip, pose.k_base_tip))
+    assert not r.success
+    assert r.failure is Failure.BACKBONE
+    assert "first start" not in r.reason and "no backbone coefficients reach the target" in r.reason
