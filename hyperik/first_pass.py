@@ -100,3 +100,81 @@ def first_pass_chunk(
         outcome[i] = SOLVED
         return i, outcome, q, pts, delta, root, R
     return -1, outcome, np.zeros(2 * m), base, np.nan, np.full(5, np.nan), np.eye(3)
+
+
+# (start direction, roll in deg) in the order the search turns them: the user's start direction (0) and the two
+# tilted from +X0 towards the target (1: 40 deg, 2: 65 deg), rolled by 0, 90, 180, -90 deg.  Measured on 300
+# random targets at 12, 20 and 40 DOF: the targets the user's frame does not solve are mostly solved by
+# direction 1 unrolled or by the user's direction rolled 90 deg, so those come next (and every frame before
+# any other end-tangent weight).
+FRAME_ORDER = np.array(
+    [(0, 0), (1, 0), (0, 90), (1, 90), (2, 0), (0, 180), (0, -90), (1, 180), (1, -90), (2, 90), (2, 180), (2, -90)]
+)
+FRAME_INDEX = FRAME_ORDER[:, 0].copy()
+FRAME_ROLL_RAD = np.radians(FRAME_ORDER[:, 1].astype(float))
+TILT_RAD = np.radians(np.array([40.0, 65.0]))
+# Curve lengths tried, in link lengths from the default: measured, the successes come mostly from curves longer
+# than the default.
+LENGTH_OFFSETS = np.array([0.0, 0.6, 1.2, 1.8, -0.6, -1.2])
+
+
+@njit
+def candidate_table(
+    p_tip: np.ndarray, start_direction: np.ndarray, roll_rad: float, default_length_m: float,
+    link_length_m: float, end_tangent_weight: float, own_length_m: float,
+) -> np.ndarray:
+    """The settings the search turns after the user's own, in order: rows (S, 6) of start direction (3),
+    roll (rad), curve length (m), end-tangent weight.
+
+    ``start_direction`` is the user's (unit), ``default_length_m`` the curve length the offsets start from,
+    ``own_length_m`` the user's explicit curve length (NaN for the default): the row equal to the user's own
+    setting is left out.
+    """
+    dist = np.sqrt(p_tip[0] ** 2 + p_tip[1] ** 2 + p_tip[2] ** 2)
+    lengths = np.empty(LENGTH_OFFSETS.shape[0])
+    n_len = 0
+    for o in LENGTH_OFFSETS:
+        x = default_length_m + link_length_m * o
+        if x > dist * 1.02:
+            lengths[n_len] = x
+            n_len += 1
+    if n_len == 0:
+        lengths[0], lengths[1] = dist * 1.05, dist * 1.15
+        n_len = 2
+    weights = np.empty(3)
+    weights[0] = end_tangent_weight
+    n_w = 1
+    for w in (0.5, 0.0):
+        if w != end_tangent_weight:
+            weights[n_w] = w
+            n_w += 1
+    dirs = np.empty((3, 3))
+    dirs[0] = start_direction
+    n_dir = 1
+    perp = np.array([0.0, p_tip[1], p_tip[2]])  # the target's part perpendicular to +X0
+    norm = np.sqrt(perp[1] ** 2 + perp[2] ** 2)
+    if norm > 1e-9:
+        perp /= norm
+        for a in TILT_RAD:
+            t = np.array([np.cos(a), 0.0, 0.0]) + np.sin(a) * perp
+            dirs[n_dir] = t / np.sqrt(t[0] ** 2 + t[1] ** 2 + t[2] ** 2)
+            n_dir += 1
+    out = np.empty((n_w * FRAME_INDEX.shape[0] * n_len, 6))
+    n = 0
+    for iw in range(n_w):
+        for f in range(FRAME_INDEX.shape[0]):
+            if FRAME_INDEX[f] >= n_dir:
+                continue
+            d = dirs[FRAME_INDEX[f]]
+            roll = roll_rad + FRAME_ROLL_RAD[f]
+            for il in range(n_len):
+                own = (
+                    FRAME_INDEX[f] == 0 and roll == roll_rad and lengths[il] == own_length_m
+                    and weights[iw] == end_tangent_weight
+                )
+                if own:
+                    continue
+                out[n, 0:3] = d
+                out[n, 3], out[n, 4], out[n, 5] = roll, lengths[il], weights[iw]
+                n += 1
+    return out[:n]

@@ -16,7 +16,6 @@ import time
 from collections.abc import Iterator
 from dataclasses import fields, replace
 from itertools import chain as chain_iter
-from itertools import islice
 
 import numpy as np
 
@@ -59,7 +58,6 @@ __all__ = [
     "warm_parameters",
 ]
 
-X0 = np.array([1.0, 0.0, 0.0])
 
 
 def solve_with(
@@ -174,59 +172,26 @@ def warm_parameters(solved: SolvedParameters, base: IKParameters) -> IKParameter
     )
 
 
-def _start_directions(target: Target, first: np.ndarray) -> Iterator[np.ndarray]:
-    yield first
-    perp = target.p_base_tip - (target.p_base_tip @ X0) * X0
-    if np.linalg.norm(perp) > 1e-9:
-        perp = perp / np.linalg.norm(perp)
-        for a_deg in (40.0, 65.0):
-            a = np.radians(a_deg)
-            yield np.cos(a) * X0 + np.sin(a) * perp
-
-
 def _candidate_knobs(chain: Chain, target: Target, params: IKParameters) -> Iterator[tuple]:
-    """(start direction, roll, curve length, end-tangent weight) of each setting after the user's own."""
-    L = chain.link_length_m
+    """(start direction, roll, curve length, end-tangent weight) of each setting after the user's own, in the
+    order of :func:`hyperik.first_pass.candidate_table`."""
+    for row in _candidate_rows(chain, target, params):
+        yield _knobs_of(row)
+
+
+def _candidate_rows(chain: Chain, target: Target, params: IKParameters) -> np.ndarray:
     l0 = params.curve_length_m or default_curve_length(chain, params)
-    dist = float(np.linalg.norm(target.p_base_tip))
-    # Measured on 300 random targets at 20 DOF: the successes come mostly from w = 1 and curves longer than the
-    # default, so those come first.
-    lengths = [l0 + L * o for o in (0.0, 0.6, 1.2, 1.8, -0.6, -1.2)]
-    lengths = [x for x in lengths if x > dist * 1.02]
-    if not lengths:
-        lengths = [dist * 1.05, dist * 1.15]
-    weights = [params.end_tangent_weight] + [w for w in (0.5, 0.0) if w != params.end_tangent_weight]
-    own = (params.start_direction, params.roll_rad, params.curve_length_m, params.end_tangent_weight)
-    frames = []
-    for t0 in _start_directions(target, np.asarray(params.start_direction)):
-        d = tuple(t0)
-        unit = np.asarray(d, dtype=float)
-        frames.append((d, tuple(float(x) for x in unit / np.linalg.norm(unit))))  # as IKParameters stores it
-    for w in weights:
-        for f, roll in FRAME_ORDER:
-            if f >= len(frames):
-                continue
-            d, unit = frames[f]
-            for length in lengths:
-                if (unit, params.roll_rad + roll, length, w) != own:
-                    yield d, unit, params.roll_rad + roll, length, w
-
-
-# (start direction, roll) in the order the search turns them: the user's start direction (0) and the two
-# tilted towards the target (1: 40 deg, 2: 65 deg), rolled by 0, 90, 180, -90 deg.  Measured on 300 random
-# targets at 12, 20 and 40 DOF: the targets the user's frame does not solve are mostly solved by direction 1
-# unrolled or by the user's direction rolled 90 deg, so those come next (before any other end-tangent weight).
-FRAME_ORDER = tuple(
-    (f, np.radians(r))
-    for f, r in ((0, 0), (1, 0), (0, 90), (1, 90), (2, 0), (0, 180), (0, -90), (1, 180), (1, -90), (2, 90),
-                 (2, 180), (2, -90))
-)
+    own = np.nan if params.curve_length_m is None else float(params.curve_length_m)
+    return fp.candidate_table(
+        target.p_base_tip, np.asarray(params.start_direction, dtype=float), float(params.roll_rad), float(l0),
+        chain.link_length_m, float(params.end_tangent_weight), own,
+    )
 
 
 def _with_knobs(params: IKParameters, knobs: tuple) -> IKParameters:
     """``params`` with the backbone knobs of a candidate (values the search made, valid by construction: the
     start direction already normalized as IKParameters stores it, so the copy skips the checks)."""
-    _, unit, roll, length, w = knobs
+    unit, roll, length, w = knobs
     return params.with_checked_knobs(start_direction=unit, roll_rad=roll, curve_length_m=length, end_tangent_weight=w)
 
 
@@ -249,9 +214,8 @@ def solve(
 
     With ``search`` the backbone freedoms are turned (:func:`candidate_parameters`) until an attempt succeeds;
     ``warm`` (the parameters of a solved neighbour, e.g. the previous node) is tried first.  The settings are
-    gone through twice: first each one's root from its first Newton start alone (compiled, the settings in
-    chunks of 1, 2, 4, ... up to ``FIRST_CHUNK`` per call: :mod:`hyperik.first_pass`), then each one's other
-    roots.  The result of the first success, or of the most informative failure, is returned with the number
+    gone through twice: first each one's root from its first Newton start alone (compiled: the first setting
+    in one call, the candidates in another, :mod:`hyperik.first_pass`), then each one's other roots.  The result of the first success, or of the most informative failure, is returned with the number
     of attempts made.
     """
     t_start = time.perf_counter()
@@ -293,7 +257,6 @@ def solve(
     return done(best, attempts)
 
 
-FIRST_CHUNK = 32
 NO_FIRST_ROOT = "the first start reaches no backbone coefficients"
 
 
@@ -315,65 +278,65 @@ def _first_pass(
     same_rest = all(
         getattr(first_params, f.name) == getattr(params, f.name) for f in fields(params) if f.name not in knob_names
     )
-    first_knobs = (
-        first_params.start_direction, first_params.roll_rad,
-        first_params.curve_length_m or default_curve_length(chain, first_params), first_params.end_tangent_weight,
-    )
 
-    def all_settings() -> Iterator[tuple[IKParameters, tuple | None]]:
-        yield first_params, None
-        if first_params is not params and _resolved(chain, params) != _resolved(chain, first_params):
-            yield params, None
-        for knobs in _candidate_knobs(chain, target, params):
-            if not (same_rest and knobs[1:] == first_knobs):
-                yield params, knobs
-
-    settings = all_settings()
     layout = Layout(chain.n_ujoints)
     L = chain.link_length_m
     intervals = bb.interval_rule(curve_samples(chain))
     q_ref = np.zeros(chain.dof) if q_reference is None else np.ascontiguousarray(q_reference, dtype=float)
+
+    def segments() -> Iterator[tuple[IKParameters, np.ndarray, bool]]:
+        """(base, knob rows (S, 6), whether the first row is the base itself): the first setting alone, then
+        (the user's own setting where the first was a warm start and) every candidate, none the first again."""
+        yield first_params, np.array([_knob_row(chain, first_params, None)]), True
+        rows = []
+        if first_params is not params and _resolved(chain, params) != _resolved(chain, first_params):
+            rows.append(_knob_row(chain, params, None))
+        table = _candidate_rows(chain, target, params)
+        if same_rest:
+            table = table[~np.all(table == np.array(_knob_row(chain, first_params, None)), axis=1)]
+        yield params, np.vstack([np.array(rows).reshape(-1, 6), table]), bool(rows)
+
     best_rank, best_setting = -1, None
     attempts = 0
-    size = 1
-    while chunk := list(islice(settings, size)):
-        size = min(2 * size, FIRST_CHUNK)
-        base = chunk[0][0] if len(chunk) == 1 else params  # the first chunk is the first setting alone
-        knobs = np.array([_knob_row(chain, b, k) for b, k in chunk])
-        starts = np.array(
-            [np.zeros(3) if b.coefficients_guess is None else np.asarray(b.coefficients_guess) for b, _ in chunk]
-        )
-        while knobs.shape[0]:
+    for base, knobs, own_first in segments():
+        start = np.zeros(3) if base.coefficients_guess is None else np.asarray(base.coefficients_guess)
+        starts = np.tile(start, (knobs.shape[0], 1))
+        offset = 0
+        while offset < knobs.shape[0]:
             won, outcome, q, pts, delta, coeffs, _ = first_pass_chunk(
-                knobs, starts, target.p_base_tip, target.k_base_tip, L, chain.joint_limit_rad, layout.top,
-                layout.n_groups, psi[id(base)], rho0[id(base)], float(base.rho_target),
+                knobs[offset:], starts[offset:], target.p_base_tip, target.k_base_tip, L, chain.joint_limit_rad,
+                layout.top, layout.n_groups, psi[id(base)], rho0[id(base)], float(base.rho_target),
                 bool(base.rho_adjust), RHO_MIN, RHO_MAX, q_ref, q_reference is not None, chain.dh_alpha_rad,
                 chain.dh_a_m, bb.COARSE_MODES, bb.FINE_MODES, intervals, POSITION_TOL_M, DIRECTION_TOL_RAD,
             )
-            tried_here = won + 1 if won >= 0 else knobs.shape[0]
+            tried_here = won + 1 if won >= 0 else knobs.shape[0] - offset
             attempts += tried_here
             for i in range(tried_here):
                 if outcome[i] != fp.SOLVED and fp.RANK[outcome[i]] > best_rank:
-                    best_rank, best_setting = fp.RANK[outcome[i]], chunk[i]
+                    best_rank, best_setting = fp.RANK[outcome[i]], (base, knobs[offset + i], own_first and i == 0)
             if won < 0:
                 break
-            b, k = chunk[won]
-            cand = b if k is None else _with_knobs(b, k)
+            row = offset + won
+            cand = base if own_first and row == 0 else _with_knobs(base, _knobs_of(knobs[row]))
             solved = SolvedParameters.from_points(
-                psi=psi[id(b)], points=pts, link_length_m=L, layout=layout, delta=float(delta),
-                curve_length_m=float(knobs[won, 4]), coefficients=coeffs, root=0, params=cand,
+                psi=psi[id(base)], points=pts, link_length_m=L, layout=layout, delta=float(delta),
+                curve_length_m=float(knobs[row, 4]), coefficients=coeffs, root=0, params=cand,
             )
             result = verify(chain, target, q, solved, pts)
             if result.success:
                 return result, attempts
             # (the compiled check and the library's verification disagree: go on with the next settings)
             if fp.RANK[fp.VERIFY] > best_rank:
-                best_rank, best_setting = fp.RANK[fp.VERIFY], chunk[won]
-            chunk, knobs, starts = chunk[won + 1 :], knobs[won + 1 :], starts[won + 1 :]
+                best_rank, best_setting = fp.RANK[fp.VERIFY], (base, knobs[row], own_first and row == 0)
+            offset = row + 1
     # No setting solved: the most informative failure, with its reason, from the Python steps.
-    b, k = best_setting
-    cand = b if k is None else _with_knobs(b, k)
+    base, row, own = best_setting
+    cand = base if own else _with_knobs(base, _knobs_of(row))
     return _attempt(chain, target, cand, q_reference, FIRST), attempts
+
+
+def _knobs_of(row: np.ndarray) -> tuple:
+    return (float(row[0]), float(row[1]), float(row[2])), float(row[3]), float(row[4]), float(row[5])
 
 
 def _knob_row(chain: Chain, base: IKParameters, knobs: tuple | None) -> list[float]:
@@ -381,8 +344,8 @@ def _knob_row(chain: Chain, base: IKParameters, knobs: tuple | None) -> list[flo
     if knobs is None:
         d = base.start_direction
         return [*d, base.roll_rad, base.curve_length_m or default_curve_length(chain, base), base.end_tangent_weight]
-    d, _, roll, length, w = knobs
-    return [*(float(x) for x in d), roll, length, w]
+    unit, roll, length, w = knobs
+    return [*unit, roll, length, w]
 
 
 def _resolved(chain: Chain, params: IKParameters) -> tuple:

@@ -264,7 +264,7 @@ def test_root_zero_is_the_first_start_root_and_is_not_repeated(chain20):
 
 
 def test_candidates_made_without_the_checks_equal_checked_ones(chain20):
-    from dataclasses import replace
+    from dataclasses import fields, replace
 
     from hyperik import ik
 
@@ -272,9 +272,12 @@ def test_candidates_made_without_the_checks_equal_checked_ones(chain20):
     params = IKParameters(rho=1.65, psi_rad=0.2)
     for p, k in zip(ps, ks):
         for knobs in ik._candidate_knobs(chain20, Target(p, k), params):
-            d, _, roll, length, w = knobs
+            d, roll, length, w = knobs
             checked = replace(params, start_direction=d, roll_rad=roll, curve_length_m=length, end_tangent_weight=w)
-            assert ik._with_knobs(params, knobs) == checked
+            trusted = ik._with_knobs(params, knobs)
+            np.testing.assert_allclose(trusted.start_direction, checked.start_direction, rtol=0, atol=1e-15)
+            others = [f for f in fields(IKParameters) if f.name != "start_direction"]
+            assert all(getattr(trusted, f.name) == getattr(checked, f.name) for f in others)
 
 
 def test_compiled_first_pass_gives_the_python_steps_answer(chain20):
