@@ -1,27 +1,37 @@
 """Many pose targets at once: :func:`solve_batch` and its self-checking :class:`BatchResult`.
 
-The targets are solved one after another on the calling thread (each solve's hot loops are compiled); the
-result stacks the answers into arrays and keeps every :class:`hyperik.result.IKResult`.
+With the search on and no root named, the targets' first passes (:func:`hyperik.first_pass.batch_first_pass`)
+run in one compiled call and their answers are verified together by forward kinematics; only the targets it
+leaves unsolved go through :func:`hyperik.ik.solve` one by one (the second pass, or the reason of a failure).
+The answers are those :func:`hyperik.ik.solve` gives for each target alone.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
 
 import numpy as np
 
-from hyperik.chain import Chain
+from hyperik import backbone as bb
+from hyperik.chain import Chain, chain_frames
 from hyperik.errors import InvalidInputError
+from hyperik.first_pass import batch_first_pass
 from hyperik.ik import IKParameters, Target, solve
-from hyperik.result import POSITION_TOL_M, IKResult, pose_errors
+from hyperik.layout import Layout
+from hyperik.modal import curve_samples, default_curve_length
+from hyperik.request import RHO_MAX, RHO_MIN
+from hyperik.result import DIRECTION_TOL_RAD, POSITION_TOL_M, IKResult, SolvedParameters, pose_errors
 
 
 @dataclass(frozen=True)
 class BatchResult:
     """K answers.  ``q_rad`` (K, n) holds NaN rows where a target was not solved; ``success``, ``attempts``,
-    ``position_error_m``, ``direction_error_rad`` and ``solve_time_s`` are (K,); ``results`` the K IKResults;
-    ``wall_time_s`` the whole batch."""
+    ``position_error_m``, ``direction_error_rad`` and ``solve_time_s`` are (K,) (for the targets solved in the
+    compiled pass, ``solve_time_s`` is that pass's time per target); ``wall_time_s`` is the whole batch.
+    ``results`` gives the K :class:`hyperik.result.IKResult` (built when first asked for)."""
 
     q_rad: np.ndarray
     success: np.ndarray
@@ -29,16 +39,23 @@ class BatchResult:
     position_error_m: np.ndarray
     direction_error_rad: np.ndarray
     solve_time_s: np.ndarray
-    results: tuple[IKResult, ...]
     wall_time_s: float
+    _build: dict[int, Any] = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        k = len(self.results)
+        k = self.success.shape[0]
         if self.q_rad.ndim != 2 or self.q_rad.shape[0] != k:
             raise InvalidInputError(f"q_rad: expected shape ({k}, n), got {self.q_rad.shape}")
         for name in ("success", "attempts", "position_error_m", "direction_error_rad", "solve_time_s"):
             if getattr(self, name).shape != (k,):
                 raise InvalidInputError(f"{name}: expected shape ({k},), got {getattr(self, name).shape}")
+
+    @cached_property
+    def results(self) -> tuple[IKResult, ...]:
+        return tuple(self._build[i]() if callable(self._build[i]) else self._build[i] for i in range(len(self)))
+
+    def __len__(self) -> int:
+        return self.success.shape[0]
 
     @property
     def found(self) -> bool:
@@ -47,7 +64,7 @@ class BatchResult:
 
     @property
     def success_rate(self) -> float:
-        return float(np.mean(self.success)) if len(self.results) else 1.0
+        return float(np.mean(self.success)) if len(self) else 1.0
 
     def check(self, chain: Chain, p_base_tip: np.ndarray, k_base_tip: np.ndarray) -> float:
         """Re-run forward kinematics on every solved row against the targets; the largest position error (m).
@@ -69,27 +86,96 @@ def solve_batch(
     search: bool = True,
 ) -> BatchResult:
     """Solve K targets: end points ``p_base_tip`` (K, 3) m and end directions ``k_base_tip`` (K, 3) (any
-    length but zero), each with :func:`hyperik.ik.solve` and the same ``params``."""
+    length but zero), each as :func:`hyperik.ik.solve` would with the same ``params``."""
+    t_start = time.perf_counter()
     p = np.asarray(p_base_tip, dtype=float)
     k = np.asarray(k_base_tip, dtype=float)
     if p.ndim != 2 or p.shape[1] != 3:
         raise InvalidInputError(f"p_base_tip: expected shape (K, 3), got {p.shape}")
     if k.shape != p.shape:
         raise InvalidInputError(f"k_base_tip: expected shape {p.shape} like p_base_tip, got {k.shape}")
-    t_start = time.perf_counter()
-    results = tuple(solve(chain, Target(p[i], k[i]), params, search=search) for i in range(p.shape[0]))
-    wall = time.perf_counter() - t_start
-    q = np.full((len(results), chain.dof), np.nan)
-    for i, r in enumerate(results):
+    targets = [Target(p[i], k[i]) for i in range(p.shape[0])]  # checks every row
+    count = len(targets)
+    q = np.full((count, chain.dof), np.nan)
+    success = np.zeros(count, dtype=bool)
+    attempts = np.zeros(count, dtype=int)
+    pos_err = np.full(count, np.nan)
+    dir_err = np.full(count, np.nan)
+    times = np.full(count, np.nan)
+    build: dict[int, Any] = {}
+    layout = Layout(chain.n_ujoints)
+    if count and search and params.root is None and layout.n_groups >= 1:
+        t0 = time.perf_counter()
+        p_unit = np.array([t.p_base_tip for t in targets])
+        k_unit = np.array([t.k_base_tip for t in targets])
+        done, knobs, qs, pts, deltas, coeffs, tried = _compiled_pass(chain, layout, params, p_unit, k_unit)
+        err_p, err_k = _tip_errors(chain, qs, p_unit, k_unit)
+        good = done & (err_p <= POSITION_TOL_M) & (err_k <= DIRECTION_TOL_RAD)
+        good &= np.all(np.abs(np.nan_to_num(qs, nan=np.inf)) <= chain.joint_limit_rad, axis=1)
+        per_target = (time.perf_counter() - t0) / count
+        psi = params.psi_values(layout.n_groups)
+        for i in np.flatnonzero(good):
+            q[i], success[i], attempts[i] = qs[i], True, tried[i]
+            pos_err[i], dir_err[i], times[i] = err_p[i], err_k[i], per_target
+            build[i] = _result_builder(chain, layout, params, psi, qs[i], pts[i], deltas[i], coeffs[i], knobs[i],
+                                       err_p[i], err_k[i], per_target, int(tried[i]))
+    for i, target in enumerate(targets):
+        if i in build:
+            continue
+        r = solve(chain, target, params, search=search)
+        build[i] = r
+        success[i], attempts[i], times[i] = r.success, r.attempts, r.solve_time_s
+        pos_err[i], dir_err[i] = r.position_error_m, r.direction_error_rad
         if r.success:
             q[i] = r.q_rad
-    return BatchResult(
-        q_rad=q,
-        success=np.array([r.success for r in results], dtype=bool),
-        attempts=np.array([r.attempts for r in results], dtype=int),
-        position_error_m=np.array([r.position_error_m for r in results], dtype=float),
-        direction_error_rad=np.array([r.direction_error_rad for r in results], dtype=float),
-        solve_time_s=np.array([r.solve_time_s for r in results], dtype=float),
-        results=results,
-        wall_time_s=wall,
+    return BatchResult(q, success, attempts, pos_err, dir_err, times, time.perf_counter() - t_start, build)
+
+
+def _compiled_pass(
+    chain: Chain, layout: Layout, params: IKParameters, p: np.ndarray, k: np.ndarray
+) -> tuple[np.ndarray, ...]:
+    length = params.curve_length_m or default_curve_length(chain, params)
+    own = np.array([*params.start_direction, params.roll_rad, length, params.end_tangent_weight], dtype=float)
+    start = np.zeros(3) if params.coefficients_guess is None else np.asarray(params.coefficients_guess, float)
+    return batch_first_pass(
+        p, k, own, np.nan if params.curve_length_m is None else float(params.curve_length_m), start,
+        chain.link_length_m, chain.joint_limit_rad, layout.top, layout.n_groups,
+        params.psi_values(layout.n_groups), params.rho_values(layout.n_groups), float(params.rho_target),
+        bool(params.rho_adjust), RHO_MIN, RHO_MAX, chain.dh_alpha_rad, chain.dh_a_m, bb.COARSE_MODES,
+        bb.FINE_MODES, bb.interval_rule(curve_samples(chain)), POSITION_TOL_M, DIRECTION_TOL_RAD,
     )
+
+
+def _tip_errors(chain: Chain, q: np.ndarray, p: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Position (m) and direction (rad) errors (K,) of the end frames of ``q`` (K, n) (NaN rows give inf):
+    the library's forward kinematics on every answer at once."""
+    ok = np.all(np.isfinite(q), axis=1)
+    err_p = np.full(q.shape[0], np.inf)
+    err_k = np.full(q.shape[0], np.inf)
+    if np.any(ok):
+        T = chain_frames(np.ascontiguousarray(q[ok]), chain.dh_alpha_rad, chain.dh_a_m)[:, -1]
+        err_p[ok] = np.linalg.norm(T[:, :3, 3] - p[ok], axis=1)
+        kk = T[:, :3, 0]
+        cross = np.linalg.norm(np.cross(kk, k[ok]), axis=1)
+        err_k[ok] = np.arctan2(cross, np.einsum("ij,ij->i", kk, k[ok]))
+    return err_p, err_k
+
+
+def _result_builder(
+    chain: Chain, layout: Layout, params: IKParameters, psi: np.ndarray, q: np.ndarray, pts: np.ndarray,
+    delta: float, coeffs: np.ndarray, knobs: np.ndarray, err_p: float, err_k: float, time_s: float, tried: int,
+):
+    def build() -> IKResult:
+        d = (float(knobs[0]), float(knobs[1]), float(knobs[2]))
+        # the first setting tried is the user's own (attempts 1), the others the search's candidates
+        cand = params if tried == 1 else params.with_checked_knobs(d, float(knobs[3]), float(knobs[4]), float(knobs[5]))
+        solved = SolvedParameters.from_points(
+            psi=psi, points=pts, link_length_m=chain.link_length_m, layout=layout, delta=float(delta),
+            curve_length_m=float(knobs[4]), coefficients=coeffs, root=0, params=cand,
+        )
+        return IKResult(
+            success=True, q_rad=q, position_error_m=float(err_p), direction_error_rad=float(err_k), failure=None,
+            reason=None, parameters=solved, p_base_points=pts, solve_time_s=time_s, attempts=tried,
+        )
+
+    return build

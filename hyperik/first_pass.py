@@ -178,3 +178,67 @@ def candidate_table(
                 out[n, 3], out[n, 4], out[n, 5] = roll, lengths[il], weights[iw]
                 n += 1
     return out[:n]
+
+
+@njit
+def batch_first_pass(
+    p_tips: np.ndarray, k_tips: np.ndarray, own: np.ndarray, own_length_m: float, start: np.ndarray,
+    link_length_m: float, limit_rad: float, top: int, n_groups: int, psi: np.ndarray, rho0: np.ndarray,
+    rho_target: float, rho_adjust: bool, rho_min: float, rho_max: float, alpha: np.ndarray, a: np.ndarray,
+    coarse: tuple, fine: tuple, intervals: tuple, pos_tol_m: float, dir_tol_rad: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The first pass for K targets ``p_tips``, ``k_tips`` (K, 3) with the same parameters, no reference
+    joints: the user's own setting ``own`` (6,) (its curve length resolved; ``own_length_m`` NaN where it is
+    the default), then :func:`candidate_table`, each target on its own.
+
+    Returns (solved (K,), the knob row of the winning setting (K, 6), joint angles (K, n), joint positions
+    (K, M+1, 3), Delta (K,), mode coefficients (K, 5), settings tried (K,)); rows of unsolved targets (out of
+    reach, or no setting solved: the caller takes them through the whole search) hold NaN.
+    """
+    n_targets = p_tips.shape[0]
+    n = alpha.shape[0]
+    m = n // 2
+    solved = np.zeros(n_targets, dtype=np.bool_)
+    won_knobs = np.full((n_targets, 6), np.nan)
+    qs = np.full((n_targets, n), np.nan)
+    points = np.full((n_targets, m + 1, 3), np.nan)
+    deltas = np.full(n_targets, np.nan)
+    coeffs = np.full((n_targets, 5), np.nan)
+    attempts = np.zeros(n_targets, dtype=np.int64)
+    q_ref = np.zeros(n)
+    for t in range(n_targets):
+        p, k = p_tips[t], k_tips[t]
+        dist = np.sqrt(p[0] ** 2 + p[1] ** 2 + p[2] ** 2)
+        w = p - link_length_m * k
+        wrist = np.sqrt(w[0] ** 2 + w[1] ** 2 + w[2] ** 2)
+        if dist > m * link_length_m * (1 + 1e-12) or wrist > (m - 1) * link_length_m * (1 + 1e-12):
+            attempts[t] = 1
+            continue
+        table = candidate_table(p, own[0:3].copy(), own[3], own[4], link_length_m, own[5], own_length_m)
+        rows = np.empty((table.shape[0] + 1, 6))
+        rows[0] = own
+        n_rows = 1
+        for i in range(table.shape[0]):
+            same = True
+            for j in range(6):
+                if table[i, j] != own[j]:
+                    same = False
+            if not same:
+                rows[n_rows] = table[i]
+                n_rows += 1
+        starts = np.empty((n_rows, 3))
+        for i in range(n_rows):
+            starts[i] = start
+        won, _, q, pts, delta, c, _ = first_pass_chunk(
+            rows[:n_rows], starts, p, k, link_length_m, limit_rad, top, n_groups, psi, rho0, rho_target,
+            rho_adjust, rho_min, rho_max, q_ref, False, alpha, a, coarse, fine, intervals, pos_tol_m, dir_tol_rad,
+        )
+        attempts[t] = won + 1 if won >= 0 else n_rows
+        if won >= 0:
+            solved[t] = True
+            won_knobs[t] = rows[won]
+            qs[t] = q
+            points[t] = pts
+            deltas[t] = delta
+            coeffs[t] = c
+    return solved, won_knobs, qs, points, deltas, coeffs, attempts

@@ -4,7 +4,7 @@ import pytest
 from hyperik.batch import solve_batch
 from hyperik.chain import Chain, forward_kinematics
 from hyperik.errors import InvalidInputError
-from hyperik.ik import Target, solve
+from hyperik.ik import IKParameters, Target, solve
 
 
 def _targets(chain, count, seed):
@@ -52,3 +52,18 @@ def test_bad_shapes_are_named():
         solve_batch(chain, np.zeros((3, 2)), np.zeros((3, 2)))
     with pytest.raises(InvalidInputError, match="k_base_tip"):
         solve_batch(chain, np.zeros((3, 3)), np.zeros((2, 3)))
+
+
+def test_batch_results_equal_single_solves_in_every_field_that_describes_the_answer():
+    chain = Chain(40, 1.5 / 20)
+    p, k = _targets(chain, 15, seed=2)
+    batch = solve_batch(chain, p, k, IKParameters(psi_rad=0.3))
+    for i in range(15):
+        single = solve(chain, Target(p[i], k[i]), IKParameters(psi_rad=0.3))
+        b = batch.results[i]
+        assert b.success == single.success and b.attempts == single.attempts
+        np.testing.assert_array_equal(b.q_rad, single.q_rad)
+        assert b.requested == single.requested
+        np.testing.assert_array_equal(b.parameters.rho, single.parameters.rho)
+        assert b.parameters.curve_length_m == single.parameters.curve_length_m
+        assert b.parameters.start_direction == single.parameters.start_direction
