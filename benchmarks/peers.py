@@ -322,6 +322,8 @@ def run_size(n: int, count: int, names: tuple[str, ...], seed: int, progress: bo
     solvers = make_solvers(chain, names, seed)
     for s in solvers:  # warm-up, untimed: first-call costs (imports, caches) stay out of the figures
         s.solve(targets.T_base_tip[0])
+        if hasattr(s, "solve_all"):
+            s.solve_all(targets.T_base_tip[:2])
     records: dict[str, list[dict]] = {s.name: [] for s in solvers}
     t_start = time.perf_counter()
     for i in range(len(targets)):
