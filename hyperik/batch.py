@@ -15,14 +15,11 @@ from typing import Any
 
 import numpy as np
 
-from hyperik import backbone as bb
 from hyperik.chain import Chain, chain_frames
 from hyperik.errors import InvalidInputError
-from hyperik.first_pass import batch_first_pass
+from hyperik.first_pass import run_batch_first_pass
 from hyperik.ik import IKParameters, Target, solve
 from hyperik.layout import Layout
-from hyperik.modal import curve_samples, default_curve_length
-from hyperik.request import RHO_MAX, RHO_MIN
 from hyperik.result import DIRECTION_TOL_RAD, POSITION_TOL_M, IKResult, SolvedParameters, pose_errors
 
 
@@ -108,7 +105,7 @@ def solve_batch(
         t0 = time.perf_counter()
         p_unit = np.array([t.p_base_tip for t in targets])
         k_unit = np.array([t.k_base_tip for t in targets])
-        done, knobs, qs, pts, deltas, coeffs, tried = _compiled_pass(chain, layout, params, p_unit, k_unit)
+        done, knobs, qs, pts, deltas, coeffs, tried = run_batch_first_pass(chain, params, p_unit, k_unit)
         err_p, err_k = _tip_errors(chain, qs, p_unit, k_unit)
         good = done & (err_p <= POSITION_TOL_M) & (err_k <= DIRECTION_TOL_RAD)
         good &= np.all(np.abs(np.nan_to_num(qs, nan=np.inf)) <= chain.joint_limit_rad, axis=1)
@@ -129,21 +126,6 @@ def solve_batch(
         if r.success:
             q[i] = r.q_rad
     return BatchResult(q, success, attempts, pos_err, dir_err, times, time.perf_counter() - t_start, build)
-
-
-def _compiled_pass(
-    chain: Chain, layout: Layout, params: IKParameters, p: np.ndarray, k: np.ndarray
-) -> tuple[np.ndarray, ...]:
-    length = params.curve_length_m or default_curve_length(chain, params)
-    own = np.array([*params.start_direction, params.roll_rad, length, params.end_tangent_weight], dtype=float)
-    start = np.zeros(3) if params.coefficients_guess is None else np.asarray(params.coefficients_guess, float)
-    return batch_first_pass(
-        p, k, own, np.nan if params.curve_length_m is None else float(params.curve_length_m), start,
-        chain.link_length_m, chain.joint_limit_rad, layout.top, layout.n_groups,
-        params.psi_values(layout.n_groups), params.rho_values(layout.n_groups), float(params.rho_target),
-        bool(params.rho_adjust), RHO_MIN, RHO_MAX, chain.dh_alpha_rad, chain.dh_a_m, bb.COARSE_MODES,
-        bb.FINE_MODES, bb.interval_rule(curve_samples(chain)), POSITION_TOL_M, DIRECTION_TOL_RAD,
-    )
 
 
 def _tip_errors(chain: Chain, q: np.ndarray, p: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

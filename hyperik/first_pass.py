@@ -15,11 +15,14 @@ import numpy as np
 
 from hyperik import backbone as bb
 from hyperik.armangle import place_arm_joints
-from hyperik.chain import chain_frames
+from hyperik.chain import Chain, chain_frames
 from hyperik.jit import njit
 from hyperik.joint_angles import close_chain
-from hyperik.modal import frame_problem
+from hyperik.layout import Layout
+from hyperik.modal import curve_samples, default_curve_length, frame_problem
 from hyperik.odd_joints import FIT_LEFTOVER_OUT, FIT_NO_RHO, FIT_OK, fit_odd
+from hyperik.request import RHO_MAX, RHO_MIN, IKParameters
+from hyperik.result import DIRECTION_TOL_RAD, POSITION_TOL_M
 
 # outcome of each setting, in the order of hyperik.result.Failure's rank (0 = solved)
 SOLVED, SHORT_CURVE, NO_FIRST_ROOT, FIT, RHO, JOINT_LIMIT, VERIFY = range(7)
@@ -242,3 +245,22 @@ def batch_first_pass(
             deltas[t] = delta
             coeffs[t] = c
     return solved, won_knobs, qs, points, deltas, coeffs, attempts
+
+
+def run_batch_first_pass(
+    chain: Chain, params: IKParameters, p_base_tip: np.ndarray, k_base_tip: np.ndarray
+) -> tuple[np.ndarray, ...]:
+    """:func:`batch_first_pass` for targets ``p_base_tip``, ``k_base_tip`` (K, 3) (unit directions) and the
+    parameters of a search without a warm start or reference joints (``params.root`` None, G >= 1)."""
+    layout = Layout(chain.n_ujoints)
+    length = params.curve_length_m or default_curve_length(chain, params)
+    own = np.array([*params.start_direction, params.roll_rad, length, params.end_tangent_weight], dtype=float)
+    start = np.zeros(3) if params.coefficients_guess is None else np.asarray(params.coefficients_guess, float)
+    return batch_first_pass(
+        np.ascontiguousarray(p_base_tip, dtype=float), np.ascontiguousarray(k_base_tip, dtype=float), own,
+        np.nan if params.curve_length_m is None else float(params.curve_length_m), start,
+        chain.link_length_m, chain.joint_limit_rad, layout.top, layout.n_groups,
+        params.psi_values(layout.n_groups), params.rho_values(layout.n_groups), float(params.rho_target),
+        bool(params.rho_adjust), RHO_MIN, RHO_MAX, chain.dh_alpha_rad, chain.dh_a_m, bb.COARSE_MODES,
+        bb.FINE_MODES, bb.interval_rule(curve_samples(chain)), POSITION_TOL_M, DIRECTION_TOL_RAD,
+    )

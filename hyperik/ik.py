@@ -23,7 +23,7 @@ from hyperik import backbone as bb
 from hyperik import first_pass as fp
 from hyperik.armangle import arm_angle_of
 from hyperik.chain import Chain
-from hyperik.first_pass import first_pass_chunk
+from hyperik.first_pass import first_pass_chunk, run_batch_first_pass
 from hyperik.layout import Layout
 from hyperik.modal import (
     NO_ROOT,
@@ -267,6 +267,22 @@ def _first_pass(
     reach = reach_failure(chain, target)
     if reach is not None:
         return IKResult.failed(Failure.OUT_OF_REACH, reach, first_params), 1
+    if first_params is params and q_reference is None:
+        # The plain search: the same compiled call as solve_batch's, one target.
+        done, knobs, qs, pts, deltas, coeffs, tried = run_batch_first_pass(
+            chain, params, target.p_base_tip[None, :], target.k_base_tip[None, :]
+        )
+        if done[0]:
+            cand = params if tried[0] == 1 else _with_knobs(params, _knobs_of(knobs[0]))
+            solved = SolvedParameters.from_points(
+                psi=params.psi_values(Layout(chain.n_ujoints).n_groups), points=pts[0],
+                link_length_m=chain.link_length_m, layout=Layout(chain.n_ujoints), delta=float(deltas[0]),
+                curve_length_m=float(knobs[0, 4]), coefficients=coeffs[0], root=0, params=cand,
+            )
+            result = verify(chain, target, qs[0], solved, pts[0])
+            if result.success:
+                return result, int(tried[0])
+        # (no setting solved it: the steps below find the most informative failure and its reason)
     groups = Layout(chain.n_ujoints).n_groups
     for p in (first_params, params):
         p.rho_values(groups)  # checks the counts before any work
@@ -292,8 +308,10 @@ def _first_pass(
         if first_params is not params and _resolved(chain, params) != _resolved(chain, first_params):
             rows.append(_knob_row(chain, params, None))
         table = _candidate_rows(chain, target, params)
-        if same_rest:
-            table = table[~np.all(table == np.array(_knob_row(chain, first_params, None)), axis=1)]
+        # none of the candidates again as the first setting or the user's own (its default length spelled out)
+        done = [*rows, _knob_row(chain, first_params, None)] if same_rest else rows
+        for row in done:
+            table = table[~np.all(table == np.array(row), axis=1)]
         yield params, np.vstack([np.array(rows).reshape(-1, 6), table]), bool(rows)
 
     best_rank, best_setting = -1, None

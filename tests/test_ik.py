@@ -231,16 +231,35 @@ def test_regression_the_search_does_not_repeat_the_first_attempt(chain20, monkey
     monkeypatch.setattr(ik, "first_pass_chunk", chunk)
     monkeypatch.setattr(ik, "_attempt", attempt)
     ps, ks = random_reachable_targets(chain20, 40, seed=3)
+    # A warm start (as a plan's next node has) takes the search through the Python-driven first pass.
+    warm = IKParameters(roll_rad=0.5 * np.pi)
     for p, k in zip(ps, ks):
         seen.clear()
         rest.clear()
-        r = solve(chain20, Target(p, k))
+        r = solve(chain20, Target(p, k), warm=warm)
         assert r.success
         # the first pass tries each setting once, none twice; the second pass likewise
         assert len(seen) == len(set(seen))
         assert len(rest) == len(set(rest))
         if not rest:
             assert r.attempts == len(seen)
+
+
+def test_candidate_table_has_no_setting_twice_and_leaves_out_the_users_own(chain20):
+    from hyperik import first_pass as fp
+    from hyperik.modal import default_curve_length
+
+    ps, _ = random_reachable_targets(chain20, 20, seed=5)
+    params = IKParameters()
+    l0 = default_curve_length(chain20, params)
+    d0 = np.asarray(params.start_direction)
+    for p in ps:
+        for own_length in (np.nan, l0):  # the default curve length, then the same length given explicitly
+            table = fp.candidate_table(p, d0, 0.0, l0, chain20.link_length_m, 1.0, own_length)
+            assert len({tuple(row) for row in table}) == table.shape[0]
+            own = np.array([*d0, 0.0, l0, 1.0])
+            long_enough = l0 > 1.02 * np.linalg.norm(p)  # shorter curves are not tried at all
+            assert np.any(np.all(table == own, axis=1)) == (np.isnan(own_length) and long_enough)
 
 
 def test_root_zero_is_the_first_start_root_and_is_not_repeated(chain20):
