@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from hyperik.chain import Chain, chain_frames
+from hyperik.chain import Chain, tip_errors
 from hyperik.errors import InvalidInputError
 from hyperik.first_pass import run_batch_first_pass
 from hyperik.ik import IKParameters, Target, solve
@@ -135,11 +135,10 @@ def _tip_errors(chain: Chain, q: np.ndarray, p: np.ndarray, k: np.ndarray) -> tu
     err_p = np.full(q.shape[0], np.inf)
     err_k = np.full(q.shape[0], np.inf)
     if np.any(ok):
-        T = chain_frames(np.ascontiguousarray(q[ok]), chain.dh_alpha_rad, chain.dh_a_m)[:, -1]
-        err_p[ok] = np.linalg.norm(T[:, :3, 3] - p[ok], axis=1)
-        kk = T[:, :3, 0]
-        cross = np.linalg.norm(np.cross(kk, k[ok]), axis=1)
-        err_k[ok] = np.arctan2(cross, np.einsum("ij,ij->i", kk, k[ok]))
+        err_p[ok], err_k[ok] = tip_errors(
+            np.ascontiguousarray(q[ok]), chain.dh_alpha_rad, chain.dh_a_m, np.ascontiguousarray(p[ok]),
+            np.ascontiguousarray(k[ok]),
+        )
     return err_p, err_k
 
 

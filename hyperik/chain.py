@@ -145,10 +145,25 @@ def forward_kinematics(chain: Chain, q: np.ndarray) -> ChainPose:
     return pose
 
 
-def tip_frame(chain: Chain, q: np.ndarray) -> np.ndarray:
-    """T_base_tip (4, 4), the end frame of one joint vector ``q`` (n,) rad (its origin T, its x-axis k)."""
-    q = chain.check_joints(q)
-    return chain_frames(np.ascontiguousarray(q[None, :]), chain.dh_alpha_rad, chain.dh_a_m)[0, -1]
+@njit
+def tip_errors(
+    q: np.ndarray, alpha: np.ndarray, a: np.ndarray, p_tip: np.ndarray, k_tip: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Position (m) and end-direction (rad) errors (B,) of the end frames of ``q`` (B, n) against the targets
+    ``p_tip``, ``k_tip`` (B, 3) (unit directions): ``|T - p|`` and ``atan2(|k x t|, k . t)``."""
+    frames = chain_frames(q, alpha, a)
+    n_batch = q.shape[0]
+    pos = np.empty(n_batch)
+    ang = np.empty(n_batch)
+    for b in range(n_batch):
+        T = frames[b, -1]
+        e0, e1, e2 = T[0, 3] - p_tip[b, 0], T[1, 3] - p_tip[b, 1], T[2, 3] - p_tip[b, 2]
+        pos[b] = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+        k0, k1, k2 = T[0, 0], T[1, 0], T[2, 0]
+        t0, t1, t2 = k_tip[b, 0], k_tip[b, 1], k_tip[b, 2]
+        cx, cy, cz = k1 * t2 - k2 * t1, k2 * t0 - k0 * t2, k0 * t1 - k1 * t0
+        ang[b] = np.arctan2(np.sqrt(cx * cx + cy * cy + cz * cz), k0 * t0 + k1 * t1 + k2 * t2)
+    return pos, ang
 
 
 @njit

@@ -15,7 +15,7 @@ import numpy as np
 
 from hyperik import backbone as bb
 from hyperik.armangle import place_arm_joints
-from hyperik.chain import Chain, chain_frames
+from hyperik.chain import Chain, tip_errors
 from hyperik.jit import njit
 from hyperik.joint_angles import close_chain
 from hyperik.layout import Layout
@@ -89,15 +89,8 @@ def first_pass_chunk(
         if not inside:
             outcome[i] = JOINT_LIMIT
             continue
-        T = chain_frames(q.reshape(1, -1), alpha, a)[0, -1]
-        e = T[:3, 3] - p_tip
-        k = T[:3, 0]
-        cx = k[1] * k_tip[2] - k[2] * k_tip[1]
-        cy = k[2] * k_tip[0] - k[0] * k_tip[2]
-        cz = k[0] * k_tip[1] - k[1] * k_tip[0]
-        dir_err = np.arctan2(np.sqrt(cx * cx + cy * cy + cz * cz), k[0] * k_tip[0] + k[1] * k_tip[1] + k[2] * k_tip[2])
-        pos_err = np.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)
-        if pos_err > pos_tol_m or dir_err > dir_tol_rad or np.max(np.abs(q)) > limit_rad:
+        pos_err, dir_err = tip_errors(q.reshape(1, -1), alpha, a, p_tip.reshape(1, 3), k_tip.reshape(1, 3))
+        if pos_err[0] > pos_tol_m or dir_err[0] > dir_tol_rad or np.max(np.abs(q)) > limit_rad:
             outcome[i] = VERIFY
             continue
         outcome[i] = SOLVED

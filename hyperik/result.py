@@ -7,14 +7,13 @@ the end point within 1e-9 m and the end direction within 1e-9 rad of the target,
 from __future__ import annotations
 
 import enum
-import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from hyperik.armangle import arm_angle_of
-from hyperik.chain import Chain, tip_frame
+from hyperik.chain import Chain, tip_errors
 
 if TYPE_CHECKING:  # pragma: no cover
     from hyperik.ik import IKParameters, Target
@@ -157,13 +156,12 @@ class IKResult:
 
 def pose_errors(chain: Chain, target: Target, q: np.ndarray) -> tuple[float, float]:
     """(position error m, direction error rad) of joint vector ``q`` (n,) against ``target``."""
-    T_base_tip = tip_frame(chain, q)
-    e = T_base_tip[:3, 3] - target.p_base_tip
-    pos_err = math.sqrt(e @ e)
-    k, t = T_base_tip[:3, 0], target.k_base_tip
-    c = (k[1] * t[2] - k[2] * t[1], k[2] * t[0] - k[0] * t[2], k[0] * t[1] - k[1] * t[0])
-    dir_err = math.atan2(math.sqrt(c[0] ** 2 + c[1] ** 2 + c[2] ** 2), float(k @ t))
-    return pos_err, dir_err
+    q = chain.check_joints(q)
+    pos, ang = tip_errors(
+        np.ascontiguousarray(q[None, :]), chain.dh_alpha_rad, chain.dh_a_m, target.p_base_tip[None, :],
+        target.k_base_tip[None, :],
+    )
+    return float(pos[0]), float(ang[0])
 
 
 def verify(
