@@ -98,20 +98,46 @@ def end_point_jacobian(
     coeffs: np.ndarray, length_m: float, nodes: np.ndarray = GL_S, weights: np.ndarray = GL_W
 ) -> tuple[np.ndarray, np.ndarray]:
     """X(1) (..., 3) and its Jacobian (..., 3, 3) with respect to a1, a2, a3 (quadrature ``nodes``,
-    ``weights`` on [0, 1], default 64-point Gauss-Legendre)."""
-    phi, mu = mode_angles(coeffs, nodes)
-    sp, cp, sm, cm = np.sin(phi), np.cos(phi), np.sin(mu), np.cos(mu)
-    wl = weights * length_m
-    m1 = np.sin(2 * np.pi * nodes)
-    m2 = 1 - np.cos(2 * np.pi * nodes)
-    spcm, cpcm = sp * cm, cp * cm
-    x = np.stack([spcm @ wl, cpcm @ wl, sm @ wl], axis=-1)
-    w1, w2 = wl * m1, wl * m2
-    zero = np.zeros(x.shape[:-1])
-    d1 = np.stack([cpcm @ w1, -spcm @ w1, zero], axis=-1)
-    d2 = np.stack([cpcm @ w2, -spcm @ w2, zero], axis=-1)
-    d3 = np.stack([-(sp * sm) @ w2, -(cp * sm) @ w2, cm @ w2], axis=-1)
-    return x, np.stack([d1, d2, d3], axis=-1)
+    ``weights`` on [0, 1], default 64-point Gauss-Legendre): :func:`end_point_and_jacobian`, the evaluation
+    the Newton solve makes, for every row of ``coeffs`` (..., 5)."""
+    c = np.asarray(coeffs, dtype=float)
+    rows = c.reshape(-1, 5)
+    m1, m2, w_end, _ = _modes(np.asarray(nodes, dtype=float), np.asarray(weights, dtype=float))
+    wl = np.asarray(weights, dtype=float) * length_m
+    x = np.empty((rows.shape[0], 3))
+    jac = np.empty((rows.shape[0], 3, 3))
+    for i, row in enumerate(rows):
+        x[i], jac[i] = end_point_and_jacobian(row[0], row[1], row[2], row[3], row[4], m1, m2, w_end, wl)
+    return x.reshape(c.shape[:-1] + (3,)), jac.reshape(c.shape[:-1] + (3, 3))
+
+
+@njit
+def end_point_and_jacobian(
+    a1: float, a2: float, a3: float, e_phi: float, e_mu: float, m1: np.ndarray, m2: np.ndarray,
+    w_end: np.ndarray, wl: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """X(1) (3,) and dX(1)/d(a1, a2, a3) (3, 3) by the quadrature whose nodes carry the mode values ``m1``,
+    ``m2``, ``w_end`` and whose weights times the curve length are ``wl``."""
+    x0 = x1 = x2 = 0.0
+    j00 = j01 = j10 = j11 = j02 = j12 = j22 = 0.0
+    for k in range(m1.shape[0]):
+        phi = a1 * m1[k] + a2 * m2[k] + e_phi * w_end[k]
+        mu = a3 * m2[k] + e_mu * w_end[k]
+        sp, cp, sm, cm = np.sin(phi), np.cos(phi), np.sin(mu), np.cos(mu)
+        spcm, cpcm = sp * cm * wl[k], cp * cm * wl[k]
+        x0 += spcm
+        x1 += cpcm
+        x2 += sm * wl[k]
+        j00 += cpcm * m1[k]
+        j10 -= spcm * m1[k]
+        j01 += cpcm * m2[k]
+        j11 -= spcm * m2[k]
+        j02 -= sp * sm * wl[k] * m2[k]
+        j12 -= cp * sm * wl[k] * m2[k]
+        j22 += cm * wl[k] * m2[k]
+    x = np.array([x0, x1, x2])
+    jac = np.array([[j00, j01, j02], [j10, j11, j12], [0.0, 0.0, j22]])
+    return x, jac
 
 
 def default_starts() -> np.ndarray:
@@ -150,7 +176,6 @@ def _newton_rows(
     converged_at = np.full(n_rows, -1, dtype=np.int64)
     evaluations = np.zeros(n_rows, dtype=np.int64)
     history = np.empty(PROGRESS_WINDOW)
-    jac = np.empty((3, 3))
     r = np.empty(3)
     wl = np.empty(n_nodes)
     for i in range(n_rows):
@@ -164,24 +189,8 @@ def _newton_rows(
         history[:] = np.inf
         for it in range(iters):
             evaluations[i] += 1
-            x0 = x1 = x2 = 0.0
-            j00 = j01 = j10 = j11 = j02 = j12 = j22 = 0.0
-            for k in range(n_nodes):
-                phi = a1 * m1[k] + a2 * m2[k] + e_phi * w_end[k]
-                mu = a3 * m2[k] + e_mu * w_end[k]
-                sp, cp, sm, cm = np.sin(phi), np.cos(phi), np.sin(mu), np.cos(mu)
-                spcm, cpcm = sp * cm * wl[k], cp * cm * wl[k]
-                x0 += spcm
-                x1 += cpcm
-                x2 += sm * wl[k]
-                j00 += cpcm * m1[k]
-                j10 -= spcm * m1[k]
-                j01 += cpcm * m2[k]
-                j11 -= spcm * m2[k]
-                j02 -= sp * sm * wl[k] * m2[k]
-                j12 -= cp * sm * wl[k] * m2[k]
-                j22 += cm * wl[k] * m2[k]
-            r[0], r[1], r[2] = x0 - target[0], x1 - target[1], x2 - target[2]
+            x, jac = end_point_and_jacobian(a1, a2, a3, e_phi, e_mu, m1, m2, w_end, wl)
+            r[0], r[1], r[2] = x[0] - target[0], x[1] - target[1], x[2] - target[2]
             err = np.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
             if err < tol_m:
                 converged_at[i] = it
@@ -194,10 +203,7 @@ def _newton_rows(
             for h in range(PROGRESS_WINDOW - 1):
                 history[h] = history[h + 1]
             history[PROGRESS_WINDOW - 1] = err
-            jac[0, 0], jac[0, 1], jac[0, 2] = j00, j01, j02
-            jac[1, 0], jac[1, 1], jac[1, 2] = j10, j11, j12
-            jac[2, 0], jac[2, 1], jac[2, 2] = 0.0, 0.0, j22
-            det = j22 * (j00 * j11 - j01 * j10)
+            det = jac[2, 2] * (jac[0, 0] * jac[1, 1] - jac[0, 1] * jac[1, 0])
             if not abs(det) > 1e-14 * length_m**3:
                 break
             step = _solve3(jac, -r)

@@ -24,7 +24,6 @@ from hyperik.layout import Layout
 from hyperik.request import RHO_MAX, RHO_MIN, IKParameters, Target
 from hyperik.result import Failure
 
-Z0 = np.array([0.0, 0.0, 1.0])
 # The backbone is sampled with at least 256 intervals and at least 4 per link (the fitting's sphere radius is a
 # link or more, so a crossing never hides inside one interval).  512 intervals gave the same coverage on 3000
 # targets at 12-40 DOF, 8-10% slower.
