@@ -11,6 +11,8 @@ and stops at the first whose answer passes the check; the caller verifies that a
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from hyperik import backbone as bb
@@ -245,15 +247,26 @@ def run_batch_first_pass(
 ) -> tuple[np.ndarray, ...]:
     """:func:`batch_first_pass` for targets ``p_base_tip``, ``k_base_tip`` (K, 3) (unit directions) and the
     parameters of a search without a warm start or reference joints (``params.root`` None, G >= 1)."""
+    return batch_first_pass(
+        np.ascontiguousarray(p_base_tip, dtype=float), np.ascontiguousarray(k_base_tip, dtype=float),
+        *_fixed_arguments(chain, params),
+    )
+
+
+@lru_cache(maxsize=64)
+def _fixed_arguments(chain: Chain, params: IKParameters) -> tuple:
+    """The arguments of :func:`batch_first_pass` after the targets, for one chain and one set of parameters
+    (both frozen: a single-target solve pays for them once, not per call).  The arrays are read only."""
     layout = Layout(chain.n_ujoints)
     length = params.curve_length_m or default_curve_length(chain, params)
     own = np.array([*params.start_direction, params.roll_rad, length, params.end_tangent_weight], dtype=float)
     start = np.zeros(3) if params.coefficients_guess is None else np.asarray(params.coefficients_guess, float)
-    return batch_first_pass(
-        np.ascontiguousarray(p_base_tip, dtype=float), np.ascontiguousarray(k_base_tip, dtype=float), own,
-        np.nan if params.curve_length_m is None else float(params.curve_length_m), start,
-        chain.link_length_m, chain.joint_limit_rad, layout.top, layout.n_groups,
-        params.psi_values(layout.n_groups), params.rho_values(layout.n_groups), float(params.rho_target),
-        bool(params.rho_adjust), RHO_MIN, RHO_MAX, chain.dh_alpha_rad, chain.dh_a_m, bb.COARSE_MODES,
-        bb.FINE_MODES, bb.interval_rule(curve_samples(chain)), POSITION_TOL_M, DIRECTION_TOL_RAD,
+    psi, rho0 = params.psi_values(layout.n_groups), params.rho_values(layout.n_groups)
+    for array in (own, start, psi, rho0):
+        array.flags.writeable = False
+    return (
+        own, np.nan if params.curve_length_m is None else float(params.curve_length_m), start,
+        chain.link_length_m, chain.joint_limit_rad, layout.top, layout.n_groups, psi, rho0,
+        float(params.rho_target), bool(params.rho_adjust), RHO_MIN, RHO_MAX, chain.dh_alpha_rad, chain.dh_a_m,
+        bb.COARSE_MODES, bb.FINE_MODES, bb.interval_rule(curve_samples(chain)), POSITION_TOL_M, DIRECTION_TOL_RAD,
     )

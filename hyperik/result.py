@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from hyperik.armangle import arm_angle_of
+from hyperik.armangle import group_parameters
 from hyperik.chain import Chain, tip_errors
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -72,18 +72,11 @@ class SolvedParameters:
         root: int,
         params: IKParameters,
     ) -> SolvedParameters:
-        g = layout.n_groups
-        rho = np.full(g + 1, np.nan)
-        psi_all = np.concatenate([np.asarray(psi, dtype=float), [np.nan]])
-        if points is not None:
-            if g:
-                chords = points[2 : 2 * g + 1 : 2] - points[0 : 2 * g - 1 : 2]
-                rho[:g] = np.sqrt(np.einsum("ij,ij->i", chords, chords)) / link_length_m
-            top = layout.top
-            if top + 2 < points.shape[0]:
-                rho[g] = np.linalg.norm(points[top + 2] - points[top]) / link_length_m
-                if rho[g] > 1e-9:
-                    psi_all[g] = arm_angle_of(points[top], points[top + 2], points[top + 1], points[0])
+        psi = np.ascontiguousarray(psi, dtype=float)
+        if points is None:
+            psi_all, rho = np.append(psi, np.nan), np.full(layout.n_groups + 1, np.nan)
+        else:
+            psi_all, rho = group_parameters(np.ascontiguousarray(points, dtype=float), psi, layout.top, link_length_m)
         return cls(
             psi_rad=psi_all,
             rho=rho,

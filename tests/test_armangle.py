@@ -1,7 +1,11 @@
 import numpy as np
 import pytest
 
-from hyperik.armangle import arm_angle_of, place_arm_joint, reference_direction
+from hyperik.armangle import arm_angle_of, group_parameters, place_arm_joint, reference_direction
+from hyperik.chain import Chain, forward_kinematics
+from hyperik.ik import Target, solve
+from hyperik.layout import Layout
+from hyperik.request import IKParameters
 
 L = 0.15
 U1 = np.zeros(3)
@@ -50,3 +54,24 @@ def test_chord_along_z0_falls_back_to_x0():
     x, fallback = reference_direction(a, b, U1)
     assert fallback
     np.testing.assert_allclose(x, [1, 0, 0])
+
+
+def test_group_parameters_measure_the_chords_and_the_tail_arm_angle_of_a_solved_arm():
+    chain = Chain(14, L)  # M = 7: G = 2 set groups, then the tail group U5-U6-U7
+    pose = forward_kinematics(chain, np.radians(np.linspace(-30, 35, 14)))
+    psi = (0.2, -0.4)
+    res = solve(chain, Target(pose.p_base_tip, pose.k_base_tip), IKParameters(psi_rad=psi))
+    assert res.success
+    pts = res.p_base_points
+    layout = Layout(chain.n_ujoints)
+    psi_all, rho = group_parameters(pts, np.array(psi), layout.top, L)
+    assert np.allclose(psi_all[:2], psi, atol=0, rtol=0)
+    assert rho[0] == pytest.approx(np.linalg.norm(pts[2] - pts[0]) / L, abs=1e-15)
+    assert rho[1] == pytest.approx(np.linalg.norm(pts[4] - pts[2]) / L, abs=1e-15)
+    assert rho[2] == pytest.approx(np.linalg.norm(pts[layout.top + 2] - pts[layout.top]) / L, abs=1e-15)
+    tail = arm_angle_of(pts[layout.top], pts[layout.top + 2], pts[layout.top + 1], pts[0])
+    assert psi_all[2] == pytest.approx(tail, abs=1e-15)
+    # the solved arm's psi_1, psi_2 are the ones asked for, measured back from its joint positions
+    for g in range(2):
+        assert arm_angle_of(pts[2 * g], pts[2 * g + 2], pts[2 * g + 1], pts[0]) == pytest.approx(psi[g], abs=1e-9)
+    assert np.array_equal(res.parameters.rho, rho) and np.array_equal(res.parameters.psi_rad, psi_all)
