@@ -35,6 +35,15 @@ def fit_down(
     """Fill ``pts`` (M+1, 3) in place; returns (0 or the 1-based U-joint where the curve ran out, the curve
     position of the last joint fitted).  ``rho_m`` (G-1,): rho_2..rho_G in metres; ``tail_only`` stops after
     the one-link fits."""
+    joint, pos = _fit_one_links(curve, pts, link_length_m, top)
+    if joint != 0 or tail_only:
+        return joint, pos
+    return _fit_groups(curve, pts, n_groups, rho_m, pos)
+
+
+@njit
+def _fit_one_links(curve: np.ndarray, pts: np.ndarray, link_length_m: float, top: int) -> tuple[int, float]:
+    """The one-link fits below U_M down to position ``top``: (0 or the failing U-joint, last curve position)."""
     m = pts.shape[0] - 1
     pos = float(curve.shape[0] - 1) - 1e-9
     for j in range(m - 2, max(top, 1) - 1, -1):
@@ -43,8 +52,12 @@ def fit_down(
             return j + 1, pos
         pts[j] = place_at_distance(pts[j + 1], point, link_length_m)
         pos = hit
-    if tail_only:
-        return 0, pos
+    return 0, pos
+
+
+@njit
+def _fit_groups(curve: np.ndarray, pts: np.ndarray, n_groups: int, rho_m: np.ndarray, pos: float) -> tuple[int, float]:
+    """The equivalent-link joints (positions 2g, g = G-1 .. 1) below curve position ``pos``."""
     for g in range(n_groups - 1, 0, -1):
         found, point, hit = crossing_below(curve, pts[2 * g + 2], rho_m[g - 1], pos)
         if not found:
@@ -63,12 +76,14 @@ def leftover_rho(pts: np.ndarray, n_groups: int, link_length_m: float) -> float:
 
 @njit
 def _residual(
-    delta: float, curve: np.ndarray, base: np.ndarray, link_length_m: float, top: int, n_groups: int,
+    delta: float, curve: np.ndarray, tail: np.ndarray, tail_pos: float, link_length_m: float, n_groups: int,
     rho0: np.ndarray, rho_target: float, out: np.ndarray,
 ) -> tuple[float, int]:
-    """rho_1 - target for the shift ``delta`` (NaN where the fit fails), the failing joint; fills ``out``."""
-    out[:] = base
-    joint, _ = fit_down(curve, out, link_length_m, top, n_groups, (rho0 + delta) * link_length_m, False)
+    """rho_1 - target for the shift ``delta`` (NaN where the fit fails), the failing joint; fills ``out``.
+    ``tail`` (M+1, 3) holds the one-link fits (the same at every Delta), ``tail_pos`` the curve position of
+    the last of them."""
+    out[:] = tail
+    joint, _ = _fit_groups(curve, out, n_groups, (rho0 + delta) * link_length_m, tail_pos)
     if joint != 0:
         return np.nan, joint
     return leftover_rho(out, n_groups, link_length_m) - rho_target, 0
@@ -83,20 +98,22 @@ def fit_adjusted(
 
     ``base`` (M+1, 3) holds U1, U_M and T; the outcome is one of FOUND, NEAREST, FIT_FAILED, RHO_OUT (points
     are only meaningful for the first two; the joint only for FIT_FAILED, the first grid point's)."""
+    pts = np.empty_like(base)
+    tail = base.copy()
+    joint, tail_pos = _fit_one_links(curve, tail, link_length_m, top)
+    if joint != 0:
+        return FIT_FAILED, np.nan, pts, joint  # (at every Delta: the one-link fits do not depend on it)
     grid = np.linspace(lo, hi, DELTA_GRID)
     vals = np.empty(DELTA_GRID)
     joints = np.zeros(DELTA_GRID, dtype=np.int64)
     fits = np.empty((DELTA_GRID, base.shape[0], 3))
     for i in range(DELTA_GRID):
-        vals[i], joints[i] = _residual(
-            grid[i], curve, base, link_length_m, top, n_groups, rho0, rho_target, fits[i]
-        )
-    pts = np.empty_like(base)
+        vals[i], joints[i] = _residual(grid[i], curve, tail, tail_pos, link_length_m, n_groups, rho0, rho_target, fits[i])
     for i in range(DELTA_GRID - 1):
         if np.isfinite(vals[i]) and np.isfinite(vals[i + 1]) and vals[i] * vals[i + 1] <= 0:
-            d = _brent(grid[i], grid[i + 1], vals[i], vals[i + 1], curve, base, link_length_m, top, n_groups,
+            d = _brent(grid[i], grid[i + 1], vals[i], vals[i + 1], curve, tail, tail_pos, link_length_m, n_groups,
                        rho0, rho_target, pts)
-            f, _ = _residual(d, curve, base, link_length_m, top, n_groups, rho0, rho_target, pts)
+            f, _ = _residual(d, curve, tail, tail_pos, link_length_m, n_groups, rho0, rho_target, pts)
             if np.isfinite(f) and abs(f) < ROOT_TOL:
                 return FOUND, d, pts, 0
     best = -1
@@ -114,8 +131,8 @@ def fit_adjusted(
 
 @njit
 def _brent(
-    xa: float, xb: float, fa: float, fb: float, curve: np.ndarray, base: np.ndarray, link_length_m: float,
-    top: int, n_groups: int, rho0: np.ndarray, rho_target: float, work: np.ndarray,
+    xa: float, xb: float, fa: float, fb: float, curve: np.ndarray, tail: np.ndarray, tail_pos: float,
+    link_length_m: float, n_groups: int, rho0: np.ndarray, rho_target: float, work: np.ndarray,
 ) -> float:
     """Brent's root-find of the Delta residual on the bracket [xa, xb] (values fa, fb there); a failed fit
     inside the bracket counts as the value at xa."""
@@ -151,7 +168,7 @@ def _brent(
             spre = scur = sbis
         xpre, fpre = xcur, fcur
         xcur += scur if abs(scur) > tol else (tol if sbis > 0 else -tol)
-        f, _ = _residual(xcur, curve, base, link_length_m, top, n_groups, rho0, rho_target, work)
+        f, _ = _residual(xcur, curve, tail, tail_pos, link_length_m, n_groups, rho0, rho_target, work)
         fcur = f if np.isfinite(f) else fa
     return xcur
 

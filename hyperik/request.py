@@ -20,8 +20,10 @@ class Target:
     k_base_tip: np.ndarray
 
     def __post_init__(self) -> None:
-        p = np.asarray(self.p_base_tip, dtype=float).reshape(-1)
-        k = np.asarray(self.k_base_tip, dtype=float).reshape(-1)
+        # Own contiguous copies: a column of a 4x4 pose is a strided view, which the compiled kernels refuse, and
+        # a frozen target must not change with the caller's array.
+        p = np.array(self.p_base_tip, dtype=float).reshape(-1)
+        k = np.array(self.k_base_tip, dtype=float).reshape(-1)
         if p.shape != (3,) or not np.all(np.isfinite(p)):
             raise InvalidInputError(f"position: must be a finite 3-vector, got {self.p_base_tip!r}")
         if k.shape != (3,) or not np.all(np.isfinite(k)):

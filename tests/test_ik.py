@@ -153,6 +153,16 @@ def test_solution_is_deterministic(chain20):
     np.testing.assert_array_equal(a.q_rad, b.q_rad)
 
 
+def test_regression_a_target_from_the_columns_of_a_pose_matrix(chain20):
+    # T[:3, 3] is a strided view: the compiled first pass of a warm-started (or hard) target refused it with a
+    # numba TypingError ("reshape() supports contiguous array only").
+    T_base_tip = forward_kinematics(chain20, np.radians(np.linspace(-40, 30, 20))).T_base_frame[-1]
+    target = Target(T_base_tip[:3, 3], T_base_tip[:3, 0])
+    assert target.p_base_tip.flags.c_contiguous and not np.shares_memory(target.p_base_tip, T_base_tip)
+    r = solve(chain20, target, warm=IKParameters(end_tangent_weight=0.5), q_reference=np.zeros(20))
+    assert_exact(chain20, target, r)
+
+
 def test_warm_start_from_a_neighbour_is_tried_first(chain20):
     t1 = Target(np.array([0.75, 0.2, 0.1]), np.array([0, 1, 1.0]))
     first = solve(chain20, t1)
