@@ -15,7 +15,9 @@ A solve counts as a success when the returned joints are inside the limits and p
 1e-6 m of the target; the table also gives how many reach 1e-9 m and how many also meet the end direction
 within 1e-6 rad.  Before anything is timed, each peer model's forward kinematics is checked against
 :func:`hyperik.chain.forward_kinematics` to 1e-9 m on random joint vectors.  Per size, the solvers take the
-targets in turn (target 1 with every solver, then target 2, ...), so a drift of the machine hits all alike.
+targets in turn (target 1 with every solver, then target 2, ...), so a drift of the machine hits all alike; the
+solver that goes first turns with every target, so each solver follows every other one (and finds the caches as
+it left them) equally often.
 Every solver runs on one thread (BLAS and OpenMP threads set to 1 unless the environment already sets them);
 the table gives wall-clock and process CPU time per solve, the header the 1-min load average at the start.
 
@@ -328,7 +330,8 @@ def run_size(n: int, count: int, names: tuple[str, ...], seed: int, progress: bo
     t_start = time.perf_counter()
     for i in range(len(targets)):
         T = targets.T_base_tip[i]
-        for s in solvers:
+        first = i % len(solvers)
+        for s in solvers[first:] + solvers[:first]:
             q, elapsed, extra = s.solve(T)
             pos_err, dir_err, inside = solution_errors(chain, q, T)
             records[s.name].append(

@@ -21,41 +21,85 @@ def first_crossing_below(
     the index along the polyline).  Scanning downwards from ``start`` (exclusive), returns (point (3,), position)
     of the first sign change of ``|X - centre| - radius``, or None when the polyline never crosses.
     """
+    curve = np.ascontiguousarray(curve, dtype=float)
     found, point, pos = crossing_below(
-        np.ascontiguousarray(curve, dtype=float), np.asarray(centre, dtype=float), float(radius_m), float(start)
+        curve, np.asarray(centre, dtype=float), float(radius_m), float(start), longest_segment(curve)
     )
     return (point, pos) if found else None
 
 
 @njit
+def longest_segment(curve: np.ndarray) -> float:
+    """The longest segment (m) of the polyline ``curve`` (K+1, 3), with a margin for rounding: the step bound
+    :func:`crossing_below` skips by."""
+    longest = 0.0
+    for j in range(curve.shape[0] - 1):
+        dx, dy, dz = curve[j + 1, 0] - curve[j, 0], curve[j + 1, 1] - curve[j, 1], curve[j + 1, 2] - curve[j, 2]
+        longest = max(longest, np.sqrt(dx * dx + dy * dy + dz * dz))
+    return longest * (1 + 1e-9)
+
+
+@njit
 def crossing_below(
-    curve: np.ndarray, centre: np.ndarray, radius_m: float, start: float
+    curve: np.ndarray, centre: np.ndarray, radius_m: float, start: float, step_m: float
 ) -> tuple[bool, np.ndarray, float]:
     """:func:`first_crossing_below`, compiled: (found, point (3,) or NaN, position or NaN).
 
     The sign of ``g_j = |X_j - centre| - radius`` is followed from the top vertex ``floor(start)`` down; the
     crossing is the first vertex pair of opposite signs, or an exact zero below the top vertex (the top vertex
-    may itself sit on the sphere).
+    may itself sit on the sphere).  ``step_m`` bounds every segment's length (:func:`longest_segment`): g changes
+    by at most that much from one vertex to the next, so the vertices within ``|g_j| / step_m - 1`` below vertex j
+    keep its sign and are passed over unread; the crossing found is the one a vertex-by-vertex scan finds.
     """
     point = np.full(3, np.nan)
+    lo, t = crossed_segment(curve, centre, radius_m, start, step_m)
+    if lo < 0:
+        return False, point, np.nan
+    for k in range(3):
+        point[k] = curve[lo, k] + t * (curve[lo + 1, k] - curve[lo, k])
+    return True, point, lo + t
+
+
+@njit
+def crossed_segment(
+    curve: np.ndarray, centre: np.ndarray, radius_m: float, start: float, step_m: float
+) -> tuple[int, float]:
+    """The crossing of :func:`crossing_below` as (its segment's lower vertex or -1 for none, the parameter t in
+    [0, 1] on that segment), without allocating."""
     j0 = int(np.floor(start))
     if j0 < 1:
-        return False, point, np.nan
+        return -1, np.nan
     g_above = _gap(curve, j0, centre, radius_m)
-    hi = -1
-    for j in range(j0 - 1, -1, -1):
+    j = j0 - 1
+    while j >= 0:
         g = _gap(curve, j, centre, radius_m)
         if g == 0.0 or (g_above > 0.0 and g < 0.0) or (g_above < 0.0 and g > 0.0):
-            hi = j + 1
-            break
+            return j, _segment_sphere(curve, j, centre, radius_m)
         g_above = g
-    if hi < 0:
-        return False, point, np.nan
-    lo = hi - 1
-    t = _segment_sphere(curve[lo], curve[hi], centre, radius_m)
-    for k in range(3):
-        point[k] = curve[lo, k] + t * (curve[hi, k] - curve[lo, k])
-    return True, point, lo + t
+        skip = int(min(abs(g) / step_m, j)) - 1 if step_m > 0.0 else 0
+        j -= 1 + max(skip, 0)
+    return -1, np.nan
+
+
+@njit
+def fit_joint(
+    curve: np.ndarray, pts: np.ndarray, joint: int, centre: int, radius_m: float, start: float, step_m: float
+) -> float:
+    """Place ``pts[joint]`` at the first crossing below ``start`` of the sphere of radius ``radius_m`` about
+    ``pts[centre]``, moved to exactly that radius (:func:`place_at_distance`); returns the crossing's position
+    on the curve, or -1 (``pts`` unchanged) where there is none."""
+    c = pts[centre]
+    lo, t = crossed_segment(curve, c, radius_m, start, step_m)
+    if lo < 0:
+        return -1.0
+    vx = curve[lo, 0] + t * (curve[lo + 1, 0] - curve[lo, 0]) - c[0]
+    vy = curve[lo, 1] + t * (curve[lo + 1, 1] - curve[lo, 1]) - c[1]
+    vz = curve[lo, 2] + t * (curve[lo + 1, 2] - curve[lo, 2]) - c[2]
+    scale = radius_m / np.sqrt(vx * vx + vy * vy + vz * vz)
+    pts[joint, 0] = c[0] + vx * scale
+    pts[joint, 1] = c[1] + vy * scale
+    pts[joint, 2] = c[2] + vz * scale
+    return lo + t
 
 
 @njit
@@ -65,13 +109,14 @@ def _gap(curve: np.ndarray, j: int, centre: np.ndarray, radius_m: float) -> floa
 
 
 @njit
-def _segment_sphere(a: np.ndarray, b: np.ndarray, c: np.ndarray, r: float) -> float:
-    """Parameter t in [0, 1] of a point on segment a-b at distance r from c (the root nearest b)."""
-    d = b - a
-    f = a - c
-    qa = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
-    qb = 2 * (f[0] * d[0] + f[1] * d[1] + f[2] * d[2])
-    qc = f[0] * f[0] + f[1] * f[1] + f[2] * f[2] - r * r
+def _segment_sphere(curve: np.ndarray, lo: int, c: np.ndarray, r: float) -> float:
+    """Parameter t in [0, 1] of a point on the segment from vertex ``lo`` to ``lo + 1`` at distance r from c
+    (the root nearest the upper vertex)."""
+    d0, d1, d2 = curve[lo + 1, 0] - curve[lo, 0], curve[lo + 1, 1] - curve[lo, 1], curve[lo + 1, 2] - curve[lo, 2]
+    f0, f1, f2 = curve[lo, 0] - c[0], curve[lo, 1] - c[1], curve[lo, 2] - c[2]
+    qa = d0 * d0 + d1 * d1 + d2 * d2
+    qb = 2 * (f0 * d0 + f1 * d1 + f2 * d2)
+    qc = f0 * f0 + f1 * f1 + f2 * f2 - r * r
     if qa <= 0:
         return 1.0
     sq = np.sqrt(max(qb * qb - 4 * qa * qc, 0.0))

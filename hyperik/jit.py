@@ -1,15 +1,77 @@
 """The one place hyperik imports numba: its compiled hot loops are decorated with :func:`njit` from here.
 
-Compiled functions are cached on disk (``cache=True``: in the package's ``__pycache__``, or numba's user cache
-where that is read-only), so only the first run on a machine pays the compilation; a later process loads the
-machine code.  Nothing is compiled at import: a function compiles (or loads) on its first call.
+Compiled functions are cached on disk, so only the first run on a machine pays the compilation; a later process
+loads the machine code.  Nothing is compiled at import: a function compiles (or loads) on its first call.
+
+numba checks a cached function against its own source file only, yet a kernel inlines the compiled functions
+it calls from other modules: after a change to ``odd_joints.py`` the cached first pass of ``first_pass.py``
+would still run the old fitting.  So the cache lives in a directory named by a hash of every compiled module's
+source (:func:`cache_key`): any change to any of them starts a fresh cache, and the caches of other versions
+are removed.  The directory is ``__pycache__/numba-<key>`` inside the package, or
+``$XDG_CACHE_HOME/hyperik/numba-<key>`` (default ``~/.cache``) where the package is read-only;
+``HYPERIK_CACHE_DIR`` chooses another parent.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
+import shutil
+from pathlib import Path
+
 import numba
+
+PACKAGE_DIR = Path(__file__).resolve().parent
+MARKER = "from hyperik.jit import njit"
+
+
+def compiled_modules(package_dir: Path = PACKAGE_DIR) -> list[Path]:
+    """The package's modules that define compiled functions (they import :func:`njit`), sorted by name."""
+    return sorted(p for p in package_dir.glob("*.py") if MARKER in p.read_text(encoding="utf-8"))
+
+
+def cache_key(paths: list[Path]) -> str:
+    """16 hex digits of a SHA-256 over the names and contents of ``paths`` (and numba's version)."""
+    digest = hashlib.sha256(numba.__version__.encode())
+    for path in paths:
+        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]
+
+
+def _cache_parent() -> Path:
+    if os.environ.get("HYPERIK_CACHE_DIR"):
+        return Path(os.environ["HYPERIK_CACHE_DIR"])
+    in_tree = PACKAGE_DIR / "__pycache__"
+    if os.access(in_tree if in_tree.exists() else PACKAGE_DIR, os.W_OK):
+        return in_tree
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "hyperik"
+
+
+def _prepare_cache_dir() -> Path | None:
+    """The cache directory of this version of the compiled modules, created, the other versions' removed; None
+    where it cannot be created (numba then falls back to its own locations)."""
+    parent = _cache_parent()
+    cache_dir = parent / f"numba-{cache_key(compiled_modules())}"
+    try:
+        cache_dir.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return None
+    for old in parent.glob("numba-*"):
+        if old != cache_dir and old.is_dir():
+            shutil.rmtree(old, ignore_errors=True)
+    return cache_dir
+
+
+CACHE_DIR = _prepare_cache_dir()
 
 
 def njit(func):
-    """``numba.njit`` with hyperik's settings: cached, no fast-math (results stay IEEE-exact), GIL released."""
-    return numba.njit(cache=True, nogil=True, fastmath=False)(func)
+    """``numba.njit`` with hyperik's settings: cached (in :data:`CACHE_DIR`), no fast-math (results stay
+    IEEE-exact), GIL released."""
+    previous = numba.config.CACHE_DIR
+    # numba places a function's cache where config.CACHE_DIR points when the function is decorated.
+    numba.config.CACHE_DIR = str(CACHE_DIR) if CACHE_DIR is not None else previous
+    try:
+        return numba.njit(cache=True, nogil=True, fastmath=False)(func)
+    finally:
+        numba.config.CACHE_DIR = previous

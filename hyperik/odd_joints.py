@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hyperik.fitting import crossing_below, place_at_distance
+from hyperik.fitting import fit_joint, longest_segment
 from hyperik.jit import njit
 
 DELTA_GRID = 9
@@ -35,34 +35,40 @@ def fit_down(
     """Fill ``pts`` (M+1, 3) in place; returns (0 or the 1-based U-joint where the curve ran out, the curve
     position of the last joint fitted).  ``rho_m`` (G-1,): rho_2..rho_G in metres; ``tail_only`` stops after
     the one-link fits."""
-    joint, pos = _fit_one_links(curve, pts, link_length_m, top)
+    step = longest_segment(curve)
+    joint, pos = _fit_one_links(curve, pts, link_length_m, top, step)
     if joint != 0 or tail_only:
         return joint, pos
-    return _fit_groups(curve, pts, n_groups, rho_m, pos)
+    return _fit_groups(curve, pts, n_groups, rho_m, 0.0, 1.0, pos, step)
 
 
 @njit
-def _fit_one_links(curve: np.ndarray, pts: np.ndarray, link_length_m: float, top: int) -> tuple[int, float]:
-    """The one-link fits below U_M down to position ``top``: (0 or the failing U-joint, last curve position)."""
+def _fit_one_links(
+    curve: np.ndarray, pts: np.ndarray, link_length_m: float, top: int, step_m: float
+) -> tuple[int, float]:
+    """The one-link fits below U_M down to position ``top``: (0 or the failing U-joint, last curve position);
+    ``step_m`` is the curve's :func:`hyperik.fitting.longest_segment`."""
     m = pts.shape[0] - 1
     pos = float(curve.shape[0] - 1) - 1e-9
     for j in range(m - 2, max(top, 1) - 1, -1):
-        found, point, hit = crossing_below(curve, pts[j + 1], link_length_m, pos)
-        if not found:
+        hit = fit_joint(curve, pts, j, j + 1, link_length_m, pos, step_m)
+        if hit < 0:
             return j + 1, pos
-        pts[j] = place_at_distance(pts[j + 1], point, link_length_m)
         pos = hit
     return 0, pos
 
 
 @njit
-def _fit_groups(curve: np.ndarray, pts: np.ndarray, n_groups: int, rho_m: np.ndarray, pos: float) -> tuple[int, float]:
-    """The equivalent-link joints (positions 2g, g = G-1 .. 1) below curve position ``pos``."""
+def _fit_groups(
+    curve: np.ndarray, pts: np.ndarray, n_groups: int, rho: np.ndarray, delta: float, scale_m: float, pos: float,
+    step_m: float,
+) -> tuple[int, float]:
+    """The equivalent-link joints (positions 2g, g = G-1 .. 1) below curve position ``pos``, the link of group
+    g + 1 ``(rho[g - 1] + delta) * scale_m`` metres long."""
     for g in range(n_groups - 1, 0, -1):
-        found, point, hit = crossing_below(curve, pts[2 * g + 2], rho_m[g - 1], pos)
-        if not found:
+        hit = fit_joint(curve, pts, 2 * g, 2 * g + 2, (rho[g - 1] + delta) * scale_m, pos, step_m)
+        if hit < 0:
             return 2 * g + 1, pos
-        pts[2 * g] = place_at_distance(pts[2 * g + 2], point, rho_m[g - 1])
         pos = hit
     return 0, pos
 
@@ -77,13 +83,13 @@ def leftover_rho(pts: np.ndarray, n_groups: int, link_length_m: float) -> float:
 @njit
 def _residual(
     delta: float, curve: np.ndarray, tail: np.ndarray, tail_pos: float, link_length_m: float, n_groups: int,
-    rho0: np.ndarray, rho_target: float, out: np.ndarray,
+    rho0: np.ndarray, rho_target: float, out: np.ndarray, step_m: float,
 ) -> tuple[float, int]:
     """rho_1 - target for the shift ``delta`` (NaN where the fit fails), the failing joint; fills ``out``.
     ``tail`` (M+1, 3) holds the one-link fits (the same at every Delta), ``tail_pos`` the curve position of
     the last of them."""
     out[:] = tail
-    joint, _ = _fit_groups(curve, out, n_groups, (rho0 + delta) * link_length_m, tail_pos)
+    joint, _ = _fit_groups(curve, out, n_groups, rho0, delta, link_length_m, tail_pos, step_m)
     if joint != 0:
         return np.nan, joint
     return leftover_rho(out, n_groups, link_length_m) - rho_target, 0
@@ -100,20 +106,25 @@ def fit_adjusted(
     are only meaningful for the first two; the joint only for FIT_FAILED, the first grid point's)."""
     pts = np.empty_like(base)
     tail = base.copy()
-    joint, tail_pos = _fit_one_links(curve, tail, link_length_m, top)
+    step = longest_segment(curve)
+    joint, tail_pos = _fit_one_links(curve, tail, link_length_m, top, step)
     if joint != 0:
         return FIT_FAILED, np.nan, pts, joint  # (at every Delta: the one-link fits do not depend on it)
     grid = np.linspace(lo, hi, DELTA_GRID)
     vals = np.empty(DELTA_GRID)
     joints = np.zeros(DELTA_GRID, dtype=np.int64)
     fits = np.empty((DELTA_GRID, base.shape[0], 3))
-    for i in range(DELTA_GRID):
-        vals[i], joints[i] = _residual(grid[i], curve, tail, tail_pos, link_length_m, n_groups, rho0, rho_target, fits[i])
+    # The grid is evaluated point by point, each bracket root-found as soon as both its ends are known: the
+    # first bracket (in grid order) with a root is the answer, as if the whole grid had been evaluated first.
+    vals[0], joints[0] = _residual(grid[0], curve, tail, tail_pos, link_length_m, n_groups, rho0, rho_target, fits[0], step)
     for i in range(DELTA_GRID - 1):
+        vals[i + 1], joints[i + 1] = _residual(
+            grid[i + 1], curve, tail, tail_pos, link_length_m, n_groups, rho0, rho_target, fits[i + 1], step
+        )
         if np.isfinite(vals[i]) and np.isfinite(vals[i + 1]) and vals[i] * vals[i + 1] <= 0:
             d = _brent(grid[i], grid[i + 1], vals[i], vals[i + 1], curve, tail, tail_pos, link_length_m, n_groups,
-                       rho0, rho_target, pts)
-            f, _ = _residual(d, curve, tail, tail_pos, link_length_m, n_groups, rho0, rho_target, pts)
+                       rho0, rho_target, pts, step)
+            f, _ = _residual(d, curve, tail, tail_pos, link_length_m, n_groups, rho0, rho_target, pts, step)
             if np.isfinite(f) and abs(f) < ROOT_TOL:
                 return FOUND, d, pts, 0
     best = -1
@@ -132,7 +143,7 @@ def fit_adjusted(
 @njit
 def _brent(
     xa: float, xb: float, fa: float, fb: float, curve: np.ndarray, tail: np.ndarray, tail_pos: float,
-    link_length_m: float, n_groups: int, rho0: np.ndarray, rho_target: float, work: np.ndarray,
+    link_length_m: float, n_groups: int, rho0: np.ndarray, rho_target: float, work: np.ndarray, step_m: float,
 ) -> float:
     """Brent's root-find of the Delta residual on the bracket [xa, xb] (values fa, fb there); a failed fit
     inside the bracket counts as the value at xa."""
@@ -168,7 +179,7 @@ def _brent(
             spre = scur = sbis
         xpre, fpre = xcur, fcur
         xcur += scur if abs(scur) > tol else (tol if sbis > 0 else -tol)
-        f, _ = _residual(xcur, curve, tail, tail_pos, link_length_m, n_groups, rho0, rho_target, work)
+        f, _ = _residual(xcur, curve, tail, tail_pos, link_length_m, n_groups, rho0, rho_target, work, step_m)
         fcur = f if np.isfinite(f) else fa
     return xcur
 

@@ -1,4 +1,6 @@
 import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from hyperik.fitting import at_distance, first_crossing_below
 
@@ -49,3 +51,33 @@ def test_crossing_beyond_the_scan_window_is_found():
     assert 1000 - pos > 600
     np.testing.assert_allclose(point, [0.3, 0, 0], atol=1e-12)
     assert abs(pos - 300) < 1e-9
+
+
+def _scan_every_vertex(curve, centre, radius, start):
+    """The crossing by reading every vertex from floor(start) down (the definition the skipping scan keeps)."""
+    g = np.linalg.norm(curve - centre, axis=1) - radius
+    j0 = int(np.floor(start))
+    for j in range(j0 - 1, -1, -1):
+        if g[j] == 0.0 or g[j + 1] * g[j] < 0:
+            return j
+    return None
+
+
+@given(seed=st.integers(0, 10_000), radius=st.floats(0.01, 1.5), start_frac=st.floats(0.05, 1.0))
+@settings(max_examples=300, deadline=None)
+def test_the_skipping_scan_finds_the_crossing_a_vertex_by_vertex_scan_finds(seed, radius, start_frac):
+    # A wiggly random polyline with uneven segments: skipping by |g| / longest segment never passes a crossing.
+    rng = np.random.default_rng(seed)
+    steps = rng.normal(size=(300, 3)) * rng.uniform(0.001, 0.05, size=(300, 1))
+    curve = np.vstack([np.zeros(3), np.cumsum(steps, axis=0)])
+    centre = curve[rng.integers(0, curve.shape[0])] + rng.normal(size=3) * 0.1
+    start = start_frac * (curve.shape[0] - 1)
+    want = _scan_every_vertex(curve, centre, radius, start)
+    hit = first_crossing_below(curve, centre, radius, start)
+    if want is None:
+        assert hit is None
+    else:
+        assert hit is not None
+        point, pos = hit
+        assert want <= pos <= want + 1
+        assert abs(np.linalg.norm(point - centre) - radius) < 1e-9
