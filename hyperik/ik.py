@@ -264,11 +264,9 @@ def _first_pass(
     chain: Chain, target: Target, params: IKParameters, first_params: IKParameters, q_reference: np.ndarray | None
 ) -> tuple[IKResult, int]:
     """The first pass of :func:`solve`: (the first success or the most informative failure, attempts)."""
-    reach = reach_failure(chain, target)
-    if reach is not None:
-        return IKResult.failed(Failure.OUT_OF_REACH, reach, first_params), 1
     if first_params is params and q_reference is None:
-        # The plain search: the same compiled call as solve_batch's, one target.
+        # The plain search: the same compiled call as solve_batch's, one target (which also leaves out targets
+        # out of reach: their reason comes below).
         done, knobs, qs, pts, deltas, coeffs, tried = run_batch_first_pass(
             chain, params, target.p_base_tip[None, :], target.k_base_tip[None, :]
         )
@@ -283,6 +281,9 @@ def _first_pass(
             if result.success:
                 return result, int(tried[0])
         # (no setting solved it: the steps below find the most informative failure and its reason)
+    reach = reach_failure(chain, target)
+    if reach is not None:
+        return IKResult.failed(Failure.OUT_OF_REACH, reach, first_params), 1
     groups = Layout(chain.n_ujoints).n_groups
     for p in (first_params, params):
         p.rho_values(groups)  # checks the counts before any work

@@ -13,7 +13,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from hyperik.armangle import group_parameters
-from hyperik.chain import Chain, tip_errors
+from hyperik.chain import Chain, pose_check
+from hyperik.errors import InvalidInputError
 
 if TYPE_CHECKING:  # pragma: no cover
     from hyperik.ik import IKParameters, Target
@@ -149,12 +150,22 @@ class IKResult:
 
 def pose_errors(chain: Chain, target: Target, q: np.ndarray) -> tuple[float, float]:
     """(position error m, direction error rad) of joint vector ``q`` (n,) against ``target``."""
-    q = chain.check_joints(q)
-    pos, ang = tip_errors(
-        np.ascontiguousarray(q[None, :]), chain.dh_alpha_rad, chain.dh_a_m, target.p_base_tip[None, :],
-        target.k_base_tip[None, :],
+    pos_err, dir_err, _ = _checked_errors(chain, target, q)
+    return pos_err, dir_err
+
+
+def _checked_errors(chain: Chain, target: Target, q: np.ndarray) -> tuple[float, float, float]:
+    """(position error m, direction error rad, largest |q_i| rad) by forward kinematics, or raise naming the
+    problem with ``q``."""
+    q = np.ascontiguousarray(q, dtype=float)
+    if q.shape != (chain.dof,):
+        raise InvalidInputError(f"joints: expected {chain.dof} values per joint vector, got shape {q.shape}")
+    pos_err, dir_err, worst, finite = pose_check(
+        q, chain.dh_alpha_rad, chain.dh_a_m, target.p_base_tip, target.k_base_tip
     )
-    return float(pos[0]), float(ang[0])
+    if not finite:
+        raise InvalidInputError("joints: every joint value must be finite")
+    return float(pos_err), float(dir_err), float(worst)
 
 
 def verify(
@@ -165,8 +176,7 @@ def verify(
     points: np.ndarray | None = None,
 ) -> IKResult:
     """Check ``q`` by forward kinematics and the joint limits; a success only if both hold."""
-    pos_err, dir_err = pose_errors(chain, target, q)
-    worst = float(np.max(np.abs(q)))
+    pos_err, dir_err, worst = _checked_errors(chain, target, q)
     problems = []
     if pos_err > POSITION_TOL_M:
         problems.append(f"position error {pos_err:.3e} m > {POSITION_TOL_M:g} m")

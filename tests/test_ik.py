@@ -146,6 +146,20 @@ def test_verify_refuses_a_wrong_answer(chain20):
     assert not verify(chain20, target, over, params).success
 
 
+def test_verify_checks_the_joint_vector_and_matches_forward_kinematics(chain20):
+    q = np.radians(np.linspace(-35, 40, 20))
+    pose = forward_kinematics(chain20, q)
+    target = Target(pose.p_base_tip + np.array([1e-3, 0, 0]), pose.k_base_tip)
+    pos_err, dir_err = pose_errors(chain20, target, q)
+    assert pos_err == pytest.approx(1e-3, abs=1e-12) and dir_err < 1e-12
+    params = solve(chain20, target).parameters
+    assert "position error 1.000e-03 m" in verify(chain20, target, q, params).reason
+    with pytest.raises(InvalidInputError, match="expected 20 values"):
+        verify(chain20, target, np.zeros((2, 20)), params)
+    with pytest.raises(InvalidInputError, match="finite"):
+        verify(chain20, target, np.full(20, np.nan), params)
+
+
 def test_solution_is_deterministic(chain20):
     target = Target(np.array([0.5, -0.4, 0.6]), np.array([0.2, 0.3, 0.9]))
     a, b = solve(chain20, target), solve(chain20, target)
