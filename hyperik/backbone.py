@@ -118,6 +118,18 @@ def end_point_and_jacobian(
 ) -> tuple[np.ndarray, np.ndarray]:
     """X(1) (3,) and dX(1)/d(a1, a2, a3) (3, 3) by the quadrature whose nodes carry the mode values ``m1``,
     ``m2``, ``w_end`` and whose weights times the curve length are ``wl``."""
+    x = np.empty(3)
+    jac = np.empty((3, 3))
+    _end_point_and_jacobian_into(a1, a2, a3, e_phi, e_mu, m1, m2, w_end, wl, x, jac)
+    return x, jac
+
+
+@njit
+def _end_point_and_jacobian_into(
+    a1: float, a2: float, a3: float, e_phi: float, e_mu: float, m1: np.ndarray, m2: np.ndarray,
+    w_end: np.ndarray, wl: np.ndarray, x: np.ndarray, jac: np.ndarray,
+) -> None:
+    """:func:`end_point_and_jacobian` into ``x`` (3,) and ``jac`` (3, 3): the Newton loop allocates nothing."""
     x0 = x1 = x2 = 0.0
     j00 = j01 = j10 = j11 = j02 = j12 = j22 = 0.0
     for k in range(m1.shape[0]):
@@ -135,9 +147,10 @@ def end_point_and_jacobian(
         j02 -= sp * sm * wl[k] * m2[k]
         j12 -= cp * sm * wl[k] * m2[k]
         j22 += cm * wl[k] * m2[k]
-    x = np.array([x0, x1, x2])
-    jac = np.array([[j00, j01, j02], [j10, j11, j12], [0.0, 0.0, j22]])
-    return x, jac
+    x[0], x[1], x[2] = x0, x1, x2
+    jac[0, 0], jac[0, 1], jac[0, 2] = j00, j01, j02
+    jac[1, 0], jac[1, 1], jac[1, 2] = j10, j11, j12
+    jac[2, 0], jac[2, 1], jac[2, 2] = 0.0, 0.0, j22
 
 
 def default_starts() -> np.ndarray:
@@ -177,6 +190,9 @@ def _newton_rows(
     evaluations = np.zeros(n_rows, dtype=np.int64)
     history = np.empty(PROGRESS_WINDOW)
     r = np.empty(3)
+    x = np.empty(3)
+    jac = np.empty((3, 3))
+    step = np.empty(3)
     wl = np.empty(n_nodes)
     for i in range(n_rows):
         a1, a2, a3, e_phi, e_mu = rows[i, 0], rows[i, 1], rows[i, 2], rows[i, 3], rows[i, 4]
@@ -189,7 +205,7 @@ def _newton_rows(
         history[:] = np.inf
         for it in range(iters):
             evaluations[i] += 1
-            x, jac = end_point_and_jacobian(a1, a2, a3, e_phi, e_mu, m1, m2, w_end, wl)
+            _end_point_and_jacobian_into(a1, a2, a3, e_phi, e_mu, m1, m2, w_end, wl, x, jac)
             r[0], r[1], r[2] = x[0] - target[0], x[1] - target[1], x[2] - target[2]
             err = np.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
             if err < tol_m:
@@ -206,7 +222,8 @@ def _newton_rows(
             det = jac[2, 2] * (jac[0, 0] * jac[1, 1] - jac[0, 1] * jac[1, 0])
             if not abs(det) > 1e-14 * length_m**3:
                 break
-            step = _solve3(jac, -r)
+            step[0], step[1], step[2] = -r[0], -r[1], -r[2]
+            _solve3_into(jac, step)
             norm = np.sqrt(step[0] ** 2 + step[1] ** 2 + step[2] ** 2)
             if norm > 0.5:
                 step *= 0.5 / norm
@@ -222,8 +239,14 @@ def _newton_rows(
 @njit
 def _solve3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """x (3,) with ``a x = b`` for a (3, 3) by Gaussian elimination with partial pivoting."""
-    m = a.copy()
     x = b.copy()
+    _solve3_into(a.copy(), x)
+    return x
+
+
+@njit
+def _solve3_into(m: np.ndarray, x: np.ndarray) -> None:
+    """:func:`_solve3` in place: ``m`` (3, 3) is overwritten by its elimination, ``x`` (3,) by the solution."""
     for col in range(3):
         piv = col
         for row in range(col + 1, 3):
@@ -243,7 +266,6 @@ def _solve3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         for k in range(row + 1, 3):
             acc -= m[row, k] * x[k]
         x[row] = acc / m[row, row]
-    return x
 
 
 def _modes(nodes: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -390,8 +412,19 @@ def interval_rule(samples: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
 def _polyline(
     c: np.ndarray, length_m: float, m1: np.ndarray, m2: np.ndarray, w_end: np.ndarray, weights: np.ndarray
 ) -> np.ndarray:
+    return polyline_in_frame(c, length_m, np.eye(3), m1, m2, w_end, weights)
+
+
+@njit
+def polyline_in_frame(
+    c: np.ndarray, length_m: float, R: np.ndarray, m1: np.ndarray, m2: np.ndarray, w_end: np.ndarray,
+    weights: np.ndarray,
+) -> np.ndarray:
+    """The sampled curve (K+1, 3) m of coefficients ``c`` (5,), integrated in the backbone frame by the interval
+    rule (:func:`interval_rule`) and mapped by ``R`` (3, 3) as it goes (``R`` = identity: the backbone frame)."""
     samples = m1.shape[0]
     pts = np.zeros((samples + 1, 3))
+    bx = by = bz = 0.0
     for j in range(samples):
         sx = sy = sz = 0.0
         for q in range(weights.shape[0]):
@@ -401,7 +434,7 @@ def _polyline(
             sx += weights[q] * np.sin(phi) * cm
             sy += weights[q] * np.cos(phi) * cm
             sz += weights[q] * np.sin(mu)
-        pts[j + 1, 0] = pts[j, 0] + length_m * sx
-        pts[j + 1, 1] = pts[j, 1] + length_m * sy
-        pts[j + 1, 2] = pts[j, 2] + length_m * sz
+        bx, by, bz = bx + length_m * sx, by + length_m * sy, bz + length_m * sz
+        for r in range(3):
+            pts[j + 1, r] = R[r, 0] * bx + R[r, 1] * by + R[r, 2] * bz
     return pts

@@ -75,11 +75,7 @@ def first_pass_chunk(
             outcome[i] = NO_FIRST_ROOT
             continue
         root = roots[0]
-        curve_bb = bb._polyline(root, knobs[i, 4], im1, im2, iw, iweights)
-        curve = np.empty_like(curve_bb)
-        for v in range(curve.shape[0]):
-            for r_ in range(3):
-                curve[v, r_] = R[r_, 0] * curve_bb[v, 0] + R[r_, 1] * curve_bb[v, 1] + R[r_, 2] * curve_bb[v, 2]
+        curve = bb.polyline_in_frame(root, knobs[i, 4], R, im1, im2, iw, iweights)
         fit, delta, pts, _, _ = fit_odd(
             curve, base, link_length_m, top, n_groups, rho0, rho_target, rho_adjust, rho_min, rho_max
         )
