@@ -105,16 +105,15 @@ def solve_batch(
         t0 = time.perf_counter()
         p_unit = np.array([t.p_base_tip for t in targets])
         k_unit = np.array([t.k_base_tip for t in targets])
-        done, knobs, qs, pts, deltas, coeffs, tried = run_batch_first_pass(chain, params, p_unit, k_unit)
+        done, knobs, qs, pts, deltas, coeffs, tried, _, psi_all, rho = run_batch_first_pass(chain, params, p_unit, k_unit)
         err_p, err_k = _tip_errors(chain, qs, p_unit, k_unit)
         good = done & (err_p <= POSITION_TOL_M) & (err_k <= DIRECTION_TOL_RAD)
         good &= np.all(np.abs(np.nan_to_num(qs, nan=np.inf)) <= chain.joint_limit_rad, axis=1)
         per_target = (time.perf_counter() - t0) / count
-        psi = params.psi_values(layout.n_groups)
         for i in np.flatnonzero(good):
             q[i], success[i], attempts[i] = qs[i], True, tried[i]
             pos_err[i], dir_err[i], times[i] = err_p[i], err_k[i], per_target
-            build[i] = _result_builder(chain, layout, params, psi, qs[i], pts[i], deltas[i], coeffs[i], knobs[i],
+            build[i] = _result_builder(params, psi_all[i], rho[i], qs[i], pts[i], deltas[i], coeffs[i], knobs[i],
                                        err_p[i], err_k[i], per_target, int(tried[i]))
     for i, target in enumerate(targets):
         if i in build:
@@ -143,17 +142,14 @@ def _tip_errors(chain: Chain, q: np.ndarray, p: np.ndarray, k: np.ndarray) -> tu
 
 
 def _result_builder(
-    chain: Chain, layout: Layout, params: IKParameters, psi: np.ndarray, q: np.ndarray, pts: np.ndarray,
-    delta: float, coeffs: np.ndarray, knobs: np.ndarray, err_p: float, err_k: float, time_s: float, tried: int,
+    params: IKParameters, psi_all: np.ndarray, rho: np.ndarray, q: np.ndarray, pts: np.ndarray, delta: float,
+    coeffs: np.ndarray, knobs: np.ndarray, err_p: float, err_k: float, time_s: float, tried: int,
 ):
     def build() -> IKResult:
         d = (float(knobs[0]), float(knobs[1]), float(knobs[2]))
         # the first setting tried is the user's own (attempts 1), the others the search's candidates
         cand = params if tried == 1 else params.with_checked_knobs(d, float(knobs[3]), float(knobs[4]), float(knobs[5]))
-        solved = SolvedParameters.from_points(
-            psi=psi, points=pts, link_length_m=chain.link_length_m, layout=layout, delta=float(delta),
-            curve_length_m=float(knobs[4]), coefficients=coeffs, root=0, params=cand,
-        )
+        solved = SolvedParameters.measured(psi_all, rho, float(delta), float(knobs[4]), coeffs, 0, cand)
         return IKResult(
             success=True, q_rad=q, position_error_m=float(err_p), direction_error_rad=float(err_k), failure=None,
             reason=None, parameters=solved, p_base_points=pts, solve_time_s=time_s, attempts=tried,

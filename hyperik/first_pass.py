@@ -16,7 +16,7 @@ from functools import lru_cache
 import numpy as np
 
 from hyperik import backbone as bb
-from hyperik.armangle import place_arm_joints
+from hyperik.armangle import group_parameters, place_arm_joints
 from hyperik.chain import Chain, tip_errors
 from hyperik.jit import njit
 from hyperik.joint_angles import close_chain
@@ -45,8 +45,8 @@ def first_pass_chunk(
     :func:`hyperik.backbone.interval_rule`.
 
     Returns (index of the first solved setting or -1, outcome (C,) of every setting up to it, joint angles
-    (n,), joint positions (M+1, 3), Delta, mode coefficients (5,), R_base_bb (3, 3)) - the last five only
-    meaningful for a solved setting.
+    (n,), joint positions (M+1, 3), Delta, mode coefficients (5,), its check (3,): position error m, direction
+    error rad, largest |q_i| rad) - the last five only meaningful for a solved setting.
     """
     n_set = knobs.shape[0]
     m = alpha.shape[0] // 2
@@ -92,8 +92,8 @@ def first_pass_chunk(
             outcome[i] = VERIFY
             continue
         outcome[i] = SOLVED
-        return i, outcome, q, pts, delta, root, R
-    return -1, outcome, np.zeros(2 * m), base, np.nan, np.full(5, np.nan), np.eye(3)
+        return i, outcome, q, pts, delta, root, np.array([pos_err[0], dir_err[0], np.max(np.abs(q))])
+    return -1, outcome, np.zeros(2 * m), base, np.nan, np.full(5, np.nan), np.full(3, np.nan)
 
 
 # (start direction, roll in deg) in the order the search turns them: the user's start direction (0) and the two
@@ -180,14 +180,16 @@ def batch_first_pass(
     link_length_m: float, limit_rad: float, top: int, n_groups: int, psi: np.ndarray, rho0: np.ndarray,
     rho_target: float, rho_adjust: bool, rho_min: float, rho_max: float, alpha: np.ndarray, a: np.ndarray,
     coarse: tuple, fine: tuple, intervals: tuple, pos_tol_m: float, dir_tol_rad: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, ...]:
     """The first pass for K targets ``p_tips``, ``k_tips`` (K, 3) with the same parameters, no reference
     joints: the user's own setting ``own`` (6,) (its curve length resolved; ``own_length_m`` NaN where it is
     the default), then :func:`candidate_table`, each target on its own.
 
     Returns (solved (K,), the knob row of the winning setting (K, 6), joint angles (K, n), joint positions
-    (K, M+1, 3), Delta (K,), mode coefficients (K, 5), settings tried (K,)); rows of unsolved targets (out of
-    reach, or no setting solved: the caller takes them through the whole search) hold NaN.
+    (K, M+1, 3), Delta (K,), mode coefficients (K, 5), settings tried (K,), the check of each answer (K, 3):
+    position error m, direction error rad, largest |q_i| rad, and the arm's measured psi and rho (K, G+1) each
+    (:func:`hyperik.armangle.group_parameters`)); rows of unsolved targets (out of reach, or no setting solved:
+    the caller takes them through the whole search) hold NaN.
     """
     n_targets = p_tips.shape[0]
     n = alpha.shape[0]
@@ -199,6 +201,9 @@ def batch_first_pass(
     deltas = np.full(n_targets, np.nan)
     coeffs = np.full((n_targets, 5), np.nan)
     attempts = np.zeros(n_targets, dtype=np.int64)
+    checks = np.full((n_targets, 3), np.nan)
+    psi_meas = np.full((n_targets, n_groups + 1), np.nan)
+    rho_meas = np.full((n_targets, n_groups + 1), np.nan)
     q_ref = np.zeros(n)
     for t in range(n_targets):
         p, k = p_tips[t], k_tips[t]
@@ -223,7 +228,7 @@ def batch_first_pass(
         starts = np.empty((n_rows, 3))
         for i in range(n_rows):
             starts[i] = start
-        won, _, q, pts, delta, c, _ = first_pass_chunk(
+        won, _, q, pts, delta, c, check = first_pass_chunk(
             rows[:n_rows], starts, p, k, link_length_m, limit_rad, top, n_groups, psi, rho0, rho_target,
             rho_adjust, rho_min, rho_max, q_ref, False, alpha, a, coarse, fine, intervals, pos_tol_m, dir_tol_rad,
         )
@@ -235,7 +240,9 @@ def batch_first_pass(
             points[t] = pts
             deltas[t] = delta
             coeffs[t] = c
-    return solved, won_knobs, qs, points, deltas, coeffs, attempts
+            checks[t] = check
+            psi_meas[t], rho_meas[t] = group_parameters(pts, psi, top, link_length_m)
+    return solved, won_knobs, qs, points, deltas, coeffs, attempts, checks, psi_meas, rho_meas
 
 
 def run_batch_first_pass(

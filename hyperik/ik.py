@@ -41,7 +41,15 @@ from hyperik.modal import (
     reach_failure,
 )
 from hyperik.request import RHO_MAX, RHO_MIN, IKParameters, Target
-from hyperik.result import DIRECTION_TOL_RAD, POSITION_TOL_M, Failure, IKResult, SolvedParameters, verify
+from hyperik.result import (
+    DIRECTION_TOL_RAD,
+    POSITION_TOL_M,
+    Failure,
+    IKResult,
+    SolvedParameters,
+    checked_result,
+    verify,
+)
 
 __all__ = [
     "RHO_MAX",
@@ -267,17 +275,16 @@ def _first_pass(
     if first_params is params and q_reference is None:
         # The plain search: the same compiled call as solve_batch's, one target (which also leaves out targets
         # out of reach: their reason comes below).
-        done, knobs, qs, pts, deltas, coeffs, tried = run_batch_first_pass(
+        done, knobs, qs, pts, deltas, coeffs, tried, checks, psi_all, rho = run_batch_first_pass(
             chain, params, target.p_base_tip[None, :], target.k_base_tip[None, :]
         )
         if done[0]:
             cand = params if tried[0] == 1 else _with_knobs(params, _knobs_of(knobs[0]))
-            solved = SolvedParameters.from_points(
-                psi=params.psi_values(Layout(chain.n_ujoints).n_groups), points=pts[0],
-                link_length_m=chain.link_length_m, layout=Layout(chain.n_ujoints), delta=float(deltas[0]),
-                curve_length_m=float(knobs[0, 4]), coefficients=coeffs[0], root=0, params=cand,
+            solved = SolvedParameters.measured(
+                psi_all[0], rho[0], float(deltas[0]), float(knobs[0, 4]), coeffs[0], 0, cand
             )
-            result = verify(chain, target, qs[0], solved, pts[0])
+            # the compiled pass's own forward-kinematics check of this answer, judged as verify judges
+            result = checked_result(chain, qs[0], *checks[0], solved, pts[0])
             if result.success:
                 return result, int(tried[0])
         # (no setting solved it: the steps below find the most informative failure and its reason)

@@ -78,6 +78,20 @@ class SolvedParameters:
             psi_all, rho = np.append(psi, np.nan), np.full(layout.n_groups + 1, np.nan)
         else:
             psi_all, rho = group_parameters(np.ascontiguousarray(points, dtype=float), psi, layout.top, link_length_m)
+        return cls.measured(psi_all, rho, delta, curve_length_m, coefficients, root, params)
+
+    @classmethod
+    def measured(
+        cls,
+        psi_all: np.ndarray,
+        rho: np.ndarray,
+        delta: float | None,
+        curve_length_m: float,
+        coefficients: np.ndarray,
+        root: int,
+        params: IKParameters,
+    ) -> SolvedParameters:
+        """From the arm's measured psi and rho (G+1,) each (:func:`hyperik.armangle.group_parameters`)."""
         return cls(
             psi_rad=psi_all,
             rho=rho,
@@ -177,19 +191,35 @@ def verify(
 ) -> IKResult:
     """Check ``q`` by forward kinematics and the joint limits; a success only if both hold."""
     pos_err, dir_err, worst = _checked_errors(chain, target, q)
+    return checked_result(chain, q, pos_err, dir_err, worst, parameters, points)
+
+
+def checked_result(
+    chain: Chain,
+    q: np.ndarray,
+    pos_err: float,
+    dir_err: float,
+    worst: float,
+    parameters: SolvedParameters,
+    points: np.ndarray | None = None,
+) -> IKResult:
+    """The result of joint vector ``q`` (n,) whose forward kinematics put the end point ``pos_err`` m and the
+    end direction ``dir_err`` rad from the target, its largest |q_i| being ``worst`` rad: a success only if all
+    three are within the tolerances and the joint limit.  :func:`verify` computes the three; the compiled first
+    pass (:mod:`hyperik.first_pass`) hands over its own, computed by the same forward kinematics."""
     problems = []
-    if pos_err > POSITION_TOL_M:
+    if not pos_err <= POSITION_TOL_M:
         problems.append(f"position error {pos_err:.3e} m > {POSITION_TOL_M:g} m")
-    if dir_err > DIRECTION_TOL_RAD:
+    if not dir_err <= DIRECTION_TOL_RAD:
         problems.append(f"direction error {dir_err:.3e} rad > {DIRECTION_TOL_RAD:g} rad")
-    if worst > chain.joint_limit_rad:
+    if not worst <= chain.joint_limit_rad:
         problems.append(f"a joint at {np.degrees(worst):.4f} deg exceeds the limit")
     ok = not problems
     return IKResult(
         success=ok,
         q_rad=np.asarray(q, dtype=float),
-        position_error_m=pos_err,
-        direction_error_rad=dir_err,
+        position_error_m=float(pos_err),
+        direction_error_rad=float(dir_err),
         failure=None if ok else Failure.VERIFY,
         reason=None if ok else f"{Failure.VERIFY.value}: " + "; ".join(problems),
         parameters=parameters,

@@ -1,10 +1,14 @@
 import numpy as np
 import pytest
 
+from hyperik.armangle import group_parameters
 from hyperik.batch import solve_batch
 from hyperik.chain import Chain, forward_kinematics
 from hyperik.errors import InvalidInputError
+from hyperik.first_pass import run_batch_first_pass
 from hyperik.ik import IKParameters, Target, solve
+from hyperik.layout import Layout
+from hyperik.result import pose_errors
 
 
 def _targets(chain, count, seed):
@@ -67,3 +71,20 @@ def test_batch_results_equal_single_solves_in_every_field_that_describes_the_ans
         np.testing.assert_array_equal(b.parameters.rho, single.parameters.rho)
         assert b.parameters.curve_length_m == single.parameters.curve_length_m
         assert b.parameters.start_direction == single.parameters.start_direction
+
+
+def test_the_compiled_first_pass_hands_over_the_library_check_and_the_measured_parameters():
+    chain = Chain(20, 0.15)
+    p, k = _targets(chain, 15, seed=9)
+    params = IKParameters(psi_rad=0.3)
+    done, _, qs, pts, _, _, _, checks, psi_all, rho = run_batch_first_pass(chain, params, p, k)
+    assert done.sum() >= 12
+    layout = Layout(chain.n_ujoints)
+    for i in np.flatnonzero(done):
+        pos_err, dir_err = pose_errors(chain, Target(p[i], k[i]), qs[i])
+        assert checks[i, 0] == pytest.approx(pos_err, abs=1e-15) and checks[i, 1] == pytest.approx(dir_err, abs=1e-15)
+        assert checks[i, 2] == np.max(np.abs(qs[i]))
+        want_psi, want_rho = group_parameters(pts[i], np.full(layout.n_groups, 0.3), layout.top, chain.link_length_m)
+        np.testing.assert_array_equal(psi_all[i], want_psi)
+        np.testing.assert_array_equal(rho[i], want_rho)
+    assert np.all(np.isnan(checks[~done]))
