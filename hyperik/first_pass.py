@@ -250,10 +250,20 @@ def run_batch_first_pass(
 ) -> tuple[np.ndarray, ...]:
     """:func:`batch_first_pass` for targets ``p_base_tip``, ``k_base_tip`` (K, 3) (unit directions) and the
     parameters of a search without a warm start or reference joints (``params.root`` None, G >= 1)."""
+    key = (id(chain), id(params))
+    hit = _LAST_ARGUMENTS.get(key)
+    if hit is None or hit[0] is not chain or hit[1] is not params:
+        if len(_LAST_ARGUMENTS) >= 64:
+            _LAST_ARGUMENTS.clear()
+        hit = _LAST_ARGUMENTS[key] = (chain, params, _fixed_arguments(chain, params))
     return batch_first_pass(
-        np.ascontiguousarray(p_base_tip, dtype=float), np.ascontiguousarray(k_base_tip, dtype=float),
-        *_fixed_arguments(chain, params),
+        np.ascontiguousarray(p_base_tip, dtype=float), np.ascontiguousarray(k_base_tip, dtype=float), *hit[2]
     )
+
+
+# The arguments of the chains and parameters used last, by identity: a solve in a loop over targets finds its
+# own objects here without hashing them (the entries hold the objects, so their ids are not reused meanwhile).
+_LAST_ARGUMENTS: dict[tuple[int, int], tuple] = {}
 
 
 @lru_cache(maxsize=64)

@@ -235,8 +235,13 @@ def solve(
     if not search:
         return done(solve_with(chain, target, first_params, q_reference), 1)
     compiled = Layout(chain.n_ujoints).n_groups >= 1  # chains without equivalent links search their length
+    plain = warm is None and q_reference is None
+    if plain and params.root is None and compiled:
+        fast = _plain_first_pass(chain, target, params, t_start)
+        if fast is not None:
+            return fast
     if params.root is None and first_params.root is None and compiled:
-        best, attempts = _first_pass(chain, target, params, first_params, q_reference)
+        best, attempts = _first_pass(chain, target, params, first_params, q_reference, not plain)
         if best.success or best.failure is Failure.OUT_OF_REACH:
             return done(best, attempts)
     tried = _resolved(chain, first_params)
@@ -268,25 +273,42 @@ def solve(
 NO_FIRST_ROOT = "the first start reaches no backbone coefficients"
 
 
+def _plain_first_pass(chain: Chain, target: Target, params: IKParameters, t_start: float) -> IKResult | None:
+    """The first pass of a search without a warm start or reference joints: the same compiled call as
+    :func:`hyperik.batch.solve_batch`'s for one target, the answer judged by the call's own forward-kinematics
+    check (:func:`hyperik.result.checked_result`, the rule :func:`verify` applies).  None where no setting
+    solved the target (or it is out of reach): the caller's steps then find the failure and its reason.
+
+    This is the path of most solves, kept to one compiled call and few Python objects: with cold caches (a
+    solve between other work) every call and object costs several times its warm price."""
+    done, knobs, qs, pts, deltas, coeffs, tried, checks, psi_all, rho = run_batch_first_pass(
+        chain, params, target.p_base_tip[None, :], target.k_base_tip[None, :]
+    )
+    if not done[0]:
+        return None
+    row = knobs[0]
+    cand = params if tried[0] == 1 else params.with_checked_knobs(
+        (float(row[0]), float(row[1]), float(row[2])), float(row[3]), float(row[4]), float(row[5])
+    )
+    solved = SolvedParameters.measured(psi_all[0], rho[0], float(deltas[0]), float(row[4]), coeffs[0], 0, cand)
+    pos_err, dir_err, worst = checks[0]
+    result = checked_result(
+        chain, qs[0], pos_err, dir_err, worst, solved, pts[0], attempts=int(tried[0]),
+        solve_time_s=time.perf_counter() - t_start,
+    )
+    return result if result.success else None
+
+
 def _first_pass(
-    chain: Chain, target: Target, params: IKParameters, first_params: IKParameters, q_reference: np.ndarray | None
+    chain: Chain, target: Target, params: IKParameters, first_params: IKParameters, q_reference: np.ndarray | None,
+    plain_pass: bool = True,
 ) -> tuple[IKResult, int]:
-    """The first pass of :func:`solve`: (the first success or the most informative failure, attempts)."""
-    if first_params is params and q_reference is None:
-        # The plain search: the same compiled call as solve_batch's, one target (which also leaves out targets
-        # out of reach: their reason comes below).
-        done, knobs, qs, pts, deltas, coeffs, tried, checks, psi_all, rho = run_batch_first_pass(
-            chain, params, target.p_base_tip[None, :], target.k_base_tip[None, :]
-        )
-        if done[0]:
-            cand = params if tried[0] == 1 else _with_knobs(params, _knobs_of(knobs[0]))
-            solved = SolvedParameters.measured(
-                psi_all[0], rho[0], float(deltas[0]), float(knobs[0, 4]), coeffs[0], 0, cand
-            )
-            # the compiled pass's own forward-kinematics check of this answer, judged as verify judges
-            result = checked_result(chain, qs[0], *checks[0], solved, pts[0])
-            if result.success:
-                return result, int(tried[0])
+    """The first pass of :func:`solve`: (the first success or the most informative failure, attempts).
+    ``plain_pass`` False: :func:`_plain_first_pass` has run already without a success."""
+    if plain_pass and first_params is params and q_reference is None:
+        fast = _plain_first_pass(chain, target, params, time.perf_counter())
+        if fast is not None:
+            return fast, fast.attempts
         # (no setting solved it: the steps below find the most informative failure and its reason)
     reach = reach_failure(chain, target)
     if reach is not None:

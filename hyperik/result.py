@@ -202,6 +202,8 @@ def checked_result(
     worst: float,
     parameters: SolvedParameters,
     points: np.ndarray | None = None,
+    attempts: int = 1,
+    solve_time_s: float = 0.0,
 ) -> IKResult:
     """The result of joint vector ``q`` (n,) whose forward kinematics put the end point ``pos_err`` m and the
     end direction ``dir_err`` rad from the target, its largest |q_i| being ``worst`` rad: a success only if all
@@ -224,4 +226,6 @@ def checked_result(
         reason=None if ok else f"{Failure.VERIFY.value}: " + "; ".join(problems),
         parameters=parameters,
         p_base_points=points,
+        solve_time_s=solve_time_s,
+        attempts=attempts,
     )

@@ -88,3 +88,14 @@ def test_the_compiled_first_pass_hands_over_the_library_check_and_the_measured_p
         np.testing.assert_array_equal(psi_all[i], want_psi)
         np.testing.assert_array_equal(rho[i], want_rho)
     assert np.all(np.isnan(checks[~done]))
+
+
+def test_the_first_pass_arguments_follow_each_parameters_object():
+    # 70 parameter sets in turn (more than the identity cache holds): every answer has its own psi.
+    chain = Chain(20, 0.15)
+    p, k = _targets(chain, 1, seed=2)
+    target = Target(p[0], k[0])
+    for psi in np.linspace(-0.5, 0.5, 70):
+        r = solve(chain, target, IKParameters(psi_rad=float(psi)))
+        assert r.success
+        np.testing.assert_array_equal(r.parameters.psi_rad[:-1], np.full(Layout(10).n_groups, psi))
