@@ -20,6 +20,7 @@ from hyperik.errors import InvalidInputError
 from hyperik.first_pass import run_batch_first_pass
 from hyperik.ik import IKParameters, Target, solve
 from hyperik.layout import Layout
+from hyperik.request import row_norms
 from hyperik.result import DIRECTION_TOL_RAD, POSITION_TOL_M, IKResult, SolvedParameters, pose_errors
 
 
@@ -37,7 +38,8 @@ class BatchResult:
     direction_error_rad: np.ndarray
     solve_time_s: np.ndarray
     wall_time_s: float
-    _build: dict[int, Any] = field(default_factory=dict, repr=False, compare=False)
+    _build: dict[int, IKResult] = field(default_factory=dict, repr=False, compare=False)
+    _first: Any = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         k = self.success.shape[0]
@@ -49,7 +51,8 @@ class BatchResult:
 
     @cached_property
     def results(self) -> tuple[IKResult, ...]:
-        return tuple(self._build[i]() if callable(self._build[i]) else self._build[i] for i in range(len(self)))
+        """The K results: the ones the full search made, and (built now) those of the compiled first pass."""
+        return tuple(self._build[i] if i in self._build else self._first(i) for i in range(len(self)))
 
     def __len__(self) -> int:
         return self.success.shape[0]
@@ -85,46 +88,69 @@ def solve_batch(
     """Solve K targets: end points ``p_base_tip`` (K, 3) m and end directions ``k_base_tip`` (K, 3) (any
     length but zero), each as :func:`hyperik.ik.solve` would with the same ``params``."""
     t_start = time.perf_counter()
-    p = np.asarray(p_base_tip, dtype=float)
-    k = np.asarray(k_base_tip, dtype=float)
-    if p.ndim != 2 or p.shape[1] != 3:
-        raise InvalidInputError(f"p_base_tip: expected shape (K, 3), got {p.shape}")
-    if k.shape != p.shape:
-        raise InvalidInputError(f"k_base_tip: expected shape {p.shape} like p_base_tip, got {k.shape}")
-    targets = [Target(p[i], k[i]) for i in range(p.shape[0])]  # checks every row
-    count = len(targets)
+    p, k_given, k = _checked_rows(p_base_tip, k_base_tip)
+    count = p.shape[0]
     q = np.full((count, chain.dof), np.nan)
     success = np.zeros(count, dtype=bool)
     attempts = np.zeros(count, dtype=int)
     pos_err = np.full(count, np.nan)
     dir_err = np.full(count, np.nan)
     times = np.full(count, np.nan)
-    build: dict[int, Any] = {}
+    build: dict[int, IKResult] = {}
+    first: Any = None
+    good = np.zeros(count, dtype=bool)
     layout = Layout(chain.n_ujoints)
     if count and search and params.root is None and layout.n_groups >= 1:
         t0 = time.perf_counter()
-        p_unit = np.array([t.p_base_tip for t in targets])
-        k_unit = np.array([t.k_base_tip for t in targets])
-        done, knobs, qs, pts, deltas, coeffs, tried, _, psi_all, rho = run_batch_first_pass(chain, params, p_unit, k_unit)
-        err_p, err_k = _tip_errors(chain, qs, p_unit, k_unit)
+        done, knobs, qs, pts, deltas, coeffs, tried, _, psi_all, rho = run_batch_first_pass(chain, params, p, k)
+        err_p, err_k = _tip_errors(chain, qs, p, k)
         good = done & (err_p <= POSITION_TOL_M) & (err_k <= DIRECTION_TOL_RAD)
         good &= np.all(np.abs(np.nan_to_num(qs, nan=np.inf)) <= chain.joint_limit_rad, axis=1)
         per_target = (time.perf_counter() - t0) / count
-        for i in np.flatnonzero(good):
-            q[i], success[i], attempts[i] = qs[i], True, tried[i]
-            pos_err[i], dir_err[i], times[i] = err_p[i], err_k[i], per_target
-            build[i] = _result_builder(params, psi_all[i], rho[i], qs[i], pts[i], deltas[i], coeffs[i], knobs[i],
-                                       err_p[i], err_k[i], per_target, int(tried[i]))
-    for i, target in enumerate(targets):
-        if i in build:
-            continue
-        r = solve(chain, target, params, search=search)
-        build[i] = r
+        q[good], success[good], attempts[good] = qs[good], True, tried[good]
+        pos_err[good], dir_err[good], times[good] = err_p[good], err_k[good], per_target
+
+        def first(i: int) -> IKResult:
+            row = knobs[i]
+            # the first setting tried is the user's own (attempts 1), the others the search's candidates
+            cand = params if tried[i] == 1 else params.with_checked_knobs(
+                (float(row[0]), float(row[1]), float(row[2])), float(row[3]), float(row[4]), float(row[5])
+            )
+            solved = SolvedParameters.measured(psi_all[i], rho[i], float(deltas[i]), float(row[4]), coeffs[i], 0, cand)
+            return IKResult(
+                success=True, q_rad=qs[i], position_error_m=float(err_p[i]), direction_error_rad=float(err_k[i]),
+                failure=None, reason=None, parameters=solved, p_base_points=pts[i], solve_time_s=per_target,
+                attempts=int(tried[i]),
+            )
+
+    for i in np.flatnonzero(~good):
+        r = solve(chain, Target(p[i], k_given[i]), params, search=search)
+        build[int(i)] = r
         success[i], attempts[i], times[i] = r.success, r.attempts, r.solve_time_s
         pos_err[i], dir_err[i] = r.position_error_m, r.direction_error_rad
         if r.success:
             q[i] = r.q_rad
-    return BatchResult(q, success, attempts, pos_err, dir_err, times, time.perf_counter() - t_start, build)
+    return BatchResult(q, success, attempts, pos_err, dir_err, times, time.perf_counter() - t_start, build, first)
+
+
+def _checked_rows(p_base_tip: np.ndarray, k_base_tip: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(end points (K, 3), end directions as given (K, 3), unit end directions (K, 3)), or raise naming the
+    argument, the row and the problem; the unit directions are those :class:`hyperik.ik.Target` makes."""
+    p = np.array(p_base_tip, dtype=float)
+    k = np.array(k_base_tip, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise InvalidInputError(f"p_base_tip: expected shape (K, 3), got {p.shape}")
+    if k.shape != p.shape:
+        raise InvalidInputError(f"k_base_tip: expected shape {p.shape} like p_base_tip, got {k.shape}")
+    for name, rows in (("p_base_tip", p), ("k_base_tip", k)):
+        bad = np.flatnonzero(~np.all(np.isfinite(rows), axis=1))
+        if bad.size:
+            raise InvalidInputError(f"{name}: row {bad[0]} must be a finite 3-vector, got {rows[bad[0]]}")
+    norms = row_norms(k)
+    zero = np.flatnonzero(norms < 1e-12)
+    if zero.size:
+        raise InvalidInputError(f"k_base_tip: row {zero[0]} must be a non-zero 3-vector")
+    return p, k, k / norms[:, None]
 
 
 def _tip_errors(chain: Chain, q: np.ndarray, p: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -139,20 +165,3 @@ def _tip_errors(chain: Chain, q: np.ndarray, p: np.ndarray, k: np.ndarray) -> tu
             np.ascontiguousarray(k[ok]),
         )
     return err_p, err_k
-
-
-def _result_builder(
-    params: IKParameters, psi_all: np.ndarray, rho: np.ndarray, q: np.ndarray, pts: np.ndarray, delta: float,
-    coeffs: np.ndarray, knobs: np.ndarray, err_p: float, err_k: float, time_s: float, tried: int,
-):
-    def build() -> IKResult:
-        d = (float(knobs[0]), float(knobs[1]), float(knobs[2]))
-        # the first setting tried is the user's own (attempts 1), the others the search's candidates
-        cand = params if tried == 1 else params.with_checked_knobs(d, float(knobs[3]), float(knobs[4]), float(knobs[5]))
-        solved = SolvedParameters.measured(psi_all, rho, float(delta), float(knobs[4]), coeffs, 0, cand)
-        return IKResult(
-            success=True, q_rad=q, position_error_m=float(err_p), direction_error_rad=float(err_k), failure=None,
-            reason=None, parameters=solved, p_base_points=pts, solve_time_s=time_s, attempts=tried,
-        )
-
-    return build

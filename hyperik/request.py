@@ -12,6 +12,13 @@ RHO_MIN = float(np.sqrt(2.0))
 RHO_MAX = 2.0
 
 
+def row_norms(v: np.ndarray) -> np.ndarray:
+    """Euclidean norms (K,) of the rows of ``v`` (K, 3), each by the same dot product ``numpy.linalg.norm``
+    takes: a direction normalized alone (:class:`Target`) and in a batch (:func:`hyperik.batch.solve_batch`)
+    is the same to the last bit."""
+    return np.array([np.sqrt(row @ row) for row in v])
+
+
 @dataclass(frozen=True)
 class Target:
     """A pose target: end point ``p_base_tip`` (3,) in metres and end direction ``k_base_tip`` (3,), normalized."""
@@ -28,7 +35,7 @@ class Target:
             raise InvalidInputError(f"position: must be a finite 3-vector, got {self.p_base_tip!r}")
         if k.shape != (3,) or not np.all(np.isfinite(k)):
             raise InvalidInputError(f"direction: must be a finite 3-vector, got {self.k_base_tip!r}")
-        norm = np.linalg.norm(k)
+        norm = row_norms(k[None, :])[0]
         if norm < 1e-12:
             raise InvalidInputError("direction: must be a non-zero 3-vector")
         object.__setattr__(self, "p_base_tip", p)

@@ -8,6 +8,7 @@ from hyperik.errors import InvalidInputError
 from hyperik.first_pass import run_batch_first_pass
 from hyperik.ik import IKParameters, Target, solve
 from hyperik.layout import Layout
+from hyperik.request import row_norms
 from hyperik.result import pose_errors
 
 
@@ -48,6 +49,28 @@ def test_a_solved_row_that_misses_its_target_fails_the_check():
     assert batch.found
     with pytest.raises(AssertionError, match="target 0"):
         batch.check(chain, p + np.array([1e-6, 0.0, 0.0]), k)
+
+
+def test_bad_rows_are_named():
+    chain = Chain(12, 0.1)
+    p, k = _targets(chain, 4, seed=3)
+    p_bad = p.copy()
+    p_bad[2, 1] = np.nan
+    with pytest.raises(InvalidInputError, match="p_base_tip: row 2 must be a finite"):
+        solve_batch(chain, p_bad, k)
+    k_bad = k.copy()
+    k_bad[3] = 0.0
+    with pytest.raises(InvalidInputError, match="k_base_tip: row 3 must be a non-zero"):
+        solve_batch(chain, p, k_bad)
+
+
+def test_batch_directions_are_normalized_as_a_target_normalizes_them():
+    rng = np.random.default_rng(5)
+    k = rng.normal(size=(200, 3)) * rng.uniform(1e-3, 1e3, size=(200, 1))
+    norms = row_norms(k)
+    assert all(norms[i] == np.linalg.norm(k[i]) for i in range(200))
+    for i in range(200):
+        np.testing.assert_array_equal(Target(np.zeros(3), k[i]).k_base_tip, k[i] / norms[i])
 
 
 def test_bad_shapes_are_named():
