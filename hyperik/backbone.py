@@ -29,10 +29,13 @@ def _gauss_legendre(count: int) -> tuple[np.ndarray, np.ndarray]:
     return 0.5 * (nodes + 1.0), 0.5 * weights
 
 
-# 64 points integrate the backbone to ~1e-14 for coefficients up to 8 rad; 32 points (errors up to ~1e-3 at
-# such amplitudes) drive the Newton iterations, which 64 points then polish.
+# 64 points integrate the backbone to ~1e-14 for coefficients up to 8 rad; 16 points drive the Newton
+# iterations (relative errors ~1e-5 at coefficients of 1.5 rad, 3e-3 at 3 rad), which 64 points then polish.
+# Measured against 32 points: the same outcome for every setting of the first pass on 300 targets at 12, 20 and
+# 40 DOF, the same coverage (3 x 1000 targets, 13 x 100 from 12 to 200 DOF), joint angles within 3e-11 rad,
+# the Newton iterations at half the cost.
 GL_S, GL_W = _gauss_legendre(64)
-_COARSE_S, _COARSE_W = _gauss_legendre(32)
+_COARSE_S, _COARSE_W = _gauss_legendre(16)
 COEFF_BOUND_RAD = 8.0
 # A Newton start is abandoned when its error has not fallen by 3% over 3 iterations (damped steps that make no
 # headway wander until the iteration limit otherwise: measured, 9,000 of 10,000 starts never converge).
@@ -272,7 +275,7 @@ def _modes(nodes: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return np.sin(2 * np.pi * nodes), 1 - np.cos(2 * np.pi * nodes), np.sin(0.5 * np.pi * nodes) ** 2, weights
 
 
-# (m1, m2, w_end, weights) of the 32-point rule the Newton iterations use and of the 64-point polish
+# (m1, m2, w_end, weights) of the 16-point rule the Newton iterations use and of the 64-point polish
 COARSE_MODES = _modes(_COARSE_S, _COARSE_W)
 FINE_MODES = _modes(GL_S, GL_W)
 
@@ -343,7 +346,7 @@ def solve_coefficients(
 ) -> np.ndarray:
     """All distinct roots (R, 5) of ``X(1) = target_bb`` found by damped Newton from ``starts`` (S, 3).
 
-    Newton runs on a 32-point quadrature, then polishes on the 64-point one to ``tol_m`` (default 1e-12 of the
+    Newton runs on a 16-point quadrature, then polishes on the 64-point one to ``tol_m`` (default 1e-12 of the
     curve length).  Rows are ordered by bending energy ``integral (phi'^2 + mu'^2) ds`` (the gentlest curve
     first); an empty array when no start converged.  ``target_bb`` (3,) is in the backbone frame, metres.
     """
