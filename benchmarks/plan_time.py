@@ -1,8 +1,9 @@
 """``hyperik plan`` cold from the shell: wall time of whole runs and where it goes.
 
 Each run is a fresh process (``hyperik plan MISSION --out TMP --quiet``), so imports are paid every time.  The
-breakdown comes from the plan's own summary.json (``stage_times_s``: setup, nodes (IK and clearance search),
-timing, path check, refinement) and from a separate cold import of the command line.
+breakdown comes from the plan's own summary.json (``stage_times_s``: setup, nodes split into the plain IK
+solves and the clearance search, timing, path check, refinement; the report is the difference to a
+``--no-report`` run) and from a separate cold import of the command line.
 
     python benchmarks/plan_time.py --runs 5 [missions/truss_20dof.yaml missions/circle_12dof.yaml]
 """
@@ -62,15 +63,15 @@ def main() -> None:
     print(f"# hyperik plan, cold, {datetime.date.today()}, {platform.machine()}, {os.cpu_count()} cores, "
           f"python {platform.python_version()}")
     print(f"cold import of the command line: {imports:.2f} s (median of 3)")
-    print("| mission | runs | wall median (min-max) | without report | setup | nodes (IK + search) | timing | "
+    print("| mission | runs | wall median (min-max) | without report | setup | nodes: IK | nodes: search | timing | "
           "path check | refine |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for m in args.missions:
         r = run(m, args.runs)
         s, w = r["stages_median_s"], r["wall_s"]
         print(f"| {Path(r['mission']).name} | {r['runs']} | {w['median']:.2f} s ({w['min']:.2f}-{w['max']:.2f}) | "
-              f"{r['wall_no_report_s']:.2f} s | {s['setup_s']:.2f} | {s['nodes_s']:.2f} | {s['timing_s']:.2f} | {s['check_s']:.2f} | "
-              f"{s['refine_s']:.2f} |")
+              f"{r['wall_no_report_s']:.2f} s | {s['setup_s']:.2f} | {s['nodes_ik_s']:.3f} | {s['nodes_search_s']:.2f} | "
+              f"{s['timing_s']:.2f} | {s['check_s']:.2f} | {s['refine_s']:.2f} |")
 
 
 if __name__ == "__main__":

@@ -47,7 +47,8 @@ class NodePlan:
     """One node of the plan.  ``source_index`` is the mission node it came from (None for an inserted node);
     ``t_s`` its time on the mission's schedule (inserted nodes: interpolated); ``clearance_m`` the smallest
     clearance of the arm there, ``default_clearance_m`` that of the arm with the mission's default psi and rho
-    (+inf without an environment)."""
+    (+inf without an environment); ``solve_time_s`` the node's whole time, ``ik_time_s`` the part of it in the
+    plain IK solve (:func:`hyperik.ik.solve`; the rest is the clearance search)."""
 
     source_index: int | None
     t_s: float
@@ -58,6 +59,7 @@ class NodePlan:
     params: IKParameters
     solve_time_s: float
     evaluations: int = 0
+    ik_time_s: float = 0.0
 
     @property
     def inserted(self) -> bool:
@@ -131,13 +133,14 @@ class _Context:
             sol = solve_node(self.chain, target, self.scene, base, self.search, q_previous=q_prev, warm=warm)
             return NodePlan(
                 source_index, t_s, target, sol.result, sol.clearance_m, sol.default_clearance_m, sol.params,
-                time.perf_counter() - t0, sol.evaluations,
+                time.perf_counter() - t0, sol.evaluations, sol.default_result.solve_time_s,
             )
         result = solve(self.chain, target, base, q_reference=q_prev, warm=warm)
         clearance = self.clearance(result.p_base_points) if result.success else float("nan")
         params = warm_parameters(result.parameters, base) if result.success else base
         return NodePlan(
-            source_index, t_s, target, result, clearance, clearance, params, time.perf_counter() - t0, result.attempts
+            source_index, t_s, target, result, clearance, clearance, params, time.perf_counter() - t0,
+            result.attempts, result.solve_time_s,
         )
 
 
@@ -179,10 +182,10 @@ def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | N
         planned = ctx.solve(i, node.t_s, node.target, nodes[-1] if nodes else None)
         nodes.append(planned)
         if not planned.result.success:
-            stages["nodes_s"] = time.perf_counter() - t0
+            stages.update(_node_stages(time.perf_counter() - t0, nodes))
             return _failed(mission, nodes, f"node {i}: {planned.result.reason}", len(nodes) - 1, stages)
     report("nodes", len(mission.nodes), len(mission.nodes))
-    stages["nodes_s"] = time.perf_counter() - t0
+    stages.update(_node_stages(time.perf_counter() - t0, nodes))
     stages["timing_s"] = stages["check_s"] = stages["refine_s"] = 0.0
     for round_no in range(MAX_REFINEMENT_ROUNDS + 1):
         report("path", round_no, MAX_REFINEMENT_ROUNDS + 1)
@@ -329,8 +332,14 @@ def _solve_between(ctx: _Context, t_s: float, target: Target, left: NodePlan, ri
     sol = solve_node(ctx.chain, target, ctx.scene, ctx.mission.ik, ctx.search, q_previous=q_mid, warm=left.params)
     return NodePlan(
         None, t_s, target, sol.result, sol.clearance_m, sol.default_clearance_m, sol.params,
-        time.perf_counter() - t0, sol.evaluations,
+        time.perf_counter() - t0, sol.evaluations, sol.default_result.solve_time_s,
     )
+
+
+def _node_stages(nodes_s: float, nodes: list[NodePlan]) -> dict[str, float]:
+    """The node stage's wall time and its parts: the plain IK solves, and the rest (the clearance search)."""
+    ik_s = float(sum(n.ik_time_s for n in nodes))
+    return {"nodes_s": nodes_s, "nodes_ik_s": ik_s, "nodes_search_s": max(nodes_s - ik_s, 0.0)}
 
 
 def _failed(

@@ -177,6 +177,11 @@ def test_truss_plan_keeps_its_margin_and_agrees_with_an_independent_distance(tmp
     # with the default psi and rho the arm is not clear: the search is what keeps it off the truss
     assert min(n.default_clearance_m for n in plan.nodes) < margin
     assert all(n.clearance_m >= margin for n in plan.nodes)
+    # the node stage splits into the plain IK solves and the clearance search
+    st = plan.stage_times_s
+    assert 0 < st["nodes_ik_s"] < st["nodes_s"]
+    assert st["nodes_search_s"] == pytest.approx(st["nodes_s"] - st["nodes_ik_s"])
+    assert all(0 < n.ik_time_s < n.solve_time_s for n in plan.nodes)
     out = write_plan(plan, tmp_path / "truss", (MISSIONS / "truss_20dof.yaml").read_text(), with_report=False)
     header, table = read_csv(out / "trajectory.csv")
     n, r = mission.chain.dof, mission.link_radius_m
