@@ -18,10 +18,10 @@ import numpy as np
 from hyperik.chain import Chain, tip_errors
 from hyperik.errors import InvalidInputError
 from hyperik.first_pass import run_batch_first_pass
-from hyperik.ik import IKParameters, Target, solve
+from hyperik.ik import IKParameters, Target, first_pass_result, solve
 from hyperik.layout import Layout
 from hyperik.request import row_norms
-from hyperik.result import DIRECTION_TOL_RAD, POSITION_TOL_M, IKResult, SolvedParameters, pose_errors
+from hyperik.result import DIRECTION_TOL_RAD, POSITION_TOL_M, IKResult, pose_errors
 
 
 @dataclass(frozen=True)
@@ -111,16 +111,9 @@ def solve_batch(
         pos_err[good], dir_err[good], times[good] = err_p[good], err_k[good], per_target
 
         def first(i: int) -> IKResult:
-            row = knobs[i]
-            # the first setting tried is the user's own (attempts 1), the others the search's candidates
-            cand = params if tried[i] == 1 else params.with_checked_knobs(
-                (float(row[0]), float(row[1]), float(row[2])), float(row[3]), float(row[4]), float(row[5])
-            )
-            solved = SolvedParameters.measured(psi_all[i], rho[i], float(deltas[i]), float(row[4]), coeffs[i], 0, cand)
-            return IKResult(
-                success=True, q_rad=qs[i], position_error_m=float(err_p[i]), direction_error_rad=float(err_k[i]),
-                failure=None, reason=None, parameters=solved, p_base_points=pts[i], solve_time_s=per_target,
-                attempts=int(tried[i]),
+            return first_pass_result(
+                chain, params, knobs[i], int(tried[i]), psi_all[i], rho[i], float(deltas[i]), coeffs[i], qs[i],
+                pts[i], float(err_p[i]), float(err_k[i]), float(np.max(np.abs(qs[i]))), per_target,
             )
 
     for i in np.flatnonzero(~good):

@@ -60,6 +60,7 @@ __all__ = [
     "backbone_frame",
     "candidate_parameters",
     "default_curve_length",
+    "first_pass_result",
     "solve",
     "solve_on_backbone",
     "solve_with",
@@ -286,17 +287,28 @@ def _plain_first_pass(chain: Chain, target: Target, params: IKParameters, t_star
     )
     if not done[0]:
         return None
-    row = knobs[0]
-    cand = params if tried[0] == 1 else params.with_checked_knobs(
-        (float(row[0]), float(row[1]), float(row[2])), float(row[3]), float(row[4]), float(row[5])
-    )
-    solved = SolvedParameters.measured(psi_all[0], rho[0], float(deltas[0]), float(row[4]), coeffs[0], 0, cand)
     pos_err, dir_err, worst = checks[0]
-    result = checked_result(
-        chain, qs[0], pos_err, dir_err, worst, solved, pts[0], attempts=int(tried[0]),
-        solve_time_s=time.perf_counter() - t_start,
+    result = first_pass_result(
+        chain, params, knobs[0], int(tried[0]), psi_all[0], rho[0], float(deltas[0]), coeffs[0], qs[0], pts[0],
+        pos_err, dir_err, worst, time.perf_counter() - t_start,
     )
     return result if result.success else None
+
+
+def first_pass_result(
+    chain: Chain, params: IKParameters, knobs: np.ndarray, tried: int, psi_all: np.ndarray, rho: np.ndarray,
+    delta: float, coefficients: np.ndarray, q: np.ndarray, points: np.ndarray, pos_err: float, dir_err: float,
+    worst: float, solve_time_s: float,
+) -> IKResult:
+    """The result of one target's answer from the compiled first pass (:func:`hyperik.first_pass.
+    batch_first_pass`): its winning knob row (6,), the settings tried (1: the user's own), the measured psi and
+    rho, Delta, the coefficients, the joints and joint positions, judged on the forward-kinematics figures
+    ``pos_err`` m, ``dir_err`` rad, ``worst`` rad by :func:`hyperik.result.checked_result`."""
+    cand = params if tried == 1 else _with_knobs(params, _knobs_of(knobs))
+    solved = SolvedParameters.measured(psi_all, rho, delta, float(knobs[4]), coefficients, 0, cand)
+    return checked_result(
+        chain, q, pos_err, dir_err, worst, solved, points, attempts=tried, solve_time_s=solve_time_s
+    )
 
 
 def _first_pass(
