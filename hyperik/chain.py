@@ -169,19 +169,14 @@ def tip_errors(
 @njit
 def pose_check(
     q: np.ndarray, alpha: np.ndarray, a: np.ndarray, p_tip: np.ndarray, k_tip: np.ndarray
-) -> tuple[float, float, float, bool]:
+) -> tuple[float, float, float]:
     """One joint vector ``q`` (n,) against one target ``p_tip``, ``k_tip`` (3,): (position error m, direction
-    error rad as :func:`tip_errors`, the largest |q_i| rad, whether every q_i is finite)."""
+    error rad as :func:`tip_errors`, the largest |q_i| rad)."""
     worst = 0.0
-    finite = True
     for i in range(q.shape[0]):
-        if not np.isfinite(q[i]):
-            finite = False
         worst = max(worst, abs(q[i]))
-    if not finite:
-        return np.nan, np.nan, np.nan, False
     pos, ang = tip_errors(q.reshape(1, -1), alpha, a, p_tip.reshape(1, 3), k_tip.reshape(1, 3))
-    return pos[0], ang[0], worst, True
+    return pos[0], ang[0], worst
 
 
 @njit

@@ -171,14 +171,12 @@ def pose_errors(chain: Chain, target: Target, q: np.ndarray) -> tuple[float, flo
 def _checked_errors(chain: Chain, target: Target, q: np.ndarray) -> tuple[float, float, float]:
     """(position error m, direction error rad, largest |q_i| rad) by forward kinematics, or raise naming the
     problem with ``q``."""
-    q = np.ascontiguousarray(q, dtype=float)
-    if q.shape != (chain.dof,):
-        raise InvalidInputError(f"joints: expected {chain.dof} values per joint vector, got shape {q.shape}")
-    pos_err, dir_err, worst, finite = pose_check(
-        q, chain.dh_alpha_rad, chain.dh_a_m, target.p_base_tip, target.k_base_tip
+    q = chain.check_joints(q)
+    if q.ndim != 1:
+        raise InvalidInputError(f"joints: expected {chain.dof} values, one joint vector, got shape {q.shape}")
+    pos_err, dir_err, worst = pose_check(
+        np.ascontiguousarray(q), chain.dh_alpha_rad, chain.dh_a_m, target.p_base_tip, target.k_base_tip
     )
-    if not finite:
-        raise InvalidInputError("joints: every joint value must be finite")
     return float(pos_err), float(dir_err), float(worst)
 
 
