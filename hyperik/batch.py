@@ -102,7 +102,7 @@ def solve_batch(
     layout = Layout(chain.n_ujoints)
     if count and search and params.root is None and layout.n_groups >= 1:
         t0 = time.perf_counter()
-        done, knobs, qs, pts, deltas, coeffs, tried, _, psi_all, rho = run_batch_first_pass(chain, params, p, k)
+        done, knobs, qs, pts, deltas, coeffs, tried, checks, psi_all, rho = run_batch_first_pass(chain, params, p, k)
         err_p, err_k = _tip_errors(chain, qs, p, k)
         good = done & (err_p <= POSITION_TOL_M) & (err_k <= DIRECTION_TOL_RAD)
         good &= np.all(np.abs(np.nan_to_num(qs, nan=np.inf)) <= chain.joint_limit_rad, axis=1)
@@ -113,7 +113,7 @@ def solve_batch(
         def first(i: int) -> IKResult:
             return first_pass_result(
                 chain, params, knobs[i], int(tried[i]), psi_all[i], rho[i], float(deltas[i]), coeffs[i], qs[i],
-                pts[i], float(err_p[i]), float(err_k[i]), float(np.max(np.abs(qs[i]))), per_target,
+                pts[i], float(err_p[i]), float(err_k[i]), float(checks[i, 2]), per_target,
             )
 
     for i in np.flatnonzero(~good):
