@@ -7,9 +7,9 @@ import time
 
 import numpy as np
 
-from hyperik.chain import Chain, forward_kinematics
-from hyperik.collision import CollisionScene
-from hyperik.environment import EnvironmentSpec, Pose, TrussSpec
+from hyperik.clearance.collision import CollisionScene
+from hyperik.clearance.environment import EnvironmentSpec, Pose, TrussSpec
+from hyperik.kinematics.chain import Chain, forward_kinematics
 
 
 def arm_points(chain: Chain, n: int, rng: np.random.Generator) -> np.ndarray:

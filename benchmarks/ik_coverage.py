@@ -24,8 +24,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from targets import bench_chain, random_targets
 
-from hyperik.chain import forward_kinematics
-from hyperik.ik import Target, solve
+from hyperik.kinematics.chain import forward_kinematics
+from hyperik.kinematics.solver import Target, solve
 
 
 def measure(dof: int, count: int, seed: int) -> dict:

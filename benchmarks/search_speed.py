@@ -24,21 +24,21 @@ from pathlib import Path
 
 import numpy as np
 
-from hyperik.chain import forward_kinematics
-from hyperik.clearance_search import BackboneTrials, SearchSettings, solve_node
-from hyperik.collision import CollisionScene
-from hyperik.ik import IKParameters, Target
+from hyperik.clearance.collision import CollisionScene
+from hyperik.clearance.search import BackboneTrials, SearchSettings, solve_node
+from hyperik.kinematics.chain import forward_kinematics
+from hyperik.kinematics.modal import build_backbones
+from hyperik.kinematics.solver import IKParameters, Target
 from hyperik.mission import load_mission
-from hyperik.modal import build_backbones
 
 MISSION = Path(__file__).resolve().parents[1] / "missions" / "truss_20dof.yaml"
 COLD = f"""
 import time, numpy as np
 t0 = time.perf_counter()
 from hyperik.mission import load_mission
-from hyperik.collision import CollisionScene
-from hyperik.clearance_search import SearchSettings, solve_node
-from hyperik.ik import Target
+from hyperik.clearance.collision import CollisionScene
+from hyperik.clearance.search import SearchSettings, solve_node
+from hyperik.kinematics.solver import Target
 m = load_mission({str(MISSION)!r})
 scene = CollisionScene(m.environment, m.link_radius_m)
 settings = SearchSettings.from_optimize(m.optimize, m.environment.clearance_margin_m)
@@ -139,7 +139,7 @@ def main() -> None:
         clear_s = rate(lambda a=arms: scene.clearance_batch(a), max(3, 4000 // batch)) * batch
         print(f"  batch {batch:4d}: {per_s:8.0f} trials/s  (the clearance alone {clear_s:8.0f} arms/s)")
 
-    print("\nthe four nodes in order (default arm: psi 0, rho 1.7 L, solved by hyperik.ik.solve):")
+    print("\nthe four nodes in order (default arm: psi 0, rho 1.7 L, solved by hyperik.kinematics.solver.solve):")
     run(mission, scene, settings, 0, True)
     for inserted in (3, 7):
         print(f"\nwith {inserted} tool poses inserted between consecutive nodes:")

@@ -11,8 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hyperik.chain import Chain, forward_kinematics
 from hyperik.errors import InvalidInputError
+from hyperik.kinematics.chain import Chain, forward_kinematics
 
 ARM_LENGTH_M = 1.5
 SPREAD_RAD = np.radians(45.0)

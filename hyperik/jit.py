@@ -26,15 +26,18 @@ MARKER = "from hyperik.jit import njit"
 
 
 def compiled_modules(package_dir: Path = PACKAGE_DIR) -> list[Path]:
-    """The package's modules that define compiled functions (they import :func:`njit`), sorted by name."""
-    return sorted(p for p in package_dir.glob("*.py") if MARKER in p.read_text(encoding="utf-8"))
+    """The package's modules that define compiled functions (they import :func:`njit`), in every subpackage,
+    sorted by path."""
+    return sorted(p for p in package_dir.rglob("*.py") if MARKER in p.read_text(encoding="utf-8"))
 
 
 def cache_key(paths: list[Path]) -> str:
-    """16 hex digits of a SHA-256 over the names and contents of ``paths`` (and numba's version)."""
+    """16 hex digits of a SHA-256 over the paths (relative to the package) and contents of ``paths`` (and numba's
+    version)."""
     digest = hashlib.sha256(numba.__version__.encode())
     for path in paths:
-        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+        name = os.path.relpath(path, PACKAGE_DIR).replace(os.sep, "/")
+        digest.update(name.encode() + b"\0" + path.read_bytes() + b"\0")
     return digest.hexdigest()[:16]
 
 

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from hyperik.chain import Chain, forward_kinematics
+from hyperik.kinematics.chain import Chain, forward_kinematics
 
 # Table 2 of the paper: six nodes of the 12-DOF circle mission, degrees.
 PAPER_TABLE2_DEG = np.array(

@@ -12,9 +12,9 @@ import trimesh
 from PIL import Image, ImageSequence
 from scipy.spatial import cKDTree
 
-from hyperik.chain import Chain, forward_kinematics
 from hyperik.cli.main import main
 from hyperik.errors import InvalidInputError
+from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.report import build_report, read_plan
 from hyperik.report.animation import (
     ANIMATION_GIF,
@@ -92,9 +92,9 @@ def box_plan(folder: Path, seconds: float = 6.0) -> Path:
 
 def truss_plan(folder: Path) -> Path:
     """The truss mission's arm and truss, its four nodes solved with the default arm shape, 32 s at 50 Hz."""
-    from hyperik.ik import solve
+    from hyperik.clearance.scene import scene_mesh
+    from hyperik.kinematics.solver import solve
     from hyperik.mission import load_mission
-    from hyperik.scene import scene_mesh
 
     mission = load_mission(MISSIONS / "truss_20dof.yaml")
     mesh = scene_mesh(mission.environment, mission.source_path.parent)

@@ -1,11 +1,11 @@
 import numpy as np
 import pytest
 
-from hyperik.armangle import arm_angle_of, group_parameters, place_arm_joint, reference_direction
-from hyperik.chain import Chain, forward_kinematics
-from hyperik.ik import Target, solve
-from hyperik.layout import Layout
-from hyperik.request import IKParameters
+from hyperik.kinematics.arm_angles import arm_angle_of, group_parameters, place_arm_joint, reference_direction
+from hyperik.kinematics.chain import Chain, forward_kinematics
+from hyperik.kinematics.layout import Layout
+from hyperik.kinematics.parameters import IKParameters
+from hyperik.kinematics.solver import Target, solve
 
 L = 0.15
 U1 = np.zeros(3)

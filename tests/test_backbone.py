@@ -1,6 +1,6 @@
 import numpy as np
 
-from hyperik import backbone as bb
+from hyperik.kinematics import backbone as bb
 
 
 def test_paper_modes_start_and_end_along_plus_y():

@@ -1,15 +1,15 @@
 import numpy as np
 import pytest
 
-from hyperik.armangle import group_parameters
-from hyperik.batch import solve_batch
-from hyperik.chain import Chain, forward_kinematics
 from hyperik.errors import InvalidInputError
-from hyperik.first_pass import run_batch_first_pass
-from hyperik.ik import IKParameters, Target, solve
-from hyperik.layout import Layout
-from hyperik.request import row_norms
-from hyperik.result import pose_errors
+from hyperik.kinematics.arm_angles import group_parameters
+from hyperik.kinematics.batch import solve_batch
+from hyperik.kinematics.chain import Chain, forward_kinematics
+from hyperik.kinematics.first_pass import run_batch_first_pass
+from hyperik.kinematics.layout import Layout
+from hyperik.kinematics.parameters import row_norms
+from hyperik.kinematics.result import pose_errors
+from hyperik.kinematics.solver import IKParameters, Target, solve
 
 
 def _targets(chain, count, seed):

@@ -27,7 +27,7 @@ def test_the_compiled_backbone_loads_with_the_benchmarks_folder_first(tmp_path):
 
     code = (
         f"import sys; sys.path.insert(0, {str(BENCHMARKS)!r}); import numpy as np; "
-        "from hyperik.backbone import solve_coefficients; "
+        "from hyperik.kinematics.backbone import solve_coefficients; "
         "print(solve_coefficients(np.array([0.3, 0.6, 0.1]), 1.0).shape[0])"
     )
     out = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True, cwd=tmp_path)

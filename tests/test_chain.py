@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 from conftest import PAPER_TABLE2_DEG
 
-from hyperik.chain import Chain, dh_transforms, forward_kinematics
 from hyperik.errors import InvalidInputError
+from hyperik.kinematics.chain import Chain, dh_transforms, forward_kinematics
 
 
 def test_straight_arm_lies_along_base_x():

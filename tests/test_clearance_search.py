@@ -9,19 +9,19 @@ import numpy as np
 import pytest
 from conftest import PAPER_TRUSS_NODES
 
-from hyperik.armangle import place_arm_joint
-from hyperik.chain import Chain, forward_kinematics
-from hyperik.clearance_search import PENALTY_M, BackboneTrials, SearchSettings, slack_backbones, solve_node
-from hyperik.collision import CollisionScene
-from hyperik.environment import EnvironmentSpec, Pose, PrimitiveSpec
+from hyperik.clearance.collision import CollisionScene
+from hyperik.clearance.environment import EnvironmentSpec, Pose, PrimitiveSpec
+from hyperik.clearance.search import PENALTY_M, BackboneTrials, SearchSettings, slack_backbones, solve_node
 from hyperik.errors import InvalidInputError
-from hyperik.fitting import first_crossing_below
-from hyperik.ik import IKParameters, Target, solve, solve_on_backbone, solve_with
-from hyperik.joint_angles import joint_angles_from_points
+from hyperik.kinematics.arm_angles import place_arm_joint
+from hyperik.kinematics.chain import Chain, forward_kinematics
+from hyperik.kinematics.crossing import first_crossing_below
+from hyperik.kinematics.joint_angles import joint_angles_from_points
+from hyperik.kinematics.modal import build_backbones, default_curve_length
+from hyperik.kinematics.modal_batch import first_crossings_below, joint_angles_batch, place_arm_joints
+from hyperik.kinematics.solver import IKParameters, Target, solve, solve_on_backbone, solve_with
 from hyperik.mission import OptimizeSettings, load_mission
-from hyperik.modal import build_backbones, default_curve_length
-from hyperik.modal_batch import first_crossings_below, joint_angles_batch, place_arm_joints
-from hyperik.plan import plan_mission
+from hyperik.planning.plan import plan_mission
 
 LINK_RADIUS_M = 0.0225
 TRUSS_MISSION = Path(__file__).resolve().parents[1] / "missions" / "truss_20dof.yaml"

@@ -6,8 +6,8 @@ import sys
 import numpy as np
 import pytest
 
-from hyperik.chain import Chain, forward_kinematics
 from hyperik.cli.main import main
+from hyperik.kinematics.chain import Chain, forward_kinematics
 
 
 def run(capsys, *args):

@@ -10,8 +10,7 @@ import pytest
 import trimesh
 from mesh_distance import mesh_distance_along_segment
 
-from hyperik.chain import Chain, forward_kinematics
-from hyperik.collision import (
+from hyperik.clearance.collision import (
     CollisionScene,
     minimize_along_segments,
     point_cylinder_signed_distance,
@@ -19,9 +18,10 @@ from hyperik.collision import (
     segment_segment_distance,
     winding_numbers,
 )
-from hyperik.environment import EnvironmentSpec, MeshSpec, Pose, PrimitiveSpec, TrussSpec
+from hyperik.clearance.environment import EnvironmentSpec, MeshSpec, Pose, PrimitiveSpec, TrussSpec
+from hyperik.clearance.scene import truss_mesh
 from hyperik.errors import InvalidInputError
-from hyperik.scene import truss_mesh
+from hyperik.kinematics.chain import Chain, forward_kinematics
 
 R_LINK = 0.0225
 

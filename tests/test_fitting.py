@@ -2,7 +2,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hyperik.fitting import at_distance, first_crossing_below
+from hyperik.kinematics.crossing import at_distance, first_crossing_below
 
 
 def _helix(samples=400):

@@ -4,11 +4,11 @@ from conftest import PAPER_TRUSS_NODES, random_reachable_targets
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from hyperik.chain import Chain, forward_kinematics
 from hyperik.errors import InvalidInputError
-from hyperik.ik import IKParameters, Target, arm_angles_of_points, solve, solve_with
-from hyperik.layout import Layout
-from hyperik.result import Failure, SolvedParameters, pose_errors, verify
+from hyperik.kinematics.chain import Chain, forward_kinematics
+from hyperik.kinematics.layout import Layout
+from hyperik.kinematics.result import Failure, SolvedParameters, pose_errors, verify
+from hyperik.kinematics.solver import IKParameters, Target, arm_angles_of_points, solve, solve_with
 
 
 def assert_exact(chain, target, result):
@@ -237,7 +237,7 @@ def test_zero_direction_is_rejected():
 def test_regression_the_search_does_not_repeat_the_first_attempt(chain20, monkeypatch):
     # The search's candidates began with the user's own setting (twice: as given, and with its default curve
     # length spelled out), so every target that needed the search paid two identical attempts more.
-    from hyperik import ik
+    from hyperik.kinematics import solver as ik
 
     seen, rest = [], []
     real_chunk, real_attempt = ik.first_pass_chunk, ik._attempt
@@ -270,8 +270,8 @@ def test_regression_the_search_does_not_repeat_the_first_attempt(chain20, monkey
 
 
 def test_candidate_table_has_no_setting_twice_and_leaves_out_the_users_own(chain20):
-    from hyperik import first_pass as fp
-    from hyperik.modal import default_curve_length
+    from hyperik.kinematics import first_pass as fp
+    from hyperik.kinematics.modal import default_curve_length
 
     ps, _ = random_reachable_targets(chain20, 20, seed=5)
     params = IKParameters()
@@ -287,7 +287,7 @@ def test_candidate_table_has_no_setting_twice_and_leaves_out_the_users_own(chain
 
 
 def test_root_zero_is_the_first_start_root_and_is_not_repeated(chain20):
-    from hyperik.modal import backbone_problem, first_root, ordered_roots
+    from hyperik.kinematics.modal import backbone_problem, first_root, ordered_roots
 
     ps, ks = random_reachable_targets(chain20, 10, seed=8)
     for p, k in zip(ps, ks):
@@ -309,7 +309,7 @@ def test_root_zero_is_the_first_start_root_and_is_not_repeated(chain20):
 def test_candidates_made_without_the_checks_equal_checked_ones(chain20):
     from dataclasses import fields, replace
 
-    from hyperik import ik
+    from hyperik.kinematics import solver as ik
 
     ps, ks = random_reachable_targets(chain20, 3, seed=12)
     params = IKParameters(rho=1.65, psi_rad=0.2)
@@ -326,7 +326,7 @@ def test_candidates_made_without_the_checks_equal_checked_ones(chain20):
 def test_compiled_first_pass_gives_the_python_steps_answer(chain20):
     # The first pass runs compiled; the same setting through the Python steps (solve_with on its first-start
     # root) must give the same joints.
-    from hyperik import ik
+    from hyperik.kinematics import solver as ik
 
     ps, ks = random_reachable_targets(chain20, 25, seed=21)
     for p, k in zip(ps, ks):

@@ -1,7 +1,7 @@
 import shutil
 
 from hyperik import jit
-from hyperik.odd_joints import fit_odd
+from hyperik.kinematics.odd_joints import fit_odd
 
 
 def test_the_cache_key_changes_with_any_compiled_module(tmp_path):

@@ -1,7 +1,7 @@
 import numpy as np
 
-from hyperik.chain import Chain, forward_kinematics
-from hyperik.joint_angles import joint_angles_from_points
+from hyperik.kinematics.chain import Chain, forward_kinematics
+from hyperik.kinematics.joint_angles import joint_angles_from_points
 
 
 def test_round_trip_recovers_joints_inside_90_degree_limits():

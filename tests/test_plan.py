@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hyperik.chain import Chain, forward_kinematics
 from hyperik.cli.main import main
+from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.mission import load_mission, load_mission_dict
-from hyperik.plan import plan_mission
-from hyperik.plan_output import write_plan
+from hyperik.planning.output import write_plan
+from hyperik.planning.plan import plan_mission
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 
@@ -219,7 +219,7 @@ def test_regression_failed_plan_with_more_nodes_than_its_last_trajectory_is_writ
 def test_a_failed_search_is_planned_again_with_the_next_seeds(monkeypatch):
     import dataclasses
 
-    import hyperik.plan as plan_module
+    import hyperik.planning.plan as plan_module
 
     mission = load_mission(MISSIONS / "truss_20dof.yaml")
     base = mission.optimize.seed

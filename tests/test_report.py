@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 import trimesh
 
-from hyperik.chain import Chain, forward_kinematics
 from hyperik.cli.main import main
 from hyperik.errors import InvalidInputError
+from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.report import build_report, read_plan
 from hyperik.report.html import format_value
 from hyperik.report.plots import NodeMarks, plot_clearance, plot_joints, plot_snapshots, png_bytes

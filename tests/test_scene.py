@@ -8,10 +8,17 @@ import numpy as np
 import pytest
 import trimesh
 
-from hyperik.collision import segment_segment_distance
-from hyperik.environment import EnvironmentSpec, MeshSpec, Pose, PrimitiveSpec, TrussSpec
+from hyperik.clearance.collision import segment_segment_distance
+from hyperik.clearance.environment import EnvironmentSpec, MeshSpec, Pose, PrimitiveSpec, TrussSpec
+from hyperik.clearance.scene import (
+    load_mesh,
+    primitive_mesh,
+    scene_mesh,
+    truss_mesh,
+    truss_nodes,
+    truss_struts,
+)
 from hyperik.errors import InvalidInputError
-from hyperik.scene import load_mesh, primitive_mesh, scene_mesh, truss_mesh, truss_nodes, truss_struts
 
 
 def _undirected(ends: np.ndarray) -> set[tuple]:

@@ -302,7 +302,7 @@ def test_an_exception_in_a_case_becomes_its_record(tmp_path, monkeypatch):
     def broken_plan(mission, progress=None):
         raise RuntimeError("solver exploded")
 
-    monkeypatch.setattr("hyperik.plan.plan_mission", broken_plan)
+    monkeypatch.setattr("hyperik.planning.plan.plan_mission", broken_plan)
     record = run_case(task)
     assert record["status"] == STATUS_ERROR and record["reason"] == "error: RuntimeError: solver exploded"
     assert json.loads(record_path(tmp_path, case.case_id).read_text(encoding="utf-8")) == record

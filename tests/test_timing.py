@@ -7,7 +7,7 @@ import pytest
 import toppra.algorithm
 
 from hyperik.errors import HyperikError, InvalidInputError
-from hyperik.timing import (
+from hyperik.planning.timing import (
     TimedTrajectory,
     TimingError,
     TimingOptions,

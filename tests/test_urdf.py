@@ -6,11 +6,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hyperik.chain import Chain, forward_kinematics
 from hyperik.cli.main import main
 from hyperik.errors import InvalidInputError
-from hyperik.trajectory_export import duration_msg, joint_trajectory, trajectory_json
-from hyperik.urdf import UrdfArm, joint_names, urdf_text
+from hyperik.kinematics.chain import Chain, forward_kinematics
+from hyperik.kinematics.urdf import UrdfArm, joint_names, urdf_text
+from hyperik.planning.trajectory_export import duration_msg, joint_trajectory, trajectory_json
 
 yourdfpy = pytest.importorskip("yourdfpy", reason="yourdfpy (an independent URDF parser) is not installed")
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from test_animation import box_plan, truss_plan
 
-from hyperik.chain import forward_kinematics
+from hyperik.kinematics.chain import forward_kinematics
 from hyperik.report import build_report, read_plan
 from hyperik.report.viewer import MAX_FRAMES, MAX_SCENE_FACES, data_json, viewer_data, viewer_html
 

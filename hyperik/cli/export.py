@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 import typer
 
-from hyperik.chain import Chain
 from hyperik.cli.app import app
 from hyperik.errors import InvalidInputError
-from hyperik.urdf import DEFAULT_EFFORT_N_M, UrdfArm, write_urdf
+from hyperik.kinematics.chain import Chain
+from hyperik.kinematics.urdf import DEFAULT_EFFORT_N_M, UrdfArm, write_urdf
 
 
 def _defaults() -> tuple[float, float, float]:
@@ -52,8 +52,8 @@ def export_urdf(
         given = [name for name, value in options if value is not None]
         if given:
             raise InvalidInputError(f"{given[0]}: give either a mission file or the arm's options, not both")
+        from hyperik.kinematics.urdf import arm_from_mission
         from hyperik.mission import load_mission
-        from hyperik.urdf import arm_from_mission
 
         arm = arm_from_mission(load_mission(mission), effort)
     else:

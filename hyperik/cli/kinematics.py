@@ -8,14 +8,14 @@ from pathlib import Path
 import numpy as np
 import typer
 
-from hyperik.batch import solve_batch
-from hyperik.chain import Chain, forward_kinematics
 from hyperik.cli.app import app
 from hyperik.cli.parse import float_list
+from hyperik.cli.targets_csv import read_targets_csv, write_solutions_csv
 from hyperik.errors import InvalidInputError
-from hyperik.ik import IKParameters, Target, solve
-from hyperik.result import IKResult
-from hyperik.targets_csv import read_targets_csv, write_solutions_csv
+from hyperik.kinematics.batch import solve_batch
+from hyperik.kinematics.chain import Chain, forward_kinematics
+from hyperik.kinematics.result import IKResult
+from hyperik.kinematics.solver import IKParameters, Target, solve
 
 DOF = typer.Option(..., "--dof", help="Number of joints n (even, 4..400).")
 LINK = typer.Option(..., "--link-length", help="Link length L in metres.")

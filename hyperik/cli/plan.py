@@ -37,8 +37,8 @@ def plan(
     Exit status 0 on success, 1 when the plan fails (the reason on stderr; diagnostics in <out>.failed, an
     earlier result in <out> untouched), 2 for an invalid mission.
     """
-    from hyperik.plan import plan_mission
-    from hyperik.plan_output import write_plan
+    from hyperik.planning.output import write_plan
+    from hyperik.planning.plan import plan_mission
 
     m = _load(mission)
     dest = out if out is not None else Path("results") / m.name

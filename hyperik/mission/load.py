@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from hyperik.chain import Chain
-from hyperik.environment import EnvironmentSpec, MeshSpec, Pose, PrimitiveSpec, TrussSpec
+from hyperik.clearance.environment import EnvironmentSpec, MeshSpec, Pose, PrimitiveSpec, TrussSpec
 from hyperik.errors import InvalidInputError
-from hyperik.ik import IKParameters
+from hyperik.kinematics.chain import Chain
+from hyperik.kinematics.solver import IKParameters
 from hyperik.mission import schema as sc
 from hyperik.mission.model import (
     Mission,

@@ -12,10 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from hyperik.chain import Chain
-from hyperik.environment import EnvironmentSpec
+from hyperik.clearance.environment import EnvironmentSpec
 from hyperik.errors import InvalidInputError
-from hyperik.ik import IKParameters, Target
+from hyperik.kinematics.chain import Chain
+from hyperik.kinematics.solver import IKParameters, Target
 
 TIMING_MODES = ("toppra", "schedule")
 OPTIMIZE_VARIABLES = ("psi", "rho")
@@ -83,7 +83,7 @@ class TimingSettings:
 class OptimizeSettings:
     """The search over psi and rho at every node.
 
-    ``enabled`` false keeps the mission's :class:`hyperik.ik.IKParameters`; ``clearance`` puts the arm's
+    ``enabled`` false keeps the mission's :class:`hyperik.kinematics.solver.IKParameters`; ``clearance`` puts the arm's
     clearance in the objective; ``variables`` is a subset of ``("psi", "rho")``; ``seed`` seeds the optimizer;
     ``max_evaluations`` bounds the objective evaluations per node.
     """

@@ -137,10 +137,10 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
-from hyperik.chain import MAX_DOF, MIN_DOF
-from hyperik.layout import Layout
+from hyperik.kinematics.chain import MAX_DOF, MIN_DOF
+from hyperik.kinematics.layout import Layout
+from hyperik.kinematics.parameters import RHO_MAX, RHO_MIN
 from hyperik.mission.model import circle_arc_angles, circle_positions
-from hyperik.request import RHO_MAX, RHO_MIN
 
 MAX_SEED = 2**32 - 1
 MAX_SEGMENTS = 10_000

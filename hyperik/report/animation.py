@@ -24,8 +24,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-from hyperik.chain import forward_kinematics
 from hyperik.errors import InvalidInputError
+from hyperik.kinematics.chain import forward_kinematics
 from hyperik.report.plan_files import PlanFiles
 from hyperik.report.plots import _scene_polygons, _view_cube, atomic_write_bytes
 

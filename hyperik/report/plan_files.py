@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from hyperik.chain import Chain
 from hyperik.errors import InvalidInputError
+from hyperik.kinematics.chain import Chain
 
 TRAJECTORY_CSV = "trajectory.csv"
 NODES_CSV = "nodes.csv"

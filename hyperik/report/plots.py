@@ -24,8 +24,8 @@ from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-from hyperik.chain import Chain, forward_kinematics
 from hyperik.errors import InvalidInputError
+from hyperik.kinematics.chain import Chain, forward_kinematics
 
 DPI = 110
 MAX_PNG_BYTES = 300_000

@@ -17,7 +17,7 @@ from importlib import resources
 
 import numpy as np
 
-from hyperik.chain import forward_kinematics
+from hyperik.kinematics.chain import forward_kinematics
 from hyperik.report.animation import frame_rows
 from hyperik.report.plan_files import PlanFiles
 from hyperik.report.plots import _view_cube

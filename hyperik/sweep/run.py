@@ -1,7 +1,7 @@
 """Running the cases of a sweep: a local process pool by default, or a Dask distributed cluster.
 
-Every case is a whole plan (:func:`hyperik.plan.plan_mission`) written into ``DIR/cases/<case id>`` by
-:func:`hyperik.plan_output.write_plan`, then recorded (:mod:`hyperik.sweep.record`).  :func:`run_case` is the
+Every case is a whole plan (:func:`hyperik.planning.plan.plan_mission`) written into ``DIR/cases/<case id>`` by
+:func:`hyperik.planning.output.write_plan`, then recorded (:mod:`hyperik.sweep.record`).  :func:`run_case` is the
 work of one case, in a worker process: it catches every exception of the case, so a failing case only
 records its failure.  The local pool (spawned processes, one BLAS thread each) survives a worker that dies:
 the cases it held are run again, those that were running one at a time, and a case whose worker dies while it
@@ -106,8 +106,8 @@ def run_case(task: CaseTask) -> dict:
     """Plan one case, write its folder and then its record; return the record.  Any exception of the case
     becomes an error record (only a failure to write the record itself propagates)."""
     from hyperik.mission.load import load_mission_dict
-    from hyperik.plan import plan_mission
-    from hyperik.plan_output import summary, write_plan
+    from hyperik.planning.output import summary, write_plan
+    from hyperik.planning.plan import plan_mission
 
     out = Path(task.out_dir)
     started, t0 = rec.now_text(), time.perf_counter()

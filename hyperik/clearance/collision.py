@@ -3,7 +3,7 @@
 The arm is given by its axis polyline ``points`` (M+1, 3) in the base frame (m): U1..UM, then the tip T.  Link j
 (0-based in arrays) is the segment ``points[j]..points[j+1]``, a capsule of radius ``link_radius_m``.  Names meant
 for people count from 1: "link 1" is the first link, "truss strut 1" the first strut of
-:func:`hyperik.scene.truss_struts`, "box 2" the second primitive of the environment when it has no name.
+:func:`hyperik.clearance.scene.truss_struts`, "box 2" the second primitive of the environment when it has no name.
 
 A clearance is the distance between the two surfaces when they are apart and minus the penetration depth when
 they overlap; it is continuous through contact and never a sentinel.  How each kind of obstacle is measured:
@@ -36,9 +36,9 @@ from pathlib import Path
 import fcl
 import numpy as np
 
-from hyperik.environment import EnvironmentSpec
+from hyperik.clearance.environment import EnvironmentSpec
+from hyperik.clearance.scene import load_mesh, truss_struts
 from hyperik.errors import InvalidInputError
-from hyperik.scene import load_mesh, truss_struts
 
 GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
 BATCH_CHUNK = 128  # arms per vectorised pass: larger arrays fall out of cache

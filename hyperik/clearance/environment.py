@@ -1,7 +1,7 @@
 """What surrounds the arm, as plain specifications: a generated truss, mesh files and primitives.
 
 These frozen dataclasses are the contract between the mission files (:mod:`hyperik.mission`), the geometry
-built from them (:mod:`hyperik.scene`) and the collision model (:mod:`hyperik.collision`).  Poses are given as
+built from them (:mod:`hyperik.clearance.scene`) and the collision model (:mod:`hyperik.clearance.collision`).  Poses are given as
 an origin (m) and roll-pitch-yaw angles (rad, applied as ``Rz(yaw) Ry(pitch) Rx(roll)``) in the base frame.
 """
 

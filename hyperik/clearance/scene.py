@@ -1,9 +1,9 @@
-"""The geometry around the arm, built from :mod:`hyperik.environment` specifications with trimesh.
+"""The geometry around the arm, built from :mod:`hyperik.clearance.environment` specifications with trimesh.
 
 Everything is returned in the base frame (m).  The truss is a set of round struts; :func:`truss_struts` gives
 their axes for the collision model, :func:`truss_mesh` their surface for display and export.  Where struts meet,
 the mesh adds a ball of the strut radius at every node, so the solid it shows is exactly the union of capsules
-(round-ended struts) that :mod:`hyperik.collision` checks against.
+(round-ended struts) that :mod:`hyperik.clearance.collision` checks against.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from hyperik.environment import EnvironmentSpec, MeshSpec, PrimitiveSpec, TrussSpec
+from hyperik.clearance.environment import EnvironmentSpec, MeshSpec, PrimitiveSpec, TrussSpec
 from hyperik.errors import InvalidInputError
 
 CYLINDER_SECTIONS = 32

@@ -12,8 +12,8 @@ import numpy as np
 
 from hyperik.atomic import atomic_write_text
 from hyperik.errors import InvalidInputError
-from hyperik.ik import Target
-from hyperik.result import IKResult
+from hyperik.kinematics.result import IKResult
+from hyperik.kinematics.solver import Target
 
 TARGET_COLUMNS = ("x", "y", "z", "kx", "ky", "kz")
 

@@ -17,9 +17,9 @@ import numpy as np
 
 from hyperik import __version__
 from hyperik.atomic import atomic_directory
-from hyperik.layout import Layout
-from hyperik.plan import Plan
-from hyperik.trajectory_export import TRAJECTORY_JSON, trajectory_json_of
+from hyperik.kinematics.layout import Layout
+from hyperik.planning.plan import Plan
+from hyperik.planning.trajectory_export import TRAJECTORY_JSON, trajectory_json_of
 
 
 def _num(x: float) -> float | None:
@@ -137,7 +137,7 @@ def write_plan(plan: Plan, out_dir: Path, mission_text: str, with_report: bool =
             (tmp / TRAJECTORY_JSON).write_text(trajectory_json_of(plan.trajectory), encoding="utf-8")
         env = plan.mission.environment
         if env is not None and not env.is_empty:
-            from hyperik.scene import scene_mesh
+            from hyperik.clearance.scene import scene_mesh
 
             mesh = scene_mesh(env, plan.mission.source_path.parent)
             if mesh is not None:

@@ -261,7 +261,7 @@ def evaluate(traj: TimedTrajectory, t_s: np.ndarray) -> tuple[np.ndarray, np.nda
     if not np.all(np.isfinite(t)):
         raise InvalidInputError("t_s: must be finite")
     if traj.curve is None:
-        raise InvalidInputError("traj: has no curve to evaluate (it was not built by hyperik.timing)")
+        raise InvalidInputError("traj: has no curve to evaluate (it was not built by hyperik.planning.timing)")
     t0, t1 = traj.t_s[0], traj.t_s[-1]
     q, dq, ddq = traj.curve(np.clip(t, t0, t1))
     outside = (t < t0) | (t > t1)

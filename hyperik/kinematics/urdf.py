@@ -1,6 +1,6 @@
 """The arm as a URDF robot description whose forward kinematics is exactly hyperik's DH model.
 
-Every DH row ``A_i = Rz(theta_i) Tx(a_i) Rx(alpha_i)`` (:mod:`hyperik.chain`) becomes one revolute joint
+Every DH row ``A_i = Rz(theta_i) Tx(a_i) Rx(alpha_i)`` (:mod:`hyperik.kinematics.chain`) becomes one revolute joint
 ``q<i>`` turning about the z axis of its parent link's frame, which is DH frame i-1.  The fixed part
 ``Tx(a_i) Rx(alpha_i)`` of row i is the origin of the next joint (``xyz = (a_i, 0, 0)``,
 ``rpy = (alpha_i, 0, 0)``), and of the fixed joint ``tool_joint`` after the last row, so the frame of link
@@ -21,8 +21,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from hyperik.atomic import atomic_write_text
-from hyperik.chain import Chain
 from hyperik.errors import InvalidInputError
+from hyperik.kinematics.chain import Chain
 
 BASE_LINK = "base"
 TOOL_LINK = "tool"

@@ -1,12 +1,12 @@
 """The search's first pass, compiled: one cheap attempt per backbone setting, many settings per call.
 
 An attempt here is the whole modified-modal solution on the root its first Newton start reaches
-(:func:`hyperik.modal.first_root`): backbone frame and end coefficients, the Newton solve, the sampled curve,
-the odd joints with the rho adjustment (:func:`hyperik.odd_joints.fit_odd`), the arm-angle joints, the
-closed-form joint angles and a forward-kinematics check, the same steps as :func:`hyperik.ik.solve_on_backbone`
+(:func:`hyperik.kinematics.modal.first_root`): backbone frame and end coefficients, the Newton solve, the sampled curve,
+the odd joints with the rho adjustment (:func:`hyperik.kinematics.odd_joints.fit_odd`), the arm-angle joints, the
+closed-form joint angles and a forward-kinematics check, the same steps as :func:`hyperik.kinematics.solver.solve_on_backbone`
 takes in Python, from the same compiled pieces.  :func:`first_pass_chunk` goes through the settings in order
 and stops at the first whose answer passes the check; the caller verifies that answer again with
-:func:`hyperik.result.verify` before calling it a success.
+:func:`hyperik.kinematics.result.verify` before calling it a success.
 """
 
 from __future__ import annotations
@@ -15,18 +15,18 @@ from functools import lru_cache
 
 import numpy as np
 
-from hyperik import backbone as bb
-from hyperik.armangle import group_parameters, place_arm_joints
-from hyperik.chain import Chain, tip_errors
 from hyperik.jit import njit
-from hyperik.joint_angles import close_chain
-from hyperik.layout import Layout
-from hyperik.modal import curve_samples, default_curve_length, frame_problem
-from hyperik.odd_joints import FIT_LEFTOVER_OUT, FIT_NO_RHO, FIT_OK, fit_odd
-from hyperik.request import RHO_MAX, RHO_MIN, IKParameters
-from hyperik.result import DIRECTION_TOL_RAD, POSITION_TOL_M
+from hyperik.kinematics import backbone as bb
+from hyperik.kinematics.arm_angles import group_parameters, place_arm_joints
+from hyperik.kinematics.chain import Chain, tip_errors
+from hyperik.kinematics.joint_angles import close_chain
+from hyperik.kinematics.layout import Layout
+from hyperik.kinematics.modal import curve_samples, default_curve_length, frame_problem
+from hyperik.kinematics.odd_joints import FIT_LEFTOVER_OUT, FIT_NO_RHO, FIT_OK, fit_odd
+from hyperik.kinematics.parameters import RHO_MAX, RHO_MIN, IKParameters
+from hyperik.kinematics.result import DIRECTION_TOL_RAD, POSITION_TOL_M
 
-# outcome of each setting, in the order of hyperik.result.Failure's rank (0 = solved)
+# outcome of each setting, in the order of hyperik.kinematics.result.Failure's rank (0 = solved)
 SOLVED, SHORT_CURVE, NO_FIRST_ROOT, FIT, RHO, JOINT_LIMIT, VERIFY = range(7)
 RANK = np.array([99, 1, 1, 2, 3, 4, 5])  # Failure.rank of each outcome
 
@@ -41,8 +41,8 @@ def first_pass_chunk(
 ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray]:
     """Attempts for C settings ``knobs`` (C, 6): start direction (3), roll (rad), curve length (m), end-tangent
     weight; ``starts`` (C, 3) the first Newton start of each.  ``coarse`` and ``fine`` are
-    :data:`hyperik.backbone.COARSE_MODES` and ``FINE_MODES``, ``intervals`` the curve's
-    :func:`hyperik.backbone.interval_rule`.
+    :data:`hyperik.kinematics.backbone.COARSE_MODES` and ``FINE_MODES``, ``intervals`` the curve's
+    :func:`hyperik.kinematics.backbone.interval_rule`.
 
     Returns (index of the first solved setting or -1, outcome (C,) of every setting up to it, joint angles
     (n,), joint positions (M+1, 3), Delta, mode coefficients (5,), its check (3,): position error m, direction
@@ -188,7 +188,7 @@ def batch_first_pass(
     Returns (solved (K,), the knob row of the winning setting (K, 6), joint angles (K, n), joint positions
     (K, M+1, 3), Delta (K,), mode coefficients (K, 5), settings tried (K,), the check of each answer (K, 3):
     position error m, direction error rad, largest |q_i| rad, and the arm's measured psi and rho (K, G+1) each
-    (:func:`hyperik.armangle.group_parameters`)); rows of unsolved targets (out of reach, or no setting solved:
+    (:func:`hyperik.kinematics.arm_angles.group_parameters`)); rows of unsolved targets (out of reach, or no setting solved:
     the caller takes them through the whole search) hold NaN.
     """
     n_targets = p_tips.shape[0]

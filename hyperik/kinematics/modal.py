@@ -14,15 +14,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hyperik import backbone as bb
-from hyperik import odd_joints as odd
-from hyperik.armangle import place_arm_joints
-from hyperik.chain import Chain
 from hyperik.jit import njit
-from hyperik.joint_angles import joint_angles_from_points
-from hyperik.layout import Layout
-from hyperik.request import RHO_MAX, RHO_MIN, IKParameters, Target
-from hyperik.result import Failure
+from hyperik.kinematics import backbone as bb
+from hyperik.kinematics import odd_joints as odd
+from hyperik.kinematics.arm_angles import place_arm_joints
+from hyperik.kinematics.chain import Chain
+from hyperik.kinematics.joint_angles import joint_angles_from_points
+from hyperik.kinematics.layout import Layout
+from hyperik.kinematics.parameters import RHO_MAX, RHO_MIN, IKParameters, Target
+from hyperik.kinematics.result import Failure
 
 # The backbone is sampled with at least 256 intervals and at least 4 per link (the fitting's sphere radius is a
 # link or more, so a crossing never hides inside one interval).  512 intervals gave the same coverage on 3000
@@ -285,7 +285,7 @@ def fit_odd_joints(chain: Chain, target: Target, backbone: Backbone, params: IKP
 
 
 def _fit_failure(outcome: int, delta: float, pts: np.ndarray, joint: int, leftover: float) -> tuple:
-    """(points, delta, failure, reason) of a failed :func:`hyperik.odd_joints.fit_odd`."""
+    """(points, delta, failure, reason) of a failed :func:`hyperik.kinematics.odd_joints.fit_odd`."""
     if outcome == odd.FIT_RAN_OUT:
         return None, None, Failure.FIT, f"fitting failed at U{joint}"
     if outcome == odd.FIT_NO_RHO:

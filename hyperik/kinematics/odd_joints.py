@@ -1,8 +1,8 @@
 """The backbone joints below U_M, compiled: one-link fits, equivalent links and the rho adjustment.
 
-Positions follow :mod:`hyperik.layout`: ``pts`` (M+1, 3) holds U1 at the origin, T at M and U_M at M-1 on entry;
+Positions follow :mod:`hyperik.kinematics.layout`: ``pts`` (M+1, 3) holds U1 at the origin, T at M and U_M at M-1 on entry;
 :func:`fit_down` fills the one-link fits (down to position ``top``) and the equivalent-link joints (positions
-``2g`` for g = G-1 .. 1) by first crossings (:func:`hyperik.fitting.crossing_below`) down the sampled backbone.
+``2g`` for g = G-1 .. 1) by first crossings (:func:`hyperik.kinematics.crossing.crossing_below`) down the sampled backbone.
 :func:`fit_adjusted` does the rho adjustment: rho_2..rho_G shifted by a common Delta until rho_1 = |U1 U3| / L
 equals its target, a Brent root-find on Delta inside brackets found on a grid of ``DELTA_GRID`` points.
 """
@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from hyperik.fitting import fit_joint, longest_segment
 from hyperik.jit import njit
+from hyperik.kinematics.crossing import fit_joint, longest_segment
 
 DELTA_GRID = 9
 DELTA_XTOL = 1e-13
@@ -47,7 +47,7 @@ def _fit_one_links(
     curve: np.ndarray, pts: np.ndarray, link_length_m: float, top: int, step_m: float
 ) -> tuple[int, float]:
     """The one-link fits below U_M down to position ``top``: (0 or the failing U-joint, last curve position);
-    ``step_m`` is the curve's :func:`hyperik.fitting.longest_segment`."""
+    ``step_m`` is the curve's :func:`hyperik.kinematics.crossing.longest_segment`."""
     m = pts.shape[0] - 1
     pos = float(curve.shape[0] - 1) - 1e-9
     for j in range(m - 2, max(top, 1) - 1, -1):

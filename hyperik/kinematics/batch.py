@@ -1,9 +1,9 @@
 """Many pose targets at once: :func:`solve_batch` and its self-checking :class:`BatchResult`.
 
-With the search on and no root named, the targets' first passes (:func:`hyperik.first_pass.batch_first_pass`)
+With the search on and no root named, the targets' first passes (:func:`hyperik.kinematics.first_pass.batch_first_pass`)
 run in one compiled call and their answers are verified together by forward kinematics; only the targets it
-leaves unsolved go through :func:`hyperik.ik.solve` one by one (the second pass, or the reason of a failure).
-The answers are those :func:`hyperik.ik.solve` gives for each target alone.
+leaves unsolved go through :func:`hyperik.kinematics.solver.solve` one by one (the second pass, or the reason of a failure).
+The answers are those :func:`hyperik.kinematics.solver.solve` gives for each target alone.
 """
 
 from __future__ import annotations
@@ -15,13 +15,13 @@ from typing import Any
 
 import numpy as np
 
-from hyperik.chain import Chain, tip_errors
 from hyperik.errors import InvalidInputError
-from hyperik.first_pass import run_batch_first_pass
-from hyperik.ik import IKParameters, Target, first_pass_result, solve
-from hyperik.layout import Layout
-from hyperik.request import row_norms
-from hyperik.result import DIRECTION_TOL_RAD, POSITION_TOL_M, IKResult, pose_errors
+from hyperik.kinematics.chain import Chain, tip_errors
+from hyperik.kinematics.first_pass import run_batch_first_pass
+from hyperik.kinematics.layout import Layout
+from hyperik.kinematics.parameters import row_norms
+from hyperik.kinematics.result import DIRECTION_TOL_RAD, POSITION_TOL_M, IKResult, pose_errors
+from hyperik.kinematics.solver import IKParameters, Target, first_pass_result, solve
 
 
 @dataclass(frozen=True)
@@ -29,7 +29,7 @@ class BatchResult:
     """K answers.  ``q_rad`` (K, n) holds NaN rows where a target was not solved; ``success``, ``attempts``,
     ``position_error_m``, ``direction_error_rad`` and ``solve_time_s`` are (K,) (for the targets solved in the
     compiled pass, ``solve_time_s`` is that pass's time per target); ``wall_time_s`` is the whole batch.
-    ``results`` gives the K :class:`hyperik.result.IKResult` (built when first asked for)."""
+    ``results`` gives the K :class:`hyperik.kinematics.result.IKResult` (built when first asked for)."""
 
     q_rad: np.ndarray
     success: np.ndarray
@@ -86,7 +86,7 @@ def solve_batch(
     search: bool = True,
 ) -> BatchResult:
     """Solve K targets: end points ``p_base_tip`` (K, 3) m and end directions ``k_base_tip`` (K, 3) (any
-    length but zero), each as :func:`hyperik.ik.solve` would with the same ``params``."""
+    length but zero), each as :func:`hyperik.kinematics.solver.solve` would with the same ``params``."""
     t_start = time.perf_counter()
     p, k_given, k = _checked_rows(p_base_tip, k_base_tip)
     count = p.shape[0]
@@ -128,7 +128,7 @@ def solve_batch(
 
 def _checked_rows(p_base_tip: np.ndarray, k_base_tip: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(end points (K, 3), end directions as given (K, 3), unit end directions (K, 3)), or raise naming the
-    argument, the row and the problem; the unit directions are those :class:`hyperik.ik.Target` makes."""
+    argument, the row and the problem; the unit directions are those :class:`hyperik.kinematics.solver.Target` makes."""
     p = np.array(p_base_tip, dtype=float)
     k = np.array(k_base_tip, dtype=float)
     if p.ndim != 2 or p.shape[1] != 3:

@@ -1,7 +1,7 @@
 """``trajectory.json``: the timed motion in the layout of ROS ``trajectory_msgs/JointTrajectory``.
 
 The document is the message as JSON: ``header`` (``stamp`` zero, ``frame_id`` the URDF's base link),
-``joint_names`` (the URDF's revolute joints, :func:`hyperik.urdf.joint_names`) and ``points``, one per
+``joint_names`` (the URDF's revolute joints, :func:`hyperik.kinematics.urdf.joint_names`) and ``points``, one per
 trajectory sample, each with ``positions`` (rad), ``velocities`` (rad/s), ``accelerations`` (rad/s^2), an
 empty ``effort`` and ``time_from_start`` as ``{"sec", "nanosec"}`` (``builtin_interfaces/Duration``, the time
 rounded to the nanosecond).  Floats are written with every digit: they read back as the doubles of
@@ -15,7 +15,7 @@ import json
 import numpy as np
 
 from hyperik.errors import InvalidInputError
-from hyperik.urdf import BASE_LINK, joint_names
+from hyperik.kinematics.urdf import BASE_LINK, joint_names
 
 TRAJECTORY_JSON = "trajectory.json"
 NS_PER_S = 1_000_000_000
@@ -66,6 +66,6 @@ def trajectory_json(t_s, q_rad, dq_rad_s, ddq_rad_s2, frame_id: str = BASE_LINK)
 
 def trajectory_json_of(trajectory) -> str:
     """:func:`trajectory_json` of a timed trajectory: anything with ``t_s``, ``q_rad``, ``dq_rad_s`` and
-    ``ddq_rad_s2``, such as :class:`hyperik.timing.TimedTrajectory` or
+    ``ddq_rad_s2``, such as :class:`hyperik.planning.timing.TimedTrajectory` or
     :class:`hyperik.report.plan_files.TrajectoryTable`."""
     return trajectory_json(trajectory.t_s, trajectory.q_rad, trajectory.dq_rad_s, trajectory.ddq_rad_s2)

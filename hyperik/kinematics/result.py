@@ -12,13 +12,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from hyperik.armangle import group_parameters
-from hyperik.chain import Chain, pose_check
 from hyperik.errors import InvalidInputError
+from hyperik.kinematics.arm_angles import group_parameters
+from hyperik.kinematics.chain import Chain, pose_check
 
 if TYPE_CHECKING:  # pragma: no cover
-    from hyperik.ik import IKParameters, Target
-    from hyperik.layout import Layout
+    from hyperik.kinematics.layout import Layout
+    from hyperik.kinematics.solver import IKParameters, Target
 
 POSITION_TOL_M = 1e-9
 DIRECTION_TOL_RAD = 1e-9
@@ -47,7 +47,7 @@ class SolvedParameters:
     chord from the last backbone-fitted odd joint two links up the chain (to T where M is even), psi_N the arm
     angle of the joint between, both measured.  ``delta`` is the common rho shift, ``coefficients`` the five
     mode coefficients (a1, a2, a3, e_phi, e_mu), ``root`` their index in the order tried
-    (:func:`hyperik.modal.ordered_roots`).
+    (:func:`hyperik.kinematics.modal.ordered_roots`).
     """
 
     psi_rad: np.ndarray
@@ -91,7 +91,7 @@ class SolvedParameters:
         root: int,
         params: IKParameters,
     ) -> SolvedParameters:
-        """From the arm's measured psi and rho (G+1,) each (:func:`hyperik.armangle.group_parameters`)."""
+        """From the arm's measured psi and rho (G+1,) each (:func:`hyperik.kinematics.arm_angles.group_parameters`)."""
         return cls(
             psi_rad=psi_all,
             rho=rho,
@@ -206,7 +206,7 @@ def checked_result(
     """The result of joint vector ``q`` (n,) whose forward kinematics put the end point ``pos_err`` m and the
     end direction ``dir_err`` rad from the target, its largest |q_i| being ``worst`` rad: a success only if all
     three are within the tolerances and the joint limit.  :func:`verify` computes the three; the compiled first
-    pass (:mod:`hyperik.first_pass`) hands over its own, computed by the same forward kinematics."""
+    pass (:mod:`hyperik.kinematics.first_pass`) hands over its own, computed by the same forward kinematics."""
     problems = []
     if not pos_err <= POSITION_TOL_M:
         problems.append(f"position error {pos_err:.3e} m > {POSITION_TOL_M:g} m")

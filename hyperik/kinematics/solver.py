@@ -2,12 +2,12 @@
 the method leaves open.
 
 A target is an end point T and an end direction k.  One attempt (:func:`solve_with`) follows the paper's steps
-(:mod:`hyperik.modal`): backbone coefficients from ``X(1) = T``, U_M released to ``T - L k``, one-link fitting,
+(:mod:`hyperik.kinematics.modal`): backbone coefficients from ``X(1) = T``, U_M released to ``T - L k``, one-link fitting,
 equivalent links fitted down the backbone with the rho adjustment done as a root-find on the common shift
 Delta, arm-angle joints, closed-form joint angles.  Its knobs are an :class:`IKParameters`.  :func:`solve` keeps
 the user's psi and rho and, when the attempt fails, turns the backbone freedoms (start direction, roll, curve
 length, end-tangent weight, coefficient root) in a fixed order; each answer is verified by forward kinematics
-before it is called a success (:mod:`hyperik.result`).
+before it is called a success (:mod:`hyperik.kinematics.result`).
 """
 
 from __future__ import annotations
@@ -19,13 +19,13 @@ from itertools import chain as chain_iter
 
 import numpy as np
 
-from hyperik import backbone as bb
-from hyperik import first_pass as fp
-from hyperik.armangle import arm_angle_of
-from hyperik.chain import Chain
-from hyperik.first_pass import first_pass_chunk, run_batch_first_pass
-from hyperik.layout import Layout
-from hyperik.modal import (
+from hyperik.kinematics import backbone as bb
+from hyperik.kinematics import first_pass as fp
+from hyperik.kinematics.arm_angles import arm_angle_of
+from hyperik.kinematics.chain import Chain
+from hyperik.kinematics.first_pass import first_pass_chunk, run_batch_first_pass
+from hyperik.kinematics.layout import Layout
+from hyperik.kinematics.modal import (
     NO_ROOT,
     Backbone,
     backbone_frame,
@@ -40,8 +40,8 @@ from hyperik.modal import (
     place_even_joints,
     reach_failure,
 )
-from hyperik.request import RHO_MAX, RHO_MIN, IKParameters, Target
-from hyperik.result import (
+from hyperik.kinematics.parameters import RHO_MAX, RHO_MIN, IKParameters, Target
+from hyperik.kinematics.result import (
     DIRECTION_TOL_RAD,
     POSITION_TOL_M,
     Failure,
@@ -76,7 +76,7 @@ def solve_with(
     q_reference: np.ndarray | None = None,
 ) -> IKResult:
     """One modified-modal attempt with explicit parameters, verified.  Tries the coefficient roots in the order
-    of :func:`hyperik.modal.ordered_roots` (the first start's root, then by bending energy or nearest
+    of :func:`hyperik.kinematics.modal.ordered_roots` (the first start's root, then by bending energy or nearest
     ``params.coefficients_guess``) unless ``params.root`` names one."""
     t_start = time.perf_counter()
     result = _attempt(chain, target, params, q_reference)
@@ -183,7 +183,7 @@ def warm_parameters(solved: SolvedParameters, base: IKParameters) -> IKParameter
 
 def _candidate_knobs(chain: Chain, target: Target, params: IKParameters) -> Iterator[tuple]:
     """(start direction, roll, curve length, end-tangent weight) of each setting after the user's own, in the
-    order of :func:`hyperik.first_pass.candidate_table`."""
+    order of :func:`hyperik.kinematics.first_pass.candidate_table`."""
     for row in _candidate_rows(chain, target, params):
         yield _knobs_of(row)
 
@@ -224,7 +224,7 @@ def solve(
     With ``search`` the backbone freedoms are turned (:func:`candidate_parameters`) until an attempt succeeds;
     ``warm`` (the parameters of a solved neighbour, e.g. the previous node) is tried first.  The settings are
     gone through twice: first each one's root from its first Newton start alone (compiled: the first setting
-    in one call, the candidates in another, :mod:`hyperik.first_pass`), then each one's other roots.  The result of the first success, or of the most informative failure, is returned with the number
+    in one call, the candidates in another, :mod:`hyperik.kinematics.first_pass`), then each one's other roots.  The result of the first success, or of the most informative failure, is returned with the number
     of attempts made.
     """
     t_start = time.perf_counter()
@@ -276,8 +276,8 @@ NO_FIRST_ROOT = "the first start reaches no backbone coefficients"
 
 def _plain_first_pass(chain: Chain, target: Target, params: IKParameters, t_start: float) -> IKResult | None:
     """The first pass of a search without a warm start or reference joints: the same compiled call as
-    :func:`hyperik.batch.solve_batch`'s for one target, the answer judged by the call's own forward-kinematics
-    check (:func:`hyperik.result.checked_result`, the rule :func:`verify` applies).  None where no setting
+    :func:`hyperik.kinematics.batch.solve_batch`'s for one target, the answer judged by the call's own forward-kinematics
+    check (:func:`hyperik.kinematics.result.checked_result`, the rule :func:`verify` applies).  None where no setting
     solved the target (or it is out of reach): the caller's steps then find the failure and its reason.
 
     This is the path of most solves, kept to one compiled call and few Python objects: with cold caches (a
@@ -300,10 +300,10 @@ def first_pass_result(
     delta: float, coefficients: np.ndarray, q: np.ndarray, points: np.ndarray, pos_err: float, dir_err: float,
     worst: float, solve_time_s: float,
 ) -> IKResult:
-    """The result of one target's answer from the compiled first pass (:func:`hyperik.first_pass.
+    """The result of one target's answer from the compiled first pass (:func:`hyperik.kinematics.first_pass.
     batch_first_pass`): its winning knob row (6,), the settings tried (1: the user's own), the measured psi and
     rho, Delta, the coefficients, the joints and joint positions, judged on the forward-kinematics figures
-    ``pos_err`` m, ``dir_err`` rad, ``worst`` rad by :func:`hyperik.result.checked_result`."""
+    ``pos_err`` m, ``dir_err`` rad, ``worst`` rad by :func:`hyperik.kinematics.result.checked_result`."""
     cand = params if tried == 1 else _with_knobs(params, _knobs_of(knobs))
     solved = SolvedParameters.measured(psi_all, rho, delta, float(knobs[4]), coefficients, 0, cand)
     return checked_result(

@@ -1,8 +1,8 @@
 """``hyperik plan``: from a mission to a verified, time-parameterized joint trajectory.
 
 1. IK per node with continuity: each node starts from the previous node's backbone and joint branch; with a
-   scene and ``optimize`` on, the clearance search (:mod:`hyperik.clearance_search`) chooses psi and rho.
-2. The joint path through the nodes is timed (:mod:`hyperik.timing`): time-optimal under the joint velocity and
+   scene and ``optimize`` on, the clearance search (:mod:`hyperik.clearance.search`) chooses psi and rho.
+2. The joint path through the nodes is timed (:mod:`hyperik.planning.timing`): time-optimal under the joint velocity and
    acceleration limits (toppra), or on the nodes' own schedule with cubic splines.
 3. The whole path is checked, not only the nodes: forward kinematics of dense samples gives the tool's path,
    its deviation from the Cartesian segment (or arc) between nodes, the joint limits and the clearance.  Where
@@ -20,10 +20,11 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from hyperik.chain import forward_kinematics
-from hyperik.ik import IKParameters, Target, solve, warm_parameters
+from hyperik.kinematics.chain import forward_kinematics
+from hyperik.kinematics.result import IKResult
+from hyperik.kinematics.solver import IKParameters, Target, solve, warm_parameters
 from hyperik.mission import Mission
-from hyperik.path_geometry import (
+from hyperik.planning.path_geometry import (
     Circle,
     circle_through,
     distance_to_arc,
@@ -31,8 +32,7 @@ from hyperik.path_geometry import (
     point_between,
     slerp,
 )
-from hyperik.result import IKResult
-from hyperik.timing import TimedTrajectory, TimingError, evaluate, time_parameterize
+from hyperik.planning.timing import TimedTrajectory, TimingError, evaluate, time_parameterize
 
 MAX_REFINEMENT_ROUNDS = 6
 MAX_INSERTED_PER_SEGMENT = 16
@@ -48,7 +48,7 @@ class NodePlan:
     ``t_s`` its time on the mission's schedule (inserted nodes: interpolated); ``clearance_m`` the smallest
     clearance of the arm there, ``default_clearance_m`` that of the arm with the mission's default psi and rho
     (+inf without an environment); ``solve_time_s`` the node's whole time, ``ik_time_s`` the part of it in the
-    plain IK solve (:func:`hyperik.ik.solve`; the rest is the clearance search)."""
+    plain IK solve (:func:`hyperik.kinematics.solver.solve`; the rest is the clearance search)."""
 
     source_index: int | None
     t_s: float
@@ -103,11 +103,11 @@ class _Context:
         self.search = None
         env = mission.environment
         if env is not None and not env.is_empty:
-            from hyperik.collision import CollisionScene
+            from hyperik.clearance.collision import CollisionScene
 
             self.scene = CollisionScene(env, mission.link_radius_m, mission.source_path.parent)
             if mission.optimize.enabled and mission.optimize.clearance:
-                from hyperik.clearance_search import SearchSettings
+                from hyperik.clearance.search import SearchSettings
 
                 seed = mission.optimize.seed if search_seed is None else search_seed
                 self.search = SearchSettings.from_mission(mission, seed=seed)
@@ -128,7 +128,7 @@ class _Context:
         # The previous node's chosen knobs (backbone, and psi/rho where the search chose them) start this one.
         warm = previous.params if previous is not None and previous.result.success else None
         if self.search is not None:
-            from hyperik.clearance_search import solve_node
+            from hyperik.clearance.search import solve_node
 
             sol = solve_node(self.chain, target, self.scene, base, self.search, q_previous=q_prev, warm=warm)
             return NodePlan(
@@ -325,7 +325,7 @@ def _solve_between(ctx: _Context, t_s: float, target: Target, left: NodePlan, ri
     neighbours instead of wherever the left one would lead; without it, the plain solve from the left one."""
     if ctx.search is None or not (left.result.success and right.result.success):
         return ctx.solve(None, t_s, target, left)
-    from hyperik.clearance_search import solve_node
+    from hyperik.clearance.search import solve_node
 
     t0 = time.perf_counter()
     q_mid = 0.5 * (left.result.q_rad + right.result.q_rad)

@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from hyperik.chain import Chain
 from hyperik.jit import njit
+from hyperik.kinematics.chain import Chain
 
 LIMIT_ROUNDING_RAD = 1e-12
 SINGULAR_TOL = 1e-12

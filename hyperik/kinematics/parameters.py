@@ -14,7 +14,7 @@ RHO_MAX = 2.0
 
 def row_norms(v: np.ndarray) -> np.ndarray:
     """Euclidean norms (K,) of the rows of ``v`` (K, 3), each by the same dot product ``numpy.linalg.norm``
-    takes: a direction normalized alone (:class:`Target`) and in a batch (:func:`hyperik.batch.solve_batch`)
+    takes: a direction normalized alone (:class:`Target`) and in a batch (:func:`hyperik.kinematics.batch.solve_batch`)
     is the same to the last bit."""
     return np.array([np.sqrt(row @ row) for row in v])
 
@@ -47,7 +47,7 @@ class IKParameters:
     """The knobs of one modified-modal solution.
 
     - ``psi_rad``: arm angles psi_1..psi_G (rad), one value for all groups or one per group; default 0.  The
-      convention is in :mod:`hyperik.armangle`.
+      convention is in :mod:`hyperik.kinematics.arm_angles`.
     - ``rho_target``: the wanted rho_1 = |U1 U3| over L (default 1.7, the paper's text).
     - ``rho``: rho_2..rho_G over L before the adjustment, one value or G-1 values (default 1.7).
     - ``rho_adjust``: shift rho_2..rho_G by a common Delta, found by a root-find, until rho_1 = rho_target; where

@@ -2,13 +2,13 @@
 
 At one node the pose (T, k) is fixed; the arm angles psi_1..psi_G and the equivalent links rho_2..rho_G (with
 rho_1 what the fitting leaves over) still choose the arm's shape (paper section 4.4).  :func:`solve_node`
-maximizes the arm's smallest signed clearance (environment and self, :class:`hyperik.collision.CollisionScene`)
+maximizes the arm's smallest signed clearance (environment and self, :class:`hyperik.clearance.collision.CollisionScene`)
 over them, every trial an exact modal-method solution on a backbone built once:
 
 - a trial refits the backbone joints for its rho (three sphere crossings for 20 DOF), places the arm-angle
   joints for its psi and turns the positions into joint angles; the whole population of a generation is one
   numpy pass (:func:`first_crossings_below`, :func:`place_arm_joints`, :func:`joint_angles_batch`) and one
-  :meth:`~hyperik.collision.CollisionScene.clearance_batch`;
+  :meth:`~hyperik.clearance.collision.CollisionScene.clearance_batch`;
 - the objective, in metres, is ``-min(c, cap) + deficit_weight * max(margin - c, 0) + w * |q - q_ref|`` (c the
   clearance, ``|q - q_ref|`` the Euclidean joint step in rad from the previous node, or from the default arm at
   a first node): beyond the cap the search only shortens the step, below the margin clearance counts heavily;
@@ -21,13 +21,13 @@ over them, every trial an exact modal-method solution on a backbone built once:
   the slack backbones (:func:`slack_backbones`: a little longer than the distance to the target, so nearly
   straight along the start direction, where that is shorter than the default length), the default arm's;
   when one cannot be made clear (clearance below the margin), the next ones and those of the other settings
-  of :func:`hyperik.ik.candidate_parameters` are searched in turn within the evaluation budget;
+  of :func:`hyperik.kinematics.solver.candidate_parameters` are searched in turn within the evaluation budget;
 - the seeds of every backbone include the trial nearest the previous arm (:meth:`BackboneTrials.point_near_arm`:
   its rho shifted together to fit, each psi putting the even joint nearest the previous arm's);
 - joints closer than ``joint_margin_rad`` to their limits cost ``LIMIT_WEIGHT_M_PER_RAD`` per radian, so that
   the joint spline through the nodes does not overshoot the limits.
 
-The answer is rebuilt by the library steps (:func:`hyperik.ik.solve_on_backbone`, verified) and its clearance
+The answer is rebuilt by the library steps (:func:`hyperik.kinematics.solver.solve_on_backbone`, verified) and its clearance
 measured again from its joint positions.  With the rho adjustment, (rho_target, rho_2..rho_G) has one
 redundant direction (a common shift of rho_2..rho_G with the matching rho_target gives the same arm); the
 search therefore varies the rho_2..rho_G the fit uses and lets rho_1 follow, and reports them as
@@ -46,17 +46,23 @@ import numpy as np
 from scipy.optimize import differential_evolution, minimize
 from scipy.stats import qmc
 
-from hyperik.armangle import arm_angle_of
-from hyperik.chain import Chain, forward_kinematics
-from hyperik.collision import CollisionScene
+from hyperik.clearance.collision import CollisionScene
 from hyperik.errors import InvalidInputError
-from hyperik.ik import arm_angles_of_points, candidate_parameters, solve, solve_on_backbone, warm_parameters
-from hyperik.joint_angles import wrap_angle
-from hyperik.layout import Layout
-from hyperik.modal import Backbone, build_backbones, default_curve_length, fit_odd_joints, fit_tail
-from hyperik.modal_batch import first_crossings_below, joint_angles_batch, place_arm_joints
-from hyperik.request import RHO_MAX, RHO_MIN, IKParameters, Target
-from hyperik.result import IKResult
+from hyperik.kinematics.arm_angles import arm_angle_of
+from hyperik.kinematics.chain import Chain, forward_kinematics
+from hyperik.kinematics.joint_angles import wrap_angle
+from hyperik.kinematics.layout import Layout
+from hyperik.kinematics.modal import Backbone, build_backbones, default_curve_length, fit_odd_joints, fit_tail
+from hyperik.kinematics.modal_batch import first_crossings_below, joint_angles_batch, place_arm_joints
+from hyperik.kinematics.parameters import RHO_MAX, RHO_MIN, IKParameters, Target
+from hyperik.kinematics.result import IKResult
+from hyperik.kinematics.solver import (
+    arm_angles_of_points,
+    candidate_parameters,
+    solve,
+    solve_on_backbone,
+    warm_parameters,
+)
 
 if TYPE_CHECKING:  # pragma: no cover
     from hyperik.mission.model import Mission, OptimizeSettings
@@ -172,8 +178,8 @@ class NodeSolution:
     ``result`` is the searched arm (a verified success) or the failure; ``clearance_m`` its smallest signed
     clearance (environment and self, m; +inf without a scene, nan without an arm); ``default_result`` and
     ``default_clearance_m`` the same for the mission's own parameters (``base``) solved by
-    :func:`hyperik.ik.solve` with ``q_previous`` (the plain solve with ``warm`` where nothing is searched);
-    ``params`` reproduces ``result`` with :func:`hyperik.ik.solve_with` and serves as ``warm`` at the next
+    :func:`hyperik.kinematics.solver.solve` with ``q_previous`` (the plain solve with ``warm`` where nothing is searched);
+    ``params`` reproduces ``result`` with :func:`hyperik.kinematics.solver.solve_with` and serves as ``warm`` at the next
     node; ``evaluations`` counts the trials, ``backbones`` the backbones searched, ``time_s`` the wall time.
     """
 
@@ -397,7 +403,7 @@ class BackboneTrials:
         return node_objective(clearance, q, self.q_step, self.settings)
 
     def params_of(self, x: np.ndarray) -> IKParameters:
-        """IKParameters that rebuild trial ``x`` (N,) with :func:`hyperik.ik.solve_with`."""
+        """IKParameters that rebuild trial ``x`` (N,) with :func:`hyperik.kinematics.solver.solve_with`."""
         psi = x[: self.n_psi] if self.n_psi else self.psi_fixed
         fields = dict(psi_rad=tuple(float(v) for v in psi), **self._backbone_of())
         if self.n_rho:
@@ -536,7 +542,7 @@ def slack_backbones(chain: Chain, target: Target, base: IKParameters) -> Iterato
 
 
 def _plain_params(result: IKResult, base: IKParameters) -> IKParameters:
-    """``base`` with the backbone knobs of a solved result (:func:`hyperik.ik.warm_parameters`)."""
+    """``base`` with the backbone knobs of a solved result (:func:`hyperik.kinematics.solver.warm_parameters`)."""
     return base if result.parameters is None else warm_parameters(result.parameters, base)
 
 
@@ -544,7 +550,7 @@ def _backbones(
     chain: Chain, target: Target, base: IKParameters, first: list[IKParameters], max_settings: int
 ) -> Iterator[tuple[IKParameters, Backbone]]:
     """(knobs, backbone) pairs to search, each backbone once: the roots of the settings in ``first`` (the warm
-    start, the slack backbones, the default arm's), then those of :func:`hyperik.ik.candidate_parameters`,
+    start, the slack backbones, the default arm's), then those of :func:`hyperik.kinematics.solver.candidate_parameters`,
     taken in turns from each (start direction, roll) so that the first few differ in shape, not only in length;
     at most ``max_settings`` of the latter are built."""
     seen: list[np.ndarray] = []
@@ -619,7 +625,7 @@ def solve_node(
     ``q_previous`` (n,) rad, the previous node's joints, picks joint branches and is the reference of the
     joint step (at a first node the default arm is); ``warm``, the previous node's :attr:`NodeSolution.params`,
     gives the backbone searched first and a seed of the search.  Without a scene or settings this is
-    :func:`hyperik.ik.solve` with ``warm`` and ``q_previous``.
+    :func:`hyperik.kinematics.solver.solve` with ``warm`` and ``q_previous``.
 
     The search: differential evolution on the first backbone with half the budget; if its best is not clear
     (below ``settings.margin_m``), a first population on each further backbone (up to ``max_backbones``) and

@@ -1,21 +1,21 @@
 """The modal steps for a batch of trials on one backbone (pure numpy): B sphere crossings, B arm-angle joints and
-B sets of joint angles at once, each giving what its one-at-a-time counterpart in :mod:`hyperik.fitting`,
-:mod:`hyperik.armangle` and :mod:`hyperik.joint_angles` gives (tests/test_clearance_search.py checks that).  The
+B sets of joint angles at once, each giving what its one-at-a-time counterpart in :mod:`hyperik.kinematics.crossing`,
+:mod:`hyperik.kinematics.arm_angles` and :mod:`hyperik.kinematics.joint_angles` gives (tests/test_clearance_search.py checks that).  The
 clearance search evaluates a whole optimizer generation with them."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from hyperik.armangle import COLLINEAR_TOL
-from hyperik.chain import Chain
-from hyperik.joint_angles import LIMIT_ROUNDING_RAD, SINGULAR_TOL, wrap_angle
+from hyperik.kinematics.arm_angles import COLLINEAR_TOL
+from hyperik.kinematics.chain import Chain
+from hyperik.kinematics.joint_angles import LIMIT_ROUNDING_RAD, SINGULAR_TOL, wrap_angle
 
 
 def first_crossings_below(
     curve: np.ndarray, centre: np.ndarray, radius_m: np.ndarray, start: np.ndarray, window: int = 160
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`hyperik.fitting.first_crossing_below` for B spheres at once.
+    """:func:`hyperik.kinematics.crossing.first_crossing_below` for B spheres at once.
 
     ``curve`` (K+1, 3) polyline, ``centre`` (B, 3) m, ``radius_m`` (B,), ``start`` (B,) vertex positions.
     Returns the crossing points (B, 3) moved to exactly the radius, their positions (B,), whether each was
@@ -62,7 +62,7 @@ def _scan_down(
 ) -> tuple[np.ndarray, np.ndarray]:
     """The lower vertex (B,) of the first segment below vertex ``j0`` (B,) that crosses each sphere, looking at
     ``width`` segments at most, and whether one was found (B,).  A crossing is a sign change of
-    ``|X - centre| - radius`` or an exact zero at the lower vertex, as in :mod:`hyperik.fitting`."""
+    ``|X - centre| - radius`` or an exact zero at the lower vertex, as in :mod:`hyperik.kinematics.crossing`."""
     steps = np.arange(width + 1)
     idx = j0[:, None] - steps[None, :]  # (B, W+1), descending vertex numbers
     valid = idx >= 0
@@ -76,7 +76,7 @@ def _scan_down(
 
 
 def reference_directions(p_a: np.ndarray, p_b: np.ndarray, p_u1: np.ndarray) -> np.ndarray:
-    """:func:`hyperik.armangle.reference_direction` for (B, 3) arrays: the unit in-plane directions (B, 3)."""
+    """:func:`hyperik.kinematics.arm_angles.reference_direction` for (B, 3) arrays: the unit in-plane directions (B, 3)."""
     chord = p_b - p_a
     chord_n = np.linalg.norm(chord, axis=1)
     c_hat = chord / chord_n[:, None]
@@ -97,7 +97,7 @@ def reference_directions(p_a: np.ndarray, p_b: np.ndarray, p_u1: np.ndarray) -> 
 def place_arm_joints(
     p_a: np.ndarray, p_b: np.ndarray, psi_rad: np.ndarray, link_length_m: float, p_u1: np.ndarray
 ) -> np.ndarray:
-    """:func:`hyperik.armangle.place_arm_joint` for B joints: p_a, p_b, p_u1 (B, 3), psi (B,); returns (B, 3)."""
+    """:func:`hyperik.kinematics.arm_angles.place_arm_joint` for B joints: p_a, p_b, p_u1 (B, 3), psi (B,); returns (B, 3)."""
     mid = 0.5 * (p_a + p_b)
     half = 0.5 * np.linalg.norm(p_b - p_a, axis=1)
     radius = np.sqrt(np.maximum(link_length_m**2 - half**2, 0.0))
@@ -110,7 +110,7 @@ def place_arm_joints(
 def joint_angles_batch(
     chain: Chain, points: np.ndarray, q_reference: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`hyperik.joint_angles.joint_angles_from_points` for B arms: points (B, M+1, 3) m.
+    """:func:`hyperik.kinematics.joint_angles.joint_angles_from_points` for B arms: points (B, M+1, 3) m.
 
     Returns the joint angles (B, n) rad, with the same branch choice (and the same clipping of a joint at its
     limit, the same free angle where cos b = 0), and how far each arm's worst joint lies beyond the limit (B,)
