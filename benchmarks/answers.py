@@ -24,8 +24,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from targets import bench_chain, random_targets
 
-from hyperik.kinematics.batch import solve_batch
-from hyperik.kinematics.solver import IKParameters, Target, solve, solve_with, warm_parameters
+from hyperik.kinematics import IKParameters, Target, solve, solve_batch, solve_with, warm_parameters
 
 SIZES = (12, 20, 40, 80)
 EASY, HARD = 150, 50
@@ -72,38 +71,54 @@ def answers() -> dict:
     return out
 
 
-def _diff(a, b, path: str, problems: list[str], worst: list[float]) -> None:
+def _diff(a, b, worst: list[float]) -> bool:
+    """Whether ``a`` and ``b`` (the records of one answer, or parts of them) agree: floats within 1e-12 (the
+    largest difference kept in ``worst``), the rest equal; keys the earlier run did not write are new fields."""
     if isinstance(a, dict) and isinstance(b, dict):
-        for key in sorted(set(a) | set(b)):
-            _diff(a.get(key), b.get(key), f"{path}.{key}", problems, worst)
-    elif isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
-        for i, (x, y) in enumerate(zip(a, b)):
-            _diff(x, y, f"{path}[{i}]", problems, worst)
-    elif isinstance(a, float) and isinstance(b, float):
-        d = abs(a - b)
-        worst[0] = max(worst[0], d)
-        if d > 1e-12:
-            problems.append(f"{path}: {a!r} -> {b!r}")
-    elif a != b:
-        problems.append(f"{path}: {a!r} -> {b!r}")
+        return all([_diff(a[key], b.get(key), worst) for key in a])
+    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+        return all([_diff(x, y, worst) for x, y in zip(a, b)])
+    if isinstance(a, float) and isinstance(b, float):
+        worst[0] = max(worst[0], abs(a - b))
+        return abs(a - b) <= 1e-12
+    return a == b
 
 
 def compare(before: dict, after: dict) -> int:
-    problems: list[str] = []
+    """Print how the answers of ``after`` differ from those of ``before``; 0 where none differs beyond
+    1e-12 (a failure's reason compared, not its parameters, which a failure no longer reports)."""
     worst = [0.0]
-    identical = total = 0
+    same_bits = total = 0
+    kinds: dict[str, list[str]] = {}
     for dof in before:
         for i, (x, y) in enumerate(zip(before[dof], after[dof])):
             for mode in x:
                 total += 1
-                identical += x[mode] == y[mode]
-                _diff(x[mode], y[mode], f"{dof} DOF target {i} {mode}", problems, worst)
-    print(f"{identical}/{total} answers bit for bit the same; largest difference {worst[0]:.3g}")
-    for line in problems[:40]:
-        print("  " + line)
-    if len(problems) > 40:
-        print(f"  ... and {len(problems) - 40} more")
-    return 1 if problems else 0
+                a, b = x[mode], y[mode]
+                if not a["success"]:
+                    a, b = {**a, "parameters": None}, {**b, "parameters": None}
+                if a["success"] != b["success"]:
+                    kind = "solved now" if b["success"] else "no longer solved"
+                elif not a["success"]:
+                    kind = "same failure" if a["reason"] == b["reason"] else "other failure reason"
+                elif _diff(a, b, worst):
+                    kind = "same answer"
+                else:
+                    kind = "solved, another answer"
+                same_bits += kind in ("same answer", "same failure") and _bits(a, b)
+                kinds.setdefault(kind, []).append(f"{dof}/{i}/{mode}")
+    print(f"{total} answers: {same_bits} bit for bit the same; the largest difference of a float within 1e-12 "
+          f"or beyond: {worst[0]:.3g}")
+    for kind, where in sorted(kinds.items()):
+        shown = ", ".join(where[:12]) + (" ..." if len(where) > 12 else "")
+        print(f"  {kind}: {len(where)}" + ("" if kind in ("same answer", "same failure") else f" ({shown})"))
+    return 0 if set(kinds) <= {"same answer", "same failure"} else 1
+
+
+def _bits(a, b) -> bool:
+    if isinstance(a, dict) and isinstance(b, dict):
+        return all(_bits(a[key], b.get(key)) for key in a)
+    return a == b
 
 
 def main() -> int:

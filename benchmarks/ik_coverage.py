@@ -5,7 +5,7 @@ Targets: forward kinematics of joint vectors uniform in +/-45 deg (benchmarks/ta
 library's own verification, by forward kinematics (1e-9 m, 1e-9 rad) and the joint limits: a success that fails
 this check is a false success.
 
-    python benchmarks/ik_coverage.py --sizes 12,20,40 --count 200 [--json out.json]
+    python benchmarks/ik_coverage.py --sizes 12,20,40,80 --count 1200 [--seed S] [--json out.json]
 """
 
 from __future__ import annotations
@@ -24,16 +24,19 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from targets import bench_chain, random_targets
 
-from hyperik.kinematics.chain import forward_kinematics
-from hyperik.kinematics.solver import Target, solve
+from hyperik.kinematics import Target, forward_kinematics, solve
 
 
 def measure(dof: int, count: int, seed: int) -> dict:
     chain = bench_chain(dof)
     targets = random_targets(chain, count, seed=seed)
+    # A process's first solve loads the compiled kernels (from the cache, or compiling them): not a target's time.
+    t0 = time.perf_counter()
+    solve(chain, Target(targets.p_base_tip[0], targets.k_base_tip[0]))
+    first_call_s = time.perf_counter() - t0
     failures: collections.Counter[str] = collections.Counter()
     reasons: dict[str, str] = {}
-    solved = false_success = 0
+    solved = false_success = polished = 0
     attempts, times = [], []
     for p, k in zip(targets.p_base_tip, targets.k_base_tip):
         t0 = time.perf_counter()
@@ -49,9 +52,10 @@ def measure(dof: int, count: int, seed: int) -> dict:
                 false_success += 1
             else:
                 solved += 1
+                polished += r.parameters.method != "modal"
         else:
-            failures[r.failure.value] += 1
-            reasons.setdefault(r.failure.value, r.reason)
+            failures[r.failure.label] += 1
+            reasons.setdefault(r.failure.label, r.reason)
     return {
         "dof": dof,
         "targets": count,
@@ -61,8 +65,11 @@ def measure(dof: int, count: int, seed: int) -> dict:
         "failures": dict(failures),
         "example_reasons": reasons,
         "median_attempts": float(np.median(attempts)),
+        "polished": polished,
+        "first_call_s": first_call_s,
         "median_time_s": float(np.median(times)),
         "mean_time_s": float(np.mean(times)),
+        "max_time_s": float(np.max(times)),
     }
 
 
@@ -76,12 +83,14 @@ def main() -> None:
     rows = [measure(int(n), args.count, args.seed) for n in args.sizes.split(",")]
     stamp = datetime.date.today().isoformat()
     print(f"# coverage, {stamp}, {platform.processor() or platform.machine()}, python {platform.python_version()}")
-    print("| DOF | targets | solved | coverage | false successes | failures | median attempts | median time/target |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| DOF | targets | solved | of them polished | coverage | false successes | failures | median attempts | "
+          "median ms | mean ms | max ms |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         fails = ", ".join(f"{k}: {v}" for k, v in sorted(r["failures"].items())) or "none"
-        print(f"| {r['dof']} | {r['targets']} | {r['solved']} | {100 * r['coverage']:.1f}% | {r['false_successes']} | "
-              f"{fails} | {r['median_attempts']:.0f} | {1e3 * r['median_time_s']:.1f} ms |")
+        print(f"| {r['dof']} | {r['targets']} | {r['solved']} | {r['polished']} | {100 * r['coverage']:.2f}% | "
+              f"{r['false_successes']} | {fails} | {r['median_attempts']:.0f} | {1e3 * r['median_time_s']:.3f} | "
+              f"{1e3 * r['mean_time_s']:.3f} | {1e3 * r['max_time_s']:.2f} |")
     for r in rows:
         for kind, reason in r["example_reasons"].items():
             print(f"- {r['dof']} DOF, {kind}: e.g. {reason}")

@@ -5,7 +5,7 @@ from hyperik.kinematics.arm_angles import arm_angle_of, group_parameters, place_
 from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.kinematics.layout import Layout
 from hyperik.kinematics.parameters import IKParameters
-from hyperik.kinematics.solver import Target, solve
+from hyperik.kinematics import Target, solve
 
 L = 0.15
 U1 = np.zeros(3)

@@ -1,23 +1,30 @@
 import numpy as np
 
 from hyperik.kinematics import backbone as bb
+from hyperik.kinematics.linalg import solve
 
 
 def test_paper_modes_start_and_end_along_plus_y():
     c = np.array([0.7, -1.1, 0.4, 0.0, 0.0])
-    phi, mu = bb.mode_angles(c, np.array([0.0, 1.0]))
-    np.testing.assert_allclose(bb.tangent(phi, mu), [[0, 1, 0], [0, 1, 0]], atol=1e-12)
+    np.testing.assert_allclose(bb.tangents(c, np.array([0.0, 1.0])), [[0, 1, 0], [0, 1, 0]], atol=1e-12)
 
 
 def test_end_direction_modes_set_the_end_tangent():
     tau = np.array([0.3, -0.5, 0.8])
     tau /= np.linalg.norm(tau)
-    e_phi, e_mu = bb.end_direction_coefficients(tau)
+    e_phi, e_mu = bb.end_coefficients(tau)
     c = np.array([0.7, -1.1, 0.4, e_phi, e_mu])
-    phi, mu = bb.mode_angles(c, np.array([0.0, 1.0]))
-    u = bb.tangent(phi, mu)
+    u = bb.tangents(c, np.array([0.0, 1.0]))
     np.testing.assert_allclose(u[0], [0, 1, 0], atol=1e-12)
     np.testing.assert_allclose(u[1], tau, atol=1e-12)
+
+
+def test_the_sampled_curve_runs_along_the_tangents():
+    c = np.array([1.0, 0.5, -0.3, 0.4, 0.2])
+    pts = bb.sample_curve(c, 0.9, 2048)
+    s = (np.arange(2048) + 0.5) / 2048
+    chords = np.diff(pts, axis=0) / (0.9 / 2048)
+    np.testing.assert_allclose(chords, bb.tangents(c, s), atol=1e-6)
 
 
 def test_end_point_jacobian_matches_finite_differences():
@@ -57,13 +64,13 @@ def test_sampled_curve_agrees_with_quadrature_and_has_the_curve_length():
     assert 0.9 * (1 - 1e-4) < arc <= 0.9 + 1e-12
 
 
-def test_compiled_three_by_three_solve_matches_numpy_including_a_zero_pivot():
+def test_compiled_small_solves_match_numpy_including_a_zero_pivot():
     rng = np.random.default_rng(3)
-    mats = [rng.normal(size=(3, 3)) for _ in range(20)]
+    mats = [rng.normal(size=(k, k)) for k in (3, 5) for _ in range(20)]
     mats.append(np.array([[0.0, 1.0, 2.0], [1.0, 0.0, 3.0], [4.0, -3.0, 8.0]]))  # needs a row swap
     for a in mats:
-        b = rng.normal(size=3)
-        np.testing.assert_allclose(bb._solve3(a, b), np.linalg.solve(a, b), rtol=1e-10, atol=1e-12)
+        b = rng.normal(size=a.shape[0])
+        np.testing.assert_allclose(solve(a, b), np.linalg.solve(a, b), rtol=1e-10, atol=1e-12)
 
 
 def test_first_start_root_is_among_all_roots():
@@ -80,7 +87,8 @@ def test_first_roots_equal_one_start_solves_row_by_row():
     lengths = np.linalg.norm(targets, axis=1) * rng.uniform(1.05, 1.6, 12)
     ends = rng.uniform(-1, 1, (12, 2))
     starts = rng.uniform(-1.5, 1.5, (12, 3))
-    roots, found = bb.first_roots(targets, lengths, ends, starts)
+    c = np.concatenate([starts, ends], axis=1)
+    roots, found = bb.first_roots(c, targets, lengths, bb.rules(256))
     assert found.any() and not found.all()
     for i in range(12):
         alone = bb.solve_coefficients(targets[i], lengths[i], ends[i, 0], ends[i, 1], starts=starts[i : i + 1])

@@ -5,11 +5,13 @@ from hyperik.errors import InvalidInputError
 from hyperik.kinematics.arm_angles import group_parameters
 from hyperik.kinematics.batch import solve_batch
 from hyperik.kinematics.chain import Chain, forward_kinematics
-from hyperik.kinematics.first_pass import run_batch_first_pass
+from hyperik.kinematics.first_pass import first_pass
 from hyperik.kinematics.layout import Layout
+from hyperik.kinematics.outcome import Outcome
 from hyperik.kinematics.parameters import row_norms
+from hyperik.kinematics.problem import build_problem, order_of, references
 from hyperik.kinematics.result import pose_errors
-from hyperik.kinematics.solver import IKParameters, Target, solve
+from hyperik.kinematics import IKParameters, Target, solve
 
 
 def _targets(chain, count, seed):
@@ -90,35 +92,38 @@ def test_batch_results_equal_single_solves_in_every_field_that_describes_the_ans
         b = batch.results[i]
         assert b.success == single.success and b.attempts == single.attempts
         np.testing.assert_array_equal(b.q_rad, single.q_rad)
-        assert b.requested == single.requested
         np.testing.assert_array_equal(b.parameters.rho, single.parameters.rho)
-        assert b.parameters.curve_length_m == single.parameters.curve_length_m
-        assert b.parameters.start_direction == single.parameters.start_direction
+        assert b.parameters.backbone == single.parameters.backbone
 
 
 def test_the_compiled_first_pass_hands_over_the_library_check_and_the_measured_parameters():
     chain = Chain(20, 0.15)
     p, k = _targets(chain, 15, seed=9)
-    params = IKParameters(psi_rad=0.3)
-    done, _, qs, pts, _, _, _, checks, psi_all, rho = run_batch_first_pass(chain, params, p, k)
+    problem = build_problem(chain, IKParameters(psi_rad=0.3))
+    answers = first_pass(p, k, references(chain, None, 15), order_of(problem, problem, True), chain.spec, problem.rules)
+    done = answers.outcome == Outcome.SOLVED
     assert done.sum() >= 12
     layout = Layout(chain.n_ujoints)
     for i in np.flatnonzero(done):
-        pos_err, dir_err = pose_errors(chain, Target(p[i], k[i]), qs[i])
-        assert checks[i, 0] == pytest.approx(pos_err, abs=1e-15) and checks[i, 1] == pytest.approx(dir_err, abs=1e-15)
-        assert checks[i, 2] == np.max(np.abs(qs[i]))
-        want_psi, want_rho = group_parameters(pts[i], np.full(layout.n_groups, 0.3), layout.top, chain.link_length_m)
-        np.testing.assert_array_equal(psi_all[i], want_psi)
-        np.testing.assert_array_equal(rho[i], want_rho)
-    assert np.all(np.isnan(checks[~done]))
+        pos_err, dir_err = pose_errors(chain, Target(p[i], k[i]), answers.q[i])
+        assert answers.check[i, 0] == pytest.approx(pos_err, abs=1e-15)
+        assert answers.check[i, 1] == pytest.approx(dir_err, abs=1e-15)
+        assert answers.check[i, 2] == np.max(np.abs(answers.q[i]))
+        np.testing.assert_allclose(forward_kinematics(chain, answers.q[i]).p_base_points, answers.points[i],
+                                   atol=1e-12)
+        psi = np.full(layout.n_groups, 0.3)
+        want_psi, want_rho = group_parameters(answers.points[i], psi, layout.top, chain.link_length_m)
+        np.testing.assert_array_equal(answers.psi[i], want_psi)
+        np.testing.assert_array_equal(answers.rho[i], want_rho)
+    assert np.all(np.isnan(answers.check[~done]))
 
 
 def test_the_first_pass_arguments_follow_each_parameters_object():
-    # 70 parameter sets in turn (more than the identity cache holds): every answer has its own psi.
+    # 300 parameter sets in turn (more than the cache of built problems holds): every answer has its own psi.
     chain = Chain(20, 0.15)
     p, k = _targets(chain, 1, seed=2)
     target = Target(p[0], k[0])
-    for psi in np.linspace(-0.5, 0.5, 70):
+    for psi in np.linspace(-0.5, 0.5, 300):
         r = solve(chain, target, IKParameters(psi_rad=float(psi)))
         assert r.success
         np.testing.assert_array_equal(r.parameters.psi_rad[:-1], np.full(Layout(10).n_groups, psi))

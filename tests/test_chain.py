@@ -3,7 +3,7 @@ import pytest
 from conftest import PAPER_TABLE2_DEG
 
 from hyperik.errors import InvalidInputError
-from hyperik.kinematics.chain import Chain, dh_transforms, forward_kinematics
+from hyperik.kinematics.chain import Chain, dh_transform, forward_kinematics
 
 
 def test_straight_arm_lies_along_base_x():
@@ -52,7 +52,7 @@ def test_dh_matrix_matches_its_factors():
     Tx[0, 3] = a
     Rx = np.eye(4)
     Rx[1:3, 1:3] = [[np.cos(alpha), -np.sin(alpha)], [np.sin(alpha), np.cos(alpha)]]
-    np.testing.assert_allclose(dh_transforms(np.array(theta), np.array(alpha), np.array(a)), Rz @ Tx @ Rx, atol=1e-15)
+    np.testing.assert_allclose(dh_transform(theta, alpha, a), Rz @ Tx @ Rx, atol=1e-15)
 
 
 def test_dh_rows_repeat_every_four():

@@ -19,7 +19,7 @@ from hyperik.kinematics.crossing import first_crossing_below
 from hyperik.kinematics.joint_angles import joint_angles_from_points
 from hyperik.kinematics.modal import build_backbones, default_curve_length
 from hyperik.kinematics.modal_batch import first_crossings_below, joint_angles_batch, place_arm_joints
-from hyperik.kinematics.solver import IKParameters, Target, solve, solve_on_backbone, solve_with
+from hyperik.kinematics import IKParameters, Target, solve, solve_on_backbone, solve_with
 from hyperik.mission import OptimizeSettings, load_mission
 from hyperik.planning.plan import plan_mission
 

@@ -6,9 +6,22 @@ from hypothesis import strategies as st
 
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain, forward_kinematics
+from hyperik.kinematics import (
+    BackboneSetting,
+    IKParameters,
+    Outcome,
+    Target,
+    candidate_parameters,
+    default_curve_length,
+    solve,
+    solve_with,
+)
+from hyperik.kinematics.arm_angles import arm_angles_of_points
+from hyperik.kinematics.first_pass import candidate_table, settings_of
 from hyperik.kinematics.layout import Layout
+from hyperik.kinematics.problem import build_problem, order_of
 from hyperik.kinematics.result import Failure, SolvedParameters, pose_errors, verify
-from hyperik.kinematics.solver import IKParameters, Target, arm_angles_of_points, solve, solve_with
+from hyperik.kinematics.roots import setting_roots
 
 
 def assert_exact(chain, target, result):
@@ -73,7 +86,7 @@ def test_every_reported_success_round_trips(seed, psi, rho, rho_target, dof):
         # the user's knobs are kept: psi as given, rho_2..rho_G shifted together by one Delta
         g = Layout(chain.n_ujoints).n_groups
         np.testing.assert_allclose(r.parameters.psi_rad[:g], psi)
-        np.testing.assert_allclose(arm_angles_of_points(chain, r.p_base_points), psi, atol=1e-9)
+        np.testing.assert_allclose(arm_angles_of_points(r.p_base_points, Layout(chain.n_ujoints).n_groups, Layout(chain.n_ujoints).top, chain.link_length_m), psi, atol=1e-9)
         if g >= 2:
             np.testing.assert_allclose(r.parameters.rho[1:g], rho + r.parameters.delta, atol=1e-9)
     else:
@@ -88,7 +101,7 @@ def test_regression_adjusted_rho_stays_off_the_straight_singular_pair():
     r = solve(chain, target, IKParameters(psi_rad=1.0, rho=1.5, rho_target=1.5))
     assert_exact(chain, target, r)
     assert np.all(r.parameters.rho[:2] < 2.0)
-    np.testing.assert_allclose(arm_angles_of_points(chain, r.p_base_points), 1.0, atol=1e-9)
+    np.testing.assert_allclose(arm_angles_of_points(r.p_base_points, Layout(chain.n_ujoints).n_groups, Layout(chain.n_ujoints).top, chain.link_length_m), 1.0, atol=1e-9)
 
 
 def test_target_on_the_base_z_axis():
@@ -173,19 +186,15 @@ def test_regression_a_target_from_the_columns_of_a_pose_matrix(chain20):
     T_base_tip = forward_kinematics(chain20, np.radians(np.linspace(-40, 30, 20))).T_base_frame[-1]
     target = Target(T_base_tip[:3, 3], T_base_tip[:3, 0])
     assert target.p_base_tip.flags.c_contiguous and not np.shares_memory(target.p_base_tip, T_base_tip)
-    r = solve(chain20, target, warm=IKParameters(end_tangent_weight=0.5), q_reference=np.zeros(20))
+    r = solve(chain20, target, warm=IKParameters(backbone=BackboneSetting(end_tangent_weight=0.5)),
+              q_reference=np.zeros(20))
     assert_exact(chain20, target, r)
 
 
 def test_warm_start_from_a_neighbour_is_tried_first(chain20):
     t1 = Target(np.array([0.75, 0.2, 0.1]), np.array([0, 1, 1.0]))
     first = solve(chain20, t1)
-    warm = IKParameters(
-        start_direction=first.parameters.start_direction,
-        roll_rad=first.parameters.roll_rad,
-        curve_length_m=first.parameters.curve_length_m,
-        end_tangent_weight=first.parameters.end_tangent_weight,
-    )
+    warm = IKParameters(backbone=first.parameters.backbone)
     t2 = Target(np.array([0.74, 0.19, 0.1]), np.array([0, 1, 0.98]))
     r = solve(chain20, t2, warm=warm, q_reference=first.q_rad)
     assert_exact(chain20, t2, r)
@@ -214,13 +223,25 @@ def test_parameters_describe_the_solution(chain20):
         ({"rho_target": 2.5}, "rho_target"),
         ({"rho": 1.2}, "rho"),
         ({"psi_rad": float("nan")}, "psi"),
-        ({"start_direction": (0, 0, 0)}, "start_direction"),
-        ({"end_tangent_weight": 1.5}, "end_tangent_weight"),
     ],
 )
 def test_bad_parameters_name_the_field(kwargs, field):
     with pytest.raises(InvalidInputError, match=field):
         IKParameters(**kwargs)
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        ({"start_direction": (0, 0, 0)}, "start_direction"),
+        ({"end_tangent_weight": 1.5}, "end_tangent_weight"),
+        ({"curve_length_m": -1.0}, "curve_length_m"),
+        ({"roll_rad": float("inf")}, "roll_rad"),
+    ],
+)
+def test_bad_backbone_settings_name_the_field(kwargs, field):
+    with pytest.raises(InvalidInputError, match=field):
+        BackboneSetting(**kwargs)
 
 
 def test_wrong_number_of_psi_values(chain20):
@@ -234,124 +255,103 @@ def test_zero_direction_is_rejected():
         Target(np.array([0.5, 0, 0]), np.zeros(3))
 
 
-def test_regression_the_search_does_not_repeat_the_first_attempt(chain20, monkeypatch):
+def test_the_search_tries_no_setting_twice(chain20):
     # The search's candidates began with the user's own setting (twice: as given, and with its default curve
     # length spelled out), so every target that needed the search paid two identical attempts more.
-    from hyperik.kinematics import solver as ik
-
-    seen, rest = [], []
-    real_chunk, real_attempt = ik.first_pass_chunk, ik._attempt
-
-    def chunk(knobs, *args):
-        won, outcome, *more = real_chunk(knobs, *args)
-        upto = won + 1 if won >= 0 else knobs.shape[0]
-        seen.extend(tuple(np.round(row, 12)) for row in knobs[:upto])
-        return (won, outcome, *more)
-
-    def attempt(chain, target, params, q_reference, roots_tried=ik.ALL):
-        rest.append(ik._resolved(chain, params))
-        return real_attempt(chain, target, params, q_reference, roots_tried)
-
-    monkeypatch.setattr(ik, "first_pass_chunk", chunk)
-    monkeypatch.setattr(ik, "_attempt", attempt)
     ps, ks = random_reachable_targets(chain20, 40, seed=3)
-    # A warm start (as a plan's next node has) takes the search through the Python-driven first pass.
-    warm = IKParameters(roll_rad=0.5 * np.pi)
+    own = build_problem(chain20, IKParameters())
+    warm = build_problem(chain20, IKParameters(backbone=BackboneSetting(roll_rad=0.5 * np.pi)))
+    for order in (order_of(own, own, True), order_of(warm, own, True)):
+        for p in ps:
+            rows, _ = settings_of(p, order, chain20.link_length_m)
+            assert len({tuple(row) for row in rows}) == rows.shape[0]
+            assert np.array_equal(rows[0], order.first.row)
+            if order.own_again:
+                assert np.array_equal(rows[1], own.row)
     for p, k in zip(ps, ks):
-        seen.clear()
-        rest.clear()
-        r = solve(chain20, Target(p, k), warm=warm)
+        r = solve(chain20, Target(p, k), warm=warm.params)
         assert r.success
-        # the first pass tries each setting once, none twice; the second pass likewise
-        assert len(seen) == len(set(seen))
-        assert len(rest) == len(set(rest))
-        if not rest:
-            assert r.attempts == len(seen)
 
 
 def test_candidate_table_has_no_setting_twice_and_leaves_out_the_users_own(chain20):
-    from hyperik.kinematics import first_pass as fp
-    from hyperik.kinematics.modal import default_curve_length
-
     ps, _ = random_reachable_targets(chain20, 20, seed=5)
-    params = IKParameters()
-    l0 = default_curve_length(chain20, params)
-    d0 = np.asarray(params.start_direction)
+    l0 = default_curve_length(chain20, IKParameters())
     for p in ps:
-        for own_length in (np.nan, l0):  # the default curve length, then the same length given explicitly
-            table = fp.candidate_table(p, d0, 0.0, l0, chain20.link_length_m, 1.0, own_length)
+        # the default curve length, then the same length given explicitly
+        for params in (IKParameters(), IKParameters(backbone=BackboneSetting(curve_length_m=l0))):
+            own = build_problem(chain20, params)
+            table = candidate_table(p, own.setting, chain20.link_length_m)
             assert len({tuple(row) for row in table}) == table.shape[0]
-            own = np.array([*d0, 0.0, l0, 1.0])
             long_enough = l0 > 1.02 * np.linalg.norm(p)  # shorter curves are not tried at all
-            assert np.any(np.all(table == own, axis=1)) == (np.isnan(own_length) and long_enough)
+            in_table = np.any(np.all(table == own.row, axis=1))
+            assert in_table == (params.backbone.curve_length_m is None and long_enough)
 
 
 def test_root_zero_is_the_first_start_root_and_is_not_repeated(chain20):
-    from hyperik.kinematics.modal import backbone_problem, first_root, ordered_roots
-
     ps, ks = random_reachable_targets(chain20, 10, seed=8)
+    problem = build_problem(chain20, IKParameters())
+    with_first = 0
     for p, k in zip(ps, ks):
-        problem, failure = backbone_problem(chain20, Target(p, k), IKParameters())
-        assert failure is None
-        first = first_root(problem)
-        roots = ordered_roots(problem, first)
-        if first is None:
+        found = setting_roots(problem, Target(p, k))
+        if found.failure is not None:
+            assert found.failure[0] is Outcome.BACKBONE and not found.first
             continue
-        np.testing.assert_array_equal(roots[0], first)
-        assert np.all(np.max(np.abs(roots[1:] - first), axis=1) > 1e-6)
+        if not found.first:
+            continue
+        with_first += 1
+        assert np.all(np.max(np.abs(found.roots[1:] - found.roots[0]), axis=1) > 1e-6)
         # asking for root 0 by name gives the same answer as the search's first try
         named = solve_with(chain20, Target(p, k), IKParameters(root=0))
         plain = solve_with(chain20, Target(p, k), IKParameters())
         if plain.success and plain.parameters.root == 0:
             np.testing.assert_array_equal(named.q_rad, plain.q_rad)
+            np.testing.assert_array_equal(plain.parameters.coefficients, found.roots[0])
+    assert with_first >= 5
 
 
-def test_candidates_made_without_the_checks_equal_checked_ones(chain20):
-    from dataclasses import fields, replace
-
-    from hyperik.kinematics import solver as ik
-
-    ps, ks = random_reachable_targets(chain20, 3, seed=12)
+def test_a_backbone_setting_round_trips_through_its_kernel_row():
+    setting = BackboneSetting(start_direction=(1.0, 2.0, -0.5), roll_rad=0.3, curve_length_m=1.2,
+                              end_tangent_weight=0.25)
+    row = setting.row(default_length_m=9.0)
+    assert row.shape == (6,) and row[4] == 1.2
+    assert BackboneSetting.from_row(row) == setting
+    assert BackboneSetting().row(default_length_m=1.5)[4] == 1.5
+    ps, ks = random_reachable_targets(Chain(20, 0.15), 3, seed=12)
+    chain = Chain(20, 0.15)
     params = IKParameters(rho=1.65, psi_rad=0.2)
-    for p, k in zip(ps, ks):
-        for knobs in ik._candidate_knobs(chain20, Target(p, k), params):
-            d, roll, length, w = knobs
-            checked = replace(params, start_direction=d, roll_rad=roll, curve_length_m=length, end_tangent_weight=w)
-            trusted = ik._with_knobs(params, knobs)
-            np.testing.assert_allclose(trusted.start_direction, checked.start_direction, rtol=0, atol=1e-15)
-            others = [f for f in fields(IKParameters) if f.name != "start_direction"]
-            assert all(getattr(trusted, f.name) == getattr(checked, f.name) for f in others)
+    for p in ps:
+        for cand in list(candidate_parameters(chain, Target(p, ks[0]), params))[1:]:
+            # the candidates are made without the checks: the same as checked ones
+            b = cand.backbone
+            checked = BackboneSetting(b.start_direction, b.roll_rad, b.curve_length_m, b.end_tangent_weight)
+            np.testing.assert_allclose(checked.start_direction, b.start_direction, rtol=0, atol=1e-15)
+            assert (checked.roll_rad, checked.curve_length_m, checked.end_tangent_weight) == (
+                b.roll_rad, b.curve_length_m, b.end_tangent_weight)
+            assert cand.psi_rad == params.psi_rad and cand.rho == params.rho
 
 
-def test_compiled_first_pass_gives_the_python_steps_answer(chain20):
-    # The first pass runs compiled; the same setting through the Python steps (solve_with on its first-start
-    # root) must give the same joints.
-    from hyperik.kinematics import solver as ik
-
+def test_the_searched_answer_is_the_attempt_of_its_own_setting(chain20):
+    # The search's answer, made in the compiled first pass, is the one attempt of the setting it reports.
     ps, ks = random_reachable_targets(chain20, 25, seed=21)
     for p, k in zip(ps, ks):
         target = Target(p, k)
         fast = solve(chain20, target)
-        assert fast.success
-        if fast.parameters.root != 0:
-            continue  # solved in the second pass (another root), which runs the Python steps anyway
-        params = IKParameters(
-            start_direction=fast.parameters.start_direction, roll_rad=fast.parameters.roll_rad,
-            curve_length_m=fast.parameters.curve_length_m, end_tangent_weight=fast.parameters.end_tangent_weight,
-        )
-        slow = ik._attempt(chain20, target, params, None, ik.FIRST)
-        assert slow.success, slow.reason
-        np.testing.assert_allclose(fast.q_rad, slow.q_rad, atol=1e-9)
+        assert fast.success and fast.parameters.method == "modal"
+        again = solve_with(chain20, target, IKParameters(backbone=fast.parameters.backbone))
+        assert again.success, again.reason
+        np.testing.assert_allclose(fast.q_rad, again.q_rad, atol=1e-12)
 
 
-def test_regression_a_target_no_backbone_reaches_says_so_after_both_passes():
-    # Every setting failed its coefficient solve in both passes, and the result still gave the first pass's
-    # "the first start reaches no backbone coefficients", although all 28 starts had been tried.
+def test_a_target_no_backbone_reaches_fails_fast_and_says_what_was_tried():
+    # Every setting's first Newton start finds no coefficients: the result says so (no setting's other starts
+    # are tried by the search, and no modal answer is there for the polish to start from).
     chain = Chain(64, 1.5 / 32)
     rng = np.random.default_rng([20170601, 64])
     q = rng.uniform(-np.pi / 4, np.pi / 4, size=(100, 64))[34]
     pose = forward_kinematics(chain, q)
     r = solve(chain, Target(pose.p_base_tip, pose.k_base_tip))
     assert not r.success
-    assert r.failure is Failure.BACKBONE
-    assert "first start" not in r.reason and "no backbone coefficients reach the target" in r.reason
+    assert r.failure is Failure.BACKBONE and r.failure is Outcome.BACKBONE
+    assert "the first start reaches no backbone coefficients" in r.reason
+    assert r.attempts > 100
+    assert r.solve_time_s < 0.5  # (not a timing test: the old search took seconds here, trying every start)

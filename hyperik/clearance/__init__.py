@@ -9,16 +9,16 @@ import importlib
 _API = {
     "EnvironmentSpec": "environment",
     "CollisionScene": "collision",
-    "SearchSettings": "search",
-    "NodeSolution": "search",
-    "BackboneTrials": "search",
-    "solve_node": "search",
-    "slack_backbones": "search",
-    "node_objective": "search",
-    "PENALTY_M": "search",
+    "SearchSettings": "settings",
+    "NodeSolution": "node",
+    "solve_node": "node",
+    "BackboneTrials": "trials",
+    "node_objective": "trials",
+    "PENALTY_M": "trials",
+    "slack_backbones": "backbones",
 }
 
-__all__ = sorted(_API)
+__all__ = list(_API)
 
 
 def __getattr__(name: str):

@@ -36,6 +36,7 @@ from pathlib import Path
 import fcl
 import numpy as np
 
+from hyperik.clearance.capsules import Capsules, least_clearances, link_clearances, segment_distances, self_clearances
 from hyperik.clearance.environment import EnvironmentSpec
 from hyperik.clearance.scene import load_mesh, truss_struts
 from hyperik.errors import InvalidInputError
@@ -50,26 +51,15 @@ def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def segment_segment_distance(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray) -> np.ndarray:
-    """Distance (m) between segments p1-q1 and p2-q2, arrays (..., 3) that broadcast; returns (...).
+    """Distance (m) between segments p1-q1 and p2-q2, arrays (..., 3) that broadcast; returns (...): the
+    compiled :func:`hyperik.clearance.capsules.segment_distance` of each pair.
 
     The second segment may have zero length (a point); the first must not.
     """
-    d1 = q1 - p1
-    d2 = q2 - p2
-    r = p1 - p2
-    a = np.maximum(_dot(d1, d1), _TINY)
-    e = _dot(d2, d2)
-    b = _dot(d1, d2)
-    c = _dot(d1, r)
-    f = _dot(d2, r)
-    denom = a * e - b * b
-    # closest points of the two lines, s clamped to the first segment (0 for parallel lines), then t for that
-    # s clamped to the second, then s again for that t: exact up to rounding
-    s = np.minimum(np.maximum((b * f - c * e) / np.where(denom > 0.0, denom, np.inf), 0.0), 1.0)
-    t = np.minimum(np.maximum((b * s + f) / np.where(e > 0.0, e, np.inf), 0.0), 1.0)
-    s = np.minimum(np.maximum((b * t - c) / a, 0.0), 1.0)
-    gap = r + s[..., None] * d1 - t[..., None] * d2
-    return np.sqrt(_dot(gap, gap))
+    ends = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (p1, q1, p2, q2)))
+    shape = ends[0].shape[:-1]
+    flat = [np.ascontiguousarray(x.reshape(-1, 3)) for x in ends]
+    return segment_distances(*flat).reshape(shape)
 
 
 def point_box_distance(p: np.ndarray, half_m: np.ndarray) -> np.ndarray:
@@ -253,9 +243,10 @@ class CollisionScene:
                 boxes.append((name, T, np.array(prim.size_m) / 2.0))
             else:
                 cylinders.append((name, T, prim.radius_m, prim.length_m))
-        self._cap_a = np.array(caps_a, dtype=float).reshape(-1, 3)
-        self._cap_b = np.array(caps_b, dtype=float).reshape(-1, 3)
-        self._cap_r = np.array(caps_r, dtype=float)
+        self._caps = Capsules(
+            np.array(caps_a, dtype=float).reshape(-1, 3), np.array(caps_b, dtype=float).reshape(-1, 3),
+            np.array(caps_r, dtype=float),
+        )
 
         self._box_offset = len(self.names)
         self.names.extend(b[0] for b in boxes)
@@ -319,16 +310,15 @@ class CollisionScene:
 
     def clearance_batch(self, points: np.ndarray) -> np.ndarray:
         """(B,) least clearance (m) of each of B arms given as points (B, M+1, 3)."""
-        points = np.asarray(points, dtype=float)
+        points = np.ascontiguousarray(points, dtype=float)
         if points.ndim != 3 or points.shape[1] < 2 or points.shape[2] != 3:
             raise InvalidInputError(f"points: expected shape (B, M+1, 3), got {points.shape}")
-        out = np.empty(len(points))
-        for start in range(0, len(points), BATCH_CHUNK):
-            chunk = points[start : start + BATCH_CHUNK]
-            own = self._self(chunk)
-            best = own.min(axis=1) if own.shape[1] else np.full(len(chunk), np.inf)
-            env = self._environment(chunk, bound=best)[0]
-            out[start : start + BATCH_CHUNK] = np.minimum(best, env.min(axis=1))
+        out = least_clearances(points, self._caps, self.self_pairs(points.shape[1] - 1), self.link_radius_m)
+        if self._has_other:
+            for start in range(0, len(points), BATCH_CHUNK):
+                chunk = slice(start, start + BATCH_CHUNK)
+                other = self._other_obstacles(points[chunk], bound=out[chunk])[0]
+                out[chunk] = np.minimum(out[chunk], other.min(axis=1))
         return out
 
     # ----------------------------------------------------------------------------------------------------
@@ -343,13 +333,27 @@ class CollisionScene:
         return points
 
     def _self(self, points: np.ndarray) -> np.ndarray:
-        pairs = self.self_pairs(points.shape[1] - 1)
-        i, j = pairs[:, 0], pairs[:, 1]
-        d = segment_segment_distance(points[:, i], points[:, i + 1], points[:, j], points[:, j + 1])
-        return d - 2.0 * self.link_radius_m
+        return self_clearances(np.ascontiguousarray(points), self.self_pairs(points.shape[1] - 1), self.link_radius_m)
 
-    def _environment(self, points: np.ndarray, bound: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Clearance (B, M) of every link to its nearest obstacle and that obstacle's index in ``names``.
+    @property
+    def _has_other(self) -> bool:
+        """Whether the scene holds obstacles other than capsules: boxes, cylinders or meshes."""
+        return bool(len(self._box_half) or len(self._cyl_radius) or self._meshes)
+
+    def _environment(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Clearance (B, M) of every link to its nearest obstacle and that obstacle's index in ``names``."""
+        best, which = link_clearances(np.ascontiguousarray(points), self._caps, self.link_radius_m)
+        if self._has_other:
+            other, which_other = self._other_obstacles(points)
+            better = other < best
+            best[better], which[better] = other[better], which_other[better]
+        return best, which
+
+    def _other_obstacles(
+        self, points: np.ndarray, bound: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Clearance (B, M) of every link to its nearest box, cylinder or mesh and that obstacle's index in
+        ``names`` (+inf where there is none).
 
         With ``bound`` (B,), mesh queries whose lower bound already exceeds bound[b] or the least clearance
         found so far are skipped (their value then stands at that lower bound): the per-arm minimum of
@@ -368,9 +372,6 @@ class CollisionScene:
             which[better] = k[better] + offset
 
         r = self.link_radius_m
-        if len(self._cap_r):
-            d = segment_segment_distance(p[..., None, :], q[..., None, :], self._cap_a, self._cap_b)
-            merge(d - self._cap_r - r, 0)
         if len(self._box_half):
             R, c = self._box_T[:, :3, :3], self._box_T[:, :3, 3]
             pl = np.einsum("...ki,kij->...kj", p[..., None, :] - c, R)

@@ -15,7 +15,8 @@ from hyperik.errors import InvalidInputError
 from hyperik.kinematics.batch import solve_batch
 from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.kinematics.result import IKResult
-from hyperik.kinematics.solver import IKParameters, Target, solve
+from hyperik.kinematics.parameters import IKParameters, Target
+from hyperik.kinematics.solver import solve
 
 DOF = typer.Option(..., "--dof", help="Number of joints n (even, 4..400).")
 LINK = typer.Option(..., "--link-length", help="Link length L in metres.")

@@ -13,7 +13,7 @@ import numpy as np
 from hyperik.atomic import atomic_write_text
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.result import IKResult
-from hyperik.kinematics.solver import Target
+from hyperik.kinematics.parameters import Target
 
 TARGET_COLUMNS = ("x", "y", "z", "kx", "ky", "kz")
 

@@ -13,10 +13,13 @@ _API = {
     "ChainPose": "chain",
     "forward_kinematics": "chain",
     "Layout": "layout",
+    "Outcome": "outcome",
     "RHO_MIN": "parameters",
     "RHO_MAX": "parameters",
     "Target": "parameters",
+    "BackboneSetting": "parameters",
     "IKParameters": "parameters",
+    "default_curve_length": "parameters",
     "IKResult": "result",
     "Failure": "result",
     "SolvedParameters": "result",
@@ -24,18 +27,13 @@ _API = {
     "pose_errors": "result",
     "solve": "solver",
     "solve_with": "solver",
-    "solve_on_backbone": "solver",
     "warm_parameters": "solver",
     "candidate_parameters": "solver",
-    "arm_angles_of_points": "solver",
-    "default_curve_length": "solver",
-    "backbone_frame": "solver",
-    "first_pass_result": "solver",
     "solve_batch": "batch",
     "BatchResult": "batch",
 }
 
-__all__ = sorted(_API)
+__all__ = list(_API)
 
 
 def __getattr__(name: str):

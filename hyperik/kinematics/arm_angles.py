@@ -91,20 +91,27 @@ def place_arm_joints(points: np.ndarray, psi_rad: np.ndarray, link_length_m: flo
         points[2 * g + 1] = arm_joint(points[2 * g], points[2 * g + 2], psi_rad[g], link_length_m, points[0])
 
 
+def arm_angles_of_points(points: np.ndarray, n_groups: int, top: int, link_length_m: float) -> np.ndarray:
+    """psi_1..psi_G (G,) rad measured on an arm's joint positions (M+1, 3) m."""
+    psi = np.full(n_groups, np.nan)
+    return group_parameters(np.ascontiguousarray(points, dtype=float), psi, top, link_length_m)[0][:n_groups]
+
+
 @njit
 def group_parameters(
     points: np.ndarray, psi_rad: np.ndarray, top: int, link_length_m: float
 ) -> tuple[np.ndarray, np.ndarray]:
     """The measured (psi (G+1,) rad, rho (G+1,) in L) of a solved arm's joint positions ``points`` (M+1, 3) m:
-    the G set groups' arm angles ``psi_rad`` (G,) as given and their chords |U_{2g-1} U_{2g+1}| / L, then the
-    tail group from the last backbone-fitted odd joint (position ``top``) two links up the chain, its psi NaN
-    where that chord vanishes and both NaN where the chain has no such tail."""
+    the G set groups' arm angles ``psi_rad`` (G,) as given (measured where a value is NaN) and their chords
+    |U_{2g-1} U_{2g+1}| / L, then the tail group from the last backbone-fitted odd joint (position ``top``) two
+    links up the chain, its psi NaN where that chord vanishes and both NaN where the chain has no such tail."""
     g = psi_rad.shape[0]
     psi_all = np.full(g + 1, np.nan)
     rho = np.full(g + 1, np.nan)
-    psi_all[:g] = psi_rad
     for i in range(g):
         rho[i] = _norm(points[2 * i + 2] - points[2 * i]) / link_length_m
+        given = psi_rad[i]
+        psi_all[i] = given if np.isfinite(given) else _arm_angle(points[2 * i], points[2 * i + 2], points[2 * i + 1], points[0])
     if top + 2 < points.shape[0]:
         rho[g] = _norm(points[top + 2] - points[top]) / link_length_m
         if rho[g] > 1e-9:

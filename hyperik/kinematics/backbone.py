@@ -1,4 +1,4 @@
-"""The mode-function backbone curve (paper section 4.2, eqs. 1-4) and the solve for its coefficients.
+"""The mode-function backbone curve (paper section 4.2, eqs. 1-4): its frame, its coefficients and its samples.
 
 In the backbone frame {XYZ} the unit tangent is ``u = (sin phi cos mu, cos phi cos mu, sin mu)`` and the curve is
 ``X(s) = l * integral_0^s u(sigma) d sigma`` for s in [0, 1], l the curve length.  The paper's three modes
@@ -12,21 +12,59 @@ start and end along +Y whatever the coefficients.  hyperik adds two end-directio
 
 so the curve can arrive along any chosen end tangent ``(sin e_phi cos e_mu, cos e_phi cos e_mu, sin e_mu)``.
 With ``e_phi = e_mu = 0`` it is the paper's backbone.  The end coefficients are set from the wanted end
-tangent; a1..a3 are then solved from ``X(1) = target`` by Newton's method from several starts at once.
+tangent; a1..a3 are then solved from ``X(1) = target`` by Newton's method.  A quadrature is given to the
+kernels by the mode values at its nodes (:class:`Quadrature`), so :func:`mode_angles` is the one place the
+modes are written.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 
 from hyperik.jit import njit
+from hyperik.kinematics.linalg import solve_into
+
+COEFF_BOUND_RAD = 8.0
+# A Newton start is abandoned when its error has not fallen by 3% over 3 iterations (damped steps that make no
+# headway wander until the iteration limit otherwise: measured, 9,000 of 10,000 starts never converge).
+PROGRESS = 0.97
+PROGRESS_WINDOW = 3
+# Roots closer than this (max norm, rad) are the same root.
+ROOT_DEDUP = 1e-6
 
 
-def _gauss_legendre(count: int) -> tuple[np.ndarray, np.ndarray]:
+class Quadrature(NamedTuple):
+    """A quadrature on [0, 1] as the kernels take it: the mode values at its nodes, ``m1 = sin 2 pi s``,
+    ``m2 = 1 - cos 2 pi s``, ``w_end = sin^2(pi s / 2)``, and its weights.  For the curve's samples the first
+    three are (K, 3), one row of 3-point Gauss-Legendre nodes per interval, and the weights (3,) those of one
+    interval."""
+
+    m1: np.ndarray
+    m2: np.ndarray
+    w_end: np.ndarray
+    weights: np.ndarray
+
+
+class Rules(NamedTuple):
+    """The quadratures of a solve: ``coarse`` (16 points) drives the Newton iterations, ``fine`` (64 points)
+    polishes the roots, ``intervals`` samples the curve."""
+
+    coarse: Quadrature
+    fine: Quadrature
+    intervals: Quadrature
+
+
+def _quadrature(nodes: np.ndarray, weights: np.ndarray) -> Quadrature:
+    return Quadrature(np.sin(2 * np.pi * nodes), 1 - np.cos(2 * np.pi * nodes), np.sin(0.5 * np.pi * nodes) ** 2, weights)
+
+
+def gauss_legendre(count: int) -> Quadrature:
+    """The ``count``-point Gauss-Legendre rule on [0, 1]."""
     nodes, weights = np.polynomial.legendre.leggauss(count)
-    return 0.5 * (nodes + 1.0), 0.5 * weights
+    return _quadrature(0.5 * (nodes + 1.0), 0.5 * weights)
 
 
 # 64 points integrate the backbone to ~1e-14 for coefficients up to 8 rad; 16 points drive the Newton
@@ -34,122 +72,166 @@ def _gauss_legendre(count: int) -> tuple[np.ndarray, np.ndarray]:
 # Measured against 32 points: the same outcome for every setting of the first pass on 300 targets at 12, 20 and
 # 40 DOF, the same coverage (3 x 1000 targets, 13 x 100 from 12 to 200 DOF), joint angles within 3e-11 rad,
 # the Newton iterations at half the cost.
-GL_S, GL_W = _gauss_legendre(64)
-_COARSE_S, _COARSE_W = _gauss_legendre(16)
-COEFF_BOUND_RAD = 8.0
-# A Newton start is abandoned when its error has not fallen by 3% over 3 iterations (damped steps that make no
-# headway wander until the iteration limit otherwise: measured, 9,000 of 10,000 starts never converge).
-PROGRESS = 0.97
-# Roots closer than this (max norm, rad) are the same root.
-ROOT_DEDUP = 1e-6
-PROGRESS_WINDOW = 3
+COARSE = gauss_legendre(16)
+FINE = gauss_legendre(64)
 
 
-@dataclass(frozen=True)
-class ModeCoefficients:
-    """Mode coefficients (rad): the paper's a1, a2, a3 and the end-direction pair e_phi, e_mu."""
-
-    a1: float
-    a2: float
-    a3: float
-    e_phi: float = 0.0
-    e_mu: float = 0.0
-
-    def as_array(self) -> np.ndarray:
-        return np.array([self.a1, self.a2, self.a3, self.e_phi, self.e_mu])
+@lru_cache(maxsize=16)
+def interval_rule(samples: int) -> Quadrature:
+    """The curve's sampling rule: 3-point Gauss-Legendre on each of ``samples`` intervals of [0, 1]."""
+    g, gw = np.polynomial.legendre.leggauss(3)
+    h = 1.0 / samples
+    nodes = (np.arange(samples)[:, None] + 0.5 * (g[None, :] + 1)) * h
+    return _quadrature(nodes, 0.5 * h * gw)
 
 
-def mode_angles(coeffs: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """phi(s), mu(s) for coefficient rows ``coeffs`` (..., 5) at parameters ``s`` (S,): each (..., S)."""
-    c = np.asarray(coeffs, dtype=float)[..., None]
-    two_pi_s = 2 * np.pi * s
-    w = np.sin(0.5 * np.pi * s) ** 2
-    one_minus_cos = 1 - np.cos(two_pi_s)
-    phi = c[..., 0, :] * np.sin(two_pi_s) + c[..., 1, :] * one_minus_cos + c[..., 3, :] * w
-    mu = c[..., 2, :] * one_minus_cos + c[..., 4, :] * w
-    return phi, mu
+@lru_cache(maxsize=16)
+def rules(samples: int) -> Rules:
+    """The quadratures of a solve whose curve is sampled with ``samples`` intervals."""
+    return Rules(COARSE, FINE, interval_rule(samples))
 
 
-def tangent(phi: np.ndarray, mu: np.ndarray) -> np.ndarray:
-    """Unit tangent (..., 3) in the backbone frame from the angles phi, mu (...)."""
+@njit
+def mode_angles(c: np.ndarray, m1: float, m2: float, w_end: float) -> tuple[float, float]:
+    """phi, mu (rad) of the coefficients ``c`` (5,) = (a1, a2, a3, e_phi, e_mu) at a node whose mode values are
+    ``m1``, ``m2``, ``w_end`` (:class:`Quadrature`)."""
+    return c[0] * m1 + c[1] * m2 + c[3] * w_end, c[2] * m2 + c[4] * w_end
+
+
+@njit
+def tangent(phi: float, mu: float) -> tuple[float, float, float]:
+    """The unit tangent in the backbone frame at angles phi, mu."""
     cm = np.cos(mu)
-    return np.stack([np.sin(phi) * cm, np.cos(phi) * cm, np.sin(mu)], axis=-1)
+    return np.sin(phi) * cm, np.cos(phi) * cm, np.sin(mu)
 
 
-def end_direction_coefficients(tau_bb: np.ndarray) -> tuple[float, float]:
-    """(e_phi, e_mu) that make the backbone end along the unit vector ``tau_bb`` (3,) of the backbone frame."""
-    return end_coefficients(np.asarray(tau_bb, dtype=float))
+def tangents(coeffs: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Unit tangents (S, 3) in the backbone frame of the coefficients ``coeffs`` (5,) at parameters ``s`` (S,)."""
+    q = _quadrature(np.asarray(s, dtype=float), np.ones(len(s)))
+    return _tangents(np.asarray(coeffs, dtype=float), q.m1, q.m2, q.w_end)
+
+
+@njit
+def _tangents(c: np.ndarray, m1: np.ndarray, m2: np.ndarray, w_end: np.ndarray) -> np.ndarray:
+    out = np.empty((m1.shape[0], 3))
+    for k in range(m1.shape[0]):
+        phi, mu = mode_angles(c, m1[k], m2[k], w_end[k])
+        out[k, 0], out[k, 1], out[k, 2] = tangent(phi, mu)
+    return out
 
 
 @njit
 def end_coefficients(tau_bb: np.ndarray) -> tuple[float, float]:
-    """:func:`end_direction_coefficients`, compiled."""
+    """(e_phi, e_mu) that make the backbone end along the vector ``tau_bb`` (3,) of the backbone frame."""
     tau = tau_bb / np.sqrt(tau_bb[0] ** 2 + tau_bb[1] ** 2 + tau_bb[2] ** 2)
     e_mu = np.arcsin(min(max(tau[2], -1.0), 1.0))
     e_phi = np.arctan2(tau[0], tau[1]) if np.hypot(tau[0], tau[1]) > 1e-12 else 0.0
     return e_phi, e_mu
 
 
-def end_point(coeffs: np.ndarray, length_m: float) -> np.ndarray:
-    """X(1) (..., 3) in the backbone frame by 64-point Gauss-Legendre quadrature."""
-    phi, mu = mode_angles(coeffs, GL_S)
-    return length_m * np.einsum("...sk,s->...k", tangent(phi, mu), GL_W)
+# --------------------------------------------------------------------------------------------------------
+# the backbone frame
 
 
+def backbone_frame(start_direction: np.ndarray, roll_rad: float) -> np.ndarray:
+    """R_base_bb (3, 3): columns are the backbone frame's X, Y, Z axes in the base frame.
 
-def end_point_jacobian(
-    coeffs: np.ndarray, length_m: float, nodes: np.ndarray = GL_S, weights: np.ndarray = GL_W
-) -> tuple[np.ndarray, np.ndarray]:
-    """X(1) (..., 3) and its Jacobian (..., 3, 3) with respect to a1, a2, a3 (quadrature ``nodes``,
-    ``weights`` on [0, 1], default 64-point Gauss-Legendre): :func:`end_point_and_jacobian`, the evaluation
-    the Newton solve makes, for every row of ``coeffs`` (..., 5)."""
-    c = np.asarray(coeffs, dtype=float)
-    rows = c.reshape(-1, 5)
-    m1, m2, w_end, _ = _modes(np.asarray(nodes, dtype=float), np.asarray(weights, dtype=float))
-    wl = np.asarray(weights, dtype=float) * length_m
-    x = np.empty((rows.shape[0], 3))
-    jac = np.empty((rows.shape[0], 3, 3))
-    for i, row in enumerate(rows):
-        x[i], jac[i] = end_point_and_jacobian(row[0], row[1], row[2], row[3], row[4], m1, m2, w_end, wl)
-    return x.reshape(c.shape[:-1] + (3,)), jac.reshape(c.shape[:-1] + (3, 3))
+    Y is the start tangent; with roll 0, Z is the part of +Z0 perpendicular to it (+Y0 where the tangent is
+    along Z0); a roll turns X and Z right-handedly about Y.
+    """
+    return frame(np.asarray(start_direction, dtype=float), float(roll_rad))
 
 
 @njit
-def end_point_and_jacobian(
-    a1: float, a2: float, a3: float, e_phi: float, e_mu: float, m1: np.ndarray, m2: np.ndarray,
-    w_end: np.ndarray, wl: np.ndarray,
+def frame(start_direction: np.ndarray, roll_rad: float) -> np.ndarray:
+    """:func:`backbone_frame`, compiled."""
+    y = start_direction / np.sqrt(start_direction[0] ** 2 + start_direction[1] ** 2 + start_direction[2] ** 2)
+    zp = np.array([0.0, 0.0, 1.0]) - y[2] * y
+    if np.sqrt(zp[0] ** 2 + zp[1] ** 2 + zp[2] ** 2) < 1e-6:
+        zp = np.array([0.0, 1.0, 0.0]) - y[1] * y
+    zp = zp / np.sqrt(zp[0] ** 2 + zp[1] ** 2 + zp[2] ** 2)
+    x = np.array([y[1] * zp[2] - y[2] * zp[1], y[2] * zp[0] - y[0] * zp[2], y[0] * zp[1] - y[1] * zp[0]])
+    c, s = np.cos(roll_rad), np.sin(roll_rad)
+    R = np.empty((3, 3))
+    R[:, 0] = c * x - s * zp
+    R[:, 1] = y
+    R[:, 2] = s * x + c * zp
+    return R
+
+
+@njit
+def frame_problem(
+    row: np.ndarray, k_base_tip: np.ndarray, p_base_tip: np.ndarray
+) -> tuple[np.ndarray, float, float, np.ndarray]:
+    """The coefficient problem of the backbone setting ``row`` (6,) (:meth:`~hyperik.kinematics.parameters.
+    BackboneSetting.row`) for a target: R_base_bb (3, 3), (e_phi, e_mu) for the end tangent ``(1 - w) t0 + w k``
+    and the target point in the backbone frame (3,)."""
+    R = frame(row[0:3].copy(), row[3])
+    t0 = R[:, 1]
+    w = row[5]
+    tau = (1 - w) * t0 + w * k_base_tip
+    if np.sqrt(tau[0] ** 2 + tau[1] ** 2 + tau[2] ** 2) < 1e-6:
+        tau = t0.copy()
+    tau_bb = np.zeros(3)
+    p_bb = np.zeros(3)
+    for i in range(3):
+        for j in range(3):
+            tau_bb[i] += R[j, i] * tau[j]
+            p_bb[i] += R[j, i] * p_base_tip[j]
+    e_phi, e_mu = end_coefficients(tau_bb)
+    return R, e_phi, e_mu, p_bb
+
+
+# --------------------------------------------------------------------------------------------------------
+# the end point and the coefficient solve
+
+
+def end_point_jacobian(
+    coeffs: np.ndarray, length_m: float, quadrature: Quadrature = FINE
 ) -> tuple[np.ndarray, np.ndarray]:
-    """X(1) (3,) and dX(1)/d(a1, a2, a3) (3, 3) by the quadrature whose nodes carry the mode values ``m1``,
-    ``m2``, ``w_end`` and whose weights times the curve length are ``wl``."""
-    x = np.empty(3)
-    jac = np.empty((3, 3))
-    _end_point_and_jacobian_into(a1, a2, a3, e_phi, e_mu, m1, m2, w_end, wl, x, jac)
+    """X(1) (..., 3) and its Jacobian (..., 3, 3) with respect to a1, a2, a3 for every row of ``coeffs``
+    (..., 5), by ``quadrature`` (default the 64-point rule): the evaluation the Newton solve makes."""
+    c = np.asarray(coeffs, dtype=float)
+    rows = np.ascontiguousarray(c.reshape(-1, 5))
+    x, jac = _end_points(rows, float(length_m), quadrature)
+    return x.reshape(c.shape[:-1] + (3,)), jac.reshape(c.shape[:-1] + (3, 3))
+
+
+def end_point(coeffs: np.ndarray, length_m: float) -> np.ndarray:
+    """X(1) (..., 3) in the backbone frame (64-point Gauss-Legendre)."""
+    return end_point_jacobian(coeffs, length_m)[0]
+
+
+@njit
+def _end_points(rows: np.ndarray, length_m: float, q: Quadrature) -> tuple[np.ndarray, np.ndarray]:
+    x = np.empty((rows.shape[0], 3))
+    jac = np.empty((rows.shape[0], 3, 3))
+    wl = q.weights * length_m
+    for i in range(rows.shape[0]):
+        end_point_and_jacobian_into(rows[i], q, wl, x[i], jac[i])
     return x, jac
 
 
 @njit
-def _end_point_and_jacobian_into(
-    a1: float, a2: float, a3: float, e_phi: float, e_mu: float, m1: np.ndarray, m2: np.ndarray,
-    w_end: np.ndarray, wl: np.ndarray, x: np.ndarray, jac: np.ndarray,
-) -> None:
-    """:func:`end_point_and_jacobian` into ``x`` (3,) and ``jac`` (3, 3): the Newton loop allocates nothing."""
+def end_point_and_jacobian_into(c: np.ndarray, q: Quadrature, wl: np.ndarray, x: np.ndarray, jac: np.ndarray) -> None:
+    """X(1) into ``x`` (3,) and dX(1)/d(a1, a2, a3) into ``jac`` (3, 3) for the coefficients ``c`` (5,), by the
+    quadrature ``q`` whose weights times the curve length are ``wl``; allocates nothing."""
     x0 = x1 = x2 = 0.0
     j00 = j01 = j10 = j11 = j02 = j12 = j22 = 0.0
-    for k in range(m1.shape[0]):
-        phi = a1 * m1[k] + a2 * m2[k] + e_phi * w_end[k]
-        mu = a3 * m2[k] + e_mu * w_end[k]
+    for k in range(q.m1.shape[0]):
+        phi, mu = mode_angles(c, q.m1[k], q.m2[k], q.w_end[k])
         sp, cp, sm, cm = np.sin(phi), np.cos(phi), np.sin(mu), np.cos(mu)
         spcm, cpcm = sp * cm * wl[k], cp * cm * wl[k]
         x0 += spcm
         x1 += cpcm
         x2 += sm * wl[k]
-        j00 += cpcm * m1[k]
-        j10 -= spcm * m1[k]
-        j01 += cpcm * m2[k]
-        j11 -= spcm * m2[k]
-        j02 -= sp * sm * wl[k] * m2[k]
-        j12 -= cp * sm * wl[k] * m2[k]
-        j22 += cm * wl[k] * m2[k]
+        j00 += cpcm * q.m1[k]
+        j10 -= spcm * q.m1[k]
+        j01 += cpcm * q.m2[k]
+        j11 -= spcm * q.m2[k]
+        j02 -= sp * sm * wl[k] * q.m2[k]
+        j12 -= cp * sm * wl[k] * q.m2[k]
+        j22 += cm * wl[k] * q.m2[k]
     x[0], x[1], x[2] = x0, x1, x2
     jac[0, 0], jac[0, 1], jac[0, 2] = j00, j01, j02
     jac[1, 0], jac[1, 1], jac[1, 2] = j10, j11, j12
@@ -162,55 +244,45 @@ def default_starts() -> np.ndarray:
     Measured on 100 random targets at 12, 20 and 40 DOF: the same coverage as a 75-start grid with values up
     to +/-2.5 rad, in half the time.
     """
-    return _DEFAULT_STARTS.copy()
-
-
-def _grid_starts() -> np.ndarray:
     vals = np.array([0.0, -1.5, 1.5])
     return np.stack(np.meshgrid(vals, vals, vals, indexing="ij"), axis=-1).reshape(-1, 3)
 
 
 @njit
-def _newton_rows(
-    c: np.ndarray, targets: np.ndarray, lengths_m: np.ndarray, m1: np.ndarray, m2: np.ndarray,
-    w_end: np.ndarray, weights: np.ndarray, iters: int, tol_rel: float, stall_rel: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Damped Newton on a1..a3 of every row of ``c`` (S, 5), compiled; each row runs on its own, towards its
-    own target ``targets[i]`` (3,) with its own curve length ``lengths_m[i]``.
+def newton_rows(
+    c: np.ndarray, targets: np.ndarray, lengths_m: np.ndarray, q: Quadrature, iters: int, tol_rel: float,
+    stall_rel: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Damped Newton on a1..a3 of every row of ``c`` (S, 5), each row on its own, towards its own target
+    ``targets[i]`` (3,) with its own curve length ``lengths_m[i]``, by the quadrature ``q``.
 
-    The quadrature is given by its mode values at the nodes, ``m1 = sin 2 pi s``, ``m2 = 1 - cos 2 pi s``,
-    ``w_end = sin^2(pi s / 2)``, and its weights.  Tolerances are relative to each row's curve length:
-    ``tol_m = tol_rel * l``, ``stall_m = stall_rel * l``.  Returns the rows after the
-    iterations, per row the iteration at which it converged to ``tol_m`` (-1: dropped or not converged), and
-    per row the number of residual evaluations made.
-    With ``stall_m > 0`` a row is dropped once it has not cut its error by ``PROGRESS`` over the last
-    ``PROGRESS_WINDOW`` iterations, and from half the iterations on whenever its error exceeds ``stall_m``.
+    Tolerances are relative to each row's curve length: ``tol_m = tol_rel * l``, ``stall_m = stall_rel * l``.
+    Returns the rows after the iterations and per row the iteration at which it converged to ``tol_m`` (-1:
+    dropped or not converged).  With ``stall_m > 0`` a row is dropped once it has not cut its error by
+    ``PROGRESS`` over the last ``PROGRESS_WINDOW`` iterations, and from half the iterations on whenever its
+    error exceeds ``stall_m``.
     """
     rows = c.copy()
     n_rows = rows.shape[0]
-    n_nodes = m1.shape[0]
     converged_at = np.full(n_rows, -1, dtype=np.int64)
-    evaluations = np.zeros(n_rows, dtype=np.int64)
     history = np.empty(PROGRESS_WINDOW)
-    r = np.empty(3)
     x = np.empty(3)
     jac = np.empty((3, 3))
     step = np.empty(3)
-    wl = np.empty(n_nodes)
+    wl = np.empty(q.weights.shape[0])
     for i in range(n_rows):
-        a1, a2, a3, e_phi, e_mu = rows[i, 0], rows[i, 1], rows[i, 2], rows[i, 3], rows[i, 4]
+        row = rows[i]
         length_m = lengths_m[i]
         target = targets[i]
         tol_m = tol_rel * length_m
         stall_m = stall_rel * length_m
-        for k in range(n_nodes):
-            wl[k] = weights[k] * length_m
+        for k in range(wl.shape[0]):
+            wl[k] = q.weights[k] * length_m
         history[:] = np.inf
         for it in range(iters):
-            evaluations[i] += 1
-            _end_point_and_jacobian_into(a1, a2, a3, e_phi, e_mu, m1, m2, w_end, wl, x, jac)
-            r[0], r[1], r[2] = x[0] - target[0], x[1] - target[1], x[2] - target[2]
-            err = np.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+            end_point_and_jacobian_into(row, q, wl, x, jac)
+            r0, r1, r2 = x[0] - target[0], x[1] - target[1], x[2] - target[2]
+            err = np.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
             if err < tol_m:
                 converged_at[i] = it
                 break
@@ -225,110 +297,32 @@ def _newton_rows(
             det = jac[2, 2] * (jac[0, 0] * jac[1, 1] - jac[0, 1] * jac[1, 0])
             if not abs(det) > 1e-14 * length_m**3:
                 break
-            step[0], step[1], step[2] = -r[0], -r[1], -r[2]
-            _solve3_into(jac, step)
+            step[0], step[1], step[2] = -r0, -r1, -r2
+            solve_into(jac, step)
             norm = np.sqrt(step[0] ** 2 + step[1] ** 2 + step[2] ** 2)
             if norm > 0.5:
                 step *= 0.5 / norm
-            a1 += step[0]
-            a2 += step[1]
-            a3 += step[2]
-            rows[i, 0], rows[i, 1], rows[i, 2] = a1, a2, a3
-            if abs(a1) > COEFF_BOUND_RAD or abs(a2) > COEFF_BOUND_RAD or abs(a3) > COEFF_BOUND_RAD:
+            row[0] += step[0]
+            row[1] += step[1]
+            row[2] += step[2]
+            if abs(row[0]) > COEFF_BOUND_RAD or abs(row[1]) > COEFF_BOUND_RAD or abs(row[2]) > COEFF_BOUND_RAD:
                 break
-    return rows, converged_at, evaluations
+    return rows, converged_at
 
 
 @njit
-def _solve3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """x (3,) with ``a x = b`` for a (3, 3) by Gaussian elimination with partial pivoting."""
-    x = b.copy()
-    _solve3_into(a.copy(), x)
-    return x
-
-
-@njit
-def _solve3_into(m: np.ndarray, x: np.ndarray) -> None:
-    """:func:`_solve3` in place: ``m`` (3, 3) is overwritten by its elimination, ``x`` (3,) by the solution."""
-    for col in range(3):
-        piv = col
-        for row in range(col + 1, 3):
-            if abs(m[row, col]) > abs(m[piv, col]):
-                piv = row
-        if piv != col:
-            for k in range(3):
-                m[col, k], m[piv, k] = m[piv, k], m[col, k]
-            x[col], x[piv] = x[piv], x[col]
-        for row in range(col + 1, 3):
-            f = m[row, col] / m[col, col]
-            for k in range(col, 3):
-                m[row, k] -= f * m[col, k]
-            x[row] -= f * x[col]
-    for row in range(2, -1, -1):
-        acc = x[row]
-        for k in range(row + 1, 3):
-            acc -= m[row, k] * x[k]
-        x[row] = acc / m[row, row]
-
-
-def _modes(nodes: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    return np.sin(2 * np.pi * nodes), 1 - np.cos(2 * np.pi * nodes), np.sin(0.5 * np.pi * nodes) ** 2, weights
-
-
-# (m1, m2, w_end, weights) of the 16-point rule the Newton iterations use and of the 64-point polish
-COARSE_MODES = _modes(_COARSE_S, _COARSE_W)
-FINE_MODES = _modes(GL_S, GL_W)
-
-
-_DEFAULT_STARTS = _grid_starts()
-
-
-def _newton(
-    c: np.ndarray, target: np.ndarray, length_m: float, modes: tuple, iters: int, tol_m: float,
-    stall_m: float | None = None,
-) -> np.ndarray:
-    """The rows of ``c`` (S, 5) that converge to ``tol_m``, in the order they converged (then row order)."""
-    m1, m2, w_end, weights = modes
-    n = c.shape[0]
-    rows, at, _ = _newton_rows(
-        np.ascontiguousarray(c, dtype=float), np.tile(np.asarray(target, dtype=float), (n, 1)),
-        np.full(n, float(length_m)), m1, m2, w_end, weights, int(iters), tol_m / length_m,
-        -1.0 if stall_m is None else stall_m / length_m,
-    )
-    ok = np.flatnonzero(at >= 0)
-    return rows[ok[np.argsort(at[ok], kind="stable")]]
-
-
 def first_roots(
-    targets_bb: np.ndarray, lengths_m: np.ndarray, end_coeffs: np.ndarray, starts: np.ndarray
+    c: np.ndarray, targets: np.ndarray, lengths_m: np.ndarray, rules: Rules
 ) -> tuple[np.ndarray, np.ndarray]:
-    """One Newton start per problem, C problems at once: target ``targets_bb`` (C, 3) m, curve length
-    ``lengths_m`` (C,), (e_phi, e_mu) ``end_coeffs`` (C, 2), start ``starts`` (C, 3).  Returns the roots
-    (C, 5) and which were found (C,); each row is what :func:`solve_coefficients` gives from that start alone.
-    """
-    c = np.ascontiguousarray(np.concatenate([starts, end_coeffs], axis=1), dtype=float)
-    return first_roots_rows(
-        c, np.ascontiguousarray(targets_bb, dtype=float), np.ascontiguousarray(lengths_m, dtype=float),
-        *COARSE_MODES, *FINE_MODES,
-    )
-
-
-@njit
-def first_roots_rows(
-    c: np.ndarray, targets: np.ndarray, lengths_m: np.ndarray, cm1: np.ndarray, cm2: np.ndarray,
-    cw: np.ndarray, cweights: np.ndarray, fm1: np.ndarray, fm2: np.ndarray, fw: np.ndarray,
-    fweights: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`first_roots`, compiled: rows ``c`` (C, 5) are the starts with their end coefficients; the
-    coarse and the fine quadrature are given by their mode values and weights."""
-    coarse, at, _ = _newton_rows(c, targets, lengths_m, cm1, cm2, cw, cweights, 30, 1e-6, 1e-2)
+    """Every row of ``c`` (C, 5) (a start a1..a3 with its end coefficients) solved on its own, as
+    :func:`solve_coefficients` solves one start: 30 stalling iterations on the coarse rule, then 6 on the fine
+    one to 1e-12 of the curve length.  Returns the roots (C, 5) and which were found (C,)."""
+    coarse, at = newton_rows(c, targets, lengths_m, rules.coarse, 30, 1e-6, 1e-2)
     ok = np.flatnonzero(at >= 0)
     found = np.zeros(c.shape[0], dtype=np.bool_)
     roots = np.full(c.shape, np.nan)
     if ok.size:
-        fine, at_fine, _ = _newton_rows(
-            coarse[ok], targets[ok], lengths_m[ok], fm1, fm2, fw, fweights, 6, 1e-12, -1.0
-        )
+        fine, at_fine = newton_rows(coarse[ok], targets[ok], lengths_m[ok], rules.fine, 6, 1e-12, -1.0)
         for j in range(ok.size):
             if at_fine[j] >= 0:
                 roots[ok[j]] = fine[j]
@@ -337,33 +331,37 @@ def first_roots_rows(
 
 
 def solve_coefficients(
-    target_bb: np.ndarray,
-    length_m: float,
-    e_phi: float = 0.0,
-    e_mu: float = 0.0,
-    starts: np.ndarray | None = None,
-    tol_m: float | None = None,
+    target_bb: np.ndarray, length_m: float, e_phi: float = 0.0, e_mu: float = 0.0, starts: np.ndarray | None = None,
 ) -> np.ndarray:
-    """All distinct roots (R, 5) of ``X(1) = target_bb`` found by damped Newton from ``starts`` (S, 3).
-
-    Newton runs on a 16-point quadrature, then polishes on the 64-point one to ``tol_m`` (default 1e-12 of the
-    curve length).  Rows are ordered by bending energy ``integral (phi'^2 + mu'^2) ds`` (the gentlest curve
+    """All distinct roots (R, 5) of ``X(1) = target_bb`` that Newton reaches from ``starts`` (S, 3) (default
+    :func:`default_starts`), ordered by bending energy ``integral (phi'^2 + mu'^2) ds`` (the gentlest curve
     first); an empty array when no start converged.  ``target_bb`` (3,) is in the backbone frame, metres.
-    """
+
+    The coarse iterations run from every start; their roots, deduplicated (many starts find the same one), are
+    polished on the fine rule."""
     a = np.array(default_starts() if starts is None else starts, dtype=float).reshape(-1, 3)
     c = np.concatenate([a, np.tile([e_phi, e_mu], (a.shape[0], 1))], axis=1)
     target = np.asarray(target_bb, dtype=float)
-    tol = 1e-12 * length_m if tol_m is None else tol_m
-    coarse = _newton(c, target, length_m, COARSE_MODES, 30, 1e-6 * length_m, stall_m=1e-2 * length_m)
+    coarse = _converged(c, target, float(length_m), COARSE, 30, 1e-6, 1e-2)
     if coarse.shape[0] == 0:
         return coarse
-    # Deduplicate before the polish: many starts find the same root.
-    coarse = _unique_rows(coarse, 1e-4)
-    roots = _newton(coarse, target, length_m, FINE_MODES, 6, tol)
+    roots = _converged(_unique_rows(coarse, 1e-4), target, float(length_m), FINE, 6, 1e-12, -1.0)
     if roots.shape[0] == 0:
         return roots
-    roots = _unique_rows(roots[np.argsort(bending_energy(roots), kind="stable")], ROOT_DEDUP)
-    return roots
+    return _unique_rows(roots[np.argsort(bending_energy(roots), kind="stable")], ROOT_DEDUP)
+
+
+def _converged(
+    c: np.ndarray, target: np.ndarray, length_m: float, q: Quadrature, iters: int, tol_rel: float, stall_rel: float
+) -> np.ndarray:
+    """The rows of ``c`` (S, 5) that :func:`newton_rows` converges, in the order they converged (then row order)."""
+    n = c.shape[0]
+    rows, at = newton_rows(
+        np.ascontiguousarray(c, dtype=float), np.tile(target, (n, 1)), np.full(n, length_m), q, iters, tol_rel,
+        stall_rel,
+    )
+    ok = np.flatnonzero(at >= 0)
+    return rows[ok[np.argsort(at[ok], kind="stable")]]
 
 
 def _unique_rows(rows: np.ndarray, tol: float) -> np.ndarray:
@@ -377,14 +375,18 @@ def _unique_rows(rows: np.ndarray, tol: float) -> np.ndarray:
 def bending_energy(coeffs: np.ndarray) -> np.ndarray:
     """integral_0^1 (phi'(s)^2 + mu'(s)^2) ds for coefficient rows (..., 5): (...)."""
     c = np.asarray(coeffs, dtype=float)[..., None]
-    s = GL_S
+    s = 0.5 * (np.polynomial.legendre.leggauss(64)[0] + 1.0)
     dphi = (
         c[..., 0, :] * 2 * np.pi * np.cos(2 * np.pi * s)
         + c[..., 1, :] * 2 * np.pi * np.sin(2 * np.pi * s)
         + c[..., 3, :] * 0.5 * np.pi * np.sin(np.pi * s)
     )
     dmu = c[..., 2, :] * 2 * np.pi * np.sin(2 * np.pi * s) + c[..., 4, :] * 0.5 * np.pi * np.sin(np.pi * s)
-    return np.einsum("...s,s->...", dphi**2 + dmu**2, GL_W)
+    return np.einsum("...s,s->...", dphi**2 + dmu**2, FINE.weights)
+
+
+# --------------------------------------------------------------------------------------------------------
+# the sampled curve
 
 
 def sample_curve(coeffs: np.ndarray, length_m: float, samples: int = 1024) -> np.ndarray:
@@ -393,50 +395,24 @@ def sample_curve(coeffs: np.ndarray, length_m: float, samples: int = 1024) -> np
     Each interval is integrated with 3-point Gauss-Legendre, so the polyline vertices lie on the curve to
     quadrature accuracy.
     """
-    return _polyline(np.asarray(coeffs, dtype=float), float(length_m), *interval_rule(int(samples)))
-
-
-_INTERVAL_RULES: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
-
-
-def interval_rule(samples: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Mode values m1, m2, w_end (samples, 3) at the 3-point Gauss-Legendre nodes of every interval, and the
-    node weights (3,) scaled to an interval."""
-    if samples not in _INTERVAL_RULES:
-        g, gw = np.polynomial.legendre.leggauss(3)
-        h = 1.0 / samples
-        nodes = (np.arange(samples)[:, None] + 0.5 * (g[None, :] + 1)) * h
-        m1, m2, w_end, _ = _modes(nodes, gw)
-        _INTERVAL_RULES[samples] = (m1, m2, w_end, 0.5 * h * gw)
-    return _INTERVAL_RULES[samples]
+    return polyline_in_frame(np.asarray(coeffs, dtype=float), float(length_m), np.eye(3), interval_rule(int(samples)))
 
 
 @njit
-def _polyline(
-    c: np.ndarray, length_m: float, m1: np.ndarray, m2: np.ndarray, w_end: np.ndarray, weights: np.ndarray
-) -> np.ndarray:
-    return polyline_in_frame(c, length_m, np.eye(3), m1, m2, w_end, weights)
-
-
-@njit
-def polyline_in_frame(
-    c: np.ndarray, length_m: float, R: np.ndarray, m1: np.ndarray, m2: np.ndarray, w_end: np.ndarray,
-    weights: np.ndarray,
-) -> np.ndarray:
+def polyline_in_frame(c: np.ndarray, length_m: float, R: np.ndarray, q: Quadrature) -> np.ndarray:
     """The sampled curve (K+1, 3) m of coefficients ``c`` (5,), integrated in the backbone frame by the interval
-    rule (:func:`interval_rule`) and mapped by ``R`` (3, 3) as it goes (``R`` = identity: the backbone frame)."""
-    samples = m1.shape[0]
+    rule ``q`` (:func:`interval_rule`) and mapped by ``R`` (3, 3) as it goes (identity: the backbone frame)."""
+    samples = q.m1.shape[0]
     pts = np.zeros((samples + 1, 3))
     bx = by = bz = 0.0
     for j in range(samples):
         sx = sy = sz = 0.0
-        for q in range(weights.shape[0]):
-            phi = c[0] * m1[j, q] + c[1] * m2[j, q] + c[3] * w_end[j, q]
-            mu = c[2] * m2[j, q] + c[4] * w_end[j, q]
-            cm = np.cos(mu)
-            sx += weights[q] * np.sin(phi) * cm
-            sy += weights[q] * np.cos(phi) * cm
-            sz += weights[q] * np.sin(mu)
+        for k in range(q.weights.shape[0]):
+            phi, mu = mode_angles(c, q.m1[j, k], q.m2[j, k], q.w_end[j, k])
+            tx, ty, tz = tangent(phi, mu)
+            sx += q.weights[k] * tx
+            sy += q.weights[k] * ty
+            sz += q.weights[k] * tz
         bx, by, bz = bx + length_m * sx, by + length_m * sy, bz + length_m * sz
         for r in range(3):
             pts[j + 1, r] = R[r, 0] * bx + R[r, 1] * by + R[r, 2] * bz

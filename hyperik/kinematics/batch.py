@@ -1,35 +1,37 @@
 """Many pose targets at once: :func:`solve_batch` and its self-checking :class:`BatchResult`.
 
-With the search on and no root named, the targets' first passes (:func:`hyperik.kinematics.first_pass.batch_first_pass`)
-run in one compiled call and their answers are verified together by forward kinematics; only the targets it
-leaves unsolved go through :func:`hyperik.kinematics.solver.solve` one by one (the second pass, or the reason of a failure).
-The answers are those :func:`hyperik.kinematics.solver.solve` gives for each target alone.
+With the search on, every target goes through the compiled first pass (:func:`hyperik.kinematics.first_pass.
+first_pass`) in one call, its answer checked there by forward kinematics; the answers are those
+:func:`hyperik.kinematics.solver.solve` gives for each target alone.  Without it, each target is
+:func:`hyperik.kinematics.solver.solve_with`.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
 
 import numpy as np
 
 from hyperik.errors import InvalidInputError
-from hyperik.kinematics.chain import Chain, tip_errors
-from hyperik.kinematics.first_pass import run_batch_first_pass
-from hyperik.kinematics.layout import Layout
-from hyperik.kinematics.parameters import row_norms
-from hyperik.kinematics.result import DIRECTION_TOL_RAD, POSITION_TOL_M, IKResult, pose_errors
-from hyperik.kinematics.solver import IKParameters, Target, first_pass_result, solve
+from hyperik.kinematics.chain import Chain
+from hyperik.kinematics.first_pass import first_pass
+from hyperik.kinematics.outcome import Outcome
+from hyperik.kinematics.parameters import IKParameters, Target, row_norms
+from hyperik.kinematics.problem import build_problem, order_of, references
+from hyperik.kinematics.result import POSITION_TOL_M, IKResult, pose_errors
+from hyperik.kinematics.solver import answer_of, solve
 
 
 @dataclass(frozen=True)
 class BatchResult:
     """K answers.  ``q_rad`` (K, n) holds NaN rows where a target was not solved; ``success``, ``attempts``,
-    ``position_error_m``, ``direction_error_rad`` and ``solve_time_s`` are (K,) (for the targets solved in the
-    compiled pass, ``solve_time_s`` is that pass's time per target); ``wall_time_s`` is the whole batch.
-    ``results`` gives the K :class:`hyperik.kinematics.result.IKResult` (built when first asked for)."""
+    ``position_error_m``, ``direction_error_rad`` and ``solve_time_s`` are (K,) (with the search on,
+    ``solve_time_s`` is the compiled pass's time per target, the same for every target); ``wall_time_s`` is
+    the whole batch.  ``results`` gives the K :class:`hyperik.kinematics.result.IKResult` (built when first
+    asked for)."""
 
     q_rad: np.ndarray
     success: np.ndarray
@@ -38,8 +40,7 @@ class BatchResult:
     direction_error_rad: np.ndarray
     solve_time_s: np.ndarray
     wall_time_s: float
-    _build: dict[int, IKResult] = field(default_factory=dict, repr=False, compare=False)
-    _first: Any = field(default=None, repr=False, compare=False)
+    _result: Callable[[int], IKResult] = field(repr=False, compare=False)
 
     def __post_init__(self) -> None:
         k = self.success.shape[0]
@@ -49,10 +50,21 @@ class BatchResult:
             if getattr(self, name).shape != (k,):
                 raise InvalidInputError(f"{name}: expected shape ({k},), got {getattr(self, name).shape}")
 
+    @classmethod
+    def of(cls, results: list[IKResult], wall_time_s: float, dof: int) -> BatchResult:
+        """The batch of K results made one by one."""
+        q = np.array([r.q_rad if r.success else np.full(dof, np.nan) for r in results]).reshape(len(results), dof)
+        return cls(
+            q, np.array([r.success for r in results], dtype=bool), np.array([r.attempts for r in results], dtype=int),
+            np.array([r.position_error_m for r in results], dtype=float),
+            np.array([r.direction_error_rad for r in results], dtype=float),
+            np.array([r.solve_time_s for r in results], dtype=float), wall_time_s, results.__getitem__,
+        )
+
     @cached_property
     def results(self) -> tuple[IKResult, ...]:
-        """The K results: the ones the full search made, and (built now) those of the compiled first pass."""
-        return tuple(self._build[i] if i in self._build else self._first(i) for i in range(len(self)))
+        """The K results."""
+        return tuple(self._result(i) for i in range(len(self)))
 
     def __len__(self) -> int:
         return self.success.shape[0]
@@ -90,40 +102,23 @@ def solve_batch(
     t_start = time.perf_counter()
     p, k_given, k = _checked_rows(p_base_tip, k_base_tip)
     count = p.shape[0]
-    q = np.full((count, chain.dof), np.nan)
-    success = np.zeros(count, dtype=bool)
-    attempts = np.zeros(count, dtype=int)
-    pos_err = np.full(count, np.nan)
-    dir_err = np.full(count, np.nan)
-    times = np.full(count, np.nan)
-    build: dict[int, IKResult] = {}
-    first: Any = None
-    good = np.zeros(count, dtype=bool)
-    layout = Layout(chain.n_ujoints)
-    if count and search and params.root is None and layout.n_groups >= 1:
-        t0 = time.perf_counter()
-        done, knobs, qs, pts, deltas, coeffs, tried, checks, psi_all, rho = run_batch_first_pass(chain, params, p, k)
-        err_p, err_k = _tip_errors(chain, qs, p, k)
-        good = done & (err_p <= POSITION_TOL_M) & (err_k <= DIRECTION_TOL_RAD)
-        good &= np.all(np.abs(np.nan_to_num(qs, nan=np.inf)) <= chain.joint_limit_rad, axis=1)
-        per_target = (time.perf_counter() - t0) / count
-        q[good], success[good], attempts[good] = qs[good], True, tried[good]
-        pos_err[good], dir_err[good], times[good] = err_p[good], err_k[good], per_target
-
-        def first(i: int) -> IKResult:
-            return first_pass_result(
-                chain, params, knobs[i], int(tried[i]), psi_all[i], rho[i], float(deltas[i]), coeffs[i], qs[i],
-                pts[i], float(err_p[i]), float(err_k[i]), float(checks[i, 2]), per_target,
-            )
-
-    for i in np.flatnonzero(~good):
-        r = solve(chain, Target(p[i], k_given[i]), params, search=search)
-        build[int(i)] = r
-        success[i], attempts[i], times[i] = r.success, r.attempts, r.solve_time_s
-        pos_err[i], dir_err[i] = r.position_error_m, r.direction_error_rad
-        if r.success:
-            q[i] = r.q_rad
-    return BatchResult(q, success, attempts, pos_err, dir_err, times, time.perf_counter() - t_start, build, first)
+    if not count or not search or params.root is not None:
+        results = [solve(chain, Target(p[i], k_given[i]), params, search=search) for i in range(count)]
+        return BatchResult.of(results, time.perf_counter() - t_start, chain.dof)
+    problem = build_problem(chain, params)
+    answers = first_pass(p, k, references(chain, None, count), order_of(problem, problem, True), chain.spec, problem.rules)
+    per_target = (time.perf_counter() - t_start) / count
+    success = answers.outcome == Outcome.SOLVED
+    return BatchResult(
+        q_rad=np.where(success[:, None], answers.q, np.nan),
+        success=success,
+        attempts=answers.tried.astype(int),
+        position_error_m=np.where(success, answers.check[:, 0], np.nan),
+        direction_error_rad=np.where(success, answers.check[:, 1], np.nan),
+        solve_time_s=np.full(count, per_target),
+        wall_time_s=time.perf_counter() - t_start,
+        _result=lambda i: answer_of(chain, answers, i, per_target),
+    )
 
 
 def _checked_rows(p_base_tip: np.ndarray, k_base_tip: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -144,17 +139,3 @@ def _checked_rows(p_base_tip: np.ndarray, k_base_tip: np.ndarray) -> tuple[np.nd
     if zero.size:
         raise InvalidInputError(f"k_base_tip: row {zero[0]} must be a non-zero 3-vector")
     return p, k, k / norms[:, None]
-
-
-def _tip_errors(chain: Chain, q: np.ndarray, p: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Position (m) and direction (rad) errors (K,) of the end frames of ``q`` (K, n) (NaN rows give inf):
-    the library's forward kinematics on every answer at once."""
-    ok = np.all(np.isfinite(q), axis=1)
-    err_p = np.full(q.shape[0], np.inf)
-    err_k = np.full(q.shape[0], np.inf)
-    if np.any(ok):
-        err_p[ok], err_k[ok] = tip_errors(
-            np.ascontiguousarray(q[ok]), chain.dh_alpha_rad, chain.dh_a_m, np.ascontiguousarray(p[ok]),
-            np.ascontiguousarray(k[ok]),
-        )
-    return err_p, err_k

@@ -11,14 +11,28 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 
 from hyperik.errors import InvalidInputError
 from hyperik.jit import njit
+from hyperik.kinematics.layout import Layout
 
 MIN_DOF = 4
 MAX_DOF = 400
+
+
+class ArmSpec(NamedTuple):
+    """A chain as the compiled kernels take it: link length L (m), the joint limit (rad), the layout's ``top``
+    and ``n_groups`` (:class:`hyperik.kinematics.layout.Layout`), the DH ``alpha`` (n,) rad and ``a`` (n,) m."""
+
+    link_length_m: float
+    limit_rad: float
+    top: int
+    n_groups: int
+    alpha: np.ndarray
+    a: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -74,6 +88,21 @@ class Chain:
         a.flags.writeable = False
         return a
 
+    @cached_property
+    def layout(self) -> Layout:
+        """Which U-joint plays which role in the method (:class:`hyperik.kinematics.layout.Layout`)."""
+        return Layout(self.n_ujoints)
+
+    @cached_property
+    def spec(self) -> ArmSpec:
+        """The chain as the compiled kernels take it (its arrays writable copies: every kernel takes writable
+        arrays, so that each compiles once)."""
+        layout = self.layout
+        return ArmSpec(
+            self.link_length_m, self.joint_limit_rad, layout.top, layout.n_groups, self.dh_alpha_rad.copy(),
+            self.dh_a_m.copy(),
+        )
+
     def check_joints(self, q: np.ndarray) -> np.ndarray:
         """Return ``q`` as a float array of shape (n,) or (B, n), or raise naming the problem."""
         q = np.asarray(q, dtype=float)
@@ -104,26 +133,10 @@ class ChainPose:
         return np.concatenate([self.p_base_ujoint, self.p_base_tip[..., None, :]], axis=-2)
 
 
-def dh_transforms(theta: np.ndarray, alpha: np.ndarray, a: np.ndarray) -> np.ndarray:
-    """Standard DH matrices ``Rz(theta) Tx(a) Rx(alpha)`` (d = 0), broadcast over leading axes.
-
-    theta, alpha, a: (..., ) radians and metres.  Returns (..., 4, 4).
-    """
-    ct, st = np.cos(theta), np.sin(theta)
-    ca, sa = np.cos(alpha), np.sin(alpha)
-    ca, sa, a = (np.broadcast_to(x, ct.shape) for x in (ca, sa, a))
-    out = np.zeros(ct.shape + (4, 4))
-    out[..., 0, 0] = ct
-    out[..., 0, 1] = -st * ca
-    out[..., 0, 2] = st * sa
-    out[..., 0, 3] = a * ct
-    out[..., 1, 0] = st
-    out[..., 1, 1] = ct * ca
-    out[..., 1, 2] = -ct * sa
-    out[..., 1, 3] = a * st
-    out[..., 2, 1] = sa
-    out[..., 2, 2] = ca
-    out[..., 3, 3] = 1.0
+def dh_transform(theta_rad: float, alpha_rad: float, a_m: float) -> np.ndarray:
+    """The standard DH matrix ``Rz(theta) Tx(a) Rx(alpha)`` (d = 0), (4, 4): :func:`dh_step` from the identity."""
+    out = np.empty((4, 4))
+    dh_step(np.eye(4), float(theta_rad), np.cos(alpha_rad), np.sin(alpha_rad), float(a_m), np.zeros((4, 4)), out)
     return out
 
 
@@ -132,7 +145,7 @@ def forward_kinematics(chain: Chain, q: np.ndarray) -> ChainPose:
     q = chain.check_joints(q)
     single = q.ndim == 1
     qb = np.ascontiguousarray(np.atleast_2d(q))
-    frames = chain_frames(qb, chain.dh_alpha_rad, chain.dh_a_m)
+    frames = chain_frames(qb, chain.spec.alpha, chain.spec.a)
     p_ujoint = frames[:, 0 : chain.dof : 2, :3, 3]
     pose = ChainPose(
         T_base_frame=frames,
@@ -180,29 +193,37 @@ def pose_check(
 
 
 @njit
+def dh_step(
+    prev: np.ndarray, theta: float, ca: float, sa: float, a: float, work: np.ndarray, out: np.ndarray
+) -> None:
+    """``out = prev A`` (4, 4) for the DH row ``A = Rz(theta) Tx(a) Rx(alpha)``, alpha given by its cosine
+    ``ca`` and sine ``sa``: the one place the DH product is written.  ``work`` (4, 4) is scratch space whose last
+    row is (0, 0, 0, 1)."""
+    ct, st = np.cos(theta), np.sin(theta)
+    work[0, 0], work[0, 1], work[0, 2], work[0, 3] = ct, -st * ca, st * sa, a * ct
+    work[1, 0], work[1, 1], work[1, 2], work[1, 3] = st, ct * ca, -ct * sa, a * st
+    work[2, 0], work[2, 1], work[2, 2], work[2, 3] = 0.0, sa, ca, 0.0
+    work[3, 0], work[3, 1], work[3, 2], work[3, 3] = 0.0, 0.0, 0.0, 1.0
+    for r in range(3):
+        for c in range(4):
+            acc = 0.0
+            for k in range(4):
+                acc += prev[r, k] * work[k, c]
+            out[r, c] = acc
+    out[3, 0], out[3, 1], out[3, 2], out[3, 3] = 0.0, 0.0, 0.0, 1.0
+
+
+@njit
 def chain_frames(q: np.ndarray, alpha: np.ndarray, a: np.ndarray) -> np.ndarray:
-    """(B, n+1, 4, 4) frames ``A_1 ... A_i`` for joint vectors ``q`` (B, n), DH ``alpha`` (n,) rad, ``a`` (n,) m;
-    the products of :func:`dh_transforms`, compiled."""
+    """(B, n+1, 4, 4) frames ``A_1 ... A_i`` for joint vectors ``q`` (B, n), DH ``alpha`` (n,) rad, ``a`` (n,)
+    m: :func:`dh_step` row after row."""
     n_batch, n = q.shape
     out = np.zeros((n_batch, n + 1, 4, 4))
     ca, sa = np.cos(alpha), np.sin(alpha)
-    A = np.zeros((4, 4))
-    A[3, 3] = 1.0
+    work = np.zeros((4, 4))
     for b in range(n_batch):
         for k in range(4):
             out[b, 0, k, k] = 1.0
         for i in range(n):
-            ct, st = np.cos(q[b, i]), np.sin(q[b, i])
-            A[0, 0], A[0, 1], A[0, 2], A[0, 3] = ct, -st * ca[i], st * sa[i], a[i] * ct
-            A[1, 0], A[1, 1], A[1, 2], A[1, 3] = st, ct * ca[i], -ct * sa[i], a[i] * st
-            A[2, 1], A[2, 2] = sa[i], ca[i]
-            prev = out[b, i]
-            cur = out[b, i + 1]
-            for r in range(3):
-                for c in range(4):
-                    acc = 0.0
-                    for k in range(4):
-                        acc += prev[r, k] * A[k, c]
-                    cur[r, c] = acc
-            cur[3, 3] = 1.0
+            dh_step(out[b, i], q[b, i], ca[i], sa[i], a[i], work, out[b, i + 1])
     return out

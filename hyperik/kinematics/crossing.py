@@ -92,14 +92,22 @@ def fit_joint(
     lo, t = crossed_segment(curve, c, radius_m, start, step_m)
     if lo < 0:
         return -1.0
-    vx = curve[lo, 0] + t * (curve[lo + 1, 0] - curve[lo, 0]) - c[0]
-    vy = curve[lo, 1] + t * (curve[lo + 1, 1] - curve[lo, 1]) - c[1]
-    vz = curve[lo, 2] + t * (curve[lo + 1, 2] - curve[lo, 2]) - c[2]
-    scale = radius_m / np.sqrt(vx * vx + vy * vy + vz * vz)
-    pts[joint, 0] = c[0] + vx * scale
-    pts[joint, 1] = c[1] + vy * scale
-    pts[joint, 2] = c[2] + vz * scale
+    x = curve[lo, 0] + t * (curve[lo + 1, 0] - curve[lo, 0])
+    y = curve[lo, 1] + t * (curve[lo + 1, 1] - curve[lo, 1])
+    z = curve[lo, 2] + t * (curve[lo + 1, 2] - curve[lo, 2])
+    place_at_distance(c, x, y, z, radius_m, pts[joint])
     return lo + t
+
+
+@njit
+def curve_reach(curve: np.ndarray, centre: np.ndarray, radius_m: float, start: float) -> float:
+    """How far (m) the curve's vertices at or below position ``start`` get outside the sphere (centre, radius):
+    the largest ``|X_j - centre| - radius``; negative where they all stay inside (the shortfall of a fit that
+    finds no crossing)."""
+    best = -np.inf
+    for j in range(int(np.floor(start)) + 1):
+        best = max(best, _gap(curve, j, centre, radius_m))
+    return best
 
 
 @njit
@@ -131,12 +139,18 @@ def _segment_sphere(curve: np.ndarray, lo: int, c: np.ndarray, r: float) -> floa
 
 
 @njit
-def place_at_distance(centre: np.ndarray, point: np.ndarray, radius_m: float) -> np.ndarray:
-    """:func:`at_distance`, compiled: centre (3,), point (3,), both float arrays."""
-    v = point - centre
-    return centre + v * (radius_m / np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]))
+def place_at_distance(centre: np.ndarray, x: float, y: float, z: float, radius_m: float, out: np.ndarray) -> None:
+    """The point (x, y, z) moved along the ray from ``centre`` (3,) so that it lies exactly ``radius_m`` away,
+    into ``out`` (3,)."""
+    vx, vy, vz = x - centre[0], y - centre[1], z - centre[2]
+    scale = radius_m / np.sqrt(vx * vx + vy * vy + vz * vz)
+    out[0] = centre[0] + vx * scale
+    out[1] = centre[1] + vy * scale
+    out[2] = centre[2] + vz * scale
 
 
 def at_distance(centre: np.ndarray, point: np.ndarray, radius_m: float) -> np.ndarray:
-    """``point`` moved along the ray from ``centre`` so that it lies exactly ``radius_m`` away."""
-    return place_at_distance(np.asarray(centre, dtype=float), np.asarray(point, dtype=float), float(radius_m))
+    """``point`` (3,) moved along the ray from ``centre`` (3,) so that it lies exactly ``radius_m`` away."""
+    out = np.empty(3)
+    place_at_distance(np.asarray(centre, dtype=float), *(float(v) for v in point), float(radius_m), out)
+    return out

@@ -1,100 +1,31 @@
-"""The search's first pass, compiled: one cheap attempt per backbone setting, many settings per call.
+"""The search over backbone settings, compiled: every target's settings tried in one call, in a fixed order.
 
-An attempt here is the whole modified-modal solution on the root its first Newton start reaches
-(:func:`hyperik.kinematics.modal.first_root`): backbone frame and end coefficients, the Newton solve, the sampled curve,
-the odd joints with the rho adjustment (:func:`hyperik.kinematics.odd_joints.fit_odd`), the arm-angle joints, the
-closed-form joint angles and a forward-kinematics check, the same steps as :func:`hyperik.kinematics.solver.solve_on_backbone`
-takes in Python, from the same compiled pieces.  :func:`first_pass_chunk` goes through the settings in order
-and stops at the first whose answer passes the check; the caller verifies that answer again with
-:func:`hyperik.kinematics.result.verify` before calling it a success.
+For each target (:func:`first_pass`): the reach check; the first setting (a warm start from a solved neighbour,
+else the user's own); then, where the search is on, the user's own setting (after a warm start) and the
+candidates of :func:`candidate_table`, none tried twice; each setting one :func:`hyperik.kinematics.attempt.
+attempt` on the root its first Newton start reaches, until one solves the target.  Where none does, the
+joint-space polish (:func:`hyperik.kinematics.polish.polish`) starts from the candidate whose joints went least
+beyond their limits.  The answer of a target that stays unsolved is its most informative failure, the latest
+stage any setting reached (the first of those settings).
 """
 
 from __future__ import annotations
 
-from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 
 from hyperik.jit import njit
-from hyperik.kinematics import backbone as bb
-from hyperik.kinematics.arm_angles import group_parameters, place_arm_joints
-from hyperik.kinematics.chain import Chain, tip_errors
-from hyperik.kinematics.joint_angles import close_chain
-from hyperik.kinematics.layout import Layout
-from hyperik.kinematics.modal import curve_samples, default_curve_length, frame_problem
-from hyperik.kinematics.odd_joints import FIT_LEFTOVER_OUT, FIT_NO_RHO, FIT_OK, fit_odd
-from hyperik.kinematics.parameters import RHO_MAX, RHO_MIN, IKParameters
-from hyperik.kinematics.result import DIRECTION_TOL_RAD, POSITION_TOL_M
+from hyperik.kinematics.arm_angles import group_parameters
+from hyperik.kinematics.attempt import Attempt, attempt, reach
+from hyperik.kinematics.backbone import Rules
+from hyperik.kinematics.chain import ArmSpec, chain_frames
+from hyperik.kinematics.joint_angles import JointReference
+from hyperik.kinematics.outcome import Outcome
+from hyperik.kinematics.parameters import RHO_MAX, RHO_MIN, ROW_SIZE, ArmShape
+from hyperik.kinematics.polish import polish
 
-# outcome of each setting, in the order of hyperik.kinematics.result.Failure's rank (0 = solved)
-SOLVED, SHORT_CURVE, NO_FIRST_ROOT, FIT, RHO, JOINT_LIMIT, VERIFY = range(7)
-RANK = np.array([99, 1, 1, 2, 3, 4, 5])  # Failure.rank of each outcome
-
-
-@njit
-def first_pass_chunk(
-    knobs: np.ndarray, starts: np.ndarray, p_tip: np.ndarray, k_tip: np.ndarray, link_length_m: float,
-    limit_rad: float, top: int, n_groups: int, psi: np.ndarray, rho0: np.ndarray, rho_target: float,
-    rho_adjust: bool, rho_min: float, rho_max: float, q_reference: np.ndarray, has_reference: bool,
-    alpha: np.ndarray, a: np.ndarray, coarse: tuple, fine: tuple, intervals: tuple, pos_tol_m: float,
-    dir_tol_rad: float,
-) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray]:
-    """Attempts for C settings ``knobs`` (C, 6): start direction (3), roll (rad), curve length (m), end-tangent
-    weight; ``starts`` (C, 3) the first Newton start of each.  ``coarse`` and ``fine`` are
-    :data:`hyperik.kinematics.backbone.COARSE_MODES` and ``FINE_MODES``, ``intervals`` the curve's
-    :func:`hyperik.kinematics.backbone.interval_rule`.
-
-    Returns (index of the first solved setting or -1, outcome (C,) of every setting up to it, joint angles
-    (n,), joint positions (M+1, 3), Delta, mode coefficients (5,), its check (3,): position error m, direction
-    error rad, largest |q_i| rad) - the last five only meaningful for a solved setting.
-    """
-    n_set = knobs.shape[0]
-    m = alpha.shape[0] // 2
-    outcome = np.full(n_set, -1, dtype=np.int64)
-    dist = np.sqrt(p_tip[0] ** 2 + p_tip[1] ** 2 + p_tip[2] ** 2)
-    cm1, cm2, cw, cweights = coarse
-    fm1, fm2, fw, fweights = fine
-    im1, im2, iw, iweights = intervals
-    base = np.full((m + 1, 3), np.nan)
-    base[0] = 0.0
-    base[m] = p_tip
-    base[m - 1] = p_tip - link_length_m * k_tip
-    row = np.empty((1, 5))
-    for i in range(n_set):
-        # Each setting's Newton start is solved only when its turn comes: the search stops at the first success.
-        if knobs[i, 4] < dist * (1 + 1e-6):
-            outcome[i] = SHORT_CURVE
-            continue
-        R, e_phi, e_mu, target_bb = frame_problem(knobs[i, 0:3].copy(), knobs[i, 3], k_tip, knobs[i, 5], p_tip)
-        row[0, 0:3] = starts[i]
-        row[0, 3], row[0, 4] = e_phi, e_mu
-        roots, found = bb.first_roots_rows(
-            row, target_bb.reshape(1, 3), knobs[i, 4:5].copy(), cm1, cm2, cw, cweights, fm1, fm2, fw, fweights
-        )
-        if not found[0]:
-            outcome[i] = NO_FIRST_ROOT
-            continue
-        root = roots[0]
-        curve = bb.polyline_in_frame(root, knobs[i, 4], R, im1, im2, iw, iweights)
-        fit, delta, pts, _, _ = fit_odd(
-            curve, base, link_length_m, top, n_groups, rho0, rho_target, rho_adjust, rho_min, rho_max
-        )
-        if fit != FIT_OK:
-            outcome[i] = RHO if fit == FIT_NO_RHO or fit == FIT_LEFTOVER_OUT else FIT
-            continue
-        place_arm_joints(pts, psi, link_length_m)
-        q, inside = close_chain(pts, link_length_m, limit_rad, q_reference, has_reference)
-        if not inside:
-            outcome[i] = JOINT_LIMIT
-            continue
-        pos_err, dir_err = tip_errors(q.reshape(1, -1), alpha, a, p_tip.reshape(1, 3), k_tip.reshape(1, 3))
-        if pos_err[0] > pos_tol_m or dir_err[0] > dir_tol_rad or np.max(np.abs(q)) > limit_rad:
-            outcome[i] = VERIFY
-            continue
-        outcome[i] = SOLVED
-        return i, outcome, q, pts, delta, root, np.array([pos_err[0], dir_err[0], np.max(np.abs(q))])
-    return -1, outcome, np.zeros(2 * m), base, np.nan, np.full(5, np.nan), np.full(3, np.nan)
-
+MODAL, POLISHED = 0, 1  # how an answer was found (Answers.method)
 
 # (start direction, roll in deg) in the order the search turns them: the user's start direction (0) and the two
 # tilted from +X0 towards the target (1: 40 deg, 2: 65 deg), rolled by 0, 90, 180, -90 deg.  Measured on 300
@@ -112,19 +43,67 @@ TILT_RAD = np.radians(np.array([40.0, 65.0]))
 LENGTH_OFFSETS = np.array([0.0, 0.6, 1.2, 1.8, -0.6, -1.2])
 
 
-@njit
-def candidate_table(
-    p_tip: np.ndarray, start_direction: np.ndarray, roll_rad: float, default_length_m: float,
-    link_length_m: float, end_tangent_weight: float, own_length_m: float,
-) -> np.ndarray:
-    """The settings the search turns after the user's own, in order: rows (S, 6) of start direction (3),
-    roll (rad), curve length (m), end-tangent weight.
+class Setting(NamedTuple):
+    """One setting of a solve as the kernels take it: the backbone ``row`` (6,), the first Newton ``start``
+    (3,), the arm knobs, whether the curve length is the default one (which a chain without equivalent links
+    searches: :func:`hyperik.kinematics.attempt.one_link_length`), and the explicit curve length (m, NaN for the
+    default)."""
 
-    ``start_direction`` is the user's (unit), ``default_length_m`` the curve length the offsets start from,
-    ``own_length_m`` the user's explicit curve length (NaN for the default): the row equal to the user's own
-    setting is left out.
-    """
+    row: np.ndarray
+    start: np.ndarray
+    shape: ArmShape
+    default_length: bool
+    own_length_m: float
+
+
+class Order(NamedTuple):
+    """Which settings a target is tried with: the first setting (a warm start, else the user's own), then
+    where ``search`` the user's own again if ``own_again`` (the first was a warm start that differs from it) and
+    the candidates turned from it, leaving out the user's own and, where ``skip_first`` (both share the arm
+    knobs), the first."""
+
+    first: Setting
+    own: Setting
+    search: bool
+    own_again: bool
+    skip_first: bool
+
+
+class Answers(NamedTuple):
+    """The first pass of K targets.  ``outcome`` (K,) is SOLVED or the most informative failure (its
+    ``detail`` and ``value`` as in :mod:`hyperik.kinematics.attempt`); ``method`` MODAL or POLISHED; ``row``
+    (K, 6) the backbone setting of the answer (or of that failure), ``segment`` 0 where it is the first
+    setting's and 1 where the user's own setting's or a candidate's, ``as_given`` whether it is that segment's
+    setting as given (not a candidate); ``tried`` the settings tried (the polish counting as one); ``q`` (K, n), ``points`` (K, M+1, 3),
+    ``delta``, ``coefficients`` (K, 5), ``curve_length_m``, ``check`` (K, 3), ``psi`` and ``rho`` (K, G+1) as
+    the attempt and :func:`hyperik.kinematics.arm_angles.group_parameters` give them, NaN where not solved."""
+
+    outcome: np.ndarray
+    detail: np.ndarray
+    value: np.ndarray
+    method: np.ndarray
+    row: np.ndarray
+    segment: np.ndarray
+    as_given: np.ndarray
+    tried: np.ndarray
+    q: np.ndarray
+    points: np.ndarray
+    delta: np.ndarray
+    coefficients: np.ndarray
+    curve_length_m: np.ndarray
+    check: np.ndarray
+    psi: np.ndarray
+    rho: np.ndarray
+
+
+@njit
+def candidate_table(p_tip: np.ndarray, own: Setting, link_length_m: float) -> np.ndarray:
+    """The settings the search turns after the user's own ``own``, in order: rows (S, 6) (start direction,
+    roll, curve length, end-tangent weight).  Curve lengths are offset from the own row's, the start directions
+    tilted from it towards the target, the frames rolled from its roll; a row equal to the user's own setting
+    (its explicit curve length) is left out."""
     dist = np.sqrt(p_tip[0] ** 2 + p_tip[1] ** 2 + p_tip[2] ** 2)
+    roll_rad, default_length_m, end_tangent_weight = own.row[3], own.row[4], own.row[5]
     lengths = np.empty(LENGTH_OFFSETS.shape[0])
     n_len = 0
     for o in LENGTH_OFFSETS:
@@ -143,7 +122,7 @@ def candidate_table(
             weights[n_w] = w
             n_w += 1
     dirs = np.empty((3, 3))
-    dirs[0] = start_direction
+    dirs[0] = own.row[0:3]
     n_dir = 1
     perp = np.array([0.0, p_tip[1], p_tip[2]])  # the target's part perpendicular to +X0
     norm = np.sqrt(perp[1] ** 2 + perp[2] ** 2)
@@ -153,7 +132,7 @@ def candidate_table(
             t = np.array([np.cos(a), 0.0, 0.0]) + np.sin(a) * perp
             dirs[n_dir] = t / np.sqrt(t[0] ** 2 + t[1] ** 2 + t[2] ** 2)
             n_dir += 1
-    out = np.empty((n_w * FRAME_INDEX.shape[0] * n_len, 6))
+    out = np.empty((n_w * FRAME_INDEX.shape[0] * n_len, ROW_SIZE))
     n = 0
     for iw in range(n_w):
         for f in range(FRAME_INDEX.shape[0]):
@@ -162,11 +141,11 @@ def candidate_table(
             d = dirs[FRAME_INDEX[f]]
             roll = roll_rad + FRAME_ROLL_RAD[f]
             for il in range(n_len):
-                own = (
-                    FRAME_INDEX[f] == 0 and roll == roll_rad and lengths[il] == own_length_m
+                mine = (
+                    FRAME_INDEX[f] == 0 and roll == roll_rad and lengths[il] == own.own_length_m
                     and weights[iw] == end_tangent_weight
                 )
-                if own:
+                if mine:
                     continue
                 out[n, 0:3] = d
                 out[n, 3], out[n, 4], out[n, 5] = roll, lengths[il], weights[iw]
@@ -175,111 +154,128 @@ def candidate_table(
 
 
 @njit
-def batch_first_pass(
-    p_tips: np.ndarray, k_tips: np.ndarray, own: np.ndarray, own_length_m: float, start: np.ndarray,
-    link_length_m: float, limit_rad: float, top: int, n_groups: int, psi: np.ndarray, rho0: np.ndarray,
-    rho_target: float, rho_adjust: bool, rho_min: float, rho_max: float, alpha: np.ndarray, a: np.ndarray,
-    coarse: tuple, fine: tuple, intervals: tuple, pos_tol_m: float, dir_tol_rad: float,
-) -> tuple[np.ndarray, ...]:
-    """The first pass for K targets ``p_tips``, ``k_tips`` (K, 3) with the same parameters, no reference
-    joints: the user's own setting ``own`` (6,) (its curve length resolved; ``own_length_m`` NaN where it is
-    the default), then :func:`candidate_table`, each target on its own.
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    for j in range(a.shape[0]):
+        if a[j] != b[j]:
+            return False
+    return True
 
-    Returns (solved (K,), the knob row of the winning setting (K, 6), joint angles (K, n), joint positions
-    (K, M+1, 3), Delta (K,), mode coefficients (K, 5), settings tried (K,), the check of each answer (K, 3):
-    position error m, direction error rad, largest |q_i| rad, and the arm's measured psi and rho (K, G+1) each
-    (:func:`hyperik.kinematics.arm_angles.group_parameters`)); rows of unsolved targets (out of reach, or no setting solved:
-    the caller takes them through the whole search) hold NaN.
-    """
+
+@njit
+def settings_of(p_tip: np.ndarray, order: Order, link_length_m: float) -> tuple[np.ndarray, int]:
+    """The rows (S, 6) a target is tried with, in order (:class:`Order`), and how many of them, from the first,
+    belong to the first setting (1)."""
+    if not order.search:
+        return order.first.row.reshape(1, ROW_SIZE).copy(), 1
+    table = candidate_table(p_tip, order.own, link_length_m)
+    rows = np.empty((table.shape[0] + 2, ROW_SIZE))
+    rows[0] = order.first.row
+    n = 1
+    if order.own_again:
+        rows[n] = order.own.row
+        n += 1
+    for i in range(table.shape[0]):
+        if _same(table[i], order.own.row) or (order.skip_first and _same(table[i], order.first.row)):
+            continue
+        rows[n] = table[i]
+        n += 1
+    return rows[:n], 1
+
+
+@njit
+def polish_miss(a: Attempt, limit_rad: float) -> float:
+    """How far an attempt's arm is from a modal answer, for the choice of the polish's start: a joint-limit
+    answer by how far its worst joint goes beyond the limit (rad, below 2 pi), an arm whose leftover link misses
+    [sqrt 2, 2] by that miss (L) plus 2 pi; +inf for the rest."""
+    if a.outcome == Outcome.JOINT_LIMIT:
+        return a.check[2] - limit_rad
+    if a.outcome == Outcome.RHO:
+        return 2 * np.pi + max(RHO_MIN - a.value, 0.0) + max(a.value - RHO_MAX, 0.0)
+    return np.inf
+
+
+@njit
+def _record(out: Answers, t: int, a: Attempt, row: np.ndarray, segment: int, as_given: bool) -> None:
+    out.outcome[t], out.detail[t], out.value[t] = a.outcome, a.detail, a.value
+    out.row[t] = row
+    out.segment[t] = segment
+    out.as_given[t] = as_given
+
+
+@njit
+def _answer(out: Answers, t: int, a: Attempt, psi: np.ndarray, top: int, link_length_m: float) -> None:
+    out.q[t] = a.q
+    out.points[t] = a.points
+    out.delta[t] = a.delta
+    out.coefficients[t] = a.coefficients
+    out.curve_length_m[t] = a.curve_length_m
+    out.check[t] = a.check
+    out.psi[t], out.rho[t] = group_parameters(a.points, psi, top, link_length_m)
+
+
+@njit
+def _empty_answers(n_targets: int, arm: ArmSpec) -> Answers:
+    n = arm.alpha.shape[0]
+    g = arm.n_groups
+    return Answers(
+        np.full(n_targets, Outcome.OUT_OF_REACH, dtype=np.int64), np.zeros(n_targets, dtype=np.int64),
+        np.full(n_targets, np.nan), np.zeros(n_targets, dtype=np.int64), np.full((n_targets, ROW_SIZE), np.nan),
+        np.zeros(n_targets, dtype=np.int64), np.zeros(n_targets, dtype=np.bool_), np.zeros(n_targets, dtype=np.int64),
+        np.full((n_targets, n), np.nan), np.full((n_targets, n // 2 + 1, 3), np.nan), np.full(n_targets, np.nan),
+        np.full((n_targets, 5), np.nan), np.full(n_targets, np.nan), np.full((n_targets, 3), np.nan),
+        np.full((n_targets, g + 1), np.nan), np.full((n_targets, g + 1), np.nan),
+    )
+
+
+@njit
+def first_pass(
+    p_tips: np.ndarray, k_tips: np.ndarray, refs: JointReference, order: Order, arm: ArmSpec, rules: Rules
+) -> Answers:
+    """The first pass for K targets ``p_tips``, ``k_tips`` (K, 3) (unit directions), each with the joint
+    reference ``refs.q[t]`` (K, n) where ``refs.given``, the settings in the ``order`` given."""
     n_targets = p_tips.shape[0]
-    n = alpha.shape[0]
-    m = n // 2
-    solved = np.zeros(n_targets, dtype=np.bool_)
-    won_knobs = np.full((n_targets, 6), np.nan)
-    qs = np.full((n_targets, n), np.nan)
-    points = np.full((n_targets, m + 1, 3), np.nan)
-    deltas = np.full(n_targets, np.nan)
-    coeffs = np.full((n_targets, 5), np.nan)
-    attempts = np.zeros(n_targets, dtype=np.int64)
-    checks = np.full((n_targets, 3), np.nan)
-    psi_meas = np.full((n_targets, n_groups + 1), np.nan)
-    rho_meas = np.full((n_targets, n_groups + 1), np.nan)
-    q_ref = np.zeros(n)
+    m = arm.alpha.shape[0] // 2
+    out = _empty_answers(n_targets, arm)
     for t in range(n_targets):
         p, k = p_tips[t], k_tips[t]
-        dist = np.sqrt(p[0] ** 2 + p[1] ** 2 + p[2] ** 2)
-        w = p - link_length_m * k
-        wrist = np.sqrt(w[0] ** 2 + w[1] ** 2 + w[2] ** 2)
-        if dist > m * link_length_m * (1 + 1e-12) or wrist > (m - 1) * link_length_m * (1 + 1e-12):
-            attempts[t] = 1
+        ref = JointReference(refs.q[t], refs.given)
+        where, dist = reach(p, k, m, arm.link_length_m)
+        if where != 0:
+            out.detail[t], out.value[t], out.tried[t] = where, dist, 1
             continue
-        table = candidate_table(p, own[0:3].copy(), own[3], own[4], link_length_m, own[5], own_length_m)
-        rows = np.empty((table.shape[0] + 1, 6))
-        rows[0] = own
-        n_rows = 1
-        for i in range(table.shape[0]):
-            same = True
-            for j in range(6):
-                if table[i, j] != own[j]:
-                    same = False
-            if not same:
-                rows[n_rows] = table[i]
-                n_rows += 1
-        starts = np.empty((n_rows, 3))
-        for i in range(n_rows):
-            starts[i] = start
-        won, _, q, pts, delta, c, check = first_pass_chunk(
-            rows[:n_rows], starts, p, k, link_length_m, limit_rad, top, n_groups, psi, rho0, rho_target,
-            rho_adjust, rho_min, rho_max, q_ref, False, alpha, a, coarse, fine, intervals, pos_tol_m, dir_tol_rad,
-        )
-        attempts[t] = won + 1 if won >= 0 else n_rows
-        if won >= 0:
-            solved[t] = True
-            won_knobs[t] = rows[won]
-            qs[t] = q
-            points[t] = pts
-            deltas[t] = delta
-            coeffs[t] = c
-            checks[t] = check
-            psi_meas[t], rho_meas[t] = group_parameters(pts, psi, top, link_length_m)
-    return solved, won_knobs, qs, points, deltas, coeffs, attempts, checks, psi_meas, rho_meas
-
-
-def run_batch_first_pass(
-    chain: Chain, params: IKParameters, p_base_tip: np.ndarray, k_base_tip: np.ndarray
-) -> tuple[np.ndarray, ...]:
-    """:func:`batch_first_pass` for targets ``p_base_tip``, ``k_base_tip`` (K, 3) (unit directions) and the
-    parameters of a search without a warm start or reference joints (``params.root`` None, G >= 1)."""
-    key = (id(chain), id(params))
-    hit = _LAST_ARGUMENTS.get(key)
-    if hit is None or hit[0] is not chain or hit[1] is not params:
-        if len(_LAST_ARGUMENTS) >= 64:
-            _LAST_ARGUMENTS.clear()
-        hit = _LAST_ARGUMENTS[key] = (chain, params, _fixed_arguments(chain, params))
-    return batch_first_pass(
-        np.ascontiguousarray(p_base_tip, dtype=float), np.ascontiguousarray(k_base_tip, dtype=float), *hit[2]
-    )
-
-
-# The arguments of the chains and parameters used last, by identity: a solve in a loop over targets finds its
-# own objects here without hashing them (the entries hold the objects, so their ids are not reused meanwhile).
-_LAST_ARGUMENTS: dict[tuple[int, int], tuple] = {}
-
-
-@lru_cache(maxsize=64)
-def _fixed_arguments(chain: Chain, params: IKParameters) -> tuple:
-    """The arguments of :func:`batch_first_pass` after the targets, for one chain and one set of parameters
-    (both frozen: a single-target solve pays for them once, not per call).  The arrays are read only."""
-    layout = Layout(chain.n_ujoints)
-    length = params.curve_length_m or default_curve_length(chain, params)
-    own = np.array([*params.start_direction, params.roll_rad, length, params.end_tangent_weight], dtype=float)
-    start = np.zeros(3) if params.coefficients_guess is None else np.asarray(params.coefficients_guess, float)
-    psi, rho0 = params.psi_values(layout.n_groups), params.rho_values(layout.n_groups)
-    for array in (own, start, psi, rho0):
-        array.flags.writeable = False
-    return (
-        own, np.nan if params.curve_length_m is None else float(params.curve_length_m), start,
-        chain.link_length_m, chain.joint_limit_rad, layout.top, layout.n_groups, psi, rho0,
-        float(params.rho_target), bool(params.rho_adjust), RHO_MIN, RHO_MAX, chain.dh_alpha_rad, chain.dh_a_m,
-        bb.COARSE_MODES, bb.FINE_MODES, bb.interval_rule(curve_samples(chain)), POSITION_TOL_M, DIRECTION_TOL_RAD,
-    )
+        rows, n_first = settings_of(p, order, arm.link_length_m)
+        best_rank = -1
+        # the polish starts from the joint-limit answer whose joints went least beyond their limits, else from
+        # the arm whose leftover link rho_1 came nearest [sqrt 2, 2]
+        closest, closest_miss = -1, np.inf
+        closest_attempt = Attempt(Outcome.JOINT_LIMIT, 0, 0.0, np.zeros(2 * m), np.zeros((m + 1, 3)), 0.0, np.zeros(5), 0.0, np.zeros(3))
+        for i in range(rows.shape[0]):
+            s = order.first if i < n_first else order.own
+            as_given = i == 0 or (order.own_again and i == n_first)
+            a = attempt(rows[i], s.start, arm, rules, s.shape, ref, (p, k))
+            out.tried[t] = i + 1
+            segment = 0 if i < n_first else 1
+            if a.outcome == Outcome.SOLVED:
+                _record(out, t, a, rows[i], segment, as_given)
+                _answer(out, t, a, s.shape.psi, arm.top, arm.link_length_m)
+                break
+            rank = a.outcome + 0  # (an int: numba does not convert an IntEnum by int())
+            if rank > best_rank:
+                best_rank = rank
+                _record(out, t, a, rows[i], segment, as_given)
+            miss = polish_miss(a, arm.limit_rad)
+            if miss < closest_miss:
+                closest, closest_miss, closest_attempt = i, miss, a
+        if out.outcome[t] == Outcome.SOLVED or closest < 0 or not order.search:
+            continue
+        ok, q, check = polish(closest_attempt.q, arm, p, k)
+        out.tried[t] += 1
+        if ok:
+            c = closest_attempt
+            pts = chain_frames(q.reshape(1, -1), arm.alpha, arm.a)[0, 0::2, :3, 3].copy()
+            polished = Attempt(Outcome.SOLVED, 0, np.nan, q, pts, c.delta, c.coefficients, c.curve_length_m, check)
+            as_given = closest == 0 or (order.own_again and closest == n_first)
+            _record(out, t, polished, rows[closest], 0 if closest < n_first else 1, as_given)
+            _answer(out, t, polished, np.full(arm.n_groups, np.nan), arm.top, arm.link_length_m)
+            out.method[t] = POLISHED
+    return out

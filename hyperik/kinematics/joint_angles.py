@@ -13,13 +13,33 @@ value is kept, or 0.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from hyperik.jit import njit
-from hyperik.kinematics.chain import Chain
+from hyperik.kinematics.chain import ArmSpec, Chain, dh_step
 
 LIMIT_ROUNDING_RAD = 1e-12
 SINGULAR_TOL = 1e-12
+
+
+class JointReference(NamedTuple):
+    """The joints ``q`` (n,) rad whose branches an answer keeps nearest (the previous node's), where ``given``."""
+
+    q: np.ndarray
+    given: bool
+
+
+def no_reference(dof: int) -> JointReference:
+    return JointReference(np.zeros(dof), False)
+
+
+def reference_of(chain: Chain, q_reference: np.ndarray | None) -> JointReference:
+    """The kernels' form of an optional joint reference (n,) rad."""
+    if q_reference is None:
+        return no_reference(chain.dof)
+    return JointReference(np.ascontiguousarray(q_reference, dtype=float), True)
 
 
 def wrap_angle(x: np.ndarray | float) -> np.ndarray | float:
@@ -35,11 +55,7 @@ def joint_angles_from_points(
     Consecutive points must be exactly one link length apart; then forward kinematics of the result returns
     them to rounding.  ``q_reference`` (n,) picks the branch nearest to it where both are in limits.
     """
-    ref = np.zeros(chain.dof) if q_reference is None else np.asarray(q_reference, dtype=float)
-    return close_chain(
-        np.ascontiguousarray(p_base_points, dtype=float), chain.link_length_m, chain.joint_limit_rad, ref,
-        q_reference is not None,
-    )
+    return close_chain(np.ascontiguousarray(p_base_points, dtype=float), chain.spec, reference_of(chain, q_reference))
 
 
 @njit
@@ -48,34 +64,39 @@ def _wrap(x: float) -> float:
 
 
 @njit
-def close_chain(
-    points: np.ndarray, link_length_m: float, limit_rad: float, q_reference: np.ndarray, has_reference: bool
-) -> tuple[np.ndarray, bool]:
-    """:func:`joint_angles_from_points`, compiled: points (M+1, 3) m, q_reference (n,) (read only when
-    ``has_reference``); returns (q (n,), all inside the limits)."""
+def close_chain(points: np.ndarray, arm: ArmSpec, ref: JointReference, unit: bool = False) -> tuple[np.ndarray, bool]:
+    """:func:`joint_angles_from_points`, compiled: points (M+1, 3) m; returns (q (n,), all inside the limits).
+
+    With ``unit`` the points need not be one link apart: each link takes the direction to the next point (the
+    joints of an arm that follows an approximate polyline, e.g. the start of the polish)."""
     m = points.shape[0] - 1
+    limit_rad = arm.limit_rad
     q = np.empty(2 * m)
-    R = np.eye(3)
-    rot = np.empty((3, 3))
+    frame = np.eye(4)
+    mid = np.empty((4, 4))
+    work = np.zeros((4, 4))
     ok = True
     d = np.empty(3)
     for j in range(m):
         sign = 1.0 if j % 2 == 0 else -1.0
+        scale = arm.link_length_m
+        if unit:
+            scale = np.sqrt(np.sum((points[j + 1] - points[j]) ** 2))
         for k in range(3):
             acc = 0.0
             for r in range(3):
-                acc += R[r, k] * (points[j + 1, r] - points[j, r])
-            d[k] = acc / link_length_m
+                acc += frame[r, k] * (points[j + 1, r] - points[j, r])
+            d[k] = acc / scale
         b = np.arcsin(min(max(sign * d[2], -1.0), 1.0))
         if np.hypot(d[0], d[1]) < SINGULAR_TOL:
-            a = q_reference[2 * j] if has_reference else 0.0
+            a = ref.q[2 * j] if ref.given else 0.0
         else:
             a = np.arctan2(d[1], d[0])
         a2, b2 = _wrap(a + np.pi), _wrap(np.pi - b)
         in1 = max(abs(a), abs(b)) <= limit_rad + LIMIT_ROUNDING_RAD
         in2 = max(abs(a2), abs(b2)) <= limit_rad + LIMIT_ROUNDING_RAD
-        if in1 and in2 and has_reference:
-            r0, r1 = q_reference[2 * j], q_reference[2 * j + 1]
+        if in1 and in2 and ref.given:
+            r0, r1 = ref.q[2 * j], ref.q[2 * j + 1]
             if abs(_wrap(a2 - r0)) + abs(_wrap(b2 - r1)) < abs(_wrap(a - r0)) + abs(_wrap(b - r1)):
                 in1 = False
         if in1:
@@ -89,21 +110,8 @@ def close_chain(
             else:
                 ca, cb = a, b
         q[2 * j], q[2 * j + 1] = ca, cb
-        # R <- R Rz(ca) Rx(+-90 deg) Rz(cb), the rotation of DH rows (ca, alpha_a) and (cb, 0)
-        alpha = sign * np.pi / 2
-        c1, s1, c2, s2 = np.cos(ca), np.sin(ca), np.cos(cb), np.sin(cb)
-        cal, sal = np.cos(alpha), np.sin(alpha)
-        # Rz(ca) Rx(alpha)
-        a00, a01, a02 = c1, -s1 * cal, s1 * sal
-        a10, a11, a12 = s1, c1 * cal, -c1 * sal
-        a20, a21, a22 = 0.0, sal, cal
-        # (Rz Rx) Rz(cb) Rx(0)
-        p00, p01, p02 = a00 * c2 + a01 * s2, -a00 * s2 + a01 * c2, a02
-        p10, p11, p12 = a10 * c2 + a11 * s2, -a10 * s2 + a11 * c2, a12
-        p20, p21, p22 = a20 * c2 + a21 * s2, -a20 * s2 + a21 * c2, a22
-        for r in range(3):
-            rot[r, 0] = R[r, 0] * p00 + R[r, 1] * p10 + R[r, 2] * p20
-            rot[r, 1] = R[r, 0] * p01 + R[r, 1] * p11 + R[r, 2] * p21
-            rot[r, 2] = R[r, 0] * p02 + R[r, 1] * p12 + R[r, 2] * p22
-        R[:, :] = rot
+        # the frame moves on by the U-joint's two DH rows
+        i = 2 * j
+        dh_step(frame, ca, np.cos(arm.alpha[i]), np.sin(arm.alpha[i]), arm.a[i], work, mid)
+        dh_step(mid, cb, np.cos(arm.alpha[i + 1]), np.sin(arm.alpha[i + 1]), arm.a[i + 1], work, frame)
     return q, ok

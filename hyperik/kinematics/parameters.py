@@ -1,21 +1,30 @@
-"""What an IK call is asked: the pose target and the knobs of one modified-modal solution."""
+"""What an IK call is asked: the pose target, the backbone setting and the knobs of one modified-modal solution.
+
+:class:`BackboneSetting` is the one description of a backbone's free knobs (start direction, roll, curve
+length, end-tangent weight); :meth:`BackboneSetting.row` and :meth:`BackboneSetting.from_row` are the one
+conversion to and from the row of six numbers the compiled kernels take.  :class:`ArmShape` is the compiled
+form of an :class:`IKParameters`' arm knobs (psi, rho).
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 from hyperik.errors import InvalidInputError
+from hyperik.kinematics.chain import Chain
 
 RHO_MIN = float(np.sqrt(2.0))
 RHO_MAX = 2.0
+ROW_SIZE = 6  # a backbone setting as the kernels take it: start direction (3), roll, curve length, weight
 
 
 def row_norms(v: np.ndarray) -> np.ndarray:
     """Euclidean norms (K,) of the rows of ``v`` (K, 3), each by the same dot product ``numpy.linalg.norm``
-    takes: a direction normalized alone (:class:`Target`) and in a batch (:func:`hyperik.kinematics.batch.solve_batch`)
-    is the same to the last bit."""
+    takes: a direction normalized alone (:class:`Target`) and in a batch
+    (:func:`hyperik.kinematics.batch.solve_batch`) is the same to the last bit."""
     return np.array([np.sqrt(row @ row) for row in v])
 
 
@@ -43,6 +52,74 @@ class Target:
 
 
 @dataclass(frozen=True)
+class BackboneSetting:
+    """The knobs of the backbone curve that the paper leaves open.
+
+    - ``start_direction``: the backbone's tangent at the base (base frame, unit; default +X0, the straight arm).
+    - ``roll_rad``: rotation of the backbone frame about that tangent (0: the backbone Z axis in the plane of
+      the tangent and +Z0).
+    - ``curve_length_m``: backbone length l; None takes :func:`default_curve_length`.
+    - ``end_tangent_weight``: w in [0, 1]; the backbone ends along unit((1 - w) start_direction + w k): 0 is the
+      paper's three-mode backbone, 1 arrives along the tool direction.
+    """
+
+    start_direction: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    roll_rad: float = 0.0
+    curve_length_m: float | None = None
+    end_tangent_weight: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not np.isfinite(self.roll_rad):
+            raise InvalidInputError(f"roll_rad: must be finite, got {self.roll_rad!r}")
+        if not (np.isfinite(self.end_tangent_weight) and 0.0 <= self.end_tangent_weight <= 1.0):
+            raise InvalidInputError(f"end_tangent_weight: must lie in [0, 1], got {self.end_tangent_weight}")
+        if self.curve_length_m is not None and not (np.isfinite(self.curve_length_m) and self.curve_length_m > 0):
+            raise InvalidInputError(f"curve_length_m: must be positive, got {self.curve_length_m}")
+        d = np.asarray(self.start_direction, dtype=float)
+        if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d) < 1e-12:
+            raise InvalidInputError("start_direction: must be a non-zero finite 3-vector")
+        object.__setattr__(self, "start_direction", tuple(float(x) for x in d / np.linalg.norm(d)))
+        object.__setattr__(self, "roll_rad", float(self.roll_rad))
+        object.__setattr__(self, "end_tangent_weight", float(self.end_tangent_weight))
+
+    def row(self, default_length_m: float) -> np.ndarray:
+        """The setting as the kernels take it (6,): start direction, roll (rad), curve length (m: this one's,
+        or ``default_length_m`` where it has none), end-tangent weight."""
+        length = default_length_m if self.curve_length_m is None else self.curve_length_m
+        return np.array([*self.start_direction, self.roll_rad, length, self.end_tangent_weight], dtype=float)
+
+    @classmethod
+    def from_row(cls, row: np.ndarray) -> BackboneSetting:
+        """The setting of a kernel row (6,), its curve length given.  The row's values are valid by
+        construction (a unit direction, a weight in [0, 1]), so the checks are not run again: they cost more
+        than the rest of a solve's bookkeeping."""
+        new = object.__new__(cls)
+        new.__dict__.update(
+            start_direction=(float(row[0]), float(row[1]), float(row[2])), roll_rad=float(row[3]),
+            curve_length_m=float(row[4]), end_tangent_weight=float(row[5]),
+        )
+        return new
+
+    def to_dict(self) -> dict:
+        return {
+            "start_direction": list(self.start_direction),
+            "roll_rad": self.roll_rad,
+            "curve_length_m": self.curve_length_m,
+            "end_tangent_weight": self.end_tangent_weight,
+        }
+
+
+class ArmShape(NamedTuple):
+    """The arm knobs as the kernels take them: arm angles ``psi`` (G,) rad, rho_2..rho_G ``rho0`` (G-1,) in L
+    before the adjustment, the wanted rho_1 ``rho_target`` (L), and whether to adjust."""
+
+    psi: np.ndarray
+    rho0: np.ndarray
+    rho_target: float
+    rho_adjust: bool
+
+
+@dataclass(frozen=True)
 class IKParameters:
     """The knobs of one modified-modal solution.
 
@@ -52,16 +129,12 @@ class IKParameters:
     - ``rho``: rho_2..rho_G over L before the adjustment, one value or G-1 values (default 1.7).
     - ``rho_adjust``: shift rho_2..rho_G by a common Delta, found by a root-find, until rho_1 = rho_target; where
       no Delta reaches it exactly, the Delta whose rho_1 is nearest the target inside [sqrt 2, 2] is kept.
-    - ``start_direction``: the backbone's tangent at the base (base frame, default +X0, the straight arm).
-    - ``roll_rad``: rotation of the backbone frame about that tangent (0: the backbone Z axis in the plane of
-      the tangent and +Z0).
-    - ``curve_length_m``: backbone length l; None takes ``L (rho_target + sum rho + tail links)``.
-    - ``end_tangent_weight``: w in [0, 1]; the backbone ends along unit((1 - w) start_direction + w k): 0 is the
-      paper's three-mode backbone, 1 arrives along the tool direction.
-    - ``root``: which coefficient root to use, numbered in the order tried (0: the root reached from the first
-      start, the coefficients guess or a = 0; then by bending energy, or nearest the guess); None tries them in
-      order.
-    - ``coefficients_guess``: a1, a2, a3 of a solved neighbour (the previous node); Newton also starts there
+    - ``backbone``: the backbone's knobs (:class:`BackboneSetting`).
+    - ``root``: which coefficient root :func:`hyperik.kinematics.solver.solve_with` uses, numbered in the order
+      tried (0: the root reached from the first start, the coefficients guess or a = 0; then by bending energy,
+      or nearest the guess); None tries them in order.  The search of :func:`hyperik.kinematics.solver.solve`,
+      which turns the backbone setting, names no root.
+    - ``coefficients_guess``: a1, a2, a3 of a solved neighbour (the previous node); Newton starts there first
       and, with ``root`` None, the root nearest it is tried first, so consecutive nodes keep the same backbone.
     """
 
@@ -69,18 +142,13 @@ class IKParameters:
     rho_target: float = 1.7
     rho: float | tuple[float, ...] = 1.7
     rho_adjust: bool = True
-    start_direction: tuple[float, float, float] = (1.0, 0.0, 0.0)
-    roll_rad: float = 0.0
-    curve_length_m: float | None = None
-    end_tangent_weight: float = 1.0
+    backbone: BackboneSetting = field(default_factory=BackboneSetting)
     root: int | None = None
     coefficients_guess: tuple[float, float, float] | None = None
 
     def __post_init__(self) -> None:
-        for name in ("rho_target", "roll_rad", "end_tangent_weight"):
-            v = getattr(self, name)
-            if not np.isfinite(v):
-                raise InvalidInputError(f"{name}: must be finite, got {v!r}")
+        if not np.isfinite(self.rho_target):
+            raise InvalidInputError(f"rho_target: must be finite, got {self.rho_target!r}")
         if not RHO_MIN - 1e-12 <= self.rho_target <= RHO_MAX + 1e-12:
             raise InvalidInputError(f"rho_target: must lie in [sqrt 2, 2] (in L), got {self.rho_target}")
         for r in np.atleast_1d(self.rho):
@@ -88,34 +156,13 @@ class IKParameters:
                 raise InvalidInputError(f"rho: every value must lie in [sqrt 2, 2] (in L), got {r}")
         if not np.all(np.isfinite(np.atleast_1d(self.psi_rad))):
             raise InvalidInputError("psi: every value must be finite")
-        d = np.asarray(self.start_direction, dtype=float)
-        if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d) < 1e-12:
-            raise InvalidInputError("start_direction: must be a non-zero finite 3-vector")
-        if not 0.0 <= self.end_tangent_weight <= 1.0:
-            raise InvalidInputError(f"end_tangent_weight: must lie in [0, 1], got {self.end_tangent_weight}")
-        if self.curve_length_m is not None and not (np.isfinite(self.curve_length_m) and self.curve_length_m > 0):
-            raise InvalidInputError(f"curve_length_m: must be positive, got {self.curve_length_m}")
-        object.__setattr__(self, "start_direction", tuple(float(x) for x in d / np.linalg.norm(d)))
+        if not isinstance(self.backbone, BackboneSetting):
+            raise InvalidInputError(f"backbone: must be a BackboneSetting, got {self.backbone!r}")
         if self.coefficients_guess is not None:
             c = np.asarray(self.coefficients_guess, dtype=float).reshape(-1)
             if c.shape != (3,) or not np.all(np.isfinite(c)):
                 raise InvalidInputError("coefficients_guess: must be three finite numbers (a1, a2, a3)")
             object.__setattr__(self, "coefficients_guess", tuple(float(x) for x in c))
-
-    def with_checked_knobs(
-        self, start_direction: tuple[float, float, float], roll_rad: float, curve_length_m: float,
-        end_tangent_weight: float,
-    ) -> IKParameters:
-        """A copy with new backbone knobs that are known to be valid (a unit start direction of floats, a
-        finite roll, a positive curve length, a weight in [0, 1]): the search's candidates, made without
-        running the checks again (they cost more than the rest of an attempt's bookkeeping)."""
-        new = object.__new__(IKParameters)
-        new.__dict__.update(self.__dict__)
-        new.__dict__.update(
-            start_direction=start_direction, roll_rad=roll_rad, curve_length_m=curve_length_m,
-            end_tangent_weight=end_tangent_weight,
-        )
-        return new
 
     def psi_values(self, n_groups: int) -> np.ndarray:
         psi = np.atleast_1d(np.asarray(self.psi_rad, dtype=float))
@@ -134,3 +181,35 @@ class IKParameters:
         if rho.size != want:
             raise InvalidInputError(f"rho: expected 1 or {want} values (rho_2..rho_G) for this arm, got {rho.size}")
         return rho
+
+    def arm_shape(self, n_groups: int) -> ArmShape:
+        """The arm knobs for an arm of G = ``n_groups``, their counts checked."""
+        psi = np.array(self.psi_values(n_groups), dtype=float)
+        return ArmShape(psi, np.array(self.rho_values(n_groups), dtype=float), float(self.rho_target),
+                        bool(self.rho_adjust))
+
+    def start_guess(self) -> np.ndarray:
+        """(3,) the first Newton start: the coefficients guess, else the straight curve a = 0."""
+        return np.zeros(3) if self.coefficients_guess is None else np.asarray(self.coefficients_guess, dtype=float)
+
+    def with_backbone(self, backbone: BackboneSetting) -> IKParameters:
+        """A copy on another backbone setting, every other knob kept (both valid already: no checks run)."""
+        new = object.__new__(IKParameters)
+        new.__dict__.update(self.__dict__)
+        new.__dict__["backbone"] = backbone
+        return new
+
+
+def default_curve_length(chain: Chain, params: IKParameters) -> float:
+    """The curve length (m) of a backbone setting without one: ``L (rho_target + sum rho_2..rho_G + links from
+    the last fitted odd joint to T)``."""
+    layout = chain.layout
+    g = layout.n_groups
+    chords = (params.rho_target + float(np.sum(params.rho_values(g)))) if g >= 1 else 0.0
+    return chain.link_length_m * (chords + layout.tail_links)
+
+
+def resolved_length(chain: Chain, params: IKParameters) -> float:
+    """The curve length (m) of ``params``' backbone: its own, or the default."""
+    own = params.backbone.curve_length_m
+    return own if own is not None else default_curve_length(chain, params)

@@ -15,7 +15,7 @@ import yaml
 from hyperik.clearance.environment import EnvironmentSpec, MeshSpec, Pose, PrimitiveSpec, TrussSpec
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain
-from hyperik.kinematics.solver import IKParameters
+from hyperik.kinematics.parameters import IKParameters
 from hyperik.mission import schema as sc
 from hyperik.mission.model import (
     Mission,

@@ -15,7 +15,7 @@ import numpy as np
 from hyperik.clearance.environment import EnvironmentSpec
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain
-from hyperik.kinematics.solver import IKParameters, Target
+from hyperik.kinematics.parameters import IKParameters, Target
 
 TIMING_MODES = ("toppra", "schedule")
 OPTIMIZE_VARIABLES = ("psi", "rho")

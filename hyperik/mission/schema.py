@@ -137,6 +137,7 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
+from hyperik.kinematics.attempt import reach
 from hyperik.kinematics.chain import MAX_DOF, MIN_DOF
 from hyperik.kinematics.layout import Layout
 from hyperik.kinematics.parameters import RHO_MAX, RHO_MIN
@@ -665,16 +666,17 @@ def _trajectory_problems(
 
 
 def _reach_problem(p: np.ndarray, k: np.ndarray, n_ujoints: int, link_length_m: float) -> str | None:
-    """Why the tip of an arm of ``n_ujoints`` links of ``link_length_m`` cannot be at ``p`` along ``k``."""
-    reach = n_ujoints * link_length_m
-    dist = float(np.linalg.norm(p))
-    if dist > reach * (1 + 1e-12):
-        return f"lies {dist:.4g} m from the base, beyond the arm's length {reach:.4g} m"
-    wrist = float(np.linalg.norm(p - link_length_m * k / np.linalg.norm(k)))
-    if wrist > (reach - link_length_m) * (1 + 1e-12):
+    """Why the tip of an arm of ``n_ujoints`` links of ``link_length_m`` cannot be at ``p`` along ``k``: the IK's
+    own reach check (:func:`hyperik.kinematics.attempt.reach`)."""
+    where, dist = reach(np.asarray(p, dtype=float), np.asarray(k, dtype=float) / np.linalg.norm(k), n_ujoints,
+                        float(link_length_m))
+    arm = n_ujoints * link_length_m
+    if where == 1:
+        return f"lies {dist:.4g} m from the base, beyond the arm's length {arm:.4g} m"
+    if where == 2:
         return (
-            f"with this direction the last U-joint would lie {wrist:.4g} m from the base, beyond the "
-            f"{reach - link_length_m:.4g} m the other links reach"
+            f"with this direction the last U-joint would lie {dist:.4g} m from the base, beyond the "
+            f"{arm - link_length_m:.4g} m the other links reach"
         )
     return None
 

@@ -1,7 +1,7 @@
 """``hyperik plan``: from a mission to a verified, time-parameterized joint trajectory.
 
 1. IK per node with continuity: each node starts from the previous node's backbone and joint branch; with a
-   scene and ``optimize`` on, the clearance search (:mod:`hyperik.clearance.search`) chooses psi and rho.
+   scene and ``optimize`` on, the clearance search (:mod:`hyperik.clearance.node`) chooses psi and rho.
 2. The joint path through the nodes is timed (:mod:`hyperik.planning.timing`): time-optimal under the joint velocity and
    acceleration limits (toppra), or on the nodes' own schedule with cubic splines.
 3. The whole path is checked, not only the nodes: forward kinematics of dense samples gives the tool's path,
@@ -22,7 +22,8 @@ import numpy as np
 
 from hyperik.kinematics.chain import forward_kinematics
 from hyperik.kinematics.result import IKResult
-from hyperik.kinematics.solver import IKParameters, Target, solve, warm_parameters
+from hyperik.kinematics.parameters import IKParameters, Target
+from hyperik.kinematics.solver import solve, warm_parameters
 from hyperik.mission import Mission
 from hyperik.planning.path_geometry import (
     Circle,
@@ -107,7 +108,7 @@ class _Context:
 
             self.scene = CollisionScene(env, mission.link_radius_m, mission.source_path.parent)
             if mission.optimize.enabled and mission.optimize.clearance:
-                from hyperik.clearance.search import SearchSettings
+                from hyperik.clearance.settings import SearchSettings
 
                 seed = mission.optimize.seed if search_seed is None else search_seed
                 self.search = SearchSettings.from_mission(mission, seed=seed)
@@ -128,7 +129,7 @@ class _Context:
         # The previous node's chosen knobs (backbone, and psi/rho where the search chose them) start this one.
         warm = previous.params if previous is not None and previous.result.success else None
         if self.search is not None:
-            from hyperik.clearance.search import solve_node
+            from hyperik.clearance.node import solve_node
 
             sol = solve_node(self.chain, target, self.scene, base, self.search, q_previous=q_prev, warm=warm)
             return NodePlan(
@@ -325,7 +326,7 @@ def _solve_between(ctx: _Context, t_s: float, target: Target, left: NodePlan, ri
     neighbours instead of wherever the left one would lead; without it, the plain solve from the left one."""
     if ctx.search is None or not (left.result.success and right.result.success):
         return ctx.solve(None, t_s, target, left)
-    from hyperik.clearance.search import solve_node
+    from hyperik.clearance.node import solve_node
 
     t0 = time.perf_counter()
     q_mid = 0.5 * (left.result.q_rad + right.result.q_rad)

@@ -1,0 +1,101 @@
+"""Which backbones the clearance search searches at a node, in order: the previous node's (a slack one with its
+length following the target's distance), the slack backbones (a little longer than the distance to the target,
+so nearly straight along the start direction, where that is shorter than the default length), the default
+arm's; then those of the other settings of :func:`hyperik.kinematics.solver.candidate_parameters`, taken in
+turns from each (start direction, roll)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import replace
+from itertools import islice
+
+import numpy as np
+
+from hyperik.kinematics.chain import Chain, forward_kinematics
+from hyperik.kinematics.parameters import RHO_MIN, IKParameters, Target, resolved_length
+from hyperik.kinematics.problem import build_problem
+from hyperik.kinematics.roots import Backbone, build_backbones
+from hyperik.kinematics.solver import candidate_parameters
+
+# Backbones a little longer than the distance to the target: nearly straight, they run along the start
+# direction instead of bowing out sideways the way the default length does for a target much nearer than the
+# arm's length.  The slack is the fraction of the distance added; each with three end-tangent weights.
+SLACK_FRACTIONS = (0.01, 0.02, 0.04)
+SLACK_WEIGHTS = (1.0, 0.5, 0.0)
+
+
+def on_backbone_of(base: IKParameters, warm: IKParameters | None) -> IKParameters:
+    """``base`` on the backbone setting and first Newton start of ``warm`` (its psi and rho left out)."""
+    if warm is None:
+        return base
+    return replace(base, backbone=warm.backbone, root=None, coefficients_guess=warm.coefficients_guess)
+
+
+def warm_backbones(
+    chain: Chain, target: Target, base: IKParameters, warm: IKParameters | None, q_previous: np.ndarray | None
+) -> list[IKParameters]:
+    """The backbone settings of the previous node to search first: its own; where that was a slack backbone
+    (:func:`slack_backbones`: at most ``1 + max(SLACK_FRACTIONS)`` times the previous arm's distance to its
+    tip), first the same one with its curve length following the distance to this target, so that it stays
+    as nearly straight for a farther or nearer target."""
+    if warm is None:
+        return []
+    knobs = on_backbone_of(base, warm)
+    if warm.backbone.curve_length_m is None or q_previous is None:
+        return [knobs]
+    d_previous = float(np.linalg.norm(forward_kinematics(chain, q_previous).p_base_tip))
+    d = float(np.linalg.norm(target.p_base_tip))
+    slack = warm.backbone.curve_length_m / d_previous - 1.0 if d_previous > 0 else np.inf
+    if slack > max(SLACK_FRACTIONS) + 1e-9 or abs(d / d_previous - 1.0) < 1e-9:
+        return [knobs]
+    following = replace(knobs.backbone, curve_length_m=d * (1.0 + max(slack, 0.0)))
+    return [replace(knobs, backbone=following), knobs]
+
+
+def slack_backbones(chain: Chain, target: Target, base: IKParameters) -> Iterator[IKParameters]:
+    """Backbone settings along ``base``'s start direction that are only a little longer than the distance to
+    the target (``SLACK_FRACTIONS``), for rolls 0, pi/2, pi, -pi/2 and the end-tangent weights
+    ``SLACK_WEIGHTS``; only where that is shorter than the default length (a target nearer than the arm's
+    reach) and long enough for the equivalent links at their shortest, sqrt 2 L each."""
+    d = float(np.linalg.norm(target.p_base_tip))
+    longest = resolved_length(chain, base)
+    shortest = chain.link_length_m * RHO_MIN * chain.layout.n_groups
+    own = base.backbone
+    for fraction in SLACK_FRACTIONS:
+        length = d * (1.0 + fraction)
+        if not shortest <= length < longest:
+            continue
+        for w in SLACK_WEIGHTS:
+            for roll in (0.0, 0.5 * np.pi, np.pi, -0.5 * np.pi):
+                backbone = replace(own, curve_length_m=length, end_tangent_weight=w, roll_rad=own.roll_rad + roll)
+                yield replace(base, backbone=backbone, root=None, coefficients_guess=None)
+
+
+def node_backbones(
+    chain: Chain, target: Target, base: IKParameters, first: list[IKParameters], max_settings: int
+) -> Iterator[tuple[IKParameters, Backbone]]:
+    """(knobs, backbone) pairs to search, each backbone once: the roots of the settings in ``first`` (the warm
+    start, the slack backbones, the default arm's), then those of :func:`hyperik.kinematics.solver.
+    candidate_parameters`, taken in turns from each (start direction, roll) so that the first few differ in
+    shape, not only in length; at most ``max_settings`` of the latter are built."""
+    seen: list[np.ndarray] = []
+    settings = [*first, *islice(_in_turns(candidate_parameters(chain, target, base)), max_settings)]
+    for knobs in settings:
+        backbones, failure = build_backbones(build_problem(chain, knobs), target)
+        for backbone in backbones if failure is None else []:
+            curve = backbone.p_base_curve
+            if any(np.allclose(curve, c, rtol=0.0, atol=1e-9) for c in seen):
+                continue
+            seen.append(curve)
+            yield knobs, backbone
+
+
+def _in_turns(candidates: Iterator[IKParameters]) -> Iterator[IKParameters]:
+    """The candidates grouped by (start direction, roll), taken one from each group in turn."""
+    groups: dict[tuple, list[IKParameters]] = {}
+    for cand in candidates:
+        groups.setdefault((cand.backbone.start_direction, round(cand.backbone.roll_rad, 9)), []).append(cand)
+    for rank in range(max(map(len, groups.values()), default=0)):
+        for group in groups.values():
+            yield from group[rank : rank + 1]

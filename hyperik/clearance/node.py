@@ -1,0 +1,192 @@
+"""The clearance search at one node: the modal method's free parameters turned into distance from the obstacles.
+
+:func:`solve_node` maximizes the arm's smallest signed clearance (environment and self,
+:class:`hyperik.clearance.collision.CollisionScene`) over the arm angles and equivalent links of the trials of
+one backbone after another (:mod:`hyperik.clearance.trials`, the backbones of :mod:`hyperik.clearance.
+backbones`): differential evolution on the first with half the budget (the default parameters and the warm start
+in its first population); where its best is not clear (below the margin), a first population on each further
+backbone and differential evolution on the most promising one with the rest; then a local polish of the best
+(:mod:`hyperik.clearance.optimizers`).  The seeds of every backbone include the trial nearest the previous arm
+(:meth:`~hyperik.clearance.trials.BackboneTrials.point_near_arm`).  The answer is rebuilt by the library's
+steps (:func:`hyperik.kinematics.solver.solve_on_backbone`, verified) and its clearance measured again from
+its joint positions; it is the default arm where that scores at least as well.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from hyperik.clearance.backbones import node_backbones, slack_backbones, warm_backbones
+from hyperik.clearance.collision import CollisionScene
+from hyperik.clearance.optimizers import POLISH, differential_evolution, initial_population
+from hyperik.clearance.settings import SearchSettings
+from hyperik.clearance.trials import PENALTY_M, BackboneTrials, node_objective
+from hyperik.kinematics.chain import Chain
+from hyperik.kinematics.parameters import IKParameters, Target
+from hyperik.kinematics.result import IKResult
+from hyperik.kinematics.solver import solve, solve_on_backbone, warm_parameters
+
+
+@dataclass(frozen=True)
+class NodeSolution:
+    """The answer at one node.
+
+    ``result`` is the searched arm (a verified success) or the failure; ``clearance_m`` its smallest signed
+    clearance (environment and self, m; +inf without a scene, nan without an arm); ``default_result`` and
+    ``default_clearance_m`` the same for the mission's own parameters (``base``) solved by
+    :func:`hyperik.kinematics.solver.solve` with ``q_previous`` (the plain solve with ``warm`` where nothing is searched);
+    ``params`` reproduces ``result`` with :func:`hyperik.kinematics.solver.solve_with` and serves as ``warm`` at the next
+    node; ``evaluations`` counts the trials, ``backbones`` the backbones searched, ``time_s`` the wall time.
+    """
+
+    result: IKResult
+    clearance_m: float
+    default_result: IKResult
+    default_clearance_m: float
+    params: IKParameters
+    evaluations: int
+    time_s: float
+    backbones: int = 0
+
+    @property
+    def success(self) -> bool:
+        return self.result.success
+
+
+def _clearance_of(scene: CollisionScene | None, result: IKResult) -> float:
+    if scene is None:
+        return float("inf")
+    if not result.success or result.p_base_points is None:
+        return float("nan")
+    return scene.clearance(result.p_base_points)
+
+
+def _plain_params(result: IKResult, base: IKParameters) -> IKParameters:
+    """``base`` on the backbone of a solved result (:func:`hyperik.kinematics.solver.warm_parameters`)."""
+    return base if result.parameters is None else warm_parameters(result.parameters, base)
+
+
+def solve_node(
+    chain: Chain,
+    target: Target,
+    scene: CollisionScene | None,
+    base: IKParameters,
+    settings: SearchSettings | None,
+    q_previous: np.ndarray | None = None,
+    warm: IKParameters | None = None,
+) -> NodeSolution:
+    """Solve one node, searching psi and rho for clearance when both ``scene`` and ``settings`` are given.
+
+    ``base`` holds the mission's parameters: the default arm is ``solve(chain, target, base, q_previous)``.
+    ``q_previous`` (n,) rad, the previous node's joints, picks joint branches and is the reference of the
+    joint step (at a first node the default arm is); ``warm``, the previous node's :attr:`NodeSolution.params`,
+    gives the backbone searched first and a seed of the search.  Without a scene or settings this is
+    :func:`hyperik.kinematics.solver.solve` with ``warm`` and ``q_previous``.
+
+    The search: differential evolution on the first backbone with half the budget; if its best is not clear
+    (below ``settings.margin_m``), a first population on each further backbone (up to ``max_backbones``) and
+    differential evolution on the most promising one with the rest; then the polish of the best.  The answer
+    is the default arm where that scores at least as well.
+    """
+    t_start = time.perf_counter()
+    g = chain.layout.n_groups
+    n_variables = 0 if settings is None else g * ("psi" in settings.variables) + (
+        max(g - 1, 0) * ("rho" in settings.variables)
+    )
+    if scene is None or settings is None or n_variables == 0:
+        plain = solve(chain, target, base, q_reference=q_previous, warm=warm)
+        clearance = _clearance_of(scene, plain)
+        return NodeSolution(
+            plain, clearance, plain, clearance, _plain_params(plain, base), 1, time.perf_counter() - t_start
+        )
+    default = solve(chain, target, base, q_reference=q_previous)
+    default_clearance = _clearance_of(scene, default)
+    q_step = q_previous if q_previous is not None else (default.q_rad if default.success else None)
+    budget = settings.max_evaluations
+    polish_budget = int(settings.polish_fraction * budget) if settings.polish != "none" else 0
+    search_budget = budget - polish_budget
+    first = warm_backbones(chain, target, base, warm, q_previous)
+    first += list(slack_backbones(chain, target, base))
+    first.append(_plain_params(default, base) if default.success else base)
+    searched: list[BackboneTrials] = []
+    candidates: list[tuple[float, np.ndarray, BackboneTrials]] = []  # (objective, x, trials)
+
+    def used() -> int:
+        return sum(t.evaluations for t in searched)
+
+    for bb_knobs, backbone in node_backbones(chain, target, base, first, 2 * settings.max_backbones):
+        if len(searched) >= settings.max_backbones or search_budget - used() < 10:
+            break
+        trials = BackboneTrials(chain, target, backbone, bb_knobs, scene, settings, q_step, q_previous)
+        if not trials.usable():
+            continue
+        searched.append(trials)
+        seeds = [trials.point_near_arm(q_previous), trials.point_of(bb_knobs), trials.point_of(warm),
+                 trials.point_of_arm(q_previous)]
+        seeds = [p for p in seeds if p is not None]
+        seed = settings.seed + len(searched) - 1
+        if len(searched) == 1:
+            share = search_budget if settings.max_backbones == 1 else search_budget // 2
+            x, f = differential_evolution(trials, share, seeds, settings, seed)
+        else:  # a first population only: the seeds and a Latin hypercube
+            size = min(max(5, settings.popsize * trials.n_variables), search_budget - used())
+            init = initial_population(np.array(trials.bounds), size, seeds, seed)
+            values = trials.evaluate(init)[0]
+            x, f = init[int(np.argmin(values))], float(values.min())
+        candidates.append((f, x, trials))
+        if f < PENALTY_M and _is_clear(trials, x, settings):
+            break
+    if not candidates:
+        return _answer(default, default_clearance, default, default_clearance, base, used(), t_start, 0)
+    f, x, trials = min(candidates, key=lambda c: c[0])
+    if len(searched) > 1 and search_budget - used() >= 10:  # the rest of the budget on the most promising
+        seeds = [trials.point_near_arm(q_previous), trials.point_of(trials.knobs), trials.point_of(warm),
+                 trials.point_of_arm(q_previous)]
+        seeds = [x] + [p for p in seeds if p is not None]
+        x2, f2 = differential_evolution(trials, search_budget - used(), seeds, settings, settings.seed + 101)
+        x, f = (x2, f2) if f2 <= f else (x, f)
+    if polish_budget and f < PENALTY_M:
+        x, f = POLISH[settings.polish](trials, x, f, min(polish_budget, budget - used()))
+    count = len(searched)
+    if f >= PENALTY_M:
+        return _answer(default, default_clearance, default, default_clearance, base, used(), t_start, count)
+    params = trials.params_of(x)
+    result = solve_on_backbone(chain, target, trials.backbone, params, q_previous)
+    clearance = _clearance_of(scene, result)
+    if not result.success or (
+        default.success
+        and _arm_objective(default, default_clearance, q_step, settings)
+        <= _arm_objective(result, clearance, q_step, settings)
+    ):
+        return _answer(default, default_clearance, default, default_clearance, base, used(), t_start, count)
+    return NodeSolution(
+        result, clearance, default, default_clearance, params, used(), time.perf_counter() - t_start, count
+    )
+
+
+def _arm_objective(result: IKResult, clearance: float, q_step: np.ndarray | None, settings: SearchSettings) -> float:
+    return float(node_objective(np.array([clearance]), result.q_rad[None], q_step, settings)[0])
+
+
+def _is_clear(trials: BackboneTrials, x: np.ndarray, settings: SearchSettings) -> bool:
+    clearance = trials.evaluate(x[None])[1][0]
+    return bool(np.isfinite(clearance) and clearance >= settings.margin_m)
+
+
+def _answer(
+    result: IKResult,
+    clearance: float,
+    default: IKResult,
+    default_clearance: float,
+    base: IKParameters,
+    used: int,
+    t_start: float,
+    count: int,
+) -> NodeSolution:
+    return NodeSolution(
+        result, clearance, default, default_clearance, _plain_params(result, base), used,
+        time.perf_counter() - t_start, count,
+    )

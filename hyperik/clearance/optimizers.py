@@ -1,0 +1,104 @@
+"""The optimizers of the clearance search, over the trials of one backbone (:class:`hyperik.clearance.trials.
+BackboneTrials`): a seeded, vectorised differential evolution (scipy) with a Latin hypercube first population,
+and a local polish of its best, a batched compass search or Nelder-Mead (scipy)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from scipy.optimize import differential_evolution as scipy_differential_evolution
+from scipy.optimize import minimize
+from scipy.stats import qmc
+
+from hyperik.clearance.settings import SearchSettings
+from hyperik.clearance.trials import BackboneTrials
+
+STALL_GENERATIONS = 12  # differential evolution stops when its best has not improved for this many
+
+
+def initial_population(bounds: np.ndarray, size: int, seeds: list[np.ndarray], seed: int) -> np.ndarray:
+    """(size, N) Latin hypercube population in ``bounds`` (N, 2), its first rows replaced by ``seeds``."""
+    sampler = qmc.LatinHypercube(d=bounds.shape[0], rng=np.random.default_rng(seed))
+    pop = qmc.scale(sampler.random(size), bounds[:, 0], bounds[:, 1])
+    for i, s in enumerate(seeds[: size // 2]):
+        pop[i] = np.clip(s, bounds[:, 0], bounds[:, 1])
+    return pop
+
+
+def _compass_polish(
+    trials: BackboneTrials, x: np.ndarray, f: float, budget: int
+) -> tuple[np.ndarray, float]:
+    """Compass search from ``x``: the 4N steps of +-s and +-s/3 along each axis are one batch (psi wrapping
+    round); move to the best if it improves, else shrink s ninefold; until the budget is spent or s is below
+    1e-4 of the bounds."""
+    bounds = np.array(trials.bounds)
+    width = bounds[:, 1] - bounds[:, 0]
+    step = 0.05 * width
+    n = x.size
+    used = 0
+    while used + 4 * n <= budget and np.max(step / width) > 1e-4:
+        moves = np.concatenate([np.diag(step), -np.diag(step), np.diag(step / 3), -np.diag(step / 3)])
+        polls = trials.clamp(x + moves)
+        values = trials.evaluate(polls)[0]
+        used += 4 * n
+        k = int(np.argmin(values))
+        if values[k] < f - 1e-12:
+            x, f = polls[k], float(values[k])
+        else:
+            step = step / 9.0
+    return x, f
+
+
+def _nelder_mead_polish(
+    trials: BackboneTrials, x: np.ndarray, f: float, budget: int
+) -> tuple[np.ndarray, float]:
+    bounds = np.array(trials.bounds)
+    res = minimize(
+        lambda v: float(trials.evaluate(v[None])[0][0]),
+        x,
+        method="Nelder-Mead",
+        bounds=[tuple(b) for b in bounds],
+        options={"maxfev": max(budget, 1), "xatol": 1e-5, "fatol": 1e-7},
+    )
+    if res.fun < f:
+        return np.asarray(res.x, dtype=float), float(res.fun)
+    return x, f
+
+
+POLISH: dict[str, Callable] = {"compass": _compass_polish, "nelder-mead": _nelder_mead_polish}
+
+
+def differential_evolution(
+    trials: BackboneTrials, budget: int, seeds: list[np.ndarray], settings: SearchSettings, seed: int
+) -> tuple[np.ndarray, float]:
+    """Best variable vector and objective of a seeded, vectorised differential evolution within ``budget``
+    trials; it also stops when the best has not improved by 1e-6 m for ``STALL_GENERATIONS``."""
+    bounds = np.array(trials.bounds)
+    size = min(max(5, settings.popsize * bounds.shape[0]), max(5, budget))
+    init = initial_population(bounds, size, seeds, seed)
+    generations = max(budget // size - 1, 0)
+    if generations == 0:
+        values = trials.evaluate(init)[0]
+        k = int(np.argmin(values))
+        return init[k], float(values[k])
+    history: list[float] = []
+
+    def stalled(intermediate_result) -> bool:
+        history.append(float(intermediate_result.fun))
+        return len(history) > STALL_GENERATIONS and history[-STALL_GENERATIONS - 1] - history[-1] < 1e-6
+
+    res = scipy_differential_evolution(
+        lambda xt: trials.evaluate(xt.T)[0],
+        bounds=[tuple(b) for b in bounds],
+        init=init,
+        maxiter=generations,
+        rng=np.random.default_rng(seed),
+        polish=False,
+        vectorized=True,
+        updating="deferred",
+        tol=0.0,
+        atol=1e-7,
+        callback=stalled,
+    )
+    return np.asarray(res.x, dtype=float), float(res.fun)

@@ -1,0 +1,240 @@
+"""The trials of the clearance search on one backbone, and their objective.
+
+At one node the pose (T, k) is fixed; the arm angles psi_1..psi_G and the equivalent links rho_2..rho_G (with
+rho_1 what the fitting leaves over) still choose the arm's shape (paper section 4.4).  A trial is one such
+choice on a backbone built once, an exact modified-modal solution: a batch of them is one compiled pass
+(:func:`hyperik.kinematics.trial_arms.trial_arms`: the refit for its rho, the arm-angle joints for its psi, the
+joint angles) and one :meth:`~hyperik.clearance.collision.CollisionScene.clearance_batch`.
+
+- The objective, in metres, is ``-min(c, cap) + deficit_weight * max(margin - c, 0) + w * |q - q_ref|`` (c the
+  clearance, ``|q - q_ref|`` the Euclidean joint step in rad from the previous node, or from the default arm at
+  a first node): beyond the cap the search only shortens the step, below the margin clearance counts heavily.
+- Joints closer than ``joint_margin_rad`` to their limits cost ``LIMIT_WEIGHT_M_PER_RAD`` per radian, so that
+  the joint spline through the nodes does not overshoot the limits.
+- A trial that cannot be built scores ``PENALTY_M`` plus how far it is from feasible (the backbone too short
+  for the links in L, rho_1 outside [sqrt 2, 2] in L, joints beyond their limits in rad), so the penalty always
+  slopes back towards feasible trials.
+
+With the rho adjustment, (rho_target, rho_2..rho_G) has one redundant direction (a common shift of
+rho_2..rho_G with the matching rho_target gives the same arm); the trials therefore vary the rho_2..rho_G the
+fit uses and let rho_1 follow, and :meth:`BackboneTrials.params_of` reports them as ``rho_target = rho_1``,
+``rho = rho_2..rho_G``, ``rho_adjust = False``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from hyperik.clearance.collision import CollisionScene
+from hyperik.clearance.settings import SearchSettings
+from hyperik.kinematics.arm_angles import arm_angle_of, arm_angles_of_points
+from hyperik.kinematics.attempt import base_points
+from hyperik.kinematics.chain import Chain, forward_kinematics
+from hyperik.kinematics.joint_angles import reference_of, wrap_angle
+from hyperik.kinematics.odd_joints import ADJUSTED, fit_down, fit_odd
+from hyperik.kinematics.outcome import Outcome
+from hyperik.kinematics.parameters import RHO_MAX, RHO_MIN, BackboneSetting, IKParameters, Target
+from hyperik.kinematics.roots import Backbone
+from hyperik.kinematics.trial_arms import TrialSpace, trial_arms
+
+PENALTY_M = 10.0  # objective of an infeasible trial, before its distance from feasibility is added
+RHO_EDGE = 1e-6  # keep rho off sqrt 2 and 2 (in L): 2 L is the straight, singular pair
+LIMIT_WEIGHT_M_PER_RAD = 1.0  # objective per radian a joint goes past its limit less the joint margin
+SHIFTS = np.linspace(-0.6, 0.6, 49)  # common rho shifts (in L) tried to fit a previous arm's rho to a backbone
+
+
+def node_objective(
+    clearance_m: np.ndarray, q: np.ndarray, q_step: np.ndarray | None, settings: SearchSettings
+) -> np.ndarray:
+    """The objective (B,) in m of feasible arms: clearance (B,) m, joints (B, n) rad, step reference (n,) or
+    None: ``-min(c, cap) + deficit_weight * max(margin - c, 0) + w * |q - q_step|``."""
+    s = settings
+    c = np.asarray(clearance_m, dtype=float)
+    value = -np.minimum(c, s.clearance_cap_m) + s.deficit_weight * np.maximum(s.margin_m - c, 0.0)
+    if q_step is not None:
+        value = value + s.joint_step_weight_m_per_rad * np.linalg.norm(np.atleast_2d(q) - q_step, axis=1)
+    return value
+
+
+def _fits(outcome: int, detail: int) -> bool:
+    """Whether a fit of the backbone joints (:func:`hyperik.kinematics.odd_joints.fit_odd`) placed them for its
+    rho: a success, or a leftover rho_1 outside [sqrt 2, 2] that is not the nearest of a failed adjustment."""
+    return outcome == Outcome.SOLVED or (outcome == Outcome.RHO and detail != ADJUSTED)
+
+
+class BackboneTrials:
+    """The trials of one backbone for one target: the joints every trial shares (T, U_M, the one-link fits)
+    computed once, and the objective of batches of variable vectors ``x`` = (psi_1..psi_G, rho_2..rho_G), as
+    far as ``settings.variables`` has them.  ``knobs`` are the parameters the backbone was built with,
+    ``q_step`` the joint-step reference, ``q_branch`` the joint branch reference; ``evaluations`` counts the
+    trials."""
+
+    def __init__(
+        self,
+        chain: Chain,
+        target: Target,
+        backbone: Backbone,
+        knobs: IKParameters,
+        scene: CollisionScene,
+        settings: SearchSettings,
+        q_step: np.ndarray | None = None,
+        q_branch: np.ndarray | None = None,
+    ) -> None:
+        self.chain, self.target, self.backbone, self.knobs = chain, target, backbone, knobs
+        self.scene, self.settings, self.q_step = scene, settings, q_step
+        self.ref = reference_of(chain, q_branch)
+        self.layout = chain.layout
+        g = self.layout.n_groups
+        self.n_psi = g if "psi" in settings.variables else 0
+        self.n_rho = g - 1 if "rho" in settings.variables and g >= 2 else 0
+        self.evaluations = 0
+        L = chain.link_length_m
+        base = base_points(target.p_base_tip, target.k_base_tip, chain.n_ujoints, L)
+        shared = base.copy()
+        joint, shared_pos = fit_down(backbone.p_base_curve, shared, L, self.layout.top, np.zeros(0))
+        self._usable = joint == 0
+        self.rho_fixed: np.ndarray | None = None
+        fitted = np.full_like(base, np.nan)
+        outcome, delta, points, joint, _ = self._fit(knobs)
+        if _fits(outcome, joint) and g >= 2:
+            self.rho_fixed = knobs.rho_values(g) + delta
+        if self.n_rho == 0:
+            self._usable &= outcome == Outcome.SOLVED
+            fitted = points
+        psi_fixed = np.ascontiguousarray(knobs.psi_values(g), dtype=float)
+        self.space = TrialSpace(backbone.p_base_curve, shared, float(shared_pos), fitted, psi_fixed, self.n_psi,
+                                self.n_rho)
+
+    def _fit(self, params: IKParameters) -> tuple:
+        """The backbone joints for the rho of ``params`` (:func:`hyperik.kinematics.odd_joints.fit_odd`)."""
+        chain, target = self.chain, self.target
+        base = base_points(target.p_base_tip, target.k_base_tip, chain.n_ujoints, chain.link_length_m)
+        shape = params.arm_shape(self.layout.n_groups)
+        return fit_odd(self.backbone.p_base_curve, base, chain.link_length_m, self.layout.top, shape)
+
+    @property
+    def n_variables(self) -> int:
+        return self.n_psi + self.n_rho
+
+    @property
+    def bounds(self) -> list[tuple[float, float]]:
+        return [(-np.pi, np.pi)] * self.n_psi + [(RHO_MIN + RHO_EDGE, RHO_MAX - RHO_EDGE)] * self.n_rho
+
+    def clamp(self, x: np.ndarray) -> np.ndarray:
+        """Trials ``x`` (..., N) brought into the bounds: psi wrapped into [-pi, pi), rho clipped."""
+        x = np.array(x, dtype=float)
+        x[..., : self.n_psi] = wrap_angle(x[..., : self.n_psi])
+        x[..., self.n_psi :] = np.clip(x[..., self.n_psi :], RHO_MIN + RHO_EDGE, RHO_MAX - RHO_EDGE)
+        return x
+
+    def usable(self) -> bool:
+        """Whether any trial can be built: the shared joints exist, and a fixed rho fits where rho is fixed."""
+        return bool(self._usable)
+
+    def point_of(self, params: IKParameters | None) -> np.ndarray | None:
+        """The variable vector (N,) of ``params``' psi and of the rho_2..rho_G its fit uses, or None."""
+        g = self.layout.n_groups
+        if params is None:
+            return None
+        psi = wrap_angle(params.psi_values(g))
+        if self.n_rho:
+            if params is self.knobs:
+                rho = self.rho_fixed
+            else:
+                outcome, delta, _, joint, _ = self._fit(params)
+                rho = params.rho_values(g) + delta if _fits(outcome, joint) else None
+            if rho is None:
+                return None
+            rho = np.clip(rho, RHO_MIN + RHO_EDGE, RHO_MAX - RHO_EDGE)
+            return np.concatenate([psi[: self.n_psi], rho])
+        return psi[: self.n_psi].copy()
+
+    def point_of_arm(self, q: np.ndarray | None) -> np.ndarray | None:
+        """The variable vector (N,) of an arm's own psi and rho_2..rho_G (measured on its joint positions), e.g.
+        the previous node's, or None."""
+        if q is None:
+            return None
+        points = forward_kinematics(self.chain, q).p_base_points
+        layout, L = self.layout, self.chain.link_length_m
+        psi = arm_angles_of_points(points, layout.n_groups, layout.top, L)[: self.n_psi]
+        odd = points[0 : 2 * layout.n_groups + 1 : 2]  # U1, U3, .., U_2G+1
+        rho = np.linalg.norm(np.diff(odd, axis=0), axis=1)[1:] / L  # rho_2..rho_G
+        return self.clamp(np.concatenate([psi, rho[: self.n_rho]]))
+
+    def point_near_arm(self, q: np.ndarray | None) -> np.ndarray | None:
+        """The variable vector (N,) of the trial on this backbone nearest an arm ``q`` (n,) rad (the previous
+        node's): its rho_2..rho_G are the arm's own, and each psi puts the even joint where it comes nearest the
+        arm's.  Unlike the arm's own psi (:meth:`point_of_arm`), this follows the arm's shape where the
+        reference planes of the arm angles differ, as they do for a nearly straight backbone through the base.
+        None without ``q``, or where the arm's rho does not fit this backbone."""
+        x = self.point_of_arm(q)
+        if x is None or self.n_psi == 0:
+            return x
+        previous = forward_kinematics(self.chain, q).p_base_points
+        if self.n_rho:
+            # The arm's rho shifted together (the rho adjustment's freedom) so that rho_1 comes nearest the
+            # arm's own: a backbone for a nearer or farther target leaves another length to rho_1.
+            shifts = self.clamp(x[None] + np.concatenate(
+                [np.zeros((SHIFTS.size, self.n_psi)), np.repeat(SHIFTS[:, None], self.n_rho, axis=1)], axis=1
+            ))
+            pts, infeasible = self.arms(shifts)
+            rho1 = np.linalg.norm(pts[:, 2], axis=1) / self.chain.link_length_m
+            want = np.linalg.norm(previous[2]) / self.chain.link_length_m
+            miss = np.where(infeasible == 0, np.abs(rho1 - want), np.inf)
+            best = int(np.argmin(miss))
+            if not np.isfinite(miss[best]):
+                return None
+            x, pts = shifts[best], pts[best]
+        else:
+            pts = self.arms(x[None])[0][0]
+        for k in range(self.n_psi):
+            x[k] = arm_angle_of(pts[2 * k], pts[2 * k + 2], previous[2 * k + 1], pts[0])
+        return self.clamp(x)
+
+    def _trials(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return trial_arms(self.space, np.ascontiguousarray(x, dtype=float), self.chain.spec, self.ref)
+
+    def arms(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Joint positions (B, M+1, 3) of trials ``x`` (B, N), and each trial's distance from feasible (B,): 0
+        for an arm inside every limit (:func:`hyperik.kinematics.trial_arms.trial_arms`)."""
+        pts, _, infeasible = self._trials(x)
+        return pts, infeasible
+
+    def evaluate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Objective (B,) and clearance (B,) m (nan where infeasible) of trials ``x`` (B, N)."""
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        self.evaluations += x.shape[0]
+        pts, q, infeasible = self._trials(x)
+        objective = np.full(x.shape[0], np.nan)
+        clearance = np.full(x.shape[0], np.nan)
+        good = np.flatnonzero(infeasible == 0)
+        if good.size:
+            c = self.scene.clearance_batch(pts[good])
+            clearance[good] = c
+            objective[good] = node_objective(c, q[good], self.q_step, self.settings)
+            near = np.abs(q[good]) - (self.chain.joint_limit_rad - self.settings.joint_margin_rad)
+            objective[good] += LIMIT_WEIGHT_M_PER_RAD * np.maximum(near, 0.0).sum(axis=1)
+        bad = infeasible > 0
+        objective[bad] = PENALTY_M + infeasible[bad]
+        return objective, clearance
+
+    def params_of(self, x: np.ndarray) -> IKParameters:
+        """IKParameters that rebuild trial ``x`` (N,) with :func:`hyperik.kinematics.solver.solve_with`."""
+        psi = x[: self.n_psi] if self.n_psi else self.space.psi_fixed
+        own = self.knobs.backbone
+        backbone = BackboneSetting(own.start_direction, own.roll_rad, self.backbone.curve_length_m,
+                                   own.end_tangent_weight)
+        fields = dict(
+            psi_rad=tuple(float(v) for v in psi), backbone=backbone, root=None,
+            coefficients_guess=tuple(float(c) for c in self.backbone.coefficients[:3]),
+        )
+        if self.n_rho:
+            pts, _ = self.arms(np.asarray(x, dtype=float)[None])
+            rho1 = float(np.linalg.norm(pts[0, 2]) / self.chain.link_length_m)
+            fields.update(
+                rho_target=min(max(rho1, RHO_MIN), RHO_MAX), rho=tuple(float(v) for v in x[self.n_psi :]),
+                rho_adjust=False,
+            )
+        return replace(self.knobs, **fields)

@@ -1,0 +1,40 @@
+"""Small dense linear solves, compiled: the Newton steps of the backbone (3 x 3) and of the polish (5 x 5)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hyperik.jit import njit
+
+
+@njit
+def solve_into(m: np.ndarray, x: np.ndarray) -> None:
+    """Solve ``m x = b`` in place for m (k, k), overwritten by its elimination, and x (k,), b on entry, by
+    Gaussian elimination with partial pivoting."""
+    size = x.shape[0]
+    for col in range(size):
+        piv = col
+        for row in range(col + 1, size):
+            if abs(m[row, col]) > abs(m[piv, col]):
+                piv = row
+        if piv != col:
+            for k in range(size):
+                m[col, k], m[piv, k] = m[piv, k], m[col, k]
+            x[col], x[piv] = x[piv], x[col]
+        for row in range(col + 1, size):
+            f = m[row, col] / m[col, col]
+            for k in range(col, size):
+                m[row, k] -= f * m[col, k]
+            x[row] -= f * x[col]
+    for row in range(size - 1, -1, -1):
+        acc = x[row]
+        for k in range(row + 1, size):
+            acc -= m[row, k] * x[k]
+        x[row] = acc / m[row, row]
+
+
+def solve(m: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x (k,) with ``m x = b`` for m (k, k), by :func:`solve_into` on copies."""
+    x = np.array(b, dtype=float)
+    solve_into(np.array(m, dtype=float), x)
+    return x

@@ -1,0 +1,39 @@
+"""What an attempt at a target came to: one enumeration for the compiled kernels and the results alike.
+
+The values order the outcomes by how far an attempt got, from the earliest stage to the latest, so the most
+informative of several failures is the one with the highest value; a step that passed reports ``SOLVED``.
+"""
+
+from __future__ import annotations
+
+import enum
+
+
+class Outcome(enum.IntEnum):
+    OUT_OF_REACH = 0  # the tip, or the last U-joint released to T - L k, lies beyond what the links reach
+    BACKBONE = 1  # no backbone curve: too short for the target, or no mode coefficients reach it
+    FIT = 2  # the backbone runs out before a joint is fitted on it
+    RHO = 3  # the equivalent link left over, rho_1, lies outside [sqrt 2, 2] L
+    JOINT_LIMIT = 4  # a joint angle lies beyond its limit
+    VERIFY = 5  # forward kinematics of the answer misses the target (a bug, never a tolerance)
+    SOLVED = 6
+
+    @property
+    def label(self) -> str:
+        """The outcome in words, as reasons and output files give it ("joint limit")."""
+        return _LABELS[self]
+
+    @property
+    def rank(self) -> int:
+        return int(self)
+
+
+_LABELS = {
+    Outcome.OUT_OF_REACH: "out of reach",
+    Outcome.BACKBONE: "backbone",
+    Outcome.FIT: "fit",
+    Outcome.RHO: "rho",
+    Outcome.JOINT_LIMIT: "joint limit",
+    Outcome.VERIFY: "verification",
+    Outcome.SOLVED: "solved",
+}

@@ -1,0 +1,132 @@
+"""The joint-space polish, compiled: the last resort of the search where no backbone setting's answer keeps every
+joint inside its limits.
+
+It starts from the modal answer whose joints went least beyond the limits, brings them onto the limits and runs
+damped least squares (Levenberg-Marquardt) on the five constraints of the target, the tip position (3) and the
+tool direction (2), with the joints held inside their limits: a joint at its limit that the step would push
+further out is held there for that step.  The answer is no longer a modal-method solution (its odd joints need
+not lie on a backbone); the result says so (``parameters.method``).  It is verified by forward kinematics like
+every other answer.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hyperik.jit import njit
+from hyperik.kinematics.attempt import DIRECTION_TOL_RAD, POSITION_TOL_M
+from hyperik.kinematics.chain import ArmSpec, chain_frames, tip_errors
+from hyperik.kinematics.linalg import solve_into
+
+MAX_ITERATIONS = 60
+STOP_M = 1e-13  # the polish stops when the tip is this close (m), and the direction this close (rad)
+MAX_STEP_RAD = 0.3  # the largest joint step of one iteration
+DAMPING_START = 1e-3
+DAMPING_MIN = 1e-12
+DAMPING_MAX = 1e4
+
+
+@njit
+def _residual(q: np.ndarray, arm: ArmSpec, p_tip: np.ndarray, k_tip: np.ndarray, scale: float) -> tuple:
+    """(frames (n+1, 4, 4), the task error (5,): the tip's miss over ``scale`` and the tool direction's in two
+    directions across it, its squared norm, the basis (2, 3) across the direction)."""
+    frames = chain_frames(q.reshape(1, -1), arm.alpha, arm.a)[0]
+    tip = frames[-1]
+    k = tip[:3, 0]
+    # two unit vectors across the current direction k
+    helper = np.array([1.0, 0.0, 0.0]) if abs(k[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = np.empty((2, 3))
+    u[0] = np.cross(helper, k)
+    u[0] /= np.sqrt(np.sum(u[0] * u[0]))
+    u[1] = np.cross(k, u[0])
+    turn = np.cross(k, k_tip)  # the rotation that takes k onto the target direction (sin of the angle)
+    e = np.empty(5)
+    for r in range(3):
+        e[r] = (p_tip[r] - tip[r, 3]) / scale
+    e[3] = u[0, 0] * turn[0] + u[0, 1] * turn[1] + u[0, 2] * turn[2]
+    e[4] = u[1, 0] * turn[0] + u[1, 1] * turn[1] + u[1, 2] * turn[2]
+    return frames, e, np.sum(e * e), u
+
+
+@njit
+def _jacobian(frames: np.ndarray, u: np.ndarray, scale: float, free: np.ndarray) -> np.ndarray:
+    """(5, n): the task's rates per joint rate, the joints not ``free`` left out (zero columns)."""
+    n = frames.shape[0] - 1
+    tip = frames[-1, :3, 3]
+    J = np.zeros((5, n))
+    for i in range(n):
+        if not free[i]:
+            continue
+        z = frames[i, :3, 2]
+        o = frames[i, :3, 3]
+        d = tip - o
+        J[0, i] = (z[1] * d[2] - z[2] * d[1]) / scale
+        J[1, i] = (z[2] * d[0] - z[0] * d[2]) / scale
+        J[2, i] = (z[0] * d[1] - z[1] * d[0]) / scale
+        J[3, i] = u[0, 0] * z[0] + u[0, 1] * z[1] + u[0, 2] * z[2]
+        J[4, i] = u[1, 0] * z[0] + u[1, 1] * z[1] + u[1, 2] * z[2]
+    return J
+
+
+@njit
+def _step(J: np.ndarray, e: np.ndarray, damping: float) -> np.ndarray:
+    """The damped least-squares step ``J^T (J J^T + damping I)^-1 e`` (n,), at most ``MAX_STEP_RAD`` a joint."""
+    n = J.shape[1]
+    A = np.zeros((5, 5))
+    for r in range(5):
+        for c in range(r, 5):
+            acc = 0.0
+            for i in range(n):
+                acc += J[r, i] * J[c, i]
+            A[r, c] = A[c, r] = acc
+        A[r, r] += damping
+    y = e.copy()
+    solve_into(A, y)
+    dq = np.zeros(n)
+    for i in range(n):
+        for r in range(5):
+            dq[i] += J[r, i] * y[r]
+    largest = np.max(np.abs(dq))
+    if largest > MAX_STEP_RAD:
+        dq *= MAX_STEP_RAD / largest
+    return dq
+
+
+@njit
+def polish(q0: np.ndarray, arm: ArmSpec, p_tip: np.ndarray, k_tip: np.ndarray) -> tuple[bool, np.ndarray, np.ndarray]:
+    """Joints within the limits that reach the target (``p_tip`` (3,), unit ``k_tip`` (3,)) from ``q0`` (n,)
+    rad: (whether they reach it within the IK tolerances, the joints, their check (3,): position error m,
+    direction error rad, largest |q_i| rad)."""
+    n = q0.shape[0]
+    lim = arm.limit_rad
+    scale = arm.link_length_m * (n // 2)  # the arm's length: the tip's miss counts in arm lengths
+    q = np.minimum(np.maximum(q0, -lim), lim)
+    frames, e, cost, u = _residual(q, arm, p_tip, k_tip, scale)
+    damping = DAMPING_START
+    free = np.ones(n, dtype=np.bool_)
+    for _ in range(MAX_ITERATIONS):
+        if np.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2) * scale < STOP_M and np.sqrt(e[3] ** 2 + e[4] ** 2) < STOP_M:
+            break
+        free[:] = True
+        dq = _step(_jacobian(frames, u, scale, free), e, damping)
+        # joints at a limit that the step pushes further out are held there, and the step made again
+        held = False
+        for i in range(n):
+            if abs(q[i]) >= lim and q[i] * dq[i] > 0:
+                free[i] = False
+                held = True
+        if held:
+            dq = _step(_jacobian(frames, u, scale, free), e, damping)
+        q_try = np.minimum(np.maximum(q + dq, -lim), lim)
+        frames_try, e_try, cost_try, u_try = _residual(q_try, arm, p_tip, k_tip, scale)
+        if cost_try < cost:
+            q, frames, e, cost, u = q_try, frames_try, e_try, cost_try, u_try
+            damping = max(damping / 4.0, DAMPING_MIN)
+        else:
+            damping *= 8.0
+            if damping > DAMPING_MAX:
+                break
+    pos, ang = tip_errors(q.reshape(1, -1), arm.alpha, arm.a, p_tip.reshape(1, 3), k_tip.reshape(1, 3))
+    worst = np.max(np.abs(q))
+    ok = pos[0] <= POSITION_TOL_M and ang[0] <= DIRECTION_TOL_RAD and worst <= lim
+    return ok, q, np.array([pos[0], ang[0], worst])

@@ -1,0 +1,91 @@
+"""A solve built once for a chain and its parameters, separately from being solved: the compiled groups the
+kernels take (:class:`IKProblem`), and the order in which a target's settings are tried (:func:`order_of`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from hyperik.kinematics.backbone import Rules, rules
+from hyperik.kinematics.chain import Chain
+from hyperik.kinematics.first_pass import Order, Setting
+from hyperik.kinematics.joint_angles import JointReference
+from hyperik.kinematics.parameters import IKParameters, default_curve_length
+
+# The backbone is sampled with at least 256 intervals and at least 4 per link (the fitting's sphere radius is a
+# link or more, so a crossing never hides inside one interval).  512 intervals gave the same coverage on 3000
+# targets at 12-40 DOF, 8-10% slower.
+CURVE_SAMPLES = 256
+SAMPLES_PER_LINK = 4
+
+
+def curve_samples(chain: Chain) -> int:
+    return max(CURVE_SAMPLES, SAMPLES_PER_LINK * chain.n_ujoints)
+
+
+@dataclass(frozen=True, eq=False)
+class IKProblem:
+    """The parameters ``params`` of a solve on ``chain``, built for the kernels: the user's setting (its
+    backbone row with the curve length resolved, its first Newton start and arm knobs, the counts checked) and
+    the quadratures."""
+
+    chain: Chain
+    params: IKParameters
+    setting: Setting
+    rules: Rules
+
+    @property
+    def row(self) -> np.ndarray:
+        return self.setting.row
+
+    @property
+    def searches_length(self) -> bool:
+        """Whether the curve length is searched: a chain without equivalent links (M = 3) puts U2 one link from
+        U1 by its curve length alone, where the setting leaves the length to the default
+        (:func:`hyperik.kinematics.attempt.one_link_length`)."""
+        layout = self.chain.layout
+        return self.setting.default_length and layout.n_groups == 0 and self.chain.n_ujoints >= 3
+
+
+def build_problem(chain: Chain, params: IKParameters) -> IKProblem:
+    """The problem of ``params`` on ``chain``, built once per pair (both are frozen) and reused."""
+    try:
+        return _cached_problem(chain, params)
+    except TypeError:  # parameters holding a list or an array, which cannot be hashed: built every time
+        return _problem(chain, params)
+
+
+@lru_cache(maxsize=256)
+def _cached_problem(chain: Chain, params: IKParameters) -> IKProblem:
+    return _problem(chain, params)
+
+
+def _problem(chain: Chain, params: IKParameters) -> IKProblem:
+    shape = params.arm_shape(chain.layout.n_groups)
+    own_length = params.backbone.curve_length_m
+    row = params.backbone.row(default_curve_length(chain, params) if own_length is None else own_length)
+    start = params.start_guess()
+    setting = Setting(row, start, shape, own_length is None, np.nan if own_length is None else float(own_length))
+    return IKProblem(chain, params, setting, rules(curve_samples(chain)))
+
+
+def _knobs_but_backbone(params: IKParameters) -> tuple:
+    return (params.psi_rad, params.rho_target, params.rho, params.rho_adjust, params.root, params.coefficients_guess)
+
+
+def order_of(first: IKProblem, own: IKProblem, search: bool) -> Order:
+    """The order of a target's settings: ``first`` (a warm start, or ``own`` itself), then, with ``search``,
+    the user's own setting where the first is another, and the candidates turned from it."""
+    same_knobs = _knobs_but_backbone(first.params) == _knobs_but_backbone(own.params)
+    covered = same_knobs and np.array_equal(first.row, own.row)
+    return Order(first.setting, own.setting, search, not covered, same_knobs)
+
+
+def references(chain: Chain, q_reference: np.ndarray | None, count: int) -> JointReference:
+    """The joint reference of ``count`` targets that share ``q_reference`` (n,) rad, or none."""
+    if q_reference is None:
+        return JointReference(np.zeros((count, chain.dof)), False)
+    q = np.ascontiguousarray(q_reference, dtype=float)
+    return JointReference(np.tile(q, (count, 1)), True)

@@ -1,0 +1,161 @@
+"""Every backbone of one setting: the coefficient roots Newton reaches from all its starts, in the order they are
+tried, each built into a sampled curve (:class:`Backbone`) or tried as an attempt (:func:`roots_pass`).
+
+The search of :func:`hyperik.kinematics.solver.solve` tries each setting's first root only (compiled, in
+:mod:`hyperik.kinematics.first_pass`); one setting's other roots serve an attempt with explicit parameters
+(:func:`hyperik.kinematics.solver.solve_with`) and the clearance search, which looks for clearance on each.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hyperik.kinematics import backbone as bb
+from hyperik.kinematics.attempt import (
+    SHORT_CURVE,
+    SHORT_CURVE_DETAIL,
+    Attempt,
+    base_points,
+    on_curve,
+    on_root,
+    one_link_length,
+    reach,
+)
+from hyperik.kinematics.joint_angles import JointReference
+from hyperik.kinematics.outcome import Outcome
+from hyperik.kinematics.parameters import Target
+from hyperik.kinematics.problem import IKProblem
+from hyperik.kinematics.reasons import NO_ROOT, reason_of
+
+
+@dataclass(frozen=True)
+class Backbone:
+    """One mode-function backbone for one target.
+
+    ``R_base_bb`` (3, 3) maps backbone-frame vectors to the base frame; ``coefficients`` (5,) are a1, a2, a3,
+    e_phi, e_mu (rad); ``root`` is their index in :func:`ordered_roots`; ``p_base_curve`` (K+1, 3) the sampled
+    curve in the base frame (m), X(0) at the origin.
+    """
+
+    R_base_bb: np.ndarray
+    curve_length_m: float
+    coefficients: np.ndarray
+    root: int
+    p_base_curve: np.ndarray
+
+
+@dataclass(frozen=True)
+class SettingRoots:
+    """The roots (R, 5) of a setting for a target, in the order to try them, with the frame problem they solve:
+    ``R_base_bb``, the target in the backbone frame ``p_bb_tip``; ``first`` is whether roots[0] is the first
+    Newton start's root; or the failure (outcome, reason) where there is none."""
+
+    roots: np.ndarray
+    R_base_bb: np.ndarray
+    p_bb_tip: np.ndarray
+    first: bool
+    failure: tuple[Outcome, str] | None = None
+
+
+def setting_roots(problem: IKProblem, target: Target) -> SettingRoots:
+    """Every root of the problem's own setting for ``target``: the first Newton start's (the coefficients
+    guess, else a = 0) first, then the others, nearest the guess first, or by bending energy without a guess."""
+    row, chain = problem.row, problem.chain
+    p, k = target.p_base_tip, target.k_base_tip
+    R, e_phi, e_mu, p_bb = bb.frame_problem(row, k, p)
+    where, dist = reach(p, k, chain.n_ujoints, chain.link_length_m)
+    if where:
+        reason = reason_of(chain, Outcome.OUT_OF_REACH, where, dist, np.full(3, np.nan))
+        return SettingRoots(np.zeros((0, 5)), R, p_bb, False, (Outcome.OUT_OF_REACH, reason))
+    length = float(row[4])
+    if length < dist * (1 + SHORT_CURVE):
+        reason = reason_of(chain, Outcome.BACKBONE, SHORT_CURVE_DETAIL, length, np.full(3, np.nan))
+        return SettingRoots(np.zeros((0, 5)), R, p_bb, False, (Outcome.BACKBONE, reason))
+    start = np.concatenate([problem.setting.start, [e_phi, e_mu]])[None, :]
+    first, found = bb.first_roots(start, p_bb[None, :], np.array([length]), problem.rules)
+    guess = problem.params.coefficients_guess
+    starts = bb.default_starts() if guess is None else np.vstack([np.asarray(guess)[None, :], bb.default_starts()])
+    roots = bb.solve_coefficients(p_bb, length, e_phi, e_mu, starts)
+    if guess is not None and roots.shape[0]:
+        roots = roots[np.argsort(np.max(np.abs(roots[:, :3] - np.asarray(guess)), axis=1), kind="stable")]
+    if found[0]:
+        others = roots[np.max(np.abs(roots - first[0]), axis=1) > bb.ROOT_DEDUP] if roots.shape[0] else roots
+        roots = np.vstack([first, others])
+    if roots.shape[0] == 0:
+        return SettingRoots(roots, R, p_bb, False, (Outcome.BACKBONE, NO_ROOT))
+    return SettingRoots(roots, R, p_bb, bool(found[0]))
+
+
+def build_backbones(problem: IKProblem, target: Target) -> tuple[list[Backbone], tuple[Outcome, str] | None]:
+    """The backbones of the problem's own setting for ``target``, in the order to try them (only the root
+    ``params.root`` where it names one): (backbones, None), or ([], (failure, reason)) where there is none."""
+    found = setting_roots(problem, target)
+    if found.failure is not None:
+        return [], found.failure
+    order = list(range(found.roots.shape[0]))
+    root = problem.params.root
+    if root is not None:
+        if root >= found.roots.shape[0]:
+            return [], (Outcome.BACKBONE, f"root {root} does not exist ({found.roots.shape[0]} found)")
+        order = [root]
+    return [_backbone(problem, target, found, r) for r in order], None
+
+
+def _backbone(problem: IKProblem, target: Target, found: SettingRoots, index: int) -> Backbone:
+    coeffs, length = _length_and_root(problem, target, found, index)
+    curve = bb.polyline_in_frame(coeffs, length, found.R_base_bb, problem.rules.intervals)
+    return Backbone(found.R_base_bb, float(length), np.asarray(coeffs), index, curve)
+
+
+def _length_and_root(problem: IKProblem, target: Target, found: SettingRoots, index: int) -> tuple[np.ndarray, float]:
+    """(coefficients, curve length) of root ``index``: the setting's own length, or, for a chain without
+    equivalent links on the default length, the length that puts U2 one link from U1
+    (:func:`hyperik.kinematics.attempt.one_link_length`)."""
+    chain, row = problem.chain, problem.row
+    coeffs, length = found.roots[index], float(row[4])
+    if problem.searches_length:
+        length, coeffs = one_link_length(
+            coeffs, row, found.R_base_bb, chain.spec, problem.rules, target.p_base_tip, target.k_base_tip,
+            found.p_bb_tip,
+        )
+    return coeffs, float(length)
+
+
+def on_backbone(problem: IKProblem, target: Target, backbone: Backbone, ref: JointReference) -> Attempt:
+    """The attempt of the problem's arm knobs on a built backbone (the joints' reference ``ref``)."""
+    chain = problem.chain
+    p, k = target.p_base_tip, target.k_base_tip
+    base = base_points(p, k, chain.n_ujoints, chain.link_length_m)
+    return on_curve(backbone.p_base_curve, base, chain.spec, problem.setting.shape, ref, p, k)
+
+
+def roots_pass(
+    problem: IKProblem, target: Target, ref: JointReference, with_first: bool = False
+) -> tuple[int, Attempt | None, tuple[Outcome, str] | None]:
+    """The roots of the problem's setting after the first start's (with it too where ``with_first``), in
+    order (only ``params.root`` where it names one): (the root index of the first that solves the target, or of
+    the last tried, its attempt, None), or (-1, None, the failure) where no root is left to try."""
+    found = setting_roots(problem, target)
+    if found.failure is not None:
+        return -1, None, found.failure
+    root = problem.params.root
+    skip = 1 if found.first and not with_first else 0
+    if root is not None:
+        if root >= found.roots.shape[0]:
+            return -1, None, (Outcome.BACKBONE, f"root {root} does not exist ({found.roots.shape[0]} found)")
+        indices = [root] if root >= skip else []
+    else:
+        indices = list(range(skip, found.roots.shape[0]))
+    if not indices:
+        return -1, None, (Outcome.BACKBONE, "no other backbone coefficients reach the target")
+    chain = problem.chain
+    a = None
+    for r in indices:
+        coeffs, length = _length_and_root(problem, target, found, r)
+        a = on_root(coeffs, length, found.R_base_bb, chain.spec, problem.rules, problem.setting.shape, ref,
+                    (target.p_base_tip, target.k_base_tip))
+        if a.outcome == Outcome.SOLVED:
+            return r, a, None
+    return indices[-1], a, None
