@@ -24,11 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
-from hyperik.clearance.collision import CollisionScene
-from hyperik.clearance.search import BackboneTrials, SearchSettings, solve_node
-from hyperik.kinematics.chain import forward_kinematics
-from hyperik.kinematics.modal import build_backbones
-from hyperik.kinematics.solver import IKParameters, Target
+from hyperik.clearance import BackboneTrials, CollisionScene, SearchSettings, solve_node
+from hyperik.kinematics import IKParameters, Target, forward_kinematics
+from hyperik.kinematics.problem import build_problem
+from hyperik.kinematics.roots import build_backbones
 from hyperik.mission import load_mission
 
 MISSION = Path(__file__).resolve().parents[1] / "missions" / "truss_20dof.yaml"
@@ -36,9 +35,8 @@ COLD = f"""
 import time, numpy as np
 t0 = time.perf_counter()
 from hyperik.mission import load_mission
-from hyperik.clearance.collision import CollisionScene
-from hyperik.clearance.search import SearchSettings, solve_node
-from hyperik.kinematics.solver import Target
+from hyperik.clearance import CollisionScene, SearchSettings, solve_node
+from hyperik.kinematics import Target
 m = load_mission({str(MISSION)!r})
 scene = CollisionScene(m.environment, m.link_radius_m)
 settings = SearchSettings.from_optimize(m.optimize, m.environment.clearance_margin_m)
@@ -124,7 +122,7 @@ def main() -> None:
     print(f"settings: {settings}")
 
     target = mission.nodes[1].target
-    backbone = build_backbones(mission.chain, target, mission.ik)[0][0]
+    backbone = build_backbones(build_problem(mission.chain, mission.ik), target)[0][0]
     trials = BackboneTrials(mission.chain, target, backbone, IKParameters(), scene, settings)
     rng = np.random.default_rng(0)
     pool = np.column_stack([rng.uniform(-np.pi, np.pi, (4000, 4)), rng.uniform(1.42, 1.99, (4000, 3))])

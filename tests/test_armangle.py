@@ -1,11 +1,11 @@
 import numpy as np
 import pytest
 
+from hyperik.kinematics import Target, solve
 from hyperik.kinematics.arm_angles import arm_angle_of, group_parameters, place_arm_joint, reference_direction
 from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.kinematics.layout import Layout
 from hyperik.kinematics.parameters import IKParameters
-from hyperik.kinematics import Target, solve
 
 L = 0.15
 U1 = np.zeros(3)

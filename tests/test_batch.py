@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 from hyperik.errors import InvalidInputError
+from hyperik.kinematics import IKParameters, Target, solve
 from hyperik.kinematics.arm_angles import group_parameters
 from hyperik.kinematics.batch import solve_batch
 from hyperik.kinematics.chain import Chain, forward_kinematics
@@ -11,7 +12,6 @@ from hyperik.kinematics.outcome import Outcome
 from hyperik.kinematics.parameters import row_norms
 from hyperik.kinematics.problem import build_problem, order_of, references
 from hyperik.kinematics.result import pose_errors
-from hyperik.kinematics import IKParameters, Target, solve
 
 
 def _targets(chain, count, seed):

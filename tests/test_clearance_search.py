@@ -1,6 +1,6 @@
-"""The clearance search: its batched modal steps against the library's, the search at one node (collision
-escape, exactness, determinism, continuity, other backbones), the truss mission's four nodes, and the thread
-mission (slack backbones, the seed nearest the previous arm, the whole plan)."""
+"""The clearance search: its trials against the library's solutions, the search at one node (collision escape,
+exactness, determinism, continuity, other backbones), the truss mission's four nodes, and the thread mission
+(slack backbones, the seed nearest the previous arm, the whole plan)."""
 
 from dataclasses import replace
 from pathlib import Path
@@ -9,17 +9,19 @@ import numpy as np
 import pytest
 from conftest import PAPER_TRUSS_NODES
 
+from hyperik.clearance.backbones import slack_backbones
 from hyperik.clearance.collision import CollisionScene
 from hyperik.clearance.environment import EnvironmentSpec, Pose, PrimitiveSpec
-from hyperik.clearance.search import PENALTY_M, BackboneTrials, SearchSettings, slack_backbones, solve_node
+from hyperik.clearance.node import solve_node
+from hyperik.clearance.settings import SearchSettings
+from hyperik.clearance.trials import PENALTY_M, BackboneTrials
 from hyperik.errors import InvalidInputError
-from hyperik.kinematics.arm_angles import place_arm_joint
+from hyperik.kinematics import IKParameters, Target, default_curve_length, solve, solve_with
 from hyperik.kinematics.chain import Chain, forward_kinematics
-from hyperik.kinematics.crossing import first_crossing_below
 from hyperik.kinematics.joint_angles import joint_angles_from_points
-from hyperik.kinematics.modal import build_backbones, default_curve_length
-from hyperik.kinematics.modal_batch import first_crossings_below, joint_angles_batch, place_arm_joints
-from hyperik.kinematics import IKParameters, Target, solve, solve_on_backbone, solve_with
+from hyperik.kinematics.problem import build_problem
+from hyperik.kinematics.roots import build_backbones
+from hyperik.kinematics.solver import solve_on_backbone
 from hyperik.mission import OptimizeSettings, load_mission
 from hyperik.planning.plan import plan_mission
 
@@ -46,55 +48,18 @@ def assert_exact(chain: Chain, target: Target, q: np.ndarray) -> None:
     assert np.max(np.abs(q)) <= chain.joint_limit_rad
 
 
+def backbones_of(chain: Chain, target: Target, params: IKParameters) -> list:
+    return build_backbones(build_problem(chain, params), target)[0]
+
+
 # ------------------------------------------------------------------------------------------------------------
-# the batched steps are the library's steps
-
-
-def test_batched_crossings_equal_the_library_crossings():
-    rng = np.random.default_rng(3)
-    t = np.linspace(0.0, 1.0, 257)
-    curve = np.column_stack([np.sin(3 * t), t, 0.3 * np.cos(5 * t)])
-    centres = curve[rng.integers(40, 257, 200)] + rng.normal(0, 0.02, (200, 3))
-    radii = rng.uniform(0.05, 1.5, 200)
-    starts = rng.uniform(20, 256, 200)
-    points, pos, found, reach = first_crossings_below(curve, centres, radii, starts, window=30)
-    assert found.any() and not found.all()
-    for i in range(200):
-        hit = first_crossing_below(curve, centres[i], radii[i], starts[i])
-        assert found[i] == (hit is not None)
-        if hit is None:
-            # the curve below the start stays on one side of the sphere: the reach says how far outside
-            j0 = int(np.floor(starts[i]))
-            d = np.linalg.norm(curve[: j0 + 1] - centres[i], axis=1) - radii[i]
-            assert reach[i] == pytest.approx(d.max(), abs=1e-15)
-            assert np.all(d < 0) or np.all(d > 0)
-        else:
-            assert np.allclose(points[i], hit[0], atol=1e-14) and pos[i] == pytest.approx(hit[1], abs=1e-12)
-
-
-def test_batched_arm_joints_and_joint_angles_equal_the_library(chain20):
-    rng = np.random.default_rng(5)
-    q = rng.uniform(-1.2, 1.2, (60, chain20.dof))
-    q[:20] = np.clip(q[:20] * 2.0, -2.5, 2.5)  # some beyond the limits
-    points = forward_kinematics(chain20, q).p_base_points
-    batch, excess = joint_angles_batch(chain20, points, q_reference=q[0])
-    for i in range(60):
-        lib, ok = joint_angles_from_points(chain20, points[i], q[0])
-        assert np.allclose(batch[i], lib, atol=1e-12)
-        assert (excess[i] == 0) == ok
-        assert excess[i] == pytest.approx(max(np.max(np.abs(lib)) - chain20.joint_limit_rad, 0.0), abs=1e-12)
-    p_a, p_b, psi = points[:, 2], points[:, 4], rng.uniform(-np.pi, np.pi, 60)
-    p_a[:5] = 0.0  # the collinear case of the first group: U1 at the base origin
-    placed = place_arm_joints(p_a, p_b, psi, chain20.link_length_m, np.zeros((60, 3)))
-    for i in range(60):
-        one = place_arm_joint(p_a[i], p_b[i], psi[i], chain20.link_length_m, np.zeros(3))
-        assert np.allclose(placed[i], one, atol=1e-14)
+# the trials are the library's solutions
 
 
 def test_every_feasible_trial_is_the_library_solution_and_infeasible_ones_slope_back(chain20):
     truss = load_mission(TRUSS_MISSION)
     scene = CollisionScene(truss.environment, LINK_RADIUS_M)
-    backbone = build_backbones(chain20, T2, IKParameters())[0][0]
+    backbone = backbones_of(chain20, T2, IKParameters())[0]
     trials = BackboneTrials(chain20, T2, backbone, IKParameters(), scene, SearchSettings())
     rng = np.random.default_rng(7)
     x = np.column_stack([rng.uniform(-np.pi, np.pi, (80, 4)), rng.uniform(1.42, 1.99, (80, 3))])
@@ -104,7 +69,10 @@ def test_every_feasible_trial_is_the_library_solution_and_infeasible_ones_slope_
     for i in np.flatnonzero(feasible)[:15]:
         res = solve_with(chain20, T2, trials.params_of(x[i]))
         assert res.success
-        assert scene.clearance(res.p_base_points) == pytest.approx(clearance[i], abs=1e-12)
+        np.testing.assert_allclose(res.p_base_points, trials.arms(x[i][None])[0][0], atol=1e-12)
+        # the trials measure clearance up to the cap the search seeks
+        cap = trials.settings.clearance_cap_m
+        assert min(scene.clearance(res.p_base_points), cap) == pytest.approx(clearance[i], abs=1e-12)
     assert np.all(objective[~feasible] > PENALTY_M)
     # rho_2..rho_4 all at 2 L leave too little backbone for rho_1: the penalty falls steadily towards the
     # default rho, where the trial becomes feasible
@@ -182,8 +150,8 @@ def test_other_backbones_are_searched_when_the_first_cannot_be_made_clear(chain2
     assert node.default_clearance_m < -0.1
     assert node.backbones > 2 and node.clearance_m >= 0.01
     assert_exact(chain20, T2, node.result.q_rad)
-    knobs = (node.params.start_direction, node.params.roll_rad, node.params.end_tangent_weight)
-    assert knobs != ((1.0, 0.0, 0.0), 0.0, 1.0)
+    b = node.params.backbone
+    assert (b.start_direction, b.roll_rad, b.end_tangent_weight) != ((1.0, 0.0, 0.0), 0.0, 1.0)
 
 
 def test_nelder_mead_polish_and_psi_only_search(chain20):
@@ -256,9 +224,10 @@ def test_slack_backbones_are_nearly_straight_and_shorter_than_the_default():
     target = mission.nodes[0].target
     d = np.linalg.norm(target.p_base_tip)
     knobs = list(slack_backbones(mission.chain, target, mission.ik))
-    assert knobs and all(d < k.curve_length_m < default_curve_length(mission.chain, mission.ik) for k in knobs)
-    default_bow = max(_bow(b.p_base_curve, target) for b in build_backbones(mission.chain, target, mission.ik)[0])
-    bows = [_bow(b.p_base_curve, target) for k in knobs[:4] for b in build_backbones(mission.chain, target, k)[0]]
+    longest = default_curve_length(mission.chain, mission.ik)
+    assert knobs and all(d < k.backbone.curve_length_m < longest for k in knobs)
+    default_bow = max(_bow(b.p_base_curve, target) for b in backbones_of(mission.chain, target, mission.ik))
+    bows = [_bow(b.p_base_curve, target) for k in knobs[:4] for b in backbones_of(mission.chain, target, k)]
     assert bows and max(bows) < 0.5 * default_bow
     # a target farther than the default length leaves none
     far = Target(target.p_base_tip * 1.3 / d, target.k_base_tip)
@@ -277,11 +246,11 @@ def test_the_seed_nearest_the_previous_arm_fits_another_backbone_where_its_own_r
     settings = SearchSettings.from_mission(mission)
     target = mission.nodes[0].target
     knobs = next(iter(slack_backbones(chain, target, mission.ik)))
-    backbone = build_backbones(chain, target, knobs)[0][0]
+    backbone = backbones_of(chain, target, knobs)[0]
     trials = BackboneTrials(chain, target, backbone, knobs, scene, settings)
     x = trials.clamp(trials.point_of(knobs) + np.r_[np.linspace(-1.0, 1.0, trials.n_psi), np.zeros(trials.n_rho)])
     params = trials.params_of(x)
-    previous = solve_on_backbone(chain, target, backbone, params, params.psi_values(trials.layout.n_groups))
+    previous = solve_on_backbone(chain, target, backbone, params)
     assert previous.success
     # on the arm's own backbone it gives the arm back
     again = trials.arms(trials.point_near_arm(previous.q_rad)[None])[0][0]
@@ -290,13 +259,13 @@ def test_the_seed_nearest_the_previous_arm_fits_another_backbone_where_its_own_r
     # rho_1 outside [sqrt 2, 2], the nearest trial still fits and keeps the arm's shape
     moved = mission.nodes[1].target
     knobs = next(iter(slack_backbones(chain, moved, mission.ik)))
-    trials = BackboneTrials(chain, moved, build_backbones(chain, moved, knobs)[0][0], knobs, scene, settings,
+    trials = BackboneTrials(chain, moved, backbones_of(chain, moved, knobs)[0], knobs, scene, settings,
                             previous.q_rad, previous.q_rad)
     assert trials.arms(trials.point_of_arm(previous.q_rad)[None])[1][0] > 0
     near = trials.point_near_arm(previous.q_rad)
     pts, infeasible = trials.arms(near[None])
     assert infeasible[0] == 0
-    assert joint_angles_batch(chain, pts, previous.q_rad)[1][0] == 0  # within the joint limits
+    assert joint_angles_from_points(chain, pts[0], previous.q_rad)[1]  # within the joint limits
     # each even joint is the point of its circle nearest the previous arm's
     even = slice(1, 2 * trials.n_psi, 2)
     gap = np.linalg.norm(pts[0, even] - previous.p_base_points[even], axis=1)

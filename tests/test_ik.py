@@ -5,7 +5,6 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from hyperik.errors import InvalidInputError
-from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.kinematics import (
     BackboneSetting,
     IKParameters,
@@ -17,6 +16,7 @@ from hyperik.kinematics import (
     solve_with,
 )
 from hyperik.kinematics.arm_angles import arm_angles_of_points
+from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.kinematics.first_pass import candidate_table, settings_of
 from hyperik.kinematics.layout import Layout
 from hyperik.kinematics.problem import build_problem, order_of

@@ -13,8 +13,8 @@ import yaml
 
 from hyperik.clearance.environment import EnvironmentSpec
 from hyperik.errors import InvalidInputError
-from hyperik.kinematics.chain import forward_kinematics
 from hyperik.kinematics import IKParameters, solve
+from hyperik.kinematics.chain import forward_kinematics
 from hyperik.mission import Mission, MissionError, Node, load_mission, load_mission_dict
 from hyperik.mission.model import circle_arc_angles, circle_positions
 

@@ -5,6 +5,10 @@ An arm is its axis polyline ``points`` (M+1, 3) m; link j is ``points[j]..points
 radius.  A capsule obstacle is a segment ``a``-``b`` (a point where they coincide) and a radius.  The clearance
 of two capsules is the distance of their segments minus both radii: exact, negative by the translational depth
 where they overlap, continuous through contact.
+
+The least clearance of an arm (:func:`least_clearances`) skips every pair whose bounding spheres are already
+farther apart than the least clearance found so far (or than a cap, where clearance beyond it is not wanted),
+so that only the pairs near each other are measured exactly.
 """
 
 from __future__ import annotations
@@ -19,22 +23,38 @@ _TINY = 1e-300
 
 
 class Capsules(NamedTuple):
-    """K capsule obstacles: segment ends ``a``, ``b`` (K, 3) m and radii ``radius_m`` (K,)."""
+    """K capsule obstacles: segment ends ``a``, ``b`` (K, 3) m, radii ``radius_m`` (K,), and their bounding
+    spheres, ``centre`` (K, 3) the segments' midpoints and ``reach_m`` (K,) half their lengths plus the radii
+    (:func:`capsules`)."""
 
     a: np.ndarray
     b: np.ndarray
     radius_m: np.ndarray
+    centre: np.ndarray
+    reach_m: np.ndarray
+
+
+def capsules(a: np.ndarray, b: np.ndarray, radius_m: np.ndarray) -> Capsules:
+    """The capsule obstacles of segment ends ``a``, ``b`` (K, 3) m and radii (K,), with their bounding spheres."""
+    a = np.ascontiguousarray(a, dtype=float).reshape(-1, 3)
+    b = np.ascontiguousarray(b, dtype=float).reshape(-1, 3)
+    radius = np.ascontiguousarray(radius_m, dtype=float).reshape(-1)
+    reach = 0.5 * np.linalg.norm(b - a, axis=1) + radius
+    return Capsules(a, b, radius, 0.5 * (a + b), reach)
 
 
 @njit
-def segment_distance(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray) -> float:
-    """Distance (m) between the segments p1-q1 and p2-q2 (3,); the second may be a point, the first not.
+def _distance(
+    p1x: float, p1y: float, p1z: float, q1x: float, q1y: float, q1z: float,
+    p2x: float, p2y: float, p2z: float, q2x: float, q2y: float, q2z: float,
+) -> float:
+    """Distance (m) between the segments p1-q1 and p2-q2; the second may be a point, the first not.
 
     The closest points of the two lines, s clamped to the first segment (0 for parallel lines), then t for
     that s clamped to the second, then s again for that t: exact up to rounding."""
-    d1x, d1y, d1z = q1[0] - p1[0], q1[1] - p1[1], q1[2] - p1[2]
-    d2x, d2y, d2z = q2[0] - p2[0], q2[1] - p2[1], q2[2] - p2[2]
-    rx, ry, rz = p1[0] - p2[0], p1[1] - p2[1], p1[2] - p2[2]
+    d1x, d1y, d1z = q1x - p1x, q1y - p1y, q1z - p1z
+    d2x, d2y, d2z = q2x - p2x, q2y - p2y, q2z - p2z
+    rx, ry, rz = p1x - p2x, p1y - p2y, p1z - p2z
     a = max(d1x * d1x + d1y * d1y + d1z * d1z, _TINY)
     e = d2x * d2x + d2y * d2y + d2z * d2z
     b = d1x * d2x + d1y * d2y + d1z * d2z
@@ -49,11 +69,32 @@ def segment_distance(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndar
 
 
 @njit
+def _link_obstacle(points: np.ndarray, b: int, j: int, caps: Capsules, k: int) -> float:
+    """The distance of link j of arm b to the segment of capsule k."""
+    p, q = points[b, j], points[b, j + 1]
+    return _distance(
+        p[0], p[1], p[2], q[0], q[1], q[2], caps.a[k, 0], caps.a[k, 1], caps.a[k, 2], caps.b[k, 0], caps.b[k, 1],
+        caps.b[k, 2],
+    )
+
+
+@njit
+def _link_link(points: np.ndarray, b: int, i: int, j: int) -> float:
+    """The distance of links i and j of arm b."""
+    p, q, u, v = points[b, i], points[b, i + 1], points[b, j], points[b, j + 1]
+    return _distance(p[0], p[1], p[2], q[0], q[1], q[2], u[0], u[1], u[2], v[0], v[1], v[2])
+
+
+@njit
 def segment_distances(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray) -> np.ndarray:
-    """:func:`segment_distance` of N pairs of segments, the ends (N, 3) each: (N,)."""
+    """The distances (N,) between N pairs of segments p1-q1 and p2-q2, the ends (N, 3) each (the second of a
+    pair may be a point, the first not)."""
     out = np.empty(p1.shape[0])
     for i in range(p1.shape[0]):
-        out[i] = segment_distance(p1[i], q1[i], p2[i], q2[i])
+        out[i] = _distance(
+            p1[i, 0], p1[i, 1], p1[i, 2], q1[i, 0], q1[i, 1], q1[i, 2], p2[i, 0], p2[i, 1], p2[i, 2], q2[i, 0],
+            q2[i, 1], q2[i, 2],
+        )
     return out
 
 
@@ -61,13 +102,13 @@ def segment_distances(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.nda
 def link_clearances(points: np.ndarray, caps: Capsules, radius_m: float) -> tuple[np.ndarray, np.ndarray]:
     """Clearance (B, M) of every link of the arms ``points`` (B, M+1, 3) to its nearest capsule obstacle, and
     that obstacle's index (B, M); +inf and 0 where there are none."""
-    n_arms, n_pts = points.shape[0], points.shape[1]
-    best = np.full((n_arms, n_pts - 1), np.inf)
-    which = np.zeros((n_arms, n_pts - 1), dtype=np.int64)
+    n_arms, n_links = points.shape[0], points.shape[1] - 1
+    best = np.full((n_arms, n_links), np.inf)
+    which = np.zeros((n_arms, n_links), dtype=np.int64)
     for b in range(n_arms):
-        for j in range(n_pts - 1):
+        for j in range(n_links):
             for k in range(caps.radius_m.shape[0]):
-                d = segment_distance(points[b, j], points[b, j + 1], caps.a[k], caps.b[k]) - caps.radius_m[k] - radius_m
+                d = _link_obstacle(points, b, j, caps, k) - caps.radius_m[k] - radius_m
                 if d < best[b, j]:
                     best[b, j], which[b, j] = d, k
     return best, which
@@ -80,22 +121,48 @@ def self_clearances(points: np.ndarray, pairs: np.ndarray, radius_m: float) -> n
     out = np.empty((points.shape[0], pairs.shape[0]))
     for b in range(points.shape[0]):
         for k in range(pairs.shape[0]):
-            i, j = pairs[k, 0], pairs[k, 1]
-            d = segment_distance(points[b, i], points[b, i + 1], points[b, j], points[b, j + 1])
-            out[b, k] = d - 2.0 * radius_m
+            out[b, k] = _link_link(points, b, pairs[k, 0], pairs[k, 1]) - 2.0 * radius_m
     return out
 
 
 @njit
-def least_clearances(points: np.ndarray, caps: Capsules, pairs: np.ndarray, radius_m: float) -> np.ndarray:
-    """The least clearance (B,) of each arm ``points`` (B, M+1, 3): to the capsule obstacles and between the
-    link pairs ``pairs`` (P, 2); +inf where there is neither."""
-    out = np.full(points.shape[0], np.inf)
-    env, _ = link_clearances(points, caps, radius_m)
-    own = self_clearances(points, pairs, radius_m)
-    for b in range(points.shape[0]):
-        for j in range(env.shape[1]):
-            out[b] = min(out[b], env[b, j])
-        for k in range(own.shape[1]):
-            out[b] = min(out[b], own[b, k])
+def least_clearances(
+    points: np.ndarray, caps: Capsules, pairs: np.ndarray, radius_m: float, cap_m: float
+) -> np.ndarray:
+    """The least clearance (B,) of each arm ``points`` (B, M+1, 3), to the capsule obstacles and between the
+    link pairs ``pairs`` (P, 2), or ``cap_m`` where it is larger (+inf: no cap).  A pair is measured only where
+    its bounding spheres lie closer than the least clearance found so far."""
+    n_arms, n_links = points.shape[0], points.shape[1] - 1
+    out = np.full(n_arms, cap_m)
+    centre = np.empty((n_links, 3))
+    reach = np.empty(n_links)
+    for b in range(n_arms):
+        for j in range(n_links):
+            p, q = points[b, j], points[b, j + 1]
+            sq = 0.0
+            for r in range(3):
+                centre[j, r] = 0.5 * (p[r] + q[r])
+                sq += (q[r] - p[r]) ** 2
+            reach[j] = 0.5 * np.sqrt(sq) + radius_m
+        best = cap_m
+        for k in range(pairs.shape[0]):
+            i, j = pairs[k, 0], pairs[k, 1]
+            if _apart(centre[i], centre[j], reach[i] + reach[j], best):
+                continue
+            best = min(best, _link_link(points, b, i, j) - 2.0 * radius_m)
+        for j in range(n_links):
+            for k in range(caps.radius_m.shape[0]):
+                if _apart(centre[j], caps.centre[k], reach[j] + caps.reach_m[k], best):
+                    continue
+                best = min(best, _link_obstacle(points, b, j, caps, k) - caps.radius_m[k] - radius_m)
+        out[b] = best
     return out
+
+
+@njit
+def _apart(c1: np.ndarray, c2: np.ndarray, reach: float, bound: float) -> bool:
+    """Whether spheres about c1 and c2 whose radii add up to ``reach`` are more than ``bound`` apart (so every
+    pair of points inside them is)."""
+    dx, dy, dz = c1[0] - c2[0], c1[1] - c2[1], c1[2] - c2[2]
+    gap = bound + reach
+    return gap < 0.0 or dx * dx + dy * dy + dz * dz > gap * gap

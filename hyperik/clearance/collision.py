@@ -36,7 +36,13 @@ from pathlib import Path
 import fcl
 import numpy as np
 
-from hyperik.clearance.capsules import Capsules, least_clearances, link_clearances, segment_distances, self_clearances
+from hyperik.clearance.capsules import (
+    capsules,
+    least_clearances,
+    link_clearances,
+    segment_distances,
+    self_clearances,
+)
 from hyperik.clearance.environment import EnvironmentSpec
 from hyperik.clearance.scene import load_mesh, truss_struts
 from hyperik.errors import InvalidInputError
@@ -243,10 +249,7 @@ class CollisionScene:
                 boxes.append((name, T, np.array(prim.size_m) / 2.0))
             else:
                 cylinders.append((name, T, prim.radius_m, prim.length_m))
-        self._caps = Capsules(
-            np.array(caps_a, dtype=float).reshape(-1, 3), np.array(caps_b, dtype=float).reshape(-1, 3),
-            np.array(caps_r, dtype=float),
-        )
+        self._caps = capsules(np.array(caps_a, dtype=float), np.array(caps_b, dtype=float), np.array(caps_r, dtype=float))
 
         self._box_offset = len(self.names)
         self.names.extend(b[0] for b in boxes)
@@ -285,7 +288,7 @@ class CollisionScene:
         """(P, 2) 0-based link index pairs (i, j), j >= i + 2, that self clearance checks."""
         if n_links not in self._self_pairs:
             i, j = np.triu_indices(n_links, k=2)
-            self._self_pairs[n_links] = np.column_stack([i, j])
+            self._self_pairs[n_links] = np.ascontiguousarray(np.column_stack([i, j]), dtype=np.int64)
         return self._self_pairs[n_links]
 
     def clearance(self, points: np.ndarray) -> float:
@@ -308,12 +311,14 @@ class CollisionScene:
             best = ClearanceReport(float(own[k]), int(i) + 1, f"link {int(j) + 1}")
         return best
 
-    def clearance_batch(self, points: np.ndarray) -> np.ndarray:
-        """(B,) least clearance (m) of each of B arms given as points (B, M+1, 3)."""
+    def clearance_batch(self, points: np.ndarray, cap_m: float = np.inf) -> np.ndarray:
+        """(B,) least clearance (m) of each of B arms given as points (B, M+1, 3), or ``cap_m`` where that is
+        smaller (the search, which seeks no clearance beyond a cap, need not measure it)."""
         points = np.ascontiguousarray(points, dtype=float)
         if points.ndim != 3 or points.shape[1] < 2 or points.shape[2] != 3:
             raise InvalidInputError(f"points: expected shape (B, M+1, 3), got {points.shape}")
-        out = least_clearances(points, self._caps, self.self_pairs(points.shape[1] - 1), self.link_radius_m)
+        pairs = self.self_pairs(points.shape[1] - 1)
+        out = least_clearances(points, self._caps, pairs, self.link_radius_m, float(cap_m))
         if self._has_other:
             for start in range(0, len(points), BATCH_CHUNK):
                 chunk = slice(start, start + BATCH_CHUNK)

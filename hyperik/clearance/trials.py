@@ -203,7 +203,8 @@ class BackboneTrials:
         return pts, infeasible
 
     def evaluate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Objective (B,) and clearance (B,) m (nan where infeasible) of trials ``x`` (B, N)."""
+        """Objective (B,) and clearance (B,) m of trials ``x`` (B, N): nan where infeasible, the clearance cap
+        where the clearance is larger."""
         x = np.atleast_2d(np.asarray(x, dtype=float))
         self.evaluations += x.shape[0]
         pts, q, infeasible = self._trials(x)
@@ -211,7 +212,8 @@ class BackboneTrials:
         clearance = np.full(x.shape[0], np.nan)
         good = np.flatnonzero(infeasible == 0)
         if good.size:
-            c = self.scene.clearance_batch(pts[good])
+            # clearance beyond the cap counts as the cap in the objective: it is not measured beyond it
+            c = self.scene.clearance_batch(pts[good], self.settings.clearance_cap_m)
             clearance[good] = c
             objective[good] = node_objective(c, q[good], self.q_step, self.settings)
             near = np.abs(q[good]) - (self.chain.joint_limit_rad - self.settings.joint_margin_rad)

@@ -14,8 +14,8 @@ from hyperik.cli.targets_csv import read_targets_csv, write_solutions_csv
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.batch import solve_batch
 from hyperik.kinematics.chain import Chain, forward_kinematics
-from hyperik.kinematics.result import IKResult
 from hyperik.kinematics.parameters import IKParameters, Target
+from hyperik.kinematics.result import IKResult
 from hyperik.kinematics.solver import solve
 
 DOF = typer.Option(..., "--dof", help="Number of joints n (even, 4..400).")

@@ -12,8 +12,8 @@ import numpy as np
 
 from hyperik.atomic import atomic_write_text
 from hyperik.errors import InvalidInputError
-from hyperik.kinematics.result import IKResult
 from hyperik.kinematics.parameters import Target
+from hyperik.kinematics.result import IKResult
 
 TARGET_COLUMNS = ("x", "y", "z", "kx", "ky", "kz")
 

@@ -23,7 +23,8 @@ COLLINEAR_TOL = 1e-9
 
 def reference_direction(p_a: np.ndarray, p_b: np.ndarray, p_u1: np.ndarray) -> tuple[np.ndarray, bool]:
     """The unit in-plane direction x (3,) of the reference plane, and whether the fallback plane was used."""
-    return _reference_direction(*(np.asarray(p, dtype=float) for p in (p_a, p_b, p_u1)))
+    x0, x1, x2, fallback = _reference_direction(*(np.asarray(p, dtype=float) for p in (p_a, p_b, p_u1)))
+    return np.array([x0, x1, x2]), fallback
 
 
 @njit
@@ -32,31 +33,41 @@ def _norm(v: np.ndarray) -> float:
 
 
 @njit
-def _dot(u: np.ndarray, v: np.ndarray) -> float:
-    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
-
-
-@njit
-def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return np.array([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]])
-
-
-@njit
-def _reference_direction(p_a: np.ndarray, p_b: np.ndarray, p_u1: np.ndarray) -> tuple[np.ndarray, bool]:
-    chord = p_b - p_a
-    c_hat = chord / _norm(chord)
-    mid = 0.5 * (p_a + p_b)
-    away = mid - p_u1
-    perp = away - _dot(away, c_hat) * c_hat
-    scale = max(_norm(chord), _norm(away), 1.0)
-    if _norm(perp) > COLLINEAR_TOL * scale:
-        return perp / _norm(perp), False
+def _reference_direction(p_a: np.ndarray, p_b: np.ndarray, p_u1: np.ndarray) -> tuple[float, float, float, bool]:
+    """The reference direction x as three numbers, and whether the fallback plane was used; allocates nothing."""
+    c0, c1, c2 = p_b[0] - p_a[0], p_b[1] - p_a[1], p_b[2] - p_a[2]
+    chord = np.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+    h0, h1, h2 = c0 / chord, c1 / chord, c2 / chord
+    w0 = 0.5 * (p_a[0] + p_b[0]) - p_u1[0]
+    w1 = 0.5 * (p_a[1] + p_b[1]) - p_u1[1]
+    w2 = 0.5 * (p_a[2] + p_b[2]) - p_u1[2]
+    along = w0 * h0 + w1 * h1 + w2 * h2
+    e0, e1, e2 = w0 - along * h0, w1 - along * h1, w2 - along * h2
+    scale = max(chord, np.sqrt(w0 * w0 + w1 * w1 + w2 * w2), 1.0)
+    norm = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+    if norm > COLLINEAR_TOL * scale:
+        return e0 / norm, e1 / norm, e2 / norm, False
     for i in range(2):
-        axis = np.array([0.0, 0.0, 1.0]) if i == 0 else np.array([1.0, 0.0, 0.0])
-        perp = axis - _dot(axis, c_hat) * c_hat
-        if _norm(perp) > 1e-6:
-            return perp / _norm(perp), True
-    return perp, True  # unreachable: a chord cannot be parallel to both Z0 and X0
+        a0, a1, a2 = (0.0, 0.0, 1.0) if i == 0 else (1.0, 0.0, 0.0)
+        along = a0 * h0 + a1 * h1 + a2 * h2
+        e0, e1, e2 = a0 - along * h0, a1 - along * h1, a2 - along * h2
+        norm = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+        if norm > 1e-6:
+            return e0 / norm, e1 / norm, e2 / norm, True
+    return e0, e1, e2, True  # unreachable: a chord cannot be parallel to both Z0 and X0
+
+
+@njit
+def circle_frame(p_a: np.ndarray, p_b: np.ndarray, p_u1: np.ndarray) -> tuple:
+    """The circle of the joint between ``p_a`` and ``p_b`` (3,): its centre (3 numbers), the half chord (m),
+    and its frame z (towards ``p_a``), x (the reference direction), y = z x x, each three numbers."""
+    m0, m1, m2 = 0.5 * (p_a[0] + p_b[0]), 0.5 * (p_a[1] + p_b[1]), 0.5 * (p_a[2] + p_b[2])
+    d0, d1, d2 = p_b[0] - p_a[0], p_b[1] - p_a[1], p_b[2] - p_a[2]
+    half = 0.5 * np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    z0, z1, z2 = (p_a[0] - m0) / half, (p_a[1] - m1) / half, (p_a[2] - m2) / half
+    x0, x1, x2, _ = _reference_direction(p_a, p_b, p_u1)
+    y0, y1, y2 = z1 * x2 - z2 * x1, z2 * x0 - z0 * x2, z0 * x1 - z1 * x0
+    return (m0, m1, m2), half, (z0, z1, z2), (x0, x1, x2), (y0, y1, y2)
 
 
 def place_arm_joint(
@@ -75,20 +86,28 @@ def place_arm_joint(
 @njit
 def arm_joint(p_a: np.ndarray, p_b: np.ndarray, psi_rad: float, link_length_m: float, p_u1: np.ndarray) -> np.ndarray:
     """:func:`place_arm_joint`, compiled (float arrays (3,))."""
-    mid = 0.5 * (p_a + p_b)
-    half = 0.5 * _norm(p_b - p_a)
+    out = np.empty(3)
+    _arm_joint_into(p_a, p_b, psi_rad, link_length_m, p_u1, out)
+    return out
+
+
+@njit
+def _arm_joint_into(
+    p_a: np.ndarray, p_b: np.ndarray, psi_rad: float, link_length_m: float, p_u1: np.ndarray, out: np.ndarray
+) -> None:
+    mid, half, _, x, y = circle_frame(p_a, p_b, p_u1)
     radius = np.sqrt(max(link_length_m**2 - half**2, 0.0))
-    z = (p_a - mid) / half
-    x, _ = _reference_direction(p_a, p_b, p_u1)
-    y = _cross(z, x)
-    return mid + radius * (np.cos(psi_rad) * x + np.sin(psi_rad) * y)
+    c, s = np.cos(psi_rad), np.sin(psi_rad)
+    out[0] = mid[0] + radius * (c * x[0] + s * y[0])
+    out[1] = mid[1] + radius * (c * x[1] + s * y[1])
+    out[2] = mid[2] + radius * (c * x[2] + s * y[2])
 
 
 @njit
 def place_arm_joints(points: np.ndarray, psi_rad: np.ndarray, link_length_m: float) -> None:
     """Put the arm-angle joints U2, U4, ... (positions 1, 3, ..., 2G-1) of ``points`` (M+1, 3) in place."""
     for g in range(psi_rad.shape[0]):
-        points[2 * g + 1] = arm_joint(points[2 * g], points[2 * g + 2], psi_rad[g], link_length_m, points[0])
+        _arm_joint_into(points[2 * g], points[2 * g + 2], psi_rad[g], link_length_m, points[0], points[2 * g + 1])
 
 
 def arm_angles_of_points(points: np.ndarray, n_groups: int, top: int, link_length_m: float) -> np.ndarray:
@@ -127,9 +146,6 @@ def arm_angle_of(p_a: np.ndarray, p_b: np.ndarray, p_joint: np.ndarray, p_u1: np
 
 @njit
 def _arm_angle(p_a: np.ndarray, p_b: np.ndarray, p_joint: np.ndarray, p_u1: np.ndarray) -> float:
-    mid = 0.5 * (p_a + p_b)
-    z = (p_a - mid) / _norm(p_a - mid)
-    x, _ = _reference_direction(p_a, p_b, p_u1)
-    y = _cross(z, x)
-    v = p_joint - mid
-    return np.arctan2(_dot(v, y), _dot(v, x))
+    mid, _, _, x, y = circle_frame(p_a, p_b, p_u1)
+    v0, v1, v2 = p_joint[0] - mid[0], p_joint[1] - mid[1], p_joint[2] - mid[2]
+    return np.arctan2(v0 * y[0] + v1 * y[1] + v2 * y[2], v0 * x[0] + v1 * x[1] + v2 * x[2])

@@ -6,7 +6,7 @@ backbone.frame_problem`), the coefficient root Newton reaches from the start, th
 ``T - L k`` (eq. 5), the odd joints fitted with the rho adjustment (:func:`hyperik.kinematics.odd_joints.
 fit_odd`), the arm-angle joints (:func:`hyperik.kinematics.arm_angles.place_arm_joints`), the closed-form joint
 angles (:func:`hyperik.kinematics.joint_angles.close_chain`) and a forward-kinematics check.  :func:`on_curve`
-is the part after the curve, which the search's trials and the other roots of a setting share.
+is the part after the curve, which the other roots of a setting and the clearance search's answer share.
 
 An :class:`Attempt` says what the attempt came to (:class:`hyperik.kinematics.outcome.Outcome`) and, for a
 failure, its ``detail`` and ``value``:
@@ -94,6 +94,18 @@ def base_points(p_tip: np.ndarray, k_tip: np.ndarray, n_ujoints: int, link_lengt
 
 
 @njit
+def along_links(points: np.ndarray, link_length_m: float) -> np.ndarray:
+    """The chain (M+1, 3) of links of length L that starts where ``points`` (M+1, 3) does and follows the
+    directions of its segments (whatever their lengths)."""
+    out = np.empty_like(points)
+    out[0] = points[0]
+    for j in range(points.shape[0] - 1):
+        d = points[j + 1] - points[j]
+        out[j + 1] = out[j] + d * (link_length_m / np.sqrt(np.sum(d * d)))
+    return out
+
+
+@njit
 def failed(outcome: int, detail: int, value: float, n: int, m: int) -> Attempt:
     return Attempt(
         outcome, detail, value, np.full(n, np.nan), np.full((m + 1, 3), np.nan), np.nan, np.full(5, np.nan), np.nan,
@@ -116,7 +128,7 @@ def on_curve(
         # the arm as near as the leftover link allows (a chord beyond 2 L gets its joint at its middle), its
         # joints along the links' directions: where the polish may start from
         place_arm_joints(pts, shape.psi, L)
-        q, _ = close_chain(pts, arm, ref, True)
+        q, _ = close_chain(along_links(pts, L), arm, ref)
         none = np.full(5, np.nan)
         return Attempt(outcome, joint, leftover, q, pts, delta, none, np.nan, np.full(3, np.nan))
     if outcome != Outcome.SOLVED:
@@ -147,20 +159,6 @@ def with_backbone(a: Attempt, coefficients: np.ndarray, curve_length_m: float) -
 
 
 @njit
-def on_root(
-    root: np.ndarray, length_m: float, R: np.ndarray, arm: ArmSpec, rules: Rules, shape: ArmShape,
-    ref: JointReference, target: tuple,
-) -> Attempt:
-    """The attempt on one coefficient root (5,) of a backbone of curve length ``length_m`` with frame ``R``
-    (3, 3); ``target`` = (p_tip, k_tip)."""
-    p_tip, k_tip = target
-    m = arm.alpha.shape[0] // 2
-    curve = polyline_in_frame(root, length_m, R, rules.intervals)
-    a = on_curve(curve, base_points(p_tip, k_tip, m, arm.link_length_m), arm, shape, ref, p_tip, k_tip)
-    return with_backbone(a, root, length_m)
-
-
-@njit
 def attempt(
     row: np.ndarray, start: np.ndarray, arm: ArmSpec, rules: Rules, shape: ArmShape, ref: JointReference,
     target: tuple,
@@ -172,15 +170,17 @@ def attempt(
     m = n // 2
     dist = np.sqrt(p_tip[0] ** 2 + p_tip[1] ** 2 + p_tip[2] ** 2)
     if row[4] < dist * (1 + SHORT_CURVE):
-        return failed(Outcome.BACKBONE, SHORT_CURVE_DETAIL, row[4], n, m)
+        return failed(Outcome.BACKBONE, np.int64(SHORT_CURVE_DETAIL), row[4], n, m)
     R, e_phi, e_mu, p_bb = frame_problem(row, k_tip, p_tip)
     c = np.empty((1, 5))
     c[0, 0:3] = start
     c[0, 3], c[0, 4] = e_phi, e_mu
     roots, found = first_roots(c, p_bb.reshape(1, 3), row[4:5].copy(), rules)
     if not found[0]:
-        return failed(Outcome.BACKBONE, NO_ROOT_DETAIL, np.nan, n, m)
-    return on_root(roots[0], row[4], R, arm, rules, shape, ref, target)
+        return failed(Outcome.BACKBONE, np.int64(NO_ROOT_DETAIL), np.nan, n, m)
+    curve = polyline_in_frame(roots[0], row[4], R, rules.intervals)
+    a = on_curve(curve, base_points(p_tip, k_tip, m, arm.link_length_m), arm, shape, ref, p_tip, k_tip)
+    return with_backbone(a, roots[0], row[4])
 
 
 # --------------------------------------------------------------------------------------------------------

@@ -74,6 +74,7 @@ def gauss_legendre(count: int) -> Quadrature:
 # the Newton iterations at half the cost.
 COARSE = gauss_legendre(16)
 FINE = gauss_legendre(64)
+_FINE_S = 0.5 * (np.polynomial.legendre.leggauss(64)[0] + 1.0)  # the fine rule's nodes on [0, 1]
 
 
 @lru_cache(maxsize=16)
@@ -317,12 +318,13 @@ def first_roots(
     """Every row of ``c`` (C, 5) (a start a1..a3 with its end coefficients) solved on its own, as
     :func:`solve_coefficients` solves one start: 30 stalling iterations on the coarse rule, then 6 on the fine
     one to 1e-12 of the curve length.  Returns the roots (C, 5) and which were found (C,)."""
-    coarse, at = newton_rows(c, targets, lengths_m, rules.coarse, 30, 1e-6, 1e-2)
+    # (the counts as np.int64: a literal would compile newton_rows once for each)
+    coarse, at = newton_rows(c, targets, lengths_m, rules.coarse, np.int64(30), 1e-6, 1e-2)
     ok = np.flatnonzero(at >= 0)
     found = np.zeros(c.shape[0], dtype=np.bool_)
     roots = np.full(c.shape, np.nan)
     if ok.size:
-        fine, at_fine = newton_rows(coarse[ok], targets[ok], lengths_m[ok], rules.fine, 6, 1e-12, -1.0)
+        fine, at_fine = newton_rows(coarse[ok], targets[ok], lengths_m[ok], rules.fine, np.int64(6), 1e-12, -1.0)
         for j in range(ok.size):
             if at_fine[j] >= 0:
                 roots[ok[j]] = fine[j]
@@ -375,7 +377,7 @@ def _unique_rows(rows: np.ndarray, tol: float) -> np.ndarray:
 def bending_energy(coeffs: np.ndarray) -> np.ndarray:
     """integral_0^1 (phi'(s)^2 + mu'(s)^2) ds for coefficient rows (..., 5): (...)."""
     c = np.asarray(coeffs, dtype=float)[..., None]
-    s = 0.5 * (np.polynomial.legendre.leggauss(64)[0] + 1.0)
+    s = _FINE_S
     dphi = (
         c[..., 0, :] * 2 * np.pi * np.cos(2 * np.pi * s)
         + c[..., 1, :] * 2 * np.pi * np.sin(2 * np.pi * s)

@@ -144,7 +144,7 @@ def forward_kinematics(chain: Chain, q: np.ndarray) -> ChainPose:
     """Every frame of the chain for joint vector(s) ``q`` (rad), shape (n,) or (B, n)."""
     q = chain.check_joints(q)
     single = q.ndim == 1
-    qb = np.ascontiguousarray(np.atleast_2d(q))
+    qb = np.array(np.atleast_2d(q), order="C")  # (a writable copy: the kernel compiles for one kind of array)
     frames = chain_frames(qb, chain.spec.alpha, chain.spec.a)
     p_ujoint = frames[:, 0 : chain.dof : 2, :3, 3]
     pose = ChainPose(

@@ -64,11 +64,8 @@ def _wrap(x: float) -> float:
 
 
 @njit
-def close_chain(points: np.ndarray, arm: ArmSpec, ref: JointReference, unit: bool = False) -> tuple[np.ndarray, bool]:
-    """:func:`joint_angles_from_points`, compiled: points (M+1, 3) m; returns (q (n,), all inside the limits).
-
-    With ``unit`` the points need not be one link apart: each link takes the direction to the next point (the
-    joints of an arm that follows an approximate polyline, e.g. the start of the polish)."""
+def close_chain(points: np.ndarray, arm: ArmSpec, ref: JointReference) -> tuple[np.ndarray, bool]:
+    """:func:`joint_angles_from_points`, compiled: points (M+1, 3) m; returns (q (n,), all inside the limits)."""
     m = points.shape[0] - 1
     limit_rad = arm.limit_rad
     q = np.empty(2 * m)
@@ -79,14 +76,11 @@ def close_chain(points: np.ndarray, arm: ArmSpec, ref: JointReference, unit: boo
     d = np.empty(3)
     for j in range(m):
         sign = 1.0 if j % 2 == 0 else -1.0
-        scale = arm.link_length_m
-        if unit:
-            scale = np.sqrt(np.sum((points[j + 1] - points[j]) ** 2))
         for k in range(3):
             acc = 0.0
             for r in range(3):
                 acc += frame[r, k] * (points[j + 1, r] - points[j, r])
-            d[k] = acc / scale
+            d[k] = acc / arm.link_length_m
         b = np.arcsin(min(max(sign * d[2], -1.0), 1.0))
         if np.hypot(d[0], d[1]) < SINGULAR_TOL:
             a = ref.q[2 * j] if ref.given else 0.0

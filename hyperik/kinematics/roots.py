@@ -19,7 +19,6 @@ from hyperik.kinematics.attempt import (
     Attempt,
     base_points,
     on_curve,
-    on_root,
     one_link_length,
     reach,
 )
@@ -104,14 +103,8 @@ def build_backbones(problem: IKProblem, target: Target) -> tuple[list[Backbone],
 
 
 def _backbone(problem: IKProblem, target: Target, found: SettingRoots, index: int) -> Backbone:
-    coeffs, length = _length_and_root(problem, target, found, index)
-    curve = bb.polyline_in_frame(coeffs, length, found.R_base_bb, problem.rules.intervals)
-    return Backbone(found.R_base_bb, float(length), np.asarray(coeffs), index, curve)
-
-
-def _length_and_root(problem: IKProblem, target: Target, found: SettingRoots, index: int) -> tuple[np.ndarray, float]:
-    """(coefficients, curve length) of root ``index``: the setting's own length, or, for a chain without
-    equivalent links on the default length, the length that puts U2 one link from U1
+    """The backbone of root ``index`` on the setting's own curve length, or, for a chain without equivalent
+    links on the default length, on the length that puts U2 one link from U1
     (:func:`hyperik.kinematics.attempt.one_link_length`)."""
     chain, row = problem.chain, problem.row
     coeffs, length = found.roots[index], float(row[4])
@@ -120,7 +113,8 @@ def _length_and_root(problem: IKProblem, target: Target, found: SettingRoots, in
             coeffs, row, found.R_base_bb, chain.spec, problem.rules, target.p_base_tip, target.k_base_tip,
             found.p_bb_tip,
         )
-    return coeffs, float(length)
+    curve = bb.polyline_in_frame(coeffs, length, found.R_base_bb, problem.rules.intervals)
+    return Backbone(found.R_base_bb, float(length), np.asarray(coeffs), index, curve)
 
 
 def on_backbone(problem: IKProblem, target: Target, backbone: Backbone, ref: JointReference) -> Attempt:
@@ -128,7 +122,8 @@ def on_backbone(problem: IKProblem, target: Target, backbone: Backbone, ref: Joi
     chain = problem.chain
     p, k = target.p_base_tip, target.k_base_tip
     base = base_points(p, k, chain.n_ujoints, chain.link_length_m)
-    return on_curve(backbone.p_base_curve, base, chain.spec, problem.setting.shape, ref, p, k)
+    a = on_curve(backbone.p_base_curve, base, chain.spec, problem.setting.shape, ref, p, k)
+    return a._replace(coefficients=backbone.coefficients, curve_length_m=backbone.curve_length_m)
 
 
 def roots_pass(
@@ -150,12 +145,9 @@ def roots_pass(
         indices = list(range(skip, found.roots.shape[0]))
     if not indices:
         return -1, None, (Outcome.BACKBONE, "no other backbone coefficients reach the target")
-    chain = problem.chain
     a = None
     for r in indices:
-        coeffs, length = _length_and_root(problem, target, found, r)
-        a = on_root(coeffs, length, found.R_base_bb, chain.spec, problem.rules, problem.setting.shape, ref,
-                    (target.p_base_tip, target.k_base_tip))
+        a = on_backbone(problem, target, _backbone(problem, target, found, r), ref)
         if a.outcome == Outcome.SOLVED:
             return r, a, None
     return indices[-1], a, None

@@ -133,10 +133,7 @@ def solve_on_backbone(
     """The arm knobs of ``params`` on a built backbone (:func:`hyperik.kinematics.roots.build_backbones`),
     verified: the step the clearance search rebuilds its answer with."""
     problem = build_problem(chain, params)
-    a = on_backbone(problem, target, backbone, reference_of(chain, q_reference))
-    done = Attempt(a.outcome, a.detail, a.value, a.q, a.points, a.delta, backbone.coefficients,
-                   backbone.curve_length_m, a.check)
-    return attempt_result(problem, done, backbone.root)
+    return attempt_result(problem, on_backbone(problem, target, backbone, reference_of(chain, q_reference)), backbone.root)
 
 
 def warm_parameters(solved: SolvedParameters, base: IKParameters) -> IKParameters:

@@ -21,8 +21,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from hyperik.kinematics.chain import forward_kinematics
-from hyperik.kinematics.result import IKResult
 from hyperik.kinematics.parameters import IKParameters, Target
+from hyperik.kinematics.result import IKResult
 from hyperik.kinematics.solver import solve, warm_parameters
 from hyperik.mission import Mission
 from hyperik.planning.path_geometry import (
