@@ -75,9 +75,9 @@ def _diff(a, b, worst: list[float]) -> bool:
     """Whether ``a`` and ``b`` (the records of one answer, or parts of them) agree: floats within 1e-12 (the
     largest difference kept in ``worst``), the rest equal; keys the earlier run did not write are new fields."""
     if isinstance(a, dict) and isinstance(b, dict):
-        return all([_diff(a[key], b.get(key), worst) for key in a])
+        return all([_diff(a[key], b.get(key), worst) for key in a])  # noqa: C419 (every difference measured)
     if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
-        return all([_diff(x, y, worst) for x, y in zip(a, b)])
+        return all([_diff(x, y, worst) for x, y in zip(a, b)])  # noqa: C419
     if isinstance(a, float) and isinstance(b, float):
         worst[0] = max(worst[0], abs(a - b))
         return abs(a - b) <= 1e-12
@@ -90,8 +90,8 @@ def compare(before: dict, after: dict) -> int:
     worst = [0.0]
     same_bits = total = 0
     kinds: dict[str, list[str]] = {}
-    for dof in before:
-        for i, (x, y) in enumerate(zip(before[dof], after[dof])):
+    for dof, rows in before.items():
+        for i, (x, y) in enumerate(zip(rows, after[dof])):
             for mode in x:
                 total += 1
                 a, b = x[mode], y[mode]

@@ -4,24 +4,14 @@ clearance.  Names are imported from their modules when first used."""
 
 from __future__ import annotations
 
-import importlib
+from hyperik.lazy import lazy_names
 
-_API = {
-    "EnvironmentSpec": "environment",
-    "CollisionScene": "collision",
-    "SearchSettings": "settings",
-    "NodeSolution": "node",
-    "solve_node": "node",
-    "BackboneTrials": "trials",
-    "node_objective": "trials",
-    "PENALTY_M": "trials",
-    "slack_backbones": "backbones",
+_MODULES = {
+    "environment": "EnvironmentSpec",
+    "collision": "CollisionScene",
+    "settings": "SearchSettings",
+    "node": "NodeSolution solve_node",
+    "trials": "BackboneTrials node_objective PENALTY_M",
+    "backbones": "slack_backbones",
 }
-
-__all__ = list(_API)
-
-
-def __getattr__(name: str):
-    if name in _API:
-        return getattr(importlib.import_module(f"{__name__}.{_API[name]}"), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__, __all__ = lazy_names(__name__, _MODULES)

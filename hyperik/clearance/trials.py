@@ -228,10 +228,10 @@ class BackboneTrials:
         own = self.knobs.backbone
         backbone = BackboneSetting(own.start_direction, own.roll_rad, self.backbone.curve_length_m,
                                    own.end_tangent_weight)
-        fields = dict(
-            psi_rad=tuple(float(v) for v in psi), backbone=backbone, root=None,
-            coefficients_guess=tuple(float(c) for c in self.backbone.coefficients[:3]),
-        )
+        fields = {
+            "psi_rad": tuple(float(v) for v in psi), "backbone": backbone, "root": None,
+            "coefficients_guess": tuple(float(c) for c in self.backbone.coefficients[:3]),
+        }
         if self.n_rho:
             pts, _ = self.arms(np.asarray(x, dtype=float)[None])
             rho1 = float(np.linalg.norm(pts[0, 2]) / self.chain.link_length_m)

@@ -7,18 +7,21 @@ import math
 from hyperik.errors import InvalidInputError
 
 
+def finite_number(text: str, where: str) -> float:
+    """The finite number ``text`` reads as, or an error that names ``where`` it was (an option, a file's line
+    and column)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise InvalidInputError(f"{where}: not a number: {text.strip()!r}") from None
+    if not math.isfinite(value):
+        raise InvalidInputError(f"{where}: must be finite, got {text.strip()!r}")
+    return value
+
+
 def float_list(text: str, option: str, count: int | None = None) -> list[float]:
     """Comma-separated numbers, e.g. ``0.1,0.2,0.3``; ``count`` checks how many."""
-    parts = [p.strip() for p in text.split(",")]
-    values = []
-    for p in parts:
-        try:
-            v = float(p)
-        except ValueError:
-            raise InvalidInputError(f"{option}: not a number: {p!r} (in {text!r})") from None
-        if not math.isfinite(v):
-            raise InvalidInputError(f"{option}: must be finite, got {p!r}")
-        values.append(v)
+    values = [finite_number(p, option) for p in text.split(",")]
     if count is not None and len(values) != count:
         raise InvalidInputError(f"{option}: expected {count} comma-separated numbers, got {len(values)}")
     return values

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import csv
 import io
-import math
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from hyperik.atomic import atomic_write_text
+from hyperik.cli.parse import finite_number
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.parameters import Target
 from hyperik.kinematics.result import IKResult
@@ -44,15 +44,7 @@ def read_targets_csv(path: Path | str) -> list[Target]:
             continue
         if len(row) != len(TARGET_COLUMNS):
             raise InvalidInputError(f"{path}: line {line_no}: expected 6 values, got {len(row)}")
-        values = []
-        for name, cell in zip(TARGET_COLUMNS, row):
-            try:
-                v = float(cell)
-            except ValueError:
-                raise InvalidInputError(f"{path}: line {line_no}: {name}: not a number: {cell.strip()!r}") from None
-            if not math.isfinite(v):
-                raise InvalidInputError(f"{path}: line {line_no}: {name}: must be finite, got {cell.strip()}")
-            values.append(v)
+        values = [finite_number(cell, f"{path}: line {line_no}: {name}") for name, cell in zip(TARGET_COLUMNS, row)]
         try:
             targets.append(Target(np.array(values[:3]), np.array(values[3:])))
         except InvalidInputError as exc:

@@ -6,37 +6,15 @@ one module of the subpackage does not load the rest.
 
 from __future__ import annotations
 
-import importlib
+from hyperik.lazy import lazy_names
 
-_API = {
-    "Chain": "chain",
-    "ChainPose": "chain",
-    "forward_kinematics": "chain",
-    "Layout": "layout",
-    "Outcome": "outcome",
-    "RHO_MIN": "parameters",
-    "RHO_MAX": "parameters",
-    "Target": "parameters",
-    "BackboneSetting": "parameters",
-    "IKParameters": "parameters",
-    "default_curve_length": "parameters",
-    "IKResult": "result",
-    "Failure": "result",
-    "SolvedParameters": "result",
-    "verify": "result",
-    "pose_errors": "result",
-    "solve": "solver",
-    "solve_with": "solver",
-    "warm_parameters": "solver",
-    "candidate_parameters": "solver",
-    "solve_batch": "batch",
-    "BatchResult": "batch",
+_MODULES = {
+    "chain": "Chain ChainPose forward_kinematics",
+    "layout": "Layout",
+    "outcome": "Outcome",
+    "parameters": "RHO_MIN RHO_MAX Target BackboneSetting IKParameters default_curve_length",
+    "result": "IKResult Failure SolvedParameters verify pose_errors",
+    "solver": "solve solve_with warm_parameters candidate_parameters",
+    "batch": "solve_batch BatchResult",
 }
-
-__all__ = list(_API)
-
-
-def __getattr__(name: str):
-    if name in _API:
-        return getattr(importlib.import_module(f"{__name__}.{_API[name]}"), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__, __all__ = lazy_names(__name__, _MODULES)

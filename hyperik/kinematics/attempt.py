@@ -36,19 +36,12 @@ from hyperik.kinematics.joint_angles import JointReference, close_chain
 from hyperik.kinematics.odd_joints import fit_down, fit_odd, leftover_rho
 from hyperik.kinematics.outcome import Outcome
 from hyperik.kinematics.parameters import ArmShape
-from hyperik.kinematics.root_find import MAXITER, X, brent_state, brent_step, brent_value
 
 POSITION_TOL_M = 1e-9
 DIRECTION_TOL_RAD = 1e-9
 REACH_SLACK = 1e-12  # relative: a target exactly at the arm's reach counts as reachable
 SHORT_CURVE = 1e-6  # relative: a backbone must be longer than the distance to the target by this much
 NO_ROOT_DETAIL, SHORT_CURVE_DETAIL = 0, 1  # the details of a BACKBONE failure
-# A chain without equivalent links (M = 3) puts U2 one link from U1 by its curve length alone: the lengths
-# searched, and the tolerances of that root-find.
-LENGTH_GRID = 13
-LENGTH_SPAN_LINKS = 1.5
-LENGTH_XTOL = 1e-14
-LENGTH_TOL = 1e-10
 
 
 class Attempt(NamedTuple):
@@ -188,7 +181,7 @@ def attempt(
 
 
 @njit
-def _one_link_fit(length: float, ctx: tuple) -> tuple[float, np.ndarray]:
+def one_link_fit(length: float, ctx: tuple) -> tuple[float, np.ndarray]:
     """(|U1 U2| / L - 1, NaN where there is no root or no fit; the root) on the backbone of curve length
     ``length``, its coefficients followed by Newton from the first root's a1..a3.  ``ctx`` = (first root (5,),
     R, p_bb, rules, base points, L, top)."""
@@ -204,34 +197,3 @@ def _one_link_fit(length: float, ctx: tuple) -> tuple[float, np.ndarray]:
     if joint != 0:
         return np.nan, root0
     return leftover_rho(pts, 0, link_length_m) - 1.0, roots[0]
-
-
-@njit
-def one_link_length(
-    root: np.ndarray, row: np.ndarray, R: np.ndarray, arm: ArmSpec, rules: Rules, p_tip: np.ndarray,
-    k_tip: np.ndarray, p_bb: np.ndarray,
-) -> tuple[float, np.ndarray]:
-    """(curve length, root) near the setting's own length ``row[4]`` at which one-link fitting down the
-    backbone leaves U2 exactly one link from U1, or the setting's own where no length in
-    ``LENGTH_SPAN_LINKS`` links around it does."""
-    L = arm.link_length_m
-    m = arm.alpha.shape[0] // 2
-    length0 = row[4]
-    ctx = (root, R, p_bb, rules, base_points(p_tip, k_tip, m, L), L, arm.top)
-    dist = np.sqrt(p_tip[0] ** 2 + p_tip[1] ** 2 + p_tip[2] ** 2)
-    grid = np.linspace(max(dist * 1.001, length0 - LENGTH_SPAN_LINKS * L), length0 + LENGTH_SPAN_LINKS * L, LENGTH_GRID)
-    vals = np.empty(LENGTH_GRID)
-    for i in range(LENGTH_GRID):
-        vals[i] = _one_link_fit(grid[i], ctx)[0]
-    for i in range(LENGTH_GRID - 1):
-        if np.isfinite(vals[i]) and np.isfinite(vals[i + 1]) and vals[i] * vals[i + 1] <= 0:
-            state = brent_state(grid[i], grid[i + 1], vals[i], vals[i + 1])
-            for _ in range(MAXITER):
-                if brent_step(state, LENGTH_XTOL):
-                    break
-                brent_value(state, _one_link_fit(state[X], ctx)[0])
-            x = state[X]
-            f, found = _one_link_fit(x, ctx)
-            if np.isfinite(f) and abs(f) < LENGTH_TOL:
-                return x, found
-    return length0, root

@@ -17,7 +17,7 @@ from hyperik.jit import njit
 from hyperik.kinematics.crossing import fit_joint, longest_segment
 from hyperik.kinematics.outcome import Outcome
 from hyperik.kinematics.parameters import RHO_MAX, RHO_MIN, ArmShape
-from hyperik.kinematics.root_find import MAXITER, XTOL, X, brent_state, brent_step, brent_value
+from hyperik.kinematics.root_find import XTOL, X, bracket, brent_state, brent_step, brent_value
 
 DELTA_GRID = 9
 ROOT_TOL = 1e-7
@@ -116,16 +116,13 @@ def fit_adjusted(
         vals[i + 1], joints[i + 1] = _residual(
             grid[i + 1], (curve, tail, tail_pos, link_length_m, rho0, rho_target, fits[i + 1], step)
         )
-        if np.isfinite(vals[i]) and np.isfinite(vals[i + 1]) and vals[i] * vals[i + 1] <= 0:
+        if bracket(vals[i], vals[i + 1]):
             state = brent_state(grid[i], grid[i + 1], vals[i], vals[i + 1])
-            for _ in range(MAXITER):
-                if brent_step(state, XTOL):
-                    break
+            while brent_step(state, XTOL):
                 brent_value(state, _residual(state[X], work)[0])
-            d = state[X]
-            f, _ = _residual(d, work)
+            f, _ = _residual(state[X], work)
             if np.isfinite(f) and abs(f) < ROOT_TOL:
-                return Outcome.SOLVED, d, pts, 0
+                return Outcome.SOLVED, state[X], pts, 0
     best = -1
     for i in range(DELTA_GRID):
         inside = np.isfinite(vals[i]) and RHO_MIN <= vals[i] + rho_target <= RHO_MAX

@@ -150,7 +150,7 @@ def checked_result(
     end direction ``check[1]`` rad from the target, its largest |q_i| being ``check[2]`` rad: a success only if
     all three are within the tolerances and the joint limit.  :func:`verify` computes the three; the compiled
     kernels hand over their own, computed by the same forward kinematics."""
-    pos_err, dir_err, worst = (float(x) for x in check)
+    pos_err, dir_err, _ = (float(x) for x in check)
     problems = verification_problems(check, chain.joint_limit_rad)
     ok = not problems
     return IKResult(

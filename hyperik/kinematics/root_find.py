@@ -5,9 +5,7 @@ The method is written once and driven by its callers (reverse communication), so
 equation between the steps:
 
     state = brent_state(xa, xb, fa, fb)
-    for _ in range(MAXITER):
-        if brent_step(state, xtol):
-            break
+    while brent_step(state, xtol):
         brent_value(state, f(state[X]))
     root = state[X]
 """
@@ -22,14 +20,21 @@ XTOL = 1e-13
 RTOL = 4 * np.finfo(float).eps
 MAXITER = 100
 X = 1  # the state's current point: the next to evaluate, or the root
-_XPRE, _XCUR, _FPRE, _FCUR, _XBLK, _FBLK, _SPRE, _SCUR, _FA = range(9)
+_XPRE, _XCUR, _FPRE, _FCUR, _XBLK, _FBLK, _SPRE, _SCUR, _FA, _STEPS = range(10)
+
+
+@njit
+def bracket(fa: float, fb: float) -> bool:
+    """Whether values ``fa``, ``fb`` at the two ends of an interval bracket a root (finite, opposite signs or
+    a zero)."""
+    return np.isfinite(fa) and np.isfinite(fb) and fa * fb <= 0
 
 
 @njit
 def brent_state(xa: float, xb: float, fa: float, fb: float) -> np.ndarray:
     """The state (9,) of Brent's method on [xa, xb], where the equation takes the values ``fa``, ``fb`` of
     opposite signs."""
-    s = np.zeros(9)
+    s = np.zeros(10)
     s[_XPRE], s[_XCUR], s[_FPRE], s[_FCUR], s[_FA] = xa, xb, fa, fb, fa
     if fa == 0.0:
         s[_XCUR], s[_FCUR] = xa, 0.0
@@ -45,8 +50,11 @@ def brent_value(s: np.ndarray, value: float) -> None:
 
 @njit
 def brent_step(s: np.ndarray, xtol: float) -> bool:
-    """One step of Brent's method (scipy's ``brentq``) to ``xtol + RTOL |x|``: True where ``s[X]`` is the
-    root, else ``s[X]`` is the next point to evaluate."""
+    """One step of Brent's method (scipy's ``brentq``) to ``xtol + RTOL |x|``: True where ``s[X]`` is the next
+    point to evaluate, False where it is the root (or ``MAXITER`` steps are made)."""
+    if s[_STEPS] >= MAXITER:
+        return False
+    s[_STEPS] += 1
     xpre, xcur, fpre, fcur = s[_XPRE], s[_XCUR], s[_FPRE], s[_FCUR]
     xblk, fblk, spre, scur = s[_XBLK], s[_FBLK], s[_SPRE], s[_SCUR]
     if fpre != 0.0 and fcur != 0.0 and (fpre < 0.0) != (fcur < 0.0):
@@ -76,4 +84,4 @@ def brent_step(s: np.ndarray, xtol: float) -> bool:
         xcur += scur if abs(scur) > tol else (tol if sbis > 0 else -tol)
     s[_XPRE], s[_XCUR], s[_FPRE], s[_FCUR] = xpre, xcur, fpre, fcur
     s[_XBLK], s[_FBLK], s[_SPRE], s[_SCUR] = xblk, fblk, spre, scur
-    return done
+    return not done

@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import brentq
 
 from hyperik.kinematics import backbone as bb
 from hyperik.kinematics.attempt import (
@@ -19,7 +20,7 @@ from hyperik.kinematics.attempt import (
     Attempt,
     base_points,
     on_curve,
-    one_link_length,
+    one_link_fit,
     reach,
 )
 from hyperik.kinematics.joint_angles import JointReference
@@ -27,6 +28,13 @@ from hyperik.kinematics.outcome import Outcome
 from hyperik.kinematics.parameters import Target
 from hyperik.kinematics.problem import IKProblem
 from hyperik.kinematics.reasons import NO_ROOT, reason_of
+
+# A chain without equivalent links (M = 3) puts U2 one link from U1 by its curve length alone: the lengths
+# searched around the setting's own, and the tolerances of that root-find.
+LENGTH_GRID = 13
+LENGTH_SPAN_LINKS = 1.5
+LENGTH_XTOL = 1e-14
+LENGTH_TOL = 1e-10
 
 
 @dataclass(frozen=True)
@@ -106,15 +114,39 @@ def _backbone(problem: IKProblem, target: Target, found: SettingRoots, index: in
     """The backbone of root ``index`` on the setting's own curve length, or, for a chain without equivalent
     links on the default length, on the length that puts U2 one link from U1
     (:func:`hyperik.kinematics.attempt.one_link_length`)."""
-    chain, row = problem.chain, problem.row
-    coeffs, length = found.roots[index], float(row[4])
+    coeffs, length = found.roots[index], float(problem.row[4])
     if problem.searches_length:
-        length, coeffs = one_link_length(
-            coeffs, row, found.R_base_bb, chain.spec, problem.rules, target.p_base_tip, target.k_base_tip,
-            found.p_bb_tip,
-        )
+        length, coeffs = one_link_length(problem, target, found, coeffs)
     curve = bb.polyline_in_frame(coeffs, length, found.R_base_bb, problem.rules.intervals)
     return Backbone(found.R_base_bb, float(length), np.asarray(coeffs), index, curve)
+
+
+def one_link_length(
+    problem: IKProblem, target: Target, found: SettingRoots, root: np.ndarray
+) -> tuple[float, np.ndarray]:
+    """(curve length, root) near the setting's own length at which one-link fitting down the backbone leaves
+    U2 exactly one link from U1 (a chain without equivalent links has no other freedom for it), the root
+    followed from ``root`` (5,) by Newton; or the setting's own where no length in ``LENGTH_SPAN_LINKS`` links
+    around it does.  The first bracket on a grid of lengths, then Brent's method (scipy)."""
+    chain, L = problem.chain, problem.chain.link_length_m
+    p, k = target.p_base_tip, target.k_base_tip
+    base = base_points(p, k, chain.n_ujoints, L)
+    ctx = (np.asarray(root, dtype=float), found.R_base_bb, found.p_bb_tip, problem.rules, base, L, chain.layout.top)
+    length0 = float(problem.row[4])
+    low = max(float(np.linalg.norm(p)) * 1.001, length0 - LENGTH_SPAN_LINKS * L)
+    grid = np.linspace(low, length0 + LENGTH_SPAN_LINKS * L, LENGTH_GRID)
+    vals = np.array([one_link_fit(x, ctx)[0] for x in grid])
+    for i in range(LENGTH_GRID - 1):
+        if np.isfinite(vals[i]) and np.isfinite(vals[i + 1]) and vals[i] * vals[i + 1] <= 0:
+            def residual(x: float, fallback: float = vals[i]) -> float:
+                value = one_link_fit(x, ctx)[0]  # (a failed fit counts as the bracket's first end)
+                return value if np.isfinite(value) else fallback
+
+            x = brentq(residual, grid[i], grid[i + 1], xtol=LENGTH_XTOL)
+            f, coeffs = one_link_fit(x, ctx)
+            if np.isfinite(f) and abs(f) < LENGTH_TOL:
+                return float(x), coeffs
+    return length0, root
 
 
 def on_backbone(problem: IKProblem, target: Target, backbone: Backbone, ref: JointReference) -> Attempt:

@@ -25,6 +25,7 @@ from hyperik.mission.model import (
     circle_arc_angles,
     circle_positions,
 )
+from hyperik.mission.validation import validate
 
 
 class MissionError(InvalidInputError):
@@ -59,7 +60,7 @@ def load_mission_dict(data: object, source: str, base_dir: str | Path | None = N
     if not isinstance(data, dict):
         raise MissionError(source, [("", f"the top level must be a mapping of keys, got {_kind_of(data)}")])
     base = Path(base_dir) if base_dir is not None else Path(source).parent
-    schema, problems = sc.validate(data, base)
+    schema, problems = validate(data, base)
     if problems:
         raise MissionError(source, problems)
     try:

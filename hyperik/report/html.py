@@ -220,17 +220,7 @@ def render_report(plan: PlanFiles, images: dict[str, bytes], animation: tuple[st
         motion += f"<h2>Animation</h2>\n{animation_html(*animation)}\n"
     title = escape(plan.mission_name)
     version = escape(str(summary.get("version", "")))
-    return f"""<!DOCTYPE html>
-<html lang="en">
-<head>
-<meta charset="utf-8">
-<meta name="viewport" content="width=device-width, initial-scale=1">
-<title>hyperik plan: {title}</title>
-<style>{CSS}{VIEWER_CSS if viewer else ""}</style>
-</head>
-<body>
-<main>
-<h1>Mission: {title}</h1>
+    return html_page(f"hyperik plan: {title}", CSS + (VIEWER_CSS if viewer else ""), f"""<h1>Mission: {title}</h1>
 <p class="sub">{escape(sub)}</p>
 {banner}
 <h2>Summary</h2>
@@ -258,7 +248,23 @@ def render_report(plan: PlanFiles, images: dict[str, bytes], animation: tuple[st
 <h2>Mission file</h2>
 <pre>{escape(plan.mission_yaml)}</pre>
 <footer>Built by hyperik {version} from the files of the plan folder.</footer>
-</main>
+""")
+
+
+def html_page(title: str, css: str, body: str) -> str:
+    """A self-contained page (the report's, the sweep's): its head with ``title`` (escaped) and the style
+    ``css``, then ``body`` in its main element."""
+    return f"""<!DOCTYPE html>
+<html lang="en">
+<head>
+<meta charset="utf-8">
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<title>{title}</title>
+<style>{css}</style>
+</head>
+<body>
+<main>
+{body}</main>
 </body>
 </html>
 """

@@ -13,7 +13,8 @@ import re
 from typing import Any
 
 from hyperik.errors import InvalidInputError
-from hyperik.mission.schema import MissionSchema, schema_fields, schema_item_type
+from hyperik.mission.schema import MissionSchema
+from hyperik.mission.walk import schema_fields, schema_item_type
 
 KeyPath = tuple[str | int, ...]
 

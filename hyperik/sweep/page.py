@@ -8,7 +8,7 @@ from html import escape
 from pathlib import Path
 
 from hyperik import __version__
-from hyperik.report.html import CSS, data_uri_png
+from hyperik.report.html import CSS, data_uri_png, html_page
 from hyperik.report.plots import atomic_write_bytes
 from hyperik.sweep.plots import METRIC_AXES, draw_sweep_plots
 from hyperik.sweep.record import METRICS, STATUS_ERROR, STATUS_SUCCEEDED
@@ -91,17 +91,7 @@ def render_sweep_page(results: SweepResults, images: dict[str, bytes]) -> str:
         f"<figcaption>{escape(name)}</figcaption></figure>"
         for name, data in images.items()
     )
-    return f"""<!DOCTYPE html>
-<html lang="en">
-<head>
-<meta charset="utf-8">
-<meta name="viewport" content="width=device-width, initial-scale=1">
-<title>hyperik sweep: {title}</title>
-<style>{CSS}{EXTRA_CSS}</style>
-</head>
-<body>
-<main>
-<h1>Sweep: {title}</h1>
+    return html_page(f"hyperik sweep: {title}", CSS + EXTRA_CSS, f"""<h1>Sweep: {title}</h1>
 <p class="sub">{escape(sub)}</p>
 {_banner(results)}
 <h2>Swept keys</h2>
@@ -124,10 +114,7 @@ failed); the table is <code>sweep.csv</code>.</p>
 <h2>Mission file</h2>
 <pre>{escape(str(d.get("mission_yaml", "")))}</pre>
 <footer>Built by hyperik {escape(__version__)} from the files of the sweep folder.</footer>
-</main>
-</body>
-</html>
-"""
+""")
 
 
 def build_sweep_report(out_dir: Path | str) -> list[Path]:

@@ -1,0 +1,132 @@
+"""The rules of a mission that relate several keys, checked once every key is valid on its own: the counts of
+psi and rho for the arm, the link radius, the primitives' sizes, the node times, and every node within reach
+(the IK's own reach check)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hyperik.kinematics.attempt import reach
+from hyperik.kinematics.layout import Layout
+from hyperik.mission.messages import MISSING, Problem
+from hyperik.mission.model import circle_arc_angles, circle_positions
+from hyperik.mission.schema import CircleSchema, EnvironmentSchema, IKSchema, MissionSchema, WaypointsSchema
+
+
+def cross_check(m: MissionSchema) -> list[Problem]:
+    """The rules that relate several keys, on a mission whose keys are each valid."""
+    problems: list[Problem] = []
+    arm = m.manipulator
+    groups = Layout(arm.dof // 2).n_groups
+    ik = m.ik or IKSchema()
+    if ik.psi_deg is not None and len(ik.psi_deg) != groups:
+        problems.append(
+            (
+                "ik.psi_deg",
+                f"expected {groups} values (psi_1..psi_G for {arm.dof} DOF), got {len(ik.psi_deg)}",
+            )
+        )
+    if ik.rho is not None and len(ik.rho) != groups - 1:
+        want = max(groups - 1, 0)
+        problems.append(
+            ("ik.rho", f"expected {want} values (rho_2..rho_G for {arm.dof} DOF), got {len(ik.rho)}")
+        )
+    if arm.link_radius_m is not None and arm.link_radius_m >= arm.link_length_m:
+        problems.append(
+            ("manipulator.link_radius_m", f"must be smaller than link_length_m ({arm.link_length_m:g} m)")
+        )
+    if m.environment is not None:
+        problems += _environment_problems(m.environment)
+    if m.optimize is not None and len(set(m.optimize.variables)) != len(m.optimize.variables):
+        problems.append(("optimize.variables", "lists a variable twice"))
+    problems += _trajectory_problems(m.trajectory, arm.dof // 2, arm.link_length_m)
+    return problems
+
+
+def _environment_problems(env: EnvironmentSchema) -> list[Problem]:
+    problems: list[Problem] = []
+    if env.truss is not None and 2 * env.truss.strut_radius_m >= env.truss.bay_size_m:
+        problems.append(("environment.truss.strut_radius_m", "must be less than half of bay_size_m"))
+    needs = {"box": ("size_m",), "sphere": ("radius_m",), "cylinder": ("radius_m", "length_m")}
+    for i, prim in enumerate(env.primitives):
+        for key in ("size_m", "radius_m", "length_m"):
+            here = f"environment.primitives[{i}].{key}"
+            given = getattr(prim, key) is not None
+            if key in needs[prim.kind] and not given:
+                problems.append((here, f"required for a {prim.kind}"))
+            elif key not in needs[prim.kind] and given:
+                problems.append((here, f"not used by a {prim.kind}; remove it"))
+    return problems
+
+
+def _trajectory_problems(
+    traj: WaypointsSchema | CircleSchema, n_ujoints: int, link_length_m: float
+) -> list[Problem]:
+    problems: list[Problem] = []
+    if isinstance(traj, WaypointsSchema):
+        if traj.nodes[0].t_s != 0:
+            problems.append(
+                ("trajectory.nodes[0].t_s", f"the first node must be at 0 s, got {traj.nodes[0].t_s:g}")
+            )
+        for i in range(1, len(traj.nodes)):
+            prev, now = traj.nodes[i - 1].t_s, traj.nodes[i].t_s
+            if now <= prev:
+                problems.append(
+                    (
+                        f"trajectory.nodes[{i}].t_s",
+                        f"must be later than the previous node ({prev:g} s), got {now:g}",
+                    )
+                )
+        for i, node in enumerate(traj.nodes):
+            why = _reach_problem(
+                np.array(node.position_m), np.array(node.direction), n_ujoints, link_length_m
+            )
+            if why:
+                problems.append((f"trajectory.nodes[{i}].position_m", why))
+        return problems
+    if traj.direction is not None and traj.directions is not None:
+        problems.append(
+            ("trajectory.directions", "give direction (one for every node) or directions, not both")
+        )
+        return problems
+    if traj.direction is None and traj.directions is None:
+        problems.append(("trajectory.direction", f"{MISSING} (or directions, one per node)"))
+        return problems
+    n_nodes = traj.segments + 1
+    if traj.directions is not None and len(traj.directions) != n_nodes:
+        problems.append(
+            (
+                "trajectory.directions",
+                f"expected {n_nodes} directions (segments + 1), got {len(traj.directions)}",
+            )
+        )
+        return problems
+    arc = circle_arc_angles(np.radians(traj.sweep_deg), traj.segments, traj.spacing)
+    points = circle_positions(np.array(traj.center_m), traj.radius_m, np.radians(traj.start_angle_deg), arc)
+    dirs = traj.directions if traj.directions is not None else [traj.direction] * n_nodes
+    for j, (p, k) in enumerate(zip(points, dirs)):
+        why = _reach_problem(p, np.array(k), n_ujoints, link_length_m)
+        if why:
+            problems.append(("trajectory.center_m", f"node {j} of the circle: {why}"))
+            break
+    return problems
+
+
+def _reach_problem(p: np.ndarray, k: np.ndarray, n_ujoints: int, link_length_m: float) -> str | None:
+    """Why the tip of an arm of ``n_ujoints`` links of ``link_length_m`` cannot be at ``p`` along ``k``: the IK's
+    own reach check (:func:`hyperik.kinematics.attempt.reach`)."""
+    where, dist = reach(
+        np.asarray(p, dtype=float),
+        np.asarray(k, dtype=float) / np.linalg.norm(k),
+        n_ujoints,
+        float(link_length_m),
+    )
+    arm = n_ujoints * link_length_m
+    if where == 1:
+        return f"lies {dist:.4g} m from the base, beyond the arm's length {arm:.4g} m"
+    if where == 2:
+        return (
+            f"with this direction the last U-joint would lie {dist:.4g} m from the base, beyond the "
+            f"{arm - link_length_m:.4g} m the other links reach"
+        )
+    return None
