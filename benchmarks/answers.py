@@ -87,7 +87,7 @@ def _diff(a, b, worst: list[float]) -> bool:
 def compare(before: dict, after: dict) -> int:
     """Print how the answers of ``after`` differ from those of ``before``; 0 where none differs beyond
     1e-12 (a failure's reason compared, not its parameters, which a failure no longer reports)."""
-    worst = [0.0]
+    same_worst = 0.0
     same_bits = total = 0
     kinds: dict[str, list[str]] = {}
     for dof, rows in before.items():
@@ -101,14 +101,15 @@ def compare(before: dict, after: dict) -> int:
                     kind = "solved now" if b["success"] else "no longer solved"
                 elif not a["success"]:
                     kind = "same failure" if a["reason"] == b["reason"] else "other failure reason"
-                elif _diff(a, b, worst):
-                    kind = "same answer"
                 else:
-                    kind = "solved, another answer"
+                    this = [0.0]
+                    kind = "same answer" if _diff(a, b, this) else "solved, another answer"
+                    if kind == "same answer":
+                        same_worst = max(same_worst, this[0])
                 same_bits += kind in ("same answer", "same failure") and _bits(a, b)
                 kinds.setdefault(kind, []).append(f"{dof}/{i}/{mode}")
-    print(f"{total} answers: {same_bits} bit for bit the same; the largest difference of a float within 1e-12 "
-          f"or beyond: {worst[0]:.3g}")
+    print(f"{total} answers: {same_bits} bit for bit the same; the largest difference of a float in the same "
+          f"answers: {same_worst:.3g}")
     for kind, where in sorted(kinds.items()):
         shown = ", ".join(where[:12]) + (" ..." if len(where) > 12 else "")
         print(f"  {kind}: {len(where)}" + ("" if kind in ("same answer", "same failure") else f" ({shown})"))

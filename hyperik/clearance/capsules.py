@@ -6,9 +6,9 @@ radius.  A capsule obstacle is a segment ``a``-``b`` (a point where they coincid
 of two capsules is the distance of their segments minus both radii: exact, negative by the translational depth
 where they overlap, continuous through contact.
 
-The least clearance of an arm (:func:`least_clearances`) skips every pair whose bounding spheres are already
-farther apart than the least clearance found so far (or than a cap, where clearance beyond it is not wanted),
-so that only the pairs near each other are measured exactly.
+The least clearance of an arm (:func:`least_clearances`) skips every pair that is already farther apart than
+the least clearance found so far (or than a cap, where clearance beyond it is not wanted), by a cheap lower
+bound, so that only the pairs near each other are measured exactly.
 """
 
 from __future__ import annotations
@@ -23,24 +23,19 @@ _TINY = 1e-300
 
 
 class Capsules(NamedTuple):
-    """K capsule obstacles: segment ends ``a``, ``b`` (K, 3) m, radii ``radius_m`` (K,), and their bounding
-    spheres, ``centre`` (K, 3) the segments' midpoints and ``reach_m`` (K,) half their lengths plus the radii
-    (:func:`capsules`)."""
+    """K capsule obstacles: segment ends ``a``, ``b`` (K, 3) m and radii ``radius_m`` (K,)."""
 
     a: np.ndarray
     b: np.ndarray
     radius_m: np.ndarray
-    centre: np.ndarray
-    reach_m: np.ndarray
 
 
 def capsules(a: np.ndarray, b: np.ndarray, radius_m: np.ndarray) -> Capsules:
-    """The capsule obstacles of segment ends ``a``, ``b`` (K, 3) m and radii (K,), with their bounding spheres."""
-    a = np.ascontiguousarray(a, dtype=float).reshape(-1, 3)
-    b = np.ascontiguousarray(b, dtype=float).reshape(-1, 3)
-    radius = np.ascontiguousarray(radius_m, dtype=float).reshape(-1)
-    reach = 0.5 * np.linalg.norm(b - a, axis=1) + radius
-    return Capsules(a, b, radius, 0.5 * (a + b), reach)
+    """The capsule obstacles of segment ends ``a``, ``b`` (K, 3) m and radii (K,)."""
+    return Capsules(
+        np.ascontiguousarray(a, dtype=float).reshape(-1, 3), np.ascontiguousarray(b, dtype=float).reshape(-1, 3),
+        np.ascontiguousarray(radius_m, dtype=float).reshape(-1),
+    )
 
 
 @njit
@@ -131,11 +126,12 @@ def least_clearances(
 ) -> np.ndarray:
     """The least clearance (B,) of each arm ``points`` (B, M+1, 3), to the capsule obstacles and between the
     link pairs ``pairs`` (P, 2), or ``cap_m`` where it is larger (+inf: no cap).  A pair is measured only where
-    its bounding spheres lie closer than the least clearance found so far."""
+    a lower bound of its clearance, the distance from one link's middle to the other segment less the link's
+    half length and both radii, lies below the least clearance found so far."""
     n_arms, n_links = points.shape[0], points.shape[1] - 1
     out = np.full(n_arms, cap_m)
     centre = np.empty((n_links, 3))
-    reach = np.empty(n_links)
+    half = np.empty(n_links)
     for b in range(n_arms):
         for j in range(n_links):
             p, q = points[b, j], points[b, j + 1]
@@ -143,26 +139,34 @@ def least_clearances(
             for r in range(3):
                 centre[j, r] = 0.5 * (p[r] + q[r])
                 sq += (q[r] - p[r]) ** 2
-            reach[j] = 0.5 * np.sqrt(sq) + radius_m
+            half[j] = 0.5 * np.sqrt(sq)
         best = cap_m
-        for k in range(pairs.shape[0]):
-            i, j = pairs[k, 0], pairs[k, 1]
-            if _apart(centre[i], centre[j], reach[i] + reach[j], best):
-                continue
-            best = min(best, _link_link(points, b, i, j) - 2.0 * radius_m)
         for j in range(n_links):
             for k in range(caps.radius_m.shape[0]):
-                if _apart(centre[j], caps.centre[k], reach[j] + caps.reach_m[k], best):
+                if _farther(centre[j], caps.a[k], caps.b[k], half[j] + radius_m + caps.radius_m[k], best):
                     continue
                 best = min(best, _link_obstacle(points, b, j, caps, k) - caps.radius_m[k] - radius_m)
+        for k in range(pairs.shape[0]):
+            i, j = pairs[k, 0], pairs[k, 1]
+            if _farther(centre[i], points[b, j], points[b, j + 1], half[i] + 2.0 * radius_m, best):
+                continue
+            best = min(best, _link_link(points, b, i, j) - 2.0 * radius_m)
         out[b] = best
     return out
 
 
 @njit
-def _apart(c1: np.ndarray, c2: np.ndarray, reach: float, bound: float) -> bool:
-    """Whether spheres about c1 and c2 whose radii add up to ``reach`` are more than ``bound`` apart (so every
-    pair of points inside them is)."""
-    dx, dy, dz = c1[0] - c2[0], c1[1] - c2[1], c1[2] - c2[2]
+def _farther(c: np.ndarray, a: np.ndarray, b: np.ndarray, reach: float, bound: float) -> bool:
+    """Whether every point within ``reach`` of the point ``c`` lies more than ``bound`` from the segment a-b:
+    the distance from c to the segment exceeds ``bound + reach``."""
     gap = bound + reach
-    return gap < 0.0 or dx * dx + dy * dy + dz * dz > gap * gap
+    if gap < 0.0:
+        return True
+    dx, dy, dz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    ex, ey, ez = c[0] - a[0], c[1] - a[1], c[2] - a[2]
+    length2 = dx * dx + dy * dy + dz * dz
+    t = 0.0
+    if length2 > 0.0:
+        t = min(max((ex * dx + ey * dy + ez * dz) / length2, 0.0), 1.0)
+    fx, fy, fz = ex - t * dx, ey - t * dy, ez - t * dz
+    return fx * fx + fy * fy + fz * fz > gap * gap

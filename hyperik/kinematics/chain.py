@@ -25,7 +25,8 @@ MAX_DOF = 400
 
 class ArmSpec(NamedTuple):
     """A chain as the compiled kernels take it: link length L (m), the joint limit (rad), the layout's ``top``
-    and ``n_groups`` (:class:`hyperik.kinematics.layout.Layout`), the DH ``alpha`` (n,) rad and ``a`` (n,) m."""
+    and ``n_groups`` (:class:`hyperik.kinematics.layout.Layout`), the DH ``alpha`` (n,) rad and ``a`` (n,) m,
+    and the cosines and sines of alpha (n,)."""
 
     link_length_m: float
     limit_rad: float
@@ -33,6 +34,8 @@ class ArmSpec(NamedTuple):
     n_groups: int
     alpha: np.ndarray
     a: np.ndarray
+    cos_alpha: np.ndarray
+    sin_alpha: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -98,9 +101,10 @@ class Chain:
         """The chain as the compiled kernels take it (its arrays writable copies: every kernel takes writable
         arrays, so that each compiles once)."""
         layout = self.layout
+        alpha = self.dh_alpha_rad.copy()
         return ArmSpec(
-            self.link_length_m, self.joint_limit_rad, layout.top, layout.n_groups, self.dh_alpha_rad.copy(),
-            self.dh_a_m.copy(),
+            self.link_length_m, self.joint_limit_rad, layout.top, layout.n_groups, alpha, self.dh_a_m.copy(),
+            np.cos(alpha), np.sin(alpha),
         )
 
     def check_joints(self, q: np.ndarray) -> np.ndarray:
@@ -136,7 +140,8 @@ class ChainPose:
 def dh_transform(theta_rad: float, alpha_rad: float, a_m: float) -> np.ndarray:
     """The standard DH matrix ``Rz(theta) Tx(a) Rx(alpha)`` (d = 0), (4, 4): :func:`dh_step` from the identity."""
     out = np.empty((4, 4))
-    dh_step(np.eye(4), float(theta_rad), np.cos(alpha_rad), np.sin(alpha_rad), float(a_m), np.zeros((4, 4)), out)
+    ct, st = np.cos(theta_rad), np.sin(theta_rad)
+    dh_step(np.eye(4), (ct, st, np.cos(alpha_rad), np.sin(alpha_rad)), float(a_m), np.zeros((4, 4)), out)
     return out
 
 
@@ -193,13 +198,11 @@ def pose_check(
 
 
 @njit
-def dh_step(
-    prev: np.ndarray, theta: float, ca: float, sa: float, a: float, work: np.ndarray, out: np.ndarray
-) -> None:
-    """``out = prev A`` (4, 4) for the DH row ``A = Rz(theta) Tx(a) Rx(alpha)``, alpha given by its cosine
-    ``ca`` and sine ``sa``: the one place the DH product is written.  ``work`` (4, 4) is scratch space whose last
-    row is (0, 0, 0, 1)."""
-    ct, st = np.cos(theta), np.sin(theta)
+def dh_step(prev: np.ndarray, trig: tuple, a: float, work: np.ndarray, out: np.ndarray) -> None:
+    """``out = prev A`` (4, 4) for the DH row ``A = Rz(theta) Tx(a) Rx(alpha)``, theta and alpha given by
+    ``trig`` = (cos theta, sin theta, cos alpha, sin alpha): the one place the DH product is written.  ``work``
+    (4, 4) is scratch space."""
+    ct, st, ca, sa = trig
     work[0, 0], work[0, 1], work[0, 2], work[0, 3] = ct, -st * ca, st * sa, a * ct
     work[1, 0], work[1, 1], work[1, 2], work[1, 3] = st, ct * ca, -ct * sa, a * st
     work[2, 0], work[2, 1], work[2, 2], work[2, 3] = 0.0, sa, ca, 0.0
@@ -225,5 +228,5 @@ def chain_frames(q: np.ndarray, alpha: np.ndarray, a: np.ndarray) -> np.ndarray:
         for k in range(4):
             out[b, 0, k, k] = 1.0
         for i in range(n):
-            dh_step(out[b, i], q[b, i], ca[i], sa[i], a[i], work, out[b, i + 1])
+            dh_step(out[b, i], (np.cos(q[b, i]), np.sin(q[b, i]), ca[i], sa[i]), a[i], work, out[b, i + 1])
     return out

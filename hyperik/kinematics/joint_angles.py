@@ -81,8 +81,11 @@ def close_chain(points: np.ndarray, arm: ArmSpec, ref: JointReference) -> tuple[
             for r in range(3):
                 acc += frame[r, k] * (points[j + 1, r] - points[j, r])
             d[k] = acc / arm.link_length_m
-        b = np.arcsin(min(max(sign * d[2], -1.0), 1.0))
-        if np.hypot(d[0], d[1]) < SINGULAR_TOL:
+        sb = min(max(sign * d[2], -1.0), 1.0)
+        b = np.arcsin(sb)
+        rho = np.hypot(d[0], d[1])
+        singular = rho < SINGULAR_TOL
+        if singular:
             a = ref.q[2 * j] if ref.given else 0.0
         else:
             a = np.arctan2(d[1], d[0])
@@ -93,19 +96,23 @@ def close_chain(points: np.ndarray, arm: ArmSpec, ref: JointReference) -> tuple[
             r0, r1 = ref.q[2 * j], ref.q[2 * j + 1]
             if abs(_wrap(a2 - r0)) + abs(_wrap(b2 - r1)) < abs(_wrap(a - r0)) + abs(_wrap(b - r1)):
                 in1 = False
-        if in1:
-            ca, cb = min(max(a, -limit_rad), limit_rad), min(max(b, -limit_rad), limit_rad)
-        elif in2:
-            ca, cb = min(max(a2, -limit_rad), limit_rad), min(max(b2, -limit_rad), limit_rad)
+        second = not in1 and (in2 or max(abs(a2), abs(b2)) < max(abs(a), abs(b)))
+        ca, cb = (a2, b2) if second else (a, b)
+        if in1 or in2:
+            qa, qb = min(max(ca, -limit_rad), limit_rad), min(max(cb, -limit_rad), limit_rad)
         else:
-            ok = False
-            if max(abs(a2), abs(b2)) < max(abs(a), abs(b)):
-                ca, cb = a2, b2
-            else:
-                ca, cb = a, b
-        q[2 * j], q[2 * j + 1] = ca, cb
+            ok, qa, qb = False, ca, cb
+        # the cosines and sines of the two angles from the direction itself, where they are its own (not a
+        # free angle, not moved onto a limit): the same to rounding, without four trigonometric calls
+        if singular or qa != ca or qb != cb:
+            trig_a, trig_b = (np.cos(qa), np.sin(qa)), (np.cos(qb), np.sin(qb))
+        else:
+            flip = -1.0 if second else 1.0
+            trig_a = (flip * d[0] / rho, flip * d[1] / rho)
+            trig_b = (flip * np.sqrt(1.0 - sb * sb), sb)
+        q[2 * j], q[2 * j + 1] = qa, qb
         # the frame moves on by the U-joint's two DH rows
         i = 2 * j
-        dh_step(frame, ca, np.cos(arm.alpha[i]), np.sin(arm.alpha[i]), arm.a[i], work, mid)
-        dh_step(mid, cb, np.cos(arm.alpha[i + 1]), np.sin(arm.alpha[i + 1]), arm.a[i + 1], work, frame)
+        dh_step(frame, (trig_a[0], trig_a[1], arm.cos_alpha[i], arm.sin_alpha[i]), arm.a[i], work, mid)
+        dh_step(mid, (trig_b[0], trig_b[1], arm.cos_alpha[i + 1], arm.sin_alpha[i + 1]), arm.a[i + 1], work, frame)
     return q, ok
