@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hyperik.clearance import BackboneTrials, CollisionScene, SearchSettings, solve_node
+from hyperik.clearance import BackboneTrials, CollisionScene, solve_node
 from hyperik.kinematics import IKParameters, Target, forward_kinematics
 from hyperik.kinematics.problem import build_problem
 from hyperik.kinematics.roots import build_backbones
@@ -35,11 +35,11 @@ COLD = f"""
 import time, numpy as np
 t0 = time.perf_counter()
 from hyperik.mission import load_mission
-from hyperik.clearance import CollisionScene, SearchSettings, solve_node
+from hyperik.clearance import CollisionScene, solve_node
 from hyperik.kinematics import Target
 m = load_mission({str(MISSION)!r})
 scene = CollisionScene(m.environment, m.link_radius_m)
-settings = SearchSettings.from_optimize(m.optimize, m.environment.clearance_margin_m)
+settings = m.search_settings()
 t1 = time.perf_counter()
 q = warm = None
 worst = np.inf
@@ -116,7 +116,7 @@ def main() -> None:
     mission = load_mission(MISSION)
     scene = CollisionScene(mission.environment, mission.link_radius_m)
     margin = mission.environment.clearance_margin_m
-    settings = SearchSettings.from_optimize(mission.optimize, margin)
+    settings = mission.search_settings()
     print(f"mission {MISSION.name}: {mission.chain.dof} DOF, L = {mission.chain.link_length_m} m, link radius "
           f"{mission.link_radius_m} m, {len(scene.names)} struts, margin {margin * 1e3:.0f} mm")
     print(f"settings: {settings}")

@@ -175,11 +175,11 @@ def test_settings_are_checked():
     ):
         with pytest.raises(InvalidInputError, match=field):
             SearchSettings(**bad)
-    assert SearchSettings.from_optimize(OptimizeSettings(enabled=False), 0.01) is None
-    settings = SearchSettings.from_optimize(OptimizeSettings(enabled=True, seed=3, max_evaluations=900), 0.02)
+    assert OptimizeSettings(enabled=False).search_settings(0.01) is None
+    settings = OptimizeSettings(enabled=True, seed=3, max_evaluations=900).search_settings(0.02)
     assert (settings.seed, settings.max_evaluations, settings.margin_m) == (3, 900, 0.02)
     assert settings.clearance_cap_m >= 0.02
-    mission = SearchSettings.from_mission(load_mission(TRUSS_MISSION), max_evaluations=50)
+    mission = load_mission(TRUSS_MISSION).search_settings(max_evaluations=50)
     assert (mission.margin_m, mission.max_evaluations, mission.variables) == (0.01, 50, ("psi", "rho"))
 
 
@@ -199,7 +199,7 @@ def test_the_truss_mission_nodes_lie_in_a_bay_the_default_arm_cannot_enter_and_t
         assert np.all(lo < node.p_base_tip) and np.all(node.p_base_tip < bay_hi)  # inside the first bay
     scene = CollisionScene(mission.environment, mission.link_radius_m)
     margin = mission.environment.clearance_margin_m
-    settings = SearchSettings.from_optimize(mission.optimize, margin, max_evaluations=800)
+    settings = mission.optimize.search_settings(margin, max_evaluations=800)
     q, warm, clearances, defaults = None, None, [], []
     for node in mission.nodes:
         sol = solve_node(mission.chain, node.target, scene, mission.ik, settings, q_previous=q, warm=warm)
@@ -243,7 +243,7 @@ def _bow(curve: np.ndarray, target: Target) -> float:
 def test_the_seed_nearest_the_previous_arm_fits_another_backbone_where_its_own_rho_does_not():
     mission = load_mission(THREAD_MISSION)
     chain, scene = mission.chain, CollisionScene(mission.environment, mission.link_radius_m)
-    settings = SearchSettings.from_mission(mission)
+    settings = mission.search_settings()
     target = mission.nodes[0].target
     knobs = next(iter(slack_backbones(chain, target, mission.ik)))
     backbone = backbones_of(chain, target, knobs)[0]

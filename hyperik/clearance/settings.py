@@ -3,19 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from hyperik.errors import InvalidInputError
 
-if TYPE_CHECKING:  # pragma: no cover
-    from hyperik.mission.model import Mission, OptimizeSettings
-
 VARIABLES = ("psi", "rho")
 METHODS = ("differential_evolution",)
 POLISHES = ("compass", "nelder-mead", "none")
-CAP_MARGINS = 3.0  # the clearance cap of a mission, in clearance margins
 
 
 @dataclass(frozen=True)
@@ -78,29 +73,3 @@ class SearchSettings:
         if not 0.0 <= frac < 1.0:
             raise InvalidInputError(f"polish_fraction: must lie in [0, 1), got {self.polish_fraction!r}")
         object.__setattr__(self, "polish_fraction", frac)
-
-    @classmethod
-    def from_optimize(cls, optimize: OptimizeSettings, margin_m: float, **overrides) -> SearchSettings | None:
-        """The settings of a mission's ``optimize`` block and clearance margin (the cap at ``CAP_MARGINS``
-        margins); None when the search is off (``enabled`` false) or has no clearance in its objective (then the
-        plain solve is what it would keep).  ``overrides`` set any other field."""
-        if not optimize.enabled or not optimize.clearance:
-            return None
-        margin = float(margin_m)
-        fields = {
-            "variables": optimize.variables,
-            "method": optimize.method,
-            "seed": optimize.seed,
-            "max_evaluations": optimize.max_evaluations,
-            "margin_m": margin,
-            "clearance_cap_m": CAP_MARGINS * margin if margin > 0 else cls.clearance_cap_m,
-        }
-        fields.update(overrides)
-        return cls(**fields)
-
-    @classmethod
-    def from_mission(cls, mission: Mission, **overrides) -> SearchSettings | None:
-        """:meth:`from_optimize` with the mission's ``optimize`` block and its environment's margin."""
-        env = mission.environment
-        margin = env.clearance_margin_m if env is not None else 0.0
-        return cls.from_optimize(mission.optimize, margin, **overrides)

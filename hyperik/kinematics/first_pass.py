@@ -72,9 +72,7 @@ class Order(NamedTuple):
 class Answers(NamedTuple):
     """The first pass of K targets.  ``outcome`` (K,) is SOLVED or the most informative failure (its
     ``detail`` and ``value`` as in :mod:`hyperik.kinematics.attempt`); ``method`` MODAL or POLISHED; ``row``
-    (K, 6) the backbone setting of the answer (or of that failure), ``segment`` 0 where it is the first
-    setting's and 1 where the user's own setting's or a candidate's, ``as_given`` whether it is that segment's
-    setting as given (not a candidate); ``tried`` the settings tried (the polish counting as one); ``q`` (K, n), ``points`` (K, M+1, 3),
+    (K, 6) the backbone setting of the answer (or of that failure); ``tried`` the settings tried (the polish counting as one); ``q`` (K, n), ``points`` (K, M+1, 3),
     ``delta``, ``coefficients`` (K, 5), ``curve_length_m``, ``check`` (K, 3), ``psi`` and ``rho`` (K, G+1) as
     the attempt and :func:`hyperik.kinematics.arm_angles.group_parameters` give them, NaN where not solved."""
 
@@ -83,8 +81,6 @@ class Answers(NamedTuple):
     value: np.ndarray
     method: np.ndarray
     row: np.ndarray
-    segment: np.ndarray
-    as_given: np.ndarray
     tried: np.ndarray
     q: np.ndarray
     points: np.ndarray
@@ -195,11 +191,9 @@ def polish_miss(a: Attempt, limit_rad: float) -> float:
 
 
 @njit
-def _record(out: Answers, t: int, a: Attempt, row: np.ndarray, segment: int, as_given: bool) -> None:
+def _record(out: Answers, t: int, a: Attempt, row: np.ndarray) -> None:
     out.outcome[t], out.detail[t], out.value[t] = a.outcome, a.detail, a.value
     out.row[t] = row
-    out.segment[t] = segment
-    out.as_given[t] = as_given
 
 
 @njit
@@ -220,7 +214,7 @@ def _empty_answers(n_targets: int, arm: ArmSpec) -> Answers:
     return Answers(
         np.full(n_targets, Outcome.OUT_OF_REACH, dtype=np.int64), np.zeros(n_targets, dtype=np.int64),
         np.full(n_targets, np.nan), np.zeros(n_targets, dtype=np.int64), np.full((n_targets, ROW_SIZE), np.nan),
-        np.zeros(n_targets, dtype=np.int64), np.zeros(n_targets, dtype=np.bool_), np.zeros(n_targets, dtype=np.int64),
+        np.zeros(n_targets, dtype=np.int64),
         np.full((n_targets, n), np.nan), np.full((n_targets, n // 2 + 1, 3), np.nan), np.full(n_targets, np.nan),
         np.full((n_targets, 5), np.nan), np.full(n_targets, np.nan), np.full((n_targets, 3), np.nan),
         np.full((n_targets, g + 1), np.nan), np.full((n_targets, g + 1), np.nan),
@@ -251,18 +245,16 @@ def first_pass(
         closest_attempt = Attempt(Outcome.JOINT_LIMIT, 0, 0.0, np.zeros(2 * m), np.zeros((m + 1, 3)), 0.0, np.zeros(5), 0.0, np.zeros(3))
         for i in range(rows.shape[0]):
             s = order.first if i < n_first else order.own
-            as_given = i == 0 or (order.own_again and i == n_first)
             a = attempt(rows[i], s.start, arm, rules, s.shape, ref, (p, k))
             out.tried[t] = i + 1
-            segment = 0 if i < n_first else 1
             if a.outcome == Outcome.SOLVED:
-                _record(out, t, a, rows[i], segment, as_given)
+                _record(out, t, a, rows[i])
                 _answer(out, t, a, s.shape.psi, arm.top, arm.link_length_m)
                 break
             rank = a.outcome + 0  # (an int: numba does not convert an IntEnum by int())
             if rank > best_rank:
                 best_rank = rank
-                _record(out, t, a, rows[i], segment, as_given)
+                _record(out, t, a, rows[i])
             miss = polish_miss(a, arm.limit_rad)
             if miss < closest_miss:
                 closest, closest_miss, closest_attempt = i, miss, a
@@ -274,8 +266,7 @@ def first_pass(
             c = closest_attempt
             pts = chain_frames(q.reshape(1, -1), arm.alpha, arm.a)[0, 0::2, :3, 3].copy()
             polished = Attempt(Outcome.SOLVED, 0, np.nan, q, pts, c.delta, c.coefficients, c.curve_length_m, check)
-            as_given = closest == 0 or (order.own_again and closest == n_first)
-            _record(out, t, polished, rows[closest], 0 if closest < n_first else 1, as_given)
+            _record(out, t, polished, rows[closest])
             _answer(out, t, polished, np.full(arm.n_groups, np.nan), arm.top, arm.link_length_m)
             out.method[t] = POLISHED
     return out

@@ -13,10 +13,12 @@ from pathlib import Path
 import numpy as np
 
 from hyperik.clearance.environment import EnvironmentSpec
+from hyperik.clearance.settings import SearchSettings
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain
 from hyperik.kinematics.parameters import IKParameters, Target
 
+CAP_MARGINS = 3.0  # the clearance cap of a mission's search, in clearance margins
 TIMING_MODES = ("toppra", "schedule")
 OPTIMIZE_VARIABLES = ("psi", "rho")
 OPTIMIZE_METHODS = ("differential_evolution",)
@@ -115,6 +117,24 @@ class OptimizeSettings:
         object.__setattr__(self, "seed", int(self.seed))
         object.__setattr__(self, "max_evaluations", int(self.max_evaluations))
 
+    def search_settings(self, margin_m: float, **overrides) -> SearchSettings | None:
+        """How the clearance search searches a node for this block and the clearance margin ``margin_m`` (the
+        cap at ``CAP_MARGINS`` margins); None when the search is off (``enabled`` false) or has no clearance in
+        its objective (then the plain solve is what it would keep).  ``overrides`` set any other field."""
+        if not self.enabled or not self.clearance:
+            return None
+        margin = float(margin_m)
+        fields = {
+            "variables": self.variables,
+            "method": self.method,
+            "seed": self.seed,
+            "max_evaluations": self.max_evaluations,
+            "margin_m": margin,
+            "clearance_cap_m": CAP_MARGINS * margin if margin > 0 else SearchSettings.clearance_cap_m,
+        }
+        fields.update(overrides)
+        return SearchSettings(**fields)
+
 
 @dataclass(frozen=True, eq=False)
 class Mission:
@@ -170,6 +190,12 @@ class Mission:
     def targets(self) -> tuple[Target, ...]:
         """The IK target of every node."""
         return tuple(n.target for n in self.nodes)
+
+    def search_settings(self, **overrides) -> SearchSettings | None:
+        """:meth:`OptimizeSettings.search_settings` of the mission's ``optimize`` block and its environment's
+        clearance margin."""
+        margin = self.environment.clearance_margin_m if self.environment is not None else 0.0
+        return self.optimize.search_settings(margin, **overrides)
 
 
 def circle_arc_angles(sweep_rad: float, segments: int, spacing: str) -> np.ndarray:

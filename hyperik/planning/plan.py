@@ -107,11 +107,8 @@ class _Context:
             from hyperik.clearance.collision import CollisionScene
 
             self.scene = CollisionScene(env, mission.link_radius_m, mission.source_path.parent)
-            if mission.optimize.enabled and mission.optimize.clearance:
-                from hyperik.clearance.settings import SearchSettings
-
-                seed = mission.optimize.seed if search_seed is None else search_seed
-                self.search = SearchSettings.from_mission(mission, seed=seed)
+            seed = mission.optimize.seed if search_seed is None else search_seed
+            self.search = mission.search_settings(seed=seed)
         self.margin_m = env.clearance_margin_m if env is not None else 0.0
         self.circle: Circle | None = None
         if mission.trajectory_kind == "circle" and len(mission.nodes) >= 3:
