@@ -2,7 +2,7 @@
 
 Solvers, each given what it can use of a target (end frame from forward kinematics, :mod:`targets`):
 
-- ``hyperik``: :func:`hyperik.kinematics.solver.solve` on the end point and end direction (5-D: position + tool axis); a
+- ``hyperik``: :func:`hyperik.kinematics.solve` on the end point and end direction (5-D: position + tool axis); a
   success is verified inside the library to 1e-9 m and 1e-9 rad.
 - ``rtb-ik_LM``: Robotics Toolbox for Python, ``ETS.ik_LM`` (C++ Levenberg-Marquardt, Chan's damping) on the
   full 6-D end pose, joint limits on, 30 iterations x 100 searches, starting from a seeded random joint vector
@@ -14,7 +14,7 @@ Solvers, each given what it can use of a target (end frame from forward kinemati
 A solve counts as a success when the returned joints are inside the limits and put the end point within
 1e-6 m of the target; the table also gives how many reach 1e-9 m and how many also meet the end direction
 within 1e-6 rad.  Before anything is timed, each peer model's forward kinematics is checked against
-:func:`hyperik.kinematics.chain.forward_kinematics` to 1e-9 m on random joint vectors.  Per size, the solvers take the
+:func:`hyperik.kinematics.forward_kinematics` to 1e-9 m on random joint vectors.  Per size, the solvers take the
 targets in turn (target 1 with every solver, then target 2, ...), so a drift of the machine hits all alike; the
 solver that goes first turns with every target, so each solver follows every other one (and finds the caches as
 it left them) equally often.
@@ -52,9 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hyperik.kinematics.batch import solve_batch
-from hyperik.kinematics.chain import Chain, forward_kinematics
-from hyperik.kinematics.solver import Target, solve
+from hyperik.kinematics import Chain, Target, forward_kinematics, solve, solve_batch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from targets import DEFAULT_SEED, TargetSet, bench_chain, random_targets
