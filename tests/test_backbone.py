@@ -4,27 +4,25 @@ from hyperik.kinematics import backbone as bb
 from hyperik.kinematics.linalg import solve
 
 
+def _end_tangents(c: np.ndarray) -> np.ndarray:
+    """The unit tangents (2, 3) at s = 0 and s = 1 of a finely sampled curve."""
+    pts = bb.sample_curve(c, 1.0, 100_000)
+    ends = np.array([pts[1] - pts[0], pts[-1] - pts[-2]])
+    return ends / np.linalg.norm(ends, axis=1)[:, None]
+
+
 def test_paper_modes_start_and_end_along_plus_y():
     c = np.array([0.7, -1.1, 0.4, 0.0, 0.0])
-    np.testing.assert_allclose(bb.tangents(c, np.array([0.0, 1.0])), [[0, 1, 0], [0, 1, 0]], atol=1e-12)
+    np.testing.assert_allclose(_end_tangents(c), [[0, 1, 0], [0, 1, 0]], atol=1e-4)
 
 
 def test_end_direction_modes_set_the_end_tangent():
     tau = np.array([0.3, -0.5, 0.8])
     tau /= np.linalg.norm(tau)
     e_phi, e_mu = bb.end_coefficients(tau)
-    c = np.array([0.7, -1.1, 0.4, e_phi, e_mu])
-    u = bb.tangents(c, np.array([0.0, 1.0]))
-    np.testing.assert_allclose(u[0], [0, 1, 0], atol=1e-12)
-    np.testing.assert_allclose(u[1], tau, atol=1e-12)
-
-
-def test_the_sampled_curve_runs_along_the_tangents():
-    c = np.array([1.0, 0.5, -0.3, 0.4, 0.2])
-    pts = bb.sample_curve(c, 0.9, 2048)
-    s = (np.arange(2048) + 0.5) / 2048
-    chords = np.diff(pts, axis=0) / (0.9 / 2048)
-    np.testing.assert_allclose(chords, bb.tangents(c, s), atol=1e-6)
+    u = _end_tangents(np.array([0.7, -1.1, 0.4, e_phi, e_mu]))
+    np.testing.assert_allclose(u[0], [0, 1, 0], atol=1e-4)
+    np.testing.assert_allclose(u[1], tau, atol=1e-4)
 
 
 def test_end_point_jacobian_matches_finite_differences():

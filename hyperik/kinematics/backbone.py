@@ -106,21 +106,6 @@ def tangent(phi: float, mu: float) -> tuple[float, float, float]:
     return np.sin(phi) * cm, np.cos(phi) * cm, np.sin(mu)
 
 
-def tangents(coeffs: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """Unit tangents (S, 3) in the backbone frame of the coefficients ``coeffs`` (5,) at parameters ``s`` (S,)."""
-    q = _quadrature(np.asarray(s, dtype=float), np.ones(len(s)))
-    return _tangents(np.asarray(coeffs, dtype=float), q.m1, q.m2, q.w_end)
-
-
-@njit
-def _tangents(c: np.ndarray, m1: np.ndarray, m2: np.ndarray, w_end: np.ndarray) -> np.ndarray:
-    out = np.empty((m1.shape[0], 3))
-    for k in range(m1.shape[0]):
-        phi, mu = mode_angles(c, m1[k], m2[k], w_end[k])
-        out[k, 0], out[k, 1], out[k, 2] = tangent(phi, mu)
-    return out
-
-
 @njit
 def end_coefficients(tau_bb: np.ndarray) -> tuple[float, float]:
     """(e_phi, e_mu) that make the backbone end along the vector ``tau_bb`` (3,) of the backbone frame."""
@@ -134,18 +119,13 @@ def end_coefficients(tau_bb: np.ndarray) -> tuple[float, float]:
 # the backbone frame
 
 
-def backbone_frame(start_direction: np.ndarray, roll_rad: float) -> np.ndarray:
-    """R_base_bb (3, 3): columns are the backbone frame's X, Y, Z axes in the base frame.
-
-    Y is the start tangent; with roll 0, Z is the part of +Z0 perpendicular to it (+Y0 where the tangent is
-    along Z0); a roll turns X and Z right-handedly about Y.
-    """
-    return frame(np.asarray(start_direction, dtype=float), float(roll_rad))
-
-
 @njit
 def frame(start_direction: np.ndarray, roll_rad: float) -> np.ndarray:
-    """:func:`backbone_frame`, compiled."""
+    """R_base_bb (3, 3): columns are the backbone frame's X, Y, Z axes in the base frame.
+
+    Y is the start tangent ``start_direction`` (3,); with roll 0, Z is the part of +Z0 perpendicular to it (+Y0
+    where the tangent is along Z0); a roll turns X and Z right-handedly about Y.
+    """
     y = start_direction / np.sqrt(start_direction[0] ** 2 + start_direction[1] ** 2 + start_direction[2] ** 2)
     zp = np.array([0.0, 0.0, 1.0]) - y[2] * y
     if np.sqrt(zp[0] ** 2 + zp[1] ** 2 + zp[2] ** 2) < 1e-6:

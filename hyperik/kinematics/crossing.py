@@ -22,16 +22,14 @@ def first_crossing_below(
     of the first sign change of ``|X - centre| - radius``, or None when the polyline never crosses.
     """
     curve = np.ascontiguousarray(curve, dtype=float)
-    found, point, pos = crossing_below(
-        curve, np.asarray(centre, dtype=float), float(radius_m), float(start), longest_segment(curve)
-    )
-    return (point, pos) if found else None
+    lo, t = crossed_segment(curve, np.asarray(centre, dtype=float), float(radius_m), float(start), longest_segment(curve))
+    return None if lo < 0 else (curve[lo] + t * (curve[lo + 1] - curve[lo]), lo + t)
 
 
 @njit
 def longest_segment(curve: np.ndarray) -> float:
     """The longest segment (m) of the polyline ``curve`` (K+1, 3), with a margin for rounding: the step bound
-    :func:`crossing_below` skips by."""
+    :func:`crossed_segment` skips by."""
     longest = 0.0
     for j in range(curve.shape[0] - 1):
         dx, dy, dz = curve[j + 1, 0] - curve[j, 0], curve[j + 1, 1] - curve[j, 1], curve[j + 1, 2] - curve[j, 2]
@@ -40,10 +38,11 @@ def longest_segment(curve: np.ndarray) -> float:
 
 
 @njit
-def crossing_below(
+def crossed_segment(
     curve: np.ndarray, centre: np.ndarray, radius_m: float, start: float, step_m: float
-) -> tuple[bool, np.ndarray, float]:
-    """:func:`first_crossing_below`, compiled: (found, point (3,) or NaN, position or NaN).
+) -> tuple[int, float]:
+    """The first crossing below ``start`` of the sphere (``centre``, ``radius_m``) by the polyline ``curve``
+    (K+1, 3): (its segment's lower vertex or -1 for none, the parameter t in [0, 1] on that segment).
 
     The sign of ``g_j = |X_j - centre| - radius`` is followed from the top vertex ``floor(start)`` down; the
     crossing is the first vertex pair of opposite signs, or an exact zero below the top vertex (the top vertex
@@ -51,21 +50,6 @@ def crossing_below(
     by at most that much from one vertex to the next, so the vertices within ``|g_j| / step_m - 1`` below vertex j
     keep its sign and are passed over unread; the crossing found is the one a vertex-by-vertex scan finds.
     """
-    point = np.full(3, np.nan)
-    lo, t = crossed_segment(curve, centre, radius_m, start, step_m)
-    if lo < 0:
-        return False, point, np.nan
-    for k in range(3):
-        point[k] = curve[lo, k] + t * (curve[lo + 1, k] - curve[lo, k])
-    return True, point, lo + t
-
-
-@njit
-def crossed_segment(
-    curve: np.ndarray, centre: np.ndarray, radius_m: float, start: float, step_m: float
-) -> tuple[int, float]:
-    """The crossing of :func:`crossing_below` as (its segment's lower vertex or -1 for none, the parameter t in
-    [0, 1] on that segment), without allocating."""
     j0 = int(np.floor(start))
     if j0 < 1:
         return -1, np.nan

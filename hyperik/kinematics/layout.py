@@ -33,12 +33,6 @@ class Layout:
         return self.top // 2
 
     @property
-    def n_one_link(self) -> int:
-        """How many joints below U_M are fitted by one-link fitting (1, or 2 where M is odd)."""
-        m = self.n_ujoints
-        return m - 1 - self.top
-
-    @property
     def tail_links(self) -> int:
         """Links from position ``top`` to T along the chain."""
         return self.n_ujoints - self.top
