@@ -6,11 +6,10 @@ from hyperik.kinematics import IKParameters, Target, solve
 from hyperik.kinematics.arm_angles import group_parameters
 from hyperik.kinematics.batch import solve_batch
 from hyperik.kinematics.chain import Chain, forward_kinematics
-from hyperik.kinematics.first_pass import first_pass
 from hyperik.kinematics.layout import Layout
 from hyperik.kinematics.outcome import Outcome
 from hyperik.kinematics.parameters import row_norms
-from hyperik.kinematics.problem import build_problem, order_of, references
+from hyperik.kinematics.problem import build_problem, first_pass_of
 from hyperik.kinematics.result import pose_errors
 
 
@@ -100,7 +99,7 @@ def test_the_compiled_first_pass_hands_over_the_library_check_and_the_measured_p
     chain = Chain(20, 0.15)
     p, k = _targets(chain, 15, seed=9)
     problem = build_problem(chain, IKParameters(psi_rad=0.3))
-    answers = first_pass(p, k, references(chain, None, 15), order_of(problem, problem, True), chain.spec, problem.rules)
+    answers = first_pass_of(p, k, None, problem, problem, True)
     done = answers.outcome == Outcome.SOLVED
     assert done.sum() >= 12
     layout = Layout(chain.n_ujoints)

@@ -17,10 +17,9 @@ import numpy as np
 
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain
-from hyperik.kinematics.first_pass import first_pass
 from hyperik.kinematics.outcome import Outcome
 from hyperik.kinematics.parameters import IKParameters, Target, row_norms
-from hyperik.kinematics.problem import build_problem, order_of, references
+from hyperik.kinematics.problem import build_problem, first_pass_of
 from hyperik.kinematics.result import POSITION_TOL_M, IKResult, pose_errors
 from hyperik.kinematics.solver import answer_of, solve
 
@@ -106,7 +105,7 @@ def solve_batch(
         results = [solve(chain, Target(p[i], k_given[i]), params, search=search) for i in range(count)]
         return BatchResult.of(results, time.perf_counter() - t_start, chain.dof)
     problem = build_problem(chain, params)
-    answers = first_pass(p, k, references(chain, None, count), order_of(problem, problem, True), chain.spec, problem.rules)
+    answers = first_pass_of(p, k, None, problem, problem, True)
     per_target = (time.perf_counter() - t_start) / count
     success = answers.outcome == Outcome.SOLVED
     return BatchResult(

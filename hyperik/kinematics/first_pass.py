@@ -1,6 +1,6 @@
 """The search over backbone settings, compiled: every target's settings tried in one call, in a fixed order.
 
-For each target (:func:`first_pass`): the reach check; the first setting (a warm start from a solved neighbour,
+For each target (:func:`targets_pass`): the reach check; the first setting (a warm start from a solved neighbour,
 else the user's own); then, where the search is on, the user's own setting (after a warm start) and the
 candidates of :func:`candidate_table`, none tried twice; each setting one :func:`hyperik.kinematics.attempt.
 attempt` on the root its first Newton start reaches, until one solves the target.  Where none does, the
@@ -18,7 +18,7 @@ import numpy as np
 from hyperik.jit import njit
 from hyperik.kinematics.arm_angles import group_parameters
 from hyperik.kinematics.attempt import Attempt, attempt, reach
-from hyperik.kinematics.backbone import Rules
+from hyperik.kinematics.backbone import Quadrature, Rules
 from hyperik.kinematics.chain import ArmSpec, chain_frames
 from hyperik.kinematics.joint_angles import JointReference
 from hyperik.kinematics.outcome import Outcome
@@ -69,27 +69,38 @@ class Order(NamedTuple):
     skip_first: bool
 
 
-class Answers(NamedTuple):
-    """The first pass of K targets.  ``outcome`` (K,) is SOLVED or the most informative failure (its
-    ``detail`` and ``value`` as in :mod:`hyperik.kinematics.attempt`); ``method`` MODAL or POLISHED; ``row``
-    (K, 6) the backbone setting of the answer (or of that failure); ``tried`` the settings tried (the polish counting as one); ``q`` (K, n), ``points`` (K, M+1, 3),
-    ``delta``, ``coefficients`` (K, 5), ``curve_length_m``, ``check`` (K, 3), ``psi`` and ``rho`` (K, G+1) as
-    the attempt and :func:`hyperik.kinematics.arm_angles.group_parameters` give them, NaN where not solved."""
+# The answers of a first pass, packed in five arrays (a compiled call returns each array at a cost): their
+# columns.  Codes (K, 4): the outcome, its detail, the method, the settings tried; numbers (K, 17): the
+# failure's value, Delta, the curve length, the backbone row (6), the coefficients (5), the check (3).
+OUTCOME, DETAIL, METHOD, TRIED = range(4)
+VALUE, DELTA, LENGTH, ROW, COEFFICIENTS, CHECK, NUMBERS = 0, 1, 2, 3, 9, 14, 17
 
-    outcome: np.ndarray
-    detail: np.ndarray
-    value: np.ndarray
-    method: np.ndarray
-    row: np.ndarray
-    tried: np.ndarray
-    q: np.ndarray
-    points: np.ndarray
-    delta: np.ndarray
-    coefficients: np.ndarray
-    curve_length_m: np.ndarray
-    check: np.ndarray
-    psi: np.ndarray
-    rho: np.ndarray
+
+class Answers:
+    """The first pass of K targets, read from its packed arrays (:data:`OUTCOME` ...): ``outcome`` (K,) is
+    SOLVED or the most informative failure (its ``detail`` and ``value`` as in :mod:`hyperik.kinematics.attempt`);
+    ``method`` MODAL or POLISHED; ``row`` (K, 6) the backbone setting of the answer (or of that failure);
+    ``tried`` the settings tried (the polish counting as one); ``q`` (K, n), ``points`` (K, M+1, 3), ``delta``,
+    ``coefficients`` (K, 5), ``curve_length_m``, ``check`` (K, 3), ``psi`` and ``rho`` (K, G+1) as the attempt
+    and :func:`hyperik.kinematics.arm_angles.group_parameters` give them, NaN where not solved."""
+
+    __slots__ = ("codes", "groups", "numbers", "points", "q")
+
+    def __init__(self, codes: np.ndarray, numbers: np.ndarray, q: np.ndarray, points: np.ndarray, groups: np.ndarray):
+        self.codes, self.numbers, self.q, self.points, self.groups = codes, numbers, q, points, groups
+
+    outcome = property(lambda self: self.codes[:, OUTCOME])
+    detail = property(lambda self: self.codes[:, DETAIL])
+    method = property(lambda self: self.codes[:, METHOD])
+    tried = property(lambda self: self.codes[:, TRIED])
+    value = property(lambda self: self.numbers[:, VALUE])
+    delta = property(lambda self: self.numbers[:, DELTA])
+    curve_length_m = property(lambda self: self.numbers[:, LENGTH])
+    row = property(lambda self: self.numbers[:, ROW:COEFFICIENTS])
+    coefficients = property(lambda self: self.numbers[:, COEFFICIENTS:CHECK])
+    check = property(lambda self: self.numbers[:, CHECK:NUMBERS])
+    psi = property(lambda self: self.groups[:, 0])
+    rho = property(lambda self: self.groups[:, 1])
 
 
 @njit
@@ -191,51 +202,55 @@ def polish_miss(a: Attempt, limit_rad: float) -> float:
 
 
 @njit
-def _record(out: Answers, t: int, a: Attempt, row: np.ndarray) -> None:
-    out.outcome[t], out.detail[t], out.value[t] = a.outcome, a.detail, a.value
-    out.row[t] = row
+def _record(codes: np.ndarray, numbers: np.ndarray, t: int, a: Attempt, row: np.ndarray) -> None:
+    codes[t, OUTCOME], codes[t, DETAIL], numbers[t, VALUE] = a.outcome, a.detail, a.value
+    numbers[t, ROW:COEFFICIENTS] = row
 
 
 @njit
-def _answer(out: Answers, t: int, a: Attempt, psi: np.ndarray, top: int, link_length_m: float) -> None:
-    out.q[t] = a.q
-    out.points[t] = a.points
-    out.delta[t] = a.delta
-    out.coefficients[t] = a.coefficients
-    out.curve_length_m[t] = a.curve_length_m
-    out.check[t] = a.check
-    out.psi[t], out.rho[t] = group_parameters(a.points, psi, top, link_length_m)
+def _answer(out: tuple, t: int, a: Attempt, psi: np.ndarray, top: int, link_length_m: float) -> None:
+    _, numbers, q, points, groups = out
+    q[t] = a.q
+    points[t] = a.points
+    numbers[t, DELTA], numbers[t, LENGTH] = a.delta, a.curve_length_m
+    numbers[t, COEFFICIENTS:CHECK] = a.coefficients
+    numbers[t, CHECK:NUMBERS] = a.check
+    groups[t, 0], groups[t, 1] = group_parameters(a.points, psi, top, link_length_m)
 
 
 @njit
-def _empty_answers(n_targets: int, arm: ArmSpec) -> Answers:
-    n = arm.alpha.shape[0]
-    g = arm.n_groups
-    return Answers(
-        np.full(n_targets, Outcome.OUT_OF_REACH, dtype=np.int64), np.zeros(n_targets, dtype=np.int64),
-        np.full(n_targets, np.nan), np.zeros(n_targets, dtype=np.int64), np.full((n_targets, ROW_SIZE), np.nan),
-        np.zeros(n_targets, dtype=np.int64),
-        np.full((n_targets, n), np.nan), np.full((n_targets, n // 2 + 1, 3), np.nan), np.full(n_targets, np.nan),
-        np.full((n_targets, 5), np.nan), np.full(n_targets, np.nan), np.full((n_targets, 3), np.nan),
-        np.full((n_targets, g + 1), np.nan), np.full((n_targets, g + 1), np.nan),
+def first_pass(p_tips: np.ndarray, k_tips: np.ndarray, refs: tuple, order: tuple, arm: tuple, rules: tuple) -> tuple:
+    """:func:`targets_pass` with its named tuples given and returned as plain ones (:func:`hyperik.kinematics.
+    problem.first_pass_of` makes them): a call with plain tuples costs the dispatcher a third of the time."""
+    first = Setting(order[0][0], order[0][1], ArmShape(*order[0][2]), order[0][3], order[0][4])
+    own = Setting(order[1][0], order[1][1], ArmShape(*order[1][2]), order[1][3], order[1][4])
+    return targets_pass(
+        p_tips, k_tips, JointReference(*refs), Order(first, own, order[2], order[3], order[4]), ArmSpec(*arm),
+        Rules(Quadrature(*rules[0]), Quadrature(*rules[1]), Quadrature(*rules[2])),
     )
 
 
 @njit
-def first_pass(
+def targets_pass(
     p_tips: np.ndarray, k_tips: np.ndarray, refs: JointReference, order: Order, arm: ArmSpec, rules: Rules
-) -> Answers:
+) -> tuple:
     """The first pass for K targets ``p_tips``, ``k_tips`` (K, 3) (unit directions), each with the joint
-    reference ``refs.q[t]`` (K, n) where ``refs.given``, the settings in the ``order`` given."""
+    reference ``refs.q[t]`` (K, n) where ``refs.given``, the settings in the ``order`` given: the packed arrays
+    of :class:`Answers`."""
     n_targets = p_tips.shape[0]
-    m = arm.alpha.shape[0] // 2
-    out = _empty_answers(n_targets, arm)
+    n = arm.alpha.shape[0]
+    m = n // 2
+    codes = np.zeros((n_targets, 4), dtype=np.int64)
+    codes[:, OUTCOME] = Outcome.OUT_OF_REACH
+    numbers = np.full((n_targets, NUMBERS), np.nan)
+    out = (codes, numbers, np.full((n_targets, n), np.nan), np.full((n_targets, m + 1, 3), np.nan),
+           np.full((n_targets, 2, arm.n_groups + 1), np.nan))
     for t in range(n_targets):
         p, k = p_tips[t], k_tips[t]
         ref = JointReference(refs.q[t], refs.given)
         where, dist = reach(p, k, m, arm.link_length_m)
         if where != 0:
-            out.detail[t], out.value[t], out.tried[t] = where, dist, 1
+            codes[t, DETAIL], numbers[t, VALUE], codes[t, TRIED] = where, dist, 1
             continue
         rows, n_first = settings_of(p, order, arm.link_length_m)
         best_rank = -1
@@ -246,27 +261,27 @@ def first_pass(
         for i in range(rows.shape[0]):
             s = order.first if i < n_first else order.own
             a = attempt(rows[i], s.start, arm, rules, s.shape, ref, (p, k))
-            out.tried[t] = i + 1
+            codes[t, TRIED] = i + 1
             if a.outcome == Outcome.SOLVED:
-                _record(out, t, a, rows[i])
+                _record(codes, numbers, t, a, rows[i])
                 _answer(out, t, a, s.shape.psi, arm.top, arm.link_length_m)
                 break
             rank = a.outcome + 0  # (an int: numba does not convert an IntEnum by int())
             if rank > best_rank:
                 best_rank = rank
-                _record(out, t, a, rows[i])
+                _record(codes, numbers, t, a, rows[i])
             miss = polish_miss(a, arm.limit_rad)
             if miss < closest_miss:
                 closest, closest_miss, closest_attempt = i, miss, a
-        if out.outcome[t] == Outcome.SOLVED or closest < 0 or not order.search:
+        if codes[t, OUTCOME] == Outcome.SOLVED or closest < 0 or not order.search:
             continue
         ok, q, check = polish(closest_attempt.q, arm, p, k)
-        out.tried[t] += 1
+        codes[t, TRIED] += 1
         if ok:
             c = closest_attempt
             pts = chain_frames(q.reshape(1, -1), arm.alpha, arm.a)[0, 0::2, :3, 3].copy()
             polished = Attempt(Outcome.SOLVED, 0, np.nan, q, pts, c.delta, c.coefficients, c.curve_length_m, check)
-            _record(out, t, polished, rows[closest])
+            _record(codes, numbers, t, polished, rows[closest])
             _answer(out, t, polished, np.full(arm.n_groups, np.nan), arm.top, arm.link_length_m)
-            out.method[t] = POLISHED
+            codes[t, METHOD] = POLISHED
     return out

@@ -21,6 +21,15 @@ RHO_MAX = 2.0
 ROW_SIZE = 6  # a backbone setting as the kernels take it: start direction (3), roll, curve length, weight
 
 
+def trusted(cls: type, **fields) -> object:
+    """An instance of the frozen dataclass ``cls`` made from ``fields`` that are valid by construction, without
+    running its checks or its frozen field-by-field assignment (together more than the rest of a solve's
+    bookkeeping in Python)."""
+    new = object.__new__(cls)
+    new.__dict__.update(fields)
+    return new
+
+
 def row_norms(v: np.ndarray) -> np.ndarray:
     """Euclidean norms (K,) of the rows of ``v`` (K, 3), each by the same dot product ``numpy.linalg.norm``
     takes: a direction normalized alone (:class:`Target`) and in a batch
@@ -93,12 +102,10 @@ class BackboneSetting:
         """The setting of a kernel row (6,), its curve length given.  The row's values are valid by
         construction (a unit direction, a weight in [0, 1]), so the checks are not run again: they cost more
         than the rest of a solve's bookkeeping."""
-        new = object.__new__(cls)
-        new.__dict__.update(
-            start_direction=(float(row[0]), float(row[1]), float(row[2])), roll_rad=float(row[3]),
+        return trusted(
+            cls, start_direction=(float(row[0]), float(row[1]), float(row[2])), roll_rad=float(row[3]),
             curve_length_m=float(row[4]), end_tangent_weight=float(row[5]),
         )
-        return new
 
     def to_dict(self) -> dict:
         return {
@@ -194,10 +201,7 @@ class IKParameters:
 
     def with_backbone(self, backbone: BackboneSetting) -> IKParameters:
         """A copy on another backbone setting, every other knob kept (both valid already: no checks run)."""
-        new = object.__new__(IKParameters)
-        new.__dict__.update(self.__dict__)
-        new.__dict__["backbone"] = backbone
-        return new
+        return trusted(IKParameters, **{**self.__dict__, "backbone": backbone})
 
 
 def default_curve_length(chain: Chain, params: IKParameters) -> float:

@@ -10,7 +10,7 @@ import numpy as np
 
 from hyperik.kinematics.backbone import Rules, rules
 from hyperik.kinematics.chain import Chain
-from hyperik.kinematics.first_pass import Order, Setting
+from hyperik.kinematics.first_pass import Answers, Order, Setting, first_pass
 from hyperik.kinematics.joint_angles import JointReference
 from hyperik.kinematics.parameters import IKParameters, default_curve_length
 
@@ -29,12 +29,15 @@ def curve_samples(chain: Chain) -> int:
 class IKProblem:
     """The parameters ``params`` of a solve on ``chain``, built for the kernels: the user's setting (its
     backbone row with the curve length resolved, its first Newton start and arm knobs, the counts checked) and
-    the quadratures."""
+    the quadratures; and the setting, the chain and the quadratures as plain tuples (:func:`first_pass_of`)."""
 
     chain: Chain
     params: IKParameters
     setting: Setting
     rules: Rules
+    plain_setting: tuple
+    plain_arm: tuple
+    plain_rules: tuple
 
     @property
     def row(self) -> np.ndarray:
@@ -68,7 +71,8 @@ def _problem(chain: Chain, params: IKParameters) -> IKProblem:
     row = params.backbone.row(default_curve_length(chain, params) if own_length is None else own_length)
     start = params.start_guess()
     setting = Setting(row, start, shape, own_length is None, np.nan if own_length is None else float(own_length))
-    return IKProblem(chain, params, setting, rules(curve_samples(chain)))
+    quadratures = rules(curve_samples(chain))
+    return IKProblem(chain, params, setting, quadratures, _plain(setting), _plain(chain.spec), _plain(quadratures))
 
 
 def _knobs_but_backbone(params: IKParameters) -> tuple:
@@ -78,6 +82,8 @@ def _knobs_but_backbone(params: IKParameters) -> tuple:
 def order_of(first: IKProblem, own: IKProblem, search: bool) -> Order:
     """The order of a target's settings: ``first`` (a warm start, or ``own`` itself), then, with ``search``,
     the user's own setting where the first is another, and the candidates turned from it."""
+    if first is own:
+        return Order(own.setting, own.setting, search, False, True)
     same_knobs = _knobs_but_backbone(first.params) == _knobs_but_backbone(own.params)
     covered = same_knobs and np.array_equal(first.row, own.row)
     return Order(first.setting, own.setting, search, not covered, same_knobs)
@@ -89,3 +95,24 @@ def references(chain: Chain, q_reference: np.ndarray | None, count: int) -> Join
         return JointReference(np.zeros((count, chain.dof)), False)
     q = np.ascontiguousarray(q_reference, dtype=float)
     return JointReference(np.tile(q, (count, 1)), True)
+
+
+def first_pass_of(
+    p_tips: np.ndarray, k_tips: np.ndarray, q_reference: np.ndarray | None, first: IKProblem, own: IKProblem,
+    search: bool,
+) -> Answers:
+    """The compiled first pass (:func:`hyperik.kinematics.first_pass.targets_pass`) of the targets ``p_tips``,
+    ``k_tips`` (K, 3) (unit directions) with the joint reference ``q_reference`` (n,) or none, the settings in
+    the order of :func:`order_of`; the named tuples passed as plain ones, which the dispatcher types three times
+    faster."""
+    p_tips, k_tips = np.ascontiguousarray(p_tips, dtype=float), np.ascontiguousarray(k_tips, dtype=float)
+    refs = references(own.chain, q_reference, p_tips.shape[0])
+    order = order_of(first, own, search)
+    plain_order = (first.plain_setting, own.plain_setting, search, order.own_again, order.skip_first)
+    out = first_pass(p_tips, k_tips, tuple(refs), plain_order, own.plain_arm, own.plain_rules)
+    return Answers(*out)
+
+
+def _plain(value):
+    """A named tuple, and the named tuples it holds, as plain tuples."""
+    return tuple(_plain(v) for v in value) if isinstance(value, tuple) else value

@@ -17,7 +17,7 @@ from hyperik.errors import InvalidInputError
 from hyperik.kinematics.attempt import DIRECTION_TOL_RAD, POSITION_TOL_M
 from hyperik.kinematics.chain import Chain, pose_check
 from hyperik.kinematics.outcome import Outcome
-from hyperik.kinematics.parameters import BackboneSetting, Target
+from hyperik.kinematics.parameters import BackboneSetting, Target, trusted
 
 Failure = Outcome  # why an attempt failed: an outcome other than SOLVED
 
@@ -150,18 +150,11 @@ def checked_result(
     end direction ``check[1]`` rad from the target, its largest |q_i| being ``check[2]`` rad: a success only if
     all three are within the tolerances and the joint limit.  :func:`verify` computes the three; the compiled
     kernels hand over their own, computed by the same forward kinematics."""
-    pos_err, dir_err, _ = (float(x) for x in check)
-    problems = verification_problems(check, chain.joint_limit_rad)
-    ok = not problems
-    return IKResult(
-        success=ok,
-        q_rad=np.asarray(q, dtype=float),
-        position_error_m=pos_err,
-        direction_error_rad=dir_err,
-        failure=None if ok else Outcome.VERIFY,
-        reason=None if ok else f"{Outcome.VERIFY.label}: " + "; ".join(problems),
-        parameters=parameters,
-        p_base_points=points,
-        solve_time_s=solve_time_s,
-        attempts=attempts,
+    pos_err, dir_err, worst = float(check[0]), float(check[1]), float(check[2])
+    ok = pos_err <= POSITION_TOL_M and dir_err <= DIRECTION_TOL_RAD and worst <= chain.joint_limit_rad
+    reason = None if ok else f"{Outcome.VERIFY.label}: " + "; ".join(verification_problems(check, chain.joint_limit_rad))
+    return trusted(
+        IKResult, success=ok, q_rad=np.asarray(q, dtype=float), position_error_m=pos_err, direction_error_rad=dir_err,
+        failure=None if ok else Outcome.VERIFY, reason=reason, parameters=parameters, p_base_points=points,
+        solve_time_s=solve_time_s, attempts=attempts,
     )

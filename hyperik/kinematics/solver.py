@@ -22,11 +22,11 @@ import numpy as np
 from hyperik.kinematics.arm_angles import group_parameters
 from hyperik.kinematics.attempt import SHORT_CURVE_DETAIL, Attempt
 from hyperik.kinematics.chain import Chain
-from hyperik.kinematics.first_pass import POLISHED, Answers, candidate_table, first_pass
+from hyperik.kinematics.first_pass import POLISHED, Answers, candidate_table
 from hyperik.kinematics.joint_angles import reference_of
 from hyperik.kinematics.outcome import Outcome
-from hyperik.kinematics.parameters import BackboneSetting, IKParameters, Target
-from hyperik.kinematics.problem import IKProblem, build_problem, order_of, references
+from hyperik.kinematics.parameters import BackboneSetting, IKParameters, Target, trusted
+from hyperik.kinematics.problem import IKProblem, build_problem, first_pass_of
 from hyperik.kinematics.reasons import reason_of
 from hyperik.kinematics.result import MODAL, MODAL_POLISH, IKResult, SolvedParameters, checked_result
 from hyperik.kinematics.roots import Backbone, on_backbone, roots_pass
@@ -53,10 +53,7 @@ def solve(
         return replace(solve_with(chain, target, first_params, q_reference), solve_time_s=time.perf_counter() - t_start)
     own = build_problem(chain, params)
     first = own if warm is None else build_problem(chain, warm)
-    answers = first_pass(
-        target.p_base_tip[None, :], target.k_base_tip[None, :], references(chain, q_reference, 1),
-        order_of(first, own, True), chain.spec, own.rules,
-    )
+    answers = first_pass_of(target.p_base_tip[None, :], target.k_base_tip[None, :], q_reference, first, own, True)
     result = answer_of(chain, answers, 0, time.perf_counter() - t_start)
     if not result.success and first.searches_length:
         # (the first pass keeps each setting's curve length: the first setting's roots, its length searched)
@@ -76,9 +73,10 @@ def answer_of(chain: Chain, answers: Answers, i: int, solve_time_s: float) -> IK
         return IKResult.failed(outcome, reason, attempts, solve_time_s)
     row = answers.row[i].copy()
     row[4] = answers.curve_length_m[i]
-    solved = SolvedParameters(
-        answers.psi[i], answers.rho[i], float(answers.delta[i]), answers.coefficients[i], 0,
-        BackboneSetting.from_row(row), MODAL_POLISH if answers.method[i] == POLISHED else MODAL,
+    solved = trusted(
+        SolvedParameters, psi_rad=answers.psi[i], rho=answers.rho[i], delta=float(answers.delta[i]),
+        coefficients=answers.coefficients[i], root=0, backbone=BackboneSetting.from_row(row),
+        method=MODAL_POLISH if answers.method[i] == POLISHED else MODAL,
     )
     return checked_result(chain, answers.q[i], answers.check[i], solved, answers.points[i], attempts, solve_time_s)
 
@@ -93,9 +91,8 @@ def solve_with(
     problem = build_problem(chain, params)
     first = None
     if params.root in (None, 0) and not problem.searches_length:
-        answers = first_pass(
-            target.p_base_tip[None, :], target.k_base_tip[None, :], references(chain, q_reference, 1),
-            order_of(problem, problem, False), chain.spec, problem.rules,
+        answers = first_pass_of(
+            target.p_base_tip[None, :], target.k_base_tip[None, :], q_reference, problem, problem, False
         )
         first = replace(answer_of(chain, answers, 0, 0.0), attempts=1)
         stop = first.failure is Outcome.OUT_OF_REACH or (
