@@ -126,3 +126,17 @@ def test_the_first_pass_arguments_follow_each_parameters_object():
         r = solve(chain, target, IKParameters(psi_rad=float(psi)))
         assert r.success
         np.testing.assert_array_equal(r.parameters.psi_rad[:-1], np.full(Layout(10).n_groups, psi))
+
+
+def test_regression_the_first_pass_takes_strided_rows_of_targets():
+    # The columns of a stack of 4x4 poses are strided views: the compiled first pass refused them with a numba
+    # TypingError ("reshape() supports contiguous array only") before its inputs were made contiguous.
+    chain = Chain(20, 0.15)
+    rng = np.random.default_rng(4)
+    T = forward_kinematics(chain, rng.uniform(-np.pi / 4, np.pi / 4, size=(3, 20))).T_base_frame[:, -1]
+    p, k = T[:, :3, 3], T[:, :3, 0]
+    assert not p.flags.c_contiguous
+    problem = build_problem(chain, IKParameters())
+    answers = first_pass_of(p[1:2], k[1:2], None, problem, problem, True)
+    assert answers.outcome[0] == Outcome.SOLVED
+    np.testing.assert_allclose(forward_kinematics(chain, answers.q[0]).p_base_tip, p[1], atol=1e-9)
