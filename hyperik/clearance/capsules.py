@@ -39,17 +39,15 @@ def capsules(a: np.ndarray, b: np.ndarray, radius_m: np.ndarray) -> Capsules:
 
 
 @njit
-def _distance(
-    p1x: float, p1y: float, p1z: float, q1x: float, q1y: float, q1z: float,
-    p2x: float, p2y: float, p2z: float, q2x: float, q2y: float, q2z: float,
-) -> float:
-    """Distance (m) between the segments p1-q1 and p2-q2; the second may be a point, the first not.
+def _distance(p1: tuple, q1: tuple, p2: tuple, q2: tuple) -> float:
+    """Distance (m) between the segments p1-q1 and p2-q2, each end three numbers; the second may be a point, the
+    first not.
 
     The closest points of the two lines, s clamped to the first segment (0 for parallel lines), then t for
     that s clamped to the second, then s again for that t: exact up to rounding."""
-    d1x, d1y, d1z = q1x - p1x, q1y - p1y, q1z - p1z
-    d2x, d2y, d2z = q2x - p2x, q2y - p2y, q2z - p2z
-    rx, ry, rz = p1x - p2x, p1y - p2y, p1z - p2z
+    d1x, d1y, d1z = q1[0] - p1[0], q1[1] - p1[1], q1[2] - p1[2]
+    d2x, d2y, d2z = q2[0] - p2[0], q2[1] - p2[1], q2[2] - p2[2]
+    rx, ry, rz = p1[0] - p2[0], p1[1] - p2[1], p1[2] - p2[2]
     a = max(d1x * d1x + d1y * d1y + d1z * d1z, _TINY)
     e = d2x * d2x + d2y * d2y + d2z * d2z
     b = d1x * d2x + d1y * d2y + d1z * d2z
@@ -64,20 +62,20 @@ def _distance(
 
 
 @njit
+def _point(v: np.ndarray) -> tuple[float, float, float]:
+    return v[0], v[1], v[2]
+
+
+@njit
 def _link_obstacle(points: np.ndarray, b: int, j: int, caps: Capsules, k: int) -> float:
     """The distance of link j of arm b to the segment of capsule k."""
-    p, q = points[b, j], points[b, j + 1]
-    return _distance(
-        p[0], p[1], p[2], q[0], q[1], q[2], caps.a[k, 0], caps.a[k, 1], caps.a[k, 2], caps.b[k, 0], caps.b[k, 1],
-        caps.b[k, 2],
-    )
+    return _distance(_point(points[b, j]), _point(points[b, j + 1]), _point(caps.a[k]), _point(caps.b[k]))
 
 
 @njit
 def _link_link(points: np.ndarray, b: int, i: int, j: int) -> float:
     """The distance of links i and j of arm b."""
-    p, q, u, v = points[b, i], points[b, i + 1], points[b, j], points[b, j + 1]
-    return _distance(p[0], p[1], p[2], q[0], q[1], q[2], u[0], u[1], u[2], v[0], v[1], v[2])
+    return _distance(_point(points[b, i]), _point(points[b, i + 1]), _point(points[b, j]), _point(points[b, j + 1]))
 
 
 @njit
@@ -86,10 +84,7 @@ def segment_distances(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.nda
     pair may be a point, the first not)."""
     out = np.empty(p1.shape[0])
     for i in range(p1.shape[0]):
-        out[i] = _distance(
-            p1[i, 0], p1[i, 1], p1[i, 2], q1[i, 0], q1[i, 1], q1[i, 2], p2[i, 0], p2[i, 1], p2[i, 2], q2[i, 0],
-            q2[i, 1], q2[i, 2],
-        )
+        out[i] = _distance(_point(p1[i]), _point(q1[i]), _point(p2[i]), _point(q2[i]))
     return out
 
 
