@@ -209,4 +209,10 @@ def _to_mission(m: sc.MissionSchema, source: str) -> Mission:
         max_path_deviation_m=m.trajectory.max_path_deviation_m,
         trajectory_kind=m.trajectory.kind,
         description=m.description,
+        start_q_rad=_joints(m.trajectory.start),
+        end_q_rad=_joints(m.trajectory.start if m.trajectory.end == "start" else m.trajectory.end),
     )
+
+
+def _joints(config: sc.ConfigurationSchema | None) -> np.ndarray | None:
+    return None if config is None else np.radians(np.array(config.joints_deg, dtype=float))

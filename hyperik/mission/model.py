@@ -160,6 +160,8 @@ class Mission:
     max_path_deviation_m: float | None = None
     trajectory_kind: str = "waypoints"
     description: str = ""
+    start_q_rad: np.ndarray | None = None
+    end_q_rad: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -180,6 +182,24 @@ class Mission:
                 f"nodes: times must start at 0 s and increase strictly, got {times.tolist()}"
             )
         object.__setattr__(self, "nodes", nodes)
+        for key in ("start_q_rad", "end_q_rad"):
+            if getattr(self, key) is not None:
+                object.__setattr__(self, key, self._configuration(key, getattr(self, key)))
+
+    def _configuration(self, key: str, value: object) -> np.ndarray:
+        """A start or end configuration (n,) rad: one finite value per joint, each within the limit."""
+        q = np.array(value, dtype=float).reshape(-1)
+        q.setflags(write=False)
+        if q.shape != (self.chain.dof,) or not np.all(np.isfinite(q)):
+            raise InvalidInputError(f"{key}: must be {self.chain.dof} finite joint angles (rad), got {value!r}")
+        if np.any(np.abs(q) > self.chain.joint_limit_rad + 1e-12):
+            raise InvalidInputError(f"{key}: every joint must be within +/-{self.chain.joint_limit_rad:g} rad")
+        return q
+
+    @property
+    def transfers(self) -> bool:
+        """Whether the plan has an approach (from ``start_q_rad``) or a retreat (to ``end_q_rad``)."""
+        return self.start_q_rad is not None or self.end_q_rad is not None
 
     @property
     def times_s(self) -> np.ndarray:

@@ -40,6 +40,32 @@ def cross_check(m: MissionSchema) -> list[Problem]:
     if m.optimize is not None and len(set(m.optimize.variables)) != len(m.optimize.variables):
         problems.append(("optimize.variables", "lists a variable twice"))
     problems += _trajectory_problems(m.trajectory, arm.dof // 2, arm.link_length_m)
+    problems += _configuration_problems(m.trajectory, arm.dof, arm.joint_limit_deg)
+    return problems
+
+
+def _configuration_problems(
+    traj: WaypointsSchema | CircleSchema, dof: int, joint_limit_deg: float
+) -> list[Problem]:
+    """The start and end configurations: one value per joint, each within the joint limit."""
+    problems: list[Problem] = []
+    if traj.end == "start" and traj.start is None:
+        problems.append(("trajectory.end", "'start' needs trajectory.start"))
+    for key in ("start", "end"):
+        given = getattr(traj, key)
+        if given is None or given == "start":
+            continue
+        here = f"trajectory.{key}.joints_deg"
+        if len(given.joints_deg) != dof:
+            problems.append((here, f"expected {dof} values (one per joint), got {len(given.joints_deg)}"))
+            continue
+        beyond = [(j, x) for j, x in enumerate(given.joints_deg) if abs(x) > joint_limit_deg]
+        if beyond:
+            j, x = beyond[0]
+            more = f" ({len(beyond) - 1} more beyond it)" if len(beyond) > 1 else ""
+            problems.append(
+                (here, f"joint {j + 1} is {x:g} deg, beyond the joint limit of +/-{joint_limit_deg:g} deg{more}")
+            )
     return problems
 
 

@@ -130,13 +130,24 @@ class NodeSchema(_Block):
     direction: Direction
 
 
-class WaypointsSchema(_Block):
+class ConfigurationSchema(_Block):
+    joints_deg: Annotated[list[Number], Field(min_length=1)]
+
+
+class _Moved(_Block):
+    """Where the arm is before the first node and where it must be after the last (both optional)."""
+
+    start: ConfigurationSchema | None = None
+    end: ConfigurationSchema | Literal["start"] | None = None
+
+
+class WaypointsSchema(_Moved):
     kind: Literal["waypoints"]
     nodes: Annotated[list[NodeSchema], Field(min_length=2)]
     max_path_deviation_m: Positive | None = None
 
 
-class CircleSchema(_Block):
+class CircleSchema(_Moved):
     kind: Literal["circle"]
     center_m: Vec3
     radius_m: Positive

@@ -62,22 +62,62 @@ def summary(plan: Plan) -> dict:
         "seed": m.seed,
         "optimizer_seed": plan.optimizer_seed,
         "optimizer_seeds_tried": list(plan.optimizer_seeds_tried),
+        "phases": _phases(plan),
+        "approach": _transfer(plan.approach),
+        "retreat": _transfer(plan.retreat),
         "version": __version__,
     }
+
+
+def _phases(plan: Plan) -> list[dict]:
+    """Each part of the trajectory: its name, its first and last row, its start and end time (s)."""
+    traj = plan.trajectory
+    if traj is None or plan.row_phase is None or plan.row_phase.size != traj.t_s.size:
+        return []
+    out = []
+    for i, name in enumerate(plan.phases):
+        rows = np.flatnonzero(plan.row_phase == i)
+        if rows.size:
+            out.append({"phase": name, "first_row": int(rows[0]), "last_row": int(rows[-1]),
+                        "start_s": float(traj.t_s[rows[0]]), "end_s": float(traj.t_s[rows[-1]])})
+    return out
+
+
+def _transfer(transfer) -> dict | None:
+    """The summary of an approach or retreat (None where the mission has none)."""
+    if transfer is None:
+        return None
+    out = {
+        "found": transfer.found,
+        "planner": transfer.planner,
+        "seed": transfer.seed,
+        "duration_s": _num(transfer.duration_s),
+        "path_length_rad": _num(transfer.path_length_rad),
+        "raw_path_length_rad": _num(transfer.raw_length_rad),
+        "waypoints": int(transfer.waypoints_rad.shape[0]),
+        "planning_time_s": transfer.planning_time_s,
+        "reason": transfer.reason,
+    }
+    if transfer.blocked_q_rad is not None:
+        out["blocked_joints_deg"] = [float(x) for x in np.degrees(transfer.blocked_q_rad)]
+    return out
 
 
 def trajectory_csv(plan: Plan) -> str:
     traj = plan.trajectory
     n = plan.mission.chain.dof
     head = ["t", *[f"q{i}" for i in range(1, n + 1)], *[f"dq{i}" for i in range(1, n + 1)],
-            *[f"ddq{i}" for i in range(1, n + 1)], "ee_x", "ee_y", "ee_z", "ee_kx", "ee_ky", "ee_kz", "clearance_m"]
+            *[f"ddq{i}" for i in range(1, n + 1)], "ee_x", "ee_y", "ee_z", "ee_kx", "ee_ky", "ee_kz", "clearance_m",
+            "phase"]
     table = np.column_stack(
         [traj.t_s, traj.q_rad, traj.dq_rad_s, traj.ddq_rad_s2, plan.p_base_tip, plan.k_base_tip, plan.clearance_m]
     )
+    row_phase = plan.row_phase if plan.row_phase is not None else np.zeros(traj.t_s.size, dtype=int)
+    names = np.array(plan.phases)[row_phase]
     buf = io.StringIO()
-    buf.write(",".join(head) + "\n")
     np.savetxt(buf, table, delimiter=",", fmt="%.17g")
-    return buf.getvalue()
+    lines = buf.getvalue().splitlines()
+    return ",".join(head) + "\n" + "".join(f"{line},{name}\n" for line, name in zip(lines, names))
 
 
 def nodes_csv(plan: Plan) -> str:

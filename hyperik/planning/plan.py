@@ -9,6 +9,9 @@
    the clearance drops below the margin, the tool leaves its path by more than ``max_path_deviation_m``, or a
    joint overshoots its limit, a node is inserted there (solved the same way), and the path is timed and
    checked again.
+4. Where the mission gives a start or an end configuration, the approach from the start to the first node
+   and the retreat from the last node to the end (:mod:`hyperik.planning.transfer`) are planned, timed and
+   checked densely, and the three parts are joined into one trajectory whose rows say their phase.
 The result is a :class:`Plan` that says whether it succeeded and, if not, where and why.
 """
 
@@ -24,7 +27,8 @@ from hyperik.kinematics.chain import forward_kinematics
 from hyperik.kinematics.parameters import IKParameters, Target
 from hyperik.kinematics.result import IKResult
 from hyperik.kinematics.solver import solve, warm_parameters
-from hyperik.mission import Mission
+from hyperik.mission import Mission, MissionError
+from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker
 from hyperik.planning.path_geometry import (
     Circle,
     circle_through,
@@ -33,12 +37,14 @@ from hyperik.planning.path_geometry import (
     point_between,
     slerp,
 )
-from hyperik.planning.timing import TimedTrajectory, TimingError, evaluate, time_parameterize
+from hyperik.planning.sampling import SamplingSettings
+from hyperik.planning.timing import TimedTrajectory, TimingError, evaluate, join, time_parameterize
+from hyperik.planning.transfer import Transfer, dense_check, plan_transfer, time_transfer
 
 MAX_REFINEMENT_ROUNDS = 6
 MAX_INSERTED_PER_SEGMENT = 16
 SEED_RETRIES = 2  # further optimizer seeds a failed plan is tried with, when the clearance search is on
-CHECK_STEP_RAD = float(np.radians(0.25))  # the largest joint motion between two samples of the path check
+MISSION = "mission"
 
 Progress = Callable[[str, int, int], None]
 
@@ -71,7 +77,9 @@ class NodePlan:
 class Plan:
     """A planned mission.  ``trajectory`` is None when the plan failed before timing.  ``p_base_tip``,
     ``k_base_tip`` (K, 3) and ``clearance_m`` (K,) belong to the trajectory's rows.  ``reason`` says why a
-    failed plan failed; ``failed_node`` is the plan node index where the failure sits, if any."""
+    failed plan failed; ``failed_node`` is the plan node index where the failure sits, if any.  ``approach``
+    and ``retreat`` are the planned transfers (None where the mission gives no start or end); ``phases`` names
+    the trajectory's parts and ``row_phase`` (K,) says for each row the index of its part in ``phases``."""
 
     mission: Mission
     nodes: tuple[NodePlan, ...]
@@ -88,6 +96,10 @@ class Plan:
     stage_times_s: dict[str, float] = field(default_factory=dict)
     optimizer_seed: int | None = None
     optimizer_seeds_tried: tuple[int, ...] = ()
+    approach: Transfer | None = None
+    retreat: Transfer | None = None
+    phases: tuple[str, ...] = (MISSION,)
+    row_phase: np.ndarray | None = None
 
     @property
     def solve_time_s(self) -> float:
@@ -100,16 +112,14 @@ class _Context:
     def __init__(self, mission: Mission, search_seed: int | None = None) -> None:
         self.mission = mission
         self.chain = mission.chain
-        self.scene = None
+        self.scene = scene_of(mission)
         self.search = None
         env = mission.environment
-        if env is not None and not env.is_empty:
-            from hyperik.clearance.collision import CollisionScene
-
-            self.scene = CollisionScene(env, mission.link_radius_m, mission.source_path.parent)
+        if self.scene is not None:
             seed = mission.optimize.seed if search_seed is None else search_seed
             self.search = mission.search_settings(seed=seed)
         self.margin_m = env.clearance_margin_m if env is not None else 0.0
+        self.checker = MotionChecker(self.chain, self.scene, self.margin_m)
         self.circle: Circle | None = None
         if mission.trajectory_kind == "circle" and len(mission.nodes) >= 3:
             self.circle = circle_through(np.array([n.p_base_tip for n in mission.nodes]))
@@ -142,6 +152,34 @@ class _Context:
         )
 
 
+def scene_of(mission: Mission):
+    """The mission's :class:`hyperik.clearance.collision.CollisionScene`, or None in free space."""
+    env = mission.environment
+    if env is None or env.is_empty:
+        return None
+    from hyperik.clearance.collision import CollisionScene
+
+    return CollisionScene(env, mission.link_radius_m, mission.source_path.parent)
+
+
+def check_configurations(mission: Mission, scene=None) -> None:
+    """Raise :class:`hyperik.mission.MissionError` where the mission's start or end configuration is not clear
+    of the environment and of the arm's own links by the clearance margin (naming the link and what it
+    meets).  ``scene``: the mission's scene if already built."""
+    scene = scene if scene is not None else scene_of(mission)
+    margin = mission.environment.clearance_margin_m if mission.environment is not None else 0.0
+    checker = MotionChecker(mission.chain, scene, margin)
+    problems = []
+    for key, q in (("start", mission.start_q_rad), ("end", mission.end_q_rad)):
+        repeated = key == "end" and mission.start_q_rad is not None and np.array_equal(q, mission.start_q_rad)
+        if q is None or repeated or checker.clear(q)[0]:
+            continue
+        problems.append((f"trajectory.{key}.joints_deg",
+                         f"the arm there is not clear by the margin of {1e3 * margin:g} mm: {checker.describe(q)}"))
+    if problems:
+        raise MissionError(str(mission.source_path), problems)
+
+
 def plan_mission(mission: Mission, progress: Progress | None = None, seed_retries: int = SEED_RETRIES) -> Plan:
     """Plan ``mission``; the returned plan's ``success`` and ``reason`` say how it went.
 
@@ -149,6 +187,7 @@ def plan_mission(mission: Mission, progress: Progress | None = None, seed_retrie
     that follow the mission's (seed + 1, seed + 2, ...), at most ``seed_retries`` times: the seeds are fixed, so
     the result stays deterministic, and the plan records every seed it tried.
     """
+    check_configurations(mission)
     base_seed = mission.optimize.seed
     env = mission.environment
     searching = mission.optimize.enabled and mission.optimize.clearance and env is not None and not env.is_empty
@@ -199,11 +238,12 @@ def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | N
         stages["check_s"] += time.perf_counter() - t1
         if not check.bad_segments:
             report("path", MAX_REFINEMENT_ROUNDS + 1, MAX_REFINEMENT_ROUNDS + 1)
-            return Plan(
+            plan = Plan(
                 mission, tuple(nodes), traj, check.p_tip, check.k_tip, check.clearance_rows, True, None,
                 max_path_deviation_m=check.max_deviation_m, min_clearance_dense_m=check.min_clearance_m,
-                worst=check.worst, stage_times_s=stages,
+                worst=check.worst, stage_times_s=stages, row_phase=np.zeros(traj.t_s.size, dtype=int),
             )
+            return _with_transfers(ctx, plan, report) if mission.transfers else plan
         if round_no == MAX_REFINEMENT_ROUNDS:
             break
         t1 = time.perf_counter()
@@ -212,6 +252,69 @@ def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | N
         if failure is not None:
             return _failed(mission, nodes, failure[1], failure[0], stages, traj, check)
     return _failed(mission, nodes, "the path could not be made good: " + check.describe(), None, stages, traj, check)
+
+
+def _with_transfers(ctx: _Context, plan: Plan, report: Progress) -> Plan:
+    """``plan`` (a planned mission) with its approach and retreat: planned, timed, checked and joined to it."""
+    mission = ctx.mission
+    sampling = SamplingSettings(seed=mission.seed)
+    ends = {"approach": (mission.start_q_rad, plan.nodes[0]), "retreat": (mission.end_q_rad, plan.nodes[-1])}
+    done: dict[str, Transfer] = {}
+    stages = dict(plan.stage_times_s)
+    for phase, (q_user, node) in ends.items():
+        if q_user is None:
+            continue
+        report(phase, 0, 1)
+        t0 = time.perf_counter()
+        transfer = plan_transfer(ctx.checker, phase, q_user, node.result.q_rad, sampling)
+        if transfer.found:
+            traj, why = time_transfer(ctx.checker, transfer, mission.max_joint_velocity_rad_s,
+                                      mission.max_joint_acceleration_rad_s2, mission.timing.sample_hz)
+            transfer = replace(transfer, trajectory=traj, found=traj is not None, reason=why)
+        stages[f"{phase}_s"] = time.perf_counter() - t0
+        done[phase] = transfer
+        if not transfer.found:
+            where = "trajectory.start" if phase == "approach" else "trajectory.end"
+            node_name = "the first node" if phase == "approach" else "the last node"
+            return replace(
+                plan, success=False, reason=f"{phase} between {where} and {node_name}: {transfer.reason}",
+                stage_times_s=stages, **{phase: transfer},
+            )
+        report(phase, 1, 1)
+    return _joined(ctx, plan, done, stages)
+
+
+def _joined(ctx: _Context, plan: Plan, transfers: dict[str, Transfer], stages: dict[str, float]) -> Plan:
+    """The plan with its trajectory joined from the approach, the mission and the retreat, the tool's path and
+    the clearance on every row, and the least clearance of the dense checks of all three."""
+    parts, phases = [], []
+    if "approach" in transfers:
+        parts.append(transfers["approach"].trajectory)
+        phases.append("approach")
+    main = len(parts)
+    parts.append(plan.trajectory)
+    phases.append(MISSION)
+    if "retreat" in transfers:
+        parts.append(transfers["retreat"].trajectory)
+        phases.append("retreat")
+    traj, row_phase = join(parts, main)
+    mine = row_phase == main
+    rows = forward_kinematics(ctx.chain, traj.q_rad)
+    clearance = np.empty(traj.t_s.size)
+    clearance[mine] = plan.clearance_m
+    clearance[~mine] = ctx.checker.clearance(traj.q_rad[~mine])
+    least, worst = plan.min_clearance_dense_m, plan.worst
+    for phase, transfer in transfers.items():
+        dense = dense_check(ctx.checker, transfer.trajectory, ctx.mission.max_joint_velocity_rad_s)
+        j = int(np.argmin(dense.clearance_m))
+        if dense.clearance_m[j] < least:
+            least = float(dense.clearance_m[j])
+            worst = f"{phase}, t = {dense.t_s[j]:.3f} s of it: {ctx.checker.describe(dense.q_rad[j])}"
+    return replace(
+        plan, trajectory=traj, p_base_tip=rows.p_base_tip, k_base_tip=rows.k_base_tip, clearance_m=clearance,
+        min_clearance_dense_m=least, worst=worst, stage_times_s=stages, approach=transfers.get("approach"),
+        retreat=transfers.get("retreat"), phases=tuple(phases), row_phase=row_phase,
+    )
 
 
 def _time(mission: Mission, nodes: list[NodePlan]) -> TimedTrajectory:

@@ -512,6 +512,7 @@ def _time_optimal(q, vmax, amax, hz, options: TimingOptions) -> TimedTrajectory:
     node_times = curve.t_grid[knot_index][owner]
     t_s = _sample_times(0.0, float(curve.t_grid[-1]), node_times, hz)
     q_rows, dq_rows, ddq_rows = curve(t_s)
+    q_rows[_rows_of(t_s, node_times[kept])] = q_knots  # the nodes' rows exactly (the spline: to rounding)
     return TimedTrajectory(
         "toppra", t_s, q_rows, dq_rows, ddq_rows, node_times, _rows_of(t_s, node_times), vmax, amax,
         v_ratio, a_ratio, q_abs, len(grid), scale, merged, curve,
@@ -562,7 +563,74 @@ def _on_schedule(q, vmax, amax, hz, node_times_s) -> TimedTrajectory:
     q_abs, dq_abs, ddq_abs = _cubic_max_abs(spline)
     t_s = _sample_times(float(times[0]), float(times[-1]), times, hz)
     q_rows, dq_rows, ddq_rows = curve(t_s)
+    q_rows[_rows_of(t_s, times)] = q  # the nodes' rows exactly (the spline: to rounding)
     return TimedTrajectory(
         "schedule", t_s, q_rows, dq_rows, ddq_rows, times, _rows_of(t_s, times), vmax, amax,
         dq_abs / vmax, ddq_abs / amax, q_abs, 0, 1.0, (), curve,
     )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class _JoinedCurve:
+    """Consecutive curves: part p runs from ``starts_s[p]``, evaluated at its own time ``t - shifts_s[p]``."""
+
+    starts_s: np.ndarray
+    shifts_s: np.ndarray
+    curves: tuple
+
+    def __call__(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t_s = np.asarray(t_s, dtype=float)
+        part = np.clip(np.searchsorted(self.starts_s, t_s, side="right") - 1, 0, len(self.curves) - 1)
+        out = None
+        for p, curve in enumerate(self.curves):
+            sel = part == p
+            if not np.any(sel):
+                continue
+            values = curve(t_s[sel] - self.shifts_s[p])
+            if out is None:
+                out = tuple(np.empty((t_s.shape[0], v.shape[1])) for v in values)
+            for o, v in zip(out, values):
+                o[sel] = v
+        return out
+
+
+def join(parts: list[TimedTrajectory], main: int) -> tuple[TimedTrajectory, np.ndarray]:
+    """The trajectories ``parts`` one after the other, each starting where and when the one before it ends (at
+    rest, as toppra's and the schedule's trajectories start and stop), and the part (K,) each row belongs to.
+
+    A part's first row is dropped where it repeats the end of the part before, except for part ``main``, whose
+    nodes are the joined trajectory's nodes (its times shifted) and whose mode it keeps; its first row is kept
+    and the row before it dropped instead.  The ratios to the limits are the largest of the parts.
+    """
+    if not 0 <= main < len(parts):
+        raise InvalidInputError(f"main: must index one of the {len(parts)} parts, got {main}")
+    shifts, starts, t_rows, q_rows, dq_rows, ddq_rows, owner = [], [], [], [], [], [], []
+    end_s = 0.0
+    for p, part in enumerate(parts):
+        shift = end_s - float(part.t_s[0])
+        keep = np.ones(part.t_s.size, dtype=bool)
+        if p > 0 and p != main:
+            keep[0] = False
+        if p + 1 == main and part.t_s.size > 1:
+            keep[-1] = False
+        shifts.append(shift)
+        starts.append(end_s)
+        t_rows.append(part.t_s[keep] + shift)
+        q_rows.append(part.q_rad[keep])
+        dq_rows.append(part.dq_rad_s[keep])
+        ddq_rows.append(part.ddq_rad_s2[keep])
+        owner.append(np.full(int(keep.sum()), p))
+        end_s = float(part.t_s[-1]) + shift
+    m = parts[main]
+    t = np.concatenate(t_rows)
+    node_times = m.node_times_s + shifts[main]
+    first = sum(len(r) for r in t_rows[:main])
+    ratio = [np.max([getattr(x, name) for x in parts], axis=0)
+             for name in ("velocity_ratio", "acceleration_ratio", "max_abs_q_rad")]
+    curve = _JoinedCurve(np.array(starts), np.array(shifts), tuple(x.curve for x in parts))
+    joined = TimedTrajectory(
+        m.mode, t, np.concatenate(q_rows), np.concatenate(dq_rows), np.concatenate(ddq_rows), node_times,
+        m.node_rows + first, m.max_velocity_rad_s, m.max_acceleration_rad_s2, *ratio,
+        sum(x.gridpoints for x in parts), max(x.time_scale for x in parts), m.merged_nodes, curve,
+    )  # fmt: skip
+    return joined, np.concatenate(owner)

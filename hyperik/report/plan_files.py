@@ -23,6 +23,8 @@ NODES_CSV = "nodes.csv"
 SUMMARY_JSON = "summary.json"
 MISSION_YAML = "mission.yaml"
 SCENE_STL = "scene.stl"
+MISSION_PHASE = "mission"
+PHASES = ("approach", MISSION_PHASE, "retreat")
 
 
 @dataclass(frozen=True)
@@ -31,7 +33,9 @@ class TrajectoryTable:
 
     ``t_s`` (S,) s; ``q_rad`` (S, n) rad; ``dq_rad_s`` (S, n) rad/s; ``ddq_rad_s2`` (S, n) rad/s^2;
     ``p_base_tip`` (S, 3) m and ``k_base_tip`` (S, 3) unit, the end point and direction in the base frame;
-    ``clearance_m`` (S,) m, ``inf`` where there is no environment.
+    ``clearance_m`` (S,) m, ``inf`` where there is no environment; ``phase`` (S,) the part of the motion each
+    sample belongs to (``approach``, ``mission``, ``retreat``; all ``mission`` in a folder written before the
+    column existed).
     """
 
     t_s: np.ndarray
@@ -41,9 +45,14 @@ class TrajectoryTable:
     p_base_tip: np.ndarray
     k_base_tip: np.ndarray
     clearance_m: np.ndarray
+    phase: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         s = self.t_s.shape[0]
+        if not self.phase:
+            object.__setattr__(self, "phase", (MISSION_PHASE,) * s)
+        if len(self.phase) != s:
+            raise InvalidInputError(f"phase: expected {s} entries, got {len(self.phase)}")
         n = self.q_rad.shape[1]
         for name, shape in (("q_rad", (s, n)), ("dq_rad_s", (s, n)), ("ddq_rad_s2", (s, n)),
                             ("p_base_tip", (s, 3)), ("k_base_tip", (s, 3)), ("clearance_m", (s,))):
@@ -203,7 +212,19 @@ def read_trajectory(path: Path, dof: int) -> TrajectoryTable:
         p_base_tip=table.columns(["ee_x", "ee_y", "ee_z"], finite=True),
         k_base_tip=table.columns(["ee_kx", "ee_ky", "ee_kz"], finite=True),
         clearance_m=table.column("clearance_m"),
+        phase=_phases(table),
     )
+
+
+def _phases(table: _CsvTable) -> tuple[str, ...]:
+    """The ``phase`` column (each a known phase), or () where the file has none."""
+    if "phase" not in table.header:
+        return ()
+    cells = tuple(c.strip() for c in table.raw("phase"))
+    for i, cell in enumerate(cells):
+        if cell not in PHASES:
+            raise InvalidInputError(f"{table.name}: line {i + 2}: phase: expected one of {', '.join(PHASES)}, got {cell!r}")
+    return cells
 
 
 def empty_trajectory(dof: int) -> TrajectoryTable:

@@ -1,0 +1,139 @@
+"""Sampling-based planning in joint space with OMPL: RRTConnect between two configurations and OMPL's path
+simplification (shortcutting, vertex reduction, B-spline smoothing), both with the dense check of
+:class:`hyperik.planning.motion_check.MotionChecker` as the validity test.  This is the only module of hyperik
+that imports OMPL, and it imports it on first use.
+
+Seeds: OMPL draws from one process-wide generator; every call here seeds it first (``ompl.util.RNG.setSeed``),
+so the same problem and seed give the same path as long as the planner finds it before its time limit.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from hyperik.errors import InvalidInputError, SolverError
+from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad
+
+PLANNERS = ("RRTConnect",)
+
+
+@dataclass(frozen=True)
+class SamplingSettings:
+    """How the sampling planner runs: ``planner`` (one of :data:`PLANNERS`), its ``time_limit_s``, the
+    ``seed`` of OMPL's generator."""
+
+    planner: str = "RRTConnect"
+    time_limit_s: float = 30.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.planner not in PLANNERS:
+            raise InvalidInputError(f"planner: must be one of {', '.join(PLANNERS)}, got {self.planner!r}")
+        limit = float(self.time_limit_s)
+        if not np.isfinite(limit) or limit <= 0:
+            raise InvalidInputError(f"time_limit_s: must be a positive number, got {self.time_limit_s!r}")
+        object.__setattr__(self, "time_limit_s", limit)
+        if isinstance(self.seed, bool) or int(self.seed) != self.seed or not 0 < int(self.seed) + 1 <= 2**31:
+            raise InvalidInputError(f"seed: must be a whole number in [0, 2^31 - 1), got {self.seed!r}")
+        object.__setattr__(self, "seed", int(self.seed))
+
+
+@dataclass(frozen=True)
+class SampledPath:
+    """What the planner found: ``found``, the path's ``waypoints_rad`` (W, n) (empty when not found), the
+    planning time (s), the joint-path length (rad) before simplification, and how many configurations the
+    validity test measured."""
+
+    found: bool
+    waypoints_rad: np.ndarray
+    planning_time_s: float
+    raw_length_rad: float
+    checks: int
+
+
+def _ompl():
+    try:
+        from ompl import base, geometric, util
+    except ImportError as exc:  # pragma: no cover - ompl is a dependency
+        raise SolverError(f"the sampling planner needs OMPL's Python bindings (pip install ompl): {exc}") from exc
+    util.setLogLevel(util.LOG_NONE)
+    return base, geometric, util
+
+
+class _Space:
+    """The joint space of ``checker``'s chain as an OMPL problem whose validity test is the checker's."""
+
+    def __init__(self, checker: MotionChecker) -> None:
+        base, geometric, _ = _ompl()
+        self.base, self.geometric = base, geometric
+        n = checker.chain.dof
+        self.n = n
+        self.space = base.RealVectorStateSpace(n)
+        bounds = base.RealVectorBounds(n)
+        bounds.setLow(-checker.chain.joint_limit_rad)
+        bounds.setHigh(checker.chain.joint_limit_rad)
+        self.space.setBounds(bounds)
+        self.setup = geometric.SimpleSetup(self.space)
+        buffer = np.empty((1, n))
+
+        def valid(state) -> bool:
+            for j in range(n):
+                buffer[0, j] = state[j]
+            return bool(checker.clear(buffer)[0])
+
+        self._valid = valid  # kept alive as long as OMPL holds it
+        self.setup.setStateValidityChecker(valid)
+        self.info = self.setup.getSpaceInformation()
+        self.info.setStateValidityCheckingResolution(CHECK_STEP_RAD / self.space.getMaximumExtent())
+
+    def state(self, q: np.ndarray):
+        s = self.space.allocState()
+        for j in range(self.n):
+            s[j] = float(q[j])
+        return s
+
+    def path(self, waypoints: np.ndarray):
+        p = self.geometric.PathGeometric(self.info)
+        for q in waypoints:
+            p.append(self.state(q))
+        return p
+
+    def waypoints(self, path) -> np.ndarray:
+        return np.array([[path.getState(i)[j] for j in range(self.n)] for i in range(path.getStateCount())])
+
+
+def connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndarray,
+            settings: SamplingSettings) -> SampledPath:
+    """A clear joint path from ``q_start_rad`` to ``q_goal_rad`` (n,) rad by ``settings.planner`` within its
+    time limit, not yet simplified; both ends must be clear (the caller checks them)."""
+    _, _, util = _ompl()
+    space = _Space(checker)
+    util.RNG.setSeed(settings.seed)
+    space.setup.setStartAndGoalStates(space.state(q_start_rad), space.state(q_goal_rad))
+    space.setup.setPlanner(space.geometric.RRTConnect(space.info))
+    checks0 = checker.checks
+    t0 = time.perf_counter()
+    space.setup.solve(settings.time_limit_s)
+    elapsed = time.perf_counter() - t0
+    if not space.setup.haveExactSolutionPath():
+        return SampledPath(False, np.zeros((0, space.n)), elapsed, float("nan"), checker.checks - checks0)
+    waypoints = space.waypoints(space.setup.getSolutionPath())
+    waypoints[0], waypoints[-1] = q_start_rad, q_goal_rad
+    return SampledPath(True, waypoints, elapsed, path_length_rad(waypoints), checker.checks - checks0)
+
+
+def simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> np.ndarray:
+    """OMPL's simplification of the clear path through ``waypoints_rad`` (W, n) (shortcuts, fewer vertices,
+    smoothing; ``PathSimplifier.simplifyMax``), its ends kept exactly; the result is clear by the same test."""
+    _, _, util = _ompl()
+    space = _Space(checker)
+    util.RNG.setSeed(int(seed))
+    space.info.setup()
+    path = space.path(np.asarray(waypoints_rad, dtype=float))
+    space.geometric.PathSimplifier(space.info).simplifyMax(path)
+    out = space.waypoints(path)
+    out[0], out[-1] = waypoints_rad[0], waypoints_rad[-1]
+    return out

@@ -1,0 +1,148 @@
+"""The approach and the retreat: a clear joint path between a configuration the user gives (the stowed arm)
+and the mission's first or last node, then its timing.
+
+A transfer is planned from the outside configuration to the node (a retreat is the reverse of that), by the
+first of these that finds a clear path on the dense check (:mod:`hyperik.planning.motion_check`):
+
+1. ``direct``: the straight joint motion;
+2. ``RRTConnect``: OMPL's planner in joint space (:mod:`hyperik.planning.sampling`), seeded.
+
+The path found is shortened by OMPL's simplification (shortcuts, fewer vertices) where that keeps it clear and
+makes it shorter, subdivided so that the timing's spline through its vertices stays near the straight pieces,
+and timed by toppra under the mission's joint limits (:func:`hyperik.planning.timing.time_parameterize`); the
+timed curve is checked densely again and subdivided further where the spline leaves the clear path.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad, segment_samples
+from hyperik.planning.sampling import SamplingSettings, connect, simplify
+from hyperik.planning.timing import TimedTrajectory, evaluate, time_parameterize
+
+PHASES = ("approach", "retreat")
+TIMING_STEP_RAD = float(np.radians(3.0))  # the largest joint motion between two vertices the timing is given
+MAX_TIMING_ROUNDS = 4  # subdivisions of the vertices where the timed curve leaves the clear path
+
+
+@dataclass(frozen=True)
+class Transfer:
+    """A planned approach or retreat.
+
+    ``waypoints_rad`` (W, n) the clear joint path, from the first configuration of the phase to its last (the
+    user's start then node 0, or the last node then the user's end); ``planner`` which step found it
+    (``direct`` or ``RRTConnect``) and ``seed`` the sampling planner's seed; ``planning_time_s`` the time to
+    find and shorten it; ``raw_length_rad`` the joint-path length as found and ``path_length_rad`` after the
+    shortening (rad, the sum of the Euclidean norms of the joint steps).  ``found`` False: ``reason`` says what
+    blocked it and ``blocked_q_rad`` (n,) is the first configuration of the straight motion that is not
+    clear.  ``trajectory`` is the timed path (None until timed or when timing failed).
+    """
+
+    phase: str
+    found: bool
+    waypoints_rad: np.ndarray
+    planner: str
+    seed: int
+    planning_time_s: float
+    raw_length_rad: float
+    path_length_rad: float
+    reason: str | None = None
+    trajectory: TimedTrajectory | None = None
+    blocked_q_rad: np.ndarray | None = None
+
+    @property
+    def duration_s(self) -> float:
+        return self.trajectory.duration_s if self.trajectory is not None else float("nan")
+
+
+def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray, q_node_rad: np.ndarray,
+                  sampling: SamplingSettings) -> Transfer:
+    """A clear joint path between the user's configuration ``q_outside_rad`` and the node's ``q_node_rad`` (n,)
+    rad: from the first to the second for the approach, the other way for the retreat.  Both ends must be
+    clear (the mission's check and the node's solve see to that)."""
+    t0 = time.perf_counter()
+    q_out = np.asarray(q_outside_rad, dtype=float)
+    q_in = np.asarray(q_node_rad, dtype=float)
+    straight = np.array([q_out, q_in])
+    blocked = checker.first_blocked(straight)
+    if blocked is None:
+        path, planner, raw = straight, "direct", path_length_rad(straight)
+    else:
+        found = connect(checker, q_out, q_in, sampling)
+        if not found.found:
+            return Transfer(
+                phase, False, np.zeros((0, q_out.size)), sampling.planner, sampling.seed,
+                time.perf_counter() - t0, float("nan"), float("nan"),
+                f"the straight joint motion is blocked ({blocked.why}) and {sampling.planner} found no clear path "
+                f"in {sampling.time_limit_s:g} s (seed {sampling.seed}, {found.checks} configurations checked)",
+                blocked_q_rad=blocked.q_rad,
+            )
+        path, planner, raw = _shortened(checker, found.waypoints_rad, sampling.seed), sampling.planner, found.raw_length_rad
+    if phase == "retreat":
+        path = path[::-1].copy()
+    return Transfer(phase, True, path, planner, sampling.seed, time.perf_counter() - t0, raw, path_length_rad(path))
+
+
+def _shortened(checker: MotionChecker, waypoints: np.ndarray, seed: int) -> np.ndarray:
+    """OMPL's simplification of a clear path where it is clear on the dense check and shorter, else the path."""
+    short = simplify(checker, waypoints, seed)
+    if path_length_rad(short) < path_length_rad(waypoints) and checker.first_blocked(short) is None:
+        return short
+    return waypoints
+
+
+def subdivided(waypoints_rad: np.ndarray, step_rad: float) -> np.ndarray:
+    """The vertices (V, n) of the same piecewise-straight path with none of its joints moving more than
+    ``step_rad`` between two of them (the given vertices kept)."""
+    w = np.asarray(waypoints_rad, dtype=float)
+    pieces = [segment_samples(w[i], w[i + 1], step_rad)[:-1] for i in range(len(w) - 1)]
+    return np.concatenate([*pieces, w[-1:]])
+
+
+def time_transfer(checker: MotionChecker, transfer: Transfer, max_velocity_rad_s: float,
+                  max_acceleration_rad_s2: float, sample_hz: float) -> tuple[TimedTrajectory | None, str | None]:
+    """The time-optimal trajectory along a found transfer's path, at rest at both ends, clear on dense
+    samples; or None and why not.  Where toppra's spline between the vertices leaves the clear path, the
+    vertices there are subdivided (at most :data:`MAX_TIMING_ROUNDS` times)."""
+    step = TIMING_STEP_RAD
+    n = transfer.waypoints_rad.shape[1]
+    why = None
+    for _ in range(MAX_TIMING_ROUNDS + 1):
+        vertices = subdivided(transfer.waypoints_rad, step)
+        traj = time_parameterize(vertices, np.full(n, max_velocity_rad_s), np.full(n, max_acceleration_rad_s2),
+                                 sample_hz, "toppra")
+        dense = dense_check(checker, traj, max_velocity_rad_s)
+        ok = dense.clear(checker)
+        if np.all(ok):
+            return traj, None
+        k = int(np.argmin(ok))
+        why = f"the timed {transfer.phase} leaves the clear path at t = {dense.t_s[k]:.3f} s ({checker.describe(dense.q_rad[k])})"
+        step /= 2.0
+    return None, why
+
+
+@dataclass(frozen=True)
+class DenseCheck:
+    """A timed trajectory on dense samples: times ``t_s`` (K,), joints ``q_rad`` (K, n), clearance ``clearance_m``
+    (K,) m."""
+
+    t_s: np.ndarray
+    q_rad: np.ndarray
+    clearance_m: np.ndarray
+
+    def clear(self, checker: MotionChecker) -> np.ndarray:
+        """(K,) whether each sample is within the joint limits and clear by the checker's margin."""
+        inside = np.max(np.abs(self.q_rad), axis=1) <= checker.chain.joint_limit_rad + 1e-12
+        return inside & (self.clearance_m >= checker.margin_m)
+
+
+def dense_check(checker: MotionChecker, traj: TimedTrajectory, max_velocity_rad_s: float) -> DenseCheck:
+    """The trajectory's rows and enough samples between them that no joint moves more than the check step."""
+    grid = np.arange(traj.t_s[0], traj.t_s[-1], CHECK_STEP_RAD / max_velocity_rad_s)
+    t = np.union1d(traj.t_s, grid)
+    q = evaluate(traj, t)[0]
+    return DenseCheck(t, q, checker.clearance(q))
