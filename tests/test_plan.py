@@ -39,10 +39,13 @@ def circle_dict(**overrides):
 
 
 def read_csv(path):
+    """The numeric columns of a CSV file (the trajectory's phase column left out)."""
     lines = path.read_text().splitlines()
     header = lines[0].split(",")
-    data = np.array([[float(x) if x else np.nan for x in ln.split(",")] for ln in lines[1:]])
-    return header, data
+    keep = [j for j, name in enumerate(header) if name != "phase"]
+    rows = [ln.split(",") for ln in lines[1:]]
+    data = np.array([[float(r[j]) if r[j] else np.nan for j in keep] for r in rows])
+    return [header[j] for j in keep], data
 
 
 def test_toppra_plan_is_exact_at_nodes_and_within_the_limits(tmp_path):

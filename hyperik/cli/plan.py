@@ -18,8 +18,11 @@ def _load(mission_path: Path):
 
 @app.command()
 def validate(mission: Path = typer.Argument(..., help="The mission file (YAML).")) -> None:
-    """Check a mission file without planning it."""
+    """Check a mission file without planning it (its start and end configurations' clearance too)."""
+    from hyperik.planning.plan import check_configurations
+
     m = _load(mission)
+    check_configurations(m)
     env = "free space" if m.environment is None or m.environment.is_empty else "with an environment"
     typer.echo(f"{mission}: valid: {m.name}, {m.chain.dof} DOF, {len(m.nodes)} nodes, {env}")
 

@@ -211,6 +211,7 @@ def _to_mission(m: sc.MissionSchema, source: str) -> Mission:
         description=m.description,
         start_q_rad=_joints(m.trajectory.start),
         end_q_rad=_joints(m.trajectory.start if m.trajectory.end == "start" else m.trajectory.end),
+        transfer_time_limit_s=m.trajectory.transfer_time_limit_s,
     )
 
 

@@ -162,6 +162,7 @@ class Mission:
     description: str = ""
     start_q_rad: np.ndarray | None = None
     end_q_rad: np.ndarray | None = None
+    transfer_time_limit_s: float = 30.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -182,6 +183,7 @@ class Mission:
                 f"nodes: times must start at 0 s and increase strictly, got {times.tolist()}"
             )
         object.__setattr__(self, "nodes", nodes)
+        object.__setattr__(self, "transfer_time_limit_s", _positive("transfer_time_limit_s", self.transfer_time_limit_s))
         for key in ("start_q_rad", "end_q_rad"):
             if getattr(self, key) is not None:
                 object.__setattr__(self, key, self._configuration(key, getattr(self, key)))

@@ -139,6 +139,7 @@ class _Moved(_Block):
 
     start: ConfigurationSchema | None = None
     end: ConfigurationSchema | Literal["start"] | None = None
+    transfer_time_limit_s: Positive = 30.0
 
 
 class WaypointsSchema(_Moved):

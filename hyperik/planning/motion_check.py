@@ -26,7 +26,9 @@ def segment_samples(q_a: np.ndarray, q_b: np.ndarray, step_rad: float = CHECK_ST
     q_a, q_b = np.asarray(q_a, dtype=float), np.asarray(q_b, dtype=float)
     count = max(1, int(np.ceil(np.max(np.abs(q_b - q_a), initial=0.0) / step_rad)))
     s = np.linspace(0.0, 1.0, count + 1)[:, None]
-    return q_a + (q_b - q_a) * s
+    q = q_a + (q_b - q_a) * s
+    q[-1] = q_b  # the end exactly (the product: to rounding)
+    return q
 
 
 def path_samples(waypoints_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD) -> tuple[np.ndarray, np.ndarray]:

@@ -257,7 +257,7 @@ def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | N
 def _with_transfers(ctx: _Context, plan: Plan, report: Progress) -> Plan:
     """``plan`` (a planned mission) with its approach and retreat: planned, timed, checked and joined to it."""
     mission = ctx.mission
-    sampling = SamplingSettings(seed=mission.seed)
+    sampling = SamplingSettings(time_limit_s=mission.transfer_time_limit_s, seed=mission.seed)
     ends = {"approach": (mission.start_q_rad, plan.nodes[0]), "retreat": (mission.end_q_rad, plan.nodes[-1])}
     done: dict[str, Transfer] = {}
     stages = dict(plan.stage_times_s)

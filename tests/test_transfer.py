@@ -1,0 +1,247 @@
+"""The approach and the retreat: the mission keys, the dense motion check, the sampling planner, the joined
+trajectory, and whole plans that start and end stowed."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from hyperik.clearance.collision import CollisionScene
+from hyperik.cli.main import main
+from hyperik.kinematics.chain import Chain, forward_kinematics
+from hyperik.mission import MissionError, load_mission, load_mission_dict
+from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad, path_samples
+from hyperik.planning.output import write_plan
+from hyperik.planning.plan import plan_mission
+from hyperik.planning.sampling import SamplingSettings, connect, simplify
+from hyperik.planning.timing import evaluate, join, time_parameterize
+from hyperik.planning.transfer import dense_check, plan_transfer, subdivided
+
+MISSIONS = Path(__file__).resolve().parent.parent / "missions"
+TRUSS = MISSIONS / "truss_20dof.yaml"
+
+
+def truss_dict(**trajectory):
+    d = yaml.safe_load(TRUSS.read_text())
+    d["trajectory"].update(trajectory)
+    return d
+
+
+def write_mission(tmp_path, d, name="m.yaml"):
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(d))
+    return path
+
+
+@pytest.fixture(scope="module")
+def truss_plan():
+    mission = load_mission(TRUSS)
+    plan = plan_mission(mission)
+    assert plan.success, plan.reason
+    return mission, plan
+
+
+# ------------------------------------------------------------------------------------------------------------
+# the mission keys
+
+
+@pytest.mark.parametrize(
+    "config, field, words",
+    [
+        ({"joints_deg": [0] * 19}, "trajectory.start.joints_deg", "expected 20 values"),
+        ({"joints_deg": [0] * 19 + [91]}, "trajectory.start.joints_deg", "joint 20 is 91 deg"),
+    ],
+)
+def test_start_with_the_wrong_count_or_beyond_the_limits_exits_2_naming_the_field(tmp_path, capsys, config,
+                                                                                  field, words):
+    path = write_mission(tmp_path, truss_dict(start=config))
+    assert main(["plan", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}: {field}: {words}" in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_end_start_without_a_start_is_refused():
+    d = truss_dict(end="start")
+    del d["trajectory"]["start"]
+    with pytest.raises(MissionError, match=r"trajectory.end: 'start' needs trajectory.start"):
+        load_mission_dict(d, "m.yaml", MISSIONS)
+
+
+def test_start_and_end_in_collision_exit_2_naming_the_link_and_the_obstacle(tmp_path, capsys):
+    # straight out along x, the arm runs through the truss' near face
+    d = truss_dict(start={"joints_deg": [0] * 20}, end={"joints_deg": [0] * 19 + [10]})
+    path = write_mission(tmp_path, d)
+    for command in ("validate", "plan"):
+        assert main([command, str(path)] + (["--out", str(tmp_path / "o")] if command == "plan" else [])) == 2
+        err = capsys.readouterr().err
+        for key in ("start", "end"):
+            assert f"{path}: trajectory.{key}.joints_deg: the arm there is not clear by the margin of 10 mm" in err
+        assert "link 3 against truss strut" in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_blocked_approach_exits_1_naming_it_and_keeps_an_earlier_result(tmp_path, capsys):
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "keep.txt").write_text("earlier")
+    # far too little time for the sampling planner: nothing is found, and the plan says what blocks the way
+    path = write_mission(tmp_path, truss_dict(transfer_time_limit_s=0.001))
+    assert main(["plan", str(path), "--out", str(out), "--no-report"]) == 1
+    err = capsys.readouterr().err
+    assert "approach between trajectory.start and the first node" in err
+    assert "the straight joint motion is blocked (link" in err and "against truss strut" in err
+    assert "RRTConnect found no clear path in 0.001 s (seed 0" in err
+    assert (out / "keep.txt").read_text() == "earlier"
+    summary = json.loads((tmp_path / "o.failed" / "summary.json").read_text())
+    assert summary["approach"]["found"] is False and len(summary["approach"]["blocked_joints_deg"]) == 20
+
+
+# ------------------------------------------------------------------------------------------------------------
+# the dense check
+
+
+def test_path_samples_keep_every_joint_step_within_the_check_step():
+    w = np.array([[0.0, 0.0, 0.0], [0.3, -0.1, 0.0], [0.3, 0.2, 1.0]])
+    q, segment = path_samples(w)
+    assert np.array_equal(q[0], w[0]) and np.array_equal(q[-1], w[-1])
+    assert np.max(np.abs(np.diff(q, axis=0))) <= CHECK_STEP_RAD + 1e-15
+    assert any(np.allclose(q, w[1], atol=0, rtol=0) for q in q)  # the vertices are samples
+    assert segment[0] == 0 and segment[-1] == 1 and np.all(np.diff(segment) >= 0)
+    assert path_length_rad(w) == pytest.approx(np.linalg.norm([0.3, -0.1, 0]) + np.linalg.norm([0, 0.3, 1.0]))
+
+
+def test_first_blocked_finds_the_truss_strut_the_straight_arm_meets(truss_plan):
+    mission, plan = truss_plan
+    scene = CollisionScene(mission.environment, mission.link_radius_m, TRUSS.parent)
+    checker = MotionChecker(mission.chain, scene, mission.environment.clearance_margin_m)
+    q0 = plan.nodes[0].result.q_rad
+    blocked = checker.first_blocked(np.array([q0, np.zeros(mission.chain.dof)]))
+    assert blocked is not None and blocked.segment == 0
+    assert blocked.clearance_m < 0.01 and "against truss strut" in blocked.why
+    assert not checker.clear(blocked.q_rad)[0]
+    over = q0.copy()
+    over[4] = mission.chain.joint_limit_rad + 0.01
+    assert "joint 5 at" in checker.describe(over) and not checker.clear(over)[0]
+
+
+# ------------------------------------------------------------------------------------------------------------
+# the sampling planner, on a 6-DOF arm that must swing past a box
+
+
+def box_problem():
+    from hyperik.clearance.environment import EnvironmentSpec, Pose, PrimitiveSpec
+
+    chain = Chain(6, 0.2)
+    box = PrimitiveSpec("box", size_m=(0.1, 0.6, 0.6), pose=Pose(origin_m=(0.45, 0.0, 0.0)))
+    env = EnvironmentSpec(primitives=(box,), clearance_margin_m=0.01)
+    checker = MotionChecker(chain, CollisionScene(env, 0.02), 0.01)
+    q_a = np.radians([60.0, 0, 0, 0, 0, 0])
+    q_b = np.radians([-60.0, 0, 0, 0, 0, 0])
+    return checker, q_a, q_b
+
+
+def test_rrtconnect_finds_a_clear_path_the_same_for_the_same_seed():
+    checker, q_a, q_b = box_problem()
+    assert checker.clear(np.array([q_a, q_b])).all()
+    assert checker.first_blocked(np.array([q_a, q_b])) is not None  # the box is in the way
+    one = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=20, seed=3))
+    two = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=20, seed=3))
+    assert one.found and np.array_equal(one.waypoints_rad, two.waypoints_rad)
+    assert np.array_equal(one.waypoints_rad[0], q_a) and np.array_equal(one.waypoints_rad[-1], q_b)
+    assert checker.first_blocked(one.waypoints_rad) is None
+    short = simplify(checker, one.waypoints_rad, 3)
+    assert checker.first_blocked(short) is None
+    assert path_length_rad(short) <= path_length_rad(one.waypoints_rad) + 1e-12
+
+
+def test_a_clear_straight_motion_is_taken_as_it_is_and_a_retreat_runs_backwards():
+    checker, q_a, _ = box_problem()
+    q_c = np.radians([70.0, 10, 0, 0, 0, 0])
+    t = plan_transfer(checker, "retreat", q_c, q_a, SamplingSettings())
+    assert t.found and t.planner == "direct"
+    assert np.array_equal(t.waypoints_rad, np.array([q_a, q_c]))
+
+
+# ------------------------------------------------------------------------------------------------------------
+# the joined trajectory
+
+
+def test_join_keeps_each_part_and_its_nodes_in_one_timeline():
+    v, a = np.full(2, 1.0), np.full(2, 2.0)
+    first = time_parameterize(np.array([[0.0, 0.0], [0.5, 0.2]]), v, a, 20.0)
+    main_ = time_parameterize(np.array([[0.5, 0.2], [0.6, 0.0], [0.2, -0.3]]), v, a, 20.0)
+    last = time_parameterize(np.array([[0.2, -0.3], [0.0, 0.0]]), v, a, 20.0)
+    traj, part = join([first, main_, last], 1)
+    assert np.all(np.diff(traj.t_s) > 0)
+    assert traj.duration_s == pytest.approx(first.duration_s + main_.duration_s + last.duration_s)
+    assert np.array_equal(traj.q_rad[0], [0.0, 0.0]) and np.array_equal(traj.q_rad[-1], [0.0, 0.0])
+    assert np.array_equal(traj.q_rad[traj.node_rows], [[0.5, 0.2], [0.6, 0.0], [0.2, -0.3]])
+    assert traj.t_s[traj.node_rows[0]] == pytest.approx(first.duration_s)
+    assert part[traj.node_rows[0]] == 1 and part[traj.node_rows[-1]] == 1
+    assert part[0] == 0 and part[-1] == 2 and np.all(np.diff(part) >= 0)
+    # the curve between the rows is each part's own, shifted in time
+    t_mid = first.duration_s + 0.5 * main_.duration_s
+    assert np.allclose(evaluate(traj, [t_mid])[0], evaluate(main_, [0.5 * main_.duration_s])[0], atol=1e-12)
+
+
+def test_subdivided_keeps_the_path_and_bounds_the_step():
+    w = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+    v = subdivided(w, 0.1)
+    assert path_length_rad(v) == pytest.approx(2.0)
+    assert np.max(np.abs(np.diff(v, axis=0))) <= 0.1 + 1e-15
+    assert np.array_equal(v[0], w[0]) and np.array_equal(v[-1], w[-1]) and any(np.array_equal(r, w[1]) for r in v)
+
+
+# ------------------------------------------------------------------------------------------------------------
+# whole plans that start and end stowed
+
+
+def test_truss_plan_starts_and_ends_exactly_stowed_with_its_phases(truss_plan, tmp_path):
+    mission, plan = truss_plan
+    assert mission.start_q_rad is not None and np.array_equal(mission.end_q_rad, mission.start_q_rad)
+    traj = plan.trajectory
+    assert np.array_equal(traj.q_rad[0], mission.start_q_rad)
+    assert np.array_equal(traj.q_rad[-1], mission.end_q_rad)
+    assert plan.phases == ("approach", "mission", "retreat")
+    # the mission's nodes are where they were, inside the mission phase
+    assert np.array_equal(traj.q_rad[traj.node_rows], [n.result.q_rad for n in plan.nodes])
+    assert np.all(plan.row_phase[traj.node_rows] == 1)
+    out = write_plan(plan, tmp_path / "truss", TRUSS.read_text(), with_report=False)
+    lines = (out / "trajectory.csv").read_text().splitlines()
+    header = lines[0].split(",")
+    first, last = lines[1].split(","), lines[-1].split(",")
+    q_cols = [header.index(f"q{i}") for i in range(1, 21)]
+    assert [float(first[j]) for j in q_cols] == list(mission.start_q_rad)
+    assert [float(last[j]) for j in q_cols] == list(mission.end_q_rad)
+    phases = [ln.rsplit(",", 1)[1] for ln in lines[1:]]
+    assert phases[0] == "approach" and phases[-1] == "retreat" and "mission" in phases
+    summary = json.loads((out / "summary.json").read_text())
+    for name in ("approach", "retreat"):
+        s = summary[name]
+        assert s["found"] and s["planner"] in ("direct", "RRTConnect") and s["seed"] == mission.seed
+        assert s["duration_s"] > 0 and s["path_length_rad"] > 0
+        assert f"{name}_s" in summary["stage_times_s"]
+    assert [p["phase"] for p in summary["phases"]] == ["approach", "mission", "retreat"]
+
+
+def test_truss_approach_and_retreat_are_clear_on_dense_samples(truss_plan):
+    mission, plan = truss_plan
+    scene = CollisionScene(mission.environment, mission.link_radius_m, TRUSS.parent)
+    checker = MotionChecker(mission.chain, scene, mission.environment.clearance_margin_m)
+    for transfer in (plan.approach, plan.retreat):
+        traj = transfer.trajectory
+        # finer than the planner's own check: 0.05 deg per joint between samples
+        t = np.linspace(traj.t_s[0], traj.t_s[-1], int(traj.duration_s * mission.max_joint_velocity_rad_s
+                                                        / np.radians(0.05)) + 2)
+        q = evaluate(traj, t)[0]
+        assert np.max(np.abs(q)) <= mission.chain.joint_limit_rad
+        assert checker.clearance(q).min() >= mission.environment.clearance_margin_m
+        assert dense_check(checker, traj, mission.max_joint_velocity_rad_s).clear(checker).all()
+        assert traj.max_velocity_ratio <= 1.0 + 1e-9 and traj.max_acceleration_ratio <= 1.0 + 1e-9
+        # the tool's path starts stowed and ends at the node (or the other way)
+        ends = forward_kinematics(mission.chain, np.array([traj.q_rad[0], traj.q_rad[-1]])).p_base_tip
+        assert np.all(np.isfinite(ends))
+    assert plan.min_clearance_dense_m >= mission.environment.clearance_margin_m
