@@ -170,7 +170,8 @@ def test_plan_writes_trajectory_json_matching_the_csv_and_the_urdf(tmp_path):
     msg = json.loads((out / "trajectory.json").read_text(encoding="utf-8"))
     with open(out / "trajectory.csv", newline="") as fh:
         rows = list(csv.reader(fh))
-    head, table = rows[0], np.array(rows[1:], dtype=float)
+    assert rows[0][-1] == "phase" and {r[-1] for r in rows[1:]} == {"mission"}
+    head, table = rows[0][:-1], np.array([r[:-1] for r in rows[1:]], dtype=float)
     col = {name: i for i, name in enumerate(head)}
     n = 12
     assert msg["header"]["frame_id"] == "base" and msg["header"]["stamp"] == {"sec": 0, "nanosec": 0}

@@ -1,0 +1,178 @@
+"""An independent check of a planned trajectory, from the plan's folder alone and without hyperik's kinematics
+or clearance code:
+
+- forward kinematics by yourdfpy on the arm's URDF (``hyperik export-urdf`` of the folder's mission.yaml): the
+  tool's position and direction on every row against trajectory.csv's ``ee_*`` columns, and at the mission's
+  nodes against nodes.csv's targets (1e-9 m, 1e-9 rad);
+- the joint limits on every row, and the velocity and acceleration limits by finite differences of the rows
+  (a divided difference is an average of the derivative it estimates, so it may not exceed the limit);
+- the clearance against ``scene.stl`` with trimesh (points every ``--step-mm`` along every link, their
+  distance to the mesh less the link radius) and between non-adjacent links (the same points), on every
+  ``--every``-th row, the first and last rows of each phase and the row of least ``clearance_m``: at least the
+  margin less ``--mesh-tolerance-mm`` (the STL's facets lie inside the round struts), and within that
+  tolerance of ``clearance_m``;
+- the first row equals ``trajectory.start`` and the last row ``trajectory.end`` where the mission gives them.
+
+Run with the test environment (yourdfpy):
+
+    python benchmarks/check_plan.py results/truss-inspection-20dof
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import trimesh
+import yaml
+import yourdfpy
+
+TOL_M = 1e-9
+TOL_RAD = 1e-9
+
+
+def read_trajectory(path: Path) -> tuple[list[str], np.ndarray, list[str]]:
+    rows = list(csv.reader(path.read_text().splitlines()))
+    header = rows[0]
+    numeric = [j for j, h in enumerate(header) if h != "phase"]
+    data = np.array([[float(r[j]) for j in numeric] for r in rows[1:]])
+    phase = [r[header.index("phase")] for r in rows[1:]] if "phase" in header else ["mission"] * len(data)
+    return [header[j] for j in numeric], data, phase
+
+
+def link_points(robot, dof: int) -> np.ndarray:
+    """(M+1, 3) the U-joints and the tool point of the URDF's current configuration."""
+    names = [f"link{2 * i + 1}" for i in range(dof // 2)] + ["tool"]
+    return np.array([robot.get_transform(name, "base")[:3, 3] for name in names])
+
+
+def along(points: np.ndarray, step_m: float) -> list[np.ndarray]:
+    """Points every ``step_m`` along each link (both ends included)."""
+    out = []
+    for a, b in zip(points[:-1], points[1:]):
+        k = max(2, int(np.ceil(np.linalg.norm(b - a) / step_m)) + 1)
+        out.append(a + np.linspace(0, 1, k)[:, None] * (b - a))
+    return out
+
+
+def self_clearance(samples: list[np.ndarray], radius_m: float) -> float:
+    best = np.inf
+    for i in range(len(samples)):
+        for j in range(i + 2, len(samples)):
+            d = np.linalg.norm(samples[i][:, None] - samples[j][None], axis=2).min()
+            best = min(best, d - 2 * radius_m)
+    return best
+
+
+def check(plan_dir: Path, every: int, step_mm: float, mesh_tolerance_mm: float) -> list[str]:
+    problems: list[str] = []
+    summary = json.loads((plan_dir / "summary.json").read_text())
+    mission = yaml.safe_load((plan_dir / "mission.yaml").read_text())
+    dof, radius = int(summary["dof"]), float(summary["link_radius_m"])
+    limit = np.radians(float(mission["manipulator"].get("joint_limit_deg", 90.0)))
+    vmax, amax = summary["max_joint_velocity_rad_s"], summary["max_joint_acceleration_rad_s2"]
+    header, table, phase = read_trajectory(plan_dir / "trajectory.csv")
+    col = {h: j for j, h in enumerate(header)}
+    t = table[:, col["t"]]
+    q = table[:, [col[f"q{i}"] for i in range(1, dof + 1)]]
+    with tempfile.TemporaryDirectory() as tmp:
+        urdf = Path(tmp) / "arm.urdf"
+        from hyperik.cli.main import main as hyperik_main  # the URDF writer only
+
+        if hyperik_main(["export-urdf", str(plan_dir / "mission.yaml"), "-o", str(urdf)]) != 0:
+            raise SystemExit(f"{plan_dir}: mission.yaml does not export to a URDF")
+        robot = yourdfpy.URDF.load(str(urdf), load_meshes=False, build_collision_scene_graph=False)
+    # forward kinematics on every row
+    tips, dirs, points = [], [], []
+    for row in q:
+        robot.update_cfg(row)
+        T = robot.get_transform("tool", "base")
+        tips.append(T[:3, 3])
+        dirs.append(T[:3, 0])
+        points.append(link_points(robot, dof))
+    tips, dirs, points = np.array(tips), np.array(dirs), np.array(points)
+    ee = table[:, [col[c] for c in ("ee_x", "ee_y", "ee_z")]]
+    ek = table[:, [col[c] for c in ("ee_kx", "ee_ky", "ee_kz")]]
+    if np.abs(tips - ee).max() > TOL_M or np.abs(dirs - ek).max() > TOL_RAD:
+        problems.append(f"the tool columns differ from the URDF's forward kinematics by {np.abs(tips - ee).max():.3g} m")
+    nodes = list(csv.DictReader((plan_dir / "nodes.csv").read_text().splitlines()))
+    for node in nodes:
+        i = int(np.argmin(np.abs(t - float(node["t"]))))
+        p = np.array([float(node[f"target_{c}"]) for c in "xyz"])
+        k = np.array([float(node[f"target_k{c}"]) for c in "xyz"])
+        k /= np.linalg.norm(k)
+        err_p = np.linalg.norm(tips[i] - p)
+        err_k = np.arctan2(np.linalg.norm(np.cross(dirs[i], k)), dirs[i] @ k)
+        if err_p > TOL_M or err_k > TOL_RAD:
+            problems.append(f"node {node['node']}: the tool misses its target by {err_p:.3g} m, {err_k:.3g} rad")
+    # limits
+    if np.abs(q).max() > limit + 1e-12:
+        problems.append(f"a joint reaches {np.degrees(np.abs(q).max()):.4f} deg beyond the limit")
+    dt = np.diff(t)
+    v = np.diff(q, axis=0) / dt[:, None]
+    a = 2 * np.diff(v, axis=0) / (t[2:] - t[:-2])[:, None]
+    v_ratio, a_ratio = np.abs(v).max() / vmax, np.abs(a).max() / amax
+    if v_ratio > 1 + 1e-6 or a_ratio > 1 + 1e-6:
+        problems.append(f"finite differences exceed the limits: velocity x{v_ratio:.6f}, acceleration x{a_ratio:.6f}")
+    # the first and last rows
+    traj = mission["trajectory"]
+    start = traj.get("start")
+    end = start if traj.get("end") == "start" else traj.get("end")
+    for name, given, row in (("start", start, q[0]), ("end", end, q[-1])):
+        if given is not None and not np.array_equal(row, np.radians(np.array(given["joints_deg"], dtype=float))):
+            problems.append(f"the {'first' if name == 'start' else 'last'} row is not trajectory.{name}")
+    # clearance against the STL and between links
+    margin = summary.get("clearance_margin_m")
+    clearance = table[:, col["clearance_m"]]
+    scene = plan_dir / "scene.stl"
+    worst = np.inf
+    if scene.exists():
+        mesh = trimesh.load(scene)
+        edges = [i for i in range(1, len(phase)) if phase[i] != phase[i - 1]]
+        rows = sorted(set(range(0, len(q), every)) | {0, len(q) - 1, int(np.argmin(clearance))}
+                      | set(edges) | {i - 1 for i in edges})
+        tol = mesh_tolerance_mm / 1e3
+        for i in rows:
+            samples = along(points[i], step_mm / 1e3)
+            flat = np.concatenate(samples)
+            _, dist, _ = trimesh.proximity.closest_point(mesh, flat)
+            inside = mesh.contains(flat) if mesh.is_watertight else np.zeros(len(flat), bool)
+            env = float(np.where(inside, -dist, dist).min()) - radius
+            c = min(env, self_clearance(samples, radius))
+            worst = min(worst, c)
+            if margin is not None and c < margin - tol:
+                problems.append(f"row {i} ({phase[i]}, t = {t[i]:.3f} s): clearance {1e3 * c:.3f} mm < margin")
+            if abs(c - clearance[i]) > tol:
+                problems.append(f"row {i}: clearance {1e3 * c:.3f} mm, the plan says {1e3 * clearance[i]:.3f} mm")
+        print(f"{plan_dir}: {len(rows)} rows measured against {scene.name} ({len(mesh.faces)} faces): least "
+              f"clearance {1e3 * worst:.3f} mm (the plan: {1e3 * clearance.min():.3f} mm on its rows)")
+    print(f"{plan_dir}: {len(q)} rows, phases {sorted(set(phase), key=phase.index)}; FK agrees to "
+          f"{np.abs(tips - ee).max():.2g} m; finite-difference velocity x{v_ratio:.4f}, acceleration x{a_ratio:.4f} "
+          f"of the limits")
+    return problems
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("plans", nargs="+", type=Path, help="plan folders")
+    parser.add_argument("--every", type=int, default=5, help="measure every this many rows (default 5)")
+    parser.add_argument("--step-mm", type=float, default=5.0, help="point spacing along a link (default 5 mm)")
+    parser.add_argument("--mesh-tolerance-mm", type=float, default=1.0, help="allowed STL error (default 1 mm)")
+    args = parser.parse_args(argv)
+    failed = False
+    for plan_dir in args.plans:
+        problems = check(plan_dir, args.every, args.step_mm, args.mesh_tolerance_mm)
+        for p in problems:
+            print(f"{plan_dir}: FAILED: {p}")
+        print(f"{plan_dir}: {'FAILED' if problems else 'passed'}")
+        failed |= bool(problems)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
