@@ -16,7 +16,6 @@ from hyperik.clearance.collision import (
     point_cylinder_signed_distance,
     segment_box_signed_distance,
     segment_segment_distance,
-    winding_numbers,
 )
 from hyperik.clearance.environment import EnvironmentSpec, MeshSpec, Pose, PrimitiveSpec, TrussSpec
 from hyperik.clearance.scene import truss_mesh
@@ -90,12 +89,6 @@ def test_box_and_cylinder_functions_match_brute_force():
         cyl = minimize_along_segments(lambda y: point_cylinder_signed_distance(y, 0.1, 0.2), p, q)
         brute = point_cylinder_signed_distance(x, 0.1, 0.2).min()
         assert cyl <= brute + 1e-12 and cyl >= brute - 1e-5
-
-
-def test_winding_number_of_a_closed_mesh():
-    mesh = trimesh.creation.icosphere(subdivisions=2, radius=1.0)
-    w = winding_numbers(np.array([[0.0, 0, 0], [0.5, 0.2, -0.3], [1.5, 0, 0], [0, 3.0, 0]]), mesh.triangles)
-    assert np.allclose(w, [1, 1, 0, 0], atol=1e-9)
 
 
 # ---------------------------------------------------------------------------------------------------------

@@ -17,13 +17,13 @@ they overlap; it is continuous through contact and never a sentinel.  How each k
 - cylinders: apart, the (convex) signed distance of the solid cylinder minimised along the axis by golden
   section (about 1e-11 m); axis through the cylinder, fcl's EPA depth of the capsule (GJK solver GST_INDEP,
   signed distance on; within 1e-6 m of a brute-force minimum over directions).
-- meshes, through an fcl BVH model: apart, fcl's capsule-to-triangles distance (about 1e-7 m).  Touching or
-  inside: the local depth, the minimum along the axis of the signed distance to the surface (negative inside,
-  the side decided by the generalised winding number) minus the radius, from samples every quarter radius
-  refined by golden section.  fcl alone cannot be used there: it reports -1 for a capsule crossing the
-  surface and a positive distance for one wholly inside.  Inside means a winding number above 1/2, so a mesh
-  of overlapping closed parts (a truss exported as one STL) has the inside of their union, and an open sheet
-  has none: its clearance is the axis-to-surface distance minus the radius.
+- meshes, through their own compiled tree (:mod:`hyperik.clearance.mesh_clearance`): apart, the exact distance
+  from the link's axis to the triangles minus the radius; touching or inside, minus the deepest point of the
+  axis inside (to the nearest surface, within 2e-5 m) minus the radius.  Inside means a winding number of at
+  least 1/2 in magnitude, so a mesh of overlapping closed parts (a truss exported as one STL) has the inside of
+  their union, and an open sheet has none: its clearance is the axis-to-surface distance minus the radius.
+  Where closed parts overlap, the depth is measured to the nearest surface of any of them, which may lie
+  inside the union.
 
 Self clearance is between non-adjacent links (|i - j| >= 2), analytic, both radii subtracted.
 """
@@ -44,7 +44,9 @@ from hyperik.clearance.capsules import (
     self_clearances,
 )
 from hyperik.clearance.environment import EnvironmentSpec
-from hyperik.clearance.scene import load_mesh, truss_struts
+from hyperik.clearance.mesh_clearance import mesh_least_clearances, mesh_link_clearances
+from hyperik.clearance.meshes import MeshModel, mesh_model
+from hyperik.clearance.scene import truss_struts
 from hyperik.errors import InvalidInputError
 
 GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
@@ -148,21 +150,6 @@ def minimize_along_segments(fun, p: np.ndarray, q: np.ndarray, iterations: int =
     return np.minimum(best, np.minimum(f1, f2))
 
 
-def winding_numbers(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    """Generalised winding number of a closed triangle mesh (F, 3, 3) about points (P, 3): about 1 inside,
-    0 outside (solid angles of the triangles seen from each point over 4 pi).  Returns (P,)."""
-    out = np.empty(len(points))
-    chunk = max(1, 2_000_000 // max(len(triangles), 1))
-    for start in range(0, len(points), chunk):
-        rel = triangles[None, :, :, :] - points[start : start + chunk, None, None, :]
-        a, b, c = rel[:, :, 0], rel[:, :, 1], rel[:, :, 2]
-        la, lb, lc = (np.linalg.norm(v, axis=-1) for v in (a, b, c))
-        num = _dot(a, np.cross(b, c))
-        den = la * lb * lc + _dot(a, b) * lc + _dot(a, c) * lb + _dot(b, c) * la
-        out[start : start + chunk] = np.arctan2(num, den).sum(axis=-1) / (2.0 * np.pi)
-    return out
-
-
 def _rotation_z_to(d: np.ndarray) -> np.ndarray:
     """(3, 3) rotation whose third column is the unit vector along ``d`` (3,)."""
     z = d / np.linalg.norm(d)
@@ -187,29 +174,6 @@ class ClearanceReport:
         return f"link {self.link} against {self.against}: clearance {self.clearance_m * 1e3:.2f} mm"
 
 
-class _MeshObstacle:
-    """One mesh in the base frame, with its fcl BVH model and what the signed distance needs."""
-
-    def __init__(self, name: str, mesh) -> None:
-        self.name = name
-        self.triangles = np.asarray(mesh.triangles, dtype=float)
-        self.bounds = np.asarray(mesh.bounds, dtype=float)
-        bvh = fcl.BVHModel()
-        bvh.beginModel(len(mesh.vertices), len(mesh.faces))
-        bvh.addSubModel(np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=np.int32))
-        bvh.endModel()
-        self.object = fcl.CollisionObject(bvh, fcl.Transform())
-
-    def inside(self, points: np.ndarray) -> np.ndarray:
-        """(P,) bool: which points (P, 3) lie inside: winding number above 1/2.  An open sheet never encloses
-        a point (it subtends at most half the sphere); closed parts that overlap count once."""
-        candidates = np.all((points >= self.bounds[0]) & (points <= self.bounds[1]), axis=1)
-        result = np.zeros(len(points), bool)
-        if np.any(candidates):
-            result[candidates] = winding_numbers(points[candidates], self.triangles) > 0.5
-        return result
-
-
 class CollisionScene:
     """The obstacles of an environment, ready to answer clearance queries for an arm of capsule links.
 
@@ -226,7 +190,6 @@ class CollisionScene:
             enable_nearest_points=False, enable_signed_distance=True, gjk_solver_type=fcl.GJKSolverType.GST_INDEP
         )
         self._capsules: dict[float, fcl.Capsule] = {}
-        self._point = fcl.CollisionObject(fcl.Sphere(0.0), fcl.Transform())
         self.names: list[str] = []
 
         caps_a, caps_b, caps_r = [], [], []
@@ -267,8 +230,8 @@ class CollisionScene:
         ]
 
         self._mesh_offset = len(self.names)
-        self._meshes = [_MeshObstacle(f"mesh {m.path}", load_mesh(m, base_dir)) for m in env.meshes]
-        self.names.extend(m.name for m in self._meshes)
+        self.meshes: list[MeshModel] = [mesh_model(m, base_dir) for m in env.meshes]
+        self.names.extend(f"mesh {m.path}" for m in env.meshes)
         self._self_pairs: dict[int, np.ndarray] = {}
 
     # ----------------------------------------------------------------------------------------------------
@@ -343,7 +306,7 @@ class CollisionScene:
     @property
     def _has_other(self) -> bool:
         """Whether the scene holds obstacles other than capsules: boxes, cylinders or meshes."""
-        return bool(len(self._box_half) or len(self._cyl_radius) or self._meshes)
+        return bool(len(self._box_half) or len(self._cyl_radius) or self.meshes)
 
     def _environment(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Clearance (B, M) of every link to its nearest obstacle and that obstacle's index in ``names``."""
@@ -360,9 +323,9 @@ class CollisionScene:
         """Clearance (B, M) of every link to its nearest box, cylinder or mesh and that obstacle's index in
         ``names`` (+inf where there is none).
 
-        With ``bound`` (B,), mesh queries whose lower bound already exceeds bound[b] or the least clearance
-        found so far are skipped (their value then stands at that lower bound): the per-arm minimum of
-        min(bound, result) stays exact, the single values do not.
+        With ``bound`` (B,), only the least clearance of each arm to each mesh is measured, and only where it
+        lies below bound[b] and the least clearance found so far (it stands for every link of that mesh): the
+        per-arm minimum of min(bound, result) stays exact, the single values do not.
         """
         p, q = points[:, :-1], points[:, 1:]
         shape = p.shape[:2]
@@ -384,10 +347,14 @@ class CollisionScene:
             merge(segment_box_signed_distance(pl, ql, self._box_half) - r, self._box_offset)
         if len(self._cyl_radius):
             merge(self._cylinders(p, q), self._cyl_offset)
-        for k, mesh in enumerate(self._meshes):
-            if bound is not None:
+        pts = np.ascontiguousarray(points)
+        for k, mesh in enumerate(self.meshes):
+            if bound is None:
+                values = mesh_link_clearances(pts, mesh.tree, r)
+            else:
                 bound = np.minimum(bound, best.min(axis=1))
-            merge(self._mesh(mesh, p, q, bound)[..., None], self._mesh_offset + k)
+                values = np.repeat(mesh_least_clearances(pts, mesh.tree, r, bound)[:, None], shape[1], axis=1)
+            merge(values[..., None], self._mesh_offset + k)
         return best, which
 
     def _cylinders(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -412,69 +379,3 @@ class CollisionScene:
 
     def _fcl_distance(self, o1: fcl.CollisionObject, o2: fcl.CollisionObject) -> float:
         return float(fcl.distance(o1, o2, self._request, fcl.DistanceResult()))
-
-    def _mesh(self, mesh: _MeshObstacle, p: np.ndarray, q: np.ndarray, bound: np.ndarray | None) -> np.ndarray:
-        """(B, M) clearance of every link to one mesh."""
-        r = self.link_radius_m
-        lo = np.minimum(p, q) - mesh.bounds[1]
-        hi = mesh.bounds[0] - np.maximum(p, q)
-        gap = np.maximum(np.maximum(lo, hi), 0.0)
-        lower = np.sqrt(_dot(gap, gap)) - r
-        out = lower.copy()
-        for b, m in np.ndindex(*p.shape[:2]):
-            if bound is not None and lower[b, m] >= bound[b]:
-                continue
-            out[b, m] = self._mesh_link(mesh, p[b, m], q[b, m])
-        return out
-
-    def _mesh_link(self, mesh: _MeshObstacle, a: np.ndarray, b: np.ndarray) -> float:
-        r = self.link_radius_m
-        d = self._fcl_distance(self._capsule(a, b), mesh.object)
-        if d > 0.0 and not mesh.inside(((a + b) / 2.0)[None])[0]:
-            return d
-        return min(self._axis_signed_distance(mesh, a, b) - r, max(0.0, d))
-
-    def _unsigned_to_mesh(self, mesh: _MeshObstacle, x: np.ndarray) -> np.ndarray:
-        """(P,) distance (m) of points (P, 3) to the mesh surface."""
-        unsigned = np.empty(len(x))
-        for k, point in enumerate(x):
-            self._point.setTranslation(point)
-            unsigned[k] = max(self._fcl_distance(self._point, mesh.object), 0.0)
-        return unsigned
-
-    def _axis_signed_distance(self, mesh: _MeshObstacle, a: np.ndarray, b: np.ndarray) -> float:
-        """Least signed distance to the mesh surface along the segment a-b: samples, then golden section."""
-        length = float(np.linalg.norm(b - a))
-        n = max(9, int(np.ceil(length / (self.link_radius_m / 4.0))) + 1)
-        t = np.linspace(0.0, 1.0, n)
-        x = a + t[:, None] * (b - a)
-        unsigned = self._unsigned_to_mesh(mesh, x)
-        sign = np.where(mesh.inside(x), -1.0, 1.0)
-        values = sign * unsigned
-        k = int(np.argmin(values))
-        i0, i1 = max(k - 1, 0), min(k + 1, n - 1)
-        lo, hi = t[i0], t[i1]
-        # the surface cannot pass between two samples whose distances to it add up to more than their spacing:
-        # then every point between them is on the same side and needs no inside test
-        spacing = length / (n - 1)
-        same = np.all(sign[i0 : i1 + 1] == sign[k]) and np.all(
-            unsigned[i0:i1] + unsigned[i0 + 1 : i1 + 1] > spacing
-        )
-
-        def f(s: float) -> float:
-            y = (a + s * (b - a))[None]
-            side = sign[k] if same else (-1.0 if mesh.inside(y)[0] else 1.0)
-            return side * float(self._unsigned_to_mesh(mesh, y)[0])
-
-        x1, x2 = hi - GOLDEN * (hi - lo), lo + GOLDEN * (hi - lo)
-        f1, f2 = f(x1), f(x2)
-        for _ in range(25):
-            if f1 < f2:
-                hi, x2, f2 = x2, x1, f1
-                x1 = hi - GOLDEN * (hi - lo)
-                f1 = f(x1)
-            else:
-                lo, x1, f1 = x1, x2, f2
-                x2 = lo + GOLDEN * (hi - lo)
-                f2 = f(x2)
-        return min(float(values[k]), f1, f2)

@@ -86,12 +86,21 @@ class TrussSpec:
             raise InvalidInputError("strut_radius_m: a strut must be thinner than half a bay")
 
 
+UNIT_M = {"m": 1.0, "mm": 1e-3, "in": 0.0254}  # the length units a mesh file may be in, in metres
+
+
 @dataclass(frozen=True)
 class MeshSpec:
-    """Any mesh file trimesh reads (STL, OBJ, PLY, GLB), metres, placed by ``pose``."""
+    """Any mesh file trimesh reads (STL, OBJ, PLY, GLB), its coordinates in ``unit`` (a key of :data:`UNIT_M`),
+    placed by ``pose`` (the origin in metres)."""
 
     path: Path
     pose: Pose = field(default_factory=Pose)
+    unit: str = "m"
+
+    def __post_init__(self) -> None:
+        if self.unit not in UNIT_M:
+            raise InvalidInputError(f"unit: must be one of {', '.join(UNIT_M)}, got {self.unit!r}")
 
 
 @dataclass(frozen=True)

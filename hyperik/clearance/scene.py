@@ -15,7 +15,7 @@ import numpy as np
 import trimesh
 
 from hyperik.clearance.environment import EnvironmentSpec, MeshSpec, PrimitiveSpec, TrussSpec
-from hyperik.errors import InvalidInputError
+from hyperik.clearance.meshes import mesh_model
 
 CYLINDER_SECTIONS = 32
 SPHERE_SUBDIVISIONS = 3
@@ -79,37 +79,28 @@ def truss_nodes(spec: TrussSpec) -> np.ndarray:
     return transform_points(spec.pose.T_base_local, grid * spec.bay_size_m)
 
 
-def truss_mesh(spec: TrussSpec) -> trimesh.Trimesh:
-    """Surface of the truss in the base frame: one cylinder per strut and one ball of the strut radius per
-    node (the union equals the round-ended struts of the collision model, within the tessellation)."""
+def truss_mesh(
+    spec: TrussSpec, sections: int = CYLINDER_SECTIONS, node_subdivisions: int = NODE_SUBDIVISIONS
+) -> trimesh.Trimesh:
+    """Surface of the truss in the base frame: one closed cylinder of ``sections`` sides per strut and one ball
+    (an icosphere of ``node_subdivisions``) of the strut radius per node; the parts overlap, and their union
+    equals the round-ended struts of the collision model within the tessellation.  4 ``sections`` triangles a
+    strut and 20 * 4**``node_subdivisions`` a node: the 2 x 1 x 1-bay truss with diagonals (30 struts, 12 nodes)
+    at 384 sections and 4 subdivisions has 107,520 triangles."""
     ends, radii = truss_struts(spec)
-    parts = [
-        trimesh.creation.cylinder(radius=r, segment=seg, sections=CYLINDER_SECTIONS)
-        for seg, r in zip(ends, radii)
-    ]
-    ball = trimesh.creation.icosphere(subdivisions=NODE_SUBDIVISIONS, radius=spec.strut_radius_m)
+    parts = [trimesh.creation.cylinder(radius=r, segment=seg, sections=sections) for seg, r in zip(ends, radii)]
+    ball = trimesh.creation.icosphere(subdivisions=node_subdivisions, radius=spec.strut_radius_m)
     for node in truss_nodes(spec):
         parts.append(ball.copy().apply_translation(node))
     return trimesh.util.concatenate(parts)
 
 
 def load_mesh(spec: MeshSpec, base_dir: Path) -> trimesh.Trimesh:
-    """Read the mesh file of ``spec`` (path relative to ``base_dir``, the mission file's folder, unless
-    absolute) and pose it in the base frame.  Raises InvalidInputError naming the path when the file is
+    """The mesh file of ``spec`` (path relative to ``base_dir``, the mission file's folder, unless absolute),
+    cleaned, in metres and posed in the base frame: a copy of its cached model
+    (:func:`hyperik.clearance.meshes.mesh_model`).  Raises InvalidInputError naming the path when the file is
     missing, cannot be read, or holds no triangles."""
-    path = Path(spec.path)
-    if not path.is_absolute():
-        path = Path(base_dir) / path
-    if not path.is_file():
-        raise InvalidInputError(f"mesh path: file {str(path)!r} does not exist")
-    try:
-        mesh = trimesh.load(path, force="mesh")
-    except Exception as exc:  # trimesh raises many kinds of errors for unreadable files
-        raise InvalidInputError(f"mesh path: file {str(path)!r} could not be read as a mesh ({exc})") from exc
-    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise InvalidInputError(f"mesh path: file {str(path)!r} holds no triangles")
-    mesh.apply_transform(spec.pose.T_base_local)
-    return mesh
+    return mesh_model(spec, base_dir).mesh.copy()
 
 
 def primitive_mesh(spec: PrimitiveSpec) -> trimesh.Trimesh:

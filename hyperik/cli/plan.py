@@ -57,6 +57,9 @@ def plan(
         result = plan_mission(m)
     written = write_plan(result, dest, mission.read_text(encoding="utf-8"), with_report=not no_report,
                          animation=not no_animation)
+    for mesh in result.meshes:
+        for warning in mesh["warnings"]:
+            typer.echo(f"hyperik: warning: {warning}", err=True)
     traj = result.trajectory
     if traj is not None and m.timing.mode == "schedule":
         for name, ratio in (("velocity", traj.max_velocity_ratio), ("acceleration", traj.max_acceleration_ratio)):

@@ -145,7 +145,7 @@ def _environment(env: sc.EnvironmentSchema) -> EnvironmentSpec:
     meshes = ([env.mesh] if env.mesh is not None else []) + list(env.meshes)
     return EnvironmentSpec(
         truss=truss,
-        meshes=tuple(MeshSpec(Path(m.path), _pose(m)) for m in meshes),
+        meshes=tuple(MeshSpec(Path(m.path), _pose(m), m.unit) for m in meshes),
         primitives=tuple(
             PrimitiveSpec(p.kind, p.size_m, p.radius_m, p.length_m, _pose(p), p.name) for p in env.primitives
         ),

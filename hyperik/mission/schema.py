@@ -67,6 +67,7 @@ class TrussSchema(_Placed):
 
 class MeshSchema(_Placed):
     path: str
+    unit: Literal["mm", "m", "in"] = "m"
 
     @field_validator("path", mode="before")
     @classmethod
@@ -88,15 +89,15 @@ class MeshSchema(_Placed):
 
 
 def _triangle_count(path: Path) -> int | str:
-    """How many triangles trimesh reads from ``path``, or why it cannot read it."""
-    import trimesh
+    """How many triangles trimesh reads from ``path``, or why it cannot read it.  The file is read through the
+    cache of mesh files (:func:`hyperik.clearance.meshes.read_mesh`), so the plan does not read it again."""
+    from hyperik.clearance.meshes import MeshReadError, read_mesh
 
     try:
-        mesh = trimesh.load(str(path), force="mesh")
-    except Exception as exc:  # noqa: BLE001 - trimesh raises many kinds on unreadable files
-        return f"{type(exc).__name__}: {exc}"
-    faces = getattr(mesh, "faces", None)
-    return 0 if faces is None else len(faces)
+        mesh, _ = read_mesh(path)
+    except MeshReadError as exc:
+        return 0 if exc.why is None else exc.why
+    return len(mesh.faces)
 
 
 class PrimitiveSchema(_Placed):

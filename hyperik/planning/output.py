@@ -49,6 +49,7 @@ def summary(plan: Plan) -> dict:
         "min_clearance_nodes_m": _num(min((n.clearance_m for n in ok_nodes), default=math.inf)),
         "min_clearance_default_m": _num(min((n.default_clearance_m for n in ok_nodes), default=math.inf)),
         "clearance_margin_m": env.clearance_margin_m if env is not None else None,
+        "meshes": list(plan.meshes),
         "worst_clearance": plan.worst,
         "max_position_error_m": max((n.result.position_error_m for n in ok_nodes), default=None),
         "max_direction_error_rad": max((n.result.direction_error_rad for n in ok_nodes), default=None),

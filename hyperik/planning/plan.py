@@ -71,7 +71,9 @@ class NodePlan:
 class Plan:
     """A planned mission.  ``trajectory`` is None when the plan failed before timing.  ``p_base_tip``,
     ``k_base_tip`` (K, 3) and ``clearance_m`` (K,) belong to the trajectory's rows.  ``reason`` says why a
-    failed plan failed; ``failed_node`` is the plan node index where the failure sits, if any."""
+    failed plan failed; ``failed_node`` is the plan node index where the failure sits, if any.  ``meshes``: what
+    each mesh file of the environment holds (:meth:`hyperik.clearance.meshes.MeshModel.record`: its triangles,
+    whether it is closed, warnings)."""
 
     mission: Mission
     nodes: tuple[NodePlan, ...]
@@ -88,6 +90,7 @@ class Plan:
     stage_times_s: dict[str, float] = field(default_factory=dict)
     optimizer_seed: int | None = None
     optimizer_seeds_tried: tuple[int, ...] = ()
+    meshes: tuple[dict, ...] = ()
 
     @property
     def solve_time_s(self) -> float:
@@ -152,6 +155,17 @@ def plan_mission(mission: Mission, progress: Progress | None = None, seed_retrie
     that follow the mission's (seed + 1, seed + 2, ...), at most ``seed_retries`` times: the seeds are fixed, so
     the result stays deterministic, and the plan records every seed it tried.
     """
+    plan = _plan_seeds(mission, progress, seed_retries)
+    env = mission.environment
+    if env is None or not env.meshes:
+        return plan
+    from hyperik.clearance.meshes import mesh_model
+
+    base = mission.source_path.parent
+    return replace(plan, meshes=tuple(mesh_model(m, base).record() for m in env.meshes))
+
+
+def _plan_seeds(mission: Mission, progress: Progress | None, seed_retries: int) -> Plan:
     base_seed = mission.optimize.seed
     env = mission.environment
     searching = mission.optimize.enabled and mission.optimize.clearance and env is not None and not env.is_empty

@@ -1,0 +1,167 @@
+"""The mesh files a mission brings: read once, cleaned, scaled to metres, posed, with the tree that its clearance
+queries descend (:mod:`hyperik.clearance.bvh`).
+
+Reading a big mesh and building its tree takes seconds, so both are kept per process: the file by the digest of
+its bytes, the posed model by that digest, the pose and the unit.  Every node, the path check, the report and
+every sweep case that a worker runs with the same file share one model; a file changed on disk has a new digest
+and is read again.
+
+Cleaning: triangles without area and repeated triangles (the same three corners) are dropped; they bound
+nothing.  A surface is closed when every edge is used as often in one direction as in the other by its
+triangles: then the winding number is a whole number everywhere and inside is exact (also for closed parts that
+overlap or share edges, as CAD exports of assemblies do).  A surface that is not closed as read gets its
+triangles' orientations made consistent (trimesh's ``fix_winding``) and is checked again.  One that is still
+open gets a warning: it has an inside only where it encloses a point more than halfway.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections import OrderedDict
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from hyperik.clearance.bvh import TriangleTree, build_tree
+from hyperik.clearance.environment import UNIT_M, MeshSpec
+from hyperik.errors import InvalidInputError
+
+CACHED_FILES = 4
+CACHED_MODELS = 4
+
+_files: OrderedDict[str, trimesh.Trimesh] = OrderedDict()
+_models: OrderedDict[tuple, MeshModel] = OrderedDict()
+
+
+class MeshReadError(InvalidInputError):
+    """A mesh file that cannot be read (``why`` says why) or holds no triangles (``why`` None)."""
+
+    def __init__(self, path: Path, why: str | None) -> None:
+        problem = "holds no triangles" if why is None else f"could not be read as a mesh ({why})"
+        super().__init__(f"mesh path: file {str(path)!r} {problem}")
+        self.why = why
+
+
+@dataclass(frozen=True)
+class MeshModel:
+    """One mesh of a mission in the base frame (m): ``mesh`` (cleaned, posed), its ``tree``, how many triangles
+    the file holds (``file_triangles``) and how many are kept (``triangles``; the degenerate and repeated ones
+    dropped), whether the surface is ``closed`` and any ``warnings`` about it (each naming the file)."""
+
+    path: Path
+    unit: str
+    mesh: trimesh.Trimesh
+    tree: TriangleTree
+    file_triangles: int
+    triangles: int
+    closed: bool
+    warnings: tuple[str, ...]
+
+    def record(self) -> dict:
+        """What summary.json says of the mesh."""
+        return {
+            "path": str(self.path), "unit": self.unit, "triangles": self.triangles,
+            "file_triangles": self.file_triangles, "closed": self.closed, "warnings": list(self.warnings),
+        }
+
+
+def resolve(path: Path, base_dir: Path) -> Path:
+    """``path`` taken from ``base_dir`` (the mission file's folder) unless absolute."""
+    path = Path(path).expanduser()
+    return path if path.is_absolute() else Path(base_dir) / path
+
+
+def file_digest(path: Path) -> str:
+    """SHA-256 of the file's bytes (hex)."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def read_mesh(path: Path) -> tuple[trimesh.Trimesh, str]:
+    """The mesh in the file at ``path`` as written (its own unit and frame), shared: do not change it, and its
+    digest.  Raises InvalidInputError naming the path when the file is missing, cannot be read, or holds no
+    triangles."""
+    path = Path(path)
+    if not path.is_file():
+        raise InvalidInputError(f"mesh path: file {str(path)!r} does not exist")
+    key = file_digest(path)
+    if key in _files:
+        _files.move_to_end(key)
+        return _files[key], key
+    try:
+        mesh = trimesh.load(path, force="mesh")
+    except Exception as exc:  # trimesh raises many kinds of errors for unreadable files
+        raise MeshReadError(path, f"{type(exc).__name__}: {exc}") from exc
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise MeshReadError(path, None)
+    _remember(_files, key, mesh, CACHED_FILES)
+    return mesh, key
+
+
+def mesh_model(spec: MeshSpec, base_dir: Path) -> MeshModel:
+    """The model of the mesh ``spec`` names (its path taken from ``base_dir`` unless absolute): read, cleaned,
+    scaled from ``spec.unit`` to metres and posed, from the cache where the same file, pose and unit were
+    modelled before."""
+    path = resolve(spec.path, base_dir)
+    raw, digest = read_mesh(path)
+    key = (digest, spec.pose.origin_m, spec.pose.rpy_rad, spec.unit)
+    if key in _models:
+        _models.move_to_end(key)
+        return _models[key]
+    mesh = raw.copy()
+    file_triangles = len(mesh.faces)
+    mesh.update_faces(mesh.nondegenerate_faces())
+    mesh.update_faces(mesh.unique_faces())
+    mesh.remove_unreferenced_vertices()
+    if len(mesh.faces) == 0:
+        raise InvalidInputError(f"mesh path: file {str(path)!r} holds no triangle with an area")
+    closed = closed_surface(mesh.faces)
+    if not closed:
+        repaired = mesh.copy()
+        trimesh.repair.fix_winding(repaired)
+        if closed_surface(repaired.faces):
+            mesh, closed = repaired, True
+    warnings: tuple[str, ...] = ()
+    if not closed:
+        open_edges = int(np.count_nonzero(_edge_balance(mesh.faces)))
+        message = (
+            f"mesh {spec.path}: the surface is open ({open_edges} edges are not bounded by its triangles both ways): "
+            "it has an inside only where it encloses a point more than halfway (winding number above 1/2), so a "
+            "solid given this way may be measured as a shell; close it to have it measured as a solid"
+        )
+        warnings = (message,)
+    scale = UNIT_M[spec.unit]
+    mesh.apply_scale(scale)
+    mesh.apply_transform(spec.pose.T_base_local)
+    model = MeshModel(path, spec.unit, mesh, build_tree(mesh.triangles, closed), file_triangles, len(mesh.faces),
+                      closed, warnings)
+    _remember(_models, key, model, CACHED_MODELS)
+    return model
+
+
+def _edge_balance(faces: np.ndarray) -> np.ndarray:
+    """For every edge (pair of vertices) the faces use, how many more times it is used from its lower vertex to
+    its higher than back: 0 for all edges of a closed surface."""
+    a = faces.reshape(-1)
+    b = np.roll(faces, -1, axis=1).reshape(-1)
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    keys = lo.astype(np.int64) * (int(faces.max()) + 1) + hi
+    _, inverse = np.unique(keys, return_inverse=True)
+    return np.bincount(inverse.reshape(-1), weights=np.where(a < b, 1.0, -1.0))
+
+
+def closed_surface(faces: np.ndarray) -> bool:
+    """Whether the triangles ``faces`` (F, 3) (vertex indices) bound: every edge used equally often both ways."""
+    return bool(np.all(_edge_balance(np.asarray(faces)) == 0.0))
+
+
+def _remember(cache: OrderedDict, key, value, size: int) -> None:
+    cache[key] = value
+    cache.move_to_end(key)
+    while len(cache) > size:
+        cache.popitem(last=False)
