@@ -73,15 +73,16 @@ def test_distances_match_trimesh_on_a_truss_of_long_thin_triangles():
     tri = mesh.triangles
     reference = [np.linalg.norm(trimesh.triangles.closest_point(tri, np.broadcast_to(x, (len(tri), 3))) - x, axis=1).min()
                  for x in points]
-    assert np.allclose([point_distance(tree, x, np.inf)[0] for x in points], reference, atol=1e-12)
+    assert np.allclose([point_distance(tree, x, np.inf, 0.0)[0] for x in points], reference, atol=1e-12)
     ends = points + rng.normal(0, 0.08, points.shape)
     for a, b in zip(points[:12], ends[:12]):
         reference = mesh_distance_along_segment(mesh, a, b)  # sampled every 0.5 mm: at or above the exact one
-        exact = segment_distance(tree, a, b, np.inf)
+        exact = segment_distance(tree, a, b, np.inf, 0.0)
         assert exact <= reference + 1e-12 and exact > reference - 1e-4
-        # a cutoff below the distance gives the cutoff, one above it the exact value
-        assert segment_distance(tree, a, b, 0.5 * exact) == 0.5 * exact
-        assert segment_distance(tree, a, b, exact + 0.01) == exact
+        # a cutoff below the distance gives the cutoff, one above it the exact value; a slack at most the slack
+        assert segment_distance(tree, a, b, 0.5 * exact, 0.0) == 0.5 * exact
+        assert segment_distance(tree, a, b, exact + 0.01, 0.0) == exact
+        assert exact <= segment_distance(tree, a, b, np.inf, 1e-5) <= exact + 1e-5
 
 
 def test_a_line_through_shared_edges_and_corners_crosses_once():

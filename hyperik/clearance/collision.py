@@ -19,7 +19,7 @@ they overlap; it is continuous through contact and never a sentinel.  How each k
   signed distance on; within 1e-6 m of a brute-force minimum over directions).
 - meshes, through their own compiled tree (:mod:`hyperik.clearance.mesh_clearance`): apart, the exact distance
   from the link's axis to the triangles minus the radius; touching or inside, minus the deepest point of the
-  axis inside (to the nearest surface, within 2e-5 m) minus the radius.  Inside means a winding number of at
+  axis inside (to the nearest surface) minus the radius, within 1e-5 m apart and 4e-5 m inside.  Inside means a winding number of at
   least 1/2 in magnitude, so a mesh of overlapping closed parts (a truss exported as one STL) has the inside of
   their union, and an open sheet has none: its clearance is the axis-to-surface distance minus the radius.
   Where closed parts overlap, the depth is measured to the nearest surface of any of them, which may lie

@@ -15,6 +15,8 @@ links that touch the surface, all exact.  On an open mesh the winding number is 
 et al.'s fast approximation, :func:`hyperik.clearance.mesh_queries.winding_number`): slower, and the side may
 change away from the surface where the sheet has a hole.
 
+Distances are found to within ``DISTANCE_SLACK_M`` above the exact ones (the tree opens no node that could
+be nearer by less), so a reported clearance is within 1e-5 m of the exact one apart and within 4e-5 m inside.
 The deepest point of a stretch inside is found by branch and bound on the distance to the surface: on a piece
 of the axis the distance is at most the mean of its end values plus half the piece's length, and at most the
 larger of the two end distances to the triangle nearest either end (a distance to one triangle is convex along
@@ -40,7 +42,8 @@ from hyperik.clearance.mesh_queries import (
 )
 from hyperik.jit import njit
 
-DEPTH_TOL_M = 2e-5
+DEPTH_TOL_M = 3e-5
+DISTANCE_SLACK_M = 1e-5  # distances are found to within this above the exact (depths within it and DEPTH_TOL_M)
 TOUCH_M = 1e-9  # a segment nearer than this to a triangle is taken as touching it
 MAX_CROSSINGS = 256  # crossings of one link recorded (more are counted, not ordered)
 _PIECES = 128  # pending pieces of a depth search
@@ -56,8 +59,8 @@ def deepest(tree: TriangleTree, a: np.ndarray, b: np.ndarray, floor_m: float) ->
     """The largest distance (m) from a point of the segment a-b (3,) each to the mesh, within DEPTH_TOL_M, where
     it exceeds ``floor_m``; otherwise some value not above the largest distance (the caller's bound then holds)."""
     length = np.sqrt((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2 + (b[2] - a[2]) ** 2)
-    da, ka = point_distance(tree, a, np.inf)
-    db, kb = point_distance(tree, b, np.inf)
+    da, ka = point_distance(tree, a, np.inf, DISTANCE_SLACK_M)
+    db, kb = point_distance(tree, b, np.inf, DISTANCE_SLACK_M)
     best = max(da, db)
     t0s, t1s = np.empty(_PIECES), np.empty(_PIECES)
     d0s, d1s = np.empty(_PIECES), np.empty(_PIECES)
@@ -79,7 +82,7 @@ def deepest(tree: TriangleTree, a: np.ndarray, b: np.ndarray, floor_m: float) ->
         tm = 0.5 * (t0 + t1)
         for r in range(3):
             xm[r] = a[r] + tm * (b[r] - a[r])
-        dm, km = point_distance(tree, xm, np.inf)
+        dm, km = point_distance(tree, xm, np.inf, DISTANCE_SLACK_M)
         best = max(best, dm)
         t0s[top], t1s[top], d0s[top], d1s[top], k0s[top], k1s[top] = t0, tm, d0, dm, k0, km
         t0s[top + 1], t1s[top + 1], d0s[top + 1], d1s[top + 1], k0s[top + 1], k1s[top + 1] = tm, t1, dm, d1, km, k1
@@ -128,7 +131,7 @@ def link_clearance(
     ``bound_m`` (otherwise a value not below it), and the winding number at q, given ``winding_p`` at p (see
     :func:`point_winding`)."""
     cutoff = bound_m + radius_m
-    d = segment_distance(tree, p, q, max(cutoff, 2.0 * TOUCH_M))
+    d = segment_distance(tree, p, q, max(cutoff, 2.0 * TOUCH_M), DISTANCE_SLACK_M)
     x0, x1 = np.empty(3), np.empty(3)
     if d > TOUCH_M:
         _piece(p, q, 0.5, 0.5, x0, x1)

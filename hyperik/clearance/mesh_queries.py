@@ -75,9 +75,12 @@ def segment_node_distance(tree: TriangleTree, n: int, p: np.ndarray, q: np.ndarr
 
 
 @njit
-def segment_distance(tree: TriangleTree, p: np.ndarray, q: np.ndarray, cutoff_m: float) -> float:
-    """Distance (m) from the segment p-q (3,) each (not a point) to the mesh where it is below ``cutoff_m``;
-    otherwise ``cutoff_m``, which the distance then is not below."""
+def segment_distance(tree: TriangleTree, p: np.ndarray, q: np.ndarray, cutoff_m: float, slack_m: float) -> float:
+    """Distance (m) from the segment p-q (3,) each (not a point) to the mesh where it is below ``cutoff_m``,
+    to within ``slack_m`` above it (a node is opened only if it could be nearer by more than that: near a
+    finely tessellated curve many triangles lie within a rounding error of the nearest); otherwise
+    ``cutoff_m``, which the distance then is not below.  A segment touching the surface (closer than 1e-9 m)
+    gets its first touching distance."""
     best = cutoff_m
     nodes = np.empty(_STACK, np.int64)
     bounds = np.empty(_STACK)
@@ -87,22 +90,27 @@ def segment_distance(tree: TriangleTree, p: np.ndarray, q: np.ndarray, cutoff_m:
     while top > 0:
         top -= 1
         n = nodes[top]
-        if bounds[top] >= best:
+        # the slack never skips a node that may touch the segment: touching is decided exactly
+        threshold = max(best - slack_m, min(best, 2.0 * _TOUCH_M))
+        if bounds[top] >= threshold:
             continue
         lc = tree.left[n]
         if lc < 0:
             for k in range(tree.first[n], tree.first[n] + tree.count[n]):
                 best = min(best, segment_triangle_distance(p, q, tree.triangles, k, crossing))
+            if best <= _TOUCH_M:
+                return best
             continue
         bl, br = segment_node_distance(tree, lc, p, q), segment_node_distance(tree, lc + 1, p, q)
-        top = _push_pair(nodes, bounds, top, lc, bl, br, best)
+        top = _push_pair(nodes, bounds, top, lc, bl, br, threshold)
     return best
 
 
 @njit
-def point_distance(tree: TriangleTree, x: np.ndarray, cutoff_m: float) -> tuple[float, int]:
-    """Distance (m) from the point ``x`` (3,) to the mesh and the nearest triangle (its row in
-    ``tree.triangles``) where the distance is below ``cutoff_m``; otherwise ``cutoff_m`` and -1."""
+def point_distance(tree: TriangleTree, x: np.ndarray, cutoff_m: float, slack_m: float) -> tuple[float, int]:
+    """Distance (m) from the point ``x`` (3,) to the mesh, to within ``slack_m`` above it (as
+    :func:`segment_distance`), and the triangle at that distance (its row in ``tree.triangles``) where the
+    distance is below ``cutoff_m``; otherwise ``cutoff_m`` and -1."""
     best2 = cutoff_m * cutoff_m if np.isfinite(cutoff_m) else np.inf
     which = -1
     nodes = np.empty(_STACK, np.int64)
@@ -112,7 +120,7 @@ def point_distance(tree: TriangleTree, x: np.ndarray, cutoff_m: float) -> tuple[
     while top > 0:
         top -= 1
         n = nodes[top]
-        if bounds[top] * bounds[top] >= best2:
+        if bounds[top] >= np.sqrt(best2) - slack_m:
             continue
         lc = tree.left[n]
         if lc < 0:
@@ -122,7 +130,7 @@ def point_distance(tree: TriangleTree, x: np.ndarray, cutoff_m: float) -> tuple[
                     best2, which = d2, k
             continue
         bl, br = point_node_distance(tree, lc, x), point_node_distance(tree, lc + 1, x)
-        top = _push_pair(nodes, bounds, top, lc, bl, br, np.sqrt(best2))
+        top = _push_pair(nodes, bounds, top, lc, bl, br, np.sqrt(best2) - slack_m)
     if which < 0:
         return cutoff_m, -1
     return np.sqrt(best2), which

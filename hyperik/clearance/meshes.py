@@ -6,8 +6,9 @@ its bytes, the posed model by that digest, the pose and the unit.  Every node, t
 every sweep case that a worker runs with the same file share one model; a file changed on disk has a new digest
 and is read again.
 
-Cleaning: triangles without area and repeated triangles (the same three corners) are dropped; they bound
-nothing.  A surface is closed when every edge is used as often in one direction as in the other by its
+Cleaning: triangles without area are dropped, and so are repeated ones (the same three corners): of a group
+the same way round one is kept, and a pair facing opposite ways (the wall between two parts that touch, as
+the caps of two struts meeting end to end at a node) cancels and goes; they bound nothing.  A surface is closed when every edge is used as often in one direction as in the other by its
 triangles: then the winding number is a whole number everywhere and inside is exact (also for closed parts that
 overlap or share edges, as CAD exports of assemblies do).  A surface that is not closed as read gets its
 triangles' orientations made consistent (trimesh's ``fix_winding``) and is checked again.  One that is still
@@ -116,7 +117,7 @@ def mesh_model(spec: MeshSpec, base_dir: Path) -> MeshModel:
     mesh = raw.copy()
     file_triangles = len(mesh.faces)
     mesh.update_faces(mesh.nondegenerate_faces())
-    mesh.update_faces(mesh.unique_faces())
+    mesh.update_faces(_unrepeated(mesh.faces))
     mesh.remove_unreferenced_vertices()
     if len(mesh.faces) == 0:
         raise InvalidInputError(f"mesh path: file {str(path)!r} holds no triangle with an area")
@@ -142,6 +143,24 @@ def mesh_model(spec: MeshSpec, base_dir: Path) -> MeshModel:
                       closed, warnings)
     _remember(_models, key, model, CACHED_MODELS)
     return model
+
+
+def _unrepeated(faces: np.ndarray) -> np.ndarray:
+    """(F,) bool: the faces (F, 3) to keep of the groups with the same three corners: the first of a group when
+    more of them go one way round than the other (the net orientation), none when as many go each way."""
+    lowest = np.argmin(faces, axis=1)
+    turned = np.take_along_axis(faces, (lowest[:, None] + np.arange(3)) % 3, axis=1)  # smallest corner first
+    sign = np.where(turned[:, 1] < turned[:, 2], 1, -1)
+    key = np.column_stack([turned[:, 0], np.minimum(turned[:, 1], turned[:, 2]), np.maximum(turned[:, 1], turned[:, 2])])
+    inverse = np.unique(key, axis=0, return_inverse=True)[1].reshape(-1)
+    net = np.bincount(inverse, weights=sign)
+    # of each group, in the order of the faces, the first that goes the net way round (none where net is 0)
+    order = np.lexsort((np.arange(len(faces)), inverse))
+    candidates = order[sign[order] == np.sign(net[inverse[order]])]
+    pick = candidates[np.unique(inverse[candidates], return_index=True)[1]]
+    keep = np.zeros(len(faces), bool)
+    keep[pick] = True
+    return keep
 
 
 def _edge_balance(faces: np.ndarray) -> np.ndarray:
