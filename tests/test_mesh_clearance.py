@@ -232,6 +232,20 @@ def test_degenerate_repeated_and_inverted_triangles_keep_the_inside(tmp_path: Pa
     assert np.isclose(scene.link_clearances(_link([0.15, -0.05, 0], [0.15, 0.05, 0]))[0], 0.05 - R_LINK)
 
 
+def test_parts_touching_face_to_face_are_one_solid(tmp_path: Path):
+    # two cubes sharing the face x = 0, written with shared corners: that face appears twice, once each way
+    # round, and bounds nothing (the wall between the parts)
+    left = trimesh.creation.box(extents=(0.2, 0.2, 0.2)).apply_translation([-0.1, 0, 0])
+    right = left.copy().apply_transform(np.diag([-1.0, 1.0, 1.0, 1.0]))  # its mirror: the same wall triangles
+    both = trimesh.util.concatenate([left, right])
+    both.merge_vertices()
+    scene = _scene(tmp_path, both, name="pair.stl")
+    model = scene.meshes[0]
+    assert model.closed and (model.file_triangles, model.triangles) == (24, 20)
+    # a link lying across the wall, in the middle: 0.1 deep all along (the wall is no surface)
+    assert np.isclose(scene.link_clearances(_link([-0.05, 0, 0], [0.05, 0, 0]))[0], -0.1 - R_LINK, atol=4e-5)
+
+
 def test_a_file_in_millimetres(tmp_path: Path):
     box_mm = trimesh.creation.box(extents=(200.0, 200.0, 200.0))
     pose = Pose(origin_m=(0.5, 0.0, 0.0))

@@ -542,6 +542,16 @@ def test_error_message_has_the_documented_form():
     )
 
 
+def test_mesh_unit_defaults_to_metres_and_must_be_known(tmp_path):
+    trimesh.creation.box(extents=(100.0, 200.0, 300.0)).export(tmp_path / "box_mm.stl")
+    data = copy.deepcopy(BASE)
+    data["environment"] = {"meshes": ["box_mm.stl", {"path": "box_mm.stl", "unit": "mm"}, {"path": "box_mm.stl", "unit": "in"}]}
+    m = load_mission(write(tmp_path, data))
+    assert [spec.unit for spec in m.environment.meshes] == ["m", "mm", "in"]
+    lines = problems(tmp_path, mutated(lambda d: d.update(environment={"mesh": {"path": "box_mm.stl", "unit": "cm"}})))
+    assert lines == ["environment.mesh.unit: must be 'mm', 'm' or 'in', got 'cm'"]
+
+
 def test_mesh_that_is_not_a_mesh_is_rejected(tmp_path):
     (tmp_path / "points.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\n")
     (tmp_path / "notes.xyz").write_text("nothing")

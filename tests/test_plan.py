@@ -244,3 +244,32 @@ def test_a_failed_search_is_planned_again_with_the_next_seeds(monkeypatch):
     seeds.clear()
     assert plan_module.plan_mission(free).optimizer_seeds_tried == ()
     assert seeds == [None]
+
+
+def test_truss_given_as_a_mesh_in_millimetres_plans_like_the_truss(tmp_path):
+    """The truss mission with its struts as an STL (closed cylinders and balls that overlap, in mm): the same
+    least clearance as the analytic truss, within the tessellation; summary.json counts the triangles."""
+    import yaml
+
+    from hyperik.clearance.scene import truss_mesh
+
+    data = yaml.safe_load((MISSIONS / "truss_20dof.yaml").read_text())
+    analytic = load_mission(MISSIONS / "truss_20dof.yaml")
+    mesh = truss_mesh(analytic.environment.truss, sections=96, node_subdivisions=3)
+    mesh.apply_scale(1000.0).export(tmp_path / "truss_mm.stl")
+    del data["environment"]["truss"]
+    data["environment"]["mesh"] = {"path": "truss_mm.stl", "unit": "mm"}
+    (tmp_path / "mission.yaml").write_text(yaml.safe_dump(data))
+    mission = load_mission(tmp_path / "mission.yaml")
+    plan = plan_mission(mission)
+    assert plan.success, plan.reason
+    reference = plan_mission(analytic)
+    # a 96-gon's sides lie 0.54 um inside the circle: the mesh's clearance is at most that much larger
+    assert abs(plan.min_clearance_dense_m - reference.min_clearance_dense_m) < 1e-3
+    out = write_plan(plan, tmp_path / "out", (tmp_path / "mission.yaml").read_text(), with_report=False)
+    record = json.loads((out / "summary.json").read_text())["meshes"]
+    # the four longerons of two bays meet end to end at the middle nodes: their caps there (96 triangles
+    # each, one each way round) cancel
+    kept = len(mesh.faces) - 4 * 2 * 96
+    assert record == [{"path": str((tmp_path / "truss_mm.stl").resolve()), "unit": "mm", "triangles": kept,
+                       "file_triangles": len(mesh.faces), "closed": True, "warnings": []}]
