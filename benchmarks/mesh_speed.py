@@ -12,6 +12,7 @@ at the origin, 0.35 m before the truss: about half of them touch it.
   arm's self clearance, which the others do not.
 - python-fcl 0.7 / coal 3.0.3: one capsule-to-BVH distance call per link (OBBRSS for coal), the arm's least.
   coal is optional: ``pip install coal`` (benchmarks/requirements-bench.txt).
+- the yardstick: the same truss as analytic capsules (``environment.truss``), the same calls.
 - agreement: the largest difference of hyperik's uncapped least clearance from coal's (or fcl's) over the arms
   that coal finds apart (both are exact there; inside, fcl and coal give a different depth).
 - load: reading, cleaning and the tree (``hyperik.clearance.meshes.mesh_model``, cold), and the peak of
@@ -185,7 +186,15 @@ def main(argv: list[str] | None = None) -> int:
     print("| triangles | load s | load peak MiB | hyperik cap 30 mm arms/s (median / mean) | hyperik exact arms/s "
           "(median / mean) | python-fcl arms/s | coal arms/s | max diff to coal (apart) | arms colliding |")
     print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
-    rows = []
+    truss = load_mission(ROOT / "missions" / "truss_20dof.yaml").environment.truss
+    analytic = CollisionScene(EnvironmentSpec(truss=truss), radius_m)
+    groups = [arms[i : i + args.batch] for i in range(0, len(arms), args.batch)]
+    capped = rates(lambda: [analytic.clearance_batch(g, CAP_M) for g in groups], len(arms), args.repeats)
+    exact = rates(lambda: [analytic.clearance_batch(g) for g in groups], len(arms), args.repeats)
+    print(f"| analytic truss (30 struts) | - | - | {capped[0]:,.0f} / {capped[1]:,.0f} | {exact[0]:,.0f} / "
+          f"{exact[1]:,.0f} | - | - | - | - |", flush=True)
+    rows = [{"analytic_capped_median": capped[0], "analytic_capped_mean": capped[1],
+             "analytic_exact_median": exact[0], "analytic_exact_mean": exact[1]}]
     with tempfile.TemporaryDirectory() as tmp:
         for size in (float(s) for s in args.sizes.split(",")):
             row = measure(size, arms, args.exact_arms, args.batch, args.repeats, radius_m, Path(tmp))

@@ -10,9 +10,9 @@ triangles) and ``truss_mesh_20dof.yaml``, missions/truss_20dof.yaml with ``envir
     hyperik plan OUT_DIR/truss_mesh_20dof.yaml --out PLAN --no-report
 
 ``check`` measures the plan's trajectory (trajectory.csv) against the mission's mesh with trimesh alone: points
-every ``--step-mm`` along every link of every ``--every``-th row, their least distance to the triangles
-(trimesh's closest points) less the link radius, against the plan's clearance_m of that row (a plan keeps the
-arm outside, so the distance is unsigned)::
+every ``--step-mm`` along every link of every ``--every``-th row and of the row of least clearance, their
+least distance to the triangles (trimesh's closest points) less the link radius, against the plan's
+clearance_m of that row (a plan keeps the arm outside, so the distance is unsigned)::
 
     python benchmarks/truss_as_mesh.py check PLAN OUT_DIR/truss_mesh_20dof.yaml [--every 5 --step-mm 1]
 """
@@ -66,19 +66,28 @@ def check(plan_dir: Path, mission_path: Path, every: int, step_mm: float) -> flo
     mesh.apply_scale(1.0 / UNIT_SCALE[spec.unit])
     mesh.apply_transform(spec.pose.T_base_local)
     with open(plan_dir / "trajectory.csv", newline="", encoding="utf-8") as f:
-        rows = list(csv.DictReader(f))[::every]
+        table = list(csv.DictReader(f))
+    worst_row = min(range(len(table)), key=lambda i: float(table[i]["clearance_m"]))
+    rows = [table[i] for i in sorted(set(range(0, len(table), every)) | {worst_row})]
     n = mission.chain.dof
     worst, least_plan, least_check = 0.0, np.inf, np.inf
+    tri = mesh.triangles
+    lo, hi = tri.min(axis=1), tri.max(axis=1)
     for row in rows:
         q = np.array([float(row[f"q{i}"]) for i in range(1, n + 1)])
-        pts = forward_kinematics(mission.chain, q).p_base_points
-        samples = []
-        for a, b in itertools.pairwise(pts):
-            k = int(np.ceil(np.linalg.norm(b - a) / (step_mm * 1e-3))) + 1
-            samples.append(a + np.linspace(0.0, 1.0, k)[:, None] * (b - a))
-        x = np.concatenate(samples)
-        independent = float(trimesh.proximity.closest_point(mesh, x)[1].min()) - mission.link_radius_m
         planned = float(row["clearance_m"])
+        pts = forward_kinematics(mission.chain, q).p_base_points
+        reach = planned + mission.link_radius_m + 0.005  # the triangles that can be nearest lie this close
+        least = np.inf
+        for a, b in itertools.pairwise(pts):
+            near = np.all((hi >= np.minimum(a, b) - reach) & (lo <= np.maximum(a, b) + reach), axis=1)
+            if not near.any():
+                continue
+            k = int(np.ceil(np.linalg.norm(b - a) / (step_mm * 1e-3))) + 1
+            for x in a + np.linspace(0.0, 1.0, k)[:, None] * (b - a):
+                closest = trimesh.triangles.closest_point(tri[near], np.broadcast_to(x, (int(near.sum()), 3)))
+                least = min(least, float(np.linalg.norm(closest - x, axis=1).min()))
+        independent = least - mission.link_radius_m
         worst = max(worst, abs(independent - planned))
         least_plan, least_check = min(least_plan, planned), min(least_check, independent)
     print(f"{len(rows)} rows of {plan_dir / 'trajectory.csv'} against {stl} ({len(mesh.faces)} triangles), points "
