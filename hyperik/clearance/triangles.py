@@ -63,8 +63,8 @@ def point_triangle_sq(x: np.ndarray, tri: np.ndarray, k: int) -> float:
 def _edge_distance(p: np.ndarray, q: np.ndarray, tri: np.ndarray, k: int, i: int, j: int) -> float:
     """Distance (m) from the segment p-q to the edge from corner i to corner j of triangle k."""
     return _distance(
-        p[0], p[1], p[2], q[0], q[1], q[2], tri[k, i, 0], tri[k, i, 1], tri[k, i, 2], tri[k, j, 0], tri[k, j, 1],
-        tri[k, j, 2],
+        (p[0], p[1], p[2]), (q[0], q[1], q[2]), (tri[k, i, 0], tri[k, i, 1], tri[k, i, 2]),
+        (tri[k, j, 0], tri[k, j, 1], tri[k, j, 2]),
     )
 
 
