@@ -77,9 +77,11 @@ class NodePlan:
 class Plan:
     """A planned mission.  ``trajectory`` is None when the plan failed before timing.  ``p_base_tip``,
     ``k_base_tip`` (K, 3) and ``clearance_m`` (K,) belong to the trajectory's rows.  ``reason`` says why a
-    failed plan failed; ``failed_node`` is the plan node index where the failure sits, if any.  ``approach``
-    and ``retreat`` are the planned transfers (None where the mission gives no start or end); ``phases`` names
-    the trajectory's parts and ``row_phase`` (K,) says for each row the index of its part in ``phases``."""
+    failed plan failed; ``failed_node`` is the plan node index where the failure sits, if any.  ``meshes``: what
+    each mesh file of the environment holds (:meth:`hyperik.clearance.meshes.MeshModel.record`: its triangles,
+    whether it is closed, warnings).  ``approach`` and ``retreat`` are the planned transfers (None where the
+    mission gives no start or end); ``phases`` names the trajectory's parts and ``row_phase`` (K,) says for
+    each row the index of its part in ``phases``."""
 
     mission: Mission
     nodes: tuple[NodePlan, ...]
@@ -96,6 +98,7 @@ class Plan:
     stage_times_s: dict[str, float] = field(default_factory=dict)
     optimizer_seed: int | None = None
     optimizer_seeds_tried: tuple[int, ...] = ()
+    meshes: tuple[dict, ...] = ()
     approach: Transfer | None = None
     retreat: Transfer | None = None
     phases: tuple[str, ...] = (MISSION,)
@@ -188,6 +191,17 @@ def plan_mission(mission: Mission, progress: Progress | None = None, seed_retrie
     the result stays deterministic, and the plan records every seed it tried.
     """
     check_configurations(mission)
+    plan = _plan_seeds(mission, progress, seed_retries)
+    env = mission.environment
+    if env is None or not env.meshes:
+        return plan
+    from hyperik.clearance.meshes import mesh_model
+
+    base = mission.source_path.parent
+    return replace(plan, meshes=tuple(mesh_model(m, base).record() for m in env.meshes))
+
+
+def _plan_seeds(mission: Mission, progress: Progress | None, seed_retries: int) -> Plan:
     base_seed = mission.optimize.seed
     env = mission.environment
     searching = mission.optimize.enabled and mission.optimize.clearance and env is not None and not env.is_empty
