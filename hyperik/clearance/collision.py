@@ -311,6 +311,38 @@ class CollisionScene:
             best = ClearanceReport(float(own[k]), int(i) + 1, f"link {int(j) + 1}")
         return best
 
+    def clearance_terms_batch(self, points: np.ndarray) -> np.ndarray:
+        """(B, M + P) every term the least clearance is the minimum of, for B arms ``points`` (B, M+1, 3): each
+        link's clearance to its nearest obstacle (M, +inf for an empty environment), then each pair of
+        non-adjacent links (P, in the order of :meth:`self_pairs`).  m."""
+        points = np.ascontiguousarray(points, dtype=float)
+        if points.ndim != 3 or points.shape[1] < 2 or points.shape[2] != 3:
+            raise InvalidInputError(f"points: expected shape (B, M+1, 3), got {points.shape}")
+        return np.concatenate([self._environment(points)[0], self._self(points)], axis=1)
+
+    @property
+    def bounds_m(self) -> np.ndarray | None:
+        """(2, 3) the least and greatest corner of the axis-aligned box around every obstacle in the base
+        frame (m), surfaces included; None for an empty environment."""
+        lows, highs = [], []
+        if len(self._caps.radius_m):
+            r = self._caps.radius_m[:, None]
+            lows.append(np.minimum(self._caps.a, self._caps.b) - r)
+            highs.append(np.maximum(self._caps.a, self._caps.b) + r)
+        half = [self._box_half, np.column_stack([self._cyl_radius, self._cyl_radius, self._cyl_half])]
+        for T, h in zip((self._box_T, self._cyl_T), half):
+            corners = np.array(np.meshgrid([-1.0, 1.0], [-1.0, 1.0], [-1.0, 1.0])).reshape(3, -1).T  # (8, 3)
+            world = np.einsum("kij,kcj->kci", T[:, :3, :3], corners[None] * h[:, None, :]) + T[:, None, :3, 3]
+            lows.append(world.reshape(-1, 3))
+            highs.append(world.reshape(-1, 3))
+        for mesh in self._meshes:
+            lows.append(mesh.bounds[:1])
+            highs.append(mesh.bounds[1:])
+        lows = [x for x in lows if len(x)]
+        if not lows:
+            return None
+        return np.array([np.concatenate(lows).min(axis=0), np.concatenate([x for x in highs if len(x)]).max(axis=0)])
+
     def clearance_batch(self, points: np.ndarray, cap_m: float = np.inf) -> np.ndarray:
         """(B,) least clearance (m) of each of B arms given as points (B, M+1, 3), or ``cap_m`` where that is
         smaller (the search, which seeks no clearance beyond a cap, need not measure it)."""

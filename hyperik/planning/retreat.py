@@ -1,0 +1,381 @@
+"""The retreat: a collision-free joint path that takes the arm from a configuration deep inside the structure to
+one with every link outside the structure's bounding box (its reverse is the approach).
+
+The method is resolved-rate motion with the redundancy spent on clearance.  Every step solves a small quadratic
+programme in the joint step ``dq``: the tip's task (its position, 3 rows) in least squares, every clearance term
+that is near the margin (each link against its nearest obstacle, each pair of non-adjacent links) held by its
+linearisation ``c + g dq >= margin + standoff`` (at most ``push_m`` gained per step), the joints inside their
+limits and within ``joint_step_rad`` of where they are.  Gradients are finite differences of one batch of n+1
+arms.  A step is kept only when the straight joint segment to it is clear at the margin on dense samples
+(``check_step_rad``); otherwise it is halved.
+
+The tip is led in up to three phases:
+
+1. retrace: backwards along the arm's own axis polyline at ``q_goal`` (from the tip along -k, the last link,
+   then link after link towards the base), a corridor the arm's body held clear, until the tip is outside the
+   bounding box by the link radius and the margin;
+2. pull out: straight away from the box's centre, until every link is outside the box by the margin;
+3. (with ``q_outside``) in joint space towards ``q_outside``, until the straight joint segment there is clear.
+
+Everything is deterministic: no random numbers, a fixed order of operations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, NamedTuple
+
+import numpy as np
+from scipy.optimize import minimize
+
+from hyperik.clearance.collision import CollisionScene, segment_box_signed_distance
+from hyperik.errors import InvalidInputError, SolverError
+from hyperik.kinematics.chain import Chain, forward_kinematics
+
+DIRECTION_TOL_RAD = 1e-6  # a given tool direction must agree with the one of q_goal to this
+
+
+@dataclass(frozen=True)
+class RetreatSettings:
+    """How the retreat steps.  Lengths in m, angles in rad.
+
+    ``step_m``: the tip's advance per step; ``joint_step_rad``: the largest change of a joint in one step;
+    ``check_step_rad``: the spacing of the dense samples of every straight joint segment; ``standoff_m``: the
+    clearance a step seeks above the margin; ``reach_m``: terms within the margin plus this enter a step;
+    ``push_m``: the most a term is asked to gain in one step; ``damping_m_per_rad``: the tip error one radian
+    of joint motion weighs as; ``track_tol_m``: the tip's progress waits while it is farther than this from
+    its target; ``max_steps``: steps of the three phases together; ``halvings``: how often a blocked step is
+    halved before the phase stalls; ``line_every``: the steps between checks of the segment to ``q_outside``;
+    ``fd_step_rad``: the finite-difference step.
+    """
+
+    step_m: float = 0.005
+    joint_step_rad: float = np.radians(1.0)
+    check_step_rad: float = np.radians(0.25)
+    standoff_m: float = 0.01
+    reach_m: float = 0.03
+    push_m: float = 0.003
+    damping_m_per_rad: float = 0.005
+    track_tol_m: float = 0.002
+    max_steps: int = 4000
+    halvings: int = 6
+    line_every: int = 10
+    fd_step_rad: float = 1e-6
+
+
+@dataclass(frozen=True)
+class Retreat:
+    """A retreat: the waypoints ``q_rad`` (K, n) from ``q_goal`` (first, exactly) to the last configuration,
+    how it ends (``"outside"``: every link outside the bounding box by the margin; ``"line"``: the straight joint
+    segment from the last waypoint to ``q_outside`` is clear), the least clearance on the dense samples of the
+    whole path (m) and the joint-path length (the sum of the norms of the joint steps, rad)."""
+
+    q_rad: np.ndarray
+    ends: str
+    clearance_m: float
+    length_rad: float
+
+
+@dataclass(frozen=True)
+class _Context:
+    """What every step needs: the chain, the scene, the margin (m), the box around the obstacles (2, 3) m and
+    the settings."""
+
+    chain: Chain
+    scene: CollisionScene
+    margin_m: float
+    box_m: np.ndarray
+    settings: RetreatSettings
+
+
+class _Linear(NamedTuple):
+    """The arm at q linearised: its points (M+1, 3) m and their Jacobian (M+1, 3, n) m/rad, the clearance
+    terms (T,) m and their gradients (T, n) m/rad."""
+
+    points: np.ndarray
+    points_jac: np.ndarray
+    terms: np.ndarray
+    terms_jac: np.ndarray
+
+
+class _Task(NamedTuple):
+    """A step's least-squares task: rows ``J`` (r, n) and the wanted change ``e`` (r,), and the weight (r,)
+    of each row."""
+
+    J: np.ndarray
+    e: np.ndarray
+    weight: np.ndarray
+
+
+# ------------------------------------------------------------------------------------------------------------
+# checks
+
+
+def sample_segment(q_a: np.ndarray, q_b: np.ndarray, step_rad: float) -> np.ndarray:
+    """(S, n) joint vectors along the straight segment q_a -> q_b (n,) rad, both ends included, no joint moving
+    more than ``step_rad`` between consecutive samples."""
+    count = max(1, int(np.ceil(np.max(np.abs(q_b - q_a)) / step_rad)))
+    s = np.linspace(0.0, 1.0, count + 1)[:, None]
+    return q_a + (q_b - q_a) * s
+
+
+def segment_clearance_m(chain: Chain, scene: CollisionScene, q_a: np.ndarray, q_b: np.ndarray, step_rad: float) -> float:
+    """The least clearance (m) of the arm on the dense samples (:func:`sample_segment`) of q_a -> q_b (n,)."""
+    q = sample_segment(q_a, q_b, step_rad)
+    return float(scene.clearance_batch(forward_kinematics(chain, q).p_base_points).min())
+
+
+def path_clearance_m(chain: Chain, scene: CollisionScene, q_rad: np.ndarray, step_rad: float) -> float:
+    """The least clearance (m) on the dense samples of the piecewise-linear joint path through ``q_rad`` (K, n)."""
+    if len(q_rad) == 1:
+        return float(scene.clearance(forward_kinematics(chain, q_rad[0]).p_base_points))
+    return min(segment_clearance_m(chain, scene, a, b, step_rad) for a, b in zip(q_rad[:-1], q_rad[1:]))
+
+
+def path_length_rad(q_rad: np.ndarray) -> float:
+    """The sum of the Euclidean norms of the joint steps of ``q_rad`` (K, n), rad."""
+    return float(np.linalg.norm(np.diff(q_rad, axis=0), axis=1).sum())
+
+
+def box_clearances_m(box_m: np.ndarray, points: np.ndarray, radius_m: float) -> np.ndarray:
+    """(M,) signed distance (m) of each capsule link of ``points`` (M+1, 3) from the box ``box_m`` (2, 3)
+    (lower, upper corner), negative inside: how far outside the box each link is."""
+    centre, half = box_m.mean(axis=0), (box_m[1] - box_m[0]) / 2.0
+    return segment_box_signed_distance(points[:-1] - centre, points[1:] - centre, half) - radius_m
+
+
+def point_box_distance_m(box_m: np.ndarray, point: np.ndarray) -> float:
+    """Signed distance (m) of ``point`` (3,) from the box ``box_m`` (2, 3), negative inside."""
+    centre, half = box_m.mean(axis=0), (box_m[1] - box_m[0]) / 2.0
+    d = np.abs(point - centre) - half
+    return float(np.linalg.norm(np.maximum(d, 0.0)) + min(d.max(), 0.0))
+
+
+# ------------------------------------------------------------------------------------------------------------
+# one step
+
+
+def _linearize(ctx: _Context, q: np.ndarray) -> _Linear:
+    """The arm at ``q`` (n,) and its finite-difference derivatives, from one batch of n+1 arms."""
+    n, h = q.shape[0], ctx.settings.fd_step_rad
+    points = forward_kinematics(ctx.chain, np.vstack([q, q + h * np.eye(n)])).p_base_points  # (n+1, M+1, 3)
+    terms = ctx.scene.clearance_terms_batch(points)
+    finite = np.isfinite(terms[0])
+    terms = terms[:, finite]
+    points_jac = np.moveaxis((points[1:] - points[0]) / h, 0, -1)
+    return _Linear(points[0], points_jac, terms[0], ((terms[1:] - terms[0]) / h).T)
+
+
+def _solve_step(ctx: _Context, q: np.ndarray, lin: _Linear, task: _Task, joint_step_rad: float) -> np.ndarray:
+    """The joint step (n,) rad: the task in least squares, damped, the near clearance terms held, the joints
+    inside their limits and within ``joint_step_rad``."""
+    s = ctx.settings
+    n = q.shape[0]
+    A = np.vstack([task.weight[:, None] * task.J, s.damping_m_per_rad * np.eye(n)])
+    b = np.concatenate([task.weight * task.e, np.zeros(n)])
+    H, g = A.T @ A, A.T @ b
+    near = lin.terms < ctx.margin_m + s.reach_m
+    G = lin.terms_jac[near]
+    need = np.minimum(ctx.margin_m + s.standoff_m - lin.terms[near], s.push_m)
+    constraints = [{"type": "ineq", "fun": lambda x: G @ x - need, "jac": lambda x: G}] if near.any() else []
+    limit = ctx.chain.joint_limit_rad
+    bounds = list(zip(np.maximum(-joint_step_rad, -limit - q), np.minimum(joint_step_rad, limit - q)))
+    result = minimize(
+        lambda x: (0.5 * x @ H @ x - g @ x, H @ x - g), np.zeros(n), jac=True, method="SLSQP", bounds=bounds,
+        constraints=constraints, options={"maxiter": 100, "ftol": 1e-12},
+    )
+    return result.x
+
+
+def _advance(ctx: _Context, q: np.ndarray, task_of: Callable[[_Linear, float], _Task]
+             ) -> tuple[np.ndarray, float] | None:
+    """The next configuration (n,) from ``q`` and the scale of the step taken: a step towards
+    ``task_of(lin, scale)``, scale 1, then halved while the segment to it is blocked; None when every halving
+    is blocked."""
+    s = ctx.settings
+    lin = _linearize(ctx, q)
+    limit = ctx.chain.joint_limit_rad
+    scale = 1.0
+    for _ in range(s.halvings + 1):
+        q_next = np.clip(q + _solve_step(ctx, q, lin, task_of(lin, scale), scale * s.joint_step_rad), -limit, limit)
+        if segment_clearance_m(ctx.chain, ctx.scene, q, q_next, s.check_step_rad) >= ctx.margin_m:
+            return q_next, scale
+        scale /= 2.0
+    return None
+
+
+def _tip_task(lin: _Linear, target_m: np.ndarray) -> _Task:
+    """The tip (the last point) towards ``target_m`` (3,)."""
+    return _Task(lin.points_jac[-1], target_m - lin.points[-1], np.ones(3))
+
+
+# ------------------------------------------------------------------------------------------------------------
+# the tip's guides
+
+
+class Polyline(NamedTuple):
+    """A polyline of vertices (V, 3) m by arc length: the cumulative arc (V,) m at each vertex."""
+
+    vertices: np.ndarray
+    arc_m: np.ndarray
+
+
+def polyline(vertices: np.ndarray) -> Polyline:
+    """The polyline through ``vertices`` (V, 3) m (consecutive ones distinct), by arc length."""
+    lengths = np.linalg.norm(np.diff(vertices, axis=0), axis=1)
+    return Polyline(np.asarray(vertices, dtype=float), np.concatenate([[0.0], np.cumsum(lengths)]))
+
+
+def polyline_point(line: Polyline, s_m: float) -> np.ndarray:
+    """The point (3,) at arc length ``s_m`` along ``line`` (clamped to its ends)."""
+    s_m = min(max(s_m, 0.0), line.arc_m[-1])
+    i = min(int(np.searchsorted(line.arc_m, s_m, side="right")) - 1, len(line.arc_m) - 2)
+    t = (s_m - line.arc_m[i]) / (line.arc_m[i + 1] - line.arc_m[i])
+    return line.vertices[i] + t * (line.vertices[i + 1] - line.vertices[i])
+
+
+def _lead(ctx: _Context, q: np.ndarray, guide: Callable[[float], np.ndarray], done: Callable[[np.ndarray], bool],
+          budget: int) -> tuple[list[np.ndarray], bool]:
+    """Lead the tip along ``guide(s)`` (s in m from 0) from ``q`` (n,) until ``done(q)``: (the configurations
+    reached after ``q``, whether ``done``).  The guide's parameter advances by ``step_m`` a step while the tip
+    keeps within ``track_tol_m`` of its target; at most ``budget`` steps."""
+    s = ctx.settings
+    path: list[np.ndarray] = []
+    along = 0.0  # the guide's parameter the tip has reached
+    for _ in range(budget):
+        if done(q):
+            return path, True
+
+        def task_of(lin: _Linear, scale: float) -> _Task:
+            return _tip_task(lin, guide(along + scale * s.step_m))
+
+        stepped = _advance(ctx, q, task_of)
+        if stepped is None:
+            return path, False
+        q, scale = stepped
+        path.append(q)
+        tip = forward_kinematics(ctx.chain, q).p_base_tip
+        if np.linalg.norm(tip - guide(along + scale * s.step_m)) <= s.track_tol_m:
+            along += scale * s.step_m
+    return path, done(q)
+
+
+def _pull_joints(ctx: _Context, q: np.ndarray, q_outside: np.ndarray, budget: int) -> tuple[list[np.ndarray], bool]:
+    """Step in joint space from ``q`` towards ``q_outside`` (n,), clearance held, until the straight segment to
+    ``q_outside`` is clear: (the configurations reached after ``q``, whether it is)."""
+    s = ctx.settings
+    n = q.shape[0]
+    path: list[np.ndarray] = []
+    for k in range(budget):
+        if k % s.line_every == 0 and _line_clear(ctx, q, q_outside):
+            return path, True
+
+        def task_of(lin: _Linear, scale: float) -> _Task:
+            return _Task(np.eye(n), q_outside - q, np.ones(n))
+
+        stepped = _advance(ctx, q, task_of)
+        if stepped is None:
+            break
+        q = stepped[0]
+        path.append(q)
+    return path, _line_clear(ctx, q, q_outside)
+
+
+def _line_clear(ctx: _Context, q: np.ndarray, q_outside: np.ndarray) -> bool:
+    return segment_clearance_m(ctx.chain, ctx.scene, q, q_outside, ctx.settings.check_step_rad) >= ctx.margin_m
+
+
+# ------------------------------------------------------------------------------------------------------------
+# the retreat
+
+
+def _checked_goal(chain: Chain, scene: CollisionScene, q_goal: np.ndarray, k_goal: np.ndarray | None,
+                  margin_m: float) -> np.ndarray:
+    """``q_goal`` as a float (n,) array, checked: inside the limits, clear at the margin, its tool along
+    ``k_goal`` where that is given."""
+    q = chain.check_joints(q_goal)
+    if q.ndim != 1:
+        raise InvalidInputError(f"q_goal: expected one joint vector of {chain.dof}, got shape {q.shape}")
+    if np.max(np.abs(q)) > chain.joint_limit_rad + 1e-12:
+        raise InvalidInputError("q_goal: a joint lies beyond the joint limit")
+    pose = forward_kinematics(chain, q)
+    if k_goal is not None:
+        k = np.asarray(k_goal, dtype=float)
+        if k.shape != (3,) or not np.all(np.isfinite(k)) or np.linalg.norm(k) == 0:
+            raise InvalidInputError(f"k_goal: expected a non-zero direction (3,), got {k_goal!r}")
+        turn = np.arctan2(np.linalg.norm(np.cross(pose.k_base_tip, k)), pose.k_base_tip @ k)
+        if turn > DIRECTION_TOL_RAD:
+            raise InvalidInputError(f"k_goal: {np.degrees(turn):.3g} deg from the tool direction of q_goal")
+    clearance = scene.clearance(pose.p_base_points)
+    if clearance < margin_m:
+        raise InvalidInputError(f"q_goal: clearance {clearance * 1e3:.2f} mm, below the margin")
+    return q
+
+
+def retreat_path(
+    chain: Chain,
+    scene: CollisionScene,
+    q_goal: np.ndarray,
+    margin_m: float,
+    k_goal: np.ndarray | None = None,
+    q_outside: np.ndarray | None = None,
+    settings: RetreatSettings = RetreatSettings(),
+) -> Retreat:
+    """A clear joint path from ``q_goal`` (n,) rad out of the structure of ``scene`` (see the module).
+
+    ``k_goal`` (3,), where given, must be the tool direction of ``q_goal`` (the retreat starts along -k_goal).
+    With ``q_outside`` (n,) the path may end earlier or later: where the straight joint segment to
+    ``q_outside`` is clear (``ends == "line"``).  Every waypoint is inside the joint limits and the
+    piecewise-linear path through them is clear at ``margin_m`` on samples ``check_step_rad`` apart.  Raises
+    :class:`InvalidInputError` for a bad input and :class:`SolverError` where the retreat stalls.
+    """
+    q = _checked_goal(chain, scene, q_goal, k_goal, margin_m)
+    box = scene.bounds_m
+    if box is None:
+        return _finish(chain, scene, [q], "outside", settings)
+    ctx = _Context(chain, scene, float(margin_m), box, settings)
+    radius = scene.link_radius_m
+
+    def outside(x: np.ndarray) -> bool:
+        points = forward_kinematics(chain, x).p_base_points
+        return bool(np.all(box_clearances_m(box, points, radius) >= margin_m))
+
+    def line(x: np.ndarray) -> bool:
+        return q_outside is not None and _line_clear(ctx, x, q_outside)
+
+    path = [q]
+    if outside(q) or line(q):
+        return _finish(chain, scene, path, "line" if line(q) and not outside(q) else "outside", settings)
+    # 1. retrace the arm's axis from the tip
+    trail = polyline(forward_kinematics(chain, q).p_base_points[::-1])
+
+    def tip_out(x: np.ndarray) -> bool:
+        return point_box_distance_m(box, forward_kinematics(chain, x).p_base_tip) > radius + margin_m
+
+    steps, _ = _lead(ctx, q, lambda s: polyline_point(trail, s), lambda x: tip_out(x) or outside(x),
+                     settings.max_steps)
+    path += steps
+    if not tip_out(path[-1]) and not outside(path[-1]):
+        raise SolverError(f"retreat: the tip stalled inside the structure after {len(path) - 1} steps")
+    # 2. pull the tip away from the box's centre
+    exit_m = forward_kinematics(chain, path[-1]).p_base_tip
+    away = exit_m - box.mean(axis=0)
+    away /= np.linalg.norm(away)
+    steps, done = _lead(ctx, path[-1], lambda s: exit_m + s * away, outside, settings.max_steps - len(path) + 1)
+    path += steps
+    if not done:
+        raise SolverError(f"retreat: a link stalled inside the structure after {len(path) - 1} steps")
+    if q_outside is None:
+        return _finish(chain, scene, path, "outside", settings)
+    # 3. on towards q_outside in joint space
+    q_out = chain.check_joints(q_outside)
+    steps, done = _pull_joints(ctx, path[-1], q_out, max(settings.max_steps - len(path) + 1, 1))
+    if not done:
+        return _finish(chain, scene, path, "outside", settings)
+    return _finish(chain, scene, path + steps, "line", settings)
+
+
+def _finish(chain: Chain, scene: CollisionScene, path: list[np.ndarray], ends: str, settings: RetreatSettings
+            ) -> Retreat:
+    q = np.array(path)
+    return Retreat(q, ends, path_clearance_m(chain, scene, q, settings.check_step_rad), path_length_rad(q))
