@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from typing import Callable, NamedTuple
 
 import numpy as np
-from scipy.optimize import minimize
+from scipy.optimize import nnls
 
 from hyperik.clearance.collision import CollisionScene, segment_box_signed_distance
 from hyperik.errors import InvalidInputError, SolverError
@@ -166,25 +166,43 @@ def _linearize(ctx: _Context, q: np.ndarray) -> _Linear:
     return _Linear(points[0], points_jac, terms[0], ((terms[1:] - terms[0]) / h).T)
 
 
-def _solve_step(ctx: _Context, q: np.ndarray, lin: _Linear, task: _Task, joint_step_rad: float) -> np.ndarray:
+def least_squares_with_inequalities(A: np.ndarray, b: np.ndarray, C: np.ndarray, d: np.ndarray) -> np.ndarray | None:
+    """The x (n,) that minimises ``|A x - b|`` subject to ``C x >= d``, for ``A`` (r, n) of full column rank
+    and ``C`` (m, n); None where no x meets the constraints.
+
+    The least-squares problem becomes a least-distance one in ``y = R x - c`` (``A = Q R``), solved by
+    non-negative least squares (Lawson and Hanson, Solving Least Squares Problems, ch. 23).
+    """
+    Q, R = np.linalg.qr(A)
+    c = Q.T @ b
+    E = np.linalg.solve(R.T, C.T).T  # C R^-1
+    f = d - E @ c
+    u, _ = nnls(np.vstack([E.T, f[None]]), np.concatenate([np.zeros(A.shape[1]), [1.0]]), maxiter=50 * len(f))
+    residual = np.vstack([E.T, f[None]]) @ u - np.concatenate([np.zeros(A.shape[1]), [1.0]])
+    if abs(residual[-1]) < 1e-12:
+        return None
+    y = -residual[:-1] / residual[-1]
+    return np.linalg.solve(R, y + c)
+
+
+def _solve_step(ctx: _Context, q: np.ndarray, lin: _Linear, task: _Task, joint_step_rad: float) -> np.ndarray | None:
     """The joint step (n,) rad: the task in least squares, damped, the near clearance terms held, the joints
-    inside their limits and within ``joint_step_rad``."""
+    inside their limits and within ``joint_step_rad``; None where those cannot all hold."""
     s = ctx.settings
     n = q.shape[0]
     A = np.vstack([task.weight[:, None] * task.J, s.damping_m_per_rad * np.eye(n)])
     b = np.concatenate([task.weight * task.e, np.zeros(n)])
-    H, g = A.T @ A, A.T @ b
     near = lin.terms < ctx.margin_m + s.reach_m
-    G = lin.terms_jac[near]
-    need = np.minimum(ctx.margin_m + s.standoff_m - lin.terms[near], s.push_m)
-    constraints = [{"type": "ineq", "fun": lambda x: G @ x - need, "jac": lambda x: G}] if near.any() else []
     limit = ctx.chain.joint_limit_rad
-    bounds = list(zip(np.maximum(-joint_step_rad, -limit - q), np.minimum(joint_step_rad, limit - q)))
-    result = minimize(
-        lambda x: (0.5 * x @ H @ x - g @ x, H @ x - g), np.zeros(n), jac=True, method="SLSQP", bounds=bounds,
-        constraints=constraints, options={"maxiter": 100, "ftol": 1e-12},
-    )
-    return result.x
+    low, high = np.maximum(-joint_step_rad, -limit - q), np.minimum(joint_step_rad, limit - q)
+    C = np.vstack([lin.terms_jac[near], np.eye(n), -np.eye(n)])
+    short = ctx.margin_m + s.standoff_m - lin.terms[near]  # how far each near term is below its aim
+    # the terms gain up to push_m; where they cannot, they keep what they have; else they keep above the margin
+    for need in (np.minimum(short, s.push_m), np.minimum(short, 0.0), (ctx.margin_m - lin.terms[near]) / 2.0):
+        dq = least_squares_with_inequalities(A, b, C, np.concatenate([need, low, -high]))
+        if dq is not None:
+            return dq
+    return None
 
 
 def _advance(ctx: _Context, q: np.ndarray, task_of: Callable[[_Linear, float], _Task]
@@ -197,7 +215,10 @@ def _advance(ctx: _Context, q: np.ndarray, task_of: Callable[[_Linear, float], _
     limit = ctx.chain.joint_limit_rad
     scale = 1.0
     for _ in range(s.halvings + 1):
-        q_next = np.clip(q + _solve_step(ctx, q, lin, task_of(lin, scale), scale * s.joint_step_rad), -limit, limit)
+        dq = _solve_step(ctx, q, lin, task_of(lin, scale), scale * s.joint_step_rad)
+        if dq is None:
+            return None
+        q_next = np.clip(q + dq, -limit, limit)
         if segment_clearance_m(ctx.chain, ctx.scene, q, q_next, s.check_step_rad) >= ctx.margin_m:
             return q_next, scale
         scale /= 2.0
