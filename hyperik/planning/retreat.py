@@ -15,15 +15,19 @@ The tip is led in up to three phases:
    then link after link towards the base), a corridor the arm's body held clear, until the tip is outside the
    bounding box by the link radius and the margin;
 2. pull out: straight away from the box's centre, until every link is outside the box by the margin;
-3. (with ``q_outside``) in joint space towards ``q_outside``, until the straight joint segment there is clear.
+3. (with ``q_outside``) every point of the arm straight towards its place at ``q_outside`` (in the workspace,
+   where the way from just outside the box to a stowed pose behind the base runs away from the structure),
+   until the straight joint segment to ``q_outside`` is clear.
 
 Everything is deterministic: no random numbers, a fixed order of operations.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, NamedTuple
+from itertools import pairwise
+from typing import NamedTuple
 
 import numpy as np
 from scipy.optimize import nnls
@@ -45,7 +49,8 @@ class RetreatSettings:
     ``push_m``: the most a term is asked to gain in one step; ``damping_m_per_rad``: the tip error one radian
     of joint motion weighs as; ``track_tol_m``: the tip's progress waits while it is farther than this from
     its target; ``max_steps``: steps of the three phases together; ``halvings``: how often a blocked step is
-    halved before the phase stalls; ``line_every``: the steps between checks of the segment to ``q_outside``;
+    halved before the phase stalls; ``line_every``: the steps between checks of the segment to ``q_outside``; ``gather_m``: the most
+    a point is asked to move towards its place at ``q_outside`` in one step;
     ``fd_step_rad``: the finite-difference step.
     """
 
@@ -60,14 +65,15 @@ class RetreatSettings:
     max_steps: int = 4000
     halvings: int = 6
     line_every: int = 10
+    gather_m: float = 0.05
     fd_step_rad: float = 1e-6
 
 
 @dataclass(frozen=True)
 class Retreat:
     """A retreat: the waypoints ``q_rad`` (K, n) from ``q_goal`` (first, exactly) to the last configuration,
-    how it ends (``"outside"``: every link outside the bounding box by the margin; ``"line"``: the straight joint
-    segment from the last waypoint to ``q_outside`` is clear), the least clearance on the dense samples of the
+    how it ends (``"outside"``: the last waypoint has every link outside the bounding box by the margin;
+    ``"line"``: the last waypoint is ``q_outside``, reached by a clear straight joint segment), the least clearance on the dense samples of the
     whole path (m) and the joint-path length (the sum of the norms of the joint steps, rad)."""
 
     q_rad: np.ndarray
@@ -129,7 +135,7 @@ def path_clearance_m(chain: Chain, scene: CollisionScene, q_rad: np.ndarray, ste
     """The least clearance (m) on the dense samples of the piecewise-linear joint path through ``q_rad`` (K, n)."""
     if len(q_rad) == 1:
         return float(scene.clearance(forward_kinematics(chain, q_rad[0]).p_base_points))
-    return min(segment_clearance_m(chain, scene, a, b, step_rad) for a, b in zip(q_rad[:-1], q_rad[1:]))
+    return min(segment_clearance_m(chain, scene, a, b, step_rad) for a, b in pairwise(q_rad))
 
 
 def path_length_rad(q_rad: np.ndarray) -> float:
@@ -267,7 +273,7 @@ def _lead(ctx: _Context, q: np.ndarray, guide: Callable[[float], np.ndarray], do
         if done(q):
             return path, True
 
-        def task_of(lin: _Linear, scale: float) -> _Task:
+        def task_of(lin: _Linear, scale: float, along: float = along) -> _Task:
             return _tip_task(lin, guide(along + scale * s.step_m))
 
         stepped = _advance(ctx, q, task_of)
@@ -281,19 +287,23 @@ def _lead(ctx: _Context, q: np.ndarray, guide: Callable[[float], np.ndarray], do
     return path, done(q)
 
 
-def _pull_joints(ctx: _Context, q: np.ndarray, q_outside: np.ndarray, budget: int) -> tuple[list[np.ndarray], bool]:
-    """Step in joint space from ``q`` towards ``q_outside`` (n,), clearance held, until the straight segment to
+def _gather(ctx: _Context, q: np.ndarray, q_outside: np.ndarray, budget: int) -> tuple[list[np.ndarray], bool]:
+    """Move every point of the arm from ``q`` (n,) straight towards its place at ``q_outside`` (n,) (at most
+    ``gather_m`` a step asked of the farthest), clearance held, until the straight joint segment to
     ``q_outside`` is clear: (the configurations reached after ``q``, whether it is)."""
     s = ctx.settings
     n = q.shape[0]
+    points_out = forward_kinematics(ctx.chain, q_outside).p_base_points
     path: list[np.ndarray] = []
+
+    def task_of(lin: _Linear, scale: float) -> _Task:
+        e = points_out - lin.points
+        e *= scale * min(1.0, s.gather_m / max(np.max(np.linalg.norm(e, axis=1)), 1e-300))
+        return _Task(lin.points_jac.reshape(-1, n), e.ravel(), np.ones(e.size))
+
     for k in range(budget):
         if k % s.line_every == 0 and _line_clear(ctx, q, q_outside):
             return path, True
-
-        def task_of(lin: _Linear, scale: float) -> _Task:
-            return _Task(np.eye(n), q_outside - q, np.ones(n))
-
         stepped = _advance(ctx, q, task_of)
         if stepped is None:
             break
@@ -345,8 +355,9 @@ def retreat_path(
     """A clear joint path from ``q_goal`` (n,) rad out of the structure of ``scene`` (see the module).
 
     ``k_goal`` (3,), where given, must be the tool direction of ``q_goal`` (the retreat starts along -k_goal).
-    With ``q_outside`` (n,) the path may end earlier or later: where the straight joint segment to
-    ``q_outside`` is clear (``ends == "line"``).  Every waypoint is inside the joint limits and the
+    With ``q_outside`` (n,) (a clear configuration outside, such as the stowed coil) the path goes on until
+    the straight joint segment to ``q_outside`` is clear and ends there (``ends == "line"``); where it cannot,
+    it ends outside the box as without it (``ends == "outside"``).  Every waypoint is inside the joint limits and the
     piecewise-linear path through them is clear at ``margin_m`` on samples ``check_step_rad`` apart.  Raises
     :class:`InvalidInputError` for a bad input and :class:`SolverError` where the retreat stalls.
     """
@@ -365,8 +376,10 @@ def retreat_path(
         return q_outside is not None and _line_clear(ctx, x, q_outside)
 
     path = [q]
-    if outside(q) or line(q):
-        return _finish(chain, scene, path, "line" if line(q) and not outside(q) else "outside", settings)
+    if outside(q):
+        return _finish(chain, scene, path, "outside", settings)
+    if line(q):
+        return _finish(chain, scene, path + [chain.check_joints(q_outside)], "line", settings)
     # 1. retrace the arm's axis from the tip
     trail = polyline(forward_kinematics(chain, q).p_base_points[::-1])
 
@@ -388,12 +401,12 @@ def retreat_path(
         raise SolverError(f"retreat: a link stalled inside the structure after {len(path) - 1} steps")
     if q_outside is None:
         return _finish(chain, scene, path, "outside", settings)
-    # 3. on towards q_outside in joint space
+    # 3. on towards q_outside, point by point
     q_out = chain.check_joints(q_outside)
-    steps, done = _pull_joints(ctx, path[-1], q_out, max(settings.max_steps - len(path) + 1, 1))
+    steps, done = _gather(ctx, path[-1], q_out, max(settings.max_steps - len(path) + 1, 1))
     if not done:
         return _finish(chain, scene, path, "outside", settings)
-    return _finish(chain, scene, path + steps, "line", settings)
+    return _finish(chain, scene, path + steps + [q_out], "line", settings)
 
 
 def _finish(chain: Chain, scene: CollisionScene, path: list[np.ndarray], ends: str, settings: RetreatSettings
