@@ -15,9 +15,11 @@ The tip is led in up to three phases:
    then link after link towards the base), a corridor the arm's body held clear, until the tip is outside the
    bounding box by the link radius and the margin;
 2. pull out: straight away from the box's centre, until every link is outside the box by the margin;
-3. (with ``q_outside``) every point of the arm straight towards its place at ``q_outside`` (in the workspace,
-   where the way from just outside the box to a stowed pose behind the base runs away from the structure),
-   until the straight joint segment to ``q_outside`` is clear.
+3. (with ``q_outside``) from where the pull ended (or, where that leads nowhere, from the tip's exit) every
+   point of the arm straight towards its place at ``q_outside`` (in the workspace, where the way from just
+   outside the box to a stowed pose behind the base runs away from the structure), until the straight joint
+   segment to ``q_outside`` is clear.  Where the pull stalls (its tip can meet the arm's own base), this
+   phase is what takes the body out.
 
 Everything is deterministic: no random numbers, a fixed order of operations.
 """
@@ -48,10 +50,11 @@ class RetreatSettings:
     clearance a step seeks above the margin; ``reach_m``: terms within the margin plus this enter a step;
     ``push_m``: the most a term is asked to gain in one step; ``damping_m_per_rad``: the tip error one radian
     of joint motion weighs as; ``track_tol_m``: the tip's progress waits while it is farther than this from
-    its target; ``max_steps``: steps of the three phases together; ``halvings``: how often a blocked step is
-    halved before the phase stalls; ``line_every``: the steps between checks of the segment to ``q_outside``; ``gather_m``: the most
-    a point is asked to move towards its place at ``q_outside`` in one step;
-    ``fd_step_rad``: the finite-difference step.
+    its target; ``max_steps``: the most steps of one phase; ``stall_steps``: a phase stops after this many
+    steps without progress (along the tip's guide, or of the farthest point by ``track_tol_m``);
+    ``halvings``: how often a blocked step is halved before the phase stalls; ``line_every``: the steps
+    between checks of the segment to ``q_outside``; ``gather_m``: the most a point is asked to move towards
+    its place at ``q_outside`` in one step; ``fd_step_rad``: the finite-difference step.
     """
 
     step_m: float = 0.005
@@ -63,6 +66,7 @@ class RetreatSettings:
     damping_m_per_rad: float = 0.005
     track_tol_m: float = 0.002
     max_steps: int = 4000
+    stall_steps: int = 100
     halvings: int = 6
     line_every: int = 10
     gather_m: float = 0.05
@@ -73,8 +77,9 @@ class RetreatSettings:
 class Retreat:
     """A retreat: the waypoints ``q_rad`` (K, n) from ``q_goal`` (first, exactly) to the last configuration,
     how it ends (``"outside"``: the last waypoint has every link outside the bounding box by the margin;
-    ``"line"``: the last waypoint is ``q_outside``, reached by a clear straight joint segment), the least clearance on the dense samples of the
-    whole path (m) and the joint-path length (the sum of the norms of the joint steps, rad)."""
+    ``"line"``: the last waypoint is ``q_outside``, reached by a clear straight joint segment), the least
+    clearance on the dense samples of the whole path (m) and the joint-path length (the sum of the norms of
+    the joint steps, rad)."""
 
     q_rad: np.ndarray
     ends: str
@@ -125,7 +130,9 @@ def sample_segment(q_a: np.ndarray, q_b: np.ndarray, step_rad: float) -> np.ndar
     return q_a + (q_b - q_a) * s
 
 
-def segment_clearance_m(chain: Chain, scene: CollisionScene, q_a: np.ndarray, q_b: np.ndarray, step_rad: float) -> float:
+def segment_clearance_m(
+    chain: Chain, scene: CollisionScene, q_a: np.ndarray, q_b: np.ndarray, step_rad: float
+) -> float:
     """The least clearance (m) of the arm on the dense samples (:func:`sample_segment`) of q_a -> q_b (n,)."""
     q = sample_segment(q_a, q_b, step_rad)
     return float(scene.clearance_batch(forward_kinematics(chain, q).p_base_points).min())
@@ -172,7 +179,9 @@ def _linearize(ctx: _Context, q: np.ndarray) -> _Linear:
     return _Linear(points[0], points_jac, terms[0], ((terms[1:] - terms[0]) / h).T)
 
 
-def least_squares_with_inequalities(A: np.ndarray, b: np.ndarray, C: np.ndarray, d: np.ndarray) -> np.ndarray | None:
+def least_squares_with_inequalities(
+    A: np.ndarray, b: np.ndarray, C: np.ndarray, d: np.ndarray
+) -> np.ndarray | None:
     """The x (n,) that minimises ``|A x - b|`` subject to ``C x >= d``, for ``A`` (r, n) of full column rank
     and ``C`` (m, n); None where no x meets the constraints.
 
@@ -191,7 +200,9 @@ def least_squares_with_inequalities(A: np.ndarray, b: np.ndarray, C: np.ndarray,
     return np.linalg.solve(R, y + c)
 
 
-def _solve_step(ctx: _Context, q: np.ndarray, lin: _Linear, task: _Task, joint_step_rad: float) -> np.ndarray | None:
+def _solve_step(
+    ctx: _Context, q: np.ndarray, lin: _Linear, task: _Task, joint_step_rad: float
+) -> np.ndarray | None:
     """The joint step (n,) rad: the task in least squares, damped, the near clearance terms held, the joints
     inside their limits and within ``joint_step_rad``; None where those cannot all hold."""
     s = ctx.settings
@@ -211,8 +222,9 @@ def _solve_step(ctx: _Context, q: np.ndarray, lin: _Linear, task: _Task, joint_s
     return None
 
 
-def _advance(ctx: _Context, q: np.ndarray, task_of: Callable[[_Linear, float], _Task]
-             ) -> tuple[np.ndarray, float] | None:
+def _advance(
+    ctx: _Context, q: np.ndarray, task_of: Callable[[_Linear, float], _Task]
+) -> tuple[np.ndarray, float] | None:
     """The next configuration (n,) from ``q`` and the scale of the step taken: a step towards
     ``task_of(lin, scale)``, scale 1, then halved while the segment to it is blocked; None when every halving
     is blocked."""
@@ -261,17 +273,25 @@ def polyline_point(line: Polyline, s_m: float) -> np.ndarray:
     return line.vertices[i] + t * (line.vertices[i + 1] - line.vertices[i])
 
 
-def _lead(ctx: _Context, q: np.ndarray, guide: Callable[[float], np.ndarray], done: Callable[[np.ndarray], bool],
-          budget: int) -> tuple[list[np.ndarray], bool]:
+def _lead(
+    ctx: _Context,
+    q: np.ndarray,
+    guide: Callable[[float], np.ndarray],
+    done: Callable[[np.ndarray], bool],
+    budget: int,
+) -> tuple[list[np.ndarray], bool]:
     """Lead the tip along ``guide(s)`` (s in m from 0) from ``q`` (n,) until ``done(q)``: (the configurations
     reached after ``q``, whether ``done``).  The guide's parameter advances by ``step_m`` a step while the tip
     keeps within ``track_tol_m`` of its target; at most ``budget`` steps."""
     s = ctx.settings
     path: list[np.ndarray] = []
     along = 0.0  # the guide's parameter the tip has reached
-    for _ in range(budget):
+    moved = 0  # the step at which it last moved on
+    for k in range(budget):
         if done(q):
             return path, True
+        if k - moved > s.stall_steps:
+            return path, False
 
         def task_of(lin: _Linear, scale: float, along: float = along) -> _Task:
             return _tip_task(lin, guide(along + scale * s.step_m))
@@ -284,10 +304,13 @@ def _lead(ctx: _Context, q: np.ndarray, guide: Callable[[float], np.ndarray], do
         tip = forward_kinematics(ctx.chain, q).p_base_tip
         if np.linalg.norm(tip - guide(along + scale * s.step_m)) <= s.track_tol_m:
             along += scale * s.step_m
+            moved = k
     return path, done(q)
 
 
-def _gather(ctx: _Context, q: np.ndarray, q_outside: np.ndarray, budget: int) -> tuple[list[np.ndarray], bool]:
+def _gather(
+    ctx: _Context, q: np.ndarray, q_outside: np.ndarray, budget: int
+) -> tuple[list[np.ndarray], bool]:
     """Move every point of the arm from ``q`` (n,) straight towards its place at ``q_outside`` (n,) (at most
     ``gather_m`` a step asked of the farthest), clearance held, until the straight joint segment to
     ``q_outside`` is clear: (the configurations reached after ``q``, whether it is)."""
@@ -301,9 +324,15 @@ def _gather(ctx: _Context, q: np.ndarray, q_outside: np.ndarray, budget: int) ->
         e *= scale * min(1.0, s.gather_m / max(np.max(np.linalg.norm(e, axis=1)), 1e-300))
         return _Task(lin.points_jac.reshape(-1, n), e.ravel(), np.ones(e.size))
 
+    best_m, moved = np.inf, 0  # the farthest point's distance from its place, and when it last shrank
     for k in range(budget):
         if k % s.line_every == 0 and _line_clear(ctx, q, q_outside):
             return path, True
+        far_m = np.max(np.linalg.norm(forward_kinematics(ctx.chain, q).p_base_points - points_out, axis=1))
+        if far_m < best_m - s.track_tol_m:
+            best_m, moved = far_m, k
+        elif k - moved > s.stall_steps:
+            break
         stepped = _advance(ctx, q, task_of)
         if stepped is None:
             break
@@ -313,15 +342,18 @@ def _gather(ctx: _Context, q: np.ndarray, q_outside: np.ndarray, budget: int) ->
 
 
 def _line_clear(ctx: _Context, q: np.ndarray, q_outside: np.ndarray) -> bool:
-    return segment_clearance_m(ctx.chain, ctx.scene, q, q_outside, ctx.settings.check_step_rad) >= ctx.margin_m
+    return (
+        segment_clearance_m(ctx.chain, ctx.scene, q, q_outside, ctx.settings.check_step_rad) >= ctx.margin_m
+    )
 
 
 # ------------------------------------------------------------------------------------------------------------
 # the retreat
 
 
-def _checked_goal(chain: Chain, scene: CollisionScene, q_goal: np.ndarray, k_goal: np.ndarray | None,
-                  margin_m: float) -> np.ndarray:
+def _checked_goal(
+    chain: Chain, scene: CollisionScene, q_goal: np.ndarray, k_goal: np.ndarray | None, margin_m: float
+) -> np.ndarray:
     """``q_goal`` as a float (n,) array, checked: inside the limits, clear at the margin, its tool along
     ``k_goal`` where that is given."""
     q = chain.check_joints(q_goal)
@@ -386,30 +418,37 @@ def retreat_path(
     def tip_out(x: np.ndarray) -> bool:
         return point_box_distance_m(box, forward_kinematics(chain, x).p_base_tip) > radius + margin_m
 
-    steps, _ = _lead(ctx, q, lambda s: polyline_point(trail, s), lambda x: tip_out(x) or outside(x),
-                     settings.max_steps)
+    steps, _ = _lead(
+        ctx, q, lambda s: polyline_point(trail, s), lambda x: tip_out(x) or outside(x), settings.max_steps
+    )
     path += steps
     if not tip_out(path[-1]) and not outside(path[-1]):
         raise SolverError(f"retreat: the tip stalled inside the structure after {len(path) - 1} steps")
     # 2. pull the tip away from the box's centre
     exit_m = forward_kinematics(chain, path[-1]).p_base_tip
-    away = exit_m - box.mean(axis=0)
-    away /= np.linalg.norm(away)
-    steps, done = _lead(ctx, path[-1], lambda s: exit_m + s * away, outside, settings.max_steps - len(path) + 1)
-    path += steps
-    if not done:
-        raise SolverError(f"retreat: a link stalled inside the structure after {len(path) - 1} steps")
+    away = (exit_m - box.mean(axis=0)) / np.linalg.norm(exit_m - box.mean(axis=0))
+    pulled, out = _lead(ctx, path[-1], lambda s: exit_m + s * away, outside, settings.max_steps)
     if q_outside is None:
-        return _finish(chain, scene, path, "outside", settings)
-    # 3. on towards q_outside, point by point
+        if not out:
+            raise SolverError(
+                f"retreat: a link stalled inside the structure after {len(path + pulled) - 1} steps"
+            )
+        return _finish(chain, scene, path + pulled, "outside", settings)
+    # 3. every point towards its place at q_outside: from where the pull ended, else from the tip's exit
     q_out = chain.check_joints(q_outside)
-    steps, done = _gather(ctx, path[-1], q_out, max(settings.max_steps - len(path) + 1, 1))
-    if not done:
-        return _finish(chain, scene, path, "outside", settings)
-    return _finish(chain, scene, path + steps + [q_out], "line", settings)
+    for start in [path + pulled, path] if pulled else [path]:
+        gathered, clear = _gather(ctx, start[-1], q_out, settings.max_steps)
+        if clear:
+            return _finish(chain, scene, start + gathered + [q_out], "line", settings)
+    if not out:
+        raise SolverError(
+            "retreat: a link stalled inside the structure, and no way on to q_outside was found"
+        )
+    return _finish(chain, scene, path + pulled, "outside", settings)
 
 
-def _finish(chain: Chain, scene: CollisionScene, path: list[np.ndarray], ends: str, settings: RetreatSettings
-            ) -> Retreat:
+def _finish(
+    chain: Chain, scene: CollisionScene, path: list[np.ndarray], ends: str, settings: RetreatSettings
+) -> Retreat:
     q = np.array(path)
     return Retreat(q, ends, path_clearance_m(chain, scene, q, settings.check_step_rad), path_length_rad(q))
