@@ -43,7 +43,7 @@ import numpy as np
 
 from hyperik.clearance import CollisionScene, solve_node
 from hyperik.clearance.environment import EnvironmentSpec, Pose
-from hyperik.kinematics import Target, forward_kinematics
+from hyperik.kinematics import Target
 from hyperik.kinematics.joint_angles import joint_angles_from_points
 from hyperik.mission import Mission, load_mission
 from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad
@@ -238,8 +238,9 @@ def main() -> None:
                 runs.append(r)
                 print(f"  seed {seed} {r.solver:10s} {'found' if r.found else 'FAILED':6s} {r.time_s:7.2f} s "
                       f"{r.length_rad:7.3f} rad ({r.planner})", flush=True)
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, cwd=ROOT)
-    print(f"\nDate {datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds')}; "
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, cwd=ROOT,
+                            check=False)
+    print(f"\nDate {datetime.datetime.now(datetime.UTC).isoformat(timespec='seconds')}; "
           f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores; hyperik at "
           f"{commit.stdout.strip()}; 1-min load average at start {load:.2f}; setup (node solves) {t_setup:.1f} s; "
           f"{args.seeds} seeds, {TIME_LIMIT_S:g} s limit\n")

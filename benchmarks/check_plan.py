@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import itertools
 import json
 import sys
 import tempfile
@@ -54,7 +55,7 @@ def link_points(robot, dof: int) -> np.ndarray:
 def along(points: np.ndarray, step_m: float) -> list[np.ndarray]:
     """Points every ``step_m`` along each link (both ends included)."""
     out = []
-    for a, b in zip(points[:-1], points[1:]):
+    for a, b in itertools.pairwise(points):
         k = max(2, int(np.ceil(np.linalg.norm(b - a) / step_m)) + 1)
         out.append(a + np.linspace(0, 1, k)[:, None] * (b - a))
     return out

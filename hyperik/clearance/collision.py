@@ -298,9 +298,9 @@ class CollisionScene:
             world = np.einsum("kij,kcj->kci", T[:, :3, :3], corners[None] * h[:, None, :]) + T[:, None, :3, 3]
             lows.append(world.reshape(-1, 3))
             highs.append(world.reshape(-1, 3))
-        for mesh in self._meshes:
-            lows.append(mesh.bounds[:1])
-            highs.append(mesh.bounds[1:])
+        for model in self.meshes:
+            lows.append(model.mesh.bounds[:1])
+            highs.append(model.mesh.bounds[1:])
         lows = [x for x in lows if len(x)]
         if not lows:
             return None

@@ -110,6 +110,10 @@ class MotionChecker:
             return "clear (free space)"
         return str(self.scene.worst(forward_kinematics(self.chain, q).p_base_points))
 
+    def least_clearance_m(self, waypoints_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD) -> float:
+        """The least clearance (m) on the dense samples of the path through ``waypoints_rad`` (W, n)."""
+        return float(self.clearance(path_samples(waypoints_rad, step_rad)[0]).min())
+
     def first_blocked(self, waypoints_rad: np.ndarray) -> Blocked | None:
         """The first sample of the path through ``waypoints_rad`` (W, n) that is not clear, or None."""
         q, segment = path_samples(waypoints_rad)

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from itertools import pairwise
 from typing import NamedTuple
 
 import numpy as np
@@ -37,6 +36,7 @@ from scipy.optimize import nnls
 from hyperik.clearance.collision import CollisionScene, segment_box_signed_distance
 from hyperik.errors import InvalidInputError, SolverError
 from hyperik.kinematics.chain import Chain, forward_kinematics
+from hyperik.planning.motion_check import MotionChecker, path_length_rad
 
 DIRECTION_TOL_RAD = 1e-6  # a given tool direction must agree with the one of q_goal to this
 
@@ -97,6 +97,7 @@ class _Context:
     margin_m: float
     box_m: np.ndarray
     settings: RetreatSettings
+    checker: MotionChecker
 
 
 class _Linear(NamedTuple):
@@ -120,34 +121,6 @@ class _Task(NamedTuple):
 
 # ------------------------------------------------------------------------------------------------------------
 # checks
-
-
-def sample_segment(q_a: np.ndarray, q_b: np.ndarray, step_rad: float) -> np.ndarray:
-    """(S, n) joint vectors along the straight segment q_a -> q_b (n,) rad, both ends included, no joint moving
-    more than ``step_rad`` between consecutive samples."""
-    count = max(1, int(np.ceil(np.max(np.abs(q_b - q_a)) / step_rad)))
-    s = np.linspace(0.0, 1.0, count + 1)[:, None]
-    return q_a + (q_b - q_a) * s
-
-
-def segment_clearance_m(
-    chain: Chain, scene: CollisionScene, q_a: np.ndarray, q_b: np.ndarray, step_rad: float
-) -> float:
-    """The least clearance (m) of the arm on the dense samples (:func:`sample_segment`) of q_a -> q_b (n,)."""
-    q = sample_segment(q_a, q_b, step_rad)
-    return float(scene.clearance_batch(forward_kinematics(chain, q).p_base_points).min())
-
-
-def path_clearance_m(chain: Chain, scene: CollisionScene, q_rad: np.ndarray, step_rad: float) -> float:
-    """The least clearance (m) on the dense samples of the piecewise-linear joint path through ``q_rad`` (K, n)."""
-    if len(q_rad) == 1:
-        return float(scene.clearance(forward_kinematics(chain, q_rad[0]).p_base_points))
-    return min(segment_clearance_m(chain, scene, a, b, step_rad) for a, b in pairwise(q_rad))
-
-
-def path_length_rad(q_rad: np.ndarray) -> float:
-    """The sum of the Euclidean norms of the joint steps of ``q_rad`` (K, n), rad."""
-    return float(np.linalg.norm(np.diff(q_rad, axis=0), axis=1).sum())
 
 
 def box_clearances_m(box_m: np.ndarray, points: np.ndarray, radius_m: float) -> np.ndarray:
@@ -237,7 +210,7 @@ def _advance(
         if dq is None:
             return None
         q_next = np.clip(q + dq, -limit, limit)
-        if segment_clearance_m(ctx.chain, ctx.scene, q, q_next, s.check_step_rad) >= ctx.margin_m:
+        if ctx.checker.least_clearance_m(np.array([q, q_next]), s.check_step_rad) >= ctx.margin_m:
             return q_next, scale
         scale /= 2.0
     return None
@@ -343,7 +316,7 @@ def _gather(
 
 def _line_clear(ctx: _Context, q: np.ndarray, q_outside: np.ndarray) -> bool:
     return (
-        segment_clearance_m(ctx.chain, ctx.scene, q, q_outside, ctx.settings.check_step_rad) >= ctx.margin_m
+        ctx.checker.least_clearance_m(np.array([q, q_outside]), ctx.settings.check_step_rad) >= ctx.margin_m
     )
 
 
@@ -397,7 +370,7 @@ def retreat_path(
     box = scene.bounds_m
     if box is None:
         return _finish(chain, scene, [q], "outside", settings)
-    ctx = _Context(chain, scene, float(margin_m), box, settings)
+    ctx = _Context(chain, scene, float(margin_m), box, settings, MotionChecker(chain, scene, float(margin_m)))
     radius = scene.link_radius_m
 
     def outside(x: np.ndarray) -> bool:
@@ -451,4 +424,5 @@ def _finish(
     chain: Chain, scene: CollisionScene, path: list[np.ndarray], ends: str, settings: RetreatSettings
 ) -> Retreat:
     q = np.array(path)
-    return Retreat(q, ends, path_clearance_m(chain, scene, q, settings.check_step_rad), path_length_rad(q))
+    checker = MotionChecker(chain, scene, 0.0)
+    return Retreat(q, ends, checker.least_clearance_m(q, settings.check_step_rad), path_length_rad(q))

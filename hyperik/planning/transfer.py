@@ -5,7 +5,9 @@ A transfer is planned from the outside configuration to the node (a retreat is t
 first of these that finds a clear path on the dense check (:mod:`hyperik.planning.motion_check`):
 
 1. ``direct``: the straight joint motion;
-2. ``RRTConnect``: OMPL's planner in joint space (:mod:`hyperik.planning.sampling`), seeded.
+2. ``guided``: the arm led out of the structure along its own body and on to the outside configuration by
+   resolved-rate steps that hold the clearance (:mod:`hyperik.planning.retreat`), deterministic;
+3. ``RRTConnect``: OMPL's planner in joint space (:mod:`hyperik.planning.sampling`), seeded.
 
 The path found is shortened by OMPL's simplification (shortcuts, fewer vertices) where that keeps it clear and
 makes it shorter, subdivided so that the timing's spline through its vertices stays near the straight pieces,
@@ -20,7 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hyperik.errors import SolverError
 from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad, segment_samples
+from hyperik.planning.retreat import retreat_path
 from hyperik.planning.sampling import SamplingSettings, connect, simplify
 from hyperik.planning.timing import TimedTrajectory, evaluate, time_parameterize
 
@@ -63,28 +67,50 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
                   sampling: SamplingSettings) -> Transfer:
     """A clear joint path between the user's configuration ``q_outside_rad`` and the node's ``q_node_rad`` (n,)
     rad: from the first to the second for the approach, the other way for the retreat.  Both ends must be
-    clear (the mission's check and the node's solve see to that)."""
+    clear (the mission's check and the node's solve see to that).  The path is found from the node outwards
+    (see the module) and turned round for the approach."""
     t0 = time.perf_counter()
     q_out = np.asarray(q_outside_rad, dtype=float)
     q_in = np.asarray(q_node_rad, dtype=float)
-    straight = np.array([q_out, q_in])
+    straight = np.array([q_in, q_out])
     blocked = checker.first_blocked(straight)
     if blocked is None:
         path, planner, raw = straight, "direct", path_length_rad(straight)
     else:
-        found = connect(checker, q_out, q_in, sampling)
-        if not found.found:
-            return Transfer(
-                phase, False, np.zeros((0, q_out.size)), sampling.planner, sampling.seed,
-                time.perf_counter() - t0, float("nan"), float("nan"),
-                f"the straight joint motion is blocked ({blocked.why}) and {sampling.planner} found no clear path "
-                f"in {sampling.time_limit_s:g} s (seed {sampling.seed}, {found.checks} configurations checked)",
-                blocked_q_rad=blocked.q_rad,
-            )
-        path, planner, raw = _shortened(checker, found.waypoints_rad, sampling.seed), sampling.planner, found.raw_length_rad
-    if phase == "retreat":
+        found = _guided(checker, q_in, q_out)
+        planner = "guided"
+        if found is None:
+            sampled = connect(checker, q_in, q_out, sampling)
+            planner = sampling.planner
+            if not sampled.found:
+                return Transfer(
+                    phase, False, np.zeros((0, q_out.size)), planner, sampling.seed, time.perf_counter() - t0,
+                    float("nan"), float("nan"),
+                    f"the straight joint motion is blocked ({blocked.why}), the guided retreat does not get "
+                    f"out, and {planner} found no clear path in {sampling.time_limit_s:g} s (seed "
+                    f"{sampling.seed}, {sampled.checks} configurations checked)",
+                    blocked_q_rad=blocked.q_rad,
+                )
+            found = sampled.waypoints_rad
+        raw = path_length_rad(found)
+        path = _shortened(checker, found, sampling.seed)
+    if phase == "approach":
         path = path[::-1].copy()
     return Transfer(phase, True, path, planner, sampling.seed, time.perf_counter() - t0, raw, path_length_rad(path))
+
+
+def _guided(checker: MotionChecker, q_node: np.ndarray, q_outside: np.ndarray) -> np.ndarray | None:
+    """The retreat from the node to ``q_outside`` by :func:`hyperik.planning.retreat.retreat_path`, verified on
+    the dense check; None where it stalls or does not reach ``q_outside``."""
+    if checker.scene is None:
+        return None
+    try:
+        found = retreat_path(checker.chain, checker.scene, q_node, checker.margin_m, q_outside=q_outside)
+    except SolverError:
+        return None
+    if found.ends != "line" or checker.first_blocked(found.q_rad) is not None:
+        return None
+    return found.q_rad
 
 
 def _shortened(checker: MotionChecker, waypoints: np.ndarray, seed: int) -> np.ndarray:

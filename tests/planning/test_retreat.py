@@ -16,11 +16,11 @@ from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.kinematics.joint_angles import joint_angles_from_points
 from hyperik.mission.load import load_mission
+from hyperik.planning.motion_check import segment_samples
 from hyperik.planning.retreat import (
     box_clearances_m,
     least_squares_with_inequalities,
     retreat_path,
-    sample_segment,
 )
 
 MISSIONS = Path(__file__).resolve().parents[2] / "missions"
@@ -117,7 +117,7 @@ def stowed_coil(chain: Chain, first_deg: float = 75.0, turn_deg: float = 300.0) 
 def dense_clearance_m(chain: Chain, scene: CollisionScene, q_rad: np.ndarray) -> float:
     """The least clearance on samples of the piecewise-linear path through ``q_rad`` (K, n), no joint moving
     more than 0.25 deg between samples, measured here on its own."""
-    samples = np.vstack([sample_segment(a, b, CHECK_STEP_RAD) for a, b in pairwise(q_rad)])
+    samples = np.vstack([segment_samples(a, b, CHECK_STEP_RAD) for a, b in pairwise(q_rad)])
     assert np.max(np.abs(np.diff(samples, axis=0))) <= CHECK_STEP_RAD + 1e-12
     return float(scene.clearance_batch(forward_kinematics(chain, samples).p_base_points).min())
 
