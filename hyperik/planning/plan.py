@@ -23,7 +23,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from hyperik.kinematics.chain import forward_kinematics
+from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.kinematics.parameters import IKParameters, Target
 from hyperik.kinematics.result import IKResult
 from hyperik.kinematics.solver import solve, warm_parameters
@@ -39,7 +39,14 @@ from hyperik.planning.path_geometry import (
 )
 from hyperik.planning.sampling import SamplingSettings
 from hyperik.planning.timing import TimedTrajectory, TimingError, evaluate, join, time_parameterize
-from hyperik.planning.transfer import Transfer, dense_check, plan_transfer, time_transfer
+from hyperik.planning.transfer import (
+    PLANNING_ALLOWANCE_M,
+    PLANNING_LIMIT_ALLOWANCE_RAD,
+    Transfer,
+    dense_check,
+    plan_transfer,
+    time_transfer,
+)
 
 MAX_REFINEMENT_ROUNDS = 6
 MAX_INSERTED_PER_SEGMENT = 16
@@ -192,6 +199,8 @@ def plan_mission(mission: Mission, progress: Progress | None = None, seed_retrie
     """
     check_configurations(mission)
     plan = _plan_seeds(mission, progress, seed_retries)
+    if plan.success and mission.transfers:
+        plan = _with_transfers(_Context(mission), plan, progress or (lambda stage, done, total: None))
     env = mission.environment
     if env is None or not env.meshes:
         return plan
@@ -257,7 +266,7 @@ def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | N
                 max_path_deviation_m=check.max_deviation_m, min_clearance_dense_m=check.min_clearance_m,
                 worst=check.worst, stage_times_s=stages, row_phase=np.zeros(traj.t_s.size, dtype=int),
             )
-            return _with_transfers(ctx, plan, report) if mission.transfers else plan
+            return plan
         if round_no == MAX_REFINEMENT_ROUNDS:
             break
         t1 = time.perf_counter()
@@ -280,7 +289,7 @@ def _with_transfers(ctx: _Context, plan: Plan, report: Progress) -> Plan:
             continue
         report(phase, 0, 1)
         t0 = time.perf_counter()
-        transfer = plan_transfer(ctx.checker, phase, q_user, node.result.q_rad, sampling)
+        transfer = _transfer(ctx, phase, q_user, node.result.q_rad, sampling)
         if transfer.found:
             traj, why = time_transfer(ctx.checker, transfer, mission.max_joint_velocity_rad_s,
                                       mission.max_joint_acceleration_rad_s2, mission.timing.sample_hz)
@@ -296,6 +305,21 @@ def _with_transfers(ctx: _Context, plan: Plan, report: Progress) -> Plan:
             )
         report(phase, 1, 1)
     return _joined(ctx, plan, done, stages)
+
+
+def _transfer(ctx: _Context, phase: str, q_user: np.ndarray, q_node: np.ndarray, sampling: SamplingSettings
+              ) -> Transfer:
+    """The transfer planned with the margin widened and the joint limits narrowed by the planning allowances
+    (so that the timed spline, which cuts the path's corners a little, keeps both), or with the margin and
+    the limits themselves where that fails."""
+    chain = ctx.chain
+    narrow = Chain(chain.dof, chain.link_length_m, chain.joint_limit_rad - PLANNING_LIMIT_ALLOWANCE_RAD)
+    wide = MotionChecker(narrow, ctx.scene, ctx.margin_m + PLANNING_ALLOWANCE_M)
+    if wide.clear(np.array([q_user, q_node])).all():
+        transfer = plan_transfer(wide, phase, q_user, q_node, sampling)
+        if transfer.found:
+            return transfer
+    return plan_transfer(ctx.checker, phase, q_user, q_node, sampling)
 
 
 def _joined(ctx: _Context, plan: Plan, transfers: dict[str, Transfer], stages: dict[str, float]) -> Plan:

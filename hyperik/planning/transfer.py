@@ -26,11 +26,14 @@ from hyperik.errors import SolverError
 from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad, segment_samples
 from hyperik.planning.retreat import retreat_path
 from hyperik.planning.sampling import SamplingSettings, connect, simplify
-from hyperik.planning.timing import TimedTrajectory, evaluate, time_parameterize
+from hyperik.planning.timing import TimedTrajectory, TimingError, TimingOptions, evaluate, time_parameterize
 
 PHASES = ("approach", "retreat")
 TIMING_STEP_RAD = float(np.radians(3.0))  # the largest joint motion between two vertices the timing is given
 MAX_TIMING_ROUNDS = 4  # subdivisions of the vertices where the timed curve leaves the clear path
+TIMING_OPTIONS = TimingOptions(gridpoints_per_segment=10)  # the vertices are close: fewer gridpoints each
+PLANNING_ALLOWANCE_M = 0.002  # planned with the margin this much larger, the timed path may cut its corners
+PLANNING_LIMIT_ALLOWANCE_RAD = float(np.radians(0.5))  # and the joint limits this much narrower
 
 
 @dataclass(frozen=True)
@@ -139,8 +142,11 @@ def time_transfer(checker: MotionChecker, transfer: Transfer, max_velocity_rad_s
     why = None
     for _ in range(MAX_TIMING_ROUNDS + 1):
         vertices = subdivided(transfer.waypoints_rad, step)
-        traj = time_parameterize(vertices, np.full(n, max_velocity_rad_s), np.full(n, max_acceleration_rad_s2),
-                                 sample_hz, "toppra")
+        try:
+            traj = time_parameterize(vertices, np.full(n, max_velocity_rad_s), np.full(n, max_acceleration_rad_s2),
+                                     sample_hz, "toppra", options=TIMING_OPTIONS)
+        except TimingError as exc:
+            return None, f"the {transfer.phase}'s path could not be timed: {exc}"
         dense = dense_check(checker, traj, max_velocity_rad_s)
         ok = dense.clear(checker)
         if np.all(ok):
