@@ -260,6 +260,13 @@ def test_a_file_in_millimetres(tmp_path: Path):
         MeshSpec(path=Path("box_mm.stl"), unit="ft")
 
 
+def test_bounds_of_a_mesh_are_in_metres_and_placed(tmp_path: Path):
+    # the box around the obstacles (the guided retreat leaves it) reads the mesh as placed and scaled
+    scene = _scene(tmp_path, trimesh.creation.box(extents=(200.0, 100.0, 50.0)), name="box_mm.stl", unit="mm",
+                   pose=Pose(origin_m=(0.5, 0.0, 0.2)))
+    assert scene.bounds_m == pytest.approx(np.array([[0.4, -0.05, 0.175], [0.6, 0.05, 0.225]]), abs=1e-12)
+
+
 def test_models_are_cached_by_content_pose_and_unit(tmp_path: Path):
     trimesh.creation.box(extents=(0.2, 0.2, 0.2)).export(tmp_path / "box.stl")
     spec = MeshSpec(path=Path("box.stl"))
