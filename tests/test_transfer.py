@@ -10,8 +10,10 @@ import yaml
 
 from hyperik.clearance.collision import CollisionScene
 from hyperik.cli.main import main
+from hyperik.errors import SolverError
 from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.mission import MissionError, load_mission, load_mission_dict
+from hyperik.planning import transfer
 from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad, path_samples
 from hyperik.planning.output import write_plan
 from hyperik.planning.plan import plan_mission
@@ -83,11 +85,17 @@ def test_start_and_end_in_collision_exit_2_naming_the_link_and_the_obstacle(tmp_
     assert not (tmp_path / "o").exists()
 
 
-def test_a_blocked_approach_exits_1_naming_it_and_keeps_an_earlier_result(tmp_path, capsys):
+def test_a_blocked_approach_exits_1_naming_it_and_keeps_an_earlier_result(tmp_path, capsys, monkeypatch):
     out = tmp_path / "o"
     out.mkdir()
     (out / "keep.txt").write_text("earlier")
-    # far too little time for the sampling planner: nothing is found, and the plan says what blocks the way
+    # the guided retreat gets the example arm out of the truss; here it stalls (as it does where the arm's way
+    # out runs into its own base), and the sampling planner has far too little time: nothing is found, and the
+    # plan says what blocks the way
+    def stalls(*args, **kwargs):
+        raise SolverError("the retreat stalls")
+
+    monkeypatch.setattr(transfer, "retreat_path", stalls)
     path = write_mission(tmp_path, truss_dict(transfer_time_limit_s=0.001))
     assert main(["plan", str(path), "--out", str(out), "--no-report"]) == 1
     err = capsys.readouterr().err
@@ -221,7 +229,7 @@ def test_truss_plan_starts_and_ends_exactly_stowed_with_its_phases(truss_plan, t
     summary = json.loads((out / "summary.json").read_text())
     for name in ("approach", "retreat"):
         s = summary[name]
-        assert s["found"] and s["planner"] in ("direct", "RRTConnect") and s["seed"] == mission.seed
+        assert s["found"] and s["planner"] in ("direct", "guided", "RRTConnect") and s["seed"] == mission.seed
         assert s["duration_s"] > 0 and s["path_length_rad"] > 0
         assert f"{name}_s" in summary["stage_times_s"]
     assert [p["phase"] for p in summary["phases"]] == ["approach", "mission", "retreat"]
@@ -231,8 +239,8 @@ def test_truss_approach_and_retreat_are_clear_on_dense_samples(truss_plan):
     mission, plan = truss_plan
     scene = CollisionScene(mission.environment, mission.link_radius_m, TRUSS.parent)
     checker = MotionChecker(mission.chain, scene, mission.environment.clearance_margin_m)
-    for transfer in (plan.approach, plan.retreat):
-        traj = transfer.trajectory
+    for moved in (plan.approach, plan.retreat):
+        traj = moved.trajectory
         # finer than the planner's own check: 0.05 deg per joint between samples
         t = np.linspace(traj.t_s[0], traj.t_s[-1], int(traj.duration_s * mission.max_joint_velocity_rad_s
                                                         / np.radians(0.05)) + 2)
