@@ -13,7 +13,7 @@ from hyperik.cli.main import main
 from hyperik.errors import SolverError
 from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.mission import MissionError, load_mission, load_mission_dict
-from hyperik.planning import transfer
+from hyperik.planning import sampling, transfer
 from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad, path_samples
 from hyperik.planning.output import write_plan
 from hyperik.planning.plan import plan_mission
@@ -163,6 +163,20 @@ def test_rrtconnect_finds_a_clear_path_the_same_for_the_same_seed():
     short = simplify(checker, one.waypoints_rad, 3)
     assert checker.first_blocked(short) is None
     assert path_length_rad(short) <= path_length_rad(one.waypoints_rad) + 1e-12
+
+
+def test_rrtconnect_restarts_with_the_next_seeds_and_records_the_one_that_found(monkeypatch):
+    checker, q_a, q_b = box_problem()
+    # attempts far too short to grow a tree around the box: the first ones fail, a later (longer) one finds it
+    monkeypatch.setattr(sampling, "FIRST_ATTEMPT_CHECKS", 2)
+    found = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=20, seed=7))
+    assert found.found and found.attempts > 1 and found.seed == 7 + found.attempts - 1
+    assert checker.first_blocked(found.waypoints_rad) is None
+    again = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=20, seed=7))
+    assert again.found and np.array_equal(again.waypoints_rad, found.waypoints_rad)  # the attempts end by work done, not by time
+    # no time for a second attempt: one attempt, and it says so
+    none = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=1e-6, seed=7))
+    assert not none.found and none.attempts == 1 and none.seed == 7
 
 
 def test_a_clear_straight_motion_is_taken_as_it_is_and_a_retreat_runs_backwards():

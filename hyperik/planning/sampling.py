@@ -5,6 +5,13 @@ that imports OMPL, and it imports it on first use.
 
 Seeds: OMPL draws from one process-wide generator; every call here seeds it first (``ompl.util.RNG.setSeed``),
 so the same problem and seed give the same path as long as the planner finds it before its time limit.
+
+Restarts: RRTConnect's time to a path in a narrow passage is heavy-tailed (on the same problem one seed finds
+it in a second, another not in 30 s), so :func:`connect` spends its time limit on attempts of growing length,
+each a fresh tree with the next seed (``seed``, ``seed + 1``, ...), and records the seed of the attempt that
+found the path.  An attempt's length is counted in configurations checked (``FIRST_ATTEMPT_CHECKS``, then
+twice the one before), not in seconds, so which attempt finds the path does not depend on the machine's
+speed: the time limit only ends the last attempt.
 """
 
 from __future__ import annotations
@@ -18,6 +25,7 @@ from hyperik.errors import InvalidInputError, SolverError
 from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad
 
 PLANNERS = ("RRTConnect",)
+FIRST_ATTEMPT_CHECKS = 20_000  # configurations the first attempt may check; each further one twice as many
 
 
 @dataclass(frozen=True)
@@ -44,14 +52,17 @@ class SamplingSettings:
 @dataclass(frozen=True)
 class SampledPath:
     """What the planner found: ``found``, the path's ``waypoints_rad`` (W, n) (empty when not found), the
-    planning time (s), the joint-path length (rad) before simplification, and how many configurations the
-    validity test measured."""
+    planning time (s), the joint-path length (rad) before simplification, how many configurations the
+    validity test measured, how many ``attempts`` were made and the ``seed`` of the last (the one that found
+    the path)."""
 
     found: bool
     waypoints_rad: np.ndarray
     planning_time_s: float
     raw_length_rad: float
     checks: int
+    attempts: int = 1
+    seed: int = 0
 
 
 def _ompl():
@@ -108,21 +119,35 @@ class _Space:
 def connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndarray,
             settings: SamplingSettings) -> SampledPath:
     """A clear joint path from ``q_start_rad`` to ``q_goal_rad`` (n,) rad by ``settings.planner`` within its
-    time limit, not yet simplified; both ends must be clear (the caller checks them)."""
-    _, _, util = _ompl()
+    time limit, by restarts (see the module), not yet simplified; both ends must be clear (the caller checks
+    them)."""
+    base, _, util = _ompl()
     space = _Space(checker)
-    util.RNG.setSeed(settings.seed)
-    space.setup.setStartAndGoalStates(space.state(q_start_rad), space.state(q_goal_rad))
-    space.setup.setPlanner(space.geometric.RRTConnect(space.info))
     checks0 = checker.checks
     t0 = time.perf_counter()
-    space.setup.solve(settings.time_limit_s)
-    elapsed = time.perf_counter() - t0
-    if not space.setup.haveExactSolutionPath():
-        return SampledPath(False, np.zeros((0, space.n)), elapsed, float("nan"), checker.checks - checks0)
-    waypoints = space.waypoints(space.setup.getSolutionPath())
-    waypoints[0], waypoints[-1] = q_start_rad, q_goal_rad
-    return SampledPath(True, waypoints, elapsed, path_length_rad(waypoints), checker.checks - checks0)
+    deadline = t0 + settings.time_limit_s
+    budget, attempts, seed = FIRST_ATTEMPT_CHECKS, 0, settings.seed
+    while attempts == 0 or time.perf_counter() < deadline:
+        seed = settings.seed + attempts
+        attempts += 1
+        util.RNG.setSeed(seed)
+        space.setup.clear()
+        space.setup.setStartAndGoalStates(space.state(q_start_rad), space.state(q_goal_rad))
+        space.setup.setPlanner(space.geometric.RRTConnect(space.info))
+        end_checks = checker.checks + budget
+
+        def done(end_checks: int = end_checks) -> bool:
+            return checker.checks >= end_checks or time.perf_counter() >= deadline
+
+        space.setup.solve(base.PlannerTerminationCondition(done))
+        if space.setup.haveExactSolutionPath():
+            waypoints = space.waypoints(space.setup.getSolutionPath())
+            waypoints[0], waypoints[-1] = q_start_rad, q_goal_rad
+            return SampledPath(True, waypoints, time.perf_counter() - t0, path_length_rad(waypoints),
+                               checker.checks - checks0, attempts, seed)
+        budget *= 2
+    return SampledPath(False, np.zeros((0, space.n)), time.perf_counter() - t0, float("nan"),
+                       checker.checks - checks0, attempts, seed)
 
 
 def simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> np.ndarray:

@@ -42,7 +42,8 @@ class Transfer:
 
     ``waypoints_rad`` (W, n) the clear joint path, from the first configuration of the phase to its last (the
     user's start then node 0, or the last node then the user's end); ``planner`` which step found it
-    (``direct`` or ``RRTConnect``) and ``seed`` the sampling planner's seed; ``planning_time_s`` the time to
+    (``direct``, ``guided`` or ``RRTConnect``) and ``seed`` the seed of the sampling planner's attempt that
+    found it (:func:`hyperik.planning.sampling.connect`; the mission's seed otherwise); ``planning_time_s`` the time to
     find and shorten it; ``raw_length_rad`` the joint-path length as found and ``path_length_rad`` after the
     shortening (rad, the sum of the Euclidean norms of the joint steps).  ``found`` False: ``reason`` says what
     blocked it and ``blocked_q_rad`` (n,) is the first configuration of the straight motion that is not
@@ -76,6 +77,7 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
     q_out = np.asarray(q_outside_rad, dtype=float)
     q_in = np.asarray(q_node_rad, dtype=float)
     straight = np.array([q_in, q_out])
+    seed = sampling.seed
     blocked = checker.first_blocked(straight)
     if blocked is None:
         path, planner, raw = straight, "direct", path_length_rad(straight)
@@ -91,15 +93,20 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
                     float("nan"), float("nan"),
                     f"the straight joint motion is blocked ({blocked.why}), the guided retreat does not get "
                     f"out, and {planner} found no clear path in {sampling.time_limit_s:g} s (seed "
-                    f"{sampling.seed}, {sampled.checks} configurations checked)",
+                    f"{sampling.seed}{_more(sampled.attempts, sampled.seed)}, {sampled.checks} configurations "
+                    "checked)",
                     blocked_q_rad=blocked.q_rad,
                 )
-            found = sampled.waypoints_rad
+            found, seed = sampled.waypoints_rad, sampled.seed
         raw = path_length_rad(found)
-        path = _shortened(checker, found, sampling.seed)
+        path = _shortened(checker, found, seed)
     if phase == "approach":
         path = path[::-1].copy()
-    return Transfer(phase, True, path, planner, sampling.seed, time.perf_counter() - t0, raw, path_length_rad(path))
+    return Transfer(phase, True, path, planner, seed, time.perf_counter() - t0, raw, path_length_rad(path))
+
+
+def _more(attempts: int, last_seed: int) -> str:
+    return f" to {last_seed}, {attempts} attempts" if attempts > 1 else ""
 
 
 def _guided(checker: MotionChecker, q_node: np.ndarray, q_outside: np.ndarray) -> np.ndarray | None:
