@@ -220,6 +220,8 @@ def main() -> None:
     parser.add_argument("--no-missions", action="store_true", help="leave the two example missions out")
     parser.add_argument("--json", type=Path, default=None, help="write every run and the summary here")
     args = parser.parse_args()
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, cwd=ROOT,
+                            check=False)  # before the run: the code it measures
     t_setup = time.perf_counter()
     problems = [] if args.no_missions else [mission_problem(ROOT / "missions" / m) for m in MISSIONS]
     problems += generated_problems(args.generated, GENERATOR_SEED)
@@ -238,8 +240,6 @@ def main() -> None:
                 runs.append(r)
                 print(f"  seed {seed} {r.solver:10s} {'found' if r.found else 'FAILED':6s} {r.time_s:7.2f} s "
                       f"{r.length_rad:7.3f} rad ({r.planner})", flush=True)
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, cwd=ROOT,
-                            check=False)
     print(f"\nDate {datetime.datetime.now(datetime.UTC).isoformat(timespec='seconds')}; "
           f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores; hyperik at "
           f"{commit.stdout.strip()}; 1-min load average at start {load:.2f}; setup (node solves) {t_setup:.1f} s; "

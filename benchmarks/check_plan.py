@@ -91,6 +91,9 @@ def check(plan_dir: Path, every: int, step_mm: float, mesh_tolerance_mm: float) 
     # forward kinematics on every row
     tips, dirs, points = [], [], []
     for row in q:
+        # trimesh's scene graph under yourdfpy keeps a joint's transform where the new one is within 1e-8 of
+        # it, and consecutive rows differ by less in some joints: a configuration far from both goes between
+        robot.update_cfg(row + 1.0)
         robot.update_cfg(row)
         T = robot.get_transform("tool", "base")
         tips.append(T[:3, 3])
