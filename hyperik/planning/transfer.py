@@ -7,7 +7,8 @@ first of these that finds a clear path on the dense check (:mod:`hyperik.plannin
 1. ``direct``: the straight joint motion;
 2. ``guided``: the arm led out of the structure along its own body and on to the outside configuration by
    resolved-rate steps that hold the clearance (:mod:`hyperik.planning.retreat`), deterministic;
-3. ``RRTConnect``: OMPL's planner in joint space (:mod:`hyperik.planning.sampling`), seeded.
+3. ``RRTConnect``: OMPL's planner in joint space (:mod:`hyperik.planning.sampling`), seeded, from the outside
+   configuration towards the node.
 
 The path found is shortened by OMPL's simplification (shortcuts, fewer vertices) where that keeps it clear and
 makes it shorter, subdivided so that the timing's spline through its vertices stays near the straight pieces,
@@ -71,8 +72,9 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
                   sampling: SamplingSettings) -> Transfer:
     """A clear joint path between the user's configuration ``q_outside_rad`` and the node's ``q_node_rad`` (n,)
     rad: from the first to the second for the approach, the other way for the retreat.  Both ends must be
-    clear (the mission's check and the node's solve see to that).  The path is found from the node outwards
-    (see the module) and turned round for the approach."""
+    clear (the mission's check and the node's solve see to that).  The path is kept from the node outwards
+    (the guided retreat leads that way; the sampling planner's path, found from the outside in, is turned
+    round) and turned round for the approach."""
     t0 = time.perf_counter()
     q_out = np.asarray(q_outside_rad, dtype=float)
     q_in = np.asarray(q_node_rad, dtype=float)
@@ -85,7 +87,9 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
         found = _guided(checker, q_in, q_out)
         planner = "guided"
         if found is None:
-            sampled = connect(checker, q_in, q_out, sampling)
+            # from the outside in: on the benchmark's generated problems RRTConnect found paths from the outside
+            # configuration to the node where it found none the other way in 30 s (benchmarks/README.md)
+            sampled = connect(checker, q_out, q_in, sampling)
             planner = sampling.planner
             if not sampled.found:
                 return Transfer(
@@ -97,7 +101,7 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
                     "checked)",
                     blocked_q_rad=blocked.q_rad,
                 )
-            found, seed = sampled.waypoints_rad, sampled.seed
+            found, seed = sampled.waypoints_rad[::-1].copy(), sampled.seed  # node first, as the others
         raw = path_length_rad(found)
         path = _shortened(checker, found, seed)
     if phase == "approach":
