@@ -225,8 +225,17 @@ def chain_frames(q: np.ndarray, alpha: np.ndarray, a: np.ndarray) -> np.ndarray:
     ca, sa = np.cos(alpha), np.sin(alpha)
     work = np.zeros((4, 4))
     for b in range(n_batch):
-        for k in range(4):
-            out[b, 0, k, k] = 1.0
-        for i in range(n):
-            dh_step(out[b, i], (np.cos(q[b, i]), np.sin(q[b, i]), ca[i], sa[i]), a[i], work, out[b, i + 1])
+        frames_into(q[b], ca, sa, a, work, out[b])
     return out
+
+
+@njit
+def frames_into(q: np.ndarray, cos_alpha: np.ndarray, sin_alpha: np.ndarray, a: np.ndarray, work: np.ndarray,
+                out: np.ndarray) -> None:
+    """The frames (n+1, 4, 4) of one joint vector ``q`` (n,) into ``out``: frame 0 the identity, then
+    :func:`dh_step` row after row (DH cosines and sines of alpha and ``a`` (n,) m; ``work`` (4, 4) scratch)."""
+    for r in range(4):
+        for c in range(4):
+            out[0, r, c] = 1.0 if r == c else 0.0
+    for i in range(q.shape[0]):
+        dh_step(out[i], (np.cos(q[i]), np.sin(q[i]), cos_alpha[i], sin_alpha[i]), a[i], work, out[i + 1])

@@ -13,6 +13,7 @@ import numpy as np
 import yaml
 
 from hyperik.clearance.environment import EnvironmentSpec, MeshSpec, Pose, PrimitiveSpec, TrussSpec
+from hyperik.dynamics.mass import MassModel
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain
 from hyperik.kinematics.parameters import IKParameters
@@ -183,6 +184,9 @@ def _to_mission(m: sc.MissionSchema, source: str) -> Mission:
             method=opt.method,
             seed=opt.seed if opt.seed is not None else m.seed,
             max_evaluations=opt.max_evaluations,
+            base_attitude=opt.base_attitude,
+            **({"base_attitude_weight_m_per_deg": opt.base_attitude_weight_m_per_deg}
+               if opt.base_attitude_weight_m_per_deg is not None else {}),
         )
         if opt is not None
         else OptimizeSettings(enabled=False, seed=m.seed)
@@ -209,4 +213,17 @@ def _to_mission(m: sc.MissionSchema, source: str) -> Mission:
         max_path_deviation_m=m.trajectory.max_path_deviation_m,
         trajectory_kind=m.trajectory.kind,
         description=m.description,
+        mass=_mass(m, radius),
+        targets_frame=m.trajectory.targets_frame,
+    )
+
+
+def _mass(m: sc.MissionSchema, link_radius_m: float) -> MassModel | None:
+    """The masses of a free-floating base and its arm, None for a fixed base."""
+    if m.base is None or not m.base.free_floating:
+        return None
+    arm = m.manipulator
+    return MassModel.of(
+        arm.dof // 2, arm.link_length_m, link_radius_m, m.base.mass_kg, m.base.inertia_kgm2, m.base.com_m,
+        arm.link_mass_kg, arm.link_inertia_kgm2, arm.payload_kg,
     )

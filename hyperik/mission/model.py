@@ -14,6 +14,7 @@ import numpy as np
 
 from hyperik.clearance.environment import EnvironmentSpec
 from hyperik.clearance.settings import SearchSettings
+from hyperik.dynamics.mass import MassModel
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain
 from hyperik.kinematics.parameters import IKParameters, Target
@@ -23,6 +24,8 @@ TIMING_MODES = ("toppra", "schedule")
 OPTIMIZE_VARIABLES = ("psi", "rho")
 OPTIMIZE_METHODS = ("differential_evolution",)
 SPACINGS = ("even", "cubic")
+TARGETS_FRAMES = ("base", "inertial")
+BASE_ATTITUDE_WEIGHT_M_PER_DEG = 0.01  # the quiet-base search: a degree of base attitude drift costs 10 mm
 
 
 def _positive(name: str, value: float) -> float:
@@ -87,7 +90,8 @@ class OptimizeSettings:
 
     ``enabled`` false keeps the mission's :class:`hyperik.kinematics.solver.IKParameters`; ``clearance`` puts the arm's
     clearance in the objective; ``variables`` is a subset of ``("psi", "rho")``; ``seed`` seeds the optimizer;
-    ``max_evaluations`` bounds the objective evaluations per node.
+    ``max_evaluations`` bounds the objective evaluations per node; ``base_attitude`` adds the free-floating
+    base's attitude drift to the objective, ``base_attitude_weight_m_per_deg`` metres of objective a degree.
     """
 
     enabled: bool = False
@@ -96,6 +100,8 @@ class OptimizeSettings:
     method: str = "differential_evolution"
     seed: int = 0
     max_evaluations: int = 2000
+    base_attitude: bool = False
+    base_attitude_weight_m_per_deg: float = BASE_ATTITUDE_WEIGHT_M_PER_DEG
 
     def __post_init__(self) -> None:
         variables = tuple(self.variables)
@@ -116,12 +122,16 @@ class OptimizeSettings:
         object.__setattr__(self, "clearance", bool(self.clearance))
         object.__setattr__(self, "seed", int(self.seed))
         object.__setattr__(self, "max_evaluations", int(self.max_evaluations))
+        object.__setattr__(self, "base_attitude", bool(self.base_attitude))
+        object.__setattr__(self, "base_attitude_weight_m_per_deg",
+                           _positive("base_attitude_weight_m_per_deg", self.base_attitude_weight_m_per_deg))
 
     def search_settings(self, margin_m: float, **overrides) -> SearchSettings | None:
         """How the clearance search searches a node for this block and the clearance margin ``margin_m`` (the
         cap at ``CAP_MARGINS`` margins); None when the search is off (``enabled`` false) or has no clearance in
-        its objective (then the plain solve is what it would keep).  ``overrides`` set any other field."""
-        if not self.enabled or not self.clearance:
+        its objective (then the plain solve is what it would keep), unless it has the base's attitude.
+        ``overrides`` set any other field."""
+        if not self.enabled or not (self.clearance or self.base_attitude):
             return None
         margin = float(margin_m)
         fields = {
@@ -142,7 +152,10 @@ class Mission:
 
     ``source_path`` is the file the mission came from (or the label it was given); ``nodes`` has at least two
     entries whose times start at 0 and increase strictly; ``environment`` None is free space;
-    ``max_path_deviation_m`` None leaves the tool's path between nodes free.
+    ``max_path_deviation_m`` None leaves the tool's path between nodes free.  ``mass`` None is a fixed base;
+    a :class:`hyperik.dynamics.mass.MassModel` makes the base free-floating (its reaction to the arm then
+    follows from momentum conservation, and the environment stays fixed in the inertial frame, the base frame
+    at t = 0); ``targets_frame`` says whether the nodes are given in the base frame or in the inertial frame.
     """
 
     name: str
@@ -160,10 +173,16 @@ class Mission:
     max_path_deviation_m: float | None = None
     trajectory_kind: str = "waypoints"
     description: str = ""
+    mass: MassModel | None = None
+    targets_frame: str = "base"
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
             raise InvalidInputError(f"name: must be a non-empty string, got {self.name!r}")
+        if self.targets_frame not in TARGETS_FRAMES:
+            raise InvalidInputError(f"targets_frame: must be one of {', '.join(TARGETS_FRAMES)}, got {self.targets_frame!r}")
+        if self.mass is not None and self.mass.n_links != self.chain.n_ujoints:
+            raise InvalidInputError(f"mass: has {self.mass.n_links} links, the arm {self.chain.n_ujoints}")
         object.__setattr__(self, "source_path", Path(self.source_path))
         for field in ("link_radius_m", "max_joint_velocity_rad_s", "max_joint_acceleration_rad_s2"):
             object.__setattr__(self, field, _positive(field, getattr(self, field)))
@@ -180,6 +199,10 @@ class Mission:
                 f"nodes: times must start at 0 s and increase strictly, got {times.tolist()}"
             )
         object.__setattr__(self, "nodes", nodes)
+
+    @property
+    def free_floating(self) -> bool:
+        return self.mass is not None
 
     @property
     def times_s(self) -> np.ndarray:

@@ -40,6 +40,31 @@ def cross_check(m: MissionSchema) -> list[Problem]:
     if m.optimize is not None and len(set(m.optimize.variables)) != len(m.optimize.variables):
         problems.append(("optimize.variables", "lists a variable twice"))
     problems += _trajectory_problems(m.trajectory, arm.dof // 2, arm.link_length_m)
+    problems += _base_problems(m)
+    return problems
+
+
+def _base_problems(m: MissionSchema) -> list[Problem]:
+    """A free-floating base needs its mass and inertia and the arm's masses; the quiet-base search needs it."""
+    problems: list[Problem] = []
+    floating = m.base is not None and m.base.free_floating
+    if floating:
+        for key in ("mass_kg", "inertia_kgm2"):
+            if getattr(m.base, key) is None:
+                problems.append((f"base.{key}", f"{MISSING} (with free_floating: true)"))
+        links = m.manipulator.link_mass_kg
+        n_links = m.manipulator.dof // 2
+        if links is None:
+            problems.append(("manipulator.link_mass_kg", f"{MISSING} (with base.free_floating: true)"))
+        elif isinstance(links, tuple) and len(links) not in (1, n_links):
+            problems.append(
+                ("manipulator.link_mass_kg", f"expected one mass or {n_links} (one per link), got {len(links)}")
+            )
+    opt = m.optimize
+    if opt is not None and opt.base_attitude and not floating:
+        problems.append(("optimize.base_attitude", "needs a free-floating base (base.free_floating: true)"))
+    if opt is not None and opt.base_attitude_weight_m_per_deg is not None and not opt.base_attitude:
+        problems.append(("optimize.base_attitude_weight_m_per_deg", "used only with base_attitude: true"))
     return problems
 
 

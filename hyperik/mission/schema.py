@@ -29,6 +29,9 @@ Vec3 = Annotated[tuple[float, float, float], BeforeValidator(v.vector)]
 PositiveVec3 = Annotated[tuple[float, float, float], BeforeValidator(v.positive_vector)]
 Direction = Annotated[tuple[float, float, float], BeforeValidator(v.direction)]
 Name = Annotated[str, BeforeValidator(v.name)]
+Inertia = Annotated[tuple, BeforeValidator(v.inertia)]
+Masses = Annotated[Union[float, tuple[float, ...]], BeforeValidator(v.masses)]  # noqa: UP007
+TargetsFrame = Literal["base", "inertial"]
 
 
 class _Block(BaseModel):
@@ -42,6 +45,16 @@ class ManipulatorSchema(_Block):
     joint_limit_deg: Annotated[float, BeforeValidator(v.joint_limit)] = 90.0
     max_joint_velocity_deg_s: Positive = 10.0
     max_joint_acceleration_deg_s2: Positive = 20.0
+    link_mass_kg: Masses | None = None
+    link_inertia_kgm2: Inertia | None = None
+    payload_kg: NonNegative = 0.0
+
+
+class BaseSchema(_Block):
+    free_floating: StrictBool
+    mass_kg: Positive | None = None
+    inertia_kgm2: Inertia | None = None
+    com_m: Vec3 = (0.0, 0.0, 0.0)
 
 
 class IKSchema(_Block):
@@ -122,6 +135,8 @@ class OptimizeSchema(_Block):
     method: Literal["differential_evolution"] = "differential_evolution"
     seed: Annotated[int, BeforeValidator(v.seed)] | None = None
     max_evaluations: Annotated[int, BeforeValidator(v.count)] = 2000
+    base_attitude: StrictBool = False
+    base_attitude_weight_m_per_deg: Positive | None = None
 
 
 class NodeSchema(_Block):
@@ -134,6 +149,7 @@ class WaypointsSchema(_Block):
     kind: Literal["waypoints"]
     nodes: Annotated[list[NodeSchema], Field(min_length=2)]
     max_path_deviation_m: Positive | None = None
+    targets_frame: TargetsFrame = "base"
 
 
 class CircleSchema(_Block):
@@ -148,6 +164,7 @@ class CircleSchema(_Block):
     direction: Direction | None = None
     directions: list[Direction] | None = None
     max_path_deviation_m: Positive | None = None
+    targets_frame: TargetsFrame = "base"
 
 
 class TimingSchema(_Block):
@@ -160,6 +177,7 @@ class MissionSchema(_Block):
     description: str = ""
     seed: Annotated[int, BeforeValidator(v.seed)] = 0
     manipulator: ManipulatorSchema
+    base: BaseSchema | None = None
     ik: IKSchema | None = None
     environment: EnvironmentSchema | None = None
     optimize: OptimizeSchema | None = None

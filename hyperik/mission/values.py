@@ -120,3 +120,39 @@ def name(value: Any) -> str:
 def mesh_entry(value: Any) -> Any:
     """``mesh: truss.stl`` is short for ``mesh: {path: truss.stl}``."""
     return {"path": value} if isinstance(value, str) else value
+
+
+def inertia(value: Any) -> tuple:
+    """3 principal moments (a diagonal inertia) or a 3 x 3 matrix, kg m^2; the rigid-body checks (symmetry,
+    positive moments, triangle inequality) are :func:`hyperik.dynamics.mass.inertia_matrix`'s."""
+    from hyperik.dynamics.mass import inertia_matrix
+    from hyperik.errors import InvalidInputError
+
+    shaped = isinstance(value, (list, tuple)) and len(value) == 3 and (
+        all(not isinstance(r, (list, tuple)) for r in value)
+        or all(isinstance(r, (list, tuple)) and len(r) == 3 for r in value)
+    )
+    try:
+        if not shaped:
+            raise fail("inertia", "", value)
+        rows = [tuple(number(c) for c in r) if isinstance(r, (list, tuple)) else number(r) for r in value]
+    except PydanticCustomError:
+        raise fail("inertia", "must be 3 principal moments [Ixx, Iyy, Izz] or a 3 x 3 matrix (kg m^2), got {value}",
+                   value) from None
+    try:
+        inertia_matrix("inertia", rows)
+    except InvalidInputError as exc:
+        raise PydanticCustomError("inertia", "{why}", {"why": str(exc).removeprefix("inertia: ")}) from None
+    return tuple(rows)
+
+
+def masses(value: Any) -> float | tuple[float, ...]:
+    """One mass (kg, > 0) or a list of them; the list's length is a rule of the mission (one per link)."""
+    if isinstance(value, (list, tuple)):
+        if not value:
+            raise fail("masses", "must be one mass or a list of masses (kg), got an empty list", value)
+        try:
+            return tuple(positive(m) for m in value)
+        except PydanticCustomError:
+            raise fail("masses", "every mass must be a number greater than 0 (kg), got {value}", value) from None
+    return positive(value)

@@ -115,16 +115,24 @@ class _PathTiming:
             self.path, self.s_grid, self.t_grid * factor, self.sd_grid / factor, self.sdd / factor**2
         )
 
-    def __call__(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        t_s = np.asarray(t_s, dtype=float)
+    def _at(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """s, ds/dt and the grid interval at times ``t_s``."""
         i = np.clip(np.searchsorted(self.t_grid, t_s, side="right") - 1, 0, len(self.sdd) - 1)
         tau = t_s - self.t_grid[i]
-        sdd = self.sdd[i]
         s = np.clip(
-            self.s_grid[i] + self.sd_grid[i] * tau + 0.5 * sdd * tau**2, self.s_grid[i], self.s_grid[i + 1]
+            self.s_grid[i] + self.sd_grid[i] * tau + 0.5 * self.sdd[i] * tau**2, self.s_grid[i], self.s_grid[i + 1]
         )
         s = np.where(t_s >= self.t_grid[-1], self.s_grid[-1], s)
-        sd = np.maximum(self.sd_grid[i] + sdd * tau, 0.0)
+        return s, np.maximum(self.sd_grid[i] + self.sdd[i] * tau, 0.0), i
+
+    def parameter(self, t_s: np.ndarray) -> np.ndarray:
+        """The path parameter s at times ``t_s``."""
+        return self._at(np.asarray(t_s, dtype=float))[0]
+
+    def __call__(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t_s = np.asarray(t_s, dtype=float)
+        s, sd, i = self._at(t_s)
+        sdd = self.sdd[i]
         dq_ds = self.path(s, 1)
         q = self.path(s)
         dq = dq_ds * sd[:, None]
@@ -137,6 +145,14 @@ class _ScheduleCurve:
     """q(t) a CubicSpline t -> q (rad) through the nodes at their times."""
 
     spline: CubicSpline
+
+    @property
+    def path(self) -> CubicSpline:
+        return self.spline
+
+    def parameter(self, t_s: np.ndarray) -> np.ndarray:
+        """The path parameter (the time itself) at times ``t_s``."""
+        return np.asarray(t_s, dtype=float)
 
     def __call__(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         t_s = np.asarray(t_s, dtype=float)
@@ -271,6 +287,20 @@ def evaluate(traj: TimedTrajectory, t_s: np.ndarray) -> tuple[np.ndarray, np.nda
         dq[outside] = 0.0
         ddq[outside] = 0.0
     return q, dq, ddq
+
+
+def path_of(traj: TimedTrajectory, t_s: np.ndarray | None = None) -> tuple[CubicSpline | None, np.ndarray]:
+    """The geometric joint path behind ``traj``, a cubic spline q(u) (rad), and the path parameter u at times
+    ``t_s`` (default: its rows; clipped to its span): u = s in ``"toppra"`` mode, u = t in ``"schedule"`` mode;
+    None and zeros for an arm at rest.  What depends on the path but not on its timing (the base's reaction to
+    the joints) is integrated over u."""
+    curve = traj.curve
+    if curve is None:
+        raise InvalidInputError("traj: has no curve (it was not built by hyperik.planning.timing)")
+    t = traj.t_s if t_s is None else np.clip(np.asarray(t_s, dtype=float).reshape(-1), traj.t_s[0], traj.t_s[-1])
+    if isinstance(curve, _RestCurve):
+        return None, np.zeros(t.size)
+    return curve.path, curve.parameter(t)
 
 
 def joint_limit_excess_rad(traj: TimedTrajectory, q_limit_rad: float | np.ndarray) -> np.ndarray:

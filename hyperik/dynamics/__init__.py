@@ -1,0 +1,17 @@
+"""The free-floating servicer: the masses of the base and the arm, the base's reaction to the joint motion by
+conservation of linear and angular momentum, and the base's pose integrated along a joint path.
+
+The names below are the subpackage's public API; each is imported from its module when first used.
+"""
+
+from __future__ import annotations
+
+from hyperik.lazy import lazy_names
+
+_MODULES = {
+    "mass": "MassModel cylinder_inertia",
+    "momentum": "base_twist system_momentum",
+    "base_motion": "BaseMotion base_motion line_motion",
+    "poses": "identity_pose pose_matrix attitude_angle_rad",
+}
+__getattr__, __all__ = lazy_names(__name__, _MODULES)

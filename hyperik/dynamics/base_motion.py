@@ -1,0 +1,222 @@
+"""The base's pose along a joint path, integrated from the momentum equations.
+
+The base twist is linear in the joint rates (:mod:`hyperik.dynamics.momentum`), so the base's motion depends on
+the geometric path q(u) alone, not on its timing: the pose is integrated over the path parameter u with the
+rates dq/du, ``dp/du = R v``, ``dQ/du = Q (0, w) / 2`` (v, w the twist per unit u in base coordinates, Q the
+attitude quaternion w x y z), by classical Runge-Kutta steps of equal length inside each interval between
+consecutive output points and path knots, the quaternion normalized after each step.  :func:`base_motion` halves
+every step until the poses at the outputs change by less than ``HALVING_TOLERANCE`` (m, and rad of attitude).
+
+A path is a piecewise cubic (:class:`PathPieces`, scipy's ``PPoly`` layout): the spline of the timed trajectory
+(:func:`hyperik.planning.timing.path_of`), or one straight piece from one joint vector to another
+(:func:`line_motion`, the estimate the clearance search and the node targets use).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from hyperik.dynamics.mass import Bodies
+from hyperik.dynamics.momentum import TwistScratch, base_twist_into, twist_scratch
+from hyperik.dynamics.poses import attitude_angle_rad, quaternion_matrix_into
+from hyperik.errors import SolverError
+from hyperik.jit import njit
+from hyperik.kinematics.chain import ArmSpec, Chain
+
+HALVING_TOLERANCE = 1e-9  # halving the steps changes no output pose by this much (m; rad of attitude)
+BASE_STEPS = 64  # steps over the whole path before any halving
+MAX_HALVINGS = 12
+
+
+class PathPieces(NamedTuple):
+    """A piecewise cubic joint path: ``breaks`` (P+1,) the parameter at the piece ends, ``coeffs`` (4, P, n)
+    each piece's coefficients, highest power first, in powers of (u - breaks[piece])."""
+
+    breaks: np.ndarray
+    coeffs: np.ndarray
+
+
+class _Scratch(NamedTuple):
+    q: np.ndarray
+    dq: np.ndarray
+    twist: np.ndarray
+    rot: np.ndarray
+    k: np.ndarray  # (4, 7) the Runge-Kutta stages
+    trial: np.ndarray  # (7,)
+    worst: np.ndarray  # (2,) the largest attitude angle (rad) and distance from the inertial origin (m) so far
+    twist_work: TwistScratch
+
+
+@njit
+def _scratch(dof: int) -> _Scratch:
+    return _Scratch(np.zeros(dof), np.zeros(dof), np.zeros(6), np.zeros((3, 3)), np.zeros((4, 7)), np.zeros(7),
+                    np.zeros(2), twist_scratch(dof))
+
+
+@njit
+def _path_at(path: PathPieces, u: float, q: np.ndarray, dq: np.ndarray) -> None:
+    """q(u) and dq/du (n,) of ``path`` into ``q`` and ``dq`` (the end pieces extended beyond the breaks)."""
+    breaks = path.breaks
+    piece = min(max(np.searchsorted(breaks, u, side="right") - 1, 0), breaks.shape[0] - 2)
+    h = u - breaks[piece]
+    c = path.coeffs
+    for j in range(q.shape[0]):
+        c0, c1, c2, c3 = c[0, piece, j], c[1, piece, j], c[2, piece, j], c[3, piece, j]
+        q[j] = ((c0 * h + c1) * h + c2) * h + c3
+        dq[j] = (3.0 * c0 * h + 2.0 * c1) * h + c2
+
+
+@njit
+def _rate(pose: np.ndarray, u: float, path: PathPieces, arm: ArmSpec, bodies: Bodies, s: _Scratch,
+          out: np.ndarray) -> None:
+    """d(pose)/du (7,) at ``pose`` (7,) and path parameter ``u``."""
+    _path_at(path, u, s.q, s.dq)
+    base_twist_into(s.q, s.dq, arm, bodies, s.twist_work, s.twist)
+    quaternion_matrix_into(pose[3:], s.rot)
+    v, w = s.twist[:3], s.twist[3:]
+    for r in range(3):
+        out[r] = s.rot[r, 0] * v[0] + s.rot[r, 1] * v[1] + s.rot[r, 2] * v[2]
+    qw, qx, qy, qz = pose[3], pose[4], pose[5], pose[6]
+    out[3] = 0.5 * (-qx * w[0] - qy * w[1] - qz * w[2])
+    out[4] = 0.5 * (qw * w[0] + qy * w[2] - qz * w[1])
+    out[5] = 0.5 * (qw * w[1] + qz * w[0] - qx * w[2])
+    out[6] = 0.5 * (qw * w[2] + qx * w[1] - qy * w[0])
+
+
+@njit
+def _advance(pose: np.ndarray, u0: float, u1: float, steps: int, path: PathPieces, arm: ArmSpec, bodies: Bodies,
+             s: _Scratch) -> None:
+    """Integrate ``pose`` (7,) in place from u0 to u1 in ``steps`` equal Runge-Kutta steps; raise ``s.worst``
+    to the largest attitude angle (rad) and distance from the inertial origin (m) at the step ends."""
+    k, trial, worst = s.k, s.trial, s.worst
+    for step in range(steps):
+        ua = u0 + (u1 - u0) * step / steps
+        ub = u0 + (u1 - u0) * (step + 1) / steps
+        h = ub - ua
+        _rate(pose, ua, path, arm, bodies, s, k[0])
+        for stage in range(1, 4):
+            frac = 1.0 if stage == 3 else 0.5
+            for r in range(7):
+                trial[r] = pose[r] + frac * h * k[stage - 1, r]
+            _rate(trial, ua + frac * h, path, arm, bodies, s, k[stage])
+        for r in range(7):
+            pose[r] += h / 6.0 * (k[0, r] + 2.0 * k[1, r] + 2.0 * k[2, r] + k[3, r])
+        norm = np.sqrt(pose[3] ** 2 + pose[4] ** 2 + pose[5] ** 2 + pose[6] ** 2)
+        for r in range(3, 7):
+            pose[r] /= norm
+        worst[0] = max(worst[0], attitude_angle_rad(pose[3:]))
+        worst[1] = max(worst[1], np.sqrt(pose[0] ** 2 + pose[1] ** 2 + pose[2] ** 2))
+
+
+@njit
+def integrate_path(path: PathPieces, events: np.ndarray, steps: np.ndarray, start: np.ndarray, arm: ArmSpec,
+                   bodies: Bodies) -> tuple[np.ndarray, np.ndarray]:
+    """Poses (E, 7) at the path parameters ``events`` (E,) (not decreasing) from ``start`` (7,) at events[0],
+    ``steps`` (E-1,) Runge-Kutta steps between each pair; and the largest attitude angle (rad) and distance from
+    the inertial origin (m) at any step (2,)."""
+    s = _scratch(path.coeffs.shape[2])
+    out = np.zeros((events.shape[0], 7))
+    pose = start.copy()
+    out[0] = pose
+    s.worst[0], s.worst[1] = attitude_angle_rad(pose[3:]), np.sqrt(pose[0] ** 2 + pose[1] ** 2 + pose[2] ** 2)
+    for e in range(1, events.shape[0]):
+        if events[e] > events[e - 1]:
+            _advance(pose, events[e - 1], events[e], steps[e - 1], path, arm, bodies, s)
+        out[e] = pose
+    return out, s.worst.copy()
+
+
+@njit
+def line_motion_kernel(q0: np.ndarray, q1: np.ndarray, start: np.ndarray, steps: int, arm: ArmSpec,
+                       bodies: Bodies) -> tuple[np.ndarray, np.ndarray]:
+    """The base's poses (B, 7) at the end of the straight joint paths from ``q0`` (n,) to each of ``q1`` (B, n),
+    from ``start`` (7,), in ``steps`` steps each, and the largest attitude angle (B,) rad along each."""
+    n = q0.shape[0]
+    s = _scratch(n)
+    coeffs = np.zeros((4, 1, n))
+    path = PathPieces(np.array([0.0, 1.0]), coeffs)
+    poses = np.zeros((q1.shape[0], 7))
+    worst = np.zeros(q1.shape[0])
+    for b in range(q1.shape[0]):
+        for j in range(n):
+            coeffs[2, 0, j] = q1[b, j] - q0[j]
+            coeffs[3, 0, j] = q0[j]
+        pose = poses[b]
+        pose[:] = start
+        s.worst[0] = attitude_angle_rad(start[3:])
+        _advance(pose, 0.0, 1.0, steps, path, arm, bodies, s)
+        worst[b] = s.worst[0]
+    return poses, worst
+
+
+@dataclass(frozen=True)
+class BaseMotion:
+    """The base's motion at K times ``t_s``: ``poses`` (K, 7) in the inertial frame (position m, quaternion
+    w x y z); ``max_attitude_rad`` the largest attitude angle and ``max_position_m`` the largest distance from
+    the start, over every integration step; ``halving_change`` how much the last halving of the steps changed
+    the poses (m, rad); ``steps`` the Runge-Kutta steps of the result."""
+
+    t_s: np.ndarray
+    poses: np.ndarray
+    max_attitude_rad: float
+    max_position_m: float
+    halving_change: float
+    steps: int
+
+    @property
+    def positions_m(self) -> np.ndarray:
+        return self.poses[:, :3]
+
+    @property
+    def quaternions(self) -> np.ndarray:
+        """(K, 4) w x y z."""
+        return self.poses[:, 3:]
+
+
+def pose_change(a: np.ndarray, b: np.ndarray) -> float:
+    """The largest difference between two arrays of poses (K, 7): of position (m) or of attitude, the angle
+    (rad) of the rotation between them, ``4 asin(|Q_a - Q_b| / 2)`` with the quaternions' signs matched."""
+    position = np.max(np.linalg.norm(a[:, :3] - b[:, :3], axis=1), initial=0.0)
+    sign = np.where(np.sum(a[:, 3:] * b[:, 3:], axis=1) < 0, -1.0, 1.0)[:, None]
+    gap = np.linalg.norm(a[:, 3:] - sign * b[:, 3:], axis=1)
+    return float(max(position, np.max(4.0 * np.arcsin(np.minimum(gap / 2.0, 1.0)), initial=0.0)))
+
+
+def path_motion(chain: Chain, bodies: Bodies, path: PathPieces, u: np.ndarray, start: np.ndarray | None = None
+                ) -> tuple[np.ndarray, float, float, float, int]:
+    """The base's poses (K, 7) at path parameters ``u`` (K,, not decreasing) of ``path``, halving the steps until
+    they settle; with the largest attitude angle (rad) and position (m) along the way, the last halving's change
+    and the number of steps."""
+    u = np.asarray(u, dtype=float)
+    knots = path.breaks[(path.breaks > u[0]) & (path.breaks < u[-1])]
+    events, where = np.unique(np.concatenate([u, knots]), return_inverse=True)
+    where = where[: u.size]
+    base = np.maximum(1, np.ceil(np.diff(events) / max(events[-1] - events[0], 1e-300) * BASE_STEPS)).astype(np.int64)
+    first = start if start is not None else np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+    path = PathPieces(np.ascontiguousarray(path.breaks, dtype=float), np.ascontiguousarray(path.coeffs, dtype=float))
+    previous = None
+    for halving in range(MAX_HALVINGS + 1):
+        steps = base * 2**halving
+        poses, worst = integrate_path(path, events, steps, np.asarray(first, dtype=float), chain.spec, bodies)
+        if previous is not None:
+            change = pose_change(previous, poses)
+            if change < HALVING_TOLERANCE:
+                return poses[where], float(worst[0]), float(worst[1]), change, int(steps.sum())
+        previous = poses
+    raise SolverError(
+        f"the base's pose did not settle to {HALVING_TOLERANCE:g} after {MAX_HALVINGS} halvings of the step "
+        f"(last change {change:.3g})"
+    )
+
+
+def line_motion(chain: Chain, bodies: Bodies, q0: np.ndarray, q1: np.ndarray, start: np.ndarray, steps: int
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """The base's poses (B, 7) after the straight joint paths from ``q0`` (n,) to each of ``q1`` (B, n) rad,
+    starting at ``start`` (7,), in ``steps`` Runge-Kutta steps; and the largest attitude angle (B,) rad along
+    each (:func:`line_motion_kernel`)."""
+    q1 = np.ascontiguousarray(np.atleast_2d(q1), dtype=float)
+    return line_motion_kernel(np.ascontiguousarray(q0, dtype=float), q1, np.ascontiguousarray(start, dtype=float),
+                              int(steps), chain.spec, bodies)

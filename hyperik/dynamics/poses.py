@@ -1,0 +1,71 @@
+"""Poses of the base in the inertial frame as 7-vectors (position m, unit quaternion w x y z), compiled, and
+their use on points and targets.
+
+The inertial frame is the base frame at t = 0: the base starts at :func:`identity_pose`.  A pose ``X`` maps
+base coordinates into inertial ones, ``x_inertial = R(X) x_base + p(X)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hyperik.jit import njit
+
+
+def identity_pose() -> np.ndarray:
+    """(7,) the base at the origin of the inertial frame, unturned."""
+    return np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+
+
+@njit
+def quaternion_matrix_into(quat: np.ndarray, out: np.ndarray) -> None:
+    """The rotation matrix (3, 3) of the unit quaternion ``quat`` (4,) = (w, x, y, z) into ``out``."""
+    w, x, y, z = quat[0], quat[1], quat[2], quat[3]
+    out[0, 0], out[0, 1], out[0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)
+    out[1, 0], out[1, 1], out[1, 2] = 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)
+    out[2, 0], out[2, 1], out[2, 2] = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
+
+
+@njit
+def attitude_angle_rad(quat: np.ndarray) -> float:
+    """The angle (rad, in [0, pi]) of the rotation of the unit quaternion ``quat`` (4,) = (w, x, y, z)."""
+    return 2.0 * np.arctan2(np.sqrt(quat[1] ** 2 + quat[2] ** 2 + quat[3] ** 2), abs(quat[0]))
+
+
+@njit
+def pose_matrices(poses: np.ndarray) -> np.ndarray:
+    """(K, 4, 4) homogeneous matrices of poses (K, 7)."""
+    out = np.zeros((poses.shape[0], 4, 4))
+    for k in range(poses.shape[0]):
+        quaternion_matrix_into(poses[k, 3:], out[k])
+        out[k, :3, 3] = poses[k, :3]
+        out[k, 3, 3] = 1.0
+    return out
+
+
+def pose_matrix(pose: np.ndarray) -> np.ndarray:
+    """(4, 4) the homogeneous matrix of one pose (7,)."""
+    return pose_matrices(np.ascontiguousarray(np.asarray(pose, dtype=float).reshape(1, 7)))[0]
+
+
+def to_inertial(poses: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Points (K, ..., 3) in the base frame at poses (K, 7) (or one pose (7,)) as inertial points."""
+    T = pose_matrices(np.ascontiguousarray(np.atleast_2d(poses), dtype=float))
+    pts = np.asarray(points, dtype=float)
+    if T.shape[0] == 1:
+        return pts @ T[0, :3, :3].T + T[0, :3, 3]
+    shape = (T.shape[0],) + (1,) * (pts.ndim - 2) + (3, 3)
+    return np.einsum("k...ij,k...j->k...i", T[:, :3, :3].reshape(shape), pts) + T[:, :3, 3].reshape(shape[:-1])
+
+
+def directions_to_inertial(poses: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """Directions (K, 3) in the base frame at poses (K, 7) as inertial directions (turned, not moved)."""
+    T = pose_matrices(np.ascontiguousarray(np.atleast_2d(poses), dtype=float))
+    return np.einsum("kij,kj->ki", T[:, :3, :3], np.atleast_2d(directions))
+
+
+def to_base(pose: np.ndarray, point: np.ndarray, direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """An inertial point (3,) and direction (3,) in the base frame of ``pose`` (7,)."""
+    T = pose_matrix(pose)
+    R = T[:3, :3]
+    return R.T @ (np.asarray(point, dtype=float) - T[:3, 3]), R.T @ np.asarray(direction, dtype=float)
