@@ -23,7 +23,7 @@ from hyperik.clearance.backbones import node_backbones, slack_backbones, warm_ba
 from hyperik.clearance.collision import CollisionScene
 from hyperik.clearance.optimizers import POLISH, differential_evolution, initial_population
 from hyperik.clearance.settings import SearchSettings
-from hyperik.clearance.trials import PENALTY_M, BackboneTrials, node_objective
+from hyperik.clearance.trials import PENALTY_M, BackboneTrials, TrialCost, node_objective
 from hyperik.kinematics.chain import Chain
 from hyperik.kinematics.parameters import IKParameters, Target
 from hyperik.kinematics.result import IKResult
@@ -77,13 +77,15 @@ def solve_node(
     settings: SearchSettings | None,
     q_previous: np.ndarray | None = None,
     warm: IKParameters | None = None,
+    cost: TrialCost | None = None,
 ) -> NodeSolution:
     """Solve one node, searching psi and rho for clearance when both ``scene`` and ``settings`` are given.
 
     ``base`` holds the mission's parameters: the default arm is ``solve(chain, target, base, q_previous)``.
     ``q_previous`` (n,) rad, the previous node's joints, picks joint branches and is the reference of the
     joint step (at a first node the default arm is); ``warm``, the previous node's :attr:`NodeSolution.params`,
-    gives the backbone searched first and a seed of the search.  Without a scene or settings this is
+    gives the backbone searched first and a seed of the search; ``cost`` adds to every trial's objective (of its
+    joints and clearance: :class:`hyperik.clearance.trials.BackboneTrials`).  Without a scene or settings this is
     :func:`hyperik.kinematics.solver.solve` with ``warm`` and ``q_previous``.
 
     The search: differential evolution on the first backbone with half the budget; if its best is not clear
@@ -120,7 +122,7 @@ def solve_node(
     for bb_knobs, backbone in node_backbones(chain, target, base, first, 2 * settings.max_backbones):
         if len(searched) >= settings.max_backbones or search_budget - used() < 10:
             break
-        trials = BackboneTrials(chain, target, backbone, bb_knobs, scene, settings, q_step, q_previous)
+        trials = BackboneTrials(chain, target, backbone, bb_knobs, scene, settings, q_step, q_previous, cost=cost)
         if not trials.usable():
             continue
         searched.append(trials)
@@ -158,8 +160,8 @@ def solve_node(
     clearance = _clearance_of(scene, result)
     if not result.success or (
         default.success
-        and _arm_objective(default, default_clearance, q_step, settings)
-        <= _arm_objective(result, clearance, q_step, settings)
+        and _arm_objective(default, default_clearance, q_step, settings, cost)
+        <= _arm_objective(result, clearance, q_step, settings, cost)
     ):
         return _answer(default, default_clearance, default, default_clearance, base, used(), t_start, count)
     return NodeSolution(
@@ -167,8 +169,10 @@ def solve_node(
     )
 
 
-def _arm_objective(result: IKResult, clearance: float, q_step: np.ndarray | None, settings: SearchSettings) -> float:
-    return float(node_objective(np.array([clearance]), result.q_rad[None], q_step, settings)[0])
+def _arm_objective(result: IKResult, clearance: float, q_step: np.ndarray | None, settings: SearchSettings,
+                   cost: TrialCost | None = None) -> float:
+    value = float(node_objective(np.array([clearance]), result.q_rad[None], q_step, settings)[0])
+    return value if cost is None else value + float(cost(result.q_rad[None], np.array([clearance]))[0])
 
 
 def _is_clear(trials: BackboneTrials, x: np.ndarray, settings: SearchSettings) -> bool:

@@ -11,6 +11,7 @@ joint angles) and one :meth:`~hyperik.clearance.collision.CollisionScene.clearan
   a first node): beyond the cap the search only shortens the step, below the margin clearance counts heavily.
 - Joints closer than ``joint_margin_rad`` to their limits cost ``LIMIT_WEIGHT_M_PER_RAD`` per radian, so that
   the joint spline through the nodes does not overshoot the limits.
+- A caller's ``cost`` of the trials' joints and clearance adds to it (a free-floating base's attitude drift).
 - A trial that cannot be built scores ``PENALTY_M`` plus how far it is from feasible (the backbone too short
   for the links in L, rho_1 outside [sqrt 2, 2] in L, joints beyond their limits in rad), so the penalty always
   slopes back towards feasible trials.
@@ -23,6 +24,7 @@ fit uses and let rho_1 follow, and :meth:`BackboneTrials.params_of` reports them
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
@@ -43,6 +45,8 @@ PENALTY_M = 10.0  # objective of an infeasible trial, before its distance from f
 RHO_EDGE = 1e-6  # keep rho off sqrt 2 and 2 (in L): 2 L is the straight, singular pair
 LIMIT_WEIGHT_M_PER_RAD = 1.0  # objective per radian a joint goes past its limit less the joint margin
 SHIFTS = np.linspace(-0.6, 0.6, 49)  # common rho shifts (in L) tried to fit a previous arm's rho to a backbone
+
+TrialCost = Callable[[np.ndarray, np.ndarray], np.ndarray]  # (joints (B, n), clearance (B,)) -> extra objective
 
 
 def node_objective(
@@ -81,9 +85,11 @@ class BackboneTrials:
         settings: SearchSettings,
         q_step: np.ndarray | None = None,
         q_branch: np.ndarray | None = None,
+        *,
+        cost: TrialCost | None = None,
     ) -> None:
         self.chain, self.target, self.backbone, self.knobs = chain, target, backbone, knobs
-        self.scene, self.settings, self.q_step = scene, settings, q_step
+        self.scene, self.settings, self.q_step, self.cost = scene, settings, q_step, cost
         self.ref = reference_of(chain, q_branch)
         self.layout = chain.layout
         g = self.layout.n_groups
@@ -218,6 +224,8 @@ class BackboneTrials:
             objective[good] = node_objective(c, q[good], self.q_step, self.settings)
             near = np.abs(q[good]) - (self.chain.joint_limit_rad - self.settings.joint_margin_rad)
             objective[good] += LIMIT_WEIGHT_M_PER_RAD * np.maximum(near, 0.0).sum(axis=1)
+            if self.cost is not None:
+                objective[good] += self.cost(q[good], c)
         bad = infeasible > 0
         objective[bad] = PENALTY_M + infeasible[bad]
         return objective, clearance

@@ -132,9 +132,10 @@ def integrate_path(path: PathPieces, events: np.ndarray, steps: np.ndarray, star
 @njit
 def line_motion_kernel(q0: np.ndarray, q1: np.ndarray, start: np.ndarray, steps: int, arm: ArmSpec,
                        bodies: Bodies) -> tuple[np.ndarray, np.ndarray]:
-    """The base's poses (B, 7) at the end of the straight joint paths from ``q0`` (n,) to each of ``q1`` (B, n),
-    from ``start`` (7,), in ``steps`` steps each, and the largest attitude angle (B,) rad along each."""
-    n = q0.shape[0]
+    """The base's poses (B, 7) at the end of the straight joint paths from each of ``q0`` (B, n) to each of
+    ``q1`` (B, n), from the poses ``start`` (B, 7), in ``steps`` steps each, and the largest attitude angle (B,)
+    rad along each."""
+    n = q0.shape[1]
     s = _scratch(n)
     coeffs = np.zeros((4, 1, n))
     path = PathPieces(np.array([0.0, 1.0]), coeffs)
@@ -142,11 +143,11 @@ def line_motion_kernel(q0: np.ndarray, q1: np.ndarray, start: np.ndarray, steps:
     worst = np.zeros(q1.shape[0])
     for b in range(q1.shape[0]):
         for j in range(n):
-            coeffs[2, 0, j] = q1[b, j] - q0[j]
-            coeffs[3, 0, j] = q0[j]
+            coeffs[2, 0, j] = q1[b, j] - q0[b, j]
+            coeffs[3, 0, j] = q0[b, j]
         pose = poses[b]
-        pose[:] = start
-        s.worst[0] = attitude_angle_rad(start[3:])
+        pose[:] = start[b]
+        s.worst[0] = attitude_angle_rad(pose[3:])
         _advance(pose, 0.0, 1.0, steps, path, arm, bodies, s)
         worst[b] = s.worst[0]
     return poses, worst
@@ -214,9 +215,10 @@ def path_motion(chain: Chain, bodies: Bodies, path: PathPieces, u: np.ndarray, s
 
 def line_motion(chain: Chain, bodies: Bodies, q0: np.ndarray, q1: np.ndarray, start: np.ndarray, steps: int
                 ) -> tuple[np.ndarray, np.ndarray]:
-    """The base's poses (B, 7) after the straight joint paths from ``q0`` (n,) to each of ``q1`` (B, n) rad,
-    starting at ``start`` (7,), in ``steps`` Runge-Kutta steps; and the largest attitude angle (B,) rad along
-    each (:func:`line_motion_kernel`)."""
-    q1 = np.ascontiguousarray(np.atleast_2d(q1), dtype=float)
-    return line_motion_kernel(np.ascontiguousarray(q0, dtype=float), q1, np.ascontiguousarray(start, dtype=float),
-                              int(steps), chain.spec, bodies)
+    """The base's poses (B, 7) after the straight joint paths from ``q0`` to ``q1`` (each (n,) or (B, n), rad),
+    starting at ``start`` ((7,) or (B, 7)), in ``steps`` Runge-Kutta steps; and the largest attitude angle (B,)
+    rad along each (:func:`line_motion_kernel`)."""
+    q0, q1, start = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q0, q1, start))
+    count = max(q0.shape[0], q1.shape[0], start.shape[0])
+    q0, q1, start = (np.ascontiguousarray(np.broadcast_to(x, (count, x.shape[1]))) for x in (q0, q1, start))
+    return line_motion_kernel(q0, q1, start, int(steps), chain.spec, bodies)

@@ -63,7 +63,16 @@ def summary(plan: Plan) -> dict:
         "optimizer_seed": plan.optimizer_seed,
         "optimizer_seeds_tried": list(plan.optimizer_seeds_tried),
         "version": __version__,
-    }
+    } | _floating_summary(plan)
+
+
+def _floating_summary(plan: Plan) -> dict:
+    """The ``free_floating`` block where the base floats (:mod:`hyperik.planning.floating_output`)."""
+    if plan.free_floating is None:
+        return {}
+    from hyperik.planning.floating_output import summary_block
+
+    return {"free_floating": summary_block(plan.free_floating, plan.mission)}
 
 
 def trajectory_csv(plan: Plan) -> str:
@@ -74,6 +83,11 @@ def trajectory_csv(plan: Plan) -> str:
     table = np.column_stack(
         [traj.t_s, traj.q_rad, traj.dq_rad_s, traj.ddq_rad_s2, plan.p_base_tip, plan.k_base_tip, plan.clearance_m]
     )
+    if plan.free_floating is not None:  # the base's pose and the tool's inertial pose
+        from hyperik.planning import floating_output
+
+        head += floating_output.COLUMNS
+        table = np.column_stack([table, floating_output.trajectory_columns(plan.free_floating)])
     buf = io.StringIO()
     buf.write(",".join(head) + "\n")
     np.savetxt(buf, table, delimiter=",", fmt="%.17g")

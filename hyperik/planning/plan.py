@@ -17,6 +17,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -34,6 +35,9 @@ from hyperik.planning.path_geometry import (
     slerp,
 )
 from hyperik.planning.timing import TimedTrajectory, TimingError, evaluate, time_parameterize
+
+if TYPE_CHECKING:
+    from hyperik.planning.free_floating import FloatingMotion
 
 MAX_REFINEMENT_ROUNDS = 6
 MAX_INSERTED_PER_SEGMENT = 16
@@ -88,6 +92,7 @@ class Plan:
     stage_times_s: dict[str, float] = field(default_factory=dict)
     optimizer_seed: int | None = None
     optimizer_seeds_tried: tuple[int, ...] = ()
+    free_floating: FloatingMotion | None = None  # the base's motion, where it floats
 
     @property
     def solve_time_s(self) -> float:
@@ -113,6 +118,19 @@ class _Context:
         self.circle: Circle | None = None
         if mission.trajectory_kind == "circle" and len(mission.nodes) >= 3:
             self.circle = circle_through(np.array([n.p_base_tip for n in mission.nodes]))
+        self.search_seed = search_seed
+        self.floating = None  # the base's reaction, where it floats (hyperik.planning.free_floating)
+        if mission.free_floating:
+            from hyperik.planning.free_floating import Floating
+
+            self.floating = Floating(self)
+
+    def node_search(self, t_s: float, mission_node: bool):
+        """The scene a node's search measures and its extra trial cost: the environment as it is, or seen from
+        the floating base's estimated pose at ``t_s`` (with the base's attitude as a cost where asked)."""
+        if self.floating is None:
+            return self.scene, None
+        return self.floating.node_search(self.scene, t_s, mission_node)
 
     def clearance(self, points: np.ndarray | None) -> float:
         if self.scene is None or points is None:
@@ -128,7 +146,8 @@ class _Context:
         if self.search is not None:
             from hyperik.clearance.node import solve_node
 
-            sol = solve_node(self.chain, target, self.scene, base, self.search, q_previous=q_prev, warm=warm)
+            scene, cost = self.node_search(t_s, source_index is not None)
+            sol = solve_node(self.chain, target, scene, base, self.search, q_previous=q_prev, warm=warm, cost=cost)
             return NodePlan(
                 source_index, t_s, target, sol.result, sol.clearance_m, sol.default_clearance_m, sol.params,
                 time.perf_counter() - t0, sol.evaluations, sol.default_result.solve_time_s,
@@ -177,13 +196,23 @@ def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | N
     t0 = time.perf_counter()
     for i, node in enumerate(mission.nodes):
         report("nodes", i, len(mission.nodes))
-        planned = ctx.solve(i, node.t_s, node.target, nodes[-1] if nodes else None)
+        target = node.target if ctx.floating is None else ctx.floating.target_of(i, node, nodes[-1] if nodes else None)
+        planned = ctx.solve(i, node.t_s, target, nodes[-1] if nodes else None)
         nodes.append(planned)
         if not planned.result.success:
             stages.update(_node_stages(time.perf_counter() - t0, nodes))
             return _failed(mission, nodes, f"node {i}: {planned.result.reason}", len(nodes) - 1, stages)
     report("nodes", len(mission.nodes), len(mission.nodes))
     stages.update(_node_stages(time.perf_counter() - t0, nodes))
+    if ctx.floating is not None:
+        return ctx.floating.plan(nodes, lambda nodes: _path(ctx, nodes, stages, report),
+                                 lambda nodes, reason, i: _failed(mission, nodes, reason, i, stages))
+    return _path(ctx, nodes, stages, report)
+
+
+def _path(ctx: _Context, nodes: list[NodePlan], stages: dict[str, float], report: Progress) -> Plan:
+    """Time the joint path through the solved ``nodes``, check it densely and insert nodes where it is bad."""
+    mission = ctx.mission
     stages["timing_s"] = stages["check_s"] = stages["refine_s"] = 0.0
     for round_no in range(MAX_REFINEMENT_ROUNDS + 1):
         report("path", round_no, MAX_REFINEMENT_ROUNDS + 1)
@@ -261,11 +290,14 @@ def _check_path(ctx: _Context, nodes: list[NodePlan], traj: TimedTrajectory) -> 
     node_t = traj.t_s[traj.node_rows]
     seg = np.clip(np.searchsorted(node_t, t_all, side="right") - 1, 0, len(nodes) - 2)
     bad: dict[int, str] = {}
+    ends = np.array([n.target.p_base_tip for n in nodes])
+    if ctx.floating is not None:  # the environment (and inertial targets) where the floating base really is
+        pts_all, p_all, ends = ctx.floating.in_inertial(traj, nodes, t_all, pts_all, p_all, ends)
     # Deviation of the tool from the Cartesian path between nodes.
     dev = np.zeros(t_all.size)
     for i in range(len(nodes) - 1):
         sel = seg == i
-        a, b = nodes[i].target.p_base_tip, nodes[i + 1].target.p_base_tip
+        a, b = ends[i], ends[i + 1]
         if ctx.circle is not None:
             dev[sel] = distance_to_arc(p_all[sel], ctx.circle, a, b)
         else:
@@ -309,7 +341,8 @@ def _refine(ctx: _Context, nodes: list[NodePlan], bad_segments: dict[int, str]) 
         p = point_between(left.target.p_base_tip, right.target.p_base_tip, 0.5, ctx.circle)
         k = slerp(left.target.k_base_tip, right.target.k_base_tip, 0.5)
         t = 0.5 * (left.t_s + right.t_s)
-        planned = _solve_between(ctx, t, Target(p, k), left, right)
+        target = Target(p, k) if ctx.floating is None else ctx.floating.between(left, right, t, ctx.circle)
+        planned = _solve_between(ctx, t, target, left, right)
         if not planned.result.success:
             return i, f"an intermediate node between nodes {i} and {i + 1} ({bad_segments[i]}): {planned.result.reason}"
         nodes.insert(i + 1, planned)
@@ -327,7 +360,8 @@ def _solve_between(ctx: _Context, t_s: float, target: Target, left: NodePlan, ri
 
     t0 = time.perf_counter()
     q_mid = 0.5 * (left.result.q_rad + right.result.q_rad)
-    sol = solve_node(ctx.chain, target, ctx.scene, ctx.mission.ik, ctx.search, q_previous=q_mid, warm=left.params)
+    scene = ctx.node_search(t_s, False)[0]
+    sol = solve_node(ctx.chain, target, scene, ctx.mission.ik, ctx.search, q_previous=q_mid, warm=left.params)
     return NodePlan(
         None, t_s, target, sol.result, sol.clearance_m, sol.default_clearance_m, sol.params,
         time.perf_counter() - t0, sol.evaluations, sol.default_result.solve_time_s,

@@ -422,6 +422,37 @@ def _path_parameter(q_knots: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> 
     return s_knots, estimate_s
 
 
+def _natural_path(q_knots: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> tuple[CubicSpline, np.ndarray, float]:
+    """The ``"toppra"`` mode's path through the kept waypoints (J, n): the natural cubic spline q(s), s (J,) at
+    the waypoints (:func:`_path_parameter`) and the rough duration (s)."""
+    s_knots, time_unit_s = _path_parameter(q_knots, vmax, amax)
+    return CubicSpline(s_knots, q_knots, bc_type="natural"), s_knots, time_unit_s
+
+
+def joint_path(
+    q_nodes_rad: np.ndarray,
+    max_velocity_rad_s: float | np.ndarray,
+    max_acceleration_rad_s2: float | np.ndarray,
+    mode: str = "toppra",
+    node_times_s: np.ndarray | None = None,
+    options: TimingOptions | None = None,
+) -> tuple[CubicSpline | None, np.ndarray]:
+    """The geometric path that :func:`time_parameterize` with the same arguments times, without timing it: the
+    cubic spline q(u) (rad) and the path parameter u (W,) at each node (u = s in ``"toppra"`` mode, the node
+    time in ``"schedule"`` mode; None and zeros where every node merges into the first)."""
+    q, vmax, amax, _ = _check_common(q_nodes_rad, max_velocity_rad_s, max_acceleration_rad_s2, 1.0)
+    if mode == "schedule":
+        times = np.array(node_times_s, dtype=float).reshape(-1)
+        return CubicSpline(times, q, bc_type="clamped"), times
+    if mode != "toppra":
+        raise InvalidInputError(f"mode: must be one of {MODES}, got {mode!r}")
+    kept, owner = _merge_close(q, (options or TimingOptions()).merge_tolerance_rad)
+    if len(kept) == 1:
+        return None, np.zeros(q.shape[0])
+    path, s_knots, _ = _natural_path(q[kept], vmax, amax)
+    return path, s_knots[owner]
+
+
 def _grid(s_knots: np.ndarray, intervals: int) -> tuple[np.ndarray, np.ndarray]:
     """Gridpoints (N+1,) spread along s, containing every knot; and the gridpoint index of each knot (J,)."""
     lengths = np.diff(s_knots)
@@ -520,8 +551,7 @@ def _time_optimal(q, vmax, amax, hz, options: TimingOptions) -> TimedTrajectory:
             "toppra", [0.0], q_knots, zeros, zeros, np.zeros(q.shape[0]), np.zeros(q.shape[0], dtype=int),
             vmax, amax, np.zeros(n), np.zeros(n), np.abs(q_knots[0]), 0, 1.0, merged, _RestCurve(q_knots[0]),
         )  # fmt: skip
-    s_knots, time_unit_s = _path_parameter(q_knots, vmax, amax)
-    path = CubicSpline(s_knots, q_knots, bc_type="natural")
+    path, s_knots, time_unit_s = _natural_path(q_knots, vmax, amax)
     constraints = _joint_limit_constraints(vmax * time_unit_s, amax * time_unit_s**2)
     intervals = max(options.min_gridpoints - 1, options.gridpoints_per_segment * (len(kept) - 1))
     while True:
@@ -587,7 +617,7 @@ def _on_schedule(q, vmax, amax, hz, node_times_s) -> TimedTrajectory:
             f"node_times_s: must be {q.shape[0]} finite, strictly increasing times (one per node), "
             f"got {times!r}"
         )
-    spline = CubicSpline(times, q, bc_type="clamped")
+    spline = joint_path(q, vmax, amax, "schedule", times)[0]
     curve = _ScheduleCurve(spline)
     q_abs, dq_abs, ddq_abs = _cubic_max_abs(spline)
     t_s = _sample_times(float(times[0]), float(times[-1]), times, hz)

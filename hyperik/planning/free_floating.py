@@ -1,0 +1,477 @@
+"""A plan on a free-floating servicer: the base's reaction along the path, inertial targets, a quiet base.
+
+With a mission's ``base.free_floating``, every joint motion turns and shifts the base (momentum conservation,
+:mod:`hyperik.dynamics`), and the environment stays where it was, in the inertial frame (the base frame at
+t = 0).  The planner of :mod:`hyperik.planning.plan` then works with a :class:`Floating` beside it:
+
+1. **Nodes in order.**  Before node i is solved, the base's pose there is estimated: from the pose and joints of
+   node i-1, along the straight joint path to node i's arm (:func:`hyperik.dynamics.base_motion.line_motion`),
+   that arm solved plainly for the target as seen from the estimated base (``ESTIMATE_ROUNDS`` times, for
+   inertial targets).  The clearance search at the node measures the arm against the environment moved into
+   that base frame (:class:`MovedScene`); with ``optimize.base_attitude`` each trial also costs the largest
+   attitude of the base along its straight path from node i-1, in metres of objective per degree, and any
+   trial below the clearance margin ``HARD_MARGIN_M`` more, so that the margin stays hard.
+2. **Inertial targets.**  The drift depends on the whole path (the system is nonholonomic): the targets of every
+   node are moved into the base frame where the base really is at that node on the joint path through all the
+   nodes (:func:`hyperik.planning.timing.joint_path`, integrated), and each node solved again with its own
+   knobs (backbone, psi, rho: :func:`hyperik.kinematics.solver.solve_with`), round after round, until the tool
+   meets every node within ``SETTLE_TOLERANCE`` in the inertial frame (``MAX_SETTLE_ROUNDS`` at most, else the
+   plan fails and says by how much it misses).  An inserted node keeps the inertial pose it was inserted at.
+3. **The path check** measures the arm against the environment where the base really is at every dense sample,
+   and, for inertial targets, the tool's path in the inertial frame (:meth:`Floating.in_inertial`).  Where it
+   inserts nodes, step 2 runs again.
+4. **The result** (:class:`FloatingMotion`): the base's pose at every trajectory row, the tool's inertial pose,
+   the largest attitude and position drift, and the total momentum computed body by body along the path (the
+   check of the base's reaction: it should be ~0).
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from hyperik.dynamics.base_motion import PathPieces, line_motion, path_motion
+from hyperik.dynamics.momentum import base_twist, system_momentum
+from hyperik.dynamics.poses import (
+    attitude_angles_rad,
+    directions_to_inertial,
+    identity_pose,
+    pose_matrix,
+    quaternion_products,
+    to_base,
+    to_inertial,
+)
+from hyperik.kinematics.chain import forward_kinematics
+from hyperik.kinematics.parameters import Target
+from hyperik.kinematics.solver import solve, solve_with
+from hyperik.planning.timing import TimedTrajectory, joint_path, path_of
+
+ESTIMATE_ROUNDS = 4  # plain solves of a node for the first estimate of its base pose (inertial targets)
+SETTLE_TOLERANCE = 1e-8  # the tool meets every node in the inertial frame within this (m, rad)
+MAX_SETTLE_ROUNDS = 40
+MAX_PASSES = 8  # settle, time and check the path, again where the check inserted nodes
+LINE_STEP_RAD = 0.1  # the search's estimate of a node's drift: RK4 steps of at most this joint motion
+MAX_LINE_STEPS = 16
+HARD_MARGIN_M = 1.0  # objective added to a trial below the clearance margin where the base's attitude counts
+QUIET_SWEEPS = 2  # sweeps over the nodes, each searched again for the quietest base along the whole path
+
+
+class MovedScene:
+    """The environment as seen from a base at ``pose`` (7,): arm points given in the base frame are moved into
+    the inertial frame, where the obstacles are, before they are measured.  ``scene`` None is free space
+    (every clearance +inf).  Offers what the clearance search and the path check use of a
+    :class:`hyperik.clearance.collision.CollisionScene`."""
+
+    def __init__(self, scene, pose: np.ndarray) -> None:
+        self.scene = scene
+        self.pose = np.asarray(pose, dtype=float)
+
+    def _moved(self, points: np.ndarray) -> np.ndarray:
+        return to_inertial(self.pose, points)
+
+    def clearance_batch(self, points: np.ndarray, cap_m: float = np.inf) -> np.ndarray:
+        if self.scene is None:
+            return np.full(np.asarray(points).shape[0], np.inf)
+        return self.scene.clearance_batch(self._moved(points), cap_m)
+
+    def clearance(self, points: np.ndarray) -> float:
+        return float("inf") if self.scene is None else float(self.scene.clearance(self._moved(points)))
+
+    def worst(self, points: np.ndarray):
+        return None if self.scene is None else self.scene.worst(self._moved(points))
+
+
+@dataclass(frozen=True)
+class FloatingMotion:
+    """The free-floating base along a plan's K trajectory rows.
+
+    ``targets_frame`` ``base`` or ``inertial``; ``poses`` (K, 7) the base frame in the inertial frame (position
+    m, quaternion w x y z); ``p_tip`` (K, 3) m and ``k_tip`` (K, 3) the tool's inertial pose;
+    ``max_attitude_rad`` and ``max_position_m`` the largest drift (over every integration step),
+    ``halving_change`` how much the last halving of the integration steps changed the poses (m, rad),
+    ``steps`` the steps; ``max_linear_momentum``, ``max_angular_momentum`` the largest norms of the total
+    momentum on the rows (kg m/s, kg m^2/s), ``max_momentum_ratio`` the largest of them against the scale of
+    the parts that cancel (sum of the bodies' momentum magnitudes); ``max_target_error_m``,
+    ``max_target_error_rad`` the tool's largest miss of the mission's nodes in the frame of their targets;
+    ``settle_rounds`` the rounds the inertial targets took."""
+
+    targets_frame: str
+    poses: np.ndarray
+    p_tip: np.ndarray
+    k_tip: np.ndarray
+    max_attitude_rad: float
+    max_position_m: float
+    halving_change: float
+    steps: int
+    max_linear_momentum: float
+    max_angular_momentum: float
+    max_momentum_ratio: float
+    max_target_error_m: float
+    max_target_error_rad: float
+    settle_rounds: int = 0
+
+
+def _angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Angles (rad) between unit directions (..., 3)."""
+    return np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.sum(a * b, axis=-1))
+
+
+def _blend(a: np.ndarray, b: np.ndarray, u: float) -> np.ndarray:
+    """A pose (7,) a fraction ``u`` of the way from pose ``a`` to ``b`` (positions straight, attitude nlerp)."""
+    out = (1 - u) * a + u * b
+    if a[3:] @ b[3:] < 0:
+        out[3:] = (1 - u) * a[3:] - u * b[3:]
+    out[3:] /= np.linalg.norm(out[3:])
+    return out
+
+
+class Floating:
+    """What a plan on a free-floating base keeps beside its nodes: estimates of the base's pose at each node
+    (by the node's time ``t_s`` on the mission's schedule), the inertial target of every node, and the arm of
+    the previous mission node the next one's drift starts from.  ``ctx`` is the plan's context; the search
+    settings are made there where only the base's attitude asks for a search."""
+
+    def __init__(self, ctx) -> None:
+        self.ctx = ctx
+        mission = ctx.mission
+        self.mission, self.chain, self.bodies = mission, mission.chain, mission.mass.bodies
+        self.inertial = mission.targets_frame == "inertial"
+        self.margin_m = ctx.margin_m
+        self.poses: dict[float, np.ndarray] = {0.0: identity_pose()}
+        self.targets: dict[float, Target] = {n.t_s: n.target for n in mission.nodes} if self.inertial else {}
+        self.anchor: tuple[np.ndarray, np.ndarray] | None = None  # (pose, joints) of the last mission node
+        opt = mission.optimize
+        self.attitude_weight_m_per_rad = (
+            float(np.degrees(opt.base_attitude_weight_m_per_deg)) if opt.enabled and opt.base_attitude else None
+        )
+        if self.attitude_weight_m_per_rad is not None and ctx.search is None:
+            ctx.search = mission.search_settings(seed=ctx.search_seed)
+
+    # ------------------------------------------------------------------------------------ the nodes in order
+
+    def target_of(self, index: int, node, previous) -> Target:
+        """The base-frame target of mission node ``index`` (a :class:`hyperik.mission.model.Node`) in the first
+        plan, ``previous`` the plan's previous node (None at the first), and the estimate of the base's pose
+        there, kept for its search."""
+        if previous is None or not previous.result.success:
+            self.anchor = (identity_pose(), None) if previous is None else self.anchor
+            return node.target
+        q_prev = previous.result.q_rad
+        start = identity_pose() if self.anchor is None or self.anchor[1] is None else self._after(*self.anchor, q_prev)
+        self.poses[previous.t_s] = start
+        self.anchor = (start, q_prev)
+        pose = start
+        for _ in range(ESTIMATE_ROUNDS):
+            target = self._in_base(pose, node.target) if self.inertial else node.target
+            plain = solve(self.chain, target, self.mission.ik, q_reference=q_prev, warm=previous.params)
+            if not plain.success:
+                break
+            pose = self._after(start, q_prev, plain.q_rad)
+            if not self.inertial:
+                break
+        self.poses[node.t_s] = pose
+        return self._in_base(pose, node.target) if self.inertial else node.target
+
+    def _after(self, start: np.ndarray, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """The base's pose after the straight joint path q0 -> q1 from ``start``."""
+        return line_motion(self.chain, self.bodies, q0, q1[None], start, _line_steps(q0, q1[None]))[0][0]
+
+    def _in_base(self, pose: np.ndarray, target: Target) -> Target:
+        return Target(*to_base(pose, target.p_base_tip, target.k_base_tip))
+
+    def pose_near(self, t_s: float) -> np.ndarray:
+        """The estimate of the base's pose at node time ``t_s``: a node's own, else blended from the nodes'
+        around it."""
+        if t_s in self.poses:
+            return self.poses[t_s]
+        times = np.array(sorted(self.poses))
+        i = int(np.searchsorted(times, t_s))
+        if i == 0 or i == times.size:
+            return self.poses[float(times[min(i, times.size - 1)])]
+        a, b = float(times[i - 1]), float(times[i])
+        return _blend(self.poses[a], self.poses[b], (t_s - a) / (b - a))
+
+    def node_search(self, scene, t_s: float, mission_node: bool) -> tuple[MovedScene, Callable | None]:
+        """The scene and the extra trial cost of the search at node time ``t_s``: the environment seen from the
+        estimated base there; with the base's attitude in the objective (a mission node only), the cost."""
+        moved = MovedScene(scene, self.pose_near(t_s))
+        if self.attitude_weight_m_per_rad is None or not mission_node or self.anchor is None:
+            return moved, None
+        start, q0 = self.anchor
+        if q0 is None:
+            return moved, None
+        return moved, _AttitudeCost(self, start, q0)
+
+    def between(self, left, right, t_s: float, circle) -> Target:
+        """The base-frame target of a node inserted at ``t_s`` between plan nodes ``left`` and ``right``: half
+        way between their targets, in the inertial frame for inertial targets (kept there)."""
+        from hyperik.planning.path_geometry import point_between, slerp
+
+        a, b = (self.targets[left.t_s], self.targets[right.t_s]) if self.inertial else (left.target, right.target)
+        middle = Target(point_between(a.p_base_tip, b.p_base_tip, 0.5, circle),
+                        slerp(a.k_base_tip, b.k_base_tip, 0.5))
+        if not self.inertial:
+            return middle
+        self.targets[t_s] = middle
+        self.poses[t_s] = self.pose_near(t_s)
+        return self._in_base(self.poses[t_s], middle)
+
+    # ---------------------------------------------------------------------------------------- the path check
+
+    def in_inertial(self, traj: TimedTrajectory, nodes, t_s: np.ndarray, points: np.ndarray, tip: np.ndarray,
+                    ends: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The path check's samples where the environment is: the arm's points (S, M+1, 3) at times ``t_s`` (S,,
+        increasing, the trajectory's rows among them) in the inertial frame; the tool's points (S, 3) and the nodes' targets ``ends`` (W, 3) too where the
+        targets are inertial (else as given).  The base's poses at the nodes are kept as their estimates."""
+        spline, u = path_of(traj, t_s)
+        if spline is None:
+            return points, tip, ends
+        poses = path_motion(self.chain, self.bodies, PathPieces(spline.x, spline.c), u)[0]
+        for node, row in zip(nodes, traj.node_rows, strict=True):
+            self.poses[node.t_s] = poses[np.searchsorted(t_s, traj.t_s[row])]
+        moved = to_inertial(poses, points)
+        if not self.inertial:
+            return moved, tip, ends
+        return moved, to_inertial(poses, tip), np.array([self.targets[n.t_s].p_base_tip for n in nodes])
+
+    # ------------------------------------------------------------------------------------------ a quiet base
+
+    def quieter(self, nodes: list) -> list:
+        """The solved mission ``nodes`` searched again one after another, ``QUIET_SWEEPS`` times, each for the
+        least largest attitude along the straight joint path through all of them (the others as they are,
+        :class:`_PathAttitudeCost`); a node's new arm is kept where it makes that smaller and keeps the
+        clearance margin (or the node's own clearance, where that is below it)."""
+        from hyperik.clearance.node import solve_node
+
+        ctx = self.ctx
+        for _ in range(QUIET_SWEEPS):
+            better = False
+            for k, node in enumerate(nodes):
+                drift = self.straight_drift(nodes)
+                cost = _PathAttitudeCost(self, nodes, k)
+                q_prev = nodes[k - 1].result.q_rad if k else None
+                sol = solve_node(self.chain, node.target, MovedScene(ctx.scene, self.pose_near(node.t_s)),
+                                 self.mission.ik, ctx.search, q_previous=q_prev, warm=node.params, cost=cost)
+                if not sol.success or sol.clearance_m < min(self.margin_m, node.clearance_m):
+                    continue
+                trial = replace(node, result=sol.result, clearance_m=sol.clearance_m, params=sol.params,
+                                solve_time_s=node.solve_time_s + sol.time_s,
+                                evaluations=node.evaluations + sol.evaluations)
+                changed = nodes[:k] + [trial] + nodes[k + 1:]
+                if self.straight_drift(changed) < drift - 1e-9:
+                    nodes, better = changed, True
+            if not better:
+                break
+        return nodes
+
+    def straight_drift(self, nodes: list) -> float:
+        """The largest base attitude (rad) along the straight joint paths from node to node."""
+        return self.along_straight([n.result.q_rad for n in nodes])[1]
+
+    def along_straight(self, joints: list[np.ndarray]) -> tuple[np.ndarray, float]:
+        """The base's pose at the end of the straight joint paths through ``joints`` from the inertial origin,
+        and its largest attitude (rad) on the way."""
+        pose, worst = identity_pose(), 0.0
+        for a, b in itertools.pairwise(joints):
+            ends, top = line_motion(self.chain, self.bodies, a, b, pose, _line_steps(a, b[None]))
+            pose, worst = ends[0], max(worst, float(top[0]))
+        return pose, worst
+
+    def attitudes_along(self, joints: list[np.ndarray]) -> np.ndarray:
+        """(S, 4) the base's attitude at the steps of the straight joint paths through ``joints``, relative to
+        its attitude at the first (one Runge-Kutta step of at most ``LINE_STEP_RAD`` each)."""
+        pose, out = identity_pose(), [identity_pose()[3:]]
+        for a, b in itertools.pairwise(joints):
+            steps = _line_steps(a, b[None])
+            for j in range(steps):
+                pose = line_motion(self.chain, self.bodies, a + (b - a) * j / steps, a + (b - a) * (j + 1) / steps,
+                                   pose, 1)[0][0]
+                out.append(pose[3:])
+        return np.array(out)
+
+    # ---------------------------------------------------------------------------------- the inertial targets
+
+    def plan(self, nodes: list, path: Callable, failed: Callable):
+        """The plan of the solved ``nodes``: for inertial targets settled (step 2 of the module docstring), then
+        timed and checked by ``path(nodes)`` (a :class:`hyperik.planning.plan.Plan`), again where the check
+        inserted nodes; ``failed(nodes, reason, node)`` makes the plan of a failure."""
+        rounds = 0
+        if self.attitude_weight_m_per_rad is not None:
+            nodes = self.quieter(nodes)
+        for _ in range(MAX_PASSES):
+            if self.inertial:
+                nodes, used, failure = self._settled(nodes)
+                rounds += used
+                if failure is not None:
+                    return failed(nodes, *failure)
+            plan = path(nodes)
+            if not plan.success:
+                return plan
+            if not self.inertial or len(plan.nodes) == len(nodes):
+                return self.finished(plan, rounds)
+            nodes = list(plan.nodes)
+        return failed(nodes, f"inertial targets: nodes were still inserted after {MAX_PASSES} passes", None)
+
+    def _settled(self, nodes: list) -> tuple[list, int, tuple[str, int | None] | None]:
+        """The nodes re-targeted round after round until the tool meets each in the inertial frame; the rounds
+        taken; and (reason, node) where that fails."""
+        for node in nodes:  # an inserted node keeps the inertial pose it was inserted at
+            if node.t_s not in self.targets:
+                self.targets[node.t_s] = self._inertial_target(self.pose_near(node.t_s), node.target)
+        for used in range(MAX_SETTLE_ROUNDS + 1):
+            poses = self.node_poses(nodes)
+            for node, pose in zip(nodes, poses, strict=True):
+                self.poses[node.t_s] = pose
+            position, direction = self.misses(nodes, poses)
+            worst = int(np.argmax(np.maximum(position, direction)))
+            if max(position[worst], direction[worst]) < SETTLE_TOLERANCE:
+                return nodes, used, None
+            if used == MAX_SETTLE_ROUNDS:
+                break
+            nodes, failure = self._retargeted(nodes, poses)
+            if failure is not None:
+                return nodes, used, failure
+        why = (f"inertial targets: after {MAX_SETTLE_ROUNDS} rounds of re-targeting in the drifted base frame the "
+               f"tool still misses node {worst} by {position[worst]:.3g} m, {direction[worst]:.3g} rad")
+        return nodes, MAX_SETTLE_ROUNDS, (why, worst)
+
+    def _inertial_target(self, pose: np.ndarray, target: Target) -> Target:
+        T = pose_matrix(pose)
+        return Target(T[:3, :3] @ target.p_base_tip + T[:3, 3], T[:3, :3] @ target.k_base_tip)
+
+    def node_poses(self, nodes: list) -> np.ndarray:
+        """(W, 7) the base's pose at each node on the joint path through them all (the path the timing times)."""
+        m = self.mission
+        q = np.array([n.result.q_rad for n in nodes])
+        spline, u = joint_path(q, m.max_joint_velocity_rad_s, m.max_joint_acceleration_rad_s2, m.timing.mode,
+                               np.array([n.t_s for n in nodes]))
+        if spline is None:
+            return np.tile(identity_pose(), (len(nodes), 1))
+        return path_motion(self.chain, self.bodies, PathPieces(spline.x, spline.c), u)[0]
+
+    def misses(self, nodes: list, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """How far (m) and by what angle (rad) the tool at each node, its base at ``poses`` (W, 7), misses the
+        node's inertial target."""
+        fk = forward_kinematics(self.chain, np.array([n.result.q_rad for n in nodes]))
+        p = to_inertial(poses, fk.p_base_tip)
+        k = directions_to_inertial(poses, fk.k_base_tip)
+        want_p = np.array([self.targets[n.t_s].p_base_tip for n in nodes])
+        want_k = np.array([self.targets[n.t_s].k_base_tip for n in nodes])
+        return np.linalg.norm(p - want_p, axis=1), _angle_between(k, want_k)
+
+    def _retargeted(self, nodes: list, poses: np.ndarray) -> tuple[list, tuple[str, int] | None]:
+        """Every node solved again with its own knobs for its inertial target seen from ``poses`` (W, 7)."""
+        out = []
+        for i, (node, pose) in enumerate(zip(nodes, poses, strict=True)):
+            target = self._in_base(pose, self.targets[node.t_s])
+            result = solve_with(self.chain, target, node.params, q_reference=node.result.q_rad)
+            if not result.success:
+                return nodes, (f"node {i}: re-targeted into the drifted base frame: {result.reason}", i)
+            out.append(replace(node, target=target, result=result))
+        return out, None
+
+    # ------------------------------------------------------------------------------------------- the result
+
+    def finished(self, plan, rounds: int):
+        """``plan`` with its :class:`FloatingMotion` and each node's clearance as the path check measured it
+        (in the inertial frame)."""
+        traj = plan.trajectory
+        spline, u = path_of(traj)
+        if spline is None:
+            poses, worst_attitude, worst_position, change, steps = (
+                np.tile(identity_pose(), (traj.t_s.size, 1)), 0.0, 0.0, 0.0, 0)
+        else:
+            poses, worst_attitude, worst_position, change, steps = path_motion(
+                self.chain, self.bodies, PathPieces(spline.x, spline.c), u)
+        p_tip = to_inertial(poses, plan.p_base_tip)
+        k_tip = directions_to_inertial(poses, plan.k_base_tip)
+        linear, angular, ratio = self._momentum(traj)
+        rows = traj.node_rows
+        mission_rows = [(n, r) for n, r in zip(plan.nodes, rows, strict=True) if not n.inserted]
+        if self.inertial:
+            want = [self.targets[n.t_s] for n, _ in mission_rows]
+            at_p, at_k = p_tip, k_tip
+        else:
+            want = [n.target for n, _ in mission_rows]
+            at_p, at_k = plan.p_base_tip, plan.k_base_tip
+        idx = np.array([r for _, r in mission_rows])
+        miss_p = np.linalg.norm(at_p[idx] - np.array([w.p_base_tip for w in want]), axis=1)
+        miss_k = _angle_between(at_k[idx], np.array([w.k_base_tip for w in want]))
+        motion = FloatingMotion(
+            self.mission.targets_frame, poses, p_tip, k_tip, worst_attitude, worst_position, change, steps,
+            linear, angular, ratio, float(miss_p.max()), float(miss_k.max()), rounds,
+        )
+        nodes = tuple(replace(n, clearance_m=float(plan.clearance_m[r])) for n, r in zip(plan.nodes, rows,
+                                                                                          strict=True))
+        return replace(plan, nodes=nodes, free_floating=motion)
+
+    def _momentum(self, traj: TimedTrajectory) -> tuple[float, float, float]:
+        """The largest norms of the total linear and angular momentum on the rows, body by body with the base
+        twist of each row, and the largest of either against the scale of its parts."""
+        twists = base_twist(self.chain, self.bodies, traj.q_rad, traj.dq_rad_s)
+        linear = angular = ratio = 0.0
+        for q, dq, twist in zip(traj.q_rad, traj.dq_rad_s, np.atleast_2d(twists), strict=True):
+            h, scale = system_momentum(q, dq, twist, self.chain.spec, self.bodies)
+            lin, ang = float(np.linalg.norm(h[:3])), float(np.linalg.norm(h[3:]))
+            linear, angular = max(linear, lin), max(angular, ang)
+            if scale[0] > 0:
+                ratio = max(ratio, lin / scale[0], ang / scale[1])
+        return linear, angular, ratio
+
+
+def _line_steps(q0: np.ndarray, q1: np.ndarray) -> int:
+    """RK4 steps of the straight joint paths q0 (n,) -> q1 (B, n): at most ``LINE_STEP_RAD`` of any joint."""
+    largest = float(np.max(np.abs(q1 - q0), initial=0.0))
+    return int(np.clip(np.ceil(largest / LINE_STEP_RAD), 2, MAX_LINE_STEPS))
+
+
+class _AttitudeCost:
+    """The quiet-base term of a node's search: a trial's arm (joints q) costs the largest base attitude angle
+    along the straight joint path from the previous node's arm ``q0`` (the base at ``start`` there), times the
+    weight; and ``HARD_MARGIN_M`` where its clearance is below the margin."""
+
+    def __init__(self, floating: Floating, start: np.ndarray, q0: np.ndarray) -> None:
+        self.floating, self.start, self.q0 = floating, start, q0
+
+    def __call__(self, q: np.ndarray, clearance_m: np.ndarray) -> np.ndarray:
+        f = self.floating
+        q = np.atleast_2d(q)
+        worst = line_motion(f.chain, f.bodies, self.q0, q, self.start, _line_steps(self.q0, q))[1]
+        below = np.asarray(clearance_m) < f.margin_m
+        return f.attitude_weight_m_per_rad * worst + HARD_MARGIN_M * below
+
+
+class _PathAttitudeCost:
+    """The quiet-base term of node ``k``'s search again, the other ``nodes`` as they are: a trial's arm (joints
+    q) costs the largest base attitude along the straight joint paths through all the nodes with it at k (the
+    weight times the angle), and ``HARD_MARGIN_M`` where its clearance is below the margin.  Before node k-1
+    the attitude is the trial's none of business: its largest is found once; after node k+1 the path's own
+    relative attitudes are found once and taken on from the trial's attitude at k+1."""
+
+    def __init__(self, floating: Floating, nodes: list, k: int) -> None:
+        self.floating = floating
+        joints = [n.result.q_rad for n in nodes]
+        self.start, self.before = floating.along_straight(joints[:k])
+        self.q_prev = joints[k - 1] if k > 0 else None
+        self.q_next = joints[k + 1] if k + 1 < len(joints) else None
+        self.tail = floating.attitudes_along(joints[k + 1:]) if k + 2 < len(joints) else None
+
+    def __call__(self, q: np.ndarray, clearance_m: np.ndarray) -> np.ndarray:
+        f = self.floating
+        q = np.atleast_2d(q)
+        worst = np.full(q.shape[0], self.before)
+        at_k = np.tile(identity_pose(), (q.shape[0], 1))
+        if self.q_prev is not None:
+            at_k, top = line_motion(f.chain, f.bodies, self.q_prev, q, self.start, _line_steps(self.q_prev, q))
+            worst = np.maximum(worst, top)
+        if self.q_next is not None:
+            at_next, top = line_motion(f.chain, f.bodies, q, self.q_next, at_k, _line_steps(self.q_next, q))
+            worst = np.maximum(worst, top)
+            if self.tail is not None:
+                later = attitude_angles_rad(quaternion_products(at_next[:, 3:], self.tail))
+                worst = np.maximum(worst, later.max(axis=1))
+        below = np.asarray(clearance_m) < f.margin_m
+        return f.attitude_weight_m_per_rad * worst + HARD_MARGIN_M * below

@@ -1,0 +1,216 @@
+"""Plans on a free-floating servicer, checked independently: pinocchio (a free-flyer root) for the momentum and
+the base's attitude along the planned trajectory, the inertial targets met by the tool where pinocchio puts the
+base, the clearance margin kept against the truss in the inertial frame on dense samples, and a very heavy
+base giving the fixed-base plan."""
+
+from __future__ import annotations
+
+import copy
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from scipy.integrate import solve_ivp
+
+from hyperik.cli.main import main
+from hyperik.clearance.collision import CollisionScene
+from hyperik.kinematics.chain import forward_kinematics
+from hyperik.mission import load_mission, load_mission_dict
+from hyperik.planning.floating_output import BASE_COLUMNS, INERTIAL_TOOL_COLUMNS
+from hyperik.planning.plan import plan_mission
+from hyperik.planning.timing import evaluate
+
+pytest.importorskip("pinocchio", reason="pinocchio (pin, a test dependency) is the independent check")
+from pinocchio_model import configuration, free_flyer_model, pin, zero_momentum_twist  # noqa: E402
+
+MISSIONS = Path(__file__).resolve().parent.parent / "missions"
+FREE = MISSIONS / "truss_20dof_free.yaml"
+
+
+def read_table(path: Path) -> tuple[list[str], np.ndarray]:
+    with path.open() as fh:
+        rows = list(csv.reader(fh))
+    return rows[0], np.array(rows[1:], dtype=float)
+
+
+@pytest.fixture(scope="module")
+def free_plan(tmp_path_factory):
+    """The free-floating truss mission planned by the command line (no animation), and its plan object."""
+    out = tmp_path_factory.mktemp("free") / "plan"
+    assert main(["plan", str(FREE), "--out", str(out), "--quiet", "--no-animation"]) == 0
+    mission = load_mission(FREE)
+    return mission, plan_mission(mission), out
+
+
+def pinocchio_model_of(mission):
+    mass = mission.mass
+    return free_flyer_model(mission.chain, mission.link_radius_m, mass.base_mass_kg,
+                            np.diag(mass.base_inertia_kgm2), mass.base_com_m, mass.link_mass_kg[0],
+                            mass.payload_kg)
+
+
+def pinocchio_base_motion(mission, traj):
+    """The base's pose (position, quaternion w x y z) along ``traj``, integrated in time from pinocchio's
+    centroidal momentum map with zero momentum (scipy's DOP853, tolerances 1e-12), as a dense solution."""
+    model, data = pinocchio_model_of(mission)
+
+    def rate(t, y):
+        q, dq, _ = evaluate(traj, np.array([t]))
+        quat = y[3:] / np.linalg.norm(y[3:])
+        v = zero_momentum_twist(model, data, configuration(np.r_[y[:3], quat], q[0]), dq[0])
+        rot = pin.Quaternion(quat[0], quat[1], quat[2], quat[3]).toRotationMatrix()
+        w, (qw, qx, qy, qz) = v[3:], quat
+        dquat = 0.5 * np.array([-qx * w[0] - qy * w[1] - qz * w[2], qw * w[0] + qy * w[2] - qz * w[1],
+                                qw * w[1] + qz * w[0] - qx * w[2], qw * w[2] + qx * w[1] - qy * w[0]])
+        return np.r_[rot @ v[:3], dquat]
+
+    sol = solve_ivp(rate, (traj.t_s[0], traj.t_s[-1]), [0, 0, 0, 1, 0, 0, 0], method="DOP853", rtol=1e-12,
+                    atol=1e-13, dense_output=True)
+    assert sol.success
+    return lambda t: (sol.sol(t).T[:, :3], sol.sol(t).T[:, 3:] / np.linalg.norm(sol.sol(t).T[:, 3:], axis=1,
+                                                                                 keepdims=True))
+
+
+def attitude_gap_rad(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    sign = np.where(np.sum(a * b, axis=1) < 0, -1.0, 1.0)[:, None]
+    return 4 * np.arcsin(np.minimum(np.linalg.norm(a - sign * b, axis=1) / 2, 1.0))
+
+
+def test_the_plan_files_carry_the_base_and_the_inertial_tool(free_plan):
+    mission, plan, out = free_plan
+    header, table = read_table(out / "trajectory.csv")
+    for name in BASE_COLUMNS + INERTIAL_TOOL_COLUMNS:
+        assert name in header
+    base = table[:, [header.index(c) for c in BASE_COLUMNS]]
+    np.testing.assert_allclose(base[0], [0, 0, 0, 1, 0, 0, 0], atol=1e-15)  # the inertial frame: the base at t 0
+    np.testing.assert_allclose(np.linalg.norm(base[:, 3:], axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(base, plan.free_floating.poses, atol=1e-15)
+    block = json.loads((out / "summary.json").read_text())["free_floating"]
+    assert block["targets_frame"] == "inertial"
+    assert block["max_base_attitude_drift_deg"] > 0.5  # a 400 kg servicer turns by degrees under this arm
+    assert 0.005 < block["max_base_position_drift_m"] < 0.2
+    assert block["max_linear_momentum_kg_m_s"] < 1e-12 and block["max_angular_momentum_kg_m2_s"] < 1e-12
+    assert block["max_momentum_ratio"] < 1e-12
+    assert block["max_target_position_error_m"] < 1e-6 and block["max_target_direction_error_rad"] < 1e-6
+    assert block["integration_halving_change"] < 1e-9
+    assert plan.success and plan.free_floating.settle_rounds >= 1
+
+
+def test_pinocchio_finds_no_momentum_along_the_planned_trajectory(free_plan):
+    """hyperik's base twist on every row, given to pinocchio with hyperik's base pose: the total linear and
+    angular momentum stay below 1e-9 of the momentum of the arm's motion alone."""
+    mission, plan, out = free_plan
+    header, table = read_table(out / "trajectory.csv")
+    n = mission.chain.dof
+    q, dq = table[:, 1 : n + 1], table[:, n + 1 : 2 * n + 1]
+    poses = table[:, [header.index(c) for c in BASE_COLUMNS]]
+    from hyperik.dynamics.momentum import base_twist
+
+    twists = base_twist(mission.chain, mission.mass.bodies, q, dq)
+    model, data = pinocchio_model_of(mission)
+    worst = 0.0
+    for pose, qi, dqi, twist in zip(poses, q, dq, twists, strict=True):
+        x = configuration(pose, qi)
+        if not np.any(dqi):
+            continue
+        h = pin.computeCentroidalMomentum(model, data, x, np.r_[twist, dqi])
+        arm = pin.computeCentroidalMomentum(model, data, x, np.r_[np.zeros(6), dqi])
+        worst = max(worst, np.linalg.norm(h.linear) / np.linalg.norm(arm.linear),
+                    np.linalg.norm(h.angular) / np.linalg.norm(arm.angular))
+    assert worst < 1e-9
+
+
+def test_the_base_attitude_is_the_one_pinocchios_equations_give(free_plan):
+    mission, plan, out = free_plan
+    traj = plan.trajectory
+    reference = pinocchio_base_motion(mission, traj)
+    p_ref, quat_ref = reference(traj.t_s)
+    header, table = read_table(out / "trajectory.csv")
+    poses = table[:, [header.index(c) for c in BASE_COLUMNS]]
+    assert np.max(attitude_gap_rad(poses[:, 3:], quat_ref)) < 1e-6
+    assert np.max(np.linalg.norm(poses[:, :3] - p_ref, axis=1)) < 1e-6
+    # the inertial targets: the tool, placed by hyperik's joints on pinocchio's base, meets every mission node
+    fk = forward_kinematics(mission.chain, traj.q_rad[traj.node_rows])
+    rot = np.array([pin.Quaternion(*qt).toRotationMatrix() for qt in quat_ref[traj.node_rows]])
+    tip = np.einsum("kij,kj->ki", rot, fk.p_base_tip) + p_ref[traj.node_rows]
+    k = np.einsum("kij,kj->ki", rot, fk.k_base_tip)
+    mission_rows = [i for i, node in enumerate(plan.nodes) if not node.inserted]
+    for i, node in zip(mission_rows, mission.nodes, strict=True):
+        assert np.linalg.norm(tip[i] - node.p_base_tip) < 1e-6
+        assert np.arccos(np.clip(k[i] @ node.k_base_tip, -1, 1)) < 1e-6
+    # ... which it would miss by centimetres with the base-frame joints of the fixed-base plan
+    fixed = plan_mission(load_mission(MISSIONS / "truss_20dof.yaml"))
+    assert plan.free_floating.max_position_m > 0.01
+    assert np.max(np.abs(fixed.nodes[-1].result.q_rad - plan.nodes[-1].result.q_rad)) > 1e-3
+
+
+def test_the_margin_holds_against_the_truss_in_the_inertial_frame_on_dense_samples(free_plan):
+    mission, plan, out = free_plan
+    traj = plan.trajectory
+    t = np.linspace(traj.t_s[0], traj.t_s[-1], 4001)
+    q = evaluate(traj, t)[0]
+    reference = pinocchio_base_motion(mission, traj)
+    p_ref, quat_ref = reference(t)
+    rot = np.array([pin.Quaternion(*qt).toRotationMatrix() for qt in quat_ref])
+    pts = np.einsum("kij,kmj->kmi", rot, forward_kinematics(mission.chain, q).p_base_points) + p_ref[:, None]
+    scene = CollisionScene(mission.environment, mission.link_radius_m, FREE.parent)
+    clearance = scene.clearance_batch(pts)
+    margin = mission.environment.clearance_margin_m
+    assert clearance.min() >= margin
+    # measured in the base frame, as if the truss rode along with the base, the same arm would look different
+    riding = scene.clearance_batch(forward_kinematics(mission.chain, q).p_base_points)
+    assert np.max(np.abs(riding - clearance)) > 1e-3
+    # and the plan's own clearance column is this one at its rows
+    header, table = read_table(out / "trajectory.csv")
+    p_rows, quat_rows = reference(table[:, 0])
+    rot = np.array([pin.Quaternion(*qt).toRotationMatrix() for qt in quat_rows])
+    n = mission.chain.dof
+    pts = np.einsum("kij,kmj->kmi", rot, forward_kinematics(mission.chain, table[:, 1 : n + 1]).p_base_points)
+    np.testing.assert_allclose(table[:, header.index("clearance_m")], scene.clearance_batch(pts + p_rows[:, None]),
+                               rtol=0, atol=1e-7)
+
+
+def heavy(mission_dict: dict, mass_kg: float, inertia_kgm2: float) -> dict:
+    d = copy.deepcopy(mission_dict)
+    d["base"].update(mass_kg=mass_kg, inertia_kgm2=[inertia_kgm2] * 3)
+    return d
+
+
+def test_a_base_of_a_million_kg_gives_the_fixed_base_plan():
+    """10^6 kg with the inertia of a station (1e8 kg m^2): with the targets in the base frame the plan is the
+    fixed-base plan (the clearance search sees the truss moved by micrometres) and the base turns by less than
+    1e-6 rad."""
+    data = yaml.safe_load(FREE.read_text())
+    data["trajectory"]["targets_frame"] = "base"
+    fixed_data = copy.deepcopy(data)
+    fixed_data["base"]["free_floating"] = False
+    fixed = plan_mission(load_mission_dict(fixed_data, str(FREE)))
+    station = plan_mission(load_mission_dict(heavy(data, 1e6, 1e8), str(FREE)))
+    assert fixed.success and station.success
+    assert station.trajectory.t_s.shape == fixed.trajectory.t_s.shape
+    assert np.max(np.abs(station.trajectory.q_rad - fixed.trajectory.q_rad)) < 1e-6
+    assert station.free_floating.max_attitude_rad < 1e-6
+    assert station.free_floating.max_position_m < 1e-5
+
+
+def test_inertial_targets_approach_the_fixed_base_plan_as_the_base_grows():
+    """Inertial targets in free space (no search): the base still shifts by (arm mass / base mass) times the
+    arm's own shift, and the re-targeted joints leave the fixed-base plan by as much; a hundred times the mass,
+    a hundredth of the difference, and within 1e-6 rad at 10^8 kg."""
+    data = yaml.safe_load(FREE.read_text())
+    for key in ("environment", "optimize"):
+        data.pop(key)
+    fixed_data = copy.deepcopy(data)
+    fixed_data["base"]["free_floating"] = False
+    fixed = plan_mission(load_mission_dict(fixed_data, str(FREE)))
+    gaps = []
+    for mass in (1e6, 1e8):
+        plan = plan_mission(load_mission_dict(heavy(data, mass, 100.0 * mass), str(FREE)))
+        assert plan.success and plan.free_floating.max_target_error_m < 1e-6
+        gaps.append(np.max(np.abs(np.array([n.result.q_rad for n in plan.nodes])
+                                  - np.array([n.result.q_rad for n in fixed.nodes]))))
+    assert gaps[1] < 1e-6 < gaps[0]
+    assert 50 < gaps[0] / gaps[1] < 200
