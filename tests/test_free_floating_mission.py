@@ -79,8 +79,8 @@ def test_masses_per_link_a_full_inertia_and_a_given_link_inertia(tmp_path):
     (lambda d: d["manipulator"].update(payload_kg=-1), "manipulator.payload_kg: must be 0 or more, got -1"),
     (lambda d: d["base"].update(mass_kg=0), "base.mass_kg: must be greater than 0, got 0"),
     (lambda d: d["base"].update(inertia_kgm2=[1, 1, 5]),
-     "base.inertia_kgm2: no rigid body has these principal moments: the two smaller (1, 1) must add up to at "
-     "least the largest (5)"),
+     ("base.inertia_kgm2: no rigid body has these principal moments: the two smaller (1, 1) must add up to at "
+      "least the largest (5)")),
     (lambda d: d["base"].update(inertia_kgm2=[[1, 0, 0], [0, 1, 0], [0.5, 0, 1]]),
      "base.inertia_kgm2: must be a symmetric matrix, but row 1 column 3 is 0 and row 3 column 1 is 0.5"),
     (lambda d: d["base"].update(inertia_kgm2=[1, 2]),

@@ -15,8 +15,8 @@ import pytest
 import yaml
 from scipy.integrate import solve_ivp
 
-from hyperik.cli.main import main
 from hyperik.clearance.collision import CollisionScene
+from hyperik.cli.main import main
 from hyperik.kinematics.chain import forward_kinematics
 from hyperik.mission import load_mission, load_mission_dict
 from hyperik.planning.floating_output import BASE_COLUMNS, INERTIAL_TOOL_COLUMNS
@@ -24,7 +24,7 @@ from hyperik.planning.plan import plan_mission
 from hyperik.planning.timing import evaluate
 
 pytest.importorskip("pinocchio", reason="pinocchio (pin, a test dependency) is the independent check")
-from pinocchio_model import configuration, free_flyer_model, pin, zero_momentum_twist  # noqa: E402
+from pinocchio_model import configuration, free_flyer_model, pin, zero_momentum_twist
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 FREE = MISSIONS / "truss_20dof_free.yaml"
@@ -80,7 +80,7 @@ def attitude_gap_rad(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def test_the_plan_files_carry_the_base_and_the_inertial_tool(free_plan):
-    mission, plan, out = free_plan
+    _, plan, out = free_plan
     header, table = read_table(out / "trajectory.csv")
     for name in BASE_COLUMNS + INERTIAL_TOOL_COLUMNS:
         assert name in header
@@ -102,7 +102,7 @@ def test_the_plan_files_carry_the_base_and_the_inertial_tool(free_plan):
 def test_pinocchio_finds_no_momentum_along_the_planned_trajectory(free_plan):
     """hyperik's base twist on every row, given to pinocchio with hyperik's base pose: the total linear and
     angular momentum stay below 1e-9 of the momentum of the arm's motion alone."""
-    mission, plan, out = free_plan
+    mission, _, out = free_plan
     header, table = read_table(out / "trajectory.csv")
     n = mission.chain.dof
     q, dq = table[:, 1 : n + 1], table[:, n + 1 : 2 * n + 1]
@@ -214,3 +214,34 @@ def test_inertial_targets_approach_the_fixed_base_plan_as_the_base_grows():
                                   - np.array([n.result.q_rad for n in fixed.nodes]))))
     assert gaps[1] < 1e-6 < gaps[0]
     assert 50 < gaps[0] / gaps[1] < 200
+
+
+def test_the_report_draws_the_base_moving(free_plan):
+    from hyperik.report import read_plan
+    from hyperik.report.animation import frame_rows, render_frames
+    from hyperik.report.viewer import viewer_data
+
+    mission, plan, out = free_plan
+    assert (out / "base_motion.png").stat().st_size > 10_000
+    assert "base_motion.png" in (out / "report.html").read_text()
+    files = read_plan(out)
+    traj = files.trajectory
+    np.testing.assert_allclose(traj.base_poses, plan.free_floating.poses, atol=1e-15)
+    data = viewer_data(files)
+    rows = frame_rows(traj.t_s, 600)
+    # the arm is drawn where it is in the inertial frame: forward kinematics moved by the base's pose
+    fk = forward_kinematics(mission.chain, traj.q_rad[rows]).p_base_points
+    T = np.array([np.r_[np.c_[pin.Quaternion(*p[3:]).toRotationMatrix(), p[:3]], [[0, 0, 0, 1]]]
+                  for p in traj.base_poses[rows]])
+    expected = np.einsum("kij,kmj->kmi", T[:, :3, :3], fk) + T[:, None, :3, 3]
+    np.testing.assert_allclose(np.array(data["frames"]["points"]).reshape(expected.shape), expected, atol=1e-5)
+    # the base's origin and axes move with it, and the nodes' targets are the mission's inertial ones
+    base = np.array(data["frames"]["base"]).reshape(len(rows), 4, 3)
+    np.testing.assert_allclose(base[:, 0], traj.base_poses[rows, :3], atol=1e-5)
+    assert np.linalg.norm(base[-1, 0] - base[0, 0]) > 0.01
+    targets = np.array([n["target"] for n in data["nodes"]])
+    np.testing.assert_allclose(targets, [n.p_base_tip for n in mission.nodes], atol=1e-5)
+    # two animation frames differ where the base is drawn
+    first, last = list(render_frames(files, np.array([0, traj.samples - 1])))
+    assert first.shape == last.shape and np.any(first != last)
+

@@ -8,10 +8,8 @@ import math
 import numpy as np
 
 from hyperik.planning.free_floating import FloatingMotion
+from hyperik.report.plan_files import BASE_COLUMNS, INERTIAL_TOOL_COLUMNS
 
-BASE_COLUMNS = ("base_x", "base_y", "base_z", "base_qw", "base_qx", "base_qy", "base_qz")
-INERTIAL_TOOL_COLUMNS = ("ee_inertial_x", "ee_inertial_y", "ee_inertial_z", "ee_inertial_kx", "ee_inertial_ky",
-                         "ee_inertial_kz")
 COLUMNS = BASE_COLUMNS + INERTIAL_TOOL_COLUMNS
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from hyperik.report import floating
 from hyperik.report.animation import write_animation
 from hyperik.report.html import render_report
 from hyperik.report.plan_files import PlanFiles, read_plan
@@ -31,11 +32,13 @@ __all__ = ["REPORT_HTML", "build_report", "draw_plots", "read_plan"]
 
 
 def draw_plots(plan: PlanFiles) -> dict[str, bytes]:
-    """Write the five PNGs of ``plan`` into its folder; return their bytes by file name."""
+    """Write the five PNGs of ``plan`` into its folder (six where the base floats); return their bytes by file
+    name."""
     traj, nodes = plan.trajectory, plan.nodes
     marks = NodeMarks(nodes.t_s, nodes.label, nodes.inserted)
     name = plan.mission_name
     scene = plan.scene
+    view_targets = floating.node_targets(plan)  # the inertial frame where the base floats
     figures = {
         "joints.png": plot_joints(traj.t_s, traj.q_rad, marks, plan.joint_limit_rad,
                                   title=f"Joint angles: {name}"),
@@ -52,10 +55,13 @@ def draw_plots(plan: PlanFiles) -> dict[str, bytes]:
         "snapshots.png": plot_snapshots(
             plan.chain, nodes.q_rad, nodes.label, nodes.t_s, plan.number("link_radius_m"),
             None if scene is None else scene.vertices, None if scene is None else scene.faces,
-            nodes.p_target, traj.p_base_tip, title=f"The arm at the nodes: {name}", k_target=nodes.k_target,
-            inserted=nodes.inserted,
+            view_targets[0], floating.tool_path(plan), title=f"The arm at the nodes: {name}",
+            k_target=view_targets[1], inserted=nodes.inserted, node_poses=floating.node_poses(plan),
         ),
     }
+    if floating.floats(plan):
+        figures["base_motion.png"] = floating.plot_base_motion(traj.t_s, traj.base_poses, marks,
+                                                               title=f"The free-floating base: {name}")
     return {file: save_png(fig, plan.plan_dir / file) for file, fig in figures.items()}
 
 

@@ -26,6 +26,7 @@ from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import forward_kinematics
+from hyperik.report import floating
 from hyperik.report.plan_files import PlanFiles
 from hyperik.report.plots import _scene_polygons, _view_cube, atomic_write_bytes
 
@@ -87,11 +88,14 @@ def _clearance_text(clearance_m: float, margin_m: float | None) -> str:
 def render_frames(plan: PlanFiles, rows: np.ndarray) -> Iterator[np.ndarray]:
     """Yield one (H, W, 3) uint8 image per trajectory row in ``rows`` of the plan."""
     traj, nodes, chain = plan.trajectory, plan.nodes, plan.chain
-    arms = forward_kinematics(chain, traj.q_rad[rows]).p_base_points  # (F, M+1, 3)
+    # (F, M+1, 3), and the tool path and targets, in the inertial frame where the base floats
+    arms = floating.arms_in_view(plan, rows, forward_kinematics(chain, traj.q_rad[rows]).p_base_points)
+    path, targets = floating.tool_path(plan), floating.node_targets(plan)[0]
     margin = plan.number("clearance_margin_m")
     scene = plan.scene
     verts = None if scene is None else np.asarray(scene.vertices, dtype=float)
-    centre, half = _view_cube(chain, [arms, nodes.p_target, traj.p_base_tip], verts)
+    centre, half = _view_cube(chain, [arms, targets, path], verts)
+    base = floating.base_axes(plan, rows, 0.25 * half)  # (F, 4, 3) or None
 
     fig = Figure(figsize=SIZE_IN, dpi=DPI)
     canvas = FigureCanvasAgg(fig)
@@ -101,13 +105,14 @@ def render_frames(plan: PlanFiles, rows: np.ndarray) -> Iterator[np.ndarray]:
         rgba[:, 3] = SCENE_ALPHA
         if len(tri):
             ax.add_collection3d(Poly3DCollection(tri, facecolors=rgba, edgecolors="none", axlim_clip=True))
-    ax.plot(*traj.p_base_tip.T, color="0.45", lw=0.9, alpha=0.8, axlim_clip=True)
-    ax.scatter(0, 0, 0, s=50, marker="s", color="0.2", depthshade=False)
-    ax.scatter(*nodes.p_target.T, s=np.where(nodes.inserted, 45, 110), marker="*", color="#d69e2e",
+    ax.plot(*path.T, color="0.45", lw=0.9, alpha=0.8, axlim_clip=True)
+    if base is None:
+        ax.scatter(0, 0, 0, s=50, marker="s", color="0.2", depthshade=False)
+    ax.scatter(*targets.T, s=np.where(nodes.inserted, 45, 110), marker="*", color="#d69e2e",
                edgecolors="0.2", depthshade=False, zorder=6)
     shown = ~nodes.inserted
     if np.count_nonzero(shown) <= 30:
-        for label, p in zip(np.array(nodes.label, dtype=object)[shown], nodes.p_target[shown], strict=True):
+        for label, p in zip(np.array(nodes.label, dtype=object)[shown], targets[shown], strict=True):
             ax.text(*(p + 0.04 * half), label, fontsize=8, color="0.25")
     for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
         setter(c - half, c + half)
@@ -126,6 +131,8 @@ def render_frames(plan: PlanFiles, rows: np.ndarray) -> Iterator[np.ndarray]:
                    solid_capstyle="round", solid_joinstyle="round", animated=True)
     tip, = ax.plot([], [], [], ls="none", marker="o", ms=6, color="#e53e3e", animated=True)
     status = fig.text(0.02, 0.925, "", fontsize=10, va="center", animated=True)
+    moving = [] if base is None else [ax.plot([], [], [], ls="none", marker="s", ms=7, color="0.2", animated=True)[0]]
+    moving += [ax.plot([], [], [], color=c, lw=2.0, animated=True)[0] for c in floating.AXIS_COLOURS] if moving else []
 
     canvas.draw()
     background = canvas.copy_from_bbox(fig.bbox)
@@ -135,7 +142,9 @@ def render_frames(plan: PlanFiles, rows: np.ndarray) -> Iterator[np.ndarray]:
         clearance = float(traj.clearance_m[row])
         colour = clearance_colour(clearance, margin)
         points = arms[f]
-        trail.set_data_3d(*traj.p_base_tip[: row + 1].T)
+        trail.set_data_3d(*path[: row + 1].T)
+        for j, artist in enumerate(moving):  # the floating base: its origin, then its axes
+            artist.set_data_3d(*(base[f, :1] if j == 0 else base[f, [0, j]]).T)
         arm.set_data_3d(*points.T)
         arm.set_color(colour)
         arm.set_markerfacecolor("#1a365d")
@@ -143,7 +152,7 @@ def render_frames(plan: PlanFiles, rows: np.ndarray) -> Iterator[np.ndarray]:
         when = f"t = {traj.t_s[row]:.2f} of {duration:.2f} s"
         status.set_text(f"{when}    {_clearance_text(clearance, margin)}")
         status.set_color(colour if colour != ARM_COLOUR else "0.15")
-        for artist in (trail, arm, tip):
+        for artist in (*moving, trail, arm, tip):
             ax.draw_artist(artist)
         fig.draw_artist(status)
         yield np.asarray(canvas.buffer_rgba())[..., :3].copy()

@@ -27,6 +27,7 @@ FIGURES = (
     ("end_effector.png", "End point and end direction"),
     ("clearance.png", "Clearance to the environment"),
     ("velocity.png", "Joint velocity and acceleration against their limits"),
+    ("base_motion.png", "The free-floating base: attitude and position in the inertial frame"),
 )
 
 CSS = """

@@ -23,6 +23,9 @@ NODES_CSV = "nodes.csv"
 SUMMARY_JSON = "summary.json"
 MISSION_YAML = "mission.yaml"
 SCENE_STL = "scene.stl"
+BASE_COLUMNS = ("base_x", "base_y", "base_z", "base_qw", "base_qx", "base_qy", "base_qz")
+INERTIAL_TOOL_COLUMNS = ("ee_inertial_x", "ee_inertial_y", "ee_inertial_z", "ee_inertial_kx", "ee_inertial_ky",
+                         "ee_inertial_kz")
 
 
 @dataclass(frozen=True)
@@ -31,7 +34,9 @@ class TrajectoryTable:
 
     ``t_s`` (S,) s; ``q_rad`` (S, n) rad; ``dq_rad_s`` (S, n) rad/s; ``ddq_rad_s2`` (S, n) rad/s^2;
     ``p_base_tip`` (S, 3) m and ``k_base_tip`` (S, 3) unit, the end point and direction in the base frame;
-    ``clearance_m`` (S,) m, ``inf`` where there is no environment.
+    ``clearance_m`` (S,) m, ``inf`` where there is no environment.  Where the base floats, ``base_poses``
+    (S, 7) the base frame in the inertial frame (position m, quaternion w x y z) and ``p_inertial_tip`` (S, 3)
+    the end point in the inertial frame; None otherwise.
     """
 
     t_s: np.ndarray
@@ -41,6 +46,8 @@ class TrajectoryTable:
     p_base_tip: np.ndarray
     k_base_tip: np.ndarray
     clearance_m: np.ndarray
+    base_poses: np.ndarray | None = None
+    p_inertial_tip: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         s = self.t_s.shape[0]
@@ -203,7 +210,16 @@ def read_trajectory(path: Path, dof: int) -> TrajectoryTable:
         p_base_tip=table.columns(["ee_x", "ee_y", "ee_z"], finite=True),
         k_base_tip=table.columns(["ee_kx", "ee_ky", "ee_kz"], finite=True),
         clearance_m=table.column("clearance_m"),
+        **_floating_columns(table),
     )
+
+
+def _floating_columns(table: _CsvTable) -> dict:
+    """The base's pose and the inertial end point, where trajectory.csv has them (a free-floating base)."""
+    if not all(name in table.header for name in BASE_COLUMNS + INERTIAL_TOOL_COLUMNS):
+        return {}
+    return {"base_poses": table.columns(list(BASE_COLUMNS), finite=True),
+            "p_inertial_tip": table.columns(list(INERTIAL_TOOL_COLUMNS[:3]), finite=True)}
 
 
 def empty_trajectory(dof: int) -> TrajectoryTable:

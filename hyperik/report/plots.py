@@ -24,6 +24,7 @@ from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
+from hyperik.dynamics.poses import to_inertial
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain, forward_kinematics
 
@@ -343,14 +344,16 @@ def _scene_polygons(vertices: np.ndarray, faces: np.ndarray, centre: np.ndarray,
 def plot_snapshots(chain: Chain, node_q_rad, labels: tuple[str, ...] = (), node_t_s=None,
                    link_radius_m: float | None = None, scene_vertices_m=None, scene_faces=None, p_target=None,
                    p_path=None, max_panels: int = 12, title: str = "The arm at the nodes", k_target=None,
-                   inserted=None) -> Figure:
+                   inserted=None, node_poses=None) -> Figure:
     """3-D views of the arm at each node (at most ``max_panels``, evenly chosen, when there are more).
 
     ``node_q_rad`` (K, n) rad (a row of NaN: no solution, the panel says so); the arm is the polyline U1..UM, T
     from forward kinematics, drawn about as thick as ``2 * link_radius_m``; the scene is a light translucent
     mesh (``scene_vertices_m`` (V, 3) m, ``scene_faces`` (F, 3) indices, base frame); ``p_target`` (K, 3) the
     node targets (stars) with their directions ``k_target`` (K, 3) (arrows), ``p_path`` (S, 3) the end point's
-    path, ``inserted`` (K,) bool the nodes the planner added.  Equal scales on the three axes.
+    path, ``inserted`` (K,) bool the nodes the planner added; ``node_poses`` (K, 7) the pose of a floating base
+    at each node in the inertial frame (the arm is drawn there, everything else given in that frame).  Equal
+    scales on the three axes.
     """
     q = np.asarray(node_q_rad, dtype=float)
     if q.ndim != 2 or q.shape[1] != chain.dof:
@@ -362,6 +365,10 @@ def plot_snapshots(chain: Chain, node_q_rad, labels: tuple[str, ...] = (), node_
     points = np.full((k_nodes, chain.n_ujoints + 1, 3), np.nan)
     if np.any(solved):
         points[solved] = forward_kinematics(chain, q[solved]).p_base_points
+    bases = np.zeros((k_nodes, 3))
+    if node_poses is not None:
+        points[solved] = to_inertial(np.asarray(node_poses)[solved], points[solved])
+        bases = np.asarray(node_poses, dtype=float)[:, :3]
     targets = None if p_target is None else np.asarray(p_target, dtype=float).reshape(-1, 3)
     directions = None if k_target is None else np.asarray(k_target, dtype=float).reshape(-1, 3)
     added = np.zeros(k_nodes, bool) if inserted is None else np.asarray(inserted, bool).reshape(-1)
@@ -398,7 +405,7 @@ def plot_snapshots(chain: Chain, node_q_rad, labels: tuple[str, ...] = (), node_
             ax.scatter(*arm[-1], s=40, color="#e53e3e", depthshade=False, zorder=5)
         else:
             ax.text2D(0.5, 0.5, "no solution at this node", transform=ax.transAxes, ha="center", color="#c0392b")
-        ax.scatter(0, 0, 0, s=60, marker="s", color="0.2", depthshade=False)
+        ax.scatter(*bases[i], s=60, marker="s", color="0.2", depthshade=False)
         if targets is not None and i < len(targets):
             ax.scatter(*targets[i], s=110, marker="*", color="#d69e2e", edgecolors="0.2", depthshade=False,
                        zorder=6)

@@ -18,6 +18,7 @@ from importlib import resources
 import numpy as np
 
 from hyperik.kinematics.chain import forward_kinematics
+from hyperik.report import floating
 from hyperik.report.animation import frame_rows
 from hyperik.report.plan_files import PlanFiles
 from hyperik.report.plots import _view_cube
@@ -74,12 +75,14 @@ def _scene(plan: PlanFiles, centre: np.ndarray, half: float) -> dict | None:
 
 
 def viewer_data(plan: PlanFiles) -> dict:
-    """What the 3-D view draws, as a JSON-ready dict (metres, seconds, base frame).
+    """What the 3-D view draws, as a JSON-ready dict (metres, seconds, the base frame, or the inertial frame
+    where the base floats).
 
     ``frames``: ``t`` (F,), ``points`` (F lists of 3(M+1) coordinates, U1..UM then T) and ``clearance``
-    (F,; None where infinite or unknown) at up to ``MAX_FRAMES`` trajectory samples; ``nodes``: per node its
-    ``label``, ``t``, ``inserted``, ``target``, ``direction``, ``clearance`` and ``points`` (None without a
-    solution); ``path``: the tool path (flat); ``scene``: see :func:`_scene`; ``centre`` and ``half``: the
+    (F,; None where infinite or unknown) at up to ``MAX_FRAMES`` trajectory samples, and where the base floats
+    ``base`` (F lists of 12 coordinates: its origin and the tips of its x, y, z axes; else None); ``nodes``: per
+    node its ``label``, ``t``, ``inserted``, ``target``, ``direction``, ``clearance``, ``points`` (None without a
+    solution) and ``base``; ``path``: the tool path (flat); ``scene``: see :func:`_scene`; ``centre`` and ``half``: the
     view cube; ``radius`` and ``margin``: link radius and clearance margin (m); ``playback_speed``: simulated
     seconds per second of play.
     """
@@ -87,13 +90,18 @@ def viewer_data(plan: PlanFiles) -> dict:
     points_per_arm = chain.n_ujoints + 1
     rows = frame_rows(traj.t_s, MAX_FRAMES) if traj.samples else np.zeros(0, dtype=int)
     arms = forward_kinematics(chain, traj.q_rad[rows]).p_base_points if rows.size else np.zeros((0, 1, 3))
+    arms = floating.arms_in_view(plan, rows, arms)  # the inertial frame where the base floats
     solved = np.all(np.isfinite(nodes.q_rad), axis=1)
     node_arms = np.full((nodes.count, points_per_arm, 3), np.nan)
     if np.any(solved):
-        node_arms[solved] = forward_kinematics(chain, nodes.q_rad[solved]).p_base_points
+        node_arms[solved] = floating.arms_in_view(plan, floating.node_rows(plan)[solved],
+                                                  forward_kinematics(chain, nodes.q_rad[solved]).p_base_points)
     path_rows = frame_rows(traj.t_s, MAX_PATH_POINTS) if traj.samples else rows
-    centre, half = _view_cube(chain, [arms, node_arms, nodes.p_target, traj.p_base_tip],
+    path, (targets, directions) = floating.tool_path(plan), floating.node_targets(plan)
+    centre, half = _view_cube(chain, [arms, node_arms, targets, path],
                               None if plan.scene is None else np.asarray(plan.scene.vertices))
+    base = floating.base_axes(plan, rows, 0.25 * half)
+    node_base = floating.base_axes(plan, floating.node_rows(plan), 0.25 * half) if traj.samples else None
     duration = float(traj.t_s[-1] - traj.t_s[0]) if traj.samples else 0.0
     return {
         "name": plan.mission_name,
@@ -108,20 +116,22 @@ def viewer_data(plan: PlanFiles) -> dict:
             "t": _flat(traj.t_s[rows]),
             "points": [_flat(a) for a in arms],
             "clearance": [_finite_or_none(c) for c in traj.clearance_m[rows]],
+            "base": None if base is None else [_flat(b) for b in base],
         },
         "nodes": [
             {
                 "label": nodes.label[i],
                 "t": float(nodes.t_s[i]),
                 "inserted": bool(nodes.inserted[i]),
-                "target": _flat(nodes.p_target[i]),
-                "direction": _flat(nodes.k_target[i]),
+                "target": _flat(targets[i]),
+                "direction": _flat(directions[i]),
+                "base": None if node_base is None else _flat(node_base[i]),
                 "clearance": _finite_or_none(nodes.clearance_m[i]),
                 "points": _flat(node_arms[i]) if solved[i] else None,
             }
             for i in range(nodes.count)
         ],
-        "path": _flat(traj.p_base_tip[path_rows]),
+        "path": _flat(path[path_rows]),
         "scene": _scene(plan, centre, half),
     }
 

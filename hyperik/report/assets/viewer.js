@@ -1,5 +1,6 @@
 // The interactive 3-D view of a hyperik plan: a canvas-2D renderer with no dependencies and no network use.
-// It reads the JSON block #viewer-data (metres, base frame, z up) and draws, in an orthographic projection
+// It reads the JSON block #viewer-data (metres, base frame or, where the base floats, the inertial frame with
+// the base's axes drawn where it is; z up) and draws, in an orthographic projection
 // sorted back to front, the scene's triangles, the tool path, the node targets with their directions and the
 // arm (its links as thick lines U1..UM, T). Drag to rotate, shift-drag or right-drag to pan, the wheel to
 // zoom; the slider, the play button and the node buttons choose the time, and so does the address
@@ -28,6 +29,7 @@
   var label = document.getElementById("viewer-label");
   var sceneBox = document.getElementById("viewer-scene");
   var BACKGROUND = "#fbfcfd";
+  var AXES = ["#c53030", "#2f855a", "#2b6cb0"];  // the axes of a floating base
   var M = data.points_per_arm;
   var frames = data.frames;
   var nFrames = frames.t.length;
@@ -123,8 +125,13 @@
         items.push({ kind: "joint", depth: over + 1e-9, pts: [at[m]], width: width, last: m === M - 1 });
       }
     }
-    var base = p.at(0, 0, 0);
+    var axes = state.node >= 0 ? data.nodes[state.node].base : (frames.base ? frames.base[state.frame] : null);
+    var base = axes ? p.at(axes[0], axes[1], axes[2]) : p.at(0, 0, 0);
     items.push({ kind: "base", depth: base[2], pts: [base] });
+    for (var ax = 1; axes && ax < 4; ax++) {  // a floating base: its axes, x y z
+      var end = p.at(axes[3 * ax], axes[3 * ax + 1], axes[3 * ax + 2]);
+      items.push({ kind: "axis", depth: (base[2] + end[2]) / 2, pts: [base, end], colour: AXES[ax - 1] });
+    }
     items.sort(function (x, y) { return x.depth - y.depth; });
     return items;
   }
@@ -175,6 +182,10 @@
       case "base":
         ctx.fillStyle = "#333";
         ctx.fillRect(pts[0][0] - 6, pts[0][1] - 6, 12, 12);
+        break;
+      case "axis":
+        ctx.strokeStyle = it.colour; ctx.lineWidth = 2.5;
+        ctx.beginPath(); ctx.moveTo(pts[0][0], pts[0][1]); ctx.lineTo(pts[1][0], pts[1][1]); ctx.stroke();
         break;
     }
   }

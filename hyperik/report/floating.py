@@ -1,0 +1,93 @@
+"""The report of a plan on a free-floating base: the base's pose read from trajectory.csv moves the arm into the
+inertial frame (where the environment is) in the animation, the 3-D view and the snapshots, draws the base's
+axes, and is plotted against time (``base_motion.png``)."""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from hyperik.dynamics.poses import pose_matrices, to_inertial
+from hyperik.report.plan_files import PlanFiles
+from hyperik.report.plots import NodeMarks, _check_series, _figure, _mark_nodes
+
+AXIS_COLOURS = ("#c53030", "#2f855a", "#2b6cb0")  # the base's x, y, z axes
+
+
+def floats(plan: PlanFiles) -> bool:
+    return plan.trajectory.base_poses is not None
+
+
+def node_rows(plan: PlanFiles) -> np.ndarray:
+    """The trajectory row of each node (the sample at or just before its time)."""
+    t = plan.trajectory.t_s
+    return np.clip(np.searchsorted(t, plan.nodes.t_s, side="right") - 1, 0, max(t.size - 1, 0))
+
+
+def arms_in_view(plan: PlanFiles, rows: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Arm points (F, M+1, 3) of trajectory ``rows`` in the frame the report draws: inertial where the base
+    floats, else as given (the base frame)."""
+    if not floats(plan) or len(rows) == 0:
+        return points
+    return to_inertial(plan.trajectory.base_poses[rows], points)
+
+
+def tool_path(plan: PlanFiles) -> np.ndarray:
+    """(S, 3) the tool's path as the report draws it (inertial where the base floats)."""
+    traj = plan.trajectory
+    return traj.p_inertial_tip if floats(plan) else traj.p_base_tip
+
+
+def node_targets(plan: PlanFiles) -> tuple[np.ndarray, np.ndarray]:
+    """The nodes' targets (K, 3) and directions (K, 3) as drawn: where the base floats, taken into the inertial
+    frame from the base's pose at each node."""
+    nodes = plan.nodes
+    if not floats(plan) or plan.trajectory.samples == 0:
+        return nodes.p_target, nodes.k_target
+    T = pose_matrices(np.ascontiguousarray(plan.trajectory.base_poses[node_rows(plan)]))
+    return (np.einsum("kij,kj->ki", T[:, :3, :3], nodes.p_target) + T[:, :3, 3],
+            np.einsum("kij,kj->ki", T[:, :3, :3], nodes.k_target))
+
+
+def node_poses(plan: PlanFiles) -> np.ndarray | None:
+    """(K, 7) the floating base's pose at each node, None where the base is fixed."""
+    if not floats(plan) or plan.trajectory.samples == 0:
+        return None
+    return plan.trajectory.base_poses[node_rows(plan)]
+
+
+def base_axes(plan: PlanFiles, rows: np.ndarray, length_m: float) -> np.ndarray | None:
+    """(F, 4, 3) the base's origin and the tips of its x, y, z axes of ``length_m`` at trajectory ``rows``, in
+    the inertial frame; None where the base is fixed."""
+    if not floats(plan):
+        return None
+    T = pose_matrices(np.ascontiguousarray(plan.trajectory.base_poses[rows]))
+    origin = T[:, :3, 3]
+    return np.concatenate([origin[:, None], origin[:, None] + length_m * np.swapaxes(T[:, :3, :3], 1, 2)], axis=1)
+
+
+def plot_base_motion(t_s, poses, marks: NodeMarks | None = None, title: str = "The free-floating base") -> Figure:
+    """The base's attitude (its rotation vector's components and its angle, deg) and its position (mm) in the
+    inertial frame against time; ``poses`` (S, 7) position m, quaternion w x y z."""
+    t, p = _check_series(t_s, "poses", poses, 7)
+    quat = p[:, 3:] * np.where(p[:, 3:4] < 0, -1.0, 1.0)
+    sine = np.linalg.norm(quat[:, 1:], axis=1)
+    angle = 2.0 * np.arctan2(sine, quat[:, 0])
+    axis = np.divide(quat[:, 1:], sine[:, None], out=np.zeros_like(quat[:, 1:]), where=sine[:, None] > 0)
+    rotation = np.degrees(axis * angle[:, None])
+    fig = _figure(10, 6.4)
+    ax_a, ax_p = fig.subplots(2, 1, sharex=True)
+    for j, name in enumerate("xyz"):
+        ax_a.plot(t, rotation[:, j], color=AXIS_COLOURS[j], lw=1.6, label=f"rotation about {name}")
+        ax_p.plot(t, 1e3 * p[:, j], color=AXIS_COLOURS[j], lw=1.6, label=name)
+    ax_a.plot(t, np.degrees(angle), color="0.2", lw=1.2, ls="--", label="angle")
+    ax_p.plot(t, 1e3 * np.linalg.norm(p[:, :3], axis=1), color="0.2", lw=1.2, ls="--", label="distance")
+    ax_a.set_ylabel("base attitude (deg)")
+    ax_p.set_ylabel("base position (mm)")
+    for ax in (ax_a, ax_p):
+        ax.grid(alpha=0.3)
+        ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8, frameon=False)
+    _mark_nodes([ax_a, ax_p], marks)
+    ax_p.set_xlabel("time t (s)")
+    ax_a.set_title(title, fontweight="bold")
+    return fig
