@@ -55,19 +55,26 @@ def _cross_into(a0: float, a1: float, a2: float, b0: float, b1: float, b2: float
 
 
 @njit
-def _add_body(comp: np.ndarray, mass: float, p: tuple, frame: np.ndarray, inertia: np.ndarray) -> None:
-    """Add a body of ``mass`` at ``p`` (3-tuple, base frame) with ``inertia`` (3, 3) about its centre in the axes
-    of ``frame`` (its top-left 3 x 3 the rotation into the base frame) to the composite ``comp``."""
+def _turn_into(frame: np.ndarray, inertia: np.ndarray, out: np.ndarray) -> None:
+    """``out += R I R^T`` (3, 3) for the rotation R in the top-left of ``frame`` and ``inertia`` (3, 3)."""
+    for r in range(3):
+        a0 = frame[r, 0] * inertia[0, 0] + frame[r, 1] * inertia[1, 0] + frame[r, 2] * inertia[2, 0]
+        a1 = frame[r, 0] * inertia[0, 1] + frame[r, 1] * inertia[1, 1] + frame[r, 2] * inertia[2, 1]
+        a2 = frame[r, 0] * inertia[0, 2] + frame[r, 1] * inertia[1, 2] + frame[r, 2] * inertia[2, 2]
+        for c in range(3):
+            out[r, c] += a0 * frame[c, 0] + a1 * frame[c, 1] + a2 * frame[c, 2]
+
+
+@njit
+def _add_mass(comp: np.ndarray, mass: float, p: tuple) -> None:
+    """Add a point ``mass`` at ``p`` (3-tuple, base frame) to the composite ``comp``: its mass, first moment and
+    inertia about U1."""
     comp[0] += mass
     pp = p[0] * p[0] + p[1] * p[1] + p[2] * p[2]
     for r in range(3):
         comp[1 + r] += mass * p[r]
         for c in range(3):
-            acc = 0.0
-            for k in range(3):
-                for m in range(3):
-                    acc += frame[r, k] * inertia[k, m] * frame[c, m]
-            comp[4 + 3 * r + c] += acc + mass * ((pp if r == c else 0.0) - p[r] * p[c])
+            comp[4 + 3 * r + c] += mass * ((pp if r == c else 0.0) - p[r] * p[c])
 
 
 @njit
@@ -87,16 +94,15 @@ def arm_momentum(frames: np.ndarray, dq: np.ndarray, link_length_m: float, bodie
     n = dq.shape[0]
     comp[:] = 0.0
     h[:] = 0.0
-    eye = np.eye(4)
-    none = np.zeros((3, 3))
+    spin = comp[4:].reshape(3, 3)  # the composite's inertia about U1, row by row
     for i in range(n, 0, -1):
         if i == n and bodies.payload_kg > 0:
             f = frames[n]
-            _add_body(comp, bodies.payload_kg, (f[0, 3], f[1, 3], f[2, 3]), eye, none)
+            _add_mass(comp, bodies.payload_kg, (f[0, 3], f[1, 3], f[2, 3]))
         if i % 2 == 0:
             j = i // 2 - 1
-            _add_body(comp, bodies.link_mass_kg[j], _link_centre(frames, i, link_length_m), frames[i],
-                      bodies.link_inertia_kgm2[j])
+            _add_mass(comp, bodies.link_mass_kg[j], _link_centre(frames, i, link_length_m))
+            _turn_into(frames[i], bodies.link_inertia_kgm2[j], spin)
         rate = dq[i - 1]
         if rate == 0.0:
             continue
@@ -111,7 +117,8 @@ def arm_momentum(frames: np.ndarray, dq: np.ndarray, link_length_m: float, bodie
             h[r] += rate * lin[r]
             h[3 + r] += rate * (jz - szo[r])
     c = bodies.base_com_m
-    _add_body(comp, bodies.base_mass_kg, (c[0], c[1], c[2]), eye, bodies.base_inertia_kgm2)
+    _add_mass(comp, bodies.base_mass_kg, (c[0], c[1], c[2]))
+    spin += bodies.base_inertia_kgm2
 
 
 @njit
@@ -175,11 +182,7 @@ def _body_momentum(out: np.ndarray, scale: np.ndarray, mass: float, p: tuple, ve
 def _turned(frame: np.ndarray, inertia: np.ndarray) -> np.ndarray:
     """``R I R^T`` (3, 3) for the rotation in the top-left of ``frame``."""
     out = np.zeros((3, 3))
-    for r in range(3):
-        for c in range(3):
-            for k in range(3):
-                for m in range(3):
-                    out[r, c] += frame[r, k] * inertia[k, m] * frame[c, m]
+    _turn_into(frame, inertia, out)
     return out
 
 
