@@ -7,7 +7,14 @@ import pytest
 from hyperik.dynamics.base_motion import PathPieces, line_motion, path_motion, pose_change
 from hyperik.dynamics.mass import MassModel, cylinder_inertia
 from hyperik.dynamics.momentum import base_twist, system_momentum
-from hyperik.dynamics.poses import attitude_angle_rad, identity_pose, pose_matrix, to_base, to_inertial
+from hyperik.dynamics.poses import (
+    attitude_angle_rad,
+    identity_pose,
+    pose_matrix,
+    rotation_vectors_rad,
+    to_base,
+    to_inertial,
+)
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain
 
@@ -134,3 +141,17 @@ def test_poses_move_points_and_back():
 def test_impossible_inertias_are_refused(inertia, why):
     with pytest.raises(InvalidInputError, match=why):
         MassModel.of(10, 0.15, 0.02, 400.0, inertia)
+
+
+def test_rotation_vectors_equal_scipys_and_their_norms_the_attitude_angle():
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(7)
+    quats = rng.normal(size=(200, 4))
+    quats /= np.linalg.norm(quats, axis=1, keepdims=True)
+    quats[0] = [1.0, 0.0, 0.0, 0.0]
+    quats[1] = [-1.0, 0.0, 0.0, 0.0]
+    got = rotation_vectors_rad(quats)
+    want = Rotation.from_quat(quats[:, [1, 2, 3, 0]]).as_rotvec()  # scipy: x y z w, angle in [0, pi]
+    np.testing.assert_allclose(got, want, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(got, axis=1), [attitude_angle_rad(q) for q in quats], atol=1e-12)

@@ -245,3 +245,18 @@ def test_the_report_draws_the_base_moving(free_plan):
     first, last = list(render_frames(files, np.array([0, traj.samples - 1])))
     assert first.shape == last.shape and np.any(first != last)
 
+
+def test_the_base_attitude_in_the_objective_quiets_the_base_and_keeps_the_margin(free_plan):
+    mission, clearance_only, _ = free_plan
+    data = yaml.safe_load(FREE.read_text())
+    data["optimize"]["base_attitude"] = True
+    quiet_mission = load_mission_dict(data, str(FREE))
+    quiet = plan_mission(quiet_mission)
+    assert quiet.success, quiet.reason
+    before, after = clearance_only.free_floating.max_attitude_rad, quiet.free_floating.max_attitude_rad
+    assert after <= 0.7 * before  # at least 30 % less
+    assert quiet.min_clearance_dense_m >= mission.environment.clearance_margin_m
+    assert quiet.free_floating.max_target_error_m < 1e-6 and quiet.free_floating.max_target_error_rad < 1e-6
+    # the attitude the search measures is the one the plan integrates (pinocchio agrees with it too)
+    _, quat_ref = pinocchio_base_motion(quiet_mission, quiet.trajectory)(quiet.trajectory.t_s)
+    assert np.max(attitude_gap_rad(quiet.free_floating.poses[:, 3:], quat_ref)) < 1e-6

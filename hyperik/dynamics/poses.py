@@ -33,6 +33,30 @@ def attitude_angle_rad(quat: np.ndarray) -> float:
 
 
 @njit
+def attitude_angles_rad(quats: np.ndarray) -> np.ndarray:
+    """(K,) the rotation angles (rad) of unit quaternions (K, 4) (:func:`attitude_angle_rad`)."""
+    out = np.zeros(quats.shape[0])
+    for k in range(quats.shape[0]):
+        out[k] = attitude_angle_rad(quats[k])
+    return out
+
+
+@njit
+def rotation_vectors_rad(quats: np.ndarray) -> np.ndarray:
+    """(K, 3) the rotation vectors (unit axis times angle, rad) of unit quaternions (K, 4) = (w, x, y, z), the
+    angle that of :func:`attitude_angle_rad`, in [0, pi]."""
+    out = np.zeros((quats.shape[0], 3))
+    for k in range(quats.shape[0]):
+        q = quats[k]
+        sine = np.sqrt(q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
+        if sine > 0.0:
+            scale = attitude_angle_rad(q) / sine * (-1.0 if q[0] < 0.0 else 1.0)
+            for j in range(3):
+                out[k, j] = scale * q[1 + j]
+    return out
+
+
+@njit
 def pose_matrices(poses: np.ndarray) -> np.ndarray:
     """(K, 4, 4) homogeneous matrices of poses (K, 7)."""
     out = np.zeros((poses.shape[0], 4, 4))
@@ -70,25 +94,3 @@ def to_base(pose: np.ndarray, point: np.ndarray, direction: np.ndarray) -> tuple
     R = T[:3, :3]
     return R.T @ (np.asarray(point, dtype=float) - T[:3, 3]), R.T @ np.asarray(direction, dtype=float)
 
-
-def quaternion_products(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(B, S, 4) the products ``a_i b_j`` of unit quaternions a (B, 4) and b (S, 4), w x y z: the attitude
-    ``b_j`` (relative to a base) taken on from the attitudes ``a_i``."""
-    aw, ax, ay, az = (a[:, None, i] for i in range(4))
-    bw, bx, by, bz = (b[None, :, i] for i in range(4))
-    return np.stack([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw], axis=-1)
-
-
-@njit
-def _attitude_angles(quats: np.ndarray) -> np.ndarray:
-    out = np.empty(quats.shape[0])
-    for k in range(quats.shape[0]):
-        out[k] = attitude_angle_rad(quats[k])
-    return out
-
-
-def attitude_angles_rad(quats: np.ndarray) -> np.ndarray:
-    """The rotation angles (...,) rad of unit quaternions (..., 4), w x y z (:func:`attitude_angle_rad`)."""
-    q = np.ascontiguousarray(quats, dtype=float)
-    return _attitude_angles(q.reshape(-1, 4)).reshape(q.shape[:-1])

@@ -25,7 +25,7 @@ OPTIMIZE_VARIABLES = ("psi", "rho")
 OPTIMIZE_METHODS = ("differential_evolution",)
 SPACINGS = ("even", "cubic")
 TARGETS_FRAMES = ("base", "inertial")
-BASE_ATTITUDE_WEIGHT_M_PER_DEG = 0.01  # the quiet-base search: a degree of base attitude drift costs 10 mm
+BASE_ATTITUDE_WEIGHT_M_PER_DEG = 1.0  # the quiet-base search: a degree of base attitude drift costs 1 m
 
 
 def _positive(name: str, value: float) -> float:

@@ -8,39 +8,42 @@ t = 0).  The planner of :mod:`hyperik.planning.plan` then works with a :class:`F
    node i-1, along the straight joint path to node i's arm (:func:`hyperik.dynamics.base_motion.line_motion`),
    that arm solved plainly for the target as seen from the estimated base (``ESTIMATE_ROUNDS`` times, for
    inertial targets).  The clearance search at the node measures the arm against the environment moved into
-   that base frame (:class:`MovedScene`); with ``optimize.base_attitude`` each trial also costs the largest
-   attitude of the base along its straight path from node i-1, in metres of objective per degree, and any
-   trial below the clearance margin ``HARD_MARGIN_M`` more, so that the margin stays hard.
+   that base frame (:class:`MovedScene`).
 2. **Inertial targets.**  The drift depends on the whole path (the system is nonholonomic): the targets of every
    node are moved into the base frame where the base really is at that node on the joint path through all the
    nodes (:func:`hyperik.planning.timing.joint_path`, integrated), and each node solved again with its own
    knobs (backbone, psi, rho: :func:`hyperik.kinematics.solver.solve_with`), round after round, until the tool
    meets every node within ``SETTLE_TOLERANCE`` in the inertial frame (``MAX_SETTLE_ROUNDS`` at most, else the
    plan fails and says by how much it misses).  An inserted node keeps the inertial pose it was inserted at.
-3. **The path check** measures the arm against the environment where the base really is at every dense sample,
+3. **A quiet base** (``optimize.base_attitude``): the settled mission nodes are searched again, one after
+   another, until a sweep gains less than ``QUIET_GAIN`` (``QUIET_SWEEPS`` at most, :meth:`Floating.quieter`):
+   each trial of node k costs the largest base attitude along the joint path through all the nodes with it at
+   k, and ``MEAN_WEIGHT`` times the mean attitude along it, in metres of objective per degree, beside its
+   clearance; a trial below the margin at the node, or whose path from node k-1 to k+1 comes below it or
+   past a joint limit (in the inertial frame), costs ``HARD_MARGIN_M`` more, so that the margin stays hard.  A
+   new arm is kept where, settled again, the whole path stays clear and its largest attitude is smaller.
+4. **The path check** measures the arm against the environment where the base really is at every dense sample,
    and, for inertial targets, the tool's path in the inertial frame (:meth:`Floating.in_inertial`).  Where it
-   inserts nodes, step 2 runs again.
-4. **The result** (:class:`FloatingMotion`): the base's pose at every trajectory row, the tool's inertial pose,
+   inserts nodes (searched for clearance only), step 2 runs again.
+5. **The result** (:class:`FloatingMotion`): the base's pose at every trajectory row, the tool's inertial pose,
    the largest attitude and position drift, and the total momentum computed body by body along the path (the
    check of the base's reaction: it should be ~0).
 """
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
 
-from hyperik.dynamics.base_motion import PathPieces, line_motion, path_motion
+from hyperik.dynamics.base_motion import PathPieces, integrate_path, line_motion, path_motion
 from hyperik.dynamics.momentum import base_twist, system_momentum
 from hyperik.dynamics.poses import (
     attitude_angles_rad,
     directions_to_inertial,
     identity_pose,
     pose_matrix,
-    quaternion_products,
     to_base,
     to_inertial,
 )
@@ -56,7 +59,13 @@ MAX_PASSES = 8  # settle, time and check the path, again where the check inserte
 LINE_STEP_RAD = 0.1  # the search's estimate of a node's drift: RK4 steps of at most this joint motion
 MAX_LINE_STEPS = 16
 HARD_MARGIN_M = 1.0  # objective added to a trial below the clearance margin where the base's attitude counts
-QUIET_SWEEPS = 2  # sweeps over the nodes, each searched again for the quietest base along the whole path
+QUIET_SWEEPS = 12  # sweeps over the nodes at most, each searched again for the quietest base along the whole path
+QUIET_GAIN = 0.01  # the sweeps end where one lowers the largest attitude by less than this fraction
+PATH_STEPS = 8  # Runge-Kutta steps between nodes in the search's measure of the base's attitude
+AROUND_SAMPLES = 24  # samples of the path from node k-1 to k+1 each quiet-base trial of node k is measured on
+CHECK_SAMPLES = 241  # samples of the whole path a quiet-base change is checked on before it is kept
+MEAN_SAMPLES = 33  # samples of the whole path whose mean base attitude the quiet-base search also counts
+MEAN_WEIGHT = 0.5  # ... at this fraction of the largest: the search lowers the whole curve, not one peak at a time
 
 
 class MovedScene:
@@ -194,16 +203,9 @@ class Floating:
         a, b = float(times[i - 1]), float(times[i])
         return _blend(self.poses[a], self.poses[b], (t_s - a) / (b - a))
 
-    def node_search(self, scene, t_s: float, mission_node: bool) -> tuple[MovedScene, Callable | None]:
-        """The scene and the extra trial cost of the search at node time ``t_s``: the environment seen from the
-        estimated base there; with the base's attitude in the objective (a mission node only), the cost."""
-        moved = MovedScene(scene, self.pose_near(t_s))
-        if self.attitude_weight_m_per_rad is None or not mission_node or self.anchor is None:
-            return moved, None
-        start, q0 = self.anchor
-        if q0 is None:
-            return moved, None
-        return moved, _AttitudeCost(self, start, q0)
+    def node_scene(self, scene, t_s: float) -> MovedScene:
+        """The scene the search at node time ``t_s`` measures: the environment seen from the estimated base."""
+        return MovedScene(scene, self.pose_near(t_s))
 
     def between(self, left, right, t_s: float, circle) -> Target:
         """The base-frame target of a node inserted at ``t_s`` between plan nodes ``left`` and ``right``: half
@@ -240,57 +242,96 @@ class Floating:
     # ------------------------------------------------------------------------------------------ a quiet base
 
     def quieter(self, nodes: list) -> list:
-        """The solved mission ``nodes`` searched again one after another, ``QUIET_SWEEPS`` times, each for the
-        least largest attitude along the straight joint path through all of them (the others as they are,
-        :class:`_PathAttitudeCost`); a node's new arm is kept where it makes that smaller and keeps the
-        clearance margin (or the node's own clearance, where that is below it)."""
+        """The solved (for inertial targets, settled) mission ``nodes`` searched again one after another,
+        until a sweep lowers it by less than ``QUIET_GAIN`` of itself (``QUIET_SWEEPS`` at most), each for the
+        least largest attitude along the joint path through all of them
+        (the others as they are, :class:`_PathAttitudeCost`).  A node's new arm is kept where it keeps the
+        clearance margin at the node (or the node's own clearance, where that is below it) and, with every node
+        settled again, the whole path stays clear and inside the joint limits (:meth:`clear_along`) and its
+        largest attitude is smaller."""
         from hyperik.clearance.node import solve_node
 
         ctx = self.ctx
+        times = [n.t_s for n in nodes]
+        drift = self.path_drift(_joints(nodes), times)
         for _ in range(QUIET_SWEEPS):
-            better = False
+            before = drift
             for k, node in enumerate(nodes):
-                drift = self.straight_drift(nodes)
-                cost = _PathAttitudeCost(self, nodes, k)
                 q_prev = nodes[k - 1].result.q_rad if k else None
                 sol = solve_node(self.chain, node.target, MovedScene(ctx.scene, self.pose_near(node.t_s)),
-                                 self.mission.ik, ctx.search, q_previous=q_prev, warm=node.params, cost=cost)
+                                 self.mission.ik, ctx.search, q_previous=q_prev, warm=node.params,
+                                 cost=_PathAttitudeCost(self, _joints(nodes), times, k))
                 if not sol.success or sol.clearance_m < min(self.margin_m, node.clearance_m):
                     continue
                 trial = replace(node, result=sol.result, clearance_m=sol.clearance_m, params=sol.params,
                                 solve_time_s=node.solve_time_s + sol.time_s,
                                 evaluations=node.evaluations + sol.evaluations)
-                changed = nodes[:k] + [trial] + nodes[k + 1:]
-                if self.straight_drift(changed) < drift - 1e-9:
-                    nodes, better = changed, True
-            if not better:
+                changed, kept_poses = nodes[:k] + [trial] + nodes[k + 1:], dict(self.poses)
+                if self.inertial:
+                    changed, _, failure = self._settled(changed)
+                    if failure is not None:
+                        self.poses = kept_poses
+                        continue
+                lower = self.path_drift(_joints(changed), times)
+                if lower < drift - 1e-9 and self.clear_along(changed):
+                    nodes, drift = changed, lower
+                else:
+                    self.poses = kept_poses
+            if drift > (1.0 - QUIET_GAIN) * before:
                 break
         return nodes
 
-    def straight_drift(self, nodes: list) -> float:
-        """The largest base attitude (rad) along the straight joint paths from node to node."""
-        return self.along_straight([n.result.q_rad for n in nodes])[1]
+    def path_measure(self, joints: list[np.ndarray], times: list[float], k: int | None
+                     ) -> tuple[float, float, float, bool]:
+        """Along the joint path through ``joints`` at ``times`` (the timing's spline): the largest base attitude
+        (rad; at least ``PATH_STEPS`` Runge-Kutta steps between nodes), the mean attitude (rad) on
+        ``MEAN_SAMPLES`` even samples of the path parameter, the least clearance (m, in the inertial frame;
+        +inf without an environment) and whether the joints stay inside their limits, these two on
+        ``AROUND_SAMPLES`` samples from node k-1 to node k+1 (``k`` None: ``CHECK_SAMPLES`` over the whole
+        path)."""
+        m = self.mission
+        spline, u = joint_path(np.array(joints), m.max_joint_velocity_rad_s, m.max_joint_acceleration_rad_s2,
+                               m.timing.mode, np.array(times))
+        if spline is None:
+            return 0.0, 0.0, np.inf, True
+        u = np.ascontiguousarray(u, dtype=float)
+        if k is None:
+            samples = np.linspace(u[0], u[-1], CHECK_SAMPLES)
+        else:
+            samples = np.linspace(u[max(k - 1, 0)], u[min(k + 1, u.size - 1)], AROUND_SAMPLES)
+        grid = np.linspace(u[0], u[-1], MEAN_SAMPLES)
+        events = np.unique(np.concatenate([u, samples, grid]))
+        piece = np.clip(np.searchsorted(u, events[:-1], side="right") - 1, 0, u.size - 2)
+        span = np.maximum(u[piece + 1] - u[piece], 1e-300)
+        steps = np.maximum(np.ceil(PATH_STEPS * np.diff(events) / span), 1).astype(np.int64)
+        poses, worst = integrate_path(PathPieces(spline.x, spline.c), events, steps, identity_pose(),
+                                      self.chain.spec, self.bodies)
+        mean = float(np.mean(attitude_angles_rad(np.ascontiguousarray(poses[np.searchsorted(events, grid), 3:]))))
+        q = spline(samples)
+        inside = bool(np.max(np.abs(q)) <= self.chain.joint_limit_rad + 1e-12)
+        if self.ctx.scene is None:
+            return float(worst[0]), mean, np.inf, inside
+        points = to_inertial(poses[np.searchsorted(events, samples)], forward_kinematics(self.chain, q).p_base_points)
+        return float(worst[0]), mean, float(np.min(self.ctx.scene.clearance_batch(points))), inside
 
-    def along_straight(self, joints: list[np.ndarray]) -> tuple[np.ndarray, float]:
-        """The base's pose at the end of the straight joint paths through ``joints`` from the inertial origin,
-        and its largest attitude (rad) on the way."""
-        pose, worst = identity_pose(), 0.0
-        for a, b in itertools.pairwise(joints):
-            ends, top = line_motion(self.chain, self.bodies, a, b, pose, _line_steps(a, b[None]))
-            pose, worst = ends[0], max(worst, float(top[0]))
-        return pose, worst
+    def clear_along(self, nodes: list) -> bool:
+        """Whether the joint path through ``nodes`` keeps the joint limits and the clearance margin (in the
+        inertial frame) on ``CHECK_SAMPLES`` samples."""
+        _, _, clearance, inside = self.path_measure(_joints(nodes), [n.t_s for n in nodes], None)
+        return inside and clearance >= self.margin_m
 
-    def attitudes_along(self, joints: list[np.ndarray]) -> np.ndarray:
-        """(S, 4) the base's attitude at the steps of the straight joint paths through ``joints``, relative to
-        its attitude at the first (one Runge-Kutta step of at most ``LINE_STEP_RAD`` each)."""
-        pose, out = identity_pose(), [identity_pose()[3:]]
-        for a, b in itertools.pairwise(joints):
-            steps = _line_steps(a, b[None])
-            for j in range(steps):
-                pose = line_motion(self.chain, self.bodies, a + (b - a) * j / steps, a + (b - a) * (j + 1) / steps,
-                                   pose, 1)[0][0]
-                out.append(pose[3:])
-        return np.array(out)
+    def path_drift(self, joints: list[np.ndarray], times: list[float]) -> float:
+        """The largest base attitude (rad) along the joint path through ``joints`` (the timing's spline,
+        :func:`hyperik.planning.timing.joint_path`, with the nodes' ``times``), ``PATH_STEPS`` Runge-Kutta
+        steps between nodes: the search's measure of a quiet base."""
+        m = self.mission
+        spline, u = joint_path(np.array(joints), m.max_joint_velocity_rad_s, m.max_joint_acceleration_rad_s2,
+                               m.timing.mode, np.array(times))
+        if spline is None:
+            return 0.0
+        steps = np.full(u.size - 1, PATH_STEPS, dtype=np.int64)
+        return float(integrate_path(PathPieces(spline.x, spline.c), np.ascontiguousarray(u), steps, identity_pose(),
+                                    self.chain.spec, self.bodies)[1][0])
 
     # ---------------------------------------------------------------------------------- the inertial targets
 
@@ -299,15 +340,15 @@ class Floating:
         timed and checked by ``path(nodes)`` (a :class:`hyperik.planning.plan.Plan`), again where the check
         inserted nodes; ``failed(nodes, reason, node)`` makes the plan of a failure."""
         rounds = 0
-        if self.attitude_weight_m_per_rad is not None:
-            nodes = self.quieter(nodes)
-        for _ in range(MAX_PASSES):
+        for passed in range(MAX_PASSES):
             if self.inertial:
                 nodes, used, failure = self._settled(nodes)
                 rounds += used
                 if failure is not None:
                     return failed(nodes, *failure)
-            plan = path(nodes)
+            if passed == 0 and self.attitude_weight_m_per_rad is not None:
+                nodes = self.quieter(nodes)  # (settled again inside, for inertial targets)
+            plan = path(list(nodes))  # (a copy: the check inserts its nodes into the list it is given)
             if not plan.success:
                 return plan
             if not self.inertial or len(plan.nodes) == len(nodes):
@@ -428,50 +469,33 @@ def _line_steps(q0: np.ndarray, q1: np.ndarray) -> int:
     return int(np.clip(np.ceil(largest / LINE_STEP_RAD), 2, MAX_LINE_STEPS))
 
 
-class _AttitudeCost:
-    """The quiet-base term of a node's search: a trial's arm (joints q) costs the largest base attitude angle
-    along the straight joint path from the previous node's arm ``q0`` (the base at ``start`` there), times the
-    weight; and ``HARD_MARGIN_M`` where its clearance is below the margin."""
-
-    def __init__(self, floating: Floating, start: np.ndarray, q0: np.ndarray) -> None:
-        self.floating, self.start, self.q0 = floating, start, q0
-
-    def __call__(self, q: np.ndarray, clearance_m: np.ndarray) -> np.ndarray:
-        f = self.floating
-        q = np.atleast_2d(q)
-        worst = line_motion(f.chain, f.bodies, self.q0, q, self.start, _line_steps(self.q0, q))[1]
-        below = np.asarray(clearance_m) < f.margin_m
-        return f.attitude_weight_m_per_rad * worst + HARD_MARGIN_M * below
-
-
 class _PathAttitudeCost:
-    """The quiet-base term of node ``k``'s search again, the other ``nodes`` as they are: a trial's arm (joints
-    q) costs the largest base attitude along the straight joint paths through all the nodes with it at k (the
-    weight times the angle), and ``HARD_MARGIN_M`` where its clearance is below the margin.  Before node k-1
-    the attitude is the trial's none of business: its largest is found once; after node k+1 the path's own
-    relative attitudes are found once and taken on from the trial's attitude at k+1."""
+    """The quiet-base term of node ``k``'s search, the other nodes as they are: a trial's arm (joints q) in the
+    place of ``joints[k]`` (the nodes' joints, each (n,) rad, at ``times``) costs the largest base attitude
+    along the joint path through them and ``MEAN_WEIGHT`` times its mean, times the weight
+    (:meth:`Floating.path_measure`); ``HARD_MARGIN_M``
+    where its clearance is below the margin, where that path from node k-1 to k+1 comes below it (plus the
+    deficit, so that it slopes) or past a joint limit; and the joint step to the next node, weighed as the
+    search weighs the step from the previous."""
 
-    def __init__(self, floating: Floating, nodes: list, k: int) -> None:
-        self.floating = floating
-        joints = [n.result.q_rad for n in nodes]
-        self.start, self.before = floating.along_straight(joints[:k])
-        self.q_prev = joints[k - 1] if k > 0 else None
+    def __init__(self, floating: Floating, joints: list, times: list[float], k: int) -> None:
+        self.floating, self.joints, self.times, self.k = floating, list(joints), list(times), k
         self.q_next = joints[k + 1] if k + 1 < len(joints) else None
-        self.tail = floating.attitudes_along(joints[k + 1:]) if k + 2 < len(joints) else None
 
     def __call__(self, q: np.ndarray, clearance_m: np.ndarray) -> np.ndarray:
-        f = self.floating
+        f, joints = self.floating, list(self.joints)
         q = np.atleast_2d(q)
-        worst = np.full(q.shape[0], self.before)
-        at_k = np.tile(identity_pose(), (q.shape[0], 1))
-        if self.q_prev is not None:
-            at_k, top = line_motion(f.chain, f.bodies, self.q_prev, q, self.start, _line_steps(self.q_prev, q))
-            worst = np.maximum(worst, top)
-        if self.q_next is not None:
-            at_next, top = line_motion(f.chain, f.bodies, q, self.q_next, at_k, _line_steps(self.q_next, q))
-            worst = np.maximum(worst, top)
-            if self.tail is not None:
-                later = attitude_angles_rad(quaternion_products(at_next[:, 3:], self.tail))
-                worst = np.maximum(worst, later.max(axis=1))
-        below = np.asarray(clearance_m) < f.margin_m
-        return f.attitude_weight_m_per_rad * worst + HARD_MARGIN_M * below
+        value = HARD_MARGIN_M * (np.asarray(clearance_m) < f.margin_m)
+        for b, trial in enumerate(q):
+            joints[self.k] = trial
+            drift, mean, clearance, inside = f.path_measure(joints, self.times, self.k)
+            value[b] += f.attitude_weight_m_per_rad * (drift + MEAN_WEIGHT * mean)
+            if clearance < f.margin_m or not inside:
+                value[b] += HARD_MARGIN_M + max(f.margin_m - clearance, 0.0)
+        if self.q_next is not None:  # the step to the next node, as the search weighs the one from the previous
+            value += f.ctx.search.joint_step_weight_m_per_rad * np.linalg.norm(self.q_next - q, axis=1)
+        return value
+
+
+def _joints(nodes: list) -> list[np.ndarray]:
+    return [n.result.q_rad for n in nodes]

@@ -125,12 +125,10 @@ class _Context:
 
             self.floating = Floating(self)
 
-    def node_search(self, t_s: float, mission_node: bool):
-        """The scene a node's search measures and its extra trial cost: the environment as it is, or seen from
-        the floating base's estimated pose at ``t_s`` (with the base's attitude as a cost where asked)."""
-        if self.floating is None:
-            return self.scene, None
-        return self.floating.node_search(self.scene, t_s, mission_node)
+    def node_scene(self, t_s: float):
+        """The scene a node's search measures: the environment as it is, or seen from the floating base's
+        estimated pose at ``t_s``."""
+        return self.scene if self.floating is None else self.floating.node_scene(self.scene, t_s)
 
     def clearance(self, points: np.ndarray | None) -> float:
         if self.scene is None or points is None:
@@ -146,8 +144,8 @@ class _Context:
         if self.search is not None:
             from hyperik.clearance.node import solve_node
 
-            scene, cost = self.node_search(t_s, source_index is not None)
-            sol = solve_node(self.chain, target, scene, base, self.search, q_previous=q_prev, warm=warm, cost=cost)
+            sol = solve_node(self.chain, target, self.node_scene(t_s), base, self.search, q_previous=q_prev,
+                             warm=warm)
             return NodePlan(
                 source_index, t_s, target, sol.result, sol.clearance_m, sol.default_clearance_m, sol.params,
                 time.perf_counter() - t0, sol.evaluations, sol.default_result.solve_time_s,
@@ -360,8 +358,8 @@ def _solve_between(ctx: _Context, t_s: float, target: Target, left: NodePlan, ri
 
     t0 = time.perf_counter()
     q_mid = 0.5 * (left.result.q_rad + right.result.q_rad)
-    scene = ctx.node_search(t_s, False)[0]
-    sol = solve_node(ctx.chain, target, scene, ctx.mission.ik, ctx.search, q_previous=q_mid, warm=left.params)
+    sol = solve_node(ctx.chain, target, ctx.node_scene(t_s), ctx.mission.ik, ctx.search, q_previous=q_mid,
+                     warm=left.params)
     return NodePlan(
         None, t_s, target, sol.result, sol.clearance_m, sol.default_clearance_m, sol.params,
         time.perf_counter() - t0, sol.evaluations, sol.default_result.solve_time_s,

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from hyperik.dynamics.poses import pose_matrices, to_inertial
+from hyperik.dynamics.poses import pose_matrices, rotation_vectors_rad, to_inertial
 from hyperik.report.plan_files import PlanFiles
 from hyperik.report.plots import NodeMarks, _check_series, _figure, _mark_nodes
 
@@ -70,17 +70,14 @@ def plot_base_motion(t_s, poses, marks: NodeMarks | None = None, title: str = "T
     """The base's attitude (its rotation vector's components and its angle, deg) and its position (mm) in the
     inertial frame against time; ``poses`` (S, 7) position m, quaternion w x y z."""
     t, p = _check_series(t_s, "poses", poses, 7)
-    quat = p[:, 3:] * np.where(p[:, 3:4] < 0, -1.0, 1.0)
-    sine = np.linalg.norm(quat[:, 1:], axis=1)
-    angle = 2.0 * np.arctan2(sine, quat[:, 0])
-    axis = np.divide(quat[:, 1:], sine[:, None], out=np.zeros_like(quat[:, 1:]), where=sine[:, None] > 0)
-    rotation = np.degrees(axis * angle[:, None])
+    rotation = np.degrees(rotation_vectors_rad(np.ascontiguousarray(p[:, 3:])))
+    angle = np.linalg.norm(rotation, axis=1)
     fig = _figure(10, 6.4)
     ax_a, ax_p = fig.subplots(2, 1, sharex=True)
     for j, name in enumerate("xyz"):
         ax_a.plot(t, rotation[:, j], color=AXIS_COLOURS[j], lw=1.6, label=f"rotation about {name}")
         ax_p.plot(t, 1e3 * p[:, j], color=AXIS_COLOURS[j], lw=1.6, label=name)
-    ax_a.plot(t, np.degrees(angle), color="0.2", lw=1.2, ls="--", label="angle")
+    ax_a.plot(t, angle, color="0.2", lw=1.2, ls="--", label="angle")
     ax_p.plot(t, 1e3 * np.linalg.norm(p[:, :3], axis=1), color="0.2", lw=1.2, ls="--", label="distance")
     ax_a.set_ylabel("base attitude (deg)")
     ax_p.set_ylabel("base position (mm)")
