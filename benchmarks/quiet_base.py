@@ -4,8 +4,9 @@ with the base's attitude beside it (``optimize.base_attitude: true``), and what 
 For each plan: the largest base attitude drift (deg) and position drift (mm) along the trajectory, the least
 clearance on the dense path check against the margin, the tool's largest miss of the inertial targets, the
 trajectory's duration, the nodes (inserted ones among them), and the plan's wall and CPU time (the CPU time
-says what the plan costs on a loaded machine; the load averages are recorded).  The plans are deterministic
-(fixed seeds): one run each gives the drift figures.
+says what the plan costs on a loaded machine; the load averages are recorded), after one untimed plan that loads
+the compiled kernels and the imports.  The plans are deterministic (fixed seeds): one run each gives the drift
+figures.
 
     python benchmarks/quiet_base.py [missions/truss_20dof_free.yaml] [--weights 0.3 1 3]
 
@@ -77,6 +78,7 @@ def main() -> None:
     data = yaml.safe_load(args.mission.read_text())
     load_before = os.getloadavg()
     started = datetime.datetime.now(datetime.UTC)
+    plan_row(data, args.mission, False)  # warm: the compiled kernels loaded, toppra imported
     rows = [plan_row(data, args.mission, False)]
     rows += [plan_row(data, args.mission, True, w) for w in args.weights or [None]]
     base = rows[0]["max_attitude_deg"]
