@@ -256,6 +256,9 @@ def test_the_base_attitude_in_the_objective_quiets_the_base_and_keeps_the_margin
     before, after = clearance_only.free_floating.max_attitude_rad, quiet.free_floating.max_attitude_rad
     assert after <= 0.7 * before  # at least 30 % less
     assert quiet.min_clearance_dense_m >= mission.environment.clearance_margin_m
+    # the sweeps keep the path to each moved node's neighbours clear: the path check inserts nothing (when the
+    # first version searched the attitude in the first pass and at inserted nodes, it inserted 12 to 36)
+    assert not any(n.inserted for n in quiet.nodes)
     assert quiet.free_floating.max_target_error_m < 1e-6 and quiet.free_floating.max_target_error_rad < 1e-6
     # the attitude the search measures is the one the plan integrates (pinocchio agrees with it too)
     _, quat_ref = pinocchio_base_motion(quiet_mission, quiet.trajectory)(quiet.trajectory.t_s)
