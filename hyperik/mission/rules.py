@@ -41,6 +41,7 @@ def cross_check(m: MissionSchema) -> list[Problem]:
         problems.append(("optimize.variables", "lists a variable twice"))
     problems += _trajectory_problems(m.trajectory, arm.dof // 2, arm.link_length_m)
     problems += _configuration_problems(m.trajectory, arm.dof, arm.joint_limit_deg)
+    problems += _base_problems(m)
     return problems
 
 
@@ -66,6 +67,36 @@ def _configuration_problems(
             problems.append(
                 (here, f"joint {j + 1} is {x:g} deg, beyond the joint limit of +/-{joint_limit_deg:g} deg{more}")
             )
+    return problems
+
+
+def _base_problems(m: MissionSchema) -> list[Problem]:
+    """A free-floating base needs its mass and inertia and the arm's masses; the quiet-base search needs it."""
+    problems: list[Problem] = []
+    floating = m.base is not None and m.base.free_floating
+    if floating:
+        for key in ("mass_kg", "inertia_kgm2"):
+            if getattr(m.base, key) is None:
+                problems.append((f"base.{key}", f"{MISSING} (with free_floating: true)"))
+        links = m.manipulator.link_mass_kg
+        n_links = m.manipulator.dof // 2
+        if links is None:
+            problems.append(("manipulator.link_mass_kg", f"{MISSING} (with base.free_floating: true)"))
+        elif isinstance(links, tuple) and len(links) not in (1, n_links):
+            problems.append(
+                ("manipulator.link_mass_kg", f"expected one mass or {n_links} (one per link), got {len(links)}")
+            )
+        for key in ("start", "end"):
+            if getattr(m.trajectory, key) is not None:
+                why = ("an approach or retreat is not planned on a free-floating base yet (the base's drift along "
+                       "it is not integrated): leave trajectory.start and trajectory.end out, or set "
+                       "base.free_floating: false")
+                problems.append((f"trajectory.{key}", why))
+    opt = m.optimize
+    if opt is not None and opt.base_attitude and not floating:
+        problems.append(("optimize.base_attitude", "needs a free-floating base (base.free_floating: true)"))
+    if opt is not None and opt.base_attitude_weight_m_per_deg is not None and not opt.base_attitude:
+        problems.append(("optimize.base_attitude_weight_m_per_deg", "used only with base_attitude: true"))
     return problems
 
 

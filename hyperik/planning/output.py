@@ -67,7 +67,16 @@ def summary(plan: Plan) -> dict:
         "approach": _transfer(plan.approach),
         "retreat": _transfer(plan.retreat),
         "version": __version__,
-    }
+    } | _floating_summary(plan)
+
+
+def _floating_summary(plan: Plan) -> dict:
+    """The ``free_floating`` block where the base floats (:mod:`hyperik.planning.floating_output`)."""
+    if plan.free_floating is None:
+        return {}
+    from hyperik.planning.floating_output import summary_block
+
+    return {"free_floating": summary_block(plan.free_floating, plan.mission)}
 
 
 def _phases(plan: Plan) -> list[dict]:
@@ -108,13 +117,18 @@ def trajectory_csv(plan: Plan) -> str:
     traj = plan.trajectory
     n = plan.mission.chain.dof
     head = ["t", *[f"q{i}" for i in range(1, n + 1)], *[f"dq{i}" for i in range(1, n + 1)],
-            *[f"ddq{i}" for i in range(1, n + 1)], "ee_x", "ee_y", "ee_z", "ee_kx", "ee_ky", "ee_kz", "clearance_m",
-            "phase"]
+            *[f"ddq{i}" for i in range(1, n + 1)], "ee_x", "ee_y", "ee_z", "ee_kx", "ee_ky", "ee_kz", "clearance_m"]
     table = np.column_stack(
         [traj.t_s, traj.q_rad, traj.dq_rad_s, traj.ddq_rad_s2, plan.p_base_tip, plan.k_base_tip, plan.clearance_m]
     )
     row_phase = plan.row_phase if plan.row_phase is not None else np.zeros(traj.t_s.size, dtype=int)
     names = np.array(plan.phases)[row_phase]
+    if plan.free_floating is not None:  # the base's pose and the tool's inertial pose
+        from hyperik.planning import floating_output
+
+        head += floating_output.COLUMNS
+        table = np.column_stack([table, floating_output.trajectory_columns(plan.free_floating)])
+    head.append("phase")  # the last column: text among numbers
     buf = io.StringIO()
     np.savetxt(buf, table, delimiter=",", fmt="%.17g")
     lines = buf.getvalue().splitlines()

@@ -115,16 +115,24 @@ class _PathTiming:
             self.path, self.s_grid, self.t_grid * factor, self.sd_grid / factor, self.sdd / factor**2
         )
 
-    def __call__(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        t_s = np.asarray(t_s, dtype=float)
+    def _at(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """s, ds/dt and the grid interval at times ``t_s``."""
         i = np.clip(np.searchsorted(self.t_grid, t_s, side="right") - 1, 0, len(self.sdd) - 1)
         tau = t_s - self.t_grid[i]
-        sdd = self.sdd[i]
         s = np.clip(
-            self.s_grid[i] + self.sd_grid[i] * tau + 0.5 * sdd * tau**2, self.s_grid[i], self.s_grid[i + 1]
+            self.s_grid[i] + self.sd_grid[i] * tau + 0.5 * self.sdd[i] * tau**2, self.s_grid[i], self.s_grid[i + 1]
         )
         s = np.where(t_s >= self.t_grid[-1], self.s_grid[-1], s)
-        sd = np.maximum(self.sd_grid[i] + sdd * tau, 0.0)
+        return s, np.maximum(self.sd_grid[i] + self.sdd[i] * tau, 0.0), i
+
+    def parameter(self, t_s: np.ndarray) -> np.ndarray:
+        """The path parameter s at times ``t_s``."""
+        return self._at(np.asarray(t_s, dtype=float))[0]
+
+    def __call__(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t_s = np.asarray(t_s, dtype=float)
+        s, sd, i = self._at(t_s)
+        sdd = self.sdd[i]
         dq_ds = self.path(s, 1)
         q = self.path(s)
         dq = dq_ds * sd[:, None]
@@ -137,6 +145,14 @@ class _ScheduleCurve:
     """q(t) a CubicSpline t -> q (rad) through the nodes at their times."""
 
     spline: CubicSpline
+
+    @property
+    def path(self) -> CubicSpline:
+        return self.spline
+
+    def parameter(self, t_s: np.ndarray) -> np.ndarray:
+        """The path parameter (the time itself) at times ``t_s``."""
+        return np.asarray(t_s, dtype=float)
 
     def __call__(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         t_s = np.asarray(t_s, dtype=float)
@@ -273,6 +289,20 @@ def evaluate(traj: TimedTrajectory, t_s: np.ndarray) -> tuple[np.ndarray, np.nda
     return q, dq, ddq
 
 
+def path_of(traj: TimedTrajectory, t_s: np.ndarray | None = None) -> tuple[CubicSpline | None, np.ndarray]:
+    """The geometric joint path behind ``traj``, a cubic spline q(u) (rad), and the path parameter u at times
+    ``t_s`` (default: its rows; clipped to its span): u = s in ``"toppra"`` mode, u = t in ``"schedule"`` mode;
+    None and zeros for an arm at rest.  What depends on the path but not on its timing (the base's reaction to
+    the joints) is integrated over u."""
+    curve = traj.curve
+    if curve is None:
+        raise InvalidInputError("traj: has no curve (it was not built by hyperik.planning.timing)")
+    t = traj.t_s if t_s is None else np.clip(np.asarray(t_s, dtype=float).reshape(-1), traj.t_s[0], traj.t_s[-1])
+    if isinstance(curve, _RestCurve):
+        return None, np.zeros(t.size)
+    return curve.path, curve.parameter(t)
+
+
 def joint_limit_excess_rad(traj: TimedTrajectory, q_limit_rad: float | np.ndarray) -> np.ndarray:
     """By how much (rad, >= 0) each joint's dense path exceeds the symmetric range |q| <= ``q_limit_rad``.
 
@@ -392,6 +422,37 @@ def _path_parameter(q_knots: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> 
     return s_knots, estimate_s
 
 
+def _natural_path(q_knots: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> tuple[CubicSpline, np.ndarray, float]:
+    """The ``"toppra"`` mode's path through the kept waypoints (J, n): the natural cubic spline q(s), s (J,) at
+    the waypoints (:func:`_path_parameter`) and the rough duration (s)."""
+    s_knots, time_unit_s = _path_parameter(q_knots, vmax, amax)
+    return CubicSpline(s_knots, q_knots, bc_type="natural"), s_knots, time_unit_s
+
+
+def joint_path(
+    q_nodes_rad: np.ndarray,
+    max_velocity_rad_s: float | np.ndarray,
+    max_acceleration_rad_s2: float | np.ndarray,
+    mode: str = "toppra",
+    node_times_s: np.ndarray | None = None,
+    options: TimingOptions | None = None,
+) -> tuple[CubicSpline | None, np.ndarray]:
+    """The geometric path that :func:`time_parameterize` with the same arguments times, without timing it: the
+    cubic spline q(u) (rad) and the path parameter u (W,) at each node (u = s in ``"toppra"`` mode, the node
+    time in ``"schedule"`` mode; None and zeros where every node merges into the first)."""
+    q, vmax, amax, _ = _check_common(q_nodes_rad, max_velocity_rad_s, max_acceleration_rad_s2, 1.0)
+    if mode == "schedule":
+        times = np.array(node_times_s, dtype=float).reshape(-1)
+        return CubicSpline(times, q, bc_type="clamped"), times
+    if mode != "toppra":
+        raise InvalidInputError(f"mode: must be one of {MODES}, got {mode!r}")
+    kept, owner = _merge_close(q, (options or TimingOptions()).merge_tolerance_rad)
+    if len(kept) == 1:
+        return None, np.zeros(q.shape[0])
+    path, s_knots, _ = _natural_path(q[kept], vmax, amax)
+    return path, s_knots[owner]
+
+
 def _grid(s_knots: np.ndarray, intervals: int) -> tuple[np.ndarray, np.ndarray]:
     """Gridpoints (N+1,) spread along s, containing every knot; and the gridpoint index of each knot (J,)."""
     lengths = np.diff(s_knots)
@@ -490,8 +551,7 @@ def _time_optimal(q, vmax, amax, hz, options: TimingOptions) -> TimedTrajectory:
             "toppra", [0.0], q_knots, zeros, zeros, np.zeros(q.shape[0]), np.zeros(q.shape[0], dtype=int),
             vmax, amax, np.zeros(n), np.zeros(n), np.abs(q_knots[0]), 0, 1.0, merged, _RestCurve(q_knots[0]),
         )  # fmt: skip
-    s_knots, time_unit_s = _path_parameter(q_knots, vmax, amax)
-    path = CubicSpline(s_knots, q_knots, bc_type="natural")
+    path, s_knots, time_unit_s = _natural_path(q_knots, vmax, amax)
     constraints = _joint_limit_constraints(vmax * time_unit_s, amax * time_unit_s**2)
     intervals = max(options.min_gridpoints - 1, options.gridpoints_per_segment * (len(kept) - 1))
     while True:
@@ -558,7 +618,7 @@ def _on_schedule(q, vmax, amax, hz, node_times_s) -> TimedTrajectory:
             f"node_times_s: must be {q.shape[0]} finite, strictly increasing times (one per node), "
             f"got {times!r}"
         )
-    spline = CubicSpline(times, q, bc_type="clamped")
+    spline = joint_path(q, vmax, amax, "schedule", times)[0]
     curve = _ScheduleCurve(spline)
     q_abs, dq_abs, ddq_abs = _cubic_max_abs(spline)
     t_s = _sample_times(float(times[0]), float(times[-1]), times, hz)
