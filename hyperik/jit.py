@@ -10,6 +10,12 @@ source (:func:`cache_key`): any change to any of them starts a fresh cache, and 
 are removed.  The directory is ``__pycache__/numba-<key>`` inside the package, or
 ``$XDG_CACHE_HOME/hyperik/numba-<key>`` (default ``~/.cache``) where the package is read-only;
 ``HYPERIK_CACHE_DIR`` chooses another parent.
+
+Compiling is a one-time cost, not solving: :func:`compile_time_s` counts the seconds this process has spent
+compiling (numba's ``numba:compile`` events, a kernel compiled inside another counted once), and
+:func:`work_clock` is a clock that stands still meanwhile, so that the solve times it measures leave the compile
+out.  :func:`on_first_compile` registers what to do when the process starts compiling for the first time (the
+command line says so on the terminal).
 """
 
 from __future__ import annotations
@@ -17,12 +23,18 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numba
+from numba.core import event
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 MARKER = "from hyperik.jit import njit"
+# About how long the first plan of a machine (or of a new version) compiles the kernels, 2-core Xeon VM
+# (benchmarks/README.md): what the terminal says while it happens.
+FIRST_COMPILE_ABOUT_S = 45
 
 
 def compiled_modules(package_dir: Path = PACKAGE_DIR) -> list[Path]:
@@ -78,3 +90,57 @@ def njit(func):
         return numba.njit(cache=True, nogil=True, fastmath=False)(func)
     finally:
         numba.config.CACHE_DIR = previous
+
+
+class _CompileClock(event.Listener):
+    """The seconds spent inside the outermost ``numba:compile`` events of this process (a kernel compiles the
+    kernels it calls inside its own compile: those are counted once), and the callbacks of the first one."""
+
+    def __init__(self) -> None:
+        self.depth = 0
+        self.started_s = 0.0
+        self.total_s = 0.0
+        self.first_callbacks: list[Callable[[], None]] = []
+        self.compiled = False
+
+    def on_start(self, ev) -> None:
+        if self.depth == 0:
+            self.started_s = time.perf_counter()
+            if not self.compiled:
+                self.compiled = True
+                for callback in self.first_callbacks:
+                    callback()
+        self.depth += 1
+
+    def on_end(self, ev) -> None:
+        self.depth -= 1
+        if self.depth == 0:
+            self.total_s += time.perf_counter() - self.started_s
+
+
+_CLOCK = _CompileClock()
+event.register("numba:compile", _CLOCK)
+
+
+def kernels_cached() -> bool:
+    """Whether the cache holds compiled kernels of this version (False: their first use will compile them)."""
+    return CACHE_DIR is not None and any(CACHE_DIR.rglob("*.nbi"))
+
+
+def compile_time_s() -> float:
+    """Seconds this process has spent compiling kernels (0 when every kernel it used came from the cache)."""
+    return _CLOCK.total_s
+
+
+def work_clock() -> float:
+    """A clock in seconds, like ``time.perf_counter``, that stands still while kernels compile: the difference
+    of two readings is the time taken without any compile between them."""
+    return time.perf_counter() - _CLOCK.total_s
+
+
+def on_first_compile(callback: Callable[[], None]) -> None:
+    """Call ``callback()`` when this process starts compiling a kernel for the first time: never when every
+    kernel comes from the cache, nor when the first compile is over already; a callback registered twice is
+    called once."""
+    if callback not in _CLOCK.first_callbacks:
+        _CLOCK.first_callbacks.append(callback)

@@ -70,13 +70,17 @@ def test_batch_writes_one_row_per_target_in_order(tmp_path, capsys):
     out = tmp_path / "solutions.csv"
     code, _, err = run(capsys, "solve", "--dof", "20", "--link-length", "0.15", "--targets", str(targets),
                        "--out", str(out))
-    assert code == 1 and "4 of 5" in err
+    assert code == 1 and "4 of 5 targets solved in" in err and "ms per target" in err
     with out.open() as fh:
         table = list(csv.DictReader(fh))
     assert [r["index"] for r in table] == ["0", "1", "2", "3", "4"]
     header = list(table[0])
     assert header == ["index", "success", *[f"q{i}" for i in range(1, 21)], "position_error_m",
-                      "direction_error_rad", "reason", "solve_time_s"]
+                      "direction_error_rad", "reason", "attempts", "batch_time_per_target_s"]
+    # the batch is solved in one compiled pass: its time per target is one figure, named for what it is, and
+    # the effort of each target is its count of attempts
+    assert len({r["batch_time_per_target_s"] for r in table}) == 1
+    assert all(int(r["attempts"]) >= 1 for r in table)
     for r, p in zip(table[:4], pose.p_base_tip):
         assert r["success"] == "true"
         q = np.array([float(r[f"q{i}"]) for i in range(1, 21)])
@@ -92,29 +96,40 @@ def test_batch_all_solved_exits_0(tmp_path, capsys):
     assert code == 0
 
 
+SOLVE = ["solve", "--dof", "20", "--link-length", "0.15", "--position", "0.75,0.2,0.1", "--direction", "0,1,1"]
+
+
 @pytest.mark.parametrize(
     "args, needle",
     [
-        (["fk", "--dof", "12", "--link-length", "0.1", "--joints-deg", "1,2,3"], "expected 12 joint angles"),
-        (["fk", "--dof", "13", "--link-length", "0.1", "--joints-deg", "1"], "dof: must be even"),
-        (["fk", "--dof", "12", "--link-length", "0", "--joints-deg", ",".join(["0"] * 12)], "link_length_m"),
+        (["fk", "--dof", "12", "--link-length", "0.1", "--joints-deg", "1,2,3"],
+         "--joints-deg: expected 12 joint angles"),
+        (["fk", "--dof", "13", "--link-length", "0.1", "--joints-deg", "1"], "--dof: must be even"),
+        (["fk", "--dof", "12", "--link-length", "0", "--joints-deg", ",".join(["0"] * 12)],
+         "--link-length: must be a positive"),
         (["solve", "--dof", "20", "--link-length", "0.15", "--position", "1,2,x", "--direction", "1,0,0"],
          "--position: not a number"),
         (["solve", "--dof", "20", "--link-length", "0.15", "--position", "1,2,3", "--direction", "0,0,0"],
-         "direction: must be a non-zero"),
+         "--direction: must be a non-zero"),
         (["solve", "--dof", "20", "--link-length", "0.15", "--position", "1,2", "--direction", "1,0,0"],
-         "expected 3"),
+         "--position: expected 3"),
         (["solve", "--dof", "20", "--link-length", "0.15", "--targets", "/no/such/file.csv", "--out", "x.csv"],
          "targets file not found"),
-        (["solve", "--dof", "20", "--link-length", "0.15", "--position", "1,0,0", "--direction", "1,0,0",
-          "--rho", "2.5"], "rho"),
+        ([*SOLVE, "--rho", "2.5"], "--rho: every value must lie in [sqrt 2, 2]"),
+        # the library names its fields (link_length_m, psi, joint_limit); the command line names the options
+        (["solve", "--dof", "20", "--link-length", "-0.15", *SOLVE[5:]], "--link-length: must be a positive"),
+        (["solve", "--dof", "21", *SOLVE[3:]], "--dof: must be even"),
+        ([*SOLVE, "--psi-deg", "0,30,0"], "--psi-deg: expected 1 or 4 values"),
+        ([*SOLVE, "--rho", "1.6,1.7"], "--rho: expected 1 or 3 values"),
+        ([*SOLVE, "--rho-target", "2.5"], "--rho-target: must lie in [sqrt 2, 2]"),
+        ([*SOLVE, "--joint-limit-deg", "200"], "--joint-limit-deg: must lie in (0, 180] deg"),
     ],
 )
 def test_bad_input_exits_2_with_a_named_problem(capsys, args, needle):
     code, _, err = run(capsys, *args)
     assert code == 2
-    assert needle in err
-    assert "Traceback" not in err
+    assert err.startswith("hyperik: error: ") and needle in err, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1
 
 
 @pytest.mark.parametrize(

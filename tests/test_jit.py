@@ -1,5 +1,7 @@
 import shutil
 
+import pytest
+
 from hyperik import jit
 from hyperik.kinematics.odd_joints import fit_odd
 
@@ -33,3 +35,41 @@ def test_other_versions_caches_are_removed(tmp_path, monkeypatch):
     assert made is not None and made.is_dir() and made.parent == tmp_path
     assert not stale.exists()
     shutil.rmtree(made)
+
+
+def test_the_work_clock_leaves_a_compile_out_and_the_compile_is_counted():
+    import time
+
+    import numba
+
+    from hyperik.cli.app import announce_compile
+
+    jit.on_first_compile(announce_compile)
+    jit.on_first_compile(announce_compile)  # registered twice, called once
+    assert jit._CLOCK.first_callbacks.count(announce_compile) == 1
+
+    def fresh(x):  # compiled anew on each call of the test: no cache
+        return x * 2.5 + 1.0
+
+    compiled_before, wall_0, work_0 = jit.compile_time_s(), time.perf_counter(), jit.work_clock()
+    kernel = numba.njit(cache=False)(fresh)
+    assert kernel(2.0) == 6.0  # the first call compiles it
+    compile_s = jit.compile_time_s() - compiled_before
+    wall_s, work_s = time.perf_counter() - wall_0, jit.work_clock() - work_0
+    assert compile_s > 0.01  # (numba takes tens of milliseconds at least for any function)
+    assert work_s == pytest.approx(wall_s - compile_s, abs=1e-6)
+    t0 = jit.work_clock()
+    assert kernel(3.0) == 8.5  # compiled: nothing more counted
+    assert jit.compile_time_s() == compiled_before + compile_s and jit.work_clock() >= t0
+
+
+def test_the_compile_message_is_for_a_terminal_only(capsys, monkeypatch):
+    from hyperik.cli import app
+
+    monkeypatch.setattr(app.sys.stderr, "isatty", lambda: True, raising=False)
+    app.announce_compile()
+    err = capsys.readouterr().err
+    assert err.startswith("hyperik: compiling the kernels") and f"about {jit.FIRST_COMPILE_ABOUT_S} s" in err
+    monkeypatch.setattr(app.sys.stderr, "isatty", lambda: False, raising=False)
+    app.announce_compile()
+    assert capsys.readouterr().err == ""

@@ -81,9 +81,13 @@ def test_toppra_plan_is_exact_at_nodes_and_within_the_limits(tmp_path):
     assert summary["max_velocity_ratio"] <= 1.01 and summary["max_acceleration_ratio"] <= 1.01
     assert summary["max_position_error_m"] <= 1e-9
     for key in ("mission", "dof", "link_length_m", "nodes", "duration_s", "min_clearance_m",
-                "min_clearance_default_m", "max_direction_error_rad", "max_path_deviation_m", "solve_time_s",
-                "seed", "version"):
+                "min_clearance_default_m", "max_direction_error_rad", "max_path_deviation_m", "seed", "version"):
         assert key in summary
+    # how long it took is not the plan's result: it is in run_times.json alone
+    assert "solve_time_s" not in summary and "stage_times_s" not in summary
+    times = json.loads((out / "run_times.json").read_text())
+    assert times["solve_time_s"] == pytest.approx(sum(times["node_solve_times_s"]))
+    assert "solve_time_s" not in (out / "nodes.csv").read_text().splitlines()[0]
 
 
 def test_schedule_mode_keeps_the_node_times_and_reports_broken_limits(tmp_path):

@@ -108,12 +108,12 @@ def test_export_from_a_mission(tmp_path, capsys):
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--dof", "13", "--link-length", "0.1"], "dof"),
+        (["--dof", "13", "--link-length", "0.1"], "--dof: must be even"),
         (["--dof", "12"], "--link-length"),
         (["--dof", "12", "--link-length", "-0.1"], "--link-length"),
         (["--dof", "12", "--link-length", "0.1", "--link-radius", "0.1"], "--link-radius"),
         (["--dof", "12", "--link-length", "0.1", "--link-radius", "0"], "--link-radius"),
-        (["--dof", "12", "--link-length", "0.1", "--joint-limit-deg", "200"], "joint_limit"),
+        (["--dof", "12", "--link-length", "0.1", "--joint-limit-deg", "200"], "--joint-limit-deg: must lie in"),
         (["--dof", "12", "--link-length", "0.1", "--max-velocity-deg-s", "nan"], "--max-velocity-deg-s"),
         (["--dof", "12", "--link-length", "0.1", "--effort-nm", "-1"], "--effort-nm"),
         ([str(MISSIONS / "circle_12dof.yaml"), "--dof", "12"], "--dof"),

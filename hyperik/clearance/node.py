@@ -14,7 +14,6 @@ its joint positions; it is the default arm where that scores at least as well.
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,6 +23,7 @@ from hyperik.clearance.collision import CollisionScene
 from hyperik.clearance.optimizers import POLISH, differential_evolution, initial_population
 from hyperik.clearance.settings import SearchSettings
 from hyperik.clearance.trials import PENALTY_M, BackboneTrials, node_objective
+from hyperik.jit import work_clock
 from hyperik.kinematics.chain import Chain
 from hyperik.kinematics.parameters import IKParameters, Target
 from hyperik.kinematics.result import IKResult
@@ -91,7 +91,7 @@ def solve_node(
     differential evolution on the most promising one with the rest; then the polish of the best.  The answer
     is the default arm where that scores at least as well.
     """
-    t_start = time.perf_counter()
+    t_start = work_clock()
     g = chain.layout.n_groups
     n_variables = 0 if settings is None else g * ("psi" in settings.variables) + (
         max(g - 1, 0) * ("rho" in settings.variables)
@@ -100,7 +100,7 @@ def solve_node(
         plain = solve(chain, target, base, q_reference=q_previous, warm=warm)
         clearance = _clearance_of(scene, plain)
         return NodeSolution(
-            plain, clearance, plain, clearance, _plain_params(plain, base), 1, time.perf_counter() - t_start
+            plain, clearance, plain, clearance, _plain_params(plain, base), 1, work_clock() - t_start
         )
     default = solve(chain, target, base, q_reference=q_previous)
     default_clearance = _clearance_of(scene, default)
@@ -163,7 +163,7 @@ def solve_node(
     ):
         return _answer(default, default_clearance, default, default_clearance, base, used(), t_start, count)
     return NodeSolution(
-        result, clearance, default, default_clearance, params, used(), time.perf_counter() - t_start, count
+        result, clearance, default, default_clearance, params, used(), work_clock() - t_start, count
     )
 
 
@@ -188,5 +188,5 @@ def _answer(
 ) -> NodeSolution:
     return NodeSolution(
         result, clearance, default, default_clearance, _plain_params(result, base), used,
-        time.perf_counter() - t_start, count,
+        work_clock() - t_start, count,
     )

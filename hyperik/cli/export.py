@@ -8,6 +8,7 @@ import numpy as np
 import typer
 
 from hyperik.cli.app import app
+from hyperik.cli.parse import options_named
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain
 from hyperik.kinematics.urdf import DEFAULT_EFFORT_N_M, UrdfArm, write_urdf
@@ -64,7 +65,8 @@ def export_urdf(
                               ("--joint-limit-deg", joint_limit_deg),
                               ("--max-velocity-deg-s", max_velocity_deg_s)):
             _positive(option, value)
-        chain = Chain(dof, link_length, np.radians(limit_deg if joint_limit_deg is None else joint_limit_deg))
+        with options_named({"dof": "--dof", "link_length_m": "--link-length", "joint_limit": "--joint-limit-deg"}):
+            chain = Chain(dof, link_length, np.radians(limit_deg if joint_limit_deg is None else joint_limit_deg))
         radius = radius_over_length * chain.link_length_m if link_radius is None else link_radius
         speed = np.radians(speed_deg_s if max_velocity_deg_s is None else max_velocity_deg_s)
         if radius >= chain.link_length_m:

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import typer
 
-from hyperik.cli.app import app
-from hyperik.cli.parse import float_list
+from hyperik.cli.app import app, interrupted_says
+from hyperik.cli.parse import float_list, options_named
 from hyperik.cli.targets_csv import read_targets_csv, write_solutions_csv
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.batch import solve_batch
@@ -22,9 +22,17 @@ DOF = typer.Option(..., "--dof", help="Number of joints n (even, 4..400).")
 LINK = typer.Option(..., "--link-length", help="Link length L in metres.")
 LIMIT = typer.Option(90.0, "--joint-limit-deg", help="Limit of every joint, +/- degrees.")
 
+# The library's field names in its messages, and the options of fk and solve that give them.
+OPTIONS = {
+    "dof": "--dof", "link_length_m": "--link-length", "joint_limit": "--joint-limit-deg", "joints": "--joints-deg",
+    "psi": "--psi-deg", "rho": "--rho", "rho_target": "--rho-target", "position": "--position",
+    "direction": "--direction",
+}
+
 
 def _chain(dof: int, link_length: float, joint_limit_deg: float) -> Chain:
-    return Chain(dof, link_length, np.radians(joint_limit_deg))
+    with options_named(OPTIONS):
+        return Chain(dof, link_length, np.radians(joint_limit_deg))
 
 
 @app.command()
@@ -40,7 +48,8 @@ def fk(
     q = np.radians(float_list(joints_deg, "--joints-deg"))
     if q.size != chain.dof:
         raise InvalidInputError(f"--joints-deg: expected {chain.dof} joint angles for --dof {chain.dof}, got {q.size}")
-    pose = forward_kinematics(chain, q)
+    with options_named(OPTIONS):
+        pose = forward_kinematics(chain, q)
     out = {
         "position": pose.p_base_tip.tolist(),
         "direction": pose.k_base_tip.tolist(),
@@ -60,15 +69,16 @@ def _fmt(v: np.ndarray) -> str:
     return "  ".join(f"{x:+.9f}" for x in v)
 
 
-def _params(psi_deg: str | None, rho: str | None, rho_target: float) -> IKParameters:
+def _params(chain: Chain, psi_deg: str | None, rho: str | None, rho_target: float) -> IKParameters:
+    """The IK parameters of the options, their counts checked against the arm's groups."""
     psi = tuple(np.radians(float_list(psi_deg, "--psi-deg"))) if psi_deg else 0.0
     rhos = tuple(float_list(rho, "--rho")) if rho else 1.7
     psi_v = psi[0] if isinstance(psi, tuple) and len(psi) == 1 else psi
     rho_v = rhos[0] if isinstance(rhos, tuple) and len(rhos) == 1 else rhos
-    try:
-        return IKParameters(psi_rad=psi_v, rho=rho_v, rho_target=rho_target)
-    except InvalidInputError as exc:
-        raise InvalidInputError(f"--{str(exc).replace('_', '-', 1)}") from None
+    with options_named(OPTIONS):
+        params = IKParameters(psi_rad=psi_v, rho=rho_v, rho_target=rho_target)
+        params.arm_shape(chain.layout.n_groups)
+    return params
 
 
 def _result_json(r: IKResult) -> dict:
@@ -105,7 +115,7 @@ def solve_cmd(
     Exit status 0 when every target is solved, 1 when some are not, 2 for bad input.
     """
     chain = _chain(dof, link_length, joint_limit_deg)
-    params = _params(psi_deg, rho, rho_target)
+    params = _params(chain, psi_deg, rho, rho_target)
     if targets is not None:
         if position is not None or direction is not None:
             raise InvalidInputError("--targets: give either --targets or --position/--direction, not both")
@@ -114,17 +124,21 @@ def solve_cmd(
         rows = read_targets_csv(targets)
         p = np.array([t.p_base_tip for t in rows]).reshape(-1, 3)
         k = np.array([t.k_base_tip for t in rows]).reshape(-1, 3)
-        results = solve_batch(chain, p, k, params, search=not no_search).results
-        write_solutions_csv(out, results, chain.dof)
-        solved = sum(r.success for r in results)
-        typer.echo(f"{solved} of {len(results)} targets solved; solutions in {out}", err=True)
-        raise typer.Exit(0 if solved == len(results) else 1)
+        with interrupted_says(f"nothing was written to {out}"):
+            batch = solve_batch(chain, p, k, params, search=not no_search)
+            write_solutions_csv(out, batch, chain.dof)
+        solved, count = int(np.count_nonzero(batch.success)), len(batch)
+        typer.echo(f"{solved} of {count} targets solved in {batch.wall_time_s:.3g} s "
+                   f"({1e3 * batch.wall_time_s / count:.3g} ms per target); solutions in {out}", err=True)
+        raise typer.Exit(0 if solved == count else 1)
     if position is None or direction is None:
         raise InvalidInputError("--position and --direction: both are needed (or --targets for a batch)")
-    target = Target(
-        np.array(float_list(position, "--position", 3)), np.array(float_list(direction, "--direction", 3))
-    )
-    result = solve(chain, target, params, search=not no_search)
+    with options_named(OPTIONS):
+        target = Target(
+            np.array(float_list(position, "--position", 3)), np.array(float_list(direction, "--direction", 3))
+        )
+    with interrupted_says("nothing was solved"):
+        result = solve(chain, target, params, search=not no_search)
     if as_json:
         typer.echo(json.dumps(_result_json(result), indent=2))
     elif result.success:

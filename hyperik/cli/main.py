@@ -6,8 +6,9 @@ import sys
 
 import typer
 
+from hyperik import jit
 from hyperik.cli import export, kinematics, plan, report, sweep  # noqa: F401  (registers their commands)
-from hyperik.cli.app import app
+from hyperik.cli.app import INTERRUPTED_EXIT, announce_compile, app
 from hyperik.errors import HyperikError
 
 
@@ -17,6 +18,7 @@ def main(argv: list[str] | None = None) -> int:
     line naming the problem, ``--debug`` shows the traceback instead."""
     args = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in args
+    jit.on_first_compile(announce_compile)
     try:
         app(args=args, prog_name="hyperik")
     except SystemExit as exc:  # typer's standalone mode always ends this way
@@ -28,5 +30,5 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except KeyboardInterrupt:
         typer.echo("hyperik: interrupted", err=True)
-        return 130
+        return INTERRUPTED_EXIT
     return 0

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
+from collections.abc import Iterator, Mapping
 
 from hyperik.errors import InvalidInputError
 
@@ -25,3 +27,17 @@ def float_list(text: str, option: str, count: int | None = None) -> list[float]:
     if count is not None and len(values) != count:
         raise InvalidInputError(f"{option}: expected {count} comma-separated numbers, got {len(values)}")
     return values
+
+
+@contextlib.contextmanager
+def options_named(options: Mapping[str, str]) -> Iterator[None]:
+    """Inside, an error of the library that names one of its fields (``link_length_m: must be ...``) names
+    instead the option the user typed for it (``--link-length: must be ...``); ``options`` maps field names
+    to option names."""
+    try:
+        yield
+    except InvalidInputError as exc:
+        field, colon, problem = str(exc).partition(": ")
+        if colon and field in options:
+            raise InvalidInputError(f"{options[field]}: {problem}") from None
+        raise

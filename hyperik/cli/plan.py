@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from hyperik.cli.app import app
+from hyperik.cli.app import app, interrupted_says
 
 
 def _load(mission_path: Path):
@@ -17,8 +17,20 @@ def _load(mission_path: Path):
 
 
 @app.command()
-def validate(mission: Path = typer.Argument(..., help="The mission file (YAML).")) -> None:
-    """Check a mission file without planning it."""
+def validate(mission: Path = typer.Argument(..., help="The mission file (YAML), or a sweep file.")) -> None:
+    """Check a mission file without planning it; a sweep file, every case of it as a mission."""
+    from hyperik.mission.load import read_yaml
+    from hyperik.sweep.spec import is_sweep_file
+
+    if is_sweep_file(read_yaml(mission)):
+        from hyperik.sweep.spec import load_sweep, validate_cases
+
+        sweep = load_sweep(mission)
+        cases = sweep.cases()
+        validate_cases(sweep, cases)
+        typer.echo(f"{mission}: a valid sweep file: {len(cases)} cases of {sweep.mission_name} "
+                   f"({', '.join(sweep.keys)}); run it with: hyperik sweep {mission}")
+        return
     m = _load(mission)
     env = "free space" if m.environment is None or m.environment.is_empty else "with an environment"
     typer.echo(f"{mission}: valid: {m.name}, {m.chain.dof} DOF, {len(m.nodes)} nodes, {env}")
@@ -35,28 +47,23 @@ def plan(
     """Plan a mission: IK per node, timing, whole-path checks; write CSV, plots and an HTML report.
 
     Exit status 0 on success, 1 when the plan fails (the reason on stderr; diagnostics in <out>.failed, an
-    earlier result in <out> untouched), 2 for an invalid mission.
+    earlier result in <out> untouched), 2 for an invalid mission, 130 when interrupted (nothing written).
     """
+    from hyperik.jit import work_clock
     from hyperik.planning.output import write_plan
     from hyperik.planning.plan import plan_mission
 
-    m = _load(mission)
-    dest = out if out is not None else Path("results") / m.name
-    show = not quiet and sys.stderr.isatty()
-    if show:
-        from rich.progress import Progress
-
-        with Progress(transient=True) as bar:
-            task = bar.add_task("nodes", total=None)
-
-            def progress(stage: str, done: int, total: int) -> None:
-                bar.update(task, description=stage, completed=done, total=total)
-
-            result = plan_mission(m, progress)
-    else:
-        result = plan_mission(m)
-    written = write_plan(result, dest, mission.read_text(encoding="utf-8"), with_report=not no_report,
-                         animation=not no_animation)
+    with interrupted_says("nothing was written"):
+        m = _load(mission)
+        dest = out if out is not None else Path("results") / m.name
+        kept = f"{dest} is as it was" if dest.exists() else "nothing was written"
+        with interrupted_says(f"the plan was not finished and {kept}"):
+            result = _plan_with_bar(m) if not quiet and sys.stderr.isatty() else plan_mission(m)
+        with interrupted_says(f"the plan's files were not written and {kept}"):
+            t0 = work_clock()
+            written = write_plan(result, dest, mission.read_text(encoding="utf-8"), with_report=not no_report,
+                                 animation=not no_animation)
+            writing_s = work_clock() - t0
     traj = result.trajectory
     if traj is not None and m.timing.mode == "schedule":
         for name, ratio in (("velocity", traj.max_velocity_ratio), ("acceleration", traj.max_acceleration_ratio)):
@@ -70,10 +77,33 @@ def plan(
         typer.echo(f"hyperik: diagnostics in {written}", err=True)
         raise typer.Exit(1)
     if not quiet:
-        clear = result.min_clearance_dense_m
-        clear_txt = "no environment" if clear == float("inf") else f"min clearance {1e3 * clear:.1f} mm"
-        typer.echo(
-            f"{m.name}: planned {len(result.nodes)} nodes ({sum(n.inserted for n in result.nodes)} inserted), "
-            f"{traj.duration_s:.2f} s, {clear_txt}, max tool deviation {1e3 * result.max_path_deviation_m:.2f} mm"
-        )
+        typer.echo(summary_line(result, writing_s, with_report=not no_report))
         typer.echo(f"results in {written}")
+
+
+def summary_line(result, writing_s: float, with_report: bool) -> str:
+    """The line a successful plan ends with: the nodes, the motion's length, how long planning and writing took
+    (and the one-time compile, where there was one), the clearance and the tool's deviation."""
+    clear = result.min_clearance_dense_m
+    clear_txt = "no environment" if clear == float("inf") else f"min clearance {1e3 * clear:.1f} mm"
+    compiled = f" (and {result.compile_s:.0f} s compiling the kernels, once)" if result.compile_s >= 0.5 else ""
+    files = "files and report" if with_report else "files"
+    inserted = sum(n.inserted for n in result.nodes)
+    return (f"{result.mission.name}: {len(result.nodes)} nodes ({inserted} inserted), a motion of "
+            f"{result.trajectory.duration_s:.2f} s; planned in {result.planning_s:.2f} s{compiled}, {files} in "
+            f"{writing_s:.2f} s; {clear_txt}, max tool deviation {1e3 * result.max_path_deviation_m:.2f} mm")
+
+
+def _plan_with_bar(m):
+    from rich.console import Console
+    from rich.progress import Progress
+
+    from hyperik.planning.plan import plan_mission
+
+    with Progress(console=Console(stderr=True), transient=True) as bar:
+        task = bar.add_task("nodes", total=None)
+
+        def progress(stage: str, done: int, total: int) -> None:
+            bar.update(task, description=stage, completed=done, total=total)
+
+        return plan_mission(m, progress)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import typer
 
-from hyperik.cli.app import app
+from hyperik.cli.app import announce_compile, app, interrupted_says
 
 SET_HELP = (
     "KEY=VALUES, repeatable. KEY is a dotted path into the mission (ik.rho_default, "
@@ -53,18 +53,16 @@ def sweep_cmd(
         raise InvalidInputError(f"--workers: must be 1 or more, got {workers}")
     dest = out or sweep.out_dir or Path("results") / "sweeps" / re.sub(r"[\\/]+", "_", sweep.mission_name)
     show = not quiet and sys.stderr.isatty()
+    from hyperik.jit import kernels_cached
+
+    if not kernels_cached():  # the workers compile them: say it here, where the terminal is
+        announce_compile()
     options = {"workers": workers or sweep.workers, "scheduler": scheduler or sweep.scheduler,
                "retry_failed": retry_failed, "with_report": not no_report, "animation": not no_animation}
-    try:
-        if show:
-            result = _run_with_bar(sweep, dest, options)
-        else:
-            result = run_sweep(sweep, dest, **options)
-    except KeyboardInterrupt:
-        typer.echo(f"hyperik: interrupted; the finished cases are recorded in {dest}: run the same command "
-                   "again to do the rest", err=True)
-        raise typer.Exit(130) from None
-    build_sweep_report(result.out_dir)
+    with interrupted_says(f"the finished cases are recorded in {dest}: run the same command again to do the "
+                          "rest"):
+        result = _run_with_bar(sweep, dest, options) if show else run_sweep(sweep, dest, **options)
+        build_sweep_report(result.out_dir)
     errors, not_run = result.ids_with(STATUS_ERROR), result.not_run
     if not quiet:
         planned, failed = len(result.ids_with(STATUS_SUCCEEDED)), len(result.ids_with(STATUS_FAILED))

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import io
-from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -12,8 +11,8 @@ import numpy as np
 from hyperik.atomic import atomic_write_text
 from hyperik.cli.parse import finite_number
 from hyperik.errors import InvalidInputError
+from hyperik.kinematics.batch import BatchResult
 from hyperik.kinematics.parameters import Target
-from hyperik.kinematics.result import IKResult
 
 TARGET_COLUMNS = ("x", "y", "z", "kx", "ky", "kz")
 
@@ -54,22 +53,27 @@ def read_targets_csv(path: Path | str) -> list[Target]:
     return targets
 
 
-def solutions_csv_text(results: Sequence[IKResult], dof: int) -> str:
+def solutions_csv_text(batch: BatchResult, dof: int) -> str:
     """The solutions table: ``index, success, q1..qn`` (rad), ``position_error_m, direction_error_rad, reason,
-    solve_time_s``; joint and error cells are empty for a failed target."""
+    attempts, batch_time_per_target_s``; joint and error cells are empty for a failed target.
+
+    ``attempts`` is how many backbone settings the target took; ``batch_time_per_target_s`` the batch's wall
+    time over its targets, the same in every row: the targets are solved together, in one compiled pass, so a
+    target has no time of its own."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(
         ["index", "success", *[f"q{i + 1}" for i in range(dof)], "position_error_m", "direction_error_rad",
-         "reason", "solve_time_s"]
+         "reason", "attempts", "batch_time_per_target_s"]
     )
-    for i, r in enumerate(results):
+    per_target = f"{batch.wall_time_s / max(len(batch), 1):.6g}"
+    for i, r in enumerate(batch.results):
         q = [repr(float(x)) for x in r.q_rad] if (r.success and r.q_rad is not None) else [""] * dof
         errs = [repr(r.position_error_m), repr(r.direction_error_rad)] if r.success else ["", ""]
-        w.writerow([i, "true" if r.success else "false", *q, *errs, r.reason or "", f"{r.solve_time_s:.6f}"])
+        w.writerow([i, "true" if r.success else "false", *q, *errs, r.reason or "", r.attempts, per_target])
     return buf.getvalue()
 
 
-def write_solutions_csv(path: Path | str, results: Sequence[IKResult], dof: int) -> None:
+def write_solutions_csv(path: Path | str, batch: BatchResult, dof: int) -> None:
     """Write the solutions table atomically."""
-    atomic_write_text(path, solutions_csv_text(results, dof))
+    atomic_write_text(path, solutions_csv_text(batch, dof))

@@ -8,7 +8,6 @@ first_pass`) in one call, its answer checked there by forward kinematics; the an
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -16,6 +15,7 @@ from functools import cached_property
 import numpy as np
 
 from hyperik.errors import InvalidInputError
+from hyperik.jit import work_clock
 from hyperik.kinematics.chain import Chain
 from hyperik.kinematics.first_pass import first_pass
 from hyperik.kinematics.outcome import Outcome
@@ -30,8 +30,8 @@ class BatchResult:
     """K answers.  ``q_rad`` (K, n) holds NaN rows where a target was not solved; ``success``, ``attempts``,
     ``position_error_m``, ``direction_error_rad`` and ``solve_time_s`` are (K,) (with the search on,
     ``solve_time_s`` is the compiled pass's time per target, the same for every target); ``wall_time_s`` is
-    the whole batch.  ``results`` gives the K :class:`hyperik.kinematics.result.IKResult` (built when first
-    asked for)."""
+    the whole batch; both leave out any compiling of the kernels (:func:`hyperik.jit.work_clock`).
+    ``results`` gives the K :class:`hyperik.kinematics.result.IKResult` (built when first asked for)."""
 
     q_rad: np.ndarray
     success: np.ndarray
@@ -99,15 +99,15 @@ def solve_batch(
 ) -> BatchResult:
     """Solve K targets: end points ``p_base_tip`` (K, 3) m and end directions ``k_base_tip`` (K, 3) (any
     length but zero), each as :func:`hyperik.kinematics.solver.solve` would with the same ``params``."""
-    t_start = time.perf_counter()
+    t_start = work_clock()
     p, k_given, k = _checked_rows(p_base_tip, k_base_tip)
     count = p.shape[0]
     if not count or not search or params.root is not None:
         results = [solve(chain, Target(p[i], k_given[i]), params, search=search) for i in range(count)]
-        return BatchResult.of(results, time.perf_counter() - t_start, chain.dof)
+        return BatchResult.of(results, work_clock() - t_start, chain.dof)
     problem = build_problem(chain, params)
     answers = first_pass(p, k, references(chain, None, count), order_of(problem, problem, True), chain.spec, problem.rules)
-    per_target = (time.perf_counter() - t_start) / count
+    per_target = (work_clock() - t_start) / count
     success = answers.outcome == Outcome.SOLVED
     return BatchResult(
         q_rad=np.where(success[:, None], answers.q, np.nan),
@@ -116,7 +116,7 @@ def solve_batch(
         position_error_m=np.where(success, answers.check[:, 0], np.nan),
         direction_error_rad=np.where(success, answers.check[:, 1], np.nan),
         solve_time_s=np.full(count, per_target),
-        wall_time_s=time.perf_counter() - t_start,
+        wall_time_s=work_clock() - t_start,
         _result=lambda i: answer_of(chain, answers, i, per_target),
     )
 

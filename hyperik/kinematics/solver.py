@@ -13,12 +13,12 @@ failure says why (:mod:`hyperik.kinematics.reasons`).
 
 from __future__ import annotations
 
-import time
 from collections.abc import Iterator
 from dataclasses import replace
 
 import numpy as np
 
+from hyperik.jit import work_clock
 from hyperik.kinematics.arm_angles import group_parameters
 from hyperik.kinematics.attempt import SHORT_CURVE_DETAIL, Attempt
 from hyperik.kinematics.chain import Chain
@@ -47,23 +47,23 @@ def solve(
     this is :func:`solve_with` of the first setting.  The result is the first success, or the most informative
     failure, with the number of settings tried.
     """
-    t_start = time.perf_counter()
+    t_start = work_clock()
     first_params = warm if warm is not None else params
     if not search or params.root is not None:
-        return replace(solve_with(chain, target, first_params, q_reference), solve_time_s=time.perf_counter() - t_start)
+        return replace(solve_with(chain, target, first_params, q_reference), solve_time_s=work_clock() - t_start)
     own = build_problem(chain, params)
     first = own if warm is None else build_problem(chain, warm)
     answers = first_pass(
         target.p_base_tip[None, :], target.k_base_tip[None, :], references(chain, q_reference, 1),
         order_of(first, own, True), chain.spec, own.rules,
     )
-    result = answer_of(chain, answers, 0, time.perf_counter() - t_start)
+    result = answer_of(chain, answers, 0, work_clock() - t_start)
     if not result.success and first.searches_length:
         # (the first pass keeps each setting's curve length: the first setting's roots, its length searched)
         again = solve_with(chain, target, first_params, q_reference)
         if again.success or again.failure.rank > result.failure.rank:
             result = again
-        result = replace(result, attempts=int(answers.tried[0]) + 1, solve_time_s=time.perf_counter() - t_start)
+        result = replace(result, attempts=int(answers.tried[0]) + 1, solve_time_s=work_clock() - t_start)
     return result
 
 
@@ -89,7 +89,7 @@ def solve_with(
     """One modified-modal attempt with explicit parameters, verified.  Tries the coefficient roots of the
     setting in the order of :func:`hyperik.kinematics.roots.setting_roots` (the first start's root, then by
     bending energy or nearest ``params.coefficients_guess``) unless ``params.root`` names one."""
-    t_start = time.perf_counter()
+    t_start = work_clock()
     problem = build_problem(chain, params)
     first = None
     if params.root in (None, 0) and not problem.searches_length:
@@ -102,7 +102,7 @@ def solve_with(
             first.failure is Outcome.BACKBONE and answers.detail[0] == SHORT_CURVE_DETAIL
         )
         if first.success or stop or params.root == 0:
-            return replace(first, solve_time_s=time.perf_counter() - t_start)
+            return replace(first, solve_time_s=work_clock() - t_start)
     root, attempt, failure = roots_pass(problem, target, reference_of(chain, q_reference), first is None)
     if attempt is not None:
         result = attempt_result(problem, attempt, root)
@@ -110,7 +110,7 @@ def solve_with(
         result = first  # the first start's root failed and no other root is left
     else:
         result = IKResult.failed(*failure)
-    return replace(result, solve_time_s=time.perf_counter() - t_start)
+    return replace(result, solve_time_s=work_clock() - t_start)
 
 
 def attempt_result(problem: IKProblem, a: Attempt, root: int) -> IKResult:

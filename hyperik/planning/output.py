@@ -3,6 +3,10 @@
 Everything goes into a temporary folder that replaces the destination only when complete
 (:func:`hyperik.atomic.atomic_directory`): a failed run never damages an earlier result.  A failed plan is
 written instead to the sibling folder ``<out>.failed`` with what diagnoses it.
+
+The plan's files are its result and nothing else, the same on every machine and every run of the same
+version: how long the run took (the planning, its stages, each node, the one-time compile, the report) goes
+into ``run_times.json`` alone (:func:`run_times`), which a checkout of reference results does not keep.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ import numpy as np
 
 from hyperik import __version__
 from hyperik.atomic import atomic_directory
+from hyperik.jit import work_clock
 from hyperik.kinematics.layout import Layout
 from hyperik.planning.plan import Plan
 from hyperik.planning.trajectory_export import TRAJECTORY_JSON, trajectory_json_of
@@ -57,12 +62,28 @@ def summary(plan: Plan) -> dict:
         "max_path_deviation_m": _num(plan.max_path_deviation_m),
         "max_joint_velocity_rad_s": m.max_joint_velocity_rad_s,
         "max_joint_acceleration_rad_s2": m.max_joint_acceleration_rad_s2,
-        "solve_time_s": plan.solve_time_s,
-        "stage_times_s": plan.stage_times_s,
         "seed": m.seed,
         "optimizer_seed": plan.optimizer_seed,
         "optimizer_seeds_tried": list(plan.optimizer_seeds_tried),
         "version": __version__,
+    }
+
+
+RUN_TIMES_JSON = "run_times.json"
+
+
+def run_times(plan: Plan, report_s: float | None = None) -> dict:
+    """How long the run of ``plan`` took on this machine (s), without the one-time compile of the kernels,
+    which is ``compile_s`` on its own: ``planning_s`` the whole plan, ``solve_time_s`` its nodes' solves
+    (IK and clearance search), ``stage_times_s`` by stage, ``node_solve_times_s`` each node's, and
+    ``report_s`` the report (None where none was built)."""
+    return {
+        "planning_s": plan.planning_s,
+        "compile_s": plan.compile_s,
+        "solve_time_s": plan.solve_time_s,
+        "stage_times_s": plan.stage_times_s,
+        "node_solve_times_s": [n.solve_time_s for n in plan.nodes],
+        "report_s": report_s,
     }
 
 
@@ -86,7 +107,7 @@ def nodes_csv(plan: Plan) -> str:
     head = ["node", "t", "inserted", "target_x", "target_y", "target_z", "target_kx", "target_ky", "target_kz",
             *[f"q{i}" for i in range(1, n + 1)], "position_error_m", "direction_error_rad", "clearance_m",
             "default_clearance_m", *[f"psi_{i}" for i in range(1, groups + 1)],
-            *[f"rho_{i}" for i in range(1, groups + 1)], "solve_time_s", "reason"]
+            *[f"rho_{i}" for i in range(1, groups + 1)], "reason"]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(head)
@@ -106,7 +127,7 @@ def nodes_csv(plan: Plan) -> str:
             i, repr(float(t)), "true" if node.inserted else "false",
             *[repr(float(x)) for x in node.target.p_base_tip], *[repr(float(x)) for x in node.target.k_base_tip],
             *q, _cell(r.position_error_m), _cell(r.direction_error_rad), _cell(node.clearance_m, keep_inf=True),
-            _cell(node.default_clearance_m, keep_inf=True), *psi, *rho, f"{node.solve_time_s:.6f}", r.reason or "",
+            _cell(node.default_clearance_m, keep_inf=True), *psi, *rho, r.reason or "",
         ])
     return buf.getvalue()
 
@@ -122,7 +143,8 @@ def _cell(x: float, keep_inf: bool = False) -> str:
 
 def write_plan(plan: Plan, out_dir: Path, mission_text: str, with_report: bool = True,
                animation: bool = True) -> Path:
-    """Write ``plan`` into ``out_dir`` (success) or ``<out_dir>.failed`` (failure), whole or not at all.
+    """Write ``plan`` into ``out_dir`` (success) or ``<out_dir>.failed`` (failure), whole or not at all, with
+    the report (``with_report``; only of a success) and ``run_times.json``.
 
     Returns the folder written.
     """
@@ -144,8 +166,12 @@ def write_plan(plan: Plan, out_dir: Path, mission_text: str, with_report: bool =
                 mesh.export(tmp / "scene.stl", file_type="stl")
         if not plan.success:
             (tmp / "failure.txt").write_text(f"{plan.reason}\n", encoding="utf-8")
+        report_s = None
         if with_report and plan.success:
             from hyperik.report import build_report
 
+            t0 = work_clock()
             build_report(tmp, animation=animation)
+            report_s = work_clock() - t0
+        (tmp / RUN_TIMES_JSON).write_text(json.dumps(run_times(plan, report_s), indent=2) + "\n", encoding="utf-8")
     return dest

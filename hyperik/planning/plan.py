@@ -10,16 +10,21 @@
    joint overshoots its limit, a node is inserted there (solved the same way), and the path is timed and
    checked again.
 The result is a :class:`Plan` that says whether it succeeded and, if not, where and why.
+
+Times are measured by :func:`hyperik.jit.work_clock`, which stands still while kernels compile: a first plan
+on a machine compiles them (``Plan.compile_s``), and that is not solving.  Before the first node, the compiled
+kernels are loaded by one solve of an easy target (stage ``kernels_s``), so that their loading in a fresh
+process is not counted as the first node's solve time either.
 """
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from hyperik.jit import compile_time_s, work_clock
 from hyperik.kinematics.chain import forward_kinematics
 from hyperik.kinematics.parameters import IKParameters, Target
 from hyperik.kinematics.result import IKResult
@@ -39,6 +44,7 @@ MAX_REFINEMENT_ROUNDS = 6
 MAX_INSERTED_PER_SEGMENT = 16
 SEED_RETRIES = 2  # further optimizer seeds a failed plan is tried with, when the clearance search is on
 CHECK_STEP_RAD = float(np.radians(0.25))  # the largest joint motion between two samples of the path check
+KERNEL_LOAD_EVALUATIONS = 60  # the clearance search's budget on the target that loads the kernels
 
 Progress = Callable[[str, int, int], None]
 
@@ -49,7 +55,8 @@ class NodePlan:
     ``t_s`` its time on the mission's schedule (inserted nodes: interpolated); ``clearance_m`` the smallest
     clearance of the arm there, ``default_clearance_m`` that of the arm with the mission's default psi and rho
     (+inf without an environment); ``solve_time_s`` the node's whole time, ``ik_time_s`` the part of it in the
-    plain IK solve (:func:`hyperik.kinematics.solver.solve`; the rest is the clearance search)."""
+    plain IK solve (:func:`hyperik.kinematics.solver.solve`; the rest is the clearance search), both in s
+    without compiling."""
 
     source_index: int | None
     t_s: float
@@ -71,7 +78,11 @@ class NodePlan:
 class Plan:
     """A planned mission.  ``trajectory`` is None when the plan failed before timing.  ``p_base_tip``,
     ``k_base_tip`` (K, 3) and ``clearance_m`` (K,) belong to the trajectory's rows.  ``reason`` says why a
-    failed plan failed; ``failed_node`` is the plan node index where the failure sits, if any."""
+    failed plan failed; ``failed_node`` is the plan node index where the failure sits, if any.
+
+    How long it took (s, on this machine; not part of the result): ``stage_times_s`` by stage, ``planning_s``
+    the whole, both without compiling; ``compile_s`` the time spent compiling kernels meanwhile (0 where
+    they came from the cache)."""
 
     mission: Mission
     nodes: tuple[NodePlan, ...]
@@ -88,6 +99,8 @@ class Plan:
     stage_times_s: dict[str, float] = field(default_factory=dict)
     optimizer_seed: int | None = None
     optimizer_seeds_tried: tuple[int, ...] = ()
+    planning_s: float = 0.0
+    compile_s: float = 0.0
 
     @property
     def solve_time_s(self) -> float:
@@ -123,7 +136,7 @@ class _Context:
         return float(self.scene.clearance(points))
 
     def solve(self, source_index: int | None, t_s: float, target: Target, previous: NodePlan | None) -> NodePlan:
-        t0 = time.perf_counter()
+        t0 = work_clock()
         base = self.mission.ik
         q_prev = previous.result.q_rad if previous is not None and previous.result.success else None
         # The previous node's chosen knobs (backbone, and psi/rho where the search chose them) start this one.
@@ -134,13 +147,13 @@ class _Context:
             sol = solve_node(self.chain, target, self.scene, base, self.search, q_previous=q_prev, warm=warm)
             return NodePlan(
                 source_index, t_s, target, sol.result, sol.clearance_m, sol.default_clearance_m, sol.params,
-                time.perf_counter() - t0, sol.evaluations, sol.default_result.solve_time_s,
+                work_clock() - t0, sol.evaluations, sol.default_result.solve_time_s,
             )
         result = solve(self.chain, target, base, q_reference=q_prev, warm=warm)
         clearance = self.clearance(result.p_base_points) if result.success else float("nan")
         params = warm_parameters(result.parameters, base) if result.success else base
         return NodePlan(
-            source_index, t_s, target, result, clearance, clearance, params, time.perf_counter() - t0,
+            source_index, t_s, target, result, clearance, clearance, params, work_clock() - t0,
             result.attempts, result.solve_time_s,
         )
 
@@ -157,49 +170,55 @@ def plan_mission(mission: Mission, progress: Progress | None = None, seed_retrie
     searching = mission.optimize.enabled and mission.optimize.clearance and env is not None and not env.is_empty
     tried: list[int] = []
     earlier_s = 0.0
+    start_s, compiled_s = work_clock(), compile_time_s()
     for k in range(seed_retries + 1 if searching else 1):
-        t0 = time.perf_counter()
+        t0 = work_clock()
         plan = _plan_once(mission, progress, base_seed + k if searching else None)
         tried.append(base_seed + k)
         if plan.success or not searching:
             break
-        earlier_s += time.perf_counter() - t0
+        earlier_s += work_clock() - t0
+    took = {"planning_s": work_clock() - start_s, "compile_s": compile_time_s() - compiled_s}
     if not searching:
-        return plan
+        return replace(plan, **took)
     stages = dict(plan.stage_times_s, earlier_seeds_s=earlier_s)
-    return replace(plan, optimizer_seed=tried[-1], optimizer_seeds_tried=tuple(tried), stage_times_s=stages)
+    return replace(plan, optimizer_seed=tried[-1], optimizer_seeds_tried=tuple(tried), stage_times_s=stages,
+                   **took)
 
 
 def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | None) -> Plan:
     report = progress or (lambda stage, done, total: None)
     stages: dict[str, float] = {}
-    t0 = time.perf_counter()
+    t0 = work_clock()
     ctx = _Context(mission, search_seed)
-    stages["setup_s"] = time.perf_counter() - t0
+    stages["setup_s"] = work_clock() - t0
+    t0 = work_clock()
+    _load_kernels(ctx)
+    stages["kernels_s"] = work_clock() - t0
     nodes: list[NodePlan] = []
-    t0 = time.perf_counter()
+    t0 = work_clock()
     for i, node in enumerate(mission.nodes):
         report("nodes", i, len(mission.nodes))
         planned = ctx.solve(i, node.t_s, node.target, nodes[-1] if nodes else None)
         nodes.append(planned)
         if not planned.result.success:
-            stages.update(_node_stages(time.perf_counter() - t0, nodes))
+            stages.update(_node_stages(work_clock() - t0, nodes))
             return _failed(mission, nodes, f"node {i}: {planned.result.reason}", len(nodes) - 1, stages)
     report("nodes", len(mission.nodes), len(mission.nodes))
-    stages.update(_node_stages(time.perf_counter() - t0, nodes))
+    stages.update(_node_stages(work_clock() - t0, nodes))
     stages["timing_s"] = stages["check_s"] = stages["refine_s"] = 0.0
     for round_no in range(MAX_REFINEMENT_ROUNDS + 1):
         report("path", round_no, MAX_REFINEMENT_ROUNDS + 1)
-        t1 = time.perf_counter()
+        t1 = work_clock()
         try:
             traj = _time(mission, nodes)
         except TimingError as exc:
-            stages["timing_s"] += time.perf_counter() - t1
+            stages["timing_s"] += work_clock() - t1
             return _failed(mission, nodes, f"timing: {exc}", None, stages)
-        stages["timing_s"] += time.perf_counter() - t1
-        t1 = time.perf_counter()
+        stages["timing_s"] += work_clock() - t1
+        t1 = work_clock()
         check = _check_path(ctx, nodes, traj)
-        stages["check_s"] += time.perf_counter() - t1
+        stages["check_s"] += work_clock() - t1
         if not check.bad_segments:
             report("path", MAX_REFINEMENT_ROUNDS + 1, MAX_REFINEMENT_ROUNDS + 1)
             return Plan(
@@ -209,12 +228,30 @@ def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | N
             )
         if round_no == MAX_REFINEMENT_ROUNDS:
             break
-        t1 = time.perf_counter()
+        t1 = work_clock()
         failure = _refine(ctx, nodes, check.bad_segments)
-        stages["refine_s"] += time.perf_counter() - t1
+        stages["refine_s"] += work_clock() - t1
         if failure is not None:
             return _failed(mission, nodes, failure[1], failure[0], stages, traj, check)
     return _failed(mission, nodes, "the path could not be made good: " + check.describe(), None, stages, traj, check)
+
+
+def _load_kernels(ctx: _Context) -> None:
+    """Load the compiled kernels a node solve uses (or compile them, the first time on a machine): one solve of
+    an easy target, the forward kinematics of the arm bent evenly by a quarter of its joint limit (at most
+    0.3 rad a joint), with a small clearance search where the plan searches.  Their first use in a process
+    costs about half a second, which is loading, not solving."""
+    chain = ctx.chain
+    q = np.full(chain.dof, min(0.25 * chain.joint_limit_rad, 0.3))
+    pose = forward_kinematics(chain, q)
+    target = Target(pose.p_base_tip, pose.k_base_tip)
+    if ctx.search is None:
+        result = solve(chain, target, ctx.mission.ik)
+        ctx.clearance(result.p_base_points)
+        return
+    from hyperik.clearance.node import solve_node
+
+    solve_node(chain, target, ctx.scene, ctx.mission.ik, replace(ctx.search, max_evaluations=KERNEL_LOAD_EVALUATIONS))
 
 
 def _time(mission: Mission, nodes: list[NodePlan]) -> TimedTrajectory:
@@ -328,12 +365,12 @@ def _solve_between(ctx: _Context, t_s: float, target: Target, left: NodePlan, ri
         return ctx.solve(None, t_s, target, left)
     from hyperik.clearance.node import solve_node
 
-    t0 = time.perf_counter()
+    t0 = work_clock()
     q_mid = 0.5 * (left.result.q_rad + right.result.q_rad)
     sol = solve_node(ctx.chain, target, ctx.scene, ctx.mission.ik, ctx.search, q_previous=q_mid, warm=left.params)
     return NodePlan(
         None, t_s, target, sol.result, sol.clearance_m, sol.default_clearance_m, sol.params,
-        time.perf_counter() - t0, sol.evaluations, sol.default_result.solve_time_s,
+        work_clock() - t0, sol.evaluations, sol.default_result.solve_time_s,
     )
 
 

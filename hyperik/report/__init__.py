@@ -3,13 +3,16 @@
 :func:`build_report` reads the folder (:mod:`hyperik.report.plan_files`), draws every plot
 (:mod:`hyperik.report.plots`) and the animation (:mod:`hyperik.report.animation`) and writes ``report.html``
 (:mod:`hyperik.report.html`, with the 3-D view of :mod:`hyperik.report.viewer`), each file atomically.  Files
-get the usual mode (0666 less the umask), so the plan folder stays readable.
+get the usual mode (0666 less the umask), so the plan folder stays readable.  :func:`rebuild_report` does the
+same to a plan folder whole or not at all (``hyperik report``): an interrupted rebuild leaves it as it was.
 """
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
+from hyperik.atomic import atomic_directory
 from hyperik.report.animation import write_animation
 from hyperik.report.html import render_report
 from hyperik.report.plan_files import PlanFiles, read_plan
@@ -27,7 +30,7 @@ from hyperik.report.viewer import viewer_html
 
 REPORT_HTML = "report.html"
 
-__all__ = ["REPORT_HTML", "build_report", "draw_plots", "read_plan"]
+__all__ = ["REPORT_HTML", "build_report", "draw_plots", "read_plan", "rebuild_report"]
 
 
 def draw_plots(plan: PlanFiles) -> dict[str, bytes]:
@@ -74,3 +77,15 @@ def build_report(plan_dir: Path | str, animation: bool = True) -> list[Path]:
     html_path = plan.plan_dir / REPORT_HTML
     atomic_write_bytes(html_path, render_report(plan, images, movie, viewer_html(plan)).encode("utf-8"))
     return written + [html_path]
+
+
+def rebuild_report(plan_dir: Path | str, animation: bool = True) -> list[Path]:
+    """:func:`build_report` of the plan folder ``plan_dir``, whole or not at all: the report is built in a copy
+    of the folder, which then takes the folder's place (:func:`hyperik.atomic.atomic_directory`), so that an
+    error or an interrupt leaves the folder as it was.  Returns the paths written (in ``plan_dir``)."""
+    plan_dir = Path(plan_dir)
+    read_plan(plan_dir)  # every problem of the folder, named, before anything is copied
+    with atomic_directory(plan_dir) as tmp:
+        shutil.copytree(plan_dir, tmp, dirs_exist_ok=True)
+        written = build_report(tmp, animation=animation)
+    return [plan_dir / path.relative_to(tmp) for path in written]

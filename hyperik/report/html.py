@@ -17,7 +17,7 @@ SUMMARY_ORDER = (
     "inserted_nodes", "duration_s", "timing_mode", "min_clearance_m", "min_clearance_nodes_m",
     "min_clearance_default_m", "clearance_margin_m", "worst_clearance", "max_position_error_m",
     "max_direction_error_rad", "max_velocity_ratio", "max_acceleration_ratio", "max_path_deviation_m",
-    "max_joint_velocity_rad_s", "max_joint_acceleration_rad_s2", "solve_time_s", "seed", "version",
+    "max_joint_velocity_rad_s", "max_joint_acceleration_rad_s2", "seed", "version",
 )
 
 # Captions of the images, in the order they appear.

@@ -33,7 +33,7 @@ def _metric_cell(row: Row, metric: str) -> str:
     value = row.metric(metric)
     if value is None:
         return "–"
-    _, _, factor = METRIC_AXES[metric]
+    factor = METRIC_AXES[metric][3]
     return f"{value * factor:.4g}"
 
 
@@ -85,7 +85,8 @@ def render_sweep_page(results: SweepResults, images: dict[str, bytes]) -> str:
     )
     head = ('<th class="l">case</th>' + "".join(f"<th>{_breakable(k)}</th>" for k in results.keys)
             + '<th>success</th><th class="l">reason</th>'
-            + "".join(f"<th>{_breakable(m)} ({METRIC_AXES[m][1]})</th>" for m in METRICS))
+            + "".join(f'<th title="sweep.csv: {m} (SI units)">{escape(METRIC_AXES[m][0])} ({METRIC_AXES[m][2]})</th>'
+                      for m in METRICS))
     figures = "\n".join(
         f'<figure><img alt="{escape(name)}" src="{data_uri_png(data)}">'
         f"<figcaption>{escape(name)}</figcaption></figure>"

@@ -1,7 +1,8 @@
 """The plots of a sweep: each metric against each swept key, and heat maps when two keys are swept.
 
 Figures are drawn on the Agg canvas (no pyplot) and written by :func:`hyperik.report.plots.save_png`.
-Lengths are shown in mm, times in s.  A numeric key is drawn on a numeric axis; any other (text, true/false,
+Clearances are shown in mm, position errors in m on a log scale (they are rounding, 1e-16 m and so), times
+in s; each axis is labelled by the quantity and its unit, the panel's title says what it is.  A numeric key is drawn on a numeric axis; any other (text, true/false,
 lists) as evenly spaced labels.  Cases whose plan failed are marked with a red cross; cases that raised or
 have not run have no metrics and show nowhere.
 """
@@ -28,14 +29,15 @@ FAIL_COLOR = "#c0392b"
 MAX_LEGEND_GROUPS = 8
 MAX_CELL_LABELS = 12
 
-# metric -> (label, unit shown, factor from the stored SI value)
+# metric -> (panel title, quantity on the axis, unit shown, factor from the stored SI value to the unit shown)
 METRIC_AXES = {
-    "min_clearance_m": ("min clearance along the path", "mm", 1e3),
-    "min_clearance_default_m": ("min clearance at the nodes, default psi and rho", "mm", 1e3),
-    "duration_s": ("duration of the trajectory", "s", 1.0),
-    "max_position_error_m": ("max position error at the nodes", "mm", 1e3),
-    "solve_time_s": ("IK solve time", "s", 1.0),
+    "min_clearance_m": ("min clearance along the path", "clearance", "mm", 1e3),
+    "min_clearance_default_m": ("min clearance at the nodes, default psi and rho", "clearance", "mm", 1e3),
+    "duration_s": ("duration of the motion", "duration", "s", 1.0),
+    "max_position_error_m": ("max position error at the nodes", "position error", "m", 1.0),
+    "solve_time_s": ("time solving the nodes (IK and clearance search)", "time", "s", 1.0),
 }
+LOG_METRICS = ("max_position_error_m",)
 
 
 def _figure(width_in: float, height_in: float) -> Figure:
@@ -62,7 +64,11 @@ def _positions(values: list) -> tuple[np.ndarray, list[str] | None]:
 
 def _scaled(row: Row, metric: str) -> float:
     value = row.metric(metric)
-    return math.nan if value is None else value * METRIC_AXES[metric][2]
+    return math.nan if value is None else value * METRIC_AXES[metric][3]
+
+
+def _finite_values(results: SweepResults, metric: str) -> list[float]:
+    return [v for v in (_scaled(r, metric) for r in results.rows) if math.isfinite(v)]
 
 
 def plot_against_key(results: SweepResults, index: int) -> Figure:
@@ -82,7 +88,7 @@ def plot_against_key(results: SweepResults, index: int) -> Figure:
     colors = matplotlib.colormaps["viridis"]
     legend = len(groups) <= MAX_LEGEND_GROUPS
     for ax, metric in zip(axes, METRICS):
-        label, unit, _ = METRIC_AXES[metric]
+        label, quantity, unit, _ = METRIC_AXES[metric]
         drawn = False
         for g, (rest, rows) in enumerate(sorted(groups.items())):
             xs = np.array([position[value_text(r.values[index])] for r in rows])
@@ -98,8 +104,10 @@ def plot_against_key(results: SweepResults, index: int) -> Figure:
                 ax.plot(xs[failed], ys[failed], "x", color=FAIL_COLOR, ms=9, mew=2)
         if not drawn:
             _note(ax, "no value in any case" + (" (free space)" if "clearance" in metric else ""))
+        elif metric in LOG_METRICS and all(v > 0 for v in _finite_values(results, metric)):
+            ax.set_yscale("log")
         ax.set_title(label, fontsize=10)
-        ax.set_ylabel(f"{metric} ({unit})", fontsize=9)
+        ax.set_ylabel(f"{quantity} ({unit})", fontsize=9)
         _key_axis(ax, key, where, labels)
     ax = axes[len(METRICS)]
     share = []
@@ -153,10 +161,10 @@ def plot_heatmaps(results: SweepResults) -> Figure:
     for ax, m in zip(axes, (*METRICS, "success")):
         data = grid[m]
         if m == "success":
-            title, unit, cmap = "plan succeeded (1) or failed (0)", "", "RdYlGn"
+            title, bar_label, cmap = "plan succeeded (1) or failed (0)", "succeeded", "RdYlGn"
         else:
-            title, unit, _ = METRIC_AXES[m]
-            cmap = "viridis"
+            title, quantity, unit, _ = METRIC_AXES[m]
+            bar_label, cmap = f"{quantity} ({unit})", "viridis"
         ax.set_title(title, fontsize=10)
         if not np.any(np.isfinite(data)):
             _note(ax, "no value in any case" + (" (free space)" if "clearance" in m else ""))
@@ -166,8 +174,13 @@ def plot_heatmaps(results: SweepResults) -> Figure:
             if hi <= lo:  # one value everywhere: a plain colour, not a scale of rounding noise
                 pad = 0.01 * abs(lo) or 1.0
                 lo, hi = lo - pad, hi + pad
-            image = ax.imshow(data, cmap=cmap, vmin=lo, vmax=hi, origin="lower", aspect="auto")
-            fig.colorbar(image, ax=ax, label=f"{m} ({unit})" if unit else m, shrink=0.9)
+            if m in LOG_METRICS and lo > 0:
+                from matplotlib.colors import LogNorm
+
+                image = ax.imshow(data, cmap=cmap, norm=LogNorm(lo, hi), origin="lower", aspect="auto")
+            else:
+                image = ax.imshow(data, cmap=cmap, vmin=lo, vmax=hi, origin="lower", aspect="auto")
+            fig.colorbar(image, ax=ax, label=bar_label, shrink=0.9)
             if label_cells:
                 for (i, j), v in np.ndenumerate(data):
                     if np.isfinite(v):

@@ -106,7 +106,7 @@ def run_case(task: CaseTask) -> dict:
     """Plan one case, write its folder and then its record; return the record.  Any exception of the case
     becomes an error record (only a failure to write the record itself propagates)."""
     from hyperik.mission.load import load_mission_dict
-    from hyperik.planning.output import summary, write_plan
+    from hyperik.planning.output import run_times, summary, write_plan
     from hyperik.planning.plan import plan_mission
 
     out = Path(task.out_dir)
@@ -121,7 +121,7 @@ def run_case(task: CaseTask) -> dict:
                             with_report=task.with_report, animation=task.animation)
         other = task.case_id if folder.name.endswith(".failed") else f"{task.case_id}.failed"
         _remove_tree(out / rec.CASES / other)  # an earlier outcome of this case
-        s = summary(plan)
+        s = {**summary(plan), **run_times(plan)}
         status = rec.STATUS_SUCCEEDED if plan.success else rec.STATUS_FAILED
         record = {**_base_record(task), "status": status,
                   "success": bool(plan.success), "reason": plan.reason,
