@@ -1,8 +1,8 @@
 """Files written whole or not at all.
 
-:func:`atomic_write_text` writes beside the destination and renames over it.  :func:`atomic_directory` builds a
-whole output folder in a temporary sibling and swaps it into place only when the block finished without error,
-so a failed run never damages an earlier result.
+:func:`atomic_write_bytes` (and :func:`atomic_write_text`) writes beside the destination and renames over it.
+:func:`atomic_directory` builds a whole output folder in a temporary sibling and swaps it into place only when
+the block finished without error, so a failed run never damages an earlier result.
 """
 
 from __future__ import annotations
@@ -21,15 +21,16 @@ def _umask() -> int:
     return mask
 
 
-def atomic_write_text(path: Path | str, text: str) -> None:
-    """Write ``text`` to ``path`` atomically (same-folder temporary file, fsync, rename)."""
+def atomic_write_bytes(path: Path | str, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (same-folder temporary file, fsync, rename), with the usual file
+    mode (0666 less the umask) rather than the private mode of a temporary file."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it private; give it the mode of an ordinary file
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
@@ -37,6 +38,11 @@ def atomic_write_text(path: Path | str, text: str) -> None:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def atomic_write_text(path: Path | str, text: str) -> None:
+    """Write ``text`` to ``path`` atomically, UTF-8, as it is (no newline translation)."""
+    atomic_write_bytes(path, text.encode("utf-8"))
 
 
 @contextlib.contextmanager

@@ -15,7 +15,9 @@ from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.report import build_report, read_plan
 from hyperik.report.html import format_value
-from hyperik.report.plots import NodeMarks, plot_clearance, plot_joints, plot_snapshots, png_bytes
+from hyperik.report.plots import NodeMarks, plot_clearance, plot_joints
+from hyperik.report.png import encode_png, png_bytes
+from hyperik.report.snapshots import plot_snapshots
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 IMAGES = ("joints.png", "end_effector.png", "clearance.png", "velocity.png", "snapshots.png")
@@ -91,7 +93,7 @@ def make_plan(folder, environment=True, success=True, summary_extra=None):
         "clearance_margin_m": MARGIN_M if environment else None,
         "max_position_error_m": 4e-12, "max_direction_error_rad": 8e-12,
         "max_velocity_ratio": 0.8125, "max_acceleration_ratio": 0.4375, "max_path_deviation_m": None,
-        "solve_time_s": 0.123456, "seed": 3, "version": "0.1.0",
+        "seed": 3, "version": "0.1.0",
         "max_joint_velocity_rad_s": float(np.abs(dq).max() / 0.8125),
         "max_joint_acceleration_rad_s2": float(np.abs(ddq).max() / 0.4375),
     }
@@ -150,10 +152,10 @@ def test_html_has_the_summary_the_nodes_and_the_escaped_mission(built):
     plan = read_plan(folder)
     assert "Mission: box-test" in html
     assert 'class="banner ok"' in html and "Plan succeeded" in html
-    for key in ("solve_time_s", "max_velocity_ratio", "min_clearance_m", "link_length_m", "seed"):
+    for key in ("duration_s", "max_velocity_ratio", "min_clearance_m", "link_length_m", "seed"):
         assert f"<td>{key}</td>" in html
         assert format_value(key, plan.summary[key]) in html
-    assert "0.123456 s" in html and "0.8125" in html and "n/a" in html  # null path deviation
+    assert "6 s" in html and "0.8125" in html and "n/a" in html  # null path deviation
     body = html.split('<table class="nodes">')[1].split("</table>")[0].split("<tbody>")[1]
     rows = re.findall(r"<tr[^>]*>(.*?)</tr>", body, re.DOTALL)
     assert len(rows) == 4
@@ -307,14 +309,14 @@ def test_snapshots_of_a_large_scene_stay_small(tmp_path):
     q = np.radians(np.random.default_rng(1).uniform(-30, 30, (14, 20)))
     sphere = trimesh.creation.icosphere(subdivisions=5, radius=0.4)  # 20480 faces
     sphere.apply_translation([1.0, 0.5, 0.0])
-    fig = plot_snapshots(chain, q, tuple(str(i) for i in range(14)), np.arange(14.0), 0.0225,
-                         sphere.vertices, sphere.faces)
-    data = png_bytes(fig)
+    picture = plot_snapshots(chain, q, tuple(str(i) for i in range(14)), np.arange(14.0), 0.0225,
+                             sphere.vertices, sphere.faces)
+    data = encode_png(picture.rgb)
     assert len(data) < 300_000
     path = tmp_path / "s.png"
     path.write_bytes(data)
     assert_real_image(path)
-    assert "12 of 14 nodes" in fig.texts[0].get_text()
+    assert "12 of 14 nodes" in picture.title
 
 
 def _browser():

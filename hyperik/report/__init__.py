@@ -12,20 +12,13 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-from hyperik.atomic import atomic_directory
+from hyperik.atomic import atomic_directory, atomic_write_bytes
 from hyperik.report.animation import write_animation
 from hyperik.report.html import render_report
 from hyperik.report.plan_files import PlanFiles, read_plan
-from hyperik.report.plots import (
-    NodeMarks,
-    atomic_write_bytes,
-    plot_clearance,
-    plot_end_effector,
-    plot_joints,
-    plot_snapshots,
-    plot_velocity,
-    save_png,
-)
+from hyperik.report.plots import NodeMarks, plot_clearance, plot_end_effector, plot_joints, plot_velocity
+from hyperik.report.png import encode_png, save_png
+from hyperik.report.snapshots import plot_snapshots
 from hyperik.report.viewer import viewer_html
 
 REPORT_HTML = "report.html"
@@ -52,14 +45,17 @@ def draw_plots(plan: PlanFiles) -> dict[str, bytes]:
                                       plan.number("max_joint_velocity_rad_s"),
                                       plan.number("max_joint_acceleration_rad_s2"), marks,
                                       title=f"Joint velocity and acceleration: {name}"),
-        "snapshots.png": plot_snapshots(
-            plan.chain, nodes.q_rad, nodes.label, nodes.t_s, plan.number("link_radius_m"),
-            None if scene is None else scene.vertices, None if scene is None else scene.faces,
-            nodes.p_target, traj.p_base_tip, title=f"The arm at the nodes: {name}", k_target=nodes.k_target,
-            inserted=nodes.inserted,
-        ),
     }
-    return {file: save_png(fig, plan.plan_dir / file) for file, fig in figures.items()}
+    images = {file: save_png(fig, plan.plan_dir / file) for file, fig in figures.items()}
+    snapshots = plot_snapshots(
+        plan.chain, nodes.q_rad, nodes.label, nodes.t_s, plan.number("link_radius_m"),
+        None if scene is None else scene.vertices, None if scene is None else scene.faces,
+        nodes.p_target, traj.p_base_tip, title=f"The arm at the nodes: {name}", k_target=nodes.k_target,
+        inserted=nodes.inserted, clearance_m=nodes.clearance_m, margin_m=plan.number("clearance_margin_m"),
+    )
+    images["snapshots.png"] = encode_png(snapshots.rgb)
+    atomic_write_bytes(plan.plan_dir / "snapshots.png", images["snapshots.png"])
+    return images
 
 
 def build_report(plan_dir: Path | str, animation: bool = True) -> list[Path]:

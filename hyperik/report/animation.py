@@ -2,10 +2,11 @@
 
 At most ``MAX_FRAMES`` samples of trajectory.csv, evenly spaced in time, each drawn as one frame: the arm (the
 polyline U1..UM, T from forward kinematics, about as thick as its envelope) coloured by its clearance, the
-tool path, the node targets (stars) and the scene mesh (light, its faces subsampled).  The still parts are
-drawn once and every frame only adds the moving ones on a copy (matplotlib's blitting), so a frame costs a few
-milliseconds.  The GIF has one palette for all frames, taken from a few of them, so colours do not flicker,
-and each frame stores only the box that changed.
+tool path, the node targets (stars, labelled where no label covers another) and the scene mesh, in the view of
+:mod:`hyperik.report.view3d`.  The still parts are drawn once and every frame only adds the moving ones on a
+copy (matplotlib's blitting); the line of time and clearance is written on each frame by Pillow, with
+matplotlib's font, which costs a fraction of drawing it as a matplotlib text.  The GIF has one palette for all
+frames, taken from a few of them, so colours do not flicker, and each frame stores only the box that changed.
 """
 
 from __future__ import annotations
@@ -17,27 +18,48 @@ import shutil
 import subprocess
 import tempfile
 from collections.abc import Iterator
+from functools import cache
 from pathlib import Path
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
+from matplotlib.font_manager import FontProperties, findfont
+from matplotlib.lines import Line2D
+from matplotlib.transforms import IdentityTransform
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+from PIL import Image, ImageDraw, ImageFont
 
+from hyperik.atomic import atomic_write_bytes
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import forward_kinematics
 from hyperik.report.plan_files import PlanFiles
-from hyperik.report.plots import _scene_polygons, _view_cube, atomic_write_bytes
+from hyperik.report.png import figure
+from hyperik.report.view3d import (
+    ARM_COLOUR,
+    AZIMUTH_DEG,
+    CLASH_COLOUR,
+    ELEVATION_DEG,
+    NEAR_COLOUR,
+    clearance_colour,
+    clearance_text,
+    on_screen,
+    place_labels,
+    scene_polygons,
+    view_cube,
+)
+
+__all__ = ["ARM_COLOUR", "CLASH_COLOUR", "NEAR_COLOUR", "clearance_colour", "frame_duration_s", "frame_rows",
+           "render_frames", "write_animation"]
 
 ANIMATION_GIF = "animation.gif"
 ANIMATION_MP4 = "animation.mp4"
 ANIMATION_FILES = (ANIMATION_MP4, ANIMATION_GIF)
 MAX_FRAMES = 120
-MAX_SCENE_FACES = 3000
-SCENE_ALPHA = 0.45
+SCENE_ALPHA = 0.5
 SIZE_IN, DPI = (6.4, 4.8), 100
 PLAYBACK_S = (4.0, 15.0)  # the animation plays in real time when the motion lasts this long, faster beyond
-ARM_COLOUR, NEAR_COLOUR, CLASH_COLOUR = "#2b6cb0", "#dd6b20", "#c53030"
+MAX_LABELS = 30
+STATUS_PT = 10
+TARGET_MARK_PX = 6  # half the size of a target's star on the screen: no label covers it
 
 
 def frame_rows(t_s: np.ndarray, max_frames: int = MAX_FRAMES) -> np.ndarray:
@@ -64,24 +86,36 @@ def frame_duration_s(duration_s: float, frames: int) -> float:
     return max(0.02, round(playback / max(frames, 1), 2))
 
 
-def clearance_colour(clearance_m: float, margin_m: float | None) -> str:
-    """The arm's colour: red below the clearance margin (or touching where there is no margin), orange within
-    twice the margin, blue otherwise and where there is no environment (``inf``) or no value (NaN)."""
-    if not math.isfinite(clearance_m):
-        return ARM_COLOUR
-    margin = margin_m if margin_m is not None and margin_m > 0 else 0.0
-    if clearance_m <= 0 or clearance_m < margin:
-        return CLASH_COLOUR
-    return NEAR_COLOUR if clearance_m < 2 * margin else ARM_COLOUR
+@cache
+def _status_font() -> ImageFont.FreeTypeFont:
+    """matplotlib's own sans-serif font at the status line's size, for Pillow."""
+    return ImageFont.truetype(findfont(FontProperties(family="DejaVu Sans")), round(STATUS_PT * DPI / 72))
 
 
-def _clearance_text(clearance_m: float, margin_m: float | None) -> str:
-    if math.isinf(clearance_m) and clearance_m > 0:
-        return "no environment"
-    if not math.isfinite(clearance_m):
-        return "clearance n/a"
-    text = f"clearance {1e3 * clearance_m:.1f} mm"
-    return text + (f" (margin {1e3 * margin_m:.0f} mm)" if margin_m else "")
+def _label_nodes(fig, ax, plan: PlanFiles) -> list:
+    """Text and leader-line artists of the mission's node labels (not the inserted nodes'), placed by
+    :func:`hyperik.report.view3d.place_labels` on the drawn view: none covers another or a target."""
+    nodes = plan.nodes
+    shown = np.flatnonzero(~nodes.inserted)
+    if not shown.size or shown.size > MAX_LABELS:
+        return []
+    renderer = fig.canvas.get_renderer()
+    texts = [fig.text(0, 0, nodes.label[i], fontsize=8, color="0.15", transform=IdentityTransform(),
+                      ha="left", va="bottom") for i in shown]
+    sizes = np.array([(e.width, e.height) for e in (t.get_window_extent(renderer) for t in texts)])
+    anchors = on_screen(ax, nodes.p_target[shown])
+    keep_out = np.vstack([on_screen(ax, nodes.p_target), on_screen(ax, np.zeros((1, 3)))])
+    box = ax.get_window_extent(renderer)
+    corners, away = place_labels(anchors, sizes, keep_out, TARGET_MARK_PX, (box.x0, box.y0, box.x1, box.y1))
+    artists = []
+    for text, corner, size, anchor, off in zip(texts, corners, sizes, anchors, away, strict=True):
+        text.set_position(corner)
+        artists.append(text)
+        if off:  # a leader from the star to the nearest point of its label
+            end = np.clip(anchor, corner, corner + size)
+            artists.append(fig.add_artist(Line2D([anchor[0], end[0]], [anchor[1], end[1]], lw=0.7, color="0.4",
+                                                 transform=IdentityTransform())))
+    return artists
 
 
 def render_frames(plan: PlanFiles, rows: np.ndarray) -> Iterator[np.ndarray]:
@@ -91,24 +125,19 @@ def render_frames(plan: PlanFiles, rows: np.ndarray) -> Iterator[np.ndarray]:
     margin = plan.number("clearance_margin_m")
     scene = plan.scene
     verts = None if scene is None else np.asarray(scene.vertices, dtype=float)
-    centre, half = _view_cube(chain, [arms, nodes.p_target, traj.p_base_tip], verts)
+    centre, half = view_cube(chain, [arms, nodes.p_target, traj.p_base_tip], verts)
 
-    fig = Figure(figsize=SIZE_IN, dpi=DPI)
-    canvas = FigureCanvasAgg(fig)
+    fig = figure(*SIZE_IN, dpi=DPI)
+    canvas = fig.canvas
     ax = fig.add_axes((0.0, 0.0, 1.0, 0.9), projection="3d")
     if verts is not None:
-        tri, rgba = _scene_polygons(verts, np.asarray(scene.faces, dtype=int), centre, half, MAX_SCENE_FACES)
-        rgba[:, 3] = SCENE_ALPHA
+        tri, rgba = scene_polygons(verts, np.asarray(scene.faces, dtype=int), centre, half, SCENE_ALPHA)
         if len(tri):
             ax.add_collection3d(Poly3DCollection(tri, facecolors=rgba, edgecolors="none", axlim_clip=True))
     ax.plot(*traj.p_base_tip.T, color="0.45", lw=0.9, alpha=0.8, axlim_clip=True)
-    ax.scatter(0, 0, 0, s=50, marker="s", color="0.2", depthshade=False)
+    ax.plot([0], [0], [0], ls="none", marker="s", ms=7, color="0.2")
     ax.scatter(*nodes.p_target.T, s=np.where(nodes.inserted, 45, 110), marker="*", color="#d69e2e",
                edgecolors="0.2", depthshade=False, zorder=6)
-    shown = ~nodes.inserted
-    if np.count_nonzero(shown) <= 30:
-        for label, p in zip(np.array(nodes.label, dtype=object)[shown], nodes.p_target[shown], strict=True):
-            ax.text(*(p + 0.04 * half), label, fontsize=8, color="0.25")
     for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
         setter(c - half, c + half)
     ax.set_box_aspect((1, 1, 1), zoom=1.0)
@@ -116,8 +145,11 @@ def render_frames(plan: PlanFiles, rows: np.ndarray) -> Iterator[np.ndarray]:
     ax.set_ylabel("y (m)", fontsize=8, labelpad=-4)
     ax.set_zlabel("z (m)", fontsize=8, labelpad=-4)
     ax.tick_params(labelsize=6, pad=-2)
-    ax.view_init(elev=22, azim=-58)
+    ax.view_init(elev=ELEVATION_DEG, azim=AZIMUTH_DEG)
     fig.text(0.02, 0.97, plan.mission_name, fontsize=11, fontweight="bold", va="center")
+    canvas.draw()
+    for artist in _label_nodes(fig, ax, plan):
+        fig.draw_artist(artist)
 
     pt_per_m = 0.9 * SIZE_IN[1] * 72 / (2 * half * 1.8)
     width = float(np.clip(2 * (plan.number("link_radius_m") or 0.01) * pt_per_m, 1.5, 14.0))
@@ -125,10 +157,9 @@ def render_frames(plan: PlanFiles, rows: np.ndarray) -> Iterator[np.ndarray]:
     arm, = ax.plot([], [], [], lw=width, marker="o", ms=max(2.0, 0.55 * width), mfc="#1a365d", mec="none",
                    solid_capstyle="round", solid_joinstyle="round", animated=True)
     tip, = ax.plot([], [], [], ls="none", marker="o", ms=6, color="#e53e3e", animated=True)
-    status = fig.text(0.02, 0.925, "", fontsize=10, va="center", animated=True)
-
-    canvas.draw()
     background = canvas.copy_from_bbox(fig.bbox)
+    font = _status_font()
+    status_at = (0.02 * fig.bbox.width, (1 - 0.925) * fig.bbox.height)
     duration = float(traj.t_s[-1] - traj.t_s[0]) if traj.samples else 0.0
     for f, row in enumerate(rows):
         canvas.restore_region(background)
@@ -140,13 +171,14 @@ def render_frames(plan: PlanFiles, rows: np.ndarray) -> Iterator[np.ndarray]:
         arm.set_color(colour)
         arm.set_markerfacecolor("#1a365d")
         tip.set_data_3d(*points[-1:].T)
-        when = f"t = {traj.t_s[row]:.2f} of {duration:.2f} s"
-        status.set_text(f"{when}    {_clearance_text(clearance, margin)}")
-        status.set_color(colour if colour != ARM_COLOUR else "0.15")
         for artist in (trail, arm, tip):
             ax.draw_artist(artist)
-        fig.draw_artist(status)
-        yield np.asarray(canvas.buffer_rgba())[..., :3].copy()
+        image = Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
+        image = image.convert("RGB")
+        status = f"t = {traj.t_s[row]:.2f} of {duration:.2f} s    {clearance_text(clearance, margin)}"
+        ImageDraw.Draw(image).text(status_at, status, font=font, anchor="lm",
+                                   fill=colour if colour != ARM_COLOUR else "#262626")
+        yield np.asarray(image)
 
 
 def gif_bytes(frames: list[np.ndarray], frame_s: float, key_colours: tuple[str, ...] = ()) -> bytes:

@@ -20,7 +20,7 @@ import numpy as np
 from hyperik.kinematics.chain import forward_kinematics
 from hyperik.report.animation import frame_rows
 from hyperik.report.plan_files import PlanFiles
-from hyperik.report.plots import _view_cube
+from hyperik.report.view3d import view_cube
 
 MAX_FRAMES = 600
 MAX_PATH_POINTS = 1000
@@ -92,7 +92,7 @@ def viewer_data(plan: PlanFiles) -> dict:
     if np.any(solved):
         node_arms[solved] = forward_kinematics(chain, nodes.q_rad[solved]).p_base_points
     path_rows = frame_rows(traj.t_s, MAX_PATH_POINTS) if traj.samples else rows
-    centre, half = _view_cube(chain, [arms, node_arms, nodes.p_target, traj.p_base_tip],
+    centre, half = view_cube(chain, [arms, node_arms, nodes.p_target, traj.p_base_tip],
                               None if plan.scene is None else np.asarray(plan.scene.vertices))
     duration = float(traj.t_s[-1] - traj.t_s[0]) if traj.samples else 0.0
     return {

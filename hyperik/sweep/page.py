@@ -8,8 +8,8 @@ from html import escape
 from pathlib import Path
 
 from hyperik import __version__
+from hyperik.atomic import atomic_write_bytes
 from hyperik.report.html import CSS, data_uri_png, html_page
-from hyperik.report.plots import atomic_write_bytes
 from hyperik.sweep.plots import METRIC_AXES, draw_sweep_plots
 from hyperik.sweep.record import METRICS, STATUS_ERROR, STATUS_SUCCEEDED
 from hyperik.sweep.spec import value_text

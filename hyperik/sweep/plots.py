@@ -1,6 +1,6 @@
 """The plots of a sweep: each metric against each swept key, and heat maps when two keys are swept.
 
-Figures are drawn on the Agg canvas (no pyplot) and written by :func:`hyperik.report.plots.save_png`.
+Figures are drawn on the Agg canvas (no pyplot) and written by :func:`hyperik.report.png.save_png`.
 Clearances are shown in mm, position errors in m on a log scale (they are rounding, 1e-16 m and so), times
 in s; each axis is labelled by the quantity and its unit, the panel's title says what it is.  A numeric key is drawn on a numeric axis; any other (text, true/false,
 lists) as evenly spaced labels.  Cases whose plan failed are marked with a red cross; cases that raised or
@@ -18,7 +18,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from hyperik.report.plots import save_png
+from hyperik.report.png import save_png
 from hyperik.sweep.record import METRICS
 from hyperik.sweep.spec import value_text
 from hyperik.sweep.table import Row, SweepResults

@@ -1,0 +1,70 @@
+"""PNG files of the report's pictures: a figure is rendered once on its Agg canvas, its pixels encoded by Pillow,
+kept under ``MAX_PNG_BYTES`` and written atomically.
+
+A picture too large in full colour is stored with a palette of 256 colours (max-coverage, no dithering: white
+stays white, colours move a few levels at most); only where that is still too large is it scaled down, step by
+step.  Pictures put together from several renderings (the snapshots) go through the same path as pixels.
+"""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from PIL import Image
+
+from hyperik.atomic import atomic_write_bytes
+
+DPI = 110
+MAX_PNG_BYTES = 300_000
+MIN_SCALE = 0.35  # the smallest a picture is scaled down to fit MAX_PNG_BYTES
+
+
+def figure(width_in: float, height_in: float, dpi: float = DPI) -> Figure:
+    """An empty figure on the Agg canvas (pyplot is never used: no global state, no window)."""
+    fig = Figure(figsize=(width_in, height_in), dpi=dpi)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def rendered(fig: Figure) -> np.ndarray:
+    """The pixels (H, W, 3) uint8 of ``fig`` drawn at its own dpi."""
+    fig.canvas.draw()
+    return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+
+
+def encode_png(rgb: np.ndarray, max_bytes: int = MAX_PNG_BYTES) -> bytes:
+    """``rgb`` (H, W, 3) uint8 as PNG bytes, at most ``max_bytes`` where a palette or a smaller size can get
+    there (down to ``MIN_SCALE``)."""
+    image = Image.fromarray(np.ascontiguousarray(rgb, dtype=np.uint8), "RGB")
+    data = _png(image)
+    scale = 1.0
+    while len(data) > max_bytes:
+        small = image if scale == 1.0 else image.resize(
+            (max(1, round(image.width * scale)), max(1, round(image.height * scale))), Image.Resampling.LANCZOS)
+        data = _png(small.quantize(colors=256, method=Image.Quantize.MAXCOVERAGE, dither=Image.Dither.NONE),
+                    optimize=True)
+        if scale <= MIN_SCALE:
+            break
+        scale *= 0.85
+    return data
+
+
+def _png(image: Image.Image, optimize: bool = False) -> bytes:
+    out = io.BytesIO()
+    image.save(out, format="PNG", optimize=optimize)
+    return out.getvalue()
+
+
+def png_bytes(fig: Figure, max_bytes: int = MAX_PNG_BYTES) -> bytes:
+    """``fig`` rendered and encoded (:func:`encode_png`)."""
+    return encode_png(rendered(fig), max_bytes)
+
+
+def save_png(fig: Figure, path, max_bytes: int = MAX_PNG_BYTES) -> bytes:
+    """Write ``fig`` as a PNG to ``path`` atomically and return the bytes written."""
+    data = png_bytes(fig, max_bytes)
+    atomic_write_bytes(path, data)
+    return data

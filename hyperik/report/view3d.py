@@ -1,0 +1,145 @@
+"""The fixed 3-D view the snapshots and the animation share: the view cube, the scene's triangles, where points
+fall on the screen and where node labels go so that none covers another.
+
+Lengths in m in the base frame; screen positions in display pixels of the figure (origin bottom left).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from mpl_toolkits.mplot3d import proj3d
+
+from hyperik.kinematics.chain import Chain
+
+ELEVATION_DEG, AZIMUTH_DEG = 22.0, -58.0  # the view of every 3-D picture (and the 3-D view's start)
+MAX_SCENE_FACES = 8000
+SCENE_RGB = np.array([0.42, 0.47, 0.56])  # steel grey-blue, light faces lighter
+LIGHT = np.array([0.35, -0.45, 0.82]) / np.linalg.norm([0.35, -0.45, 0.82])
+# Where a label may go around its point, in order of preference: up right, right, down right, up, down, ...
+LABEL_DIRECTIONS = np.array([(1, 1), (1, 0), (1, -1), (0, 1), (0, -1), (-1, 1), (-1, 0), (-1, -1)], float)
+LABEL_RINGS = 6  # tries at 1, 2, ... LABEL_RINGS label heights from the point
+ARM_COLOUR, NEAR_COLOUR, CLASH_COLOUR = "#2b6cb0", "#dd6b20", "#c53030"
+
+
+def clearance_colour(clearance_m: float, margin_m: float | None) -> str:
+    """The arm's colour: red below the clearance margin (or touching where there is no margin), orange within
+    twice the margin, blue otherwise and where there is no environment (``inf``) or no value (NaN)."""
+    if not math.isfinite(clearance_m):
+        return ARM_COLOUR
+    margin = margin_m if margin_m is not None and margin_m > 0 else 0.0
+    if clearance_m <= 0 or clearance_m < margin:
+        return CLASH_COLOUR
+    return NEAR_COLOUR if clearance_m < 2 * margin else ARM_COLOUR
+
+
+def clearance_text(clearance_m: float, margin_m: float | None) -> str:
+    """``clearance 12.3 mm`` (with ``(margin 10 mm)`` where a margin is given), or what stands for it."""
+    if math.isinf(clearance_m) and clearance_m > 0:
+        return "no environment"
+    if not math.isfinite(clearance_m):
+        return "clearance n/a"
+    text = f"clearance {1e3 * clearance_m:.1f} mm"
+    return text + (f" (margin {1e3 * margin_m:.0f} mm)" if margin_m else "")
+
+
+def view_cube(chain: Chain, points: list[np.ndarray | None], scene_vertices: np.ndarray | None):
+    """Centre (3,) and half side (m) of a cube holding the base, ``points`` (arrays of (..., 3)) and the scene
+    within half the arm's length of them."""
+    pts = np.vstack([np.zeros((1, 3))] + [p.reshape(-1, 3) for p in points if p is not None])
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    if scene_vertices is not None and len(scene_vertices):
+        reach = 0.5 * chain.total_length_m
+        s_lo = np.maximum(scene_vertices.min(axis=0), lo - reach)
+        s_hi = np.minimum(scene_vertices.max(axis=0), hi + reach)
+        if np.all(s_hi >= s_lo):
+            lo, hi = np.minimum(lo, s_lo), np.maximum(hi, s_hi)
+    centre = 0.5 * (lo + hi)
+    half = 0.5 * max(float(np.max(hi - lo)), 0.2 * chain.total_length_m) * 1.08
+    return centre, half
+
+
+def scene_polygons(vertices: np.ndarray, faces: np.ndarray, centre: np.ndarray, half: float, alpha: float,
+                   max_faces: int = MAX_SCENE_FACES):
+    """Triangles (F', 3, 3) m of the scene inside the view cube, evenly subsampled to at most ``max_faces``, and
+    their RGBA colours (F', 4): steel grey shaded by the angle to a fixed light, opacity ``alpha``."""
+    tri = vertices[faces]
+    inside = np.all(np.abs(tri - centre) <= half * 1.02, axis=2).any(axis=1)
+    tri = tri[inside]
+    if len(tri) > max_faces:
+        tri = tri[np.linspace(0, len(tri) - 1, max_faces).astype(int)]
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
+    shade = 0.75 + 0.5 * np.abs(normal @ LIGHT)
+    rgba = np.empty((len(tri), 4))
+    rgba[:, :3] = np.clip(SCENE_RGB * shade[:, None], 0.0, 1.0)
+    rgba[:, 3] = alpha
+    return tri, rgba
+
+
+def on_screen(ax, points_m: np.ndarray) -> np.ndarray:
+    """Display pixels (K, 2) of ``points_m`` (K, 3) in the 3-D axes ``ax`` as last drawn."""
+    pts = np.asarray(points_m, dtype=float).reshape(-1, 3)
+    x, y, _ = proj3d.proj_transform(pts[:, 0], pts[:, 1], pts[:, 2], ax.get_proj())
+    return ax.transData.transform(np.column_stack([x, y]))
+
+
+def place_labels(anchors_px: np.ndarray, sizes_px: np.ndarray, keep_out_px: np.ndarray, keep_out_radius_px: float,
+                 bounds_px: tuple[float, float, float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """Where to put K labels so that none covers another, a marker or leaves the picture.
+
+    ``anchors_px`` (K, 2) the points labelled, ``sizes_px`` (K, 2) the labels' widths and heights,
+    ``keep_out_px`` (P, 2) the markers no label may cover (within ``keep_out_radius_px``), ``bounds_px``
+    (x0, y0, x1, y1) the picture.  Each label in turn takes the first free place of ``LABEL_DIRECTIONS``
+    around its point, one label height away, then two, ... (``LABEL_RINGS``); where none is free, the place
+    that overlaps least.  Returns the labels' lower-left corners (K, 2) and whether each stands off its point
+    (K,) bool: those get a leader line.
+    """
+    anchors = np.asarray(anchors_px, dtype=float).reshape(-1, 2)
+    sizes = np.asarray(sizes_px, dtype=float).reshape(-1, 2)
+    keep_out = np.asarray(keep_out_px, dtype=float).reshape(-1, 2)
+    corners = np.zeros_like(anchors)
+    away = np.zeros(len(anchors), bool)
+    placed: list[np.ndarray] = []  # boxes (x0, y0, x1, y1)
+    for k, (anchor, (w, h)) in enumerate(zip(anchors, sizes)):
+        best, best_cost = None, np.inf
+        for ring in range(1, LABEL_RINGS + 1):
+            gap = ring * h * 0.8
+            for d in LABEL_DIRECTIONS:
+                centre = anchor + d * (gap + 0.5 * np.array([w, h]))
+                box = np.array([centre[0] - w / 2, centre[1] - h / 2, centre[0] + w / 2, centre[1] + h / 2])
+                cost = _overlap(box, placed, keep_out, keep_out_radius_px, bounds_px)
+                if cost < best_cost:
+                    best, best_cost = (box, ring), cost
+                if cost == 0:
+                    break
+            if best_cost == 0:
+                break
+        box, ring = best
+        placed.append(box)
+        corners[k] = box[:2]
+        away[k] = ring > 1
+    return corners, away
+
+
+def _overlap(box: np.ndarray, placed: list[np.ndarray], keep_out: np.ndarray, radius: float,
+             bounds: tuple[float, float, float, float]) -> float:
+    """How badly ``box`` sits: the area it shares with the boxes ``placed``, with the squares of side 2
+    ``radius`` about the ``keep_out`` points, and outside ``bounds`` (px^2; 0: a free place)."""
+    x0, y0, x1, y1 = box
+    cost = (x1 - x0) * (y1 - y0) - _shared(box, np.array(bounds, dtype=float))
+    for other in placed:
+        cost += _shared(box, other)
+    if len(keep_out):
+        marks = np.column_stack([keep_out - radius, keep_out + radius])
+        cost += sum(_shared(box, m) for m in marks)
+    return float(cost)
+
+
+def _shared(a: np.ndarray, b: np.ndarray) -> float:
+    """The area two boxes (x0, y0, x1, y1) share."""
+    w = min(a[2], b[2]) - max(a[0], b[0])
+    h = min(a[3], b[3]) - max(a[1], b[1])
+    return max(w, 0.0) * max(h, 0.0)
