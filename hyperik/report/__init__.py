@@ -10,68 +10,98 @@ same to a plan folder whole or not at all (``hyperik report``): an interrupted r
 from __future__ import annotations
 
 import shutil
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import numpy as np
+
 from hyperik.atomic import atomic_directory, atomic_write_bytes
-from hyperik.report.animation import write_animation
+from hyperik.report.animation import frame_rows, render_frames, save_animation, write_animation
 from hyperik.report.html import render_report
 from hyperik.report.plan_files import PlanFiles, read_plan
 from hyperik.report.plots import NodeMarks, plot_clearance, plot_end_effector, plot_joints, plot_velocity
-from hyperik.report.png import encode_png, save_png
+from hyperik.report.png import encode_png, rendered
 from hyperik.report.snapshots import plot_snapshots
+from hyperik.report.stage import Stage, plan_stage
 from hyperik.report.viewer import viewer_html
 
 REPORT_HTML = "report.html"
 
-__all__ = ["REPORT_HTML", "build_report", "draw_plots", "read_plan", "rebuild_report"]
+__all__ = ["REPORT_HTML", "build_report", "draw_pictures", "draw_plots", "read_plan", "rebuild_report",
+           "write_animation"]
 
 
-def draw_plots(plan: PlanFiles) -> dict[str, bytes]:
-    """Write the five PNGs of ``plan`` into its folder; return their bytes by file name."""
+def draw_pictures(plan: PlanFiles, stage: Stage | None = None) -> dict[str, np.ndarray]:
+    """The pixels (H, W, 3) uint8 of the five pictures of ``plan`` by file name, drawn but not encoded.  The
+    snapshots are drawn on ``stage`` (by default the plan's still view,
+    :func:`hyperik.report.stage.plan_stage`)."""
     traj, nodes = plan.trajectory, plan.nodes
     marks = NodeMarks(nodes.t_s, nodes.label, nodes.inserted)
     name = plan.mission_name
     scene = plan.scene
     figures = {
-        "joints.png": plot_joints(traj.t_s, traj.q_rad, marks, plan.joint_limit_rad,
-                                  title=f"Joint angles: {name}"),
-        "end_effector.png": plot_end_effector(traj.t_s, traj.p_base_tip, traj.k_base_tip, marks,
-                                              nodes.p_target, nodes.k_target,
-                                              title=f"End point and end direction: {name}"),
-        "clearance.png": plot_clearance(traj.t_s, traj.clearance_m, plan.number("clearance_margin_m"), marks,
-                                        nodes.clearance_m, nodes.default_clearance_m,
-                                        title=f"Clearance to the environment: {name}"),
-        "velocity.png": plot_velocity(traj.t_s, traj.dq_rad_s, traj.ddq_rad_s2,
-                                      plan.number("max_joint_velocity_rad_s"),
-                                      plan.number("max_joint_acceleration_rad_s2"), marks,
-                                      title=f"Joint velocity and acceleration: {name}"),
+        "joints.png": lambda: plot_joints(traj.t_s, traj.q_rad, marks, plan.joint_limit_rad,
+                                          title=f"Joint angles: {name}"),
+        "end_effector.png": lambda: plot_end_effector(traj.t_s, traj.p_base_tip, traj.k_base_tip, marks,
+                                                      nodes.p_target, nodes.k_target,
+                                                      title=f"End point and end direction: {name}"),
+        "clearance.png": lambda: plot_clearance(traj.t_s, traj.clearance_m, plan.number("clearance_margin_m"),
+                                                marks, nodes.clearance_m, nodes.default_clearance_m,
+                                                title=f"Clearance to the environment: {name}"),
+        "velocity.png": lambda: plot_velocity(traj.t_s, traj.dq_rad_s, traj.ddq_rad_s2,
+                                              plan.number("max_joint_velocity_rad_s"),
+                                              plan.number("max_joint_acceleration_rad_s2"), marks,
+                                              title=f"Joint velocity and acceleration: {name}"),
     }
-    images = {file: save_png(fig, plan.plan_dir / file) for file, fig in figures.items()}
-    snapshots = plot_snapshots(
+    pictures = {file: rendered(make()) for file, make in figures.items()}  # one figure alive at a time
+    pictures["snapshots.png"] = plot_snapshots(
         plan.chain, nodes.q_rad, nodes.label, nodes.t_s, plan.number("link_radius_m"),
         None if scene is None else scene.vertices, None if scene is None else scene.faces,
         nodes.p_target, traj.p_base_tip, title=f"The arm at the nodes: {name}", k_target=nodes.k_target,
         inserted=nodes.inserted, clearance_m=nodes.clearance_m, margin_m=plan.number("clearance_margin_m"),
-    )
-    images["snapshots.png"] = encode_png(snapshots.rgb)
-    atomic_write_bytes(plan.plan_dir / "snapshots.png", images["snapshots.png"])
-    return images
+        stage=stage if stage is not None else plan_stage(plan, frame_rows(traj.t_s) if traj.samples else []),
+    ).rgb
+    return pictures
+
+
+def draw_plots(plan: PlanFiles, stage: Stage | None = None) -> dict[str, bytes]:
+    """Write the five PNGs of ``plan`` (:func:`draw_pictures`) into its folder; return their bytes by file
+    name."""
+    return {file: _write_png(plan.plan_dir / file, encode_png(rgb)) for file, rgb in draw_pictures(plan, stage).items()}
+
+
+def _write_png(path: Path, data: bytes) -> bytes:
+    atomic_write_bytes(path, data)
+    return data
 
 
 def build_report(plan_dir: Path | str, animation: bool = True) -> list[Path]:
     """Rebuild ``joints.png``, ``end_effector.png``, ``clearance.png``, ``velocity.png``, ``snapshots.png``,
     the animation (``animation.mp4`` or ``animation.gif``, unless ``animation`` is False or the folder has no
-    trajectory) and ``report.html`` in ``plan_dir`` from its files; return the paths written."""
+    trajectory) and ``report.html`` in ``plan_dir`` from its files; return the paths written.
+
+    matplotlib draws in this thread: the still 3-D view once (:func:`hyperik.report.stage.plan_stage`), the
+    animation's frames on it, then the plots; Pillow encodes the animation and the PNGs in a second thread
+    meanwhile (it lets go of Python's lock while it works), so that on two cores the encoding costs little.
+    """
     plan = read_plan(plan_dir)
-    images = draw_plots(plan)
+    samples = plan.trajectory.samples
+    rows = frame_rows(plan.trajectory.t_s) if samples else []
+    stage = plan_stage(plan, rows)  # the snapshots and the animation draw on one still view
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="hyperik-encode") as encoder:
+        movie = None
+        if animation and samples:
+            movie = encoder.submit(save_animation, plan, list(render_frames(plan, rows, stage)))
+        encoding = {file: encoder.submit(encode_png, rgb) for file, rgb in draw_pictures(plan, stage).items()}
+        images = {file: _write_png(plan.plan_dir / file, job.result()) for file, job in encoding.items()}
+        movie_path = movie.result() if movie is not None else None
     written = [plan.plan_dir / name for name in images]
-    movie = None
-    if animation and plan.trajectory.samples:
-        path = write_animation(plan)
-        movie = (path.name, path.read_bytes())
-        written.append(path)
+    clip = None
+    if movie_path is not None:
+        clip = (movie_path.name, movie_path.read_bytes())
+        written.append(movie_path)
     html_path = plan.plan_dir / REPORT_HTML
-    atomic_write_bytes(html_path, render_report(plan, images, movie, viewer_html(plan)).encode("utf-8"))
+    atomic_write_bytes(html_path, render_report(plan, images, clip, viewer_html(plan)).encode("utf-8"))
     return written + [html_path]
 
 

@@ -14,8 +14,10 @@ from dataclasses import dataclass, field
 import matplotlib
 import numpy as np
 from matplotlib.cm import ScalarMappable
+from matplotlib.collections import LineCollection
 from matplotlib.colors import BoundaryNorm
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 from matplotlib.ticker import MaxNLocator
 
 from hyperik.errors import InvalidInputError
@@ -58,7 +60,47 @@ def _figure(width_in: float, height_in: float, rows: int = 1, legend: bool = Tru
     fig.subplots_adjust(left=0.85 / width_in, right=1 - (LEGEND_IN if legend else 0.3) / width_in,
                         bottom=0.6 / height_in, top=1 - 0.62 / height_in, hspace=0.22)
     axes = fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]
+    for ax in axes:  # a few ticks fewer than matplotlib's nine: as readable, and their texts cost time
+        ax.xaxis.set_major_locator(MaxNLocator(7))
+        ax.yaxis.set_major_locator(MaxNLocator(6))
     return fig, list(axes)
+
+
+def _key(ax, order: list[int] | None = None, ncols: int = 1, title: str | None = None) -> None:
+    """The legend of ``ax`` in the room on its right: a short sample of each labelled line (``order`` of them,
+    ``ncols`` columns filled top to bottom) and its label.  Drawn as plain lines and texts, which costs a
+    fraction of a matplotlib legend's layout of boxes."""
+    fig = ax.figure
+    handles, names = ax.get_legend_handles_labels()
+    if order is not None:
+        handles, names = [handles[i] for i in order], [names[i] for i in order]
+    if not handles:
+        return
+    width_in, height_in = fig.get_size_inches()
+    box = ax.get_position()
+    rows = math.ceil(len(handles) / ncols) + (title is not None)
+    row_in, column_in, sample_in = 0.19, (LEGEND_IN - 0.2) / ncols, 0.32
+    top = 0.5 * (box.y0 + box.y1) + 0.5 * (rows - 1) * row_in / height_in
+    if title is not None:
+        fig.text(box.x1 + 0.14 / width_in, top, title, fontsize=8, va="center")
+        top -= row_in / height_in
+    per_column = math.ceil(len(handles) / ncols)
+    for k, (handle, name) in enumerate(zip(handles, names, strict=True)):
+        col, row = divmod(k, per_column)
+        x0 = box.x1 + (0.14 + col * column_in) / width_in
+        y = top - row * row_in / height_in
+        xs = [x0, x0 + sample_in / width_in]
+        if isinstance(handle, Line2D):
+            style = {"color": handle.get_color(), "ls": handle.get_linestyle(), "lw": handle.get_linewidth(),
+                     "marker": handle.get_marker(), "ms": handle.get_markersize(), "mfc": handle.get_markerfacecolor(),
+                     "mec": handle.get_markeredgecolor(), "mew": handle.get_markeredgewidth(),
+                     "alpha": handle.get_alpha()}
+            if style["ls"] in ("None", "none", ""):
+                xs = [0.5 * (xs[0] + xs[1])]
+        else:  # a LineCollection
+            style = {"color": handle.get_colors()[0], "lw": handle.get_linewidths()[0], "alpha": handle.get_alpha()}
+        fig.add_artist(Line2D(xs, [y] * len(xs), transform=fig.transFigure, **style))
+        fig.text(x0 + (sample_in + 0.06) / width_in, y, name, fontsize=8, va="center")
 
 
 def _note(ax, text: str) -> None:
@@ -75,9 +117,9 @@ def _mark_nodes(axes, marks: NodeMarks | None) -> None:
             ax.axvline(t, color="0.8" if ins else "0.45", ls=":" if ins else "--", lw=0.8, zorder=0)
     shown = ~marks.inserted
     if marks.labels and np.count_nonzero(shown) <= 30:
-        top = axes[0].secondary_xaxis("top")
-        top.set_xticks(marks.t_s[shown], [lab for lab, s in zip(marks.labels, shown) if s], fontsize=8)
-        top.tick_params(length=0, pad=1)
+        top = axes[0].get_xaxis_transform()  # x in data, y in axes fraction: just above the plot
+        for t, label in zip(marks.t_s[shown], [lab for lab, s in zip(marks.labels, shown) if s], strict=True):
+            axes[0].text(t, 1.005, label, transform=top, ha="center", va="bottom", fontsize=8, clip_on=False)
 
 
 def _check_series(t_s, name: str, values, width: int | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -120,17 +162,15 @@ def plot_joints(t_s, q_rad, marks: NodeMarks | None = None, joint_limit_rad: flo
         if lim is not None:
             for sign in (1, -1):
                 ax.axhline(sign * lim, color=LIMIT_COLOR, ls="--", lw=1.2)
-            ax.text(1.0, lim, f"limit ±{lim:g}° ", transform=ax.get_yaxis_transform(), ha="right", va="bottom",
-                    fontsize=8, color=LIMIT_COLOR)
+            ax.text(0.995, lim, f"joint limit ±{lim:g}°", transform=ax.get_yaxis_transform(), ha="right",
+                    va="top", fontsize=8, color=LIMIT_COLOR, bbox={"fc": "white", "ec": "none", "alpha": 0.8,
+                                                                  "pad": 1.0})
         ax.set_ylabel("joint angle (deg)")
         ax.grid(alpha=0.3)
         if t.size and not by_number:
-            handles, names = ax.get_legend_handles_labels()
-            order = [*range(0, len(handles), 2), *range(1, len(handles), 2)]  # a row per U-joint
-            first_u, last_u = joints[0] // 2 + 1, (joints[-1]) // 2 + 1
-            ax.legend([handles[i] for i in order], [names[i] for i in order], ncols=2, loc="center left",
-                      bbox_to_anchor=(1.01, 0.5), fontsize=8, frameon=False, columnspacing=1.0, handlelength=2.6,
-                      title=f"U{first_u}–U{last_u}", title_fontsize=8)
+            count = len(joints)
+            order = [*range(0, count, 2), *range(1, count, 2)]  # a row per U-joint
+            _key(ax, order, ncols=2, title=f"U{joints[0] // 2 + 1}–U{joints[-1] // 2 + 1}")
     if t.size and by_number:
         bar = fig.colorbar(ScalarMappable(BoundaryNorm(np.arange(0.5, n + 1.5), 256), "turbo"), ax=axes[0],
                            label="joint number", pad=0.01)
@@ -161,11 +201,11 @@ def plot_end_effector(t_s, p_base_tip, k_base_tip, marks: NodeMarks | None = Non
             if tg.shape[0] != marks.t_s.size:
                 raise InvalidInputError(f"targets: expected {marks.t_s.size} rows, got {tg.shape[0]}")
             for j in range(3):
-                ax.scatter(marks.t_s, tg[:, j], s=36, facecolors="none", edgecolors=colors[j], lw=1.4, zorder=3,
-                           label="node targets" if j == 0 else None)
+                ax.plot(marks.t_s, tg[:, j], ls="none", marker="o", ms=6, mfc="none", mec=colors[j], mew=1.4,
+                        zorder=3, label="node targets" if j == 0 else None)
         ax.set_ylabel(unit)
         ax.grid(alpha=0.3)
-        ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8, frameon=False)
+        _key(ax)
         if t.size == 0:
             _note(ax, "No trajectory samples in this plan")
     _mark_nodes([ax_p, ax_k], marks)
@@ -197,14 +237,14 @@ def plot_clearance(t_s, clearance_m, margin_m: float | None = None, marks: NodeM
     fin = np.isfinite(c)
     ax.plot(t, np.where(fin, c, np.nan) * 1e3, color="#1f77b4", lw=1.6, label="clearance")
     if marks is not None:
-        for values, style, label in ((node_d, {"marker": "x", "color": "0.45"}, "nodes, default psi/rho"),
+        for values, style, label in ((node_d, {"marker": "x", "color": "0.45", "mew": 1.5}, "nodes, default psi/rho"),
                                      (node_c, {"marker": "o", "color": "#1f77b4"}, "nodes, planned")):
             if values is None:
                 continue
             if values.size != marks.t_s.size:
                 raise InvalidInputError(f"node clearance: expected {marks.t_s.size} values, got {values.size}")
             ok = np.isfinite(values)
-            ax.scatter(marks.t_s[ok], values[ok] * 1e3, s=30, zorder=3, label=label, **style)
+            ax.plot(marks.t_s[ok], values[ok] * 1e3, ls="none", ms=6, zorder=3, label=label, **style)
     ax.axhline(0.0, color=LIMIT_COLOR, lw=1.2, label="contact (0 mm)")
     if margin_m is not None and np.isfinite(margin_m):
         ax.axhline(margin_m * 1e3, color=MARGIN_COLOR, ls="--", lw=1.4, label=f"margin {margin_m * 1e3:g} mm")
@@ -214,7 +254,7 @@ def plot_clearance(t_s, clearance_m, margin_m: float | None = None, marks: NodeM
                     textcoords="offset points", fontsize=8, arrowprops={"arrowstyle": "->", "color": "0.3"})
     _mark_nodes([ax], marks)
     ax.grid(alpha=0.3)
-    ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8, frameon=False)
+    _key(ax)
     return fig
 
 
@@ -249,14 +289,15 @@ def plot_velocity(t_s, dq_rad_s, ddq_rad_s2, max_velocity_rad_s, max_acceleratio
             _note(ax, f"No joint {what} limit in this plan" if t.size else "No trajectory samples in this plan")
             continue
         ratio = np.abs(values) / limit
-        for j in range(n):
-            ax.plot(t, ratio[:, j], color="#7f9fbf", lw=0.7, alpha=0.5, label="each joint" if j == 0 else None)
+        each = LineCollection([np.column_stack([t, ratio[:, j]]) for j in range(n)], colors="#7f9fbf",
+                              linewidths=0.7, alpha=0.5, label="each joint")
+        ax.add_collection(each)
         peak = ratio.max(axis=1)
         ax.plot(t, peak, color="#1a3d6d", lw=1.8, label=f"largest (peak {peak.max():.2f})")
         ax.axhline(1.0, color=LIMIT_COLOR, ls="--", lw=1.4, label=f"limit {np.max(limit):.4g} {unit}"
                    if np.ptp(limit) == 0 else "limit (per joint)")
         ax.set_ylim(0, max(1.1, 1.05 * peak.max()))
-        ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8, frameon=False)
+        _key(ax)
     _mark_nodes(list(axes), marks)
     axes[1].set_xlabel("time t (s)")
     axes[0].set_title(title, fontweight="bold", pad=16 if marks is not None and marks.labels else 6)

@@ -20,6 +20,7 @@ LIGHT = np.array([0.35, -0.45, 0.82]) / np.linalg.norm([0.35, -0.45, 0.82])
 # Where a label may go around its point, in order of preference: up right, right, down right, up, down, ...
 LABEL_DIRECTIONS = np.array([(1, 1), (1, 0), (1, -1), (0, 1), (0, -1), (-1, 1), (-1, 0), (-1, -1)], float)
 LABEL_RINGS = 6  # tries at 1, 2, ... LABEL_RINGS label heights from the point
+SCENE_REACH = 0.2  # the view shows the scene up to this share of the arm's length beyond the arm's poses
 ARM_COLOUR, NEAR_COLOUR, CLASH_COLOUR = "#2b6cb0", "#dd6b20", "#c53030"
 
 
@@ -46,12 +47,12 @@ def clearance_text(clearance_m: float, margin_m: float | None) -> str:
 
 def view_cube(chain: Chain, points: list[np.ndarray | None], scene_vertices: np.ndarray | None):
     """Centre (3,) and half side (m) of a cube holding the base, ``points`` (arrays of (..., 3)) and the scene
-    within half the arm's length of them."""
+    within ``SCENE_REACH`` of the arm's length of them: near enough to see the clearance."""
     pts = np.vstack([np.zeros((1, 3))] + [p.reshape(-1, 3) for p in points if p is not None])
     pts = pts[np.all(np.isfinite(pts), axis=1)]
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     if scene_vertices is not None and len(scene_vertices):
-        reach = 0.5 * chain.total_length_m
+        reach = SCENE_REACH * chain.total_length_m
         s_lo = np.maximum(scene_vertices.min(axis=0), lo - reach)
         s_hi = np.minimum(scene_vertices.max(axis=0), hi + reach)
         if np.all(s_hi >= s_lo):

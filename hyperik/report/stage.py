@@ -1,0 +1,176 @@
+"""The still 3-D view of a plan that the snapshots and the animation draw their moving parts on, drawn once.
+
+A :class:`Stage` is one figure with one 3-D axes in the view of :mod:`hyperik.report.view3d`: the environment,
+the tool's path, the base and every node target (a star; the inserted nodes' smaller) with its label (placed
+so that none covers another).  :meth:`Stage.picture` puts moving artists on a copy of it (matplotlib's
+blitting) and writes a heading and a line of text above the view with Pillow, in matplotlib's font, which
+costs a fraction of a matplotlib text: a picture costs a few milliseconds, so the snapshot panels and the
+animation's frames share one drawing of everything else (:func:`plan_stage`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from matplotlib.font_manager import FontProperties, findfont
+from matplotlib.lines import Line2D
+from matplotlib.ticker import MaxNLocator
+from matplotlib.transforms import IdentityTransform
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+from PIL import Image, ImageColor, ImageDraw, ImageFont
+
+from hyperik.kinematics.chain import Chain, forward_kinematics
+from hyperik.report.plan_files import PlanFiles
+from hyperik.report.png import figure
+from hyperik.report.view3d import (
+    AZIMUTH_DEG,
+    ELEVATION_DEG,
+    on_screen,
+    place_labels,
+    scene_polygons,
+    view_cube,
+)
+
+SIZE_IN, DPI = (6.4, 5.6), 100
+AXES_BOX = (0.0, 0.0, 1.0, 0.88)  # figure fraction: a heading and a line of text above
+HEADING_PT, LINE_PT = 11, 10
+ZOOM = 1.02  # of the 3-D box in its axes: as large as the tick labels allow
+SCENE_ALPHA = 0.55
+TARGET_COLOUR = "#d69e2e"
+MAX_LABELS = 30
+TARGET_MARK_PX = 6  # half the size of a target's star on the screen: no label covers it
+
+
+@dataclass
+class Stage:
+    """The drawn still view: ``fig`` and its 3-D ``ax``, the pixels of the still view (``background``), the
+    view cube (``centre`` (3,) m, ``half`` m) and the arm's line width in points (``arm_width_pt``, about its
+    envelope's thickness)."""
+
+    fig: object
+    ax: object
+    background: object
+    centre: np.ndarray
+    half: float
+    arm_width_pt: float
+
+    def picture(self, artists: list, heading: str = "", line: str = "", colour: str = "#262626") -> Image.Image:
+        """The still view with ``artists`` (made with ``animated=True`` on :attr:`ax` or :attr:`fig`) drawn on
+        it, ``heading`` (bold) and ``line`` (in ``colour``) written above the view; an RGB image."""
+        canvas = self.fig.canvas
+        canvas.restore_region(self.background)
+        for artist in artists:
+            if hasattr(artist, "do_3d_projection"):  # a 3-D collection: projected by the axes' own draw only
+                artist.do_3d_projection()
+            (self.ax if artist.axes is self.ax else self.fig).draw_artist(artist)
+        image = Image.frombytes("RGB", canvas.get_width_height(), canvas.buffer_rgba(), "raw", "RGBX")
+        width, height = self.fig.bbox.width, self.fig.bbox.height
+        for text, weight, size_pt, fill, y in ((heading, "bold", HEADING_PT, "#1a1a1a", 0.035),
+                                               (line, "normal", LINE_PT, colour, 0.085)):
+            if text:
+                mask = _text_mask(text, weight, size_pt)
+                at = (round(0.02 * width), round(y * height - mask.size[1] / 2))
+                image.paste(ImageColor.getrgb(fill), (*at, at[0] + mask.size[0], at[1] + mask.size[1]), mask)
+        return image
+
+
+@lru_cache(maxsize=64)
+def _text_mask(text: str, weight: str, size_pt: int) -> Image.Image:
+    """``text`` in matplotlib's own sans-serif font as an 8-bit mask, rendered once (a heading that every
+    frame repeats costs nothing after the first)."""
+    font = _font(weight, size_pt)
+    ascent, descent = font.getmetrics()
+    mask = Image.new("L", (round(font.getlength(text)) + 2, ascent + descent), 0)
+    ImageDraw.Draw(mask).text((0, 0), text, font=font, fill=255)
+    return mask
+
+
+@lru_cache(maxsize=4)
+def _font(weight: str, size_pt: int) -> ImageFont.FreeTypeFont:
+    return ImageFont.truetype(findfont(FontProperties(family="DejaVu Sans", weight=weight)),
+                              round(size_pt * DPI / 72))
+
+
+def plan_stage(plan: PlanFiles, rows: np.ndarray) -> Stage:
+    """The still view of a plan folder, its cube holding the arm at the trajectory's ``rows`` and at every
+    solved node."""
+    traj, nodes, scene = plan.trajectory, plan.nodes, plan.scene
+    solved = np.all(np.isfinite(nodes.q_rad), axis=1)
+    arms = [forward_kinematics(plan.chain, q).p_base_points for q in (traj.q_rad[rows], nodes.q_rad[solved]) if len(q)]
+    return build_stage(plan.chain, np.concatenate(arms) if arms else np.zeros((0, 1, 3)), nodes.p_target,
+                       nodes.label, nodes.inserted, traj.p_base_tip, None if scene is None else scene.vertices,
+                       None if scene is None else scene.faces, plan.number("link_radius_m"))
+
+
+def build_stage(chain: Chain, arms_m: np.ndarray, p_target=None, labels: tuple[str, ...] = (), inserted=None,
+                p_path=None, scene_vertices_m=None, scene_faces=None, link_radius_m: float | None = None) -> Stage:
+    """Draw the still view of a plan.
+
+    ``arms_m`` (F, M+1, 3) every arm the pictures will show (for the view cube), ``p_target`` (K, 3) the node
+    targets with their ``labels`` (K,) and ``inserted`` (K,) bool, ``p_path`` (S, 3) the tool's path, the scene
+    (``scene_vertices_m`` (V, 3) m, ``scene_faces`` (F, 3) indices), all in the base frame.
+    """
+    targets = None if p_target is None else np.asarray(p_target, dtype=float).reshape(-1, 3)
+    added = np.zeros(0 if targets is None else len(targets), bool) if inserted is None else np.asarray(inserted, bool)
+    path = None if p_path is None else np.asarray(p_path, dtype=float).reshape(-1, 3)
+    verts = None if scene_vertices_m is None else np.asarray(scene_vertices_m, dtype=float).reshape(-1, 3)
+    centre, half = view_cube(chain, [arms_m, targets, path], verts)
+
+    fig = figure(*SIZE_IN, dpi=DPI)
+    ax = fig.add_axes(AXES_BOX, projection="3d")
+    if verts is not None and scene_faces is not None:
+        tri, rgba = scene_polygons(verts, np.asarray(scene_faces, dtype=int).reshape(-1, 3), centre, half,
+                                   SCENE_ALPHA)
+        if len(tri):
+            ax.add_collection3d(Poly3DCollection(tri, facecolors=rgba, edgecolors="none", axlim_clip=True))
+    if path is not None and len(path):
+        ax.plot(*path.T, color="0.35", lw=0.9, alpha=0.85, axlim_clip=True)
+    ax.plot([0], [0], [0], ls="none", marker="s", ms=7, color="0.2")
+    if targets is not None and len(targets):
+        ax.scatter(*targets.T, s=np.where(added, 45, 110), marker="*", color=TARGET_COLOUR, edgecolors="0.2",
+                   depthshade=False, zorder=6)
+    for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
+        setter(c - half, c + half)
+    ax.set_box_aspect((1, 1, 1), zoom=ZOOM)
+    for set_label, text in zip((ax.set_xlabel, ax.set_ylabel, ax.set_zlabel), ("x (m)", "y (m)", "z (m)"),
+                               strict=True):
+        set_label(text, fontsize=8, labelpad=-3)
+    ax.tick_params(labelsize=7, pad=-2)
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):  # five ticks an axis read as well as nine, at half the cost
+        axis.set_major_locator(MaxNLocator(5))
+    ax.view_init(elev=ELEVATION_DEG, azim=AZIMUTH_DEG)
+    fig.canvas.draw()
+    if targets is not None:
+        for artist in _node_labels(fig, ax, targets, labels, added):
+            fig.draw_artist(artist)
+    # Points per metre on the screen: the cube's projection spans about 1.8 of its side across the axes.
+    pt_per_m = ZOOM * AXES_BOX[3] * SIZE_IN[1] * 72 / (2 * half * 1.8)
+    width = float(np.clip(2 * (link_radius_m or 0.01) * pt_per_m, 1.5, 16.0))
+    return Stage(fig, ax, fig.canvas.copy_from_bbox(fig.bbox), centre, half, width)
+
+
+def _node_labels(fig, ax, targets: np.ndarray, labels: tuple[str, ...], inserted: np.ndarray) -> list:
+    """Text and leader-line artists of the mission's node labels (not the inserted nodes'), placed by
+    :func:`hyperik.report.view3d.place_labels` on the drawn view: none covers another or a target."""
+    shown = [i for i in range(min(len(labels), len(targets))) if not inserted[i]]
+    if not shown or len(shown) > MAX_LABELS:
+        return []
+    renderer = fig.canvas.get_renderer()
+    texts = [fig.text(0, 0, labels[i], fontsize=8, color="0.15", transform=IdentityTransform(), ha="left",
+                      va="bottom") for i in shown]
+    sizes = np.array([(e.width, e.height) for e in (t.get_window_extent(renderer) for t in texts)])
+    anchors = on_screen(ax, targets[shown])
+    keep_out = np.vstack([on_screen(ax, targets), on_screen(ax, np.zeros((1, 3)))])
+    box = ax.get_window_extent(renderer)
+    corners, away = place_labels(anchors, sizes, keep_out, TARGET_MARK_PX, (box.x0, box.y0, box.x1, box.y1))
+    artists = []
+    for text, corner, size, anchor, off in zip(texts, corners, sizes, anchors, away, strict=True):
+        text.set_position(corner)
+        artists.append(text)
+        if off:  # a leader from the star to the nearest point of its label
+            end = np.clip(anchor, corner, corner + size)
+            artists.append(fig.add_artist(Line2D([anchor[0], end[0]], [anchor[1], end[1]], lw=0.7, color="0.4",
+                                                 transform=IdentityTransform())))
+    return artists
