@@ -209,3 +209,37 @@ def test_no_animation_flag_of_plan_and_report(tmp_path):
         with Image.open(io.BytesIO(movie.read_bytes())) as img:
             assert img.n_frames > 10
     assert "<h2>Animation</h2>" in (out / "report.html").read_text(encoding="utf-8")
+
+
+def _disjoint(a, b) -> bool:
+    return min(a[2], b[2]) <= max(a[0], b[0]) or min(a[3], b[3]) <= max(a[1], b[1])
+
+
+def test_labels_of_points_close_together_do_not_cover_each_other_or_the_points():
+    from hyperik.report.view3d import place_labels
+
+    rng = np.random.default_rng(5)
+    anchors = np.vstack([300.0 + rng.uniform(-4, 4, (10, 2)), [[420.0, 260.0]]])  # ten crowded, one alone
+    sizes = np.full((11, 2), (12.0, 11.0))
+    corners, away = place_labels(anchors, sizes, anchors, 6.0, (0.0, 0.0, 640.0, 560.0))
+    boxes = np.column_stack([corners, corners + sizes])
+    marks = np.column_stack([anchors - 6.0, anchors + 6.0])
+    for i, a in enumerate(boxes):
+        assert all(_disjoint(a, b) for b in boxes[i + 1:]), boxes
+        assert all(_disjoint(a, m) for m in marks), (a, marks)
+        assert 0 <= a[0] and a[2] <= 640 and 0 <= a[1] and a[3] <= 560
+    assert away[:10].any() and not away[10]  # some crowded ones stand off (with leaders), the lone one does not
+
+
+def test_the_animations_node_labels_do_not_overlap(tmp_path):
+    from matplotlib.text import Text
+
+    from hyperik.report.stage import plan_stage
+
+    plan = read_plan(truss_plan(tmp_path / "truss"))
+    stage = plan_stage(plan, frame_rows(plan.trajectory.t_s))
+    renderer = stage.fig.canvas.get_renderer()
+    labels = [t for t in stage.fig.findobj(Text) if t.get_text() in plan.nodes.label]
+    assert sorted(t.get_text() for t in labels) == sorted(plan.nodes.label)
+    boxes = [tuple(t.get_window_extent(renderer).extents) for t in labels]
+    assert all(_disjoint(a, b) for i, a in enumerate(boxes) for b in boxes[i + 1:]), boxes

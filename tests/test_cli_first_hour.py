@@ -91,13 +91,14 @@ def test_ctrl_c_while_planning_says_so_and_writes_nothing(tmp_path, capsys, monk
     from hyperik.planning import plan as planning
 
     plan_mission = planning.plan_mission
-    plan_mission(load_mission(MISSIONS / "truss_20dof.yaml"))  # every import done: Ctrl-C lands in the planning
+    plan_mission(load_mission(MISSIONS / "truss_20dof.yaml"))  # every import done, every kernel loaded
     out = tmp_path / "truss"
     state = {"raised": False, "done": threading.Event(), "planning": threading.Event()}
+    solve = planning._Context.solve
 
-    def planning_starts(*args, **kwargs):
+    def planning_starts(self, *args, **kwargs):  # the nodes: Python around compiled kernels, as most of a plan
         state["planning"].set()
-        return plan_mission(*args, **kwargs)
+        return solve(self, *args, **kwargs)
 
     def ctrl_c(signum, frame):
         if not state["raised"] and not _in_a_callback(frame):
@@ -106,10 +107,10 @@ def test_ctrl_c_while_planning_says_so_and_writes_nothing(tmp_path, capsys, monk
 
     def press() -> None:
         state["planning"].wait(60)
-        while not state["done"].wait(0.1) and not state["raised"]:
+        while not state["done"].wait(0.05) and not state["raised"]:
             os.kill(os.getpid(), signal.SIGINT)
 
-    monkeypatch.setattr(planning, "plan_mission", planning_starts)
+    monkeypatch.setattr(planning._Context, "solve", planning_starts)
     previous = signal.signal(signal.SIGINT, ctrl_c)
     presser = threading.Thread(target=press)
     presser.start()
@@ -163,10 +164,10 @@ def test_ctrl_c_in_report_leaves_the_folder_as_it_was(tmp_path, capsys, monkeypa
     assert run(capsys, "plan", str(MISSIONS / "circle_12dof.yaml"), "--out", str(out), "--no-animation")[0] == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
 
-    def interrupted(*args, **kwargs):  # the plots are written by now, the animation and the page not yet
+    def interrupted(*args, **kwargs):  # the frames are drawn by now, nothing written yet
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("hyperik.report.write_animation", interrupted)
+    monkeypatch.setattr("hyperik.report.save_animation", interrupted)
     code, _, err = run(capsys, "report", str(out))
     assert code == 130 and err == f"hyperik: interrupted; nothing was changed in {out}\n"
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before

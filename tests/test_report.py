@@ -339,3 +339,117 @@ def test_report_renders_in_headless_chromium(built, tmp_path):
     img = matplotlib.image.imread(shot)
     assert img.shape[:2] == (2000, 1200)
     assert_real_image(img, min_colours=50)
+
+
+LAYOUT_PROBE = """<script>
+window.addEventListener("load", function () {
+  var main = document.querySelector("main").getBoundingClientRect();
+  var out = {viewport: window.innerWidth, page: document.documentElement.scrollWidth, mainRight: main.right,
+             summaryRight: document.querySelector("table.summary").getBoundingClientRect().right,
+             hiddenCells: [], boxes: []};
+  document.querySelectorAll("table.summary td").forEach(function (td) {
+    if (td.scrollWidth > td.clientWidth + 1) { out.hiddenCells.push(td.textContent.slice(0, 40)); }
+  });
+  document.querySelectorAll(".scroll").forEach(function (box) {
+    var table = box.querySelector("table"), wide = box.scrollWidth > box.clientWidth;
+    box.scrollLeft = box.scrollWidth;
+    var cell = box.querySelector("tbody tr td"), b = box.getBoundingClientRect();
+    out.boxes.push({cls: table.className, right: b.right, wide: wide, scrolled: box.scrollLeft,
+                    firstLeft: cell.getBoundingClientRect().left - b.left});
+  });
+  document.body.setAttribute("data-layout", JSON.stringify(out));
+});
+</script>"""
+
+
+@pytest.mark.skipif(_browser() is None, reason="no chromium, chromium-browser or google-chrome on PATH")
+def test_report_fits_a_1400_px_window_and_wide_tables_keep_their_first_column(tmp_path):
+    from test_animation import truss_plan
+
+    folder = truss_plan(tmp_path / "truss")
+    summary = json.loads((folder / "summary.json").read_text())
+    summary["worst_clearance"] = "t = 5.767 s: link 10 against truss strut 25: clearance 28.74 mm; " * 4
+    summary["optimizer_seeds_tried"] = list(range(60))
+    (folder / "summary.json").write_text(json.dumps(summary))
+    rows = list(csv.reader((folder / "nodes.csv").read_text().splitlines()))
+    rows[0].append("reason")
+    for row in rows[1:]:
+        row.append("")
+    rows[2][-1] = ("rho: no rho adjustment brings rho_1 into [sqrt 2, 2] L (nearest: 3.2206 L); try: move the "
+                   "target nearer the base or turn its direction, or give another rho target")
+    write_csv(folder / "nodes.csv", rows[0], rows[1:])
+    build_report(folder, animation=False)
+    probe = folder / "probe.html"
+    probe.write_text((folder / "report.html").read_text().replace("</body>", LAYOUT_PROBE + "</body>"))
+    cmd = [_browser(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+           "--disable-background-networking", "--disable-component-update", "--disable-sync",
+           f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1400,1200", "--dump-dom", probe.as_uri()]
+    proc = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=120)
+    found = re.search(r'data-layout="([^"]*)"', proc.stdout)
+    assert found is not None, proc.stderr[-2000:]
+    layout = json.loads(found.group(1).replace("&quot;", '"').replace("&amp;", "&"))
+    assert layout["viewport"] == 1400
+    assert layout["page"] <= layout["viewport"], layout  # no sideways scroll of the page
+    assert layout["summaryRight"] <= layout["mainRight"] + 0.5, layout  # the summary fits the page ...
+    assert layout["hiddenCells"] == [], layout  # ... and wraps its long values rather than hiding them
+    boxes = {b["cls"]: b for b in layout["boxes"]}
+    assert boxes["nodes"]["wide"] and boxes["nodes"]["scrolled"] > 0, layout  # the node table scrolls in its box
+    for box in boxes.values():
+        assert box["right"] <= layout["mainRight"] + 0.5, box
+        assert abs(box["firstLeft"]) <= 1.0, box  # scrolled to its end, a table keeps its first column in view
+
+
+def test_joint_lines_can_be_told_apart():
+    from matplotlib.colors import to_rgb
+
+    t = np.linspace(0, 1, 50)
+    q = np.random.default_rng(2).uniform(-1, 1, (50, 20))
+    fig = plot_joints(t, q, joint_limit_rad=np.pi / 2)
+    lines = [ln for ln in fig.axes[0].lines if ln.get_label().startswith("q")]
+    assert [ln.get_label() for ln in lines] == [f"q{j}" for j in range(1, 21)]
+    colours = [to_rgb(ln.get_color()) for ln in lines]
+    styles = [ln.get_linestyle() for ln in lines]
+    # the two joints of a U-joint share its colour and differ by the line; the ten U-joints' colours differ
+    assert all(colours[2 * u] == colours[2 * u + 1] for u in range(10))
+    assert styles[0::2] == ["-"] * 10 and styles[1::2] == ["--"] * 10
+    own = np.array(colours[0::2])
+    gaps = np.linalg.norm(own[:, None] - own[None], axis=2)[np.triu_indices(10, 1)]
+    assert gaps.min() > 0.15, gaps.min()
+    # the key beside the plot names every joint
+    assert {f"q{j}" for j in range(1, 21)} <= {text.get_text() for text in fig.texts}
+    # forty joints: two panels of ten U-joints each
+    fig = plot_joints(t, np.random.default_rng(2).uniform(-1, 1, (50, 40)))
+    assert [len([ln for ln in ax.lines if ln.get_label().startswith("q")]) for ax in fig.axes] == [20, 20]
+
+
+def test_many_joints_get_a_colour_bar_of_whole_joint_numbers():
+    t = np.linspace(0, 1, 20)
+    fig = plot_joints(t, np.zeros((20, 120)))
+    bar = fig.axes[-1]
+    fig.canvas.draw()
+    ticks = [tick for tick in bar.get_yticks() if 1 <= tick <= 120]
+    assert len(ticks) >= 3 and all(float(tick).is_integer() for tick in ticks), ticks
+    assert all(label.get_text().lstrip("−-").isdigit() for label in bar.get_yticklabels() if label.get_text())
+
+
+def test_snapshots_are_large_and_show_the_truss_and_every_axis_label(tmp_path):
+    from test_animation import truss_plan
+
+    from hyperik.report.stage import plan_stage
+
+    plan = read_plan(truss_plan(tmp_path / "truss"))
+    nodes = plan.nodes
+    stage = plan_stage(plan, np.arange(plan.trajectory.samples)[::40])
+    picture = plot_snapshots(plan.chain, nodes.q_rad, nodes.label, nodes.t_s, plan.number("link_radius_m"),
+                             plan.scene.vertices, plan.scene.faces, nodes.p_target, plan.trajectory.p_base_tip,
+                             k_target=nodes.k_target, clearance_m=nodes.clearance_m, margin_m=0.01, stage=stage)
+    height, width, _ = picture.rgb.shape
+    assert width >= 1200 and height >= 1100  # four panels of 640 x 560 px and the heading
+    # the truss is drawn opaque enough to see: many pixels of its steel grey, darker than the axes' panes
+    rgb = picture.rgb.reshape(-1, 3).astype(float) / 255
+    grey = (np.ptp(rgb, axis=1) < 0.2) & (rgb.mean(axis=1) < 0.75) & (rgb[:, 2] > rgb[:, 0])
+    assert grey.mean() > 0.01, grey.mean()
+    # every tick label and axis label of the 3-D view lies inside its panel
+    renderer = stage.fig.canvas.get_renderer()
+    box, panel = stage.ax.get_tightbbox(renderer), stage.fig.bbox
+    assert panel.x0 <= box.x0 and box.x1 <= panel.x1 and panel.y0 <= box.y0 and box.y1 <= panel.y1, (box, panel)

@@ -353,3 +353,39 @@ def test_without_dask_the_scheduler_option_names_the_extra(tmp_path, monkeypatch
     assert main(args) == 2
     assert "pip install 'hyperik[dask]'" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_the_plots_label_each_quantity_with_its_own_unit(local_sweep):
+    from hyperik.sweep.plots import plot_against_key, plot_heatmaps
+    from hyperik.sweep.table import read_results
+
+    results = read_results(local_sweep)
+    fig = plot_against_key(results, 1)
+    panels = {ax.get_title(): ax for ax in fig.axes if ax.get_title()}
+    assert panels["max position error at the nodes"].get_ylabel() == "position error (m)"
+    assert panels["max position error at the nodes"].get_yscale() == "log"  # errors of 1e-16 m and so
+    assert panels["time solving the nodes (IK and clearance search)"].get_ylabel() == "time (s)"
+    assert panels["duration of the motion"].get_ylabel() == "duration (s)"
+    # no label puts a unit after a column name that carries another ("max_position_error_m (mm)")
+    labels = [ax.get_ylabel() for ax in fig.axes] + [ax.get_ylabel() for ax in plot_heatmaps(results).axes]
+    assert not [label for label in labels if "_m (" in label or "_s (" in label], labels
+    # the swept values are the ticks of the key's axis, written as given
+    fig.canvas.draw()
+    ticks = [t.get_text() for t in panels["duration of the motion"].get_xticklabels()]
+    assert ticks == ["0.02", "0.025", "0.03"]
+
+
+def test_a_plan_loads_its_kernels_before_timing_its_first_node(monkeypatch):
+    """The solve times of a sweep's cases (and of any plan) leave out the kernels' loading in a fresh worker
+    process, which is not solving: the plan loads them in a stage of its own before the first node."""
+    from hyperik.mission import load_mission
+    from hyperik.planning import plan as planning
+
+    calls = []
+    load, solve = planning._load_kernels, planning._Context.solve
+    monkeypatch.setattr(planning, "_load_kernels", lambda ctx: calls.append("kernels") or load(ctx))
+    monkeypatch.setattr(planning._Context, "solve",
+                        lambda self, *args, **kwargs: calls.append("node") or solve(self, *args, **kwargs))
+    plan = planning.plan_mission(load_mission(CIRCLE))
+    assert plan.success and calls[0] == "kernels" and calls[1:] == ["node"] * len(plan.nodes)
+    assert plan.stage_times_s["kernels_s"] > 0 and plan.compile_s >= 0

@@ -116,6 +116,13 @@ def test_viewer_draws_in_headless_chromium_without_errors(truss_report, tmp_path
     assert attrs["state"] == "frame 0"
     left, top, width, height = (int(v) for v in attrs["rect"].split(","))
     assert width > 600 and height > 400
+    # the four node labels are drawn, none covering another, all on the canvas
+    boxes = [tuple(int(v) for v in box.split(",")) for box in attrs["labels"].split(";")]
+    assert len(boxes) == 4
+    for i, a in enumerate(boxes):
+        assert 0 <= a[0] and a[2] <= width and 0 <= a[1] and a[3] <= height, a
+        for b in boxes[i + 1:]:
+            assert min(a[2], b[2]) <= max(a[0], b[0]) or min(a[3], b[3]) <= max(a[1], b[1]), (a, b)
 
     shots = {}
     for name, address in (("start", uri), ("node3", uri + "#node=3")):

@@ -20,6 +20,8 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
+from matplotlib.lines import Line2D
+from matplotlib.transforms import IdentityTransform
 from PIL import Image
 
 from hyperik.atomic import atomic_write_bytes
@@ -27,7 +29,14 @@ from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import forward_kinematics
 from hyperik.report.plan_files import PlanFiles
 from hyperik.report.stage import Stage, plan_stage
-from hyperik.report.view3d import ARM_COLOUR, CLASH_COLOUR, NEAR_COLOUR, clearance_colour, clearance_text
+from hyperik.report.view3d import (
+    ARM_COLOUR,
+    CLASH_COLOUR,
+    NEAR_COLOUR,
+    clearance_colour,
+    clearance_text,
+    on_screen,
+)
 
 __all__ = ["ARM_COLOUR", "CLASH_COLOUR", "NEAR_COLOUR", "clearance_colour", "frame_duration_s", "frame_rows",
            "render_frames", "save_animation", "write_animation"]
@@ -65,26 +74,33 @@ def frame_duration_s(duration_s: float, frames: int) -> float:
 
 def render_frames(plan: PlanFiles, rows: np.ndarray, stage: Stage | None = None) -> Iterator[Image.Image]:
     """Yield one RGB image per trajectory row in ``rows`` of the plan, drawn on ``stage`` (by default the
-    plan's, :func:`hyperik.report.stage.plan_stage`)."""
+    plan's, :func:`hyperik.report.stage.plan_stage`).
+
+    The view does not move, so every point the frames show is put on the screen once, before the first frame,
+    and the moving parts are drawn as flat lines in screen pixels (no 3-D projection per frame)."""
     traj, chain = plan.trajectory, plan.chain
     stage = stage if stage is not None else plan_stage(plan, rows)
+    m = chain.n_ujoints + 1
     arms = forward_kinematics(chain, traj.q_rad[rows]).p_base_points  # (F, M+1, 3)
+    arms_px = on_screen(stage.ax, arms.reshape(-1, 3)).reshape(len(rows), m, 2)
+    path_px = on_screen(stage.ax, traj.p_base_tip)
     margin = plan.number("clearance_margin_m")
-    ax, width = stage.ax, stage.arm_width_pt
-    trail, = ax.plot([], [], [], color="#805ad5", lw=1.6, animated=True)
-    arm, = ax.plot([], [], [], lw=width, marker="o", ms=max(2.0, 0.55 * width), mfc="#1a365d", mec="none",
-                   solid_capstyle="round", solid_joinstyle="round", animated=True)
-    tip, = ax.plot([], [], [], ls="none", marker="o", ms=6, color="#e53e3e", animated=True)
+    fig, width = stage.fig, stage.arm_width_pt
+    flat = {"transform": IdentityTransform(), "animated": True}
+    trail = fig.add_artist(Line2D([], [], color="#805ad5", lw=1.6, **flat))
+    arm = fig.add_artist(Line2D([], [], lw=width, marker="o", ms=max(2.0, 0.55 * width), mfc="#1a365d",
+                                mec="none", solid_capstyle="round", solid_joinstyle="round", **flat))
+    tip = fig.add_artist(Line2D([], [], ls="none", marker="o", ms=6, color="#e53e3e", **flat))
     duration = float(traj.t_s[-1] - traj.t_s[0]) if traj.samples else 0.0
     try:
         for f, row in enumerate(rows):
             clearance = float(traj.clearance_m[row])
             colour = clearance_colour(clearance, margin)
-            trail.set_data_3d(*traj.p_base_tip[: row + 1].T)
-            arm.set_data_3d(*arms[f].T)
+            trail.set_data(*path_px[: row + 1].T)
+            arm.set_data(*arms_px[f].T)
             arm.set_color(colour)
             arm.set_markerfacecolor("#1a365d")
-            tip.set_data_3d(*arms[f][-1:].T)
+            tip.set_data(*arms_px[f][-1:].T)
             status = f"t = {traj.t_s[row]:.2f} of {duration:.2f} s    {clearance_text(clearance, margin)}"
             yield stage.picture([trail, arm, tip], plan.mission_name, status,
                                 colour if colour != ARM_COLOUR else "#262626")

@@ -38,14 +38,21 @@ h1 { font-size: 1.7em; margin: 0 0 4px; } h2 { font-size: 1.25em; margin: 30px 0
 .banner { padding: 14px 18px; border-radius: 8px; font-size: 1.15em; font-weight: 600; margin: 12px 0 20px; }
 .banner.ok { background: #e3f5e8; color: #17622f; border: 2px solid #5cb97a; }
 .banner.fail { background: #fde8e7; color: #8e1c17; border: 2px solid #e0625a; }
-.banner .why { display: block; font-weight: 400; font-size: 0.9em; margin-top: 4px; }
+.banner .why { display: block; font-weight: 400; font-size: 0.9em; margin-top: 4px; overflow-wrap: anywhere; }
 table { border-collapse: collapse; background: #fff; font-size: 0.88em; }
 th, td { border: 1px solid #d9dde4; padding: 4px 8px; text-align: right; white-space: nowrap; }
 th { background: #eef1f5; } td.l, th.l { text-align: left; }
 table.nodes th { white-space: normal; max-width: 9em; vertical-align: bottom; }
-table.summary td:first-child { text-align: left; color: #4a5263; }
+table.nodes td.note { white-space: normal; min-width: 16em; max-width: 36em; }
+table.summary { width: 100%; table-layout: fixed; }
+table.summary td:first-child { width: 17em; text-align: left; color: #4a5263; }
+table.summary td.l { white-space: normal; overflow-wrap: anywhere; }
 tr.bad td { background: #fff1f0; } tr.inserted td { color: #6b7280; font-style: italic; }
 .scroll { overflow-x: auto; max-width: 100%; }
+.scroll th:first-child, .scroll td:first-child { position: sticky; left: 0; z-index: 1;
+       box-shadow: inset -1px 0 0 #b9c0cc; }
+.scroll td:first-child { background: #fff; } .scroll th:first-child { background: #eef1f5; }
+.scroll tr.bad td:first-child { background: #fff1f0; }
 figure { margin: 0 0 22px; background: #fff; padding: 10px; border: 1px solid #d9dde4; border-radius: 6px; }
 figure img, figure video { max-width: 100%; height: auto; display: block; margin: 0 auto; }
 figcaption { color: #5a6372; font-size: 0.9em; margin-top: 6px; text-align: center; }
@@ -148,9 +155,9 @@ def _node_rows(plan: PlanFiles) -> str:
             _cell(nodes.default_clearance_m[i], 1e3, ".4g"),
             escape(_group_list(nodes.psi_rad[i], 180 / math.pi)),
             escape(_group_list(nodes.rho[i], 1.0)),
-            escape(nodes.reason[i]),
         ]
-        rows.append(f"<tr{cls}>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
+        rows.append(f"<tr{cls}>" + "".join(f"<td>{c}</td>" for c in cells)
+                    + f'<td class="l note">{escape(nodes.reason[i])}</td></tr>')
     return "\n".join(rows)
 
 

@@ -19,7 +19,7 @@ from matplotlib.lines import Line2D
 from matplotlib.ticker import MaxNLocator
 from matplotlib.transforms import IdentityTransform
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
-from PIL import Image, ImageColor, ImageDraw, ImageFont
+from PIL import Image, ImageDraw, ImageFont
 
 from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.report.plan_files import PlanFiles
@@ -67,24 +67,26 @@ class Stage:
             (self.ax if artist.axes is self.ax else self.fig).draw_artist(artist)
         image = Image.frombytes("RGB", canvas.get_width_height(), canvas.buffer_rgba(), "raw", "RGBX")
         width, height = self.fig.bbox.width, self.fig.bbox.height
-        for text, weight, size_pt, fill, y in ((heading, "bold", HEADING_PT, "#1a1a1a", 0.035),
-                                               (line, "normal", LINE_PT, colour, 0.085)):
-            if text:
-                mask = _text_mask(text, weight, size_pt)
-                at = (round(0.02 * width), round(y * height - mask.size[1] / 2))
-                image.paste(ImageColor.getrgb(fill), (*at, at[0] + mask.size[0], at[1] + mask.size[1]), mask)
+        if heading:  # the same on many pictures: its patch is made once
+            patch, mask = _heading_patch(heading)
+            image.paste(patch, (round(0.02 * width), round(0.035 * height - mask.size[1] / 2)), mask)
+        if line:  # a new text on every picture: drawn at once
+            ImageDraw.Draw(image).text((0.02 * width, 0.085 * height), line, font=_font("normal", LINE_PT),
+                                       anchor="lm", fill=colour)
         return image
 
 
+HEADING_COLOUR = "#1a1a1a"
+
+
 @lru_cache(maxsize=64)
-def _text_mask(text: str, weight: str, size_pt: int) -> Image.Image:
-    """``text`` in matplotlib's own sans-serif font as an 8-bit mask, rendered once (a heading that every
-    frame repeats costs nothing after the first)."""
-    font = _font(weight, size_pt)
+def _heading_patch(text: str) -> tuple[Image.Image, Image.Image]:
+    """``text`` in matplotlib's own bold sans-serif font: a patch of its colour and its 8-bit mask."""
+    font = _font("bold", HEADING_PT)
     ascent, descent = font.getmetrics()
     mask = Image.new("L", (round(font.getlength(text)) + 2, ascent + descent), 0)
     ImageDraw.Draw(mask).text((0, 0), text, font=font, fill=255)
-    return mask
+    return Image.new("RGB", mask.size, HEADING_COLOUR), mask
 
 
 @lru_cache(maxsize=4)

@@ -134,7 +134,11 @@ def plot_against_key(results: SweepResults, index: int) -> Figure:
 
 
 def _key_axis(ax, key: str, where: np.ndarray, labels: list[str] | None) -> None:
+    """The swept key's axis: a tick at each value swept (its text as given), where there are few enough to
+    read; else, for numbers, matplotlib's own ticks."""
     ax.set_xlabel(key, fontsize=9)
+    if labels is None and len(where) <= MAX_CELL_LABELS:
+        labels = [f"{x:g}" for x in where]
     if labels is not None:
         ax.set_xticks(where, labels, rotation=30 if max(len(s) for s in labels) > 6 else 0, fontsize=8)
     ax.grid(alpha=0.3)

@@ -4,8 +4,9 @@
 // arm (its links as thick lines U1..UM, T). Drag to rotate, shift-drag or right-drag to pan, the wheel to
 // zoom; the slider, the play button and the node buttons choose the time, and so does the address
 // (report.html#node=<label> or #t=<seconds>). After each drawing the canvas carries data-drawn (the number of
-// primitives); after the first, data-ink (the share of pixels not of the background), data-rect (its place in
-// the page, CSS pixels) and data-state (what it shows). Errors are listed in #viewer-errors.
+// primitives) and data-labels (the boxes of the node labels, "x0,y0,x1,y1;...", CSS pixels of the canvas);
+// after the first, data-ink (the share of pixels not of the background), data-rect (its place in the page,
+// CSS pixels) and data-state (what it shows). Errors are listed in #viewer-errors.
 (function () {
   "use strict";
   var errors = document.getElementById("viewer-errors");
@@ -154,10 +155,6 @@
         ctx.moveTo(pts[0][0], pts[0][1] - r); ctx.lineTo(pts[0][0] + r, pts[0][1]);
         ctx.lineTo(pts[0][0], pts[0][1] + r); ctx.lineTo(pts[0][0] - r, pts[0][1]);
         ctx.closePath(); ctx.fill(); ctx.stroke();
-        if (!it.node.inserted) {
-          ctx.fillStyle = "#333"; ctx.font = "12px sans-serif";
-          ctx.fillText(it.node.label, pts[0][0] + r + 3, pts[0][1] - r);
-        }
         break;
       }
       case "link":
@@ -177,6 +174,53 @@
         ctx.fillRect(pts[0][0] - 6, pts[0][1] - 6, 12, 12);
         break;
     }
+  }
+
+  // Node labels, drawn over everything and placed so that none covers another, a target or leaves the canvas:
+  // each in turn takes the first free place around its target (up right, right, down right, up, down, up left,
+  // left, down left), one label height away, then two, ... six; where none is free, the place that overlaps
+  // least. A label that stands off its target gets a leader line. (hyperik.report.view3d.place_labels places
+  // the animation's labels the same way.)
+  var LABEL_DIRECTIONS = [[1, -1], [1, 0], [1, 1], [0, -1], [0, 1], [-1, -1], [-1, 0], [-1, 1]];
+  function shared(a, b) {
+    var w = Math.min(a[2], b[2]) - Math.max(a[0], b[0]), h = Math.min(a[3], b[3]) - Math.max(a[1], b[1]);
+    return Math.max(w, 0) * Math.max(h, 0);
+  }
+  function drawLabels(items, width, height) {
+    var targets = items.filter(function (it) { return it.kind === "target"; });
+    var marks = targets.map(function (it) {
+      var q = it.pts[0]; return [q[0] - 7, q[1] - 7, q[0] + 7, q[1] + 7];
+    });
+    var placed = [], bounds = [0, 0, width, height];
+    ctx.font = "12px sans-serif"; ctx.textBaseline = "middle";
+    targets.forEach(function (it) {
+      if (it.node.inserted) { return; }
+      var q = it.pts[0], w = ctx.measureText(it.node.label).width + 4, h = 15, best = null, bestCost = Infinity;
+      for (var ring = 1; ring <= 6 && bestCost > 0; ring++) {
+        var gap = ring * h * 0.8;
+        for (var d = 0; d < LABEL_DIRECTIONS.length && bestCost > 0; d++) {
+          var dx = LABEL_DIRECTIONS[d][0], dy = LABEL_DIRECTIONS[d][1];
+          var cx = q[0] + dx * (gap + w / 2), cy = q[1] + dy * (gap + h / 2);
+          var box = [cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2];
+          var cost = w * h - shared(box, bounds);
+          placed.concat(marks).forEach(function (other) { cost += shared(box, other); });
+          if (cost < bestCost) { best = { box: box, ring: ring }; bestCost = cost; }
+        }
+      }
+      placed.push(best.box);
+      if (best.ring > 1) {  // a leader from the target to the nearest point of its label
+        var ex = Math.max(best.box[0], Math.min(q[0], best.box[2]));
+        var ey = Math.max(best.box[1], Math.min(q[1], best.box[3]));
+        ctx.strokeStyle = "rgba(80,80,80,0.8)"; ctx.lineWidth = 1;
+        ctx.beginPath(); ctx.moveTo(q[0], q[1]); ctx.lineTo(ex, ey); ctx.stroke();
+      }
+      ctx.fillStyle = "rgba(251,252,253,0.85)";
+      ctx.fillRect(best.box[0], best.box[1], best.box[2] - best.box[0], best.box[3] - best.box[1]);
+      ctx.fillStyle = it.chosen ? "#c53030" : "#222";
+      ctx.fillText(it.node.label, best.box[0] + 2, (best.box[1] + best.box[3]) / 2);
+    });
+    ctx.textBaseline = "alphabetic";
+    return placed;
   }
 
   function drawTriad(p, width, height) {
@@ -230,9 +274,11 @@
     var p = projector(width, height);
     var items = collect(p);
     items.forEach(drawItem);
+    var labelled = drawLabels(items, width, height);
     drawTriad(p, width, height);
     if (label) { label.textContent = describe(); }
     canvas.dataset.drawn = String(items.length);
+    canvas.dataset.labels = labelled.map(function (b) { return b.map(Math.round).join(","); }).join(";");
   }
 
   function measureInk() {
