@@ -57,7 +57,7 @@ def test_the_work_clock_leaves_a_compile_out_and_the_compile_is_counted():
     compile_s = jit.compile_time_s() - compiled_before
     wall_s, work_s = time.perf_counter() - wall_0, jit.work_clock() - work_0
     assert compile_s > 0.01  # (numba takes tens of milliseconds at least for any function)
-    assert work_s == pytest.approx(wall_s - compile_s, abs=1e-6)
+    assert work_s == pytest.approx(wall_s - compile_s, abs=2e-3)  # (the clocks are read one after the other)
     t0 = jit.work_clock()
     assert kernel(3.0) == 8.5  # compiled: nothing more counted
     assert jit.compile_time_s() == compiled_before + compile_s and jit.work_clock() >= t0

@@ -10,13 +10,19 @@ same to a plan folder whole or not at all (``hyperik report``): an interrupted r
 from __future__ import annotations
 
 import shutil
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 from hyperik.atomic import atomic_directory, atomic_write_bytes
-from hyperik.report.animation import frame_rows, render_frames, save_animation, write_animation
+from hyperik.report import forked
+from hyperik.report.animation import (
+    encode_animation,
+    frame_rows,
+    render_frames,
+    save_animation,
+    write_animation,
+)
 from hyperik.report.html import render_report
 from hyperik.report.plan_files import PlanFiles, read_plan
 from hyperik.report.plots import NodeMarks, plot_clearance, plot_end_effector, plot_joints, plot_velocity
@@ -80,26 +86,26 @@ def build_report(plan_dir: Path | str, animation: bool = True) -> list[Path]:
     the animation (``animation.mp4`` or ``animation.gif``, unless ``animation`` is False or the folder has no
     trajectory) and ``report.html`` in ``plan_dir`` from its files; return the paths written.
 
-    matplotlib draws in this thread: the still 3-D view once (:func:`hyperik.report.stage.plan_stage`), the
-    animation's frames on it, then the plots; Pillow encodes the animation and the PNGs in a second thread
-    meanwhile (it lets go of Python's lock while it works), so that on two cores the encoding costs little.
+    The still 3-D view is drawn once (:func:`hyperik.report.stage.plan_stage`); then the animation is drawn
+    and encoded in a forked child process (:mod:`hyperik.report.forked`; where the platform does not fork,
+    here, after the plots) while this process draws the plots and the snapshots on its own copy of the view.
     """
     plan = read_plan(plan_dir)
     samples = plan.trajectory.samples
     rows = frame_rows(plan.trajectory.t_s) if samples else []
     stage = plan_stage(plan, rows)  # the snapshots and the animation draw on one still view
-    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="hyperik-encode") as encoder:
-        movie = None
-        if animation and samples:
-            movie = encoder.submit(save_animation, plan, list(render_frames(plan, rows, stage)))
-        encoding = {file: encoder.submit(encode_png, rgb) for file, rgb in draw_pictures(plan, stage).items()}
-        images = {file: _write_png(plan.plan_dir / file, job.result()) for file, job in encoding.items()}
-        movie_path = movie.result() if movie is not None else None
+    movie = None
+    if animation and samples:
+        movie = forked.start(lambda: encode_animation(plan, list(render_frames(plan, rows, stage))))
+    try:
+        images = draw_plots(plan, stage)
+        clip = movie.result() if movie is not None else None
+    finally:
+        if movie is not None:
+            movie.stop()
     written = [plan.plan_dir / name for name in images]
-    clip = None
-    if movie_path is not None:
-        clip = (movie_path.name, movie_path.read_bytes())
-        written.append(movie_path)
+    if clip is not None:
+        written.append(save_animation(plan, *clip))
     html_path = plan.plan_dir / REPORT_HTML
     atomic_write_bytes(html_path, render_report(plan, images, clip, viewer_html(plan)).encode("utf-8"))
     return written + [html_path]

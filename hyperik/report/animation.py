@@ -38,8 +38,18 @@ from hyperik.report.view3d import (
     on_screen,
 )
 
-__all__ = ["ARM_COLOUR", "CLASH_COLOUR", "NEAR_COLOUR", "clearance_colour", "frame_duration_s", "frame_rows",
-           "render_frames", "save_animation", "write_animation"]
+__all__ = [
+    "ARM_COLOUR",
+    "CLASH_COLOUR",
+    "NEAR_COLOUR",
+    "clearance_colour",
+    "encode_animation",
+    "frame_duration_s",
+    "frame_rows",
+    "render_frames",
+    "save_animation",
+    "write_animation",
+]
 
 ANIMATION_GIF = "animation.gif"
 ANIMATION_MP4 = "animation.mp4"
@@ -164,7 +174,8 @@ def write_animation(plan: PlanFiles, fmt: str | None = None, max_frames: int = M
     traj = plan.trajectory
     if traj.samples == 0:
         raise InvalidInputError("trajectory.csv: no samples to animate")
-    return save_animation(plan, list(render_frames(plan, frame_rows(traj.t_s, max_frames), stage)), fmt)
+    frames = list(render_frames(plan, frame_rows(traj.t_s, max_frames), stage))
+    return save_animation(plan, *encode_animation(plan, frames, fmt))
 
 
 def _check_format(fmt: str | None) -> None:
@@ -172,25 +183,27 @@ def _check_format(fmt: str | None) -> None:
         raise InvalidInputError(f"fmt: must be 'mp4', 'gif' or None, got {fmt!r}")
 
 
-def save_animation(plan: PlanFiles, frames: list[Image.Image], fmt: str | None = None) -> Path:
-    """Encode ``frames`` (:func:`render_frames` of the plan) as :func:`write_animation` says, write the file
-    into the plan's folder and return its path.  Pillow and ffmpeg do the work, so this may run in a thread
-    while matplotlib draws something else."""
+def encode_animation(plan: PlanFiles, frames: list[Image.Image], fmt: str | None = None) -> tuple[str, bytes]:
+    """``frames`` (:func:`render_frames` of the plan) encoded as :func:`write_animation` says: the file name
+    (``animation.mp4`` or ``animation.gif``) and its bytes."""
     _check_format(fmt)
     traj = plan.trajectory
     frame_s = frame_duration_s(float(traj.t_s[-1] - traj.t_s[0]), len(frames))
     ffmpeg = shutil.which("ffmpeg") if fmt != "gif" else None
     if fmt == "mp4" and ffmpeg is None:
         raise InvalidInputError("fmt: mp4 needs ffmpeg on the PATH")
-    data, name = None, ANIMATION_GIF
     if ffmpeg is not None:
         try:
-            data, name = mp4_bytes(frames, frame_s, ffmpeg), ANIMATION_MP4
+            return ANIMATION_MP4, mp4_bytes(frames, frame_s, ffmpeg)
         except OSError:
             if fmt == "mp4":
                 raise
-    if data is None:
-        data = gif_bytes(frames, frame_s, (ARM_COLOUR, NEAR_COLOUR, CLASH_COLOUR))
+    return ANIMATION_GIF, gif_bytes(frames, frame_s, (ARM_COLOUR, NEAR_COLOUR, CLASH_COLOUR))
+
+
+def save_animation(plan: PlanFiles, name: str, data: bytes) -> Path:
+    """Write the animation file ``name`` (:data:`ANIMATION_FILES`) with ``data`` into the plan's folder,
+    atomically, remove an older one of the other format and return its path."""
     path = plan.plan_dir / name
     atomic_write_bytes(path, data)
     for other in ANIMATION_FILES:

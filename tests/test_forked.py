@@ -1,0 +1,64 @@
+"""Work in a forked child process: the report's animation is drawn there while the plots are drawn here."""
+
+import os
+
+import pytest
+
+from hyperik.report import build_report, forked
+
+needs_fork = pytest.mark.skipif(not forked.can_fork(), reason="this process cannot fork (not Linux, or threads)")
+
+
+@needs_fork
+def test_a_child_hands_back_what_its_work_returns():
+    parent = os.getpid()
+    job = forked.start(lambda: (os.getpid(), b"x" * 3_000_000))  # larger than a pipe holds at once
+    assert job.pid is not None
+    pid, data = job.result()
+    assert pid != parent and data == b"x" * 3_000_000
+    with pytest.raises(ChildProcessError):
+        os.waitpid(job.pid or pid, 0)  # reaped
+
+
+@needs_fork
+def test_work_that_fails_in_the_child_is_done_again_here_and_raises_here():
+    calls = []
+
+    def work():
+        calls.append(os.getpid())
+        raise ValueError("bad plan")
+
+    job = forked.start(work)
+    with pytest.raises(ValueError, match="bad plan"):
+        job.result()
+    assert calls == [os.getpid()]  # (the child's call is in the child's memory)
+
+
+@needs_fork
+def test_a_job_whose_result_is_not_wanted_is_stopped_and_reaped():
+    import time
+
+    job = forked.start(lambda: time.sleep(30))
+    pid = job.pid
+    job.stop()
+    with pytest.raises(ChildProcessError):
+        os.waitpid(pid, 0)
+
+
+def test_without_fork_the_work_runs_here(monkeypatch):
+    monkeypatch.setattr(forked, "can_fork", lambda: False)
+    job = forked.start(lambda: os.getpid())
+    assert job.pid is None and job.result() == os.getpid()
+
+
+@needs_fork
+def test_the_report_is_the_same_with_the_animation_drawn_in_a_child(tmp_path, monkeypatch):
+    from test_report import make_plan
+
+    parallel = make_plan(tmp_path / "parallel")
+    build_report(parallel)
+    monkeypatch.setattr(forked, "can_fork", lambda: False)
+    here = make_plan(tmp_path / "here")
+    build_report(here)
+    for name in sorted(p.name for p in here.iterdir()):
+        assert (parallel / name).read_bytes() == (here / name).read_bytes(), name
