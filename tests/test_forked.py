@@ -1,4 +1,5 @@
-"""Work in a forked child process: the report's animation is drawn there while the plots are drawn here."""
+"""Work in a forked child process: the report's snapshots and animation are drawn there while the time plots are
+drawn here."""
 
 import os
 
@@ -52,7 +53,7 @@ def test_without_fork_the_work_runs_here(monkeypatch):
 
 
 @needs_fork
-def test_the_report_is_the_same_with_the_animation_drawn_in_a_child(tmp_path, monkeypatch):
+def test_the_report_is_the_same_with_the_snapshots_and_animation_drawn_in_a_child(tmp_path, monkeypatch):
     from test_report import make_plan
 
     parallel = make_plan(tmp_path / "parallel")

@@ -33,18 +33,19 @@ from hyperik.report.viewer import viewer_html
 
 REPORT_HTML = "report.html"
 
-__all__ = ["REPORT_HTML", "build_report", "draw_pictures", "draw_plots", "read_plan", "rebuild_report",
+__all__ = ["REPORT_HTML", "build_report", "draw_plots", "read_plan", "rebuild_report", "snapshots", "time_plots",
            "write_animation"]
 
 
-def draw_pictures(plan: PlanFiles, stage: Stage | None = None) -> dict[str, np.ndarray]:
-    """The pixels (H, W, 3) uint8 of the five pictures of ``plan`` by file name, drawn but not encoded.  The
-    snapshots are drawn on ``stage`` (by default the plan's still view,
-    :func:`hyperik.report.stage.plan_stage`)."""
+SNAPSHOTS = "snapshots.png"
+
+
+def time_plots(plan: PlanFiles) -> dict[str, np.ndarray]:
+    """The pixels (H, W, 3) uint8 of the four time plots of ``plan`` by file name: ``joints.png``,
+    ``end_effector.png``, ``clearance.png`` and ``velocity.png``."""
     traj, nodes = plan.trajectory, plan.nodes
     marks = NodeMarks(nodes.t_s, nodes.label, nodes.inserted)
     name = plan.mission_name
-    scene = plan.scene
     figures = {
         "joints.png": lambda: plot_joints(traj.t_s, traj.q_rad, marks, plan.joint_limit_rad,
                                           title=f"Joint angles: {name}"),
@@ -59,21 +60,27 @@ def draw_pictures(plan: PlanFiles, stage: Stage | None = None) -> dict[str, np.n
                                               plan.number("max_joint_acceleration_rad_s2"), marks,
                                               title=f"Joint velocity and acceleration: {name}"),
     }
-    pictures = {file: rendered(make()) for file, make in figures.items()}  # one figure alive at a time
-    pictures["snapshots.png"] = plot_snapshots(
+    return {file: rendered(make()) for file, make in figures.items()}  # one figure alive at a time
+
+
+def snapshots(plan: PlanFiles, stage: Stage | None = None) -> np.ndarray:
+    """The pixels (H, W, 3) uint8 of ``snapshots.png``, drawn on ``stage`` (by default the plan's still view,
+    :func:`hyperik.report.stage.plan_stage`)."""
+    traj, nodes, scene = plan.trajectory, plan.nodes, plan.scene
+    return plot_snapshots(
         plan.chain, nodes.q_rad, nodes.label, nodes.t_s, plan.number("link_radius_m"),
         None if scene is None else scene.vertices, None if scene is None else scene.faces,
-        nodes.p_target, traj.p_base_tip, title=f"The arm at the nodes: {name}", k_target=nodes.k_target,
-        inserted=nodes.inserted, clearance_m=nodes.clearance_m, margin_m=plan.number("clearance_margin_m"),
+        nodes.p_target, traj.p_base_tip, title=f"The arm at the nodes: {plan.mission_name}",
+        k_target=nodes.k_target, inserted=nodes.inserted, clearance_m=nodes.clearance_m,
+        margin_m=plan.number("clearance_margin_m"),
         stage=stage if stage is not None else plan_stage(plan, frame_rows(traj.t_s) if traj.samples else []),
     ).rgb
-    return pictures
 
 
 def draw_plots(plan: PlanFiles, stage: Stage | None = None) -> dict[str, bytes]:
-    """Write the five PNGs of ``plan`` (:func:`draw_pictures`) into its folder; return their bytes by file
-    name."""
-    return {file: _write_png(plan.plan_dir / file, encode_png(rgb)) for file, rgb in draw_pictures(plan, stage).items()}
+    """Write the five PNGs of ``plan`` into its folder; return their bytes by file name."""
+    pictures = {**time_plots(plan), SNAPSHOTS: snapshots(plan, stage)}
+    return {file: _write_png(plan.plan_dir / file, encode_png(rgb)) for file, rgb in pictures.items()}
 
 
 def _write_png(path: Path, data: bytes) -> bytes:
@@ -86,23 +93,28 @@ def build_report(plan_dir: Path | str, animation: bool = True) -> list[Path]:
     the animation (``animation.mp4`` or ``animation.gif``, unless ``animation`` is False or the folder has no
     trajectory) and ``report.html`` in ``plan_dir`` from its files; return the paths written.
 
-    The still 3-D view is drawn once (:func:`hyperik.report.stage.plan_stage`); then the animation is drawn
-    and encoded in a forked child process (:mod:`hyperik.report.forked`; where the platform does not fork,
-    here, after the plots) while this process draws the plots and the snapshots on its own copy of the view.
+    The still 3-D view is drawn once (:func:`hyperik.report.stage.plan_stage`); then the pictures drawn on it,
+    the snapshots and the animation, are drawn and encoded in a forked child process
+    (:mod:`hyperik.report.forked`; where the platform does not fork, here, after the plots) while this
+    process draws the time plots.
     """
     plan = read_plan(plan_dir)
     samples = plan.trajectory.samples
     rows = frame_rows(plan.trajectory.t_s) if samples else []
     stage = plan_stage(plan, rows)  # the snapshots and the animation draw on one still view
-    movie = None
-    if animation and samples:
-        movie = forked.start(lambda: encode_animation(plan, list(render_frames(plan, rows, stage))))
+    animate = animation and samples > 0
+
+    def on_stage() -> tuple[bytes, tuple[str, bytes] | None]:
+        clip = encode_animation(plan, list(render_frames(plan, rows, stage))) if animate else None
+        return encode_png(snapshots(plan, stage)), clip
+
+    job = forked.start(on_stage)
     try:
-        images = draw_plots(plan, stage)
-        clip = movie.result() if movie is not None else None
+        images = {file: _write_png(plan.plan_dir / file, encode_png(rgb)) for file, rgb in time_plots(plan).items()}
+        images[SNAPSHOTS], clip = job.result()
     finally:
-        if movie is not None:
-            movie.stop()
+        job.stop()
+    _write_png(plan.plan_dir / SNAPSHOTS, images[SNAPSHOTS])
     written = [plan.plan_dir / name for name in images]
     if clip is not None:
         written.append(save_animation(plan, *clip))
