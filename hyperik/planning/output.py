@@ -21,6 +21,7 @@ import numpy as np
 
 from hyperik import __version__
 from hyperik.atomic import atomic_directory
+from hyperik.heap import frozen_heap
 from hyperik.jit import work_clock
 from hyperik.kinematics.layout import Layout
 from hyperik.planning.plan import Plan
@@ -76,7 +77,7 @@ def run_times(plan: Plan, report_s: float | None = None) -> dict:
     """How long the run of ``plan`` took on this machine (s), without the one-time compile of the kernels,
     which is ``compile_s`` on its own: ``planning_s`` the whole plan, ``solve_time_s`` its nodes' solves
     (IK and clearance search), ``stage_times_s`` by stage, ``node_solve_times_s`` each node's, and
-    ``report_s`` the report (None where none was built)."""
+    ``report_s`` the report, the import of its libraries included (None where none was built)."""
     return {
         "planning_s": plan.planning_s,
         "compile_s": plan.compile_s,
@@ -168,10 +169,11 @@ def write_plan(plan: Plan, out_dir: Path, mission_text: str, with_report: bool =
             (tmp / "failure.txt").write_text(f"{plan.reason}\n", encoding="utf-8")
         report_s = None
         if with_report and plan.success:
-            from hyperik.report import build_report
+            t0 = work_clock()  # the report's time holds its imports (matplotlib, Pillow): a plan without one skips them
+            with frozen_heap():  # the plan's objects left out of the collector's passes over matplotlib's
+                from hyperik.report import build_report
 
-            t0 = work_clock()
-            build_report(tmp, animation=animation)
+                build_report(tmp, animation=animation)
             report_s = work_clock() - t0
         (tmp / RUN_TIMES_JSON).write_text(json.dumps(run_times(plan, report_s), indent=2) + "\n", encoding="utf-8")
     return dest

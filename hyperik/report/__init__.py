@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from hyperik.atomic import atomic_directory, atomic_write_bytes
+from hyperik.heap import frozen_heap
 from hyperik.report import forked
 from hyperik.report.animation import (
     encode_animation,
@@ -96,8 +97,14 @@ def build_report(plan_dir: Path | str, animation: bool = True) -> list[Path]:
     The still 3-D view is drawn once (:func:`hyperik.report.stage.plan_stage`); then the pictures drawn on it,
     the snapshots and the animation, are drawn and encoded in a forked child process
     (:mod:`hyperik.report.forked`; where the platform does not fork, here, after the plots) while this
-    process draws the time plots.
+    process draws the time plots.  Meanwhile the garbage collector passes over the objects made here only
+    (:func:`hyperik.heap.frozen_heap`).
     """
+    with frozen_heap():
+        return _build_report(Path(plan_dir), animation)
+
+
+def _build_report(plan_dir: Path, animation: bool) -> list[Path]:
     plan = read_plan(plan_dir)
     samples = plan.trajectory.samples
     rows = frame_rows(plan.trajectory.t_s) if samples else []
