@@ -243,3 +243,30 @@ def test_the_animations_node_labels_do_not_overlap(tmp_path):
     assert sorted(t.get_text() for t in labels) == sorted(plan.nodes.label)
     boxes = [tuple(t.get_window_extent(renderer).extents) for t in labels]
     assert all(_disjoint(a, b) for i, a in enumerate(boxes) for b in boxes[i + 1:]), boxes
+
+
+def test_no_moving_part_hides_a_node_label(tmp_path):
+    from matplotlib.lines import Line2D
+    from matplotlib.text import Text
+    from matplotlib.transforms import IdentityTransform
+
+    from hyperik.report.stage import plan_stage
+
+    plan = read_plan(truss_plan(tmp_path / "truss"))
+    stage = plan_stage(plan, frame_rows(plan.trajectory.t_s))
+    renderer = stage.fig.canvas.get_renderer()
+    label = next(t for t in stage.fig.findobj(Text) if t.get_text() == plan.nodes.label[1])
+    x0, y0, x1, y1 = label.get_window_extent(renderer).extents
+    height = stage.fig.canvas.get_width_height()[1]
+    cy = 0.5 * (y0 + y1)
+    bar = stage.fig.add_artist(Line2D([x0 - 20, x1 + 20], [cy, cy], lw=30, color="#00ff00",
+                                      transform=IdentityTransform(), animated=True))  # wider than the label
+    box = np.s_[round(height - y1): round(height - y0), round(x0): round(x1)]
+    plain = np.asarray(stage.picture([]))[box].astype(int)
+    covered = np.asarray(stage.picture([bar]))[box].astype(int)
+    bar.remove()
+    dark = plain.max(axis=2) < 160  # the label's glyphs (grey 0.15, anti-aliased)
+    assert dark.sum() > 5
+    assert np.array_equal(covered[dark], plain[dark])  # the glyphs drawn over the bar, as they are
+    green = (covered[..., 1] > 200) & (covered[..., 0] < 60)
+    assert green.sum() > 0.3 * green.size  # and the bar is there around them

@@ -213,6 +213,28 @@ def test_clearance_without_environment_says_so(tmp_path):
     np.testing.assert_allclose(curve.get_ydata(), plan.trajectory.clearance_m * 1e3)
 
 
+@pytest.mark.parametrize("at", [0.1, 0.5, 0.9])
+def test_the_least_clearance_note_sits_below_the_curve_and_off_the_node_lines(at):
+    from matplotlib.text import Annotation
+
+    t = np.linspace(0.0, 10.0, 201)
+    c = 0.03 + 0.02 * ((t - 10 * at) / 10) ** 2  # least at t = 10 at
+    marks = NodeMarks(np.array([0.0, 10 * at, 10.0]), ("0", "1", "2"))
+    fig = plot_clearance(t, c, MARGIN_M, marks, c[[0, round(200 * at), -1]])
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    (note,) = [a for a in fig.axes[0].texts if isinstance(a, Annotation)]
+    box = note.get_window_extent(renderer)
+    ax = fig.axes[0]
+    least_px = ax.transData.transform((10 * at, 1e3 * c.min()))
+    assert box.y1 < least_px[1]  # below the least clearance, so below the whole curve
+    for t_node in marks.t_s:
+        x_px = ax.transData.transform((t_node, 0.0))[0]
+        assert not box.x0 <= x_px <= box.x1, (t_node, box)
+    assert ax.get_window_extent(renderer).contains(box.x0, box.y0) and ax.get_window_extent(renderer).contains(
+        box.x1, box.y1)  # inside the plot
+
+
 @pytest.mark.parametrize(
     ("change", "expected"),
     [

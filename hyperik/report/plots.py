@@ -250,8 +250,11 @@ def plot_clearance(t_s, clearance_m, margin_m: float | None = None, marks: NodeM
         ax.axhline(margin_m * 1e3, color=MARGIN_COLOR, ls="--", lw=1.4, label=f"margin {margin_m * 1e3:g} mm")
     if np.any(fin):
         i = int(np.nanargmin(np.where(fin, c, np.nan)))
-        ax.annotate(f"min {c[i] * 1e3:.1f} mm\nat t = {t[i]:.2f} s", (t[i], c[i] * 1e3), xytext=(12, 18),
-                    textcoords="offset points", fontsize=8, arrowprops={"arrowstyle": "->", "color": "0.3"})
+        # Below the least clearance, where the curve never is, and towards the plot's middle, off a node's line
+        left = t[-1] > t[0] and t[i] > 0.5 * (t[0] + t[-1])
+        ax.annotate(f"min {c[i] * 1e3:.1f} mm\nat t = {t[i]:.2f} s", (t[i], c[i] * 1e3),
+                    xytext=(-14 if left else 14, -10), textcoords="offset points", ha="right" if left else "left",
+                    va="top", fontsize=8, arrowprops={"arrowstyle": "->", "color": "0.3"})
     _mark_nodes([ax], marks)
     ax.grid(alpha=0.3)
     _key(ax)

@@ -55,6 +55,7 @@ class Stage:
     centre: np.ndarray
     half: float
     arm_width_pt: float
+    labels: tuple = ()  # (patch, mask, corner): the node labels' pixels, written over the moving parts
 
     def picture(self, artists: list, heading: str = "", line: str = "", colour: str = "#262626") -> Image.Image:
         """The still view with ``artists`` (made with ``animated=True`` on :attr:`ax` or :attr:`fig`) drawn on
@@ -66,6 +67,8 @@ class Stage:
                 artist.do_3d_projection()
             (self.ax if artist.axes is self.ax else self.fig).draw_artist(artist)
         image = Image.frombytes("RGB", canvas.get_width_height(), canvas.buffer_rgba(), "raw", "RGBX")
+        for patch, mask, corner in self.labels:  # no arm hides a node's name
+            image.paste(patch, corner, mask)
         width, height = self.fig.bbox.width, self.fig.bbox.height
         if heading:  # the same on many pictures: its patch is made once
             patch, mask = _heading_patch(heading)
@@ -140,17 +143,36 @@ def build_stage(chain: Chain, arms_m: np.ndarray, p_target=None, labels: tuple[s
                                strict=True):
         set_label(text, fontsize=8, labelpad=-3)
     ax.tick_params(labelsize=7, pad=-2)
+    ax.zaxis.set_tick_params(pad=2)  # (at -2 the tick mark covers a minus sign)
     for axis in (ax.xaxis, ax.yaxis, ax.zaxis):  # five ticks an axis read as well as nine, at half the cost
         axis.set_major_locator(MaxNLocator(5))
     ax.view_init(elev=ELEVATION_DEG, azim=AZIMUTH_DEG)
     fig.canvas.draw()
-    if targets is not None:
-        for artist in _node_labels(fig, ax, targets, labels, added):
+    overlay = ()
+    artists = [] if targets is None else _node_labels(fig, ax, targets, labels, added)
+    if artists:
+        below = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+        for artist in artists:
             fig.draw_artist(artist)
+        overlay = _overlay(below, np.asarray(fig.canvas.buffer_rgba())[..., :3])
     # Points per metre on the screen: the cube's projection spans about 1.8 of its side across the axes.
     pt_per_m = ZOOM * AXES_BOX[3] * SIZE_IN[1] * 72 / (2 * half * 1.8)
     width = float(np.clip(2 * (link_radius_m or 0.01) * pt_per_m, 1.5, 16.0))
-    return Stage(fig, ax, fig.canvas.copy_from_bbox(fig.bbox), centre, half, width)
+    return Stage(fig, ax, fig.canvas.copy_from_bbox(fig.bbox), centre, half, width, overlay)
+
+
+def _overlay(below: np.ndarray, above: np.ndarray) -> tuple:
+    """What drawing changed from ``below`` to ``above`` (H, W, 3) uint8, as one ``(patch, mask, corner)`` for
+    :meth:`Stage.picture` to paste: the changed pixels' box of ``above``, a mask of the changed pixels in it
+    and the box's top-left corner; () where nothing changed."""
+    changed = np.any(below != above, axis=2)
+    rows, cols = np.flatnonzero(changed.any(axis=1)), np.flatnonzero(changed.any(axis=0))
+    if not rows.size:
+        return ()
+    box = np.s_[rows[0]: rows[-1] + 1, cols[0]: cols[-1] + 1]
+    patch = Image.fromarray(np.ascontiguousarray(above[box]), "RGB")
+    mask = Image.fromarray(np.where(changed[box], 255, 0).astype(np.uint8), "L")
+    return ((patch, mask, (int(cols[0]), int(rows[0]))),)
 
 
 def _node_labels(fig, ax, targets: np.ndarray, labels: tuple[str, ...], inserted: np.ndarray) -> list:
