@@ -3,8 +3,9 @@
 Each run is a fresh process (``hyperik plan MISSION --out TMP --quiet``), so imports are paid every time.  The
 breakdown comes from the plan's own run_times.json (``stage_times_s``: setup, loading the kernels, nodes split
 into the plain IK solves and the clearance search, timing, path check, refinement; ``report_s``, the report
-built in the plan's process, its imports of matplotlib included), from a ``--no-report`` run and from a
-separate cold import of the command line.
+built in the plan's process, its imports of matplotlib included, and ``report_cpu_s``, the processor time of
+that process and of its forked child meanwhile, which hardly grows when other jobs share the cores), from a
+``--no-report`` run and from a separate cold import of the command line.
 
     python benchmarks/plan_time.py --runs 5 [missions/truss_20dof.yaml missions/circle_12dof.yaml ...]
 """
@@ -44,7 +45,9 @@ def run(mission: Path, runs: int) -> dict:
                 into.append(time.perf_counter() - t0)
                 if not extra:
                     times = json.loads((out / "run_times.json").read_text())
-                    stages.append({**times["stage_times_s"], "report_s": times["report_s"]})
+                    cpu = times["report_cpu_s"]
+                    stages.append({**times["stage_times_s"], "report_s": times["report_s"],
+                                   "report_cpu_self_s": cpu["this_process_s"], "report_cpu_child_s": cpu["children_s"]})
     keys = stages[0].keys()
     reports = [s["report_s"] for s in stages]
     return {
@@ -69,16 +72,18 @@ def main() -> None:
     print(f"# hyperik plan, cold, {datetime.date.today()}, {platform.machine()}, {os.cpu_count()} cores, "
           f"python {platform.python_version()}")
     print(f"cold import of the command line: {imports:.2f} s (median of 3)")
-    print("| mission | runs | wall median (min-max) | without report | report median / mean (min-max) | setup | "
-          "kernels | nodes: IK | nodes: search | timing | path check | refine |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print(f"load average at the start: {os.getloadavg()[0]:.2f}")
+    print("| mission | runs | wall median (min-max) | without report | report median / mean (min-max) | "
+          "report CPU: plan / child | setup | kernels | nodes: IK | nodes: search | timing | path check | refine |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for m in args.missions:
         r = run(m, args.runs)
         s, w, rep = r["stages_median_s"], r["wall_s"], r["report_s"]
         print(f"| {Path(r['mission']).name} | {r['runs']} | {w['median']:.2f} s ({w['min']:.2f}-{w['max']:.2f}) | "
               f"{r['wall_no_report_s']:.2f} s | {rep['median']:.2f} / {rep['mean']:.2f} s ({rep['min']:.2f}-"
-              f"{rep['max']:.2f}) | {s['setup_s']:.2f} | {s['kernels_s']:.2f} | {s['nodes_ik_s']:.3f} | "
+              f"{rep['max']:.2f}) | {s['report_cpu_self_s']:.2f} / {s['report_cpu_child_s']:.2f} s | {s['setup_s']:.2f} | {s['kernels_s']:.2f} | {s['nodes_ik_s']:.3f} | "
               f"{s['nodes_search_s']:.2f} | {s['timing_s']:.2f} | {s['check_s']:.2f} | {s['refine_s']:.2f} |")
+    print(f"load average at the end: {os.getloadavg()[0]:.2f}")
 
 
 if __name__ == "__main__":

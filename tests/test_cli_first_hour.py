@@ -68,8 +68,9 @@ def test_the_summary_line_says_the_motion_and_the_planning_time(tmp_path, capsys
                         r"no environment, max tool deviation \d+\.\d\d mm", line), line
     times = json.loads((tmp_path / "c" / "run_times.json").read_text())
     assert set(times) == {"planning_s", "compile_s", "solve_time_s", "stage_times_s", "node_solve_times_s",
-                          "report_s"}
+                          "report_s", "report_cpu_s"}
     assert len(times["node_solve_times_s"]) == 6 and times["report_s"] > 0
+    assert times["report_cpu_s"]["this_process_s"] > 0 and times["report_cpu_s"]["children_s"] >= 0
     assert times["stage_times_s"]["kernels_s"] > 0  # loading the kernels, not a node's solve
 
 

@@ -1,5 +1,4 @@
-"""Work in a forked child process: the report's snapshots and animation are drawn there while the time plots are
-drawn here."""
+"""Work in a forked child process: the report's animation is drawn there while the plots are drawn here."""
 
 import os
 
@@ -53,9 +52,11 @@ def test_without_fork_the_work_runs_here(monkeypatch):
 
 
 @needs_fork
-def test_the_report_is_the_same_with_the_snapshots_and_animation_drawn_in_a_child(tmp_path, monkeypatch):
+@pytest.mark.parametrize("in_child", [(), ("snapshots.png", "clearance.png")])
+def test_the_report_is_the_same_with_pictures_drawn_in_a_child(tmp_path, monkeypatch, in_child):
     from test_report import make_plan
 
+    monkeypatch.setattr("hyperik.report.CHILD_PICTURES", in_child)  # the animation and these there
     parallel = make_plan(tmp_path / "parallel")
     build_report(parallel)
     monkeypatch.setattr(forked, "can_fork", lambda: False)

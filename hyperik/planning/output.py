@@ -15,6 +15,7 @@ import csv
 import io
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -73,11 +74,12 @@ def summary(plan: Plan) -> dict:
 RUN_TIMES_JSON = "run_times.json"
 
 
-def run_times(plan: Plan, report_s: float | None = None) -> dict:
+def run_times(plan: Plan, report_s: float | None = None, report_cpu_s: dict | None = None) -> dict:
     """How long the run of ``plan`` took on this machine (s), without the one-time compile of the kernels,
     which is ``compile_s`` on its own: ``planning_s`` the whole plan, ``solve_time_s`` its nodes' solves
-    (IK and clearance search), ``stage_times_s`` by stage, ``node_solve_times_s`` each node's, and
-    ``report_s`` the report, the import of its libraries included (None where none was built)."""
+    (IK and clearance search), ``stage_times_s`` by stage, ``node_solve_times_s`` each node's,
+    ``report_s`` the report, the import of its libraries included, and ``report_cpu_s`` the processor time
+    it took (:func:`cpu_since`; both None where no report was built)."""
     return {
         "planning_s": plan.planning_s,
         "compile_s": plan.compile_s,
@@ -85,7 +87,17 @@ def run_times(plan: Plan, report_s: float | None = None) -> dict:
         "stage_times_s": plan.stage_times_s,
         "node_solve_times_s": [n.solve_time_s for n in plan.nodes],
         "report_s": report_s,
+        "report_cpu_s": report_cpu_s,
     }
+
+
+def cpu_since(start: os.times_result) -> dict:
+    """Processor time (s, user and system) since ``start`` (``os.times()``): ``this_process_s`` and
+    ``children_s``, that of the child processes ended and waited for meanwhile (the report's forked child).
+    Unlike a wall time it hardly grows when other jobs share the machine's cores."""
+    now = os.times()
+    return {"this_process_s": now.user + now.system - start.user - start.system,
+            "children_s": now.children_user + now.children_system - start.children_user - start.children_system}
 
 
 def trajectory_csv(plan: Plan) -> str:
@@ -167,13 +179,15 @@ def write_plan(plan: Plan, out_dir: Path, mission_text: str, with_report: bool =
                 mesh.export(tmp / "scene.stl", file_type="stl")
         if not plan.success:
             (tmp / "failure.txt").write_text(f"{plan.reason}\n", encoding="utf-8")
-        report_s = None
+        report_s = report_cpu_s = None
         if with_report and plan.success:
-            t0 = work_clock()  # the report's time holds its imports (matplotlib, Pillow): a plan without one skips them
+            # The report's time holds its imports (matplotlib, Pillow): a plan without one skips them.
+            t0, cpu0 = work_clock(), os.times()
             with frozen_heap():  # the plan's objects left out of the collector's passes over matplotlib's
                 from hyperik.report import build_report
 
                 build_report(tmp, animation=animation)
-            report_s = work_clock() - t0
-        (tmp / RUN_TIMES_JSON).write_text(json.dumps(run_times(plan, report_s), indent=2) + "\n", encoding="utf-8")
+            report_s, report_cpu_s = work_clock() - t0, cpu_since(cpu0)
+        (tmp / RUN_TIMES_JSON).write_text(json.dumps(run_times(plan, report_s, report_cpu_s), indent=2) + "\n",
+                                          encoding="utf-8")
     return dest

@@ -38,12 +38,17 @@ __all__ = ["REPORT_HTML", "build_report", "draw_plots", "read_plan", "rebuild_re
            "write_animation"]
 
 
+TIME_PLOTS = ("joints.png", "end_effector.png", "clearance.png", "velocity.png")
 SNAPSHOTS = "snapshots.png"
+PICTURES = (*TIME_PLOTS, SNAPSHOTS)
+# The pictures drawn in the child process with the animation (see build_report): none.  Measured by how long
+# this process waits for the child (medians of 4, the three example missions): with the snapshots here
+# 0.04-0.09 s, with them in the child 0.13-0.43 s, with the clearance plot there too 0.57-0.74 s.
+CHILD_PICTURES: tuple[str, ...] = ()
 
 
-def time_plots(plan: PlanFiles) -> dict[str, np.ndarray]:
-    """The pixels (H, W, 3) uint8 of the four time plots of ``plan`` by file name: ``joints.png``,
-    ``end_effector.png``, ``clearance.png`` and ``velocity.png``."""
+def time_plots(plan: PlanFiles, files: tuple[str, ...] = TIME_PLOTS) -> dict[str, np.ndarray]:
+    """The pixels (H, W, 3) uint8 of the time plots ``files`` (of ``TIME_PLOTS``) of ``plan`` by file name."""
     traj, nodes = plan.trajectory, plan.nodes
     marks = NodeMarks(nodes.t_s, nodes.label, nodes.inserted)
     name = plan.mission_name
@@ -61,7 +66,7 @@ def time_plots(plan: PlanFiles) -> dict[str, np.ndarray]:
                                               plan.number("max_joint_acceleration_rad_s2"), marks,
                                               title=f"Joint velocity and acceleration: {name}"),
     }
-    return {file: rendered(make()) for file, make in figures.items()}  # one figure alive at a time
+    return {file: rendered(figures[file]()) for file in files}  # one figure alive at a time
 
 
 def snapshots(plan: PlanFiles, stage: Stage | None = None) -> np.ndarray:
@@ -95,10 +100,10 @@ def build_report(plan_dir: Path | str, animation: bool = True) -> list[Path]:
     trajectory) and ``report.html`` in ``plan_dir`` from its files; return the paths written.
 
     The still 3-D view is drawn once (:func:`hyperik.report.stage.plan_stage`); then the pictures drawn on it,
-    the snapshots and the animation, are drawn and encoded in a forked child process
-    (:mod:`hyperik.report.forked`; where the platform does not fork, here, after the plots) while this
-    process draws the time plots.  Meanwhile the garbage collector passes over the objects made here only
-    (:func:`hyperik.heap.frozen_heap`).
+    the animation and the pictures of ``CHILD_PICTURES``, are drawn and encoded in a forked child process
+    (:mod:`hyperik.report.forked`; where the platform does not fork, here, after the others) while this
+    process draws the other pictures.  Meanwhile the garbage collector passes over the objects made here
+    only (:func:`hyperik.heap.frozen_heap`).
     """
     with frozen_heap():
         return _build_report(Path(plan_dir), animation)
@@ -111,17 +116,24 @@ def _build_report(plan_dir: Path, animation: bool) -> list[Path]:
     stage = plan_stage(plan, rows)  # the snapshots and the animation draw on one still view
     animate = animation and samples > 0
 
-    def on_stage() -> tuple[bytes, tuple[str, bytes] | None]:
-        clip = encode_animation(plan, list(render_frames(plan, rows, stage))) if animate else None
-        return encode_png(snapshots(plan, stage)), clip
+    def encoded(files: tuple[str, ...]) -> dict[str, bytes]:
+        pictures = time_plots(plan, tuple(file for file in files if file != SNAPSHOTS))
+        if SNAPSHOTS in files:
+            pictures[SNAPSHOTS] = snapshots(plan, stage)
+        return {file: encode_png(rgb) for file, rgb in pictures.items()}
 
-    job = forked.start(on_stage)
+    def in_child() -> tuple[dict[str, bytes], tuple[str, bytes] | None]:
+        clip = encode_animation(plan, list(render_frames(plan, rows, stage))) if animate else None
+        return encoded(CHILD_PICTURES), clip
+
+    job = forked.start(in_child)
     try:
-        images = {file: _write_png(plan.plan_dir / file, encode_png(rgb)) for file, rgb in time_plots(plan).items()}
-        images[SNAPSHOTS], clip = job.result()
+        drawn = encoded(tuple(file for file in PICTURES if file not in CHILD_PICTURES))
+        there, clip = job.result()
     finally:
         job.stop()
-    _write_png(plan.plan_dir / SNAPSHOTS, images[SNAPSHOTS])
+    drawn.update(there)
+    images = {file: _write_png(plan.plan_dir / file, drawn[file]) for file in PICTURES}
     written = [plan.plan_dir / name for name in images]
     if clip is not None:
         written.append(save_animation(plan, *clip))

@@ -1,5 +1,4 @@
-"""Work done in a forked child process beside the parent's, where that is safe: the report's pictures drawn on
-the still 3-D view (the snapshots and the animation).
+"""Work done in a forked child process beside the parent's, where that is safe: the report's animation.
 
 :func:`start` runs ``work()`` in a child process made by ``os.fork``: the child has the parent's memory as it
 was (the plan read, matplotlib imported, the still view drawn), so nothing is loaded again, and it hands what
