@@ -15,7 +15,9 @@ from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.report import build_report, read_plan
 from hyperik.report.html import format_value
-from hyperik.report.plots import NodeMarks, plot_clearance, plot_joints, plot_snapshots, png_bytes
+from hyperik.report.plots import NodeMarks, plot_clearance, plot_joints
+from hyperik.report.png import encode_png, png_bytes
+from hyperik.report.snapshots import plot_snapshots
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 IMAGES = ("joints.png", "end_effector.png", "clearance.png", "velocity.png", "snapshots.png")
@@ -91,7 +93,7 @@ def make_plan(folder, environment=True, success=True, summary_extra=None):
         "clearance_margin_m": MARGIN_M if environment else None,
         "max_position_error_m": 4e-12, "max_direction_error_rad": 8e-12,
         "max_velocity_ratio": 0.8125, "max_acceleration_ratio": 0.4375, "max_path_deviation_m": None,
-        "solve_time_s": 0.123456, "seed": 3, "version": "0.1.0",
+        "seed": 3, "version": "0.1.0",
         "max_joint_velocity_rad_s": float(np.abs(dq).max() / 0.8125),
         "max_joint_acceleration_rad_s2": float(np.abs(ddq).max() / 0.4375),
     }
@@ -150,10 +152,10 @@ def test_html_has_the_summary_the_nodes_and_the_escaped_mission(built):
     plan = read_plan(folder)
     assert "Mission: box-test" in html
     assert 'class="banner ok"' in html and "Plan succeeded" in html
-    for key in ("solve_time_s", "max_velocity_ratio", "min_clearance_m", "link_length_m", "seed"):
+    for key in ("duration_s", "max_velocity_ratio", "min_clearance_m", "link_length_m", "seed"):
         assert f"<td>{key}</td>" in html
         assert format_value(key, plan.summary[key]) in html
-    assert "0.123456 s" in html and "0.8125" in html and "n/a" in html  # null path deviation
+    assert "6 s" in html and "0.8125" in html and "n/a" in html  # null path deviation
     body = html.split('<table class="nodes">')[1].split("</table>")[0].split("<tbody>")[1]
     rows = re.findall(r"<tr[^>]*>(.*?)</tr>", body, re.DOTALL)
     assert len(rows) == 4
@@ -209,6 +211,28 @@ def test_clearance_without_environment_says_so(tmp_path):
     assert len(margin) == 1 and margin[0].get_ydata()[0] == pytest.approx(MARGIN_M * 1e3)
     curve = fig.axes[0].lines[0]
     np.testing.assert_allclose(curve.get_ydata(), plan.trajectory.clearance_m * 1e3)
+
+
+@pytest.mark.parametrize("at", [0.1, 0.5, 0.9])
+def test_the_least_clearance_note_sits_below_the_curve_and_off_the_node_lines(at):
+    from matplotlib.text import Annotation
+
+    t = np.linspace(0.0, 10.0, 201)
+    c = 0.03 + 0.02 * ((t - 10 * at) / 10) ** 2  # least at t = 10 at
+    marks = NodeMarks(np.array([0.0, 10 * at, 10.0]), ("0", "1", "2"))
+    fig = plot_clearance(t, c, MARGIN_M, marks, c[[0, round(200 * at), -1]])
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    (note,) = [a for a in fig.axes[0].texts if isinstance(a, Annotation)]
+    box = note.get_window_extent(renderer)
+    ax = fig.axes[0]
+    least_px = ax.transData.transform((10 * at, 1e3 * c.min()))
+    assert box.y1 < least_px[1]  # below the least clearance, so below the whole curve
+    for t_node in marks.t_s:
+        x_px = ax.transData.transform((t_node, 0.0))[0]
+        assert not box.x0 <= x_px <= box.x1, (t_node, box)
+    assert ax.get_window_extent(renderer).contains(box.x0, box.y0) and ax.get_window_extent(renderer).contains(
+        box.x1, box.y1)  # inside the plot
 
 
 @pytest.mark.parametrize(
@@ -307,14 +331,14 @@ def test_snapshots_of_a_large_scene_stay_small(tmp_path):
     q = np.radians(np.random.default_rng(1).uniform(-30, 30, (14, 20)))
     sphere = trimesh.creation.icosphere(subdivisions=5, radius=0.4)  # 20480 faces
     sphere.apply_translation([1.0, 0.5, 0.0])
-    fig = plot_snapshots(chain, q, tuple(str(i) for i in range(14)), np.arange(14.0), 0.0225,
-                         sphere.vertices, sphere.faces)
-    data = png_bytes(fig)
+    picture = plot_snapshots(chain, q, tuple(str(i) for i in range(14)), np.arange(14.0), 0.0225,
+                             sphere.vertices, sphere.faces)
+    data = encode_png(picture.rgb)
     assert len(data) < 300_000
     path = tmp_path / "s.png"
     path.write_bytes(data)
     assert_real_image(path)
-    assert "12 of 14 nodes" in fig.texts[0].get_text()
+    assert "12 of 14 nodes" in picture.title
 
 
 def _browser():
@@ -337,3 +361,117 @@ def test_report_renders_in_headless_chromium(built, tmp_path):
     img = matplotlib.image.imread(shot)
     assert img.shape[:2] == (2000, 1200)
     assert_real_image(img, min_colours=50)
+
+
+LAYOUT_PROBE = """<script>
+window.addEventListener("load", function () {
+  var main = document.querySelector("main").getBoundingClientRect();
+  var out = {viewport: window.innerWidth, page: document.documentElement.scrollWidth, mainRight: main.right,
+             summaryRight: document.querySelector("table.summary").getBoundingClientRect().right,
+             hiddenCells: [], boxes: []};
+  document.querySelectorAll("table.summary td").forEach(function (td) {
+    if (td.scrollWidth > td.clientWidth + 1) { out.hiddenCells.push(td.textContent.slice(0, 40)); }
+  });
+  document.querySelectorAll(".scroll").forEach(function (box) {
+    var table = box.querySelector("table"), wide = box.scrollWidth > box.clientWidth;
+    box.scrollLeft = box.scrollWidth;
+    var cell = box.querySelector("tbody tr td"), b = box.getBoundingClientRect();
+    out.boxes.push({cls: table.className, right: b.right, wide: wide, scrolled: box.scrollLeft,
+                    firstLeft: cell.getBoundingClientRect().left - b.left});
+  });
+  document.body.setAttribute("data-layout", JSON.stringify(out));
+});
+</script>"""
+
+
+@pytest.mark.skipif(_browser() is None, reason="no chromium, chromium-browser or google-chrome on PATH")
+def test_report_fits_a_1400_px_window_and_wide_tables_keep_their_first_column(tmp_path):
+    from test_animation import truss_plan
+
+    folder = truss_plan(tmp_path / "truss")
+    summary = json.loads((folder / "summary.json").read_text())
+    summary["worst_clearance"] = "t = 5.767 s: link 10 against truss strut 25: clearance 28.74 mm; " * 4
+    summary["optimizer_seeds_tried"] = list(range(60))
+    (folder / "summary.json").write_text(json.dumps(summary))
+    rows = list(csv.reader((folder / "nodes.csv").read_text().splitlines()))
+    rows[0].append("reason")
+    for row in rows[1:]:
+        row.append("")
+    rows[2][-1] = ("rho: no rho adjustment brings rho_1 into [sqrt 2, 2] L (nearest: 3.2206 L); try: move the "
+                   "target nearer the base or turn its direction, or give another rho target")
+    write_csv(folder / "nodes.csv", rows[0], rows[1:])
+    build_report(folder, animation=False)
+    probe = folder / "probe.html"
+    probe.write_text((folder / "report.html").read_text().replace("</body>", LAYOUT_PROBE + "</body>"))
+    cmd = [_browser(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+           "--disable-background-networking", "--disable-component-update", "--disable-sync",
+           f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1400,1200", "--dump-dom", probe.as_uri()]
+    proc = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=120)
+    found = re.search(r'data-layout="([^"]*)"', proc.stdout)
+    assert found is not None, proc.stderr[-2000:]
+    layout = json.loads(found.group(1).replace("&quot;", '"').replace("&amp;", "&"))
+    assert layout["viewport"] == 1400
+    assert layout["page"] <= layout["viewport"], layout  # no sideways scroll of the page
+    assert layout["summaryRight"] <= layout["mainRight"] + 0.5, layout  # the summary fits the page ...
+    assert layout["hiddenCells"] == [], layout  # ... and wraps its long values rather than hiding them
+    boxes = {b["cls"]: b for b in layout["boxes"]}
+    assert boxes["nodes"]["wide"] and boxes["nodes"]["scrolled"] > 0, layout  # the node table scrolls in its box
+    for box in boxes.values():
+        assert box["right"] <= layout["mainRight"] + 0.5, box
+        assert abs(box["firstLeft"]) <= 1.0, box  # scrolled to its end, a table keeps its first column in view
+
+
+def test_joint_lines_can_be_told_apart():
+    from matplotlib.colors import to_rgb
+
+    t = np.linspace(0, 1, 50)
+    q = np.random.default_rng(2).uniform(-1, 1, (50, 20))
+    fig = plot_joints(t, q, joint_limit_rad=np.pi / 2)
+    lines = [ln for ln in fig.axes[0].lines if ln.get_label().startswith("q")]
+    assert [ln.get_label() for ln in lines] == [f"q{j}" for j in range(1, 21)]
+    colours = [to_rgb(ln.get_color()) for ln in lines]
+    styles = [ln.get_linestyle() for ln in lines]
+    # the two joints of a U-joint share its colour and differ by the line; the ten U-joints' colours differ
+    assert all(colours[2 * u] == colours[2 * u + 1] for u in range(10))
+    assert styles[0::2] == ["-"] * 10 and styles[1::2] == ["--"] * 10
+    own = np.array(colours[0::2])
+    gaps = np.linalg.norm(own[:, None] - own[None], axis=2)[np.triu_indices(10, 1)]
+    assert gaps.min() > 0.15, gaps.min()
+    # the key beside the plot names every joint
+    assert {f"q{j}" for j in range(1, 21)} <= {text.get_text() for text in fig.texts}
+    # forty joints: two panels of ten U-joints each
+    fig = plot_joints(t, np.random.default_rng(2).uniform(-1, 1, (50, 40)))
+    assert [len([ln for ln in ax.lines if ln.get_label().startswith("q")]) for ax in fig.axes] == [20, 20]
+
+
+def test_many_joints_get_a_colour_bar_of_whole_joint_numbers():
+    t = np.linspace(0, 1, 20)
+    fig = plot_joints(t, np.zeros((20, 120)))
+    bar = fig.axes[-1]
+    fig.canvas.draw()
+    ticks = [tick for tick in bar.get_yticks() if 1 <= tick <= 120]
+    assert len(ticks) >= 3 and all(float(tick).is_integer() for tick in ticks), ticks
+    assert all(label.get_text().lstrip("−-").isdigit() for label in bar.get_yticklabels() if label.get_text())
+
+
+def test_snapshots_are_large_and_show_the_truss_and_every_axis_label(tmp_path):
+    from test_animation import truss_plan
+
+    from hyperik.report.stage import plan_stage
+
+    plan = read_plan(truss_plan(tmp_path / "truss"))
+    nodes = plan.nodes
+    stage = plan_stage(plan, np.arange(plan.trajectory.samples)[::40])
+    picture = plot_snapshots(plan.chain, nodes.q_rad, nodes.label, nodes.t_s, plan.number("link_radius_m"),
+                             plan.scene.vertices, plan.scene.faces, nodes.p_target, plan.trajectory.p_base_tip,
+                             k_target=nodes.k_target, clearance_m=nodes.clearance_m, margin_m=0.01, stage=stage)
+    height, width, _ = picture.rgb.shape
+    assert width >= 1200 and height >= 1100  # four panels of 640 x 560 px and the heading
+    # the truss is drawn opaque enough to see: many pixels of its steel grey, darker than the axes' panes
+    rgb = picture.rgb.reshape(-1, 3).astype(float) / 255
+    grey = (np.ptp(rgb, axis=1) < 0.2) & (rgb.mean(axis=1) < 0.75) & (rgb[:, 2] > rgb[:, 0])
+    assert grey.mean() > 0.01, grey.mean()
+    # every tick label and axis label of the 3-D view lies inside its panel
+    renderer = stage.fig.canvas.get_renderer()
+    box, panel = stage.ax.get_tightbbox(renderer), stage.fig.bbox
+    assert panel.x0 <= box.x0 and box.x1 <= panel.x1 and panel.y0 <= box.y0 and box.y1 <= panel.y1, (box, panel)

@@ -245,8 +245,13 @@ def test_truss_plan_starts_and_ends_exactly_stowed_with_its_phases(truss_plan, t
         s = summary[name]
         assert s["found"] and s["planner"] in ("direct", "guided", "RRTConnect") and s["seed"] == mission.seed
         assert s["duration_s"] > 0 and s["path_length_rad"] > 0
-        assert f"{name}_s" in summary["stage_times_s"]
+        assert "planning_time_s" not in s  # the machine's speed is not part of the result
     assert [p["phase"] for p in summary["phases"]] == ["approach", "mission", "retreat"]
+    times = json.loads((out / "run_times.json").read_text())
+    for name in ("approach", "retreat"):
+        assert times["stage_times_s"][f"{name}_s"] > 0 and times["transfer_planning_s"][name] > 0
+    # the whole plan's time counts its approach and retreat (it ended before them)
+    assert times["planning_s"] >= times["stage_times_s"]["approach_s"] + times["stage_times_s"]["retreat_s"]
 
 
 def test_truss_approach_and_retreat_are_clear_on_dense_samples(truss_plan):

@@ -13,17 +13,22 @@
    and the retreat from the last node to the end (:mod:`hyperik.planning.transfer`) are planned, timed and
    checked densely, and the three parts are joined into one trajectory whose rows say their phase.
 The result is a :class:`Plan` that says whether it succeeded and, if not, where and why.
+
+Times are measured by :func:`hyperik.jit.work_clock`, which stands still while kernels compile: a first plan
+on a machine compiles them (``Plan.compile_s``), and that is not solving.  Before the first node, the compiled
+kernels are loaded by one solve of an easy target (stage ``kernels_s``), so that their loading in a fresh
+process is not counted as the first node's solve time either.
 """
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from hyperik.jit import compile_time_s, work_clock
 from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.kinematics.parameters import IKParameters, Target
 from hyperik.kinematics.result import IKResult
@@ -56,6 +61,7 @@ MAX_REFINEMENT_ROUNDS = 6
 MAX_INSERTED_PER_SEGMENT = 16
 SEED_RETRIES = 2  # further optimizer seeds a failed plan is tried with, when the clearance search is on
 MISSION = "mission"
+KERNEL_LOAD_EVALUATIONS = 60  # the clearance search's budget on the target that loads the kernels
 
 Progress = Callable[[str, int, int], None]
 
@@ -66,7 +72,8 @@ class NodePlan:
     ``t_s`` its time on the mission's schedule (inserted nodes: interpolated); ``clearance_m`` the smallest
     clearance of the arm there, ``default_clearance_m`` that of the arm with the mission's default psi and rho
     (+inf without an environment); ``solve_time_s`` the node's whole time, ``ik_time_s`` the part of it in the
-    plain IK solve (:func:`hyperik.kinematics.solver.solve`; the rest is the clearance search)."""
+    plain IK solve (:func:`hyperik.kinematics.solver.solve`; the rest is the clearance search), both in s
+    without compiling."""
 
     source_index: int | None
     t_s: float
@@ -92,7 +99,11 @@ class Plan:
     each mesh file of the environment holds (:meth:`hyperik.clearance.meshes.MeshModel.record`: its triangles,
     whether it is closed, warnings).  ``approach`` and ``retreat`` are the planned transfers (None where the
     mission gives no start or end); ``phases`` names the trajectory's parts and ``row_phase`` (K,) says for
-    each row the index of its part in ``phases``."""
+    each row the index of its part in ``phases``.
+
+    How long it took (s, on this machine; not part of the result): ``stage_times_s`` by stage, ``planning_s``
+    the whole, both without compiling; ``compile_s`` the time spent compiling kernels meanwhile (0 where
+    they came from the cache)."""
 
     mission: Mission
     nodes: tuple[NodePlan, ...]
@@ -115,6 +126,8 @@ class Plan:
     phases: tuple[str, ...] = (MISSION,)
     row_phase: np.ndarray | None = None
     free_floating: FloatingMotion | None = None  # the base's motion, where it floats
+    planning_s: float = 0.0
+    compile_s: float = 0.0
 
     @property
     def solve_time_s(self) -> float:
@@ -156,7 +169,7 @@ class _Context:
         return float(self.scene.clearance(points))
 
     def solve(self, source_index: int | None, t_s: float, target: Target, previous: NodePlan | None) -> NodePlan:
-        t0 = time.perf_counter()
+        t0 = work_clock()
         base = self.mission.ik
         q_prev = previous.result.q_rad if previous is not None and previous.result.success else None
         # The previous node's chosen knobs (backbone, and psi/rho where the search chose them) start this one.
@@ -168,13 +181,13 @@ class _Context:
                              warm=warm)
             return NodePlan(
                 source_index, t_s, target, sol.result, sol.clearance_m, sol.default_clearance_m, sol.params,
-                time.perf_counter() - t0, sol.evaluations, sol.default_result.solve_time_s,
+                work_clock() - t0, sol.evaluations, sol.default_result.solve_time_s,
             )
         result = solve(self.chain, target, base, q_reference=q_prev, warm=warm)
         clearance = self.clearance(result.p_base_points) if result.success else float("nan")
         params = warm_parameters(result.parameters, base) if result.success else base
         return NodePlan(
-            source_index, t_s, target, result, clearance, clearance, params, time.perf_counter() - t0,
+            source_index, t_s, target, result, clearance, clearance, params, work_clock() - t0,
             result.attempts, result.solve_time_s,
         )
 
@@ -214,10 +227,12 @@ def plan_mission(mission: Mission, progress: Progress | None = None, seed_retrie
     that follow the mission's (seed + 1, seed + 2, ...), at most ``seed_retries`` times: the seeds are fixed, so
     the result stays deterministic, and the plan records every seed it tried.
     """
+    start_s, compiled_s = work_clock(), compile_time_s()
     check_configurations(mission)
     plan = _plan_seeds(mission, progress, seed_retries)
     if plan.success and mission.transfers:
         plan = _with_transfers(_Context(mission), plan, progress or (lambda stage, done, total: None))
+    plan = replace(plan, planning_s=work_clock() - start_s, compile_s=compile_time_s() - compiled_s)
     env = mission.environment
     if env is None or not env.meshes:
         return plan
@@ -234,12 +249,12 @@ def _plan_seeds(mission: Mission, progress: Progress | None, seed_retries: int) 
     tried: list[int] = []
     earlier_s = 0.0
     for k in range(seed_retries + 1 if searching else 1):
-        t0 = time.perf_counter()
+        t0 = work_clock()
         plan = _plan_once(mission, progress, base_seed + k if searching else None)
         tried.append(base_seed + k)
         if plan.success or not searching:
             break
-        earlier_s += time.perf_counter() - t0
+        earlier_s += work_clock() - t0
     if not searching:
         return plan
     stages = dict(plan.stage_times_s, earlier_seeds_s=earlier_s)
@@ -249,21 +264,24 @@ def _plan_seeds(mission: Mission, progress: Progress | None, seed_retries: int) 
 def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | None) -> Plan:
     report = progress or (lambda stage, done, total: None)
     stages: dict[str, float] = {}
-    t0 = time.perf_counter()
+    t0 = work_clock()
     ctx = _Context(mission, search_seed)
-    stages["setup_s"] = time.perf_counter() - t0
+    stages["setup_s"] = work_clock() - t0
+    t0 = work_clock()
+    _load_kernels(ctx)
+    stages["kernels_s"] = work_clock() - t0
     nodes: list[NodePlan] = []
-    t0 = time.perf_counter()
+    t0 = work_clock()
     for i, node in enumerate(mission.nodes):
         report("nodes", i, len(mission.nodes))
         target = node.target if ctx.floating is None else ctx.floating.target_of(i, node, nodes[-1] if nodes else None)
         planned = ctx.solve(i, node.t_s, target, nodes[-1] if nodes else None)
         nodes.append(planned)
         if not planned.result.success:
-            stages.update(_node_stages(time.perf_counter() - t0, nodes))
+            stages.update(_node_stages(work_clock() - t0, nodes))
             return _failed(mission, nodes, f"node {i}: {planned.result.reason}", len(nodes) - 1, stages)
     report("nodes", len(mission.nodes), len(mission.nodes))
-    stages.update(_node_stages(time.perf_counter() - t0, nodes))
+    stages.update(_node_stages(work_clock() - t0, nodes))
     if ctx.floating is not None:
         return ctx.floating.plan(nodes, lambda nodes: _path(ctx, nodes, stages, report),
                                  lambda nodes, reason, i: _failed(mission, nodes, reason, i, stages))
@@ -276,16 +294,16 @@ def _path(ctx: _Context, nodes: list[NodePlan], stages: dict[str, float], report
     stages["timing_s"] = stages["check_s"] = stages["refine_s"] = 0.0
     for round_no in range(MAX_REFINEMENT_ROUNDS + 1):
         report("path", round_no, MAX_REFINEMENT_ROUNDS + 1)
-        t1 = time.perf_counter()
+        t1 = work_clock()
         try:
             traj = _time(mission, nodes)
         except TimingError as exc:
-            stages["timing_s"] += time.perf_counter() - t1
+            stages["timing_s"] += work_clock() - t1
             return _failed(mission, nodes, f"timing: {exc}", None, stages)
-        stages["timing_s"] += time.perf_counter() - t1
-        t1 = time.perf_counter()
+        stages["timing_s"] += work_clock() - t1
+        t1 = work_clock()
         check = _check_path(ctx, nodes, traj)
-        stages["check_s"] += time.perf_counter() - t1
+        stages["check_s"] += work_clock() - t1
         if not check.bad_segments:
             report("path", MAX_REFINEMENT_ROUNDS + 1, MAX_REFINEMENT_ROUNDS + 1)
             plan = Plan(
@@ -296,9 +314,9 @@ def _path(ctx: _Context, nodes: list[NodePlan], stages: dict[str, float], report
             return plan
         if round_no == MAX_REFINEMENT_ROUNDS:
             break
-        t1 = time.perf_counter()
+        t1 = work_clock()
         failure = _refine(ctx, nodes, check.bad_segments)
-        stages["refine_s"] += time.perf_counter() - t1
+        stages["refine_s"] += work_clock() - t1
         if failure is not None:
             return _failed(mission, nodes, failure[1], failure[0], stages, traj, check)
     return _failed(mission, nodes, "the path could not be made good: " + check.describe(), None, stages, traj, check)
@@ -315,13 +333,13 @@ def _with_transfers(ctx: _Context, plan: Plan, report: Progress) -> Plan:
         if q_user is None:
             continue
         report(phase, 0, 1)
-        t0 = time.perf_counter()
+        t0 = work_clock()
         transfer = _transfer(ctx, phase, q_user, node.result.q_rad, sampling)
         if transfer.found:
             traj, why = time_transfer(ctx.checker, transfer, mission.max_joint_velocity_rad_s,
                                       mission.max_joint_acceleration_rad_s2, mission.timing.sample_hz)
             transfer = replace(transfer, trajectory=traj, found=traj is not None, reason=why)
-        stages[f"{phase}_s"] = time.perf_counter() - t0
+        stages[f"{phase}_s"] = work_clock() - t0
         done[phase] = transfer
         if not transfer.found:
             where = "trajectory.start" if phase == "approach" else "trajectory.end"
@@ -380,6 +398,24 @@ def _joined(ctx: _Context, plan: Plan, transfers: dict[str, Transfer], stages: d
         min_clearance_dense_m=least, worst=worst, stage_times_s=stages, approach=transfers.get("approach"),
         retreat=transfers.get("retreat"), phases=tuple(phases), row_phase=row_phase,
     )
+
+
+def _load_kernels(ctx: _Context) -> None:
+    """Load the compiled kernels a node solve uses (or compile them, the first time on a machine): one solve of
+    an easy target, the forward kinematics of the arm bent evenly by a quarter of its joint limit (at most
+    0.3 rad a joint), with a small clearance search where the plan searches.  Their first use in a process
+    costs about half a second, which is loading, not solving."""
+    chain = ctx.chain
+    q = np.full(chain.dof, min(0.25 * chain.joint_limit_rad, 0.3))
+    pose = forward_kinematics(chain, q)
+    target = Target(pose.p_base_tip, pose.k_base_tip)
+    if ctx.search is None:
+        result = solve(chain, target, ctx.mission.ik)
+        ctx.clearance(result.p_base_points)
+        return
+    from hyperik.clearance.node import solve_node
+
+    solve_node(chain, target, ctx.scene, ctx.mission.ik, replace(ctx.search, max_evaluations=KERNEL_LOAD_EVALUATIONS))
 
 
 def _time(mission: Mission, nodes: list[NodePlan]) -> TimedTrajectory:
@@ -497,13 +533,13 @@ def _solve_between(ctx: _Context, t_s: float, target: Target, left: NodePlan, ri
         return ctx.solve(None, t_s, target, left)
     from hyperik.clearance.node import solve_node
 
-    t0 = time.perf_counter()
+    t0 = work_clock()
     q_mid = 0.5 * (left.result.q_rad + right.result.q_rad)
     sol = solve_node(ctx.chain, target, ctx.node_scene(t_s), ctx.mission.ik, ctx.search, q_previous=q_mid,
                      warm=left.params)
     return NodePlan(
         None, t_s, target, sol.result, sol.clearance_m, sol.default_clearance_m, sol.params,
-        time.perf_counter() - t0, sol.evaluations, sol.default_result.solve_time_s,
+        work_clock() - t0, sol.evaluations, sol.default_result.solve_time_s,
     )
 
 

@@ -3,80 +3,164 @@
 :func:`build_report` reads the folder (:mod:`hyperik.report.plan_files`), draws every plot
 (:mod:`hyperik.report.plots`) and the animation (:mod:`hyperik.report.animation`) and writes ``report.html``
 (:mod:`hyperik.report.html`, with the 3-D view of :mod:`hyperik.report.viewer`), each file atomically.  Files
-get the usual mode (0666 less the umask), so the plan folder stays readable.
+get the usual mode (0666 less the umask), so the plan folder stays readable.  :func:`rebuild_report` does the
+same to a plan folder whole or not at all (``hyperik report``): an interrupted rebuild leaves it as it was.
 """
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
-from hyperik.report import floating
-from hyperik.report.animation import write_animation
+import numpy as np
+
+from hyperik.atomic import atomic_directory, atomic_write_bytes
+from hyperik.heap import frozen_heap
+from hyperik.report import floating, forked
+from hyperik.report.animation import (
+    encode_animation,
+    frame_rows,
+    render_frames,
+    save_animation,
+    write_animation,
+)
 from hyperik.report.html import render_report
 from hyperik.report.plan_files import PlanFiles, read_plan
-from hyperik.report.plots import (
-    NodeMarks,
-    atomic_write_bytes,
-    plot_clearance,
-    plot_end_effector,
-    plot_joints,
-    plot_snapshots,
-    plot_velocity,
-    save_png,
-)
+from hyperik.report.plots import NodeMarks, plot_clearance, plot_end_effector, plot_joints, plot_velocity
+from hyperik.report.png import encode_png, rendered
+from hyperik.report.snapshots import plot_snapshots
+from hyperik.report.stage import Stage, plan_stage
 from hyperik.report.viewer import viewer_html
 
 REPORT_HTML = "report.html"
 
-__all__ = ["REPORT_HTML", "build_report", "draw_plots", "read_plan"]
+__all__ = ["REPORT_HTML", "build_report", "draw_plots", "read_plan", "rebuild_report", "snapshots", "time_plots",
+           "write_animation"]
 
 
-def draw_plots(plan: PlanFiles) -> dict[str, bytes]:
-    """Write the five PNGs of ``plan`` into its folder (six where the base floats); return their bytes by file
-    name."""
+TIME_PLOTS = ("joints.png", "end_effector.png", "clearance.png", "velocity.png")
+SNAPSHOTS = "snapshots.png"
+PICTURES = (*TIME_PLOTS, SNAPSHOTS)
+BASE_MOTION = "base_motion.png"  # a sixth picture, where the base floats
+# The pictures drawn in the child process with the animation (see build_report): none.  Measured by how long
+# this process waits for the child (medians of 4, the three example missions): with the snapshots here
+# 0.04-0.09 s, with them in the child 0.13-0.43 s, with the clearance plot there too 0.57-0.74 s.
+CHILD_PICTURES: tuple[str, ...] = ()
+
+
+def time_plots(plan: PlanFiles, files: tuple[str, ...] = TIME_PLOTS) -> dict[str, np.ndarray]:
+    """The pixels (H, W, 3) uint8 of the time plots ``files`` (of ``TIME_PLOTS``) of ``plan`` by file name."""
     traj, nodes = plan.trajectory, plan.nodes
-    marks = NodeMarks(nodes.t_s, nodes.label, nodes.inserted)
+    marks = NodeMarks(nodes.t_s, nodes.label, nodes.inserted, traj.transfer_spans())
     name = plan.mission_name
-    scene = plan.scene
-    view_targets = floating.node_targets(plan)  # the inertial frame where the base floats
     figures = {
-        "joints.png": plot_joints(traj.t_s, traj.q_rad, marks, plan.joint_limit_rad,
-                                  title=f"Joint angles: {name}"),
-        "end_effector.png": plot_end_effector(traj.t_s, traj.p_base_tip, traj.k_base_tip, marks,
-                                              nodes.p_target, nodes.k_target,
-                                              title=f"End point and end direction: {name}"),
-        "clearance.png": plot_clearance(traj.t_s, traj.clearance_m, plan.number("clearance_margin_m"), marks,
-                                        nodes.clearance_m, nodes.default_clearance_m,
-                                        title=f"Clearance to the environment: {name}"),
-        "velocity.png": plot_velocity(traj.t_s, traj.dq_rad_s, traj.ddq_rad_s2,
-                                      plan.number("max_joint_velocity_rad_s"),
-                                      plan.number("max_joint_acceleration_rad_s2"), marks,
-                                      title=f"Joint velocity and acceleration: {name}"),
-        "snapshots.png": plot_snapshots(
-            plan.chain, nodes.q_rad, nodes.label, nodes.t_s, plan.number("link_radius_m"),
-            None if scene is None else scene.vertices, None if scene is None else scene.faces,
-            view_targets[0], floating.tool_path(plan), title=f"The arm at the nodes: {name}",
-            k_target=view_targets[1], inserted=nodes.inserted, node_poses=floating.node_poses(plan),
-        ),
+        "joints.png": lambda: plot_joints(traj.t_s, traj.q_rad, marks, plan.joint_limit_rad,
+                                          title=f"Joint angles: {name}"),
+        "end_effector.png": lambda: plot_end_effector(traj.t_s, traj.p_base_tip, traj.k_base_tip, marks,
+                                                      nodes.p_target, nodes.k_target,
+                                                      title=f"End point and end direction: {name}"),
+        "clearance.png": lambda: plot_clearance(traj.t_s, traj.clearance_m, plan.number("clearance_margin_m"),
+                                                marks, nodes.clearance_m, nodes.default_clearance_m,
+                                                title=f"Clearance to the environment: {name}"),
+        "velocity.png": lambda: plot_velocity(traj.t_s, traj.dq_rad_s, traj.ddq_rad_s2,
+                                              plan.number("max_joint_velocity_rad_s"),
+                                              plan.number("max_joint_acceleration_rad_s2"), marks,
+                                              title=f"Joint velocity and acceleration: {name}"),
     }
     if floating.floats(plan):
-        figures["base_motion.png"] = floating.plot_base_motion(traj.t_s, traj.base_poses, marks,
-                                                               title=f"The free-floating base: {name}")
-    return {file: save_png(fig, plan.plan_dir / file) for file, fig in figures.items()}
+        figures[BASE_MOTION] = lambda: floating.plot_base_motion(traj.t_s, traj.base_poses, marks,
+                                                                 title=f"The free-floating base: {name}")
+    return {file: rendered(figures[file]()) for file in files}  # one figure alive at a time
+
+
+def snapshots(plan: PlanFiles, stage: Stage | None = None) -> np.ndarray:
+    """The pixels (H, W, 3) uint8 of ``snapshots.png``, drawn on ``stage`` (by default the plan's still view,
+    :func:`hyperik.report.stage.plan_stage`)."""
+    traj, nodes, scene = plan.trajectory, plan.nodes, plan.scene
+    targets, directions = floating.node_targets(plan)  # the inertial frame where the base floats
+    return plot_snapshots(
+        plan.chain, nodes.q_rad, nodes.label, nodes.t_s, plan.number("link_radius_m"),
+        None if scene is None else scene.vertices, None if scene is None else scene.faces,
+        targets, floating.tool_path(plan), title=f"The arm at the nodes: {plan.mission_name}",
+        k_target=directions, inserted=nodes.inserted, clearance_m=nodes.clearance_m,
+        margin_m=plan.number("clearance_margin_m"), node_poses=floating.node_poses(plan),
+        stage=stage if stage is not None else plan_stage(plan, frame_rows(traj.t_s) if traj.samples else []),
+    ).rgb
+
+
+def draw_plots(plan: PlanFiles, stage: Stage | None = None) -> dict[str, bytes]:
+    """Write the five PNGs of ``plan`` into its folder (six where the base floats); return their bytes by file
+    name."""
+    pictures = {**time_plots(plan, tuple(f for f in _pictures(plan) if f != SNAPSHOTS)),
+                SNAPSHOTS: snapshots(plan, stage)}
+    return {file: _write_png(plan.plan_dir / file, encode_png(rgb)) for file, rgb in pictures.items()}
+
+
+def _write_png(path: Path, data: bytes) -> bytes:
+    atomic_write_bytes(path, data)
+    return data
 
 
 def build_report(plan_dir: Path | str, animation: bool = True) -> list[Path]:
     """Rebuild ``joints.png``, ``end_effector.png``, ``clearance.png``, ``velocity.png``, ``snapshots.png``,
     the animation (``animation.mp4`` or ``animation.gif``, unless ``animation`` is False or the folder has no
-    trajectory) and ``report.html`` in ``plan_dir`` from its files; return the paths written."""
+    trajectory) and ``report.html`` in ``plan_dir`` from its files; return the paths written.
+
+    The still 3-D view is drawn once (:func:`hyperik.report.stage.plan_stage`); then the pictures drawn on it,
+    the animation and the pictures of ``CHILD_PICTURES``, are drawn and encoded in a forked child process
+    (:mod:`hyperik.report.forked`; where the platform does not fork, here, after the others) while this
+    process draws the other pictures.  Meanwhile the garbage collector passes over the objects made here
+    only (:func:`hyperik.heap.frozen_heap`).
+    """
+    with frozen_heap():
+        return _build_report(Path(plan_dir), animation)
+
+
+def _build_report(plan_dir: Path, animation: bool) -> list[Path]:
     plan = read_plan(plan_dir)
-    images = draw_plots(plan)
+    samples = plan.trajectory.samples
+    rows = frame_rows(plan.trajectory.t_s) if samples else []
+    stage = plan_stage(plan, rows)  # the snapshots and the animation draw on one still view
+    animate = animation and samples > 0
+
+    def encoded(files: tuple[str, ...]) -> dict[str, bytes]:
+        pictures = time_plots(plan, tuple(file for file in files if file != SNAPSHOTS))
+        if SNAPSHOTS in files:
+            pictures[SNAPSHOTS] = snapshots(plan, stage)
+        return {file: encode_png(rgb) for file, rgb in pictures.items()}
+
+    def in_child() -> tuple[dict[str, bytes], tuple[str, bytes] | None]:
+        clip = encode_animation(plan, list(render_frames(plan, rows, stage))) if animate else None
+        return encoded(CHILD_PICTURES), clip
+
+    job = forked.start(in_child)
+    try:
+        drawn = encoded(tuple(file for file in _pictures(plan) if file not in CHILD_PICTURES))
+        there, clip = job.result()
+    finally:
+        job.stop()
+    drawn.update(there)
+    images = {file: _write_png(plan.plan_dir / file, drawn[file]) for file in _pictures(plan)}
     written = [plan.plan_dir / name for name in images]
-    movie = None
-    if animation and plan.trajectory.samples:
-        path = write_animation(plan)
-        movie = (path.name, path.read_bytes())
-        written.append(path)
+    if clip is not None:
+        written.append(save_animation(plan, *clip))
     html_path = plan.plan_dir / REPORT_HTML
-    atomic_write_bytes(html_path, render_report(plan, images, movie, viewer_html(plan)).encode("utf-8"))
+    atomic_write_bytes(html_path, render_report(plan, images, clip, viewer_html(plan)).encode("utf-8"))
     return written + [html_path]
+
+
+def _pictures(plan: PlanFiles) -> tuple[str, ...]:
+    """The pictures of ``plan``'s report: ``PICTURES``, and ``BASE_MOTION`` where the base floats."""
+    return (*PICTURES, BASE_MOTION) if floating.floats(plan) else PICTURES
+
+
+def rebuild_report(plan_dir: Path | str, animation: bool = True) -> list[Path]:
+    """:func:`build_report` of the plan folder ``plan_dir``, whole or not at all: the report is built in a copy
+    of the folder, which then takes the folder's place (:func:`hyperik.atomic.atomic_directory`), so that an
+    error or an interrupt leaves the folder as it was.  Returns the paths written (in ``plan_dir``)."""
+    plan_dir = Path(plan_dir)
+    read_plan(plan_dir)  # every problem of the folder, named, before anything is copied
+    with atomic_directory(plan_dir) as tmp:
+        shutil.copytree(plan_dir, tmp, dirs_exist_ok=True)
+        written = build_report(tmp, animation=animation)
+    return [plan_dir / path.relative_to(tmp) for path in written]

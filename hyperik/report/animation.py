@@ -1,11 +1,11 @@
 """The arm moving over the whole trajectory: ``animation.mp4`` where ffmpeg is found, else ``animation.gif``.
 
-At most ``MAX_FRAMES`` samples of trajectory.csv, evenly spaced in time, each drawn as one frame: the arm (the
-polyline U1..UM, T from forward kinematics, about as thick as its envelope) coloured by its clearance, the
-tool path, the node targets (stars) and the scene mesh (light, its faces subsampled).  The still parts are
-drawn once and every frame only adds the moving ones on a copy (matplotlib's blitting), so a frame costs a few
-milliseconds.  The GIF has one palette for all frames, taken from a few of them, so colours do not flicker,
-and each frame stores only the box that changed.
+At most ``MAX_FRAMES`` samples of trajectory.csv, evenly spaced in time, each drawn as one frame on the plan's
+still view (:mod:`hyperik.report.stage`: the scene, the tool path, the labelled node targets): the arm (the
+polyline U1..UM, T from forward kinematics, about as thick as its envelope) coloured by its clearance, the path
+so far and a line of the time and the clearance.  The still view is drawn once; a frame costs a few
+milliseconds.  The GIF has one palette for all frames, taken from a few of them, so colours do not flicker, and
+each frame stores only the box that changed.
 """
 
 from __future__ import annotations
@@ -20,25 +20,43 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
-from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+from matplotlib.lines import Line2D
+from matplotlib.transforms import IdentityTransform
+from PIL import Image
 
+from hyperik.atomic import atomic_write_bytes
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import forward_kinematics
 from hyperik.report import floating
-from hyperik.report.plan_files import PlanFiles
-from hyperik.report.plots import _scene_polygons, _view_cube, atomic_write_bytes
+from hyperik.report.plan_files import MISSION_PHASE, PlanFiles
+from hyperik.report.stage import Stage, plan_stage
+from hyperik.report.view3d import (
+    ARM_COLOUR,
+    CLASH_COLOUR,
+    NEAR_COLOUR,
+    clearance_colour,
+    clearance_text,
+    on_screen,
+)
+
+__all__ = [
+    "ARM_COLOUR",
+    "CLASH_COLOUR",
+    "NEAR_COLOUR",
+    "clearance_colour",
+    "encode_animation",
+    "frame_duration_s",
+    "frame_rows",
+    "render_frames",
+    "save_animation",
+    "write_animation",
+]
 
 ANIMATION_GIF = "animation.gif"
 ANIMATION_MP4 = "animation.mp4"
 ANIMATION_FILES = (ANIMATION_MP4, ANIMATION_GIF)
 MAX_FRAMES = 120
-MAX_SCENE_FACES = 3000
-SCENE_ALPHA = 0.45
-SIZE_IN, DPI = (6.4, 4.8), 100
 PLAYBACK_S = (4.0, 15.0)  # the animation plays in real time when the motion lasts this long, faster beyond
-ARM_COLOUR, NEAR_COLOUR, CLASH_COLOUR = "#2b6cb0", "#dd6b20", "#c53030"
 
 
 def frame_rows(t_s: np.ndarray, max_frames: int = MAX_FRAMES) -> np.ndarray:
@@ -65,128 +83,81 @@ def frame_duration_s(duration_s: float, frames: int) -> float:
     return max(0.02, round(playback / max(frames, 1), 2))
 
 
-def clearance_colour(clearance_m: float, margin_m: float | None) -> str:
-    """The arm's colour: red below the clearance margin (or touching where there is no margin), orange within
-    twice the margin, blue otherwise and where there is no environment (``inf``) or no value (NaN)."""
-    if not math.isfinite(clearance_m):
-        return ARM_COLOUR
-    margin = margin_m if margin_m is not None and margin_m > 0 else 0.0
-    if clearance_m <= 0 or clearance_m < margin:
-        return CLASH_COLOUR
-    return NEAR_COLOUR if clearance_m < 2 * margin else ARM_COLOUR
+def render_frames(plan: PlanFiles, rows: np.ndarray, stage: Stage | None = None) -> Iterator[Image.Image]:
+    """Yield one RGB image per trajectory row in ``rows`` of the plan, drawn on ``stage`` (by default the
+    plan's, :func:`hyperik.report.stage.plan_stage`).
 
-
-def _clearance_text(clearance_m: float, margin_m: float | None) -> str:
-    if math.isinf(clearance_m) and clearance_m > 0:
-        return "no environment"
-    if not math.isfinite(clearance_m):
-        return "clearance n/a"
-    text = f"clearance {1e3 * clearance_m:.1f} mm"
-    return text + (f" (margin {1e3 * margin_m:.0f} mm)" if margin_m else "")
-
-
-def render_frames(plan: PlanFiles, rows: np.ndarray) -> Iterator[np.ndarray]:
-    """Yield one (H, W, 3) uint8 image per trajectory row in ``rows`` of the plan."""
-    traj, nodes, chain = plan.trajectory, plan.nodes, plan.chain
-    # (F, M+1, 3), and the tool path and targets, in the inertial frame where the base floats
+    The view does not move, so every point the frames show is put on the screen once, before the first frame,
+    and the moving parts are drawn as flat lines in screen pixels (no 3-D projection per frame).  Where the base
+    floats, everything is in the inertial frame and the base's origin and axes move with it."""
+    traj, chain = plan.trajectory, plan.chain
+    stage = stage if stage is not None else plan_stage(plan, rows)
+    m = chain.n_ujoints + 1
     arms = floating.arms_in_view(plan, rows, forward_kinematics(chain, traj.q_rad[rows]).p_base_points)
-    path, targets = floating.tool_path(plan), floating.node_targets(plan)[0]
+    arms_px = on_screen(stage.ax, arms.reshape(-1, 3)).reshape(len(rows), m, 2)
+    path_px = on_screen(stage.ax, floating.tool_path(plan))
+    base = floating.base_axes(plan, rows, 0.25 * stage.half)  # (F, 4, 3) or None
+    base_px = None if base is None else on_screen(stage.ax, base.reshape(-1, 3)).reshape(len(rows), 4, 2)
     margin = plan.number("clearance_margin_m")
-    scene = plan.scene
-    verts = None if scene is None else np.asarray(scene.vertices, dtype=float)
-    centre, half = _view_cube(chain, [arms, targets, path], verts)
-    base = floating.base_axes(plan, rows, 0.25 * half)  # (F, 4, 3) or None
-
-    fig = Figure(figsize=SIZE_IN, dpi=DPI)
-    canvas = FigureCanvasAgg(fig)
-    ax = fig.add_axes((0.0, 0.0, 1.0, 0.9), projection="3d")
-    if verts is not None:
-        tri, rgba = _scene_polygons(verts, np.asarray(scene.faces, dtype=int), centre, half, MAX_SCENE_FACES)
-        rgba[:, 3] = SCENE_ALPHA
-        if len(tri):
-            ax.add_collection3d(Poly3DCollection(tri, facecolors=rgba, edgecolors="none", axlim_clip=True))
-    ax.plot(*path.T, color="0.45", lw=0.9, alpha=0.8, axlim_clip=True)
-    if base is None:
-        ax.scatter(0, 0, 0, s=50, marker="s", color="0.2", depthshade=False)
-    ax.scatter(*targets.T, s=np.where(nodes.inserted, 45, 110), marker="*", color="#d69e2e",
-               edgecolors="0.2", depthshade=False, zorder=6)
-    shown = ~nodes.inserted
-    if np.count_nonzero(shown) <= 30:
-        for label, p in zip(np.array(nodes.label, dtype=object)[shown], targets[shown], strict=True):
-            ax.text(*(p + 0.04 * half), label, fontsize=8, color="0.25")
-    for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
-        setter(c - half, c + half)
-    ax.set_box_aspect((1, 1, 1), zoom=1.0)
-    ax.set_xlabel("x (m)", fontsize=8, labelpad=-4)
-    ax.set_ylabel("y (m)", fontsize=8, labelpad=-4)
-    ax.set_zlabel("z (m)", fontsize=8, labelpad=-4)
-    ax.tick_params(labelsize=6, pad=-2)
-    ax.view_init(elev=22, azim=-58)
-    fig.text(0.02, 0.97, plan.mission_name, fontsize=11, fontweight="bold", va="center")
-
-    pt_per_m = 0.9 * SIZE_IN[1] * 72 / (2 * half * 1.8)
-    width = float(np.clip(2 * (plan.number("link_radius_m") or 0.01) * pt_per_m, 1.5, 14.0))
-    trail, = ax.plot([], [], [], color="#805ad5", lw=1.6, animated=True)
-    arm, = ax.plot([], [], [], lw=width, marker="o", ms=max(2.0, 0.55 * width), mfc="#1a365d", mec="none",
-                   solid_capstyle="round", solid_joinstyle="round", animated=True)
-    tip, = ax.plot([], [], [], ls="none", marker="o", ms=6, color="#e53e3e", animated=True)
-    status = fig.text(0.02, 0.925, "", fontsize=10, va="center", animated=True)
-    moving = [] if base is None else [ax.plot([], [], [], ls="none", marker="s", ms=7, color="0.2", animated=True)[0]]
-    moving += [ax.plot([], [], [], color=c, lw=2.0, animated=True)[0] for c in floating.AXIS_COLOURS] if moving else []
-
-    canvas.draw()
-    background = canvas.copy_from_bbox(fig.bbox)
+    fig, width = stage.fig, stage.arm_width_pt
+    flat = {"transform": IdentityTransform(), "animated": True}
+    trail = fig.add_artist(Line2D([], [], color="#805ad5", lw=1.6, **flat))
+    arm = fig.add_artist(Line2D([], [], lw=width, marker="o", ms=max(2.0, 0.55 * width), mfc="#1a365d",
+                                mec="none", solid_capstyle="round", solid_joinstyle="round", **flat))
+    tip = fig.add_artist(Line2D([], [], ls="none", marker="o", ms=6, color="#e53e3e", **flat))
+    moving = [] if base_px is None else [  # the floating base: its origin, then its x, y, z axes
+        fig.add_artist(Line2D([], [], ls="none", marker="s", ms=7, color="0.2", **flat)),
+        *[fig.add_artist(Line2D([], [], color=c, lw=2.0, **flat)) for c in floating.AXIS_COLOURS]]
     duration = float(traj.t_s[-1] - traj.t_s[0]) if traj.samples else 0.0
-    for f, row in enumerate(rows):
-        canvas.restore_region(background)
-        clearance = float(traj.clearance_m[row])
-        colour = clearance_colour(clearance, margin)
-        points = arms[f]
-        trail.set_data_3d(*path[: row + 1].T)
-        for j, artist in enumerate(moving):  # the floating base: its origin, then its axes
-            artist.set_data_3d(*(base[f, :1] if j == 0 else base[f, [0, j]]).T)
-        arm.set_data_3d(*points.T)
-        arm.set_color(colour)
-        arm.set_markerfacecolor("#1a365d")
-        tip.set_data_3d(*points[-1:].T)
-        when = f"t = {traj.t_s[row]:.2f} of {duration:.2f} s"
-        status.set_text(f"{when}    {_clearance_text(clearance, margin)}")
-        status.set_color(colour if colour != ARM_COLOUR else "0.15")
+    try:
+        for f, row in enumerate(rows):
+            clearance = float(traj.clearance_m[row])
+            colour = clearance_colour(clearance, margin)
+            trail.set_data(*path_px[: row + 1].T)
+            arm.set_data(*arms_px[f].T)
+            arm.set_color(colour)
+            arm.set_markerfacecolor("#1a365d")
+            tip.set_data(*arms_px[f][-1:].T)
+            for j, artist in enumerate(moving):
+                artist.set_data(*(base_px[f, :1] if j == 0 else base_px[f, [0, j]]).T)
+            phase = "" if traj.phase[row] == MISSION_PHASE else f"{traj.phase[row]}    "
+            status = f"{phase}t = {traj.t_s[row]:.2f} of {duration:.2f} s    {clearance_text(clearance, margin)}"
+            yield stage.picture([*moving, trail, arm, tip], plan.mission_name, status,
+                                colour if colour != ARM_COLOUR else "#262626")
+    finally:
         for artist in (*moving, trail, arm, tip):
-            ax.draw_artist(artist)
-        fig.draw_artist(status)
-        yield np.asarray(canvas.buffer_rgba())[..., :3].copy()
+            artist.remove()
 
 
-def gif_bytes(frames: list[np.ndarray], frame_s: float, key_colours: tuple[str, ...] = ()) -> bytes:
-    """An endlessly looping GIF of ``frames`` ((H, W, 3) uint8 each), ``frame_s`` seconds per frame, with one
+def gif_bytes(frames: list[Image.Image], frame_s: float, key_colours: tuple[str, ...] = ()) -> bytes:
+    """An endlessly looping GIF of ``frames`` (RGB images of one size), ``frame_s`` seconds per frame, with one
     palette of 255 colours taken from six frames spread over the motion and from ``key_colours`` (colour names
     or hex codes that must be shown exactly, such as the arm's clearance colours)."""
     from matplotlib.colors import to_rgb
-    from PIL import Image
 
     if not frames:
         raise InvalidInputError("frames: nothing to encode")
     picks = np.unique(np.linspace(0, len(frames) - 1, 6).astype(int))
-    width = frames[0].shape[1]
+    width = frames[0].size[0]
     swatches = [np.full((8, width, 3), np.round(255 * np.array(to_rgb(c))), dtype=np.uint8)
                 for c in key_colours]
-    sample = np.concatenate([frames[i] for i in picks] + swatches, axis=0)
+    sample = np.concatenate([np.asarray(frames[i])[::2, ::2] for i in picks]
+                            + [s[:, ::2] for s in swatches], axis=0)  # every other pixel is sample enough
     palette = Image.fromarray(sample).quantize(colors=255, method=Image.Quantize.MAXCOVERAGE,
                                                dither=Image.Dither.NONE)
-    images = [Image.fromarray(f).quantize(palette=palette, dither=Image.Dither.NONE) for f in frames]
+    images = [f.quantize(palette=palette, dither=Image.Dither.NONE) for f in frames]
     out = io.BytesIO()
     images[0].save(out, format="GIF", save_all=True, append_images=images[1:], duration=round(frame_s * 1000),
                    loop=0, optimize=True)
     return out.getvalue()
 
 
-def mp4_bytes(frames: list[np.ndarray], frame_s: float, ffmpeg: str) -> bytes:
+def mp4_bytes(frames: list[Image.Image], frame_s: float, ffmpeg: str) -> bytes:
     """An H.264 MP4 (yuv420p, even size, fast start) of ``frames`` at ``1 / frame_s`` frames per second,
     encoded by the ``ffmpeg`` executable; raise :class:`OSError` when it fails."""
     if not frames:
         raise InvalidInputError("frames: nothing to encode")
-    h, w = frames[0].shape[:2]
+    w, h = frames[0].size
     with tempfile.TemporaryDirectory(prefix="hyperik-mp4-") as tmp:
         target = os.path.join(tmp, ANIMATION_MP4)
         cmd = [ffmpeg, "-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24",
@@ -201,32 +172,48 @@ def mp4_bytes(frames: list[np.ndarray], frame_s: float, ffmpeg: str) -> bytes:
             return fh.read()
 
 
-def write_animation(plan: PlanFiles, fmt: str | None = None, max_frames: int = MAX_FRAMES) -> Path:
+def write_animation(plan: PlanFiles, fmt: str | None = None, max_frames: int = MAX_FRAMES,
+                    stage: Stage | None = None) -> Path:
     """Write the animation of ``plan`` into its folder (atomically) and return its path.
 
     ``fmt`` ``"mp4"`` or ``"gif"``; None takes MP4 where ``ffmpeg`` is on the PATH (and falls back to GIF when
-    it fails), GIF otherwise.  An older animation of the other format is removed.
+    it fails), GIF otherwise.  An older animation of the other format is removed.  ``stage``: the still view
+    to draw on (by default the plan's own, :func:`hyperik.report.stage.plan_stage`).
     """
-    if fmt not in (None, "mp4", "gif"):
-        raise InvalidInputError(f"fmt: must be 'mp4', 'gif' or None, got {fmt!r}")
+    _check_format(fmt)
     traj = plan.trajectory
     if traj.samples == 0:
         raise InvalidInputError("trajectory.csv: no samples to animate")
-    rows = frame_rows(traj.t_s, max_frames)
-    frames = list(render_frames(plan, rows))
+    frames = list(render_frames(plan, frame_rows(traj.t_s, max_frames), stage))
+    return save_animation(plan, *encode_animation(plan, frames, fmt))
+
+
+def _check_format(fmt: str | None) -> None:
+    if fmt not in (None, "mp4", "gif"):
+        raise InvalidInputError(f"fmt: must be 'mp4', 'gif' or None, got {fmt!r}")
+
+
+def encode_animation(plan: PlanFiles, frames: list[Image.Image], fmt: str | None = None) -> tuple[str, bytes]:
+    """``frames`` (:func:`render_frames` of the plan) encoded as :func:`write_animation` says: the file name
+    (``animation.mp4`` or ``animation.gif``) and its bytes."""
+    _check_format(fmt)
+    traj = plan.trajectory
     frame_s = frame_duration_s(float(traj.t_s[-1] - traj.t_s[0]), len(frames))
     ffmpeg = shutil.which("ffmpeg") if fmt != "gif" else None
     if fmt == "mp4" and ffmpeg is None:
         raise InvalidInputError("fmt: mp4 needs ffmpeg on the PATH")
-    data, name = None, ANIMATION_GIF
     if ffmpeg is not None:
         try:
-            data, name = mp4_bytes(frames, frame_s, ffmpeg), ANIMATION_MP4
+            return ANIMATION_MP4, mp4_bytes(frames, frame_s, ffmpeg)
         except OSError:
             if fmt == "mp4":
                 raise
-    if data is None:
-        data = gif_bytes(frames, frame_s, (ARM_COLOUR, NEAR_COLOUR, CLASH_COLOUR))
+    return ANIMATION_GIF, gif_bytes(frames, frame_s, (ARM_COLOUR, NEAR_COLOUR, CLASH_COLOUR))
+
+
+def save_animation(plan: PlanFiles, name: str, data: bytes) -> Path:
+    """Write the animation file ``name`` (:data:`ANIMATION_FILES`) with ``data`` into the plan's folder,
+    atomically, remove an older one of the other format and return its path."""
     path = plan.plan_dir / name
     atomic_write_bytes(path, data)
     for other in ANIMATION_FILES:

@@ -9,7 +9,7 @@ from matplotlib.figure import Figure
 
 from hyperik.dynamics.poses import pose_matrices, rotation_vectors_rad, to_inertial
 from hyperik.report.plan_files import PlanFiles
-from hyperik.report.plots import NodeMarks, _check_series, _figure, _mark_nodes
+from hyperik.report.plots import NodeMarks, _check_series, _figure, _key, _mark_nodes
 
 AXIS_COLOURS = ("#c53030", "#2f855a", "#2b6cb0")  # the base's x, y, z axes
 
@@ -72,8 +72,7 @@ def plot_base_motion(t_s, poses, marks: NodeMarks | None = None, title: str = "T
     t, p = _check_series(t_s, "poses", poses, 7)
     rotation = np.degrees(rotation_vectors_rad(np.ascontiguousarray(p[:, 3:])))
     angle = np.linalg.norm(rotation, axis=1)
-    fig = _figure(10, 6.4)
-    ax_a, ax_p = fig.subplots(2, 1, sharex=True)
+    fig, (ax_a, ax_p) = _figure(10, 6.4, rows=2)
     for j, name in enumerate("xyz"):
         ax_a.plot(t, rotation[:, j], color=AXIS_COLOURS[j], lw=1.6, label=f"rotation about {name}")
         ax_p.plot(t, 1e3 * p[:, j], color=AXIS_COLOURS[j], lw=1.6, label=name)
@@ -83,8 +82,8 @@ def plot_base_motion(t_s, poses, marks: NodeMarks | None = None, title: str = "T
     ax_p.set_ylabel("base position (mm)")
     for ax in (ax_a, ax_p):
         ax.grid(alpha=0.3)
-        ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8, frameon=False)
+        _key(ax)
     _mark_nodes([ax_a, ax_p], marks)
     ax_p.set_xlabel("time t (s)")
-    ax_a.set_title(title, fontweight="bold")
+    ax_a.set_title(title, fontweight="bold", pad=16 if marks is not None and marks.labels else 6)
     return fig

@@ -70,6 +70,21 @@ class TrajectoryTable:
     def samples(self) -> int:
         return int(self.t_s.shape[0])
 
+    @property
+    def phase_index(self) -> np.ndarray:
+        """(S,) int: each sample's phase as its index in ``PHASES`` (0 approach, 1 mission, 2 retreat)."""
+        return np.array([PHASES.index(name) for name in self.phase], dtype=int).reshape(-1)
+
+    def transfer_spans(self) -> tuple[tuple[str, float, float], ...]:
+        """The approach and the retreat as (phase, first time s, last time s), in order; () without them."""
+        index = self.phase_index
+        spans = []
+        for k, name in enumerate(PHASES):
+            rows = np.flatnonzero(index == k)
+            if name != MISSION_PHASE and rows.size:
+                spans.append((name, float(self.t_s[rows[0]]), float(self.t_s[rows[-1]])))
+        return tuple(spans)
+
 
 @dataclass(frozen=True)
 class NodeTable:

@@ -21,7 +21,8 @@ from hyperik.kinematics.chain import forward_kinematics
 from hyperik.report import floating
 from hyperik.report.animation import frame_rows
 from hyperik.report.plan_files import PlanFiles
-from hyperik.report.plots import _view_cube
+from hyperik.report.plots import PHASE_COLOURS
+from hyperik.report.view3d import view_cube
 
 MAX_FRAMES = 600
 MAX_PATH_POINTS = 1000
@@ -98,7 +99,7 @@ def viewer_data(plan: PlanFiles) -> dict:
                                                   forward_kinematics(chain, nodes.q_rad[solved]).p_base_points)
     path_rows = frame_rows(traj.t_s, MAX_PATH_POINTS) if traj.samples else rows
     path, (targets, directions) = floating.tool_path(plan), floating.node_targets(plan)
-    centre, half = _view_cube(chain, [arms, node_arms, targets, path],
+    centre, half = view_cube(chain, [arms, node_arms, targets, path],
                               None if plan.scene is None else np.asarray(plan.scene.vertices))
     base = floating.base_axes(plan, rows, 0.25 * half)
     node_base = floating.base_axes(plan, floating.node_rows(plan), 0.25 * half) if traj.samples else None
@@ -116,6 +117,7 @@ def viewer_data(plan: PlanFiles) -> dict:
             "t": _flat(traj.t_s[rows]),
             "points": [_flat(a) for a in arms],
             "clearance": [_finite_or_none(c) for c in traj.clearance_m[rows]],
+            "phase": [traj.phase[r] for r in rows],
             "base": None if base is None else [_flat(b) for b in base],
         },
         "nodes": [
@@ -132,6 +134,7 @@ def viewer_data(plan: PlanFiles) -> dict:
             for i in range(nodes.count)
         ],
         "path": _flat(path[path_rows]),
+        "path_colour": [PHASE_COLOURS.get(traj.phase[r]) for r in path_rows],  # null: the mission's grey
         "scene": _scene(plan, centre, half),
     }
 
