@@ -43,6 +43,14 @@ optimize:
   max_evaluations: 3000
 trajectory:
   kind: waypoints
+  # Stowed: the arm coiled into a loop in the x-z plane behind its base, as in the truss mission: the first
+  # U-joint turns it 75 deg up, every other one bends it a further 15.8 deg, so it curls up and back over the
+  # base (x -0.52..0.02 m, z up to 0.38 m) with its tool below the base, pointing forward, 0.28 m short of the
+  # tube's end face.  To reach the first node the arm must uncoil and feed 0.85 m of itself into the tube
+  # through the lower triangle of the end face; it comes back out the same way and coils up again.
+  start:
+    joints_deg: [0, 75, 15.79, 0, 0, 15.79, 15.79, 0, 0, 15.79, 15.79, 0, 0, 15.79, 15.79, 0, 0, 15.79, 15.79, 0, 0, 15.79, 15.79, 0, 0, 15.79, 15.79, 0, 0, 15.79, 15.79, 0, 0, 15.79, 15.79, 0, 0, 15.79, 15.79, 0]
+  end: start
   nodes:
     - {t_s: 0, position_m: [1.15, 0.00, 0.08], direction: [1, 0, 0]}
     - {t_s: 6, position_m: [1.22, 0.02, 0.10], direction: [1, 0, 0]}

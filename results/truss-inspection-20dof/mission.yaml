@@ -39,6 +39,14 @@ optimize:
   max_evaluations: 2000
 trajectory:
   kind: waypoints
+  # Stowed: the arm coiled into a loop in the x-z plane behind its base, the way it rides on the servicer
+  # between tasks: the first U-joint turns it 75 deg up, every other one bends it a further 33.3 deg, so it
+  # curls up and back over the base (x -0.48..0.04 m, z up to 0.39 m) and its tool ends below the base,
+  # pointing forward.  Every link stays more than 0.3 m short of the truss' near face (x = 0.35 m) and the
+  # coil's closest links are 76 mm apart.  The arm uncoils, crosses into the bay, inspects, and coils back.
+  start:
+    joints_deg: [0, 75, 33.33, 0, 0, 33.33, 33.33, 0, 0, 33.33, 33.33, 0, 0, 33.33, 33.33, 0, 0, 33.33, 33.33, 0]
+  end: start
   nodes:
     - {t_s: 0, position_m: [0.75, 0.20, 0.10], direction: [0, 0.7071067811865476, 0.7071067811865476]}
     - {t_s: 5, position_m: [0.70, 0.15, 0.10], direction: [0, 1, 0]}
