@@ -4,7 +4,8 @@ import os
 
 import pytest
 
-from hyperik.report import build_report, forked
+from hyperik import forked
+from hyperik.report import build_report
 
 needs_fork = pytest.mark.skipif(not forked.can_fork(), reason="this process cannot fork (not Linux, or threads)")
 

@@ -272,3 +272,13 @@ def test_truss_approach_and_retreat_are_clear_on_dense_samples(truss_plan):
         ends = forward_kinematics(mission.chain, np.array([traj.q_rad[0], traj.q_rad[-1]])).p_base_tip
         assert np.all(np.isfinite(ends))
     assert plan.min_clearance_dense_m >= mission.environment.clearance_margin_m
+
+
+def test_a_second_plan_in_the_same_process_is_the_same(truss_plan):
+    # OMPL's generator takes a seed only before its first use in a process: without the forked calls a plan
+    # after others (here: after the sampling tests above and the fixture's plan) drew other random numbers
+    mission, plan = truss_plan
+    connect(*box_problem(), SamplingSettings(time_limit_s=20, seed=11))  # OMPL used once more meanwhile
+    again = plan_mission(mission)
+    assert np.array_equal(again.trajectory.q_rad, plan.trajectory.q_rad)
+    assert np.array_equal(again.trajectory.t_s, plan.trajectory.t_s)

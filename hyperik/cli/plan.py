@@ -106,10 +106,12 @@ def _plan_with_bar(m):
 
     from hyperik.planning.plan import plan_mission
 
-    with Progress(console=Console(stderr=True), transient=True) as bar:
+    # Redrawn when the plan reports progress, not by rich's refresh thread: with no other thread running, the
+    # sampling planner's calls run in forked children (hyperik.planning.sampling), as in a --quiet run.
+    with Progress(console=Console(stderr=True), transient=True, auto_refresh=False) as bar:
         task = bar.add_task("nodes", total=None)
 
         def progress(stage: str, done: int, total: int) -> None:
-            bar.update(task, description=stage, completed=done, total=total)
+            bar.update(task, description=stage, completed=done, total=total, refresh=True)
 
         return plan_mission(m, progress)

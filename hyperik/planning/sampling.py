@@ -3,8 +3,13 @@ simplification (shortcutting, vertex reduction, B-spline smoothing), both with t
 :class:`hyperik.planning.motion_check.MotionChecker` as the validity test.  This is the only module of hyperik
 that imports OMPL, and it imports it on first use.
 
-Seeds: OMPL draws from one process-wide generator; every call here seeds it first (``ompl.util.RNG.setSeed``),
-so the same problem and seed give the same path as long as the planner finds it before its time limit.
+Seeds: OMPL draws from one process-wide generator, which takes its seed (``ompl.util.RNG.setSeed``) only before
+its first use in the process; later seeds are ignored, so a second plan in the same process (a test run, a
+sweep worker's next case, a library user's loop) would continue the first's random numbers.  Every call here
+therefore runs in a forked child process (:mod:`hyperik.forked`) in which OMPL's generator has not been used,
+and seeds it there: the same problem and seed give the same path in any process, as long as the planner finds
+it before its time limit.  Where the process cannot fork (not Linux, or other Python threads running, as in a
+Dask worker) the call runs here and its result is the same only in a fresh process.
 
 Restarts: RRTConnect's time to a path in a narrow passage is heavy-tailed (on the same problem one seed finds
 it in a second, another not in 30 s), so :func:`connect` spends its time limit on attempts of growing length,
@@ -21,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hyperik import forked
 from hyperik.errors import InvalidInputError, SolverError
 from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad
 
@@ -120,7 +126,12 @@ def connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndar
             settings: SamplingSettings) -> SampledPath:
     """A clear joint path from ``q_start_rad`` to ``q_goal_rad`` (n,) rad by ``settings.planner`` within its
     time limit, by restarts (see the module), not yet simplified; both ends must be clear (the caller checks
-    them)."""
+    them).  Runs in a forked child (see the module)."""
+    return forked.start(lambda: _connect(checker, q_start_rad, q_goal_rad, settings)).result()
+
+
+def _connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndarray,
+             settings: SamplingSettings) -> SampledPath:
     base, _, util = _ompl()
     space = _Space(checker)
     checks0 = checker.checks
@@ -152,7 +163,12 @@ def connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndar
 
 def simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> np.ndarray:
     """OMPL's simplification of the clear path through ``waypoints_rad`` (W, n) (shortcuts, fewer vertices,
-    smoothing; ``PathSimplifier.simplifyMax``), its ends kept exactly; the result is clear by the same test."""
+    smoothing; ``PathSimplifier.simplifyMax``), its ends kept exactly; the result is clear by the same test.
+    Runs in a forked child (see the module)."""
+    return forked.start(lambda: _simplify(checker, waypoints_rad, seed)).result()
+
+
+def _simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> np.ndarray:
     _, _, util = _ompl()
     space = _Space(checker)
     util.RNG.setSeed(int(seed))

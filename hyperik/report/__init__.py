@@ -14,9 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
+from hyperik import forked
 from hyperik.atomic import atomic_directory, atomic_write_bytes
 from hyperik.heap import frozen_heap
-from hyperik.report import floating, forked
+from hyperik.report import floating
 from hyperik.report.animation import (
     encode_animation,
     frame_rows,
@@ -108,7 +109,7 @@ def build_report(plan_dir: Path | str, animation: bool = True) -> list[Path]:
 
     The still 3-D view is drawn once (:func:`hyperik.report.stage.plan_stage`); then the pictures drawn on it,
     the animation and the pictures of ``CHILD_PICTURES``, are drawn and encoded in a forked child process
-    (:mod:`hyperik.report.forked`; where the platform does not fork, here, after the others) while this
+    (:mod:`hyperik.forked`; where the platform does not fork, here, after the others) while this
     process draws the other pictures.  Meanwhile the garbage collector passes over the objects made here
     only (:func:`hyperik.heap.frozen_heap`).
     """

@@ -1,4 +1,6 @@
-"""Work done in a forked child process beside the parent's, where that is safe: the report's animation.
+"""Work done in a forked child process beside the parent's, where that is safe: the report's animation, and
+the sampling planner's calls (each in a child whose OMPL random generator is as it was at the start of the
+process, so that its seed decides its result: :mod:`hyperik.planning.sampling`).
 
 :func:`start` runs ``work()`` in a child process made by ``os.fork``: the child has the parent's memory as it
 was (the plan read, matplotlib imported, the still view drawn), so nothing is loaded again, and it hands what
