@@ -27,9 +27,11 @@ from typing import Any
 OK, FAILED = b"\x00", b"\x01"
 
 
-def can_fork() -> bool:
-    """Whether :func:`start` forks here: Linux, and no Python thread but this one."""
-    return sys.platform.startswith("linux") and hasattr(os, "fork") and threading.active_count() == 1
+def can_fork(with_threads: bool = False) -> bool:
+    """Whether :func:`start` forks here: Linux, and no Python thread but this one (or, ``with_threads``, other
+    threads too: for work that takes no lock another thread could hold, see :func:`start`)."""
+    alone = with_threads or threading.active_count() == 1
+    return sys.platform.startswith("linux") and hasattr(os, "fork") and alone
 
 
 class Job:
@@ -69,10 +71,12 @@ class Job:
             self.pid = None
 
 
-def start(work: Callable[[], Any]) -> Job:
+def start(work: Callable[[], Any], with_threads: bool = False) -> Job:
     """Start ``work()`` in a forked child process where :func:`can_fork`, else leave it to
-    :meth:`Job.result`."""
-    if not can_fork():
+    :meth:`Job.result`.  ``with_threads``: fork even while other Python threads run, for work that imports
+    nothing, writes nothing and takes no lock of theirs (the sampling planner's: OMPL, numpy and the compiled
+    clearance); a child that fails or is killed still leaves the work to this process."""
+    if not can_fork(with_threads):
         return Job(work, None, None)
     read_end, write_end = os.pipe()
     with warnings.catch_warnings():

@@ -1,6 +1,8 @@
-"""Work in a forked child process: the report's animation is drawn there while the plots are drawn here."""
+"""Work in a forked child process: the report's animation is drawn there while the plots are drawn here; the
+sampling planner's calls fork beside other threads too."""
 
 import os
+import threading
 
 import pytest
 
@@ -47,7 +49,7 @@ def test_a_job_whose_result_is_not_wanted_is_stopped_and_reaped():
 
 
 def test_without_fork_the_work_runs_here(monkeypatch):
-    monkeypatch.setattr(forked, "can_fork", lambda: False)
+    monkeypatch.setattr(forked, "can_fork", lambda with_threads=False: False)
     job = forked.start(lambda: os.getpid())
     assert job.pid is None and job.result() == os.getpid()
 
@@ -60,8 +62,23 @@ def test_the_report_is_the_same_with_pictures_drawn_in_a_child(tmp_path, monkeyp
     monkeypatch.setattr("hyperik.report.CHILD_PICTURES", in_child)  # the animation and these there
     parallel = make_plan(tmp_path / "parallel")
     build_report(parallel)
-    monkeypatch.setattr(forked, "can_fork", lambda: False)
+    monkeypatch.setattr(forked, "can_fork", lambda with_threads=False: False)
     here = make_plan(tmp_path / "here")
     build_report(here)
     for name in sorted(p.name for p in here.iterdir()):
         assert (parallel / name).read_bytes() == (here / name).read_bytes(), name
+
+
+@pytest.mark.skipif(not forked.can_fork(with_threads=True), reason="this system cannot fork (not Linux)")
+def test_with_threads_a_child_runs_beside_another_thread():
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait)
+    other.start()
+    try:
+        assert not forked.can_fork() and forked.can_fork(with_threads=True)
+        job = forked.start(lambda: os.getpid(), with_threads=True)
+        assert job.pid is not None and job.result() not in (None, os.getpid())  # the child's own pid
+        assert forked.start(lambda: os.getpid()).result() == os.getpid()  # without: here
+    finally:
+        stop.set()
+        other.join()

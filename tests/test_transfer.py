@@ -2,6 +2,7 @@
 trajectory, and whole plans that start and end stowed."""
 
 import json
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -279,6 +280,13 @@ def test_a_second_plan_in_the_same_process_is_the_same(truss_plan):
     # after others (here: after the sampling tests above and the fixture's plan) drew other random numbers
     mission, plan = truss_plan
     connect(*box_problem(), SamplingSettings(time_limit_s=20, seed=11))  # OMPL used once more meanwhile
-    again = plan_mission(mission)
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait)  # another thread running, as in a Dask worker
+    other.start()
+    try:
+        again = plan_mission(mission)
+    finally:
+        stop.set()
+        other.join()
     assert np.array_equal(again.trajectory.q_rad, plan.trajectory.q_rad)
     assert np.array_equal(again.trajectory.t_s, plan.trajectory.t_s)

@@ -8,8 +8,9 @@ its first use in the process; later seeds are ignored, so a second plan in the s
 sweep worker's next case, a library user's loop) would continue the first's random numbers.  Every call here
 therefore runs in a forked child process (:mod:`hyperik.forked`) in which OMPL's generator has not been used,
 and seeds it there: the same problem and seed give the same path in any process, as long as the planner finds
-it before its time limit.  Where the process cannot fork (not Linux, or other Python threads running, as in a
-Dask worker) the call runs here and its result is the same only in a fresh process.
+it before its time limit.  The child imports nothing (OMPL is imported here first) and writes nothing, so it
+forks while other Python threads run too (a Dask worker's, a test run's).  Where the process cannot fork (not
+Linux) the call runs here, and its result is the same only in a fresh process.
 
 Restarts: RRTConnect's time to a path in a narrow passage is heavy-tailed (on the same problem one seed finds
 it in a second, another not in 30 s), so :func:`connect` spends its time limit on attempts of growing length,
@@ -127,7 +128,8 @@ def connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndar
     """A clear joint path from ``q_start_rad`` to ``q_goal_rad`` (n,) rad by ``settings.planner`` within its
     time limit, by restarts (see the module), not yet simplified; both ends must be clear (the caller checks
     them).  Runs in a forked child (see the module)."""
-    return forked.start(lambda: _connect(checker, q_start_rad, q_goal_rad, settings)).result()
+    _ompl()  # imported here, not in the child
+    return forked.start(lambda: _connect(checker, q_start_rad, q_goal_rad, settings), with_threads=True).result()
 
 
 def _connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndarray,
@@ -165,7 +167,8 @@ def simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> np
     """OMPL's simplification of the clear path through ``waypoints_rad`` (W, n) (shortcuts, fewer vertices,
     smoothing; ``PathSimplifier.simplifyMax``), its ends kept exactly; the result is clear by the same test.
     Runs in a forked child (see the module)."""
-    return forked.start(lambda: _simplify(checker, waypoints_rad, seed)).result()
+    _ompl()  # imported here, not in the child
+    return forked.start(lambda: _simplify(checker, waypoints_rad, seed), with_threads=True).result()
 
 
 def _simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> np.ndarray:
