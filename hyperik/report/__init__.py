@@ -43,10 +43,12 @@ TIME_PLOTS = ("joints.png", "end_effector.png", "clearance.png", "velocity.png")
 SNAPSHOTS = "snapshots.png"
 PICTURES = (*TIME_PLOTS, SNAPSHOTS)
 BASE_MOTION = "base_motion.png"  # a sixth picture, where the base floats
-# The pictures drawn in the child process with the animation (see build_report): none.  Measured by how long
-# this process waits for the child (medians of 4, the three example missions): with the snapshots here
-# 0.04-0.09 s, with them in the child 0.13-0.43 s, with the clearance plot there too 0.57-0.74 s.
-CHILD_PICTURES: tuple[str, ...] = ()
+# The pictures drawn in the child process with the animation (see build_report): the snapshots.  Measured on
+# a quiet machine (benchmarks/plan_time.py, report medians of 3; the example missions with their approach and
+# retreat): truss / circle / thread 1.08 / 1.45 / 1.57 s with the snapshots here, 1.13 / 1.42 / 1.39 s with
+# them in the child.  (At load 6, with the missions as they were before their approach and retreat, the
+# snapshots here made this process wait less: 0.04-0.09 s against 0.13-0.43 s.)
+CHILD_PICTURES: tuple[str, ...] = (SNAPSHOTS,)
 
 
 def time_plots(plan: PlanFiles, files: tuple[str, ...] = TIME_PLOTS) -> dict[str, np.ndarray]:

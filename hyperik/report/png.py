@@ -44,17 +44,18 @@ def encode_png(rgb: np.ndarray, max_bytes: int = MAX_PNG_BYTES) -> bytes:
     while len(data) > max_bytes:
         small = image if scale == 1.0 else image.resize(
             (max(1, round(image.width * scale)), max(1, round(image.height * scale))), Image.Resampling.LANCZOS)
-        data = _png(small.quantize(colors=256, method=Image.Quantize.MAXCOVERAGE, dither=Image.Dither.NONE),
-                    optimize=True)
+        # zlib's default level: Pillow's optimize=True made a palette picture 5-10% smaller at 8x the time
+        # (joints.png of the thread mission 0.12 s against 0.014 s)
+        data = _png(small.quantize(colors=256, method=Image.Quantize.MAXCOVERAGE, dither=Image.Dither.NONE))
         if scale <= MIN_SCALE:
             break
         scale *= 0.85
     return data
 
 
-def _png(image: Image.Image, optimize: bool = False) -> bytes:
+def _png(image: Image.Image) -> bytes:
     out = io.BytesIO()
-    image.save(out, format="PNG", optimize=optimize)
+    image.save(out, format="PNG")
     return out.getvalue()
 
 
