@@ -33,7 +33,8 @@ FREE = MISSIONS / "truss_20dof_free.yaml"
 def read_table(path: Path) -> tuple[list[str], np.ndarray]:
     with path.open() as fh:
         rows = list(csv.reader(fh))
-    return rows[0], np.array(rows[1:], dtype=float)
+    numbers = [j for j, name in enumerate(rows[0]) if name != "phase"]  # the last column is a word
+    return [rows[0][j] for j in numbers], np.array([[row[j] for j in numbers] for row in rows[1:]], dtype=float)
 
 
 @pytest.fixture(scope="module")
@@ -242,7 +243,7 @@ def test_the_report_draws_the_base_moving(free_plan):
     targets = np.array([n["target"] for n in data["nodes"]])
     np.testing.assert_allclose(targets, [n.p_base_tip for n in mission.nodes], atol=1e-5)
     # two animation frames differ where the base is drawn
-    first, last = list(render_frames(files, np.array([0, traj.samples - 1])))
+    first, last = (np.asarray(im) for im in render_frames(files, np.array([0, traj.samples - 1])))
     assert first.shape == last.shape and np.any(first != last)
 
 
