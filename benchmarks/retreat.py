@@ -19,50 +19,19 @@ import numpy as np
 
 from hyperik.clearance.collision import CollisionScene
 from hyperik.clearance.node import solve_node
-from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.mission.load import load_mission
+from hyperik.planning.motion_check import MotionChecker, path_length_rad
 from hyperik.planning.retreat import retreat_path
+from hyperik.planning.sampling import simplify
 
 ROOT = Path(__file__).resolve().parent.parent
 MISSIONS = [ROOT / "missions" / "truss_20dof.yaml", ROOT / "missions" / "thread_40dof.yaml"]
-CHECK_STEP_RAD = np.radians(0.25)
-
-
-def simplified_length_rad(chain: Chain, scene: CollisionScene, margin_m: float, q_rad: np.ndarray) -> tuple:
-    """(length rad, seconds, valid) of the path ``q_rad`` (K, n) after OMPL's PathSimplifier."""
-    from ompl import base as ob
-    from ompl import geometric as og
-    from ompl import util as ou
-
-    n = chain.dof
-    buf = np.zeros((1, n))
-
-    def valid(state) -> bool:
-        for j in range(n):
-            buf[0, j] = state[j]
-        return bool(scene.clearance_batch(forward_kinematics(chain, buf).p_base_points)[0] >= margin_m)
-
-    space = ob.RealVectorStateSpace(n)
-    bounds = ob.RealVectorBounds(n)
-    bounds.setLow(-chain.joint_limit_rad)
-    bounds.setHigh(chain.joint_limit_rad)
-    space.setBounds(bounds)
-    setup = og.SimpleSetup(space)
-    setup.setStateValidityChecker(valid)
-    info = setup.getSpaceInformation()
-    info.setStateValidityCheckingResolution(CHECK_STEP_RAD / space.getMaximumExtent())
-    info.setup()
-    path = og.PathGeometric(info)
-    for q in q_rad:
-        state = space.allocState()
-        for j in range(n):
-            state[j] = q[j]
-        path.append(state)
-    ou.setLogLevel(ou.LOG_NONE)
-    ou.RNG.setSeed(1)
+def simplified_length_rad(checker: MotionChecker, q_rad: np.ndarray) -> tuple:
+    """(length rad, seconds, valid) of the path ``q_rad`` (K, n) after OMPL's path simplification as the
+    planner shortens a transfer (:func:`hyperik.planning.sampling.simplify`, seed 1)."""
     t0 = time.perf_counter()
-    og.PathSimplifier(info).simplify(path, 10.0)
-    return path.length(), time.perf_counter() - t0, path.check()
+    short = simplify(checker, q_rad, 1)
+    return path_length_rad(short), time.perf_counter() - t0, checker.first_blocked(short) is None
 
 
 def main() -> None:
@@ -92,7 +61,7 @@ def main() -> None:
                 f"largest |q| {np.degrees(np.abs(retreat.q_rad).max()):.2f} deg"
             )
             if q_outside is not None and retreat.ends == "line":
-                length, seconds, ok = simplified_length_rad(chain, scene, margin, retreat.q_rad)
+                length, seconds, ok = simplified_length_rad(MotionChecker(chain, scene, margin), retreat.q_rad)
                 print(f"    OMPL PathSimplifier: {length:.2f} rad in {seconds:.1f} s, valid {ok}")
 
 

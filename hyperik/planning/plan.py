@@ -49,7 +49,6 @@ from hyperik.planning.transfer import (
     PLANNING_ALLOWANCE_M,
     PLANNING_LIMIT_ALLOWANCE_RAD,
     Transfer,
-    dense_check,
     plan_transfer,
     time_transfer,
 )
@@ -336,9 +335,9 @@ def _with_transfers(ctx: _Context, plan: Plan, report: Progress) -> Plan:
         t0 = work_clock()
         transfer = _transfer(ctx, phase, q_user, node.result.q_rad, sampling)
         if transfer.found:
-            traj, why = time_transfer(ctx.checker, transfer, mission.max_joint_velocity_rad_s,
-                                      mission.max_joint_acceleration_rad_s2, mission.timing.sample_hz)
-            transfer = replace(transfer, trajectory=traj, found=traj is not None, reason=why)
+            traj, dense, why = time_transfer(ctx.checker, transfer, mission.max_joint_velocity_rad_s,
+                                             mission.max_joint_acceleration_rad_s2, mission.timing.sample_hz)
+            transfer = replace(transfer, trajectory=traj, dense=dense, found=traj is not None, reason=why)
         stages[f"{phase}_s"] = work_clock() - t0
         done[phase] = transfer
         if not transfer.found:
@@ -388,7 +387,7 @@ def _joined(ctx: _Context, plan: Plan, transfers: dict[str, Transfer], stages: d
     clearance[~mine] = ctx.checker.clearance(traj.q_rad[~mine])
     least, worst = plan.min_clearance_dense_m, plan.worst
     for phase, transfer in transfers.items():
-        dense = dense_check(ctx.checker, transfer.trajectory, ctx.mission.max_joint_velocity_rad_s)
+        dense = transfer.dense  # as the transfer's timing checked it
         j = int(np.argmin(dense.clearance_m))
         if dense.clearance_m[j] < least:
             least = float(dense.clearance_m[j])

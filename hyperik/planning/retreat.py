@@ -36,7 +36,7 @@ from scipy.optimize import nnls
 from hyperik.clearance.collision import CollisionScene, segment_box_signed_distance
 from hyperik.errors import InvalidInputError, SolverError
 from hyperik.kinematics.chain import Chain, forward_kinematics
-from hyperik.planning.motion_check import MotionChecker, path_length_rad
+from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad
 
 DIRECTION_TOL_RAD = 1e-6  # a given tool direction must agree with the one of q_goal to this
 
@@ -59,7 +59,7 @@ class RetreatSettings:
 
     step_m: float = 0.005
     joint_step_rad: float = np.radians(1.0)
-    check_step_rad: float = np.radians(0.25)
+    check_step_rad: float = CHECK_STEP_RAD
     standoff_m: float = 0.01
     reach_m: float = 0.03
     push_m: float = 0.003

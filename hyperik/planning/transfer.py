@@ -48,7 +48,8 @@ class Transfer:
     find and shorten it; ``raw_length_rad`` the joint-path length as found and ``path_length_rad`` after the
     shortening (rad, the sum of the Euclidean norms of the joint steps).  ``found`` False: ``reason`` says what
     blocked it and ``blocked_q_rad`` (n,) is the first configuration of the straight motion that is not
-    clear.  ``trajectory`` is the timed path (None until timed or when timing failed).
+    clear.  ``trajectory`` is the timed path (None until timed or when timing failed), ``dense`` its dense
+    samples (:func:`time_transfer`).
     """
 
     phase: str
@@ -62,6 +63,7 @@ class Transfer:
     reason: str | None = None
     trajectory: TimedTrajectory | None = None
     blocked_q_rad: np.ndarray | None = None
+    dense: DenseCheck | None = None  # the timed trajectory on dense samples, as its timing checked it
 
     @property
     def duration_s(self) -> float:
@@ -144,9 +146,10 @@ def subdivided(waypoints_rad: np.ndarray, step_rad: float) -> np.ndarray:
 
 
 def time_transfer(checker: MotionChecker, transfer: Transfer, max_velocity_rad_s: float,
-                  max_acceleration_rad_s2: float, sample_hz: float) -> tuple[TimedTrajectory | None, str | None]:
+                  max_acceleration_rad_s2: float, sample_hz: float
+                  ) -> tuple[TimedTrajectory | None, DenseCheck | None, str | None]:
     """The time-optimal trajectory along a found transfer's path, at rest at both ends, clear on dense
-    samples; or None and why not.  Where toppra's spline between the vertices leaves the clear path, the
+    samples, and those samples; or None, None and why not.  Where toppra's spline between the vertices leaves the clear path, the
     vertices there are subdivided (at most :data:`MAX_TIMING_ROUNDS` times)."""
     step = TIMING_STEP_RAD
     n = transfer.waypoints_rad.shape[1]
@@ -157,15 +160,15 @@ def time_transfer(checker: MotionChecker, transfer: Transfer, max_velocity_rad_s
             traj = time_parameterize(vertices, np.full(n, max_velocity_rad_s), np.full(n, max_acceleration_rad_s2),
                                      sample_hz, "toppra", options=TIMING_OPTIONS)
         except TimingError as exc:
-            return None, f"the {transfer.phase}'s path could not be timed: {exc}"
+            return None, None, f"the {transfer.phase}'s path could not be timed: {exc}"
         dense = dense_check(checker, traj, max_velocity_rad_s)
         ok = dense.clear(checker)
         if np.all(ok):
-            return traj, None
+            return traj, dense, None
         k = int(np.argmin(ok))
         why = f"the timed {transfer.phase} leaves the clear path at t = {dense.t_s[k]:.3f} s ({checker.describe(dense.q_rad[k])})"
         step /= 2.0
-    return None, why
+    return None, None, why
 
 
 @dataclass(frozen=True)
