@@ -49,7 +49,7 @@ def plan_row(data: dict, source: Path, quiet: bool, weight: float | None = None)
     wall, cpu = time.perf_counter(), time.process_time()
     plan = plan_mission(mission)
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
-    f = plan.free_floating
+    f = plan.base
     used = mission.optimize.base_attitude_weight_m_per_deg
     return {
         "objective": f"clearance + attitude ({used:g} m/deg)" if quiet else "clearance",

@@ -195,8 +195,8 @@ def test_the_truss_mission_nodes_lie_in_a_bay_the_default_arm_cannot_enter_and_t
     assert not np.all((lo <= 0) & (0 <= hi))  # the base is outside
     bay_hi = lo + truss.bay_size_m
     for (p, _), node in zip(PAPER_TRUSS_NODES, mission.nodes):
-        assert np.allclose(node.p_base_tip, p)
-        assert np.all(lo < node.p_base_tip) and np.all(node.p_base_tip < bay_hi)  # inside the first bay
+        assert np.allclose(node.p_tip, p)
+        assert np.all(lo < node.p_tip) and np.all(node.p_tip < bay_hi)  # inside the first bay
     scene = CollisionScene(mission.environment, mission.link_radius_m)
     margin = mission.environment.clearance_margin_m
     settings = mission.optimize.search_settings(margin, max_evaluations=800)

@@ -91,12 +91,13 @@ def test_ctrl_c_while_planning_says_so_and_writes_nothing(tmp_path, capsys, monk
     inherited SIGINT ignored); sent again if it landed in a callback, where Python would drop it."""
     from hyperik.mission import load_mission
     from hyperik.planning import plan as planning
+    from hyperik.planning.nodes import NodeSolver
 
     plan_mission = planning.plan_mission
     plan_mission(load_mission(MISSIONS / "truss_20dof.yaml"))  # every import done, every kernel loaded
     out = tmp_path / "truss"
     state = {"raised": False, "done": threading.Event(), "planning": threading.Event()}
-    solve = planning._Context.solve
+    solve = NodeSolver.solve
 
     def planning_starts(self, *args, **kwargs):  # the nodes: Python around compiled kernels, as most of a plan
         state["planning"].set()
@@ -112,7 +113,7 @@ def test_ctrl_c_while_planning_says_so_and_writes_nothing(tmp_path, capsys, monk
         while not state["done"].wait(0.05) and not state["raised"]:
             os.kill(os.getpid(), signal.SIGINT)
 
-    monkeypatch.setattr(planning._Context, "solve", planning_starts)
+    monkeypatch.setattr(NodeSolver, "solve", planning_starts)
     previous = signal.signal(signal.SIGINT, ctrl_c)
     presser = threading.Thread(target=press)
     presser.start()

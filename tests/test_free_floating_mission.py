@@ -49,7 +49,7 @@ def test_the_free_floating_truss_mission_loads_its_masses():
     fixed = load_mission(MISSIONS / "truss_20dof.yaml")
     assert fixed.mass is None and fixed.targets_frame == "base"
     assert fixed.environment == m.environment
-    np.testing.assert_array_equal([n.p_base_tip for n in fixed.nodes], [n.p_base_tip for n in m.nodes])
+    np.testing.assert_array_equal([n.p_tip for n in fixed.nodes], [n.p_tip for n in m.nodes])
 
 
 def test_masses_per_link_a_full_inertia_and_a_given_link_inertia(tmp_path):

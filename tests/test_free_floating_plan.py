@@ -19,9 +19,9 @@ from hyperik.clearance.collision import CollisionScene
 from hyperik.cli.main import main
 from hyperik.kinematics.chain import forward_kinematics
 from hyperik.mission import load_mission, load_mission_dict
-from hyperik.planning.floating_output import BASE_COLUMNS, INERTIAL_TOOL_COLUMNS
 from hyperik.planning.plan import plan_mission
-from hyperik.planning.timing import evaluate
+from hyperik.planning.trajectory import evaluate
+from hyperik.report.plan_files import BASE_COLUMNS, INERTIAL_TOOL_COLUMNS
 
 pytest.importorskip("pinocchio", reason="pinocchio (pin, a test dependency) is the independent check")
 from pinocchio_model import configuration, free_flyer_model, pin, zero_momentum_twist
@@ -88,7 +88,7 @@ def test_the_plan_files_carry_the_base_and_the_inertial_tool(free_plan):
     base = table[:, [header.index(c) for c in BASE_COLUMNS]]
     np.testing.assert_allclose(base[0], [0, 0, 0, 1, 0, 0, 0], atol=1e-15)  # the inertial frame: the base at t 0
     np.testing.assert_allclose(np.linalg.norm(base[:, 3:], axis=1), 1.0, atol=1e-12)
-    np.testing.assert_allclose(base, plan.free_floating.poses, atol=1e-15)
+    np.testing.assert_allclose(base, plan.base.poses, atol=1e-15)
     block = json.loads((out / "summary.json").read_text())["free_floating"]
     assert block["targets_frame"] == "inertial"
     assert block["max_base_attitude_drift_deg"] > 0.5  # a 400 kg servicer turns by degrees under this arm
@@ -97,7 +97,7 @@ def test_the_plan_files_carry_the_base_and_the_inertial_tool(free_plan):
     assert block["max_momentum_ratio"] < 1e-12
     assert block["max_target_position_error_m"] < 1e-6 and block["max_target_direction_error_rad"] < 1e-6
     assert block["integration_halving_change"] < 1e-9
-    assert plan.success and plan.free_floating.settle_rounds >= 1
+    assert plan.success and plan.base.settle_rounds >= 1
 
 
 def test_pinocchio_finds_no_momentum_along_the_planned_trajectory(free_plan):
@@ -140,11 +140,11 @@ def test_the_base_attitude_is_the_one_pinocchios_equations_give(free_plan):
     k = np.einsum("kij,kj->ki", rot, fk.k_base_tip)
     mission_rows = [i for i, node in enumerate(plan.nodes) if not node.inserted]
     for i, node in zip(mission_rows, mission.nodes, strict=True):
-        assert np.linalg.norm(tip[i] - node.p_base_tip) < 1e-6
-        assert np.arccos(np.clip(k[i] @ node.k_base_tip, -1, 1)) < 1e-6
+        assert np.linalg.norm(tip[i] - node.p_tip) < 1e-6
+        assert np.arccos(np.clip(k[i] @ node.k_tip, -1, 1)) < 1e-6
     # ... which it would miss by centimetres with the base-frame joints of the fixed-base plan
     fixed = plan_mission(load_mission(MISSIONS / "truss_20dof.yaml"))
-    assert plan.free_floating.max_position_m > 0.01
+    assert plan.base.max_position_m > 0.01
     assert np.max(np.abs(fixed.nodes[-1].result.q_rad - plan.nodes[-1].result.q_rad)) > 1e-3
 
 
@@ -193,8 +193,8 @@ def test_a_base_of_a_million_kg_gives_the_fixed_base_plan():
     assert fixed.success and station.success
     assert station.trajectory.t_s.shape == fixed.trajectory.t_s.shape
     assert np.max(np.abs(station.trajectory.q_rad - fixed.trajectory.q_rad)) < 1e-6
-    assert station.free_floating.max_attitude_rad < 1e-6
-    assert station.free_floating.max_position_m < 1e-5
+    assert station.base.max_attitude_rad < 1e-6
+    assert station.base.max_position_m < 1e-5
 
 
 def test_inertial_targets_approach_the_fixed_base_plan_as_the_base_grows():
@@ -210,7 +210,7 @@ def test_inertial_targets_approach_the_fixed_base_plan_as_the_base_grows():
     gaps = []
     for mass in (1e6, 1e8):
         plan = plan_mission(load_mission_dict(heavy(data, mass, 100.0 * mass), str(FREE)))
-        assert plan.success and plan.free_floating.max_target_error_m < 1e-6
+        assert plan.success and plan.base.max_target_error_m < 1e-6
         gaps.append(np.max(np.abs(np.array([n.result.q_rad for n in plan.nodes])
                                   - np.array([n.result.q_rad for n in fixed.nodes]))))
     assert gaps[1] < 1e-6 < gaps[0]
@@ -227,7 +227,7 @@ def test_the_report_draws_the_base_moving(free_plan):
     assert "base_motion.png" in (out / "report.html").read_text()
     files = read_plan(out)
     traj = files.trajectory
-    np.testing.assert_allclose(traj.base_poses, plan.free_floating.poses, atol=1e-15)
+    np.testing.assert_allclose(traj.base_poses, plan.base.poses, atol=1e-15)
     data = viewer_data(files)
     rows = frame_rows(traj.t_s, 600)
     # the arm is drawn where it is in the inertial frame: forward kinematics moved by the base's pose
@@ -241,7 +241,7 @@ def test_the_report_draws_the_base_moving(free_plan):
     np.testing.assert_allclose(base[:, 0], traj.base_poses[rows, :3], atol=1e-5)
     assert np.linalg.norm(base[-1, 0] - base[0, 0]) > 0.01
     targets = np.array([n["target"] for n in data["nodes"]])
-    np.testing.assert_allclose(targets, [n.p_base_tip for n in mission.nodes], atol=1e-5)
+    np.testing.assert_allclose(targets, [n.p_tip for n in mission.nodes], atol=1e-5)
     # two animation frames differ where the base is drawn
     first, last = (np.asarray(im) for im in render_frames(files, np.array([0, traj.samples - 1])))
     assert first.shape == last.shape and np.any(first != last)
@@ -254,13 +254,13 @@ def test_the_base_attitude_in_the_objective_quiets_the_base_and_keeps_the_margin
     quiet_mission = load_mission_dict(data, str(FREE))
     quiet = plan_mission(quiet_mission)
     assert quiet.success, quiet.reason
-    before, after = clearance_only.free_floating.max_attitude_rad, quiet.free_floating.max_attitude_rad
+    before, after = clearance_only.base.max_attitude_rad, quiet.base.max_attitude_rad
     assert after <= 0.7 * before  # at least 30 % less
     assert quiet.min_clearance_dense_m >= mission.environment.clearance_margin_m
     # the sweeps keep the path to each moved node's neighbours clear: the path check inserts nothing (when the
     # first version searched the attitude in the first pass and at inserted nodes, it inserted 12 to 36)
     assert not any(n.inserted for n in quiet.nodes)
-    assert quiet.free_floating.max_target_error_m < 1e-6 and quiet.free_floating.max_target_error_rad < 1e-6
+    assert quiet.base.max_target_error_m < 1e-6 and quiet.base.max_target_error_rad < 1e-6
     # the attitude the search measures is the one the plan integrates (pinocchio agrees with it too)
     _, quat_ref = pinocchio_base_motion(quiet_mission, quiet.trajectory)(quiet.trajectory.t_s)
-    assert np.max(attitude_gap_rad(quiet.free_floating.poses[:, 3:], quat_ref)) < 1e-6
+    assert np.max(attitude_gap_rad(quiet.base.poses[:, 3:], quat_ref)) < 1e-6

@@ -87,8 +87,8 @@ def test_example_missions_load(name, dof, link_m, n_nodes):
     assert np.isclose(m.max_joint_velocity_rad_s, np.radians(10))
     assert np.isclose(m.max_joint_acceleration_rad_s2, np.radians(20))
     for node in m.nodes:
-        assert np.linalg.norm(node.k_base_tip) == pytest.approx(1.0, abs=1e-15)
-        assert np.linalg.norm(node.p_base_tip) < m.chain.total_length_m
+        assert np.linalg.norm(node.k_tip) == pytest.approx(1.0, abs=1e-15)
+        assert np.linalg.norm(node.p_tip) < m.chain.total_length_m
 
 
 def test_thread_mission_is_inside_the_bounds_it_promises():
@@ -101,17 +101,17 @@ def test_thread_mission_is_inside_the_bounds_it_promises():
     lo = np.array(truss.pose.origin_m)
     hi = lo + truss.bay_size_m * np.array(truss.bays)
     for node in m.nodes:
-        assert np.linalg.norm(node.p_base_tip) < reach
-        assert np.all(node.p_base_tip > lo) and np.all(node.p_base_tip < hi)
-        assert max(abs(node.k_base_tip[0]), abs(node.k_base_tip[1])) > 0.7
+        assert np.linalg.norm(node.p_tip) < reach
+        assert np.all(node.p_tip > lo) and np.all(node.p_tip < hi)
+        assert max(abs(node.k_tip[0]), abs(node.k_tip[1])) > 0.7
 
 
 def test_truss_mission_holds_the_papers_nodes():
     m = load_mission(MISSIONS / "truss_20dof.yaml")
     expected_p = [(0.75, 0.20, 0.10), (0.70, 0.15, 0.10), (0.65, 0.25, 0.10), (0.65, 0.35, 0.10)]
     expected_k = [(0, 2**-0.5, 2**-0.5), (0, 1, 0), (0, 1, 0), (0, 1, 0)]
-    np.testing.assert_allclose([n.p_base_tip for n in m.nodes], expected_p, atol=1e-15)
-    np.testing.assert_allclose([n.k_base_tip for n in m.nodes], expected_k, atol=1e-15)
+    np.testing.assert_allclose([n.p_tip for n in m.nodes], expected_p, atol=1e-15)
+    np.testing.assert_allclose([n.k_tip for n in m.nodes], expected_k, atol=1e-15)
     np.testing.assert_allclose(m.times_s, [0, 5, 10, 20])
     assert m.link_radius_m == pytest.approx(0.0225)
     truss = m.environment.truss
@@ -119,7 +119,7 @@ def test_truss_mission_holds_the_papers_nodes():
     T_local_base = np.linalg.inv(truss.pose.T_base_local)
     a = truss.bay_size_m
     for n in m.nodes:
-        p = (T_local_base @ np.r_[n.p_base_tip, 1.0])[:3]
+        p = (T_local_base @ np.r_[n.p_tip, 1.0])[:3]
         assert np.all(p > truss.strut_radius_m) and np.all(p < a - truss.strut_radius_m)
     base = T_local_base[:3, 3]
     assert np.any(base < 0) or np.any(base > a * np.array(truss.bays))
@@ -133,7 +133,7 @@ def test_example_nodes_are_solved_by_the_ik(name):
         result = solve(m.chain, node.target, m.ik)
         assert result.success, f"node {i}: {result}"
         pose = forward_kinematics(m.chain, result.q_rad)
-        np.testing.assert_allclose(pose.p_base_tip, node.p_base_tip, atol=1e-9)
+        np.testing.assert_allclose(pose.p_base_tip, node.p_tip, atol=1e-9)
 
 
 # --------------------------------------------------------------------------------------------------- circle
@@ -141,7 +141,7 @@ def test_example_nodes_are_solved_by_the_ik(name):
 
 def test_circle_nodes_lie_on_the_circle_with_cubic_spacing():
     m = load_mission(MISSIONS / "circle_12dof.yaml")
-    p = np.array([n.p_base_tip for n in m.nodes])
+    p = np.array([n.p_tip for n in m.nodes])
     centre = np.array([0.3, 0.3, 0.5])
     np.testing.assert_allclose(np.linalg.norm(p[:, :2] - centre[:2], axis=1), 0.15, atol=1e-12)
     np.testing.assert_allclose(p[:, 2], 0.5, atol=1e-15)
@@ -152,7 +152,7 @@ def test_circle_nodes_lie_on_the_circle_with_cubic_spacing():
     np.testing.assert_allclose(m.times_s, np.linspace(0, 10, 6))
     k = np.array([0.483, -0.085, 0.872])
     for node in m.nodes:
-        np.testing.assert_allclose(node.k_base_tip, k / np.linalg.norm(k), atol=1e-15)
+        np.testing.assert_allclose(node.k_tip, k / np.linalg.norm(k), atol=1e-15)
     assert m.environment is None and not m.optimize.enabled and m.trajectory_kind == "circle"
 
 
@@ -163,11 +163,11 @@ def test_circle_even_spacing_start_angle_and_directions():
     del data["trajectory"]["direction"]
     data["trajectory"]["directions"] = dirs
     m = load_mission_dict(data, "sweep.yaml")
-    p = np.array([n.p_base_tip for n in m.nodes])
+    p = np.array([n.p_tip for n in m.nodes])
     angle = np.degrees(np.arctan2(p[:, 0] - 0.3, p[:, 1] - 0.3))
     np.testing.assert_allclose(angle, [30, 15, 0, -15, -30], atol=1e-9)
     for node, d in zip(m.nodes, dirs):
-        np.testing.assert_allclose(node.k_base_tip, np.array(d) / np.linalg.norm(d))
+        np.testing.assert_allclose(node.k_tip, np.array(d) / np.linalg.norm(d))
 
 
 def test_circle_functions_follow_eq_35():
@@ -191,8 +191,8 @@ def test_directions_are_normalized_and_values_converted(tmp_path):
     data["trajectory"]["nodes"][1]["direction"] = [0, 3, 4]
     data["manipulator"]["joint_limit_deg"] = 120
     m = load_mission(write(tmp_path, data))
-    np.testing.assert_allclose(m.nodes[1].k_base_tip, [0, 0.6, 0.8], atol=1e-15)
-    np.testing.assert_allclose(m.nodes[0].k_base_tip, [0, 2**-0.5, 2**-0.5], atol=1e-15)
+    np.testing.assert_allclose(m.nodes[1].k_tip, [0, 0.6, 0.8], atol=1e-15)
+    np.testing.assert_allclose(m.nodes[0].k_tip, [0, 2**-0.5, 2**-0.5], atol=1e-15)
     assert m.chain.joint_limit_rad == pytest.approx(np.radians(120))
     np.testing.assert_allclose(m.ik.psi_rad, np.radians([10, 20, 30, 40]))
     assert m.ik.rho == (1.5, 1.6, 1.8) and m.ik.rho_target == 1.9
@@ -243,7 +243,7 @@ def test_model_is_frozen_and_checks_itself():
     with pytest.raises(dataclasses.FrozenInstanceError):
         m.name = "other"
     with pytest.raises(ValueError):
-        m.nodes[0].p_base_tip[0] = 1.0
+        m.nodes[0].p_tip[0] = 1.0
     with pytest.raises(InvalidInputError, match="direction"):
         Node(0.0, np.zeros(3), np.zeros(3))
     with pytest.raises(InvalidInputError, match="increase strictly"):
@@ -508,7 +508,7 @@ def test_valid_edge_values_are_accepted():
     m = load_mission_dict(data, "edge")
     assert m.chain.dof == 400 and m.chain.joint_limit_rad == pytest.approx(np.pi)
     assert m.chain.link_length_m == 0.01  # YAML 1.1 reads 1e-2 as a string; it is accepted as the number
-    assert m.nodes[1].p_base_tip[0] == 0.5
+    assert m.nodes[1].p_tip[0] == 0.5
 
 
 def test_several_problems_give_one_line_each(tmp_path):

@@ -379,13 +379,14 @@ def test_a_plan_loads_its_kernels_before_timing_its_first_node(monkeypatch):
     """The solve times of a sweep's cases (and of any plan) leave out the kernels' loading in a fresh worker
     process, which is not solving: the plan loads them in a stage of its own before the first node."""
     from hyperik.mission import load_mission
-    from hyperik.planning import plan as planning
+    from hyperik.planning.nodes import NodeSolver
+    from hyperik.planning.plan import plan_mission
 
     calls = []
-    load, solve = planning._load_kernels, planning._Context.solve
-    monkeypatch.setattr(planning, "_load_kernels", lambda ctx: calls.append("kernels") or load(ctx))
-    monkeypatch.setattr(planning._Context, "solve",
+    load, solve = NodeSolver.load_kernels, NodeSolver.solve
+    monkeypatch.setattr(NodeSolver, "load_kernels", lambda self: calls.append("kernels") or load(self))
+    monkeypatch.setattr(NodeSolver, "solve",
                         lambda self, *args, **kwargs: calls.append("node") or solve(self, *args, **kwargs))
-    plan = planning.plan_mission(load_mission(CIRCLE))
+    plan = plan_mission(load_mission(CIRCLE))
     assert plan.success and calls[0] == "kernels" and calls[1:] == ["node"] * len(plan.nodes)
     assert plan.stage_times_s["kernels_s"] > 0 and plan.compile_s >= 0

@@ -7,14 +7,8 @@ import pytest
 import toppra.algorithm
 
 from hyperik.errors import HyperikError, InvalidInputError
-from hyperik.planning.timing import (
-    TimedTrajectory,
-    TimingError,
-    TimingOptions,
-    evaluate,
-    joint_limit_excess_rad,
-    time_parameterize,
-)
+from hyperik.planning.timing import TimingError, TimingOptions, time_parameterize
+from hyperik.planning.trajectory import TimedTrajectory, evaluate, joint_limit_excess_rad
 
 
 def _random_path(seed: int, nodes: int, dof: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

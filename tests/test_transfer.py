@@ -19,7 +19,8 @@ from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_le
 from hyperik.planning.output import write_plan
 from hyperik.planning.plan import plan_mission
 from hyperik.planning.sampling import SamplingSettings, connect, simplify
-from hyperik.planning.timing import evaluate, join, time_parameterize
+from hyperik.planning.timing import time_parameterize
+from hyperik.planning.trajectory import evaluate, join
 from hyperik.planning.transfer import dense_check, plan_transfer, subdivided
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"

@@ -60,7 +60,7 @@ def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def segment_segment_distance(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray) -> np.ndarray:
     """Distance (m) between segments p1-q1 and p2-q2, arrays (..., 3) that broadcast; returns (...): the
-    compiled :func:`hyperik.clearance.capsules.segment_distance` of each pair.
+    compiled :func:`hyperik.clearance.capsules.segment_distances` of each pair.
 
     The second segment may have zero length (a point); the first must not.
     """

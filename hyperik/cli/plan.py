@@ -21,7 +21,7 @@ def validate(mission: Path = typer.Argument(..., help="The mission file (YAML), 
     """Check a mission file without planning it (its start and end configurations' clearance too); a sweep
     file, every case of it as a mission."""
     from hyperik.mission.load import read_yaml
-    from hyperik.planning.plan import check_configurations
+    from hyperik.planning.nodes import check_configurations
     from hyperik.sweep.spec import is_sweep_file
 
     if is_sweep_file(read_yaml(mission)):

@@ -4,17 +4,16 @@ The base twist is linear in the joint rates (:mod:`hyperik.dynamics.momentum`), 
 the geometric path q(u) alone, not on its timing: the pose is integrated over the path parameter u with the
 rates dq/du, ``dp/du = R v``, ``dQ/du = Q (0, w) / 2`` (v, w the twist per unit u in base coordinates, Q the
 attitude quaternion w x y z), by classical Runge-Kutta steps of equal length inside each interval between
-consecutive output points and path knots, the quaternion normalized after each step.  :func:`base_motion` halves
+consecutive output points and path knots, the quaternion normalized after each step.  :func:`path_motion` halves
 every step until the poses at the outputs change by less than ``HALVING_TOLERANCE`` (m, and rad of attitude).
 
 A path is a piecewise cubic (:class:`PathPieces`, scipy's ``PPoly`` layout): the spline of the timed trajectory
-(:func:`hyperik.planning.timing.path_of`), or one straight piece from one joint vector to another
+(:func:`hyperik.planning.trajectory.path_of`), or one straight piece from one joint vector to another
 (:func:`line_motion`, the estimate the clearance search and the node targets use).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -151,30 +150,6 @@ def line_motion_kernel(q0: np.ndarray, q1: np.ndarray, start: np.ndarray, steps:
         _advance(pose, 0.0, 1.0, steps, path, arm, bodies, s)
         worst[b] = s.worst[0]
     return poses, worst
-
-
-@dataclass(frozen=True)
-class BaseMotion:
-    """The base's motion at K times ``t_s``: ``poses`` (K, 7) in the inertial frame (position m, quaternion
-    w x y z); ``max_attitude_rad`` the largest attitude angle and ``max_position_m`` the largest distance from
-    the start, over every integration step; ``halving_change`` how much the last halving of the steps changed
-    the poses (m, rad); ``steps`` the Runge-Kutta steps of the result."""
-
-    t_s: np.ndarray
-    poses: np.ndarray
-    max_attitude_rad: float
-    max_position_m: float
-    halving_change: float
-    steps: int
-
-    @property
-    def positions_m(self) -> np.ndarray:
-        return self.poses[:, :3]
-
-    @property
-    def quaternions(self) -> np.ndarray:
-        """(K, 4) w x y z."""
-        return self.poses[:, 3:]
 
 
 def pose_change(a: np.ndarray, b: np.ndarray) -> float:

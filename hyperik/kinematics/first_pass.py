@@ -46,7 +46,7 @@ LENGTH_OFFSETS = np.array([0.0, 0.6, 1.2, 1.8, -0.6, -1.2])
 class Setting(NamedTuple):
     """One setting of a solve as the kernels take it: the backbone ``row`` (6,), the first Newton ``start``
     (3,), the arm knobs, whether the curve length is the default one (which a chain without equivalent links
-    searches: :func:`hyperik.kinematics.attempt.one_link_length`), and the explicit curve length (m, NaN for the
+    searches: :func:`hyperik.kinematics.roots.one_link_length`), and the explicit curve length (m, NaN for the
     default)."""
 
     row: np.ndarray

@@ -47,7 +47,7 @@ class IKProblem:
     def searches_length(self) -> bool:
         """Whether the curve length is searched: a chain without equivalent links (M = 3) puts U2 one link from
         U1 by its curve length alone, where the setting leaves the length to the default
-        (:func:`hyperik.kinematics.attempt.one_link_length`)."""
+        (:func:`hyperik.kinematics.roots.one_link_length`)."""
         layout = self.chain.layout
         return self.setting.default_length and layout.n_groups == 0 and self.chain.n_ujoints >= 3
 

@@ -42,7 +42,7 @@ class Backbone:
     """One mode-function backbone for one target.
 
     ``R_base_bb`` (3, 3) maps backbone-frame vectors to the base frame; ``coefficients`` (5,) are a1, a2, a3,
-    e_phi, e_mu (rad); ``root`` is their index in :func:`ordered_roots`; ``p_base_curve`` (K+1, 3) the sampled
+    e_phi, e_mu (rad); ``root`` is their index in :func:`setting_roots`; ``p_base_curve`` (K+1, 3) the sampled
     curve in the base frame (m), X(0) at the origin.
     """
 
@@ -113,7 +113,7 @@ def build_backbones(problem: IKProblem, target: Target) -> tuple[list[Backbone],
 def _backbone(problem: IKProblem, target: Target, found: SettingRoots, index: int) -> Backbone:
     """The backbone of root ``index`` on the setting's own curve length, or, for a chain without equivalent
     links on the default length, on the length that puts U2 one link from U1
-    (:func:`hyperik.kinematics.attempt.one_link_length`)."""
+    (:func:`one_link_length`)."""
     coeffs, length = found.roots[index], float(problem.row[4])
     if problem.searches_length:
         length, coeffs = one_link_length(problem, target, found, coeffs)

@@ -154,14 +154,15 @@ def _environment(env: sc.EnvironmentSchema) -> EnvironmentSpec:
     )
 
 
-def _nodes(traj: sc.WaypointsSchema | sc.CircleSchema) -> tuple[Node, ...]:
+def _nodes(traj: sc.WaypointsSchema | sc.CircleSchema, floats: bool) -> tuple[Node, ...]:
+    frame = traj.targets_frame if floats else "base"  # a fixed base's inertial frame is its own
     if isinstance(traj, sc.WaypointsSchema):
-        return tuple(Node(n.t_s, n.position_m, n.direction) for n in traj.nodes)
+        return tuple(Node(n.t_s, n.position_m, n.direction, frame) for n in traj.nodes)
     arc = circle_arc_angles(np.radians(traj.sweep_deg), traj.segments, traj.spacing)
     points = circle_positions(np.array(traj.center_m), traj.radius_m, np.radians(traj.start_angle_deg), arc)
     times = np.linspace(0.0, traj.duration_s, traj.segments + 1)
     dirs = traj.directions if traj.directions is not None else [traj.direction] * (traj.segments + 1)
-    return tuple(Node(t, p, k) for t, p, k in zip(times, points, dirs))
+    return tuple(Node(t, p, k, frame) for t, p, k in zip(times, points, dirs))
 
 
 def _to_mission(m: sc.MissionSchema, source: str) -> Mission:
@@ -208,7 +209,7 @@ def _to_mission(m: sc.MissionSchema, source: str) -> Mission:
         ik=params,
         environment=_environment(m.environment) if m.environment is not None else None,
         optimize=optimize,
-        nodes=_nodes(m.trajectory),
+        nodes=_nodes(m.trajectory, m.base is not None and m.base.free_floating),
         timing=TimingSettings(timing.mode, timing.sample_hz),
         max_path_deviation_m=m.trajectory.max_path_deviation_m,
         trajectory_kind=m.trajectory.kind,

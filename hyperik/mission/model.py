@@ -45,29 +45,36 @@ def _frozen_array(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class Node:
-    """One node of the trajectory: time ``t_s`` (s), tool point ``p_base_tip`` (3,) m and unit tool direction
-    ``k_base_tip`` (3,), both in the base frame.  The direction is normalized here; the arrays are
+    """One node of the trajectory: time ``t_s`` (s), tool point ``p_tip`` (3,) m and unit tool direction
+    ``k_tip`` (3,), both in the frame ``frame``: ``base`` (the arm's base frame) or ``inertial`` (the inertial
+    frame of a free-floating base: its base frame at t = 0).  The direction is normalized here; the arrays are
     read-only."""
 
     t_s: float
-    p_base_tip: np.ndarray
-    k_base_tip: np.ndarray
+    p_tip: np.ndarray
+    k_tip: np.ndarray
+    frame: str = "base"
 
     def __post_init__(self) -> None:
         t = float(self.t_s)
         if not np.isfinite(t) or t < 0:
             raise InvalidInputError(f"t_s: must be a finite time >= 0, got {self.t_s!r}")
-        k = np.array(self.k_base_tip, dtype=float)
+        if self.frame not in TARGETS_FRAMES:
+            raise InvalidInputError(f"frame: must be one of {', '.join(TARGETS_FRAMES)}, got {self.frame!r}")
+        k = np.array(self.k_tip, dtype=float)
         if k.shape != (3,) or not np.all(np.isfinite(k)) or np.linalg.norm(k) < 1e-12:
-            raise InvalidInputError(f"direction: must be a non-zero 3-vector, got {self.k_base_tip!r}")
+            raise InvalidInputError(f"direction: must be a non-zero 3-vector, got {self.k_tip!r}")
         object.__setattr__(self, "t_s", t)
-        object.__setattr__(self, "p_base_tip", _frozen_array("position_m", self.p_base_tip, (3,)))
-        object.__setattr__(self, "k_base_tip", _frozen_array("direction", k / np.linalg.norm(k), (3,)))
+        object.__setattr__(self, "p_tip", _frozen_array("position_m", self.p_tip, (3,)))
+        object.__setattr__(self, "k_tip", _frozen_array("direction", k / np.linalg.norm(k), (3,)))
 
     @property
     def target(self) -> Target:
-        """The IK target of this node."""
-        return Target(self.p_base_tip, self.k_base_tip)
+        """The IK target of this node (base frame); an inertial node has none until its base's pose is known
+        (:mod:`hyperik.planning.free_floating`)."""
+        if self.frame != "base":
+            raise InvalidInputError(f"a node given in the {self.frame} frame has no base-frame target of its own")
+        return Target(self.p_tip, self.k_tip)
 
 
 @dataclass(frozen=True)
@@ -230,11 +237,6 @@ class Mission:
     def times_s(self) -> np.ndarray:
         """(N,) node times, s."""
         return np.array([n.t_s for n in self.nodes])
-
-    @property
-    def targets(self) -> tuple[Target, ...]:
-        """The IK target of every node."""
-        return tuple(n.target for n in self.nodes)
 
     def search_settings(self, **overrides) -> SearchSettings | None:
         """:meth:`OptimizeSettings.search_settings` of the mission's ``optimize`` block and its environment's

@@ -2,7 +2,8 @@
 
 With a mission's ``base.free_floating``, every joint motion turns and shifts the base (momentum conservation,
 :mod:`hyperik.dynamics`), and the environment stays where it was, in the inertial frame (the base frame at
-t = 0).  The planner of :mod:`hyperik.planning.plan` then works with a :class:`Floating` beside it:
+t = 0).  The planner of :mod:`hyperik.planning.plan` asks a :class:`FloatingBase` (its base strategy,
+:mod:`hyperik.planning.base`):
 
 1. **Nodes in order.**  Before node i is solved, the base's pose there is estimated: from the pose and joints of
    node i-1, along the straight joint path to node i's arm (:func:`hyperik.dynamics.base_motion.line_motion`),
@@ -11,19 +12,19 @@ t = 0).  The planner of :mod:`hyperik.planning.plan` then works with a :class:`F
    that base frame (:class:`MovedScene`).
 2. **Inertial targets.**  The drift depends on the whole path (the system is nonholonomic): the targets of every
    node are moved into the base frame where the base really is at that node on the joint path through all the
-   nodes (:func:`hyperik.planning.timing.joint_path`, integrated), and each node solved again with its own
+   nodes (:func:`hyperik.planning.joint_path.joint_path`, integrated), and each node solved again with its own
    knobs (backbone, psi, rho: :func:`hyperik.kinematics.solver.solve_with`), round after round, until the tool
    meets every node within ``SETTLE_TOLERANCE`` in the inertial frame (``MAX_SETTLE_ROUNDS`` at most, else the
    plan fails and says by how much it misses).  An inserted node keeps the inertial pose it was inserted at.
 3. **A quiet base** (``optimize.base_attitude``): the settled mission nodes are searched again, one after
-   another, until a sweep gains less than ``QUIET_GAIN`` (``QUIET_SWEEPS`` at most, :meth:`Floating.quieter`):
+   another, until a sweep gains less than ``QUIET_GAIN`` (``QUIET_SWEEPS`` at most, :meth:`FloatingBase.quieter`):
    each trial of node k costs the largest base attitude along the joint path through all the nodes with it at
    k, and ``MEAN_WEIGHT`` times the mean attitude along it, in metres of objective per degree, beside its
    clearance; a trial below the margin at the node, or whose path from node k-1 to k+1 comes below it or
    past a joint limit (in the inertial frame), costs ``HARD_MARGIN_M`` more, so that the margin stays hard.  A
    new arm is kept where, settled again, the whole path stays clear and its largest attitude is smaller.
 4. **The path check** measures the arm against the environment where the base really is at every dense sample,
-   and, for inertial targets, the tool's path in the inertial frame (:meth:`Floating.in_inertial`).  Where it
+   and, for inertial targets, the tool's path in the inertial frame (:meth:`FloatingBase.samples_in_environment`).  Where it
    inserts nodes (searched for clearance only), step 2 runs again.
 5. **The result** (:class:`FloatingMotion`): the base's pose at every trajectory row, the tool's inertial pose,
    the largest attitude and position drift, and the total momentum computed body by body along the path (the
@@ -33,7 +34,7 @@ t = 0).  The planner of :mod:`hyperik.planning.plan` then works with a :class:`F
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
@@ -50,7 +51,9 @@ from hyperik.dynamics.poses import (
 from hyperik.kinematics.chain import forward_kinematics
 from hyperik.kinematics.parameters import Target
 from hyperik.kinematics.solver import solve, solve_with
-from hyperik.planning.timing import TimedTrajectory, joint_path, path_of
+from hyperik.planning.floating_motion import FloatingMotion
+from hyperik.planning.joint_path import joint_path
+from hyperik.planning.trajectory import TimedTrajectory, path_of
 
 ESTIMATE_ROUNDS = 4  # plain solves of a node for the first estimate of its base pose (inertial targets)
 SETTLE_TOLERANCE = 1e-8  # the tool meets every node in the inertial frame within this (m, rad)
@@ -93,36 +96,6 @@ class MovedScene:
         return None if self.scene is None else self.scene.worst(self._moved(points))
 
 
-@dataclass(frozen=True)
-class FloatingMotion:
-    """The free-floating base along a plan's K trajectory rows.
-
-    ``targets_frame`` ``base`` or ``inertial``; ``poses`` (K, 7) the base frame in the inertial frame (position
-    m, quaternion w x y z); ``p_tip`` (K, 3) m and ``k_tip`` (K, 3) the tool's inertial pose;
-    ``max_attitude_rad`` and ``max_position_m`` the largest drift (over every integration step),
-    ``halving_change`` how much the last halving of the integration steps changed the poses (m, rad),
-    ``steps`` the steps; ``max_linear_momentum``, ``max_angular_momentum`` the largest norms of the total
-    momentum on the rows (kg m/s, kg m^2/s), ``max_momentum_ratio`` the largest of them against the scale of
-    the parts that cancel (sum of the bodies' momentum magnitudes); ``max_target_error_m``,
-    ``max_target_error_rad`` the tool's largest miss of the mission's nodes in the frame of their targets;
-    ``settle_rounds`` the rounds the inertial targets took."""
-
-    targets_frame: str
-    poses: np.ndarray
-    p_tip: np.ndarray
-    k_tip: np.ndarray
-    max_attitude_rad: float
-    max_position_m: float
-    halving_change: float
-    steps: int
-    max_linear_momentum: float
-    max_angular_momentum: float
-    max_momentum_ratio: float
-    max_target_error_m: float
-    max_target_error_rad: float
-    settle_rounds: int = 0
-
-
 def _angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Angles (rad) between unit directions (..., 3)."""
     return np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.sum(a * b, axis=-1))
@@ -137,44 +110,48 @@ def _blend(a: np.ndarray, b: np.ndarray, u: float) -> np.ndarray:
     return out
 
 
-class Floating:
-    """What a plan on a free-floating base keeps beside its nodes: estimates of the base's pose at each node
-    (by the node's time ``t_s`` on the mission's schedule), the inertial target of every node, and the arm of
-    the previous mission node the next one's drift starts from.  ``ctx`` is the plan's context; the search
-    settings are made there where only the base's attitude asks for a search."""
+class FloatingBase:
+    """The base strategy of a free-floating servicer (:mod:`hyperik.planning.base`) for ``mission`` among the
+    obstacles of ``scene`` (None: free space).  It keeps beside the plan's nodes estimates of the base's pose
+    at each node (by the node's time ``t_s`` on the mission's schedule), the inertial target of every node
+    (stored as :class:`hyperik.kinematics.parameters.Target` values in the inertial frame), and the arm of the
+    previous mission node the next one's drift starts from.  Where the base's attitude is in the objective it
+    asks for a search at every node (``searches``)."""
 
-    def __init__(self, ctx) -> None:
-        self.ctx = ctx
-        mission = ctx.mission
+    def __init__(self, mission, scene) -> None:
+        self.scene = scene
         self.mission, self.chain, self.bodies = mission, mission.chain, mission.mass.bodies
         self.inertial = mission.targets_frame == "inertial"
-        self.margin_m = ctx.margin_m
+        env = mission.environment
+        self.margin_m = env.clearance_margin_m if env is not None else 0.0
         self.poses: dict[float, np.ndarray] = {0.0: identity_pose()}
-        self.targets: dict[float, Target] = {n.t_s: n.target for n in mission.nodes} if self.inertial else {}
+        self.targets: dict[float, Target] = (
+            {n.t_s: Target(n.p_tip, n.k_tip) for n in mission.nodes} if self.inertial else {})
         self.anchor: tuple[np.ndarray, np.ndarray] | None = None  # (pose, joints) of the last mission node
         opt = mission.optimize
         self.attitude_weight_m_per_rad = (
             float(np.degrees(opt.base_attitude_weight_m_per_deg)) if opt.enabled and opt.base_attitude else None
         )
-        if self.attitude_weight_m_per_rad is not None and ctx.search is None:
-            ctx.search = mission.search_settings(seed=ctx.search_seed)
+        self.searches = self.attitude_weight_m_per_rad is not None
+        self.search = None  # the node search's settings, given with the solved nodes (settled_plan)
 
     # ------------------------------------------------------------------------------------ the nodes in order
 
-    def target_of(self, index: int, node, previous) -> Target:
+    def node_target(self, index: int, node, previous) -> Target:
         """The base-frame target of mission node ``index`` (a :class:`hyperik.mission.model.Node`) in the first
         plan, ``previous`` the plan's previous node (None at the first), and the estimate of the base's pose
         there, kept for its search."""
+        given = Target(node.p_tip, node.k_tip)  # in the node's own frame
         if previous is None or not previous.result.success:
             self.anchor = (identity_pose(), None) if previous is None else self.anchor
-            return node.target
+            return given
         q_prev = previous.result.q_rad
         start = identity_pose() if self.anchor is None or self.anchor[1] is None else self._after(*self.anchor, q_prev)
         self.poses[previous.t_s] = start
         self.anchor = (start, q_prev)
         pose = start
         for _ in range(ESTIMATE_ROUNDS):
-            target = self._in_base(pose, node.target) if self.inertial else node.target
+            target = self._in_base(pose, given) if self.inertial else given
             plain = solve(self.chain, target, self.mission.ik, q_reference=q_prev, warm=previous.params)
             if not plain.success:
                 break
@@ -182,7 +159,7 @@ class Floating:
             if not self.inertial:
                 break
         self.poses[node.t_s] = pose
-        return self._in_base(pose, node.target) if self.inertial else node.target
+        return self._in_base(pose, given) if self.inertial else given
 
     def _after(self, start: np.ndarray, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
         """The base's pose after the straight joint path q0 -> q1 from ``start``."""
@@ -203,11 +180,11 @@ class Floating:
         a, b = float(times[i - 1]), float(times[i])
         return _blend(self.poses[a], self.poses[b], (t_s - a) / (b - a))
 
-    def node_scene(self, scene, t_s: float) -> MovedScene:
+    def node_scene(self, t_s: float) -> MovedScene:
         """The scene the search at node time ``t_s`` measures: the environment seen from the estimated base."""
-        return MovedScene(scene, self.pose_near(t_s))
+        return MovedScene(self.scene, self.pose_near(t_s))
 
-    def between(self, left, right, t_s: float, circle) -> Target:
+    def inserted_target(self, left, right, t_s: float, circle) -> Target:
         """The base-frame target of a node inserted at ``t_s`` between plan nodes ``left`` and ``right``: half
         way between their targets, in the inertial frame for inertial targets (kept there)."""
         from hyperik.planning.path_geometry import point_between, slerp
@@ -223,8 +200,8 @@ class Floating:
 
     # ---------------------------------------------------------------------------------------- the path check
 
-    def in_inertial(self, traj: TimedTrajectory, nodes, t_s: np.ndarray, points: np.ndarray, tip: np.ndarray,
-                    ends: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def samples_in_environment(self, traj: TimedTrajectory, nodes, t_s: np.ndarray, points: np.ndarray,
+                               tip: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The path check's samples where the environment is: the arm's points (S, M+1, 3) at times ``t_s`` (S,,
         increasing, the trajectory's rows among them) in the inertial frame; the tool's points (S, 3) and the nodes' targets ``ends`` (W, 3) too where the
         targets are inertial (else as given).  The base's poses at the nodes are kept as their estimates."""
@@ -251,15 +228,14 @@ class Floating:
         largest attitude is smaller."""
         from hyperik.clearance.node import solve_node
 
-        ctx = self.ctx
         times = [n.t_s for n in nodes]
         drift = self.path_drift(_joints(nodes), times)
         for _ in range(QUIET_SWEEPS):
             before = drift
             for k, node in enumerate(nodes):
                 q_prev = nodes[k - 1].result.q_rad if k else None
-                sol = solve_node(self.chain, node.target, MovedScene(ctx.scene, self.pose_near(node.t_s)),
-                                 self.mission.ik, ctx.search, q_previous=q_prev, warm=node.params,
+                sol = solve_node(self.chain, node.target, MovedScene(self.scene, self.pose_near(node.t_s)),
+                                 self.mission.ik, self.search, q_previous=q_prev, warm=node.params,
                                  cost=_PathAttitudeCost(self, _joints(nodes), times, k))
                 if not sol.success or sol.clearance_m < min(self.margin_m, node.clearance_m):
                     continue
@@ -309,10 +285,10 @@ class Floating:
         mean = float(np.mean(attitude_angles_rad(np.ascontiguousarray(poses[np.searchsorted(events, grid), 3:]))))
         q = spline(samples)
         inside = bool(np.max(np.abs(q)) <= self.chain.joint_limit_rad + 1e-12)
-        if self.ctx.scene is None:
+        if self.scene is None:
             return float(worst[0]), mean, np.inf, inside
         points = to_inertial(poses[np.searchsorted(events, samples)], forward_kinematics(self.chain, q).p_base_points)
-        return float(worst[0]), mean, float(np.min(self.ctx.scene.clearance_batch(points))), inside
+        return float(worst[0]), mean, float(np.min(self.scene.clearance_batch(points))), inside
 
     def clear_along(self, nodes: list) -> bool:
         """Whether the joint path through ``nodes`` keeps the joint limits and the clearance margin (in the
@@ -322,7 +298,7 @@ class Floating:
 
     def path_drift(self, joints: list[np.ndarray], times: list[float]) -> float:
         """The largest base attitude (rad) along the joint path through ``joints`` (the timing's spline,
-        :func:`hyperik.planning.timing.joint_path`, with the nodes' ``times``), ``PATH_STEPS`` Runge-Kutta
+        :func:`hyperik.planning.joint_path.joint_path`, with the nodes' ``times``), ``PATH_STEPS`` Runge-Kutta
         steps between nodes: the search's measure of a quiet base."""
         m = self.mission
         spline, u = joint_path(np.array(joints), m.max_joint_velocity_rad_s, m.max_joint_acceleration_rad_s2,
@@ -335,10 +311,12 @@ class Floating:
 
     # ---------------------------------------------------------------------------------- the inertial targets
 
-    def plan(self, nodes: list, path: Callable, failed: Callable):
-        """The plan of the solved ``nodes``: for inertial targets settled (step 2 of the module docstring), then
-        timed and checked by ``path(nodes)`` (a :class:`hyperik.planning.plan.Plan`), again where the check
-        inserted nodes; ``failed(nodes, reason, node)`` makes the plan of a failure."""
+    def settled_plan(self, nodes: list, search, path: Callable, failed: Callable):
+        """The plan of the solved ``nodes`` (searched with the settings ``search``): for inertial targets
+        settled (step 2 of the module docstring), then timed and checked by ``path(nodes)`` (a
+        :class:`hyperik.planning.result.Plan`), again where the check inserted nodes; ``failed(nodes, reason,
+        node)`` makes the plan of a failure."""
+        self.search = search
         rounds = 0
         for passed in range(MAX_PASSES):
             if self.inertial:
@@ -447,7 +425,7 @@ class Floating:
         )
         nodes = tuple(replace(n, clearance_m=float(plan.clearance_m[r])) for n, r in zip(plan.nodes, rows,
                                                                                           strict=True))
-        return replace(plan, nodes=nodes, free_floating=motion)
+        return replace(plan, nodes=nodes, base=motion)
 
     def _momentum(self, traj: TimedTrajectory) -> tuple[float, float, float]:
         """The largest norms of the total linear and angular momentum on the rows, body by body with the base
@@ -473,12 +451,12 @@ class _PathAttitudeCost:
     """The quiet-base term of node ``k``'s search, the other nodes as they are: a trial's arm (joints q) in the
     place of ``joints[k]`` (the nodes' joints, each (n,) rad, at ``times``) costs the largest base attitude
     along the joint path through them and ``MEAN_WEIGHT`` times its mean, times the weight
-    (:meth:`Floating.path_measure`); ``HARD_MARGIN_M``
+    (:meth:`FloatingBase.path_measure`); ``HARD_MARGIN_M``
     where its clearance is below the margin, where that path from node k-1 to k+1 comes below it (plus the
     deficit, so that it slopes) or past a joint limit; and the joint step to the next node, weighed as the
     search weighs the step from the previous."""
 
-    def __init__(self, floating: Floating, joints: list, times: list[float], k: int) -> None:
+    def __init__(self, floating: FloatingBase, joints: list, times: list[float], k: int) -> None:
         self.floating, self.joints, self.times, self.k = floating, list(joints), list(times), k
         self.q_next = joints[k + 1] if k + 1 < len(joints) else None
 
@@ -493,7 +471,7 @@ class _PathAttitudeCost:
             if clearance < f.margin_m or not inside:
                 value[b] += HARD_MARGIN_M + max(f.margin_m - clearance, 0.0)
         if self.q_next is not None:  # the step to the next node, as the search weighs the one from the previous
-            value += f.ctx.search.joint_step_weight_m_per_rad * np.linalg.norm(self.q_next - q, axis=1)
+            value += f.search.joint_step_weight_m_per_rad * np.linalg.norm(self.q_next - q, axis=1)
         return value
 
 

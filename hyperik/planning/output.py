@@ -25,7 +25,7 @@ from hyperik.atomic import atomic_directory
 from hyperik.heap import frozen_heap
 from hyperik.jit import work_clock
 from hyperik.kinematics.layout import Layout
-from hyperik.planning.plan import Plan
+from hyperik.planning.result import Plan
 from hyperik.planning.trajectory_export import TRAJECTORY_JSON, trajectory_json_of
 
 
@@ -72,16 +72,7 @@ def summary(plan: Plan) -> dict:
         "approach": _transfer(plan.approach),
         "retreat": _transfer(plan.retreat),
         "version": __version__,
-    } | _floating_summary(plan)
-
-
-def _floating_summary(plan: Plan) -> dict:
-    """The ``free_floating`` block where the base floats (:mod:`hyperik.planning.floating_output`)."""
-    if plan.free_floating is None:
-        return {}
-    from hyperik.planning.floating_output import summary_block
-
-    return {"free_floating": summary_block(plan.free_floating, plan.mission)}
+    } | plan.base.summary_block(m)
 
 
 def _phases(plan: Plan) -> list[dict]:
@@ -158,11 +149,9 @@ def trajectory_csv(plan: Plan) -> str:
     )
     row_phase = plan.row_phase if plan.row_phase is not None else np.zeros(traj.t_s.size, dtype=int)
     names = np.array(plan.phases)[row_phase]
-    if plan.free_floating is not None:  # the base's pose and the tool's inertial pose
-        from hyperik.planning import floating_output
-
-        head += floating_output.COLUMNS
-        table = np.column_stack([table, floating_output.trajectory_columns(plan.free_floating)])
+    base_head, base_columns = plan.base.trajectory_columns(traj.t_s.size)  # a floating base's pose, ...
+    head += base_head
+    table = np.column_stack([table, base_columns])
     head.append("phase")  # the last column: text among numbers
     buf = io.StringIO()
     np.savetxt(buf, table, delimiter=",", fmt="%.17g")

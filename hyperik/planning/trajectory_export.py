@@ -66,6 +66,6 @@ def trajectory_json(t_s, q_rad, dq_rad_s, ddq_rad_s2, frame_id: str = BASE_LINK)
 
 def trajectory_json_of(trajectory) -> str:
     """:func:`trajectory_json` of a timed trajectory: anything with ``t_s``, ``q_rad``, ``dq_rad_s`` and
-    ``ddq_rad_s2``, such as :class:`hyperik.planning.timing.TimedTrajectory` or
+    ``ddq_rad_s2``, such as :class:`hyperik.planning.trajectory.TimedTrajectory` or
     :class:`hyperik.report.plan_files.TrajectoryTable`."""
     return trajectory_json(trajectory.t_s, trajectory.q_rad, trajectory.dq_rad_s, trajectory.ddq_rad_s2)

@@ -27,7 +27,8 @@ from hyperik.errors import SolverError
 from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad, segment_samples
 from hyperik.planning.retreat import retreat_path
 from hyperik.planning.sampling import SamplingSettings, connect, simplify
-from hyperik.planning.timing import TimedTrajectory, TimingError, TimingOptions, evaluate, time_parameterize
+from hyperik.planning.timing import TimingError, TimingOptions, time_parameterize
+from hyperik.planning.trajectory import TimedTrajectory, evaluate
 
 PHASES = ("approach", "retreat")
 TIMING_STEP_RAD = float(np.radians(3.0))  # the largest joint motion between two vertices the timing is given

@@ -35,14 +35,13 @@ from hyperik.report.viewer import viewer_html
 
 REPORT_HTML = "report.html"
 
-__all__ = ["REPORT_HTML", "build_report", "draw_plots", "read_plan", "rebuild_report", "snapshots", "time_plots",
+__all__ = ["REPORT_HTML", "build_report", "read_plan", "rebuild_report", "snapshots", "time_plots",
            "write_animation"]
 
 
 TIME_PLOTS = ("joints.png", "end_effector.png", "clearance.png", "velocity.png")
 SNAPSHOTS = "snapshots.png"
 PICTURES = (*TIME_PLOTS, SNAPSHOTS)
-BASE_MOTION = "base_motion.png"  # a sixth picture, where the base floats
 # The pictures drawn in the child process with the animation (see build_report): the snapshots.  Measured on
 # a quiet machine (benchmarks/plan_time.py, report medians of 3; the example missions with their approach and
 # retreat): truss / circle / thread 1.08 / 1.45 / 1.57 s with the snapshots here, 1.13 / 1.42 / 1.39 s with
@@ -70,9 +69,7 @@ def time_plots(plan: PlanFiles, files: tuple[str, ...] = TIME_PLOTS) -> dict[str
                                               plan.number("max_joint_acceleration_rad_s2"), marks,
                                               title=f"Joint velocity and acceleration: {name}"),
     }
-    if floating.floats(plan):
-        figures[BASE_MOTION] = lambda: floating.plot_base_motion(traj.t_s, traj.base_poses, marks,
-                                                                 title=f"The free-floating base: {name}")
+    figures.update(floating.base_figures(plan, marks))
     return {file: rendered(figures[file]()) for file in files}  # one figure alive at a time
 
 
@@ -89,14 +86,6 @@ def snapshots(plan: PlanFiles, stage: Stage | None = None) -> np.ndarray:
         margin_m=plan.number("clearance_margin_m"), node_poses=floating.node_poses(plan),
         stage=stage if stage is not None else plan_stage(plan, frame_rows(traj.t_s) if traj.samples else []),
     ).rgb
-
-
-def draw_plots(plan: PlanFiles, stage: Stage | None = None) -> dict[str, bytes]:
-    """Write the five PNGs of ``plan`` into its folder (six where the base floats); return their bytes by file
-    name."""
-    pictures = {**time_plots(plan, tuple(f for f in _pictures(plan) if f != SNAPSHOTS)),
-                SNAPSHOTS: snapshots(plan, stage)}
-    return {file: _write_png(plan.plan_dir / file, encode_png(rgb)) for file, rgb in pictures.items()}
 
 
 def _write_png(path: Path, data: bytes) -> bytes:
@@ -153,8 +142,8 @@ def _build_report(plan_dir: Path, animation: bool) -> list[Path]:
 
 
 def _pictures(plan: PlanFiles) -> tuple[str, ...]:
-    """The pictures of ``plan``'s report: ``PICTURES``, and ``BASE_MOTION`` where the base floats."""
-    return (*PICTURES, BASE_MOTION) if floating.floats(plan) else PICTURES
+    """The pictures of ``plan``'s report: ``PICTURES``, and those of a floating base."""
+    return (*PICTURES, *floating.base_figures(plan, None))
 
 
 def rebuild_report(plan_dir: Path | str, animation: bool = True) -> list[Path]:

@@ -4,6 +4,8 @@ axes, and is plotted against time (``base_motion.png``)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from matplotlib.figure import Figure
 
@@ -12,6 +14,7 @@ from hyperik.report.plan_files import PlanFiles
 from hyperik.report.plots import NodeMarks, _check_series, _figure, _key, _mark_nodes
 
 AXIS_COLOURS = ("#c53030", "#2f855a", "#2b6cb0")  # the base's x, y, z axes
+BASE_MOTION = "base_motion.png"  # the picture a floating base adds to the report
 
 
 def floats(plan: PlanFiles) -> bool:
@@ -64,6 +67,16 @@ def base_axes(plan: PlanFiles, rows: np.ndarray, length_m: float) -> np.ndarray 
     T = pose_matrices(np.ascontiguousarray(plan.trajectory.base_poses[rows]))
     origin = T[:, :3, 3]
     return np.concatenate([origin[:, None], origin[:, None] + length_m * np.swapaxes(T[:, :3, :3], 1, 2)], axis=1)
+
+
+def base_figures(plan: PlanFiles, marks: NodeMarks | None) -> dict[str, Callable[[], Figure]]:
+    """The time plots the base adds to the report, by file name, each drawn when called: ``base_motion.png``
+    where the base floats, none where it is fixed."""
+    if not floats(plan):
+        return {}
+    traj = plan.trajectory
+    return {BASE_MOTION: lambda: plot_base_motion(traj.t_s, traj.base_poses, marks,
+                                                  title=f"The free-floating base: {plan.mission_name}")}
 
 
 def plot_base_motion(t_s, poses, marks: NodeMarks | None = None, title: str = "The free-floating base") -> Figure:

@@ -1,0 +1,111 @@
+"""The base the arm rides on, as one strategy that the planner calls.
+
+The plan loop (:mod:`hyperik.planning.plan`) asks a base strategy, and knows nothing of the base itself:
+
+- :meth:`~BaseStrategy.node_target`: the base-frame target of a mission node (a free-floating base's nodes may
+  be given in the inertial frame);
+- :meth:`~BaseStrategy.inserted_target`: the base-frame target of a node inserted between two;
+- :meth:`~BaseStrategy.node_scene`: the environment as the arm at a node sees it from its base;
+- :meth:`~BaseStrategy.settled_plan`: the plan of the solved nodes (a free-floating base settles inertial
+  targets and quiets the base around the path's timing and check first);
+- :meth:`~BaseStrategy.samples_in_environment`: the path check's samples moved to where the environment is.
+
+A plan carries its base's :class:`BaseMotion` along its rows: what the base adds to the plan's files.
+:class:`FixedBase` is a base fixed in the inertial frame; :class:`hyperik.planning.free_floating.FloatingBase`
+is a free-floating servicer's.  :func:`base_strategy` chooses by the mission.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
+
+from hyperik.kinematics.parameters import Target
+from hyperik.planning.path_geometry import Circle, point_between, slerp
+
+if TYPE_CHECKING:
+    from hyperik.mission import Mission
+    from hyperik.mission.model import Node
+    from hyperik.planning.result import NodePlan, Plan
+    from hyperik.planning.trajectory import TimedTrajectory
+
+PathOf = Callable[[list], "Plan"]  # times and checks the solved nodes (inserting nodes where needed)
+FailedOf = Callable[[list, str, "int | None"], "Plan"]  # the plan of a failure: nodes, reason, node
+
+
+class BaseMotion(Protocol):
+    """The base along a plan's K trajectory rows, as the plan's files record it."""
+
+    def summary_block(self, mission: Mission) -> dict:
+        """What the base adds to summary.json (its keys and values)."""
+
+    def trajectory_columns(self, rows: int) -> tuple[tuple[str, ...], np.ndarray]:
+        """The names of the columns the base adds to trajectory.csv and their values (``rows``, c)."""
+
+
+class BaseStrategy(Protocol):
+    """What the planner asks of the base (see the module's docstring)."""
+
+    searches: bool  # whether the base asks for a search at the nodes even without a scene to clear
+
+    def node_target(self, index: int, node: Node, previous: NodePlan | None) -> Target: ...
+
+    def inserted_target(self, left: NodePlan, right: NodePlan, t_s: float, circle: Circle | None) -> Target: ...
+
+    def node_scene(self, t_s: float): ...
+
+    def settled_plan(self, nodes: list, search, path: PathOf, failed: FailedOf) -> Plan: ...
+
+    def samples_in_environment(self, traj: TimedTrajectory, nodes: list, t_s: np.ndarray, points: np.ndarray,
+                               tip: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+
+
+@dataclass(frozen=True)
+class FixedBaseMotion:
+    """A fixed base along a plan: it stays where it is, and adds nothing to the files."""
+
+    def summary_block(self, mission: Mission) -> dict:
+        return {}
+
+    def trajectory_columns(self, rows: int) -> tuple[tuple[str, ...], np.ndarray]:
+        return (), np.zeros((rows, 0))
+
+
+class FixedBase:
+    """A base fixed in the inertial frame: the nodes' targets, the scene and the path's samples are where the
+    mission gives them.  ``scene`` is the mission's collision scene (None in free space)."""
+
+    searches = False
+
+    def __init__(self, scene) -> None:
+        self.scene = scene
+
+    def node_target(self, index: int, node: Node, previous: NodePlan | None) -> Target:
+        return node.target
+
+    def inserted_target(self, left: NodePlan, right: NodePlan, t_s: float, circle: Circle | None) -> Target:
+        """Half way between the neighbours' targets: along the circle's arc where the mission is a circle."""
+        return Target(point_between(left.target.p_base_tip, right.target.p_base_tip, 0.5, circle),
+                      slerp(left.target.k_base_tip, right.target.k_base_tip, 0.5))
+
+    def node_scene(self, t_s: float):
+        return self.scene
+
+    def settled_plan(self, nodes: list, search, path: PathOf, failed: FailedOf) -> Plan:
+        return path(nodes)
+
+    def samples_in_environment(self, traj: TimedTrajectory, nodes: list, t_s: np.ndarray, points: np.ndarray,
+                               tip: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return points, tip, ends
+
+
+def base_strategy(mission: Mission, scene) -> BaseStrategy:
+    """The base strategy of ``mission`` (fixed, or free-floating where the mission gives the base's mass)."""
+    if mission.mass is None:
+        return FixedBase(scene)
+    from hyperik.planning.free_floating import FloatingBase
+
+    return FloatingBase(mission, scene)

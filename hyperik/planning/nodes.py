@@ -1,0 +1,159 @@
+"""The nodes of a plan solved one after another: the plain IK solve or, with a scene and ``optimize``, the
+clearance search (:mod:`hyperik.clearance.node`); nodes inserted between two; the kernels loaded before the
+first; the mission's start and end configurations checked.
+
+:class:`NodeSolver` holds what every node solve of one plan shares: the mission, its collision scene, the search
+settings, the base strategy (:mod:`hyperik.planning.base`) and the dense motion check.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from hyperik.jit import work_clock
+from hyperik.kinematics.chain import forward_kinematics
+from hyperik.kinematics.parameters import Target
+from hyperik.kinematics.solver import solve, warm_parameters
+from hyperik.mission import Mission, MissionError
+from hyperik.planning.base import base_strategy
+from hyperik.planning.motion_check import MotionChecker
+from hyperik.planning.path_geometry import Circle, circle_through
+from hyperik.planning.result import NodePlan
+
+KERNEL_LOAD_EVALUATIONS = 60  # the clearance search's budget on the target that loads the kernels
+MAX_INSERTED_PER_SEGMENT = 16
+
+
+def scene_of(mission: Mission):
+    """The mission's :class:`hyperik.clearance.collision.CollisionScene`, or None in free space."""
+    env = mission.environment
+    if env is None or env.is_empty:
+        return None
+    from hyperik.clearance.collision import CollisionScene
+
+    return CollisionScene(env, mission.link_radius_m, mission.source_path.parent)
+
+
+def check_configurations(mission: Mission, scene=None) -> None:
+    """Raise :class:`hyperik.mission.MissionError` where the mission's start or end configuration is not clear
+    of the environment and of the arm's own links by the clearance margin (naming the link and what it
+    meets).  ``scene``: the mission's scene if already built."""
+    scene = scene if scene is not None else scene_of(mission)
+    margin = mission.environment.clearance_margin_m if mission.environment is not None else 0.0
+    checker = MotionChecker(mission.chain, scene, margin)
+    problems = []
+    for key, q in (("start", mission.start_q_rad), ("end", mission.end_q_rad)):
+        repeated = key == "end" and mission.start_q_rad is not None and np.array_equal(q, mission.start_q_rad)
+        if q is None or repeated or checker.clear(q)[0]:
+            continue
+        problems.append((f"trajectory.{key}.joints_deg",
+                         f"the arm there is not clear by the margin of {1e3 * margin:g} mm: {checker.describe(q)}"))
+    if problems:
+        raise MissionError(str(mission.source_path), problems)
+
+
+class NodeSolver:
+    """The node solves of one plan of ``mission``, with the clearance search seeded by ``search_seed`` (the
+    mission's optimizer seed where None)."""
+
+    def __init__(self, mission: Mission, search_seed: int | None = None) -> None:
+        self.mission = mission
+        self.chain = mission.chain
+        self.scene = scene_of(mission)
+        self.base = base_strategy(mission, self.scene)
+        self.search = None
+        if self.scene is not None or self.base.searches:
+            seed = mission.optimize.seed if search_seed is None else search_seed
+            self.search = mission.search_settings(seed=seed)
+        env = mission.environment
+        self.margin_m = env.clearance_margin_m if env is not None else 0.0
+        self.checker = MotionChecker(self.chain, self.scene, self.margin_m)
+        self.circle: Circle | None = None
+        if mission.trajectory_kind == "circle" and len(mission.nodes) >= 3:
+            self.circle = circle_through(np.array([n.p_tip for n in mission.nodes]))
+
+    def solve(self, source_index: int | None, t_s: float, target: Target, previous: NodePlan | None) -> NodePlan:
+        """The node at ``t_s`` for ``target`` (base frame), continuing from ``previous`` (its backbone and
+        joint branch)."""
+        t0 = work_clock()
+        base = self.mission.ik
+        q_prev = previous.result.q_rad if previous is not None and previous.result.success else None
+        # The previous node's chosen knobs (backbone, and psi/rho where the search chose them) start this one.
+        warm = previous.params if previous is not None and previous.result.success else None
+        if self.search is not None:
+            return self._searched(source_index, t_s, target, q_prev, warm, t0)
+        result = solve(self.chain, target, base, q_reference=q_prev, warm=warm)
+        clearance = self.clearance(result.p_base_points) if result.success else float("nan")
+        params = warm_parameters(result.parameters, base) if result.success else base
+        return NodePlan(
+            source_index, t_s, target, result, clearance, clearance, params, work_clock() - t0,
+            result.attempts, result.solve_time_s,
+        )
+
+    def solve_between(self, t_s: float, target: Target, left: NodePlan, right: NodePlan) -> NodePlan:
+        """A node inserted between ``left`` and ``right``.  With the clearance search, the joint-space midpoint
+        of the two neighbours is its joint reference (the branches, the seed and the joint step the search
+        keeps small) and the left neighbour's backbone is searched first, so that the new arm lies between its
+        neighbours instead of wherever the left one would lead; without it, the plain solve from the left
+        one."""
+        if self.search is None or not (left.result.success and right.result.success):
+            return self.solve(None, t_s, target, left)
+        q_mid = 0.5 * (left.result.q_rad + right.result.q_rad)
+        return self._searched(None, t_s, target, q_mid, left.params, work_clock())
+
+    def _searched(self, source_index, t_s, target, q_reference, warm, t0: float) -> NodePlan:
+        from hyperik.clearance.node import solve_node
+
+        sol = solve_node(self.chain, target, self.base.node_scene(t_s), self.mission.ik, self.search,
+                         q_previous=q_reference, warm=warm)
+        return NodePlan(
+            source_index, t_s, target, sol.result, sol.clearance_m, sol.default_clearance_m, sol.params,
+            work_clock() - t0, sol.evaluations, sol.default_result.solve_time_s,
+        )
+
+    def clearance(self, points: np.ndarray | None) -> float:
+        if self.scene is None or points is None:
+            return float("inf")
+        return float(self.scene.clearance(points))
+
+    def load_kernels(self) -> None:
+        """Load the compiled kernels a node solve uses (or compile them, the first time on a machine): one solve
+        of an easy target, the forward kinematics of the arm bent evenly by a quarter of its joint limit (at
+        most 0.3 rad a joint), with a small clearance search where the plan searches.  Their first use in a
+        process costs about half a second, which is loading, not solving."""
+        chain = self.chain
+        q = np.full(chain.dof, min(0.25 * chain.joint_limit_rad, 0.3))
+        pose = forward_kinematics(chain, q)
+        target = Target(pose.p_base_tip, pose.k_base_tip)
+        if self.search is None:
+            result = solve(chain, target, self.mission.ik)
+            self.clearance(result.p_base_points)
+            return
+        from hyperik.clearance.node import solve_node
+
+        solve_node(chain, target, self.scene, self.mission.ik,
+                   replace(self.search, max_evaluations=KERNEL_LOAD_EVALUATIONS))
+
+    def insert_nodes(self, nodes: list[NodePlan], bad_segments: dict[int, str]) -> tuple[int, str] | None:
+        """Insert a node in the middle of every bad segment of ``nodes`` (in place; segment i runs from node i to
+        node i + 1, ``bad_segments`` says why each is bad).  Returns (node, reason) on failure."""
+        for i in sorted(bad_segments, reverse=True):
+            left, right = nodes[i], nodes[i + 1]
+            inserted_here = sum(1 for n in nodes if n.inserted)
+            if inserted_here > MAX_INSERTED_PER_SEGMENT * (len(self.mission.nodes) - 1):
+                return i, f"too many nodes inserted; still {bad_segments[i]} between nodes {i} and {i + 1}"
+            t = 0.5 * (left.t_s + right.t_s)
+            planned = self.solve_between(t, self.base.inserted_target(left, right, t, self.circle), left, right)
+            if not planned.result.success:
+                return i, (f"an intermediate node between nodes {i} and {i + 1} ({bad_segments[i]}): "
+                           f"{planned.result.reason}")
+            nodes.insert(i + 1, planned)
+        return None
+
+
+def node_stages(nodes_s: float, nodes: list[NodePlan]) -> dict[str, float]:
+    """The node stage's wall time and its parts: the plain IK solves, and the rest (the clearance search)."""
+    ik_s = float(sum(n.ik_time_s for n in nodes))
+    return {"nodes_s": nodes_s, "nodes_ik_s": ik_s, "nodes_search_s": max(nodes_s - ik_s, 0.0)}

@@ -1,0 +1,98 @@
+"""The dense check of a timed mission path: forward kinematics of the rows and of samples between them (no
+joint moving more than :data:`hyperik.planning.motion_check.CHECK_STEP_RAD` between two), the tool's deviation
+from its Cartesian path between the nodes (segments or a circle arc, :mod:`hyperik.planning.path_geometry`),
+the joint limits and the clearance; each segment between two nodes that breaks one of them, and why."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hyperik.kinematics.chain import forward_kinematics
+from hyperik.planning.motion_check import CHECK_STEP_RAD
+from hyperik.planning.nodes import NodeSolver
+from hyperik.planning.path_geometry import distance_to_arc, distance_to_segment
+from hyperik.planning.result import NodePlan
+from hyperik.planning.trajectory import TimedTrajectory, evaluate
+
+
+@dataclass(frozen=True)
+class PathCheck:
+    """The check of a timed path with K rows: the tool's point ``p_tip`` (K, 3) m and direction ``k_tip`` (K, 3)
+    on the rows (base frame), the clearance on the rows ``clearance_rows`` (K,) m, the tool's largest deviation
+    from its path ``max_deviation_m`` and the least clearance ``min_clearance_m`` over all samples, where that
+    is (``worst``), and the bad segments: segment i (from node i to node i + 1) -> why."""
+
+    p_tip: np.ndarray
+    k_tip: np.ndarray
+    clearance_rows: np.ndarray
+    max_deviation_m: float
+    min_clearance_m: float
+    worst: str | None
+    bad_segments: dict[int, str]
+
+    def describe(self) -> str:
+        return "; ".join(f"between nodes {i} and {i + 1}: {why}" for i, why in sorted(self.bad_segments.items()))
+
+
+def check_path(solver: NodeSolver, nodes: list[NodePlan], traj: TimedTrajectory) -> PathCheck:
+    """Forward kinematics, deviation, joint limits and clearance on the rows and between them."""
+    chain = solver.chain
+    rows = forward_kinematics(chain, traj.q_rad)
+    # Dense samples: the rows, the midpoints between them, and a grid fine enough that no joint moves more than
+    # CHECK_STEP_RAD between samples whatever the output rate.
+    t_mid = 0.5 * (traj.t_s[1:] + traj.t_s[:-1])
+    step_s = CHECK_STEP_RAD / solver.mission.max_joint_velocity_rad_s
+    t_grid = np.arange(traj.t_s[0], traj.t_s[-1], step_s)[1:]
+    t_mid = np.unique(np.concatenate([t_mid, t_grid]))
+    t_mid = t_mid[~np.isin(t_mid, traj.t_s)]
+    q_mid = evaluate(traj, t_mid)[0]
+    mid = forward_kinematics(chain, q_mid)
+    t_all = np.concatenate([traj.t_s, t_mid])
+    order = np.argsort(t_all, kind="stable")
+    t_all = t_all[order]
+    p_all = np.concatenate([rows.p_base_tip, mid.p_base_tip])[order]
+    q_all = np.concatenate([traj.q_rad, q_mid])[order]
+    pts_all = np.concatenate([rows.p_base_points, mid.p_base_points])[order]
+    node_t = traj.t_s[traj.node_rows]
+    seg = np.clip(np.searchsorted(node_t, t_all, side="right") - 1, 0, len(nodes) - 2)
+    bad: dict[int, str] = {}
+    ends = np.array([n.target.p_base_tip for n in nodes])
+    pts_all, p_all, ends = solver.base.samples_in_environment(traj, nodes, t_all, pts_all, p_all, ends)
+    # Deviation of the tool from the Cartesian path between nodes.
+    dev = np.zeros(t_all.size)
+    for i in range(len(nodes) - 1):
+        sel = seg == i
+        a, b = ends[i], ends[i + 1]
+        if solver.circle is not None:
+            dev[sel] = distance_to_arc(p_all[sel], solver.circle, a, b)
+        else:
+            dev[sel] = distance_to_segment(p_all[sel], a, b)
+    limit_dev = solver.mission.max_path_deviation_m
+    if limit_dev is not None:
+        for i in np.unique(seg[dev > limit_dev]):
+            bad[int(i)] = f"the tool leaves its path by {1e3 * dev[seg == i].max():.2f} mm > {1e3 * limit_dev:.2f} mm"
+    # Joint limits between the nodes (the spline can overshoot).
+    over = np.max(np.abs(q_all), axis=1) > chain.joint_limit_rad + 1e-12
+    for i in np.unique(seg[over]):
+        bad.setdefault(int(i), "a joint overshoots its limit between the nodes")
+    clearance_rows = np.full(traj.t_s.size, np.inf)
+    min_clear = float("inf")
+    worst = None
+    if solver.scene is not None:
+        clear_all = solver.scene.clearance_batch(pts_all)
+        clearance_rows = clear_all[np.argsort(order, kind="stable")[: traj.t_s.size]]
+        j = int(np.argmin(clear_all))
+        min_clear = float(clear_all[j])
+        worst = f"t = {t_all[j]:.3f} s: {solver.scene.worst(pts_all[j])}"
+        low = clear_all < solver.margin_m
+        for i in np.unique(seg[low]):
+            k = int(np.argmin(np.where(seg == i, clear_all, np.inf)))
+            bad.setdefault(
+                int(i),
+                f"clearance {1e3 * clear_all[k]:.2f} mm < margin {1e3 * solver.margin_m:.2f} mm at t = {t_all[k]:.3f} s "
+                f"({solver.scene.worst(pts_all[k])})",
+            )
+    return PathCheck(rows.p_base_tip, rows.k_base_tip, clearance_rows, float(dev.max(initial=0.0)), min_clear,
+                      worst, bad)

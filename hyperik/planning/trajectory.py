@@ -1,0 +1,269 @@
+"""A timed joint trajectory: its rows, the continuous curve behind them, evaluating it, and joining several.
+
+:class:`TimedTrajectory` is what the timing (:mod:`hyperik.planning.timing`, :mod:`hyperik.planning.schedule`)
+returns and what the plan's checks, its files and the report read: rows at ``sample_hz`` plus one row exactly at
+each node's time, and the curve they were sampled from.  :func:`join` puts trajectories one after another (the
+approach, the mission, the retreat).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from hyperik.errors import InvalidInputError
+
+MODES = ("toppra", "schedule")
+MAX_ROWS = 10_000_000  # sample rows a trajectory may have
+_SAMPLE_DEDUP_FRACTION = 1e-6  # a sample this close (in periods) to a node time gives way to the node row
+
+
+@dataclass(frozen=True)
+class RestCurve:
+    """The arm at rest at ``q_rad`` (n,): the path of waypoints that all merged into one."""
+
+    q_rad: np.ndarray
+
+    def __call__(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        k = np.asarray(t_s, dtype=float).shape[0]
+        zeros = np.zeros((k, self.q_rad.shape[0]))
+        return np.broadcast_to(self.q_rad, (k, self.q_rad.shape[0])).copy(), zeros, zeros.copy()
+
+
+
+def _frozen_array(name: str, value: Any, shape: tuple[int, ...], dtype: type = float) -> np.ndarray:
+    a = np.array(value, dtype=dtype)
+    if a.shape != shape:
+        raise InvalidInputError(f"{name}: must have shape {shape}, got {a.shape}")
+    if dtype is float and not np.all(np.isfinite(a)):
+        raise InvalidInputError(f"{name}: must be finite")
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True)
+class TimedTrajectory:
+    """A timed joint trajectory.
+
+    ``t_s`` (K,) strictly increasing times (s): every ``1 / sample_hz`` from the start plus each node time;
+    ``q_rad``, ``dq_rad_s``, ``ddq_rad_s2`` (K, n) joint positions, velocities, accelerations there.
+    ``node_times_s`` (W,) the time of each input node, ``node_rows`` (W,) the row at that time (merged nodes
+    share one).  ``max_velocity_rad_s``, ``max_acceleration_rad_s2`` (n,) the limits it was checked against;
+    ``velocity_ratio``, ``acceleration_ratio`` (n,) the largest |dq| / v_max and |ddq| / a_max of each joint
+    on the dense check; ``max_abs_q_rad`` (n,) the largest |q| of each joint there.  ``gridpoints`` is the
+    number of toppra gridpoints (0 in ``"schedule"`` mode), ``time_scale`` (>= 1) the uniform slow-down
+    applied after the grid refinement, ``merged_nodes`` the indices of input nodes merged into an earlier one.
+    ``curve`` is the continuous trajectory behind the rows; evaluate it between rows with :func:`evaluate`.
+    """
+
+    mode: str
+    t_s: np.ndarray
+    q_rad: np.ndarray
+    dq_rad_s: np.ndarray
+    ddq_rad_s2: np.ndarray
+    node_times_s: np.ndarray
+    node_rows: np.ndarray
+    max_velocity_rad_s: np.ndarray
+    max_acceleration_rad_s2: np.ndarray
+    velocity_ratio: np.ndarray
+    acceleration_ratio: np.ndarray
+    max_abs_q_rad: np.ndarray
+    gridpoints: int = 0
+    time_scale: float = 1.0
+    merged_nodes: tuple[int, ...] = ()
+    curve: Any = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise InvalidInputError(f"mode: must be one of {MODES}, got {self.mode!r}")
+        t = np.array(self.t_s, dtype=float).reshape(-1)
+        if t.size < 1 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+            raise InvalidInputError("t_s: must be a non-empty, finite, strictly increasing 1-D array")
+        k = t.size
+        q = np.array(self.q_rad, dtype=float)
+        if q.ndim != 2 or q.shape[0] != k or q.shape[1] < 1:
+            raise InvalidInputError(f"q_rad: must have shape ({k}, n), got {q.shape}")
+        n = q.shape[1]
+        w = np.asarray(self.node_times_s).reshape(-1).size
+        arrays = {
+            "t_s": (t, (k,), float),
+            "q_rad": (q, (k, n), float),
+            "dq_rad_s": (self.dq_rad_s, (k, n), float),
+            "ddq_rad_s2": (self.ddq_rad_s2, (k, n), float),
+            "node_times_s": (self.node_times_s, (w,), float),
+            "node_rows": (self.node_rows, (w,), np.int64),
+            "max_velocity_rad_s": (self.max_velocity_rad_s, (n,), float),
+            "max_acceleration_rad_s2": (self.max_acceleration_rad_s2, (n,), float),
+            "velocity_ratio": (self.velocity_ratio, (n,), float),
+            "acceleration_ratio": (self.acceleration_ratio, (n,), float),
+            "max_abs_q_rad": (self.max_abs_q_rad, (n,), float),
+        }
+        for name, (value, shape, dtype) in arrays.items():
+            object.__setattr__(self, name, _frozen_array(name, value, shape, dtype))
+        if w < 1 or np.any(self.node_rows < 0) or np.any(self.node_rows >= k):
+            raise InvalidInputError(f"node_rows: must be {w} row indices in [0, {k})")
+        if not np.array_equal(self.t_s[self.node_rows], self.node_times_s):
+            raise InvalidInputError("node_rows: the rows' times must equal node_times_s")
+        if not (np.isfinite(self.time_scale) and self.time_scale >= 1.0):
+            raise InvalidInputError(f"time_scale: must be >= 1, got {self.time_scale!r}")
+        object.__setattr__(self, "merged_nodes", tuple(int(i) for i in self.merged_nodes))
+
+    @property
+    def dof(self) -> int:
+        return int(self.q_rad.shape[1])
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.t_s[-1] - self.t_s[0])
+
+    @property
+    def max_velocity_ratio(self) -> float:
+        """Largest |dq| / v_max over joints and dense samples (> 1: the limit is broken by that factor)."""
+        return float(np.max(self.velocity_ratio))
+
+    @property
+    def max_acceleration_ratio(self) -> float:
+        """Largest |ddq| / a_max over joints and dense samples (> 1: the limit is broken by that factor)."""
+        return float(np.max(self.acceleration_ratio))
+
+
+def evaluate(traj: TimedTrajectory, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Joint positions (K, n) rad, velocities (K, n) rad/s, accelerations (K, n) rad/s^2 at ``t_s`` (K,) s.
+
+    Before the start and after the end the arm is at rest at its first and last pose (zero velocity and
+    acceleration).
+    """
+    t = np.asarray(t_s, dtype=float).reshape(-1)
+    if not np.all(np.isfinite(t)):
+        raise InvalidInputError("t_s: must be finite")
+    if traj.curve is None:
+        raise InvalidInputError("traj: has no curve to evaluate (it was not built by hyperik.planning.timing)")
+    t0, t1 = traj.t_s[0], traj.t_s[-1]
+    q, dq, ddq = traj.curve(np.clip(t, t0, t1))
+    outside = (t < t0) | (t > t1)
+    if np.any(outside):
+        q[t < t0] = traj.q_rad[0]
+        q[t > t1] = traj.q_rad[-1]
+        dq[outside] = 0.0
+        ddq[outside] = 0.0
+    return q, dq, ddq
+
+
+def path_of(traj: TimedTrajectory, t_s: np.ndarray | None = None) -> tuple[CubicSpline | None, np.ndarray]:
+    """The geometric joint path behind ``traj``, a cubic spline q(u) (rad), and the path parameter u at times
+    ``t_s`` (default: its rows; clipped to its span): u = s in ``"toppra"`` mode, u = t in ``"schedule"`` mode;
+    None and zeros for an arm at rest.  What depends on the path but not on its timing (the base's reaction to
+    the joints) is integrated over u."""
+    curve = traj.curve
+    if curve is None:
+        raise InvalidInputError("traj: has no curve (it was not built by hyperik.planning.timing)")
+    t = traj.t_s if t_s is None else np.clip(np.asarray(t_s, dtype=float).reshape(-1), traj.t_s[0], traj.t_s[-1])
+    if isinstance(curve, RestCurve):
+        return None, np.zeros(t.size)
+    return curve.path, curve.parameter(t)
+
+
+def joint_limit_excess_rad(traj: TimedTrajectory, q_limit_rad: float | np.ndarray) -> np.ndarray:
+    """By how much (rad, >= 0) each joint's dense path exceeds the symmetric range |q| <= ``q_limit_rad``.
+
+    ``q_limit_rad`` a scalar or (n,); returns (n,), zero for joints that stay inside.
+    """
+    limit = np.broadcast_to(np.asarray(q_limit_rad, dtype=float), (traj.dof,))
+    if not np.all(np.isfinite(limit)) or np.any(limit < 0):
+        raise InvalidInputError("q_limit_rad: must be finite and >= 0")
+    return np.maximum(traj.max_abs_q_rad - limit, 0.0)
+
+
+
+def sample_times(t_start_s: float, t_end_s: float, node_times_s: np.ndarray, hz: float) -> np.ndarray:
+    """(K,) times every 1 / hz from ``t_start_s`` up to ``t_end_s``, plus the node times (which win ties)."""
+    count = int(np.floor((t_end_s - t_start_s) * hz + 1e-9)) + 1
+    if not 0 < count <= MAX_ROWS:
+        raise InvalidInputError(
+            f"sample_hz: {hz:g} Hz over the {t_end_s - t_start_s:.6g} s trajectory gives {count} rows, more "
+            f"than the {MAX_ROWS} allowed; lower sample_hz or raise the limits"
+        )
+    samples = t_start_s + np.arange(count) / hz
+    nodes = np.unique(node_times_s)
+    after = (
+        np.clip(np.searchsorted(nodes, samples), 1, len(nodes) - 1)
+        if len(nodes) > 1
+        else np.zeros(count, int)
+    )
+    gap = np.minimum(np.abs(samples - nodes[after]), np.abs(samples - nodes[np.maximum(after - 1, 0)]))
+    return np.union1d(samples[gap >= _SAMPLE_DEDUP_FRACTION / hz], nodes)
+
+
+def rows_of(t_s: np.ndarray, node_times_s: np.ndarray) -> np.ndarray:
+    """The row of ``t_s`` (K,) at each of ``node_times_s`` (W,); :class:`TimedTrajectory` checks them."""
+    return np.searchsorted(t_s, node_times_s)
+
+
+
+@dataclass(frozen=True)
+class _JoinedCurve:
+    """Consecutive curves: part p runs from ``starts_s[p]``, evaluated at its own time ``t - shifts_s[p]``."""
+
+    starts_s: np.ndarray
+    shifts_s: np.ndarray
+    curves: tuple
+
+    def __call__(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t_s = np.asarray(t_s, dtype=float)
+        part = np.clip(np.searchsorted(self.starts_s, t_s, side="right") - 1, 0, len(self.curves) - 1)
+        out = None
+        for p, curve in enumerate(self.curves):
+            sel = part == p
+            if not np.any(sel):
+                continue
+            values = curve(t_s[sel] - self.shifts_s[p])
+            if out is None:
+                out = tuple(np.empty((t_s.shape[0], v.shape[1])) for v in values)
+            for o, v in zip(out, values):
+                o[sel] = v
+        return out
+
+
+def join(parts: list[TimedTrajectory], main: int) -> tuple[TimedTrajectory, np.ndarray]:
+    """The trajectories ``parts`` one after the other, each starting where and when the one before it ends (at
+    rest, as toppra's and the schedule's trajectories start and stop), and the part (K,) each row belongs to.
+
+    A part's first row is dropped where it repeats the end of the part before, except for part ``main``, whose
+    nodes are the joined trajectory's nodes (its times shifted) and whose mode it keeps; its first row is kept
+    and the row before it dropped instead.  The ratios to the limits are the largest of the parts.
+    """
+    if not 0 <= main < len(parts):
+        raise InvalidInputError(f"main: must index one of the {len(parts)} parts, got {main}")
+    shifts, starts, t_rows, q_rows, dq_rows, ddq_rows, owner = [], [], [], [], [], [], []
+    end_s = 0.0
+    for p, part in enumerate(parts):
+        shift = end_s - float(part.t_s[0])
+        keep = np.ones(part.t_s.size, dtype=bool)
+        if p > 0 and p != main:
+            keep[0] = False
+        if p + 1 == main and part.t_s.size > 1:
+            keep[-1] = False
+        shifts.append(shift)
+        starts.append(end_s)
+        t_rows.append(part.t_s[keep] + shift)
+        q_rows.append(part.q_rad[keep])
+        dq_rows.append(part.dq_rad_s[keep])
+        ddq_rows.append(part.ddq_rad_s2[keep])
+        owner.append(np.full(int(keep.sum()), p))
+        end_s = float(part.t_s[-1]) + shift
+    m = parts[main]
+    t = np.concatenate(t_rows)
+    node_times = m.node_times_s + shifts[main]
+    first = sum(len(r) for r in t_rows[:main])
+    ratio = [np.max([getattr(x, name) for x in parts], axis=0)
+             for name in ("velocity_ratio", "acceleration_ratio", "max_abs_q_rad")]
+    curve = _JoinedCurve(np.array(starts), np.array(shifts), tuple(x.curve for x in parts))
+    joined = TimedTrajectory(
+        m.mode, t, np.concatenate(q_rows), np.concatenate(dq_rows), np.concatenate(ddq_rows), node_times,
+        m.node_rows + first, m.max_velocity_rad_s, m.max_acceleration_rad_s2, *ratio,
+        sum(x.gridpoints for x in parts), max(x.time_scale for x in parts), m.merged_nodes, curve,
+    )  # fmt: skip
+    return joined, np.concatenate(owner)
