@@ -38,7 +38,6 @@ def checked_inputs(q_nodes_rad, vmax, amax, sample_hz) -> tuple[np.ndarray, np.n
     return q, limits[0], limits[1], hz
 
 
-
 def merge_close(q: np.ndarray, tol_rad: float) -> tuple[np.ndarray, np.ndarray]:
     """Indices of kept waypoints (J,) and, for each of the W waypoints, the index among the kept (W,)."""
     kept = [0]

@@ -33,7 +33,6 @@ class ScheduleCurve:
         return self.spline(t_s), self.spline(t_s, 1), self.spline(t_s, 2)
 
 
-
 def _cubic_max_abs(spline: CubicSpline) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Exact per-joint max |q|, |dq|, |ddq| (each (n,)) of a cubic spline over its breakpoints.
 

@@ -131,7 +131,6 @@ class _PathTiming:
         return q, dq, ddq
 
 
-
 def time_parameterize(
     q_nodes_rad: np.ndarray,
     max_velocity_rad_s: float | np.ndarray,
@@ -157,7 +156,6 @@ def time_parameterize(
             raise InvalidInputError("node_times_s: required in mode 'schedule'")
         return on_schedule(q, vmax, amax, hz, node_times_s)
     raise InvalidInputError(f"mode: must be one of {MODES}, got {mode!r}")
-
 
 
 def _grid(s_knots: np.ndarray, intervals: int) -> tuple[np.ndarray, np.ndarray]:

@@ -33,7 +33,6 @@ class RestCurve:
         return np.broadcast_to(self.q_rad, (k, self.q_rad.shape[0])).copy(), zeros, zeros.copy()
 
 
-
 def _frozen_array(name: str, value: Any, shape: tuple[int, ...], dtype: type = float) -> np.ndarray:
     a = np.array(value, dtype=dtype)
     if a.shape != shape:
@@ -177,7 +176,6 @@ def joint_limit_excess_rad(traj: TimedTrajectory, q_limit_rad: float | np.ndarra
     return np.maximum(traj.max_abs_q_rad - limit, 0.0)
 
 
-
 def sample_times(t_start_s: float, t_end_s: float, node_times_s: np.ndarray, hz: float) -> np.ndarray:
     """(K,) times every 1 / hz from ``t_start_s`` up to ``t_end_s``, plus the node times (which win ties)."""
     count = int(np.floor((t_end_s - t_start_s) * hz + 1e-9)) + 1
@@ -200,7 +198,6 @@ def sample_times(t_start_s: float, t_end_s: float, node_times_s: np.ndarray, hz:
 def rows_of(t_s: np.ndarray, node_times_s: np.ndarray) -> np.ndarray:
     """The row of ``t_s`` (K,) at each of ``node_times_s`` (W,); :class:`TimedTrajectory` checks them."""
     return np.searchsorted(t_s, node_times_s)
-
 
 
 @dataclass(frozen=True)
