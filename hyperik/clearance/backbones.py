@@ -99,3 +99,45 @@ def _in_turns(candidates: Iterator[IKParameters]) -> Iterator[IKParameters]:
     for rank in range(max(map(len, groups.values()), default=0)):
         for group in groups.values():
             yield from group[rank : rank + 1]
+
+
+# The wider exploration of a blocked node: start directions tilted from the user's by these angles (deg), at
+# WIDE_AZIMUTHS azimuths round it, each frame rolled by 0, 90, 180 and -90 deg: 96 settings over the hemisphere
+# the first joint's limits leave (the tilt 0 frames are among the usual candidates already).
+WIDE_TILTS_DEG = (30.0, 60.0, 85.0)
+WIDE_AZIMUTHS = 8
+WIDE_ROLLS_DEG = (0.0, 90.0, 180.0, -90.0)
+
+
+def wide_settings(base: IKParameters) -> Iterator[IKParameters]:
+    """Backbone settings with start directions over the hemisphere round ``base``'s (``WIDE_TILTS_DEG`` from it at
+    ``WIDE_AZIMUTHS`` azimuths) and rolls ``WIDE_ROLLS_DEG`` from its own; ``base``'s curve length and end-tangent
+    weight, in turns: every direction at one tilt before the next tilt, every roll of a direction together."""
+    own = base.backbone
+    d0 = np.asarray(own.start_direction)
+    helper = np.array([0.0, 0.0, 1.0]) if abs(d0[2]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    e1 = np.cross(helper, d0)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(d0, e1)
+    for tilt in np.radians(WIDE_TILTS_DEG):
+        for azimuth in 2.0 * np.pi * np.arange(WIDE_AZIMUTHS) / WIDE_AZIMUTHS:
+            d = np.cos(tilt) * d0 + np.sin(tilt) * (np.cos(azimuth) * e1 + np.sin(azimuth) * e2)
+            for roll in np.radians(WIDE_ROLLS_DEG):
+                backbone = replace(own, start_direction=tuple(float(x) for x in d), roll_rad=own.roll_rad + roll)
+                yield replace(base, backbone=backbone, root=None, coefficients_guess=None)
+
+
+def wide_backbones(
+    chain: Chain, target: Target, base: IKParameters, seen: list[np.ndarray]
+) -> Iterator[tuple[IKParameters, Backbone]]:
+    """(knobs, backbone) pairs of :func:`wide_settings`, the first root of each setting, each backbone once and
+    none whose curve is in ``seen`` (sampled curves (K+1, 3), extended with those yielded)."""
+    for knobs in wide_settings(base):
+        backbones, failure = build_backbones(build_problem(chain, knobs), target)
+        if failure is not None or not backbones:
+            continue
+        curve = backbones[0].p_base_curve
+        if any(c.shape == curve.shape and np.allclose(curve, c, rtol=0.0, atol=1e-9) for c in seen):
+            continue
+        seen.append(curve)
+        yield knobs, backbones[0]

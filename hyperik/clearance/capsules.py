@@ -39,9 +39,10 @@ def capsules(a: np.ndarray, b: np.ndarray, radius_m: np.ndarray) -> Capsules:
 
 
 @njit
-def _distance(p1: tuple, q1: tuple, p2: tuple, q2: tuple) -> float:
-    """Distance (m) between the segments p1-q1 and p2-q2, each end three numbers; the second may be a point, the
-    first not.
+def _closest(p1: tuple, q1: tuple, p2: tuple, q2: tuple) -> tuple[float, float, float, float, float]:
+    """The closest points of the segments p1-q1 and p2-q2, each end three numbers (the second may be a point,
+    the first not): their parameters s on the first and t on the second (in [0, 1]) and the vector (3 numbers)
+    from the second's closest point to the first's.
 
     The closest points of the two lines, s clamped to the first segment (0 for parallel lines), then t for
     that s clamped to the second, then s again for that t: exact up to rounding."""
@@ -57,7 +58,13 @@ def _distance(p1: tuple, q1: tuple, p2: tuple, q2: tuple) -> float:
     s = min(max((b * f - c * e) / denom, 0.0), 1.0) if denom > 0.0 else 0.0
     t = min(max((b * s + f) / e, 0.0), 1.0) if e > 0.0 else 0.0
     s = min(max((b * t - c) / a, 0.0), 1.0)
-    gx, gy, gz = rx + s * d1x - t * d2x, ry + s * d1y - t * d2y, rz + s * d1z - t * d2z
+    return s, t, rx + s * d1x - t * d2x, ry + s * d1y - t * d2y, rz + s * d1z - t * d2z
+
+
+@njit
+def _distance(p1: tuple, q1: tuple, p2: tuple, q2: tuple) -> float:
+    """Distance (m) between the segments p1-q1 and p2-q2 (:func:`_closest`)."""
+    _, _, gx, gy, gz = _closest(p1, q1, p2, q2)
     return np.sqrt(gx * gx + gy * gy + gz * gz)
 
 
@@ -165,3 +172,94 @@ def _farther(c: np.ndarray, a: np.ndarray, b: np.ndarray, reach: float, bound: f
         t = min(max((ex * dx + ey * dy + ez * dz) / length2, 0.0), 1.0)
     fx, fy, fz = ex - t * dx, ey - t * dy, ez - t * dz
     return fx * fx + fy * fy + fz * fz > gap * gap
+
+
+@njit
+def _unit_between(g: tuple, d1: np.ndarray, d2: np.ndarray) -> tuple[float, float, float]:
+    """The unit vector along ``g`` (3 numbers), the direction from the obstacle's closest point to the link's; where
+    the two axes meet (g = 0) a direction across both, d1 x d2, or across d1 alone."""
+    norm = np.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
+    if norm > _TINY:
+        return g[0] / norm, g[1] / norm, g[2] / norm
+    for k in range(4):
+        if k == 0:
+            e0, e1, e2 = d2[0], d2[1], d2[2]
+        else:
+            e0, e1, e2 = (1.0 if k == 1 else 0.0), (1.0 if k == 2 else 0.0), (1.0 if k == 3 else 0.0)
+        c0, c1, c2 = d1[1] * e2 - d1[2] * e1, d1[2] * e0 - d1[0] * e2, d1[0] * e1 - d1[1] * e0
+        norm = np.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+        if norm > 1e-9 * max(np.sqrt(d1[0] ** 2 + d1[1] ** 2 + d1[2] ** 2), _TINY):
+            return c0 / norm, c1 / norm, c2 / norm
+    return 1.0, 0.0, 0.0
+
+
+@njit
+def _add_witness(jac: np.ndarray, j: int, s: float, n: tuple, sign: float, row: np.ndarray) -> None:
+    """``row += sign n . ((1 - s) J_j + s J_j+1)`` (n,): the rate of the distance along ``n`` of the point at s on
+    link j per joint rate, the Jacobians ``jac`` (M+1, 3, n) of the axis points."""
+    for i in range(row.shape[0]):
+        a = n[0] * jac[j, 0, i] + n[1] * jac[j, 1, i] + n[2] * jac[j, 2, i]
+        b = n[0] * jac[j + 1, 0, i] + n[1] * jac[j + 1, 1, i] + n[2] * jac[j + 1, 2, i]
+        row[i] += sign * ((1.0 - s) * a + s * b)
+
+
+@njit
+def capsule_terms(
+    points: np.ndarray, jac: np.ndarray, caps: Capsules, pairs: np.ndarray, radius_m: float, below_m: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The clearance terms of one arm below ``below_m`` against the capsule obstacles and between the link pairs
+    ``pairs`` (P, 2), and their joint gradients: the arm's axis ``points`` (M+1, 3) m and their Jacobians ``jac``
+    (M+1, 3, n) m/rad.  Returns the values (T,) m, the gradients (T, n) m/rad, the link (T,) and what it meets
+    (T,): the capsule's index, or -1 - i for link i.
+
+    A term is the distance of the closest points less the radii; its gradient is the unit vector between them
+    applied to how the link's closest point moves (and, for a pair, less how the other link's moves): exact
+    wherever the closest points are unique.  Pairs that cannot come below ``below_m`` are skipped by the lower
+    bound of :func:`least_clearances`."""
+    n_links, n = points.shape[0] - 1, jac.shape[2]
+    n_caps, n_pairs = caps.radius_m.shape[0], pairs.shape[0]
+    size = n_links * n_caps + n_pairs
+    values = np.empty(size)
+    link = np.empty(size, np.int64)
+    other = np.empty(size, np.int64)
+    wit = np.empty((size, 5))  # s, t, unit direction
+    centre = np.empty((n_links, 3))
+    half = np.empty(n_links)
+    for j in range(n_links):
+        sq = 0.0
+        for r in range(3):
+            centre[j, r] = 0.5 * (points[j, r] + points[j + 1, r])
+            sq += (points[j + 1, r] - points[j, r]) ** 2
+        half[j] = 0.5 * np.sqrt(sq)
+    count = 0
+    for j in range(n_links):
+        for k in range(n_caps):
+            if _farther(centre[j], caps.a[k], caps.b[k], half[j] + radius_m + caps.radius_m[k], below_m):
+                continue
+            s, t, gx, gy, gz = _closest(_point(points[j]), _point(points[j + 1]), _point(caps.a[k]), _point(caps.b[k]))
+            value = np.sqrt(gx * gx + gy * gy + gz * gz) - caps.radius_m[k] - radius_m
+            if not value < below_m:
+                continue
+            u = _unit_between((gx, gy, gz), points[j + 1] - points[j], caps.b[k] - caps.a[k])
+            values[count], link[count], other[count] = value, j, k
+            wit[count, 0], wit[count, 1], wit[count, 2], wit[count, 3], wit[count, 4] = s, t, u[0], u[1], u[2]
+            count += 1
+    for k in range(n_pairs):
+        i, j = pairs[k, 0], pairs[k, 1]
+        if _farther(centre[i], points[j], points[j + 1], half[i] + 2.0 * radius_m, below_m):
+            continue
+        s, t, gx, gy, gz = _closest(_point(points[i]), _point(points[i + 1]), _point(points[j]), _point(points[j + 1]))
+        value = np.sqrt(gx * gx + gy * gy + gz * gz) - 2.0 * radius_m
+        if not value < below_m:
+            continue
+        u = _unit_between((gx, gy, gz), points[i + 1] - points[i], points[j + 1] - points[j])
+        values[count], link[count], other[count] = value, i, -1 - j
+        wit[count, 0], wit[count, 1], wit[count, 2], wit[count, 3], wit[count, 4] = s, t, u[0], u[1], u[2]
+        count += 1
+    gradients = np.zeros((count, n))
+    for c in range(count):
+        u = (wit[c, 2], wit[c, 3], wit[c, 4])
+        _add_witness(jac, link[c], wit[c, 0], u, 1.0, gradients[c])
+        if other[c] < 0:
+            _add_witness(jac, -1 - other[c], wit[c, 1], u, -1.0, gradients[c])
+    return values[:count].copy(), gradients, link[:count].copy(), other[:count].copy()

@@ -37,6 +37,7 @@ import fcl
 import numpy as np
 
 from hyperik.clearance.capsules import (
+    capsule_terms,
     capsules,
     least_clearances,
     link_clearances,
@@ -44,6 +45,7 @@ from hyperik.clearance.capsules import (
     self_clearances,
 )
 from hyperik.clearance.environment import EnvironmentSpec
+from hyperik.clearance.gradients import end_point_gradients, perturbed_arms
 from hyperik.clearance.mesh_clearance import mesh_least_clearances, mesh_link_clearances
 from hyperik.clearance.meshes import MeshModel, mesh_model
 from hyperik.clearance.scene import truss_struts
@@ -283,6 +285,29 @@ class CollisionScene:
             raise InvalidInputError(f"points: expected shape (B, M+1, 3), got {points.shape}")
         return np.concatenate([self._environment(points)[0], self._self(points)], axis=1)
 
+    def clearance_terms(
+        self, points: np.ndarray, points_jac: np.ndarray, below_m: float = np.inf
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The clearance terms below ``below_m`` (m) of one arm, its axis ``points`` (M+1, 3) m and their Jacobians
+        ``points_jac`` (M+1, 3, n) m/rad, each link against each obstacle and each pair of non-adjacent links, and
+        their joint gradients (:mod:`hyperik.clearance.gradients`): (values (T,) m, gradients (T, n) m/rad, links
+        (T,), what each meets (T,): an index into ``names``, or -1 - i for link i)."""
+        points = np.ascontiguousarray(self._check_points(points))
+        jac = np.ascontiguousarray(points_jac, dtype=float)
+        if jac.ndim != 3 or jac.shape[:2] != points.shape:
+            raise InvalidInputError(f"points_jac: expected shape ({points.shape[0]}, 3, n), got {jac.shape}")
+        pairs = self.self_pairs(points.shape[0] - 1)
+        values, gradients, link, other = capsule_terms(points, jac, self._caps, pairs, self.link_radius_m,
+                                                       float(below_m))
+        if self._has_other:
+            measured = self._other_pairs(perturbed_arms(points))
+            j, k = np.nonzero(measured[0] < below_m)
+            values = np.concatenate([values, measured[0, j, k]])
+            gradients = np.concatenate([gradients, end_point_gradients(measured, j, k, jac)])
+            link = np.concatenate([link, j])
+            other = np.concatenate([other, k + self._box_offset])
+        return values, gradients, link, other
+
     @property
     def bounds_m(self) -> np.ndarray | None:
         """(2, 3) the least and greatest corner of the axis-aligned box around every obstacle in the base
@@ -373,10 +398,7 @@ class CollisionScene:
 
         r = self.link_radius_m
         if len(self._box_half):
-            R, c = self._box_T[:, :3, :3], self._box_T[:, :3, 3]
-            pl = np.einsum("...ki,kij->...kj", p[..., None, :] - c, R)
-            ql = np.einsum("...ki,kij->...kj", q[..., None, :] - c, R)
-            merge(segment_box_signed_distance(pl, ql, self._box_half) - r, self._box_offset)
+            merge(self._boxes(p, q), self._box_offset)
         if len(self._cyl_radius):
             merge(self._cylinders(p, q), self._cyl_offset)
         pts = np.ascontiguousarray(points)
@@ -388,6 +410,26 @@ class CollisionScene:
                 values = np.repeat(mesh_least_clearances(pts, mesh.tree, r, bound)[:, None], shape[1], axis=1)
             merge(values[..., None], self._mesh_offset + k)
         return best, which
+
+    def _boxes(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """Clearance (..., K_box) of the links p-q (..., 3) to every box."""
+        R, c = self._box_T[:, :3, :3], self._box_T[:, :3, 3]
+        pl = np.einsum("...ki,kij->...kj", p[..., None, :] - c, R)
+        ql = np.einsum("...ki,kij->...kj", q[..., None, :] - c, R)
+        return segment_box_signed_distance(pl, ql, self._box_half) - self.link_radius_m
+
+    def _other_pairs(self, points: np.ndarray) -> np.ndarray:
+        """Clearance (B, M, K) of every link of the arms ``points`` (B, M+1, 3) to each box, cylinder and mesh, in
+        the order of ``names`` from the first box; mesh distances exact (no slack)."""
+        p, q = points[:, :-1], points[:, 1:]
+        parts = [np.zeros(p.shape[:2] + (0,))]
+        if len(self._box_half):
+            parts.append(self._boxes(p, q))
+        if len(self._cyl_radius):
+            parts.append(self._cylinders(p, q))
+        pts = np.ascontiguousarray(points)
+        parts.extend(mesh_link_clearances(pts, m.tree, self.link_radius_m, 0.0)[..., None] for m in self.meshes)
+        return np.concatenate(parts, axis=-1)
 
     def _cylinders(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
         R, c = self._cyl_T[:, :3, :3], self._cyl_T[:, :3, 3]

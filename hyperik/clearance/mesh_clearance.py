@@ -55,12 +55,13 @@ def _triangle_distance(x: np.ndarray, tree: TriangleTree, k: int) -> float:
 
 
 @njit
-def deepest(tree: TriangleTree, a: np.ndarray, b: np.ndarray, floor_m: float) -> float:
-    """The largest distance (m) from a point of the segment a-b (3,) each to the mesh, within DEPTH_TOL_M, where
-    it exceeds ``floor_m``; otherwise some value not above the largest distance (the caller's bound then holds)."""
+def deepest(tree: TriangleTree, a: np.ndarray, b: np.ndarray, floor_m: float, slack_m: float) -> float:
+    """The largest distance (m) from a point of the segment a-b (3,) each to the mesh, within DEPTH_TOL_M (and the
+    distances' ``slack_m``), where it exceeds ``floor_m``; otherwise some value not above the largest distance (the
+    caller's bound then holds)."""
     length = np.sqrt((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2 + (b[2] - a[2]) ** 2)
-    da, ka = point_distance(tree, a, np.inf, DISTANCE_SLACK_M)
-    db, kb = point_distance(tree, b, np.inf, DISTANCE_SLACK_M)
+    da, ka = point_distance(tree, a, np.inf, slack_m)
+    db, kb = point_distance(tree, b, np.inf, slack_m)
     best = max(da, db)
     t0s, t1s = np.empty(_PIECES), np.empty(_PIECES)
     d0s, d1s = np.empty(_PIECES), np.empty(_PIECES)
@@ -82,7 +83,7 @@ def deepest(tree: TriangleTree, a: np.ndarray, b: np.ndarray, floor_m: float) ->
         tm = 0.5 * (t0 + t1)
         for r in range(3):
             xm[r] = a[r] + tm * (b[r] - a[r])
-        dm, km = point_distance(tree, xm, np.inf, DISTANCE_SLACK_M)
+        dm, km = point_distance(tree, xm, np.inf, slack_m)
         best = max(best, dm)
         t0s[top], t1s[top], d0s[top], d1s[top], k0s[top], k1s[top] = t0, tm, d0, dm, k0, km
         t0s[top + 1], t1s[top + 1], d0s[top + 1], d1s[top + 1], k0s[top + 1], k1s[top + 1] = tm, t1, dm, d1, km, k1
@@ -125,19 +126,20 @@ def _piece(a: np.ndarray, b: np.ndarray, t0: float, t1: float, x0: np.ndarray, x
 
 @njit
 def link_clearance(
-    tree: TriangleTree, p: np.ndarray, q: np.ndarray, winding_p: int, radius_m: float, bound_m: float
+    tree: TriangleTree, p: np.ndarray, q: np.ndarray, winding_p: int, radius_m: float, bound_m: float,
+    slack_m: float,
 ) -> tuple[float, int]:
-    """Clearance (m) of the link p-q (3,) each of radius ``radius_m`` to the mesh, exact where it lies below
-    ``bound_m`` (otherwise a value not below it), and the winding number at q, given ``winding_p`` at p (see
-    :func:`point_winding`)."""
+    """Clearance (m) of the link p-q (3,) each of radius ``radius_m`` to the mesh, exact (distances to within
+    ``slack_m``) where it lies below ``bound_m`` (otherwise a value not below it), and the winding number at q,
+    given ``winding_p`` at p (see :func:`point_winding`)."""
     cutoff = bound_m + radius_m
-    d = segment_distance(tree, p, q, max(cutoff, 2.0 * TOUCH_M), DISTANCE_SLACK_M)
+    d = segment_distance(tree, p, q, max(cutoff, 2.0 * TOUCH_M), slack_m)
     x0, x1 = np.empty(3), np.empty(3)
     if d > TOUCH_M:
         _piece(p, q, 0.5, 0.5, x0, x1)
         if not _inside(tree, x0, winding_p):
             return d - radius_m, winding_p
-        return -deepest(tree, p, q, max(-cutoff, 0.0)) - radius_m, winding_p
+        return -deepest(tree, p, q, max(-cutoff, 0.0), slack_m) - radius_m, winding_p
     ts, signs = np.empty(MAX_CROSSINGS), np.empty(MAX_CROSSINGS, np.int64)
     n, change = segment_crossings(tree, p, q, ts, signs)
     # order the crossings along the link (few: insertion sort)
@@ -155,7 +157,7 @@ def link_clearance(
             _piece(p, q, 0.5 * (start + end), 0.5 * (start + end), x0, x1)
             if _inside(tree, x0, winding):
                 _piece(p, q, start, end, x0, x1)
-                depth = max(depth, deepest(tree, x0, x1, max(depth, -cutoff)))
+                depth = max(depth, deepest(tree, x0, x1, max(depth, -cutoff), slack_m))
         if i < n:
             winding += signs[i]
             start = end
@@ -166,7 +168,7 @@ def link_clearance(
 
 @njit
 def _arm(points: np.ndarray, b: int, tree: TriangleTree, radius_m: float, bound_m: float, tighten: bool,
-         out: np.ndarray) -> float:
+         out: np.ndarray, slack_m: float) -> float:
     """Clearance ``out`` (M,) of every link of arm ``b`` of ``points`` (B, M+1, 3), exact below ``bound_m`` and,
     with ``tighten``, below the least clearance of the links before it; returns the arm's least clearance
     (or a value not below the bound)."""
@@ -174,7 +176,7 @@ def _arm(points: np.ndarray, b: int, tree: TriangleTree, radius_m: float, bound_
     least = bound_m
     for j in range(points.shape[1] - 1):
         value, winding = link_clearance(
-            tree, points[b, j], points[b, j + 1], winding, radius_m, least if tighten else bound_m
+            tree, points[b, j], points[b, j + 1], winding, radius_m, least if tighten else bound_m, slack_m
         )
         out[j] = value
         least = min(least, value)
@@ -182,11 +184,15 @@ def _arm(points: np.ndarray, b: int, tree: TriangleTree, radius_m: float, bound_
 
 
 @njit
-def mesh_link_clearances(points: np.ndarray, tree: TriangleTree, radius_m: float) -> np.ndarray:
-    """Clearance (B, M) m of every link of the arms ``points`` (B, M+1, 3) m to the mesh, every one exact."""
+def mesh_link_clearances(
+    points: np.ndarray, tree: TriangleTree, radius_m: float, slack_m: float = DISTANCE_SLACK_M
+) -> np.ndarray:
+    """Clearance (B, M) m of every link of the arms ``points`` (B, M+1, 3) m to the mesh, every one exact, its
+    distances to within ``slack_m`` (0: the nearest triangle's own distance, smooth where it stays the nearest, as
+    a finite difference wants)."""
     out = np.empty((points.shape[0], points.shape[1] - 1))
     for b in range(points.shape[0]):
-        _arm(points, b, tree, radius_m, np.inf, False, out[b])
+        _arm(points, b, tree, radius_m, np.inf, False, out[b], slack_m)
     return out
 
 
@@ -197,5 +203,5 @@ def mesh_least_clearances(points: np.ndarray, tree: TriangleTree, radius_m: floa
     out = np.empty(points.shape[0])
     links = np.empty(points.shape[1] - 1)
     for b in range(points.shape[0]):
-        out[b] = min(_arm(points, b, tree, radius_m, bound_m[b], True, links), bound_m[b])
+        out[b] = min(_arm(points, b, tree, radius_m, bound_m[b], True, links, DISTANCE_SLACK_M), bound_m[b])
     return out

@@ -14,17 +14,20 @@ its joint positions; it is the default arm where that scores at least as well.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
 
 from hyperik.clearance.backbones import node_backbones, slack_backbones, warm_backbones
+from hyperik.clearance.blocked import blocked_pose, unblock
 from hyperik.clearance.collision import CollisionScene
 from hyperik.clearance.optimizers import POLISH, differential_evolution, initial_population
 from hyperik.clearance.settings import SearchSettings
-from hyperik.clearance.trials import PENALTY_M, BackboneTrials, TrialCost, node_objective
+from hyperik.clearance.trials import PENALTY_M, BackboneTrials, TrialCost, arm_objective
 from hyperik.jit import work_clock
 from hyperik.kinematics.chain import Chain
+from hyperik.kinematics.outcome import Outcome
 from hyperik.kinematics.parameters import IKParameters, Target
 from hyperik.kinematics.result import IKResult
 from hyperik.kinematics.solver import solve, solve_on_backbone, warm_parameters
@@ -39,7 +42,10 @@ class NodeSolution:
     ``default_clearance_m`` the same for the mission's own parameters (``base``) solved by
     :func:`hyperik.kinematics.solver.solve` with ``q_previous`` (the plain solve with ``warm`` where nothing is searched);
     ``params`` reproduces ``result`` with :func:`hyperik.kinematics.solver.solve_with` and serves as ``warm`` at the next
-    node; ``evaluations`` counts the trials, ``backbones`` the backbones searched, ``time_s`` the wall time.
+    node; ``evaluations`` counts the trials, ``backbones`` the backbones searched, ``time_s`` the wall time,
+    ``refine_steps`` the steps of the joint-space refinement (:mod:`hyperik.clearance.blocked`).  Where the
+    refinement found the answer (``result.parameters.method`` ``modal+clearance``), ``params`` are those of the
+    modal arm it started from: they serve the next node as ``warm``, they do not rebuild the answer.
     """
 
     result: IKResult
@@ -50,10 +56,24 @@ class NodeSolution:
     evaluations: int
     time_s: float
     backbones: int = 0
+    refine_steps: int = 0
 
     @property
     def success(self) -> bool:
         return self.result.success
+
+
+class NodeProblem(NamedTuple):
+    """One node's solve as :func:`solve_node` was given it (its arguments, in their order)."""
+
+    chain: Chain
+    target: Target
+    scene: CollisionScene
+    base: IKParameters
+    settings: SearchSettings
+    q_previous: np.ndarray | None
+    warm: IKParameters | None
+    cost: TrialCost | None
 
 
 def _clearance_of(scene: CollisionScene | None, result: IKResult) -> float:
@@ -104,6 +124,29 @@ def solve_node(
         return NodeSolution(
             plain, clearance, plain, clearance, _plain_params(plain, base), 1, work_clock() - t_start
         )
+    blocked = blocked_pose(chain, target, scene, settings.margin_m)
+    if blocked is not None:
+        failed = IKResult.failed(Outcome.BLOCKED, blocked, 0, work_clock() - t_start)
+        return NodeSolution(failed, float("nan"), failed, float("nan"), base, 0, work_clock() - t_start)
+    node = NodeProblem(chain, target, scene, base, settings, q_previous, warm, cost)
+    searched, answer = _search(node, t_start)
+    if not answer.result.success or answer.clearance_m >= settings.margin_m:
+        return answer
+    found = unblock(node, searched, answer.result, answer.clearance_m)
+    evaluations = answer.evaluations + found.evaluations
+    if found.result is None:
+        return replace(answer, evaluations=evaluations, time_s=work_clock() - t_start,
+                       backbones=answer.backbones + found.backbones, refine_steps=found.refine_steps)
+    return NodeSolution(
+        found.result, found.clearance_m, answer.default_result, answer.default_clearance_m, found.params,
+        evaluations, work_clock() - t_start, answer.backbones + found.backbones, found.refine_steps,
+    )
+
+
+def _search(node: NodeProblem, t_start: float) -> tuple[list[BackboneTrials], NodeSolution]:
+    """The usual search of :func:`solve_node` (without its check of the pose and the unblocking): the backbones
+    searched, and the answer."""
+    chain, target, scene, base, settings, q_previous, warm, cost = node
     default = solve(chain, target, base, q_reference=q_previous)
     default_clearance = _clearance_of(scene, default)
     q_step = q_previous if q_previous is not None else (default.q_rad if default.success else None)
@@ -142,7 +185,7 @@ def solve_node(
         if f < PENALTY_M and _is_clear(trials, x, settings):
             break
     if not candidates:
-        return _answer(default, default_clearance, default, default_clearance, base, used(), t_start, 0)
+        return searched, _answer(default, default_clearance, default, default_clearance, base, used(), t_start, 0)
     f, x, trials = min(candidates, key=lambda c: c[0])
     if len(searched) > 1 and search_budget - used() >= 10:  # the rest of the budget on the most promising
         seeds = [trials.point_near_arm(q_previous), trials.point_of(trials.knobs), trials.point_of(warm),
@@ -154,25 +197,19 @@ def solve_node(
         x, f = POLISH[settings.polish](trials, x, f, min(polish_budget, budget - used()))
     count = len(searched)
     if f >= PENALTY_M:
-        return _answer(default, default_clearance, default, default_clearance, base, used(), t_start, count)
+        return searched, _answer(default, default_clearance, default, default_clearance, base, used(), t_start, count)
     params = trials.params_of(x)
     result = solve_on_backbone(chain, target, trials.backbone, params, q_previous)
     clearance = _clearance_of(scene, result)
     if not result.success or (
         default.success
-        and _arm_objective(default, default_clearance, q_step, settings, cost)
-        <= _arm_objective(result, clearance, q_step, settings, cost)
+        and arm_objective(default.q_rad, default_clearance, q_step, settings, cost)
+        <= arm_objective(result.q_rad, clearance, q_step, settings, cost)
     ):
-        return _answer(default, default_clearance, default, default_clearance, base, used(), t_start, count)
-    return NodeSolution(
+        return searched, _answer(default, default_clearance, default, default_clearance, base, used(), t_start, count)
+    return searched, NodeSolution(
         result, clearance, default, default_clearance, params, used(), work_clock() - t_start, count
     )
-
-
-def _arm_objective(result: IKResult, clearance: float, q_step: np.ndarray | None, settings: SearchSettings,
-                   cost: TrialCost | None = None) -> float:
-    value = float(node_objective(np.array([clearance]), result.q_rad[None], q_step, settings)[0])
-    return value if cost is None else value + float(cost(result.q_rad[None], np.array([clearance]))[0])
 
 
 def _is_clear(trials: BackboneTrials, x: np.ndarray, settings: SearchSettings) -> bool:

@@ -62,6 +62,16 @@ def node_objective(
     return value
 
 
+def arm_objective(
+    q: np.ndarray, clearance_m: float, q_step: np.ndarray | None, settings: SearchSettings,
+    cost: TrialCost | None = None,
+) -> float:
+    """The objective (m) of one arm, joints ``q`` (n,) rad and clearance (m): :func:`node_objective` and the
+    caller's ``cost``."""
+    value = float(node_objective(np.array([clearance_m]), q[None], q_step, settings)[0])
+    return value if cost is None else value + float(cost(q[None], np.array([clearance_m]))[0])
+
+
 def _fits(outcome: int, detail: int) -> bool:
     """Whether a fit of the backbone joints (:func:`hyperik.kinematics.odd_joints.fit_odd`) placed them for its
     rho: a success, or a leftover rho_1 outside [sqrt 2, 2] that is not the nearest of a failed adjustment."""
@@ -73,7 +83,7 @@ class BackboneTrials:
     computed once, and the objective of batches of variable vectors ``x`` = (psi_1..psi_G, rho_2..rho_G), as
     far as ``settings.variables`` has them.  ``knobs`` are the parameters the backbone was built with,
     ``q_step`` the joint-step reference, ``q_branch`` the joint branch reference; ``evaluations`` counts the
-    trials."""
+    trials and ``best`` is the best of them (objective, x, clearance; x None before the first)."""
 
     def __init__(
         self,
@@ -96,6 +106,7 @@ class BackboneTrials:
         self.n_psi = g if "psi" in settings.variables else 0
         self.n_rho = g - 1 if "rho" in settings.variables and g >= 2 else 0
         self.evaluations = 0
+        self.best: tuple[float, np.ndarray | None, float] = (np.inf, None, np.nan)  # (objective, x, clearance)
         L = chain.link_length_m
         base = base_points(target.p_base_tip, target.k_base_tip, chain.n_ujoints, L)
         shared = base.copy()
@@ -228,6 +239,9 @@ class BackboneTrials:
                 objective[good] += self.cost(q[good], c)
         bad = infeasible > 0
         objective[bad] = PENALTY_M + infeasible[bad]
+        k = int(np.argmin(objective))
+        if objective[k] < self.best[0]:
+            self.best = (float(objective[k]), x[k].copy(), float(clearance[k]))
         return objective, clearance
 
     def params_of(self, x: np.ndarray) -> IKParameters:

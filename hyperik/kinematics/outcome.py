@@ -10,6 +10,7 @@ import enum
 
 
 class Outcome(enum.IntEnum):
+    BLOCKED = -1  # the tool's pose itself is not clear: the tip, or the last link it fixes, meets an obstacle
     OUT_OF_REACH = 0  # the tip, or the last U-joint released to T - L k, lies beyond what the links reach
     BACKBONE = 1  # no backbone curve: too short for the target, or no mode coefficients reach it
     FIT = 2  # the backbone runs out before a joint is fitted on it
@@ -29,6 +30,7 @@ class Outcome(enum.IntEnum):
 
 
 _LABELS = {
+    Outcome.BLOCKED: "blocked",
     Outcome.OUT_OF_REACH: "out of reach",
     Outcome.BACKBONE: "backbone",
     Outcome.FIT: "fit",

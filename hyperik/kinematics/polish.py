@@ -16,6 +16,7 @@ import numpy as np
 from hyperik.jit import njit
 from hyperik.kinematics.attempt import DIRECTION_TOL_RAD, POSITION_TOL_M
 from hyperik.kinematics.chain import ArmSpec, chain_frames, tip_errors
+from hyperik.kinematics.jacobian import tool_jacobian_into
 from hyperik.kinematics.linalg import solve_into
 
 MAX_ITERATIONS = 60
@@ -50,21 +51,21 @@ def _residual(q: np.ndarray, arm: ArmSpec, p_tip: np.ndarray, k_tip: np.ndarray,
 
 @njit
 def _jacobian(frames: np.ndarray, u: np.ndarray, scale: float, free: np.ndarray) -> np.ndarray:
-    """(5, n): the task's rates per joint rate, the joints not ``free`` left out (zero columns)."""
+    """(5, n): the task's rates per joint rate (:func:`hyperik.kinematics.jacobian.tool_jacobian_into`, the
+    tip's over ``scale``, the tool's turn across its direction), the joints not ``free`` left out (zero
+    columns)."""
     n = frames.shape[0] - 1
-    tip = frames[-1, :3, 3]
+    tool = np.empty((6, n))
+    tool_jacobian_into(frames, tool)
     J = np.zeros((5, n))
     for i in range(n):
         if not free[i]:
             continue
-        z = frames[i, :3, 2]
-        o = frames[i, :3, 3]
-        d = tip - o
-        J[0, i] = (z[1] * d[2] - z[2] * d[1]) / scale
-        J[1, i] = (z[2] * d[0] - z[0] * d[2]) / scale
-        J[2, i] = (z[0] * d[1] - z[1] * d[0]) / scale
-        J[3, i] = u[0, 0] * z[0] + u[0, 1] * z[1] + u[0, 2] * z[2]
-        J[4, i] = u[1, 0] * z[0] + u[1, 1] * z[1] + u[1, 2] * z[2]
+        J[0, i] = tool[0, i] / scale
+        J[1, i] = tool[1, i] / scale
+        J[2, i] = tool[2, i] / scale
+        J[3, i] = u[0, 0] * tool[3, i] + u[0, 1] * tool[4, i] + u[0, 2] * tool[5, i]
+        J[4, i] = u[1, 0] * tool[3, i] + u[1, 1] * tool[4, i] + u[1, 2] * tool[5, i]
     return J
 
 

@@ -23,6 +23,7 @@ Failure = Outcome  # why an attempt failed: an outcome other than SOLVED
 
 MODAL = "modal"
 MODAL_POLISH = "modal+polish"
+MODAL_CLEARANCE = "modal+clearance"
 
 
 @dataclass(frozen=True)
@@ -35,7 +36,9 @@ class SolvedParameters:
     ``coefficients`` the five mode coefficients (a1, a2, a3, e_phi, e_mu), ``root`` their index in the order
     tried, ``backbone`` the backbone setting with its curve length.  ``method`` is ``modal`` for a
     modified-modal solution, ``modal+polish`` where the joint-space polish (:mod:`hyperik.kinematics.polish`)
-    finished it from the modal answer of that backbone (its psi then all measured).
+    finished it from the modal answer of that backbone (its psi then all measured), ``modal+clearance`` where
+    the joint-space clearance refinement (:mod:`hyperik.clearance.refine`) moved the modal answer of that
+    backbone off it to clear the obstacles (psi and rho then measured on the arm, ``delta`` None).
     """
 
     psi_rad: np.ndarray

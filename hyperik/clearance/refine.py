@@ -1,0 +1,166 @@
+"""The joint-space refinement of a node: where every modal backbone the search tried is blocked, the arm is moved
+in the null space of its tool pose until its least clearance is raised to the goal.
+
+The tool pose is five constraints (the tip's position, 3, and the tool's direction, 2: the roll about it is free),
+so an n-joint arm keeps n - 5 freedoms at a node; the modal method reaches only a low-dimensional family of them
+(its backbones, psi and rho).  From a modal arm (exact on the pose), each step solves a linear programme in the
+joint step ``dq`` and the least clearance ``t`` it reaches, to first order:
+
+    maximize t  subject to  c_k + g_k dq >= t  for every clearance term k below the goal plus ``reach_m``
+                            J_pose dq = 0  (the tip and the tool direction held)
+                            |dq_i| <= trust,  the joints inside their limits less the joint margin,  t <= goal
+
+(the terms and their gradients: :func:`hyperik.clearance.gradients.clearance_terms`; every term near, not only the
+least, so that the least clearance, which is not smooth, is raised as a whole).  The step is then projected back
+onto the exact pose by Newton's method (the compiled damped least squares of :mod:`hyperik.kinematics.polish`,
+within the joint limits), and kept where the measured least clearance rose; a trust region grows after good steps
+and shrinks after poor or rejected ones.  It ends at the goal, when the trust region has shrunk away, or after
+``max_steps``.  The answer is an exact joint vector on the pose, verified by forward kinematics by its caller.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linprog
+
+from hyperik.clearance.gradients import clearance_terms
+from hyperik.errors import InvalidInputError
+from hyperik.kinematics.chain import Chain, forward_kinematics
+from hyperik.kinematics.jacobian import tool_jacobian
+from hyperik.kinematics.parameters import Target
+from hyperik.kinematics.polish import polish
+
+
+@dataclass(frozen=True)
+class RefineSettings:
+    """How the refinement steps.  ``goal_m``: the least clearance sought (the search's cap); ``reach_m``: terms
+    below the goal plus this enter each step; ``trust_rad``: the first trust region (the largest change of one
+    joint in a step), grown by ``grow`` up to ``max_trust_rad`` after a step that gained at least half its
+    prediction, shrunk by ``shrink`` after one that gained less than a quarter or was rejected; it ends below
+    ``min_trust_rad``, after ``max_steps`` steps, or when a step gains less than ``min_gain_m`` ``stall_steps``
+    times running.  ``joint_margin_rad``: the joints keep this far inside their limits (where they start
+    inside)."""
+
+    goal_m: float
+    reach_m: float = 0.03
+    trust_rad: float = 0.15
+    max_trust_rad: float = 0.4
+    min_trust_rad: float = 2e-3
+    grow: float = 1.6
+    shrink: float = 0.35
+    max_steps: int = 60
+    min_gain_m: float = 2e-4
+    stall_steps: int = 6
+    joint_margin_rad: float = float(np.radians(2.0))
+
+    def __post_init__(self) -> None:
+        for name in ("goal_m", "reach_m", "trust_rad", "max_trust_rad", "min_trust_rad", "min_gain_m",
+                     "joint_margin_rad"):
+            v = float(getattr(self, name))
+            if not np.isfinite(v) or (v < 0 if name in ("reach_m", "min_gain_m", "joint_margin_rad") else
+                                      name != "goal_m" and v <= 0):
+                raise InvalidInputError(f"{name}: must be a finite number (positive), got {getattr(self, name)!r}")
+        if not 0 < self.shrink < 1 < self.grow:
+            raise InvalidInputError("shrink and grow: need 0 < shrink < 1 < grow")
+        if self.max_steps < 1 or self.stall_steps < 1:
+            raise InvalidInputError("max_steps and stall_steps: must be at least 1")
+
+
+@dataclass(frozen=True)
+class Refinement:
+    """The refined arm: joints ``q_rad`` (n,) on the pose (within the Newton projection's 1e-13), its least
+    clearance ``clearance_m`` as the scene measures it, the clearance it started from, the steps taken
+    (``steps``, those kept ``accepted``) and the term evaluations (``evaluations``: one per step)."""
+
+    q_rad: np.ndarray
+    clearance_m: float
+    start_clearance_m: float
+    steps: int
+    accepted: int
+
+    @property
+    def evaluations(self) -> int:
+        return self.steps
+
+
+def pose_rows(chain: Chain, q: np.ndarray) -> np.ndarray:
+    """(5, n): the tip's velocity (3 rows, m/rad) and the tool direction's turn across itself (2 rows, rad/rad)
+    per joint rate: the constraints a step at a node must keep to first order."""
+    J = tool_jacobian(chain, q)
+    k = forward_kinematics(chain, q).k_base_tip
+    helper = np.array([1.0, 0.0, 0.0]) if abs(k[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u0 = np.cross(helper, k)
+    u0 /= np.linalg.norm(u0)
+    u1 = np.cross(k, u0)
+    return np.vstack([J[:3], u0 @ J[3:], u1 @ J[3:]])
+
+
+def _step(chain: Chain, scene, q: np.ndarray, least: float, s: RefineSettings, trust: float,
+          low: np.ndarray, high: np.ndarray) -> tuple[np.ndarray, float] | None:
+    """The linear programme's joint step (n,) and the least clearance it predicts, or None where it has none."""
+    terms = clearance_terms(scene, chain, q, s.goal_m + s.reach_m)
+    n = chain.dof
+    if terms.values_m.size == 0:
+        return None
+    A_eq = np.hstack([pose_rows(chain, q), np.zeros((5, 1))])
+    # c_k + g_k dq >= t  <=>  -g_k dq + t <= c_k
+    A_ub = np.hstack([-terms.gradient_m_per_rad, np.ones((terms.values_m.size, 1))])
+    bounds = [(max(-trust, low[i] - q[i]), min(trust, high[i] - q[i])) for i in range(n)]
+    bounds.append((None, s.goal_m))
+    cost = np.zeros(n + 1)
+    cost[-1] = -1.0
+    res = linprog(cost, A_ub=A_ub, b_ub=terms.values_m, A_eq=A_eq, b_eq=np.zeros(5), bounds=bounds,
+                  method="highs")
+    if res.status != 0:
+        return None
+    return np.asarray(res.x[:n]), float(res.x[n])
+
+
+def refine(
+    chain: Chain, target: Target, scene, q0: np.ndarray, settings: RefineSettings
+) -> Refinement:
+    """Raise the least clearance of the arm at ``q0`` (n,) rad, on ``target``'s pose, towards ``settings.goal_m``
+    (see the module), measured by ``scene`` (a :class:`hyperik.clearance.collision.CollisionScene` or a scene
+    with its ``clearance`` and ``clearance_terms``)."""
+    s = settings
+    q = np.array(chain.check_joints(q0), dtype=float)
+    lim = chain.joint_limit_rad
+    inner = max(lim - s.joint_margin_rad, 0.0)
+    low, high = np.minimum(-inner, q), np.maximum(inner, q)
+    least = float(scene.clearance(forward_kinematics(chain, q).p_base_points))
+    start = least
+    trust = s.trust_rad
+    steps = accepted = stalled = 0
+    p_tip, k_tip = target.p_base_tip, target.k_base_tip
+    while steps < s.max_steps and least < s.goal_m and trust >= s.min_trust_rad and stalled < s.stall_steps:
+        steps += 1
+        step = _step(chain, scene, q, least, s, trust, low, high)
+        if step is None:
+            break
+        dq, predicted = step
+        if predicted <= least + 1e-9:
+            trust *= s.shrink
+            stalled += 1
+            continue
+        ok, q_new, _ = polish(np.ascontiguousarray(q + dq), chain.spec, p_tip, k_tip)
+        if not ok:
+            trust *= s.shrink
+            stalled += 1
+            continue
+        value = float(scene.clearance(forward_kinematics(chain, q_new).p_base_points))
+        gain = value - least
+        if gain <= 0.0:
+            trust *= s.shrink
+            stalled += 1
+            continue
+        ratio = gain / (predicted - least)
+        q, least = q_new, value
+        accepted += 1
+        stalled = stalled + 1 if gain < s.min_gain_m else 0
+        if ratio >= 0.5:
+            trust = min(trust * s.grow, s.max_trust_rad)
+        elif ratio < 0.25:
+            trust *= s.shrink
+    return Refinement(q, least, start, steps, accepted)
