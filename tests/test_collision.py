@@ -12,9 +12,9 @@ from mesh_distance import mesh_distance_along_segment
 
 from hyperik.clearance.collision import (
     CollisionScene,
-    minimize_along_segments,
     point_cylinder_signed_distance,
     segment_box_signed_distance,
+    segment_cylinder_signed_distance,
     segment_segment_distance,
 )
 from hyperik.clearance.environment import EnvironmentSpec, MeshSpec, Pose, PrimitiveSpec, TrussSpec
@@ -86,7 +86,7 @@ def test_box_and_cylinder_functions_match_brute_force():
             outside = np.maximum(np.abs(x) - half, 0.0)
             brute = np.sqrt((outside**2).sum(axis=1)).min()
             assert box <= brute + 1e-12 and box >= brute - 1e-5
-        cyl = minimize_along_segments(lambda y: point_cylinder_signed_distance(y, 0.1, 0.2), p, q)
+        cyl = segment_cylinder_signed_distance(p, q, 0.1, 0.2)
         brute = point_cylinder_signed_distance(x, 0.1, 0.2).min()
         assert cyl <= brute + 1e-12 and cyl >= brute - 1e-5
 

@@ -130,14 +130,20 @@ def wide_settings(base: IKParameters) -> Iterator[IKParameters]:
 def wide_backbones(
     chain: Chain, target: Target, base: IKParameters, seen: list[np.ndarray]
 ) -> Iterator[tuple[IKParameters, Backbone]]:
-    """(knobs, backbone) pairs of :func:`wide_settings`, the first root of each setting, each backbone once and
-    none whose curve is in ``seen`` (sampled curves (K+1, 3), extended with those yielded)."""
+    """(knobs, backbone) pairs of :func:`wide_settings`, the root of each setting's first Newton start, each
+    backbone once and none whose curve is in ``seen`` (sampled curves (K+1, 3), extended with those yielded)."""
+    middles = [c[c.shape[0] // 2] for c in seen]
     for knobs in wide_settings(base):
-        backbones, failure = build_backbones(build_problem(chain, knobs), target)
+        backbones, failure = build_backbones(build_problem(chain, knobs), target, first_only=True)
         if failure is not None or not backbones:
             continue
         curve = backbones[0].p_base_curve
-        if any(c.shape == curve.shape and np.allclose(curve, c, rtol=0.0, atol=1e-9) for c in seen):
+        middle = curve[curve.shape[0] // 2]
+        if any(
+            np.max(np.abs(m - middle)) <= 1e-9 and c.shape == curve.shape and np.allclose(curve, c, rtol=0.0, atol=1e-9)
+            for m, c in zip(middles, seen)
+        ):
             continue
         seen.append(curve)
+        middles.append(middle)
         yield knobs, backbones[0]

@@ -9,8 +9,9 @@ explored more widely and then refined in joint space.
      (:func:`hyperik.clearance.backbones.wide_backbones`), a first population on each and differential evolution
      on the most promising ``WIDE_SEARCHED``, within one more search budget;
   2. where a modal arm is now clear, it is the answer (``modal``);
-  3. otherwise the best few distinct modal arms (the search's answer, then the best trial of every backbone,
-     by the search's objective) are refined in joint space (:func:`hyperik.clearance.refine.refine`), holding the
+  3. otherwise the previous node's arm moved onto this pose (where there is one) and the best few distinct
+     modal arms (the search's answer and the best trial of every backbone, by the search's objective) are
+     refined in joint space (:func:`hyperik.clearance.refine.refine`), holding the
      tool pose exactly; the refined arm keeps the joint branch nearest the previous node, and is verified by
      forward kinematics (``modal+clearance``, psi and rho measured on the arm).  It is kept where it scores
      better than the search's answer.
@@ -26,12 +27,13 @@ import numpy as np
 
 from hyperik.clearance.backbones import wide_backbones
 from hyperik.clearance.optimizers import differential_evolution, initial_population
-from hyperik.clearance.refine import RefineSettings, refine
+from hyperik.clearance.refine import RefineSettings, reached, refine
 from hyperik.clearance.trials import PENALTY_M, BackboneTrials, arm_objective
 from hyperik.kinematics.arm_angles import group_parameters
 from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.kinematics.joint_angles import joint_angles_from_points
 from hyperik.kinematics.parameters import IKParameters, Target
+from hyperik.kinematics.polish import polish
 from hyperik.kinematics.reasons import TRY
 from hyperik.kinematics.result import MODAL_CLEARANCE, IKResult, SolvedParameters, verify
 from hyperik.kinematics.solver import solve_on_backbone, warm_parameters
@@ -113,7 +115,7 @@ def unblock(node, searched: list[BackboneTrials], current: IKResult, current_cle
         value = arm_objective(result.q_rad, clearance, q_step, settings, cost)
         if value < best_value:
             best, best_value = _Arm(result, clearance, arm.params), value
-        if clearance >= settings.clearance_cap_m:
+        if reached(clearance, goal):
             break
     if best is None:
         return Unblocked(None, float("nan"), None, evaluations, len(wide), steps)
@@ -156,7 +158,7 @@ def _modal_arms(
     and the search's own answer ``current``."""
     chain, target, scene, base, settings, q_previous, _warm, cost = node
     found: list[tuple[float, int, _Arm]] = []
-    own = _Arm(current, current_clearance_m, base if current.parameters is None else warm_parameters(current.parameters, base))
+    own = _Arm(current, current_clearance_m, warm_parameters(current.parameters, base))
     found.append((arm_objective(current.q_rad, current_clearance_m, q_step, settings, cost), -1, own))
     for i, trials in enumerate(everything):
         f, x, _ = trials.best
@@ -170,6 +172,9 @@ def _modal_arms(
         found.append((arm_objective(result.q_rad, clearance, q_step, settings, cost), i, _Arm(result, clearance, params)))
     found.sort(key=lambda item: (item[0], item[1]))
     arms: list[_Arm] = []
+    previous = _previous_arm(chain, target, scene, q_previous, own)
+    if previous is not None:  # first: the previous node's arm, moved onto this pose
+        arms.append(previous)
     for _, _, arm in found:
         points = arm.result.p_base_points
         if any(np.max(np.linalg.norm(points - a.result.p_base_points, axis=1)) < DISTINCT_M for a in arms):
@@ -178,6 +183,21 @@ def _modal_arms(
         if len(arms) == REFINE_CANDIDATES:
             break
     return arms
+
+
+def _previous_arm(chain: Chain, target: Target, scene, q_previous: np.ndarray | None, own: _Arm) -> _Arm | None:
+    """The previous node's arm ``q_previous`` (n,) moved onto this node's pose by the Newton projection of
+    :func:`hyperik.kinematics.polish.polish`, with the parameters of the search's answer ``own``; None without
+    it or where the projection does not reach the pose within the limits."""
+    if q_previous is None:
+        return None
+    ok, q, _ = polish(np.ascontiguousarray(q_previous, dtype=float), chain.spec, target.p_base_tip, target.k_base_tip)
+    if not ok:
+        return None
+    result = refined_result(chain, target, q, own.result, q_previous)
+    if not result.success:
+        return None
+    return _Arm(result, float(scene.clearance(result.p_base_points)), own.params)
 
 
 def refined_result(

@@ -11,10 +11,10 @@ they overlap; it is continuous through contact and never a sentinel.  How each k
 - truss struts (round struts with a ball of the strut radius at every node, i.e. capsules) and spheres:
   analytic segment-segment distance minus both radii.  Exact; the depth is the translational one (the
   shortest move that separates the two).
-- boxes: closed form.  Apart: the least of the distances from the link's end points to the box and from the
+- boxes (compiled, :mod:`hyperik.clearance.primitives`): closed form.  Apart: the least of the distances from the link's end points to the box and from the
   link's axis to the 12 box edges.  Axis inside or through the box: the translational depth of the axis
   found on the separating-axis directions (3 face normals, 3 edge x axis crosses), plus the radius.  Exact.
-- cylinders: apart, the (convex) signed distance of the solid cylinder minimised along the axis by golden
+- cylinders (compiled, :mod:`hyperik.clearance.primitives`): apart, the (convex) signed distance of the solid cylinder minimised along the axis by golden
   section (about 1e-11 m); axis through the cylinder, fcl's EPA depth of the capsule (GJK solver GST_INDEP,
   signed distance on; within 1e-6 m of a brute-force minimum over directions).
 - meshes, through their own compiled tree (:mod:`hyperik.clearance.mesh_clearance`): apart, the exact distance
@@ -48,10 +48,16 @@ from hyperik.clearance.environment import EnvironmentSpec
 from hyperik.clearance.gradients import end_point_gradients, perturbed_arms
 from hyperik.clearance.mesh_clearance import mesh_least_clearances, mesh_link_clearances
 from hyperik.clearance.meshes import MeshModel, mesh_model
+from hyperik.clearance.primitives import (
+    box_clearances,
+    cylinder_distances,
+    point_cylinders,
+    segment_boxes,
+    segment_cylinders,
+)
 from hyperik.clearance.scene import truss_struts
 from hyperik.errors import InvalidInputError
 
-GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
 BATCH_CHUNK = 128  # arms per vectorised pass: larger arrays fall out of cache
 _TINY = 1e-300
 
@@ -72,84 +78,40 @@ def segment_segment_distance(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2:
     return segment_distances(*flat).reshape(shape)
 
 
-def point_box_distance(p: np.ndarray, half_m: np.ndarray) -> np.ndarray:
-    """Distance (m) from points (..., 3) to the box |x_i| <= half_m_i (0 inside); returns (...)."""
-    out = np.maximum(np.abs(p) - half_m, 0.0)
-    return np.sqrt(_dot(out, out))
-
-
-def _box_edges(half_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """End points (..., 12, 3) of the 12 edges of boxes of half extents ``half_m`` (..., 3)."""
-    starts, ends = [], []
-    for axis in range(3):
-        others = [k for k in range(3) if k != axis]
-        for s1 in (-1.0, 1.0):
-            for s2 in (-1.0, 1.0):
-                sign = np.zeros(3)
-                sign[others[0]], sign[others[1]] = s1, s2
-                lo, hi = sign.copy(), sign.copy()
-                lo[axis], hi[axis] = -1.0, 1.0
-                starts.append(lo)
-                ends.append(hi)
-    return half_m[..., None, :] * np.array(starts), half_m[..., None, :] * np.array(ends)
-
-
 def segment_box_signed_distance(p: np.ndarray, q: np.ndarray, half_m: np.ndarray) -> np.ndarray:
-    """Signed distance (m) from segments p-q (..., 3) to boxes |x_i| <= half_m_i (..., 3), in the box frame.
+    """Signed distance (m) from segments p-q (..., 3) to boxes |x_i| <= half_m_i (..., 3), in the box frame, arrays
+    that broadcast: the compiled :func:`hyperik.clearance.primitives.segment_box` of each.
 
     Positive: the distance between the segment and the box.  Negative: minus the translational penetration
     depth of the segment (the shortest move that takes it out of the box).  Returns (...).
     """
-    p, q, half_m = np.broadcast_arrays(p, q, half_m)
-    e0, e1 = _box_edges(half_m)
-    apart = np.minimum(point_box_distance(p, half_m), point_box_distance(q, half_m))
-    apart = np.minimum(apart, segment_segment_distance(p[..., None, :], q[..., None, :], e0, e1).min(axis=-1))
-    d = q - p
-    crosses = np.cross(np.eye(3), d[..., None, :])  # (..., 3, 3): e_i x d
-    norms = np.linalg.norm(crosses, axis=-1)
-    usable = norms > 1e-9 * np.linalg.norm(d, axis=-1)[..., None]
-    crosses = crosses / np.where(usable, norms, 1.0)[..., None]
-    axes = np.concatenate([np.broadcast_to(np.eye(3), crosses.shape), crosses], axis=-2)  # (..., 6, 3)
-    ok = np.concatenate([np.ones(usable.shape, bool), usable], axis=-1)
-    reach = _dot(np.abs(axes), half_m[..., None, :])
-    sp, sq = _dot(axes, p[..., None, :]), _dot(axes, q[..., None, :])
-    overlap = np.minimum(reach - np.minimum(sp, sq), reach + np.maximum(sp, sq))
-    depth = np.where(ok, overlap, np.inf).min(axis=-1)
-    return np.where(depth > 0.0, -depth, apart)
+    p, q, half_m = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (p, q, half_m)))
+    flat = [np.ascontiguousarray(x.reshape(-1, 3)) for x in (p, q, half_m)]
+    return segment_boxes(*flat).reshape(p.shape[:-1])
 
 
-def point_cylinder_signed_distance(x: np.ndarray, radius_m: np.ndarray, half_length_m: np.ndarray) -> np.ndarray:
+def point_cylinder_signed_distance(x: np.ndarray, radius_m, half_length_m) -> np.ndarray:
     """Signed distance (m) from points (..., 3) to solid cylinders about the z axis, centred, of radius
-    ``radius_m`` and half length ``half_length_m`` (...); negative inside.  Returns (...)."""
-    dr = np.hypot(x[..., 0], x[..., 1]) - radius_m
-    dz = np.abs(x[..., 2]) - half_length_m
-    outside = np.hypot(np.maximum(dr, 0.0), np.maximum(dz, 0.0))
-    return outside + np.minimum(np.maximum(dr, dz), 0.0)
+    ``radius_m`` and half length ``half_length_m`` (...); negative inside.  Returns (...): the compiled
+    :func:`hyperik.clearance.primitives.point_cylinder` of each."""
+    x = np.asarray(x, dtype=float)
+    radius, half = np.broadcast_arrays(np.asarray(radius_m, dtype=float), np.asarray(half_length_m, dtype=float))
+    shape = np.broadcast_shapes(x.shape[:-1], radius.shape)
+    x = np.broadcast_to(x, shape + (3,)).reshape(-1, 3)
+    flat = [np.ascontiguousarray(np.broadcast_to(v, shape).reshape(-1)) for v in (radius, half)]
+    return point_cylinders(np.ascontiguousarray(x), *flat).reshape(shape)
 
 
-def minimize_along_segments(fun, p: np.ndarray, q: np.ndarray, iterations: int = 60) -> np.ndarray:
-    """Minimum over t in [0, 1] of ``fun(p + t (q - p))`` for segments p-q (..., 3), by golden section.
-
-    ``fun`` maps points (..., 3) to values (...) and must be unimodal along each segment (a convex signed
-    distance is).  The bracket shrinks to 0.618**iterations of the segment.  Returns (...).
-    """
-    d = q - p
-    lo = np.zeros(p.shape[:-1])
-    hi = np.ones(p.shape[:-1])
-    best = np.minimum(fun(p), fun(q))
-    x1 = hi - GOLDEN * (hi - lo)
-    x2 = lo + GOLDEN * (hi - lo)
-    f1 = fun(p + x1[..., None] * d)
-    f2 = fun(p + x2[..., None] * d)
-    for _ in range(iterations):
-        left = f1 < f2
-        hi = np.where(left, x2, hi)
-        lo = np.where(left, lo, x1)
-        x_new = np.where(left, hi - GOLDEN * (hi - lo), lo + GOLDEN * (hi - lo))
-        f_new = fun(p + x_new[..., None] * d)
-        x1, x2 = np.where(left, x_new, x2), np.where(left, x1, x_new)
-        f1, f2 = np.where(left, f_new, f2), np.where(left, f1, f_new)
-    return np.minimum(best, np.minimum(f1, f2))
+def segment_cylinder_signed_distance(p: np.ndarray, q: np.ndarray, radius_m, half_length_m) -> np.ndarray:
+    """The least signed distance (m) of the points of segments p-q (..., 3) to the cylinders of
+    :func:`point_cylinder_signed_distance` (...), in their frames: the compiled golden section of
+    :func:`hyperik.clearance.primitives.segment_cylinder`.  Returns (...)."""
+    p, q = np.broadcast_arrays(np.asarray(p, dtype=float), np.asarray(q, dtype=float))
+    radius, half = np.broadcast_arrays(np.asarray(radius_m, dtype=float), np.asarray(half_length_m, dtype=float))
+    shape = np.broadcast_shapes(p.shape[:-1], radius.shape)
+    ends = [np.ascontiguousarray(np.broadcast_to(x, shape + (3,)).reshape(-1, 3)) for x in (p, q)]
+    flat = [np.ascontiguousarray(np.broadcast_to(v, shape).reshape(-1)) for v in (radius, half)]
+    return segment_cylinders(*ends, *flat).reshape(shape)
 
 
 def _rotation_z_to(d: np.ndarray) -> np.ndarray:
@@ -384,8 +346,7 @@ class CollisionScene:
         lies below bound[b] and the least clearance found so far (it stands for every link of that mesh): the
         per-arm minimum of min(bound, result) stays exact, the single values do not.
         """
-        p, q = points[:, :-1], points[:, 1:]
-        shape = p.shape[:2]
+        shape = (points.shape[0], points.shape[1] - 1)
         best = np.full(shape, np.inf)
         which = np.zeros(shape, dtype=int)
 
@@ -398,9 +359,9 @@ class CollisionScene:
 
         r = self.link_radius_m
         if len(self._box_half):
-            merge(self._boxes(p, q), self._box_offset)
+            merge(self._boxes(points), self._box_offset)
         if len(self._cyl_radius):
-            merge(self._cylinders(p, q), self._cyl_offset)
+            merge(self._cylinders(points), self._cyl_offset)
         pts = np.ascontiguousarray(points)
         for k, mesh in enumerate(self.meshes):
             if bound is None:
@@ -411,37 +372,30 @@ class CollisionScene:
             merge(values[..., None], self._mesh_offset + k)
         return best, which
 
-    def _boxes(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """Clearance (..., K_box) of the links p-q (..., 3) to every box."""
-        R, c = self._box_T[:, :3, :3], self._box_T[:, :3, 3]
-        pl = np.einsum("...ki,kij->...kj", p[..., None, :] - c, R)
-        ql = np.einsum("...ki,kij->...kj", q[..., None, :] - c, R)
-        return segment_box_signed_distance(pl, ql, self._box_half) - self.link_radius_m
+    def _boxes(self, points: np.ndarray) -> np.ndarray:
+        """Clearance (B, M, K_box) of the links of the arms ``points`` (B, M+1, 3) to every box."""
+        return box_clearances(np.ascontiguousarray(points), self._box_T, self._box_half, self.link_radius_m)
 
     def _other_pairs(self, points: np.ndarray) -> np.ndarray:
         """Clearance (B, M, K) of every link of the arms ``points`` (B, M+1, 3) to each box, cylinder and mesh, in
         the order of ``names`` from the first box; mesh distances exact (no slack)."""
-        p, q = points[:, :-1], points[:, 1:]
-        parts = [np.zeros(p.shape[:2] + (0,))]
+        parts = [np.zeros((points.shape[0], points.shape[1] - 1, 0))]
         if len(self._box_half):
-            parts.append(self._boxes(p, q))
+            parts.append(self._boxes(points))
         if len(self._cyl_radius):
-            parts.append(self._cylinders(p, q))
+            parts.append(self._cylinders(points))
         pts = np.ascontiguousarray(points)
         parts.extend(mesh_link_clearances(pts, m.tree, self.link_radius_m, 0.0)[..., None] for m in self.meshes)
         return np.concatenate(parts, axis=-1)
 
-    def _cylinders(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
-        R, c = self._cyl_T[:, :3, :3], self._cyl_T[:, :3, 3]
-        pl = np.einsum("...ki,kij->...kj", p[..., None, :] - c, R)
-        ql = np.einsum("...ki,kij->...kj", q[..., None, :] - c, R)
-        sd = minimize_along_segments(
-            lambda x: point_cylinder_signed_distance(x, self._cyl_radius, self._cyl_half), pl, ql
-        )
+    def _cylinders(self, points: np.ndarray) -> np.ndarray:
+        """Clearance (B, M, K_cyl) of the links of the arms ``points`` (B, M+1, 3) to every cylinder: the compiled
+        distance of the axis apart, fcl's depth of the capsule where the axis is inside."""
+        sd = cylinder_distances(np.ascontiguousarray(points), self._cyl_T, self._cyl_radius, self._cyl_half)
         out = sd - self.link_radius_m
-        for idx in zip(*np.nonzero(sd < 0.0)):
-            link = self._capsule(p[idx[:-1]], q[idx[:-1]])
-            out[idx] = min(self._fcl_distance(link, self._cyl_objects[idx[-1]]), -self.link_radius_m)
+        for b, j, k in zip(*np.nonzero(sd < 0.0)):
+            link = self._capsule(points[b, j], points[b, j + 1])
+            out[b, j, k] = min(self._fcl_distance(link, self._cyl_objects[k]), -self.link_radius_m)
         return out
 
     def _capsule(self, a: np.ndarray, b: np.ndarray) -> fcl.CollisionObject:

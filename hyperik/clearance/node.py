@@ -10,6 +10,11 @@ backbone and differential evolution on the most promising one with the rest; the
 (:meth:`~hyperik.clearance.trials.BackboneTrials.point_near_arm`).  The answer is rebuilt by the library's
 steps (:func:`hyperik.kinematics.solver.solve_on_backbone`, verified) and its clearance measured again from
 its joint positions; it is the default arm where that scores at least as well.
+
+Around the search (:mod:`hyperik.clearance.blocked`): a pose whose tool point or last link is not clear fails
+at once (``blocked``); where the search ends below the margin, the backbones over the whole hemisphere are
+explored and, where no modal arm is clear, the best few are refined in joint space (``modal+clearance``).  A
+node whose search ends clear is answered by the search alone, exactly as without them.
 """
 
 from __future__ import annotations
@@ -43,7 +48,9 @@ class NodeSolution:
     :func:`hyperik.kinematics.solver.solve` with ``q_previous`` (the plain solve with ``warm`` where nothing is searched);
     ``params`` reproduces ``result`` with :func:`hyperik.kinematics.solver.solve_with` and serves as ``warm`` at the next
     node; ``evaluations`` counts the trials, ``backbones`` the backbones searched, ``time_s`` the wall time,
-    ``refine_steps`` the steps of the joint-space refinement (:mod:`hyperik.clearance.blocked`).  Where the
+    ``refine_steps`` the steps of the joint-space refinement (:mod:`hyperik.clearance.blocked`),
+    ``search_clearance_m`` the clearance the usual search ended at, before any unblocking (nan where nothing
+    was searched).  Where the
     refinement found the answer (``result.parameters.method`` ``modal+clearance``), ``params`` are those of the
     modal arm it started from: they serve the next node as ``warm``, they do not rebuild the answer.
     """
@@ -57,6 +64,7 @@ class NodeSolution:
     time_s: float
     backbones: int = 0
     refine_steps: int = 0
+    search_clearance_m: float = float("nan")
 
     @property
     def success(self) -> bool:
@@ -111,7 +119,9 @@ def solve_node(
     The search: differential evolution on the first backbone with half the budget; if its best is not clear
     (below ``settings.margin_m``), a first population on each further backbone (up to ``max_backbones``) and
     differential evolution on the most promising one with the rest; then the polish of the best.  The answer
-    is the default arm where that scores at least as well.
+    is the default arm where that scores at least as well.  Before it, a pose no arm can reach clear fails
+    (:func:`hyperik.clearance.blocked.blocked_pose`); after it, an answer below the margin is unblocked
+    (:func:`hyperik.clearance.blocked.unblock`).
     """
     t_start = work_clock()
     g = chain.layout.n_groups
@@ -130,6 +140,7 @@ def solve_node(
         return NodeSolution(failed, float("nan"), failed, float("nan"), base, 0, work_clock() - t_start)
     node = NodeProblem(chain, target, scene, base, settings, q_previous, warm, cost)
     searched, answer = _search(node, t_start)
+    answer = replace(answer, search_clearance_m=answer.clearance_m)
     if not answer.result.success or answer.clearance_m >= settings.margin_m:
         return answer
     found = unblock(node, searched, answer.result, answer.clearance_m)
@@ -140,6 +151,7 @@ def solve_node(
     return NodeSolution(
         found.result, found.clearance_m, answer.default_result, answer.default_clearance_m, found.params,
         evaluations, work_clock() - t_start, answer.backbones + found.backbones, found.refine_steps,
+        answer.clearance_m,
     )
 
 

@@ -14,8 +14,8 @@ joint step ``dq`` and the least clearance ``t`` it reaches, to first order:
 least, so that the least clearance, which is not smooth, is raised as a whole).  The step is then projected back
 onto the exact pose by Newton's method (the compiled damped least squares of :mod:`hyperik.kinematics.polish`,
 within the joint limits), and kept where the measured least clearance rose; a trust region grows after good steps
-and shrinks after poor or rejected ones.  It ends at the goal, when the trust region has shrunk away, or after
-``max_steps``.  The answer is an exact joint vector on the pose, verified by forward kinematics by its caller.
+and shrinks after poor or rejected ones.  It ends at the goal (within ``min_gain_m``), when the trust region has
+shrunk away, when the steps stall, or after ``max_steps``.  The answer is an exact joint vector on the pose, verified by forward kinematics by its caller.
 """
 
 from __future__ import annotations
@@ -56,12 +56,12 @@ class RefineSettings:
     joint_margin_rad: float = float(np.radians(2.0))
 
     def __post_init__(self) -> None:
-        for name in ("goal_m", "reach_m", "trust_rad", "max_trust_rad", "min_trust_rad", "min_gain_m",
-                     "joint_margin_rad"):
+        for name in ("goal_m", "reach_m", "min_gain_m", "joint_margin_rad", "trust_rad", "max_trust_rad",
+                     "min_trust_rad"):
             v = float(getattr(self, name))
-            if not np.isfinite(v) or (v < 0 if name in ("reach_m", "min_gain_m", "joint_margin_rad") else
-                                      name != "goal_m" and v <= 0):
-                raise InvalidInputError(f"{name}: must be a finite number (positive), got {getattr(self, name)!r}")
+            positive = name.endswith("trust_rad")
+            if not np.isfinite(v) or (positive and v <= 0) or (name != "goal_m" and v < 0):
+                raise InvalidInputError(f"{name}: must be a finite number {'> 0' if positive else '>= 0'}, got {v!r}")
         if not 0 < self.shrink < 1 < self.grow:
             raise InvalidInputError("shrink and grow: need 0 < shrink < 1 < grow")
         if self.max_steps < 1 or self.stall_steps < 1:
@@ -83,6 +83,11 @@ class Refinement:
     @property
     def evaluations(self) -> int:
         return self.steps
+
+
+def reached(clearance_m: float, settings: RefineSettings) -> bool:
+    """Whether a least clearance (m) has reached the goal, to within ``min_gain_m`` (a step gains no more)."""
+    return clearance_m >= settings.goal_m - settings.min_gain_m
 
 
 def pose_rows(chain: Chain, q: np.ndarray) -> np.ndarray:
@@ -134,7 +139,7 @@ def refine(
     trust = s.trust_rad
     steps = accepted = stalled = 0
     p_tip, k_tip = target.p_base_tip, target.k_base_tip
-    while steps < s.max_steps and least < s.goal_m and trust >= s.min_trust_rad and stalled < s.stall_steps:
+    while steps < s.max_steps and not reached(least, s) and trust >= s.min_trust_rad and stalled < s.stall_steps:
         steps += 1
         step = _step(chain, scene, q, least, s, trust, low, high)
         if step is None:

@@ -66,9 +66,10 @@ class SettingRoots:
     failure: tuple[Outcome, str] | None = None
 
 
-def setting_roots(problem: IKProblem, target: Target) -> SettingRoots:
+def setting_roots(problem: IKProblem, target: Target, first_only: bool = False) -> SettingRoots:
     """Every root of the problem's own setting for ``target``: the first Newton start's (the coefficients
-    guess, else a = 0) first, then the others, nearest the guess first, or by bending energy without a guess."""
+    guess, else a = 0) first, then the others, nearest the guess first, or by bending energy without a guess;
+    with ``first_only``, the first start's root alone where it reaches one."""
     row, chain = problem.row, problem.chain
     p, k = target.p_base_tip, target.k_base_tip
     R, e_phi, e_mu, p_bb = bb.frame_problem(row, k, p)
@@ -82,6 +83,8 @@ def setting_roots(problem: IKProblem, target: Target) -> SettingRoots:
         return SettingRoots(np.zeros((0, 5)), R, p_bb, False, (Outcome.BACKBONE, reason))
     start = np.concatenate([problem.setting.start, [e_phi, e_mu]])[None, :]
     first, found = bb.first_roots(start, p_bb[None, :], np.array([length]), problem.rules)
+    if first_only and found[0]:
+        return SettingRoots(first, R, p_bb, True)
     guess = problem.params.coefficients_guess
     starts = bb.default_starts() if guess is None else np.vstack([np.asarray(guess)[None, :], bb.default_starts()])
     roots = bb.solve_coefficients(p_bb, length, e_phi, e_mu, starts)
@@ -95,10 +98,13 @@ def setting_roots(problem: IKProblem, target: Target) -> SettingRoots:
     return SettingRoots(roots, R, p_bb, bool(found[0]))
 
 
-def build_backbones(problem: IKProblem, target: Target) -> tuple[list[Backbone], tuple[Outcome, str] | None]:
+def build_backbones(
+    problem: IKProblem, target: Target, first_only: bool = False
+) -> tuple[list[Backbone], tuple[Outcome, str] | None]:
     """The backbones of the problem's own setting for ``target``, in the order to try them (only the root
-    ``params.root`` where it names one): (backbones, None), or ([], (failure, reason)) where there is none."""
-    found = setting_roots(problem, target)
+    ``params.root`` where it names one; with ``first_only``, the first Newton start's where it reaches one):
+    (backbones, None), or ([], (failure, reason)) where there is none."""
+    found = setting_roots(problem, target, first_only)
     if found.failure is not None:
         return [], found.failure
     order = list(range(found.roots.shape[0]))

@@ -55,6 +55,7 @@ def summary(plan: Plan) -> dict:
         "min_clearance_m": _num(plan.min_clearance_dense_m),
         "min_clearance_nodes_m": _num(min((n.clearance_m for n in ok_nodes), default=math.inf)),
         "min_clearance_default_m": _num(min((n.default_clearance_m for n in ok_nodes), default=math.inf)),
+        "node_methods": [n.result.parameters.method if n.result.parameters is not None else None for n in plan.nodes],
         "clearance_margin_m": env.clearance_margin_m if env is not None else None,
         "meshes": list(plan.meshes),
         "worst_clearance": plan.worst,
