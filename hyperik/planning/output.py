@@ -25,6 +25,7 @@ from hyperik.atomic import atomic_directory
 from hyperik.heap import frozen_heap
 from hyperik.jit import work_clock
 from hyperik.kinematics.layout import Layout
+from hyperik.kinematics.result import MODAL
 from hyperik.planning.plan import Plan
 from hyperik.planning.trajectory_export import TRAJECTORY_JSON, trajectory_json_of
 
@@ -55,7 +56,6 @@ def summary(plan: Plan) -> dict:
         "min_clearance_m": _num(plan.min_clearance_dense_m),
         "min_clearance_nodes_m": _num(min((n.clearance_m for n in ok_nodes), default=math.inf)),
         "min_clearance_default_m": _num(min((n.default_clearance_m for n in ok_nodes), default=math.inf)),
-        "node_methods": [n.result.parameters.method if n.result.parameters is not None else None for n in plan.nodes],
         "clearance_margin_m": env.clearance_margin_m if env is not None else None,
         "meshes": list(plan.meshes),
         "worst_clearance": plan.worst,
@@ -73,7 +73,14 @@ def summary(plan: Plan) -> dict:
         "approach": _transfer(plan.approach),
         "retreat": _transfer(plan.retreat),
         "version": __version__,
-    } | _floating_summary(plan)
+    } | _methods_summary(plan) | _floating_summary(plan)
+
+
+def _methods_summary(plan: Plan) -> dict:
+    """``node_methods``, how each node was solved (``modal``, ``modal+polish``, ``modal+clearance``; null where it
+    failed), where any node is not plain ``modal``."""
+    methods = [n.result.parameters.method if n.result.parameters is not None else None for n in plan.nodes]
+    return {"node_methods": methods} if any(m not in (MODAL, None) for m in methods) else {}
 
 
 def _floating_summary(plan: Plan) -> dict:
