@@ -119,3 +119,16 @@ def test_terms_check_their_input():
     scene = _primitive("sphere", (0.3, 0, 0), radius_m=0.05)
     with pytest.raises(InvalidInputError, match="points_jac"):
         scene.clearance_terms(POINTS, np.zeros((12, 3, 24)))
+
+
+def test_a_moved_scene_turns_the_gradients_into_its_frame():
+    from hyperik.planning.free_floating import MovedScene
+
+    angle = 0.4
+    pose = np.array([0.05, -0.02, 0.03, np.cos(angle / 2), 0.0, np.sin(angle / 2), 0.0])  # turned about y
+    inertial = _primitive("box", POINTS[6] + 0.03 * ACROSS, size_m=(0.1, 0.12, 0.15))
+    moved = MovedScene(inertial, pose)
+    terms = _check_against_differences(moved, below_m=0.2, atol=1e-6)
+    assert terms.values_m.size and moved.link_radius_m == R_LINK
+    empty = clearance_terms(MovedScene(None, pose), CHAIN, Q)
+    assert empty.values_m.size == 0 and empty.gradient_m_per_rad.shape == (0, 24)

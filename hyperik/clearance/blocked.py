@@ -73,9 +73,7 @@ def blocked_pose(chain: Chain, target: Target, scene, margin_m: float) -> str | 
     if last is None or last.link is None or not last.clearance_m < margin_m:
         return None
     tip = scene.worst(np.array([p - TIP_STEP_M * k, p]))
-    radius = getattr(scene, "link_radius_m", None)
-    if radius is None:
-        radius = scene.scene.link_radius_m
+    radius = scene.link_radius_m
     where = last.against
     margin_mm, need_mm = margin_m * 1e3, (margin_m - last.clearance_m) * 1e3
     if tip.link is not None and tip.clearance_m < -radius:

@@ -92,6 +92,20 @@ class MovedScene:
     def worst(self, points: np.ndarray):
         return None if self.scene is None else self.scene.worst(self._moved(points))
 
+    @property
+    def link_radius_m(self) -> float:
+        return float("nan") if self.scene is None else self.scene.link_radius_m
+
+    def clearance_terms(self, points: np.ndarray, points_jac: np.ndarray, below_m: float = np.inf):
+        """The clearance terms and their joint gradients of :meth:`hyperik.clearance.collision.CollisionScene.
+        clearance_terms`, the arm's points moved and their Jacobians (M+1, 3, n) turned into the inertial frame."""
+        if self.scene is None:
+            n = np.asarray(points_jac).shape[-1]
+            return np.zeros(0), np.zeros((0, n)), np.zeros(0, np.int64), np.zeros(0, np.int64)
+        R = pose_matrix(self.pose)[:3, :3]
+        turned = np.einsum("ij,mjn->min", R, np.asarray(points_jac, dtype=float))
+        return self.scene.clearance_terms(self._moved(points), turned, below_m)
+
 
 @dataclass(frozen=True)
 class FloatingMotion:
