@@ -9,6 +9,8 @@ from hyperik.lazy import lazy_names
 _MODULES = {
     "environment": "EnvironmentSpec",
     "collision": "CollisionScene",
+    "gradients": "ClearanceTerms clearance_terms",
+    "refine": "RefineSettings Refinement refine",
     "settings": "SearchSettings",
     "node": "NodeSolution solve_node",
     "trials": "BackboneTrials node_objective PENALTY_M",

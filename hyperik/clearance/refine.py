@@ -28,9 +28,8 @@ from scipy.optimize import linprog
 from hyperik.clearance.gradients import clearance_terms
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain, forward_kinematics
-from hyperik.kinematics.jacobian import tool_jacobian
 from hyperik.kinematics.parameters import Target
-from hyperik.kinematics.polish import polish
+from hyperik.kinematics.polish import polish, pose_rows
 
 
 @dataclass(frozen=True)
@@ -90,26 +89,16 @@ def reached(clearance_m: float, settings: RefineSettings) -> bool:
     return clearance_m >= settings.goal_m - settings.min_gain_m
 
 
-def pose_rows(chain: Chain, q: np.ndarray) -> np.ndarray:
-    """(5, n): the tip's velocity (3 rows, m/rad) and the tool direction's turn across itself (2 rows, rad/rad)
-    per joint rate: the constraints a step at a node must keep to first order."""
-    J = tool_jacobian(chain, q)
-    k = forward_kinematics(chain, q).k_base_tip
-    helper = np.array([1.0, 0.0, 0.0]) if abs(k[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u0 = np.cross(helper, k)
-    u0 /= np.linalg.norm(u0)
-    u1 = np.cross(k, u0)
-    return np.vstack([J[:3], u0 @ J[3:], u1 @ J[3:]])
-
-
-def _step(chain: Chain, scene, q: np.ndarray, least: float, s: RefineSettings, trust: float,
-          low: np.ndarray, high: np.ndarray) -> tuple[np.ndarray, float] | None:
+def _step(chain: Chain, target: Target, scene, q: np.ndarray, s: RefineSettings, trust: float,
+          bounds_rad: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, float] | None:
     """The linear programme's joint step (n,) and the least clearance it predicts, or None where it has none."""
     terms = clearance_terms(scene, chain, q, s.goal_m + s.reach_m)
     n = chain.dof
     if terms.values_m.size == 0:
         return None
-    A_eq = np.hstack([pose_rows(chain, q), np.zeros((5, 1))])
+    rows = pose_rows(np.ascontiguousarray(q), chain.spec, target.p_base_tip, target.k_base_tip)
+    A_eq = np.hstack([rows, np.zeros((5, 1))])
+    low, high = bounds_rad
     # c_k + g_k dq >= t  <=>  -g_k dq + t <= c_k
     A_ub = np.hstack([-terms.gradient_m_per_rad, np.ones((terms.values_m.size, 1))])
     bounds = [(max(-trust, low[i] - q[i]), min(trust, high[i] - q[i])) for i in range(n)]
@@ -141,7 +130,7 @@ def refine(
     p_tip, k_tip = target.p_base_tip, target.k_base_tip
     while steps < s.max_steps and not reached(least, s) and trust >= s.min_trust_rad and stalled < s.stall_steps:
         steps += 1
-        step = _step(chain, scene, q, least, s, trust, low, high)
+        step = _step(chain, target, scene, q, s, trust, (low, high))
         if step is None:
             break
         dq, predicted = step

@@ -70,6 +70,15 @@ def _jacobian(frames: np.ndarray, u: np.ndarray, scale: float, free: np.ndarray)
 
 
 @njit
+def pose_rows(q: np.ndarray, arm: ArmSpec, p_tip: np.ndarray, k_tip: np.ndarray) -> np.ndarray:
+    """(5, n): the polish's task Jacobian at ``q`` (n,) unscaled: the tip's velocity (3 rows, m/rad) and the tool
+    direction's turn across itself (2 rows, rad/rad) per joint rate, the constraints of a step that holds the
+    pose to first order (the target ``p_tip``, ``k_tip`` (3,) only fixes the rows' basis across the direction)."""
+    frames, _, _, u = _residual(q, arm, p_tip, k_tip, 1.0)
+    return _jacobian(frames, u, 1.0, np.ones(q.shape[0], dtype=np.bool_))
+
+
+@njit
 def _step(J: np.ndarray, e: np.ndarray, damping: float) -> np.ndarray:
     """The damped least-squares step ``J^T (J J^T + damping I)^-1 e`` (n,), at most ``MAX_STEP_RAD`` a joint."""
     n = J.shape[1]
