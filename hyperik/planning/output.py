@@ -25,6 +25,7 @@ from hyperik.atomic import atomic_directory
 from hyperik.heap import frozen_heap
 from hyperik.jit import work_clock
 from hyperik.kinematics.layout import Layout
+from hyperik.kinematics.result import MODAL
 from hyperik.planning.result import Plan
 from hyperik.planning.trajectory_export import TRAJECTORY_JSON, trajectory_json_of
 
@@ -72,7 +73,14 @@ def summary(plan: Plan) -> dict:
         "approach": _transfer(plan.approach),
         "retreat": _transfer(plan.retreat),
         "version": __version__,
-    } | plan.base.summary_block(m)
+    } | _methods_summary(plan) | plan.base.summary_block(m)
+
+
+def _methods_summary(plan: Plan) -> dict:
+    """``node_methods``, how each node was solved (``modal``, ``modal+polish``, ``modal+clearance``; null where it
+    failed), where any node is not plain ``modal``."""
+    methods = [n.result.parameters.method if n.result.parameters is not None else None for n in plan.nodes]
+    return {"node_methods": methods} if any(m not in (MODAL, None) for m in methods) else {}
 
 
 def _phases(plan: Plan) -> list[dict]:
