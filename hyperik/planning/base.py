@@ -50,6 +50,7 @@ class BaseStrategy(Protocol):
     """What the planner asks of the base (see the module's docstring)."""
 
     searches: bool  # whether the base asks for a search at the nodes even without a scene to clear
+    connects: bool  # whether its path check follows a path joined from parts (hyperik.planning.connections)
 
     def node_target(self, index: int, node: Node, previous: NodePlan | None) -> Target: ...
 
@@ -79,6 +80,7 @@ class FixedBase:
     mission gives them.  ``scene`` is the mission's collision scene (None in free space)."""
 
     searches = False
+    connects = True
 
     def __init__(self, scene) -> None:
         self.scene = scene

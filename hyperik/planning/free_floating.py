@@ -133,6 +133,7 @@ class FloatingBase:
             float(np.degrees(opt.base_attitude_weight_m_per_deg)) if opt.enabled and opt.base_attitude else None
         )
         self.searches = self.attitude_weight_m_per_rad is not None
+        self.connects = False  # the base's motion is integrated along one spline through the nodes
         self.search = None  # the node search's settings, given with the solved nodes (settled_plan)
 
     # ------------------------------------------------------------------------------------ the nodes in order

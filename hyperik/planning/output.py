@@ -71,6 +71,7 @@ def summary(plan: Plan) -> dict:
         "phases": _phases(plan),
         "approach": _transfer(plan.approach),
         "retreat": _transfer(plan.retreat),
+        "connections": [{"between_nodes": [c.left, c.left + 1]} | _transfer(c.transfer) for c in plan.connections],
         "version": __version__,
     } | plan.base.summary_block(m)
 

@@ -39,11 +39,7 @@ def with_transfers(solver: NodeSolver, plan: Plan, report: Progress) -> Plan:
             continue
         report(phase, 0, 1)
         t0 = work_clock()
-        transfer = _transfer(solver, phase, q_user, node.result.q_rad, sampling)
-        if transfer.found:
-            traj, dense, why = time_transfer(solver.checker, transfer, mission.max_joint_velocity_rad_s,
-                                             mission.max_joint_acceleration_rad_s2, mission.timing.sample_hz)
-            transfer = replace(transfer, trajectory=traj, dense=dense, found=traj is not None, reason=why)
+        transfer = timed_transfer(solver, phase, q_user, node.result.q_rad, sampling)
         stages[f"{phase}_s"] = work_clock() - t0
         done[phase] = transfer
         if not transfer.found:
@@ -55,6 +51,20 @@ def with_transfers(solver: NodeSolver, plan: Plan, report: Progress) -> Plan:
             )
         report(phase, 1, 1)
     return _joined(solver, plan, done, stages)
+
+
+def timed_transfer(solver: NodeSolver, phase: str, q_outside: np.ndarray, q_node: np.ndarray,
+                   sampling: SamplingSettings) -> Transfer:
+    """The transfer of ``phase`` between ``q_outside`` and ``q_node`` (n,) rad (:func:`_transfer`), timed under
+    the mission's joint limits and checked densely (:func:`hyperik.planning.transfer.time_transfer`); not
+    ``found`` where either fails, with the reason."""
+    mission = solver.mission
+    transfer = _transfer(solver, phase, q_outside, q_node, sampling)
+    if not transfer.found:
+        return transfer
+    traj, dense, why = time_transfer(solver.checker, transfer, mission.max_joint_velocity_rad_s,
+                                     mission.max_joint_acceleration_rad_s2, mission.timing.sample_hz)
+    return replace(transfer, trajectory=traj, dense=dense, found=traj is not None, reason=why)
 
 
 def _transfer(solver: NodeSolver, phase: str, q_user: np.ndarray, q_node: np.ndarray, sampling: SamplingSettings

@@ -9,7 +9,9 @@
 3. The whole path is checked, not only the nodes (:mod:`hyperik.planning.path_check`): the tool's deviation
    from its Cartesian path between nodes, the joint limits and the clearance on dense samples.  Where one of
    them fails, a node is inserted in that segment (solved the same way), and the path is timed and checked
-   again (at most ``MAX_REFINEMENT_ROUNDS`` times).
+   again (at most ``MAX_REFINEMENT_ROUNDS`` times).  Where the mission leaves the path between nodes free, a
+   bad segment's nodes are connected through the clutter by the transfer planner instead
+   (:mod:`hyperik.planning.connections`).
 4. Where the mission gives a start or an end configuration, the approach and the retreat are planned, timed,
    checked and joined to the mission's trajectory (:mod:`hyperik.planning.phases`).
 The result is a :class:`hyperik.planning.result.Plan` that says whether it succeeded and, if not, where and
@@ -29,10 +31,11 @@ import numpy as np
 
 from hyperik.jit import compile_time_s, work_clock
 from hyperik.mission import Mission
+from hyperik.planning.connections import connect, connects, timed_runs
 from hyperik.planning.nodes import NodeSolver, check_configurations, node_stages
 from hyperik.planning.path_check import PathCheck, check_path
 from hyperik.planning.phases import with_transfers
-from hyperik.planning.result import NodePlan, Plan
+from hyperik.planning.result import Connection, NodePlan, Plan
 from hyperik.planning.timing import TimingError, time_parameterize
 from hyperik.planning.trajectory import TimedTrajectory
 
@@ -109,14 +112,17 @@ def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | N
 
 
 def _path(solver: NodeSolver, nodes: list[NodePlan], stages: dict[str, float], report: Progress) -> Plan:
-    """Time the joint path through the solved ``nodes``, check it densely and insert nodes where it is bad."""
+    """Time the joint path through the solved ``nodes``, check it densely and mend it where it is bad: connect
+    the segment's nodes through the clutter where the mission's path is free (:mod:`hyperik.planning.
+    connections`), else insert nodes."""
     mission = solver.mission
     stages["timing_s"] = stages["check_s"] = stages["refine_s"] = 0.0
+    connections: dict[int, Connection] = {}
     for round_no in range(MAX_REFINEMENT_ROUNDS + 1):
         report("path", round_no, MAX_REFINEMENT_ROUNDS + 1)
         t1 = work_clock()
         try:
-            traj = _time(mission, nodes)
+            traj = _time(mission, nodes, connections)
         except TimingError as exc:
             stages["timing_s"] += work_clock() - t1
             return _failed(mission, nodes, f"timing: {exc}", None, stages)
@@ -130,20 +136,40 @@ def _path(solver: NodeSolver, nodes: list[NodePlan], stages: dict[str, float], r
                 mission, tuple(nodes), traj, check.p_tip, check.k_tip, check.clearance_rows, True, None,
                 max_path_deviation_m=check.max_deviation_m, min_clearance_dense_m=check.min_clearance_m,
                 worst=check.worst, stage_times_s=stages, row_phase=np.zeros(traj.t_s.size, dtype=int),
+                connections=tuple(connections[i] for i in sorted(connections)),
             )
             return plan
         if round_no == MAX_REFINEMENT_ROUNDS:
             break
         t1 = work_clock()
-        failure = solver.insert_nodes(nodes, check.bad_segments)
+        if connects(solver):
+            failure = _connect(solver, nodes, check.bad_segments, connections)
+        else:
+            failure = solver.insert_nodes(nodes, check.bad_segments)
         stages["refine_s"] += work_clock() - t1
         if failure is not None:
             return _failed(mission, nodes, failure[1], failure[0], stages, traj, check)
     return _failed(mission, nodes, "the path could not be made good: " + check.describe(), None, stages, traj, check)
 
 
-def _time(mission: Mission, nodes: list[NodePlan]) -> TimedTrajectory:
-    """The mission's timing of the joint path through ``nodes``."""
+def _connect(solver: NodeSolver, nodes: list[NodePlan], bad_segments: dict[int, str],
+             connections: dict[int, Connection]) -> tuple[int, str] | None:
+    """Connect the nodes of every bad segment (into ``connections``); (node, reason) where one cannot be."""
+    for i in sorted(bad_segments):
+        if i in connections:  # its transfer was checked clear: what is still bad is not the connection's
+            return i, f"between nodes {i} and {i + 1}, connected: still {bad_segments[i]}"
+        connection = connect(solver, nodes, i)
+        if not connection.transfer.found:
+            return i, (f"between nodes {i} and {i + 1}: {bad_segments[i]}; connecting them: "
+                       f"{connection.transfer.reason}")
+        connections[i] = connection
+    return None
+
+
+def _time(mission: Mission, nodes: list[NodePlan], connections: dict[int, Connection]) -> TimedTrajectory:
+    """The mission's timing of the joint path through ``nodes``, in runs joined by ``connections``."""
+    if connections:
+        return timed_runs(mission, nodes, connections)
     q = np.array([n.result.q_rad for n in nodes])
     timing = mission.timing
     n = mission.chain.dof

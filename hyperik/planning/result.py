@@ -18,6 +18,16 @@ MISSION = "mission"  # the name of the mission's own phase, between the approach
 
 
 @dataclass(frozen=True)
+class Connection:
+    """The segment from plan node ``left`` to node ``left + 1`` travelled by the transfer planner's
+    ``transfer`` (timed, checked densely) instead of the spline through the nodes
+    (:mod:`hyperik.planning.connections`)."""
+
+    left: int
+    transfer: Transfer
+
+
+@dataclass(frozen=True)
 class NodePlan:
     """One node of the plan.  ``source_index`` is the mission node it came from (None for an inserted node);
     ``t_s`` its time on the mission's schedule (inserted nodes: interpolated); ``clearance_m`` the smallest
@@ -51,7 +61,8 @@ class Plan:
     whether it is closed, warnings).  ``approach`` and ``retreat`` are the planned transfers (None where the
     mission gives no start or end); ``phases`` names the trajectory's parts and ``row_phase`` (K,) says for
     each row the index of its part in ``phases``; ``base`` is the base's motion along the rows and what it
-    adds to the files (:class:`hyperik.planning.base.BaseMotion`).
+    adds to the files (:class:`hyperik.planning.base.BaseMotion`); ``connections`` the segments between nodes
+    that the transfer planner travels (:class:`Connection`).
 
     How long it took (s, on this machine; not part of the result): ``stage_times_s`` by stage, ``planning_s``
     the whole, both without compiling; ``compile_s`` the time spent compiling kernels meanwhile (0 where
@@ -78,6 +89,7 @@ class Plan:
     phases: tuple[str, ...] = (MISSION,)
     row_phase: np.ndarray | None = None
     base: BaseMotion = field(default_factory=FixedBaseMotion)  # the base's motion along the rows
+    connections: tuple[Connection, ...] = ()
     planning_s: float = 0.0
     compile_s: float = 0.0
 

@@ -224,24 +224,26 @@ class _JoinedCurve:
         return out
 
 
-def join(parts: list[TimedTrajectory], main: int) -> tuple[TimedTrajectory, np.ndarray]:
+def join(parts: list[TimedTrajectory], main: int | tuple[int, ...]) -> tuple[TimedTrajectory, np.ndarray]:
     """The trajectories ``parts`` one after the other, each starting where and when the one before it ends (at
     rest, as toppra's and the schedule's trajectories start and stop), and the part (K,) each row belongs to.
 
-    A part's first row is dropped where it repeats the end of the part before, except for part ``main``, whose
-    nodes are the joined trajectory's nodes (its times shifted) and whose mode it keeps; its first row is kept
-    and the row before it dropped instead.  The ratios to the limits are the largest of the parts.
+    ``main`` is the part (or the increasing parts) whose nodes are the joined trajectory's nodes (their times
+    shifted), in order; the first of them gives the joined trajectory's mode.  A part's first row is dropped
+    where it repeats the end of the part before, except for a ``main`` part, whose first row is kept and the
+    row before it dropped instead.  The ratios to the limits are the largest of the parts.
     """
-    if not 0 <= main < len(parts):
-        raise InvalidInputError(f"main: must index one of the {len(parts)} parts, got {main}")
+    mains = (main,) if isinstance(main, (int, np.integer)) else tuple(main)
+    if not mains or any(not 0 <= m < len(parts) for m in mains) or list(mains) != sorted(set(mains)):
+        raise InvalidInputError(f"main: must be increasing indices of the {len(parts)} parts, got {main}")
     shifts, starts, t_rows, q_rows, dq_rows, ddq_rows, owner = [], [], [], [], [], [], []
     end_s = 0.0
     for p, part in enumerate(parts):
         shift = end_s - float(part.t_s[0])
         keep = np.ones(part.t_s.size, dtype=bool)
-        if p > 0 and p != main:
+        if p > 0 and p not in mains:
             keep[0] = False
-        if p + 1 == main and part.t_s.size > 1:
+        if p + 1 in mains and part.t_s.size > 1:
             keep[-1] = False
         shifts.append(shift)
         starts.append(end_s)
@@ -251,16 +253,29 @@ def join(parts: list[TimedTrajectory], main: int) -> tuple[TimedTrajectory, np.n
         ddq_rows.append(part.ddq_rad_s2[keep])
         owner.append(np.full(int(keep.sum()), p))
         end_s = float(part.t_s[-1]) + shift
-    m = parts[main]
+    m = parts[mains[0]]
     t = np.concatenate(t_rows)
-    node_times = m.node_times_s + shifts[main]
-    first = sum(len(r) for r in t_rows[:main])
+    node_times = np.concatenate([parts[k].node_times_s + shifts[k] for k in mains])
+    node_rows = np.concatenate([parts[k].node_rows + sum(len(r) for r in t_rows[:k]) for k in mains])
+    before = np.cumsum([0] + [parts[k].node_times_s.size for k in mains])
+    merged = tuple(int(i + before[j]) for j, k in enumerate(mains) for i in parts[k].merged_nodes)
     ratio = [np.max([getattr(x, name) for x in parts], axis=0)
              for name in ("velocity_ratio", "acceleration_ratio", "max_abs_q_rad")]
     curve = _JoinedCurve(np.array(starts), np.array(shifts), tuple(x.curve for x in parts))
     joined = TimedTrajectory(
         m.mode, t, np.concatenate(q_rows), np.concatenate(dq_rows), np.concatenate(ddq_rows), node_times,
-        m.node_rows + first, m.max_velocity_rad_s, m.max_acceleration_rad_s2, *ratio,
-        sum(x.gridpoints for x in parts), max(x.time_scale for x in parts), m.merged_nodes, curve,
+        node_rows, m.max_velocity_rad_s, m.max_acceleration_rad_s2, *ratio,
+        sum(x.gridpoints for x in parts), max(x.time_scale for x in parts), merged, curve,
     )  # fmt: skip
     return joined, np.concatenate(owner)
+
+
+def at_rest(q_rad: np.ndarray, max_velocity_rad_s: np.ndarray, max_acceleration_rad_s2: np.ndarray,
+            mode: str = "toppra") -> TimedTrajectory:
+    """The arm at rest at ``q_rad`` (n,): a trajectory of one row, at t = 0, that is its one node (the limits
+    (n,) it is held to, for the record)."""
+    q = np.asarray(q_rad, dtype=float).reshape(1, -1)
+    n = q.shape[1]
+    zeros = np.zeros((1, n))
+    return TimedTrajectory(mode, [0.0], q, zeros, zeros, [0.0], [0], max_velocity_rad_s, max_acceleration_rad_s2,
+                           np.zeros(n), np.zeros(n), np.abs(q[0]), 0, 1.0, (), RestCurve(q[0]))
