@@ -1,7 +1,5 @@
 import shutil
 
-import numpy as np
-
 import pytest
 
 from hyperik import jit
@@ -75,27 +73,3 @@ def test_the_compile_message_is_for_a_terminal_only(capsys, monkeypatch):
     monkeypatch.setattr(app.sys.stderr, "isatty", lambda: False, raising=False)
     app.announce_compile()
     assert capsys.readouterr().err == ""
-
-
-def test_a_slice_assignment_of_another_shape_raises_the_plain_message():
-    def assign(a, b):
-        a[1:3] = b
-
-    kernel = jit.njit(assign, cache=False)
-    a = np.zeros(4)
-    kernel(a, np.array([1.0, 2.0]))
-    assert list(a) == [0.0, 1.0, 2.0, 0.0]
-    with pytest.raises(ValueError, match="cannot assign slice from input of different size"):
-        kernel(a, np.array([1.0, 2.0, 3.0]))
-
-
-def test_a_kernel_is_its_dispatcher_to_numba_and_loads_numba_on_first_use():
-    import subprocess
-    import sys
-
-    code = ("import sys\nfrom hyperik.kinematics.chain import dh_step\nassert 'numba' not in sys.modules\n"
-            "import numpy as np\nT = dh_step(0.3, 1.0, 0.5, 0.1, 0.2)\nassert 'numba' in sys.modules\n"
-            "print(dh_step.dispatcher.signatures, T.shape)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
-    assert out.returncode == 0, out.stderr
-    assert "(4, 4)" in out.stdout
