@@ -2,6 +2,7 @@
 named), in the 3-D still view and the interactive view (the tool's path in their colours) and in the
 animation's status line (the phase named)."""
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -87,3 +88,40 @@ def test_the_animation_names_the_phase_in_its_status_line(stowed_plan, monkeypat
     list(render_frames(stowed_plan, np.array([0, middle, traj.samples - 1])))
     assert lines[0].startswith("approach    t = 0.00") and lines[2].startswith("retreat    t = ")
     assert lines[1].startswith("t = ")
+
+
+def test_the_least_clearance_is_told_on_the_trajectorys_clock_with_its_phase(stowed_plan):
+    """summary.json's worst_clearance gives the time from the trajectory's first row (where clearance.png
+    draws it), not the time within its phase, and names the phase that time lies in."""
+    worst = stowed_plan.summary["worst_clearance"]
+    found = re.fullmatch(r"t = (\d+\.\d{3}) s \((approach|mission|retreat)\): (.+)", worst)
+    assert found is not None, worst
+    t_worst, phase = float(found.group(1)), found.group(2)
+    traj = stowed_plan.trajectory
+    # the phase of the rows around that time
+    row = int(np.searchsorted(traj.t_s, t_worst))
+    assert traj.phase[min(row, traj.samples - 1)] == phase
+    # the dense least clearance lies between the rows: at most one row's time from the rows' own least
+    least_row = int(np.argmin(traj.clearance_m))
+    step_s = 1.0 / 20.0  # the mission's sample_hz
+    assert abs(traj.t_s[least_row] - t_worst) <= 1.5 * step_s, (traj.t_s[least_row], t_worst)
+    assert stowed_plan.summary["min_clearance_m"] <= traj.clearance_m[least_row] + 1e-12
+    # truss_20dof.yaml's least clearance is in the retreat, which starts after the approach and the mission
+    start = {p["phase"]: p["start_s"] for p in stowed_plan.summary["phases"]}
+    assert phase == "retreat" and t_worst > start["retreat"]
+
+
+def test_the_worst_clearance_keeps_its_parts_and_moves_onto_a_later_clock():
+    import json
+    import pickle
+
+    from hyperik.planning.path_check import WorstClearance
+
+    worst = WorstClearance(6.95, "retreat", "link 10 against truss strut 15: clearance 11.99 mm")
+    assert worst == "t = 6.950 s (retreat): link 10 against truss strut 15: clearance 11.99 mm"
+    later = worst.later(20.135)
+    assert later == "t = 27.085 s (retreat): link 10 against truss strut 15: clearance 11.99 mm"
+    assert (later.t_s, later.phase) == (pytest.approx(27.085), "retreat")
+    assert json.loads(json.dumps({"w": later})) == {"w": str(later)}  # written as its text
+    again = pickle.loads(pickle.dumps(later))
+    assert again == later and again.t_s == later.t_s and again.what == later.what

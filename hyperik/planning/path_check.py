@@ -13,8 +13,34 @@ from hyperik.kinematics.chain import forward_kinematics
 from hyperik.planning.motion_check import CHECK_STEP_RAD
 from hyperik.planning.nodes import NodeSolver
 from hyperik.planning.path_geometry import distance_to_arc, distance_to_segment
-from hyperik.planning.result import NodePlan
+from hyperik.planning.result import MISSION, NodePlan
 from hyperik.planning.trajectory import TimedTrajectory, evaluate
+
+
+class WorstClearance(str):
+    """Where a plan's clearance is least, as summary.json and the report show it, on the one clock of the
+    plan's trajectory (s from its first row) with the phase named beside it:
+    ``t = 27.085 s (retreat): link 10 against truss strut 15: clearance 11.99 mm``.
+
+    A ``str``, so that the plan's files write it as that text; it keeps its parts, ``t_s``, ``phase`` and
+    ``what``, so that a trajectory put behind an approach can move it onto the joined clock (:meth:`later`).
+    """
+
+    t_s: float
+    phase: str
+    what: str
+
+    def __new__(cls, t_s: float, phase: str, what: str) -> WorstClearance:
+        text = super().__new__(cls, f"t = {t_s:.3f} s ({phase}): {what}")
+        text.t_s, text.phase, text.what = float(t_s), str(phase), str(what)
+        return text
+
+    def __reduce__(self):
+        return (WorstClearance, (self.t_s, self.phase, self.what))
+
+    def later(self, shift_s: float) -> WorstClearance:
+        """The same place, ``shift_s`` later on the clock."""
+        return WorstClearance(self.t_s + shift_s, self.phase, self.what)
 
 
 @dataclass(frozen=True)
@@ -22,14 +48,14 @@ class PathCheck:
     """The check of a timed path with K rows: the tool's point ``p_tip`` (K, 3) m and direction ``k_tip`` (K, 3)
     on the rows (base frame), the clearance on the rows ``clearance_rows`` (K,) m, the tool's largest deviation
     from its path ``max_deviation_m`` and the least clearance ``min_clearance_m`` over all samples, where that
-    is (``worst``), and the bad segments: segment i (from node i to node i + 1) -> why."""
+    is (``worst``, on the path's own clock), and the bad segments: segment i (from node i to node i + 1) -> why."""
 
     p_tip: np.ndarray
     k_tip: np.ndarray
     clearance_rows: np.ndarray
     max_deviation_m: float
     min_clearance_m: float
-    worst: str | None
+    worst: WorstClearance | None
     bad_segments: dict[int, str]
 
     def describe(self) -> str:
@@ -85,7 +111,7 @@ def check_path(solver: NodeSolver, nodes: list[NodePlan], traj: TimedTrajectory)
         clearance_rows = clear_all[np.argsort(order, kind="stable")[: traj.t_s.size]]
         j = int(np.argmin(clear_all))
         min_clear = float(clear_all[j])
-        worst = f"t = {t_all[j]:.3f} s: {solver.scene.worst(pts_all[j])}"
+        worst = WorstClearance(t_all[j], MISSION, str(solver.scene.worst(pts_all[j])))
         low = clear_all < solver.margin_m
         for i in np.unique(seg[low]):
             k = int(np.argmin(np.where(seg == i, clear_all, np.inf)))

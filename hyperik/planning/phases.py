@@ -13,6 +13,7 @@ from hyperik.jit import work_clock
 from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.planning.motion_check import MotionChecker
 from hyperik.planning.nodes import NodeSolver
+from hyperik.planning.path_check import WorstClearance
 from hyperik.planning.result import MISSION, Plan
 from hyperik.planning.sampling import SamplingSettings
 from hyperik.planning.trajectory import join
@@ -74,7 +75,8 @@ def _transfer(solver: NodeSolver, phase: str, q_user: np.ndarray, q_node: np.nda
 
 def _joined(solver: NodeSolver, plan: Plan, transfers: dict[str, Transfer], stages: dict[str, float]) -> Plan:
     """The plan with its trajectory joined from the approach, the mission and the retreat, the tool's path and
-    the clearance on every row, and the least clearance of the dense checks of all three."""
+    the clearance on every row, and the least clearance of the dense checks of all three, where it is on the
+    joined trajectory's clock (each part's own time moved by the shift the joining gave it)."""
     parts, phases = [], []
     if "approach" in transfers:
         parts.append(transfers["approach"].trajectory)
@@ -91,13 +93,15 @@ def _joined(solver: NodeSolver, plan: Plan, transfers: dict[str, Transfer], stag
     clearance = np.empty(traj.t_s.size)
     clearance[mine] = plan.clearance_m
     clearance[~mine] = solver.checker.clearance(traj.q_rad[~mine])
-    least, worst = plan.min_clearance_dense_m, plan.worst
+    shift_s = dict(zip(phases, traj.curve.shifts_s, strict=True))  # each part's clock on the joined one
+    least = plan.min_clearance_dense_m
+    worst = None if plan.worst is None else plan.worst.later(shift_s[MISSION])
     for phase, transfer in transfers.items():
         dense = transfer.dense  # as the transfer's timing checked it
         j = int(np.argmin(dense.clearance_m))
         if dense.clearance_m[j] < least:
             least = float(dense.clearance_m[j])
-            worst = f"{phase}, t = {dense.t_s[j]:.3f} s of it: {solver.checker.describe(dense.q_rad[j])}"
+            worst = WorstClearance(dense.t_s[j] + shift_s[phase], phase, solver.checker.describe(dense.q_rad[j]))
     return replace(
         plan, trajectory=traj, p_base_tip=rows.p_base_tip, k_base_tip=rows.k_base_tip, clearance_m=clearance,
         min_clearance_dense_m=least, worst=worst, stage_times_s=stages, approach=transfers.get("approach"),
