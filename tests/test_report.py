@@ -475,3 +475,95 @@ def test_snapshots_are_large_and_show_the_truss_and_every_axis_label(tmp_path):
     renderer = stage.fig.canvas.get_renderer()
     box, panel = stage.ax.get_tightbbox(renderer), stage.fig.bbox
     assert panel.x0 <= box.x0 and box.x1 <= panel.x1 and panel.y0 <= box.y0 and box.y1 <= panel.y1, (box, panel)
+
+
+TRANSFERS = {
+    "phases": [{"phase": "approach", "first_row": 0, "last_row": 336, "start_s": 0.0, "end_s": 14.35},
+               {"phase": "mission", "first_row": 337, "last_row": 455, "start_s": 14.3676, "end_s": 20.135},
+               {"phase": "retreat", "first_row": 456, "last_row": 840, "start_s": 20.185, "end_s": 36.5015}],
+    "approach": {"found": True, "planner": "guided", "seed": 0, "duration_s": 14.3676, "path_length_rad": 4.5592,
+                 "raw_path_length_rad": 7.0493, "waypoints": 8, "reason": None},
+    "retreat": {"found": False, "planner": "rrtconnect", "seed": 0, "duration_s": None, "path_length_rad": None,
+                "raw_path_length_rad": None, "waypoints": 0, "reason": "no clear path within 10 s",
+                "blocked_joints_deg": [1.5, -2.0]},
+}
+
+
+def _phase_rows(html: str) -> tuple[list[str], list[list[str]]]:
+    table = html.split('<table class="phases">')[1].split("</table>")[0]
+    head = re.findall(r"<th[^>]*>(.*?)</th>", table)
+    rows = [re.findall(r"<td[^>]*>(.*?)</td>", row) for row in re.findall(r"<tr[^>]*>(.*?)</tr>",
+                                                                           table.split("<tbody>")[1])]
+    return head, rows
+
+
+def test_the_summary_shows_the_phases_as_a_table_a_row_each(tmp_path):
+    from dataclasses import replace
+
+    from hyperik.report.html import render_report
+
+    plan = read_plan(make_plan(tmp_path / "box"))
+    html = render_report(replace(plan, summary={**plan.summary, **TRANSFERS}), {})
+    head, rows = _phase_rows(html)
+    assert [row[0] for row in rows] == ["approach", "mission", "retreat"]
+    assert all(len(row) == len(head) for row in rows)
+    column = {name: [row[i] for row in rows] for i, name in enumerate(head)}
+    assert column["rows"] == ["0–336", "337–455", "456–840"]
+    assert column["first row t (s)"] == ["0.000", "14.368", "20.185"]
+    assert column["duration (s)"] == ["14.368", "5.767", "–"]  # the transfer's own; the mission's from its rows
+    assert column["planner"] == ["guided", "–", "rrtconnect"] and column["waypoints"] == ["8", "–", "0"]
+    assert column["path length (rad)"][0] == "4.559"
+    assert column["note"][0] == "" and column["note"][2].startswith("not found; no clear path within 10 s")
+    assert "blocked_joints_deg" in column["note"][2]
+    assert html.count('<tr class="bad"><td class="l">retreat') == 1
+    # the phases and the transfers are not shown again as flattened dicts
+    summary = html.split('<table class="summary">')[1].split('<table class="phases">')[0]
+    assert "<td>approach</td>" not in html and "<td>retreat</td>" not in html
+    assert "{" not in summary and "phase: approach" not in html and "first_row" not in html
+    # a plan with no phases and no transfers has no such table
+    assert '<table class="phases">' not in render_report(plan, {})
+
+
+@pytest.mark.skipif(_browser() is None, reason="no chromium, chromium-browser or google-chrome on PATH")
+def test_the_phases_table_reads_as_a_table_in_chromium(tmp_path):
+    folder = make_plan(tmp_path / "box", summary_extra=TRANSFERS)
+    build_report(folder, animation=False)
+    probe = folder / "probe.html"
+    script = """<script>
+window.addEventListener("load", function () {
+  var table = document.querySelector("table.summary table.phases"), main = document.querySelector("main");
+  var rows = Array.prototype.map.call(table.querySelectorAll(":scope > tbody > tr"), function (tr) {
+    return Array.prototype.map.call(tr.children, function (td) {
+      var r = td.getBoundingClientRect();
+      return {text: td.textContent, top: r.top, left: r.left, hidden: td.scrollWidth > td.clientWidth + 1};
+    });
+  });
+  var heads = Array.prototype.map.call(table.querySelectorAll(":scope > thead th"), function (th) {
+    var text = th.firstChild, split = [], at = 0;
+    th.textContent.split(" ").forEach(function (word) {  // a word broken over two lines has two boxes
+      var range = document.createRange();
+      range.setStart(text, at); range.setEnd(text, at + word.length); at += word.length + 1;
+      if (range.getClientRects().length > 1) { split.push(word); }
+    });
+    return {left: th.getBoundingClientRect().left, split: split}; });
+  document.body.setAttribute("data-layout", JSON.stringify({rows: rows, heads: heads,
+    right: table.getBoundingClientRect().right, mainRight: main.getBoundingClientRect().right}));
+});
+</script>"""
+    probe.write_text((folder / "report.html").read_text().replace("</body>", script + "</body>"))
+    cmd = [_browser(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+           "--disable-background-networking", "--disable-component-update", "--disable-sync",
+           f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1400,1200", "--dump-dom", probe.as_uri()]
+    proc = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=120)
+    found = re.search(r'data-layout="([^"]*)"', proc.stdout)
+    assert found is not None, proc.stderr[-2000:]
+    layout = json.loads(found.group(1).replace("&quot;", '"').replace("&amp;", "&"))
+    rows = layout["rows"]
+    assert [row[0]["text"] for row in rows] == ["approach", "mission", "retreat"]
+    tops = [row[0]["top"] for row in rows]
+    assert tops == sorted(tops) and len(set(tops)) == 3  # one below the other: rows, not one line
+    for row in rows:
+        assert [round(cell["left"]) for cell in row] == [round(h["left"]) for h in layout["heads"]]  # in columns
+        assert not any(cell["hidden"] for cell in row), row
+    assert layout["right"] <= layout["mainRight"] + 0.5, layout  # the table fits the page
+    assert not [h["split"] for h in layout["heads"] if h["split"]], layout["heads"]  # no heading breaks a word

@@ -9,12 +9,12 @@ from html import escape
 
 import numpy as np
 
-from hyperik.report.plan_files import PlanFiles
+from hyperik.report.plan_files import MISSION_PHASE, PHASES, PlanFiles
 from hyperik.report.viewer import CSS as VIEWER_CSS
 
 SUMMARY_ORDER = (
     "mission", "success", "reason", "dof", "link_length_m", "link_radius_m", "nodes", "mission_nodes",
-    "inserted_nodes", "duration_s", "timing_mode", "min_clearance_m", "min_clearance_nodes_m",
+    "inserted_nodes", "duration_s", "timing_mode", "phases", "min_clearance_m", "min_clearance_nodes_m",
     "min_clearance_default_m", "clearance_margin_m", "worst_clearance", "max_position_error_m",
     "max_direction_error_rad", "max_velocity_ratio", "max_acceleration_ratio", "max_path_deviation_m",
     "max_joint_velocity_rad_s", "max_joint_acceleration_rad_s2", "seed", "version",
@@ -48,6 +48,11 @@ table.nodes td.note { white-space: normal; min-width: 16em; max-width: 36em; }
 table.summary { width: 100%; table-layout: fixed; }
 table.summary td:first-child { width: 17em; text-align: left; color: #4a5263; }
 table.summary td.l { white-space: normal; overflow-wrap: anywhere; }
+table.phases { margin: 2px 0; table-layout: auto; }
+table.phases th, table.phases td { overflow-wrap: normal; }
+table.phases th { white-space: normal; vertical-align: bottom; }
+table.summary table.phases td:first-child { width: auto; color: inherit; }
+table.phases td.note { white-space: normal; text-align: left; }
 tr.bad td { background: #fff1f0; } tr.inserted td { color: #6b7280; font-style: italic; }
 .scroll { overflow-x: auto; max-width: 100%; }
 .scroll th:first-child, .scroll td:first-child { position: sticky; left: 0; z-index: 1;
@@ -107,12 +112,67 @@ def _cell(value: float, scale: float = 1.0, fmt: str = ".4g") -> str:
     return format(value * scale, fmt)
 
 
+PHASE_COLUMNS = ("phase", "rows", "first row t (s)", "last row t (s)", "duration (s)", "planner", "seed",
+                 "path length (rad)", "before shortening (rad)", "waypoints", "note")
+# The summary keys of a transfer shown in their own columns of the phases table (the rest go to its note).
+_TRANSFER_CELLS = ("planner", "seed", "path_length_rad", "raw_path_length_rad", "waypoints")
+
+
+def _phase_table(summary: dict) -> str:
+    """summary.json's ``phases`` (the trajectory's parts: rows and times) with each transfer's own block
+    (``approach``, ``retreat``: its planner, path, why it failed) as one table, a row per phase, in order; ""
+    where the summary has neither."""
+    parts = {entry.get("phase"): entry for entry in summary.get("phases") or [] if isinstance(entry, dict)}
+    names = list(parts) + [name for name in PHASES if isinstance(summary.get(name), dict) and name not in parts]
+    names.sort(key=lambda name: PHASES.index(name) if name in PHASES else len(PHASES))
+    if not names:
+        return ""
+    body = []
+    for name in names:
+        part, transfer = parts.get(name, {}), summary.get(name) if name != MISSION_PHASE else None
+        transfer = transfer if isinstance(transfer, dict) else {}
+        first, last = part.get("first_row"), part.get("last_row")
+        start, end = part.get("start_s"), part.get("end_s")
+        duration = transfer.get("duration_s", end - start if _numbers(start, end) else None)
+        note = [str(value) if key == "reason" else f"{key}: {_nested(key, value)}"
+                for key, value in transfer.items()
+                if key not in (*_TRANSFER_CELLS, "duration_s", "found") and value is not None]
+        if transfer.get("found") is False:
+            note.insert(0, "not found")
+        cells = [f"{first}–{last}" if _numbers(first, last) else "–", _cell(start, fmt=".3f"), _cell(end, fmt=".3f"),
+                 _cell(duration, fmt=".3f"), *[_transfer_cell(key, transfer.get(key)) for key in _TRANSFER_CELLS]]
+        bad = ' class="bad"' if transfer.get("found") is False else ""
+        body.append(f'<tr{bad}><td class="l">{escape(str(name))}</td>' + "".join(f"<td>{escape(c)}</td>" for c in cells)
+                    + f'<td class="note">{escape("; ".join(note))}</td></tr>')
+    head = "".join(f'<th class="l">{escape(c)}</th>' if c in ("phase", "note") else f"<th>{escape(c)}</th>"
+                   for c in PHASE_COLUMNS)
+    return f'<table class="phases"><thead><tr>{head}</tr></thead><tbody>{"".join(body)}</tbody></table>'
+
+
+def _numbers(*values) -> bool:
+    return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+
+
+def _transfer_cell(key: str, value) -> str:
+    if value is None:
+        return "–"
+    if key.endswith("_rad") and _numbers(value):
+        return _cell(value, fmt=".3f")
+    return str(value)
+
+
 def _summary_rows(plan: PlanFiles) -> str:
     summary = plan.summary
+    phases = _phase_table(summary)
+    shown = {"phases", *PHASES} - {MISSION_PHASE} if phases else set()  # in the phases table
     keys = [k for k in SUMMARY_ORDER if k in summary] + sorted(k for k in summary if k not in SUMMARY_ORDER)
     margin = plan.number("clearance_margin_m")
     rows = []
     for key in keys:
+        if key in shown:
+            if key == "phases":
+                rows.append(f'<tr><td>phases</td><td class="l">{phases}</td></tr>')
+            continue
         value = summary[key]
         bad = False
         if key in ("max_velocity_ratio", "max_acceleration_ratio") and isinstance(value, (int, float)):
