@@ -363,6 +363,20 @@ def test_report_renders_in_headless_chromium(built, tmp_path):
     assert_real_image(img, min_colours=50)
 
 
+def _layout_in_chromium(folder, probe_script: str, tmp_path) -> dict:
+    """The JSON a probe script leaves in the body's data-layout attribute, once report.html of ``folder`` with
+    the script added has loaded in headless Chromium in a 1400 x 1200 px window."""
+    probe = folder / "probe.html"
+    probe.write_text((folder / "report.html").read_text().replace("</body>", probe_script + "</body>"))
+    cmd = [_browser(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+           "--disable-background-networking", "--disable-component-update", "--disable-sync",
+           f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1400,1200", "--dump-dom", probe.as_uri()]
+    proc = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=120)
+    found = re.search(r'data-layout="([^"]*)"', proc.stdout)
+    assert found is not None, proc.stderr[-2000:]
+    return json.loads(found.group(1).replace("&quot;", '"').replace("&amp;", "&"))
+
+
 LAYOUT_PROBE = """<script>
 window.addEventListener("load", function () {
   var main = document.querySelector("main").getBoundingClientRect();
@@ -401,15 +415,7 @@ def test_report_fits_a_1400_px_window_and_wide_tables_keep_their_first_column(tm
                    "target nearer the base or turn its direction, or give another rho target")
     write_csv(folder / "nodes.csv", rows[0], rows[1:])
     build_report(folder, animation=False)
-    probe = folder / "probe.html"
-    probe.write_text((folder / "report.html").read_text().replace("</body>", LAYOUT_PROBE + "</body>"))
-    cmd = [_browser(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-           "--disable-background-networking", "--disable-component-update", "--disable-sync",
-           f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1400,1200", "--dump-dom", probe.as_uri()]
-    proc = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=120)
-    found = re.search(r'data-layout="([^"]*)"', proc.stdout)
-    assert found is not None, proc.stderr[-2000:]
-    layout = json.loads(found.group(1).replace("&quot;", '"').replace("&amp;", "&"))
+    layout = _layout_in_chromium(folder, LAYOUT_PROBE, tmp_path)
     assert layout["viewport"] == 1400
     assert layout["page"] <= layout["viewport"], layout  # no sideways scroll of the page
     assert layout["summaryRight"] <= layout["mainRight"] + 0.5, layout  # the summary fits the page ...
@@ -528,7 +534,6 @@ def test_the_summary_shows_the_phases_as_a_table_a_row_each(tmp_path):
 def test_the_phases_table_reads_as_a_table_in_chromium(tmp_path):
     folder = make_plan(tmp_path / "box", summary_extra=TRANSFERS)
     build_report(folder, animation=False)
-    probe = folder / "probe.html"
     script = """<script>
 window.addEventListener("load", function () {
   var table = document.querySelector("table.summary table.phases"), main = document.querySelector("main");
@@ -550,14 +555,7 @@ window.addEventListener("load", function () {
     right: table.getBoundingClientRect().right, mainRight: main.getBoundingClientRect().right}));
 });
 </script>"""
-    probe.write_text((folder / "report.html").read_text().replace("</body>", script + "</body>"))
-    cmd = [_browser(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-           "--disable-background-networking", "--disable-component-update", "--disable-sync",
-           f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1400,1200", "--dump-dom", probe.as_uri()]
-    proc = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=120)
-    found = re.search(r'data-layout="([^"]*)"', proc.stdout)
-    assert found is not None, proc.stderr[-2000:]
-    layout = json.loads(found.group(1).replace("&quot;", '"').replace("&amp;", "&"))
+    layout = _layout_in_chromium(folder, script, tmp_path)
     rows = layout["rows"]
     assert [row[0]["text"] for row in rows] == ["approach", "mission", "retreat"]
     tops = [row[0]["top"] for row in rows]
