@@ -125,3 +125,85 @@ def test_the_worst_clearance_keeps_its_parts_and_moves_onto_a_later_clock():
     assert json.loads(json.dumps({"w": later})) == {"w": str(later)}  # written as its text
     again = pickle.loads(pickle.dumps(later))
     assert again == later and again.t_s == later.t_s and again.what == later.what
+
+
+def _clearance_like_the_truss():
+    """A clearance curve like truss_20dof.yaml's: at the own links' ceiling for most of the approach and the
+    retreat, down to 12 mm in the retreat, with four nodes between."""
+    t = np.linspace(0.0, 36.5, 731)
+    c = 0.03 + 0.075 * np.clip(np.cos(2 * np.pi * t / 36.5) * 1.6, 0, 1) - 0.018 * np.exp(-((t - 27.1) / 0.8) ** 2)
+    marks = NodeMarks(np.array([14.37, 17.18, 18.30, 20.14]), ("0", "1", "2", "3"),
+                      spans=(("approach", 0.0, 14.35), ("retreat", 20.19, 36.5)))
+    return t, np.minimum(c, 0.105), marks
+
+
+def _boxes(fig, texts):
+    renderer = fig.canvas.get_renderer()
+    return [t.get_window_extent(renderer) for t in texts]
+
+
+def test_the_phase_names_stand_above_the_plot_off_the_curve_and_the_node_names():
+    from hyperik.report.plots import plot_clearance
+
+    t, c, marks = _clearance_like_the_truss()
+    fig = plot_clearance(t, c, 0.01, marks, c[np.searchsorted(t, marks.t_s)], None, 0.105)
+    fig.canvas.draw()
+    ax = fig.axes[0]
+    plot_box = ax.get_window_extent(fig.canvas.get_renderer())
+    names = [x for x in ax.texts if x.get_text() in PHASE_COLOURS]
+    labels = [x for x in ax.texts if x.get_text() in marks.labels]
+    assert sorted(x.get_text() for x in names) == ["approach", "retreat"] and len(labels) == 4
+    name_boxes, label_boxes = _boxes(fig, names), _boxes(fig, labels)
+    for box in name_boxes:
+        assert box.y0 >= plot_box.y1 - 0.5, (box, plot_box)  # above the plot, where no curve is drawn
+        assert fig.bbox.contains(box.x0, box.y0) and fig.bbox.contains(box.x1, box.y1)
+        assert not any(box.overlaps(other) for other in label_boxes), box
+    title = ax.title.get_window_extent(fig.canvas.get_renderer())
+    assert not any(box.overlaps(title) for box in name_boxes + label_boxes)
+
+
+def test_the_clearance_plot_draws_and_explains_the_own_links_ceiling():
+    from matplotlib.text import Annotation
+
+    from hyperik.report.plots import plot_clearance
+
+    t, c, marks = _clearance_like_the_truss()
+    fig = plot_clearance(t, c, 0.01, marks, None, None, 0.105)
+    fig.canvas.draw()
+    ax = fig.axes[0]
+    (ceiling,) = [ln for ln in ax.lines if ln.get_label().startswith("ceiling")]
+    assert ceiling.get_ydata()[0] == pytest.approx(105.0)
+    # every labelled line has its entry in the key beside the plot, and the key's texts fit the picture
+    keyed = {x.get_text(): x for x in fig.texts}
+    for line in ax.lines:
+        if not line.get_label().startswith("_"):
+            assert line.get_label() in keyed, line.get_label()
+    for box in _boxes(fig, list(fig.texts)):
+        assert fig.bbox.contains(box.x0, box.y0) and fig.bbox.contains(box.x1, box.y1), box
+    (note,) = [x for x in fig.texts if x.get_text().startswith("Ceiling")]
+    assert "105 mm" in note.get_text() and "own links" in note.get_text()
+    assert not note.get_window_extent(fig.canvas.get_renderer()).overlaps(ax.xaxis.label.get_window_extent())
+    (least,) = [x for x in ax.texts if isinstance(x, Annotation)]
+    assert least.get_text().endswith("in the retreat") and "t = 27.10 s" in least.get_text()
+    # a curve that never reaches the ceiling gets neither line nor note (the plot keeps its scale)
+    low = plot_clearance(t, 0.5 * c, 0.01, marks, None, None, 0.105)
+    assert not [ln for ln in low.axes[0].lines if ln.get_label().startswith("ceiling")]
+    assert not [x for x in low.texts if x.get_text().startswith("Ceiling")]
+
+
+def test_the_flat_clearance_of_the_truss_plan_is_the_own_links_ceiling(stowed_plan):
+    """clearance.png's plateau is what its note says: links two apart across a straight link."""
+    from hyperik.clearance.capsules import own_links_ceiling_m, self_clearances
+    from hyperik.kinematics.chain import forward_kinematics
+
+    ceiling = own_links_ceiling_m(stowed_plan.chain.link_length_m, stowed_plan.number("link_radius_m"))
+    assert ceiling == pytest.approx(0.105)
+    clearance = stowed_plan.trajectory.clearance_m
+    assert clearance.max() <= ceiling + 1e-12
+    flat = np.flatnonzero(clearance >= ceiling - 1e-9)
+    assert flat.size > 100  # seconds of the approach and the retreat
+    points = forward_kinematics(stowed_plan.chain, stowed_plan.trajectory.q_rad[flat]).p_base_points
+    m = points.shape[1] - 1
+    two_apart = np.array([(i, i + 2) for i in range(m - 2)], dtype=np.int64)
+    own = self_clearances(np.ascontiguousarray(points), two_apart, stowed_plan.number("link_radius_m"))
+    np.testing.assert_allclose(own.min(axis=1), ceiling, atol=1e-9)

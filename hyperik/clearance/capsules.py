@@ -22,6 +22,14 @@ from hyperik.jit import njit
 _TINY = 1e-300
 
 
+def own_links_ceiling_m(link_length_m: float, link_radius_m: float) -> float:
+    """The most an arm's least clearance can be (m), wherever the environment is: links two apart (the nearest
+    pair of non-adjacent links, which the least clearance measures) are joined by one link, so their ends are
+    ``link_length_m`` apart and their clearance is at most ``link_length_m - 2 * link_radius_m``; a straight
+    stretch of arm has exactly that."""
+    return float(link_length_m) - 2.0 * float(link_radius_m)
+
+
 class Capsules(NamedTuple):
     """K capsule obstacles: segment ends ``a``, ``b`` (K, 3) m and radii ``radius_m`` (K,)."""
 

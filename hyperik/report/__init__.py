@@ -16,6 +16,7 @@ import numpy as np
 
 from hyperik import forked
 from hyperik.atomic import atomic_directory, atomic_write_bytes
+from hyperik.clearance.capsules import own_links_ceiling_m
 from hyperik.heap import frozen_heap
 from hyperik.report import floating
 from hyperik.report.animation import (
@@ -63,6 +64,7 @@ def time_plots(plan: PlanFiles, files: tuple[str, ...] = TIME_PLOTS) -> dict[str
                                                       title=f"End point and end direction: {name}"),
         "clearance.png": lambda: plot_clearance(traj.t_s, traj.clearance_m, plan.number("clearance_margin_m"),
                                                 marks, nodes.clearance_m, nodes.default_clearance_m,
+                                                _own_links_ceiling_m(plan),
                                                 title=f"Clearance to the environment: {name}"),
         "velocity.png": lambda: plot_velocity(traj.t_s, traj.dq_rad_s, traj.ddq_rad_s2,
                                               plan.number("max_joint_velocity_rad_s"),
@@ -71,6 +73,13 @@ def time_plots(plan: PlanFiles, files: tuple[str, ...] = TIME_PLOTS) -> dict[str
     }
     figures.update(floating.base_figures(plan, marks))
     return {file: rendered(figures[file]()) for file in files}  # one figure alive at a time
+
+
+def _own_links_ceiling_m(plan: PlanFiles) -> float | None:
+    """The most the plan's clearance can be (:func:`hyperik.clearance.capsules.own_links_ceiling_m`), None
+    where summary.json has no link radius."""
+    radius = plan.number("link_radius_m")
+    return None if radius is None else own_links_ceiling_m(plan.chain.link_length_m, radius)
 
 
 def snapshots(plan: PlanFiles, stage: Stage | None = None) -> np.ndarray:

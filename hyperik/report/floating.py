@@ -11,7 +11,7 @@ from matplotlib.figure import Figure
 
 from hyperik.dynamics.poses import pose_matrices, rotation_vectors_rad, to_inertial
 from hyperik.report.plan_files import PlanFiles
-from hyperik.report.plots import NodeMarks, _check_series, _figure, _key, _mark_nodes
+from hyperik.report.plots import NodeMarks, _check_series, _figure, _key, _mark_nodes, title_axes
 
 AXIS_COLOURS = ("#c53030", "#2f855a", "#2b6cb0")  # the base's x, y, z axes
 BASE_MOTION = "base_motion.png"  # the picture a floating base adds to the report
@@ -98,5 +98,5 @@ def plot_base_motion(t_s, poses, marks: NodeMarks | None = None, title: str = "T
         _key(ax)
     _mark_nodes([ax_a, ax_p], marks)
     ax_p.set_xlabel("time t (s)")
-    ax_a.set_title(title, fontweight="bold", pad=16 if marks is not None and marks.labels else 6)
+    title_axes(ax_a, title, marks)
     return fig

@@ -31,6 +31,10 @@ MAX_JOINT_PANELS = 5  # beyond 100 joints, one panel and a colour bar
 JOINT_COLOURS = matplotlib.colormaps["tab10"].colors
 PHASE_COLOURS = {"approach": "#2c7a7b", "retreat": "#97266d"}  # the transfers, told apart from the mission
 PHASE_SHADES = {"approach": "#e6f4f1", "retreat": "#f8e8f1"}  # their time spans on the time plots
+NAME_PT_PER_CHAR = 5.0  # a name's width in 8 pt DejaVu Sans, per character (at most; digits 5.1 pt, a-z ~4.8)
+NODE_NAME_GAP_PT = 14.0  # room kept for a node's name at a span's end
+CEILING_COLOUR = "0.45"
+CEILING_TOLERANCE_M = 1e-4  # a clearance this close to the own links' ceiling reaches it
 
 
 @dataclass(frozen=True)
@@ -57,12 +61,14 @@ class NodeMarks:
         object.__setattr__(self, "inserted", ins)
 
 
-def _figure(width_in: float, height_in: float, rows: int = 1, legend: bool = True) -> tuple[Figure, list]:
+def _figure(width_in: float, height_in: float, rows: int = 1, legend: bool = True,
+            bottom_in: float = 0.6) -> tuple[Figure, list]:
     """A figure of ``rows`` plots one above the other sharing their time axis, with fixed margins: room for
-    the title and node names above, tick labels and axis labels left and below, legends on the right."""
+    the title and node names above, tick labels and axis labels left and below (``bottom_in``), legends on the
+    right."""
     fig = figure(width_in, height_in)
     fig.subplots_adjust(left=0.85 / width_in, right=1 - (LEGEND_IN if legend else 0.3) / width_in,
-                        bottom=0.6 / height_in, top=1 - 0.62 / height_in, hspace=0.22)
+                        bottom=bottom_in / height_in, top=1 - 0.62 / height_in, hspace=0.22)
     axes = fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]
     for ax in axes:  # a few ticks fewer than matplotlib's nine: as readable, and their texts cost time
         ax.xaxis.set_major_locator(MaxNLocator(7))
@@ -117,19 +123,40 @@ def _mark_nodes(axes, marks: NodeMarks | None) -> None:
     approach and the retreat shaded on every axis and named on the top one."""
     if marks is None or marks.t_s.size == 0:
         return
+    top = axes[0].get_xaxis_transform()  # x in data, y in axes fraction: just above the plot
     for name, t0, t1 in marks.spans:
         for ax in axes:
             ax.axvspan(t0, t1, color=PHASE_SHADES[name], lw=0, zorder=-1)
-        axes[0].text(0.5 * (t0 + t1), 0.97, name, transform=axes[0].get_xaxis_transform(), ha="center", va="top",
-                     fontsize=8, color=PHASE_COLOURS[name])
+    for name, t in _phase_name_places(axes[0], marks):  # above the plot, where no curve is
+        axes[0].text(t, 1.005, name, transform=top, ha="center", va="bottom", fontsize=8,
+                     color=PHASE_COLOURS[name], clip_on=False)
     for ax in axes:
         for t, ins in zip(marks.t_s, marks.inserted):
             ax.axvline(t, color="0.8" if ins else "0.45", ls=":" if ins else "--", lw=0.8, zorder=0)
     shown = ~marks.inserted
     if marks.labels and np.count_nonzero(shown) <= 30:
-        top = axes[0].get_xaxis_transform()  # x in data, y in axes fraction: just above the plot
         for t, label in zip(marks.t_s[shown], [lab for lab, s in zip(marks.labels, shown) if s], strict=True):
             axes[0].text(t, 1.005, label, transform=top, ha="center", va="bottom", fontsize=8, clip_on=False)
+
+
+def _phase_name_places(ax, marks: NodeMarks) -> list[tuple[str, float]]:
+    """Where each shaded phase's name goes in the row of node names above ``ax`` (its time, s): the middle of
+    its span, moved inwards where the name would reach the name of a node at either end of it."""
+    lo, hi = ax.get_xlim()
+    width_in = ax.get_position().width * ax.figure.get_size_inches()[0]
+    s_per_pt = (hi - lo) / (72 * width_in)
+    places = []
+    for name, t0, t1 in marks.spans:
+        half = 0.5 * (NAME_PT_PER_CHAR * len(name) + NODE_NAME_GAP_PT) * s_per_pt
+        mid = 0.5 * (t0 + t1)
+        places.append((name, float(np.clip(mid, t0 + half, t1 - half)) if t1 - t0 > 2 * half else mid))
+    return places
+
+
+def title_axes(ax, title: str, marks: NodeMarks | None) -> None:
+    """The bold title of a time plot, above the row of node and phase names where there are any."""
+    named = marks is not None and (bool(marks.labels) or bool(marks.spans))
+    ax.set_title(title, fontweight="bold", pad=16 if named else 6)
 
 
 def _check_series(t_s, name: str, values, width: int | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -188,7 +215,7 @@ def plot_joints(t_s, q_rad, marks: NodeMarks | None = None, joint_limit_rad: flo
         bar.update_ticks()
     _mark_nodes(axes, marks)
     axes[-1].set_xlabel("time t (s)")
-    axes[0].set_title(title, fontweight="bold", pad=16 if marks is not None and marks.labels else 6)
+    title_axes(axes[0], title, marks)
     return fig
 
 
@@ -220,31 +247,36 @@ def plot_end_effector(t_s, p_base_tip, k_base_tip, marks: NodeMarks | None = Non
             _note(ax, "No trajectory samples in this plan")
     _mark_nodes([ax_p, ax_k], marks)
     ax_k.set_xlabel("time t (s)")
-    ax_p.set_title(title, fontweight="bold", pad=16 if marks is not None and marks.labels else 6)
+    title_axes(ax_p, title, marks)
     return fig
 
 
 def plot_clearance(t_s, clearance_m, margin_m: float | None = None, marks: NodeMarks | None = None,
-                   node_clearance_m=None, node_default_clearance_m=None,
+                   node_clearance_m=None, node_default_clearance_m=None, ceiling_m: float | None = None,
                    title: str = "Clearance to the environment") -> Figure:
     """Clearance in mm against time with the margin line.  ``clearance_m`` (S,) m, ``inf`` where there is no
     environment (then the figure says so); node clearances (K,) at ``marks.t_s``: the plan's and the one with
-    the default arm parameters."""
+    the default arm parameters.  ``ceiling_m``: the most the clearance can be, that between the arm's own links
+    two apart (:func:`hyperik.clearance.capsules.own_links_ceiling_m`); where the curve reaches it, a line and a
+    note under the plot say why it is flat there.  The least clearance is marked with its time and, where
+    ``marks`` has spans, the phase it lies in."""
     t, c = _check_series(t_s, "clearance_m", np.asarray(clearance_m, dtype=float).reshape(-1))
     node_c = None if node_clearance_m is None else np.asarray(node_clearance_m, float).reshape(-1)
     node_d = None if node_default_clearance_m is None else np.asarray(node_default_clearance_m, float).reshape(-1)
-    fig, (ax,) = _figure(10, 4.6)
-    ax.set_title(title, fontweight="bold", pad=16 if marks is not None and marks.labels else 6)
+    fin = np.isfinite(c)
+    at_ceiling = (ceiling_m is not None and 0 < ceiling_m and np.any(fin)
+                  and float(np.max(c[fin])) >= ceiling_m - CEILING_TOLERANCE_M)
+    fig, (ax,) = _figure(10, 4.6 + 0.25 * at_ceiling, bottom_in=0.6 + 0.25 * at_ceiling)
+    title_axes(ax, title, marks)
     ax.set_xlabel("time t (s)")
     ax.set_ylabel("clearance (mm)")
-    has_any = np.any(np.isfinite(c)) or any(v is not None and np.any(np.isfinite(v)) for v in (node_c, node_d))
+    has_any = np.any(fin) or any(v is not None and np.any(np.isfinite(v)) for v in (node_c, node_d))
     if not has_any:
         ax.set_xlim(*(t[[0, -1]] if t.size and t[-1] > t[0] else (0, 1)))
         ax.set_yticks([])
         _note(ax, "No environment in this plan:\nclearance is not defined (infinite).")
         _mark_nodes([ax], marks)
         return fig
-    fin = np.isfinite(c)
     ax.plot(t, np.where(fin, c, np.nan) * 1e3, color="#1f77b4", lw=1.6, label="clearance")
     if marks is not None:
         for values, style, label in ((node_d, {"marker": "x", "color": "0.45", "mew": 1.5}, "nodes, default psi/rho"),
@@ -258,11 +290,21 @@ def plot_clearance(t_s, clearance_m, margin_m: float | None = None, marks: NodeM
     ax.axhline(0.0, color=LIMIT_COLOR, lw=1.2, label="contact (0 mm)")
     if margin_m is not None and np.isfinite(margin_m):
         ax.axhline(margin_m * 1e3, color=MARGIN_COLOR, ls="--", lw=1.4, label=f"margin {margin_m * 1e3:g} mm")
+    if at_ceiling:
+        ceiling_mm = f"{ceiling_m * 1e3:g} mm"
+        ax.axhline(ceiling_m * 1e3, color=CEILING_COLOUR, ls=":", lw=1.4, label=f"ceiling {ceiling_mm}")
+        fig.text(ax.get_position().x0, 0.1 / fig.get_size_inches()[1],
+                 f"Ceiling: the clearance counts the arm's own links too.  Links two apart are one link length "
+                 f"apart, so it never exceeds {ceiling_mm}\n(the link length less two link radii).  Flat at "
+                 f"{ceiling_mm}: the arm is straight there and the environment is farther away.",
+                 fontsize=8, color="0.3", va="bottom", ha="left")
     if np.any(fin):
         i = int(np.nanargmin(np.where(fin, c, np.nan)))
+        phase = next((f"\nin the {name}" for name, t0, t1 in (marks.spans if marks is not None else ())
+                      if t0 <= t[i] <= t1), "\nin the mission" if marks is not None and marks.spans else "")
         # Below the least clearance, where the curve never is, and towards the plot's middle, off a node's line
         left = t[-1] > t[0] and t[i] > 0.5 * (t[0] + t[-1])
-        ax.annotate(f"min {c[i] * 1e3:.1f} mm\nat t = {t[i]:.2f} s", (t[i], c[i] * 1e3),
+        ax.annotate(f"min {c[i] * 1e3:.1f} mm\nat t = {t[i]:.2f} s{phase}", (t[i], c[i] * 1e3),
                     xytext=(-14 if left else 14, -10), textcoords="offset points", ha="right" if left else "left",
                     va="top", fontsize=8, arrowprops={"arrowstyle": "->", "color": "0.3"})
     _mark_nodes([ax], marks)
@@ -313,5 +355,5 @@ def plot_velocity(t_s, dq_rad_s, ddq_rad_s2, max_velocity_rad_s, max_acceleratio
         _key(ax)
     _mark_nodes(list(axes), marks)
     axes[1].set_xlabel("time t (s)")
-    axes[0].set_title(title, fontweight="bold", pad=16 if marks is not None and marks.labels else 6)
+    title_axes(axes[0], title, marks)
     return fig
