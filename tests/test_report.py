@@ -17,7 +17,8 @@ from hyperik.report import build_report, read_plan
 from hyperik.report.html import format_value
 from hyperik.report.plots import NodeMarks, plot_clearance, plot_joints
 from hyperik.report.png import encode_png, png_bytes
-from hyperik.report.snapshots import plot_snapshots
+from hyperik.report.snapshots import NodeViews, node_views, plot_snapshots
+from hyperik.report.stage import VIEW_TOP, StageContent, build_stage
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 IMAGES = ("joints.png", "end_effector.png", "clearance.png", "velocity.png", "snapshots.png")
@@ -320,8 +321,12 @@ def test_png_size_guard_uses_a_palette_then_lowers_the_resolution():
 def test_plot_functions_check_shapes():
     with pytest.raises(InvalidInputError, match="q_rad"):
         plot_joints(np.arange(5.0), np.zeros((4, 12)))
-    with pytest.raises(InvalidInputError, match="node_q_rad"):
-        plot_snapshots(Chain(12, 0.1), np.zeros((2, 10)))
+    with pytest.raises(InvalidInputError, match="p_target"):
+        NodeViews(np.zeros((2, 7, 3)), np.zeros((2, 3)), np.zeros((3, 3)), np.zeros((2, 3)), ("0", "1"),
+                  np.zeros(2), np.zeros(2, bool), np.zeros(2))
+    with pytest.raises(InvalidInputError, match="labels"):
+        NodeViews(np.zeros((2, 7, 3)), np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3)), ("0",),
+                  np.zeros(2), np.zeros(2, bool), np.zeros(2))
     with pytest.raises(InvalidInputError, match="labels"):
         NodeMarks(np.arange(3.0), ("a", "b"))
 
@@ -331,14 +336,27 @@ def test_snapshots_of_a_large_scene_stay_small(tmp_path):
     q = np.radians(np.random.default_rng(1).uniform(-30, 30, (14, 20)))
     sphere = trimesh.creation.icosphere(subdivisions=5, radius=0.4)  # 20480 faces
     sphere.apply_translation([1.0, 0.5, 0.0])
-    picture = plot_snapshots(chain, q, tuple(str(i) for i in range(14)), np.arange(14.0), 0.0225,
-                             sphere.vertices, sphere.faces)
+    views = views_of(chain, q, 0.0225)
+    stage = build_stage(StageContent(chain, views.arms_m, p_target=views.p_target, labels=views.labels,
+                                     scene_vertices_m=sphere.vertices, scene_faces=sphere.faces,
+                                     link_radius_m=0.0225))
+    picture = plot_snapshots(views, stage)
     data = encode_png(picture.rgb)
     assert len(data) < 300_000
     path = tmp_path / "s.png"
     path.write_bytes(data)
     assert_real_image(path)
     assert "12 of 14 nodes" in picture.title
+
+
+def views_of(chain: Chain, q_rad: np.ndarray, radius_m: float, margin_m: float | None = None) -> NodeViews:
+    """The nodes of joint vectors ``q_rad`` (K, n) as the snapshots show them: each targets its own tool pose,
+    at t = 0, 1, 2, ... s, with its clearance unknown."""
+    pose = forward_kinematics(chain, q_rad)
+    k = len(q_rad)
+    return NodeViews(pose.p_base_points, np.zeros((k, 3)), pose.p_base_tip, pose.k_base_tip,
+                     tuple(str(i) for i in range(k)), np.arange(float(k)), np.zeros(k, bool), np.full(k, np.nan),
+                     margin_m)
 
 
 def _browser():
@@ -466,21 +484,26 @@ def test_snapshots_are_large_and_show_the_truss_and_every_axis_label(tmp_path):
     from hyperik.report.stage import plan_stage
 
     plan = read_plan(truss_plan(tmp_path / "truss"))
-    nodes = plan.nodes
     stage = plan_stage(plan, np.arange(plan.trajectory.samples)[::40])
-    picture = plot_snapshots(plan.chain, nodes.q_rad, nodes.label, nodes.t_s, plan.number("link_radius_m"),
-                             plan.scene.vertices, plan.scene.faces, nodes.p_target, plan.trajectory.p_base_tip,
-                             k_target=nodes.k_target, clearance_m=nodes.clearance_m, margin_m=0.01, stage=stage)
+    picture = plot_snapshots(node_views(plan), stage)
     height, width, _ = picture.rgb.shape
-    assert width >= 1200 and height >= 1100  # four panels of 640 x 560 px and the heading
+    assert width >= 1200 and height >= 800  # four panels 640 px wide (their empty rows cut) and the heading
     # the truss is drawn opaque enough to see: many pixels of its steel grey, darker than the axes' panes
     rgb = picture.rgb.reshape(-1, 3).astype(float) / 255
     grey = (np.ptp(rgb, axis=1) < 0.2) & (rgb.mean(axis=1) < 0.75) & (rgb[:, 2] > rgb[:, 0])
     assert grey.mean() > 0.01, grey.mean()
-    # every tick label and axis label of the 3-D view lies inside its panel
+    # every tick label and axis label of the 3-D view lies inside its panel, below the panel's heading
     renderer = stage.fig.canvas.get_renderer()
-    box, panel = stage.ax.get_tightbbox(renderer), stage.fig.bbox
-    assert panel.x0 <= box.x0 and box.x1 <= panel.x1 and panel.y0 <= box.y0 and box.y1 <= panel.y1, (box, panel)
+    view = stage.fig.bbox.width, stage.fig.bbox.height * VIEW_TOP
+    axes = (stage.ax.xaxis, stage.ax.yaxis, stage.ax.zaxis)
+    drawn = [axis._update_ticks() for axis in axes]  # the ticks each axis draws (those within its limits) ...
+    stage.fig.canvas.draw()  # ... where its draw puts them
+    for axis, ticks in zip(axes, drawn, strict=True):
+        texts = [axis.label] + [tick.label1 for tick in ticks if tick.label1.get_text()]
+        assert len(texts) >= 3
+        for text in texts:
+            box = text.get_window_extent(renderer)
+            assert 0 <= box.x0 and box.x1 <= view[0] and 0 <= box.y0 and box.y1 <= view[1], (text, box)
 
 
 TRANSFERS = {

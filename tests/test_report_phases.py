@@ -55,7 +55,8 @@ def test_the_tool_path_is_cut_into_its_phases_and_joined():
     path = np.arange(30.0).reshape(10, 3)
     phase = np.array([0, 0, 0, 1, 1, 1, 1, 2, 2, 2])
     pieces = _path_pieces(path, phase)
-    assert [colour for _, colour in pieces] == [PHASE_COLOURS["approach"], PATH_COLOUR, PHASE_COLOURS["retreat"]]
+    assert [colour for _, colour, _ in pieces] == [PHASE_COLOURS["approach"], PATH_COLOUR, PHASE_COLOURS["retreat"]]
+    assert [name for _, _, name in pieces] == ["approach", "mission", "retreat"]
     assert np.array_equal(pieces[0][0], path[:4]) and np.array_equal(pieces[1][0], path[3:8])
     assert np.array_equal(pieces[2][0], path[7:])
     assert len(_path_pieces(path, np.ones(10, int))) == 1 and _path_pieces(path, None)[0][1] == PATH_COLOUR
@@ -207,3 +208,108 @@ def test_the_flat_clearance_of_the_truss_plan_is_the_own_links_ceiling(stowed_pl
     two_apart = np.array([(i, i + 2) for i in range(m - 2)], dtype=np.int64)
     own = self_clearances(np.ascontiguousarray(points), two_apart, stowed_plan.number("link_radius_m"))
     np.testing.assert_allclose(own.min(axis=1), ceiling, atol=1e-9)
+
+
+@pytest.fixture(scope="module")
+def node_stage(stowed_plan):
+    from hyperik.report.stage import plan_stage
+
+    return plan_stage(stowed_plan, [])  # the snapshots' still view: the arm at the nodes
+
+
+def test_the_snapshots_view_holds_the_whole_truss_both_bays(stowed_plan, node_stage):
+    from hyperik.report.stage import VIEW_TOP
+    from hyperik.report.view3d import on_screen
+
+    lo, hi = node_stage.box.bounds_m
+    scene_lo, scene_hi = stowed_plan.scene.bounds
+    assert np.all(lo <= scene_lo) and np.all(scene_hi <= hi), (node_stage.box, stowed_plan.scene.bounds)
+    assert scene_hi[0] > 1.35  # bays: [2, 1, 1] of 0.5 m from x = 0.35 m
+    assert node_stage.box.cropped.startswith("the approach and retreat run beyond the view")
+    assert "scene spans" not in node_stage.box.cropped  # the scene is whole
+    # every vertex of the truss falls inside the panel's view, below its heading
+    px = on_screen(node_stage.ax, stowed_plan.scene.vertices)
+    width, height = node_stage.fig.bbox.width, node_stage.fig.bbox.height
+    assert px.min() >= 0 and px[:, 0].max() <= width and px[:, 1].max() <= VIEW_TOP * height
+
+
+def test_the_snapshots_view_fills_its_panel_and_draws_the_arm_large(stowed_plan, node_stage):
+    from hyperik.report.snapshots import node_views
+    from hyperik.report.stage import FIT_MARGIN_PX, VIEW_TOP
+    from hyperik.report.view3d import on_screen
+
+    lo, hi = node_stage.box.bounds_m
+    corners = np.array(np.meshgrid(*zip(lo, hi))).reshape(3, -1).T
+    px = on_screen(node_stage.ax, corners)
+    size = px.max(axis=0) - px.min(axis=0)
+    width, height = node_stage.fig.bbox.width, node_stage.fig.bbox.height * VIEW_TOP
+    side, below, above = FIT_MARGIN_PX
+    # the box's projection reaches the margins on its limiting side (one scale on the three axes)
+    assert max(size[0] / (width - 2 * side), size[1] / (height - below - above)) == pytest.approx(1.0, abs=0.01)
+    # the arm at the nodes spans a third of the panel's width (0.355; on main before this view, about 0.2)
+    arms = on_screen(node_stage.ax, node_views(stowed_plan).arms_m.reshape(-1, 3))
+    assert np.ptp(arms[:, 0]) > 0.3 * width, np.ptp(arms[:, 0]) / width
+    # the arm is drawn about as thick as its envelope: 45 mm at the panel's scale
+    pt_per_m = np.ptp(arms[:, 0]) / np.ptp(node_views(stowed_plan).arms_m[..., :2] @ [np.sin(np.radians(58)),
+                                                                                      np.cos(np.radians(58))])
+    assert node_stage.arm_width_pt == pytest.approx(0.045 * pt_per_m * 72 / 100, rel=0.25)
+
+
+def _overlaps(a, b) -> bool:
+    return min(a[2], b[2]) > max(a[0], b[0]) and min(a[3], b[3]) > max(a[1], b[1])
+
+
+def test_the_node_labels_overlap_neither_each_other_nor_a_star(stowed_plan, node_stage):
+    from hyperik.report.snapshots import node_views
+    from hyperik.report.stage import LABEL_GAP_PX
+    from hyperik.report.view3d import on_screen
+
+    boxes = node_stage.label_boxes_px
+    assert len(boxes) == stowed_plan.nodes.count == 4
+    assert not any(_overlaps(a, b) for i, a in enumerate(boxes) for b in boxes[i + 1:]), boxes
+    stars = on_screen(node_stage.ax, node_views(stowed_plan).p_target)
+    reach = node_stage.star_radius_px + LABEL_GAP_PX - 0.5
+    assert node_stage.star_radius_px > 6.0  # the stars' real size (110 pt^2: 7.3 px)
+    for box in boxes:
+        for star in stars:
+            assert not _overlaps(box, [*(star - reach), *(star + reach)]), (box, star)
+
+
+def test_every_curve_and_mark_of_the_snapshots_is_in_their_key(stowed_plan, node_stage):
+    from matplotlib.colors import to_hex
+
+    from hyperik.report.snapshots import node_views, plot_snapshots
+
+    picture = plot_snapshots(node_views(stowed_plan), node_stage)
+    keyed = {(to_hex(k.style["color"]), k.style.get("marker", "None")) for k in picture.keys}
+    labels = [k.label for k in picture.keys]
+    assert len(set(labels)) == len(labels)
+    # the still view's curves (the tool path by phase), its stars, and what each panel adds
+    drawn = [(to_hex(line.get_color()), str(line.get_marker())) for line in node_stage.ax.lines]
+    assert {c for c, _ in drawn} >= {PHASE_COLOURS["approach"], PHASE_COLOURS["retreat"]}
+    for colour, marker in drawn:
+        assert (colour, marker) in keyed, (colour, marker, keyed)
+    assert {"node target (numbered)", "tool point", "tool direction", "base", "arm, clear"} <= set(labels)
+    # the key is drawn: the strip above the panels has the transfers' colours, which only its samples use
+    strip = 255.0 - picture.rgb[:picture.strip_px].reshape(-1, 3)  # each pixel's departure from white
+    for name in ("approach", "retreat"):
+        ink = 255.0 - np.array([int(PHASE_COLOURS[name][i:i + 2], 16) for i in (1, 3, 5)])
+        share = strip @ ink / (ink @ ink)  # how much of the colour a pixel holds (anti-aliased, on white)
+        off = np.linalg.norm(strip - share[:, None] * ink, axis=1)
+        assert np.count_nonzero((share > 0.4) & (off < 12)) > 10, name
+
+
+def test_a_scene_much_larger_than_the_arm_is_cropped_and_the_picture_says_so():
+    from hyperik.kinematics.chain import Chain
+    from hyperik.report.view3d import view_box
+
+    chain = Chain(20, 0.15)
+    arm = np.array([[0.0, 0.0, 0.0], [1.2, 0.3, 0.2]])
+    station = np.array([[-20.0, -5.0, -3.0], [30.0, 5.0, 3.0]])  # a 50 m structure around it
+    box = view_box(chain, [arm], station)
+    lo, hi = box.bounds_m
+    assert np.all(hi - lo < 3.0)  # the arm's surroundings, not the station
+    assert box.cropped.startswith("view cropped to the arm's surroundings")
+    assert "x -20.00 to 30.00 m" in box.cropped and "z -3.00 to 3.00 m" in box.cropped
+    near = view_box(chain, [arm], np.array([[0.3, -0.2, -0.2], [1.4, 0.5, 0.4]]))
+    assert near.cropped == "" and np.all(near.bounds_m[1] >= [1.4, 0.5, 0.4])

@@ -6,6 +6,7 @@ the joint limits and the clearance; each segment between two nodes that breaks o
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Self
 
 import numpy as np
 
@@ -30,7 +31,7 @@ class WorstClearance(str):
     phase: str
     what: str
 
-    def __new__(cls, t_s: float, phase: str, what: str) -> WorstClearance:
+    def __new__(cls, t_s: float, phase: str, what: str) -> Self:
         text = super().__new__(cls, f"t = {t_s:.3f} s ({phase}): {what}")
         text.t_s, text.phase, text.what = float(t_s), str(phase), str(what)
         return text

@@ -30,7 +30,7 @@ from hyperik.report.html import render_report
 from hyperik.report.plan_files import PlanFiles, read_plan
 from hyperik.report.plots import NodeMarks, plot_clearance, plot_end_effector, plot_joints, plot_velocity
 from hyperik.report.png import encode_png, rendered
-from hyperik.report.snapshots import plot_snapshots
+from hyperik.report.snapshots import node_views, plot_snapshots
 from hyperik.report.stage import Stage, plan_stage
 from hyperik.report.viewer import viewer_html
 
@@ -83,18 +83,11 @@ def _own_links_ceiling_m(plan: PlanFiles) -> float | None:
 
 
 def snapshots(plan: PlanFiles, stage: Stage | None = None) -> np.ndarray:
-    """The pixels (H, W, 3) uint8 of ``snapshots.png``, drawn on ``stage`` (by default the plan's still view,
-    :func:`hyperik.report.stage.plan_stage`)."""
-    traj, nodes, scene = plan.trajectory, plan.nodes, plan.scene
-    targets, directions = floating.node_targets(plan)  # the inertial frame where the base floats
-    return plot_snapshots(
-        plan.chain, nodes.q_rad, nodes.label, nodes.t_s, plan.number("link_radius_m"),
-        None if scene is None else scene.vertices, None if scene is None else scene.faces,
-        targets, floating.tool_path(plan), title=f"The arm at the nodes: {plan.mission_name}",
-        k_target=directions, inserted=nodes.inserted, clearance_m=nodes.clearance_m,
-        margin_m=plan.number("clearance_margin_m"), node_poses=floating.node_poses(plan),
-        stage=stage if stage is not None else plan_stage(plan, frame_rows(traj.t_s) if traj.samples else []),
-    ).rgb
+    """The pixels (H, W, 3) uint8 of ``snapshots.png``, drawn on ``stage`` (by default the plan's still view of
+    its nodes, :func:`hyperik.report.stage.plan_stage` with no trajectory rows: the view holds the arm at the
+    nodes and the scene, so the arm is drawn as large as they allow)."""
+    stage = stage if stage is not None else plan_stage(plan, [])
+    return plot_snapshots(node_views(plan), stage, title=f"The arm at the nodes: {plan.mission_name}").rgb
 
 
 def _write_png(path: Path, data: bytes) -> bytes:
@@ -107,10 +100,10 @@ def build_report(plan_dir: Path | str, animation: bool = True) -> list[Path]:
     the animation (``animation.mp4`` or ``animation.gif``, unless ``animation`` is False or the folder has no
     trajectory) and ``report.html`` in ``plan_dir`` from its files; return the paths written.
 
-    The still 3-D view is drawn once (:func:`hyperik.report.stage.plan_stage`); then the pictures drawn on it,
-    the animation and the pictures of ``CHILD_PICTURES``, are drawn and encoded in a forked child process
-    (:mod:`hyperik.forked`; where the platform does not fork, here, after the others) while this
-    process draws the other pictures.  Meanwhile the garbage collector passes over the objects made here
+    The animation (on a still 3-D view of the whole motion, :func:`hyperik.report.stage.plan_stage`, drawn
+    once for all its frames) and the pictures of ``CHILD_PICTURES`` (the snapshots, on a still view of the
+    nodes) are drawn and encoded in a forked child process (:mod:`hyperik.forked`; where the platform does not
+    fork, here, after the others) while this process draws the other pictures.  Meanwhile the garbage collector passes over the objects made here
     only (:func:`hyperik.heap.frozen_heap`).
     """
     with frozen_heap():
@@ -121,17 +114,17 @@ def _build_report(plan_dir: Path, animation: bool) -> list[Path]:
     plan = read_plan(plan_dir)
     samples = plan.trajectory.samples
     rows = frame_rows(plan.trajectory.t_s) if samples else []
-    stage = plan_stage(plan, rows)  # the snapshots and the animation draw on one still view
     animate = animation and samples > 0
 
     def encoded(files: tuple[str, ...]) -> dict[str, bytes]:
         pictures = time_plots(plan, tuple(file for file in files if file != SNAPSHOTS))
         if SNAPSHOTS in files:
-            pictures[SNAPSHOTS] = snapshots(plan, stage)
+            pictures[SNAPSHOTS] = snapshots(plan)
         return {file: encode_png(rgb) for file, rgb in pictures.items()}
 
     def in_child() -> tuple[dict[str, bytes], tuple[str, bytes] | None]:
-        clip = encode_animation(plan, list(render_frames(plan, rows, stage))) if animate else None
+        # the animation's still view holds the whole motion; the snapshots' (drawn after) the nodes alone
+        clip = encode_animation(plan, list(render_frames(plan, rows, plan_stage(plan, rows)))) if animate else None
         return encoded(CHILD_PICTURES), clip
 
     job = forked.start(in_child)

@@ -29,7 +29,7 @@ from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import forward_kinematics
 from hyperik.report import floating
 from hyperik.report.plan_files import MISSION_PHASE, PlanFiles
-from hyperik.report.stage import Stage, plan_stage
+from hyperik.report.stage import BASE_COLOUR, Stage, plan_stage
 from hyperik.report.view3d import (
     ARM_COLOUR,
     CLASH_COLOUR,
@@ -88,16 +88,17 @@ def render_frames(plan: PlanFiles, rows: np.ndarray, stage: Stage | None = None)
     plan's, :func:`hyperik.report.stage.plan_stage`).
 
     The view does not move, so every point the frames show is put on the screen once, before the first frame,
-    and the moving parts are drawn as flat lines in screen pixels (no 3-D projection per frame).  Where the base
-    floats, everything is in the inertial frame and the base's origin and axes move with it."""
+    and the moving parts are drawn as flat lines in screen pixels (no 3-D projection per frame).  The base is
+    drawn where it is (:func:`hyperik.report.floating.base_marks`: where it floats, everything is in the
+    inertial frame and the base's origin and axes move with it)."""
     traj, chain = plan.trajectory, plan.chain
     stage = stage if stage is not None else plan_stage(plan, rows)
     m = chain.n_ujoints + 1
     arms = floating.arms_in_view(plan, rows, forward_kinematics(chain, traj.q_rad[rows]).p_base_points)
     arms_px = on_screen(stage.ax, arms.reshape(-1, 3)).reshape(len(rows), m, 2)
     path_px = on_screen(stage.ax, floating.tool_path(plan))
-    base = floating.base_axes(plan, rows, 0.25 * stage.half)  # (F, 4, 3) or None
-    base_px = None if base is None else on_screen(stage.ax, base.reshape(-1, 3)).reshape(len(rows), 4, 2)
+    base = floating.base_marks(plan, rows, 0.25 * stage.half)  # (F, P, 3): its origin, then any axes' tips
+    base_px = on_screen(stage.ax, base.reshape(-1, 3)).reshape(base.shape[0], base.shape[1], 2)
     margin = plan.number("clearance_margin_m")
     fig, width = stage.fig, stage.arm_width_pt
     flat = {"transform": IdentityTransform(), "animated": True}
@@ -105,9 +106,9 @@ def render_frames(plan: PlanFiles, rows: np.ndarray, stage: Stage | None = None)
     arm = fig.add_artist(Line2D([], [], lw=width, marker="o", ms=max(2.0, 0.55 * width), mfc="#1a365d",
                                 mec="none", solid_capstyle="round", solid_joinstyle="round", **flat))
     tip = fig.add_artist(Line2D([], [], ls="none", marker="o", ms=6, color="#e53e3e", **flat))
-    moving = [] if base_px is None else [  # the floating base: its origin, then its x, y, z axes
-        fig.add_artist(Line2D([], [], ls="none", marker="s", ms=7, color="0.2", **flat)),
-        *[fig.add_artist(Line2D([], [], color=c, lw=2.0, **flat)) for c in floating.AXIS_COLOURS]]
+    moving = [  # the base: its origin, then (where it floats) its x, y, z axes
+        fig.add_artist(Line2D([], [], ls="none", marker="s", ms=7, color=BASE_COLOUR, **flat)),
+        *[fig.add_artist(Line2D([], [], color=c, lw=2.0, **flat)) for c in floating.AXIS_COLOURS[:base.shape[1] - 1]]]
     duration = float(traj.t_s[-1] - traj.t_s[0]) if traj.samples else 0.0
     try:
         for f, row in enumerate(rows):

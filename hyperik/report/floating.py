@@ -52,21 +52,22 @@ def node_targets(plan: PlanFiles) -> tuple[np.ndarray, np.ndarray]:
             np.einsum("kij,kj->ki", T[:, :3, :3], nodes.k_target))
 
 
-def node_poses(plan: PlanFiles) -> np.ndarray | None:
-    """(K, 7) the floating base's pose at each node, None where the base is fixed."""
-    if not floats(plan) or plan.trajectory.samples == 0:
-        return None
-    return plan.trajectory.base_poses[node_rows(plan)]
-
-
-def base_axes(plan: PlanFiles, rows: np.ndarray, length_m: float) -> np.ndarray | None:
-    """(F, 4, 3) the base's origin and the tips of its x, y, z axes of ``length_m`` at trajectory ``rows``, in
-    the inertial frame; None where the base is fixed."""
+def base_marks(plan: PlanFiles, rows: np.ndarray, length_m: float) -> np.ndarray:
+    """(F, P, 3) where the pictures draw the base at trajectory ``rows``: its origin and, where it floats, the
+    tips of its x, y, z axes of ``length_m`` in the inertial frame (P = 4); a fixed base's origin alone
+    (P = 1, at 0)."""
+    rows = np.asarray(rows, dtype=int).reshape(-1)
     if not floats(plan):
-        return None
+        return np.zeros((rows.size, 1, 3))
     T = pose_matrices(np.ascontiguousarray(plan.trajectory.base_poses[rows]))
     origin = T[:, :3, 3]
     return np.concatenate([origin[:, None], origin[:, None] + length_m * np.swapaxes(T[:, :3, :3], 1, 2)], axis=1)
+
+
+def base_axes(plan: PlanFiles, rows: np.ndarray, length_m: float) -> np.ndarray | None:
+    """(F, 4, 3) the floating base's origin and axes at trajectory ``rows`` (:func:`base_marks`), for the
+    interactive view; None where the base is fixed."""
+    return base_marks(plan, rows, length_m) if floats(plan) else None
 
 
 def base_figures(plan: PlanFiles, marks: NodeMarks | None) -> dict[str, Callable[[], Figure]]:

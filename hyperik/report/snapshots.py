@@ -1,8 +1,9 @@
 """``snapshots.png``: the arm at each node, one 3-D panel per node, put together into one picture.
 
 Every panel is the plan's still view (:mod:`hyperik.report.stage`: the environment, the tool's path, the
-labelled node targets, drawn once) with the arm at that node, the node's tool direction and a heading; the
-panels are laid out in a grid under a strip with the title and what the marks mean.  The arm is drawn about as
+labelled node targets, drawn once) with the arm at that node, the node's tool direction, the base and a
+heading; the panels are laid out in a grid under a strip with the title, the key of every mark and curve the
+panels draw and, where the view does not hold the whole scene, how it is cropped.  The arm is drawn about as
 thick as its envelope and coloured by its clearance there (red below the margin, orange within twice the
 margin), on top of the scene.
 """
@@ -15,23 +16,90 @@ from dataclasses import dataclass
 import numpy as np
 from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
-from hyperik.dynamics.poses import to_inertial
 from hyperik.errors import InvalidInputError
-from hyperik.kinematics.chain import Chain, forward_kinematics
+from hyperik.kinematics.chain import forward_kinematics
+from hyperik.report import floating
 from hyperik.report import stage as st
+from hyperik.report.plan_files import PlanFiles
 from hyperik.report.png import figure, rendered
-from hyperik.report.view3d import ARM_COLOUR, clearance_colour, clearance_text
+from hyperik.report.view3d import ARM_COLOUR, CLASH_COLOUR, NEAR_COLOUR, clearance_colour, clearance_text
 
-HEADING_IN = 0.62
+TITLE_IN, KEY_ROW_IN, NOTE_IN = 0.42, 0.26, 0.24  # the strip above the panels: title, key rows, crop note
 DIRECTION_COLOUR, TIP_COLOUR, JOINT_COLOUR = "#b7791f", "#e53e3e", "#1a365d"
+MAX_PANELS = 12
+TRIM_KEEP_PX = 10  # white kept above and below a panel's view when its empty rows are cut
+KEY_PT = 9
 
 
 @dataclass(frozen=True)
 class Picture:
-    """A picture put together from several renderings: its pixels (H, W, 3) uint8 and its title."""
+    """A picture put together from several renderings: its pixels (H, W, 3) uint8, its title, the key its
+    strip shows (:class:`hyperik.report.stage.Key`) and the height (px) of that strip above the panels."""
 
     rgb: np.ndarray
     title: str
+    keys: tuple = ()
+    strip_px: int = 0
+
+
+@dataclass(frozen=True)
+class NodeViews:
+    """What the panels show at K nodes, in the frame the still view is drawn in (m): ``arms_m`` (K, M+1, 3) the
+    arm's axis points U1..UM, T (NaN rows: no solution), ``base_m`` (K, 3) the base's origin, ``p_target``,
+    ``k_target`` (K, 3) the targets and their tool directions, ``labels`` (K,), ``t_s`` (K,) s on the
+    trajectory's clock, ``inserted`` (K,) bool, ``clearance_m`` (K,) m (the arm's colour) with the
+    ``margin_m``."""
+
+    arms_m: np.ndarray
+    base_m: np.ndarray
+    p_target: np.ndarray
+    k_target: np.ndarray
+    labels: tuple[str, ...]
+    t_s: np.ndarray
+    inserted: np.ndarray
+    clearance_m: np.ndarray
+    margin_m: float | None = None
+
+    def __post_init__(self) -> None:
+        arms = np.asarray(self.arms_m, dtype=float)
+        if arms.ndim != 3 or arms.shape[2] != 3 or arms.shape[0] == 0:
+            raise InvalidInputError(f"arms_m: expected shape (K, M+1, 3) with K >= 1, got {arms.shape}")
+        k = arms.shape[0]
+        object.__setattr__(self, "arms_m", arms)
+        for name, shape, dtype in (("base_m", (k, 3), float), ("p_target", (k, 3), float),
+                                   ("k_target", (k, 3), float), ("t_s", (k,), float), ("inserted", (k,), bool),
+                                   ("clearance_m", (k,), float)):
+            value = np.asarray(getattr(self, name), dtype=dtype)
+            if value.shape != shape:
+                raise InvalidInputError(f"{name}: expected shape {shape}, got {value.shape}")
+            object.__setattr__(self, name, value)
+        if len(self.labels) != k:
+            raise InvalidInputError(f"labels: expected {k} node labels, got {len(self.labels)}")
+        object.__setattr__(self, "labels", tuple(self.labels))
+
+    @property
+    def count(self) -> int:
+        return int(self.arms_m.shape[0])
+
+    @property
+    def solved(self) -> np.ndarray:
+        """(K,) bool: the nodes with a solution."""
+        return np.all(np.isfinite(self.arms_m.reshape(self.count, -1)), axis=1)
+
+
+def node_views(plan: PlanFiles) -> NodeViews:
+    """The nodes of a plan folder as the panels show them (the inertial frame where the base floats,
+    :mod:`hyperik.report.floating`)."""
+    nodes, chain = plan.nodes, plan.chain
+    solved = np.all(np.isfinite(nodes.q_rad), axis=1)
+    rows = floating.node_rows(plan)
+    arms = np.full((nodes.count, chain.n_ujoints + 1, 3), np.nan)
+    if np.any(solved):
+        arms[solved] = floating.arms_in_view(plan, rows[solved], forward_kinematics(chain, nodes.q_rad[solved])
+                                             .p_base_points)
+    targets, directions = floating.node_targets(plan)
+    return NodeViews(arms, floating.base_marks(plan, rows, 0.0)[:, 0], targets, directions, nodes.label,
+                     nodes.t_s, nodes.inserted, nodes.clearance_m, plan.number("clearance_margin_m"))
 
 
 def _arrow_segments(start: np.ndarray, direction: np.ndarray, length: float) -> np.ndarray:
@@ -44,81 +112,48 @@ def _arrow_segments(start: np.ndarray, direction: np.ndarray, length: float) -> 
     return np.array([[start, tip], [tip, back + 0.15 * length * side], [tip, back - 0.15 * length * side]])
 
 
-def plot_snapshots(chain: Chain, node_q_rad, labels: tuple[str, ...] = (), node_t_s=None,
-                   link_radius_m: float | None = None, scene_vertices_m=None, scene_faces=None, p_target=None,
-                   p_path=None, max_panels: int = 12, title: str = "The arm at the nodes", k_target=None,
-                   inserted=None, clearance_m=None, margin_m: float | None = None,
-                   stage: st.Stage | None = None, node_poses=None) -> Picture:
-    """3-D views of the arm at each node (at most ``max_panels``, evenly chosen, when there are more).
-
-    ``node_q_rad`` (K, n) rad (a row of NaN: no solution, the panel says so); the arm is the polyline U1..UM, T
-    from forward kinematics, drawn about as thick as ``2 * link_radius_m``; the scene (``scene_vertices_m``
-    (V, 3) m, ``scene_faces`` (F, 3) indices, base frame); ``p_target`` (K, 3) the node targets (stars) with
-    their directions ``k_target`` (K, 3) (the panel's own, an arrow), ``p_path`` (S, 3) the end point's path,
-    ``inserted`` (K,) bool the nodes the planner added, ``clearance_m`` (K,) m the arm's clearance at each node
-    (its colour) with the ``margin_m``.  ``stage``: the still view to draw on (by default one of these
-    arrays, :func:`hyperik.report.stage.build_stage`).  ``node_poses`` (K, 7): the pose of a floating base at
-    each node in the inertial frame (position m, quaternion w x y z): the arm is drawn there, with the base's
-    place, and everything else is given in that frame.  Equal scales on the three axes.
-    """
-    q = np.asarray(node_q_rad, dtype=float)
-    if q.ndim != 2 or q.shape[1] != chain.dof:
-        raise InvalidInputError(f"node_q_rad: expected shape (K, {chain.dof}), got {q.shape}")
-    k_nodes = q.shape[0]
-    if k_nodes == 0:
-        raise InvalidInputError("node_q_rad: no nodes to draw")
-    solved = np.all(np.isfinite(q), axis=1)
-    points = np.full((k_nodes, chain.n_ujoints + 1, 3), np.nan)
-    if np.any(solved):
-        points[solved] = forward_kinematics(chain, q[solved]).p_base_points
-    poses = None if node_poses is None else np.asarray(node_poses, dtype=float).reshape(k_nodes, 7)
-    if poses is not None and np.any(solved):
-        points[solved] = to_inertial(poses[solved], points[solved])
-    targets = None if p_target is None else np.asarray(p_target, dtype=float).reshape(-1, 3)
-    directions = None if k_target is None else np.asarray(k_target, dtype=float).reshape(-1, 3)
-    added = np.zeros(k_nodes, bool) if inserted is None else np.asarray(inserted, bool).reshape(-1)
-    clearance = np.full(k_nodes, np.nan) if clearance_m is None else np.asarray(clearance_m, float).reshape(-1)
-    if stage is None:
-        stage = st.build_stage(chain, points[solved], targets, tuple(labels), added, p_path, scene_vertices_m,
-                               scene_faces, link_radius_m)
+def plot_snapshots(views: NodeViews, stage: st.Stage, title: str = "The arm at the nodes",
+                   max_panels: int = MAX_PANELS) -> Picture:
+    """3-D views of the arm at each node of ``views`` (at most ``max_panels``, evenly chosen, when there are
+    more), each drawn on ``stage`` (:func:`hyperik.report.stage.plan_stage`, or
+    :func:`hyperik.report.stage.build_stage` of the same arms): the arm (drawn about as thick as its envelope,
+    coloured by its clearance), its tool point, the node's tool direction (an arrow) and the base, under a
+    heading with the node's name, time and clearance."""
     ax, width = stage.ax, stage.arm_width_pt
     arm, = ax.plot([], [], [], lw=width, solid_capstyle="round", solid_joinstyle="round", alpha=0.95,
                    marker="o", ms=max(3.0, 0.5 * width), mfc=JOINT_COLOUR, mec="none", animated=True)
     tip, = ax.plot([], [], [], ls="none", marker="o", ms=5, color=TIP_COLOUR, animated=True)
-    base, = ax.plot([], [], [], ls="none", marker="s", ms=7, color="0.2", animated=True)  # where it floats
+    base, = ax.plot([], [], [], ls="none", marker="s", ms=7, color=st.BASE_COLOUR, animated=True)
     arrow = Line3DCollection([], colors=DIRECTION_COLOUR, linewidths=2.0, animated=True)
     ax.add_collection3d(arrow, autolim=False)
 
+    k_nodes, solved = views.count, views.solved
     pick = np.unique(np.round(np.linspace(0, k_nodes - 1, min(k_nodes, max_panels))).astype(int))
     panels = []
     try:
         for i in pick:
-            drawn = []
-            if targets is not None and directions is not None and i < min(len(targets), len(directions)):
-                arrow.set_segments(_arrow_segments(targets[i], directions[i], 0.25 * stage.half))
-                drawn.append(arrow)
+            arrow.set_segments(_arrow_segments(views.p_target[i], views.k_target[i], 0.25 * stage.half))
+            base.set_data_3d(*views.base_m[i, None].T)
+            drawn = [arrow, base]
             if solved[i]:
-                colour = clearance_colour(float(clearance[i]), margin_m)
-                arm.set_data_3d(*points[i].T)
+                clearance = float(views.clearance_m[i])
+                colour = clearance_colour(clearance, views.margin_m)
+                arm.set_data_3d(*views.arms_m[i].T)
                 arm.set_color(colour)
                 arm.set_markerfacecolor(JOINT_COLOUR)
-                tip.set_data_3d(*points[i][-1:].T)
+                tip.set_data_3d(*views.arms_m[i][-1:].T)
                 drawn += [arm, tip]
-                line = clearance_text(float(clearance[i]), margin_m) if np.isfinite(clearance[i]) else ""
+                line = clearance_text(clearance, views.margin_m) if np.isfinite(clearance) else ""
             else:
                 colour, line = "#c0392b", "no solution at this node"
-            if poses is not None:  # the floating base where it is at this node
-                base.set_data_3d(*poses[i, None, :3].T)
-                drawn.append(base)
-            name = labels[i] if i < len(labels) else str(i + 1)
-            when = f", t = {node_t_s[i]:.2f} s" if node_t_s is not None else ""
-            heading = f"node {name}{' (inserted)' if added[i] else ''}{when}"
+            heading = f"node {views.labels[i]}{' (inserted)' if views.inserted[i] else ''}, t = {views.t_s[i]:.2f} s"
             picture = stage.picture(drawn, heading, line, colour if colour != ARM_COLOUR else "#262626")
             panels.append(np.asarray(picture))
     finally:
         for artist in (arm, tip, base, arrow):
             artist.remove()
 
+    panels = _trimmed(panels, round(st.TEXT_BOTTOM * panels[0].shape[0]))
     ncols = 2 if len(pick) in (2, 4) else min(3, len(pick))
     nrows = math.ceil(len(pick) / ncols)
     shown = f" ({len(pick)} of {k_nodes} nodes)" if len(pick) < k_nodes else ""
@@ -128,14 +163,50 @@ def plot_snapshots(chain: Chain, node_q_rad, labels: tuple[str, ...] = (), node_
     for slot, panel in enumerate(panels):
         r, c = divmod(slot, ncols)
         grid[r * h:(r + 1) * h, c * w:(c + 1) * w] = panel
-    return Picture(np.vstack([_heading(full_title, ncols * w, margin_m is not None), grid]), full_title)
+    keys = (*stage.keys, *_moving_keys(views.margin_m, width))
+    strip = _heading(full_title, ncols * w, keys, stage.box.cropped)
+    return Picture(np.vstack([strip, grid]), full_title, keys, strip.shape[0])
 
 
-def _heading(title: str, width_px: int, with_margin: bool) -> np.ndarray:
-    """The strip above the panels (H, ``width_px``, 3): the title and what the marks mean."""
-    fig = figure(width_px / st.DPI, HEADING_IN, dpi=st.DPI)
-    fig.text(0.5, 0.68, title, ha="center", va="center", fontsize=13, fontweight="bold")
-    key = ("arm blue: clear" + ("; orange: within twice the clearance margin; red: below it" if with_margin else "")
-           + ".   ★ node target (numbered), arrow: its tool direction, red dot: the tool point, square: the base")
-    fig.text(0.5, 0.2, key, ha="center", va="center", fontsize=9, color="0.3")
+def _trimmed(panels: list[np.ndarray], text_px: int, keep_px: int = TRIM_KEEP_PX) -> list[np.ndarray]:
+    """The panels (H, W, 3) with the rows below their text lines (``text_px``) that are white in every panel
+    cut away, but ``keep_px`` of them above and below what is drawn: the view's box fills the picture's
+    width, so a wide scene leaves white above and below it."""
+    stack = np.stack(panels)
+    drawn = np.flatnonzero(np.any(stack[:, text_px:] != 255, axis=(0, 2, 3)))
+    if not drawn.size:
+        return panels
+    top, bottom = max(0, drawn[0] - keep_px), min(stack.shape[1] - text_px, drawn[-1] + 1 + keep_px)
+    return [np.concatenate([p[:text_px], p[text_px + top: text_px + bottom]]) for p in panels]
+
+
+def _moving_keys(margin_m: float | None, arm_width_pt: float) -> tuple[st.Key, ...]:
+    """The key of what the panels draw on the still view: the arm in its clearance colours, its tool point, the
+    node's tool direction and the base."""
+    arm = {"lw": min(arm_width_pt, 6.0), "solid_capstyle": "round"}
+    keys = [st.Key("arm, clear", {**arm, "color": ARM_COLOUR})]
+    if margin_m:
+        keys += [st.Key("arm within twice the margin", {**arm, "color": NEAR_COLOUR}),
+                 st.Key("arm below the margin", {**arm, "color": CLASH_COLOUR})]
+    return (*keys,
+            st.Key("tool point", {"ls": "none", "marker": "o", "ms": 5, "color": TIP_COLOUR}),
+            st.Key("tool direction", {"color": DIRECTION_COLOUR, "lw": 2.0}),
+            st.Key("base", {"ls": "none", "marker": "s", "ms": 7, "color": st.BASE_COLOUR}))
+
+
+def _heading(title: str, width_px: int, keys: tuple[st.Key, ...], cropped: str) -> np.ndarray:
+    """The strip above the panels (H, ``width_px``, 3): the title, the key of every curve and mark (as many
+    rows as it needs) and the words on the view's crop where there are any."""
+    per_row = max(1, int(width_px / st.DPI / 2.05))  # about two inches an entry
+    rows = math.ceil(len(keys) / per_row)
+    height_in = TITLE_IN + rows * KEY_ROW_IN + (NOTE_IN if cropped else 0.0) + 0.08
+    fig = figure(width_px / st.DPI, height_in, dpi=st.DPI)
+    fig.text(0.5, 1 - 0.5 * TITLE_IN / height_in, title, ha="center", va="center", fontsize=13, fontweight="bold")
+    if keys:
+        fig.legend(handles=[key.line() for key in keys], loc="upper center", ncols=min(per_row, len(keys)),
+                   bbox_to_anchor=(0.5, 1 - TITLE_IN / height_in), frameon=False, fontsize=KEY_PT,
+                   handlelength=2.2, columnspacing=1.6, borderaxespad=0.0, borderpad=0.1, labelspacing=0.45)
+    if cropped:
+        fig.text(0.5, 0.5 * (NOTE_IN + 0.08) / height_in, cropped[0].upper() + cropped[1:] + ".", ha="center",
+                 va="center", fontsize=KEY_PT, color="#9c4221")
     return rendered(fig)[:, :width_px]

@@ -1,16 +1,18 @@
 """The still 3-D view of a plan that the snapshots and the animation draw their moving parts on, drawn once.
 
-A :class:`Stage` is one figure with one 3-D axes in the view of :mod:`hyperik.report.view3d`: the environment,
-the tool's path, the base and every node target (a star; the inserted nodes' smaller) with its label (placed
-so that none covers another).  :meth:`Stage.picture` puts moving artists on a copy of it (matplotlib's
-blitting) and writes a heading and a line of text above the view with Pillow, in matplotlib's font, which
-costs a fraction of a matplotlib text: a picture costs a few milliseconds, so the snapshot panels and the
-animation's frames share one drawing of everything else (:func:`plan_stage`).
+A :class:`Stage` is one figure with one 3-D axes (orthographic, one scale on all three axes) showing the box of
+:func:`hyperik.report.view3d.view_box` (the whole scene near the arm, else cropped and said so), zoomed to fill
+the picture: the environment, the tool's path by phase and every node target (a star; the inserted nodes'
+smaller) with its label (placed so that none covers another or a star), and the key of what it drew
+(:class:`Key`).  :meth:`Stage.picture` puts moving artists on a copy of it (matplotlib's blitting) and writes
+a heading and a line of text above the view with Pillow, in matplotlib's font, which costs a fraction of a
+matplotlib text: a picture costs a few milliseconds, so the snapshot panels and the animation's frames share
+one drawing of everything else (:func:`plan_stage`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 
 import numpy as np
@@ -21,44 +23,127 @@ from matplotlib.transforms import IdentityTransform
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 from PIL import Image, ImageDraw, ImageFont
 
+from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.report import floating
-from hyperik.report.plan_files import PHASES, PlanFiles
+from hyperik.report.plan_files import MISSION_PHASE, PHASES, PlanFiles
 from hyperik.report.plots import PHASE_COLOURS
 from hyperik.report.png import figure
 from hyperik.report.view3d import (
     AZIMUTH_DEG,
     ELEVATION_DEG,
+    ViewBox,
     on_screen,
     place_labels,
     scene_polygons,
-    view_cube,
+    view_box,
 )
 
 SIZE_IN, DPI = (6.4, 5.6), 100
-AXES_BOX = (0.0, 0.0, 1.0, 0.88)  # figure fraction: a heading and a line of text above
+VIEW_TOP = 0.88  # figure fraction: the view below, a heading and a line of text above
+# The 3-D axes: a square as wide as the picture, centred on the view (mplot3d's coordinate system is square
+# and clips to it, so a wide view's box needs the picture's whole width); what it has beyond the picture is
+# empty, as the box is zoomed into the view (FIT_MARGIN_PX).
+AXES_BOX = (0.0, 0.5 * VIEW_TOP - 0.5 * SIZE_IN[0] / SIZE_IN[1], 1.0, SIZE_IN[0] / SIZE_IN[1])
 HEADING_PT, LINE_PT = 11, 10
-ZOOM = 1.02  # of the 3-D box in its axes: as large as the tick labels allow
+TEXT_BOTTOM = 0.11  # figure fraction from the top: the heading and the line of text end above it
+# Room (px) the view's box leaves at the picture's sides, below and above it for the tick and axis labels:
+# the box is zoomed until it reaches them.
+FIT_MARGIN_PX = (62.0, 44.0, 14.0)
 SCENE_ALPHA = 0.55
 TARGET_COLOUR = "#d69e2e"
 PATH_COLOUR = "0.35"  # the tool's path in the mission (the transfers' in their colours)
+PATH_ALPHA = 0.85
+TARGET_SIZE_PT2, INSERTED_SIZE_PT2 = 110.0, 45.0  # the stars' areas (matplotlib's scatter sizes)
 MAX_LABELS = 30
-TARGET_MARK_PX = 6  # half the size of a target's star on the screen: no label covers it
+LABEL_GAP_PX = 3.0  # between a label and the edge of any star
+BASE_COLOUR = "0.2"
+
+
+@dataclass(frozen=True)
+class Key:
+    """One entry of a picture's key: its ``label`` and the :class:`matplotlib.lines.Line2D` keywords of its
+    sample (``color``, ``lw``, ``ls``, ``marker``, ...), as the thing was drawn."""
+
+    label: str
+    style: dict = field(default_factory=dict)
+
+    def line(self) -> Line2D:
+        """A sample of it, for a legend."""
+        return Line2D([], [], label=self.label, **self.style)
+
+
+@dataclass(frozen=True)
+class StageContent:
+    """What a still view shows, in the frame it is drawn in (m): ``arms_m`` (F, M+1, 3) every arm the pictures
+    will put on it (for the view's box), ``base_m`` (B, 3) every place they draw the base, ``p_target`` (K, 3)
+    the node targets with their ``labels`` (K,) and ``inserted`` (K,) bool, ``p_path`` (S, 3) the tool's path
+    and ``path_phase`` (S,) the phase of each of its points (its index in
+    :data:`hyperik.report.plan_files.PHASES`; None: all the mission's), the scene (``scene_vertices_m`` (V, 3),
+    ``scene_faces`` (F, 3) indices; None: no environment) and the arm's ``link_radius_m`` (its drawn width)."""
+
+    chain: Chain
+    arms_m: np.ndarray
+    base_m: np.ndarray = field(default_factory=lambda: np.zeros((1, 3)))
+    p_target: np.ndarray | None = None
+    labels: tuple[str, ...] = ()
+    inserted: np.ndarray | None = None
+    p_path: np.ndarray | None = None
+    path_phase: np.ndarray | None = None
+    scene_vertices_m: np.ndarray | None = None
+    scene_faces: np.ndarray | None = None
+    link_radius_m: float | None = None
+
+    def __post_init__(self) -> None:
+        points = self.chain.n_ujoints + 1
+        arms = np.asarray(self.arms_m, dtype=float).reshape(-1, points, 3)
+        object.__setattr__(self, "arms_m", arms)
+        object.__setattr__(self, "base_m", np.asarray(self.base_m, dtype=float).reshape(-1, 3))
+        for name in ("p_target", "p_path", "scene_vertices_m"):
+            value = getattr(self, name)
+            if value is not None:
+                object.__setattr__(self, name, np.asarray(value, dtype=float).reshape(-1, 3))
+        k = 0 if self.p_target is None else len(self.p_target)
+        inserted = np.zeros(k, bool) if self.inserted is None else np.asarray(self.inserted, bool).reshape(-1)
+        if inserted.shape != (k,):
+            raise InvalidInputError(f"inserted: expected {k} flags, got {inserted.shape}")
+        object.__setattr__(self, "inserted", inserted)
+        object.__setattr__(self, "labels", tuple(self.labels))
+        if self.scene_faces is not None:
+            object.__setattr__(self, "scene_faces", np.asarray(self.scene_faces, dtype=int).reshape(-1, 3))
+        if self.path_phase is not None:
+            phase = np.asarray(self.path_phase, dtype=int).reshape(-1)
+            if self.p_path is None or phase.shape != (len(self.p_path),):
+                raise InvalidInputError("path_phase: expected one phase per point of p_path")
+            object.__setattr__(self, "path_phase", phase)
 
 
 @dataclass
 class Stage:
-    """The drawn still view: ``fig`` and its 3-D ``ax``, the pixels of the still view (``background``), the
-    view cube (``centre`` (3,) m, ``half`` m) and the arm's line width in points (``arm_width_pt``, about its
-    envelope's thickness)."""
+    """The drawn still view: ``fig`` and its 3-D ``ax``, the pixels of the still view (``background``), its box
+    (``box``, :class:`hyperik.report.view3d.ViewBox`), the arm's line width in points (``arm_width_pt``, about
+    its envelope's thickness), the node labels' pixels written over the moving parts (``labels``: (patch, mask,
+    corner)), the key of what it drew (``keys``), the labels' boxes ``label_boxes_px`` (L, 4) (x0, y0, x1, y1
+    display px) and the stars' radius on the screen ``star_radius_px``."""
 
     fig: object
     ax: object
     background: object
-    centre: np.ndarray
-    half: float
+    box: ViewBox
     arm_width_pt: float
-    labels: tuple = ()  # (patch, mask, corner): the node labels' pixels, written over the moving parts
+    labels: tuple = ()
+    keys: tuple[Key, ...] = ()
+    label_boxes_px: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+    star_radius_px: float = 0.0
+
+    @property
+    def centre(self) -> np.ndarray:
+        return self.box.centre
+
+    @property
+    def half(self) -> float:
+        """The largest half side of the view's box (m): the scale of marks drawn at a fixed share of it."""
+        return self.box.half
 
     def picture(self, artists: list, heading: str = "", line: str = "", colour: str = "#262626") -> Image.Image:
         """The still view with ``artists`` (made with ``animated=True`` on :attr:`ax` or :attr:`fig`) drawn on
@@ -102,54 +187,52 @@ def _font(weight: str, size_pt: int) -> ImageFont.FreeTypeFont:
 
 
 def plan_stage(plan: PlanFiles, rows: np.ndarray) -> Stage:
-    """The still view of a plan folder, its cube holding the arm at the trajectory's ``rows`` and at every
-    solved node."""
+    """The still view of a plan folder, its box holding the arm at the trajectory's ``rows`` and at every
+    solved node (in the inertial frame where the base floats, :mod:`hyperik.report.floating`)."""
     traj, nodes, scene = plan.trajectory, plan.nodes, plan.scene
     solved = np.all(np.isfinite(nodes.q_rad), axis=1)
     rows = np.asarray(rows, dtype=int)
-    arms = [floating.arms_in_view(plan, r, forward_kinematics(plan.chain, q).p_base_points)  # inertial where
-            for r, q in ((rows, traj.q_rad[rows]), (floating.node_rows(plan)[solved], nodes.q_rad[solved]))  # it
-            if len(q)]  # floats
-    return build_stage(plan.chain, np.concatenate(arms) if arms else np.zeros((0, 1, 3)),
-                       floating.node_targets(plan)[0], nodes.label, nodes.inserted, floating.tool_path(plan),
-                       None if scene is None else scene.vertices, None if scene is None else scene.faces,
-                       plan.number("link_radius_m"), traj.phase_index)
+    node_rows = floating.node_rows(plan)[solved]
+    arms = [floating.arms_in_view(plan, r, forward_kinematics(plan.chain, q).p_base_points)
+            for r, q in ((rows, traj.q_rad[rows]), (node_rows, nodes.q_rad[solved])) if len(q)]
+    base = [floating.base_marks(plan, r, 0.0)[:, 0] for r in (rows, node_rows) if len(r)]
+    return build_stage(StageContent(
+        plan.chain, np.concatenate(arms) if arms else np.zeros((0, plan.chain.n_ujoints + 1, 3)),
+        np.concatenate(base) if base else np.zeros((1, 3)), floating.node_targets(plan)[0], nodes.label,
+        nodes.inserted, floating.tool_path(plan), traj.phase_index, None if scene is None else scene.vertices,
+        None if scene is None else scene.faces, plan.number("link_radius_m")))
 
 
-def build_stage(chain: Chain, arms_m: np.ndarray, p_target=None, labels: tuple[str, ...] = (), inserted=None,
-                p_path=None, scene_vertices_m=None, scene_faces=None, link_radius_m: float | None = None,
-                path_phase=None) -> Stage:
-    """Draw the still view of a plan.
-
-    ``arms_m`` (F, M+1, 3) every arm the pictures will show (for the view cube), ``p_target`` (K, 3) the node
-    targets with their ``labels`` (K,) and ``inserted`` (K,) bool, ``p_path`` (S, 3) the tool's path, the scene
-    (``scene_vertices_m`` (V, 3) m, ``scene_faces`` (F, 3) indices), all in the base frame; ``path_phase``
-    (S,) the phase of each path point (its index in :data:`hyperik.report.plan_files.PHASES`): the approach's
-    and the retreat's stretches are drawn in their colours (:data:`hyperik.report.plots.PHASE_COLOURS`).
-    """
-    targets = None if p_target is None else np.asarray(p_target, dtype=float).reshape(-1, 3)
-    added = np.zeros(0 if targets is None else len(targets), bool) if inserted is None else np.asarray(inserted, bool)
-    path = None if p_path is None else np.asarray(p_path, dtype=float).reshape(-1, 3)
-    verts = None if scene_vertices_m is None else np.asarray(scene_vertices_m, dtype=float).reshape(-1, 3)
-    centre, half = view_cube(chain, [arms_m, targets, path], verts)
-
+def build_stage(content: StageContent) -> Stage:
+    """Draw the still view of ``content``: the scene, the tool's path (the approach's and the retreat's
+    stretches in their colours, :data:`hyperik.report.plots.PHASE_COLOURS`), the node targets and their
+    labels, in the view's box zoomed to fill the picture (:data:`FIT_MARGIN_PX`)."""
+    c = content
+    box = view_box(c.chain, [c.arms_m, c.base_m, c.p_target], c.scene_vertices_m)
+    box = replace(box, cropped="; ".join(x for x in (box.cropped, _path_beyond(c, box)) if x))
     fig = figure(*SIZE_IN, dpi=DPI)
-    ax = fig.add_axes(AXES_BOX, projection="3d")
-    if verts is not None and scene_faces is not None:
-        tri, rgba = scene_polygons(verts, np.asarray(scene_faces, dtype=int).reshape(-1, 3), centre, half,
-                                   SCENE_ALPHA)
+    ax = fig.add_axes(AXES_BOX, projection="3d", proj_type="ortho")
+    keys = []
+    if c.scene_vertices_m is not None and c.scene_faces is not None:
+        tri, rgba = scene_polygons(c.scene_vertices_m, c.scene_faces, box.centre, box.half_m, SCENE_ALPHA)
         if len(tri):
             ax.add_collection3d(Poly3DCollection(tri, facecolors=rgba, edgecolors="none", axlim_clip=True))
-    if path is not None and len(path):
-        for piece, colour in _path_pieces(path, path_phase):
-            ax.plot(*piece.T, color=colour, lw=0.9 if colour == PATH_COLOUR else 1.3, alpha=0.85, axlim_clip=True)
-    ax.plot([0], [0], [0], ls="none", marker="s", ms=7, color="0.2")
-    if targets is not None and len(targets):
-        ax.scatter(*targets.T, s=np.where(added, 45, 110), marker="*", color=TARGET_COLOUR, edgecolors="0.2",
-                   depthshade=False, zorder=6)
-    for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
-        setter(c - half, c + half)
-    ax.set_box_aspect((1, 1, 1), zoom=ZOOM)
+    if c.p_path is not None and len(c.p_path):
+        for piece, colour, name in _path_pieces(c.p_path, c.path_phase):
+            style = {"color": colour, "lw": 0.9 if colour == PATH_COLOUR else 1.3, "alpha": PATH_ALPHA}
+            ax.plot(*piece.T, **style, axlim_clip=True)
+            label = "tool path" if name == MISSION_PHASE else f"tool path, {name}"
+            if label not in (k.label for k in keys):
+                keys.append(Key(label, style))
+    if c.p_target is not None and len(c.p_target):
+        ax.scatter(*c.p_target.T, s=np.where(c.inserted, INSERTED_SIZE_PT2, TARGET_SIZE_PT2), marker="*",
+                   color=TARGET_COLOUR, edgecolors="0.2", depthshade=False, zorder=6)
+        star = {"ls": "none", "marker": "*", "color": TARGET_COLOUR, "mec": "0.2", "mew": 1.0}
+        keys.append(Key("node target (numbered)", {**star, "ms": _marker_pt(TARGET_SIZE_PT2)}))
+        if np.any(c.inserted):
+            keys.append(Key("inserted node", {**star, "ms": _marker_pt(INSERTED_SIZE_PT2)}))
+    for setter, centre, half in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), box.centre, box.half_m, strict=True):
+        setter(centre - half, centre + half)
     for set_label, text in zip((ax.set_xlabel, ax.set_ylabel, ax.set_zlabel), ("x (m)", "y (m)", "z (m)"),
                                strict=True):
         set_label(text, fontsize=8, labelpad=-3)
@@ -158,29 +241,76 @@ def build_stage(chain: Chain, arms_m: np.ndarray, p_target=None, labels: tuple[s
     for axis in (ax.xaxis, ax.yaxis, ax.zaxis):  # five ticks an axis read as well as nine, at half the cost
         axis.set_major_locator(MaxNLocator(5))
     ax.view_init(elev=ELEVATION_DEG, azim=AZIMUTH_DEG)
+    _fill_picture(fig, ax, box)
     fig.canvas.draw()
-    overlay = ()
-    artists = [] if targets is None else _node_labels(fig, ax, targets, labels, added)
-    if artists:
-        below = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
-        for artist in artists:
-            fig.draw_artist(artist)
-        overlay = _overlay(below, np.asarray(fig.canvas.buffer_rgba())[..., :3])
-    # Points per metre on the screen: the cube's projection spans about 1.8 of its side across the axes.
-    pt_per_m = ZOOM * AXES_BOX[3] * SIZE_IN[1] * 72 / (2 * half * 1.8)
-    width = float(np.clip(2 * (link_radius_m or 0.01) * pt_per_m, 1.5, 16.0))
-    return Stage(fig, ax, fig.canvas.copy_from_bbox(fig.bbox), centre, half, width, overlay)
+    overlay, label_boxes = (), np.zeros((0, 4))
+    star_px = 0.5 * _marker_pt(TARGET_SIZE_PT2) * DPI / 72
+    if c.p_target is not None:
+        artists, label_boxes = _node_labels(fig, ax, c, star_px)
+        if artists:
+            below = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+            for artist in artists:
+                fig.draw_artist(artist)
+            overlay = _overlay(below, np.asarray(fig.canvas.buffer_rgba())[..., :3])
+    width = float(np.clip(2 * (c.link_radius_m or 0.01) * _pt_per_m(ax, box), 1.5, 16.0))
+    return Stage(fig, ax, fig.canvas.copy_from_bbox(fig.bbox), box, width, overlay, tuple(keys), label_boxes,
+                 star_px)
 
 
-def _path_pieces(path: np.ndarray, phase) -> list[tuple[np.ndarray, str]]:
-    """The tool's path (S, 3) cut where its phase changes, each piece with its colour (a piece keeps the first
-    point of the next, so that they join)."""
+def _path_beyond(content: StageContent, box: ViewBox) -> str:
+    """Which phases of the tool's path run beyond the view's ``box`` (the view holds the arms the pictures
+    draw, not every point the tool passes), in words; "" where none does."""
+    if content.p_path is None or not len(content.p_path):
+        return ""
+    lo, hi = box.bounds_m
+    out = np.any((content.p_path < lo - 1e-9) | (content.p_path > hi + 1e-9), axis=1)
+    if not np.any(out):
+        return ""
+    phase = np.full(len(out), PHASES.index(MISSION_PHASE)) if content.path_phase is None else content.path_phase
+    names = [name for k, name in enumerate(PHASES) if np.any(out & (phase == k))]
+    what = " and ".join(names) if MISSION_PHASE not in names else "tool path"
+    verb = "run" if len(names) > 1 and MISSION_PHASE not in names else "runs"
+    return f"the {what} {verb} beyond the view (the animation and the 3-D view show the whole motion)"
+
+
+def _marker_pt(size_pt2: float) -> float:
+    """The marker size (pt) of a scatter point of area ``size_pt2``."""
+    return float(np.sqrt(size_pt2))
+
+
+def _fill_picture(fig, ax, box: ViewBox) -> None:
+    """One scale on the three axes (the box's aspect its sides), zoomed until the box's projection reaches
+    :data:`FIT_MARGIN_PX` from the picture's sides, below and above it (the projection is orthographic, so
+    its size is proportional to the zoom)."""
+    ax.set_box_aspect(box.half_m.copy(), zoom=1.0)  # (it scales the array it is given in place)
+    ax.apply_aspect()
+    lo, hi = box.bounds_m
+    corners = np.array(np.meshgrid(*zip(lo, hi, strict=True))).reshape(3, -1).T
+    px = on_screen(ax, corners)
+    size = px.max(axis=0) - px.min(axis=0)
+    width, height = fig.bbox.width, fig.bbox.height * VIEW_TOP
+    side, below, above = FIT_MARGIN_PX
+    zoom = min((width - 2 * side) / max(size[0], 1.0), (height - below - above) / max(size[1], 1.0))
+    ax.set_box_aspect(box.half_m.copy(), zoom=zoom)
+    ax.apply_aspect()
+
+
+def _pt_per_m(ax, box: ViewBox) -> float:
+    """Points per metre on the screen, across the line of sight (a vertical metre seen from the view's
+    elevation is foreshortened by its cosine)."""
+    ends = on_screen(ax, np.array([box.centre, box.centre + [0.0, 0.0, box.half]]))
+    return float(np.linalg.norm(ends[1] - ends[0])) / (box.half * np.cos(np.radians(ELEVATION_DEG))) * 72 / DPI
+
+
+def _path_pieces(path: np.ndarray, phase) -> list[tuple[np.ndarray, str, str]]:
+    """The tool's path (S, 3) cut where its phase changes, each piece with its colour and its phase's name (a
+    piece keeps the first point of the next, so that they join)."""
     if phase is None or len(phase) != len(path):
-        return [(path, PATH_COLOUR)]
+        return [(path, PATH_COLOUR, MISSION_PHASE)]
     phase = np.asarray(phase, dtype=int)
     cuts = np.flatnonzero(np.diff(phase)) + 1
     starts, ends = np.concatenate([[0], cuts]), np.concatenate([cuts, [len(path)]])
-    return [(path[a: min(b + 1, len(path))], PHASE_COLOURS.get(PHASES[phase[a]], PATH_COLOUR))
+    return [(path[a: min(b + 1, len(path))], PHASE_COLOURS.get(PHASES[phase[a]], PATH_COLOUR), PHASES[phase[a]])
             for a, b in zip(starts, ends, strict=True)]
 
 
@@ -198,26 +328,30 @@ def _overlay(below: np.ndarray, above: np.ndarray) -> tuple:
     return ((patch, mask, (int(cols[0]), int(rows[0]))),)
 
 
-def _node_labels(fig, ax, targets: np.ndarray, labels: tuple[str, ...], inserted: np.ndarray) -> list:
+def _node_labels(fig, ax, content: StageContent, star_px: float) -> tuple[list, np.ndarray]:
     """Text and leader-line artists of the mission's node labels (not the inserted nodes'), placed by
-    :func:`hyperik.report.view3d.place_labels` on the drawn view: none covers another or a target."""
+    :func:`hyperik.report.view3d.place_labels` on the drawn view: none covers another, a star (within
+    ``star_px`` + :data:`LABEL_GAP_PX` of a target) or the base; and the labels' boxes (L, 4) px."""
+    targets, labels, inserted = content.p_target, content.labels, content.inserted
     shown = [i for i in range(min(len(labels), len(targets))) if not inserted[i]]
     if not shown or len(shown) > MAX_LABELS:
-        return []
+        return [], np.zeros((0, 4))
     renderer = fig.canvas.get_renderer()
     texts = [fig.text(0, 0, labels[i], fontsize=8, color="0.15", transform=IdentityTransform(), ha="left",
                       va="bottom") for i in shown]
     sizes = np.array([(e.width, e.height) for e in (t.get_window_extent(renderer) for t in texts)])
     anchors = on_screen(ax, targets[shown])
-    keep_out = np.vstack([on_screen(ax, targets), on_screen(ax, np.zeros((1, 3)))])
-    box = ax.get_window_extent(renderer)
-    corners, away = place_labels(anchors, sizes, keep_out, TARGET_MARK_PX, (box.x0, box.y0, box.x1, box.y1))
+    keep_out = np.vstack([on_screen(ax, targets), on_screen(ax, content.base_m[:1])])
+    view = (0.0, 0.0, fig.bbox.width, fig.bbox.height * VIEW_TOP)
+    corners, away = place_labels(anchors, sizes, keep_out, star_px + LABEL_GAP_PX, view)
     artists = []
     for text, corner, size, anchor, off in zip(texts, corners, sizes, anchors, away, strict=True):
         text.set_position(corner)
         artists.append(text)
-        if off:  # a leader from the star to the nearest point of its label
+        if off:  # a leader from the star's edge to the nearest point of its label
             end = np.clip(anchor, corner, corner + size)
-            artists.append(fig.add_artist(Line2D([anchor[0], end[0]], [anchor[1], end[1]], lw=0.7, color="0.4",
+            gap = end - anchor
+            start = anchor + gap * min(1.0, star_px / max(float(np.linalg.norm(gap)), 1e-9))
+            artists.append(fig.add_artist(Line2D([start[0], end[0]], [start[1], end[1]], lw=0.7, color="0.4",
                                                  transform=IdentityTransform())))
-    return artists
+    return artists, np.column_stack([corners, corners + sizes])

@@ -1,5 +1,6 @@
-"""The fixed 3-D view the snapshots and the animation share: the view cube, the scene's triangles, where points
-fall on the screen and where node labels go so that none covers another.
+"""The fixed 3-D view the snapshots and the animation share: the view's box (the whole scene where it is near
+the arm, else cropped and said so), the scene's triangles, where points fall on the screen and where node
+labels go so that none covers another.
 
 Lengths in m in the base frame; screen positions in display pixels of the figure (origin bottom left).
 """
@@ -7,10 +8,12 @@ Lengths in m in the base frame; screen positions in display pixels of the figure
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from mpl_toolkits.mplot3d import proj3d
 
+from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain
 
 ELEVATION_DEG, AZIMUTH_DEG = 22.0, -58.0  # the view of every 3-D picture (and the 3-D view's start)
@@ -20,7 +23,10 @@ LIGHT = np.array([0.35, -0.45, 0.82]) / np.linalg.norm([0.35, -0.45, 0.82])
 # Where a label may go around its point, in order of preference: up right, right, down right, up, down, ...
 LABEL_DIRECTIONS = np.array([(1, 1), (1, 0), (1, -1), (0, 1), (0, -1), (-1, 1), (-1, 0), (-1, -1)], float)
 LABEL_RINGS = 6  # tries at 1, 2, ... LABEL_RINGS label heights from the point
-SCENE_REACH = 0.2  # the view shows the scene up to this share of the arm's length beyond the arm's poses
+SCENE_WHOLE_RATIO = 2.5  # a view holds the whole scene where its box is at most this many times the arm's
+SCENE_REACH = 0.2  # else the scene up to this share of the arm's length beyond the arm's poses
+MIN_SIDE = 0.2  # of the arm's length: the least side of a view
+VIEW_PAD = 0.03  # of the view's largest side, on each side of every axis
 ARM_COLOUR, NEAR_COLOUR, CLASH_COLOUR = "#2b6cb0", "#dd6b20", "#c53030"
 
 
@@ -45,21 +51,73 @@ def clearance_text(clearance_m: float, margin_m: float | None) -> str:
     return text + (f" (margin {1e3 * margin_m:.0f} mm)" if margin_m else "")
 
 
-def view_cube(chain: Chain, points: list[np.ndarray | None], scene_vertices: np.ndarray | None):
-    """Centre (3,) and half side (m) of a cube holding the base, ``points`` (arrays of (..., 3)) and the scene
-    within ``SCENE_REACH`` of the arm's length of them: near enough to see the clearance."""
-    pts = np.vstack([np.zeros((1, 3))] + [p.reshape(-1, 3) for p in points if p is not None])
+@dataclass(frozen=True)
+class ViewBox:
+    """The box a 3-D picture shows: its ``centre`` (3,) m and half sides ``half_m`` (3,) m along x, y, z (drawn
+    at one scale on all three); ``cropped`` says, in words, where the scene goes on beyond it ("" where the box
+    holds the whole scene)."""
+
+    centre: np.ndarray
+    half_m: np.ndarray
+    cropped: str = ""
+
+    def __post_init__(self) -> None:
+        for name in ("centre", "half_m"):
+            value = np.array(getattr(self, name), dtype=float).reshape(-1)
+            if value.shape != (3,) or not np.all(np.isfinite(value)):
+                raise InvalidInputError(f"{name}: expected 3 finite numbers, got {getattr(self, name)!r}")
+            value.setflags(write=False)
+            object.__setattr__(self, name, value)
+        if np.any(self.half_m <= 0):
+            raise InvalidInputError(f"half_m: must be positive, got {self.half_m}")
+
+    @property
+    def half(self) -> float:
+        """The largest half side (m): half the side of the cube around the box."""
+        return float(self.half_m.max())
+
+    @property
+    def bounds_m(self) -> np.ndarray:
+        """(2, 3) the box's least and greatest corner (m)."""
+        return np.array([self.centre - self.half_m, self.centre + self.half_m])
+
+
+def view_box(chain: Chain, points: list[np.ndarray | None], scene_vertices: np.ndarray | None) -> ViewBox:
+    """The box holding ``points`` (arrays of (..., 3): the base, the arms, the targets, the tool path) and the
+    scene: the whole scene where its box is at most ``SCENE_WHOLE_RATIO`` times the side of the points' box,
+    else the scene within ``SCENE_REACH`` of the arm's length of the points, with the ``cropped`` words."""
+    pts = np.vstack([p.reshape(-1, 3) for p in points if p is not None] or [np.zeros((1, 3))])
     pts = pts[np.all(np.isfinite(pts), axis=1)]
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    lo, hi = (pts.min(axis=0), pts.max(axis=0)) if len(pts) else (np.zeros(3), np.zeros(3))
+    cropped = ""
     if scene_vertices is not None and len(scene_vertices):
-        reach = SCENE_REACH * chain.total_length_m
-        s_lo = np.maximum(scene_vertices.min(axis=0), lo - reach)
-        s_hi = np.minimum(scene_vertices.max(axis=0), hi + reach)
-        if np.all(s_hi >= s_lo):
+        s_lo, s_hi = scene_vertices.min(axis=0), scene_vertices.max(axis=0)
+        side = max(float(np.max(hi - lo)), MIN_SIDE * chain.total_length_m)
+        if float(np.max(np.maximum(hi, s_hi) - np.minimum(lo, s_lo))) > SCENE_WHOLE_RATIO * side:
+            reach = SCENE_REACH * chain.total_length_m
+            c_lo, c_hi = np.maximum(s_lo, lo - reach), np.minimum(s_hi, hi + reach)
+            if np.all(c_hi >= c_lo):
+                lo, hi = np.minimum(lo, c_lo), np.maximum(hi, c_hi)
+            cropped = _cropped_words(s_lo, s_hi, lo, hi)
+        else:
             lo, hi = np.minimum(lo, s_lo), np.maximum(hi, s_hi)
-    centre = 0.5 * (lo + hi)
-    half = 0.5 * max(float(np.max(hi - lo)), 0.2 * chain.total_length_m) * 1.08
-    return centre, half
+    side = max(float(np.max(hi - lo)), MIN_SIDE * chain.total_length_m)
+    half = np.maximum(0.5 * (hi - lo), 0.5 * MIN_SIDE * chain.total_length_m) + VIEW_PAD * side
+    return ViewBox(0.5 * (lo + hi), half, cropped)
+
+
+def _cropped_words(scene_lo: np.ndarray, scene_hi: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> str:
+    """Where the scene (its box ``scene_lo``..``scene_hi``) goes on beyond the view's ``lo``..``hi``, in words."""
+    axes = [f"{name} {a:.2f} to {b:.2f} m" for name, a, b, va, vb in zip("xyz", scene_lo, scene_hi, lo, hi)
+            if a < va - 1e-9 or b > vb + 1e-9]
+    shown = ", ".join(f"{name} {a:.2f} to {b:.2f} m" for name, a, b in zip("xyz", lo, hi))
+    return f"view cropped to the arm's surroundings ({shown}); the scene spans {', '.join(axes)}" if axes else ""
+
+
+def view_cube(chain: Chain, points: list[np.ndarray | None], scene_vertices: np.ndarray | None):
+    """Centre (3,) and half side (m) of the cube around :func:`view_box`."""
+    box = view_box(chain, points, scene_vertices)
+    return box.centre, box.half
 
 
 def scene_polygons(vertices: np.ndarray, faces: np.ndarray, centre: np.ndarray, half: float, alpha: float,
