@@ -47,7 +47,9 @@ PICTURES = (*TIME_PLOTS, SNAPSHOTS)
 # a quiet machine (benchmarks/plan_time.py, report medians of 3; the example missions with their approach and
 # retreat): truss / circle / thread 1.08 / 1.45 / 1.57 s with the snapshots here, 1.13 / 1.42 / 1.39 s with
 # them in the child.  (At load 6, with the missions as they were before their approach and retreat, the
-# snapshots here made this process wait less: 0.04-0.09 s against 0.13-0.43 s.)
+# snapshots here made this process wait less: 0.04-0.09 s against 0.13-0.43 s.)  Since the snapshots draw a
+# still view of their own (the nodes' arms, where the animation's holds the whole motion), the truss report
+# takes 0.77 s of CPU here and 0.88 s in the child (medians of 4, load 9.5), against 0.70 and 0.68 s before.
 CHILD_PICTURES: tuple[str, ...] = (SNAPSHOTS,)
 
 
@@ -115,6 +117,9 @@ def _build_report(plan_dir: Path, animation: bool) -> list[Path]:
     samples = plan.trajectory.samples
     rows = frame_rows(plan.trajectory.t_s) if samples else []
     animate = animation and samples > 0
+    # The animation's still view of the whole motion, drawn here, before the fork: the child starts with
+    # matplotlib's 3-D drawing warm (its first still view costs 0.35 s of CPU, a second one 0.1 s).
+    stage = plan_stage(plan, rows) if animate else None
 
     def encoded(files: tuple[str, ...]) -> dict[str, bytes]:
         pictures = time_plots(plan, tuple(file for file in files if file != SNAPSHOTS))
@@ -123,8 +128,7 @@ def _build_report(plan_dir: Path, animation: bool) -> list[Path]:
         return {file: encode_png(rgb) for file, rgb in pictures.items()}
 
     def in_child() -> tuple[dict[str, bytes], tuple[str, bytes] | None]:
-        # the animation's still view holds the whole motion; the snapshots' (drawn after) the nodes alone
-        clip = encode_animation(plan, list(render_frames(plan, rows, plan_stage(plan, rows)))) if animate else None
+        clip = encode_animation(plan, list(render_frames(plan, rows, stage))) if animate else None
         return encoded(CHILD_PICTURES), clip
 
     job = forked.start(in_child)
