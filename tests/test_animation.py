@@ -224,8 +224,9 @@ def test_labels_of_points_close_together_do_not_cover_each_other_or_the_points()
     corners, away = place_labels(anchors, sizes, anchors, 6.0, (0.0, 0.0, 640.0, 560.0))
     boxes = np.column_stack([corners, corners + sizes])
     marks = np.column_stack([anchors - 6.0, anchors + 6.0])
+    apart = boxes + [-2.9, -2.9, 2.9, 2.9]  # two labels keep 3 px apart
     for i, a in enumerate(boxes):
-        assert all(_disjoint(a, b) for b in boxes[i + 1:]), boxes
+        assert all(_disjoint(a, b) for b in apart[i + 1:]), boxes
         assert all(_disjoint(a, m) for m in marks), (a, marks)
         assert 0 <= a[0] and a[2] <= 640 and 0 <= a[1] and a[3] <= 560
     assert away[:10].any() and not away[10]  # some crowded ones stand off (with leaders), the lone one does not

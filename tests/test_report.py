@@ -501,9 +501,10 @@ def test_snapshots_are_large_and_show_the_truss_and_every_axis_label(tmp_path):
     for axis, ticks in zip(axes, drawn, strict=True):
         texts = [axis.label] + [tick.label1 for tick in ticks if tick.label1.get_text()]
         assert len(texts) >= 3
-        for text in texts:
-            box = text.get_window_extent(renderer)
+        boxes = [text.get_window_extent(renderer) for text in texts]
+        for text, box in zip(texts, boxes, strict=True):
             assert 0 <= box.x0 and box.x1 <= view[0] and 0 <= box.y0 and box.y1 <= view[1], (text, box)
+        assert not any(boxes[0].overlaps(box) for box in boxes[1:]), (axis.label, boxes)  # off its ticks
 
 
 TRANSFERS = {

@@ -58,6 +58,7 @@ TARGET_SIZE_PT2, INSERTED_SIZE_PT2 = 110.0, 45.0  # the stars' areas (matplotlib
 MAX_LABELS = 30
 LABEL_GAP_PX = 3.0  # between a label and the edge of any star
 BASE_COLOUR = "0.2"
+LABEL_PAD = (3, 3, -3)  # of the x, y, z axis labels: x's and y's off their tick labels, z's inside the picture
 
 
 @dataclass(frozen=True)
@@ -233,9 +234,9 @@ def build_stage(content: StageContent) -> Stage:
             keys.append(Key("inserted node", {**star, "ms": _marker_pt(INSERTED_SIZE_PT2)}))
     for setter, centre, half in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), box.centre, box.half_m, strict=True):
         setter(centre - half, centre + half)
-    for set_label, text in zip((ax.set_xlabel, ax.set_ylabel, ax.set_zlabel), ("x (m)", "y (m)", "z (m)"),
-                               strict=True):
-        set_label(text, fontsize=8, labelpad=-3)
+    for set_label, text, pad in zip((ax.set_xlabel, ax.set_ylabel, ax.set_zlabel), ("x (m)", "y (m)", "z (m)"),
+                                    LABEL_PAD, strict=True):
+        set_label(text, fontsize=8, labelpad=pad)
     ax.tick_params(labelsize=7, pad=-2)
     ax.zaxis.set_tick_params(pad=2)  # (at -2 the tick mark covers a minus sign)
     for axis in (ax.xaxis, ax.yaxis, ax.zaxis):  # five ticks an axis read as well as nine, at half the cost

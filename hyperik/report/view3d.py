@@ -23,6 +23,7 @@ LIGHT = np.array([0.35, -0.45, 0.82]) / np.linalg.norm([0.35, -0.45, 0.82])
 # Where a label may go around its point, in order of preference: up right, right, down right, up, down, ...
 LABEL_DIRECTIONS = np.array([(1, 1), (1, 0), (1, -1), (0, 1), (0, -1), (-1, 1), (-1, 0), (-1, -1)], float)
 LABEL_RINGS = 6  # tries at 1, 2, ... LABEL_RINGS label heights from the point
+LABEL_SPACING_PX = 3.0  # kept between two labels, so that "4" and "0" side by side do not read "40"
 SCENE_WHOLE_RATIO = 2.5  # a view holds the whole scene where its box is at most this many times the arm's
 SCENE_REACH = 0.2  # else the scene up to this share of the arm's length beyond the arm's poses
 MIN_SIDE = 0.2  # of the arm's length: the least side of a view
@@ -151,9 +152,9 @@ def place_labels(anchors_px: np.ndarray, sizes_px: np.ndarray, keep_out_px: np.n
 
     ``anchors_px`` (K, 2) the points labelled, ``sizes_px`` (K, 2) the labels' widths and heights,
     ``keep_out_px`` (P, 2) the markers no label may cover (within ``keep_out_radius_px``), ``bounds_px``
-    (x0, y0, x1, y1) the picture.  Each label in turn takes the first free place of ``LABEL_DIRECTIONS``
-    around its point, one label height away, then two, ... (``LABEL_RINGS``); where none is free, the place
-    that overlaps least.  Returns the labels' lower-left corners (K, 2) and whether each stands off its point
+    (x0, y0, x1, y1) the picture; two labels keep ``LABEL_SPACING_PX`` apart.  Each label in turn takes the
+    first free place of ``LABEL_DIRECTIONS`` around its point, one label height away, then two, ...
+    (``LABEL_RINGS``); where none is free, the place that overlaps least.  Returns the labels' lower-left corners (K, 2) and whether each stands off its point
     (K,) bool: those get a leader line.
     """
     anchors = np.asarray(anchors_px, dtype=float).reshape(-1, 2)
@@ -177,7 +178,7 @@ def place_labels(anchors_px: np.ndarray, sizes_px: np.ndarray, keep_out_px: np.n
             if best_cost == 0:
                 break
         box, ring = best
-        placed.append(box)
+        placed.append(box + [-LABEL_SPACING_PX, -LABEL_SPACING_PX, LABEL_SPACING_PX, LABEL_SPACING_PX])
         corners[k] = box[:2]
         away[k] = ring > 1
     return corners, away
