@@ -381,14 +381,14 @@ def test_report_renders_in_headless_chromium(built, tmp_path):
     assert_real_image(img, min_colours=50)
 
 
-def _layout_in_chromium(folder, probe_script: str, tmp_path) -> dict:
+def _layout_in_chromium(folder, probe_script: str, tmp_path, width_px: int = 1400) -> dict:
     """The JSON a probe script leaves in the body's data-layout attribute, once report.html of ``folder`` with
-    the script added has loaded in headless Chromium in a 1400 x 1200 px window."""
+    the script added has loaded in headless Chromium in a window ``width_px`` x 1200 px."""
     probe = folder / "probe.html"
     probe.write_text((folder / "report.html").read_text().replace("</body>", probe_script + "</body>"))
     cmd = [_browser(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
            "--disable-background-networking", "--disable-component-update", "--disable-sync",
-           f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1400,1200", "--dump-dom", probe.as_uri()]
+           f"--user-data-dir={tmp_path / 'profile'}", f"--window-size={width_px},1200", "--dump-dom", probe.as_uri()]
     proc = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=120)
     found = re.search(r'data-layout="([^"]*)"', proc.stdout)
     assert found is not None, proc.stderr[-2000:]
@@ -539,7 +539,7 @@ def test_the_summary_shows_the_phases_as_a_table_a_row_each(tmp_path):
     assert all(len(row) == len(head) for row in rows)
     column = {name: [row[i] for row in rows] for i, name in enumerate(head)}
     assert column["rows"] == ["0–336", "337–455", "456–840"]
-    assert column["first row t (s)"] == ["0.000", "14.368", "20.185"]
+    assert column["t of the rows (s)"] == ["0.000–14.350", "14.368–20.135", "20.185–36.502"]
     assert column["duration (s)"] == ["14.368", "5.767", "–"]  # the transfer's own; the mission's from its rows
     assert column["planner"] == ["guided", "–", "rrtconnect"] and column["waypoints"] == ["8", "–", "0"]
     assert column["path length (rad)"][0] == "4.559"
@@ -555,31 +555,40 @@ def test_the_summary_shows_the_phases_as_a_table_a_row_each(tmp_path):
 
 
 @pytest.mark.skipif(_browser() is None, reason="no chromium, chromium-browser or google-chrome on PATH")
-def test_the_phases_table_reads_as_a_table_in_chromium(tmp_path):
+@pytest.mark.parametrize("width_px", [1400, 1100])
+def test_the_phases_table_reads_as_a_table_in_chromium(tmp_path, width_px):
     folder = make_plan(tmp_path / "box", summary_extra=TRANSFERS)
     build_report(folder, animation=False)
     script = """<script>
 window.addEventListener("load", function () {
   var table = document.querySelector("table.summary table.phases"), main = document.querySelector("main");
+  var box = table.parentElement;
+  function split(cell) {  // the words of a cell broken over two lines (such a word has two boxes)
+    var text = cell.firstChild, out = [], at = 0;
+    if (!text) { return out; }
+    cell.textContent.split(" ").forEach(function (word) {
+      var range = document.createRange();
+      range.setStart(text, at); range.setEnd(text, at + word.length); at += word.length + 1;
+      if (range.getClientRects().length > 1) { out.push(word); }
+    });
+    return out;
+  }
   var rows = Array.prototype.map.call(table.querySelectorAll(":scope > tbody > tr"), function (tr) {
     return Array.prototype.map.call(tr.children, function (td) {
       var r = td.getBoundingClientRect();
-      return {text: td.textContent, top: r.top, left: r.left, hidden: td.scrollWidth > td.clientWidth + 1};
+      return {text: td.textContent, top: r.top, left: r.left, hidden: td.scrollWidth > td.clientWidth + 1,
+              split: split(td)};
     });
   });
   var heads = Array.prototype.map.call(table.querySelectorAll(":scope > thead th"), function (th) {
-    var text = th.firstChild, split = [], at = 0;
-    th.textContent.split(" ").forEach(function (word) {  // a word broken over two lines has two boxes
-      var range = document.createRange();
-      range.setStart(text, at); range.setEnd(text, at + word.length); at += word.length + 1;
-      if (range.getClientRects().length > 1) { split.push(word); }
-    });
-    return {left: th.getBoundingClientRect().left, split: split}; });
+    return {left: th.getBoundingClientRect().left, split: split(th)}; });
   document.body.setAttribute("data-layout", JSON.stringify({rows: rows, heads: heads,
-    right: table.getBoundingClientRect().right, mainRight: main.getBoundingClientRect().right}));
+    right: box.getBoundingClientRect().right, mainRight: main.getBoundingClientRect().right,
+    scrolls: box.scrollWidth > box.clientWidth, page: document.documentElement.scrollWidth,
+    viewport: window.innerWidth}));
 });
 </script>"""
-    layout = _layout_in_chromium(folder, script, tmp_path)
+    layout = _layout_in_chromium(folder, script, tmp_path, width_px)
     rows = layout["rows"]
     assert [row[0]["text"] for row in rows] == ["approach", "mission", "retreat"]
     tops = [row[0]["top"] for row in rows]
@@ -587,5 +596,9 @@ window.addEventListener("load", function () {
     for row in rows:
         assert [round(cell["left"]) for cell in row] == [round(h["left"]) for h in layout["heads"]]  # in columns
         assert not any(cell["hidden"] for cell in row), row
-    assert layout["right"] <= layout["mainRight"] + 0.5, layout  # the table fits the page
+        assert not [cell["split"] for cell in row if cell["split"]], row  # no cell breaks a word
+    assert layout["right"] <= layout["mainRight"] + 0.5, layout  # the table's box fits the page ...
+    assert layout["page"] <= layout["viewport"], layout  # ... which does not scroll sideways
+    if width_px >= 1400:
+        assert not layout["scrolls"], layout  # whole in a window of 1400 px; narrower, it scrolls in its box
     assert not [h["split"] for h in layout["heads"] if h["split"]], layout["heads"]  # no heading breaks a word

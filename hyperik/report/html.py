@@ -49,7 +49,7 @@ table.summary { width: 100%; table-layout: fixed; }
 table.summary td:first-child { width: 17em; text-align: left; color: #4a5263; }
 table.summary td.l { white-space: normal; overflow-wrap: anywhere; }
 table.phases { margin: 2px 0; table-layout: auto; }
-table.phases th, table.phases td { overflow-wrap: normal; }
+table.summary table.phases th, table.summary table.phases td { overflow-wrap: normal; }
 table.phases th { white-space: normal; vertical-align: bottom; }
 table.summary table.phases td:first-child { width: auto; color: inherit; }
 table.phases td.note { white-space: normal; text-align: left; }
@@ -112,8 +112,8 @@ def _cell(value: float, scale: float = 1.0, fmt: str = ".4g") -> str:
     return format(value * scale, fmt)
 
 
-PHASE_COLUMNS = ("phase", "rows", "first row t (s)", "last row t (s)", "duration (s)", "planner", "seed",
-                 "path length (rad)", "before shortening (rad)", "waypoints", "note")
+PHASE_COLUMNS = ("phase", "rows", "t of the rows (s)", "duration (s)", "planner", "seed", "path length (rad)",
+                 "before shortening (rad)", "waypoints", "note")
 # The summary keys of a transfer shown in their own columns of the phases table (the rest go to its note).
 _TRANSFER_CELLS = ("planner", "seed", "path_length_rad", "raw_path_length_rad", "waypoints")
 
@@ -139,14 +139,15 @@ def _phase_table(summary: dict) -> str:
                 if key not in (*_TRANSFER_CELLS, "duration_s", "found") and value is not None]
         if transfer.get("found") is False:
             note.insert(0, "not found")
-        cells = [f"{first}–{last}" if _numbers(first, last) else "–", _cell(start, fmt=".3f"), _cell(end, fmt=".3f"),
-                 _cell(duration, fmt=".3f"), *[_transfer_cell(key, transfer.get(key)) for key in _TRANSFER_CELLS]]
+        times = f"{_cell(start, fmt='.3f')}–{_cell(end, fmt='.3f')}" if _numbers(start, end) else "–"
+        cells = [f"{first}–{last}" if _numbers(first, last) else "–", times, _cell(duration, fmt=".3f"), *[_transfer_cell(key, transfer.get(key)) for key in _TRANSFER_CELLS]]
         bad = ' class="bad"' if transfer.get("found") is False else ""
         body.append(f'<tr{bad}><td class="l">{escape(str(name))}</td>' + "".join(f"<td>{escape(c)}</td>" for c in cells)
                     + f'<td class="note">{escape("; ".join(note))}</td></tr>')
     head = "".join(f'<th class="l">{escape(c)}</th>' if c in ("phase", "note") else f"<th>{escape(c)}</th>"
                    for c in PHASE_COLUMNS)
-    return f'<table class="phases"><thead><tr>{head}</tr></thead><tbody>{"".join(body)}</tbody></table>'
+    return (f'<div class="scroll"><table class="phases"><thead><tr>{head}</tr></thead><tbody>{"".join(body)}'
+            "</tbody></table></div>")
 
 
 def _numbers(*values) -> bool:
