@@ -17,7 +17,8 @@ from hyperik.report import build_report, read_plan
 from hyperik.report.html import format_value
 from hyperik.report.plots import NodeMarks, plot_clearance, plot_joints
 from hyperik.report.png import encode_png, png_bytes
-from hyperik.report.snapshots import plot_snapshots
+from hyperik.report.snapshots import NodeViews, node_views, plot_snapshots
+from hyperik.report.stage import VIEW_TOP, StageContent, build_stage
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 IMAGES = ("joints.png", "end_effector.png", "clearance.png", "velocity.png", "snapshots.png")
@@ -320,8 +321,12 @@ def test_png_size_guard_uses_a_palette_then_lowers_the_resolution():
 def test_plot_functions_check_shapes():
     with pytest.raises(InvalidInputError, match="q_rad"):
         plot_joints(np.arange(5.0), np.zeros((4, 12)))
-    with pytest.raises(InvalidInputError, match="node_q_rad"):
-        plot_snapshots(Chain(12, 0.1), np.zeros((2, 10)))
+    with pytest.raises(InvalidInputError, match="p_target"):
+        NodeViews(np.zeros((2, 7, 3)), np.zeros((2, 3)), np.zeros((3, 3)), np.zeros((2, 3)), ("0", "1"),
+                  np.zeros(2), np.zeros(2, bool), np.zeros(2))
+    with pytest.raises(InvalidInputError, match="labels"):
+        NodeViews(np.zeros((2, 7, 3)), np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3)), ("0",),
+                  np.zeros(2), np.zeros(2, bool), np.zeros(2))
     with pytest.raises(InvalidInputError, match="labels"):
         NodeMarks(np.arange(3.0), ("a", "b"))
 
@@ -331,14 +336,27 @@ def test_snapshots_of_a_large_scene_stay_small(tmp_path):
     q = np.radians(np.random.default_rng(1).uniform(-30, 30, (14, 20)))
     sphere = trimesh.creation.icosphere(subdivisions=5, radius=0.4)  # 20480 faces
     sphere.apply_translation([1.0, 0.5, 0.0])
-    picture = plot_snapshots(chain, q, tuple(str(i) for i in range(14)), np.arange(14.0), 0.0225,
-                             sphere.vertices, sphere.faces)
+    views = views_of(chain, q, 0.0225)
+    stage = build_stage(StageContent(chain, views.arms_m, p_target=views.p_target, labels=views.labels,
+                                     scene_vertices_m=sphere.vertices, scene_faces=sphere.faces,
+                                     link_radius_m=0.0225))
+    picture = plot_snapshots(views, stage)
     data = encode_png(picture.rgb)
     assert len(data) < 300_000
     path = tmp_path / "s.png"
     path.write_bytes(data)
     assert_real_image(path)
     assert "12 of 14 nodes" in picture.title
+
+
+def views_of(chain: Chain, q_rad: np.ndarray, radius_m: float, margin_m: float | None = None) -> NodeViews:
+    """The nodes of joint vectors ``q_rad`` (K, n) as the snapshots show them: each targets its own tool pose,
+    at t = 0, 1, 2, ... s, with its clearance unknown."""
+    pose = forward_kinematics(chain, q_rad)
+    k = len(q_rad)
+    return NodeViews(pose.p_base_points, np.zeros((k, 3)), pose.p_base_tip, pose.k_base_tip,
+                     tuple(str(i) for i in range(k)), np.arange(float(k)), np.zeros(k, bool), np.full(k, np.nan),
+                     margin_m)
 
 
 def _browser():
@@ -361,6 +379,20 @@ def test_report_renders_in_headless_chromium(built, tmp_path):
     img = matplotlib.image.imread(shot)
     assert img.shape[:2] == (2000, 1200)
     assert_real_image(img, min_colours=50)
+
+
+def _layout_in_chromium(folder, probe_script: str, tmp_path, width_px: int = 1400) -> dict:
+    """The JSON a probe script leaves in the body's data-layout attribute, once report.html of ``folder`` with
+    the script added has loaded in headless Chromium in a window ``width_px`` x 1200 px."""
+    probe = folder / "probe.html"
+    probe.write_text((folder / "report.html").read_text().replace("</body>", probe_script + "</body>"))
+    cmd = [_browser(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+           "--disable-background-networking", "--disable-component-update", "--disable-sync",
+           f"--user-data-dir={tmp_path / 'profile'}", f"--window-size={width_px},1200", "--dump-dom", probe.as_uri()]
+    proc = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=120)
+    found = re.search(r'data-layout="([^"]*)"', proc.stdout)
+    assert found is not None, proc.stderr[-2000:]
+    return json.loads(found.group(1).replace("&quot;", '"').replace("&amp;", "&"))
 
 
 LAYOUT_PROBE = """<script>
@@ -401,15 +433,7 @@ def test_report_fits_a_1400_px_window_and_wide_tables_keep_their_first_column(tm
                    "target nearer the base or turn its direction, or give another rho target")
     write_csv(folder / "nodes.csv", rows[0], rows[1:])
     build_report(folder, animation=False)
-    probe = folder / "probe.html"
-    probe.write_text((folder / "report.html").read_text().replace("</body>", LAYOUT_PROBE + "</body>"))
-    cmd = [_browser(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-           "--disable-background-networking", "--disable-component-update", "--disable-sync",
-           f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1400,1200", "--dump-dom", probe.as_uri()]
-    proc = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=120)
-    found = re.search(r'data-layout="([^"]*)"', proc.stdout)
-    assert found is not None, proc.stderr[-2000:]
-    layout = json.loads(found.group(1).replace("&quot;", '"').replace("&amp;", "&"))
+    layout = _layout_in_chromium(folder, LAYOUT_PROBE, tmp_path)
     assert layout["viewport"] == 1400
     assert layout["page"] <= layout["viewport"], layout  # no sideways scroll of the page
     assert layout["summaryRight"] <= layout["mainRight"] + 0.5, layout  # the summary fits the page ...
@@ -460,18 +484,121 @@ def test_snapshots_are_large_and_show_the_truss_and_every_axis_label(tmp_path):
     from hyperik.report.stage import plan_stage
 
     plan = read_plan(truss_plan(tmp_path / "truss"))
-    nodes = plan.nodes
     stage = plan_stage(plan, np.arange(plan.trajectory.samples)[::40])
-    picture = plot_snapshots(plan.chain, nodes.q_rad, nodes.label, nodes.t_s, plan.number("link_radius_m"),
-                             plan.scene.vertices, plan.scene.faces, nodes.p_target, plan.trajectory.p_base_tip,
-                             k_target=nodes.k_target, clearance_m=nodes.clearance_m, margin_m=0.01, stage=stage)
+    picture = plot_snapshots(node_views(plan), stage)
     height, width, _ = picture.rgb.shape
-    assert width >= 1200 and height >= 1100  # four panels of 640 x 560 px and the heading
+    assert width >= 1200 and height >= 800  # four panels 640 px wide (their empty rows cut) and the heading
     # the truss is drawn opaque enough to see: many pixels of its steel grey, darker than the axes' panes
     rgb = picture.rgb.reshape(-1, 3).astype(float) / 255
     grey = (np.ptp(rgb, axis=1) < 0.2) & (rgb.mean(axis=1) < 0.75) & (rgb[:, 2] > rgb[:, 0])
     assert grey.mean() > 0.01, grey.mean()
-    # every tick label and axis label of the 3-D view lies inside its panel
+    # every tick label and axis label of the 3-D view lies inside its panel, below the panel's heading
     renderer = stage.fig.canvas.get_renderer()
-    box, panel = stage.ax.get_tightbbox(renderer), stage.fig.bbox
-    assert panel.x0 <= box.x0 and box.x1 <= panel.x1 and panel.y0 <= box.y0 and box.y1 <= panel.y1, (box, panel)
+    view = stage.fig.bbox.width, stage.fig.bbox.height * VIEW_TOP
+    axes = (stage.ax.xaxis, stage.ax.yaxis, stage.ax.zaxis)
+    drawn = [axis._update_ticks() for axis in axes]  # the ticks each axis draws (those within its limits) ...
+    stage.fig.canvas.draw()  # ... where its draw puts them
+    for axis, ticks in zip(axes, drawn, strict=True):
+        texts = [axis.label] + [tick.label1 for tick in ticks if tick.label1.get_text()]
+        assert len(texts) >= 3
+        boxes = [text.get_window_extent(renderer) for text in texts]
+        for text, box in zip(texts, boxes, strict=True):
+            assert 0 <= box.x0 and box.x1 <= view[0] and 0 <= box.y0 and box.y1 <= view[1], (text, box)
+        assert not any(boxes[0].overlaps(box) for box in boxes[1:]), (axis.label, boxes)  # off its ticks
+
+
+TRANSFERS = {
+    "phases": [{"phase": "approach", "first_row": 0, "last_row": 336, "start_s": 0.0, "end_s": 14.35},
+               {"phase": "mission", "first_row": 337, "last_row": 455, "start_s": 14.3676, "end_s": 20.135},
+               {"phase": "retreat", "first_row": 456, "last_row": 840, "start_s": 20.185, "end_s": 36.5015}],
+    "approach": {"found": True, "planner": "guided", "seed": 0, "duration_s": 14.3676, "path_length_rad": 4.5592,
+                 "raw_path_length_rad": 7.0493, "waypoints": 8, "reason": None},
+    "retreat": {"found": False, "planner": "rrtconnect", "seed": 0, "duration_s": None, "path_length_rad": None,
+                "raw_path_length_rad": None, "waypoints": 0, "reason": "no clear path within 10 s",
+                "blocked_joints_deg": [1.5, -2.0]},
+}
+
+
+def _phase_rows(html: str) -> tuple[list[str], list[list[str]]]:
+    table = html.split('<table class="phases">')[1].split("</table>")[0]
+    head = re.findall(r"<th[^>]*>(.*?)</th>", table)
+    rows = [re.findall(r"<td[^>]*>(.*?)</td>", row) for row in re.findall(r"<tr[^>]*>(.*?)</tr>",
+                                                                           table.split("<tbody>")[1])]
+    return head, rows
+
+
+def test_the_summary_shows_the_phases_as_a_table_a_row_each(tmp_path):
+    from dataclasses import replace
+
+    from hyperik.report.html import render_report
+
+    plan = read_plan(make_plan(tmp_path / "box"))
+    html = render_report(replace(plan, summary={**plan.summary, **TRANSFERS}), {})
+    head, rows = _phase_rows(html)
+    assert [row[0] for row in rows] == ["approach", "mission", "retreat"]
+    assert all(len(row) == len(head) for row in rows)
+    column = {name: [row[i] for row in rows] for i, name in enumerate(head)}
+    assert column["rows"] == ["0–336", "337–455", "456–840"]
+    assert column["t of the rows (s)"] == ["0.000–14.350", "14.368–20.135", "20.185–36.502"]
+    assert column["duration (s)"] == ["14.368", "5.767", "–"]  # the transfer's own; the mission's from its rows
+    assert column["planner"] == ["guided", "–", "rrtconnect"] and column["waypoints"] == ["8", "–", "0"]
+    assert column["path length (rad)"][0] == "4.559"
+    assert column["note"][0] == "" and column["note"][2].startswith("not found; no clear path within 10 s")
+    assert "blocked_joints_deg" in column["note"][2]
+    assert html.count('<tr class="bad"><td class="l">retreat') == 1
+    # the phases and the transfers are not shown again as flattened dicts
+    summary = html.split('<table class="summary">')[1].split('<table class="phases">')[0]
+    assert "<td>approach</td>" not in html and "<td>retreat</td>" not in html
+    assert "{" not in summary and "phase: approach" not in html and "first_row" not in html
+    # a plan with no phases and no transfers has no such table
+    assert '<table class="phases">' not in render_report(plan, {})
+
+
+@pytest.mark.skipif(_browser() is None, reason="no chromium, chromium-browser or google-chrome on PATH")
+@pytest.mark.parametrize("width_px", [1400, 1100])
+def test_the_phases_table_reads_as_a_table_in_chromium(tmp_path, width_px):
+    folder = make_plan(tmp_path / "box", summary_extra=TRANSFERS)
+    build_report(folder, animation=False)
+    script = """<script>
+window.addEventListener("load", function () {
+  var table = document.querySelector("table.summary table.phases"), main = document.querySelector("main");
+  var box = table.parentElement;
+  function split(cell) {  // the words of a cell broken over two lines (such a word has two boxes)
+    var text = cell.firstChild, out = [], at = 0;
+    if (!text) { return out; }
+    cell.textContent.split(" ").forEach(function (word) {
+      var range = document.createRange();
+      range.setStart(text, at); range.setEnd(text, at + word.length); at += word.length + 1;
+      if (range.getClientRects().length > 1) { out.push(word); }
+    });
+    return out;
+  }
+  var rows = Array.prototype.map.call(table.querySelectorAll(":scope > tbody > tr"), function (tr) {
+    return Array.prototype.map.call(tr.children, function (td) {
+      var r = td.getBoundingClientRect();
+      return {text: td.textContent, top: r.top, left: r.left, hidden: td.scrollWidth > td.clientWidth + 1,
+              split: split(td)};
+    });
+  });
+  var heads = Array.prototype.map.call(table.querySelectorAll(":scope > thead th"), function (th) {
+    return {left: th.getBoundingClientRect().left, split: split(th)}; });
+  document.body.setAttribute("data-layout", JSON.stringify({rows: rows, heads: heads,
+    right: box.getBoundingClientRect().right, mainRight: main.getBoundingClientRect().right,
+    scrolls: box.scrollWidth > box.clientWidth, page: document.documentElement.scrollWidth,
+    viewport: window.innerWidth}));
+});
+</script>"""
+    layout = _layout_in_chromium(folder, script, tmp_path, width_px)
+    rows = layout["rows"]
+    assert [row[0]["text"] for row in rows] == ["approach", "mission", "retreat"]
+    tops = [row[0]["top"] for row in rows]
+    assert tops == sorted(tops) and len(set(tops)) == 3  # one below the other: rows, not one line
+    for row in rows:
+        assert [round(cell["left"]) for cell in row] == [round(h["left"]) for h in layout["heads"]]  # in columns
+        assert not any(cell["hidden"] for cell in row), row
+        assert not [cell["split"] for cell in row if cell["split"]], row  # no cell breaks a word
+    assert layout["right"] <= layout["mainRight"] + 0.5, layout  # the table's box fits the page ...
+    assert layout["page"] <= layout["viewport"], layout  # ... which does not scroll sideways
+    if width_px >= 1400:
+        assert not layout["scrolls"], layout  # whole in a window of 1400 px; narrower, it scrolls in its box
+    assert not [h["split"] for h in layout["heads"] if h["split"]], layout["heads"]  # no heading breaks a word

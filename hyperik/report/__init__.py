@@ -16,6 +16,7 @@ import numpy as np
 
 from hyperik import forked
 from hyperik.atomic import atomic_directory, atomic_write_bytes
+from hyperik.clearance.capsules import own_links_ceiling_m
 from hyperik.heap import frozen_heap
 from hyperik.report import floating
 from hyperik.report.animation import (
@@ -29,7 +30,7 @@ from hyperik.report.html import render_report
 from hyperik.report.plan_files import PlanFiles, read_plan
 from hyperik.report.plots import NodeMarks, plot_clearance, plot_end_effector, plot_joints, plot_velocity
 from hyperik.report.png import encode_png, rendered
-from hyperik.report.snapshots import plot_snapshots
+from hyperik.report.snapshots import node_views, plot_snapshots
 from hyperik.report.stage import Stage, plan_stage
 from hyperik.report.viewer import viewer_html
 
@@ -46,7 +47,9 @@ PICTURES = (*TIME_PLOTS, SNAPSHOTS)
 # a quiet machine (benchmarks/plan_time.py, report medians of 3; the example missions with their approach and
 # retreat): truss / circle / thread 1.08 / 1.45 / 1.57 s with the snapshots here, 1.13 / 1.42 / 1.39 s with
 # them in the child.  (At load 6, with the missions as they were before their approach and retreat, the
-# snapshots here made this process wait less: 0.04-0.09 s against 0.13-0.43 s.)
+# snapshots here made this process wait less: 0.04-0.09 s against 0.13-0.43 s.)  Since the snapshots draw a
+# still view of their own (the nodes' arms, where the animation's holds the whole motion), the truss report
+# takes 0.77 s of CPU here and 0.88 s in the child (medians of 4, load 9.5), against 0.70 and 0.68 s before.
 CHILD_PICTURES: tuple[str, ...] = (SNAPSHOTS,)
 
 
@@ -63,6 +66,7 @@ def time_plots(plan: PlanFiles, files: tuple[str, ...] = TIME_PLOTS) -> dict[str
                                                       title=f"End point and end direction: {name}"),
         "clearance.png": lambda: plot_clearance(traj.t_s, traj.clearance_m, plan.number("clearance_margin_m"),
                                                 marks, nodes.clearance_m, nodes.default_clearance_m,
+                                                _own_links_ceiling_m(plan),
                                                 title=f"Clearance to the environment: {name}"),
         "velocity.png": lambda: plot_velocity(traj.t_s, traj.dq_rad_s, traj.ddq_rad_s2,
                                               plan.number("max_joint_velocity_rad_s"),
@@ -73,19 +77,19 @@ def time_plots(plan: PlanFiles, files: tuple[str, ...] = TIME_PLOTS) -> dict[str
     return {file: rendered(figures[file]()) for file in files}  # one figure alive at a time
 
 
+def _own_links_ceiling_m(plan: PlanFiles) -> float | None:
+    """The most the plan's clearance can be (:func:`hyperik.clearance.capsules.own_links_ceiling_m`), None
+    where summary.json has no link radius."""
+    radius = plan.number("link_radius_m")
+    return None if radius is None else own_links_ceiling_m(plan.chain.link_length_m, radius)
+
+
 def snapshots(plan: PlanFiles, stage: Stage | None = None) -> np.ndarray:
-    """The pixels (H, W, 3) uint8 of ``snapshots.png``, drawn on ``stage`` (by default the plan's still view,
-    :func:`hyperik.report.stage.plan_stage`)."""
-    traj, nodes, scene = plan.trajectory, plan.nodes, plan.scene
-    targets, directions = floating.node_targets(plan)  # the inertial frame where the base floats
-    return plot_snapshots(
-        plan.chain, nodes.q_rad, nodes.label, nodes.t_s, plan.number("link_radius_m"),
-        None if scene is None else scene.vertices, None if scene is None else scene.faces,
-        targets, floating.tool_path(plan), title=f"The arm at the nodes: {plan.mission_name}",
-        k_target=directions, inserted=nodes.inserted, clearance_m=nodes.clearance_m,
-        margin_m=plan.number("clearance_margin_m"), node_poses=floating.node_poses(plan),
-        stage=stage if stage is not None else plan_stage(plan, frame_rows(traj.t_s) if traj.samples else []),
-    ).rgb
+    """The pixels (H, W, 3) uint8 of ``snapshots.png``, drawn on ``stage`` (by default the plan's still view of
+    its nodes, :func:`hyperik.report.stage.plan_stage` with no trajectory rows: the view holds the arm at the
+    nodes and the scene, so the arm is drawn as large as they allow)."""
+    stage = stage if stage is not None else plan_stage(plan, [])
+    return plot_snapshots(node_views(plan), stage, title=f"The arm at the nodes: {plan.mission_name}").rgb
 
 
 def _write_png(path: Path, data: bytes) -> bytes:
@@ -98,10 +102,10 @@ def build_report(plan_dir: Path | str, animation: bool = True) -> list[Path]:
     the animation (``animation.mp4`` or ``animation.gif``, unless ``animation`` is False or the folder has no
     trajectory) and ``report.html`` in ``plan_dir`` from its files; return the paths written.
 
-    The still 3-D view is drawn once (:func:`hyperik.report.stage.plan_stage`); then the pictures drawn on it,
-    the animation and the pictures of ``CHILD_PICTURES``, are drawn and encoded in a forked child process
-    (:mod:`hyperik.forked`; where the platform does not fork, here, after the others) while this
-    process draws the other pictures.  Meanwhile the garbage collector passes over the objects made here
+    The animation (on a still 3-D view of the whole motion, :func:`hyperik.report.stage.plan_stage`, drawn
+    once for all its frames) and the pictures of ``CHILD_PICTURES`` (the snapshots, on a still view of the
+    nodes) are drawn and encoded in a forked child process (:mod:`hyperik.forked`; where the platform does not
+    fork, here, after the others) while this process draws the other pictures.  Meanwhile the garbage collector passes over the objects made here
     only (:func:`hyperik.heap.frozen_heap`).
     """
     with frozen_heap():
@@ -112,13 +116,15 @@ def _build_report(plan_dir: Path, animation: bool) -> list[Path]:
     plan = read_plan(plan_dir)
     samples = plan.trajectory.samples
     rows = frame_rows(plan.trajectory.t_s) if samples else []
-    stage = plan_stage(plan, rows)  # the snapshots and the animation draw on one still view
     animate = animation and samples > 0
+    # The animation's still view of the whole motion, drawn here, before the fork: the child starts with
+    # matplotlib's 3-D drawing warm (its first still view costs 0.35 s of CPU, a second one 0.1 s).
+    stage = plan_stage(plan, rows) if animate else None
 
     def encoded(files: tuple[str, ...]) -> dict[str, bytes]:
         pictures = time_plots(plan, tuple(file for file in files if file != SNAPSHOTS))
         if SNAPSHOTS in files:
-            pictures[SNAPSHOTS] = snapshots(plan, stage)
+            pictures[SNAPSHOTS] = snapshots(plan)
         return {file: encode_png(rgb) for file, rgb in pictures.items()}
 
     def in_child() -> tuple[dict[str, bytes], tuple[str, bytes] | None]:
