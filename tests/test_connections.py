@@ -107,3 +107,25 @@ def test_runs_of_nodes_and_connections_join_with_the_runs_nodes():
     assert np.all(np.diff(joined.t_s) > 0)
     with pytest.raises(Exception, match="main"):
         join([run, link], (1, 0))
+
+
+def test_a_trial_whose_motion_from_the_previous_node_crosses_the_tank_costs_its_shortfall():
+    from hyperik.planning.nodes import STEP_WEIGHT, StepCost
+
+    mission = load_mission_dict(_blocked_segment(), "segment.yaml")
+    scene = scene_of(mission)
+    first, second = (solve(mission.chain, n.target, mission.ik).q_rad for n in mission.nodes)
+    cost = StepCost(mission.chain, scene, first, 0.01)
+    blocked, clear = cost(np.array([second, first + 0.01]), np.zeros(2))
+    assert clear == 0.0
+    least = MotionChecker(mission.chain, scene, 0.01).least_clearance_m(np.array([first, second]))
+    # sampled at STEP_SAMPLES points, the shortfall is at most the dense one and of its size
+    assert 0.5 * STEP_WEIGHT * (0.01 - least) < blocked <= STEP_WEIGHT * (0.01 - least) + 1e-12
+
+
+def test_with_the_search_on_a_node_whose_motion_is_blocked_either_way_keeps_its_answer_and_is_connected():
+    data = _blocked_segment()
+    data["optimize"] = {"clearance": True, "variables": ["psi", "rho"], "seed": 0, "max_evaluations": 1500}
+    plan = plan_mission(load_mission_dict(data, "segment.yaml"))
+    assert plan.success and [c.left for c in plan.connections] == [0]
+    assert all(n.clearance_m >= 0.01 for n in plan.nodes)

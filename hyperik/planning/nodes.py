@@ -24,6 +24,9 @@ from hyperik.planning.result import NodePlan
 
 KERNEL_LOAD_EVALUATIONS = 60  # the clearance search's budget on the target that loads the kernels
 MAX_INSERTED_PER_SEGMENT = 16
+EQUAL_CLEARANCE_M = 0.002  # two node answers this close in clearance are equally clear
+STEP_SAMPLES = 12  # samples of the straight motion from the previous node a trial's step cost measures
+STEP_WEIGHT = 1.0  # objective (m) per metre the step's least clearance falls short of the margin
 
 
 def scene_of(mission: Mission):
@@ -83,7 +86,7 @@ class NodeSolver:
         # The previous node's chosen knobs (backbone, and psi/rho where the search chose them) start this one.
         warm = previous.params if previous is not None and previous.result.success else None
         if self.search is not None:
-            return self._searched(source_index, t_s, target, q_prev, warm, t0)
+            return self._searched(source_index, t_s, target, q_prev, warm, t0, step_from=q_prev)
         result = solve(self.chain, target, base, q_reference=q_prev, warm=warm)
         clearance = self.clearance(result.p_base_points) if result.success else float("nan")
         params = warm_parameters(result.parameters, base) if result.success else base
@@ -101,17 +104,38 @@ class NodeSolver:
         if self.search is None or not (left.result.success and right.result.success):
             return self.solve(None, t_s, target, left)
         q_mid = 0.5 * (left.result.q_rad + right.result.q_rad)
-        return self._searched(None, t_s, target, q_mid, left.params, work_clock())
+        return self._searched(None, t_s, target, q_mid, left.params, work_clock(), step_from=None)
 
-    def _searched(self, source_index, t_s, target, q_reference, warm, t0: float) -> NodePlan:
+    def _searched(self, source_index, t_s, target, q_reference, warm, t0: float, step_from) -> NodePlan:
+        """The node searched for clearance; where the straight joint motion from the previous node's joints
+        ``step_from`` (None: no previous node to step from) to its answer is blocked, searched again with that motion in the objective (:class:`StepCost`), and the second answer
+        kept where it is as clear (within ``EQUAL_CLEARANCE_M``, or both past the search's cap) and its motion
+        from the previous node clear."""
         from hyperik.clearance.node import solve_node
 
-        sol = solve_node(self.chain, target, self.base.node_scene(t_s), self.mission.ik, self.search,
-                         q_previous=q_reference, warm=warm)
+        scene = self.base.node_scene(t_s)
+        sol = solve_node(self.chain, target, scene, self.mission.ik, self.search, q_previous=q_reference, warm=warm)
+        evaluations = sol.evaluations
+        if self._step_blocked(step_from, sol, scene):
+            again = solve_node(self.chain, target, scene, self.mission.ik, self.search, q_previous=q_reference,
+                               warm=warm, cost=StepCost(self.chain, scene, step_from, self.search.margin_m))
+            evaluations += again.evaluations
+            as_clear = again.clearance_m >= min(sol.clearance_m - EQUAL_CLEARANCE_M, self.search.clearance_cap_m)
+            if again.success and as_clear and not self._step_blocked(step_from, again, scene):
+                sol = again
         return NodePlan(
             source_index, t_s, target, sol.result, sol.clearance_m, sol.default_clearance_m, sol.params,
-            work_clock() - t0, sol.evaluations, sol.default_result.solve_time_s,
+            work_clock() - t0, evaluations, sol.default_result.solve_time_s,
         )
+
+    def _step_blocked(self, q_reference: np.ndarray | None, sol, scene) -> bool:
+        """Whether the straight joint motion from ``q_reference`` (the previous node) to a clear answer ``sol``
+        comes below the margin, or past a joint limit, in the node's ``scene`` (False where there is no previous
+        node or the answer is not clear anyway)."""
+        if q_reference is None or not sol.success or not sol.clearance_m >= self.search.margin_m:
+            return False
+        checker = MotionChecker(self.chain, scene, self.search.margin_m)
+        return checker.first_blocked(np.array([q_reference, sol.result.q_rad])) is not None
 
     def clearance(self, points: np.ndarray | None) -> float:
         if self.scene is None or points is None:
@@ -157,3 +181,22 @@ def node_stages(nodes_s: float, nodes: list[NodePlan]) -> dict[str, float]:
     """The node stage's wall time and its parts: the plain IK solves, and the rest (the clearance search)."""
     ik_s = float(sum(n.ik_time_s for n in nodes))
     return {"nodes_s": nodes_s, "nodes_ik_s": ik_s, "nodes_search_s": max(nodes_s - ik_s, 0.0)}
+
+
+class StepCost:
+    """A trial's cost for its joint motion from the previous node (a
+    :data:`hyperik.clearance.trials.TrialCost`): the straight joint motion from ``q_from`` (n,) rad to the
+    trial's joints sampled at ``STEP_SAMPLES`` points, ``STEP_WEIGHT`` times how far its least clearance in
+    ``scene`` falls short of ``margin_m``.  A preference, not a check: the chosen answer's motion is checked
+    densely afterwards."""
+
+    def __init__(self, chain, scene, q_from: np.ndarray, margin_m: float) -> None:
+        self.chain, self.scene, self.q_from, self.margin_m = chain, scene, np.asarray(q_from, dtype=float), margin_m
+        self.u = np.linspace(0.0, 1.0, STEP_SAMPLES + 2)[1:-1]
+
+    def __call__(self, q: np.ndarray, clearance_m: np.ndarray) -> np.ndarray:
+        q = np.atleast_2d(q)
+        samples = self.q_from + (q[:, None, :] - self.q_from) * self.u[None, :, None]  # (B, S, n)
+        points = forward_kinematics(self.chain, samples.reshape(-1, q.shape[1])).p_base_points
+        least = self.scene.clearance_batch(points).reshape(q.shape[0], -1).min(axis=1)
+        return STEP_WEIGHT * np.maximum(self.margin_m - least, 0.0)
