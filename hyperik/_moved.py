@@ -8,7 +8,6 @@ and ``hyperik.ik.solve`` keep working.
 from __future__ import annotations
 
 import importlib
-import importlib.abc
 import importlib.util
 import sys
 import warnings
@@ -39,8 +38,9 @@ MOVED = {
 }
 
 
-class _Alias(importlib.abc.Loader):
-    """Loads an old name as the new module itself."""
+class _Alias:
+    """Loads an old name as the new module itself (an import loader: ``create_module``, ``exec_module``;
+    importlib.abc is left out, whose import costs a command's start-up 20 ms)."""
 
     def __init__(self, new: str) -> None:
         self.new = new
@@ -56,7 +56,7 @@ class _Alias(importlib.abc.Loader):
         module.__spec__ = self.own_spec
 
 
-class MovedModuleFinder(importlib.abc.MetaPathFinder):
+class MovedModuleFinder:
     """Finds the old module names of :data:`MOVED` and loads each as its new module, with a warning."""
 
     def find_spec(self, fullname, path=None, target=None):

@@ -1,13 +1,16 @@
 """The one place hyperik imports numba: its compiled hot loops are decorated with :func:`njit` from here.
 
-Compiled functions are cached on disk, so only the first run on a machine pays the compilation; a later process
-loads the machine code.  Nothing is compiled at import: a function compiles (or loads) on its first call.
+Nothing is imported or compiled at import: :func:`njit` wraps a function in a :class:`Kernel`, and numba itself is
+imported when the first kernel runs (a command that runs none, ``hyperik --help``, never pays for it).  A kernel
+compiles (or loads from the cache) on its first call, for the types it is called with; a kernel that calls
+another compiles that one inside its own compile.
 
-numba checks a cached function against its own source file only, yet a kernel inlines the compiled functions
-it calls from other modules: after a change to ``odd_joints.py`` the cached first pass of ``first_pass.py``
-would still run the old fitting.  So the cache lives in a directory named by a hash of every compiled module's
-source (:func:`cache_key`): any change to any of them starts a fresh cache, and the caches of other versions
-are removed.  The directory is ``__pycache__/numba-<key>`` inside the package, or
+Compiled functions are cached on disk, so only the first run on a machine pays the compilation; a later process
+loads the machine code.  numba checks a cached function against its own source file only, yet a kernel inlines
+the compiled functions it calls from other modules: after a change to ``odd_joints.py`` the cached first pass of
+``first_pass.py`` would still run the old fitting.  So the cache lives in a directory named by a hash of every
+compiled module's source (:func:`cache_key`): any change to any of them starts a fresh cache, and the caches of
+other versions are removed.  The directory is ``__pycache__/numba-<key>`` inside the package, or
 ``$XDG_CACHE_HOME/hyperik/numba-<key>`` (default ``~/.cache``) where the package is read-only;
 ``HYPERIK_CACHE_DIR`` chooses another parent.
 
@@ -20,21 +23,21 @@ command line says so on the terminal).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import shutil
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
-
-import numba
-from numba.core import event
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 MARKER = "from hyperik.jit import njit"
 # About how long the first plan of a machine (or of a new version) compiles the kernels, 2-core Xeon VM
 # (benchmarks/README.md): what the terminal says while it happens.
 FIRST_COMPILE_ABOUT_S = 45
+NUMBA_OPTIONS = {"cache": True, "nogil": True, "fastmath": False}
 
 
 def compiled_modules(package_dir: Path = PACKAGE_DIR) -> list[Path]:
@@ -46,7 +49,9 @@ def compiled_modules(package_dir: Path = PACKAGE_DIR) -> list[Path]:
 def cache_key(paths: list[Path]) -> str:
     """16 hex digits of a SHA-256 over the paths (relative to the package) and contents of ``paths`` (and numba's
     version)."""
-    digest = hashlib.sha256(numba.__version__.encode())
+    from importlib.metadata import version
+
+    digest = hashlib.sha256(version("numba").encode())
     for path in paths:
         name = os.path.relpath(path, PACKAGE_DIR).replace(os.sep, "/")
         digest.update(name.encode() + b"\0" + path.read_bytes() + b"\0")
@@ -77,22 +82,103 @@ def _prepare_cache_dir() -> Path | None:
     return cache_dir
 
 
-CACHE_DIR = _prepare_cache_dir()
+_UNSET = object()
+_cache_dir: Path | None | object = _UNSET
 
 
-def njit(func):
-    """``numba.njit`` with hyperik's settings: cached (in :data:`CACHE_DIR`), no fast-math (results stay
-    IEEE-exact), GIL released."""
+def cache_dir() -> Path | None:
+    """The cache directory of this version (:func:`_prepare_cache_dir`), prepared on the first call."""
+    global _cache_dir
+    if _cache_dir is _UNSET:
+        _cache_dir = _prepare_cache_dir()
+    return _cache_dir
+
+
+def __getattr__(name: str):
+    if name == "CACHE_DIR":  # the cache directory, as a module attribute (prepared when first asked for)
+        return cache_dir()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+class Kernel:
+    """A compiled function: ``py_func`` compiled by numba with hyperik's settings (:data:`NUMBA_OPTIONS`, cached
+    in :func:`cache_dir`) when it first runs, or when a kernel that calls it compiles.
+
+    Called, it runs its numba dispatcher (:attr:`dispatcher`); any other attribute is the dispatcher's
+    (``signatures``, ``py_func``, ...).  numba sees a kernel as its dispatcher (``_numba_type_``), so kernels
+    call kernels as numba functions do.
+    """
+
+    def __init__(self, py_func: Callable, options: dict) -> None:
+        functools.update_wrapper(self, py_func)
+        self.py_func = py_func
+        self.options = options
+        self._dispatcher = None
+
+    @property
+    def dispatcher(self):
+        """The numba dispatcher, made on first use (importing numba, the first time in a process)."""
+        if self._dispatcher is None:
+            self._dispatcher = _dispatcher_of(self.py_func, self.options)
+        return self._dispatcher
+
+    @property
+    def _numba_type_(self):
+        return self.dispatcher._numba_type_
+
+    def __call__(self, *args, **kwargs):
+        return self.dispatcher(*args, **kwargs)
+
+    def __getattr__(self, name: str):
+        if name.startswith("__") or name in ("_dispatcher", "py_func", "options"):
+            raise AttributeError(name)
+        return getattr(self.dispatcher, name)
+
+    def __repr__(self) -> str:
+        return f"<hyperik kernel {self.__module__}.{self.__qualname__}>"
+
+
+def njit(func: Callable | None = None, **options) -> Kernel | Callable[[Callable], Kernel]:
+    """Decorate a function as a :class:`Kernel`: ``numba.njit`` with hyperik's settings: cached, no fast-math
+    (results stay IEEE-exact), GIL released.  ``@njit`` alone, or ``@njit(inline="always")`` (numba's option:
+    the function's code is inlined into each kernel that calls it instead of being compiled on its own)."""
+    if func is None:
+        return lambda f: Kernel(f, {**NUMBA_OPTIONS, **options})
+    return Kernel(func, {**NUMBA_OPTIONS, **options})
+
+
+def _dispatcher_of(py_func: Callable, options: dict):
+    numba = _numba()
     previous = numba.config.CACHE_DIR
+    directory = cache_dir()
     # numba places a function's cache where config.CACHE_DIR points when the function is decorated.
-    numba.config.CACHE_DIR = str(CACHE_DIR) if CACHE_DIR is not None else previous
+    numba.config.CACHE_DIR = str(directory) if directory is not None else previous
     try:
-        return numba.njit(cache=True, nogil=True, fastmath=False)(func)
+        return numba.njit(**options)(py_func)
     finally:
         numba.config.CACHE_DIR = previous
 
 
-class _CompileClock(event.Listener):
+def _numba():
+    """numba, imported (the first time: with the compile clock listening to its compile events)."""
+    import numba
+
+    if not _CLOCK.registered:
+        from numba.core import event
+
+        class _Listener(event.Listener):
+            def on_start(self, ev) -> None:
+                _CLOCK.on_start(ev)
+
+            def on_end(self, ev) -> None:
+                _CLOCK.on_end(ev)
+
+        event.register("numba:compile", _Listener())
+        _CLOCK.registered = True
+    return numba
+
+
+class _CompileClock:
     """The seconds spent inside the outermost ``numba:compile`` events of this process (a kernel compiles the
     kernels it calls inside its own compile: those are counted once), and the callbacks of the first one."""
 
@@ -102,6 +188,7 @@ class _CompileClock(event.Listener):
         self.total_s = 0.0
         self.first_callbacks: list[Callable[[], None]] = []
         self.compiled = False
+        self.registered = False
 
     def on_start(self, ev) -> None:
         if self.depth == 0:
@@ -119,12 +206,12 @@ class _CompileClock(event.Listener):
 
 
 _CLOCK = _CompileClock()
-event.register("numba:compile", _CLOCK)
 
 
 def kernels_cached() -> bool:
     """Whether the cache holds compiled kernels of this version (False: their first use will compile them)."""
-    return CACHE_DIR is not None and any(CACHE_DIR.rglob("*.nbi"))
+    directory = cache_dir()
+    return directory is not None and any(directory.rglob("*.nbi"))
 
 
 def compile_time_s() -> float:

@@ -294,3 +294,16 @@ def test_the_thread_mission_plans_inside_the_truss_with_its_margin():
         assert np.max(np.abs(node.result.q_rad)) < limit  # kept off the limits, so the spline does not overshoot
     rows = forward_kinematics(mission.chain, plan.trajectory.q_rad).p_base_points
     assert np.all(rows[:, :, 0] < hi[0]) and np.max(np.abs(plan.trajectory.q_rad)) <= limit
+
+
+@pytest.mark.parametrize("size, d, seed", [(42, 2, 0), (42, 5, 7), (15, 3, 123), (1, 4, 5)])
+def test_the_latin_hypercube_draws_scipys_numbers(size, d, seed):
+    from scipy.stats import qmc
+
+    from hyperik.clearance.optimizers import latin_hypercube
+
+    ours = latin_hypercube(size, d, np.random.default_rng(seed).spawn(1)[0])  # (as scipy spawns it)
+    theirs = qmc.LatinHypercube(d=d, rng=np.random.default_rng(seed)).random(size)
+    assert np.array_equal(ours, theirs)  # bit for bit: the search's first population is as before
+    strata = np.sort(np.floor(ours * size), axis=0)  # one point in each stratum of every column
+    assert np.array_equal(strata, np.tile(np.arange(size), (d, 1)).T)

@@ -185,7 +185,7 @@ def test_ctrl_c_in_a_batch_solve_writes_nothing(tmp_path, capsys, monkeypatch):
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("hyperik.cli.kinematics.solve_batch", interrupted)
+    monkeypatch.setattr("hyperik.kinematics.batch.solve_batch", interrupted)  # (the command imports it)
     code, _, err = run(capsys, "solve", "--dof", "20", "--link-length", "0.15", "--targets", str(targets),
                        "--out", str(solutions))
     assert code == 130 and err == f"hyperik: interrupted; nothing was written to {solutions}\n"

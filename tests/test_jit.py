@@ -40,8 +40,6 @@ def test_other_versions_caches_are_removed(tmp_path, monkeypatch):
 def test_the_work_clock_leaves_a_compile_out_and_the_compile_is_counted():
     import time
 
-    import numba
-
     from hyperik.cli.app import announce_compile
 
     jit.on_first_compile(announce_compile)
@@ -52,7 +50,7 @@ def test_the_work_clock_leaves_a_compile_out_and_the_compile_is_counted():
         return x * 2.5 + 1.0
 
     compiled_before, wall_0, work_0 = jit.compile_time_s(), time.perf_counter(), jit.work_clock()
-    kernel = numba.njit(cache=False)(fresh)
+    kernel = jit.njit(fresh, cache=False)
     assert kernel(2.0) == 6.0  # the first call compiles it
     compile_s = jit.compile_time_s() - compiled_before
     wall_s, work_s = time.perf_counter() - wall_0, jit.work_clock() - work_0

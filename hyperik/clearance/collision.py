@@ -32,8 +32,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import fcl
 import numpy as np
 
 from hyperik.clearance.capsules import (
@@ -45,9 +45,13 @@ from hyperik.clearance.capsules import (
 )
 from hyperik.clearance.environment import EnvironmentSpec
 from hyperik.clearance.mesh_clearance import mesh_least_clearances, mesh_link_clearances
-from hyperik.clearance.meshes import MeshModel, mesh_model
 from hyperik.clearance.scene import truss_struts
 from hyperik.errors import InvalidInputError
+
+if TYPE_CHECKING:  # fcl (cylinders) and trimesh (meshes) are imported by the scenes that have them
+    import fcl
+
+    from hyperik.clearance.meshes import MeshModel
 
 GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
 BATCH_CHUNK = 128  # arms per vectorised pass: larger arrays fall out of cache
@@ -186,9 +190,7 @@ class CollisionScene:
             raise InvalidInputError(f"link_radius_m: must be a positive finite number, got {link_radius_m!r}")
         self.env = env
         self.link_radius_m = radius
-        self._request = fcl.DistanceRequest(
-            enable_nearest_points=False, enable_signed_distance=True, gjk_solver_type=fcl.GJKSolverType.GST_INDEP
-        )
+        self._request = None  # fcl's, for the depth inside a cylinder
         self._capsules: dict[float, fcl.Capsule] = {}
         self.names: list[str] = []
 
@@ -224,13 +226,25 @@ class CollisionScene:
         self._cyl_T = np.array([c[1] for c in cylinders], dtype=float).reshape(-1, 4, 4)
         self._cyl_radius = np.array([c[2] for c in cylinders], dtype=float)
         self._cyl_half = np.array([c[3] for c in cylinders], dtype=float) / 2.0
-        self._cyl_objects = [
-            fcl.CollisionObject(fcl.Cylinder(c[2], c[3]), fcl.Transform(c[1][:3, :3], c[1][:3, 3]))
-            for c in cylinders
-        ]
+        self._cyl_objects = []
+        if cylinders:
+            import fcl
+
+            self._request = fcl.DistanceRequest(
+                enable_nearest_points=False, enable_signed_distance=True,
+                gjk_solver_type=fcl.GJKSolverType.GST_INDEP,
+            )
+            self._cyl_objects = [
+                fcl.CollisionObject(fcl.Cylinder(c[2], c[3]), fcl.Transform(c[1][:3, :3], c[1][:3, 3]))
+                for c in cylinders
+            ]
 
         self._mesh_offset = len(self.names)
-        self.meshes: list[MeshModel] = [mesh_model(m, base_dir) for m in env.meshes]
+        self.meshes: list[MeshModel] = []
+        if env.meshes:
+            from hyperik.clearance.meshes import mesh_model
+
+            self.meshes = [mesh_model(m, base_dir) for m in env.meshes]
         self.names.extend(f"mesh {m.path}" for m in env.meshes)
         self._self_pairs: dict[int, np.ndarray] = {}
 
@@ -403,6 +417,8 @@ class CollisionScene:
         return out
 
     def _capsule(self, a: np.ndarray, b: np.ndarray) -> fcl.CollisionObject:
+        import fcl
+
         length = float(np.linalg.norm(b - a))
         key = round(length, 12)
         if key not in self._capsules:
@@ -410,4 +426,6 @@ class CollisionScene:
         return fcl.CollisionObject(self._capsules[key], fcl.Transform(_rotation_z_to(b - a), (a + b) / 2.0))
 
     def _fcl_distance(self, o1: fcl.CollisionObject, o2: fcl.CollisionObject) -> float:
+        import fcl
+
         return float(fcl.distance(o1, o2, self._request, fcl.DistanceResult()))

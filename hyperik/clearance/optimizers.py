@@ -9,7 +9,6 @@ from collections.abc import Callable
 import numpy as np
 from scipy.optimize import differential_evolution as scipy_differential_evolution
 from scipy.optimize import minimize
-from scipy.stats import qmc
 
 from hyperik.clearance.settings import SearchSettings
 from hyperik.clearance.trials import BackboneTrials
@@ -17,10 +16,24 @@ from hyperik.clearance.trials import BackboneTrials
 STALL_GENERATIONS = 12  # differential evolution stops when its best has not improved for this many
 
 
+def latin_hypercube(size: int, d: int, rng: np.random.Generator) -> np.ndarray:
+    """(size, d) Latin hypercube sample in the unit cube (McKay, Beckman and Conover 1979): each column has one
+    point in each of the ``size`` equal strata of [0, 1], in a random order, at a uniform place inside its
+    stratum.  The draws are those of ``scipy.stats.qmc.LatinHypercube(d, rng=parent).random(size)`` (scrambled,
+    strength 1, no optimization) where ``rng`` is ``parent.spawn(1)[0]``, as scipy spawns it, number for
+    number: importing scipy.stats would cost a plan 0.3-1 s."""
+    offsets = rng.uniform(size=(size, d))
+    strata = np.tile(np.arange(1, size + 1), (d, 1))
+    for i in range(d):
+        rng.shuffle(strata[i, :])
+    return (strata.T - offsets) / size
+
+
 def initial_population(bounds: np.ndarray, size: int, seeds: list[np.ndarray], seed: int) -> np.ndarray:
     """(size, N) Latin hypercube population in ``bounds`` (N, 2), its first rows replaced by ``seeds``."""
-    sampler = qmc.LatinHypercube(d=bounds.shape[0], rng=np.random.default_rng(seed))
-    pop = qmc.scale(sampler.random(size), bounds[:, 0], bounds[:, 1])
+    low, high = bounds[:, 0], bounds[:, 1]
+    unit = latin_hypercube(size, bounds.shape[0], np.random.default_rng(seed).spawn(1)[0])
+    pop = unit * (high - low) + low
     for i, s in enumerate(seeds[: size // 2]):
         pop[i] = np.clip(s, bounds[:, 0], bounds[:, 1])
     return pop

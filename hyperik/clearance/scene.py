@@ -10,12 +10,14 @@ from __future__ import annotations
 
 from itertools import product
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from hyperik.clearance.environment import EnvironmentSpec, MeshSpec, PrimitiveSpec, TrussSpec
-from hyperik.clearance.meshes import mesh_model
+
+if TYPE_CHECKING:  # imported by the functions that build surfaces: the struts' axes need no trimesh
+    import trimesh
 
 CYLINDER_SECTIONS = 32
 SPHERE_SUBDIVISIONS = 3
@@ -87,6 +89,8 @@ def truss_mesh(
     equals the round-ended struts of the collision model within the tessellation.  4 ``sections`` triangles a
     strut and 20 * 4**``node_subdivisions`` a node: the 2 x 1 x 1-bay truss with diagonals (30 struts, 12 nodes)
     at 384 sections and 4 subdivisions has 107,520 triangles."""
+    import trimesh
+
     ends, radii = truss_struts(spec)
     parts = [trimesh.creation.cylinder(radius=r, segment=seg, sections=sections) for seg, r in zip(ends, radii)]
     ball = trimesh.creation.icosphere(subdivisions=node_subdivisions, radius=spec.strut_radius_m)
@@ -100,11 +104,15 @@ def load_mesh(spec: MeshSpec, base_dir: Path) -> trimesh.Trimesh:
     cleaned, in metres and posed in the base frame: a copy of its cached model
     (:func:`hyperik.clearance.meshes.mesh_model`).  Raises InvalidInputError naming the path when the file is
     missing, cannot be read, or holds no triangles."""
+    from hyperik.clearance.meshes import mesh_model
+
     return mesh_model(spec, base_dir).mesh.copy()
 
 
 def primitive_mesh(spec: PrimitiveSpec) -> trimesh.Trimesh:
     """Surface of a box, sphere or cylinder primitive, posed in the base frame."""
+    import trimesh
+
     if spec.kind == "box":
         mesh = trimesh.creation.box(extents=spec.size_m)
     elif spec.kind == "sphere":
@@ -116,6 +124,8 @@ def primitive_mesh(spec: PrimitiveSpec) -> trimesh.Trimesh:
 
 def scene_mesh(env: EnvironmentSpec, base_dir: Path = Path(".")) -> trimesh.Trimesh | None:
     """Everything in ``env`` as one mesh in the base frame (for export as ``scene.stl``), or None if empty."""
+    import trimesh
+
     parts = []
     if env.truss is not None:
         parts.append(truss_mesh(env.truss))

@@ -2,16 +2,16 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
-import numpy as np
 import typer
 
 from hyperik.cli.app import app
 from hyperik.cli.parse import options_named
 from hyperik.errors import InvalidInputError
-from hyperik.kinematics.chain import Chain
-from hyperik.kinematics.urdf import DEFAULT_EFFORT_N_M, UrdfArm, write_urdf
+
+EFFORT_HELP = "Nominal torque limit, N m (default 50)."  # hyperik.kinematics.urdf.DEFAULT_EFFORT_N_M
 
 
 def _defaults() -> tuple[float, float, float]:
@@ -24,7 +24,7 @@ def _defaults() -> tuple[float, float, float]:
 
 
 def _positive(option: str, value: float | None) -> None:
-    if value is not None and not (np.isfinite(value) and value > 0):
+    if value is not None and not (math.isfinite(value) and value > 0):
         raise InvalidInputError(f"{option}: must be a positive finite number, got {value:g}")
 
 
@@ -39,13 +39,17 @@ def export_urdf(
     joint_limit_deg: float | None = typer.Option(None, "--joint-limit-deg", help="Joint limit, +/-deg (90)."),
     max_velocity_deg_s: float | None = typer.Option(
         None, "--max-velocity-deg-s", help="Speed limit of every joint, deg/s (10)."),
-    effort: float = typer.Option(DEFAULT_EFFORT_N_M, "--effort-nm", help="Nominal torque limit, N m."),
+    effort: float | None = typer.Option(None, "--effort-nm", help=EFFORT_HELP),
 ) -> None:
     """Write the arm as URDF: joints q1..qn as hyperik's DH model, capsule links, a base and a tool frame.
 
     Give a mission file, or --dof and --link-length (with the optional --link-radius, --joint-limit-deg,
     --max-velocity-deg-s).  Exit status 2 for bad input.
     """
+    from hyperik.kinematics.chain import Chain
+    from hyperik.kinematics.urdf import DEFAULT_EFFORT_N_M, UrdfArm, write_urdf
+
+    effort = DEFAULT_EFFORT_N_M if effort is None else effort
     _positive("--effort-nm", effort)
     if mission is not None:
         options = (("--dof", dof), ("--link-length", link_length), ("--link-radius", link_radius),
@@ -66,9 +70,9 @@ def export_urdf(
                               ("--max-velocity-deg-s", max_velocity_deg_s)):
             _positive(option, value)
         with options_named({"dof": "--dof", "link_length_m": "--link-length", "joint_limit": "--joint-limit-deg"}):
-            chain = Chain(dof, link_length, np.radians(limit_deg if joint_limit_deg is None else joint_limit_deg))
+            chain = Chain(dof, link_length, math.radians(limit_deg if joint_limit_deg is None else joint_limit_deg))
         radius = radius_over_length * chain.link_length_m if link_radius is None else link_radius
-        speed = np.radians(speed_deg_s if max_velocity_deg_s is None else max_velocity_deg_s)
+        speed = math.radians(speed_deg_s if max_velocity_deg_s is None else max_velocity_deg_s)
         if radius >= chain.link_length_m:
             raise InvalidInputError(
                 f"--link-radius: must be less than the link length {chain.link_length_m:g} m, got {radius:g}"

@@ -4,19 +4,20 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import numpy as np
 import typer
 
 from hyperik.cli.app import app, interrupted_says
 from hyperik.cli.parse import float_list, options_named
-from hyperik.cli.targets_csv import read_targets_csv, write_solutions_csv
 from hyperik.errors import InvalidInputError
-from hyperik.kinematics.batch import solve_batch
-from hyperik.kinematics.chain import Chain, forward_kinematics
-from hyperik.kinematics.parameters import IKParameters, Target
-from hyperik.kinematics.result import IKResult
-from hyperik.kinematics.solver import solve
+
+if TYPE_CHECKING:  # the library is imported by the commands that use it: `hyperik --help` stays light
+    import numpy as np
+
+    from hyperik.kinematics.chain import Chain
+    from hyperik.kinematics.parameters import IKParameters
+    from hyperik.kinematics.result import IKResult
 
 DOF = typer.Option(..., "--dof", help="Number of joints n (even, 4..400).")
 LINK = typer.Option(..., "--link-length", help="Link length L in metres.")
@@ -31,6 +32,10 @@ OPTIONS = {
 
 
 def _chain(dof: int, link_length: float, joint_limit_deg: float) -> Chain:
+    import numpy as np
+
+    from hyperik.kinematics.chain import Chain
+
     with options_named(OPTIONS):
         return Chain(dof, link_length, np.radians(joint_limit_deg))
 
@@ -44,6 +49,10 @@ def fk(
     as_json: bool = typer.Option(False, "--json", help="Print JSON: position, direction, joint_positions."),
 ) -> None:
     """Forward kinematics: end point, end direction and joint positions for given joint angles."""
+    import numpy as np
+
+    from hyperik.kinematics.chain import forward_kinematics
+
     chain = _chain(dof, link_length, joint_limit_deg)
     q = np.radians(float_list(joints_deg, "--joints-deg"))
     if q.size != chain.dof:
@@ -71,6 +80,10 @@ def _fmt(v: np.ndarray) -> str:
 
 def _params(chain: Chain, psi_deg: str | None, rho: str | None, rho_target: float) -> IKParameters:
     """The IK parameters of the options, their counts checked against the arm's groups."""
+    import numpy as np
+
+    from hyperik.kinematics.parameters import IKParameters
+
     psi = tuple(np.radians(float_list(psi_deg, "--psi-deg"))) if psi_deg else 0.0
     rhos = tuple(float_list(rho, "--rho")) if rho else 1.7
     psi_v = psi[0] if isinstance(psi, tuple) and len(psi) == 1 else psi
@@ -82,6 +95,8 @@ def _params(chain: Chain, psi_deg: str | None, rho: str | None, rho_target: floa
 
 
 def _result_json(r: IKResult) -> dict:
+    import numpy as np
+
     return {
         "success": r.success,
         "joints_rad": None if r.q_rad is None else r.q_rad.tolist(),
@@ -114,6 +129,13 @@ def solve_cmd(
 
     Exit status 0 when every target is solved, 1 when some are not, 2 for bad input.
     """
+    import numpy as np
+
+    from hyperik.cli.targets_csv import read_targets_csv, write_solutions_csv
+    from hyperik.kinematics.batch import solve_batch
+    from hyperik.kinematics.parameters import Target
+    from hyperik.kinematics.solver import solve
+
     chain = _chain(dof, link_length, joint_limit_deg)
     params = _params(chain, psi_deg, rho, rho_target)
     if targets is not None:

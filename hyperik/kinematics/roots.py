@@ -11,7 +11,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from hyperik.kinematics import backbone as bb
 from hyperik.kinematics.attempt import (
@@ -141,6 +140,8 @@ def one_link_length(
             def residual(x: float, fallback: float = vals[i]) -> float:
                 value = one_link_fit(x, ctx)[0]  # (a failed fit counts as the bracket's first end)
                 return value if np.isfinite(value) else fallback
+
+            from scipy.optimize import brentq  # (imported where a curve length is root-found)
 
             x = brentq(residual, grid[i], grid[i + 1], xtol=LENGTH_XTOL)
             f, coeffs = one_link_fit(x, ctx)

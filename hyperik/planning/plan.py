@@ -31,7 +31,6 @@ from hyperik.jit import compile_time_s, work_clock
 from hyperik.mission import Mission
 from hyperik.planning.nodes import NodeSolver, check_configurations, node_stages
 from hyperik.planning.path_check import PathCheck, check_path
-from hyperik.planning.phases import with_transfers
 from hyperik.planning.result import NodePlan, Plan
 from hyperik.planning.timing import TimingError, time_parameterize
 from hyperik.planning.trajectory import TimedTrajectory
@@ -53,6 +52,8 @@ def plan_mission(mission: Mission, progress: Progress | None = None, seed_retrie
     check_configurations(mission)
     plan = _plan_seeds(mission, progress, seed_retries)
     if plan.success and mission.transfers:
+        from hyperik.planning.phases import with_transfers  # (and OMPL, for the transfers alone)
+
         plan = with_transfers(NodeSolver(mission), plan, progress or (lambda stage, done, total: None))
     plan = replace(plan, planning_s=work_clock() - start_s, compile_s=compile_time_s() - compiled_s)
     env = mission.environment

@@ -4,6 +4,7 @@ and, if not, where and why."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -12,7 +13,9 @@ from hyperik.kinematics.result import IKResult
 from hyperik.mission import Mission
 from hyperik.planning.base import BaseMotion, FixedBaseMotion
 from hyperik.planning.trajectory import TimedTrajectory
-from hyperik.planning.transfer import Transfer
+
+if TYPE_CHECKING:  # the transfers' modules (OMPL among them) are imported by a plan that has them
+    from hyperik.planning.transfer import Transfer
 
 MISSION = "mission"  # the name of the mission's own phase, between the approach and the retreat
 

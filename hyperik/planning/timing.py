@@ -20,7 +20,10 @@ result and :func:`hyperik.planning.trajectory.joint_limit_excess_rad` say by how
 
 from __future__ import annotations
 
+import importlib
 import logging
+import sys
+import types
 from dataclasses import dataclass
 
 import numpy as np
@@ -171,10 +174,40 @@ def _grid(s_knots: np.ndarray, intervals: int) -> tuple[np.ndarray, np.ndarray]:
     return grid, knot_index
 
 
+class _DeferredModule(types.ModuleType):
+    """A stand-in for a module that is imported (and then answers) on the first use of any of its names."""
+
+    def __getattr__(self, name: str):
+        return getattr(importlib.import_module(self.__name__), name)
+
+
+def _toppra() -> types.ModuleType:
+    """toppra, imported on first use, without the ``matplotlib.pyplot`` its package imports at once (for plots
+    of its own, which hyperik never draws: 0.3-1.3 s of a plan's start-up, most of toppra's import).  While
+    toppra is imported, ``matplotlib`` and ``matplotlib.pyplot`` are stand-ins that import the real modules if
+    toppra ever uses them; they leave ``sys.modules`` straight after, so that the report imports the real ones."""
+    if "toppra" in sys.modules or "matplotlib" in sys.modules:
+        import toppra
+
+        return toppra
+    mpl, pyplot = _DeferredModule("matplotlib"), _DeferredModule("matplotlib.pyplot")
+    mpl.pyplot = pyplot
+    sys.modules["matplotlib"], sys.modules["matplotlib.pyplot"] = mpl, pyplot
+    try:
+        import toppra
+        import toppra.algorithm
+        import toppra.constraint
+        import toppra.exceptions
+    finally:
+        for name, stand_in in (("matplotlib", mpl), ("matplotlib.pyplot", pyplot)):
+            if sys.modules.get(name) is stand_in:
+                del sys.modules[name]
+    return toppra
+
+
 def _joint_limit_constraints(vmax: np.ndarray, amax: np.ndarray) -> list:
     """toppra constraints |dq| <= vmax (n,) and |ddq| <= amax (n,), in toppra's time unit."""
-    import toppra.constraint  # imported on first use: importing toppra takes about a second
-
+    toppra = _toppra()
     return [
         toppra.constraint.JointVelocityConstraint(np.column_stack([-vmax, vmax])),
         toppra.constraint.JointAccelerationConstraint(np.column_stack([-amax, amax])),
@@ -183,10 +216,7 @@ def _joint_limit_constraints(vmax: np.ndarray, amax: np.ndarray) -> list:
 
 def _solve_toppra(q_knots, s_knots, grid, constraints: list) -> np.ndarray:
     """Path velocity ds/dt (N+1,) at the gridpoints of the time-optimal profile, at rest at both ends."""
-    import toppra
-    import toppra.algorithm
-    import toppra.exceptions
-
+    toppra = _toppra()
     geometric = toppra.SplineInterpolator(s_knots, q_knots, bc_type="natural")
     try:
         instance = toppra.algorithm.TOPPRA(
