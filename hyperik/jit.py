@@ -175,7 +175,28 @@ def _numba():
 
         event.register("numba:compile", _Listener())
         _CLOCK.registered = True
+        _plain_slice_errors()
     return numba
+
+
+def _plain_slice_errors() -> None:
+    """Give numba's CPU target the plain message of its generic target for a slice assignment whose shapes
+    differ ("cannot assign slice from input of different size").  The CPU's own formats both shapes: every
+    kernel that assigns an array to a slice then compiles and links numba's string formatting, a quarter of
+    the kernels' first compile (measured: the IK's 46 s -> 33 s of CPU).  The kernels never assign slices of
+    different shapes; where numba's registry is not as expected, nothing is changed."""
+    try:
+        from numba.core.typing.templates import builtin_registry
+        from numba.np import arrayobj
+
+        plain = arrayobj.ol_raise_with_shape_context_generic
+        for func, function_type in builtin_registry.globals:
+            if func is arrayobj.raise_with_shape_context:
+                for template in function_type.templates:
+                    if template.metadata.get("target") == "CPU":
+                        template._overload_func = staticmethod(plain)
+    except (ImportError, AttributeError):  # another numba: its own messages, and its longer compile
+        return
 
 
 class _CompileClock:

@@ -151,7 +151,7 @@ def with_backbone(a: Attempt, coefficients: np.ndarray, curve_length_m: float) -
     return Attempt(a.outcome, a.detail, a.value, a.q, a.points, a.delta, coefficients, curve_length_m, a.check)
 
 
-@njit
+@njit(inline="always")  # (its one caller is targets_pass: compiled once, inside first_pass)
 def attempt(
     row: np.ndarray, start: np.ndarray, arm: ArmSpec, rules: Rules, shape: ArmShape, ref: JointReference,
     target: tuple,

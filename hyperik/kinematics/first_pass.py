@@ -168,7 +168,7 @@ def _same(a: np.ndarray, b: np.ndarray) -> bool:
     return True
 
 
-@njit
+@njit(inline="always")  # (its one caller is targets_pass)
 def settings_of(p_tip: np.ndarray, order: Order, link_length_m: float) -> tuple[np.ndarray, int]:
     """The rows (S, 6) a target is tried with, in order (:class:`Order`), and how many of them, from the first,
     belong to the first setting (1)."""
@@ -230,7 +230,7 @@ def first_pass(p_tips: np.ndarray, k_tips: np.ndarray, refs: tuple, order: tuple
     )
 
 
-@njit
+@njit(inline="always")  # (inlined into its one caller, first_pass: compiled once)
 def targets_pass(
     p_tips: np.ndarray, k_tips: np.ndarray, refs: JointReference, order: Order, arm: ArmSpec, rules: Rules
 ) -> tuple:

@@ -1,4 +1,5 @@
-"""Small dense linear solves, compiled: the Newton steps of the backbone (3 x 3) and of the polish (5 x 5)."""
+"""Small dense linear algebra, compiled: the solves of the Newton steps of the backbone (3 x 3) and of the polish
+(5 x 5), and the cross product of 3-vectors."""
 
 from __future__ import annotations
 
@@ -38,3 +39,14 @@ def solve(m: np.ndarray, b: np.ndarray) -> np.ndarray:
     x = np.array(b, dtype=float)
     solve_into(np.array(m, dtype=float), x)
     return x
+
+
+@njit
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b (3,) of 3-vectors ``a`` and ``b``: numpy's products and differences, in numpy's order (numba's
+    ``np.cross`` compiles string formatting for its shape errors into every kernel that calls it)."""
+    out = np.empty(3)
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+    return out

@@ -16,7 +16,7 @@ import numpy as np
 from hyperik.jit import njit
 from hyperik.kinematics.attempt import DIRECTION_TOL_RAD, POSITION_TOL_M
 from hyperik.kinematics.chain import ArmSpec, chain_frames, tip_errors
-from hyperik.kinematics.linalg import solve_into
+from hyperik.kinematics.linalg import cross, solve_into
 
 MAX_ITERATIONS = 60
 STOP_M = 1e-13  # the polish stops when the tip is this close (m), and the direction this close (rad)
@@ -36,10 +36,10 @@ def _residual(q: np.ndarray, arm: ArmSpec, p_tip: np.ndarray, k_tip: np.ndarray,
     # two unit vectors across the current direction k
     helper = np.array([1.0, 0.0, 0.0]) if abs(k[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     u = np.empty((2, 3))
-    u[0] = np.cross(helper, k)
+    u[0] = cross(helper, k)
     u[0] /= np.sqrt(np.sum(u[0] * u[0]))
-    u[1] = np.cross(k, u[0])
-    turn = np.cross(k, k_tip)  # the rotation that takes k onto the target direction (sin of the angle)
+    u[1] = cross(k, u[0])
+    turn = cross(k, k_tip)  # the rotation that takes k onto the target direction (sin of the angle)
     e = np.empty(5)
     for r in range(3):
         e[r] = (p_tip[r] - tip[r, 3]) / scale
@@ -92,7 +92,7 @@ def _step(J: np.ndarray, e: np.ndarray, damping: float) -> np.ndarray:
     return dq
 
 
-@njit
+@njit(inline="always")  # (its one caller is targets_pass: compiled once, inside first_pass)
 def polish(q0: np.ndarray, arm: ArmSpec, p_tip: np.ndarray, k_tip: np.ndarray) -> tuple[bool, np.ndarray, np.ndarray]:
     """Joints within the limits that reach the target (``p_tip`` (3,), unit ``k_tip`` (3,)) from ``q0`` (n,)
     rad: (whether they reach it within the IK tolerances, the joints, their check (3,): position error m,
