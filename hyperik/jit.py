@@ -229,6 +229,38 @@ class _CompileClock:
 _CLOCK = _CompileClock()
 
 
+_HELPER: list = []  # the compile helper of this process (hyperik.planning.compile), while it runs
+
+
+def start_helper(argv: list[str]) -> None:
+    """Run ``argv`` beside this process, a helper that compiles kernels into the same cache (its output
+    dropped); :func:`wait_for_helper` waits for it, and it is ended with this process."""
+    import atexit
+    import subprocess
+
+    helper = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    _HELPER.append(helper)
+    atexit.register(_end_helpers)
+
+
+def wait_for_helper() -> None:
+    """Wait until the compile helper (:func:`start_helper`), if there is one, has finished; what it compiled
+    is then in the cache (where it failed, this process compiles the rest itself).  The wait is compile time
+    (:func:`compile_time_s`; the :func:`work_clock` stands still meanwhile)."""
+    while _HELPER:
+        t0 = time.perf_counter()
+        _HELPER.pop().wait()
+        _CLOCK.total_s += time.perf_counter() - t0
+
+
+def _end_helpers() -> None:
+    while _HELPER:
+        helper = _HELPER.pop()
+        if helper.poll() is None:
+            helper.terminate()
+            helper.wait()
+
+
 def kernels_cached() -> bool:
     """Whether the cache holds compiled kernels of this version (False: their first use will compile them)."""
     directory = cache_dir()

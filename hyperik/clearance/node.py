@@ -194,3 +194,20 @@ def _answer(
         result, clearance, default, default_clearance, _plain_params(result, base), used,
         work_clock() - t_start, count,
     )
+
+
+def load_search_kernels(
+    chain: Chain, target: Target, scene: CollisionScene, base: IKParameters, settings: SearchSettings
+) -> None:
+    """Run, once each, the compiled kernels of the clearance search but the first pass's (the default arm's
+    solve): the backbones of ``base``'s setting, a few trials on the first usable one and the arm of the best
+    of them solved on it.  A first plan on a machine runs this while another process compiles the first pass
+    (:mod:`hyperik.planning.compile`)."""
+    for knobs, backbone in node_backbones(chain, target, base, [base], 2):
+        trials = BackboneTrials(chain, target, backbone, knobs, scene, settings, None, None)
+        if not trials.usable():
+            continue
+        x = initial_population(np.array(trials.bounds), 8, [], settings.seed)
+        best = x[int(np.argmin(trials.evaluate(x)[0]))]
+        _clearance_of(scene, solve_on_backbone(chain, target, trials.backbone, trials.params_of(best), None))
+        return

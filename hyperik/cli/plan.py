@@ -52,21 +52,29 @@ def plan(
     Exit status 0 on success, 1 when the plan fails (the reason on stderr; diagnostics in <out>.failed, an
     earlier result in <out> untouched), 2 for an invalid mission, 130 when interrupted (nothing written).
     """
-    from hyperik.jit import work_clock
-    from hyperik.planning.output import write_plan
+    from hyperik import jit
+    from hyperik.planning import compile as first_compile
+    from hyperik.planning.output import start_scene_stl, write_plan
     from hyperik.planning.plan import plan_mission
 
     with interrupted_says("nothing was written"):
+        cold = not jit.kernels_cached()
         m = _load(mission)
+        first_compile.begin(m, cold)  # a first compile on both cores
         dest = out if out is not None else Path("results") / m.name
         kept = f"{dest} is as it was" if dest.exists() else "nothing was written"
-        with interrupted_says(f"the plan was not finished and {kept}"):
-            result = _plan_with_bar(m) if not quiet and sys.stderr.isatty() else plan_mission(m)
-        with interrupted_says(f"the plan's files were not written and {kept}"):
-            t0 = work_clock()
-            written = write_plan(result, dest, mission.read_text(encoding="utf-8"), with_report=not no_report,
-                                 animation=not no_animation)
-            writing_s = work_clock() - t0
+        scene = start_scene_stl(m)  # built beside the plan, on the other core
+        try:
+            with interrupted_says(f"the plan was not finished and {kept}"):
+                result = _plan_with_bar(m) if not quiet and sys.stderr.isatty() else plan_mission(m)
+            with interrupted_says(f"the plan's files were not written and {kept}"):
+                t0 = jit.work_clock()
+                written = write_plan(result, dest, mission.read_text(encoding="utf-8"), with_report=not no_report,
+                                     animation=not no_animation, scene=scene)
+                writing_s = jit.work_clock() - t0
+        finally:
+            if scene is not None:
+                scene.stop()
     for mesh in result.meshes:
         for warning in mesh["warnings"]:
             typer.echo(f"hyperik: warning: {warning}", err=True)

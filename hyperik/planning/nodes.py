@@ -12,7 +12,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from hyperik.jit import work_clock
+from hyperik.jit import wait_for_helper, work_clock
 from hyperik.kinematics.chain import forward_kinematics
 from hyperik.kinematics.parameters import Target
 from hyperik.kinematics.solver import solve, warm_parameters
@@ -23,6 +23,7 @@ from hyperik.planning.path_geometry import Circle, circle_through
 from hyperik.planning.result import NodePlan
 
 KERNEL_LOAD_EVALUATIONS = 60  # the clearance search's budget on the target that loads the kernels
+_KERNELS_LOADED: set[tuple[bool, bool]] = set()  # what load_kernels has loaded in this process (a sweep worker)
 MAX_INSERTED_PER_SEGMENT = 16
 
 
@@ -52,6 +53,13 @@ def check_configurations(mission: Mission, scene=None) -> None:
                          f"the arm there is not clear by the margin of {1e3 * margin:g} mm: {checker.describe(q)}"))
     if problems:
         raise MissionError(str(mission.source_path), problems)
+
+
+def easy_target(chain) -> Target:
+    """The target that loads the kernels: the tip of the arm bent evenly by a quarter of its joint limit (at
+    most 0.3 rad a joint)."""
+    pose = forward_kinematics(chain, np.full(chain.dof, min(0.25 * chain.joint_limit_rad, 0.3)))
+    return Target(pose.p_base_tip, pose.k_base_tip)
 
 
 class NodeSolver:
@@ -122,17 +130,22 @@ class NodeSolver:
         """Load the compiled kernels a node solve uses (or compile them, the first time on a machine): one solve
         of an easy target, the forward kinematics of the arm bent evenly by a quarter of its joint limit (at
         most 0.3 rad a joint), with a small clearance search where the plan searches.  Their first use in a
-        process costs about half a second, which is loading, not solving."""
-        chain = self.chain
-        q = np.full(chain.dof, min(0.25 * chain.joint_limit_rad, 0.3))
-        pose = forward_kinematics(chain, q)
-        target = Target(pose.p_base_tip, pose.k_base_tip)
+        process costs about half a second, which is loading, not solving; a process loads them once (the next
+        plans of a sweep's worker skip this)."""
+        kind = (self.search is not None, self.scene is not None and bool(self.scene.meshes))
+        if kind in _KERNELS_LOADED:
+            return
+        _KERNELS_LOADED.add(kind)
+        chain, target = self.chain, easy_target(self.chain)
         if self.search is None:
             result = solve(chain, target, self.mission.ik)
             self.clearance(result.p_base_points)
             return
-        from hyperik.clearance.node import solve_node
+        from hyperik.clearance.node import load_search_kernels, solve_node
 
+        if self.scene is not None:  # while a first compile's helper compiles the first pass (planning.compile)
+            load_search_kernels(chain, target, self.scene, self.mission.ik, self.search)
+        wait_for_helper()
         solve_node(chain, target, self.scene, self.mission.ik,
                    replace(self.search, max_evaluations=KERNEL_LOAD_EVALUATIONS))
 

@@ -12,6 +12,7 @@ into ``run_times.json`` alone (:func:`run_times`), which a checkout of reference
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import json
 import math
@@ -20,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hyperik import __version__
+from hyperik import __version__, forked
 from hyperik.atomic import atomic_directory
 from hyperik.heap import frozen_heap
 from hyperik.jit import work_clock
@@ -135,8 +136,8 @@ def cpu_since(start: os.times_result) -> dict:
     ``children_s``, that of the child processes ended and waited for meanwhile (the report's forked child).
     Unlike a wall time it hardly grows when other jobs share the machine's cores."""
     now = os.times()
-    return {"this_process_s": now.user + now.system - start.user - start.system,
-            "children_s": now.children_user + now.children_system - start.children_user - start.children_system}
+    return {"this_process_s": (now.user - start.user) + (now.system - start.system),
+            "children_s": (now.children_user - start.children_user) + (now.children_system - start.children_system)}
 
 
 def trajectory_csv(plan: Plan) -> str:
@@ -199,10 +200,41 @@ def _cell(x: float, keep_inf: bool = False) -> str:
     return repr(x)
 
 
+def scene_stl(mission) -> bytes | None:
+    """scene.stl of ``mission``'s environment (binary STL), None in free space.  Built by trimesh
+    (:func:`hyperik.clearance.scene.scene_mesh`); an environment of trusses and primitives alone is built once
+    per process (the cases of a sweep share theirs), one with mesh files each time (a file may change)."""
+    env = mission.environment
+    if env is None or env.is_empty:
+        return None
+    if env.meshes:
+        return _stl_of(env, mission.source_path.parent)
+    return _cached_stl(env, mission.source_path.parent)
+
+
+def _stl_of(env, base_dir: Path) -> bytes | None:
+    from hyperik.clearance.scene import scene_mesh
+
+    mesh = scene_mesh(env, base_dir)
+    return None if mesh is None else mesh.export(file_type="stl")
+
+
+_cached_stl = functools.lru_cache(maxsize=8)(_stl_of)
+
+
+def start_scene_stl(mission) -> forked.Job | None:
+    """:func:`scene_stl` of ``mission`` begun in a forked child process (:mod:`hyperik.forked`), to be handed to
+    :func:`write_plan`: importing trimesh and building the scene's surface then take the second core while the
+    plan is made.  None in free space."""
+    env = mission.environment
+    return None if env is None or env.is_empty else forked.start(lambda: scene_stl(mission))
+
+
 def write_plan(plan: Plan, out_dir: Path, mission_text: str, with_report: bool = True,
-               animation: bool = True) -> Path:
+               animation: bool = True, scene: forked.Job | None = None) -> Path:
     """Write ``plan`` into ``out_dir`` (success) or ``<out_dir>.failed`` (failure), whole or not at all, with
-    the report (``with_report``; only of a success) and ``run_times.json``.
+    the report (``with_report``; only of a success) and ``run_times.json``.  ``scene``: scene.stl begun by
+    :func:`start_scene_stl` (else it is built here).
 
     Returns the folder written.
     """
@@ -215,13 +247,9 @@ def write_plan(plan: Plan, out_dir: Path, mission_text: str, with_report: bool =
         if plan.trajectory is not None and plan.p_base_tip.shape[0] == plan.trajectory.t_s.size:
             (tmp / "trajectory.csv").write_text(trajectory_csv(plan), encoding="utf-8")
             (tmp / TRAJECTORY_JSON).write_text(trajectory_json_of(plan.trajectory), encoding="utf-8")
-        env = plan.mission.environment
-        if env is not None and not env.is_empty:
-            from hyperik.clearance.scene import scene_mesh
-
-            mesh = scene_mesh(env, plan.mission.source_path.parent)
-            if mesh is not None:
-                mesh.export(tmp / "scene.stl", file_type="stl")
+        stl = scene.result() if scene is not None else scene_stl(plan.mission)
+        if stl is not None:
+            (tmp / "scene.stl").write_bytes(stl)
         if not plan.success:
             (tmp / "failure.txt").write_text(f"{plan.reason}\n", encoding="utf-8")
         report_s = report_cpu_s = None
