@@ -35,8 +35,8 @@ from pathlib import Path
 PACKAGE_DIR = Path(__file__).resolve().parent
 MARKER = "from hyperik.jit import njit"
 # About how long the first plan of a machine (or of a new version) compiles the kernels, 2-core Xeon VM
-# (benchmarks/README.md): what the terminal says while it happens.
-FIRST_COMPILE_ABOUT_S = 45
+# (benchmarks/README.md: 36 s of CPU for the whole truss plan on a loaded machine): what the terminal says.
+FIRST_COMPILE_ABOUT_S = 30
 NUMBA_OPTIONS = {"cache": True, "nogil": True, "fastmath": False}
 
 

@@ -15,12 +15,16 @@ from hyperik.planning.nodes import NodeSolver
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 
 
-def test_a_helper_starts_only_for_a_cold_cache_and_a_searched_plan(monkeypatch):
+def test_a_helper_starts_only_for_a_cold_cache_a_searched_plan_and_an_idle_core(monkeypatch):
     started = []
     monkeypatch.setattr(jit, "start_helper", started.append)
+    monkeypatch.setattr(first_compile.os, "cpu_count", lambda: 2)
+    monkeypatch.setattr(first_compile.os, "getloadavg", lambda: (1.5, 1.0, 1.0))
     truss, circle = load_mission(MISSIONS / "truss_20dof.yaml"), load_mission(MISSIONS / "circle_12dof.yaml")
     assert not first_compile.begin(truss, cold=False) and not first_compile.begin(circle, cold=True)
     assert started == []
+    assert not first_compile.begin(truss, cold=True) and started == []  # both cores busy
+    monkeypatch.setattr(first_compile.os, "getloadavg", lambda: (0.6, 1.0, 1.0))
     assert first_compile.begin(truss, cold=True)
     assert started == [[sys.executable, "-m", "hyperik.planning.compile", str(truss.source_path)]]
 
