@@ -16,9 +16,7 @@ import numpy as np
 
 from hyperik.mission import Mission
 from hyperik.planning.nodes import NodeSolver
-from hyperik.planning.phases import timed_transfer
 from hyperik.planning.result import Connection, NodePlan
-from hyperik.planning.sampling import SamplingSettings
 from hyperik.planning.timing import time_parameterize
 from hyperik.planning.trajectory import TimedTrajectory, at_rest, join
 
@@ -35,6 +33,9 @@ def connects(solver: NodeSolver) -> bool:
 def connect(solver: NodeSolver, nodes: list[NodePlan], left: int) -> Connection:
     """The connection of plan nodes ``left`` and ``left + 1`` (its transfer not ``found`` where the planner
     finds no clear path or cannot time it, with the reason)."""
+    from hyperik.planning.phases import timed_transfer  # (and OMPL: a plan that connects nodes imports them)
+    from hyperik.planning.sampling import SamplingSettings
+
     mission = solver.mission
     sampling = SamplingSettings(time_limit_s=mission.transfer_time_limit_s, seed=mission.seed)
     q_from, q_to = nodes[left].result.q_rad, nodes[left + 1].result.q_rad
