@@ -19,9 +19,9 @@ manipulator:
   payload_kg: 2.0
 base:
   free_floating: true
-  mass_kg: 400
-  # a 1.4 x 1.2 x 1.2 m box of 400 kg: m (b^2 + c^2) / 12 about each axis
-  inertia_kgm2: [96, 113.3, 113.3]
+  mass_kg: 1200
+  # a 1.4 x 1.2 x 1.2 m box of 1200 kg: m (b^2 + c^2) / 12 about each axis
+  inertia_kgm2: [288, 340, 340]
   com_m: [-0.7, 0.0, 0.0]
 ik:
   rho_default: 1.7
@@ -44,6 +44,12 @@ optimize:
 trajectory:
   kind: waypoints
   targets_frame: inertial
+  # Stowed as in truss_20dof.yaml: the arm coiled over its base.  Unfolding it turns the servicer by about
+  # 9 deg before the arm reaches the truss, so the approach is checked where the base really is and the
+  # nodes are re-targeted from where the approach leaves it; the retreat coils the arm back.
+  start:
+    joints_deg: [0, 75, 33.33, 0, 0, 33.33, 33.33, 0, 0, 33.33, 33.33, 0, 0, 33.33, 33.33, 0, 0, 33.33, 33.33, 0]
+  end: start
   nodes:
     - {t_s: 0, position_m: [0.75, 0.20, 0.10], direction: [0, 0.7071067811865476, 0.7071067811865476]}
     - {t_s: 5, position_m: [0.70, 0.15, 0.10], direction: [0, 1, 0]}

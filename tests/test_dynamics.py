@@ -4,7 +4,7 @@ integration of the base's pose."""
 import numpy as np
 import pytest
 
-from hyperik.dynamics.base_motion import PathPieces, line_motion, path_motion, pose_change
+from hyperik.dynamics.base_motion import PathPieces, path_motion, pose_change, straight_path
 from hyperik.dynamics.mass import MassModel, cylinder_inertia
 from hyperik.dynamics.momentum import base_twist, system_momentum
 from hyperik.dynamics.poses import (
@@ -86,7 +86,7 @@ def test_a_straight_line_integrates_to_the_pose_pinocchio_integrates(chain20):
                                    3.0, 2.0)
     rng = np.random.default_rng(5)
     q0, q1 = rng.uniform(-0.8, 0.8, 20), rng.uniform(-0.8, 0.8, 20)
-    poses, _ = line_motion(chain20, mass.bodies, q0, q1[None], identity_pose(), 400)
+    poses = path_motion(chain20, mass.bodies, straight_path(q0, q1), np.array([0.0, 1.0]), identity_pose(), 400).poses[1:]
 
     def midpoint(steps):  # the explicit midpoint rule on the group: second order
         x = configuration(identity_pose(), q0)

@@ -12,7 +12,7 @@ import yaml
 
 from hyperik.cli.main import main
 from hyperik.dynamics.mass import cylinder_inertia
-from hyperik.mission import MissionError, load_mission
+from hyperik.mission import MissionError, load_mission, load_mission_dict
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 FREE = MISSIONS / "truss_20dof_free.yaml"
@@ -38,13 +38,13 @@ def test_the_free_floating_truss_mission_loads_its_masses():
     m = load_mission(FREE)
     assert m.free_floating and m.targets_frame == "inertial"
     mass = m.mass
-    assert mass.base_mass_kg == 400.0 and mass.payload_kg == 2.0
+    assert mass.base_mass_kg == 1200.0 and mass.payload_kg == 2.0
     np.testing.assert_array_equal(mass.base_com_m, [-0.7, 0.0, 0.0])
-    np.testing.assert_array_equal(mass.base_inertia_kgm2, np.diag([96, 113.3, 113.3]))
+    np.testing.assert_array_equal(mass.base_inertia_kgm2, np.diag([288, 340, 340]))
     np.testing.assert_array_equal(mass.link_mass_kg, np.full(10, 3.0))
     np.testing.assert_allclose(mass.link_inertia_kgm2, np.broadcast_to(cylinder_inertia(3.0, 0.0225, 0.15),
                                                                        (10, 3, 3)))
-    assert mass.total_mass_kg == 432.0
+    assert mass.total_mass_kg == 1232.0
     # the same truss and nodes as the fixed-base mission
     fixed = load_mission(MISSIONS / "truss_20dof.yaml")
     assert fixed.mass is None and fixed.targets_frame == "base"
@@ -94,13 +94,28 @@ def test_masses_per_link_a_full_inertia_and_a_given_link_inertia(tmp_path):
      "optimize.base_attitude: needs a free-floating base (base.free_floating: true)"),
     (lambda d: d["optimize"].update(base_attitude_weight_m_per_deg=0.02),
      "optimize.base_attitude_weight_m_per_deg: used only with base_attitude: true"),
-    (lambda d: d["trajectory"].update(start={"joints_deg": [0] * 20}),
-     ("trajectory.start: an approach or retreat is not planned on a free-floating base yet (the base's drift "
-      "along it is not integrated): leave trajectory.start and trajectory.end out, or set base.free_floating: "
-      "false")),
+    (lambda d: d["optimize"].update(joint_motion_weight_m_per_deg=0.01),
+     "optimize.joint_motion_weight_m_per_deg: used only with base_attitude: true"),
+    (lambda d: d["optimize"].update(base_attitude=True, joint_motion_weight_m_per_deg=-1),
+     "optimize.joint_motion_weight_m_per_deg: must be 0 or more, got -1"),
+    (lambda d: d["optimize"].update(base_attitude=True, joint_motion_weight_m_per_deg="much"),
+     "optimize.joint_motion_weight_m_per_deg: must be a number, got 'much'"),
 ])
 def test_each_mistake_has_its_message(tmp_path, change, expected):
     assert problems(tmp_path, change) == [expected]
+
+
+def test_the_free_truss_mission_starts_and_ends_stowed_and_weighs_joint_motion():
+    """The approach and the retreat are planned on a floating base: the mission file gives both, as the
+    fixed-base truss mission does, and the quiet-base search's trade-off loads (0, the quietest, by default)."""
+    m = load_mission(FREE)
+    fixed = load_mission(MISSIONS / "truss_20dof.yaml")
+    np.testing.assert_array_equal(m.start_q_rad, fixed.start_q_rad)
+    np.testing.assert_array_equal(m.end_q_rad, fixed.end_q_rad)
+    assert m.optimize.joint_motion_weight_m_per_deg == 0.0
+    data = free_mission()
+    data["optimize"].update(base_attitude=True, joint_motion_weight_m_per_deg=0.004)
+    assert load_mission_dict(data, str(FREE)).optimize.joint_motion_weight_m_per_deg == 0.004
 
 
 def test_a_fixed_base_keeps_todays_meaning(tmp_path):

@@ -233,17 +233,19 @@ def test_a_failed_search_is_planned_again_with_the_next_seeds(monkeypatch):
     real = plan_module._plan_once
     seeds = []
 
-    def first_seed_fails(m, progress, search_seed):
+    def first_seed_fails(m, progress, search_seed, base_start):
         seeds.append(search_seed)
-        result = real(m, progress, search_seed)
-        return dataclasses.replace(result, success=False, reason="made to fail") if search_seed == base else result
+        result, solver = real(m, progress, search_seed, base_start)
+        if search_seed == base:
+            result = dataclasses.replace(result, success=False, reason="made to fail")
+        return result, solver
 
     monkeypatch.setattr(plan_module, "_plan_once", first_seed_fails)
     plan = plan_module.plan_mission(mission)
     assert plan.success and seeds == [base, base + 1]
     assert plan.optimizer_seed == base + 1 and plan.optimizer_seeds_tried == (base, base + 1)
     # the retry is the plan of the next seed, exactly
-    direct = real(mission, None, base + 1)
+    direct, _ = real(mission, None, base + 1, None)
     for a, b in zip(plan.nodes, direct.nodes):
         np.testing.assert_array_equal(a.result.q_rad, b.result.q_rad)
     # without a search there is nothing to retry

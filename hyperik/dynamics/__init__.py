@@ -11,7 +11,7 @@ from hyperik.lazy import lazy_names
 _MODULES = {
     "mass": "MassModel cylinder_inertia",
     "momentum": "base_twist system_momentum",
-    "base_motion": "path_motion line_motion",
+    "base_motion": "path_motion straight_path PathMotion",
     "poses": "identity_pose pose_matrix attitude_angle_rad",
 }
 __getattr__, __all__ = lazy_names(__name__, _MODULES)

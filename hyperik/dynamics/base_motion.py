@@ -8,8 +8,9 @@ consecutive output points and path knots, the quaternion normalized after each s
 every step until the poses at the outputs change by less than ``HALVING_TOLERANCE`` (m, and rad of attitude).
 
 A path is a piecewise cubic (:class:`PathPieces`, scipy's ``PPoly`` layout): the spline of the timed trajectory
-(:func:`hyperik.planning.trajectory.path_of`), or one straight piece from one joint vector to another
-(:func:`line_motion`, the estimate the clearance search and the node targets use).
+(:func:`hyperik.planning.trajectory.path_of`), the nodes' joint path, or one straight piece from one joint vector
+to another (:func:`straight_path`, the estimate the clearance search and the node targets use); every one of
+them goes through :func:`path_motion`.
 """
 
 from __future__ import annotations
@@ -128,30 +129,6 @@ def integrate_path(path: PathPieces, events: np.ndarray, steps: np.ndarray, star
     return out, s.worst.copy()
 
 
-@njit
-def line_motion_kernel(q0: np.ndarray, q1: np.ndarray, start: np.ndarray, steps: int, arm: ArmSpec,
-                       bodies: Bodies) -> tuple[np.ndarray, np.ndarray]:
-    """The base's poses (B, 7) at the end of the straight joint paths from each of ``q0`` (B, n) to each of
-    ``q1`` (B, n), from the poses ``start`` (B, 7), in ``steps`` steps each, and the largest attitude angle (B,)
-    rad along each."""
-    n = q0.shape[1]
-    s = _scratch(n)
-    coeffs = np.zeros((4, 1, n))
-    path = PathPieces(np.array([0.0, 1.0]), coeffs)
-    poses = np.zeros((q1.shape[0], 7))
-    worst = np.zeros(q1.shape[0])
-    for b in range(q1.shape[0]):
-        for j in range(n):
-            coeffs[2, 0, j] = q1[b, j] - q0[b, j]
-            coeffs[3, 0, j] = q0[b, j]
-        pose = poses[b]
-        pose[:] = start[b]
-        s.worst[0] = attitude_angle_rad(pose[3:])
-        _advance(pose, 0.0, 1.0, steps, path, arm, bodies, s)
-        worst[b] = s.worst[0]
-    return poses, worst
-
-
 def pose_change(a: np.ndarray, b: np.ndarray) -> float:
     """The largest difference between two arrays of poses (K, 7): of position (m) or of attitude, the angle
     (rad) of the rotation between them, ``4 asin(|Q_a - Q_b| / 2)`` with the quaternions' signs matched."""
@@ -161,39 +138,57 @@ def pose_change(a: np.ndarray, b: np.ndarray) -> float:
     return float(max(position, np.max(4.0 * np.arcsin(np.minimum(gap / 2.0, 1.0)), initial=0.0)))
 
 
-def path_motion(chain: Chain, bodies: Bodies, path: PathPieces, u: np.ndarray, start: np.ndarray | None = None
-                ) -> tuple[np.ndarray, float, float, float, int]:
-    """The base's poses (K, 7) at path parameters ``u`` (K,, not decreasing) of ``path``, halving the steps until
-    they settle; with the largest attitude angle (rad) and position (m) along the way, the last halving's change
-    and the number of steps."""
+class PathMotion(NamedTuple):
+    """The base along a path: its poses (K, 7) at the path parameters asked for, the largest attitude angle
+    (rad) and distance from the inertial origin (m) at any step, how much the last halving of the steps changed
+    the poses (m, rad; NaN where the steps were fixed) and the number of steps."""
+
+    poses: np.ndarray
+    max_attitude_rad: float
+    max_position_m: float
+    halving_change: float
+    steps: int
+
+
+def straight_path(q0: np.ndarray, q1: np.ndarray) -> PathPieces:
+    """The straight joint move from ``q0`` to ``q1`` (n,) rad as one piece over u in [0, 1]."""
+    q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
+    coeffs = np.zeros((4, 1, q0.size))
+    coeffs[2, 0], coeffs[3, 0] = q1 - q0, q0
+    return PathPieces(np.array([0.0, 1.0]), coeffs)
+
+
+def path_motion(chain: Chain, bodies: Bodies, path: PathPieces, u: np.ndarray, start: np.ndarray | None = None,
+                steps_per_piece: int | None = None) -> PathMotion:
+    """The base's motion along ``path`` from the pose ``start`` (7,) (default: the inertial origin) at the least
+    of ``u``: its poses at the path parameters ``u`` (K,).  Every path and estimate of the base's motion comes
+    here.  ``steps_per_piece`` None: the steps are halved until the poses settle (``HALVING_TOLERANCE``);
+    else that many fixed Runge-Kutta steps a piece of the path (shared among the intervals between the ``u``
+    inside it; the search's cheaper measure)."""
     u = np.asarray(u, dtype=float)
-    knots = path.breaks[(path.breaks > u[0]) & (path.breaks < u[-1])]
+    breaks = np.ascontiguousarray(path.breaks, dtype=float)
+    knots = breaks[(breaks > u.min()) & (breaks < u.max())]
     events, where = np.unique(np.concatenate([u, knots]), return_inverse=True)
     where = where[: u.size]
+    first = np.asarray(start if start is not None else [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0], dtype=float)
+    path = PathPieces(breaks, np.ascontiguousarray(path.coeffs, dtype=float))
+    if steps_per_piece is not None:
+        piece = np.clip(np.searchsorted(breaks, events[:-1], side="right") - 1, 0, breaks.size - 2)
+        span = np.maximum(breaks[piece + 1] - breaks[piece], 1e-300)
+        steps = np.maximum(np.ceil(steps_per_piece * np.diff(events) / span), 1).astype(np.int64)
+        poses, worst = integrate_path(path, events, steps, first, chain.spec, bodies)
+        return PathMotion(poses[where], float(worst[0]), float(worst[1]), float("nan"), int(steps.sum()))
     base = np.maximum(1, np.ceil(np.diff(events) / max(events[-1] - events[0], 1e-300) * BASE_STEPS)).astype(np.int64)
-    first = start if start is not None else np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
-    path = PathPieces(np.ascontiguousarray(path.breaks, dtype=float), np.ascontiguousarray(path.coeffs, dtype=float))
     previous = None
     for halving in range(MAX_HALVINGS + 1):
         steps = base * 2**halving
-        poses, worst = integrate_path(path, events, steps, np.asarray(first, dtype=float), chain.spec, bodies)
+        poses, worst = integrate_path(path, events, steps, first, chain.spec, bodies)
         if previous is not None:
             change = pose_change(previous, poses)
             if change < HALVING_TOLERANCE:
-                return poses[where], float(worst[0]), float(worst[1]), change, int(steps.sum())
+                return PathMotion(poses[where], float(worst[0]), float(worst[1]), change, int(steps.sum()))
         previous = poses
     raise SolverError(
         f"the base's pose did not settle to {HALVING_TOLERANCE:g} after {MAX_HALVINGS} halvings of the step "
         f"(last change {change:.3g})"
     )
-
-
-def line_motion(chain: Chain, bodies: Bodies, q0: np.ndarray, q1: np.ndarray, start: np.ndarray, steps: int
-                ) -> tuple[np.ndarray, np.ndarray]:
-    """The base's poses (B, 7) after the straight joint paths from ``q0`` to ``q1`` (each (n,) or (B, n), rad),
-    starting at ``start`` ((7,) or (B, 7)), in ``steps`` Runge-Kutta steps; and the largest attitude angle (B,)
-    rad along each (:func:`line_motion_kernel`)."""
-    q0, q1, start = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q0, q1, start))
-    count = max(q0.shape[0], q1.shape[0], start.shape[0])
-    q0, q1, start = (np.ascontiguousarray(np.broadcast_to(x, (count, x.shape[1]))) for x in (q0, q1, start))
-    return line_motion_kernel(q0, q1, start, int(steps), chain.spec, bodies)

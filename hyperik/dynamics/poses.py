@@ -1,5 +1,5 @@
 """Poses of the base in the inertial frame as 7-vectors (position m, unit quaternion w x y z), compiled, and
-their use on points and targets.
+their use on points and targets (:class:`InertialTarget`, a tool target in the inertial frame).
 
 The inertial frame is the base frame at t = 0: the base starts at :func:`identity_pose`.  A pose ``X`` maps
 base coordinates into inertial ones, ``x_inertial = R(X) x_base + p(X)``.
@@ -7,9 +7,13 @@ base coordinates into inertial ones, ``x_inertial = R(X) x_base + p(X)``.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from hyperik.errors import InvalidInputError
 from hyperik.jit import njit
+from hyperik.kinematics.parameters import Target
 
 
 def identity_pose() -> np.ndarray:
@@ -94,3 +98,33 @@ def to_base(pose: np.ndarray, point: np.ndarray, direction: np.ndarray) -> tuple
     R = T[:3, :3]
     return R.T @ (np.asarray(point, dtype=float) - T[:3, 3]), R.T @ np.asarray(direction, dtype=float)
 
+
+
+@dataclass(frozen=True, eq=False)
+class InertialTarget:
+    """A tool target in the inertial frame: point ``p_tip`` (3,) m and direction ``k_tip`` (3,) (normalized
+    here).  The IK solves its base-frame :class:`hyperik.kinematics.parameters.Target` where the base is
+    (:meth:`in_base`)."""
+
+    p_tip: np.ndarray
+    k_tip: np.ndarray
+
+    def __post_init__(self) -> None:
+        p, k = np.array(self.p_tip, dtype=float).reshape(-1), np.array(self.k_tip, dtype=float).reshape(-1)
+        if p.shape != (3,) or k.shape != (3,) or not (np.all(np.isfinite(p)) and np.all(np.isfinite(k))):
+            raise InvalidInputError(f"inertial target: expected a finite point and direction (3,), got {p}, {k}")
+        norm = float(np.linalg.norm(k))
+        if norm < 1e-12:
+            raise InvalidInputError("inertial target: the direction must be a non-zero 3-vector")
+        object.__setattr__(self, "p_tip", p)
+        object.__setattr__(self, "k_tip", k / norm)
+
+    def in_base(self, pose: np.ndarray) -> Target:
+        """The base-frame target of this one, the base at ``pose`` (7,)."""
+        return Target(*to_base(pose, self.p_tip, self.k_tip))
+
+    @classmethod
+    def of(cls, pose: np.ndarray, target: Target) -> InertialTarget:
+        """Where the base-frame ``target`` lies in the inertial frame, the base at ``pose`` (7,)."""
+        T = pose_matrix(pose)
+        return cls(T[:3, :3] @ target.p_base_tip + T[:3, 3], T[:3, :3] @ target.k_base_tip)

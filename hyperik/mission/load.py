@@ -186,8 +186,8 @@ def _to_mission(m: sc.MissionSchema, source: str) -> Mission:
             seed=opt.seed if opt.seed is not None else m.seed,
             max_evaluations=opt.max_evaluations,
             base_attitude=opt.base_attitude,
-            **({"base_attitude_weight_m_per_deg": opt.base_attitude_weight_m_per_deg}
-               if opt.base_attitude_weight_m_per_deg is not None else {}),
+            **{key: getattr(opt, key) for key in ("base_attitude_weight_m_per_deg", "joint_motion_weight_m_per_deg")
+               if getattr(opt, key) is not None},
         )
         if opt is not None
         else OptimizeSettings(enabled=False, seed=m.seed)

@@ -98,7 +98,9 @@ class OptimizeSettings:
     ``enabled`` false keeps the mission's :class:`hyperik.kinematics.solver.IKParameters`; ``clearance`` puts the arm's
     clearance in the objective; ``variables`` is a subset of ``("psi", "rho")``; ``seed`` seeds the optimizer;
     ``max_evaluations`` bounds the objective evaluations per node; ``base_attitude`` adds the free-floating
-    base's attitude drift to the objective, ``base_attitude_weight_m_per_deg`` metres of objective a degree.
+    base's attitude drift to the objective, ``base_attitude_weight_m_per_deg`` metres of objective a degree, and
+    ``joint_motion_weight_m_per_deg`` metres a degree of joint motion against it (0: the quietest base; large:
+    the joint motion of the plan without the attitude, :mod:`hyperik.planning.quiet_base`).
     """
 
     enabled: bool = False
@@ -109,6 +111,7 @@ class OptimizeSettings:
     max_evaluations: int = 2000
     base_attitude: bool = False
     base_attitude_weight_m_per_deg: float = BASE_ATTITUDE_WEIGHT_M_PER_DEG
+    joint_motion_weight_m_per_deg: float = 0.0
 
     def __post_init__(self) -> None:
         variables = tuple(self.variables)
@@ -132,6 +135,10 @@ class OptimizeSettings:
         object.__setattr__(self, "base_attitude", bool(self.base_attitude))
         object.__setattr__(self, "base_attitude_weight_m_per_deg",
                            _positive("base_attitude_weight_m_per_deg", self.base_attitude_weight_m_per_deg))
+        weight = float(self.joint_motion_weight_m_per_deg)
+        if not np.isfinite(weight) or weight < 0:
+            raise InvalidInputError(f"joint_motion_weight_m_per_deg: must be a finite number >= 0, got {weight!r}")
+        object.__setattr__(self, "joint_motion_weight_m_per_deg", weight)
 
     def search_settings(self, margin_m: float, **overrides) -> SearchSettings | None:
         """How the clearance search searches a node for this block and the clearance margin ``margin_m`` (the

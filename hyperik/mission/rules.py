@@ -86,17 +86,12 @@ def _base_problems(m: MissionSchema) -> list[Problem]:
             problems.append(
                 ("manipulator.link_mass_kg", f"expected one mass or {n_links} (one per link), got {len(links)}")
             )
-        for key in ("start", "end"):
-            if getattr(m.trajectory, key) is not None:
-                why = ("an approach or retreat is not planned on a free-floating base yet (the base's drift along "
-                       "it is not integrated): leave trajectory.start and trajectory.end out, or set "
-                       "base.free_floating: false")
-                problems.append((f"trajectory.{key}", why))
     opt = m.optimize
     if opt is not None and opt.base_attitude and not floating:
         problems.append(("optimize.base_attitude", "needs a free-floating base (base.free_floating: true)"))
-    if opt is not None and opt.base_attitude_weight_m_per_deg is not None and not opt.base_attitude:
-        problems.append(("optimize.base_attitude_weight_m_per_deg", "used only with base_attitude: true"))
+    for key in ("base_attitude_weight_m_per_deg", "joint_motion_weight_m_per_deg"):
+        if opt is not None and getattr(opt, key) is not None and not opt.base_attitude:
+            problems.append((f"optimize.{key}", "used only with base_attitude: true"))
     return problems
 
 

@@ -138,6 +138,7 @@ class OptimizeSchema(_Block):
     max_evaluations: Annotated[int, BeforeValidator(v.count)] = 2000
     base_attitude: StrictBool = False
     base_attitude_weight_m_per_deg: Positive | None = None
+    joint_motion_weight_m_per_deg: NonNegative | None = None
 
 
 class NodeSchema(_Block):

@@ -8,7 +8,14 @@ The plan loop (:mod:`hyperik.planning.plan`) asks a base strategy, and knows not
 - :meth:`~BaseStrategy.node_scene`: the environment as the arm at a node sees it from its base;
 - :meth:`~BaseStrategy.settled_plan`: the plan of the solved nodes (a free-floating base settles inertial
   targets and quiets the base around the path's timing and check first);
-- :meth:`~BaseStrategy.samples_in_environment`: the path check's samples moved to where the environment is.
+- :meth:`~BaseStrategy.samples_in_environment`: the path check's samples moved to where the environment is;
+- for the approach and the retreat (:mod:`hyperik.planning.phases`): :meth:`~BaseStrategy.transfer_scene`, the
+  scene a transfer is planned against, :meth:`~BaseStrategy.transfer_checked`, the check of a timed transfer in
+  the environment's frame (a floating base first makes the mission start where the approach leaves it), and
+  the scene a further attempt plans against (``transfer_attempts`` in all), and :meth:`~BaseStrategy.joined`,
+  the plan joined from the three;
+- :meth:`~BaseStrategy.replan_from`: where the base asks for the mission to be planned again from (a
+  free-floating base, when the approach left it too far from where the mission's nodes were searched).
 
 A plan carries its base's :class:`BaseMotion` along its rows: what the base adds to the plan's files.
 :class:`FixedBase` is a base fixed in the inertial frame; :class:`hyperik.planning.free_floating.FloatingBase`
@@ -25,15 +32,18 @@ import numpy as np
 
 from hyperik.kinematics.parameters import Target
 from hyperik.planning.path_geometry import Circle, point_between, slerp
+from hyperik.report.plan_files import TARGET_COLUMNS
 
 if TYPE_CHECKING:
     from hyperik.mission import Mission
     from hyperik.mission.model import Node
     from hyperik.planning.result import NodePlan, Plan
     from hyperik.planning.trajectory import TimedTrajectory
+    from hyperik.planning.transfer import Transfer
 
 PathOf = Callable[[list], "Plan"]  # times and checks the solved nodes (inserting nodes where needed)
 FailedOf = Callable[[list, str, "int | None"], "Plan"]  # the plan of a failure: nodes, reason, node
+Retime = Callable[["Transfer", np.ndarray], "Transfer"]  # a transfer with its node end moved to joints, retimed
 
 
 class BaseMotion(Protocol):
@@ -45,11 +55,15 @@ class BaseMotion(Protocol):
     def trajectory_columns(self, rows: int) -> tuple[tuple[str, ...], np.ndarray]:
         """The names of the columns the base adds to trajectory.csv and their values (``rows``, c)."""
 
+    def target_columns(self, nodes) -> tuple[tuple[str, ...], np.ndarray]:
+        """The names of the columns of the plan's nodes' targets in nodes.csv and their values (W, c)."""
+
 
 class BaseStrategy(Protocol):
     """What the planner asks of the base (see the module's docstring)."""
 
     searches: bool  # whether the base asks for a search at the nodes even without a scene to clear
+    transfer_attempts: int  # how often a transfer is planned, each against the scene the check before gave
 
     def node_target(self, index: int, node: Node, previous: NodePlan | None) -> Target: ...
 
@@ -62,6 +76,15 @@ class BaseStrategy(Protocol):
     def samples_in_environment(self, traj: TimedTrajectory, nodes: list, t_s: np.ndarray, points: np.ndarray,
                                tip: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
 
+    def transfer_scene(self, phase: str, plan: Plan): ...
+
+    def transfer_checked(self, phase: str, plan: Plan, transfer: Transfer, retime: Retime
+                         ) -> tuple[Plan, Transfer, object]: ...
+
+    def joined(self, plan: Plan) -> Plan: ...
+
+    def replan_from(self, plan: Plan): ...
+
 
 @dataclass(frozen=True)
 class FixedBaseMotion:
@@ -73,12 +96,16 @@ class FixedBaseMotion:
     def trajectory_columns(self, rows: int) -> tuple[tuple[str, ...], np.ndarray]:
         return (), np.zeros((rows, 0))
 
+    def target_columns(self, nodes) -> tuple[tuple[str, ...], np.ndarray]:
+        return TARGET_COLUMNS, np.array([np.r_[n.target.p_base_tip, n.target.k_base_tip] for n in nodes]).reshape(-1, 6)
+
 
 class FixedBase:
     """A base fixed in the inertial frame: the nodes' targets, the scene and the path's samples are where the
     mission gives them.  ``scene`` is the mission's collision scene (None in free space)."""
 
     searches = False
+    transfer_attempts = 1
 
     def __init__(self, scene) -> None:
         self.scene = scene
@@ -101,11 +128,29 @@ class FixedBase:
                                tip: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return points, tip, ends
 
+    def transfer_scene(self, phase: str, plan: Plan):
+        """The mission's scene: the base stays where it is."""
+        return self.scene
 
-def base_strategy(mission: Mission, scene) -> BaseStrategy:
-    """The base strategy of ``mission`` (fixed, or free-floating where the mission gives the base's mass)."""
+    def transfer_checked(self, phase: str, plan: Plan, transfer: Transfer, retime: Retime
+                         ) -> tuple[Plan, Transfer, object]:
+        """The plan and the transfer as its timing checked it (against the mission's scene, where the
+        environment is)."""
+        return plan, transfer, self.scene
+
+    def joined(self, plan: Plan) -> Plan:
+        return plan
+
+    def replan_from(self, plan: Plan):
+        return None
+
+
+def base_strategy(mission: Mission, scene, start=None) -> BaseStrategy:
+    """The base strategy of ``mission`` (fixed, or free-floating where the mission gives the base's mass);
+    ``start``: where an earlier round of the plan asked the mission to be planned again from
+    (:meth:`BaseStrategy.replan_from`; None the first time)."""
     if mission.mass is None:
         return FixedBase(scene)
     from hyperik.planning.free_floating import FloatingBase
 
-    return FloatingBase(mission, scene)
+    return FloatingBase(mission, scene, start)

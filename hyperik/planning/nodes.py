@@ -56,13 +56,14 @@ def check_configurations(mission: Mission, scene=None) -> None:
 
 class NodeSolver:
     """The node solves of one plan of ``mission``, with the clearance search seeded by ``search_seed`` (the
-    mission's optimizer seed where None)."""
+    mission's optimizer seed where None); ``base_start``: where an earlier plan's base asked this one to start
+    (:func:`hyperik.planning.base.base_strategy`)."""
 
-    def __init__(self, mission: Mission, search_seed: int | None = None) -> None:
+    def __init__(self, mission: Mission, search_seed: int | None = None, base_start=None) -> None:
         self.mission = mission
         self.chain = mission.chain
         self.scene = scene_of(mission)
-        self.base = base_strategy(mission, self.scene)
+        self.base = base_strategy(mission, self.scene, base_start)
         self.search = None
         if self.scene is not None or self.base.searches:
             seed = mission.optimize.seed if search_seed is None else search_seed

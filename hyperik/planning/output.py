@@ -162,7 +162,8 @@ def trajectory_csv(plan: Plan) -> str:
 def nodes_csv(plan: Plan) -> str:
     n = plan.mission.chain.dof
     groups = Layout(plan.mission.chain.n_ujoints).n_groups + 1
-    head = ["node", "t", "inserted", "target_x", "target_y", "target_z", "target_kx", "target_ky", "target_kz",
+    target_head, targets = plan.base.target_columns(plan.nodes)  # in the frames the base gives them
+    head = ["node", "t", "inserted", *target_head,
             *[f"q{i}" for i in range(1, n + 1)], "position_error_m", "direction_error_rad", "clearance_m",
             "default_clearance_m", *[f"psi_{i}" for i in range(1, groups + 1)],
             *[f"rho_{i}" for i in range(1, groups + 1)], "reason"]
@@ -182,8 +183,7 @@ def nodes_csv(plan: Plan) -> str:
         psi = [_cell(x) for x in sp.psi_rad] if sp is not None else [""] * groups
         rho = [_cell(x) for x in sp.rho] if sp is not None else [""] * groups
         w.writerow([
-            i, repr(float(t)), "true" if node.inserted else "false",
-            *[repr(float(x)) for x in node.target.p_base_tip], *[repr(float(x)) for x in node.target.k_base_tip],
+            i, repr(float(t)), "true" if node.inserted else "false", *[repr(float(x)) for x in targets[i]],
             *q, _cell(r.position_error_m), _cell(r.direction_error_rad), _cell(node.clearance_m, keep_inf=True),
             _cell(node.default_clearance_m, keep_inf=True), *psi, *rho, r.reason or "",
         ])

@@ -11,7 +11,7 @@ import numpy as np
 
 from hyperik.jit import work_clock
 from hyperik.kinematics.chain import Chain, forward_kinematics
-from hyperik.planning.motion_check import MotionChecker
+from hyperik.planning.motion_check import MotionChecker, path_length_rad
 from hyperik.planning.nodes import NodeSolver
 from hyperik.planning.result import MISSION, Plan
 from hyperik.planning.sampling import SamplingSettings
@@ -28,24 +28,27 @@ Progress = Callable[[str, int, int], None]  # stage, done, total
 
 
 def with_transfers(solver: NodeSolver, plan: Plan, report: Progress) -> Plan:
-    """``plan`` (a planned mission) with its approach and retreat: planned, timed, checked and joined to it."""
+    """``plan`` (a planned mission) with its approach and retreat: planned, timed, checked and joined to it.
+
+    The base strategy (:mod:`hyperik.planning.base`) gives the scene each transfer is planned against, checks
+    the timed transfer where the environment is (and gives the scene a further attempt plans against), makes
+    the mission start where the approach leaves the base, and finishes the joined plan; the retreat leaves from
+    the mission's last node as the approach left it."""
     mission = solver.mission
     sampling = SamplingSettings(time_limit_s=mission.transfer_time_limit_s, seed=mission.seed)
-    ends = {"approach": (mission.start_q_rad, plan.nodes[0]), "retreat": (mission.end_q_rad, plan.nodes[-1])}
     done: dict[str, Transfer] = {}
     stages = dict(plan.stage_times_s)
-    for phase, (q_user, node) in ends.items():
+    for phase, q_user in (("approach", mission.start_q_rad), ("retreat", mission.end_q_rad)):
         if q_user is None:
             continue
         report(phase, 0, 1)
         t0 = work_clock()
-        transfer = _transfer(solver, phase, q_user, node.result.q_rad, sampling)
-        if transfer.found:
-            traj, dense, why = time_transfer(solver.checker, transfer, mission.max_joint_velocity_rad_s,
-                                             mission.max_joint_acceleration_rad_s2, mission.timing.sample_hz)
-            transfer = replace(transfer, trajectory=traj, dense=dense, found=traj is not None, reason=why)
+        node = plan.nodes[0] if phase == "approach" else plan.nodes[-1]
+        plan, transfer = _planned(solver, plan, phase, q_user, node.result.q_rad, sampling)
         stages[f"{phase}_s"] = work_clock() - t0
         done[phase] = transfer
+        if not plan.success:
+            return replace(plan, stage_times_s=stages, **{phase: transfer})
         if not transfer.found:
             where = "trajectory.start" if phase == "approach" else "trajectory.end"
             node_name = "the first node" if phase == "approach" else "the last node"
@@ -54,22 +57,64 @@ def with_transfers(solver: NodeSolver, plan: Plan, report: Progress) -> Plan:
                 stage_times_s=stages, **{phase: transfer},
             )
         report(phase, 1, 1)
-    return _joined(solver, plan, done, stages)
+    return solver.base.joined(_joined(solver, plan, done, stages))
 
 
-def _transfer(solver: NodeSolver, phase: str, q_user: np.ndarray, q_node: np.ndarray, sampling: SamplingSettings
-              ) -> Transfer:
+def _planned(solver: NodeSolver, plan: Plan, phase: str, q_user: np.ndarray, q_node: np.ndarray,
+             sampling: SamplingSettings) -> tuple[Plan, Transfer]:
+    """The transfer between the user's configuration and the node's, planned against the base's scene for it,
+    timed, and checked where the environment is (:meth:`hyperik.planning.base.BaseStrategy.transfer_checked`,
+    which may move the mission to where the transfer leaves the base), at most ``transfer_attempts`` times
+    (each against the scene the check before gave, where both ends are clear in it); the plan and the
+    transfer."""
+    scene = solver.base.transfer_scene(phase, plan)
+    for attempt in range(solver.base.transfer_attempts):
+        checker = solver.checker if scene is solver.scene else MotionChecker(solver.chain, scene, solver.margin_m)
+        if attempt and not checker.clear(np.array([q_user, q_node])).all():
+            break  # the ends are not clear in the scene the last check gave: the last attempt's failure stands
+        transfer = _transfer(solver, checker, phase, q_user, q_node, sampling)
+        if transfer.found:
+            transfer = _timed(solver, checker, transfer)
+        if not transfer.found:
+            return plan, transfer
+        plan, transfer, scene = solver.base.transfer_checked(
+            phase, plan, transfer, lambda t, q: _retimed(solver, t, q))
+        if transfer.found or not plan.success:
+            break
+        q_node = (plan.nodes[0] if phase == "approach" else plan.nodes[-1]).result.q_rad
+    return plan, transfer
+
+
+def _timed(solver: NodeSolver, checker: MotionChecker, transfer: Transfer) -> Transfer:
+    """A found transfer timed under the mission's limits and checked densely by ``checker``."""
+    mission = solver.mission
+    traj, dense, why = time_transfer(checker, transfer, mission.max_joint_velocity_rad_s,
+                                     mission.max_joint_acceleration_rad_s2, mission.timing.sample_hz)
+    return replace(transfer, trajectory=traj, dense=dense, found=traj is not None, reason=why)
+
+
+def _retimed(solver: NodeSolver, transfer: Transfer, q_node: np.ndarray) -> Transfer:
+    """``transfer`` with its node end moved to the joints ``q_node`` (n,), timed again within the joint limits
+    (its clearance is for the base strategy to check)."""
+    waypoints = transfer.waypoints_rad.copy()
+    waypoints[0 if transfer.phase == "retreat" else -1] = q_node
+    moved = replace(transfer, waypoints_rad=waypoints, path_length_rad=path_length_rad(waypoints))
+    return _timed(solver, MotionChecker(solver.chain, None, solver.margin_m), moved)
+
+
+def _transfer(solver: NodeSolver, checker: MotionChecker, phase: str, q_user: np.ndarray, q_node: np.ndarray,
+              sampling: SamplingSettings) -> Transfer:
     """The transfer planned with the margin widened and the joint limits narrowed by the planning allowances
     (so that the timed spline, which cuts the path's corners a little, keeps both), or with the margin and
-    the limits themselves where that fails."""
+    the limits themselves (``checker``) where that fails."""
     chain = solver.chain
     narrow = Chain(chain.dof, chain.link_length_m, chain.joint_limit_rad - PLANNING_LIMIT_ALLOWANCE_RAD)
-    wide = MotionChecker(narrow, solver.scene, solver.margin_m + PLANNING_ALLOWANCE_M)
+    wide = MotionChecker(narrow, checker.scene, checker.margin_m + PLANNING_ALLOWANCE_M)
     if wide.clear(np.array([q_user, q_node])).all():
         transfer = plan_transfer(wide, phase, q_user, q_node, sampling)
         if transfer.found:
             return transfer
-    return plan_transfer(solver.checker, phase, q_user, q_node, sampling)
+    return plan_transfer(checker, phase, q_user, q_node, sampling)
 
 
 def _joined(solver: NodeSolver, plan: Plan, transfers: dict[str, Transfer], stages: dict[str, float]) -> Plan:

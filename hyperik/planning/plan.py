@@ -11,7 +11,10 @@
    them fails, a node is inserted in that segment (solved the same way), and the path is timed and checked
    again (at most ``MAX_REFINEMENT_ROUNDS`` times).
 4. Where the mission gives a start or an end configuration, the approach and the retreat are planned, timed,
-   checked and joined to the mission's trajectory (:mod:`hyperik.planning.phases`).
+   checked and joined to the mission's trajectory (:mod:`hyperik.planning.phases`).  Where the base asks for
+   it (:meth:`hyperik.planning.base.BaseStrategy.replan_from`: a free-floating base that the approach left too
+   far from where the nodes were searched), the mission is planned again from there, ``MAX_BASE_ROUNDS``
+   plans at most.
 The result is a :class:`hyperik.planning.result.Plan` that says whether it succeeded and, if not, where and
 why.  With the clearance search on, a failed plan is planned again with the next optimizer seeds.
 
@@ -37,6 +40,7 @@ from hyperik.planning.timing import TimingError, time_parameterize
 from hyperik.planning.trajectory import TimedTrajectory
 
 MAX_REFINEMENT_ROUNDS = 6
+MAX_BASE_ROUNDS = 4  # plans of the mission at most, each from where the base asked the one before to start
 SEED_RETRIES = 2  # further optimizer seeds a failed plan is tried with, when the clearance search is on
 
 Progress = Callable[[str, int, int], None]  # stage, done, total
@@ -51,9 +55,18 @@ def plan_mission(mission: Mission, progress: Progress | None = None, seed_retrie
     """
     start_s, compiled_s = work_clock(), compile_time_s()
     check_configurations(mission)
-    plan = _plan_seeds(mission, progress, seed_retries)
-    if plan.success and mission.transfers:
-        plan = with_transfers(NodeSolver(mission), plan, progress or (lambda stage, done, total: None))
+    base_start, earlier_s = None, 0.0
+    for round_no in range(MAX_BASE_ROUNDS):
+        t0 = work_clock()
+        plan, solver = _plan_seeds(mission, progress, seed_retries, base_start)
+        if plan.success and mission.transfers:
+            plan = with_transfers(solver, plan, progress or (lambda stage, done, total: None))
+        base_start = solver.base.replan_from(plan)
+        if base_start is None or round_no + 1 == MAX_BASE_ROUNDS:
+            break
+        earlier_s += work_clock() - t0
+    if round_no:
+        plan = replace(plan, stage_times_s=dict(plan.stage_times_s, earlier_base_rounds_s=earlier_s))
     plan = replace(plan, planning_s=work_clock() - start_s, compile_s=compile_time_s() - compiled_s)
     env = mission.environment
     if env is None or not env.meshes:
@@ -64,7 +77,9 @@ def plan_mission(mission: Mission, progress: Progress | None = None, seed_retrie
     return replace(plan, meshes=tuple(mesh_model(m, base).record() for m in env.meshes))
 
 
-def _plan_seeds(mission: Mission, progress: Progress | None, seed_retries: int) -> Plan:
+def _plan_seeds(mission: Mission, progress: Progress | None, seed_retries: int, base_start
+                ) -> tuple[Plan, NodeSolver]:
+    """The mission's nodes and path planned (the seed retries), and the node solver of the plan kept."""
     base_seed = mission.optimize.seed
     env = mission.environment
     searching = mission.optimize.enabled and mission.optimize.clearance and env is not None and not env.is_empty
@@ -72,22 +87,23 @@ def _plan_seeds(mission: Mission, progress: Progress | None, seed_retries: int) 
     earlier_s = 0.0
     for k in range(seed_retries + 1 if searching else 1):
         t0 = work_clock()
-        plan = _plan_once(mission, progress, base_seed + k if searching else None)
+        plan, solver = _plan_once(mission, progress, base_seed + k if searching else None, base_start)
         tried.append(base_seed + k)
         if plan.success or not searching:
             break
         earlier_s += work_clock() - t0
     if not searching:
-        return plan
+        return plan, solver
     stages = dict(plan.stage_times_s, earlier_seeds_s=earlier_s)
-    return replace(plan, optimizer_seed=tried[-1], optimizer_seeds_tried=tuple(tried), stage_times_s=stages)
+    return replace(plan, optimizer_seed=tried[-1], optimizer_seeds_tried=tuple(tried), stage_times_s=stages), solver
 
 
-def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | None) -> Plan:
+def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | None, base_start
+               ) -> tuple[Plan, NodeSolver]:
     report = progress or (lambda stage, done, total: None)
     stages: dict[str, float] = {}
     t0 = work_clock()
-    solver = NodeSolver(mission, search_seed)
+    solver = NodeSolver(mission, search_seed, base_start)
     stages["setup_s"] = work_clock() - t0
     t0 = work_clock()
     solver.load_kernels()
@@ -101,11 +117,12 @@ def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | N
         nodes.append(planned)
         if not planned.result.success:
             stages.update(node_stages(work_clock() - t0, nodes))
-            return _failed(mission, nodes, f"node {i}: {planned.result.reason}", len(nodes) - 1, stages)
+            return _failed(mission, nodes, f"node {i}: {planned.result.reason}", len(nodes) - 1, stages), solver
     report("nodes", len(mission.nodes), len(mission.nodes))
     stages.update(node_stages(work_clock() - t0, nodes))
-    return solver.base.settled_plan(nodes, solver.search, lambda nodes: _path(solver, nodes, stages, report),
+    plan = solver.base.settled_plan(nodes, solver.search, lambda nodes: _path(solver, nodes, stages, report),
                                     lambda nodes, reason, i: _failed(mission, nodes, reason, i, stages))
+    return plan, solver
 
 
 def _path(solver: NodeSolver, nodes: list[NodePlan], stages: dict[str, float], report: Progress) -> Plan:

@@ -166,6 +166,32 @@ def path_of(traj: TimedTrajectory, t_s: np.ndarray | None = None) -> tuple[Cubic
     return curve.path, curve.parameter(t)
 
 
+def path_parts(traj: TimedTrajectory, t_s: np.ndarray | None = None) -> list[tuple[CubicSpline | None, np.ndarray,
+                                                                                  np.ndarray]]:
+    """The geometric joint paths behind ``traj`` part by part (one part, or each trajectory :func:`join` put one
+    after another), in order: for each, its spline (None for an arm at rest), the path parameter u at its start,
+    at the times of ``t_s`` (default: the rows) that lie in it and at its end (U,), and which of the times those
+    are (the indices into ``t_s`` of the middle entries, U - 2).  A time on the boundary of two parts counts to
+    the later one."""
+    t = traj.t_s if t_s is None else np.asarray(t_s, dtype=float).reshape(-1)
+    curve = traj.curve
+    if not isinstance(curve, _JoinedCurve):
+        return [_part(curve, traj.t_s[0], traj.t_s[-1], t, np.arange(t.size))]
+    ends = np.append(curve.starts_s[1:], traj.t_s[-1])
+    part = np.clip(np.searchsorted(curve.starts_s, t, side="right") - 1, 0, len(curve.curves) - 1)
+    return [_part(c, curve.starts_s[p] - shift, ends[p] - shift, t - shift, np.flatnonzero(part == p))
+            for p, (c, shift) in enumerate(zip(curve.curves, curve.shifts_s, strict=True))]
+
+
+def _part(curve, start_s: float, end_s: float, t_s: np.ndarray, which: np.ndarray):
+    if curve is None:
+        raise InvalidInputError("traj: has no curve (it was not built by hyperik.planning.timing)")
+    times = np.clip(np.concatenate([[start_s], t_s[which], [end_s]]), start_s, end_s)
+    if isinstance(curve, RestCurve):
+        return None, np.zeros(times.size), which
+    return curve.path, curve.parameter(times), which
+
+
 def joint_limit_excess_rad(traj: TimedTrajectory, q_limit_rad: float | np.ndarray) -> np.ndarray:
     """By how much (rad, >= 0) each joint's dense path exceeds the symmetric range |q| <= ``q_limit_rad``.
 

@@ -28,6 +28,10 @@ PHASES = ("approach", MISSION_PHASE, "retreat")
 BASE_COLUMNS = ("base_x", "base_y", "base_z", "base_qw", "base_qx", "base_qy", "base_qz")
 INERTIAL_TOOL_COLUMNS = ("ee_inertial_x", "ee_inertial_y", "ee_inertial_z", "ee_inertial_kx", "ee_inertial_ky",
                          "ee_inertial_kz")
+_AXES = ("x", "y", "z", "kx", "ky", "kz")
+TARGET_COLUMNS = tuple(f"target_{a}" for a in _AXES)  # nodes.csv of a fixed base: the targets (base frame)
+BASE_TARGET_COLUMNS = tuple(f"target_base_{a}" for a in _AXES)  # of a floating base: the base-frame targets solved
+INERTIAL_TARGET_COLUMNS = tuple(f"target_inertial_{a}" for a in _AXES)  # ... and the mission's inertial ones
 
 
 @dataclass(frozen=True)
@@ -90,7 +94,10 @@ class TrajectoryTable:
 class NodeTable:
     """K nodes of the plan (the mission's and any the planner inserted) with G groups.
 
-    ``label`` (K,) the node names as written; ``t_s`` (K,) s; ``p_target`` (K, 3) m; ``k_target`` (K, 3);
+    ``label`` (K,) the node names as written; ``t_s`` (K,) s; ``p_target`` (K, 3) m and ``k_target`` (K, 3) the
+    targets the IK solved, in the base frame (``target_*`` of a fixed base, ``target_base_*`` of a floating one);
+    ``p_inertial_target``, ``k_inertial_target`` (K, 3) the mission's inertial targets where nodes.csv has them
+    (``target_inertial_*``, a floating base with inertial targets), else None;
     ``q_rad`` (K, n) rad (NaN rows where a node has no solution); ``position_error_m``, ``direction_error_rad``,
     ``clearance_m``, ``default_clearance_m`` (K,); ``psi_rad`` (K, G) rad and ``rho`` (K, G) in L, NaN where not
     defined; ``inserted`` (K,) bool; ``reason`` (K,) why a node has no solution ("" where it has one or where
@@ -110,6 +117,8 @@ class NodeTable:
     rho: np.ndarray
     inserted: np.ndarray
     reason: tuple[str, ...] = ()
+    p_inertial_target: np.ndarray | None = None
+    k_inertial_target: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         k = len(self.label)
@@ -121,8 +130,10 @@ class NodeTable:
                      "inserted"):
             if getattr(self, name).shape != (k,):
                 raise InvalidInputError(f"{name}: expected shape ({k},), got {getattr(self, name).shape}")
-        for name in ("p_target", "k_target", "q_rad", "psi_rad", "rho"):
+        for name in ("p_target", "k_target", "q_rad", "psi_rad", "rho", "p_inertial_target", "k_inertial_target"):
             arr = getattr(self, name)
+            if arr is None:
+                continue
             if arr.ndim != 2 or arr.shape[0] != k:
                 raise InvalidInputError(f"{name}: expected {k} rows, got shape {arr.shape}")
 
@@ -278,11 +289,15 @@ def read_nodes(path: Path, dof: int) -> NodeTable:
             if word not in ("true", "false", "1", "0", ""):
                 raise InvalidInputError(f"{path.name}: line {i + 2}: inserted: expected true or false, got {cell!r}")
             inserted[i] = word in ("true", "1")
+    names = BASE_TARGET_COLUMNS if BASE_TARGET_COLUMNS[0] in table.header else TARGET_COLUMNS
+    base = table.columns(list(names), finite=True)
+    inertial = (table.columns(list(INERTIAL_TARGET_COLUMNS), finite=True)
+                if INERTIAL_TARGET_COLUMNS[0] in table.header else None)
     return NodeTable(
         label=tuple(c.strip() for c in table.raw("node")),
         t_s=table.column("t", finite=True),
-        p_target=table.columns(["target_x", "target_y", "target_z"], finite=True),
-        k_target=table.columns(["target_kx", "target_ky", "target_kz"], finite=True),
+        p_target=base[:, :3],
+        k_target=base[:, 3:],
         q_rad=table.columns([f"q{i}" for i in range(1, dof + 1)]),
         position_error_m=table.column("position_error_m"),
         direction_error_rad=table.column("direction_error_rad"),
@@ -292,6 +307,8 @@ def read_nodes(path: Path, dof: int) -> NodeTable:
         rho=table.columns([f"rho_{i}" for i in range(1, table.count_indexed("rho_") + 1)]),
         inserted=inserted,
         reason=tuple(c.strip() for c in table.raw("reason")) if "reason" in table.header else (),
+        p_inertial_target=None if inertial is None else inertial[:, :3],
+        k_inertial_target=None if inertial is None else inertial[:, 3:],
     )
 
 
