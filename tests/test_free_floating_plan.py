@@ -1,7 +1,8 @@
 """Plans on a free-floating servicer, checked independently: pinocchio (a free-flyer root) for the momentum and
-the base's attitude along the planned trajectory, the inertial targets met by the tool where pinocchio puts the
-base, the clearance margin kept against the truss in the inertial frame on dense samples, and a very heavy
-base giving the fixed-base plan."""
+the base's attitude along the whole planned trajectory (the approach from the stowed arm, the mission, the
+retreat), the inertial targets met by the tool where pinocchio puts the base, the clearance margin kept against
+the truss in the inertial frame on dense samples of all three, and a very heavy base giving the fixed-base
+plan."""
 
 from __future__ import annotations
 
@@ -21,7 +22,7 @@ from hyperik.kinematics.chain import forward_kinematics
 from hyperik.mission import load_mission, load_mission_dict
 from hyperik.planning.plan import plan_mission
 from hyperik.planning.trajectory import evaluate
-from hyperik.report.plan_files import BASE_COLUMNS, INERTIAL_TOOL_COLUMNS
+from hyperik.report.plan_files import BASE_COLUMNS, INERTIAL_TOOL_COLUMNS, read_nodes
 
 pytest.importorskip("pinocchio", reason="pinocchio (pin, a test dependency) is the independent check")
 from pinocchio_model import configuration, free_flyer_model, pin, zero_momentum_twist
@@ -81,7 +82,7 @@ def attitude_gap_rad(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def test_the_plan_files_carry_the_base_and_the_inertial_tool(free_plan):
-    _, plan, out = free_plan
+    mission, plan, out = free_plan
     header, table = read_table(out / "trajectory.csv")
     for name in BASE_COLUMNS + INERTIAL_TOOL_COLUMNS:
         assert name in header
@@ -98,6 +99,43 @@ def test_the_plan_files_carry_the_base_and_the_inertial_tool(free_plan):
     assert block["max_target_position_error_m"] < 1e-6 and block["max_target_direction_error_rad"] < 1e-6
     assert block["integration_halving_change"] < 1e-9
     assert plan.success and plan.base.settle_rounds >= 1
+    # the trajectory runs from the stowed arm at the inertial origin through the mission and back
+    assert [p["phase"] for p in json.loads((out / "summary.json").read_text())["phases"]] == [
+        "approach", "mission", "retreat"]
+    np.testing.assert_allclose(table[0, 1:21], mission.start_q_rad, atol=1e-12)
+    np.testing.assert_allclose(table[-1, 1:21], mission.end_q_rad, atol=1e-12)
+    turns = block["max_base_turn_by_phase_deg"]
+    assert set(turns) == {"approach", "mission", "retreat"}
+    assert turns["approach"] > turns["mission"] > 0  # unfolding from the coil turns the base most
+
+
+def test_nodes_csv_gives_the_inertial_targets_and_the_base_frame_ones_the_ik_solved(free_plan):
+    """nodes.csv of an inertial mission on a floating base: the mission's targets in target_inertial_*, the
+    re-targets in the drifted base frame in target_base_*; the tool meets the base-frame ones by forward
+    kinematics of the node's joints and the inertial ones where the base is at the node's row."""
+    mission, plan, out = free_plan
+    with (out / "nodes.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    axes = ("x", "y", "z", "kx", "ky", "kz")
+    assert not any(f"target_{a}" in rows[0] for a in axes)
+    inertial = np.array([[float(r[f"target_inertial_{a}"]) for a in axes] for r in rows])
+    base = np.array([[float(r[f"target_base_{a}"]) for a in axes] for r in rows])
+    mission_rows = [i for i, r in enumerate(rows) if r["inserted"] == "false"]
+    np.testing.assert_array_equal(inertial[mission_rows, :3], [n.p_tip for n in mission.nodes])
+    np.testing.assert_allclose(inertial[mission_rows, 3:], [n.k_tip for n in mission.nodes], atol=1e-15)
+    q = np.array([[float(r[f"q{i}"]) for i in range(1, 21)] for r in rows])
+    fk = forward_kinematics(mission.chain, q)
+    np.testing.assert_allclose(fk.p_base_tip, base[:, :3], atol=1e-9)
+    np.testing.assert_allclose(fk.k_base_tip, base[:, 3:], atol=1e-9)
+    pose_rows = plan.base.poses[plan.trajectory.node_rows]
+    rot = np.array([pin.Quaternion(*p[3:]).toRotationMatrix() for p in pose_rows])
+    np.testing.assert_allclose(np.einsum("kij,kj->ki", rot, base[:, :3]) + pose_rows[:, :3], inertial[:, :3],
+                               atol=1e-7)
+    assert np.max(np.abs(base[mission_rows, :3] - inertial[mission_rows, :3])) > 0.05  # the base has moved
+    # the report reads both: the base-frame targets as the targets the IK solved, the inertial ones beside
+    table = read_nodes(out / "nodes.csv", 20)
+    np.testing.assert_array_equal(table.p_target, base[:, :3])
+    np.testing.assert_array_equal(table.p_inertial_target, inertial[:, :3])
 
 
 def test_pinocchio_finds_no_momentum_along_the_planned_trajectory(free_plan):
@@ -254,7 +292,8 @@ def test_the_base_attitude_in_the_objective_quiets_the_base_and_keeps_the_margin
     quiet_mission = load_mission_dict(data, str(FREE))
     quiet = plan_mission(quiet_mission)
     assert quiet.success, quiet.reason
-    before, after = clearance_only.base.max_attitude_rad, quiet.base.max_attitude_rad
+    # the search quiets the mission's own drift (the approach's turn, unfolding the arm, is not its to lower)
+    before, after = dict(clearance_only.base.phase_turns_rad)["mission"], dict(quiet.base.phase_turns_rad)["mission"]
     assert after <= 0.7 * before  # at least 30 % less
     assert quiet.min_clearance_dense_m >= mission.environment.clearance_margin_m
     # the sweeps keep the path to each moved node's neighbours clear: the path check inserts nothing (when the

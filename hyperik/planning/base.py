@@ -15,7 +15,8 @@ The plan loop (:mod:`hyperik.planning.plan`) asks a base strategy, and knows not
   the scene a further attempt plans against (``transfer_attempts`` in all), and :meth:`~BaseStrategy.joined`,
   the plan joined from the three;
 - :meth:`~BaseStrategy.replan_from`: where the base asks for the mission to be planned again from (a
-  free-floating base, when the approach left it too far from where the mission's nodes were searched).
+  free-floating base, when the approach left it too far from where the mission's nodes were searched);
+- :meth:`~BaseStrategy.failed_motion`: what a plan that failed before its motion was known records of the base.
 
 A plan carries its base's :class:`BaseMotion` along its rows: what the base adds to the plan's files.
 :class:`FixedBase` is a base fixed in the inertial frame; :class:`hyperik.planning.free_floating.FloatingBase`
@@ -85,6 +86,8 @@ class BaseStrategy(Protocol):
 
     def replan_from(self, plan: Plan): ...
 
+    def failed_motion(self, nodes: list) -> BaseMotion: ...
+
 
 @dataclass(frozen=True)
 class FixedBaseMotion:
@@ -143,6 +146,9 @@ class FixedBase:
 
     def replan_from(self, plan: Plan):
         return None
+
+    def failed_motion(self, nodes: list) -> BaseMotion:
+        return FixedBaseMotion()
 
 
 def base_strategy(mission: Mission, scene, start=None) -> BaseStrategy:

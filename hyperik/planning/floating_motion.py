@@ -14,6 +14,7 @@ import numpy as np
 from hyperik.dynamics.base_motion import PathMotion, PathPieces, path_motion
 from hyperik.dynamics.mass import Bodies
 from hyperik.dynamics.poses import identity_pose
+from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain
 from hyperik.planning.trajectory import TimedTrajectory, path_parts
 from hyperik.report.plan_files import (
@@ -49,39 +50,107 @@ def trajectory_motion(chain: Chain, bodies: Bodies, traj: TimedTrajectory, t_s: 
 
 
 @dataclass(frozen=True)
+class NodeTargets:
+    """The inertial targets of a plan's W nodes: points ``p_tip`` (W, 3) m and directions ``k_tip`` (W, 3)."""
+
+    p_tip: np.ndarray
+    k_tip: np.ndarray
+
+    def __post_init__(self) -> None:
+        if self.p_tip.ndim != 2 or self.p_tip.shape[1] != 3 or self.k_tip.shape != self.p_tip.shape:
+            raise InvalidInputError(f"node targets: expected (W, 3) and (W, 3), got {self.p_tip.shape}, "
+                                    f"{self.k_tip.shape}")
+
+    def columns(self, nodes) -> tuple[tuple[str, ...], np.ndarray]:
+        """The nodes.csv columns of ``nodes``' targets: the base-frame targets the IK solved (``target_base_*``)
+        and, where these exist, the inertial ones (``target_inertial_*``)."""
+        return _target_columns(nodes, self)
+
+
+def _target_columns(nodes, targets: NodeTargets | None) -> tuple[tuple[str, ...], np.ndarray]:
+    base = np.array([np.r_[n.target.p_base_tip, n.target.k_base_tip] for n in nodes]).reshape(-1, 6)
+    if targets is None:
+        return BASE_TARGET_COLUMNS, base
+    return BASE_TARGET_COLUMNS + INERTIAL_TARGET_COLUMNS, np.column_stack([base, targets.p_tip, targets.k_tip])
+
+
+@dataclass(frozen=True)
+class MomentumCheck:
+    """The total momentum on a plan's rows, body by body with the base twist of each: the largest norms of its
+    linear (kg m/s) and angular (kg m^2/s) part, and the largest of either against the scale of the parts that
+    cancel (the sum of the bodies' momentum magnitudes)."""
+
+    max_linear: float
+    max_angular: float
+    max_ratio: float
+
+
+@dataclass(frozen=True)
+class FloatingTargets:
+    """A free-floating base in a plan that failed before its motion was known: the frame of the targets and the
+    nodes' inertial targets (None for base-frame targets), for nodes.csv."""
+
+    targets_frame: str
+    targets: NodeTargets | None = None
+
+    def summary_block(self, mission) -> dict:
+        return {"free_floating": {"targets_frame": self.targets_frame, "base_mass_kg": mission.mass.base_mass_kg,
+                                  "arm_mass_kg": mission.mass.arm_mass_kg}}
+
+    def trajectory_columns(self, rows: int) -> tuple[tuple[str, ...], np.ndarray]:
+        return (), np.zeros((rows, 0))
+
+    def target_columns(self, nodes) -> tuple[tuple[str, ...], np.ndarray]:
+        return _target_columns(nodes, self.targets)
+
+
+@dataclass(frozen=True)
 class FloatingMotion:
     """The free-floating base along a plan's K trajectory rows.
 
-    ``targets_frame`` ``base`` or ``inertial``; ``poses`` (K, 7) the base frame in the inertial frame (position
-    m, quaternion w x y z); ``p_tip`` (K, 3) m and ``k_tip`` (K, 3) the tool's inertial pose;
-    ``max_attitude_rad`` and ``max_position_m`` the largest drift (over every integration step),
-    ``halving_change`` how much the last halving of the integration steps changed the poses (m, rad),
-    ``steps`` the steps; ``max_linear_momentum``, ``max_angular_momentum`` the largest norms of the total
-    momentum on the rows (kg m/s, kg m^2/s), ``max_momentum_ratio`` the largest of them against the scale of
-    the parts that cancel (sum of the bodies' momentum magnitudes); ``max_target_error_m``,
-    ``max_target_error_rad`` the tool's largest miss of the mission's nodes in the frame of their targets;
-    ``settle_rounds`` the rounds the inertial targets took; ``p_targets``, ``k_targets`` (W, 3) the inertial
-    targets of the plan's W nodes (None where the targets are in the base frame)."""
+    ``targets_frame`` ``base`` or ``inertial``; ``motion`` the base along the rows
+    (:class:`hyperik.dynamics.base_motion.PathMotion`: its poses (K, 7), the base frame in the inertial frame,
+    position m and quaternion w x y z; the largest attitude and position drift over every integration step;
+    the last halving's change; the steps); ``p_tip`` (K, 3) m and ``k_tip`` (K, 3) the tool's inertial pose;
+    ``momentum`` the momentum check on the rows; ``target_error`` the tool's largest miss (m, rad) of the
+    mission's nodes in the frame of their targets; ``settle_rounds`` the rounds the inertial targets took;
+    ``targets`` the nodes' inertial targets (None for base-frame targets); ``phase_turns_rad`` for each phase
+    of the trajectory (approach, mission, retreat) the largest turn of the base on its rows from where it was
+    at the phase's start (rad)."""
 
     targets_frame: str
-    poses: np.ndarray
+    motion: PathMotion
     p_tip: np.ndarray
     k_tip: np.ndarray
-    max_attitude_rad: float
-    max_position_m: float
-    halving_change: float
-    steps: int
-    max_linear_momentum: float
-    max_angular_momentum: float
-    max_momentum_ratio: float
-    max_target_error_m: float
-    max_target_error_rad: float
+    momentum: MomentumCheck
+    target_error: tuple[float, float]
     settle_rounds: int = 0
-    p_targets: np.ndarray | None = None
-    k_targets: np.ndarray | None = None
+    targets: NodeTargets | None = None
+    phase_turns_rad: tuple[tuple[str, float], ...] = ()
+
+    @property
+    def poses(self) -> np.ndarray:
+        return self.motion.poses
+
+    @property
+    def max_attitude_rad(self) -> float:
+        return self.motion.max_attitude_rad
+
+    @property
+    def max_position_m(self) -> float:
+        return self.motion.max_position_m
+
+    @property
+    def max_target_error_m(self) -> float:
+        return self.target_error[0]
+
+    @property
+    def max_target_error_rad(self) -> float:
+        return self.target_error[1]
 
     def summary_block(self, mission) -> dict:
-        """The ``free_floating`` block of summary.json: the drift, the momentum check, the inertial misses."""
+        """The ``free_floating`` block of summary.json: the drift (in all, and each phase's turn), the momentum
+        check, the inertial misses."""
         mass = mission.mass
         return {"free_floating": {
             "targets_frame": self.targets_frame,
@@ -89,14 +158,15 @@ class FloatingMotion:
             "arm_mass_kg": mass.arm_mass_kg,
             "max_base_attitude_drift_deg": math.degrees(self.max_attitude_rad),
             "max_base_position_drift_m": self.max_position_m,
-            "max_linear_momentum_kg_m_s": self.max_linear_momentum,
-            "max_angular_momentum_kg_m2_s": self.max_angular_momentum,
-            "max_momentum_ratio": self.max_momentum_ratio,
-            "max_target_position_error_m": self.max_target_error_m,
-            "max_target_direction_error_rad": self.max_target_error_rad,
+            "max_base_turn_by_phase_deg": {name: math.degrees(turn) for name, turn in self.phase_turns_rad},
+            "max_linear_momentum_kg_m_s": self.momentum.max_linear,
+            "max_angular_momentum_kg_m2_s": self.momentum.max_angular,
+            "max_momentum_ratio": self.momentum.max_ratio,
+            "max_target_position_error_m": self.target_error[0],
+            "max_target_direction_error_rad": self.target_error[1],
             "settle_rounds": self.settle_rounds,
-            "integration_steps": self.steps,
-            "integration_halving_change": self.halving_change,
+            "integration_steps": self.motion.steps,
+            "integration_halving_change": self.motion.halving_change,
             "base_attitude_in_objective": bool(mission.optimize.enabled and mission.optimize.base_attitude),
         }}
 
@@ -109,7 +179,18 @@ class FloatingMotion:
     def target_columns(self, nodes) -> tuple[tuple[str, ...], np.ndarray]:
         """The columns of the nodes' targets in nodes.csv and their values (W, c): the base-frame targets the
         IK solved (``target_base_*``) and, for inertial targets, the mission's own (``target_inertial_*``)."""
-        base = np.array([np.r_[n.target.p_base_tip, n.target.k_base_tip] for n in nodes]).reshape(-1, 6)
-        if self.p_targets is None:
-            return BASE_TARGET_COLUMNS, base
-        return BASE_TARGET_COLUMNS + INERTIAL_TARGET_COLUMNS, np.column_stack([base, self.p_targets, self.k_targets])
+        return _target_columns(nodes, self.targets)
+
+
+def phase_turns_rad(poses: np.ndarray, phases: tuple[str, ...], row_phase: np.ndarray) -> tuple[tuple[str, float], ...]:
+    """For each of ``phases`` with rows (``row_phase`` (K,) the index of each row's phase), the largest angle
+    (rad) between the base's attitude on its rows (``poses`` (K, 7)) and at its first row."""
+    out = []
+    for i, name in enumerate(phases):
+        rows = np.flatnonzero(row_phase == i)
+        if rows.size:
+            quats, first = poses[rows, 3:], poses[rows[0], 3:]
+            sign = np.where(quats @ first < 0, -1.0, 1.0)[:, None]  # q and -q are one attitude
+            gap = np.linalg.norm(quats - sign * first, axis=1)
+            out.append((name, float(np.max(4.0 * np.arcsin(np.minimum(gap / 2.0, 1.0))))))
+    return tuple(out)

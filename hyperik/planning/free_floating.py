@@ -67,7 +67,14 @@ from hyperik.dynamics.poses import (
 from hyperik.kinematics.chain import forward_kinematics
 from hyperik.kinematics.parameters import Target
 from hyperik.kinematics.solver import solve, solve_with
-from hyperik.planning.floating_motion import FloatingMotion, trajectory_motion
+from hyperik.planning.floating_motion import (
+    FloatingMotion,
+    FloatingTargets,
+    MomentumCheck,
+    NodeTargets,
+    phase_turns_rad,
+    trajectory_motion,
+)
 from hyperik.planning.floating_scene import DriftingScene, MovedScene
 from hyperik.planning.joint_path import joint_path
 from hyperik.planning.path_geometry import point_between, slerp
@@ -127,6 +134,7 @@ class FloatingBase:
         self.quiet = QuietBase.of(self, mission.optimize)
         self.searches = self.quiet is not None
         self.search = None  # the node search's settings, given with the solved nodes (settled_plan)
+        self.settle_rounds = 0  # the rounds of re-targeting the inertial targets took, in all
         self._path: Callable | None = None  # the plan's timing and check of solved nodes (settled_plan)
         self._failed: Callable | None = None
         self._replan: np.ndarray | None = None  # where the next plan should start from (replan_from)
@@ -224,11 +232,10 @@ class FloatingBase:
         return self._settled_path(nodes, quiet=self.quiet is not None)
 
     def _settled_path(self, nodes: list, quiet: bool):
-        rounds = 0
         for passed in range(MAX_PASSES):
             if self.inertial:
                 nodes, used, failure = self.settled(nodes)
-                rounds += used
+                self.settle_rounds += used
                 if failure is not None:
                     return self._failed(nodes, *failure)
             if passed == 0 and quiet:
@@ -237,7 +244,7 @@ class FloatingBase:
             if not plan.success:
                 return plan
             if not self.inertial or len(plan.nodes) == len(nodes):
-                return self.finished(plan, rounds)
+                return self.finished(plan)
             nodes = list(plan.nodes)
         return self._failed(nodes, f"inertial targets: nodes were still inserted after {MAX_PASSES} passes", None)
 
@@ -354,11 +361,13 @@ class FloatingBase:
             else:
                 self.start_pose = end
                 if self.inertial:
-                    nodes, _, failure = self.settled(list(plan.nodes))
+                    nodes, used, failure = self.settled(list(plan.nodes))
+                    self.settle_rounds += used
                     if failure is not None:
                         return plan, approach, f"the mission, from where the approach leaves the base: {failure[0]}"
                     plan, checked = replace(plan, nodes=tuple(nodes)), False
-            approach = retime(approach, plan.nodes[0].result.q_rad)
+            if not np.array_equal(plan.nodes[0].result.q_rad, approach.waypoints_rad[-1]):
+                approach = retime(approach, plan.nodes[0].result.q_rad)
             if not approach.found:
                 return plan, approach, f"approach, its end moved to the re-targeted node 0: {approach.reason}"
         gap = pose_change(self._end_of(approach)[None], self.start_pose[None])
@@ -402,29 +411,30 @@ class FloatingBase:
 
     # ------------------------------------------------------------------------------------------- the result
 
-    def finished(self, plan, rounds: int):
+    def finished(self, plan):
         """``plan`` (of the mission alone) with its :class:`FloatingMotion` from ``start_pose`` and each node's
-        clearance as the path check measured it (in the inertial frame)."""
-        return self._with_motion(plan, self.start_pose, rounds)
+        clearance where the base really is."""
+        return self._with_motion(plan, self.start_pose)
 
     def joined(self, plan):
         """The plan joined from the approach, the mission and the retreat (:mod:`hyperik.planning.phases`,
         whose least clearance is that of the mission's and the transfers' dense checks, all made where the base
         really is) with its :class:`FloatingMotion` over all of them from the inertial origin, the clearance
         on every row where the base really is, and where the least clearance lies told in the inertial frame."""
-        plan = self._with_motion(plan, identity_pose(), plan.base.settle_rounds)
+        plan = self._with_motion(plan, identity_pose())
         for transfer in (plan.approach, plan.retreat):
             if transfer is not None and float(np.min(transfer.dense.clearance_m)) <= plan.min_clearance_dense_m:
                 plan = replace(plan, worst=self._checked[transfer.phase])
         return plan
 
-    def _with_motion(self, plan, start: np.ndarray, rounds: int):
+    def _with_motion(self, plan, start: np.ndarray):
+        """``plan`` with the base's motion along its rows from ``start`` (7,), the clearance on its rows and at
+        its nodes where the base really is, and the tool's misses of the nodes' targets."""
         traj = plan.trajectory
         motion = trajectory_motion(self.chain, self.bodies, traj, None, start)
         poses = motion.poses
         p_tip = to_inertial(poses, plan.p_base_tip)
         k_tip = directions_to_inertial(poses, plan.k_base_tip)
-        linear, angular, ratio = self._momentum(traj)
         rows = traj.node_rows
         mission_rows = [(n, r) for n, r in zip(plan.nodes, rows, strict=True) if not n.inserted]
         idx = np.array([r for _, r in mission_rows])
@@ -436,25 +446,34 @@ class FloatingBase:
             want_p = np.array([n.target.p_base_tip for n, _ in mission_rows])
             want_k = np.array([n.target.k_base_tip for n, _ in mission_rows])
             at_p, at_k = plan.p_base_tip[idx], plan.k_base_tip[idx]
-        miss_p = np.linalg.norm(at_p - want_p, axis=1)
-        miss_k = _angle_between(at_k, want_k)
         clearance = plan.clearance_m
         if self.scene is not None:
             clearance = self.scene.clearance_batch(
                 to_inertial(poses, forward_kinematics(self.chain, traj.q_rad).p_base_points))
-        targets = [self.targets[n.t_s] for n in plan.nodes] if self.inertial else None
+        row_phase = plan.row_phase if plan.row_phase is not None else np.zeros(traj.t_s.size, dtype=int)
         floating = FloatingMotion(
-            self.mission.targets_frame, poses, p_tip, k_tip, motion.max_attitude_rad, motion.max_position_m,
-            motion.halving_change, motion.steps, linear, angular, ratio, float(miss_p.max()), float(miss_k.max()),
-            rounds, None if targets is None else np.array([t.p_tip for t in targets]),
-            None if targets is None else np.array([t.k_tip for t in targets]),
+            self.mission.targets_frame, motion, p_tip, k_tip, self._momentum(traj),
+            (float(np.linalg.norm(at_p - want_p, axis=1).max()), float(_angle_between(at_k, want_k).max())),
+            self.settle_rounds, self.node_targets(plan.nodes), phase_turns_rad(poses, plan.phases, row_phase),
         )
         nodes = tuple(replace(n, clearance_m=float(clearance[r])) for n, r in zip(plan.nodes, rows, strict=True))
         return replace(plan, nodes=nodes, base=floating, clearance_m=clearance)
 
-    def _momentum(self, traj: TimedTrajectory) -> tuple[float, float, float]:
-        """The largest norms of the total linear and angular momentum on the rows, body by body with the base
-        twist of each row, and the largest of either against the scale of its parts."""
+    def node_targets(self, nodes) -> NodeTargets | None:
+        """The inertial targets of ``nodes`` (None for base-frame targets)."""
+        if not self.inertial:
+            return None
+        return NodeTargets(np.array([self.targets[n.t_s].p_tip for n in nodes]).reshape(-1, 3),
+                           np.array([self.targets[n.t_s].k_tip for n in nodes]).reshape(-1, 3))
+
+    def failed_motion(self, nodes) -> FloatingTargets:
+        """What a plan that failed before its motion was known records of the base: the nodes' targets."""
+        known = [n for n in nodes if n.t_s in self.targets] if self.inertial else nodes
+        return FloatingTargets(self.mission.targets_frame, self.node_targets(known) if len(known) == len(nodes)
+                               else None)
+
+    def _momentum(self, traj: TimedTrajectory) -> MomentumCheck:
+        """The total momentum on the rows, body by body with the base twist of each row."""
         twists = base_twist(self.chain, self.bodies, traj.q_rad, traj.dq_rad_s)
         linear = angular = ratio = 0.0
         for q, dq, twist in zip(traj.q_rad, traj.dq_rad_s, np.atleast_2d(twists), strict=True):
@@ -463,7 +482,7 @@ class FloatingBase:
             linear, angular = max(linear, lin), max(angular, ang)
             if scale[0] > 0:
                 ratio = max(ratio, lin / scale[0], ang / scale[1])
-        return linear, angular, ratio
+        return MomentumCheck(linear, angular, ratio)
 
 
 def joints_of(nodes: list) -> list[np.ndarray]:

@@ -67,6 +67,9 @@ def plan_mission(mission: Mission, progress: Progress | None = None, seed_retrie
         earlier_s += work_clock() - t0
     if round_no:
         plan = replace(plan, stage_times_s=dict(plan.stage_times_s, earlier_base_rounds_s=earlier_s))
+        if not plan.success:
+            plan = replace(plan, reason=f"{plan.reason} (plan {round_no + 1} of the mission, made from where the "
+                                        "base asked the one before to start)")
     plan = replace(plan, planning_s=work_clock() - start_s, compile_s=compile_time_s() - compiled_s)
     env = mission.environment
     if env is None or not env.meshes:
@@ -117,11 +120,11 @@ def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | N
         nodes.append(planned)
         if not planned.result.success:
             stages.update(node_stages(work_clock() - t0, nodes))
-            return _failed(mission, nodes, f"node {i}: {planned.result.reason}", len(nodes) - 1, stages), solver
+            return _failed(solver, nodes, f"node {i}: {planned.result.reason}", len(nodes) - 1, stages), solver
     report("nodes", len(mission.nodes), len(mission.nodes))
     stages.update(node_stages(work_clock() - t0, nodes))
     plan = solver.base.settled_plan(nodes, solver.search, lambda nodes: _path(solver, nodes, stages, report),
-                                    lambda nodes, reason, i: _failed(mission, nodes, reason, i, stages))
+                                    lambda nodes, reason, i: _failed(solver, nodes, reason, i, stages))
     return plan, solver
 
 
@@ -136,7 +139,7 @@ def _path(solver: NodeSolver, nodes: list[NodePlan], stages: dict[str, float], r
             traj = _time(mission, nodes)
         except TimingError as exc:
             stages["timing_s"] += work_clock() - t1
-            return _failed(mission, nodes, f"timing: {exc}", None, stages)
+            return _failed(solver, nodes, f"timing: {exc}", None, stages)
         stages["timing_s"] += work_clock() - t1
         t1 = work_clock()
         check = check_path(solver, nodes, traj)
@@ -155,8 +158,8 @@ def _path(solver: NodeSolver, nodes: list[NodePlan], stages: dict[str, float], r
         failure = solver.insert_nodes(nodes, check.bad_segments)
         stages["refine_s"] += work_clock() - t1
         if failure is not None:
-            return _failed(mission, nodes, failure[1], failure[0], stages, traj, check)
-    return _failed(mission, nodes, "the path could not be made good: " + check.describe(), None, stages, traj, check)
+            return _failed(solver, nodes, failure[1], failure[0], stages, traj, check)
+    return _failed(solver, nodes, "the path could not be made good: " + check.describe(), None, stages, traj, check)
 
 
 def _time(mission: Mission, nodes: list[NodePlan]) -> TimedTrajectory:
@@ -172,7 +175,7 @@ def _time(mission: Mission, nodes: list[NodePlan]) -> TimedTrajectory:
 
 
 def _failed(
-    mission: Mission,
+    solver: NodeSolver,
     nodes: list[NodePlan],
     reason: str,
     failed_node: int | None,
@@ -182,7 +185,7 @@ def _failed(
 ) -> Plan:
     empty = np.zeros((0, 3))
     return Plan(
-        mission, tuple(nodes), traj,
+        solver.mission, tuple(nodes), traj,
         check.p_tip if check else empty, check.k_tip if check else empty,
         check.clearance_rows if check else np.zeros(0),
         False, reason, failed_node,
@@ -190,4 +193,5 @@ def _failed(
         min_clearance_dense_m=check.min_clearance_m if check else float("nan"),
         worst=check.worst if check else None,
         stage_times_s=stages,
+        base=solver.base.failed_motion(nodes),
     )
