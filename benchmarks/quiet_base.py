@@ -12,12 +12,12 @@ the load averages are recorded), after one untimed plan that loads the compiled 
 plans are deterministic (fixed seeds): one run each gives the drift figures.
 
     python benchmarks/quiet_base.py [missions/truss_20dof_free.yaml] [--joint-weights 0 0.002 0.01]
-        [--weights 0.3 1 3] [--base-mass-kg 400] [--no-transfers]
+        [--weights 0.3 1 3] [--base-mass-kg 400 [--base-inertia-kgm2 96 113.3 113.3]] [--no-transfers]
 
 ``--joint-weights`` plans the quiet base once for each ``joint_motion_weight_m_per_deg`` (at the mission's
 attitude weight, or the first of ``--weights``); ``--weights`` once for each ``base_attitude_weight_m_per_deg``.
 Without either the quiet plan uses the mission's weights, or the defaults.  ``--base-mass-kg`` gives the base
-that mass, its inertia scaled with it; ``--no-transfers`` leaves the approach and the retreat out (the mission
+that mass, its inertia scaled with it (or ``--base-inertia-kgm2``); ``--no-transfers`` leaves the approach and the retreat out (the mission
 as it was before they were planned on a floating base).
 """
 
@@ -101,7 +101,9 @@ def main() -> None:
     ap.add_argument("--joint-weights", type=float, nargs="*", default=[],
                     help="joint_motion_weight_m_per_deg values to plan with (at the first --weights, or the mission's)")
     ap.add_argument("--base-mass-kg", type=float, default=None,
-                    help="the base's mass (kg), its inertia scaled with it")
+                    help="the base's mass (kg), its inertia scaled with it unless given")
+    ap.add_argument("--base-inertia-kgm2", type=float, nargs=3, default=None,
+                    help="the base's principal moments of inertia (kg m^2)")
     ap.add_argument("--no-transfers", action="store_true", help="leave trajectory.start and trajectory.end out")
     args = ap.parse_args()
     data = yaml.safe_load(args.mission.read_text())
@@ -109,6 +111,8 @@ def main() -> None:
         scale = args.base_mass_kg / float(data["base"]["mass_kg"])
         data["base"]["mass_kg"] = args.base_mass_kg
         data["base"]["inertia_kgm2"] = (np.array(data["base"]["inertia_kgm2"], dtype=float) * scale).tolist()
+    if args.base_inertia_kgm2 is not None:
+        data["base"]["inertia_kgm2"] = list(args.base_inertia_kgm2)
     if args.no_transfers:
         data["trajectory"].pop("start", None)
         data["trajectory"].pop("end", None)
@@ -134,6 +138,7 @@ def main() -> None:
         "cpus": os.cpu_count(),
         "mission": str(args.mission.relative_to(ROOT) if args.mission.is_relative_to(ROOT) else args.mission),
         "base_mass_kg": data["base"]["mass_kg"],
+        "base_inertia_kgm2": data["base"]["inertia_kgm2"],
         "transfers": "start" in data["trajectory"] or "end" in data["trajectory"],
         "plans": rows,
     }, indent=2))

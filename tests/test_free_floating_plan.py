@@ -212,6 +212,30 @@ def test_the_margin_holds_against_the_truss_in_the_inertial_frame_on_dense_sampl
                                rtol=0, atol=1e-7)
 
 
+def test_a_transfer_is_checked_where_the_base_really_is(free_plan):
+    """The plan's retreat, clear where the 1200 kg base really is, checked again as the retreat of a base a third
+    as heavy, which drifts three times as far along it: the check integrates that drift and finds the arm in
+    the truss, says so, and gives the scene of the drifting base to plan against again."""
+    from hyperik.planning.floating_scene import DriftingScene
+    from hyperik.planning.free_floating import FloatingBase
+
+    mission, plan, _ = free_plan
+    scene = CollisionScene(mission.environment, mission.link_radius_m, FREE.parent)
+    same, checked, drifting = FloatingBase(mission, scene).transfer_checked("retreat", plan, plan.retreat, None)
+    assert same is plan and checked.found
+    np.testing.assert_allclose(checked.dense.clearance_m, plan.retreat.dense.clearance_m, rtol=0, atol=1e-8)
+    light = load_mission_dict({**yaml.safe_load(FREE.read_text()), "base": {
+        "free_floating": True, "mass_kg": 400, "inertia_kgm2": [96, 113.3, 113.3], "com_m": [-0.7, 0, 0]}},
+        str(FREE))
+    _, checked, drifting = FloatingBase(light, scene).transfer_checked("retreat", plan, plan.retreat, None)
+    assert not checked.found and "where the base really is" in checked.reason
+    assert checked.dense.clearance_m.min() < mission.environment.clearance_margin_m
+    assert isinstance(drifting, DriftingScene) and len(drifting.poses) == checked.dense.t_s.size
+    # the drifting scene measures the retreat's own arms where the lighter base put them
+    arms = forward_kinematics(mission.chain, checked.dense.q_rad).p_base_points
+    np.testing.assert_allclose(drifting.clearance_batch(arms), checked.dense.clearance_m, rtol=0, atol=1e-12)
+
+
 def heavy(mission_dict: dict, mass_kg: float, inertia_kgm2: float) -> dict:
     d = copy.deepcopy(mission_dict)
     d["base"].update(mass_kg=mass_kg, inertia_kgm2=[inertia_kgm2] * 3)
@@ -221,7 +245,9 @@ def heavy(mission_dict: dict, mass_kg: float, inertia_kgm2: float) -> dict:
 def test_a_base_of_a_million_kg_gives_the_fixed_base_plan():
     """10^6 kg with the inertia of a station (1e8 kg m^2): with the targets in the base frame the plan is the
     fixed-base plan (the clearance search sees the truss moved by micrometres) and the base turns by less than
-    1e-6 rad."""
+    1e-6 rad.  The approach and the mission are the fixed-base ones; the retreat, planned against the truss as
+    seen from where the mission left the base (moved by 1e-7 m), is found by the same planner, from the same
+    node to the same stowed arm, and OMPL's shortening of it may come out otherwise."""
     data = yaml.safe_load(FREE.read_text())
     data["trajectory"]["targets_frame"] = "base"
     fixed_data = copy.deepcopy(data)
@@ -229,10 +255,15 @@ def test_a_base_of_a_million_kg_gives_the_fixed_base_plan():
     fixed = plan_mission(load_mission_dict(fixed_data, str(FREE)))
     station = plan_mission(load_mission_dict(heavy(data, 1e6, 1e8), str(FREE)))
     assert fixed.success and station.success
-    assert station.trajectory.t_s.shape == fixed.trajectory.t_s.shape
-    assert np.max(np.abs(station.trajectory.q_rad - fixed.trajectory.q_rad)) < 1e-6
+    assert station.phases == fixed.phases == ("approach", "mission", "retreat")
+    for phase in (0, 1):
+        rows, fixed_rows = station.row_phase == phase, fixed.row_phase == phase
+        np.testing.assert_array_equal(station.trajectory.t_s[rows], fixed.trajectory.t_s[fixed_rows])
+        assert np.max(np.abs(station.trajectory.q_rad[rows] - fixed.trajectory.q_rad[fixed_rows])) < 1e-6
+    assert station.retreat.planner == fixed.retreat.planner
+    np.testing.assert_array_equal(station.retreat.waypoints_rad[[0, -1]], fixed.retreat.waypoints_rad[[0, -1]])
     assert station.base.max_attitude_rad < 1e-6
-    assert station.base.max_position_m < 1e-5
+    assert station.base.max_position_m < 1e-4  # the arm's 32 kg move their centre ~0.8 m unfolding: 2.4e-5 m
 
 
 def test_inertial_targets_approach_the_fixed_base_plan_as_the_base_grows():
@@ -285,16 +316,35 @@ def test_the_report_draws_the_base_moving(free_plan):
     assert first.shape == last.shape and np.any(first != last)
 
 
-def test_the_base_attitude_in_the_objective_quiets_the_base_and_keeps_the_margin(free_plan):
-    mission, clearance_only, _ = free_plan
+def light_without_transfers() -> dict:
+    """The free truss mission on a 400 kg servicer without its approach and retreat (the mission the quiet base
+    was first measured on: its drift is three times the 1200 kg servicer's)."""
     data = yaml.safe_load(FREE.read_text())
-    data["optimize"]["base_attitude"] = True
-    quiet_mission = load_mission_dict(data, str(FREE))
-    quiet = plan_mission(quiet_mission)
-    assert quiet.success, quiet.reason
-    # the search quiets the mission's own drift (the approach's turn, unfolding the arm, is not its to lower)
-    before, after = dict(clearance_only.base.phase_turns_rad)["mission"], dict(quiet.base.phase_turns_rad)["mission"]
-    assert after <= 0.7 * before  # at least 30 % less
+    data["base"].update(mass_kg=400, inertia_kgm2=[96, 113.3, 113.3])
+    for key in ("start", "end"):
+        data["trajectory"].pop(key)
+    return data
+
+
+@pytest.fixture(scope="module")
+def light_plans():
+    """The light mission planned plainly, with the quiet base at weight 0 on joint motion, and at 1 m/deg."""
+    out = {}
+    for name, weight in (("plain", None), ("quiet", 0.0), ("joint", 1.0)):
+        data = light_without_transfers()
+        if weight is not None:
+            data["optimize"].update(base_attitude=True, joint_motion_weight_m_per_deg=weight)
+        mission = load_mission_dict(data, str(FREE))
+        out[name] = (mission, plan_mission(mission))
+    return out
+
+
+def test_the_base_attitude_in_the_objective_quiets_the_base_and_keeps_the_margin(light_plans):
+    mission, clearance_only = light_plans["plain"]
+    quiet_mission, quiet = light_plans["quiet"]
+    assert clearance_only.success and quiet.success, quiet.reason
+    before, after = clearance_only.base.max_attitude_rad, quiet.base.max_attitude_rad
+    assert after <= 0.7 * before  # at least 30 % less (37.7 % measured, benchmarks/README.md)
     assert quiet.min_clearance_dense_m >= mission.environment.clearance_margin_m
     # the sweeps keep the path to each moved node's neighbours clear: the path check inserts nothing (when the
     # first version searched the attitude in the first pass and at inserted nodes, it inserted 12 to 36)
@@ -303,3 +353,20 @@ def test_the_base_attitude_in_the_objective_quiets_the_base_and_keeps_the_margin
     # the attitude the search measures is the one the plan integrates (pinocchio agrees with it too)
     _, quat_ref = pinocchio_base_motion(quiet_mission, quiet.trajectory)(quiet.trajectory.t_s)
     assert np.max(attitude_gap_rad(quiet.base.poses[:, 3:], quat_ref)) < 1e-6
+
+
+def test_a_large_weight_on_joint_motion_keeps_the_joint_motion_of_the_plain_plan(light_plans):
+    """The trade-off's two ends: at weight 0 the quiet base buys its drift with far more joint motion; at 1 m per
+    degree of joint motion no node moves, and the plan is the plain one."""
+    from hyperik.planning.quiet_base import joint_motion_rad
+
+    _, plain = light_plans["plain"]
+    _, quiet = light_plans["quiet"]
+    _, joint = light_plans["joint"]
+    motion = {name: joint_motion_rad([n.result.q_rad for n in plan.nodes])
+              for name, plan in (("plain", plain), ("quiet", quiet), ("joint", joint))}
+    assert motion["quiet"] > 2 * motion["plain"]
+    assert motion["joint"] <= motion["plain"] + 1e-12
+    assert joint.base.max_attitude_rad <= plain.base.max_attitude_rad + 1e-12
+    np.testing.assert_array_equal(np.array([n.result.q_rad for n in joint.nodes]),
+                                  np.array([n.result.q_rad for n in plain.nodes]))

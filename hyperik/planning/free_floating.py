@@ -36,9 +36,10 @@ Every pose of the base along a path comes from one function, :func:`hyperik.dyna
    mission is settled again (step 2) and checked (step 4) from the pose where the approach ends, the
    approach's last waypoint moved to the new node 0 and the approach timed and checked again (step 5), round
    after round, until the approach ends within ``START_TOLERANCE`` of the pose the mission was settled from
-   (``MAX_START_ROUNDS`` at most).  It converges as a fixed point does: moving the approach's end by dq moves
-   the base by the arm's share of the system's momentum of that motion, a small fraction of what the tool
-   moves (on the truss servicer, 2 to 4 decimal digits a round).  Where a round fails (a node cannot be
+   (``MAX_START_ROUNDS`` at most).  It converges as a fixed point does, linearly: moving the approach's end
+   by dq moves the base by the arm's share of the system's momentum of that motion, a fraction of what the
+   re-targeting moved the tool (on the truss servicer the gap shrinks 3.7 times a round at 400 kg, 5 times at
+   1200 kg: 8 to 14 rounds from the first approach's end to ``START_TOLERANCE``).  Where a round fails (a node cannot be
    re-targeted, or the path or the approach comes below the margin, since the nodes were searched with the
    base elsewhere), the mission is planned again from where the approach left the base, its nodes searched
    seeing the environment from there (:meth:`FloatingBase.replan_from`, ``MAX_BASE_ROUNDS`` plans at most,
@@ -78,6 +79,7 @@ from hyperik.planning.floating_motion import (
 from hyperik.planning.floating_scene import DriftingScene, MovedScene
 from hyperik.planning.joint_path import joint_path
 from hyperik.planning.path_geometry import point_between, slerp
+from hyperik.planning.result import MISSION
 from hyperik.planning.transfer import DenseCheck
 from hyperik.planning.trajectory import TimedTrajectory
 
@@ -306,16 +308,19 @@ class FloatingBase:
     # ------------------------------------------------------------------------------- the approach and retreat
 
     def _transfer_start(self, phase: str, plan) -> np.ndarray:
-        """The base's pose where ``phase`` starts: the inertial origin for the approach, the mission's end for
-        the retreat."""
-        return identity_pose() if phase == "approach" else plan.base.poses[-1]
+        """The base's pose where ``phase`` starts: the inertial origin for the approach, the mission's end (its
+        last row) for the retreat."""
+        if phase == "approach":
+            return identity_pose()
+        rows = np.flatnonzero(plan.row_phase == plan.phases.index(MISSION)) if plan.row_phase is not None else [-1]
+        return plan.base.poses[rows[-1]]
 
     def transfer_scene(self, phase: str, plan) -> MovedScene | None:
         """The environment seen from the base at the transfer's node: where the mission's nodes were settled
         from for the approach (node 0), where the mission ends for the retreat."""
         if self.scene is None:
             return None
-        return MovedScene(self.scene, self.start_pose if phase == "approach" else plan.base.poses[-1])
+        return MovedScene(self.scene, self.start_pose if phase == "approach" else self._transfer_start(phase, plan))
 
     def transfer_checked(self, phase: str, plan, transfer, retime):
         """The timed ``transfer`` checked where the environment is (steps 5 and 6 of the module docstring): for
