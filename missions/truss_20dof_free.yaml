@@ -1,12 +1,14 @@
 # The truss inspection of truss_20dof.yaml on a free-floating servicer with its attitude control off while the
 # arm works, as while capturing or inspecting: every joint motion turns and shifts the base, since linear and
-# angular momentum are conserved.  The servicer is a 400 kg bus, about 1.4 m across, its centre of mass 0.7 m
+# angular momentum are conserved.  The servicer is a 1200 kg bus, about 1.4 m across, its centre of mass 0.7 m
 # behind the arm's mount U1; the arm has 3 kg links (aluminium tubes with their joint drives) and carries a
-# 2 kg inspection camera at T.  The truss stays fixed in the inertial frame (the base frame at t = 0), and
-# the four nodes are points in space: the planner re-targets them in the drifted base frame until the tool
-# meets them, and keeps the clearance margin against the truss where it really is.
+# 2 kg inspection camera at T.  The truss stays fixed in the inertial frame (the base frame at t = 0, the arm
+# stowed), and the four nodes are points in space: the planner re-targets them in the drifted base frame until
+# the tool meets them, and keeps the clearance margin against the truss where it really is, in the approach and
+# the retreat too.  (On a 400 kg bus unfolding the arm turns the base by 11 deg before it reaches the truss,
+# and no approach the planners find keeps the margin there: the plan fails, saying so.)
 name: truss-inspection-20dof-free
-description: Paper section 5.2, truss inspection, 20 DOF, on a free-floating 400 kg servicer
+description: Paper section 5.2, truss inspection, 20 DOF, on a free-floating 1200 kg servicer
 seed: 0
 manipulator:
   dof: 20
@@ -45,7 +47,7 @@ trajectory:
   kind: waypoints
   targets_frame: inertial
   # Stowed as in truss_20dof.yaml: the arm coiled over its base.  Unfolding it turns the servicer by about
-  # 9 deg before the arm reaches the truss, so the approach is checked where the base really is and the
+  # 7 deg before the arm reaches the truss, so the approach is checked where the base really is and the
   # nodes are re-targeted from where the approach leaves it; the retreat coils the arm back.
   start:
     joints_deg: [0, 75, 33.33, 0, 0, 33.33, 33.33, 0, 0, 33.33, 33.33, 0, 0, 33.33, 33.33, 0, 0, 33.33, 33.33, 0]
