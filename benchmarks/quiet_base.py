@@ -7,8 +7,8 @@ the base during the mission's own phase (from where it was at node 0; the approa
 lower), the joint motion between the nodes (the sum over the steps of the largest single joint move, deg) and
 the largest single joint move, the least clearance on the dense path check against the margin, the tool's
 largest miss of the inertial targets, the trajectory's duration (and the mission phase's), the nodes (inserted
-ones among them), and the plan's wall and CPU time (the CPU time says what the plan costs on a loaded machine;
-the load averages are recorded), after one untimed plan that loads the compiled kernels and the imports.  The
+ones among them), and the plan's wall and CPU time (the CPU time, the sampling planner's child processes
+included, says what the plan costs on a loaded machine; the load averages are recorded), after one untimed plan that loads the compiled kernels and the imports.  The
 plans are deterministic (fixed seeds): one run each gives the drift figures.
 
     python benchmarks/quiet_base.py [missions/truss_20dof_free.yaml] [--joint-weights 0 0.002 0.01]
@@ -43,6 +43,12 @@ from hyperik.planning.quiet_base import joint_motion_rad
 ROOT = Path(__file__).resolve().parent.parent
 
 
+def _cpu_s() -> float:
+    """Processor time (s) of this process and of its children ended meanwhile (the sampling planner's)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
 def plan_row(data: dict, source: Path, quiet: bool, weight: float | None = None,
              joint_weight: float | None = None) -> dict:
     """Plan the mission ``data`` with the clearance alone (``quiet`` False) or the base's attitude beside it
@@ -61,9 +67,9 @@ def plan_row(data: dict, source: Path, quiet: bool, weight: float | None = None,
         opt.pop("base_attitude_weight_m_per_deg", None)
         opt.pop("joint_motion_weight_m_per_deg", None)
     mission = load_mission_dict(d, str(source))
-    wall, cpu = time.perf_counter(), time.process_time()
+    wall, cpu = time.perf_counter(), _cpu_s()
     plan = plan_mission(mission)
-    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    wall, cpu = time.perf_counter() - wall, _cpu_s() - cpu
     f = plan.base if plan.success else None
     used, joint = mission.optimize.base_attitude_weight_m_per_deg, mission.optimize.joint_motion_weight_m_per_deg
     joints = [n.result.q_rad for n in plan.nodes if n.result.success]

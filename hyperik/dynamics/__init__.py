@@ -12,6 +12,6 @@ _MODULES = {
     "mass": "MassModel cylinder_inertia",
     "momentum": "base_twist system_momentum",
     "base_motion": "path_motion straight_path PathMotion",
-    "poses": "identity_pose pose_matrix attitude_angle_rad",
+    "poses": "identity_pose pose_matrix attitude_angle_rad InertialTarget",
 }
 __getattr__, __all__ = lazy_names(__name__, _MODULES)
