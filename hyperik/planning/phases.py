@@ -1,6 +1,8 @@
 """The plan's phases: the approach from the mission's start configuration to its first node and the retreat from
-its last node to the end configuration (:func:`hyperik.planning.transfer.plan_transfer`), planned, timed,
-checked densely and joined to the mission's own trajectory, each row carrying its phase."""
+its last node to the end configuration (:func:`hyperik.planning.transfer.plan_transfer`), planned against the
+scene the base strategy gives, timed, checked densely where the environment is (the strategy's check, again
+against the scene it gives where that fails) and joined to the mission's own trajectory, each row carrying its
+phase.  Nothing here knows which base it is (:mod:`hyperik.planning.base`)."""
 
 from __future__ import annotations
 
