@@ -122,7 +122,7 @@ def test_terms_check_their_input():
 
 
 def test_a_moved_scene_turns_the_gradients_into_its_frame():
-    from hyperik.planning.free_floating import MovedScene
+    from hyperik.planning.floating_scene import MovedScene
 
     angle = 0.4
     pose = np.array([0.05, -0.02, 0.03, np.cos(angle / 2), 0.0, np.sin(angle / 2), 0.0])  # turned about y

@@ -1,7 +1,8 @@
 """Plans on a free-floating servicer, checked independently: pinocchio (a free-flyer root) for the momentum and
-the base's attitude along the planned trajectory, the inertial targets met by the tool where pinocchio puts the
-base, the clearance margin kept against the truss in the inertial frame on dense samples, and a very heavy
-base giving the fixed-base plan."""
+the base's attitude along the whole planned trajectory (the approach from the stowed arm, the mission, the
+retreat), the inertial targets met by the tool where pinocchio puts the base, the clearance margin kept against
+the truss in the inertial frame on dense samples of all three, and a very heavy base giving the fixed-base
+plan."""
 
 from __future__ import annotations
 
@@ -21,7 +22,7 @@ from hyperik.kinematics.chain import forward_kinematics
 from hyperik.mission import load_mission, load_mission_dict
 from hyperik.planning.plan import plan_mission
 from hyperik.planning.trajectory import evaluate
-from hyperik.report.plan_files import BASE_COLUMNS, INERTIAL_TOOL_COLUMNS
+from hyperik.report.plan_files import BASE_COLUMNS, INERTIAL_TOOL_COLUMNS, read_nodes
 
 pytest.importorskip("pinocchio", reason="pinocchio (pin, a test dependency) is the independent check")
 from pinocchio_model import configuration, free_flyer_model, pin, zero_momentum_twist
@@ -81,7 +82,7 @@ def attitude_gap_rad(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def test_the_plan_files_carry_the_base_and_the_inertial_tool(free_plan):
-    _, plan, out = free_plan
+    mission, plan, out = free_plan
     header, table = read_table(out / "trajectory.csv")
     for name in BASE_COLUMNS + INERTIAL_TOOL_COLUMNS:
         assert name in header
@@ -98,6 +99,43 @@ def test_the_plan_files_carry_the_base_and_the_inertial_tool(free_plan):
     assert block["max_target_position_error_m"] < 1e-6 and block["max_target_direction_error_rad"] < 1e-6
     assert block["integration_halving_change"] < 1e-9
     assert plan.success and plan.base.settle_rounds >= 1
+    # the trajectory runs from the stowed arm at the inertial origin through the mission and back
+    assert [p["phase"] for p in json.loads((out / "summary.json").read_text())["phases"]] == [
+        "approach", "mission", "retreat"]
+    np.testing.assert_allclose(table[0, 1:21], mission.start_q_rad, atol=1e-12)
+    np.testing.assert_allclose(table[-1, 1:21], mission.end_q_rad, atol=1e-12)
+    turns = block["max_base_turn_by_phase_deg"]
+    assert set(turns) == {"approach", "mission", "retreat"}
+    assert turns["approach"] > turns["mission"] > 0  # unfolding from the coil turns the base most
+
+
+def test_nodes_csv_gives_the_inertial_targets_and_the_base_frame_ones_the_ik_solved(free_plan):
+    """nodes.csv of an inertial mission on a floating base: the mission's targets in target_inertial_*, the
+    re-targets in the drifted base frame in target_base_*; the tool meets the base-frame ones by forward
+    kinematics of the node's joints and the inertial ones where the base is at the node's row."""
+    mission, plan, out = free_plan
+    with (out / "nodes.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    axes = ("x", "y", "z", "kx", "ky", "kz")
+    assert not any(f"target_{a}" in rows[0] for a in axes)
+    inertial = np.array([[float(r[f"target_inertial_{a}"]) for a in axes] for r in rows])
+    base = np.array([[float(r[f"target_base_{a}"]) for a in axes] for r in rows])
+    mission_rows = [i for i, r in enumerate(rows) if r["inserted"] == "false"]
+    np.testing.assert_array_equal(inertial[mission_rows, :3], [n.p_tip for n in mission.nodes])
+    np.testing.assert_allclose(inertial[mission_rows, 3:], [n.k_tip for n in mission.nodes], atol=1e-15)
+    q = np.array([[float(r[f"q{i}"]) for i in range(1, 21)] for r in rows])
+    fk = forward_kinematics(mission.chain, q)
+    np.testing.assert_allclose(fk.p_base_tip, base[:, :3], atol=1e-9)
+    np.testing.assert_allclose(fk.k_base_tip, base[:, 3:], atol=1e-9)
+    pose_rows = plan.base.poses[plan.trajectory.node_rows]
+    rot = np.array([pin.Quaternion(*p[3:]).toRotationMatrix() for p in pose_rows])
+    np.testing.assert_allclose(np.einsum("kij,kj->ki", rot, base[:, :3]) + pose_rows[:, :3], inertial[:, :3],
+                               atol=1e-7)
+    assert np.max(np.abs(base[mission_rows, :3] - inertial[mission_rows, :3])) > 0.05  # the base has moved
+    # the report reads both: the base-frame targets as the targets the IK solved, the inertial ones beside
+    table = read_nodes(out / "nodes.csv", 20)
+    np.testing.assert_array_equal(table.p_target, base[:, :3])
+    np.testing.assert_array_equal(table.p_inertial_target, inertial[:, :3])
 
 
 def test_pinocchio_finds_no_momentum_along_the_planned_trajectory(free_plan):
@@ -174,6 +212,30 @@ def test_the_margin_holds_against_the_truss_in_the_inertial_frame_on_dense_sampl
                                rtol=0, atol=1e-7)
 
 
+def test_a_transfer_is_checked_where_the_base_really_is(free_plan):
+    """The plan's retreat, clear where the 1200 kg base really is, checked again as the retreat of a base a third
+    as heavy, which drifts three times as far along it: the check integrates that drift and finds the arm in
+    the truss, says so, and gives the scene of the drifting base to plan against again."""
+    from hyperik.planning.floating_scene import DriftingScene
+    from hyperik.planning.free_floating import FloatingBase
+
+    mission, plan, _ = free_plan
+    scene = CollisionScene(mission.environment, mission.link_radius_m, FREE.parent)
+    same, checked, drifting = FloatingBase(mission, scene).transfer_checked("retreat", plan, plan.retreat, None)
+    assert same is plan and checked.found
+    np.testing.assert_allclose(checked.dense.clearance_m, plan.retreat.dense.clearance_m, rtol=0, atol=1e-8)
+    light = load_mission_dict({**yaml.safe_load(FREE.read_text()), "base": {
+        "free_floating": True, "mass_kg": 400, "inertia_kgm2": [96, 113.3, 113.3], "com_m": [-0.7, 0, 0]}},
+        str(FREE))
+    _, checked, drifting = FloatingBase(light, scene).transfer_checked("retreat", plan, plan.retreat, None)
+    assert not checked.found and "where the base really is" in checked.reason
+    assert checked.dense.clearance_m.min() < mission.environment.clearance_margin_m
+    assert isinstance(drifting, DriftingScene) and len(drifting.poses) == checked.dense.t_s.size
+    # the drifting scene measures the retreat's own arms where the lighter base put them
+    arms = forward_kinematics(mission.chain, checked.dense.q_rad).p_base_points
+    np.testing.assert_allclose(drifting.clearance_batch(arms), checked.dense.clearance_m, rtol=0, atol=1e-12)
+
+
 def heavy(mission_dict: dict, mass_kg: float, inertia_kgm2: float) -> dict:
     d = copy.deepcopy(mission_dict)
     d["base"].update(mass_kg=mass_kg, inertia_kgm2=[inertia_kgm2] * 3)
@@ -183,7 +245,9 @@ def heavy(mission_dict: dict, mass_kg: float, inertia_kgm2: float) -> dict:
 def test_a_base_of_a_million_kg_gives_the_fixed_base_plan():
     """10^6 kg with the inertia of a station (1e8 kg m^2): with the targets in the base frame the plan is the
     fixed-base plan (the clearance search sees the truss moved by micrometres) and the base turns by less than
-    1e-6 rad."""
+    1e-6 rad.  The approach and the mission are the fixed-base ones; the retreat, planned against the truss as
+    seen from where the mission left the base (moved by 1e-7 m), is found by the same planner, from the same
+    node to the same stowed arm, and OMPL's shortening of it may come out otherwise."""
     data = yaml.safe_load(FREE.read_text())
     data["trajectory"]["targets_frame"] = "base"
     fixed_data = copy.deepcopy(data)
@@ -191,10 +255,15 @@ def test_a_base_of_a_million_kg_gives_the_fixed_base_plan():
     fixed = plan_mission(load_mission_dict(fixed_data, str(FREE)))
     station = plan_mission(load_mission_dict(heavy(data, 1e6, 1e8), str(FREE)))
     assert fixed.success and station.success
-    assert station.trajectory.t_s.shape == fixed.trajectory.t_s.shape
-    assert np.max(np.abs(station.trajectory.q_rad - fixed.trajectory.q_rad)) < 1e-6
+    assert station.phases == fixed.phases == ("approach", "mission", "retreat")
+    for phase in (0, 1):
+        rows, fixed_rows = station.row_phase == phase, fixed.row_phase == phase
+        np.testing.assert_array_equal(station.trajectory.t_s[rows], fixed.trajectory.t_s[fixed_rows])
+        assert np.max(np.abs(station.trajectory.q_rad[rows] - fixed.trajectory.q_rad[fixed_rows])) < 1e-6
+    assert station.retreat.planner == fixed.retreat.planner
+    np.testing.assert_array_equal(station.retreat.waypoints_rad[[0, -1]], fixed.retreat.waypoints_rad[[0, -1]])
     assert station.base.max_attitude_rad < 1e-6
-    assert station.base.max_position_m < 1e-5
+    assert station.base.max_position_m < 1e-4  # the arm's 32 kg move their centre ~0.8 m unfolding: 2.4e-5 m
 
 
 def test_inertial_targets_approach_the_fixed_base_plan_as_the_base_grows():
@@ -247,15 +316,35 @@ def test_the_report_draws_the_base_moving(free_plan):
     assert first.shape == last.shape and np.any(first != last)
 
 
-def test_the_base_attitude_in_the_objective_quiets_the_base_and_keeps_the_margin(free_plan):
-    mission, clearance_only, _ = free_plan
+def light_without_transfers() -> dict:
+    """The free truss mission on a 400 kg servicer without its approach and retreat (the mission the quiet base
+    was first measured on: its drift is three times the 1200 kg servicer's)."""
     data = yaml.safe_load(FREE.read_text())
-    data["optimize"]["base_attitude"] = True
-    quiet_mission = load_mission_dict(data, str(FREE))
-    quiet = plan_mission(quiet_mission)
-    assert quiet.success, quiet.reason
+    data["base"].update(mass_kg=400, inertia_kgm2=[96, 113.3, 113.3])
+    for key in ("start", "end"):
+        data["trajectory"].pop(key)
+    return data
+
+
+@pytest.fixture(scope="module")
+def light_plans():
+    """The light mission planned plainly, with the quiet base at weight 0 on joint motion, and at 1 m/deg."""
+    out = {}
+    for name, weight in (("plain", None), ("quiet", 0.0), ("joint", 1.0)):
+        data = light_without_transfers()
+        if weight is not None:
+            data["optimize"].update(base_attitude=True, joint_motion_weight_m_per_deg=weight)
+        mission = load_mission_dict(data, str(FREE))
+        out[name] = (mission, plan_mission(mission))
+    return out
+
+
+def test_the_base_attitude_in_the_objective_quiets_the_base_and_keeps_the_margin(light_plans):
+    mission, clearance_only = light_plans["plain"]
+    quiet_mission, quiet = light_plans["quiet"]
+    assert clearance_only.success and quiet.success, quiet.reason
     before, after = clearance_only.base.max_attitude_rad, quiet.base.max_attitude_rad
-    assert after <= 0.7 * before  # at least 30 % less
+    assert after <= 0.7 * before  # at least 30 % less (37.7 % measured, benchmarks/README.md)
     assert quiet.min_clearance_dense_m >= mission.environment.clearance_margin_m
     # the sweeps keep the path to each moved node's neighbours clear: the path check inserts nothing (when the
     # first version searched the attitude in the first pass and at inserted nodes, it inserted 12 to 36)
@@ -264,3 +353,20 @@ def test_the_base_attitude_in_the_objective_quiets_the_base_and_keeps_the_margin
     # the attitude the search measures is the one the plan integrates (pinocchio agrees with it too)
     _, quat_ref = pinocchio_base_motion(quiet_mission, quiet.trajectory)(quiet.trajectory.t_s)
     assert np.max(attitude_gap_rad(quiet.base.poses[:, 3:], quat_ref)) < 1e-6
+
+
+def test_a_large_weight_on_joint_motion_keeps_the_joint_motion_of_the_plain_plan(light_plans):
+    """The trade-off's two ends: at weight 0 the quiet base buys its drift with far more joint motion; at 1 m per
+    degree of joint motion no node moves, and the plan is the plain one."""
+    from hyperik.planning.quiet_base import joint_motion_rad
+
+    _, plain = light_plans["plain"]
+    _, quiet = light_plans["quiet"]
+    _, joint = light_plans["joint"]
+    motion = {name: joint_motion_rad([n.result.q_rad for n in plan.nodes])
+              for name, plan in (("plain", plain), ("quiet", quiet), ("joint", joint))}
+    assert motion["quiet"] > 2 * motion["plain"]
+    assert motion["joint"] <= motion["plain"] + 1e-12
+    assert joint.base.max_attitude_rad <= plain.base.max_attitude_rad + 1e-12
+    np.testing.assert_array_equal(np.array([n.result.q_rad for n in joint.nodes]),
+                                  np.array([n.result.q_rad for n in plain.nodes]))

@@ -13,7 +13,10 @@
    bad segment's nodes are connected through the clutter by the transfer planner instead
    (:mod:`hyperik.planning.connections`).
 4. Where the mission gives a start or an end configuration, the approach and the retreat are planned, timed,
-   checked and joined to the mission's trajectory (:mod:`hyperik.planning.phases`).
+   checked and joined to the mission's trajectory (:mod:`hyperik.planning.phases`).  Where the base asks for
+   it (:meth:`hyperik.planning.base.BaseStrategy.replan_from`: a free-floating base that the approach left too
+   far from where the nodes were searched), the mission is planned again from there, ``MAX_BASE_ROUNDS``
+   plans at most.
 The result is a :class:`hyperik.planning.result.Plan` that says whether it succeeded and, if not, where and
 why.  With the clearance search on, a failed plan is planned again with the next optimizer seeds.
 
@@ -39,6 +42,7 @@ from hyperik.planning.timing import TimingError, time_parameterize
 from hyperik.planning.trajectory import TimedTrajectory
 
 MAX_REFINEMENT_ROUNDS = 6
+MAX_BASE_ROUNDS = 4  # plans of the mission at most, each from where the base asked the one before to start
 SEED_RETRIES = 2  # further optimizer seeds a failed plan is tried with, when the clearance search is on
 
 Progress = Callable[[str, int, int], None]  # stage, done, total
@@ -53,11 +57,23 @@ def plan_mission(mission: Mission, progress: Progress | None = None, seed_retrie
     """
     start_s, compiled_s = work_clock(), compile_time_s()
     check_configurations(mission)
-    plan = _plan_seeds(mission, progress, seed_retries)
-    if plan.success and mission.transfers:
-        from hyperik.planning.phases import with_transfers  # (and OMPL, for the transfers alone)
+    base_start, earlier_s = None, 0.0
+    for round_no in range(MAX_BASE_ROUNDS):
+        t0 = work_clock()
+        plan, solver = _plan_seeds(mission, progress, seed_retries, base_start)
+        if plan.success and mission.transfers:
+            from hyperik.planning.phases import with_transfers  # (and OMPL, for the transfers alone)
 
-        plan = with_transfers(NodeSolver(mission), plan, progress or (lambda stage, done, total: None))
+            plan = with_transfers(solver, plan, progress or (lambda stage, done, total: None))
+        base_start = solver.base.replan_from(plan)
+        if base_start is None or round_no + 1 == MAX_BASE_ROUNDS:
+            break
+        earlier_s += work_clock() - t0
+    if round_no:
+        plan = replace(plan, stage_times_s=dict(plan.stage_times_s, earlier_base_rounds_s=earlier_s))
+        if not plan.success:
+            plan = replace(plan, reason=f"{plan.reason} (plan {round_no + 1} of the mission, made from where the "
+                                        "base asked the one before to start)")
     plan = replace(plan, planning_s=work_clock() - start_s, compile_s=compile_time_s() - compiled_s)
     env = mission.environment
     if env is None or not env.meshes:
@@ -68,7 +84,9 @@ def plan_mission(mission: Mission, progress: Progress | None = None, seed_retrie
     return replace(plan, meshes=tuple(mesh_model(m, base).record() for m in env.meshes))
 
 
-def _plan_seeds(mission: Mission, progress: Progress | None, seed_retries: int) -> Plan:
+def _plan_seeds(mission: Mission, progress: Progress | None, seed_retries: int, base_start
+                ) -> tuple[Plan, NodeSolver]:
+    """The mission's nodes and path planned (the seed retries), and the node solver of the plan kept."""
     base_seed = mission.optimize.seed
     env = mission.environment
     searching = mission.optimize.enabled and mission.optimize.clearance and env is not None and not env.is_empty
@@ -76,22 +94,23 @@ def _plan_seeds(mission: Mission, progress: Progress | None, seed_retries: int) 
     earlier_s = 0.0
     for k in range(seed_retries + 1 if searching else 1):
         t0 = work_clock()
-        plan = _plan_once(mission, progress, base_seed + k if searching else None)
+        plan, solver = _plan_once(mission, progress, base_seed + k if searching else None, base_start)
         tried.append(base_seed + k)
         if plan.success or not searching:
             break
         earlier_s += work_clock() - t0
     if not searching:
-        return plan
+        return plan, solver
     stages = dict(plan.stage_times_s, earlier_seeds_s=earlier_s)
-    return replace(plan, optimizer_seed=tried[-1], optimizer_seeds_tried=tuple(tried), stage_times_s=stages)
+    return replace(plan, optimizer_seed=tried[-1], optimizer_seeds_tried=tuple(tried), stage_times_s=stages), solver
 
 
-def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | None) -> Plan:
+def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | None, base_start
+               ) -> tuple[Plan, NodeSolver]:
     report = progress or (lambda stage, done, total: None)
     stages: dict[str, float] = {}
     t0 = work_clock()
-    solver = NodeSolver(mission, search_seed)
+    solver = NodeSolver(mission, search_seed, base_start)
     stages["setup_s"] = work_clock() - t0
     t0 = work_clock()
     solver.load_kernels()
@@ -105,11 +124,12 @@ def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | N
         nodes.append(planned)
         if not planned.result.success:
             stages.update(node_stages(work_clock() - t0, nodes))
-            return _failed(mission, nodes, f"node {i}: {planned.result.reason}", len(nodes) - 1, stages)
+            return _failed(solver, nodes, f"node {i}: {planned.result.reason}", len(nodes) - 1, stages), solver
     report("nodes", len(mission.nodes), len(mission.nodes))
     stages.update(node_stages(work_clock() - t0, nodes))
-    return solver.base.settled_plan(nodes, solver.search, lambda nodes: _path(solver, nodes, stages, report),
-                                    lambda nodes, reason, i: _failed(mission, nodes, reason, i, stages))
+    plan = solver.base.settled_plan(nodes, solver.search, lambda nodes: _path(solver, nodes, stages, report),
+                                    lambda nodes, reason, i: _failed(solver, nodes, reason, i, stages))
+    return plan, solver
 
 
 def _path(solver: NodeSolver, nodes: list[NodePlan], stages: dict[str, float], report: Progress) -> Plan:
@@ -126,7 +146,7 @@ def _path(solver: NodeSolver, nodes: list[NodePlan], stages: dict[str, float], r
             traj = _time(mission, nodes, connections)
         except TimingError as exc:
             stages["timing_s"] += work_clock() - t1
-            return _failed(mission, nodes, f"timing: {exc}", None, stages)
+            return _failed(solver, nodes, f"timing: {exc}", None, stages)
         stages["timing_s"] += work_clock() - t1
         t1 = work_clock()
         check = check_path(solver, nodes, traj)
@@ -149,8 +169,8 @@ def _path(solver: NodeSolver, nodes: list[NodePlan], stages: dict[str, float], r
             failure = solver.insert_nodes(nodes, check.bad_segments)
         stages["refine_s"] += work_clock() - t1
         if failure is not None:
-            return _failed(mission, nodes, failure[1], failure[0], stages, traj, check)
-    return _failed(mission, nodes, "the path could not be made good: " + check.describe(), None, stages, traj, check)
+            return _failed(solver, nodes, failure[1], failure[0], stages, traj, check)
+    return _failed(solver, nodes, "the path could not be made good: " + check.describe(), None, stages, traj, check)
 
 
 def _connect(solver: NodeSolver, nodes: list[NodePlan], bad_segments: dict[int, str],
@@ -182,7 +202,7 @@ def _time(mission: Mission, nodes: list[NodePlan], connections: dict[int, Connec
 
 
 def _failed(
-    mission: Mission,
+    solver: NodeSolver,
     nodes: list[NodePlan],
     reason: str,
     failed_node: int | None,
@@ -192,7 +212,7 @@ def _failed(
 ) -> Plan:
     empty = np.zeros((0, 3))
     return Plan(
-        mission, tuple(nodes), traj,
+        solver.mission, tuple(nodes), traj,
         check.p_tip if check else empty, check.k_tip if check else empty,
         check.clearance_rows if check else np.zeros(0),
         False, reason, failed_node,
@@ -200,4 +220,5 @@ def _failed(
         min_clearance_dense_m=check.min_clearance_m if check else float("nan"),
         worst=check.worst if check else None,
         stage_times_s=stages,
+        base=solver.base.failed_motion(nodes),
     )
