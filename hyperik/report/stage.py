@@ -197,11 +197,13 @@ def plan_stage(plan: PlanFiles, rows: np.ndarray) -> Stage:
     arms = [floating.arms_in_view(plan, r, forward_kinematics(plan.chain, q).p_base_points)
             for r, q in ((rows, traj.q_rad[rows]), (node_rows, nodes.q_rad[solved])) if len(q)]
     base = [floating.base_marks(plan, r, 0.0)[:, 0] for r in (rows, node_rows) if len(r)]
+    arm_points = np.concatenate(arms) if arms else np.zeros((0, plan.chain.n_ujoints + 1, 3))
+    base_points = np.concatenate(base) if base else np.zeros((1, 3))
+    targets = floating.node_targets(plan)[0]
     return build_stage(StageContent(
-        plan.chain, np.concatenate(arms) if arms else np.zeros((0, plan.chain.n_ujoints + 1, 3)),
-        np.concatenate(base) if base else np.zeros((1, 3)), floating.node_targets(plan)[0], nodes.label,
-        nodes.inserted, floating.tool_path(plan), traj.phase_index, None if scene is None else scene.vertices,
-        None if scene is None else scene.faces, plan.number("link_radius_m")))
+        plan.chain, arm_points, base_points, targets, nodes.label, nodes.inserted, floating.tool_path(plan),
+        traj.phase_index, None if scene is None else scene.vertices, None if scene is None else scene.faces,
+        plan.number("link_radius_m")))
 
 
 def build_stage(content: StageContent) -> Stage:
