@@ -7,10 +7,12 @@ or clearance code:
 - the joint limits on every row, and the velocity and acceleration limits by finite differences of the rows
   (a divided difference is an average of the derivative it estimates, so it may not exceed the limit);
 - the clearance against ``scene.stl`` with trimesh (points every ``--step-mm`` along every link, their
-  distance to the mesh less the link radius) and between non-adjacent links (the same points), on every
-  ``--every``-th row, the first and last rows of each phase and the row of least ``clearance_m``: at least the
-  margin less ``--mesh-tolerance-mm`` (the STL's facets lie inside the round struts), and within that
-  tolerance of ``clearance_m``;
+  distance to the mesh less the link radius; the mesh's parts, each closed, measured where their bounding
+  boxes are nearer than the least distance found so far) and to the mission's primitives (boxes, spheres,
+  cylinders from mission.yaml, measured exactly: their facets in the STL lie inside them), and between
+  non-adjacent links (the same points), on every ``--every``-th row, the first and last rows of each phase and
+  the row of least ``clearance_m``: at least the margin less ``--mesh-tolerance-mm`` (the STL's facets lie
+  inside the round struts), and within that tolerance of ``clearance_m``;
 - the first row equals ``trajectory.start`` and the last row ``trajectory.end`` where the mission gives them.
 
 Run with the test environment (yourdfpy):
@@ -32,6 +34,7 @@ import numpy as np
 import trimesh
 import yaml
 import yourdfpy
+from scipy.spatial.transform import Rotation
 
 TOL_M = 1e-9
 TOL_RAD = 1e-9
@@ -68,6 +71,67 @@ def self_clearance(samples: list[np.ndarray], radius_m: float) -> float:
             d = np.linalg.norm(samples[i][:, None] - samples[j][None], axis=2).min()
             best = min(best, d - 2 * radius_m)
     return best
+
+
+def _box_distance(p: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """Signed distance (P,) of points (P, 3) to the box |x_i| <= half_i, negative inside."""
+    q = np.abs(p) - half
+    return np.linalg.norm(np.maximum(q, 0.0), axis=1) + np.minimum(q.max(axis=1), 0.0)
+
+
+class Primitives:
+    """The boxes, spheres and cylinders of a mission's ``environment.primitives``, measured exactly: the signed
+    distance (m) of points to the nearest solid.  Poses as the mission file gives them: ``origin_m`` and
+    ``rpy_deg`` (roll, pitch, yaw: R = Rz(yaw) Ry(pitch) Rx(roll)); a cylinder along its local z, centred."""
+
+    def __init__(self, entries: list[dict]) -> None:
+        self.items = []
+        for e in entries:
+            R = Rotation.from_euler("xyz", e.get("rpy_deg", [0.0, 0.0, 0.0]), degrees=True).as_matrix()
+            self.items.append((e["kind"], R, np.array(e.get("origin_m", [0.0, 0.0, 0.0]), dtype=float), e))
+
+    def distance(self, points: np.ndarray) -> float:
+        best = np.inf
+        for kind, R, origin, e in self.items:
+            x = (points - origin) @ R  # local coordinates
+            if kind == "sphere":
+                d = np.linalg.norm(x, axis=1) - e["radius_m"]
+            elif kind == "box":
+                d = _box_distance(x, np.array(e["size_m"], dtype=float) / 2)
+            else:
+                q = np.column_stack([np.hypot(x[:, 0], x[:, 1]) - e["radius_m"], np.abs(x[:, 2]) - e["length_m"] / 2])
+                d = np.linalg.norm(np.maximum(q, 0.0), axis=1) + np.minimum(q.max(axis=1), 0.0)
+            best = min(best, float(d.min()))
+        return best
+
+
+class SceneMesh:
+    """``scene.stl`` as its connected parts, each with its bounding box: the least signed distance (m) of a set
+    of points to the mesh, measured part by part (trimesh's closest points, inside by its ray test where the part
+    is closed) only where a part's box is nearer than the least distance found so far."""
+
+    def __init__(self, mesh: trimesh.Trimesh) -> None:
+        self.faces = len(mesh.faces)
+        self.parts = mesh.split(only_watertight=False)
+        self.low = np.array([p.bounds[0] for p in self.parts])
+        self.high = np.array([p.bounds[1] for p in self.parts])
+
+    def distance(self, points: np.ndarray) -> float:
+        gap = np.maximum(np.maximum(self.low[None] - points[:, None], points[:, None] - self.high[None]), 0.0)
+        bound = np.linalg.norm(gap, axis=2)  # (P, parts): a lower bound of each point's distance to each part
+        best = np.inf
+        for k in np.argsort(bound.min(axis=0)):
+            near = bound[:, k] < best
+            if not near.any():
+                continue
+            part, pts = self.parts[k], points[near]
+            _, dist, _ = trimesh.proximity.closest_point(part, pts)
+            if part.is_watertight:
+                inside = bound[near, k] == 0.0
+                if inside.any():
+                    dist[inside] = np.where(part.contains(pts[inside]), -dist[inside], dist[inside])
+            best = min(best, float(dist.min()))
+        return best
 
 
 def check(plan_dir: Path, every: int, step_mm: float, mesh_tolerance_mm: float) -> list[str]:
@@ -135,8 +199,9 @@ def check(plan_dir: Path, every: int, step_mm: float, mesh_tolerance_mm: float) 
     clearance = table[:, col["clearance_m"]]
     scene = plan_dir / "scene.stl"
     worst = np.inf
+    primitives = Primitives((mission.get("environment") or {}).get("primitives") or [])
     if scene.exists():
-        mesh = trimesh.load(scene)
+        mesh = SceneMesh(trimesh.load(scene))
         edges = [i for i in range(1, len(phase)) if phase[i] != phase[i - 1]]
         rows = sorted(set(range(0, len(q), every)) | {0, len(q) - 1, int(np.argmin(clearance))}
                       | set(edges) | {i - 1 for i in edges})
@@ -144,16 +209,15 @@ def check(plan_dir: Path, every: int, step_mm: float, mesh_tolerance_mm: float) 
         for i in rows:
             samples = along(points[i], step_mm / 1e3)
             flat = np.concatenate(samples)
-            _, dist, _ = trimesh.proximity.closest_point(mesh, flat)
-            inside = mesh.contains(flat) if mesh.is_watertight else np.zeros(len(flat), bool)
-            env = float(np.where(inside, -dist, dist).min()) - radius
+            env = min(mesh.distance(flat), primitives.distance(flat)) - radius
             c = min(env, self_clearance(samples, radius))
             worst = min(worst, c)
             if margin is not None and c < margin - tol:
                 problems.append(f"row {i} ({phase[i]}, t = {t[i]:.3f} s): clearance {1e3 * c:.3f} mm < margin")
             if abs(c - clearance[i]) > tol:
                 problems.append(f"row {i}: clearance {1e3 * c:.3f} mm, the plan says {1e3 * clearance[i]:.3f} mm")
-        print(f"{plan_dir}: {len(rows)} rows measured against {scene.name} ({len(mesh.faces)} faces): least "
+        print(f"{plan_dir}: {len(rows)} rows measured against {scene.name} ({mesh.faces} faces) and "
+              f"{len(primitives.items)} primitives: least "
               f"clearance {1e3 * worst:.3f} mm (the plan: {1e3 * clearance.min():.3f} mm on its rows)")
     print(f"{plan_dir}: {len(q)} rows, phases {sorted(set(phase), key=phase.index)}; FK agrees to "
           f"{np.abs(tips - ee).max():.2g} m; finite-difference velocity x{v_ratio:.4f}, acceleration x{a_ratio:.4f} "
