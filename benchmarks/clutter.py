@@ -357,6 +357,7 @@ def main(argv: list[str] | None = None) -> int:
 
     def report(r: dict) -> None:
         records.append(r)
+        write_results(args.out, sorted(records, key=lambda r: r["index"]), meta)  # so far: a run cut short keeps them
         peer = ""
         if "peer_found" in r:
             peer = f"; SLSQP {sum(r['peer_found'])}/{r['nodes']} nodes, {sum(r['peer_times_s']):.1f} s"

@@ -57,6 +57,7 @@ class PeerNode:
     direction_error_rad: float
     iterations: int
     why: str
+    q_rad: np.ndarray | None = None  # the found joints (n,), or the best start's
 
 
 class NodeProblem:
@@ -117,9 +118,18 @@ class NodeProblem:
 
 
 def solve_node_slsqp(
-    chain: Chain, scene, target: Target, margin_m: float, cap_m: float, seed: int, starts: int = STARTS
+    chain: Chain,
+    scene,
+    target: Target,
+    margin_m: float,
+    cap_m: float,
+    seed,
+    starts: int = STARTS,
+    q_first: np.ndarray | None = None,
 ) -> PeerNode:
-    """The peer at one node (see the module)."""
+    """The peer at one node (see the module); ``seed`` seeds its random starts (anything numpy's
+    ``default_rng`` takes); ``q_first`` (n,) rad, where given, is the first start instead of a random one (the
+    benchmark gives none: its starts are all random)."""
     prob = NodeProblem(chain, scene, target)
     n, lim = chain.dof, chain.joint_limit_rad
     rng = np.random.default_rng(seed)
@@ -154,8 +164,15 @@ def solve_node_slsqp(
     grad = np.zeros(n + 1)
     grad[n] = -1.0
     best = None
+
+    def outcome(found, clearance, count, p_err, k_err, why, q) -> PeerNode:
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        return PeerNode(found, clearance, count, wall, cpu, p_err, k_err, iterations, why, q)
+
     for start in range(1, starts + 1):
         q0 = rng.uniform(-START_SPREAD_RAD, START_SPREAD_RAD, n)
+        if start == 1 and q_first is not None:
+            q0 = np.asarray(q_first, dtype=float)
         x0 = np.append(q0, min(float(prob.terms(q0)[0].min()), cap_m))
         res = minimize(
             lambda x: -x[n],
@@ -173,17 +190,7 @@ def solve_node_slsqp(
         clearance = float(scene.clearance(forward_kinematics(chain, q).p_base_points))
         exact = p_err <= POSE_TOL_M and k_err <= POSE_TOL_RAD
         if exact and within and clearance >= margin_m:
-            return PeerNode(
-                True,
-                clearance,
-                start,
-                time.perf_counter() - t0,
-                time.process_time() - c0,
-                p_err,
-                k_err,
-                iterations,
-                "",
-            )
+            return outcome(True, clearance, start, p_err, k_err, "", q)
         why = (
             "the pose is not met"
             if not exact
@@ -193,16 +200,5 @@ def solve_node_slsqp(
         ) + f" (SLSQP: {res.message})"
         rank = (exact and within, clearance if exact and within else -p_err)
         if best is None or rank > best[0]:
-            best = (rank, clearance, p_err, k_err, why)
-    _, clearance, p_err, k_err, why = best
-    return PeerNode(
-        False,
-        clearance,
-        starts,
-        time.perf_counter() - t0,
-        time.process_time() - c0,
-        p_err,
-        k_err,
-        iterations,
-        why,
-    )
+            best = (rank, clearance, p_err, k_err, why, q)
+    return outcome(False, best[1], starts, *best[2:])

@@ -33,3 +33,97 @@ def test_the_compiled_backbone_loads_with_the_benchmarks_folder_first(tmp_path):
     out = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True, cwd=tmp_path)
     assert out.returncode == 0, out.stderr
     assert int(out.stdout.strip()) >= 1
+
+
+def _benchmark_module(name: str):
+    """A module of benchmarks/ (imported with that folder on sys.path, as the scripts run)."""
+    if str(BENCHMARKS) not in sys.path:
+        sys.path.insert(0, str(BENCHMARKS))
+    return importlib.import_module(name)
+
+
+def test_clutter_missions_validate_and_their_known_solutions_are_clear(tmp_path):
+    import json
+
+    import numpy as np
+
+    from hyperik.kinematics.chain import forward_kinematics
+    from hyperik.mission import load_mission
+    from hyperik.planning.motion_check import MotionChecker
+    from hyperik.planning.plan import check_configurations, scene_of
+
+    cm = _benchmark_module("clutter_missions")
+    for index in range(4):  # one mission of each class
+        g = cm.generate(index)
+        assert g.cls == cm.CLASSES[index] and 16 <= g.chain.dof <= 40 and 2 <= len(g.q_known_rad) <= 4
+        path = cm.write(g, tmp_path)
+        mission = load_mission(path)
+        check_configurations(mission)  # the start, where there is one, clear
+        scene = scene_of(mission)  # the file's scene, as hyperik reads it
+        margin = mission.environment.clearance_margin_m
+        nodes, motions = cm.known_clearances(g, scene)
+        assert nodes.min() >= margin + cm.NODE_EXTRA_M
+        assert motions.min() >= margin + cm.MOTION_EXTRA_M
+        assert np.abs(g.q_known_rad).max() <= mission.chain.joint_limit_rad
+        pose = forward_kinematics(mission.chain, g.q_known_rad)
+        for k, node in enumerate(mission.nodes):
+            assert np.abs(pose.p_base_tip[k] - node.target.p_base_tip).max() < 1e-12
+            assert np.abs(pose.k_base_tip[k] - node.target.k_base_tip).max() < 1e-12
+        known = json.loads((tmp_path / f"{g.name}.known.json").read_text())
+        assert np.array_equal(np.array(known["q_known_rad"]), g.q_known_rad)
+        if mission.start_q_rad is not None:
+            start, motion = cm.start_clearances(g, scene)
+            assert start >= margin + cm.NODE_EXTRA_M and motion >= margin + cm.MOTION_EXTRA_M
+        c = [o.known_clearance_m for o in g.obstacles]
+        assert min(c) >= margin + cm.NODE_EXTRA_M
+        if g.cls == "tight":
+            tight = [o for o in g.obstacles if o.role == "tight"]
+            assert len(tight) == 3 and all(o.known_clearance_m <= margin + cm.TIGHT_EXTRA_M for o in tight)
+        if g.cls == "blocked-segment":  # both default modal arms clear, the straight motion between them not
+            defaults = np.array(cm.default_arms(mission.chain, [n.target for n in mission.nodes]))
+            checker = MotionChecker(mission.chain, scene, margin)
+            assert checker.clearance(defaults).min() >= margin + cm.DEFAULT_EXTRA_M
+            assert any(checker.first_blocked(defaults[i : i + 2]) is not None for i in range(len(defaults) - 1))
+        if g.cls == "blocked-node":  # the default modal arm of the blocked node is not clear
+            node = int(g.notes[0].split(":")[0].split()[1])
+            q_ref = cm.default_arms(mission.chain, [n.target for n in mission.nodes[:node]])[-1] if node else None
+            arms = cm.modal_family(mission.chain, mission.nodes[node].target, q_ref)
+            assert scene.clearance_batch(arms).max() < margin
+    assert cm.generate(1).q_known_rad.tobytes() == cm.generate(1).q_known_rad.tobytes()  # the seed decides
+
+
+def test_check_plan_measures_primitives_and_mesh_parts_as_the_collision_model_does():
+    import numpy as np
+    import trimesh
+
+    from hyperik.clearance.collision import CollisionScene
+    from hyperik.clearance.environment import EnvironmentSpec, Pose, PrimitiveSpec
+    from hyperik.clearance.scene import scene_mesh
+
+    check_plan = _benchmark_module("check_plan")
+    entries = [
+        {"kind": "box", "size_m": [0.4, 0.3, 0.02], "origin_m": [0.5, 0.1, 0.0], "rpy_deg": [10.0, -20.0, 30.0]},
+        {"kind": "sphere", "radius_m": 0.1, "origin_m": [0.2, -0.4, 0.3]},
+        {"kind": "cylinder", "radius_m": 0.12, "length_m": 0.5, "origin_m": [-0.3, 0.2, 0.1], "rpy_deg": [80, 5, -40]},
+    ]
+    specs = tuple(
+        PrimitiveSpec(e["kind"], tuple(e["size_m"]) if "size_m" in e else None, e.get("radius_m"), e.get("length_m"),
+                      Pose(e["origin_m"], tuple(np.radians(e.get("rpy_deg", [0, 0, 0])))))
+        for e in entries
+    )
+    radius = 1e-4  # a thin link: its clearance is the distance of its axis less the radius
+    scene = CollisionScene(EnvironmentSpec(primitives=specs), radius)
+    prims = check_plan.Primitives(entries)
+    mesh = check_plan.SceneMesh(scene_mesh(EnvironmentSpec(primitives=specs)))
+    whole = scene_mesh(EnvironmentSpec(primitives=specs))
+    rng = np.random.default_rng(3)
+    for _ in range(40):
+        p = rng.uniform(-0.6, 0.8, 3)
+        link = np.array([p, p + 1e-9 * np.ones(3)])
+        expected = scene.clearance(link) + radius
+        assert abs(prims.distance(p[None]) - expected) < 1e-6
+        # the tessellated parts: their facets lie inside the solids, by at most a few tenths of a millimetre
+        _, d, _ = trimesh.proximity.closest_point(whole, p[None])
+        inside = any(part.contains(p[None])[0] for part in mesh.parts)
+        assert abs(mesh.distance(p[None]) - (-d[0] if inside else d[0])) < 1e-12
+        assert -1e-9 <= mesh.distance(p[None]) - expected < 1e-3
