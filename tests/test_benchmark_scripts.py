@@ -83,10 +83,12 @@ def test_clutter_missions_validate_and_their_known_solutions_are_clear(tmp_path)
             defaults = np.array(cm.default_arms(mission.chain, [n.target for n in mission.nodes]))
             checker = MotionChecker(mission.chain, scene, margin)
             assert checker.clearance(defaults).min() >= margin + cm.DEFAULT_EXTRA_M
-            assert any(checker.first_blocked(defaults[i : i + 2]) is not None for i in range(len(defaults) - 1))
+            segments = [defaults[i : i + 2] for i in range(len(defaults) - 1)]
+            assert any(checker.first_blocked(s) is not None for s in segments)
         if g.cls == "blocked-node":  # the default modal arm of the blocked node is not clear
             node = int(g.notes[0].split(":")[0].split()[1])
-            q_ref = cm.default_arms(mission.chain, [n.target for n in mission.nodes[:node]])[-1] if node else None
+            before = [n.target for n in mission.nodes[:node]]
+            q_ref = cm.default_arms(mission.chain, before)[-1] if node else None
             arms = cm.modal_family(mission.chain, mission.nodes[node].target, q_ref)
             assert scene.clearance_batch(arms).max() < margin
     assert cm.generate(1).q_known_rad.tobytes() == cm.generate(1).q_known_rad.tobytes()  # the seed decides
@@ -102,13 +104,16 @@ def test_check_plan_measures_primitives_and_mesh_parts_as_the_collision_model_do
 
     check_plan = _benchmark_module("check_plan")
     entries = [
-        {"kind": "box", "size_m": [0.4, 0.3, 0.02], "origin_m": [0.5, 0.1, 0.0], "rpy_deg": [10.0, -20.0, 30.0]},
+        {"kind": "box", "size_m": [0.4, 0.3, 0.02], "origin_m": [0.5, 0.1, 0.0], "rpy_deg": [10, -20, 30]},
         {"kind": "sphere", "radius_m": 0.1, "origin_m": [0.2, -0.4, 0.3]},
-        {"kind": "cylinder", "radius_m": 0.12, "length_m": 0.5, "origin_m": [-0.3, 0.2, 0.1], "rpy_deg": [80, 5, -40]},
+        {"kind": "cylinder", "radius_m": 0.12, "length_m": 0.5, "origin_m": [-0.3, 0.2, 0.1],
+         "rpy_deg": [80, 5, -40]},
     ]
     specs = tuple(
-        PrimitiveSpec(e["kind"], tuple(e["size_m"]) if "size_m" in e else None, e.get("radius_m"), e.get("length_m"),
-                      Pose(e["origin_m"], tuple(np.radians(e.get("rpy_deg", [0, 0, 0])))))
+        PrimitiveSpec(
+            e["kind"], tuple(e["size_m"]) if "size_m" in e else None, e.get("radius_m"), e.get("length_m"),
+            Pose(e["origin_m"], tuple(np.radians(e.get("rpy_deg", [0, 0, 0])))),
+        )
         for e in entries
     )
     radius = 1e-4  # a thin link: its clearance is the distance of its axis less the radius

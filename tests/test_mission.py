@@ -75,7 +75,8 @@ def mutated(change) -> dict:
 
 @pytest.mark.parametrize(
     ("name", "dof", "link_m", "n_nodes"),
-    [("circle_12dof", 12, 1 / 6, 6), ("truss_20dof", 20, 0.15, 4), ("thread_40dof", 40, 0.075, 5)],
+    [("circle_12dof", 12, 1 / 6, 6), ("truss_20dof", 20, 0.15, 4), ("thread_40dof", 40, 0.075, 5),
+     ("servicing_24dof", 24, 0.125, 4)],
 )
 def test_example_missions_load(name, dof, link_m, n_nodes):
     m = load_mission(MISSIONS / f"{name}.yaml")
@@ -126,7 +127,7 @@ def test_truss_mission_holds_the_papers_nodes():
     assert m.optimize.enabled and m.optimize.variables == ("psi", "rho")
 
 
-@pytest.mark.parametrize("name", ["circle_12dof", "truss_20dof", "thread_40dof"])
+@pytest.mark.parametrize("name", ["circle_12dof", "truss_20dof", "thread_40dof", "servicing_24dof"])
 def test_example_nodes_are_solved_by_the_ik(name):
     m = load_mission(MISSIONS / f"{name}.yaml")
     for i, node in enumerate(m.nodes):
@@ -134,6 +135,52 @@ def test_example_nodes_are_solved_by_the_ik(name):
         assert result.success, f"node {i}: {result}"
         pose = forward_kinematics(m.chain, result.q_rad)
         np.testing.assert_allclose(pose.p_base_tip, node.p_base_tip, atol=1e-9)
+
+
+# A clear joint solution of each node of missions/servicing_24dof.yaml (deg), as its comments promise: smooth
+# bends of the arm whose forward kinematics, rounded to the file's millimetres and hundredths, were projected
+# back onto the rounded targets.
+SERVICING_KNOWN_DEG = [
+    [8.570144177, 10.096411687, -5.170066503, -10.590141774, -10.442236692, -6.240396559, -6.319214448,
+     -8.312246473, -5.052469221, -5.619735382, -4.599904962, -1.767455682, 0.477636055, -3.869995798,
+     -3.934413959, 1.054560011, -0.084009409, -5.025017549, -7.00599793, -2.35640564, -4.799001708,
+     -9.401772446, -11.525785741, -6.343969314],
+    [8.096026733, 8.852163808, -6.331918703, -11.517433168, -11.86041153, -7.23067031, -7.149934683,
+     -10.091849836, -6.905083457, -6.359001508, -5.385704109, -3.352695096, -0.521420599, -4.840781445,
+     -5.191115805, 0.820280663, 0.446982127, -6.592115236, -8.81611462, -1.260836066, -3.465921864,
+     -11.307610235, -13.347045736, -5.155443185],
+    [5.674313218, 9.235418043, -5.812780511, -13.04342247, -12.619423396, -6.677327753, -6.795573828,
+     -10.419382601, -7.196227231, -6.412398615, -6.001319695, -3.965650486, -1.623760002, -6.005351891,
+     -6.724423659, -0.730039395, -1.29089656, -8.165849268, -10.038525464, -2.83274556, -4.523566361,
+     -11.820984645, -12.933038033, -5.515590871],
+    [10.080574263, 7.403940715, -7.064392058, -8.921091138, -9.139585055, -7.485814116, -7.339585348,
+     -7.838410546, -5.665289843, -6.912391967, -6.624479487, -3.507067004, -2.178511882, -6.860705889,
+     -7.831890078, -2.16401385, -3.449663544, -9.479973351, -11.478680364, -5.536889634, -7.600407628,
+     -13.318491066, -14.4612685, -8.772373232],
+]
+
+
+def test_servicing_mission_has_the_clear_plan_its_comments_promise():
+    from hyperik.planning.motion_check import MotionChecker
+    from hyperik.planning.plan import check_configurations, scene_of
+
+    m = load_mission(MISSIONS / "servicing_24dof.yaml")
+    check_configurations(m)  # the stowed start clear
+    q = np.radians(np.array(SERVICING_KNOWN_DEG))
+    pose = forward_kinematics(m.chain, q)
+    for k, node in enumerate(m.nodes):
+        assert np.linalg.norm(pose.p_base_tip[k] - node.p_base_tip) < 1e-9
+        k = pose.k_base_tip[k]
+        assert np.arctan2(np.linalg.norm(np.cross(k, node.k_base_tip)), k @ node.k_base_tip) < 1e-9
+    margin = m.environment.clearance_margin_m
+    checker = MotionChecker(m.chain, scene_of(m), margin)
+    assert checker.clearance(q).min() >= margin + 0.012  # every node clear by the margin + 12 mm
+    path = np.vstack([m.start_q_rad, q, m.end_q_rad])  # from the coil, through the nodes, back to it
+    assert all(checker.least_clearance_m(path[i : i + 2]) >= margin + 0.012 for i in range(len(path) - 1))
+    assert np.abs(q).max() < m.chain.joint_limit_rad
+    names = {p.name for p in m.environment.primitives}
+    assert m.environment.truss is not None
+    assert {"tank", "antenna mast", "antenna dish", "solar panel"} <= names
 
 
 # --------------------------------------------------------------------------------------------------- circle
