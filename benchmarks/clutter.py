@@ -240,14 +240,17 @@ def table(records: list[dict], peer: bool) -> str:
     return "\n".join(lines)
 
 
-def failures(records: list[dict]) -> str:
+def failures(records: list[dict], width: int = 220) -> str:
+    """One line a mission not planned or not passing the check: its kind, where, and the reason (cut at
+    ``width`` characters; the whole reason is in clutter.json)."""
     lines = []
     for r in records:
         if r["success"] and r["check"] == "passed":
             continue
         what = r["failure"] or f"check {r['check']}"
+        reason = r["reason"] if len(r["reason"]) <= width else r["reason"][:width] + " ..."
         lines.append(
-            f"- {r['name']} ({r['dof']} DOF, {r['nodes']} nodes): {what} {r['failure_at']}: {r['reason']}"
+            f"- {r['name']} ({r['dof']} DOF, {r['nodes']} nodes): {what} {r['failure_at']}: {reason}"
             + (f"; check: {'; '.join(r['check_problems'][:2])}" if r["check_problems"] else "")
         )
     return "\n".join(lines)
