@@ -12,9 +12,8 @@ from mesh_distance import mesh_distance_along_segment
 
 from hyperik.clearance.collision import (
     CollisionScene,
-    minimize_along_segments,
-    point_cylinder_signed_distance,
     segment_box_signed_distance,
+    segment_cylinder_signed_distance,
     segment_segment_distance,
 )
 from hyperik.clearance.environment import EnvironmentSpec, MeshSpec, Pose, PrimitiveSpec, TrussSpec
@@ -72,6 +71,13 @@ def test_segment_segment_distance_known_values():
     assert np.isclose(segment_segment_distance(a[0], a[1], np.array([-3.0, 4, 0]), np.array([-3.0, 4, 0])), 5.0)
 
 
+def _point_cylinder_signed_distance(x, radius_m, half_length_m):
+    """Signed distance from points (..., 3) to the solid cylinder about z (negative inside), for the brute force."""
+    dr = np.hypot(x[..., 0], x[..., 1]) - radius_m
+    dz = np.abs(x[..., 2]) - half_length_m
+    return np.hypot(np.maximum(dr, 0.0), np.maximum(dz, 0.0)) + np.minimum(np.maximum(dr, dz), 0.0)
+
+
 def test_box_and_cylinder_functions_match_brute_force():
     rng = np.random.default_rng(5)
     half = np.array([0.1, 0.2, 0.05])
@@ -86,8 +92,8 @@ def test_box_and_cylinder_functions_match_brute_force():
             outside = np.maximum(np.abs(x) - half, 0.0)
             brute = np.sqrt((outside**2).sum(axis=1)).min()
             assert box <= brute + 1e-12 and box >= brute - 1e-5
-        cyl = minimize_along_segments(lambda y: point_cylinder_signed_distance(y, 0.1, 0.2), p, q)
-        brute = point_cylinder_signed_distance(x, 0.1, 0.2).min()
+        cyl = segment_cylinder_signed_distance(p, q, 0.1, 0.2)
+        brute = _point_cylinder_signed_distance(x, 0.1, 0.2).min()
         assert cyl <= brute + 1e-12 and cyl >= brute - 1e-5
 
 

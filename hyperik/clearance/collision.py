@@ -31,12 +31,16 @@ Self clearance is between non-adjacent links (|i - j| >= 2), analytic, both radi
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
+from typing import NamedTuple
 
 import fcl
 import numpy as np
 
+from hyperik.clearance.bvh import TriangleTree
 from hyperik.clearance.capsules import (
+    Capsules,
     capsules,
     least_clearances,
     link_clearances,
@@ -46,16 +50,18 @@ from hyperik.clearance.capsules import (
 from hyperik.clearance.environment import EnvironmentSpec
 from hyperik.clearance.mesh_clearance import mesh_least_clearances, mesh_link_clearances
 from hyperik.clearance.meshes import MeshModel, mesh_model
+from hyperik.clearance.primitives import (
+    box_distances,
+    cylinder_distances,
+    segment_box_distances,
+    segment_cylinder_distances,
+)
+from hyperik.clearance.mesh_clearance import DISTANCE_SLACK_M
 from hyperik.clearance.scene import truss_struts
 from hyperik.errors import InvalidInputError
 
-GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
 BATCH_CHUNK = 128  # arms per vectorised pass: larger arrays fall out of cache
 _TINY = 1e-300
-
-
-def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.einsum("...i,...i->...", a, b)
 
 
 def segment_segment_distance(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray) -> np.ndarray:
@@ -70,84 +76,30 @@ def segment_segment_distance(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2:
     return segment_distances(*flat).reshape(shape)
 
 
-def point_box_distance(p: np.ndarray, half_m: np.ndarray) -> np.ndarray:
-    """Distance (m) from points (..., 3) to the box |x_i| <= half_m_i (0 inside); returns (...)."""
-    out = np.maximum(np.abs(p) - half_m, 0.0)
-    return np.sqrt(_dot(out, out))
-
-
-def _box_edges(half_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """End points (..., 12, 3) of the 12 edges of boxes of half extents ``half_m`` (..., 3)."""
-    starts, ends = [], []
-    for axis in range(3):
-        others = [k for k in range(3) if k != axis]
-        for s1 in (-1.0, 1.0):
-            for s2 in (-1.0, 1.0):
-                sign = np.zeros(3)
-                sign[others[0]], sign[others[1]] = s1, s2
-                lo, hi = sign.copy(), sign.copy()
-                lo[axis], hi[axis] = -1.0, 1.0
-                starts.append(lo)
-                ends.append(hi)
-    return half_m[..., None, :] * np.array(starts), half_m[..., None, :] * np.array(ends)
-
-
 def segment_box_signed_distance(p: np.ndarray, q: np.ndarray, half_m: np.ndarray) -> np.ndarray:
-    """Signed distance (m) from segments p-q (..., 3) to boxes |x_i| <= half_m_i (..., 3), in the box frame.
+    """Signed distance (m) from segments p-q (..., 3) to boxes |x_i| <= half_m_i (..., 3), in the box frame, arrays
+    that broadcast; returns (...): the compiled :func:`hyperik.clearance.primitives.segment_box` of each.
 
     Positive: the distance between the segment and the box.  Negative: minus the translational penetration
-    depth of the segment (the shortest move that takes it out of the box).  Returns (...).
+    depth of the segment (the shortest move that takes it out of the box).
     """
-    p, q, half_m = np.broadcast_arrays(p, q, half_m)
-    e0, e1 = _box_edges(half_m)
-    apart = np.minimum(point_box_distance(p, half_m), point_box_distance(q, half_m))
-    apart = np.minimum(apart, segment_segment_distance(p[..., None, :], q[..., None, :], e0, e1).min(axis=-1))
-    d = q - p
-    crosses = np.cross(np.eye(3), d[..., None, :])  # (..., 3, 3): e_i x d
-    norms = np.linalg.norm(crosses, axis=-1)
-    usable = norms > 1e-9 * np.linalg.norm(d, axis=-1)[..., None]
-    crosses = crosses / np.where(usable, norms, 1.0)[..., None]
-    axes = np.concatenate([np.broadcast_to(np.eye(3), crosses.shape), crosses], axis=-2)  # (..., 6, 3)
-    ok = np.concatenate([np.ones(usable.shape, bool), usable], axis=-1)
-    reach = _dot(np.abs(axes), half_m[..., None, :])
-    sp, sq = _dot(axes, p[..., None, :]), _dot(axes, q[..., None, :])
-    overlap = np.minimum(reach - np.minimum(sp, sq), reach + np.maximum(sp, sq))
-    depth = np.where(ok, overlap, np.inf).min(axis=-1)
-    return np.where(depth > 0.0, -depth, apart)
+    ends = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (p, q, half_m)))
+    shape = ends[0].shape[:-1]
+    flat = [np.ascontiguousarray(x.reshape(-1, 3)) for x in ends]
+    return segment_box_distances(*flat).reshape(shape)
 
 
-def point_cylinder_signed_distance(x: np.ndarray, radius_m: np.ndarray, half_length_m: np.ndarray) -> np.ndarray:
-    """Signed distance (m) from points (..., 3) to solid cylinders about the z axis, centred, of radius
-    ``radius_m`` and half length ``half_length_m`` (...); negative inside.  Returns (...)."""
-    dr = np.hypot(x[..., 0], x[..., 1]) - radius_m
-    dz = np.abs(x[..., 2]) - half_length_m
-    outside = np.hypot(np.maximum(dr, 0.0), np.maximum(dz, 0.0))
-    return outside + np.minimum(np.maximum(dr, dz), 0.0)
-
-
-def minimize_along_segments(fun, p: np.ndarray, q: np.ndarray, iterations: int = 60) -> np.ndarray:
-    """Minimum over t in [0, 1] of ``fun(p + t (q - p))`` for segments p-q (..., 3), by golden section.
-
-    ``fun`` maps points (..., 3) to values (...) and must be unimodal along each segment (a convex signed
-    distance is).  The bracket shrinks to 0.618**iterations of the segment.  Returns (...).
-    """
-    d = q - p
-    lo = np.zeros(p.shape[:-1])
-    hi = np.ones(p.shape[:-1])
-    best = np.minimum(fun(p), fun(q))
-    x1 = hi - GOLDEN * (hi - lo)
-    x2 = lo + GOLDEN * (hi - lo)
-    f1 = fun(p + x1[..., None] * d)
-    f2 = fun(p + x2[..., None] * d)
-    for _ in range(iterations):
-        left = f1 < f2
-        hi = np.where(left, x2, hi)
-        lo = np.where(left, lo, x1)
-        x_new = np.where(left, hi - GOLDEN * (hi - lo), lo + GOLDEN * (hi - lo))
-        f_new = fun(p + x_new[..., None] * d)
-        x1, x2 = np.where(left, x_new, x2), np.where(left, x1, x_new)
-        f1, f2 = np.where(left, f_new, f2), np.where(left, f1, f_new)
-    return np.minimum(best, np.minimum(f1, f2))
+def segment_cylinder_signed_distance(p: np.ndarray, q: np.ndarray, radius_m, half_length_m) -> np.ndarray:
+    """The least signed distance (m) of the points of segments p-q (..., 3) to solid cylinders about the z axis,
+    centred, of ``radius_m`` and half length ``half_length_m`` (...), negative inside, arrays that broadcast;
+    returns (...): the compiled :func:`hyperik.clearance.primitives.segment_cylinder` of each (golden section,
+    never below the true least value, within about 1e-12 of the segment's length)."""
+    p, q = np.broadcast_arrays(np.asarray(p, dtype=float), np.asarray(q, dtype=float))
+    shape = np.broadcast_shapes(p.shape[:-1], np.shape(radius_m), np.shape(half_length_m))
+    p, q = (np.ascontiguousarray(np.broadcast_to(x, (*shape, 3)).reshape(-1, 3)) for x in (p, q))
+    radius = np.ascontiguousarray(np.broadcast_to(np.asarray(radius_m, dtype=float), shape).reshape(-1))
+    half = np.ascontiguousarray(np.broadcast_to(np.asarray(half_length_m, dtype=float), shape).reshape(-1))
+    return segment_cylinder_distances(p, q, radius, half).reshape(shape)
 
 
 def _rotation_z_to(d: np.ndarray) -> np.ndarray:
@@ -172,6 +124,31 @@ class ClearanceReport:
         if self.link is None:
             return "no obstacle and no pair of non-adjacent links"
         return f"link {self.link} against {self.against}: clearance {self.clearance_m * 1e3:.2f} mm"
+
+
+class Obstacles(NamedTuple):
+    """A scene's obstacles as the compiled functions take them (base frame, m): the capsules (struts and
+    spheres), the boxes (rotations ``box_R`` (K, 3, 3), centres ``box_c`` (K, 3), half extents ``box_half``
+    (K, 3)), the cylinders (``cyl_R``, ``cyl_c``, radii ``cyl_radius`` (K,), half lengths ``cyl_half`` (K,)) and
+    the first ``mesh_count`` of the trees ``meshes`` (a tuple of at least one: an empty tree where there is no
+    mesh, so that the compiled functions always take a tuple of trees)."""
+
+    caps: Capsules
+    box_R: np.ndarray
+    box_c: np.ndarray
+    box_half: np.ndarray
+    cyl_R: np.ndarray
+    cyl_c: np.ndarray
+    cyl_radius: np.ndarray
+    cyl_half: np.ndarray
+    meshes: tuple
+    mesh_count: int
+
+
+def _no_tree() -> TriangleTree:
+    """An empty tree, the stand-in of a scene without meshes (never queried)."""
+    f, i = np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
+    return TriangleTree(np.zeros((0, 3, 3)), i, i, i, f, np.zeros((0, 3, 3)), f, f, f, np.zeros(0), False)
 
 
 class CollisionScene:
@@ -217,11 +194,15 @@ class CollisionScene:
         self._box_offset = len(self.names)
         self.names.extend(b[0] for b in boxes)
         self._box_T = np.array([b[1] for b in boxes], dtype=float).reshape(-1, 4, 4)
+        self._box_R = np.ascontiguousarray(self._box_T[:, :3, :3])
+        self._box_c = np.ascontiguousarray(self._box_T[:, :3, 3])
         self._box_half = np.array([b[2] for b in boxes], dtype=float).reshape(-1, 3)
 
         self._cyl_offset = len(self.names)
         self.names.extend(c[0] for c in cylinders)
         self._cyl_T = np.array([c[1] for c in cylinders], dtype=float).reshape(-1, 4, 4)
+        self._cyl_R = np.ascontiguousarray(self._cyl_T[:, :3, :3])
+        self._cyl_c = np.ascontiguousarray(self._cyl_T[:, :3, 3])
         self._cyl_radius = np.array([c[2] for c in cylinders], dtype=float)
         self._cyl_half = np.array([c[3] for c in cylinders], dtype=float) / 2.0
         self._cyl_objects = [
@@ -282,6 +263,24 @@ class CollisionScene:
         if points.ndim != 3 or points.shape[1] < 2 or points.shape[2] != 3:
             raise InvalidInputError(f"points: expected shape (B, M+1, 3), got {points.shape}")
         return np.concatenate([self._environment(points)[0], self._self(points)], axis=1)
+
+    @cached_property
+    def obstacles(self) -> Obstacles:
+        """The obstacles as the compiled functions take them (:class:`Obstacles`)."""
+        return Obstacles(self._caps, self._box_R, self._box_c, np.ascontiguousarray(self._box_half), self._cyl_R,
+                         self._cyl_c, np.ascontiguousarray(self._cyl_radius), np.ascontiguousarray(self._cyl_half),
+                         tuple(m.tree for m in self.meshes) or (_no_tree(),), len(self.meshes))
+
+    @property
+    def lipschitz_tolerance_m(self) -> float | None:
+        """How far a clearance this scene reports may lie above the true one (m): a clearance moves by at most
+        as much as the arm's axis does, to within this, as the motion check's certificate assumes.  None where
+        that does not hold: an open mesh, whose inside is approximate and may change away from its surface.
+        Capsules and boxes are exact to rounding, cylinders within 1e-12 of a link's length (golden section,
+        from above), meshes within ``DISTANCE_SLACK_M``; 1e-9 m covers the rounding."""
+        if any(not m.closed for m in self.meshes):
+            return None
+        return 1e-9 + (DISTANCE_SLACK_M if self.meshes else 0.0)
 
     @property
     def bounds_m(self) -> np.ndarray | None:
@@ -372,14 +371,11 @@ class CollisionScene:
             which[better] = k[better] + offset
 
         r = self.link_radius_m
-        if len(self._box_half):
-            R, c = self._box_T[:, :3, :3], self._box_T[:, :3, 3]
-            pl = np.einsum("...ki,kij->...kj", p[..., None, :] - c, R)
-            ql = np.einsum("...ki,kij->...kj", q[..., None, :] - c, R)
-            merge(segment_box_signed_distance(pl, ql, self._box_half) - r, self._box_offset)
-        if len(self._cyl_radius):
-            merge(self._cylinders(p, q), self._cyl_offset)
         pts = np.ascontiguousarray(points)
+        if len(self._box_half):
+            merge(box_distances(pts, self._box_R, self._box_c, self._box_half) - r, self._box_offset)
+        if len(self._cyl_radius):
+            merge(self._cylinders(pts), self._cyl_offset)
         for k, mesh in enumerate(self.meshes):
             if bound is None:
                 values = mesh_link_clearances(pts, mesh.tree, r)
@@ -389,17 +385,14 @@ class CollisionScene:
             merge(values[..., None], self._mesh_offset + k)
         return best, which
 
-    def _cylinders(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
-        R, c = self._cyl_T[:, :3, :3], self._cyl_T[:, :3, 3]
-        pl = np.einsum("...ki,kij->...kj", p[..., None, :] - c, R)
-        ql = np.einsum("...ki,kij->...kj", q[..., None, :] - c, R)
-        sd = minimize_along_segments(
-            lambda x: point_cylinder_signed_distance(x, self._cyl_radius, self._cyl_half), pl, ql
-        )
+    def _cylinders(self, points: np.ndarray) -> np.ndarray:
+        """(B, M, K) clearance of every link of the arms ``points`` (B, M+1, 3) to every cylinder: the compiled
+        distance of its axis less the radius apart, fcl's EPA depth of the capsule where the axis enters."""
+        sd = cylinder_distances(points, self._cyl_R, self._cyl_c, self._cyl_radius, self._cyl_half)
         out = sd - self.link_radius_m
-        for idx in zip(*np.nonzero(sd < 0.0)):
-            link = self._capsule(p[idx[:-1]], q[idx[:-1]])
-            out[idx] = min(self._fcl_distance(link, self._cyl_objects[idx[-1]]), -self.link_radius_m)
+        for b, j, k in zip(*np.nonzero(sd < 0.0)):
+            link = self._capsule(points[b, j], points[b, j + 1])
+            out[b, j, k] = min(self._fcl_distance(link, self._cyl_objects[k]), -self.link_radius_m)
         return out
 
     def _capsule(self, a: np.ndarray, b: np.ndarray) -> fcl.CollisionObject:

@@ -2,9 +2,15 @@
 clearance to the environment and between the arm's own links against the margin, on samples dense enough that
 no joint moves more than :data:`CHECK_STEP_RAD` between two of them.
 
+A motion is checked in one compiled call (:mod:`hyperik.planning.motion_kernel`), which measures only the samples
+that a certificate does not already prove clear: a joint step moves each link by at most a known sum of its
+joints' steps times their lever arms, so a sample whose terms lie far above the margin proves its neighbours
+clear.  The answer is the dense check's, sample for sample (the first blocked sample of a path is the first of
+its dense samples that is not clear); only fewer samples are measured.
+
 The same check serves the mission's path (:mod:`hyperik.planning.plan`) and the approach and retreat
 (:mod:`hyperik.planning.transfer`), and it is the validity test the sampling planner is given
-(:mod:`hyperik.planning.sampling`).
+(:mod:`hyperik.planning.sampling`): the state test and the motion test of each edge.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ import numpy as np
 
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain, forward_kinematics
+from hyperik.planning.motion_kernel import CLEAR, MotionModel, configurations_clear, walk_motions
 
 CHECK_STEP_RAD = float(np.radians(0.25))  # the largest joint motion between two samples of a dense check
 _CHUNK = 4096  # configurations measured at once
@@ -48,10 +55,36 @@ def path_samples(waypoints_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD) ->
     return np.concatenate(pieces), np.concatenate(owner)
 
 
+def step_counts(q_a: np.ndarray, q_b: np.ndarray, step_rad: float = CHECK_STEP_RAD) -> np.ndarray:
+    """(S,) the steps of the dense samples of each straight motion q_a[s] -> q_b[s] ((S, n) each), as
+    :func:`segment_samples` takes them."""
+    most = np.max(np.abs(np.asarray(q_b, dtype=float) - np.asarray(q_a, dtype=float)), axis=1, initial=0.0)
+    return np.maximum(1, np.ceil(most / step_rad)).astype(np.int64)
+
+
+def certificate_rates(chain: Chain, radius_m: float, pairs: np.ndarray) -> np.ndarray:
+    """(M + P, n) how fast (m/rad) each clearance term may change per rad of each joint: the M links against a
+    fixed environment, then the link pairs ``pairs`` (P, 2) against each other (see
+    :mod:`hyperik.planning.motion_kernel`)."""
+    n, m, L = chain.dof, chain.n_ujoints, chain.link_length_m
+    ujoint = np.arange(n) // 2
+    link = np.arange(m)[:, None]
+    env = np.where(ujoint[None] <= link, (link + 1 - ujoint[None]) * L + radius_m, 0.0)
+    a, b = pairs[:, :1], pairs[:, 1:]
+    own = np.where((ujoint[None] > a) & (ujoint[None] <= b), (b + 1 - ujoint[None]) * L + radius_m, 0.0)
+    return np.ascontiguousarray(np.vstack([env, own.reshape(-1, n)]))
+
+
 def path_length_rad(waypoints_rad: np.ndarray) -> float:
     """The joint-path length (rad): the sum of the Euclidean norms of the steps between waypoints (W, n)."""
     w = np.asarray(waypoints_rad, dtype=float)
     return float(np.sum(np.linalg.norm(np.diff(w, axis=0), axis=1))) if len(w) > 1 else 0.0
+
+
+def _writable(q: np.ndarray) -> np.ndarray:
+    """q as a writable C-ordered float array of at least two dimensions (a copy): the compiled checks compile
+    for one kind of array."""
+    return np.array(np.atleast_2d(q), dtype=float, order="C")
 
 
 @dataclass(frozen=True)
@@ -76,6 +109,24 @@ class MotionChecker:
         self.margin_m = float(margin_m)
         self.checks = 0
         self._limit = chain.joint_limit_rad + 1e-12
+        self._model: MotionModel | None = None
+
+    @property
+    def model(self) -> MotionModel:
+        """What the compiled checks take (built on first use; a scene is needed)."""
+        if self._model is None:
+            from hyperik.clearance.mesh_clearance import point_winding
+
+            scene, spec = self.scene, self.chain.spec
+            pairs = scene.self_pairs(self.chain.n_ujoints)
+            tolerance = scene.lipschitz_tolerance_m
+            winding = np.array([point_winding(m.tree, np.zeros(3)) for m in scene.meshes], dtype=np.int64)
+            self._model = MotionModel(
+                np.cos(spec.alpha), np.sin(spec.alpha), np.ascontiguousarray(spec.a, dtype=float), scene.obstacles,
+                winding, pairs, certificate_rates(self.chain, scene.link_radius_m, pairs), scene.link_radius_m,
+                self.margin_m, 0.0 if tolerance is None else tolerance, tolerance is not None, self._limit,
+            )
+        return self._model
 
     def clearance(self, q_rad: np.ndarray) -> np.ndarray:
         """(K,) least clearance (m) of the arm at each configuration (K, n); +inf without a scene."""
@@ -91,12 +142,32 @@ class MotionChecker:
 
     def clear(self, q_rad: np.ndarray) -> np.ndarray:
         """(K,) whether each configuration (K, n) is within the limits and clear by the margin."""
-        q = np.atleast_2d(np.asarray(q_rad, dtype=float))
+        q = _writable(q_rad)
         inside = np.max(np.abs(q), axis=1) <= self._limit
-        ok = inside.copy()
-        if np.any(inside):
-            ok[inside] = self.clearance(q[inside]) >= self.margin_m
-        return ok
+        if self.scene is None:
+            return inside
+        self.checks += int(np.count_nonzero(inside))
+        return configurations_clear(self.model, q)
+
+    def motions_clear(self, q_a_rad: np.ndarray, q_b_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD
+                      ) -> np.ndarray:
+        """(S,) whether each straight motion q_a[s] -> q_b[s] ((S, n) or (n,) each) is clear on its dense samples
+        ``step_rad`` apart (both ends included)."""
+        q_a, q_b = _writable(q_a_rad), _writable(q_b_rad)
+        counts = step_counts(q_a, q_b, step_rad)
+        if self.scene is None:
+            return np.array([np.all(np.max(np.abs(segment_samples(a, b, step_rad)), axis=1) <= self._limit)
+                             for a, b in zip(q_a, q_b)], dtype=bool)
+        blocked, measured = walk_motions(self.model, q_a, q_b, counts, False)
+        self.checks += int(measured)
+        return blocked == CLEAR
+
+    def path_clear(self, waypoints_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD) -> bool:
+        """Whether the piecewise-straight path through ``waypoints_rad`` (W, n) is clear on its dense samples."""
+        w = np.asarray(waypoints_rad, dtype=float)
+        if len(w) == 1:
+            return bool(self.clear(w)[0])
+        return bool(np.all(self.motions_clear(w[:-1], w[1:], step_rad)))
 
     def describe(self, q_rad: np.ndarray) -> str:
         """What keeps one configuration (n,) from being clear, or its clearance if it is."""
@@ -115,11 +186,30 @@ class MotionChecker:
         return float(self.clearance(path_samples(waypoints_rad, step_rad)[0]).min())
 
     def first_blocked(self, waypoints_rad: np.ndarray) -> Blocked | None:
-        """The first sample of the path through ``waypoints_rad`` (W, n) that is not clear, or None."""
-        q, segment = path_samples(waypoints_rad)
-        ok = self.clear(q)
-        if np.all(ok):
+        """The first dense sample of the path through ``waypoints_rad`` (W, n) that is not clear, or None."""
+        w = np.asarray(waypoints_rad, dtype=float)
+        if w.ndim != 2 or w.shape[0] < 1:
+            raise InvalidInputError(f"waypoints_rad: expected shape (W, n), got {w.shape}")
+        if self.scene is None or len(w) == 1:
+            q, segment = path_samples(w)
+            ok = self.clear(q)
+            if np.all(ok):
+                return None
+            k = int(np.argmin(ok))
+            return self._blocked(int(segment[k]), q[k])
+        q_a, q_b = _writable(w[:-1]), _writable(w[1:])
+        counts = step_counts(q_a, q_b)
+        blocked, measured = walk_motions(self.model, q_a, q_b, counts, True)
+        self.checks += int(measured)
+        hit = np.flatnonzero(blocked >= 0)
+        if not len(hit):
             return None
-        k = int(np.argmin(ok))
-        c = float(self.clearance(q[k])[0]) if np.max(np.abs(q[k])) <= self._limit else float("nan")
-        return Blocked(int(segment[k]), q[k].copy(), c, self.describe(q[k]))
+        i = int(hit[0])
+        k = int(blocked[i])
+        if k == counts[i] and i < len(counts) - 1:  # a piece's end is the next piece's start
+            i, k = i + 1, 0
+        return self._blocked(i, segment_samples(w[i], w[i + 1])[k])
+
+    def _blocked(self, segment: int, q: np.ndarray) -> Blocked:
+        c = float(self.clearance(q)[0]) if np.max(np.abs(q)) <= self._limit else float("nan")
+        return Blocked(segment, q.copy(), c, self.describe(q))

@@ -33,7 +33,8 @@ from typing import NamedTuple
 import numpy as np
 from scipy.optimize import nnls
 
-from hyperik.clearance.collision import CollisionScene, segment_box_signed_distance
+from hyperik.clearance.collision import CollisionScene
+from hyperik.clearance.primitives import segment_box_distances
 from hyperik.errors import InvalidInputError, SolverError
 from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad
@@ -127,7 +128,8 @@ def box_clearances_m(box_m: np.ndarray, points: np.ndarray, radius_m: float) -> 
     """(M,) signed distance (m) of each capsule link of ``points`` (M+1, 3) from the box ``box_m`` (2, 3)
     (lower, upper corner), negative inside: how far outside the box each link is."""
     centre, half = box_m.mean(axis=0), (box_m[1] - box_m[0]) / 2.0
-    return segment_box_signed_distance(points[:-1] - centre, points[1:] - centre, half) - radius_m
+    halves = np.ascontiguousarray(np.broadcast_to(half, (len(points) - 1, 3)))
+    return segment_box_distances(points[:-1] - centre, points[1:] - centre, halves) - radius_m
 
 
 def point_box_distance_m(box_m: np.ndarray, point: np.ndarray) -> float:
@@ -161,16 +163,30 @@ def least_squares_with_inequalities(
     The least-squares problem becomes a least-distance one in ``y = R x - c`` (``A = Q R``), solved by
     non-negative least squares (Lawson and Hanson, Solving Least Squares Problems, ch. 23).
     """
-    Q, R = np.linalg.qr(A)
-    c = Q.T @ b
-    E = np.linalg.solve(R.T, C.T).T  # C R^-1
-    f = d - E @ c
-    u, _ = nnls(np.vstack([E.T, f[None]]), np.concatenate([np.zeros(A.shape[1]), [1.0]]), maxiter=50 * len(f))
-    residual = np.vstack([E.T, f[None]]) @ u - np.concatenate([np.zeros(A.shape[1]), [1.0]])
-    if abs(residual[-1]) < 1e-12:
-        return None
-    y = -residual[:-1] / residual[-1]
-    return np.linalg.solve(R, y + c)
+    return _Reduced(A, b, C).solve(d)
+
+
+class _Reduced:
+    """``min |A x - b|`` subject to ``C x >= d`` as a least-distance problem (see
+    :func:`least_squares_with_inequalities`), factored once for any number of right-hand sides ``d``."""
+
+    def __init__(self, A: np.ndarray, b: np.ndarray, C: np.ndarray) -> None:
+        Q, self.R = np.linalg.qr(A)
+        self.c = Q.T @ b
+        self.E = np.linalg.solve(self.R.T, C.T).T  # C R^-1
+        self.Ec = self.E @ self.c
+        self.unit = np.zeros(A.shape[1] + 1)
+        self.unit[-1] = 1.0
+
+    def solve(self, d: np.ndarray) -> np.ndarray | None:
+        f = d - self.Ec
+        M = np.vstack([self.E.T, f[None]])
+        u, _ = nnls(M, self.unit, maxiter=50 * len(f))
+        residual = M @ u - self.unit
+        if abs(residual[-1]) < 1e-12:
+            return None
+        y = -residual[:-1] / residual[-1]
+        return np.linalg.solve(self.R, y + self.c)
 
 
 def _solve_step(
@@ -180,16 +196,17 @@ def _solve_step(
     inside their limits and within ``joint_step_rad``; None where those cannot all hold."""
     s = ctx.settings
     n = q.shape[0]
-    A = np.vstack([task.weight[:, None] * task.J, s.damping_m_per_rad * np.eye(n)])
+    eye = np.eye(n)
+    A = np.vstack([task.weight[:, None] * task.J, s.damping_m_per_rad * eye])
     b = np.concatenate([task.weight * task.e, np.zeros(n)])
     near = lin.terms < ctx.margin_m + s.reach_m
     limit = ctx.chain.joint_limit_rad
     low, high = np.maximum(-joint_step_rad, -limit - q), np.minimum(joint_step_rad, limit - q)
-    C = np.vstack([lin.terms_jac[near], np.eye(n), -np.eye(n)])
+    problem = _Reduced(A, b, np.vstack([lin.terms_jac[near], eye, -eye]))
     short = ctx.margin_m + s.standoff_m - lin.terms[near]  # how far each near term is below its aim
     # the terms gain up to push_m; where they cannot, they keep what they have; else they keep above the margin
     for need in (np.minimum(short, s.push_m), np.minimum(short, 0.0), (ctx.margin_m - lin.terms[near]) / 2.0):
-        dq = least_squares_with_inequalities(A, b, C, np.concatenate([need, low, -high]))
+        dq = problem.solve(np.concatenate([need, low, -high]))
         if dq is not None:
             return dq
     return None
@@ -210,7 +227,7 @@ def _advance(
         if dq is None:
             return None
         q_next = np.clip(q + dq, -limit, limit)
-        if ctx.checker.least_clearance_m(np.array([q, q_next]), s.check_step_rad) >= ctx.margin_m:
+        if ctx.checker.motions_clear(q, q_next, s.check_step_rad)[0]:
             return q_next, scale
         scale /= 2.0
     return None
@@ -315,9 +332,7 @@ def _gather(
 
 
 def _line_clear(ctx: _Context, q: np.ndarray, q_outside: np.ndarray) -> bool:
-    return (
-        ctx.checker.least_clearance_m(np.array([q, q_outside]), ctx.settings.check_step_rad) >= ctx.margin_m
-    )
+    return bool(ctx.checker.motions_clear(q, q_outside, ctx.settings.check_step_rad)[0])
 
 
 # ------------------------------------------------------------------------------------------------------------

@@ -106,6 +106,8 @@ class _Space:
         self.setup.setStateValidityChecker(valid)
         self.info = self.setup.getSpaceInformation()
         self.info.setStateValidityCheckingResolution(CHECK_STEP_RAD / self.space.getMaximumExtent())
+        self._motions = _motion_validator(base, self.info, checker, n)  # kept alive as OMPL holds it
+        self.info.setMotionValidator(self._motions)
 
     def state(self, q: np.ndarray):
         s = self.space.allocState()
@@ -121,6 +123,25 @@ class _Space:
 
     def waypoints(self, path) -> np.ndarray:
         return np.array([[path.getState(i)[j] for j in range(self.n)] for i in range(path.getStateCount())])
+
+
+def _motion_validator(base, info, checker: MotionChecker, n: int):
+    """An OMPL motion validator that checks a whole edge in one call of ``checker.motions_clear``: its dense
+    samples (no joint moving more than ``CHECK_STEP_RAD`` between two), certified where the clearance allows,
+    both ends included (OMPL's own validator takes the first as valid and samples by the Euclidean norm)."""
+
+    class Motions(base.MotionValidator):
+        def __init__(self) -> None:
+            super().__init__(info)
+            self.ends = np.empty((2, n))
+
+        def checkMotion(self, s1, s2) -> bool:  # noqa: N802 - OMPL's name
+            ends = self.ends
+            for j in range(n):
+                ends[0, j], ends[1, j] = s1[j], s2[j]
+            return bool(checker.motions_clear(ends[:1], ends[1:])[0])
+
+    return Motions()
 
 
 def connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndarray,

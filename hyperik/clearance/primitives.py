@@ -1,0 +1,166 @@
+"""Boxes and cylinders, compiled: the signed distance of a segment (a link's axis) to each.
+
+A box is given in its own frame by its half extents (|x_i| <= half_i); a cylinder by its radius and half length
+about its local z axis, centred.  Obstacles posed in the base frame come as rotations ``R`` (K, 3, 3) (columns:
+the local axes in the base frame) and centres ``c`` (K, 3): a base point x is ``(x - c) R`` locally.
+
+- Box: apart, the least of the distances from the segment's ends to the box and from the segment to the box's
+  12 edges (exact); axis inside or through the box, minus the translational depth of the segment, found on the
+  separating-axis directions (the 3 face normals and the 3 crosses of an edge direction with the segment).
+- Cylinder: the solid cylinder's signed distance (convex) minimised along the segment by golden section, the
+  bracket shrunk to 0.618**60 of the segment (about 1e-12 of its length), from above: the value found is never
+  below the true least one.  Negative where the axis enters the cylinder (the depth of its deepest point then;
+  :class:`hyperik.clearance.collision.CollisionScene` measures a penetrating capsule's depth with fcl instead).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hyperik.clearance.capsules import _distance
+from hyperik.jit import njit
+
+GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
+GOLDEN_ITERATIONS = 60
+_EDGE_TOL = 1e-9  # a cross of a box axis with the segment shorter than this (relative) gives no direction
+
+
+@njit
+def _point_box(x0: float, x1: float, x2: float, half: np.ndarray) -> float:
+    """Distance (m) from the point (x0, x1, x2) to the box |x_i| <= half_i (0 inside)."""
+    d0 = max(abs(x0) - half[0], 0.0)
+    d1 = max(abs(x1) - half[1], 0.0)
+    d2 = max(abs(x2) - half[2], 0.0)
+    return np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+
+
+@njit
+def segment_box(p: tuple, q: tuple, half: np.ndarray) -> float:
+    """Signed distance (m) from the segment p-q (three numbers each, in the box frame) to the box |x_i| <= half_i
+    (3,): the distance apart, minus the translational depth inside."""
+    apart = min(_point_box(p[0], p[1], p[2], half), _point_box(q[0], q[1], q[2], half))
+    lo, hi = np.empty(3), np.empty(3)
+    for axis in range(3):
+        a, b = (axis + 1) % 3, (axis + 2) % 3
+        for s1 in (-1.0, 1.0):
+            for s2 in (-1.0, 1.0):
+                lo[a], lo[b], lo[axis] = s1 * half[a], s2 * half[b], -half[axis]
+                hi[a], hi[b], hi[axis] = lo[a], lo[b], half[axis]
+                apart = min(apart, _distance(p, q, (lo[0], lo[1], lo[2]), (hi[0], hi[1], hi[2])))
+    d = (q[0] - p[0], q[1] - p[1], q[2] - p[2])
+    length = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+    depth = np.inf
+    u = np.empty(3)
+    for k in range(6):
+        if k < 3:
+            u[0], u[1], u[2] = 0.0, 0.0, 0.0
+            u[k] = 1.0
+        else:  # e_i x d
+            i = k - 3
+            e = (1.0 if i == 0 else 0.0, 1.0 if i == 1 else 0.0, 1.0 if i == 2 else 0.0)
+            u[0], u[1], u[2] = e[1] * d[2] - e[2] * d[1], e[2] * d[0] - e[0] * d[2], e[0] * d[1] - e[1] * d[0]
+            norm = np.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
+            if not norm > _EDGE_TOL * length:
+                continue
+            u[0], u[1], u[2] = u[0] / norm, u[1] / norm, u[2] / norm
+        reach = abs(u[0]) * half[0] + abs(u[1]) * half[1] + abs(u[2]) * half[2]
+        sp = u[0] * p[0] + u[1] * p[1] + u[2] * p[2]
+        sq = u[0] * q[0] + u[1] * q[1] + u[2] * q[2]
+        depth = min(depth, min(reach - min(sp, sq), reach + max(sp, sq)))
+    return -depth if depth > 0.0 else apart
+
+
+@njit
+def _point_cylinder(x0: float, x1: float, x2: float, radius_m: float, half_m: float) -> float:
+    """Signed distance (m) from the point to the solid cylinder about z (negative inside)."""
+    dr = np.hypot(x0, x1) - radius_m
+    dz = abs(x2) - half_m
+    return np.hypot(max(dr, 0.0), max(dz, 0.0)) + min(max(dr, dz), 0.0)
+
+
+@njit
+def _cylinder_at(p: tuple, d: tuple, t: float, radius_m: float, half_m: float) -> float:
+    return _point_cylinder(p[0] + t * d[0], p[1] + t * d[1], p[2] + t * d[2], radius_m, half_m)
+
+
+@njit
+def segment_cylinder(p: tuple, q: tuple, radius_m: float, half_m: float) -> float:
+    """The least signed distance (m) of the points of the segment p-q (in the cylinder's frame) to the solid
+    cylinder of ``radius_m`` and half length ``half_m`` about z, by golden section (see the module)."""
+    d = (q[0] - p[0], q[1] - p[1], q[2] - p[2])
+    best = min(_point_cylinder(p[0], p[1], p[2], radius_m, half_m), _point_cylinder(q[0], q[1], q[2], radius_m, half_m))
+    lo, hi = 0.0, 1.0
+    x1, x2 = hi - GOLDEN * (hi - lo), lo + GOLDEN * (hi - lo)
+    f1, f2 = _cylinder_at(p, d, x1, radius_m, half_m), _cylinder_at(p, d, x2, radius_m, half_m)
+    for _ in range(GOLDEN_ITERATIONS):
+        if f1 < f2:
+            hi = x2
+            x_new = hi - GOLDEN * (hi - lo)
+            x2, f2 = x1, f1
+            x1, f1 = x_new, _cylinder_at(p, d, x_new, radius_m, half_m)
+        else:
+            lo = x1
+            x_new = lo + GOLDEN * (hi - lo)
+            x1, f1 = x2, f2
+            x2, f2 = x_new, _cylinder_at(p, d, x_new, radius_m, half_m)
+    return min(best, min(f1, f2))
+
+
+@njit
+def local_point(x: np.ndarray, R: np.ndarray, c: np.ndarray, k: int) -> tuple[float, float, float]:
+    """The base point ``x`` (3,) in the frame of obstacle k: ``(x - c[k]) R[k]``."""
+    y0, y1, y2 = x[0] - c[k, 0], x[1] - c[k, 1], x[2] - c[k, 2]
+    return (
+        y0 * R[k, 0, 0] + y1 * R[k, 1, 0] + y2 * R[k, 2, 0],
+        y0 * R[k, 0, 1] + y1 * R[k, 1, 1] + y2 * R[k, 2, 1],
+        y0 * R[k, 0, 2] + y1 * R[k, 1, 2] + y2 * R[k, 2, 2],
+    )
+
+
+@njit
+def box_distances(points: np.ndarray, R: np.ndarray, c: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """(B, M, K) signed distance (m) of every link axis of the arms ``points`` (B, M+1, 3) to every box (posed
+    by ``R`` (K, 3, 3), ``c`` (K, 3), half extents ``half`` (K, 3))."""
+    n_arms, n_links, n_boxes = points.shape[0], points.shape[1] - 1, half.shape[0]
+    out = np.empty((n_arms, n_links, n_boxes))
+    for b in range(n_arms):
+        for k in range(n_boxes):
+            for j in range(n_links):
+                out[b, j, k] = segment_box(local_point(points[b, j], R, c, k), local_point(points[b, j + 1], R, c, k),
+                                           half[k])
+    return out
+
+
+@njit
+def cylinder_distances(points: np.ndarray, R: np.ndarray, c: np.ndarray, radius_m: np.ndarray,
+                       half_m: np.ndarray) -> np.ndarray:
+    """(B, M, K) least signed distance (m) of every link axis of the arms ``points`` (B, M+1, 3) to every
+    cylinder (posed by ``R`` (K, 3, 3), ``c`` (K, 3); radii and half lengths (K,))."""
+    n_arms, n_links, n_cyl = points.shape[0], points.shape[1] - 1, radius_m.shape[0]
+    out = np.empty((n_arms, n_links, n_cyl))
+    for b in range(n_arms):
+        for k in range(n_cyl):
+            for j in range(n_links):
+                out[b, j, k] = segment_cylinder(local_point(points[b, j], R, c, k),
+                                                local_point(points[b, j + 1], R, c, k), radius_m[k], half_m[k])
+    return out
+
+
+@njit
+def segment_box_distances(p: np.ndarray, q: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """(N,) signed distance (m) of the segments p-q (N, 3) to the boxes |x_i| <= half_i (N, 3), each in its
+    box's frame."""
+    out = np.empty(p.shape[0])
+    for i in range(p.shape[0]):
+        out[i] = segment_box((p[i, 0], p[i, 1], p[i, 2]), (q[i, 0], q[i, 1], q[i, 2]), half[i])
+    return out
+
+
+@njit
+def segment_cylinder_distances(p: np.ndarray, q: np.ndarray, radius_m: np.ndarray, half_m: np.ndarray) -> np.ndarray:
+    """(N,) least signed distance (m) of the segments p-q (N, 3) to the cylinders (N,) about z, each in its
+    cylinder's frame."""
+    out = np.empty(p.shape[0])
+    for i in range(p.shape[0]):
+        out[i] = segment_cylinder((p[i, 0], p[i, 1], p[i, 2]), (q[i, 0], q[i, 1], q[i, 2]), radius_m[i], half_m[i])
+    return out

@@ -1,0 +1,300 @@
+"""Compiled: whether straight joint motions are clear on their dense samples, certified between samples where
+the clearance allows (the kernels of :class:`hyperik.planning.motion_check.MotionChecker`).
+
+A straight motion from ``q_a`` to ``q_b`` has the dense samples ``q_a + (q_b - q_a) s_k``, ``s_k = k / K``,
+k = 0..K, K the fewest steps in which no joint moves more than the check step; a sample is clear where every
+joint is within its limit and the arm's least clearance is at least the margin.
+
+The certificate.  A joint motion dq moves a point p of the arm by at most sum_i |p - o_i| |dq_i|, o_i a point on
+joint i's axis (each axis turns p about itself), and |p - o_i| is at most the arm's length from joint i to p.
+Link j (0-based), moved by the joints of U-joints 0..j (joint i belongs to U-joint k_i = i // 2, whose two axes
+meet at ``points[k_i]``), thus moves by at most ``D_j = sum_i ((j + 1 - k_i) L + r) |dq_i|`` (the link radius r
+added, as for any point of its surface), and its clearance to a fixed obstacle, the distance of its axis less
+r, changes by at most as much.  Two links a < b change their distance only through the joints between them:
+the joints of U-joints 0..a carry both as one rigid body, so seen from link a the link b moves by at most
+``sum over k_i in a+1..b of ((b + 1 - k_i) L + r) |dq_i|``.  Each of these bounds is a row of ``rates``
+(m per rad of each joint).  Along the motion, a term with clearance c at s moves at most ``v = rates @ |q_b - q_a|``
+per unit of s, so it stays at least the margin for ``|s' - s| <= (c - margin - tolerance) / v``, where the
+tolerance covers how far above the true clearance a computed one may be (the scene's).  Grid samples inside such
+reaches, of every term, from either end of an interval of samples, need not be measured: they are clear, and
+their clearance is at least the margin, as the dense check would have found.
+
+The walk measures the last sample, then the first, then the middle of every interval that the certificates of
+its two ends do not cover, breadth first, until each interval is covered or has no sample inside.  So the answer
+is the dense check's, sample for sample: the first blocked sample of a motion is the first of its dense samples
+that is not clear.  Where the clearance lies far above the margin, a motion costs its two ends.
+
+Terms above what would certify the whole motion (margin, tolerance and one full ``v``) are not measured exactly:
+each obstacle and each pair of links whose cheap lower bound lies beyond it is skipped, and a mesh is queried
+with that bound as its cutoff.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+
+from hyperik.clearance.capsules import _distance, _farther, _point
+from hyperik.clearance.mesh_clearance import link_clearance
+from hyperik.clearance.primitives import local_point, segment_box, segment_cylinder
+from hyperik.jit import njit
+from hyperik.kinematics.chain import frames_into
+
+if TYPE_CHECKING:
+    from hyperik.clearance.collision import Obstacles
+
+CLEAR = -1  # a motion with no blocked sample
+UNCHECKED = -2  # a motion of a path after the first blocked one
+
+
+class MotionModel(NamedTuple):
+    """What the kernels need of an arm in its scene.
+
+    DH ``cos_alpha``, ``sin_alpha``, ``a_m`` (n,); the ``obstacles``; ``base_winding`` (meshes,) the winding
+    number of each mesh at the base (the first point of every arm); ``pairs`` (P, 2) the link pairs of the self
+    clearance; ``rates`` (M + P, n) how fast each term (the M links against the environment, then the pairs) may
+    change per rad of each joint (m/rad, see the module); ``radius_m`` the link radius; ``margin_m``;
+    ``tolerance_m`` how far a computed clearance may lie above the true one; ``certify`` whether the certificate
+    may be used (else every dense sample is measured); ``limit_rad`` the joint limit a sample may reach."""
+
+    cos_alpha: np.ndarray
+    sin_alpha: np.ndarray
+    a_m: np.ndarray
+    obstacles: Obstacles  # noqa: F821 - a type only
+    base_winding: np.ndarray
+    pairs: np.ndarray
+    rates: np.ndarray
+    radius_m: float
+    margin_m: float
+    tolerance_m: float
+    certify: bool
+    limit_rad: float
+
+
+class _Scratch(NamedTuple):
+    q: np.ndarray  # (n,)
+    work: np.ndarray  # (4, 4)
+    frames: np.ndarray  # (n + 1, 4, 4)
+    points: np.ndarray  # (M + 1, 3)
+    centre: np.ndarray  # (M, 3)
+    half: np.ndarray  # (M,)
+    terms: np.ndarray  # (T,)
+    winding: np.ndarray  # (meshes,)
+
+
+@njit
+def _scratch(model: MotionModel) -> _Scratch:
+    n = model.cos_alpha.shape[0]
+    m = n // 2
+    return _Scratch(np.empty(n), np.zeros((4, 4)), np.zeros((n + 1, 4, 4)), np.empty((m + 1, 3)), np.empty((m, 3)),
+                    np.empty(m), np.empty(model.rates.shape[0]), np.empty(model.base_winding.shape[0], np.int64))
+
+
+@njit
+def _arm(model: MotionModel, sc: _Scratch) -> None:
+    """The axis points of the arm at ``sc.q`` into ``sc.points``, as :func:`hyperik.kinematics.chain.forward_kinematics`
+    computes them (U-joint k at frame 2k, the tip at frame n)."""
+    n = sc.q.shape[0]
+    frames_into(sc.q, model.cos_alpha, model.sin_alpha, model.a_m, sc.work, sc.frames)
+    m = n // 2
+    for k in range(m + 1):
+        f = 2 * k if k < m else n
+        for r in range(3):
+            sc.points[k, r] = sc.frames[f, r, 3]
+
+
+@njit
+def _norm(x0: float, x1: float, x2: float) -> float:
+    return np.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+
+
+@njit
+def _terms(model: MotionModel, sc: _Scratch, cap: np.ndarray) -> float:
+    """Every clearance term of the arm at ``sc.points`` into ``sc.terms`` (each link against the environment,
+    then each pair), exact where below its ``cap`` (T,), elsewhere a value between the cap and the true one;
+    returns their least."""
+    obs, r = model.obstacles, model.radius_m
+    points, centre, half = sc.points, sc.centre, sc.half
+    n_links = points.shape[0] - 1
+    for j in range(n_links):
+        for k in range(3):
+            centre[j, k] = 0.5 * (points[j, k] + points[j + 1, k])
+        half[j] = 0.5 * _norm(points[j + 1, 0] - points[j, 0], points[j + 1, 1] - points[j, 1],
+                              points[j + 1, 2] - points[j, 2])
+    for m in range(model.base_winding.shape[0]):
+        sc.winding[m] = model.base_winding[m]
+    least = np.inf
+    caps = obs.caps
+    for j in range(n_links):
+        best = cap[j]
+        p, q = _point(points[j]), _point(points[j + 1])
+        for k in range(caps.radius_m.shape[0]):
+            if not _farther(centre[j], caps.a[k], caps.b[k], half[j] + r + caps.radius_m[k], best):
+                best = min(best, _distance(p, q, _point(caps.a[k]), _point(caps.b[k])) - caps.radius_m[k] - r)
+        for k in range(obs.box_half.shape[0]):
+            h = obs.box_half[k]
+            gap = _norm(centre[j, 0] - obs.box_c[k, 0], centre[j, 1] - obs.box_c[k, 1], centre[j, 2] - obs.box_c[k, 2])
+            if gap - half[j] - _norm(h[0], h[1], h[2]) - r <= best:
+                lp = local_point(points[j], obs.box_R, obs.box_c, k)
+                lq = local_point(points[j + 1], obs.box_R, obs.box_c, k)
+                best = min(best, segment_box(lp, lq, h) - r)
+        for k in range(obs.cyl_radius.shape[0]):
+            gap = _norm(centre[j, 0] - obs.cyl_c[k, 0], centre[j, 1] - obs.cyl_c[k, 1], centre[j, 2] - obs.cyl_c[k, 2])
+            if gap - half[j] - np.hypot(obs.cyl_radius[k], obs.cyl_half[k]) - r <= best:
+                lp = local_point(points[j], obs.cyl_R, obs.cyl_c, k)
+                lq = local_point(points[j + 1], obs.cyl_R, obs.cyl_c, k)
+                best = min(best, segment_cylinder(lp, lq, obs.cyl_radius[k], obs.cyl_half[k]) - r)
+        for m in range(obs.mesh_count):
+            value, sc.winding[m] = link_clearance(obs.meshes[m], points[j], points[j + 1], sc.winding[m], r, best)
+            best = min(best, value)
+        sc.terms[j] = best
+        least = min(least, best)
+    pairs = model.pairs
+    for k in range(pairs.shape[0]):
+        a, b = pairs[k, 0], pairs[k, 1]
+        best = cap[n_links + k]
+        if not _farther(centre[a], points[b], points[b + 1], half[a] + 2.0 * r, best):
+            best = min(best, _distance(_point(points[a]), _point(points[a + 1]), _point(points[b]),
+                                       _point(points[b + 1])) - 2.0 * r)
+        sc.terms[n_links + k] = best
+        least = min(least, best)
+    return least
+
+
+@njit
+def _inside_limits(q: np.ndarray, limit_rad: float) -> bool:
+    for j in range(q.shape[0]):
+        if abs(q[j]) > limit_rad:
+            return False
+    return True
+
+
+@njit
+def _at(q_a: np.ndarray, q_b: np.ndarray, k: int, count: int, out: np.ndarray) -> None:
+    """Dense sample k of ``count`` steps from q_a to q_b into ``out``, as
+    :func:`hyperik.planning.motion_check.segment_samples` computes it (the last one is q_b exactly)."""
+    if k == count:
+        out[:] = q_b
+        return
+    s = k * (1.0 / count)
+    for j in range(q_a.shape[0]):
+        out[j] = q_a[j] + (q_b[j] - q_a[j]) * s
+
+
+@njit
+def _sample(model: MotionModel, sc: _Scratch, cap: np.ndarray, speed: np.ndarray, count: int,
+            reach: np.ndarray) -> bool:
+    """Whether the arm at ``sc.q`` is clear of the environment and itself by the margin; ``reach`` (T,) how many
+    dense steps (of ``count`` along the motion) each term certifies from it, at ``speed`` (T,) m per unit of the
+    motion's parameter."""
+    _arm(model, sc)
+    least = _terms(model, sc, cap)
+    for t in range(reach.shape[0]):
+        spare = sc.terms[t] - model.margin_m - model.tolerance_m
+        if not model.certify or spare < 0.0:
+            reach[t] = 0.0
+        elif speed[t] > 0.0:
+            reach[t] = spare / speed[t] * count
+        else:
+            reach[t] = np.inf
+    return least < model.margin_m
+
+
+@njit
+def _walk(model: MotionModel, sc: _Scratch, q_a: np.ndarray, q_b: np.ndarray, count: int, first: bool
+          ) -> tuple[int, int]:
+    """The blocked dense sample of the motion q_a -> q_b (n,) of ``count`` steps (the first one with ``first``,
+    else any one) or CLEAR, and how many samples were measured (see the module)."""
+    n_terms = model.rates.shape[0]
+    speed = np.zeros(n_terms)
+    for t in range(n_terms):
+        for i in range(q_a.shape[0]):
+            speed[t] += model.rates[t, i] * abs(q_b[i] - q_a[i])
+    cap = np.empty(n_terms)
+    for t in range(n_terms):
+        cap[t] = model.margin_m + model.tolerance_m + speed[t] if model.certify else model.margin_m
+    best = count + 1  # the first blocked sample found so far (count + 1: none)
+    for k in range(count + 1):  # the joint limits on every sample: cheap
+        _at(q_a, q_b, k, count, sc.q)
+        if not _inside_limits(sc.q, model.limit_rad):
+            if not first:
+                return k, 0
+            best = k
+            break
+    reach = np.empty((count + 1, n_terms))  # rows of the measured samples
+    measured = 0
+    for k in (count, 0):
+        _at(q_a, q_b, k, count, sc.q)
+        measured += 1
+        if _sample(model, sc, cap, speed, count, reach[k]):
+            if not first or k == 0:
+                return k, measured
+            best = min(best, k)
+    lo_queue = np.empty(2 * count + 2, np.int64)
+    hi_queue = np.empty(2 * count + 2, np.int64)
+    head, tail = 0, 0
+    if count >= 2:
+        lo_queue[0], hi_queue[0], tail = 0, count, 1
+    while head < tail:
+        lo, hi = lo_queue[head], hi_queue[head]
+        head += 1
+        if lo >= best:
+            continue
+        covered = True
+        for t in range(n_terms):
+            if reach[lo, t] + reach[hi, t] < hi - lo:
+                covered = False
+                break
+        if covered:
+            continue
+        mid = (lo + hi) // 2
+        _at(q_a, q_b, mid, count, sc.q)
+        measured += 1
+        if _sample(model, sc, cap, speed, count, reach[mid]):
+            if not first:
+                return mid, measured
+            best = min(best, mid)
+        if mid - lo >= 2:
+            lo_queue[tail], hi_queue[tail] = lo, mid
+            tail += 1
+        if hi - mid >= 2:
+            lo_queue[tail], hi_queue[tail] = mid, hi
+            tail += 1
+    return (best if best <= count else CLEAR), measured
+
+
+@njit
+def walk_motions(model: MotionModel, q_a: np.ndarray, q_b: np.ndarray, counts: np.ndarray, path: bool
+                 ) -> tuple[np.ndarray, int]:
+    """The straight motions q_a[s] -> q_b[s] ((S, n) each) of ``counts[s]`` dense steps: for each, its blocked
+    sample (CLEAR where none), and the samples measured in all.
+
+    ``path``: the motions are the pieces of one path, in order: the first blocked sample of each is found, and
+    the walk ends at the first piece blocked before its end (the end of a piece is the start of the next, and
+    counts to that one, as in :func:`hyperik.planning.motion_check.path_samples`; the last piece's end counts to
+    it); the pieces after it are UNCHECKED.  Otherwise every motion is walked on its own and stops at any
+    blocked sample."""
+    sc = _scratch(model)
+    out = np.full(q_a.shape[0], UNCHECKED, np.int64)
+    measured = 0
+    for s in range(q_a.shape[0]):
+        out[s], m = _walk(model, sc, q_a[s], q_b[s], counts[s], path)
+        measured += m
+        if path and out[s] != CLEAR and (out[s] < counts[s] or s == q_a.shape[0] - 1):
+            break
+    return out, measured
+
+
+@njit
+def configurations_clear(model: MotionModel, q: np.ndarray) -> np.ndarray:
+    """(B,) whether each configuration q (B, n) is within the joint limits and clear by the margin."""
+    sc = _scratch(model)
+    cap = np.full(model.rates.shape[0], model.margin_m)
+    out = np.zeros(q.shape[0], np.bool_)
+    for b in range(q.shape[0]):
+        sc.q[:] = q[b]
+        if _inside_limits(sc.q, model.limit_rad):
+            _arm(model, sc)
+            out[b] = _terms(model, sc, cap) >= model.margin_m
+    return out
