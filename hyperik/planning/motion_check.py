@@ -153,14 +153,21 @@ class MotionChecker:
                       ) -> np.ndarray:
         """(S,) whether each straight motion q_a[s] -> q_b[s] ((S, n) or (n,) each) is clear on its dense samples
         ``step_rad`` apart (both ends included)."""
+        return self.motions_checked(q_a_rad, q_b_rad, step_rad)[0]
+
+    def motions_checked(self, q_a_rad: np.ndarray, q_b_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD
+                        ) -> tuple[np.ndarray, np.ndarray]:
+        """(S,) whether each straight motion (as :meth:`motions_clear`) is clear on its dense samples, and (S,)
+        whether it is clear throughout: every point of the motion, between the samples too, proven clear by
+        the certificate (:mod:`hyperik.planning.motion_kernel`)."""
         q_a, q_b = _writable(q_a_rad), _writable(q_b_rad)
         counts = step_counts(q_a, q_b, step_rad)
-        if self.scene is None:
-            return np.array([np.all(np.max(np.abs(segment_samples(a, b, step_rad)), axis=1) <= self._limit)
-                             for a, b in zip(q_a, q_b)], dtype=bool)
-        blocked, measured = walk_motions(self.model, q_a, q_b, counts, False)
+        if self.scene is None:  # free space: the joint limits, which a straight motion keeps where its ends do
+            ok = (np.max(np.abs(q_a), axis=1) <= self._limit) & (np.max(np.abs(q_b), axis=1) <= self._limit)
+            return ok, ok.copy()
+        blocked, throughout, measured = walk_motions(self.model, q_a, q_b, counts, False)
         self.checks += int(measured)
-        return blocked == CLEAR
+        return blocked == CLEAR, throughout
 
     def path_clear(self, waypoints_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD) -> bool:
         """Whether the piecewise-straight path through ``waypoints_rad`` (W, n) is clear on its dense samples."""
@@ -199,7 +206,7 @@ class MotionChecker:
             return self._blocked(int(segment[k]), q[k])
         q_a, q_b = _writable(w[:-1]), _writable(w[1:])
         counts = step_counts(q_a, q_b)
-        blocked, measured = walk_motions(self.model, q_a, q_b, counts, True)
+        blocked, _, measured = walk_motions(self.model, q_a, q_b, counts, True)
         self.checks += int(measured)
         hit = np.flatnonzero(blocked >= 0)
         if not len(hit):

@@ -45,6 +45,7 @@ if TYPE_CHECKING:
     from hyperik.clearance.collision import Obstacles
 
 CLEAR = -1  # a motion with no blocked sample
+_BOUND_PAD_M = 1e-9
 UNCHECKED = -2  # a motion of a path after the first blocked one
 
 
@@ -146,7 +147,10 @@ def _terms(model: MotionModel, sc: _Scratch, cap: np.ndarray) -> float:
                 lq = local_point(points[j + 1], obs.cyl_R, obs.cyl_c, k)
                 best = min(best, segment_cylinder(lp, lq, obs.cyl_radius[k], obs.cyl_half[k]) - r)
         for m in range(obs.mesh_count):
-            value, sc.winding[m] = link_clearance(obs.meshes[m], points[j], points[j + 1], sc.winding[m], r, best)
+            # beyond its bound a mesh answers some value not below it, but for the rounding of (bound + r) - r:
+            # asked with a bound a little above, such an answer stays above ``best``
+            value, sc.winding[m] = link_clearance(obs.meshes[m], points[j], points[j + 1], sc.winding[m], r,
+                                                  best + _BOUND_PAD_M)
             best = min(best, value)
         sc.terms[j] = best
         least = min(least, best)
@@ -192,20 +196,25 @@ def _sample(model: MotionModel, sc: _Scratch, cap: np.ndarray, speed: np.ndarray
     least = _terms(model, sc, cap)
     for t in range(reach.shape[0]):
         spare = sc.terms[t] - model.margin_m - model.tolerance_m
-        if not model.certify or spare < 0.0:
+        if not model.certify:
             reach[t] = 0.0
-        elif speed[t] > 0.0:
-            reach[t] = spare / speed[t] * count
-        else:
+        elif sc.terms[t] >= cap[t]:  # the cap certifies the whole motion
             reach[t] = np.inf
+        elif spare < 0.0:
+            reach[t] = 0.0
+        elif speed[t] == 0.0:
+            reach[t] = np.inf
+        else:
+            reach[t] = spare / speed[t] * count
     return least < model.margin_m
 
 
 @njit
 def _walk(model: MotionModel, sc: _Scratch, q_a: np.ndarray, q_b: np.ndarray, count: int, first: bool
-          ) -> tuple[int, int]:
+          ) -> tuple[int, int, bool]:
     """The blocked dense sample of the motion q_a -> q_b (n,) of ``count`` steps (the first one with ``first``,
-    else any one) or CLEAR, and how many samples were measured (see the module)."""
+    else any one) or CLEAR, how many samples were measured, and whether the motion is clear throughout (every
+    step between two samples certified, not only the samples: see the module)."""
     n_terms = model.rates.shape[0]
     speed = np.zeros(n_terms)
     for t in range(n_terms):
@@ -219,7 +228,7 @@ def _walk(model: MotionModel, sc: _Scratch, q_a: np.ndarray, q_b: np.ndarray, co
         _at(q_a, q_b, k, count, sc.q)
         if not _inside_limits(sc.q, model.limit_rad):
             if not first:
-                return k, 0
+                return k, 0, False
             best = k
             break
     reach = np.empty((count + 1, n_terms))  # rows of the measured samples
@@ -229,13 +238,12 @@ def _walk(model: MotionModel, sc: _Scratch, q_a: np.ndarray, q_b: np.ndarray, co
         measured += 1
         if _sample(model, sc, cap, speed, count, reach[k]):
             if not first or k == 0:
-                return k, measured
+                return k, measured, False
             best = min(best, k)
     lo_queue = np.empty(2 * count + 2, np.int64)
     hi_queue = np.empty(2 * count + 2, np.int64)
-    head, tail = 0, 0
-    if count >= 2:
-        lo_queue[0], hi_queue[0], tail = 0, count, 1
+    lo_queue[0], hi_queue[0], head, tail = 0, count, 0, 1
+    throughout = True  # no step between two samples left uncertified
     while head < tail:
         lo, hi = lo_queue[head], hi_queue[head]
         head += 1
@@ -248,27 +256,30 @@ def _walk(model: MotionModel, sc: _Scratch, q_a: np.ndarray, q_b: np.ndarray, co
                 break
         if covered:
             continue
+        if hi - lo == 1:  # no sample between: clear as the dense check takes it, not certified
+            throughout = False
+            continue
         mid = (lo + hi) // 2
         _at(q_a, q_b, mid, count, sc.q)
         measured += 1
         if _sample(model, sc, cap, speed, count, reach[mid]):
             if not first:
-                return mid, measured
+                return mid, measured, False
             best = min(best, mid)
-        if mid - lo >= 2:
-            lo_queue[tail], hi_queue[tail] = lo, mid
-            tail += 1
-        if hi - mid >= 2:
-            lo_queue[tail], hi_queue[tail] = mid, hi
-            tail += 1
-    return (best if best <= count else CLEAR), measured
+        lo_queue[tail], hi_queue[tail] = lo, mid
+        lo_queue[tail + 1], hi_queue[tail + 1] = mid, hi
+        tail += 2
+    if best <= count:
+        return best, measured, False
+    return CLEAR, measured, throughout
 
 
 @njit
 def walk_motions(model: MotionModel, q_a: np.ndarray, q_b: np.ndarray, counts: np.ndarray, path: bool
-                 ) -> tuple[np.ndarray, int]:
+                 ) -> tuple[np.ndarray, np.ndarray, int]:
     """The straight motions q_a[s] -> q_b[s] ((S, n) each) of ``counts[s]`` dense steps: for each, its blocked
-    sample (CLEAR where none), and the samples measured in all.
+    sample (CLEAR where none) and whether it is clear throughout (certified between its samples too), and the
+    samples measured in all.
 
     ``path``: the motions are the pieces of one path, in order: the first blocked sample of each is found, and
     the walk ends at the first piece blocked before its end (the end of a piece is the start of the next, and
@@ -277,13 +288,14 @@ def walk_motions(model: MotionModel, q_a: np.ndarray, q_b: np.ndarray, counts: n
     blocked sample."""
     sc = _scratch(model)
     out = np.full(q_a.shape[0], UNCHECKED, np.int64)
+    throughout = np.zeros(q_a.shape[0], np.bool_)
     measured = 0
     for s in range(q_a.shape[0]):
-        out[s], m = _walk(model, sc, q_a[s], q_b[s], counts[s], path)
+        out[s], m, throughout[s] = _walk(model, sc, q_a[s], q_b[s], counts[s], path)
         measured += m
         if path and out[s] != CLEAR and (out[s] < counts[s] or s == q_a.shape[0] - 1):
             break
-    return out, measured
+    return out, throughout, measured
 
 
 @njit
