@@ -290,3 +290,24 @@ def test_a_second_plan_in_the_same_process_is_the_same(truss_plan):
         other.join()
     assert np.array_equal(again.trajectory.q_rad, plan.trajectory.q_rad)
     assert np.array_equal(again.trajectory.t_s, plan.trajectory.t_s)
+
+
+def test_a_transfer_keeps_the_shorter_of_the_guided_and_the_sampled_way(truss_plan):
+    mission, plan = truss_plan
+    scene = CollisionScene(mission.environment, mission.link_radius_m, TRUSS.parent)
+    checker = MotionChecker(mission.chain, scene, mission.environment.clearance_margin_m)
+    q_node, q_out = plan.nodes[0].result.q_rad, mission.start_q_rad
+    settings = SamplingSettings(time_limit_s=30, seed=4)
+    t = plan_transfer(checker, "approach", q_out, q_node, settings)
+    # both ways, as the planner finds and shortens them
+    guided = transfer._shortened(checker, transfer._guided(checker, q_node, q_out), settings.seed)
+    sampled = connect(checker, q_out, q_node, settings, max_attempts=1, first_checks=transfer.SECOND_WAY_CHECKS)
+    assert sampled.attempts == 1 and sampled.checks <= transfer.SECOND_WAY_CHECKS + 2000  # one short attempt
+    lengths = {"guided": path_length_rad(guided)}
+    if sampled.found:
+        lengths["RRTConnect"] = path_length_rad(transfer._shortened(checker, sampled.waypoints_rad[::-1].copy(),
+                                                                    sampled.seed))
+    assert t.found and t.planner == min(lengths, key=lengths.get)
+    assert t.path_length_rad == pytest.approx(min(lengths.values()), abs=1e-12)
+    assert checker.first_blocked(t.waypoints_rad) is None
+    assert np.array_equal(t.waypoints_rad[0], q_out) and np.array_equal(t.waypoints_rad[-1], q_node)

@@ -24,9 +24,10 @@ its two ends do not cover, breadth first, until each interval is covered or has 
 is the dense check's, sample for sample: the first blocked sample of a motion is the first of its dense samples
 that is not clear.  Where the clearance lies far above the margin, a motion costs its two ends.
 
-Terms above what would certify the whole motion (margin, tolerance and one full ``v``) are not measured exactly:
-each obstacle and each pair of links whose cheap lower bound lies beyond it is skipped, and a mesh is queried
-with that bound as its cutoff.
+A term is measured exactly only up to what would certify every interval its sample ends (the margin, the
+tolerance and ``v`` times the longest such interval: the whole motion for its ends, half an interval for the
+middle of one): each obstacle and each pair of links whose cheap lower bound lies beyond it is skipped, and a
+mesh is queried with that bound as its cutoff.
 """
 
 from __future__ import annotations
@@ -36,7 +37,9 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from hyperik.clearance.capsules import _distance, _farther, _point
-from hyperik.clearance.mesh_clearance import link_clearance
+from hyperik.clearance.bvh import TriangleTree
+from hyperik.clearance.mesh_clearance import DISTANCE_SLACK_M, link_clearance
+from hyperik.clearance.mesh_queries import segment_distance
 from hyperik.clearance.primitives import local_point, segment_box, segment_cylinder
 from hyperik.jit import njit
 from hyperik.kinematics.chain import frames_into
@@ -46,6 +49,7 @@ if TYPE_CHECKING:
 
 CLEAR = -1  # a motion with no blocked sample
 _BOUND_PAD_M = 1e-9
+COARSE_SLACK = 0.25  # a mesh far from a link is measured to within this part of the way from margin to cap
 UNCHECKED = -2  # a motion of a path after the first blocked one
 
 
@@ -81,6 +85,7 @@ class _Scratch(NamedTuple):
     centre: np.ndarray  # (M, 3)
     half: np.ndarray  # (M,)
     terms: np.ndarray  # (T,)
+    cap: np.ndarray  # (T,)
     winding: np.ndarray  # (meshes,)
 
 
@@ -89,7 +94,8 @@ def _scratch(model: MotionModel) -> _Scratch:
     n = model.cos_alpha.shape[0]
     m = n // 2
     return _Scratch(np.empty(n), np.zeros((4, 4)), np.zeros((n + 1, 4, 4)), np.empty((m + 1, 3)), np.empty((m, 3)),
-                    np.empty(m), np.empty(model.rates.shape[0]), np.empty(model.base_winding.shape[0], np.int64))
+                    np.empty(m), np.empty(model.rates.shape[0]), np.empty(model.rates.shape[0]),
+                    np.empty(model.base_winding.shape[0], np.int64))
 
 
 @njit
@@ -147,10 +153,7 @@ def _terms(model: MotionModel, sc: _Scratch, cap: np.ndarray) -> float:
                 lq = local_point(points[j + 1], obs.cyl_R, obs.cyl_c, k)
                 best = min(best, segment_cylinder(lp, lq, obs.cyl_radius[k], obs.cyl_half[k]) - r)
         for m in range(obs.mesh_count):
-            # beyond its bound a mesh answers some value not below it, but for the rounding of (bound + r) - r:
-            # asked with a bound a little above, such an answer stays above ``best``
-            value, sc.winding[m] = link_clearance(obs.meshes[m], points[j], points[j + 1], sc.winding[m], r,
-                                                  best + _BOUND_PAD_M)
+            value, sc.winding[m] = _mesh_term(model, obs.meshes[m], points[j], points[j + 1], sc.winding[m], best)
             best = min(best, value)
         sc.terms[j] = best
         least = min(least, best)
@@ -164,6 +167,29 @@ def _terms(model: MotionModel, sc: _Scratch, cap: np.ndarray) -> float:
         sc.terms[n_links + k] = best
         least = min(least, best)
     return least
+
+
+@njit
+def _mesh_term(model: MotionModel, tree: TriangleTree, p: np.ndarray, q: np.ndarray, winding: int, cap: float
+               ) -> tuple[float, int]:
+    """The clearance (m) of the link p-q to the mesh ``tree``, or a value not above it (a lower bound) where
+    that lies above the margin and the tolerance, exact below them, at most ``cap`` where the clearance is
+    above it; and the winding number at q given ``winding`` at p.
+
+    Outside a closed mesh the distance is first found to within a coarse slack, a quarter of the way from the
+    margin to the cap (a cheap query far from the surface); where that, less the slack, keeps the link beyond
+    the margin it is the answer, a lower bound that costs a certificate at most a quarter of its reach.
+    Otherwise (near the margin, inside, an open mesh) the link's exact clearance
+    (:func:`hyperik.clearance.mesh_clearance.link_clearance`)."""
+    r, floor = model.radius_m, model.margin_m + model.tolerance_m
+    if tree.closed and winding == 0 and cap > floor:
+        slack = max(DISTANCE_SLACK_M, COARSE_SLACK * (cap - floor))
+        low = segment_distance(tree, p, q, cap + r + slack, slack) - slack - r
+        if low >= floor:  # apart from the surface, so never crossing it: outside all along, the winding kept
+            return min(low, cap), winding
+    # beyond its bound a mesh answers some value not below it, but for the rounding of (bound + r) - r: asked
+    # with a bound a little above, such an answer stays above ``cap``
+    return link_clearance(tree, p, q, winding, r, cap + _BOUND_PAD_M)
 
 
 @njit
@@ -187,19 +213,22 @@ def _at(q_a: np.ndarray, q_b: np.ndarray, k: int, count: int, out: np.ndarray) -
 
 
 @njit
-def _sample(model: MotionModel, sc: _Scratch, cap: np.ndarray, speed: np.ndarray, count: int,
-            reach: np.ndarray) -> bool:
+def _sample(model: MotionModel, sc: _Scratch, speed: np.ndarray, count: int, span: int, reach: np.ndarray) -> bool:
     """Whether the arm at ``sc.q`` is clear of the environment and itself by the margin; ``reach`` (T,) how many
     dense steps (of ``count`` along the motion) each term certifies from it, at ``speed`` (T,) m per unit of the
-    motion's parameter."""
+    motion's parameter, up to ``span``: no interval the sample ends is longer, so a term is measured exactly
+    only below the value that certifies ``span`` steps."""
+    cap = sc.cap
+    for t in range(cap.shape[0]):
+        cap[t] = model.margin_m + model.tolerance_m + speed[t] * span / count if model.certify else model.margin_m
     _arm(model, sc)
     least = _terms(model, sc, cap)
     for t in range(reach.shape[0]):
         spare = sc.terms[t] - model.margin_m - model.tolerance_m
         if not model.certify:
             reach[t] = 0.0
-        elif sc.terms[t] >= cap[t]:  # the cap certifies the whole motion
-            reach[t] = np.inf
+        elif sc.terms[t] >= cap[t]:  # at or above its cap: it reaches over every interval the sample ends
+            reach[t] = span
         elif spare < 0.0:
             reach[t] = 0.0
         elif speed[t] == 0.0:
@@ -220,9 +249,6 @@ def _walk(model: MotionModel, sc: _Scratch, q_a: np.ndarray, q_b: np.ndarray, co
     for t in range(n_terms):
         for i in range(q_a.shape[0]):
             speed[t] += model.rates[t, i] * abs(q_b[i] - q_a[i])
-    cap = np.empty(n_terms)
-    for t in range(n_terms):
-        cap[t] = model.margin_m + model.tolerance_m + speed[t] if model.certify else model.margin_m
     best = count + 1  # the first blocked sample found so far (count + 1: none)
     for k in range(count + 1):  # the joint limits on every sample: cheap
         _at(q_a, q_b, k, count, sc.q)
@@ -236,7 +262,7 @@ def _walk(model: MotionModel, sc: _Scratch, q_a: np.ndarray, q_b: np.ndarray, co
     for k in (count, 0):
         _at(q_a, q_b, k, count, sc.q)
         measured += 1
-        if _sample(model, sc, cap, speed, count, reach[k]):
+        if _sample(model, sc, speed, count, count, reach[k]):
             if not first or k == 0:
                 return k, measured, False
             best = min(best, k)
@@ -262,7 +288,7 @@ def _walk(model: MotionModel, sc: _Scratch, q_a: np.ndarray, q_b: np.ndarray, co
         mid = (lo + hi) // 2
         _at(q_a, q_b, mid, count, sc.q)
         measured += 1
-        if _sample(model, sc, cap, speed, count, reach[mid]):
+        if _sample(model, sc, speed, count, hi - mid, reach[mid]):
             if not first:
                 return mid, measured, False
             best = min(best, mid)

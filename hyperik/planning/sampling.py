@@ -33,6 +33,9 @@ from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_le
 
 PLANNERS = ("RRTConnect",)
 FIRST_ATTEMPT_CHECKS = 20_000  # configurations the first attempt may check; each further one twice as many
+SHORTEN_ROUNDS = 3  # rounds of shortcuts after the first simplification, at most
+SHORTCUT_ATTEMPTS = 400  # shortcuts tried in a round (a quarter of them in a row without gain end it)
+SHORTEN_GAIN = 0.005  # a round that shortens the path by less than this fraction is the last
 
 
 @dataclass(frozen=True)
@@ -145,23 +148,26 @@ def _motion_validator(base, info, checker: MotionChecker, n: int):
 
 
 def connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndarray,
-            settings: SamplingSettings) -> SampledPath:
+            settings: SamplingSettings, max_attempts: int | None = None,
+            first_checks: int | None = None) -> SampledPath:
     """A clear joint path from ``q_start_rad`` to ``q_goal_rad`` (n,) rad by ``settings.planner`` within its
-    time limit, by restarts (see the module), not yet simplified; both ends must be clear (the caller checks
+    time limit, by restarts (see the module; at most ``max_attempts`` of them where given, the first checking
+    at most ``first_checks`` configurations, :data:`FIRST_ATTEMPT_CHECKS` unless given), not yet simplified; both ends must be clear (the caller checks
     them).  Runs in a forked child (see the module)."""
     _ompl()  # imported here, not in the child
-    return forked.start(lambda: _connect(checker, q_start_rad, q_goal_rad, settings), with_threads=True).result()
+    return forked.start(lambda: _connect(checker, q_start_rad, q_goal_rad, settings, max_attempts, first_checks),
+                        with_threads=True).result()
 
 
 def _connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndarray,
-             settings: SamplingSettings) -> SampledPath:
+             settings: SamplingSettings, max_attempts: int | None, first_checks: int | None) -> SampledPath:
     base, _, util = _ompl()
     space = _Space(checker)
     checks0 = checker.checks
     t0 = time.perf_counter()
     deadline = t0 + settings.time_limit_s
-    budget, attempts, seed = FIRST_ATTEMPT_CHECKS, 0, settings.seed
-    while attempts == 0 or time.perf_counter() < deadline:
+    budget, attempts, seed = first_checks or FIRST_ATTEMPT_CHECKS, 0, settings.seed
+    while attempts == 0 or (time.perf_counter() < deadline and (max_attempts is None or attempts < max_attempts)):
         seed = settings.seed + attempts
         attempts += 1
         util.RNG.setSeed(seed)
@@ -185,9 +191,13 @@ def _connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.nda
 
 
 def simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> np.ndarray:
-    """OMPL's simplification of the clear path through ``waypoints_rad`` (W, n) (shortcuts, fewer vertices,
-    smoothing; ``PathSimplifier.simplifyMax``), its ends kept exactly; the result is clear by the same test.
-    Runs in a forked child (see the module)."""
+    """OMPL's simplification of the clear path through ``waypoints_rad`` (W, n), its ends kept exactly; the
+    result is clear by the same test.  ``PathSimplifier.simplifyMax`` (shortcuts, fewer vertices, smoothing),
+    then rounds of further shortcuts (:data:`SHORTCUT_ATTEMPTS` partial shortcuts and vertex reductions, and
+    ``simplifyMax`` again) while a round shortens the path by more than :data:`SHORTEN_GAIN` of its length, at
+    most :data:`SHORTEN_ROUNDS`: one ``simplifyMax`` leaves a sampled path far from the shortest its shortcuts
+    can reach (on the truss mission's approach, 4.35 rad where a round more gives 3.91).  Runs in a forked child
+    (see the module)."""
     _ompl()  # imported here, not in the child
     return forked.start(lambda: _simplify(checker, waypoints_rad, seed), with_threads=True).result()
 
@@ -198,7 +208,15 @@ def _simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> n
     util.RNG.setSeed(int(seed))
     space.info.setup()
     path = space.path(np.asarray(waypoints_rad, dtype=float))
-    space.geometric.PathSimplifier(space.info).simplifyMax(path)
+    simplifier = space.geometric.PathSimplifier(space.info)
+    simplifier.simplifyMax(path)
+    for _ in range(SHORTEN_ROUNDS):
+        before = path.length()
+        simplifier.partialShortcutPath(path, SHORTCUT_ATTEMPTS, SHORTCUT_ATTEMPTS // 4)
+        simplifier.reduceVertices(path, SHORTCUT_ATTEMPTS, SHORTCUT_ATTEMPTS // 4)
+        simplifier.simplifyMax(path)
+        if path.length() > before * (1.0 - SHORTEN_GAIN):
+            break
     out = space.waypoints(path)
     out[0], out[-1] = waypoints_rad[0], waypoints_rad[-1]
     return out

@@ -1,17 +1,19 @@
 """The approach and the retreat: a clear joint path between a configuration the user gives (the stowed arm)
 and the mission's first or last node, then its timing.
 
-A transfer is planned from the outside configuration to the node (a retreat is the reverse of that), by the
-first of these that finds a clear path on the dense check (:mod:`hyperik.planning.motion_check`):
+A transfer is planned from the outside configuration to the node (a retreat is the reverse of that), clear on
+the dense check (:mod:`hyperik.planning.motion_check`):
 
-1. ``direct``: the straight joint motion;
+1. ``direct``: the straight joint motion, where it is clear; otherwise
 2. ``guided``: the arm led out of the structure along its own body and on to the outside configuration by
-   resolved-rate steps that hold the clearance (:mod:`hyperik.planning.retreat`), deterministic;
+   resolved-rate steps that hold the clearance (:mod:`hyperik.planning.retreat`), deterministic; and
 3. ``RRTConnect``: OMPL's planner in joint space (:mod:`hyperik.planning.sampling`), seeded, from the outside
-   configuration towards the node.
+   configuration towards the node: one short attempt (:data:`SECOND_WAY_CHECKS`) where the guided retreat
+   found a way, else attempts until its time limit.
 
-The path found is shortened by OMPL's simplification (shortcuts, fewer vertices) where that keeps it clear and
-makes it shorter, subdivided so that the timing's spline through its vertices stays near the straight pieces,
+Each path found is shortened by OMPL's simplification (shortcuts, fewer vertices) where that keeps it clear and
+makes it shorter, and the shorter of the two is kept (the guided one where they are as long).  The kept path is
+subdivided so that the timing's spline through its vertices stays near the straight pieces,
 and timed by toppra under the mission's joint limits (:func:`hyperik.planning.timing.time_parameterize`); the
 timed curve is checked densely again and subdivided further where the spline leaves the clear path.
 """
@@ -35,6 +37,9 @@ MAX_TIMING_ROUNDS = 4  # subdivisions of the vertices where the timed curve leav
 TIMING_OPTIONS = TimingOptions(gridpoints_per_segment=10)  # the vertices are close: fewer gridpoints each
 PLANNING_ALLOWANCE_M = 0.002  # planned with the margin this much larger, the timed path may cut its corners
 PLANNING_LIMIT_ALLOWANCE_RAD = float(np.radians(0.5))  # and the joint limits this much narrower
+# configurations the sampling planner may check for a second way where the guided retreat found one: on the
+# generated approaches of benchmarks/approach.py its single attempt needs a median of about 4,000
+SECOND_WAY_CHECKS = 5_000
 
 
 @dataclass(frozen=True)
@@ -86,26 +91,36 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
     if blocked is None:
         path, planner, raw = straight, "direct", path_length_rad(straight)
     else:
-        found = _guided(checker, q_in, q_out)
-        planner = "guided"
-        if found is None:
-            # from the outside in: on the benchmark's generated problems RRTConnect found paths from the outside
-            # configuration to the node where it found none the other way in 30 s (benchmarks/README.md)
+        found = []  # (planner, path from the node outwards, seed)
+        guided = _guided(checker, q_in, q_out)
+        if guided is not None:
+            found.append(("guided", guided, seed))
+        # from the outside in: on the benchmark's generated problems RRTConnect found paths from the outside
+        # configuration to the node where it found none the other way in 30 s (benchmarks/README.md); where the
+        # guided retreat found a way, one short attempt, for a second way that may be shorter
+        if found:
+            sampled = connect(checker, q_out, q_in, sampling, max_attempts=1, first_checks=SECOND_WAY_CHECKS)
+        else:
             sampled = connect(checker, q_out, q_in, sampling)
-            planner = sampling.planner
-            if not sampled.found:
-                return Transfer(
-                    phase, False, np.zeros((0, q_out.size)), planner, sampling.seed, time.perf_counter() - t0,
-                    float("nan"), float("nan"),
-                    f"the straight joint motion is blocked ({blocked.why}), the guided retreat does not get "
-                    f"out, and {planner} found no clear path in {sampling.time_limit_s:g} s (seed "
-                    f"{sampling.seed}{_more(sampled.attempts, sampled.seed)}, {sampled.checks} configurations "
-                    "checked)",
-                    blocked_q_rad=blocked.q_rad,
-                )
-            found, seed = sampled.waypoints_rad[::-1].copy(), sampled.seed  # node first, as the others
-        raw = path_length_rad(found)
-        path = _shortened(checker, found, seed)
+        if sampled.found:
+            found.append((sampling.planner, sampled.waypoints_rad[::-1].copy(), sampled.seed))  # node first
+        if not found:
+            return Transfer(
+                phase, False, np.zeros((0, q_out.size)), sampling.planner, sampling.seed, time.perf_counter() - t0,
+                float("nan"), float("nan"),
+                f"the straight joint motion is blocked ({blocked.why}), the guided retreat does not get "
+                f"out, and {sampling.planner} found no clear path in {sampling.time_limit_s:g} s (seed "
+                f"{sampling.seed}{_more(sampled.attempts, sampled.seed)}, {sampled.checks} configurations "
+                "checked)",
+                blocked_q_rad=blocked.q_rad,
+            )
+        best = None
+        for name, raw_path, s in found:
+            short = _shortened(checker, raw_path, s)
+            if best is None or path_length_rad(short) < path_length_rad(best[2]):  # as long: the first (guided)
+                best = (name, raw_path, short, s)
+        planner, raw_path, path, seed = best
+        raw = path_length_rad(raw_path)
     if phase == "approach":
         path = path[::-1].copy()
     return Transfer(phase, True, path, planner, seed, time.perf_counter() - t0, raw, path_length_rad(path))
