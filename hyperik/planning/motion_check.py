@@ -21,7 +21,7 @@ import numpy as np
 
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain, forward_kinematics
-from hyperik.planning.motion_kernel import CLEAR, MotionModel, configurations_clear, walk_motions
+from hyperik.planning.motion_kernel import CLEAR, MotionModel, configurations_clear, least_on_samples, walk_motions
 
 CHECK_STEP_RAD = float(np.radians(0.25))  # the largest joint motion between two samples of a dense check
 _CHUNK = 4096  # configurations measured at once
@@ -190,7 +190,24 @@ class MotionChecker:
 
     def least_clearance_m(self, waypoints_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD) -> float:
         """The least clearance (m) on the dense samples of the path through ``waypoints_rad`` (W, n)."""
-        return float(self.clearance(path_samples(waypoints_rad, step_rad)[0]).min())
+        return self.least_clearance_on(path_samples(waypoints_rad, step_rad)[0])[0]
+
+    def least_clearance_on(self, q_rad: np.ndarray) -> tuple[float, int]:
+        """The least clearance (m) of the arm over the configurations ``q_rad`` (K, n) (the dense samples of a
+        path, in order) and the first sample where it is reached: what measuring every one with
+        :meth:`clearance` gives, measuring only the samples whose certified lower bound does not exceed the
+        least found (:func:`hyperik.planning.motion_kernel.least_on_samples`).  The value is that sample's
+        :meth:`clearance`.  (Where the least lies inside a cylinder, whose depth the scene measures with fcl
+        and the kernel by the link's axis, the sample may be another one near it.)"""
+        q = _writable(q_rad)
+        if self.scene is None:
+            return float("inf"), 0
+        travel = np.zeros_like(q)
+        np.cumsum(np.abs(np.diff(q, axis=0)), axis=0, out=travel[1:])
+        arcs = np.ascontiguousarray(travel @ self.model.rates.T)
+        k, measured = least_on_samples(self.model, q, arcs)
+        self.checks += int(measured)
+        return float(self.clearance(q[k])[0]), int(k)
 
     def first_blocked(self, waypoints_rad: np.ndarray) -> Blocked | None:
         """The first dense sample of the path through ``waypoints_rad`` (W, n) that is not clear, or None."""

@@ -117,10 +117,11 @@ def _norm(x0: float, x1: float, x2: float) -> float:
 
 
 @njit
-def _terms(model: MotionModel, sc: _Scratch, cap: np.ndarray) -> float:
+def _terms(model: MotionModel, sc: _Scratch, cap: np.ndarray, bounds: bool) -> float:
     """Every clearance term of the arm at ``sc.points`` into ``sc.terms`` (each link against the environment,
-    then each pair), exact where below its ``cap`` (T,), elsewhere a value between the cap and the true one;
-    returns their least."""
+    then each pair), exact where below its ``cap`` (T,), elsewhere a value between the cap and the true one
+    (with ``bounds``, a mesh's term may also be a lower bound above the margin and the tolerance:
+    :func:`_mesh_term`); returns their least."""
     obs, r = model.obstacles, model.radius_m
     points, centre, half = sc.points, sc.centre, sc.half
     n_links = points.shape[0] - 1
@@ -153,7 +154,8 @@ def _terms(model: MotionModel, sc: _Scratch, cap: np.ndarray) -> float:
                 lq = local_point(points[j + 1], obs.cyl_R, obs.cyl_c, k)
                 best = min(best, segment_cylinder(lp, lq, obs.cyl_radius[k], obs.cyl_half[k]) - r)
         for m in range(obs.mesh_count):
-            value, sc.winding[m] = _mesh_term(model, obs.meshes[m], points[j], points[j + 1], sc.winding[m], best)
+            value, sc.winding[m] = _mesh_term(model, obs.meshes[m], points[j], points[j + 1], sc.winding[m], best,
+                                              bounds)
             best = min(best, value)
         sc.terms[j] = best
         least = min(least, best)
@@ -170,22 +172,22 @@ def _terms(model: MotionModel, sc: _Scratch, cap: np.ndarray) -> float:
 
 
 @njit
-def _mesh_term(model: MotionModel, tree: TriangleTree, p: np.ndarray, q: np.ndarray, winding: int, cap: float
-               ) -> tuple[float, int]:
-    """The clearance (m) of the link p-q to the mesh ``tree``, or a value not above it (a lower bound) where
-    that lies above the margin and the tolerance, exact below them, at most ``cap`` where the clearance is
-    above it; and the winding number at q given ``winding`` at p.
+def _mesh_term(model: MotionModel, tree: TriangleTree, p: np.ndarray, q: np.ndarray, winding: int, cap: float,
+               bounds: bool) -> tuple[float, int]:
+    """The clearance (m) of the link p-q to the mesh ``tree``, exact below ``cap`` (at most ``cap`` where the
+    clearance is above it) or, with ``bounds``, a value not above it (a lower bound) where that lies above the
+    margin and the tolerance; and the winding number at q given ``winding`` at p.
 
     Outside a closed mesh the distance is first found to within a coarse slack, a quarter of the way from the
     margin to the cap (a cheap query far from the surface); where that, less the slack, keeps the link beyond
-    the margin it is the answer, a lower bound that costs a certificate at most a quarter of its reach.
-    Otherwise (near the margin, inside, an open mesh) the link's exact clearance
-    (:func:`hyperik.clearance.mesh_clearance.link_clearance`)."""
+    the margin (or, without ``bounds``, beyond the cap) it is the answer, a lower bound that costs a
+    certificate at most a quarter of its reach.  Otherwise (near the margin, inside, an open mesh) the link's
+    exact clearance (:func:`hyperik.clearance.mesh_clearance.link_clearance`)."""
     r, floor = model.radius_m, model.margin_m + model.tolerance_m
     if tree.closed and winding == 0 and cap > floor:
         slack = max(DISTANCE_SLACK_M, COARSE_SLACK * (cap - floor))
         low = segment_distance(tree, p, q, cap + r + slack, slack) - slack - r
-        if low >= floor:  # apart from the surface, so never crossing it: outside all along, the winding kept
+        if low >= (floor if bounds else cap):  # apart from the surface, never crossing it: the winding kept
             return min(low, cap), winding
     # beyond its bound a mesh answers some value not below it, but for the rounding of (bound + r) - r: asked
     # with a bound a little above, such an answer stays above ``cap``
@@ -222,7 +224,7 @@ def _sample(model: MotionModel, sc: _Scratch, speed: np.ndarray, count: int, spa
     for t in range(cap.shape[0]):
         cap[t] = model.margin_m + model.tolerance_m + speed[t] * span / count if model.certify else model.margin_m
     _arm(model, sc)
-    least = _terms(model, sc, cap)
+    least = _terms(model, sc, cap, True)
     for t in range(reach.shape[0]):
         spare = sc.terms[t] - model.margin_m - model.tolerance_m
         if not model.certify:
@@ -334,5 +336,70 @@ def configurations_clear(model: MotionModel, q: np.ndarray) -> np.ndarray:
         sc.q[:] = q[b]
         if _inside_limits(sc.q, model.limit_rad):
             _arm(model, sc)
-            out[b] = _terms(model, sc, cap) >= model.margin_m
+            out[b] = _terms(model, sc, cap, True) >= model.margin_m
     return out
+
+
+@njit
+def _lower_bound(a: float, b: float, extent: float) -> float:
+    """The least that a term may reach between two samples where it is ``a`` and ``b``, moving by at most
+    ``extent`` (m) from one to the other: where its cones from both ends meet, else the lower end."""
+    if abs(a - b) >= extent:
+        return min(a, b)
+    return 0.5 * (a + b - extent)
+
+
+@njit
+def least_on_samples(model: MotionModel, samples: np.ndarray, arcs: np.ndarray) -> tuple[int, int]:
+    """The index of the first of the configurations ``samples`` (K, n) (in any order, a path's dense samples)
+    with the least clearance, and how many were measured.
+
+    ``arcs`` (K, T) is, for each term, how far it may have moved from the first sample to each one (its rates
+    times the joints' travel along the samples, cumulative; m).  Between two measured samples lo < hi, a term
+    stays above the lower bound where its cones from both ends meet (:func:`_lower_bound`); the samples between
+    are measured only where the least such bound over the terms, less the tolerance, is not above the least
+    clearance found so far: branch and bound, breadth first, so the answer is that of measuring every sample."""
+    count = samples.shape[0]
+    n_terms = model.rates.shape[0]
+    sc = _scratch(model)
+    terms = np.empty((count, n_terms))
+    cap = np.empty(n_terms)
+    least, where, measured = np.inf, -1, 0
+    for end in range(2 if count > 1 else 1):
+        k = 0 if end == 0 else count - 1
+        for t in range(n_terms):  # over the whole span (the first sample: every term exactly)
+            cap[t] = least + model.tolerance_m + arcs[count - 1, t] - arcs[0, t]
+        sc.q[:] = samples[k]
+        _arm(model, sc)
+        value = _terms(model, sc, cap, False)
+        terms[k] = sc.terms
+        measured += 1
+        if value < least:
+            least, where = value, k
+    lo_queue = np.empty(2 * count, np.int64)
+    hi_queue = np.empty(2 * count, np.int64)
+    lo_queue[0], hi_queue[0], head, tail = 0, count - 1, 0, 1
+    while head < tail:
+        lo, hi = lo_queue[head], hi_queue[head]
+        head += 1
+        if hi - lo <= 1:
+            continue
+        bound = np.inf
+        for t in range(n_terms):
+            bound = min(bound, _lower_bound(terms[lo, t], terms[hi, t], arcs[hi, t] - arcs[lo, t]))
+        if model.certify and bound - model.tolerance_m > least:
+            continue
+        mid = (lo + hi) // 2
+        for t in range(n_terms):
+            cap[t] = least + model.tolerance_m + max(arcs[hi, t] - arcs[mid, t], arcs[mid, t] - arcs[lo, t])
+        sc.q[:] = samples[mid]
+        _arm(model, sc)
+        value = _terms(model, sc, cap, False)
+        terms[mid] = sc.terms
+        measured += 1
+        if value < least or (value == least and mid < where):
+            least, where = value, mid
+        lo_queue[tail], hi_queue[tail] = lo, mid
+        lo_queue[tail + 1], hi_queue[tail + 1] = mid, hi
+        tail += 2
+    return where, measured

@@ -224,3 +224,25 @@ def test_a_closed_mesh_is_certified_an_open_one_is_sampled(tmp_path):
             assert (found is None) == (dense is None)
             if found is not None:
                 assert np.array_equal(found.q_rad, dense[1])
+
+
+@pytest.mark.parametrize("make", [clutter_checker, truss_checker])
+def test_the_least_clearance_on_samples_is_that_of_measuring_every_one(make):
+    checker = make()
+    rng = np.random.default_rng(12)
+    n = checker.chain.dof
+    fewer = 0
+    for k in range(30):
+        a = rng.uniform(-0.8, 0.8, n)
+        w = np.array([a, np.clip(a + rng.normal(scale=0.3, size=n), -1.6, 1.6)])
+        q = path_samples(w)[0]
+        before = checker.checks
+        least, where = checker.least_clearance_on(q)
+        measured = checker.checks - before
+        dense = checker.clearance(q)
+        if dense.min() < -checker.scene.link_radius_m:
+            continue  # deep inside a cylinder its depth is fcl's, the kernel's ranking may differ (see the module)
+        assert least == dense.min() and where == int(np.argmin(dense))
+        assert checker.least_clearance_m(w) == least
+        fewer += measured < len(q)
+    assert fewer >= 5  # the certificate spared samples
