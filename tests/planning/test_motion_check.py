@@ -64,6 +64,15 @@ def dense_first_blocked(checker: MotionChecker, waypoints: np.ndarray):
     return int(segment[k]), q[k]
 
 
+def random_path(rng: np.random.Generator, n: int, pieces: int) -> np.ndarray:
+    """Waypoints (pieces + 1, n) rad of a random path: a random start, then random steps (0.3 rad, then
+    0.2 rad each joint), inside the joint limits but for rounding."""
+    w = [rng.uniform(-0.8, 0.8, n)]
+    for k in range(pieces):
+        w.append(np.clip(w[-1] + rng.normal(scale=0.3 if k == 0 else 0.2, size=n), -1.6, 1.6))
+    return np.array(w)
+
+
 def random_motions(checker: MotionChecker, count: int, seed: int, spread_rad: float = 0.25):
     """Pairs of clear configurations near the obstacles (the first of each pair clear, the second a random step
     away, clear too)."""
@@ -172,11 +181,7 @@ def test_first_blocked_is_the_dense_checks_sample_for_sample(make):
     n = checker.chain.dof
     blocked = 0
     for k in range(80):
-        a = rng.uniform(-0.8, 0.8, n)
-        w = [a, np.clip(a + rng.normal(scale=0.3, size=n), -1.6, 1.6)]
-        if k % 2:
-            w.append(np.clip(w[-1] + rng.normal(scale=0.2, size=n), -1.6, 1.6))
-        w = np.array(w)
+        w = random_path(rng, n, 1 + k % 2)
         found, dense = checker.first_blocked(w), dense_first_blocked(checker, w)
         assert (found is None) == (dense is None)
         if found is not None:
@@ -232,9 +237,8 @@ def test_the_least_clearance_on_samples_is_that_of_measuring_every_one(make):
     rng = np.random.default_rng(12)
     n = checker.chain.dof
     fewer = 0
-    for k in range(30):
-        a = rng.uniform(-0.8, 0.8, n)
-        w = np.array([a, np.clip(a + rng.normal(scale=0.3, size=n), -1.6, 1.6)])
+    for _ in range(30):
+        w = random_path(rng, n, 1)
         q = path_samples(w)[0]
         before = checker.checks
         least, where = checker.least_clearance_on(q)
