@@ -21,7 +21,14 @@ import numpy as np
 
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain, forward_kinematics
-from hyperik.planning.motion_kernel import CLEAR, MotionModel, configurations_clear, least_on_samples, walk_motions
+from hyperik.planning.motion_kernel import (
+    CLEAR,
+    MotionModel,
+    configurations_clear,
+    least_on_samples,
+    motion_clear,
+    walk_motions,
+)
 
 CHECK_STEP_RAD = float(np.radians(0.25))  # the largest joint motion between two samples of a dense check
 _CHUNK = 4096  # configurations measured at once
@@ -168,6 +175,15 @@ class MotionChecker:
         blocked, throughout, measured = walk_motions(self.model, q_a, q_b, counts, False)
         self.checks += int(measured)
         return blocked == CLEAR, throughout
+
+    def motion_clear(self, q_a_rad: np.ndarray, q_b_rad: np.ndarray) -> bool:
+        """Whether the straight motion q_a -> q_b, writable float arrays (n,) each, is clear on its dense
+        samples: :meth:`motions_clear` of one motion in one compiled call, for the sampling planner's edges."""
+        if self.scene is None:
+            return bool(np.max(np.abs(q_a_rad)) <= self._limit and np.max(np.abs(q_b_rad)) <= self._limit)
+        clear, measured = motion_clear(self.model, q_a_rad, q_b_rad, CHECK_STEP_RAD)
+        self.checks += int(measured)
+        return bool(clear)
 
     def path_clear(self, waypoints_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD) -> bool:
         """Whether the piecewise-straight path through ``waypoints_rad`` (W, n) is clear on its dense samples."""

@@ -24,10 +24,10 @@ its two ends do not cover, breadth first, until each interval is covered or has 
 is the dense check's, sample for sample: the first blocked sample of a motion is the first of its dense samples
 that is not clear.  Where the clearance lies far above the margin, a motion costs its two ends.
 
-A term is measured exactly only up to what would certify every interval its sample ends (the margin, the
-tolerance and ``v`` times the longest such interval: the whole motion for its ends, half an interval for the
-middle of one): each obstacle and each pair of links whose cheap lower bound lies beyond it is skipped, and a
-mesh is queried with that bound as its cutoff.
+A term is measured exactly only up to what would certify its share of every interval its sample ends (the
+margin, the tolerance and ``v`` times that share: half the motion for each end, half an interval for the middle
+of one): each obstacle and each pair of links whose cheap lower bound lies beyond it is skipped, and a mesh is
+queried with that bound as its cutoff.
 """
 
 from __future__ import annotations
@@ -264,7 +264,7 @@ def _walk(model: MotionModel, sc: _Scratch, q_a: np.ndarray, q_b: np.ndarray, co
     for k in (count, 0):
         _at(q_a, q_b, k, count, sc.q)
         measured += 1
-        if _sample(model, sc, speed, count, count, reach[k]):
+        if _sample(model, sc, speed, count, (count + 1) // 2, reach[k]):  # the two ends share the motion
             if not first or k == 0:
                 return k, measured, False
             best = min(best, k)
@@ -324,6 +324,19 @@ def walk_motions(model: MotionModel, q_a: np.ndarray, q_b: np.ndarray, counts: n
         if path and out[s] != CLEAR and (out[s] < counts[s] or s == q_a.shape[0] - 1):
             break
     return out, throughout, measured
+
+
+@njit
+def motion_clear(model: MotionModel, q_a: np.ndarray, q_b: np.ndarray, step_rad: float) -> tuple[bool, int]:
+    """Whether the straight motion q_a -> q_b (n,) is clear on its dense samples ``step_rad`` apart (as
+    :func:`hyperik.planning.motion_check.step_counts` counts them), and how many samples were measured: one
+    motion in one call, for the sampling planner's edges."""
+    most = 0.0
+    for i in range(q_a.shape[0]):
+        most = max(most, abs(q_b[i] - q_a[i]))
+    count = max(1, int(np.ceil(most / step_rad)))
+    blocked, measured, _ = _walk(model, _scratch(model), q_a, q_b, count, False)
+    return blocked == CLEAR, measured
 
 
 @njit

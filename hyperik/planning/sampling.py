@@ -129,20 +129,20 @@ class _Space:
 
 
 def _motion_validator(base, info, checker: MotionChecker, n: int):
-    """An OMPL motion validator that checks a whole edge in one call of ``checker.motions_clear``: its dense
+    """An OMPL motion validator that checks a whole edge in one call of ``checker.motion_clear``: its dense
     samples (no joint moving more than ``CHECK_STEP_RAD`` between two), certified where the clearance allows,
     both ends included (OMPL's own validator takes the first as valid and samples by the Euclidean norm)."""
 
     class Motions(base.MotionValidator):
         def __init__(self) -> None:
             super().__init__(info)
-            self.ends = np.empty((2, n))
+            self.a, self.b = np.empty(n), np.empty(n)
 
         def checkMotion(self, s1, s2) -> bool:  # noqa: N802 - OMPL's name
-            ends = self.ends
+            a, b = self.a, self.b
             for j in range(n):
-                ends[0, j], ends[1, j] = s1[j], s2[j]
-            return bool(checker.motions_clear(ends[:1], ends[1:])[0])
+                a[j], b[j] = s1[j], s2[j]
+            return checker.motion_clear(a, b)
 
     return Motions()
 
