@@ -311,3 +311,10 @@ def test_a_transfer_keeps_the_shorter_of_the_guided_and_the_sampled_way(truss_pl
     assert t.path_length_rad == pytest.approx(min(lengths.values()), abs=1e-12)
     assert checker.first_blocked(t.waypoints_rad) is None
     assert np.array_equal(t.waypoints_rad[0], q_out) and np.array_equal(t.waypoints_rad[-1], q_node)
+
+
+def test_seeds_0_and_1_draw_different_paths():
+    # OMPL takes a seed of 0 as 1: hyperik's seeds are OMPL's plus one, so that these two differ
+    checker, q_a, q_b = box_problem()
+    paths = [connect(checker, q_a, q_b, SamplingSettings(time_limit_s=20, seed=s)).waypoints_rad for s in (0, 1)]
+    assert not (paths[0].shape == paths[1].shape and np.array_equal(paths[0], paths[1]))

@@ -10,7 +10,8 @@ therefore runs in a forked child process (:mod:`hyperik.forked`) in which OMPL's
 and seeds it there: the same problem and seed give the same path in any process, as long as the planner finds
 it before its time limit.  The child imports nothing (OMPL is imported here first) and writes nothing, so it
 forks while other Python threads run too (a Dask worker's, a test run's).  Where the process cannot fork (not
-Linux) the call runs here, and its result is the same only in a fresh process.
+Linux) the call runs here, and its result is the same only in a fresh process.  OMPL takes a seed of 0 as 1, so
+hyperik's seed s is OMPL's s + 1: every seed draws its own numbers.
 
 Restarts: RRTConnect's time to a path in a narrow passage is heavy-tailed (on the same problem one seed finds
 it in a second, another not in 30 s), so :func:`connect` spends its time limit on attempts of growing length,
@@ -73,6 +74,12 @@ class SampledPath:
     checks: int
     attempts: int = 1
     seed: int = 0
+
+
+def _ompl_seed(seed: int) -> int:
+    """OMPL's seed for hyperik's ``seed`` (>= 0): one more, since OMPL takes a seed of 0 as 1 (and seeds 0 and 1
+    would draw the same numbers)."""
+    return int(seed) + 1
 
 
 def _ompl():
@@ -170,7 +177,7 @@ def _connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.nda
     while attempts == 0 or (time.perf_counter() < deadline and (max_attempts is None or attempts < max_attempts)):
         seed = settings.seed + attempts
         attempts += 1
-        util.RNG.setSeed(seed)
+        util.RNG.setSeed(_ompl_seed(seed))
         space.setup.clear()
         space.setup.setStartAndGoalStates(space.state(q_start_rad), space.state(q_goal_rad))
         space.setup.setPlanner(space.geometric.RRTConnect(space.info))
@@ -205,7 +212,7 @@ def simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> np
 def _simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> np.ndarray:
     _, _, util = _ompl()
     space = _Space(checker)
-    util.RNG.setSeed(int(seed))
+    util.RNG.setSeed(_ompl_seed(seed))
     space.info.setup()
     path = space.path(np.asarray(waypoints_rad, dtype=float))
     simplifier = space.geometric.PathSimplifier(space.info)
