@@ -9,10 +9,10 @@ the dense check (:mod:`hyperik.planning.motion_check`):
    resolved-rate steps that hold the clearance (:mod:`hyperik.planning.retreat`), deterministic; and
 3. ``RRTConnect``: OMPL's planner in joint space (:mod:`hyperik.planning.sampling`), seeded, from the outside
    configuration towards the node: one short attempt (:data:`SECOND_WAY_CHECKS`) where the guided retreat
-   found a way, else attempts until its time limit.
+   found a way, else attempts until its time limit and then one short attempt more with the next seed.
 
 Each path found is shortened by OMPL's simplification (shortcuts, fewer vertices) where that keeps it clear and
-makes it shorter, and the shorter of the two is kept (the guided one where they are as long).  The kept path is
+makes it shorter, and the shortest is kept (the guided one where they are as long).  The kept path is
 subdivided so that the timing's spline through its vertices stays near the straight pieces,
 and timed by toppra under the mission's joint limits (:func:`hyperik.planning.timing.time_parameterize`); the
 timed curve is checked densely again and subdivided further where the spline leaves the clear path.
@@ -21,7 +21,7 @@ timed curve is checked densely again and subdivided further where the spline lea
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -104,6 +104,11 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
             sampled = connect(checker, q_out, q_in, sampling)
         if sampled.found:
             found.append((sampling.planner, sampled.waypoints_rad[::-1].copy(), sampled.seed))  # node first
+            if guided is None:  # a way found late by restarts tends to be long: one short attempt more
+                again = connect(checker, q_out, q_in, replace(sampling, seed=sampled.seed + 1), max_attempts=1,
+                                first_checks=SECOND_WAY_CHECKS)
+                if again.found:
+                    found.append((sampling.planner, again.waypoints_rad[::-1].copy(), again.seed))
         if not found:
             return Transfer(
                 phase, False, np.zeros((0, q_out.size)), sampling.planner, sampling.seed, time.perf_counter() - t0,
