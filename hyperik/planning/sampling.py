@@ -161,9 +161,17 @@ def connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndar
     time limit, by restarts (see the module; at most ``max_attempts`` of them where given, the first checking
     at most ``first_checks`` configurations, :data:`FIRST_ATTEMPT_CHECKS` unless given), not yet simplified; both ends must be clear (the caller checks
     them).  Runs in a forked child (see the module)."""
+    return start_connect(checker, q_start_rad, q_goal_rad, settings, max_attempts, first_checks).result()
+
+
+def start_connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndarray,
+                  settings: SamplingSettings, max_attempts: int | None = None,
+                  first_checks: int | None = None) -> forked.Job:
+    """:func:`connect` started in its forked child: the job's ``result()`` is its :class:`SampledPath` (the
+    same, whatever this process does meanwhile)."""
     _ompl()  # imported here, not in the child
     return forked.start(lambda: _connect(checker, q_start_rad, q_goal_rad, settings, max_attempts, first_checks),
-                        with_threads=True).result()
+                        with_threads=True)
 
 
 def _connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndarray,
@@ -205,8 +213,13 @@ def simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> np
     most :data:`SHORTEN_ROUNDS`: one ``simplifyMax`` leaves a sampled path far from the shortest its shortcuts
     can reach (on the truss mission's approach, 4.35 rad where a round more gives 3.91).  Runs in a forked child
     (see the module)."""
+    return start_simplify(checker, waypoints_rad, seed).result()
+
+
+def start_simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> forked.Job:
+    """:func:`simplify` started in its forked child: the job's ``result()`` is the simplified path."""
     _ompl()  # imported here, not in the child
-    return forked.start(lambda: _simplify(checker, waypoints_rad, seed), with_threads=True).result()
+    return forked.start(lambda: _simplify(checker, waypoints_rad, seed), with_threads=True)
 
 
 def _simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> np.ndarray:

@@ -8,11 +8,14 @@ the dense check (:mod:`hyperik.planning.motion_check`):
 2. ``guided``: the arm led out of the structure along its own body and on to the outside configuration by
    resolved-rate steps that hold the clearance (:mod:`hyperik.planning.retreat`), deterministic; and
 3. ``RRTConnect``: OMPL's planner in joint space (:mod:`hyperik.planning.sampling`), seeded, from the outside
-   configuration towards the node: one short attempt (:data:`SECOND_WAY_CHECKS`) where the guided retreat
-   found a way, else attempts until its time limit and then one short attempt more with the next seed.
+   configuration towards the node: one short attempt (:data:`SECOND_WAY_CHECKS`) while the guided retreat
+   is led out; where that does not get out, attempts until the time limit (the short one was their first)
+   and then one short attempt more with the next seed.
 
 Each path found is shortened by OMPL's simplification (shortcuts, fewer vertices) where that keeps it clear and
-makes it shorter, and the shortest is kept (the guided one where they are as long).  The kept path is
+makes it shorter (all at once), and the shortest is kept (the guided one where they are as long).  The sampling
+work runs in forked child processes (:mod:`hyperik.planning.sampling`), beside the guided retreat: the answer
+is the same as one after the other.  The kept path is
 subdivided so that the timing's spline through its vertices stays near the straight pieces,
 and timed by toppra under the mission's joint limits (:func:`hyperik.planning.timing.time_parameterize`); the
 timed curve is checked densely again and subdivided further where the spline leaves the clear path.
@@ -28,7 +31,7 @@ import numpy as np
 from hyperik.errors import SolverError
 from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad, segment_samples
 from hyperik.planning.retreat import retreat_path
-from hyperik.planning.sampling import SamplingSettings, connect, simplify
+from hyperik.planning.sampling import SamplingSettings, connect, simplify, start_connect, start_simplify
 from hyperik.planning.timing import TimedTrajectory, TimingError, TimingOptions, evaluate, time_parameterize
 
 PHASES = ("approach", "retreat")
@@ -91,38 +94,40 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
     if blocked is None:
         path, planner, raw = straight, "direct", path_length_rad(straight)
     else:
-        found = []  # (planner, path from the node outwards, seed)
-        guided = _guided(checker, q_in, q_out)
-        if guided is not None:
-            found.append(("guided", guided, seed))
         # from the outside in: on the benchmark's generated problems RRTConnect found paths from the outside
-        # configuration to the node where it found none the other way in 30 s (benchmarks/README.md); where the
-        # guided retreat found a way, one short attempt, for a second way that may be shorter
-        if found:
-            sampled = connect(checker, q_out, q_in, sampling, max_attempts=1, first_checks=SECOND_WAY_CHECKS)
-        else:
-            sampled = connect(checker, q_out, q_in, sampling)
-        if sampled.found:
+        # configuration to the node where it found none the other way in 30 s (benchmarks/README.md).  One short
+        # attempt runs (in its own process) while the guided retreat is led out: a second way that may be
+        # shorter, or the first of the restarts where the guided retreat does not get out
+        short_job = start_connect(checker, q_out, q_in, sampling, max_attempts=1, first_checks=SECOND_WAY_CHECKS)
+        guided = _guided(checker, q_in, q_out)
+        sampled = short_job.result()
+        found = [] if guided is None else [("guided", guided, seed)]  # (planner, path from the node out, seed)
+        if guided is None:
+            # the restarts' first attempt is the short one, only longer: where that found a way it is the same
+            sampled = sampled if sampled.found else connect(checker, q_out, q_in, sampling)
+            if not sampled.found:
+                return Transfer(
+                    phase, False, np.zeros((0, q_out.size)), sampling.planner, sampling.seed,
+                    time.perf_counter() - t0, float("nan"), float("nan"),
+                    f"the straight joint motion is blocked ({blocked.why}), the guided retreat does not get "
+                    f"out, and {sampling.planner} found no clear path in {sampling.time_limit_s:g} s (seed "
+                    f"{sampling.seed}{_more(sampled.attempts, sampled.seed)}, {sampled.checks} configurations "
+                    "checked)",
+                    blocked_q_rad=blocked.q_rad,
+                )
+            # a way found late by restarts tends to be long: one short attempt more, with the next seed
+            again = connect(checker, q_out, q_in, replace(sampling, seed=sampled.seed + 1), max_attempts=1,
+                            first_checks=SECOND_WAY_CHECKS)
             found.append((sampling.planner, sampled.waypoints_rad[::-1].copy(), sampled.seed))  # node first
-            if guided is None:  # a way found late by restarts tends to be long: one short attempt more
-                again = connect(checker, q_out, q_in, replace(sampling, seed=sampled.seed + 1), max_attempts=1,
-                                first_checks=SECOND_WAY_CHECKS)
-                if again.found:
-                    found.append((sampling.planner, again.waypoints_rad[::-1].copy(), again.seed))
-        if not found:
-            return Transfer(
-                phase, False, np.zeros((0, q_out.size)), sampling.planner, sampling.seed, time.perf_counter() - t0,
-                float("nan"), float("nan"),
-                f"the straight joint motion is blocked ({blocked.why}), the guided retreat does not get "
-                f"out, and {sampling.planner} found no clear path in {sampling.time_limit_s:g} s (seed "
-                f"{sampling.seed}{_more(sampled.attempts, sampled.seed)}, {sampled.checks} configurations "
-                "checked)",
-                blocked_q_rad=blocked.q_rad,
-            )
+            sampled = again
+        if sampled.found:
+            found.append((sampling.planner, sampled.waypoints_rad[::-1].copy(), sampled.seed))
+        # every way shortened, at once (each in its own process); the shortest kept, the first where as long
+        jobs = [start_simplify(checker, raw_path, s) for _, raw_path, s in found]
         best = None
-        for name, raw_path, s in found:
-            short = _shortened(checker, raw_path, s)
-            if best is None or path_length_rad(short) < path_length_rad(best[2]):  # as long: the first (guided)
+        for (name, raw_path, s), job in zip(found, jobs):
+            short = _kept(checker, raw_path, job.result())
+            if best is None or path_length_rad(short) < path_length_rad(best[2]):
                 best = (name, raw_path, short, s)
         planner, raw_path, path, seed = best
         raw = path_length_rad(raw_path)
@@ -151,7 +156,12 @@ def _guided(checker: MotionChecker, q_node: np.ndarray, q_outside: np.ndarray) -
 
 def _shortened(checker: MotionChecker, waypoints: np.ndarray, seed: int) -> np.ndarray:
     """OMPL's simplification of a clear path where it is clear on the dense check and shorter, else the path."""
-    short = simplify(checker, waypoints, seed)
+    return _kept(checker, waypoints, simplify(checker, waypoints, seed))
+
+
+def _kept(checker: MotionChecker, waypoints: np.ndarray, short: np.ndarray) -> np.ndarray:
+    """``short`` (a simplification of the clear path ``waypoints``) where it is clear on the dense check and
+    shorter, else the path."""
     if path_length_rad(short) < path_length_rad(waypoints) and checker.first_blocked(short) is None:
         return short
     return waypoints
