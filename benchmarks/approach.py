@@ -8,12 +8,14 @@ clearance-searched solution of the node).  On each, for each of 5 seeds:
   else its own steps), with the seed and a 30 s limit for its sampling stage;
 - ``RRTConnect``: OMPL's RRTConnect in joint space from the start to the node configuration, with the same
   validity test (joint limits, and the clearance to the truss and between non-adjacent links at least the
-  margin, checked every 0.25 deg of joint motion), 30 s, then OMPL's path simplification
-  (``SimpleSetup.simplifySolution``), called here directly through OMPL's Python bindings.
+  margin, checked every 0.25 deg of joint motion, one Python call per state), 30 s, then OMPL's path
+  simplification (``SimpleSetup.simplifySolution``), called here directly through OMPL's Python bindings, in
+  a forked child with a fresh OMPL generator seeded with seed + 1 (as hyperik seeds its own).
 
 Both paths are verified afterwards by the same dense check.  The table gives success, planning time (to the
-simplified path) and joint-path length (the sum of the Euclidean norms of the joint steps, rad) as median and
-mean over the runs that succeeded.
+simplified path; wall clock, and CPU time of this process and its children, which is fair where the machine is
+shared) and joint-path length (the sum of the Euclidean norms of the joint steps, rad) as median and mean over
+the runs that succeeded.
 
 Problems: the two example missions that start stowed (``missions/truss_20dof.yaml``,
 ``missions/thread_40dof.yaml``) and ``--generated`` (default 20) more: the truss mission's arm and truss, the
@@ -34,6 +36,7 @@ import datetime
 import json
 import os
 import platform
+import resource
 import subprocess
 import time
 from dataclasses import dataclass, replace
@@ -41,6 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hyperik import forked
 from hyperik.clearance import CollisionScene, solve_node
 from hyperik.clearance.environment import EnvironmentSpec, Pose
 from hyperik.kinematics import Target
@@ -75,6 +79,13 @@ class Run:
     time_s: float
     length_rad: float
     planner: str
+    cpu_s: float  # CPU time of this process and its children (hyperik forks for OMPL)
+
+
+def cpu_s() -> float:
+    """CPU seconds used so far by this process and its finished children."""
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
 def coil_joints(mission: Mission, first_bend_deg: float, coil_deg: float, turn_deg: float) -> np.ndarray:
@@ -140,21 +151,36 @@ def generated_problems(count: int, seed: int) -> list[Problem]:
 
 
 def run_hyperik(problem: Problem, seed: int) -> Run:
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), cpu_s()
     t = plan_transfer(problem.checker, "approach", problem.q_start_rad, problem.q_goal_rad,
                       SamplingSettings(time_limit_s=TIME_LIMIT_S, seed=seed))
-    elapsed = time.perf_counter() - t0
+    elapsed, cpu = time.perf_counter() - t0, cpu_s() - c0
     ok = t.found and problem.checker.first_blocked(t.waypoints_rad) is None
-    return Run("hyperik", problem.name, seed, ok, elapsed, t.path_length_rad if ok else float("nan"), t.planner)
+    return Run("hyperik", problem.name, seed, ok, elapsed, t.path_length_rad if ok else float("nan"), t.planner, cpu)
 
 
 def run_rrtconnect(problem: Problem, seed: int) -> Run:
-    """OMPL's RRTConnect and simplification, through OMPL's own Python API."""
+    """OMPL's RRTConnect and simplification, through OMPL's own Python API, in a forked child whose OMPL
+    generator is fresh (OMPL takes a seed only before its first use in a process), seeded with seed + 1 (OMPL
+    takes 0 as 1), as hyperik seeds its own."""
+    from ompl import util as ou
+
+    ou.setLogLevel(ou.LOG_NONE)
+    t0, c0 = time.perf_counter(), cpu_s()
+    found, w = forked.start(lambda: _rrtconnect(problem, seed), with_threads=True).result()
+    elapsed, cpu = time.perf_counter() - t0, cpu_s() - c0
+    if not found:
+        return Run("RRTConnect", problem.name, seed, False, elapsed, float("nan"), "RRTConnect", cpu)
+    ok = problem.checker.first_blocked(w) is None
+    return Run("RRTConnect", problem.name, seed, ok, elapsed, path_length_rad(w) if ok else float("nan"), "RRTConnect",
+               cpu)
+
+
+def _rrtconnect(problem: Problem, seed: int) -> tuple[bool, np.ndarray | None]:
     from ompl import base as ob
     from ompl import geometric as og
     from ompl import util as ou
 
-    ou.setLogLevel(ou.LOG_NONE)
     chain = problem.checker.chain
     n = chain.dof
     space = ob.RealVectorStateSpace(n)
@@ -178,24 +204,19 @@ def run_rrtconnect(problem: Problem, seed: int) -> Run:
         start[j], goal[j] = float(problem.q_start_rad[j]), float(problem.q_goal_rad[j])
     ss.setStartAndGoalStates(start, goal)
     ss.setPlanner(og.RRTConnect(info))
-    ou.RNG.setSeed(seed)
-    t0 = time.perf_counter()
+    ou.RNG.setSeed(seed + 1)
     ss.solve(TIME_LIMIT_S)
-    found = bool(ss.haveExactSolutionPath())
-    if found:
-        ss.simplifySolution()
-    elapsed = time.perf_counter() - t0
-    if not found:
-        return Run("RRTConnect", problem.name, seed, False, elapsed, float("nan"), "RRTConnect")
+    if not ss.haveExactSolutionPath():
+        return False, None
+    ss.simplifySolution()
     path = ss.getSolutionPath()
-    w = np.array([[path.getState(i)[j] for j in range(n)] for i in range(path.getStateCount())])
-    ok = problem.checker.first_blocked(w) is None
-    return Run("RRTConnect", problem.name, seed, ok, elapsed, path_length_rad(w) if ok else float("nan"), "RRTConnect")
+    return True, np.array([[path.getState(i)[j] for j in range(n)] for i in range(path.getStateCount())])
 
 
 def summarize(runs: list[Run]) -> dict:
     ok = [r for r in runs if r.found]
     times = np.array([r.time_s for r in ok])
+    cpus = np.array([r.cpu_s for r in ok])
     lengths = np.array([r.length_rad for r in ok])
     planners = sorted({r.planner for r in ok})
     return {
@@ -203,6 +224,8 @@ def summarize(runs: list[Run]) -> dict:
         "found": len(ok),
         "time_median_s": float(np.median(times)) if ok else None,
         "time_mean_s": float(np.mean(times)) if ok else None,
+        "cpu_median_s": float(np.median(cpus)) if ok else None,
+        "cpu_mean_s": float(np.mean(cpus)) if ok else None,
         "length_median_rad": float(np.median(lengths)) if ok else None,
         "length_mean_rad": float(np.mean(lengths)) if ok else None,
         "planners": planners,
@@ -239,16 +262,16 @@ def main() -> None:
                 r = solver(problem, seed)
                 runs.append(r)
                 print(f"  seed {seed} {r.solver:10s} {'found' if r.found else 'FAILED':6s} {r.time_s:7.2f} s "
-                      f"{r.length_rad:7.3f} rad ({r.planner})", flush=True)
+                      f"({r.cpu_s:6.2f} s CPU) {r.length_rad:7.3f} rad ({r.planner})", flush=True)
     print(f"\nDate {datetime.datetime.now(datetime.UTC).isoformat(timespec='seconds')}; "
           f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores; hyperik at "
           f"{commit.stdout.strip()}; 1-min load average at start {load:.2f}; setup (node solves) {t_setup:.1f} s; "
           f"{args.seeds} seeds, {TIME_LIMIT_S:g} s limit\n")
     groups = {p.name: [p.name] for p in problems if not p.name.startswith("generated")}
     groups[f"generated ({args.generated})"] = [p.name for p in problems if p.name.startswith("generated")]
-    print("| problems | solver | found | time median s | time mean s | length median rad | length mean rad |"
-          " how hyperik found it |")
-    print("|---|---|---:|---:|---:|---:|---:|---|")
+    print("| problems | solver | found | time median s | time mean s | CPU median s | CPU mean s | length median rad |"
+          " length mean rad | how hyperik found it |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---|")
     table = {}
     for group, names in groups.items():
         if not names:
@@ -258,16 +281,18 @@ def main() -> None:
             table[f"{group} / {solver}"] = s
             how = ", ".join(s["planners"]) if solver == "hyperik" else ""
             print(f"| {group} | {solver} | {s['found']}/{s['runs']} | {_f(s['time_median_s'], '.2f')} | "
-                  f"{_f(s['time_mean_s'], '.2f')} | {_f(s['length_median_rad'], '.2f')} | "
+                  f"{_f(s['time_mean_s'], '.2f')} | {_f(s['cpu_median_s'], '.2f')} | {_f(s['cpu_mean_s'], '.2f')} | "
+                  f"{_f(s['length_median_rad'], '.2f')} | "
                   f"{_f(s['length_mean_rad'], '.2f')} | {how} |")
     both = [(a, b) for a in runs for b in runs if a.solver == "hyperik" and b.solver == "RRTConnect"
             and a.problem == b.problem and a.seed == b.seed]
     rrt_only = sum(1 for a, b in both if b.found and not a.found)
     shorter = sum(1 for a, b in both if a.found and b.found and a.length_rad <= b.length_rad + 1e-9)
     faster = sum(1 for a, b in both if a.found and b.found and a.time_s < b.time_s)
+    less_cpu = sum(1 for a, b in both if a.found and b.found and a.cpu_s < b.cpu_s)
     pairs = sum(1 for a, b in both if a.found and b.found)
     print(f"\nPairs (problem, seed) where RRTConnect succeeded and hyperik did not: {rrt_only}; where both succeeded "
-          f"({pairs}): hyperik's path no longer in {shorter}, hyperik faster in {faster}.")
+          f"({pairs}): hyperik's path no longer in {shorter}, hyperik faster in {faster}, less CPU in {less_cpu}.")
     if args.json:
         args.json.write_text(json.dumps({"runs": [r.__dict__ for r in runs], "summary": table}, indent=2) + "\n")
 
