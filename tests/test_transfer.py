@@ -318,3 +318,21 @@ def test_seeds_0_and_1_draw_different_paths():
     checker, q_a, q_b = box_problem()
     paths = [connect(checker, q_a, q_b, SamplingSettings(time_limit_s=20, seed=s)).waypoints_rad for s in (0, 1)]
     assert not (paths[0].shape == paths[1].shape and np.array_equal(paths[0], paths[1]))
+
+
+def test_a_users_mission_among_primitives_plans_its_transfers_clear(tmp_path):
+    # tests/missions/clutter_24dof.yaml: a plate, a ball and a post (box, sphere, cylinder), stowed start and end
+    path = Path(__file__).resolve().parent / "missions" / "clutter_24dof.yaml"
+    mission = load_mission(path)
+    plan = plan_mission(mission)
+    assert plan.success, plan.reason
+    assert plan.phases == ("approach", "mission", "retreat")
+    traj = plan.trajectory
+    assert np.array_equal(traj.q_rad[0], mission.start_q_rad) and np.array_equal(traj.q_rad[-1], mission.start_q_rad)
+    scene = CollisionScene(mission.environment, mission.link_radius_m, path.parent)
+    checker = MotionChecker(mission.chain, scene, mission.environment.clearance_margin_m)
+    for moved in (plan.approach, plan.retreat):
+        assert moved.planner in ("guided", "RRTConnect")
+        t = np.linspace(moved.trajectory.t_s[0], moved.trajectory.t_s[-1], 4000)
+        assert checker.clearance(evaluate(moved.trajectory, t)[0]).min() >= mission.environment.clearance_margin_m
+    assert plan.min_clearance_dense_m >= mission.environment.clearance_margin_m
