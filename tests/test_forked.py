@@ -59,7 +59,7 @@ def test_without_fork_the_work_runs_here(monkeypatch):
 def test_the_report_is_the_same_with_pictures_drawn_in_a_child(tmp_path, monkeypatch, in_child):
     from test_report import make_plan
 
-    monkeypatch.setattr("hyperik.report.CHILD_PICTURES", in_child)  # the animation and these there
+    monkeypatch.setattr("hyperik.report.build.CHILD_PICTURES", in_child)  # the animation and these there
     parallel = make_plan(tmp_path / "parallel")
     build_report(parallel)
     monkeypatch.setattr(forked, "can_fork", lambda with_threads=False: False)

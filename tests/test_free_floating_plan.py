@@ -308,7 +308,7 @@ def test_the_report_draws_the_base_moving(free_plan):
     # the base's origin and axes move with it, and the nodes' targets are the mission's inertial ones
     base = np.array(data["frames"]["base"]).reshape(len(rows), 4, 3)
     np.testing.assert_allclose(base[:, 0], traj.base_poses[rows, :3], atol=1e-5)
-    assert np.linalg.norm(base[-1, 0] - base[0, 0]) > 0.01
+    assert np.max(np.linalg.norm(base[:, 0] - base[0, 0], axis=1)) > 0.01  # (it ends near where it began)
     targets = np.array([n["target"] for n in data["nodes"]])
     np.testing.assert_allclose(targets, [n.p_tip for n in mission.nodes], atol=1e-5)
     # two animation frames differ where the base is drawn

@@ -291,3 +291,49 @@ def test_a_second_plan_in_the_same_process_is_the_same(truss_plan):
         other.join()
     assert np.array_equal(again.trajectory.q_rad, plan.trajectory.q_rad)
     assert np.array_equal(again.trajectory.t_s, plan.trajectory.t_s)
+
+
+def test_a_transfer_keeps_the_shorter_of_the_guided_and_the_sampled_way(truss_plan):
+    mission, plan = truss_plan
+    scene = CollisionScene(mission.environment, mission.link_radius_m, TRUSS.parent)
+    checker = MotionChecker(mission.chain, scene, mission.environment.clearance_margin_m)
+    q_node, q_out = plan.nodes[0].result.q_rad, mission.start_q_rad
+    settings = SamplingSettings(time_limit_s=30, seed=4)
+    t = plan_transfer(checker, "approach", q_out, q_node, settings)
+    # both ways, as the planner finds and shortens them
+    guided = transfer._shortened(checker, transfer._guided(checker, q_node, q_out), settings.seed)
+    sampled = connect(checker, q_out, q_node, settings, max_attempts=1, first_checks=transfer.SECOND_WAY_CHECKS)
+    assert sampled.attempts == 1 and sampled.checks <= transfer.SECOND_WAY_CHECKS + 2000  # one short attempt
+    lengths = {"guided": path_length_rad(guided)}
+    if sampled.found:
+        lengths["RRTConnect"] = path_length_rad(transfer._shortened(checker, sampled.waypoints_rad[::-1].copy(),
+                                                                    sampled.seed))
+    assert t.found and t.planner == min(lengths, key=lengths.get)
+    assert t.path_length_rad == pytest.approx(min(lengths.values()), abs=1e-12)
+    assert checker.first_blocked(t.waypoints_rad) is None
+    assert np.array_equal(t.waypoints_rad[0], q_out) and np.array_equal(t.waypoints_rad[-1], q_node)
+
+
+def test_seeds_0_and_1_draw_different_paths():
+    # OMPL takes a seed of 0 as 1: hyperik's seeds are OMPL's plus one, so that these two differ
+    checker, q_a, q_b = box_problem()
+    paths = [connect(checker, q_a, q_b, SamplingSettings(time_limit_s=20, seed=s)).waypoints_rad for s in (0, 1)]
+    assert not (paths[0].shape == paths[1].shape and np.array_equal(paths[0], paths[1]))
+
+
+def test_a_users_mission_among_primitives_plans_its_transfers_clear(tmp_path):
+    # tests/missions/clutter_24dof.yaml: a plate, a ball and a post (box, sphere, cylinder), stowed start and end
+    path = Path(__file__).resolve().parent / "missions" / "clutter_24dof.yaml"
+    mission = load_mission(path)
+    plan = plan_mission(mission)
+    assert plan.success, plan.reason
+    assert plan.phases == ("approach", "mission", "retreat")
+    traj = plan.trajectory
+    assert np.array_equal(traj.q_rad[0], mission.start_q_rad) and np.array_equal(traj.q_rad[-1], mission.start_q_rad)
+    scene = CollisionScene(mission.environment, mission.link_radius_m, path.parent)
+    checker = MotionChecker(mission.chain, scene, mission.environment.clearance_margin_m)
+    for moved in (plan.approach, plan.retreat):
+        assert moved.planner in ("guided", "RRTConnect")
+        t = np.linspace(moved.trajectory.t_s[0], moved.trajectory.t_s[-1], 4000)
+        assert checker.clearance(evaluate(moved.trajectory, t)[0]).min() >= mission.environment.clearance_margin_m
+    assert plan.min_clearance_dense_m >= mission.environment.clearance_margin_m

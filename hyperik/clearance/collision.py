@@ -31,12 +31,15 @@ Self clearance is between non-adjacent links (|i - j| >= 2), analytic, both radi
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
+from hyperik.clearance.bvh import TriangleTree
 from hyperik.clearance.capsules import (
+    Capsules,
     capsule_terms,
     capsules,
     least_clearances,
@@ -46,13 +49,12 @@ from hyperik.clearance.capsules import (
 )
 from hyperik.clearance.environment import EnvironmentSpec
 from hyperik.clearance.gradients import end_point_gradients, perturbed_arms
-from hyperik.clearance.mesh_clearance import mesh_least_clearances, mesh_link_clearances
+from hyperik.clearance.mesh_clearance import DISTANCE_SLACK_M, mesh_least_clearances, mesh_link_clearances
 from hyperik.clearance.primitives import (
-    box_clearances,
+    box_distances,
     cylinder_distances,
-    point_cylinders,
-    segment_boxes,
-    segment_cylinders,
+    segment_box_distances,
+    segment_cylinder_distances,
 )
 from hyperik.clearance.scene import truss_struts
 from hyperik.errors import InvalidInputError
@@ -64,10 +66,6 @@ if TYPE_CHECKING:  # fcl (cylinders) and trimesh (meshes) are imported by the sc
 
 BATCH_CHUNK = 128  # arms per vectorised pass: larger arrays fall out of cache
 _TINY = 1e-300
-
-
-def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.einsum("...i,...i->...", a, b)
 
 
 def segment_segment_distance(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray) -> np.ndarray:
@@ -84,38 +82,28 @@ def segment_segment_distance(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2:
 
 def segment_box_signed_distance(p: np.ndarray, q: np.ndarray, half_m: np.ndarray) -> np.ndarray:
     """Signed distance (m) from segments p-q (..., 3) to boxes |x_i| <= half_m_i (..., 3), in the box frame, arrays
-    that broadcast: the compiled :func:`hyperik.clearance.primitives.segment_box` of each.
+    that broadcast; returns (...): the compiled :func:`hyperik.clearance.primitives.segment_box` of each.
 
     Positive: the distance between the segment and the box.  Negative: minus the translational penetration
-    depth of the segment (the shortest move that takes it out of the box).  Returns (...).
+    depth of the segment (the shortest move that takes it out of the box).
     """
-    p, q, half_m = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (p, q, half_m)))
-    flat = [np.ascontiguousarray(x.reshape(-1, 3)) for x in (p, q, half_m)]
-    return segment_boxes(*flat).reshape(p.shape[:-1])
-
-
-def point_cylinder_signed_distance(x: np.ndarray, radius_m, half_length_m) -> np.ndarray:
-    """Signed distance (m) from points (..., 3) to solid cylinders about the z axis, centred, of radius
-    ``radius_m`` and half length ``half_length_m`` (...); negative inside.  Returns (...): the compiled
-    :func:`hyperik.clearance.primitives.point_cylinder` of each."""
-    x = np.asarray(x, dtype=float)
-    radius, half = np.broadcast_arrays(np.asarray(radius_m, dtype=float), np.asarray(half_length_m, dtype=float))
-    shape = np.broadcast_shapes(x.shape[:-1], radius.shape)
-    x = np.broadcast_to(x, shape + (3,)).reshape(-1, 3)
-    flat = [np.ascontiguousarray(np.broadcast_to(v, shape).reshape(-1)) for v in (radius, half)]
-    return point_cylinders(np.ascontiguousarray(x), *flat).reshape(shape)
+    ends = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (p, q, half_m)))
+    shape = ends[0].shape[:-1]
+    flat = [np.ascontiguousarray(x.reshape(-1, 3)) for x in ends]
+    return segment_box_distances(*flat).reshape(shape)
 
 
 def segment_cylinder_signed_distance(p: np.ndarray, q: np.ndarray, radius_m, half_length_m) -> np.ndarray:
-    """The least signed distance (m) of the points of segments p-q (..., 3) to the cylinders of
-    :func:`point_cylinder_signed_distance` (...), in their frames: the compiled golden section of
-    :func:`hyperik.clearance.primitives.segment_cylinder`.  Returns (...)."""
+    """The least signed distance (m) of the points of segments p-q (..., 3) to solid cylinders about the z axis,
+    centred, of ``radius_m`` and half length ``half_length_m`` (...), negative inside, arrays that broadcast;
+    returns (...): the compiled :func:`hyperik.clearance.primitives.segment_cylinder` of each (golden section,
+    never below the true least value, within about 1e-12 of the segment's length)."""
     p, q = np.broadcast_arrays(np.asarray(p, dtype=float), np.asarray(q, dtype=float))
-    radius, half = np.broadcast_arrays(np.asarray(radius_m, dtype=float), np.asarray(half_length_m, dtype=float))
-    shape = np.broadcast_shapes(p.shape[:-1], radius.shape)
-    ends = [np.ascontiguousarray(np.broadcast_to(x, shape + (3,)).reshape(-1, 3)) for x in (p, q)]
-    flat = [np.ascontiguousarray(np.broadcast_to(v, shape).reshape(-1)) for v in (radius, half)]
-    return segment_cylinders(*ends, *flat).reshape(shape)
+    shape = np.broadcast_shapes(p.shape[:-1], np.shape(radius_m), np.shape(half_length_m))
+    p, q = (np.ascontiguousarray(np.broadcast_to(x, (*shape, 3)).reshape(-1, 3)) for x in (p, q))
+    radius = np.ascontiguousarray(np.broadcast_to(np.asarray(radius_m, dtype=float), shape).reshape(-1))
+    half = np.ascontiguousarray(np.broadcast_to(np.asarray(half_length_m, dtype=float), shape).reshape(-1))
+    return segment_cylinder_distances(p, q, radius, half).reshape(shape)
 
 
 def _rotation_z_to(d: np.ndarray) -> np.ndarray:
@@ -140,6 +128,31 @@ class ClearanceReport:
         if self.link is None:
             return "no obstacle and no pair of non-adjacent links"
         return f"link {self.link} against {self.against}: clearance {self.clearance_m * 1e3:.2f} mm"
+
+
+class Obstacles(NamedTuple):
+    """A scene's obstacles as the compiled functions take them (base frame, m): the capsules (struts and
+    spheres), the boxes (rotations ``box_R`` (K, 3, 3), centres ``box_c`` (K, 3), half extents ``box_half``
+    (K, 3)), the cylinders (``cyl_R``, ``cyl_c``, radii ``cyl_radius`` (K,), half lengths ``cyl_half`` (K,)) and
+    the first ``mesh_count`` of the trees ``meshes`` (a tuple of at least one: an empty tree where there is no
+    mesh, so that the compiled functions always take a tuple of trees)."""
+
+    caps: Capsules
+    box_R: np.ndarray
+    box_c: np.ndarray
+    box_half: np.ndarray
+    cyl_R: np.ndarray
+    cyl_c: np.ndarray
+    cyl_radius: np.ndarray
+    cyl_half: np.ndarray
+    meshes: tuple
+    mesh_count: int
+
+
+def _no_tree() -> TriangleTree:
+    """An empty tree, the stand-in of a scene without meshes (never queried)."""
+    f, i = np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
+    return TriangleTree(np.zeros((0, 3, 3)), i, i, i, f, np.zeros((0, 3, 3)), f, f, f, np.zeros(0), False)
 
 
 class CollisionScene:
@@ -183,11 +196,15 @@ class CollisionScene:
         self._box_offset = len(self.names)
         self.names.extend(b[0] for b in boxes)
         self._box_T = np.array([b[1] for b in boxes], dtype=float).reshape(-1, 4, 4)
+        self._box_R = np.ascontiguousarray(self._box_T[:, :3, :3])
+        self._box_c = np.ascontiguousarray(self._box_T[:, :3, 3])
         self._box_half = np.array([b[2] for b in boxes], dtype=float).reshape(-1, 3)
 
         self._cyl_offset = len(self.names)
         self.names.extend(c[0] for c in cylinders)
         self._cyl_T = np.array([c[1] for c in cylinders], dtype=float).reshape(-1, 4, 4)
+        self._cyl_R = np.ascontiguousarray(self._cyl_T[:, :3, :3])
+        self._cyl_c = np.ascontiguousarray(self._cyl_T[:, :3, 3])
         self._cyl_radius = np.array([c[2] for c in cylinders], dtype=float)
         self._cyl_half = np.array([c[3] for c in cylinders], dtype=float) / 2.0
         self._cyl_objects = []
@@ -284,6 +301,24 @@ class CollisionScene:
             other = np.concatenate([other, k + self._box_offset])
         return values, gradients, link, other
 
+    @cached_property
+    def obstacles(self) -> Obstacles:
+        """The obstacles as the compiled functions take them (:class:`Obstacles`)."""
+        return Obstacles(self._caps, self._box_R, self._box_c, np.ascontiguousarray(self._box_half), self._cyl_R,
+                         self._cyl_c, np.ascontiguousarray(self._cyl_radius), np.ascontiguousarray(self._cyl_half),
+                         tuple(m.tree for m in self.meshes) or (_no_tree(),), len(self.meshes))
+
+    @property
+    def lipschitz_tolerance_m(self) -> float | None:
+        """How far a clearance this scene reports may lie above the true one (m): a clearance moves by at most
+        as much as the arm's axis does, to within this, as the motion check's certificate assumes.  None where
+        that does not hold: an open mesh, whose inside is approximate and may change away from its surface.
+        Capsules and boxes are exact to rounding, cylinders within 1e-12 of a link's length (golden section,
+        from above), meshes within ``DISTANCE_SLACK_M``; 1e-9 m covers the rounding."""
+        if any(not m.closed for m in self.meshes):
+            return None
+        return 1e-9 + (DISTANCE_SLACK_M if self.meshes else 0.0)
+
     @property
     def bounds_m(self) -> np.ndarray | None:
         """(2, 3) the least and greatest corner of the axis-aligned box around every obstacle in the base
@@ -372,11 +407,11 @@ class CollisionScene:
             which[better] = k[better] + offset
 
         r = self.link_radius_m
-        if len(self._box_half):
-            merge(self._boxes(points), self._box_offset)
-        if len(self._cyl_radius):
-            merge(self._cylinders(points), self._cyl_offset)
         pts = np.ascontiguousarray(points)
+        if len(self._box_half):
+            merge(self._boxes(pts), self._box_offset)
+        if len(self._cyl_radius):
+            merge(self._cylinders(pts), self._cyl_offset)
         for k, mesh in enumerate(self.meshes):
             if bound is None:
                 values = mesh_link_clearances(pts, mesh.tree, r)
@@ -388,24 +423,24 @@ class CollisionScene:
 
     def _boxes(self, points: np.ndarray) -> np.ndarray:
         """Clearance (B, M, K_box) of the links of the arms ``points`` (B, M+1, 3) to every box."""
-        return box_clearances(np.ascontiguousarray(points), self._box_T, self._box_half, self.link_radius_m)
+        return box_distances(np.ascontiguousarray(points), self._box_R, self._box_c, self._box_half) - self.link_radius_m
 
     def _other_pairs(self, points: np.ndarray) -> np.ndarray:
         """Clearance (B, M, K) of every link of the arms ``points`` (B, M+1, 3) to each box, cylinder and mesh, in
         the order of ``names`` from the first box; mesh distances exact (no slack)."""
         parts = [np.zeros((points.shape[0], points.shape[1] - 1, 0))]
-        if len(self._box_half):
-            parts.append(self._boxes(points))
-        if len(self._cyl_radius):
-            parts.append(self._cylinders(points))
         pts = np.ascontiguousarray(points)
+        if len(self._box_half):
+            parts.append(self._boxes(pts))
+        if len(self._cyl_radius):
+            parts.append(self._cylinders(pts))
         parts.extend(mesh_link_clearances(pts, m.tree, self.link_radius_m, 0.0)[..., None] for m in self.meshes)
         return np.concatenate(parts, axis=-1)
 
     def _cylinders(self, points: np.ndarray) -> np.ndarray:
-        """Clearance (B, M, K_cyl) of the links of the arms ``points`` (B, M+1, 3) to every cylinder: the compiled
-        distance of the axis apart, fcl's depth of the capsule where the axis is inside."""
-        sd = cylinder_distances(np.ascontiguousarray(points), self._cyl_T, self._cyl_radius, self._cyl_half)
+        """(B, M, K) clearance of every link of the arms ``points`` (B, M+1, 3) to every cylinder: the compiled
+        distance of its axis less the radius apart, fcl's EPA depth of the capsule where the axis enters."""
+        sd = cylinder_distances(points, self._cyl_R, self._cyl_c, self._cyl_radius, self._cyl_half)
         out = sd - self.link_radius_m
         for b, j, k in zip(*np.nonzero(sd < 0.0)):
             link = self._capsule(points[b, j], points[b, j + 1])

@@ -1,178 +1,166 @@
-"""Boxes and cylinders, compiled: the signed distance of segments (the links' axes) to them, for many arms at once.
+"""Boxes and cylinders, compiled: the signed distance of a segment (a link's axis) to each.
 
-A box is ``|x_i| <= half_i`` in its own frame, a cylinder the solid ``hypot(x, y) <= radius, |z| <= half`` in its
-own; an obstacle's pose maps its frame to the base frame (a 4 x 4 ``T_base_local``), and points are taken into
-it by ``R^T (p - c)``.
+A box is given in its own frame by its half extents (|x_i| <= half_i); a cylinder by its radius and half length
+about its local z axis, centred.  Obstacles posed in the base frame come as rotations ``R`` (K, 3, 3) (columns:
+the local axes in the base frame) and centres ``c`` (K, 3): a base point x is ``(x - c) R`` locally.
 
-- box: apart, the least of the distances from the segment's ends to the box and from the segment to the 12
-  box edges (exact: a segment's nearest point to a box is an end or lies against an edge); axis inside or
-  through the box, minus the translational depth of the segment, found on the separating-axis directions (the 3
-  face normals and the crosses of the segment with the 3 edge directions).
-- cylinder: the convex signed distance of the solid cylinder, minimised along the segment by golden section
-  (``GOLDEN_ITERATIONS``: the bracket shrinks to 0.618**60, about 3e-13 of the segment).  Where the minimum is
-  negative (the axis inside) the caller measures the depth another way
-  (:meth:`hyperik.clearance.collision.CollisionScene`: fcl's EPA).
+- Box: apart, the least of the distances from the segment's ends to the box and from the segment to the box's
+  12 edges (exact); axis inside or through the box, minus the translational depth of the segment, found on the
+  separating-axis directions (the 3 face normals and the 3 crosses of an edge direction with the segment).
+- Cylinder: the solid cylinder's signed distance (convex) minimised along the segment by golden section, the
+  bracket shrunk to 0.618**60 of the segment (about 1e-12 of its length), from above: the value found is never
+  below the true least one.  Negative where the axis enters the cylinder (the depth of its deepest point then;
+  :class:`hyperik.clearance.collision.CollisionScene` measures a penetrating capsule's depth with fcl instead).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from hyperik.clearance.capsules import _distance, _point
+from hyperik.clearance.capsules import _distance
 from hyperik.jit import njit
 
 GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
 GOLDEN_ITERATIONS = 60
+_EDGE_TOL = 1e-9  # a cross of a box axis with the segment shorter than this (relative) gives no direction
 
 
 @njit
-def _local(T: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
-    """``out = R^T (x - c)`` (3,): the base-frame point ``x`` in the frame of the pose ``T`` (4, 4)."""
-    d0, d1, d2 = x[0] - T[0, 3], x[1] - T[1, 3], x[2] - T[2, 3]
-    for j in range(3):
-        out[j] = d0 * T[0, j] + d1 * T[1, j] + d2 * T[2, j]
+def _point_box(x0: float, x1: float, x2: float, half: np.ndarray) -> float:
+    """Distance (m) from the point (x0, x1, x2) to the box |x_i| <= half_i (0 inside)."""
+    d0 = max(abs(x0) - half[0], 0.0)
+    d1 = max(abs(x1) - half[1], 0.0)
+    d2 = max(abs(x2) - half[2], 0.0)
+    return np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
 
 
 @njit
-def _point_box(x: np.ndarray, half: np.ndarray) -> float:
-    acc = 0.0
-    for i in range(3):
-        d = max(abs(x[i]) - half[i], 0.0)
-        acc += d * d
-    return np.sqrt(acc)
-
-
-@njit
-def segment_box(p: np.ndarray, q: np.ndarray, half: np.ndarray) -> float:
-    """Signed distance (m) from the segment p-q (3,) to the box ``|x_i| <= half_i`` (3,), in the box frame:
-    the distance apart, minus the translational penetration depth inside (see the module)."""
-    apart = min(_point_box(p, half), _point_box(q, half))
+def segment_box(p: tuple, q: tuple, half: np.ndarray) -> float:
+    """Signed distance (m) from the segment p-q (three numbers each, in the box frame) to the box |x_i| <= half_i
+    (3,): the distance apart, minus the translational depth inside."""
+    apart = min(_point_box(p[0], p[1], p[2], half), _point_box(q[0], q[1], q[2], half))
+    lo, hi = np.empty(3), np.empty(3)
     for axis in range(3):
-        o1, o2 = (axis + 1) % 3, (axis + 2) % 3
+        a, b = (axis + 1) % 3, (axis + 2) % 3
         for s1 in (-1.0, 1.0):
             for s2 in (-1.0, 1.0):
-                a = np.zeros(3)
-                b = np.zeros(3)
-                a[o1], a[o2], a[axis] = s1 * half[o1], s2 * half[o2], -half[axis]
-                b[o1], b[o2], b[axis] = s1 * half[o1], s2 * half[o2], half[axis]
-                apart = min(apart, _distance(_point(p), _point(q), _point(a), _point(b)))
-    d0, d1, d2 = q[0] - p[0], q[1] - p[1], q[2] - p[2]
-    length = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+                lo[a], lo[b], lo[axis] = s1 * half[a], s2 * half[b], -half[axis]
+                hi[a], hi[b], hi[axis] = lo[a], lo[b], half[axis]
+                apart = min(apart, _distance(p, q, (lo[0], lo[1], lo[2]), (hi[0], hi[1], hi[2])))
+    d = (q[0] - p[0], q[1] - p[1], q[2] - p[2])
+    length = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
     depth = np.inf
-    axis_vec = np.empty(3)
+    u = np.empty(3)
     for k in range(6):
         if k < 3:
-            axis_vec[:] = 0.0
-            axis_vec[k] = 1.0
+            u[0], u[1], u[2] = 0.0, 0.0, 0.0
+            u[k] = 1.0
         else:  # e_i x d
             i = k - 3
-            e0, e1, e2 = (1.0 if i == 0 else 0.0), (1.0 if i == 1 else 0.0), (1.0 if i == 2 else 0.0)
-            c0, c1, c2 = e1 * d2 - e2 * d1, e2 * d0 - e0 * d2, e0 * d1 - e1 * d0
-            norm = np.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
-            if not norm > 1e-9 * length:
+            e = (1.0 if i == 0 else 0.0, 1.0 if i == 1 else 0.0, 1.0 if i == 2 else 0.0)
+            u[0], u[1], u[2] = e[1] * d[2] - e[2] * d[1], e[2] * d[0] - e[0] * d[2], e[0] * d[1] - e[1] * d[0]
+            norm = np.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
+            if not norm > _EDGE_TOL * length:
                 continue
-            axis_vec[0], axis_vec[1], axis_vec[2] = c0 / norm, c1 / norm, c2 / norm
-        reach = abs(axis_vec[0]) * half[0] + abs(axis_vec[1]) * half[1] + abs(axis_vec[2]) * half[2]
-        sp = axis_vec[0] * p[0] + axis_vec[1] * p[1] + axis_vec[2] * p[2]
-        sq = axis_vec[0] * q[0] + axis_vec[1] * q[1] + axis_vec[2] * q[2]
+            u[0], u[1], u[2] = u[0] / norm, u[1] / norm, u[2] / norm
+        reach = abs(u[0]) * half[0] + abs(u[1]) * half[1] + abs(u[2]) * half[2]
+        sp = u[0] * p[0] + u[1] * p[1] + u[2] * p[2]
+        sq = u[0] * q[0] + u[1] * q[1] + u[2] * q[2]
         depth = min(depth, min(reach - min(sp, sq), reach + max(sp, sq)))
     return -depth if depth > 0.0 else apart
 
 
 @njit
-def point_cylinder(x: np.ndarray, radius: float, half: float) -> float:
-    """Signed distance (m) from the point ``x`` (3,) to the solid cylinder about z of ``radius`` and half length
-    ``half``, centred (negative inside)."""
-    dr = np.hypot(x[0], x[1]) - radius
-    dz = abs(x[2]) - half
+def _point_cylinder(x0: float, x1: float, x2: float, radius_m: float, half_m: float) -> float:
+    """Signed distance (m) from the point to the solid cylinder about z (negative inside)."""
+    dr = np.hypot(x0, x1) - radius_m
+    dz = abs(x2) - half_m
     return np.hypot(max(dr, 0.0), max(dz, 0.0)) + min(max(dr, dz), 0.0)
 
 
 @njit
-def _along(p: np.ndarray, q: np.ndarray, t: float, out: np.ndarray) -> np.ndarray:
-    for i in range(3):
-        out[i] = p[i] + t * (q[i] - p[i])
-    return out
+def _cylinder_at(p: tuple, d: tuple, t: float, radius_m: float, half_m: float) -> float:
+    return _point_cylinder(p[0] + t * d[0], p[1] + t * d[1], p[2] + t * d[2], radius_m, half_m)
 
 
 @njit
-def segment_cylinder(p: np.ndarray, q: np.ndarray, radius: float, half: float) -> float:
-    """The least signed distance (m) of the points of the segment p-q (3,) to the cylinder of
-    :func:`point_cylinder` (in its frame), by golden section (convex along the segment)."""
-    x = np.empty(3)
-    best = min(point_cylinder(p, radius, half), point_cylinder(q, radius, half))
+def segment_cylinder(p: tuple, q: tuple, radius_m: float, half_m: float) -> float:
+    """The least signed distance (m) of the points of the segment p-q (in the cylinder's frame) to the solid
+    cylinder of ``radius_m`` and half length ``half_m`` about z, by golden section (see the module)."""
+    d = (q[0] - p[0], q[1] - p[1], q[2] - p[2])
+    best = min(_point_cylinder(p[0], p[1], p[2], radius_m, half_m), _point_cylinder(q[0], q[1], q[2], radius_m, half_m))
     lo, hi = 0.0, 1.0
     x1, x2 = hi - GOLDEN * (hi - lo), lo + GOLDEN * (hi - lo)
-    f1 = point_cylinder(_along(p, q, x1, x), radius, half)
-    f2 = point_cylinder(_along(p, q, x2, x), radius, half)
+    f1, f2 = _cylinder_at(p, d, x1, radius_m, half_m), _cylinder_at(p, d, x2, radius_m, half_m)
     for _ in range(GOLDEN_ITERATIONS):
         if f1 < f2:
             hi = x2
             x_new = hi - GOLDEN * (hi - lo)
-            f_new = point_cylinder(_along(p, q, x_new, x), radius, half)
-            x2, f2, x1, f1 = x1, f1, x_new, f_new
+            x2, f2 = x1, f1
+            x1, f1 = x_new, _cylinder_at(p, d, x_new, radius_m, half_m)
         else:
             lo = x1
             x_new = lo + GOLDEN * (hi - lo)
-            f_new = point_cylinder(_along(p, q, x_new, x), radius, half)
-            x1, f1, x2, f2 = x2, f2, x_new, f_new
+            x1, f1 = x2, f2
+            x2, f2 = x_new, _cylinder_at(p, d, x_new, radius_m, half_m)
     return min(best, min(f1, f2))
 
 
 @njit
-def box_clearances(points: np.ndarray, T: np.ndarray, half: np.ndarray, radius_m: float) -> np.ndarray:
-    """Clearance (B, M, K) m of every link (radius ``radius_m``) of the arms ``points`` (B, M+1, 3) to each of K
-    boxes posed by ``T`` (K, 4, 4) with half extents ``half`` (K, 3)."""
-    n_arms, n_links, n_boxes = points.shape[0], points.shape[1] - 1, T.shape[0]
+def local_point(x: np.ndarray, R: np.ndarray, c: np.ndarray, k: int) -> tuple[float, float, float]:
+    """The base point ``x`` (3,) in the frame of obstacle k: ``(x - c[k]) R[k]``."""
+    y0, y1, y2 = x[0] - c[k, 0], x[1] - c[k, 1], x[2] - c[k, 2]
+    return (
+        y0 * R[k, 0, 0] + y1 * R[k, 1, 0] + y2 * R[k, 2, 0],
+        y0 * R[k, 0, 1] + y1 * R[k, 1, 1] + y2 * R[k, 2, 1],
+        y0 * R[k, 0, 2] + y1 * R[k, 1, 2] + y2 * R[k, 2, 2],
+    )
+
+
+@njit
+def box_distances(points: np.ndarray, R: np.ndarray, c: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """(B, M, K) signed distance (m) of every link axis of the arms ``points`` (B, M+1, 3) to every box (posed
+    by ``R`` (K, 3, 3), ``c`` (K, 3), half extents ``half`` (K, 3))."""
+    n_arms, n_links, n_boxes = points.shape[0], points.shape[1] - 1, half.shape[0]
     out = np.empty((n_arms, n_links, n_boxes))
-    pl, ql = np.empty(3), np.empty(3)
     for b in range(n_arms):
-        for j in range(n_links):
-            for k in range(n_boxes):
-                _local(T[k], points[b, j], pl)
-                _local(T[k], points[b, j + 1], ql)
-                out[b, j, k] = segment_box(pl, ql, half[k]) - radius_m
+        for k in range(n_boxes):
+            for j in range(n_links):
+                out[b, j, k] = segment_box(local_point(points[b, j], R, c, k), local_point(points[b, j + 1], R, c, k),
+                                           half[k])
     return out
 
 
 @njit
-def cylinder_distances(points: np.ndarray, T: np.ndarray, radius: np.ndarray, half: np.ndarray) -> np.ndarray:
-    """The least signed distance (B, M, K) m of the axis of every link of the arms ``points`` (B, M+1, 3) to each
-    of K cylinders posed by ``T`` (K, 4, 4), of radii ``radius`` (K,) and half lengths ``half`` (K,)."""
-    n_arms, n_links, n_cyl = points.shape[0], points.shape[1] - 1, T.shape[0]
+def cylinder_distances(points: np.ndarray, R: np.ndarray, c: np.ndarray, radius_m: np.ndarray,
+                       half_m: np.ndarray) -> np.ndarray:
+    """(B, M, K) least signed distance (m) of every link axis of the arms ``points`` (B, M+1, 3) to every
+    cylinder (posed by ``R`` (K, 3, 3), ``c`` (K, 3); radii and half lengths (K,))."""
+    n_arms, n_links, n_cyl = points.shape[0], points.shape[1] - 1, radius_m.shape[0]
     out = np.empty((n_arms, n_links, n_cyl))
-    pl, ql = np.empty(3), np.empty(3)
     for b in range(n_arms):
-        for j in range(n_links):
-            for k in range(n_cyl):
-                _local(T[k], points[b, j], pl)
-                _local(T[k], points[b, j + 1], ql)
-                out[b, j, k] = segment_cylinder(pl, ql, radius[k], half[k])
+        for k in range(n_cyl):
+            for j in range(n_links):
+                out[b, j, k] = segment_cylinder(local_point(points[b, j], R, c, k),
+                                                local_point(points[b, j + 1], R, c, k), radius_m[k], half_m[k])
     return out
 
 
 @njit
-def segment_boxes(p: np.ndarray, q: np.ndarray, half: np.ndarray) -> np.ndarray:
-    """:func:`segment_box` of N segments p-q (N, 3) each against its box ``half`` (N, 3), in the boxes' frames."""
+def segment_box_distances(p: np.ndarray, q: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """(N,) signed distance (m) of the segments p-q (N, 3) to the boxes |x_i| <= half_i (N, 3), each in its
+    box's frame."""
     out = np.empty(p.shape[0])
     for i in range(p.shape[0]):
-        out[i] = segment_box(p[i], q[i], half[i])
+        out[i] = segment_box((p[i, 0], p[i, 1], p[i, 2]), (q[i, 0], q[i, 1], q[i, 2]), half[i])
     return out
 
 
 @njit
-def point_cylinders(x: np.ndarray, radius: np.ndarray, half: np.ndarray) -> np.ndarray:
-    """:func:`point_cylinder` of N points ``x`` (N, 3) each against its cylinder (N,), (N,)."""
-    out = np.empty(x.shape[0])
-    for i in range(x.shape[0]):
-        out[i] = point_cylinder(x[i], radius[i], half[i])
-    return out
-
-
-@njit
-def segment_cylinders(p: np.ndarray, q: np.ndarray, radius: np.ndarray, half: np.ndarray) -> np.ndarray:
-    """:func:`segment_cylinder` of N segments p-q (N, 3) each against its cylinder (N,), (N,)."""
+def segment_cylinder_distances(p: np.ndarray, q: np.ndarray, radius_m: np.ndarray, half_m: np.ndarray) -> np.ndarray:
+    """(N,) least signed distance (m) of the segments p-q (N, 3) to the cylinders (N,) about z, each in its
+    cylinder's frame."""
     out = np.empty(p.shape[0])
     for i in range(p.shape[0]):
-        out[i] = segment_cylinder(p[i], q[i], radius[i], half[i])
+        out[i] = segment_cylinder((p[i, 0], p[i, 1], p[i, 2]), (q[i, 0], q[i, 1], q[i, 2]), radius_m[i], half_m[i])
     return out

@@ -66,6 +66,7 @@ class BaseStrategy(Protocol):
     searches: bool  # whether the base asks for a search at the nodes even without a scene to clear
     connects: bool  # whether its path check follows a path joined from parts (hyperik.planning.connections)
     transfer_attempts: int  # how often a transfer is planned, each against the scene the check before gave
+    transfer_allowance_m: float  # how much more margin each further attempt at a transfer plans with
 
     def node_target(self, index: int, node: Node, previous: NodePlan | None) -> Target: ...
 
@@ -111,6 +112,7 @@ class FixedBase:
     searches = False
     connects = True
     transfer_attempts = 1
+    transfer_allowance_m = 0.0
 
     def __init__(self, scene) -> None:
         self.scene = scene

@@ -26,6 +26,12 @@ class MovedScene:
         """Arm points (B, M+1, 3) or (M+1, 3) in the base frame, in the inertial frame."""
         return to_inertial(self.pose, points)
 
+    @property
+    def seen_from(self):
+        """(the fixed scene, the base's pose (7,)) for the compiled motion check
+        (:class:`hyperik.planning.motion_check.MotionChecker`); None in free space."""
+        return None if self.scene is None else (self.scene, self.pose)
+
     def clearance_batch(self, points: np.ndarray, cap_m: float = np.inf) -> np.ndarray:
         if self.scene is None:
             return np.full(np.asarray(points).shape[0], np.inf)
@@ -80,6 +86,8 @@ class DriftingScene(MovedScene):
         self.arms = np.ascontiguousarray(np.asarray(arms, dtype=float).reshape(len(poses), -1))
         self.arm_norms = np.sum(self.arms**2, axis=1)
         self.poses = np.asarray(poses, dtype=float)
+
+    seen_from = None  # the base moves with the arm: no one pose to check motions from
 
     def _moved(self, points: np.ndarray) -> np.ndarray:
         p = np.asarray(points, dtype=float)

@@ -90,6 +90,9 @@ MAX_PASSES = 8  # settle, time and check the path, again where the check inserte
 LINE_STEP_RAD = 0.1  # the search's estimate of a node's drift: RK4 steps of at most this joint motion
 MAX_LINE_STEPS = 16
 TRANSFER_ATTEMPTS = 4  # plans of a transfer, each against the drift of the one before where that was not clear
+# a transfer is planned against the drift of an estimate (the nodes' poses, the attempt before): where it leaves the
+# estimate the base drifts otherwise; each further attempt plans with this much more margin
+TRANSFER_ALLOWANCE_M = 0.003
 START_TOLERANCE = 2e-9  # the approach ends this near (m, rad) the base's pose the mission was settled from
 MAX_START_ROUNDS = 16
 
@@ -119,6 +122,7 @@ class FloatingBase:
     (``searches``)."""
 
     transfer_attempts = TRANSFER_ATTEMPTS
+    transfer_allowance_m = TRANSFER_ALLOWANCE_M
 
     def __init__(self, mission, scene, start: np.ndarray | None = None) -> None:
         self.scene = scene

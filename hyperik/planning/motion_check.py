@@ -2,9 +2,20 @@
 clearance to the environment and between the arm's own links against the margin, on samples dense enough that
 no joint moves more than :data:`CHECK_STEP_RAD` between two of them.
 
+A motion is checked in one compiled call (:mod:`hyperik.planning.motion_kernel`), which measures only the samples
+that a certificate does not already prove clear: a joint step moves each link by at most a known sum of its
+joints' steps times their lever arms, so a sample whose terms lie far above the margin proves its neighbours
+clear.  The answer is the dense check's, sample for sample (the first blocked sample of a path is the first of
+its dense samples that is not clear); only fewer samples are measured.
+
+The environment seen from a free-floating base at one pose (:class:`hyperik.planning.floating_scene.MovedScene`)
+is checked by the same call, the arm's points moved to the base's pose; one seen from a base that drifts with
+the arm's motion (:class:`~hyperik.planning.floating_scene.DriftingScene`), for which no certificate holds, on
+every dense sample instead, with the same answers by the same rules.
+
 The same check serves the mission's path (:mod:`hyperik.planning.plan`) and the approach and retreat
 (:mod:`hyperik.planning.transfer`), and it is the validity test the sampling planner is given
-(:mod:`hyperik.planning.sampling`).
+(:mod:`hyperik.planning.sampling`): the state test and the motion test of each edge.
 """
 
 from __future__ import annotations
@@ -15,6 +26,14 @@ import numpy as np
 
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain, forward_kinematics
+from hyperik.planning.motion_kernel import (
+    CLEAR,
+    MotionModel,
+    configurations_clear,
+    least_on_samples,
+    motion_clear,
+    walk_motions,
+)
 
 CHECK_STEP_RAD = float(np.radians(0.25))  # the largest joint motion between two samples of a dense check
 _CHUNK = 4096  # configurations measured at once
@@ -48,10 +67,36 @@ def path_samples(waypoints_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD) ->
     return np.concatenate(pieces), np.concatenate(owner)
 
 
+def step_counts(q_a: np.ndarray, q_b: np.ndarray, step_rad: float = CHECK_STEP_RAD) -> np.ndarray:
+    """(S,) the steps of the dense samples of each straight motion q_a[s] -> q_b[s] ((S, n) each), as
+    :func:`segment_samples` takes them."""
+    most = np.max(np.abs(np.asarray(q_b, dtype=float) - np.asarray(q_a, dtype=float)), axis=1, initial=0.0)
+    return np.maximum(1, np.ceil(most / step_rad)).astype(np.int64)
+
+
+def certificate_rates(chain: Chain, radius_m: float, pairs: np.ndarray) -> np.ndarray:
+    """(M + P, n) how fast (m/rad) each clearance term may change per rad of each joint: the M links against a
+    fixed environment, then the link pairs ``pairs`` (P, 2) against each other (see
+    :mod:`hyperik.planning.motion_kernel`)."""
+    n, m, L = chain.dof, chain.n_ujoints, chain.link_length_m
+    ujoint = np.arange(n) // 2
+    link = np.arange(m)[:, None]
+    env = np.where(ujoint[None] <= link, (link + 1 - ujoint[None]) * L + radius_m, 0.0)
+    a, b = pairs[:, :1], pairs[:, 1:]
+    own = np.where((ujoint[None] > a) & (ujoint[None] <= b), (b + 1 - ujoint[None]) * L + radius_m, 0.0)
+    return np.ascontiguousarray(np.vstack([env, own.reshape(-1, n)]))
+
+
 def path_length_rad(waypoints_rad: np.ndarray) -> float:
     """The joint-path length (rad): the sum of the Euclidean norms of the steps between waypoints (W, n)."""
     w = np.asarray(waypoints_rad, dtype=float)
     return float(np.sum(np.linalg.norm(np.diff(w, axis=0), axis=1))) if len(w) > 1 else 0.0
+
+
+def _writable(q: np.ndarray) -> np.ndarray:
+    """q as a writable C-ordered float array of at least two dimensions (a copy): the compiled checks compile
+    for one kind of array."""
+    return np.array(np.atleast_2d(q), dtype=float, order="C")
 
 
 @dataclass(frozen=True)
@@ -67,8 +112,10 @@ class Blocked:
 
 class MotionChecker:
     """The arm of ``chain`` among the obstacles of ``scene`` (a :class:`hyperik.clearance.collision.CollisionScene`,
-    or None for free space), clear where every joint is within its limit and the clearance is at least
-    ``margin_m``.  ``checks`` counts the configurations measured."""
+    another scene that measures arms, or None for free space), clear where every joint is within its limit and
+    the clearance is at least ``margin_m``.  ``checks`` counts the configurations measured.  A scene without the
+    compiled check's ``obstacles``, nor a fixed one seen from one pose (``seen_from``), is checked sample by
+    sample (``sampled``)."""
 
     def __init__(self, chain: Chain, scene, margin_m: float) -> None:
         self.chain = chain
@@ -76,6 +123,31 @@ class MotionChecker:
         self.margin_m = float(margin_m)
         self.checks = 0
         self._limit = chain.joint_limit_rad + 1e-12
+        self._model: MotionModel | None = None
+        self.sampled = scene is not None and not (hasattr(scene, "obstacles") or getattr(scene, "seen_from", None))
+
+    @property
+    def model(self) -> MotionModel:
+        """What the compiled checks take (built on first use; a scene is needed): the obstacles of the scene, or
+        of the fixed scene a moved one sees from its one pose of the base (``seen_from``)."""
+        if self._model is None:
+            from hyperik.clearance.mesh_clearance import point_winding
+            from hyperik.dynamics.poses import pose_matrix
+
+            scene, pose = getattr(self.scene, "seen_from", (self.scene, None))
+            T = np.eye(4) if pose is None else pose_matrix(np.asarray(pose, dtype=float))
+            spec = self.chain.spec
+            pairs = scene.self_pairs(self.chain.n_ujoints)
+            tolerance = scene.lipschitz_tolerance_m
+            winding = np.array([point_winding(m.tree, np.ascontiguousarray(T[:3, 3])) for m in scene.meshes],
+                               dtype=np.int64)
+            self._model = MotionModel(
+                np.cos(spec.alpha), np.sin(spec.alpha), np.ascontiguousarray(spec.a, dtype=float), scene.obstacles,
+                winding, pairs, certificate_rates(self.chain, scene.link_radius_m, pairs), scene.link_radius_m,
+                self.margin_m, 0.0 if tolerance is None else tolerance, tolerance is not None, self._limit,
+                np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]), pose is not None,
+            )
+        return self._model
 
     def clearance(self, q_rad: np.ndarray) -> np.ndarray:
         """(K,) least clearance (m) of the arm at each configuration (K, n); +inf without a scene."""
@@ -91,12 +163,57 @@ class MotionChecker:
 
     def clear(self, q_rad: np.ndarray) -> np.ndarray:
         """(K,) whether each configuration (K, n) is within the limits and clear by the margin."""
-        q = np.atleast_2d(np.asarray(q_rad, dtype=float))
+        q = _writable(q_rad)
         inside = np.max(np.abs(q), axis=1) <= self._limit
-        ok = inside.copy()
-        if np.any(inside):
+        if self.scene is None:
+            return inside
+        if self.sampled:
+            ok = inside.copy()
             ok[inside] = self.clearance(q[inside]) >= self.margin_m
-        return ok
+            return ok
+        self.checks += int(np.count_nonzero(inside))
+        return configurations_clear(self.model, q)
+
+    def motions_clear(self, q_a_rad: np.ndarray, q_b_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD
+                      ) -> np.ndarray:
+        """(S,) whether each straight motion q_a[s] -> q_b[s] ((S, n) or (n,) each) is clear on its dense samples
+        ``step_rad`` apart (both ends included)."""
+        return self.motions_checked(q_a_rad, q_b_rad, step_rad)[0]
+
+    def motions_checked(self, q_a_rad: np.ndarray, q_b_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD
+                        ) -> tuple[np.ndarray, np.ndarray]:
+        """(S,) whether each straight motion (as :meth:`motions_clear`) is clear on its dense samples, and (S,)
+        whether it is clear throughout: every point of the motion, between the samples too, proven clear by
+        the certificate (:mod:`hyperik.planning.motion_kernel`)."""
+        q_a, q_b = _writable(q_a_rad), _writable(q_b_rad)
+        counts = step_counts(q_a, q_b, step_rad)
+        if self.scene is None:  # free space: the joint limits, which a straight motion keeps where its ends do
+            ok = (np.max(np.abs(q_a), axis=1) <= self._limit) & (np.max(np.abs(q_b), axis=1) <= self._limit)
+            return ok, ok.copy()
+        if self.sampled:
+            ok = np.array([bool(np.all(self.clear(segment_samples(a, b, step_rad)))) for a, b in zip(q_a, q_b)])
+            return ok, np.zeros_like(ok)
+        blocked, throughout, measured = walk_motions(self.model, q_a, q_b, counts, False)
+        self.checks += int(measured)
+        return blocked == CLEAR, throughout
+
+    def motion_clear(self, q_a_rad: np.ndarray, q_b_rad: np.ndarray) -> bool:
+        """Whether the straight motion q_a -> q_b, writable float arrays (n,) each, is clear on its dense
+        samples: :meth:`motions_clear` of one motion in one compiled call, for the sampling planner's edges."""
+        if self.scene is None:
+            return bool(np.max(np.abs(q_a_rad)) <= self._limit and np.max(np.abs(q_b_rad)) <= self._limit)
+        if self.sampled:
+            return bool(np.all(self.clear(segment_samples(q_a_rad, q_b_rad))))
+        clear, measured = motion_clear(self.model, q_a_rad, q_b_rad, CHECK_STEP_RAD)
+        self.checks += int(measured)
+        return bool(clear)
+
+    def path_clear(self, waypoints_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD) -> bool:
+        """Whether the piecewise-straight path through ``waypoints_rad`` (W, n) is clear on its dense samples."""
+        w = np.asarray(waypoints_rad, dtype=float)
+        if len(w) == 1:
+            return bool(self.clear(w)[0])
+        return bool(np.all(self.motions_clear(w[:-1], w[1:], step_rad)))
 
     def describe(self, q_rad: np.ndarray) -> str:
         """What keeps one configuration (n,) from being clear, or its clearance if it is."""
@@ -112,14 +229,54 @@ class MotionChecker:
 
     def least_clearance_m(self, waypoints_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD) -> float:
         """The least clearance (m) on the dense samples of the path through ``waypoints_rad`` (W, n)."""
-        return float(self.clearance(path_samples(waypoints_rad, step_rad)[0]).min())
+        return self.least_clearance_on(path_samples(waypoints_rad, step_rad)[0])[0]
+
+    def least_clearance_on(self, q_rad: np.ndarray) -> tuple[float, int]:
+        """The least clearance (m) of the arm over the configurations ``q_rad`` (K, n) (the dense samples of a
+        path, in order) and the first sample where it is reached: what measuring every one with
+        :meth:`clearance` gives, measuring only the samples whose certified lower bound does not exceed the
+        least found (:func:`hyperik.planning.motion_kernel.least_on_samples`).  The value is that sample's
+        :meth:`clearance`.  (Where the least lies inside a cylinder, whose depth the scene measures with fcl
+        and the kernel by the link's axis, the sample may be another one near it.)"""
+        q = _writable(q_rad)
+        if self.scene is None:
+            return float("inf"), 0
+        if self.sampled:
+            values = self.clearance(q)
+            k = int(np.argmin(values))
+            return float(values[k]), k
+        travel = np.zeros_like(q)
+        np.cumsum(np.abs(np.diff(q, axis=0)), axis=0, out=travel[1:])
+        arcs = np.ascontiguousarray(travel @ self.model.rates.T)
+        k, measured = least_on_samples(self.model, q, arcs)
+        self.checks += int(measured)
+        return float(self.clearance(q[k])[0]), int(k)
 
     def first_blocked(self, waypoints_rad: np.ndarray) -> Blocked | None:
-        """The first sample of the path through ``waypoints_rad`` (W, n) that is not clear, or None."""
-        q, segment = path_samples(waypoints_rad)
-        ok = self.clear(q)
-        if np.all(ok):
+        """The first dense sample of the path through ``waypoints_rad`` (W, n) that is not clear, or None."""
+        w = np.asarray(waypoints_rad, dtype=float)
+        if w.ndim != 2 or w.shape[0] < 1:
+            raise InvalidInputError(f"waypoints_rad: expected shape (W, n), got {w.shape}")
+        if self.scene is None or self.sampled or len(w) == 1:
+            q, segment = path_samples(w)
+            ok = self.clear(q)
+            if np.all(ok):
+                return None
+            k = int(np.argmin(ok))
+            return self._blocked(int(segment[k]), q[k])
+        q_a, q_b = _writable(w[:-1]), _writable(w[1:])
+        counts = step_counts(q_a, q_b)
+        blocked, _, measured = walk_motions(self.model, q_a, q_b, counts, True)
+        self.checks += int(measured)
+        hit = np.flatnonzero(blocked >= 0)
+        if not len(hit):
             return None
-        k = int(np.argmin(ok))
-        c = float(self.clearance(q[k])[0]) if np.max(np.abs(q[k])) <= self._limit else float("nan")
-        return Blocked(int(segment[k]), q[k].copy(), c, self.describe(q[k]))
+        i = int(hit[0])
+        k = int(blocked[i])
+        if k == counts[i] and i < len(counts) - 1:  # a piece's end is the next piece's start
+            i, k = i + 1, 0
+        return self._blocked(i, segment_samples(w[i], w[i + 1])[k])
+
+    def _blocked(self, segment: int, q: np.ndarray) -> Blocked:
+        c = float(self.clearance(q)[0]) if np.max(np.abs(q)) <= self._limit else float("nan")
+        return Blocked(segment, q.copy(), c, self.describe(q))

@@ -68,14 +68,15 @@ def _planned(solver: NodeSolver, plan: Plan, phase: str, q_user: np.ndarray, q_n
     """The transfer between the user's configuration and the node's, planned against the base's scene for it,
     timed, and checked where the environment is (:meth:`hyperik.planning.base.BaseStrategy.transfer_checked`,
     which may move the mission to where the transfer leaves the base), at most ``transfer_attempts`` times
-    (each against the scene the check before gave, where both ends are clear in it); the plan and the
-    transfer."""
+    (each against the scene the check before gave, where both ends are clear in it, and planned with the
+    margin widened by a further ``transfer_allowance_m``); the plan and the transfer."""
     scene = solver.base.transfer_scene(phase, plan)
     for attempt in range(solver.base.transfer_attempts):
         checker = solver.checker if scene is solver.scene else MotionChecker(solver.chain, scene, solver.margin_m)
         if attempt and not checker.clear(np.array([q_user, q_node])).all():
             break  # the ends are not clear in the scene the last check gave: the last attempt's failure stands
-        transfer = _transfer(solver, checker, phase, q_user, q_node, sampling)
+        extra_m = attempt * solver.base.transfer_allowance_m  # a wider margin each time the check finds less
+        transfer = _transfer(solver, checker, phase, q_user, q_node, sampling, extra_m)
         if transfer.found:
             transfer = _timed(solver, checker, transfer)
         if not transfer.found:
@@ -115,13 +116,14 @@ def _retimed(solver: NodeSolver, transfer: Transfer, q_node: np.ndarray) -> Tran
 
 
 def _transfer(solver: NodeSolver, checker: MotionChecker, phase: str, q_user: np.ndarray, q_node: np.ndarray,
-              sampling: SamplingSettings) -> Transfer:
+              sampling: SamplingSettings, extra_m: float = 0.0) -> Transfer:
     """The transfer planned with the margin widened and the joint limits narrowed by the planning allowances
-    (so that the timed spline, which cuts the path's corners a little, keeps both), or with the margin and
-    the limits themselves (``checker``) where that fails."""
+    (so that the timed spline, which cuts the path's corners a little, keeps both; the margin by ``extra_m``
+    more, for a base that drifted otherwise than planned before), or with the margin and the limits themselves
+    (``checker``) where that fails."""
     chain = solver.chain
     narrow = Chain(chain.dof, chain.link_length_m, chain.joint_limit_rad - PLANNING_LIMIT_ALLOWANCE_RAD)
-    wide = MotionChecker(narrow, checker.scene, checker.margin_m + PLANNING_ALLOWANCE_M)
+    wide = MotionChecker(narrow, checker.scene, checker.margin_m + PLANNING_ALLOWANCE_M + extra_m)
     if wide.clear(np.array([q_user, q_node])).all():
         transfer = plan_transfer(wide, phase, q_user, q_node, sampling)
         if transfer.found:

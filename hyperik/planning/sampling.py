@@ -10,7 +10,8 @@ therefore runs in a forked child process (:mod:`hyperik.forked`) in which OMPL's
 and seeds it there: the same problem and seed give the same path in any process, as long as the planner finds
 it before its time limit.  The child imports nothing (OMPL is imported here first) and writes nothing, so it
 forks while other Python threads run too (a Dask worker's, a test run's).  Where the process cannot fork (not
-Linux) the call runs here, and its result is the same only in a fresh process.
+Linux) the call runs here, and its result is the same only in a fresh process.  OMPL takes a seed of 0 as 1, so
+hyperik's seed s is OMPL's s + 1: every seed draws its own numbers.
 
 Restarts: RRTConnect's time to a path in a narrow passage is heavy-tailed (on the same problem one seed finds
 it in a second, another not in 30 s), so :func:`connect` spends its time limit on attempts of growing length,
@@ -33,6 +34,9 @@ from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_le
 
 PLANNERS = ("RRTConnect",)
 FIRST_ATTEMPT_CHECKS = 20_000  # configurations the first attempt may check; each further one twice as many
+SHORTEN_ROUNDS = 3  # rounds of shortcuts after the first simplification, at most
+SHORTCUT_ATTEMPTS = 400  # shortcuts tried in a round (a quarter of them in a row without gain end it)
+SHORTEN_GAIN = 0.005  # a round that shortens the path by less than this fraction is the last
 
 
 @dataclass(frozen=True)
@@ -72,6 +76,12 @@ class SampledPath:
     seed: int = 0
 
 
+def _ompl_seed(seed: int) -> int:
+    """OMPL's seed for hyperik's ``seed`` (>= 0): one more, since OMPL takes a seed of 0 as 1 (and seeds 0 and 1
+    would draw the same numbers)."""
+    return int(seed) + 1
+
+
 def _ompl():
     try:
         from ompl import base, geometric, util
@@ -106,6 +116,8 @@ class _Space:
         self.setup.setStateValidityChecker(valid)
         self.info = self.setup.getSpaceInformation()
         self.info.setStateValidityCheckingResolution(CHECK_STEP_RAD / self.space.getMaximumExtent())
+        self._motions = _motion_validator(base, self.info, checker, n)  # kept alive as OMPL holds it
+        self.info.setMotionValidator(self._motions)
 
     def state(self, q: np.ndarray):
         s = self.space.allocState()
@@ -123,27 +135,57 @@ class _Space:
         return np.array([[path.getState(i)[j] for j in range(self.n)] for i in range(path.getStateCount())])
 
 
+def _motion_validator(base, info, checker: MotionChecker, n: int):
+    """An OMPL motion validator that checks a whole edge in one call of ``checker.motion_clear``: its dense
+    samples (no joint moving more than ``CHECK_STEP_RAD`` between two), certified where the clearance allows,
+    both ends included (OMPL's own validator takes the first as valid and samples by the Euclidean norm)."""
+
+    class Motions(base.MotionValidator):
+        def __init__(self) -> None:
+            super().__init__(info)
+            self.a, self.b = np.empty(n), np.empty(n)
+
+        def checkMotion(self, s1, s2) -> bool:
+            a, b = self.a, self.b
+            for j in range(n):
+                a[j], b[j] = s1[j], s2[j]
+            return checker.motion_clear(a, b)
+
+    return Motions()
+
+
 def connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndarray,
-            settings: SamplingSettings) -> SampledPath:
+            settings: SamplingSettings, max_attempts: int | None = None,
+            first_checks: int | None = None) -> SampledPath:
     """A clear joint path from ``q_start_rad`` to ``q_goal_rad`` (n,) rad by ``settings.planner`` within its
-    time limit, by restarts (see the module), not yet simplified; both ends must be clear (the caller checks
+    time limit, by restarts (see the module; at most ``max_attempts`` of them where given, the first checking
+    at most ``first_checks`` configurations, :data:`FIRST_ATTEMPT_CHECKS` unless given), not yet simplified; both ends must be clear (the caller checks
     them).  Runs in a forked child (see the module)."""
+    return start_connect(checker, q_start_rad, q_goal_rad, settings, max_attempts, first_checks).result()
+
+
+def start_connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndarray,
+                  settings: SamplingSettings, max_attempts: int | None = None,
+                  first_checks: int | None = None) -> forked.Job:
+    """:func:`connect` started in its forked child: the job's ``result()`` is its :class:`SampledPath` (the
+    same, whatever this process does meanwhile)."""
     _ompl()  # imported here, not in the child
-    return forked.start(lambda: _connect(checker, q_start_rad, q_goal_rad, settings), with_threads=True).result()
+    return forked.start(lambda: _connect(checker, q_start_rad, q_goal_rad, settings, max_attempts, first_checks),
+                        with_threads=True)
 
 
 def _connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndarray,
-             settings: SamplingSettings) -> SampledPath:
+             settings: SamplingSettings, max_attempts: int | None, first_checks: int | None) -> SampledPath:
     base, _, util = _ompl()
     space = _Space(checker)
     checks0 = checker.checks
     t0 = time.perf_counter()
     deadline = t0 + settings.time_limit_s
-    budget, attempts, seed = FIRST_ATTEMPT_CHECKS, 0, settings.seed
-    while attempts == 0 or time.perf_counter() < deadline:
+    budget, attempts, seed = first_checks or FIRST_ATTEMPT_CHECKS, 0, settings.seed
+    while attempts == 0 or (time.perf_counter() < deadline and (max_attempts is None or attempts < max_attempts)):
         seed = settings.seed + attempts
         attempts += 1
-        util.RNG.setSeed(seed)
+        util.RNG.setSeed(_ompl_seed(seed))
         space.setup.clear()
         space.setup.setStartAndGoalStates(space.state(q_start_rad), space.state(q_goal_rad))
         space.setup.setPlanner(space.geometric.RRTConnect(space.info))
@@ -164,20 +206,37 @@ def _connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.nda
 
 
 def simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> np.ndarray:
-    """OMPL's simplification of the clear path through ``waypoints_rad`` (W, n) (shortcuts, fewer vertices,
-    smoothing; ``PathSimplifier.simplifyMax``), its ends kept exactly; the result is clear by the same test.
-    Runs in a forked child (see the module)."""
+    """OMPL's simplification of the clear path through ``waypoints_rad`` (W, n), its ends kept exactly; the
+    result is clear by the same test.  ``PathSimplifier.simplifyMax`` (shortcuts, fewer vertices, smoothing),
+    then rounds of further shortcuts (:data:`SHORTCUT_ATTEMPTS` partial shortcuts and vertex reductions, and
+    ``simplifyMax`` again) while a round shortens the path by more than :data:`SHORTEN_GAIN` of its length, at
+    most :data:`SHORTEN_ROUNDS`: one ``simplifyMax`` leaves a sampled path far from the shortest its shortcuts
+    can reach (on the truss mission's approach, 4.35 rad where a round more gives 3.91).  Runs in a forked child
+    (see the module)."""
+    return start_simplify(checker, waypoints_rad, seed).result()
+
+
+def start_simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> forked.Job:
+    """:func:`simplify` started in its forked child: the job's ``result()`` is the simplified path."""
     _ompl()  # imported here, not in the child
-    return forked.start(lambda: _simplify(checker, waypoints_rad, seed), with_threads=True).result()
+    return forked.start(lambda: _simplify(checker, waypoints_rad, seed), with_threads=True)
 
 
 def _simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> np.ndarray:
     _, _, util = _ompl()
     space = _Space(checker)
-    util.RNG.setSeed(int(seed))
+    util.RNG.setSeed(_ompl_seed(seed))
     space.info.setup()
     path = space.path(np.asarray(waypoints_rad, dtype=float))
-    space.geometric.PathSimplifier(space.info).simplifyMax(path)
+    simplifier = space.geometric.PathSimplifier(space.info)
+    simplifier.simplifyMax(path)
+    for _ in range(SHORTEN_ROUNDS):
+        before = path.length()
+        simplifier.partialShortcutPath(path, SHORTCUT_ATTEMPTS, SHORTCUT_ATTEMPTS // 4)
+        simplifier.reduceVertices(path, SHORTCUT_ATTEMPTS, SHORTCUT_ATTEMPTS // 4)
+        simplifier.simplifyMax(path)
+        if path.length() > before * (1.0 - SHORTEN_GAIN):
+            break
     out = space.waypoints(path)
     out[0], out[-1] = waypoints_rad[0], waypoints_rad[-1]
     return out

@@ -1,17 +1,22 @@
 """The approach and the retreat: a clear joint path between a configuration the user gives (the stowed arm)
 and the mission's first or last node, then its timing.
 
-A transfer is planned from the outside configuration to the node (a retreat is the reverse of that), by the
-first of these that finds a clear path on the dense check (:mod:`hyperik.planning.motion_check`):
+A transfer is planned from the outside configuration to the node (a retreat is the reverse of that), clear on
+the dense check (:mod:`hyperik.planning.motion_check`):
 
-1. ``direct``: the straight joint motion;
+1. ``direct``: the straight joint motion, where it is clear; otherwise
 2. ``guided``: the arm led out of the structure along its own body and on to the outside configuration by
-   resolved-rate steps that hold the clearance (:mod:`hyperik.planning.retreat`), deterministic;
+   resolved-rate steps that hold the clearance (:mod:`hyperik.planning.retreat`), deterministic; and
 3. ``RRTConnect``: OMPL's planner in joint space (:mod:`hyperik.planning.sampling`), seeded, from the outside
-   configuration towards the node.
+   configuration towards the node: one short attempt (:data:`SECOND_WAY_CHECKS`) while the guided retreat
+   is led out; where that does not get out, attempts until the time limit (the short one was their first)
+   and then one short attempt more with the next seed.
 
-The path found is shortened by OMPL's simplification (shortcuts, fewer vertices) where that keeps it clear and
-makes it shorter, subdivided so that the timing's spline through its vertices stays near the straight pieces,
+Each path found is shortened by OMPL's simplification (shortcuts, fewer vertices) where that keeps it clear and
+makes it shorter (all at once), and the shortest is kept (the guided one where they are as long).  The sampling
+work runs in forked child processes (:mod:`hyperik.planning.sampling`), beside the guided retreat: the answer
+is the same as one after the other.  The kept path is
+subdivided so that the timing's spline through its vertices stays near the straight pieces,
 and timed by toppra under the mission's joint limits (:func:`hyperik.planning.timing.time_parameterize`); the
 timed curve is checked densely again and subdivided further where the spline leaves the clear path.
 """
@@ -19,14 +24,14 @@ timed curve is checked densely again and subdivided further where the spline lea
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from hyperik.errors import SolverError
 from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad, segment_samples
 from hyperik.planning.retreat import retreat_path
-from hyperik.planning.sampling import SamplingSettings, connect, simplify
+from hyperik.planning.sampling import SamplingSettings, connect, simplify, start_connect, start_simplify
 from hyperik.planning.timing import TimingError, TimingOptions, time_parameterize
 from hyperik.planning.trajectory import TimedTrajectory, evaluate
 
@@ -36,6 +41,9 @@ MAX_TIMING_ROUNDS = 4  # subdivisions of the vertices where the timed curve leav
 TIMING_OPTIONS = TimingOptions(gridpoints_per_segment=10)  # the vertices are close: fewer gridpoints each
 PLANNING_ALLOWANCE_M = 0.002  # planned with the margin this much larger, the timed path may cut its corners
 PLANNING_LIMIT_ALLOWANCE_RAD = float(np.radians(0.5))  # and the joint limits this much narrower
+# configurations the sampling planner may check for a second way where the guided retreat found one: on the
+# generated approaches of benchmarks/approach.py its single attempt needs a median of about 4,000
+SECOND_WAY_CHECKS = 5_000
 
 
 @dataclass(frozen=True)
@@ -87,26 +95,43 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
     if blocked is None:
         path, planner, raw = straight, "direct", path_length_rad(straight)
     else:
-        found = _guided(checker, q_in, q_out)
-        planner = "guided"
-        if found is None:
-            # from the outside in: on the benchmark's generated problems RRTConnect found paths from the outside
-            # configuration to the node where it found none the other way in 30 s (benchmarks/README.md)
-            sampled = connect(checker, q_out, q_in, sampling)
-            planner = sampling.planner
+        # from the outside in: on the benchmark's generated problems RRTConnect found paths from the outside
+        # configuration to the node where it found none the other way in 30 s (benchmarks/README.md).  One short
+        # attempt runs (in its own process) while the guided retreat is led out: a second way that may be
+        # shorter, or the first of the restarts where the guided retreat does not get out
+        short_job = start_connect(checker, q_out, q_in, sampling, max_attempts=1, first_checks=SECOND_WAY_CHECKS)
+        guided = _guided(checker, q_in, q_out)
+        sampled = short_job.result()
+        found = [] if guided is None else [("guided", guided, seed)]  # (planner, path from the node out, seed)
+        if guided is None:
+            # the restarts' first attempt is the short one, only longer: where that found a way it is the same
+            sampled = sampled if sampled.found else connect(checker, q_out, q_in, sampling)
             if not sampled.found:
                 return Transfer(
-                    phase, False, np.zeros((0, q_out.size)), planner, sampling.seed, time.perf_counter() - t0,
-                    float("nan"), float("nan"),
+                    phase, False, np.zeros((0, q_out.size)), sampling.planner, sampling.seed,
+                    time.perf_counter() - t0, float("nan"), float("nan"),
                     f"the straight joint motion is blocked ({blocked.why}), the guided retreat does not get "
-                    f"out, and {planner} found no clear path in {sampling.time_limit_s:g} s (seed "
+                    f"out, and {sampling.planner} found no clear path in {sampling.time_limit_s:g} s (seed "
                     f"{sampling.seed}{_more(sampled.attempts, sampled.seed)}, {sampled.checks} configurations "
                     "checked)",
                     blocked_q_rad=blocked.q_rad,
                 )
-            found, seed = sampled.waypoints_rad[::-1].copy(), sampled.seed  # node first, as the others
-        raw = path_length_rad(found)
-        path = _shortened(checker, found, seed)
+            # a way found late by restarts tends to be long: one short attempt more, with the next seed
+            again = connect(checker, q_out, q_in, replace(sampling, seed=sampled.seed + 1), max_attempts=1,
+                            first_checks=SECOND_WAY_CHECKS)
+            found.append((sampling.planner, sampled.waypoints_rad[::-1].copy(), sampled.seed))  # node first
+            sampled = again
+        if sampled.found:
+            found.append((sampling.planner, sampled.waypoints_rad[::-1].copy(), sampled.seed))
+        # every way shortened, at once (each in its own process); the shortest kept, the first where as long
+        jobs = [start_simplify(checker, raw_path, s) for _, raw_path, s in found]
+        best = None
+        for (name, raw_path, s), job in zip(found, jobs):
+            short = _kept(checker, raw_path, job.result())
+            if best is None or path_length_rad(short) < path_length_rad(best[2]):
+                best = (name, raw_path, short, s)
+        planner, raw_path, path, seed = best
+        raw = path_length_rad(raw_path)
     if phase == "approach":
         path = path[::-1].copy()
     return Transfer(phase, True, path, planner, seed, time.perf_counter() - t0, raw, path_length_rad(path))
@@ -132,7 +157,12 @@ def _guided(checker: MotionChecker, q_node: np.ndarray, q_outside: np.ndarray) -
 
 def _shortened(checker: MotionChecker, waypoints: np.ndarray, seed: int) -> np.ndarray:
     """OMPL's simplification of a clear path where it is clear on the dense check and shorter, else the path."""
-    short = simplify(checker, waypoints, seed)
+    return _kept(checker, waypoints, simplify(checker, waypoints, seed))
+
+
+def _kept(checker: MotionChecker, waypoints: np.ndarray, short: np.ndarray) -> np.ndarray:
+    """``short`` (a simplification of the clear path ``waypoints``) where it is clear on the dense check and
+    shorter, else the path."""
     if path_length_rad(short) < path_length_rad(waypoints) and checker.first_blocked(short) is None:
         return short
     return waypoints
