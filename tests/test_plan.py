@@ -137,6 +137,27 @@ def test_failed_plan_never_touches_an_earlier_result(tmp_path, capsys):
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out")]  # no temporary folders left
 
 
+def test_a_node_inside_a_strut_fails_in_one_short_line_numbered_by_mission_nodes(tmp_path):
+    """Issue 22: a node inside a strut made the plan fail with some 1,900 characters numbered by the inserted
+    nodes; now one line of at most 200, in the mission's numbering, with what to try, and the whole account
+    in failure.txt and summary.json."""
+    import yaml
+
+    data = yaml.safe_load((MISSIONS / "truss_20dof.yaml").read_text())
+    data["trajectory"]["nodes"][1]["position_m"] = [0.85, -0.1, 0.1]  # inside the bay's corner post
+    plan = plan_mission(load_mission_dict(data, str(tmp_path / "m.yaml")), seed_retries=0)
+    assert not plan.success and plan.failed_node is None
+    line = plan.reason
+    assert len(line) <= 200 and "\n" not in line, line
+    assert line.startswith("the path between mission nodes ") and " mm into truss strut " in line, line
+    assert "; try: move mission node " in line and "plan node" not in line
+    assert sum(n.inserted for n in plan.nodes) > 10  # the inserted nodes the old line counted in
+    out = write_plan(plan, tmp_path / "out", "x: 1\n", with_report=False)
+    text = (out / "failure.txt").read_text()
+    assert text.startswith(line + "\n\nthe path could not be made good") and text.count("(plan nodes ") > 10
+    assert json.loads((out / "summary.json").read_text())["failure_details"] == plan.details
+
+
 def test_validate_and_invalid_mission_exit_codes(tmp_path, capsys):
     assert main(["validate", str(MISSIONS / "truss_20dof.yaml")]) == 0
     assert "valid" in capsys.readouterr().out

@@ -78,4 +78,4 @@ def test_a_plan_that_fails_at_a_node_says_what_to_try(tmp_path, capsys):
     bad.write_text((MISSIONS / "circle_12dof.yaml").read_text().replace("joint_limit_deg: 90", "joint_limit_deg: 20"))
     assert main(["plan", str(bad), "--out", str(tmp_path / "out"), "--quiet"]) == 1
     err = capsys.readouterr().err
-    assert "hyperik: plan failed: node 0: joint limit: " in err and "; try: allow a larger joint limit" in err
+    assert "hyperik: plan failed: mission node 0: joint limit: " in err and "; try: allow a larger joint limit" in err

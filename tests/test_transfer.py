@@ -101,9 +101,12 @@ def test_a_blocked_approach_exits_1_naming_it_and_keeps_an_earlier_result(tmp_pa
     path = write_mission(tmp_path, truss_dict(transfer_time_limit_s=0.001))
     assert main(["plan", str(path), "--out", str(out), "--no-report"]) == 1
     err = capsys.readouterr().err
-    assert "approach between trajectory.start and the first node" in err
-    assert "the straight joint motion is blocked (link" in err and "against truss strut" in err
-    assert "RRTConnect found no clear path in 0.001 s (seed 0" in err
+    line = err.splitlines()[0].removeprefix("hyperik: plan failed: ")
+    assert len(line) <= 200 and line.startswith("the approach between trajectory.start and mission node 0: ")
+    assert "the straight joint motion is blocked (link" in line and "against truss strut" in line
+    assert line.endswith("; try: a longer trajectory.transfer_time_limit_s")
+    whole = (tmp_path / "o.failed" / "failure.txt").read_text()
+    assert whole.startswith(line) and "RRTConnect found no clear path in 0.001 s (seed 0" in whole
     assert (out / "keep.txt").read_text() == "earlier"
     summary = json.loads((tmp_path / "o.failed" / "summary.json").read_text())
     assert summary["approach"]["found"] is False and len(summary["approach"]["blocked_joints_deg"]) == 20

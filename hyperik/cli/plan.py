@@ -80,7 +80,7 @@ def plan(
                 )
     if not result.success:
         typer.echo(f"hyperik: plan failed: {result.reason}", err=True)
-        typer.echo(f"hyperik: diagnostics in {written}", err=True)
+        typer.echo(f"hyperik: diagnostics in {written} (the whole account in failure.txt)", err=True)
         raise typer.Exit(1)
     if not quiet:
         typer.echo(summary_line(result, writing_s, with_report=not no_report))

@@ -51,6 +51,7 @@ from hyperik.dynamics.poses import (
 from hyperik.kinematics.chain import forward_kinematics
 from hyperik.kinematics.parameters import Target
 from hyperik.kinematics.solver import solve, solve_with
+from hyperik.planning.failure import node_name
 from hyperik.planning.floating_motion import FloatingMotion
 from hyperik.planning.joint_path import joint_path
 from hyperik.planning.trajectory import TimedTrajectory, path_of
@@ -354,7 +355,7 @@ class FloatingBase:
             if failure is not None:
                 return nodes, used, failure
         why = (f"inertial targets: after {MAX_SETTLE_ROUNDS} rounds of re-targeting in the drifted base frame the "
-               f"tool still misses node {worst} by {position[worst]:.3g} m, {direction[worst]:.3g} rad")
+               f"tool still misses {node_name(nodes, worst)} by {position[worst]:.3g} m, {direction[worst]:.3g} rad")
         return nodes, MAX_SETTLE_ROUNDS, (why, worst)
 
     def _inertial_target(self, pose: np.ndarray, target: Target) -> Target:
@@ -388,7 +389,7 @@ class FloatingBase:
             target = self._in_base(pose, self.targets[node.t_s])
             result = solve_with(self.chain, target, node.params, q_reference=node.result.q_rad)
             if not result.success:
-                return nodes, (f"node {i}: re-targeted into the drifted base frame: {result.reason}", i)
+                return nodes, (f"{node_name(nodes, i)}: re-targeted into the drifted base frame: {result.reason}", i)
             out.append(replace(node, target=target, result=result))
         return out, None
 

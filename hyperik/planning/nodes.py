@@ -18,6 +18,7 @@ from hyperik.kinematics.parameters import Target
 from hyperik.kinematics.solver import solve, warm_parameters
 from hyperik.mission import Mission, MissionError
 from hyperik.planning.base import base_strategy
+from hyperik.planning.failure import Failure, inserted_failure, path_failure
 from hyperik.planning.motion_check import MotionChecker
 from hyperik.planning.path_geometry import Circle, circle_through
 from hyperik.planning.result import NodePlan
@@ -136,19 +137,20 @@ class NodeSolver:
         solve_node(chain, target, self.scene, self.mission.ik,
                    replace(self.search, max_evaluations=KERNEL_LOAD_EVALUATIONS))
 
-    def insert_nodes(self, nodes: list[NodePlan], bad_segments: dict[int, str]) -> tuple[int, str] | None:
+    def insert_nodes(self, nodes: list[NodePlan], bad_segments: dict) -> tuple[int, Failure] | None:
         """Insert a node in the middle of every bad segment of ``nodes`` (in place; segment i runs from node i to
-        node i + 1, ``bad_segments`` says why each is bad).  Returns (node, reason) on failure."""
+        node i + 1, ``bad_segments`` says why each is bad: a :class:`hyperik.planning.path_check.BadSegment`).
+        Returns (node, failure) on failure."""
         for i in sorted(bad_segments, reverse=True):
             left, right = nodes[i], nodes[i + 1]
             inserted_here = sum(1 for n in nodes if n.inserted)
             if inserted_here > MAX_INSERTED_PER_SEGMENT * (len(self.mission.nodes) - 1):
-                return i, f"too many nodes inserted; still {bad_segments[i]} between nodes {i} and {i + 1}"
+                pending = {k: why for k, why in bad_segments.items() if k <= i}  # (their numbers still hold)
+                return i, path_failure(nodes, pending, f", {inserted_here} in all, too many")
             t = 0.5 * (left.t_s + right.t_s)
             planned = self.solve_between(t, self.base.inserted_target(left, right, t, self.circle), left, right)
             if not planned.result.success:
-                return i, (f"an intermediate node between nodes {i} and {i + 1} ({bad_segments[i]}): "
-                           f"{planned.result.reason}")
+                return i, inserted_failure(nodes, i, bad_segments[i], planned.result.reason)
             nodes.insert(i + 1, planned)
         return None
 

@@ -72,7 +72,7 @@ def summary(plan: Plan) -> dict:
         "approach": _transfer(plan.approach),
         "retreat": _transfer(plan.retreat),
         "version": __version__,
-    } | plan.base.summary_block(m)
+    } | _failure(plan) | plan.base.summary_block(m)
 
 
 def _phases(plan: Plan) -> list[dict]:
@@ -199,6 +199,11 @@ def _cell(x: float, keep_inf: bool = False) -> str:
     return repr(x)
 
 
+def _failure(plan: Plan) -> dict:
+    """A failed plan's whole account beside its one-line ``reason`` (summary.json)."""
+    return {} if plan.success else {"failure_details": plan.details or plan.reason}
+
+
 def write_plan(plan: Plan, out_dir: Path, mission_text: str, with_report: bool = True,
                animation: bool = True) -> Path:
     """Write ``plan`` into ``out_dir`` (success) or ``<out_dir>.failed`` (failure), whole or not at all, with
@@ -223,7 +228,8 @@ def write_plan(plan: Plan, out_dir: Path, mission_text: str, with_report: bool =
             if mesh is not None:
                 mesh.export(tmp / "scene.stl", file_type="stl")
         if not plan.success:
-            (tmp / "failure.txt").write_text(f"{plan.reason}\n", encoding="utf-8")
+            whole = f"\n\n{plan.details}" if plan.details and plan.details != plan.reason else ""
+            (tmp / "failure.txt").write_text(f"{plan.reason}{whole}\n", encoding="utf-8")
         report_s = report_cpu_s = None
         if with_report and plan.success:
             # The report's time holds its imports (matplotlib, Pillow): a plan without one skips them.

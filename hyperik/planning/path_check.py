@@ -9,12 +9,39 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hyperik.clearance.collision import ClearanceReport
 from hyperik.kinematics.chain import forward_kinematics
+from hyperik.planning.failure import CLEARANCE, DEVIATION, JOINT_LIMIT
 from hyperik.planning.motion_check import CHECK_STEP_RAD
 from hyperik.planning.nodes import NodeSolver
 from hyperik.planning.path_geometry import distance_to_arc, distance_to_segment
 from hyperik.planning.result import NodePlan
 from hyperik.planning.trajectory import TimedTrajectory, evaluate
+
+
+@dataclass(frozen=True)
+class BadSegment:
+    """Why a segment of a timed path is bad: its ``kind`` (:data:`hyperik.planning.failure.DEVIATION`,
+    ``JOINT_LIMIT`` or ``CLEARANCE``), what was ``measured`` there against what is ``allowed`` (the tool's
+    largest deviation from its path and the most allowed, m; the largest joint angle and the limit, rad; the
+    least clearance and the margin, m), where (``t_s``, s on the trajectory), and for a clearance the link and
+    what it meets (``near``), for a joint limit the joint (``joint``, 1-based)."""
+
+    kind: str
+    measured: float
+    allowed: float
+    t_s: float
+    near: ClearanceReport | None = None
+    joint: int | None = None
+
+    def __str__(self) -> str:
+        if self.kind == DEVIATION:
+            return f"the tool leaves its path by {1e3 * self.measured:.2f} mm > {1e3 * self.allowed:.2f} mm"
+        if self.kind == JOINT_LIMIT:
+            return (f"joint {self.joint} overshoots its limit between the nodes ({np.degrees(self.measured):.3f} "
+                    f"deg at t = {self.t_s:.3f} s)")
+        return (f"clearance {1e3 * self.measured:.2f} mm < margin {1e3 * self.allowed:.2f} mm at t = {self.t_s:.3f} s "
+                f"({self.near})")
 
 
 @dataclass(frozen=True)
@@ -30,10 +57,7 @@ class PathCheck:
     max_deviation_m: float
     min_clearance_m: float
     worst: str | None
-    bad_segments: dict[int, str]
-
-    def describe(self) -> str:
-        return "; ".join(f"between nodes {i} and {i + 1}: {why}" for i, why in sorted(self.bad_segments.items()))
+    bad_segments: dict[int, BadSegment]
 
 
 def check_path(solver: NodeSolver, nodes: list[NodePlan], traj: TimedTrajectory) -> PathCheck:
@@ -57,7 +81,7 @@ def check_path(solver: NodeSolver, nodes: list[NodePlan], traj: TimedTrajectory)
     pts_all = np.concatenate([rows.p_base_points, mid.p_base_points])[order]
     node_t = traj.t_s[traj.node_rows]
     seg = np.clip(np.searchsorted(node_t, t_all, side="right") - 1, 0, len(nodes) - 2)
-    bad: dict[int, str] = {}
+    bad: dict[int, BadSegment] = {}
     ends = np.array([n.target.p_base_tip for n in nodes])
     pts_all, p_all, ends = solver.base.samples_in_environment(traj, nodes, t_all, pts_all, p_all, ends)
     # Deviation of the tool from the Cartesian path between nodes.
@@ -72,11 +96,15 @@ def check_path(solver: NodeSolver, nodes: list[NodePlan], traj: TimedTrajectory)
     limit_dev = solver.mission.max_path_deviation_m
     if limit_dev is not None:
         for i in np.unique(seg[dev > limit_dev]):
-            bad[int(i)] = f"the tool leaves its path by {1e3 * dev[seg == i].max():.2f} mm > {1e3 * limit_dev:.2f} mm"
+            k = int(np.argmax(np.where(seg == i, dev, -np.inf)))
+            bad[int(i)] = BadSegment(DEVIATION, float(dev[k]), limit_dev, float(t_all[k]))
     # Joint limits between the nodes (the spline can overshoot).
-    over = np.max(np.abs(q_all), axis=1) > chain.joint_limit_rad + 1e-12
+    angle = np.abs(q_all)
+    over = np.max(angle, axis=1) > chain.joint_limit_rad + 1e-12
     for i in np.unique(seg[over]):
-        bad.setdefault(int(i), "a joint overshoots its limit between the nodes")
+        k, j = np.unravel_index(np.argmax(np.where((seg == i)[:, None], angle, -np.inf)), angle.shape)
+        bad.setdefault(int(i), BadSegment(JOINT_LIMIT, float(angle[k, j]), chain.joint_limit_rad, float(t_all[k]),
+                                          joint=int(j) + 1))
     clearance_rows = np.full(traj.t_s.size, np.inf)
     min_clear = float("inf")
     worst = None
@@ -89,10 +117,7 @@ def check_path(solver: NodeSolver, nodes: list[NodePlan], traj: TimedTrajectory)
         low = clear_all < solver.margin_m
         for i in np.unique(seg[low]):
             k = int(np.argmin(np.where(seg == i, clear_all, np.inf)))
-            bad.setdefault(
-                int(i),
-                f"clearance {1e3 * clear_all[k]:.2f} mm < margin {1e3 * solver.margin_m:.2f} mm at t = {t_all[k]:.3f} s "
-                f"({solver.scene.worst(pts_all[k])})",
-            )
+            bad.setdefault(int(i), BadSegment(CLEARANCE, float(clear_all[k]), solver.margin_m, float(t_all[k]),
+                                              near=solver.scene.worst(pts_all[k])))
     return PathCheck(rows.p_base_tip, rows.k_base_tip, clearance_rows, float(dev.max(initial=0.0)), min_clear,
                       worst, bad)

@@ -11,6 +11,7 @@ import numpy as np
 
 from hyperik.jit import work_clock
 from hyperik.kinematics.chain import Chain, forward_kinematics
+from hyperik.planning.failure import node_name, transfer_failure
 from hyperik.planning.motion_check import MotionChecker
 from hyperik.planning.nodes import NodeSolver
 from hyperik.planning.result import MISSION, Plan
@@ -48,11 +49,10 @@ def with_transfers(solver: NodeSolver, plan: Plan, report: Progress) -> Plan:
         done[phase] = transfer
         if not transfer.found:
             where = "trajectory.start" if phase == "approach" else "trajectory.end"
-            node_name = "the first node" if phase == "approach" else "the last node"
-            return replace(
-                plan, success=False, reason=f"{phase} between {where} and {node_name}: {transfer.reason}",
-                stage_times_s=stages, **{phase: transfer},
-            )
+            failure = transfer_failure(phase, where, node_name(list(plan.nodes), 0 if phase == "approach" else -1),
+                                       transfer.reason)
+            return replace(plan, success=False, reason=failure.line, details=failure.details, stage_times_s=stages,
+                           **{phase: transfer})
         report(phase, 1, 1)
     return _joined(solver, plan, done, stages)
 

@@ -29,6 +29,7 @@ import numpy as np
 
 from hyperik.jit import compile_time_s, work_clock
 from hyperik.mission import Mission
+from hyperik.planning.failure import Failure, node_failure, path_failure
 from hyperik.planning.nodes import NodeSolver, check_configurations, node_stages
 from hyperik.planning.path_check import PathCheck, check_path
 from hyperik.planning.phases import with_transfers
@@ -101,11 +102,11 @@ def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | N
         nodes.append(planned)
         if not planned.result.success:
             stages.update(node_stages(work_clock() - t0, nodes))
-            return _failed(mission, nodes, f"node {i}: {planned.result.reason}", len(nodes) - 1, stages)
+            return _failed(mission, nodes, node_failure(nodes, i, planned.result.reason), len(nodes) - 1, stages)
     report("nodes", len(mission.nodes), len(mission.nodes))
     stages.update(node_stages(work_clock() - t0, nodes))
     return solver.base.settled_plan(nodes, solver.search, lambda nodes: _path(solver, nodes, stages, report),
-                                    lambda nodes, reason, i: _failed(mission, nodes, reason, i, stages))
+                                    lambda nodes, reason, i: _failed(mission, nodes, Failure.of(reason), i, stages))
 
 
 def _path(solver: NodeSolver, nodes: list[NodePlan], stages: dict[str, float], report: Progress) -> Plan:
@@ -119,7 +120,7 @@ def _path(solver: NodeSolver, nodes: list[NodePlan], stages: dict[str, float], r
             traj = _time(mission, nodes)
         except TimingError as exc:
             stages["timing_s"] += work_clock() - t1
-            return _failed(mission, nodes, f"timing: {exc}", None, stages)
+            return _failed(mission, nodes, Failure.of(f"timing: {exc}"), None, stages)
         stages["timing_s"] += work_clock() - t1
         t1 = work_clock()
         check = check_path(solver, nodes, traj)
@@ -139,7 +140,8 @@ def _path(solver: NodeSolver, nodes: list[NodePlan], stages: dict[str, float], r
         stages["refine_s"] += work_clock() - t1
         if failure is not None:
             return _failed(mission, nodes, failure[1], failure[0], stages, traj, check)
-    return _failed(mission, nodes, "the path could not be made good: " + check.describe(), None, stages, traj, check)
+    failure = path_failure(nodes, check.bad_segments, f" in {MAX_REFINEMENT_ROUNDS} rounds")
+    return _failed(mission, nodes, failure, None, stages, traj, check)
 
 
 def _time(mission: Mission, nodes: list[NodePlan]) -> TimedTrajectory:
@@ -157,7 +159,7 @@ def _time(mission: Mission, nodes: list[NodePlan]) -> TimedTrajectory:
 def _failed(
     mission: Mission,
     nodes: list[NodePlan],
-    reason: str,
+    failure: Failure,
     failed_node: int | None,
     stages: dict[str, float],
     traj: TimedTrajectory | None = None,
@@ -168,9 +170,9 @@ def _failed(
         mission, tuple(nodes), traj,
         check.p_tip if check else empty, check.k_tip if check else empty,
         check.clearance_rows if check else np.zeros(0),
-        False, reason, failed_node,
+        False, failure.line, failed_node,
         max_path_deviation_m=check.max_deviation_m if check else float("nan"),
         min_clearance_dense_m=check.min_clearance_m if check else float("nan"),
         worst=check.worst if check else None,
-        stage_times_s=stages,
+        stage_times_s=stages, details=failure.details,
     )

@@ -46,9 +46,11 @@ class NodePlan:
 class Plan:
     """A planned mission.  ``trajectory`` is None when the plan failed before timing.  ``p_base_tip``,
     ``k_base_tip`` (K, 3) and ``clearance_m`` (K,) belong to the trajectory's rows.  ``reason`` says why a
-    failed plan failed; ``failed_node`` is the plan node index where the failure sits, if any.  ``meshes``: what
-    each mesh file of the environment holds (:meth:`hyperik.clearance.meshes.MeshModel.record`: its triangles,
-    whether it is closed, warnings).  ``approach`` and ``retreat`` are the planned transfers (None where the
+    failed plan failed, in one line (numbered by the mission's nodes, with what to try), ``details`` the whole
+    account (:mod:`hyperik.planning.failure`); ``failed_node`` is the plan node index where the failure sits,
+    if any.  ``meshes``: what each mesh file of the environment holds
+    (:meth:`hyperik.clearance.meshes.MeshModel.record`: its triangles, whether it is closed, warnings).
+    ``approach`` and ``retreat`` are the planned transfers (None where the
     mission gives no start or end); ``phases`` names the trajectory's parts and ``row_phase`` (K,) says for
     each row the index of its part in ``phases``; ``base`` is the base's motion along the rows and what it
     adds to the files (:class:`hyperik.planning.base.BaseMotion`).
@@ -80,6 +82,7 @@ class Plan:
     base: BaseMotion = field(default_factory=FixedBaseMotion)  # the base's motion along the rows
     planning_s: float = 0.0
     compile_s: float = 0.0
+    details: str | None = None
 
     @property
     def solve_time_s(self) -> float:
