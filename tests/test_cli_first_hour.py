@@ -264,4 +264,4 @@ def test_git_ignores_what_a_run_adds_to_results():
     proc = subprocess.run(["git", "check-ignore", *added], cwd=ROOT, capture_output=True, text=True, check=False)
     assert proc.stdout.split() == added
     sweep_file = (MISSIONS / "sweep_truss.yaml").read_text()
-    assert re.search(r"^out: results/sweeps/", sweep_file, re.MULTILINE)
+    assert not re.search(r"^out:", sweep_file, re.MULTILINE)  # so it goes to results/sweeps/sweep_truss

@@ -390,3 +390,40 @@ def test_a_plan_loads_its_kernels_before_timing_its_first_node(monkeypatch):
     plan = plan_mission(load_mission(CIRCLE))
     assert plan.success and calls[0] == "kernels" and calls[1:] == ["node"] * len(plan.nodes)
     assert plan.stage_times_s["kernels_s"] > 0 and plan.compile_s >= 0
+
+
+def _readme_sweeps() -> list[list[str]]:
+    """The sweep commands of the README's "Sweeps" section, as arguments after ``hyperik``."""
+    import shlex
+
+    section = (ROOT / "README.md").read_text(encoding="utf-8").split("\n## Sweeps\n", 1)[1].split("\n## ", 1)[0]
+    return [shlex.split(line.split("#", 1)[0])[1:] for line in section.splitlines()
+            if line.startswith("    hyperik sweep ")]
+
+
+def test_each_example_sweep_of_the_readme_has_its_own_default_folder(tmp_path, monkeypatch):
+    """Issue 22: run one after the other as the README shows, the second sweep was refused ("holds another
+    sweep"), both defaulting to results/sweeps/truss-inspection-20dof."""
+    import hyperik.sweep.run as run_module
+
+    commands = _readme_sweeps()
+    assert len(commands) == 3
+    folders = []
+
+    def ran(sweep, dest, **options):  # the folder the command chose, without planning its cases
+        folders.append(dest)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(run_module, "run_sweep", ran)
+    monkeypatch.chdir(ROOT)
+    for args in commands:
+        assert main([a for a in args if not a.startswith("tcp://") and a != "--scheduler"]) == 130
+    assert folders == [Path("results/sweeps/truss-inspection-20dof_link_radius_m"),
+                       Path("results/sweeps/sweep_truss"), Path("results/sweeps/circle-12dof_rho_default")]
+    # a sweep file's own out: key, and --out, still choose
+    sweep_file = tmp_path / "s.yaml"
+    sweep_file.write_text(f"mission: {TRUSS}\nsweep:\n  ik.rho_default: [1.6, 1.7]\nout: elsewhere\n")
+    assert load_sweep(sweep_file).out_dir == Path("elsewhere")
+    assert load_sweep(sweep_file, ["seed=0,1"]).default_out_dir == Path("results/sweeps/s_seed")
+    assert load_sweep(TRUSS, ["trajectory.nodes[2].position_m=[0.6,0.3,0.1]", "ik.rho=[1.6,1.6,1.6]"]
+                      ).default_out_dir == Path("results/sweeps/truss-inspection-20dof_nodes2.position_m_rho")

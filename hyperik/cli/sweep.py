@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import re
 import sys
 from pathlib import Path
 
@@ -21,7 +20,7 @@ SET_HELP = (
 def sweep_cmd(
     source: Path = typer.Argument(..., help="A mission file (then give --set) or a sweep file (YAML)."),
     sets: list[str] | None = typer.Option(None, "--set", help=SET_HELP),
-    out: Path | None = typer.Option(None, "--out", help="Sweep folder (default results/sweeps/<mission>)."),
+    out: Path | None = typer.Option(None, "--out", help="Sweep folder (default results/sweeps/<sweep file name>, or <mission>_<keys> for --set)."),
     workers: int | None = typer.Option(None, "--workers", help="Local worker processes (default: cores)."),
     scheduler: str | None = typer.Option(
         None, "--scheduler", help="Run the cases on this Dask scheduler (tcp://host:port) instead."
@@ -51,7 +50,7 @@ def sweep_cmd(
     sweep = load_sweep(source, tuple(sets or ()))
     if workers is not None and workers < 1:
         raise InvalidInputError(f"--workers: must be 1 or more, got {workers}")
-    dest = out or sweep.out_dir or Path("results") / "sweeps" / re.sub(r"[\\/]+", "_", sweep.mission_name)
+    dest = out or sweep.out_dir or sweep.default_out_dir
     show = not quiet and sys.stderr.isatty()
     from hyperik.jit import kernels_cached
 

@@ -86,7 +86,8 @@ class Case:
 @dataclass(frozen=True)
 class Sweep:
     """A mission file (``mission_path``), its parsed mapping ``mission_data`` and text, and the ``axes``.
-    ``out_dir``, ``workers`` and ``scheduler`` are what the sweep file gave (None: not given)."""
+    ``out_dir``, ``workers`` and ``scheduler`` are what the sweep file gave (None: not given); ``name`` names
+    the sweep's default folder (:attr:`default_out_dir`; empty: made of the mission's name and the keys)."""
 
     mission_path: Path
     mission_data: dict = field(repr=False)
@@ -95,6 +96,7 @@ class Sweep:
     out_dir: Path | None = None
     workers: int | None = None
     scheduler: str | None = None
+    name: str = ""
 
     def __post_init__(self) -> None:
         if not self.axes:
@@ -125,6 +127,15 @@ class Sweep:
         name = self.mission_data.get("name")
         return name.strip() if isinstance(name, str) and name.strip() else self.mission_path.stem
 
+    @property
+    def default_out_dir(self) -> Path:
+        """Where the sweep goes without ``--out`` or the sweep file's ``out``: ``results/sweeps/<name>``, the
+        name the sweep file's (its file name without the suffix) or, for a mission swept with ``--set``, the
+        mission's name and the keys' (``truss-inspection-20dof_link_radius_m``), so that two sweeps of one
+        mission over other keys do not meet in one folder.  Keys given by ``--set`` beside a sweep file are
+        added to its name the same way."""
+        return Path("results") / "sweeps" / (self.name or _folder_name(self.mission_name, self.keys))
+
     def mission_digest(self) -> str:
         """A hash of the mission's content (comments and layout of the file do not count)."""
         return hashlib.sha256(canonical_json(self.mission_data).encode("utf-8")).hexdigest()
@@ -140,6 +151,13 @@ class Sweep:
                 set_key(data, axis.path, copy.deepcopy(value))
             out.append(Case(index, case_id(index, width, self.keys, values), tuple(values), data))
         return out
+
+
+def _folder_name(name: str, keys: tuple[str, ...]) -> str:
+    """``name`` and each key without its first part (``environment.truss.bay_size_m``: ``truss.bay_size_m``),
+    joined by ``_``, as one folder name."""
+    parts = [name, *(key.partition(".")[2] or key for key in keys)]
+    return "_".join(re.sub(r"[^A-Za-z0-9._-]+", "", p) for p in parts) or "sweep"
 
 
 def canonical_json(value: Any) -> str:
@@ -305,9 +323,10 @@ def load_sweep(path: Path | str, sets: list[str] | tuple[str, ...] = ()) -> Swee
         mission_path, mission_data = path.resolve(), data
     if not isinstance(mission_data, dict):
         raise MissionError(str(mission_path), [("", "the top level must be a mapping of keys")])
-    axes += [parse_set(s) for s in sets]
-    return Sweep(mission_path, mission_data, mission_path.read_text(encoding="utf-8"), tuple(axes),
-                 out, workers, scheduler)
+    extra = [parse_set(s) for s in sets]
+    name = _folder_name(path.stem, tuple(a.key for a in extra)) if axes else ""
+    return Sweep(mission_path, mission_data, mission_path.read_text(encoding="utf-8"), tuple(axes + extra),
+                 out, workers, scheduler, name)
 
 
 def _file_axis(key: str, spec: Any) -> Axis:
