@@ -59,10 +59,10 @@ def test_validate_recognises_a_sweep_file_and_checks_its_cases(tmp_path, capsys)
 
 
 def test_the_summary_line_says_the_motion_and_the_planning_time(tmp_path, capsys):
-    code, out, _ = run(capsys, "plan", str(MISSIONS / "circle_12dof.yaml"), "--out", str(tmp_path / "c"),
-                       "--no-animation")
-    assert code == 0
-    line = out.splitlines()[0]
+    code, out, err = run(capsys, "plan", str(MISSIONS / "circle_12dof.yaml"), "--out", str(tmp_path / "c"),
+                         "--no-animation")
+    assert code == 0 and out == ""  # (every message on stderr)
+    line = err.splitlines()[-2]
     assert re.fullmatch(r"circle-12dof: 6 nodes \(0 inserted\), a motion of 10\.00 s; planned in \d+\.\d\d s"
                         r"( \(and \d+ s compiling the kernels, once\))?, files and report in \d+\.\d\d s; "
                         r"no environment, max tool deviation \d+\.\d\d mm", line), line
@@ -73,6 +73,41 @@ def test_the_summary_line_says_the_motion_and_the_planning_time(tmp_path, capsys
     assert len(times["node_solve_times_s"]) == 6 and times["report_s"] > 0
     assert times["report_cpu_s"]["this_process_s"] > 0 and times["report_cpu_s"]["children_s"] >= 0
     assert times["stage_times_s"]["kernels_s"] > 0  # loading the kernels, not a node's solve
+
+
+def test_without_a_terminal_a_plan_logs_its_start_the_compile_and_its_end(tmp_path, capsys, monkeypatch):
+    """Issue 22: redirected to a file, a plan said nothing until it ended, not even that it was compiling for
+    a minute.  Now (stderr not a terminal, as under capsys) a line when it starts, one when the kernels start
+    compiling, and the summary line, each written when it happens."""
+    import numba
+
+    from hyperik import jit
+    from hyperik.planning import plan as planning
+
+    real = planning.plan_mission
+    seen = {}
+
+    def plan_mission(mission, *args, **kwargs):
+        seen["before"] = capsys.readouterr().err  # what a log file holds when the planning starts
+        monkeypatch.setattr(jit._CLOCK, "compiled", False)  # as in a process that has compiled nothing yet
+        numba.njit(lambda x: x + 1)(1)  # the first compile of the process (not cached)
+        seen["compiling"] = capsys.readouterr().err
+        return real(mission, *args, **kwargs)
+
+    monkeypatch.setattr(planning, "plan_mission", plan_mission)
+    out = tmp_path / "c"
+    code, _, err = run(capsys, "plan", str(MISSIONS / "circle_12dof.yaml"), "--out", str(out), "--no-report")
+    assert code == 0
+    assert seen["before"] == f"hyperik: planning circle-12dof (6 nodes, 12 DOF) into {out}\n"
+    assert seen["compiling"].startswith("hyperik: compiling the kernels for this machine") and "about" in seen["compiling"]
+    summary, where = err.splitlines()
+    assert summary.startswith("circle-12dof: 6 nodes (0 inserted), a motion of 10.00 s; planned in ")
+    assert where == f"results in {out}"
+    # --quiet: not a word, the compile notice included
+    monkeypatch.setattr(jit._CLOCK, "first_callbacks", [])
+    code, _, err = run(capsys, "plan", str(MISSIONS / "circle_12dof.yaml"), "--out", str(out), "--no-report",
+                       "--quiet")
+    assert code == 0 and err == "" and seen["compiling"] == ""
 
 
 def _in_a_callback(frame) -> bool:
@@ -125,7 +160,8 @@ def test_ctrl_c_while_planning_says_so_and_writes_nothing(tmp_path, capsys, monk
         signal.signal(signal.SIGINT, previous)
     assert code == 130
     # (in the planning, or when it is fast, in the writing of the files)
-    assert re.fullmatch(r"hyperik: interrupted; the plan (was not finished|'s files were not written) and "
+    assert re.fullmatch(r"hyperik: planning truss-inspection-20dof \(4 nodes, 20 DOF\) into .*\n"
+                        r"hyperik: interrupted; the plan (was not finished|'s files were not written) and "
                         r"nothing was written\n", err), err
     assert list(tmp_path.iterdir()) == []
 
@@ -157,7 +193,8 @@ def test_ctrl_c_while_writing_keeps_the_earlier_result(tmp_path, capsys, monkeyp
     monkeypatch.setattr("hyperik.report.build_report", interrupted)
     code, _, err = run(capsys, "plan", str(MISSIONS / "circle_12dof.yaml"), "--out", str(out))
     assert code == 130
-    assert err == f"hyperik: interrupted; the plan's files were not written and {out} is as it was\n"
+    assert err == (f"hyperik: planning circle-12dof (6 nodes, 12 DOF) into {out}\n"
+                   f"hyperik: interrupted; the plan's files were not written and {out} is as it was\n")
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     assert [p.name for p in tmp_path.iterdir()] == ["circle"]  # no temporary folder left
 

@@ -63,13 +63,14 @@ def test_the_work_clock_leaves_a_compile_out_and_the_compile_is_counted():
     assert jit.compile_time_s() == compiled_before + compile_s and jit.work_clock() >= t0
 
 
-def test_the_compile_message_is_for_a_terminal_only(capsys, monkeypatch):
+def test_the_compile_message_goes_to_stderr_unless_quiet(capsys):
     from hyperik.cli import app
 
-    monkeypatch.setattr(app.sys.stderr, "isatty", lambda: True, raising=False)
+    app.quiet_notices(False)  # (capsys: stderr is no terminal, as in a log file; issue 22)
     app.announce_compile()
     err = capsys.readouterr().err
     assert err.startswith("hyperik: compiling the kernels") and f"about {jit.FIRST_COMPILE_ABOUT_S} s" in err
-    monkeypatch.setattr(app.sys.stderr, "isatty", lambda: False, raising=False)
+    app.quiet_notices(True)
     app.announce_compile()
     assert capsys.readouterr().err == ""
+    app.quiet_notices(False)

@@ -101,7 +101,7 @@ def test_a_blocked_approach_exits_1_naming_it_and_keeps_an_earlier_result(tmp_pa
     path = write_mission(tmp_path, truss_dict(transfer_time_limit_s=0.001))
     assert main(["plan", str(path), "--out", str(out), "--no-report"]) == 1
     err = capsys.readouterr().err
-    line = err.splitlines()[0].removeprefix("hyperik: plan failed: ")
+    line = next(ln for ln in err.splitlines() if ln.startswith("hyperik: plan failed: ")).split(": ", 2)[2]
     assert len(line) <= 200 and line.startswith("the approach between trajectory.start and mission node 0: ")
     assert "the straight joint motion is blocked (link" in line and "against truss strut" in line
     assert line.endswith("; try: a longer trajectory.transfer_time_limit_s")

@@ -7,7 +7,6 @@ Help is plain text (``rich_markup_mode=None``): typer's rich help shows every fl
 from __future__ import annotations
 
 import contextlib
-import sys
 from collections.abc import Iterator
 
 import typer
@@ -62,8 +61,19 @@ def _interrupt_in(exc: BaseException | None) -> bool:
     return False
 
 
+class _Notices:
+    """Whether the command running was given ``--quiet`` (then the compile notice is not written either)."""
+
+    quiet = False
+
+
+def quiet_notices(quiet: bool) -> None:
+    """Silence (or not) the notices of the command now running (:func:`announce_compile`)."""
+    _Notices.quiet = quiet
+
+
 def announce_compile() -> None:
-    """Say on the terminal (stderr, where it is one) that the kernels are compiling and about how long it takes
-    (:func:`hyperik.jit.on_first_compile` calls it)."""
-    if sys.stderr.isatty():
+    """Say on stderr (a terminal or a log file) that the kernels are compiling and about how long it takes,
+    unless the command was given ``--quiet`` (:func:`hyperik.jit.on_first_compile` calls it)."""
+    if not _Notices.quiet:
         typer.echo(COMPILING, err=True)

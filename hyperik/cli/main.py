@@ -8,7 +8,7 @@ import typer
 
 from hyperik import jit
 from hyperik.cli import export, kinematics, plan, report, sweep  # noqa: F401  (registers their commands)
-from hyperik.cli.app import INTERRUPTED_EXIT, announce_compile, app
+from hyperik.cli.app import INTERRUPTED_EXIT, announce_compile, app, quiet_notices
 from hyperik.errors import HyperikError
 
 
@@ -18,6 +18,7 @@ def main(argv: list[str] | None = None) -> int:
     line naming the problem, ``--debug`` shows the traceback instead."""
     args = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in args
+    quiet_notices(False)  # (the commands with --quiet silence them)
     jit.on_first_compile(announce_compile)
     try:
         app(args=args, prog_name="hyperik")

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from hyperik.cli.app import app, interrupted_says
+from hyperik.cli.app import app, interrupted_says, quiet_notices
 
 
 def _load(mission_path: Path):
@@ -49,19 +49,26 @@ def plan(
 ) -> None:
     """Plan a mission: IK per node, timing, whole-path checks; write CSV, plots and an HTML report.
 
-    Exit status 0 on success, 1 when the plan fails (the reason on stderr; diagnostics in <out>.failed, an
-    earlier result in <out> untouched), 2 for an invalid mission, 130 when interrupted (nothing written).
+    Every message goes to stderr: the progress bar on a terminal, or else a line when planning starts and one
+    when the kernels start compiling; then the summary line.  Exit status 0 on success, 1 when the plan fails
+    (the reason on stderr; diagnostics in <out>.failed, an earlier result in <out> untouched), 2 for an invalid
+    mission, 130 when interrupted (nothing written).
     """
     from hyperik.jit import work_clock
     from hyperik.planning.output import write_plan
     from hyperik.planning.plan import plan_mission
 
+    quiet_notices(quiet)
     with interrupted_says("nothing was written"):
         m = _load(mission)
         dest = out if out is not None else Path("results") / m.name
         kept = f"{dest} is as it was" if dest.exists() else "nothing was written"
+        bar = not quiet and sys.stderr.isatty()
+        if not quiet and not bar:  # a log file: say that it started (the compile notice follows if it compiles)
+            typer.echo(f"hyperik: planning {m.name} ({len(m.nodes)} nodes, {m.chain.dof} DOF) into {dest}",
+                       err=True)
         with interrupted_says(f"the plan was not finished and {kept}"):
-            result = _plan_with_bar(m) if not quiet and sys.stderr.isatty() else plan_mission(m)
+            result = _plan_with_bar(m) if bar else plan_mission(m)
         with interrupted_says(f"the plan's files were not written and {kept}"):
             t0 = work_clock()
             written = write_plan(result, dest, mission.read_text(encoding="utf-8"), with_report=not no_report,
@@ -83,8 +90,8 @@ def plan(
         typer.echo(f"hyperik: diagnostics in {written} (the whole account in failure.txt)", err=True)
         raise typer.Exit(1)
     if not quiet:
-        typer.echo(summary_line(result, writing_s, with_report=not no_report))
-        typer.echo(f"results in {written}")
+        typer.echo(summary_line(result, writing_s, with_report=not no_report), err=True)
+        typer.echo(f"results in {written}", err=True)
 
 
 def summary_line(result, writing_s: float, with_report: bool) -> str:

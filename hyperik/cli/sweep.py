@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from hyperik.cli.app import announce_compile, app, interrupted_says
+from hyperik.cli.app import announce_compile, app, interrupted_says, quiet_notices
 
 SET_HELP = (
     "KEY=VALUES, repeatable. KEY is a dotted path into the mission (ik.rho_default, "
@@ -47,6 +47,7 @@ def sweep_cmd(
     from hyperik.sweep.run import run_sweep
     from hyperik.sweep.spec import load_sweep
 
+    quiet_notices(quiet)
     sweep = load_sweep(source, tuple(sets or ()))
     if workers is not None and workers < 1:
         raise InvalidInputError(f"--workers: must be 1 or more, got {workers}")
