@@ -2,7 +2,6 @@
 checkout that running the README leaves clean (issue 14)."""
 
 import csv
-import fnmatch
 import io
 import json
 import os
@@ -231,11 +230,51 @@ def test_ctrl_c_in_a_batch_solve_writes_nothing(tmp_path, capsys, monkeypatch):
 
 # ------------------------------------------------------------------------------ the README leaves it clean
 
+REFERENCE = RESULTS / "reference"  # the committed reference outputs, where no plan writes by default
+KEPT = ["mission.yaml", "nodes.csv", "report.html", "summary.json", "trajectory.csv"]  # what is committed of one
+HAS_GIT = shutil.which("git") is not None
 
-def _ignored(name: str) -> bool:
-    patterns = [ln.strip() for ln in (RESULTS / ".gitignore").read_text().splitlines()
-                if ln.strip() and not ln.startswith("#")]
-    return any(fnmatch.fnmatch(name, p.rstrip("/")) for p in patterns)
+
+def _git(folder: Path, *args: str) -> str:
+    import subprocess
+
+    command = ["git", "-c", "user.name=t", "-c", "user.email=t@t", "-c", "commit.gpgsign=false", *args]
+    return subprocess.run(command, cwd=folder, capture_output=True, text=True, check=True).stdout
+
+
+def _last_digit_changed(path: Path) -> None:
+    """One float of a committed file changed in its last digit, as another machine's plan would have it."""
+    text = path.read_text()
+    match = re.search(r'"duration_s": (\d+\.\d+)', text)
+    digits = match.group(1)
+    changed = digits[:-1] + str((int(digits[-1]) + 1) % 10)
+    path.write_text(text[: match.start(1)] + changed + text[match.end(1):])
+
+
+@pytest.fixture(scope="module")
+def readme_main_job(tmp_path_factory):
+    """A clone of this checkout (its missions and results/, committed there with git where git exists) in
+    which one committed float of the truss reference differs in its last digit, and the README's main job,
+    ``hyperik plan missions/truss_20dof.yaml``, run in it as written (the default folder, the report)."""
+    clone = tmp_path_factory.mktemp("clone")
+    shutil.copytree(MISSIONS, clone / "missions")
+    (clone / "results").mkdir()
+    for name in (".gitignore", "regenerate.sh"):
+        shutil.copy2(RESULTS / name, clone / "results" / name)
+    shutil.copytree(REFERENCE, clone / "results" / "reference")
+    if HAS_GIT:
+        _git(clone, "init", "-q")
+        _last_digit_changed(clone / "results" / "reference" / "truss-inspection-20dof" / "summary.json")
+        _git(clone, "add", "-A")
+        _git(clone, "commit", "-q", "-m", "a clone")
+    cwd = Path.cwd()
+    os.chdir(clone)
+    try:
+        code = main(["plan", "missions/truss_20dof.yaml"])
+    finally:
+        os.chdir(cwd)
+    assert code == 0
+    return clone
 
 
 def _table(text: str) -> tuple[list[str], np.ndarray, list[list[str]]]:
@@ -262,20 +301,16 @@ def _same_json(a, b) -> bool:
     return a == b
 
 
-def test_the_readme_main_job_leaves_the_committed_results_as_they_are(tmp_path, capsys):
-    """``hyperik plan missions/truss_20dof.yaml`` writes into the committed results/truss-inspection-20dof: what
-    it writes there must be what is committed (nothing in it may depend on the machine's speed), and whatever
-    else it writes must be ignored by git.  (Numbers are compared to 1e-9, the page without its images, so
-    that another processor's last bits do not count.)"""
-    committed = RESULTS / "truss-inspection-20dof"
-    kept = sorted(p.name for p in committed.iterdir() if not _ignored(p.name))
-    assert kept == ["mission.yaml", "nodes.csv", "report.html", "summary.json", "trajectory.csv"]
-    out = tmp_path / "truss-inspection-20dof"
-    assert run(capsys, "plan", str(MISSIONS / "truss_20dof.yaml"), "--out", str(out), "--quiet")[0] == 0
+def test_the_readme_main_job_gives_the_committed_reference(readme_main_job):
+    """What the README's main job writes (results/truss-inspection-20dof) is the committed reference
+    (results/reference/truss-inspection-20dof): nothing in it may depend on the machine's speed.  Numbers are
+    compared to 1e-9, the page without its images, so that another processor's last bits do not count."""
+    committed = REFERENCE / "truss-inspection-20dof"
+    assert sorted(p.name for p in committed.iterdir() if p.name in KEPT) == KEPT
+    out = readme_main_job / "results" / "truss-inspection-20dof"
     written = sorted(p.name for p in out.iterdir())
-    assert [name for name in written if name not in kept and not _ignored(name)] == []
-    assert "run_times.json" in written and _ignored("run_times.json") and _ignored("sweeps")
-    for name in kept:
+    assert set(KEPT) <= set(written) and "run_times.json" in written
+    for name in KEPT:
         mine, theirs = (out / name).read_text(), (committed / name).read_text()
         if name.endswith(".csv"):
             (head_a, num_a, words_a), (head_b, num_b, words_b) = _table(mine), _table(theirs)
@@ -292,13 +327,34 @@ def test_the_readme_main_job_leaves_the_committed_results_as_they_are(tmp_path, 
     assert not [key for key in summary if key.endswith(("time_s", "times_s"))]
 
 
-@pytest.mark.skipif(shutil.which("git") is None or not (ROOT / ".git").exists(), reason="not a git checkout")
+@pytest.mark.skipif(not HAS_GIT, reason="git is not installed")
+def test_the_readme_main_job_leaves_a_clone_clean_whatever_the_last_digits(readme_main_job):
+    """Issue 21: in a fresh clone on another machine the plan differed from the committed results from the 10th
+    digit, and four files showed as modified.  The plan now writes where git ignores (results/<name>/), and
+    the committed reference (here with a float changed in its last digit) lies where no plan writes."""
+    assert _git(readme_main_job, "status", "--porcelain", "--untracked-files=all") == ""
+    assert (readme_main_job / "results" / "truss-inspection-20dof" / "report.html").is_file()  # it did write
+
+
+@pytest.mark.skipif(not HAS_GIT or not (ROOT / ".git").exists(), reason="not a git checkout")
 def test_git_ignores_what_a_run_adds_to_results():
     import subprocess
 
-    added = ["results/sweeps/truss-inspection-20dof/sweep.csv", "results/sweeps/circle-12dof/cases/001/nodes.csv",
-             "results/truss-inspection-20dof/run_times.json", "results/truss-inspection-20dof/joints.png"]
+    added = ["results/sweeps/truss-inspection-20dof_link_radius_m/sweep.csv",
+             "results/sweeps/sweep_truss/cases/001/nodes.csv",
+             "results/truss-inspection-20dof/run_times.json", "results/truss-inspection-20dof/nodes.csv",
+             "results/circle-12dof.failed/failure.txt", "results/reference/truss-inspection-20dof/joints.png",
+             "results/reference/truss-inspection-20dof/run_times.json"]
     proc = subprocess.run(["git", "check-ignore", *added], cwd=ROOT, capture_output=True, text=True, check=False)
     assert proc.stdout.split() == added
+    kept = [f"results/reference/truss-inspection-20dof/{name}" for name in KEPT] + ["results/regenerate.sh"]
+    proc = subprocess.run(["git", "check-ignore", *kept], cwd=ROOT, capture_output=True, text=True, check=False)
+    assert proc.stdout == ""
     sweep_file = (MISSIONS / "sweep_truss.yaml").read_text()
     assert not re.search(r"^out:", sweep_file, re.MULTILINE)  # so it goes to results/sweeps/sweep_truss
+    # where no plan writes by default: the reference of every example mission
+    for mission in MISSIONS.glob("*.yaml"):
+        text = mission.read_text()
+        if not re.search(r"^sweep:", text, re.MULTILINE):
+            name = re.search(r"^name: (\S+)", text, re.MULTILINE).group(1)
+            assert sorted(p.name for p in (REFERENCE / name).iterdir() if p.name in KEPT) == KEPT, name
