@@ -222,10 +222,35 @@ def test_the_report_draws_the_base_moving(free_plan):
     from hyperik.report.animation import frame_rows, render_frames
     from hyperik.report.viewer import viewer_data
 
+    from PIL import Image
+
+    from hyperik.report.floating import BASE_MOTION, base_figures
+
     mission, plan, out = free_plan
-    assert (out / "base_motion.png").stat().st_size > 10_000
     assert "base_motion.png" in (out / "report.html").read_text()
     files = read_plan(out)
+    # base_motion.png: what it draws is the plan's base, as pinocchio reads its poses (the rotation vector
+    # of each quaternion, its angle; the position), against time; the file is that figure rendered
+    fig = base_figures(files, None)[BASE_MOTION]()
+    attitude, position = fig.axes[:2]
+    t = plan.trajectory.t_s
+    rotation = np.degrees([pin.log3(pin.Quaternion(*p[3:]).toRotationMatrix()) for p in plan.base.poses])
+    expected = {"attitude": [*rotation.T, np.linalg.norm(rotation, axis=1)],
+                "position": [*(1e3 * plan.base.poses[:, :3].T), 1e3 * np.linalg.norm(plan.base.poses[:, :3], axis=1)]}
+    for ax, name in ((attitude, "attitude"), (position, "position")):
+        lines = [ln for ln in ax.get_lines() if len(ln.get_xdata()) == t.size]
+        assert len(lines) == 4, name
+        for line, want in zip(lines, expected[name]):
+            np.testing.assert_allclose(line.get_xdata(), t)
+            np.testing.assert_allclose(line.get_ydata(), want, atol=1e-9, err_msg=name)
+    drift_deg = json.loads((out / "summary.json").read_text())["free_floating"]["max_base_attitude_drift_deg"]
+    drawn_deg = np.max(attitude.get_lines()[3].get_ydata())  # on the rows; the summary's between them too
+    assert 0.99 * drift_deg <= drawn_deg <= drift_deg + 1e-9 and drift_deg > 0.5  # (it moves: 2.3 deg)
+    with Image.open(out / "base_motion.png") as image:
+        pixels = np.asarray(image.convert("RGB"))
+    width_in, height_in = fig.get_size_inches()
+    assert pixels.shape[1] / pixels.shape[0] == pytest.approx(width_in / height_in, rel=0.02)
+    assert len(np.unique(pixels.reshape(-1, 3), axis=0)) > 20  # curves, not a blank page
     traj = files.trajectory
     np.testing.assert_allclose(traj.base_poses, plan.base.poses, atol=1e-15)
     data = viewer_data(files)

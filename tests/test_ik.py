@@ -67,30 +67,42 @@ def test_random_targets_at_many_sizes(dof):
     assert solved >= 5
 
 
-@settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
-@given(
-    seed=st.integers(0, 2**31 - 1),
-    psi=st.floats(-np.pi, np.pi),
-    rho=st.floats(1.45, 1.95),
-    rho_target=st.floats(1.45, 1.95),
-    dof=st.sampled_from([12, 14, 20, 24]),
-)
-def test_every_reported_success_round_trips(seed, psi, rho, rho_target, dof):
-    chain = Chain(dof, 1.2 / (dof // 2))
-    (p,), (k,) = random_reachable_targets(chain, 1, seed=seed, half_range_deg=60.0)
-    target = Target(p, k)
-    params = IKParameters(psi_rad=psi, rho=rho, rho_target=rho_target)
-    r = solve(chain, target, params)
-    if r.success:
-        assert_exact(chain, target, r)
-        # the user's knobs are kept: psi as given, rho_2..rho_G shifted together by one Delta
-        g = Layout(chain.n_ujoints).n_groups
-        np.testing.assert_allclose(r.parameters.psi_rad[:g], psi)
-        np.testing.assert_allclose(arm_angles_of_points(r.p_base_points, Layout(chain.n_ujoints).n_groups, Layout(chain.n_ujoints).top, chain.link_length_m), psi, atol=1e-9)
-        if g >= 2:
-            np.testing.assert_allclose(r.parameters.rho[1:g], rho + r.parameters.delta, atol=1e-9)
-    else:
-        assert r.failure is not None and r.reason
+def test_every_reported_success_round_trips():
+    """Random knobs and targets: every success is exact and keeps the user's psi and rho; a failure says why;
+    and most of them are solved (a floor: 25 of 25 were at this commit), so that a solver that fails
+    everything cannot pass."""
+    solved = []
+
+    @settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+    @given(
+        seed=st.integers(0, 2**31 - 1),
+        psi=st.floats(-np.pi, np.pi),
+        rho=st.floats(1.45, 1.95),
+        rho_target=st.floats(1.45, 1.95),
+        dof=st.sampled_from([12, 14, 20, 24]),
+    )
+    def round_trips(seed, psi, rho, rho_target, dof):
+        chain = Chain(dof, 1.2 / (dof // 2))
+        (p,), (k,) = random_reachable_targets(chain, 1, seed=seed, half_range_deg=60.0)
+        target = Target(p, k)
+        params = IKParameters(psi_rad=psi, rho=rho, rho_target=rho_target)
+        r = solve(chain, target, params)
+        solved.append(r.success)
+        if r.success:
+            assert_exact(chain, target, r)
+            # the user's knobs are kept: psi as given, rho_2..rho_G shifted together by one Delta
+            layout = Layout(chain.n_ujoints)
+            g = layout.n_groups
+            np.testing.assert_allclose(r.parameters.psi_rad[:g], psi)
+            np.testing.assert_allclose(arm_angles_of_points(r.p_base_points, g, layout.top, chain.link_length_m),
+                                       psi, atol=1e-9)
+            if g >= 2:
+                np.testing.assert_allclose(r.parameters.rho[1:g], rho + r.parameters.delta, atol=1e-9)
+        else:
+            assert r.failure is not None and r.reason
+
+    round_trips()
+    assert len(solved) >= 25 and sum(solved) >= 0.8 * len(solved), f"{sum(solved)} of {len(solved)} solved"
 
 
 def test_regression_adjusted_rho_stays_off_the_straight_singular_pair():
@@ -137,13 +149,17 @@ def test_tight_joint_limits_fail_with_a_joint_limit_reason():
 
 
 def test_limits_narrower_than_90_are_respected():
-    chain = Chain(20, 0.15, np.radians(60))
-    ps, ks = random_reachable_targets(chain, 6, seed=5, half_range_deg=25)
+    """A 30 deg limit, on targets of joints within 20 deg: every target is solved within the limit, and on at
+    least three of them the answer with 90 deg joints goes beyond 30 deg (so the limit is what chose)."""
+    wide, chain = Chain(20, 0.15), Chain(20, 0.15, np.radians(30))
+    ps, ks = random_reachable_targets(chain, 12, seed=5, half_range_deg=20)
+    binding = 0
     for p, k in zip(ps, ks):
         target = Target(p, k)
-        r = solve(chain, target)
-        if r.success:
-            assert_exact(chain, target, r)
+        assert_exact(chain, target, solve(chain, target))  # (within 30 deg: assert_exact checks the limit)
+        free = solve(wide, target)
+        binding += bool(free.success and np.max(np.abs(free.q_rad)) > chain.joint_limit_rad)
+    assert binding >= 3
 
 
 def test_verify_refuses_a_wrong_answer(chain20):
@@ -342,16 +358,24 @@ def test_the_searched_answer_is_the_attempt_of_its_own_setting(chain20):
         np.testing.assert_allclose(fast.q_rad, again.q_rad, atol=1e-12)
 
 
-def test_a_target_no_backbone_reaches_fails_fast_and_says_what_was_tried():
-    # Every setting's first Newton start finds no coefficients: the result says so (no setting's other starts
-    # are tried by the search, and no modal answer is there for the polish to start from).
+def test_where_no_first_start_reaches_a_backbone_each_setting_is_tried_once():
+    """A reachable target (forward kinematics of joints within 45 deg) on which no backbone setting's first
+    Newton start reaches coefficients, at this commit: the search tries each of its settings once, on its
+    first start only (the other starts are :func:`solve_with`'s), then says so.  Were a later version to
+    solve it, the answer must be exact.  (The failure's words are checked in tests/test_reasons.py.)"""
     chain = Chain(64, 1.5 / 32)
     rng = np.random.default_rng([20170601, 64])
     q = rng.uniform(-np.pi / 4, np.pi / 4, size=(100, 64))[34]
     pose = forward_kinematics(chain, q)
-    r = solve(chain, Target(pose.p_base_tip, pose.k_base_tip))
-    assert not r.success
+    target = Target(pose.p_base_tip, pose.k_base_tip)
+    r = solve(chain, target)
+    if r.success:
+        assert_exact(chain, target, r)
+        return
     assert r.failure is Failure.BACKBONE and r.failure is Outcome.BACKBONE
     assert "the first start reaches no backbone coefficients" in r.reason
-    assert r.attempts > 100
-    assert r.solve_time_s < 0.5  # (not a timing test: the old search took seconds here, trying every start)
+    problem = build_problem(chain, IKParameters())
+    rows, _ = settings_of(target.p_base_tip, order_of(problem, problem, True), chain.link_length_m)
+    assert r.attempts == len(rows) > 100  # every setting once: a count of the work, not a clock
+    # the one setting's every start (solve_with) finds none either, and says that instead
+    assert "no backbone coefficients reach the target" in solve_with(chain, target, IKParameters()).reason

@@ -382,14 +382,25 @@ def test_a_plan_loads_its_kernels_before_timing_its_first_node(monkeypatch):
     from hyperik.planning.nodes import NodeSolver
     from hyperik.planning.plan import plan_mission
 
+    from hyperik import jit
+
     calls = []
     load, solve = NodeSolver.load_kernels, NodeSolver.solve
-    monkeypatch.setattr(NodeSolver, "load_kernels", lambda self: calls.append("kernels") or load(self))
+    import numba
+
+    def loads(self):  # with a compile inside, as in a process that meets an uncached kernel
+        calls.append("kernels")
+        numba.njit(lambda x: 2.0 * x)(1.0)
+        load(self)
+
+    monkeypatch.setattr(NodeSolver, "load_kernels", loads)
     monkeypatch.setattr(NodeSolver, "solve",
                         lambda self, *args, **kwargs: calls.append("node") or solve(self, *args, **kwargs))
+    compiled_before = jit.compile_time_s()
     plan = plan_mission(load_mission(CIRCLE))
     assert plan.success and calls[0] == "kernels" and calls[1:] == ["node"] * len(plan.nodes)
-    assert plan.stage_times_s["kernels_s"] > 0 and plan.compile_s >= 0
+    # the plan's compile time is what the process's compile clock counted meanwhile, and kept out of its stages
+    assert plan.stage_times_s["kernels_s"] > 0 and plan.compile_s == jit.compile_time_s() - compiled_before > 0
 
 
 def _readme_sweeps() -> list[list[str]]:

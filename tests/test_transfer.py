@@ -273,9 +273,20 @@ def test_truss_approach_and_retreat_are_clear_on_dense_samples(truss_plan):
         assert checker.clearance(q).min() >= mission.environment.clearance_margin_m
         assert dense_check(checker, traj, mission.max_joint_velocity_rad_s).clear(checker).all()
         assert traj.max_velocity_ratio <= 1.0 + 1e-9 and traj.max_acceleration_ratio <= 1.0 + 1e-9
-        # the tool's path starts stowed and ends at the node (or the other way)
-        ends = forward_kinematics(mission.chain, np.array([traj.q_rad[0], traj.q_rad[-1]])).p_base_tip
-        assert np.all(np.isfinite(ends))
+    # the approach starts stowed and ends at the first node, the retreat starts at the last and ends stowed
+    # (mission.yaml's end: start), at rest at both ends; the tool is on the nodes' targets where it meets them
+    for moved, (q_from, q_to) in ((plan.approach, (mission.start_q_rad, plan.nodes[0].result.q_rad)),
+                                  (plan.retreat, (plan.nodes[-1].result.q_rad, mission.end_q_rad))):
+        traj = moved.trajectory
+        np.testing.assert_allclose(traj.q_rad[0], q_from, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(traj.q_rad[-1], q_to, rtol=0, atol=1e-12)
+        assert np.abs(traj.dq_rad_s[[0, -1]]).max() < 1e-9
+    np.testing.assert_array_equal(mission.end_q_rad, mission.start_q_rad)
+    for node, row in ((plan.nodes[0], plan.approach.trajectory.q_rad[-1]),
+                      (plan.nodes[-1], plan.retreat.trajectory.q_rad[0])):
+        tip = forward_kinematics(mission.chain, row)
+        np.testing.assert_allclose(tip.p_base_tip, node.target.p_base_tip, atol=1e-9)
+        np.testing.assert_allclose(tip.k_base_tip, node.target.k_base_tip, atol=1e-9)
     assert plan.min_clearance_dense_m >= mission.environment.clearance_margin_m
 
 
