@@ -32,9 +32,6 @@ from numba.core import event
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 MARKER = "from hyperik.jit import njit"
-# About how long the first plan of a machine (or of a new version) compiles the kernels, 2-core Xeon VM
-# (benchmarks/README.md): what the terminal says while it happens.
-FIRST_COMPILE_ABOUT_S = 45
 
 
 def compiled_modules(package_dir: Path = PACKAGE_DIR) -> list[Path]:

@@ -69,7 +69,7 @@ def test_the_compile_message_goes_to_stderr_unless_quiet(capsys):
     app.quiet_notices(False)  # (capsys: stderr is no terminal, as in a log file; issue 22)
     app.announce_compile()
     err = capsys.readouterr().err
-    assert err.startswith("hyperik: compiling the kernels") and f"about {jit.FIRST_COMPILE_ABOUT_S} s" in err
+    assert err.startswith("hyperik: compiling the kernels") and f"about {app.FIRST_COMPILE_ABOUT_S} s" in err
     app.quiet_notices(True)
     app.announce_compile()
     assert capsys.readouterr().err == ""

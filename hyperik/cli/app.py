@@ -11,8 +11,6 @@ from collections.abc import Iterator
 
 import typer
 
-from hyperik.jit import FIRST_COMPILE_ABOUT_S
-
 app = typer.Typer(
     name="hyperik",
     help="Mission planning for hyper-redundant manipulators (the modified modal method).",
@@ -23,9 +21,13 @@ app = typer.Typer(
 )
 
 INTERRUPTED_EXIT = 130  # the shells' status for a process ended by SIGINT
+# About how long (s of CPU) the first plan of a machine, or of a new version, compiles the kernels: what the
+# command line says while it happens; written by benchmarks/readme_figures.py from benchmarks/results/.
+FIRST_COMPILE_ABOUT_S = 45
 COMPILING = (
     f"hyperik: compiling the kernels for this machine and version of hyperik, once: about "
-    f"{FIRST_COMPILE_ABOUT_S} s (kept out of the solve times; later runs load them)"
+    f"{FIRST_COMPILE_ABOUT_S} s of CPU, longer where other work shares the cores (kept out of the solve times; "
+    "later runs load them)"
 )
 
 
