@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import itertools
 import json
 import re
 import sys
@@ -63,7 +64,7 @@ def radius_clearance() -> str:
         failed = [r["manipulator.link_radius_m"] for r in rows if r["success"] != "true"]
         raise ValueError(f"radius sweep: the plans of radii {failed} failed: the README's words need rewriting")
     mm = [1e3 * float(r["min_clearance_m"]) for r in rows]
-    if all(b < a for a, b in zip(mm, mm[1:])):
+    if all(b < a for a, b in itertools.pairwise(mm)):
         return f"keeps falling from {mm[0]:.1f} to {mm[-1]:.1f} mm"
     return f"stays between {min(mm):.1f} and {max(mm):.1f} mm"
 

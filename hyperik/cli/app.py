@@ -26,8 +26,8 @@ INTERRUPTED_EXIT = 130  # the shells' status for a process ended by SIGINT
 FIRST_COMPILE_ABOUT_S = 45
 COMPILING = (
     f"hyperik: compiling the kernels for this machine and version of hyperik, once: about "
-    f"{FIRST_COMPILE_ABOUT_S} s of CPU, longer where other work shares the cores (kept out of the solve times; "
-    "later runs load them)"
+    f"{FIRST_COMPILE_ABOUT_S} s of CPU, longer where other work shares the cores (kept out of the solve "
+    "times; later runs load them)"
 )
 
 

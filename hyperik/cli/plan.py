@@ -51,8 +51,8 @@ def plan(
 
     Every message goes to stderr: the progress bar on a terminal, or else a line when planning starts and one
     when the kernels start compiling; then the summary line.  Exit status 0 on success, 1 when the plan fails
-    (the reason on stderr; diagnostics in <out>.failed, an earlier result in <out> untouched), 2 for an invalid
-    mission, 130 when interrupted (nothing written).
+    (the reason on stderr; diagnostics in <out>.failed, an earlier result in <out> untouched), 2 for an
+    invalid mission, 130 when interrupted (nothing written).
     """
     from hyperik.jit import work_clock
     from hyperik.planning.output import write_plan
@@ -64,7 +64,7 @@ def plan(
         dest = out if out is not None else Path("results") / m.name
         kept = f"{dest} is as it was" if dest.exists() else "nothing was written"
         bar = not quiet and sys.stderr.isatty()
-        if not quiet and not bar:  # a log file: say that it started (the compile notice follows if it compiles)
+        if not quiet and not bar:  # a log file: say that it started (the compile notice follows, if any)
             typer.echo(f"hyperik: planning {m.name} ({len(m.nodes)} nodes, {m.chain.dof} DOF) into {dest}",
                        err=True)
         with interrupted_says(f"the plan was not finished and {kept}"):

@@ -20,7 +20,10 @@ SET_HELP = (
 def sweep_cmd(
     source: Path = typer.Argument(..., help="A mission file (then give --set) or a sweep file (YAML)."),
     sets: list[str] | None = typer.Option(None, "--set", help=SET_HELP),
-    out: Path | None = typer.Option(None, "--out", help="Sweep folder (default results/sweeps/<sweep file name>, or <mission>_<keys> for --set)."),
+    out: Path | None = typer.Option(
+        None, "--out",
+        help="Sweep folder (default results/sweeps/<sweep file name>, or <mission>_<keys> for --set).",
+    ),
     workers: int | None = typer.Option(None, "--workers", help="Local worker processes (default: cores)."),
     scheduler: str | None = typer.Option(
         None, "--scheduler", help="Run the cases on this Dask scheduler (tcp://host:port) instead."

@@ -3,8 +3,8 @@ numbers the nodes as the mission does (a node the path check inserted is "betwee
 ends with what to try, and beside it the whole account (``failure.txt``, ``summary.json``).
 
 The plan's node list holds the mission's nodes and the nodes inserted between them (a
-:class:`hyperik.planning.result.NodePlan` whose ``source_index`` is None); segment i of it runs from its node i
-to node i + 1.  The functions here take that list and say where a failure sits in the mission's own numbering.
+:class:`hyperik.planning.result.NodePlan` whose ``source_index`` is None); segment i of it runs from its node
+i to node i + 1.  The functions here take that list and say where a failure sits in the mission's own numbering.
 """
 
 from __future__ import annotations
@@ -33,7 +33,8 @@ class Failure:
 
     def __post_init__(self) -> None:
         if len(self.line) > LINE_CHARS or "\n" in self.line:
-            raise ValueError(f"a failure's line is one line of at most {LINE_CHARS} characters: {self.line!r}")
+            raise ValueError(f"a failure's line is one line of at most {LINE_CHARS} characters: "
+                             f"{self.line!r}")
 
     @classmethod
     def of(cls, text: str) -> Failure:
@@ -104,7 +105,8 @@ def path_failure(nodes: list[NodePlan], bad: dict[int, BadSegment], gave_up: str
         spans.setdefault(_span(nodes, i), []).append(bad[i])
     (a, b), problems = min(spans.items(), key=lambda item: min(_severity(p) for p in item[1]))
     problem = min(problems, key=_severity)
-    inserted = sum(1 for k in range(1, len(nodes)) if nodes[k].source_index is None and _span(nodes, k - 1) == (a, b))
+    inserted = sum(1 for k in range(1, len(nodes))
+                   if nodes[k].source_index is None and _span(nodes, k - 1) == (a, b))
     others = len(spans) - 1
     more = f"; {others} more bad span{'s' if others > 1 else ''}" if others else ""
     line = (f"the path between mission nodes {a} and {b}: {summary(problem)} ({inserted} "
@@ -117,16 +119,18 @@ def inserted_failure(nodes: list[NodePlan], i: int, why: BadSegment, reason: str
     """The node inserted in segment ``i`` of ``nodes`` (bad for ``why``) has no solution, for ``reason``."""
     a, b = _span(nodes, i)
     what = reason.partition(TRY)[0]
-    line = f"a node inserted between mission nodes {a} and {b} has no solution ({what}){TRY}{advice(why, a, b)}"
-    return Failure(bounded(line), f"an intermediate node {span(nodes, i)} (plan nodes {i} and {i + 1}; {why}): "
-                                  f"{reason}")
+    line = (f"a node inserted between mission nodes {a} and {b} has no solution ({what})"
+            f"{TRY}{advice(why, a, b)}")
+    details = f"an intermediate node {span(nodes, i)} (plan nodes {i} and {i + 1}; {why}): {reason}"
+    return Failure(bounded(line), details)
 
 
 def transfer_failure(phase: str, where: str, node: str, reason: str) -> Failure:
     """The ``phase`` (approach or retreat) between ``where`` (the mission's key of the configuration) and the
     mission's ``node`` found no clear path, for ``reason``."""
     text = f"the {phase} between {where} and {node}: {reason}"
-    return Failure(bounded(f"{text}{TRY}a longer trajectory.transfer_time_limit_s, or move {where} or {node}"), text)
+    advice = f"a longer trajectory.transfer_time_limit_s, or move {where} or {node}"
+    return Failure(bounded(f"{text}{TRY}{advice}"), text)
 
 
 def summary(problem: BadSegment) -> str:
@@ -145,8 +149,8 @@ def summary(problem: BadSegment) -> str:
 
 
 def advice(problem: BadSegment, a: int, b: int) -> str:
-    """What to try where a segment between the mission's nodes ``a`` and ``b`` (named before it: "them") is bad
-    for ``problem``."""
+    """What to try where a segment between the mission's nodes ``a`` and ``b`` (named before it: "them") is
+    bad for ``problem``."""
     if problem.kind == DEVIATION:
         return "add nodes between them, or raise trajectory.max_path_deviation_m"
     if problem.kind == JOINT_LIMIT:

@@ -355,7 +355,8 @@ class FloatingBase:
             if failure is not None:
                 return nodes, used, failure
         why = (f"inertial targets: after {MAX_SETTLE_ROUNDS} rounds of re-targeting in the drifted base frame the "
-               f"tool still misses {node_name(nodes, worst)} by {position[worst]:.3g} m, {direction[worst]:.3g} rad")
+               f"tool still misses {node_name(nodes, worst)} by {position[worst]:.3g} m, "
+               f"{direction[worst]:.3g} rad")
         return nodes, MAX_SETTLE_ROUNDS, (why, worst)
 
     def _inertial_target(self, pose: np.ndarray, target: Target) -> Target:
@@ -389,7 +390,8 @@ class FloatingBase:
             target = self._in_base(pose, self.targets[node.t_s])
             result = solve_with(self.chain, target, node.params, q_reference=node.result.q_rad)
             if not result.success:
-                return nodes, (f"{node_name(nodes, i)}: re-targeted into the drifted base frame: {result.reason}", i)
+                why = f"{node_name(nodes, i)}: re-targeted into the drifted base frame: {result.reason}"
+                return nodes, (why, i)
             out.append(replace(node, target=target, result=result))
         return out, None
 

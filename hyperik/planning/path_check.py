@@ -38,10 +38,10 @@ class BadSegment:
         if self.kind == DEVIATION:
             return f"the tool leaves its path by {1e3 * self.measured:.2f} mm > {1e3 * self.allowed:.2f} mm"
         if self.kind == JOINT_LIMIT:
-            return (f"joint {self.joint} overshoots its limit between the nodes ({np.degrees(self.measured):.3f} "
-                    f"deg at t = {self.t_s:.3f} s)")
-        return (f"clearance {1e3 * self.measured:.2f} mm < margin {1e3 * self.allowed:.2f} mm at t = {self.t_s:.3f} s "
-                f"({self.near})")
+            return (f"joint {self.joint} overshoots its limit between the nodes "
+                    f"({np.degrees(self.measured):.3f} deg at t = {self.t_s:.3f} s)")
+        return (f"clearance {1e3 * self.measured:.2f} mm < margin {1e3 * self.allowed:.2f} mm at "
+                f"t = {self.t_s:.3f} s ({self.near})")
 
 
 @dataclass(frozen=True)
@@ -103,8 +103,8 @@ def check_path(solver: NodeSolver, nodes: list[NodePlan], traj: TimedTrajectory)
     over = np.max(angle, axis=1) > chain.joint_limit_rad + 1e-12
     for i in np.unique(seg[over]):
         k, j = np.unravel_index(np.argmax(np.where((seg == i)[:, None], angle, -np.inf)), angle.shape)
-        bad.setdefault(int(i), BadSegment(JOINT_LIMIT, float(angle[k, j]), chain.joint_limit_rad, float(t_all[k]),
-                                          joint=int(j) + 1))
+        bad.setdefault(int(i), BadSegment(JOINT_LIMIT, float(angle[k, j]), chain.joint_limit_rad,
+                                          float(t_all[k]), joint=int(j) + 1))
     clearance_rows = np.full(traj.t_s.size, np.inf)
     min_clear = float("inf")
     worst = None
@@ -117,7 +117,7 @@ def check_path(solver: NodeSolver, nodes: list[NodePlan], traj: TimedTrajectory)
         low = clear_all < solver.margin_m
         for i in np.unique(seg[low]):
             k = int(np.argmin(np.where(seg == i, clear_all, np.inf)))
-            bad.setdefault(int(i), BadSegment(CLEARANCE, float(clear_all[k]), solver.margin_m, float(t_all[k]),
-                                              near=solver.scene.worst(pts_all[k])))
+            bad.setdefault(int(i), BadSegment(CLEARANCE, float(clear_all[k]), solver.margin_m,
+                                              float(t_all[k]), near=solver.scene.worst(pts_all[k])))
     return PathCheck(rows.p_base_tip, rows.k_base_tip, clearance_rows, float(dev.max(initial=0.0)), min_clear,
                       worst, bad)

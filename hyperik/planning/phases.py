@@ -49,10 +49,10 @@ def with_transfers(solver: NodeSolver, plan: Plan, report: Progress) -> Plan:
         done[phase] = transfer
         if not transfer.found:
             where = "trajectory.start" if phase == "approach" else "trajectory.end"
-            failure = transfer_failure(phase, where, node_name(list(plan.nodes), 0 if phase == "approach" else -1),
-                                       transfer.reason)
-            return replace(plan, success=False, reason=failure.line, details=failure.details, stage_times_s=stages,
-                           **{phase: transfer})
+            named = node_name(list(plan.nodes), 0 if phase == "approach" else -1)
+            failure = transfer_failure(phase, where, named, transfer.reason)
+            return replace(plan, success=False, reason=failure.line, details=failure.details,
+                           stage_times_s=stages, **{phase: transfer})
         report(phase, 1, 1)
     return _joined(solver, plan, done, stages)
 

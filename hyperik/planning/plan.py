@@ -102,11 +102,13 @@ def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | N
         nodes.append(planned)
         if not planned.result.success:
             stages.update(node_stages(work_clock() - t0, nodes))
-            return _failed(mission, nodes, node_failure(nodes, i, planned.result.reason), len(nodes) - 1, stages)
+            failure = node_failure(nodes, i, planned.result.reason)
+            return _failed(mission, nodes, failure, len(nodes) - 1, stages)
     report("nodes", len(mission.nodes), len(mission.nodes))
     stages.update(node_stages(work_clock() - t0, nodes))
-    return solver.base.settled_plan(nodes, solver.search, lambda nodes: _path(solver, nodes, stages, report),
-                                    lambda nodes, reason, i: _failed(mission, nodes, Failure.of(reason), i, stages))
+    return solver.base.settled_plan(
+        nodes, solver.search, lambda nodes: _path(solver, nodes, stages, report),
+        lambda nodes, reason, i: _failed(mission, nodes, Failure.of(reason), i, stages))
 
 
 def _path(solver: NodeSolver, nodes: list[NodePlan], stages: dict[str, float], report: Progress) -> Plan:
