@@ -1,7 +1,20 @@
+"""Shared test data, and the plans several test modules read: planned once for the whole run (the first
+worker of ``pytest -n`` that needs one plans it, the others read it), never changed by a test."""
+
+import fcntl
+import os
+import pickle
+import shutil
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from hyperik.kinematics.chain import Chain, forward_kinematics
+
+ROOT = Path(__file__).resolve().parent.parent
+MISSIONS = ROOT / "missions"
+RESULTS = ROOT / "results"
 
 # Table 2 of the paper: six nodes of the 12-DOF circle mission, degrees.
 PAPER_TABLE2_DEG = np.array(
@@ -35,3 +48,122 @@ def random_reachable_targets(chain: Chain, count: int, seed: int, half_range_deg
 @pytest.fixture
 def chain20() -> Chain:
     return Chain(20, 0.15)
+
+
+def once_for_the_run(tmp_path_factory, worker_id: str, name: str, make):
+    """``make()`` once for the whole test run: in one process, or by the first pytest-xdist worker that asks
+    (the others wait for it and read its pickle, under the run's temporary root)."""
+    if worker_id == "master":
+        return make()
+    root = tmp_path_factory.getbasetemp().parent
+    made = root / f"{name}.pickle"
+    with open(root / f"{name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if made.is_file():
+            return pickle.loads(made.read_bytes())
+        value = make()
+        made.write_bytes(pickle.dumps(value))
+        return value
+
+
+@pytest.fixture(scope="session")
+def truss_mission_plan(tmp_path_factory, worker_id):
+    """(mission, plan) of missions/truss_20dof.yaml, the truss inspection with its approach and retreat (the
+    plan the tests of the approach, the retreat, the path check and the mesh compare with)."""
+
+    def make():
+        from hyperik.mission import load_mission
+        from hyperik.planning.plan import plan_mission
+
+        mission = load_mission(MISSIONS / "truss_20dof.yaml")
+        plan = plan_mission(mission)
+        assert plan.success, plan.reason
+        return mission, plan
+
+    return once_for_the_run(tmp_path_factory, worker_id, "truss_mission_plan", make)
+
+
+def git(folder: Path, *args: str) -> str:
+    """``git ARGS`` in ``folder`` (a throwaway identity for commits); its output."""
+    import subprocess
+
+    command = ["git", "-c", "user.name=t", "-c", "user.email=t@t", "-c", "commit.gpgsign=false", *args]
+    return subprocess.run(command, cwd=folder, capture_output=True, text=True, check=True).stdout
+
+
+def _last_digit_changed(path: Path) -> None:
+    """One float of a committed file changed in its last digit, as another machine's plan would have it."""
+    import re
+
+    text = path.read_text()
+    match = re.search(r'"duration_s": (\d+\.\d+)', text)
+    digits = match.group(1)
+    changed = digits[:-1] + str((int(digits[-1]) + 1) % 10)
+    path.write_text(text[: match.start(1)] + changed + text[match.end(1):])
+
+
+@pytest.fixture(scope="session")
+def readme_main_job(tmp_path_factory, worker_id):
+    """A clone of this checkout (its missions and results/, committed there with git where git exists) in
+    which one committed float of the truss reference differs in its last digit, and the README's main job,
+    ``hyperik plan missions/truss_20dof.yaml``, run in it as written (the default folder, the report).  Its
+    plan folder is ``<clone>/results/truss-inspection-20dof``."""
+    return once_for_the_run(tmp_path_factory, worker_id, "readme_main_job", lambda: _main_job(tmp_path_factory))
+
+
+def _main_job(tmp_path_factory) -> Path:
+    from hyperik.cli.main import main
+
+    clone = tmp_path_factory.mktemp("clone")
+    shutil.copytree(MISSIONS, clone / "missions")
+    (clone / "results").mkdir()
+    for name in (".gitignore", "regenerate.sh"):
+        shutil.copy2(RESULTS / name, clone / "results" / name)
+    shutil.copytree(RESULTS / "reference", clone / "results" / "reference")
+    if shutil.which("git") is not None:
+        git(clone, "init", "-q")
+        _last_digit_changed(clone / "results" / "reference" / "truss-inspection-20dof" / "summary.json")
+        git(clone, "add", "-A")
+        git(clone, "commit", "-q", "-m", "a clone")
+    cwd = Path.cwd()
+    os.chdir(clone)
+    try:
+        code = main(["plan", "missions/truss_20dof.yaml"])
+    finally:
+        os.chdir(cwd)
+    assert code == 0
+    return clone
+
+
+@pytest.fixture(scope="session")
+def free_floating_plan(tmp_path_factory, worker_id):
+    """(mission, plan, folder) of missions/truss_20dof_free.yaml, the truss inspection on a free-floating
+    servicer, written with its report (no animation)."""
+
+    def make():
+        from hyperik.mission import load_mission
+        from hyperik.planning.output import write_plan
+        from hyperik.planning.plan import plan_mission
+
+        source = MISSIONS / "truss_20dof_free.yaml"
+        mission = load_mission(source)
+        plan = plan_mission(mission)
+        assert plan.success, plan.reason
+        out = write_plan(plan, tmp_path_factory.mktemp("free") / "plan", source.read_text(encoding="utf-8"),
+                         animation=False)
+        return mission, plan, out
+
+    return once_for_the_run(tmp_path_factory, worker_id, "free_floating_plan", make)
+
+
+# The files that take the most processor time, heaviest first (measured: CPU seconds in their tests, serial,
+# 2026-12-18): with pytest-xdist each file runs on one worker, and starting the long ones first keeps one
+# worker from being left with them at the end while the other idles.
+HEAVY_FIRST = ("test_sweep.py", "test_quiet_base.py", "test_plan.py", "test_report.py", "test_transfer.py",
+               "test_cli_first_hour.py", "test_animation.py", "test_clearance_search.py",
+               "test_free_floating_plan.py", "test_forked.py", "test_viewer.py")
+
+
+def pytest_collection_modifyitems(session, config, items):
+    rank = {name: i for i, name in enumerate(HEAVY_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # (stable: the rest keep their order)

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import git
 
 from hyperik.cli.main import main
 
@@ -124,11 +125,9 @@ def test_ctrl_c_while_planning_says_so_and_writes_nothing(tmp_path, capsys, monk
     """A real SIGINT amid the planning, raised as in a terminal (a process started in the background may have
     inherited SIGINT ignored); sent again if it landed in a callback, where Python would drop it."""
     from hyperik.mission import load_mission
-    from hyperik.planning import plan as planning
     from hyperik.planning.nodes import NodeSolver
 
-    plan_mission = planning.plan_mission
-    plan_mission(load_mission(MISSIONS / "truss_20dof.yaml"))  # every import done, every kernel loaded
+    NodeSolver(load_mission(MISSIONS / "truss_20dof.yaml")).load_kernels()  # every kernel loaded
     out = tmp_path / "truss"
     state = {"raised": False, "done": threading.Event(), "planning": threading.Event()}
     solve = NodeSolver.solve
@@ -235,48 +234,6 @@ KEPT = ["mission.yaml", "nodes.csv", "report.html", "summary.json", "trajectory.
 HAS_GIT = shutil.which("git") is not None
 
 
-def _git(folder: Path, *args: str) -> str:
-    import subprocess
-
-    command = ["git", "-c", "user.name=t", "-c", "user.email=t@t", "-c", "commit.gpgsign=false", *args]
-    return subprocess.run(command, cwd=folder, capture_output=True, text=True, check=True).stdout
-
-
-def _last_digit_changed(path: Path) -> None:
-    """One float of a committed file changed in its last digit, as another machine's plan would have it."""
-    text = path.read_text()
-    match = re.search(r'"duration_s": (\d+\.\d+)', text)
-    digits = match.group(1)
-    changed = digits[:-1] + str((int(digits[-1]) + 1) % 10)
-    path.write_text(text[: match.start(1)] + changed + text[match.end(1):])
-
-
-@pytest.fixture(scope="module")
-def readme_main_job(tmp_path_factory):
-    """A clone of this checkout (its missions and results/, committed there with git where git exists) in
-    which one committed float of the truss reference differs in its last digit, and the README's main job,
-    ``hyperik plan missions/truss_20dof.yaml``, run in it as written (the default folder, the report)."""
-    clone = tmp_path_factory.mktemp("clone")
-    shutil.copytree(MISSIONS, clone / "missions")
-    (clone / "results").mkdir()
-    for name in (".gitignore", "regenerate.sh"):
-        shutil.copy2(RESULTS / name, clone / "results" / name)
-    shutil.copytree(REFERENCE, clone / "results" / "reference")
-    if HAS_GIT:
-        _git(clone, "init", "-q")
-        _last_digit_changed(clone / "results" / "reference" / "truss-inspection-20dof" / "summary.json")
-        _git(clone, "add", "-A")
-        _git(clone, "commit", "-q", "-m", "a clone")
-    cwd = Path.cwd()
-    os.chdir(clone)
-    try:
-        code = main(["plan", "missions/truss_20dof.yaml"])
-    finally:
-        os.chdir(cwd)
-    assert code == 0
-    return clone
-
-
 def _table(text: str) -> tuple[list[str], np.ndarray, list[list[str]]]:
     rows = list(csv.reader(io.StringIO(text)))
     numbers = np.array([[_number(c) for c in r] for r in rows[1:]])
@@ -332,7 +289,7 @@ def test_the_readme_main_job_leaves_a_clone_clean_whatever_the_last_digits(readm
     """Issue 21: in a fresh clone on another machine the plan differed from the committed results from the 10th
     digit, and four files showed as modified.  The plan now writes where git ignores (results/<name>/), and
     the committed reference (here with a float changed in its last digit) lies where no plan writes."""
-    assert _git(readme_main_job, "status", "--porcelain", "--untracked-files=all") == ""
+    assert git(readme_main_job, "status", "--porcelain", "--untracked-files=all") == ""
     assert (readme_main_job / "results" / "truss-inspection-20dof" / "report.html").is_file()  # it did write
 
 

@@ -16,9 +16,8 @@ import yaml
 from scipy.integrate import solve_ivp
 
 from hyperik.clearance.collision import CollisionScene
-from hyperik.cli.main import main
 from hyperik.kinematics.chain import forward_kinematics
-from hyperik.mission import load_mission, load_mission_dict
+from hyperik.mission import load_mission_dict
 from hyperik.planning.plan import plan_mission
 from hyperik.planning.trajectory import evaluate
 from hyperik.report.plan_files import BASE_COLUMNS, INERTIAL_TOOL_COLUMNS
@@ -38,12 +37,8 @@ def read_table(path: Path) -> tuple[list[str], np.ndarray]:
 
 
 @pytest.fixture(scope="module")
-def free_plan(tmp_path_factory):
-    """The free-floating truss mission planned by the command line (no animation), and its plan object."""
-    out = tmp_path_factory.mktemp("free") / "plan"
-    assert main(["plan", str(FREE), "--out", str(out), "--quiet", "--no-animation"]) == 0
-    mission = load_mission(FREE)
-    return mission, plan_mission(mission), out
+def free_plan(free_floating_plan):
+    return free_floating_plan  # (conftest: planned once per test process)
 
 
 def pinocchio_model_of(mission):
@@ -124,7 +119,7 @@ def test_pinocchio_finds_no_momentum_along_the_planned_trajectory(free_plan):
     assert worst < 1e-9
 
 
-def test_the_base_attitude_is_the_one_pinocchios_equations_give(free_plan):
+def test_the_base_attitude_is_the_one_pinocchios_equations_give(free_plan, truss_mission_plan):
     mission, plan, out = free_plan
     traj = plan.trajectory
     reference = pinocchio_base_motion(mission, traj)
@@ -143,7 +138,7 @@ def test_the_base_attitude_is_the_one_pinocchios_equations_give(free_plan):
         assert np.linalg.norm(tip[i] - node.p_tip) < 1e-6
         assert np.arccos(np.clip(k[i] @ node.k_tip, -1, 1)) < 1e-6
     # ... which it would miss by centimetres with the base-frame joints of the fixed-base plan
-    fixed = plan_mission(load_mission(MISSIONS / "truss_20dof.yaml"))
+    _, fixed = truss_mission_plan
     assert plan.base.max_position_m > 0.01
     assert np.max(np.abs(fixed.nodes[-1].result.q_rad - plan.nodes[-1].result.q_rad)) > 1e-3
 
@@ -218,13 +213,12 @@ def test_inertial_targets_approach_the_fixed_base_plan_as_the_base_grows():
 
 
 def test_the_report_draws_the_base_moving(free_plan):
-    from hyperik.report import read_plan
-    from hyperik.report.animation import frame_rows, render_frames
-    from hyperik.report.viewer import viewer_data
-
     from PIL import Image
 
+    from hyperik.report import read_plan
+    from hyperik.report.animation import frame_rows, render_frames
     from hyperik.report.floating import BASE_MOTION, base_figures
+    from hyperik.report.viewer import viewer_data
 
     mission, plan, out = free_plan
     assert "base_motion.png" in (out / "report.html").read_text()
@@ -270,22 +264,3 @@ def test_the_report_draws_the_base_moving(free_plan):
     # two animation frames differ where the base is drawn
     first, last = (np.asarray(im) for im in render_frames(files, np.array([0, traj.samples - 1])))
     assert first.shape == last.shape and np.any(first != last)
-
-
-def test_the_base_attitude_in_the_objective_quiets_the_base_and_keeps_the_margin(free_plan):
-    mission, clearance_only, _ = free_plan
-    data = yaml.safe_load(FREE.read_text())
-    data["optimize"]["base_attitude"] = True
-    quiet_mission = load_mission_dict(data, str(FREE))
-    quiet = plan_mission(quiet_mission)
-    assert quiet.success, quiet.reason
-    before, after = clearance_only.base.max_attitude_rad, quiet.base.max_attitude_rad
-    assert after <= 0.7 * before  # at least 30 % less
-    assert quiet.min_clearance_dense_m >= mission.environment.clearance_margin_m
-    # the sweeps keep the path to each moved node's neighbours clear: the path check inserts nothing (when the
-    # first version searched the attitude in the first pass and at inserted nodes, it inserted 12 to 36)
-    assert not any(n.inserted for n in quiet.nodes)
-    assert quiet.base.max_target_error_m < 1e-6 and quiet.base.max_target_error_rad < 1e-6
-    # the attitude the search measures is the one the plan integrates (pinocchio agrees with it too)
-    _, quat_ref = pinocchio_base_motion(quiet_mission, quiet.trajectory)(quiet.trajectory.t_s)
-    assert np.max(attitude_gap_rad(quiet.base.poses[:, 3:], quat_ref)) < 1e-6

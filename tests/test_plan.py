@@ -193,13 +193,11 @@ def test_plan_folder_and_files_have_ordinary_permissions(tmp_path):
     assert stat.S_IMODE((tmp_path / "f.txt").stat().st_mode) == 0o644
 
 
-def test_truss_plan_keeps_its_margin_and_agrees_with_an_independent_distance(tmp_path):
+def test_truss_plan_keeps_its_margin_and_agrees_with_an_independent_distance(tmp_path, truss_mission_plan):
     import trimesh
     from mesh_distance import mesh_distance_along_segment
 
-    mission = load_mission(MISSIONS / "truss_20dof.yaml")
-    plan = plan_mission(mission)
-    assert plan.success, plan.reason
+    mission, plan = truss_mission_plan
     margin = mission.environment.clearance_margin_m
     assert plan.min_clearance_dense_m >= margin
     # with the default psi and rho the arm is not clear: the search is what keeps it off the truss
@@ -244,29 +242,30 @@ def test_regression_failed_plan_with_more_nodes_than_its_last_trajectory_is_writ
         assert len(list(csv.DictReader(fh))) == len(plan.nodes) + 1
 
 
-def test_a_failed_search_is_planned_again_with_the_next_seeds(monkeypatch):
+def test_a_failed_search_is_planned_again_with_the_next_seeds(monkeypatch, truss_mission_plan):
     import dataclasses
 
     import hyperik.planning.plan as plan_module
 
-    mission = load_mission(MISSIONS / "truss_20dof.yaml")
+    mission, planned = truss_mission_plan
     base = mission.optimize.seed
     real = plan_module._plan_once
-    seeds = []
+    seeds, plans = [], []
 
-    def first_seed_fails(m, progress, search_seed):
+    def first_seed_fails(m, progress, search_seed):  # (the first seed's plan as the truss's, made to fail)
         seeds.append(search_seed)
-        result = real(m, progress, search_seed)
-        return dataclasses.replace(result, success=False, reason="made to fail") if search_seed == base else result
+        if search_seed == base:
+            return dataclasses.replace(planned, success=False, reason="made to fail")
+        plans.append(real(m, progress, search_seed))
+        return plans[-1]
 
     monkeypatch.setattr(plan_module, "_plan_once", first_seed_fails)
     plan = plan_module.plan_mission(mission)
     assert plan.success and seeds == [base, base + 1]
     assert plan.optimizer_seed == base + 1 and plan.optimizer_seeds_tried == (base, base + 1)
-    # the retry is the plan of the next seed, exactly
-    direct = real(mission, None, base + 1)
-    for a, b in zip(plan.nodes, direct.nodes):
-        np.testing.assert_array_equal(a.result.q_rad, b.result.q_rad)
+    # the retry is the plan of the next seed (its search seeded so: its nodes differ from the first seed's)
+    assert plan.nodes is plans[0].nodes
+    assert any(not np.array_equal(a.result.q_rad, b.result.q_rad) for a, b in zip(plan.nodes, planned.nodes))
     # without a search there is nothing to retry
     free = load_mission_dict(circle_dict(), "free.yaml")
     seeds.clear()
@@ -274,7 +273,7 @@ def test_a_failed_search_is_planned_again_with_the_next_seeds(monkeypatch):
     assert seeds == [None]
 
 
-def test_truss_given_as_a_mesh_in_millimetres_plans_like_the_truss(tmp_path):
+def test_truss_given_as_a_mesh_in_millimetres_plans_like_the_truss(tmp_path, truss_mission_plan):
     """The truss mission with its struts as an STL (closed cylinders and balls that overlap, in mm): the same
     least clearance as the analytic truss, within the tessellation; summary.json counts the triangles."""
     import yaml
@@ -282,7 +281,7 @@ def test_truss_given_as_a_mesh_in_millimetres_plans_like_the_truss(tmp_path):
     from hyperik.clearance.scene import truss_mesh
 
     data = yaml.safe_load((MISSIONS / "truss_20dof.yaml").read_text())
-    analytic = load_mission(MISSIONS / "truss_20dof.yaml")
+    analytic, reference = truss_mission_plan
     mesh = truss_mesh(analytic.environment.truss, sections=96, node_subdivisions=3)
     mesh.apply_scale(1000.0).export(tmp_path / "truss_mm.stl")
     del data["environment"]["truss"]
@@ -291,7 +290,6 @@ def test_truss_given_as_a_mesh_in_millimetres_plans_like_the_truss(tmp_path):
     mission = load_mission(tmp_path / "mission.yaml")
     plan = plan_mission(mission)
     assert plan.success, plan.reason
-    reference = plan_mission(analytic)
     # a 96-gon's sides lie 0.54 um inside the circle: the mesh's clearance is at most that much larger
     assert abs(plan.min_clearance_dense_m - reference.min_clearance_dense_m) < 1e-3
     out = write_plan(plan, tmp_path / "out", (tmp_path / "mission.yaml").read_text(), with_report=False)

@@ -2,26 +2,20 @@
 named), in the 3-D still view and the interactive view (the tool's path in their colours) and in the
 animation's status line (the phase named)."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-from hyperik.cli.main import main
 from hyperik.report import read_plan
 from hyperik.report.plan_files import PHASES
 from hyperik.report.plots import PHASE_COLOURS, PHASE_SHADES, NodeMarks, plot_joints
 from hyperik.report.stage import PATH_COLOUR, _path_pieces
 from hyperik.report.viewer import viewer_data
 
-TRUSS = Path(__file__).resolve().parent.parent / "missions" / "truss_20dof.yaml"
-
 
 @pytest.fixture(scope="module")
-def stowed_plan(tmp_path_factory):
-    out = tmp_path_factory.mktemp("phases") / "truss"
-    assert main(["plan", str(TRUSS), "--out", str(out), "--quiet", "--no-report"]) == 0
-    return read_plan(out)
+def stowed_plan(readme_main_job):
+    """The truss mission's plan folder, as the README's main job writes it (conftest)."""
+    return read_plan(readme_main_job / "results" / "truss-inspection-20dof")
 
 
 def test_the_transfers_spans_are_where_the_trajectory_says(stowed_plan):

@@ -378,11 +378,10 @@ def test_the_plots_label_each_quantity_with_its_own_unit(local_sweep):
 def test_a_plan_loads_its_kernels_before_timing_its_first_node(monkeypatch):
     """The solve times of a sweep's cases (and of any plan) leave out the kernels' loading in a fresh worker
     process, which is not solving: the plan loads them in a stage of its own before the first node."""
+    from hyperik import jit
     from hyperik.mission import load_mission
     from hyperik.planning.nodes import NodeSolver
     from hyperik.planning.plan import plan_mission
-
-    from hyperik import jit
 
     calls = []
     load, solve = NodeSolver.load_kernels, NodeSolver.solve

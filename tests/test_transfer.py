@@ -13,7 +13,7 @@ from hyperik.clearance.collision import CollisionScene
 from hyperik.cli.main import main
 from hyperik.errors import SolverError
 from hyperik.kinematics.chain import Chain, forward_kinematics
-from hyperik.mission import MissionError, load_mission, load_mission_dict
+from hyperik.mission import MissionError, load_mission_dict
 from hyperik.planning import sampling, transfer
 from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad, path_samples
 from hyperik.planning.output import write_plan
@@ -40,11 +40,8 @@ def write_mission(tmp_path, d, name="m.yaml"):
 
 
 @pytest.fixture(scope="module")
-def truss_plan():
-    mission = load_mission(TRUSS)
-    plan = plan_mission(mission)
-    assert plan.success, plan.reason
-    return mission, plan
+def truss_plan(truss_mission_plan):
+    return truss_mission_plan  # (conftest: planned once per test process)
 
 
 # ------------------------------------------------------------------------------------------------------------
