@@ -25,6 +25,10 @@ from hyperik.planning.transfer import dense_check, plan_transfer, subdivided
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 TRUSS = MISSIONS / "truss_20dof.yaml"
+# The sampling planner's time limit in these tests: its attempts end by the work done, so a limit far above
+# what they take (about 2 s of CPU) changes nothing found, and a loaded machine, or the other test worker,
+# cannot make them run out of time.
+RRT_LIMIT_S = 300
 
 
 def truss_dict(**trajectory):
@@ -157,8 +161,8 @@ def test_rrtconnect_finds_a_clear_path_the_same_for_the_same_seed():
     checker, q_a, q_b = box_problem()
     assert checker.clear(np.array([q_a, q_b])).all()
     assert checker.first_blocked(np.array([q_a, q_b])) is not None  # the box is in the way
-    one = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=20, seed=3))
-    two = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=20, seed=3))
+    one = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=RRT_LIMIT_S, seed=3))
+    two = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=RRT_LIMIT_S, seed=3))
     assert one.found and np.array_equal(one.waypoints_rad, two.waypoints_rad)
     assert np.array_equal(one.waypoints_rad[0], q_a) and np.array_equal(one.waypoints_rad[-1], q_b)
     assert checker.first_blocked(one.waypoints_rad) is None
@@ -171,10 +175,10 @@ def test_rrtconnect_restarts_with_the_next_seeds_and_records_the_one_that_found(
     checker, q_a, q_b = box_problem()
     # attempts far too short to grow a tree around the box: the first ones fail, a later (longer) one finds it
     monkeypatch.setattr(sampling, "FIRST_ATTEMPT_CHECKS", 2)
-    found = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=20, seed=7))
+    found = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=RRT_LIMIT_S, seed=7))
     assert found.found and found.attempts > 1 and found.seed == 7 + found.attempts - 1
     assert checker.first_blocked(found.waypoints_rad) is None
-    again = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=20, seed=7))
+    again = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=RRT_LIMIT_S, seed=7))
     assert again.found and np.array_equal(again.waypoints_rad, found.waypoints_rad)  # the attempts end by work done, not by time
     # no time for a second attempt: one attempt, and it says so
     none = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=1e-6, seed=7))
@@ -291,7 +295,7 @@ def test_a_second_plan_in_the_same_process_is_the_same(truss_plan):
     # OMPL's generator takes a seed only before its first use in a process: without the forked calls a plan
     # after others (here: after the sampling tests above and the fixture's plan) drew other random numbers
     mission, plan = truss_plan
-    connect(*box_problem(), SamplingSettings(time_limit_s=20, seed=11))  # OMPL used once more meanwhile
+    connect(*box_problem(), SamplingSettings(time_limit_s=RRT_LIMIT_S, seed=11))  # OMPL used once more meanwhile
     stop = threading.Event()
     other = threading.Thread(target=stop.wait)  # another thread running, as in a Dask worker
     other.start()
