@@ -55,8 +55,9 @@ from clutter_peer import STARTS, solve_node_slsqp
 
 from hyperik.kinematics.chain import forward_kinematics
 from hyperik.mission import load_mission
+from hyperik.planning.nodes import check_configurations, scene_of
 from hyperik.planning.output import write_plan
-from hyperik.planning.plan import check_configurations, plan_mission, scene_of
+from hyperik.planning.plan import plan_mission
 
 CHECK_EVERY = 5  # rows of a plan measured by the check (and the first, last and least ones)
 CHECK_STEP_MM = 5.0

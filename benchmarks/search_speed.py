@@ -49,8 +49,8 @@ for i, node in enumerate(m.nodes):
     if i:
         a = m.nodes[i - 1]
         for f in (0.25, 0.5, 0.75):
-            poses.append(Target(a.p_base_tip + f * (node.p_base_tip - a.p_base_tip),
-                                (1 - f) * a.k_base_tip + f * node.k_base_tip))
+            poses.append(Target(a.p_tip + f * (node.p_tip - a.p_tip),
+                                (1 - f) * a.k_tip + f * node.k_tip))
     for target in poses + [node.target]:
         s = solve_node(m.chain, target, scene, m.ik, settings, q_previous=q, warm=warm)
         q, warm, worst, count = s.result.q_rad, s.params, min(worst, s.clearance_m), count + 1
@@ -82,8 +82,8 @@ def poses_between(mission, inserted: int) -> list[tuple[str, Target]]:
         if i:
             a = nodes[i - 1]
             for f in np.linspace(0.0, 1.0, inserted + 2)[1:-1]:
-                k = (1 - f) * a.k_base_tip + f * node.k_base_tip
-                out.append((f"  {i}+{f:.2f}", Target(a.p_base_tip + f * (node.p_base_tip - a.p_base_tip), k)))
+                k = (1 - f) * a.k_tip + f * node.k_tip
+                out.append((f"  {i}+{f:.2f}", Target(a.p_tip + f * (node.p_tip - a.p_tip), k)))
         out.append((f"T{i + 1}", node.target))
     return out
 

@@ -50,7 +50,7 @@ def test_clutter_missions_validate_and_their_known_solutions_are_clear(tmp_path)
     from hyperik.kinematics.chain import forward_kinematics
     from hyperik.mission import load_mission
     from hyperik.planning.motion_check import MotionChecker
-    from hyperik.planning.plan import check_configurations, scene_of
+    from hyperik.planning.nodes import check_configurations, scene_of
 
     cm = _benchmark_module("clutter_missions")
     for index in range(4):  # one mission of each class

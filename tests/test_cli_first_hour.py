@@ -2,7 +2,6 @@
 checkout that running the README leaves clean (issue 14)."""
 
 import csv
-import fnmatch
 import io
 import json
 import os
@@ -14,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import git
 
 from hyperik.cli.main import main
 
@@ -59,10 +59,10 @@ def test_validate_recognises_a_sweep_file_and_checks_its_cases(tmp_path, capsys)
 
 
 def test_the_summary_line_says_the_motion_and_the_planning_time(tmp_path, capsys):
-    code, out, _ = run(capsys, "plan", str(MISSIONS / "circle_12dof.yaml"), "--out", str(tmp_path / "c"),
-                       "--no-animation")
-    assert code == 0
-    line = out.splitlines()[0]
+    code, out, err = run(capsys, "plan", str(MISSIONS / "circle_12dof.yaml"), "--out", str(tmp_path / "c"),
+                         "--no-animation")
+    assert code == 0 and out == ""  # (every message on stderr)
+    line = err.splitlines()[-2]
     assert re.fullmatch(r"circle-12dof: 6 nodes \(0 inserted\), a motion of 10\.00 s; planned in \d+\.\d\d s"
                         r"( \(and \d+ s compiling the kernels, once\))?, files and report in \d+\.\d\d s; "
                         r"no environment, max tool deviation \d+\.\d\d mm", line), line
@@ -73,6 +73,41 @@ def test_the_summary_line_says_the_motion_and_the_planning_time(tmp_path, capsys
     assert len(times["node_solve_times_s"]) == 6 and times["report_s"] > 0
     assert times["report_cpu_s"]["this_process_s"] > 0 and times["report_cpu_s"]["children_s"] >= 0
     assert times["stage_times_s"]["kernels_s"] > 0  # loading the kernels, not a node's solve
+
+
+def test_without_a_terminal_a_plan_logs_its_start_the_compile_and_its_end(tmp_path, capsys, monkeypatch):
+    """Issue 22: redirected to a file, a plan said nothing until it ended, not even that it was compiling for
+    a minute.  Now (stderr not a terminal, as under capsys) a line when it starts, one when the kernels start
+    compiling, and the summary line, each written when it happens."""
+    import numba
+
+    from hyperik import jit
+    from hyperik.planning import plan as planning
+
+    real = planning.plan_mission
+    seen = {}
+
+    def plan_mission(mission, *args, **kwargs):
+        seen["before"] = capsys.readouterr().err  # what a log file holds when the planning starts
+        monkeypatch.setattr(jit._CLOCK, "compiled", False)  # as in a process that has compiled nothing yet
+        numba.njit(lambda x: x + 1)(1)  # the first compile of the process (not cached)
+        seen["compiling"] = capsys.readouterr().err
+        return real(mission, *args, **kwargs)
+
+    monkeypatch.setattr(planning, "plan_mission", plan_mission)
+    out = tmp_path / "c"
+    code, _, err = run(capsys, "plan", str(MISSIONS / "circle_12dof.yaml"), "--out", str(out), "--no-report")
+    assert code == 0
+    assert seen["before"] == f"hyperik: planning circle-12dof (6 nodes, 12 DOF) into {out}\n"
+    assert seen["compiling"].startswith("hyperik: compiling the kernels for this machine") and "about" in seen["compiling"]
+    summary, where = err.splitlines()
+    assert summary.startswith("circle-12dof: 6 nodes (0 inserted), a motion of 10.00 s; planned in ")
+    assert where == f"results in {out}"
+    # --quiet: not a word, the compile notice included
+    monkeypatch.setattr(jit._CLOCK, "first_callbacks", [])
+    code, _, err = run(capsys, "plan", str(MISSIONS / "circle_12dof.yaml"), "--out", str(out), "--no-report",
+                       "--quiet")
+    assert code == 0 and err == "" and seen["compiling"] == ""
 
 
 def _in_a_callback(frame) -> bool:
@@ -90,11 +125,9 @@ def test_ctrl_c_while_planning_says_so_and_writes_nothing(tmp_path, capsys, monk
     """A real SIGINT amid the planning, raised as in a terminal (a process started in the background may have
     inherited SIGINT ignored); sent again if it landed in a callback, where Python would drop it."""
     from hyperik.mission import load_mission
-    from hyperik.planning import plan as planning
     from hyperik.planning.nodes import NodeSolver
 
-    plan_mission = planning.plan_mission
-    plan_mission(load_mission(MISSIONS / "truss_20dof.yaml"))  # every import done, every kernel loaded
+    NodeSolver(load_mission(MISSIONS / "truss_20dof.yaml")).load_kernels()  # every kernel loaded
     out = tmp_path / "truss"
     state = {"raised": False, "done": threading.Event(), "planning": threading.Event()}
     solve = NodeSolver.solve
@@ -125,7 +158,8 @@ def test_ctrl_c_while_planning_says_so_and_writes_nothing(tmp_path, capsys, monk
         signal.signal(signal.SIGINT, previous)
     assert code == 130
     # (in the planning, or when it is fast, in the writing of the files)
-    assert re.fullmatch(r"hyperik: interrupted; the plan (was not finished|'s files were not written) and "
+    assert re.fullmatch(r"hyperik: planning truss-inspection-20dof \(4 nodes, 20 DOF\) into .*\n"
+                        r"hyperik: interrupted; the plan (was not finished|'s files were not written) and "
                         r"nothing was written\n", err), err
     assert list(tmp_path.iterdir()) == []
 
@@ -157,7 +191,8 @@ def test_ctrl_c_while_writing_keeps_the_earlier_result(tmp_path, capsys, monkeyp
     monkeypatch.setattr("hyperik.report.build_report", interrupted)
     code, _, err = run(capsys, "plan", str(MISSIONS / "circle_12dof.yaml"), "--out", str(out))
     assert code == 130
-    assert err == f"hyperik: interrupted; the plan's files were not written and {out} is as it was\n"
+    assert err == (f"hyperik: planning circle-12dof (6 nodes, 12 DOF) into {out}\n"
+                   f"hyperik: interrupted; the plan's files were not written and {out} is as it was\n")
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     assert [p.name for p in tmp_path.iterdir()] == ["circle"]  # no temporary folder left
 
@@ -170,7 +205,7 @@ def test_ctrl_c_in_report_leaves_the_folder_as_it_was(tmp_path, capsys, monkeypa
     def interrupted(*args, **kwargs):  # the frames are drawn by now, nothing written yet
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("hyperik.report.save_animation", interrupted)
+    monkeypatch.setattr("hyperik.report.build.save_animation", interrupted)
     code, _, err = run(capsys, "report", str(out))
     assert code == 130 and err == f"hyperik: interrupted; nothing was changed in {out}\n"
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
@@ -194,11 +229,9 @@ def test_ctrl_c_in_a_batch_solve_writes_nothing(tmp_path, capsys, monkeypatch):
 
 # ------------------------------------------------------------------------------ the README leaves it clean
 
-
-def _ignored(name: str) -> bool:
-    patterns = [ln.strip() for ln in (RESULTS / ".gitignore").read_text().splitlines()
-                if ln.strip() and not ln.startswith("#")]
-    return any(fnmatch.fnmatch(name, p.rstrip("/")) for p in patterns)
+REFERENCE = RESULTS / "reference"  # the committed reference outputs, where no plan writes by default
+KEPT = ["mission.yaml", "nodes.csv", "report.html", "summary.json", "trajectory.csv"]  # what is committed of one
+HAS_GIT = shutil.which("git") is not None
 
 
 def _table(text: str) -> tuple[list[str], np.ndarray, list[list[str]]]:
@@ -225,20 +258,16 @@ def _same_json(a, b) -> bool:
     return a == b
 
 
-def test_the_readme_main_job_leaves_the_committed_results_as_they_are(tmp_path, capsys):
-    """``hyperik plan missions/truss_20dof.yaml`` writes into the committed results/truss-inspection-20dof: what
-    it writes there must be what is committed (nothing in it may depend on the machine's speed), and whatever
-    else it writes must be ignored by git.  (Numbers are compared to 1e-9, the page without its images, so
-    that another processor's last bits do not count.)"""
-    committed = RESULTS / "truss-inspection-20dof"
-    kept = sorted(p.name for p in committed.iterdir() if not _ignored(p.name))
-    assert kept == ["mission.yaml", "nodes.csv", "report.html", "summary.json", "trajectory.csv"]
-    out = tmp_path / "truss-inspection-20dof"
-    assert run(capsys, "plan", str(MISSIONS / "truss_20dof.yaml"), "--out", str(out), "--quiet")[0] == 0
+def test_the_readme_main_job_gives_the_committed_reference(readme_main_job):
+    """What the README's main job writes (results/truss-inspection-20dof) is the committed reference
+    (results/reference/truss-inspection-20dof): nothing in it may depend on the machine's speed.  Numbers are
+    compared to 1e-9, the page without its images, so that another processor's last bits do not count."""
+    committed = REFERENCE / "truss-inspection-20dof"
+    assert sorted(p.name for p in committed.iterdir() if p.name in KEPT) == KEPT
+    out = readme_main_job / "results" / "truss-inspection-20dof"
     written = sorted(p.name for p in out.iterdir())
-    assert [name for name in written if name not in kept and not _ignored(name)] == []
-    assert "run_times.json" in written and _ignored("run_times.json") and _ignored("sweeps")
-    for name in kept:
+    assert set(KEPT) <= set(written) and "run_times.json" in written
+    for name in KEPT:
         mine, theirs = (out / name).read_text(), (committed / name).read_text()
         if name.endswith(".csv"):
             (head_a, num_a, words_a), (head_b, num_b, words_b) = _table(mine), _table(theirs)
@@ -255,13 +284,34 @@ def test_the_readme_main_job_leaves_the_committed_results_as_they_are(tmp_path, 
     assert not [key for key in summary if key.endswith(("time_s", "times_s"))]
 
 
-@pytest.mark.skipif(shutil.which("git") is None or not (ROOT / ".git").exists(), reason="not a git checkout")
+@pytest.mark.skipif(not HAS_GIT, reason="git is not installed")
+def test_the_readme_main_job_leaves_a_clone_clean_whatever_the_last_digits(readme_main_job):
+    """Issue 21: in a fresh clone on another machine the plan differed from the committed results from the 10th
+    digit, and four files showed as modified.  The plan now writes where git ignores (results/<name>/), and
+    the committed reference (here with a float changed in its last digit) lies where no plan writes."""
+    assert git(readme_main_job, "status", "--porcelain", "--untracked-files=all") == ""
+    assert (readme_main_job / "results" / "truss-inspection-20dof" / "report.html").is_file()  # it did write
+
+
+@pytest.mark.skipif(not HAS_GIT or not (ROOT / ".git").exists(), reason="not a git checkout")
 def test_git_ignores_what_a_run_adds_to_results():
     import subprocess
 
-    added = ["results/sweeps/truss-inspection-20dof/sweep.csv", "results/sweeps/circle-12dof/cases/001/nodes.csv",
-             "results/truss-inspection-20dof/run_times.json", "results/truss-inspection-20dof/joints.png"]
+    added = ["results/sweeps/truss-inspection-20dof_link_radius_m/sweep.csv",
+             "results/sweeps/sweep_truss/cases/001/nodes.csv",
+             "results/truss-inspection-20dof/run_times.json", "results/truss-inspection-20dof/nodes.csv",
+             "results/circle-12dof.failed/failure.txt", "results/reference/truss-inspection-20dof/joints.png",
+             "results/reference/truss-inspection-20dof/run_times.json"]
     proc = subprocess.run(["git", "check-ignore", *added], cwd=ROOT, capture_output=True, text=True, check=False)
     assert proc.stdout.split() == added
+    kept = [f"results/reference/truss-inspection-20dof/{name}" for name in KEPT] + ["results/regenerate.sh"]
+    proc = subprocess.run(["git", "check-ignore", *kept], cwd=ROOT, capture_output=True, text=True, check=False)
+    assert proc.stdout == ""
     sweep_file = (MISSIONS / "sweep_truss.yaml").read_text()
-    assert re.search(r"^out: results/sweeps/", sweep_file, re.MULTILINE)
+    assert not re.search(r"^out:", sweep_file, re.MULTILINE)  # so it goes to results/sweeps/sweep_truss
+    # where no plan writes by default: the reference of every example mission
+    for mission in MISSIONS.glob("*.yaml"):
+        text = mission.read_text()
+        if not re.search(r"^sweep:", text, re.MULTILINE):
+            name = re.search(r"^name: (\S+)", text, re.MULTILINE).group(1)
+            assert sorted(p.name for p in (REFERENCE / name).iterdir() if p.name in KEPT) == KEPT, name

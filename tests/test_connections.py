@@ -91,7 +91,7 @@ def test_with_a_path_deviation_limit_the_segment_is_mended_by_inserted_nodes_not
     mission = load_mission_dict(_blocked_segment(max_path_deviation_m=0.5), "segment.yaml")
     plan = plan_mission(mission)
     assert plan.connections == ()
-    assert plan.success or "between nodes" in plan.reason
+    assert plan.success or "between mission nodes" in plan.reason
 
 
 def test_runs_of_nodes_and_connections_join_with_the_runs_nodes():

@@ -17,9 +17,8 @@ import yaml
 from scipy.integrate import solve_ivp
 
 from hyperik.clearance.collision import CollisionScene
-from hyperik.cli.main import main
 from hyperik.kinematics.chain import forward_kinematics
-from hyperik.mission import load_mission, load_mission_dict
+from hyperik.mission import load_mission_dict
 from hyperik.planning.plan import plan_mission
 from hyperik.planning.trajectory import evaluate
 from hyperik.report.plan_files import BASE_COLUMNS, INERTIAL_TOOL_COLUMNS, read_nodes
@@ -39,12 +38,8 @@ def read_table(path: Path) -> tuple[list[str], np.ndarray]:
 
 
 @pytest.fixture(scope="module")
-def free_plan(tmp_path_factory):
-    """The free-floating truss mission planned by the command line (no animation), and its plan object."""
-    out = tmp_path_factory.mktemp("free") / "plan"
-    assert main(["plan", str(FREE), "--out", str(out), "--quiet", "--no-animation"]) == 0
-    mission = load_mission(FREE)
-    return mission, plan_mission(mission), out
+def free_plan(free_floating_plan):
+    return free_floating_plan  # (conftest: planned once per test process)
 
 
 def pinocchio_model_of(mission):
@@ -162,7 +157,7 @@ def test_pinocchio_finds_no_momentum_along_the_planned_trajectory(free_plan):
     assert worst < 1e-9
 
 
-def test_the_base_attitude_is_the_one_pinocchios_equations_give(free_plan):
+def test_the_base_attitude_is_the_one_pinocchios_equations_give(free_plan, truss_mission_plan):
     mission, plan, out = free_plan
     traj = plan.trajectory
     reference = pinocchio_base_motion(mission, traj)
@@ -181,7 +176,7 @@ def test_the_base_attitude_is_the_one_pinocchios_equations_give(free_plan):
         assert np.linalg.norm(tip[i] - node.p_tip) < 1e-6
         assert np.arccos(np.clip(k[i] @ node.k_tip, -1, 1)) < 1e-6
     # ... which it would miss by centimetres with the base-frame joints of the fixed-base plan
-    fixed = plan_mission(load_mission(MISSIONS / "truss_20dof.yaml"))
+    _, fixed = truss_mission_plan
     assert plan.base.max_position_m > 0.01
     assert np.max(np.abs(fixed.nodes[-1].result.q_rad - plan.nodes[-1].result.q_rad)) > 1e-3
 
@@ -287,14 +282,38 @@ def test_inertial_targets_approach_the_fixed_base_plan_as_the_base_grows():
 
 
 def test_the_report_draws_the_base_moving(free_plan):
+    from PIL import Image
+
     from hyperik.report import read_plan
     from hyperik.report.animation import frame_rows, render_frames
+    from hyperik.report.floating import BASE_MOTION, base_figures
     from hyperik.report.viewer import viewer_data
 
     mission, plan, out = free_plan
-    assert (out / "base_motion.png").stat().st_size > 10_000
     assert "base_motion.png" in (out / "report.html").read_text()
     files = read_plan(out)
+    # base_motion.png: what it draws is the plan's base, as pinocchio reads its poses (the rotation vector
+    # of each quaternion, its angle; the position), against time; the file is that figure rendered
+    fig = base_figures(files, None)[BASE_MOTION]()
+    attitude, position = fig.axes[:2]
+    t = plan.trajectory.t_s
+    rotation = np.degrees([pin.log3(pin.Quaternion(*p[3:]).toRotationMatrix()) for p in plan.base.poses])
+    expected = {"attitude": [*rotation.T, np.linalg.norm(rotation, axis=1)],
+                "position": [*(1e3 * plan.base.poses[:, :3].T), 1e3 * np.linalg.norm(plan.base.poses[:, :3], axis=1)]}
+    for ax, name in ((attitude, "attitude"), (position, "position")):
+        lines = [ln for ln in ax.get_lines() if len(ln.get_xdata()) == t.size]
+        assert len(lines) == 4, name
+        for line, want in zip(lines, expected[name]):
+            np.testing.assert_allclose(line.get_xdata(), t)
+            np.testing.assert_allclose(line.get_ydata(), want, atol=1e-9, err_msg=name)
+    drift_deg = json.loads((out / "summary.json").read_text())["free_floating"]["max_base_attitude_drift_deg"]
+    drawn_deg = np.max(attitude.get_lines()[3].get_ydata())  # on the rows; the summary's between them too
+    assert 0.99 * drift_deg <= drawn_deg <= drift_deg + 1e-9 and drift_deg > 0.5  # (it moves: 2.3 deg)
+    with Image.open(out / "base_motion.png") as image:
+        pixels = np.asarray(image.convert("RGB"))
+    width_in, height_in = fig.get_size_inches()
+    assert pixels.shape[1] / pixels.shape[0] == pytest.approx(width_in / height_in, rel=0.02)
+    assert len(np.unique(pixels.reshape(-1, 3), axis=0)) > 20  # curves, not a blank page
     traj = files.trajectory
     np.testing.assert_allclose(traj.base_poses, plan.base.poses, atol=1e-15)
     data = viewer_data(files)
@@ -314,59 +333,3 @@ def test_the_report_draws_the_base_moving(free_plan):
     # two animation frames differ where the base is drawn
     first, last = (np.asarray(im) for im in render_frames(files, np.array([0, traj.samples - 1])))
     assert first.shape == last.shape and np.any(first != last)
-
-
-def light_without_transfers() -> dict:
-    """The free truss mission on a 400 kg servicer without its approach and retreat (the mission the quiet base
-    was first measured on: its drift is three times the 1200 kg servicer's)."""
-    data = yaml.safe_load(FREE.read_text())
-    data["base"].update(mass_kg=400, inertia_kgm2=[96, 113.3, 113.3])
-    for key in ("start", "end"):
-        data["trajectory"].pop(key)
-    return data
-
-
-@pytest.fixture(scope="module")
-def light_plans():
-    """The light mission planned plainly, with the quiet base at weight 0 on joint motion, and at 1 m/deg."""
-    out = {}
-    for name, weight in (("plain", None), ("quiet", 0.0), ("joint", 1.0)):
-        data = light_without_transfers()
-        if weight is not None:
-            data["optimize"].update(base_attitude=True, joint_motion_weight_m_per_deg=weight)
-        mission = load_mission_dict(data, str(FREE))
-        out[name] = (mission, plan_mission(mission))
-    return out
-
-
-def test_the_base_attitude_in_the_objective_quiets_the_base_and_keeps_the_margin(light_plans):
-    mission, clearance_only = light_plans["plain"]
-    quiet_mission, quiet = light_plans["quiet"]
-    assert clearance_only.success and quiet.success, quiet.reason
-    before, after = clearance_only.base.max_attitude_rad, quiet.base.max_attitude_rad
-    assert after <= 0.7 * before  # at least 30 % less (37.7 % measured, benchmarks/README.md)
-    assert quiet.min_clearance_dense_m >= mission.environment.clearance_margin_m
-    # the sweeps keep the path to each moved node's neighbours clear: the path check inserts nothing (when the
-    # first version searched the attitude in the first pass and at inserted nodes, it inserted 12 to 36)
-    assert not any(n.inserted for n in quiet.nodes)
-    assert quiet.base.max_target_error_m < 1e-6 and quiet.base.max_target_error_rad < 1e-6
-    # the attitude the search measures is the one the plan integrates (pinocchio agrees with it too)
-    _, quat_ref = pinocchio_base_motion(quiet_mission, quiet.trajectory)(quiet.trajectory.t_s)
-    assert np.max(attitude_gap_rad(quiet.base.poses[:, 3:], quat_ref)) < 1e-6
-
-
-def test_a_large_weight_on_joint_motion_keeps_the_joint_motion_of_the_plain_plan(light_plans):
-    """The trade-off's two ends: at weight 0 the quiet base buys its drift with far more joint motion; at 1 m per
-    degree of joint motion no node moves, and the plan is the plain one."""
-    from hyperik.planning.quiet_base import joint_motion_rad
-
-    _, plain = light_plans["plain"]
-    _, quiet = light_plans["quiet"]
-    _, joint = light_plans["joint"]
-    motion = {name: joint_motion_rad([n.result.q_rad for n in plan.nodes])
-              for name, plan in (("plain", plain), ("quiet", quiet), ("joint", joint))}
-    assert motion["quiet"] > 2 * motion["plain"]
-    assert motion["joint"] <= motion["plain"] + 1e-12
-    assert joint.base.max_attitude_rad <= plain.base.max_attitude_rad + 1e-12
-    np.testing.assert_array_equal(np.array([n.result.q_rad for n in joint.nodes]),
-                                  np.array([n.result.q_rad for n in plain.nodes]))

@@ -31,11 +31,18 @@ def test_cycles_made_within_the_block_are_still_collected():
 
 
 def test_a_heap_frozen_by_the_program_around_is_left_frozen():
+    """The block neither freezes again nor hands back a heap the program froze itself.  (Told by objects, not by
+    ``gc.get_freeze_count``: a frozen object that another thread frees meanwhile lowers the count.)"""
+    frozen_before = Node()
     gc.freeze()
     try:
-        count = gc.get_freeze_count()
+        made_after = Node()  # tracked, as the program around left it
         with frozen_heap():
-            assert gc.get_freeze_count() == count
-        assert gc.get_freeze_count() == count  # not handed back by the block
+            tracked = gc.get_objects()
+            assert not any(o is frozen_before for o in tracked)  # still frozen
+            assert any(o is made_after for o in tracked)  # not frozen again by the block
+        tracked = gc.get_objects()
+        assert not any(o is frozen_before for o in tracked)  # not handed back by the block
+        assert any(o is made_after for o in tracked)
     finally:
         gc.unfreeze()

@@ -162,16 +162,16 @@ SERVICING_KNOWN_DEG = [
 
 def test_servicing_mission_has_the_clear_plan_its_comments_promise():
     from hyperik.planning.motion_check import MotionChecker
-    from hyperik.planning.plan import check_configurations, scene_of
+    from hyperik.planning.nodes import check_configurations, scene_of
 
     m = load_mission(MISSIONS / "servicing_24dof.yaml")
     check_configurations(m)  # the stowed start clear
     q = np.radians(np.array(SERVICING_KNOWN_DEG))
     pose = forward_kinematics(m.chain, q)
     for k, node in enumerate(m.nodes):
-        assert np.linalg.norm(pose.p_base_tip[k] - node.p_base_tip) < 1e-9
+        assert np.linalg.norm(pose.p_base_tip[k] - node.p_tip) < 1e-9
         k = pose.k_base_tip[k]
-        assert np.arctan2(np.linalg.norm(np.cross(k, node.k_base_tip)), k @ node.k_base_tip) < 1e-9
+        assert np.arctan2(np.linalg.norm(np.cross(k, node.k_tip)), k @ node.k_tip) < 1e-9
     margin = m.environment.clearance_margin_m
     checker = MotionChecker(m.chain, scene_of(m), margin)
     assert checker.clearance(q).min() >= margin + 0.012  # every node clear by the margin + 12 mm

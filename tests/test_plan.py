@@ -10,7 +10,8 @@ import pytest
 
 from hyperik.cli.main import main
 from hyperik.kinematics.chain import Chain, forward_kinematics
-from hyperik.mission import load_mission, load_mission_dict
+from hyperik.mission import MissionError, load_mission, load_mission_dict
+from hyperik.planning.nodes import check_configurations
 from hyperik.planning.output import write_plan
 from hyperik.planning.plan import plan_mission
 
@@ -137,6 +138,31 @@ def test_failed_plan_never_touches_an_earlier_result(tmp_path, capsys):
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out")]  # no temporary folders left
 
 
+def test_a_node_inside_a_strut_is_refused_by_validate_and_plan_naming_the_node_and_the_strut(tmp_path, capsys):
+    """Issue 22: ``validate`` called a mission valid whose node lies inside a strut, and ``plan`` failed after
+    9 s with some 1,900 characters numbered by inserted nodes.  Now both refuse it at once (exit 2), naming
+    the node's field, the strut and what to try; the plan's own node check says the same in one line."""
+    import yaml
+
+    data = yaml.safe_load((MISSIONS / "truss_20dof.yaml").read_text())
+    data["trajectory"]["nodes"][1]["position_m"] = [0.85, -0.1, 0.1]  # inside the bay's corner post
+    bad = tmp_path / "m.yaml"
+    bad.write_text(yaml.safe_dump(data))
+    for command in (["validate", str(bad)], ["plan", str(bad), "--out", str(tmp_path / "o")]):
+        assert main(command) == 2
+        err = capsys.readouterr().err
+        assert f"{bad}: trajectory.nodes[1].position_m: node 1 (0.85, -0.1, 0.1 m): the tool point lies inside " \
+               "truss strut 17" in err, err
+        assert "try: move the target at least" in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()
+    data["trajectory"]["nodes"][1]["position_m"] = [0.83, -0.1, 0.1]  # 10 mm from the post: within the margin
+    with pytest.raises(MissionError, match=r"nodes\[1\].position_m: .*tool point is 10.0 mm from truss strut 17, "
+                                           r"nearer than the link radius and the margin \(32.5 mm\).*at least 22.5 mm"):
+        check_configurations(load_mission_dict(data, "m.yaml"))
+    data["trajectory"]["nodes"][1]["position_m"] = [0.80, -0.1, 0.1]
+    check_configurations(load_mission_dict(data, "m.yaml"))  # 40 mm from it: nothing to say
+
+
 def test_validate_and_invalid_mission_exit_codes(tmp_path, capsys):
     assert main(["validate", str(MISSIONS / "truss_20dof.yaml")]) == 0
     assert "valid" in capsys.readouterr().out
@@ -172,13 +198,11 @@ def test_plan_folder_and_files_have_ordinary_permissions(tmp_path):
     assert stat.S_IMODE((tmp_path / "f.txt").stat().st_mode) == 0o644
 
 
-def test_truss_plan_keeps_its_margin_and_agrees_with_an_independent_distance(tmp_path):
+def test_truss_plan_keeps_its_margin_and_agrees_with_an_independent_distance(tmp_path, truss_mission_plan):
     import trimesh
     from mesh_distance import mesh_distance_along_segment
 
-    mission = load_mission(MISSIONS / "truss_20dof.yaml")
-    plan = plan_mission(mission)
-    assert plan.success, plan.reason
+    mission, plan = truss_mission_plan
     margin = mission.environment.clearance_margin_m
     assert plan.min_clearance_dense_m >= margin
     # with the default psi and rho the arm is not clear: the search is what keeps it off the truss
@@ -223,31 +247,30 @@ def test_regression_failed_plan_with_more_nodes_than_its_last_trajectory_is_writ
         assert len(list(csv.DictReader(fh))) == len(plan.nodes) + 1
 
 
-def test_a_failed_search_is_planned_again_with_the_next_seeds(monkeypatch):
+def test_a_failed_search_is_planned_again_with_the_next_seeds(monkeypatch, truss_mission_plan):
     import dataclasses
 
     import hyperik.planning.plan as plan_module
 
-    mission = load_mission(MISSIONS / "truss_20dof.yaml")
+    mission, planned = truss_mission_plan
     base = mission.optimize.seed
     real = plan_module._plan_once
-    seeds = []
+    seeds, plans = [], []
 
-    def first_seed_fails(m, progress, search_seed, base_start):
+    def first_seed_fails(m, progress, search_seed, base_start):  # (the first seed's plan, the truss's, failing)
         seeds.append(search_seed)
-        result, solver = real(m, progress, search_seed, base_start)
         if search_seed == base:
-            result = dataclasses.replace(result, success=False, reason="made to fail")
-        return result, solver
+            return dataclasses.replace(planned, success=False, reason="made to fail"), None
+        plans.append(real(m, progress, search_seed, base_start))
+        return plans[-1]
 
     monkeypatch.setattr(plan_module, "_plan_once", first_seed_fails)
     plan = plan_module.plan_mission(mission)
     assert plan.success and seeds == [base, base + 1]
     assert plan.optimizer_seed == base + 1 and plan.optimizer_seeds_tried == (base, base + 1)
-    # the retry is the plan of the next seed, exactly
-    direct, _ = real(mission, None, base + 1, None)
-    for a, b in zip(plan.nodes, direct.nodes):
-        np.testing.assert_array_equal(a.result.q_rad, b.result.q_rad)
+    # the retry is the plan of the next seed (its search seeded so: its nodes differ from the first seed's)
+    assert plan.nodes is plans[0][0].nodes
+    assert any(not np.array_equal(a.result.q_rad, b.result.q_rad) for a, b in zip(plan.nodes, planned.nodes))
     # without a search there is nothing to retry
     free = load_mission_dict(circle_dict(), "free.yaml")
     seeds.clear()
@@ -255,7 +278,7 @@ def test_a_failed_search_is_planned_again_with_the_next_seeds(monkeypatch):
     assert seeds == [None]
 
 
-def test_truss_given_as_a_mesh_in_millimetres_plans_like_the_truss(tmp_path):
+def test_truss_given_as_a_mesh_in_millimetres_plans_like_the_truss(tmp_path, truss_mission_plan):
     """The truss mission with its struts as an STL (closed cylinders and balls that overlap, in mm): the same
     least clearance as the analytic truss, within the tessellation; summary.json counts the triangles."""
     import yaml
@@ -263,7 +286,7 @@ def test_truss_given_as_a_mesh_in_millimetres_plans_like_the_truss(tmp_path):
     from hyperik.clearance.scene import truss_mesh
 
     data = yaml.safe_load((MISSIONS / "truss_20dof.yaml").read_text())
-    analytic = load_mission(MISSIONS / "truss_20dof.yaml")
+    analytic, reference = truss_mission_plan
     mesh = truss_mesh(analytic.environment.truss, sections=96, node_subdivisions=3)
     mesh.apply_scale(1000.0).export(tmp_path / "truss_mm.stl")
     del data["environment"]["truss"]
@@ -272,7 +295,6 @@ def test_truss_given_as_a_mesh_in_millimetres_plans_like_the_truss(tmp_path):
     mission = load_mission(tmp_path / "mission.yaml")
     plan = plan_mission(mission)
     assert plan.success, plan.reason
-    reference = plan_mission(analytic)
     # a 96-gon's sides lie 0.54 um inside the circle: the mesh's clearance is at most that much larger
     assert abs(plan.min_clearance_dense_m - reference.min_clearance_dense_m) < 1e-3
     out = write_plan(plan, tmp_path / "out", (tmp_path / "mission.yaml").read_text(), with_report=False)

@@ -25,6 +25,10 @@ from hyperik.planning.transfer import dense_check, plan_transfer, subdivided
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 TRUSS = MISSIONS / "truss_20dof.yaml"
+# The sampling planner's time limit in these tests: its attempts end by the work done, so a limit far above
+# what they take (about 2 s of CPU) changes nothing found, and a loaded machine, or the other test worker,
+# cannot make them run out of time.
+RRT_LIMIT_S = 300
 
 
 def truss_dict(**trajectory):
@@ -40,11 +44,8 @@ def write_mission(tmp_path, d, name="m.yaml"):
 
 
 @pytest.fixture(scope="module")
-def truss_plan():
-    mission = load_mission(TRUSS)
-    plan = plan_mission(mission)
-    assert plan.success, plan.reason
-    return mission, plan
+def truss_plan(truss_mission_plan):
+    return truss_mission_plan  # (conftest: planned once per test process)
 
 
 # ------------------------------------------------------------------------------------------------------------
@@ -101,9 +102,12 @@ def test_a_blocked_approach_exits_1_naming_it_and_keeps_an_earlier_result(tmp_pa
     path = write_mission(tmp_path, truss_dict(transfer_time_limit_s=0.001))
     assert main(["plan", str(path), "--out", str(out), "--no-report"]) == 1
     err = capsys.readouterr().err
-    assert "approach between trajectory.start and the first node" in err
-    assert "the straight joint motion is blocked (link" in err and "against truss strut" in err
-    assert "RRTConnect found no clear path in 0.001 s (seed 0" in err
+    line = next(ln for ln in err.splitlines() if ln.startswith("hyperik: plan failed: ")).split(": ", 2)[2]
+    assert len(line) <= 200 and line.startswith("the approach between trajectory.start and mission node 0: ")
+    assert "the straight joint motion is blocked (link" in line and "against truss strut" in line
+    assert line.endswith("; try: a longer trajectory.transfer_time_limit_s")
+    whole = (tmp_path / "o.failed" / "failure.txt").read_text()
+    assert whole.startswith(line) and "RRTConnect found no clear path in 0.001 s (seed 0" in whole
     assert (out / "keep.txt").read_text() == "earlier"
     summary = json.loads((tmp_path / "o.failed" / "summary.json").read_text())
     assert summary["approach"]["found"] is False and len(summary["approach"]["blocked_joints_deg"]) == 20
@@ -157,8 +161,8 @@ def test_rrtconnect_finds_a_clear_path_the_same_for_the_same_seed():
     checker, q_a, q_b = box_problem()
     assert checker.clear(np.array([q_a, q_b])).all()
     assert checker.first_blocked(np.array([q_a, q_b])) is not None  # the box is in the way
-    one = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=20, seed=3))
-    two = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=20, seed=3))
+    one = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=RRT_LIMIT_S, seed=3))
+    two = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=RRT_LIMIT_S, seed=3))
     assert one.found and np.array_equal(one.waypoints_rad, two.waypoints_rad)
     assert np.array_equal(one.waypoints_rad[0], q_a) and np.array_equal(one.waypoints_rad[-1], q_b)
     assert checker.first_blocked(one.waypoints_rad) is None
@@ -171,10 +175,10 @@ def test_rrtconnect_restarts_with_the_next_seeds_and_records_the_one_that_found(
     checker, q_a, q_b = box_problem()
     # attempts far too short to grow a tree around the box: the first ones fail, a later (longer) one finds it
     monkeypatch.setattr(sampling, "FIRST_ATTEMPT_CHECKS", 2)
-    found = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=20, seed=7))
+    found = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=RRT_LIMIT_S, seed=7))
     assert found.found and found.attempts > 1 and found.seed == 7 + found.attempts - 1
     assert checker.first_blocked(found.waypoints_rad) is None
-    again = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=20, seed=7))
+    again = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=RRT_LIMIT_S, seed=7))
     assert again.found and np.array_equal(again.waypoints_rad, found.waypoints_rad)  # the attempts end by work done, not by time
     # no time for a second attempt: one attempt, and it says so
     none = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=1e-6, seed=7))
@@ -270,9 +274,20 @@ def test_truss_approach_and_retreat_are_clear_on_dense_samples(truss_plan):
         assert checker.clearance(q).min() >= mission.environment.clearance_margin_m
         assert dense_check(checker, traj, mission.max_joint_velocity_rad_s).clear(checker).all()
         assert traj.max_velocity_ratio <= 1.0 + 1e-9 and traj.max_acceleration_ratio <= 1.0 + 1e-9
-        # the tool's path starts stowed and ends at the node (or the other way)
-        ends = forward_kinematics(mission.chain, np.array([traj.q_rad[0], traj.q_rad[-1]])).p_base_tip
-        assert np.all(np.isfinite(ends))
+    # the approach starts stowed and ends at the first node, the retreat starts at the last and ends stowed
+    # (mission.yaml's end: start), at rest at both ends; the tool is on the nodes' targets where it meets them
+    for moved, (q_from, q_to) in ((plan.approach, (mission.start_q_rad, plan.nodes[0].result.q_rad)),
+                                  (plan.retreat, (plan.nodes[-1].result.q_rad, mission.end_q_rad))):
+        traj = moved.trajectory
+        np.testing.assert_allclose(traj.q_rad[0], q_from, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(traj.q_rad[-1], q_to, rtol=0, atol=1e-12)
+        assert np.abs(traj.dq_rad_s[[0, -1]]).max() < 1e-9
+    np.testing.assert_array_equal(mission.end_q_rad, mission.start_q_rad)
+    for node, row in ((plan.nodes[0], plan.approach.trajectory.q_rad[-1]),
+                      (plan.nodes[-1], plan.retreat.trajectory.q_rad[0])):
+        tip = forward_kinematics(mission.chain, row)
+        np.testing.assert_allclose(tip.p_base_tip, node.target.p_base_tip, atol=1e-9)
+        np.testing.assert_allclose(tip.k_base_tip, node.target.k_base_tip, atol=1e-9)
     assert plan.min_clearance_dense_m >= mission.environment.clearance_margin_m
 
 
@@ -280,7 +295,7 @@ def test_a_second_plan_in_the_same_process_is_the_same(truss_plan):
     # OMPL's generator takes a seed only before its first use in a process: without the forked calls a plan
     # after others (here: after the sampling tests above and the fixture's plan) drew other random numbers
     mission, plan = truss_plan
-    connect(*box_problem(), SamplingSettings(time_limit_s=20, seed=11))  # OMPL used once more meanwhile
+    connect(*box_problem(), SamplingSettings(time_limit_s=RRT_LIMIT_S, seed=11))  # OMPL used once more meanwhile
     stop = threading.Event()
     other = threading.Thread(target=stop.wait)  # another thread running, as in a Dask worker
     other.start()

@@ -7,12 +7,9 @@ Help is plain text (``rich_markup_mode=None``): typer's rich help shows every fl
 from __future__ import annotations
 
 import contextlib
-import sys
 from collections.abc import Iterator
 
 import typer
-
-from hyperik.jit import FIRST_COMPILE_ABOUT_S
 
 app = typer.Typer(
     name="hyperik",
@@ -24,9 +21,13 @@ app = typer.Typer(
 )
 
 INTERRUPTED_EXIT = 130  # the shells' status for a process ended by SIGINT
+# About how long (s of CPU) the first plan of a machine, or of a new version, compiles the kernels: what the
+# command line says while it happens; written by benchmarks/readme_figures.py from benchmarks/results/.
+FIRST_COMPILE_ABOUT_S = 70
 COMPILING = (
     f"hyperik: compiling the kernels for this machine and version of hyperik, once: about "
-    f"{FIRST_COMPILE_ABOUT_S} s (kept out of the solve times; later runs load them)"
+    f"{FIRST_COMPILE_ABOUT_S} s of CPU, longer where other work shares the cores (kept out of the solve "
+    "times; later runs load them)"
 )
 
 
@@ -62,8 +63,19 @@ def _interrupt_in(exc: BaseException | None) -> bool:
     return False
 
 
+class _Notices:
+    """Whether the command running was given ``--quiet`` (then the compile notice is not written either)."""
+
+    quiet = False
+
+
+def quiet_notices(quiet: bool) -> None:
+    """Silence (or not) the notices of the command now running (:func:`announce_compile`)."""
+    _Notices.quiet = quiet
+
+
 def announce_compile() -> None:
-    """Say on the terminal (stderr, where it is one) that the kernels are compiling and about how long it takes
-    (:func:`hyperik.jit.on_first_compile` calls it)."""
-    if sys.stderr.isatty():
+    """Say on stderr (a terminal or a log file) that the kernels are compiling and about how long it takes,
+    unless the command was given ``--quiet`` (:func:`hyperik.jit.on_first_compile` calls it)."""
+    if not _Notices.quiet:
         typer.echo(COMPILING, err=True)

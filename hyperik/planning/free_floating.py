@@ -68,6 +68,7 @@ from hyperik.dynamics.poses import (
 from hyperik.kinematics.chain import forward_kinematics
 from hyperik.kinematics.parameters import Target
 from hyperik.kinematics.solver import solve, solve_with
+from hyperik.planning.failure import node_name
 from hyperik.planning.floating_motion import (
     FloatingMotion,
     FloatingTargets,
@@ -275,7 +276,8 @@ class FloatingBase:
             if failure is not None:
                 return nodes, used, failure
         why = (f"inertial targets: after {MAX_SETTLE_ROUNDS} rounds of re-targeting in the drifted base frame the "
-               f"tool still misses node {worst} by {position[worst]:.3g} m, {direction[worst]:.3g} rad")
+               f"tool still misses {node_name(nodes, worst)} by {position[worst]:.3g} m, "
+               f"{direction[worst]:.3g} rad")
         return nodes, MAX_SETTLE_ROUNDS, (why, worst)
 
     def node_poses(self, nodes: list) -> np.ndarray:
@@ -306,7 +308,8 @@ class FloatingBase:
             target = self.targets[node.t_s].in_base(pose)
             result = solve_with(self.chain, target, node.params, q_reference=node.result.q_rad)
             if not result.success:
-                return nodes, (f"node {i}: re-targeted into the drifted base frame: {result.reason}", i)
+                why = f"{node_name(nodes, i)}: re-targeted into the drifted base frame: {result.reason}"
+                return nodes, (why, i)
             out.append(replace(node, target=target, result=result))
         return out, None
 

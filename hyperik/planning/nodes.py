@@ -18,6 +18,7 @@ from hyperik.kinematics.parameters import Target
 from hyperik.kinematics.solver import solve, warm_parameters
 from hyperik.mission import Mission, MissionError
 from hyperik.planning.base import base_strategy
+from hyperik.planning.failure import Failure, inserted_failure, path_failure
 from hyperik.planning.motion_check import MotionChecker
 from hyperik.planning.path_geometry import Circle, circle_through
 from hyperik.planning.result import NodePlan
@@ -43,7 +44,12 @@ def scene_of(mission: Mission):
 def check_configurations(mission: Mission, scene=None) -> None:
     """Raise :class:`hyperik.mission.MissionError` where the mission's start or end configuration is not clear
     of the environment and of the arm's own links by the clearance margin (naming the link and what it
-    meets).  ``scene``: the mission's scene if already built."""
+    meets), or where a node's tool point, or the last link its pose fixes, lies inside an obstacle or nearer
+    it than the link radius and the margin (:func:`hyperik.clearance.blocked.blocked_pose`, naming the
+    obstacle).  Nodes are checked where they are given in the environment's frame: every node on a fixed
+    base, the inertial nodes on a free-floating one.  ``scene``: the mission's scene if already built."""
+    from hyperik.clearance.blocked import blocked_pose
+
     scene = scene if scene is not None else scene_of(mission)
     margin = mission.environment.clearance_margin_m if mission.environment is not None else 0.0
     checker = MotionChecker(mission.chain, scene, margin)
@@ -54,6 +60,13 @@ def check_configurations(mission: Mission, scene=None) -> None:
             continue
         problems.append((f"trajectory.{key}.joints_deg",
                          f"the arm there is not clear by the margin of {1e3 * margin:g} mm: {checker.describe(q)}"))
+    for i, node in enumerate(mission.nodes if scene is not None else ()):
+        if mission.free_floating and node.frame != "inertial":
+            continue  # a base-frame node of a floating base: where it lies in the scene depends on the motion
+        why = blocked_pose(mission.chain, Target(node.p_tip, node.k_tip), scene, margin)
+        if why is not None:
+            field = f"trajectory.nodes[{i}].position_m" if mission.trajectory_kind == "waypoints" else "trajectory"
+            problems.append((field, f"node {i} ({', '.join(f'{x:g}' for x in node.p_tip)} m): {why}"))
     if problems:
         raise MissionError(str(mission.source_path), problems)
 
@@ -174,19 +187,20 @@ class NodeSolver:
         solve_node(chain, target, self.scene, self.mission.ik,
                    replace(self.search, max_evaluations=KERNEL_LOAD_EVALUATIONS))
 
-    def insert_nodes(self, nodes: list[NodePlan], bad_segments: dict[int, str]) -> tuple[int, str] | None:
+    def insert_nodes(self, nodes: list[NodePlan], bad_segments: dict) -> tuple[int, Failure] | None:
         """Insert a node in the middle of every bad segment of ``nodes`` (in place; segment i runs from node i to
-        node i + 1, ``bad_segments`` says why each is bad).  Returns (node, reason) on failure."""
+        node i + 1, ``bad_segments`` says why each is bad: a :class:`hyperik.planning.path_check.BadSegment`).
+        Returns (node, failure) on failure."""
         for i in sorted(bad_segments, reverse=True):
             left, right = nodes[i], nodes[i + 1]
             inserted_here = sum(1 for n in nodes if n.inserted)
             if inserted_here > MAX_INSERTED_PER_SEGMENT * (len(self.mission.nodes) - 1):
-                return i, f"too many nodes inserted; still {bad_segments[i]} between nodes {i} and {i + 1}"
+                pending = {k: why for k, why in bad_segments.items() if k <= i}  # (their numbers still hold)
+                return i, path_failure(nodes, pending, f", {inserted_here} in all, too many")
             t = 0.5 * (left.t_s + right.t_s)
             planned = self.solve_between(t, self.base.inserted_target(left, right, t, self.circle), left, right)
             if not planned.result.success:
-                return i, (f"an intermediate node between nodes {i} and {i + 1} ({bad_segments[i]}): "
-                           f"{planned.result.reason}")
+                return i, inserted_failure(nodes, i, bad_segments[i], planned.result.reason)
             nodes.insert(i + 1, planned)
         return None
 

@@ -75,7 +75,7 @@ def summary(plan: Plan) -> dict:
         "retreat": _transfer(plan.retreat),
         "connections": [{"between_nodes": [c.left, c.left + 1]} | _transfer(c.transfer) for c in plan.connections],
         "version": __version__,
-    } | _methods_summary(plan) | plan.base.summary_block(m)
+    } | _methods_summary(plan) | _failure(plan) | plan.base.summary_block(m)
 
 
 def _methods_summary(plan: Plan) -> dict:
@@ -239,6 +239,11 @@ def start_scene_stl(mission) -> forked.Job | None:
     return None if env is None or env.is_empty else forked.start(lambda: scene_stl(mission))
 
 
+def _failure(plan: Plan) -> dict:
+    """A failed plan's whole account beside its one-line ``reason`` (summary.json)."""
+    return {} if plan.success else {"failure_details": plan.details or plan.reason}
+
+
 def write_plan(plan: Plan, out_dir: Path, mission_text: str, with_report: bool = True,
                animation: bool = True, scene: forked.Job | None = None) -> Path:
     """Write ``plan`` into ``out_dir`` (success) or ``<out_dir>.failed`` (failure), whole or not at all, with
@@ -260,7 +265,8 @@ def write_plan(plan: Plan, out_dir: Path, mission_text: str, with_report: bool =
         if stl is not None:
             (tmp / "scene.stl").write_bytes(stl)
         if not plan.success:
-            (tmp / "failure.txt").write_text(f"{plan.reason}\n", encoding="utf-8")
+            whole = f"\n\n{plan.details}" if plan.details and plan.details != plan.reason else ""
+            (tmp / "failure.txt").write_text(f"{plan.reason}{whole}\n", encoding="utf-8")
         report_s = report_cpu_s = None
         if with_report and plan.success:
             # The report's time holds its imports (matplotlib, Pillow): a plan without one skips them.

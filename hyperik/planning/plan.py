@@ -35,8 +35,9 @@ import numpy as np
 from hyperik.jit import compile_time_s, work_clock
 from hyperik.mission import Mission
 from hyperik.planning.connections import connect, connects, timed_runs
+from hyperik.planning.failure import Failure, connection_failure, node_failure, path_failure
 from hyperik.planning.nodes import NodeSolver, check_configurations, node_stages
-from hyperik.planning.path_check import PathCheck, check_path
+from hyperik.planning.path_check import BadSegment, PathCheck, check_path
 from hyperik.planning.result import Connection, NodePlan, Plan
 from hyperik.planning.timing import TimingError, time_parameterize
 from hyperik.planning.trajectory import TimedTrajectory
@@ -124,11 +125,12 @@ def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | N
         nodes.append(planned)
         if not planned.result.success:
             stages.update(node_stages(work_clock() - t0, nodes))
-            return _failed(solver, nodes, f"node {i}: {planned.result.reason}", len(nodes) - 1, stages), solver
+            failure = node_failure(nodes, i, planned.result.reason)
+            return _failed(solver, nodes, failure, len(nodes) - 1, stages), solver
     report("nodes", len(mission.nodes), len(mission.nodes))
     stages.update(node_stages(work_clock() - t0, nodes))
     plan = solver.base.settled_plan(nodes, solver.search, lambda nodes: _path(solver, nodes, stages, report),
-                                    lambda nodes, reason, i: _failed(solver, nodes, reason, i, stages))
+                                    lambda nodes, reason, i: _failed(solver, nodes, Failure.of(reason), i, stages))
     return plan, solver
 
 
@@ -146,7 +148,7 @@ def _path(solver: NodeSolver, nodes: list[NodePlan], stages: dict[str, float], r
             traj = _time(mission, nodes, connections)
         except TimingError as exc:
             stages["timing_s"] += work_clock() - t1
-            return _failed(solver, nodes, f"timing: {exc}", None, stages)
+            return _failed(solver, nodes, Failure.of(f"timing: {exc}"), None, stages)
         stages["timing_s"] += work_clock() - t1
         t1 = work_clock()
         check = check_path(solver, nodes, traj)
@@ -170,19 +172,19 @@ def _path(solver: NodeSolver, nodes: list[NodePlan], stages: dict[str, float], r
         stages["refine_s"] += work_clock() - t1
         if failure is not None:
             return _failed(solver, nodes, failure[1], failure[0], stages, traj, check)
-    return _failed(solver, nodes, "the path could not be made good: " + check.describe(), None, stages, traj, check)
+    failure = path_failure(nodes, check.bad_segments, f" in {MAX_REFINEMENT_ROUNDS} rounds")
+    return _failed(solver, nodes, failure, None, stages, traj, check)
 
 
-def _connect(solver: NodeSolver, nodes: list[NodePlan], bad_segments: dict[int, str],
-             connections: dict[int, Connection]) -> tuple[int, str] | None:
-    """Connect the nodes of every bad segment (into ``connections``); (node, reason) where one cannot be."""
+def _connect(solver: NodeSolver, nodes: list[NodePlan], bad_segments: dict[int, BadSegment],
+             connections: dict[int, Connection]) -> tuple[int, Failure] | None:
+    """Connect the nodes of every bad segment (into ``connections``); (node, failure) where one cannot be."""
     for i in sorted(bad_segments):
         if i in connections:  # its transfer was checked clear: what is still bad is not the connection's
-            return i, f"between nodes {i} and {i + 1}, connected: still {bad_segments[i]}"
+            return i, path_failure(nodes, {i: bad_segments[i]}, ", connected by the transfer planner")
         connection = connect(solver, nodes, i)
         if not connection.transfer.found:
-            return i, (f"between nodes {i} and {i + 1}: {bad_segments[i]}; connecting them: "
-                       f"{connection.transfer.reason}")
+            return i, connection_failure(nodes, i, bad_segments[i], connection.transfer.reason)
         connections[i] = connection
     return None
 
@@ -204,7 +206,7 @@ def _time(mission: Mission, nodes: list[NodePlan], connections: dict[int, Connec
 def _failed(
     solver: NodeSolver,
     nodes: list[NodePlan],
-    reason: str,
+    failure: Failure,
     failed_node: int | None,
     stages: dict[str, float],
     traj: TimedTrajectory | None = None,
@@ -215,10 +217,9 @@ def _failed(
         solver.mission, tuple(nodes), traj,
         check.p_tip if check else empty, check.k_tip if check else empty,
         check.clearance_rows if check else np.zeros(0),
-        False, reason, failed_node,
+        False, failure.line, failed_node,
         max_path_deviation_m=check.max_deviation_m if check else float("nan"),
         min_clearance_dense_m=check.min_clearance_m if check else float("nan"),
         worst=check.worst if check else None,
-        stage_times_s=stages,
-        base=solver.base.failed_motion(nodes),
+        stage_times_s=stages, details=failure.details, base=solver.base.failed_motion(nodes),
     )
