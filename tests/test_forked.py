@@ -10,12 +10,15 @@ from hyperik import forked
 from hyperik.report import build_report
 
 needs_fork = pytest.mark.skipif(not forked.can_fork(), reason="this process cannot fork (not Linux, or threads)")
+# The child's mechanics are tested with ``with_threads``: another test of the same worker (a Dask cluster's) may
+# leave a Python thread behind, after which a plain start() rightly runs the work here.
+ANY_THREADS = {"with_threads": True}
 
 
 @needs_fork
 def test_a_child_hands_back_what_its_work_returns():
     parent = os.getpid()
-    job = forked.start(lambda: (os.getpid(), b"x" * 3_000_000))  # larger than a pipe holds at once
+    job = forked.start(lambda: (os.getpid(), b"x" * 3_000_000), **ANY_THREADS)  # more than a pipe holds at once
     assert job.pid is not None
     pid, data = job.result()
     assert pid != parent and data == b"x" * 3_000_000
@@ -31,7 +34,7 @@ def test_work_that_fails_in_the_child_is_done_again_here_and_raises_here():
         calls.append(os.getpid())
         raise ValueError("bad plan")
 
-    job = forked.start(work)
+    job = forked.start(work, **ANY_THREADS)
     with pytest.raises(ValueError, match="bad plan"):
         job.result()
     assert calls == [os.getpid()]  # (the child's call is in the child's memory)
@@ -41,7 +44,7 @@ def test_work_that_fails_in_the_child_is_done_again_here_and_raises_here():
 def test_a_job_whose_result_is_not_wanted_is_stopped_and_reaped():
     import time
 
-    job = forked.start(lambda: time.sleep(30))
+    job = forked.start(lambda: time.sleep(30), **ANY_THREADS)
     pid = job.pid
     job.stop()
     with pytest.raises(ChildProcessError):

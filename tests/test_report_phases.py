@@ -97,11 +97,13 @@ def test_the_least_clearance_is_told_on_the_trajectorys_clock_with_its_phase(sto
     # the phase of the rows around that time
     row = int(np.searchsorted(traj.t_s, t_worst))
     assert traj.phase[min(row, traj.samples - 1)] == phase
-    # the dense least clearance lies between the rows: at most one row's time from the rows' own least
-    least_row = int(np.argmin(traj.clearance_m))
+    # the dense least clearance lies between the rows: the rows within one row's time of it come within 1 mm
+    # of it (the rows' own least may lie elsewhere, where the clearance comes almost as low)
     step_s = 1.0 / 20.0  # the mission's sample_hz
-    assert abs(traj.t_s[least_row] - t_worst) <= 1.5 * step_s, (traj.t_s[least_row], t_worst)
-    assert stowed_plan.summary["min_clearance_m"] <= traj.clearance_m[least_row] + 1e-12
+    near = np.abs(traj.t_s - t_worst) <= 1.5 * step_s
+    least = stowed_plan.summary["min_clearance_m"]
+    assert near.any() and least <= traj.clearance_m[near].min() + 1e-12 <= least + 1e-3, traj.clearance_m[near]
+    assert least <= traj.clearance_m.min() + 1e-12
     # truss_20dof.yaml's least clearance is in the retreat, which starts after the approach and the mission
     start = {p["phase"]: p["start_s"] for p in stowed_plan.summary["phases"]}
     assert phase == "retreat" and t_worst > start["retreat"]

@@ -241,6 +241,12 @@ class Mission:
         return self.mass is not None
 
     @property
+    def environment_frame(self) -> str:
+        """The frame the environment is fixed in, as a node's ``frame`` names it: the base frame of a fixed
+        base, the inertial frame of a free-floating one."""
+        return "inertial" if self.free_floating else "base"
+
+    @property
     def times_s(self) -> np.ndarray:
         """(N,) node times, s."""
         return np.array([n.t_s for n in self.nodes])

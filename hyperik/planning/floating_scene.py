@@ -26,6 +26,10 @@ class MovedScene:
         """Arm points (B, M+1, 3) or (M+1, 3) in the base frame, in the inertial frame."""
         return to_inertial(self.pose, points)
 
+    def pose_of(self, points: np.ndarray) -> np.ndarray:
+        """(7,) the base's pose from which the arm ``points`` (M+1, 3) is measured."""
+        return self.pose
+
     @property
     def seen_from(self):
         """(the fixed scene, the base's pose (7,)) for the compiled motion check
@@ -53,13 +57,14 @@ class MovedScene:
     def clearance_terms(self, points: np.ndarray, points_jac: np.ndarray, below_m: float = np.inf):
         """The clearance terms and their joint gradients of :meth:`hyperik.clearance.collision.CollisionScene.
         clearance_terms`, the arm's points moved and their Jacobians (M+1, 3, n) turned into the inertial frame by
-        the base's pose (one pose: a drifting scene measures its terms so from its last pose)."""
+        the base's pose (:meth:`pose_of`; the base held there: its own motion with the joints is left out)."""
         if self.scene is None:
             n = np.asarray(points_jac).shape[-1]
             return np.zeros(0), np.zeros((0, n)), np.zeros(0, np.int64), np.zeros(0, np.int64)
-        R = pose_matrix(self.pose)[:3, :3]
+        pose = self.pose_of(points)
+        R = pose_matrix(pose)[:3, :3]
         turned = np.einsum("ij,mjn->min", R, np.asarray(points_jac, dtype=float))
-        return self.scene.clearance_terms(to_inertial(self.pose, points), turned, below_m)
+        return self.scene.clearance_terms(to_inertial(pose, points), turned, below_m)
 
     @property
     def bounds_m(self) -> np.ndarray | None:
@@ -89,10 +94,16 @@ class DriftingScene(MovedScene):
 
     seen_from = None  # the base moves with the arm: no one pose to check motions from
 
+    def _nearest(self, many: np.ndarray) -> np.ndarray:
+        """(B,) the reference arm nearest to each of the arms ``many`` (B, M+1, 3)."""
+        flat = many.reshape(len(many), -1)
+        return np.argmin(self.arm_norms[None, :] - 2.0 * flat @ self.arms.T, axis=1)
+
     def _moved(self, points: np.ndarray) -> np.ndarray:
         p = np.asarray(points, dtype=float)
         many = p if p.ndim == 3 else p[None]
-        flat = many.reshape(len(many), -1)
-        nearest = np.argmin(self.arm_norms[None, :] - 2.0 * flat @ self.arms.T, axis=1)
-        moved = to_inertial(self.poses[nearest], many)
+        moved = to_inertial(self.poses[self._nearest(many)], many)
         return moved if p.ndim == 3 else moved[0]
+
+    def pose_of(self, points: np.ndarray) -> np.ndarray:
+        return self.poses[self._nearest(np.asarray(points, dtype=float)[None])[0]]

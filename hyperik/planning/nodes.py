@@ -61,7 +61,7 @@ def check_configurations(mission: Mission, scene=None) -> None:
         problems.append((f"trajectory.{key}.joints_deg",
                          f"the arm there is not clear by the margin of {1e3 * margin:g} mm: {checker.describe(q)}"))
     for i, node in enumerate(mission.nodes if scene is not None else ()):
-        if mission.free_floating and node.frame != "inertial":
+        if node.frame != mission.environment_frame:
             continue  # a base-frame node of a floating base: where it lies in the scene depends on the motion
         why = blocked_pose(mission.chain, Target(node.p_tip, node.k_tip), scene, margin)
         if why is not None:
@@ -69,6 +69,32 @@ def check_configurations(mission: Mission, scene=None) -> None:
             problems.append((field, f"node {i} ({', '.join(f'{x:g}' for x in node.p_tip)} m): {why}"))
     if problems:
         raise MissionError(str(mission.source_path), problems)
+
+
+def default_note(sol, q_step: np.ndarray | None, settings, default_step_blocked: bool) -> str:
+    """Why the clearance search's answer ``sol`` (:class:`hyperik.clearance.node.NodeSolution`) is less clear
+    than the default arm (the mission's own psi and rho), where it is by more than ``EQUAL_CLEARANCE_M``: the
+    straight joint motion to the default arm from the previous node is blocked (``default_step_blocked``),
+    both arms are past the search's clearance cap, or the search's continuity term (its weight on the joint
+    step from ``q_step`` (n,) rad, the previous node's joints) outweighs the difference; "" otherwise."""
+    default = sol.default_result
+    chosen_mm, default_mm = 1e3 * sol.clearance_m, 1e3 * sol.default_clearance_m
+    if not (default.success and sol.result.success and chosen_mm < default_mm - 1e3 * EQUAL_CLEARANCE_M):
+        return ""
+    head = f"less clear than the default arm ({default_mm:.1f} mm): "
+    cap_mm = 1e3 * settings.clearance_cap_m
+    if default_step_blocked:
+        return head + "the straight joint motion from the previous node to the default arm is blocked"
+    if chosen_mm >= cap_mm:
+        return head + f"both are past the search's {cap_mm:g} mm cap, so the nearer arm in joint space is kept"
+    if q_step is not None:
+        step_default = float(np.linalg.norm(default.q_rad - q_step))
+        step_chosen = float(np.linalg.norm(sol.result.q_rad - q_step))
+        weight_mm = 1e3 * settings.joint_step_weight_m_per_rad
+        if weight_mm * (step_default - step_chosen) >= min(default_mm, cap_mm) - chosen_mm:
+            return head + (f"continuity: it is {step_default:.2f} rad of joint motion from the previous node, this "
+                           f"arm {step_chosen:.2f} rad, and the search counts {weight_mm:g} mm of clearance a radian")
+    return head + "the search's other terms (the motion from the previous node, the base) scored it better"
 
 
 def easy_target(chain) -> Target:
@@ -145,19 +171,29 @@ class NodeSolver:
             as_clear = again.clearance_m >= min(sol.clearance_m - EQUAL_CLEARANCE_M, self.search.clearance_cap_m)
             if again.success and as_clear and not self._step_blocked(step_from, again, scene):
                 sol = again
+        default = sol.default_result
+        default_blocked = default.success and self._motion_blocked(step_from, default.q_rad, scene)
+        note = default_note(sol, q_reference, self.search, default_blocked)
         return NodePlan(
             source_index, t_s, target, sol.result, sol.clearance_m, sol.default_clearance_m, sol.params,
-            work_clock() - t0, evaluations, sol.default_result.solve_time_s,
+            work_clock() - t0, evaluations, sol.default_result.solve_time_s, note,
         )
 
     def _step_blocked(self, q_reference: np.ndarray | None, sol, scene) -> bool:
         """Whether the straight joint motion from ``q_reference`` (the previous node) to a clear answer ``sol``
         comes below the margin, or past a joint limit, in the node's ``scene`` (False where there is no previous
         node or the answer is not clear anyway)."""
-        if q_reference is None or not sol.success or not sol.clearance_m >= self.search.margin_m:
+        if not sol.success or not sol.clearance_m >= self.search.margin_m:
+            return False
+        return self._motion_blocked(q_reference, sol.result.q_rad, scene)
+
+    def _motion_blocked(self, q_from: np.ndarray | None, q_to: np.ndarray, scene) -> bool:
+        """Whether the straight joint motion from ``q_from`` (None: no motion) to ``q_to`` comes below the
+        margin, or past a joint limit, in ``scene``."""
+        if q_from is None:
             return False
         checker = MotionChecker(self.chain, scene, self.search.margin_m)
-        return checker.first_blocked(np.array([q_reference, sol.result.q_rad])) is not None
+        return checker.first_blocked(np.array([q_from, q_to])) is not None
 
     def clearance(self, points: np.ndarray | None) -> float:
         if self.scene is None or points is None:

@@ -176,7 +176,7 @@ def nodes_csv(plan: Plan) -> str:
     head = ["node", "t", "inserted", *target_head,
             *[f"q{i}" for i in range(1, n + 1)], "position_error_m", "direction_error_rad", "clearance_m",
             "default_clearance_m", *[f"psi_{i}" for i in range(1, groups + 1)],
-            *[f"rho_{i}" for i in range(1, groups + 1)], "reason"]
+            *[f"rho_{i}" for i in range(1, groups + 1)], "reason", "note"]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(head)
@@ -195,7 +195,7 @@ def nodes_csv(plan: Plan) -> str:
         w.writerow([
             i, repr(float(t)), "true" if node.inserted else "false", *[repr(float(x)) for x in targets[i]],
             *q, _cell(r.position_error_m), _cell(r.direction_error_rad), _cell(node.clearance_m, keep_inf=True),
-            _cell(node.default_clearance_m, keep_inf=True), *psi, *rho, r.reason or "",
+            _cell(node.default_clearance_m, keep_inf=True), *psi, *rho, r.reason or "", node.note,
         ])
     return buf.getvalue()
 

@@ -37,7 +37,8 @@ class NodePlan:
     clearance of the arm there, ``default_clearance_m`` that of the arm with the mission's default psi and rho
     (+inf without an environment); ``solve_time_s`` the node's whole time, ``ik_time_s`` the part of it in the
     plain IK solve (:func:`hyperik.kinematics.solver.solve`; the rest is the clearance search), both in s
-    without compiling."""
+    without compiling.  ``note``: why the arm chosen is less clear than the default one, where it is
+    (:func:`hyperik.planning.nodes.default_note`), else ""."""
 
     source_index: int | None
     t_s: float
@@ -49,6 +50,7 @@ class NodePlan:
     solve_time_s: float
     evaluations: int = 0
     ik_time_s: float = 0.0
+    note: str = ""
 
     @property
     def inserted(self) -> bool:

@@ -34,6 +34,7 @@ import numpy as np
 from scipy.optimize import nnls
 
 from hyperik.clearance.collision import CollisionScene
+from hyperik.clearance.gradients import clearance_terms
 from hyperik.clearance.primitives import segment_box_distances
 from hyperik.errors import InvalidInputError, SolverError
 from hyperik.kinematics.chain import Chain, forward_kinematics
@@ -55,7 +56,7 @@ class RetreatSettings:
     steps without progress (along the tip's guide, or of the farthest point by ``track_tol_m``);
     ``halvings``: how often a blocked step is halved before the phase stalls; ``line_every``: the steps
     between checks of the segment to ``q_outside``; ``gather_m``: the most a point is asked to move towards
-    its place at ``q_outside`` in one step; ``fd_step_rad``: the finite-difference step.
+    its place at ``q_outside`` in one step.
     """
 
     step_m: float = 0.005
@@ -71,7 +72,6 @@ class RetreatSettings:
     halvings: int = 6
     line_every: int = 10
     gather_m: float = 0.05
-    fd_step_rad: float = 1e-6
 
 
 @dataclass(frozen=True)
@@ -144,14 +144,10 @@ def point_box_distance_m(box_m: np.ndarray, point: np.ndarray) -> float:
 
 
 def _linearize(ctx: _Context, q: np.ndarray) -> _Linear:
-    """The arm at ``q`` (n,) and its finite-difference derivatives, from one batch of n+1 arms."""
-    n, h = q.shape[0], ctx.settings.fd_step_rad
-    points = forward_kinematics(ctx.chain, np.vstack([q, q + h * np.eye(n)])).p_base_points  # (n+1, M+1, 3)
-    terms = ctx.scene.clearance_terms_batch(points)
-    finite = np.isfinite(terms[0])
-    terms = terms[:, finite]
-    points_jac = np.moveaxis((points[1:] - points[0]) / h, 0, -1)
-    return _Linear(points[0], points_jac, terms[0], ((terms[1:] - terms[0]) / h).T)
+    """The arm at ``q`` (n,) and its clearance terms within reach of the margin, with their analytic
+    Jacobians (:func:`hyperik.clearance.gradients.clearance_terms`)."""
+    terms = clearance_terms(ctx.scene, ctx.chain, q, ctx.margin_m + ctx.settings.reach_m)
+    return _Linear(terms.points, terms.points_jac, terms.values_m, terms.gradient_m_per_rad)
 
 
 def least_squares_with_inequalities(

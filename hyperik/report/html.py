@@ -219,7 +219,7 @@ def _node_rows(plan: PlanFiles) -> str:
             escape(_group_list(nodes.rho[i], 1.0)),
         ]
         rows.append(f"<tr{cls}>" + "".join(f"<td>{c}</td>" for c in cells)
-                    + f'<td class="l note">{escape(nodes.reason[i])}</td></tr>')
+                    + f'<td class="l note">{escape(nodes.reason[i] or nodes.note[i])}</td></tr>')
     return "\n".join(rows)
 
 

@@ -101,7 +101,8 @@ class NodeTable:
     ``q_rad`` (K, n) rad (NaN rows where a node has no solution); ``position_error_m``, ``direction_error_rad``,
     ``clearance_m``, ``default_clearance_m`` (K,); ``psi_rad`` (K, G) rad and ``rho`` (K, G) in L, NaN where not
     defined; ``inserted`` (K,) bool; ``reason`` (K,) why a node has no solution ("" where it has one or where
-    the file does not say).
+    the file does not say); ``note`` (K,) why a node's arm is less clear than its default one ("" where it is
+    not, or the file does not say).
     """
 
     label: tuple[str, ...]
@@ -117,15 +118,17 @@ class NodeTable:
     rho: np.ndarray
     inserted: np.ndarray
     reason: tuple[str, ...] = ()
+    note: tuple[str, ...] = ()
     p_inertial_target: np.ndarray | None = None
     k_inertial_target: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         k = len(self.label)
-        if not self.reason:
-            object.__setattr__(self, "reason", ("",) * k)
-        if len(self.reason) != k:
-            raise InvalidInputError(f"reason: expected {k} entries, got {len(self.reason)}")
+        for name in ("reason", "note"):
+            if not getattr(self, name):
+                object.__setattr__(self, name, ("",) * k)
+            if len(getattr(self, name)) != k:
+                raise InvalidInputError(f"{name}: expected {k} entries, got {len(getattr(self, name))}")
         for name in ("t_s", "position_error_m", "direction_error_rad", "clearance_m", "default_clearance_m",
                      "inserted"):
             if getattr(self, name).shape != (k,):
@@ -307,6 +310,7 @@ def read_nodes(path: Path, dof: int) -> NodeTable:
         rho=table.columns([f"rho_{i}" for i in range(1, table.count_indexed("rho_") + 1)]),
         inserted=inserted,
         reason=tuple(c.strip() for c in table.raw("reason")) if "reason" in table.header else (),
+        note=tuple(c.strip() for c in table.raw("note")) if "note" in table.header else (),
         p_inertial_target=None if inertial is None else inertial[:, :3],
         k_inertial_target=None if inertial is None else inertial[:, 3:],
     )
