@@ -14,7 +14,11 @@ explored more widely and then refined in joint space.
      refined in joint space (:func:`hyperik.clearance.refine.refine`), holding the
      tool pose exactly; the refined arm keeps the joint branch nearest the previous node, and is verified by
      forward kinematics (``modal+clearance``, psi and rho measured on the arm).  It is kept where it scores
-     better than the search's answer.
+     better than the search's answer;
+  4. where every refined modal arm is still below the margin (a link piercing a thin panel keeps its depth
+     wherever it pierces: no gradient leads it out), up to ``RANDOM_STARTS`` random arms (joints uniform in
+     +/-``RANDOM_HALF_RANGE_RAD``, seeded by the search's seed) are projected onto the pose and refined the
+     same way, until one reaches the search's cap (``joint+clearance``).
 
 A node that needs none of this is solved exactly as before: nothing here runs for it.
 """
@@ -35,7 +39,7 @@ from hyperik.kinematics.joint_angles import joint_angles_from_points
 from hyperik.kinematics.parameters import IKParameters, Target
 from hyperik.kinematics.polish import polish
 from hyperik.kinematics.reasons import TRY
-from hyperik.kinematics.result import MODAL_CLEARANCE, IKResult, SolvedParameters, verify
+from hyperik.kinematics.result import JOINT_CLEARANCE, MODAL_CLEARANCE, IKResult, SolvedParameters, verify
 from hyperik.kinematics.solver import solve_on_backbone, warm_parameters
 
 WIDE_POPULATION = 8  # trials of the first population on each wide backbone (at least the number of variables)
@@ -43,6 +47,8 @@ WIDE_SEARCHED = 2  # wide backbones searched by differential evolution
 REFINE_CANDIDATES = 4  # distinct modal arms refined
 DISTINCT_M = 0.05  # two arms are distinct where some axis point differs by more than this (m)
 TIP_STEP_M = 1e-9  # the tool point as a link this short along the tool direction
+RANDOM_STARTS = 24  # random joint-space arms refined where every modal one stays blocked
+RANDOM_HALF_RANGE_RAD = float(np.radians(45.0))
 
 
 class Unblocked(NamedTuple):
@@ -92,7 +98,7 @@ def unblock(node, searched: list[BackboneTrials], current: IKResult, current_cle
     """Explore and refine a node whose usual search ended below the margin (see the module); ``node`` is the
     :class:`hyperik.clearance.node.NodeProblem`, ``searched`` the backbones the usual search evaluated and
     ``current`` its answer (a verified success) of clearance ``current_clearance_m``."""
-    chain, target, scene, _base, settings, q_previous, _warm, cost = node
+    chain, target, scene, base, settings, q_previous, _warm, cost = node
     q_step = q_previous if q_previous is not None else current.q_rad
     wide = _explore(node, searched, q_step)
     evaluations = sum(t.evaluations for t in wide)
@@ -103,21 +109,41 @@ def unblock(node, searched: list[BackboneTrials], current: IKResult, current_cle
     goal = RefineSettings(goal_m=settings.clearance_cap_m, joint_margin_rad=settings.joint_margin_rad)
     steps = 0
     best, best_value = None, arm_objective(current.q_rad, current_clearance_m, q_step, settings, cost)
-    for arm in arms:
-        refined = refine(chain, target, scene, arm.result.q_rad, goal)
+    starts = [(arm.result.q_rad, arm.result, arm.params, MODAL_CLEARANCE) for arm in arms]
+    for q0, modal, params, method in _with_random_starts(chain, target, starts, current, base, settings.seed):
+        if method == JOINT_CLEARANCE and best is not None and best.clearance_m >= settings.margin_m:
+            break  # a refined modal arm is clear: no random start needed
+        refined = refine(chain, target, scene, q0, goal)
         steps += refined.steps
-        result = refined_result(chain, target, refined.q_rad, arm.result, q_previous)
+        result = refined_result(chain, target, refined.q_rad, modal, q_previous, method)
         if not result.success:
             continue
         clearance = float(scene.clearance(result.p_base_points))
         value = arm_objective(result.q_rad, clearance, q_step, settings, cost)
         if value < best_value:
-            best, best_value = _Arm(result, clearance, arm.params), value
+            best, best_value = _Arm(result, clearance, params), value
         if reached(clearance, goal):
             break
     if best is None:
         return Unblocked(None, float("nan"), None, evaluations, len(wide), steps)
     return Unblocked(best.result, best.clearance_m, best.params, evaluations, len(wide), steps)
+
+
+def _with_random_starts(chain: Chain, target: Target, starts: list, current: IKResult, base: IKParameters,
+                        seed: int):
+    """The refinement's starts: ``starts`` (joints, modal result, parameters, method), then up to
+    ``RANDOM_STARTS`` random arms moved onto the pose by the Newton projection of
+    :func:`hyperik.kinematics.polish.polish` (those it brings there within the limits), with the search's
+    answer ``current`` as their modal reference and its parameters on ``base`` as theirs, drawn lazily: only as
+    far as they are asked for."""
+    yield from starts
+    rng = np.random.default_rng([int(seed), 0x5EED])
+    params = warm_parameters(current.parameters, base)
+    for _ in range(RANDOM_STARTS):
+        q = rng.uniform(-RANDOM_HALF_RANGE_RAD, RANDOM_HALF_RANGE_RAD, chain.dof)
+        ok, q, _ = polish(np.ascontiguousarray(q), chain.spec, target.p_base_tip, target.k_base_tip)
+        if ok:
+            yield q, current, params, JOINT_CLEARANCE
 
 
 def _explore(node, searched: list[BackboneTrials], q_step: np.ndarray | None) -> list[BackboneTrials]:
@@ -199,11 +225,13 @@ def _previous_arm(chain: Chain, target: Target, scene, q_previous: np.ndarray | 
 
 
 def refined_result(
-    chain: Chain, target: Target, q: np.ndarray, modal: IKResult, q_previous: np.ndarray | None
+    chain: Chain, target: Target, q: np.ndarray, modal: IKResult, q_previous: np.ndarray | None,
+    method: str = MODAL_CLEARANCE,
 ) -> IKResult:
-    """The verified result of a refined arm ``q`` (n,) rad that started from the modal answer ``modal``: each
-    joint on the branch nearest ``q_previous`` (n,) where both branches lie inside the limits (the same axis
-    points), psi and rho measured on the arm, the method ``modal+clearance``."""
+    """The verified result of a refined arm ``q`` (n,) rad that started from the modal answer ``modal`` (or,
+    ``method`` ``joint+clearance``, from a random arm, ``modal`` the search's answer whose backbone it
+    records): each joint on the branch nearest ``q_previous`` (n,) where both branches lie inside the limits
+    (the same axis points), psi and rho measured on the arm, the method ``method``."""
     points = forward_kinematics(chain, q).p_base_points
     if q_previous is not None:
         q_near, inside = joint_angles_from_points(chain, points, q_previous)
@@ -213,5 +241,5 @@ def refined_result(
     layout, L = chain.layout, chain.link_length_m
     psi, rho = group_parameters(np.ascontiguousarray(points), np.full(layout.n_groups, np.nan), layout.top, L)
     p = modal.parameters
-    solved = SolvedParameters(psi, rho, None, p.coefficients, p.root, p.backbone, MODAL_CLEARANCE)
+    solved = SolvedParameters(psi, rho, None, p.coefficients, p.root, p.backbone, method)
     return verify(chain, target, q, solved, points)

@@ -24,6 +24,7 @@ Failure = Outcome  # why an attempt failed: an outcome other than SOLVED
 MODAL = "modal"
 MODAL_POLISH = "modal+polish"
 MODAL_CLEARANCE = "modal+clearance"
+JOINT_CLEARANCE = "joint+clearance"  # a random arm projected onto the pose and refined: every modal arm stayed blocked
 
 
 @dataclass(frozen=True)

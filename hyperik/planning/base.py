@@ -38,12 +38,13 @@ from hyperik.report.plan_files import TARGET_COLUMNS
 if TYPE_CHECKING:
     from hyperik.mission import Mission
     from hyperik.mission.model import Node
+    from hyperik.planning.failure import Failure
     from hyperik.planning.result import NodePlan, Plan
     from hyperik.planning.trajectory import TimedTrajectory
     from hyperik.planning.transfer import Transfer
 
 PathOf = Callable[[list], "Plan"]  # times and checks the solved nodes (inserting nodes where needed)
-FailedOf = Callable[[list, str, "int | None"], "Plan"]  # the plan of a failure: nodes, reason, node
+FailedOf = Callable[[list, "str | Failure", "int | None"], "Plan"]  # the plan of a failure: nodes, why, node
 Retime = Callable[["Transfer", np.ndarray], "Transfer"]  # a transfer with its node end moved to joints, retimed
 
 
@@ -129,6 +130,15 @@ class FixedBase:
         return self.scene
 
     def settled_plan(self, nodes: list, search, path: PathOf, failed: FailedOf) -> Plan:
+        """The path through ``nodes``; or, where the clearance search left a mission node below the margin, the
+        plan failed there at once (the scene is where the node saw it: no path through that arm is clear)."""
+        if search is not None and self.scene is not None:
+            from hyperik.planning.failure import blocked_node_failure
+
+            for i, node in enumerate(nodes):
+                if node.result.success and node.clearance_m < search.margin_m:
+                    worst = self.scene.worst(node.result.p_base_points)
+                    return failed(nodes, blocked_node_failure(nodes, i, worst, search.margin_m), i)
         return path(nodes)
 
     def samples_in_environment(self, traj: TimedTrajectory, nodes: list, t_s: np.ndarray, points: np.ndarray,

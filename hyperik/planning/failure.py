@@ -37,9 +37,10 @@ class Failure:
                              f"{self.line!r}")
 
     @classmethod
-    def of(cls, text: str) -> Failure:
-        """A failure told by ``text`` alone: the line is ``text`` shortened to fit (:func:`bounded`)."""
-        return cls(bounded(text), text)
+    def of(cls, text: str | Failure) -> Failure:
+        """A failure told by ``text`` alone: the line is ``text`` shortened to fit (:func:`bounded`); a
+        failure already made is itself."""
+        return text if isinstance(text, Failure) else cls(bounded(text), text)
 
 
 def bounded(text: str, limit: int = LINE_CHARS) -> str:
@@ -94,6 +95,16 @@ def _span(nodes: list[NodePlan], i: int) -> tuple[int, int]:
 def node_failure(nodes: list[NodePlan], i: int, reason: str) -> Failure:
     """Node ``i`` of ``nodes`` has no solution, for ``reason`` (the IK's or the search's, with its advice)."""
     return Failure.of(f"{node_name(nodes, i)}: {reason}")
+
+
+def blocked_node_failure(nodes: list[NodePlan], i: int, worst, margin_m: float) -> Failure:
+    """Node ``i`` of ``nodes`` is solved, but the clearest arm the search found there is below the margin
+    ``margin_m`` (m): ``worst`` is what blocks it (:meth:`hyperik.clearance.collision.CollisionScene.worst`)."""
+    line = (f"{node_name(nodes, i)}: blocked: link {worst.link} of the clearest arm found is "
+            f"{1e3 * worst.clearance_m:.1f} mm from {worst.against} (margin {1e3 * margin_m:g} mm){TRY}move the "
+            f"target away from {worst.against}, or a larger optimize.max_evaluations, or a lower "
+            "environment.clearance_margin_m")
+    return Failure(bounded(line), f"{node_name(nodes, i)}: blocked: the clearest arm the search found: {worst}")
 
 
 def path_failure(nodes: list[NodePlan], bad: dict[int, BadSegment], gave_up: str) -> Failure:

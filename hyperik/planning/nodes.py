@@ -14,7 +14,7 @@ import numpy as np
 
 from hyperik.jit import wait_for_helper, work_clock
 from hyperik.kinematics.chain import forward_kinematics
-from hyperik.kinematics.parameters import Target
+from hyperik.kinematics.parameters import Target, reaching
 from hyperik.kinematics.solver import solve, warm_parameters
 from hyperik.mission import Mission, MissionError
 from hyperik.planning.base import base_strategy
@@ -129,7 +129,7 @@ class NodeSolver:
         """The node at ``t_s`` for ``target`` (base frame), continuing from ``previous`` (its backbone and
         joint branch)."""
         t0 = work_clock()
-        base = self.mission.ik
+        base = reaching(self.chain, self.mission.ik, target.p_base_tip)
         q_prev = previous.result.q_rad if previous is not None and previous.result.success else None
         # The previous node's chosen knobs (backbone, and psi/rho where the search chose them) start this one.
         warm = previous.params if previous is not None and previous.result.success else None
@@ -162,10 +162,11 @@ class NodeSolver:
         from hyperik.clearance.node import solve_node
 
         scene = self.base.node_scene(t_s)
-        sol = solve_node(self.chain, target, scene, self.mission.ik, self.search, q_previous=q_reference, warm=warm)
+        knobs = reaching(self.chain, self.mission.ik, target.p_base_tip)
+        sol = solve_node(self.chain, target, scene, knobs, self.search, q_previous=q_reference, warm=warm)
         evaluations = sol.evaluations
         if self._step_blocked(step_from, sol, scene):
-            again = solve_node(self.chain, target, scene, self.mission.ik, self.search, q_previous=q_reference,
+            again = solve_node(self.chain, target, scene, knobs, self.search, q_previous=q_reference,
                                warm=warm, cost=StepCost(self.chain, scene, step_from, self.search.margin_m))
             evaluations += again.evaluations
             as_clear = again.clearance_m >= min(sol.clearance_m - EQUAL_CLEARANCE_M, self.search.clearance_cap_m)

@@ -79,7 +79,7 @@ def summary(plan: Plan) -> dict:
 
 
 def _methods_summary(plan: Plan) -> dict:
-    """``node_methods``, how each node was solved (``modal``, ``modal+polish``, ``modal+clearance``; null where it
+    """``node_methods``, how each node was solved (``modal``, ``modal+polish``, ``modal+clearance``, ``joint+clearance``; null where it
     failed), where any node is not plain ``modal``."""
     methods = [n.result.parameters.method if n.result.parameters is not None else None for n in plan.nodes]
     return {"node_methods": methods} if any(m not in (MODAL, None) for m in methods) else {}

@@ -130,7 +130,7 @@ def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | N
     report("nodes", len(mission.nodes), len(mission.nodes))
     stages.update(node_stages(work_clock() - t0, nodes))
     plan = solver.base.settled_plan(nodes, solver.search, lambda nodes: _path(solver, nodes, stages, report),
-                                    lambda nodes, reason, i: _failed(solver, nodes, Failure.of(reason), i, stages))
+                                    lambda nodes, why, i: _failed(solver, nodes, Failure.of(why), i, stages))
     return plan, solver
 
 
