@@ -347,3 +347,27 @@ def test_invalid_inputs(tmp_path: Path):
         scene.clearance(np.array([[0.0, 0, 0], [np.nan, 0, 0]]))
     with pytest.raises(InvalidInputError, match="points"):
         scene.clearance_batch(np.zeros((4, 3)))
+
+
+def test_a_cylinder_distance_past_what_is_enough_is_a_lower_bound_and_every_other_is_exact():
+    """The search's capped clearance spares the golden section of a link far from a cylinder: the distance to
+    its axis less its radius stands for it there (issue 19: a clutter scene's tanks and antennas took 6 ms a
+    batch of arms); below ``enough_m`` every value is the exact one, so the arms' least clearances are too."""
+    from scipy.spatial.transform import Rotation
+
+    from hyperik.clearance.primitives import cylinder_distances
+
+    rng = np.random.default_rng(7)
+    points = np.cumsum(rng.normal(0.0, 0.08, (40, 11, 3)), axis=1)  # 40 random 10-link arms
+    R = Rotation.random(3, random_state=1).as_matrix()
+    c, radius, half = rng.normal(0.0, 0.3, (3, 3)), np.array([0.05, 0.1, 0.02]), np.array([0.2, 0.05, 0.3])
+    exact = cylinder_distances(points, R, c, radius, half, np.full(40, np.inf))
+    enough = rng.uniform(-0.05, 0.3, 40)
+    spared = cylinder_distances(points, R, c, radius, half, enough)
+    below = exact < enough[:, None, None]
+    assert below.any() and (~below).any()
+    np.testing.assert_array_equal(spared[below], exact[below])
+    bound = np.broadcast_to(enough[:, None, None], exact.shape)[~below]
+    assert np.all(spared[~below] <= exact[~below] + 1e-12) and np.all(spared[~below] >= bound)
+    np.testing.assert_array_equal(np.minimum(spared.min(axis=(1, 2)), enough),
+                                  np.minimum(exact.min(axis=(1, 2)), enough))

@@ -107,12 +107,17 @@ def segment_cylinder_signed_distance(p: np.ndarray, q: np.ndarray, radius_m, hal
 
 
 def _rotation_z_to(d: np.ndarray) -> np.ndarray:
-    """(3, 3) rotation whose third column is the unit vector along ``d`` (3,)."""
+    """(3, 3) rotation whose third column is the unit vector along ``d`` (3,): x = helper x z normalized
+    (helper +X, or +Y where z is near +-X), y = z x x (the crosses written out: numpy's cross costs some 15 us
+    a call, and a scene with cylinders takes one for every penetrating link)."""
     z = d / np.linalg.norm(d)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
+    if abs(z[0]) < 0.9:  # helper (1, 0, 0)
+        x = np.array([0.0, -z[2], z[1]])
+    else:  # helper (0, 1, 0)
+        x = np.array([z[2], 0.0, -z[0]])
     x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
+    y = np.array([z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]])
+    return np.column_stack([x, y, z])
 
 
 @dataclass(frozen=True)
@@ -411,7 +416,8 @@ class CollisionScene:
         if len(self._box_half):
             merge(self._boxes(pts), self._box_offset)
         if len(self._cyl_radius):
-            merge(self._cylinders(pts), self._cyl_offset)
+            enough = np.full(shape[0], np.inf) if bound is None else np.minimum(bound, best.min(axis=1)) + r
+            merge(self._cylinders(pts, enough), self._cyl_offset)
         for k, mesh in enumerate(self.meshes):
             if bound is None:
                 values = mesh_link_clearances(pts, mesh.tree, r)
@@ -437,10 +443,12 @@ class CollisionScene:
         parts.extend(mesh_link_clearances(pts, m.tree, self.link_radius_m, 0.0)[..., None] for m in self.meshes)
         return np.concatenate(parts, axis=-1)
 
-    def _cylinders(self, points: np.ndarray) -> np.ndarray:
+    def _cylinders(self, points: np.ndarray, enough_m: np.ndarray | None = None) -> np.ndarray:
         """(B, M, K) clearance of every link of the arms ``points`` (B, M+1, 3) to every cylinder: the compiled
-        distance of its axis less the radius apart, fcl's EPA depth of the capsule where the axis enters."""
-        sd = cylinder_distances(points, self._cyl_R, self._cyl_c, self._cyl_radius, self._cyl_half)
+        distance of its axis less the radius apart, fcl's EPA depth of the capsule where the axis enters.
+        ``enough_m`` (B,): axis distances at least this need not be exact (:func:`cylinder_distances`)."""
+        enough = np.full(points.shape[0], np.inf) if enough_m is None else np.ascontiguousarray(enough_m, dtype=float)
+        sd = cylinder_distances(points, self._cyl_R, self._cyl_c, self._cyl_radius, self._cyl_half, enough)
         out = sd - self.link_radius_m
         for b, j, k in zip(*np.nonzero(sd < 0.0)):
             link = self._capsule(points[b, j], points[b, j + 1])

@@ -133,16 +133,24 @@ def box_distances(points: np.ndarray, R: np.ndarray, c: np.ndarray, half: np.nda
 
 @njit
 def cylinder_distances(points: np.ndarray, R: np.ndarray, c: np.ndarray, radius_m: np.ndarray,
-                       half_m: np.ndarray) -> np.ndarray:
+                       half_m: np.ndarray, enough_m: np.ndarray) -> np.ndarray:
     """(B, M, K) least signed distance (m) of every link axis of the arms ``points`` (B, M+1, 3) to every
-    cylinder (posed by ``R`` (K, 3, 3), ``c`` (K, 3); radii and half lengths (K,))."""
+    cylinder (posed by ``R`` (K, 3, 3), ``c`` (K, 3); radii and half lengths (K,)).  Where the distance of a
+    link axis to the cylinder's own axis less its radius (a lower bound: the cylinder lies in that capsule) is
+    at least ``enough_m[b]`` (B,), that bound stands for the distance: no value below ``enough_m`` is missed,
+    the golden section is spared (+inf: every distance exact)."""
     n_arms, n_links, n_cyl = points.shape[0], points.shape[1] - 1, radius_m.shape[0]
     out = np.empty((n_arms, n_links, n_cyl))
     for b in range(n_arms):
         for k in range(n_cyl):
             for j in range(n_links):
-                out[b, j, k] = segment_cylinder(local_point(points[b, j], R, c, k),
-                                                local_point(points[b, j + 1], R, c, k), radius_m[k], half_m[k])
+                p, q = local_point(points[b, j], R, c, k), local_point(points[b, j + 1], R, c, k)
+                if enough_m[b] < np.inf:
+                    low = _distance(p, q, (0.0, 0.0, -half_m[k]), (0.0, 0.0, half_m[k])) - radius_m[k]
+                    if low >= enough_m[b]:
+                        out[b, j, k] = low
+                        continue
+                out[b, j, k] = segment_cylinder(p, q, radius_m[k], half_m[k])
     return out
 
 

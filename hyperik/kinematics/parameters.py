@@ -18,7 +18,7 @@ from hyperik.kinematics.chain import Chain
 
 RHO_MIN = float(np.sqrt(2.0))
 RHO_MAX = 2.0
-REACH_LENGTH_SLACK = 1.05  # a backbone of default length shorter than this times the target's distance: lengthened
+REACH_LENGTH_SLACK = 1.05  # a backbone too short for a target is lengthened to this times its distance
 ROW_SIZE = 6  # a backbone setting as the kernels take it: start direction (3), roll, curve length, weight
 
 
@@ -221,17 +221,19 @@ def resolved_length(chain: Chain, params: IKParameters) -> float:
 
 
 def reaching(chain: Chain, params: IKParameters, p_base_tip: np.ndarray) -> IKParameters:
-    """``params``, or, where its backbone of default length is shorter than ``REACH_LENGTH_SLACK`` times the
-    distance (m) from the base to the tool point ``p_base_tip`` (3,), a copy whose rho_target and rho are the
-    one value in [sqrt 2, 2] (in L) that makes it that long, or 2 (straight pairs of links, the longest
-    backbone) where none does.  A target near the arm's full reach then gets a backbone it can reach along; a
-    user's own curve length, or an arm without equivalent links, is kept."""
+    """``params``, or, where its backbone of default length is shorter than the distance (m) from the base to
+    the tool point ``p_base_tip`` (3,) (no backbone of it reaches the target), a copy whose rho_target and rho
+    are the one value in [sqrt 2, 2] (in L) that makes it ``REACH_LENGTH_SLACK`` times that distance, or 2
+    (straight pairs of links, the longest backbone) where none does.  A target near the arm's full reach then
+    gets a backbone it can reach along; a target the mission's knobs reach, a user's own curve length, or an
+    arm without equivalent links keeps them."""
     layout = chain.layout
     g = layout.n_groups
     if params.backbone.curve_length_m is not None or g == 0:
         return params
-    want_m = REACH_LENGTH_SLACK * float(np.linalg.norm(p_base_tip))
-    if default_curve_length(chain, params) >= want_m:
+    distance_m = float(np.linalg.norm(p_base_tip))
+    if default_curve_length(chain, params) >= distance_m:
         return params
+    want_m = REACH_LENGTH_SLACK * distance_m
     rho = float(np.clip((want_m / chain.link_length_m - layout.tail_links) / g, RHO_MIN, RHO_MAX))
     return trusted(IKParameters, **{**params.__dict__, "rho_target": rho, "rho": rho})

@@ -14,6 +14,7 @@ import numpy as np
 
 from hyperik.jit import wait_for_helper, work_clock
 from hyperik.kinematics.chain import forward_kinematics
+from hyperik.kinematics.outcome import Outcome
 from hyperik.kinematics.parameters import Target, reaching
 from hyperik.kinematics.solver import solve, warm_parameters
 from hyperik.mission import Mission, MissionError
@@ -127,14 +128,24 @@ class NodeSolver:
 
     def solve(self, source_index: int | None, t_s: float, target: Target, previous: NodePlan | None) -> NodePlan:
         """The node at ``t_s`` for ``target`` (base frame), continuing from ``previous`` (its backbone and
-        joint branch)."""
+        joint branch); where no backbone of the mission's knobs reaches the target, solved again with a longer
+        one (:func:`hyperik.kinematics.parameters.reaching`)."""
+        node = self._solve(source_index, t_s, target, previous, self.mission.ik)
+        if node.result.failure is Outcome.BACKBONE:
+            longer = reaching(self.chain, self.mission.ik, target.p_base_tip)
+            if longer is not self.mission.ik:
+                again = self._solve(source_index, t_s, target, previous, longer)
+                node = replace(again, solve_time_s=again.solve_time_s + node.solve_time_s) if again.result.success \
+                    else node
+        return node
+
+    def _solve(self, source_index, t_s, target, previous: NodePlan | None, base) -> NodePlan:
         t0 = work_clock()
-        base = reaching(self.chain, self.mission.ik, target.p_base_tip)
         q_prev = previous.result.q_rad if previous is not None and previous.result.success else None
         # The previous node's chosen knobs (backbone, and psi/rho where the search chose them) start this one.
         warm = previous.params if previous is not None and previous.result.success else None
         if self.search is not None:
-            return self._searched(source_index, t_s, target, q_prev, warm, t0, step_from=q_prev)
+            return self._searched(source_index, t_s, target, q_prev, warm, t0, q_prev, base)
         result = solve(self.chain, target, base, q_reference=q_prev, warm=warm)
         clearance = self.clearance(result.p_base_points) if result.success else float("nan")
         params = warm_parameters(result.parameters, base) if result.success else base
@@ -152,17 +163,17 @@ class NodeSolver:
         if self.search is None or not (left.result.success and right.result.success):
             return self.solve(None, t_s, target, left)
         q_mid = 0.5 * (left.result.q_rad + right.result.q_rad)
-        return self._searched(None, t_s, target, q_mid, left.params, work_clock(), step_from=None)
+        return self._searched(None, t_s, target, q_mid, left.params, work_clock(), None, self.mission.ik)
 
-    def _searched(self, source_index, t_s, target, q_reference, warm, t0: float, step_from) -> NodePlan:
-        """The node searched for clearance; where the straight joint motion from the previous node's joints
-        ``step_from`` (None: no previous node to step from) to its answer is blocked, searched again with that motion in the objective (:class:`StepCost`), and the second answer
-        kept where it is as clear (within ``EQUAL_CLEARANCE_M``, or both past the search's cap) and its motion
-        from the previous node clear."""
+    def _searched(self, source_index, t_s, target, q_reference, warm, t0: float, step_from, knobs) -> NodePlan:
+        """The node searched for clearance from the IK knobs ``knobs``; where the straight joint motion from the
+        previous node's joints ``step_from`` (None: no previous node to step from) to its answer is blocked,
+        searched again with that motion in the objective (:class:`StepCost`), and the second answer kept where
+        it is as clear (within ``EQUAL_CLEARANCE_M``, or both past the search's cap) and its motion from the
+        previous node clear."""
         from hyperik.clearance.node import solve_node
 
         scene = self.base.node_scene(t_s)
-        knobs = reaching(self.chain, self.mission.ik, target.p_base_tip)
         sol = solve_node(self.chain, target, scene, knobs, self.search, q_previous=q_reference, warm=warm)
         evaluations = sol.evaluations
         if self._step_blocked(step_from, sol, scene):

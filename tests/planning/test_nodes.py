@@ -89,6 +89,7 @@ def test_a_target_near_full_reach_gets_a_backbone_long_enough_to_reach_it(monkey
     assert default_curve_length(chain, longer) >= REACH_LENGTH_SLACK * distance - 1e-12 or longer.rho == 2.0
     assert solve(chain, Target(p, k), longer).success
     assert reaching(chain, knobs, 0.5 * p) is knobs  # near: the mission's own
+    assert reaching(chain, knobs, p * default_curve_length(chain, knobs) / distance) is knobs  # just reached
     near = forward_kinematics(chain, np.tile(np.radians([12.0, 0.0]), 18))
     data = {
         "name": "reach", "seed": 0,
