@@ -349,21 +349,29 @@ def test_invalid_inputs(tmp_path: Path):
         scene.clearance_batch(np.zeros((4, 3)))
 
 
-def test_a_cylinder_distance_past_what_is_enough_is_a_lower_bound_and_every_other_is_exact():
-    """The search's capped clearance spares the golden section of a link far from a cylinder: the distance to
-    its axis less its radius stands for it there (issue 19: a clutter scene's tanks and antennas took 6 ms a
-    batch of arms); below ``enough_m`` every value is the exact one, so the arms' least clearances are too."""
+@pytest.mark.parametrize("kind", ["cylinder", "box"])
+def test_a_distance_past_what_is_enough_is_a_lower_bound_and_every_other_is_exact(kind):
+    """The search's capped clearance spares the exact distance of a link far from a cylinder or a box: the
+    distance to its axis less its radius, or to its centre less its half diagonal, stands for it there (issue
+    19: a clutter scene's tanks, antennas and panels took most of the search's time); below ``enough_m`` every
+    value is the exact one, so the arms' least clearances are too."""
     from scipy.spatial.transform import Rotation
 
-    from hyperik.clearance.primitives import cylinder_distances
+    from hyperik.clearance.primitives import box_distances, cylinder_distances
 
     rng = np.random.default_rng(7)
     points = np.cumsum(rng.normal(0.0, 0.08, (40, 11, 3)), axis=1)  # 40 random 10-link arms
     R = Rotation.random(3, random_state=1).as_matrix()
-    c, radius, half = rng.normal(0.0, 0.3, (3, 3)), np.array([0.05, 0.1, 0.02]), np.array([0.2, 0.05, 0.3])
-    exact = cylinder_distances(points, R, c, radius, half, np.full(40, np.inf))
+    c = rng.normal(0.0, 0.3, (3, 3))
+    if kind == "cylinder":
+        radius, half = np.array([0.05, 0.1, 0.02]), np.array([0.2, 0.05, 0.3])
+        measure = lambda enough: cylinder_distances(points, R, c, radius, half, enough)
+    else:
+        half = np.array([[0.2, 0.1, 0.01], [0.05, 0.05, 0.05], [0.3, 0.02, 0.1]])
+        measure = lambda enough: box_distances(points, R, c, half, enough)
+    exact = measure(np.full(40, np.inf))
     enough = rng.uniform(-0.05, 0.3, 40)
-    spared = cylinder_distances(points, R, c, radius, half, enough)
+    spared = measure(enough)
     below = exact < enough[:, None, None]
     assert below.any() and (~below).any()
     np.testing.assert_array_equal(spared[below], exact[below])

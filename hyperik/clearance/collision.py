@@ -173,7 +173,7 @@ class CollisionScene:
         self.env = env
         self.link_radius_m = radius
         self._request = None  # fcl's, for the depth inside a cylinder
-        self._capsules: dict[float, fcl.Capsule] = {}
+        self._capsules: dict[float, fcl.CollisionObject] = {}
         self.names: list[str] = []
 
         caps_a, caps_b, caps_r = [], [], []
@@ -413,10 +413,11 @@ class CollisionScene:
 
         r = self.link_radius_m
         pts = np.ascontiguousarray(points)
+        exact = np.full(shape[0], np.inf)
         if len(self._box_half):
-            merge(self._boxes(pts), self._box_offset)
+            merge(self._boxes(pts, exact if bound is None else bound + r), self._box_offset)
         if len(self._cyl_radius):
-            enough = np.full(shape[0], np.inf) if bound is None else np.minimum(bound, best.min(axis=1)) + r
+            enough = exact if bound is None else np.minimum(bound, best.min(axis=1)) + r
             merge(self._cylinders(pts, enough), self._cyl_offset)
         for k, mesh in enumerate(self.meshes):
             if bound is None:
@@ -427,9 +428,12 @@ class CollisionScene:
             merge(values[..., None], self._mesh_offset + k)
         return best, which
 
-    def _boxes(self, points: np.ndarray) -> np.ndarray:
-        """Clearance (B, M, K_box) of the links of the arms ``points`` (B, M+1, 3) to every box."""
-        return box_distances(np.ascontiguousarray(points), self._box_R, self._box_c, self._box_half) - self.link_radius_m
+    def _boxes(self, points: np.ndarray, enough_m: np.ndarray | None = None) -> np.ndarray:
+        """Clearance (B, M, K_box) of the links of the arms ``points`` (B, M+1, 3) to every box; ``enough_m``
+        (B,): axis distances at least this need not be exact (:func:`hyperik.clearance.primitives.box_distances`)."""
+        enough = np.full(points.shape[0], np.inf) if enough_m is None else np.ascontiguousarray(enough_m, dtype=float)
+        return (box_distances(np.ascontiguousarray(points), self._box_R, self._box_c, self._box_half, enough)
+                - self.link_radius_m)
 
     def _other_pairs(self, points: np.ndarray) -> np.ndarray:
         """Clearance (B, M, K) of every link of the arms ``points`` (B, M+1, 3) to each box, cylinder and mesh, in
@@ -460,9 +464,12 @@ class CollisionScene:
 
         length = float(np.linalg.norm(b - a))
         key = round(length, 12)
-        if key not in self._capsules:
-            self._capsules[key] = fcl.Capsule(self.link_radius_m, max(key, 1e-12))
-        return fcl.CollisionObject(self._capsules[key], fcl.Transform(_rotation_z_to(b - a), (a + b) / 2.0))
+        transform = fcl.Transform(_rotation_z_to(b - a), (a + b) / 2.0)
+        if key not in self._capsules:  # one object a link length (an arm has one or two), moved to each link
+            self._capsules[key] = fcl.CollisionObject(fcl.Capsule(self.link_radius_m, max(key, 1e-12)), transform)
+        else:
+            self._capsules[key].setTransform(transform)
+        return self._capsules[key]
 
     def _fcl_distance(self, o1: fcl.CollisionObject, o2: fcl.CollisionObject) -> float:
         import fcl

@@ -118,16 +118,36 @@ def local_point(x: np.ndarray, R: np.ndarray, c: np.ndarray, k: int) -> tuple[fl
 
 
 @njit
-def box_distances(points: np.ndarray, R: np.ndarray, c: np.ndarray, half: np.ndarray) -> np.ndarray:
+def _point_segment(p: tuple, q: tuple) -> float:
+    """Distance (m) from the origin to the segment p-q."""
+    d0, d1, d2 = q[0] - p[0], q[1] - p[1], q[2] - p[2]
+    dd = d0 * d0 + d1 * d1 + d2 * d2
+    t = 0.0 if dd <= 0.0 else min(max(-(p[0] * d0 + p[1] * d1 + p[2] * d2) / dd, 0.0), 1.0)
+    x0, x1, x2 = p[0] + t * d0, p[1] + t * d1, p[2] + t * d2
+    return np.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+
+
+@njit
+def box_distances(points: np.ndarray, R: np.ndarray, c: np.ndarray, half: np.ndarray,
+                  enough_m: np.ndarray) -> np.ndarray:
     """(B, M, K) signed distance (m) of every link axis of the arms ``points`` (B, M+1, 3) to every box (posed
-    by ``R`` (K, 3, 3), ``c`` (K, 3), half extents ``half`` (K, 3))."""
+    by ``R`` (K, 3, 3), ``c`` (K, 3), half extents ``half`` (K, 3)).  Where the distance of a link axis to the
+    box's centre less its half diagonal (a lower bound: the box lies in that sphere) is at least
+    ``enough_m[b]`` (B,), that bound stands for the distance: no value below ``enough_m`` is missed (+inf:
+    every distance exact)."""
     n_arms, n_links, n_boxes = points.shape[0], points.shape[1] - 1, half.shape[0]
     out = np.empty((n_arms, n_links, n_boxes))
     for b in range(n_arms):
         for k in range(n_boxes):
+            reach = np.sqrt(half[k, 0] ** 2 + half[k, 1] ** 2 + half[k, 2] ** 2)
             for j in range(n_links):
-                out[b, j, k] = segment_box(local_point(points[b, j], R, c, k), local_point(points[b, j + 1], R, c, k),
-                                           half[k])
+                p, q = local_point(points[b, j], R, c, k), local_point(points[b, j + 1], R, c, k)
+                if enough_m[b] < np.inf:
+                    low = _point_segment(p, q) - reach
+                    if low >= enough_m[b]:
+                        out[b, j, k] = low
+                        continue
+                out[b, j, k] = segment_box(p, q, half[k])
     return out
 
 
