@@ -310,3 +310,23 @@ def test_a_scene_much_larger_than_the_arm_is_cropped_and_the_picture_says_so():
     assert "x -20.00 to 30.00 m" in box.cropped and "z -3.00 to 3.00 m" in box.cropped
     near = view_box(chain, [arm], np.array([[0.3, -0.2, -0.2], [1.4, 0.5, 0.4]]))
     assert near.cropped == "" and np.all(near.bounds_m[1] >= [1.4, 0.5, 0.4])
+
+
+def test_the_clearance_plot_marks_the_least_clearance_the_summary_gives(stowed_plan):
+    """clearance.png marked the least of the rows (12.0 mm at t = 21.95 s) where summary.json's worst_clearance
+    gave the dense check's (11.9 mm at t = 23.48 s): two places for one least clearance.  It marks the
+    summary's now, on the same clock."""
+    from matplotlib.text import Annotation
+
+    from hyperik.report.build import _least
+    from hyperik.report.plots import NodeMarks, plot_clearance
+
+    t_least, c_least = _least(stowed_plan)
+    assert stowed_plan.summary["worst_clearance"].startswith(f"t = {t_least:.3f} s (retreat): ")
+    assert c_least == stowed_plan.number("min_clearance_m") <= stowed_plan.trajectory.clearance_m.min()
+    traj = stowed_plan.trajectory
+    marks = NodeMarks(stowed_plan.nodes.t_s, stowed_plan.nodes.label, spans=traj.transfer_spans())
+    fig = plot_clearance(traj.t_s, traj.clearance_m, 0.01, marks, least=(t_least, c_least))
+    (least,) = [x for x in fig.axes[0].texts if isinstance(x, Annotation)]
+    assert least.get_text() == f"min {1e3 * c_least:.1f} mm\nat t = {t_least:.2f} s\nin the retreat"
+    assert least.xy == (t_least, 1e3 * c_least)

@@ -52,6 +52,7 @@ from hyperik.clearance.gradients import end_point_gradients, perturbed_arms
 from hyperik.clearance.mesh_clearance import DISTANCE_SLACK_M, mesh_least_clearances, mesh_link_clearances
 from hyperik.clearance.primitives import (
     box_distances,
+    cylinder_box_bounds,
     cylinder_distances,
     segment_box_distances,
     segment_cylinder_distances,
@@ -454,7 +455,13 @@ class CollisionScene:
         enough = np.full(points.shape[0], np.inf) if enough_m is None else np.ascontiguousarray(enough_m, dtype=float)
         sd = cylinder_distances(points, self._cyl_R, self._cyl_c, self._cyl_radius, self._cyl_half, enough)
         out = sd - self.link_radius_m
-        for b, j, k in zip(*np.nonzero(sd < 0.0)):
+        inside = np.argwhere(sd < 0.0)
+        if enough_m is not None and len(inside):  # spare fcl where even the deepest the link can be is enough
+            low = cylinder_box_bounds(points, self._cyl_R, self._cyl_c, self._cyl_radius, self._cyl_half, inside)
+            spared = low >= enough[inside[:, 0]]  # (both of the axis: the link radius not taken off yet)
+            out[tuple(inside[spared].T)] = low[spared] - self.link_radius_m
+            inside = inside[~spared]
+        for b, j, k in inside:
             link = self._capsule(points[b, j], points[b, j + 1])
             out[b, j, k] = min(self._fcl_distance(link, self._cyl_objects[k]), -self.link_radius_m)
         return out

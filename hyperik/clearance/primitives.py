@@ -118,32 +118,31 @@ def local_point(x: np.ndarray, R: np.ndarray, c: np.ndarray, k: int) -> tuple[fl
 
 
 @njit
-def _point_segment(p: tuple, q: tuple) -> float:
-    """Distance (m) from the origin to the segment p-q."""
-    d0, d1, d2 = q[0] - p[0], q[1] - p[1], q[2] - p[2]
-    dd = d0 * d0 + d1 * d1 + d2 * d2
-    t = 0.0 if dd <= 0.0 else min(max(-(p[0] * d0 + p[1] * d1 + p[2] * d2) / dd, 0.0), 1.0)
-    x0, x1, x2 = p[0] + t * d0, p[1] + t * d1, p[2] + t * d2
-    return np.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+def _box_lower_bound(p: tuple, q: tuple, half: np.ndarray) -> float:
+    """A lower bound (m) of the signed distance from the segment p-q to the box |x_i| <= half_i: the largest
+    gap between the segment's and the box's extents along one of the box's axes where there is one (every point
+    of the segment is at least that far from the box), else -inf (the segment may enter the box)."""
+    gap = -np.inf
+    for i in range(3):
+        gap = max(gap, min(p[i], q[i]) - half[i], -half[i] - max(p[i], q[i]))
+    return gap if gap > 0.0 else -np.inf
 
 
 @njit
 def box_distances(points: np.ndarray, R: np.ndarray, c: np.ndarray, half: np.ndarray,
                   enough_m: np.ndarray) -> np.ndarray:
     """(B, M, K) signed distance (m) of every link axis of the arms ``points`` (B, M+1, 3) to every box (posed
-    by ``R`` (K, 3, 3), ``c`` (K, 3), half extents ``half`` (K, 3)).  Where the distance of a link axis to the
-    box's centre less its half diagonal (a lower bound: the box lies in that sphere) is at least
-    ``enough_m[b]`` (B,), that bound stands for the distance: no value below ``enough_m`` is missed (+inf:
-    every distance exact)."""
+    by ``R`` (K, 3, 3), ``c`` (K, 3), half extents ``half`` (K, 3)).  Where a lower bound of a link axis's
+    distance (:func:`_box_lower_bound`) is at least ``enough_m[b]`` (B,), that bound stands for the distance:
+    no value below ``enough_m`` is missed (+inf: every distance exact)."""
     n_arms, n_links, n_boxes = points.shape[0], points.shape[1] - 1, half.shape[0]
     out = np.empty((n_arms, n_links, n_boxes))
     for b in range(n_arms):
         for k in range(n_boxes):
-            reach = np.sqrt(half[k, 0] ** 2 + half[k, 1] ** 2 + half[k, 2] ** 2)
             for j in range(n_links):
                 p, q = local_point(points[b, j], R, c, k), local_point(points[b, j + 1], R, c, k)
                 if enough_m[b] < np.inf:
-                    low = _point_segment(p, q) - reach
+                    low = _box_lower_bound(p, q, half[k])
                     if low >= enough_m[b]:
                         out[b, j, k] = low
                         continue
@@ -171,6 +170,22 @@ def cylinder_distances(points: np.ndarray, R: np.ndarray, c: np.ndarray, radius_
                         out[b, j, k] = low
                         continue
                 out[b, j, k] = segment_cylinder(p, q, radius_m[k], half_m[k])
+    return out
+
+
+@njit
+def cylinder_box_bounds(points: np.ndarray, R: np.ndarray, c: np.ndarray, radius_m: np.ndarray,
+                        half_m: np.ndarray, where: np.ndarray) -> np.ndarray:
+    """(P,) for each (arm b, link j, cylinder k) of ``where`` (P, 3): the signed distance of the link axis to
+    the cylinder's bounding box (radius, radius, half length), which is at most its distance to the cylinder
+    and, inside, at most minus its translational depth in it (the box holds the cylinder): a lower bound of a
+    penetrating link's clearance to the cylinder, plus the link radius."""
+    out = np.empty(where.shape[0])
+    half = np.empty(3)
+    for i in range(where.shape[0]):
+        b, j, k = where[i, 0], where[i, 1], where[i, 2]
+        half[0], half[1], half[2] = radius_m[k], radius_m[k], half_m[k]
+        out[i] = segment_box(local_point(points[b, j], R, c, k), local_point(points[b, j + 1], R, c, k), half)
     return out
 
 

@@ -60,6 +60,7 @@ def summary(plan: Plan) -> dict:
         "clearance_margin_m": env.clearance_margin_m if env is not None else None,
         "meshes": list(plan.meshes),
         "worst_clearance": plan.worst,
+        "min_clearance_t_s": getattr(plan.worst, "t_s", None),
         "max_position_error_m": max((n.result.position_error_m for n in ok_nodes), default=None),
         "max_direction_error_rad": max((n.result.direction_error_rad for n in ok_nodes), default=None),
         "max_velocity_ratio": _num(traj.max_velocity_ratio) if traj is not None else None,

@@ -62,7 +62,7 @@ def time_plots(plan: PlanFiles, files: tuple[str, ...] = TIME_PLOTS) -> dict[str
         "clearance.png": lambda: plot_clearance(traj.t_s, traj.clearance_m, plan.number("clearance_margin_m"),
                                                 marks, nodes.clearance_m, nodes.default_clearance_m,
                                                 _own_links_ceiling_m(plan),
-                                                title=f"Clearance to the environment: {name}"),
+                                                title=f"Clearance to the environment: {name}", least=_least(plan)),
         "velocity.png": lambda: plot_velocity(traj.t_s, traj.dq_rad_s, traj.ddq_rad_s2,
                                               plan.number("max_joint_velocity_rad_s"),
                                               plan.number("max_joint_acceleration_rad_s2"), marks,
@@ -70,6 +70,13 @@ def time_plots(plan: PlanFiles, files: tuple[str, ...] = TIME_PLOTS) -> dict[str
     }
     figures.update(floating.base_figures(plan, marks))
     return {file: rendered(figures[file]()) for file in files}  # one figure alive at a time
+
+
+def _least(plan: PlanFiles) -> tuple[float, float] | None:
+    """(t s, clearance m) of the plan's least clearance on its dense check, where summary.json says both (older
+    plan folders: None, the plot marks the least of the rows)."""
+    t_s, clearance_m = plan.number("min_clearance_t_s"), plan.number("min_clearance_m")
+    return None if t_s is None or clearance_m is None else (t_s, clearance_m)
 
 
 def _own_links_ceiling_m(plan: PlanFiles) -> float | None:

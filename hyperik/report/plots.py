@@ -253,13 +253,15 @@ def plot_end_effector(t_s, p_base_tip, k_base_tip, marks: NodeMarks | None = Non
 
 def plot_clearance(t_s, clearance_m, margin_m: float | None = None, marks: NodeMarks | None = None,
                    node_clearance_m=None, node_default_clearance_m=None, ceiling_m: float | None = None,
-                   title: str = "Clearance to the environment") -> Figure:
+                   title: str = "Clearance to the environment", least: tuple[float, float] | None = None) -> Figure:
     """Clearance in mm against time with the margin line.  ``clearance_m`` (S,) m, ``inf`` where there is no
     environment (then the figure says so); node clearances (K,) at ``marks.t_s``: the plan's and the one with
     the default arm parameters.  ``ceiling_m``: the most the clearance can be, that between the arm's own links
     two apart (:func:`hyperik.clearance.capsules.own_links_ceiling_m`); where the curve reaches it, a line and a
     note under the plot say why it is flat there.  The least clearance is marked with its time and, where
-    ``marks`` has spans, the phase it lies in."""
+    ``marks`` has spans, the phase it lies in: ``least`` (t s, clearance m), the plan's own from its dense
+    check (summary.json's ``min_clearance_t_s`` and ``min_clearance_m``, which may lie between the rows), or
+    else the least of the rows."""
     t, c = _check_series(t_s, "clearance_m", np.asarray(clearance_m, dtype=float).reshape(-1))
     node_c = None if node_clearance_m is None else np.asarray(node_clearance_m, float).reshape(-1)
     node_d = None if node_default_clearance_m is None else np.asarray(node_default_clearance_m, float).reshape(-1)
@@ -299,12 +301,16 @@ def plot_clearance(t_s, clearance_m, margin_m: float | None = None, marks: NodeM
                  f"{ceiling_mm}: the arm is straight there and the environment is farther away.",
                  fontsize=8, color="0.3", va="bottom", ha="left")
     if np.any(fin):
-        i = int(np.nanargmin(np.where(fin, c, np.nan)))
+        if least is not None and np.all(np.isfinite(least)):
+            t_least, c_least = float(least[0]), float(least[1])
+        else:
+            i = int(np.nanargmin(np.where(fin, c, np.nan)))
+            t_least, c_least = float(t[i]), float(c[i])
         phase = next((f"\nin the {name}" for name, t0, t1 in (marks.spans if marks is not None else ())
-                      if t0 <= t[i] <= t1), "\nin the mission" if marks is not None and marks.spans else "")
+                      if t0 <= t_least <= t1), "\nin the mission" if marks is not None and marks.spans else "")
         # Below the least clearance, where the curve never is, and towards the plot's middle, off a node's line
-        left = t[-1] > t[0] and t[i] > 0.5 * (t[0] + t[-1])
-        ax.annotate(f"min {c[i] * 1e3:.1f} mm\nat t = {t[i]:.2f} s{phase}", (t[i], c[i] * 1e3),
+        left = t[-1] > t[0] and t_least > 0.5 * (t[0] + t[-1])
+        ax.annotate(f"min {c_least * 1e3:.1f} mm\nat t = {t_least:.2f} s{phase}", (t_least, c_least * 1e3),
                     xytext=(-14 if left else 14, -10), textcoords="offset points", ha="right" if left else "left",
                     va="top", fontsize=8, arrowprops={"arrowstyle": "->", "color": "0.3"})
     _mark_nodes([ax], marks)
