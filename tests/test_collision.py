@@ -379,3 +379,24 @@ def test_a_distance_past_what_is_enough_is_a_lower_bound_and_every_other_is_exac
     assert np.all(spared[~below] <= exact[~below] + 1e-12) and np.all(spared[~below] >= bound)
     np.testing.assert_array_equal(np.minimum(spared.min(axis=(1, 2)), enough),
                                   np.minimum(exact.min(axis=(1, 2)), enough))
+
+
+def test_the_capped_batch_gives_each_arm_its_exact_least_clearance_among_penetrating_cylinders_and_boxes():
+    """clearance_batch spares exact distances (and fcl's depth of a penetrating link) that cannot be an arm's
+    least; each arm's least clearance is still the one its links measured exactly give (issue 19)."""
+    spec = EnvironmentSpec(primitives=(
+        PrimitiveSpec("cylinder", radius_m=0.15, length_m=0.6, pose=Pose((0.5, 0.0, 0.0), (0.3, 0.2, 0.0)),
+                      name="tank"),
+        PrimitiveSpec("cylinder", radius_m=0.03, length_m=0.8, pose=Pose((0.3, 0.3, 0.1), (0.0, 1.2, 0.4)),
+                      name="post"),
+        PrimitiveSpec("box", size_m=(0.5, 0.4, 0.02), pose=Pose((0.4, -0.3, 0.2), (0.5, 0.0, 0.3)), name="panel"),
+    ))
+    scene = CollisionScene(spec, 0.02)
+    rng = np.random.default_rng(3)
+    points = np.cumsum(rng.normal(0.0, 0.1, (60, 11, 3)), axis=1) + np.array([0.2, 0.0, 0.0])
+    env, _ = scene._environment(points)  # every link exact
+    own = scene._self(points)
+    exact = np.minimum(env.min(axis=1), own.min(axis=1))
+    assert (exact < -0.02).sum() > 10  # many arms with a link through an obstacle
+    for cap in (np.inf, 0.03):
+        np.testing.assert_array_equal(scene.clearance_batch(points, cap), np.minimum(exact, cap))

@@ -451,20 +451,36 @@ class CollisionScene:
     def _cylinders(self, points: np.ndarray, enough_m: np.ndarray | None = None) -> np.ndarray:
         """(B, M, K) clearance of every link of the arms ``points`` (B, M+1, 3) to every cylinder: the compiled
         distance of its axis less the radius apart, fcl's EPA depth of the capsule where the axis enters.
-        ``enough_m`` (B,): axis distances at least this need not be exact (:func:`cylinder_distances`)."""
+        ``enough_m`` (B,): values at least this need not be exact (:func:`cylinder_distances`), nor values at
+        least the arm's least (then only each arm's least clearance is exact)."""
+        r = self.link_radius_m
         enough = np.full(points.shape[0], np.inf) if enough_m is None else np.ascontiguousarray(enough_m, dtype=float)
         sd = cylinder_distances(points, self._cyl_R, self._cyl_c, self._cyl_radius, self._cyl_half, enough)
-        out = sd - self.link_radius_m
+        out = sd - r
         inside = np.argwhere(sd < 0.0)
-        if enough_m is not None and len(inside):  # spare fcl where even the deepest the link can be is enough
-            low = cylinder_box_bounds(points, self._cyl_R, self._cyl_c, self._cyl_radius, self._cyl_half, inside)
-            spared = low >= enough[inside[:, 0]]  # (both of the axis: the link radius not taken off yet)
-            out[tuple(inside[spared].T)] = low[spared] - self.link_radius_m
-            inside = inside[~spared]
-        for b, j, k in inside:
-            link = self._capsule(points[b, j], points[b, j + 1])
-            out[b, j, k] = min(self._fcl_distance(link, self._cyl_objects[k]), -self.link_radius_m)
+        if enough_m is None or not len(inside):
+            for b, j, k in inside:
+                out[b, j, k] = self._penetrating(points, b, j, k)
+            return out
+        # Only the arm's least matters: each penetrating link's depth is bounded by its depth in the cylinder's
+        # bounding box, so fcl measures a link, deepest axis first, only where that bound could still go below
+        # both what is enough and the least found so far (the arm's other links, exact, or fcl's values).
+        low = cylinder_box_bounds(points, self._cyl_R, self._cyl_c, self._cyl_radius, self._cyl_half, inside) - r
+        least = np.minimum(enough - r, np.where(sd >= 0.0, out, np.inf).min(axis=(1, 2)))
+        for i in np.lexsort((sd[tuple(inside.T)], inside[:, 0])):
+            b, j, k = inside[i]
+            if low[i] >= least[b]:
+                out[b, j, k] = low[i]  # at least the arm's least: the least stays exact
+                continue
+            out[b, j, k] = self._penetrating(points, b, j, k)
+            least[b] = min(least[b], out[b, j, k])
         return out
+
+    def _penetrating(self, points: np.ndarray, b: int, j: int, k: int) -> float:
+        """Clearance (m) of link j of arm b, whose axis enters cylinder k: minus fcl's EPA depth of the
+        capsule (at most minus the link radius)."""
+        link = self._capsule(points[b, j], points[b, j + 1])
+        return min(self._fcl_distance(link, self._cyl_objects[k]), -self.link_radius_m)
 
     def _capsule(self, a: np.ndarray, b: np.ndarray) -> fcl.CollisionObject:
         import fcl

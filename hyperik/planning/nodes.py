@@ -184,7 +184,8 @@ class NodeSolver:
             if again.success and as_clear and not self._step_blocked(step_from, again, scene):
                 sol = again
         default = sol.default_result
-        default_blocked = default.success and self._motion_blocked(step_from, default.q_rad, scene)
+        less_clear = default.success and sol.clearance_m < sol.default_clearance_m - EQUAL_CLEARANCE_M
+        default_blocked = less_clear and self._motion_blocked(step_from, default.q_rad, scene)  # (only then asked)
         note = default_note(sol, q_reference, self.search, default_blocked)
         return NodePlan(
             source_index, t_s, target, sol.result, sol.clearance_m, sol.default_clearance_m, sol.params,
