@@ -359,9 +359,22 @@ class CollisionScene:
         if self._has_other:
             for start in range(0, len(points), BATCH_CHUNK):
                 chunk = slice(start, start + BATCH_CHUNK)
-                other = self._other_obstacles(points[chunk], bound=out[chunk])[0]
-                out[chunk] = np.minimum(out[chunk], other.min(axis=1))
+                out[chunk] = self._least_other(points[chunk], out[chunk])
         return out
+
+    def _least_other(self, points: np.ndarray, bound: np.ndarray) -> np.ndarray:
+        """(B,) the least of ``bound`` (B,) and each arm's clearance to the boxes, cylinders and meshes: each
+        kind measured only as far as it could go below the least so far (exact where it does)."""
+        pts = np.ascontiguousarray(points)
+        least = np.array(bound, dtype=float)
+        r = self.link_radius_m
+        if len(self._box_half):
+            least = np.minimum(least, self._boxes(pts, least + r).min(axis=(1, 2)))
+        if len(self._cyl_radius):
+            least = np.minimum(least, self._cylinders(pts, least + r).min(axis=(1, 2)))
+        for mesh in self.meshes:
+            least = np.minimum(least, mesh_least_clearances(pts, mesh.tree, r, least))
+        return least
 
     # ----------------------------------------------------------------------------------------------------
     # internals
@@ -391,16 +404,9 @@ class CollisionScene:
             best[better], which[better] = other[better], which_other[better]
         return best, which
 
-    def _other_obstacles(
-        self, points: np.ndarray, bound: np.ndarray | None = None
-    ) -> tuple[np.ndarray, np.ndarray]:
+    def _other_obstacles(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Clearance (B, M) of every link to its nearest box, cylinder or mesh and that obstacle's index in
-        ``names`` (+inf where there is none).
-
-        With ``bound`` (B,), only the least clearance of each arm to each mesh is measured, and only where it
-        lies below bound[b] and the least clearance found so far (it stands for every link of that mesh): the
-        per-arm minimum of min(bound, result) stays exact, the single values do not.
-        """
+        ``names`` (+inf where there is none), every value exact (the capped batch takes :meth:`_least_other`)."""
         shape = (points.shape[0], points.shape[1] - 1)
         best = np.full(shape, np.inf)
         which = np.zeros(shape, dtype=int)
@@ -412,21 +418,13 @@ class CollisionScene:
             best[better] = v[better]
             which[better] = k[better] + offset
 
-        r = self.link_radius_m
         pts = np.ascontiguousarray(points)
-        exact = np.full(shape[0], np.inf)
         if len(self._box_half):
-            merge(self._boxes(pts, exact if bound is None else bound + r), self._box_offset)
+            merge(self._boxes(pts), self._box_offset)
         if len(self._cyl_radius):
-            enough = exact if bound is None else np.minimum(bound, best.min(axis=1)) + r
-            merge(self._cylinders(pts, enough), self._cyl_offset)
+            merge(self._cylinders(pts), self._cyl_offset)
         for k, mesh in enumerate(self.meshes):
-            if bound is None:
-                values = mesh_link_clearances(pts, mesh.tree, r)
-            else:
-                bound = np.minimum(bound, best.min(axis=1))
-                values = np.repeat(mesh_least_clearances(pts, mesh.tree, r, bound)[:, None], shape[1], axis=1)
-            merge(values[..., None], self._mesh_offset + k)
+            merge(mesh_link_clearances(pts, mesh.tree, self.link_radius_m)[..., None], self._mesh_offset + k)
         return best, which
 
     def _boxes(self, points: np.ndarray, enough_m: np.ndarray | None = None) -> np.ndarray:
