@@ -167,3 +167,76 @@ HEAVY_FIRST = ("test_sweep.py", "test_quiet_base.py", "test_plan.py", "test_repo
 def pytest_collection_modifyitems(session, config, items):
     rank = {name: i for i, name in enumerate(HEAVY_FIRST)}
     items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # (stable: the rest keep their order)
+
+
+# A fresh clone (CI) has no compiled kernels: each pytest-xdist worker would compile the ones its first tests
+# call, both the largest (the IK's first pass) at once.  Instead, as a first plan does with its helper
+# (hyperik.planning.compile), worker gw0 compiles the first pass while gw1 compiles the clearance search's and
+# the motion check's kernels, and gw1 waits for gw0's before its first test: no kernel is compiled twice.
+COLD_COMPILE_ENV = "HYPERIK_TESTS_COLD_COMPILE"  # set by the controller: the folder of the workers' markers
+COLD_COMPILE_WAIT_S = 600.0
+
+
+def pytest_sessionstart(session):
+    worker = os.environ.get("PYTEST_XDIST_WORKER")
+    if worker is None:  # the controller (or a run without workers), before any worker starts
+        from hyperik import jit
+
+        if session.config.getoption("numprocesses", None) and not jit.kernels_cached():
+            import tempfile
+
+            os.environ[COLD_COMPILE_ENV] = tempfile.mkdtemp(prefix="hyperik-compile-")
+        return
+    folder = os.environ.get(COLD_COMPILE_ENV)
+    if folder is None or worker not in ("gw0", "gw1"):
+        return
+    done = Path(folder) / "first_pass.done"
+    if worker == "gw0":
+        try:
+            _compile_first_pass()
+        finally:
+            done.touch()
+        return
+    _compile_search_and_motion_check()
+    _compile_base_motion()  # (the free-floating plans': gw1 would wait for gw0 meanwhile)
+    import time
+
+    waited = time.monotonic()
+    while not done.exists() and time.monotonic() - waited < COLD_COMPILE_WAIT_S:
+        time.sleep(0.2)
+
+
+def _truss_mission():
+    from hyperik.mission import load_mission
+
+    return load_mission(MISSIONS / "truss_20dof.yaml")
+
+
+def _compile_first_pass() -> None:
+    from hyperik.kinematics.solver import solve
+    from hyperik.planning.nodes import easy_target
+
+    mission = _truss_mission()
+    solve(mission.chain, easy_target(mission.chain), mission.ik)
+
+
+def _compile_search_and_motion_check() -> None:
+    from hyperik.clearance.node import load_search_kernels
+    from hyperik.planning.motion_check import MotionChecker
+    from hyperik.planning.nodes import easy_target, scene_of
+
+    mission = _truss_mission()
+    scene = scene_of(mission)
+    load_search_kernels(mission.chain, easy_target(mission.chain), scene, mission.ik, mission.search_settings())
+    checker = MotionChecker(mission.chain, scene, mission.environment.clearance_margin_m)
+    checker.first_blocked(np.array([mission.start_q_rad, np.zeros(mission.chain.dof)]))
+
+
+def _compile_base_motion() -> None:
+    from hyperik.dynamics.base_motion import path_motion, straight_path
+    from hyperik.mission import load_mission
+
+    mission = load_mission(MISSIONS / "truss_20dof_free.yaml")
+    path = straight_path(np.zeros(mission.chain.dof), np.full(mission.chain.dof, 0.1))
+    path_motion(mission.chain, mission.mass.bodies, path, np.linspace(0.0, 1.0, 5))
+    path_motion(mission.chain, mission.mass.bodies, path, np.linspace(0.0, 1.0, 5), steps_per_piece=4)
