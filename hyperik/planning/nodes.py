@@ -8,6 +8,7 @@ settings, the base strategy (:mod:`hyperik.planning.base`) and the dense motion 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
@@ -72,10 +73,11 @@ def check_configurations(mission: Mission, scene=None) -> None:
         raise MissionError(str(mission.source_path), problems)
 
 
-def default_note(sol, q_step: np.ndarray | None, settings, default_step_blocked: bool) -> str:
+def default_note(sol, q_step: np.ndarray | None, settings, default_step_blocked: Callable[[], bool]) -> str:
     """Why the clearance search's answer ``sol`` (:class:`hyperik.clearance.node.NodeSolution`) is less clear
     than the default arm (the mission's own psi and rho), where it is by more than ``EQUAL_CLEARANCE_M``: the
-    straight joint motion to the default arm from the previous node is blocked (``default_step_blocked``),
+    straight joint motion to the default arm from the previous node is blocked (``default_step_blocked()``,
+    asked only where the answer is less clear: it checks a motion),
     both arms are past the search's clearance cap, or the search's continuity term (its weight on the joint
     step from ``q_step`` (n,) rad, the previous node's joints) outweighs the difference; "" otherwise."""
     default = sol.default_result
@@ -84,7 +86,7 @@ def default_note(sol, q_step: np.ndarray | None, settings, default_step_blocked:
         return ""
     head = f"less clear than the default arm ({default_mm:.1f} mm): "
     cap_mm = 1e3 * settings.clearance_cap_m
-    if default_step_blocked:
+    if default_step_blocked():
         return head + "the straight joint motion from the previous node to the default arm is blocked"
     if chosen_mm >= cap_mm:
         return head + f"both are past the search's {cap_mm:g} mm cap, so the nearer arm in joint space is kept"
@@ -183,10 +185,8 @@ class NodeSolver:
             as_clear = again.clearance_m >= min(sol.clearance_m - EQUAL_CLEARANCE_M, self.search.clearance_cap_m)
             if again.success and as_clear and not self._step_blocked(step_from, again, scene):
                 sol = again
-        default = sol.default_result
-        less_clear = default.success and sol.clearance_m < sol.default_clearance_m - EQUAL_CLEARANCE_M
-        default_blocked = less_clear and self._motion_blocked(step_from, default.q_rad, scene)  # (only then asked)
-        note = default_note(sol, q_reference, self.search, default_blocked)
+        note = default_note(sol, q_reference, self.search,
+                            lambda: self._motion_blocked(step_from, sol.default_result.q_rad, scene))
         return NodePlan(
             source_index, t_s, target, sol.result, sol.clearance_m, sol.default_clearance_m, sol.params,
             work_clock() - t0, evaluations, sol.default_result.solve_time_s, note,

@@ -21,24 +21,24 @@ def _solution(chosen_m, default_m, q_chosen, q_default):
 
 
 def test_an_arm_as_clear_as_the_default_has_no_note():
-    assert default_note(_solution(0.020, 0.021, [0, 0], [1, 0]), np.zeros(2), SETTINGS, False) == ""
-    assert default_note(_solution(0.025, 0.020, [0, 0], [1, 0]), np.zeros(2), SETTINGS, False) == ""
+    assert default_note(_solution(0.020, 0.021, [0, 0], [1, 0]), np.zeros(2), SETTINGS, lambda: False) == ""
+    assert default_note(_solution(0.025, 0.020, [0, 0], [1, 0]), np.zeros(2), SETTINGS, lambda: False) == ""
 
 
 def test_continuity_is_named_with_both_joint_steps_where_it_outweighs_the_clearance():
     # the default 12 mm clearer but 2 rad farther: 20 mm of continuity outweigh it
-    note = default_note(_solution(0.013, 0.025, [0.1, 0], [2.1, 0]), np.zeros(2), SETTINGS, False)
+    note = default_note(_solution(0.013, 0.025, [0.1, 0], [2.1, 0]), np.zeros(2), SETTINGS, lambda: False)
     assert note == ("less clear than the default arm (25.0 mm): continuity: it is 2.10 rad of joint motion from the "
                     "previous node, this arm 0.10 rad, and the search counts 10 mm of clearance a radian")
     # 0.5 rad farther is only 5 mm: not continuity, the other terms
-    other = default_note(_solution(0.013, 0.025, [0.1, 0], [0.6, 0]), np.zeros(2), SETTINGS, False)
+    other = default_note(_solution(0.013, 0.025, [0.1, 0], [0.6, 0]), np.zeros(2), SETTINGS, lambda: False)
     assert other.endswith("the search's other terms (the motion from the previous node, the base) scored it better")
 
 
 def test_a_blocked_motion_to_the_default_and_the_cap_are_named():
-    blocked = default_note(_solution(0.013, 0.025, [0, 0], [0, 0]), np.zeros(2), SETTINGS, True)
+    blocked = default_note(_solution(0.013, 0.025, [0, 0], [0, 0]), np.zeros(2), SETTINGS, lambda: True)
     assert blocked.endswith("the straight joint motion from the previous node to the default arm is blocked")
-    capped = default_note(_solution(0.035, 0.060, [0, 0], [1, 0]), np.zeros(2), SETTINGS, False)
+    capped = default_note(_solution(0.035, 0.060, [0, 0], [1, 0]), np.zeros(2), SETTINGS, lambda: False)
     assert capped.endswith("both are past the search's 30 mm cap, so the nearer arm in joint space is kept")
 
 
