@@ -239,6 +239,11 @@ def start_helper(argv: list[str]) -> None:
     atexit.register(_end_helpers)
 
 
+def helper_running() -> bool:
+    """Whether this process has a compile helper (:func:`start_helper`) not yet waited for."""
+    return bool(_HELPER)
+
+
 def wait_for_helper() -> None:
     """Wait until the compile helper (:func:`start_helper`), if there is one, has finished; what it compiled
     is then in the cache (where it failed, this process compiles the rest itself).  The wait is compile time

@@ -228,8 +228,7 @@ def _compile_search_and_motion_check() -> None:
     mission = _truss_mission()
     scene = scene_of(mission)
     load_search_kernels(mission.chain, easy_target(mission.chain), scene, mission.ik, mission.search_settings())
-    checker = MotionChecker(mission.chain, scene, mission.environment.clearance_margin_m)
-    checker.first_blocked(np.array([mission.start_q_rad, np.zeros(mission.chain.dof)]))
+    MotionChecker(mission.chain, scene, mission.environment.clearance_margin_m).load_kernels()
 
 
 def _compile_base_motion() -> None:

@@ -15,7 +15,12 @@ from hyperik.clearance import meshes
 from hyperik.clearance.bvh import build_tree
 from hyperik.clearance.collision import CollisionScene
 from hyperik.clearance.environment import EnvironmentSpec, MeshSpec, Pose, TrussSpec
-from hyperik.clearance.mesh_clearance import mesh_least_clearances, mesh_link_clearances, point_winding
+from hyperik.clearance.mesh_clearance import (
+    DISTANCE_SLACK_M,
+    mesh_least_clearances,
+    mesh_link_clearances,
+    point_winding,
+)
 from hyperik.clearance.mesh_queries import (
     point_distance,
     segment_crossings,
@@ -123,6 +128,13 @@ def test_link_on_the_surface_and_apart_from_a_closed_box(tmp_path: Path):
     end = np.array([0.2, 0.2, 0.2])
     value = scene.link_clearances(_link(end, end + [0.1, 0.05, 0.2]))[0]
     assert np.isclose(value, np.linalg.norm(end - 0.1) - R_LINK, atol=1e-9)
+
+
+def test_the_compiled_checks_see_meshes_as_a_tuple_of_trees_and_none_without(tmp_path: Path):
+    scene = _scene(tmp_path, trimesh.creation.box(extents=(0.2, 0.2, 0.2)))
+    assert scene.obstacles.mesh_count == 1 and scene.obstacles.meshes == (scene.meshes[0].tree,)
+    plain = CollisionScene(EnvironmentSpec(truss=TrussSpec(bay_size_m=0.5, bays=(1, 1, 1))), R_LINK)
+    assert plain.obstacles.mesh_count == 0 and plain.obstacles.meshes is None  # (no mesh query compiled)
 
 
 @pytest.mark.parametrize("offset_m", [0.0, 0.003, 0.006, 0.0095])
@@ -290,7 +302,7 @@ def test_least_clearance_of_arms_is_exact_below_the_bound():
     chain = Chain(dof=20, link_length_m=0.15)
     rng = np.random.default_rng(5)
     arms = np.stack([forward_kinematics(chain, q).p_base_points for q in rng.uniform(-0.8, 0.8, (40, 20))])
-    links = mesh_link_clearances(arms, tree, R_LINK)
+    links = mesh_link_clearances(arms, tree, R_LINK, DISTANCE_SLACK_M)
     for cap in (0.03, 0.0, -0.02, np.inf):
         least = mesh_least_clearances(arms, tree, R_LINK, np.full(len(arms), cap))
         assert np.allclose(least, np.minimum(links.min(axis=1), cap), atol=1e-12)

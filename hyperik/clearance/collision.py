@@ -37,7 +37,6 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from hyperik.clearance.bvh import TriangleTree
 from hyperik.clearance.capsules import (
     Capsules,
     capsule_terms,
@@ -140,8 +139,8 @@ class Obstacles(NamedTuple):
     """A scene's obstacles as the compiled functions take them (base frame, m): the capsules (struts and
     spheres), the boxes (rotations ``box_R`` (K, 3, 3), centres ``box_c`` (K, 3), half extents ``box_half``
     (K, 3)), the cylinders (``cyl_R``, ``cyl_c``, radii ``cyl_radius`` (K,), half lengths ``cyl_half`` (K,)) and
-    the first ``mesh_count`` of the trees ``meshes`` (a tuple of at least one: an empty tree where there is no
-    mesh, so that the compiled functions always take a tuple of trees)."""
+    the ``mesh_count`` trees ``meshes``: a tuple, or None in a scene without meshes (a type of its own, for
+    which the compiled functions compile no mesh query at all: a third of the motion check's first compile)."""
 
     caps: Capsules
     box_R: np.ndarray
@@ -151,14 +150,8 @@ class Obstacles(NamedTuple):
     cyl_c: np.ndarray
     cyl_radius: np.ndarray
     cyl_half: np.ndarray
-    meshes: tuple
+    meshes: tuple | None
     mesh_count: int
-
-
-def _no_tree() -> TriangleTree:
-    """An empty tree, the stand-in of a scene without meshes (never queried)."""
-    f, i = np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
-    return TriangleTree(np.zeros((0, 3, 3)), i, i, i, f, np.zeros((0, 3, 3)), f, f, f, np.zeros(0), False)
 
 
 class CollisionScene:
@@ -312,7 +305,7 @@ class CollisionScene:
         """The obstacles as the compiled functions take them (:class:`Obstacles`)."""
         return Obstacles(self._caps, self._box_R, self._box_c, np.ascontiguousarray(self._box_half), self._cyl_R,
                          self._cyl_c, np.ascontiguousarray(self._cyl_radius), np.ascontiguousarray(self._cyl_half),
-                         tuple(m.tree for m in self.meshes) or (_no_tree(),), len(self.meshes))
+                         tuple(m.tree for m in self.meshes) or None, len(self.meshes))
 
     @property
     def lipschitz_tolerance_m(self) -> float | None:
@@ -424,7 +417,8 @@ class CollisionScene:
         if len(self._cyl_radius):
             merge(self._cylinders(pts), self._cyl_offset)
         for k, mesh in enumerate(self.meshes):
-            merge(mesh_link_clearances(pts, mesh.tree, self.link_radius_m)[..., None], self._mesh_offset + k)
+            merge(mesh_link_clearances(pts, mesh.tree, self.link_radius_m, DISTANCE_SLACK_M)[..., None],
+                  self._mesh_offset + k)
         return best, which
 
     def _boxes(self, points: np.ndarray, enough_m: np.ndarray | None = None) -> np.ndarray:

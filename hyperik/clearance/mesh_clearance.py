@@ -105,7 +105,7 @@ def point_winding(tree: TriangleTree, x: np.ndarray) -> int:
     """The whole winding number of a closed mesh at ``x`` (3,): 0 outside the root box, else the signed count of
     the crossings of a segment to x from a point beyond the box.  On an open mesh: 1 where the winding number
     exceeds 1/2, else 0."""
-    if point_node_distance(tree, 0, x) > 0.0:
+    if point_node_distance(tree, np.int64(0), x) > 0.0:  # the root (an int64: a literal 0 compiles anew)
         return 0
     if not tree.closed:
         return 1 if abs(winding_number(tree, x)) > 0.5 else 0
@@ -184,12 +184,11 @@ def _arm(points: np.ndarray, b: int, tree: TriangleTree, radius_m: float, bound_
 
 
 @njit
-def mesh_link_clearances(
-    points: np.ndarray, tree: TriangleTree, radius_m: float, slack_m: float = DISTANCE_SLACK_M
-) -> np.ndarray:
+def mesh_link_clearances(points: np.ndarray, tree: TriangleTree, radius_m: float, slack_m: float) -> np.ndarray:
     """Clearance (B, M) m of every link of the arms ``points`` (B, M+1, 3) m to the mesh, every one exact, its
-    distances to within ``slack_m`` (0: the nearest triangle's own distance, smooth where it stays the nearest, as
-    a finite difference wants)."""
+    distances to within ``slack_m`` (``DISTANCE_SLACK_M``; 0: the nearest triangle's own distance, smooth where it
+    stays the nearest, as a finite difference wants).  (No default: an omitted argument is a type of its own, a
+    second compile.)"""
     out = np.empty((points.shape[0], points.shape[1] - 1))
     for b in range(points.shape[0]):
         _arm(points, b, tree, radius_m, np.inf, False, out[b], slack_m)

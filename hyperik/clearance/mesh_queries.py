@@ -85,7 +85,8 @@ def segment_distance(tree: TriangleTree, p: np.ndarray, q: np.ndarray, cutoff_m:
     nodes = np.empty(_STACK, np.int64)
     bounds = np.empty(_STACK)
     crossing = np.empty(3)
-    nodes[0], bounds[0] = 0, segment_node_distance(tree, 0, p, q)
+    nodes[0] = 0  # the root (read back below as any node is: a literal 0 would compile a kernel of its own)
+    bounds[0] = segment_node_distance(tree, nodes[0], p, q)
     top = 1
     while top > 0:
         top -= 1
@@ -115,7 +116,8 @@ def point_distance(tree: TriangleTree, x: np.ndarray, cutoff_m: float, slack_m: 
     which = -1
     nodes = np.empty(_STACK, np.int64)
     bounds = np.empty(_STACK)
-    nodes[0], bounds[0] = 0, point_node_distance(tree, 0, x)
+    nodes[0] = 0  # the root (as in segment_distance)
+    bounds[0] = point_node_distance(tree, nodes[0], x)
     top = 1
     while top > 0:
         top -= 1

@@ -27,6 +27,7 @@ import numpy as np
 from hyperik.clearance.backbones import node_backbones, slack_backbones, warm_backbones
 from hyperik.clearance.blocked import blocked_pose, unblock
 from hyperik.clearance.collision import CollisionScene
+from hyperik.clearance.gradients import clearance_terms
 from hyperik.clearance.optimizers import POLISH, differential_evolution, initial_population
 from hyperik.clearance.settings import SearchSettings
 from hyperik.clearance.trials import PENALTY_M, BackboneTrials, TrialCost, arm_objective
@@ -249,14 +250,18 @@ def load_search_kernels(
     chain: Chain, target: Target, scene: CollisionScene, base: IKParameters, settings: SearchSettings
 ) -> None:
     """Run, once each, the compiled kernels of the clearance search but the first pass's (the default arm's
-    solve): the backbones of ``base``'s setting, a few trials on the first usable one and the arm of the best
-    of them solved on it.  A first plan on a machine runs this while another process compiles the first pass
-    (:mod:`hyperik.planning.compile`)."""
+    solve): the backbones of ``base``'s setting, a few trials on the first usable one, the arm of the best of
+    them solved on it and its clearance terms with their gradients (the joint-space refinement's).  A first
+    plan on a machine runs this while another process compiles the first pass (:mod:`hyperik.planning.
+    compile`)."""
     for knobs, backbone in node_backbones(chain, target, base, [base], 2):
         trials = BackboneTrials(chain, target, backbone, knobs, scene, settings, None, None)
         if not trials.usable():
             continue
         x = initial_population(np.array(trials.bounds), 8, [], settings.seed)
         best = x[int(np.argmin(trials.evaluate(x)[0]))]
-        _clearance_of(scene, solve_on_backbone(chain, target, trials.backbone, trials.params_of(best), None))
+        arm = solve_on_backbone(chain, target, trials.backbone, trials.params_of(best), None)
+        _clearance_of(scene, arm)
+        if arm.q_rad is not None:
+            clearance_terms(scene, chain, arm.q_rad)
         return

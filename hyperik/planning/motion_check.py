@@ -252,6 +252,19 @@ class MotionChecker:
         self.checks += int(measured)
         return float(self.clearance(q[k])[0]), int(k)
 
+    def load_kernels(self) -> None:
+        """Run each compiled check once (a configuration, a motion, an edge, a path's least clearance) on
+        small motions about the straight arm: the first plan on a machine compiles them here, while a helper
+        process compiles the node's kernels (:mod:`hyperik.planning.compile`).  The count of checks is kept."""
+        checks = self.checks
+        q = np.zeros((2, self.chain.dof))
+        q[1] = min(0.1, 0.25 * self.chain.joint_limit_rad)
+        self.clear(q)
+        self.motions_checked(q[:1], q[1:])
+        self.motion_clear(q[0].copy(), q[1].copy())
+        self.least_clearance_on(q)
+        self.checks = checks
+
     def first_blocked(self, waypoints_rad: np.ndarray) -> Blocked | None:
         """The first dense sample of the path through ``waypoints_rad`` (W, n) that is not clear, or None."""
         w = np.asarray(waypoints_rad, dtype=float)

@@ -129,11 +129,14 @@ def _norm(x0: float, x1: float, x2: float) -> float:
 
 
 @njit
-def _terms(model: MotionModel, sc: _Scratch, cap: np.ndarray, bounds: bool) -> float:
+def _terms(model: MotionModel, sc: _Scratch, cap: np.ndarray, bound_floor_m: float) -> float:
     """Every clearance term of the arm at ``sc.points`` into ``sc.terms`` (each link against the environment,
-    then each pair), exact where below its ``cap`` (T,), elsewhere a value between the cap and the true one
-    (with ``bounds``, a mesh's term may also be a lower bound above the margin and the tolerance:
-    :func:`_mesh_term`); returns their least."""
+    then each pair), exact where below its ``cap`` (T,), elsewhere a value between the cap and the true one (a
+    mesh's term may also be a lower bound where that is at least ``bound_floor_m``, the margin and the tolerance
+    or +inf for none: :func:`_mesh_term`); returns their least.
+
+    (The floor is a float, not a flag: numba compiles a kernel of its own for each literal True or False a
+    caller passes.)"""
     obs, r = model.obstacles, model.radius_m
     points, centre, half = sc.points, sc.centre, sc.half
     n_links = points.shape[0] - 1
@@ -165,10 +168,7 @@ def _terms(model: MotionModel, sc: _Scratch, cap: np.ndarray, bounds: bool) -> f
                 lp = local_point(points[j], obs.cyl_R, obs.cyl_c, k)
                 lq = local_point(points[j + 1], obs.cyl_R, obs.cyl_c, k)
                 best = min(best, segment_cylinder(lp, lq, obs.cyl_radius[k], obs.cyl_half[k]) - r)
-        for m in range(obs.mesh_count):
-            value, sc.winding[m] = _mesh_term(model, obs.meshes[m], points[j], points[j + 1], sc.winding[m], best,
-                                              bounds)
-            best = min(best, value)
+        best = _mesh_terms(model, obs.meshes, obs.mesh_count, sc, j, best, bound_floor_m)
         sc.terms[j] = best
         least = min(least, best)
     pairs = model.pairs
@@ -184,22 +184,37 @@ def _terms(model: MotionModel, sc: _Scratch, cap: np.ndarray, bounds: bool) -> f
 
 
 @njit
+def _mesh_terms(model: MotionModel, meshes: tuple | None, count: int, sc: _Scratch, j: int, best: float,
+                bound_floor_m: float) -> float:
+    """The least of ``best`` and link j's terms against the first ``count`` of the trees ``meshes`` (None: a
+    scene without meshes, for which this compiles to nothing: no mesh query is compiled for it), each with its
+    winding number at the link's end kept in ``sc.winding`` (:func:`_mesh_term`)."""
+    if meshes is None:
+        return best
+    for m in range(count):
+        value, sc.winding[m] = _mesh_term(model, meshes[m], sc.points[j], sc.points[j + 1], sc.winding[m], best,
+                                          bound_floor_m)
+        best = min(best, value)
+    return best
+
+
+@njit
 def _mesh_term(model: MotionModel, tree: TriangleTree, p: np.ndarray, q: np.ndarray, winding: int, cap: float,
-               bounds: bool) -> tuple[float, int]:
+               bound_floor_m: float) -> tuple[float, int]:
     """The clearance (m) of the link p-q to the mesh ``tree``, exact below ``cap`` (at most ``cap`` where the
-    clearance is above it) or, with ``bounds``, a value not above it (a lower bound) where that lies above the
-    margin and the tolerance; and the winding number at q given ``winding`` at p.
+    clearance is above it) or a value not above it (a lower bound) where that is at least ``bound_floor_m`` (the
+    margin and the tolerance, or +inf: never); and the winding number at q given ``winding`` at p.
 
     Outside a closed mesh the distance is first found to within a coarse slack, a quarter of the way from the
     margin to the cap (a cheap query far from the surface); where that, less the slack, keeps the link beyond
-    the margin (or, without ``bounds``, beyond the cap) it is the answer, a lower bound that costs a
+    the floor (or, with an infinite floor, beyond the cap) it is the answer, a lower bound that costs a
     certificate at most a quarter of its reach.  Otherwise (near the margin, inside, an open mesh) the link's
     exact clearance (:func:`hyperik.clearance.mesh_clearance.link_clearance`)."""
     r, floor = model.radius_m, model.margin_m + model.tolerance_m
     if tree.closed and winding == 0 and cap > floor:
         slack = max(DISTANCE_SLACK_M, COARSE_SLACK * (cap - floor))
         low = segment_distance(tree, p, q, cap + r + slack, slack) - slack - r
-        if low >= (floor if bounds else cap):  # apart from the surface, never crossing it: the winding kept
+        if low >= min(bound_floor_m, cap):  # apart from the surface, never crossing it: the winding kept
             return min(low, cap), winding
     # beyond its bound a mesh answers some value not below it, but for the rounding of (bound + r) - r: asked
     # with a bound a little above, such an answer stays above ``cap``
@@ -236,7 +251,7 @@ def _sample(model: MotionModel, sc: _Scratch, speed: np.ndarray, count: int, spa
     for t in range(cap.shape[0]):
         cap[t] = model.margin_m + model.tolerance_m + speed[t] * span / count if model.certify else model.margin_m
     _arm(model, sc)
-    least = _terms(model, sc, cap, True)
+    least = _terms(model, sc, cap, model.margin_m + model.tolerance_m)
     for t in range(reach.shape[0]):
         spare = sc.terms[t] - model.margin_m - model.tolerance_m
         if not model.certify:
@@ -361,7 +376,7 @@ def configurations_clear(model: MotionModel, q: np.ndarray) -> np.ndarray:
         sc.q[:] = q[b]
         if _inside_limits(sc.q, model.limit_rad):
             _arm(model, sc)
-            out[b] = _terms(model, sc, cap, True) >= model.margin_m
+            out[b] = _terms(model, sc, cap, model.margin_m + model.tolerance_m) >= model.margin_m
     return out
 
 
@@ -396,7 +411,7 @@ def least_on_samples(model: MotionModel, samples: np.ndarray, arcs: np.ndarray) 
             cap[t] = least + model.tolerance_m + arcs[count - 1, t] - arcs[0, t]
         sc.q[:] = samples[k]
         _arm(model, sc)
-        value = _terms(model, sc, cap, False)
+        value = _terms(model, sc, cap, np.inf)
         terms[k] = sc.terms
         measured += 1
         if value < least:
@@ -419,7 +434,7 @@ def least_on_samples(model: MotionModel, samples: np.ndarray, arcs: np.ndarray) 
             cap[t] = least + model.tolerance_m + max(arcs[hi, t] - arcs[mid, t], arcs[mid, t] - arcs[lo, t])
         sc.q[:] = samples[mid]
         _arm(model, sc)
-        value = _terms(model, sc, cap, False)
+        value = _terms(model, sc, cap, np.inf)
         terms[mid] = sc.terms
         measured += 1
         if value < least or (value == least and mid < where):

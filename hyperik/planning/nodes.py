@@ -13,7 +13,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from hyperik.jit import wait_for_helper, work_clock
+from hyperik.jit import helper_running, wait_for_helper, work_clock
 from hyperik.kinematics.chain import forward_kinematics
 from hyperik.kinematics.outcome import Outcome
 from hyperik.kinematics.parameters import Target, reaching
@@ -218,7 +218,8 @@ class NodeSolver:
         of an easy target, the forward kinematics of the arm bent evenly by a quarter of its joint limit (at
         most 0.3 rad a joint), with a small clearance search where the plan searches.  Their first use in a
         process costs about half a second, which is loading, not solving; a process loads them once (the next
-        plans of a sweep's worker skip this)."""
+        plans of a sweep's worker skip this).  While a first compile's helper compiles these
+        (:mod:`hyperik.planning.compile`), this process compiles the motion check's kernels, then waits for it."""
         kind = (self.search is not None, self.scene is not None and bool(self.scene.meshes))
         if kind in _KERNELS_LOADED:
             return
@@ -230,7 +231,8 @@ class NodeSolver:
             return
         from hyperik.clearance.node import load_search_kernels, solve_node
 
-        if self.scene is not None:  # while a first compile's helper compiles the first pass (planning.compile)
+        if helper_running():  # a first compile: the path check's kernels here, the node's in the helper
+            self.checker.load_kernels()
             load_search_kernels(chain, target, self.scene, self.mission.ik, self.search)
         wait_for_helper()
         solve_node(chain, target, self.scene, self.mission.ik,
