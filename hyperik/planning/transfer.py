@@ -31,7 +31,7 @@ import numpy as np
 from hyperik.errors import SolverError
 from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad, segment_samples
 from hyperik.planning.retreat import retreat_path
-from hyperik.planning.sampling import SamplingSettings, connect, simplify, start_connect, start_simplify
+from hyperik.planning.sampling import SamplingSettings, connect, start_connect, start_simplify
 from hyperik.planning.timing import TimingError, TimingOptions, time_parameterize
 from hyperik.planning.trajectory import TimedTrajectory, evaluate
 
@@ -153,11 +153,6 @@ def _guided(checker: MotionChecker, q_node: np.ndarray, q_outside: np.ndarray) -
     if found.ends != "line" or checker.first_blocked(found.q_rad) is not None:
         return None
     return found.q_rad
-
-
-def _shortened(checker: MotionChecker, waypoints: np.ndarray, seed: int) -> np.ndarray:
-    """OMPL's simplification of a clear path where it is clear on the dense check and shorter, else the path."""
-    return _kept(checker, waypoints, simplify(checker, waypoints, seed))
 
 
 def _kept(checker: MotionChecker, waypoints: np.ndarray, short: np.ndarray) -> np.ndarray:
