@@ -15,6 +15,7 @@ from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.report import build_report, read_plan
 from hyperik.report.html import format_value
+from hyperik.report.plan_files import read_scene
 from hyperik.report.plots import NodeMarks, plot_clearance, plot_joints
 from hyperik.report.png import encode_png, png_bytes
 from hyperik.report.snapshots import NodeViews, node_views, plot_snapshots
@@ -171,6 +172,23 @@ def test_html_has_the_summary_the_nodes_and_the_escaped_mission(built):
     np.testing.assert_allclose(clearance_mm, plan.nodes.clearance_m * 1e3, rtol=1e-3)
     assert "&lt;script&gt;alert(1)&lt;/script&gt;" in html
     assert "link_length_m: 0.16666666666666666" in html
+
+
+def _triangles(vertices: np.ndarray, faces: np.ndarray) -> set:
+    return {tuple(np.sort(t, axis=0).ravel()) for t in np.asarray(vertices)[np.asarray(faces)]}
+
+
+@pytest.mark.parametrize("ascii_stl", [False, True])
+def test_scene_stl_is_read_as_trimesh_reads_it(tmp_path, ascii_stl):
+    mesh = trimesh.creation.icosphere(subdivisions=2, radius=0.3)
+    mesh.apply_translation([0.4, -0.1, 0.2])
+    path = tmp_path / "scene.stl"
+    path.write_bytes(trimesh.exchange.stl.export_stl_ascii(mesh).encode() if ascii_stl else mesh.export(file_type="stl"))
+    scene = read_scene(path)
+    again = trimesh.load(path, force="mesh")
+    assert len(scene.faces) == len(again.faces) == 320 and len(scene.vertices) == len(again.vertices) == 162
+    assert _triangles(scene.vertices, scene.faces) == _triangles(again.vertices, again.faces)
+    np.testing.assert_allclose(scene.bounds, again.bounds)
 
 
 def test_plan_files_are_read_back_as_written(built):

@@ -148,14 +148,14 @@ class NodeTable:
 @dataclass(frozen=True)
 class PlanFiles:
     """The contents of one plan folder.  ``summary`` is the parsed ``summary.json``; ``scene`` the environment
-    mesh (a ``trimesh.Trimesh``, metres, base frame) or None where the plan has none."""
+    mesh (a :class:`SceneMesh`, metres, base frame) or None where the plan has none."""
 
     plan_dir: Path
     summary: dict
     trajectory: TrajectoryTable
     nodes: NodeTable
     mission_yaml: str
-    scene: object | None
+    scene: SceneMesh | None
 
     @property
     def chain(self) -> Chain:
@@ -316,19 +316,55 @@ def read_nodes(path: Path, dof: int) -> NodeTable:
     )
 
 
-def read_scene(path: Path):
-    """``scene.stl`` as a ``trimesh.Trimesh`` with at least one face."""
+_STL_TRIANGLE = np.dtype([("normal", "<f4", (3,)), ("corners", "<f4", (3, 3)), ("attribute", "<u2")])
+
+
+@dataclass(frozen=True)
+class SceneMesh:
+    """The environment's surface as ``scene.stl`` holds it (m, base frame): ``vertices`` (V, 3), each corner
+    once, and ``faces`` (F, 3), rows of ``vertices``."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+
+    def __post_init__(self) -> None:
+        if self.vertices.ndim != 2 or self.vertices.shape[1] != 3 or self.faces.ndim != 2 or self.faces.shape[1] != 3:
+            raise ValueError("SceneMesh: vertices (V, 3) and faces (F, 3) expected")
+
+    @property
+    def bounds(self) -> np.ndarray:
+        """(2, 3) the least and greatest corner (m)."""
+        return np.array([self.vertices.min(axis=0), self.vertices.max(axis=0)])
+
+
+def read_scene(path: Path) -> SceneMesh:
+    """``scene.stl`` with at least one face: the binary STL a plan writes, read by numpy (importing trimesh
+    for it would take a sixth of the report's time); another STL (ASCII) by trimesh."""
+    data = path.read_bytes()
+    count = int.from_bytes(data[80:84], "little") if len(data) >= 84 else -1
+    if len(data) == 84 + _STL_TRIANGLE.itemsize * count:
+        corners = np.frombuffer(data, _STL_TRIANGLE, count, 84)["corners"].reshape(-1, 3).astype(float)
+    else:
+        corners = _corners_by_trimesh(path)
+    if len(corners) == 0:
+        raise InvalidInputError(f"{path.name}: holds no triangles")
+    if not np.all(np.isfinite(corners)):
+        raise InvalidInputError(f"{path.name}: has vertices that are not finite")
+    vertices, index = np.unique(corners, axis=0, return_inverse=True)
+    return SceneMesh(vertices, index.reshape(-1, 3))
+
+
+def _corners_by_trimesh(path: Path) -> np.ndarray:
+    """The corners (3 F, 3) of the triangles of a mesh file that is not a binary STL, face by face."""
     import trimesh
 
     try:
         mesh = trimesh.load(path, force="mesh")
     except (ValueError, OSError, KeyError, IndexError, TypeError, AttributeError) as exc:
         raise InvalidInputError(f"{path.name}: cannot be read as a mesh ({exc})") from None
-    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise InvalidInputError(f"{path.name}: holds no triangles")
-    if not np.all(np.isfinite(mesh.vertices)):
-        raise InvalidInputError(f"{path.name}: has vertices that are not finite")
-    return mesh
+    if not isinstance(mesh, trimesh.Trimesh):
+        return np.zeros((0, 3))
+    return np.asarray(mesh.vertices, dtype=float)[np.asarray(mesh.faces)].reshape(-1, 3)
 
 
 def _read_text(path: Path) -> str:
