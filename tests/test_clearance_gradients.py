@@ -115,6 +115,22 @@ def test_bound_leaves_out_far_terms_and_gradients_vanish_for_pairs_of_a_rigid_li
             assert np.abs(g).max() < 1e-12
 
 
+@pytest.mark.parametrize("below_m", [0.0, 0.03, 0.2])
+def test_a_bound_measures_the_terms_below_it_as_without_one(tmp_path: Path, below_m):
+    trimesh.creation.icosphere(subdivisions=3, radius=0.12).export(tmp_path / "ball.stl")
+    ball = MeshSpec(path=Path("ball.stl"), pose=Pose(tuple(POINTS[11] + [0.05, 0.013, 0.021])))
+    box = PrimitiveSpec("box", pose=Pose(tuple(POINTS[5] + [0.0, 0.08, 0.0])), size_m=(0.1, 0.1, 0.1))
+    scene = CollisionScene(EnvironmentSpec(meshes=(ball,), primitives=(box,)), R_LINK, tmp_path)
+    everything, near = clearance_terms(scene, CHAIN, Q), clearance_terms(scene, CHAIN, Q, below_m)
+    keep = everything.values_m < below_m
+    assert near.values_m.size == int(keep.sum()) and (near.other >= 0).any()  # (the mesh's and the box's among them)
+    order = np.lexsort((everything.other[keep], everything.link[keep]))
+    mine = np.lexsort((near.other, near.link))
+    # bit for bit: the far links were measured only far enough to be left out
+    assert np.array_equal(near.values_m[mine], everything.values_m[keep][order])
+    assert np.array_equal(near.gradient_m_per_rad[mine], everything.gradient_m_per_rad[keep][order])
+
+
 def test_terms_check_their_input():
     scene = _primitive("sphere", (0.3, 0, 0), radius_m=0.05)
     with pytest.raises(InvalidInputError, match="points_jac"):

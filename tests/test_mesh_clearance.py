@@ -302,7 +302,7 @@ def test_least_clearance_of_arms_is_exact_below_the_bound():
     chain = Chain(dof=20, link_length_m=0.15)
     rng = np.random.default_rng(5)
     arms = np.stack([forward_kinematics(chain, q).p_base_points for q in rng.uniform(-0.8, 0.8, (40, 20))])
-    links = mesh_link_clearances(arms, tree, R_LINK, DISTANCE_SLACK_M)
+    links = mesh_link_clearances(arms, tree, R_LINK, DISTANCE_SLACK_M, np.inf)
     for cap in (0.03, 0.0, -0.02, np.inf):
         least = mesh_least_clearances(arms, tree, R_LINK, np.full(len(arms), cap))
         assert np.allclose(least, np.minimum(links.min(axis=1), cap), atol=1e-12)

@@ -47,7 +47,7 @@ from hyperik.clearance.capsules import (
     self_clearances,
 )
 from hyperik.clearance.environment import EnvironmentSpec
-from hyperik.clearance.gradients import end_point_gradients, perturbed_arms
+from hyperik.clearance.gradients import FD_STEP_M, end_point_gradients, perturbed_arms
 from hyperik.clearance.mesh_clearance import DISTANCE_SLACK_M, mesh_least_clearances, mesh_link_clearances
 from hyperik.clearance.primitives import (
     box_distances,
@@ -65,6 +65,9 @@ if TYPE_CHECKING:  # fcl (cylinders) and trimesh (meshes) are imported by the sc
     from hyperik.clearance.meshes import MeshModel
 
 BATCH_CHUNK = 128  # arms per vectorised pass: larger arrays fall out of cache
+# How far above a term's bound its finite differences are measured exactly: a perturbed arm's end point moves
+# FD_STEP_M, and its links' clearances by as much at most, so a term below the bound stays below this above it
+TERM_PAD_M = 10 * FD_STEP_M
 _TINY = 1e-300
 
 
@@ -292,7 +295,7 @@ class CollisionScene:
         values, gradients, link, other = capsule_terms(points, jac, self._caps, pairs, self.link_radius_m,
                                                        float(below_m))
         if self._has_other:
-            measured = self._other_pairs(perturbed_arms(points))
+            measured = self._other_pairs(perturbed_arms(points), float(below_m) + TERM_PAD_M)
             j, k = np.nonzero(measured[0] < below_m)
             values = np.concatenate([values, measured[0, j, k]])
             gradients = np.concatenate([gradients, end_point_gradients(measured, j, k, jac)])
@@ -417,7 +420,7 @@ class CollisionScene:
         if len(self._cyl_radius):
             merge(self._cylinders(pts), self._cyl_offset)
         for k, mesh in enumerate(self.meshes):
-            merge(mesh_link_clearances(pts, mesh.tree, self.link_radius_m, DISTANCE_SLACK_M)[..., None],
+            merge(mesh_link_clearances(pts, mesh.tree, self.link_radius_m, DISTANCE_SLACK_M, np.inf)[..., None],
                   self._mesh_offset + k)
         return best, which
 
@@ -428,16 +431,19 @@ class CollisionScene:
         return (box_distances(np.ascontiguousarray(points), self._box_R, self._box_c, self._box_half, enough)
                 - self.link_radius_m)
 
-    def _other_pairs(self, points: np.ndarray) -> np.ndarray:
+    def _other_pairs(self, points: np.ndarray, bound_m: float) -> np.ndarray:
         """Clearance (B, M, K) of every link of the arms ``points`` (B, M+1, 3) to each box, cylinder and mesh, in
-        the order of ``names`` from the first box; mesh distances exact (no slack)."""
+        the order of ``names`` from the first box, exact where below ``bound_m`` (elsewhere a value not below it;
+        a mesh far from a link then costs a few boxes of its tree, not its nearest triangle); mesh distances
+        exact (no slack)."""
         parts = [np.zeros((points.shape[0], points.shape[1] - 1, 0))]
         pts = np.ascontiguousarray(points)
         if len(self._box_half):
-            parts.append(self._boxes(pts))
+            parts.append(self._boxes(pts, np.full(len(pts), bound_m + self.link_radius_m)))
         if len(self._cyl_radius):
             parts.append(self._cylinders(pts))
-        parts.extend(mesh_link_clearances(pts, m.tree, self.link_radius_m, 0.0)[..., None] for m in self.meshes)
+        parts.extend(mesh_link_clearances(pts, m.tree, self.link_radius_m, 0.0, bound_m)[..., None]
+                     for m in self.meshes)
         return np.concatenate(parts, axis=-1)
 
     def _cylinders(self, points: np.ndarray, enough_m: np.ndarray | None = None) -> np.ndarray:

@@ -184,14 +184,15 @@ def _arm(points: np.ndarray, b: int, tree: TriangleTree, radius_m: float, bound_
 
 
 @njit
-def mesh_link_clearances(points: np.ndarray, tree: TriangleTree, radius_m: float, slack_m: float) -> np.ndarray:
-    """Clearance (B, M) m of every link of the arms ``points`` (B, M+1, 3) m to the mesh, every one exact, its
-    distances to within ``slack_m`` (``DISTANCE_SLACK_M``; 0: the nearest triangle's own distance, smooth where it
-    stays the nearest, as a finite difference wants).  (No default: an omitted argument is a type of its own, a
-    second compile.)"""
+def mesh_link_clearances(points: np.ndarray, tree: TriangleTree, radius_m: float, slack_m: float, bound_m: float
+                         ) -> np.ndarray:
+    """Clearance (B, M) m of every link of the arms ``points`` (B, M+1, 3) m to the mesh, every one exact where
+    below ``bound_m`` (+inf: all; elsewhere a value not below it), its distances to within ``slack_m``
+    (``DISTANCE_SLACK_M``; 0: the nearest triangle's own distance, smooth where it stays the nearest, as a finite
+    difference wants).  (No defaults: an omitted argument is a type of its own, a second compile.)"""
     out = np.empty((points.shape[0], points.shape[1] - 1))
     for b in range(points.shape[0]):
-        _arm(points, b, tree, radius_m, np.inf, False, out[b], slack_m)
+        _arm(points, b, tree, radius_m, bound_m, False, out[b], slack_m)
     return out
 
 
