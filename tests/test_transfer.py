@@ -315,14 +315,16 @@ def test_a_transfer_keeps_the_shorter_of_the_guided_and_the_sampled_way(truss_pl
     q_node, q_out = plan.nodes[0].result.q_rad, mission.start_q_rad
     settings = SamplingSettings(time_limit_s=30, seed=4)
     t = plan_transfer(checker, "approach", q_out, q_node, settings)
-    # both ways, as the planner finds and shortens them
-    guided = transfer._shortened(checker, transfer._guided(checker, q_node, q_out), settings.seed)
+    # both ways, as the planner finds and shortens them (a shortened way kept where clear and shorter)
+    def shortened(path, seed):
+        return transfer._kept(checker, path, simplify(checker, path, seed))
+
+    guided = shortened(transfer._guided(checker, q_node, q_out), settings.seed)
     sampled = connect(checker, q_out, q_node, settings, max_attempts=1, first_checks=transfer.SECOND_WAY_CHECKS)
     assert sampled.attempts == 1 and sampled.checks <= transfer.SECOND_WAY_CHECKS + 2000  # one short attempt
     lengths = {"guided": path_length_rad(guided)}
     if sampled.found:
-        lengths["RRTConnect"] = path_length_rad(transfer._shortened(checker, sampled.waypoints_rad[::-1].copy(),
-                                                                    sampled.seed))
+        lengths["RRTConnect"] = path_length_rad(shortened(sampled.waypoints_rad[::-1].copy(), sampled.seed))
     assert t.found and t.planner == min(lengths, key=lengths.get)
     assert t.path_length_rad == pytest.approx(min(lengths.values()), abs=1e-12)
     assert checker.first_blocked(t.waypoints_rad) is None
