@@ -49,7 +49,7 @@ if TYPE_CHECKING:
 
 CLEAR = -1  # a motion with no blocked sample
 _BOUND_PAD_M = 1e-9
-COARSE_SLACK = 0.25  # a mesh far from a link is measured to within this part of the way from margin to cap
+COARSE_SLACK = 0.1  # a mesh far from a link is measured to within this part of the way from margin to cap
 UNCHECKED = -2  # a motion of a path after the first blocked one
 
 
@@ -205,11 +205,14 @@ def _mesh_term(model: MotionModel, tree: TriangleTree, p: np.ndarray, q: np.ndar
     clearance is above it) or a value not above it (a lower bound) where that is at least ``bound_floor_m`` (the
     margin and the tolerance, or +inf: never); and the winding number at q given ``winding`` at p.
 
-    Outside a closed mesh the distance is first found to within a coarse slack, a quarter of the way from the
-    margin to the cap (a cheap query far from the surface); where that, less the slack, keeps the link beyond
-    the floor (or, with an infinite floor, beyond the cap) it is the answer, a lower bound that costs a
-    certificate at most a quarter of its reach.  Otherwise (near the margin, inside, an open mesh) the link's
-    exact clearance (:func:`hyperik.clearance.mesh_clearance.link_clearance`)."""
+    Outside a closed mesh the distance is first found to within a coarse slack, ``COARSE_SLACK`` of the way from
+    the margin to the cap (a cheap query far from the surface); where that, less the slack, keeps the link
+    beyond the floor (or, with an infinite floor, beyond the cap) it is the answer, a lower bound that costs a
+    certificate at most that part of its reach.  Otherwise (near the margin, inside, an open mesh) the link's
+    exact clearance (:func:`hyperik.clearance.mesh_clearance.link_clearance`).  The slack decides only how much
+    is measured, never the answer (the certificate keeps it the dense check's): a tenth measured the
+    simplification of the mesh truss's transfers in 0.7-1.4 s against 1.2-2.0 s with a quarter (and 3-6 s with
+    none: the exact query near a finely tessellated surface)."""
     r, floor = model.radius_m, model.margin_m + model.tolerance_m
     if tree.closed and winding == 0 and cap > floor:
         slack = max(DISTANCE_SLACK_M, COARSE_SLACK * (cap - floor))
