@@ -171,8 +171,9 @@ def pytest_collection_modifyitems(session, config, items):
 
 # A fresh clone (CI) has no compiled kernels: each pytest-xdist worker would compile the ones its first tests
 # call, both the largest (the IK's first pass) at once.  Instead, as a first plan does with its helper
-# (hyperik.planning.compile), worker gw0 compiles the first pass while gw1 compiles the clearance search's and
-# the motion check's kernels, and gw1 waits for gw0's before its first test: no kernel is compiled twice.
+# (hyperik.planning.compile), worker gw0 compiles the first pass and the motion check's of a scene of meshes while
+# gw1 compiles the clearance search's and the motion check's kernels, and gw1 waits for gw0's before its first
+# test: no kernel is compiled twice.
 COLD_COMPILE_ENV = "HYPERIK_TESTS_COLD_COMPILE"  # set by the controller: the folder of the workers' markers
 COLD_COMPILE_WAIT_S = 600.0
 
@@ -194,6 +195,7 @@ def pytest_sessionstart(session):
     if worker == "gw0":
         try:
             _compile_first_pass()
+            _compile_mesh_motion_check()  # (a scene of meshes compiles the motion check's kernels of its own)
         finally:
             done.touch()
         return
@@ -229,6 +231,23 @@ def _compile_search_and_motion_check() -> None:
     scene = scene_of(mission)
     load_search_kernels(mission.chain, easy_target(mission.chain), scene, mission.ik, mission.search_settings())
     MotionChecker(mission.chain, scene, mission.environment.clearance_margin_m).load_kernels()
+
+
+def _compile_mesh_motion_check() -> None:
+    import tempfile
+
+    import trimesh
+
+    from hyperik.clearance.collision import CollisionScene
+    from hyperik.clearance.environment import EnvironmentSpec, MeshSpec, Pose
+    from hyperik.planning.motion_check import MotionChecker
+
+    mission = _truss_mission()
+    with tempfile.TemporaryDirectory() as folder:
+        trimesh.creation.icosphere(subdivisions=1, radius=0.1).export(Path(folder) / "ball.stl")
+        spec = MeshSpec(path=Path("ball.stl"), pose=Pose((0.8, 0.0, 0.0)))
+        scene = CollisionScene(EnvironmentSpec(meshes=(spec,)), mission.link_radius_m, Path(folder))
+        MotionChecker(mission.chain, scene, mission.environment.clearance_margin_m).load_kernels()
 
 
 def _compile_base_motion() -> None:
