@@ -307,3 +307,57 @@ def test_the_latin_hypercube_draws_scipys_numbers(size, d, seed):
     assert np.array_equal(ours, theirs)  # bit for bit: the search's first population is as before
     strata = np.sort(np.floor(ours * size), axis=0)  # one point in each stratum of every column
     assert np.array_equal(strata, np.tile(np.arange(size), (d, 1)).T)
+
+
+@pytest.mark.parametrize("members, variables, generations, seed", [(5, 1, 4, 0), (6, 2, 3, 1), (7, 3, 5, 2),
+                                                                   (78, 13, 9, 3), (114, 19, 6, 4), (40, 7, 12, 5)])
+def test_the_differential_evolution_tries_scipys_trials(members, variables, generations, seed):
+    """The search's solver draws each generation's samples at once (optimizers.generation_samples): every trial
+    it asks for, its population and its answer are scipy's own, bit for bit."""
+    from scipy.optimize import differential_evolution as scipy_de
+
+    from hyperik.clearance.optimizers import _Solver
+
+    init = np.random.default_rng(seed).uniform(-3.0, 3.0, (members, variables))
+    history: list[float] = []
+
+    def stalled(intermediate_result) -> bool:  # as the search's: the stall stop ends some runs early
+        history.append(float(intermediate_result.fun))
+        return len(history) > 4 and history[-5] - history[-1] < 1e-6
+
+    def asked(log: list):
+        def f(xt):
+            log.append(np.array(xt))
+            return np.sum(np.sin(3.0 * xt) + 0.1 * xt**2, axis=0)
+        return f
+
+    kwargs = {"bounds": [(-np.pi, np.pi)] * variables, "init": init, "maxiter": generations, "polish": False,
+              "vectorized": True, "updating": "deferred", "tol": 0.0, "atol": 1e-7, "callback": stalled}
+    theirs_log: list = []
+    theirs = scipy_de(asked(theirs_log), rng=np.random.default_rng(seed), **kwargs)
+    history.clear()
+    ours_log: list = []
+    with _Solver(asked(ours_log), rng=np.random.default_rng(seed), **kwargs) as solver:
+        ours = solver.solve()
+    assert len(ours_log) == len(theirs_log) > 1
+    assert all(np.array_equal(a, b) for a, b in zip(ours_log, theirs_log))
+    assert np.array_equal(ours.population, theirs.population) and np.array_equal(ours.x, theirs.x)
+    assert ours.fun == theirs.fun
+
+
+def test_same_curve_is_allclose():
+    from hyperik.clearance.backbones import same_curve
+
+    rng = np.random.default_rng(3)
+    a = rng.normal(size=(9, 3))
+    for b in (a, a + 1e-9 * 0.5, a + 2e-9, a.copy()):
+        assert same_curve(a, b) == np.allclose(a, b, rtol=0.0, atol=1e-9)
+    for where in ((4, 1), (0, 0), (8, 2)):  # one sample apart: the middle one, or another
+        b = a.copy()
+        b[where] += 1e-8
+        assert same_curve(a, b) is False is bool(np.allclose(a, b, rtol=0.0, atol=1e-9))
+    b = a.copy()
+    b[4, 0] = a[4, 0] = np.inf  # equal infinities are close, as np.isclose has them
+    assert same_curve(a, b) is True is bool(np.allclose(a, b, rtol=0.0, atol=1e-9))
+    b[4, 0] = np.nan
+    assert same_curve(a, b) is False

@@ -400,3 +400,19 @@ def test_the_capped_batch_gives_each_arm_its_exact_least_clearance_among_penetra
     assert (exact < -0.02).sum() > 10  # many arms with a link through an obstacle
     for cap in (np.inf, 0.03):
         np.testing.assert_array_equal(scene.clearance_batch(points, cap), np.minimum(exact, cap))
+
+
+def test_the_link_frame_for_fcl_is_numpys_to_the_bit():
+    """_rotation_z_to, written out on floats, gives the frame numpy's norm and the crosses give (fcl's depth of a
+    penetrating link is measured in it), the helper axis switching near +-X."""
+    from hyperik.clearance.collision import _rotation_z_to
+
+    rng = np.random.default_rng(11)
+    ds = np.concatenate([rng.normal(size=(500, 3)) * rng.uniform(1e-3, 2.0, (500, 1)),
+                         [[1.0, 0.0, 0.0], [-0.95, 0.1, 0.0], [0.0, 0.0, 1e-6], [0.89, 0.3, 0.3]]])
+    for d in ds:
+        z = d / np.linalg.norm(d)
+        x = np.array([0.0, -z[2], z[1]]) if abs(z[0]) < 0.9 else np.array([z[2], 0.0, -z[0]])
+        x /= np.linalg.norm(x)
+        y = np.array([z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]])
+        assert np.array_equal(_rotation_z_to(d), np.column_stack([x, y, z]))

@@ -6,8 +6,10 @@ turns from each (start direction, roll)."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from dataclasses import replace
+from itertools import chain as chain_settings
 from itertools import islice
 
 import numpy as np
@@ -80,12 +82,13 @@ def node_backbones(
     candidate_parameters`, taken in turns from each (start direction, roll) so that the first few differ in
     shape, not only in length; at most ``max_settings`` of the latter are built."""
     seen: list[np.ndarray] = []
-    settings = [*first, *islice(_in_turns(candidate_parameters(chain, target, base)), max_settings)]
-    for knobs in settings:
+    # the candidates are listed only where the search gets past the first settings (it mostly stops before)
+    later = islice(_in_turns(candidate_parameters(chain, target, base)), max_settings)
+    for knobs in chain_settings(first, later):
         backbones, failure = build_backbones(build_problem(chain, knobs), target)
         for backbone in backbones if failure is None else []:
             curve = backbone.p_base_curve
-            if any(np.allclose(curve, c, rtol=0.0, atol=1e-9) for c in seen):
+            if any(same_curve(curve, c) for c in seen):
                 continue
             seen.append(curve)
             yield knobs, backbone
@@ -140,10 +143,21 @@ def wide_backbones(
         curve = backbones[0].p_base_curve
         middle = curve[curve.shape[0] // 2]
         if any(
-            np.max(np.abs(m - middle)) <= 1e-9 and c.shape == curve.shape and np.allclose(curve, c, rtol=0.0, atol=1e-9)
+            np.max(np.abs(m - middle)) <= 1e-9 and c.shape == curve.shape and same_curve(curve, c)
             for m, c in zip(middles, seen)
         ):
             continue
         seen.append(curve)
         middles.append(middle)
         yield knobs, backbones[0]
+
+
+def same_curve(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two sampled curves (K+1, 3) are the same backbone: ``np.allclose(a, b, rtol=0, atol=1e-9)``, the
+    middle sample compared first on floats (as ``np.isclose`` compares it: apart by at most 1e-9 and ``b``'s
+    finite, or equal), which mostly settles it without the whole comparison (every curve starts at the base)."""
+    middle = a.shape[0] // 2
+    for x, y in zip(a[middle].tolist(), b[middle].tolist()):
+        if not ((abs(x - y) <= 1e-9 and math.isfinite(y)) or x == y):
+            return False
+    return bool(np.allclose(a, b, rtol=0.0, atol=1e-9))

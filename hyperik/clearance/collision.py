@@ -30,6 +30,7 @@ Self clearance is between non-adjacent links (|i - j| >= 2), analytic, both radi
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -109,16 +110,15 @@ def segment_cylinder_signed_distance(p: np.ndarray, q: np.ndarray, radius_m, hal
 
 def _rotation_z_to(d: np.ndarray) -> np.ndarray:
     """(3, 3) rotation whose third column is the unit vector along ``d`` (3,): x = helper x z normalized
-    (helper +X, or +Y where z is near +-X), y = z x x (the crosses written out: numpy's cross costs some 15 us
-    a call, and a scene with cylinders takes one for every penetrating link)."""
-    z = d / np.linalg.norm(d)
-    if abs(z[0]) < 0.9:  # helper (1, 0, 0)
-        x = np.array([0.0, -z[2], z[1]])
-    else:  # helper (0, 1, 0)
-        x = np.array([z[2], 0.0, -z[0]])
-    x /= np.linalg.norm(x)
-    y = np.array([z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]])
-    return np.column_stack([x, y, z])
+    (helper +X, or +Y where z is near +-X), y = z x x (written out on floats: numpy's cross and norm cost some
+    15 us a call, and a scene with cylinders takes one for every penetrating link; each norm is numpy's own,
+    the square root of the dot product)."""
+    n = math.sqrt(d.dot(d))
+    z0, z1, z2 = float(d[0]) / n, float(d[1]) / n, float(d[2]) / n
+    x = np.array([0.0, -z2, z1]) if abs(z0) < 0.9 else np.array([z2, 0.0, -z0])  # helper (1, 0, 0), else (0, 1, 0)
+    m = math.sqrt(x.dot(x))
+    x0, x1, x2 = float(x[0]) / m, float(x[1]) / m, float(x[2]) / m
+    return np.array([[x0, z1 * x2 - z2 * x1, z0], [x1, z2 * x0 - z0 * x2, z1], [x2, z0 * x1 - z1 * x0, z2]])
 
 
 @dataclass(frozen=True)
@@ -465,13 +465,21 @@ class CollisionScene:
         # both what is enough and the least found so far (the arm's other links, exact, or fcl's values).
         low = cylinder_box_bounds(points, self._cyl_R, self._cyl_c, self._cyl_radius, self._cyl_half, inside) - r
         least = np.minimum(enough - r, np.where(sd >= 0.0, out, np.inf).min(axis=(1, 2)))
-        for i in np.lexsort((sd[tuple(inside.T)], inside[:, 0])):
-            b, j, k = inside[i]
-            if low[i] >= least[b]:
-                out[b, j, k] = low[i]  # at least the arm's least: the least stays exact
+        # A bound at least the arm's least stands for the value (the least stays exact); the least only falls, so
+        # a bound at least its first value stands at once, and only the others are visited in order.
+        stands = low >= least[inside[:, 0]]
+        out[tuple(inside[stands].T)] = low[stands]
+        order = np.lexsort((sd[tuple(inside.T)], inside[:, 0]))
+        least_b = least.tolist()
+        for i in order[~stands[order]].tolist():
+            b, j, k = inside[i].tolist()
+            bound = float(low[i])
+            if bound >= least_b[b]:
+                out[b, j, k] = bound
                 continue
-            out[b, j, k] = self._penetrating(points, b, j, k)
-            least[b] = min(least[b], out[b, j, k])
+            value = self._penetrating(points, b, j, k)
+            out[b, j, k] = value
+            least_b[b] = min(least_b[b], value)
         return out
 
     def _penetrating(self, points: np.ndarray, b: int, j: int, k: int) -> float:
@@ -483,9 +491,10 @@ class CollisionScene:
     def _capsule(self, a: np.ndarray, b: np.ndarray) -> fcl.CollisionObject:
         import fcl
 
-        length = float(np.linalg.norm(b - a))
+        d = b - a
+        length = math.sqrt(d.dot(d))  # np.linalg.norm's own value, without its checks
         key = round(length, 12)
-        transform = fcl.Transform(_rotation_z_to(b - a), (a + b) / 2.0)
+        transform = fcl.Transform(_rotation_z_to(d), (a + b) / 2.0)
         if key not in self._capsules:  # one object a link length (an arm has one or two), moved to each link
             self._capsules[key] = fcl.CollisionObject(fcl.Capsule(self.link_radius_m, max(key, 1e-12)), transform)
         else:

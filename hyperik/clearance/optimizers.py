@@ -7,8 +7,8 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-from scipy.optimize import differential_evolution as scipy_differential_evolution
 from scipy.optimize import minimize
+from scipy.optimize._differentialevolution import DifferentialEvolutionSolver
 
 from hyperik.clearance.settings import SearchSettings
 from hyperik.clearance.trials import BackboneTrials
@@ -81,6 +81,47 @@ def _nelder_mead_polish(
 
 POLISH: dict[str, Callable] = {"compass": _compass_polish, "nelder-mead": _nelder_mead_polish}
 
+SAMPLES = 5  # the members scipy's mutation draws for each trial (_mutate_many asks _select_samples for 5)
+
+
+def generation_samples(rng: np.random.Generator, index: np.ndarray, candidates: np.ndarray) -> np.ndarray:
+    """(S, 5) the members scipy's differential evolution draws for the trials of ``candidates`` (S,), number for
+    number, at once: for each candidate in turn it shuffles the population's index ``index`` (P,) in place and
+    takes its first six but the candidate, the first five of them (``DifferentialEvolutionSolver.
+    _select_samples``; four where P is 5).  Each shuffle permutes the index by a permutation that the draws
+    alone decide, so the S shuffles are the rows of one ``rng.permuted`` (the same draws, lane after lane)
+    applied in turn; ``index`` is left as the shuffles leave it."""
+    n = index.size
+    perms = rng.permuted(np.broadcast_to(np.arange(n), (len(candidates), n)), axis=1)
+    firsts = np.empty((len(candidates), min(SAMPLES + 1, n)), dtype=index.dtype)
+    current = index.copy()
+    for m, perm in enumerate(perms):
+        current = current[perm]
+        firsts[m] = current[: firsts.shape[1]]
+    index[:] = current
+    others = np.argsort(firsts == np.asarray(candidates)[:, None], axis=1, kind="stable")[:, : min(SAMPLES, n - 1)]
+    return np.take_along_axis(firsts, others, axis=1)
+
+
+class _Solver(DifferentialEvolutionSolver):
+    """scipy's differential evolution, the samples of each generation's mutation drawn at once
+    (:func:`generation_samples`) instead of one shuffle a member: the same draws, the same trials."""
+
+    _rows = None
+
+    def _mutate_many(self, candidates):
+        self._rows = iter(generation_samples(self.random_number_generator, self._random_population_index,
+                                             candidates))
+        try:
+            return super()._mutate_many(candidates)
+        finally:
+            self._rows = None
+
+    def _select_samples(self, candidate, number_samples):
+        if self._rows is None or number_samples != SAMPLES:  # not a generation's mutation: scipy's own
+            return super()._select_samples(candidate, number_samples)
+        return next(self._rows)
+
 
 def differential_evolution(
     trials: BackboneTrials, budget: int, seeds: list[np.ndarray], settings: SearchSettings, seed: int
@@ -101,7 +142,7 @@ def differential_evolution(
         history.append(float(intermediate_result.fun))
         return len(history) > STALL_GENERATIONS and history[-STALL_GENERATIONS - 1] - history[-1] < 1e-6
 
-    res = scipy_differential_evolution(
+    with _Solver(
         lambda xt: trials.evaluate(xt.T)[0],
         bounds=[tuple(b) for b in bounds],
         init=init,
@@ -113,5 +154,6 @@ def differential_evolution(
         tol=0.0,
         atol=1e-7,
         callback=stalled,
-    )
+    ) as solver:
+        res = solver.solve()
     return np.asarray(res.x, dtype=float), float(res.fun)

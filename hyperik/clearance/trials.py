@@ -229,14 +229,17 @@ class BackboneTrials:
         clearance = np.full(x.shape[0], np.nan)
         good = np.flatnonzero(infeasible == 0)
         if good.size:
+            every = good.size == x.shape[0]  # (mostly: then no copies of the feasible ones)
+            pts_good, q_good = (pts, q) if every else (pts[good], q[good])
             # clearance beyond the cap counts as the cap in the objective: it is not measured beyond it
-            c = self.scene.clearance_batch(pts[good], self.settings.clearance_cap_m)
-            clearance[good] = c
-            objective[good] = node_objective(c, q[good], self.q_step, self.settings)
-            near = np.abs(q[good]) - (self.chain.joint_limit_rad - self.settings.joint_margin_rad)
-            objective[good] += LIMIT_WEIGHT_M_PER_RAD * np.maximum(near, 0.0).sum(axis=1)
+            c = self.scene.clearance_batch(pts_good, self.settings.clearance_cap_m)
+            value = node_objective(c, q_good, self.q_step, self.settings)
+            near = np.abs(q_good) - (self.chain.joint_limit_rad - self.settings.joint_margin_rad)
+            value += LIMIT_WEIGHT_M_PER_RAD * np.maximum(near, 0.0).sum(axis=1)
             if self.cost is not None:
-                objective[good] += self.cost(q[good], c)
+                value += self.cost(q_good, c)
+            clearance[good] = c
+            objective[good] = value
         bad = infeasible > 0
         objective[bad] = PENALTY_M + infeasible[bad]
         k = int(np.argmin(objective))

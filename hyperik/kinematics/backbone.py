@@ -225,8 +225,11 @@ def default_starts() -> np.ndarray:
     Measured on 100 random targets at 12, 20 and 40 DOF: the same coverage as a 75-start grid with values up
     to +/-2.5 rad, in half the time.
     """
-    vals = np.array([0.0, -1.5, 1.5])
-    return np.stack(np.meshgrid(vals, vals, vals, indexing="ij"), axis=-1).reshape(-1, 3)
+    return _DEFAULT_STARTS.copy()
+
+
+_START_VALUES = np.array([0.0, -1.5, 1.5])
+_DEFAULT_STARTS = np.stack(np.meshgrid(_START_VALUES, _START_VALUES, _START_VALUES, indexing="ij"), axis=-1).reshape(-1, 3)
 
 
 @njit
