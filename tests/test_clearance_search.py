@@ -361,3 +361,22 @@ def test_same_curve_is_allclose():
     assert same_curve(a, b) is True is bool(np.allclose(a, b, rtol=0.0, atol=1e-9))
     b[4, 0] = np.nan
     assert same_curve(a, b) is False
+
+
+def test_the_backbones_kept_are_those_built(chain20):
+    """built_backbones keeps the last backbones it built (a node searched again builds the same): the same
+    curves and failures as building them, for a target equal to the bit."""
+    from hyperik.clearance.backbones import built_backbones, slack_backbones
+
+    q = np.full(chain20.dof, 0.2)
+    pose = forward_kinematics(chain20, q)
+    base = IKParameters()
+    for knobs in [base, *list(slack_backbones(chain20, Target(pose.p_base_tip, pose.k_base_tip), base))[:6]]:
+        for first_only in (False, True):
+            target = Target(pose.p_base_tip.copy(), pose.k_base_tip.copy())  # another target object, the same bits
+            kept = built_backbones(chain20, knobs, target, first_only)
+            built = build_backbones(build_problem(chain20, knobs), target, first_only)
+            assert built_backbones(chain20, knobs, target, first_only) is kept
+            assert kept[1] == built[1] and len(kept[0]) == len(built[0])
+            for a, b in zip(kept[0], built[0]):
+                assert np.array_equal(a.p_base_curve, b.p_base_curve) and a.root == b.root

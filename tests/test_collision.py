@@ -416,3 +416,19 @@ def test_the_link_frame_for_fcl_is_numpys_to_the_bit():
         x /= np.linalg.norm(x)
         y = np.array([z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]])
         assert np.array_equal(_rotation_z_to(d), np.column_stack([x, y, z]))
+
+
+def test_a_penetrating_link_measured_again_gets_fcls_value_again():
+    """The scene keeps fcl's depth of a penetrating link by its ends (the links every trial of a backbone shares
+    come again): measured again, or by a fresh scene, every clearance is the same to the bit."""
+    spec = EnvironmentSpec(primitives=(
+        PrimitiveSpec("cylinder", radius_m=0.15, length_m=0.6, pose=Pose((0.5, 0.0, 0.0), (0.3, 0.2, 0.0))),))
+    rng = np.random.default_rng(5)
+    points = np.cumsum(rng.normal(0.0, 0.1, (40, 9, 3)), axis=1) + np.array([0.3, 0.0, 0.0])
+    points[:, :4] = points[0, :4]  # the first links shared by every arm
+    scene = CollisionScene(spec, 0.02)
+    first = scene.clearance_batch(points)
+    assert (first < -0.02).sum() > 5 and len(scene._depths) > 0
+    for again in (scene.clearance_batch(points), CollisionScene(spec, 0.02).clearance_batch(points)):
+        np.testing.assert_array_equal(again, first)
+    np.testing.assert_array_equal(scene.link_clearances(points[3]), CollisionScene(spec, 0.02).link_clearances(points[3]))

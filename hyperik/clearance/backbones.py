@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator
 from dataclasses import replace
+from functools import lru_cache
 from itertools import chain as chain_settings
 from itertools import islice
 
@@ -85,13 +86,46 @@ def node_backbones(
     # the candidates are listed only where the search gets past the first settings (it mostly stops before)
     later = islice(_in_turns(candidate_parameters(chain, target, base)), max_settings)
     for knobs in chain_settings(first, later):
-        backbones, failure = build_backbones(build_problem(chain, knobs), target)
+        backbones, failure = built_backbones(chain, knobs, target)
         for backbone in backbones if failure is None else []:
             curve = backbone.p_base_curve
             if any(same_curve(curve, c) for c in seen):
                 continue
             seen.append(curve)
             yield knobs, backbone
+
+
+def built_backbones(
+    chain: Chain, knobs: IKParameters, target: Target, first_only: bool = False
+) -> tuple[list[Backbone], tuple | None]:
+    """:func:`hyperik.kinematics.roots.build_backbones` of ``knobs`` on ``chain`` for ``target``, kept for the
+    last few: a node searched again (with its step from the previous node in the objective, or unblocked)
+    builds the same backbones (most settings none)."""
+    try:
+        return _built(chain, knobs, _SameTarget(target), first_only)
+    except TypeError:  # knobs holding a list or an array, which cannot be hashed: built every time
+        return build_backbones(build_problem(chain, knobs), target, first_only)
+
+
+class _SameTarget:
+    """A target as a key: equal where its position and direction are equal to the bit."""
+
+    __slots__ = ("_bits", "target")
+
+    def __init__(self, target: Target) -> None:
+        self.target = target
+        self._bits = (target.p_base_tip.tobytes(), target.k_base_tip.tobytes())
+
+    def __hash__(self) -> int:
+        return hash(self._bits)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, _SameTarget) and self._bits == other._bits
+
+
+@lru_cache(maxsize=256)
+def _built(chain: Chain, knobs: IKParameters, target: _SameTarget, first_only: bool) -> tuple:
+    return build_backbones(build_problem(chain, knobs), target.target, first_only)
 
 
 def _in_turns(candidates: Iterator[IKParameters]) -> Iterator[IKParameters]:
@@ -137,7 +171,7 @@ def wide_backbones(
     backbone once and none whose curve is in ``seen`` (sampled curves (K+1, 3), extended with those yielded)."""
     middles = [c[c.shape[0] // 2] for c in seen]
     for knobs in wide_settings(base):
-        backbones, failure = build_backbones(build_problem(chain, knobs), target, first_only=True)
+        backbones, failure = built_backbones(chain, knobs, target, first_only=True)
         if failure is not None or not backbones:
             continue
         curve = backbones[0].p_base_curve

@@ -67,6 +67,7 @@ if TYPE_CHECKING:  # fcl (cylinders) and trimesh (meshes) are imported by the sc
     from hyperik.clearance.meshes import MeshModel
 
 BATCH_CHUNK = 128  # arms per vectorised pass: larger arrays fall out of cache
+DEPTH_MEMO = 4096  # penetrating links whose fcl depth a scene keeps (then it forgets them all)
 _TINY = 1e-300
 
 
@@ -175,6 +176,7 @@ class CollisionScene:
         self.link_radius_m = radius
         self._request = None  # fcl's, for the depth inside a cylinder
         self._capsules: dict[float, fcl.CollisionObject] = {}
+        self._depths: dict[tuple, float] = {}  # fcl's clearance of a penetrating link, by its ends and cylinder
         self.names: list[str] = []
 
         caps_a, caps_b, caps_r = [], [], []
@@ -485,8 +487,15 @@ class CollisionScene:
     def _penetrating(self, points: np.ndarray, b: int, j: int, k: int) -> float:
         """Clearance (m) of link j of arm b, whose axis enters cylinder k: minus fcl's EPA depth of the
         capsule (at most minus the link radius)."""
-        link = self._capsule(points[b, j], points[b, j + 1])
-        return min(self._fcl_distance(link, self._cyl_objects[k]), -self.link_radius_m)
+        a, e = points[b, j], points[b, j + 1]
+        key = (a.tobytes(), e.tobytes(), k)  # the links every trial of a backbone shares come again and again
+        value = self._depths.get(key)
+        if value is None:
+            if len(self._depths) >= DEPTH_MEMO:
+                self._depths.clear()
+            value = min(self._fcl_distance(self._capsule(a, e), self._cyl_objects[k]), -self.link_radius_m)
+            self._depths[key] = value
+        return value
 
     def _capsule(self, a: np.ndarray, b: np.ndarray) -> fcl.CollisionObject:
         import fcl

@@ -71,8 +71,20 @@ def _problem(chain: Chain, params: IKParameters) -> IKProblem:
     row = params.backbone.row(default_curve_length(chain, params) if own_length is None else own_length)
     start = params.start_guess()
     setting = Setting(row, start, shape, own_length is None, np.nan if own_length is None else float(own_length))
-    quadratures = rules(curve_samples(chain))
-    return IKProblem(chain, params, setting, quadratures, _plain(setting), _plain(chain.spec), _plain(quadratures))
+    samples = curve_samples(chain)
+    return IKProblem(chain, params, setting, rules(samples), _plain(setting), _plain_arm(chain), _plain_rules(samples))
+
+
+@lru_cache(maxsize=16)
+def _plain_arm(chain: Chain) -> tuple:
+    """The chain's kernel spec as plain tuples, made once a chain (every problem of a chain shares it)."""
+    return _plain(chain.spec)
+
+
+@lru_cache(maxsize=16)
+def _plain_rules(samples: int) -> tuple:
+    """The quadratures of ``samples`` curve intervals as plain tuples, made once."""
+    return _plain(rules(samples))
 
 
 def _knobs_but_backbone(params: IKParameters) -> tuple:
