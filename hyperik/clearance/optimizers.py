@@ -7,6 +7,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
+from scipy._lib._util import rng_integers
 from scipy.optimize import minimize
 from scipy.optimize._differentialevolution import DifferentialEvolutionSolver
 
@@ -104,23 +105,27 @@ def generation_samples(rng: np.random.Generator, index: np.ndarray, candidates: 
 
 
 class _Solver(DifferentialEvolutionSolver):
-    """scipy's differential evolution, the samples of each generation's mutation drawn at once
-    (:func:`generation_samples`) instead of one shuffle a member: the same draws, the same trials."""
-
-    _rows = None
+    """scipy's differential evolution (best1bin, deferred updating), each generation's mutation with its samples
+    drawn at once (:func:`generation_samples`) instead of one shuffle a member: the same draws in the same order
+    (the samples, the crossover's fill points and uniforms, as ``DifferentialEvolutionSolver._mutate_many`` draws
+    them), the same trials.  The convergence its callback is given is not computed (the search's callback reads
+    only the best objective); its stop test (``converged``) is scipy's."""
 
     def _mutate_many(self, candidates):
-        self._rows = iter(generation_samples(self.random_number_generator, self._random_population_index,
-                                             candidates))
-        try:
+        if self.strategy != "best1bin":
             return super()._mutate_many(candidates)
-        finally:
-            self._rows = None
+        rng = self.random_number_generator
+        size = len(candidates)
+        trial = np.copy(self.population[candidates])
+        bprime = self.mutation_func(generation_samples(rng, self._random_population_index, candidates))
+        fill_point = rng_integers(rng, self.parameter_count, size=size)
+        crossovers = rng.uniform(size=(size, self.parameter_count)) < self.cross_over_probability
+        crossovers[np.arange(size), fill_point] = True  # one variable at least from the mutant
+        return np.where(crossovers, bprime, trial)
 
-    def _select_samples(self, candidate, number_samples):
-        if self._rows is None or number_samples != SAMPLES:  # not a generation's mutation: scipy's own
-            return super()._select_samples(candidate, number_samples)
-        return next(self._rows)
+    @property
+    def convergence(self) -> float:
+        return np.inf
 
 
 def differential_evolution(
