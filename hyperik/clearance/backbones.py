@@ -6,8 +6,11 @@ turns from each (start direction, roll)."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from dataclasses import replace
+from functools import lru_cache
+from itertools import chain as chain_settings
 from itertools import islice
 
 import numpy as np
@@ -80,15 +83,49 @@ def node_backbones(
     candidate_parameters`, taken in turns from each (start direction, roll) so that the first few differ in
     shape, not only in length; at most ``max_settings`` of the latter are built."""
     seen: list[np.ndarray] = []
-    settings = [*first, *islice(_in_turns(candidate_parameters(chain, target, base)), max_settings)]
-    for knobs in settings:
-        backbones, failure = build_backbones(build_problem(chain, knobs), target)
+    # the candidates are listed only where the search gets past the first settings (it mostly stops before)
+    later = islice(_in_turns(candidate_parameters(chain, target, base)), max_settings)
+    for knobs in chain_settings(first, later):
+        backbones, failure = built_backbones(chain, knobs, target)
         for backbone in backbones if failure is None else []:
             curve = backbone.p_base_curve
-            if any(np.allclose(curve, c, rtol=0.0, atol=1e-9) for c in seen):
+            if any(same_curve(curve, c) for c in seen):
                 continue
             seen.append(curve)
             yield knobs, backbone
+
+
+def built_backbones(
+    chain: Chain, knobs: IKParameters, target: Target, first_only: bool = False
+) -> tuple[list[Backbone], tuple | None]:
+    """:func:`hyperik.kinematics.roots.build_backbones` of ``knobs`` on ``chain`` for ``target``, kept for the
+    last few: a node searched again (with its step from the previous node in the objective, or unblocked)
+    builds the same backbones (most settings none)."""
+    try:
+        return _built(chain, knobs, _SameTarget(target), first_only)
+    except TypeError:  # knobs holding a list or an array, which cannot be hashed: built every time
+        return build_backbones(build_problem(chain, knobs), target, first_only)
+
+
+class _SameTarget:
+    """A target as a key: equal where its position and direction are equal to the bit."""
+
+    __slots__ = ("_bits", "target")
+
+    def __init__(self, target: Target) -> None:
+        self.target = target
+        self._bits = (target.p_base_tip.tobytes(), target.k_base_tip.tobytes())
+
+    def __hash__(self) -> int:
+        return hash(self._bits)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, _SameTarget) and self._bits == other._bits
+
+
+@lru_cache(maxsize=256)
+def _built(chain: Chain, knobs: IKParameters, target: _SameTarget, first_only: bool) -> tuple:
+    return build_backbones(build_problem(chain, knobs), target.target, first_only)
 
 
 def _in_turns(candidates: Iterator[IKParameters]) -> Iterator[IKParameters]:
@@ -134,16 +171,27 @@ def wide_backbones(
     backbone once and none whose curve is in ``seen`` (sampled curves (K+1, 3), extended with those yielded)."""
     middles = [c[c.shape[0] // 2] for c in seen]
     for knobs in wide_settings(base):
-        backbones, failure = build_backbones(build_problem(chain, knobs), target, first_only=True)
+        backbones, failure = built_backbones(chain, knobs, target, first_only=True)
         if failure is not None or not backbones:
             continue
         curve = backbones[0].p_base_curve
         middle = curve[curve.shape[0] // 2]
         if any(
-            np.max(np.abs(m - middle)) <= 1e-9 and c.shape == curve.shape and np.allclose(curve, c, rtol=0.0, atol=1e-9)
+            np.max(np.abs(m - middle)) <= 1e-9 and c.shape == curve.shape and same_curve(curve, c)
             for m, c in zip(middles, seen)
         ):
             continue
         seen.append(curve)
         middles.append(middle)
         yield knobs, backbones[0]
+
+
+def same_curve(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two sampled curves (K+1, 3) are the same backbone: ``np.allclose(a, b, rtol=0, atol=1e-9)``, the
+    middle sample compared first on floats (as ``np.isclose`` compares it: apart by at most 1e-9 and ``b``'s
+    finite, or equal), which mostly settles it without the whole comparison (every curve starts at the base)."""
+    middle = a.shape[0] // 2
+    for x, y in zip(a[middle].tolist(), b[middle].tolist()):
+        if not ((abs(x - y) <= 1e-9 and math.isfinite(y)) or x == y):
+            return False
+    return bool(np.allclose(a, b, rtol=0.0, atol=1e-9))

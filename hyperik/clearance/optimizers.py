@@ -7,8 +7,9 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-from scipy.optimize import differential_evolution as scipy_differential_evolution
+from scipy._lib._util import rng_integers
 from scipy.optimize import minimize
+from scipy.optimize._differentialevolution import DifferentialEvolutionSolver
 
 from hyperik.clearance.settings import SearchSettings
 from hyperik.clearance.trials import BackboneTrials
@@ -81,6 +82,51 @@ def _nelder_mead_polish(
 
 POLISH: dict[str, Callable] = {"compass": _compass_polish, "nelder-mead": _nelder_mead_polish}
 
+SAMPLES = 5  # the members scipy's mutation draws for each trial (_mutate_many asks _select_samples for 5)
+
+
+def generation_samples(rng: np.random.Generator, index: np.ndarray, candidates: np.ndarray) -> np.ndarray:
+    """(S, 5) the members scipy's differential evolution draws for the trials of ``candidates`` (S,), number for
+    number, at once: for each candidate in turn it shuffles the population's index ``index`` (P,) in place and
+    takes its first six but the candidate, the first five of them (``DifferentialEvolutionSolver.
+    _select_samples``; four where P is 5).  Each shuffle permutes the index by a permutation that the draws
+    alone decide, so the S shuffles are the rows of one ``rng.permuted`` (the same draws, lane after lane)
+    applied in turn; ``index`` is left as the shuffles leave it."""
+    n = index.size
+    perms = rng.permuted(np.broadcast_to(np.arange(n), (len(candidates), n)), axis=1)
+    firsts = np.empty((len(candidates), min(SAMPLES + 1, n)), dtype=index.dtype)
+    current = index.copy()
+    for m, perm in enumerate(perms):
+        current = current[perm]
+        firsts[m] = current[: firsts.shape[1]]
+    index[:] = current
+    others = np.argsort(firsts == np.asarray(candidates)[:, None], axis=1, kind="stable")[:, : min(SAMPLES, n - 1)]
+    return np.take_along_axis(firsts, others, axis=1)
+
+
+class _Solver(DifferentialEvolutionSolver):
+    """scipy's differential evolution (best1bin, deferred updating), each generation's mutation with its samples
+    drawn at once (:func:`generation_samples`) instead of one shuffle a member: the same draws in the same order
+    (the samples, the crossover's fill points and uniforms, as ``DifferentialEvolutionSolver._mutate_many`` draws
+    them), the same trials.  The convergence its callback is given is not computed (the search's callback reads
+    only the best objective); its stop test (``converged``) is scipy's."""
+
+    def _mutate_many(self, candidates):
+        if self.strategy != "best1bin":
+            return super()._mutate_many(candidates)
+        rng = self.random_number_generator
+        size = len(candidates)
+        trial = np.copy(self.population[candidates])
+        bprime = self.mutation_func(generation_samples(rng, self._random_population_index, candidates))
+        fill_point = rng_integers(rng, self.parameter_count, size=size)
+        crossovers = rng.uniform(size=(size, self.parameter_count)) < self.cross_over_probability
+        crossovers[np.arange(size), fill_point] = True  # one variable at least from the mutant
+        return np.where(crossovers, bprime, trial)
+
+    @property
+    def convergence(self) -> float:
+        return np.inf
+
 
 def differential_evolution(
     trials: BackboneTrials, budget: int, seeds: list[np.ndarray], settings: SearchSettings, seed: int
@@ -101,7 +147,7 @@ def differential_evolution(
         history.append(float(intermediate_result.fun))
         return len(history) > STALL_GENERATIONS and history[-STALL_GENERATIONS - 1] - history[-1] < 1e-6
 
-    res = scipy_differential_evolution(
+    with _Solver(
         lambda xt: trials.evaluate(xt.T)[0],
         bounds=[tuple(b) for b in bounds],
         init=init,
@@ -113,5 +159,6 @@ def differential_evolution(
         tol=0.0,
         atol=1e-7,
         callback=stalled,
-    )
+    ) as solver:
+        res = solver.solve()
     return np.asarray(res.x, dtype=float), float(res.fun)
