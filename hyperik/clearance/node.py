@@ -254,14 +254,12 @@ def load_search_kernels(
     them solved on it and its clearance terms with their gradients (the joint-space refinement's).  A first
     plan on a machine runs this while another process compiles the first pass (:mod:`hyperik.planning.
     compile`)."""
+    clearance_terms(scene, chain, np.zeros(chain.dof))  # (the straight arm)
     for knobs, backbone in node_backbones(chain, target, base, [base], 2):
         trials = BackboneTrials(chain, target, backbone, knobs, scene, settings, None, None)
         if not trials.usable():
             continue
         x = initial_population(np.array(trials.bounds), 8, [], settings.seed)
         best = x[int(np.argmin(trials.evaluate(x)[0]))]
-        arm = solve_on_backbone(chain, target, trials.backbone, trials.params_of(best), None)
-        _clearance_of(scene, arm)
-        if arm.q_rad is not None:
-            clearance_terms(scene, chain, arm.q_rad)
+        _clearance_of(scene, solve_on_backbone(chain, target, trials.backbone, trials.params_of(best), None))
         return

@@ -1,10 +1,12 @@
-"""The first compile of a machine on both cores: a helper process compiles the node's kernels (the IK's first
-pass and the clearance search: :meth:`hyperik.planning.nodes.NodeSolver.load_kernels` there) while the plan's own
-process compiles the motion check's (:meth:`hyperik.planning.motion_check.MotionChecker.load_kernels`), both
-into the same cache, few kernels compiled by both; the plan waits for the helper before its first node.
+"""The first compile of a machine on both cores: a helper process compiles the IK's first pass (its largest
+kernel, about half of the compile) while the plan's own process compiles the motion check's kernels
+(:meth:`hyperik.planning.motion_check.MotionChecker.load_kernels`) and then the clearance search's
+(:func:`hyperik.clearance.node.load_search_kernels`), both into the same cache; the plan waits for the helper
+before its first node.  (The helper compiling the search too ended 8 s after the plan's process, on a quiet
+machine: the two halves are even this way.)
 
-``python -m hyperik.planning.compile MISSION`` is the helper: it reads the mission and loads its node kernels,
-which compiles (and caches) them.
+``python -m hyperik.planning.compile MISSION`` is the helper: it reads the mission and solves one easy target
+of its arm, which compiles (and caches) the first pass.
 """
 
 from __future__ import annotations
@@ -29,10 +31,12 @@ def begin(mission, cold: bool) -> bool:
 
 
 def main(argv: list[str]) -> int:
+    from hyperik.kinematics.solver import solve
     from hyperik.mission import load_mission
-    from hyperik.planning.nodes import NodeSolver
+    from hyperik.planning.nodes import easy_target
 
-    NodeSolver(load_mission(argv[0])).load_kernels()
+    mission = load_mission(argv[0])
+    solve(mission.chain, easy_target(mission.chain), mission.ik)
     return 0
 
 

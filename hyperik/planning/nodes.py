@@ -218,8 +218,9 @@ class NodeSolver:
         of an easy target, the forward kinematics of the arm bent evenly by a quarter of its joint limit (at
         most 0.3 rad a joint), with a small clearance search where the plan searches.  Their first use in a
         process costs about half a second, which is loading, not solving; a process loads them once (the next
-        plans of a sweep's worker skip this).  While a first compile's helper compiles these
-        (:mod:`hyperik.planning.compile`), this process compiles the motion check's kernels, then waits for it."""
+        plans of a sweep's worker skip this).  While a first compile's helper compiles the first pass
+        (:mod:`hyperik.planning.compile`), this process compiles the motion check's kernels and the search's,
+        then waits for it."""
         kind = (self.search is not None, self.scene is not None and bool(self.scene.meshes))
         if kind in _KERNELS_LOADED:
             return
@@ -231,7 +232,7 @@ class NodeSolver:
             return
         from hyperik.clearance.node import load_search_kernels, solve_node
 
-        if helper_running():  # a first compile: the path check's kernels here, the node's in the helper
+        if helper_running():  # a first compile: the first pass in the helper, the rest here meanwhile
             self.checker.load_kernels()
             load_search_kernels(chain, target, self.scene, self.mission.ik, self.search)
         wait_for_helper()
