@@ -171,9 +171,9 @@ def pytest_collection_modifyitems(session, config, items):
 
 # A fresh clone (CI) has no compiled kernels: each pytest-xdist worker would compile the ones its first tests
 # call, both the largest (the IK's first pass) at once.  Instead, as a first plan does with its helper
-# (hyperik.planning.compile), worker gw0 compiles the first pass and the motion check's of a scene of meshes while
-# gw1 compiles the clearance search's and the motion check's kernels, and gw1 waits for gw0's before its first
-# test: no kernel is compiled twice.
+# (hyperik.planning.compile), worker gw0 compiles the first pass and the clearance search's and motion check's
+# kernels while gw1 compiles those of a scene of meshes and the base motion's, and each waits for the other's
+# before its first test: no kernel is compiled twice.
 COLD_COMPILE_ENV = "HYPERIK_TESTS_COLD_COMPILE"  # set by the controller: the folder of the workers' markers
 COLD_COMPILE_WAIT_S = 600.0
 
@@ -191,20 +191,22 @@ def pytest_sessionstart(session):
     folder = os.environ.get(COLD_COMPILE_ENV)
     if folder is None or worker not in ("gw0", "gw1"):
         return
-    done = Path(folder) / "first_pass.done"
-    if worker == "gw0":
-        try:
-            _compile_first_pass()
-            _compile_mesh_motion_check()  # (a scene of meshes compiles the motion check's kernels of its own)
-        finally:
-            done.touch()
-        return
-    _compile_search_and_motion_check()
-    _compile_base_motion()  # (the free-floating plans': gw1 would wait for gw0 meanwhile)
+    # Each worker's share (CPU s from an empty cache on this machine), then a wait for the other's: no test runs
+    # before every kernel is in the cache, so that none is compiled by both.  gw0: the first pass (25) and then
+    # the search and the motion check (11: their IK parts are the first pass's); gw1: the motion check of a
+    # scene of meshes (a family of its own, 28) and the base motion (5.5).
     import time
 
+    shares = {"gw0": (_compile_first_pass, _compile_search_and_motion_check),
+              "gw1": (_compile_mesh_motion_check, _compile_base_motion)}
+    try:
+        for compile_share in shares[worker]:
+            compile_share()
+    finally:
+        (Path(folder) / f"{worker}.done").touch()
+    other = Path(folder) / ("gw1.done" if worker == "gw0" else "gw0.done")
     waited = time.monotonic()
-    while not done.exists() and time.monotonic() - waited < COLD_COMPILE_WAIT_S:
+    while not other.exists() and time.monotonic() - waited < COLD_COMPILE_WAIT_S:
         time.sleep(0.2)
 
 
