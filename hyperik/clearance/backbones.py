@@ -102,9 +102,10 @@ def built_backbones(
     last few: a node searched again (with its step from the previous node in the objective, or unblocked)
     builds the same backbones (most settings none)."""
     try:
-        return _built(chain, knobs, _SameTarget(target), first_only)
+        hash((chain, knobs))
     except TypeError:  # knobs holding a list or an array, which cannot be hashed: built every time
         return build_backbones(build_problem(chain, knobs), target, first_only)
+    return _built(chain, knobs, _SameTarget(target), first_only)
 
 
 class _SameTarget:
@@ -169,20 +170,14 @@ def wide_backbones(
 ) -> Iterator[tuple[IKParameters, Backbone]]:
     """(knobs, backbone) pairs of :func:`wide_settings`, the root of each setting's first Newton start, each
     backbone once and none whose curve is in ``seen`` (sampled curves (K+1, 3), extended with those yielded)."""
-    middles = [c[c.shape[0] // 2] for c in seen]
     for knobs in wide_settings(base):
         backbones, failure = built_backbones(chain, knobs, target, first_only=True)
         if failure is not None or not backbones:
             continue
         curve = backbones[0].p_base_curve
-        middle = curve[curve.shape[0] // 2]
-        if any(
-            np.max(np.abs(m - middle)) <= 1e-9 and c.shape == curve.shape and same_curve(curve, c)
-            for m, c in zip(middles, seen)
-        ):
+        if any(c.shape == curve.shape and same_curve(curve, c) for c in seen):  # (its middle sample first)
             continue
         seen.append(curve)
-        middles.append(middle)
         yield knobs, backbones[0]
 
 

@@ -255,7 +255,7 @@ class MotionChecker:
     def load_kernels(self) -> None:
         """Run each compiled check once (a configuration, a motion, an edge, a path's least clearance) on
         small motions about the straight arm: the first plan on a machine compiles them here, while a helper
-        process compiles the node's kernels (:mod:`hyperik.planning.compile`).  The count of checks is kept."""
+        process compiles the first pass (:mod:`hyperik.planning.compile`).  The count of checks is kept."""
         checks = self.checks
         q = np.zeros((2, self.chain.dof))
         q[1] = min(0.1, 0.25 * self.chain.joint_limit_rad)
