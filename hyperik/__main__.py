@@ -1,5 +1,3 @@
-import sys
+from hyperik.cli.main import run
 
-from hyperik.cli.main import main
-
-sys.exit(main())
+run()

@@ -164,3 +164,16 @@ def test_console_script_prints_no_traceback_and_debug_does():
 def test_missing_option_is_a_usage_error():
     r = subprocess.run([sys.executable, "-m", "hyperik", "solve", "--dof", "20"], check=False, capture_output=True, text=True)
     assert r.returncode == 2 and "link-length" in r.stderr
+
+
+def test_console_script_ends_at_once_with_its_status_and_whole_output():
+    """The console script ends its process as soon as the command returns (skipping the interpreter's tear-down),
+    with the command's exit status and every line it printed to a pipe, unbuffered or not."""
+    joints = ",".join(["10"] * 20)
+    cmd = [sys.executable, "-m", "hyperik", "fk", "--dof", "20", "--link-length", "0.15", "--joints-deg", joints,
+           "--json"]
+    ok = subprocess.run(cmd, check=False, capture_output=True, text=True)
+    assert ok.returncode == 0, ok.stderr
+    assert len(json.loads(ok.stdout)["joint_positions"]) == 11
+    bad = subprocess.run(cmd[:4] + ["21"] + cmd[5:], check=False, capture_output=True, text=True)
+    assert bad.returncode == 2 and "dof" in bad.stderr and not bad.stdout

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import os
 import sys
+import threading
 
 import typer
 
@@ -33,3 +35,22 @@ def main(argv: list[str] | None = None) -> int:
         typer.echo("hyperik: interrupted", err=True)
         return INTERRUPTED_EXIT
     return 0
+
+
+def run() -> None:
+    """The console script: :func:`main`, then the process ends at once with its status.  Every file is written
+    and closed by then; what is skipped is the interpreter's tear-down of the loaded libraries (numba, scipy,
+    pydantic), whose garbage collections over their objects take 0.25-0.4 s after the plan is written.  Where
+    another thread or child process still runs (a sweep's Dask cluster shutting down), it exits as usual."""
+    code = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    if threading.active_count() == 1 and not _children():
+        os._exit(code)
+    sys.exit(code)
+
+
+def _children() -> bool:
+    """Whether this process has a child process of ``multiprocessing`` still running."""
+    mp = sys.modules.get("multiprocessing")
+    return bool(mp is not None and mp.active_children())
