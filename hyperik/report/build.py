@@ -38,13 +38,12 @@ REPORT_HTML = "report.html"
 TIME_PLOTS = ("joints.png", "end_effector.png", "clearance.png", "velocity.png")
 SNAPSHOTS = "snapshots.png"
 PICTURES = (*TIME_PLOTS, SNAPSHOTS)
-# The pictures drawn in the child process with the animation (see build_report): the snapshots.  Measured on
-# a quiet machine (benchmarks/plan_time.py, report medians of 3; the example missions with their approach and
-# retreat): truss / circle / thread 1.08 / 1.45 / 1.57 s with the snapshots here, 1.13 / 1.42 / 1.39 s with
-# them in the child.  (At load 6, with the missions as they were before their approach and retreat, the
-# snapshots here made this process wait less: 0.04-0.09 s against 0.13-0.43 s.)  Since the snapshots draw a
-# still view of their own (the nodes' arms, where the animation's holds the whole motion), the truss report
-# takes 0.77 s of CPU here and 0.88 s in the child (medians of 4, load 9.5), against 0.70 and 0.68 s before.
+# The pictures drawn in a forked child process of their own (see build_report): the snapshots.  The report
+# is three pieces of work of about the same size, on a quiet machine (the truss mission with its approach and
+# retreat / the circle): this process's time plots 0.53 / 0.40 s, the animation (its frames drawn 0.26 / 0.20 s
+# and encoded 0.26 / 0.24 s) and the snapshots (a still view of the nodes and its picture, 0.27 / 0.19 s).
+# With the snapshots after the animation in one child, that child was the last to finish (0.80 / 0.78 s after
+# the fork); in two children the three share both cores.
 CHILD_PICTURES: tuple[str, ...] = (SNAPSHOTS,)
 
 
@@ -106,8 +105,8 @@ def build_report(plan_dir: Path | str, animation: bool = True) -> list[Path]:
 
     The animation (on a still 3-D view of the whole motion, :func:`hyperik.report.stage.plan_stage`, drawn
     once for all its frames) and the pictures of ``CHILD_PICTURES`` (the snapshots, on a still view of the
-    nodes) are drawn and encoded in a forked child process (:mod:`hyperik.forked`; where the platform does not
-    fork, here, after the others) while this process draws the other pictures.  Meanwhile the garbage collector passes over the objects made here
+    nodes) are drawn and encoded in two forked child processes (:mod:`hyperik.forked`; where the platform does
+    not fork, here, after the others) while this process draws the other pictures.  Meanwhile the garbage collector passes over the objects made here
     only (:func:`hyperik.heap.frozen_heap`).
     """
     with frozen_heap():
@@ -129,16 +128,16 @@ def _build_report(plan_dir: Path, animation: bool) -> list[Path]:
             pictures[SNAPSHOTS] = snapshots(plan)
         return {file: encode_png(rgb) for file, rgb in pictures.items()}
 
-    def in_child() -> tuple[dict[str, bytes], tuple[str, bytes] | None]:
-        clip = encode_animation(plan, list(render_frames(plan, rows, stage))) if animate else None
-        return encoded(CHILD_PICTURES), clip
+    def animated() -> tuple[str, bytes] | None:
+        return encode_animation(plan, list(render_frames(plan, rows, stage))) if animate else None
 
-    job = forked.start(in_child)
+    jobs = [forked.start(animated), forked.start(lambda: encoded(CHILD_PICTURES))]
     try:
         drawn = encoded(tuple(file for file in _pictures(plan) if file not in CHILD_PICTURES))
-        there, clip = job.result()
+        clip, there = (job.result() for job in jobs)
     finally:
-        job.stop()
+        for job in jobs:
+            job.stop()
     drawn.update(there)
     images = {file: _write_png(plan.plan_dir / file, drawn[file]) for file in _pictures(plan)}
     written = [plan.plan_dir / name for name in images]
