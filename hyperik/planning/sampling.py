@@ -36,7 +36,7 @@ PLANNERS = ("RRTConnect",)
 FIRST_ATTEMPT_CHECKS = 20_000  # configurations the first attempt may check; each further one twice as many
 SHORTEN_ROUNDS = 3  # rounds of shortcuts after the first simplification, at most
 SHORTCUT_ATTEMPTS = 400  # shortcuts tried in a round (a quarter of them in a row without gain end it)
-SHORTEN_GAIN = 0.005  # a round that shortens the path by less than this fraction is the last
+SHORTEN_GAIN = 0.01  # a round that shortens the path by less than this fraction is the last (see simplify)
 
 
 @dataclass(frozen=True)
@@ -211,8 +211,10 @@ def simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> np
     then rounds of further shortcuts (:data:`SHORTCUT_ATTEMPTS` partial shortcuts and vertex reductions, and
     ``simplifyMax`` again) while a round shortens the path by more than :data:`SHORTEN_GAIN` of its length, at
     most :data:`SHORTEN_ROUNDS`: one ``simplifyMax`` leaves a sampled path far from the shortest its shortcuts
-    can reach (on the truss mission's approach, 4.35 rad where a round more gives 3.91).  Runs in a forked child
-    (see the module)."""
+    can reach (on the truss mission's approach, 4.35 rad where a round more gives 3.91), while a round whose
+    ``simplifyMax`` smooths a long path costs 0.04-0.15 s for a gain of a few tenths of a per cent (the thread
+    mission's approach, 40 DOF: its third round took 0.20 s for 0.2%).  Runs in a forked child (see the
+    module)."""
     return start_simplify(checker, waypoints_rad, seed).result()
 
 
