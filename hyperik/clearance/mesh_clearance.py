@@ -32,14 +32,15 @@ from __future__ import annotations
 import numpy as np
 
 from hyperik.clearance.bvh import TriangleTree
+from hyperik.clearance.capsules import _point
 from hyperik.clearance.mesh_queries import (
     point_distance,
     point_node_distance,
-    point_triangle_sq,
     segment_crossings,
     segment_distance,
     winding_number,
 )
+from hyperik.clearance.triangles import corners, point_triangle_sq
 from hyperik.jit import njit
 
 DEPTH_TOL_M = 3e-5
@@ -51,7 +52,10 @@ _PIECES = 128  # pending pieces of a depth search
 
 @njit
 def _triangle_distance(x: np.ndarray, tree: TriangleTree, k: int) -> float:
-    return np.sqrt(point_triangle_sq(x, tree.triangles, k)) if k >= 0 else np.inf
+    if k < 0:
+        return np.inf
+    a, b, c = corners(tree.triangles, k)
+    return np.sqrt(point_triangle_sq(_point(x), a, b, c))
 
 
 @njit

@@ -11,6 +11,10 @@ a segment end is nearest to a box corner), so it stays tight for a link passing 
 The winding number adds the solid angles of the triangles near the point exactly and of every node farther
 than ``WINDING_BETA`` times its moment radius by its dipole, the first term of Barill et al.'s expansion:
 O(log F) terms, off by far less than the 1/2 that decides inside from outside.
+
+Inside a query the points, the boxes and the triangles are tuples (:func:`node_box`,
+:func:`hyperik.clearance.triangles.corners`): the functions applied to every node and triangle take no array,
+and so pay no reference counting.
 """
 
 from __future__ import annotations
@@ -18,7 +22,14 @@ from __future__ import annotations
 import numpy as np
 
 from hyperik.clearance.bvh import MAX_DEPTH, TriangleTree
-from hyperik.clearance.triangles import point_triangle_sq, segment_triangle_distance, solid_angle
+from hyperik.clearance.capsules import _point
+from hyperik.clearance.triangles import (
+    Point,
+    corners,
+    point_triangle_sq,
+    segment_triangle_distance,
+    solid_angle,
+)
 from hyperik.jit import njit
 
 WINDING_BETA = 2.5
@@ -27,35 +38,55 @@ _TINY = 1e-300
 _TOUCH_M = 1e-9  # a node's bound below this may still touch the segment (rounding of its box)
 
 
+Box = tuple[Point, tuple[Point, Point, Point], Point]  # an oriented box: its centre, its unit axes, its half sizes
+
+
 @njit
-def point_node_distance(tree: TriangleTree, n: int, x: np.ndarray) -> float:
-    """Distance (m) from the point ``x`` (3,) to the box of node ``n`` (0 inside it)."""
+def node_box(tree: TriangleTree, n: int) -> Box:
+    """The oriented box of node ``n``: its centre, its axes (rows) and its half sizes (m)."""
+    a = tree.axes
+    return ((tree.centre[n, 0], tree.centre[n, 1], tree.centre[n, 2]),
+            ((a[n, 0, 0], a[n, 0, 1], a[n, 0, 2]), (a[n, 1, 0], a[n, 1, 1], a[n, 1, 2]),
+             (a[n, 2, 0], a[n, 2, 1], a[n, 2, 2])),
+            (tree.half_m[n, 0], tree.half_m[n, 1], tree.half_m[n, 2]))
+
+
+@njit
+def point_box_distance(x: Point, box: Box) -> float:
+    """Distance (m) from the point ``x`` to the oriented ``box`` (0 inside it)."""
+    centre, axes, half = box
     d2 = 0.0
     for r in range(3):
         s = 0.0
         for c in range(3):
-            s += tree.axes[n, r, c] * (x[c] - tree.centre[n, c])
-        e = abs(s) - tree.half_m[n, r]
+            s += axes[r][c] * (x[c] - centre[c])
+        e = abs(s) - half[r]
         if e > 0.0:
             d2 += e * e
     return np.sqrt(d2)
 
 
 @njit
-def segment_node_distance(tree: TriangleTree, n: int, p: np.ndarray, q: np.ndarray) -> float:
-    """A lower bound (m) of the distance from the segment p-q (3,) each to the box of node ``n``: the largest
-    projection gap on the box axes e_r and on the directions e_r x (q - p)."""
-    h = tree.half_m[n]
+def point_node_distance(tree: TriangleTree, n: int, x: np.ndarray) -> float:
+    """Distance (m) from the point ``x`` (3,) to the box of node ``n`` (0 inside it)."""
+    return point_box_distance(_point(x), node_box(tree, n))
+
+
+@njit
+def segment_box_bound(p: Point, q: Point, box: Box) -> float:
+    """A lower bound (m) of the distance from the segment p-q to the oriented ``box``: the largest projection
+    gap on the box axes e_r and on the directions e_r x (q - p)."""
+    centre, axes, h = box
     pl0 = pl1 = pl2 = 0.0
     ql0 = ql1 = ql2 = 0.0
     for c in range(3):
-        pc, qc = p[c] - tree.centre[n, c], q[c] - tree.centre[n, c]
-        pl0 += tree.axes[n, 0, c] * pc
-        pl1 += tree.axes[n, 1, c] * pc
-        pl2 += tree.axes[n, 2, c] * pc
-        ql0 += tree.axes[n, 0, c] * qc
-        ql1 += tree.axes[n, 1, c] * qc
-        ql2 += tree.axes[n, 2, c] * qc
+        pc, qc = p[c] - centre[c], q[c] - centre[c]
+        pl0 += axes[0][c] * pc
+        pl1 += axes[1][c] * pc
+        pl2 += axes[2][c] * pc
+        ql0 += axes[0][c] * qc
+        ql1 += axes[1][c] * qc
+        ql2 += axes[2][c] * qc
     g0 = max(min(pl0, ql0) - h[0], -h[0] - max(pl0, ql0), 0.0)
     g1 = max(min(pl1, ql1) - h[1], -h[1] - max(pl1, ql1), 0.0)
     g2 = max(min(pl2, ql2) - h[2], -h[2] - max(pl2, ql2), 0.0)
@@ -82,11 +113,11 @@ def segment_distance(tree: TriangleTree, p: np.ndarray, q: np.ndarray, cutoff_m:
     ``cutoff_m``, which the distance then is not below.  A segment touching the surface (closer than 1e-9 m)
     gets its first touching distance."""
     best = cutoff_m
+    pt, qt, tri = _point(p), _point(q), tree.triangles
     nodes = np.empty(_STACK, np.int64)
     bounds = np.empty(_STACK)
-    crossing = np.empty(3)
     nodes[0] = 0  # the root (read back below as any node is: a literal 0 would compile a kernel of its own)
-    bounds[0] = segment_node_distance(tree, nodes[0], p, q)
+    bounds[0] = segment_box_bound(pt, qt, node_box(tree, nodes[0]))
     top = 1
     while top > 0:
         top -= 1
@@ -98,11 +129,12 @@ def segment_distance(tree: TriangleTree, p: np.ndarray, q: np.ndarray, cutoff_m:
         lc = tree.left[n]
         if lc < 0:
             for k in range(tree.first[n], tree.first[n] + tree.count[n]):
-                best = min(best, segment_triangle_distance(p, q, tree.triangles, k, crossing))
+                a, b, c = corners(tri, k)
+                best = min(best, segment_triangle_distance(pt, qt, a, b, c))
             if best <= _TOUCH_M:
                 return best
             continue
-        bl, br = segment_node_distance(tree, lc, p, q), segment_node_distance(tree, lc + 1, p, q)
+        bl, br = segment_box_bound(pt, qt, node_box(tree, lc)), segment_box_bound(pt, qt, node_box(tree, lc + 1))
         top = _push_pair(nodes, bounds, top, lc, bl, br, threshold)
     return best
 
@@ -114,10 +146,11 @@ def point_distance(tree: TriangleTree, x: np.ndarray, cutoff_m: float, slack_m: 
     distance is below ``cutoff_m``; otherwise ``cutoff_m`` and -1."""
     best2 = cutoff_m * cutoff_m if np.isfinite(cutoff_m) else np.inf
     which = -1
+    xt, tri = _point(x), tree.triangles
     nodes = np.empty(_STACK, np.int64)
     bounds = np.empty(_STACK)
     nodes[0] = 0  # the root (as in segment_distance)
-    bounds[0] = point_node_distance(tree, nodes[0], x)
+    bounds[0] = point_box_distance(xt, node_box(tree, nodes[0]))
     top = 1
     while top > 0:
         top -= 1
@@ -127,11 +160,12 @@ def point_distance(tree: TriangleTree, x: np.ndarray, cutoff_m: float, slack_m: 
         lc = tree.left[n]
         if lc < 0:
             for k in range(tree.first[n], tree.first[n] + tree.count[n]):
-                d2 = point_triangle_sq(x, tree.triangles, k)
+                a, b, c = corners(tri, k)
+                d2 = point_triangle_sq(xt, a, b, c)
                 if d2 < best2:
                     best2, which = d2, k
             continue
-        bl, br = point_node_distance(tree, lc, x), point_node_distance(tree, lc + 1, x)
+        bl, br = point_box_distance(xt, node_box(tree, lc)), point_box_distance(xt, node_box(tree, lc + 1))
         top = _push_pair(nodes, bounds, top, lc, bl, br, np.sqrt(best2) - slack_m)
     if which < 0:
         return cutoff_m, -1
@@ -160,6 +194,7 @@ def winding_number(tree: TriangleTree, x: np.ndarray) -> float:
     from x over 4 pi; 1 inside a closed outward-oriented surface, 0 outside, n inside n overlapping parts,
     between -1/2 and 1/2 about an open sheet."""
     total = 0.0
+    xt, tri = _point(x), tree.triangles
     nodes = np.empty(_STACK, np.int64)
     nodes[0] = 0
     top = 1
@@ -175,7 +210,8 @@ def winding_number(tree: TriangleTree, x: np.ndarray) -> float:
             total += (tree.area[n, 0] * dx + tree.area[n, 1] * dy + tree.area[n, 2] * dz) / (d2 * np.sqrt(d2))
         elif tree.left[n] < 0:
             for k in range(tree.first[n], tree.first[n] + tree.count[n]):
-                total += solid_angle(x, tree.triangles, k)
+                a, b, c = corners(tri, k)
+                total += solid_angle(xt, a, b, c)
         else:
             nodes[top], nodes[top + 1] = tree.left[n], tree.left[n] + 1
             top += 2
@@ -232,11 +268,11 @@ def segment_crossings(
     nodes[0] = 0
     top, recorded, total = 1, 0, 0
     corner = np.empty((3, 3))
-    tri = tree.triangles
+    pt, qt, tri = _point(p), _point(q), tree.triangles
     while top > 0:
         top -= 1
         n = nodes[top]
-        if segment_node_distance(tree, n, p, q) > _TOUCH_M:
+        if segment_box_bound(pt, qt, node_box(tree, n)) > _TOUCH_M:
             continue
         if tree.left[n] >= 0:
             nodes[top], nodes[top + 1] = tree.left[n], tree.left[n] + 1

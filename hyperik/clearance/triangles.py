@@ -1,9 +1,11 @@
 """Triangles, compiled: the distance from a point and from a segment to a triangle, and the solid angle a
 triangle subtends at a point.
 
-A triangle is row ``k`` of an array ``tri`` (F, 3, 3) m: its three corners.  Points and segment ends are (3,)
-arrays in the same frame.  These are the exact pieces that the mesh queries (:mod:`hyperik.clearance.mesh_queries`)
-apply to the triangles their tree cannot rule out.
+A triangle is given by its three corners ``a``, ``b``, ``c`` (:func:`corners`: row ``k`` of an array ``tri``
+(F, 3, 3) m), points and segment ends as tuples (x, y, z) m (:func:`hyperik.clearance.capsules._point`) in the same frame: these functions take no arrays,
+so that the mesh queries (:mod:`hyperik.clearance.mesh_queries`), which apply them to every triangle their tree
+cannot rule out, pay no reference counting per triangle (an array passed to a compiled function is counted in
+and out; that was a third of the time of a motion check against a mesh).
 """
 
 from __future__ import annotations
@@ -15,14 +17,23 @@ from hyperik.jit import njit
 
 _TINY = 1e-300
 
+Point = tuple[float, float, float]
+
 
 @njit
-def point_triangle_sq(x: np.ndarray, tri: np.ndarray, k: int) -> float:
-    """Squared distance (m^2) from the point ``x`` (3,) to triangle ``k`` of ``tri`` (F, 3, 3): the closest point
-    found by the triangle's Voronoi regions (vertices, edges, face), exact up to rounding."""
-    ax, ay, az = tri[k, 0, 0], tri[k, 0, 1], tri[k, 0, 2]
-    abx, aby, abz = tri[k, 1, 0] - ax, tri[k, 1, 1] - ay, tri[k, 1, 2] - az
-    acx, acy, acz = tri[k, 2, 0] - ax, tri[k, 2, 1] - ay, tri[k, 2, 2] - az
+def corners(tri: np.ndarray, k: int) -> tuple[Point, Point, Point]:
+    """The corners of triangle ``k`` of ``tri`` (F, 3, 3)."""
+    return ((tri[k, 0, 0], tri[k, 0, 1], tri[k, 0, 2]), (tri[k, 1, 0], tri[k, 1, 1], tri[k, 1, 2]),
+            (tri[k, 2, 0], tri[k, 2, 1], tri[k, 2, 2]))
+
+
+@njit
+def point_triangle_sq(x: Point, a: Point, b: Point, c: Point) -> float:
+    """Squared distance (m^2) from the point ``x`` to the triangle a, b, c: the closest point found by the
+    triangle's Voronoi regions (vertices, edges, face), exact up to rounding."""
+    ax, ay, az = a
+    abx, aby, abz = b[0] - ax, b[1] - ay, b[2] - az
+    acx, acy, acz = c[0] - ax, c[1] - ay, c[2] - az
     apx, apy, apz = x[0] - ax, x[1] - ay, x[2] - az
     d1 = abx * apx + aby * apy + abz * apz
     d2 = acx * apx + acy * apy + acz * apz
@@ -60,48 +71,38 @@ def point_triangle_sq(x: np.ndarray, tri: np.ndarray, k: int) -> float:
 
 
 @njit
-def _edge_distance(p: np.ndarray, q: np.ndarray, tri: np.ndarray, k: int, i: int, j: int) -> float:
-    """Distance (m) from the segment p-q to the edge from corner i to corner j of triangle k."""
-    return _distance(
-        (p[0], p[1], p[2]), (q[0], q[1], q[2]), (tri[k, i, 0], tri[k, i, 1], tri[k, i, 2]),
-        (tri[k, j, 0], tri[k, j, 1], tri[k, j, 2]),
-    )
-
-
-@njit
-def segment_triangle_distance(p: np.ndarray, q: np.ndarray, tri: np.ndarray, k: int, crossing: np.ndarray) -> float:
-    """Distance (m) from the segment p-q (3,) each, not a point, to triangle ``k`` of ``tri`` (F, 3, 3).
+def segment_triangle_distance(p: Point, q: Point, a: Point, b: Point, c: Point) -> float:
+    """Distance (m) from the segment p-q (not a point) to the triangle a, b, c.
 
     Two convex sets are nearest either where they meet or at a point of the boundary of one of them: so the
     least of the distances from p and q to the triangle, from the segment to its three edges and, where the
-    segment passes through the triangle's plane, from that crossing point (3,) scratch ``crossing``) to it."""
-    best = min(point_triangle_sq(p, tri, k), point_triangle_sq(q, tri, k))
-    ax, ay, az = tri[k, 0, 0], tri[k, 0, 1], tri[k, 0, 2]
-    abx, aby, abz = tri[k, 1, 0] - ax, tri[k, 1, 1] - ay, tri[k, 1, 2] - az
-    acx, acy, acz = tri[k, 2, 0] - ax, tri[k, 2, 1] - ay, tri[k, 2, 2] - az
+    segment passes through the triangle's plane, from that crossing point to it."""
+    best = min(point_triangle_sq(p, a, b, c), point_triangle_sq(q, a, b, c))
+    ax, ay, az = a
+    abx, aby, abz = b[0] - ax, b[1] - ay, b[2] - az
+    acx, acy, acz = c[0] - ax, c[1] - ay, c[2] - az
     nx, ny, nz = aby * acz - abz * acy, abz * acx - abx * acz, abx * acy - aby * acx
     sp = nx * (p[0] - ax) + ny * (p[1] - ay) + nz * (p[2] - az)
     sq = nx * (q[0] - ax) + ny * (q[1] - ay) + nz * (q[2] - az)
     if (sp <= 0.0 <= sq or sq <= 0.0 <= sp) and sp != sq:
         u = sp / (sp - sq)
-        for r in range(3):
-            crossing[r] = p[r] + u * (q[r] - p[r])
-        best = min(best, point_triangle_sq(crossing, tri, k))
+        crossing = (p[0] + u * (q[0] - p[0]), p[1] + u * (q[1] - p[1]), p[2] + u * (q[2] - p[2]))
+        best = min(best, point_triangle_sq(crossing, a, b, c))
     d = np.sqrt(best)
-    d = min(d, _edge_distance(p, q, tri, k, 0, 1))
-    d = min(d, _edge_distance(p, q, tri, k, 1, 2))
-    return min(d, _edge_distance(p, q, tri, k, 2, 0))
+    d = min(d, _distance(p, q, a, b))
+    d = min(d, _distance(p, q, b, c))
+    return min(d, _distance(p, q, c, a))
 
 
 @njit
-def solid_angle(x: np.ndarray, tri: np.ndarray, k: int) -> float:
-    """Signed solid angle (sr) that triangle ``k`` of ``tri`` (F, 3, 3) subtends at the point ``x`` (3,):
-    positive where x sees the corners counter-clockwise, i.e. lies behind the triangle's right-hand normal (van
-    Oosterom and Strackee's formula).  Over a closed outward-oriented surface the angles add up to 4 pi at a point
-    inside and to 0 outside."""
-    ax, ay, az = tri[k, 0, 0] - x[0], tri[k, 0, 1] - x[1], tri[k, 0, 2] - x[2]
-    bx, by, bz = tri[k, 1, 0] - x[0], tri[k, 1, 1] - x[1], tri[k, 1, 2] - x[2]
-    cx, cy, cz = tri[k, 2, 0] - x[0], tri[k, 2, 1] - x[1], tri[k, 2, 2] - x[2]
+def solid_angle(x: Point, a: Point, b: Point, c: Point) -> float:
+    """Signed solid angle (sr) that the triangle a, b, c subtends at the point ``x``: positive where x sees the
+    corners counter-clockwise, i.e. lies behind the triangle's right-hand normal (van Oosterom and Strackee's
+    formula).  Over a closed outward-oriented surface the angles add up to 4 pi at a point inside and to 0
+    outside."""
+    ax, ay, az = a[0] - x[0], a[1] - x[1], a[2] - x[2]
+    bx, by, bz = b[0] - x[0], b[1] - x[1], b[2] - x[2]
+    cx, cy, cz = c[0] - x[0], c[1] - x[1], c[2] - x[2]
     la = np.sqrt(ax * ax + ay * ay + az * az)
     lb = np.sqrt(bx * bx + by * by + bz * bz)
     lc = np.sqrt(cx * cx + cy * cy + cz * cz)
