@@ -81,16 +81,32 @@ def _point(v: np.ndarray) -> tuple[float, float, float]:
     return v[0], v[1], v[2]
 
 
+# The points of the loops below are read as tuples straight from their arrays (_row, _row2), never through a view
+# such as points[b, j]: a view of an array is reference-counted, atomically, each time it is made.
+
+
+@njit
+def _row(x: np.ndarray, i: int) -> tuple[float, float, float]:
+    """Row ``i`` of ``x`` (N, 3)."""
+    return x[i, 0], x[i, 1], x[i, 2]
+
+
+@njit
+def _row2(x: np.ndarray, b: int, i: int) -> tuple[float, float, float]:
+    """Row ``i`` of arm ``b`` of ``x`` (B, N, 3)."""
+    return x[b, i, 0], x[b, i, 1], x[b, i, 2]
+
+
 @njit
 def _link_obstacle(points: np.ndarray, b: int, j: int, caps: Capsules, k: int) -> float:
     """The distance of link j of arm b to the segment of capsule k."""
-    return _distance(_point(points[b, j]), _point(points[b, j + 1]), _point(caps.a[k]), _point(caps.b[k]))
+    return _distance(_row2(points, b, j), _row2(points, b, j + 1), _row(caps.a, k), _row(caps.b, k))
 
 
 @njit
 def _link_link(points: np.ndarray, b: int, i: int, j: int) -> float:
     """The distance of links i and j of arm b."""
-    return _distance(_point(points[b, i]), _point(points[b, i + 1]), _point(points[b, j]), _point(points[b, j + 1]))
+    return _distance(_row2(points, b, i), _row2(points, b, i + 1), _row2(points, b, j), _row2(points, b, j + 1))
 
 
 @njit
@@ -99,7 +115,7 @@ def segment_distances(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.nda
     pair may be a point, the first not)."""
     out = np.empty(p1.shape[0])
     for i in range(p1.shape[0]):
-        out[i] = _distance(_point(p1[i]), _point(q1[i]), _point(p2[i]), _point(q2[i]))
+        out[i] = _distance(_row(p1, i), _row(q1, i), _row(p2, i), _row(q2, i))
     return out
 
 
@@ -144,21 +160,21 @@ def least_clearances(
     half = np.empty(n_links)
     for b in range(n_arms):
         for j in range(n_links):
-            p, q = points[b, j], points[b, j + 1]
             sq = 0.0
             for r in range(3):
-                centre[j, r] = 0.5 * (p[r] + q[r])
-                sq += (q[r] - p[r]) ** 2
+                centre[j, r] = 0.5 * (points[b, j, r] + points[b, j + 1, r])
+                sq += (points[b, j + 1, r] - points[b, j, r]) ** 2
             half[j] = 0.5 * np.sqrt(sq)
         best = cap_m
         for j in range(n_links):
             for k in range(caps.radius_m.shape[0]):
-                if _farther(centre[j], caps.a[k], caps.b[k], half[j] + radius_m + caps.radius_m[k], best):
+                if _farther(_row(centre, j), _row(caps.a, k), _row(caps.b, k), half[j] + radius_m + caps.radius_m[k],
+                            best):
                     continue
                 best = min(best, _link_obstacle(points, b, j, caps, k) - caps.radius_m[k] - radius_m)
         for k in range(pairs.shape[0]):
             i, j = pairs[k, 0], pairs[k, 1]
-            if _farther(centre[i], points[b, j], points[b, j + 1], half[i] + 2.0 * radius_m, best):
+            if _farther(_row(centre, i), _row2(points, b, j), _row2(points, b, j + 1), half[i] + 2.0 * radius_m, best):
                 continue
             best = min(best, _link_link(points, b, i, j) - 2.0 * radius_m)
         out[b] = best
@@ -166,7 +182,7 @@ def least_clearances(
 
 
 @njit
-def _farther(c: np.ndarray, a: np.ndarray, b: np.ndarray, reach: float, bound: float) -> bool:
+def _farther(c: tuple, a: tuple, b: tuple, reach: float, bound: float) -> bool:
     """Whether every point within ``reach`` of the point ``c`` lies more than ``bound`` from the segment a-b:
     the distance from c to the segment exceeds ``bound + reach``."""
     gap = bound + reach
@@ -242,9 +258,9 @@ def capsule_terms(
     count = 0
     for j in range(n_links):
         for k in range(n_caps):
-            if _farther(centre[j], caps.a[k], caps.b[k], half[j] + radius_m + caps.radius_m[k], below_m):
+            if _farther(_row(centre, j), _row(caps.a, k), _row(caps.b, k), half[j] + radius_m + caps.radius_m[k], below_m):
                 continue
-            s, t, gx, gy, gz = _closest(_point(points[j]), _point(points[j + 1]), _point(caps.a[k]), _point(caps.b[k]))
+            s, t, gx, gy, gz = _closest(_row(points, j), _row(points, j + 1), _row(caps.a, k), _row(caps.b, k))
             value = np.sqrt(gx * gx + gy * gy + gz * gz) - caps.radius_m[k] - radius_m
             if not value < below_m:
                 continue
@@ -254,9 +270,9 @@ def capsule_terms(
             count += 1
     for k in range(n_pairs):
         i, j = pairs[k, 0], pairs[k, 1]
-        if _farther(centre[i], points[j], points[j + 1], half[i] + 2.0 * radius_m, below_m):
+        if _farther(_row(centre, i), _row(points, j), _row(points, j + 1), half[i] + 2.0 * radius_m, below_m):
             continue
-        s, t, gx, gy, gz = _closest(_point(points[i]), _point(points[i + 1]), _point(points[j]), _point(points[j + 1]))
+        s, t, gx, gy, gz = _closest(_row(points, i), _row(points, i + 1), _row(points, j), _row(points, j + 1))
         value = np.sqrt(gx * gx + gy * gy + gz * gz) - 2.0 * radius_m
         if not value < below_m:
             continue

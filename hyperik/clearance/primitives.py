@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hyperik.clearance.capsules import _distance
+from hyperik.clearance.capsules import _distance, _row2
 from hyperik.jit import njit
 
 GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
@@ -107,8 +107,8 @@ def segment_cylinder(p: tuple, q: tuple, radius_m: float, half_m: float) -> floa
 
 
 @njit
-def local_point(x: np.ndarray, R: np.ndarray, c: np.ndarray, k: int) -> tuple[float, float, float]:
-    """The base point ``x`` (3,) in the frame of obstacle k: ``(x - c[k]) R[k]``."""
+def local_point(x: tuple, R: np.ndarray, c: np.ndarray, k: int) -> tuple[float, float, float]:
+    """The base point ``x`` (3 numbers) in the frame of obstacle k: ``(x - c[k]) R[k]``."""
     y0, y1, y2 = x[0] - c[k, 0], x[1] - c[k, 1], x[2] - c[k, 2]
     return (
         y0 * R[k, 0, 0] + y1 * R[k, 1, 0] + y2 * R[k, 2, 0],
@@ -140,7 +140,7 @@ def box_distances(points: np.ndarray, R: np.ndarray, c: np.ndarray, half: np.nda
     for b in range(n_arms):
         for k in range(n_boxes):
             for j in range(n_links):
-                p, q = local_point(points[b, j], R, c, k), local_point(points[b, j + 1], R, c, k)
+                p, q = local_point(_row2(points, b, j), R, c, k), local_point(_row2(points, b, j + 1), R, c, k)
                 if enough_m[b] < np.inf:
                     low = _box_lower_bound(p, q, half[k])
                     if low >= enough_m[b]:
@@ -163,7 +163,7 @@ def cylinder_distances(points: np.ndarray, R: np.ndarray, c: np.ndarray, radius_
     for b in range(n_arms):
         for k in range(n_cyl):
             for j in range(n_links):
-                p, q = local_point(points[b, j], R, c, k), local_point(points[b, j + 1], R, c, k)
+                p, q = local_point(_row2(points, b, j), R, c, k), local_point(_row2(points, b, j + 1), R, c, k)
                 if enough_m[b] < np.inf:
                     low = _distance(p, q, (0.0, 0.0, -half_m[k]), (0.0, 0.0, half_m[k])) - radius_m[k]
                     if low >= enough_m[b]:
@@ -185,7 +185,8 @@ def cylinder_box_bounds(points: np.ndarray, R: np.ndarray, c: np.ndarray, radius
     for i in range(where.shape[0]):
         b, j, k = where[i, 0], where[i, 1], where[i, 2]
         half[0], half[1], half[2] = radius_m[k], radius_m[k], half_m[k]
-        out[i] = segment_box(local_point(points[b, j], R, c, k), local_point(points[b, j + 1], R, c, k), half)
+        p, q = local_point(_row2(points, b, j), R, c, k), local_point(_row2(points, b, j + 1), R, c, k)
+        out[i] = segment_box(p, q, half)
     return out
 
 

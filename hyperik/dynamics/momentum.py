@@ -33,11 +33,10 @@ COMPOSITE = 13  # mass, first moment (3), inertia about U1 (3 x 3, row by row)
 
 
 class TwistScratch(NamedTuple):
-    """Work arrays of :func:`base_twist_into` for an n-DOF arm: ``frames`` (n+1, 4, 4), ``work`` (4, 4),
-    ``comp`` (13,), ``h`` (6,), ``jc`` (3, 3)."""
+    """Work arrays of :func:`base_twist_into` for an n-DOF arm: ``frames`` (n+1, 4, 4), ``comp`` (13,), ``h``
+    (6,), ``jc`` (3, 3)."""
 
     frames: np.ndarray
-    work: np.ndarray
     comp: np.ndarray
     h: np.ndarray
     jc: np.ndarray
@@ -45,8 +44,7 @@ class TwistScratch(NamedTuple):
 
 @njit
 def twist_scratch(dof: int) -> TwistScratch:
-    return TwistScratch(np.zeros((dof + 1, 4, 4)), np.zeros((4, 4)), np.zeros(COMPOSITE), np.zeros(6),
-                        np.zeros((3, 3)))
+    return TwistScratch(np.zeros((dof + 1, 4, 4)), np.zeros(COMPOSITE), np.zeros(6), np.zeros((3, 3)))
 
 
 @njit
@@ -147,7 +145,7 @@ def base_twist_into(q: np.ndarray, dq: np.ndarray, arm: ArmSpec, bodies: Bodies,
                     twist: np.ndarray) -> None:
     """The base twist ``twist`` (6,) = (v m/s, w rad/s), base coordinates, of joint rates ``dq`` (n,) rad/s at
     joints ``q`` (n,) rad, with zero momentum (the rates may be per unit of any path parameter instead)."""
-    frames_into(q, arm.cos_alpha, arm.sin_alpha, arm.a, scratch.work, scratch.frames)
+    frames_into(q, arm.cos_alpha, arm.sin_alpha, arm.a, scratch.frames)
     arm_momentum(scratch.frames, dq, arm.link_length_m, bodies, scratch.comp, scratch.h)
     twist_from_momentum(scratch.comp, scratch.h, scratch.jc, twist)
 
@@ -194,7 +192,7 @@ def system_momentum(q: np.ndarray, dq: np.ndarray, twist: np.ndarray, arm: ArmSp
     from the base; and its scale (2,): the sums of the magnitudes of the bodies' linear and angular parts."""
     n = q.shape[0]
     frames = np.zeros((n + 1, 4, 4))
-    frames_into(q, arm.cos_alpha, arm.sin_alpha, arm.a, np.zeros((4, 4)), frames)
+    frames_into(q, arm.cos_alpha, arm.sin_alpha, arm.a, frames)
     out, scale = np.zeros(6), np.zeros(2)
     w0, w1, w2 = twist[3], twist[4], twist[5]
     v0, v1, v2 = twist[0], twist[1], twist[2]

@@ -141,7 +141,7 @@ def dh_transform(theta_rad: float, alpha_rad: float, a_m: float) -> np.ndarray:
     """The standard DH matrix ``Rz(theta) Tx(a) Rx(alpha)`` (d = 0), (4, 4): :func:`dh_step` from the identity."""
     out = np.empty((4, 4))
     ct, st = np.cos(theta_rad), np.sin(theta_rad)
-    dh_step(np.eye(4), (ct, st, np.cos(alpha_rad), np.sin(alpha_rad)), float(a_m), np.zeros((4, 4)), out)
+    dh_step(np.eye(4), (ct, st, np.cos(alpha_rad), np.sin(alpha_rad)), float(a_m), out)
     return out
 
 
@@ -198,44 +198,51 @@ def pose_check(
 
 
 @njit
-def dh_step(prev: np.ndarray, trig: tuple, a: float, work: np.ndarray, out: np.ndarray) -> None:
-    """``out = prev A`` (4, 4) for the DH row ``A = Rz(theta) Tx(a) Rx(alpha)``, theta and alpha given by
-    ``trig`` = (cos theta, sin theta, cos alpha, sin alpha): the one place the DH product is written.  ``work``
-    (4, 4) is scratch space."""
+def _dh_row(p: tuple, trig: tuple, a: float) -> tuple:
+    """One row (4 values) of ``prev A``: the row ``p`` (4 values) of ``prev`` times the DH row ``A = Rz(theta)
+    Tx(a) Rx(alpha)``, theta and alpha given by ``trig`` = (cos theta, sin theta, cos alpha, sin alpha): the one
+    place the DH product is written.  Each entry is summed from 0 over the four products in turn."""
     ct, st, ca, sa = trig
-    work[0, 0], work[0, 1], work[0, 2], work[0, 3] = ct, -st * ca, st * sa, a * ct
-    work[1, 0], work[1, 1], work[1, 2], work[1, 3] = st, ct * ca, -ct * sa, a * st
-    work[2, 0], work[2, 1], work[2, 2], work[2, 3] = 0.0, sa, ca, 0.0
-    work[3, 0], work[3, 1], work[3, 2], work[3, 3] = 0.0, 0.0, 0.0, 1.0
+    w0 = (ct, -st * ca, st * sa, a * ct)
+    w1 = (st, ct * ca, -ct * sa, a * st)
+    return ((((0.0 + p[0] * w0[0]) + p[1] * w1[0]) + p[2] * 0.0) + p[3] * 0.0,
+            (((0.0 + p[0] * w0[1]) + p[1] * w1[1]) + p[2] * sa) + p[3] * 0.0,
+            (((0.0 + p[0] * w0[2]) + p[1] * w1[2]) + p[2] * ca) + p[3] * 0.0,
+            (((0.0 + p[0] * w0[3]) + p[1] * w1[3]) + p[2] * 0.0) + p[3] * 1.0)
+
+
+@njit
+def dh_step(prev: np.ndarray, trig: tuple, a: float, out: np.ndarray) -> None:
+    """``out = prev A`` (4, 4) for the DH row ``A`` of ``trig`` and ``a`` (:func:`_dh_row`)."""
     for r in range(3):
-        for c in range(4):
-            acc = 0.0
-            for k in range(4):
-                acc += prev[r, k] * work[k, c]
-            out[r, c] = acc
+        out[r, 0], out[r, 1], out[r, 2], out[r, 3] = _dh_row((prev[r, 0], prev[r, 1], prev[r, 2], prev[r, 3]), trig, a)
     out[3, 0], out[3, 1], out[3, 2], out[3, 3] = 0.0, 0.0, 0.0, 1.0
 
 
 @njit
 def chain_frames(q: np.ndarray, alpha: np.ndarray, a: np.ndarray) -> np.ndarray:
     """(B, n+1, 4, 4) frames ``A_1 ... A_i`` for joint vectors ``q`` (B, n), DH ``alpha`` (n,) rad, ``a`` (n,)
-    m: :func:`dh_step` row after row."""
+    m: :func:`frames_into` arm after arm."""
     n_batch, n = q.shape
     out = np.zeros((n_batch, n + 1, 4, 4))
     ca, sa = np.cos(alpha), np.sin(alpha)
-    work = np.zeros((4, 4))
     for b in range(n_batch):
-        frames_into(q[b], ca, sa, a, work, out[b])
+        frames_into(q[b], ca, sa, a, out[b])
     return out
 
 
 @njit
-def frames_into(q: np.ndarray, cos_alpha: np.ndarray, sin_alpha: np.ndarray, a: np.ndarray, work: np.ndarray,
-                out: np.ndarray) -> None:
-    """The frames (n+1, 4, 4) of one joint vector ``q`` (n,) into ``out``: frame 0 the identity, then
-    :func:`dh_step` row after row (DH cosines and sines of alpha and ``a`` (n,) m; ``work`` (4, 4) scratch)."""
+def frames_into(q: np.ndarray, cos_alpha: np.ndarray, sin_alpha: np.ndarray, a: np.ndarray, out: np.ndarray) -> None:
+    """The frames (n+1, 4, 4) of one joint vector ``q`` (n,) into ``out``: frame 0 the identity, then the DH
+    product (:func:`_dh_row`) row after row (DH cosines and sines of alpha and ``a`` (n,) m).  The frames are
+    indexed in place, not as views: a view of an array is reference-counted, which in this loop was a sixth of
+    a motion check's time."""
     for r in range(4):
         for c in range(4):
             out[0, r, c] = 1.0 if r == c else 0.0
     for i in range(q.shape[0]):
-        dh_step(out[i], (np.cos(q[i]), np.sin(q[i]), cos_alpha[i], sin_alpha[i]), a[i], work, out[i + 1])
+        trig = (np.cos(q[i]), np.sin(q[i]), cos_alpha[i], sin_alpha[i])
+        for r in range(3):
+            row = (out[i, r, 0], out[i, r, 1], out[i, r, 2], out[i, r, 3])
+            out[i + 1, r, 0], out[i + 1, r, 1], out[i + 1, r, 2], out[i + 1, r, 3] = _dh_row(row, trig, a[i])
+        out[i + 1, 3, 0], out[i + 1, 3, 1], out[i + 1, 3, 2], out[i + 1, 3, 3] = 0.0, 0.0, 0.0, 1.0

@@ -71,7 +71,6 @@ def close_chain(points: np.ndarray, arm: ArmSpec, ref: JointReference) -> tuple[
     q = np.empty(2 * m)
     frame = np.eye(4)
     mid = np.empty((4, 4))
-    work = np.zeros((4, 4))
     ok = True
     d = np.empty(3)
     for j in range(m):
@@ -113,6 +112,6 @@ def close_chain(points: np.ndarray, arm: ArmSpec, ref: JointReference) -> tuple[
         q[2 * j], q[2 * j + 1] = qa, qb
         # the frame moves on by the U-joint's two DH rows
         i = 2 * j
-        dh_step(frame, (trig_a[0], trig_a[1], arm.cos_alpha[i], arm.sin_alpha[i]), arm.a[i], work, mid)
-        dh_step(mid, (trig_b[0], trig_b[1], arm.cos_alpha[i + 1], arm.sin_alpha[i + 1]), arm.a[i + 1], work, frame)
+        dh_step(frame, (trig_a[0], trig_a[1], arm.cos_alpha[i], arm.sin_alpha[i]), arm.a[i], mid)
+        dh_step(mid, (trig_b[0], trig_b[1], arm.cos_alpha[i + 1], arm.sin_alpha[i + 1]), arm.a[i + 1], frame)
     return q, ok

@@ -37,7 +37,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from hyperik.clearance.bvh import TriangleTree
-from hyperik.clearance.capsules import _distance, _farther, _point
+from hyperik.clearance.capsules import _distance, _farther, _row
 from hyperik.clearance.mesh_clearance import DISTANCE_SLACK_M, link_clearance
 from hyperik.clearance.mesh_queries import segment_distance
 from hyperik.clearance.primitives import local_point, segment_box, segment_cylinder
@@ -85,7 +85,6 @@ class MotionModel(NamedTuple):
 
 class _Scratch(NamedTuple):
     q: np.ndarray  # (n,)
-    work: np.ndarray  # (4, 4)
     frames: np.ndarray  # (n + 1, 4, 4)
     points: np.ndarray  # (M + 1, 3)
     centre: np.ndarray  # (M, 3)
@@ -99,7 +98,7 @@ class _Scratch(NamedTuple):
 def _scratch(model: MotionModel) -> _Scratch:
     n = model.cos_alpha.shape[0]
     m = n // 2
-    return _Scratch(np.empty(n), np.zeros((4, 4)), np.zeros((n + 1, 4, 4)), np.empty((m + 1, 3)), np.empty((m, 3)),
+    return _Scratch(np.empty(n), np.zeros((n + 1, 4, 4)), np.empty((m + 1, 3)), np.empty((m, 3)),
                     np.empty(m), np.empty(model.rates.shape[0]), np.empty(model.rates.shape[0]),
                     np.empty(model.base_winding.shape[0], np.int64))
 
@@ -109,7 +108,7 @@ def _arm(model: MotionModel, sc: _Scratch) -> None:
     """The axis points of the arm at ``sc.q`` into ``sc.points``, as :func:`hyperik.kinematics.chain.forward_kinematics`
     computes them (U-joint k at frame 2k, the tip at frame n)."""
     n = sc.q.shape[0]
-    frames_into(sc.q, model.cos_alpha, model.sin_alpha, model.a_m, sc.work, sc.frames)
+    frames_into(sc.q, model.cos_alpha, model.sin_alpha, model.a_m, sc.frames)
     m = n // 2
     R, t = model.R_scene_base, model.p_scene_base
     for k in range(m + 1):
@@ -151,22 +150,22 @@ def _terms(model: MotionModel, sc: _Scratch, cap: np.ndarray, bound_floor_m: flo
     caps = obs.caps
     for j in range(n_links):
         best = cap[j]
-        p, q = _point(points[j]), _point(points[j + 1])
+        p, q, c = _row(points, j), _row(points, j + 1), _row(centre, j)
         for k in range(caps.radius_m.shape[0]):
-            if not _farther(centre[j], caps.a[k], caps.b[k], half[j] + r + caps.radius_m[k], best):
-                best = min(best, _distance(p, q, _point(caps.a[k]), _point(caps.b[k])) - caps.radius_m[k] - r)
+            if not _farther(c, _row(caps.a, k), _row(caps.b, k), half[j] + r + caps.radius_m[k], best):
+                best = min(best, _distance(p, q, _row(caps.a, k), _row(caps.b, k)) - caps.radius_m[k] - r)
         for k in range(obs.box_half.shape[0]):
             h = obs.box_half[k]
             gap = _norm(centre[j, 0] - obs.box_c[k, 0], centre[j, 1] - obs.box_c[k, 1], centre[j, 2] - obs.box_c[k, 2])
             if gap - half[j] - _norm(h[0], h[1], h[2]) - r <= best:
-                lp = local_point(points[j], obs.box_R, obs.box_c, k)
-                lq = local_point(points[j + 1], obs.box_R, obs.box_c, k)
+                lp = local_point(p, obs.box_R, obs.box_c, k)
+                lq = local_point(q, obs.box_R, obs.box_c, k)
                 best = min(best, segment_box(lp, lq, h) - r)
         for k in range(obs.cyl_radius.shape[0]):
             gap = _norm(centre[j, 0] - obs.cyl_c[k, 0], centre[j, 1] - obs.cyl_c[k, 1], centre[j, 2] - obs.cyl_c[k, 2])
             if gap - half[j] - np.hypot(obs.cyl_radius[k], obs.cyl_half[k]) - r <= best:
-                lp = local_point(points[j], obs.cyl_R, obs.cyl_c, k)
-                lq = local_point(points[j + 1], obs.cyl_R, obs.cyl_c, k)
+                lp = local_point(p, obs.cyl_R, obs.cyl_c, k)
+                lq = local_point(q, obs.cyl_R, obs.cyl_c, k)
                 best = min(best, segment_cylinder(lp, lq, obs.cyl_radius[k], obs.cyl_half[k]) - r)
         best = _mesh_terms(model, obs.meshes, obs.mesh_count, sc, j, best, bound_floor_m)
         sc.terms[j] = best
@@ -175,9 +174,9 @@ def _terms(model: MotionModel, sc: _Scratch, cap: np.ndarray, bound_floor_m: flo
     for k in range(pairs.shape[0]):
         a, b = pairs[k, 0], pairs[k, 1]
         best = cap[n_links + k]
-        if not _farther(centre[a], points[b], points[b + 1], half[a] + 2.0 * r, best):
-            best = min(best, _distance(_point(points[a]), _point(points[a + 1]), _point(points[b]),
-                                       _point(points[b + 1])) - 2.0 * r)
+        if not _farther(_row(centre, a), _row(points, b), _row(points, b + 1), half[a] + 2.0 * r, best):
+            best = min(best, _distance(_row(points, a), _row(points, a + 1), _row(points, b), _row(points, b + 1))
+                       - 2.0 * r)
         sc.terms[n_links + k] = best
         least = min(least, best)
     return least
