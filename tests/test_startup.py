@@ -51,3 +51,21 @@ def test_a_plan_in_free_space_without_report_imports_neither_ompl_nor_trimesh_no
             f"assert main(['plan', {str(MISSIONS / 'circle_12dof.yaml')!r}, '--out', {str(tmp_path / 'c')!r}, "
             f"'--no-report', '--quiet']) == 0")
     assert imported(code) == ["numba", "scipy.optimize"]  # a schedule: no toppra either
+
+
+@pytest.mark.parametrize("given", [None, "3"])
+def test_the_console_script_runs_one_blas_thread_unless_the_user_chose(given):
+    """The console script sets OPENBLAS_NUM_THREADS (and OMP's, MKL's) to 1 before numpy loads, where the user
+    set none: hyperik's matrices are small and OpenBLAS's idle threads spin beside the forked planners."""
+    import os
+
+    env = {k: v for k, v in os.environ.items() if k not in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
+    if given is not None:
+        env["OPENBLAS_NUM_THREADS"] = given
+    code = ("import os, sys\nimport hyperik.cli.main as cli\nassert 'numpy' not in sys.modules\n"
+            "cli.main = lambda argv=None: print(os.environ['OPENBLAS_NUM_THREADS'], os.environ['OMP_NUM_THREADS'],"
+            " 'numpy' in sys.modules) or 0\ncli.run()")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=env, timeout=600,
+                         check=False)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == [given or "1", "1", "False"]

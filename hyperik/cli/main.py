@@ -12,6 +12,7 @@ from hyperik import jit
 from hyperik.cli import export, kinematics, plan, report, sweep  # noqa: F401  (registers their commands)
 from hyperik.cli.app import INTERRUPTED_EXIT, announce_compile, app, quiet_notices
 from hyperik.errors import HyperikError
+from hyperik.threads import one_blas_thread
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -41,7 +42,9 @@ def run() -> None:
     """The console script: :func:`main`, then the process ends at once with its status.  Every file is written
     and closed by then; what is skipped is the interpreter's tear-down of the loaded libraries (numba, scipy,
     pydantic), whose garbage collections over their objects take 0.25-0.4 s after the plan is written.  Where
-    another thread or child process still runs (a sweep's Dask cluster shutting down), it exits as usual."""
+    another thread or child process still runs (a sweep's Dask cluster shutting down), it exits as usual.  The
+    process uses one BLAS thread unless the user set otherwise (:mod:`hyperik.threads`: numpy is not loaded yet)."""
+    one_blas_thread()
     code = main()
     sys.stdout.flush()
     sys.stderr.flush()

@@ -29,8 +29,8 @@ import yaml
 from hyperik.errors import InvalidInputError
 from hyperik.sweep import record as rec
 from hyperik.sweep.spec import Case, Sweep, validate_cases, value_text
+from hyperik.threads import one_blas_thread
 
-BLAS_THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 DASK_HINT = "pip install 'hyperik[dask]'"
 
 
@@ -261,9 +261,7 @@ def _ignore_sigint() -> None:
 @contextlib.contextmanager
 def _one_blas_thread() -> Iterator[None]:
     """Processes started inside inherit one BLAS/OpenMP thread each (unless the user set otherwise)."""
-    unset = [v for v in BLAS_THREAD_VARIABLES if v not in os.environ]
-    for v in unset:
-        os.environ[v] = "1"
+    unset = one_blas_thread()
     try:
         yield
     finally:

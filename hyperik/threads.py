@@ -1,0 +1,22 @@
+"""The BLAS and OpenMP threads of hyperik's processes: one each, unless the user chose otherwise.
+
+hyperik's matrices are small (an arm's joints: at most a few hundred rows), so a BLAS call gains nothing from
+more threads, while OpenBLAS's idle threads wait for the next call by spinning: on a 2-core machine they took
+5-7% of the CPU of a plan's transfers from the forked child planning beside them (perf: ``blas_thread_server``).
+The variables take effect only before numpy first loads its BLAS: the command line sets them first thing, and the
+sweep's worker processes inherit them.
+"""
+
+from __future__ import annotations
+
+import os
+
+BLAS_THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def one_blas_thread() -> list[str]:
+    """Set each of :data:`BLAS_THREAD_VARIABLES` that is not set to 1; return the names set."""
+    unset = [v for v in BLAS_THREAD_VARIABLES if v not in os.environ]
+    for v in unset:
+        os.environ[v] = "1"
+    return unset
