@@ -13,6 +13,7 @@ from scipy.optimize._differentialevolution import DifferentialEvolutionSolver
 
 from hyperik.clearance.settings import SearchSettings
 from hyperik.clearance.trials import BackboneTrials
+from hyperik.jit import njit
 
 STALL_GENERATIONS = 12  # differential evolution stops when its best has not improved for this many
 
@@ -91,17 +92,35 @@ def generation_samples(rng: np.random.Generator, index: np.ndarray, candidates: 
     takes its first six but the candidate, the first five of them (``DifferentialEvolutionSolver.
     _select_samples``; four where P is 5).  Each shuffle permutes the index by a permutation that the draws
     alone decide, so the S shuffles are the rows of one ``rng.permuted`` (the same draws, lane after lane)
-    applied in turn; ``index`` is left as the shuffles leave it."""
+    applied in turn (:func:`shuffled_samples`); ``index`` is left as the shuffles leave it."""
     n = index.size
     perms = rng.permuted(np.broadcast_to(np.arange(n), (len(candidates), n)), axis=1)
-    firsts = np.empty((len(candidates), min(SAMPLES + 1, n)), dtype=index.dtype)
+    out = np.empty((len(candidates), min(SAMPLES, n - 1)), dtype=index.dtype)
+    shuffled_samples(perms, index, np.asarray(candidates, dtype=index.dtype), out)
+    return out
+
+
+@njit
+def shuffled_samples(perms: np.ndarray, index: np.ndarray, candidates: np.ndarray, out: np.ndarray) -> None:
+    """The shuffles of :func:`generation_samples`, compiled: for each row m of ``perms`` (S, P) in turn,
+    ``index = index[perms[m]]`` (in place) and ``out[m]`` (row of W) the first W of ``index``'s first W + 1
+    entries that are not ``candidates[m]``, in their order."""
+    n, width = index.shape[0], out.shape[1]
     current = index.copy()
-    for m, perm in enumerate(perms):
-        current = current[perm]
-        firsts[m] = current[: firsts.shape[1]]
-    index[:] = current
-    others = np.argsort(firsts == np.asarray(candidates)[:, None], axis=1, kind="stable")[:, : min(SAMPLES, n - 1)]
-    return np.take_along_axis(firsts, others, axis=1)
+    for m in range(perms.shape[0]):
+        for i in range(n):
+            index[i] = current[perms[m, i]]
+        for i in range(n):
+            current[i] = index[i]
+        got = 0
+        for i in range(min(width + 1, n)):
+            if got < width and current[i] != candidates[m]:
+                out[m, got] = current[i]
+                got += 1
+        for i in range(min(width + 1, n)):  # (a candidate among the first: it follows the others, as scipy's)
+            if got < width and current[i] == candidates[m]:
+                out[m, got] = current[i]
+                got += 1
 
 
 class _Solver(DifferentialEvolutionSolver):
