@@ -71,7 +71,8 @@ def test_the_summary_line_says_the_motion_and_the_planning_time(tmp_path, capsys
                           "transfer_planning_s", "report_s", "report_cpu_s"}
     assert times["transfer_planning_s"] == {}  # the circle mission has no start or end
     assert len(times["node_solve_times_s"]) == 6 and times["report_s"] > 0
-    assert times["report_cpu_s"]["this_process_s"] > 0 and times["report_cpu_s"]["children_s"] >= 0
+    cpu = times["report_cpu_s"]  # (drawn in the report's child where the process forks, else here)
+    assert cpu["this_process_s"] >= 0 and cpu["children_s"] >= 0 and cpu["this_process_s"] + cpu["children_s"] > 0
     assert times["stage_times_s"]["kernels_s"] > 0  # loading the kernels, not a node's solve
 
 
@@ -180,7 +181,9 @@ def test_an_interrupt_that_numba_wraps_is_an_interrupt(capsys):
         raise SystemError("a real one")
 
 
-def test_ctrl_c_while_writing_keeps_the_earlier_result(tmp_path, capsys, monkeypatch):
+@pytest.mark.parametrize("where", ["here", "child"])
+def test_ctrl_c_while_writing_keeps_the_earlier_result(tmp_path, capsys, monkeypatch, where):
+    """Interrupted while the report is built: in this process, or while it waits for the report's child."""
     out = tmp_path / "circle"
     assert run(capsys, "plan", str(MISSIONS / "circle_12dof.yaml"), "--out", str(out), "--no-report")[0] == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
@@ -188,7 +191,12 @@ def test_ctrl_c_while_writing_keeps_the_earlier_result(tmp_path, capsys, monkeyp
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("hyperik.report.build_report", interrupted)
+    if where == "here":
+        monkeypatch.setattr("hyperik.report.ahead.start", lambda: None)
+        monkeypatch.setattr("hyperik.report.build_report", interrupted)
+    else:
+        monkeypatch.setattr("hyperik.report.ahead.ReportAhead.build", interrupted)
+        monkeypatch.setattr("hyperik.forked.can_fork", lambda with_threads=False: True)
     code, _, err = run(capsys, "plan", str(MISSIONS / "circle_12dof.yaml"), "--out", str(out))
     assert code == 130
     assert err == (f"hyperik: planning circle-12dof (6 nodes, 12 DOF) into {out}\n"

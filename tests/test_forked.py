@@ -85,3 +85,64 @@ def test_with_threads_a_child_runs_beside_another_thread():
     finally:
         stop.set()
         other.join()
+
+
+@needs_fork
+def test_the_report_built_by_the_child_started_ahead_is_the_report_built_here(tmp_path, monkeypatch):
+    """``hyperik plan`` forks the report's child before the plan (its imports on the other core meanwhile): the
+    files it writes are byte for byte those built in the plan's process."""
+    from test_report import make_plan
+
+    from hyperik.report import ahead
+
+    monkeypatch.setattr(forked, "can_fork", lambda with_threads=False: True)  # (a test worker's idle threads)
+    child = ahead.start()
+    assert child is not None and child.pid is not None
+    there = make_plan(tmp_path / "there")
+    assert child.build(there, animation=True)
+    assert child.pid is None  # reaped
+    here = make_plan(tmp_path / "here")
+    build_report(here)
+    names = sorted(p.name for p in here.iterdir())
+    assert "report.html" in names and sorted(p.name for p in there.iterdir()) == names
+    for name in names:
+        assert (there / name).read_bytes() == (here / name).read_bytes(), name
+
+
+@needs_fork
+def test_a_report_child_that_is_gone_leaves_the_report_to_the_plan_process(tmp_path, monkeypatch):
+    from test_report import make_plan
+
+    from hyperik.report import ahead
+
+    monkeypatch.setattr(forked, "can_fork", lambda with_threads=False: True)
+    child = ahead.start()
+    assert child is not None
+    os.kill(child.pid, 9)
+    folder = make_plan(tmp_path / "p")
+    assert not child.build(folder, animation=False)  # the caller then builds it itself (write_plan does)
+    assert not (folder / "report.html").exists()
+    stopped = ahead.start()
+    stopped.stop()
+    assert not stopped.build(folder, animation=False) and stopped.pid is None
+
+
+@needs_fork
+def test_a_plan_whose_report_child_is_gone_builds_its_report_itself(tmp_path, monkeypatch):
+    from pathlib import Path
+
+    from hyperik.cli.main import main
+    from hyperik.report import ahead
+
+    monkeypatch.setattr(forked, "can_fork", lambda with_threads=False: True)
+    started = ahead.start
+
+    def gone():
+        child = started()
+        os.kill(child.pid, 9)
+        return child
+
+    monkeypatch.setattr(ahead, "start", gone)
+    mission = Path(__file__).resolve().parent.parent / "missions" / "circle_12dof.yaml"
+    assert main(["plan", str(mission), "--out", str(tmp_path / "c"), "--quiet", "--no-animation"]) == 0
+    assert (tmp_path / "c" / "report.html").exists() and (tmp_path / "c" / "joints.png").exists()

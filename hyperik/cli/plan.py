@@ -54,12 +54,23 @@ def plan(
     (the reason on stderr; diagnostics in <out>.failed, an earlier result in <out> untouched), 2 for an
     invalid mission, 130 when interrupted (nothing written).
     """
+    from hyperik.report import ahead
+
+    quiet_notices(quiet)
+    report = None if no_report else ahead.start()  # the report's imports on the other core meanwhile
+    try:
+        _plan(mission, out, quiet, no_report, no_animation, report)
+    finally:
+        if report is not None:
+            report.stop()
+
+
+def _plan(mission: Path, out: Path | None, quiet: bool, no_report: bool, no_animation: bool, report) -> None:
     from hyperik import jit
     from hyperik.planning import compile as first_compile
     from hyperik.planning.output import start_scene_stl, write_plan
     from hyperik.planning.plan import plan_mission
 
-    quiet_notices(quiet)
     with interrupted_says("nothing was written"):
         cold = not jit.kernels_cached()
         m = _load(mission)
@@ -77,7 +88,7 @@ def plan(
             with interrupted_says(f"the plan's files were not written and {kept}"):
                 t0 = jit.work_clock()
                 written = write_plan(result, dest, mission.read_text(encoding="utf-8"), with_report=not no_report,
-                                     animation=not no_animation, scene=scene)
+                                     animation=not no_animation, scene=scene, report_ahead=report)
                 writing_s = jit.work_clock() - t0
         finally:
             if scene is not None:

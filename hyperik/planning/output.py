@@ -246,10 +246,11 @@ def _failure(plan: Plan) -> dict:
 
 
 def write_plan(plan: Plan, out_dir: Path, mission_text: str, with_report: bool = True,
-               animation: bool = True, scene: forked.Job | None = None) -> Path:
+               animation: bool = True, scene: forked.Job | None = None, report_ahead=None) -> Path:
     """Write ``plan`` into ``out_dir`` (success) or ``<out_dir>.failed`` (failure), whole or not at all, with
     the report (``with_report``; only of a success) and ``run_times.json``.  ``scene``: scene.stl begun by
-    :func:`start_scene_stl` (else it is built here).
+    :func:`start_scene_stl` (else it is built here); ``report_ahead``: the report's child started by
+    :func:`hyperik.report.ahead.start` (else, or where it fails, the report is built here).
 
     Returns the folder written.
     """
@@ -270,12 +271,13 @@ def write_plan(plan: Plan, out_dir: Path, mission_text: str, with_report: bool =
             (tmp / "failure.txt").write_text(f"{plan.reason}{whole}\n", encoding="utf-8")
         report_s = report_cpu_s = None
         if with_report and plan.success:
-            # The report's time holds its imports (matplotlib, Pillow): a plan without one skips them.
+            # Built here, the report's time holds its imports (matplotlib, Pillow): a plan without one skips them.
             t0, cpu0 = work_clock(), os.times()
-            with frozen_heap():  # the plan's objects left out of the collector's passes over matplotlib's
-                from hyperik.report import build_report
+            if report_ahead is None or not report_ahead.build(tmp, animation):
+                with frozen_heap():  # the plan's objects left out of the collector's passes over matplotlib's
+                    from hyperik.report import build_report
 
-                build_report(tmp, animation=animation)
+                    build_report(tmp, animation=animation)
             report_s, report_cpu_s = work_clock() - t0, cpu_since(cpu0)
         (tmp / RUN_TIMES_JSON).write_text(json.dumps(run_times(plan, report_s, report_cpu_s), indent=2) + "\n",
                                           encoding="utf-8")
