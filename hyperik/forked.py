@@ -64,11 +64,16 @@ class Job:
             os.close(self.pipe)
             self.pipe = None
         if self.pid is not None:
-            with contextlib.suppress(ProcessLookupError):
-                os.kill(self.pid, signal.SIGKILL)
-            with contextlib.suppress(ChildProcessError):
-                os.waitpid(self.pid, 0)
+            end_child(self.pid)
             self.pid = None
+
+
+def end_child(pid: int) -> None:
+    """End the child process ``pid`` if it still runs, and reap it."""
+    with contextlib.suppress(ProcessLookupError):
+        os.kill(pid, signal.SIGKILL)
+    with contextlib.suppress(ChildProcessError):
+        os.waitpid(pid, 0)
 
 
 def start(work: Callable[[], Any], with_threads: bool = False) -> Job:

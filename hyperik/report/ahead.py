@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import signal
 from pathlib import Path
 
 from hyperik import forked
@@ -55,10 +54,7 @@ class ReportAhead:
                     os.close(fd)
                 setattr(self, name, None)
         if self.pid is not None:
-            with contextlib.suppress(ProcessLookupError):
-                os.kill(self.pid, signal.SIGKILL)
-            with contextlib.suppress(ChildProcessError):
-                os.waitpid(self.pid, 0)
+            forked.end_child(self.pid)
             self.pid = None
 
 
