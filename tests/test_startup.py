@@ -59,7 +59,9 @@ def test_the_console_script_runs_one_blas_thread_unless_the_user_chose(given):
     set none: hyperik's matrices are small and OpenBLAS's idle threads spin beside the forked planners."""
     import os
 
-    env = {k: v for k, v in os.environ.items() if k not in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
+    from hyperik.threads import BLAS_THREAD_VARIABLES
+
+    env = {k: v for k, v in os.environ.items() if k not in BLAS_THREAD_VARIABLES}
     if given is not None:
         env["OPENBLAS_NUM_THREADS"] = given
     code = ("import os, sys\nimport hyperik.cli.main as cli\nassert 'numpy' not in sys.modules\n"

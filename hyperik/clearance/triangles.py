@@ -2,10 +2,11 @@
 triangle subtends at a point.
 
 A triangle is given by its three corners ``a``, ``b``, ``c`` (:func:`corners`: row ``k`` of an array ``tri``
-(F, 3, 3) m), points and segment ends as tuples (x, y, z) m (:func:`hyperik.clearance.capsules._point`) in the same frame: these functions take no arrays,
-so that the mesh queries (:mod:`hyperik.clearance.mesh_queries`), which apply them to every triangle their tree
-cannot rule out, pay no reference counting per triangle (an array passed to a compiled function is counted in
-and out; that was a third of the time of a motion check against a mesh).
+(F, 3, 3) m), points and segment ends as tuples (x, y, z) m (:func:`hyperik.clearance.capsules._point`) in the
+same frame: these functions take no arrays, so that the mesh queries (:mod:`hyperik.clearance.mesh_queries`),
+which apply them to every triangle their tree cannot rule out, pay no reference counting per triangle (an array
+passed to a compiled function is counted in and out; that was a third of the time of a motion check against a
+mesh).
 """
 
 from __future__ import annotations

@@ -106,8 +106,8 @@ def build_report(plan_dir: Path | str, animation: bool = True) -> list[Path]:
     The animation (on a still 3-D view of the whole motion, :func:`hyperik.report.stage.plan_stage`, drawn
     once for all its frames) and the pictures of ``CHILD_PICTURES`` (the snapshots, on a still view of the
     nodes) are drawn and encoded in two forked child processes (:mod:`hyperik.forked`; where the platform does
-    not fork, here, after the others) while this process draws the other pictures.  Meanwhile the garbage collector passes over the objects made here
-    only (:func:`hyperik.heap.frozen_heap`).
+    not fork, here, after the others) while this process draws the other pictures.  Meanwhile the garbage
+    collector passes over the objects made here only (:func:`hyperik.heap.frozen_heap`).
     """
     with frozen_heap():
         return _build_report(Path(plan_dir), animation)
