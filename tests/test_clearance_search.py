@@ -339,10 +339,18 @@ def test_the_differential_evolution_tries_scipys_trials(members, variables, gene
     ours_log: list = []
     with _Solver(asked(ours_log), rng=np.random.default_rng(seed), **kwargs) as solver:
         ours = solver.solve()
-    assert len(ours_log) == len(theirs_log) > 1
-    assert all(np.array_equal(a, b) for a, b in zip(ours_log, theirs_log))
-    assert np.array_equal(ours.population, theirs.population) and np.array_equal(ours.x, theirs.x)
-    assert ours.fun == theirs.fun
+    # the stall as the solver's own stop test, without the callback (as the search runs it)
+    kwargs.pop("callback")
+    stall_log: list = []
+    with _Solver(asked(stall_log), rng=np.random.default_rng(seed), stall_generations=4, stall_m=1e-6,
+                 **kwargs) as solver:
+        stalled_own = solver.solve()
+    assert len(ours_log) == len(theirs_log) == len(stall_log) > 1
+    for log in (ours_log, stall_log):
+        assert all(np.array_equal(a, b) for a, b in zip(log, theirs_log))
+    for res in (ours, stalled_own):
+        assert np.array_equal(res.population, theirs.population) and np.array_equal(res.x, theirs.x)
+        assert res.fun == theirs.fun
 
 
 def test_same_curve_is_allclose():

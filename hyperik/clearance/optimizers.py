@@ -124,11 +124,46 @@ def shuffled_samples(perms: np.ndarray, index: np.ndarray, candidates: np.ndarra
 
 
 class _Solver(DifferentialEvolutionSolver):
-    """scipy's differential evolution (best1bin, deferred updating), each generation's mutation with its samples
-    drawn at once (:func:`generation_samples`) instead of one shuffle a member: the same draws in the same order
-    (the samples, the crossover's fill points and uniforms, as ``DifferentialEvolutionSolver._mutate_many`` draws
-    them), the same trials.  The convergence its callback is given is not computed (the search's callback reads
-    only the best objective); its stop test (``converged``) is scipy's."""
+    """scipy's differential evolution (best1bin, deferred updating, no constraints) with a leaner generation: its
+    samples drawn at once (:func:`generation_samples`) instead of one shuffle a member, the objective called
+    directly, the trials accepted and the best promoted by array operations.  The same draws in the same order
+    (the dither, the samples, the crossover's fill points and uniforms, the redraws out of bounds, as scipy's
+    ``__next__`` and ``_mutate_many`` draw them), the same trials, the same population.  It also stops when the
+    best has not improved by ``stall_m`` over ``stall_generations`` generations (:meth:`converged`), where a
+    callback would have stopped scipy's.  The convergence a callback would be given is not computed."""
+
+    def __init__(self, func, *args, stall_generations: int = 0, stall_m: float = 0.0, **kwargs) -> None:
+        super().__init__(func, *args, **kwargs)
+        self._objective = func
+        self._stall = (stall_generations, stall_m)
+        self._bests: list[float] = []  # the best energy after each generation
+        self._lean = self._updating == "deferred" and self.strategy == "best1bin" and not self._wrapped_constraints
+
+    def __next__(self):
+        if not self._lean or np.all(np.isinf(self.population_energies)):
+            x, fun = super().__next__()
+            self._bests.append(float(self.population_energies[0]))
+            return x, fun
+        rng = self.random_number_generator
+        if self.dither is not None:
+            self.scale = rng.uniform(self.dither[0], self.dither[1])
+        if self._nfev >= self.maxfun:
+            raise StopIteration
+        size = self.num_population_members
+        trial = self._mutate_many(np.arange(size))
+        self._ensure_constraint(trial)
+        energies = np.full(size, np.inf)
+        count = int(min(size, self.maxfun - self._nfev))
+        energies[:count] = self._objective(self._scale_parameters(trial[:count]).T)
+        self._nfev += 1  # (scipy counts a vectorised call once)
+        better = energies <= self.population_energies  # scipy's acceptance where every trial is feasible
+        self.population = np.where(better[:, None], trial, self.population)
+        self.population_energies = np.where(better, energies, self.population_energies)
+        best = int(np.argmin(self.population_energies))  # scipy's promotion where every member is feasible
+        self.population_energies[[0, best]] = self.population_energies[[best, 0]]
+        self.population[[0, best], :] = self.population[[best, 0], :]
+        self._bests.append(float(self.population_energies[0]))
+        return self.x, self.population_energies[0]
 
     def _mutate_many(self, candidates):
         if self.strategy != "best1bin":
@@ -141,6 +176,22 @@ class _Solver(DifferentialEvolutionSolver):
         crossovers = rng.uniform(size=(size, self.parameter_count)) < self.cross_over_probability
         crossovers[np.arange(size), fill_point] = True  # one variable at least from the mutant
         return np.where(crossovers, bprime, trial)
+
+    def converged(self) -> bool:
+        """The stall (the best not improved by ``stall_m`` over the last ``stall_generations`` generations), or
+        scipy's test, the energies' standard deviation at most ``atol + tol * |mean|``; not computed where their
+        range alone puts it above (it is at least range / sqrt(2 P))."""
+        generations, stall_m = self._stall
+        bests = self._bests
+        if generations and len(bests) > generations and bests[-generations - 1] - bests[-1] < stall_m:
+            return True
+        energies = self.population_energies
+        low, high = float(energies.min()), float(energies.max())
+        if np.isfinite(low) and np.isfinite(high):
+            bound = self.atol + self.tol * abs(float(energies.mean()))
+            if (high - low) / np.sqrt(2.0 * energies.size) > 1.01 * bound:
+                return False
+        return super().converged()
 
     @property
     def convergence(self) -> float:
@@ -160,12 +211,6 @@ def differential_evolution(
         values = trials.evaluate(init)[0]
         k = int(np.argmin(values))
         return init[k], float(values[k])
-    history: list[float] = []
-
-    def stalled(intermediate_result) -> bool:
-        history.append(float(intermediate_result.fun))
-        return len(history) > STALL_GENERATIONS and history[-STALL_GENERATIONS - 1] - history[-1] < 1e-6
-
     with _Solver(
         lambda xt: trials.evaluate(xt.T)[0],
         bounds=[tuple(b) for b in bounds],
@@ -177,7 +222,8 @@ def differential_evolution(
         updating="deferred",
         tol=0.0,
         atol=1e-7,
-        callback=stalled,
+        stall_generations=STALL_GENERATIONS,
+        stall_m=1e-6,
     ) as solver:
         res = solver.solve()
     return np.asarray(res.x, dtype=float), float(res.fun)
