@@ -432,3 +432,17 @@ def test_a_penetrating_link_measured_again_gets_fcls_value_again():
     for again in (scene.clearance_batch(points), CollisionScene(spec, 0.02).clearance_batch(points)):
         np.testing.assert_array_equal(again, first)
     np.testing.assert_array_equal(scene.link_clearances(points[3]), CollisionScene(spec, 0.02).link_clearances(points[3]))
+
+
+def test_a_batch_with_a_coordinate_not_finite_is_refused_not_crashed():
+    """A link with a NaN end whose other end is inside a cylinder reached fcl with a NaN capsule, which crashed
+    the process: the batch now refuses it, as the single arm's clearance does."""
+    spec = EnvironmentSpec(primitives=(
+        PrimitiveSpec("cylinder", radius_m=0.15, length_m=0.6, pose=Pose((0.5, 0.0, 0.0), (0.3, 0.2, 0.0))),))
+    scene = CollisionScene(spec, 0.02)
+    points = np.array([[[0.5, -0.3, 0.0], [0.5, 0.0, 0.0], [0.5, 0.0, 0.1]]])
+    assert scene.clearance_batch(points)[0] < -0.02  # (the link into the cylinder, measured by fcl)
+    for bad in (np.nan, np.inf):
+        points[0, 2, 2] = bad
+        with pytest.raises(InvalidInputError, match="finite"):
+            scene.clearance_batch(points)

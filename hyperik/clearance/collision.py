@@ -352,6 +352,8 @@ class CollisionScene:
         points = np.ascontiguousarray(points, dtype=float)
         if points.ndim != 3 or points.shape[1] < 2 or points.shape[2] != 3:
             raise InvalidInputError(f"points: expected shape (B, M+1, 3), got {points.shape}")
+        if not np.isfinite(points).all():  # (fcl would crash on a link with a NaN end)
+            raise InvalidInputError("points: every coordinate must be finite")
         pairs = self.self_pairs(points.shape[1] - 1)
         out = least_clearances(points, self._caps, pairs, self.link_radius_m, float(cap_m))
         if self._has_other:
