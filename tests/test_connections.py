@@ -121,6 +121,10 @@ def test_a_trial_whose_motion_from_the_previous_node_crosses_the_tank_costs_its_
     least = MotionChecker(mission.chain, scene, 0.01).least_clearance_m(np.array([first, second]))
     # sampled at STEP_SAMPLES points, the shortfall is at most the dense one and of its size
     assert 0.5 * STEP_WEIGHT * (0.01 - least) < blocked <= STEP_WEIGHT * (0.01 - least) + 1e-12
+    # measured capped at the margin, the shortfall is the exactly measured samples' to the bit
+    samples = first + (second - first) * cost.u[:, None]
+    exact = scene.clearance_batch(forward_kinematics(mission.chain, samples).p_base_points).min()
+    assert blocked == STEP_WEIGHT * max(0.01 - exact, 0.0)
 
 
 def test_with_the_search_on_a_node_whose_motion_is_blocked_either_way_keeps_its_answer_and_is_connected():

@@ -278,5 +278,6 @@ class StepCost:
         q = np.atleast_2d(q)
         samples = self.q_from + (q[:, None, :] - self.q_from) * self.u[None, :, None]  # (B, S, n)
         points = forward_kinematics(self.chain, samples.reshape(-1, q.shape[1])).p_base_points
-        least = self.scene.clearance_batch(points).reshape(q.shape[0], -1).min(axis=1)
+        # (capped at the margin: a sample clearer than that costs nothing, so it need not be measured exactly)
+        least = self.scene.clearance_batch(points, self.margin_m).reshape(q.shape[0], -1).min(axis=1)
         return STEP_WEIGHT * np.maximum(self.margin_m - least, 0.0)
