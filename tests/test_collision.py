@@ -349,29 +349,22 @@ def test_invalid_inputs(tmp_path: Path):
         scene.clearance_batch(np.zeros((4, 3)))
 
 
-@pytest.mark.parametrize("kind", ["cylinder", "box"])
-def test_a_distance_past_what_is_enough_is_a_lower_bound_and_every_other_is_exact(kind):
-    """The search's capped clearance spares the exact distance of a link far from a cylinder or a box: the
-    distance to its axis less its radius, or to its centre less its half diagonal, stands for it there (issue
-    19: a clutter scene's tanks, antennas and panels took most of the search's time); below ``enough_m`` every
-    value is the exact one, so the arms' least clearances are too."""
+def test_a_box_distance_past_what_is_enough_is_a_lower_bound_and_every_other_is_exact():
+    """The exact batch's box distances spare a link far from a box: a lower bound stands for it there; below
+    ``enough_m`` every value is the exact one, so the arms' least clearances are too (the capped batch's
+    sparing, boxes and cylinders, is checked against every link measured exactly below)."""
     from scipy.spatial.transform import Rotation
 
-    from hyperik.clearance.primitives import box_distances, cylinder_distances
+    from hyperik.clearance.primitives import box_distances
 
     rng = np.random.default_rng(7)
     points = np.cumsum(rng.normal(0.0, 0.08, (40, 11, 3)), axis=1)  # 40 random 10-link arms
     R = Rotation.random(3, random_state=1).as_matrix()
     c = rng.normal(0.0, 0.3, (3, 3))
-    if kind == "cylinder":
-        radius, half = np.array([0.05, 0.1, 0.02]), np.array([0.2, 0.05, 0.3])
-        measure = lambda enough: cylinder_distances(points, R, c, radius, half, enough)
-    else:
-        half = np.array([[0.2, 0.1, 0.01], [0.05, 0.05, 0.05], [0.3, 0.02, 0.1]])
-        measure = lambda enough: box_distances(points, R, c, half, enough)
-    exact = measure(np.full(40, np.inf))
+    half = np.array([[0.2, 0.1, 0.01], [0.05, 0.05, 0.05], [0.3, 0.02, 0.1]])
+    exact = box_distances(points, R, c, half, np.full(40, np.inf))
     enough = rng.uniform(-0.05, 0.3, 40)
-    spared = measure(enough)
+    spared = box_distances(points, R, c, half, enough)
     below = exact < enough[:, None, None]
     assert below.any() and (~below).any()
     np.testing.assert_array_equal(spared[below], exact[below])
@@ -398,7 +391,7 @@ def test_the_capped_batch_gives_each_arm_its_exact_least_clearance_among_penetra
     own = scene._self(points)
     exact = np.minimum(env.min(axis=1), own.min(axis=1))
     assert (exact < -0.02).sum() > 10  # many arms with a link through an obstacle
-    for cap in (np.inf, 0.03):
+    for cap in (np.inf, 0.03, 0.0, -0.05):
         np.testing.assert_array_equal(scene.clearance_batch(points, cap), np.minimum(exact, cap))
 
 

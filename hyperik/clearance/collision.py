@@ -52,8 +52,8 @@ from hyperik.clearance.gradients import FD_STEP_M, end_point_gradients, perturbe
 from hyperik.clearance.mesh_clearance import DISTANCE_SLACK_M, mesh_least_clearances, mesh_link_clearances
 from hyperik.clearance.primitives import (
     box_distances,
-    cylinder_box_bounds,
     cylinder_distances,
+    least_to_primitives,
     segment_box_distances,
     segment_cylinder_distances,
 )
@@ -65,7 +65,6 @@ if TYPE_CHECKING:  # fcl (cylinders) and trimesh (meshes) are imported by the sc
 
     from hyperik.clearance.meshes import MeshModel
 
-BATCH_CHUNK = 128  # arms per vectorised pass: larger arrays fall out of cache
 # How far above a term's bound its finite differences are measured exactly: a perturbed arm's end point moves
 # FD_STEP_M, and its links' clearances by as much at most, so a term below the bound stays below this above it
 TERM_PAD_M = 10 * FD_STEP_M
@@ -356,24 +355,25 @@ class CollisionScene:
             raise InvalidInputError("points: every coordinate must be finite")
         pairs = self.self_pairs(points.shape[1] - 1)
         out = least_clearances(points, self._caps, pairs, self.link_radius_m, float(cap_m))
-        if self._has_other:
-            for start in range(0, len(points), BATCH_CHUNK):
-                chunk = slice(start, start + BATCH_CHUNK)
-                out[chunk] = self._least_other(points[chunk], out[chunk])
-        return out
+        return self._least_other(points, out) if self._has_other else out
 
     def _least_other(self, points: np.ndarray, bound: np.ndarray) -> np.ndarray:
-        """(B,) the least of ``bound`` (B,) and each arm's clearance to the boxes, cylinders and meshes: each
-        kind measured only as far as it could go below the least so far (exact where it does)."""
-        pts = np.ascontiguousarray(points)
-        least = np.array(bound, dtype=float)
+        """(B,) the least of ``bound`` (B,) and each arm's clearance to the boxes, cylinders and meshes, exact
+        where it goes below (:func:`hyperik.clearance.primitives.least_to_primitives`); a link whose axis enters
+        a cylinder gets fcl's depth, measured only where the link's lower bound could still go below the arm's
+        least, the arm's deepest axis first."""
         r = self.link_radius_m
-        if len(self._box_half):
-            least = np.minimum(least, self._boxes(pts, least + r).min(axis=(1, 2)))
-        if len(self._cyl_radius):
-            least = np.minimum(least, self._cylinders(pts, least + r).min(axis=(1, 2)))
+        least, where, depth, box_bound = least_to_primitives(points, self.obstacles, r, np.array(bound, dtype=float))
+        if len(where):
+            low = (box_bound - r).tolist()
+            arms = least.tolist()
+            for i in np.lexsort((depth, where[:, 0])).tolist():
+                b, j, k = where[i].tolist()
+                if low[i] < arms[b]:
+                    arms[b] = min(arms[b], self._penetrating(points, b, j, k))
+            least = np.array(arms)
         for mesh in self.meshes:
-            least = np.minimum(least, mesh_least_clearances(pts, mesh.tree, r, least))
+            least = np.minimum(least, mesh_least_clearances(points, mesh.tree, r, least))
         return least
 
     # ----------------------------------------------------------------------------------------------------
@@ -450,40 +450,13 @@ class CollisionScene:
                      for m in self.meshes)
         return np.concatenate(parts, axis=-1)
 
-    def _cylinders(self, points: np.ndarray, enough_m: np.ndarray | None = None) -> np.ndarray:
+    def _cylinders(self, points: np.ndarray) -> np.ndarray:
         """(B, M, K) clearance of every link of the arms ``points`` (B, M+1, 3) to every cylinder: the compiled
-        distance of its axis less the radius apart, fcl's EPA depth of the capsule where the axis enters.
-        ``enough_m`` (B,): values at least this need not be exact (:func:`cylinder_distances`), nor values at
-        least the arm's least (then only each arm's least clearance is exact)."""
-        r = self.link_radius_m
-        enough = np.full(points.shape[0], np.inf) if enough_m is None else np.ascontiguousarray(enough_m, dtype=float)
-        sd = cylinder_distances(points, self._cyl_R, self._cyl_c, self._cyl_radius, self._cyl_half, enough)
-        out = sd - r
-        inside = np.argwhere(sd < 0.0)
-        if enough_m is None or not len(inside):
-            for b, j, k in inside:
-                out[b, j, k] = self._penetrating(points, b, j, k)
-            return out
-        # Only the arm's least matters: each penetrating link's depth is bounded by its depth in the cylinder's
-        # bounding box, so fcl measures a link, deepest axis first, only where that bound could still go below
-        # both what is enough and the least found so far (the arm's other links, exact, or fcl's values).
-        low = cylinder_box_bounds(points, self._cyl_R, self._cyl_c, self._cyl_radius, self._cyl_half, inside) - r
-        least = np.minimum(enough - r, np.where(sd >= 0.0, out, np.inf).min(axis=(1, 2)))
-        # A bound at least the arm's least stands for the value (the least stays exact); the least only falls, so
-        # a bound at least its first value stands at once, and only the others are visited in order.
-        stands = low >= least[inside[:, 0]]
-        out[tuple(inside[stands].T)] = low[stands]
-        order = np.lexsort((sd[tuple(inside.T)], inside[:, 0]))
-        least_b = least.tolist()
-        for i in order[~stands[order]].tolist():
-            b, j, k = inside[i].tolist()
-            bound = float(low[i])
-            if bound >= least_b[b]:
-                out[b, j, k] = bound
-                continue
-            value = self._penetrating(points, b, j, k)
-            out[b, j, k] = value
-            least_b[b] = min(least_b[b], value)
+        distance of its axis less the radius apart, fcl's EPA depth of the capsule where the axis enters."""
+        sd = cylinder_distances(points, self._cyl_R, self._cyl_c, self._cyl_radius, self._cyl_half)
+        out = sd - self.link_radius_m
+        for b, j, k in np.argwhere(sd < 0.0):
+            out[b, j, k] = self._penetrating(points, b, j, k)
         return out
 
     def _penetrating(self, points: np.ndarray, b: int, j: int, k: int) -> float:

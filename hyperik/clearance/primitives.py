@@ -152,42 +152,67 @@ def box_distances(points: np.ndarray, R: np.ndarray, c: np.ndarray, half: np.nda
 
 @njit
 def cylinder_distances(points: np.ndarray, R: np.ndarray, c: np.ndarray, radius_m: np.ndarray,
-                       half_m: np.ndarray, enough_m: np.ndarray) -> np.ndarray:
+                       half_m: np.ndarray) -> np.ndarray:
     """(B, M, K) least signed distance (m) of every link axis of the arms ``points`` (B, M+1, 3) to every
-    cylinder (posed by ``R`` (K, 3, 3), ``c`` (K, 3); radii and half lengths (K,)).  Where the distance of a
-    link axis to the cylinder's own axis less its radius (a lower bound: the cylinder lies in that capsule) is
-    at least ``enough_m[b]`` (B,), that bound stands for the distance: no value below ``enough_m`` is missed,
-    the golden section is spared (+inf: every distance exact)."""
+    cylinder (posed by ``R`` (K, 3, 3), ``c`` (K, 3); radii and half lengths (K,))."""
     n_arms, n_links, n_cyl = points.shape[0], points.shape[1] - 1, radius_m.shape[0]
     out = np.empty((n_arms, n_links, n_cyl))
     for b in range(n_arms):
         for k in range(n_cyl):
             for j in range(n_links):
                 p, q = local_point(_row2(points, b, j), R, c, k), local_point(_row2(points, b, j + 1), R, c, k)
-                if enough_m[b] < np.inf:
-                    low = _distance(p, q, (0.0, 0.0, -half_m[k]), (0.0, 0.0, half_m[k])) - radius_m[k]
-                    if low >= enough_m[b]:
-                        out[b, j, k] = low
-                        continue
                 out[b, j, k] = segment_cylinder(p, q, radius_m[k], half_m[k])
     return out
 
 
 @njit
-def cylinder_box_bounds(points: np.ndarray, R: np.ndarray, c: np.ndarray, radius_m: np.ndarray,
-                        half_m: np.ndarray, where: np.ndarray) -> np.ndarray:
-    """(P,) for each (arm b, link j, cylinder k) of ``where`` (P, 3): the signed distance of the link axis to
-    the cylinder's bounding box (radius, radius, half length), which is at most its distance to the cylinder
-    and, inside, at most minus its translational depth in it (the box holds the cylinder): a lower bound of a
-    penetrating link's clearance to the cylinder, plus the link radius."""
-    out = np.empty(where.shape[0])
-    half = np.empty(3)
-    for i in range(where.shape[0]):
-        b, j, k = where[i, 0], where[i, 1], where[i, 2]
-        half[0], half[1], half[2] = radius_m[k], radius_m[k], half_m[k]
-        p, q = local_point(_row2(points, b, j), R, c, k), local_point(_row2(points, b, j + 1), R, c, k)
-        out[i] = segment_box(p, q, half)
-    return out
+def least_to_primitives(points: np.ndarray, obs, radius_m: float,
+                        least_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Each arm's least clearance (m) to the boxes and cylinders of ``obs`` (a scene's
+    :class:`~hyperik.clearance.collision.Obstacles`) but where a link's axis enters a cylinder, and those links.
+
+    ``points`` (B, M+1, 3) the arms, ``radius_m`` their links' radius, ``least_m`` (B,) the least found so far
+    (their clearance to the capsules, or a cap).  Returns the least (B,) of ``least_m`` and the arm's boxes and
+    cylinders, exact wherever below (a link whose cheap lower bound is not below the least so far is not
+    measured: the bound of :func:`box_distances`, or the distance to the cylinder's axis less its radius), and the
+    penetrating links whose clearance could still go below it, as (arm, link, cylinder) (P, 3), their signed
+    distance (P,) (negative) and their signed distance to the cylinder's bounding box (radius, radius, half
+    length) (P,), which is at most the capsule's clearance plus ``radius_m`` (the box holds the cylinder)."""
+    n_arms, n_links = points.shape[0], points.shape[1] - 1
+    n_box, n_cyl = obs.box_half.shape[0], obs.cyl_radius.shape[0]
+    least = least_m.copy()
+    where = np.empty((n_arms * n_links * n_cyl, 3), dtype=np.int64)
+    depth = np.empty(n_arms * n_links * n_cyl)
+    box_bound = np.empty(n_arms * n_links * n_cyl)
+    bounding = np.empty(3)
+    count = 0
+    for b in range(n_arms):
+        best = least[b]
+        for k in range(n_box):
+            for j in range(n_links):
+                p = local_point(_row2(points, b, j), obs.box_R, obs.box_c, k)
+                q = local_point(_row2(points, b, j + 1), obs.box_R, obs.box_c, k)
+                if _box_lower_bound(p, q, obs.box_half[k]) - radius_m >= best:
+                    continue
+                best = min(best, segment_box(p, q, obs.box_half[k]) - radius_m)
+        for k in range(n_cyl):
+            r_k, h_k = obs.cyl_radius[k], obs.cyl_half[k]
+            for j in range(n_links):
+                p = local_point(_row2(points, b, j), obs.cyl_R, obs.cyl_c, k)
+                q = local_point(_row2(points, b, j + 1), obs.cyl_R, obs.cyl_c, k)
+                if _distance(p, q, (0.0, 0.0, -h_k), (0.0, 0.0, h_k)) - r_k - radius_m >= best:
+                    continue
+                sd = segment_cylinder(p, q, r_k, h_k)
+                if sd >= 0.0:
+                    best = min(best, sd - radius_m)
+                    continue
+                bounding[0], bounding[1], bounding[2] = r_k, r_k, h_k
+                where[count, 0], where[count, 1], where[count, 2] = b, j, k
+                depth[count] = sd
+                box_bound[count] = segment_box(p, q, bounding)
+                count += 1
+        least[b] = best
+    return least, where[:count], depth[:count], box_bound[:count]
 
 
 @njit
