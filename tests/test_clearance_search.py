@@ -388,3 +388,32 @@ def test_the_backbones_kept_are_those_built(chain20):
             assert kept[1] == built[1] and len(kept[0]) == len(built[0])
             for a, b in zip(kept[0], built[0]):
                 assert np.array_equal(a.p_base_curve, b.p_base_curve) and a.root == b.root
+
+
+@pytest.mark.parametrize("n", [1, 7, 8, 9, 16, 23, 40, 64, 127, 128, 129, 200, 333])
+def test_the_compiled_objective_is_numpys_to_the_bit(n):
+    """trials.objectives (the search's objective, compiled) gives numpy's values bit for bit: the clearance
+    terms by np.minimum and np.maximum, the joint step by np.linalg.norm, the joint limits' term by a row sum
+    (numpy's pairwise order, also past 128 joints), the penalty of infeasible trials."""
+    from hyperik.clearance.settings import SearchSettings
+    from hyperik.clearance.trials import LIMIT_WEIGHT_M_PER_RAD, PENALTY_M, objectives, weights
+
+    rng = np.random.default_rng(n)
+    settings = SearchSettings(margin_m=0.01, clearance_cap_m=0.03)
+    b, limit = 300, 1.4
+    q = rng.uniform(-1.45, 1.45, (b, n)) * rng.choice([1.0, 1e-9, 0.0], size=(b, 1), p=[0.8, 0.1, 0.1])
+    c = rng.uniform(-0.05, 0.08, b)
+    c[:5] = [np.inf, 0.0, 0.01, 0.03, np.nan]
+    infeasible = np.where(rng.uniform(size=b) < 0.2, rng.uniform(0.0, 3.0, b), 0.0)
+    infeasible[5] = -1.0  # (not a distance: no objective)
+    q_step = rng.uniform(-1.0, 1.0, n)
+    soft = limit - settings.joint_margin_rad
+    expected = -np.minimum(c, 0.03) + settings.deficit_weight * np.maximum(0.01 - c, 0.0)
+    expected = expected + settings.joint_step_weight_m_per_rad * np.linalg.norm(q - q_step, axis=1)
+    expected += LIMIT_WEIGHT_M_PER_RAD * np.maximum(np.abs(q) - soft, 0.0).sum(axis=1)
+    expected[infeasible > 0] = PENALTY_M + infeasible[infeasible > 0]
+    expected[5] = np.nan
+    got = objectives(c, q, infeasible, q_step, weights(settings, limit))
+    np.testing.assert_array_equal(got, expected)
+    plain = -np.minimum(c, 0.03) + settings.deficit_weight * np.maximum(0.01 - c, 0.0)  # no step, no limits
+    np.testing.assert_array_equal(objectives(c, q, np.zeros(b), np.zeros(0), weights(settings)), plain)

@@ -26,11 +26,13 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import replace
+from typing import NamedTuple
 
 import numpy as np
 
 from hyperik.clearance.collision import CollisionScene
 from hyperik.clearance.settings import SearchSettings
+from hyperik.jit import njit
 from hyperik.kinematics.arm_angles import arm_angle_of, arm_angles_of_points
 from hyperik.kinematics.attempt import base_points
 from hyperik.kinematics.chain import Chain, forward_kinematics
@@ -49,17 +51,132 @@ SHIFTS = np.linspace(-0.6, 0.6, 49)  # common rho shifts (in L) tried to fit a p
 TrialCost = Callable[[np.ndarray, np.ndarray], np.ndarray]  # (joints (B, n), clearance (B,)) -> extra objective
 
 
+class Weights(NamedTuple):
+    """The objective's settings as the compiled function takes them (:func:`objectives`): the clearance cap and
+    margin (m), the deficit weight, the joint step's weight (m/rad), the joint limits' weight (m/rad; 0: no limit
+    term) and the soft limit (rad) beyond which a joint pays it."""
+
+    cap_m: float
+    margin_m: float
+    deficit_weight: float
+    step_weight_m_per_rad: float
+    limit_weight_m_per_rad: float
+    soft_limit_rad: float
+
+
+def weights(settings: SearchSettings, limit_rad: float | None = None) -> Weights:
+    """The objective's :class:`Weights` of ``settings``; with the chain's joint limit ``limit_rad``, the joint
+    limits' term (``LIMIT_WEIGHT_M_PER_RAD`` beyond the limit less ``settings.joint_margin_rad``), else none."""
+    s = settings
+    limit_weight, soft = (0.0, np.inf) if limit_rad is None else (
+        LIMIT_WEIGHT_M_PER_RAD, float(limit_rad) - s.joint_margin_rad)
+    return Weights(float(s.clearance_cap_m), float(s.margin_m), float(s.deficit_weight),
+                   float(s.joint_step_weight_m_per_rad), limit_weight, soft)
+
+
+@njit
+def _block_sum(x: np.ndarray, start: int, n: int) -> float:
+    """``x[start:start + n]`` (n <= 128) summed as numpy sums a block: eight running sums, then the rest."""
+    if n < 8:
+        total = 0.0
+        for i in range(n):
+            total += x[start + i]
+        return total
+    r = np.empty(8)
+    for k in range(8):
+        r[k] = x[start + k]
+    i = 8
+    while i < n - n % 8:
+        for k in range(8):
+            r[k] += x[start + i + k]
+        i += 8
+    total = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    while i < n:
+        total += x[start + i]
+        i += 1
+    return total
+
+
+@njit
+def _sum(x: np.ndarray, start: int, n: int) -> float:
+    """``x[start:start + n]`` summed in numpy's order (its pairwise summation: blocks of at most 128, each half of
+    a longer run summed alone, the halves' lengths multiples of 8), so that a compiled objective is numpy's to
+    the bit.  The halving runs on a stack of its own: numba cannot load a cached recursive function."""
+    if n <= 128:
+        return _block_sum(x, start, n)
+    starts, lengths = np.empty(64, np.int64), np.empty(64, np.int64)
+    phase, left = np.zeros(64, np.int64), np.zeros(64)
+    top, starts[0], lengths[0] = 0, start, n
+    total, returning = 0.0, False
+    while top >= 0:
+        half = lengths[top] // 2
+        half -= half % 8
+        if not returning:  # a run to halve: its first half next
+            phase[top] = 1
+            child_start, child_n = starts[top], half
+        elif phase[top] == 1:  # its first half summed: the second next
+            left[top], phase[top] = total, 2
+            child_start, child_n = starts[top] + half, lengths[top] - half
+        else:  # both halves summed
+            total = left[top] + total
+            top -= 1
+            continue
+        if child_n <= 128:
+            total, returning = _block_sum(x, child_start, child_n), True
+        else:
+            top += 1
+            starts[top], lengths[top], returning = child_start, child_n, False
+    return total
+
+
+@njit
+def objectives(clearance_m: np.ndarray, q: np.ndarray, infeasible: np.ndarray, q_step: np.ndarray,
+               w: Weights) -> np.ndarray:
+    """The objective (B,) m of arms with clearance (B,) m, joints (B, n) rad and distance from feasible (B,)
+    (:func:`hyperik.kinematics.trial_arms.trial_arms`): ``-min(c, cap) + deficit_weight * max(margin - c, 0) +
+    w * |q - q_step|`` (no step term where ``q_step`` is empty), plus the joint limits' term, for a feasible arm;
+    ``PENALTY_M`` plus the distance for an infeasible one.  numpy's arithmetic, operation for operation (its
+    minimum, maximum and norm)."""
+    n_arms, n = q.shape
+    out = np.empty(n_arms)
+    row = np.empty(n)
+    for b in range(n_arms):
+        if infeasible[b] > 0.0:
+            out[b] = PENALTY_M + infeasible[b]
+            continue
+        if infeasible[b] != 0.0:
+            out[b] = np.nan
+            continue
+        c = clearance_m[b]
+        short = w.margin_m - c
+        value = -(c if c <= w.cap_m or np.isnan(c) else w.cap_m) + w.deficit_weight * (
+            short if short >= 0.0 or np.isnan(short) else 0.0)
+        if q_step.shape[0]:
+            for i in range(n):
+                d = q[b, i] - q_step[i]
+                row[i] = d * d
+            value = value + w.step_weight_m_per_rad * np.sqrt(0.0 + _sum(row, 0, n))
+        if w.limit_weight_m_per_rad > 0.0:
+            for i in range(n):
+                over = abs(q[b, i]) - w.soft_limit_rad
+                row[i] = over if over >= 0.0 or np.isnan(over) else 0.0
+            value = value + w.limit_weight_m_per_rad * (0.0 + _sum(row, 0, n))
+        out[b] = value
+    return out
+
+
+_NO_STEP = np.zeros(0)
+
+
 def node_objective(
     clearance_m: np.ndarray, q: np.ndarray, q_step: np.ndarray | None, settings: SearchSettings
 ) -> np.ndarray:
     """The objective (B,) in m of feasible arms: clearance (B,) m, joints (B, n) rad, step reference (n,) or
-    None: ``-min(c, cap) + deficit_weight * max(margin - c, 0) + w * |q - q_step|``."""
-    s = settings
-    c = np.asarray(clearance_m, dtype=float)
-    value = -np.minimum(c, s.clearance_cap_m) + s.deficit_weight * np.maximum(s.margin_m - c, 0.0)
-    if q_step is not None:
-        value = value + s.joint_step_weight_m_per_rad * np.linalg.norm(np.atleast_2d(q) - q_step, axis=1)
-    return value
+    None: ``-min(c, cap) + deficit_weight * max(margin - c, 0) + w * |q - q_step|`` (:func:`objectives`)."""
+    c = np.ascontiguousarray(clearance_m, dtype=float).reshape(-1)
+    q = np.ascontiguousarray(np.atleast_2d(q), dtype=float)
+    step = _NO_STEP if q_step is None else np.ascontiguousarray(q_step, dtype=float)
+    return objectives(c, q, np.zeros(c.shape[0]), step, weights(settings))
 
 
 def arm_objective(
@@ -101,6 +218,8 @@ class BackboneTrials:
         self.chain, self.target, self.backbone, self.knobs = chain, target, backbone, knobs
         self.scene, self.settings, self.q_step, self.cost = scene, settings, q_step, cost
         self.ref = reference_of(chain, q_branch)
+        self._step = _NO_STEP if q_step is None else np.ascontiguousarray(q_step, dtype=float)
+        self._weights = weights(settings, chain.joint_limit_rad)
         self.layout = chain.layout
         g = self.layout.n_groups
         self.n_psi = g if "psi" in settings.variables else 0
@@ -225,23 +344,16 @@ class BackboneTrials:
         x = np.atleast_2d(np.asarray(x, dtype=float))
         self.evaluations += x.shape[0]
         pts, q, infeasible = self._trials(x)
-        objective = np.full(x.shape[0], np.nan)
         clearance = np.full(x.shape[0], np.nan)
         good = np.flatnonzero(infeasible == 0)
         if good.size:
             every = good.size == x.shape[0]  # (mostly: then no copies of the feasible ones)
-            pts_good, q_good = (pts, q) if every else (pts[good], q[good])
             # clearance beyond the cap counts as the cap in the objective: it is not measured beyond it
-            c = self.scene.clearance_batch(pts_good, self.settings.clearance_cap_m)
-            value = node_objective(c, q_good, self.q_step, self.settings)
-            near = np.abs(q_good) - (self.chain.joint_limit_rad - self.settings.joint_margin_rad)
-            value += LIMIT_WEIGHT_M_PER_RAD * np.maximum(near, 0.0).sum(axis=1)
-            if self.cost is not None:
-                value += self.cost(q_good, c)
+            c = self.scene.clearance_batch(pts if every else pts[good], self.settings.clearance_cap_m)
             clearance[good] = c
-            objective[good] = value
-        bad = infeasible > 0
-        objective[bad] = PENALTY_M + infeasible[bad]
+        objective = objectives(clearance, q, infeasible, self._step, self._weights)
+        if self.cost is not None and good.size:
+            objective[good] += self.cost(q if every else q[good], c)
         k = int(np.argmin(objective))
         if objective[k] < self.best[0]:
             self.best = (float(objective[k]), x[k].copy(), float(clearance[k]))
