@@ -1,13 +1,7 @@
 """The report's process started ahead of the plan: a forked child that imports what the report draws with
-(matplotlib, Pillow, the 3-D view: 0.35 s) on the other core while the mission is read and planned, then
-builds the report of the plan folder it is given (:func:`hyperik.report.build.build_report`, which forks its
-own children for the animation and the snapshots).
-
-:func:`start` forks it where :func:`hyperik.forked.can_fork` (else None: the report is built in the plan's
-process, as always).  :meth:`ReportAhead.build` hands it the folder and waits; it returns False where the child
-failed or is gone, and the caller then builds the report itself (the same files: the child writes nothing
-else, and each file atomically).  :meth:`ReportAhead.stop` ends a child whose report is not wanted (the plan
-failed, or was interrupted).  The child leaves with ``os._exit``: nothing of the parent's runs twice.
+(0.35 s) on the other core while the mission is planned, then builds the report of the folder it is given.
+Where it fails or is gone, :meth:`ReportAhead.build` says so and the caller builds the report itself.  The
+child leaves with ``os._exit``: nothing of the parent's runs twice.
 """
 
 from __future__ import annotations
@@ -22,14 +16,14 @@ OK, FAILED = b"\x00", b"\x01"
 
 
 class ReportAhead:
-    """The forked child ``pid``: it reads a folder and an animation flag from ``to_child`` and answers on
+    """The forked child ``pid``: it reads an animation flag and a folder from ``to_child``, answers on
     ``from_child``."""
 
     def __init__(self, pid: int, to_child: int, from_child: int) -> None:
         self.pid, self.to_child, self.from_child = pid, to_child, from_child
 
     def build(self, plan_dir: Path, animation: bool) -> bool:
-        """The report of ``plan_dir`` built by the child; whether it was."""
+        """Whether the child built the report of ``plan_dir``."""
         if self.pid is None:
             return False
         try:
@@ -80,8 +74,8 @@ def start() -> ReportAhead | None:
 
 
 def _serve(requests: int, answers: int) -> None:
-    """In the child: import the report's modules, then build the report of the folder asked for (none where the
-    pipe closes first) and answer OK or FAILED."""
+    """In the child: import the report's modules, build the report of the folder asked for (none where the
+    pipe closes first), answer OK or FAILED."""
     answer = FAILED
     try:
         from hyperik.heap import frozen_heap
@@ -103,8 +97,8 @@ def _serve(requests: int, answers: int) -> None:
 
 
 def _load_kernels() -> None:
-    """numba and the forward kinematics the report draws the arm with, loaded from the cache (where it holds them:
-    on a first run the plan's process compiles them, and the report loads them when it draws)."""
+    """Load numba and the forward kinematics from the cache, where it holds them (else the plan's process
+    compiles them)."""
     from hyperik import jit
 
     if jit.kernels_cached():

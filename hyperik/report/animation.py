@@ -1,11 +1,8 @@
 """The arm moving over the whole trajectory: ``animation.mp4`` where ffmpeg is found, else ``animation.gif``.
 
-At most ``MAX_FRAMES`` samples of trajectory.csv, evenly spaced in time, each drawn as one frame on the plan's
-still view (:mod:`hyperik.report.stage`: the scene, the tool path, the labelled node targets): the arm (the
-polyline U1..UM, T from forward kinematics, about as thick as its envelope) coloured by its clearance, the path
-so far and a line of the time and the clearance.  The still view is drawn once; a frame costs a few
-milliseconds.  The GIF has one palette for all frames, taken from a few of them, so colours do not flicker, and
-each frame stores only the box that changed.
+At most ``MAX_FRAMES`` samples, evenly spaced in time, each a frame on the plan's still view
+(:mod:`hyperik.report.stage`): the arm coloured by its clearance, the path so far, the time and the clearance.
+The GIF has one palette for all frames, so colours do not flicker.
 """
 
 from __future__ import annotations
@@ -26,7 +23,6 @@ from PIL import Image
 
 from hyperik.atomic import atomic_write_bytes
 from hyperik.errors import InvalidInputError
-from hyperik.kinematics.chain import forward_kinematics
 from hyperik.report import floating
 from hyperik.report.plan_files import MISSION_PHASE, PlanFiles
 from hyperik.report.stage import BASE_COLOUR, Stage, plan_stage
@@ -39,19 +35,6 @@ from hyperik.report.view3d import (
     on_screen,
 )
 
-__all__ = [
-    "ARM_COLOUR",
-    "CLASH_COLOUR",
-    "NEAR_COLOUR",
-    "clearance_colour",
-    "encode_animation",
-    "frame_duration_s",
-    "frame_rows",
-    "render_frames",
-    "save_animation",
-    "write_animation",
-]
-
 ANIMATION_GIF = "animation.gif"
 ANIMATION_MP4 = "animation.mp4"
 ANIMATION_FILES = (ANIMATION_MP4, ANIMATION_GIF)
@@ -60,8 +43,8 @@ PLAYBACK_S = (4.0, 15.0)  # the animation plays in real time when the motion las
 
 
 def frame_rows(t_s: np.ndarray, max_frames: int = MAX_FRAMES) -> np.ndarray:
-    """Indices (F,) of the samples to draw, F <= ``max_frames``: the first, the last and the ones nearest to
-    evenly spaced times between them, in order and without repeats.  ``t_s`` (S,) s, not decreasing."""
+    """Indices (F,) of the samples nearest to ``max_frames`` evenly spaced times (the first and the last
+    among them), in order, without repeats; ``t_s`` (S,) s, not decreasing."""
     t = np.asarray(t_s, dtype=float).reshape(-1)
     if t.size == 0:
         raise InvalidInputError("t_s: no trajectory samples to animate")
@@ -76,29 +59,22 @@ def frame_rows(t_s: np.ndarray, max_frames: int = MAX_FRAMES) -> np.ndarray:
 
 
 def frame_duration_s(duration_s: float, frames: int) -> float:
-    """Display time of one frame (s), a multiple of 10 ms (GIF's unit), for ``frames`` frames of a motion of
-    ``duration_s``: real time when the motion lasts between 4 and 15 s, stretched or compressed to that range
-    otherwise."""
+    """Display time of a frame (s), a multiple of GIF's 10 ms: real time for a motion of 4 to 15 s,
+    stretched or compressed to that range otherwise."""
     playback = float(np.clip(duration_s, *PLAYBACK_S)) if math.isfinite(duration_s) else PLAYBACK_S[0]
     return max(0.02, round(playback / max(frames, 1), 2))
 
 
 def render_frames(plan: PlanFiles, rows: np.ndarray, stage: Stage | None = None) -> Iterator[Image.Image]:
-    """Yield one RGB image per trajectory row in ``rows`` of the plan, drawn on ``stage`` (by default the
-    plan's, :func:`hyperik.report.stage.plan_stage`).
-
-    The view does not move, so every point the frames show is put on the screen once, before the first frame,
-    and the moving parts are drawn as flat lines in screen pixels (no 3-D projection per frame).  The base is
-    drawn where it is (:func:`hyperik.report.floating.base_marks`: where it floats, everything is in the
-    inertial frame and the base's origin and axes move with it)."""
-    traj, chain = plan.trajectory, plan.chain
+    """One RGB image per trajectory row in ``rows``, drawn on ``stage`` (by default the plan's).  The view
+    does not move, so every point is projected once and the moving parts are drawn as flat lines in pixels."""
+    traj = plan.trajectory
     stage = stage if stage is not None else plan_stage(plan, rows)
-    m = chain.n_ujoints + 1
-    arms = floating.arms_in_view(plan, rows, forward_kinematics(chain, traj.q_rad[rows]).p_base_points)
-    arms_px = on_screen(stage.ax, arms.reshape(-1, 3)).reshape(len(rows), m, 2)
+    arms = floating.arms_at(plan, rows, traj.q_rad[rows])
+    arms_px = on_screen(stage.ax, arms.reshape(-1, 3)).reshape(*arms.shape[:2], 2)
     path_px = on_screen(stage.ax, floating.tool_path(plan))
     base = floating.base_marks(plan, rows, 0.25 * stage.half)  # (F, P, 3): its origin, then any axes' tips
-    base_px = on_screen(stage.ax, base.reshape(-1, 3)).reshape(base.shape[0], base.shape[1], 2)
+    base_px = on_screen(stage.ax, base.reshape(-1, 3)).reshape(*base.shape[:2], 2)
     margin = plan.number("clearance_margin_m")
     fig, width = stage.fig, stage.arm_width_pt
     flat = {"transform": IdentityTransform(), "animated": True}
@@ -131,9 +107,8 @@ def render_frames(plan: PlanFiles, rows: np.ndarray, stage: Stage | None = None)
 
 
 def gif_bytes(frames: list[Image.Image], frame_s: float, key_colours: tuple[str, ...] = ()) -> bytes:
-    """An endlessly looping GIF of ``frames`` (RGB images of one size), ``frame_s`` seconds per frame, with one
-    palette of 255 colours taken from six frames spread over the motion and from ``key_colours`` (colour names
-    or hex codes that must be shown exactly, such as the arm's clearance colours)."""
+    """A looping GIF of ``frames`` (RGB, of one size), ``frame_s`` s each, with one palette of 255 colours
+    from six frames and the ``key_colours`` that must be shown exactly."""
     from matplotlib.colors import to_rgb
 
     if not frames:
@@ -154,8 +129,7 @@ def gif_bytes(frames: list[Image.Image], frame_s: float, key_colours: tuple[str,
 
 
 def mp4_bytes(frames: list[Image.Image], frame_s: float, ffmpeg: str) -> bytes:
-    """An H.264 MP4 (yuv420p, even size, fast start) of ``frames`` at ``1 / frame_s`` frames per second,
-    encoded by the ``ffmpeg`` executable; raise :class:`OSError` when it fails."""
+    """An H.264 MP4 of ``frames`` at ``1 / frame_s`` frames a second by ``ffmpeg``; OSError where it fails."""
     if not frames:
         raise InvalidInputError("frames: nothing to encode")
     w, h = frames[0].size
@@ -173,19 +147,14 @@ def mp4_bytes(frames: list[Image.Image], frame_s: float, ffmpeg: str) -> bytes:
             return fh.read()
 
 
-def write_animation(plan: PlanFiles, fmt: str | None = None, max_frames: int = MAX_FRAMES,
-                    stage: Stage | None = None) -> Path:
-    """Write the animation of ``plan`` into its folder (atomically) and return its path.
-
-    ``fmt`` ``"mp4"`` or ``"gif"``; None takes MP4 where ``ffmpeg`` is on the PATH (and falls back to GIF when
-    it fails), GIF otherwise.  An older animation of the other format is removed.  ``stage``: the still view
-    to draw on (by default the plan's own, :func:`hyperik.report.stage.plan_stage`).
-    """
+def write_animation(plan: PlanFiles, fmt: str | None = None) -> Path:
+    """Write the animation of ``plan`` into its folder and return its path.  ``fmt`` ``"mp4"``, ``"gif"`` or
+    None: MP4 where ``ffmpeg`` is on the PATH (GIF where it fails), else GIF."""
     _check_format(fmt)
     traj = plan.trajectory
     if traj.samples == 0:
         raise InvalidInputError("trajectory.csv: no samples to animate")
-    frames = list(render_frames(plan, frame_rows(traj.t_s, max_frames), stage))
+    frames = list(render_frames(plan, frame_rows(traj.t_s)))
     return save_animation(plan, *encode_animation(plan, frames, fmt))
 
 
@@ -195,8 +164,7 @@ def _check_format(fmt: str | None) -> None:
 
 
 def encode_animation(plan: PlanFiles, frames: list[Image.Image], fmt: str | None = None) -> tuple[str, bytes]:
-    """``frames`` (:func:`render_frames` of the plan) encoded as :func:`write_animation` says: the file name
-    (``animation.mp4`` or ``animation.gif``) and its bytes."""
+    """``frames`` encoded as :func:`write_animation` says: the file name and its bytes."""
     _check_format(fmt)
     traj = plan.trajectory
     frame_s = frame_duration_s(float(traj.t_s[-1] - traj.t_s[0]), len(frames))
@@ -213,8 +181,8 @@ def encode_animation(plan: PlanFiles, frames: list[Image.Image], fmt: str | None
 
 
 def save_animation(plan: PlanFiles, name: str, data: bytes) -> Path:
-    """Write the animation file ``name`` (:data:`ANIMATION_FILES`) with ``data`` into the plan's folder,
-    atomically, remove an older one of the other format and return its path."""
+    """Write the animation file ``name`` into the plan's folder, remove one of the other format, return its
+    path."""
     path = plan.plan_dir / name
     atomic_write_bytes(path, data)
     for other in ANIMATION_FILES:

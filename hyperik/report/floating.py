@@ -1,6 +1,5 @@
-"""The report of a plan on a free-floating base: the base's pose read from trajectory.csv moves the arm into the
-inertial frame (where the environment is) in the animation, the 3-D view and the snapshots, draws the base's
-axes, and is plotted against time (``base_motion.png``)."""
+"""The report of a plan on a free-floating base: the base's pose moves the arm into the inertial frame (where
+the environment is) in the 3-D pictures, draws the base's axes, and is plotted (``base_motion.png``)."""
 
 from __future__ import annotations
 
@@ -10,6 +9,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from hyperik.dynamics.poses import pose_matrices, rotation_vectors_rad, to_inertial
+from hyperik.kinematics.chain import forward_kinematics
 from hyperik.report.plan_files import PlanFiles
 from hyperik.report.plots import NodeMarks, _check_series, _figure, _key, _mark_nodes, title_axes
 
@@ -27,23 +27,33 @@ def node_rows(plan: PlanFiles) -> np.ndarray:
     return np.clip(np.searchsorted(t, plan.nodes.t_s, side="right") - 1, 0, max(t.size - 1, 0))
 
 
-def arms_in_view(plan: PlanFiles, rows: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Arm points (F, M+1, 3) of trajectory ``rows`` in the frame the report draws: inertial where the base
-    floats, else as given (the base frame)."""
+def arms_at(plan: PlanFiles, rows: np.ndarray, q_rad: np.ndarray) -> np.ndarray:
+    """(F, M+1, 3) the arm's points U1..UM, T of joints ``q_rad`` (F, n) at trajectory ``rows`` (F,), in the
+    inertial frame where the base floats."""
+    points = forward_kinematics(plan.chain, q_rad).p_base_points
     if not floats(plan) or len(rows) == 0:
         return points
     return to_inertial(plan.trajectory.base_poses[rows], points)
 
 
+def node_arms(plan: PlanFiles) -> np.ndarray:
+    """(K, M+1, 3) the arm's points U1..UM, T at each node as drawn (NaN rows: no solution)."""
+    nodes = plan.nodes
+    solved = np.all(np.isfinite(nodes.q_rad), axis=1)
+    arms = np.full((nodes.count, plan.chain.n_ujoints + 1, 3), np.nan)
+    if np.any(solved):
+        arms[solved] = arms_at(plan, node_rows(plan)[solved], nodes.q_rad[solved])
+    return arms
+
+
 def tool_path(plan: PlanFiles) -> np.ndarray:
-    """(S, 3) the tool's path as the report draws it (inertial where the base floats)."""
+    """(S, 3) the tool's path (inertial where the base floats)."""
     traj = plan.trajectory
     return traj.p_inertial_tip if floats(plan) else traj.p_base_tip
 
 
 def node_targets(plan: PlanFiles) -> tuple[np.ndarray, np.ndarray]:
-    """The nodes' targets (K, 3) and directions (K, 3) as drawn: where the base floats, taken into the inertial
-    frame from the base's pose at each node."""
+    """The nodes' targets (K, 3) and directions (K, 3), inertial where the base floats."""
     nodes = plan.nodes
     if not floats(plan) or plan.trajectory.samples == 0:
         return nodes.p_target, nodes.k_target
@@ -53,9 +63,8 @@ def node_targets(plan: PlanFiles) -> tuple[np.ndarray, np.ndarray]:
 
 
 def base_marks(plan: PlanFiles, rows: np.ndarray, length_m: float) -> np.ndarray:
-    """(F, P, 3) where the pictures draw the base at trajectory ``rows``: its origin and, where it floats, the
-    tips of its x, y, z axes of ``length_m`` in the inertial frame (P = 4); a fixed base's origin alone
-    (P = 1, at 0)."""
+    """(F, P, 3) the base at trajectory ``rows``: its origin and, where it floats, the tips of its x, y, z
+    axes of ``length_m`` (P = 4); a fixed base's origin alone (P = 1)."""
     rows = np.asarray(rows, dtype=int).reshape(-1)
     if not floats(plan):
         return np.zeros((rows.size, 1, 3))
@@ -64,15 +73,8 @@ def base_marks(plan: PlanFiles, rows: np.ndarray, length_m: float) -> np.ndarray
     return np.concatenate([origin[:, None], origin[:, None] + length_m * np.swapaxes(T[:, :3, :3], 1, 2)], axis=1)
 
 
-def base_axes(plan: PlanFiles, rows: np.ndarray, length_m: float) -> np.ndarray | None:
-    """(F, 4, 3) the floating base's origin and axes at trajectory ``rows`` (:func:`base_marks`), for the
-    interactive view; None where the base is fixed."""
-    return base_marks(plan, rows, length_m) if floats(plan) else None
-
-
 def base_figures(plan: PlanFiles, marks: NodeMarks | None) -> dict[str, Callable[[], Figure]]:
-    """The time plots the base adds to the report, by file name, each drawn when called: ``base_motion.png``
-    where the base floats, none where it is fixed."""
+    """The time plots a floating base adds to the report, by file name, each drawn when called."""
     if not floats(plan):
         return {}
     traj = plan.trajectory
@@ -81,8 +83,8 @@ def base_figures(plan: PlanFiles, marks: NodeMarks | None) -> dict[str, Callable
 
 
 def plot_base_motion(t_s, poses, marks: NodeMarks | None = None, title: str = "The free-floating base") -> Figure:
-    """The base's attitude (its rotation vector's components and its angle, deg) and its position (mm) in the
-    inertial frame against time; ``poses`` (S, 7) position m, quaternion w x y z."""
+    """The base's attitude (rotation vector and angle, deg) and position (mm) against time; ``poses`` (S, 7)
+    position m, quaternion w x y z."""
     t, p = _check_series(t_s, "poses", poses, 7)
     rotation = np.degrees(rotation_vectors_rad(np.ascontiguousarray(p[:, 3:])))
     angle = np.linalg.norm(rotation, axis=1)

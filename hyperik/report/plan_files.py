@@ -1,8 +1,5 @@
-"""Read a plan folder (``trajectory.csv``, ``nodes.csv``, ``summary.json``, ``mission.yaml``, ``scene.stl``).
-
-Everything the report shows comes from these files alone, so a report can be rebuilt later.  Every problem is
-raised as :class:`~hyperik.errors.InvalidInputError` naming the file and what is wrong with it.
-"""
+"""Read a plan folder (``trajectory.csv``, ``nodes.csv``, ``summary.json``, ``mission.yaml``, ``scene.stl``),
+each problem raised as :class:`~hyperik.errors.InvalidInputError` naming the file and what is wrong."""
 
 from __future__ import annotations
 
@@ -36,16 +33,11 @@ INERTIAL_TARGET_COLUMNS = tuple(f"target_inertial_{a}" for a in _AXES)  # ... an
 
 @dataclass(frozen=True)
 class TrajectoryTable:
-    """The sampled motion, S samples of an n-DOF arm.
-
-    ``t_s`` (S,) s; ``q_rad`` (S, n) rad; ``dq_rad_s`` (S, n) rad/s; ``ddq_rad_s2`` (S, n) rad/s^2;
-    ``p_base_tip`` (S, 3) m and ``k_base_tip`` (S, 3) unit, the end point and direction in the base frame;
-    ``clearance_m`` (S,) m, ``inf`` where there is no environment; ``phase`` (S,) the part of the motion each
-    sample belongs to (``approach``, ``mission``, ``retreat``; all ``mission`` in a folder written before the
-    column existed).  Where the base floats, ``base_poses``
-    (S, 7) the base frame in the inertial frame (position m, quaternion w x y z) and ``p_inertial_tip`` (S, 3)
-    the end point in the inertial frame; None otherwise.
-    """
+    """The sampled motion, S samples of an n-DOF arm: ``t_s`` (S,) s; ``q_rad``, ``dq_rad_s``, ``ddq_rad_s2``
+    (S, n) rad, rad/s, rad/s^2; ``p_base_tip`` (S, 3) m and ``k_base_tip`` (S, 3) unit in the base frame;
+    ``clearance_m`` (S,) m, ``inf`` without an environment; ``phase`` (S,) of ``PHASES`` (all ``mission`` in
+    older folders).  Where the base floats, ``base_poses`` (S, 7) the base in the inertial frame (position m,
+    quaternion w x y z) and ``p_inertial_tip`` (S, 3) m; None otherwise."""
 
     t_s: np.ndarray
     q_rad: np.ndarray
@@ -58,29 +50,17 @@ class TrajectoryTable:
     base_poses: np.ndarray | None = None
     p_inertial_tip: np.ndarray | None = None
 
-    def __post_init__(self) -> None:
-        s = self.t_s.shape[0]
-        if not self.phase:
-            object.__setattr__(self, "phase", (MISSION_PHASE,) * s)
-        if len(self.phase) != s:
-            raise InvalidInputError(f"phase: expected {s} entries, got {len(self.phase)}")
-        n = self.q_rad.shape[1]
-        for name, shape in (("q_rad", (s, n)), ("dq_rad_s", (s, n)), ("ddq_rad_s2", (s, n)),
-                            ("p_base_tip", (s, 3)), ("k_base_tip", (s, 3)), ("clearance_m", (s,))):
-            if getattr(self, name).shape != shape:
-                raise InvalidInputError(f"{name}: expected shape {shape}, got {getattr(self, name).shape}")
-
     @property
     def samples(self) -> int:
         return int(self.t_s.shape[0])
 
     @property
     def phase_index(self) -> np.ndarray:
-        """(S,) int: each sample's phase as its index in ``PHASES`` (0 approach, 1 mission, 2 retreat)."""
+        """(S,) int: each sample's phase as its index in ``PHASES``."""
         return np.array([PHASES.index(name) for name in self.phase], dtype=int).reshape(-1)
 
     def transfer_spans(self) -> tuple[tuple[str, float, float], ...]:
-        """The approach and the retreat as (phase, first time s, last time s), in order; () without them."""
+        """The approach and the retreat as (phase, first time s, last time s); () without them."""
         index = self.phase_index
         spans = []
         for k, name in enumerate(PHASES):
@@ -92,18 +72,13 @@ class TrajectoryTable:
 
 @dataclass(frozen=True)
 class NodeTable:
-    """K nodes of the plan (the mission's and any the planner inserted) with G groups.
-
-    ``label`` (K,) the node names as written; ``t_s`` (K,) s; ``p_target`` (K, 3) m and ``k_target`` (K, 3) the
-    targets the IK solved, in the base frame (``target_*`` of a fixed base, ``target_base_*`` of a floating one);
-    ``p_inertial_target``, ``k_inertial_target`` (K, 3) the mission's inertial targets where nodes.csv has them
-    (``target_inertial_*``, a floating base with inertial targets), else None;
-    ``q_rad`` (K, n) rad (NaN rows where a node has no solution); ``position_error_m``, ``direction_error_rad``,
-    ``clearance_m``, ``default_clearance_m`` (K,); ``psi_rad`` (K, G) rad and ``rho`` (K, G) in L, NaN where not
-    defined; ``inserted`` (K,) bool; ``reason`` (K,) why a node has no solution ("" where it has one or where
-    the file does not say); ``note`` (K,) why a node's arm is less clear than its default one ("" where it is
-    not, or the file does not say).
-    """
+    """K nodes of the plan (the mission's and those inserted) with G groups: ``label`` (K,); ``t_s`` (K,) s;
+    ``p_target``, ``k_target`` (K, 3) the targets solved, base frame; ``p_inertial_target``,
+    ``k_inertial_target`` (K, 3) the mission's inertial targets where nodes.csv has them, else None; ``q_rad``
+    (K, n) rad (NaN rows: no solution); ``position_error_m``, ``direction_error_rad``, ``clearance_m``,
+    ``default_clearance_m`` (K,); ``psi_rad`` (K, G) rad and ``rho`` (K, G) in L, NaN where not defined;
+    ``inserted`` (K,) bool; ``reason`` (K,) why a node has no solution and ``note`` (K,) why its arm is less
+    clear than the default one ("" where not, or not said)."""
 
     label: tuple[str, ...]
     t_s: np.ndarray
@@ -117,28 +92,10 @@ class NodeTable:
     psi_rad: np.ndarray
     rho: np.ndarray
     inserted: np.ndarray
-    reason: tuple[str, ...] = ()
-    note: tuple[str, ...] = ()
+    reason: tuple[str, ...]
+    note: tuple[str, ...]
     p_inertial_target: np.ndarray | None = None
     k_inertial_target: np.ndarray | None = None
-
-    def __post_init__(self) -> None:
-        k = len(self.label)
-        for name in ("reason", "note"):
-            if not getattr(self, name):
-                object.__setattr__(self, name, ("",) * k)
-            if len(getattr(self, name)) != k:
-                raise InvalidInputError(f"{name}: expected {k} entries, got {len(getattr(self, name))}")
-        for name in ("t_s", "position_error_m", "direction_error_rad", "clearance_m", "default_clearance_m",
-                     "inserted"):
-            if getattr(self, name).shape != (k,):
-                raise InvalidInputError(f"{name}: expected shape ({k},), got {getattr(self, name).shape}")
-        for name in ("p_target", "k_target", "q_rad", "psi_rad", "rho", "p_inertial_target", "k_inertial_target"):
-            arr = getattr(self, name)
-            if arr is None:
-                continue
-            if arr.ndim != 2 or arr.shape[0] != k:
-                raise InvalidInputError(f"{name}: expected {k} rows, got shape {arr.shape}")
 
     @property
     def count(self) -> int:
@@ -147,8 +104,7 @@ class NodeTable:
 
 @dataclass(frozen=True)
 class PlanFiles:
-    """The contents of one plan folder.  ``summary`` is the parsed ``summary.json``; ``scene`` the environment
-    mesh (a :class:`SceneMesh`, metres, base frame) or None where the plan has none."""
+    """The contents of one plan folder; ``scene`` None where the plan has no environment."""
 
     plan_dir: Path
     summary: dict
@@ -168,7 +124,7 @@ class PlanFiles:
 
     @property
     def joint_limit_rad(self) -> float | None:
-        """The joint limit from ``mission.yaml`` (``manipulator.joint_limit_deg``), None when it is not there."""
+        """``manipulator.joint_limit_deg`` of ``mission.yaml`` (rad), None when it is not there."""
         try:
             doc = yaml.safe_load(self.mission_yaml)
             value = float(doc["manipulator"]["joint_limit_deg"])
@@ -177,7 +133,7 @@ class PlanFiles:
         return math.radians(value) if math.isfinite(value) and value > 0 else None
 
     def number(self, key: str) -> float | None:
-        """A numeric summary value as float, None where it is missing or null."""
+        """A numeric summary value, None where it is missing or null."""
         value = self.summary.get(key)
         if value is None or isinstance(value, bool):
             return None
@@ -188,7 +144,6 @@ class PlanFiles:
 
 
 def read_plan(plan_dir: Path | str) -> PlanFiles:
-    """Read and check every file of the plan folder ``plan_dir``."""
     plan_dir = Path(plan_dir)
     if not plan_dir.is_dir():
         raise InvalidInputError(f"plan folder: {plan_dir} is not a directory")
@@ -207,7 +162,7 @@ def read_plan(plan_dir: Path | str) -> PlanFiles:
 
 
 def read_summary(path: Path) -> dict:
-    """``summary.json`` as a dict; ``dof`` and ``link_length_m`` must describe a valid chain."""
+    """``summary.json``, its ``dof`` and ``link_length_m`` checked as a chain."""
     text = _read_text(path)
     try:
         summary = json.loads(text)
@@ -230,21 +185,17 @@ def read_summary(path: Path) -> dict:
 
 
 def read_trajectory(path: Path, dof: int) -> TrajectoryTable:
-    """``trajectory.csv`` of an arm with ``dof`` joints."""
     table = _CsvTable.read(path)
     table.check_indexed("q", dof)
-    q = table.columns([f"q{i}" for i in range(1, dof + 1)], finite=True)
-    dq = table.columns([f"dq{i}" for i in range(1, dof + 1)], finite=True)
-    ddq = table.columns([f"ddq{i}" for i in range(1, dof + 1)], finite=True)
     t = table.column("t", finite=True)
     if t.size > 1 and np.any(np.diff(t) < 0):
         row = int(np.argmax(np.diff(t) < 0)) + 3
         raise InvalidInputError(f"{path.name}: line {row}: time t goes backwards")
     return TrajectoryTable(
         t_s=t,
-        q_rad=q,
-        dq_rad_s=dq,
-        ddq_rad_s2=ddq,
+        q_rad=table.columns(_indexed("q", dof), finite=True),
+        dq_rad_s=table.columns(_indexed("dq", dof), finite=True),
+        ddq_rad_s2=table.columns(_indexed("ddq", dof), finite=True),
         p_base_tip=table.columns(["ee_x", "ee_y", "ee_z"], finite=True),
         k_base_tip=table.columns(["ee_kx", "ee_ky", "ee_kz"], finite=True),
         clearance_m=table.column("clearance_m"),
@@ -253,11 +204,20 @@ def read_trajectory(path: Path, dof: int) -> TrajectoryTable:
     )
 
 
+def _indexed(prefix: str, count: int) -> list[str]:
+    return [f"{prefix}{i}" for i in range(1, count + 1)]
+
+
+def _texts(table: _CsvTable, name: str, default: str | None = None) -> tuple[str, ...]:
+    """Column ``name`` as stripped strings; ``default`` in every row where the file has no such column."""
+    if default is not None and name not in table.header:
+        return (default,) * len(table.rows)
+    return tuple(c.strip() for c in table.raw(name))
+
+
 def _phases(table: _CsvTable) -> tuple[str, ...]:
-    """The ``phase`` column (each a known phase), or () where the file has none."""
-    if "phase" not in table.header:
-        return ()
-    cells = tuple(c.strip() for c in table.raw("phase"))
+    """The ``phase`` column (each a known phase), all the mission's where the file has none."""
+    cells = _texts(table, "phase", MISSION_PHASE)
     for i, cell in enumerate(cells):
         if cell not in PHASES:
             raise InvalidInputError(f"{table.name}: line {i + 2}: phase: expected one of {', '.join(PHASES)}, got {cell!r}")
@@ -265,7 +225,7 @@ def _phases(table: _CsvTable) -> tuple[str, ...]:
 
 
 def _floating_columns(table: _CsvTable) -> dict:
-    """The base's pose and the inertial end point, where trajectory.csv has them (a free-floating base)."""
+    """The base's pose and the inertial end point, where trajectory.csv has them (a floating base)."""
     if not all(name in table.header for name in BASE_COLUMNS + INERTIAL_TOOL_COLUMNS):
         return {}
     return {"base_poses": table.columns(list(BASE_COLUMNS), finite=True),
@@ -273,18 +233,16 @@ def _floating_columns(table: _CsvTable) -> dict:
 
 
 def empty_trajectory(dof: int) -> TrajectoryTable:
-    """A trajectory of no samples for an arm of ``dof`` joints."""
     joints = np.empty((0, dof))
     return TrajectoryTable(np.empty(0), joints, joints, joints, np.empty((0, 3)), np.empty((0, 3)), np.empty(0))
 
 
 def read_nodes(path: Path, dof: int) -> NodeTable:
-    """``nodes.csv`` of an arm with ``dof`` joints; empty psi/rho (and q) cells become NaN."""
+    """``nodes.csv``; empty psi/rho (and q) cells become NaN."""
     table = _CsvTable.read(path)
     if not table.rows:
         raise InvalidInputError(f"{path.name}: no nodes (header only)")
     table.check_indexed("q", dof)
-    groups = table.count_indexed("psi_")
     inserted = np.zeros(len(table.rows), dtype=bool)
     if "inserted" in table.header:
         for i, cell in enumerate(table.raw("inserted")):
@@ -297,20 +255,20 @@ def read_nodes(path: Path, dof: int) -> NodeTable:
     inertial = (table.columns(list(INERTIAL_TARGET_COLUMNS), finite=True)
                 if INERTIAL_TARGET_COLUMNS[0] in table.header else None)
     return NodeTable(
-        label=tuple(c.strip() for c in table.raw("node")),
+        label=_texts(table, "node"),
         t_s=table.column("t", finite=True),
         p_target=base[:, :3],
         k_target=base[:, 3:],
-        q_rad=table.columns([f"q{i}" for i in range(1, dof + 1)]),
+        q_rad=table.columns(_indexed("q", dof)),
         position_error_m=table.column("position_error_m"),
         direction_error_rad=table.column("direction_error_rad"),
         clearance_m=table.column("clearance_m"),
         default_clearance_m=table.column("default_clearance_m"),
-        psi_rad=table.columns([f"psi_{i}" for i in range(1, groups + 1)]),
-        rho=table.columns([f"rho_{i}" for i in range(1, table.count_indexed("rho_") + 1)]),
+        psi_rad=table.columns(_indexed("psi_", table.count_indexed("psi_"))),
+        rho=table.columns(_indexed("rho_", table.count_indexed("rho_"))),
         inserted=inserted,
-        reason=tuple(c.strip() for c in table.raw("reason")) if "reason" in table.header else (),
-        note=tuple(c.strip() for c in table.raw("note")) if "note" in table.header else (),
+        reason=_texts(table, "reason", ""),
+        note=_texts(table, "note", ""),
         p_inertial_target=None if inertial is None else inertial[:, :3],
         k_inertial_target=None if inertial is None else inertial[:, 3:],
     )
@@ -321,15 +279,11 @@ _STL_TRIANGLE = np.dtype([("normal", "<f4", (3,)), ("corners", "<f4", (3, 3)), (
 
 @dataclass(frozen=True)
 class SceneMesh:
-    """The environment's surface as ``scene.stl`` holds it (m, base frame): ``vertices`` (V, 3), each corner
-    once, and ``faces`` (F, 3), rows of ``vertices``."""
+    """The environment's surface (m, base frame): ``vertices`` (V, 3), each corner once, and ``faces`` (F, 3),
+    rows of ``vertices``."""
 
     vertices: np.ndarray
     faces: np.ndarray
-
-    def __post_init__(self) -> None:
-        if self.vertices.ndim != 2 or self.vertices.shape[1] != 3 or self.faces.ndim != 2 or self.faces.shape[1] != 3:
-            raise ValueError("SceneMesh: vertices (V, 3) and faces (F, 3) expected")
 
     @property
     def bounds(self) -> np.ndarray:
@@ -338,8 +292,8 @@ class SceneMesh:
 
 
 def read_scene(path: Path) -> SceneMesh:
-    """``scene.stl`` with at least one face: the binary STL a plan writes, read by numpy (importing trimesh
-    for it would take a sixth of the report's time); another STL (ASCII) by trimesh."""
+    """``scene.stl`` with at least one face: the binary STL a plan writes read by numpy (importing trimesh
+    would take a sixth of the report's time), another (ASCII) by trimesh."""
     data = path.read_bytes()
     count = int.from_bytes(data[80:84], "little") if len(data) >= 84 else -1
     if len(data) == 84 + _STL_TRIANGLE.itemsize * count:
@@ -355,7 +309,7 @@ def read_scene(path: Path) -> SceneMesh:
 
 
 def _corners_by_trimesh(path: Path) -> np.ndarray:
-    """The corners (3 F, 3) of the triangles of a mesh file that is not a binary STL, face by face."""
+    """The corners (3 F, 3) of the triangles of a mesh file, face by face."""
     import trimesh
 
     try:
@@ -380,7 +334,7 @@ def _read_text(path: Path) -> str:
 
 @dataclass(frozen=True)
 class _CsvTable:
-    """A CSV file as its header and rows of strings, with typed column access that names the file and line."""
+    """A CSV file's header and rows of strings; its errors name the file and the line."""
 
     name: str
     header: tuple[str, ...]
@@ -445,6 +399,5 @@ class _CsvTable:
         return out
 
     def columns(self, names: list[str], finite: bool = False) -> np.ndarray:
-        """Columns ``names`` as a (S, len(names)) float array."""
         cols = [self.column(n, finite=finite) for n in names]
         return np.stack(cols, axis=1) if cols else np.empty((len(self.rows), 0))

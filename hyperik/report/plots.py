@@ -1,15 +1,11 @@
-"""The time plots of a plan (joints, end point, clearance, velocity), built from plain arrays so the planner can
-call them as well as the report.
-
-Every function returns a ``matplotlib.figure.Figure`` on the Agg canvas, laid out by fixed margins in inches
-(no layout engine: it would cost a second pass over every text); :func:`hyperik.report.png.save_png` renders
-and writes it.  Times in s, angles in rad (shown in degrees), lengths in m (clearance shown in mm).
-"""
+"""The time plots of a plan (joints, end point, clearance, velocity) from plain arrays: each a Figure on the
+Agg canvas laid out by fixed margins in inches (a layout engine would cost a second pass over every text).
+Times in s, angles in rad (shown in degrees), lengths in m (clearance shown in mm)."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import matplotlib
 import numpy as np
@@ -39,13 +35,12 @@ CEILING_TOLERANCE_M = 1e-4  # a clearance this close to the own links' ceiling r
 
 @dataclass(frozen=True)
 class NodeMarks:
-    """Node times to mark on the time plots: ``t_s`` (K,) s, optional ``labels`` (K names) and ``inserted``
-    (K,) bool for nodes the planner added (drawn lighter, not labelled); ``spans``: the approach and the retreat
-    as (phase, start s, end s), shaded and named."""
+    """Node times to mark: ``t_s`` (K,) s, ``labels`` (K,), ``inserted`` (K,) bool (drawn lighter, not
+    labelled); ``spans``: the approach and the retreat as (phase, start s, end s), shaded and named."""
 
     t_s: np.ndarray
     labels: tuple[str, ...] = ()
-    inserted: np.ndarray | None = field(default=None)
+    inserted: np.ndarray | None = None
     spans: tuple[tuple[str, float, float], ...] = ()
 
     def __post_init__(self) -> None:
@@ -61,13 +56,11 @@ class NodeMarks:
         object.__setattr__(self, "inserted", ins)
 
 
-def _figure(width_in: float, height_in: float, rows: int = 1, legend: bool = True,
-            bottom_in: float = 0.6) -> tuple[Figure, list]:
-    """A figure of ``rows`` plots one above the other sharing their time axis, with fixed margins: room for
-    the title and node names above, tick labels and axis labels left and below (``bottom_in``), legends on the
-    right."""
+def _figure(width_in: float, height_in: float, rows: int = 1, bottom_in: float = 0.6) -> tuple[Figure, list]:
+    """A figure of ``rows`` plots one above the other sharing their time axis, with fixed margins: the title
+    and node names above, the axes' labels left and below (``bottom_in``), the legends right."""
     fig = figure(width_in, height_in)
-    fig.subplots_adjust(left=0.85 / width_in, right=1 - (LEGEND_IN if legend else 0.3) / width_in,
+    fig.subplots_adjust(left=0.85 / width_in, right=1 - LEGEND_IN / width_in,
                         bottom=bottom_in / height_in, top=1 - 0.62 / height_in, hspace=0.22)
     axes = fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]
     for ax in axes:  # a few ticks fewer than matplotlib's nine: as readable, and their texts cost time
@@ -77,9 +70,8 @@ def _figure(width_in: float, height_in: float, rows: int = 1, legend: bool = Tru
 
 
 def _key(ax, order: list[int] | None = None, ncols: int = 1, title: str | None = None) -> None:
-    """The legend of ``ax`` in the room on its right: a short sample of each labelled line (``order`` of them,
-    ``ncols`` columns filled top to bottom) and its label.  Drawn as plain lines and texts, which costs a
-    fraction of a matplotlib legend's layout of boxes."""
+    """The legend of ``ax`` on its right (``order`` of its lines, ``ncols`` columns filled top to bottom),
+    drawn as plain lines and texts: a fraction of the cost of a matplotlib legend."""
     fig = ax.figure
     handles, names = ax.get_legend_handles_labels()
     if order is not None:
@@ -119,8 +111,8 @@ def _note(ax, text: str) -> None:
 
 
 def _mark_nodes(axes, marks: NodeMarks | None) -> None:
-    """Dashed vertical lines at the node times on every axis; names of the mission's nodes on the top one; the
-    approach and the retreat shaded on every axis and named on the top one."""
+    """Dashed lines at the node times and the approach and the retreat shaded, on every axis; the mission's
+    nodes and the phases named above the top one."""
     if marks is None or marks.t_s.size == 0:
         return
     top = axes[0].get_xaxis_transform()  # x in data, y in axes fraction: just above the plot
@@ -140,8 +132,8 @@ def _mark_nodes(axes, marks: NodeMarks | None) -> None:
 
 
 def _phase_name_places(ax, marks: NodeMarks) -> list[tuple[str, float]]:
-    """Where each shaded phase's name goes in the row of node names above ``ax`` (its time, s): the middle of
-    its span, moved inwards where the name would reach the name of a node at either end of it."""
+    """The time (s) of each phase's name above ``ax``: the middle of its span, moved inwards off the names of
+    the nodes at its ends."""
     lo, hi = ax.get_xlim()
     width_in = ax.get_position().width * ax.figure.get_size_inches()[0]
     s_per_pt = (hi - lo) / (72 * width_in)
@@ -154,7 +146,7 @@ def _phase_name_places(ax, marks: NodeMarks) -> list[tuple[str, float]]:
 
 
 def title_axes(ax, title: str, marks: NodeMarks | None) -> None:
-    """The bold title of a time plot, above the row of node and phase names where there are any."""
+    """The bold title, above the node and phase names where there are any."""
     named = marks is not None and (bool(marks.labels) or bool(marks.spans))
     ax.set_title(title, fontweight="bold", pad=16 if named else 6)
 
@@ -170,14 +162,9 @@ def _check_series(t_s, name: str, values, width: int | None = None) -> tuple[np.
 
 def plot_joints(t_s, q_rad, marks: NodeMarks | None = None, joint_limit_rad: float | None = None,
                 title: str = "Joint angles") -> Figure:
-    """Joint angles in degrees against time.  ``t_s`` (S,) s, ``q_rad`` (S, n) rad; the joint limit, if given,
-    as two red lines.
-
-    Each U-joint has a colour of its own and its two joints are told apart by the line, the first solid, the
-    second dashed, ten U-joints (twenty joints) to a panel, the panels one above the other; the legend beside
-    each lists them, a row per U-joint.  Beyond ``MAX_JOINT_PANELS`` panels, one panel of lines coloured by
-    joint number, with a colour bar of whole numbers.
-    """
+    """Joint angles (deg) against time, ``t_s`` (S,) s, ``q_rad`` (S, n) rad, the joint limit as red lines.
+    Ten U-joints a panel, a colour each (first joint solid, second dashed); beyond ``MAX_JOINT_PANELS``
+    panels, one panel coloured by joint number with a colour bar."""
     q_rad = np.asarray(q_rad, dtype=float)
     t, q = _check_series(t_s, "q_rad", q_rad, q_rad.shape[1] if q_rad.ndim == 2 else -1)
     n = q.shape[1]
@@ -221,8 +208,8 @@ def plot_joints(t_s, q_rad, marks: NodeMarks | None = None, joint_limit_rad: flo
 
 def plot_end_effector(t_s, p_base_tip, k_base_tip, marks: NodeMarks | None = None, p_target=None, k_target=None,
                       title: str = "End point and end direction") -> Figure:
-    """End point x, y, z (m) and end direction kx, ky, kz against time, base frame.  ``p_base_tip``,
-    ``k_base_tip`` (S, 3); the node targets ``p_target``, ``k_target`` (K, 3) are drawn at ``marks.t_s``."""
+    """End point (S, 3) m and direction (S, 3) against time, base frame; the node targets (K, 3) at
+    ``marks.t_s``."""
     t, p = _check_series(t_s, "p_base_tip", p_base_tip, 3)
     _, k = _check_series(t_s, "k_base_tip", k_base_tip, 3)
     fig, (ax_p, ax_k) = _figure(10, 6.4, 2)
@@ -254,14 +241,11 @@ def plot_end_effector(t_s, p_base_tip, k_base_tip, marks: NodeMarks | None = Non
 def plot_clearance(t_s, clearance_m, margin_m: float | None = None, marks: NodeMarks | None = None,
                    node_clearance_m=None, node_default_clearance_m=None, ceiling_m: float | None = None,
                    title: str = "Clearance to the environment", least: tuple[float, float] | None = None) -> Figure:
-    """Clearance in mm against time with the margin line.  ``clearance_m`` (S,) m, ``inf`` where there is no
-    environment (then the figure says so); node clearances (K,) at ``marks.t_s``: the plan's and the one with
-    the default arm parameters.  ``ceiling_m``: the most the clearance can be, that between the arm's own links
-    two apart (:func:`hyperik.clearance.capsules.own_links_ceiling_m`); where the curve reaches it, a line and a
-    note under the plot say why it is flat there.  The least clearance is marked with its time and, where
-    ``marks`` has spans, the phase it lies in: ``least`` (t s, clearance m), the plan's own from its dense
-    check (summary.json's ``min_clearance_t_s`` and ``min_clearance_m``, which may lie between the rows), or
-    else the least of the rows."""
+    """Clearance (mm) against time with the margin line; ``clearance_m`` (S,) m, ``inf`` without an
+    environment; the node clearances (K,), planned and with the default arm parameters, at ``marks.t_s``.
+    Where the curve reaches ``ceiling_m`` (:func:`hyperik.clearance.capsules.own_links_ceiling_m`), a line and
+    a note say why it is flat.  The least clearance is marked with its time and phase: ``least`` (t s,
+    clearance m) from the plan's dense check (it may lie between the rows), else the least of the rows."""
     t, c = _check_series(t_s, "clearance_m", np.asarray(clearance_m, dtype=float).reshape(-1))
     node_c = None if node_clearance_m is None else np.asarray(node_clearance_m, float).reshape(-1)
     node_d = None if node_default_clearance_m is None else np.asarray(node_default_clearance_m, float).reshape(-1)
@@ -332,8 +316,8 @@ def _limit_array(limit, n: int, name: str) -> np.ndarray | None:
 
 def plot_velocity(t_s, dq_rad_s, ddq_rad_s2, max_velocity_rad_s, max_acceleration_rad_s2,
                   marks: NodeMarks | None = None, title: str = "Joint velocity and acceleration") -> Figure:
-    """|joint velocity| and |joint acceleration| as fractions of their limits against time, limit line at 1.
-    ``dq_rad_s``, ``ddq_rad_s2`` (S, n); the limits one value or (n,), rad/s and rad/s^2 (None: not given)."""
+    """|joint velocity| (S, n) and |acceleration| (S, n) over their limits (one or (n,), None: not given)
+    against time, limit line at 1."""
     dq_rad_s = np.asarray(dq_rad_s, dtype=float)
     n = dq_rad_s.shape[1] if dq_rad_s.ndim == 2 else -1
     t, dq = _check_series(t_s, "dq_rad_s", dq_rad_s, n)

@@ -1,10 +1,6 @@
-"""PNG files of the report's pictures: a figure is rendered once on its Agg canvas, its pixels encoded by Pillow,
-kept under ``MAX_PNG_BYTES`` and written atomically.
-
-A picture too large in full colour is stored with a palette of 256 colours (max-coverage, no dithering: white
-stays white, colours move a few levels at most); only where that is still too large is it scaled down, step by
-step.  Pictures put together from several renderings (the snapshots) go through the same path as pixels.
-"""
+"""PNG files of the report's pictures, kept under ``MAX_PNG_BYTES``: a picture too large in full colour gets
+a palette of 256 colours (no dithering: white stays white); where that is still too large, it is scaled
+down."""
 
 from __future__ import annotations
 
@@ -36,8 +32,8 @@ def rendered(fig: Figure) -> np.ndarray:
 
 
 def encode_png(rgb: np.ndarray, max_bytes: int = MAX_PNG_BYTES) -> bytes:
-    """``rgb`` (H, W, 3) uint8 as PNG bytes, at most ``max_bytes`` where a palette or a smaller size can get
-    there (down to ``MIN_SCALE``)."""
+    """``rgb`` (H, W, 3) uint8 as PNG bytes, at most ``max_bytes`` where a palette or a size down to
+    ``MIN_SCALE`` gets there."""
     image = Image.fromarray(np.ascontiguousarray(rgb, dtype=np.uint8), "RGB")
     data = _png(image)
     scale = 1.0
@@ -60,12 +56,11 @@ def _png(image: Image.Image) -> bytes:
 
 
 def png_bytes(fig: Figure, max_bytes: int = MAX_PNG_BYTES) -> bytes:
-    """``fig`` rendered and encoded (:func:`encode_png`)."""
     return encode_png(rendered(fig), max_bytes)
 
 
 def save_png(fig: Figure, path, max_bytes: int = MAX_PNG_BYTES) -> bytes:
-    """Write ``fig`` as a PNG to ``path`` atomically and return the bytes written."""
+    """Write ``fig`` as a PNG to ``path`` and return the bytes."""
     data = png_bytes(fig, max_bytes)
     atomic_write_bytes(path, data)
     return data

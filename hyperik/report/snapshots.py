@@ -1,12 +1,5 @@
-"""``snapshots.png``: the arm at each node, one 3-D panel per node, put together into one picture.
-
-Every panel is the plan's still view (:mod:`hyperik.report.stage`: the environment, the tool's path, the
-labelled node targets, drawn once) with the arm at that node, the node's tool direction, the base and a
-heading; the panels are laid out in a grid under a strip with the title, the key of every mark and curve the
-panels draw and, where the view does not hold the whole scene, how it is cropped.  The arm is drawn about as
-thick as its envelope and coloured by its clearance there (red below the margin, orange within twice the
-margin), on top of the scene.
-"""
+"""``snapshots.png``: the arm at each node, a panel each on the plan's still view
+(:mod:`hyperik.report.stage`), in a grid under a strip with the title, the key and, where cropped, how."""
 
 from __future__ import annotations
 
@@ -17,7 +10,6 @@ import numpy as np
 from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
 from hyperik.errors import InvalidInputError
-from hyperik.kinematics.chain import forward_kinematics
 from hyperik.report import floating
 from hyperik.report import stage as st
 from hyperik.report.plan_files import PlanFiles
@@ -33,8 +25,7 @@ KEY_PT = 9
 
 @dataclass(frozen=True)
 class Picture:
-    """A picture put together from several renderings: its pixels (H, W, 3) uint8, its title, the key its
-    strip shows (:class:`hyperik.report.stage.Key`) and the height (px) of that strip above the panels."""
+    """Pixels (H, W, 3) uint8, the title, the key its strip shows and the strip's height (px)."""
 
     rgb: np.ndarray
     title: str
@@ -44,11 +35,9 @@ class Picture:
 
 @dataclass(frozen=True)
 class NodeViews:
-    """What the panels show at K nodes, in the frame the still view is drawn in (m): ``arms_m`` (K, M+1, 3) the
-    arm's axis points U1..UM, T (NaN rows: no solution), ``base_m`` (K, 3) the base's origin, ``p_target``,
-    ``k_target`` (K, 3) the targets and their tool directions, ``labels`` (K,), ``t_s`` (K,) s on the
-    trajectory's clock, ``inserted`` (K,) bool, ``clearance_m`` (K,) m (the arm's colour) with the
-    ``margin_m``."""
+    """What the panels show at K nodes, in the still view's frame (m): ``arms_m`` (K, M+1, 3) the points
+    U1..UM, T (NaN rows: no solution), ``base_m`` (K, 3), ``p_target``, ``k_target`` (K, 3), ``labels`` (K,),
+    ``t_s`` (K,) s, ``inserted`` (K,) bool, ``clearance_m`` (K,) m (the arm's colour) and ``margin_m``."""
 
     arms_m: np.ndarray
     base_m: np.ndarray
@@ -88,18 +77,12 @@ class NodeViews:
 
 
 def node_views(plan: PlanFiles) -> NodeViews:
-    """The nodes of a plan folder as the panels show them (the inertial frame where the base floats,
-    :mod:`hyperik.report.floating`)."""
-    nodes, chain = plan.nodes, plan.chain
-    solved = np.all(np.isfinite(nodes.q_rad), axis=1)
-    rows = floating.node_rows(plan)
-    arms = np.full((nodes.count, chain.n_ujoints + 1, 3), np.nan)
-    if np.any(solved):
-        arms[solved] = floating.arms_in_view(plan, rows[solved], forward_kinematics(chain, nodes.q_rad[solved])
-                                             .p_base_points)
+    """The nodes of a plan as the panels show them (the inertial frame where the base floats)."""
+    nodes = plan.nodes
     targets, directions = floating.node_targets(plan)
-    return NodeViews(arms, floating.base_marks(plan, rows, 0.0)[:, 0], targets, directions, nodes.label,
-                     nodes.t_s, nodes.inserted, nodes.clearance_m, plan.number("clearance_margin_m"))
+    return NodeViews(floating.node_arms(plan), floating.base_marks(plan, floating.node_rows(plan), 0.0)[:, 0],
+                     targets, directions, nodes.label, nodes.t_s, nodes.inserted, nodes.clearance_m,
+                     plan.number("clearance_margin_m"))
 
 
 def _arrow_segments(start: np.ndarray, direction: np.ndarray, length: float) -> np.ndarray:
@@ -112,13 +95,10 @@ def _arrow_segments(start: np.ndarray, direction: np.ndarray, length: float) -> 
     return np.array([[start, tip], [tip, back + 0.15 * length * side], [tip, back - 0.15 * length * side]])
 
 
-def plot_snapshots(views: NodeViews, stage: st.Stage, title: str = "The arm at the nodes",
-                   max_panels: int = MAX_PANELS) -> Picture:
-    """3-D views of the arm at each node of ``views`` (at most ``max_panels``, evenly chosen, when there are
-    more), each drawn on ``stage`` (:func:`hyperik.report.stage.plan_stage`, or
-    :func:`hyperik.report.stage.build_stage` of the same arms): the arm (drawn about as thick as its envelope,
-    coloured by its clearance), its tool point, the node's tool direction (an arrow) and the base, under a
-    heading with the node's name, time and clearance."""
+def plot_snapshots(views: NodeViews, stage: st.Stage, title: str = "The arm at the nodes") -> Picture:
+    """The arm at each node of ``views`` (at most ``MAX_PANELS``, evenly chosen) on ``stage``, coloured by its
+    clearance, with its tool point, the node's tool direction (an arrow) and the base, under a heading with
+    the node's name, time and clearance."""
     ax, width = stage.ax, stage.arm_width_pt
     arm, = ax.plot([], [], [], lw=width, solid_capstyle="round", solid_joinstyle="round", alpha=0.95,
                    marker="o", ms=max(3.0, 0.5 * width), mfc=JOINT_COLOUR, mec="none", animated=True)
@@ -128,7 +108,7 @@ def plot_snapshots(views: NodeViews, stage: st.Stage, title: str = "The arm at t
     ax.add_collection3d(arrow, autolim=False)
 
     k_nodes, solved = views.count, views.solved
-    pick = np.unique(np.round(np.linspace(0, k_nodes - 1, min(k_nodes, max_panels))).astype(int))
+    pick = np.unique(np.round(np.linspace(0, k_nodes - 1, min(k_nodes, MAX_PANELS))).astype(int))
     panels = []
     try:
         for i in pick:
@@ -168,21 +148,19 @@ def plot_snapshots(views: NodeViews, stage: st.Stage, title: str = "The arm at t
     return Picture(np.vstack([strip, grid]), full_title, keys, strip.shape[0])
 
 
-def _trimmed(panels: list[np.ndarray], text_px: int, keep_px: int = TRIM_KEEP_PX) -> list[np.ndarray]:
-    """The panels (H, W, 3) with the rows below their text lines (``text_px``) that are white in every panel
-    cut away, but ``keep_px`` of them above and below what is drawn: the view's box fills the picture's
-    width, so a wide scene leaves white above and below it."""
+def _trimmed(panels: list[np.ndarray], text_px: int) -> list[np.ndarray]:
+    """The panels (H, W, 3) without the rows below their text (``text_px``) that are white in every panel, but
+    ``TRIM_KEEP_PX`` of them above and below what is drawn (a wide scene leaves white above and below it)."""
     stack = np.stack(panels)
     drawn = np.flatnonzero(np.any(stack[:, text_px:] != 255, axis=(0, 2, 3)))
     if not drawn.size:
         return panels
-    top, bottom = max(0, drawn[0] - keep_px), min(stack.shape[1] - text_px, drawn[-1] + 1 + keep_px)
+    top, bottom = max(0, drawn[0] - TRIM_KEEP_PX), min(stack.shape[1] - text_px, drawn[-1] + 1 + TRIM_KEEP_PX)
     return [np.concatenate([p[:text_px], p[text_px + top: text_px + bottom]]) for p in panels]
 
 
 def _moving_keys(margin_m: float | None, arm_width_pt: float) -> tuple[st.Key, ...]:
-    """The key of what the panels draw on the still view: the arm in its clearance colours, its tool point, the
-    node's tool direction and the base."""
+    """The key of what the panels draw on the still view."""
     arm = {"lw": min(arm_width_pt, 6.0), "solid_capstyle": "round"}
     keys = [st.Key("arm, clear", {**arm, "color": ARM_COLOUR})]
     if margin_m:
@@ -195,8 +173,7 @@ def _moving_keys(margin_m: float | None, arm_width_pt: float) -> tuple[st.Key, .
 
 
 def _heading(title: str, width_px: int, keys: tuple[st.Key, ...], cropped: str) -> np.ndarray:
-    """The strip above the panels (H, ``width_px``, 3): the title, the key of every curve and mark (as many
-    rows as it needs) and the words on the view's crop where there are any."""
+    """The strip above the panels (H, ``width_px``, 3): the title, the key, the words on the view's crop."""
     per_row = max(1, int(width_px / st.DPI / 2.05))  # about two inches an entry
     rows = math.ceil(len(keys) / per_row)
     height_in = TITLE_IN + rows * KEY_ROW_IN + (NOTE_IN if cropped else 0.0) + 0.08

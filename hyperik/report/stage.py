@@ -1,13 +1,10 @@
-"""The still 3-D view of a plan that the snapshots and the animation draw their moving parts on, drawn once.
+"""The still 3-D view of a plan, drawn once, that the snapshots and the animation draw their moving parts on.
 
-A :class:`Stage` is one figure with one 3-D axes (orthographic, one scale on all three axes) showing the box of
-:func:`hyperik.report.view3d.view_box` (the whole scene near the arm, else cropped and said so), zoomed to fill
-the picture: the environment, the tool's path by phase and every node target (a star; the inserted nodes'
-smaller) with its label (placed so that none covers another or a star), and the key of what it drew
-(:class:`Key`).  :meth:`Stage.picture` puts moving artists on a copy of it (matplotlib's blitting) and writes
-a heading and a line of text above the view with Pillow, in matplotlib's font, which costs a fraction of a
-matplotlib text: a picture costs a few milliseconds, so the snapshot panels and the animation's frames share
-one drawing of everything else (:func:`plan_stage`).
+A :class:`Stage` is one figure with an orthographic 3-D axes showing the box of
+:func:`hyperik.report.view3d.view_box` zoomed to fill the picture: the environment, the tool's path by phase,
+the node targets (stars) with their labels, and the key of what it drew.  :meth:`Stage.picture` blits moving
+artists on a copy of it and writes a heading and a line above it with Pillow, in matplotlib's font: a picture
+costs a few milliseconds.
 """
 
 from __future__ import annotations
@@ -23,8 +20,7 @@ from matplotlib.transforms import IdentityTransform
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 from PIL import Image, ImageDraw, ImageFont
 
-from hyperik.errors import InvalidInputError
-from hyperik.kinematics.chain import Chain, forward_kinematics
+from hyperik.kinematics.chain import Chain
 from hyperik.report import floating
 from hyperik.report.plan_files import MISSION_PHASE, PHASES, PlanFiles
 from hyperik.report.plots import PHASE_COLOURS
@@ -64,24 +60,22 @@ LABEL_PAD = (3, 3, -3)  # of the x, y, z axis labels: x's and y's off their tick
 @dataclass(frozen=True)
 class Key:
     """One entry of a picture's key: its ``label`` and the :class:`matplotlib.lines.Line2D` keywords of its
-    sample (``color``, ``lw``, ``ls``, ``marker``, ...), as the thing was drawn."""
+    sample."""
 
     label: str
     style: dict = field(default_factory=dict)
 
     def line(self) -> Line2D:
-        """A sample of it, for a legend."""
         return Line2D([], [], label=self.label, **self.style)
 
 
 @dataclass(frozen=True)
 class StageContent:
     """What a still view shows, in the frame it is drawn in (m): ``arms_m`` (F, M+1, 3) every arm the pictures
-    will put on it (for the view's box), ``base_m`` (B, 3) every place they draw the base, ``p_target`` (K, 3)
-    the node targets with their ``labels`` (K,) and ``inserted`` (K,) bool, ``p_path`` (S, 3) the tool's path
-    and ``path_phase`` (S,) the phase of each of its points (its index in
-    :data:`hyperik.report.plan_files.PHASES`; None: all the mission's), the scene (``scene_vertices_m`` (V, 3),
-    ``scene_faces`` (F, 3) indices; None: no environment) and the arm's ``link_radius_m`` (its drawn width)."""
+    will draw (for the view's box), ``base_m`` (B, 3) every place of the base, ``p_target`` (K, 3) the node
+    targets with their ``labels`` (K,) and ``inserted`` (K,) bool, ``p_path`` (S, 3) the tool's path and
+    ``path_phase`` (S,) each point's index in :data:`hyperik.report.plan_files.PHASES` (None: the mission),
+    the scene (``scene_vertices_m`` (V, 3), ``scene_faces`` (F, 3); None: none) and ``link_radius_m``."""
 
     chain: Chain
     arms_m: np.ndarray
@@ -96,36 +90,17 @@ class StageContent:
     link_radius_m: float | None = None
 
     def __post_init__(self) -> None:
-        points = self.chain.n_ujoints + 1
-        arms = np.asarray(self.arms_m, dtype=float).reshape(-1, points, 3)
-        object.__setattr__(self, "arms_m", arms)
-        object.__setattr__(self, "base_m", np.asarray(self.base_m, dtype=float).reshape(-1, 3))
-        for name in ("p_target", "p_path", "scene_vertices_m"):
-            value = getattr(self, name)
-            if value is not None:
-                object.__setattr__(self, name, np.asarray(value, dtype=float).reshape(-1, 3))
-        k = 0 if self.p_target is None else len(self.p_target)
-        inserted = np.zeros(k, bool) if self.inserted is None else np.asarray(self.inserted, bool).reshape(-1)
-        if inserted.shape != (k,):
-            raise InvalidInputError(f"inserted: expected {k} flags, got {inserted.shape}")
-        object.__setattr__(self, "inserted", inserted)
-        object.__setattr__(self, "labels", tuple(self.labels))
-        if self.scene_faces is not None:
-            object.__setattr__(self, "scene_faces", np.asarray(self.scene_faces, dtype=int).reshape(-1, 3))
-        if self.path_phase is not None:
-            phase = np.asarray(self.path_phase, dtype=int).reshape(-1)
-            if self.p_path is None or phase.shape != (len(self.p_path),):
-                raise InvalidInputError("path_phase: expected one phase per point of p_path")
-            object.__setattr__(self, "path_phase", phase)
+        if self.inserted is None:
+            k = 0 if self.p_target is None else len(self.p_target)
+            object.__setattr__(self, "inserted", np.zeros(k, bool))
 
 
 @dataclass
 class Stage:
-    """The drawn still view: ``fig`` and its 3-D ``ax``, the pixels of the still view (``background``), its box
-    (``box``, :class:`hyperik.report.view3d.ViewBox`), the arm's line width in points (``arm_width_pt``, about
-    its envelope's thickness), the node labels' pixels written over the moving parts (``labels``: (patch, mask,
-    corner)), the key of what it drew (``keys``), the labels' boxes ``label_boxes_px`` (L, 4) (x0, y0, x1, y1
-    display px) and the stars' radius on the screen ``star_radius_px``."""
+    """The drawn still view: ``fig``, its 3-D ``ax``, its pixels (``background``), its ``box``, the arm's line
+    width (``arm_width_pt``, about its envelope's thickness), the node labels' pixels pasted over the moving
+    parts (``labels``: (patch, mask, corner)), the key of what it drew, the labels' boxes ``label_boxes_px``
+    (L, 4) (x0, y0, x1, y1 display px) and the stars' radius ``star_radius_px``."""
 
     fig: object
     ax: object
@@ -138,17 +113,13 @@ class Stage:
     star_radius_px: float = 0.0
 
     @property
-    def centre(self) -> np.ndarray:
-        return self.box.centre
-
-    @property
     def half(self) -> float:
-        """The largest half side of the view's box (m): the scale of marks drawn at a fixed share of it."""
+        """The largest half side of the view's box (m): the scale of marks drawn at a share of it."""
         return self.box.half
 
     def picture(self, artists: list, heading: str = "", line: str = "", colour: str = "#262626") -> Image.Image:
-        """The still view with ``artists`` (made with ``animated=True`` on :attr:`ax` or :attr:`fig`) drawn on
-        it, ``heading`` (bold) and ``line`` (in ``colour``) written above the view; an RGB image."""
+        """The still view with ``artists`` (``animated=True``, on :attr:`ax` or :attr:`fig`) drawn on it,
+        ``heading`` (bold) and ``line`` (in ``colour``) above it; an RGB image."""
         canvas = self.fig.canvas
         canvas.restore_region(self.background)
         for artist in artists:
@@ -173,7 +144,7 @@ HEADING_COLOUR = "#1a1a1a"
 
 @lru_cache(maxsize=64)
 def _heading_patch(text: str) -> tuple[Image.Image, Image.Image]:
-    """``text`` in matplotlib's own bold sans-serif font: a patch of its colour and its 8-bit mask."""
+    """``text`` in matplotlib's bold font: a patch of its colour and its 8-bit mask."""
     font = _font("bold", HEADING_PT)
     ascent, descent = font.getmetrics()
     mask = Image.new("L", (round(font.getlength(text)) + 2, ascent + descent), 0)
@@ -188,28 +159,26 @@ def _font(weight: str, size_pt: int) -> ImageFont.FreeTypeFont:
 
 
 def plan_stage(plan: PlanFiles, rows: np.ndarray) -> Stage:
-    """The still view of a plan folder, its box holding the arm at the trajectory's ``rows`` and at every
-    solved node (in the inertial frame where the base floats, :mod:`hyperik.report.floating`)."""
+    """The still view of a plan, its box holding the arm at the trajectory's ``rows`` and at every solved node
+    (in the inertial frame where the base floats)."""
     traj, nodes, scene = plan.trajectory, plan.nodes, plan.scene
     solved = np.all(np.isfinite(nodes.q_rad), axis=1)
     rows = np.asarray(rows, dtype=int)
     node_rows = floating.node_rows(plan)[solved]
-    arms = [floating.arms_in_view(plan, r, forward_kinematics(plan.chain, q).p_base_points)
-            for r, q in ((rows, traj.q_rad[rows]), (node_rows, nodes.q_rad[solved])) if len(q)]
+    arms = floating.node_arms(plan)[solved]
+    if len(rows):
+        arms = np.concatenate([floating.arms_at(plan, rows, traj.q_rad[rows]), arms])
     base = [floating.base_marks(plan, r, 0.0)[:, 0] for r in (rows, node_rows) if len(r)]
-    arm_points = np.concatenate(arms) if arms else np.zeros((0, plan.chain.n_ujoints + 1, 3))
     base_points = np.concatenate(base) if base else np.zeros((1, 3))
     targets = floating.node_targets(plan)[0]
     return build_stage(StageContent(
-        plan.chain, arm_points, base_points, targets, nodes.label, nodes.inserted, floating.tool_path(plan),
+        plan.chain, arms, base_points, targets, nodes.label, nodes.inserted, floating.tool_path(plan),
         traj.phase_index, None if scene is None else scene.vertices, None if scene is None else scene.faces,
         plan.number("link_radius_m")))
 
 
 def build_stage(content: StageContent) -> Stage:
-    """Draw the still view of ``content``: the scene, the tool's path (the approach's and the retreat's
-    stretches in their colours, :data:`hyperik.report.plots.PHASE_COLOURS`), the node targets and their
-    labels, in the view's box zoomed to fill the picture (:data:`FIT_MARGIN_PX`)."""
+    """Draw the still view of ``content`` in its box zoomed to fill the picture."""
     c = content
     box = view_box(c.chain, [c.arms_m, c.base_m, c.p_target], c.scene_vertices_m)
     box = replace(box, cropped="; ".join(x for x in (box.cropped, _path_beyond(c, box)) if x))
@@ -261,8 +230,8 @@ def build_stage(content: StageContent) -> Stage:
 
 
 def _path_beyond(content: StageContent, box: ViewBox) -> str:
-    """Which phases of the tool's path run beyond the view's ``box`` (the view holds the arms the pictures
-    draw, not every point the tool passes), in words; "" where none does."""
+    """Which phases of the tool's path run beyond ``box`` (it holds the arms drawn, not every point the tool
+    passes), in words; "" where none does."""
     if content.p_path is None or not len(content.p_path):
         return ""
     lo, hi = box.bounds_m
@@ -277,14 +246,13 @@ def _path_beyond(content: StageContent, box: ViewBox) -> str:
 
 
 def _marker_pt(size_pt2: float) -> float:
-    """The marker size (pt) of a scatter point of area ``size_pt2``."""
+    """The marker size (pt) of a scatter point of area ``size_pt2`` (pt^2)."""
     return float(np.sqrt(size_pt2))
 
 
 def _fill_picture(fig, ax, box: ViewBox) -> None:
-    """One scale on the three axes (the box's aspect its sides), zoomed until the box's projection reaches
-    :data:`FIT_MARGIN_PX` from the picture's sides, below and above it (the projection is orthographic, so
-    its size is proportional to the zoom)."""
+    """One scale on the three axes, zoomed until the box's projection reaches :data:`FIT_MARGIN_PX` from the
+    picture's edges (orthographic: its size is proportional to the zoom)."""
     ax.set_box_aspect(box.half_m.copy(), zoom=1.0)  # (it scales the array it is given in place)
     ax.apply_aspect()
     lo, hi = box.bounds_m
@@ -306,8 +274,8 @@ def _pt_per_m(ax, box: ViewBox) -> float:
 
 
 def _path_pieces(path: np.ndarray, phase) -> list[tuple[np.ndarray, str, str]]:
-    """The tool's path (S, 3) cut where its phase changes, each piece with its colour and its phase's name (a
-    piece keeps the first point of the next, so that they join)."""
+    """The tool's path (S, 3) cut where its phase changes, each piece (with the first point of the next, so
+    that they join) with its colour and its phase's name."""
     if phase is None or len(phase) != len(path):
         return [(path, PATH_COLOUR, MISSION_PHASE)]
     phase = np.asarray(phase, dtype=int)
@@ -318,9 +286,8 @@ def _path_pieces(path: np.ndarray, phase) -> list[tuple[np.ndarray, str, str]]:
 
 
 def _overlay(below: np.ndarray, above: np.ndarray) -> tuple:
-    """What drawing changed from ``below`` to ``above`` (H, W, 3) uint8, as one ``(patch, mask, corner)`` for
-    :meth:`Stage.picture` to paste: the changed pixels' box of ``above``, a mask of the changed pixels in it
-    and the box's top-left corner; () where nothing changed."""
+    """What drawing changed from ``below`` to ``above`` (H, W, 3) uint8, as one ``(patch, mask, corner)`` to
+    paste (the changed pixels' box of ``above``, their mask, its top-left corner); () where nothing did."""
     changed = np.any(below != above, axis=2)
     rows, cols = np.flatnonzero(changed.any(axis=1)), np.flatnonzero(changed.any(axis=0))
     if not rows.size:
@@ -332,9 +299,8 @@ def _overlay(below: np.ndarray, above: np.ndarray) -> tuple:
 
 
 def _node_labels(fig, ax, content: StageContent, star_px: float) -> tuple[list, np.ndarray]:
-    """Text and leader-line artists of the mission's node labels (not the inserted nodes'), placed by
-    :func:`hyperik.report.view3d.place_labels` on the drawn view: none covers another, a star (within
-    ``star_px`` + :data:`LABEL_GAP_PX` of a target) or the base; and the labels' boxes (L, 4) px."""
+    """The text and leader-line artists of the mission's node labels, none covering another, a star (within
+    ``star_px`` + :data:`LABEL_GAP_PX`) or the base, and the labels' boxes (L, 4) px."""
     targets, labels, inserted = content.p_target, content.labels, content.inserted
     shown = [i for i in range(min(len(labels), len(targets))) if not inserted[i]]
     if not shown or len(shown) > MAX_LABELS:

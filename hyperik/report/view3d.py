@@ -1,9 +1,5 @@
-"""The fixed 3-D view the snapshots and the animation share: the view's box (the whole scene where it is near
-the arm, else cropped and said so), the scene's triangles, where points fall on the screen and where node
-labels go so that none covers another.
-
-Lengths in m in the base frame; screen positions in display pixels of the figure (origin bottom left).
-"""
+"""The fixed 3-D view the pictures share: its box, the scene's triangles, where points fall on the screen and
+where node labels go.  Lengths in m; screen positions in display pixels (origin bottom left)."""
 
 from __future__ import annotations
 
@@ -13,7 +9,6 @@ from dataclasses import dataclass
 import numpy as np
 from mpl_toolkits.mplot3d import proj3d
 
-from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain
 
 ELEVATION_DEG, AZIMUTH_DEG = 22.0, -58.0  # the view of every 3-D picture (and the 3-D view's start)
@@ -32,8 +27,7 @@ ARM_COLOUR, NEAR_COLOUR, CLASH_COLOUR = "#2b6cb0", "#dd6b20", "#c53030"
 
 
 def clearance_colour(clearance_m: float, margin_m: float | None) -> str:
-    """The arm's colour: red below the clearance margin (or touching where there is no margin), orange within
-    twice the margin, blue otherwise and where there is no environment (``inf``) or no value (NaN)."""
+    """The arm's colour: red below the margin (or touching), orange within twice the margin, else blue."""
     if not math.isfinite(clearance_m):
         return ARM_COLOUR
     margin = margin_m if margin_m is not None and margin_m > 0 else 0.0
@@ -43,7 +37,7 @@ def clearance_colour(clearance_m: float, margin_m: float | None) -> str:
 
 
 def clearance_text(clearance_m: float, margin_m: float | None) -> str:
-    """``clearance 12.3 mm`` (with ``(margin 10 mm)`` where a margin is given), or what stands for it."""
+    """``clearance 12.3 mm (margin 10 mm)``, or what stands for it."""
     if math.isinf(clearance_m) and clearance_m > 0:
         return "no environment"
     if not math.isfinite(clearance_m):
@@ -54,39 +48,27 @@ def clearance_text(clearance_m: float, margin_m: float | None) -> str:
 
 @dataclass(frozen=True)
 class ViewBox:
-    """The box a 3-D picture shows: its ``centre`` (3,) m and half sides ``half_m`` (3,) m along x, y, z (drawn
-    at one scale on all three); ``cropped`` says, in words, where the scene goes on beyond it ("" where the box
-    holds the whole scene)."""
+    """The box a 3-D picture shows: ``centre`` (3,) m and half sides ``half_m`` (3,) m; ``cropped`` says in
+    words where the scene goes on beyond it ("" where it holds the whole scene)."""
 
     centre: np.ndarray
     half_m: np.ndarray
     cropped: str = ""
 
-    def __post_init__(self) -> None:
-        for name in ("centre", "half_m"):
-            value = np.array(getattr(self, name), dtype=float).reshape(-1)
-            if value.shape != (3,) or not np.all(np.isfinite(value)):
-                raise InvalidInputError(f"{name}: expected 3 finite numbers, got {getattr(self, name)!r}")
-            value.setflags(write=False)
-            object.__setattr__(self, name, value)
-        if np.any(self.half_m <= 0):
-            raise InvalidInputError(f"half_m: must be positive, got {self.half_m}")
-
     @property
     def half(self) -> float:
-        """The largest half side (m): half the side of the cube around the box."""
+        """The largest half side (m)."""
         return float(self.half_m.max())
 
     @property
     def bounds_m(self) -> np.ndarray:
-        """(2, 3) the box's least and greatest corner (m)."""
+        """(2, 3) the least and greatest corner (m)."""
         return np.array([self.centre - self.half_m, self.centre + self.half_m])
 
 
 def view_box(chain: Chain, points: list[np.ndarray | None], scene_vertices: np.ndarray | None) -> ViewBox:
-    """The box holding ``points`` (arrays of (..., 3): the base, the arms, the targets, the tool path) and the
-    scene: the whole scene where its box is at most ``SCENE_WHOLE_RATIO`` times the side of the points' box,
-    else the scene within ``SCENE_REACH`` of the arm's length of the points, with the ``cropped`` words."""
+    """The box holding ``points`` (arrays (..., 3); None skipped) and the scene: the whole scene where its box
+    is at most ``SCENE_WHOLE_RATIO`` times the points', else the scene within ``SCENE_REACH`` of them."""
     pts = np.vstack([p.reshape(-1, 3) for p in points if p is not None] or [np.zeros((1, 3))])
     pts = pts[np.all(np.isfinite(pts), axis=1)]
     lo, hi = (pts.min(axis=0), pts.max(axis=0)) if len(pts) else (np.zeros(3), np.zeros(3))
@@ -108,28 +90,21 @@ def view_box(chain: Chain, points: list[np.ndarray | None], scene_vertices: np.n
 
 
 def _cropped_words(scene_lo: np.ndarray, scene_hi: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> str:
-    """Where the scene (its box ``scene_lo``..``scene_hi``) goes on beyond the view's ``lo``..``hi``, in words."""
+    """Where the scene's box goes on beyond the view's, in words."""
     axes = [f"{name} {a:.2f} to {b:.2f} m" for name, a, b, va, vb in zip("xyz", scene_lo, scene_hi, lo, hi)
             if a < va - 1e-9 or b > vb + 1e-9]
     shown = ", ".join(f"{name} {a:.2f} to {b:.2f} m" for name, a, b in zip("xyz", lo, hi))
     return f"view cropped to the arm's surroundings ({shown}); the scene spans {', '.join(axes)}" if axes else ""
 
 
-def view_cube(chain: Chain, points: list[np.ndarray | None], scene_vertices: np.ndarray | None):
-    """Centre (3,) and half side (m) of the cube around :func:`view_box`."""
-    box = view_box(chain, points, scene_vertices)
-    return box.centre, box.half
-
-
-def scene_polygons(vertices: np.ndarray, faces: np.ndarray, centre: np.ndarray, half: float, alpha: float,
-                   max_faces: int = MAX_SCENE_FACES):
-    """Triangles (F', 3, 3) m of the scene inside the view cube, evenly subsampled to at most ``max_faces``, and
-    their RGBA colours (F', 4): steel grey shaded by the angle to a fixed light, opacity ``alpha``."""
+def scene_polygons(vertices: np.ndarray, faces: np.ndarray, centre: np.ndarray, half: float, alpha: float):
+    """Triangles (F', 3, 3) m of the scene inside the view cube, evenly subsampled to ``MAX_SCENE_FACES``,
+    and their RGBA colours (F', 4), shaded by the angle to a fixed light."""
     tri = vertices[faces]
     inside = np.all(np.abs(tri - centre) <= half * 1.02, axis=2).any(axis=1)
     tri = tri[inside]
-    if len(tri) > max_faces:
-        tri = tri[np.linspace(0, len(tri) - 1, max_faces).astype(int)]
+    if len(tri) > MAX_SCENE_FACES:
+        tri = tri[np.linspace(0, len(tri) - 1, MAX_SCENE_FACES).astype(int)]
     normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
     shade = 0.75 + 0.5 * np.abs(normal @ LIGHT)
@@ -148,15 +123,11 @@ def on_screen(ax, points_m: np.ndarray) -> np.ndarray:
 
 def place_labels(anchors_px: np.ndarray, sizes_px: np.ndarray, keep_out_px: np.ndarray, keep_out_radius_px: float,
                  bounds_px: tuple[float, float, float, float]) -> tuple[np.ndarray, np.ndarray]:
-    """Where to put K labels so that none covers another, a marker or leaves the picture.
-
-    ``anchors_px`` (K, 2) the points labelled, ``sizes_px`` (K, 2) the labels' widths and heights,
-    ``keep_out_px`` (P, 2) the markers no label may cover (within ``keep_out_radius_px``), ``bounds_px``
-    (x0, y0, x1, y1) the picture; two labels keep ``LABEL_SPACING_PX`` apart.  Each label in turn takes the
-    first free place of ``LABEL_DIRECTIONS`` around its point, one label height away, then two, ...
-    (``LABEL_RINGS``); where none is free, the place that overlaps least.  Returns the labels' lower-left corners (K, 2) and whether each stands off its point
-    (K,) bool: those get a leader line.
-    """
+    """Where to put K labels (``sizes_px`` (K, 2)) of the points ``anchors_px`` (K, 2) so that none covers
+    another, a marker of ``keep_out_px`` (P, 2) (within ``keep_out_radius_px``) or leaves ``bounds_px``.  Each
+    in turn takes the first free place of ``LABEL_DIRECTIONS`` one label height away, then two, ...; where
+    none is free, the one that overlaps least.  Returns the lower-left corners (K, 2) and whether each stands
+    off its point (K,) bool (those get a leader line)."""
     anchors = np.asarray(anchors_px, dtype=float).reshape(-1, 2)
     sizes = np.asarray(sizes_px, dtype=float).reshape(-1, 2)
     keep_out = np.asarray(keep_out_px, dtype=float).reshape(-1, 2)
@@ -186,8 +157,8 @@ def place_labels(anchors_px: np.ndarray, sizes_px: np.ndarray, keep_out_px: np.n
 
 def _overlap(box: np.ndarray, placed: list[np.ndarray], keep_out: np.ndarray, radius: float,
              bounds: tuple[float, float, float, float]) -> float:
-    """How badly ``box`` sits: the area it shares with the boxes ``placed``, with the squares of side 2
-    ``radius`` about the ``keep_out`` points, and outside ``bounds`` (px^2; 0: a free place)."""
+    """The area (px^2) ``box`` shares with the boxes ``placed`` and the squares of half side ``radius`` about
+    the ``keep_out`` points, and has outside ``bounds`` (0: a free place)."""
     x0, y0, x1, y1 = box
     cost = (x1 - x0) * (y1 - y0) - _shared(box, np.array(bounds, dtype=float))
     for other in placed:

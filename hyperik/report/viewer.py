@@ -1,11 +1,5 @@
-"""The interactive 3-D view of report.html: the plan folder's data as JSON, drawn by a script in the page.
-
-:func:`viewer_data` gathers what the view shows: the arm's axis points U1..UM, T at up to ``MAX_FRAMES``
-trajectory samples and at every node (forward kinematics of trajectory.csv and nodes.csv), the tool path, the
-node targets and directions, and the scene's triangles (subsampled to ``MAX_SCENE_FACES``).
-:func:`viewer_html` is the page's section: a canvas, its controls, the data and the renderer
-``assets/viewer.js`` (canvas 2-D, no library, no network), all inline.
-"""
+"""The interactive 3-D view of report.html: the plan's data as JSON (:func:`viewer_data`), drawn in the page
+by ``assets/viewer.js`` (canvas 2-D, no library, no network), all inline (:func:`viewer_html`)."""
 
 from __future__ import annotations
 
@@ -17,12 +11,11 @@ from importlib import resources
 
 import numpy as np
 
-from hyperik.kinematics.chain import forward_kinematics
 from hyperik.report import floating
 from hyperik.report.animation import frame_rows
 from hyperik.report.plan_files import PlanFiles
 from hyperik.report.plots import PHASE_COLOURS
-from hyperik.report.view3d import view_cube
+from hyperik.report.view3d import view_box
 
 MAX_FRAMES = 600
 MAX_PATH_POINTS = 1000
@@ -47,12 +40,11 @@ CSS = """
 
 @cache
 def viewer_script() -> str:
-    """The renderer, ``hyperik/report/assets/viewer.js``."""
     return resources.files("hyperik.report").joinpath("assets/viewer.js").read_text(encoding="utf-8")
 
 
 def _flat(values: np.ndarray) -> list:
-    """A float array as a flat list rounded to ``DECIMALS`` (JSON has no NaN: it must be finite)."""
+    """A float array (finite: JSON has no NaN) as a flat list rounded to ``DECIMALS``."""
     return np.round(np.asarray(values, dtype=float).reshape(-1), DECIMALS).tolist()
 
 
@@ -61,8 +53,8 @@ def _finite_or_none(x: float) -> float | None:
 
 
 def _scene(plan: PlanFiles, centre: np.ndarray, half: float) -> dict | None:
-    """The scene's triangles near the view (those with a corner inside 1.5 view cubes), evenly subsampled, as
-    ``vertices`` (flat, m) and ``faces`` (flat vertex indices)."""
+    """The scene's triangles with a corner inside 1.5 view cubes, evenly subsampled, as ``vertices`` (flat, m)
+    and ``faces`` (flat vertex indices)."""
     if plan.scene is None:
         return None
     vertices = np.asarray(plan.scene.vertices, dtype=float)
@@ -76,37 +68,27 @@ def _scene(plan: PlanFiles, centre: np.ndarray, half: float) -> dict | None:
 
 
 def viewer_data(plan: PlanFiles) -> dict:
-    """What the 3-D view draws, as a JSON-ready dict (metres, seconds, the base frame, or the inertial frame
-    where the base floats).
-
-    ``frames``: ``t`` (F,), ``points`` (F lists of 3(M+1) coordinates, U1..UM then T) and ``clearance``
-    (F,; None where infinite or unknown) at up to ``MAX_FRAMES`` trajectory samples, and where the base floats
-    ``base`` (F lists of 12 coordinates: its origin and the tips of its x, y, z axes; else None); ``nodes``: per
-    node its ``label``, ``t``, ``inserted``, ``target``, ``direction``, ``clearance``, ``points`` (None without a
-    solution) and ``base``; ``path``: the tool path (flat); ``scene``: see :func:`_scene`; ``centre`` and ``half``: the
-    view cube; ``radius`` and ``margin``: link radius and clearance margin (m); ``playback_speed``: simulated
-    seconds per second of play.
-    """
+    """What the 3-D view draws, a JSON-ready dict (m, s; the inertial frame where the base floats): ``frames``
+    at up to ``MAX_FRAMES`` samples (``points``: 3(M+1) coordinates U1..UM, T each; ``clearance`` None where
+    infinite; ``base`` its origin and axes' tips where it floats), ``nodes``, the tool ``path`` (flat), the
+    ``scene``, the view cube (``centre``, ``half``) and ``playback_speed`` (simulated s per s of play)."""
     chain, traj, nodes = plan.chain, plan.trajectory, plan.nodes
-    points_per_arm = chain.n_ujoints + 1
     rows = frame_rows(traj.t_s, MAX_FRAMES) if traj.samples else np.zeros(0, dtype=int)
-    arms = forward_kinematics(chain, traj.q_rad[rows]).p_base_points if rows.size else np.zeros((0, 1, 3))
-    arms = floating.arms_in_view(plan, rows, arms)  # the inertial frame where the base floats
+    arms = floating.arms_at(plan, rows, traj.q_rad[rows]) if rows.size else np.zeros((0, 1, 3))
     solved = np.all(np.isfinite(nodes.q_rad), axis=1)
-    node_arms = np.full((nodes.count, points_per_arm, 3), np.nan)
-    if np.any(solved):
-        node_arms[solved] = floating.arms_in_view(plan, floating.node_rows(plan)[solved],
-                                                  forward_kinematics(chain, nodes.q_rad[solved]).p_base_points)
+    node_arms = floating.node_arms(plan)
     path_rows = frame_rows(traj.t_s, MAX_PATH_POINTS) if traj.samples else rows
     path, (targets, directions) = floating.tool_path(plan), floating.node_targets(plan)
-    centre, half = view_cube(chain, [arms, node_arms, targets, path],
-                              None if plan.scene is None else np.asarray(plan.scene.vertices))
-    base = floating.base_axes(plan, rows, 0.25 * half)
-    node_base = floating.base_axes(plan, floating.node_rows(plan), 0.25 * half) if traj.samples else None
+    box = view_box(chain, [arms, node_arms, targets, path], plan.scene and plan.scene.vertices)
+    centre, half = box.centre, box.half
+    floats = floating.floats(plan)
+    base = floating.base_marks(plan, rows, 0.25 * half) if floats else None
+    node_rows = floating.node_rows(plan)
+    node_base = floating.base_marks(plan, node_rows, 0.25 * half) if floats and traj.samples else None
     duration = float(traj.t_s[-1] - traj.t_s[0]) if traj.samples else 0.0
     return {
         "name": plan.mission_name,
-        "points_per_arm": points_per_arm,
+        "points_per_arm": chain.n_ujoints + 1,
         "radius": plan.number("link_radius_m") or 0.15 * chain.link_length_m,
         "margin": plan.number("clearance_margin_m"),
         "has_environment": plan.scene is not None or bool(np.any(np.isfinite(traj.clearance_m))),
@@ -140,12 +122,11 @@ def viewer_data(plan: PlanFiles) -> dict:
 
 
 def data_json(data: dict) -> str:
-    """``data`` as JSON that is safe inside a ``<script>`` element: every ``<`` is escaped."""
+    """``data`` as JSON safe inside a ``<script>`` element (every ``<`` escaped)."""
     return json.dumps(data, separators=(",", ":"), allow_nan=False).replace("<", "\\u003c")
 
 
 def viewer_html(plan: PlanFiles) -> str:
-    """The section of report.html with the interactive 3-D view of ``plan``, script and data inline."""
     data = viewer_data(plan)
     scene_toggle = ('<label><input type="checkbox" id="viewer-scene" checked> environment</label>'
                     if data["scene"] is not None else "")
