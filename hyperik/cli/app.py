@@ -1,8 +1,5 @@
-"""The typer application object shared by the command modules, and what every command does alike on Ctrl-C.
-
-Help is plain text (``rich_markup_mode=None``): typer's rich help shows every flag with a ``<bool>`` type, as if
-``--quiet`` took a value, which it does not.
-"""
+"""The typer application shared by the command modules, and what every command does alike on Ctrl-C.  Help is
+plain text: typer's rich help shows every flag with a ``<bool>`` type, as if ``--quiet`` took a value."""
 
 from __future__ import annotations
 
@@ -40,9 +37,8 @@ def _root(
 
 @contextlib.contextmanager
 def interrupted_says(what: str) -> Iterator[None]:
-    """Ctrl-C inside the block ends the command with one line on stderr, ``hyperik: interrupted; <what>``
-    (what was written or kept), and exit status 130; typer alone would exit 130 without a word.  So does the
-    SystemError numba raises when Ctrl-C lands in one of its callbacks."""
+    """Ctrl-C inside the block (or the SystemError numba raises when it lands in one of its callbacks) ends
+    the command with ``hyperik: interrupted; <what>`` on stderr and exit status 130."""
     try:
         yield
     except (KeyboardInterrupt, SystemError) as exc:
@@ -53,7 +49,7 @@ def interrupted_says(what: str) -> Iterator[None]:
 
 
 def _interrupt_in(exc: BaseException | None) -> bool:
-    """Whether ``exc`` is a KeyboardInterrupt or was raised because of one (its causes and contexts)."""
+    """Whether ``exc`` is a KeyboardInterrupt or was raised because of one."""
     seen = set()
     while exc is not None and id(exc) not in seen:
         if isinstance(exc, KeyboardInterrupt):
@@ -63,19 +59,16 @@ def _interrupt_in(exc: BaseException | None) -> bool:
     return False
 
 
-class _Notices:
-    """Whether the command running was given ``--quiet`` (then the compile notice is not written either)."""
-
-    quiet = False
+_quiet = False  # the command running was given --quiet: no compile notice either
 
 
 def quiet_notices(quiet: bool) -> None:
-    """Silence (or not) the notices of the command now running (:func:`announce_compile`)."""
-    _Notices.quiet = quiet
+    global _quiet
+    _quiet = quiet
 
 
 def announce_compile() -> None:
-    """Say on stderr (a terminal or a log file) that the kernels are compiling and about how long it takes,
-    unless the command was given ``--quiet`` (:func:`hyperik.jit.on_first_compile` calls it)."""
-    if not _Notices.quiet:
+    """Say on stderr that the kernels are compiling, unless the command was given ``--quiet``
+    (:func:`hyperik.jit.on_first_compile` calls it)."""
+    if not _quiet:
         typer.echo(COMPILING, err=True)

@@ -51,9 +51,9 @@ def export_urdf(
 
     effort = DEFAULT_EFFORT_N_M if effort is None else effort
     _positive("--effort-nm", effort)
+    options = (("--dof", dof), ("--link-length", link_length), ("--link-radius", link_radius),
+               ("--joint-limit-deg", joint_limit_deg), ("--max-velocity-deg-s", max_velocity_deg_s))
     if mission is not None:
-        options = (("--dof", dof), ("--link-length", link_length), ("--link-radius", link_radius),
-                   ("--joint-limit-deg", joint_limit_deg), ("--max-velocity-deg-s", max_velocity_deg_s))
         given = [name for name, value in options if value is not None]
         if given:
             raise InvalidInputError(f"{given[0]}: give either a mission file or the arm's options, not both")
@@ -65,9 +65,7 @@ def export_urdf(
         if dof is None or link_length is None:
             raise InvalidInputError("--dof and --link-length: both are needed without a mission file")
         radius_over_length, limit_deg, speed_deg_s = _defaults()
-        for option, value in (("--link-length", link_length), ("--link-radius", link_radius),
-                              ("--joint-limit-deg", joint_limit_deg),
-                              ("--max-velocity-deg-s", max_velocity_deg_s)):
+        for option, value in options[1:]:  # (--dof is checked by the chain)
             _positive(option, value)
         with options_named({"dof": "--dof", "link_length_m": "--link-length", "joint_limit": "--joint-limit-deg"}):
             chain = Chain(dof, link_length, math.radians(limit_deg if joint_limit_deg is None else joint_limit_deg))

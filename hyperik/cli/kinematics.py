@@ -84,12 +84,11 @@ def _params(chain: Chain, psi_deg: str | None, rho: str | None, rho_target: floa
 
     from hyperik.kinematics.parameters import IKParameters
 
-    psi = tuple(np.radians(float_list(psi_deg, "--psi-deg"))) if psi_deg else 0.0
-    rhos = tuple(float_list(rho, "--rho")) if rho else 1.7
-    psi_v = psi[0] if isinstance(psi, tuple) and len(psi) == 1 else psi
-    rho_v = rhos[0] if isinstance(rhos, tuple) and len(rhos) == 1 else rhos
+    psi = tuple(np.radians(float_list(psi_deg, "--psi-deg"))) if psi_deg else (0.0,)
+    rhos = tuple(float_list(rho, "--rho")) if rho else (1.7,)
     with options_named(OPTIONS):
-        params = IKParameters(psi_rad=psi_v, rho=rho_v, rho_target=rho_target)
+        params = IKParameters(psi_rad=psi[0] if len(psi) == 1 else psi,
+                              rho=rhos[0] if len(rhos) == 1 else rhos, rho_target=rho_target)
         params.arm_shape(chain.layout.n_groups)
     return params
 

@@ -16,9 +16,8 @@ from hyperik.threads import one_blas_thread
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line ``argv`` (default ``sys.argv[1:]``) and return the exit status; the console
-    script passes it to ``sys.exit``.  Usage errors exit 2 (typer's own message), bad values exit 2 with one
-    line naming the problem, ``--debug`` shows the traceback instead."""
+    """Run the command line ``argv`` (default ``sys.argv[1:]``) and return the exit status: 2 for a usage
+    error or a bad value (one line naming the problem, or with ``--debug`` the traceback)."""
     args = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in args
     quiet_notices(False)  # (the commands with --quiet silence them)
@@ -39,11 +38,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def run() -> None:
-    """The console script: :func:`main`, then the process ends at once with its status.  Every file is written
-    and closed by then; what is skipped is the interpreter's tear-down of the loaded libraries (numba, scipy,
-    pydantic), whose garbage collections over their objects take 0.25-0.4 s after the plan is written.  Where
-    another thread or child process still runs (a sweep's Dask cluster shutting down), it exits as usual.  The
-    process uses one BLAS thread unless the user set otherwise (:mod:`hyperik.threads`: numpy is not loaded yet)."""
+    """The console script: :func:`main` with one BLAS thread (unless the user set otherwise), then the process
+    ends at once, skipping the tear-down of numba, scipy and pydantic (0.25-0.4 s), unless another thread or
+    child process still runs (a sweep's Dask cluster shutting down)."""
     one_blas_thread()
     code = main()
     sys.stdout.flush()
@@ -54,6 +51,5 @@ def run() -> None:
 
 
 def _children() -> bool:
-    """Whether this process has a child process of ``multiprocessing`` still running."""
     mp = sys.modules.get("multiprocessing")
     return bool(mp is not None and mp.active_children())

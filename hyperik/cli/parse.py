@@ -10,8 +10,7 @@ from hyperik.errors import InvalidInputError
 
 
 def finite_number(text: str, where: str) -> float:
-    """The finite number ``text`` reads as, or an error that names ``where`` it was (an option, a file's line
-    and column)."""
+    """The finite number ``text`` reads as, or an error that names ``where`` it was."""
     try:
         value = float(text)
     except ValueError:
@@ -31,9 +30,8 @@ def float_list(text: str, option: str, count: int | None = None) -> list[float]:
 
 @contextlib.contextmanager
 def options_named(options: Mapping[str, str]) -> Iterator[None]:
-    """Inside, an error of the library that names one of its fields (``link_length_m: must be ...``) names
-    instead the option the user typed for it (``--link-length: must be ...``); ``options`` maps field names
-    to option names."""
+    """Inside, a library error that names a field of ``options`` (``link_length_m: must be ...``) names its
+    option instead (``--link-length: must be ...``)."""
     try:
         yield
     except InvalidInputError as exc:

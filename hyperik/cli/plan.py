@@ -10,16 +10,11 @@ import typer
 from hyperik.cli.app import app, interrupted_says, quiet_notices
 
 
-def _load(mission_path: Path):
-    from hyperik.mission import load_mission
-
-    return load_mission(mission_path)
-
-
 @app.command()
 def validate(mission: Path = typer.Argument(..., help="The mission file (YAML), or a sweep file.")) -> None:
     """Check a mission file without planning it (its start and end configurations' clearance too); a sweep
     file, every case of it as a mission."""
+    from hyperik.mission import load_mission
     from hyperik.mission.load import read_yaml
     from hyperik.planning.nodes import check_configurations
     from hyperik.sweep.spec import is_sweep_file
@@ -33,7 +28,7 @@ def validate(mission: Path = typer.Argument(..., help="The mission file (YAML), 
         typer.echo(f"{mission}: a valid sweep file: {len(cases)} cases of {sweep.mission_name} "
                    f"({', '.join(sweep.keys)}); run it with: hyperik sweep {mission}")
         return
-    m = _load(mission)
+    m = load_mission(mission)
     check_configurations(m)
     env = "free space" if m.environment is None or m.environment.is_empty else "with an environment"
     typer.echo(f"{mission}: valid: {m.name}, {m.chain.dof} DOF, {len(m.nodes)} nodes, {env}")
@@ -67,13 +62,14 @@ def plan(
 
 def _plan(mission: Path, out: Path | None, quiet: bool, no_report: bool, no_animation: bool, report) -> None:
     from hyperik import jit
+    from hyperik.mission import load_mission
     from hyperik.planning import compile as first_compile
     from hyperik.planning.output import start_scene_stl, write_plan
     from hyperik.planning.plan import plan_mission
 
     with interrupted_says("nothing was written"):
         cold = not jit.kernels_cached()
-        m = _load(mission)
+        m = load_mission(mission)
         first_compile.begin(m, cold)  # a first compile on both cores
         dest = out if out is not None else Path("results") / m.name
         kept = f"{dest} is as it was" if dest.exists() else "nothing was written"
@@ -114,8 +110,7 @@ def _plan(mission: Path, out: Path | None, quiet: bool, no_report: bool, no_anim
 
 
 def summary_line(result, writing_s: float, with_report: bool) -> str:
-    """The line a successful plan ends with: the nodes, the motion's length, how long planning and writing took
-    (and the one-time compile, where there was one), the clearance and the tool's deviation."""
+    """The line a successful plan ends with."""
     clear = result.min_clearance_dense_m
     clear_txt = "no environment" if clear == float("inf") else f"min clearance {1e3 * clear:.1f} mm"
     compiled = f" (and {result.compile_s:.0f} s compiling the kernels, once)" if result.compile_s >= 0.5 else ""

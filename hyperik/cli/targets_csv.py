@@ -18,10 +18,8 @@ TARGET_COLUMNS = ("x", "y", "z", "kx", "ky", "kz")
 
 
 def read_targets_csv(path: Path | str) -> list[Target]:
-    """Targets from a CSV file with the header ``x,y,z,kx,ky,kz`` (metres; directions need not be unit).
-
-    Raises InvalidInputError naming the file, the row (1-based line number) and the field of any problem.
-    """
+    """Targets from a CSV file with the header ``x,y,z,kx,ky,kz`` (m; directions need not be unit); errors
+    name the file, the line and the field."""
     path = Path(path)
     if not path.is_file():
         raise InvalidInputError(f"{path}: targets file not found")
@@ -54,12 +52,9 @@ def read_targets_csv(path: Path | str) -> list[Target]:
 
 
 def solutions_csv_text(batch: BatchResult, dof: int) -> str:
-    """The solutions table: ``index, success, q1..qn`` (rad), ``position_error_m, direction_error_rad, reason,
-    attempts, batch_time_per_target_s``; joint and error cells are empty for a failed target.
-
-    ``attempts`` is how many backbone settings the target took; ``batch_time_per_target_s`` the batch's wall
-    time over its targets, the same in every row: the targets are solved together, in one compiled pass, so a
-    target has no time of its own."""
+    """The solutions table (joint and error cells empty for a failed target).  ``batch_time_per_target_s``
+    is the batch's wall time over its targets in every row: they are solved together, none has a time of its
+    own."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(
@@ -75,5 +70,4 @@ def solutions_csv_text(batch: BatchResult, dof: int) -> str:
 
 
 def write_solutions_csv(path: Path | str, batch: BatchResult, dof: int) -> None:
-    """Write the solutions table atomically."""
     atomic_write_text(path, solutions_csv_text(batch, dof))

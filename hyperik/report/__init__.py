@@ -1,7 +1,5 @@
-"""Plots, the animation and the HTML report of a plan folder, rebuilt from the folder's files alone
-(:mod:`hyperik.report.build`).  The names below are imported from their modules when first used, so that a
-module of the package (the plan files' columns, :mod:`hyperik.report.plan_files`) can be read without
-matplotlib."""
+"""Plots, the animation and the HTML report of a plan folder, from its files alone.  The names below are
+imported when first used, so that :mod:`hyperik.report.plan_files` can be read without matplotlib."""
 
 from __future__ import annotations
 

@@ -78,7 +78,6 @@ def _serve(requests: int, answers: int) -> None:
     pipe closes first), answer OK or FAILED."""
     answer = FAILED
     try:
-        from hyperik.heap import frozen_heap
         from hyperik.report.build import build_report
 
         _load_kernels()
@@ -86,9 +85,8 @@ def _serve(requests: int, answers: int) -> None:
         while chunk := os.read(requests, 4096):
             chunks.append(chunk)
         line = b"".join(chunks).decode()
-        if line.endswith("\n"):
-            with frozen_heap():
-                build_report(Path(line[1:-1]), animation=line[0] == "1")
+        if line.endswith("\n"):  # (build_report freezes the heap)
+            build_report(Path(line[1:-1]), animation=line[0] == "1")
             answer = OK
     except BaseException:  # noqa: BLE001 - the parent builds the report again and reports what it raises
         answer = FAILED

@@ -83,11 +83,9 @@ def _write_png(path: Path, data: bytes) -> bytes:
 
 def build_report(plan_dir: Path | str, animation: bool = True) -> list[Path]:
     """Rebuild the pictures, the animation (unless ``animation`` is False or there is no trajectory) and
-    ``report.html`` in ``plan_dir`` from its files; return the paths written.
-
-    The animation and the pictures of ``CHILD_PICTURES`` are drawn in two forked children
-    (:mod:`hyperik.forked`; where it cannot fork, here, after the others) while this process draws the rest.
-    """
+    ``report.html`` in ``plan_dir``; return the paths written.  The animation and ``CHILD_PICTURES`` are
+    drawn in two forked children (where it cannot fork, here, after the rest) while this process draws the
+    rest."""
     with frozen_heap():
         return _build_report(Path(plan_dir), animation)
 

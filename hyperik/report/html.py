@@ -1,5 +1,4 @@
-"""``report.html``: one self-contained page (inline CSS and script, images as base64 data URIs, no external
-requests), with the animation of the motion and the interactive 3-D view (:mod:`hyperik.report.viewer`)."""
+"""``report.html``: one self-contained page (inline CSS and script, images as data URIs, no requests)."""
 
 from __future__ import annotations
 
@@ -75,8 +74,6 @@ def format_value(key: str, value) -> str:
         return "n/a"
     if isinstance(value, bool):
         return "yes" if value else "no"
-    if isinstance(value, int):
-        return str(value)
     if not isinstance(value, float):
         return str(value)
     if math.isnan(value):
@@ -98,7 +95,7 @@ def format_value(key: str, value) -> str:
 
 
 def _nested(key: str, value) -> str:
-    """A summary value that may be a mapping or a list, as one line of text."""
+    """A summary value, perhaps a mapping or a list, as one line of text."""
     if isinstance(value, dict):
         return ", ".join(f"{k}: {_nested(str(k), v)}" for k, v in value.items()) or "–"
     if isinstance(value, list):
@@ -119,9 +116,8 @@ _TRANSFER_CELLS = ("planner", "seed", "path_length_rad", "raw_path_length_rad", 
 
 
 def _phase_table(summary: dict) -> str:
-    """summary.json's ``phases`` (the trajectory's parts: rows and times) with each transfer's own block
-    (``approach``, ``retreat``: its planner, path, why it failed) as one table, a row per phase, in order; ""
-    where the summary has neither."""
+    """summary.json's ``phases`` (rows and times) and each transfer's block (``approach``, ``retreat``) as one
+    table, a row per phase; "" where the summary has neither."""
     parts = {entry.get("phase"): entry for entry in summary.get("phases") or [] if isinstance(entry, dict)}
     names = list(parts) + [name for name in PHASES if isinstance(summary.get(name), dict) and name not in parts]
     names.sort(key=lambda name: PHASES.index(name) if name in PHASES else len(PHASES))
@@ -183,8 +179,7 @@ def _summary_rows(plan: PlanFiles) -> str:
         elif key == "success":
             bad = value is not True
         cls = ' class="bad"' if bad else ""
-        text = _nested(key, value)
-        rows.append(f"<tr{cls}><td>{escape(key)}</td><td class=\"l\">{escape(text)}</td></tr>")
+        rows.append(f"<tr{cls}><td>{escape(key)}</td><td class=\"l\">{escape(_nested(key, value))}</td></tr>")
     return "\n".join(rows)
 
 
@@ -235,7 +230,6 @@ def _joint_rows(plan: PlanFiles) -> tuple[str, str]:
 
 
 def data_uri_png(data: bytes) -> str:
-    """``data`` (PNG bytes) as a ``data:image/png;base64,...`` URI."""
     return "data:image/png;base64," + base64.b64encode(data).decode("ascii")
 
 
@@ -244,27 +238,22 @@ MAX_EMBEDDED_ANIMATION_BYTES = 4_000_000
 
 
 def animation_html(name: str, data: bytes) -> str:
-    """The animation file ``name`` (``*.gif`` or ``*.mp4``) of the plan folder as a figure, embedded as a data
-    URI when it has at most ``MAX_EMBEDDED_ANIMATION_BYTES``, else by its relative file name."""
+    """The animation file ``name`` (``*.gif`` or ``*.mp4``) as a figure, embedded as a data URI when it has at
+    most ``MAX_EMBEDDED_ANIMATION_BYTES``, else by its relative file name."""
     video = name.lower().endswith(".mp4")
     mime = "video/mp4" if video else "image/gif"
-    if len(data) <= MAX_EMBEDDED_ANIMATION_BYTES:
-        src = f"data:{mime};base64," + base64.b64encode(data).decode("ascii")
-    else:
-        src = escape(name)
+    src = (f"data:{mime};base64," + base64.b64encode(data).decode("ascii")
+           if len(data) <= MAX_EMBEDDED_ANIMATION_BYTES else escape(name))
+    body = (f'<video src="{src}" autoplay loop muted playsinline controls></video>' if video
+            else f'<img class="animation" alt="The arm moving along the trajectory" src="{src}">')
     caption = f"The motion over the whole trajectory ({escape(name)})"
-    if video:
-        body = f'<video src="{src}" autoplay loop muted playsinline controls></video>'
-    else:
-        body = f'<img class="animation" alt="The arm moving along the trajectory" src="{src}">'
     return f"<figure>{body}<figcaption>{caption}</figcaption></figure>"
 
 
 def render_report(plan: PlanFiles, images: dict[str, bytes], animation: tuple[str, bytes] | None = None,
                   viewer: str = "") -> str:
-    """The whole page for ``plan``; ``images`` maps the PNG file names (see ``FIGURES``) to their bytes,
-    ``animation`` is the animation's file name and bytes (None: no animation section), ``viewer`` the 3-D
-    view's section (:func:`hyperik.report.viewer.viewer_html`; empty: none)."""
+    """The whole page for ``plan``: ``images`` the PNG files' bytes by name, ``animation`` the animation's
+    file name and bytes (None: none), ``viewer`` the 3-D view's section (empty: none)."""
     summary = plan.summary
     success = summary.get("success") is True
     reason = summary.get("reason")
@@ -321,8 +310,7 @@ def render_report(plan: PlanFiles, images: dict[str, bytes], animation: tuple[st
 
 
 def html_page(title: str, css: str, body: str) -> str:
-    """A self-contained page (the report's, the sweep's): its head with ``title`` (escaped) and the style
-    ``css``, then ``body`` in its main element."""
+    """A self-contained page (the report's, the sweep's): ``title`` (escaped), style ``css``, ``body``."""
     return f"""<!DOCTYPE html>
 <html lang="en">
 <head>

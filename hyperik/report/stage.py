@@ -1,10 +1,8 @@
 """The still 3-D view of a plan, drawn once, that the snapshots and the animation draw their moving parts on.
 
-A :class:`Stage` is one figure with an orthographic 3-D axes showing the box of
-:func:`hyperik.report.view3d.view_box` zoomed to fill the picture: the environment, the tool's path by phase,
-the node targets (stars) with their labels, and the key of what it drew.  :meth:`Stage.picture` blits moving
-artists on a copy of it and writes a heading and a line above it with Pillow, in matplotlib's font: a picture
-costs a few milliseconds.
+A :class:`Stage` is one figure with an orthographic 3-D axes zoomed to fill the picture: the environment, the
+tool's path by phase, the node targets with their labels, and the key of what it drew.  :meth:`Stage.picture`
+blits moving artists on a copy of it and writes a heading and a line with Pillow: a few ms a picture.
 """
 
 from __future__ import annotations
