@@ -59,12 +59,9 @@ def fk(
         raise InvalidInputError(f"--joints-deg: expected {chain.dof} joint angles for --dof {chain.dof}, got {q.size}")
     with options_named(OPTIONS):
         pose = forward_kinematics(chain, q)
-    out = {
-        "position": pose.p_base_tip.tolist(),
-        "direction": pose.k_base_tip.tolist(),
-        "joint_positions": pose.p_base_points.tolist(),
-    }
     if as_json:
+        out = {"position": pose.p_base_tip.tolist(), "direction": pose.k_base_tip.tolist(),
+               "joint_positions": pose.p_base_points.tolist()}
         typer.echo(json.dumps(out, indent=2))
         return
     typer.echo(f"position (m):  {_fmt(pose.p_base_tip)}")

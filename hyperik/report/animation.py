@@ -48,8 +48,6 @@ def frame_rows(t_s: np.ndarray, max_frames: int = MAX_FRAMES) -> np.ndarray:
     t = np.asarray(t_s, dtype=float).reshape(-1)
     if t.size == 0:
         raise InvalidInputError("t_s: no trajectory samples to animate")
-    if max_frames < 2:
-        raise InvalidInputError(f"max_frames: must be at least 2, got {max_frames}")
     if t.size <= max_frames:
         return np.arange(t.size)
     wanted = np.linspace(t[0], t[-1], max_frames)
@@ -111,8 +109,6 @@ def gif_bytes(frames: list[Image.Image], frame_s: float, key_colours: tuple[str,
     from six frames and the ``key_colours`` that must be shown exactly."""
     from matplotlib.colors import to_rgb
 
-    if not frames:
-        raise InvalidInputError("frames: nothing to encode")
     picks = np.unique(np.linspace(0, len(frames) - 1, 6).astype(int))
     width = frames[0].size[0]
     swatches = [np.full((8, width, 3), np.round(255 * np.array(to_rgb(c))), dtype=np.uint8)
@@ -130,8 +126,6 @@ def gif_bytes(frames: list[Image.Image], frame_s: float, key_colours: tuple[str,
 
 def mp4_bytes(frames: list[Image.Image], frame_s: float, ffmpeg: str) -> bytes:
     """An H.264 MP4 of ``frames`` at ``1 / frame_s`` frames a second by ``ffmpeg``; OSError where it fails."""
-    if not frames:
-        raise InvalidInputError("frames: nothing to encode")
     w, h = frames[0].size
     with tempfile.TemporaryDirectory(prefix="hyperik-mp4-") as tmp:
         target = os.path.join(tmp, ANIMATION_MP4)

@@ -255,9 +255,8 @@ def render_report(plan: PlanFiles, images: dict[str, bytes], animation: tuple[st
     """The whole page for ``plan``: ``images`` the PNG files' bytes by name, ``animation`` the animation's
     file name and bytes (None: none), ``viewer`` the 3-D view's section (empty: none)."""
     summary = plan.summary
-    success = summary.get("success") is True
     reason = summary.get("reason")
-    if success:
+    if summary.get("success") is True:
         banner = '<div class="banner ok">&#10004; Plan succeeded</div>'
     else:
         why = escape(str(reason)) if reason not in (None, "") else "no reason recorded"

@@ -163,9 +163,8 @@ def read_plan(plan_dir: Path | str) -> PlanFiles:
 
 def read_summary(path: Path) -> dict:
     """``summary.json``, its ``dof`` and ``link_length_m`` checked as a chain."""
-    text = _read_text(path)
     try:
-        summary = json.loads(text)
+        summary = json.loads(_read_text(path))
     except json.JSONDecodeError as exc:
         raise InvalidInputError(f"{path.name}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
     if not isinstance(summary, dict):

@@ -168,11 +168,10 @@ def plan_stage(plan: PlanFiles, rows: np.ndarray) -> Stage:
         arms = np.concatenate([floating.arms_at(plan, rows, traj.q_rad[rows]), arms])
     base = [floating.base_marks(plan, r, 0.0)[:, 0] for r in (rows, node_rows) if len(r)]
     base_points = np.concatenate(base) if base else np.zeros((1, 3))
-    targets = floating.node_targets(plan)[0]
     return build_stage(StageContent(
-        plan.chain, arms, base_points, targets, nodes.label, nodes.inserted, floating.tool_path(plan),
-        traj.phase_index, None if scene is None else scene.vertices, None if scene is None else scene.faces,
-        plan.number("link_radius_m")))
+        plan.chain, arms, base_points, floating.node_targets(plan)[0], nodes.label, nodes.inserted,
+        floating.tool_path(plan), traj.phase_index, None if scene is None else scene.vertices,
+        None if scene is None else scene.faces, plan.number("link_radius_m")))
 
 
 def build_stage(content: StageContent) -> Stage:
