@@ -60,7 +60,6 @@ def png_bytes(fig: Figure, max_bytes: int = MAX_PNG_BYTES) -> bytes:
 
 
 def save_png(fig: Figure, path, max_bytes: int = MAX_PNG_BYTES) -> bytes:
-    """Write ``fig`` as a PNG to ``path`` and return the bytes."""
     data = png_bytes(fig, max_bytes)
     atomic_write_bytes(path, data)
     return data

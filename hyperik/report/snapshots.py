@@ -136,8 +136,7 @@ def plot_snapshots(views: NodeViews, stage: st.Stage, title: str = "The arm at t
     panels = _trimmed(panels, round(st.TEXT_BOTTOM * panels[0].shape[0]))
     ncols = 2 if len(pick) in (2, 4) else min(3, len(pick))
     nrows = math.ceil(len(pick) / ncols)
-    shown = f" ({len(pick)} of {k_nodes} nodes)" if len(pick) < k_nodes else ""
-    full_title = title + shown
+    full_title = title + (f" ({len(pick)} of {k_nodes} nodes)" if len(pick) < k_nodes else "")
     h, w = panels[0].shape[:2]
     grid = np.full((nrows * h, ncols * w, 3), 255, np.uint8)
     for slot, panel in enumerate(panels):
@@ -160,7 +159,6 @@ def _trimmed(panels: list[np.ndarray], text_px: int) -> list[np.ndarray]:
 
 
 def _moving_keys(margin_m: float | None, arm_width_pt: float) -> tuple[st.Key, ...]:
-    """The key of what the panels draw on the still view."""
     arm = {"lw": min(arm_width_pt, 6.0), "solid_capstyle": "round"}
     keys = [st.Key("arm, clear", {**arm, "color": ARM_COLOUR})]
     if margin_m:

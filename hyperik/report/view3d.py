@@ -128,20 +128,17 @@ def place_labels(anchors_px: np.ndarray, sizes_px: np.ndarray, keep_out_px: np.n
     in turn takes the first free place of ``LABEL_DIRECTIONS`` one label height away, then two, ...; where
     none is free, the one that overlaps least.  Returns the lower-left corners (K, 2) and whether each stands
     off its point (K,) bool (those get a leader line)."""
-    anchors = np.asarray(anchors_px, dtype=float).reshape(-1, 2)
-    sizes = np.asarray(sizes_px, dtype=float).reshape(-1, 2)
-    keep_out = np.asarray(keep_out_px, dtype=float).reshape(-1, 2)
-    corners = np.zeros_like(anchors)
-    away = np.zeros(len(anchors), bool)
+    corners = np.zeros_like(anchors_px)
+    away = np.zeros(len(anchors_px), bool)
     placed: list[np.ndarray] = []  # boxes (x0, y0, x1, y1)
-    for k, (anchor, (w, h)) in enumerate(zip(anchors, sizes)):
+    for k, (anchor, (w, h)) in enumerate(zip(anchors_px, sizes_px)):
         best, best_cost = None, np.inf
         for ring in range(1, LABEL_RINGS + 1):
             gap = ring * h * 0.8
             for d in LABEL_DIRECTIONS:
                 centre = anchor + d * (gap + 0.5 * np.array([w, h]))
                 box = np.array([centre[0] - w / 2, centre[1] - h / 2, centre[0] + w / 2, centre[1] + h / 2])
-                cost = _overlap(box, placed, keep_out, keep_out_radius_px, bounds_px)
+                cost = _overlap(box, placed, keep_out_px, keep_out_radius_px, bounds_px)
                 if cost < best_cost:
                     best, best_cost = (box, ring), cost
                 if cost == 0:
