@@ -59,12 +59,9 @@ def fk(
         raise InvalidInputError(f"--joints-deg: expected {chain.dof} joint angles for --dof {chain.dof}, got {q.size}")
     with options_named(OPTIONS):
         pose = forward_kinematics(chain, q)
-    out = {
-        "position": pose.p_base_tip.tolist(),
-        "direction": pose.k_base_tip.tolist(),
-        "joint_positions": pose.p_base_points.tolist(),
-    }
     if as_json:
+        out = {"position": pose.p_base_tip.tolist(), "direction": pose.k_base_tip.tolist(),
+               "joint_positions": pose.p_base_points.tolist()}
         typer.echo(json.dumps(out, indent=2))
         return
     typer.echo(f"position (m):  {_fmt(pose.p_base_tip)}")
@@ -84,12 +81,11 @@ def _params(chain: Chain, psi_deg: str | None, rho: str | None, rho_target: floa
 
     from hyperik.kinematics.parameters import IKParameters
 
-    psi = tuple(np.radians(float_list(psi_deg, "--psi-deg"))) if psi_deg else 0.0
-    rhos = tuple(float_list(rho, "--rho")) if rho else 1.7
-    psi_v = psi[0] if isinstance(psi, tuple) and len(psi) == 1 else psi
-    rho_v = rhos[0] if isinstance(rhos, tuple) and len(rhos) == 1 else rhos
+    psi = tuple(np.radians(float_list(psi_deg, "--psi-deg"))) if psi_deg else (0.0,)
+    rhos = tuple(float_list(rho, "--rho")) if rho else (1.7,)
     with options_named(OPTIONS):
-        params = IKParameters(psi_rad=psi_v, rho=rho_v, rho_target=rho_target)
+        params = IKParameters(psi_rad=psi[0] if len(psi) == 1 else psi,
+                              rho=rhos[0] if len(rhos) == 1 else rhos, rho_target=rho_target)
         params.arm_shape(chain.layout.n_groups)
     return params
 
