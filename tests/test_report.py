@@ -620,3 +620,27 @@ window.addEventListener("load", function () {
     if width_px >= 1400:
         assert not layout["scrolls"], layout  # whole in a window of 1400 px; narrower, it scrolls in its box
     assert not [h["split"] for h in layout["heads"] if h["split"]], layout["heads"]  # no heading breaks a word
+
+
+def test_the_report_tables_and_marks_refuse_arrays_of_the_wrong_shape():
+    """The report's frozen tables check their shapes where they are made, naming the field."""
+    from hyperik.errors import InvalidInputError
+    from hyperik.report.plan_files import TrajectoryTable
+    from hyperik.report.plots import NodeMarks
+    from hyperik.report.view3d import ViewBox
+
+    s, n = 4, 6
+    good = dict(t_s=np.arange(s, dtype=float), q_rad=np.zeros((s, n)), dq_rad_s=np.zeros((s, n)),
+                ddq_rad_s2=np.zeros((s, n)), p_base_tip=np.zeros((s, 3)), k_base_tip=np.zeros((s, 3)),
+                clearance_m=np.zeros(s))
+    assert TrajectoryTable(**good).phase == ("mission",) * s
+    with pytest.raises(InvalidInputError, match="dq_rad_s"):
+        TrajectoryTable(**(good | {"dq_rad_s": np.zeros((s, n - 1))}))
+    with pytest.raises(InvalidInputError, match="phase"):
+        TrajectoryTable(**good, phase=("mission",) * (s - 1))
+    with pytest.raises(InvalidInputError, match="finite"):
+        NodeMarks(np.array([0.0, np.nan]))
+    with pytest.raises(InvalidInputError, match="inserted"):
+        NodeMarks(np.array([0.0, 1.0]), inserted=np.array([True]))
+    with pytest.raises(InvalidInputError, match="half_m"):
+        ViewBox(np.zeros(3), np.array([1.0, 0.0, 1.0]))

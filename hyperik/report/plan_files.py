@@ -50,6 +50,18 @@ class TrajectoryTable:
     base_poses: np.ndarray | None = None
     p_inertial_tip: np.ndarray | None = None
 
+    def __post_init__(self) -> None:
+        s = self.t_s.shape[0]
+        if not self.phase:
+            object.__setattr__(self, "phase", (MISSION_PHASE,) * s)
+        if len(self.phase) != s:
+            raise InvalidInputError(f"phase: expected {s} entries, got {len(self.phase)}")
+        n = self.q_rad.shape[1]
+        for name, shape in (("q_rad", (s, n)), ("dq_rad_s", (s, n)), ("ddq_rad_s2", (s, n)),
+                            ("p_base_tip", (s, 3)), ("k_base_tip", (s, 3)), ("clearance_m", (s,))):
+            if getattr(self, name).shape != shape:
+                raise InvalidInputError(f"{name}: expected shape {shape}, got {getattr(self, name).shape}")
+
     @property
     def samples(self) -> int:
         return int(self.t_s.shape[0])
@@ -92,10 +104,28 @@ class NodeTable:
     psi_rad: np.ndarray
     rho: np.ndarray
     inserted: np.ndarray
-    reason: tuple[str, ...]
-    note: tuple[str, ...]
+    reason: tuple[str, ...] = ()
+    note: tuple[str, ...] = ()
     p_inertial_target: np.ndarray | None = None
     k_inertial_target: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        k = len(self.label)
+        for name in ("reason", "note"):
+            if not getattr(self, name):
+                object.__setattr__(self, name, ("",) * k)
+            if len(getattr(self, name)) != k:
+                raise InvalidInputError(f"{name}: expected {k} entries, got {len(getattr(self, name))}")
+        for name in ("t_s", "position_error_m", "direction_error_rad", "clearance_m", "default_clearance_m",
+                     "inserted"):
+            if getattr(self, name).shape != (k,):
+                raise InvalidInputError(f"{name}: expected shape ({k},), got {getattr(self, name).shape}")
+        for name in ("p_target", "k_target", "q_rad", "psi_rad", "rho", "p_inertial_target", "k_inertial_target"):
+            arr = getattr(self, name)
+            if arr is None:
+                continue
+            if arr.ndim != 2 or arr.shape[0] != k:
+                raise InvalidInputError(f"{name}: expected {k} rows, got shape {arr.shape}")
 
     @property
     def count(self) -> int:
@@ -283,6 +313,10 @@ class SceneMesh:
 
     vertices: np.ndarray
     faces: np.ndarray
+
+    def __post_init__(self) -> None:
+        if self.vertices.ndim != 2 or self.vertices.shape[1] != 3 or self.faces.ndim != 2 or self.faces.shape[1] != 3:
+            raise ValueError("SceneMesh: vertices (V, 3) and faces (F, 3) expected")
 
     @property
     def bounds(self) -> np.ndarray:

@@ -45,10 +45,14 @@ class NodeMarks:
 
     def __post_init__(self) -> None:
         t = np.asarray(self.t_s, dtype=float).reshape(-1)
+        if not np.all(np.isfinite(t)):
+            raise InvalidInputError("t_s: node times must be finite")
         object.__setattr__(self, "t_s", t)
         if self.labels and len(self.labels) != t.size:
             raise InvalidInputError(f"labels: expected {t.size} node labels, got {len(self.labels)}")
         ins = np.zeros(t.size, bool) if self.inserted is None else np.asarray(self.inserted, bool).reshape(-1)
+        if ins.size != t.size:
+            raise InvalidInputError(f"inserted: expected {t.size} flags, got {ins.size}")
         object.__setattr__(self, "inserted", ins)
 
 

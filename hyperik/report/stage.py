@@ -18,6 +18,7 @@ from matplotlib.transforms import IdentityTransform
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 from PIL import Image, ImageDraw, ImageFont
 
+from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain
 from hyperik.report import floating
 from hyperik.report.plan_files import MISSION_PHASE, PHASES, PlanFiles
@@ -88,9 +89,27 @@ class StageContent:
     link_radius_m: float | None = None
 
     def __post_init__(self) -> None:
-        if self.inserted is None:
-            k = 0 if self.p_target is None else len(self.p_target)
-            object.__setattr__(self, "inserted", np.zeros(k, bool))
+        points = self.chain.n_ujoints + 1
+        arms = np.asarray(self.arms_m, dtype=float).reshape(-1, points, 3)
+        object.__setattr__(self, "arms_m", arms)
+        object.__setattr__(self, "base_m", np.asarray(self.base_m, dtype=float).reshape(-1, 3))
+        for name in ("p_target", "p_path", "scene_vertices_m"):
+            value = getattr(self, name)
+            if value is not None:
+                object.__setattr__(self, name, np.asarray(value, dtype=float).reshape(-1, 3))
+        k = 0 if self.p_target is None else len(self.p_target)
+        inserted = np.zeros(k, bool) if self.inserted is None else np.asarray(self.inserted, bool).reshape(-1)
+        if inserted.shape != (k,):
+            raise InvalidInputError(f"inserted: expected {k} flags, got {inserted.shape}")
+        object.__setattr__(self, "inserted", inserted)
+        object.__setattr__(self, "labels", tuple(self.labels))
+        if self.scene_faces is not None:
+            object.__setattr__(self, "scene_faces", np.asarray(self.scene_faces, dtype=int).reshape(-1, 3))
+        if self.path_phase is not None:
+            phase = np.asarray(self.path_phase, dtype=int).reshape(-1)
+            if self.p_path is None or phase.shape != (len(self.p_path),):
+                raise InvalidInputError("path_phase: expected one phase per point of p_path")
+            object.__setattr__(self, "path_phase", phase)
 
 
 @dataclass

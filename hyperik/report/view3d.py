@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 from mpl_toolkits.mplot3d import proj3d
 
+from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain
 
 ELEVATION_DEG, AZIMUTH_DEG = 22.0, -58.0  # the view of every 3-D picture (and the 3-D view's start)
@@ -54,6 +55,16 @@ class ViewBox:
     centre: np.ndarray
     half_m: np.ndarray
     cropped: str = ""
+
+    def __post_init__(self) -> None:
+        for name in ("centre", "half_m"):
+            value = np.array(getattr(self, name), dtype=float).reshape(-1)
+            if value.shape != (3,) or not np.all(np.isfinite(value)):
+                raise InvalidInputError(f"{name}: expected 3 finite numbers, got {getattr(self, name)!r}")
+            value.setflags(write=False)
+            object.__setattr__(self, name, value)
+        if np.any(self.half_m <= 0):
+            raise InvalidInputError(f"half_m: must be positive, got {self.half_m}")
 
     @property
     def half(self) -> float:
