@@ -630,9 +630,9 @@ def test_the_report_tables_and_marks_refuse_arrays_of_the_wrong_shape():
     from hyperik.report.view3d import ViewBox
 
     s, n = 4, 6
-    good = dict(t_s=np.arange(s, dtype=float), q_rad=np.zeros((s, n)), dq_rad_s=np.zeros((s, n)),
-                ddq_rad_s2=np.zeros((s, n)), p_base_tip=np.zeros((s, 3)), k_base_tip=np.zeros((s, 3)),
-                clearance_m=np.zeros(s))
+    good = {"t_s": np.arange(s, dtype=float), "q_rad": np.zeros((s, n)), "dq_rad_s": np.zeros((s, n)),
+            "ddq_rad_s2": np.zeros((s, n)), "p_base_tip": np.zeros((s, 3)), "k_base_tip": np.zeros((s, 3)),
+            "clearance_m": np.zeros(s)}
     assert TrajectoryTable(**good).phase == ("mission",) * s
     with pytest.raises(InvalidInputError, match="dq_rad_s"):
         TrajectoryTable(**(good | {"dq_rad_s": np.zeros((s, n - 1))}))
