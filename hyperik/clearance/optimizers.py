@@ -123,6 +123,52 @@ def shuffled_samples(perms: np.ndarray, index: np.ndarray, candidates: np.ndarra
                 got += 1
 
 
+@njit
+def mutated(population: np.ndarray, samples: np.ndarray, scale: float, fill_point: np.ndarray,
+            uniforms: np.ndarray, cross_over: float) -> tuple[np.ndarray, int]:
+    """scipy's best1bin trials (P, N) in the unit cube, and how many of their variables lie outside [0, 1]:
+    member i's variable v is the mutant's, ``population[0] + scale * (population[r0] - population[r1])`` (r0, r1
+    the first two of ``samples[i]``), where ``uniforms[i, v] < cross_over`` or v is ``fill_point[i]``, else its
+    own."""
+    n_members, n = population.shape
+    trial = np.empty((n_members, n))
+    outside = 0
+    for i in range(n_members):
+        r0, r1 = samples[i, 0], samples[i, 1]
+        for v in range(n):
+            if uniforms[i, v] < cross_over or v == fill_point[i]:
+                value = population[0, v] + scale * (population[r0, v] - population[r1, v])
+            else:
+                value = population[i, v]
+            trial[i, v] = value
+            if value > 1.0 or value < 0.0:
+                outside += 1
+    return trial, outside
+
+
+@njit
+def accepted(population: np.ndarray, energies: np.ndarray, trial: np.ndarray, trial_energies: np.ndarray) -> None:
+    """scipy's deferred update where every member is feasible, in place: each trial (P, N) with an energy at
+    most its member's replaces it; then the best member (``np.argmin``'s: the first least, or the first nan)
+    swaps places with the first."""
+    n_members = population.shape[0]
+    for i in range(n_members):
+        if trial_energies[i] <= energies[i]:
+            population[i, :] = trial[i, :]
+            energies[i] = trial_energies[i]
+    best = 0
+    for i in range(n_members):
+        if np.isnan(energies[i]):
+            best = i
+            break
+        if energies[i] < energies[best]:
+            best = i
+    if best:
+        energies[0], energies[best] = energies[best], energies[0]
+        for v in range(population.shape[1]):
+            population[0, v], population[best, v] = population[best, v], population[0, v]
+
+
 class _Solver(DifferentialEvolutionSolver):
     """scipy's differential evolution (best1bin, deferred updating, no constraints) with a leaner generation: its
     samples drawn at once (:func:`generation_samples`) instead of one shuffle a member, the objective called
@@ -150,32 +196,37 @@ class _Solver(DifferentialEvolutionSolver):
         if self._nfev >= self.maxfun:
             raise StopIteration
         size = self.num_population_members
-        trial = self._mutate_many(np.arange(size))
-        self._ensure_constraint(trial)
-        energies = np.full(size, np.inf)
+        rng_trials = self._drawn_trials(rng, size)
+        trial, outside = mutated(self.population, *rng_trials, self.cross_over_probability)
+        if outside:
+            self._ensure_constraint(trial)
         count = int(min(size, self.maxfun - self._nfev))
-        energies[:count] = self._objective(self._scale_parameters(trial[:count]).T)
+        parameters = self._scale_parameters(trial[:count]).T
+        if count == size:
+            energies = np.asarray(self._objective(parameters), dtype=float)
+        else:
+            energies = np.full(size, np.inf)
+            energies[:count] = self._objective(parameters)
         self._nfev += 1  # (scipy counts a vectorised call once)
-        better = energies <= self.population_energies  # scipy's acceptance where every trial is feasible
-        self.population = np.where(better[:, None], trial, self.population)
-        self.population_energies = np.where(better, energies, self.population_energies)
-        best = int(np.argmin(self.population_energies))  # scipy's promotion where every member is feasible
-        self.population_energies[[0, best]] = self.population_energies[[best, 0]]
-        self.population[[0, best], :] = self.population[[best, 0], :]
+        accepted(self.population, self.population_energies, trial, energies)
         self._bests.append(float(self.population_energies[0]))
         return self.x, self.population_energies[0]
+
+    def _drawn_trials(self, rng: np.random.Generator, size: int) -> tuple:
+        """The draws of one generation's mutation and crossover, in scipy's order: each member's samples, the
+        fill points, the crossover's uniforms; with the mutation's scale."""
+        samples = generation_samples(rng, self._random_population_index, np.arange(size))
+        fill_point = rng_integers(rng, self.parameter_count, size=size)
+        uniforms = rng.uniform(size=(size, self.parameter_count))
+        return samples, float(self.scale), np.asarray(fill_point, dtype=np.int64), uniforms
 
     def _mutate_many(self, candidates):
         if self.strategy != "best1bin":
             return super()._mutate_many(candidates)
+        if len(candidates) != self.num_population_members or np.any(candidates != np.arange(len(candidates))):
+            return super()._mutate_many(candidates)
         rng = self.random_number_generator
-        size = len(candidates)
-        trial = np.copy(self.population[candidates])
-        bprime = self.mutation_func(generation_samples(rng, self._random_population_index, candidates))
-        fill_point = rng_integers(rng, self.parameter_count, size=size)
-        crossovers = rng.uniform(size=(size, self.parameter_count)) < self.cross_over_probability
-        crossovers[np.arange(size), fill_point] = True  # one variable at least from the mutant
-        return np.where(crossovers, bprime, trial)
+        return mutated(self.population, *self._drawn_trials(rng, len(candidates)), self.cross_over_probability)[0]
 
     def converged(self) -> bool:
         """The stall (the best not improved by ``stall_m`` over the last ``stall_generations`` generations), or
