@@ -1,9 +1,4 @@
-"""Reading a mission file: YAML, validation (:mod:`hyperik.mission.schema`), then the plain model.
-
-Every problem is reported as one line ``<file>: <field path>: <problem>``, for instance
-``missions/x.yaml: trajectory.nodes[1].direction: must be a non-zero 3-vector``, all of them in one
-:class:`MissionError`.
-"""
+"""Reading a mission file: YAML, validation (:mod:`hyperik.mission.schema`), then the plain model."""
 
 from __future__ import annotations
 
@@ -18,21 +13,13 @@ from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain
 from hyperik.kinematics.parameters import IKParameters
 from hyperik.mission import schema as sc
-from hyperik.mission.model import (
-    Mission,
-    Node,
-    OptimizeSettings,
-    TimingSettings,
-    circle_arc_angles,
-    circle_positions,
-)
+from hyperik.mission.model import Mission, Node, OptimizeSettings, TimingSettings
 from hyperik.mission.validation import validate
 
 
 class MissionError(InvalidInputError):
-    """A mission file that cannot be used.  ``str()`` is one line per problem, each naming the file, the field
-    path and the problem; ``problems`` holds the (field path, problem) pairs, the path "" for the whole
-    file."""
+    """A mission that cannot be used: ``problems`` holds the (field path, problem) pairs, the path "" for the
+    whole file; ``str()`` is one line ``<file>: <field path>: <problem>`` per problem."""
 
     def __init__(self, source: str, problems: list[tuple[str, str]]) -> None:
         self.source = source
@@ -44,20 +31,13 @@ class MissionError(InvalidInputError):
 
 def load_mission(path: str | Path) -> Mission:
     """Read, check and convert the mission file at ``path``; raise :class:`MissionError` naming every problem.
-
-    Relative mesh paths are taken from the mission file's folder.
-    """
-    source = str(path)
-    data = read_yaml(path)
-    return load_mission_dict(data, source)
+    Relative mesh paths are taken from the mission file's folder."""
+    return load_mission_dict(read_yaml(path), str(path))
 
 
 def load_mission_dict(data: object, source: str, base_dir: str | Path | None = None) -> Mission:
-    """Check and convert an already parsed mission mapping.
-
-    ``source`` names the mission in messages and becomes ``Mission.source_path``; relative mesh paths are
-    taken from ``base_dir``, by default the folder of ``source``.
-    """
+    """Check and convert a parsed mission mapping; ``source`` names it in messages and becomes
+    ``Mission.source_path``; relative mesh paths are taken from ``base_dir`` (default: its folder)."""
     if not isinstance(data, dict):
         raise MissionError(source, [("", f"the top level must be a mapping of keys, got {_kind_of(data)}")])
     base = Path(base_dir) if base_dir is not None else Path(source).parent
@@ -99,13 +79,12 @@ def read_yaml(path: str | Path) -> object:
     """The parsed content of a mission file, or :class:`MissionError` for a missing, unreadable, empty or
     malformed file (the YAML line and column included)."""
     source = str(path)
-    p = Path(path)
-    if not p.exists():
+    if not Path(path).exists():
         raise MissionError(source, [("", "no such file")])
-    if p.is_dir():
+    if Path(path).is_dir():
         raise MissionError(source, [("", "is a directory, not a mission file")])
     try:
-        text = p.read_text(encoding="utf-8")
+        text = Path(path).read_text(encoding="utf-8")
     except UnicodeDecodeError:
         raise MissionError(source, [("", "is not UTF-8 text")]) from None
     except OSError as exc:
@@ -158,11 +137,8 @@ def _nodes(traj: sc.WaypointsSchema | sc.CircleSchema, floats: bool) -> tuple[No
     frame = traj.targets_frame if floats else "base"  # a fixed base's inertial frame is its own
     if isinstance(traj, sc.WaypointsSchema):
         return tuple(Node(n.t_s, n.position_m, n.direction, frame) for n in traj.nodes)
-    arc = circle_arc_angles(np.radians(traj.sweep_deg), traj.segments, traj.spacing)
-    points = circle_positions(np.array(traj.center_m), traj.radius_m, np.radians(traj.start_angle_deg), arc)
     times = np.linspace(0.0, traj.duration_s, traj.segments + 1)
-    dirs = traj.directions if traj.directions is not None else [traj.direction] * (traj.segments + 1)
-    return tuple(Node(t, p, k, frame) for t, p, k in zip(times, points, dirs))
+    return tuple(Node(t, p, k, frame) for t, p, k in zip(times, *traj.points_and_directions()))
 
 
 def _to_mission(m: sc.MissionSchema, source: str) -> Mission:
@@ -177,27 +153,20 @@ def _to_mission(m: sc.MissionSchema, source: str) -> Mission:
         rho_adjust=ik.rho_adjust,
     )
     opt = m.optimize
-    optimize = (
-        OptimizeSettings(
-            enabled=opt.enabled,
-            clearance=opt.clearance,
-            variables=tuple(opt.variables),
-            method=opt.method,
-            seed=opt.seed if opt.seed is not None else m.seed,
-            max_evaluations=opt.max_evaluations,
-            base_attitude=opt.base_attitude,
-            **{key: getattr(opt, key) for key in ("base_attitude_weight_m_per_deg", "joint_motion_weight_m_per_deg")
-               if getattr(opt, key) is not None},
+    if opt is None:
+        optimize = OptimizeSettings(enabled=False, seed=m.seed)
+    else:
+        given = ("base_attitude_weight_m_per_deg", "joint_motion_weight_m_per_deg")
+        weights = {k: getattr(opt, k) for k in given if getattr(opt, k) is not None}
+        optimize = OptimizeSettings(
+            enabled=opt.enabled, clearance=opt.clearance, variables=tuple(opt.variables), method=opt.method,
+            seed=m.seed if opt.seed is None else opt.seed, max_evaluations=opt.max_evaluations,
+            base_attitude=opt.base_attitude, **weights,
         )
-        if opt is not None
-        else OptimizeSettings(enabled=False, seed=m.seed)
-    )
     timing = m.timing or sc.TimingSchema()
-    radius = (
-        arm.link_radius_m
-        if arm.link_radius_m is not None
-        else sc.DEFAULT_RADIUS_OVER_LENGTH * arm.link_length_m
-    )
+    radius = arm.link_radius_m
+    if radius is None:
+        radius = sc.DEFAULT_RADIUS_OVER_LENGTH * arm.link_length_m
     return Mission(
         name=m.name,
         seed=m.seed,

@@ -1,6 +1,4 @@
-"""The rules of a mission that relate several keys, checked once every key is valid on its own: the counts of
-psi and rho for the arm, the link radius, the primitives' sizes, the node times, and every node within reach
-(the IK's own reach check)."""
+"""The rules of a mission that relate several keys, checked once every key is valid on its own."""
 
 from __future__ import annotations
 
@@ -9,32 +7,23 @@ import numpy as np
 from hyperik.kinematics.attempt import reach
 from hyperik.kinematics.layout import Layout
 from hyperik.mission.messages import MISSING, Problem
-from hyperik.mission.model import circle_arc_angles, circle_positions
 from hyperik.mission.schema import CircleSchema, EnvironmentSchema, IKSchema, MissionSchema, WaypointsSchema
 
 
 def cross_check(m: MissionSchema) -> list[Problem]:
-    """The rules that relate several keys, on a mission whose keys are each valid."""
     problems: list[Problem] = []
     arm = m.manipulator
     groups = Layout(arm.dof // 2).n_groups
     ik = m.ik or IKSchema()
     if ik.psi_deg is not None and len(ik.psi_deg) != groups:
-        problems.append(
-            (
-                "ik.psi_deg",
-                f"expected {groups} values (psi_1..psi_G for {arm.dof} DOF), got {len(ik.psi_deg)}",
-            )
-        )
+        why = f"expected {groups} values (psi_1..psi_G for {arm.dof} DOF), got {len(ik.psi_deg)}"
+        problems.append(("ik.psi_deg", why))
     if ik.rho is not None and len(ik.rho) != groups - 1:
-        want = max(groups - 1, 0)
-        problems.append(
-            ("ik.rho", f"expected {want} values (rho_2..rho_G for {arm.dof} DOF), got {len(ik.rho)}")
-        )
+        why = f"expected {max(groups - 1, 0)} values (rho_2..rho_G for {arm.dof} DOF), got {len(ik.rho)}"
+        problems.append(("ik.rho", why))
     if arm.link_radius_m is not None and arm.link_radius_m >= arm.link_length_m:
-        problems.append(
-            ("manipulator.link_radius_m", f"must be smaller than link_length_m ({arm.link_length_m:g} m)")
-        )
+        why = f"must be smaller than link_length_m ({arm.link_length_m:g} m)"
+        problems.append(("manipulator.link_radius_m", why))
     if m.environment is not None:
         problems += _environment_problems(m.environment)
     if m.optimize is not None and len(set(m.optimize.variables)) != len(m.optimize.variables):
@@ -45,9 +34,8 @@ def cross_check(m: MissionSchema) -> list[Problem]:
     return problems
 
 
-def _configuration_problems(
-    traj: WaypointsSchema | CircleSchema, dof: int, joint_limit_deg: float
-) -> list[Problem]:
+def _configuration_problems(traj: WaypointsSchema | CircleSchema, dof: int, joint_limit_deg: float
+                            ) -> list[Problem]:
     """The start and end configurations: one value per joint, each within the joint limit."""
     problems: list[Problem] = []
     if traj.end == "start" and traj.start is None:
@@ -64,9 +52,8 @@ def _configuration_problems(
         if beyond:
             j, x = beyond[0]
             more = f" ({len(beyond) - 1} more beyond it)" if len(beyond) > 1 else ""
-            problems.append(
-                (here, f"joint {j + 1} is {x:g} deg, beyond the joint limit of +/-{joint_limit_deg:g} deg{more}")
-            )
+            why = f"joint {j + 1} is {x:g} deg, beyond the joint limit of +/-{joint_limit_deg:g} deg{more}"
+            problems.append((here, why))
     return problems
 
 
@@ -83,9 +70,8 @@ def _base_problems(m: MissionSchema) -> list[Problem]:
         if links is None:
             problems.append(("manipulator.link_mass_kg", f"{MISSING} (with base.free_floating: true)"))
         elif isinstance(links, tuple) and len(links) not in (1, n_links):
-            problems.append(
-                ("manipulator.link_mass_kg", f"expected one mass or {n_links} (one per link), got {len(links)}")
-            )
+            why = f"expected one mass or {n_links} (one per link), got {len(links)}"
+            problems.append(("manipulator.link_mass_kg", why))
     opt = m.optimize
     if opt is not None and opt.base_attitude and not floating:
         problems.append(("optimize.base_attitude", "needs a free-floating base (base.free_floating: true)"))
@@ -111,68 +97,46 @@ def _environment_problems(env: EnvironmentSchema) -> list[Problem]:
     return problems
 
 
-def _trajectory_problems(
-    traj: WaypointsSchema | CircleSchema, n_ujoints: int, link_length_m: float
-) -> list[Problem]:
+def _trajectory_problems(traj: WaypointsSchema | CircleSchema, n_ujoints: int, link_length_m: float
+                         ) -> list[Problem]:
     problems: list[Problem] = []
     if isinstance(traj, WaypointsSchema):
         if traj.nodes[0].t_s != 0:
-            problems.append(
-                ("trajectory.nodes[0].t_s", f"the first node must be at 0 s, got {traj.nodes[0].t_s:g}")
-            )
+            why = f"the first node must be at 0 s, got {traj.nodes[0].t_s:g}"
+            problems.append(("trajectory.nodes[0].t_s", why))
         for i in range(1, len(traj.nodes)):
             prev, now = traj.nodes[i - 1].t_s, traj.nodes[i].t_s
             if now <= prev:
-                problems.append(
-                    (
-                        f"trajectory.nodes[{i}].t_s",
-                        f"must be later than the previous node ({prev:g} s), got {now:g}",
-                    )
-                )
+                why = f"must be later than the previous node ({prev:g} s), got {now:g}"
+                problems.append((f"trajectory.nodes[{i}].t_s", why))
         for i, node in enumerate(traj.nodes):
-            why = _reach_problem(
-                np.array(node.position_m), np.array(node.direction), n_ujoints, link_length_m
-            )
+            why = _reach_problem(node.position_m, node.direction, n_ujoints, link_length_m)
             if why:
                 problems.append((f"trajectory.nodes[{i}].position_m", why))
         return problems
     if traj.direction is not None and traj.directions is not None:
-        problems.append(
-            ("trajectory.directions", "give direction (one for every node) or directions, not both")
-        )
-        return problems
-    if traj.direction is None and traj.directions is None:
+        why = "give direction (one for every node) or directions, not both"
+        problems.append(("trajectory.directions", why))
+    elif traj.direction is None and traj.directions is None:
         problems.append(("trajectory.direction", f"{MISSING} (or directions, one per node)"))
-        return problems
-    n_nodes = traj.segments + 1
-    if traj.directions is not None and len(traj.directions) != n_nodes:
-        problems.append(
-            (
-                "trajectory.directions",
-                f"expected {n_nodes} directions (segments + 1), got {len(traj.directions)}",
-            )
-        )
-        return problems
-    arc = circle_arc_angles(np.radians(traj.sweep_deg), traj.segments, traj.spacing)
-    points = circle_positions(np.array(traj.center_m), traj.radius_m, np.radians(traj.start_angle_deg), arc)
-    dirs = traj.directions if traj.directions is not None else [traj.direction] * n_nodes
-    for j, (p, k) in enumerate(zip(points, dirs)):
-        why = _reach_problem(p, np.array(k), n_ujoints, link_length_m)
-        if why:
-            problems.append(("trajectory.center_m", f"node {j} of the circle: {why}"))
-            break
+    elif traj.directions is not None and len(traj.directions) != traj.segments + 1:
+        why = f"expected {traj.segments + 1} directions (segments + 1), got {len(traj.directions)}"
+        problems.append(("trajectory.directions", why))
+    else:
+        for j, (p, k) in enumerate(zip(*traj.points_and_directions())):
+            why = _reach_problem(p, k, n_ujoints, link_length_m)
+            if why:
+                problems.append(("trajectory.center_m", f"node {j} of the circle: {why}"))
+                break
     return problems
 
 
-def _reach_problem(p: np.ndarray, k: np.ndarray, n_ujoints: int, link_length_m: float) -> str | None:
-    """Why the tip of an arm of ``n_ujoints`` links of ``link_length_m`` cannot be at ``p`` along ``k``: the IK's
-    own reach check (:func:`hyperik.kinematics.attempt.reach`)."""
-    where, dist = reach(
-        np.asarray(p, dtype=float),
-        np.asarray(k, dtype=float) / np.linalg.norm(k),
-        n_ujoints,
-        float(link_length_m),
-    )
+def _reach_problem(p: np.ndarray | tuple, k: np.ndarray | tuple, n_ujoints: int, link_length_m: float
+                   ) -> str | None:
+    """Why the tip of an arm of ``n_ujoints`` links of ``link_length_m`` cannot be at ``p`` (3,) along ``k``
+    (3,): the IK's own reach check (:func:`hyperik.kinematics.attempt.reach`)."""
+    k = np.asarray(k, dtype=float)
+    where, dist = reach(np.asarray(p, dtype=float), k / np.linalg.norm(k), n_ujoints, float(link_length_m))
     arm = n_ujoints * link_length_m
     if where == 1:
         return f"lies {dist:.4g} m from the base, beyond the arm's length {arm:.4g} m"

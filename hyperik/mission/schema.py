@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
+import numpy as np
 from pydantic import (
     BaseModel,
     BeforeValidator,
@@ -18,6 +19,7 @@ from pydantic import (
 from pydantic_core import PydanticCustomError
 
 from hyperik.mission import values as v
+from hyperik.mission.model import circle_arc_angles, circle_positions
 
 DEFAULT_RADIUS_OVER_LENGTH = 0.15
 
@@ -179,6 +181,13 @@ class CircleSchema(_Moved):
     directions: list[Direction] | None = None
     max_path_deviation_m: Positive | None = None
     targets_frame: TargetsFrame = "base"
+
+    def points_and_directions(self) -> tuple[np.ndarray, list]:
+        """The nodes' points (segments + 1, 3) m (the paper's eq. 35) and their directions."""
+        arc = circle_arc_angles(np.radians(self.sweep_deg), self.segments, self.spacing)
+        center, start = np.array(self.center_m), np.radians(self.start_angle_deg)
+        points = circle_positions(center, self.radius_m, start, arc)
+        return points, [self.direction] * (self.segments + 1) if self.directions is None else self.directions
 
 
 class TimingSchema(_Block):

@@ -1,10 +1,5 @@
-"""Dotted key paths into a mission mapping: ``ik.rho_default``, ``trajectory.nodes[2].position_m``.
-
-A path is a dot-separated list of names, each optionally followed by list indexes in brackets (from 0).
-:func:`set_key` sets the value a path names in a parsed mission mapping.  The path must exist in the mission,
-except where the mission leaves out a key the mission schema (:mod:`hyperik.mission.schema`) allows: that key
-(and the mappings that hold it, such as ``environment`` for ``environment.truss.bay_size_m``) is added.
-"""
+"""Dotted key paths into a mission mapping: ``ik.rho_default``, ``trajectory.nodes[2].position_m`` (names,
+each optionally followed by list indexes from 0 in brackets)."""
 
 from __future__ import annotations
 
@@ -13,6 +8,7 @@ import re
 from typing import Any
 
 from hyperik.errors import InvalidInputError
+from hyperik.mission.messages import format_path
 from hyperik.mission.schema import MissionSchema
 from hyperik.mission.walk import schema_fields, schema_item_type
 
@@ -24,10 +20,7 @@ _INDEX = re.compile(r"\[(\d+)\]")
 
 
 def parse_key(key: str) -> KeyPath:
-    """``"trajectory.nodes[2].position_m"`` -> ``("trajectory", "nodes", 2, "position_m")``.
-
-    Raises InvalidInputError naming the key when it is not such a path.
-    """
+    """``"trajectory.nodes[2].position_m"`` -> ``("trajectory", "nodes", 2, "position_m")``."""
     if not isinstance(key, str) or not key.strip():
         raise InvalidInputError("sweep key: must be a dotted key path such as ik.rho_default, got nothing")
     path: list[str | int] = []
@@ -43,26 +36,16 @@ def parse_key(key: str) -> KeyPath:
     return tuple(path)
 
 
-def format_key(path: KeyPath) -> str:
-    """The inverse of :func:`parse_key`."""
-    out = ""
-    for part in path:
-        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else part)
-    return out
-
-
 def set_key(data: dict, path: KeyPath, value: Any) -> None:
-    """Set ``value`` at ``path`` in the mission mapping ``data`` (changed in place).
-
-    Every mapping and list along the path must exist, except a key the schema allows and the mission leaves
-    out (or gives as empty): it is created.  Raises InvalidInputError naming the key and what is wrong.
-    """
-    key = format_key(path)
+    """Set ``value`` at ``path`` in the mission mapping ``data`` (in place).  Every mapping and list along the
+    path must exist, except a key the mission schema allows and the mission leaves out (or gives as empty):
+    it is created, with the mappings that hold it."""
+    key = format_path(path)
     node: Any = data
     schema: Any = MissionSchema
     for i, part in enumerate(path):
         last = i == len(path) - 1
-        here = format_key(path[:i]) or "the mission"
+        here = format_path(path[:i]) or "the mission"
         if isinstance(part, int):
             if not isinstance(node, list):
                 raise InvalidInputError(f"sweep key {key}: {here} is not a list, so [{part}] cannot index it")
@@ -81,7 +64,7 @@ def set_key(data: dict, path: KeyPath, value: Any) -> None:
             if not last and node.get(part) is None:
                 if not known or isinstance(path[i + 1], int):
                     raise InvalidInputError(
-                        f"sweep key {key}: the mission gives no {format_key(path[: i + 1])} to look into"
+                        f"sweep key {key}: the mission gives no {format_path(path[: i + 1])} to look into"
                     )
                 node[part] = {}
             schema = fields[part] if known else None

@@ -10,7 +10,7 @@ from pathlib import Path
 from hyperik import __version__
 from hyperik.atomic import atomic_write_bytes
 from hyperik.report.html import CSS, data_uri_png, html_page
-from hyperik.sweep.plots import METRIC_AXES, draw_sweep_plots
+from hyperik.sweep.plots import METRIC_AXES, draw_sweep_plots, scaled_metric
 from hyperik.sweep.record import METRICS, STATUS_ERROR, STATUS_SUCCEEDED
 from hyperik.sweep.spec import value_text
 from hyperik.sweep.table import Row, SweepResults, read_results, write_table
@@ -30,11 +30,7 @@ def _breakable(name: str) -> str:
 
 
 def _metric_cell(row: Row, metric: str) -> str:
-    value = row.metric(metric)
-    if value is None:
-        return "–"
-    factor = METRIC_AXES[metric][3]
-    return f"{value * factor:.4g}"
+    return "–" if row.metric(metric) is None else f"{scaled_metric(row, metric):.4g}"
 
 
 def _case_rows(results: SweepResults) -> str:

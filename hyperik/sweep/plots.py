@@ -1,10 +1,7 @@
-"""The plots of a sweep: each metric against each swept key, and heat maps when two keys are swept.
-
-Figures are drawn on the Agg canvas (no pyplot) and written by :func:`hyperik.report.png.save_png`.
-Clearances are shown in mm, position errors in m on a log scale (they are rounding, 1e-16 m and so), times
-in s; each axis is labelled by the quantity and its unit, the panel's title says what it is.  A numeric key is drawn on a numeric axis; any other (text, true/false,
-lists) as evenly spaced labels.  Cases whose plan failed are marked with a red cross; cases that raised or
-have not run have no metrics and show nowhere.
+"""The plots of a sweep (Agg canvas, no pyplot): each metric against each swept key, and heat maps when two
+keys are swept.  Position errors are on a log scale (they are rounding, 1e-16 m and so).  A key that is not
+numeric is drawn as evenly spaced labels.  A failed plan is a red cross; a case that raised or has not run has
+no metrics and shows nowhere.
 """
 
 from __future__ import annotations
@@ -15,7 +12,9 @@ from pathlib import Path
 
 import matplotlib
 import numpy as np
+from matplotlib import patheffects
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 
 from hyperik.report.png import save_png
@@ -62,13 +61,10 @@ def _positions(values: list) -> tuple[np.ndarray, list[str] | None]:
     return np.arange(len(values), dtype=float), [value_text(v) for v in values]
 
 
-def _scaled(row: Row, metric: str) -> float:
+def scaled_metric(row: Row, metric: str) -> float:
+    """A case's metric in the unit shown (NaN where it has none)."""
     value = row.metric(metric)
     return math.nan if value is None else value * METRIC_AXES[metric][3]
-
-
-def _finite_values(results: SweepResults, metric: str) -> list[float]:
-    return [v for v in (_scaled(r, metric) for r in results.rows) if math.isfinite(v)]
 
 
 def plot_against_key(results: SweepResults, index: int) -> Figure:
@@ -92,7 +88,7 @@ def plot_against_key(results: SweepResults, index: int) -> Figure:
         drawn = False
         for g, (rest, rows) in enumerate(sorted(groups.items())):
             xs = np.array([position[value_text(r.values[index])] for r in rows])
-            ys = np.array([_scaled(r, metric) for r in rows])
+            ys = np.array([scaled_metric(r, metric) for r in rows])
             order = np.argsort(xs)
             color = colors(0.1 + 0.8 * g / max(len(groups) - 1, 1)) if len(groups) > 1 else "#1f77b4"
             name = ", ".join(f"{k}={v}" for k, v in zip(others, rest)) if legend else None
@@ -104,7 +100,9 @@ def plot_against_key(results: SweepResults, index: int) -> Figure:
                 ax.plot(xs[failed], ys[failed], "x", color=FAIL_COLOR, ms=9, mew=2)
         if not drawn:
             _note(ax, "no value in any case" + (" (free space)" if "clearance" in metric else ""))
-        elif metric in LOG_METRICS and all(v > 0 for v in _finite_values(results, metric)):
+        elif metric in LOG_METRICS and all(
+            v > 0 for v in (scaled_metric(r, metric) for r in results.rows) if math.isfinite(v)
+        ):
             ax.set_yscale("log")
         ax.set_title(label, fontsize=10)
         ax.set_ylabel(f"{quantity} ({unit})", fontsize=9)
@@ -157,7 +155,7 @@ def plot_heatmaps(results: SweepResults) -> Figure:
     for row in results.rows:
         i, j = r_at[value_text(row.values[0])], c_at[value_text(row.values[1])]
         for m in METRICS:
-            grid[m][i, j] = _scaled(row, m)
+            grid[m][i, j] = scaled_metric(row, m)
         grid["success"][i, j] = math.nan if row.success is None else float(row.success)
     fig = _figure(14, 8.4)
     axes = fig.subplots(2, 3).ravel()
@@ -179,8 +177,6 @@ def plot_heatmaps(results: SweepResults) -> Figure:
                 pad = 0.01 * abs(lo) or 1.0
                 lo, hi = lo - pad, hi + pad
             if m in LOG_METRICS and lo > 0:
-                from matplotlib.colors import LogNorm
-
                 image = ax.imshow(data, cmap=cmap, norm=LogNorm(lo, hi), origin="lower", aspect="auto")
             else:
                 image = ax.imshow(data, cmap=cmap, vmin=lo, vmax=hi, origin="lower", aspect="auto")
@@ -189,9 +185,8 @@ def plot_heatmaps(results: SweepResults) -> Figure:
                 for (i, j), v in np.ndenumerate(data):
                     if np.isfinite(v):
                         ax.text(j, i, f"{v:.3g}", ha="center", va="center", fontsize=7, color="w",
-                                path_effects=_outline())
-        failed = grid["success"] == 0.0
-        fi, fj = np.nonzero(failed)
+                                path_effects=[patheffects.withStroke(linewidth=2, foreground="0.15")])
+        fi, fj = np.nonzero(grid["success"] == 0.0)
         ax.plot(fj, fi, "x", color=FAIL_COLOR, ms=12, mew=2.5, linestyle="none")
         ax.set_xticks(range(len(cols_v)), [value_text(v) for v in cols_v], fontsize=8,
                       rotation=30 if any(len(value_text(v)) > 6 for v in cols_v) else 0)
@@ -201,12 +196,6 @@ def plot_heatmaps(results: SweepResults) -> Figure:
     fig.suptitle(f"Sweep of {results.keys[0]} and {results.keys[1]}: {results.mission_name}",
                  fontweight="bold")
     return fig
-
-
-def _outline():
-    from matplotlib import patheffects
-
-    return [patheffects.withStroke(linewidth=2, foreground="0.15")]
 
 
 def plot_file_name(key: str) -> str:

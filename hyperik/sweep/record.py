@@ -7,10 +7,8 @@ Layout of a sweep folder ``DIR``::
     DIR/records/<case id>.json  the record of a finished case, written atomically after its folder
     DIR/sweep.csv, DIR/sweep.html, DIR/plots/*.png    the table, the page and the plots
 
-A case counts as done only when its record exists, names the same values and (unless the case raised an
-error) its folder exists.  A folder without a record, or a temporary ``.partial`` folder left by a killed
-worker, is not a case: the next run redoes it.  A sweep folder belongs to one sweep: a run with other keys,
-other values or a changed mission is refused rather than mixed into it.
+A case is done only when its record exists, names the same values and (unless the case raised) its folder
+exists; anything else the next run redoes.  A run with other keys, values or mission is refused.
 """
 
 from __future__ import annotations
@@ -77,10 +75,8 @@ def read_definition(out_dir: Path | str) -> dict:
 
 
 def claim(out_dir: Path, sweep: Sweep, cases: list[Case]) -> dict:
-    """Write the definition of ``sweep`` into ``out_dir``, or check that the one there is the same sweep.
-
-    Raises InvalidInputError when ``out_dir`` holds another sweep (other keys, values or mission) or
-    something that is not a sweep folder."""
+    """Write the definition of ``sweep`` into ``out_dir``, or check that the one there is the same sweep
+    (InvalidInputError where it holds another sweep, or is not a sweep folder)."""
     new = definition(sweep, cases)
     if not (out_dir / DEFINITION).exists():
         if out_dir.exists() and any(p.name != LOCK for p in out_dir.iterdir()):

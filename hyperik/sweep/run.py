@@ -1,12 +1,10 @@
-"""Running the cases of a sweep: a local process pool by default, or a Dask distributed cluster.
+"""Running the cases of a sweep on a local process pool (the default) or a Dask distributed cluster.
 
-Every case is a whole plan (:func:`hyperik.planning.plan.plan_mission`) written into ``DIR/cases/<case id>`` by
-:func:`hyperik.planning.output.write_plan`, then recorded (:mod:`hyperik.sweep.record`).  :func:`run_case` is the
-work of one case, in a worker process: it catches every exception of the case, so a failing case only
-records its failure.  The local pool (spawned processes, one BLAS thread each) survives a worker that dies:
-the cases it held are run again, those that were running one at a time, and a case whose worker dies while it
-runs alone is recorded as an error.  Ctrl-C (or SIGTERM) stops the workers; cases not recorded by then run on
-the next call.  With Dask the sweep folder must be on a file system the workers share.
+Every case is a whole plan written into ``DIR/cases/<case id>``, then recorded (:mod:`hyperik.sweep.record`).
+The local pool (spawned processes, one BLAS thread each) survives a worker that dies: the cases it held run
+again, those that were running one at a time, and a case whose worker dies while it runs alone is recorded as
+an error.  Ctrl-C (or SIGTERM) stops the workers; cases not recorded by then run on the next call.  With Dask
+the sweep folder must be on a file system the workers share.
 """
 
 from __future__ import annotations
@@ -14,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import shutil
 import signal
 import socket
 import threading
@@ -36,9 +35,8 @@ DASK_HINT = "pip install 'hyperik[dask]'"
 
 @dataclass(frozen=True)
 class CaseTask:
-    """What a worker needs to run one case: plain data only, so it pickles to any process or host.
-    ``mission_path`` names the mission file (relative mesh paths are taken from its folder); ``out_dir`` is
-    the sweep folder."""
+    """What a worker needs to run one case, as plain data that pickles to any process or host; relative mesh
+    paths are taken from the folder of ``mission_path``; ``out_dir`` is the sweep folder."""
 
     case_id: str
     keys: tuple[str, ...]
@@ -52,8 +50,7 @@ class CaseTask:
 
 @dataclass(frozen=True)
 class Counts:
-    """Progress of a run: cases ``done`` (with a record, this run or before), of them ``failed`` (plan
-    failure or error), and the ``total``."""
+    """Progress: cases ``done`` (with a record, this run or before), of them ``failed``, of the ``total``."""
 
     done: int
     failed: int
@@ -66,8 +63,8 @@ class Counts:
 
 @dataclass(frozen=True)
 class SweepRun:
-    """The outcome of :func:`run_sweep`: ``records`` of every case that has one (by case id), ``ran`` the ids
-    run by this call, ``skipped`` those recorded before and kept."""
+    """The outcome of :func:`run_sweep`: ``records`` by case id, ``ran`` the ids this call ran, ``skipped``
+    those recorded before and kept."""
 
     out_dir: Path
     cases: tuple[Case, ...]
@@ -104,7 +101,7 @@ def error_record(task: CaseTask, message: str, started: str | None = None) -> di
 
 def run_case(task: CaseTask) -> dict:
     """Plan one case, write its folder and then its record; return the record.  Any exception of the case
-    becomes an error record (only a failure to write the record itself propagates)."""
+    becomes an error record, so a failing case does not stop the sweep."""
     from hyperik.mission.load import load_mission_dict
     from hyperik.planning.output import run_times, summary, write_plan
     from hyperik.planning.plan import plan_mission
@@ -120,11 +117,11 @@ def run_case(task: CaseTask) -> dict:
         folder = write_plan(plan, out / rec.CASES / task.case_id, case_mission_text(task),
                             with_report=task.with_report, animation=task.animation)
         other = task.case_id if folder.name.endswith(".failed") else f"{task.case_id}.failed"
-        _remove_tree(out / rec.CASES / other)  # an earlier outcome of this case
+        shutil.rmtree(out / rec.CASES / other, ignore_errors=True)  # an earlier outcome of this case
         s = {**summary(plan), **run_times(plan)}
         status = rec.STATUS_SUCCEEDED if plan.success else rec.STATUS_FAILED
-        record = {**_base_record(task), "status": status,
-                  "success": bool(plan.success), "reason": plan.reason,
+        record = {**_base_record(task), "status": status, "success": bool(plan.success),
+                  "reason": plan.reason,
                   "folder": folder.relative_to(out).as_posix(), "metrics": {k: s.get(k) for k in rec.METRICS},
                   "started": started, "finished": rec.now_text(), "wall_s": time.perf_counter() - t0}
     except Exception as exc:  # noqa: BLE001 - a case's failure, whatever it is, must not stop the sweep
@@ -134,13 +131,6 @@ def run_case(task: CaseTask) -> dict:
     with contextlib.suppress(FileNotFoundError):
         marker.unlink()
     return record
-
-
-def _remove_tree(path: Path) -> None:
-    import shutil
-
-    if path.is_dir():
-        shutil.rmtree(path, ignore_errors=True)
 
 
 def default_workers() -> int:
@@ -169,28 +159,19 @@ def run_sweep(
     whose plan failed or raised), on ``workers`` local processes (default: one per core) or on the Dask
     scheduler at ``scheduler``.  ``with_report`` and ``animation`` are passed to each case's ``write_plan``.
 
-    Every case is validated first: an invalid one raises InvalidInputError and nothing runs.  So does an
-    ``out_dir`` holding another sweep.  ``progress`` is called with the :class:`Counts` whenever a case ends;
-    ``work`` runs one case (default :func:`run_case`).  Writes ``sweep.csv`` before returning, also when
-    interrupted.
+    An invalid case, or an ``out_dir`` holding another sweep, raises InvalidInputError and nothing runs.
+    ``progress`` is called with the :class:`Counts` whenever a case ends; ``work`` runs one case.  Writes
+    ``sweep.csv`` before returning, also when interrupted.
     """
+    from hyperik.sweep.table import write_table
+
     out_dir = Path(out_dir).resolve()
     cases = sweep.cases()
     validate_cases(sweep, cases)
     if workers is not None and workers < 1:
         raise InvalidInputError(f"--workers: must be 1 or more, got {workers}")
-    with contextlib.ExitStack() as stack:
-        client = stack.enter_context(_connect(scheduler)) if scheduler else None  # before anything is written
-        options = {"with_report": with_report, "animation": animation}
-        return _run_in(sweep, cases, out_dir, client, workers, retry_failed, options, progress, work)
-
-
-def _run_in(sweep: Sweep, cases: list[Case], out_dir: Path, client, workers: int | None, retry_failed: bool,
-            options: dict, progress: Callable[[Counts], None] | None, work) -> SweepRun:
-    """:func:`run_sweep` once the cases are valid and the Dask client (if any) is connected."""
-    from hyperik.sweep.table import write_table
-
-    with rec.locked(out_dir):
+    # the Dask client connects before anything is written
+    with _connect(scheduler) if scheduler else contextlib.nullcontext() as client, rec.locked(out_dir):
         rec.claim(out_dir, sweep, cases)
         rec.clean_leftovers(out_dir)
         records, todo = {}, []
@@ -202,8 +183,8 @@ def _run_in(sweep: Sweep, cases: list[Case], out_dir: Path, client, workers: int
                 todo.append(case)
         skipped = tuple(records)
         mission = str(sweep.mission_path)
-        tasks = [CaseTask(c.case_id, sweep.keys, list(c.values), c.data, mission, str(out_dir), **options)
-                 for c in todo]
+        tasks = [CaseTask(c.case_id, sweep.keys, list(c.values), c.data, mission, str(out_dir), with_report,
+                          animation) for c in todo]
         for t in tasks:  # a case about to run again loses its old record first
             with contextlib.suppress(FileNotFoundError):
                 rec.record_path(out_dir, t.case_id).unlink()
@@ -312,51 +293,44 @@ def _pool_round(tasks: list[CaseTask], workers: int, work, on_record) -> bool:
 def _run_local(tasks: list[CaseTask], workers: int, work, on_record, out_dir: Path) -> None:
     """Run ``tasks`` on pools of ``workers`` processes: when a worker dies, the cases it may have held run
     again one at a time.  Whatever the workers leave unfinished (temporary folders) is removed at the end."""
-    try:
-        _run_pools(tasks, workers, work, on_record, out_dir)
-    finally:  # every worker is stopped by now
-        rec.clean_leftovers(out_dir)
-
-
-def _run_pools(tasks: list[CaseTask], workers: int, work, on_record, out_dir: Path) -> None:
     pending, alone = list(tasks), []
 
     def unrecorded(ts: list[CaseTask]) -> list[CaseTask]:
         return [t for t in ts if not rec.record_path(out_dir, t.case_id).exists()]
 
-    while pending or alone:
-        if alone:
-            task = alone.pop(0)
-            if _pool_round([task], 1, work, on_record) and unrecorded([task]):
-                record = error_record(task, "the worker process died while running this case "
-                                            "(killed, or out of memory?)")
-                rec.write_record(out_dir, record)
-                on_record(record)
-            continue
-        broken = _pool_round(pending, workers, work, on_record)
-        left = unrecorded(pending)
-        if not broken:
-            break
-        running = [t for t in left if rec.started_path(out_dir, t.case_id).exists()] or left
-        for t in running:
-            with contextlib.suppress(FileNotFoundError):
-                rec.started_path(out_dir, t.case_id).unlink()
-        alone = running
-        pending = [t for t in left if t not in running]
+    try:
+        while pending or alone:
+            if alone:
+                task = alone.pop(0)
+                if _pool_round([task], 1, work, on_record) and unrecorded([task]):
+                    record = error_record(task, "the worker process died while running this case "
+                                                "(killed, or out of memory?)")
+                    rec.write_record(out_dir, record)
+                    on_record(record)
+                continue
+            broken = _pool_round(pending, workers, work, on_record)
+            left = unrecorded(pending)
+            if not broken:
+                break
+            alone = [t for t in left if rec.started_path(out_dir, t.case_id).exists()] or left
+            for t in alone:
+                with contextlib.suppress(FileNotFoundError):
+                    rec.started_path(out_dir, t.case_id).unlink()
+            pending = [t for t in left if t not in alone]
+    finally:  # every worker is stopped by now
+        rec.clean_leftovers(out_dir)
 
 
 # ---------------------------------------------------------------------------------------------------- Dask
 
 
 def _connect(scheduler: str):
-    """A Dask client of the scheduler at ``scheduler`` (InvalidInputError when Dask is missing or the
-    scheduler cannot be reached)."""
+    """A Dask client of ``scheduler`` (InvalidInputError where Dask is missing or cannot reach it)."""
     try:
         from distributed import Client
     except ImportError:
-        raise InvalidInputError(
-            f"--scheduler needs Dask distributed, which is not installed: {DASK_HINT}"
-        ) from None
+        hint = f"--scheduler needs Dask distributed, which is not installed: {DASK_HINT}"
+        raise InvalidInputError(hint) from None
     try:
         return Client(scheduler, timeout="20s", set_as_default=False)
     except (OSError, TimeoutError, ValueError) as exc:

@@ -35,7 +35,8 @@ import yaml
 
 from hyperik.errors import InvalidInputError
 from hyperik.mission.load import MissionError, load_mission_dict, read_yaml
-from hyperik.sweep.keys import KeyPath, format_key, parse_key, set_key
+from hyperik.mission.messages import format_path
+from hyperik.sweep.keys import KeyPath, parse_key, set_key
 
 SWEEP_FILE_KEYS = ("mission", "sweep", "out", "workers", "scheduler")
 MAX_CASES = 100_000
@@ -49,14 +50,13 @@ _EXPONENT_FLOAT = re.compile(r"\s*[-+]?(?:\d+\.?\d*|\.\d+)[eE][-+]?\d+\s*")  # Y
 
 @dataclass(frozen=True)
 class Axis:
-    """One swept key: ``key`` as written (a dotted path), its parsed ``path``, and its ``values`` (plain
-    YAML/JSON values: numbers, strings, true/false, lists)."""
+    """One swept key (a dotted path) and its ``values`` (plain YAML: numbers, text, true/false, lists)."""
 
     key: str
     values: tuple
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "key", format_key(parse_key(self.key)))
+        object.__setattr__(self, "key", format_path(parse_key(self.key)))
         values = tuple(_plain(v, self.key) for v in self.values)
         if not values:
             raise InvalidInputError(f"sweep key {self.key}: no values given")
@@ -74,8 +74,8 @@ class Axis:
 
 @dataclass(frozen=True)
 class Case:
-    """One case: its 1-based ``index`` in the product, its ``case_id`` (the folder name), the ``values`` of
-    the keys (in the order of the sweep's axes) and the mission mapping with them set."""
+    """One case: its 1-based ``index`` in the product, ``case_id`` (its folder's name), the ``values`` of the
+    keys (in the axes' order) and the mission mapping with them set."""
 
     index: int
     case_id: str
@@ -129,21 +129,17 @@ class Sweep:
 
     @property
     def default_out_dir(self) -> Path:
-        """Where the sweep goes without ``--out`` or the sweep file's ``out``: ``results/sweeps/<name>``, the
-        name the sweep file's (its file name without the suffix) or, for a mission swept with ``--set``, the
-        mission's name and the keys' (``truss-inspection-20dof_link_radius_m``), so that two sweeps of one
-        mission over other keys do not meet in one folder.  Keys given by ``--set`` beside a sweep file are
-        added to its name the same way."""
+        """``results/sweeps/<name>`` without ``--out`` or ``out``: the sweep file's name, or the mission's and
+        the keys' (``truss-inspection-20dof_link_radius_m``), so that sweeps of other keys do not meet."""
         return Path("results") / "sweeps" / (self.name or _folder_name(self.mission_name, self.keys))
 
     def mission_digest(self) -> str:
-        """A hash of the mission's content (comments and layout of the file do not count)."""
+        """A hash of the mission's content (not of the file's comments and layout)."""
         return hashlib.sha256(canonical_json(self.mission_data).encode("utf-8")).hexdigest()
 
     def cases(self) -> list[Case]:
         """Every case, the last key varying fastest; each mission mapping is a fresh copy."""
-        total = self.case_count
-        width = max(3, len(str(total)))
+        width = max(3, len(str(self.case_count)))
         out = []
         for index, values in enumerate(itertools.product(*(a.values for a in self.axes)), start=1):
             data = copy.deepcopy(self.mission_data)
@@ -169,15 +165,12 @@ def _same(a: Any, b: Any) -> bool:
 
 
 def _plain(value: Any, key: str) -> Any:
-    """A value as plain JSON data; ``1e-3`` (text to YAML 1.1, a number to the mission schema) becomes a
-    number."""
+    """A value as plain JSON data; ``1e-3`` (text to YAML 1.1, a number to the schema) becomes a number."""
     if isinstance(value, str) and _EXPONENT_FLOAT.fullmatch(value):
         return float(value)
-    if isinstance(value, bool) or value is None or isinstance(value, (int, str)):
-        return value
-    if isinstance(value, float):
-        if not math.isfinite(value):
-            raise InvalidInputError(f"sweep key {key}: values must be finite, got {value}")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise InvalidInputError(f"sweep key {key}: values must be finite, got {value}")
+    if value is None or isinstance(value, (bool, int, float, str)):
         return value
     if isinstance(value, (list, tuple)):
         return [_plain(v, key) for v in value]

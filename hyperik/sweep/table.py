@@ -1,10 +1,6 @@
-"""``sweep.csv``: one row per case, from the sweep folder's definition and records.
-
-Columns: ``case``, one column per swept key named exactly as the key (values as YAML flow text, e.g. ``1.6``
-or ``[0.6, 0.3, 0.1]``), then ``success`` (``true``/``false``, empty for a case not run yet), ``reason`` (why
-a plan failed, ``error: ...`` for a case that raised, ``not run`` for a case without a record) and the metrics
-``min_clearance_m, min_clearance_default_m, duration_s, max_position_error_m, solve_time_s`` (empty where a
-plan has none, e.g. clearance in free space).
+"""``sweep.csv``: one row per case, from the sweep folder's definition and records: ``case``, one column per
+swept key (values as YAML flow text), ``success`` (empty for a case not run), ``reason`` (``error: ...`` for a
+case that raised, ``not run``) and the metrics of :data:`hyperik.sweep.record.METRICS` (empty where none).
 """
 
 from __future__ import annotations
@@ -40,9 +36,7 @@ class Row:
 
     @property
     def reason(self) -> str:
-        if self.record is None:
-            return NOT_RUN
-        return self.record.get("reason") or ""
+        return NOT_RUN if self.record is None else self.record.get("reason") or ""
 
     def metric(self, name: str) -> float | None:
         value = None if self.record is None else (self.record.get("metrics") or {}).get(name)
@@ -94,7 +88,6 @@ def table_text(results: SweepResults) -> str:
 
 def write_table(out_dir: Path | str) -> Path:
     """Write ``sweep.csv`` of the sweep folder ``out_dir`` atomically; return its path."""
-    results = read_results(out_dir)
     path = Path(out_dir) / TABLE
-    atomic_write_text(path, table_text(results))
+    atomic_write_text(path, table_text(read_results(out_dir)))
     return path
