@@ -1,9 +1,5 @@
-"""The modules of hyperik 0.1's flat layout, which moved into subpackages in 0.2: importing an old name still
-works for one version, with a :class:`DeprecationWarning` that names the new module.
-
-An old module name is an alias of its new module (the same module object), so ``from hyperik.ik import solve``
-and ``hyperik.ik.solve`` keep working.
-"""
+"""The modules of hyperik 0.1's flat layout, which moved into subpackages in 0.2: an old name still imports,
+as its new module (the same module object), with a :class:`DeprecationWarning` that names it."""
 
 from __future__ import annotations
 

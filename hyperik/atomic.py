@@ -1,9 +1,4 @@
-"""Files written whole or not at all.
-
-:func:`atomic_write_bytes` (and :func:`atomic_write_text`) writes beside the destination and renames over it.
-:func:`atomic_directory` builds a whole output folder in a temporary sibling and swaps it into place only when
-the block finished without error, so a failed run never damages an earlier result.
-"""
+"""Files and folders written whole or not at all, so a failed run never damages an earlier result."""
 
 from __future__ import annotations
 
@@ -47,8 +42,8 @@ def atomic_write_text(path: Path | str, text: str) -> None:
 
 @contextlib.contextmanager
 def atomic_directory(path: Path | str) -> Iterator[Path]:
-    """Yield a fresh temporary folder; on success it replaces ``path`` (an earlier folder there is swapped out
-    and removed only after the new one is in place); on any exception it is deleted and ``path`` is untouched."""
+    """Yield a fresh temporary folder: on success it replaces ``path`` (an earlier folder there is removed
+    only after the new one is in place); on any exception it is deleted and ``path`` is untouched."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent))

@@ -8,10 +8,7 @@ class HyperikError(Exception):
 
 
 class InvalidInputError(HyperikError, ValueError):
-    """A value given by the caller is malformed or out of its allowed range.
-
-    The message names the offending field and the problem.
-    """
+    """A value given by the caller is malformed or out of its allowed range (the message names the field)."""
 
 
 class SolverError(HyperikError):

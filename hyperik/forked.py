@@ -1,15 +1,9 @@
-"""Work done in a forked child process beside the parent's, where that is safe: the report's animation, and
-the sampling planner's calls (each in a child whose OMPL random generator is as it was at the start of the
-process, so that its seed decides its result: :mod:`hyperik.planning.sampling`).
-
-:func:`start` runs ``work()`` in a child process made by ``os.fork``: the child has the parent's memory as it
-was (the plan read, matplotlib imported, the still view drawn), so nothing is loaded again, and it hands what
-``work()`` returns back through a pipe, pickled.  :meth:`Job.result` waits for it; :meth:`Job.stop` ends a child
-whose result is not wanted (the parent failed meanwhile).  Forking is done
-only on Linux and only while no other Python thread runs (in a Dask worker, say, another thread could hold a
-lock the child would need); elsewhere, or where the child fails, ``work()`` runs in this process when the
-result is asked for, with the same result.  The child writes no file and leaves with ``os._exit``: nothing of
-the parent's (buffers, exit handlers) runs twice.
+"""Work done in a forked child process beside the parent's, where that is safe (the report's animation, the
+sampling planner's calls): the child has the parent's memory as it was, so nothing is loaded again, and hands
+what ``work()`` returns back through a pipe, pickled.  Forking is done only on Linux and only while no other
+Python thread runs (another thread could hold a lock the child would need); elsewhere, or where the child
+fails, ``work()`` runs in this process when the result is asked for.  The child writes no file and leaves
+with ``os._exit``: nothing of the parent's (buffers, exit handlers) runs twice.
 """
 
 from __future__ import annotations
@@ -28,8 +22,7 @@ OK, FAILED = b"\x00", b"\x01"
 
 
 def can_fork(with_threads: bool = False) -> bool:
-    """Whether :func:`start` forks here: Linux, and no Python thread but this one (or, ``with_threads``, other
-    threads too: for work that takes no lock another thread could hold, see :func:`start`)."""
+    """Whether :func:`start` forks here: Linux, and no other Python thread (unless ``with_threads``)."""
     alone = with_threads or threading.active_count() == 1
     return sys.platform.startswith("linux") and hasattr(os, "fork") and alone
 
@@ -41,8 +34,7 @@ class Job:
         self.work, self.pid, self.pipe = work, pid, pipe
 
     def result(self) -> Any:
-        """What ``work()`` returned: in the child, or here where there is no child or it failed.  An
-        exception of ``work()`` here propagates; interrupted, the child is stopped."""
+        """What ``work()`` returned, in the child or here (where there is no child or it failed)."""
         if self.pid is None:
             return self.work()
         chunks = []
@@ -79,8 +71,7 @@ def end_child(pid: int) -> None:
 def start(work: Callable[[], Any], with_threads: bool = False) -> Job:
     """Start ``work()`` in a forked child process where :func:`can_fork`, else leave it to
     :meth:`Job.result`.  ``with_threads``: fork even while other Python threads run, for work that imports
-    nothing, writes nothing and takes no lock of theirs (the sampling planner's: OMPL, numpy and the compiled
-    clearance); a child that fails or is killed still leaves the work to this process."""
+    nothing, writes nothing and takes no lock of theirs (the sampling planner's)."""
     if not can_fork(with_threads):
         return Job(work, None, None)
     read_end, write_end = os.pipe()

@@ -8,8 +8,8 @@ from collections.abc import Callable
 
 
 def lazy_names(package: str, modules: dict[str, str]) -> tuple[Callable[[str], object], list[str]]:
-    """The module ``__getattr__`` and ``__all__`` of ``package``, whose names are those of ``modules`` (a module
-    of the package -> its names, separated by spaces), each imported from its module when first asked for."""
+    """The module ``__getattr__`` and ``__all__`` of ``package`` for ``modules`` (a module of the package ->
+    its names, separated by spaces)."""
     where = {name: module for module, names in modules.items() for name in names.split()}
 
     def __getattr__(name: str) -> object:

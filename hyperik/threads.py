@@ -1,10 +1,8 @@
 """The BLAS and OpenMP threads of hyperik's processes: one each, unless the user chose otherwise.
 
-hyperik's matrices are small (an arm's joints: at most a few hundred rows), so a BLAS call gains nothing from
-more threads, while OpenBLAS's idle threads wait for the next call by spinning: on a 2-core machine they took
-5-7% of the CPU of a plan's transfers from the forked child planning beside them (perf: ``blas_thread_server``).
-The variables take effect only before numpy first loads its BLAS: the command line sets them first thing, and the
-sweep's worker processes inherit them.
+hyperik's matrices are small, so a BLAS call gains nothing from more threads, while OpenBLAS's idle threads
+spin (5-7% of the CPU of a plan's transfers on a 2-core machine).  The variables take effect only before numpy
+first loads its BLAS: the command line sets them first thing, and the sweep's workers inherit them.
 """
 
 from __future__ import annotations

@@ -1,8 +1,5 @@
 """The free-floating servicer: the masses of the base and the arm, the base's reaction to the joint motion by
-conservation of linear and angular momentum, and the base's pose integrated along a joint path.
-
-The names below are the subpackage's public API; each is imported from its module when first used.
-"""
+conservation of momentum, and the base's pose integrated along a joint path."""
 
 from __future__ import annotations
 

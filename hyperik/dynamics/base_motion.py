@@ -1,16 +1,10 @@
-"""The base's pose along a joint path, integrated from the momentum equations.
+"""The base's pose along a joint path q(u), integrated from the momentum equations.
 
 The base twist is linear in the joint rates (:mod:`hyperik.dynamics.momentum`), so the base's motion depends on
-the geometric path q(u) alone, not on its timing: the pose is integrated over the path parameter u with the
-rates dq/du, ``dp/du = R v``, ``dQ/du = Q (0, w) / 2`` (v, w the twist per unit u in base coordinates, Q the
-attitude quaternion w x y z), by classical Runge-Kutta steps of equal length inside each interval between
-consecutive output points and path knots, the quaternion normalized after each step.  :func:`path_motion` halves
-every step until the poses at the outputs change by less than ``HALVING_TOLERANCE`` (m, and rad of attitude).
-
-A path is a piecewise cubic (:class:`PathPieces`, scipy's ``PPoly`` layout): the spline of the timed trajectory
-(:func:`hyperik.planning.trajectory.path_of`), the nodes' joint path, or one straight piece from one joint vector
-to another (:func:`straight_path`, the estimate the clearance search and the node targets use); every one of
-them goes through :func:`path_motion`.
+the geometric path alone, not on its timing: with the rates dq/du, ``dp/du = R v``, ``dQ/du = Q (0, w) / 2``
+(v, w the twist per unit u in base coordinates, Q the attitude quaternion w x y z), by classical Runge-Kutta
+steps of equal length between consecutive output points and path knots, the quaternion normalized after each.
+A path is a piecewise cubic (:class:`PathPieces`, scipy's ``PPoly`` layout).
 """
 
 from __future__ import annotations
@@ -89,8 +83,8 @@ def _rate(pose: np.ndarray, u: float, path: PathPieces, arm: ArmSpec, bodies: Bo
 @njit
 def _advance(pose: np.ndarray, u0: float, u1: float, steps: int, path: PathPieces, arm: ArmSpec, bodies: Bodies,
              s: _Scratch) -> None:
-    """Integrate ``pose`` (7,) in place from u0 to u1 in ``steps`` equal Runge-Kutta steps; raise ``s.worst``
-    to the largest attitude angle (rad) and distance from the inertial origin (m) at the step ends."""
+    """Integrate ``pose`` (7,) in place from u0 to u1 in ``steps`` equal Runge-Kutta steps, raising
+    ``s.worst`` to the largest attitude angle and distance from the inertial origin at the step ends."""
     k, trial, worst = s.k, s.trial, s.worst
     for step in range(steps):
         ua = u0 + (u1 - u0) * step / steps
@@ -115,8 +109,7 @@ def _advance(pose: np.ndarray, u0: float, u1: float, steps: int, path: PathPiece
 def integrate_path(path: PathPieces, events: np.ndarray, steps: np.ndarray, start: np.ndarray, arm: ArmSpec,
                    bodies: Bodies) -> tuple[np.ndarray, np.ndarray]:
     """Poses (E, 7) at the path parameters ``events`` (E,) (not decreasing) from ``start`` (7,) at events[0],
-    ``steps`` (E-1,) Runge-Kutta steps between each pair; and the largest attitude angle (rad) and distance from
-    the inertial origin (m) at any step (2,)."""
+    ``steps`` (E-1,) Runge-Kutta steps between each pair; and ``worst`` (2,) at any step."""
     s = _scratch(path.coeffs.shape[2])
     out = np.zeros((events.shape[0], 7))
     pose = start.copy()
@@ -140,8 +133,8 @@ def pose_change(a: np.ndarray, b: np.ndarray) -> float:
 
 class PathMotion(NamedTuple):
     """The base along a path: its poses (K, 7) at the path parameters asked for, the largest attitude angle
-    (rad) and distance from the inertial origin (m) at any step, how much the last halving of the steps changed
-    the poses (m, rad; NaN where the steps were fixed) and the number of steps."""
+    and distance from the inertial origin at any step, how much the last halving of the steps changed the
+    poses (m, rad; NaN where the steps were fixed) and the number of steps."""
 
     poses: np.ndarray
     max_attitude_rad: float
@@ -160,11 +153,10 @@ def straight_path(q0: np.ndarray, q1: np.ndarray) -> PathPieces:
 
 def path_motion(chain: Chain, bodies: Bodies, path: PathPieces, u: np.ndarray, start: np.ndarray | None = None,
                 steps_per_piece: int | None = None) -> PathMotion:
-    """The base's motion along ``path`` from the pose ``start`` (7,) (default: the inertial origin) at the least
-    of ``u``: its poses at the path parameters ``u`` (K,).  Every path and estimate of the base's motion comes
-    here.  ``steps_per_piece`` None: the steps are halved until the poses settle (``HALVING_TOLERANCE``);
-    else that many fixed Runge-Kutta steps a piece of the path (shared among the intervals between the ``u``
-    inside it; the search's cheaper measure)."""
+    """The base's poses at the path parameters ``u`` (K,) along ``path``, from the pose ``start`` (7,)
+    (default: the inertial origin) at the least of ``u``.  ``steps_per_piece`` None: the steps are halved
+    until the poses settle (``HALVING_TOLERANCE``); else that many fixed Runge-Kutta steps a piece of the path
+    (the search's cheaper measure)."""
     u = np.asarray(u, dtype=float)
     breaks = np.ascontiguousarray(path.breaks, dtype=float)
     knots = breaks[(breaks > u.min()) & (breaks < u.max())]
@@ -188,7 +180,5 @@ def path_motion(chain: Chain, bodies: Bodies, path: PathPieces, u: np.ndarray, s
             if change < HALVING_TOLERANCE:
                 return PathMotion(poses[where], float(worst[0]), float(worst[1]), change, int(steps.sum()))
         previous = poses
-    raise SolverError(
-        f"the base's pose did not settle to {HALVING_TOLERANCE:g} after {MAX_HALVINGS} halvings of the step "
-        f"(last change {change:.3g})"
-    )
+    raise SolverError(f"the base's pose did not settle to {HALVING_TOLERANCE:g} after {MAX_HALVINGS} "
+                      f"halvings of the step (last change {change:.3g})")

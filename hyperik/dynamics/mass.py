@@ -1,10 +1,9 @@
-"""The masses of a free-floating servicer and its arm, as the momentum kernels take them.
+"""The masses of a free-floating servicer and its arm (kg, m, kg m^2).
 
 The base is one rigid body: its mass, its centre of mass in the base frame (origin U1, the DH frame 0) and its
 inertia about that centre, in base axes.  Link j of the arm (j = 1..M, from U_j to U_j+1) is one rigid body
-whose centre of mass is the link's middle; its inertia about that centre is given in the link frame, the DH
-frame 2j, whose x axis runs along the link (the frame of ``link<2j>`` in the URDF): a solid cylinder of the
-link radius and length unless given.  The payload is a point mass at the end point T.  Units: kg, m, kg m^2.
+centred at the link's middle, its inertia given in the DH frame 2j, whose x axis runs along the link (a solid
+cylinder unless given).  The payload is a point mass at the end point T.
 """
 
 from __future__ import annotations
@@ -21,9 +20,8 @@ INERTIA_TOLERANCE = 1e-9  # relative slack of the symmetry and triangle-inequali
 
 
 class Bodies(NamedTuple):
-    """The masses as the compiled kernels take them: ``base_mass_kg``; ``base_com_m`` (3,) in the base frame;
-    ``base_inertia_kgm2`` (3, 3) about the base's centre of mass, base axes; ``link_mass_kg`` (M,);
-    ``link_inertia_kgm2`` (M, 3, 3) about each link's middle, link axes (x along the link); ``payload_kg`` at T."""
+    """The masses as the compiled kernels take them: ``base_com_m`` (3,), ``base_inertia_kgm2`` (3, 3),
+    ``link_mass_kg`` (M,), ``link_inertia_kgm2`` (M, 3, 3)."""
 
     base_mass_kg: float
     base_com_m: np.ndarray
@@ -70,11 +68,7 @@ def inertia_matrix(name: str, value) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class MassModel:
-    """The masses of a servicer with an M-link arm (see the module docstring for frames and units).
-
-    ``link_mass_kg`` (M,) and ``link_inertia_kgm2`` (M, 3, 3), ``base_com_m`` (3,), ``base_inertia_kgm2``
-    (3, 3); the arrays are read-only.  :meth:`of` builds one from a mission's values.
-    """
+    """The masses of a servicer with an M-link arm, shaped as :class:`Bodies`; the arrays are read-only."""
 
     base_mass_kg: float
     base_inertia_kgm2: np.ndarray
@@ -112,27 +106,16 @@ class MassModel:
         object.__setattr__(self, "payload_kg", payload)
 
     @classmethod
-    def of(
-        cls,
-        n_links: int,
-        link_length_m: float,
-        link_radius_m: float,
-        base_mass_kg: float,
-        base_inertia_kgm2,
-        base_com_m=(0.0, 0.0, 0.0),
-        link_mass_kg=1.0,
-        link_inertia_kgm2=None,
-        payload_kg: float = 0.0,
-    ) -> MassModel:
+    def of(cls, n_links: int, link_length_m: float, link_radius_m: float, base_mass_kg: float,
+           base_inertia_kgm2, base_com_m=(0.0, 0.0, 0.0), link_mass_kg=1.0, link_inertia_kgm2=None,
+           payload_kg: float = 0.0) -> MassModel:
         """The masses of a base and an ``n_links``-link arm: ``link_mass_kg`` one mass for every link or one
         per link; ``link_inertia_kgm2`` (3 moments or 3 x 3, the same for every link) or, where None, each
         link a solid cylinder of ``link_radius_m`` and ``link_length_m``."""
-        masses = np.broadcast_to(np.array(link_mass_kg, dtype=float).reshape(-1), (n_links,)) \
-            if np.size(link_mass_kg) in (1, n_links) else None
-        if masses is None:
-            raise InvalidInputError(
-                f"link_mass_kg: expected one mass or {n_links} (one per link), got {np.size(link_mass_kg)}"
-            )
+        if np.size(link_mass_kg) not in (1, n_links):
+            why = f"expected one mass or {n_links} (one per link), got {np.size(link_mass_kg)}"
+            raise InvalidInputError(f"link_mass_kg: {why}")
+        masses = np.broadcast_to(np.array(link_mass_kg, dtype=float).reshape(-1), (n_links,))
         if link_inertia_kgm2 is None:
             inertias = np.array([cylinder_inertia(m, link_radius_m, link_length_m) for m in masses])
         else:
@@ -154,8 +137,7 @@ class MassModel:
 
     @cached_property
     def bodies(self) -> Bodies:
-        """The masses as the compiled kernels take them (writable contiguous copies, so that each kernel
-        compiles once)."""
+        """Writable contiguous copies, so that each kernel compiles once."""
         return Bodies(
             self.base_mass_kg, self.base_com_m.copy(), self.base_inertia_kgm2.copy(), self.link_mass_kg.copy(),
             self.link_inertia_kgm2.copy(), self.payload_kg,

@@ -177,14 +177,6 @@ def _body_momentum(out: np.ndarray, scale: np.ndarray, mass: float, p: tuple, ve
 
 
 @njit
-def _turned(frame: np.ndarray, inertia: np.ndarray) -> np.ndarray:
-    """``R I R^T`` (3, 3) for the rotation in the top-left of ``frame``."""
-    out = np.zeros((3, 3))
-    _turn_into(frame, inertia, out)
-    return out
-
-
-@njit
 def system_momentum(q: np.ndarray, dq: np.ndarray, twist: np.ndarray, arm: ArmSpec, bodies: Bodies
                     ) -> tuple[np.ndarray, np.ndarray]:
     """The whole system's momentum (6,) = (P kg m/s, L about U1 kg m^2/s), base coordinates, of joints ``q``
@@ -201,6 +193,7 @@ def system_momentum(q: np.ndarray, dq: np.ndarray, twist: np.ndarray, arm: ArmSp
     _body_momentum(out, scale, bodies.base_mass_kg, (c[0], c[1], c[2]), (v0 + vc[0], v1 + vc[1], v2 + vc[2]),
                    bodies.base_inertia_kgm2, (w0, w1, w2))
     half = 0.5 * arm.link_length_m
+    spin = np.zeros((3, 3))
     for i in range(1, n + 1):
         f, g = frames[i - 1], frames[i]
         w0, w1, w2 = w0 + dq[i - 1] * f[0, 2], w1 + dq[i - 1] * f[1, 2], w2 + dq[i - 1] * f[2, 2]
@@ -209,9 +202,10 @@ def system_momentum(q: np.ndarray, dq: np.ndarray, twist: np.ndarray, arm: ArmSp
         if i % 2 == 0:
             back = _cross_into(w0, w1, w2, -half * g[0, 0], -half * g[1, 0], -half * g[2, 0])
             j = i // 2 - 1
+            spin[:] = 0.0
+            _turn_into(g, bodies.link_inertia_kgm2[j], spin)
             _body_momentum(out, scale, bodies.link_mass_kg[j], _link_centre(frames, i, arm.link_length_m),
-                           (v0 + back[0], v1 + back[1], v2 + back[2]), _turned(g, bodies.link_inertia_kgm2[j]),
-                           (w0, w1, w2))
+                           (v0 + back[0], v1 + back[1], v2 + back[2]), spin, (w0, w1, w2))
     if bodies.payload_kg > 0:
         g = frames[n]
         _body_momentum(out, scale, bodies.payload_kg, (g[0, 3], g[1, 3], g[2, 3]), (v0, v1, v2),

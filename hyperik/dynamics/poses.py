@@ -99,12 +99,10 @@ def to_base(pose: np.ndarray, point: np.ndarray, direction: np.ndarray) -> tuple
     return R.T @ (np.asarray(point, dtype=float) - T[:3, 3]), R.T @ np.asarray(direction, dtype=float)
 
 
-
 @dataclass(frozen=True, eq=False)
 class InertialTarget:
     """A tool target in the inertial frame: point ``p_tip`` (3,) m and direction ``k_tip`` (3,) (normalized
-    here).  The IK solves its base-frame :class:`hyperik.kinematics.parameters.Target` where the base is
-    (:meth:`in_base`)."""
+    here)."""
 
     p_tip: np.ndarray
     k_tip: np.ndarray

@@ -1,7 +1,4 @@
-"""Mission files: what a user writes for ``hyperik plan mission.yaml``, checked and turned into plain data.
-
-The key reference is the docstring of :mod:`hyperik.mission.schema`.
-"""
+"""Mission files: what a user writes for ``hyperik plan mission.yaml``, checked and turned into plain data."""
 
 from hyperik.mission.load import MissionError, load_mission, load_mission_dict
 from hyperik.mission.model import Mission, Node, OptimizeSettings, TimingSettings

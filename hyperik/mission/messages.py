@@ -34,9 +34,8 @@ def describe(err: dict, root: type[BaseModel]) -> Problem:
     if kind == "union_tag_not_found":
         return format_path(loc + ("kind",)), "required key is missing (one of 'waypoints', 'circle')"
     if kind == "union_tag_invalid":
-        return format_path(
-            loc + ("kind",)
-        ), f"must be one of {ctx.get('expected_tags')}, got {ctx.get('tag')!r}"
+        expected = f"must be one of {ctx.get('expected_tags')}, got {ctx.get('tag')!r}"
+        return format_path(loc + ("kind",)), expected
     messages = {
         "missing": MISSING,
         "model_type": f"must be a mapping of keys, got {got}",
@@ -74,11 +73,9 @@ def meant_path(message: str, path: str) -> str:
 
 
 def _resolve(loc: tuple, root: type[BaseModel]) -> tuple[tuple, type[BaseModel] | None]:
-    """Walk the schema along a pydantic error location.
-
-    Returns the location as the user wrote it (the tag pydantic adds for the trajectory ``kind`` removed) and
-    the model that holds the last element (the one whose keys an unknown key should be compared with).
-    """
+    """The pydantic error location ``loc`` as the user wrote it (without the tag pydantic adds for the
+    trajectory ``kind``), and the model that holds its last element (whose keys an unknown key is compared
+    with)."""
     tp: Any = root
     clean: list = []
     parent: type[BaseModel] | None = None

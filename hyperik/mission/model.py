@@ -1,9 +1,5 @@
-"""A mission as the library works on it: plain frozen dataclasses in SI units and radians.
-
-:func:`hyperik.mission.load.load_mission` builds these from a mission file; nothing here knows about YAML or
-pydantic.  The circle of the paper's section 5.1 (eq. 35) is expanded into nodes by :func:`circle_arc_angles`
-and :func:`circle_positions`.
-"""
+"""A mission as the library works on it: plain frozen dataclasses in SI units and radians (nothing here knows
+about YAML or pydantic), and the circle of the paper's section 5.1 (eq. 35)."""
 
 from __future__ import annotations
 
@@ -12,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hyperik.clearance.environment import EnvironmentSpec
+from hyperik.clearance.environment import EnvironmentSpec, _positive
 from hyperik.clearance.settings import SearchSettings
 from hyperik.dynamics.mass import MassModel
 from hyperik.errors import InvalidInputError
@@ -28,13 +24,6 @@ TARGETS_FRAMES = ("base", "inertial")
 BASE_ATTITUDE_WEIGHT_M_PER_DEG = 1.0  # the quiet-base search: a degree of base attitude drift costs 1 m
 
 
-def _positive(name: str, value: float) -> float:
-    v = float(value)
-    if not np.isfinite(v) or v <= 0:
-        raise InvalidInputError(f"{name}: must be a positive finite number, got {value!r}")
-    return v
-
-
 def _frozen_array(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
     a = np.array(value, dtype=float)
     if a.shape != shape or not np.all(np.isfinite(a)):
@@ -45,10 +34,9 @@ def _frozen_array(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class Node:
-    """One node of the trajectory: time ``t_s`` (s), tool point ``p_tip`` (3,) m and unit tool direction
-    ``k_tip`` (3,), both in the frame ``frame``: ``base`` (the arm's base frame) or ``inertial`` (the inertial
-    frame of a free-floating base: its base frame at t = 0).  The direction is normalized here; the arrays are
-    read-only."""
+    """One node of the trajectory: time ``t_s`` (s), tool point ``p_tip`` (3,) m and tool direction ``k_tip``
+    (3,) (normalized here), read-only, in the ``base`` frame or the ``inertial`` one (of a free-floating base:
+    its base frame at t = 0)."""
 
     t_s: float
     p_tip: np.ndarray
@@ -80,7 +68,7 @@ class Node:
 @dataclass(frozen=True)
 class TimingSettings:
     """``mode``: ``toppra`` (time-optimal within the joint limits) or ``schedule`` (the nodes' own times,
-    cubic splines); ``sample_hz``: rate of the output samples (Hz)."""
+    cubic splines); ``sample_hz``: the output samples' rate."""
 
     mode: str = "toppra"
     sample_hz: float = 50.0
@@ -93,14 +81,12 @@ class TimingSettings:
 
 @dataclass(frozen=True)
 class OptimizeSettings:
-    """The search over psi and rho at every node.
+    """The search over psi and rho at every node (``enabled`` false keeps the mission's IK parameters).
 
-    ``enabled`` false keeps the mission's :class:`hyperik.kinematics.solver.IKParameters`; ``clearance`` puts the arm's
-    clearance in the objective; ``variables`` is a subset of ``("psi", "rho")``; ``seed`` seeds the optimizer;
-    ``max_evaluations`` bounds the objective evaluations per node; ``base_attitude`` adds the free-floating
-    base's attitude drift to the objective, ``base_attitude_weight_m_per_deg`` metres of objective a degree, and
-    ``joint_motion_weight_m_per_deg`` metres a degree of joint motion against it (0: the quietest base; large:
-    the joint motion of the plan without the attitude, :mod:`hyperik.planning.quiet_base`).
+    ``clearance`` puts the arm's clearance in the objective; ``max_evaluations`` bounds the objective's
+    evaluations per node; ``base_attitude`` adds the free-floating base's attitude drift to it,
+    ``base_attitude_weight_m_per_deg`` metres a degree, against ``joint_motion_weight_m_per_deg`` metres a
+    degree of joint motion (:mod:`hyperik.planning.quiet_base`).
     """
 
     enabled: bool = False
@@ -116,23 +102,19 @@ class OptimizeSettings:
     def __post_init__(self) -> None:
         variables = tuple(self.variables)
         if any(v not in OPTIMIZE_VARIABLES for v in variables) or len(set(variables)) != len(variables):
-            raise InvalidInputError(
-                f"variables: must be distinct names out of psi, rho, got {self.variables!r}"
-            )
+            why = f"variables: must be distinct names out of psi, rho, got {self.variables!r}"
+            raise InvalidInputError(why)
         if self.method not in OPTIMIZE_METHODS:
-            raise InvalidInputError(
-                f"method: must be one of {', '.join(OPTIMIZE_METHODS)}, got {self.method!r}"
-            )
+            methods = ", ".join(OPTIMIZE_METHODS)
+            raise InvalidInputError(f"method: must be one of {methods}, got {self.method!r}")
         if int(self.max_evaluations) < 1:
             raise InvalidInputError(f"max_evaluations: must be >= 1, got {self.max_evaluations!r}")
         if int(self.seed) < 0:
             raise InvalidInputError(f"seed: must be >= 0, got {self.seed!r}")
         object.__setattr__(self, "variables", variables)
-        object.__setattr__(self, "enabled", bool(self.enabled))
-        object.__setattr__(self, "clearance", bool(self.clearance))
-        object.__setattr__(self, "seed", int(self.seed))
-        object.__setattr__(self, "max_evaluations", int(self.max_evaluations))
-        object.__setattr__(self, "base_attitude", bool(self.base_attitude))
+        for name, kind in (("enabled", bool), ("clearance", bool), ("seed", int), ("max_evaluations", int),
+                           ("base_attitude", bool)):
+            object.__setattr__(self, name, kind(getattr(self, name)))
         object.__setattr__(self, "base_attitude_weight_m_per_deg",
                            _positive("base_attitude_weight_m_per_deg", self.base_attitude_weight_m_per_deg))
         weight = float(self.joint_motion_weight_m_per_deg)
@@ -142,34 +124,25 @@ class OptimizeSettings:
 
     def search_settings(self, margin_m: float, **overrides) -> SearchSettings | None:
         """How the clearance search searches a node for this block and the clearance margin ``margin_m`` (the
-        cap at ``CAP_MARGINS`` margins); None when the search is off (``enabled`` false) or has no clearance in
-        its objective (then the plain solve is what it would keep), unless it has the base's attitude.
-        ``overrides`` set any other field."""
+        cap at ``CAP_MARGINS`` margins), ``overrides`` setting any other field; None when the search is off
+        or has neither clearance nor the base's attitude in its objective (then it keeps the plain solve)."""
         if not self.enabled or not (self.clearance or self.base_attitude):
             return None
         margin = float(margin_m)
-        fields = {
-            "variables": self.variables,
-            "method": self.method,
-            "seed": self.seed,
-            "max_evaluations": self.max_evaluations,
-            "margin_m": margin,
-            "clearance_cap_m": CAP_MARGINS * margin if margin > 0 else SearchSettings.clearance_cap_m,
-        }
-        fields.update(overrides)
-        return SearchSettings(**fields)
+        cap = CAP_MARGINS * margin if margin > 0 else SearchSettings.clearance_cap_m
+        fields = {"variables": self.variables, "method": self.method, "seed": self.seed,
+                  "max_evaluations": self.max_evaluations, "margin_m": margin, "clearance_cap_m": cap}
+        return SearchSettings(**{**fields, **overrides})
 
 
 @dataclass(frozen=True, eq=False)
 class Mission:
     """Everything ``hyperik plan`` needs, checked and in SI units.
 
-    ``source_path`` is the file the mission came from (or the label it was given); ``nodes`` has at least two
-    entries whose times start at 0 and increase strictly; ``environment`` None is free space;
-    ``max_path_deviation_m`` None leaves the tool's path between nodes free.  ``mass`` None is a fixed base;
-    a :class:`hyperik.dynamics.mass.MassModel` makes the base free-floating (its reaction to the arm then
-    follows from momentum conservation, and the environment stays fixed in the inertial frame, the base frame
-    at t = 0); ``targets_frame`` says whether the nodes are given in the base frame or in the inertial frame.
+    ``source_path`` is the file the mission came from (or its label); ``nodes`` has at least two, their times
+    from 0 increasing strictly; ``environment`` None is free space; ``max_path_deviation_m`` None leaves the
+    tool's path between nodes free.  ``mass`` None is a fixed base, else the base is free-floating (the
+    environment then stays fixed in the inertial frame, the base frame at t = 0).
     """
 
     name: str
@@ -197,26 +170,26 @@ class Mission:
         if not isinstance(self.name, str) or not self.name:
             raise InvalidInputError(f"name: must be a non-empty string, got {self.name!r}")
         if self.targets_frame not in TARGETS_FRAMES:
-            raise InvalidInputError(f"targets_frame: must be one of {', '.join(TARGETS_FRAMES)}, got {self.targets_frame!r}")
+            frames = ", ".join(TARGETS_FRAMES)
+            raise InvalidInputError(f"targets_frame: must be one of {frames}, got {self.targets_frame!r}")
         if self.mass is not None and self.mass.n_links != self.chain.n_ujoints:
             raise InvalidInputError(f"mass: has {self.mass.n_links} links, the arm {self.chain.n_ujoints}")
         object.__setattr__(self, "source_path", Path(self.source_path))
         for field in ("link_radius_m", "max_joint_velocity_rad_s", "max_joint_acceleration_rad_s2"):
             object.__setattr__(self, field, _positive(field, getattr(self, field)))
         if self.max_path_deviation_m is not None:
-            object.__setattr__(
-                self, "max_path_deviation_m", _positive("max_path_deviation_m", self.max_path_deviation_m)
-            )
+            deviation = _positive("max_path_deviation_m", self.max_path_deviation_m)
+            object.__setattr__(self, "max_path_deviation_m", deviation)
         nodes = tuple(self.nodes)
         if len(nodes) < 2:
             raise InvalidInputError(f"nodes: a trajectory needs at least two nodes, got {len(nodes)}")
         times = np.array([n.t_s for n in nodes])
         if times[0] != 0 or np.any(np.diff(times) <= 0):
-            raise InvalidInputError(
-                f"nodes: times must start at 0 s and increase strictly, got {times.tolist()}"
-            )
+            why = f"nodes: times must start at 0 s and increase strictly, got {times.tolist()}"
+            raise InvalidInputError(why)
         object.__setattr__(self, "nodes", nodes)
-        object.__setattr__(self, "transfer_time_limit_s", _positive("transfer_time_limit_s", self.transfer_time_limit_s))
+        limit = _positive("transfer_time_limit_s", self.transfer_time_limit_s)
+        object.__setattr__(self, "transfer_time_limit_s", limit)
         for key in ("start_q_rad", "end_q_rad"):
             if getattr(self, key) is not None:
                 object.__setattr__(self, key, self._configuration(key, getattr(self, key)))
@@ -252,8 +225,7 @@ class Mission:
         return np.array([n.t_s for n in self.nodes])
 
     def search_settings(self, **overrides) -> SearchSettings | None:
-        """:meth:`OptimizeSettings.search_settings` of the mission's ``optimize`` block and its environment's
-        clearance margin."""
+        """:meth:`OptimizeSettings.search_settings` with the environment's clearance margin."""
         margin = self.environment.clearance_margin_m if self.environment is not None else 0.0
         return self.optimize.search_settings(margin, **overrides)
 
@@ -273,13 +245,10 @@ def circle_arc_angles(sweep_rad: float, segments: int, spacing: str) -> np.ndarr
     return float(sweep_rad) * scale
 
 
-def circle_positions(
-    center_m: np.ndarray, radius_m: float, start_angle_rad: float, arc_rad: np.ndarray
-) -> np.ndarray:
-    """(W+1, 3) points of the paper's eq. 35 (m): x = xo + R sin(a0 + a_j), y = yo + R cos(a0 + a_j), z = zo.
-
-    ``center_m`` (3,) is (xo, yo, zo), ``radius_m`` R, ``start_angle_rad`` a0, ``arc_rad`` (W+1,) the a_j.
-    """
+def circle_positions(center_m: np.ndarray, radius_m: float, start_angle_rad: float, arc_rad: np.ndarray
+                     ) -> np.ndarray:
+    """(W+1, 3) points of the paper's eq. 35 (m): x = xo + R sin(a0 + a_j), y = yo + R cos(a0 + a_j), z = zo,
+    for ``center_m`` (xo, yo, zo), ``radius_m`` R, ``start_angle_rad`` a0 and ``arc_rad`` (W+1,) the a_j."""
     c = np.asarray(center_m, dtype=float).reshape(3)
     angle = float(start_angle_rad) + np.asarray(arc_rad, dtype=float)
     return np.stack(

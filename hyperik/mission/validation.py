@@ -13,11 +13,8 @@ from hyperik.mission.schema import MissionSchema
 
 
 def validate(data: dict, base_dir: Path) -> tuple[MissionSchema | None, list[Problem]]:
-    """Check ``data`` (a parsed mission mapping); relative mesh paths are resolved against ``base_dir``.
-
-    Returns the validated schema and no problems, or None and every problem found.  Rules that relate several
-    keys are checked once every key is valid on its own.
-    """
+    """The validated schema of the parsed mission ``data`` and no problems, or None and every problem found;
+    relative mesh paths are resolved against ``base_dir``."""
     try:
         schema = MissionSchema.model_validate(data, context={"base_dir": str(base_dir)})
     except ValidationError as exc:

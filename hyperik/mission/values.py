@@ -45,8 +45,8 @@ def whole(value: Any) -> int:
 
 
 def _within(convert: Callable[[Any], Any], ok: Callable[[Any], bool], kind: str, message: str) -> Callable:
-    """The validator that converts a value with ``convert`` and refuses it, saying ``message`` (with the
-    value's ``{value}``), where ``ok`` of the result is false."""
+    """The validator that converts a value with ``convert`` and refuses it with ``message`` where ``ok`` of
+    the result is false."""
 
     def check(value: Any) -> Any:
         x = convert(value)
@@ -123,8 +123,7 @@ def mesh_entry(value: Any) -> Any:
 
 
 def inertia(value: Any) -> tuple:
-    """3 principal moments (a diagonal inertia) or a 3 x 3 matrix, kg m^2; the rigid-body checks (symmetry,
-    positive moments, triangle inequality) are :func:`hyperik.dynamics.mass.inertia_matrix`'s."""
+    """3 principal moments or a 3 x 3 matrix (kg m^2), checked as a rigid body's (:func:`inertia_matrix`)."""
     from hyperik.dynamics.mass import inertia_matrix
     from hyperik.errors import InvalidInputError
 

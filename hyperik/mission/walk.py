@@ -37,17 +37,13 @@ def models(tp: Any) -> list[type[BaseModel]]:
 def schema_fields(tp: Any, node: dict) -> dict[str, Any] | None:
     """The keys a mission mapping ``node`` may hold where its schema type is ``tp``, each with the schema type
     of its value; None where unknown.  Of a union of blocks (the trajectory kinds) the one that
-    ``node['kind']`` names.  (The sweep's dotted keys walk the schema with this.)"""
+    ``node['kind']`` names."""
     found = models(tp) if tp is not None else []
     if not found:
         return None
     if len(found) > 1:
-        tagged = [m for m in found if tag(m) == node.get("kind")]
-        found = tagged or found
-    fields: dict[str, Any] = {}
-    for m in found:
-        fields.update({name: f.annotation for name, f in m.model_fields.items()})
-    return fields
+        found = [m for m in found if tag(m) == node.get("kind")] or found
+    return {name: f.annotation for m in found for name, f in m.model_fields.items()}
 
 
 def tag(model: type[BaseModel]) -> Any:
@@ -59,7 +55,5 @@ def tag(model: type[BaseModel]) -> Any:
 def schema_item_type(tp: Any) -> Any:
     """The schema type of the items of a list whose schema type is ``tp`` (None where unknown)."""
     tp = unwrap(tp) if tp is not None else None
-    if typing.get_origin(tp) in (list, tuple):
-        args = typing.get_args(tp)
-        return args[0] if args else None
-    return None
+    args = typing.get_args(tp) if typing.get_origin(tp) in (list, tuple) else ()
+    return args[0] if args else None
