@@ -65,9 +65,8 @@ def _construct_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: b
         except TypeError:  # an unhashable key; the base constructor reports it
             continue
         if first is not None:
-            raise yaml.constructor.ConstructorError(
-                None, None, f"duplicate key {key!r} (first given on line {first})", key_node.start_mark
-            )
+            why = f"duplicate key {key!r} (first given on line {first})"
+            raise yaml.constructor.ConstructorError(None, None, why, key_node.start_mark)
         seen[key] = key_node.start_mark.line + 1
     return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
 
@@ -94,9 +93,8 @@ def read_yaml(path: str | Path) -> object:
     except yaml.YAMLError as exc:
         raise MissionError(source, [("", _yaml_message(exc))]) from None
     if data is None:
-        raise MissionError(
-            source, [("", "the file is empty; a mission needs at least name, manipulator, trajectory")]
-        )
+        why = "the file is empty; a mission needs at least name, manipulator, trajectory"
+        raise MissionError(source, [("", why)])
     return data
 
 
@@ -118,10 +116,8 @@ def _pose(block: sc._Placed) -> Pose:
 
 
 def _environment(env: sc.EnvironmentSchema) -> EnvironmentSpec:
-    truss = None
-    if env.truss is not None:
-        t = env.truss
-        truss = TrussSpec(t.bay_size_m, t.bays, t.strut_radius_m, t.diagonals, _pose(t))
+    t = env.truss
+    truss = None if t is None else TrussSpec(t.bay_size_m, t.bays, t.strut_radius_m, t.diagonals, _pose(t))
     meshes = ([env.mesh] if env.mesh is not None else []) + list(env.meshes)
     return EnvironmentSpec(
         truss=truss,

@@ -93,26 +93,18 @@ class MeshSchema(_Placed):
         path = (base / Path(value).expanduser()).resolve()
         if not path.is_file():
             raise PydanticCustomError("mesh", "no such file: {path}", {"path": str(path)})
-        faces = _triangle_count(path)
-        if isinstance(faces, str):
-            raise PydanticCustomError(
-                "mesh", "{path} cannot be read as a mesh: {why}", {"path": str(path), "why": faces}
-            )
+        from hyperik.clearance.meshes import MeshReadError, read_mesh
+
+        try:  # through the cache of mesh files, so that the plan does not read it again
+            faces = len(read_mesh(path)[0].faces)
+        except MeshReadError as exc:
+            if exc.why is not None:
+                why = {"path": str(path), "why": exc.why}
+                raise PydanticCustomError("mesh", "{path} cannot be read as a mesh: {why}", why) from None
+            faces = 0
         if faces < 1:
             raise PydanticCustomError("mesh", "{path} contains no triangles", {"path": str(path)})
         return str(path)
-
-
-def _triangle_count(path: Path) -> int | str:
-    """How many triangles trimesh reads from ``path``, or why it cannot read it.  The file is read through the
-    cache of mesh files (:func:`hyperik.clearance.meshes.read_mesh`), so the plan does not read it again."""
-    from hyperik.clearance.meshes import MeshReadError, read_mesh
-
-    try:
-        mesh, _ = read_mesh(path)
-    except MeshReadError as exc:
-        return 0 if exc.why is None else exc.why
-    return len(mesh.faces)
 
 
 class PrimitiveSchema(_Placed):

@@ -50,13 +50,9 @@ def _note(ax, text: str) -> None:
             bbox={"boxstyle": "round,pad=0.6", "fc": "#f4f4f4", "ec": "0.6"})
 
 
-def is_numeric_key(values: list) -> bool:
-    return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
-
-
 def _positions(values: list) -> tuple[np.ndarray, list[str] | None]:
     """Where the key's values go on an axis: the numbers themselves, or 0..n-1 with labels."""
-    if is_numeric_key(values):
+    if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
         return np.array(values, dtype=float), None
     return np.arange(len(values), dtype=float), [value_text(v) for v in values]
 

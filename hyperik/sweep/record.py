@@ -155,9 +155,7 @@ def clean_leftovers(out_dir: Path) -> list[Path]:
     removed = []
     places = ((out_dir / CASES, (".*.partial", ".*.old")), (out_dir / RECORDS, (".*.tmp", "*.started")))
     for folder, patterns in places:
-        if not folder.is_dir():
-            continue
-        for pattern in patterns:
+        for pattern in patterns:  # nothing matches in a folder that does not exist
             for path in folder.glob(pattern):
                 if path.is_dir():
                     shutil.rmtree(path, ignore_errors=True)

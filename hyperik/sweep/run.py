@@ -121,9 +121,9 @@ def run_case(task: CaseTask) -> dict:
         s = {**summary(plan), **run_times(plan)}
         status = rec.STATUS_SUCCEEDED if plan.success else rec.STATUS_FAILED
         record = {**_base_record(task), "status": status, "success": bool(plan.success),
-                  "reason": plan.reason,
-                  "folder": folder.relative_to(out).as_posix(), "metrics": {k: s.get(k) for k in rec.METRICS},
-                  "started": started, "finished": rec.now_text(), "wall_s": time.perf_counter() - t0}
+                  "reason": plan.reason, "folder": folder.relative_to(out).as_posix(),
+                  "metrics": {k: s.get(k) for k in rec.METRICS}, "started": started,
+                  "finished": rec.now_text(), "wall_s": time.perf_counter() - t0}
     except Exception as exc:  # noqa: BLE001 - a case's failure, whatever it is, must not stop the sweep
         record = error_record(task, f"{type(exc).__name__}: {exc}", started)
         record["wall_s"] = time.perf_counter() - t0

@@ -291,24 +291,24 @@ def load_sweep(path: Path | str, sets: list[str] | tuple[str, ...] = ()) -> Swee
     if is_sweep_file(data):
         unknown = sorted(str(k) for k in data if k not in SWEEP_FILE_KEYS)
         if unknown:
-            raise InvalidInputError(
-                f"{path}: unknown key(s) {', '.join(unknown)}; a sweep file has {', '.join(SWEEP_FILE_KEYS)}"
-            )
+            has = ", ".join(SWEEP_FILE_KEYS)
+            raise InvalidInputError(f"{path}: unknown key(s) {', '.join(unknown)}; a sweep file has {has}")
         mission = data.get("mission")
         if not isinstance(mission, str) or not mission.strip():
             raise InvalidInputError(f"{path}: mission: required, the path of the mission file")
         block = data["sweep"]
         if not isinstance(block, dict) or not block:
-            raise InvalidInputError(
-                f"{path}: sweep: must map each key to its values, e.g. ik.rho_default: [1.5, 1.7]"
-            )
+            example = "ik.rho_default: [1.5, 1.7]"
+            raise InvalidInputError(f"{path}: sweep: must map each key to its values, e.g. {example}")
         for key, spec in block.items():
             try:
                 axes.append(_file_axis(str(key), spec))
             except InvalidInputError as exc:
                 raise InvalidInputError(f"{path}: sweep: {exc}") from None
         out = Path(data["out"]) if data.get("out") is not None else None
-        workers = _file_workers(path, data.get("workers"))
+        workers = data.get("workers")
+        if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+            raise InvalidInputError(f"{path}: workers: must be a whole number >= 1, got {workers!r}")
         scheduler = str(data["scheduler"]) if data.get("scheduler") is not None else None
         mission_path = (path.parent / Path(mission).expanduser()).resolve()
         mission_data = read_yaml(mission_path)
@@ -328,14 +328,6 @@ def _file_axis(key: str, spec: Any) -> Axis:
     if isinstance(spec, str):
         return Axis(key, parse_values(spec, key))
     return Axis(key, (spec,))
-
-
-def _file_workers(path: Path, value: Any) -> int | None:
-    if value is None:
-        return None
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise InvalidInputError(f"{path}: workers: must be a whole number >= 1, got {value!r}")
-    return value
 
 
 def validate_cases(sweep: Sweep, cases: list[Case]) -> None:
