@@ -65,8 +65,7 @@ def _turn_into(frame: np.ndarray, inertia: np.ndarray, out: np.ndarray) -> None:
 
 @njit
 def _add_mass(comp: np.ndarray, mass: float, p: tuple) -> None:
-    """Add a point ``mass`` at ``p`` (3-tuple, base frame) to the composite ``comp``: its mass, first moment and
-    inertia about U1."""
+    """Add a point ``mass`` at ``p`` (3-tuple, base frame) to the composite ``comp``."""
     comp[0] += mass
     pp = p[0] * p[0] + p[1] * p[1] + p[2] * p[2]
     for r in range(3):
@@ -121,8 +120,7 @@ def arm_momentum(frames: np.ndarray, dq: np.ndarray, link_length_m: float, bodie
 
 @njit
 def twist_from_momentum(comp: np.ndarray, h: np.ndarray, jc: np.ndarray, twist: np.ndarray) -> None:
-    """The base twist ``twist`` (6,) = (v, w), base coordinates, that cancels the arm's momentum ``h`` (6,), for
-    the system's composite ``comp`` (13,); ``jc`` (3, 3) scratch."""
+    """The base twist ``twist`` (6,) = (v, w) that cancels the arm's momentum ``h`` (6,); ``jc`` scratch."""
     mass = comp[0]
     c0, c1, c2 = comp[1] / mass, comp[2] / mass, comp[3] / mass
     cc = c0 * c0 + c1 * c1 + c2 * c2
@@ -163,9 +161,8 @@ def base_twists(q: np.ndarray, dq: np.ndarray, arm: ArmSpec, bodies: Bodies) -> 
 @njit
 def _body_momentum(out: np.ndarray, scale: np.ndarray, mass: float, p: tuple, vel: tuple, spin: np.ndarray,
                    omega: tuple) -> None:
-    """Add a body's momentum to ``out`` (6,) = (P, L about U1) and the magnitudes of its parts to ``scale`` (2,):
-    ``mass`` at ``p`` moving with ``vel``; ``spin`` (3, 3) its inertia about its centre in base axes, turning
-    with ``omega``."""
+    """Add the momentum of ``mass`` at ``p`` moving with ``vel``, its inertia ``spin`` (3, 3, base axes)
+    turning with ``omega``, to ``out`` (6,) = (P, L about U1), and its parts' magnitudes to ``scale`` (2,)."""
     lp = _cross_into(p[0], p[1], p[2], mass * vel[0], mass * vel[1], mass * vel[2])
     own = np.zeros(3)
     for r in range(3):

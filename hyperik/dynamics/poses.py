@@ -1,9 +1,5 @@
-"""Poses of the base in the inertial frame as 7-vectors (position m, unit quaternion w x y z), compiled, and
-their use on points and targets (:class:`InertialTarget`, a tool target in the inertial frame).
-
-The inertial frame is the base frame at t = 0: the base starts at :func:`identity_pose`.  A pose ``X`` maps
-base coordinates into inertial ones, ``x_inertial = R(X) x_base + p(X)``.
-"""
+"""Poses of the base in the inertial frame (the base frame at t = 0) as 7-vectors (position m, unit quaternion
+w x y z): a pose ``X`` maps base coordinates into inertial ones, ``x_inertial = R(X) x_base + p(X)``."""
 
 from __future__ import annotations
 
@@ -47,8 +43,7 @@ def attitude_angles_rad(quats: np.ndarray) -> np.ndarray:
 
 @njit
 def rotation_vectors_rad(quats: np.ndarray) -> np.ndarray:
-    """(K, 3) the rotation vectors (unit axis times angle, rad) of unit quaternions (K, 4) = (w, x, y, z), the
-    angle that of :func:`attitude_angle_rad`, in [0, pi]."""
+    """(K, 3) the rotation vectors (unit axis times angle, rad, in [0, pi]) of unit quaternions (K, 4)."""
     out = np.zeros((quats.shape[0], 3))
     for k in range(quats.shape[0]):
         q = quats[k]

@@ -11,7 +11,7 @@ from typing import Any, Union
 from pydantic import BaseModel
 
 from hyperik.mission.values import show
-from hyperik.mission.walk import tag, unwrap
+from hyperik.mission.walk import models, tag, unwrap
 
 Problem = tuple[str, str]  # (field path such as "trajectory.nodes[1].direction", what is wrong)
 
@@ -30,7 +30,7 @@ def describe(err: dict, root: type[BaseModel]) -> Problem:
     loc, model = _resolve(tuple(err["loc"]), root)
     got = show(err.get("input"))
     if kind == "extra_forbidden":
-        return format_path(loc), _unknown_key_message(str(loc[-1]), model)
+        return format_path(loc), UNKNOWN + key_hint(str(loc[-1]), list(model.model_fields) if model else [])
     if kind == "union_tag_not_found":
         return format_path(loc + ("kind",)), "required key is missing (one of 'waypoints', 'circle')"
     if kind == "union_tag_invalid":
@@ -55,12 +55,13 @@ MISSING = "required key is missing"
 UNKNOWN = "unknown key"
 
 
-def _unknown_key_message(key: str, model: type[BaseModel] | None) -> str:
-    valid = list(model.model_fields) if model is not None else []
+def key_hint(key: str, valid: list[str], listed: str = "valid keys") -> str:
+    """What follows a message on the unknown ``key``: `` (did you mean 'x'?)`` where it is close to one of
+    ``valid``, else ``; <listed>: ...`` (nothing where there are no valid keys)."""
     close = difflib.get_close_matches(key, valid, n=1, cutoff=0.6)
     if close:
-        return f"{UNKNOWN} (did you mean '{close[0]}'?)"
-    return UNKNOWN + (f"; valid keys: {', '.join(valid)}" if valid else "")
+        return f" (did you mean '{close[0]}'?)"
+    return f"; {listed}: {', '.join(valid)}" if valid else ""
 
 
 def meant_path(message: str, path: str) -> str:
@@ -91,8 +92,7 @@ def _resolve(loc: tuple, root: type[BaseModel]) -> tuple[tuple, type[BaseModel] 
             clean.append(part)
             tp = typing.get_args(tp)[0]
         elif origin in (Union, types.UnionType):
-            members = [m for m in typing.get_args(tp) if isinstance(m, type) and issubclass(m, BaseModel)]
-            tp = next((m for m in members if tag(m) == part), None)
+            tp = next((m for m in models(tp) if tag(m) == part), None)
             if tp is None:
                 clean.append(part)
         else:

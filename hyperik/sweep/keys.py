@@ -3,12 +3,11 @@ each optionally followed by list indexes from 0 in brackets)."""
 
 from __future__ import annotations
 
-import difflib
 import re
 from typing import Any
 
 from hyperik.errors import InvalidInputError
-from hyperik.mission.messages import format_path
+from hyperik.mission.messages import format_path, key_hint
 from hyperik.mission.schema import MissionSchema
 from hyperik.mission.walk import schema_fields, schema_item_type
 
@@ -60,7 +59,9 @@ def set_key(data: dict, path: KeyPath, value: Any) -> None:
             fields = schema_fields(schema, node)
             known = fields is not None and part in fields
             if part not in node and not known:
-                raise InvalidInputError(f"sweep key {key}: {_no_such_key(part, here, fields or {})}")
+                hint = key_hint(part, list(fields or {}), "valid keys there")
+                why = f"no key '{part}' in {here}, and the mission schema has none there either{hint}"
+                raise InvalidInputError(f"sweep key {key}: {why}")
             if not last and node.get(part) is None:
                 if not known or isinstance(path[i + 1], int):
                     raise InvalidInputError(
@@ -72,11 +73,3 @@ def set_key(data: dict, path: KeyPath, value: Any) -> None:
             node[part] = value
         else:
             node = node[part]
-
-
-def _no_such_key(part: str, here: str, fields: dict) -> str:
-    text = f"no key '{part}' in {here}, and the mission schema has none there either"
-    close = difflib.get_close_matches(part, list(fields), n=1, cutoff=0.6)
-    if close:
-        return text + f" (did you mean '{close[0]}'?)"
-    return text + (f"; valid keys there: {', '.join(fields)}" if fields else "")

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import contextlib
 import json
-import os
 import shutil
 from collections.abc import Iterator
 from datetime import UTC, datetime
@@ -160,7 +159,6 @@ def clean_leftovers(out_dir: Path) -> list[Path]:
                 if path.is_dir():
                     shutil.rmtree(path, ignore_errors=True)
                 else:
-                    with contextlib.suppress(FileNotFoundError):
-                        os.unlink(path)
+                    path.unlink(missing_ok=True)
                 removed.append(path)
     return removed

@@ -128,8 +128,7 @@ def run_case(task: CaseTask) -> dict:
         record = error_record(task, f"{type(exc).__name__}: {exc}", started)
         record["wall_s"] = time.perf_counter() - t0
     rec.write_record(out, record)
-    with contextlib.suppress(FileNotFoundError):
-        marker.unlink()
+    marker.unlink(missing_ok=True)
     return record
 
 
@@ -186,8 +185,7 @@ def run_sweep(
         tasks = [CaseTask(c.case_id, sweep.keys, list(c.values), c.data, mission, str(out_dir), with_report,
                           animation) for c in todo]
         for t in tasks:  # a case about to run again loses its old record first
-            with contextlib.suppress(FileNotFoundError):
-                rec.record_path(out_dir, t.case_id).unlink()
+            rec.record_path(out_dir, t.case_id).unlink(missing_ok=True)
         state = {"failed": sum(r["status"] != rec.STATUS_SUCCEEDED for r in records.values())}
 
         def on_record(record: dict) -> None:
@@ -314,8 +312,7 @@ def _run_local(tasks: list[CaseTask], workers: int, work, on_record, out_dir: Pa
                 break
             alone = [t for t in left if rec.started_path(out_dir, t.case_id).exists()] or left
             for t in alone:
-                with contextlib.suppress(FileNotFoundError):
-                    rec.started_path(out_dir, t.case_id).unlink()
+                rec.started_path(out_dir, t.case_id).unlink(missing_ok=True)
             pending = [t for t in left if t not in alone]
     finally:  # every worker is stopped by now
         rec.clean_leftovers(out_dir)

@@ -101,9 +101,8 @@ class Sweep:
     def __post_init__(self) -> None:
         if not self.axes:
             raise InvalidInputError("sweep: no keys to sweep; give at least one --set KEY=VALUES")
-        keys = [a.key for a in self.axes]
-        for k in keys:
-            if keys.count(k) > 1:
+        for k in self.keys:
+            if self.keys.count(k) > 1:
                 raise InvalidInputError(f"sweep key {k}: given twice")
         for a in self.axes:
             for b in self.axes:
