@@ -138,7 +138,5 @@ class MassModel:
     @cached_property
     def bodies(self) -> Bodies:
         """Writable contiguous copies, so that each kernel compiles once."""
-        return Bodies(
-            self.base_mass_kg, self.base_com_m.copy(), self.base_inertia_kgm2.copy(), self.link_mass_kg.copy(),
-            self.link_inertia_kgm2.copy(), self.payload_kg,
-        )
+        return Bodies(self.base_mass_kg, self.base_com_m.copy(), self.base_inertia_kgm2.copy(),
+                      self.link_mass_kg.copy(), self.link_inertia_kgm2.copy(), self.payload_kg)

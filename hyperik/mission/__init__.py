@@ -3,12 +3,5 @@
 from hyperik.mission.load import MissionError, load_mission, load_mission_dict
 from hyperik.mission.model import Mission, Node, OptimizeSettings, TimingSettings
 
-__all__ = [
-    "Mission",
-    "MissionError",
-    "Node",
-    "OptimizeSettings",
-    "TimingSettings",
-    "load_mission",
-    "load_mission_dict",
-]
+__all__ = ["Mission", "MissionError", "Node", "OptimizeSettings", "TimingSettings", "load_mission",
+           "load_mission_dict"]

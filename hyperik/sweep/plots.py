@@ -13,11 +13,10 @@ from pathlib import Path
 import matplotlib
 import numpy as np
 from matplotlib import patheffects
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 
-from hyperik.report.png import save_png
+from hyperik.report.png import figure, save_png
 from hyperik.sweep.record import METRICS
 from hyperik.sweep.spec import value_text
 from hyperik.sweep.table import Row, SweepResults
@@ -37,12 +36,6 @@ METRIC_AXES = {
     "solve_time_s": ("time solving the nodes (IK and clearance search)", "time", "s", 1.0),
 }
 LOG_METRICS = ("max_position_error_m",)
-
-
-def _figure(width_in: float, height_in: float) -> Figure:
-    fig = Figure(figsize=(width_in, height_in), dpi=DPI, layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
 
 
 def _note(ax, text: str) -> None:
@@ -75,7 +68,8 @@ def plot_against_key(results: SweepResults, index: int) -> Figure:
         rest = tuple(value_text(v) for i, v in enumerate(row.values) if i != index)
         groups.setdefault(rest, []).append(row)
     others = [k for i, k in enumerate(results.keys) if i != index]
-    fig = _figure(13, 7.6)
+    fig = figure(13, 7.6, DPI)
+    fig.set_layout_engine("constrained")
     axes = fig.subplots(2, 3).ravel()
     colors = matplotlib.colormaps["viridis"]
     legend = len(groups) <= MAX_LEGEND_GROUPS
@@ -153,7 +147,8 @@ def plot_heatmaps(results: SweepResults) -> Figure:
         for m in METRICS:
             grid[m][i, j] = scaled_metric(row, m)
         grid["success"][i, j] = math.nan if row.success is None else float(row.success)
-    fig = _figure(14, 8.4)
+    fig = figure(14, 8.4, DPI)
+    fig.set_layout_engine("constrained")
     axes = fig.subplots(2, 3).ravel()
     label_cells = len(rows_v) <= MAX_CELL_LABELS and len(cols_v) <= MAX_CELL_LABELS
     for ax, m in zip(axes, (*METRICS, "success")):

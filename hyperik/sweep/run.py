@@ -142,18 +142,10 @@ def default_workers() -> int:
     return os.cpu_count() or 1
 
 
-def run_sweep(
-    sweep: Sweep,
-    out_dir: Path | str,
-    *,
-    workers: int | None = None,
-    scheduler: str | None = None,
-    retry_failed: bool = False,
-    with_report: bool = True,
-    animation: bool = True,
-    progress: Callable[[Counts], None] | None = None,
-    work: Callable[[CaseTask], dict] = run_case,
-) -> SweepRun:
+def run_sweep(sweep: Sweep, out_dir: Path | str, *, workers: int | None = None, scheduler: str | None = None,
+              retry_failed: bool = False, with_report: bool = True, animation: bool = True,
+              progress: Callable[[Counts], None] | None = None, work: Callable[[CaseTask], dict] = run_case
+              ) -> SweepRun:
     """Run every case of ``sweep`` into ``out_dir`` that has no record yet (and, with ``retry_failed``, those
     whose plan failed or raised), on ``workers`` local processes (default: one per core) or on the Dask
     scheduler at ``scheduler``.  ``with_report`` and ``animation`` are passed to each case's ``write_plan``.
