@@ -86,9 +86,8 @@ class MassModel:
             raise InvalidInputError(f"link_mass_kg: every link mass must be positive, got {self.link_mass_kg!r}")
         inertias = np.array(self.link_inertia_kgm2, dtype=float)
         if inertias.shape != (links.size, 3, 3):
-            raise InvalidInputError(
-                f"link_inertia_kgm2: expected shape ({links.size}, 3, 3), got {inertias.shape}"
-            )
+            why = f"expected shape ({links.size}, 3, 3), got {inertias.shape}"
+            raise InvalidInputError(f"link_inertia_kgm2: {why}")
         inertias = np.array([inertia_matrix(f"link_inertia_kgm2[{j}]", m) for j, m in enumerate(inertias)])
         com = np.array(self.base_com_m, dtype=float)
         if com.shape != (3,) or not np.all(np.isfinite(com)):

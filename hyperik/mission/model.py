@@ -231,11 +231,8 @@ class Mission:
 
 
 def circle_arc_angles(sweep_rad: float, segments: int, spacing: str) -> np.ndarray:
-    """(W+1,) arc angles a_j (rad) from 0 to ``sweep_rad``, j = 0..W with W = ``segments``.
-
-    ``even``: a_j = sweep j / W (eq. 35).  ``cubic``: a_j = sweep (3 tau^2 - 2 tau^3), tau = j / W, a time
-    scaling that starts and stops at rest (the spacing of the paper's Table 2).
-    """
+    """(W+1,) arc angles a_j (rad) from 0 to ``sweep_rad``, W = ``segments``: ``even`` a_j = sweep j / W (eq.
+    35), ``cubic`` a_j = sweep (3 tau^2 - 2 tau^3), tau = j / W, starting and stopping at rest (Table 2)."""
     if spacing not in SPACINGS:
         raise InvalidInputError(f"spacing: must be one of {', '.join(SPACINGS)}, got {spacing!r}")
     if int(segments) < 1:

@@ -59,21 +59,16 @@ def _within(convert: Callable[[Any], Any], ok: Callable[[Any], bool], kind: str,
 
 positive = _within(number, lambda x: x > 0, "positive", "must be greater than 0, got {value}")
 non_negative = _within(number, lambda x: x >= 0, "non_negative", "must be 0 or more, got {value}")
-dof = _within(
-    whole, lambda n: n % 2 == 0 and MIN_DOF <= n <= MAX_DOF, "dof",
-    f"must be an even whole number from {MIN_DOF} to {MAX_DOF}, got {{value}}",
-)
+dof = _within(whole, lambda n: n % 2 == 0 and MIN_DOF <= n <= MAX_DOF, "dof",
+              f"must be an even whole number from {MIN_DOF} to {MAX_DOF}, got {{value}}")
 joint_limit = _within(number, lambda x: 0 < x <= 180, "joint_limit", "must lie in (0, 180] deg, got {value}")
-rho = _within(
-    number, lambda x: RHO_MIN - 1e-12 <= x <= RHO_MAX + 1e-12, "rho",
-    "must lie in [sqrt 2, 2] = [1.4142, 2] (in L), got {value}",
-)
+rho = _within(number, lambda x: RHO_MIN - 1e-12 <= x <= RHO_MAX + 1e-12, "rho",
+              "must lie in [sqrt 2, 2] = [1.4142, 2] (in L), got {value}")
 seed = _within(whole, lambda n: 0 <= n <= MAX_SEED, "seed", "must be a whole number from 0 to 2**32 - 1, got {value}")
 count = _within(whole, lambda n: n >= 1, "count", "must be a whole number >= 1, got {value}")
 segments = _within(count, lambda n: n <= MAX_SEGMENTS, "segments", f"must be at most {MAX_SEGMENTS}, got {{value}}")
-sweep = _within(
-    number, lambda x: x != 0 and abs(x) <= 360, "sweep", "must be non-zero and at most 360 deg in magnitude, got {value}"
-)
+sweep = _within(number, lambda x: x != 0 and abs(x) <= 360, "sweep",
+                "must be non-zero and at most 360 deg in magnitude, got {value}")
 
 
 def vector(value: Any) -> tuple[float, float, float]:

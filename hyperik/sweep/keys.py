@@ -49,9 +49,8 @@ def set_key(data: dict, path: KeyPath, value: Any) -> None:
             if not isinstance(node, list):
                 raise InvalidInputError(f"sweep key {key}: {here} is not a list, so [{part}] cannot index it")
             if part >= len(node):
-                raise InvalidInputError(
-                    f"sweep key {key}: index {part} is out of range, {here} has {len(node)} items"
-                )
+                why = f"index {part} is out of range, {here} has {len(node)} items"
+                raise InvalidInputError(f"sweep key {key}: {why}")
             schema = schema_item_type(schema)
         else:
             if not isinstance(node, dict):
@@ -64,9 +63,8 @@ def set_key(data: dict, path: KeyPath, value: Any) -> None:
                 raise InvalidInputError(f"sweep key {key}: {why}")
             if not last and node.get(part) is None:
                 if not known or isinstance(path[i + 1], int):
-                    raise InvalidInputError(
-                        f"sweep key {key}: the mission gives no {format_path(path[: i + 1])} to look into"
-                    )
+                    why = f"the mission gives no {format_path(path[: i + 1])} to look into"
+                    raise InvalidInputError(f"sweep key {key}: {why}")
                 node[part] = {}
             schema = fields[part] if known else None
         if last:

@@ -42,9 +42,8 @@ def _case_rows(results: SweepResults) -> str:
         elif row.status != STATUS_SUCCEEDED:
             cls = ' class="bad"'
         folder = (row.record or {}).get("folder")
-        report = results.out_dir / folder / "report.html" if folder else None
         name = escape(row.case_id)
-        if report is not None and report.is_file():
+        if folder and (results.out_dir / folder / "report.html").is_file():
             name = f'<a href="{escape(f"{folder}/report.html")}">{name}</a>'
         success = "–" if row.success is None else ("yes" if row.success else "no")
         cells = [f'<td class="l">{name}</td>',

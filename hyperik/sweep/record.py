@@ -79,9 +79,8 @@ def claim(out_dir: Path, sweep: Sweep, cases: list[Case]) -> dict:
     new = definition(sweep, cases)
     if not (out_dir / DEFINITION).exists():
         if out_dir.exists() and any(p.name != LOCK for p in out_dir.iterdir()):
-            raise InvalidInputError(
-                f"{out_dir}: exists and is not a sweep folder (no {DEFINITION}); choose another --out"
-            )
+            why = f"exists and is not a sweep folder (no {DEFINITION}); choose another --out"
+            raise InvalidInputError(f"{out_dir}: {why}")
         atomic_write_text(out_dir / DEFINITION, json.dumps(new, indent=1) + "\n")
         return new
     old = read_definition(out_dir)
