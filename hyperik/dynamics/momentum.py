@@ -65,8 +65,7 @@ def _turn_into(frame: np.ndarray, inertia: np.ndarray, out: np.ndarray) -> None:
 
 @njit
 def _add_mass(comp: np.ndarray, mass: float, p: tuple) -> None:
-    """Add a point ``mass`` at ``p`` (3-tuple, base frame) to the composite ``comp``: its mass, first moment and
-    inertia about U1."""
+    """Add a point ``mass`` at ``p`` (3-tuple, base frame) to the composite ``comp``."""
     comp[0] += mass
     pp = p[0] * p[0] + p[1] * p[1] + p[2] * p[2]
     for r in range(3):
@@ -121,8 +120,7 @@ def arm_momentum(frames: np.ndarray, dq: np.ndarray, link_length_m: float, bodie
 
 @njit
 def twist_from_momentum(comp: np.ndarray, h: np.ndarray, jc: np.ndarray, twist: np.ndarray) -> None:
-    """The base twist ``twist`` (6,) = (v, w), base coordinates, that cancels the arm's momentum ``h`` (6,), for
-    the system's composite ``comp`` (13,); ``jc`` (3, 3) scratch."""
+    """The base twist ``twist`` (6,) = (v, w) that cancels the arm's momentum ``h`` (6,); ``jc`` scratch."""
     mass = comp[0]
     c0, c1, c2 = comp[1] / mass, comp[2] / mass, comp[3] / mass
     cc = c0 * c0 + c1 * c1 + c2 * c2
@@ -163,9 +161,8 @@ def base_twists(q: np.ndarray, dq: np.ndarray, arm: ArmSpec, bodies: Bodies) -> 
 @njit
 def _body_momentum(out: np.ndarray, scale: np.ndarray, mass: float, p: tuple, vel: tuple, spin: np.ndarray,
                    omega: tuple) -> None:
-    """Add a body's momentum to ``out`` (6,) = (P, L about U1) and the magnitudes of its parts to ``scale`` (2,):
-    ``mass`` at ``p`` moving with ``vel``; ``spin`` (3, 3) its inertia about its centre in base axes, turning
-    with ``omega``."""
+    """Add the momentum of ``mass`` at ``p`` moving with ``vel``, its inertia ``spin`` (3, 3, base axes)
+    turning with ``omega``, to ``out`` (6,) = (P, L about U1), and its parts' magnitudes to ``scale`` (2,)."""
     lp = _cross_into(p[0], p[1], p[2], mass * vel[0], mass * vel[1], mass * vel[2])
     own = np.zeros(3)
     for r in range(3):
@@ -174,14 +171,6 @@ def _body_momentum(out: np.ndarray, scale: np.ndarray, mass: float, p: tuple, ve
         out[3 + r] += lp[r] + own[r]
     scale[0] += mass * np.sqrt(vel[0] ** 2 + vel[1] ** 2 + vel[2] ** 2)
     scale[1] += np.sqrt(lp[0] ** 2 + lp[1] ** 2 + lp[2] ** 2) + np.sqrt(own[0] ** 2 + own[1] ** 2 + own[2] ** 2)
-
-
-@njit
-def _turned(frame: np.ndarray, inertia: np.ndarray) -> np.ndarray:
-    """``R I R^T`` (3, 3) for the rotation in the top-left of ``frame``."""
-    out = np.zeros((3, 3))
-    _turn_into(frame, inertia, out)
-    return out
 
 
 @njit
@@ -201,6 +190,7 @@ def system_momentum(q: np.ndarray, dq: np.ndarray, twist: np.ndarray, arm: ArmSp
     _body_momentum(out, scale, bodies.base_mass_kg, (c[0], c[1], c[2]), (v0 + vc[0], v1 + vc[1], v2 + vc[2]),
                    bodies.base_inertia_kgm2, (w0, w1, w2))
     half = 0.5 * arm.link_length_m
+    spin = np.zeros((3, 3))
     for i in range(1, n + 1):
         f, g = frames[i - 1], frames[i]
         w0, w1, w2 = w0 + dq[i - 1] * f[0, 2], w1 + dq[i - 1] * f[1, 2], w2 + dq[i - 1] * f[2, 2]
@@ -209,9 +199,10 @@ def system_momentum(q: np.ndarray, dq: np.ndarray, twist: np.ndarray, arm: ArmSp
         if i % 2 == 0:
             back = _cross_into(w0, w1, w2, -half * g[0, 0], -half * g[1, 0], -half * g[2, 0])
             j = i // 2 - 1
+            spin[:] = 0.0
+            _turn_into(g, bodies.link_inertia_kgm2[j], spin)
             _body_momentum(out, scale, bodies.link_mass_kg[j], _link_centre(frames, i, arm.link_length_m),
-                           (v0 + back[0], v1 + back[1], v2 + back[2]), _turned(g, bodies.link_inertia_kgm2[j]),
-                           (w0, w1, w2))
+                           (v0 + back[0], v1 + back[1], v2 + back[2]), spin, (w0, w1, w2))
     if bodies.payload_kg > 0:
         g = frames[n]
         _body_momentum(out, scale, bodies.payload_kg, (g[0, 3], g[1, 3], g[2, 3]), (v0, v1, v2),

@@ -1,9 +1,5 @@
-"""Poses of the base in the inertial frame as 7-vectors (position m, unit quaternion w x y z), compiled, and
-their use on points and targets (:class:`InertialTarget`, a tool target in the inertial frame).
-
-The inertial frame is the base frame at t = 0: the base starts at :func:`identity_pose`.  A pose ``X`` maps
-base coordinates into inertial ones, ``x_inertial = R(X) x_base + p(X)``.
-"""
+"""Poses of the base in the inertial frame (the base frame at t = 0) as 7-vectors (position m, unit quaternion
+w x y z): a pose ``X`` maps base coordinates into inertial ones, ``x_inertial = R(X) x_base + p(X)``."""
 
 from __future__ import annotations
 
@@ -47,8 +43,7 @@ def attitude_angles_rad(quats: np.ndarray) -> np.ndarray:
 
 @njit
 def rotation_vectors_rad(quats: np.ndarray) -> np.ndarray:
-    """(K, 3) the rotation vectors (unit axis times angle, rad) of unit quaternions (K, 4) = (w, x, y, z), the
-    angle that of :func:`attitude_angle_rad`, in [0, pi]."""
+    """(K, 3) the rotation vectors (unit axis times angle, rad, in [0, pi]) of unit quaternions (K, 4)."""
     out = np.zeros((quats.shape[0], 3))
     for k in range(quats.shape[0]):
         q = quats[k]
@@ -99,12 +94,10 @@ def to_base(pose: np.ndarray, point: np.ndarray, direction: np.ndarray) -> tuple
     return R.T @ (np.asarray(point, dtype=float) - T[:3, 3]), R.T @ np.asarray(direction, dtype=float)
 
 
-
 @dataclass(frozen=True, eq=False)
 class InertialTarget:
     """A tool target in the inertial frame: point ``p_tip`` (3,) m and direction ``k_tip`` (3,) (normalized
-    here).  The IK solves its base-frame :class:`hyperik.kinematics.parameters.Target` where the base is
-    (:meth:`in_base`)."""
+    here)."""
 
     p_tip: np.ndarray
     k_tip: np.ndarray

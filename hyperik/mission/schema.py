@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
+import numpy as np
 from pydantic import (
     BaseModel,
     BeforeValidator,
@@ -18,6 +19,7 @@ from pydantic import (
 from pydantic_core import PydanticCustomError
 
 from hyperik.mission import values as v
+from hyperik.mission.model import circle_arc_angles, circle_positions
 
 DEFAULT_RADIUS_OVER_LENGTH = 0.15
 
@@ -91,26 +93,18 @@ class MeshSchema(_Placed):
         path = (base / Path(value).expanduser()).resolve()
         if not path.is_file():
             raise PydanticCustomError("mesh", "no such file: {path}", {"path": str(path)})
-        faces = _triangle_count(path)
-        if isinstance(faces, str):
-            raise PydanticCustomError(
-                "mesh", "{path} cannot be read as a mesh: {why}", {"path": str(path), "why": faces}
-            )
+        from hyperik.clearance.meshes import MeshReadError, read_mesh
+
+        try:  # through the cache of mesh files, so that the plan does not read it again
+            faces = len(read_mesh(path)[0].faces)
+        except MeshReadError as exc:
+            if exc.why is not None:
+                why = {"path": str(path), "why": exc.why}
+                raise PydanticCustomError("mesh", "{path} cannot be read as a mesh: {why}", why) from None
+            faces = 0
         if faces < 1:
             raise PydanticCustomError("mesh", "{path} contains no triangles", {"path": str(path)})
         return str(path)
-
-
-def _triangle_count(path: Path) -> int | str:
-    """How many triangles trimesh reads from ``path``, or why it cannot read it.  The file is read through the
-    cache of mesh files (:func:`hyperik.clearance.meshes.read_mesh`), so the plan does not read it again."""
-    from hyperik.clearance.meshes import MeshReadError, read_mesh
-
-    try:
-        mesh, _ = read_mesh(path)
-    except MeshReadError as exc:
-        return 0 if exc.why is None else exc.why
-    return len(mesh.faces)
 
 
 class PrimitiveSchema(_Placed):
@@ -179,6 +173,13 @@ class CircleSchema(_Moved):
     directions: list[Direction] | None = None
     max_path_deviation_m: Positive | None = None
     targets_frame: TargetsFrame = "base"
+
+    def points_and_directions(self) -> tuple[np.ndarray, list]:
+        """The nodes' points (segments + 1, 3) m (the paper's eq. 35) and their directions."""
+        arc = circle_arc_angles(np.radians(self.sweep_deg), self.segments, self.spacing)
+        center, start = np.array(self.center_m), np.radians(self.start_angle_deg)
+        points = circle_positions(center, self.radius_m, start, arc)
+        return points, [self.direction] * (self.segments + 1) if self.directions is None else self.directions
 
 
 class TimingSchema(_Block):

@@ -7,17 +7,14 @@ Layout of a sweep folder ``DIR``::
     DIR/records/<case id>.json  the record of a finished case, written atomically after its folder
     DIR/sweep.csv, DIR/sweep.html, DIR/plots/*.png    the table, the page and the plots
 
-A case counts as done only when its record exists, names the same values and (unless the case raised an
-error) its folder exists.  A folder without a record, or a temporary ``.partial`` folder left by a killed
-worker, is not a case: the next run redoes it.  A sweep folder belongs to one sweep: a run with other keys,
-other values or a changed mission is refused rather than mixed into it.
+A case is done only when its record exists, names the same values and (unless the case raised) its folder
+exists; anything else the next run redoes.  A run with other keys, values or mission is refused.
 """
 
 from __future__ import annotations
 
 import contextlib
 import json
-import os
 import shutil
 from collections.abc import Iterator
 from datetime import UTC, datetime
@@ -77,16 +74,13 @@ def read_definition(out_dir: Path | str) -> dict:
 
 
 def claim(out_dir: Path, sweep: Sweep, cases: list[Case]) -> dict:
-    """Write the definition of ``sweep`` into ``out_dir``, or check that the one there is the same sweep.
-
-    Raises InvalidInputError when ``out_dir`` holds another sweep (other keys, values or mission) or
-    something that is not a sweep folder."""
+    """Write the definition of ``sweep`` into ``out_dir``, or check that the one there is the same sweep
+    (InvalidInputError where it holds another sweep, or is not a sweep folder)."""
     new = definition(sweep, cases)
     if not (out_dir / DEFINITION).exists():
         if out_dir.exists() and any(p.name != LOCK for p in out_dir.iterdir()):
-            raise InvalidInputError(
-                f"{out_dir}: exists and is not a sweep folder (no {DEFINITION}); choose another --out"
-            )
+            why = f"exists and is not a sweep folder (no {DEFINITION}); choose another --out"
+            raise InvalidInputError(f"{out_dir}: {why}")
         atomic_write_text(out_dir / DEFINITION, json.dumps(new, indent=1) + "\n")
         return new
     old = read_definition(out_dir)
@@ -159,14 +153,11 @@ def clean_leftovers(out_dir: Path) -> list[Path]:
     removed = []
     places = ((out_dir / CASES, (".*.partial", ".*.old")), (out_dir / RECORDS, (".*.tmp", "*.started")))
     for folder, patterns in places:
-        if not folder.is_dir():
-            continue
-        for pattern in patterns:
+        for pattern in patterns:  # nothing matches in a folder that does not exist
             for path in folder.glob(pattern):
                 if path.is_dir():
                     shutil.rmtree(path, ignore_errors=True)
                 else:
-                    with contextlib.suppress(FileNotFoundError):
-                        os.unlink(path)
+                    path.unlink(missing_ok=True)
                 removed.append(path)
     return removed

@@ -35,7 +35,8 @@ import yaml
 
 from hyperik.errors import InvalidInputError
 from hyperik.mission.load import MissionError, load_mission_dict, read_yaml
-from hyperik.sweep.keys import KeyPath, format_key, parse_key, set_key
+from hyperik.mission.messages import format_path
+from hyperik.sweep.keys import KeyPath, parse_key, set_key
 
 SWEEP_FILE_KEYS = ("mission", "sweep", "out", "workers", "scheduler")
 MAX_CASES = 100_000
@@ -49,14 +50,13 @@ _EXPONENT_FLOAT = re.compile(r"\s*[-+]?(?:\d+\.?\d*|\.\d+)[eE][-+]?\d+\s*")  # Y
 
 @dataclass(frozen=True)
 class Axis:
-    """One swept key: ``key`` as written (a dotted path), its parsed ``path``, and its ``values`` (plain
-    YAML/JSON values: numbers, strings, true/false, lists)."""
+    """One swept key (a dotted path) and its ``values`` (plain YAML: numbers, text, true/false, lists)."""
 
     key: str
     values: tuple
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "key", format_key(parse_key(self.key)))
+        object.__setattr__(self, "key", format_path(parse_key(self.key)))
         values = tuple(_plain(v, self.key) for v in self.values)
         if not values:
             raise InvalidInputError(f"sweep key {self.key}: no values given")
@@ -74,8 +74,8 @@ class Axis:
 
 @dataclass(frozen=True)
 class Case:
-    """One case: its 1-based ``index`` in the product, its ``case_id`` (the folder name), the ``values`` of
-    the keys (in the order of the sweep's axes) and the mission mapping with them set."""
+    """One case: its 1-based ``index`` in the product, ``case_id`` (its folder's name), the ``values`` of the
+    keys (in the axes' order) and the mission mapping with them set."""
 
     index: int
     case_id: str
@@ -101,9 +101,8 @@ class Sweep:
     def __post_init__(self) -> None:
         if not self.axes:
             raise InvalidInputError("sweep: no keys to sweep; give at least one --set KEY=VALUES")
-        keys = [a.key for a in self.axes]
-        for k in keys:
-            if keys.count(k) > 1:
+        for k in self.keys:
+            if self.keys.count(k) > 1:
                 raise InvalidInputError(f"sweep key {k}: given twice")
         for a in self.axes:
             for b in self.axes:
@@ -129,21 +128,17 @@ class Sweep:
 
     @property
     def default_out_dir(self) -> Path:
-        """Where the sweep goes without ``--out`` or the sweep file's ``out``: ``results/sweeps/<name>``, the
-        name the sweep file's (its file name without the suffix) or, for a mission swept with ``--set``, the
-        mission's name and the keys' (``truss-inspection-20dof_link_radius_m``), so that two sweeps of one
-        mission over other keys do not meet in one folder.  Keys given by ``--set`` beside a sweep file are
-        added to its name the same way."""
+        """``results/sweeps/<name>`` without ``--out`` or ``out``: the sweep file's name, or the mission's and
+        the keys' (``truss-inspection-20dof_link_radius_m``), so that sweeps of other keys do not meet."""
         return Path("results") / "sweeps" / (self.name or _folder_name(self.mission_name, self.keys))
 
     def mission_digest(self) -> str:
-        """A hash of the mission's content (comments and layout of the file do not count)."""
+        """A hash of the mission's content (not of the file's comments and layout)."""
         return hashlib.sha256(canonical_json(self.mission_data).encode("utf-8")).hexdigest()
 
     def cases(self) -> list[Case]:
         """Every case, the last key varying fastest; each mission mapping is a fresh copy."""
-        total = self.case_count
-        width = max(3, len(str(total)))
+        width = max(3, len(str(self.case_count)))
         out = []
         for index, values in enumerate(itertools.product(*(a.values for a in self.axes)), start=1):
             data = copy.deepcopy(self.mission_data)
@@ -169,15 +164,12 @@ def _same(a: Any, b: Any) -> bool:
 
 
 def _plain(value: Any, key: str) -> Any:
-    """A value as plain JSON data; ``1e-3`` (text to YAML 1.1, a number to the mission schema) becomes a
-    number."""
+    """A value as plain JSON data; ``1e-3`` (text to YAML 1.1, a number to the schema) becomes a number."""
     if isinstance(value, str) and _EXPONENT_FLOAT.fullmatch(value):
         return float(value)
-    if isinstance(value, bool) or value is None or isinstance(value, (int, str)):
-        return value
-    if isinstance(value, float):
-        if not math.isfinite(value):
-            raise InvalidInputError(f"sweep key {key}: values must be finite, got {value}")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise InvalidInputError(f"sweep key {key}: values must be finite, got {value}")
+    if value is None or isinstance(value, (bool, int, float, str)):
         return value
     if isinstance(value, (list, tuple)):
         return [_plain(v, key) for v in value]
@@ -298,24 +290,24 @@ def load_sweep(path: Path | str, sets: list[str] | tuple[str, ...] = ()) -> Swee
     if is_sweep_file(data):
         unknown = sorted(str(k) for k in data if k not in SWEEP_FILE_KEYS)
         if unknown:
-            raise InvalidInputError(
-                f"{path}: unknown key(s) {', '.join(unknown)}; a sweep file has {', '.join(SWEEP_FILE_KEYS)}"
-            )
+            has = ", ".join(SWEEP_FILE_KEYS)
+            raise InvalidInputError(f"{path}: unknown key(s) {', '.join(unknown)}; a sweep file has {has}")
         mission = data.get("mission")
         if not isinstance(mission, str) or not mission.strip():
             raise InvalidInputError(f"{path}: mission: required, the path of the mission file")
         block = data["sweep"]
         if not isinstance(block, dict) or not block:
-            raise InvalidInputError(
-                f"{path}: sweep: must map each key to its values, e.g. ik.rho_default: [1.5, 1.7]"
-            )
+            example = "ik.rho_default: [1.5, 1.7]"
+            raise InvalidInputError(f"{path}: sweep: must map each key to its values, e.g. {example}")
         for key, spec in block.items():
             try:
                 axes.append(_file_axis(str(key), spec))
             except InvalidInputError as exc:
                 raise InvalidInputError(f"{path}: sweep: {exc}") from None
         out = Path(data["out"]) if data.get("out") is not None else None
-        workers = _file_workers(path, data.get("workers"))
+        workers = data.get("workers")
+        if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+            raise InvalidInputError(f"{path}: workers: must be a whole number >= 1, got {workers!r}")
         scheduler = str(data["scheduler"]) if data.get("scheduler") is not None else None
         mission_path = (path.parent / Path(mission).expanduser()).resolve()
         mission_data = read_yaml(mission_path)
@@ -335,14 +327,6 @@ def _file_axis(key: str, spec: Any) -> Axis:
     if isinstance(spec, str):
         return Axis(key, parse_values(spec, key))
     return Axis(key, (spec,))
-
-
-def _file_workers(path: Path, value: Any) -> int | None:
-    if value is None:
-        return None
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise InvalidInputError(f"{path}: workers: must be a whole number >= 1, got {value!r}")
-    return value
 
 
 def validate_cases(sweep: Sweep, cases: list[Case]) -> None:
