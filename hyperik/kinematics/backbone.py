@@ -320,33 +320,75 @@ def solve_coefficients(
 ) -> np.ndarray:
     """All distinct roots (R, 5) of ``X(1) = target_bb`` that Newton reaches from ``starts`` (S, 3) (default
     :func:`default_starts`), ordered by bending energy ``integral (phi'^2 + mu'^2) ds`` (the gentlest curve
-    first); an empty array when no start converged.  ``target_bb`` (3,) is in the backbone frame, metres.
-
-    The coarse iterations run from every start; their roots, deduplicated (many starts find the same one), are
-    polished on the fine rule."""
-    a = np.array(default_starts() if starts is None else starts, dtype=float).reshape(-1, 3)
-    c = np.concatenate([a, np.tile([e_phi, e_mu], (a.shape[0], 1))], axis=1)
-    target = np.asarray(target_bb, dtype=float)
-    coarse = _converged(c, target, float(length_m), COARSE, 30, 1e-6, 1e-2)
-    if coarse.shape[0] == 0:
-        return coarse
-    roots = _converged(_unique_rows(coarse, 1e-4), target, float(length_m), FINE, 6, 1e-12, -1.0)
+    first); an empty array when no start converged.  ``target_bb`` (3,) is in the backbone frame, metres
+    (:func:`converged_roots`)."""
+    a = np.ascontiguousarray(_DEFAULT_STARTS if starts is None else starts, dtype=float).reshape(-1, 3)
+    roots = converged_roots(a, float(e_phi), float(e_mu), np.asarray(target_bb, dtype=float), float(length_m),
+                            COARSE, FINE)
     if roots.shape[0] == 0:
         return roots
     return _unique_rows(roots[np.argsort(bending_energy(roots), kind="stable")], ROOT_DEDUP)
 
 
-def _converged(
-    c: np.ndarray, target: np.ndarray, length_m: float, q: Quadrature, iters: int, tol_rel: float, stall_rel: float
-) -> np.ndarray:
-    """The rows of ``c`` (S, 5) that :func:`newton_rows` converges, in the order they converged (then row order)."""
-    n = c.shape[0]
-    rows, at = newton_rows(
-        np.ascontiguousarray(c, dtype=float), np.tile(target, (n, 1)), np.full(n, length_m), q, iters, tol_rel,
-        stall_rel,
-    )
-    ok = np.flatnonzero(at >= 0)
-    return rows[ok[np.argsort(at[ok], kind="stable")]]
+@njit
+def converged_roots(starts: np.ndarray, e_phi: float, e_mu: float, target: np.ndarray, length_m: float,
+                    coarse: Quadrature, fine: Quadrature) -> np.ndarray:
+    """The roots (R, 5) Newton reaches from ``starts`` (S, 3) (a1..a3, with the end coefficients ``e_phi``,
+    ``e_mu``) towards ``target`` (3,): 30 stalling iterations on the ``coarse`` rule from every start, their
+    distinct ends (1e-4 apart in max norm, the first kept) polished by 6 on the ``fine`` rule to 1e-12 of the
+    curve length, each stage's rows in the order they converged (then in row order)."""
+    n = starts.shape[0]
+    c = np.empty((n, 5))
+    targets = np.empty((n, 3))
+    for i in range(n):
+        c[i, 0], c[i, 1], c[i, 2], c[i, 3], c[i, 4] = starts[i, 0], starts[i, 1], starts[i, 2], e_phi, e_mu
+        targets[i, 0], targets[i, 1], targets[i, 2] = target[0], target[1], target[2]
+    lengths = np.full(n, length_m)
+    rows, at = newton_rows(c, targets, lengths, coarse, np.int64(30), 1e-6, 1e-2)
+    ends = _distinct(_in_converged_order(rows, at, 30), 1e-4)
+    m = ends.shape[0]
+    if m == 0:
+        return ends
+    rows, at = newton_rows(ends, targets[:m], lengths[:m], fine, np.int64(6), 1e-12, -1.0)
+    return _in_converged_order(rows, at, 6)
+
+
+@njit
+def _in_converged_order(rows: np.ndarray, at: np.ndarray, iterations: int) -> np.ndarray:
+    """The rows that converged (``at`` >= 0, the iteration they converged at), by that iteration, then row."""
+    out = np.empty((rows.shape[0], rows.shape[1]))
+    count = 0
+    for it in range(iterations):
+        for i in range(rows.shape[0]):
+            if at[i] == it:
+                out[count] = rows[i]
+                count += 1
+    return out[:count]
+
+
+@njit
+def _distinct(rows: np.ndarray, tol: float) -> np.ndarray:
+    """The rows farther than ``tol`` (max norm) from every row kept before them, in order."""
+    keep = np.empty(rows.shape[0], dtype=np.int64)
+    count = 0
+    for i in range(rows.shape[0]):
+        new = True
+        for k in range(count):
+            far = False
+            for v in range(rows.shape[1]):
+                if abs(rows[i, v] - rows[keep[k], v]) > tol:
+                    far = True
+                    break
+            if not far:
+                new = False
+                break
+        if new:
+            keep[count] = i
+            count += 1
+    out = np.empty((count, rows.shape[1]))
+    for k in range(count):
+        out[k] = rows[keep[k]]
+    return out
 
 
 def _unique_rows(rows: np.ndarray, tol: float) -> np.ndarray:
