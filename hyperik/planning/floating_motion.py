@@ -1,8 +1,7 @@
-"""The free-floating base along a plan's trajectory: its motion along a timed trajectory, joined ones too
-(:func:`trajectory_motion`), and along the plan's rows (:class:`FloatingMotion`, made by
-:mod:`hyperik.planning.free_floating`) with what it adds to the plan's files: the base's pose and the tool's
-inertial pose in ``trajectory.csv``, the drift, the momentum check and the inertial misses in ``summary.json``,
-the nodes' targets in both frames in ``nodes.csv``."""
+"""The free-floating base along a plan: its motion along a timed trajectory (:func:`trajectory_motion`) and
+what it adds to the plan's files (:class:`FloatingMotion`): its pose and the tool's inertial pose in
+``trajectory.csv``, the drift, the momentum check and the inertial misses in ``summary.json``, the targets in
+both frames in ``nodes.csv``."""
 
 from __future__ import annotations
 
@@ -16,6 +15,7 @@ from hyperik.dynamics.mass import Bodies
 from hyperik.dynamics.poses import identity_pose
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain
+from hyperik.planning.base import FixedBaseMotion
 from hyperik.planning.trajectory import TimedTrajectory, path_parts
 from hyperik.report.plan_files import (
     BASE_COLUMNS,
@@ -29,10 +29,9 @@ COLUMNS = BASE_COLUMNS + INERTIAL_TOOL_COLUMNS
 
 def trajectory_motion(chain: Chain, bodies: Bodies, traj: TimedTrajectory, t_s: np.ndarray | None = None,
                       start: np.ndarray | None = None) -> PathMotion:
-    """The base's motion along the timed trajectory ``traj`` from the pose ``start`` (7,) (default: the inertial
-    origin) at its first row: its poses at the times ``t_s`` (default: the rows).  Each part of a joined
-    trajectory (approach, mission, retreat) is integrated over its own path and starts where the part before it
-    left the base (:func:`hyperik.dynamics.base_motion.path_motion`, steps halved until the poses settle)."""
+    """The base's motion along ``traj`` from the pose ``start`` (7,) (default: the inertial origin): its poses
+    at the times ``t_s`` (default: the rows).  Each part of a joined trajectory is integrated over its own
+    path (:func:`hyperik.dynamics.base_motion.path_motion`) from where the part before left the base."""
     t = traj.t_s if t_s is None else np.asarray(t_s, dtype=float).reshape(-1)
     poses = np.empty((t.size, 7))
     pose = identity_pose() if start is None else np.asarray(start, dtype=float)
@@ -61,13 +60,10 @@ class NodeTargets:
             raise InvalidInputError(f"node targets: expected (W, 3) and (W, 3), got {self.p_tip.shape}, "
                                     f"{self.k_tip.shape}")
 
-    def columns(self, nodes) -> tuple[tuple[str, ...], np.ndarray]:
-        """The nodes.csv columns of ``nodes``' targets: the base-frame targets the IK solved (``target_base_*``)
-        and, where these exist, the inertial ones (``target_inertial_*``)."""
-        return _target_columns(nodes, self)
-
 
 def _target_columns(nodes, targets: NodeTargets | None) -> tuple[tuple[str, ...], np.ndarray]:
+    """The nodes.csv columns of the targets: the base-frame ones the IK solved (``target_base_*``) and, where
+    given, the inertial ones (``target_inertial_*``)."""
     base = np.array([np.r_[n.target.p_base_tip, n.target.k_base_tip] for n in nodes]).reshape(-1, 6)
     if targets is None:
         return BASE_TARGET_COLUMNS, base
@@ -76,9 +72,8 @@ def _target_columns(nodes, targets: NodeTargets | None) -> tuple[tuple[str, ...]
 
 @dataclass(frozen=True)
 class MomentumCheck:
-    """The total momentum on a plan's rows, body by body with the base twist of each: the largest norms of its
-    linear (kg m/s) and angular (kg m^2/s) part, and the largest of either against the scale of the parts that
-    cancel (the sum of the bodies' momentum magnitudes)."""
+    """The largest total momentum on a plan's rows: linear (kg m/s), angular (kg m^2/s), and either against
+    the sum of the bodies' momentum magnitudes that cancel."""
 
     max_linear: float
     max_angular: float
@@ -86,19 +81,15 @@ class MomentumCheck:
 
 
 @dataclass(frozen=True)
-class FloatingTargets:
-    """A free-floating base in a plan that failed before its motion was known: the frame of the targets and the
-    nodes' inertial targets (None for base-frame targets), for nodes.csv."""
+class FloatingTargets(FixedBaseMotion):
+    """A free-floating base in a plan that failed before its motion was known: its targets' frame and the
+    nodes' inertial targets (None for base-frame targets)."""
 
     targets_frame: str
     targets: NodeTargets | None = None
 
     def summary_block(self, mission) -> dict:
-        return {"free_floating": {"targets_frame": self.targets_frame, "base_mass_kg": mission.mass.base_mass_kg,
-                                  "arm_mass_kg": mission.mass.arm_mass_kg}}
-
-    def trajectory_columns(self, rows: int) -> tuple[tuple[str, ...], np.ndarray]:
-        return (), np.zeros((rows, 0))
+        return {"free_floating": _masses(self.targets_frame, mission)}
 
     def target_columns(self, nodes) -> tuple[tuple[str, ...], np.ndarray]:
         return _target_columns(nodes, self.targets)
@@ -106,17 +97,11 @@ class FloatingTargets:
 
 @dataclass(frozen=True)
 class FloatingMotion:
-    """The free-floating base along a plan's K trajectory rows.
-
-    ``targets_frame`` ``base`` or ``inertial``; ``motion`` the base along the rows
-    (:class:`hyperik.dynamics.base_motion.PathMotion`: its poses (K, 7), the base frame in the inertial frame,
-    position m and quaternion w x y z; the largest attitude and position drift over every integration step;
-    the last halving's change; the steps); ``p_tip`` (K, 3) m and ``k_tip`` (K, 3) the tool's inertial pose;
-    ``momentum`` the momentum check on the rows; ``target_error`` the tool's largest miss (m, rad) of the
-    mission's nodes in the frame of their targets; ``settle_rounds`` the rounds the inertial targets took;
-    ``targets`` the nodes' inertial targets (None for base-frame targets); ``phase_turns_rad`` for each phase
-    of the trajectory (approach, mission, retreat) the largest turn of the base on its rows from where it was
-    at the phase's start (rad)."""
+    """The free-floating base along a plan's K trajectory rows: ``motion`` its poses (K, 7) in the inertial
+    frame (position m, quaternion w x y z) and drift (:class:`hyperik.dynamics.base_motion.PathMotion`);
+    ``p_tip``, ``k_tip`` (K, 3) the tool's inertial pose; ``target_error`` the tool's largest miss (m, rad) of
+    the mission's nodes in their targets' frame; ``targets`` the nodes' inertial targets (None for base-frame
+    targets); ``phase_turns_rad`` each phase's largest turn of the base from its start (rad)."""
 
     targets_frame: str
     motion: PathMotion
@@ -149,13 +134,7 @@ class FloatingMotion:
         return self.target_error[1]
 
     def summary_block(self, mission) -> dict:
-        """The ``free_floating`` block of summary.json: the drift (in all, and each phase's turn), the momentum
-        check, the inertial misses."""
-        mass = mission.mass
-        return {"free_floating": {
-            "targets_frame": self.targets_frame,
-            "base_mass_kg": mass.base_mass_kg,
-            "arm_mass_kg": mass.arm_mass_kg,
+        return {"free_floating": _masses(self.targets_frame, mission) | {
             "max_base_attitude_drift_deg": math.degrees(self.max_attitude_rad),
             "max_base_position_drift_m": self.max_position_m,
             "max_base_turn_by_phase_deg": {name: math.degrees(turn) for name, turn in self.phase_turns_rad},
@@ -171,20 +150,20 @@ class FloatingMotion:
         }}
 
     def trajectory_columns(self, rows: int) -> tuple[tuple[str, ...], np.ndarray]:
-        """:data:`COLUMNS` and their values (K, 13) on the trajectory's rows: the base frame in the inertial
-        frame (position m, quaternion w x y z), then the tool's point (m) and direction in the inertial
-        frame."""
         return COLUMNS, np.column_stack([self.poses, self.p_tip, self.k_tip])
 
     def target_columns(self, nodes) -> tuple[tuple[str, ...], np.ndarray]:
-        """The columns of the nodes' targets in nodes.csv and their values (W, c): the base-frame targets the
-        IK solved (``target_base_*``) and, for inertial targets, the mission's own (``target_inertial_*``)."""
         return _target_columns(nodes, self.targets)
 
 
+def _masses(targets_frame: str, mission) -> dict:
+    return {"targets_frame": targets_frame, "base_mass_kg": mission.mass.base_mass_kg,
+            "arm_mass_kg": mission.mass.arm_mass_kg}
+
+
 def phase_turns_rad(poses: np.ndarray, phases: tuple[str, ...], row_phase: np.ndarray) -> tuple[tuple[str, float], ...]:
-    """For each of ``phases`` with rows (``row_phase`` (K,) the index of each row's phase), the largest angle
-    (rad) between the base's attitude on its rows (``poses`` (K, 7)) and at its first row."""
+    """For each of ``phases`` with rows (``row_phase`` (K,) each row's phase), the largest angle (rad) between
+    the base's attitude (``poses`` (K, 7)) on its rows and at its first row."""
     out = []
     for i, name in enumerate(phases):
         rows = np.flatnonzero(row_phase == i)

@@ -2,20 +2,12 @@
 clearance to the environment and between the arm's own links against the margin, on samples dense enough that
 no joint moves more than :data:`CHECK_STEP_RAD` between two of them.
 
-A motion is checked in one compiled call (:mod:`hyperik.planning.motion_kernel`), which measures only the samples
-that a certificate does not already prove clear: a joint step moves each link by at most a known sum of its
-joints' steps times their lever arms, so a sample whose terms lie far above the margin proves its neighbours
-clear.  The answer is the dense check's, sample for sample (the first blocked sample of a path is the first of
-its dense samples that is not clear); only fewer samples are measured.
-
-The environment seen from a free-floating base at one pose (:class:`hyperik.planning.floating_scene.MovedScene`)
-is checked by the same call, the arm's points moved to the base's pose; one seen from a base that drifts with
-the arm's motion (:class:`~hyperik.planning.floating_scene.DriftingScene`), for which no certificate holds, on
-every dense sample instead, with the same answers by the same rules.
-
-The same check serves the mission's path (:mod:`hyperik.planning.plan`) and the approach and retreat
-(:mod:`hyperik.planning.transfer`), and it is the validity test the sampling planner is given
-(:mod:`hyperik.planning.sampling`): the state test and the motion test of each edge.
+A motion is checked in one compiled call (:mod:`hyperik.planning.motion_kernel`) that measures only the
+samples a certificate does not prove clear: the answer is the dense check's, sample for sample.  A scene seen
+from a free-floating base at one pose (:class:`hyperik.planning.floating_scene.MovedScene`) is checked by the
+same call; one seen from a drifting base (:class:`~hyperik.planning.floating_scene.DriftingScene`) on every
+dense sample.  The check serves the mission's path, the approach and retreat, and the sampling planner's state
+and motion tests.
 """
 
 from __future__ import annotations
@@ -40,8 +32,8 @@ _CHUNK = 4096  # configurations measured at once
 
 
 def segment_samples(q_a: np.ndarray, q_b: np.ndarray, step_rad: float = CHECK_STEP_RAD) -> np.ndarray:
-    """(K, n) configurations on the straight joint motion from ``q_a`` to ``q_b`` (n,) rad, both ends included,
-    no joint moving more than ``step_rad`` between two of them."""
+    """(K, n) configurations on the straight joint motion ``q_a`` -> ``q_b`` (n,) rad, both ends included, no
+    joint moving more than ``step_rad`` between two."""
     q_a, q_b = np.asarray(q_a, dtype=float), np.asarray(q_b, dtype=float)
     count = max(1, int(np.ceil(np.max(np.abs(q_b - q_a), initial=0.0) / step_rad)))
     s = np.linspace(0.0, 1.0, count + 1)[:, None]
@@ -51,8 +43,8 @@ def segment_samples(q_a: np.ndarray, q_b: np.ndarray, step_rad: float = CHECK_ST
 
 
 def path_samples(waypoints_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD) -> tuple[np.ndarray, np.ndarray]:
-    """Dense samples (K, n) of the piecewise-straight joint path through ``waypoints_rad`` (W, n), and the
-    segment (K,) each sample lies on (the last waypoint counts to the last segment)."""
+    """Dense samples (K, n) of the piecewise-straight path through ``waypoints_rad`` (W, n) and each one's
+    segment (K,)."""
     w = np.asarray(waypoints_rad, dtype=float)
     if w.ndim != 2 or w.shape[0] < 1:
         raise InvalidInputError(f"waypoints_rad: expected shape (W, n), got {w.shape}")
@@ -68,16 +60,15 @@ def path_samples(waypoints_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD) ->
 
 
 def step_counts(q_a: np.ndarray, q_b: np.ndarray, step_rad: float = CHECK_STEP_RAD) -> np.ndarray:
-    """(S,) the steps of the dense samples of each straight motion q_a[s] -> q_b[s] ((S, n) each), as
-    :func:`segment_samples` takes them."""
+    """(S,) the steps of each straight motion q_a[s] -> q_b[s] ((S, n) each), as :func:`segment_samples`
+    takes."""
     most = np.max(np.abs(np.asarray(q_b, dtype=float) - np.asarray(q_a, dtype=float)), axis=1, initial=0.0)
     return np.maximum(1, np.ceil(most / step_rad)).astype(np.int64)
 
 
 def certificate_rates(chain: Chain, radius_m: float, pairs: np.ndarray) -> np.ndarray:
-    """(M + P, n) how fast (m/rad) each clearance term may change per rad of each joint: the M links against a
-    fixed environment, then the link pairs ``pairs`` (P, 2) against each other (see
-    :mod:`hyperik.planning.motion_kernel`)."""
+    """(M + P, n) m/rad: how fast each term (the M links, then the ``pairs`` (P, 2)) may change per rad of
+    each joint (see :mod:`hyperik.planning.motion_kernel`)."""
     n, m, L = chain.dof, chain.n_ujoints, chain.link_length_m
     ujoint = np.arange(n) // 2
     link = np.arange(m)[:, None]
@@ -88,21 +79,19 @@ def certificate_rates(chain: Chain, radius_m: float, pairs: np.ndarray) -> np.nd
 
 
 def path_length_rad(waypoints_rad: np.ndarray) -> float:
-    """The joint-path length (rad): the sum of the Euclidean norms of the steps between waypoints (W, n)."""
+    """The joint-path length (rad): the sum of the norms of the steps between waypoints (W, n)."""
     w = np.asarray(waypoints_rad, dtype=float)
     return float(np.sum(np.linalg.norm(np.diff(w, axis=0), axis=1))) if len(w) > 1 else 0.0
 
 
 def _writable(q: np.ndarray) -> np.ndarray:
-    """q as a writable C-ordered float array of at least two dimensions (a copy): the compiled checks compile
-    for one kind of array."""
+    """A writable C-ordered 2-D float copy of q: the compiled checks compile for one kind of array."""
     return np.array(np.atleast_2d(q), dtype=float, order="C")
 
 
 @dataclass(frozen=True)
 class Blocked:
-    """The first sample of a path that is not clear: its segment, its joints (n,) rad, its clearance (m) and
-    what it is (a joint beyond its limit, or the link and what it meets)."""
+    """The first sample of a path that is not clear: its segment, joints (n,) rad, clearance (m) and why."""
 
     segment: int
     q_rad: np.ndarray
@@ -111,11 +100,9 @@ class Blocked:
 
 
 class MotionChecker:
-    """The arm of ``chain`` among the obstacles of ``scene`` (a :class:`hyperik.clearance.collision.CollisionScene`,
-    another scene that measures arms, or None for free space), clear where every joint is within its limit and
-    the clearance is at least ``margin_m``.  ``checks`` counts the configurations measured.  A scene without the
-    compiled check's ``obstacles``, nor a fixed one seen from one pose (``seen_from``), is checked sample by
-    sample (``sampled``)."""
+    """The arm of ``chain`` in ``scene`` (None: free space), clear within the joint limits and at least
+    ``margin_m`` from everything.  ``checks`` counts the configurations measured.  A scene with neither
+    ``obstacles`` nor ``seen_from`` is checked sample by sample (``sampled``)."""
 
     def __init__(self, chain: Chain, scene, margin_m: float) -> None:
         self.chain = chain
@@ -128,8 +115,7 @@ class MotionChecker:
 
     @property
     def model(self) -> MotionModel:
-        """What the compiled checks take (built on first use; a scene is needed): the obstacles of the scene, or
-        of the fixed scene a moved one sees from its one pose of the base (``seen_from``)."""
+        """What the compiled checks take (built on first use), of the scene or the one it is ``seen_from``."""
         if self._model is None:
             from hyperik.clearance.mesh_clearance import point_winding
             from hyperik.dynamics.poses import pose_matrix
@@ -162,7 +148,7 @@ class MotionChecker:
         return out
 
     def clear(self, q_rad: np.ndarray) -> np.ndarray:
-        """(K,) whether each configuration (K, n) is within the limits and clear by the margin."""
+        """(K,) whether each configuration (K, n) is clear."""
         q = _writable(q_rad)
         inside = np.max(np.abs(q), axis=1) <= self._limit
         if self.scene is None:
@@ -176,15 +162,13 @@ class MotionChecker:
 
     def motions_clear(self, q_a_rad: np.ndarray, q_b_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD
                       ) -> np.ndarray:
-        """(S,) whether each straight motion q_a[s] -> q_b[s] ((S, n) or (n,) each) is clear on its dense samples
-        ``step_rad`` apart (both ends included)."""
+        """(S,) whether each straight motion q_a[s] -> q_b[s] ((S, n) or (n,) each) is clear on its dense
+        samples."""
         return self.motions_checked(q_a_rad, q_b_rad, step_rad)[0]
 
     def motions_checked(self, q_a_rad: np.ndarray, q_b_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD
                         ) -> tuple[np.ndarray, np.ndarray]:
-        """(S,) whether each straight motion (as :meth:`motions_clear`) is clear on its dense samples, and (S,)
-        whether it is clear throughout: every point of the motion, between the samples too, proven clear by
-        the certificate (:mod:`hyperik.planning.motion_kernel`)."""
+        """:meth:`motions_clear`, and (S,) whether each motion is certified clear between its samples too."""
         q_a, q_b = _writable(q_a_rad), _writable(q_b_rad)
         counts = step_counts(q_a, q_b, step_rad)
         if self.scene is None:  # free space: the joint limits, which a straight motion keeps where its ends do
@@ -198,8 +182,7 @@ class MotionChecker:
         return blocked == CLEAR, throughout
 
     def motion_clear(self, q_a_rad: np.ndarray, q_b_rad: np.ndarray) -> bool:
-        """Whether the straight motion q_a -> q_b, writable float arrays (n,) each, is clear on its dense
-        samples: :meth:`motions_clear` of one motion in one compiled call, for the sampling planner's edges."""
+        """:meth:`motions_clear` of one motion q_a -> q_b (writable (n,) each) in one call: an edge's test."""
         if self.scene is None:
             return bool(np.max(np.abs(q_a_rad)) <= self._limit and np.max(np.abs(q_b_rad)) <= self._limit)
         if self.sampled:
@@ -232,12 +215,10 @@ class MotionChecker:
         return self.least_clearance_on(path_samples(waypoints_rad, step_rad)[0])[0]
 
     def least_clearance_on(self, q_rad: np.ndarray) -> tuple[float, int]:
-        """The least clearance (m) of the arm over the configurations ``q_rad`` (K, n) (the dense samples of a
-        path, in order) and the first sample where it is reached: what measuring every one with
-        :meth:`clearance` gives, measuring only the samples whose certified lower bound does not exceed the
-        least found (:func:`hyperik.planning.motion_kernel.least_on_samples`).  The value is that sample's
-        :meth:`clearance`.  (Where the least lies inside a cylinder, whose depth the scene measures with fcl
-        and the kernel by the link's axis, the sample may be another one near it.)"""
+        """The least :meth:`clearance` (m) over ``q_rad`` (K, n) (a path's dense samples, in order) and the
+        first sample with it, measuring only where the certified bound does not rule it out.  (Inside a
+        cylinder, whose depth fcl and the kernel measure differently, the sample may be another one near
+        it.)"""
         q = _writable(q_rad)
         if self.scene is None:
             return float("inf"), 0
@@ -253,9 +234,8 @@ class MotionChecker:
         return float(self.clearance(q[k])[0]), int(k)
 
     def load_kernels(self) -> None:
-        """Run each compiled check once (a configuration, a motion, an edge, a path's least clearance) on
-        small motions about the straight arm: the first plan on a machine compiles them here, while a helper
-        process compiles the first pass (:mod:`hyperik.planning.compile`).  The count of checks is kept."""
+        """Run each compiled check once, so that a first plan compiles them here while a helper compiles the
+        first pass (:mod:`hyperik.planning.compile`); the count of checks is kept."""
         checks = self.checks
         q = np.zeros((2, self.chain.dof))
         q[1] = min(0.1, 0.25 * self.chain.joint_limit_rad)

@@ -1,33 +1,24 @@
-"""Compiled: whether straight joint motions are clear on their dense samples, certified between samples where
-the clearance allows (the kernels of :class:`hyperik.planning.motion_check.MotionChecker`).
+"""Compiled kernels of :class:`hyperik.planning.motion_check.MotionChecker`: whether straight joint motions
+are clear on their dense samples, certified between samples where the clearance allows.
 
-A straight motion from ``q_a`` to ``q_b`` has the dense samples ``q_a + (q_b - q_a) s_k``, ``s_k = k / K``,
-k = 0..K, K the fewest steps in which no joint moves more than the check step; a sample is clear where every
-joint is within its limit and the arm's least clearance is at least the margin.
+The dense samples of q_a -> q_b are ``q_a + (q_b - q_a) k / K``, k = 0..K, K the fewest steps in which no
+joint moves more than the check step; a sample is clear where every joint is within its limit and the least
+clearance is at least the margin.
 
-The certificate.  A joint motion dq moves a point p of the arm by at most sum_i |p - o_i| |dq_i|, o_i a point on
-joint i's axis (each axis turns p about itself), and |p - o_i| is at most the arm's length from joint i to p.
-Link j (0-based), moved by the joints of U-joints 0..j (joint i belongs to U-joint k_i = i // 2, whose two axes
-meet at ``points[k_i]``), thus moves by at most ``D_j = sum_i ((j + 1 - k_i) L + r) |dq_i|`` (the link radius r
-added, as for any point of its surface), and its clearance to a fixed obstacle, the distance of its axis less
-r, changes by at most as much.  Two links a < b change their distance only through the joints between them:
-the joints of U-joints 0..a carry both as one rigid body, so seen from link a the link b moves by at most
-``sum over k_i in a+1..b of ((b + 1 - k_i) L + r) |dq_i|``.  Each of these bounds is a row of ``rates``
-(m per rad of each joint).  Along the motion, a term with clearance c at s moves at most ``v = rates @ |q_b - q_a|``
-per unit of s, so it stays at least the margin for ``|s' - s| <= (c - margin - tolerance) / v``, where the
-tolerance covers how far above the true clearance a computed one may be (the scene's).  Grid samples inside such
-reaches, of every term, from either end of an interval of samples, need not be measured: they are clear, and
-their clearance is at least the margin, as the dense check would have found.
+The certificate.  A joint motion dq moves a point p by at most sum_i |p - o_i| |dq_i| (o_i on joint i's axis).
+Link j, moved by the joints of U-joints 0..j (joint i in U-joint k_i = i // 2), thus moves by at most
+``sum_i ((j + 1 - k_i) L + r) |dq_i|``, r the link radius, and so does its clearance to a fixed obstacle.
+Links a < b change their distance only through the joints of U-joints a+1..b: by at most
+``sum ((b + 1 - k_i) L + r) |dq_i|``.  These bounds are the rows of ``rates`` (m/rad).  Along a motion a term
+of clearance c moves at most ``v = rates @ |q_b - q_a|`` per unit of s, so it stays above the margin for
+``|s' - s| <= (c - margin - tolerance) / v``, the tolerance covering how far a computed clearance may lie
+above the true one.  Samples inside such reaches need not be measured.
 
-The walk measures the last sample, then the first, then the middle of every interval that the certificates of
-its two ends do not cover, breadth first, until each interval is covered or has no sample inside.  So the answer
-is the dense check's, sample for sample: the first blocked sample of a motion is the first of its dense samples
-that is not clear.  Where the clearance lies far above the margin, a motion costs its two ends.
-
-A term is measured exactly only up to what would certify its share of every interval its sample ends (the
-margin, the tolerance and ``v`` times that share: half the motion for each end, half an interval for the middle
-of one): each obstacle and each pair of links whose cheap lower bound lies beyond it is skipped, and a mesh is
-queried with that bound as its cutoff.
+The walk measures the last sample, the first, then the middle of every interval its ends' certificates do not
+cover, breadth first: the answer is the dense check's, sample for sample, and a motion far from the obstacles
+costs its two ends.  A term is measured exactly only up to what would certify its share of the intervals its
+sample ends; an obstacle whose cheap lower bound lies beyond that is skipped, and a mesh is queried with it as
+its cutoff.
 """
 
 from __future__ import annotations
@@ -54,17 +45,13 @@ UNCHECKED = -2  # a motion of a path after the first blocked one
 
 
 class MotionModel(NamedTuple):
-    """What the kernels need of an arm in its scene.
-
-    DH ``cos_alpha``, ``sin_alpha``, ``a_m`` (n,); the ``obstacles``; ``base_winding`` (meshes,) the winding
-    number of each mesh at the base (the first point of every arm); ``pairs`` (P, 2) the link pairs of the self
-    clearance; ``rates`` (M + P, n) how fast each term (the M links against the environment, then the pairs) may
-    change per rad of each joint (m/rad, see the module); ``radius_m`` the link radius; ``margin_m``;
-    ``tolerance_m`` how far a computed clearance may lie above the true one; ``certify`` whether the certificate
-    may be used (else every dense sample is measured); ``limit_rad`` the joint limit a sample may reach;
-    ``R_scene_base`` (3, 3) and ``p_scene_base`` (3,) the base's pose in the frame of the obstacles, where
-    ``moved`` (a free-floating base seen at one pose: the arm's points are moved there before they are measured;
-    a rigid move keeps every distance, so the certificate holds as it is)."""
+    """What the kernels need of an arm in its scene: DH ``cos_alpha``, ``sin_alpha``, ``a_m`` (n,);
+    ``base_winding`` (meshes,) each mesh's winding number at the base; ``pairs`` (P, 2) the self-clearance
+    link pairs; ``rates`` (M + P, n) m/rad (see the module); ``tolerance_m`` how far a computed clearance may
+    lie above the true one; ``certify`` whether the certificate may be used; ``R_scene_base`` (3, 3),
+    ``p_scene_base`` (3,) the base's pose in the obstacles' frame, applied where ``moved`` (a rigid move keeps
+    the
+    certificate)."""
 
     cos_alpha: np.ndarray
     sin_alpha: np.ndarray
@@ -105,8 +92,8 @@ def _scratch(model: MotionModel) -> _Scratch:
 
 @njit
 def _arm(model: MotionModel, sc: _Scratch) -> None:
-    """The axis points of the arm at ``sc.q`` into ``sc.points``, as :func:`hyperik.kinematics.chain.forward_kinematics`
-    computes them (U-joint k at frame 2k, the tip at frame n)."""
+    """The axis points of the arm at ``sc.q`` into ``sc.points`` (U-joint k at frame 2k, the tip at frame
+    n)."""
     n = sc.q.shape[0]
     frames_into(sc.q, model.cos_alpha, model.sin_alpha, model.a_m, sc.frames)
     m = n // 2
@@ -129,13 +116,10 @@ def _norm(x0: float, x1: float, x2: float) -> float:
 
 @njit
 def _terms(model: MotionModel, sc: _Scratch, cap: np.ndarray, bound_floor_m: float) -> float:
-    """Every clearance term of the arm at ``sc.points`` into ``sc.terms`` (each link against the environment,
-    then each pair), exact where below its ``cap`` (T,), elsewhere a value between the cap and the true one (a
-    mesh's term may also be a lower bound where that is at least ``bound_floor_m``, the margin and the tolerance
-    or +inf for none: :func:`_mesh_term`); returns their least.
-
-    (The floor is a float, not a flag: numba compiles a kernel of its own for each literal True or False a
-    caller passes.)"""
+    """Every clearance term (links against the environment, then pairs) into ``sc.terms``, exact below its
+    ``cap`` (T,), else between the cap and the true one (or a lower bound of at least ``bound_floor_m``:
+    :func:`_mesh_term`); returns their least.  (A float floor, not a flag: numba compiles a kernel per
+    literal.)"""
     obs, r = model.obstacles, model.radius_m
     points, centre, half = sc.points, sc.centre, sc.half
     n_links = points.shape[0] - 1
@@ -185,9 +169,8 @@ def _terms(model: MotionModel, sc: _Scratch, cap: np.ndarray, bound_floor_m: flo
 @njit
 def _mesh_terms(model: MotionModel, meshes: tuple | None, count: int, sc: _Scratch, j: int, best: float,
                 bound_floor_m: float) -> float:
-    """The least of ``best`` and link j's terms against the first ``count`` of the trees ``meshes`` (None: a
-    scene without meshes, for which this compiles to nothing: no mesh query is compiled for it), each with its
-    winding number at the link's end kept in ``sc.winding`` (:func:`_mesh_term`)."""
+    """The least of ``best`` and link j's terms against the first ``count`` trees of ``meshes`` (None: no mesh
+    query is compiled), each mesh's winding number at the link's end kept in ``sc.winding``."""
     if meshes is None:
         return best
     for m in range(count):
@@ -200,18 +183,14 @@ def _mesh_terms(model: MotionModel, meshes: tuple | None, count: int, sc: _Scrat
 @njit
 def _mesh_term(model: MotionModel, tree: TriangleTree, p: np.ndarray, q: np.ndarray, winding: int, cap: float,
                bound_floor_m: float) -> tuple[float, int]:
-    """The clearance (m) of the link p-q to the mesh ``tree``, exact below ``cap`` (at most ``cap`` where the
-    clearance is above it) or a value not above it (a lower bound) where that is at least ``bound_floor_m`` (the
-    margin and the tolerance, or +inf: never); and the winding number at q given ``winding`` at p.
+    """The clearance (m) of the link p-q to the mesh ``tree``, exact below ``cap``, or a lower bound where
+    that is at least ``bound_floor_m``; and the winding number at q given ``winding`` at p.
 
-    Outside a closed mesh the distance is first found to within a coarse slack, ``COARSE_SLACK`` of the way from
-    the margin to the cap (a cheap query far from the surface); where that, less the slack, keeps the link
-    beyond the floor (or, with an infinite floor, beyond the cap) it is the answer, a lower bound that costs a
-    certificate at most that part of its reach.  Otherwise (near the margin, inside, an open mesh) the link's
-    exact clearance (:func:`hyperik.clearance.mesh_clearance.link_clearance`).  The slack decides only how much
-    is measured, never the answer (the certificate keeps it the dense check's): a tenth measured the
-    simplification of the mesh truss's transfers in 0.7-1.4 s against 1.2-2.0 s with a quarter (and 3-6 s with
-    none: the exact query near a finely tessellated surface)."""
+    Outside a closed mesh a cheap query first finds the distance to within ``COARSE_SLACK`` of the way from
+    the margin to the cap; where that, less the slack, keeps the link beyond the floor (or the cap) it is the
+    answer.  Otherwise the exact clearance.  The slack decides only how much is measured, never the answer (a
+    tenth: the mesh truss's transfers simplified in 0.7-1.4 s, against 1.2-2.0 s with a quarter, 3-6 s with
+    none)."""
     r, floor = model.radius_m, model.margin_m + model.tolerance_m
     if tree.closed and winding == 0 and cap > floor:
         slack = max(DISTANCE_SLACK_M, COARSE_SLACK * (cap - floor))
@@ -234,7 +213,7 @@ def _inside_limits(q: np.ndarray, limit_rad: float) -> bool:
 @njit
 def _at(q_a: np.ndarray, q_b: np.ndarray, k: int, count: int, out: np.ndarray) -> None:
     """Dense sample k of ``count`` steps from q_a to q_b into ``out``, as
-    :func:`hyperik.planning.motion_check.segment_samples` computes it (the last one is q_b exactly)."""
+    :func:`hyperik.planning.motion_check.segment_samples` computes it."""
     if k == count:
         out[:] = q_b
         return
@@ -245,10 +224,9 @@ def _at(q_a: np.ndarray, q_b: np.ndarray, k: int, count: int, out: np.ndarray) -
 
 @njit
 def _sample(model: MotionModel, sc: _Scratch, speed: np.ndarray, count: int, span: int, reach: np.ndarray) -> bool:
-    """Whether the arm at ``sc.q`` is clear of the environment and itself by the margin; ``reach`` (T,) how many
-    dense steps (of ``count`` along the motion) each term certifies from it, at ``speed`` (T,) m per unit of the
-    motion's parameter, up to ``span``: no interval the sample ends is longer, so a term is measured exactly
-    only below the value that certifies ``span`` steps."""
+    """Whether the arm at ``sc.q`` is clear by the margin; into ``reach`` (T,) how many of the ``count`` dense
+    steps each term certifies from it at ``speed`` (T,) m per unit of s, up to ``span`` (the longest interval
+    the sample ends, so a term is measured exactly only below what certifies ``span`` steps)."""
     cap = sc.cap
     for t in range(cap.shape[0]):
         cap[t] = model.margin_m + model.tolerance_m + speed[t] * span / count if model.certify else model.margin_m
@@ -272,9 +250,8 @@ def _sample(model: MotionModel, sc: _Scratch, speed: np.ndarray, count: int, spa
 @njit
 def _walk(model: MotionModel, sc: _Scratch, q_a: np.ndarray, q_b: np.ndarray, count: int, first: bool
           ) -> tuple[int, int, bool]:
-    """The blocked dense sample of the motion q_a -> q_b (n,) of ``count`` steps (the first one with ``first``,
-    else any one) or CLEAR, how many samples were measured, and whether the motion is clear throughout (every
-    step between two samples certified, not only the samples: see the module)."""
+    """The blocked dense sample of the motion q_a -> q_b (n,) of ``count`` steps (the first with ``first``,
+    else any) or CLEAR, the samples measured, and whether every step between samples is certified too."""
     n_terms = model.rates.shape[0]
     speed = np.zeros(n_terms)
     for t in range(n_terms):
@@ -334,15 +311,12 @@ def _walk(model: MotionModel, sc: _Scratch, q_a: np.ndarray, q_b: np.ndarray, co
 @njit
 def walk_motions(model: MotionModel, q_a: np.ndarray, q_b: np.ndarray, counts: np.ndarray, path: bool
                  ) -> tuple[np.ndarray, np.ndarray, int]:
-    """The straight motions q_a[s] -> q_b[s] ((S, n) each) of ``counts[s]`` dense steps: for each, its blocked
-    sample (CLEAR where none) and whether it is clear throughout (certified between its samples too), and the
-    samples measured in all.
+    """The straight motions q_a[s] -> q_b[s] ((S, n) each) of ``counts[s]`` steps: each one's blocked sample
+    (CLEAR where none) and whether it is clear throughout, and the samples measured in all.
 
-    ``path``: the motions are the pieces of one path, in order: the first blocked sample of each is found, and
-    the walk ends at the first piece blocked before its end (the end of a piece is the start of the next, and
-    counts to that one, as in :func:`hyperik.planning.motion_check.path_samples`; the last piece's end counts to
-    it); the pieces after it are UNCHECKED.  Otherwise every motion is walked on its own and stops at any
-    blocked sample."""
+    ``path``: the motions are one path's pieces in order: each one's first blocked sample is found, and the
+    walk ends at the first piece blocked before its end (a piece's end counts to the next, as in
+    :func:`hyperik.planning.motion_check.path_samples`); later pieces are UNCHECKED."""
     sc = _scratch(model)
     out = np.full(q_a.shape[0], UNCHECKED, np.int64)
     throughout = np.zeros(q_a.shape[0], np.bool_)
@@ -357,9 +331,8 @@ def walk_motions(model: MotionModel, q_a: np.ndarray, q_b: np.ndarray, counts: n
 
 @njit
 def motion_clear(model: MotionModel, q_a: np.ndarray, q_b: np.ndarray, step_rad: float) -> tuple[bool, int]:
-    """Whether the straight motion q_a -> q_b (n,) is clear on its dense samples ``step_rad`` apart (as
-    :func:`hyperik.planning.motion_check.step_counts` counts them), and how many samples were measured: one
-    motion in one call, for the sampling planner's edges."""
+    """Whether the straight motion q_a -> q_b (n,) is clear on its dense samples ``step_rad`` apart, and the
+    samples measured: one call per edge of the sampling planner."""
     most = 0.0
     for i in range(q_a.shape[0]):
         most = max(most, abs(q_b[i] - q_a[i]))
@@ -384,8 +357,8 @@ def configurations_clear(model: MotionModel, q: np.ndarray) -> np.ndarray:
 
 @njit
 def _lower_bound(a: float, b: float, extent: float) -> float:
-    """The least that a term may reach between two samples where it is ``a`` and ``b``, moving by at most
-    ``extent`` (m) from one to the other: where its cones from both ends meet, else the lower end."""
+    """The least a term may reach between samples where it is ``a`` and ``b``, moving at most ``extent``
+    (m)."""
     if abs(a - b) >= extent:
         return min(a, b)
     return 0.5 * (a + b - extent)
@@ -393,14 +366,11 @@ def _lower_bound(a: float, b: float, extent: float) -> float:
 
 @njit
 def least_on_samples(model: MotionModel, samples: np.ndarray, arcs: np.ndarray) -> tuple[int, int]:
-    """The index of the first of the configurations ``samples`` (K, n) (in any order, a path's dense samples)
-    with the least clearance, and how many were measured.
-
-    ``arcs`` (K, T) is, for each term, how far it may have moved from the first sample to each one (its rates
-    times the joints' travel along the samples, cumulative; m).  Between two measured samples lo < hi, a term
-    stays above the lower bound where its cones from both ends meet (:func:`_lower_bound`); the samples between
-    are measured only where the least such bound over the terms, less the tolerance, is not above the least
-    clearance found so far: branch and bound, breadth first, so the answer is that of measuring every sample."""
+    """The index of the first of ``samples`` (K, n) (a path's dense samples) with the least clearance, and how
+    many were measured.  ``arcs`` (K, T) m: how far each term may have moved from the first sample.  Branch
+    and bound, breadth first: the samples between two measured ones are measured only where the terms' lower
+    bound (:func:`_lower_bound`) less the tolerance is not above the least found, so the answer is that of
+    measuring every sample."""
     count = samples.shape[0]
     n_terms = model.rates.shape[0]
     sc = _scratch(model)

@@ -1,23 +1,18 @@
-"""A quiet free-floating base (``optimize.base_attitude``): the settled mission nodes searched again, one after
-another, for the least base attitude along the joint path through all of them, traded against joint motion.
+"""A quiet free-floating base (``optimize.base_attitude``): the settled mission nodes searched again, one
+after another, for the least base attitude along the joint path through them, traded against joint motion.
 
 Each sweep searches every node once (:meth:`QuietBase.quieter`), until a sweep lowers the score by less than
-``QUIET_GAIN`` of it (``QUIET_SWEEPS`` at most).  The score of the nodes' joints is the largest base attitude
-along the joint path through them (rad, :func:`hyperik.planning.joint_path.joint_path` integrated by
-``PATH_STEPS`` Runge-Kutta steps between nodes, relative to the base at node 0) plus the joint motion weighed
-against it (``optimize.joint_motion_weight_m_per_deg`` over ``base_attitude_weight_m_per_deg``, in rad of
-attitude per rad of joint motion); the joint motion is the sum over the segments between nodes of the largest
-single joint move, what a time-optimal timing pays for.  At weight 0 (the default) the search buys all the
-quiet it can (on the truss servicer 38 % less attitude for joint moves 3 times as large); as the weight grows
-the nodes keep the joint motion of the plan without the attitude term, and at a large weight no node moves
+``QUIET_GAIN`` of it (``QUIET_SWEEPS`` at most).  The score is the largest base attitude along the joint path
+(rad, relative to the base at node 0) plus the joint motion (the sum over the segments of the largest single
+joint move, what a time-optimal timing pays for) times ``optimize.joint_motion_weight_m_per_deg`` over
+``base_attitude_weight_m_per_deg``.  At weight 0 (the default) the search buys all the quiet it can (on the
+truss servicer 38 % less attitude for joint moves 3 times as large); at a large weight no node moves
 (``benchmarks/quiet_base.py``).
 
-Each trial of node k costs, beside its clearance, ``base_attitude_weight_m_per_deg`` metres of objective per
-degree of the largest attitude along the path with it at k and ``MEAN_WEIGHT`` times the mean attitude along
-it, and ``joint_motion_weight_m_per_deg`` per degree of the joint motion of its two segments; a trial below the
-margin at the node, or whose path from node k-1 to k+1 comes below it or past a joint limit (in the inertial
-frame), costs ``HARD_MARGIN_M`` more, so that the margin stays hard.  A new arm is kept where, settled again
-(for inertial targets), the whole path stays clear and its score is lower.
+A trial of node k costs, beside its clearance, the attitude weight times the largest attitude along the path
+with it plus ``MEAN_WEIGHT`` times the mean, and the joint weight times the joint motion of its two segments;
+one below the margin at the node or on its path from node k-1 to k+1 (or past a joint limit) costs
+``HARD_MARGIN_M`` more.  A new arm is kept where, settled again, the whole path stays clear and scores lower.
 """
 
 from __future__ import annotations
@@ -31,29 +26,27 @@ from hyperik.dynamics.poses import attitude_angles_rad, to_inertial
 from hyperik.kinematics.chain import forward_kinematics
 from hyperik.planning.floating_scene import MovedScene
 from hyperik.planning.free_floating import FloatingBase, joints_of
-from hyperik.planning.joint_path import joint_path
 
 HARD_MARGIN_M = 1.0  # objective added to a trial below the clearance margin where the base's attitude counts
-QUIET_SWEEPS = 12  # sweeps over the nodes at most, each searched again for the quietest base along the whole path
+QUIET_SWEEPS = 12  # sweeps over the nodes at most
 QUIET_GAIN = 0.01  # the sweeps end where one lowers the score by less than this fraction
 PATH_STEPS = 8  # Runge-Kutta steps between nodes in the search's measure of the base's attitude
 AROUND_SAMPLES = 24  # samples of the path from node k-1 to k+1 each quiet-base trial of node k is measured on
 CHECK_SAMPLES = 241  # samples of the whole path a quiet-base change is checked on before it is kept
 MEAN_SAMPLES = 33  # samples of the whole path whose mean base attitude the quiet-base search also counts
-MEAN_WEIGHT = 0.5  # ... at this fraction of the largest: the search lowers the whole curve, not one peak at a time
+MEAN_WEIGHT = 0.5  # ... at this fraction of the largest: it lowers the whole curve, not one peak at a time
 
 
 def joint_motion_rad(joints: list[np.ndarray]) -> float:
-    """The joint motion through ``joints`` (each (n,) rad): the sum over the steps of the largest single joint
-    move (rad)."""
+    """The joint motion (rad) through ``joints`` (each (n,) rad): the sum of each step's largest joint
+    move."""
     return float(np.sum(np.max(np.abs(np.diff(np.array(joints), axis=0)), axis=1)))
 
 
 @dataclass(frozen=True)
 class PathMeasure:
-    """Along a joint path: the largest base attitude (rad) and the mean one (rad), relative to the base at its
-    first node; the least clearance (m, in the inertial frame; +inf without an environment) and whether the
-    joints stay inside their limits, on the samples asked for."""
+    """Along a joint path: the largest and the mean base attitude (rad), and on the samples asked for the
+    least clearance (m, +inf without an environment) and whether the joints stay inside their limits."""
 
     max_attitude_rad: float
     mean_attitude_rad: float
@@ -62,9 +55,8 @@ class PathMeasure:
 
 
 class QuietBase:
-    """The quiet-base search of ``floating`` (a :class:`hyperik.planning.free_floating.FloatingBase`): a degree
-    of base attitude costs ``attitude_weight_m_per_rad`` metres of objective per rad, a radian of joint motion
-    ``joint_weight_m_per_rad``."""
+    """The quiet-base search of ``floating``: the objective's metres per rad of base attitude and of joint
+    motion."""
 
     def __init__(self, floating: FloatingBase, attitude_weight_m_per_rad: float, joint_weight_m_per_rad: float
                  ) -> None:
@@ -75,17 +67,14 @@ class QuietBase:
 
     @classmethod
     def of(cls, floating: FloatingBase, optimize) -> QuietBase | None:
-        """The search an ``optimize`` block (:class:`hyperik.mission.model.OptimizeSettings`) asks for, or None."""
+        """The search an ``optimize`` block asks for, or None."""
         if not (optimize.enabled and optimize.base_attitude):
             return None
         return cls(floating, float(np.degrees(optimize.base_attitude_weight_m_per_deg)),
                    float(np.degrees(optimize.joint_motion_weight_m_per_deg)))
 
     def quieter(self, nodes: list) -> list:
-        """The solved (for inertial targets, settled) mission ``nodes`` searched again one after another (see
-        the module).  A node's new arm is kept where it keeps the clearance margin at the node (or the node's own
-        clearance, where that is below it) and, with every node settled again, the whole path stays clear and
-        inside the joint limits (:meth:`clear_along`) and its score is lower."""
+        """The solved (settled) mission ``nodes`` searched again one after another (see the module)."""
         from hyperik.clearance.node import solve_node
 
         f = self.floating
@@ -119,14 +108,11 @@ class QuietBase:
         return nodes
 
     def measure(self, joints: list[np.ndarray], times: list[float], k: int | None) -> PathMeasure:
-        """:class:`PathMeasure` along the joint path through ``joints`` at ``times`` (the timing's spline): the
-        largest attitude with at least ``PATH_STEPS`` Runge-Kutta steps between nodes, the mean on
-        ``MEAN_SAMPLES`` even samples of the path parameter, the clearance and the limits on ``AROUND_SAMPLES``
-        samples from node k-1 to node k+1 (``k`` None: ``CHECK_SAMPLES`` over the whole path)."""
+        """:class:`PathMeasure` along the joint path through ``joints`` at ``times``: the mean attitude on
+        ``MEAN_SAMPLES``, the clearance and the limits on ``AROUND_SAMPLES`` from node k-1 to node k+1 (``k``
+        None: ``CHECK_SAMPLES`` over the whole path)."""
         f = self.floating
-        m = f.mission
-        spline, u = joint_path(np.array(joints), m.max_joint_velocity_rad_s, m.max_joint_acceleration_rad_s2,
-                               m.timing.mode, np.array(times))
+        spline, u = f.joint_path(joints, times)
         if spline is None:
             return PathMeasure(0.0, 0.0, np.inf, True)
         if k is None:
@@ -146,30 +132,24 @@ class QuietBase:
         return PathMeasure(motion.max_attitude_rad, mean, float(np.min(f.scene.clearance_batch(points))), inside)
 
     def clear_along(self, nodes: list) -> bool:
-        """Whether the joint path through ``nodes`` keeps the joint limits and the clearance margin (in the
-        inertial frame) on ``CHECK_SAMPLES`` samples."""
+        """Whether the joint path through ``nodes`` keeps the limits and the margin on ``CHECK_SAMPLES``
+        samples."""
         measured = self.measure(joints_of(nodes), [n.t_s for n in nodes], None)
         return measured.inside and measured.clearance_m >= self.floating.margin_m
 
     def score(self, joints: list[np.ndarray], times: list[float]) -> float:
-        """The largest base attitude (rad) along the joint path through ``joints`` at ``times``, ``PATH_STEPS``
-        Runge-Kutta steps between nodes, plus the weighed joint motion (rad of attitude)."""
-        f, m = self.floating, self.floating.mission
-        spline, u = joint_path(np.array(joints), m.max_joint_velocity_rad_s, m.max_joint_acceleration_rad_s2,
-                               m.timing.mode, np.array(times))
+        """The largest base attitude (rad) along the joint path through ``joints`` at ``times``, plus the
+        weighed joint motion."""
+        f = self.floating
+        spline, u = f.joint_path(joints, times)
         drift = 0.0 if spline is None else path_motion(
             f.chain, f.bodies, PathPieces(spline.x, spline.c), u, steps_per_piece=PATH_STEPS).max_attitude_rad
         return drift + self.ratio * joint_motion_rad(joints) if self.ratio else drift
 
 
 class _PathAttitudeCost:
-    """The quiet-base term of node ``k``'s search, the other nodes as they are: a trial's arm (joints q) in the
-    place of ``joints[k]`` (the nodes' joints, each (n,) rad, at ``times``) costs the largest base attitude
-    along the joint path through them and ``MEAN_WEIGHT`` times its mean, times the attitude weight
-    (:meth:`QuietBase.measure`), and the joint motion of its two segments times the joint weight;
-    ``HARD_MARGIN_M`` where its clearance is below the margin, where that path from node k-1 to k+1 comes below
-    it (plus the deficit, so that it slopes) or past a joint limit; and the joint step to the next node, weighed
-    as the search weighs the step from the previous."""
+    """The quiet-base term of node ``k``'s search (see the module), a trial's joints in the place of
+    ``joints[k]``; the path's deficit below the margin is added to ``HARD_MARGIN_M`` so that it slopes."""
 
     def __init__(self, quiet: QuietBase, joints: list, times: list[float], k: int) -> None:
         self.quiet, self.joints, self.times, self.k = quiet, list(joints), list(times), k

@@ -1,27 +1,19 @@
-"""The retreat: a collision-free joint path that takes the arm from a configuration deep inside the structure to
-one with every link outside the structure's bounding box (its reverse is the approach).
+"""The guided retreat: a clear joint path from a configuration deep inside the structure to one with every
+link outside the structure's bounding box (its reverse is the approach).
 
-The method is resolved-rate motion with the redundancy spent on clearance.  Every step solves a small quadratic
-programme in the joint step ``dq``: the tip's task (its position, 3 rows) in least squares, every clearance term
-that is near the margin (each link against its nearest obstacle, each pair of non-adjacent links) held by its
-linearisation ``c + g dq >= margin + standoff`` (at most ``push_m`` gained per step), the joints inside their
-limits and within ``joint_step_rad`` of where they are.  Gradients are finite differences of one batch of n+1
-arms.  A step is kept only when the straight joint segment to it is clear at the margin on dense samples
-(``check_step_rad``); otherwise it is halved.
+Resolved-rate motion with the redundancy spent on clearance: each step solves a small QP in the joint step
+``dq``: the tip's task in least squares, every clearance term near the margin held by its linearisation
+``c + g dq >= margin + standoff`` (at most ``push_m`` gained per step), the joints inside their limits and
+within ``joint_step_rad``.  A step is kept only where the straight joint segment to it is clear on dense
+samples; otherwise it is halved.  The tip is led in up to three phases:
 
-The tip is led in up to three phases:
-
-1. retrace: backwards along the arm's own axis polyline at ``q_goal`` (from the tip along -k, the last link,
-   then link after link towards the base), a corridor the arm's body held clear, until the tip is outside the
-   bounding box by the link radius and the margin;
+1. retrace: back along the arm's own axis polyline (a corridor the body held clear) until the tip is outside
+   the box by the link radius and the margin;
 2. pull out: straight away from the box's centre, until every link is outside the box by the margin;
-3. (with ``q_outside``) from where the pull ended (or, where that leads nowhere, from the tip's exit) every
-   point of the arm straight towards its place at ``q_outside`` (in the workspace, where the way from just
-   outside the box to a stowed pose behind the base runs away from the structure), until the straight joint
-   segment to ``q_outside`` is clear.  Where the pull stalls (its tip can meet the arm's own base), this
-   phase is what takes the body out.
+3. (with ``q_outside``) every point of the arm straight towards its place at ``q_outside``, from where the
+   pull ended (or from the tip's exit), until the straight joint segment to ``q_outside`` is clear.
 
-Everything is deterministic: no random numbers, a fixed order of operations.
+Deterministic: no random numbers, a fixed order of operations.
 """
 
 from __future__ import annotations
@@ -45,42 +37,28 @@ DIRECTION_TOL_RAD = 1e-6  # a given tool direction must agree with the one of q_
 
 @dataclass(frozen=True)
 class RetreatSettings:
-    """How the retreat steps.  Lengths in m, angles in rad.
+    """How the retreat steps (m, rad)."""
 
-    ``step_m``: the tip's advance per step; ``joint_step_rad``: the largest change of a joint in one step;
-    ``check_step_rad``: the spacing of the dense samples of every straight joint segment; ``standoff_m``: the
-    clearance a step seeks above the margin; ``reach_m``: terms within the margin plus this enter a step;
-    ``push_m``: the most a term is asked to gain in one step; ``damping_m_per_rad``: the tip error one radian
-    of joint motion weighs as; ``track_tol_m``: the tip's progress waits while it is farther than this from
-    its target; ``max_steps``: the most steps of one phase; ``stall_steps``: a phase stops after this many
-    steps without progress (along the tip's guide, or of the farthest point by ``track_tol_m``);
-    ``halvings``: how often a blocked step is halved before the phase stalls; ``line_every``: the steps
-    between checks of the segment to ``q_outside``; ``gather_m``: the most a point is asked to move towards
-    its place at ``q_outside`` in one step.
-    """
-
-    step_m: float = 0.005
-    joint_step_rad: float = np.radians(1.0)
-    check_step_rad: float = CHECK_STEP_RAD
-    standoff_m: float = 0.01
-    reach_m: float = 0.03
-    push_m: float = 0.003
-    damping_m_per_rad: float = 0.005
-    track_tol_m: float = 0.002
-    max_steps: int = 4000
-    stall_steps: int = 100
-    halvings: int = 6
-    line_every: int = 10
-    gather_m: float = 0.05
+    step_m: float = 0.005  # the tip's advance per step
+    joint_step_rad: float = np.radians(1.0)  # the largest change of a joint in one step
+    check_step_rad: float = CHECK_STEP_RAD  # the spacing of the dense samples of every straight segment
+    standoff_m: float = 0.01  # the clearance a step seeks above the margin
+    reach_m: float = 0.03  # terms within the margin plus this enter a step
+    push_m: float = 0.003  # the most a term is asked to gain in one step
+    damping_m_per_rad: float = 0.005  # the tip error one radian of joint motion weighs as
+    track_tol_m: float = 0.002  # the tip's progress waits while it is farther than this from its target
+    max_steps: int = 4000  # steps of one phase at most
+    stall_steps: int = 100  # a phase stops after this many steps without progress
+    halvings: int = 6  # how often a blocked step is halved before the phase stalls
+    line_every: int = 10  # steps between checks of the segment to q_outside
+    gather_m: float = 0.05  # the most a point is asked to move towards its place at q_outside in one step
 
 
 @dataclass(frozen=True)
 class Retreat:
-    """A retreat: the waypoints ``q_rad`` (K, n) from ``q_goal`` (first, exactly) to the last configuration,
-    how it ends (``"outside"``: the last waypoint has every link outside the bounding box by the margin;
-    ``"line"``: the last waypoint is ``q_outside``, reached by a clear straight joint segment), the least
-    clearance on the dense samples of the whole path (m) and the joint-path length (the sum of the norms of
-    the joint steps, rad)."""
+    """A retreat: the waypoints ``q_rad`` (K, n) from ``q_goal``; how it ends (``"outside"``: every link
+    outside the box by the margin; ``"line"``: at ``q_outside``); its least dense clearance (m) and length
+    (rad)."""
 
     q_rad: np.ndarray
     ends: str
@@ -90,8 +68,7 @@ class Retreat:
 
 @dataclass(frozen=True)
 class _Context:
-    """What every step needs: the chain, the scene, the margin (m), the box around the obstacles (2, 3) m and
-    the settings."""
+    """What every step needs; ``box_m`` (2, 3) the box around the obstacles."""
 
     chain: Chain
     scene: CollisionScene
@@ -102,8 +79,8 @@ class _Context:
 
 
 class _Linear(NamedTuple):
-    """The arm at q linearised: its points (M+1, 3) m and their Jacobian (M+1, 3, n) m/rad, the clearance
-    terms (T,) m and their gradients (T, n) m/rad."""
+    """The arm linearised: points (M+1, 3) m, their Jacobian (M+1, 3, n), clearance terms (T,) m, gradients
+    (T, n)."""
 
     points: np.ndarray
     points_jac: np.ndarray
@@ -112,21 +89,17 @@ class _Linear(NamedTuple):
 
 
 class _Task(NamedTuple):
-    """A step's least-squares task: rows ``J`` (r, n) and the wanted change ``e`` (r,), and the weight (r,)
-    of each row."""
+    """A step's least-squares task: rows ``J`` (r, n), the wanted change ``e`` (r,), each row's weight
+    (r,)."""
 
     J: np.ndarray
     e: np.ndarray
     weight: np.ndarray
 
 
-# ------------------------------------------------------------------------------------------------------------
-# checks
-
-
 def box_clearances_m(box_m: np.ndarray, points: np.ndarray, radius_m: float) -> np.ndarray:
-    """(M,) signed distance (m) of each capsule link of ``points`` (M+1, 3) from the box ``box_m`` (2, 3)
-    (lower, upper corner), negative inside: how far outside the box each link is."""
+    """(M,) signed distance (m, negative inside) of each capsule link of ``points`` (M+1, 3) from the box
+    ``box_m`` (2, 3) (lower, upper corner)."""
     centre, half = box_m.mean(axis=0), (box_m[1] - box_m[0]) / 2.0
     halves = np.ascontiguousarray(np.broadcast_to(half, (len(points) - 1, 3)))
     return segment_box_distances(points[:-1] - centre, points[1:] - centre, halves) - radius_m
@@ -139,32 +112,22 @@ def point_box_distance_m(box_m: np.ndarray, point: np.ndarray) -> float:
     return float(np.linalg.norm(np.maximum(d, 0.0)) + min(d.max(), 0.0))
 
 
-# ------------------------------------------------------------------------------------------------------------
-# one step
-
-
 def _linearize(ctx: _Context, q: np.ndarray) -> _Linear:
-    """The arm at ``q`` (n,) and its clearance terms within reach of the margin, with their analytic
-    Jacobians (:func:`hyperik.clearance.gradients.clearance_terms`)."""
+    """The arm at ``q`` (n,) and its clearance terms within reach of the margin, with their Jacobians."""
     terms = clearance_terms(ctx.scene, ctx.chain, q, ctx.margin_m + ctx.settings.reach_m)
     return _Linear(terms.points, terms.points_jac, terms.values_m, terms.gradient_m_per_rad)
 
 
-def least_squares_with_inequalities(
-    A: np.ndarray, b: np.ndarray, C: np.ndarray, d: np.ndarray
-) -> np.ndarray | None:
-    """The x (n,) that minimises ``|A x - b|`` subject to ``C x >= d``, for ``A`` (r, n) of full column rank
-    and ``C`` (m, n); None where no x meets the constraints.
-
-    The least-squares problem becomes a least-distance one in ``y = R x - c`` (``A = Q R``), solved by
-    non-negative least squares (Lawson and Hanson, Solving Least Squares Problems, ch. 23).
-    """
+def least_squares_with_inequalities(A: np.ndarray, b: np.ndarray, C: np.ndarray, d: np.ndarray
+                                    ) -> np.ndarray | None:
+    """The x (n,) minimising ``|A x - b|`` subject to ``C x >= d``, ``A`` (r, n) of full column rank; None
+    where infeasible.  A least-distance problem in ``y = R x - c`` (``A = Q R``) solved by non-negative least
+    squares (Lawson and Hanson, Solving Least Squares Problems, ch. 23)."""
     return _Reduced(A, b, C).solve(d)
 
 
 class _Reduced:
-    """``min |A x - b|`` subject to ``C x >= d`` as a least-distance problem (see
-    :func:`least_squares_with_inequalities`), factored once for any number of right-hand sides ``d``."""
+    """:func:`least_squares_with_inequalities` factored once for any number of right-hand sides ``d``."""
 
     def __init__(self, A: np.ndarray, b: np.ndarray, C: np.ndarray) -> None:
         Q, self.R = np.linalg.qr(A)
@@ -185,11 +148,9 @@ class _Reduced:
         return np.linalg.solve(self.R, y + self.c)
 
 
-def _solve_step(
-    ctx: _Context, q: np.ndarray, lin: _Linear, task: _Task, joint_step_rad: float
-) -> np.ndarray | None:
-    """The joint step (n,) rad: the task in least squares, damped, the near clearance terms held, the joints
-    inside their limits and within ``joint_step_rad``; None where those cannot all hold."""
+def _solve_step(ctx: _Context, q: np.ndarray, lin: _Linear, task: _Task, joint_step_rad: float
+                ) -> np.ndarray | None:
+    """The joint step (n,) rad (see the module), within ``joint_step_rad``; None where infeasible."""
     s = ctx.settings
     n = q.shape[0]
     eye = np.eye(n)
@@ -208,12 +169,10 @@ def _solve_step(
     return None
 
 
-def _advance(
-    ctx: _Context, q: np.ndarray, task_of: Callable[[_Linear, float], _Task]
-) -> tuple[np.ndarray, float] | None:
-    """The next configuration (n,) from ``q`` and the scale of the step taken: a step towards
-    ``task_of(lin, scale)``, scale 1, then halved while the segment to it is blocked; None when every halving
-    is blocked."""
+def _advance(ctx: _Context, q: np.ndarray, task_of: Callable[[_Linear, float], _Task]
+             ) -> tuple[np.ndarray, float] | None:
+    """The next configuration (n,) from ``q`` towards ``task_of(lin, scale)`` and the scale, halved while the
+    segment to it is blocked; None when every halving is."""
     s = ctx.settings
     lin = _linearize(ctx, q)
     limit = ctx.chain.joint_limit_rad
@@ -234,19 +193,15 @@ def _tip_task(lin: _Linear, target_m: np.ndarray) -> _Task:
     return _Task(lin.points_jac[-1], target_m - lin.points[-1], np.ones(3))
 
 
-# ------------------------------------------------------------------------------------------------------------
-# the tip's guides
-
-
 class Polyline(NamedTuple):
-    """A polyline of vertices (V, 3) m by arc length: the cumulative arc (V,) m at each vertex."""
+    """A polyline of vertices (V, 3) m and the cumulative arc length (V,) m at each."""
 
     vertices: np.ndarray
     arc_m: np.ndarray
 
 
 def polyline(vertices: np.ndarray) -> Polyline:
-    """The polyline through ``vertices`` (V, 3) m (consecutive ones distinct), by arc length."""
+    """The polyline through ``vertices`` (V, 3) m, consecutive ones distinct."""
     lengths = np.linalg.norm(np.diff(vertices, axis=0), axis=1)
     return Polyline(np.asarray(vertices, dtype=float), np.concatenate([[0.0], np.cumsum(lengths)]))
 
@@ -259,16 +214,11 @@ def polyline_point(line: Polyline, s_m: float) -> np.ndarray:
     return line.vertices[i] + t * (line.vertices[i + 1] - line.vertices[i])
 
 
-def _lead(
-    ctx: _Context,
-    q: np.ndarray,
-    guide: Callable[[float], np.ndarray],
-    done: Callable[[np.ndarray], bool],
-    budget: int,
-) -> tuple[list[np.ndarray], bool]:
-    """Lead the tip along ``guide(s)`` (s in m from 0) from ``q`` (n,) until ``done(q)``: (the configurations
-    reached after ``q``, whether ``done``).  The guide's parameter advances by ``step_m`` a step while the tip
-    keeps within ``track_tol_m`` of its target; at most ``budget`` steps."""
+def _lead(ctx: _Context, q: np.ndarray, guide: Callable[[float], np.ndarray],
+          done: Callable[[np.ndarray], bool], budget: int) -> tuple[list[np.ndarray], bool]:
+    """Lead the tip along ``guide(s)`` (s in m) from ``q`` (n,) until ``done(q)``, at most ``budget`` steps:
+    the configurations reached after ``q`` and whether done.  s advances by ``step_m`` while the tip keeps
+    within ``track_tol_m`` of its target."""
     s = ctx.settings
     path: list[np.ndarray] = []
     along = 0.0  # the guide's parameter the tip has reached
@@ -294,12 +244,10 @@ def _lead(
     return path, done(q)
 
 
-def _gather(
-    ctx: _Context, q: np.ndarray, q_outside: np.ndarray, budget: int
-) -> tuple[list[np.ndarray], bool]:
-    """Move every point of the arm from ``q`` (n,) straight towards its place at ``q_outside`` (n,) (at most
-    ``gather_m`` a step asked of the farthest), clearance held, until the straight joint segment to
-    ``q_outside`` is clear: (the configurations reached after ``q``, whether it is)."""
+def _gather(ctx: _Context, q: np.ndarray, q_outside: np.ndarray, budget: int
+            ) -> tuple[list[np.ndarray], bool]:
+    """Every point of the arm from ``q`` (n,) straight towards its place at ``q_outside`` (n,) (phase 3): the
+    configurations reached after ``q`` and whether the segment to ``q_outside`` is clear."""
     s = ctx.settings
     n = q.shape[0]
     points_out = forward_kinematics(ctx.chain, q_outside).p_base_points
@@ -331,15 +279,10 @@ def _line_clear(ctx: _Context, q: np.ndarray, q_outside: np.ndarray) -> bool:
     return bool(ctx.checker.motions_clear(q, q_outside, ctx.settings.check_step_rad)[0])
 
 
-# ------------------------------------------------------------------------------------------------------------
-# the retreat
-
-
-def _checked_goal(
-    chain: Chain, scene: CollisionScene, q_goal: np.ndarray, k_goal: np.ndarray | None, margin_m: float
-) -> np.ndarray:
-    """``q_goal`` as a float (n,) array, checked: inside the limits, clear at the margin, its tool along
-    ``k_goal`` where that is given."""
+def _checked_goal(chain: Chain, scene: CollisionScene, q_goal: np.ndarray, k_goal: np.ndarray | None,
+                  margin_m: float) -> np.ndarray:
+    """``q_goal`` (n,) checked: inside the limits, clear at the margin, its tool along ``k_goal`` where
+    given."""
     q = chain.check_joints(q_goal)
     if q.ndim != 1:
         raise InvalidInputError(f"q_goal: expected one joint vector of {chain.dof}, got shape {q.shape}")
@@ -359,24 +302,14 @@ def _checked_goal(
     return q
 
 
-def retreat_path(
-    chain: Chain,
-    scene: CollisionScene,
-    q_goal: np.ndarray,
-    margin_m: float,
-    k_goal: np.ndarray | None = None,
-    q_outside: np.ndarray | None = None,
-    settings: RetreatSettings = RetreatSettings(),
-) -> Retreat:
+def retreat_path(chain: Chain, scene: CollisionScene, q_goal: np.ndarray, margin_m: float,
+                 k_goal: np.ndarray | None = None, q_outside: np.ndarray | None = None,
+                 settings: RetreatSettings = RetreatSettings()) -> Retreat:
     """A clear joint path from ``q_goal`` (n,) rad out of the structure of ``scene`` (see the module).
 
-    ``k_goal`` (3,), where given, must be the tool direction of ``q_goal`` (the retreat starts along -k_goal).
-    With ``q_outside`` (n,) (a clear configuration outside, such as the stowed coil) the path goes on until
-    the straight joint segment to ``q_outside`` is clear and ends there (``ends == "line"``); where it cannot,
-    it ends outside the box as without it (``ends == "outside"``).  Every waypoint is inside the joint limits and the
-    piecewise-linear path through them is clear at ``margin_m`` on samples ``check_step_rad`` apart.  Raises
-    :class:`InvalidInputError` for a bad input and :class:`SolverError` where the retreat stalls.
-    """
+    ``k_goal`` (3,), where given, must be the tool direction of ``q_goal``.  With ``q_outside`` (n,) the path
+    ends there where it can (``ends == "line"``), else outside the box.  Raises :class:`InvalidInputError` for
+    a bad input and :class:`SolverError` where the retreat stalls."""
     q = _checked_goal(chain, scene, q_goal, k_goal, margin_m)
     box = scene.bounds_m
     if box is None:
