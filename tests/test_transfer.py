@@ -15,13 +15,19 @@ from hyperik.errors import SolverError
 from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.mission import MissionError, load_mission, load_mission_dict
 from hyperik.planning import sampling, transfer
-from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad, path_samples
+from hyperik.planning.motion_check import (
+    CHECK_STEP_RAD,
+    MotionChecker,
+    path_length_rad,
+    path_samples,
+    subdivided,
+)
 from hyperik.planning.output import write_plan
 from hyperik.planning.plan import plan_mission
 from hyperik.planning.sampling import SamplingSettings, connect, simplify
 from hyperik.planning.timing import time_parameterize
 from hyperik.planning.trajectory import evaluate, join
-from hyperik.planning.transfer import dense_check, plan_transfer, subdivided
+from hyperik.planning.transfer import dense_check, plan_transfer
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 TRUSS = MISSIONS / "truss_20dof.yaml"

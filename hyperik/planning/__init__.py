@@ -1,2 +1,1 @@
-"""Planning a mission: the nodes solved in order, the path timed and checked between them, the plan written
-to its folder."""
+"""Planning a mission: the nodes solved in order, the path timed and checked, the plan written out."""

@@ -1,26 +1,10 @@
-"""The base the arm rides on, as one strategy that the planner calls.
+"""The base the arm rides on, as one strategy the planner calls (:class:`BaseStrategy`): the plan loop
+(:mod:`hyperik.planning.plan`) and the phases (:mod:`hyperik.planning.phases`) know nothing of the base
+itself.
 
-The plan loop (:mod:`hyperik.planning.plan`) asks a base strategy, and knows nothing of the base itself:
-
-- :meth:`~BaseStrategy.node_target`: the base-frame target of a mission node (a free-floating base's nodes may
-  be given in the inertial frame);
-- :meth:`~BaseStrategy.inserted_target`: the base-frame target of a node inserted between two;
-- :meth:`~BaseStrategy.node_scene`: the environment as the arm at a node sees it from its base;
-- :meth:`~BaseStrategy.settled_plan`: the plan of the solved nodes (a free-floating base settles inertial
-  targets and quiets the base around the path's timing and check first);
-- :meth:`~BaseStrategy.samples_in_environment`: the path check's samples moved to where the environment is;
-- for the approach and the retreat (:mod:`hyperik.planning.phases`): :meth:`~BaseStrategy.transfer_scene`, the
-  scene a transfer is planned against, :meth:`~BaseStrategy.transfer_checked`, the check of a timed transfer in
-  the environment's frame (a floating base first makes the mission start where the approach leaves it), and
-  the scene a further attempt plans against (``transfer_attempts`` in all), and :meth:`~BaseStrategy.joined`,
-  the plan joined from the three;
-- :meth:`~BaseStrategy.replan_from`: where the base asks for the mission to be planned again from (a
-  free-floating base, when the approach left it too far from where the mission's nodes were searched);
-- :meth:`~BaseStrategy.failed_motion`: what a plan that failed before its motion was known records of the base.
-
-A plan carries its base's :class:`BaseMotion` along its rows: what the base adds to the plan's files.
-:class:`FixedBase` is a base fixed in the inertial frame; :class:`hyperik.planning.free_floating.FloatingBase`
-is a free-floating servicer's.  :func:`base_strategy` chooses by the mission.
+A plan carries its base's :class:`BaseMotion`: what the base adds to the plan's files.  :class:`FixedBase` is
+a base fixed in the inertial frame; :class:`hyperik.planning.free_floating.FloatingBase` a free-floating
+servicer's.  :func:`base_strategy` chooses by the mission.
 """
 
 from __future__ import annotations
@@ -62,34 +46,44 @@ class BaseMotion(Protocol):
 
 
 class BaseStrategy(Protocol):
-    """What the planner asks of the base (see the module's docstring)."""
+    """What the planner asks of the base."""
 
     searches: bool  # whether the base asks for a search at the nodes even without a scene to clear
     connects: bool  # whether its path check follows a path joined from parts (hyperik.planning.connections)
     transfer_attempts: int  # how often a transfer is planned, each against the scene the check before gave
     transfer_allowance_m: float  # how much more margin each further attempt at a transfer plans with
 
-    def node_target(self, index: int, node: Node, previous: NodePlan | None) -> Target: ...
+    def node_target(self, index: int, node: Node, previous: NodePlan | None) -> Target:
+        """The base-frame target of a mission node (given in the inertial frame, perhaps)."""
 
-    def inserted_target(self, left: NodePlan, right: NodePlan, t_s: float, circle: Circle | None) -> Target: ...
+    def inserted_target(self, left: NodePlan, right: NodePlan, t_s: float, circle: Circle | None) -> Target:
+        """The base-frame target of a node inserted between two."""
 
-    def node_scene(self, t_s: float): ...
+    def node_scene(self, t_s: float):
+        """The environment as the arm at a node sees it from its base."""
 
-    def settled_plan(self, nodes: list, search, path: PathOf, failed: FailedOf) -> Plan: ...
+    def settled_plan(self, nodes: list, search, path: PathOf, failed: FailedOf) -> Plan:
+        """The plan of the solved nodes."""
 
     def samples_in_environment(self, traj: TimedTrajectory, nodes: list, t_s: np.ndarray, points: np.ndarray,
-                               tip: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+                               tip: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The path check's samples moved to where the environment is."""
 
-    def transfer_scene(self, phase: str, plan: Plan): ...
+    def transfer_scene(self, phase: str, plan: Plan):
+        """The scene a transfer is planned against."""
 
     def transfer_checked(self, phase: str, plan: Plan, transfer: Transfer, retime: Retime
-                         ) -> tuple[Plan, Transfer, object]: ...
+                         ) -> tuple[Plan, Transfer, object]:
+        """The plan, the transfer checked where the environment is, the scene a further attempt uses."""
 
-    def joined(self, plan: Plan) -> Plan: ...
+    def joined(self, plan: Plan) -> Plan:
+        """The plan joined from the approach, the mission and the retreat, finished."""
 
-    def replan_from(self, plan: Plan): ...
+    def replan_from(self, plan: Plan):
+        """Where the mission should be planned again from, or None."""
 
-    def failed_motion(self, nodes: list) -> BaseMotion: ...
+    def failed_motion(self, nodes: list) -> BaseMotion:
+        """What a plan that failed before its motion was known records of the base."""
 
 
 @dataclass(frozen=True)
@@ -107,8 +101,7 @@ class FixedBaseMotion:
 
 
 class FixedBase:
-    """A base fixed in the inertial frame: the nodes' targets, the scene and the path's samples are where the
-    mission gives them.  ``scene`` is the mission's collision scene (None in free space)."""
+    """A base fixed in the inertial frame: all is where the mission gives it (``scene`` None: free space)."""
 
     searches = False
     connects = True
@@ -122,16 +115,13 @@ class FixedBase:
         return node.target
 
     def inserted_target(self, left: NodePlan, right: NodePlan, t_s: float, circle: Circle | None) -> Target:
-        """Half way between the neighbours' targets: along the circle's arc where the mission is a circle."""
-        return Target(point_between(left.target.p_base_tip, right.target.p_base_tip, 0.5, circle),
-                      slerp(left.target.k_base_tip, right.target.k_base_tip, 0.5))
+        return target_between(left.target, right.target, circle)
 
     def node_scene(self, t_s: float):
         return self.scene
 
     def settled_plan(self, nodes: list, search, path: PathOf, failed: FailedOf) -> Plan:
-        """The path through ``nodes``; or, where the clearance search left a mission node below the margin, the
-        plan failed there at once (the scene is where the node saw it: no path through that arm is clear)."""
+        """The path through ``nodes``; or failed at once where the search left a node below the margin."""
         if search is not None and self.scene is not None:
             from hyperik.planning.failure import blocked_node_failure
 
@@ -146,13 +136,10 @@ class FixedBase:
         return points, tip, ends
 
     def transfer_scene(self, phase: str, plan: Plan):
-        """The mission's scene: the base stays where it is."""
         return self.scene
 
     def transfer_checked(self, phase: str, plan: Plan, transfer: Transfer, retime: Retime
                          ) -> tuple[Plan, Transfer, object]:
-        """The plan and the transfer as its timing checked it (against the mission's scene, where the
-        environment is)."""
         return plan, transfer, self.scene
 
     def joined(self, plan: Plan) -> Plan:
@@ -165,10 +152,14 @@ class FixedBase:
         return FixedBaseMotion()
 
 
+def target_between(left: Target, right: Target, circle: Circle | None) -> Target:
+    """Half way between two targets: along the circle's arc where the mission is a circle."""
+    return Target(point_between(left.p_base_tip, right.p_base_tip, 0.5, circle),
+                  slerp(left.k_base_tip, right.k_base_tip, 0.5))
+
+
 def base_strategy(mission: Mission, scene, start=None) -> BaseStrategy:
-    """The base strategy of ``mission`` (fixed, or free-floating where the mission gives the base's mass);
-    ``start``: where an earlier round of the plan asked the mission to be planned again from
-    (:meth:`BaseStrategy.replan_from`; None the first time)."""
+    """The base strategy of ``mission``; ``start`` where an earlier round asked it to start from, or None."""
     if mission.mass is None:
         return FixedBase(scene)
     from hyperik.planning.free_floating import FloatingBase

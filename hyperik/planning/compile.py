@@ -1,12 +1,8 @@
-"""The first compile of a machine on both cores: a helper process compiles the IK's first pass (its largest
-kernel, about half of the compile) while the plan's own process compiles the motion check's kernels
-(:meth:`hyperik.planning.motion_check.MotionChecker.load_kernels`) and then the clearance search's
-(:func:`hyperik.clearance.node.load_search_kernels`), both into the same cache; the plan waits for the helper
-before its first node.  (The helper compiling the search too ended 8 s after the plan's process, on a quiet
-machine: the two halves are even this way.)
+"""The first compile of a machine on both cores: a helper process compiles the IK's first pass (about half of
+the compile) while the plan's own process compiles the motion check's and the clearance search's kernels into
+the same cache; the plan waits for the helper before its first node.
 
-``python -m hyperik.planning.compile MISSION`` is the helper: it reads the mission and solves one easy target
-of its arm, which compiles (and caches) the first pass.
+``python -m hyperik.planning.compile MISSION`` is the helper: it solves one easy target of the mission's arm.
 """
 
 from __future__ import annotations
@@ -17,14 +13,16 @@ import sys
 from hyperik import jit
 
 
-def begin(mission, cold: bool) -> bool:
-    """Start the helper for ``mission`` where ``cold`` (no kernel of this version was cached when the command
-    began), the plan searches for clearance (else the first pass is all a node compiles, and the plan's process
-    has little to compile beside it) and the machine has two cores or more.  Returns whether it started.  (On
-    a busy machine the two processes share the cores: the compile costs the same CPU time either way.)"""
+def searches(mission) -> bool:
+    """Whether the plan of ``mission`` searches its nodes for clearance."""
     env = mission.environment
-    searches = mission.optimize.enabled and mission.optimize.clearance and env is not None and not env.is_empty
-    if not (cold and searches and (os.cpu_count() or 1) >= 2):
+    return mission.optimize.enabled and mission.optimize.clearance and env is not None and not env.is_empty
+
+
+def begin(mission, cold: bool) -> bool:
+    """Start the helper where ``cold`` (no kernel of this version cached), the plan searches for clearance
+    (else the plan's process has little to compile beside it) and there are two cores; whether it started."""
+    if not (cold and searches(mission) and (os.cpu_count() or 1) >= 2):
         return False
     jit.start_helper([sys.executable, "-m", "hyperik.planning.compile", str(mission.source_path)])
     return True

@@ -1,10 +1,8 @@
 """Why a plan failed, in words for its user: one short line (at most :data:`LINE_CHARS` characters) that
-numbers the nodes as the mission does (a node the path check inserted is "between mission nodes 1 and 2") and
-ends with what to try, and beside it the whole account (``failure.txt``, ``summary.json``).
+numbers the nodes as the mission does and ends with what to try, and beside it the whole account.
 
-The plan's node list holds the mission's nodes and the nodes inserted between them (a
-:class:`hyperik.planning.result.NodePlan` whose ``source_index`` is None); segment i of it runs from its node
-i to node i + 1.  The functions here take that list and say where a failure sits in the mission's own numbering.
+Segment i of the plan's node list (the mission's nodes and those inserted between them, whose
+``source_index`` is None) runs from its node i to node i + 1.
 """
 
 from __future__ import annotations
@@ -25,8 +23,7 @@ DEVIATION, JOINT_LIMIT, CLEARANCE = "deviation", "joint limit", "clearance"  # w
 
 @dataclass(frozen=True)
 class Failure:
-    """A plan's failure: ``line`` what the user reads (at most :data:`LINE_CHARS` characters, with what to
-    try where something can be tried), ``details`` the whole account."""
+    """A plan's failure: ``line`` what the user reads, ``details`` the whole account."""
 
     line: str
     details: str
@@ -38,15 +35,14 @@ class Failure:
 
     @classmethod
     def of(cls, text: str | Failure) -> Failure:
-        """A failure told by ``text`` alone: the line is ``text`` shortened to fit (:func:`bounded`); a
-        failure already made is itself."""
+        """A failure told by ``text`` alone, its line shortened to fit (a failure already made is itself)."""
         return text if isinstance(text, Failure) else cls(bounded(text), text)
 
 
 def bounded(text: str, limit: int = LINE_CHARS) -> str:
-    """``text`` (``what; try: advice, or advice, or ...``) on one line of at most ``limit`` characters: where
-    the failure itself fits beside the first advice, the last alternatives of the advice are dropped;
-    otherwise the failure is cut short ("...") and the advice keeps what fits in a third of the line."""
+    """``text`` (``what; try: advice, or advice, or ...``) on one line of at most ``limit`` characters: the
+    last advice dropped where the failure fits beside the first, else the failure cut short ("...") and the
+    advice kept to a third of the line."""
     text = " ".join(text.split())
     if len(text) <= limit:
         return text
@@ -72,16 +68,14 @@ def _cut(text: str, limit: int) -> str:
 
 
 def node_name(nodes: list[NodePlan], i: int) -> str:
-    """Node ``i`` of the plan's ``nodes`` in the mission's numbering: "mission node 2", or "the node inserted
-    between mission nodes 1 and 2"."""
+    """Node ``i``: "mission node 2", or "the node inserted between mission nodes 1 and 2"."""
     if nodes[i].source_index is not None:
         return f"mission node {nodes[i].source_index}"
     return f"the node inserted {span(nodes, i - 1)}"
 
 
 def span(nodes: list[NodePlan], i: int) -> str:
-    """Segment ``i`` of ``nodes`` (from node i to node i + 1) in the mission's numbering: "between mission
-    nodes 1 and 2" (the mission's nodes on either side of it, over the nodes inserted between them)."""
+    """Segment ``i``: "between mission nodes 1 and 2" (the mission's nodes on either side of it)."""
     a, b = _span(nodes, i)
     return f"between mission nodes {a} and {b}"
 
@@ -93,13 +87,12 @@ def _span(nodes: list[NodePlan], i: int) -> tuple[int, int]:
 
 
 def node_failure(nodes: list[NodePlan], i: int, reason: str) -> Failure:
-    """Node ``i`` of ``nodes`` has no solution, for ``reason`` (the IK's or the search's, with its advice)."""
+    """Node ``i`` has no solution, for ``reason`` (the IK's or the search's, with its advice)."""
     return Failure.of(f"{node_name(nodes, i)}: {reason}")
 
 
 def blocked_node_failure(nodes: list[NodePlan], i: int, worst, margin_m: float) -> Failure:
-    """Node ``i`` of ``nodes`` is solved, but the clearest arm the search found there is below the margin
-    ``margin_m`` (m): ``worst`` is what blocks it (:meth:`hyperik.clearance.collision.CollisionScene.worst`)."""
+    """Node ``i``'s clearest arm is below ``margin_m`` (m); ``worst`` is what blocks it."""
     line = (f"{node_name(nodes, i)}: blocked: link {worst.link} of the clearest arm found is "
             f"{1e3 * worst.clearance_m:.1f} mm from {worst.against} (margin {1e3 * margin_m:g} mm){TRY}move the "
             f"target away from {worst.against}, or a larger optimize.max_evaluations, or a lower "
@@ -108,9 +101,7 @@ def blocked_node_failure(nodes: list[NodePlan], i: int, worst, margin_m: float) 
 
 
 def path_failure(nodes: list[NodePlan], bad: dict[int, BadSegment], gave_up: str) -> Failure:
-    """The path through ``nodes`` is still bad in the segments ``bad`` (segment -> why) after the nodes
-    inserted so far, and ``gave_up`` says why no more are inserted: the line names the mission's span where
-    it is worst, what is wrong there and what to try; the details list every bad segment."""
+    """The path is still bad in the segments ``bad`` (segment -> why); ``gave_up`` says why it stays so."""
     spans: dict[tuple[int, int], list[BadSegment]] = {}
     for i in sorted(bad):
         spans.setdefault(_span(nodes, i), []).append(bad[i])
@@ -127,7 +118,7 @@ def path_failure(nodes: list[NodePlan], bad: dict[int, BadSegment], gave_up: str
 
 
 def inserted_failure(nodes: list[NodePlan], i: int, why: BadSegment, reason: str) -> Failure:
-    """The node inserted in segment ``i`` of ``nodes`` (bad for ``why``) has no solution, for ``reason``."""
+    """The node inserted in segment ``i`` (bad for ``why``) has no solution, for ``reason``."""
     a, b = _span(nodes, i)
     what = reason.partition(TRY)[0]
     line = (f"a node inserted between mission nodes {a} and {b} has no solution ({what})"
@@ -137,8 +128,7 @@ def inserted_failure(nodes: list[NodePlan], i: int, why: BadSegment, reason: str
 
 
 def connection_failure(nodes: list[NodePlan], i: int, why: BadSegment, reason: str) -> Failure:
-    """Segment ``i`` of ``nodes`` (bad for ``why``) could not be connected by the transfer planner, for
-    ``reason``."""
+    """Segment ``i`` (bad for ``why``) could not be connected by the transfer planner, for ``reason``."""
     a, b = _span(nodes, i)
     line = (f"the path between mission nodes {a} and {b}: {summary(why)}, and the transfer planner found no "
             f"clear way round it{TRY}a longer trajectory.transfer_time_limit_s, or {advice(why, a, b)}")
@@ -147,8 +137,7 @@ def connection_failure(nodes: list[NodePlan], i: int, why: BadSegment, reason: s
 
 
 def transfer_failure(phase: str, where: str, node: str, reason: str) -> Failure:
-    """The ``phase`` (approach or retreat) between ``where`` (the mission's key of the configuration) and the
-    mission's ``node`` found no clear path, for ``reason``."""
+    """The ``phase`` between ``where`` (the mission's key) and ``node`` found no path, for ``reason``."""
     text = f"the {phase} between {where} and {node}: {reason}"
     advice = f"a longer trajectory.transfer_time_limit_s, or move {where} or {node}"
     return Failure(bounded(f"{text}{TRY}{advice}"), text)
@@ -170,8 +159,7 @@ def summary(problem: BadSegment) -> str:
 
 
 def advice(problem: BadSegment, a: int, b: int) -> str:
-    """What to try where a segment between the mission's nodes ``a`` and ``b`` (named before it: "them") is
-    bad for ``problem``."""
+    """What to try where a segment between mission nodes ``a`` and ``b`` ("them") is bad for ``problem``."""
     if problem.kind == DEVIATION:
         return "add nodes between them, or raise trajectory.max_path_deviation_m"
     if problem.kind == JOINT_LIMIT:
@@ -183,8 +171,7 @@ def advice(problem: BadSegment, a: int, b: int) -> str:
 
 
 def _severity(problem: BadSegment) -> tuple[int, float]:
-    """Which problem to tell first: the least clearance, then the largest overshoot, then the largest
-    deviation."""
+    """Which problem to tell first: the least clearance, the largest overshoot, the largest deviation."""
     if problem.kind == CLEARANCE:
         return 0, problem.measured
     if problem.kind == JOINT_LIMIT:

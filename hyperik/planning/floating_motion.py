@@ -29,9 +29,8 @@ COLUMNS = BASE_COLUMNS + INERTIAL_TOOL_COLUMNS
 
 def trajectory_motion(chain: Chain, bodies: Bodies, traj: TimedTrajectory, t_s: np.ndarray | None = None,
                       start: np.ndarray | None = None) -> PathMotion:
-    """The base's motion along ``traj`` from the pose ``start`` (7,) (default: the inertial origin): its poses
-    at the times ``t_s`` (default: the rows).  Each part of a joined trajectory is integrated over its own
-    path (:func:`hyperik.dynamics.base_motion.path_motion`) from where the part before left the base."""
+    """The base's motion along ``traj`` from ``start`` (7,) (default: the origin), its poses at ``t_s``
+    (default: the rows); each part of a joined trajectory integrated over its own path."""
     t = traj.t_s if t_s is None else np.asarray(t_s, dtype=float).reshape(-1)
     poses = np.empty((t.size, 7))
     pose = identity_pose() if start is None else np.asarray(start, dtype=float)
@@ -62,8 +61,7 @@ class NodeTargets:
 
 
 def _target_columns(nodes, targets: NodeTargets | None) -> tuple[tuple[str, ...], np.ndarray]:
-    """The nodes.csv columns of the targets: the base-frame ones the IK solved (``target_base_*``) and, where
-    given, the inertial ones (``target_inertial_*``)."""
+    """The nodes.csv columns of the targets: base-frame (``target_base_*``), inertial where given."""
     base = np.array([np.r_[n.target.p_base_tip, n.target.k_base_tip] for n in nodes]).reshape(-1, 6)
     if targets is None:
         return BASE_TARGET_COLUMNS, base
@@ -72,8 +70,7 @@ def _target_columns(nodes, targets: NodeTargets | None) -> tuple[tuple[str, ...]
 
 @dataclass(frozen=True)
 class MomentumCheck:
-    """The largest total momentum on a plan's rows: linear (kg m/s), angular (kg m^2/s), and either against
-    the sum of the bodies' momentum magnitudes that cancel."""
+    """The largest total momentum (kg m/s, kg m^2/s), and either against the parts' magnitudes that cancel."""
 
     max_linear: float
     max_angular: float
@@ -82,8 +79,7 @@ class MomentumCheck:
 
 @dataclass(frozen=True)
 class FloatingTargets(FixedBaseMotion):
-    """A free-floating base in a plan that failed before its motion was known: its targets' frame and the
-    nodes' inertial targets (None for base-frame targets)."""
+    """A free-floating base whose plan failed before its motion was known: the nodes' targets."""
 
     targets_frame: str
     targets: NodeTargets | None = None
@@ -162,8 +158,7 @@ def _masses(targets_frame: str, mission) -> dict:
 
 
 def phase_turns_rad(poses: np.ndarray, phases: tuple[str, ...], row_phase: np.ndarray) -> tuple[tuple[str, float], ...]:
-    """For each of ``phases`` with rows (``row_phase`` (K,) each row's phase), the largest angle (rad) between
-    the base's attitude (``poses`` (K, 7)) on its rows and at its first row."""
+    """Each of ``phases`` with rows (``row_phase`` (K,)): the largest turn (rad) of ``poses`` on them."""
     out = []
     for i, name in enumerate(phases):
         rows = np.flatnonzero(row_phase == i)

@@ -1,33 +1,23 @@
 """A plan on a free-floating servicer (:class:`FloatingBase`, a :mod:`hyperik.planning.base` strategy).
 
 Every joint motion turns and shifts the base (momentum conservation, :mod:`hyperik.dynamics`), while the
-environment stays in the inertial frame (the base frame at t = 0).  Every pose of the base along a path comes
-from :func:`hyperik.dynamics.base_motion.path_motion`.
+environment stays in the inertial frame (the base frame at t = 0).
 
-1. **Nodes in order.**  Node i's base pose is estimated from node i-1's pose and joints along the straight
-   joint path to node i's arm, that arm solved plainly for the target seen from the estimate
-   (``ESTIMATE_ROUNDS`` times, for inertial targets).  Its search sees the environment from there
-   (:class:`hyperik.planning.floating_scene.MovedScene`).
-2. **Inertial targets.**  The drift depends on the whole path (the system is nonholonomic): every node's
-   target is moved into the base frame where the base is at that node on the joint path through all the nodes,
-   and each node solved again with its own knobs (:func:`hyperik.kinematics.solver.solve_with`), until the
-   tool meets every node within ``SETTLE_TOLERANCE`` (``MAX_SETTLE_ROUNDS`` at most).  An inserted node keeps
-   the inertial pose it was inserted at.
+1. **Nodes in order**: node i's base pose estimated along the straight joint path from node i-1, its search
+   seeing the environment from there (:class:`hyperik.planning.floating_scene.MovedScene`).
+2. **Inertial targets**: the drift depends on the whole path (the system is nonholonomic), so every node is
+   re-targeted where the base is on the joint path through all the nodes, until the tool meets each within
+   ``SETTLE_TOLERANCE``; an inserted node keeps the inertial pose it was inserted at.
 3. **A quiet base** (``optimize.base_attitude``): :mod:`hyperik.planning.quiet_base`.
-4. **The path check** measures the arm (and, for inertial targets, the tool's path) where the base really is
-   (:meth:`FloatingBase.samples_in_environment`); where it inserts nodes, step 2 runs again.
-5. **The approach and the retreat** are planned against the environment seen from the base at their node and
-   checked along the base's pose integrated over the timed path; where that comes below the margin, planned
-   again against the environment seen from the base drifting as it did
-   (:class:`hyperik.planning.floating_scene.DriftingScene`), ``TRANSFER_ATTEMPTS`` plans in all.
-6. **The mission starts where the approach leaves the base**: it is settled and checked again from there and
-   the approach's end moved to the new node 0, round after round, until the approach ends within
-   ``START_TOLERANCE`` of the pose the mission was settled from (``MAX_START_ROUNDS`` at most).  The gap
-   shrinks linearly (3.7 times a round at 400 kg on the truss servicer, 5 times at 1200 kg).  Where a round
-   fails, the mission is planned again from where the approach left the base
-   (:meth:`FloatingBase.replan_from`).
-7. **The result** (:class:`hyperik.planning.floating_motion.FloatingMotion`): the base's pose on every row,
-   the tool's inertial pose, the drift, the targets in both frames and the momentum check (~0).
+4. **The path check** where the base really is (:meth:`FloatingBase.samples_in_environment`).
+5. **The approach and the retreat**, checked along the base's integrated pose; where that is not clear,
+   planned again against the base drifting as it did
+   (:class:`~hyperik.planning.floating_scene.DriftingScene`).
+6. **The mission starts where the approach leaves the base**: settled and checked again from there, the
+   approach's end moved to the new node 0, until they meet within ``START_TOLERANCE`` (a fixed point: the gap
+   shrinks 3.7 to 5 times a round on the truss servicer); where a round fails, the mission is planned again
+   from where the approach left the base (:meth:`FloatingBase.replan_from`).
+7. **The result**: :class:`hyperik.planning.floating_motion.FloatingMotion`.
 """
 
 from __future__ import annotations
@@ -48,6 +38,7 @@ from hyperik.dynamics.poses import (
 from hyperik.kinematics.chain import forward_kinematics
 from hyperik.kinematics.parameters import Target
 from hyperik.kinematics.solver import solve, solve_with
+from hyperik.planning.base import target_between
 from hyperik.planning.failure import node_name
 from hyperik.planning.floating_motion import (
     FloatingMotion,
@@ -91,10 +82,8 @@ def _blend(a: np.ndarray, b: np.ndarray, u: float) -> np.ndarray:
 
 
 class FloatingBase:
-    """The base strategy of a free-floating servicer among the obstacles of ``scene`` (None: free space);
-    ``start`` the base's pose (7,) at node 0 an earlier plan asked for (:meth:`replan_from`), else None.  It
-    keeps the estimated base pose and the :class:`hyperik.dynamics.poses.InertialTarget` at each node time
-    ``t_s``."""
+    """The base strategy of a free-floating servicer in ``scene``, from ``start`` (7,) (:meth:`replan_from`)
+    or the origin; it keeps the estimated base pose and the inertial target at each node time ``t_s``."""
 
     transfer_attempts = TRANSFER_ATTEMPTS
     transfer_allowance_m = TRANSFER_ALLOWANCE_M
@@ -123,8 +112,7 @@ class FloatingBase:
         self._checked: dict[str, str | None] = {}  # phase -> where its last check found the least clearance
 
     def node_target(self, index: int, node, previous) -> Target:
-        """The base-frame target of mission node ``index`` at the estimated base pose there (step 1), kept for
-        its search; node 0's pose is ``start_pose``."""
+        """Mission node ``index``'s target seen from the estimated base pose there (step 1), kept."""
         given = self.targets[node.t_s] if self.inertial else node.target
         if previous is None:
             self.poses[node.t_s] = self.start_pose
@@ -172,8 +160,7 @@ class FloatingBase:
     def inserted_target(self, left, right, t_s: float, circle) -> Target:
         """Half way between ``left``'s and ``right``'s targets, in the inertial frame for inertial targets."""
         if not self.inertial:
-            return Target(point_between(left.target.p_base_tip, right.target.p_base_tip, 0.5, circle),
-                          slerp(left.target.k_base_tip, right.target.k_base_tip, 0.5))
+            return target_between(left.target, right.target, circle)
         a, b = self.targets[left.t_s], self.targets[right.t_s]
         self.targets[t_s] = InertialTarget(point_between(a.p_tip, b.p_tip, 0.5, circle), slerp(a.k_tip, b.k_tip, 0.5))
         self.poses[t_s] = self.pose_near(t_s)
@@ -192,8 +179,7 @@ class FloatingBase:
         return moved, to_inertial(poses, tip), self._wanted(nodes)[0]
 
     def settled_plan(self, nodes: list, search, path: Callable, failed: Callable):
-        """The plan of the solved ``nodes``: settled (step 2), quieted (step 3), then timed and checked by
-        ``path``, again where the check inserted nodes."""
+        """The plan of the solved ``nodes`` (steps 2 and 3), timed and checked by ``path``."""
         self.search, self._path, self._failed = search, path, failed
         return self._settled_path(nodes, quiet=self.quiet is not None)
 
@@ -210,13 +196,12 @@ class FloatingBase:
             if not plan.success:
                 return plan
             if not self.inertial or len(plan.nodes) == len(nodes):
-                return self.finished(plan)
+                return self._with_motion(plan, self.start_pose)
             nodes = list(plan.nodes)
         return self._failed(nodes, f"inertial targets: nodes were still inserted after {MAX_PASSES} passes", None)
 
     def settled(self, nodes: list) -> tuple[list, int, tuple[str, int | None] | None]:
-        """The nodes re-targeted until the tool meets each (step 2), the rounds taken, and (reason, node)
-        where that fails."""
+        """The nodes re-targeted (step 2), the rounds taken, and (reason, node) where that fails."""
         for node in nodes:  # an inserted node keeps the inertial pose it was inserted at
             if node.t_s not in self.targets:
                 self.targets[node.t_s] = InertialTarget.of(self.pose_near(node.t_s), node.target)
@@ -246,15 +231,13 @@ class FloatingBase:
         return path_motion(self.chain, self.bodies, PathPieces(spline.x, spline.c), u, self.start_pose).poses
 
     def joint_path(self, joints: list, times: list):
-        """The mission's :func:`hyperik.planning.joint_path.joint_path` through ``joints`` at node
-        ``times``."""
+        """The mission's :func:`hyperik.planning.joint_path.joint_path` through ``joints`` at ``times``."""
         m = self.mission
         return joint_path(np.array(joints), m.max_joint_velocity_rad_s, m.max_joint_acceleration_rad_s2,
                           m.timing.mode, np.array(times))
 
     def misses(self, nodes: list, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(W,) m and (W,) rad: the tool's misses of the nodes' inertial targets, the base at ``poses`` (W,
-        7)."""
+        """(W,) m and (W,) rad: the tool's misses of the inertial targets, the base at ``poses`` (W, 7)."""
         fk = forward_kinematics(self.chain, np.array(joints_of(nodes)))
         want_p, want_k = self._wanted(nodes)
         return (np.linalg.norm(to_inertial(poses, fk.p_base_tip) - want_p, axis=1),
@@ -273,8 +256,7 @@ class FloatingBase:
         return out, None
 
     def _transfer_start(self, phase: str, plan) -> np.ndarray:
-        """The base's pose where ``phase`` starts: the origin for the approach, the mission's end for the
-        retreat."""
+        """The base's pose where ``phase`` starts: the origin, or where the mission ends."""
         if phase == "approach":
             return identity_pose()
         rows = np.flatnonzero(plan.row_phase == plan.phases.index(MISSION)) if plan.row_phase is not None else [-1]
@@ -287,10 +269,9 @@ class FloatingBase:
         return MovedScene(self.scene, self.start_pose if phase == "approach" else self._transfer_start(phase, plan))
 
     def transfer_checked(self, phase: str, plan, transfer, retime):
-        """Steps 5 and 6: for the approach, first the mission made to start where it leaves the base
-        (:meth:`_met_at_start`); then the transfer's dense samples measured where the base really is.  Returns
-        the plan, the transfer so measured (not found below the margin) and the drifting scene a further
-        attempt plans against (None in free space)."""
+        """Steps 5 and 6: the plan, the transfer measured where the base really is (not found below the
+        margin; the approach first meets the mission's start, :meth:`_met_at_start`), and the drifting scene a
+        further attempt plans against (None in free space)."""
         if phase == "approach":
             plan, transfer, failure = self._met_at_start(plan, transfer, retime)
             if failure is not None:
@@ -346,9 +327,12 @@ class FloatingBase:
             return replace(transfer, dense=replace(dense, clearance_m=np.full(dense.t_s.size, np.inf))), None
         arms = forward_kinematics(self.chain, dense.q_rad).p_base_points
         clearance = self.scene.clearance_batch(to_inertial(motion.poses, arms))
+
+        def worst(k: int):
+            return self.scene.worst(to_inertial(motion.poses[k], arms[k]))
+
         k = int(np.argmin(clearance))
-        self._checked[phase] = f"{phase}, t = {dense.t_s[k]:.3f} s of it: " + str(
-            self.scene.worst(to_inertial(motion.poses[k], arms[k])))
+        self._checked[phase] = f"{phase}, t = {dense.t_s[k]:.3f} s of it: {worst(k)}"
         checked = replace(transfer, dense=DenseCheck(dense.t_s, dense.q_rad, clearance))
         drifting = DriftingScene(self.scene, arms, motion.poses)
         low = clearance < self.margin_m
@@ -358,19 +342,15 @@ class FloatingBase:
         why = (f"where the base really is (it drifts {np.degrees(motion.max_attitude_rad):.2f} deg, "
                f"{1e3 * motion.max_position_m:.1f} mm), the timed {phase} comes to {1e3 * clearance[k]:.2f} mm < "
                f"margin {1e3 * self.margin_m:.2f} mm at t = {dense.t_s[k]:.3f} s "
-               f"({self.scene.worst(to_inertial(motion.poses[k], arms[k]))})")
+               f"({worst(k)})")
         return replace(checked, found=False, reason=why), drifting
 
     def replan_from(self, plan) -> np.ndarray | None:
         """(7,) where the approach left the base, where the plan failed there (step 6); else None."""
         return None if plan.success else self._replan
 
-    def finished(self, plan):
-        return self._with_motion(plan, self.start_pose)
-
     def joined(self, plan):
-        """The joined plan with its motion from the inertial origin, and the worst clearance told where the
-        base really is."""
+        """The joined plan with its motion from the origin, the worst clearance where the base really is."""
         plan = self._with_motion(plan, identity_pose())
         for transfer in (plan.approach, plan.retreat):
             if transfer is not None and float(np.min(transfer.dense.clearance_m)) <= plan.min_clearance_dense_m:
@@ -378,8 +358,7 @@ class FloatingBase:
         return plan
 
     def _with_motion(self, plan, start: np.ndarray):
-        """``plan`` with its :class:`FloatingMotion` from ``start`` (7,), the clearance on its rows and nodes
-        where the base really is."""
+        """``plan`` with its :class:`FloatingMotion` from ``start`` (7,), clearances where the base is."""
         traj = plan.trajectory
         motion = trajectory_motion(self.chain, self.bodies, traj, None, start)
         poses = motion.poses

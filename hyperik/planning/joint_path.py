@@ -1,9 +1,5 @@
-"""The geometric joint path through a mission's waypoints, before it is timed: merged waypoints, the path
-parameter, the natural cubic spline q(s).
-
-:func:`hyperik.planning.timing.time_parameterize` times this path; what depends on the path but not on its
-timing (the free-floating base's reaction to the joints) is integrated over it (:func:`joint_path`).
-"""
+"""The geometric joint path through a mission's waypoints before it is timed: merged waypoints, the path
+parameter, the natural cubic spline q(s)."""
 
 from __future__ import annotations
 
@@ -50,54 +46,40 @@ def merge_close(q: np.ndarray, tol_rad: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _path_parameter(q_knots: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> tuple[np.ndarray, float]:
-    """Path parameter s (J,) in [0, 1] at the waypoints (J, n), and a rough duration (s) of the path.
-
-    s is the velocity-scaled chord length |(q_j+1 - q_j) / v_max| as a fraction of the whole.  The duration
-    estimate (each segment its full-speed time or its rest-to-rest bang-bang time, whichever is longer) is the
-    time unit toppra works in, which keeps its path velocity and acceleration near 1 whatever the units and
-    sizes of the limits.
-    """
+    """Path parameter s (J,) in [0, 1] at the waypoints (J, n), the velocity-scaled chord length, and a rough
+    duration (s), each segment's full-speed or bang-bang time: toppra's time unit, which keeps its path
+    velocity and acceleration near 1."""
     step = np.abs(np.diff(q_knots, axis=0))
     with np.errstate(over="ignore"):
         chords = np.linalg.norm(step / vmax, axis=1)
-        estimate_s = float(
-            np.sum(np.maximum(np.max(step / vmax, axis=1), 2.0 * np.sqrt(np.max(step / amax, axis=1))))
-        )
+        bang_bang = 2.0 * np.sqrt(np.max(step / amax, axis=1))
+        estimate_s = float(np.sum(np.maximum(np.max(step / vmax, axis=1), bang_bang)))
         s_knots = np.append(0.0, np.cumsum(chords)) / np.sum(chords)
     if not (np.all(np.isfinite(s_knots)) and np.all(np.diff(s_knots) > 0) and 0 < estimate_s < np.inf):
-        raise InvalidInputError(
-            "max_velocity_rad_s, max_acceleration_rad_s2: too small for the size of the path "
-            "(its duration overflows)"
-        )
+        raise InvalidInputError("max_velocity_rad_s, max_acceleration_rad_s2: too small for the size of the "
+                                "path (its duration overflows)")
     s_knots[-1] = 1.0
     return s_knots, estimate_s
 
 
 def natural_path(q_knots: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> tuple[CubicSpline, np.ndarray, float]:
-    """The ``"toppra"`` mode's path through the kept waypoints (J, n): the natural cubic spline q(s), s (J,) at
-    the waypoints (:func:`_path_parameter`) and the rough duration (s)."""
+    """The natural cubic spline q(s) through the kept waypoints (J, n), s (J,) and the rough duration (s)."""
     s_knots, time_unit_s = _path_parameter(q_knots, vmax, amax)
     return CubicSpline(s_knots, q_knots, bc_type="natural"), s_knots, time_unit_s
 
 
-def joint_path(
-    q_nodes_rad: np.ndarray,
-    max_velocity_rad_s: float | np.ndarray,
-    max_acceleration_rad_s2: float | np.ndarray,
-    mode: str = "toppra",
-    node_times_s: np.ndarray | None = None,
-    merge_tolerance_rad: float | None = None,
-) -> tuple[CubicSpline | None, np.ndarray]:
-    """The geometric path that :func:`hyperik.planning.timing.time_parameterize` with the same arguments times, without timing it: the
-    cubic spline q(u) (rad) and the path parameter u (W,) at each node (u = s in ``"toppra"`` mode, the node
-    time in ``"schedule"`` mode; None and zeros where every node merges into the first)."""
+def joint_path(q_nodes_rad: np.ndarray, max_velocity_rad_s: float | np.ndarray,
+               max_acceleration_rad_s2: float | np.ndarray, mode: str = "toppra",
+               node_times_s: np.ndarray | None = None) -> tuple[CubicSpline | None, np.ndarray]:
+    """The path :func:`hyperik.planning.timing.time_parameterize` times: the cubic spline q(u) (rad) and u
+    (W,) at each node (s, or the node time in ``"schedule"`` mode; None and zeros where all nodes merge)."""
     q, vmax, amax, _ = checked_inputs(q_nodes_rad, max_velocity_rad_s, max_acceleration_rad_s2, 1.0)
     if mode == "schedule":
         times = np.array(node_times_s, dtype=float).reshape(-1)
         return CubicSpline(times, q, bc_type="clamped"), times
     if mode != "toppra":
         raise InvalidInputError(f"mode: must be one of {MODES}, got {mode!r}")
-    kept, owner = merge_close(q, MERGE_TOLERANCE_RAD if merge_tolerance_rad is None else merge_tolerance_rad)
+    kept, owner = merge_close(q, MERGE_TOLERANCE_RAD)
     if len(kept) == 1:
         return None, np.zeros(q.shape[0])
     path, s_knots, _ = natural_path(q[kept], vmax, amax)

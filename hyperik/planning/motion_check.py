@@ -1,13 +1,9 @@
-"""Whether joint configurations and the straight joint motions between them are clear: joint limits, and the
-clearance to the environment and between the arm's own links against the margin, on samples dense enough that
-no joint moves more than :data:`CHECK_STEP_RAD` between two of them.
-
-A motion is checked in one compiled call (:mod:`hyperik.planning.motion_kernel`) that measures only the
-samples a certificate does not prove clear: the answer is the dense check's, sample for sample.  A scene seen
-from a free-floating base at one pose (:class:`hyperik.planning.floating_scene.MovedScene`) is checked by the
-same call; one seen from a drifting base (:class:`~hyperik.planning.floating_scene.DriftingScene`) on every
-dense sample.  The check serves the mission's path, the approach and retreat, and the sampling planner's state
-and motion tests.
+"""Whether joint configurations and the straight motions between them are clear: within the joint limits and
+at least the margin from the environment and the arm's own links, on samples no more than
+:data:`CHECK_STEP_RAD` apart.  A motion is checked in one compiled call
+(:mod:`hyperik.planning.motion_kernel`) that measures only the samples a certificate does not prove clear,
+with the dense check's answer; a scene seen from a drifting base
+(:class:`~hyperik.planning.floating_scene.DriftingScene`) on every sample.
 """
 
 from __future__ import annotations
@@ -32,8 +28,7 @@ _CHUNK = 4096  # configurations measured at once
 
 
 def segment_samples(q_a: np.ndarray, q_b: np.ndarray, step_rad: float = CHECK_STEP_RAD) -> np.ndarray:
-    """(K, n) configurations on the straight joint motion ``q_a`` -> ``q_b`` (n,) rad, both ends included, no
-    joint moving more than ``step_rad`` between two."""
+    """(K, n) samples of the straight motion ``q_a`` -> ``q_b`` (n,), both ends, ``step_rad`` apart."""
     q_a, q_b = np.asarray(q_a, dtype=float), np.asarray(q_b, dtype=float)
     count = max(1, int(np.ceil(np.max(np.abs(q_b - q_a), initial=0.0) / step_rad)))
     s = np.linspace(0.0, 1.0, count + 1)[:, None]
@@ -43,25 +38,25 @@ def segment_samples(q_a: np.ndarray, q_b: np.ndarray, step_rad: float = CHECK_ST
 
 
 def path_samples(waypoints_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD) -> tuple[np.ndarray, np.ndarray]:
-    """Dense samples (K, n) of the piecewise-straight path through ``waypoints_rad`` (W, n) and each one's
-    segment (K,)."""
+    """Dense samples (K, n) of the path through ``waypoints_rad`` (W, n) and each one's segment (K,)."""
     w = np.asarray(waypoints_rad, dtype=float)
     if w.ndim != 2 or w.shape[0] < 1:
         raise InvalidInputError(f"waypoints_rad: expected shape (W, n), got {w.shape}")
     if w.shape[0] == 1:
         return w.copy(), np.zeros(1, dtype=int)
-    pieces, owner = [], []
-    for i in range(w.shape[0] - 1):
-        q = segment_samples(w[i], w[i + 1], step_rad)
-        q = q if i == w.shape[0] - 2 else q[:-1]
-        pieces.append(q)
-        owner.append(np.full(len(q), i))
-    return np.concatenate(pieces), np.concatenate(owner)
+    owner = np.repeat(np.arange(len(w) - 1), step_counts(w[:-1], w[1:], step_rad))
+    return subdivided(w, step_rad), np.append(owner, len(w) - 2)
+
+
+def subdivided(waypoints_rad: np.ndarray, step_rad: float) -> np.ndarray:
+    """The vertices (V, n) of the same path, no joint moving more than ``step_rad`` between two."""
+    w = np.asarray(waypoints_rad, dtype=float)
+    pieces = [segment_samples(w[i], w[i + 1], step_rad)[:-1] for i in range(len(w) - 1)]
+    return np.concatenate([*pieces, w[-1:]])
 
 
 def step_counts(q_a: np.ndarray, q_b: np.ndarray, step_rad: float = CHECK_STEP_RAD) -> np.ndarray:
-    """(S,) the steps of each straight motion q_a[s] -> q_b[s] ((S, n) each), as :func:`segment_samples`
-    takes."""
+    """(S,) the steps of each straight motion q_a[s] -> q_b[s] ((S, n) each)."""
     most = np.max(np.abs(np.asarray(q_b, dtype=float) - np.asarray(q_a, dtype=float)), axis=1, initial=0.0)
     return np.maximum(1, np.ceil(most / step_rad)).astype(np.int64)
 
@@ -162,8 +157,7 @@ class MotionChecker:
 
     def motions_clear(self, q_a_rad: np.ndarray, q_b_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD
                       ) -> np.ndarray:
-        """(S,) whether each straight motion q_a[s] -> q_b[s] ((S, n) or (n,) each) is clear on its dense
-        samples."""
+        """(S,) whether each straight motion q_a[s] -> q_b[s] ((S, n) or (n,)) is clear densely."""
         return self.motions_checked(q_a_rad, q_b_rad, step_rad)[0]
 
     def motions_checked(self, q_a_rad: np.ndarray, q_b_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD
@@ -183,10 +177,8 @@ class MotionChecker:
 
     def motion_clear(self, q_a_rad: np.ndarray, q_b_rad: np.ndarray) -> bool:
         """:meth:`motions_clear` of one motion q_a -> q_b (writable (n,) each) in one call: an edge's test."""
-        if self.scene is None:
-            return bool(np.max(np.abs(q_a_rad)) <= self._limit and np.max(np.abs(q_b_rad)) <= self._limit)
-        if self.sampled:
-            return bool(np.all(self.clear(segment_samples(q_a_rad, q_b_rad))))
+        if self.scene is None or self.sampled:
+            return bool(self.motions_clear(q_a_rad, q_b_rad)[0])
         clear, measured = motion_clear(self.model, q_a_rad, q_b_rad, CHECK_STEP_RAD)
         self.checks += int(measured)
         return bool(clear)
@@ -215,10 +207,8 @@ class MotionChecker:
         return self.least_clearance_on(path_samples(waypoints_rad, step_rad)[0])[0]
 
     def least_clearance_on(self, q_rad: np.ndarray) -> tuple[float, int]:
-        """The least :meth:`clearance` (m) over ``q_rad`` (K, n) (a path's dense samples, in order) and the
-        first sample with it, measuring only where the certified bound does not rule it out.  (Inside a
-        cylinder, whose depth fcl and the kernel measure differently, the sample may be another one near
-        it.)"""
+        """The least :meth:`clearance` (m) over ``q_rad`` (K, n) (a path's dense samples) and its first
+        sample, measured only where the certified bound allows (inside a cylinder perhaps one near it)."""
         q = _writable(q_rad)
         if self.scene is None:
             return float("inf"), 0
@@ -234,8 +224,7 @@ class MotionChecker:
         return float(self.clearance(q[k])[0]), int(k)
 
     def load_kernels(self) -> None:
-        """Run each compiled check once, so that a first plan compiles them here while a helper compiles the
-        first pass (:mod:`hyperik.planning.compile`); the count of checks is kept."""
+        """Run each compiled check once, while a helper compiles the first pass; the count of checks kept."""
         checks = self.checks
         q = np.zeros((2, self.chain.dof))
         q[1] = min(0.1, 0.25 * self.chain.joint_limit_rad)

@@ -48,10 +48,8 @@ class MotionModel(NamedTuple):
     """What the kernels need of an arm in its scene: DH ``cos_alpha``, ``sin_alpha``, ``a_m`` (n,);
     ``base_winding`` (meshes,) each mesh's winding number at the base; ``pairs`` (P, 2) the self-clearance
     link pairs; ``rates`` (M + P, n) m/rad (see the module); ``tolerance_m`` how far a computed clearance may
-    lie above the true one; ``certify`` whether the certificate may be used; ``R_scene_base`` (3, 3),
-    ``p_scene_base`` (3,) the base's pose in the obstacles' frame, applied where ``moved`` (a rigid move keeps
-    the
-    certificate)."""
+    lie above the true one; ``certify`` whether the certificate may be used; the base's pose in the obstacles'
+    frame, ``R_scene_base`` (3, 3), ``p_scene_base`` (3,), applied where ``moved`` (the certificate holds)."""
 
     cos_alpha: np.ndarray
     sin_alpha: np.ndarray
@@ -92,8 +90,7 @@ def _scratch(model: MotionModel) -> _Scratch:
 
 @njit
 def _arm(model: MotionModel, sc: _Scratch) -> None:
-    """The axis points of the arm at ``sc.q`` into ``sc.points`` (U-joint k at frame 2k, the tip at frame
-    n)."""
+    """The axis points of the arm at ``sc.q`` into ``sc.points`` (U-joint k at frame 2k, the tip at n)."""
     n = sc.q.shape[0]
     frames_into(sc.q, model.cos_alpha, model.sin_alpha, model.a_m, sc.frames)
     m = n // 2
@@ -118,8 +115,7 @@ def _norm(x0: float, x1: float, x2: float) -> float:
 def _terms(model: MotionModel, sc: _Scratch, cap: np.ndarray, bound_floor_m: float) -> float:
     """Every clearance term (links against the environment, then pairs) into ``sc.terms``, exact below its
     ``cap`` (T,), else between the cap and the true one (or a lower bound of at least ``bound_floor_m``:
-    :func:`_mesh_term`); returns their least.  (A float floor, not a flag: numba compiles a kernel per
-    literal.)"""
+    :func:`_mesh_term`); returns their least.  (A float floor: numba compiles a kernel per literal flag.)"""
     obs, r = model.obstacles, model.radius_m
     points, centre, half = sc.points, sc.centre, sc.half
     n_links = points.shape[0] - 1
@@ -188,9 +184,8 @@ def _mesh_term(model: MotionModel, tree: TriangleTree, p: np.ndarray, q: np.ndar
 
     Outside a closed mesh a cheap query first finds the distance to within ``COARSE_SLACK`` of the way from
     the margin to the cap; where that, less the slack, keeps the link beyond the floor (or the cap) it is the
-    answer.  Otherwise the exact clearance.  The slack decides only how much is measured, never the answer (a
-    tenth: the mesh truss's transfers simplified in 0.7-1.4 s, against 1.2-2.0 s with a quarter, 3-6 s with
-    none)."""
+    answer, else the exact clearance.  The slack decides only how much is measured (a tenth: the mesh truss's
+    transfers simplified in 0.7-1.4 s, against 1.2-2.0 s with a quarter, 3-6 s with none)."""
     r, floor = model.radius_m, model.margin_m + model.tolerance_m
     if tree.closed and winding == 0 and cap > floor:
         slack = max(DISTANCE_SLACK_M, COARSE_SLACK * (cap - floor))
@@ -357,8 +352,7 @@ def configurations_clear(model: MotionModel, q: np.ndarray) -> np.ndarray:
 
 @njit
 def _lower_bound(a: float, b: float, extent: float) -> float:
-    """The least a term may reach between samples where it is ``a`` and ``b``, moving at most ``extent``
-    (m)."""
+    """The least a term may reach between samples where it is ``a`` and ``b``, moving ``extent`` m at most."""
     if abs(a - b) >= extent:
         return min(a, b)
     return 0.5 * (a + b - extent)

@@ -1,12 +1,6 @@
-"""Writing a plan to its folder: CSV tables, the summary, the mission, the scene, the report.
-
-Everything goes into a temporary folder that replaces the destination only when complete
-(:func:`hyperik.atomic.atomic_directory`): a failed run never damages an earlier result.  A failed plan is
-written instead to the sibling folder ``<out>.failed`` with what diagnoses it.
-
-The plan's files are its result and nothing else, the same on every machine and every run of the same
-version: how long the run took (the planning, its stages, each node, the one-time compile, the report) goes
-into ``run_times.json`` alone (:func:`run_times`), which a checkout of reference results does not keep.
+"""Writing a plan to its folder, whole or not at all (:func:`hyperik.atomic.atomic_directory`); a failed plan
+goes to ``<out>.failed``.  The files are the same on every machine and run of a version: how long the run
+took goes into ``run_times.json`` alone.
 """
 
 from __future__ import annotations
@@ -42,6 +36,7 @@ def summary(plan: Plan) -> dict:
     ok_nodes = [n for n in plan.nodes if n.result.success]
     traj = plan.trajectory
     env = m.environment
+    failure = {} if plan.success else {"failure_details": plan.details or plan.reason}
     return {
         "mission": m.name,
         "dof": m.chain.dof,
@@ -76,18 +71,17 @@ def summary(plan: Plan) -> dict:
         "retreat": _transfer(plan.retreat),
         "connections": [{"between_nodes": [c.left, c.left + 1]} | _transfer(c.transfer) for c in plan.connections],
         "version": __version__,
-    } | _methods_summary(plan) | _failure(plan) | plan.base.summary_block(m)
+    } | _methods_summary(plan) | failure | plan.base.summary_block(m)
 
 
 def _methods_summary(plan: Plan) -> dict:
-    """``node_methods``, how each node was solved (``modal``, ``modal+polish``, ``modal+clearance``, ``joint+clearance``; null where it
-    failed), where any node is not plain ``modal``."""
+    """``node_methods``, how each node was solved (null where it failed), where any is not plain ``modal``."""
     methods = [n.result.parameters.method if n.result.parameters is not None else None for n in plan.nodes]
     return {"node_methods": methods} if any(m not in (MODAL, None) for m in methods) else {}
 
 
 def _phases(plan: Plan) -> list[dict]:
-    """Each part of the trajectory: its name, its first and last row, its start and end time (s)."""
+    """Each part of the trajectory: its name, first and last row, start and end time (s)."""
     traj = plan.trajectory
     if traj is None or plan.row_phase is None or plan.row_phase.size != traj.t_s.size:
         return []
@@ -123,12 +117,8 @@ RUN_TIMES_JSON = "run_times.json"
 
 
 def run_times(plan: Plan, report_s: float | None = None, report_cpu_s: dict | None = None) -> dict:
-    """How long the run of ``plan`` took on this machine (s), without the one-time compile of the kernels,
-    which is ``compile_s`` on its own: ``planning_s`` the whole plan, ``solve_time_s`` its nodes' solves
-    (IK and clearance search), ``stage_times_s`` by stage, ``node_solve_times_s`` each node's,
-    ``transfer_planning_s`` the time to find and shorten the approach's and the retreat's paths (where the
-    mission has them), ``report_s`` the report, the import of its libraries included, and ``report_cpu_s``
-    the processor time it took (:func:`cpu_since`; both None where no report was built)."""
+    """How long the run of ``plan`` took here (s), the kernels' compile apart (``compile_s``); ``report_s``
+    and ``report_cpu_s`` (:func:`cpu_since`) None where no report was built."""
     return {
         "planning_s": plan.planning_s,
         "compile_s": plan.compile_s,
@@ -142,9 +132,8 @@ def run_times(plan: Plan, report_s: float | None = None, report_cpu_s: dict | No
 
 
 def cpu_since(start: os.times_result) -> dict:
-    """Processor time (s, user and system) since ``start`` (``os.times()``): ``this_process_s`` and
-    ``children_s``, that of the child processes ended and waited for meanwhile (the report's forked child).
-    Unlike a wall time it hardly grows when other jobs share the machine's cores."""
+    """Processor time (s, user and system) since ``start`` (``os.times()``) of this process and of the
+    children waited for meanwhile: unlike a wall time it hardly grows when other jobs share the cores."""
     now = os.times()
     return {"this_process_s": (now.user - start.user) + (now.system - start.system),
             "children_s": (now.children_user - start.children_user) + (now.children_system - start.children_system)}
@@ -153,17 +142,14 @@ def cpu_since(start: os.times_result) -> dict:
 def trajectory_csv(plan: Plan) -> str:
     traj = plan.trajectory
     n = plan.mission.chain.dof
+    base_head, base_columns = plan.base.trajectory_columns(traj.t_s.size)  # a floating base's pose, ...
     head = ["t", *[f"q{i}" for i in range(1, n + 1)], *[f"dq{i}" for i in range(1, n + 1)],
-            *[f"ddq{i}" for i in range(1, n + 1)], "ee_x", "ee_y", "ee_z", "ee_kx", "ee_ky", "ee_kz", "clearance_m"]
-    table = np.column_stack(
-        [traj.t_s, traj.q_rad, traj.dq_rad_s, traj.ddq_rad_s2, plan.p_base_tip, plan.k_base_tip, plan.clearance_m]
-    )
+            *[f"ddq{i}" for i in range(1, n + 1)], "ee_x", "ee_y", "ee_z", "ee_kx", "ee_ky", "ee_kz",
+            "clearance_m", *base_head, "phase"]  # the phase last: text among numbers
+    table = np.column_stack([traj.t_s, traj.q_rad, traj.dq_rad_s, traj.ddq_rad_s2, plan.p_base_tip,
+                             plan.k_base_tip, plan.clearance_m, base_columns])
     row_phase = plan.row_phase if plan.row_phase is not None else np.zeros(traj.t_s.size, dtype=int)
     names = np.array(plan.phases)[row_phase]
-    base_head, base_columns = plan.base.trajectory_columns(traj.t_s.size)  # a floating base's pose, ...
-    head += base_head
-    table = np.column_stack([table, base_columns])
-    head.append("phase")  # the last column: text among numbers
     buf = io.StringIO()
     np.savetxt(buf, table, delimiter=",", fmt="%.17g")
     lines = buf.getvalue().splitlines()
@@ -211,15 +197,11 @@ def _cell(x: float, keep_inf: bool = False) -> str:
 
 
 def scene_stl(mission) -> bytes | None:
-    """scene.stl of ``mission``'s environment (binary STL), None in free space.  Built by trimesh
-    (:func:`hyperik.clearance.scene.scene_mesh`); an environment of trusses and primitives alone is built once
-    per process (the cases of a sweep share theirs), one with mesh files each time (a file may change)."""
+    """scene.stl (binary STL), None in free space; cached per process unless it has mesh files."""
     env = mission.environment
     if env is None or env.is_empty:
         return None
-    if env.meshes:
-        return _stl_of(env, mission.source_path.parent)
-    return _cached_stl(env, mission.source_path.parent)
+    return (_stl_of if env.meshes else _cached_stl)(env, mission.source_path.parent)
 
 
 def _stl_of(env, base_dir: Path) -> bytes | None:
@@ -233,27 +215,16 @@ _cached_stl = functools.lru_cache(maxsize=8)(_stl_of)
 
 
 def start_scene_stl(mission) -> forked.Job | None:
-    """:func:`scene_stl` of ``mission`` begun in a forked child process (:mod:`hyperik.forked`), to be handed to
-    :func:`write_plan`: importing trimesh and building the scene's surface then take the second core while the
-    plan is made.  None in free space."""
+    """:func:`scene_stl` begun in a forked child, on the second core while the plan is made."""
     env = mission.environment
     return None if env is None or env.is_empty else forked.start(lambda: scene_stl(mission))
 
 
-def _failure(plan: Plan) -> dict:
-    """A failed plan's whole account beside its one-line ``reason`` (summary.json)."""
-    return {} if plan.success else {"failure_details": plan.details or plan.reason}
-
-
 def write_plan(plan: Plan, out_dir: Path, mission_text: str, with_report: bool = True,
                animation: bool = True, scene: forked.Job | None = None, report_ahead=None) -> Path:
-    """Write ``plan`` into ``out_dir`` (success) or ``<out_dir>.failed`` (failure), whole or not at all, with
-    the report (``with_report``; only of a success) and ``run_times.json``.  ``scene``: scene.stl begun by
-    :func:`start_scene_stl` (else it is built here); ``report_ahead``: the report's child started by
-    :func:`hyperik.report.ahead.start` (else, or where it fails, the report is built here).
-
-    Returns the folder written.
-    """
+    """Write ``plan`` into ``out_dir`` (or ``<out_dir>.failed``), with the report of a success, and return the
+    folder.  ``scene``: from :func:`start_scene_stl`; ``report_ahead``: the report's child
+    (:func:`hyperik.report.ahead.start`); else, or where that fails, they are built here."""
     out_dir = Path(out_dir)
     dest = out_dir if plan.success else out_dir.with_name(out_dir.name + ".failed")
     with atomic_directory(dest) as tmp:

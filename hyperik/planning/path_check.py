@@ -1,7 +1,6 @@
-"""The dense check of a timed mission path: forward kinematics of the rows and of samples between them (no
-joint moving more than :data:`hyperik.planning.motion_check.CHECK_STEP_RAD` between two), the tool's deviation
-from its Cartesian path between the nodes (segments or a circle arc, :mod:`hyperik.planning.path_geometry`),
-the joint limits and the clearance; each segment between two nodes that breaks one of them, and why."""
+"""The dense check of a timed mission path: the tool's deviation from its Cartesian path between the nodes,
+the joint limits and the clearance on the rows and samples between them (no joint moving more than
+:data:`hyperik.planning.motion_check.CHECK_STEP_RAD` between two); each bad segment, and why."""
 
 from __future__ import annotations
 
@@ -21,13 +20,9 @@ from hyperik.planning.trajectory import TimedTrajectory, evaluate
 
 
 class WorstClearance(str):
-    """Where a plan's clearance is least, as summary.json and the report show it, on the one clock of the
-    plan's trajectory (s from its first row) with the phase named beside it:
-    ``t = 27.085 s (retreat): link 10 against truss strut 15: clearance 11.99 mm``.
-
-    A ``str``, so that the plan's files write it as that text; it keeps its parts, ``t_s``, ``phase`` and
-    ``what``, so that a trajectory put behind an approach can move it onto the joined clock (:meth:`later`).
-    """
+    """Where a plan's clearance is least, as text the files write
+    (``t = 27.085 s (retreat): link 10 against truss strut 15: clearance 11.99 mm``), keeping its parts so
+    that it can move onto a joined trajectory's clock (:meth:`later`)."""
 
     t_s: float
     phase: str
@@ -42,17 +37,14 @@ class WorstClearance(str):
         return (WorstClearance, (self.t_s, self.phase, self.what))
 
     def later(self, shift_s: float) -> WorstClearance:
-        """The same place, ``shift_s`` later on the clock."""
         return WorstClearance(self.t_s + shift_s, self.phase, self.what)
 
 
 @dataclass(frozen=True)
 class BadSegment:
-    """Why a segment of a timed path is bad: its ``kind`` (:data:`hyperik.planning.failure.DEVIATION`,
-    ``JOINT_LIMIT`` or ``CLEARANCE``), what was ``measured`` there against what is ``allowed`` (the tool's
-    largest deviation from its path and the most allowed, m; the largest joint angle and the limit, rad; the
-    least clearance and the margin, m), where (``t_s``, s on the trajectory), and for a clearance the link and
-    what it meets (``near``), for a joint limit the joint (``joint``, 1-based)."""
+    """Why a segment of a timed path is bad: its ``kind`` (:mod:`hyperik.planning.failure`), what was
+    ``measured`` against what is ``allowed`` (m, or rad for a joint angle), at ``t_s``; for a clearance what
+    it meets (``near``), for a joint limit the joint (1-based)."""
 
     kind: str
     measured: float
@@ -73,10 +65,8 @@ class BadSegment:
 
 @dataclass(frozen=True)
 class PathCheck:
-    """The check of a timed path with K rows: the tool's point ``p_tip`` (K, 3) m and direction ``k_tip`` (K, 3)
-    on the rows (base frame), the clearance on the rows ``clearance_rows`` (K,) m, the tool's largest deviation
-    from its path ``max_deviation_m`` and the least clearance ``min_clearance_m`` over all samples, where that
-    is (``worst``, on the path's own clock), and the bad segments: segment i (from node i to node i + 1) -> why."""
+    """The check of a timed path with K rows: the tool's pose ``p_tip``, ``k_tip`` (K, 3) and the clearance
+    (K,) on the rows, the largest deviation, the least clearance (``worst``: where), the bad segments."""
 
     p_tip: np.ndarray
     k_tip: np.ndarray
@@ -91,8 +81,7 @@ def check_path(solver: NodeSolver, nodes: list[NodePlan], traj: TimedTrajectory)
     """Forward kinematics, deviation, joint limits and clearance on the rows and between them."""
     chain = solver.chain
     rows = forward_kinematics(chain, traj.q_rad)
-    # Dense samples: the rows, the midpoints between them, and a grid fine enough that no joint moves more than
-    # CHECK_STEP_RAD between samples whatever the output rate.
+    # the rows, the midpoints between them, and a grid no joint moves more than CHECK_STEP_RAD across
     t_mid = 0.5 * (traj.t_s[1:] + traj.t_s[:-1])
     step_s = CHECK_STEP_RAD / solver.mission.max_joint_velocity_rad_s
     t_grid = np.arange(traj.t_s[0], traj.t_s[-1], step_s)[1:]

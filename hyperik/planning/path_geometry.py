@@ -41,17 +41,19 @@ def distance_to_segment(x: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarr
     return np.linalg.norm(x - (a + t[:, None] * d), axis=1)
 
 
+def _arc(circle: Circle, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """The in-plane axes (3,) of ``circle`` from its centre towards a, and the angle (rad) of the arc a-b."""
+    e1 = (a - circle.centre_m) / np.linalg.norm(a - circle.centre_m)
+    e2 = np.cross(circle.normal, e1)
+    return e1, e2, np.arctan2((b - circle.centre_m) @ e2, (b - circle.centre_m) @ e1)
+
+
 def distance_to_arc(x: np.ndarray, circle: Circle, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Distances (K,) of points ``x`` (K, 3) from the arc of ``circle`` from a to b (the shorter way round)."""
-    c, n, r = circle.centre_m, circle.normal, circle.radius_m
-    e1 = (a - c) / np.linalg.norm(a - c)
-    e2 = np.cross(n, e1)
-    end = np.arctan2((b - c) @ e2, (b - c) @ e1)
-    v = x - c
-    ang = np.arctan2(v @ e2, v @ e1)
-    lo, hi = min(0.0, end), max(0.0, end)
-    ang = np.clip(ang, lo, hi)
-    nearest = c + r * (np.cos(ang)[:, None] * e1 + np.sin(ang)[:, None] * e2)
+    c = circle.centre_m
+    e1, e2, end = _arc(circle, a, b)
+    ang = np.clip(np.arctan2((x - c) @ e2, (x - c) @ e1), min(0.0, end), max(0.0, end))
+    nearest = c + circle.radius_m * (np.cos(ang)[:, None] * e1 + np.sin(ang)[:, None] * e2)
     return np.linalg.norm(x - nearest, axis=1)
 
 
@@ -72,9 +74,5 @@ def point_between(a: np.ndarray, b: np.ndarray, u: float, circle: Circle | None 
     """The point a fraction ``u`` of the way from a to b: along the straight segment, or along the arc."""
     if circle is None:
         return (1 - u) * a + u * b
-    c, n, r = circle.centre_m, circle.normal, circle.radius_m
-    e1 = (a - c) / np.linalg.norm(a - c)
-    e2 = np.cross(n, e1)
-    end = np.arctan2((b - c) @ e2, (b - c) @ e1)
-    ang = u * end
-    return c + r * (np.cos(ang) * e1 + np.sin(ang) * e2)
+    e1, e2, end = _arc(circle, a, b)
+    return circle.centre_m + circle.radius_m * (np.cos(u * end) * e1 + np.sin(u * end) * e2)

@@ -1,12 +1,8 @@
-"""The plan's phases: the approach from the mission's start configuration to its first node and the retreat from
-its last node to the end configuration (:func:`hyperik.planning.transfer.plan_transfer`), planned against the
-scene the base strategy gives, timed, checked densely where the environment is (the strategy's check, again
-against the scene it gives where that fails) and joined to the mission's own trajectory, each row carrying its
-phase.  Nothing here knows which base it is (:mod:`hyperik.planning.base`)."""
+"""The approach and the retreat (:mod:`hyperik.planning.transfer`) planned against the scene the base gives,
+timed, checked where the environment is and joined to the mission's trajectory, each row with its phase."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
@@ -17,6 +13,7 @@ from hyperik.planning.failure import node_name, transfer_failure
 from hyperik.planning.motion_check import MotionChecker, path_length_rad
 from hyperik.planning.nodes import NodeSolver
 from hyperik.planning.path_check import WorstClearance
+from hyperik.planning.plan import Progress
 from hyperik.planning.result import MISSION, Plan
 from hyperik.planning.sampling import SamplingSettings
 from hyperik.planning.trajectory import join
@@ -28,16 +25,9 @@ from hyperik.planning.transfer import (
     time_transfer,
 )
 
-Progress = Callable[[str, int, int], None]  # stage, done, total
-
 
 def with_transfers(solver: NodeSolver, plan: Plan, report: Progress) -> Plan:
-    """``plan`` (a planned mission) with its approach and retreat: planned, timed, checked and joined to it.
-
-    The base strategy (:mod:`hyperik.planning.base`) gives the scene each transfer is planned against, checks
-    the timed transfer where the environment is (and gives the scene a further attempt plans against), makes
-    the mission start where the approach leaves the base, and finishes the joined plan; the retreat leaves from
-    the mission's last node as the approach left it."""
+    """``plan`` (a planned mission) with its approach and retreat planned, timed, checked and joined."""
     mission = solver.mission
     sampling = SamplingSettings(time_limit_s=mission.transfer_time_limit_s, seed=mission.seed)
     done: dict[str, Transfer] = {}
@@ -65,11 +55,9 @@ def with_transfers(solver: NodeSolver, plan: Plan, report: Progress) -> Plan:
 
 def _planned(solver: NodeSolver, plan: Plan, phase: str, q_user: np.ndarray, q_node: np.ndarray,
              sampling: SamplingSettings) -> tuple[Plan, Transfer]:
-    """The transfer between the user's configuration and the node's, planned against the base's scene for it,
-    timed, and checked where the environment is (:meth:`hyperik.planning.base.BaseStrategy.transfer_checked`,
-    which may move the mission to where the transfer leaves the base), at most ``transfer_attempts`` times
-    (each against the scene the check before gave, where both ends are clear in it, and planned with the
-    margin widened by a further ``transfer_allowance_m``); the plan and the transfer."""
+    """The plan and the transfer between the user's configuration and the node's, planned, timed and checked
+    (:meth:`hyperik.planning.base.BaseStrategy.transfer_checked`, which may move the mission), at most
+    ``transfer_attempts`` times, each against the scene the check before gave, with a wider margin."""
     scene = solver.base.transfer_scene(phase, plan)
     for attempt in range(solver.base.transfer_attempts):
         checker = solver.checker if scene is solver.scene else MotionChecker(solver.chain, scene, solver.margin_m)
@@ -91,9 +79,8 @@ def _planned(solver: NodeSolver, plan: Plan, phase: str, q_user: np.ndarray, q_n
 
 def timed_transfer(solver: NodeSolver, phase: str, q_outside: np.ndarray, q_node: np.ndarray,
                    sampling: SamplingSettings) -> Transfer:
-    """The transfer of ``phase`` between ``q_outside`` and ``q_node`` (n,) rad against the mission's own scene
-    (:func:`_transfer`), timed under the mission's joint limits and checked densely (:func:`_timed`); not
-    ``found`` where either fails, with the reason.  (The connections between nodes, which a fixed base makes.)"""
+    """The transfer of ``phase`` between ``q_outside`` and ``q_node`` (n,) rad against the mission's own
+    scene, timed and checked densely (a connection between nodes); not ``found`` where either fails."""
     transfer = _transfer(solver, solver.checker, phase, q_outside, q_node, sampling)
     return _timed(solver, solver.checker, transfer) if transfer.found else transfer
 
@@ -107,8 +94,7 @@ def _timed(solver: NodeSolver, checker: MotionChecker, transfer: Transfer) -> Tr
 
 
 def _retimed(solver: NodeSolver, transfer: Transfer, q_node: np.ndarray) -> Transfer:
-    """``transfer`` with its node end moved to the joints ``q_node`` (n,), timed again within the joint limits
-    (its clearance is for the base strategy to check)."""
+    """``transfer`` with its node end moved to ``q_node`` (n,), timed again (the base checks clearance)."""
     waypoints = transfer.waypoints_rad.copy()
     waypoints[0 if transfer.phase == "retreat" else -1] = q_node
     moved = replace(transfer, waypoints_rad=waypoints, path_length_rad=path_length_rad(waypoints))
@@ -117,10 +103,8 @@ def _retimed(solver: NodeSolver, transfer: Transfer, q_node: np.ndarray) -> Tran
 
 def _transfer(solver: NodeSolver, checker: MotionChecker, phase: str, q_user: np.ndarray, q_node: np.ndarray,
               sampling: SamplingSettings, extra_m: float = 0.0) -> Transfer:
-    """The transfer planned with the margin widened and the joint limits narrowed by the planning allowances
-    (so that the timed spline, which cuts the path's corners a little, keeps both; the margin by ``extra_m``
-    more, for a base that drifted otherwise than planned before), or with the margin and the limits themselves
-    (``checker``) where that fails."""
+    """The transfer planned with the planning allowances (and ``extra_m`` more margin), so that the timed
+    spline, which cuts corners, keeps the margin and the limits; else with ``checker``'s own."""
     chain = solver.chain
     narrow = Chain(chain.dof, chain.link_length_m, chain.joint_limit_rad - PLANNING_LIMIT_ALLOWANCE_RAD)
     wide = MotionChecker(narrow, checker.scene, checker.margin_m + PLANNING_ALLOWANCE_M + extra_m)
@@ -133,18 +117,10 @@ def _transfer(solver: NodeSolver, checker: MotionChecker, phase: str, q_user: np
 
 def _joined(solver: NodeSolver, plan: Plan, transfers: dict[str, Transfer], stages: dict[str, float]) -> Plan:
     """The plan with its trajectory joined from the approach, the mission and the retreat, the tool's path and
-    the clearance on every row, and the least clearance of the dense checks of all three, where it is on the
-    joined trajectory's clock (each part's own time moved by the shift the joining gave it)."""
-    parts, phases = [], []
-    if "approach" in transfers:
-        parts.append(transfers["approach"].trajectory)
-        phases.append("approach")
-    main = len(parts)
-    parts.append(plan.trajectory)
-    phases.append(MISSION)
-    if "retreat" in transfers:
-        parts.append(transfers["retreat"].trajectory)
-        phases.append("retreat")
+    clearance on every row, and the least dense clearance of all three on the joined clock."""
+    phases = [p for p in ("approach", MISSION, "retreat") if p in transfers or p == MISSION]
+    parts = [plan.trajectory if p == MISSION else transfers[p].trajectory for p in phases]
+    main = phases.index(MISSION)
     traj, row_phase = join(parts, main)
     mine = row_phase == main
     rows = forward_kinematics(solver.chain, traj.q_rad)

@@ -1,29 +1,15 @@
 """``hyperik plan``: from a mission to a verified, time-parameterized joint trajectory.
 
-1. The nodes in order (:mod:`hyperik.planning.nodes`), each from the previous node's backbone and joint branch;
-   with a scene and ``optimize`` on, the clearance search (:mod:`hyperik.clearance.node`) chooses psi and rho.
-   The base strategy (:mod:`hyperik.planning.base`) gives each node's target in the base frame and the scene
-   as seen from the base.
-2. The joint path through the nodes is timed (:mod:`hyperik.planning.timing`): time-optimal under the joint
-   velocity and acceleration limits (toppra), or on the nodes' own schedule with cubic splines.
-3. The whole path is checked, not only the nodes (:mod:`hyperik.planning.path_check`): the tool's deviation
-   from its Cartesian path between nodes, the joint limits and the clearance on dense samples.  Where one of
-   them fails, a node is inserted in that segment (solved the same way), and the path is timed and checked
-   again (at most ``MAX_REFINEMENT_ROUNDS`` times).  Where the mission leaves the path between nodes free, a
-   bad segment's nodes are connected through the clutter by the transfer planner instead
-   (:mod:`hyperik.planning.connections`).
-4. Where the mission gives a start or an end configuration, the approach and the retreat are planned, timed,
-   checked and joined to the mission's trajectory (:mod:`hyperik.planning.phases`).  Where the base asks for
-   it (:meth:`hyperik.planning.base.BaseStrategy.replan_from`: a free-floating base that the approach left too
-   far from where the nodes were searched), the mission is planned again from there, ``MAX_BASE_ROUNDS``
-   plans at most.
-The result is a :class:`hyperik.planning.result.Plan` that says whether it succeeded and, if not, where and
-why.  With the clearance search on, a failed plan is planned again with the next optimizer seeds.
+1. The nodes in order (:mod:`hyperik.planning.nodes`), each target and scene as the base strategy gives them
+   (:mod:`hyperik.planning.base`); with a scene and ``optimize`` on, the clearance search chooses psi and rho.
+2. The joint path through them timed (:mod:`hyperik.planning.timing`) and checked densely
+   (:mod:`hyperik.planning.path_check`); a bad segment gets an inserted node (``MAX_REFINEMENT_ROUNDS``), or,
+   where the mission leaves the path free, a connection (:mod:`hyperik.planning.connections`).
+3. The approach and the retreat (:mod:`hyperik.planning.phases`); the mission planned again where the base
+   asks (:meth:`hyperik.planning.base.BaseStrategy.replan_from`, ``MAX_BASE_ROUNDS`` plans at most).
 
-Times are measured by :func:`hyperik.jit.work_clock`, which stands still while kernels compile: a first plan
-on a machine compiles them (``Plan.compile_s``), and that is not solving.  Before the first node, the compiled
-kernels are loaded by one solve of an easy target (stage ``kernels_s``), so that their loading in a fresh
-process is not counted as the first node's solve time either.
+Times are measured by :func:`hyperik.jit.work_clock`, which stands still while kernels compile
+(``Plan.compile_s``); the kernels are loaded before the first node (stage ``kernels_s``).
 """
 from __future__ import annotations
 
@@ -34,7 +20,8 @@ import numpy as np
 
 from hyperik.jit import compile_time_s, work_clock
 from hyperik.mission import Mission
-from hyperik.planning.connections import connect, connects, timed_runs
+from hyperik.planning.compile import searches
+from hyperik.planning.connections import connect, connects, joint_limits, timed_runs
 from hyperik.planning.failure import Failure, connection_failure, node_failure, path_failure
 from hyperik.planning.nodes import NodeSolver, check_configurations, node_stages
 from hyperik.planning.path_check import BadSegment, PathCheck, check_path
@@ -50,12 +37,8 @@ Progress = Callable[[str, int, int], None]  # stage, done, total
 
 
 def plan_mission(mission: Mission, progress: Progress | None = None, seed_retries: int = SEED_RETRIES) -> Plan:
-    """Plan ``mission``; the returned plan's ``success`` and ``reason`` say how it went.
-
-    With the clearance search on, a plan that fails is planned again from the start with the optimizer seeds
-    that follow the mission's (seed + 1, seed + 2, ...), at most ``seed_retries`` times: the seeds are fixed, so
-    the result stays deterministic, and the plan records every seed it tried.
-    """
+    """Plan ``mission``; with the clearance search on, a failed plan is planned again with the seeds that
+    follow the mission's (seed + 1, ...), at most ``seed_retries`` times, every seed tried recorded."""
     start_s, compiled_s = work_clock(), compile_time_s()
     check_configurations(mission)
     base_start, earlier_s = None, 0.0
@@ -87,10 +70,9 @@ def plan_mission(mission: Mission, progress: Progress | None = None, seed_retrie
 
 def _plan_seeds(mission: Mission, progress: Progress | None, seed_retries: int, base_start
                 ) -> tuple[Plan, NodeSolver]:
-    """The mission's nodes and path planned (the seed retries), and the node solver of the plan kept."""
+    """The mission's nodes and path planned (the seed retries), and the plan's node solver."""
     base_seed = mission.optimize.seed
-    env = mission.environment
-    searching = mission.optimize.enabled and mission.optimize.clearance and env is not None and not env.is_empty
+    searching = searches(mission)
     tried: list[int] = []
     earlier_s = 0.0
     for k in range(seed_retries + 1 if searching else 1):
@@ -135,9 +117,8 @@ def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | N
 
 
 def _path(solver: NodeSolver, nodes: list[NodePlan], stages: dict[str, float], report: Progress) -> Plan:
-    """Time the joint path through the solved ``nodes``, check it densely and mend it where it is bad: connect
-    the segment's nodes through the clutter where the mission's path is free (:mod:`hyperik.planning.
-    connections`), else insert nodes."""
+    """Time the joint path through the solved ``nodes``, check it densely and mend it where it is bad
+    (connections where the mission's path is free, else inserted nodes)."""
     mission = solver.mission
     stages["timing_s"] = stages["check_s"] = stages["refine_s"] = 0.0
     connections: dict[int, Connection] = {}
@@ -155,13 +136,12 @@ def _path(solver: NodeSolver, nodes: list[NodePlan], stages: dict[str, float], r
         stages["check_s"] += work_clock() - t1
         if not check.bad_segments:
             report("path", MAX_REFINEMENT_ROUNDS + 1, MAX_REFINEMENT_ROUNDS + 1)
-            plan = Plan(
+            return Plan(
                 mission, tuple(nodes), traj, check.p_tip, check.k_tip, check.clearance_rows, True, None,
                 max_path_deviation_m=check.max_deviation_m, min_clearance_dense_m=check.min_clearance_m,
                 worst=check.worst, stage_times_s=stages, row_phase=np.zeros(traj.t_s.size, dtype=int),
                 connections=tuple(connections[i] for i in sorted(connections)),
             )
-            return plan
         if round_no == MAX_REFINEMENT_ROUNDS:
             break
         t1 = work_clock()
@@ -178,7 +158,7 @@ def _path(solver: NodeSolver, nodes: list[NodePlan], stages: dict[str, float], r
 
 def _connect(solver: NodeSolver, nodes: list[NodePlan], bad_segments: dict[int, BadSegment],
              connections: dict[int, Connection]) -> tuple[int, Failure] | None:
-    """Connect the nodes of every bad segment (into ``connections``); (node, failure) where one cannot be."""
+    """Connect every bad segment's nodes (into ``connections``); (node, failure) where one cannot be."""
     for i in sorted(bad_segments):
         if i in connections:  # its transfer was checked clear: what is still bad is not the connection's
             return i, path_failure(nodes, {i: bad_segments[i]}, ", connected by the transfer planner")
@@ -193,25 +173,15 @@ def _time(mission: Mission, nodes: list[NodePlan], connections: dict[int, Connec
     """The mission's timing of the joint path through ``nodes``, in runs joined by ``connections``."""
     if connections:
         return timed_runs(mission, nodes, connections)
-    q = np.array([n.result.q_rad for n in nodes])
     timing = mission.timing
-    n = mission.chain.dof
-    vmax = np.full(n, mission.max_joint_velocity_rad_s)
-    amax = np.full(n, mission.max_joint_acceleration_rad_s2)
-    if timing.mode == "schedule":
-        return time_parameterize(q, vmax, amax, timing.sample_hz, "schedule", np.array([nd.t_s for nd in nodes]))
-    return time_parameterize(q, vmax, amax, timing.sample_hz, "toppra")
+    times = np.array([nd.t_s for nd in nodes]) if timing.mode == "schedule" else None
+    q = np.array([n.result.q_rad for n in nodes])
+    return time_parameterize(q, *joint_limits(mission), timing.sample_hz, timing.mode, times)
 
 
-def _failed(
-    solver: NodeSolver,
-    nodes: list[NodePlan],
-    failure: Failure,
-    failed_node: int | None,
-    stages: dict[str, float],
-    traj: TimedTrajectory | None = None,
-    check: PathCheck | None = None,
-) -> Plan:
+def _failed(solver: NodeSolver, nodes: list[NodePlan], failure: Failure, failed_node: int | None,
+            stages: dict[str, float], traj: TimedTrajectory | None = None,
+            check: PathCheck | None = None) -> Plan:
     empty = np.zeros((0, 3))
     return Plan(
         solver.mission, tuple(nodes), traj,

@@ -1,18 +1,14 @@
-"""A quiet free-floating base (``optimize.base_attitude``): the settled mission nodes searched again, one
-after another, for the least base attitude along the joint path through them, traded against joint motion.
-
-Each sweep searches every node once (:meth:`QuietBase.quieter`), until a sweep lowers the score by less than
-``QUIET_GAIN`` of it (``QUIET_SWEEPS`` at most).  The score is the largest base attitude along the joint path
-(rad, relative to the base at node 0) plus the joint motion (the sum over the segments of the largest single
-joint move, what a time-optimal timing pays for) times ``optimize.joint_motion_weight_m_per_deg`` over
-``base_attitude_weight_m_per_deg``.  At weight 0 (the default) the search buys all the quiet it can (on the
-truss servicer 38 % less attitude for joint moves 3 times as large); at a large weight no node moves
-(``benchmarks/quiet_base.py``).
+"""A quiet free-floating base (``optimize.base_attitude``): the settled mission nodes searched again, sweep
+after sweep (``QUIET_SWEEPS`` at most, until one gains less than ``QUIET_GAIN``), for the least base attitude
+along the joint path through them, traded against joint motion (each segment's largest joint move, what a
+time-optimal timing pays for) at ``joint_motion_weight_m_per_deg`` over ``base_attitude_weight_m_per_deg``.
+At weight 0 the search buys all the quiet it can (on the truss servicer 38 % less attitude for joint moves 3
+times as large); at a large weight no node moves (``benchmarks/quiet_base.py``).
 
 A trial of node k costs, beside its clearance, the attitude weight times the largest attitude along the path
-with it plus ``MEAN_WEIGHT`` times the mean, and the joint weight times the joint motion of its two segments;
-one below the margin at the node or on its path from node k-1 to k+1 (or past a joint limit) costs
-``HARD_MARGIN_M`` more.  A new arm is kept where, settled again, the whole path stays clear and scores lower.
+plus ``MEAN_WEIGHT`` times the mean, and the joint weight times its segments' joint motion; ``HARD_MARGIN_M``
+more below the margin or past a limit.  A new arm is kept where, settled again, the path is clear and scores
+lower.
 """
 
 from __future__ import annotations
@@ -38,8 +34,7 @@ MEAN_WEIGHT = 0.5  # ... at this fraction of the largest: it lowers the whole cu
 
 
 def joint_motion_rad(joints: list[np.ndarray]) -> float:
-    """The joint motion (rad) through ``joints`` (each (n,) rad): the sum of each step's largest joint
-    move."""
+    """The joint motion (rad) through ``joints`` (each (n,)): the sum of each step's largest move."""
     return float(np.sum(np.max(np.abs(np.diff(np.array(joints), axis=0)), axis=1)))
 
 
@@ -55,8 +50,7 @@ class PathMeasure:
 
 
 class QuietBase:
-    """The quiet-base search of ``floating``: the objective's metres per rad of base attitude and of joint
-    motion."""
+    """The quiet-base search of ``floating``: objective metres per rad of base attitude, of joint motion."""
 
     def __init__(self, floating: FloatingBase, attitude_weight_m_per_rad: float, joint_weight_m_per_rad: float
                  ) -> None:
@@ -132,14 +126,12 @@ class QuietBase:
         return PathMeasure(motion.max_attitude_rad, mean, float(np.min(f.scene.clearance_batch(points))), inside)
 
     def clear_along(self, nodes: list) -> bool:
-        """Whether the joint path through ``nodes`` keeps the limits and the margin on ``CHECK_SAMPLES``
-        samples."""
+        """Whether the joint path through ``nodes`` keeps the limits and the margin on its samples."""
         measured = self.measure(joints_of(nodes), [n.t_s for n in nodes], None)
         return measured.inside and measured.clearance_m >= self.floating.margin_m
 
     def score(self, joints: list[np.ndarray], times: list[float]) -> float:
-        """The largest base attitude (rad) along the joint path through ``joints`` at ``times``, plus the
-        weighed joint motion."""
+        """The largest base attitude (rad) along the path through ``joints`` plus the weighed joint motion."""
         f = self.floating
         spline, u = f.joint_path(joints, times)
         drift = 0.0 if spline is None else path_motion(

@@ -22,9 +22,8 @@ MISSION = "mission"  # the name of the mission's own phase, between the approach
 
 @dataclass(frozen=True)
 class Connection:
-    """The segment from plan node ``left`` to node ``left + 1`` travelled by the transfer planner's
-    ``transfer`` (timed, checked densely) instead of the spline through the nodes
-    (:mod:`hyperik.planning.connections`)."""
+    """The segment from plan node ``left`` to ``left + 1`` travelled by the transfer planner's timed
+    ``transfer`` instead of the spline through the nodes (:mod:`hyperik.planning.connections`)."""
 
     left: int
     transfer: Transfer
@@ -32,13 +31,10 @@ class Connection:
 
 @dataclass(frozen=True)
 class NodePlan:
-    """One node of the plan.  ``source_index`` is the mission node it came from (None for an inserted node);
-    ``t_s`` its time on the mission's schedule (inserted nodes: interpolated); ``clearance_m`` the smallest
-    clearance of the arm there, ``default_clearance_m`` that of the arm with the mission's default psi and rho
-    (+inf without an environment); ``solve_time_s`` the node's whole time, ``ik_time_s`` the part of it in the
-    plain IK solve (:func:`hyperik.kinematics.solver.solve`; the rest is the clearance search), both in s
-    without compiling.  ``note``: why the arm chosen is less clear than the default one, where it is
-    (:func:`hyperik.planning.nodes.default_note`), else ""."""
+    """One node of the plan: ``source_index`` the mission node it came from (None: inserted); ``t_s`` its time
+    on the mission's schedule; ``clearance_m`` the arm's, ``default_clearance_m`` that with the default psi
+    and rho (m); ``solve_time_s`` its whole time, ``ik_time_s`` that of the plain IK solve (s, without
+    compiling); ``note`` why the arm is less clear than the default one, where it is (else "")."""
 
     source_index: int | None
     t_s: float
@@ -59,21 +55,13 @@ class NodePlan:
 
 @dataclass(frozen=True)
 class Plan:
-    """A planned mission.  ``trajectory`` is None when the plan failed before timing.  ``p_base_tip``,
-    ``k_base_tip`` (K, 3) and ``clearance_m`` (K,) belong to the trajectory's rows.  ``reason`` says why a
-    failed plan failed, in one line (numbered by the mission's nodes, with what to try), ``details`` the whole
-    account (:mod:`hyperik.planning.failure`); ``failed_node`` is the plan node index where the failure sits,
-    if any.  ``meshes``: what each mesh file of the environment holds
-    (:meth:`hyperik.clearance.meshes.MeshModel.record`: its triangles, whether it is closed, warnings).
-    ``approach`` and ``retreat`` are the planned transfers (None where the
-    mission gives no start or end); ``phases`` names the trajectory's parts and ``row_phase`` (K,) says for
-    each row the index of its part in ``phases``; ``base`` is the base's motion along the rows and what it
-    adds to the files (:class:`hyperik.planning.base.BaseMotion`); ``connections`` the segments between nodes
-    that the transfer planner travels (:class:`Connection`).
-
-    How long it took (s, on this machine; not part of the result): ``stage_times_s`` by stage, ``planning_s``
-    the whole, both without compiling; ``compile_s`` the time spent compiling kernels meanwhile (0 where
-    they came from the cache)."""
+    """A planned mission.  ``trajectory`` None where it failed before timing; ``p_base_tip``, ``k_base_tip``
+    (K, 3) and ``clearance_m`` (K,) on its rows.  ``reason`` a failure's line, ``details`` its whole account
+    (:mod:`hyperik.planning.failure`), ``failed_node`` the plan node where it sits.  ``meshes`` each mesh
+    file's record (:meth:`hyperik.clearance.meshes.MeshModel.record`).  ``phases`` names the trajectory's
+    parts, ``row_phase`` (K,) each row's; ``base`` what the base adds
+    (:class:`~hyperik.planning.base.BaseMotion`).  How long it took (s, not part of the result):
+    ``stage_times_s``, ``planning_s``, both without compiling, and ``compile_s``."""
 
     mission: Mission
     nodes: tuple[NodePlan, ...]

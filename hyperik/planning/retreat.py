@@ -1,19 +1,13 @@
 """The guided retreat: a clear joint path from a configuration deep inside the structure to one with every
-link outside the structure's bounding box (its reverse is the approach).
+link outside its bounding box (its reverse is the approach).
 
-Resolved-rate motion with the redundancy spent on clearance: each step solves a small QP in the joint step
-``dq``: the tip's task in least squares, every clearance term near the margin held by its linearisation
-``c + g dq >= margin + standoff`` (at most ``push_m`` gained per step), the joints inside their limits and
-within ``joint_step_rad``.  A step is kept only where the straight joint segment to it is clear on dense
-samples; otherwise it is halved.  The tip is led in up to three phases:
-
-1. retrace: back along the arm's own axis polyline (a corridor the body held clear) until the tip is outside
-   the box by the link radius and the margin;
-2. pull out: straight away from the box's centre, until every link is outside the box by the margin;
-3. (with ``q_outside``) every point of the arm straight towards its place at ``q_outside``, from where the
-   pull ended (or from the tip's exit), until the straight joint segment to ``q_outside`` is clear.
-
-Deterministic: no random numbers, a fixed order of operations.
+Each step is resolved-rate motion with the redundancy spent on clearance, a small QP in the joint step ``dq``:
+the tip's task in least squares, every clearance term near the margin held by its linearisation
+``c + g dq >= margin + standoff`` (at most ``push_m`` gained), the joints within their limits and
+``joint_step_rad``; a step is kept where the straight segment to it is clear, else halved.  The tip is led
+(1) back along the arm's own axis until it is outside the box, (2) straight away from the box's centre until
+every link is, (3) with ``q_outside``, every point of the arm towards its place there until the straight
+segment to it is clear.  Deterministic: no random numbers, a fixed order of operations.
 """
 
 from __future__ import annotations
@@ -56,9 +50,8 @@ class RetreatSettings:
 
 @dataclass(frozen=True)
 class Retreat:
-    """A retreat: the waypoints ``q_rad`` (K, n) from ``q_goal``; how it ends (``"outside"``: every link
-    outside the box by the margin; ``"line"``: at ``q_outside``); its least dense clearance (m) and length
-    (rad)."""
+    """A retreat: waypoints ``q_rad`` (K, n) from ``q_goal``; how it ends (``"outside"`` the box by the
+    margin, or ``"line"``: at ``q_outside``); its least dense clearance (m) and length (rad)."""
 
     q_rad: np.ndarray
     ends: str
@@ -79,8 +72,7 @@ class _Context:
 
 
 class _Linear(NamedTuple):
-    """The arm linearised: points (M+1, 3) m, their Jacobian (M+1, 3, n), clearance terms (T,) m, gradients
-    (T, n)."""
+    """The arm linearised: points (M+1, 3) m, their Jacobian, clearance terms (T,) m, gradients (T, n)."""
 
     points: np.ndarray
     points_jac: np.ndarray
@@ -89,8 +81,7 @@ class _Linear(NamedTuple):
 
 
 class _Task(NamedTuple):
-    """A step's least-squares task: rows ``J`` (r, n), the wanted change ``e`` (r,), each row's weight
-    (r,)."""
+    """A step's least-squares task: rows ``J`` (r, n), wanted change ``e`` (r,), row weights (r,)."""
 
     J: np.ndarray
     e: np.ndarray
@@ -98,8 +89,7 @@ class _Task(NamedTuple):
 
 
 def box_clearances_m(box_m: np.ndarray, points: np.ndarray, radius_m: float) -> np.ndarray:
-    """(M,) signed distance (m, negative inside) of each capsule link of ``points`` (M+1, 3) from the box
-    ``box_m`` (2, 3) (lower, upper corner)."""
+    """(M,) signed distances (m) of the capsule links of ``points`` (M+1, 3) from the box ``box_m`` (2, 3)."""
     centre, half = box_m.mean(axis=0), (box_m[1] - box_m[0]) / 2.0
     halves = np.ascontiguousarray(np.broadcast_to(half, (len(points) - 1, 3)))
     return segment_box_distances(points[:-1] - centre, points[1:] - centre, halves) - radius_m
@@ -216,9 +206,8 @@ def polyline_point(line: Polyline, s_m: float) -> np.ndarray:
 
 def _lead(ctx: _Context, q: np.ndarray, guide: Callable[[float], np.ndarray],
           done: Callable[[np.ndarray], bool], budget: int) -> tuple[list[np.ndarray], bool]:
-    """Lead the tip along ``guide(s)`` (s in m) from ``q`` (n,) until ``done(q)``, at most ``budget`` steps:
-    the configurations reached after ``q`` and whether done.  s advances by ``step_m`` while the tip keeps
-    within ``track_tol_m`` of its target."""
+    """Lead the tip along ``guide(s)`` (s in m, advanced by ``step_m`` while the tip keeps up) from ``q`` (n,)
+    until ``done``, at most ``budget`` steps: the configurations after ``q`` and whether done."""
     s = ctx.settings
     path: list[np.ndarray] = []
     along = 0.0  # the guide's parameter the tip has reached
@@ -281,8 +270,7 @@ def _line_clear(ctx: _Context, q: np.ndarray, q_outside: np.ndarray) -> bool:
 
 def _checked_goal(chain: Chain, scene: CollisionScene, q_goal: np.ndarray, k_goal: np.ndarray | None,
                   margin_m: float) -> np.ndarray:
-    """``q_goal`` (n,) checked: inside the limits, clear at the margin, its tool along ``k_goal`` where
-    given."""
+    """``q_goal`` (n,) checked: inside the limits, clear, its tool along ``k_goal`` where given."""
     q = chain.check_joints(q_goal)
     if q.ndim != 1:
         raise InvalidInputError(f"q_goal: expected one joint vector of {chain.dof}, got shape {q.shape}")
@@ -335,10 +323,8 @@ def retreat_path(chain: Chain, scene: CollisionScene, q_goal: np.ndarray, margin
     def tip_out(x: np.ndarray) -> bool:
         return point_box_distance_m(box, forward_kinematics(chain, x).p_base_tip) > radius + margin_m
 
-    steps, _ = _lead(
-        ctx, q, lambda s: polyline_point(trail, s), lambda x: tip_out(x) or outside(x), settings.max_steps
-    )
-    path += steps
+    path += _lead(ctx, q, lambda s: polyline_point(trail, s), lambda x: tip_out(x) or outside(x),
+                  settings.max_steps)[0]
     if not tip_out(path[-1]) and not outside(path[-1]):
         raise SolverError(f"retreat: the tip stalled inside the structure after {len(path) - 1} steps")
     # 2. pull the tip away from the box's centre
@@ -347,9 +333,8 @@ def retreat_path(chain: Chain, scene: CollisionScene, q_goal: np.ndarray, margin
     pulled, out = _lead(ctx, path[-1], lambda s: exit_m + s * away, outside, settings.max_steps)
     if q_outside is None:
         if not out:
-            raise SolverError(
-                f"retreat: a link stalled inside the structure after {len(path + pulled) - 1} steps"
-            )
+            raise SolverError(f"retreat: a link stalled inside the structure after {len(path + pulled) - 1} "
+                              "steps")
         return _finish(chain, scene, path + pulled, "outside", settings)
     # 3. every point towards its place at q_outside: from where the pull ended, else from the tip's exit
     q_out = chain.check_joints(q_outside)
@@ -358,15 +343,13 @@ def retreat_path(chain: Chain, scene: CollisionScene, q_goal: np.ndarray, margin
         if clear:
             return _finish(chain, scene, start + gathered + [q_out], "line", settings)
     if not out:
-        raise SolverError(
-            "retreat: a link stalled inside the structure, and no way on to q_outside was found"
-        )
+        raise SolverError("retreat: a link stalled inside the structure, and no way on to q_outside was "
+                          "found")
     return _finish(chain, scene, path + pulled, "outside", settings)
 
 
-def _finish(
-    chain: Chain, scene: CollisionScene, path: list[np.ndarray], ends: str, settings: RetreatSettings
-) -> Retreat:
+def _finish(chain: Chain, scene: CollisionScene, path: list[np.ndarray], ends: str, settings: RetreatSettings
+            ) -> Retreat:
     q = np.array(path)
-    checker = MotionChecker(chain, scene, 0.0)
-    return Retreat(q, ends, checker.least_clearance_m(q, settings.check_step_rad), path_length_rad(q))
+    clearance = MotionChecker(chain, scene, 0.0).least_clearance_m(q, settings.check_step_rad)
+    return Retreat(q, ends, clearance, path_length_rad(q))

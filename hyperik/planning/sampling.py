@@ -1,24 +1,16 @@
-"""Sampling-based planning in joint space with OMPL: RRTConnect between two configurations and OMPL's path
-simplification (shortcutting, vertex reduction, B-spline smoothing), both with the dense check of
-:class:`hyperik.planning.motion_check.MotionChecker` as the validity test.  This is the only module of hyperik
-that imports OMPL, and it imports it on first use.
+"""Sampling-based planning in joint space with OMPL (the one module that imports it, on first use):
+RRTConnect between two configurations and OMPL's path simplification, both with the dense check of
+:class:`hyperik.planning.motion_check.MotionChecker` as the validity test.
 
-Seeds: OMPL draws from one process-wide generator, which takes its seed (``ompl.util.RNG.setSeed``) only before
-its first use in the process; later seeds are ignored, so a second plan in the same process (a test run, a
-sweep worker's next case, a library user's loop) would continue the first's random numbers.  Every call here
-therefore runs in a forked child process (:mod:`hyperik.forked`) in which OMPL's generator has not been used,
-and seeds it there: the same problem and seed give the same path in any process, as long as the planner finds
-it before its time limit.  The child imports nothing (OMPL is imported here first) and writes nothing, so it
-forks while other Python threads run too (a Dask worker's, a test run's).  Where the process cannot fork (not
-Linux) the call runs here, and its result is the same only in a fresh process.  OMPL takes a seed of 0 as 1, so
-hyperik's seed s is OMPL's s + 1: every seed draws its own numbers.
+Seeds: OMPL's process-wide generator takes its seed only before its first use in the process, so every call
+here runs in a forked child (:mod:`hyperik.forked`) in which it has not been used, and seeds it there: the
+same problem and seed give the same path in any process (where the process cannot fork, only in a fresh one).
+OMPL takes a seed of 0 as 1, so hyperik's seed s is OMPL's s + 1.
 
-Restarts: RRTConnect's time to a path in a narrow passage is heavy-tailed (on the same problem one seed finds
-it in a second, another not in 30 s), so :func:`connect` spends its time limit on attempts of growing length,
-each a fresh tree with the next seed (``seed``, ``seed + 1``, ...), and records the seed of the attempt that
-found the path.  An attempt's length is counted in configurations checked (``FIRST_ATTEMPT_CHECKS``, then
-twice the one before), not in seconds, so which attempt finds the path does not depend on the machine's
-speed: the time limit only ends the last attempt.
+Restarts: RRTConnect's time to a path in a narrow passage is heavy-tailed, so :func:`connect` spends its time
+limit on attempts of growing length, each a fresh tree with the next seed, and records the seed that found the
+path.  An attempt's length is counted in configurations checked (``FIRST_ATTEMPT_CHECKS``, then twice the one
+before), not in seconds, so which attempt finds the path does not depend on the machine's speed.
 """
 
 from __future__ import annotations
@@ -41,8 +33,7 @@ SHORTEN_GAIN = 0.01  # a round that shortens the path by less than this fraction
 
 @dataclass(frozen=True)
 class SamplingSettings:
-    """How the sampling planner runs: ``planner`` (one of :data:`PLANNERS`), its ``time_limit_s``, the
-    ``seed`` of OMPL's generator."""
+    """How the sampling planner runs: ``planner`` (one of :data:`PLANNERS`), ``time_limit_s``, ``seed``."""
 
     planner: str = "RRTConnect"
     time_limit_s: float = 30.0
@@ -62,10 +53,8 @@ class SamplingSettings:
 
 @dataclass(frozen=True)
 class SampledPath:
-    """What the planner found: ``found``, the path's ``waypoints_rad`` (W, n) (empty when not found), the
-    planning time (s), the joint-path length (rad) before simplification, how many configurations the
-    validity test measured, how many ``attempts`` were made and the ``seed`` of the last (the one that found
-    the path)."""
+    """What the planner found: the path's ``waypoints_rad`` (W, n) (empty when not found), its length before
+    simplification (rad), the configurations checked, the ``attempts`` and the ``seed`` of the last."""
 
     found: bool
     waypoints_rad: np.ndarray
@@ -74,12 +63,6 @@ class SampledPath:
     checks: int
     attempts: int = 1
     seed: int = 0
-
-
-def _ompl_seed(seed: int) -> int:
-    """OMPL's seed for hyperik's ``seed`` (>= 0): one more, since OMPL takes a seed of 0 as 1 (and seeds 0 and 1
-    would draw the same numbers)."""
-    return int(seed) + 1
 
 
 def _ompl():
@@ -96,9 +79,8 @@ class _Space:
 
     def __init__(self, checker: MotionChecker) -> None:
         base, geometric, _ = _ompl()
-        self.base, self.geometric = base, geometric
-        n = checker.chain.dof
-        self.n = n
+        self.geometric = geometric
+        self.n = n = checker.chain.dof
         self.space = base.RealVectorStateSpace(n)
         bounds = base.RealVectorBounds(n)
         bounds.setLow(-checker.chain.joint_limit_rad)
@@ -136,9 +118,8 @@ class _Space:
 
 
 def _motion_validator(base, info, checker: MotionChecker, n: int):
-    """An OMPL motion validator that checks a whole edge in one call of ``checker.motion_clear``: its dense
-    samples (no joint moving more than ``CHECK_STEP_RAD`` between two), certified where the clearance allows,
-    both ends included (OMPL's own validator takes the first as valid and samples by the Euclidean norm)."""
+    """An OMPL motion validator that checks a whole edge, both ends included, in one ``checker.motion_clear``
+    (OMPL's own takes the first end as valid and samples by the Euclidean norm)."""
 
     class Motions(base.MotionValidator):
         def __init__(self) -> None:
@@ -157,18 +138,14 @@ def _motion_validator(base, info, checker: MotionChecker, n: int):
 def connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndarray,
             settings: SamplingSettings, max_attempts: int | None = None,
             first_checks: int | None = None) -> SampledPath:
-    """A clear joint path from ``q_start_rad`` to ``q_goal_rad`` (n,) rad by ``settings.planner`` within its
-    time limit, by restarts (see the module; at most ``max_attempts`` of them where given, the first checking
-    at most ``first_checks`` configurations, :data:`FIRST_ATTEMPT_CHECKS` unless given), not yet simplified; both ends must be clear (the caller checks
-    them).  Runs in a forked child (see the module)."""
+    """A clear joint path between the clear ends ``q_start_rad``, ``q_goal_rad`` (n,) by restarts, forked."""
     return start_connect(checker, q_start_rad, q_goal_rad, settings, max_attempts, first_checks).result()
 
 
 def start_connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndarray,
                   settings: SamplingSettings, max_attempts: int | None = None,
                   first_checks: int | None = None) -> forked.Job:
-    """:func:`connect` started in its forked child: the job's ``result()`` is its :class:`SampledPath` (the
-    same, whatever this process does meanwhile)."""
+    """:func:`connect` started in its forked child: the job's ``result()`` is its :class:`SampledPath`."""
     _ompl()  # imported here, not in the child
     return forked.start(lambda: _connect(checker, q_start_rad, q_goal_rad, settings, max_attempts, first_checks),
                         with_threads=True)
@@ -185,7 +162,7 @@ def _connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.nda
     while attempts == 0 or (time.perf_counter() < deadline and (max_attempts is None or attempts < max_attempts)):
         seed = settings.seed + attempts
         attempts += 1
-        util.RNG.setSeed(_ompl_seed(seed))
+        util.RNG.setSeed(int(seed) + 1)  # OMPL takes a seed of 0 as 1
         space.setup.clear()
         space.setup.setStartAndGoalStates(space.state(q_start_rad), space.state(q_goal_rad))
         space.setup.setPlanner(space.geometric.RRTConnect(space.info))
@@ -206,15 +183,10 @@ def _connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.nda
 
 
 def simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> np.ndarray:
-    """OMPL's simplification of the clear path through ``waypoints_rad`` (W, n), its ends kept exactly; the
-    result is clear by the same test.  ``PathSimplifier.simplifyMax`` (shortcuts, fewer vertices, smoothing),
-    then rounds of further shortcuts (:data:`SHORTCUT_ATTEMPTS` partial shortcuts and vertex reductions, and
-    ``simplifyMax`` again) while a round shortens the path by more than :data:`SHORTEN_GAIN` of its length, at
-    most :data:`SHORTEN_ROUNDS`: one ``simplifyMax`` leaves a sampled path far from the shortest its shortcuts
-    can reach (on the truss mission's approach, 4.35 rad where a round more gives 3.91), while a round whose
-    ``simplifyMax`` smooths a long path costs 0.04-0.15 s for a gain of a few tenths of a per cent (the thread
-    mission's approach, 40 DOF: its third round took 0.20 s for 0.2%).  Runs in a forked child (see the
-    module)."""
+    """OMPL's simplification of the clear path through ``waypoints_rad`` (W, n), its ends kept, in a forked
+    child: ``simplifyMax``, then rounds of partial shortcuts, vertex reductions and ``simplifyMax`` while one
+    gains more than :data:`SHORTEN_GAIN` (one ``simplifyMax`` left the truss approach at 4.35 rad where a
+    round more gives 3.91; a late round costs 0.04-0.2 s for a few tenths of a per cent)."""
     return start_simplify(checker, waypoints_rad, seed).result()
 
 
@@ -227,7 +199,7 @@ def start_simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int)
 def _simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> np.ndarray:
     _, _, util = _ompl()
     space = _Space(checker)
-    util.RNG.setSeed(_ompl_seed(seed))
+    util.RNG.setSeed(int(seed) + 1)
     space.info.setup()
     path = space.path(np.asarray(waypoints_rad, dtype=float))
     simplifier = space.geometric.PathSimplifier(space.info)

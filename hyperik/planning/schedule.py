@@ -1,6 +1,5 @@
-"""The ``"schedule"`` timing: clamped cubic splines through the nodes at the mission's own node times, with no
-time optimization; the velocity and acceleration ratios against the limits computed exactly from the spline
-pieces (> 1: the schedule breaks the limits by that factor)."""
+"""The ``"schedule"`` timing: clamped cubic splines through the nodes at the mission's own times, the ratios
+to the velocity and acceleration limits computed exactly from the spline pieces (> 1: broken)."""
 
 from __future__ import annotations
 
@@ -16,30 +15,21 @@ from hyperik.planning.trajectory import TimedTrajectory, rows_of, sample_times
 
 @dataclass(frozen=True)
 class ScheduleCurve:
-    """q(t) a CubicSpline t -> q (rad) through the nodes at their times."""
+    """q(t), a CubicSpline t -> q (rad) through the nodes at their times (the path parameter is the time)."""
 
-    spline: CubicSpline
-
-    @property
-    def path(self) -> CubicSpline:
-        return self.spline
+    path: CubicSpline
 
     def parameter(self, t_s: np.ndarray) -> np.ndarray:
-        """The path parameter (the time itself) at times ``t_s``."""
         return np.asarray(t_s, dtype=float)
 
     def __call__(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         t_s = np.asarray(t_s, dtype=float)
-        return self.spline(t_s), self.spline(t_s, 1), self.spline(t_s, 2)
+        return self.path(t_s), self.path(t_s, 1), self.path(t_s, 2)
 
 
 def _cubic_max_abs(spline: CubicSpline) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Exact per-joint max |q|, |dq|, |ddq| (each (n,)) of a cubic spline over its breakpoints.
-
-    On each piece q = c0 h^3 + c1 h^2 + c2 h + c3 (h from the piece start): |ddq| (linear) peaks at a piece
-    end, |dq| also where ddq = 0, |q| also where dq = 0; candidate points outside the piece are clipped onto
-    it.
-    """
+    """Exact per-joint max |q|, |dq|, |ddq| (each (n,)) of a cubic spline: on each piece (h from its start)
+    |ddq| peaks at an end, |dq| also where ddq = 0, |q| also where dq = 0 (clipped onto the piece)."""
     c0, c1, c2, c3 = spline.c
     width = np.diff(spline.x)[:, None] * np.ones_like(c0)
 
@@ -68,10 +58,8 @@ def _cubic_max_abs(spline: CubicSpline) -> tuple[np.ndarray, np.ndarray, np.ndar
 def on_schedule(q, vmax, amax, hz, node_times_s) -> TimedTrajectory:
     times = np.array(node_times_s, dtype=float).reshape(-1)
     if times.shape != (q.shape[0],) or not np.all(np.isfinite(times)) or np.any(np.diff(times) <= 0):
-        raise InvalidInputError(
-            f"node_times_s: must be {q.shape[0]} finite, strictly increasing times (one per node), "
-            f"got {times!r}"
-        )
+        raise InvalidInputError(f"node_times_s: must be {q.shape[0]} finite, strictly increasing times (one "
+                                f"per node), got {times!r}")
     spline = joint_path(q, vmax, amax, "schedule", times)[0]
     curve = ScheduleCurve(spline)
     q_abs, dq_abs, ddq_abs = _cubic_max_abs(spline)

@@ -1,21 +1,12 @@
 """Time parameterization of joint paths (the one toppra import): time-optimal under joint limits, or on a
 given node schedule (:mod:`hyperik.planning.schedule`).
 
-:func:`time_parameterize` turns mission waypoints ``q_nodes_rad`` (W, n) into a
-:class:`hyperik.planning.trajectory.TimedTrajectory` sampled at ``sample_hz`` with one extra row exactly at each
-node's time.  In the ``"toppra"`` mode (default) the path is the natural cubic spline q(s) of
-:mod:`hyperik.planning.joint_path`; toppra then finds the fastest s(t) under the joint velocity and acceleration
-limits with the path velocity ds/dt zero at both ends, so the arm starts and stops at rest (zero joint
-velocity).  Its solution (constant path acceleration on each grid interval) obeys the limits at the gridpoints
-only; it is checked on ``dense_samples_per_interval`` samples per grid interval and the grid is doubled until
-the dense ratios are within ``1 + limit_tolerance``.  What excess remains over 1 is removed by slowing the whole
-trajectory uniformly (``time_scale``), so the reported ratios are <= 1 on the dense samples.  The joint
-acceleration is piecewise continuous (it steps at gridpoints); positions and velocities are smooth.  Waypoints
-within ``merge_tolerance_rad`` of the previous kept one (max-norm) are merged into it: they share its time and
-row.
-
-The spline between waypoints can overshoot the joint range the waypoints respect: ``max_abs_q_rad`` on the
-result and :func:`hyperik.planning.trajectory.joint_limit_excess_rad` say by how much.
+In the ``"toppra"`` mode the path is the natural cubic spline q(s) of :mod:`hyperik.planning.joint_path`;
+toppra finds the fastest s(t) under the joint velocity and acceleration limits, at rest at both ends.  Its
+solution obeys the limits at the gridpoints only: it is checked on dense samples and the grid doubled until
+the ratios are within ``1 + limit_tolerance``; what excess remains is removed by slowing the whole trajectory
+uniformly (``time_scale``).  The joint acceleration steps at gridpoints; positions and velocities are smooth.
+The spline can overshoot the joint range of the waypoints: ``max_abs_q_rad`` says by how much.
 """
 
 from __future__ import annotations
@@ -24,7 +15,7 @@ import importlib
 import logging
 import sys
 import types
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -32,7 +23,7 @@ from scipy.interpolate import CubicSpline
 from hyperik.errors import InvalidInputError, SolverError
 from hyperik.planning.joint_path import MERGE_TOLERANCE_RAD, checked_inputs, merge_close, natural_path
 from hyperik.planning.schedule import on_schedule
-from hyperik.planning.trajectory import MODES, RestCurve, TimedTrajectory, rows_of, sample_times
+from hyperik.planning.trajectory import MODES, TimedTrajectory, at_rest, rows_of, sample_times
 
 _DENSE_CHUNK_VALUES = 2_000_000  # bound on samples x joints evaluated at once in the dense check
 
@@ -47,55 +38,36 @@ class TimingError(SolverError):
 
 @dataclass(frozen=True)
 class TimingOptions:
-    """Knobs of the ``"toppra"`` mode.
+    """Knobs of the ``"toppra"`` mode."""
 
-    ``limit_tolerance``: relative excess over the limits the dense check accepts before the grid is refined.
-    ``gridpoints_per_segment``: initial grid intervals per waypoint segment (at least ``min_gridpoints`` in
-    all, at least 4 per segment, spread along s).  ``max_gridpoints``: the grid is not refined beyond this.
-    ``dense_samples_per_interval``: samples per grid interval in the dense check (>= 10).
-    ``merge_tolerance_rad``: waypoints closer than this (max over joints, rad) to the previous kept waypoint
-    are merged into it.
-    """
-
-    limit_tolerance: float = 0.01
-    gridpoints_per_segment: int = 40
-    min_gridpoints: int = 100
-    max_gridpoints: int = 8000
-    dense_samples_per_interval: int = 10
-    merge_tolerance_rad: float = MERGE_TOLERANCE_RAD
+    limit_tolerance: float = 0.01  # relative excess over the limits the dense check accepts
+    gridpoints_per_segment: int = 40  # initial grid intervals per segment (at least 4)
+    min_gridpoints: int = 100  # ... and at least this many in all
+    max_gridpoints: int = 8000  # the grid is not refined beyond this
+    dense_samples_per_interval: int = 10  # samples per grid interval in the dense check
+    merge_tolerance_rad: float = MERGE_TOLERANCE_RAD  # waypoints this close to the previous kept one merge
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.limit_tolerance) and 0.0 <= self.limit_tolerance < 1.0):
             raise InvalidInputError(f"limit_tolerance: must be in [0, 1), got {self.limit_tolerance!r}")
-        for name, low in (
-            ("gridpoints_per_segment", 1),
-            ("min_gridpoints", 2),
-            ("dense_samples_per_interval", 10),
-        ):
+        for name, low in (("gridpoints_per_segment", 1), ("min_gridpoints", 2),
+                          ("dense_samples_per_interval", 10)):
             value = getattr(self, name)
             if not isinstance(value, (int, np.integer)) or value < low:
                 raise InvalidInputError(f"{name}: must be an integer >= {low}, got {value!r}")
-        if (
-            not isinstance(self.max_gridpoints, (int, np.integer))
-            or self.max_gridpoints < self.min_gridpoints
-        ):
-            raise InvalidInputError(
-                f"max_gridpoints: must be an integer >= min_gridpoints ({self.min_gridpoints}), "
-                f"got {self.max_gridpoints!r}"
-            )
+        grid_max = self.max_gridpoints
+        if not isinstance(grid_max, (int, np.integer)) or grid_max < self.min_gridpoints:
+            raise InvalidInputError(f"max_gridpoints: must be an integer >= min_gridpoints "
+                                    f"({self.min_gridpoints}), got {grid_max!r}")
         if not (np.isfinite(self.merge_tolerance_rad) and self.merge_tolerance_rad >= 0.0):
-            raise InvalidInputError(
-                f"merge_tolerance_rad: must be a finite number >= 0, got {self.merge_tolerance_rad!r}"
-            )
+            raise InvalidInputError(f"merge_tolerance_rad: must be a finite number >= 0, "
+                                    f"got {self.merge_tolerance_rad!r}")
 
 
 @dataclass(frozen=True)
 class _PathTiming:
-    """q(t) = q(s(t)): ``path`` a CubicSpline s -> q (rad); s(t) quadratic on each grid interval.
-
-    ``s_grid`` (N+1,) s at the gridpoints, ``t_grid`` (N+1,) their times (s), ``sd_grid`` (N+1,) path velocity
-    ds/dt there, ``sdd`` (N,) constant path acceleration on each interval.
-    """
+    """q(t) = q(s(t)), ``path`` a CubicSpline s -> q (rad), s(t) quadratic on each grid interval: ``s_grid``,
+    ``t_grid`` (s), ``sd_grid`` ds/dt (N+1,) at the gridpoints, ``sdd`` (N,) on each interval."""
 
     path: CubicSpline
     s_grid: np.ndarray
@@ -105,50 +77,36 @@ class _PathTiming:
 
     def stretched(self, factor: float) -> _PathTiming:
         """The same path run ``factor`` times slower (times x factor)."""
-        return _PathTiming(
-            self.path, self.s_grid, self.t_grid * factor, self.sd_grid / factor, self.sdd / factor**2
-        )
+        return _PathTiming(self.path, self.s_grid, self.t_grid * factor, self.sd_grid / factor,
+                           self.sdd / factor**2)
 
     def _at(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """s, ds/dt and the grid interval at times ``t_s``."""
         i = np.clip(np.searchsorted(self.t_grid, t_s, side="right") - 1, 0, len(self.sdd) - 1)
         tau = t_s - self.t_grid[i]
-        s = np.clip(
-            self.s_grid[i] + self.sd_grid[i] * tau + 0.5 * self.sdd[i] * tau**2, self.s_grid[i], self.s_grid[i + 1]
-        )
+        s = np.clip(self.s_grid[i] + self.sd_grid[i] * tau + 0.5 * self.sdd[i] * tau**2,
+                    self.s_grid[i], self.s_grid[i + 1])
         s = np.where(t_s >= self.t_grid[-1], self.s_grid[-1], s)
         return s, np.maximum(self.sd_grid[i] + self.sdd[i] * tau, 0.0), i
 
     def parameter(self, t_s: np.ndarray) -> np.ndarray:
-        """The path parameter s at times ``t_s``."""
         return self._at(np.asarray(t_s, dtype=float))[0]
 
     def __call__(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         t_s = np.asarray(t_s, dtype=float)
         s, sd, i = self._at(t_s)
-        sdd = self.sdd[i]
         dq_ds = self.path(s, 1)
-        q = self.path(s)
-        dq = dq_ds * sd[:, None]
-        ddq = self.path(s, 2) * (sd**2)[:, None] + dq_ds * sdd[:, None]
-        return q, dq, ddq
+        ddq = self.path(s, 2) * (sd**2)[:, None] + dq_ds * self.sdd[i][:, None]
+        return self.path(s), dq_ds * sd[:, None], ddq
 
 
-def time_parameterize(
-    q_nodes_rad: np.ndarray,
-    max_velocity_rad_s: float | np.ndarray,
-    max_acceleration_rad_s2: float | np.ndarray,
-    sample_hz: float = 100.0,
-    mode: str = "toppra",
-    node_times_s: np.ndarray | None = None,
-    options: TimingOptions | None = None,
-) -> TimedTrajectory:
-    """Time the joint path through ``q_nodes_rad`` (W, n), W >= 2, rad.
-
-    ``max_velocity_rad_s``, ``max_acceleration_rad_s2``: positive limits, scalar or (n,).  ``mode``
-    ``"toppra"`` (time-optimal, ``node_times_s`` must be None) or ``"schedule"`` (``node_times_s`` (W,)
-    strictly increasing, s).  Raises :class:`TimingError` when toppra finds no parameterization.
-    """
+def time_parameterize(q_nodes_rad: np.ndarray, max_velocity_rad_s: float | np.ndarray,
+                      max_acceleration_rad_s2: float | np.ndarray, sample_hz: float = 100.0,
+                      mode: str = "toppra", node_times_s: np.ndarray | None = None,
+                      options: TimingOptions | None = None) -> TimedTrajectory:
+    """The joint path through ``q_nodes_rad`` (W, n), W >= 2, rad, timed under the limits (scalar or (n,)),
+    sampled at ``sample_hz`` with one row exactly at each node's time: ``"toppra"`` (time-optimal) or
+    ``"schedule"`` (at ``node_times_s`` (W,)).  Raises :class:`TimingError` where toppra finds no timing."""
     q, vmax, amax, hz = checked_inputs(q_nodes_rad, max_velocity_rad_s, max_acceleration_rad_s2, sample_hz)
     if mode == "toppra":
         if node_times_s is not None:
@@ -173,17 +131,15 @@ def _grid(s_knots: np.ndarray, intervals: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 class _DeferredModule(types.ModuleType):
-    """A stand-in for a module that is imported (and then answers) on the first use of any of its names."""
+    """A stand-in for a module that is imported on the first use of any of its names."""
 
     def __getattr__(self, name: str):
         return getattr(importlib.import_module(self.__name__), name)
 
 
 def _toppra() -> types.ModuleType:
-    """toppra, imported on first use, without the ``matplotlib.pyplot`` its package imports at once (for plots
-    of its own, which hyperik never draws: 0.3-1.3 s of a plan's start-up, most of toppra's import).  While
-    toppra is imported, ``matplotlib`` and ``matplotlib.pyplot`` are stand-ins that import the real modules if
-    toppra ever uses them; they leave ``sys.modules`` straight after, so that the report imports the real ones."""
+    """toppra imported without the ``matplotlib.pyplot`` it imports for its own plots (0.3-1.3 s of start-up):
+    stand-ins take their place meanwhile, then leave ``sys.modules`` to the real ones."""
     if "toppra" in sys.modules or "matplotlib" in sys.modules:
         import toppra
 
@@ -206,10 +162,8 @@ def _toppra() -> types.ModuleType:
 def _joint_limit_constraints(vmax: np.ndarray, amax: np.ndarray) -> list:
     """toppra constraints |dq| <= vmax (n,) and |ddq| <= amax (n,), in toppra's time unit."""
     toppra = _toppra()
-    return [
-        toppra.constraint.JointVelocityConstraint(np.column_stack([-vmax, vmax])),
-        toppra.constraint.JointAccelerationConstraint(np.column_stack([-amax, amax])),
-    ]
+    return [toppra.constraint.JointVelocityConstraint(np.column_stack([-vmax, vmax])),
+            toppra.constraint.JointAccelerationConstraint(np.column_stack([-amax, amax]))]
 
 
 def _solve_toppra(q_knots, s_knots, grid, constraints: list) -> np.ndarray:
@@ -217,18 +171,12 @@ def _solve_toppra(q_knots, s_knots, grid, constraints: list) -> np.ndarray:
     toppra = _toppra()
     geometric = toppra.SplineInterpolator(s_knots, q_knots, bc_type="natural")
     try:
-        instance = toppra.algorithm.TOPPRA(
-            constraints,
-            geometric,
-            gridpoints=grid,
-            solver_wrapper="seidel",
-            parametrizer="ParametrizeConstAccel",
-        )
+        instance = toppra.algorithm.TOPPRA(constraints, geometric, gridpoints=grid, solver_wrapper="seidel",
+                                           parametrizer="ParametrizeConstAccel")
         trajectory = instance.compute_trajectory(0.0, 0.0)
     except toppra.exceptions.ToppraError as error:
-        raise TimingError(
-            f"toppra failed on {len(grid)} gridpoints, {q_knots.shape[1]} joints: {error}"
-        ) from error
+        raise TimingError(f"toppra failed on {len(grid)} gridpoints, {q_knots.shape[1]} joints: "
+                          f"{error}") from error
     if trajectory is None:
         code = instance.problem_data.return_code
         raise TimingError(
@@ -248,18 +196,15 @@ def _path_timing(path: CubicSpline, grid: np.ndarray, sd: np.ndarray) -> _PathTi
     mean_sd = 0.5 * (sd[:-1] + sd[1:])
     if np.any(mean_sd <= 0):
         i = int(np.argmax(mean_sd <= 0))
-        raise TimingError(
-            f"toppra brought the path to a standstill between s = {grid[i]:.6g} and {grid[i + 1]:.6g}"
-        )
-    dt = ds / mean_sd
-    t_grid = np.append(0.0, np.cumsum(dt))
+        raise TimingError(f"toppra brought the path to a standstill between s = {grid[i]:.6g} and "
+                          f"{grid[i + 1]:.6g}")
     sdd = (sd[1:] ** 2 - sd[:-1] ** 2) / (2.0 * ds)
-    return _PathTiming(path, grid, t_grid, sd, sdd)
+    return _PathTiming(path, grid, np.append(0.0, np.cumsum(ds / mean_sd)), sd, sdd)
 
 
-def _dense_check(curve, t_grid: np.ndarray, per_interval: int, vmax, amax) -> tuple[np.ndarray, ...]:
+def _dense_check(curve: _PathTiming, per_interval: int, vmax, amax) -> tuple[np.ndarray, ...]:
     """Per-joint max |dq| / vmax, |ddq| / amax, |q| (each (n,)) on ``per_interval`` samples per interval."""
-    n = vmax.shape[0]
+    t_grid, n = curve.t_grid, vmax.shape[0]
     fractions = np.arange(per_interval) / per_interval
     chunk = max(1, _DENSE_CHUNK_VALUES // (per_interval * n))
     v_ratio, a_ratio, q_abs = np.zeros(n), np.zeros(n), np.zeros(n)
@@ -279,13 +224,9 @@ def _time_optimal(q, vmax, amax, hz, options: TimingOptions) -> TimedTrajectory:
     kept, owner = merge_close(q, options.merge_tolerance_rad)
     merged = tuple(int(i) for i in np.flatnonzero(np.diff(owner, prepend=-1) == 0))
     q_knots = q[kept]
-    n = q.shape[1]
     if len(kept) == 1:
-        zeros = np.zeros((1, n))
-        return TimedTrajectory(
-            "toppra", [0.0], q_knots, zeros, zeros, np.zeros(q.shape[0]), np.zeros(q.shape[0], dtype=int),
-            vmax, amax, np.zeros(n), np.zeros(n), np.abs(q_knots[0]), 0, 1.0, merged, RestCurve(q_knots[0]),
-        )  # fmt: skip
+        return replace(at_rest(q_knots[0], vmax, amax), node_times_s=np.zeros(q.shape[0]),
+                       node_rows=np.zeros(q.shape[0], dtype=int), merged_nodes=merged)
     path, s_knots, time_unit_s = natural_path(q_knots, vmax, amax)
     constraints = _joint_limit_constraints(vmax * time_unit_s, amax * time_unit_s**2)
     intervals = max(options.min_gridpoints - 1, options.gridpoints_per_segment * (len(kept) - 1))
@@ -293,9 +234,7 @@ def _time_optimal(q, vmax, amax, hz, options: TimingOptions) -> TimedTrajectory:
         grid, knot_index = _grid(s_knots, intervals)
         sd = _solve_toppra(q_knots, s_knots, grid, constraints)
         curve = _path_timing(path, grid, sd).stretched(time_unit_s)
-        v_ratio, a_ratio, q_abs = _dense_check(
-            curve, curve.t_grid, options.dense_samples_per_interval, vmax, amax
-        )
+        v_ratio, a_ratio, q_abs = _dense_check(curve, options.dense_samples_per_interval, vmax, amax)
         worst = max(v_ratio.max(), a_ratio.max())
         if worst <= 1.0 + options.limit_tolerance or 2 * (len(grid) - 1) + 1 > options.max_gridpoints:
             break

@@ -1,9 +1,6 @@
-"""A timed joint trajectory: its rows, the continuous curve behind them, evaluating it, and joining several.
-
-:class:`TimedTrajectory` is what the timing (:mod:`hyperik.planning.timing`, :mod:`hyperik.planning.schedule`)
-returns and what the plan's checks, its files and the report read: rows at ``sample_hz`` plus one row exactly at
-each node's time, and the curve they were sampled from.  :func:`join` puts trajectories one after another (the
-approach, the mission, the retreat).
+"""A timed joint trajectory (:class:`TimedTrajectory`, what the timing returns and the checks, files and
+report read): rows at ``sample_hz`` plus one row exactly at each node's time, and the curve they were sampled
+from; :func:`join` puts trajectories one after another (the approach, the mission, the retreat).
 """
 
 from __future__ import annotations
@@ -45,18 +42,11 @@ def _frozen_array(name: str, value: Any, shape: tuple[int, ...], dtype: type = f
 
 @dataclass(frozen=True)
 class TimedTrajectory:
-    """A timed joint trajectory.
-
-    ``t_s`` (K,) strictly increasing times (s): every ``1 / sample_hz`` from the start plus each node time;
-    ``q_rad``, ``dq_rad_s``, ``ddq_rad_s2`` (K, n) joint positions, velocities, accelerations there.
-    ``node_times_s`` (W,) the time of each input node, ``node_rows`` (W,) the row at that time (merged nodes
-    share one).  ``max_velocity_rad_s``, ``max_acceleration_rad_s2`` (n,) the limits it was checked against;
-    ``velocity_ratio``, ``acceleration_ratio`` (n,) the largest |dq| / v_max and |ddq| / a_max of each joint
-    on the dense check; ``max_abs_q_rad`` (n,) the largest |q| of each joint there.  ``gridpoints`` is the
-    number of toppra gridpoints (0 in ``"schedule"`` mode), ``time_scale`` (>= 1) the uniform slow-down
-    applied after the grid refinement, ``merged_nodes`` the indices of input nodes merged into an earlier one.
-    ``curve`` is the continuous trajectory behind the rows; evaluate it between rows with :func:`evaluate`.
-    """
+    """A timed joint trajectory: ``t_s`` (K,) increasing times (s), ``q_rad``, ``dq_rad_s``, ``ddq_rad_s2``
+    (K, n); ``node_rows`` (W,) the row at each node's time (merged nodes share one); ``velocity_ratio``,
+    ``acceleration_ratio`` (n,) each joint's largest |dq| / v_max and |ddq| / a_max on the dense check and
+    ``max_abs_q_rad`` its largest |q|; ``gridpoints`` toppra's (0: ``"schedule"``); ``time_scale`` (>= 1) the
+    slow-down after the grid refinement; ``curve`` the continuous trajectory (:func:`evaluate`)."""
 
     mode: str
     t_s: np.ndarray
@@ -120,21 +110,17 @@ class TimedTrajectory:
 
     @property
     def max_velocity_ratio(self) -> float:
-        """Largest |dq| / v_max over joints and dense samples (> 1: the limit is broken by that factor)."""
+        """Largest |dq| / v_max (> 1: the limit is broken by that factor)."""
         return float(np.max(self.velocity_ratio))
 
     @property
     def max_acceleration_ratio(self) -> float:
-        """Largest |ddq| / a_max over joints and dense samples (> 1: the limit is broken by that factor)."""
+        """Largest |ddq| / a_max (> 1: the limit is broken by that factor)."""
         return float(np.max(self.acceleration_ratio))
 
 
 def evaluate(traj: TimedTrajectory, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Joint positions (K, n) rad, velocities (K, n) rad/s, accelerations (K, n) rad/s^2 at ``t_s`` (K,) s.
-
-    Before the start and after the end the arm is at rest at its first and last pose (zero velocity and
-    acceleration).
-    """
+    """Joints (K, n) rad, rad/s, rad/s^2 at ``t_s`` (K,) s; at rest at the ends' poses outside the span."""
     t = np.asarray(t_s, dtype=float).reshape(-1)
     if not np.all(np.isfinite(t)):
         raise InvalidInputError("t_s: must be finite")
@@ -152,26 +138,18 @@ def evaluate(traj: TimedTrajectory, t_s: np.ndarray) -> tuple[np.ndarray, np.nda
 
 
 def path_of(traj: TimedTrajectory, t_s: np.ndarray | None = None) -> tuple[CubicSpline | None, np.ndarray]:
-    """The geometric joint path behind ``traj``, a cubic spline q(u) (rad), and the path parameter u at times
-    ``t_s`` (default: its rows; clipped to its span): u = s in ``"toppra"`` mode, u = t in ``"schedule"`` mode;
-    None and zeros for an arm at rest.  What depends on the path but not on its timing (the base's reaction to
-    the joints) is integrated over u."""
-    curve = traj.curve
-    if curve is None:
-        raise InvalidInputError("traj: has no curve (it was not built by hyperik.planning.timing)")
-    t = traj.t_s if t_s is None else np.clip(np.asarray(t_s, dtype=float).reshape(-1), traj.t_s[0], traj.t_s[-1])
-    if isinstance(curve, RestCurve):
-        return None, np.zeros(t.size)
-    return curve.path, curve.parameter(t)
+    """The geometric joint path behind ``traj``, a cubic spline q(u) (rad) (None for an arm at rest), and u at
+    times ``t_s`` (default: its rows; clipped): u = s in ``"toppra"`` mode, t in ``"schedule"`` mode."""
+    t = traj.t_s if t_s is None else np.asarray(t_s, dtype=float).reshape(-1)
+    spline, u, _ = _part(traj.curve, traj.t_s[0], traj.t_s[-1], t, np.arange(t.size))
+    return spline, u[1:-1]
 
 
 def path_parts(traj: TimedTrajectory, t_s: np.ndarray | None = None) -> list[tuple[CubicSpline | None, np.ndarray,
                                                                                   np.ndarray]]:
-    """The geometric joint paths behind ``traj`` part by part (one part, or each trajectory :func:`join` put one
-    after another), in order: for each, its spline (None for an arm at rest), the path parameter u at its start,
-    at the times of ``t_s`` (default: the rows) that lie in it and at its end (U,), and which of the times those
-    are (the indices into ``t_s`` of the middle entries, U - 2).  A time on the boundary of two parts counts to
-    the later one."""
+    """:func:`path_of` part by part of a joined trajectory: each part's spline, u (U,) at its start, at the
+    times of ``t_s`` (default: the rows) in it and at its end, and those times' indices (U - 2,).  A time on
+    the boundary of two parts counts to the later one."""
     t = traj.t_s if t_s is None else np.asarray(t_s, dtype=float).reshape(-1)
     curve = traj.curve
     if not isinstance(curve, _JoinedCurve):
@@ -192,10 +170,7 @@ def _part(curve, start_s: float, end_s: float, t_s: np.ndarray, which: np.ndarra
 
 
 def joint_limit_excess_rad(traj: TimedTrajectory, q_limit_rad: float | np.ndarray) -> np.ndarray:
-    """By how much (rad, >= 0) each joint's dense path exceeds the symmetric range |q| <= ``q_limit_rad``.
-
-    ``q_limit_rad`` a scalar or (n,); returns (n,), zero for joints that stay inside.
-    """
+    """(n,) by how much (rad, >= 0) each joint's dense path exceeds |q| <= ``q_limit_rad``."""
     limit = np.broadcast_to(np.asarray(q_limit_rad, dtype=float), (traj.dof,))
     if not np.all(np.isfinite(limit)) or np.any(limit < 0):
         raise InvalidInputError("q_limit_rad: must be finite and >= 0")
@@ -206,23 +181,19 @@ def sample_times(t_start_s: float, t_end_s: float, node_times_s: np.ndarray, hz:
     """(K,) times every 1 / hz from ``t_start_s`` up to ``t_end_s``, plus the node times (which win ties)."""
     count = int(np.floor((t_end_s - t_start_s) * hz + 1e-9)) + 1
     if not 0 < count <= MAX_ROWS:
-        raise InvalidInputError(
-            f"sample_hz: {hz:g} Hz over the {t_end_s - t_start_s:.6g} s trajectory gives {count} rows, more "
-            f"than the {MAX_ROWS} allowed; lower sample_hz or raise the limits"
-        )
+        raise InvalidInputError(f"sample_hz: {hz:g} Hz over the {t_end_s - t_start_s:.6g} s trajectory "
+                                f"gives {count} rows, more than the {MAX_ROWS} allowed; lower sample_hz or "
+                                "raise the limits")
     samples = t_start_s + np.arange(count) / hz
     nodes = np.unique(node_times_s)
-    after = (
-        np.clip(np.searchsorted(nodes, samples), 1, len(nodes) - 1)
-        if len(nodes) > 1
-        else np.zeros(count, int)
-    )
+    after = (np.clip(np.searchsorted(nodes, samples), 1, len(nodes) - 1) if len(nodes) > 1
+             else np.zeros(count, int))
     gap = np.minimum(np.abs(samples - nodes[after]), np.abs(samples - nodes[np.maximum(after - 1, 0)]))
     return np.union1d(samples[gap >= _SAMPLE_DEDUP_FRACTION / hz], nodes)
 
 
 def rows_of(t_s: np.ndarray, node_times_s: np.ndarray) -> np.ndarray:
-    """The row of ``t_s`` (K,) at each of ``node_times_s`` (W,); :class:`TimedTrajectory` checks them."""
+    """The row of ``t_s`` (K,) at each of ``node_times_s`` (W,)."""
     return np.searchsorted(t_s, node_times_s)
 
 
@@ -251,14 +222,9 @@ class _JoinedCurve:
 
 
 def join(parts: list[TimedTrajectory], main: int | tuple[int, ...]) -> tuple[TimedTrajectory, np.ndarray]:
-    """The trajectories ``parts`` one after the other, each starting where and when the one before it ends (at
-    rest, as toppra's and the schedule's trajectories start and stop), and the part (K,) each row belongs to.
-
-    ``main`` is the part (or the increasing parts) whose nodes are the joined trajectory's nodes (their times
-    shifted), in order; the first of them gives the joined trajectory's mode.  A part's first row is dropped
-    where it repeats the end of the part before, except for a ``main`` part, whose first row is kept and the
-    row before it dropped instead.  The ratios to the limits are the largest of the parts.
-    """
+    """The trajectories ``parts`` one after the other, each starting where and when the one before ends (at
+    rest), and the part (K,) of each row.  The nodes are those of the ``main`` part (or increasing parts),
+    the first of which gives the mode.  The row where two parts meet is kept once: a ``main`` part's own."""
     mains = (main,) if isinstance(main, (int, np.integer)) else tuple(main)
     if not mains or any(not 0 <= m < len(parts) for m in mains) or list(mains) != sorted(set(mains)):
         raise InvalidInputError(f"main: must be increasing indices of the {len(parts)} parts, got {main}")
@@ -298,8 +264,7 @@ def join(parts: list[TimedTrajectory], main: int | tuple[int, ...]) -> tuple[Tim
 
 def at_rest(q_rad: np.ndarray, max_velocity_rad_s: np.ndarray, max_acceleration_rad_s2: np.ndarray,
             mode: str = "toppra") -> TimedTrajectory:
-    """The arm at rest at ``q_rad`` (n,): a trajectory of one row, at t = 0, that is its one node (the limits
-    (n,) it is held to, for the record)."""
+    """The arm at rest at ``q_rad`` (n,): one row, at t = 0, its one node."""
     q = np.asarray(q_rad, dtype=float).reshape(1, -1)
     n = q.shape[1]
     zeros = np.zeros((1, n))

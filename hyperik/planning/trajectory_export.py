@@ -1,11 +1,6 @@
-"""``trajectory.json``: the timed motion in the layout of ROS ``trajectory_msgs/JointTrajectory``.
-
-The document is the message as JSON: ``header`` (``stamp`` zero, ``frame_id`` the URDF's base link),
-``joint_names`` (the URDF's revolute joints, :func:`hyperik.kinematics.urdf.joint_names`) and ``points``, one per
-trajectory sample, each with ``positions`` (rad), ``velocities`` (rad/s), ``accelerations`` (rad/s^2), an
-empty ``effort`` and ``time_from_start`` as ``{"sec", "nanosec"}`` (``builtin_interfaces/Duration``, the time
-rounded to the nanosecond).  Floats are written with every digit: they read back as the doubles of
-trajectory.csv.
+"""``trajectory.json``: the timed motion as a ROS ``trajectory_msgs/JointTrajectory`` message: ``header``
+(``frame_id`` the URDF's base link), ``joint_names`` and one point per sample (``time_from_start`` rounded to
+the nanosecond).  Floats are written with every digit: they read back as the doubles of trajectory.csv.
 """
 
 from __future__ import annotations
@@ -28,11 +23,7 @@ def duration_msg(t_s: float) -> dict[str, int]:
 
 
 def joint_trajectory(t_s, q_rad, dq_rad_s, ddq_rad_s2, frame_id: str = BASE_LINK) -> dict:
-    """The JointTrajectory message of S samples of an n-DOF arm as a dict.
-
-    ``t_s`` (S,) s, finite, >= 0 and not decreasing; ``q_rad``, ``dq_rad_s``, ``ddq_rad_s2`` (S, n) rad,
-    rad/s, rad/s^2, finite.
-    """
+    """The JointTrajectory message of ``t_s`` (S,) s, not decreasing, and joints (S, n) as a dict."""
     t = np.asarray(t_s, dtype=float)
     q, dq, ddq = (np.asarray(x, dtype=float) for x in (q_rad, dq_rad_s, ddq_rad_s2))
     if t.ndim != 1:
@@ -65,7 +56,5 @@ def trajectory_json(t_s, q_rad, dq_rad_s, ddq_rad_s2, frame_id: str = BASE_LINK)
 
 
 def trajectory_json_of(trajectory) -> str:
-    """:func:`trajectory_json` of a timed trajectory: anything with ``t_s``, ``q_rad``, ``dq_rad_s`` and
-    ``ddq_rad_s2``, such as :class:`hyperik.planning.trajectory.TimedTrajectory` or
-    :class:`hyperik.report.plan_files.TrajectoryTable`."""
+    """:func:`trajectory_json` of anything with ``t_s``, ``q_rad``, ``dq_rad_s`` and ``ddq_rad_s2``."""
     return trajectory_json(trajectory.t_s, trajectory.q_rad, trajectory.dq_rad_s, trajectory.ddq_rad_s2)

@@ -1,24 +1,12 @@
 """The approach and the retreat: a clear joint path between a configuration the user gives (the stowed arm)
-and the mission's first or last node, then its timing.
+and the mission's first or last node, planned from the node outwards, then timed.
 
-A transfer is planned from the outside configuration to the node (a retreat is the reverse of that), clear on
-the dense check (:mod:`hyperik.planning.motion_check`):
-
-1. ``direct``: the straight joint motion, where it is clear; otherwise
-2. ``guided``: the arm led out of the structure along its own body and on to the outside configuration by
-   resolved-rate steps that hold the clearance (:mod:`hyperik.planning.retreat`), deterministic; and
-3. ``RRTConnect``: OMPL's planner in joint space (:mod:`hyperik.planning.sampling`), seeded, from the outside
-   configuration towards the node: one short attempt (:data:`SECOND_WAY_CHECKS`) while the guided retreat
-   is led out; where that does not get out, attempts until the time limit (the short one was their first)
-   and then one short attempt more with the next seed.
-
-Each path found is shortened by OMPL's simplification (shortcuts, fewer vertices) where that keeps it clear and
-makes it shorter (all at once), and the shortest is kept (the guided one where they are as long).  The sampling
-work runs in forked child processes (:mod:`hyperik.planning.sampling`), beside the guided retreat: the answer
-is the same as one after the other.  The kept path is
-subdivided so that the timing's spline through its vertices stays near the straight pieces,
-and timed by toppra under the mission's joint limits (:func:`hyperik.planning.timing.time_parameterize`); the
-timed curve is checked densely again and subdivided further where the spline leaves the clear path.
+The path is the straight joint motion (``direct``) where clear; else the guided retreat
+(:mod:`hyperik.planning.retreat`) and a short ``RRTConnect`` attempt beside it (:data:`SECOND_WAY_CHECKS`),
+or, where the guided retreat does not get out, restarts until the time limit and one short attempt more.
+Each path found is shortened by OMPL's simplification (in forked children, at once) and the shortest kept.
+The kept path is subdivided so that the timing's spline stays near it, timed by toppra, checked densely, and
+subdivided further where the spline leaves the clear path.
 """
 
 from __future__ import annotations
@@ -29,7 +17,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from hyperik.errors import SolverError
-from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad, segment_samples
+from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad, subdivided
 from hyperik.planning.retreat import retreat_path
 from hyperik.planning.sampling import SamplingSettings, connect, start_connect, start_simplify
 from hyperik.planning.timing import TimingError, TimingOptions, time_parameterize
@@ -41,25 +29,16 @@ MAX_TIMING_ROUNDS = 4  # subdivisions of the vertices where the timed curve leav
 TIMING_OPTIONS = TimingOptions(gridpoints_per_segment=10)  # the vertices are close: fewer gridpoints each
 PLANNING_ALLOWANCE_M = 0.002  # planned with the margin this much larger, the timed path may cut its corners
 PLANNING_LIMIT_ALLOWANCE_RAD = float(np.radians(0.5))  # and the joint limits this much narrower
-# configurations the sampling planner may check for a second way where the guided retreat found one: on the
-# generated approaches of benchmarks/approach.py its single attempt needs a median of about 4,000
-SECOND_WAY_CHECKS = 5_000
+SECOND_WAY_CHECKS = 5_000  # the short attempt's checks (benchmarks/approach.py: a median 4,000 needed)
 
 
 @dataclass(frozen=True)
 class Transfer:
-    """A planned approach or retreat.
-
-    ``waypoints_rad`` (W, n) the clear joint path, from the first configuration of the phase to its last (the
-    user's start then node 0, or the last node then the user's end); ``planner`` which step found it
-    (``direct``, ``guided`` or ``RRTConnect``) and ``seed`` the seed of the sampling planner's attempt that
-    found it (:func:`hyperik.planning.sampling.connect`; the mission's seed otherwise); ``planning_time_s`` the time to
-    find and shorten it; ``raw_length_rad`` the joint-path length as found and ``path_length_rad`` after the
-    shortening (rad, the sum of the Euclidean norms of the joint steps).  ``found`` False: ``reason`` says what
-    blocked it and ``blocked_q_rad`` (n,) is the first configuration of the straight motion that is not
-    clear.  ``trajectory`` is the timed path (None until timed or when timing failed), ``dense`` its dense
-    samples (:func:`time_transfer`).
-    """
+    """A planned approach or retreat: ``waypoints_rad`` (W, n) the clear joint path in the phase's order;
+    ``planner`` which step found it and ``seed`` that of the sampling attempt that did (else the mission's);
+    ``planning_time_s`` the time to find and shorten it; the joint-path lengths (rad) as found and shortened.
+    Not ``found``: ``reason`` and ``blocked_q_rad`` (n,), the straight motion's first blocked sample.
+    ``trajectory`` the timed path (None until timed), ``dense`` its dense samples (:func:`time_transfer`)."""
 
     phase: str
     found: bool
@@ -81,11 +60,8 @@ class Transfer:
 
 def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray, q_node_rad: np.ndarray,
                   sampling: SamplingSettings) -> Transfer:
-    """A clear joint path between the user's configuration ``q_outside_rad`` and the node's ``q_node_rad`` (n,)
-    rad: from the first to the second for the approach, the other way for the retreat.  Both ends must be
-    clear (the mission's check and the node's solve see to that).  The path is kept from the node outwards
-    (the guided retreat leads that way; the sampling planner's path, found from the outside in, is turned
-    round) and turned round for the approach."""
+    """A clear joint path between the clear ends ``q_outside_rad`` and ``q_node_rad`` (n,) rad (see the
+    module), kept from the node outwards and turned round for the approach."""
     t0 = time.perf_counter()
     q_out = np.asarray(q_outside_rad, dtype=float)
     q_in = np.asarray(q_node_rad, dtype=float)
@@ -95,10 +71,8 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
     if blocked is None:
         path, planner, raw = straight, "direct", path_length_rad(straight)
     else:
-        # from the outside in: on the benchmark's generated problems RRTConnect found paths from the outside
-        # configuration to the node where it found none the other way in 30 s (benchmarks/README.md).  One short
-        # attempt runs (in its own process) while the guided retreat is led out: a second way that may be
-        # shorter, or the first of the restarts where the guided retreat does not get out
+        # from the outside in: RRTConnect found paths that way where it found none the other way in 30 s
+        # (benchmarks/README.md); the short attempt runs in its own process beside the guided retreat
         short_job = start_connect(checker, q_out, q_in, sampling, max_attempts=1, first_checks=SECOND_WAY_CHECKS)
         guided = _guided(checker, q_in, q_out)
         sampled = short_job.result()
@@ -142,8 +116,7 @@ def _more(attempts: int, last_seed: int) -> str:
 
 
 def _guided(checker: MotionChecker, q_node: np.ndarray, q_outside: np.ndarray) -> np.ndarray | None:
-    """The retreat from the node to ``q_outside`` by :func:`hyperik.planning.retreat.retreat_path`, verified on
-    the dense check; None where it stalls or does not reach ``q_outside``."""
+    """The guided retreat from the node to ``q_outside``, verified densely; None where it fails."""
     if checker.scene is None:
         return None
     try:
@@ -156,27 +129,17 @@ def _guided(checker: MotionChecker, q_node: np.ndarray, q_outside: np.ndarray) -
 
 
 def _kept(checker: MotionChecker, waypoints: np.ndarray, short: np.ndarray) -> np.ndarray:
-    """``short`` (a simplification of the clear path ``waypoints``) where it is clear on the dense check and
-    shorter, else the path."""
+    """``short`` (a simplification of ``waypoints``) where it is clear and shorter, else ``waypoints``."""
     if path_length_rad(short) < path_length_rad(waypoints) and checker.first_blocked(short) is None:
         return short
     return waypoints
 
 
-def subdivided(waypoints_rad: np.ndarray, step_rad: float) -> np.ndarray:
-    """The vertices (V, n) of the same piecewise-straight path with none of its joints moving more than
-    ``step_rad`` between two of them (the given vertices kept)."""
-    w = np.asarray(waypoints_rad, dtype=float)
-    pieces = [segment_samples(w[i], w[i + 1], step_rad)[:-1] for i in range(len(w) - 1)]
-    return np.concatenate([*pieces, w[-1:]])
-
-
 def time_transfer(checker: MotionChecker, transfer: Transfer, max_velocity_rad_s: float,
                   max_acceleration_rad_s2: float, sample_hz: float
                   ) -> tuple[TimedTrajectory | None, DenseCheck | None, str | None]:
-    """The time-optimal trajectory along a found transfer's path, at rest at both ends, clear on dense
-    samples, and those samples; or None, None and why not.  Where toppra's spline between the vertices leaves the clear path, the
-    vertices there are subdivided (at most :data:`MAX_TIMING_ROUNDS` times)."""
+    """The time-optimal trajectory along a found transfer's path, clear on its dense samples, and those; or
+    None, None and why not.  Subdivided where the spline leaves the clear path (:data:`MAX_TIMING_ROUNDS`)."""
     step = TIMING_STEP_RAD
     n = transfer.waypoints_rad.shape[1]
     why = None
@@ -192,22 +155,22 @@ def time_transfer(checker: MotionChecker, transfer: Transfer, max_velocity_rad_s
         if np.all(ok):
             return traj, dense, None
         k = int(np.argmin(ok))
-        why = f"the timed {transfer.phase} leaves the clear path at t = {dense.t_s[k]:.3f} s ({checker.describe(dense.q_rad[k])})"
+        why = (f"the timed {transfer.phase} leaves the clear path at t = {dense.t_s[k]:.3f} s "
+               f"({checker.describe(dense.q_rad[k])})")
         step /= 2.0
     return None, None, why
 
 
 @dataclass(frozen=True)
 class DenseCheck:
-    """A timed trajectory on dense samples: times ``t_s`` (K,), joints ``q_rad`` (K, n), clearance ``clearance_m``
-    (K,) m."""
+    """A timed trajectory on dense samples: ``t_s`` (K,), ``q_rad`` (K, n), ``clearance_m`` (K,) m."""
 
     t_s: np.ndarray
     q_rad: np.ndarray
     clearance_m: np.ndarray
 
     def clear(self, checker: MotionChecker) -> np.ndarray:
-        """(K,) whether each sample is within the joint limits and clear by the checker's margin."""
+        """(K,) whether each sample is within the joint limits and clear by the margin."""
         inside = np.max(np.abs(self.q_rad), axis=1) <= checker.chain.joint_limit_rad + 1e-12
         return inside & (self.clearance_m >= checker.margin_m)
 
