@@ -365,14 +365,14 @@ class FloatingBase:
         p_tip = to_inertial(poses, plan.p_base_tip)
         k_tip = directions_to_inertial(poses, plan.k_base_tip)
         rows = traj.node_rows
-        mission_rows = [(n, r) for n, r in zip(plan.nodes, rows, strict=True) if not n.inserted]
-        idx = np.array([r for _, r in mission_rows])
+        known = [n for n in plan.nodes if not n.inserted]
+        idx = rows[[not n.inserted for n in plan.nodes]]
         if self.inertial:
-            want_p, want_k = self._wanted([n for n, _ in mission_rows])
+            want_p, want_k = self._wanted(known)
             at_p, at_k = p_tip[idx], k_tip[idx]
         else:
-            want_p = np.array([n.target.p_base_tip for n, _ in mission_rows])
-            want_k = np.array([n.target.k_base_tip for n, _ in mission_rows])
+            want_p = np.array([n.target.p_base_tip for n in known])
+            want_k = np.array([n.target.k_base_tip for n in known])
             at_p, at_k = plan.p_base_tip[idx], plan.k_base_tip[idx]
         clearance = plan.clearance_m
         if self.scene is not None:

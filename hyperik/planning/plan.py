@@ -40,15 +40,16 @@ def plan_mission(mission: Mission, progress: Progress | None = None, seed_retrie
     """Plan ``mission``; with the clearance search on, a failed plan is planned again with the seeds that
     follow the mission's (seed + 1, ...), at most ``seed_retries`` times, every seed tried recorded."""
     start_s, compiled_s = work_clock(), compile_time_s()
+    report = progress or (lambda stage, done, total: None)
     check_configurations(mission)
     base_start, earlier_s = None, 0.0
     for round_no in range(MAX_BASE_ROUNDS):
         t0 = work_clock()
-        plan, solver = _plan_seeds(mission, progress, seed_retries, base_start)
+        plan, solver = _plan_seeds(mission, report, seed_retries, base_start)
         if plan.success and mission.transfers:
             from hyperik.planning.phases import with_transfers  # (and OMPL, for the transfers alone)
 
-            plan = with_transfers(solver, plan, progress or (lambda stage, done, total: None))
+            plan = with_transfers(solver, plan, report)
         base_start = solver.base.replan_from(plan)
         if base_start is None or round_no + 1 == MAX_BASE_ROUNDS:
             break
@@ -68,8 +69,7 @@ def plan_mission(mission: Mission, progress: Progress | None = None, seed_retrie
     return replace(plan, meshes=tuple(mesh_model(m, base).record() for m in env.meshes))
 
 
-def _plan_seeds(mission: Mission, progress: Progress | None, seed_retries: int, base_start
-                ) -> tuple[Plan, NodeSolver]:
+def _plan_seeds(mission: Mission, report: Progress, seed_retries: int, base_start) -> tuple[Plan, NodeSolver]:
     """The mission's nodes and path planned (the seed retries), and the plan's node solver."""
     base_seed = mission.optimize.seed
     searching = searches(mission)
@@ -77,7 +77,7 @@ def _plan_seeds(mission: Mission, progress: Progress | None, seed_retries: int, 
     earlier_s = 0.0
     for k in range(seed_retries + 1 if searching else 1):
         t0 = work_clock()
-        plan, solver = _plan_once(mission, progress, base_seed + k if searching else None, base_start)
+        plan, solver = _plan_once(mission, report, base_seed + k if searching else None, base_start)
         tried.append(base_seed + k)
         if plan.success or not searching:
             break
@@ -88,9 +88,8 @@ def _plan_seeds(mission: Mission, progress: Progress | None, seed_retries: int, 
     return replace(plan, optimizer_seed=tried[-1], optimizer_seeds_tried=tuple(tried), stage_times_s=stages), solver
 
 
-def _plan_once(mission: Mission, progress: Progress | None, search_seed: int | None, base_start
+def _plan_once(mission: Mission, report: Progress, search_seed: int | None, base_start
                ) -> tuple[Plan, NodeSolver]:
-    report = progress or (lambda stage, done, total: None)
     stages: dict[str, float] = {}
     t0 = work_clock()
     solver = NodeSolver(mission, search_seed, base_start)

@@ -77,6 +77,8 @@ class TimedTrajectory:
             raise InvalidInputError(f"q_rad: must have shape ({k}, n), got {q.shape}")
         n = q.shape[1]
         w = np.asarray(self.node_times_s).reshape(-1).size
+        per_joint = ("max_velocity_rad_s", "max_acceleration_rad_s2", "velocity_ratio", "acceleration_ratio",
+                     "max_abs_q_rad")
         arrays = {
             "t_s": (t, (k,), float),
             "q_rad": (q, (k, n), float),
@@ -84,12 +86,7 @@ class TimedTrajectory:
             "ddq_rad_s2": (self.ddq_rad_s2, (k, n), float),
             "node_times_s": (self.node_times_s, (w,), float),
             "node_rows": (self.node_rows, (w,), np.int64),
-            "max_velocity_rad_s": (self.max_velocity_rad_s, (n,), float),
-            "max_acceleration_rad_s2": (self.max_acceleration_rad_s2, (n,), float),
-            "velocity_ratio": (self.velocity_ratio, (n,), float),
-            "acceleration_ratio": (self.acceleration_ratio, (n,), float),
-            "max_abs_q_rad": (self.max_abs_q_rad, (n,), float),
-        }
+        } | {name: (getattr(self, name), (n,), float) for name in per_joint}
         for name, (value, shape, dtype) in arrays.items():
             object.__setattr__(self, name, _frozen_array(name, value, shape, dtype))
         if w < 1 or np.any(self.node_rows < 0) or np.any(self.node_rows >= k):
