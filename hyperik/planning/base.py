@@ -1,6 +1,5 @@
-"""The base the arm rides on, as one strategy the planner calls (:class:`BaseStrategy`): the plan loop
-(:mod:`hyperik.planning.plan`) and the phases (:mod:`hyperik.planning.phases`) know nothing of the base
-itself.
+"""The base the arm rides on, as one strategy the planner calls (:class:`BaseStrategy`): the plan loop and
+the phases know nothing of the base itself.
 
 A plan carries its base's :class:`BaseMotion`: what the base adds to the plan's files.  :class:`FixedBase` is
 a base fixed in the inertial frame; :class:`hyperik.planning.free_floating.FloatingBase` a free-floating

@@ -29,13 +29,10 @@ def connects(solver: NodeSolver) -> bool:
 def connect(solver: NodeSolver, nodes: list[NodePlan], left: int) -> Connection:
     """The connection of plan nodes ``left`` and ``left + 1`` (not ``found``, with the reason)."""
     from hyperik.planning.phases import timed_transfer  # (and OMPL: a plan that connects nodes imports them)
-    from hyperik.planning.sampling import SamplingSettings
 
-    mission = solver.mission
-    sampling = SamplingSettings(time_limit_s=mission.transfer_time_limit_s, seed=mission.seed)
     q_from, q_to = nodes[left].result.q_rad, nodes[left + 1].result.q_rad
     # planned from the left node (the planner's "node") to the right one (its "outside" configuration)
-    return Connection(left, timed_transfer(solver, PHASE, q_to, q_from, sampling))
+    return Connection(left, timed_transfer(solver, PHASE, q_to, q_from))
 
 
 def joint_limits(mission: Mission) -> tuple[np.ndarray, np.ndarray]:

@@ -50,7 +50,7 @@ from hyperik.planning.floating_motion import (
 )
 from hyperik.planning.floating_scene import DriftingScene, MovedScene
 from hyperik.planning.joint_path import joint_path
-from hyperik.planning.path_geometry import point_between, slerp
+from hyperik.planning.path_geometry import angle_between, point_between, slerp
 from hyperik.planning.result import MISSION
 from hyperik.planning.trajectory import TimedTrajectory
 from hyperik.planning.transfer import DenseCheck
@@ -65,11 +65,6 @@ TRANSFER_ATTEMPTS = 4  # plans of a transfer, each against the drift of the one 
 TRANSFER_ALLOWANCE_M = 0.003  # more margin each further attempt plans with (the base drifts off the estimate)
 START_TOLERANCE = 2e-9  # the approach ends this near (m, rad) the base's pose the mission was settled from
 MAX_START_ROUNDS = 16
-
-
-def _angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Angles (rad) between unit directions (..., 3)."""
-    return np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.sum(a * b, axis=-1))
 
 
 def _blend(a: np.ndarray, b: np.ndarray, u: float) -> np.ndarray:
@@ -241,7 +236,7 @@ class FloatingBase:
         fk = forward_kinematics(self.chain, np.array(joints_of(nodes)))
         want_p, want_k = self._wanted(nodes)
         return (np.linalg.norm(to_inertial(poses, fk.p_base_tip) - want_p, axis=1),
-                _angle_between(directions_to_inertial(poses, fk.k_base_tip), want_k))
+                angle_between(directions_to_inertial(poses, fk.k_base_tip), want_k))
 
     def _retargeted(self, nodes: list, poses: np.ndarray) -> tuple[list, tuple[str, int] | None]:
         """Every node solved again with its own knobs for its target seen from ``poses`` (W, 7)."""
@@ -381,7 +376,7 @@ class FloatingBase:
         row_phase = plan.row_phase if plan.row_phase is not None else np.zeros(traj.t_s.size, dtype=int)
         floating = FloatingMotion(
             self.mission.targets_frame, motion, p_tip, k_tip, self._momentum(traj),
-            (float(np.linalg.norm(at_p - want_p, axis=1).max()), float(_angle_between(at_k, want_k).max())),
+            (float(np.linalg.norm(at_p - want_p, axis=1).max()), float(angle_between(at_k, want_k).max())),
             self.settle_rounds, self.node_targets(plan.nodes), phase_turns_rad(poses, plan.phases, row_phase),
         )
         nodes = tuple(replace(n, clearance_m=float(clearance[r])) for n, r in zip(plan.nodes, rows, strict=True))

@@ -57,6 +57,11 @@ def distance_to_arc(x: np.ndarray, circle: Circle, a: np.ndarray, b: np.ndarray)
     return np.linalg.norm(x - nearest, axis=1)
 
 
+def angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Angles (rad) between directions (..., 3)."""
+    return np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.sum(a * b, axis=-1))
+
+
 def slerp(k0: np.ndarray, k1: np.ndarray, u: float) -> np.ndarray:
     """Unit vector a fraction ``u`` of the way from unit ``k0`` to unit ``k1`` along the great circle."""
     dot = float(np.clip(k0 @ k1, -1.0, 1.0))

@@ -29,7 +29,7 @@ from hyperik.planning.transfer import (
 def with_transfers(solver: NodeSolver, plan: Plan, report: Progress) -> Plan:
     """``plan`` (a planned mission) with its approach and retreat planned, timed, checked and joined."""
     mission = solver.mission
-    sampling = SamplingSettings(time_limit_s=mission.transfer_time_limit_s, seed=mission.seed)
+    sampling = _sampling(mission)
     done: dict[str, Transfer] = {}
     stages = dict(plan.stage_times_s)
     for phase, q_user in (("approach", mission.start_q_rad), ("retreat", mission.end_q_rad)):
@@ -77,11 +77,15 @@ def _planned(solver: NodeSolver, plan: Plan, phase: str, q_user: np.ndarray, q_n
     return plan, transfer
 
 
-def timed_transfer(solver: NodeSolver, phase: str, q_outside: np.ndarray, q_node: np.ndarray,
-                   sampling: SamplingSettings) -> Transfer:
+def _sampling(mission) -> SamplingSettings:
+    """The sampling planner's settings of ``mission``'s transfers."""
+    return SamplingSettings(time_limit_s=mission.transfer_time_limit_s, seed=mission.seed)
+
+
+def timed_transfer(solver: NodeSolver, phase: str, q_outside: np.ndarray, q_node: np.ndarray) -> Transfer:
     """The transfer of ``phase`` between ``q_outside`` and ``q_node`` (n,) rad against the mission's own
     scene, timed and checked densely (a connection between nodes); not ``found`` where either fails."""
-    transfer = _transfer(solver, solver.checker, phase, q_outside, q_node, sampling)
+    transfer = _transfer(solver, solver.checker, phase, q_outside, q_node, _sampling(solver.mission))
     return _timed(solver, solver.checker, transfer) if transfer.found else transfer
 
 

@@ -25,6 +25,7 @@ from hyperik.clearance.primitives import segment_box_distances
 from hyperik.errors import InvalidInputError, SolverError
 from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad
+from hyperik.planning.path_geometry import angle_between
 
 DIRECTION_TOL_RAD = 1e-6  # a given tool direction must agree with the one of q_goal to this
 
@@ -281,7 +282,7 @@ def _checked_goal(chain: Chain, scene: CollisionScene, q_goal: np.ndarray, k_goa
         k = np.asarray(k_goal, dtype=float)
         if k.shape != (3,) or not np.all(np.isfinite(k)) or np.linalg.norm(k) == 0:
             raise InvalidInputError(f"k_goal: expected a non-zero direction (3,), got {k_goal!r}")
-        turn = np.arctan2(np.linalg.norm(np.cross(pose.k_base_tip, k)), pose.k_base_tip @ k)
+        turn = angle_between(pose.k_base_tip, k)
         if turn > DIRECTION_TOL_RAD:
             raise InvalidInputError(f"k_goal: {np.degrees(turn):.3g} deg from the tool direction of q_goal")
     clearance = scene.clearance(pose.p_base_points)
