@@ -81,15 +81,13 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
             # the restarts' first attempt is the short one, only longer: where that found a way it is the same
             sampled = sampled if sampled.found else connect(checker, q_out, q_in, sampling)
             if not sampled.found:
-                return Transfer(
-                    phase, False, np.zeros((0, q_out.size)), sampling.planner, sampling.seed,
-                    time.perf_counter() - t0, float("nan"), float("nan"),
-                    f"the straight joint motion is blocked ({blocked.why}), the guided retreat does not get "
-                    f"out, and {sampling.planner} found no clear path in {sampling.time_limit_s:g} s (seed "
-                    f"{sampling.seed}{_more(sampled.attempts, sampled.seed)}, {sampled.checks} configurations "
-                    "checked)",
-                    blocked_q_rad=blocked.q_rad,
-                )
+                why = (f"the straight joint motion is blocked ({blocked.why}), the guided retreat does not "
+                       f"get out, and {sampling.planner} found no clear path in {sampling.time_limit_s:g} s "
+                       f"(seed {sampling.seed}{_more(sampled.attempts, sampled.seed)}, {sampled.checks} "
+                       "configurations checked)")
+                return Transfer(phase, False, np.zeros((0, q_out.size)), sampling.planner, sampling.seed,
+                                time.perf_counter() - t0, float("nan"), float("nan"), why,
+                                blocked_q_rad=blocked.q_rad)
             # a way found late by restarts tends to be long: one short attempt more, with the next seed
             again = connect(checker, q_out, q_in, replace(sampling, seed=sampled.seed + 1), max_attempts=1,
                             first_checks=SECOND_WAY_CHECKS)
