@@ -182,9 +182,7 @@ def _search(node: NodeProblem, t_start: float) -> tuple[list[BackboneTrials], No
         if not trials.usable():
             continue
         searched.append(trials)
-        seeds = [trials.point_near_arm(q_previous), trials.point_of(bb_knobs), trials.point_of(warm),
-                 trials.point_of_arm(q_previous)]
-        seeds = [p for p in seeds if p is not None]
+        seeds = trials.seeds(warm, q_previous)
         seed = settings.seed + len(searched) - 1
         if len(searched) == 1:
             share = search_budget if settings.max_backbones == 1 else search_budget // 2
@@ -201,9 +199,7 @@ def _search(node: NodeProblem, t_start: float) -> tuple[list[BackboneTrials], No
         return searched, _answer(default, default_clearance, default, default_clearance, base, used(), t_start, 0)
     f, x, trials = min(candidates, key=lambda c: c[0])
     if len(searched) > 1 and search_budget - used() >= 10:  # the rest of the budget on the most promising
-        seeds = [trials.point_near_arm(q_previous), trials.point_of(trials.knobs), trials.point_of(warm),
-                 trials.point_of_arm(q_previous)]
-        seeds = [x] + [p for p in seeds if p is not None]
+        seeds = [x] + trials.seeds(warm, q_previous)
         x2, f2 = differential_evolution(trials, search_budget - used(), seeds, settings, settings.seed + 101)
         x, f = (x2, f2) if f2 <= f else (x, f)
     if polish_budget and f < PENALTY_M:

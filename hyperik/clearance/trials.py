@@ -225,6 +225,7 @@ class BackboneTrials:
         self.n_psi = g if "psi" in settings.variables else 0
         self.n_rho = g - 1 if "rho" in settings.variables and g >= 2 else 0
         self.evaluations = 0
+        self._seeds: dict[tuple, tuple] = {}  # (id of warm, id of q_previous) -> (warm, q_previous, seeds)
         self.best: tuple[float, np.ndarray | None, float] = (np.inf, None, np.nan)  # (objective, x, clearance)
         L = chain.link_length_m
         base = base_points(target.p_base_tip, target.k_base_tip, chain.n_ujoints, L)
@@ -298,6 +299,18 @@ class BackboneTrials:
         odd = points[0 : 2 * layout.n_groups + 1 : 2]  # U1, U3, .., U_2G+1
         rho = np.linalg.norm(np.diff(odd, axis=0), axis=1)[1:] / L  # rho_2..rho_G
         return self.clamp(np.concatenate([psi, rho[: self.n_rho]]))
+
+    def seeds(self, warm: IKParameters | None, q_previous: np.ndarray | None) -> list[np.ndarray]:
+        """The seeds of a search on this backbone, where they exist: the trial nearest the previous arm
+        ``q_previous`` (:meth:`point_near_arm`), the backbone's own knobs', the previous node's parameters
+        ``warm``' and the previous arm's own psi and rho (:meth:`point_of_arm`); found once (a backbone searched
+        again has the same)."""
+        key = (id(warm), id(q_previous))
+        if key not in self._seeds:
+            found = (self.point_near_arm(q_previous), self.point_of(self.knobs), self.point_of(warm),
+                     self.point_of_arm(q_previous))
+            self._seeds[key] = (warm, q_previous, [p for p in found if p is not None])  # (the keys' objects held)
+        return list(self._seeds[key][2])
 
     def point_near_arm(self, q: np.ndarray | None) -> np.ndarray | None:
         """The variable vector (N,) of the trial on this backbone nearest an arm ``q`` (n,) rad (the previous
