@@ -31,6 +31,15 @@ Run it with hyperik installed (any checkout) and the test extras (yourdfpy):
 
 from __future__ import annotations
 
+import os
+
+# Both solvers run on one thread: with its BLAS threads the peer would take both cores at --jobs 1, and at
+# --jobs 2 the workers' BLAS threads would contend for them (its node times tripled).  Set before numpy loads (the
+# workers inherit it); an explicit setting in the environment wins.
+THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+for _var in THREAD_VARIABLES:
+    os.environ.setdefault(_var, "1")
+
 import argparse
 import contextlib
 import csv
@@ -38,7 +47,6 @@ import datetime
 import io
 import json
 import multiprocessing
-import os
 import platform
 import re
 import subprocess
@@ -348,11 +356,13 @@ def main(argv: list[str] | None = None) -> int:
         "peer": not args.no_peer,
         "peer_starts": STARTS,
         "load_at_start": os.getloadavg(),
+        "threads": {var: os.environ.get(var) for var in THREAD_VARIABLES},
         "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores",
     }
     print(
         f"{len(indices)} missions (seed {args.seed}), hyperik {hyperik.__version__} at {commit} ({root}), "
-        f"{args.jobs} process(es), load {os.getloadavg()[0]:.2f}; writing into {args.out}",
+        f"{args.jobs} process(es), load {os.getloadavg()[0]:.2f}, "
+        + ", ".join(f"{k}={v}" for k, v in meta["threads"].items()) + f"; writing into {args.out}",
         flush=True,
     )
     jobs = [(i, args.seed, args.out, not args.no_peer) for i in indices]

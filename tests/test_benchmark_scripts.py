@@ -132,3 +132,23 @@ def test_check_plan_measures_primitives_and_mesh_parts_as_the_collision_model_do
         inside = any(part.contains(p[None])[0] for part in mesh.parts)
         assert abs(mesh.distance(p[None]) - (-d[0] if inside else d[0])) < 1e-12
         assert -1e-9 <= mesh.distance(p[None]) - expected < 1e-3
+
+
+def test_the_clutter_benchmark_runs_both_solvers_on_one_blas_thread(tmp_path):
+    """benchmarks/clutter.py sets one BLAS thread before numpy loads (its workers inherit it): with its own BLAS
+    threads the SLSQP peer took both cores at --jobs 1 and tripled its node times at --jobs 2.  An explicit
+    setting in the environment wins."""
+    import os
+    import subprocess
+
+    code = (
+        f"import sys; sys.path.insert(0, {str(BENCHMARKS)!r}); import clutter, os, numpy; "
+        "print(os.environ['OPENBLAS_NUM_THREADS'], os.environ['OMP_NUM_THREADS'])"
+    )
+    threads = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+    env = {k: v for k, v in os.environ.items() if k not in threads}
+    for extra, expected in (({}, "1 1"), ({"OPENBLAS_NUM_THREADS": "2"}, "2 1")):
+        out = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True,
+                             cwd=tmp_path, env=env | extra)
+        assert out.returncode == 0, out.stderr
+        assert out.stdout.split("\n")[-2] == expected
