@@ -393,6 +393,14 @@ def test_the_capped_batch_gives_each_arm_its_exact_least_clearance_among_penetra
     assert (exact < -0.02).sum() > 10  # many arms with a link through an obstacle
     for cap in (np.inf, 0.03, 0.0, -0.05):
         np.testing.assert_array_equal(scene.clearance_batch(points, cap), np.minimum(exact, cap))
+    from hyperik.clearance import collision
+
+    parts = collision.BATCH_ARMS
+    try:  # measured in parts of 7 arms, the same
+        collision.BATCH_ARMS = 7
+        np.testing.assert_array_equal(scene.clearance_batch(points, 0.03), np.minimum(exact, 0.03))
+    finally:
+        collision.BATCH_ARMS = parts
 
 
 def test_the_link_frame_for_fcl_is_numpys_to_the_bit():

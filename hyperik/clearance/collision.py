@@ -69,6 +69,7 @@ if TYPE_CHECKING:  # fcl (cylinders) and trimesh (meshes) are imported by the sc
 # FD_STEP_M, and its links' clearances by as much at most, so a term below the bound stays below this above it
 TERM_PAD_M = 10 * FD_STEP_M
 DEPTH_MEMO = 4096  # penetrating links whose fcl depth a scene keeps (then it forgets them all)
+BATCH_ARMS = 1024  # arms a pass of the capped batch's boxes, cylinders and meshes measures at most
 _TINY = 1e-300
 
 
@@ -355,7 +356,11 @@ class CollisionScene:
             raise InvalidInputError("points: every coordinate must be finite")
         pairs = self.self_pairs(points.shape[1] - 1)
         out = least_clearances(points, self._caps, pairs, self.link_radius_m, float(cap_m))
-        return self._least_other(points, out) if self._has_other else out
+        if self._has_other:  # (in parts: the penetrating links' buffers grow with arms x links x cylinders)
+            for start in range(0, len(points), BATCH_ARMS):
+                part = slice(start, start + BATCH_ARMS)
+                out[part] = self._least_other(points[part], out[part])
+        return out
 
     def _least_other(self, points: np.ndarray, bound: np.ndarray) -> np.ndarray:
         """(B,) the least of ``bound`` (B,) and each arm's clearance to the boxes, cylinders and meshes, exact
