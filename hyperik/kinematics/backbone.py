@@ -34,6 +34,10 @@ PROGRESS = 0.97
 PROGRESS_WINDOW = 3
 # Roots closer than this (max norm, rad) are the same root.
 ROOT_DEDUP = 1e-6
+# The two Newton stages of a solve: iterations, tolerance and stall (relative to the curve length; a stall
+# below 0: none) on the coarse rule from every start, then on the fine one from what converged.
+COARSE_ITERATIONS, COARSE_TOL_REL, COARSE_STALL_REL = 30, 1e-6, 1e-2
+FINE_ITERATIONS, FINE_TOL_REL, FINE_STALL_REL = 6, 1e-12, -1.0
 
 
 class Quadrature(NamedTuple):
@@ -302,12 +306,14 @@ def first_roots(
     :func:`solve_coefficients` solves one start: 30 stalling iterations on the coarse rule, then 6 on the fine
     one to 1e-12 of the curve length.  Returns the roots (C, 5) and which were found (C,)."""
     # (the counts as np.int64: a literal would compile newton_rows once for each)
-    coarse, at = newton_rows(c, targets, lengths_m, rules.coarse, np.int64(30), 1e-6, 1e-2)
+    coarse, at = newton_rows(c, targets, lengths_m, rules.coarse, np.int64(COARSE_ITERATIONS), COARSE_TOL_REL,
+                             COARSE_STALL_REL)
     ok = np.flatnonzero(at >= 0)
     found = np.zeros(c.shape[0], dtype=np.bool_)
     roots = np.full(c.shape, np.nan)
     if ok.size:
-        fine, at_fine = newton_rows(coarse[ok], targets[ok], lengths_m[ok], rules.fine, np.int64(6), 1e-12, -1.0)
+        fine, at_fine = newton_rows(coarse[ok], targets[ok], lengths_m[ok], rules.fine, np.int64(FINE_ITERATIONS),
+                                    FINE_TOL_REL, FINE_STALL_REL)
         for j in range(ok.size):
             if at_fine[j] >= 0:
                 roots[ok[j]] = fine[j]
@@ -327,7 +333,7 @@ def solve_coefficients(
                             COARSE, FINE)
     if roots.shape[0] == 0:
         return roots
-    return _unique_rows(roots[np.argsort(bending_energy(roots), kind="stable")], ROOT_DEDUP)
+    return _distinct(roots[np.argsort(bending_energy(roots), kind="stable")], ROOT_DEDUP)
 
 
 @njit
@@ -344,13 +350,14 @@ def converged_roots(starts: np.ndarray, e_phi: float, e_mu: float, target: np.nd
         c[i, 0], c[i, 1], c[i, 2], c[i, 3], c[i, 4] = starts[i, 0], starts[i, 1], starts[i, 2], e_phi, e_mu
         targets[i, 0], targets[i, 1], targets[i, 2] = target[0], target[1], target[2]
     lengths = np.full(n, length_m)
-    rows, at = newton_rows(c, targets, lengths, coarse, np.int64(30), 1e-6, 1e-2)
-    ends = _distinct(_in_converged_order(rows, at, 30), 1e-4)
+    rows, at = newton_rows(c, targets, lengths, coarse, np.int64(COARSE_ITERATIONS), COARSE_TOL_REL, COARSE_STALL_REL)
+    ends = _distinct(_in_converged_order(rows, at, COARSE_ITERATIONS), 1e-4)
     m = ends.shape[0]
     if m == 0:
         return ends
-    rows, at = newton_rows(ends, targets[:m], lengths[:m], fine, np.int64(6), 1e-12, -1.0)
-    return _in_converged_order(rows, at, 6)
+    rows, at = newton_rows(ends, targets[:m], lengths[:m], fine, np.int64(FINE_ITERATIONS), FINE_TOL_REL,
+                           FINE_STALL_REL)
+    return _in_converged_order(rows, at, FINE_ITERATIONS)
 
 
 @njit
@@ -389,14 +396,6 @@ def _distinct(rows: np.ndarray, tol: float) -> np.ndarray:
     for k in range(count):
         out[k] = rows[keep[k]]
     return out
-
-
-def _unique_rows(rows: np.ndarray, tol: float) -> np.ndarray:
-    keep: list[np.ndarray] = []
-    for row in rows:
-        if all(np.max(np.abs(row - k)) > tol for k in keep):
-            keep.append(row)
-    return np.array(keep)
 
 
 def bending_energy(coeffs: np.ndarray) -> np.ndarray:
