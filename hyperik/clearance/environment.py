@@ -24,7 +24,8 @@ def _vec3(name: str, value, positive: bool = False) -> tuple[float, float, float
     return (float(v[0]), float(v[1]), float(v[2]))
 
 
-def _positive(name: str, value) -> float:
+def positive_number(name: str, value) -> float:
+    """``value`` as a float, or InvalidInputError naming ``name`` where it is not a positive finite number."""
     v = float(value)
     if not np.isfinite(v) or v <= 0:
         raise InvalidInputError(f"{name}: must be a positive finite number, got {value!r}")
@@ -76,8 +77,8 @@ class TrussSpec:
     pose: Pose = field(default_factory=Pose)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "bay_size_m", _positive("bay_size_m", self.bay_size_m))
-        object.__setattr__(self, "strut_radius_m", _positive("strut_radius_m", self.strut_radius_m))
+        object.__setattr__(self, "bay_size_m", positive_number("bay_size_m", self.bay_size_m))
+        object.__setattr__(self, "strut_radius_m", positive_number("strut_radius_m", self.strut_radius_m))
         bays = tuple(int(b) for b in self.bays)
         if len(bays) != 3 or any(b < 1 for b in bays):
             raise InvalidInputError(f"bays: must be three whole numbers >= 1, got {self.bays!r}")
@@ -126,11 +127,11 @@ class PrimitiveSpec:
         else:
             if self.radius_m is None:
                 raise InvalidInputError(f"radius_m: a {self.kind} needs a radius")
-            object.__setattr__(self, "radius_m", _positive("radius_m", self.radius_m))
+            object.__setattr__(self, "radius_m", positive_number("radius_m", self.radius_m))
         if self.kind == "cylinder":
             if self.length_m is None:
                 raise InvalidInputError("length_m: a cylinder needs a length")
-            object.__setattr__(self, "length_m", _positive("length_m", self.length_m))
+            object.__setattr__(self, "length_m", positive_number("length_m", self.length_m))
 
 
 @dataclass(frozen=True)

@@ -173,11 +173,11 @@ class _Solver(DifferentialEvolutionSolver):
     """scipy's differential evolution (best1bin, deferred updating, no constraints) with a leaner generation: its
     samples drawn at once (:func:`generation_samples`) instead of one shuffle a member, the trials made, accepted
     and the best promoted by two compiled calls (:func:`mutated`, :func:`accepted`), the objective called
-    directly.  The same draws in the same order
-    (the dither, the samples, the crossover's fill points and uniforms, the redraws out of bounds, as scipy's
-    ``__next__`` and ``_mutate_many`` draw them), the same trials, the same population.  It also stops when the
-    best has not improved by ``stall_m`` over ``stall_generations`` generations (:meth:`converged`), where a
-    callback would have stopped scipy's.  The convergence a callback would be given is not computed."""
+    directly.  The same draws in the same order (the dither, the samples, the crossover's fill points and
+    uniforms, the redraws out of bounds, as scipy's ``__next__`` and ``_mutate_many`` draw them), the same trials,
+    the same population.  It also stops when the best has not improved by ``stall_m`` over ``stall_generations``
+    generations (:meth:`converged`), where a callback would have stopped scipy's.  The convergence a callback
+    would be given is not computed."""
 
     def __init__(self, func, *args, stall_generations: int = 0, stall_m: float = 0.0, **kwargs) -> None:
         super().__init__(func, *args, **kwargs)

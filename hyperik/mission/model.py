@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hyperik.clearance.environment import EnvironmentSpec, _positive
+from hyperik.clearance.environment import EnvironmentSpec, positive_number
 from hyperik.clearance.settings import SearchSettings
 from hyperik.dynamics.mass import MassModel
 from hyperik.errors import InvalidInputError
@@ -76,7 +76,7 @@ class TimingSettings:
     def __post_init__(self) -> None:
         if self.mode not in TIMING_MODES:
             raise InvalidInputError(f"mode: must be one of {', '.join(TIMING_MODES)}, got {self.mode!r}")
-        object.__setattr__(self, "sample_hz", _positive("sample_hz", self.sample_hz))
+        object.__setattr__(self, "sample_hz", positive_number("sample_hz", self.sample_hz))
 
 
 @dataclass(frozen=True)
@@ -115,8 +115,8 @@ class OptimizeSettings:
         for name, kind in (("enabled", bool), ("clearance", bool), ("seed", int), ("max_evaluations", int),
                            ("base_attitude", bool)):
             object.__setattr__(self, name, kind(getattr(self, name)))
-        object.__setattr__(self, "base_attitude_weight_m_per_deg",
-                           _positive("base_attitude_weight_m_per_deg", self.base_attitude_weight_m_per_deg))
+        attitude = positive_number("base_attitude_weight_m_per_deg", self.base_attitude_weight_m_per_deg)
+        object.__setattr__(self, "base_attitude_weight_m_per_deg", attitude)
         weight = float(self.joint_motion_weight_m_per_deg)
         if not np.isfinite(weight) or weight < 0:
             raise InvalidInputError(f"joint_motion_weight_m_per_deg: must be a finite number >= 0, got {weight!r}")
@@ -176,9 +176,9 @@ class Mission:
             raise InvalidInputError(f"mass: has {self.mass.n_links} links, the arm {self.chain.n_ujoints}")
         object.__setattr__(self, "source_path", Path(self.source_path))
         for field in ("link_radius_m", "max_joint_velocity_rad_s", "max_joint_acceleration_rad_s2"):
-            object.__setattr__(self, field, _positive(field, getattr(self, field)))
+            object.__setattr__(self, field, positive_number(field, getattr(self, field)))
         if self.max_path_deviation_m is not None:
-            deviation = _positive("max_path_deviation_m", self.max_path_deviation_m)
+            deviation = positive_number("max_path_deviation_m", self.max_path_deviation_m)
             object.__setattr__(self, "max_path_deviation_m", deviation)
         nodes = tuple(self.nodes)
         if len(nodes) < 2:
@@ -188,7 +188,7 @@ class Mission:
             why = f"nodes: times must start at 0 s and increase strictly, got {times.tolist()}"
             raise InvalidInputError(why)
         object.__setattr__(self, "nodes", nodes)
-        limit = _positive("transfer_time_limit_s", self.transfer_time_limit_s)
+        limit = positive_number("transfer_time_limit_s", self.transfer_time_limit_s)
         object.__setattr__(self, "transfer_time_limit_s", limit)
         for key in ("start_q_rad", "end_q_rad"):
             if getattr(self, key) is not None:
