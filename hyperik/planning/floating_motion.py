@@ -15,7 +15,7 @@ from hyperik.dynamics.mass import Bodies
 from hyperik.dynamics.poses import identity_pose
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain
-from hyperik.planning.base import FixedBaseMotion
+from hyperik.planning.base import BaseMotion
 from hyperik.planning.trajectory import TimedTrajectory, path_parts
 from hyperik.report.plan_files import (
     BASE_COLUMNS,
@@ -78,7 +78,7 @@ class MomentumCheck:
 
 
 @dataclass(frozen=True)
-class FloatingTargets(FixedBaseMotion):
+class FloatingTargets(BaseMotion):
     """A free-floating base whose plan failed before its motion was known: the nodes' targets."""
 
     targets_frame: str
@@ -92,7 +92,7 @@ class FloatingTargets(FixedBaseMotion):
 
 
 @dataclass(frozen=True)
-class FloatingMotion:
+class FloatingMotion(BaseMotion):
     """The free-floating base along a plan's K trajectory rows: ``motion`` its poses (K, 7) in the inertial
     frame (position m, quaternion w x y z) and drift (:class:`hyperik.dynamics.base_motion.PathMotion`);
     ``p_tip``, ``k_tip`` (K, 3) the tool's inertial pose; ``target_error`` the tool's largest miss (m, rad) of

@@ -1,23 +1,11 @@
-"""A plan on a free-floating servicer (:class:`FloatingBase`, a :mod:`hyperik.planning.base` strategy).
-
-Every joint motion turns and shifts the base (momentum conservation, :mod:`hyperik.dynamics`), while the
-environment stays in the inertial frame (the base frame at t = 0).
-
-1. **Nodes in order**: node i's base pose estimated along the straight joint path from node i-1, its search
-   seeing the environment from there (:class:`hyperik.planning.floating_scene.MovedScene`).
-2. **Inertial targets**: the drift depends on the whole path (the system is nonholonomic), so every node is
-   re-targeted where the base is on the joint path through all the nodes, until the tool meets each within
-   ``SETTLE_TOLERANCE``; an inserted node keeps the inertial pose it was inserted at.
-3. **A quiet base** (``optimize.base_attitude``): :mod:`hyperik.planning.quiet_base`.
-4. **The path check** where the base really is (:meth:`FloatingBase.samples_in_environment`).
-5. **The approach and the retreat**, checked along the base's integrated pose; where that is not clear,
-   planned again against the base drifting as it did
-   (:class:`~hyperik.planning.floating_scene.DriftingScene`).
-6. **The mission starts where the approach leaves the base**: settled and checked again from there, the
-   approach's end moved to the new node 0, until they meet within ``START_TOLERANCE`` (a fixed point: the gap
-   shrinks 3.7 to 5 times a round on the truss servicer); where a round fails, the mission is planned again
-   from where the approach left the base (:meth:`FloatingBase.replan_from`).
-7. **The result**: :class:`hyperik.planning.floating_motion.FloatingMotion`.
+"""A plan on a free-floating servicer (:class:`FloatingBase`): every joint motion turns and shifts the base
+(momentum conservation, :mod:`hyperik.dynamics`), while the environment stays in the inertial frame (the base
+frame at t = 0).  Each node is searched from its base pose estimated along the straight joint path from the one
+before; the drift depends on the whole path (the system is nonholonomic), so inertial targets are re-targeted
+where the base is on the joint path through all the nodes until the tool meets each within ``SETTLE_TOLERANCE``.
+The path and the transfers are checked where the base really is, and the mission settled again from where the
+approach leaves the base until they meet within ``START_TOLERANCE`` (a fixed point: the gap shrinks 3.7 to 5
+times a round on the truss servicer).
 """
 
 from __future__ import annotations
@@ -38,7 +26,7 @@ from hyperik.dynamics.poses import (
 from hyperik.kinematics.chain import forward_kinematics
 from hyperik.kinematics.parameters import Target
 from hyperik.kinematics.solver import solve, solve_with
-from hyperik.planning.base import target_between
+from hyperik.planning.base import BaseStrategy, target_between
 from hyperik.planning.failure import node_name
 from hyperik.planning.floating_motion import (
     FloatingMotion,
@@ -76,7 +64,7 @@ def _blend(a: np.ndarray, b: np.ndarray, u: float) -> np.ndarray:
     return out
 
 
-class FloatingBase:
+class FloatingBase(BaseStrategy):
     """The base strategy of a free-floating servicer in ``scene``, from ``start`` (7,) (:meth:`replan_from`)
     or the origin; it keeps the estimated base pose and the inertial target at each node time ``t_s``."""
 
@@ -107,7 +95,7 @@ class FloatingBase:
         self._checked: dict[str, str | None] = {}  # phase -> where its last check found the least clearance
 
     def node_target(self, index: int, node, previous) -> Target:
-        """Mission node ``index``'s target seen from the estimated base pose there (step 1), kept."""
+        """Mission node ``index``'s target seen from the base pose estimated there (kept)."""
         given = self.targets[node.t_s] if self.inertial else node.target
         if previous is None:
             self.poses[node.t_s] = self.start_pose
@@ -174,7 +162,8 @@ class FloatingBase:
         return moved, to_inertial(poses, tip), self._wanted(nodes)[0]
 
     def settled_plan(self, nodes: list, search, path: Callable, failed: Callable):
-        """The plan of the solved ``nodes`` (steps 2 and 3), timed and checked by ``path``."""
+        """The plan of the solved ``nodes``: settled, made quiet (:mod:`hyperik.planning.quiet_base`), timed
+        and checked by ``path``."""
         self.search, self._path, self._failed = search, path, failed
         return self._settled_path(nodes, quiet=self.quiet is not None)
 
@@ -196,7 +185,7 @@ class FloatingBase:
         return self._failed(nodes, f"inertial targets: nodes were still inserted after {MAX_PASSES} passes", None)
 
     def settled(self, nodes: list) -> tuple[list, int, tuple[str, int | None] | None]:
-        """The nodes re-targeted (step 2), the rounds taken, and (reason, node) where that fails."""
+        """The nodes re-targeted until met, the rounds taken, and (reason, node) where that fails."""
         for node in nodes:  # an inserted node keeps the inertial pose it was inserted at
             if node.t_s not in self.targets:
                 self.targets[node.t_s] = InertialTarget.of(self.pose_near(node.t_s), node.target)
@@ -264,9 +253,9 @@ class FloatingBase:
         return MovedScene(self.scene, self.start_pose if phase == "approach" else self._transfer_start(phase, plan))
 
     def transfer_checked(self, phase: str, plan, transfer, retime):
-        """Steps 5 and 6: the plan, the transfer measured where the base really is (not found below the
-        margin; the approach first meets the mission's start, :meth:`_met_at_start`), and the drifting scene a
-        further attempt plans against (None in free space)."""
+        """The plan, the transfer measured where the base really is (not found below the margin; the approach
+        first meets the mission's start, :meth:`_met_at_start`), and the drifting scene a further attempt plans
+        against (None in free space)."""
         if phase == "approach":
             plan, transfer, failure = self._met_at_start(plan, transfer, retime)
             if failure is not None:
@@ -283,7 +272,8 @@ class FloatingBase:
         return trajectory_motion(self.chain, self.bodies, traj, traj.t_s[-1:]).poses[-1]
 
     def _met_at_start(self, plan, approach, retime):
-        """Step 6: the plan, the approach and None, or why they do not meet."""
+        """The plan and the approach settled until the approach ends where the mission starts, and None; or
+        why they do not meet."""
         checked = False
         for _ in range(MAX_START_ROUNDS):
             end = self._end_of(approach)
@@ -341,7 +331,7 @@ class FloatingBase:
         return replace(checked, found=False, reason=why), drifting
 
     def replan_from(self, plan) -> np.ndarray | None:
-        """(7,) where the approach left the base, where the plan failed there (step 6); else None."""
+        """(7,) where the approach left the base, where the plan failed there; else None."""
         return None if plan.success else self._replan
 
     def joined(self, plan):

@@ -1,9 +1,6 @@
-"""The nodes of a plan solved one after another: the plain IK solve or, with a scene and ``optimize``, the
-clearance search (:mod:`hyperik.clearance.node`); nodes inserted between two; the kernels loaded before the
-first; the mission's start and end configurations checked.
-
-:class:`NodeSolver` holds what every node solve of one plan shares: the mission, its collision scene, the search
-settings, the base strategy (:mod:`hyperik.planning.base`) and the dense motion check.
+"""The nodes of a plan solved one after another (:class:`NodeSolver`): the plain IK solve or, with a scene and
+``optimize``, the clearance search (:mod:`hyperik.clearance.node`); nodes inserted between two; the mission's
+start and end configurations checked.
 """
 
 from __future__ import annotations
@@ -45,11 +42,8 @@ def scene_of(mission: Mission):
 
 def check_configurations(mission: Mission, scene=None) -> None:
     """Raise :class:`hyperik.mission.MissionError` where the mission's start or end configuration is not clear
-    of the environment and of the arm's own links by the clearance margin (naming the link and what it
-    meets), or where a node's tool point, or the last link its pose fixes, lies inside an obstacle or nearer
-    it than the link radius and the margin (:func:`hyperik.clearance.blocked.blocked_pose`, naming the
-    obstacle).  Nodes are checked where they are given in the environment's frame: every node on a fixed
-    base, the inertial nodes on a free-floating one.  ``scene``: the mission's scene if already built."""
+    of the environment and of the arm's own links by the margin, or where a node given in the environment's
+    frame is blocked (:func:`hyperik.clearance.blocked.blocked_pose`); ``scene``: the mission's, if built."""
     from hyperik.clearance.blocked import blocked_pose
 
     scene = scene if scene is not None else scene_of(mission)
@@ -74,12 +68,10 @@ def check_configurations(mission: Mission, scene=None) -> None:
 
 
 def default_note(sol, q_step: np.ndarray | None, settings, default_step_blocked: Callable[[], bool]) -> str:
-    """Why the clearance search's answer ``sol`` (:class:`hyperik.clearance.node.NodeSolution`) is less clear
-    than the default arm (the mission's own psi and rho), where it is by more than ``EQUAL_CLEARANCE_M``: the
-    straight joint motion to the default arm from the previous node is blocked (``default_step_blocked()``,
-    asked only where the answer is less clear: it checks a motion),
-    both arms are past the search's clearance cap, or the search's continuity term (its weight on the joint
-    step from ``q_step`` (n,) rad, the previous node's joints) outweighs the difference; "" otherwise."""
+    """Why the search's answer ``sol`` (:class:`hyperik.clearance.node.NodeSolution`) is less clear than the
+    default arm (the mission's psi and rho) by more than ``EQUAL_CLEARANCE_M``, else "": the motion to the
+    default arm is blocked (``default_step_blocked()``, asked only then: it checks a motion), both are past
+    the cap, or the continuity term (the joint step from ``q_step`` (n,) rad) outweighs the difference."""
     default = sol.default_result
     chosen_mm, default_mm = 1e3 * sol.clearance_m, 1e3 * sol.default_clearance_m
     if not (default.success and sol.result.success and chosen_mm < default_mm - 1e3 * EQUAL_CLEARANCE_M):
@@ -108,9 +100,9 @@ def easy_target(chain) -> Target:
 
 
 class NodeSolver:
-    """The node solves of one plan of ``mission``, with the clearance search seeded by ``search_seed`` (the
-    mission's optimizer seed where None); ``base_start``: where an earlier plan's base asked this one to start
-    (:func:`hyperik.planning.base.base_strategy`)."""
+    """What the node solves of one plan of ``mission`` share: its scene, the search settings (seeded by
+    ``search_seed``, else the mission's seed), the base strategy (from ``base_start``,
+    :func:`hyperik.planning.base.base_strategy`) and the motion check."""
 
     def __init__(self, mission: Mission, search_seed: int | None = None, base_start=None) -> None:
         self.mission = mission
@@ -129,9 +121,8 @@ class NodeSolver:
             self.circle = circle_through(np.array([n.p_tip for n in mission.nodes]))
 
     def solve(self, source_index: int | None, t_s: float, target: Target, previous: NodePlan | None) -> NodePlan:
-        """The node at ``t_s`` for ``target`` (base frame), continuing from ``previous`` (its backbone and
-        joint branch); where no backbone of the mission's knobs reaches the target, solved again with a longer
-        one (:func:`hyperik.kinematics.parameters.reaching`)."""
+        """The node at ``t_s`` for ``target`` (base frame), continuing from ``previous``; solved again with a
+        longer backbone where none of the mission's reaches (:func:`hyperik.kinematics.parameters.reaching`)."""
         node = self._solve(source_index, t_s, target, previous, self.mission.ik)
         if node.result.failure is Outcome.BACKBONE:
             longer = reaching(self.chain, self.mission.ik, target.p_base_tip)
@@ -157,22 +148,17 @@ class NodeSolver:
         )
 
     def solve_between(self, t_s: float, target: Target, left: NodePlan, right: NodePlan) -> NodePlan:
-        """A node inserted between ``left`` and ``right``.  With the clearance search, the joint-space midpoint
-        of the two neighbours is its joint reference (the branches, the seed and the joint step the search
-        keeps small) and the left neighbour's backbone is searched first, so that the new arm lies between its
-        neighbours instead of wherever the left one would lead; without it, the plain solve from the left
-        one."""
+        """A node inserted between ``left`` and ``right``: searched from the joint-space midpoint of the two
+        and the left one's backbone, so that it lies between them; without the search, solved from the left."""
         if self.search is None or not (left.result.success and right.result.success):
             return self.solve(None, t_s, target, left)
         q_mid = 0.5 * (left.result.q_rad + right.result.q_rad)
         return self._searched(None, t_s, target, q_mid, left.params, work_clock(), None, self.mission.ik)
 
     def _searched(self, source_index, t_s, target, q_reference, warm, t0: float, step_from, knobs) -> NodePlan:
-        """The node searched for clearance from the IK knobs ``knobs``; where the straight joint motion from the
-        previous node's joints ``step_from`` (None: no previous node to step from) to its answer is blocked,
-        searched again with that motion in the objective (:class:`StepCost`), and the second answer kept where
-        it is as clear (within ``EQUAL_CLEARANCE_M``, or both past the search's cap) and its motion from the
-        previous node clear."""
+        """The node searched for clearance from ``knobs``; where the straight motion from ``step_from`` (the
+        previous node's joints, or None) to the answer is blocked, searched again with it in the objective
+        (:class:`StepCost`), that answer kept where it is as clear and its motion clear."""
         from hyperik.clearance.node import solve_node
 
         scene = self.base.node_scene(t_s)
@@ -193,16 +179,15 @@ class NodeSolver:
         )
 
     def _step_blocked(self, q_reference: np.ndarray | None, sol, scene) -> bool:
-        """Whether the straight joint motion from ``q_reference`` (the previous node) to a clear answer ``sol``
-        comes below the margin, or past a joint limit, in the node's ``scene`` (False where there is no previous
-        node or the answer is not clear anyway)."""
+        """Whether the straight joint motion from ``q_reference`` to a clear answer ``sol`` is blocked in
+        ``scene`` (False for an answer not clear anyway)."""
         if not sol.success or not sol.clearance_m >= self.search.margin_m:
             return False
         return self._motion_blocked(q_reference, sol.result.q_rad, scene)
 
     def _motion_blocked(self, q_from: np.ndarray | None, q_to: np.ndarray, scene) -> bool:
-        """Whether the straight joint motion from ``q_from`` (None: no motion) to ``q_to`` comes below the
-        margin, or past a joint limit, in ``scene``."""
+        """Whether the straight joint motion from ``q_from`` (None: none) to ``q_to`` comes below the margin,
+        or past a joint limit, in ``scene``."""
         if q_from is None:
             return False
         checker = MotionChecker(self.chain, scene, self.search.margin_m)
@@ -214,13 +199,9 @@ class NodeSolver:
         return float(self.scene.clearance(points))
 
     def load_kernels(self) -> None:
-        """Load the compiled kernels a node solve uses (or compile them, the first time on a machine): one solve
-        of an easy target, the forward kinematics of the arm bent evenly by a quarter of its joint limit (at
-        most 0.3 rad a joint), with a small clearance search where the plan searches.  Their first use in a
-        process costs about half a second, which is loading, not solving; a process loads them once (the next
-        plans of a sweep's worker skip this).  While a first compile's helper compiles the first pass
-        (:mod:`hyperik.planning.compile`), this process compiles the motion check's kernels and the search's,
-        then waits for it."""
+        """Load the compiled kernels a node solve uses (half a second of loading, not solving), once a process:
+        one solve of :func:`easy_target`, searched where the plan searches.  While a first compile's helper
+        compiles the first pass (:mod:`hyperik.planning.compile`), this process compiles the rest."""
         kind = (self.search is not None, self.scene is not None and bool(self.scene.meshes))
         if kind in _KERNELS_LOADED:
             return
@@ -240,9 +221,8 @@ class NodeSolver:
                    replace(self.search, max_evaluations=KERNEL_LOAD_EVALUATIONS))
 
     def insert_nodes(self, nodes: list[NodePlan], bad_segments: dict) -> tuple[int, Failure] | None:
-        """Insert a node in the middle of every bad segment of ``nodes`` (in place; segment i runs from node i to
-        node i + 1, ``bad_segments`` says why each is bad: a :class:`hyperik.planning.path_check.BadSegment`).
-        Returns (node, failure) on failure."""
+        """Insert a node in the middle of every bad segment of ``nodes`` (in place; ``bad_segments``: segment
+        -> :class:`hyperik.planning.path_check.BadSegment`); (node, failure) where one fails."""
         for i in sorted(bad_segments, reverse=True):
             left, right = nodes[i], nodes[i + 1]
             inserted_here = sum(1 for n in nodes if n.inserted)
@@ -264,11 +244,9 @@ def node_stages(nodes_s: float, nodes: list[NodePlan]) -> dict[str, float]:
 
 
 class StepCost:
-    """A trial's cost for its joint motion from the previous node (a
-    :data:`hyperik.clearance.trials.TrialCost`): the straight joint motion from ``q_from`` (n,) rad to the
-    trial's joints sampled at ``STEP_SAMPLES`` points, ``STEP_WEIGHT`` times how far its least clearance in
-    ``scene`` falls short of ``margin_m``.  A preference, not a check: the chosen answer's motion is checked
-    densely afterwards."""
+    """A trial's cost (:data:`hyperik.clearance.trials.TrialCost`): ``STEP_WEIGHT`` times how far the least
+    clearance of the straight motion from ``q_from`` (n,) rad to it, at ``STEP_SAMPLES`` points, falls short
+    of ``margin_m``.  A preference, not a check: the chosen answer's motion is checked densely afterwards."""
 
     def __init__(self, chain, scene, q_from: np.ndarray, margin_m: float) -> None:
         self.chain, self.scene, self.q_from, self.margin_m = chain, scene, np.asarray(q_from, dtype=float), margin_m

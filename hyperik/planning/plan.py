@@ -1,15 +1,9 @@
-"""``hyperik plan``: from a mission to a verified, time-parameterized joint trajectory.
-
-1. The nodes in order (:mod:`hyperik.planning.nodes`), each target and scene as the base strategy gives them
-   (:mod:`hyperik.planning.base`); with a scene and ``optimize`` on, the clearance search chooses psi and rho.
-2. The joint path through them timed (:mod:`hyperik.planning.timing`) and checked densely
-   (:mod:`hyperik.planning.path_check`); a bad segment gets an inserted node (``MAX_REFINEMENT_ROUNDS``), or,
-   where the mission leaves the path free, a connection (:mod:`hyperik.planning.connections`).
-3. The approach and the retreat (:mod:`hyperik.planning.phases`); the mission planned again where the base
-   asks (:meth:`hyperik.planning.base.BaseStrategy.replan_from`, ``MAX_BASE_ROUNDS`` plans at most).
-
-Times are measured by :func:`hyperik.jit.work_clock`, which stands still while kernels compile
-(``Plan.compile_s``); the kernels are loaded before the first node (stage ``kernels_s``).
+"""``hyperik plan``: from a mission to a verified, time-parameterized joint trajectory.  The nodes in order
+(:mod:`hyperik.planning.nodes`), the joint path through them timed and checked densely, a bad segment mended
+by an inserted node or, where the mission leaves the path free, a connection; then the approach and the
+retreat (:mod:`hyperik.planning.phases`), and the mission planned again where the base asks
+(:meth:`hyperik.planning.base.BaseStrategy.replan_from`).  Times are measured by
+:func:`hyperik.jit.work_clock`, which stands still while kernels compile (``Plan.compile_s``).
 """
 from __future__ import annotations
 

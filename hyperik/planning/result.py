@@ -11,7 +11,7 @@ import numpy as np
 from hyperik.kinematics.parameters import IKParameters, Target
 from hyperik.kinematics.result import IKResult
 from hyperik.mission import Mission
-from hyperik.planning.base import BaseMotion, FixedBaseMotion
+from hyperik.planning.base import BaseMotion
 from hyperik.planning.trajectory import TimedTrajectory
 
 if TYPE_CHECKING:  # the transfers' modules (OMPL among them) are imported by a plan that has them
@@ -83,7 +83,7 @@ class Plan:
     retreat: Transfer | None = None
     phases: tuple[str, ...] = (MISSION,)
     row_phase: np.ndarray | None = None
-    base: BaseMotion = field(default_factory=FixedBaseMotion)  # the base's motion along the rows
+    base: BaseMotion = field(default_factory=BaseMotion)  # the base's motion along the rows
     connections: tuple[Connection, ...] = ()
     planning_s: float = 0.0
     compile_s: float = 0.0

@@ -1,12 +1,13 @@
-"""Time parameterization of joint paths (the one toppra import): time-optimal under joint limits, or on a
-given node schedule (:mod:`hyperik.planning.schedule`).
+"""Time parameterization of joint paths (the one toppra import).
 
-In the ``"toppra"`` mode the path is the natural cubic spline q(s) of :mod:`hyperik.planning.joint_path`;
-toppra finds the fastest s(t) under the joint velocity and acceleration limits, at rest at both ends.  Its
-solution obeys the limits at the gridpoints only: it is checked on dense samples and the grid doubled until
-the ratios are within ``1 + limit_tolerance``; what excess remains is removed by slowing the whole trajectory
-uniformly (``time_scale``).  The joint acceleration steps at gridpoints; positions and velocities are smooth.
-The spline can overshoot the joint range of the waypoints: ``max_abs_q_rad`` says by how much.
+``"toppra"``: toppra finds the fastest s(t) along the natural cubic spline q(s) of
+:mod:`hyperik.planning.joint_path` under the joint velocity and acceleration limits, at rest at both ends.  It
+obeys the limits at the gridpoints only: checked on dense samples, the grid is doubled until the ratios are
+within ``1 + limit_tolerance``, and what excess remains removed by slowing the whole trajectory uniformly
+(``time_scale``).  The joint acceleration steps at gridpoints; positions and velocities are smooth.
+``"schedule"``: clamped cubic splines through the nodes at the mission's own times, the ratios to the limits
+computed exactly from the spline pieces (> 1: broken).  Either spline can overshoot the joint range of the
+waypoints: ``max_abs_q_rad`` says by how much.
 """
 
 from __future__ import annotations
@@ -21,9 +22,14 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from hyperik.errors import InvalidInputError, SolverError
-from hyperik.planning.joint_path import MERGE_TOLERANCE_RAD, checked_inputs, merge_close, natural_path
-from hyperik.planning.schedule import on_schedule
-from hyperik.planning.trajectory import MODES, TimedTrajectory, at_rest, rows_of, sample_times
+from hyperik.planning.joint_path import (
+    MERGE_TOLERANCE_RAD,
+    checked_inputs,
+    joint_path,
+    merge_close,
+    natural_path,
+)
+from hyperik.planning.trajectory import MODES, TimedTrajectory, at_rest, sample_times
 
 _DENSE_CHUNK_VALUES = 2_000_000  # bound on samples x joints evaluated at once in the dense check
 
@@ -159,13 +165,6 @@ def _toppra() -> types.ModuleType:
     return toppra
 
 
-def _joint_limit_constraints(vmax: np.ndarray, amax: np.ndarray) -> list:
-    """toppra constraints |dq| <= vmax (n,) and |ddq| <= amax (n,), in toppra's time unit."""
-    toppra = _toppra()
-    return [toppra.constraint.JointVelocityConstraint(np.column_stack([-vmax, vmax])),
-            toppra.constraint.JointAccelerationConstraint(np.column_stack([-amax, amax]))]
-
-
 def _solve_toppra(q_knots, s_knots, grid, constraints: list) -> np.ndarray:
     """Path velocity ds/dt (N+1,) at the gridpoints of the time-optimal profile, at rest at both ends."""
     toppra = _toppra()
@@ -228,7 +227,10 @@ def _time_optimal(q, vmax, amax, hz, options: TimingOptions) -> TimedTrajectory:
         return replace(at_rest(q_knots[0], vmax, amax), node_times_s=np.zeros(q.shape[0]),
                        node_rows=np.zeros(q.shape[0], dtype=int), merged_nodes=merged)
     path, s_knots, time_unit_s = natural_path(q_knots, vmax, amax)
-    constraints = _joint_limit_constraints(vmax * time_unit_s, amax * time_unit_s**2)
+    v, a = vmax * time_unit_s, amax * time_unit_s**2  # the limits in toppra's time unit
+    toppra = _toppra()
+    constraints = [toppra.constraint.JointVelocityConstraint(np.column_stack([-v, v])),
+                   toppra.constraint.JointAccelerationConstraint(np.column_stack([-a, a]))]
     intervals = max(options.min_gridpoints - 1, options.gridpoints_per_segment * (len(kept) - 1))
     while True:
         grid, knot_index = _grid(s_knots, intervals)
@@ -246,8 +248,67 @@ def _time_optimal(q, vmax, amax, hz, options: TimingOptions) -> TimedTrajectory:
     node_times = curve.t_grid[knot_index][owner]
     t_s = sample_times(0.0, float(curve.t_grid[-1]), node_times, hz)
     q_rows, dq_rows, ddq_rows = curve(t_s)
-    q_rows[rows_of(t_s, node_times[kept])] = q_knots  # the nodes' rows exactly (the spline: to rounding)
+    q_rows[np.searchsorted(t_s, node_times[kept])] = q_knots  # the nodes' rows exactly (the spline: rounded)
     return TimedTrajectory(
-        "toppra", t_s, q_rows, dq_rows, ddq_rows, node_times, rows_of(t_s, node_times), vmax, amax,
+        "toppra", t_s, q_rows, dq_rows, ddq_rows, node_times, np.searchsorted(t_s, node_times), vmax, amax,
         v_ratio, a_ratio, q_abs, len(grid), scale, merged, curve,
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class ScheduleCurve:
+    """q(t), a CubicSpline t -> q (rad) through the nodes at their times (the path parameter is the time)."""
+
+    path: CubicSpline
+
+    def parameter(self, t_s: np.ndarray) -> np.ndarray:
+        return np.asarray(t_s, dtype=float)
+
+    def __call__(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t_s = np.asarray(t_s, dtype=float)
+        return self.path(t_s), self.path(t_s, 1), self.path(t_s, 2)
+
+
+def _cubic_max_abs(spline: CubicSpline) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Exact per-joint max |q|, |dq|, |ddq| (each (n,)) of a cubic spline: on each piece (h from its start)
+    |ddq| peaks at an end, |dq| also where ddq = 0, |q| also where dq = 0 (clipped onto the piece)."""
+    c0, c1, c2, c3 = spline.c
+    width = np.diff(spline.x)[:, None] * np.ones_like(c0)
+
+    def peak(coeffs: list[np.ndarray], roots: list[np.ndarray]) -> np.ndarray:
+        best = np.zeros(c0.shape[1])
+        for h in [np.zeros_like(c0), width, *roots]:
+            h = np.clip(np.nan_to_num(h, nan=0.0, posinf=0.0, neginf=0.0), 0.0, width)
+            value = np.zeros_like(c0)
+            for c in coeffs:
+                value = value * h + c
+            best = np.maximum(best, np.max(np.abs(value), axis=0))
+        return best
+
+    with np.errstate(divide="ignore", invalid="ignore"):
+        vertex = -c1 / (3.0 * c0)  # ddq = 6 c0 h + 2 c1 = 0
+        a, b, c = 3.0 * c0, 2.0 * c1, c2  # dq = a h^2 + b h + c = 0, the numerically stable pair of roots
+        disc = b * b - 4.0 * a * c
+        root = np.where(disc >= 0, -0.5 * (b + np.copysign(np.sqrt(np.abs(disc)), b)), np.nan)
+        q_roots = [root / a, c / root]
+    q_peak = peak([c0, c1, c2, c3], q_roots)
+    dq_peak = peak([3.0 * c0, 2.0 * c1, c2], [vertex])
+    ddq_peak = peak([6.0 * c0, 2.0 * c1], [])
+    return q_peak, dq_peak, ddq_peak
+
+
+def on_schedule(q, vmax, amax, hz, node_times_s) -> TimedTrajectory:
+    times = np.array(node_times_s, dtype=float).reshape(-1)
+    if times.shape != (q.shape[0],) or not np.all(np.isfinite(times)) or np.any(np.diff(times) <= 0):
+        raise InvalidInputError(f"node_times_s: must be {q.shape[0]} finite, strictly increasing times (one "
+                                f"per node), got {times!r}")
+    spline = joint_path(q, vmax, amax, "schedule", times)[0]
+    curve = ScheduleCurve(spline)
+    q_abs, dq_abs, ddq_abs = _cubic_max_abs(spline)
+    t_s = sample_times(float(times[0]), float(times[-1]), times, hz)
+    q_rows, dq_rows, ddq_rows = curve(t_s)
+    q_rows[np.searchsorted(t_s, times)] = q  # the nodes' rows exactly (the spline: to rounding)
+    return TimedTrajectory(
+        "schedule", t_s, q_rows, dq_rows, ddq_rows, times, np.searchsorted(t_s, times), vmax, amax,
+        dq_abs / vmax, ddq_abs / amax, q_abs, 0, 1.0, (), curve,
     )  # fmt: skip

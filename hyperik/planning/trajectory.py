@@ -1,6 +1,5 @@
-"""A timed joint trajectory (:class:`TimedTrajectory`, what the timing returns and the checks, files and
-report read): rows at ``sample_hz`` plus one row exactly at each node's time, and the curve they were sampled
-from; :func:`join` puts trajectories one after another (the approach, the mission, the retreat).
+"""A timed joint trajectory (:class:`TimedTrajectory`): rows at ``sample_hz`` plus one row exactly at each
+node's time, and the curve they were sampled from; :func:`join` puts trajectories one after another.
 """
 
 from __future__ import annotations
@@ -189,11 +188,6 @@ def sample_times(t_start_s: float, t_end_s: float, node_times_s: np.ndarray, hz:
     return np.union1d(samples[gap >= _SAMPLE_DEDUP_FRACTION / hz], nodes)
 
 
-def rows_of(t_s: np.ndarray, node_times_s: np.ndarray) -> np.ndarray:
-    """The row of ``t_s`` (K,) at each of ``node_times_s`` (W,)."""
-    return np.searchsorted(t_s, node_times_s)
-
-
 @dataclass(frozen=True)
 class _JoinedCurve:
     """Consecutive curves: part p runs from ``starts_s[p]``, evaluated at its own time ``t - shifts_s[p]``."""
@@ -225,38 +219,35 @@ def join(parts: list[TimedTrajectory], main: int | tuple[int, ...]) -> tuple[Tim
     mains = (main,) if isinstance(main, (int, np.integer)) else tuple(main)
     if not mains or any(not 0 <= m < len(parts) for m in mains) or list(mains) != sorted(set(mains)):
         raise InvalidInputError(f"main: must be increasing indices of the {len(parts)} parts, got {main}")
-    shifts, starts, t_rows, q_rows, dq_rows, ddq_rows, owner = [], [], [], [], [], [], []
-    end_s = 0.0
+    shifts, starts, kept, end_s = [], [], [], 0.0
     for p, part in enumerate(parts):
-        shift = end_s - float(part.t_s[0])
         keep = np.ones(part.t_s.size, dtype=bool)
-        if p > 0 and p not in mains:
-            keep[0] = False
+        keep[0] = p == 0 or p in mains
         if p + 1 in mains and part.t_s.size > 1:
             keep[-1] = False
-        shifts.append(shift)
+        shifts.append(end_s - float(part.t_s[0]))
         starts.append(end_s)
-        t_rows.append(part.t_s[keep] + shift)
-        q_rows.append(part.q_rad[keep])
-        dq_rows.append(part.dq_rad_s[keep])
-        ddq_rows.append(part.ddq_rad_s2[keep])
-        owner.append(np.full(int(keep.sum()), p))
-        end_s = float(part.t_s[-1]) + shift
+        kept.append(keep)
+        end_s = float(part.t_s[-1]) + shifts[-1]
+
+    def rows(name: str) -> np.ndarray:
+        return np.concatenate([getattr(part, name)[keep] for part, keep in zip(parts, kept)])
+
     m = parts[mains[0]]
-    t = np.concatenate(t_rows)
+    t = np.concatenate([part.t_s[keep] + shift for part, keep, shift in zip(parts, kept, shifts)])
     node_times = np.concatenate([parts[k].node_times_s + shifts[k] for k in mains])
-    node_rows = np.concatenate([parts[k].node_rows + sum(len(r) for r in t_rows[:k]) for k in mains])
+    node_rows = np.concatenate([parts[k].node_rows + sum(int(keep.sum()) for keep in kept[:k]) for k in mains])
     before = np.cumsum([0] + [parts[k].node_times_s.size for k in mains])
     merged = tuple(int(i + before[j]) for j, k in enumerate(mains) for i in parts[k].merged_nodes)
     ratio = [np.max([getattr(x, name) for x in parts], axis=0)
              for name in ("velocity_ratio", "acceleration_ratio", "max_abs_q_rad")]
     curve = _JoinedCurve(np.array(starts), np.array(shifts), tuple(x.curve for x in parts))
     joined = TimedTrajectory(
-        m.mode, t, np.concatenate(q_rows), np.concatenate(dq_rows), np.concatenate(ddq_rows), node_times,
+        m.mode, t, rows("q_rad"), rows("dq_rad_s"), rows("ddq_rad_s2"), node_times,
         node_rows, m.max_velocity_rad_s, m.max_acceleration_rad_s2, *ratio,
         sum(x.gridpoints for x in parts), max(x.time_scale for x in parts), merged, curve,
     )  # fmt: skip
-    return joined, np.concatenate(owner)
+    return joined, np.concatenate([np.full(int(keep.sum()), p) for p, keep in enumerate(kept)])
 
 
 def at_rest(q_rad: np.ndarray, max_velocity_rad_s: np.ndarray, max_acceleration_rad_s2: np.ndarray,
