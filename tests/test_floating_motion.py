@@ -1,5 +1,5 @@
 """The floating base's motion along a trajectory, a joined one too (one function, part by part), what it adds to
-nodes.csv, and the environment seen from a moving base (planning/floating_motion.py, floating_scene.py)."""
+nodes.csv, and the environment seen from a moving base (planning/free_floating.py, floating_scene.py)."""
 
 from __future__ import annotations
 
@@ -14,13 +14,8 @@ from hyperik.dynamics.poses import InertialTarget, identity_pose, pose_matrix, t
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.kinematics.parameters import Target
-from hyperik.planning.floating_motion import (
-    FloatingTargets,
-    NodeTargets,
-    phase_turns_rad,
-    trajectory_motion,
-)
 from hyperik.planning.floating_scene import DriftingScene, MovedScene
+from hyperik.planning.free_floating import FloatingTargets, NodeTargets, phase_turns_rad, trajectory_motion
 from hyperik.planning.timing import time_parameterize
 from hyperik.planning.trajectory import join, path_of, path_parts
 

@@ -1,8 +1,6 @@
 """Why a plan failed, in words for its user: one short line (at most :data:`LINE_CHARS` characters) that
-numbers the nodes as the mission does and ends with what to try, and beside it the whole account.
-
-Segment i of the plan's node list (the mission's nodes and those inserted between them, whose
-``source_index`` is None) runs from its node i to node i + 1.
+numbers the nodes as the mission does and ends with what to try, and beside it the whole account.  Segment i
+of the plan's node list (inserted nodes among them) runs from its node i to node i + 1.
 """
 
 from __future__ import annotations

@@ -1,9 +1,6 @@
-"""The environment as the arm on a free-floating base sees it: the obstacles stay in the inertial frame, the
-arm's points come in the base frame and are moved to where the base is before they are measured.
-
-:class:`MovedScene` puts the base at one pose; :class:`DriftingScene` lets it drift along a reference motion.
-Both offer what the search, the motion checks and the guided retreat use of a
-:class:`hyperik.clearance.collision.CollisionScene`; ``scene`` None is free space.
+"""The environment as the arm on a free-floating base sees it (the arm's points moved from the base frame to
+where the base is): at one pose (:class:`MovedScene`) or drifting along a reference motion
+(:class:`DriftingScene`), as a :class:`hyperik.clearance.collision.CollisionScene` (None: free space).
 """
 
 from __future__ import annotations

@@ -1,6 +1,5 @@
-"""Writing a plan to its folder, whole or not at all (:func:`hyperik.atomic.atomic_directory`); a failed plan
-goes to ``<out>.failed``.  The files are the same on every machine and run of a version: how long the run
-took goes into ``run_times.json`` alone.
+"""Writing a plan to its folder, whole or not at all (:func:`hyperik.atomic.atomic_directory`), a failed one
+to ``<out>.failed``; the files are the same on every run of a version but ``run_times.json``.
 """
 
 from __future__ import annotations
@@ -22,7 +21,7 @@ from hyperik.jit import work_clock
 from hyperik.kinematics.layout import Layout
 from hyperik.kinematics.result import MODAL
 from hyperik.planning.result import Plan
-from hyperik.planning.trajectory_export import TRAJECTORY_JSON, trajectory_json_of
+from hyperik.planning.trajectory_export import TRAJECTORY_JSON, trajectory_json
 
 
 def _num(x: float) -> float | None:
@@ -111,9 +110,6 @@ def _transfer(transfer) -> dict | None:
     if transfer.blocked_q_rad is not None:
         out["blocked_joints_deg"] = [float(x) for x in np.degrees(transfer.blocked_q_rad)]
     return out
-
-
-RUN_TIMES_JSON = "run_times.json"
 
 
 def run_times(plan: Plan, report_s: float | None = None, report_cpu_s: dict | None = None) -> dict:
@@ -233,7 +229,9 @@ def write_plan(plan: Plan, out_dir: Path, mission_text: str, with_report: bool =
         (tmp / "nodes.csv").write_text(nodes_csv(plan), encoding="utf-8")
         if plan.trajectory is not None and plan.p_base_tip.shape[0] == plan.trajectory.t_s.size:
             (tmp / "trajectory.csv").write_text(trajectory_csv(plan), encoding="utf-8")
-            (tmp / TRAJECTORY_JSON).write_text(trajectory_json_of(plan.trajectory), encoding="utf-8")
+            traj = plan.trajectory
+            (tmp / TRAJECTORY_JSON).write_text(trajectory_json(traj.t_s, traj.q_rad, traj.dq_rad_s, traj.ddq_rad_s2),
+                                               encoding="utf-8")
         stl = scene.result() if scene is not None else scene_stl(plan.mission)
         if stl is not None:
             (tmp / "scene.stl").write_bytes(stl)
@@ -250,6 +248,6 @@ def write_plan(plan: Plan, out_dir: Path, mission_text: str, with_report: bool =
 
                     build_report(tmp, animation=animation)
             report_s, report_cpu_s = work_clock() - t0, cpu_since(cpu0)
-        (tmp / RUN_TIMES_JSON).write_text(json.dumps(run_times(plan, report_s, report_cpu_s), indent=2) + "\n",
+        (tmp / "run_times.json").write_text(json.dumps(run_times(plan, report_s, report_cpu_s), indent=2) + "\n",
                                           encoding="utf-8")
     return dest

@@ -1,14 +1,9 @@
 """A quiet free-floating base (``optimize.base_attitude``): the settled mission nodes searched again, sweep
-after sweep (``QUIET_SWEEPS`` at most, until one gains less than ``QUIET_GAIN``), for the least base attitude
-along the joint path through them, traded against joint motion (each segment's largest joint move, what a
-time-optimal timing pays for) at ``joint_motion_weight_m_per_deg`` over ``base_attitude_weight_m_per_deg``.
-At weight 0 the search buys all the quiet it can (on the truss servicer 38 % less attitude for joint moves 3
-times as large); at a large weight no node moves (``benchmarks/quiet_base.py``).
-
-A trial of node k costs, beside its clearance, the attitude weight times the largest attitude along the path
-plus ``MEAN_WEIGHT`` times the mean, and the joint weight times its segments' joint motion; ``HARD_MARGIN_M``
-more below the margin or past a limit.  A new arm is kept where, settled again, the path is clear and scores
-lower.
+after sweep, for the least base attitude along the joint path through them, traded against joint motion (each
+segment's largest joint move, what a time-optimal timing pays for) at ``joint_motion_weight_m_per_deg`` over
+``base_attitude_weight_m_per_deg`` (at weight 0, on the truss servicer, 38 % less attitude for joint moves 3
+times as large: ``benchmarks/quiet_base.py``).  A new arm is kept where, settled again, the path is clear and
+scores lower.
 """
 
 from __future__ import annotations
@@ -102,9 +97,8 @@ class QuietBase:
         return nodes
 
     def measure(self, joints: list[np.ndarray], times: list[float], k: int | None) -> PathMeasure:
-        """:class:`PathMeasure` along the joint path through ``joints`` at ``times``: the mean attitude on
-        ``MEAN_SAMPLES``, the clearance and the limits on ``AROUND_SAMPLES`` from node k-1 to node k+1 (``k``
-        None: ``CHECK_SAMPLES`` over the whole path)."""
+        """:class:`PathMeasure` along the joint path through ``joints`` at ``times``, the clearance and the
+        limits on ``AROUND_SAMPLES`` from node k-1 to k+1 (``k`` None: ``CHECK_SAMPLES`` over the whole path)."""
         f = self.floating
         spline, u = f.joint_path(joints, times)
         if spline is None:
@@ -140,8 +134,9 @@ class QuietBase:
 
 
 class _PathAttitudeCost:
-    """The quiet-base term of node ``k``'s search (see the module), a trial's joints in the place of
-    ``joints[k]``; the path's deficit below the margin is added to ``HARD_MARGIN_M`` so that it slopes."""
+    """The quiet-base term of node ``k``'s search, a trial's joints in the place of ``joints[k]``: the attitude
+    weight times the largest attitude along the path plus ``MEAN_WEIGHT`` times the mean, the joint weight times
+    its segments' joint motion, and ``HARD_MARGIN_M`` plus the deficit (so that it slopes) below the margin."""
 
     def __init__(self, quiet: QuietBase, joints: list, times: list[float], k: int) -> None:
         self.quiet, self.joints, self.times, self.k = quiet, list(joints), list(times), k

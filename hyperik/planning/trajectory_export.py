@@ -1,6 +1,5 @@
-"""``trajectory.json``: the timed motion as a ROS ``trajectory_msgs/JointTrajectory`` message: ``header``
-(``frame_id`` the URDF's base link), ``joint_names`` and one point per sample (``time_from_start`` rounded to
-the nanosecond).  Floats are written with every digit: they read back as the doubles of trajectory.csv.
+"""``trajectory.json``: the timed motion as a ROS ``trajectory_msgs/JointTrajectory`` message, its floats
+written with every digit (they read back as the doubles of trajectory.csv).
 """
 
 from __future__ import annotations
@@ -55,6 +54,3 @@ def trajectory_json(t_s, q_rad, dq_rad_s, ddq_rad_s2, frame_id: str = BASE_LINK)
     return head[:-1] + ', "points": [\n' + points + "\n]}\n"
 
 
-def trajectory_json_of(trajectory) -> str:
-    """:func:`trajectory_json` of anything with ``t_s``, ``q_rad``, ``dq_rad_s`` and ``ddq_rad_s2``."""
-    return trajectory_json(trajectory.t_s, trajectory.q_rad, trajectory.dq_rad_s, trajectory.ddq_rad_s2)
