@@ -172,6 +172,4 @@ def _severity(problem: BadSegment) -> tuple[int, float]:
     """Which problem to tell first: the least clearance, the largest overshoot, the largest deviation."""
     if problem.kind == CLEARANCE:
         return 0, problem.measured
-    if problem.kind == JOINT_LIMIT:
-        return 1, -problem.measured
-    return 2, -problem.measured
+    return (1 if problem.kind == JOINT_LIMIT else 2), -problem.measured

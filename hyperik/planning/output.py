@@ -163,9 +163,7 @@ def nodes_csv(plan: Plan) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(head)
-    times = None
-    # A plan that failed while inserting nodes holds more nodes than its last timed trajectory: those keep
-    # their schedule times.
+    times = None  # (a plan that failed while inserting nodes has more nodes than its last trajectory)
     if plan.trajectory is not None and plan.trajectory.node_rows.size == len(plan.nodes):
         times = plan.trajectory.t_s[plan.trajectory.node_rows]
     for i, node in enumerate(plan.nodes):

@@ -1,5 +1,4 @@
-"""What a plan is: its nodes (:class:`NodePlan`) and the whole (:class:`Plan`), which says whether it succeeded
-and, if not, where and why."""
+"""What a plan is: its nodes (:class:`NodePlan`) and the whole (:class:`Plan`)."""
 
 from __future__ import annotations
 
@@ -56,12 +55,10 @@ class NodePlan:
 @dataclass(frozen=True)
 class Plan:
     """A planned mission.  ``trajectory`` None where it failed before timing; ``p_base_tip``, ``k_base_tip``
-    (K, 3) and ``clearance_m`` (K,) on its rows.  ``reason`` a failure's line, ``details`` its whole account
-    (:mod:`hyperik.planning.failure`), ``failed_node`` the plan node where it sits.  ``meshes`` each mesh
-    file's record (:meth:`hyperik.clearance.meshes.MeshModel.record`).  ``phases`` names the trajectory's
-    parts, ``row_phase`` (K,) each row's; ``base`` what the base adds
-    (:class:`~hyperik.planning.base.BaseMotion`).  How long it took (s, not part of the result):
-    ``stage_times_s``, ``planning_s``, both without compiling, and ``compile_s``."""
+    (K, 3) and ``clearance_m`` (K,) on its rows; ``reason`` a failure's line, ``details`` its whole account,
+    ``failed_node`` the plan node where it sits; ``meshes`` each mesh file's record; ``row_phase`` (K,) each
+    row's index in ``phases``.  How long it took (s, not part of the result): ``stage_times_s``, ``planning_s``
+    (both without compiling) and ``compile_s``."""
 
     mission: Mission
     nodes: tuple[NodePlan, ...]

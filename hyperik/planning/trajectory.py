@@ -214,8 +214,8 @@ class _JoinedCurve:
 
 def join(parts: list[TimedTrajectory], main: int | tuple[int, ...]) -> tuple[TimedTrajectory, np.ndarray]:
     """The trajectories ``parts`` one after the other, each starting where and when the one before ends (at
-    rest), and the part (K,) of each row.  The nodes are those of the ``main`` part (or increasing parts),
-    the first of which gives the mode.  The row where two parts meet is kept once: a ``main`` part's own."""
+    rest), and the part (K,) of each row; the nodes and the mode those of the ``main`` part (or increasing
+    parts).  The row where two parts meet is kept once: a ``main`` part's own."""
     mains = (main,) if isinstance(main, (int, np.integer)) else tuple(main)
     if not mains or any(not 0 <= m < len(parts) for m in mains) or list(mains) != sorted(set(mains)):
         raise InvalidInputError(f"main: must be increasing indices of the {len(parts)} parts, got {main}")
