@@ -3,8 +3,8 @@ link outside its bounding box (its reverse is the approach).
 
 Each step is resolved-rate motion with the redundancy spent on clearance, a small QP in the joint step ``dq``:
 the tip's task in least squares, every clearance term near the margin held by its linearisation
-``c + g dq >= margin + standoff`` (at most ``push_m`` gained), the joints within their limits and
-``joint_step_rad``; a step is kept where the straight segment to it is clear, else halved.  The tip is led
+``c + g dq >= margin + standoff`` (at most ``PUSH_M`` gained), the joints within their limits and
+``JOINT_STEP_RAD``; a step is kept where the straight segment to it is clear, else halved.  The tip is led
 (1) back along the arm's own axis until it is outside the box, (2) straight away from the box's centre until
 every link is, (3) with ``q_outside``, every point of the arm towards its place there until the straight
 segment to it is clear.  Deterministic: no random numbers, a fixed order of operations.
@@ -14,39 +14,34 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 from scipy.optimize import nnls
 
 from hyperik.clearance.collision import CollisionScene
-from hyperik.clearance.gradients import clearance_terms
+from hyperik.clearance.gradients import ClearanceTerms, clearance_terms
 from hyperik.clearance.primitives import segment_box_distances
 from hyperik.errors import InvalidInputError, SolverError
 from hyperik.kinematics.chain import Chain, forward_kinematics
-from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad
+from hyperik.planning.motion_check import MotionChecker, path_length_rad
 from hyperik.planning.path_geometry import angle_between
 
 DIRECTION_TOL_RAD = 1e-6  # a given tool direction must agree with the one of q_goal to this
+STEP_M = 0.005  # the tip's advance per step
+JOINT_STEP_RAD = np.radians(1.0)  # the largest change of a joint in one step
+STANDOFF_M = 0.01  # the clearance a step seeks above the margin
+REACH_M = 0.03  # terms within the margin plus this enter a step
+PUSH_M = 0.003  # the most a term is asked to gain in one step
+DAMPING_M_PER_RAD = 0.005  # the tip error one radian of joint motion weighs as
+TRACK_TOL_M = 0.002  # the tip's progress waits while it is farther than this from its target
+MAX_STEPS = 4000  # steps of one phase at most
+STALL_STEPS = 100  # a phase stops after this many steps without progress
+HALVINGS = 6  # how often a blocked step is halved before the phase stalls
+LINE_EVERY = 10  # steps between checks of the segment to q_outside
+GATHER_M = 0.05  # the most a point is asked to move towards its place at q_outside in one step
 
-
-@dataclass(frozen=True)
-class RetreatSettings:
-    """How the retreat steps (m, rad)."""
-
-    step_m: float = 0.005  # the tip's advance per step
-    joint_step_rad: float = np.radians(1.0)  # the largest change of a joint in one step
-    check_step_rad: float = CHECK_STEP_RAD  # the spacing of the dense samples of every straight segment
-    standoff_m: float = 0.01  # the clearance a step seeks above the margin
-    reach_m: float = 0.03  # terms within the margin plus this enter a step
-    push_m: float = 0.003  # the most a term is asked to gain in one step
-    damping_m_per_rad: float = 0.005  # the tip error one radian of joint motion weighs as
-    track_tol_m: float = 0.002  # the tip's progress waits while it is farther than this from its target
-    max_steps: int = 4000  # steps of one phase at most
-    stall_steps: int = 100  # a phase stops after this many steps without progress
-    halvings: int = 6  # how often a blocked step is halved before the phase stalls
-    line_every: int = 10  # steps between checks of the segment to q_outside
-    gather_m: float = 0.05  # the most a point is asked to move towards its place at q_outside in one step
+# A step's least-squares task at a scale of the full step: rows J (r, n) and the wanted change e (r,) m.
+TaskOf = Callable[[ClearanceTerms, float], tuple[np.ndarray, np.ndarray]]
 
 
 @dataclass(frozen=True)
@@ -58,35 +53,6 @@ class Retreat:
     ends: str
     clearance_m: float
     length_rad: float
-
-
-@dataclass(frozen=True)
-class _Context:
-    """What every step needs; ``box_m`` (2, 3) the box around the obstacles."""
-
-    chain: Chain
-    scene: CollisionScene
-    margin_m: float
-    box_m: np.ndarray
-    settings: RetreatSettings
-    checker: MotionChecker
-
-
-class _Linear(NamedTuple):
-    """The arm linearised: points (M+1, 3) m, their Jacobian, clearance terms (T,) m, gradients (T, n)."""
-
-    points: np.ndarray
-    points_jac: np.ndarray
-    terms: np.ndarray
-    terms_jac: np.ndarray
-
-
-class _Task(NamedTuple):
-    """A step's least-squares task: rows ``J`` (r, n), wanted change ``e`` (r,), row weights (r,)."""
-
-    J: np.ndarray
-    e: np.ndarray
-    weight: np.ndarray
 
 
 def box_clearances_m(box_m: np.ndarray, points: np.ndarray, radius_m: float) -> np.ndarray:
@@ -101,12 +67,6 @@ def point_box_distance_m(box_m: np.ndarray, point: np.ndarray) -> float:
     centre, half = box_m.mean(axis=0), (box_m[1] - box_m[0]) / 2.0
     d = np.abs(point - centre) - half
     return float(np.linalg.norm(np.maximum(d, 0.0)) + min(d.max(), 0.0))
-
-
-def _linearize(ctx: _Context, q: np.ndarray) -> _Linear:
-    """The arm at ``q`` (n,) and its clearance terms within reach of the margin, with their Jacobians."""
-    terms = clearance_terms(ctx.scene, ctx.chain, q, ctx.margin_m + ctx.settings.reach_m)
-    return _Linear(terms.points, terms.points_jac, terms.values_m, terms.gradient_m_per_rad)
 
 
 def least_squares_with_inequalities(A: np.ndarray, b: np.ndarray, C: np.ndarray, d: np.ndarray
@@ -139,134 +99,114 @@ class _Reduced:
         return np.linalg.solve(self.R, y + self.c)
 
 
-def _solve_step(ctx: _Context, q: np.ndarray, lin: _Linear, task: _Task, joint_step_rad: float
-                ) -> np.ndarray | None:
-    """The joint step (n,) rad (see the module), within ``joint_step_rad``; None where infeasible."""
-    s = ctx.settings
+def _solve_step(checker: MotionChecker, q: np.ndarray, lin: ClearanceTerms, J: np.ndarray, e: np.ndarray,
+                joint_step_rad: float) -> np.ndarray | None:
+    """The joint step (n,) rad (see the module) towards ``J dq = e``, within ``joint_step_rad``; None where
+    infeasible."""
     n = q.shape[0]
     eye = np.eye(n)
-    A = np.vstack([task.weight[:, None] * task.J, s.damping_m_per_rad * eye])
-    b = np.concatenate([task.weight * task.e, np.zeros(n)])
-    near = lin.terms < ctx.margin_m + s.reach_m
-    limit = ctx.chain.joint_limit_rad
+    A = np.vstack([J, DAMPING_M_PER_RAD * eye])
+    b = np.concatenate([e, np.zeros(n)])
+    margin_m, terms = checker.margin_m, lin.values_m
+    near = terms < margin_m + REACH_M
+    limit = checker.chain.joint_limit_rad
     low, high = np.maximum(-joint_step_rad, -limit - q), np.minimum(joint_step_rad, limit - q)
-    problem = _Reduced(A, b, np.vstack([lin.terms_jac[near], eye, -eye]))
-    short = ctx.margin_m + s.standoff_m - lin.terms[near]  # how far each near term is below its aim
-    # the terms gain up to push_m; where they cannot, they keep what they have; else they keep above the margin
-    for need in (np.minimum(short, s.push_m), np.minimum(short, 0.0), (ctx.margin_m - lin.terms[near]) / 2.0):
+    problem = _Reduced(A, b, np.vstack([lin.gradient_m_per_rad[near], eye, -eye]))
+    short = margin_m + STANDOFF_M - terms[near]  # how far each near term is below its aim
+    # the terms gain up to PUSH_M; where they cannot, they keep what they have; else they keep above the margin
+    for need in (np.minimum(short, PUSH_M), np.minimum(short, 0.0), (margin_m - terms[near]) / 2.0):
         dq = problem.solve(np.concatenate([need, low, -high]))
         if dq is not None:
             return dq
     return None
 
 
-def _advance(ctx: _Context, q: np.ndarray, task_of: Callable[[_Linear, float], _Task]
-             ) -> tuple[np.ndarray, float] | None:
+def _advance(checker: MotionChecker, q: np.ndarray, task_of: TaskOf) -> tuple[np.ndarray, float] | None:
     """The next configuration (n,) from ``q`` towards ``task_of(lin, scale)`` and the scale, halved while the
     segment to it is blocked; None when every halving is."""
-    s = ctx.settings
-    lin = _linearize(ctx, q)
-    limit = ctx.chain.joint_limit_rad
+    lin = clearance_terms(checker.scene, checker.chain, q, checker.margin_m + REACH_M)
+    limit = checker.chain.joint_limit_rad
     scale = 1.0
-    for _ in range(s.halvings + 1):
-        dq = _solve_step(ctx, q, lin, task_of(lin, scale), scale * s.joint_step_rad)
+    for _ in range(HALVINGS + 1):
+        dq = _solve_step(checker, q, lin, *task_of(lin, scale), scale * JOINT_STEP_RAD)
         if dq is None:
             return None
         q_next = np.clip(q + dq, -limit, limit)
-        if ctx.checker.motions_clear(q, q_next, s.check_step_rad)[0]:
+        if checker.motions_clear(q, q_next)[0]:
             return q_next, scale
         scale /= 2.0
     return None
 
 
-def _tip_task(lin: _Linear, target_m: np.ndarray) -> _Task:
-    """The tip (the last point) towards ``target_m`` (3,)."""
-    return _Task(lin.points_jac[-1], target_m - lin.points[-1], np.ones(3))
+def _polyline(vertices: np.ndarray) -> Callable[[float], np.ndarray]:
+    """The point (3,) at arc length s (m) along the polyline through ``vertices`` (V, 3) m, consecutive ones
+    distinct (clamped to its ends)."""
+    arc_m = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(vertices, axis=0), axis=1))])
+
+    def point(s_m: float) -> np.ndarray:
+        s_m = min(max(s_m, 0.0), arc_m[-1])
+        i = min(int(np.searchsorted(arc_m, s_m, side="right")) - 1, len(arc_m) - 2)
+        t = (s_m - arc_m[i]) / (arc_m[i + 1] - arc_m[i])
+        return vertices[i] + t * (vertices[i + 1] - vertices[i])
+
+    return point
 
 
-class Polyline(NamedTuple):
-    """A polyline of vertices (V, 3) m and the cumulative arc length (V,) m at each."""
-
-    vertices: np.ndarray
-    arc_m: np.ndarray
-
-
-def polyline(vertices: np.ndarray) -> Polyline:
-    """The polyline through ``vertices`` (V, 3) m, consecutive ones distinct."""
-    lengths = np.linalg.norm(np.diff(vertices, axis=0), axis=1)
-    return Polyline(np.asarray(vertices, dtype=float), np.concatenate([[0.0], np.cumsum(lengths)]))
-
-
-def polyline_point(line: Polyline, s_m: float) -> np.ndarray:
-    """The point (3,) at arc length ``s_m`` along ``line`` (clamped to its ends)."""
-    s_m = min(max(s_m, 0.0), line.arc_m[-1])
-    i = min(int(np.searchsorted(line.arc_m, s_m, side="right")) - 1, len(line.arc_m) - 2)
-    t = (s_m - line.arc_m[i]) / (line.arc_m[i + 1] - line.arc_m[i])
-    return line.vertices[i] + t * (line.vertices[i + 1] - line.vertices[i])
-
-
-def _lead(ctx: _Context, q: np.ndarray, guide: Callable[[float], np.ndarray],
-          done: Callable[[np.ndarray], bool], budget: int) -> tuple[list[np.ndarray], bool]:
-    """Lead the tip along ``guide(s)`` (s in m, advanced by ``step_m`` while the tip keeps up) from ``q`` (n,)
-    until ``done``, at most ``budget`` steps: the configurations after ``q`` and whether done."""
-    s = ctx.settings
+def _lead(checker: MotionChecker, q: np.ndarray, guide: Callable[[float], np.ndarray],
+          done: Callable[[np.ndarray], bool]) -> tuple[list[np.ndarray], bool]:
+    """Lead the tip along ``guide(s)`` (s in m, advanced by ``STEP_M`` while the tip keeps up) from ``q`` (n,)
+    until ``done``, at most ``MAX_STEPS`` steps: the configurations after ``q`` and whether done."""
     path: list[np.ndarray] = []
     along = 0.0  # the guide's parameter the tip has reached
     moved = 0  # the step at which it last moved on
-    for k in range(budget):
+    for k in range(MAX_STEPS):
         if done(q):
             return path, True
-        if k - moved > s.stall_steps:
+        if k - moved > STALL_STEPS:
             return path, False
 
-        def task_of(lin: _Linear, scale: float, along: float = along) -> _Task:
-            return _tip_task(lin, guide(along + scale * s.step_m))
+        def task_of(lin: ClearanceTerms, scale: float, along: float = along) -> tuple[np.ndarray, np.ndarray]:
+            return lin.points_jac[-1], guide(along + scale * STEP_M) - lin.points[-1]
 
-        stepped = _advance(ctx, q, task_of)
+        stepped = _advance(checker, q, task_of)
         if stepped is None:
             return path, False
         q, scale = stepped
         path.append(q)
-        tip = forward_kinematics(ctx.chain, q).p_base_tip
-        if np.linalg.norm(tip - guide(along + scale * s.step_m)) <= s.track_tol_m:
-            along += scale * s.step_m
+        tip = forward_kinematics(checker.chain, q).p_base_tip
+        if np.linalg.norm(tip - guide(along + scale * STEP_M)) <= TRACK_TOL_M:
+            along += scale * STEP_M
             moved = k
     return path, done(q)
 
 
-def _gather(ctx: _Context, q: np.ndarray, q_outside: np.ndarray, budget: int
-            ) -> tuple[list[np.ndarray], bool]:
+def _gather(checker: MotionChecker, q: np.ndarray, q_outside: np.ndarray) -> tuple[list[np.ndarray], bool]:
     """Every point of the arm from ``q`` (n,) straight towards its place at ``q_outside`` (n,) (phase 3): the
     configurations reached after ``q`` and whether the segment to ``q_outside`` is clear."""
-    s = ctx.settings
     n = q.shape[0]
-    points_out = forward_kinematics(ctx.chain, q_outside).p_base_points
+    points_out = forward_kinematics(checker.chain, q_outside).p_base_points
     path: list[np.ndarray] = []
 
-    def task_of(lin: _Linear, scale: float) -> _Task:
+    def task_of(lin: ClearanceTerms, scale: float) -> tuple[np.ndarray, np.ndarray]:
         e = points_out - lin.points
-        e *= scale * min(1.0, s.gather_m / max(np.max(np.linalg.norm(e, axis=1)), 1e-300))
-        return _Task(lin.points_jac.reshape(-1, n), e.ravel(), np.ones(e.size))
+        e *= scale * min(1.0, GATHER_M / max(np.max(np.linalg.norm(e, axis=1)), 1e-300))
+        return lin.points_jac.reshape(-1, n), e.ravel()
 
     best_m, moved = np.inf, 0  # the farthest point's distance from its place, and when it last shrank
-    for k in range(budget):
-        if k % s.line_every == 0 and _line_clear(ctx, q, q_outside):
+    for k in range(MAX_STEPS):
+        if k % LINE_EVERY == 0 and checker.motions_clear(q, q_outside)[0]:
             return path, True
-        far_m = np.max(np.linalg.norm(forward_kinematics(ctx.chain, q).p_base_points - points_out, axis=1))
-        if far_m < best_m - s.track_tol_m:
+        far_m = np.max(np.linalg.norm(forward_kinematics(checker.chain, q).p_base_points - points_out, axis=1))
+        if far_m < best_m - TRACK_TOL_M:
             best_m, moved = far_m, k
-        elif k - moved > s.stall_steps:
+        elif k - moved > STALL_STEPS:
             break
-        stepped = _advance(ctx, q, task_of)
+        stepped = _advance(checker, q, task_of)
         if stepped is None:
             break
         q = stepped[0]
         path.append(q)
-    return path, _line_clear(ctx, q, q_outside)
-
-
-def _line_clear(ctx: _Context, q: np.ndarray, q_outside: np.ndarray) -> bool:
-    return bool(ctx.checker.motions_clear(q, q_outside, ctx.settings.check_step_rad)[0])
+    return path, bool(checker.motions_clear(q, q_outside)[0])
 
 
 def _checked_goal(chain: Chain, scene: CollisionScene, q_goal: np.ndarray, k_goal: np.ndarray | None,
@@ -292,8 +232,7 @@ def _checked_goal(chain: Chain, scene: CollisionScene, q_goal: np.ndarray, k_goa
 
 
 def retreat_path(chain: Chain, scene: CollisionScene, q_goal: np.ndarray, margin_m: float,
-                 k_goal: np.ndarray | None = None, q_outside: np.ndarray | None = None,
-                 settings: RetreatSettings = RetreatSettings()) -> Retreat:
+                 k_goal: np.ndarray | None = None, q_outside: np.ndarray | None = None) -> Retreat:
     """A clear joint path from ``q_goal`` (n,) rad out of the structure of ``scene`` (see the module).
 
     ``k_goal`` (3,), where given, must be the tool direction of ``q_goal``.  With ``q_outside`` (n,) the path
@@ -302,55 +241,49 @@ def retreat_path(chain: Chain, scene: CollisionScene, q_goal: np.ndarray, margin
     q = _checked_goal(chain, scene, q_goal, k_goal, margin_m)
     box = scene.bounds_m
     if box is None:
-        return _finish(chain, scene, [q], "outside", settings)
-    ctx = _Context(chain, scene, float(margin_m), box, settings, MotionChecker(chain, scene, float(margin_m)))
+        return _finish(chain, scene, [q], "outside")
+    checker = MotionChecker(chain, scene, float(margin_m))
     radius = scene.link_radius_m
 
     def outside(x: np.ndarray) -> bool:
         points = forward_kinematics(chain, x).p_base_points
         return bool(np.all(box_clearances_m(box, points, radius) >= margin_m))
 
-    def line(x: np.ndarray) -> bool:
-        return q_outside is not None and _line_clear(ctx, x, q_outside)
-
     path = [q]
     if outside(q):
-        return _finish(chain, scene, path, "outside", settings)
-    if line(q):
-        return _finish(chain, scene, path + [chain.check_joints(q_outside)], "line", settings)
+        return _finish(chain, scene, path, "outside")
+    if q_outside is not None and checker.motions_clear(q, q_outside)[0]:
+        return _finish(chain, scene, path + [chain.check_joints(q_outside)], "line")
     # 1. retrace the arm's axis from the tip
-    trail = polyline(forward_kinematics(chain, q).p_base_points[::-1])
+    trail = _polyline(forward_kinematics(chain, q).p_base_points[::-1])
 
     def tip_out(x: np.ndarray) -> bool:
         return point_box_distance_m(box, forward_kinematics(chain, x).p_base_tip) > radius + margin_m
 
-    path += _lead(ctx, q, lambda s: polyline_point(trail, s), lambda x: tip_out(x) or outside(x),
-                  settings.max_steps)[0]
+    path += _lead(checker, q, trail, lambda x: tip_out(x) or outside(x))[0]
     if not tip_out(path[-1]) and not outside(path[-1]):
         raise SolverError(f"retreat: the tip stalled inside the structure after {len(path) - 1} steps")
     # 2. pull the tip away from the box's centre
     exit_m = forward_kinematics(chain, path[-1]).p_base_tip
     away = (exit_m - box.mean(axis=0)) / np.linalg.norm(exit_m - box.mean(axis=0))
-    pulled, out = _lead(ctx, path[-1], lambda s: exit_m + s * away, outside, settings.max_steps)
+    pulled, out = _lead(checker, path[-1], lambda s: exit_m + s * away, outside)
     if q_outside is None:
         if not out:
             raise SolverError(f"retreat: a link stalled inside the structure after {len(path + pulled) - 1} "
                               "steps")
-        return _finish(chain, scene, path + pulled, "outside", settings)
+        return _finish(chain, scene, path + pulled, "outside")
     # 3. every point towards its place at q_outside: from where the pull ended, else from the tip's exit
     q_out = chain.check_joints(q_outside)
     for start in [path + pulled, path] if pulled else [path]:
-        gathered, clear = _gather(ctx, start[-1], q_out, settings.max_steps)
+        gathered, clear = _gather(checker, start[-1], q_out)
         if clear:
-            return _finish(chain, scene, start + gathered + [q_out], "line", settings)
+            return _finish(chain, scene, start + gathered + [q_out], "line")
     if not out:
         raise SolverError("retreat: a link stalled inside the structure, and no way on to q_outside was "
                           "found")
-    return _finish(chain, scene, path + pulled, "outside", settings)
+    return _finish(chain, scene, path + pulled, "outside")
 
 
-def _finish(chain: Chain, scene: CollisionScene, path: list[np.ndarray], ends: str, settings: RetreatSettings
-            ) -> Retreat:
+def _finish(chain: Chain, scene: CollisionScene, path: list[np.ndarray], ends: str) -> Retreat:
     q = np.array(path)
-    clearance = MotionChecker(chain, scene, 0.0).least_clearance_m(q, settings.check_step_rad)
-    return Retreat(q, ends, clearance, path_length_rad(q))
+    return Retreat(q, ends, MotionChecker(chain, scene, 0.0).least_clearance_m(q), path_length_rad(q))
