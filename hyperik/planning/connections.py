@@ -1,10 +1,8 @@
-"""Nodes connected through clutter.
-
-Where the mission leaves the tool's path between nodes free (no ``max_path_deviation_m``) and is timed
-time-optimally, a segment that comes below the margin (or past a joint limit) is not mended by nodes inserted
-on the straight line between its nodes, which may run through an obstacle: the transfer planner connects the
-two nodes' configurations instead (:func:`hyperik.planning.phases.timed_transfer`).  The trajectory is then
-timed in runs of nodes joined by their connections, at rest at both ends of each (:func:`timed_runs`).
+"""Nodes connected through clutter: where the mission leaves the tool's path between nodes free (no
+``max_path_deviation_m``) and is timed time-optimally, a bad segment is connected by the transfer planner
+(:func:`hyperik.planning.phases.timed_transfer`) rather than mended by nodes inserted on the straight line
+between its nodes, which may run through an obstacle.  The trajectory is then timed in runs of nodes joined by
+their connections, at rest at both ends of each (:func:`timed_runs`).
 """
 
 from __future__ import annotations
@@ -38,8 +36,7 @@ def connect(solver: NodeSolver, nodes: list[NodePlan], left: int) -> Connection:
 def joint_limits(mission: Mission) -> tuple[np.ndarray, np.ndarray]:
     """The mission's joint velocity (rad/s) and acceleration (rad/s^2) limits, (n,) each."""
     n = mission.chain.dof
-    return (np.full(n, mission.max_joint_velocity_rad_s),
-            np.full(n, mission.max_joint_acceleration_rad_s2))
+    return np.full(n, mission.max_joint_velocity_rad_s), np.full(n, mission.max_joint_acceleration_rad_s2)
 
 
 def timed_runs(mission: Mission, nodes: list[NodePlan], connections: dict[int, Connection]) -> TimedTrajectory:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from hyperik.clearance.environment import positive_number
 from hyperik.errors import InvalidInputError
 from hyperik.planning.trajectory import MODES
 
@@ -28,10 +29,7 @@ def checked_inputs(q_nodes_rad, vmax, amax, sample_hz) -> tuple[np.ndarray, np.n
         if not np.all(np.isfinite(a)) or np.any(a <= 0):
             raise InvalidInputError(f"{name}: every limit must be positive and finite")
         limits.append(a)
-    hz = float(sample_hz)
-    if not np.isfinite(hz) or hz <= 0:
-        raise InvalidInputError(f"sample_hz: must be positive and finite, got {sample_hz!r}")
-    return q, limits[0], limits[1], hz
+    return q, limits[0], limits[1], positive_number("sample_hz", sample_hz)
 
 
 def merge_close(q: np.ndarray, tol_rad: float) -> tuple[np.ndarray, np.ndarray]:
@@ -45,10 +43,10 @@ def merge_close(q: np.ndarray, tol_rad: float) -> tuple[np.ndarray, np.ndarray]:
     return np.array(kept), owner
 
 
-def _path_parameter(q_knots: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> tuple[np.ndarray, float]:
-    """Path parameter s (J,) in [0, 1] at the waypoints (J, n), the velocity-scaled chord length, and a rough
-    duration (s), each segment's full-speed or bang-bang time: toppra's time unit, which keeps its path
-    velocity and acceleration near 1."""
+def natural_path(q_knots: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> tuple[CubicSpline, np.ndarray, float]:
+    """The natural cubic spline q(s) through the kept waypoints (J, n); the path parameter s (J,) in [0, 1] at
+    them, the velocity-scaled chord length; and a rough duration (s), each segment's full-speed or bang-bang
+    time: toppra's time unit, which keeps its path velocity and acceleration near 1."""
     step = np.abs(np.diff(q_knots, axis=0))
     with np.errstate(over="ignore"):
         chords = np.linalg.norm(step / vmax, axis=1)
@@ -59,13 +57,7 @@ def _path_parameter(q_knots: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> 
         raise InvalidInputError("max_velocity_rad_s, max_acceleration_rad_s2: too small for the size of the "
                                 "path (its duration overflows)")
     s_knots[-1] = 1.0
-    return s_knots, estimate_s
-
-
-def natural_path(q_knots: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> tuple[CubicSpline, np.ndarray, float]:
-    """The natural cubic spline q(s) through the kept waypoints (J, n), s (J,) and the rough duration (s)."""
-    s_knots, time_unit_s = _path_parameter(q_knots, vmax, amax)
-    return CubicSpline(s_knots, q_knots, bc_type="natural"), s_knots, time_unit_s
+    return CubicSpline(s_knots, q_knots, bc_type="natural"), s_knots, estimate_s
 
 
 def joint_path(q_nodes_rad: np.ndarray, max_velocity_rad_s: float | np.ndarray,

@@ -1,9 +1,8 @@
 """Whether joint configurations and the straight motions between them are clear: within the joint limits and
-at least the margin from the environment and the arm's own links, on samples no more than
-:data:`CHECK_STEP_RAD` apart.  A motion is checked in one compiled call
-(:mod:`hyperik.planning.motion_kernel`) that measures only the samples a certificate does not prove clear,
-with the dense check's answer; a scene seen from a drifting base
-(:class:`~hyperik.planning.floating_scene.DriftingScene`) on every sample.
+at least the margin from the environment and the arm's own links, on samples :data:`CHECK_STEP_RAD` apart.
+A motion is checked in one compiled call (:mod:`hyperik.planning.motion_kernel`) with the dense check's
+answer; a scene seen from a drifting base (:class:`~hyperik.planning.floating_scene.DriftingScene`) sample by
+sample.
 """
 
 from __future__ import annotations
@@ -30,7 +29,7 @@ _CHUNK = 4096  # configurations measured at once
 def segment_samples(q_a: np.ndarray, q_b: np.ndarray, step_rad: float = CHECK_STEP_RAD) -> np.ndarray:
     """(K, n) samples of the straight motion ``q_a`` -> ``q_b`` (n,), both ends, ``step_rad`` apart."""
     q_a, q_b = np.asarray(q_a, dtype=float), np.asarray(q_b, dtype=float)
-    count = max(1, int(np.ceil(np.max(np.abs(q_b - q_a), initial=0.0) / step_rad)))
+    count = int(step_counts(q_a[None], q_b[None], step_rad)[0])
     s = np.linspace(0.0, 1.0, count + 1)[:, None]
     q = q_a + (q_b - q_a) * s
     q[-1] = q_b  # the end exactly (the product: to rounding)

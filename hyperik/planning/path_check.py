@@ -80,21 +80,19 @@ class PathCheck:
 def check_path(solver: NodeSolver, nodes: list[NodePlan], traj: TimedTrajectory) -> PathCheck:
     """Forward kinematics, deviation, joint limits and clearance on the rows and between them."""
     chain = solver.chain
-    rows = forward_kinematics(chain, traj.q_rad)
     # the rows, the midpoints between them, and a grid no joint moves more than CHECK_STEP_RAD across
     t_mid = 0.5 * (traj.t_s[1:] + traj.t_s[:-1])
     step_s = CHECK_STEP_RAD / solver.mission.max_joint_velocity_rad_s
     t_grid = np.arange(traj.t_s[0], traj.t_s[-1], step_s)[1:]
     t_mid = np.unique(np.concatenate([t_mid, t_grid]))
     t_mid = t_mid[~np.isin(t_mid, traj.t_s)]
-    q_mid = evaluate(traj, t_mid)[0]
-    mid = forward_kinematics(chain, q_mid)
     t_all = np.concatenate([traj.t_s, t_mid])
     order = np.argsort(t_all, kind="stable")
+    rows = np.argsort(order, kind="stable")[: traj.t_s.size]  # where each row is among the samples
     t_all = t_all[order]
-    p_all = np.concatenate([rows.p_base_tip, mid.p_base_tip])[order]
-    q_all = np.concatenate([traj.q_rad, q_mid])[order]
-    pts_all = np.concatenate([rows.p_base_points, mid.p_base_points])[order]
+    q_all = np.concatenate([traj.q_rad, evaluate(traj, t_mid)[0]])[order]
+    arms = forward_kinematics(chain, q_all)
+    p_all, pts_all = arms.p_base_tip, arms.p_base_points
     node_t = traj.t_s[traj.node_rows]
     seg = np.clip(np.searchsorted(node_t, t_all, side="right") - 1, 0, len(nodes) - 2)
     bad: dict[int, BadSegment] = {}
@@ -103,12 +101,9 @@ def check_path(solver: NodeSolver, nodes: list[NodePlan], traj: TimedTrajectory)
     # Deviation of the tool from the Cartesian path between nodes.
     dev = np.zeros(t_all.size)
     for i in range(len(nodes) - 1):
-        sel = seg == i
-        a, b = ends[i], ends[i + 1]
-        if solver.circle is not None:
-            dev[sel] = distance_to_arc(p_all[sel], solver.circle, a, b)
-        else:
-            dev[sel] = distance_to_segment(p_all[sel], a, b)
+        sel, a, b = seg == i, ends[i], ends[i + 1]
+        dev[sel] = (distance_to_segment(p_all[sel], a, b) if solver.circle is None
+                    else distance_to_arc(p_all[sel], solver.circle, a, b))
     limit_dev = solver.mission.max_path_deviation_m
     if limit_dev is not None:
         for i in np.unique(seg[dev > limit_dev]):
@@ -126,7 +121,7 @@ def check_path(solver: NodeSolver, nodes: list[NodePlan], traj: TimedTrajectory)
     worst = None
     if solver.scene is not None:
         clear_all = solver.scene.clearance_batch(pts_all)
-        clearance_rows = clear_all[np.argsort(order, kind="stable")[: traj.t_s.size]]
+        clearance_rows = clear_all[rows]
         j = int(np.argmin(clear_all))
         min_clear = float(clear_all[j])
         worst = WorstClearance(t_all[j], MISSION, str(solver.scene.worst(pts_all[j])))
@@ -135,5 +130,5 @@ def check_path(solver: NodeSolver, nodes: list[NodePlan], traj: TimedTrajectory)
             k = int(np.argmin(np.where(seg == i, clear_all, np.inf)))
             bad.setdefault(int(i), BadSegment(CLEARANCE, float(clear_all[k]), solver.margin_m,
                                               float(t_all[k]), near=solver.scene.worst(pts_all[k])))
-    return PathCheck(rows.p_base_tip, rows.k_base_tip, clearance_rows, float(dev.max(initial=0.0)), min_clear,
-                      worst, bad)
+    return PathCheck(arms.p_base_tip[rows], arms.k_base_tip[rows], clearance_rows, float(dev.max(initial=0.0)),
+                     min_clear, worst, bad)

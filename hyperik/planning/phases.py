@@ -65,8 +65,6 @@ def _planned(solver: NodeSolver, plan: Plan, phase: str, q_user: np.ndarray, q_n
             break  # the ends are not clear in the scene the last check gave: the last attempt's failure stands
         extra_m = attempt * solver.base.transfer_allowance_m  # a wider margin each time the check finds less
         transfer = _transfer(solver, checker, phase, q_user, q_node, sampling, extra_m)
-        if transfer.found:
-            transfer = _timed(solver, checker, transfer)
         if not transfer.found:
             return plan, transfer
         plan, transfer, scene = solver.base.transfer_checked(
@@ -85,8 +83,7 @@ def _sampling(mission) -> SamplingSettings:
 def timed_transfer(solver: NodeSolver, phase: str, q_outside: np.ndarray, q_node: np.ndarray) -> Transfer:
     """The transfer of ``phase`` between ``q_outside`` and ``q_node`` (n,) rad against the mission's own
     scene, timed and checked densely (a connection between nodes); not ``found`` where either fails."""
-    transfer = _transfer(solver, solver.checker, phase, q_outside, q_node, _sampling(solver.mission))
-    return _timed(solver, solver.checker, transfer) if transfer.found else transfer
+    return _transfer(solver, solver.checker, phase, q_outside, q_node, _sampling(solver.mission))
 
 
 def _timed(solver: NodeSolver, checker: MotionChecker, transfer: Transfer) -> Transfer:
@@ -108,15 +105,17 @@ def _retimed(solver: NodeSolver, transfer: Transfer, q_node: np.ndarray) -> Tran
 def _transfer(solver: NodeSolver, checker: MotionChecker, phase: str, q_user: np.ndarray, q_node: np.ndarray,
               sampling: SamplingSettings, extra_m: float = 0.0) -> Transfer:
     """The transfer planned with the planning allowances (and ``extra_m`` more margin), so that the timed
-    spline, which cuts corners, keeps the margin and the limits; else with ``checker``'s own."""
+    spline, which cuts corners, keeps the margin and the limits, else with ``checker``'s own; then timed and
+    checked by ``checker`` (not ``found`` where planning or timing fails)."""
     chain = solver.chain
     narrow = Chain(chain.dof, chain.link_length_m, chain.joint_limit_rad - PLANNING_LIMIT_ALLOWANCE_RAD)
     wide = MotionChecker(narrow, checker.scene, checker.margin_m + PLANNING_ALLOWANCE_M + extra_m)
     if wide.clear(np.array([q_user, q_node])).all():
         transfer = plan_transfer(wide, phase, q_user, q_node, sampling)
         if transfer.found:
-            return transfer
-    return plan_transfer(checker, phase, q_user, q_node, sampling)
+            return _timed(solver, checker, transfer)
+    transfer = plan_transfer(checker, phase, q_user, q_node, sampling)
+    return _timed(solver, checker, transfer) if transfer.found else transfer
 
 
 def _joined(solver: NodeSolver, plan: Plan, transfers: dict[str, Transfer], stages: dict[str, float]) -> Plan:

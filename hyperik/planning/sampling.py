@@ -22,9 +22,9 @@ import numpy as np
 
 from hyperik import forked
 from hyperik.errors import InvalidInputError, SolverError
-from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad
+from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker
 
-PLANNERS = ("RRTConnect",)
+PLANNER = "RRTConnect"
 FIRST_ATTEMPT_CHECKS = 20_000  # configurations the first attempt may check; each further one twice as many
 SHORTEN_ROUNDS = 3  # rounds of shortcuts after the first simplification, at most
 SHORTCUT_ATTEMPTS = 400  # shortcuts tried in a round (a quarter of them in a row without gain end it)
@@ -33,15 +33,12 @@ SHORTEN_GAIN = 0.01  # a round that shortens the path by less than this fraction
 
 @dataclass(frozen=True)
 class SamplingSettings:
-    """How the sampling planner runs: ``planner`` (one of :data:`PLANNERS`), ``time_limit_s``, ``seed``."""
+    """How the sampling planner (:data:`PLANNER`) runs: ``time_limit_s``, ``seed``."""
 
-    planner: str = "RRTConnect"
     time_limit_s: float = 30.0
     seed: int = 0
 
     def __post_init__(self) -> None:
-        if self.planner not in PLANNERS:
-            raise InvalidInputError(f"planner: must be one of {', '.join(PLANNERS)}, got {self.planner!r}")
         limit = float(self.time_limit_s)
         if not np.isfinite(limit) or limit <= 0:
             raise InvalidInputError(f"time_limit_s: must be a positive number, got {self.time_limit_s!r}")
@@ -53,16 +50,14 @@ class SamplingSettings:
 
 @dataclass(frozen=True)
 class SampledPath:
-    """What the planner found: the path's ``waypoints_rad`` (W, n) (empty when not found), its length before
-    simplification (rad), the configurations checked, the ``attempts`` and the ``seed`` of the last."""
+    """What the planner found: the path's ``waypoints_rad`` (W, n) (empty when not found), the configurations
+    checked, the ``attempts`` and the ``seed`` of the last."""
 
     found: bool
     waypoints_rad: np.ndarray
-    planning_time_s: float
-    raw_length_rad: float
     checks: int
-    attempts: int = 1
-    seed: int = 0
+    attempts: int
+    seed: int
 
 
 def _ompl():
@@ -147,39 +142,35 @@ def start_connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: n
                   first_checks: int | None = None) -> forked.Job:
     """:func:`connect` started in its forked child: the job's ``result()`` is its :class:`SampledPath`."""
     _ompl()  # imported here, not in the child
-    return forked.start(lambda: _connect(checker, q_start_rad, q_goal_rad, settings, max_attempts, first_checks),
-                        with_threads=True)
 
+    def child() -> SampledPath:
+        base, _, util = _ompl()
+        space = _Space(checker)
+        checks0 = checker.checks
+        deadline = time.perf_counter() + settings.time_limit_s
+        budget, attempts, seed = first_checks or FIRST_ATTEMPT_CHECKS, 0, settings.seed
+        while attempts == 0 or (time.perf_counter() < deadline
+                                and (max_attempts is None or attempts < max_attempts)):
+            seed = settings.seed + attempts
+            attempts += 1
+            util.RNG.setSeed(int(seed) + 1)  # OMPL takes a seed of 0 as 1
+            space.setup.clear()
+            space.setup.setStartAndGoalStates(space.state(q_start_rad), space.state(q_goal_rad))
+            space.setup.setPlanner(space.geometric.RRTConnect(space.info))
+            end_checks = checker.checks + budget
 
-def _connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndarray,
-             settings: SamplingSettings, max_attempts: int | None, first_checks: int | None) -> SampledPath:
-    base, _, util = _ompl()
-    space = _Space(checker)
-    checks0 = checker.checks
-    t0 = time.perf_counter()
-    deadline = t0 + settings.time_limit_s
-    budget, attempts, seed = first_checks or FIRST_ATTEMPT_CHECKS, 0, settings.seed
-    while attempts == 0 or (time.perf_counter() < deadline and (max_attempts is None or attempts < max_attempts)):
-        seed = settings.seed + attempts
-        attempts += 1
-        util.RNG.setSeed(int(seed) + 1)  # OMPL takes a seed of 0 as 1
-        space.setup.clear()
-        space.setup.setStartAndGoalStates(space.state(q_start_rad), space.state(q_goal_rad))
-        space.setup.setPlanner(space.geometric.RRTConnect(space.info))
-        end_checks = checker.checks + budget
+            def done(end_checks: int = end_checks) -> bool:
+                return checker.checks >= end_checks or time.perf_counter() >= deadline
 
-        def done(end_checks: int = end_checks) -> bool:
-            return checker.checks >= end_checks or time.perf_counter() >= deadline
+            space.setup.solve(base.PlannerTerminationCondition(done))
+            if space.setup.haveExactSolutionPath():
+                waypoints = space.waypoints(space.setup.getSolutionPath())
+                waypoints[0], waypoints[-1] = q_start_rad, q_goal_rad
+                return SampledPath(True, waypoints, checker.checks - checks0, attempts, seed)
+            budget *= 2
+        return SampledPath(False, np.zeros((0, space.n)), checker.checks - checks0, attempts, seed)
 
-        space.setup.solve(base.PlannerTerminationCondition(done))
-        if space.setup.haveExactSolutionPath():
-            waypoints = space.waypoints(space.setup.getSolutionPath())
-            waypoints[0], waypoints[-1] = q_start_rad, q_goal_rad
-            return SampledPath(True, waypoints, time.perf_counter() - t0, path_length_rad(waypoints),
-                               checker.checks - checks0, attempts, seed)
-        budget *= 2
-    return SampledPath(False, np.zeros((0, space.n)), time.perf_counter() - t0, float("nan"),
-                       checker.checks - checks0, attempts, seed)
+    return forked.start(child, with_threads=True)
 
 
 def simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> np.ndarray:
@@ -193,24 +184,24 @@ def simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> np
 def start_simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> forked.Job:
     """:func:`simplify` started in its forked child: the job's ``result()`` is the simplified path."""
     _ompl()  # imported here, not in the child
-    return forked.start(lambda: _simplify(checker, waypoints_rad, seed), with_threads=True)
 
-
-def _simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> np.ndarray:
-    _, _, util = _ompl()
-    space = _Space(checker)
-    util.RNG.setSeed(int(seed) + 1)
-    space.info.setup()
-    path = space.path(np.asarray(waypoints_rad, dtype=float))
-    simplifier = space.geometric.PathSimplifier(space.info)
-    simplifier.simplifyMax(path)
-    for _ in range(SHORTEN_ROUNDS):
-        before = path.length()
-        simplifier.partialShortcutPath(path, SHORTCUT_ATTEMPTS, SHORTCUT_ATTEMPTS // 4)
-        simplifier.reduceVertices(path, SHORTCUT_ATTEMPTS, SHORTCUT_ATTEMPTS // 4)
+    def child() -> np.ndarray:
+        _, _, util = _ompl()
+        space = _Space(checker)
+        util.RNG.setSeed(int(seed) + 1)
+        space.info.setup()
+        path = space.path(np.asarray(waypoints_rad, dtype=float))
+        simplifier = space.geometric.PathSimplifier(space.info)
         simplifier.simplifyMax(path)
-        if path.length() > before * (1.0 - SHORTEN_GAIN):
-            break
-    out = space.waypoints(path)
-    out[0], out[-1] = waypoints_rad[0], waypoints_rad[-1]
-    return out
+        for _ in range(SHORTEN_ROUNDS):
+            before = path.length()
+            simplifier.partialShortcutPath(path, SHORTCUT_ATTEMPTS, SHORTCUT_ATTEMPTS // 4)
+            simplifier.reduceVertices(path, SHORTCUT_ATTEMPTS, SHORTCUT_ATTEMPTS // 4)
+            simplifier.simplifyMax(path)
+            if path.length() > before * (1.0 - SHORTEN_GAIN):
+                break
+        out = space.waypoints(path)
+        out[0], out[-1] = waypoints_rad[0], waypoints_rad[-1]
+        return out
+
+    return forked.start(child, with_threads=True)

@@ -19,7 +19,7 @@ import numpy as np
 from hyperik.errors import SolverError
 from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad, subdivided
 from hyperik.planning.retreat import retreat_path
-from hyperik.planning.sampling import SamplingSettings, connect, start_connect, start_simplify
+from hyperik.planning.sampling import PLANNER, SamplingSettings, connect, start_connect, start_simplify
 from hyperik.planning.timing import TimingError, TimingOptions, time_parameterize
 from hyperik.planning.trajectory import TimedTrajectory, evaluate
 
@@ -66,11 +66,9 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
     q_out = np.asarray(q_outside_rad, dtype=float)
     q_in = np.asarray(q_node_rad, dtype=float)
     straight = np.array([q_in, q_out])
-    seed = sampling.seed
+    planner, raw_path, path, seed = "direct", straight, straight, sampling.seed
     blocked = checker.first_blocked(straight)
-    if blocked is None:
-        path, planner, raw = straight, "direct", path_length_rad(straight)
-    else:
+    if blocked is not None:
         # from the outside in: RRTConnect found paths that way where it found none the other way in 30 s
         # (benchmarks/README.md); the short attempt runs in its own process beside the guided retreat
         short_job = start_connect(checker, q_out, q_in, sampling, max_attempts=1, first_checks=SECOND_WAY_CHECKS)
@@ -82,31 +80,28 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
             sampled = sampled if sampled.found else connect(checker, q_out, q_in, sampling)
             if not sampled.found:
                 why = (f"the straight joint motion is blocked ({blocked.why}), the guided retreat does not "
-                       f"get out, and {sampling.planner} found no clear path in {sampling.time_limit_s:g} s "
+                       f"get out, and {PLANNER} found no clear path in {sampling.time_limit_s:g} s "
                        f"(seed {sampling.seed}{_more(sampled.attempts, sampled.seed)}, {sampled.checks} "
                        "configurations checked)")
-                return Transfer(phase, False, np.zeros((0, q_out.size)), sampling.planner, sampling.seed,
+                return Transfer(phase, False, np.zeros((0, q_out.size)), PLANNER, sampling.seed,
                                 time.perf_counter() - t0, float("nan"), float("nan"), why,
                                 blocked_q_rad=blocked.q_rad)
             # a way found late by restarts tends to be long: one short attempt more, with the next seed
             again = connect(checker, q_out, q_in, replace(sampling, seed=sampled.seed + 1), max_attempts=1,
                             first_checks=SECOND_WAY_CHECKS)
-            found.append((sampling.planner, sampled.waypoints_rad[::-1].copy(), sampled.seed))  # node first
+            found.append((PLANNER, sampled.waypoints_rad[::-1].copy(), sampled.seed))  # node first
             sampled = again
         if sampled.found:
-            found.append((sampling.planner, sampled.waypoints_rad[::-1].copy(), sampled.seed))
+            found.append((PLANNER, sampled.waypoints_rad[::-1].copy(), sampled.seed))
         # every way shortened, at once (each in its own process); the shortest kept, the first where as long
         jobs = [start_simplify(checker, raw_path, s) for _, raw_path, s in found]
-        best = None
-        for (name, raw_path, s), job in zip(found, jobs):
-            short = _kept(checker, raw_path, job.result())
-            if best is None or path_length_rad(short) < path_length_rad(best[2]):
-                best = (name, raw_path, short, s)
-        planner, raw_path, path, seed = best
-        raw = path_length_rad(raw_path)
+        kept = [(name, raw_path, _kept(checker, raw_path, job.result()), s)
+                for (name, raw_path, s), job in zip(found, jobs, strict=True)]
+        planner, raw_path, path, seed = min(kept, key=lambda way: path_length_rad(way[2]))
     if phase == "approach":
         path = path[::-1].copy()
-    return Transfer(phase, True, path, planner, seed, time.perf_counter() - t0, raw, path_length_rad(path))
+    return Transfer(phase, True, path, planner, seed, time.perf_counter() - t0, path_length_rad(raw_path),
+                    path_length_rad(path))
 
 
 def _more(attempts: int, last_seed: int) -> str:
