@@ -1,24 +1,19 @@
 """Compiled kernels of :class:`hyperik.planning.motion_check.MotionChecker`: whether straight joint motions
-are clear on their dense samples, certified between samples where the clearance allows.
+are clear on their dense samples ``q_a + (q_b - q_a) k / K``, k = 0..K (K the fewest steps in which no joint
+moves more than the check step), certified between samples where the clearance allows.
 
-The dense samples of q_a -> q_b are ``q_a + (q_b - q_a) k / K``, k = 0..K, K the fewest steps in which no
-joint moves more than the check step; a sample is clear where every joint is within its limit and the least
-clearance is at least the margin.
+The certificate.  A joint motion dq moves a point p by at most sum_i |p - o_i| |dq_i| (o_i on joint i's axis),
+so link j (moved by U-joints 0..j; joint i is in U-joint k_i = i // 2) and its clearance to a fixed obstacle
+by at most ``sum_i ((j + 1 - k_i) L + r) |dq_i|``, r the link radius; links a < b change their distance only
+through U-joints a+1..b, by at most ``sum ((b + 1 - k_i) L + r) |dq_i|``.  These bounds are the rows of
+``rates`` (m/rad).  Along a motion a term c thus moves at most ``v = rates @ |q_b - q_a|`` per unit of s and
+stays above the margin for ``|s' - s| <= (c - margin - tolerance) / v``, the tolerance covering how far a
+computed clearance may lie above the true one: samples inside such reaches need not be measured.
 
-The certificate.  A joint motion dq moves a point p by at most sum_i |p - o_i| |dq_i| (o_i on joint i's axis).
-Link j, moved by the joints of U-joints 0..j (joint i in U-joint k_i = i // 2), thus moves by at most
-``sum_i ((j + 1 - k_i) L + r) |dq_i|``, r the link radius, and so does its clearance to a fixed obstacle.
-Links a < b change their distance only through the joints of U-joints a+1..b: by at most
-``sum ((b + 1 - k_i) L + r) |dq_i|``.  These bounds are the rows of ``rates`` (m/rad).  Along a motion a term
-of clearance c moves at most ``v = rates @ |q_b - q_a|`` per unit of s, so it stays above the margin for
-``|s' - s| <= (c - margin - tolerance) / v``, the tolerance covering how far a computed clearance may lie
-above the true one.  Samples inside such reaches need not be measured.
-
-The walk measures the last sample, the first, then the middle of every interval its ends' certificates do not
-cover, breadth first: the answer is the dense check's, sample for sample, and a motion far from the obstacles
+The walk measures the last sample, the first, then breadth first the middle of every interval its ends'
+certificates do not cover: the dense check's answer, sample for sample, and a motion far from the obstacles
 costs its two ends.  A term is measured exactly only up to what would certify its share of the intervals its
-sample ends; an obstacle whose cheap lower bound lies beyond that is skipped, and a mesh is queried with it as
-its cutoff.
+sample ends: an obstacle whose cheap lower bound lies beyond is skipped, a mesh queried with it as its cutoff.
 """
 
 from __future__ import annotations

@@ -76,7 +76,6 @@ def _planned(solver: NodeSolver, plan: Plan, phase: str, q_user: np.ndarray, q_n
 
 
 def _sampling(mission) -> SamplingSettings:
-    """The sampling planner's settings of ``mission``'s transfers."""
     return SamplingSettings(time_limit_s=mission.transfer_time_limit_s, seed=mission.seed)
 
 

@@ -93,7 +93,23 @@ class _Space:
         self.setup.setStateValidityChecker(valid)
         self.info = self.setup.getSpaceInformation()
         self.info.setStateValidityCheckingResolution(CHECK_STEP_RAD / self.space.getMaximumExtent())
-        self._motions = _motion_validator(base, self.info, checker, n)  # kept alive as OMPL holds it
+        info = self.info
+
+        class Motions(base.MotionValidator):
+            """A whole edge, both ends included, in one ``checker.motion_clear`` (OMPL's own validator takes
+            the first end as valid and samples by the Euclidean norm)."""
+
+            def __init__(self) -> None:
+                super().__init__(info)
+                self.a, self.b = np.empty(n), np.empty(n)
+
+            def checkMotion(self, s1, s2) -> bool:
+                a, b = self.a, self.b
+                for j in range(n):
+                    a[j], b[j] = s1[j], s2[j]
+                return checker.motion_clear(a, b)
+
+        self._motions = Motions()  # kept alive as long as OMPL holds it
         self.info.setMotionValidator(self._motions)
 
     def state(self, q: np.ndarray):
@@ -102,32 +118,8 @@ class _Space:
             s[j] = float(q[j])
         return s
 
-    def path(self, waypoints: np.ndarray):
-        p = self.geometric.PathGeometric(self.info)
-        for q in waypoints:
-            p.append(self.state(q))
-        return p
-
     def waypoints(self, path) -> np.ndarray:
         return np.array([[path.getState(i)[j] for j in range(self.n)] for i in range(path.getStateCount())])
-
-
-def _motion_validator(base, info, checker: MotionChecker, n: int):
-    """An OMPL motion validator that checks a whole edge, both ends included, in one ``checker.motion_clear``
-    (OMPL's own takes the first end as valid and samples by the Euclidean norm)."""
-
-    class Motions(base.MotionValidator):
-        def __init__(self) -> None:
-            super().__init__(info)
-            self.a, self.b = np.empty(n), np.empty(n)
-
-        def checkMotion(self, s1, s2) -> bool:
-            a, b = self.a, self.b
-            for j in range(n):
-                a[j], b[j] = s1[j], s2[j]
-            return checker.motion_clear(a, b)
-
-    return Motions()
 
 
 def connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndarray,
@@ -190,7 +182,9 @@ def start_simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int)
         space = _Space(checker)
         util.RNG.setSeed(int(seed) + 1)
         space.info.setup()
-        path = space.path(np.asarray(waypoints_rad, dtype=float))
+        path = space.geometric.PathGeometric(space.info)
+        for q in np.asarray(waypoints_rad, dtype=float):
+            path.append(space.state(q))
         simplifier = space.geometric.PathSimplifier(space.info)
         simplifier.simplifyMax(path)
         for _ in range(SHORTEN_ROUNDS):

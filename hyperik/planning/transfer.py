@@ -79,10 +79,10 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
             # the restarts' first attempt is the short one, only longer: where that found a way it is the same
             sampled = sampled if sampled.found else connect(checker, q_out, q_in, sampling)
             if not sampled.found:
+                more = f" to {sampled.seed}, {sampled.attempts} attempts" if sampled.attempts > 1 else ""
                 why = (f"the straight joint motion is blocked ({blocked.why}), the guided retreat does not "
                        f"get out, and {PLANNER} found no clear path in {sampling.time_limit_s:g} s "
-                       f"(seed {sampling.seed}{_more(sampled.attempts, sampled.seed)}, {sampled.checks} "
-                       "configurations checked)")
+                       f"(seed {sampling.seed}{more}, {sampled.checks} configurations checked)")
                 return Transfer(phase, False, np.zeros((0, q_out.size)), PLANNER, sampling.seed,
                                 time.perf_counter() - t0, float("nan"), float("nan"), why,
                                 blocked_q_rad=blocked.q_rad)
@@ -102,10 +102,6 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
         path = path[::-1].copy()
     return Transfer(phase, True, path, planner, seed, time.perf_counter() - t0, path_length_rad(raw_path),
                     path_length_rad(path))
-
-
-def _more(attempts: int, last_seed: int) -> str:
-    return f" to {last_seed}, {attempts} attempts" if attempts > 1 else ""
 
 
 def _guided(checker: MotionChecker, q_node: np.ndarray, q_outside: np.ndarray) -> np.ndarray | None:
