@@ -154,10 +154,9 @@ class MotionChecker:
         self.checks += int(np.count_nonzero(inside))
         return configurations_clear(self.model, q)
 
-    def motions_clear(self, q_a_rad: np.ndarray, q_b_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD
-                      ) -> np.ndarray:
+    def motions_clear(self, q_a_rad: np.ndarray, q_b_rad: np.ndarray) -> np.ndarray:
         """(S,) whether each straight motion q_a[s] -> q_b[s] ((S, n) or (n,)) is clear densely."""
-        return self.motions_checked(q_a_rad, q_b_rad, step_rad)[0]
+        return self.motions_checked(q_a_rad, q_b_rad)[0]
 
     def motions_checked(self, q_a_rad: np.ndarray, q_b_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD
                         ) -> tuple[np.ndarray, np.ndarray]:
@@ -187,7 +186,7 @@ class MotionChecker:
         w = np.asarray(waypoints_rad, dtype=float)
         if len(w) == 1:
             return bool(self.clear(w)[0])
-        return bool(np.all(self.motions_clear(w[:-1], w[1:], step_rad)))
+        return bool(np.all(self.motions_checked(w[:-1], w[1:], step_rad)[0]))
 
     def describe(self, q_rad: np.ndarray) -> str:
         """What keeps one configuration (n,) from being clear, or its clearance if it is."""

@@ -37,16 +37,15 @@ def with_transfers(solver: NodeSolver, plan: Plan, report: Progress) -> Plan:
             continue
         report(phase, 0, 1)
         t0 = work_clock()
-        node = plan.nodes[0] if phase == "approach" else plan.nodes[-1]
-        plan, transfer = _planned(solver, plan, phase, q_user, node.result.q_rad, sampling)
+        end = 0 if phase == "approach" else -1
+        plan, transfer = _planned(solver, plan, phase, q_user, plan.nodes[end].result.q_rad, sampling)
         stages[f"{phase}_s"] = work_clock() - t0
         done[phase] = transfer
         if not plan.success:
             return replace(plan, stage_times_s=stages, **{phase: transfer})
         if not transfer.found:
-            where = "trajectory.start" if phase == "approach" else "trajectory.end"
-            named = node_name(list(plan.nodes), 0 if phase == "approach" else -1)
-            failure = transfer_failure(phase, where, named, transfer.reason)
+            where = "trajectory.start" if end == 0 else "trajectory.end"
+            failure = transfer_failure(phase, where, node_name(list(plan.nodes), end), transfer.reason)
             return replace(plan, success=False, reason=failure.line, details=failure.details,
                            stage_times_s=stages, **{phase: transfer})
         report(phase, 1, 1)
@@ -71,7 +70,7 @@ def _planned(solver: NodeSolver, plan: Plan, phase: str, q_user: np.ndarray, q_n
             phase, plan, transfer, lambda t, q: _retimed(solver, t, q))
         if transfer.found or not plan.success:
             break
-        q_node = (plan.nodes[0] if phase == "approach" else plan.nodes[-1]).result.q_rad
+        q_node = plan.nodes[0 if phase == "approach" else -1].result.q_rad
     return plan, transfer
 
 

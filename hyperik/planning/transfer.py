@@ -112,16 +112,13 @@ def _guided(checker: MotionChecker, q_node: np.ndarray, q_outside: np.ndarray) -
         found = retreat_path(checker.chain, checker.scene, q_node, checker.margin_m, q_outside=q_outside)
     except SolverError:
         return None
-    if found.ends != "line" or checker.first_blocked(found.q_rad) is not None:
-        return None
-    return found.q_rad
+    return found.q_rad if found.ends == "line" and checker.first_blocked(found.q_rad) is None else None
 
 
 def _kept(checker: MotionChecker, waypoints: np.ndarray, short: np.ndarray) -> np.ndarray:
     """``short`` (a simplification of ``waypoints``) where it is clear and shorter, else ``waypoints``."""
-    if path_length_rad(short) < path_length_rad(waypoints) and checker.first_blocked(short) is None:
-        return short
-    return waypoints
+    shorter = path_length_rad(short) < path_length_rad(waypoints)
+    return short if shorter and checker.first_blocked(short) is None else waypoints
 
 
 def time_transfer(checker: MotionChecker, transfer: Transfer, max_velocity_rad_s: float,
@@ -130,13 +127,12 @@ def time_transfer(checker: MotionChecker, transfer: Transfer, max_velocity_rad_s
     """The time-optimal trajectory along a found transfer's path, clear on its dense samples, and those; or
     None, None and why not.  Subdivided where the spline leaves the clear path (:data:`MAX_TIMING_ROUNDS`)."""
     step = TIMING_STEP_RAD
-    n = transfer.waypoints_rad.shape[1]
     why = None
     for _ in range(MAX_TIMING_ROUNDS + 1):
         vertices = subdivided(transfer.waypoints_rad, step)
         try:
-            traj = time_parameterize(vertices, np.full(n, max_velocity_rad_s), np.full(n, max_acceleration_rad_s2),
-                                     sample_hz, "toppra", options=TIMING_OPTIONS)
+            traj = time_parameterize(vertices, max_velocity_rad_s, max_acceleration_rad_s2, sample_hz, "toppra",
+                                     options=TIMING_OPTIONS)
         except TimingError as exc:
             return None, None, f"the {transfer.phase}'s path could not be timed: {exc}"
         dense = dense_check(checker, traj, max_velocity_rad_s)
