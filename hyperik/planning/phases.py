@@ -37,16 +37,15 @@ def with_transfers(solver: NodeSolver, plan: Plan, report: Progress) -> Plan:
             continue
         report(phase, 0, 1)
         t0 = work_clock()
-        node = plan.nodes[0] if phase == "approach" else plan.nodes[-1]
-        plan, transfer = _planned(solver, plan, phase, q_user, node.result.q_rad, sampling)
+        end = 0 if phase == "approach" else -1
+        plan, transfer = _planned(solver, plan, phase, q_user, plan.nodes[end].result.q_rad, sampling)
         stages[f"{phase}_s"] = work_clock() - t0
         done[phase] = transfer
         if not plan.success:
             return replace(plan, stage_times_s=stages, **{phase: transfer})
         if not transfer.found:
-            where = "trajectory.start" if phase == "approach" else "trajectory.end"
-            named = node_name(list(plan.nodes), 0 if phase == "approach" else -1)
-            failure = transfer_failure(phase, where, named, transfer.reason)
+            where = "trajectory.start" if end == 0 else "trajectory.end"
+            failure = transfer_failure(phase, where, node_name(list(plan.nodes), end), transfer.reason)
             return replace(plan, success=False, reason=failure.line, details=failure.details,
                            stage_times_s=stages, **{phase: transfer})
         report(phase, 1, 1)
@@ -65,28 +64,24 @@ def _planned(solver: NodeSolver, plan: Plan, phase: str, q_user: np.ndarray, q_n
             break  # the ends are not clear in the scene the last check gave: the last attempt's failure stands
         extra_m = attempt * solver.base.transfer_allowance_m  # a wider margin each time the check finds less
         transfer = _transfer(solver, checker, phase, q_user, q_node, sampling, extra_m)
-        if transfer.found:
-            transfer = _timed(solver, checker, transfer)
         if not transfer.found:
             return plan, transfer
         plan, transfer, scene = solver.base.transfer_checked(
             phase, plan, transfer, lambda t, q: _retimed(solver, t, q))
         if transfer.found or not plan.success:
             break
-        q_node = (plan.nodes[0] if phase == "approach" else plan.nodes[-1]).result.q_rad
+        q_node = plan.nodes[0 if phase == "approach" else -1].result.q_rad
     return plan, transfer
 
 
 def _sampling(mission) -> SamplingSettings:
-    """The sampling planner's settings of ``mission``'s transfers."""
     return SamplingSettings(time_limit_s=mission.transfer_time_limit_s, seed=mission.seed)
 
 
 def timed_transfer(solver: NodeSolver, phase: str, q_outside: np.ndarray, q_node: np.ndarray) -> Transfer:
     """The transfer of ``phase`` between ``q_outside`` and ``q_node`` (n,) rad against the mission's own
     scene, timed and checked densely (a connection between nodes); not ``found`` where either fails."""
-    transfer = _transfer(solver, solver.checker, phase, q_outside, q_node, _sampling(solver.mission))
-    return _timed(solver, solver.checker, transfer) if transfer.found else transfer
+    return _transfer(solver, solver.checker, phase, q_outside, q_node, _sampling(solver.mission))
 
 
 def _timed(solver: NodeSolver, checker: MotionChecker, transfer: Transfer) -> Transfer:
@@ -108,15 +103,17 @@ def _retimed(solver: NodeSolver, transfer: Transfer, q_node: np.ndarray) -> Tran
 def _transfer(solver: NodeSolver, checker: MotionChecker, phase: str, q_user: np.ndarray, q_node: np.ndarray,
               sampling: SamplingSettings, extra_m: float = 0.0) -> Transfer:
     """The transfer planned with the planning allowances (and ``extra_m`` more margin), so that the timed
-    spline, which cuts corners, keeps the margin and the limits; else with ``checker``'s own."""
+    spline, which cuts corners, keeps the margin and the limits, else with ``checker``'s own; then timed and
+    checked by ``checker`` (not ``found`` where planning or timing fails)."""
     chain = solver.chain
     narrow = Chain(chain.dof, chain.link_length_m, chain.joint_limit_rad - PLANNING_LIMIT_ALLOWANCE_RAD)
     wide = MotionChecker(narrow, checker.scene, checker.margin_m + PLANNING_ALLOWANCE_M + extra_m)
     if wide.clear(np.array([q_user, q_node])).all():
         transfer = plan_transfer(wide, phase, q_user, q_node, sampling)
         if transfer.found:
-            return transfer
-    return plan_transfer(checker, phase, q_user, q_node, sampling)
+            return _timed(solver, checker, transfer)
+    transfer = plan_transfer(checker, phase, q_user, q_node, sampling)
+    return _timed(solver, checker, transfer) if transfer.found else transfer
 
 
 def _joined(solver: NodeSolver, plan: Plan, transfers: dict[str, Transfer], stages: dict[str, float]) -> Plan:

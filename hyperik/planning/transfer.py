@@ -19,7 +19,7 @@ import numpy as np
 from hyperik.errors import SolverError
 from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad, subdivided
 from hyperik.planning.retreat import retreat_path
-from hyperik.planning.sampling import SamplingSettings, connect, start_connect, start_simplify
+from hyperik.planning.sampling import PLANNER, SamplingSettings, connect, start_connect, start_simplify
 from hyperik.planning.timing import TimingError, TimingOptions, time_parameterize
 from hyperik.planning.trajectory import TimedTrajectory, evaluate
 
@@ -66,11 +66,9 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
     q_out = np.asarray(q_outside_rad, dtype=float)
     q_in = np.asarray(q_node_rad, dtype=float)
     straight = np.array([q_in, q_out])
-    seed = sampling.seed
+    planner, raw_path, path, seed = "direct", straight, straight, sampling.seed
     blocked = checker.first_blocked(straight)
-    if blocked is None:
-        path, planner, raw = straight, "direct", path_length_rad(straight)
-    else:
+    if blocked is not None:
         # from the outside in: RRTConnect found paths that way where it found none the other way in 30 s
         # (benchmarks/README.md); the short attempt runs in its own process beside the guided retreat
         short_job = start_connect(checker, q_out, q_in, sampling, max_attempts=1, first_checks=SECOND_WAY_CHECKS)
@@ -81,36 +79,29 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
             # the restarts' first attempt is the short one, only longer: where that found a way it is the same
             sampled = sampled if sampled.found else connect(checker, q_out, q_in, sampling)
             if not sampled.found:
+                more = f" to {sampled.seed}, {sampled.attempts} attempts" if sampled.attempts > 1 else ""
                 why = (f"the straight joint motion is blocked ({blocked.why}), the guided retreat does not "
-                       f"get out, and {sampling.planner} found no clear path in {sampling.time_limit_s:g} s "
-                       f"(seed {sampling.seed}{_more(sampled.attempts, sampled.seed)}, {sampled.checks} "
-                       "configurations checked)")
-                return Transfer(phase, False, np.zeros((0, q_out.size)), sampling.planner, sampling.seed,
+                       f"get out, and {PLANNER} found no clear path in {sampling.time_limit_s:g} s "
+                       f"(seed {sampling.seed}{more}, {sampled.checks} configurations checked)")
+                return Transfer(phase, False, np.zeros((0, q_out.size)), PLANNER, sampling.seed,
                                 time.perf_counter() - t0, float("nan"), float("nan"), why,
                                 blocked_q_rad=blocked.q_rad)
             # a way found late by restarts tends to be long: one short attempt more, with the next seed
             again = connect(checker, q_out, q_in, replace(sampling, seed=sampled.seed + 1), max_attempts=1,
                             first_checks=SECOND_WAY_CHECKS)
-            found.append((sampling.planner, sampled.waypoints_rad[::-1].copy(), sampled.seed))  # node first
+            found.append((PLANNER, sampled.waypoints_rad[::-1].copy(), sampled.seed))  # node first
             sampled = again
         if sampled.found:
-            found.append((sampling.planner, sampled.waypoints_rad[::-1].copy(), sampled.seed))
+            found.append((PLANNER, sampled.waypoints_rad[::-1].copy(), sampled.seed))
         # every way shortened, at once (each in its own process); the shortest kept, the first where as long
         jobs = [start_simplify(checker, raw_path, s) for _, raw_path, s in found]
-        best = None
-        for (name, raw_path, s), job in zip(found, jobs):
-            short = _kept(checker, raw_path, job.result())
-            if best is None or path_length_rad(short) < path_length_rad(best[2]):
-                best = (name, raw_path, short, s)
-        planner, raw_path, path, seed = best
-        raw = path_length_rad(raw_path)
+        kept = [(name, raw_path, _kept(checker, raw_path, job.result()), s)
+                for (name, raw_path, s), job in zip(found, jobs, strict=True)]
+        planner, raw_path, path, seed = min(kept, key=lambda way: path_length_rad(way[2]))
     if phase == "approach":
         path = path[::-1].copy()
-    return Transfer(phase, True, path, planner, seed, time.perf_counter() - t0, raw, path_length_rad(path))
-
-
-def _more(attempts: int, last_seed: int) -> str:
-    return f" to {last_seed}, {attempts} attempts" if attempts > 1 else ""
+    return Transfer(phase, True, path, planner, seed, time.perf_counter() - t0, path_length_rad(raw_path),
+                    path_length_rad(path))
 
 
 def _guided(checker: MotionChecker, q_node: np.ndarray, q_outside: np.ndarray) -> np.ndarray | None:
@@ -121,16 +112,13 @@ def _guided(checker: MotionChecker, q_node: np.ndarray, q_outside: np.ndarray) -
         found = retreat_path(checker.chain, checker.scene, q_node, checker.margin_m, q_outside=q_outside)
     except SolverError:
         return None
-    if found.ends != "line" or checker.first_blocked(found.q_rad) is not None:
-        return None
-    return found.q_rad
+    return found.q_rad if found.ends == "line" and checker.first_blocked(found.q_rad) is None else None
 
 
 def _kept(checker: MotionChecker, waypoints: np.ndarray, short: np.ndarray) -> np.ndarray:
     """``short`` (a simplification of ``waypoints``) where it is clear and shorter, else ``waypoints``."""
-    if path_length_rad(short) < path_length_rad(waypoints) and checker.first_blocked(short) is None:
-        return short
-    return waypoints
+    shorter = path_length_rad(short) < path_length_rad(waypoints)
+    return short if shorter and checker.first_blocked(short) is None else waypoints
 
 
 def time_transfer(checker: MotionChecker, transfer: Transfer, max_velocity_rad_s: float,
@@ -139,13 +127,12 @@ def time_transfer(checker: MotionChecker, transfer: Transfer, max_velocity_rad_s
     """The time-optimal trajectory along a found transfer's path, clear on its dense samples, and those; or
     None, None and why not.  Subdivided where the spline leaves the clear path (:data:`MAX_TIMING_ROUNDS`)."""
     step = TIMING_STEP_RAD
-    n = transfer.waypoints_rad.shape[1]
     why = None
     for _ in range(MAX_TIMING_ROUNDS + 1):
         vertices = subdivided(transfer.waypoints_rad, step)
         try:
-            traj = time_parameterize(vertices, np.full(n, max_velocity_rad_s), np.full(n, max_acceleration_rad_s2),
-                                     sample_hz, "toppra", options=TIMING_OPTIONS)
+            traj = time_parameterize(vertices, max_velocity_rad_s, max_acceleration_rad_s2, sample_hz, "toppra",
+                                     options=TIMING_OPTIONS)
         except TimingError as exc:
             return None, None, f"the {transfer.phase}'s path could not be timed: {exc}"
         dense = dense_check(checker, traj, max_velocity_rad_s)
