@@ -1,8 +1,5 @@
-"""The arm and its inverse kinematics: the PY-YP chain, the modified modal method and its answers.
-
-The names below are the IK's public API; each is imported from its module when first used, so that importing
-one module of the subpackage does not load the rest.
-"""
+"""The arm and its inverse kinematics: the PY-YP chain, the modified modal method and its answers.  The
+public API below is imported from its module when first used, so one module does not load the rest."""
 
 from __future__ import annotations
 

@@ -1,15 +1,10 @@
 """Even (arm-angle) joints placed between two fitted joints (paper section 4.4.2, eqs. 15-22).
 
-The joint lies on the circle of points at distance L from both neighbours P_a (base side) and P_b (tip side):
-centre O, their midpoint, radius R = sqrt(L^2 - (rho/2)^2).  Frame of the circle: z = unit(P_a - O) (towards
-the base-side neighbour), x = the in-plane direction of the reference plane, perpendicular to the chord,
-pointing AWAY from U1 (the base origin); y = z cross x.  The joint is ``O + R (cos psi x + sin psi y)``: psi = 0
-is the reference-plane point on the far side from U1, psi = pi the one towards it, and positive psi turns
-right-handedly about z.
-
-Reference plane: through U1, P_a and P_b (eq. 15, with its (y - y1), (z - z1) typo corrected).  Where the three
-are collinear (always for the first group, whose P_a is U1) the plane through the chord that contains the base
-Z0 direction is used, x being the part of +Z0 perpendicular to the chord; where the chord is along Z0, +X0.
+The joint lies on the circle at distance L from both neighbours P_a (base side) and P_b (tip side): centre
+O their midpoint, radius sqrt(L^2 - (rho/2)^2), frame z = unit(P_a - O), x in the reference plane across the
+chord pointing AWAY from U1, y = z x x; the joint is ``O + R (cos psi x + sin psi y)``.  The reference plane
+passes through U1, P_a and P_b (eq. 15, its typo corrected); where they are collinear (always for the first
+group), the plane through the chord and +Z0 (+X0 where the chord is along Z0).
 """
 
 from __future__ import annotations
@@ -22,7 +17,7 @@ COLLINEAR_TOL = 1e-9
 
 
 def reference_direction(p_a: np.ndarray, p_b: np.ndarray, p_u1: np.ndarray) -> tuple[np.ndarray, bool]:
-    """The unit in-plane direction x (3,) of the reference plane, and whether the fallback plane was used."""
+    """The unit direction x (3,) of the reference plane, and whether the fallback plane was used."""
     x0, x1, x2, fallback = _reference_direction(*(np.asarray(p, dtype=float) for p in (p_a, p_b, p_u1)))
     return np.array([x0, x1, x2]), fallback
 
@@ -34,7 +29,6 @@ def _norm(v: np.ndarray) -> float:
 
 @njit
 def _reference_direction(p_a: np.ndarray, p_b: np.ndarray, p_u1: np.ndarray) -> tuple[float, float, float, bool]:
-    """The reference direction x as three numbers, and whether the fallback plane was used; allocates nothing."""
     c0, c1, c2 = p_b[0] - p_a[0], p_b[1] - p_a[1], p_b[2] - p_a[2]
     chord = np.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
     h0, h1, h2 = c0 / chord, c1 / chord, c2 / chord
@@ -59,8 +53,7 @@ def _reference_direction(p_a: np.ndarray, p_b: np.ndarray, p_u1: np.ndarray) -> 
 
 @njit
 def circle_frame(p_a: np.ndarray, p_b: np.ndarray, p_u1: np.ndarray) -> tuple:
-    """The circle of the joint between ``p_a`` and ``p_b`` (3,): its centre (3 numbers), the half chord (m),
-    and its frame z (towards ``p_a``), x (the reference direction), y = z x x, each three numbers."""
+    """The circle between ``p_a`` and ``p_b`` (3,): centre, half chord (m), frame z, x, y (each 3 numbers)."""
     m0, m1, m2 = 0.5 * (p_a[0] + p_b[0]), 0.5 * (p_a[1] + p_b[1]), 0.5 * (p_a[2] + p_b[2])
     d0, d1, d2 = p_b[0] - p_a[0], p_b[1] - p_a[1], p_b[2] - p_a[2]
     half = 0.5 * np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
@@ -73,21 +66,10 @@ def circle_frame(p_a: np.ndarray, p_b: np.ndarray, p_u1: np.ndarray) -> tuple:
 def place_arm_joint(
     p_a: np.ndarray, p_b: np.ndarray, psi_rad: float, link_length_m: float, p_u1: np.ndarray
 ) -> np.ndarray:
-    """Position (3,) of the joint at distance L from ``p_a`` and ``p_b`` selected by the arm angle ``psi_rad``.
-
-    Requires 0 < |p_b - p_a| <= 2 L; the point is exact: both distances equal L to rounding.
-    """
-    return arm_joint(
-        np.asarray(p_a, dtype=float), np.asarray(p_b, dtype=float), float(psi_rad), float(link_length_m),
-        np.asarray(p_u1, dtype=float),
-    )
-
-
-@njit
-def arm_joint(p_a: np.ndarray, p_b: np.ndarray, psi_rad: float, link_length_m: float, p_u1: np.ndarray) -> np.ndarray:
-    """:func:`place_arm_joint`, compiled (float arrays (3,))."""
+    """The joint (3,) at distance L from ``p_a`` and ``p_b`` (0 < |p_b - p_a| <= 2 L) at arm angle psi."""
     out = np.empty(3)
-    _arm_joint_into(p_a, p_b, psi_rad, link_length_m, p_u1, out)
+    a, b, u1 = (np.asarray(p, dtype=float) for p in (p_a, p_b, p_u1))
+    _arm_joint_into(a, b, float(psi_rad), float(link_length_m), u1, out)
     return out
 
 
@@ -105,7 +87,7 @@ def _arm_joint_into(
 
 @njit
 def place_arm_joints(points: np.ndarray, psi_rad: np.ndarray, link_length_m: float) -> None:
-    """Put the arm-angle joints U2, U4, ... (positions 1, 3, ..., 2G-1) of ``points`` (M+1, 3) in place."""
+    """Place the arm-angle joints (positions 1, 3, ..., 2G-1) of ``points`` (M+1, 3) m in place."""
     for g in range(psi_rad.shape[0]):
         _arm_joint_into(points[2 * g], points[2 * g + 2], psi_rad[g], link_length_m, points[0], points[2 * g + 1])
 
@@ -120,10 +102,9 @@ def arm_angles_of_points(points: np.ndarray, n_groups: int, top: int, link_lengt
 def group_parameters(
     points: np.ndarray, psi_rad: np.ndarray, top: int, link_length_m: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The measured (psi (G+1,) rad, rho (G+1,) in L) of a solved arm's joint positions ``points`` (M+1, 3) m:
-    the G set groups' arm angles ``psi_rad`` (G,) as given (measured where a value is NaN) and their chords
-    |U_{2g-1} U_{2g+1}| / L, then the tail group from the last backbone-fitted odd joint (position ``top``) two
-    links up the chain, its psi NaN where that chord vanishes and both NaN where the chain has no such tail."""
+    """(psi (G+1,) rad, rho (G+1,) in L) of an arm's joints ``points`` (M+1, 3) m: the G groups' ``psi_rad``
+    (G,) as given (measured where NaN) and chords, then the tail group from position ``top`` two links up (NaN
+    where there is none; its psi NaN where its chord vanishes)."""
     g = psi_rad.shape[0]
     psi_all = np.full(g + 1, np.nan)
     rho = np.full(g + 1, np.nan)
@@ -139,8 +120,7 @@ def group_parameters(
 
 
 def arm_angle_of(p_a: np.ndarray, p_b: np.ndarray, p_joint: np.ndarray, p_u1: np.ndarray) -> float:
-    """The arm angle (rad, in (-pi, pi]) of a joint position between ``p_a`` and ``p_b``: the inverse of
-    :func:`place_arm_joint`."""
+    """The arm angle (rad, in (-pi, pi]) of ``p_joint``: the inverse of :func:`place_arm_joint`."""
     return _arm_angle(*(np.asarray(p, dtype=float) for p in (p_a, p_b, p_joint, p_u1)))
 
 

@@ -1,15 +1,7 @@
-"""One attempt of the modified modal method, compiled: a backbone setting and a Newton start in, an answer or
-the reason there is none out.
-
-The steps, as the paper takes them: the backbone frame and end coefficients (:func:`hyperik.kinematics.
-backbone.frame_problem`), the coefficient root Newton reaches from the start, the sampled curve, U_M released to
-``T - L k`` (eq. 5), the odd joints fitted with the rho adjustment (:func:`hyperik.kinematics.odd_joints.
-fit_odd`), the arm-angle joints (:func:`hyperik.kinematics.arm_angles.place_arm_joints`), the closed-form joint
-angles (:func:`hyperik.kinematics.joint_angles.close_chain`) and a forward-kinematics check.  :func:`on_curve`
-is the part after the curve, which the other roots of a setting and the clearance search's answer share.
-
-An :class:`Attempt` says what the attempt came to (:class:`hyperik.kinematics.outcome.Outcome`) and, for a
-failure, its ``detail`` and ``value``:
+"""One attempt of the modified modal method, compiled: the backbone frame, the root Newton reaches from a
+start, the sampled curve, U_M released to ``T - L k`` (eq. 5), the odd joints, the arm-angle joints, the joint
+angles and a forward-kinematics check.  :func:`on_curve` is the part after the curve.  A failed
+:class:`Attempt`'s ``detail`` and ``value``:
 
 - OUT_OF_REACH: detail 1 the tip, 2 the last U-joint; value its distance from the base (m);
 - BACKBONE: detail 1 the curve is shorter than the distance to the target (value: its length, m), 0 the
@@ -45,10 +37,9 @@ NO_ROOT_DETAIL, SHORT_CURVE_DETAIL = 0, 1  # the details of a BACKBONE failure
 
 
 class Attempt(NamedTuple):
-    """What one attempt came to.  ``q`` (n,) rad and ``points`` (M+1, 3) m are the answer (for JOINT_LIMIT
-    the closed-form angles beyond the limit), ``delta`` the common rho shift (L), ``coefficients`` (5,) the
-    backbone's root, ``curve_length_m`` its length, ``check`` (3,) the position error (m), direction error
-    (rad) and largest |q_i| (rad) of forward kinematics; ``detail`` and ``value`` as the module says."""
+    """What one attempt came to: ``q`` (n,) rad and ``points`` (M+1, 3) m, the rho shift ``delta`` (L), the
+    root ``coefficients`` (5,) and ``curve_length_m``, ``check`` (3,): position error m, direction error rad,
+    largest |q_i| rad."""
 
     outcome: int
     detail: int
@@ -63,8 +54,7 @@ class Attempt(NamedTuple):
 
 @njit
 def reach(p_tip: np.ndarray, k_tip: np.ndarray, n_ujoints: int, link_length_m: float) -> tuple[int, float]:
-    """0 where the target can be reached at all; 1 where the tip, 2 where the last U-joint (``T - L k``) lies
-    beyond the links' reach; and that point's distance from the base (m)."""
+    """(0, or 1 where the tip, 2 where the last U-joint ``T - L k`` lies beyond reach; its distance m)."""
     dist = np.sqrt(p_tip[0] ** 2 + p_tip[1] ** 2 + p_tip[2] ** 2)
     if dist > n_ujoints * link_length_m * (1 + REACH_SLACK):
         return 1, dist
@@ -88,8 +78,7 @@ def base_points(p_tip: np.ndarray, k_tip: np.ndarray, n_ujoints: int, link_lengt
 
 @njit
 def along_links(points: np.ndarray, link_length_m: float) -> np.ndarray:
-    """The chain (M+1, 3) of links of length L that starts where ``points`` (M+1, 3) does and follows the
-    directions of its segments (whatever their lengths)."""
+    """The chain (M+1, 3) of links L long from ``points[0]`` along the directions of ``points``' segments."""
     out = np.empty_like(points)
     out[0] = points[0]
     for j in range(points.shape[0] - 1):
@@ -111,15 +100,13 @@ def on_curve(
     curve: np.ndarray, base: np.ndarray, arm: ArmSpec, shape: ArmShape, ref: JointReference, p_tip: np.ndarray,
     k_tip: np.ndarray,
 ) -> Attempt:
-    """The attempt on a sampled curve (K+1, 3) in the base frame: the odd joints fitted on it, the arm-angle
-    joints, the joint angles and their check.  ``base`` holds U1, U_M and T (:func:`base_points`); the
-    coefficients and curve length of the answer are left NaN for the caller to fill in."""
+    """The attempt on a sampled curve (K+1, 3) m in the base frame, ``base`` from :func:`base_points`; its
+    coefficients and curve length left NaN."""
     L = arm.link_length_m
     outcome, delta, pts, joint, leftover = fit_odd(curve, base, L, arm.top, shape)
     n = arm.alpha.shape[0]
     if outcome == Outcome.RHO:
-        # the arm as near as the leftover link allows (a chord beyond 2 L gets its joint at its middle), its
-        # joints along the links' directions: where the polish may start from
+        # the arm as near as rho_1 allows, along the links' directions: where the polish may start
         place_arm_joints(pts, shape.psi, L)
         q, _ = close_chain(along_links(pts, L), arm, ref)
         none = np.full(5, np.nan)
@@ -156,8 +143,7 @@ def attempt(
     row: np.ndarray, start: np.ndarray, arm: ArmSpec, rules: Rules, shape: ArmShape, ref: JointReference,
     target: tuple,
 ) -> Attempt:
-    """The attempt of the backbone setting ``row`` (6,) on the root Newton reaches from ``start`` (3,);
-    ``target`` = (p_tip (3,), k_tip (3,) unit)."""
+    """The attempt of setting ``row`` (6,) from Newton ``start`` (3,) on ``target`` (p_tip, unit k_tip)."""
     p_tip, k_tip = target
     n = arm.alpha.shape[0]
     m = n // 2
@@ -182,9 +168,8 @@ def attempt(
 
 @njit
 def one_link_fit(length: float, ctx: tuple) -> tuple[float, np.ndarray]:
-    """(|U1 U2| / L - 1, NaN where there is no root or no fit; the root) on the backbone of curve length
-    ``length``, its coefficients followed by Newton from the first root's a1..a3.  ``ctx`` = (first root (5,),
-    R, p_bb, rules, base points, L, top)."""
+    """(|U1 U2| / L - 1 or NaN, the root followed from ``ctx[0]``) on the curve of length ``length``;
+    ``ctx`` = (first root (5,), R, p_bb, rules, base points, L, top)."""
     root0, R, p_bb, rules, base, link_length_m, top = ctx
     c = root0.reshape(1, 5).copy()
     lengths = np.full(1, length)

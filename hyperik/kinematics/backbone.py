@@ -10,11 +10,9 @@ start and end along +Y whatever the coefficients.  hyperik adds two end-directio
 
     phi(s) += e_phi w(s),    mu(s) += e_mu w(s)
 
-so the curve can arrive along any chosen end tangent ``(sin e_phi cos e_mu, cos e_phi cos e_mu, sin e_mu)``.
-With ``e_phi = e_mu = 0`` it is the paper's backbone.  The end coefficients are set from the wanted end
-tangent; a1..a3 are then solved from ``X(1) = target`` by Newton's method.  A quadrature is given to the
-kernels by the mode values at its nodes (:class:`Quadrature`), so :func:`mode_angles` is the one place the
-modes are written.
+so the curve arrives along the end tangent ``(sin e_phi cos e_mu, cos e_phi cos e_mu, sin e_mu)`` (0, 0: the
+paper's backbone).  The end coefficients are set from the wanted end tangent; a1..a3 are then solved from
+``X(1) = target`` by Newton's method.
 """
 
 from __future__ import annotations
@@ -28,23 +26,19 @@ from hyperik.jit import njit
 from hyperik.kinematics.linalg import solve_into
 
 COEFF_BOUND_RAD = 8.0
-# A Newton start is abandoned when its error has not fallen by 3% over 3 iterations (damped steps that make no
-# headway wander until the iteration limit otherwise: measured, 9,000 of 10,000 starts never converge).
+# A Newton start is abandoned when its error has not fallen by 3% over 3 iterations (measured, 9,000 of 10,000
+# starts never converge).
 PROGRESS = 0.97
 PROGRESS_WINDOW = 3
-# Roots closer than this (max norm, rad) are the same root.
-ROOT_DEDUP = 1e-6
-# The two Newton stages of a solve: iterations, tolerance and stall (relative to the curve length; a stall
-# below 0: none) on the coarse rule from every start, then on the fine one from what converged.
+ROOT_DEDUP = 1e-6  # roots closer than this (max norm, rad) are the same root
+# The two Newton stages: iterations, tolerance and stall (relative to the curve length; below 0: none).
 COARSE_ITERATIONS, COARSE_TOL_REL, COARSE_STALL_REL = 30, 1e-6, 1e-2
 FINE_ITERATIONS, FINE_TOL_REL, FINE_STALL_REL = 6, 1e-12, -1.0
 
 
 class Quadrature(NamedTuple):
-    """A quadrature on [0, 1] as the kernels take it: the mode values at its nodes, ``m1 = sin 2 pi s``,
-    ``m2 = 1 - cos 2 pi s``, ``w_end = sin^2(pi s / 2)``, and its weights.  For the curve's samples the first
-    three are (K, 3), one row of 3-point Gauss-Legendre nodes per interval, and the weights (3,) those of one
-    interval."""
+    """A quadrature on [0, 1] by the mode values at its nodes, ``m1 = sin 2 pi s``, ``m2 = 1 - cos 2 pi s``,
+    ``w_end = sin^2(pi s / 2)``, and its weights (for the curve's samples (K, 3) and (3,): one interval's)."""
 
     m1: np.ndarray
     m2: np.ndarray
@@ -53,8 +47,8 @@ class Quadrature(NamedTuple):
 
 
 class Rules(NamedTuple):
-    """The quadratures of a solve: ``coarse`` (16 points) drives the Newton iterations, ``fine`` (64 points)
-    polishes the roots, ``intervals`` samples the curve."""
+    """The quadratures of a solve: Newton on ``coarse``, the roots polished on ``fine``, the curve
+    sampled by ``intervals``."""
 
     coarse: Quadrature
     fine: Quadrature
@@ -72,10 +66,7 @@ def gauss_legendre(count: int) -> Quadrature:
 
 
 # 64 points integrate the backbone to ~1e-14 for coefficients up to 8 rad; 16 points drive the Newton
-# iterations (relative errors ~1e-5 at coefficients of 1.5 rad, 3e-3 at 3 rad), which 64 points then polish.
-# Measured against 32 points: the same outcome for every setting of the first pass on 300 targets at 12, 20 and
-# 40 DOF, the same coverage (3 x 1000 targets, 13 x 100 from 12 to 200 DOF), joint angles within 3e-11 rad,
-# the Newton iterations at half the cost.
+# iterations (measured against 32: the same outcomes and coverage at half the cost).
 COARSE = gauss_legendre(16)
 FINE = gauss_legendre(64)
 _FINE_S = 0.5 * (np.polynomial.legendre.leggauss(64)[0] + 1.0)  # the fine rule's nodes on [0, 1]
@@ -83,7 +74,7 @@ _FINE_S = 0.5 * (np.polynomial.legendre.leggauss(64)[0] + 1.0)  # the fine rule'
 
 @lru_cache(maxsize=16)
 def interval_rule(samples: int) -> Quadrature:
-    """The curve's sampling rule: 3-point Gauss-Legendre on each of ``samples`` intervals of [0, 1]."""
+    """3-point Gauss-Legendre on each of ``samples`` intervals of [0, 1]."""
     g, gw = np.polynomial.legendre.leggauss(3)
     h = 1.0 / samples
     nodes = (np.arange(samples)[:, None] + 0.5 * (g[None, :] + 1)) * h
@@ -92,20 +83,18 @@ def interval_rule(samples: int) -> Quadrature:
 
 @lru_cache(maxsize=16)
 def rules(samples: int) -> Rules:
-    """The quadratures of a solve whose curve is sampled with ``samples`` intervals."""
     return Rules(COARSE, FINE, interval_rule(samples))
 
 
 @njit
 def mode_angles(c: np.ndarray, m1: float, m2: float, w_end: float) -> tuple[float, float]:
-    """phi, mu (rad) of the coefficients ``c`` (5,) = (a1, a2, a3, e_phi, e_mu) at a node whose mode values are
-    ``m1``, ``m2``, ``w_end`` (:class:`Quadrature`)."""
+    """phi, mu (rad) of ``c`` (5,) = (a1, a2, a3, e_phi, e_mu) at a node's mode values: the one place the
+    modes are written."""
     return c[0] * m1 + c[1] * m2 + c[3] * w_end, c[2] * m2 + c[4] * w_end
 
 
 @njit
 def tangent(phi: float, mu: float) -> tuple[float, float, float]:
-    """The unit tangent in the backbone frame at angles phi, mu."""
     cm = np.cos(mu)
     return np.sin(phi) * cm, np.cos(phi) * cm, np.sin(mu)
 
@@ -119,17 +108,10 @@ def end_coefficients(tau_bb: np.ndarray) -> tuple[float, float]:
     return e_phi, e_mu
 
 
-# --------------------------------------------------------------------------------------------------------
-# the backbone frame
-
-
 @njit
 def frame(start_direction: np.ndarray, roll_rad: float) -> np.ndarray:
-    """R_base_bb (3, 3): columns are the backbone frame's X, Y, Z axes in the base frame.
-
-    Y is the start tangent ``start_direction`` (3,); with roll 0, Z is the part of +Z0 perpendicular to it (+Y0
-    where the tangent is along Z0); a roll turns X and Z right-handedly about Y.
-    """
+    """R_base_bb (3, 3), columns the backbone X, Y, Z in the base frame: Y the start tangent (3,); at roll 0,
+    Z the part of +Z0 across it (+Y0 where it is along Z0); a roll turns X and Z right-handedly about Y."""
     y = start_direction / np.sqrt(start_direction[0] ** 2 + start_direction[1] ** 2 + start_direction[2] ** 2)
     zp = np.array([0.0, 0.0, 1.0]) - y[2] * y
     if np.sqrt(zp[0] ** 2 + zp[1] ** 2 + zp[2] ** 2) < 1e-6:
@@ -148,9 +130,8 @@ def frame(start_direction: np.ndarray, roll_rad: float) -> np.ndarray:
 def frame_problem(
     row: np.ndarray, k_base_tip: np.ndarray, p_base_tip: np.ndarray
 ) -> tuple[np.ndarray, float, float, np.ndarray]:
-    """The coefficient problem of the backbone setting ``row`` (6,) (:meth:`~hyperik.kinematics.parameters.
-    BackboneSetting.row`) for a target: R_base_bb (3, 3), (e_phi, e_mu) for the end tangent ``(1 - w) t0 + w k``
-    and the target point in the backbone frame (3,)."""
+    """The coefficient problem of setting ``row`` (6,) for a target: R_base_bb (3, 3), (e_phi, e_mu) for the
+    end tangent ``(1 - w) t0 + w k``, the target point in the backbone frame (3,)."""
     R = frame(row[0:3].copy(), row[3])
     t0 = R[:, 1]
     w = row[5]
@@ -167,15 +148,10 @@ def frame_problem(
     return R, e_phi, e_mu, p_bb
 
 
-# --------------------------------------------------------------------------------------------------------
-# the end point and the coefficient solve
-
-
 def end_point_jacobian(
     coeffs: np.ndarray, length_m: float, quadrature: Quadrature = FINE
 ) -> tuple[np.ndarray, np.ndarray]:
-    """X(1) (..., 3) and its Jacobian (..., 3, 3) with respect to a1, a2, a3 for every row of ``coeffs``
-    (..., 5), by ``quadrature`` (default the 64-point rule): the evaluation the Newton solve makes."""
+    """X(1) (..., 3) and its Jacobian (..., 3, 3) in a1, a2, a3 of rows ``coeffs`` (..., 5), as Newton has."""
     c = np.asarray(coeffs, dtype=float)
     rows = np.ascontiguousarray(c.reshape(-1, 5))
     x, jac = _end_points(rows, float(length_m), quadrature)
@@ -199,8 +175,7 @@ def _end_points(rows: np.ndarray, length_m: float, q: Quadrature) -> tuple[np.nd
 
 @njit
 def end_point_and_jacobian_into(c: np.ndarray, q: Quadrature, wl: np.ndarray, x: np.ndarray, jac: np.ndarray) -> None:
-    """X(1) into ``x`` (3,) and dX(1)/d(a1, a2, a3) into ``jac`` (3, 3) for the coefficients ``c`` (5,), by the
-    quadrature ``q`` whose weights times the curve length are ``wl``; allocates nothing."""
+    """X(1) into ``x`` (3,), dX(1)/d(a1, a2, a3) into ``jac`` (3, 3) of ``c`` (5,); ``wl``: weights * l."""
     x0 = x1 = x2 = 0.0
     j00 = j01 = j10 = j11 = j02 = j12 = j22 = 0.0
     for k in range(q.m1.shape[0]):
@@ -224,11 +199,8 @@ def end_point_and_jacobian_into(c: np.ndarray, q: Quadrature, wl: np.ndarray, x:
 
 
 def default_starts() -> np.ndarray:
-    """(27, 3) starting guesses for a1..a3: every combination of 0 and +/-1.5 rad (a fresh copy).
-
-    Measured on 100 random targets at 12, 20 and 40 DOF: the same coverage as a 75-start grid with values up
-    to +/-2.5 rad, in half the time.
-    """
+    """(27, 3) starts for a1..a3, every combination of 0 and +/-1.5 rad (measured: the coverage of a 75-start
+    grid up to +/-2.5 rad in half the time)."""
     return _DEFAULT_STARTS.copy()
 
 
@@ -241,14 +213,11 @@ def newton_rows(
     c: np.ndarray, targets: np.ndarray, lengths_m: np.ndarray, q: Quadrature, iters: int, tol_rel: float,
     stall_rel: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Damped Newton on a1..a3 of every row of ``c`` (S, 5), each row on its own, towards its own target
-    ``targets[i]`` (3,) with its own curve length ``lengths_m[i]``, by the quadrature ``q``.
+    """Damped Newton on a1..a3 of each row of ``c`` (S, 5) towards ``targets[i]`` (3,) on ``lengths_m[i]``.
 
-    Tolerances are relative to each row's curve length: ``tol_m = tol_rel * l``, ``stall_m = stall_rel * l``.
-    Returns the rows after the iterations and per row the iteration at which it converged to ``tol_m`` (-1:
-    dropped or not converged).  With ``stall_m > 0`` a row is dropped once it has not cut its error by
-    ``PROGRESS`` over the last ``PROGRESS_WINDOW`` iterations, and from half the iterations on whenever its
-    error exceeds ``stall_m``.
+    Returns the rows and the iteration each converged at to ``tol_rel * l`` (-1: not).  With a stall above 0 a
+    row is dropped once its error has not fallen by ``PROGRESS`` over ``PROGRESS_WINDOW`` iterations, and from
+    half the iterations on whenever it exceeds ``stall_rel * l``.
     """
     rows = c.copy()
     n_rows = rows.shape[0]
@@ -302,9 +271,7 @@ def newton_rows(
 def first_roots(
     c: np.ndarray, targets: np.ndarray, lengths_m: np.ndarray, rules: Rules
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Every row of ``c`` (C, 5) (a start a1..a3 with its end coefficients) solved on its own, as
-    :func:`solve_coefficients` solves one start: 30 stalling iterations on the coarse rule, then 6 on the fine
-    one to 1e-12 of the curve length.  Returns the roots (C, 5) and which were found (C,)."""
+    """Each start of ``c`` (C, 5) solved alone by the two Newton stages: roots (C, 5), which found (C,)."""
     # (the counts as np.int64: a literal would compile newton_rows once for each)
     coarse, at = newton_rows(c, targets, lengths_m, rules.coarse, np.int64(COARSE_ITERATIONS), COARSE_TOL_REL,
                              COARSE_STALL_REL)
@@ -324,10 +291,8 @@ def first_roots(
 def solve_coefficients(
     target_bb: np.ndarray, length_m: float, e_phi: float = 0.0, e_mu: float = 0.0, starts: np.ndarray | None = None,
 ) -> np.ndarray:
-    """All distinct roots (R, 5) of ``X(1) = target_bb`` that Newton reaches from ``starts`` (S, 3) (default
-    :func:`default_starts`), ordered by bending energy ``integral (phi'^2 + mu'^2) ds`` (the gentlest curve
-    first); an empty array when no start converged.  ``target_bb`` (3,) is in the backbone frame, metres
-    (:func:`converged_roots`)."""
+    """The distinct roots (R, 5) of ``X(1) = target_bb`` (3,) m, backbone frame, from ``starts`` (S, 3)
+    (default :func:`default_starts`), the gentlest (:func:`bending_energy`) first; (0, 5) where none."""
     a = np.ascontiguousarray(_DEFAULT_STARTS if starts is None else starts, dtype=float).reshape(-1, 3)
     roots = converged_roots(a, float(e_phi), float(e_mu), np.asarray(target_bb, dtype=float), float(length_m),
                             COARSE, FINE)
@@ -339,10 +304,8 @@ def solve_coefficients(
 @njit
 def converged_roots(starts: np.ndarray, e_phi: float, e_mu: float, target: np.ndarray, length_m: float,
                     coarse: Quadrature, fine: Quadrature) -> np.ndarray:
-    """The roots (R, 5) Newton reaches from ``starts`` (S, 3) (a1..a3, with the end coefficients ``e_phi``,
-    ``e_mu``) towards ``target`` (3,): 30 stalling iterations on the ``coarse`` rule from every start, their
-    distinct ends (1e-4 apart in max norm, the first kept) polished by 6 on the ``fine`` rule to 1e-12 of the
-    curve length, each stage's rows in the order they converged (then in row order)."""
+    """The roots (R, 5) Newton reaches from ``starts`` (S, 3) towards ``target`` (3,): the coarse stage from
+    every start, its distinct ends (1e-4 apart) by the fine one, each in the order they converged."""
     n = starts.shape[0]
     c = np.empty((n, 5))
     targets = np.empty((n, 3))
@@ -411,23 +374,14 @@ def bending_energy(coeffs: np.ndarray) -> np.ndarray:
     return np.einsum("...s,s->...", dphi**2 + dmu**2, FINE.weights)
 
 
-# --------------------------------------------------------------------------------------------------------
-# the sampled curve
-
-
 def sample_curve(coeffs: np.ndarray, length_m: float, samples: int = 1024) -> np.ndarray:
-    """The backbone as a polyline (samples+1, 3) in its own frame, X(0) = 0, at s = j / samples.
-
-    Each interval is integrated with 3-point Gauss-Legendre, so the polyline vertices lie on the curve to
-    quadrature accuracy.
-    """
+    """The backbone as a polyline (samples+1, 3) m in its own frame at s = j / samples, X(0) = 0."""
     return polyline_in_frame(np.asarray(coeffs, dtype=float), float(length_m), np.eye(3), interval_rule(int(samples)))
 
 
 @njit
 def polyline_in_frame(c: np.ndarray, length_m: float, R: np.ndarray, q: Quadrature) -> np.ndarray:
-    """The sampled curve (K+1, 3) m of coefficients ``c`` (5,), integrated in the backbone frame by the interval
-    rule ``q`` (:func:`interval_rule`) and mapped by ``R`` (3, 3) as it goes (identity: the backbone frame)."""
+    """The sampled curve (K+1, 3) m of ``c`` (5,) by the interval rule ``q``, mapped by ``R`` (3, 3)."""
     samples = q.m1.shape[0]
     pts = np.zeros((samples + 1, 3))
     bx = by = bz = 0.0

@@ -1,10 +1,5 @@
-"""Many pose targets at once: :func:`solve_batch` and its self-checking :class:`BatchResult`.
-
-With the search on, every target goes through the compiled first pass (:func:`hyperik.kinematics.first_pass.
-first_pass`) in one call, its answer checked there by forward kinematics; the answers are those
-:func:`hyperik.kinematics.solver.solve` gives for each target alone.  Without it, each target is
-:func:`hyperik.kinematics.solver.solve_with`.
-"""
+"""Many pose targets at once: :func:`solve_batch` and its self-checking :class:`BatchResult`.  With the search
+on, all go through the compiled first pass in one call, each answer the one ``solve`` gives it alone."""
 
 from __future__ import annotations
 
@@ -26,11 +21,9 @@ from hyperik.kinematics.solver import answer_of, solve
 
 @dataclass(frozen=True)
 class BatchResult:
-    """K answers.  ``q_rad`` (K, n) holds NaN rows where a target was not solved; ``success``, ``attempts``,
-    ``position_error_m``, ``direction_error_rad`` and ``solve_time_s`` are (K,) (with the search on,
-    ``solve_time_s`` is the compiled pass's time per target, the same for every target); ``wall_time_s`` is
-    the whole batch; both leave out any compiling of the kernels (:func:`hyperik.jit.work_clock`).
-    ``results`` gives the K :class:`hyperik.kinematics.result.IKResult` (built when first asked for)."""
+    """K answers: ``q_rad`` (K, n), NaN rows where unsolved; ``success``, ``attempts``, ``position_error_m``,
+    ``direction_error_rad`` and ``solve_time_s`` (K,) (with the search on, the pass's time per target);
+    ``wall_time_s`` the whole batch, compiling left out; ``results`` the K IKResults, built when asked for."""
 
     q_rad: np.ndarray
     success: np.ndarray
@@ -41,17 +34,8 @@ class BatchResult:
     wall_time_s: float
     _result: Callable[[int], IKResult] = field(repr=False, compare=False)
 
-    def __post_init__(self) -> None:
-        k = self.success.shape[0]
-        if self.q_rad.ndim != 2 or self.q_rad.shape[0] != k:
-            raise InvalidInputError(f"q_rad: expected shape ({k}, n), got {self.q_rad.shape}")
-        for name in ("success", "attempts", "position_error_m", "direction_error_rad", "solve_time_s"):
-            if getattr(self, name).shape != (k,):
-                raise InvalidInputError(f"{name}: expected shape ({k},), got {getattr(self, name).shape}")
-
     @classmethod
     def of(cls, results: list[IKResult], wall_time_s: float, dof: int) -> BatchResult:
-        """The batch of K results made one by one."""
         q = np.array([r.q_rad if r.success else np.full(dof, np.nan) for r in results]).reshape(len(results), dof)
         return cls(
             q, np.array([r.success for r in results], dtype=bool), np.array([r.attempts for r in results], dtype=int),
@@ -62,7 +46,6 @@ class BatchResult:
 
     @cached_property
     def results(self) -> tuple[IKResult, ...]:
-        """The K results."""
         return tuple(self._result(i) for i in range(len(self)))
 
     def __len__(self) -> int:
@@ -78,9 +61,8 @@ class BatchResult:
         return float(np.mean(self.success)) if len(self) else 1.0
 
     def check(self, chain: Chain, p_base_tip: np.ndarray, k_base_tip: np.ndarray) -> float:
-        """Re-run forward kinematics on every solved row against the targets; the largest position error (m).
-
-        Raises AssertionError when a row marked solved misses its target by more than the IK tolerance."""
+        """The largest position error (m) of the solved rows by forward kinematics; AssertionError where one
+        misses its target by more than the IK tolerance."""
         worst = 0.0
         for i in np.flatnonzero(self.success):
             pos, _ = pose_errors(chain, Target(p_base_tip[i], k_base_tip[i]), self.q_rad[i])
@@ -96,8 +78,7 @@ def solve_batch(
     params: IKParameters = IKParameters(),
     search: bool = True,
 ) -> BatchResult:
-    """Solve K targets: end points ``p_base_tip`` (K, 3) m and end directions ``k_base_tip`` (K, 3) (any
-    length but zero), each as :func:`hyperik.kinematics.solver.solve` would with the same ``params``."""
+    """Solve K targets ``p_base_tip`` (K, 3) m, ``k_base_tip`` (K, 3) (non-zero), each as ``solve`` would."""
     t_start = work_clock()
     p, k_given, k = _checked_rows(p_base_tip, k_base_tip)
     count = p.shape[0]
@@ -121,8 +102,8 @@ def solve_batch(
 
 
 def _checked_rows(p_base_tip: np.ndarray, k_base_tip: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(end points (K, 3), end directions as given (K, 3), unit end directions (K, 3)), or raise naming the
-    argument, the row and the problem; the unit directions are those :class:`hyperik.kinematics.solver.Target` makes."""
+    """(end points, directions as given, unit directions as :class:`Target` makes them) (K, 3), or raise
+    naming the argument and the row."""
     p = np.array(p_base_tip, dtype=float)
     k = np.array(k_base_tip, dtype=float)
     if p.ndim != 2 or p.shape[1] != 3:

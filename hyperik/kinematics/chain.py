@@ -1,10 +1,8 @@
 """The PY-YP hyper-redundant chain: its Denavit-Hartenberg model and forward kinematics.
 
-Convention (standard DH, ``A_i = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i)``), rows repeating every four:
-``alpha = +90, 0, -90, 0`` deg, ``a = 0, L, 0, L``, ``d = 0``.  The n = 2M joints form M universal joints
-U1..UM; U-joint j owns rows 2j-1 and 2j.  U1 sits at the base origin, every U-joint is followed by one link of
-length L, the end point T is the origin of frame n and the end direction k is its x-axis.  All thetas zero is
-the straight arm along the base x-axis.
+Standard DH rows ``A_i = Rz(theta_i) Tx(a_i) Rx(alpha_i)`` repeating every four: ``alpha = +90, 0, -90, 0``
+deg, ``a = 0, L, 0, L``.  U-joint j (of M = n/2) owns rows 2j-1 and 2j, U1 at the base origin; the end point T
+is the origin of frame n, the end direction k its x-axis; all thetas zero is the straight arm along +X0.
 """
 
 from __future__ import annotations
@@ -24,9 +22,8 @@ MAX_DOF = 400
 
 
 class ArmSpec(NamedTuple):
-    """A chain as the compiled kernels take it: link length L (m), the joint limit (rad), the layout's ``top``
-    and ``n_groups`` (:class:`hyperik.kinematics.layout.Layout`), the DH ``alpha`` (n,) rad and ``a`` (n,) m,
-    and the cosines and sines of alpha (n,)."""
+    """A chain as the kernels take it: L (m), the joint limit (rad), the layout's ``top`` and ``n_groups``,
+    the DH ``alpha`` (n,) rad and ``a`` (n,) m, and the cosines and sines of alpha."""
 
     link_length_m: float
     limit_rad: float
@@ -40,10 +37,8 @@ class ArmSpec(NamedTuple):
 
 @dataclass(frozen=True)
 class Chain:
-    """An n-DOF PY-YP chain of M = n/2 universal joints, each followed by a link of ``link_length_m``.
-
-    ``joint_limit_rad`` bounds every revolute axis symmetrically: ``|theta_i| <= joint_limit_rad``.
-    """
+    """An n-DOF PY-YP chain of M = n/2 universal joints, each followed by a link of ``link_length_m``, every
+    joint within ``|theta_i| <= joint_limit_rad``."""
 
     dof: int
     link_length_m: float
@@ -53,9 +48,7 @@ class Chain:
         if isinstance(self.dof, bool) or not isinstance(self.dof, (int, np.integer)):
             raise InvalidInputError(f"dof: must be an integer, got {self.dof!r}")
         if self.dof % 2 or not MIN_DOF <= self.dof <= MAX_DOF:
-            raise InvalidInputError(
-                f"dof: must be even and between {MIN_DOF} and {MAX_DOF}, got {self.dof}"
-            )
+            raise InvalidInputError(f"dof: must be even and between {MIN_DOF} and {MAX_DOF}, got {self.dof}")
         length = float(self.link_length_m)
         if not np.isfinite(length) or length <= 0:
             raise InvalidInputError(f"link_length_m: must be a positive finite number, got {self.link_length_m!r}")
@@ -70,7 +63,6 @@ class Chain:
 
     @property
     def n_ujoints(self) -> int:
-        """M, the number of universal joints."""
         return self.dof // 2
 
     @property
@@ -79,27 +71,25 @@ class Chain:
 
     @cached_property
     def dh_alpha_rad(self) -> np.ndarray:
-        """(n,) DH twist of every row (read only)."""
+        """(n,) DH twists (read only)."""
         alpha = np.resize(np.array([np.pi / 2, 0.0, -np.pi / 2, 0.0]), self.dof)
         alpha.flags.writeable = False
         return alpha
 
     @cached_property
     def dh_a_m(self) -> np.ndarray:
-        """(n,) DH link length of every row (read only)."""
+        """(n,) DH link lengths (read only)."""
         a = np.resize(np.array([0.0, 1.0, 0.0, 1.0]), self.dof) * self.link_length_m
         a.flags.writeable = False
         return a
 
     @cached_property
     def layout(self) -> Layout:
-        """Which U-joint plays which role in the method (:class:`hyperik.kinematics.layout.Layout`)."""
         return Layout(self.n_ujoints)
 
     @cached_property
     def spec(self) -> ArmSpec:
-        """The chain as the compiled kernels take it (its arrays writable copies: every kernel takes writable
-        arrays, so that each compiles once)."""
+        """The chain for the kernels (writable copies: every kernel takes writable arrays, compiled once)."""
         layout = self.layout
         alpha = self.dh_alpha_rad.copy()
         return ArmSpec(
@@ -108,7 +98,7 @@ class Chain:
         )
 
     def check_joints(self, q: np.ndarray) -> np.ndarray:
-        """Return ``q`` as a float array of shape (n,) or (B, n), or raise naming the problem."""
+        """``q`` as a float array (n,) or (B, n), or raise naming the problem."""
         q = np.asarray(q, dtype=float)
         if q.ndim not in (1, 2) or q.shape[-1] != self.dof:
             raise InvalidInputError(f"joints: expected {self.dof} values per joint vector, got shape {q.shape}")
@@ -119,12 +109,8 @@ class Chain:
 
 @dataclass(frozen=True)
 class ChainPose:
-    """Forward kinematics of a batch of joint vectors.
-
-    Shapes, with B the batch size (absent for a single joint vector), n the DOF and M = n/2:
-    ``T_base_frame`` (B, n+1, 4, 4), frame 0 (the base) first; ``p_base_ujoint`` (B, M, 3), U1..UM;
-    ``p_base_tip`` (B, 3), the end point T; ``k_base_tip`` (B, 3), the unit end direction.  Metres.
-    """
+    """Forward kinematics of joint vectors (B absent for one): ``T_base_frame`` (B, n+1, 4, 4) from frame 0,
+    ``p_base_ujoint`` (B, M, 3) U1..UM, ``p_base_tip`` (B, 3) T, ``k_base_tip`` (B, 3) unit k.  Metres."""
 
     T_base_frame: np.ndarray
     p_base_ujoint: np.ndarray
@@ -133,12 +119,12 @@ class ChainPose:
 
     @property
     def p_base_points(self) -> np.ndarray:
-        """(B, M+1, 3): U1..UM then T, the polyline of the arm's axis."""
+        """(B, M+1, 3): U1..UM then T, the arm's axis."""
         return np.concatenate([self.p_base_ujoint, self.p_base_tip[..., None, :]], axis=-2)
 
 
 def dh_transform(theta_rad: float, alpha_rad: float, a_m: float) -> np.ndarray:
-    """The standard DH matrix ``Rz(theta) Tx(a) Rx(alpha)`` (d = 0), (4, 4): :func:`dh_step` from the identity."""
+    """The DH matrix ``Rz(theta) Tx(a) Rx(alpha)`` (4, 4)."""
     out = np.empty((4, 4))
     ct, st = np.cos(theta_rad), np.sin(theta_rad)
     dh_step(np.eye(4), (ct, st, np.cos(alpha_rad), np.sin(alpha_rad)), float(a_m), out)
@@ -148,27 +134,20 @@ def dh_transform(theta_rad: float, alpha_rad: float, a_m: float) -> np.ndarray:
 def forward_kinematics(chain: Chain, q: np.ndarray) -> ChainPose:
     """Every frame of the chain for joint vector(s) ``q`` (rad), shape (n,) or (B, n)."""
     q = chain.check_joints(q)
-    single = q.ndim == 1
     qb = np.array(np.atleast_2d(q), order="C")  # (a writable copy: the kernel compiles for one kind of array)
     frames = chain_frames(qb, chain.spec.alpha, chain.spec.a)
-    p_ujoint = frames[:, 0 : chain.dof : 2, :3, 3]
-    pose = ChainPose(
-        T_base_frame=frames,
-        p_base_ujoint=p_ujoint,
-        p_base_tip=frames[:, -1, :3, 3].copy(),
-        k_base_tip=frames[:, -1, :3, 0].copy(),
-    )
-    if single:
-        pose = ChainPose(*(x[0] for x in (pose.T_base_frame, pose.p_base_ujoint, pose.p_base_tip, pose.k_base_tip)))
-    return pose
+    if q.ndim == 1:
+        frames = frames[0]
+    return ChainPose(frames, frames[..., 0 : chain.dof : 2, :3, 3], frames[..., -1, :3, 3].copy(),
+                     frames[..., -1, :3, 0].copy())
 
 
 @njit
 def tip_errors(
     q: np.ndarray, alpha: np.ndarray, a: np.ndarray, p_tip: np.ndarray, k_tip: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Position (m) and end-direction (rad) errors (B,) of the end frames of ``q`` (B, n) against the targets
-    ``p_tip``, ``k_tip`` (B, 3) (unit directions): ``|T - p|`` and ``atan2(|k x t|, k . t)``."""
+    """Position (m) and direction (rad) errors (B,) of ``q`` (B, n) against ``p_tip``, unit ``k_tip`` (B, 3):
+    ``|T - p|`` and ``atan2(|k x t|, k . t)``."""
     frames = chain_frames(q, alpha, a)
     n_batch = q.shape[0]
     pos = np.empty(n_batch)
@@ -188,8 +167,7 @@ def tip_errors(
 def pose_check(
     q: np.ndarray, alpha: np.ndarray, a: np.ndarray, p_tip: np.ndarray, k_tip: np.ndarray
 ) -> tuple[float, float, float]:
-    """One joint vector ``q`` (n,) against one target ``p_tip``, ``k_tip`` (3,): (position error m, direction
-    error rad as :func:`tip_errors`, the largest |q_i| rad)."""
+    """:func:`tip_errors` of one ``q`` (n,) and target (3,), and the largest |q_i| rad."""
     worst = 0.0
     for i in range(q.shape[0]):
         worst = max(worst, abs(q[i]))
@@ -199,9 +177,8 @@ def pose_check(
 
 @njit
 def _dh_row(p: tuple, trig: tuple, a: float) -> tuple:
-    """One row (4 values) of ``prev A``: the row ``p`` (4 values) of ``prev`` times the DH row ``A = Rz(theta)
-    Tx(a) Rx(alpha)``, theta and alpha given by ``trig`` = (cos theta, sin theta, cos alpha, sin alpha): the one
-    place the DH product is written.  Each entry is summed from 0 over the four products in turn."""
+    """Row ``p`` (4 values) of ``prev`` times the DH matrix of ``trig`` = (cos, sin of theta, cos, sin of
+    alpha) and ``a``: the one place the DH product is written, each entry summed from 0 in turn."""
     ct, st, ca, sa = trig
     w0 = (ct, -st * ca, st * sa, a * ct)
     w1 = (st, ct * ca, -ct * sa, a * st)
@@ -213,7 +190,7 @@ def _dh_row(p: tuple, trig: tuple, a: float) -> tuple:
 
 @njit
 def dh_step(prev: np.ndarray, trig: tuple, a: float, out: np.ndarray) -> None:
-    """``out = prev A`` (4, 4) for the DH row ``A`` of ``trig`` and ``a`` (:func:`_dh_row`)."""
+    """``out = prev A`` (4, 4) for the DH matrix ``A`` of ``trig`` and ``a``."""
     for r in range(3):
         out[r, 0], out[r, 1], out[r, 2], out[r, 3] = _dh_row((prev[r, 0], prev[r, 1], prev[r, 2], prev[r, 3]), trig, a)
     out[3, 0], out[3, 1], out[3, 2], out[3, 3] = 0.0, 0.0, 0.0, 1.0
@@ -221,8 +198,7 @@ def dh_step(prev: np.ndarray, trig: tuple, a: float, out: np.ndarray) -> None:
 
 @njit
 def chain_frames(q: np.ndarray, alpha: np.ndarray, a: np.ndarray) -> np.ndarray:
-    """(B, n+1, 4, 4) frames ``A_1 ... A_i`` for joint vectors ``q`` (B, n), DH ``alpha`` (n,) rad, ``a`` (n,)
-    m: :func:`frames_into` arm after arm."""
+    """(B, n+1, 4, 4) frames ``A_1 ... A_i`` of ``q`` (B, n), DH ``alpha`` (n,) rad, ``a`` (n,) m."""
     n_batch, n = q.shape
     out = np.zeros((n_batch, n + 1, 4, 4))
     ca, sa = np.cos(alpha), np.sin(alpha)
@@ -233,10 +209,8 @@ def chain_frames(q: np.ndarray, alpha: np.ndarray, a: np.ndarray) -> np.ndarray:
 
 @njit
 def frames_into(q: np.ndarray, cos_alpha: np.ndarray, sin_alpha: np.ndarray, a: np.ndarray, out: np.ndarray) -> None:
-    """The frames (n+1, 4, 4) of one joint vector ``q`` (n,) into ``out``: frame 0 the identity, then the DH
-    product (:func:`_dh_row`) row after row (DH cosines and sines of alpha and ``a`` (n,) m).  The frames are
-    indexed in place, not as views: a view of an array is reference-counted, which in this loop was a sixth of
-    a motion check's time."""
+    """The frames (n+1, 4, 4) of one ``q`` (n,) into ``out``, indexed in place: a reference-counted view in
+    this loop was a sixth of a motion check's time."""
     for r in range(4):
         for c in range(4):
             out[0, r, c] = 1.0 if r == c else 0.0
