@@ -1,12 +1,9 @@
 """The search over backbone settings, compiled: every target's settings tried in one call, in a fixed order.
 
-For each target (:func:`targets_pass`): the reach check; the first setting (a warm start from a solved neighbour,
-else the user's own); then, where the search is on, the user's own setting (after a warm start) and the
-candidates of :func:`candidate_table`, none tried twice; each setting one :func:`hyperik.kinematics.attempt.
-attempt` on the root its first Newton start reaches, until one solves the target.  Where none does, the
-joint-space polish (:func:`hyperik.kinematics.polish.polish`) starts from the candidate whose joints went least
-beyond their limits.  The answer of a target that stays unsolved is its most informative failure, the latest
-stage any setting reached (the first of those settings).
+For each target: the reach check, the first setting (a warm start, else the user's own), then with the search
+the user's own and the candidates of :func:`candidate_table`, each one attempt on its first start's root,
+until one solves it; else the polish from the candidate nearest a modal answer.  An unsolved target's answer
+is the latest stage any setting reached (the first of those).
 """
 
 from __future__ import annotations
@@ -27,27 +24,20 @@ from hyperik.kinematics.polish import polish
 
 MODAL, POLISHED = 0, 1  # how an answer was found (Answers.method)
 
-# (start direction, roll in deg) in the order the search turns them: the user's start direction (0) and the two
-# tilted from +X0 towards the target (1: 40 deg, 2: 65 deg), rolled by 0, 90, 180, -90 deg.  Measured on 300
-# random targets at 12, 20 and 40 DOF: the targets the user's frame does not solve are mostly solved by
-# direction 1 unrolled or by the user's direction rolled 90 deg, so those come next (and every frame before
-# any other end-tangent weight).
+# (start direction, roll in deg) in the order the search turns them: the user's direction (0) and two tilted
+# from +X0 towards the target (1: 40 deg, 2: 65 deg), rolled; measured on 300 targets: most fruitful first.
 FRAME_ORDER = np.array(
     [(0, 0), (1, 0), (0, 90), (1, 90), (2, 0), (0, 180), (0, -90), (1, 180), (1, -90), (2, 90), (2, 180), (2, -90)]
 )
 FRAME_INDEX = FRAME_ORDER[:, 0].copy()
 FRAME_ROLL_RAD = np.radians(FRAME_ORDER[:, 1].astype(float))
 TILT_RAD = np.radians(np.array([40.0, 65.0]))
-# Curve lengths tried, in link lengths from the default: measured, the successes come mostly from curves longer
-# than the default.
-LENGTH_OFFSETS = np.array([0.0, 0.6, 1.2, 1.8, -0.6, -1.2])
+LENGTH_OFFSETS = np.array([0.0, 0.6, 1.2, 1.8, -0.6, -1.2])  # in L from the default: longer ones solve more
 
 
 class Setting(NamedTuple):
-    """One setting of a solve as the kernels take it: the backbone ``row`` (6,), the first Newton ``start``
-    (3,), the arm knobs, whether the curve length is the default one (which a chain without equivalent links
-    searches: :func:`hyperik.kinematics.roots.one_link_length`), and the explicit curve length (m, NaN for the
-    default)."""
+    """One setting for the kernels: the backbone ``row`` (6,), the first Newton ``start`` (3,), the arm knobs,
+    whether the curve length is the default, and the explicit one (m, NaN for the default)."""
 
     row: np.ndarray
     start: np.ndarray
@@ -57,10 +47,8 @@ class Setting(NamedTuple):
 
 
 class Order(NamedTuple):
-    """Which settings a target is tried with: the first setting (a warm start, else the user's own), then
-    where ``search`` the user's own again if ``own_again`` (the first was a warm start that differs from it) and
-    the candidates turned from it, leaving out the user's own and, where ``skip_first`` (both share the arm
-    knobs), the first."""
+    """A target's settings: ``first``, then where ``search`` ``own`` again if ``own_again`` and the candidates
+    turned from it, without the own row and, where ``skip_first`` (the same arm knobs), the first's."""
 
     first: Setting
     own: Setting
@@ -69,20 +57,16 @@ class Order(NamedTuple):
     skip_first: bool
 
 
-# The answers of a first pass, packed in five arrays (a compiled call returns each array at a cost): their
-# columns.  Codes (K, 4): the outcome, its detail, the method, the settings tried; numbers (K, 17): the
-# failure's value, Delta, the curve length, the backbone row (6), the coefficients (5), the check (3).
+# The columns of a first pass's answers, packed (a compiled call returns each array at a cost).
 OUTCOME, DETAIL, METHOD, TRIED = range(4)
 VALUE, DELTA, LENGTH, ROW, COEFFICIENTS, CHECK, NUMBERS = 0, 1, 2, 3, 9, 14, 17
 
 
 class Answers:
-    """The first pass of K targets, read from its packed arrays (:data:`OUTCOME` ...): ``outcome`` (K,) is
-    SOLVED or the most informative failure (its ``detail`` and ``value`` as in :mod:`hyperik.kinematics.attempt`);
-    ``method`` MODAL or POLISHED; ``row`` (K, 6) the backbone setting of the answer (or of that failure);
-    ``tried`` the settings tried (the polish counting as one); ``q`` (K, n), ``points`` (K, M+1, 3), ``delta``,
-    ``coefficients`` (K, 5), ``curve_length_m``, ``check`` (K, 3), ``psi`` and ``rho`` (K, G+1) as the attempt
-    and :func:`hyperik.kinematics.arm_angles.group_parameters` give them, NaN where not solved."""
+    """The first pass of K targets from its packed arrays: ``outcome`` (K,) SOLVED or the most informative
+    failure (``detail``, ``value`` as an attempt's), ``method``, the answer's backbone ``row`` (K, 6), the
+    settings ``tried`` (the polish one), then NaN where unsolved ``q`` (K, n), ``points`` (K, M+1, 3),
+    ``delta``, ``coefficients`` (K, 5), ``curve_length_m``, ``check`` (K, 3), ``psi`` and ``rho`` (K, G+1)."""
 
     __slots__ = ("codes", "groups", "numbers", "points", "q")
 
@@ -105,10 +89,8 @@ class Answers:
 
 @njit
 def candidate_table(p_tip: np.ndarray, own: Setting, link_length_m: float) -> np.ndarray:
-    """The settings the search turns after the user's own ``own``, in order: rows (S, 6) (start direction,
-    roll, curve length, end-tangent weight).  Curve lengths are offset from the own row's, the start directions
-    tilted from it towards the target, the frames rolled from its roll; a row equal to the user's own setting
-    (its explicit curve length) is left out."""
+    """The rows (S, 6) the search turns after the user's ``own``: lengths offset from its row's, directions
+    tilted towards the target, frames rolled, the user's own row left out."""
     dist = np.sqrt(p_tip[0] ** 2 + p_tip[1] ** 2 + p_tip[2] ** 2)
     roll_rad, default_length_m, end_tangent_weight = own.row[3], own.row[4], own.row[5]
     lengths = np.empty(LENGTH_OFFSETS.shape[0])
@@ -170,8 +152,7 @@ def _same(a: np.ndarray, b: np.ndarray) -> bool:
 
 @njit(inline="always")  # (its one caller is targets_pass)
 def settings_of(p_tip: np.ndarray, order: Order, link_length_m: float) -> tuple[np.ndarray, int]:
-    """The rows (S, 6) a target is tried with, in order (:class:`Order`), and how many of them, from the first,
-    belong to the first setting (1)."""
+    """The rows (S, 6) a target is tried with (:class:`Order`), and how many are the first setting's (1)."""
     if not order.search:
         return order.first.row.reshape(1, ROW_SIZE).copy(), 1
     table = candidate_table(p_tip, order.own, link_length_m)
@@ -191,9 +172,8 @@ def settings_of(p_tip: np.ndarray, order: Order, link_length_m: float) -> tuple[
 
 @njit
 def polish_miss(a: Attempt, limit_rad: float) -> float:
-    """How far an attempt's arm is from a modal answer, for the choice of the polish's start: a joint-limit
-    answer by how far its worst joint goes beyond the limit (rad, below 2 pi), an arm whose leftover link misses
-    [sqrt 2, 2] by that miss (L) plus 2 pi; +inf for the rest."""
+    """How far an attempt is from a modal answer, for the polish's start: its worst joint beyond the limit
+    (rad), or 2 pi plus rho_1's miss of [sqrt 2, 2] (L); +inf for the rest."""
     if a.outcome == Outcome.JOINT_LIMIT:
         return a.check[2] - limit_rad
     if a.outcome == Outcome.RHO:
@@ -220,8 +200,7 @@ def _answer(out: tuple, t: int, a: Attempt, psi: np.ndarray, top: int, link_leng
 
 @njit
 def first_pass(p_tips: np.ndarray, k_tips: np.ndarray, refs: tuple, order: tuple, arm: tuple, rules: tuple) -> tuple:
-    """:func:`targets_pass` with its named tuples given and returned as plain ones (:func:`hyperik.kinematics.
-    problem.first_pass_of` makes them): a call with plain tuples costs the dispatcher a third of the time."""
+    """:func:`targets_pass` with its named tuples passed as plain ones: a third of the dispatcher's time."""
     first = Setting(order[0][0], order[0][1], ArmShape(*order[0][2]), order[0][3], order[0][4])
     own = Setting(order[1][0], order[1][1], ArmShape(*order[1][2]), order[1][3], order[1][4])
     return targets_pass(
@@ -234,9 +213,8 @@ def first_pass(p_tips: np.ndarray, k_tips: np.ndarray, refs: tuple, order: tuple
 def targets_pass(
     p_tips: np.ndarray, k_tips: np.ndarray, refs: JointReference, order: Order, arm: ArmSpec, rules: Rules
 ) -> tuple:
-    """The first pass for K targets ``p_tips``, ``k_tips`` (K, 3) (unit directions), each with the joint
-    reference ``refs.q[t]`` (K, n) where ``refs.given``, the settings in the ``order`` given: the packed arrays
-    of :class:`Answers`."""
+    """The first pass of targets ``p_tips``, unit ``k_tips`` (K, 3), joint references ``refs.q`` (K, n): the
+    packed arrays of :class:`Answers`."""
     n_targets = p_tips.shape[0]
     n = arm.alpha.shape[0]
     m = n // 2
@@ -254,8 +232,6 @@ def targets_pass(
             continue
         rows, n_first = settings_of(p, order, arm.link_length_m)
         best_rank = -1
-        # the polish starts from the joint-limit answer whose joints went least beyond their limits, else from
-        # the arm whose leftover link rho_1 came nearest [sqrt 2, 2]
         closest, closest_miss = -1, np.inf
         closest_attempt = Attempt(Outcome.JOINT_LIMIT, 0, 0.0, np.zeros(2 * m), np.zeros((m + 1, 3)), 0.0, np.zeros(5), 0.0, np.zeros(3))
         for i in range(rows.shape[0]):

@@ -1,10 +1,6 @@
-"""Jacobians of the chain, compiled: how the points of the arm's axis and the tool move with the joints.
-
-Joint i (0-based) turns about the z axis of frame i (the DH convention of :mod:`hyperik.kinematics.chain`), so a
-point at ``p`` carried by a frame beyond it moves at ``z_i x (p - o_i)`` per unit rate of joint i, ``o_i`` the
-origin of frame i, and the tool turns at ``z_i``.  The points of the axis are U1..UM (the origins of frames 0, 2,
-.., n-2) and the tip T (frame n): point j is carried by the joints below frame 2j.
-"""
+"""Jacobians of the chain, compiled: joint i turns about the z axis of frame i (origin ``o_i``), so a point
+``p`` beyond it moves at ``z_i x (p - o_i)`` per unit rate and the tool turns at ``z_i``.  The axis points
+U1..UM, T are the origins of frames 0, 2, .., n-2 and n."""
 
 from __future__ import annotations
 
@@ -16,7 +12,7 @@ from hyperik.kinematics.chain import Chain, chain_frames
 
 @njit
 def cross_into(z: np.ndarray, o: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
-    """``out = z x (p - o)`` (3,): the velocity of the point ``p`` about the axis ``z`` through ``o``."""
+    """``out = z x (p - o)`` (3,): the velocity of ``p`` about the axis ``z`` through ``o``."""
     d0, d1, d2 = p[0] - o[0], p[1] - o[1], p[2] - o[2]
     out[0] = z[1] * d2 - z[2] * d1
     out[1] = z[2] * d0 - z[0] * d2
@@ -25,8 +21,7 @@ def cross_into(z: np.ndarray, o: np.ndarray, p: np.ndarray, out: np.ndarray) -> 
 
 @njit
 def point_jacobians_into(frames: np.ndarray, out: np.ndarray) -> None:
-    """The Jacobians ``out`` (M+1, 3, n) m/rad of the axis points U1..UM, T of the arm whose frames are
-    ``frames`` (n+1, 4, 4): point j (frame 2j, the tip frame n) moves with joints 0..2j-1."""
+    """The Jacobians ``out`` (M+1, 3, n) m/rad of the axis points of an arm's ``frames`` (n+1, 4, 4)."""
     n = frames.shape[0] - 1
     n_points = out.shape[0]
     v = np.empty(3)
@@ -41,8 +36,8 @@ def point_jacobians_into(frames: np.ndarray, out: np.ndarray) -> None:
 
 @njit
 def tool_jacobian_into(frames: np.ndarray, out: np.ndarray) -> None:
-    """The tool's Jacobian ``out`` (6, n): the tip's velocity (m/rad, rows 0-2) and the tool frame's angular
-    velocity (rad/rad, rows 3-5) per joint rate, of the arm whose frames are ``frames`` (n+1, 4, 4)."""
+    """The tool's Jacobian ``out`` (6, n) of an arm's ``frames`` (n+1, 4, 4): tip velocity (m/rad), then
+    angular velocity (rad/rad)."""
     n = frames.shape[0] - 1
     tip = frames[n, :3, 3]
     v = np.empty(3)
@@ -55,22 +50,19 @@ def tool_jacobian_into(frames: np.ndarray, out: np.ndarray) -> None:
 
 def point_jacobians(chain: Chain, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The axis points (M+1, 3) m of joints ``q`` (n,) rad and their Jacobians (M+1, 3, n) m/rad."""
-    q = chain.check_joints(q)
-    frames = chain_frames(np.array(q, dtype=float).reshape(1, -1), chain.spec.alpha, chain.spec.a)[0]
+    frames = _frames(chain, q)
     out = np.empty((chain.n_ujoints + 1, 3, chain.dof))
     point_jacobians_into(frames, out)
-    return _points(frames), out
+    return np.concatenate([frames[0 : chain.dof : 2, :3, 3], frames[-1:, :3, 3]]), out
 
 
 def tool_jacobian(chain: Chain, q: np.ndarray) -> np.ndarray:
     """The tool's Jacobian (6, n) at joints ``q`` (n,) rad: tip velocity (m/rad), then angular velocity."""
-    q = chain.check_joints(q)
-    frames = chain_frames(np.array(q, dtype=float).reshape(1, -1), chain.spec.alpha, chain.spec.a)[0]
     out = np.empty((6, chain.dof))
-    tool_jacobian_into(frames, out)
+    tool_jacobian_into(_frames(chain, q), out)
     return out
 
 
-def _points(frames: np.ndarray) -> np.ndarray:
-    n = frames.shape[0] - 1
-    return np.concatenate([frames[0:n:2, :3, 3], frames[n:, :3, 3]])
+def _frames(chain: Chain, q: np.ndarray) -> np.ndarray:
+    q = np.array(chain.check_joints(q), dtype=float).reshape(1, -1)
+    return chain_frames(q, chain.spec.alpha, chain.spec.a)[0]

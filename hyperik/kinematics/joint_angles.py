@@ -1,14 +1,10 @@
 """Closed-form joint angles from the positions of the universal joints (paper section 4.5, eqs. 23-34).
 
-U-joint j is the pair of DH rows ``Rz(theta_a) Rx(alpha_a) Rz(theta_b) Tx(L)`` with alpha_a = +90 deg for the
-PY joints (odd j) and -90 deg for the YP joints (even j).  Expressed in the frame before the joint, the unit
-direction to the next point is ``d = (cos a cos b, sin a cos b, sign * sin b)``, sign = +1 for PY and -1 for YP
-(the paper prints the opposite signs in eqs. 23 and 29).  Each joint has two branches: b = asin(sign d_z) with
-a = atan2(d_y, d_x), or b' = pi - b with a' = a + pi (wrapped).  The branch kept is the one inside the limits
-nearest a reference (the previous node's solution), else the one with the smaller largest angle.  An angle
-within ``LIMIT_ROUNDING_RAD`` beyond its limit (a joint exactly at the limit, computed with rounding) is clipped
-onto it.  Where the next link lies along the joint's first axis (cos b = 0) the angle a is free: the reference's
-value is kept, or 0.
+In the frame before U-joint j the unit direction to the next point is ``d = (cos a cos b, sin a cos b,
+sign sin b)``, sign +1 for PY (odd j), -1 for YP (the paper prints the opposite signs in eqs. 23 and 29).  Of
+the branches (a, b) and (a + pi, pi - b) the one inside the limits nearest the reference is kept, else the one
+with the smaller largest angle; an angle within ``LIMIT_ROUNDING_RAD`` beyond a limit is clipped onto it;
+where cos b = 0 the free angle a is the reference's, or 0.
 """
 
 from __future__ import annotations
@@ -25,20 +21,16 @@ SINGULAR_TOL = 1e-12
 
 
 class JointReference(NamedTuple):
-    """The joints ``q`` (n,) rad whose branches an answer keeps nearest (the previous node's), where ``given``."""
+    """The joints ``q`` (n,) rad whose branches an answer keeps nearest, where ``given``."""
 
     q: np.ndarray
     given: bool
 
 
-def no_reference(dof: int) -> JointReference:
-    return JointReference(np.zeros(dof), False)
-
-
 def reference_of(chain: Chain, q_reference: np.ndarray | None) -> JointReference:
     """The kernels' form of an optional joint reference (n,) rad."""
     if q_reference is None:
-        return no_reference(chain.dof)
+        return JointReference(np.zeros(chain.dof), False)
     return JointReference(np.ascontiguousarray(q_reference, dtype=float), True)
 
 
@@ -50,11 +42,8 @@ def wrap_angle(x: np.ndarray | float) -> np.ndarray | float:
 def joint_angles_from_points(
     chain: Chain, p_base_points: np.ndarray, q_reference: np.ndarray | None = None
 ) -> tuple[np.ndarray, bool]:
-    """Joint angles (n,) that put U1..UM and T at ``p_base_points`` (M+1, 3), and whether all are in limits.
-
-    Consecutive points must be exactly one link length apart; then forward kinematics of the result returns
-    them to rounding.  ``q_reference`` (n,) picks the branch nearest to it where both are in limits.
-    """
+    """Joint angles (n,) that put U1..UM, T at ``p_base_points`` (M+1, 3) m, one link apart, and whether all
+    are in limits; ``q_reference`` (n,) picks the branch nearest it."""
     return close_chain(np.ascontiguousarray(p_base_points, dtype=float), chain.spec, reference_of(chain, q_reference))
 
 
@@ -65,7 +54,7 @@ def _wrap(x: float) -> float:
 
 @njit
 def close_chain(points: np.ndarray, arm: ArmSpec, ref: JointReference) -> tuple[np.ndarray, bool]:
-    """:func:`joint_angles_from_points`, compiled: points (M+1, 3) m; returns (q (n,), all inside the limits)."""
+    """:func:`joint_angles_from_points`, compiled."""
     m = points.shape[0] - 1
     limit_rad = arm.limit_rad
     q = np.empty(2 * m)
@@ -101,8 +90,7 @@ def close_chain(points: np.ndarray, arm: ArmSpec, ref: JointReference) -> tuple[
             qa, qb = min(max(ca, -limit_rad), limit_rad), min(max(cb, -limit_rad), limit_rad)
         else:
             ok, qa, qb = False, ca, cb
-        # the cosines and sines of the two angles from the direction itself, where they are its own (not a
-        # free angle, not moved onto a limit): the same to rounding, without four trigonometric calls
+        # the cosines and sines from the direction itself where the angles are its own (four calls fewer)
         if singular or qa != ca or qb != cb:
             trig_a, trig_b = (np.cos(qa), np.sin(qa)), (np.cos(qb), np.sin(qb))
         else:
@@ -110,7 +98,6 @@ def close_chain(points: np.ndarray, arm: ArmSpec, ref: JointReference) -> tuple[
             trig_a = (flip * d[0] / rho, flip * d[1] / rho)
             trig_b = (flip * np.sqrt(1.0 - sb * sb), sb)
         q[2 * j], q[2 * j + 1] = qa, qb
-        # the frame moves on by the U-joint's two DH rows
         i = 2 * j
         dh_step(frame, (trig_a[0], trig_a[1], arm.cos_alpha[i], arm.sin_alpha[i]), arm.a[i], mid)
         dh_step(mid, (trig_b[0], trig_b[1], arm.cos_alpha[i + 1], arm.sin_alpha[i + 1]), arm.a[i + 1], frame)

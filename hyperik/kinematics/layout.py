@@ -1,15 +1,9 @@
 """Which universal joint plays which role in the modified modal method, for any M = n/2.
 
-Positions are numbered 0..M: position j < M is U_{j+1}, position M is the end point T.
-- position M-1 (U_M) is released from the backbone: U_M = T - L k (paper eq. 5);
-- position M-2 is fitted to the backbone one link from U_M (one-link fitting, eqs. 6-7); where M is odd the
-  leftover single U-joint is a group of its own, and position M-3 is fitted one link below it the same way;
-- the even positions 0, 2, ..., top are the odd-numbered joints U1, U3, ... on the backbone, consecutive ones
-  an equivalent link rho apart (eqs. 12-13); position 0 is U1 at the base origin;
-- the odd positions 1, 3, ..., top-1 are the even-numbered joints U2, U4, ..., placed by arm angles psi.
-
-G = top / 2 is the number of equivalent links and of arm angles: rho_1 = |U1 U3| is what the fitting leaves
-over, rho_2..rho_G are set (and shifted together by the rho adjustment).
+Position j < M is U_{j+1}, M the end point T.  U_M (M-1) is released, U_M = T - L k (eq. 5); M-2 (and M-3
+where M is odd) is fitted one link below (eqs. 6-7); the even positions 0, 2, ..., top are U1, U3, ... on the
+backbone, an equivalent link rho apart (eqs. 12-13); the odd ones below top are placed by arm angles psi.
+rho_1 = |U1 U3| is what the fitting leaves over, rho_2..rho_G are set.
 """
 
 from __future__ import annotations
@@ -29,7 +23,7 @@ class Layout:
 
     @property
     def n_groups(self) -> int:
-        """G: the number of equivalent links rho_1..rho_G, and of arm angles psi_1..psi_G."""
+        """G: the number of equivalent links rho_1..rho_G and of arm angles psi_1..psi_G."""
         return self.top // 2
 
     @property

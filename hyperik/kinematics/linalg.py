@@ -1,5 +1,4 @@
-"""Small dense linear algebra, compiled: the solves of the Newton steps of the backbone (3 x 3) and of the polish
-(5 x 5), and the cross product of 3-vectors."""
+"""Small dense linear algebra, compiled: the Newton steps' solves (3 x 3, 5 x 5), the cross product."""
 
 from __future__ import annotations
 
@@ -10,8 +9,7 @@ from hyperik.jit import njit
 
 @njit
 def solve_into(m: np.ndarray, x: np.ndarray) -> None:
-    """Solve ``m x = b`` in place for m (k, k), overwritten by its elimination, and x (k,), b on entry, by
-    Gaussian elimination with partial pivoting."""
+    """Solve ``m x = b`` in place (m (k, k) overwritten, x (k,) b on entry), partial pivoting."""
     size = x.shape[0]
     for col in range(size):
         piv = col
@@ -35,7 +33,7 @@ def solve_into(m: np.ndarray, x: np.ndarray) -> None:
 
 
 def solve(m: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """x (k,) with ``m x = b`` for m (k, k), by :func:`solve_into` on copies."""
+    """x (k,) with ``m x = b`` for m (k, k), on copies."""
     x = np.array(b, dtype=float)
     solve_into(np.array(m, dtype=float), x)
     return x
@@ -43,8 +41,7 @@ def solve(m: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 @njit
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b (3,) of 3-vectors ``a`` and ``b``: numpy's products and differences, in numpy's order (numba's
-    ``np.cross`` compiles string formatting for its shape errors into every kernel that calls it)."""
+    """a x b (3,) in numpy's order (numba's ``np.cross`` compiles its error formatting into every caller)."""
     out = np.empty(3)
     out[0] = a[1] * b[2] - a[2] * b[1]
     out[1] = a[2] * b[0] - a[0] * b[2]

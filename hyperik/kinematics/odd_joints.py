@@ -1,12 +1,8 @@
 """The backbone joints below U_M, compiled: one-link fits, equivalent links and the rho adjustment.
 
-Positions follow :mod:`hyperik.kinematics.layout`: ``pts`` (M+1, 3) holds U1 at the origin, T at M and U_M at
-M-1 on entry; :func:`fit_down` fills the one-link fits (down to position ``top``) and the equivalent-link joints
-(positions ``2g`` for g = G-1 .. 1) by first crossings (:func:`hyperik.kinematics.crossing.crossed_segment`)
-down the sampled backbone.  :func:`fit_odd` adds the rho adjustment: rho_2..rho_G shifted by a common Delta until
-rho_1 = |U1 U3| / L equals its target, a Brent root-find on Delta inside brackets found on a grid of
-``DELTA_GRID`` points.  Outcomes are :class:`hyperik.kinematics.outcome.Outcome` codes, ``SOLVED`` where the
-joints are fitted.
+``pts`` (M+1, 3) holds U1, U_M and T (:mod:`hyperik.kinematics.layout`) on entry; the joints below are fitted
+by first crossings down the sampled backbone.  The rho adjustment shifts rho_2..rho_G by a common Delta until
+rho_1 = |U1 U3| / L equals its target: Brent's method in the first bracket of a ``DELTA_GRID``-point grid.
 """
 
 from __future__ import annotations
@@ -27,9 +23,8 @@ ADJUSTED = 1  # the detail of a RHO outcome where the rho adjustment found no De
 
 @njit
 def fit_down(curve: np.ndarray, pts: np.ndarray, link_length_m: float, top: int, rho_m: np.ndarray) -> tuple[int, float]:
-    """Fill ``pts`` (M+1, 3) in place with the one-link fits and the equivalent-link joints for the links
-    ``rho_m`` (G-1,) m (rho_2..rho_G; empty: the one-link fits only).  Returns (0 or the 1-based U-joint where
-    the curve ran out, the curve position of the last joint fitted)."""
+    """Fill ``pts`` (M+1, 3) with the one-link fits and the joints of links ``rho_m`` (G-1,) m: (0 or the
+    1-based U-joint where the curve ran out, the curve position of the last joint fitted)."""
     step = longest_segment(curve)
     joint, pos = fit_one_links(curve, pts, link_length_m, top, step)
     if joint != 0 or rho_m.shape[0] == 0:
@@ -41,8 +36,7 @@ def fit_down(curve: np.ndarray, pts: np.ndarray, link_length_m: float, top: int,
 def fit_one_links(
     curve: np.ndarray, pts: np.ndarray, link_length_m: float, top: int, step_m: float
 ) -> tuple[int, float]:
-    """The one-link fits below U_M down to position ``top``: (0 or the failing U-joint, last curve position);
-    ``step_m`` is the curve's :func:`hyperik.kinematics.crossing.longest_segment`."""
+    """The one-link fits below U_M down to ``top``: (0 or the failing U-joint, last curve position)."""
     m = pts.shape[0] - 1
     pos = float(curve.shape[0] - 1) - 1e-9
     for j in range(m - 2, max(top, 1) - 1, -1):
@@ -57,8 +51,8 @@ def fit_one_links(
 def fit_groups(
     curve: np.ndarray, pts: np.ndarray, rho: np.ndarray, delta: float, scale_m: float, pos: float, step_m: float
 ) -> tuple[int, float]:
-    """The equivalent-link joints (positions 2g, g = G-1 .. 1, G = ``rho.size + 1``) below curve position
-    ``pos``, the link of group g + 1 ``(rho[g - 1] + delta) * scale_m`` metres long."""
+    """The equivalent-link joints (positions 2g, g = G-1 .. 1) below curve position ``pos``, link g + 1
+    ``(rho[g - 1] + delta) * scale_m`` m long."""
     for g in range(rho.shape[0], 0, -1):
         hit = fit_joint(curve, pts, 2 * g, 2 * g + 2, (rho[g - 1] + delta) * scale_m, pos, step_m)
         if hit < 0:
@@ -75,11 +69,10 @@ def leftover_rho(pts: np.ndarray, n_groups: int, link_length_m: float) -> float:
 
 
 @njit
-def _residual(delta: float, ctx: tuple) -> tuple[float, int]:
-    """rho_1 - target for the shift ``delta`` (NaN where the fit fails) and the failing joint; fills the work
-    points.  ``ctx`` = (curve, tail points with the one-link fits, their last curve position, L, rho0,
-    rho_target, work points (M+1, 3), step)."""
-    curve, tail, tail_pos, link_length_m, rho0, rho_target, out, step_m = ctx
+def _residual(delta: float, ctx: tuple, out: np.ndarray) -> tuple[float, int]:
+    """(rho_1 - target, NaN where the fit fails; the failing joint) at ``delta``, fitted into ``out``;
+    ``ctx`` = (curve, one-link fits, their curve position, L, rho0, rho_target, step)."""
+    curve, tail, tail_pos, link_length_m, rho0, rho_target, step_m = ctx
     out[:] = tail
     joint, _ = fit_groups(curve, out, rho0, delta, link_length_m, tail_pos, step_m)
     if joint != 0:
@@ -91,36 +84,30 @@ def _residual(delta: float, ctx: tuple) -> tuple[float, int]:
 def fit_adjusted(
     curve: np.ndarray, base: np.ndarray, link_length_m: float, top: int, shape: ArmShape, lo: float, hi: float
 ) -> tuple[int, float, np.ndarray, int]:
-    """The rho adjustment on Delta in [lo, hi]: (outcome, Delta, points (M+1, 3), failing joint).
-
-    ``base`` (M+1, 3) holds U1, U_M and T.  SOLVED: rho_1 equals its target, or, where no Delta gives it, the
-    grid Delta whose rho_1 is nearest it inside [sqrt 2, 2]; FIT: the backbone ran out at every Delta (the joint
-    is the first grid point's); RHO: fits exist but rho_1 lies outside [sqrt 2, 2] at all of them, and the fit
-    (Delta, points) is the one whose rho_1 comes nearest.  The points are meaningless for FIT."""
+    """The rho adjustment on Delta in [lo, hi]: (outcome, Delta, points (M+1, 3), failing joint).  SOLVED:
+    rho_1 on target, else the grid Delta nearest it inside [sqrt 2, 2]; FIT: no fit at any Delta (the first
+    grid point's joint); RHO: rho_1 outside [sqrt 2, 2] at every fit, the nearest kept."""
     pts = np.empty_like(base)
     tail = base.copy()
     step = longest_segment(curve)
     joint, tail_pos = fit_one_links(curve, tail, link_length_m, top, step)
     if joint != 0:
-        return Outcome.FIT, np.nan, pts, joint  # (at every Delta: the one-link fits do not depend on it)
+        return Outcome.FIT, np.nan, pts, joint  # (at every Delta)
     grid = np.linspace(lo, hi, DELTA_GRID)
     vals = np.empty(DELTA_GRID)
     joints = np.zeros(DELTA_GRID, dtype=np.int64)
     fits = np.empty((DELTA_GRID, base.shape[0], 3))
     rho0, rho_target = shape.rho0, shape.rho_target
-    # The grid is evaluated point by point, each bracket root-found as soon as both its ends are known: the
-    # first bracket (in grid order) with a root is the answer, as if the whole grid had been evaluated first.
-    vals[0], joints[0] = _residual(grid[0], (curve, tail, tail_pos, link_length_m, rho0, rho_target, fits[0], step))
-    work = (curve, tail, tail_pos, link_length_m, rho0, rho_target, pts, step)
+    # each bracket root-found as soon as both its ends are known: the first with a root is the answer
+    ctx = (curve, tail, tail_pos, link_length_m, rho0, rho_target, step)
+    vals[0], joints[0] = _residual(grid[0], ctx, fits[0])
     for i in range(DELTA_GRID - 1):
-        vals[i + 1], joints[i + 1] = _residual(
-            grid[i + 1], (curve, tail, tail_pos, link_length_m, rho0, rho_target, fits[i + 1], step)
-        )
+        vals[i + 1], joints[i + 1] = _residual(grid[i + 1], ctx, fits[i + 1])
         if bracket(vals[i], vals[i + 1]):
             state = brent_state(grid[i], grid[i + 1], vals[i], vals[i + 1])
             while brent_step(state, XTOL):
-                brent_value(state, _residual(state[X], work)[0])
-            f, _ = _residual(state[X], work)
+                brent_value(state, _residual(state[X], ctx, pts)[0])
+            f, _ = _residual(state[X], ctx, pts)
             if np.isfinite(f) and abs(f) < ROOT_TOL:
                 return Outcome.SOLVED, state[X], pts, 0
     best = -1
@@ -146,18 +133,13 @@ def fit_adjusted(
 def fit_odd(
     curve: np.ndarray, base: np.ndarray, link_length_m: float, top: int, shape: ArmShape
 ) -> tuple[int, float, np.ndarray, int, float]:
-    """All the backbone joints for the arm's rho (with the rho adjustment where ``shape.rho_adjust`` and
-    G >= 2): (outcome, Delta, points (M+1, 3), the joint where the backbone ran out, rho_1).
-
-    ``base`` (M+1, 3) holds U1, U_M and T (it is not changed).  Outcomes: SOLVED; FIT with the joint where the
-    backbone ran out, or with joint 0 where no equivalent link exists and |U1 U2| (the rho_1 returned) is not
-    one link; RHO with the rho_1 that lies outside [sqrt 2, 2] and joint ``ADJUSTED`` where no rho adjustment
-    brings it inside (the Delta and points then those whose rho_1 comes nearest), else 0."""
+    """All the backbone joints (the rho adjusted where ``shape.rho_adjust`` and G >= 2): (outcome, Delta,
+    points (M+1, 3), joint, rho_1), the detail and value of :mod:`hyperik.kinematics.attempt`."""
     m = base.shape[0] - 1
     n_groups = shape.psi.shape[0]
     delta = 0.0
     if n_groups >= 2 and shape.rho_adjust:
-        # Keep off the ends of the range: rho = 2 L is the straight, singular pair whose arm angle means nothing.
+        # off the ends: rho = 2 L is the straight pair whose arm angle means nothing
         lo = RHO_MIN - np.min(shape.rho0) + RHO_MARGIN
         hi = RHO_MAX - np.max(shape.rho0) - RHO_MARGIN
         outcome, delta, pts, joint = fit_adjusted(curve, base, link_length_m, top, shape, lo, hi)

@@ -1,8 +1,5 @@
-"""What an attempt at a target came to: one enumeration for the compiled kernels and the results alike.
-
-The values order the outcomes by how far an attempt got, from the earliest stage to the latest, so the most
-informative of several failures is the one with the highest value; a step that passed reports ``SOLVED``.
-"""
+"""What an attempt at a target came to, for the compiled kernels and the results alike: the values order the
+outcomes by how far an attempt got, so the most informative of several failures has the highest."""
 
 from __future__ import annotations
 
@@ -22,20 +19,8 @@ class Outcome(enum.IntEnum):
     @property
     def label(self) -> str:
         """The outcome in words, as reasons and output files give it ("joint limit")."""
-        return _LABELS[self]
+        return "verification" if self is Outcome.VERIFY else self.name.lower().replace("_", " ")
 
     @property
     def rank(self) -> int:
         return int(self)
-
-
-_LABELS = {
-    Outcome.BLOCKED: "blocked",
-    Outcome.OUT_OF_REACH: "out of reach",
-    Outcome.BACKBONE: "backbone",
-    Outcome.FIT: "fit",
-    Outcome.RHO: "rho",
-    Outcome.JOINT_LIMIT: "joint limit",
-    Outcome.VERIFY: "verification",
-    Outcome.SOLVED: "solved",
-}

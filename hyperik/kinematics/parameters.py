@@ -1,10 +1,5 @@
-"""What an IK call is asked: the pose target, the backbone setting and the knobs of one modified-modal solution.
-
-:class:`BackboneSetting` is the one description of a backbone's free knobs (start direction, roll, curve
-length, end-tangent weight); :meth:`BackboneSetting.row` and :meth:`BackboneSetting.from_row` are the one
-conversion to and from the row of six numbers the compiled kernels take.  :class:`ArmShape` is the compiled
-form of an :class:`IKParameters`' arm knobs (psi, rho).
-"""
+"""What an IK call is asked: the pose target, the backbone setting and the knobs of one modified-modal
+solution, and their forms for the compiled kernels (:meth:`BackboneSetting.row`, :class:`ArmShape`)."""
 
 from __future__ import annotations
 
@@ -23,18 +18,16 @@ ROW_SIZE = 6  # a backbone setting as the kernels take it: start direction (3), 
 
 
 def trusted(cls: type, **fields) -> object:
-    """An instance of the frozen dataclass ``cls`` made from ``fields`` that are valid by construction, without
-    running its checks or its frozen field-by-field assignment (together more than the rest of a solve's
-    bookkeeping in Python)."""
+    """The frozen dataclass ``cls`` of ``fields`` valid by construction, its checks not run (they cost more
+    than the rest of a solve's bookkeeping)."""
     new = object.__new__(cls)
     new.__dict__.update(fields)
     return new
 
 
 def row_norms(v: np.ndarray) -> np.ndarray:
-    """Euclidean norms (K,) of the rows of ``v`` (K, 3), each by the same dot product ``numpy.linalg.norm``
-    takes: a direction normalized alone (:class:`Target`) and in a batch
-    (:func:`hyperik.kinematics.batch.solve_batch`) is the same to the last bit."""
+    """Norms (K,) of the rows of ``v`` (K, 3) by ``numpy.linalg.norm``'s dot product: a direction normalized
+    alone (:class:`Target`) and in a batch is the same to the last bit."""
     return np.array([np.sqrt(row @ row) for row in v])
 
 
@@ -46,8 +39,7 @@ class Target:
     k_base_tip: np.ndarray
 
     def __post_init__(self) -> None:
-        # Own contiguous copies: a column of a 4x4 pose is a strided view, which the compiled kernels refuse, and
-        # a frozen target must not change with the caller's array.
+        # own contiguous copies: the kernels refuse strided views, and the caller's array may change
         p = np.array(self.p_base_tip, dtype=float).reshape(-1)
         k = np.array(self.k_base_tip, dtype=float).reshape(-1)
         if p.shape != (3,) or not np.all(np.isfinite(p)):
@@ -63,15 +55,9 @@ class Target:
 
 @dataclass(frozen=True)
 class BackboneSetting:
-    """The knobs of the backbone curve that the paper leaves open.
-
-    - ``start_direction``: the backbone's tangent at the base (base frame, unit; default +X0, the straight arm).
-    - ``roll_rad``: rotation of the backbone frame about that tangent (0: the backbone Z axis in the plane of
-      the tangent and +Z0).
-    - ``curve_length_m``: backbone length l; None takes :func:`default_curve_length`.
-    - ``end_tangent_weight``: w in [0, 1]; the backbone ends along unit((1 - w) start_direction + w k): 0 is the
-      paper's three-mode backbone, 1 arrives along the tool direction.
-    """
+    """The knobs of the backbone curve that the paper leaves open: ``start_direction`` (its unit tangent at
+    the base), ``roll_rad`` about it (0: backbone Z in the plane of it and +Z0), ``curve_length_m`` (None: the
+    default), ``end_tangent_weight`` w in [0, 1] (the curve ends along (1 - w) start_direction + w k)."""
 
     start_direction: tuple[float, float, float] = (1.0, 0.0, 0.0)
     roll_rad: float = 0.0
@@ -93,16 +79,14 @@ class BackboneSetting:
         object.__setattr__(self, "end_tangent_weight", float(self.end_tangent_weight))
 
     def row(self, default_length_m: float) -> np.ndarray:
-        """The setting as the kernels take it (6,): start direction, roll (rad), curve length (m: this one's,
-        or ``default_length_m`` where it has none), end-tangent weight."""
+        """The kernels' row (6,): start direction, roll (rad), curve length (m, or ``default_length_m``),
+        end-tangent weight."""
         length = default_length_m if self.curve_length_m is None else self.curve_length_m
         return np.array([*self.start_direction, self.roll_rad, length, self.end_tangent_weight], dtype=float)
 
     @classmethod
     def from_row(cls, row: np.ndarray) -> BackboneSetting:
-        """The setting of a kernel row (6,), its curve length given.  The row's values are valid by
-        construction (a unit direction, a weight in [0, 1]), so the checks are not run again: they cost more
-        than the rest of a solve's bookkeeping."""
+        """The setting of a kernel row (6,), valid by construction (:func:`trusted`)."""
         return trusted(
             cls, start_direction=(float(row[0]), float(row[1]), float(row[2])), roll_rad=float(row[3]),
             curve_length_m=float(row[4]), end_tangent_weight=float(row[5]),
@@ -118,8 +102,8 @@ class BackboneSetting:
 
 
 class ArmShape(NamedTuple):
-    """The arm knobs as the kernels take them: arm angles ``psi`` (G,) rad, rho_2..rho_G ``rho0`` (G-1,) in L
-    before the adjustment, the wanted rho_1 ``rho_target`` (L), and whether to adjust."""
+    """The arm knobs for the kernels: ``psi`` (G,) rad, rho_2..rho_G ``rho0`` (G-1,) in L, ``rho_target`` (L)
+    and whether to adjust."""
 
     psi: np.ndarray
     rho0: np.ndarray
@@ -131,19 +115,14 @@ class ArmShape(NamedTuple):
 class IKParameters:
     """The knobs of one modified-modal solution.
 
-    - ``psi_rad``: arm angles psi_1..psi_G (rad), one value for all groups or one per group; default 0.  The
-      convention is in :mod:`hyperik.kinematics.arm_angles`.
-    - ``rho_target``: the wanted rho_1 = |U1 U3| over L (default 1.7, the paper's text).
-    - ``rho``: rho_2..rho_G over L before the adjustment, one value or G-1 values (default 1.7).
-    - ``rho_adjust``: shift rho_2..rho_G by a common Delta, found by a root-find, until rho_1 = rho_target; where
-      no Delta reaches it exactly, the Delta whose rho_1 is nearest the target inside [sqrt 2, 2] is kept.
-    - ``backbone``: the backbone's knobs (:class:`BackboneSetting`).
-    - ``root``: which coefficient root :func:`hyperik.kinematics.solver.solve_with` uses, numbered in the order
-      tried (0: the root reached from the first start, the coefficients guess or a = 0; then by bending energy,
-      or nearest the guess); None tries them in order.  The search of :func:`hyperik.kinematics.solver.solve`,
-      which turns the backbone setting, names no root.
-    - ``coefficients_guess``: a1, a2, a3 of a solved neighbour (the previous node); Newton starts there first
-      and, with ``root`` None, the root nearest it is tried first, so consecutive nodes keep the same backbone.
+    - ``psi_rad``: arm angles psi_1..psi_G (rad), one value or one per group.
+    - ``rho_target``: the wanted rho_1 = |U1 U3| / L; ``rho``: rho_2..rho_G / L, one value or G-1.
+    - ``rho_adjust``: shift rho_2..rho_G by a common Delta until rho_1 = rho_target (else the Delta whose
+      rho_1 is nearest it inside [sqrt 2, 2]).
+    - ``root``: which coefficient root ``solve_with`` uses, in the order tried (0: the first start's); None
+      tries them in order.
+    - ``coefficients_guess``: a1, a2, a3 of a solved neighbour: the first Newton start, and its nearest root
+      first, so consecutive nodes keep the same backbone.
     """
 
     psi_rad: float | tuple[float, ...] = 0.0
@@ -191,23 +170,22 @@ class IKParameters:
         return rho
 
     def arm_shape(self, n_groups: int) -> ArmShape:
-        """The arm knobs for an arm of G = ``n_groups``, their counts checked."""
+        """The arm knobs for G = ``n_groups``, their counts checked."""
         psi = np.array(self.psi_values(n_groups), dtype=float)
         return ArmShape(psi, np.array(self.rho_values(n_groups), dtype=float), float(self.rho_target),
                         bool(self.rho_adjust))
 
     def start_guess(self) -> np.ndarray:
-        """(3,) the first Newton start: the coefficients guess, else the straight curve a = 0."""
+        """(3,) the first Newton start: the coefficients guess, else a = 0."""
         return np.zeros(3) if self.coefficients_guess is None else np.asarray(self.coefficients_guess, dtype=float)
 
     def with_backbone(self, backbone: BackboneSetting) -> IKParameters:
-        """A copy on another backbone setting, every other knob kept (both valid already: no checks run)."""
+        """A copy on another backbone setting (both valid already: no checks run)."""
         return trusted(IKParameters, **{**self.__dict__, "backbone": backbone})
 
 
 def default_curve_length(chain: Chain, params: IKParameters) -> float:
-    """The curve length (m) of a backbone setting without one: ``L (rho_target + sum rho_2..rho_G + links from
-    the last fitted odd joint to T)``."""
+    """The default curve length (m): ``L (rho_target + sum rho_2..rho_G + the tail links)``."""
     layout = chain.layout
     g = layout.n_groups
     chords = (params.rho_target + float(np.sum(params.rho_values(g)))) if g >= 1 else 0.0
@@ -221,12 +199,9 @@ def resolved_length(chain: Chain, params: IKParameters) -> float:
 
 
 def reaching(chain: Chain, params: IKParameters, p_base_tip: np.ndarray) -> IKParameters:
-    """``params``, or, where its backbone of default length is shorter than the distance (m) from the base to
-    the tool point ``p_base_tip`` (3,) (no backbone of it reaches the target), a copy whose rho_target and rho
-    are the one value in [sqrt 2, 2] (in L) that makes it ``REACH_LENGTH_SLACK`` times that distance, or 2
-    (straight pairs of links, the longest backbone) where none does.  A target near the arm's full reach then
-    gets a backbone it can reach along; a target the mission's knobs reach, a user's own curve length, or an
-    arm without equivalent links keeps them."""
+    """``params``, or where its default curve is shorter than the distance to ``p_base_tip`` (3,) m, a copy
+    whose rho_target and rho are the one value in [sqrt 2, 2] that makes it ``REACH_LENGTH_SLACK`` times that
+    (2 where none does).  An own curve length, or an arm without equivalent links, is kept."""
     layout = chain.layout
     g = layout.n_groups
     if params.backbone.curve_length_m is not None or g == 0:
