@@ -1,13 +1,7 @@
-"""The joint-space polish, compiled: the last resort of the search where no backbone setting's answer keeps every
-joint inside its limits.
-
-It starts from the modal answer whose joints went least beyond the limits, brings them onto the limits and runs
-damped least squares (Levenberg-Marquardt) on the five constraints of the target, the tip position (3) and the
-tool direction (2), with the joints held inside their limits: a joint at its limit that the step would push
-further out is held there for that step.  The answer is no longer a modal-method solution (its odd joints need
-not lie on a backbone); the result says so (``parameters.method``).  It is verified by forward kinematics like
-every other answer.
-"""
+"""The joint-space polish, compiled: where no backbone setting keeps the joints inside their limits, damped
+least squares (Levenberg-Marquardt) from the nearest modal answer on the tip position (3) and tool direction
+(2), a joint at its limit that a step would push further out held there.  The answer is no longer modal
+(``parameters.method`` says so)."""
 
 from __future__ import annotations
 
@@ -29,12 +23,11 @@ DAMPING_MAX = 1e4
 
 @njit
 def _residual(q: np.ndarray, arm: ArmSpec, p_tip: np.ndarray, k_tip: np.ndarray, scale: float) -> tuple:
-    """(frames (n+1, 4, 4), the task error (5,): the tip's miss over ``scale`` and the tool direction's in two
-    directions across it, its squared norm, the basis (2, 3) across the direction)."""
+    """(frames (n+1, 4, 4), the task error (5,): the tip's miss over ``scale`` and the direction's across
+    itself, its squared norm, the basis (2, 3) across the direction)."""
     frames = chain_frames(q.reshape(1, -1), arm.alpha, arm.a)[0]
     tip = frames[-1]
     k = tip[:3, 0]
-    # two unit vectors across the current direction k
     helper = np.array([1.0, 0.0, 0.0]) if abs(k[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     u = np.empty((2, 3))
     u[0] = cross(helper, k)
@@ -51,9 +44,7 @@ def _residual(q: np.ndarray, arm: ArmSpec, p_tip: np.ndarray, k_tip: np.ndarray,
 
 @njit
 def _jacobian(frames: np.ndarray, u: np.ndarray, scale: float, free: np.ndarray) -> np.ndarray:
-    """(5, n): the task's rates per joint rate (:func:`hyperik.kinematics.jacobian.tool_jacobian_into`, the
-    tip's over ``scale``, the tool's turn across its direction), the joints not ``free`` left out (zero
-    columns)."""
+    """(5, n): the task's rates per joint rate, the joints not ``free`` zero columns."""
     n = frames.shape[0] - 1
     tool = np.empty((6, n))
     tool_jacobian_into(frames, tool)
@@ -71,16 +62,15 @@ def _jacobian(frames: np.ndarray, u: np.ndarray, scale: float, free: np.ndarray)
 
 @njit
 def pose_rows(q: np.ndarray, arm: ArmSpec, p_tip: np.ndarray, k_tip: np.ndarray) -> np.ndarray:
-    """(5, n): the polish's task Jacobian at ``q`` (n,) unscaled: the tip's velocity (3 rows, m/rad) and the tool
-    direction's turn across itself (2 rows, rad/rad) per joint rate, the constraints of a step that holds the
-    pose to first order (the target ``p_tip``, ``k_tip`` (3,) only fixes the rows' basis across the direction)."""
+    """(5, n): the task Jacobian at ``q`` (n,) unscaled, tip velocity (m/rad) and the direction's turn across
+    itself (rad/rad): a step that holds the pose to first order (the target only fixes the basis)."""
     frames, _, _, u = _residual(q, arm, p_tip, k_tip, 1.0)
     return _jacobian(frames, u, 1.0, np.ones(q.shape[0], dtype=np.bool_))
 
 
 @njit
 def _step(J: np.ndarray, e: np.ndarray, damping: float) -> np.ndarray:
-    """The damped least-squares step ``J^T (J J^T + damping I)^-1 e`` (n,), at most ``MAX_STEP_RAD`` a joint."""
+    """The step ``J^T (J J^T + damping I)^-1 e`` (n,), at most ``MAX_STEP_RAD`` a joint."""
     n = J.shape[1]
     A = np.zeros((5, 5))
     for r in range(5):
@@ -104,9 +94,8 @@ def _step(J: np.ndarray, e: np.ndarray, damping: float) -> np.ndarray:
 
 @njit(inline="always")  # (its one caller is targets_pass: compiled once, inside first_pass)
 def polish(q0: np.ndarray, arm: ArmSpec, p_tip: np.ndarray, k_tip: np.ndarray) -> tuple[bool, np.ndarray, np.ndarray]:
-    """Joints within the limits that reach the target (``p_tip`` (3,), unit ``k_tip`` (3,)) from ``q0`` (n,)
-    rad: (whether they reach it within the IK tolerances, the joints, their check (3,): position error m,
-    direction error rad, largest |q_i| rad)."""
+    """Joints within the limits from ``q0`` (n,) rad towards ``p_tip``, unit ``k_tip`` (3,): (whether within
+    the IK tolerances, the joints, their check (3,) as an attempt's)."""
     n = q0.shape[0]
     lim = arm.limit_rad
     scale = arm.link_length_m * (n // 2)  # the arm's length: the tip's miss counts in arm lengths
@@ -119,7 +108,6 @@ def polish(q0: np.ndarray, arm: ArmSpec, p_tip: np.ndarray, k_tip: np.ndarray) -
             break
         free[:] = True
         dq = _step(_jacobian(frames, u, scale, free), e, damping)
-        # joints at a limit that the step pushes further out are held there, and the step made again
         held = False
         for i in range(n):
             if abs(q[i]) >= lim and q[i] * dq[i] > 0:

@@ -1,5 +1,5 @@
-"""A solve built once for a chain and its parameters, separately from being solved: the compiled groups the
-kernels take (:class:`IKProblem`), and the order in which a target's settings are tried (:func:`order_of`)."""
+"""A solve built once for a chain and its parameters (:class:`IKProblem`), and the order of a target's
+settings (:func:`order_of`)."""
 
 from __future__ import annotations
 
@@ -11,12 +11,10 @@ import numpy as np
 from hyperik.kinematics.backbone import Rules, rules
 from hyperik.kinematics.chain import Chain
 from hyperik.kinematics.first_pass import Answers, Order, Setting, first_pass
-from hyperik.kinematics.joint_angles import JointReference
 from hyperik.kinematics.parameters import IKParameters, default_curve_length
 
-# The backbone is sampled with at least 256 intervals and at least 4 per link (the fitting's sphere radius is a
-# link or more, so a crossing never hides inside one interval).  512 intervals gave the same coverage on 3000
-# targets at 12-40 DOF, 8-10% slower.
+# The backbone is sampled with at least 256 intervals and 4 per link (a crossing never hides in one interval);
+# 512 gave the same coverage, 8-10% slower.
 CURVE_SAMPLES = 256
 SAMPLES_PER_LINK = 4
 
@@ -27,9 +25,8 @@ def curve_samples(chain: Chain) -> int:
 
 @dataclass(frozen=True, eq=False)
 class IKProblem:
-    """The parameters ``params`` of a solve on ``chain``, built for the kernels: the user's setting (its
-    backbone row with the curve length resolved, its first Newton start and arm knobs, the counts checked) and
-    the quadratures; and the setting, the chain and the quadratures as plain tuples (:func:`first_pass_of`)."""
+    """``params`` on ``chain`` built for the kernels: the user's setting (its curve length resolved) and the
+    quadratures, and the setting, chain and quadratures as plain tuples."""
 
     chain: Chain
     params: IKParameters
@@ -45,15 +42,14 @@ class IKProblem:
 
     @property
     def searches_length(self) -> bool:
-        """Whether the curve length is searched: a chain without equivalent links (M = 3) puts U2 one link from
-        U1 by its curve length alone, where the setting leaves the length to the default
-        (:func:`hyperik.kinematics.roots.one_link_length`)."""
+        """Whether the curve length is searched (:func:`hyperik.kinematics.roots.one_link_length`): a chain
+        without equivalent links on the default length."""
         layout = self.chain.layout
         return self.setting.default_length and layout.n_groups == 0 and self.chain.n_ujoints >= 3
 
 
 def build_problem(chain: Chain, params: IKParameters) -> IKProblem:
-    """The problem of ``params`` on ``chain``, built once per pair (both are frozen) and reused."""
+    """The problem of ``params`` on ``chain``, built once per (frozen) pair."""
     try:
         return _cached_problem(chain, params)
     except TypeError:  # parameters holding a list or an array, which cannot be hashed: built every time
@@ -77,13 +73,11 @@ def _problem(chain: Chain, params: IKParameters) -> IKProblem:
 
 @lru_cache(maxsize=16)
 def _plain_arm(chain: Chain) -> tuple:
-    """The chain's kernel spec as plain tuples, made once a chain (every problem of a chain shares it)."""
     return _plain(chain.spec)
 
 
 @lru_cache(maxsize=16)
 def _plain_rules(samples: int) -> tuple:
-    """The quadratures of ``samples`` curve intervals as plain tuples, made once."""
     return _plain(rules(samples))
 
 
@@ -92,8 +86,8 @@ def _knobs_but_backbone(params: IKParameters) -> tuple:
 
 
 def order_of(first: IKProblem, own: IKProblem, search: bool) -> Order:
-    """The order of a target's settings: ``first`` (a warm start, or ``own`` itself), then, with ``search``,
-    the user's own setting where the first is another, and the candidates turned from it."""
+    """The order of a target's settings: ``first`` (a warm start, or ``own``), then with ``search`` the own
+    where the first is another, and the candidates."""
     if first is own:
         return Order(own.setting, own.setting, search, False, True)
     same_knobs = _knobs_but_backbone(first.params) == _knobs_but_backbone(own.params)
@@ -101,30 +95,23 @@ def order_of(first: IKProblem, own: IKProblem, search: bool) -> Order:
     return Order(first.setting, own.setting, search, not covered, same_knobs)
 
 
-def references(chain: Chain, q_reference: np.ndarray | None, count: int) -> JointReference:
-    """The joint reference of ``count`` targets that share ``q_reference`` (n,) rad, or none."""
-    if q_reference is None:
-        return JointReference(np.zeros((count, chain.dof)), False)
-    q = np.ascontiguousarray(q_reference, dtype=float)
-    return JointReference(np.tile(q, (count, 1)), True)
-
-
 def first_pass_of(
     p_tips: np.ndarray, k_tips: np.ndarray, q_reference: np.ndarray | None, first: IKProblem, own: IKProblem,
     search: bool,
 ) -> Answers:
-    """The compiled first pass (:func:`hyperik.kinematics.first_pass.targets_pass`) of the targets ``p_tips``,
-    ``k_tips`` (K, 3) (unit directions) with the joint reference ``q_reference`` (n,) or none, the settings in
-    the order of :func:`order_of`; the named tuples passed as plain ones, which the dispatcher types three times
-    faster."""
+    """The compiled first pass of targets ``p_tips``, unit ``k_tips`` (K, 3) with the joint reference
+    ``q_reference`` (n,) or none, the settings in the order of :func:`order_of`."""
     p_tips, k_tips = np.ascontiguousarray(p_tips, dtype=float), np.ascontiguousarray(k_tips, dtype=float)
-    refs = references(own.chain, q_reference, p_tips.shape[0])
+    count = p_tips.shape[0]
+    if q_reference is None:
+        refs = (np.zeros((count, own.chain.dof)), False)
+    else:
+        refs = (np.tile(np.ascontiguousarray(q_reference, dtype=float), (count, 1)), True)
     order = order_of(first, own, search)
     plain_order = (first.plain_setting, own.plain_setting, search, order.own_again, order.skip_first)
-    out = first_pass(p_tips, k_tips, tuple(refs), plain_order, own.plain_arm, own.plain_rules)
+    out = first_pass(p_tips, k_tips, refs, plain_order, own.plain_arm, own.plain_rules)
     return Answers(*out)
 
 
 def _plain(value):
-    """A named tuple, and the named tuples it holds, as plain tuples."""
     return tuple(_plain(v) for v in value) if isinstance(value, tuple) else value

@@ -1,6 +1,5 @@
-"""Why an attempt failed, in words: the reason of a failed result, from the outcome and the details the compiled
-kernels return (:class:`hyperik.kinematics.attempt.Attempt`), and then what the user can change to get an
-answer (``...; try: ...``), in the words of the target and the arm, not of the method's internals."""
+"""Why an attempt failed, in words (from an :class:`hyperik.kinematics.attempt.Attempt`'s details), then what
+the user can change (``...; try: ...``), in the words of the target and the arm."""
 
 from __future__ import annotations
 

@@ -1,10 +1,5 @@
-"""Inverse-kinematics results that check themselves.
-
-A success is only ever reported after forward kinematics of the joint angles has put the end point within
-1e-9 m and the end direction within 1e-9 rad of the target, every joint inside its limits (:func:`verify`, and
-:func:`checked_result` for the figures the compiled kernels hand over, computed by the same forward
-kinematics).
-"""
+"""Inverse-kinematics results that check themselves: a success only where forward kinematics puts the end
+point within 1e-9 m and the end direction within 1e-9 rad of the target, every joint inside its limits."""
 
 from __future__ import annotations
 
@@ -31,15 +26,11 @@ JOINT_CLEARANCE = "joint+clearance"  # a random arm projected onto the pose and 
 class SolvedParameters:
     """The parameters that describe one solution.
 
-    ``psi_rad`` (G+1,) and ``rho`` (G+1,) (in L) hold the G set groups then one derived tail group: rho_{G+1}
-    is the chord from the last backbone-fitted odd joint two links up the chain (to T where M is even),
-    psi_{G+1} the arm angle of the joint between, both measured.  ``delta`` is the common rho shift,
-    ``coefficients`` the five mode coefficients (a1, a2, a3, e_phi, e_mu), ``root`` their index in the order
-    tried, ``backbone`` the backbone setting with its curve length.  ``method`` is ``modal`` for a
-    modified-modal solution, ``modal+polish`` where the joint-space polish (:mod:`hyperik.kinematics.polish`)
-    finished it from the modal answer of that backbone (its psi then all measured), ``modal+clearance`` where
-    the joint-space clearance refinement (:mod:`hyperik.clearance.refine`) moved the modal answer of that
-    backbone off it to clear the obstacles (psi and rho then measured on the arm, ``delta`` None).
+    ``psi_rad`` (G+1,) rad and ``rho`` (G+1,) in L: the G groups, then the tail group measured
+    (:func:`hyperik.kinematics.arm_angles.group_parameters`); ``delta`` the rho shift, ``coefficients`` (a1,
+    a2, a3, e_phi, e_mu), ``root`` their index in the order tried, ``backbone`` with its curve length.
+    ``method``: ``modal``, ``modal+polish`` (the joint-space polish finished it; psi measured), or
+    ``modal+clearance`` (the clearance refinement moved it; psi and rho measured, ``delta`` None).
     """
 
     psi_rad: np.ndarray
@@ -69,8 +60,7 @@ class SolvedParameters:
 
 
 def verification_problems(check: tuple[float, float, float], limit_rad: float) -> list[str]:
-    """What forward kinematics found wrong with an answer whose check is (position error m, direction error
-    rad, largest |q_i| rad): nothing for a success."""
+    """What an answer's check (position error m, direction error rad, largest |q_i| rad) finds wrong."""
     pos_err, dir_err, worst = (float(x) for x in check)
     problems = []
     if not pos_err <= POSITION_TOL_M:
@@ -117,13 +107,11 @@ class IKResult:
 
 def pose_errors(chain: Chain, target: Target, q: np.ndarray) -> tuple[float, float]:
     """(position error m, direction error rad) of joint vector ``q`` (n,) against ``target``."""
-    pos_err, dir_err, _ = _checked_errors(chain, target, q)
-    return pos_err, dir_err
+    return _checked_errors(chain, target, q)[:2]
 
 
 def _checked_errors(chain: Chain, target: Target, q: np.ndarray) -> tuple[float, float, float]:
-    """(position error m, direction error rad, largest |q_i| rad) by forward kinematics, or raise naming the
-    problem with ``q``."""
+    """(position error m, direction error rad, largest |q_i| rad) of one ``q`` (n,) by forward kinematics."""
     q = chain.check_joints(q)
     if q.ndim != 1:
         raise InvalidInputError(f"joints: expected {chain.dof} values, one joint vector, got shape {q.shape}")
@@ -136,9 +124,8 @@ def _checked_errors(chain: Chain, target: Target, q: np.ndarray) -> tuple[float,
 def verify(
     chain: Chain, target: Target, q: np.ndarray, parameters: SolvedParameters, points: np.ndarray | None = None
 ) -> IKResult:
-    """Check ``q`` by forward kinematics and the joint limits; a success only if both hold."""
-    pos_err, dir_err, worst = _checked_errors(chain, target, q)
-    return checked_result(chain, q, (pos_err, dir_err, worst), parameters, points)
+    """The result of ``q`` (n,) checked by forward kinematics and the joint limits."""
+    return checked_result(chain, q, _checked_errors(chain, target, q), parameters, points)
 
 
 def checked_result(
@@ -150,10 +137,8 @@ def checked_result(
     attempts: int = 1,
     solve_time_s: float = 0.0,
 ) -> IKResult:
-    """The result of joint vector ``q`` (n,) whose forward kinematics put the end point ``check[0]`` m and the
-    end direction ``check[1]`` rad from the target, its largest |q_i| being ``check[2]`` rad: a success only if
-    all three are within the tolerances and the joint limit.  :func:`verify` computes the three; the compiled
-    kernels hand over their own, computed by the same forward kinematics."""
+    """The result of ``q`` (n,) whose ``check`` (position error m, direction error rad, largest |q_i| rad)
+    forward kinematics gave: a success only where all three are within the tolerances."""
     pos_err, dir_err, worst = float(check[0]), float(check[1]), float(check[2])
     ok = pos_err <= POSITION_TOL_M and dir_err <= DIRECTION_TOL_RAD and worst <= chain.joint_limit_rad
     reason = None if ok else f"{Outcome.VERIFY.label}: " + "; ".join(verification_problems(check, chain.joint_limit_rad))

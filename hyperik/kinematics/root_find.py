@@ -1,8 +1,4 @@
-"""Brent's root-finding on a bracket, compiled, for the scalar equations of the method (the rho adjustment's
-Delta, the curve length of a chain without equivalent links).
-
-The method is written once and driven by its callers (reverse communication), so that each evaluates its own
-equation between the steps:
+"""Brent's root-finding on a bracket, compiled, driven by its caller (reverse communication):
 
     state = brent_state(xa, xb, fa, fb)
     while brent_step(state, xtol):
@@ -25,15 +21,13 @@ _XPRE, _XCUR, _FPRE, _FCUR, _XBLK, _FBLK, _SPRE, _SCUR, _FA, _STEPS = range(10)
 
 @njit
 def bracket(fa: float, fb: float) -> bool:
-    """Whether values ``fa``, ``fb`` at the two ends of an interval bracket a root (finite, opposite signs or
-    a zero)."""
+    """Whether ``fa``, ``fb`` at an interval's ends bracket a root (finite, opposite signs or a zero)."""
     return np.isfinite(fa) and np.isfinite(fb) and fa * fb <= 0
 
 
 @njit
 def brent_state(xa: float, xb: float, fa: float, fb: float) -> np.ndarray:
-    """The state (9,) of Brent's method on [xa, xb], where the equation takes the values ``fa``, ``fb`` of
-    opposite signs."""
+    """The state (10,) of Brent's method on [xa, xb], where the equation takes the values ``fa``, ``fb``."""
     s = np.zeros(10)
     s[_XPRE], s[_XCUR], s[_FPRE], s[_FCUR], s[_FA] = xa, xb, fa, fb, fa
     if fa == 0.0:
@@ -43,15 +37,14 @@ def brent_state(xa: float, xb: float, fa: float, fb: float) -> np.ndarray:
 
 @njit
 def brent_value(s: np.ndarray, value: float) -> None:
-    """The equation's value at the state's current point; one that is not finite (the equation has none there)
-    counts as the value at the bracket's first end."""
+    """The equation's value at the current point (one not finite counts as the first end's)."""
     s[_FCUR] = value if np.isfinite(value) else s[_FA]
 
 
 @njit
 def brent_step(s: np.ndarray, xtol: float) -> bool:
-    """One step of Brent's method (scipy's ``brentq``) to ``xtol + RTOL |x|``: True where ``s[X]`` is the next
-    point to evaluate, False where it is the root (or ``MAXITER`` steps are made)."""
+    """One step of scipy's ``brentq`` to ``xtol + RTOL |x|``: True where ``s[X]`` is the next point to
+    evaluate, False where it is the root (or ``MAXITER`` steps are made)."""
     if s[_STEPS] >= MAXITER:
         return False
     s[_STEPS] += 1

@@ -1,10 +1,6 @@
-"""Every backbone of one setting: the coefficient roots Newton reaches from all its starts, in the order they are
-tried, each built into a sampled curve (:class:`Backbone`) or tried as an attempt (:func:`roots_pass`).
-
-The search of :func:`hyperik.kinematics.solver.solve` tries each setting's first root only (compiled, in
-:mod:`hyperik.kinematics.first_pass`); one setting's other roots serve an attempt with explicit parameters
-(:func:`hyperik.kinematics.solver.solve_with`) and the clearance search, which looks for clearance on each.
-"""
+"""Every backbone of one setting: the coefficient roots Newton reaches from all its starts, in the order they
+are tried, each built into a sampled curve (:class:`Backbone`) or tried as an attempt (:func:`roots_pass`),
+for ``solve_with`` and the clearance search (the search of ``solve`` tries each setting's first root only)."""
 
 from __future__ import annotations
 
@@ -28,8 +24,7 @@ from hyperik.kinematics.parameters import Target
 from hyperik.kinematics.problem import IKProblem
 from hyperik.kinematics.reasons import NO_ROOT, reason_of
 
-# A chain without equivalent links (M = 3) puts U2 one link from U1 by its curve length alone: the lengths
-# searched around the setting's own, and the tolerances of that root-find.
+# The curve lengths searched around the setting's own for a chain without equivalent links, and the root-find.
 LENGTH_GRID = 13
 LENGTH_SPAN_LINKS = 1.5
 LENGTH_XTOL = 1e-14
@@ -38,12 +33,8 @@ LENGTH_TOL = 1e-10
 
 @dataclass(frozen=True)
 class Backbone:
-    """One mode-function backbone for one target.
-
-    ``R_base_bb`` (3, 3) maps backbone-frame vectors to the base frame; ``coefficients`` (5,) are a1, a2, a3,
-    e_phi, e_mu (rad); ``root`` is their index in :func:`setting_roots`; ``p_base_curve`` (K+1, 3) the sampled
-    curve in the base frame (m), X(0) at the origin.
-    """
+    """One backbone for one target: ``R_base_bb`` (3, 3), ``coefficients`` (5,) rad, ``root`` their index in
+    :func:`setting_roots`, ``p_base_curve`` (K+1, 3) m the sampled curve in the base frame."""
 
     R_base_bb: np.ndarray
     curve_length_m: float
@@ -54,9 +45,8 @@ class Backbone:
 
 @dataclass(frozen=True)
 class SettingRoots:
-    """The roots (R, 5) of a setting for a target, in the order to try them, with the frame problem they solve:
-    ``R_base_bb``, the target in the backbone frame ``p_bb_tip``; ``first`` is whether roots[0] is the first
-    Newton start's root; or the failure (outcome, reason) where there is none."""
+    """The roots (R, 5) of a setting for a target in the order to try them, ``R_base_bb``, the target in the
+    backbone frame ``p_bb_tip``, whether roots[0] is the first start's; or the (outcome, reason) of none."""
 
     roots: np.ndarray
     R_base_bb: np.ndarray
@@ -66,9 +56,8 @@ class SettingRoots:
 
 
 def setting_roots(problem: IKProblem, target: Target, first_only: bool = False) -> SettingRoots:
-    """Every root of the problem's own setting for ``target``: the first Newton start's (the coefficients
-    guess, else a = 0) first, then the others, nearest the guess first, or by bending energy without a guess;
-    with ``first_only``, the first start's root alone where it reaches one."""
+    """Every root of the problem's setting for ``target``: the first start's, then the others nearest the
+    guess or by bending energy; with ``first_only``, the first start's alone where it reaches one."""
     row, chain = problem.row, problem.chain
     p, k = target.p_base_tip, target.k_base_tip
     R, e_phi, e_mu, p_bb = bb.frame_problem(row, k, p)
@@ -100,25 +89,31 @@ def setting_roots(problem: IKProblem, target: Target, first_only: bool = False) 
 def build_backbones(
     problem: IKProblem, target: Target, first_only: bool = False
 ) -> tuple[list[Backbone], tuple[Outcome, str] | None]:
-    """The backbones of the problem's own setting for ``target``, in the order to try them (only the root
-    ``params.root`` where it names one; with ``first_only``, the first Newton start's where it reaches one):
-    (backbones, None), or ([], (failure, reason)) where there is none."""
+    """The backbones of the problem's setting for ``target`` in the order to try them (:func:`setting_roots`):
+    (backbones, None), or ([], (failure, reason))."""
     found = setting_roots(problem, target, first_only)
-    if found.failure is not None:
-        return [], found.failure
-    order = list(range(found.roots.shape[0]))
-    root = problem.params.root
-    if root is not None:
-        if root >= found.roots.shape[0]:
-            return [], (Outcome.BACKBONE, f"root {root} does not exist ({found.roots.shape[0]} found)")
-        order = [root]
+    order, failure = _tried(problem, found, 0)
+    if failure is not None:
+        return [], failure
     return [_backbone(problem, target, found, r) for r in order], None
 
 
+def _tried(
+    problem: IKProblem, found: SettingRoots, skip: int
+) -> tuple[list[int], tuple[Outcome, str] | None]:
+    """The roots to try from ``skip`` on (only ``params.root`` where it names one), or the failure."""
+    n, root = found.roots.shape[0], problem.params.root
+    if found.failure is not None:
+        return [], found.failure
+    if root is None:
+        return list(range(skip, n)), None
+    if root >= n:
+        return [], (Outcome.BACKBONE, f"root {root} does not exist ({n} found)")
+    return ([root] if root >= skip else []), None
+
+
 def _backbone(problem: IKProblem, target: Target, found: SettingRoots, index: int) -> Backbone:
-    """The backbone of root ``index`` on the setting's own curve length, or, for a chain without equivalent
-    links on the default length, on the length that puts U2 one link from U1
-    (:func:`one_link_length`)."""
+    """The backbone of root ``index`` (on the length :func:`one_link_length` finds where it is searched)."""
     coeffs, length = found.roots[index], float(problem.row[4])
     if problem.searches_length:
         length, coeffs = one_link_length(problem, target, found, coeffs)
@@ -129,10 +124,9 @@ def _backbone(problem: IKProblem, target: Target, found: SettingRoots, index: in
 def one_link_length(
     problem: IKProblem, target: Target, found: SettingRoots, root: np.ndarray
 ) -> tuple[float, np.ndarray]:
-    """(curve length, root) near the setting's own length at which one-link fitting down the backbone leaves
-    U2 exactly one link from U1 (a chain without equivalent links has no other freedom for it), the root
-    followed from ``root`` (5,) by Newton; or the setting's own where no length in ``LENGTH_SPAN_LINKS`` links
-    around it does.  The first bracket on a grid of lengths, then Brent's method (scipy)."""
+    """(curve length, root) near the setting's own at which the fitting leaves U2 one link from U1 (a chain
+    without equivalent links has no other freedom for it), the root followed from ``root`` (5,); or the own.
+    The first bracket on a grid of lengths, then scipy's Brent."""
     chain, L = problem.chain, problem.chain.link_length_m
     p, k = target.p_base_tip, target.k_base_tip
     base = base_points(p, k, chain.n_ujoints, L)
@@ -157,7 +151,7 @@ def one_link_length(
 
 
 def on_backbone(problem: IKProblem, target: Target, backbone: Backbone, ref: JointReference) -> Attempt:
-    """The attempt of the problem's arm knobs on a built backbone (the joints' reference ``ref``)."""
+    """The attempt of the problem's arm knobs on a built backbone."""
     chain = problem.chain
     p, k = target.p_base_tip, target.k_base_tip
     base = base_points(p, k, chain.n_ujoints, chain.link_length_m)
@@ -168,22 +162,14 @@ def on_backbone(problem: IKProblem, target: Target, backbone: Backbone, ref: Joi
 def roots_pass(
     problem: IKProblem, target: Target, ref: JointReference, with_first: bool = False
 ) -> tuple[int, Attempt | None, tuple[Outcome, str] | None]:
-    """The roots of the problem's setting after the first start's (with it too where ``with_first``), in
-    order (only ``params.root`` where it names one): (the root index of the first that solves the target, or of
-    the last tried, its attempt, None), or (-1, None, the failure) where no root is left to try."""
+    """The roots of the problem's setting after the first start's (with it where ``with_first``): (the index
+    of the first that solves the target, or of the last tried, its attempt, None), or (-1, None, failure)."""
     found = setting_roots(problem, target)
-    if found.failure is not None:
-        return -1, None, found.failure
-    root = problem.params.root
-    skip = 1 if found.first and not with_first else 0
-    if root is not None:
-        if root >= found.roots.shape[0]:
-            return -1, None, (Outcome.BACKBONE, f"root {root} does not exist ({found.roots.shape[0]} found)")
-        indices = [root] if root >= skip else []
-    else:
-        indices = list(range(skip, found.roots.shape[0]))
-    if not indices:
-        return -1, None, (Outcome.BACKBONE, "no other backbone coefficients reach the target")
+    indices, failure = _tried(problem, found, 1 if found.first and not with_first else 0)
+    if failure is None and not indices:
+        failure = (Outcome.BACKBONE, "no other backbone coefficients reach the target")
+    if failure is not None:
+        return -1, None, failure
     a = None
     for r in indices:
         a = on_backbone(problem, target, _backbone(problem, target, found, r), ref)

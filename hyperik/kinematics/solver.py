@@ -1,15 +1,6 @@
-"""The modified modal inverse kinematics: the search over the freedoms the method leaves open, and one attempt
-with explicit parameters.
-
-A target is an end point T and an end direction k.  :func:`solve` keeps the user's psi and rho and turns the
-backbone setting (start direction, roll, curve length, end-tangent weight) in a fixed order, each setting one
-compiled attempt on its first Newton start's root, until one solves the target; a warm start (the parameters of
-a solved neighbour) is tried first; where no setting keeps the joints inside their limits, a joint-space polish
-finishes the closest answer (:mod:`hyperik.kinematics.first_pass`).  :func:`solve_with` makes one attempt with
-the given parameters, on every coefficient root of its setting in turn (:mod:`hyperik.kinematics.roots`).  Every
-answer is verified by forward kinematics before it is called a success (:mod:`hyperik.kinematics.result`); a
-failure says why (:mod:`hyperik.kinematics.reasons`).
-"""
+"""The modified modal inverse kinematics: :func:`solve` keeps the user's psi and rho and turns the backbone
+setting in a fixed order (:mod:`hyperik.kinematics.first_pass`); :func:`solve_with` makes one attempt with the
+given parameters, on every coefficient root of its setting in turn.  Every answer is verified."""
 
 from __future__ import annotations
 
@@ -40,12 +31,9 @@ def solve(
     search: bool = True,
     warm: IKParameters | None = None,
 ) -> IKResult:
-    """Solve a pose target, keeping the user's psi and rho.
-
-    ``q_reference`` (n,) rad picks each joint's branch nearest it (the previous node's joints); ``warm`` (the
-    parameters of a solved neighbour) is tried first.  Without ``search``, or where ``params`` names a root,
-    this is :func:`solve_with` of the first setting.  The result is the first success, or the most informative
-    failure, with the number of settings tried.
+    """Solve a pose target, keeping the user's psi and rho: the first success, or the most informative
+    failure.  ``q_reference`` (n,) rad picks each joint's branch nearest it; ``warm`` (a solved neighbour's
+    parameters) is tried first.  Without ``search``, or where ``params`` names a root, :func:`solve_with`.
     """
     t_start = work_clock()
     first_params = warm if warm is not None else params
@@ -84,9 +72,8 @@ def answer_of(chain: Chain, answers: Answers, i: int, solve_time_s: float) -> IK
 def solve_with(
     chain: Chain, target: Target, params: IKParameters = IKParameters(), q_reference: np.ndarray | None = None
 ) -> IKResult:
-    """One modified-modal attempt with explicit parameters, verified.  Tries the coefficient roots of the
-    setting in the order of :func:`hyperik.kinematics.roots.setting_roots` (the first start's root, then by
-    bending energy or nearest ``params.coefficients_guess``) unless ``params.root`` names one."""
+    """One modified-modal attempt with explicit parameters, verified, on the setting's roots in the order of
+    :func:`hyperik.kinematics.roots.setting_roots` (only ``params.root`` where it names one)."""
     t_start = work_clock()
     problem = build_problem(chain, params)
     first = None
@@ -111,7 +98,7 @@ def solve_with(
 
 
 def attempt_result(problem: IKProblem, a: Attempt, root: int) -> IKResult:
-    """The result of one compiled attempt of ``problem`` (on its coefficient root ``root``)."""
+    """The result of one compiled attempt of ``problem`` on its root ``root``."""
     chain = problem.chain
     outcome = Outcome(int(a.outcome))
     if outcome is not Outcome.SOLVED:
@@ -127,15 +114,13 @@ def attempt_result(problem: IKProblem, a: Attempt, root: int) -> IKResult:
 def solve_on_backbone(
     chain: Chain, target: Target, backbone: Backbone, params: IKParameters, q_reference: np.ndarray | None = None
 ) -> IKResult:
-    """The arm knobs of ``params`` on a built backbone (:func:`hyperik.kinematics.roots.build_backbones`),
-    verified: the step the clearance search rebuilds its answer with."""
+    """The arm knobs of ``params`` on a built backbone, verified (the clearance search's rebuild)."""
     problem = build_problem(chain, params)
     return attempt_result(problem, on_backbone(problem, target, backbone, reference_of(chain, q_reference)), backbone.root)
 
 
 def warm_parameters(solved: SolvedParameters, base: IKParameters) -> IKParameters:
-    """``base`` on the backbone setting of a solved neighbour, its coefficients as the first Newton start: the
-    warm start of the next target."""
+    """``base`` on a solved neighbour's backbone setting, its coefficients the first Newton start."""
     return replace(
         base, backbone=solved.backbone, root=None, coefficients_guess=tuple(float(x) for x in solved.coefficients[:3])
     )

@@ -1,13 +1,7 @@
-"""The arms of many trials on one backbone, compiled: the clearance search's trials of arm angles psi and
-equivalent links rho, each an exact modified-modal solution.
-
-A trial ``x`` = (psi_1..psi_G, rho_2..rho_G) as far as the search varies them (:class:`TrialSpace`) refits the
-equivalent-link joints below the joints every trial shares (U_M and the one-link fits), places the arm-angle
-joints and closes the chain into joint angles, by the same kernels as every attempt
-(:func:`hyperik.kinematics.odd_joints.fit_groups`, :func:`hyperik.kinematics.arm_angles.place_arm_joints`,
-:func:`hyperik.kinematics.joint_angles.close_chain`).  A trial that cannot be built gets its distance from
-feasible instead: how far rho_1 lies outside [sqrt 2, 2] (in L); more than 2 plus the shortfall (in L) where
-the backbone runs out; how far the worst joint lies beyond its limit (rad).
+"""The arms of many trials on one backbone, compiled: the clearance search's trials of psi and rho, each an
+exact modified-modal solution by the kernels of every attempt.  A trial that cannot be built gets its distance
+from feasible: rho_1 outside [sqrt 2, 2] (L); 2 plus the group and the shortfall (L) where the backbone runs
+out; the worst joint beyond its limit (rad).
 """
 
 from __future__ import annotations
@@ -28,11 +22,9 @@ RHO_SHORTFALL = 1e-6  # added to a trial's rho_1 distance from [sqrt 2, 2], so t
 
 
 class TrialSpace(NamedTuple):
-    """The trials of one backbone: its curve (K+1, 3) m in the base frame; ``shared`` (M+1, 3) the joints every
-    trial shares (U1, U_M, T, the one-link fits; NaN elsewhere) and ``shared_pos`` the curve position of the
-    last of them; ``fitted`` (M+1, 3) all the backbone joints for the fixed rho where the trials vary no rho;
-    ``psi_fixed`` (G,) the arm angles where they vary none; ``n_psi`` and ``n_rho`` how many of each a trial
-    holds (G or 0, G - 1 or 0)."""
+    """The trials of one backbone: its ``curve`` (K+1, 3) m; the joints every trial shares (M+1, 3) (U1,
+    U_M, T, the one-link fits) and the curve position of the last; ``fitted`` (M+1, 3) the joints where no rho
+    varies; ``psi_fixed`` (G,) where no psi does; how many of each a trial holds (G or 0, G - 1 or 0)."""
 
     curve: np.ndarray
     shared: np.ndarray
@@ -47,8 +39,8 @@ class TrialSpace(NamedTuple):
 def trial_arms(
     space: TrialSpace, x: np.ndarray, arm: ArmSpec, ref: JointReference
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The arms of trials ``x`` (B, n_psi + n_rho): joint positions (B, M+1, 3) m, joint angles (B, n) rad and
-    each trial's distance from feasible (B,), 0 for an arm inside every limit."""
+    """The arms of trials ``x`` (B, n_psi + n_rho): joints (B, M+1, 3) m, angles (B, n) rad, distance from
+    feasible (B,)."""
     n_arms = x.shape[0]
     L = arm.link_length_m
     g = arm.n_groups

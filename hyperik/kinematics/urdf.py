@@ -1,16 +1,10 @@
 """The arm as a URDF robot description whose forward kinematics is exactly hyperik's DH model.
 
-Every DH row ``A_i = Rz(theta_i) Tx(a_i) Rx(alpha_i)`` (:mod:`hyperik.kinematics.chain`) becomes one revolute joint
-``q<i>`` turning about the z axis of its parent link's frame, which is DH frame i-1.  The fixed part
-``Tx(a_i) Rx(alpha_i)`` of row i is the origin of the next joint (``xyz = (a_i, 0, 0)``,
-``rpy = (alpha_i, 0, 0)``), and of the fixed joint ``tool_joint`` after the last row, so the frame of link
-``tool`` is DH frame n: its origin is the end point T, its x axis the end direction k.  Link ``base`` is DH
-frame 0.
-
-Geometry, visual and collision alike, is the capsule envelope the planner checks: the child link of every even
-row (the one with ``a = L``) holds a cylinder of the link radius from its origin to ``(L, 0, 0)``, and a
-sphere of the same radius sits at every universal joint (the child link of every odd row) and at the tool.
-hyperik has no dynamics: the effort limit is a stated nominal value and the links carry no inertial data.
+Every DH row ``Rz(theta_i) Tx(a_i) Rx(alpha_i)`` is a revolute joint ``q<i>`` about the z axis of its parent
+link (DH frame i-1); its fixed part is the origin of the next joint, and of ``tool_joint`` after the last, so
+link ``tool`` is DH frame n and ``base`` frame 0.  The geometry is the planner's capsule envelope: a cylinder
+along every link with ``a = L``, a sphere at every universal joint and at the tool.  The effort limit is a
+nominal value; the links carry no inertial data.
 """
 
 from __future__ import annotations
@@ -42,9 +36,9 @@ def link_names(dof: int) -> tuple[str, ...]:
 
 @dataclass(frozen=True)
 class UrdfArm:
-    """What the URDF says about the arm: its ``chain`` (DOF, link length, joint limit), the capsule radius
-    ``link_radius_m`` (0 < R < L), the speed limit of every joint ``max_velocity_rad_s`` and the nominal
-    torque limit ``effort_n_m`` (N m).  ``name`` becomes the robot's name."""
+    """What the URDF says about the arm: its ``chain``, the capsule radius ``link_radius_m`` (0 < R < L), the
+    joints' speed limit ``max_velocity_rad_s``, the nominal torque limit ``effort_n_m`` (N m), the robot's
+    ``name``."""
 
     chain: Chain
     link_radius_m: float
@@ -93,13 +87,12 @@ def _origin(parent: ET.Element, xyz=(0.0, 0.0, 0.0), rpy=(0.0, 0.0, 0.0)) -> Non
     ET.SubElement(parent, "origin", xyz=_vec(xyz), rpy=_vec(rpy))
 
 
-def _shape(link: ET.Element, kind: str, radius_m: float, length_m: float = 0.0) -> None:
-    """The same primitive as visual and collision of ``link``: a sphere at the origin, or a cylinder along the
-    link's x axis from the origin to ``(length_m, 0, 0)`` (URDF cylinders lie along z: turned by +90 deg about
-    y)."""
+def _shape(link: ET.Element, radius_m: float, length_m: float = 0.0) -> None:
+    """The same primitive as visual and collision of ``link``: a sphere at the origin, or where ``length_m``
+    > 0 a cylinder from it to ``(length_m, 0, 0)`` (URDF cylinders lie along z: turned +90 deg about y)."""
     for tag in ("visual", "collision"):
         element = ET.SubElement(link, tag)
-        if kind == "cylinder":
+        if length_m > 0:
             _origin(element, (length_m / 2, 0.0, 0.0), (0.0, math.pi / 2, 0.0))
             geometry = ET.SubElement(element, "geometry")
             ET.SubElement(geometry, "cylinder", radius=_num(radius_m), length=_num(length_m))
@@ -112,7 +105,7 @@ def _shape(link: ET.Element, kind: str, radius_m: float, length_m: float = 0.0) 
 
 
 def urdf_text(arm: UrdfArm) -> str:
-    """The URDF document (XML text) of ``arm``; see the module docstring for its frames and geometry."""
+    """The URDF document (XML text) of ``arm``."""
     chain = arm.chain
     alpha, a = chain.dh_alpha_rad, chain.dh_a_m
     limit = chain.joint_limit_rad
@@ -139,24 +132,19 @@ def urdf_text(arm: UrdfArm) -> str:
         ET.SubElement(joint, "axis", xyz="0 0 1")
         ET.SubElement(joint, "limit", lower=_num(-limit), upper=_num(limit), effort=_num(arm.effort_n_m),
                       velocity=_num(arm.max_velocity_rad_s))
-        link = ET.SubElement(robot, "link", name=links[i])
-        if a[i] > 0:
-            _shape(link, "cylinder", arm.link_radius_m, a[i])
-        else:
-            _shape(link, "sphere", arm.link_radius_m)
+        _shape(ET.SubElement(robot, "link", name=links[i]), arm.link_radius_m, a[i])
         parent = links[i]
     joint = ET.SubElement(robot, "joint", name=TOOL_JOINT, type="fixed")
     ET.SubElement(joint, "parent", link=parent)
     ET.SubElement(joint, "child", link=TOOL_LINK)
     _origin(joint, (a[-1], 0.0, 0.0), (alpha[-1], 0.0, 0.0))
-    tool = ET.SubElement(robot, "link", name=TOOL_LINK)
-    _shape(tool, "sphere", arm.link_radius_m)
+    _shape(ET.SubElement(robot, "link", name=TOOL_LINK), arm.link_radius_m)
     ET.indent(robot, space="  ")
     return '<?xml version="1.0"?>\n' + ET.tostring(robot, encoding="unicode") + "\n"
 
 
 def write_urdf(path: Path | str, arm: UrdfArm) -> Path:
-    """Write the URDF of ``arm`` to ``path`` atomically; return the path."""
+    """Write the URDF of ``arm`` to ``path`` atomically; the path."""
     path = Path(path)
     atomic_write_text(path, urdf_text(arm))
     return path
