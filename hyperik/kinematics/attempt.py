@@ -133,11 +133,6 @@ def on_curve(
     return Attempt(Outcome.SOLVED if ok else Outcome.VERIFY, 0, np.nan, q, pts, delta, none, np.nan, check)
 
 
-@njit
-def with_backbone(a: Attempt, coefficients: np.ndarray, curve_length_m: float) -> Attempt:
-    return Attempt(a.outcome, a.detail, a.value, a.q, a.points, a.delta, coefficients, curve_length_m, a.check)
-
-
 @njit(inline="always")  # (its one caller is targets_pass: compiled once, inside first_pass)
 def attempt(
     row: np.ndarray, start: np.ndarray, arm: ArmSpec, rules: Rules, shape: ArmShape, ref: JointReference,
@@ -159,7 +154,7 @@ def attempt(
         return failed(Outcome.BACKBONE, np.int64(NO_ROOT_DETAIL), np.nan, n, m)
     curve = polyline_in_frame(roots[0], row[4], R, rules.intervals)
     a = on_curve(curve, base_points(p_tip, k_tip, m, arm.link_length_m), arm, shape, ref, p_tip, k_tip)
-    return with_backbone(a, roots[0], row[4])
+    return Attempt(a.outcome, a.detail, a.value, a.q, a.points, a.delta, roots[0], row[4], a.check)
 
 
 # --------------------------------------------------------------------------------------------------------

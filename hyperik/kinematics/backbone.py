@@ -154,23 +154,15 @@ def end_point_jacobian(
     """X(1) (..., 3) and its Jacobian (..., 3, 3) in a1, a2, a3 of rows ``coeffs`` (..., 5), as Newton has."""
     c = np.asarray(coeffs, dtype=float)
     rows = np.ascontiguousarray(c.reshape(-1, 5))
-    x, jac = _end_points(rows, float(length_m), quadrature)
+    x, jac = np.empty((rows.shape[0], 3)), np.empty((rows.shape[0], 3, 3))
+    for i in range(rows.shape[0]):
+        end_point_and_jacobian_into(rows[i], quadrature, quadrature.weights * float(length_m), x[i], jac[i])
     return x.reshape(c.shape[:-1] + (3,)), jac.reshape(c.shape[:-1] + (3, 3))
 
 
 def end_point(coeffs: np.ndarray, length_m: float) -> np.ndarray:
     """X(1) (..., 3) in the backbone frame (64-point Gauss-Legendre)."""
     return end_point_jacobian(coeffs, length_m)[0]
-
-
-@njit
-def _end_points(rows: np.ndarray, length_m: float, q: Quadrature) -> tuple[np.ndarray, np.ndarray]:
-    x = np.empty((rows.shape[0], 3))
-    jac = np.empty((rows.shape[0], 3, 3))
-    wl = q.weights * length_m
-    for i in range(rows.shape[0]):
-        end_point_and_jacobian_into(rows[i], q, wl, x[i], jac[i])
-    return x, jac
 
 
 @njit

@@ -142,14 +142,6 @@ def candidate_table(p_tip: np.ndarray, own: Setting, link_length_m: float) -> np
     return out[:n]
 
 
-@njit
-def _same(a: np.ndarray, b: np.ndarray) -> bool:
-    for j in range(a.shape[0]):
-        if a[j] != b[j]:
-            return False
-    return True
-
-
 @njit(inline="always")  # (its one caller is targets_pass)
 def settings_of(p_tip: np.ndarray, order: Order, link_length_m: float) -> tuple[np.ndarray, int]:
     """The rows (S, 6) a target is tried with (:class:`Order`), and how many are the first setting's (1)."""
@@ -163,7 +155,8 @@ def settings_of(p_tip: np.ndarray, order: Order, link_length_m: float) -> tuple[
         rows[n] = order.own.row
         n += 1
     for i in range(table.shape[0]):
-        if _same(table[i], order.own.row) or (order.skip_first and _same(table[i], order.first.row)):
+        first = order.skip_first and np.array_equal(table[i], order.first.row)
+        if np.array_equal(table[i], order.own.row) or first:
             continue
         rows[n] = table[i]
         n += 1

@@ -3,7 +3,7 @@ solution, and their forms for the compiled kernels (:meth:`BackboneSetting.row`,
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -93,12 +93,7 @@ class BackboneSetting:
         )
 
     def to_dict(self) -> dict:
-        return {
-            "start_direction": list(self.start_direction),
-            "roll_rad": self.roll_rad,
-            "curve_length_m": self.curve_length_m,
-            "end_tangent_weight": self.end_tangent_weight,
-        }
+        return {**asdict(self), "start_direction": list(self.start_direction)}
 
 
 class ArmShape(NamedTuple):
@@ -174,10 +169,6 @@ class IKParameters:
         psi = np.array(self.psi_values(n_groups), dtype=float)
         return ArmShape(psi, np.array(self.rho_values(n_groups), dtype=float), float(self.rho_target),
                         bool(self.rho_adjust))
-
-    def start_guess(self) -> np.ndarray:
-        """(3,) the first Newton start: the coefficients guess, else a = 0."""
-        return np.zeros(3) if self.coefficients_guess is None else np.asarray(self.coefficients_guess, dtype=float)
 
     def with_backbone(self, backbone: BackboneSetting) -> IKParameters:
         """A copy on another backbone setting (both valid already: no checks run)."""

@@ -11,16 +11,12 @@ import numpy as np
 from hyperik.kinematics.backbone import Rules, rules
 from hyperik.kinematics.chain import Chain
 from hyperik.kinematics.first_pass import Answers, Order, Setting, first_pass
-from hyperik.kinematics.parameters import IKParameters, default_curve_length
+from hyperik.kinematics.parameters import IKParameters, resolved_length
 
 # The backbone is sampled with at least 256 intervals and 4 per link (a crossing never hides in one interval);
 # 512 gave the same coverage, 8-10% slower.
 CURVE_SAMPLES = 256
 SAMPLES_PER_LINK = 4
-
-
-def curve_samples(chain: Chain) -> int:
-    return max(CURVE_SAMPLES, SAMPLES_PER_LINK * chain.n_ujoints)
 
 
 @dataclass(frozen=True, eq=False)
@@ -64,10 +60,11 @@ def _cached_problem(chain: Chain, params: IKParameters) -> IKProblem:
 def _problem(chain: Chain, params: IKParameters) -> IKProblem:
     shape = params.arm_shape(chain.layout.n_groups)
     own_length = params.backbone.curve_length_m
-    row = params.backbone.row(default_curve_length(chain, params) if own_length is None else own_length)
-    start = params.start_guess()
+    row = params.backbone.row(resolved_length(chain, params))
+    guess = params.coefficients_guess
+    start = np.zeros(3) if guess is None else np.asarray(guess, dtype=float)  # (a = 0: the straight curve)
     setting = Setting(row, start, shape, own_length is None, np.nan if own_length is None else float(own_length))
-    samples = curve_samples(chain)
+    samples = max(CURVE_SAMPLES, SAMPLES_PER_LINK * chain.n_ujoints)
     return IKProblem(chain, params, setting, rules(samples), _plain(setting), _plain_arm(chain), _plain_rules(samples))
 
 

@@ -29,11 +29,6 @@ def joint_names(dof: int) -> tuple[str, ...]:
     return tuple(f"q{i}" for i in range(1, dof + 1))
 
 
-def link_names(dof: int) -> tuple[str, ...]:
-    """The link after each revolute joint, ``link1..linkn`` (``base`` before the first, ``tool`` after)."""
-    return tuple(f"link{i}" for i in range(1, dof + 1))
-
-
 @dataclass(frozen=True)
 class UrdfArm:
     """What the URDF says about the arm: its ``chain``, the capsule radius ``link_radius_m`` (0 < R < L), the
@@ -120,7 +115,7 @@ def urdf_text(arm: UrdfArm) -> str:
     ET.SubElement(material, "color", rgba="0.17 0.42 0.69 1")
     ET.SubElement(robot, "link", name=BASE_LINK)
     parent = BASE_LINK
-    names, links = joint_names(chain.dof), link_names(chain.dof)
+    names, links = joint_names(chain.dof), tuple(f"link{i}" for i in range(1, chain.dof + 1))
     for i in range(chain.dof):
         joint = ET.SubElement(robot, "joint", name=names[i], type="revolute")
         ET.SubElement(joint, "parent", link=parent)
