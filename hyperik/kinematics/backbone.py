@@ -47,8 +47,7 @@ class Quadrature(NamedTuple):
 
 
 class Rules(NamedTuple):
-    """The quadratures of a solve: Newton on ``coarse``, the roots polished on ``fine``, the curve
-    sampled by ``intervals``."""
+    """The quadratures of a solve: Newton's ``coarse`` and ``fine`` rules, the curve's ``intervals``."""
 
     coarse: Quadrature
     fine: Quadrature
@@ -88,8 +87,7 @@ def rules(samples: int) -> Rules:
 
 @njit
 def mode_angles(c: np.ndarray, m1: float, m2: float, w_end: float) -> tuple[float, float]:
-    """phi, mu (rad) of ``c`` (5,) = (a1, a2, a3, e_phi, e_mu) at a node's mode values: the one place the
-    modes are written."""
+    """phi, mu (rad) of ``c`` (5,) at a node's mode values: the one place the modes are written."""
     return c[0] * m1 + c[1] * m2 + c[3] * w_end, c[2] * m2 + c[4] * w_end
 
 
@@ -191,8 +189,7 @@ def end_point_and_jacobian_into(c: np.ndarray, q: Quadrature, wl: np.ndarray, x:
 
 
 def default_starts() -> np.ndarray:
-    """(27, 3) starts for a1..a3, every combination of 0 and +/-1.5 rad (measured: the coverage of a 75-start
-    grid up to +/-2.5 rad in half the time)."""
+    """(27, 3) starts for a1..a3, each of 0 and +/-1.5 rad (measured: 75 starts' coverage, half the time)."""
     return _DEFAULT_STARTS.copy()
 
 

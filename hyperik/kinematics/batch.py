@@ -102,8 +102,7 @@ def solve_batch(
 
 
 def _checked_rows(p_base_tip: np.ndarray, k_base_tip: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(end points, directions as given, unit directions as :class:`Target` makes them) (K, 3), or raise
-    naming the argument and the row."""
+    """(p, k as given, unit k as :class:`Target` makes it) (K, 3), or raise naming the argument and row."""
     p = np.array(p_base_tip, dtype=float)
     k = np.array(k_base_tip, dtype=float)
     if p.ndim != 2 or p.shape[1] != 3:

@@ -12,8 +12,7 @@ from hyperik.jit import njit
 def first_crossing_below(
     curve: np.ndarray, centre: np.ndarray, radius_m: float, start: float
 ) -> tuple[np.ndarray, float] | None:
-    """(point (3,), position) of the first crossing below position ``start`` (in [0, K]) of the sphere about
-    ``centre`` (3,) by the polyline ``curve`` (K+1, 3) m, or None."""
+    """(point (3,), position) of the first crossing below ``start`` of the sphere by ``curve``, or None."""
     curve = np.ascontiguousarray(curve, dtype=float)
     lo, t = crossed_segment(curve, np.asarray(centre, dtype=float), float(radius_m), float(start), longest_segment(curve))
     return None if lo < 0 else (curve[lo] + t * (curve[lo + 1] - curve[lo]), lo + t)

@@ -206,8 +206,7 @@ def first_pass(p_tips: np.ndarray, k_tips: np.ndarray, refs: tuple, order: tuple
 def targets_pass(
     p_tips: np.ndarray, k_tips: np.ndarray, refs: JointReference, order: Order, arm: ArmSpec, rules: Rules
 ) -> tuple:
-    """The first pass of targets ``p_tips``, unit ``k_tips`` (K, 3), joint references ``refs.q`` (K, n): the
-    packed arrays of :class:`Answers`."""
+    """The first pass of targets ``p_tips``, unit ``k_tips`` (K, 3): the packed arrays of :class:`Answers`."""
     n_targets = p_tips.shape[0]
     n = arm.alpha.shape[0]
     m = n // 2

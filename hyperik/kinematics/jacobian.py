@@ -36,8 +36,7 @@ def point_jacobians_into(frames: np.ndarray, out: np.ndarray) -> None:
 
 @njit
 def tool_jacobian_into(frames: np.ndarray, out: np.ndarray) -> None:
-    """The tool's Jacobian ``out`` (6, n) of an arm's ``frames`` (n+1, 4, 4): tip velocity (m/rad), then
-    angular velocity (rad/rad)."""
+    """The tool's Jacobian ``out`` (6, n) of ``frames`` (n+1, 4, 4): tip velocity (m/rad), angular rate."""
     n = frames.shape[0] - 1
     tip = frames[n, :3, 3]
     v = np.empty(3)

@@ -18,8 +18,7 @@ ROW_SIZE = 6  # a backbone setting as the kernels take it: start direction (3), 
 
 
 def trusted(cls: type, **fields) -> object:
-    """The frozen dataclass ``cls`` of ``fields`` valid by construction, its checks not run (they cost more
-    than the rest of a solve's bookkeeping)."""
+    """The frozen dataclass ``cls`` of ``fields`` valid by construction, without its costly checks."""
     new = object.__new__(cls)
     new.__dict__.update(fields)
     return new
@@ -97,8 +96,7 @@ class BackboneSetting:
 
 
 class ArmShape(NamedTuple):
-    """The arm knobs for the kernels: ``psi`` (G,) rad, rho_2..rho_G ``rho0`` (G-1,) in L, ``rho_target`` (L)
-    and whether to adjust."""
+    """The arm knobs for the kernels: ``psi`` (G,) rad, ``rho0`` (G-1,) and ``rho_target`` in L, adjust."""
 
     psi: np.ndarray
     rho0: np.ndarray

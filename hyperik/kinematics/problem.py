@@ -38,8 +38,7 @@ class IKProblem:
 
     @property
     def searches_length(self) -> bool:
-        """Whether the curve length is searched (:func:`hyperik.kinematics.roots.one_link_length`): a chain
-        without equivalent links on the default length."""
+        """Whether the curve length is searched: no equivalent links, the default length."""
         layout = self.chain.layout
         return self.setting.default_length and layout.n_groups == 0 and self.chain.n_ujoints >= 3
 

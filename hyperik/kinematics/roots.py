@@ -89,8 +89,7 @@ def setting_roots(problem: IKProblem, target: Target, first_only: bool = False) 
 def build_backbones(
     problem: IKProblem, target: Target, first_only: bool = False
 ) -> tuple[list[Backbone], tuple[Outcome, str] | None]:
-    """The backbones of the problem's setting for ``target`` in the order to try them (:func:`setting_roots`):
-    (backbones, None), or ([], (failure, reason))."""
+    """The backbones of the problem's setting for ``target``, in order: (backbones, None) or ([], failure)."""
     found = setting_roots(problem, target, first_only)
     order, failure = _tried(problem, found, 0)
     if failure is not None:

@@ -39,8 +39,7 @@ class TrialSpace(NamedTuple):
 def trial_arms(
     space: TrialSpace, x: np.ndarray, arm: ArmSpec, ref: JointReference
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The arms of trials ``x`` (B, n_psi + n_rho): joints (B, M+1, 3) m, angles (B, n) rad, distance from
-    feasible (B,)."""
+    """The arms of trials ``x`` (B, n_psi + n_rho): joints (B, M+1, 3) m, q (B, n) rad, infeasibility (B,)."""
     n_arms = x.shape[0]
     L = arm.link_length_m
     g = arm.n_groups

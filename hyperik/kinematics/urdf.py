@@ -31,9 +31,8 @@ def joint_names(dof: int) -> tuple[str, ...]:
 
 @dataclass(frozen=True)
 class UrdfArm:
-    """What the URDF says about the arm: its ``chain``, the capsule radius ``link_radius_m`` (0 < R < L), the
-    joints' speed limit ``max_velocity_rad_s``, the nominal torque limit ``effort_n_m`` (N m), the robot's
-    ``name``."""
+    """The URDF's arm: ``chain``, the capsule radius ``link_radius_m`` (0 < R < L), the joints' speed limit
+    ``max_velocity_rad_s``, the nominal torque limit ``effort_n_m`` (N m), the robot's ``name``."""
 
     chain: Chain
     link_radius_m: float
