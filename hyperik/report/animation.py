@@ -1,9 +1,6 @@
-"""The arm moving over the whole trajectory: ``animation.mp4`` where ffmpeg is found, else ``animation.gif``.
-
-At most ``MAX_FRAMES`` samples, evenly spaced in time, each a frame on the plan's still view
-(:mod:`hyperik.report.stage`): the arm coloured by its clearance, the path so far, the time and the clearance.
-The GIF has one palette for all frames, so colours do not flicker.
-"""
+"""The arm moving over the whole trajectory, ``animation.mp4`` where ffmpeg is found, else ``animation.gif``:
+at most ``MAX_FRAMES`` samples evenly spaced in time, each a frame on the plan's still view
+(:mod:`hyperik.report.stage`) with the arm coloured by its clearance and the path so far."""
 
 from __future__ import annotations
 
@@ -37,7 +34,6 @@ from hyperik.report.view3d import (
 
 ANIMATION_GIF = "animation.gif"
 ANIMATION_MP4 = "animation.mp4"
-ANIMATION_FILES = (ANIMATION_MP4, ANIMATION_GIF)
 MAX_FRAMES = 120
 PLAYBACK_S = (4.0, 15.0)  # the animation plays in real time when the motion lasts this long, faster beyond
 
@@ -71,7 +67,7 @@ def render_frames(plan: PlanFiles, rows: np.ndarray, stage: Stage | None = None)
     arms = floating.arms_at(plan, rows, traj.q_rad[rows])
     arms_px = on_screen(stage.ax, arms.reshape(-1, 3)).reshape(*arms.shape[:2], 2)
     path_px = on_screen(stage.ax, floating.tool_path(plan))
-    base = floating.base_marks(plan, rows, 0.25 * stage.half)  # (F, P, 3): its origin, then any axes' tips
+    base = floating.base_marks(plan, rows, 0.25 * stage.box.half)  # (F, P, 3): its origin, then any axes' tips
     base_px = on_screen(stage.ax, base.reshape(-1, 3)).reshape(*base.shape[:2], 2)
     margin = plan.number("clearance_margin_m")
     fig, width = stage.fig, stage.arm_width_pt
@@ -83,7 +79,6 @@ def render_frames(plan: PlanFiles, rows: np.ndarray, stage: Stage | None = None)
     moving = [  # the base: its origin, then (where it floats) its x, y, z axes
         fig.add_artist(Line2D([], [], ls="none", marker="s", ms=7, color=BASE_COLOUR, **flat)),
         *[fig.add_artist(Line2D([], [], color=c, lw=2.0, **flat)) for c in floating.AXIS_COLOURS[:base.shape[1] - 1]]]
-    duration = float(traj.t_s[-1] - traj.t_s[0]) if traj.samples else 0.0
     try:
         for f, row in enumerate(rows):
             clearance = float(traj.clearance_m[row])
@@ -96,7 +91,7 @@ def render_frames(plan: PlanFiles, rows: np.ndarray, stage: Stage | None = None)
             for j, artist in enumerate(moving):
                 artist.set_data(*(base_px[f, :1] if j == 0 else base_px[f, [0, j]]).T)
             phase = "" if traj.phase[row] == MISSION_PHASE else f"{traj.phase[row]}    "
-            status = f"{phase}t = {traj.t_s[row]:.2f} of {duration:.2f} s    {clearance_text(clearance, margin)}"
+            status = f"{phase}t = {traj.t_s[row]:.2f} of {traj.duration_s:.2f} s    {clearance_text(clearance, margin)}"
             yield stage.picture([*moving, trail, arm, tip], plan.mission_name, status,
                                 colour if colour != ARM_COLOUR else "#262626")
     finally:
@@ -106,7 +101,7 @@ def render_frames(plan: PlanFiles, rows: np.ndarray, stage: Stage | None = None)
 
 def gif_bytes(frames: list[Image.Image], frame_s: float, key_colours: tuple[str, ...] = ()) -> bytes:
     """A looping GIF of ``frames`` (RGB, of one size), ``frame_s`` s each, with one palette of 255 colours
-    from six frames and the ``key_colours`` that must be shown exactly."""
+    (so that colours do not flicker) from six frames and the ``key_colours`` that must be shown exactly."""
     from matplotlib.colors import to_rgb
 
     picks = np.unique(np.linspace(0, len(frames) - 1, 6).astype(int))
@@ -145,10 +140,9 @@ def write_animation(plan: PlanFiles, fmt: str | None = None) -> Path:
     """Write the animation of ``plan`` into its folder and return its path.  ``fmt`` ``"mp4"``, ``"gif"`` or
     None: MP4 where ``ffmpeg`` is on the PATH (GIF where it fails), else GIF."""
     _check_format(fmt)
-    traj = plan.trajectory
-    if traj.samples == 0:
+    if plan.trajectory.samples == 0:
         raise InvalidInputError("trajectory.csv: no samples to animate")
-    frames = list(render_frames(plan, frame_rows(traj.t_s)))
+    frames = list(render_frames(plan, frame_rows(plan.trajectory.t_s)))
     return save_animation(plan, *encode_animation(plan, frames, fmt))
 
 
@@ -160,8 +154,7 @@ def _check_format(fmt: str | None) -> None:
 def encode_animation(plan: PlanFiles, frames: list[Image.Image], fmt: str | None = None) -> tuple[str, bytes]:
     """``frames`` encoded as :func:`write_animation` says: the file name and its bytes."""
     _check_format(fmt)
-    traj = plan.trajectory
-    frame_s = frame_duration_s(float(traj.t_s[-1] - traj.t_s[0]), len(frames))
+    frame_s = frame_duration_s(plan.trajectory.duration_s, len(frames))
     ffmpeg = shutil.which("ffmpeg") if fmt != "gif" else None
     if fmt == "mp4" and ffmpeg is None:
         raise InvalidInputError("fmt: mp4 needs ffmpeg on the PATH")
@@ -179,7 +172,7 @@ def save_animation(plan: PlanFiles, name: str, data: bytes) -> Path:
     path."""
     path = plan.plan_dir / name
     atomic_write_bytes(path, data)
-    for other in ANIMATION_FILES:
+    for other in (ANIMATION_MP4, ANIMATION_GIF):
         if other != name:
             (plan.plan_dir / other).unlink(missing_ok=True)
     return path

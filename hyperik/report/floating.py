@@ -11,7 +11,7 @@ from matplotlib.figure import Figure
 from hyperik.dynamics.poses import pose_matrices, rotation_vectors_rad, to_inertial
 from hyperik.kinematics.chain import forward_kinematics
 from hyperik.report.plan_files import PlanFiles
-from hyperik.report.plots import NodeMarks, _check_series, _figure, _key, _mark_nodes, title_axes
+from hyperik.report.plots import NodeMarks, _check_series, _figure, _finish, _key
 
 AXIS_COLOURS = ("#c53030", "#2f855a", "#2b6cb0")  # the base's x, y, z axes
 BASE_MOTION = "base_motion.png"  # the picture a floating base adds to the report
@@ -38,8 +38,7 @@ def arms_at(plan: PlanFiles, rows: np.ndarray, q_rad: np.ndarray) -> np.ndarray:
 
 def node_arms(plan: PlanFiles) -> np.ndarray:
     """(K, M+1, 3) the arm's points U1..UM, T at each node as drawn (NaN rows: no solution)."""
-    nodes = plan.nodes
-    solved = np.all(np.isfinite(nodes.q_rad), axis=1)
+    nodes, solved = plan.nodes, plan.nodes.solved
     arms = np.full((nodes.count, plan.chain.n_ujoints + 1, 3), np.nan)
     if np.any(solved):
         arms[solved] = arms_at(plan, node_rows(plan)[solved], nodes.q_rad[solved])
@@ -48,8 +47,7 @@ def node_arms(plan: PlanFiles) -> np.ndarray:
 
 def tool_path(plan: PlanFiles) -> np.ndarray:
     """(S, 3) the tool's path (inertial where the base floats)."""
-    traj = plan.trajectory
-    return traj.p_inertial_tip if floats(plan) else traj.p_base_tip
+    return plan.trajectory.p_inertial_tip if floats(plan) else plan.trajectory.p_base_tip
 
 
 def node_targets(plan: PlanFiles) -> tuple[np.ndarray, np.ndarray]:
@@ -88,7 +86,7 @@ def plot_base_motion(t_s, poses, marks: NodeMarks | None = None, title: str = "T
     t, p = _check_series(t_s, "poses", poses, 7)
     rotation = np.degrees(rotation_vectors_rad(np.ascontiguousarray(p[:, 3:])))
     angle = np.linalg.norm(rotation, axis=1)
-    fig, (ax_a, ax_p) = _figure(10, 6.4, rows=2)
+    ax_a, ax_p = _figure(10, 6.4, rows=2)
     for j, name in enumerate("xyz"):
         ax_a.plot(t, rotation[:, j], color=AXIS_COLOURS[j], lw=1.6, label=f"rotation about {name}")
         ax_p.plot(t, 1e3 * p[:, j], color=AXIS_COLOURS[j], lw=1.6, label=name)
@@ -99,7 +97,4 @@ def plot_base_motion(t_s, poses, marks: NodeMarks | None = None, title: str = "T
     for ax in (ax_a, ax_p):
         ax.grid(alpha=0.3)
         _key(ax)
-    _mark_nodes([ax_a, ax_p], marks)
-    ax_p.set_xlabel("time t (s)")
-    title_axes(ax_a, title, marks)
-    return fig
+    return _finish([ax_a, ax_p], title, marks)

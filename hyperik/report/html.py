@@ -197,7 +197,7 @@ def _node_rows(plan: PlanFiles) -> str:
             classes.append("inserted")
         if margin is not None and np.isfinite(nodes.clearance_m[i]) and nodes.clearance_m[i] < margin:
             classes.append("bad")
-        if not np.all(np.isfinite(nodes.q_rad[i])):
+        if not nodes.solved[i]:
             classes.append("bad")
         cls = f' class="{" ".join(classes)}"' if classes else ""
         cells = [

@@ -67,6 +67,10 @@ class TrajectoryTable:
         return int(self.t_s.shape[0])
 
     @property
+    def duration_s(self) -> float:
+        return float(self.t_s[-1] - self.t_s[0]) if self.samples else 0.0
+
+    @property
     def phase_index(self) -> np.ndarray:
         """(S,) int: each sample's phase as its index in ``PHASES``."""
         return np.array([PHASES.index(name) for name in self.phase], dtype=int).reshape(-1)
@@ -104,32 +108,19 @@ class NodeTable:
     psi_rad: np.ndarray
     rho: np.ndarray
     inserted: np.ndarray
-    reason: tuple[str, ...] = ()
-    note: tuple[str, ...] = ()
-    p_inertial_target: np.ndarray | None = None
-    k_inertial_target: np.ndarray | None = None
-
-    def __post_init__(self) -> None:
-        k = len(self.label)
-        for name in ("reason", "note"):
-            if not getattr(self, name):
-                object.__setattr__(self, name, ("",) * k)
-            if len(getattr(self, name)) != k:
-                raise InvalidInputError(f"{name}: expected {k} entries, got {len(getattr(self, name))}")
-        for name in ("t_s", "position_error_m", "direction_error_rad", "clearance_m", "default_clearance_m",
-                     "inserted"):
-            if getattr(self, name).shape != (k,):
-                raise InvalidInputError(f"{name}: expected shape ({k},), got {getattr(self, name).shape}")
-        for name in ("p_target", "k_target", "q_rad", "psi_rad", "rho", "p_inertial_target", "k_inertial_target"):
-            arr = getattr(self, name)
-            if arr is None:
-                continue
-            if arr.ndim != 2 or arr.shape[0] != k:
-                raise InvalidInputError(f"{name}: expected {k} rows, got shape {arr.shape}")
+    reason: tuple[str, ...]
+    note: tuple[str, ...]
+    p_inertial_target: np.ndarray | None
+    k_inertial_target: np.ndarray | None
 
     @property
     def count(self) -> int:
         return len(self.label)
+
+    @property
+    def solved(self) -> np.ndarray:
+        """(K,) bool: the nodes with a solution."""
+        return np.all(np.isfinite(self.q_rad), axis=1)
 
 
 @dataclass(frozen=True)
@@ -313,10 +304,6 @@ class SceneMesh:
 
     vertices: np.ndarray
     faces: np.ndarray
-
-    def __post_init__(self) -> None:
-        if self.vertices.ndim != 2 or self.vertices.shape[1] != 3 or self.faces.ndim != 2 or self.faces.shape[1] != 3:
-            raise ValueError("SceneMesh: vertices (V, 3) and faces (F, 3) expected")
 
     @property
     def bounds(self) -> np.ndarray:

@@ -56,9 +56,9 @@ class NodeMarks:
         object.__setattr__(self, "inserted", ins)
 
 
-def _figure(width_in: float, height_in: float, rows: int = 1, bottom_in: float = 0.6) -> tuple[Figure, list]:
-    """A figure of ``rows`` plots one above the other sharing their time axis, with fixed margins: the title
-    and node names above, the axes' labels left and below (``bottom_in``), the legends right."""
+def _figure(width_in: float, height_in: float, rows: int = 1, bottom_in: float = 0.6) -> list:
+    """The axes of a figure of ``rows`` plots one above the other sharing their time axis (labelled), with fixed margins:
+    the title and node names above, the axes' labels left and below (``bottom_in``), the legends right."""
     fig = figure(width_in, height_in)
     fig.subplots_adjust(left=0.85 / width_in, right=1 - LEGEND_IN / width_in,
                         bottom=bottom_in / height_in, top=1 - 0.62 / height_in, hspace=0.22)
@@ -66,7 +66,8 @@ def _figure(width_in: float, height_in: float, rows: int = 1, bottom_in: float =
     for ax in axes:  # a few ticks fewer than matplotlib's nine: as readable, and their texts cost time
         ax.xaxis.set_major_locator(MaxNLocator(7))
         ax.yaxis.set_major_locator(MaxNLocator(6))
-    return fig, list(axes)
+    axes[-1].set_xlabel("time t (s)")
+    return list(axes)
 
 
 def _key(ax, order: list[int] | None = None, ncols: int = 1, title: str | None = None) -> None:
@@ -145,10 +146,12 @@ def _phase_name_places(ax, marks: NodeMarks) -> list[tuple[str, float]]:
     return places
 
 
-def title_axes(ax, title: str, marks: NodeMarks | None) -> None:
-    """The bold title, above the node and phase names where there are any."""
+def _finish(axes, title: str, marks: NodeMarks | None) -> Figure:
+    """The figure of ``axes`` with the nodes marked and the bold title above the node and phase names."""
+    _mark_nodes(axes, marks)
     named = marks is not None and (bool(marks.labels) or bool(marks.spans))
-    ax.set_title(title, fontweight="bold", pad=16 if named else 6)
+    axes[0].set_title(title, fontweight="bold", pad=16 if named else 6)
+    return axes[0].figure
 
 
 def _check_series(t_s, name: str, values, width: int | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -171,7 +174,7 @@ def plot_joints(t_s, q_rad, marks: NodeMarks | None = None, joint_limit_rad: flo
     panels = math.ceil(n / JOINTS_PER_PANEL)
     by_number = panels > MAX_JOINT_PANELS
     rows = 1 if by_number else panels
-    fig, axes = _figure(10, 5.2 if rows == 1 else 1.2 + 2.9 * rows, rows)
+    axes = _figure(10, 5.2 if rows == 1 else 1.2 + 2.9 * rows, rows)
     if t.size == 0:
         _note(axes[0], "No trajectory samples in this plan")
     lim = None if joint_limit_rad is None or not t.size else math.degrees(joint_limit_rad)
@@ -196,14 +199,11 @@ def plot_joints(t_s, q_rad, marks: NodeMarks | None = None, joint_limit_rad: flo
             order = [*range(0, count, 2), *range(1, count, 2)]  # a row per U-joint
             _key(ax, order, ncols=2, title=f"U{joints[0] // 2 + 1}–U{joints[-1] // 2 + 1}")
     if t.size and by_number:
-        bar = fig.colorbar(ScalarMappable(BoundaryNorm(np.arange(0.5, n + 1.5), 256), "turbo"), ax=axes[0],
-                           label="joint number", pad=0.01)
+        bar = axes[0].figure.colorbar(ScalarMappable(BoundaryNorm(np.arange(0.5, n + 1.5), 256), "turbo"),
+                                      ax=axes[0], label="joint number", pad=0.01)
         bar.locator = MaxNLocator(integer=True)
         bar.update_ticks()
-    _mark_nodes(axes, marks)
-    axes[-1].set_xlabel("time t (s)")
-    title_axes(axes[0], title, marks)
-    return fig
+    return _finish(axes, title, marks)
 
 
 def plot_end_effector(t_s, p_base_tip, k_base_tip, marks: NodeMarks | None = None, p_target=None, k_target=None,
@@ -212,7 +212,7 @@ def plot_end_effector(t_s, p_base_tip, k_base_tip, marks: NodeMarks | None = Non
     ``marks.t_s``."""
     t, p = _check_series(t_s, "p_base_tip", p_base_tip, 3)
     _, k = _check_series(t_s, "k_base_tip", k_base_tip, 3)
-    fig, (ax_p, ax_k) = _figure(10, 6.4, 2)
+    ax_p, ax_k = _figure(10, 6.4, 2)
     colors = ("#1f77b4", "#2ca02c", "#d62728")
     for ax, series, targets, names, unit in (
         (ax_p, p, p_target, ("x", "y", "z"), "end point (m)"),
@@ -232,10 +232,7 @@ def plot_end_effector(t_s, p_base_tip, k_base_tip, marks: NodeMarks | None = Non
         _key(ax)
         if t.size == 0:
             _note(ax, "No trajectory samples in this plan")
-    _mark_nodes([ax_p, ax_k], marks)
-    ax_k.set_xlabel("time t (s)")
-    title_axes(ax_p, title, marks)
-    return fig
+    return _finish([ax_p, ax_k], title, marks)
 
 
 def plot_clearance(t_s, clearance_m, margin_m: float | None = None, marks: NodeMarks | None = None,
@@ -252,17 +249,14 @@ def plot_clearance(t_s, clearance_m, margin_m: float | None = None, marks: NodeM
     fin = np.isfinite(c)
     at_ceiling = (ceiling_m is not None and 0 < ceiling_m and np.any(fin)
                   and float(np.max(c[fin])) >= ceiling_m - CEILING_TOLERANCE_M)
-    fig, (ax,) = _figure(10, 4.6 + 0.25 * at_ceiling, bottom_in=0.6 + 0.25 * at_ceiling)
-    title_axes(ax, title, marks)
-    ax.set_xlabel("time t (s)")
+    (ax,) = _figure(10, 4.6 + 0.25 * at_ceiling, bottom_in=0.6 + 0.25 * at_ceiling)
     ax.set_ylabel("clearance (mm)")
     has_any = np.any(fin) or any(v is not None and np.any(np.isfinite(v)) for v in (node_c, node_d))
     if not has_any:
         ax.set_xlim(*(t[[0, -1]] if t.size and t[-1] > t[0] else (0, 1)))
         ax.set_yticks([])
         _note(ax, "No environment in this plan:\nclearance is not defined (infinite).")
-        _mark_nodes([ax], marks)
-        return fig
+        return _finish([ax], title, marks)
     ax.plot(t, np.where(fin, c, np.nan) * 1e3, color="#1f77b4", lw=1.6, label="clearance")
     if marks is not None:
         for values, style, label in ((node_d, {"marker": "x", "color": "0.45", "mew": 1.5}, "nodes, default psi/rho"),
@@ -279,11 +273,11 @@ def plot_clearance(t_s, clearance_m, margin_m: float | None = None, marks: NodeM
     if at_ceiling:
         ceiling_mm = f"{ceiling_m * 1e3:g} mm"
         ax.axhline(ceiling_m * 1e3, color=CEILING_COLOUR, ls=":", lw=1.4, label=f"ceiling {ceiling_mm}")
-        fig.text(ax.get_position().x0, 0.1 / fig.get_size_inches()[1],
-                 f"Ceiling: the clearance counts the arm's own links too.  Links two apart are one link length "
-                 f"apart, so it never exceeds {ceiling_mm}\n(the link length less two link radii).  Flat at "
-                 f"{ceiling_mm}: the arm is straight there and the environment is farther away.",
-                 fontsize=8, color="0.3", va="bottom", ha="left")
+        ax.figure.text(ax.get_position().x0, 0.1 / ax.figure.get_size_inches()[1],
+                       f"Ceiling: the clearance counts the arm's own links too.  Links two apart are one link "
+                       f"length apart, so it never exceeds {ceiling_mm}\n(the link length less two link radii).  "
+                       f"Flat at {ceiling_mm}: the arm is straight there and the environment is farther away.",
+                       fontsize=8, color="0.3", va="bottom", ha="left")
     if np.any(fin):
         if least is not None and np.all(np.isfinite(least)):
             t_least, c_least = float(least[0]), float(least[1])
@@ -297,10 +291,9 @@ def plot_clearance(t_s, clearance_m, margin_m: float | None = None, marks: NodeM
         ax.annotate(f"min {c_least * 1e3:.1f} mm\nat t = {t_least:.2f} s{phase}", (t_least, c_least * 1e3),
                     xytext=(-14 if left else 14, -10), textcoords="offset points", ha="right" if left else "left",
                     va="top", fontsize=8, arrowprops={"arrowstyle": "->", "color": "0.3"})
-    _mark_nodes([ax], marks)
     ax.grid(alpha=0.3)
     _key(ax)
-    return fig
+    return _finish([ax], title, marks)
 
 
 def _limit_array(limit, n: int, name: str) -> np.ndarray | None:
@@ -322,7 +315,7 @@ def plot_velocity(t_s, dq_rad_s, ddq_rad_s2, max_velocity_rad_s, max_acceleratio
     n = dq_rad_s.shape[1] if dq_rad_s.ndim == 2 else -1
     t, dq = _check_series(t_s, "dq_rad_s", dq_rad_s, n)
     _, ddq = _check_series(t_s, "ddq_rad_s2", ddq_rad_s2, n)
-    fig, axes = _figure(10, 6.4, 2)
+    axes = _figure(10, 6.4, 2)
     for ax, values, limit, what, unit in (
         (axes[0], dq, _limit_array(max_velocity_rad_s, n, "max_velocity_rad_s"), "velocity", "rad/s"),
         (axes[1], ddq, _limit_array(max_acceleration_rad_s2, n, "max_acceleration_rad_s2"), "acceleration",
@@ -343,7 +336,4 @@ def plot_velocity(t_s, dq_rad_s, ddq_rad_s2, max_velocity_rad_s, max_acceleratio
                    if np.ptp(limit) == 0 else "limit (per joint)")
         ax.set_ylim(0, max(1.1, 1.05 * peak.max()))
         _key(ax)
-    _mark_nodes(list(axes), marks)
-    axes[1].set_xlabel("time t (s)")
-    title_axes(axes[0], title, marks)
-    return fig
+    return _finish(axes, title, marks)

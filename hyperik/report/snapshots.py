@@ -112,7 +112,7 @@ def plot_snapshots(views: NodeViews, stage: st.Stage, title: str = "The arm at t
     panels = []
     try:
         for i in pick:
-            arrow.set_segments(_arrow_segments(views.p_target[i], views.k_target[i], 0.25 * stage.half))
+            arrow.set_segments(_arrow_segments(views.p_target[i], views.k_target[i], 0.25 * stage.box.half))
             base.set_data_3d(*views.base_m[i, None].T)
             drawn = [arrow, base]
             if solved[i]:

@@ -1,9 +1,6 @@
-"""The still 3-D view of a plan, drawn once, that the snapshots and the animation draw their moving parts on.
-
-A :class:`Stage` is one figure with an orthographic 3-D axes zoomed to fill the picture: the environment, the
-tool's path by phase, the node targets with their labels, and the key of what it drew.  :meth:`Stage.picture`
-blits moving artists on a copy of it and writes a heading and a line with Pillow: a few ms a picture.
-"""
+"""The still 3-D view of a plan, drawn once (orthographic, zoomed to fill the picture: the environment, the
+tool's path by phase, the node targets and their labels), that the snapshots and the animation's frames blit
+their moving parts on (:meth:`Stage.picture`: a few ms a picture)."""
 
 from __future__ import annotations
 
@@ -18,7 +15,6 @@ from matplotlib.transforms import IdentityTransform
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 from PIL import Image, ImageDraw, ImageFont
 
-from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain
 from hyperik.report import floating
 from hyperik.report.plan_files import MISSION_PHASE, PHASES, PlanFiles
@@ -53,6 +49,7 @@ TARGET_SIZE_PT2, INSERTED_SIZE_PT2 = 110.0, 45.0  # the stars' areas (matplotlib
 MAX_LABELS = 30
 LABEL_GAP_PX = 3.0  # between a label and the edge of any star
 BASE_COLOUR = "0.2"
+HEADING_COLOUR = "#1a1a1a"
 LABEL_PAD = (3, 3, -3)  # of the x, y, z axis labels: x's and y's off their tick labels, z's inside the picture
 
 
@@ -89,27 +86,8 @@ class StageContent:
     link_radius_m: float | None = None
 
     def __post_init__(self) -> None:
-        points = self.chain.n_ujoints + 1
-        arms = np.asarray(self.arms_m, dtype=float).reshape(-1, points, 3)
-        object.__setattr__(self, "arms_m", arms)
-        object.__setattr__(self, "base_m", np.asarray(self.base_m, dtype=float).reshape(-1, 3))
-        for name in ("p_target", "p_path", "scene_vertices_m"):
-            value = getattr(self, name)
-            if value is not None:
-                object.__setattr__(self, name, np.asarray(value, dtype=float).reshape(-1, 3))
-        k = 0 if self.p_target is None else len(self.p_target)
-        inserted = np.zeros(k, bool) if self.inserted is None else np.asarray(self.inserted, bool).reshape(-1)
-        if inserted.shape != (k,):
-            raise InvalidInputError(f"inserted: expected {k} flags, got {inserted.shape}")
-        object.__setattr__(self, "inserted", inserted)
-        object.__setattr__(self, "labels", tuple(self.labels))
-        if self.scene_faces is not None:
-            object.__setattr__(self, "scene_faces", np.asarray(self.scene_faces, dtype=int).reshape(-1, 3))
-        if self.path_phase is not None:
-            phase = np.asarray(self.path_phase, dtype=int).reshape(-1)
-            if self.p_path is None or phase.shape != (len(self.p_path),):
-                raise InvalidInputError("path_phase: expected one phase per point of p_path")
-            object.__setattr__(self, "path_phase", phase)
+        if self.inserted is None:
+            object.__setattr__(self, "inserted", np.zeros(0 if self.p_target is None else len(self.p_target), bool))
 
 
 @dataclass
@@ -128,11 +106,6 @@ class Stage:
     keys: tuple[Key, ...] = ()
     label_boxes_px: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
     star_radius_px: float = 0.0
-
-    @property
-    def half(self) -> float:
-        """The largest half side of the view's box (m): the scale of marks drawn at a share of it."""
-        return self.box.half
 
     def picture(self, artists: list, heading: str = "", line: str = "", colour: str = "#262626") -> Image.Image:
         """The still view with ``artists`` (``animated=True``, on :attr:`ax` or :attr:`fig`) drawn on it,
@@ -156,9 +129,6 @@ class Stage:
         return image
 
 
-HEADING_COLOUR = "#1a1a1a"
-
-
 @lru_cache(maxsize=64)
 def _heading_patch(text: str) -> tuple[Image.Image, Image.Image]:
     """``text`` in matplotlib's bold font: a patch of its colour and its 8-bit mask."""
@@ -179,10 +149,9 @@ def plan_stage(plan: PlanFiles, rows: np.ndarray) -> Stage:
     """The still view of a plan, its box holding the arm at the trajectory's ``rows`` and at every solved node
     (in the inertial frame where the base floats)."""
     traj, nodes, scene = plan.trajectory, plan.nodes, plan.scene
-    solved = np.all(np.isfinite(nodes.q_rad), axis=1)
     rows = np.asarray(rows, dtype=int)
-    node_rows = floating.node_rows(plan)[solved]
-    arms = floating.node_arms(plan)[solved]
+    node_rows = floating.node_rows(plan)[nodes.solved]
+    arms = floating.node_arms(plan)[nodes.solved]
     if len(rows):
         arms = np.concatenate([floating.arms_at(plan, rows, traj.q_rad[rows]), arms])
     base = [floating.base_marks(plan, r, 0.0)[:, 0] for r in (rows, node_rows) if len(r)]

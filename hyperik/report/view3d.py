@@ -108,14 +108,17 @@ def _cropped_words(scene_lo: np.ndarray, scene_hi: np.ndarray, lo: np.ndarray, h
     return f"view cropped to the arm's surroundings ({shown}); the scene spans {', '.join(axes)}" if axes else ""
 
 
+def near_faces(vertices: np.ndarray, faces: np.ndarray, centre: np.ndarray, half, most: int) -> np.ndarray:
+    """The rows of ``faces`` (F, 3) with a corner within ``half`` (m, on each axis) of ``centre`` (3,) m,
+    evenly subsampled to at most ``most``."""
+    faces = faces[np.all(np.abs(vertices[faces] - centre) <= half, axis=2).any(axis=1)]
+    return faces[np.linspace(0, len(faces) - 1, most).astype(int)] if len(faces) > most else faces
+
+
 def scene_polygons(vertices: np.ndarray, faces: np.ndarray, centre: np.ndarray, half: float, alpha: float):
-    """Triangles (F', 3, 3) m of the scene inside the view cube, evenly subsampled to ``MAX_SCENE_FACES``,
-    and their RGBA colours (F', 4), shaded by the angle to a fixed light."""
-    tri = vertices[faces]
-    inside = np.all(np.abs(tri - centre) <= half * 1.02, axis=2).any(axis=1)
-    tri = tri[inside]
-    if len(tri) > MAX_SCENE_FACES:
-        tri = tri[np.linspace(0, len(tri) - 1, MAX_SCENE_FACES).astype(int)]
+    """Triangles (F', 3, 3) m of the scene inside the view cube, at most ``MAX_SCENE_FACES``, and their RGBA
+    colours (F', 4), shaded by the angle to a fixed light."""
+    tri = vertices[near_faces(vertices, faces, centre, half * 1.02, MAX_SCENE_FACES)]
     normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
     shade = 0.75 + 0.5 * np.abs(normal @ LIGHT)

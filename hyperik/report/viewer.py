@@ -15,7 +15,7 @@ from hyperik.report import floating
 from hyperik.report.animation import frame_rows
 from hyperik.report.plan_files import PlanFiles
 from hyperik.report.plots import PHASE_COLOURS
-from hyperik.report.view3d import view_box
+from hyperik.report.view3d import near_faces, view_box
 
 MAX_FRAMES = 600
 MAX_PATH_POINTS = 1000
@@ -57,12 +57,8 @@ def _scene(plan: PlanFiles, centre: np.ndarray, half: float) -> dict | None:
     and ``faces`` (flat vertex indices)."""
     if plan.scene is None:
         return None
-    vertices = np.asarray(plan.scene.vertices, dtype=float)
-    faces = np.asarray(plan.scene.faces, dtype=int)
-    near = np.any(np.all(np.abs(vertices[faces] - centre) <= 1.5 * half, axis=2), axis=1)
-    faces = faces[near]
-    if len(faces) > MAX_SCENE_FACES:
-        faces = faces[np.linspace(0, len(faces) - 1, MAX_SCENE_FACES).astype(int)]
+    vertices = plan.scene.vertices
+    faces = near_faces(vertices, plan.scene.faces, centre, 1.5 * half, MAX_SCENE_FACES)
     used, index = np.unique(faces, return_inverse=True)
     return {"vertices": _flat(vertices[used]), "faces": index.reshape(-1).astype(int).tolist()}
 
@@ -75,7 +71,6 @@ def viewer_data(plan: PlanFiles) -> dict:
     chain, traj, nodes = plan.chain, plan.trajectory, plan.nodes
     rows = frame_rows(traj.t_s, MAX_FRAMES) if traj.samples else np.zeros(0, dtype=int)
     arms = floating.arms_at(plan, rows, traj.q_rad[rows]) if rows.size else np.zeros((0, 1, 3))
-    solved = np.all(np.isfinite(nodes.q_rad), axis=1)
     node_arms = floating.node_arms(plan)
     path_rows = frame_rows(traj.t_s, MAX_PATH_POINTS) if traj.samples else rows
     path, (targets, directions) = floating.tool_path(plan), floating.node_targets(plan)
@@ -85,7 +80,6 @@ def viewer_data(plan: PlanFiles) -> dict:
     base = floating.base_marks(plan, rows, 0.25 * half) if floats else None
     node_rows = floating.node_rows(plan)
     node_base = floating.base_marks(plan, node_rows, 0.25 * half) if floats and traj.samples else None
-    duration = float(traj.t_s[-1] - traj.t_s[0]) if traj.samples else 0.0
     return {
         "name": plan.mission_name,
         "points_per_arm": chain.n_ujoints + 1,
@@ -94,7 +88,7 @@ def viewer_data(plan: PlanFiles) -> dict:
         "has_environment": plan.scene is not None or bool(np.any(np.isfinite(traj.clearance_m))),
         "centre": _flat(centre),
         "half": float(half),
-        "playback_speed": max(1.0, duration / PLAYBACK_S),
+        "playback_speed": max(1.0, traj.duration_s / PLAYBACK_S),
         "frames": {
             "t": _flat(traj.t_s[rows]),
             "points": [_flat(a) for a in arms],
@@ -111,7 +105,7 @@ def viewer_data(plan: PlanFiles) -> dict:
                 "direction": _flat(directions[i]),
                 "base": None if node_base is None else _flat(node_base[i]),
                 "clearance": _finite_or_none(nodes.clearance_m[i]),
-                "points": _flat(node_arms[i]) if solved[i] else None,
+                "points": _flat(node_arms[i]) if nodes.solved[i] else None,
             }
             for i in range(nodes.count)
         ],
