@@ -1,8 +1,6 @@
 """The report's process started ahead of the plan: a forked child that imports what the report draws with
-(0.35 s) on the other core while the mission is planned, then builds the report of the folder it is given.
-Where it fails or is gone, :meth:`ReportAhead.build` says so and the caller builds the report itself.  The
-child leaves with ``os._exit``: nothing of the parent's runs twice.
-"""
+(0.35 s) on the other core while the mission is planned, then builds the report of the folder it is given
+(where it fails, the caller builds it).  It leaves with ``os._exit``: nothing of the parent's runs twice."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
-"""The report of a plan folder from its files alone: the plots, the animation and report.html, each file
-written atomically; :func:`rebuild_report` rebuilds a folder whole or not at all."""
+"""The report of a plan folder from its files alone, each file written atomically; :func:`rebuild_report`
+rebuilds a folder whole or not at all."""
 
 from __future__ import annotations
 
@@ -24,9 +24,8 @@ from hyperik.report.viewer import viewer_html
 
 REPORT_HTML = "report.html"
 
-TIME_PLOTS = ("joints.png", "end_effector.png", "clearance.png", "velocity.png")
 SNAPSHOTS = "snapshots.png"
-PICTURES = (*TIME_PLOTS, SNAPSHOTS)
+PICTURES = ("joints.png", "end_effector.png", "clearance.png", "velocity.png", SNAPSHOTS)
 # The pictures drawn in a forked child of their own.  The report is three pieces of work of about the same
 # size (the truss mission / the circle): the time plots 0.53 / 0.40 s, the animation 0.52 / 0.44 s and the
 # snapshots 0.27 / 0.19 s; with the snapshots after the animation in one child, it finished last.
@@ -76,57 +75,46 @@ def snapshots(plan: PlanFiles) -> np.ndarray:
     return plot_snapshots(node_views(plan), plan_stage(plan, []), title).rgb
 
 
-def _write_png(path: Path, data: bytes) -> bytes:
-    atomic_write_bytes(path, data)
-    return data
-
-
 def build_report(plan_dir: Path | str, animation: bool = True) -> list[Path]:
     """Rebuild the pictures, the animation (unless ``animation`` is False or there is no trajectory) and
     ``report.html`` in ``plan_dir``; return the paths written.  The animation and ``CHILD_PICTURES`` are
     drawn in two forked children (where it cannot fork, here, after the rest) while this process draws the
     rest."""
     with frozen_heap():
-        return _build_report(Path(plan_dir), animation)
+        plan = read_plan(plan_dir)
+        animate = animation and plan.trajectory.samples > 0
+        rows = frame_rows(plan.trajectory.t_s) if animate else []
+        # The animation's still view, drawn before the fork: the child starts with matplotlib's 3-D drawing
+        # warm (its first still view costs 0.35 s of CPU, a second one 0.1 s).
+        stage = plan_stage(plan, rows) if animate else None
+        names = (*PICTURES, *floating.base_figures(plan, None))
 
+        def encoded(files: tuple[str, ...]) -> dict[str, bytes]:
+            pictures = time_plots(plan, tuple(file for file in files if file != SNAPSHOTS))
+            if SNAPSHOTS in files:
+                pictures[SNAPSHOTS] = snapshots(plan)
+            return {file: encode_png(rgb) for file, rgb in pictures.items()}
 
-def _build_report(plan_dir: Path, animation: bool) -> list[Path]:
-    plan = read_plan(plan_dir)
-    samples = plan.trajectory.samples
-    rows = frame_rows(plan.trajectory.t_s) if samples else []
-    animate = animation and samples > 0
-    # The animation's still view of the whole motion, drawn here, before the fork: the child starts with
-    # matplotlib's 3-D drawing warm (its first still view costs 0.35 s of CPU, a second one 0.1 s).
-    stage = plan_stage(plan, rows) if animate else None
+        def animated() -> tuple[str, bytes] | None:
+            return encode_animation(plan, list(render_frames(plan, rows, stage))) if animate else None
 
-    def encoded(files: tuple[str, ...]) -> dict[str, bytes]:
-        pictures = time_plots(plan, tuple(file for file in files if file != SNAPSHOTS))
-        if SNAPSHOTS in files:
-            pictures[SNAPSHOTS] = snapshots(plan)
-        return {file: encode_png(rgb) for file, rgb in pictures.items()}
-
-    def animated() -> tuple[str, bytes] | None:
-        return encode_animation(plan, list(render_frames(plan, rows, stage))) if animate else None
-
-    jobs = [forked.start(animated), forked.start(lambda: encoded(CHILD_PICTURES))]
-    try:
-        drawn = encoded(tuple(file for file in _pictures(plan) if file not in CHILD_PICTURES))
-        clip, there = (job.result() for job in jobs)
-    finally:
-        for job in jobs:
-            job.stop()
-    drawn.update(there)
-    images = {file: _write_png(plan.plan_dir / file, drawn[file]) for file in _pictures(plan)}
-    written = [plan.plan_dir / name for name in images]
-    if clip is not None:
-        written.append(save_animation(plan, *clip))
-    html_path = plan.plan_dir / REPORT_HTML
-    atomic_write_bytes(html_path, render_report(plan, images, clip, viewer_html(plan)).encode("utf-8"))
-    return written + [html_path]
-
-
-def _pictures(plan: PlanFiles) -> tuple[str, ...]:
-    return (*PICTURES, *floating.base_figures(plan, None))
+        jobs = [forked.start(animated), forked.start(lambda: encoded(CHILD_PICTURES))]
+        try:
+            drawn = encoded(tuple(file for file in names if file not in CHILD_PICTURES))
+            clip, there = (job.result() for job in jobs)
+        finally:
+            for job in jobs:
+                job.stop()
+        drawn.update(there)
+        images = {file: drawn[file] for file in names}
+        written = [plan.plan_dir / file for file in names]
+        for path, data in zip(written, images.values(), strict=True):
+            atomic_write_bytes(path, data)
+        if clip is not None:
+            written.append(save_animation(plan, *clip))
+        written.append(plan.plan_dir / REPORT_HTML)
+        atomic_write_bytes(written[-1], render_report(plan, images, clip, viewer_html(plan)).encode("utf-8"))
+        return written
 
 
 def rebuild_report(plan_dir: Path | str, animation: bool = True) -> list[Path]:

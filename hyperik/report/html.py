@@ -171,13 +171,10 @@ def _summary_rows(plan: PlanFiles) -> str:
                 rows.append(f'<tr><td>phases</td><td class="l">{phases}</td></tr>')
             continue
         value = summary[key]
-        bad = False
-        if key in ("max_velocity_ratio", "max_acceleration_ratio") and isinstance(value, (int, float)):
-            bad = value > 1.0
-        elif key == "min_clearance_m" and isinstance(value, (int, float)) and margin is not None:
-            bad = value < margin
-        elif key == "success":
-            bad = value is not True
+        number = isinstance(value, (int, float))
+        bad = ((key in ("max_velocity_ratio", "max_acceleration_ratio") and number and value > 1.0)
+               or (key == "min_clearance_m" and number and margin is not None and value < margin)
+               or (key == "success" and value is not True))
         cls = ' class="bad"' if bad else ""
         rows.append(f"<tr{cls}><td>{escape(key)}</td><td class=\"l\">{escape(_nested(key, value))}</td></tr>")
     return "\n".join(rows)
@@ -192,13 +189,9 @@ def _node_rows(plan: PlanFiles) -> str:
     margin = plan.number("clearance_margin_m")
     rows = []
     for i in range(nodes.count):
-        classes = []
-        if nodes.inserted[i]:
-            classes.append("inserted")
-        if margin is not None and np.isfinite(nodes.clearance_m[i]) and nodes.clearance_m[i] < margin:
-            classes.append("bad")
-        if not nodes.solved[i]:
-            classes.append("bad")
+        near = margin is not None and np.isfinite(nodes.clearance_m[i]) and nodes.clearance_m[i] < margin
+        flags = (("inserted", nodes.inserted[i]), ("bad", near), ("bad", not nodes.solved[i]))
+        classes = [name for name, on in flags if on]
         cls = f' class="{" ".join(classes)}"' if classes else ""
         cells = [
             escape(nodes.label[i]),
@@ -216,17 +209,6 @@ def _node_rows(plan: PlanFiles) -> str:
         rows.append(f"<tr{cls}>" + "".join(f"<td>{c}</td>" for c in cells)
                     + f'<td class="l note">{escape(nodes.reason[i] or nodes.note[i])}</td></tr>')
     return "\n".join(rows)
-
-
-def _joint_rows(plan: PlanFiles) -> tuple[str, str]:
-    nodes = plan.nodes
-    head = "<th class=\"l\">node</th>" + "".join(f"<th>q{j + 1}</th>" for j in range(nodes.q_rad.shape[1]))
-    body = "\n".join(
-        f"<tr><td class=\"l\">{escape(nodes.label[i])}</td>"
-        + "".join(f"<td>{_cell(v, 180 / math.pi, '.2f')}</td>" for v in nodes.q_rad[i]) + "</tr>"
-        for i in range(nodes.count)
-    )
-    return head, body
 
 
 def data_uri_png(data: bytes) -> str:
@@ -254,22 +236,26 @@ def render_report(plan: PlanFiles, images: dict[str, bytes], animation: tuple[st
                   viewer: str = "") -> str:
     """The whole page for ``plan``: ``images`` the PNG files' bytes by name, ``animation`` the animation's
     file name and bytes (None: none), ``viewer`` the 3-D view's section (empty: none)."""
-    summary = plan.summary
+    summary, nodes = plan.summary, plan.nodes
     reason = summary.get("reason")
     if summary.get("success") is True:
         banner = '<div class="banner ok">&#10004; Plan succeeded</div>'
     else:
         why = escape(str(reason)) if reason not in (None, "") else "no reason recorded"
         banner = f'<div class="banner fail">&#10008; Plan failed<span class="why">{why}</span></div>'
-    dof = summary["dof"]
-    sub = (f"{dof}-DOF arm, link length {format_value('link_length_m', summary['link_length_m'])}, "
-           f"{plan.nodes.count} nodes, {plan.trajectory.samples} trajectory samples")
+    sub = (f"{summary['dof']}-DOF arm, link length {format_value('link_length_m', summary['link_length_m'])}, "
+           f"{nodes.count} nodes, {plan.trajectory.samples} trajectory samples")
     figures = "\n".join(
         f'<figure><img alt="{escape(caption)}" src="{data_uri_png(images[name])}">'
         f"<figcaption>{escape(caption)} ({escape(name)})</figcaption></figure>"
         for name, caption in FIGURES if name in images
     )
-    joint_head, joint_body = _joint_rows(plan)
+    joint_head = '<th class="l">node</th>' + "".join(f"<th>q{j + 1}</th>" for j in range(nodes.q_rad.shape[1]))
+    joint_body = "\n".join(
+        f'<tr><td class="l">{escape(nodes.label[i])}</td>'
+        + "".join(f"<td>{_cell(v, 180 / math.pi, '.2f')}</td>" for v in nodes.q_rad[i]) + "</tr>"
+        for i in range(nodes.count)
+    )
     motion = ""
     if viewer:
         motion += f"<h2>3-D view</h2>\n{viewer}\n"

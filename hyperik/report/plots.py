@@ -222,8 +222,6 @@ def plot_end_effector(t_s, p_base_tip, k_base_tip, marks: NodeMarks | None = Non
             ax.plot(t, series[:, j], color=colors[j], lw=1.6, label=names[j])
         if targets is not None and marks is not None:
             tg = np.asarray(targets, dtype=float).reshape(-1, 3)
-            if tg.shape[0] != marks.t_s.size:
-                raise InvalidInputError(f"targets: expected {marks.t_s.size} rows, got {tg.shape[0]}")
             for j in range(3):
                 ax.plot(marks.t_s, tg[:, j], ls="none", marker="o", ms=6, mfc="none", mec=colors[j], mew=1.4,
                         zorder=3, label="node targets" if j == 0 else None)
@@ -263,8 +261,6 @@ def plot_clearance(t_s, clearance_m, margin_m: float | None = None, marks: NodeM
                                      (node_c, {"marker": "o", "color": "#1f77b4"}, "nodes, planned")):
             if values is None:
                 continue
-            if values.size != marks.t_s.size:
-                raise InvalidInputError(f"node clearance: expected {marks.t_s.size} values, got {values.size}")
             ok = np.isfinite(values)
             ax.plot(marks.t_s[ok], values[ok] * 1e3, ls="none", ms=6, zorder=3, label=label, **style)
     ax.axhline(0.0, color=LIMIT_COLOR, lw=1.2, label="contact (0 mm)")

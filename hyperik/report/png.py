@@ -1,6 +1,5 @@
 """PNG files of the report's pictures, kept under ``MAX_PNG_BYTES``: a picture too large in full colour gets
-a palette of 256 colours (no dithering: white stays white); where that is still too large, it is scaled
-down."""
+a palette of 256 colours (no dithering: white stays white), then is scaled down."""
 
 from __future__ import annotations
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from mpl_toolkits.mplot3d.art3d import Line3DCollection
@@ -23,14 +24,13 @@ TRIM_KEEP_PX = 10  # white kept above and below a panel's view when its empty ro
 KEY_PT = 9
 
 
-@dataclass(frozen=True)
-class Picture:
+class Picture(NamedTuple):
     """Pixels (H, W, 3) uint8, the title, the key its strip shows and the strip's height (px)."""
 
     rgb: np.ndarray
     title: str
-    keys: tuple = ()
-    strip_px: int = 0
+    keys: tuple
+    strip_px: int
 
 
 @dataclass(frozen=True)

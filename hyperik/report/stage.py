@@ -4,8 +4,10 @@ their moving parts on (:meth:`Stage.picture`: a few ms a picture)."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 from matplotlib.font_manager import FontProperties, findfont
@@ -45,7 +47,7 @@ SCENE_ALPHA = 0.55
 TARGET_COLOUR = "#d69e2e"
 PATH_COLOUR = "0.35"  # the tool's path in the mission (the transfers' in their colours)
 PATH_ALPHA = 0.85
-TARGET_SIZE_PT2, INSERTED_SIZE_PT2 = 110.0, 45.0  # the stars' areas (matplotlib's scatter sizes)
+TARGET_SIZE_PT2, INSERTED_SIZE_PT2 = 110.0, 45.0  # the stars' areas (scatter sizes; their marker sizes: sqrt)
 MAX_LABELS = 30
 LABEL_GAP_PX = 3.0  # between a label and the edge of any star
 BASE_COLOUR = "0.2"
@@ -53,13 +55,12 @@ HEADING_COLOUR = "#1a1a1a"
 LABEL_PAD = (3, 3, -3)  # of the x, y, z axis labels: x's and y's off their tick labels, z's inside the picture
 
 
-@dataclass(frozen=True)
-class Key:
+class Key(NamedTuple):
     """One entry of a picture's key: its ``label`` and the :class:`matplotlib.lines.Line2D` keywords of its
     sample."""
 
     label: str
-    style: dict = field(default_factory=dict)
+    style: dict
 
     def line(self) -> Line2D:
         return Line2D([], [], label=self.label, **self.style)
@@ -185,9 +186,9 @@ def build_stage(content: StageContent) -> Stage:
         ax.scatter(*c.p_target.T, s=np.where(c.inserted, INSERTED_SIZE_PT2, TARGET_SIZE_PT2), marker="*",
                    color=TARGET_COLOUR, edgecolors="0.2", depthshade=False, zorder=6)
         star = {"ls": "none", "marker": "*", "color": TARGET_COLOUR, "mec": "0.2", "mew": 1.0}
-        keys.append(Key("node target (numbered)", {**star, "ms": _marker_pt(TARGET_SIZE_PT2)}))
+        keys.append(Key("node target (numbered)", {**star, "ms": math.sqrt(TARGET_SIZE_PT2)}))
         if np.any(c.inserted):
-            keys.append(Key("inserted node", {**star, "ms": _marker_pt(INSERTED_SIZE_PT2)}))
+            keys.append(Key("inserted node", {**star, "ms": math.sqrt(INSERTED_SIZE_PT2)}))
     for setter, centre, half in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), box.centre, box.half_m, strict=True):
         setter(centre - half, centre + half)
     for set_label, text, pad in zip((ax.set_xlabel, ax.set_ylabel, ax.set_zlabel), ("x (m)", "y (m)", "z (m)"),
@@ -201,7 +202,7 @@ def build_stage(content: StageContent) -> Stage:
     _fill_picture(fig, ax, box)
     fig.canvas.draw()
     overlay, label_boxes = (), np.zeros((0, 4))
-    star_px = 0.5 * _marker_pt(TARGET_SIZE_PT2) * DPI / 72
+    star_px = 0.5 * math.sqrt(TARGET_SIZE_PT2) * DPI / 72
     if c.p_target is not None:
         artists, label_boxes = _node_labels(fig, ax, c, star_px)
         if artists:
@@ -228,11 +229,6 @@ def _path_beyond(content: StageContent, box: ViewBox) -> str:
     what = " and ".join(names) if MISSION_PHASE not in names else "tool path"
     verb = "run" if len(names) > 1 and MISSION_PHASE not in names else "runs"
     return f"the {what} {verb} beyond the view (the animation and the 3-D view show the whole motion)"
-
-
-def _marker_pt(size_pt2: float) -> float:
-    """The marker size (pt) of a scatter point of area ``size_pt2`` (pt^2)."""
-    return float(np.sqrt(size_pt2))
 
 
 def _fill_picture(fig, ax, box: ViewBox) -> None:
