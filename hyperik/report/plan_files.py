@@ -171,8 +171,10 @@ def read_plan(plan_dir: Path | str) -> PlanFiles:
     summary = read_summary(plan_dir / SUMMARY_JSON)
     dof = int(summary["dof"])
     traj_path = plan_dir / TRAJECTORY_CSV
-    if not traj_path.exists() and summary.get("success") is False:
-        trajectory = empty_trajectory(dof)  # a failed plan may stop before its motion is timed
+    if not traj_path.exists() and summary.get("success") is False:  # it may stop before its motion is timed
+        joints = np.empty((0, dof))
+        trajectory = TrajectoryTable(np.empty(0), joints, joints, joints, np.empty((0, 3)), np.empty((0, 3)),
+                                     np.empty(0))
     else:
         trajectory = read_trajectory(traj_path, dof)
     nodes = read_nodes(plan_dir / NODES_CSV, dof)
@@ -250,11 +252,6 @@ def _floating_columns(table: _CsvTable) -> dict:
         return {}
     return {"base_poses": table.columns(list(BASE_COLUMNS), finite=True),
             "p_inertial_tip": table.columns(list(INERTIAL_TOOL_COLUMNS[:3]), finite=True)}
-
-
-def empty_trajectory(dof: int) -> TrajectoryTable:
-    joints = np.empty((0, dof))
-    return TrajectoryTable(np.empty(0), joints, joints, joints, np.empty((0, 3)), np.empty((0, 3)), np.empty(0))
 
 
 def read_nodes(path: Path, dof: int) -> NodeTable:
