@@ -1,14 +1,13 @@
-"""The still 3-D view of a plan, drawn once, that the snapshots and the animation draw their moving parts on.
-
-A :class:`Stage` is one figure with an orthographic 3-D axes zoomed to fill the picture: the environment, the
-tool's path by phase, the node targets with their labels, and the key of what it drew.  :meth:`Stage.picture`
-blits moving artists on a copy of it and writes a heading and a line with Pillow: a few ms a picture.
-"""
+"""The still 3-D view of a plan, drawn once (orthographic, zoomed to fill the picture: the environment, the
+tool's path by phase, the node targets and their labels), that the snapshots and the animation's frames blit
+their moving parts on (:meth:`Stage.picture`: a few ms a picture)."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 from matplotlib.font_manager import FontProperties, findfont
@@ -18,7 +17,6 @@ from matplotlib.transforms import IdentityTransform
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 from PIL import Image, ImageDraw, ImageFont
 
-from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain
 from hyperik.report import floating
 from hyperik.report.plan_files import MISSION_PHASE, PHASES, PlanFiles
@@ -49,20 +47,20 @@ SCENE_ALPHA = 0.55
 TARGET_COLOUR = "#d69e2e"
 PATH_COLOUR = "0.35"  # the tool's path in the mission (the transfers' in their colours)
 PATH_ALPHA = 0.85
-TARGET_SIZE_PT2, INSERTED_SIZE_PT2 = 110.0, 45.0  # the stars' areas (matplotlib's scatter sizes)
+TARGET_SIZE_PT2, INSERTED_SIZE_PT2 = 110.0, 45.0  # the stars' areas (scatter sizes; their marker sizes: sqrt)
 MAX_LABELS = 30
 LABEL_GAP_PX = 3.0  # between a label and the edge of any star
 BASE_COLOUR = "0.2"
+HEADING_COLOUR = "#1a1a1a"
 LABEL_PAD = (3, 3, -3)  # of the x, y, z axis labels: x's and y's off their tick labels, z's inside the picture
 
 
-@dataclass(frozen=True)
-class Key:
+class Key(NamedTuple):
     """One entry of a picture's key: its ``label`` and the :class:`matplotlib.lines.Line2D` keywords of its
     sample."""
 
     label: str
-    style: dict = field(default_factory=dict)
+    style: dict
 
     def line(self) -> Line2D:
         return Line2D([], [], label=self.label, **self.style)
@@ -89,27 +87,8 @@ class StageContent:
     link_radius_m: float | None = None
 
     def __post_init__(self) -> None:
-        points = self.chain.n_ujoints + 1
-        arms = np.asarray(self.arms_m, dtype=float).reshape(-1, points, 3)
-        object.__setattr__(self, "arms_m", arms)
-        object.__setattr__(self, "base_m", np.asarray(self.base_m, dtype=float).reshape(-1, 3))
-        for name in ("p_target", "p_path", "scene_vertices_m"):
-            value = getattr(self, name)
-            if value is not None:
-                object.__setattr__(self, name, np.asarray(value, dtype=float).reshape(-1, 3))
-        k = 0 if self.p_target is None else len(self.p_target)
-        inserted = np.zeros(k, bool) if self.inserted is None else np.asarray(self.inserted, bool).reshape(-1)
-        if inserted.shape != (k,):
-            raise InvalidInputError(f"inserted: expected {k} flags, got {inserted.shape}")
-        object.__setattr__(self, "inserted", inserted)
-        object.__setattr__(self, "labels", tuple(self.labels))
-        if self.scene_faces is not None:
-            object.__setattr__(self, "scene_faces", np.asarray(self.scene_faces, dtype=int).reshape(-1, 3))
-        if self.path_phase is not None:
-            phase = np.asarray(self.path_phase, dtype=int).reshape(-1)
-            if self.p_path is None or phase.shape != (len(self.p_path),):
-                raise InvalidInputError("path_phase: expected one phase per point of p_path")
-            object.__setattr__(self, "path_phase", phase)
+        if self.inserted is None:
+            object.__setattr__(self, "inserted", np.zeros(0 if self.p_target is None else len(self.p_target), bool))
 
 
 @dataclass
@@ -128,11 +107,6 @@ class Stage:
     keys: tuple[Key, ...] = ()
     label_boxes_px: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
     star_radius_px: float = 0.0
-
-    @property
-    def half(self) -> float:
-        """The largest half side of the view's box (m): the scale of marks drawn at a share of it."""
-        return self.box.half
 
     def picture(self, artists: list, heading: str = "", line: str = "", colour: str = "#262626") -> Image.Image:
         """The still view with ``artists`` (``animated=True``, on :attr:`ax` or :attr:`fig`) drawn on it,
@@ -156,9 +130,6 @@ class Stage:
         return image
 
 
-HEADING_COLOUR = "#1a1a1a"
-
-
 @lru_cache(maxsize=64)
 def _heading_patch(text: str) -> tuple[Image.Image, Image.Image]:
     """``text`` in matplotlib's bold font: a patch of its colour and its 8-bit mask."""
@@ -179,10 +150,9 @@ def plan_stage(plan: PlanFiles, rows: np.ndarray) -> Stage:
     """The still view of a plan, its box holding the arm at the trajectory's ``rows`` and at every solved node
     (in the inertial frame where the base floats)."""
     traj, nodes, scene = plan.trajectory, plan.nodes, plan.scene
-    solved = np.all(np.isfinite(nodes.q_rad), axis=1)
     rows = np.asarray(rows, dtype=int)
-    node_rows = floating.node_rows(plan)[solved]
-    arms = floating.node_arms(plan)[solved]
+    node_rows = floating.node_rows(plan)[nodes.solved]
+    arms = floating.node_arms(plan)[nodes.solved]
     if len(rows):
         arms = np.concatenate([floating.arms_at(plan, rows, traj.q_rad[rows]), arms])
     base = [floating.base_marks(plan, r, 0.0)[:, 0] for r in (rows, node_rows) if len(r)]
@@ -216,9 +186,9 @@ def build_stage(content: StageContent) -> Stage:
         ax.scatter(*c.p_target.T, s=np.where(c.inserted, INSERTED_SIZE_PT2, TARGET_SIZE_PT2), marker="*",
                    color=TARGET_COLOUR, edgecolors="0.2", depthshade=False, zorder=6)
         star = {"ls": "none", "marker": "*", "color": TARGET_COLOUR, "mec": "0.2", "mew": 1.0}
-        keys.append(Key("node target (numbered)", {**star, "ms": _marker_pt(TARGET_SIZE_PT2)}))
+        keys.append(Key("node target (numbered)", {**star, "ms": math.sqrt(TARGET_SIZE_PT2)}))
         if np.any(c.inserted):
-            keys.append(Key("inserted node", {**star, "ms": _marker_pt(INSERTED_SIZE_PT2)}))
+            keys.append(Key("inserted node", {**star, "ms": math.sqrt(INSERTED_SIZE_PT2)}))
     for setter, centre, half in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), box.centre, box.half_m, strict=True):
         setter(centre - half, centre + half)
     for set_label, text, pad in zip((ax.set_xlabel, ax.set_ylabel, ax.set_zlabel), ("x (m)", "y (m)", "z (m)"),
@@ -232,7 +202,7 @@ def build_stage(content: StageContent) -> Stage:
     _fill_picture(fig, ax, box)
     fig.canvas.draw()
     overlay, label_boxes = (), np.zeros((0, 4))
-    star_px = 0.5 * _marker_pt(TARGET_SIZE_PT2) * DPI / 72
+    star_px = 0.5 * math.sqrt(TARGET_SIZE_PT2) * DPI / 72
     if c.p_target is not None:
         artists, label_boxes = _node_labels(fig, ax, c, star_px)
         if artists:
@@ -259,11 +229,6 @@ def _path_beyond(content: StageContent, box: ViewBox) -> str:
     what = " and ".join(names) if MISSION_PHASE not in names else "tool path"
     verb = "run" if len(names) > 1 and MISSION_PHASE not in names else "runs"
     return f"the {what} {verb} beyond the view (the animation and the 3-D view show the whole motion)"
-
-
-def _marker_pt(size_pt2: float) -> float:
-    """The marker size (pt) of a scatter point of area ``size_pt2`` (pt^2)."""
-    return float(np.sqrt(size_pt2))
 
 
 def _fill_picture(fig, ax, box: ViewBox) -> None:
