@@ -644,3 +644,36 @@ def test_the_report_tables_and_marks_refuse_arrays_of_the_wrong_shape():
         NodeMarks(np.array([0.0, 1.0]), inserted=np.array([True]))
     with pytest.raises(InvalidInputError, match="half_m"):
         ViewBox(np.zeros(3), np.array([1.0, 0.0, 1.0]))
+
+
+def test_the_node_table_scene_mesh_and_stage_content_refuse_arrays_of_the_wrong_shape():
+    """NodeTable, SceneMesh and StageContent check their shapes where they are made, naming the field."""
+    from hyperik.errors import InvalidInputError
+    from hyperik.kinematics.chain import Chain
+    from hyperik.report.plan_files import NodeTable, SceneMesh
+    from hyperik.report.stage import StageContent
+
+    k, n, g = 3, 4, 2
+    good = {"label": ("n0", "n1", "n2"), "p_target": np.zeros((k, 3)), "k_target": np.zeros((k, 3)),
+            "q_rad": np.zeros((k, n)), "psi_rad": np.zeros((k, g)), "rho": np.zeros((k, g)),
+            "inserted": np.zeros(k, bool), "reason": ("",) * k, "note": ("",) * k, "p_inertial_target": None,
+            "k_inertial_target": None}
+    good |= {name: np.zeros(k) for name in ("t_s", "position_error_m", "direction_error_rad", "clearance_m",
+                                             "default_clearance_m")}
+    assert NodeTable(**good).count == k
+    for name, bad in (("k_target", np.zeros((k, 2))), ("clearance_m", np.zeros(k + 1)), ("note", ("",)),
+                      ("rho", np.zeros((k - 1, g))), ("p_inertial_target", np.zeros((k, 4)))):
+        with pytest.raises(InvalidInputError, match=name):
+            NodeTable(**(good | {name: bad}))
+    SceneMesh(np.zeros((4, 3)), np.zeros((2, 3), int))
+    with pytest.raises(InvalidInputError, match="faces"):
+        SceneMesh(np.zeros((4, 3)), np.zeros((2, 4), int))
+    chain = Chain(8, 0.1)
+    arms = np.zeros((2, 5, 3))
+    assert StageContent(chain, arms, p_target=np.zeros((k, 3))).inserted.shape == (k,)
+    with pytest.raises(InvalidInputError, match="inserted"):
+        StageContent(chain, arms, p_target=np.zeros((k, 3)), inserted=np.zeros(k - 1, bool))
+    with pytest.raises(InvalidInputError, match="path_phase"):
+        StageContent(chain, arms, p_path=np.zeros((5, 3)), path_phase=np.zeros(4, int))
+    with pytest.raises(InvalidInputError, match="arms_m"):
+        StageContent(chain, np.zeros((5, 3)))

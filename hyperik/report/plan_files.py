@@ -31,6 +31,16 @@ BASE_TARGET_COLUMNS = tuple(f"target_base_{a}" for a in _AXES)  # of a floating 
 INERTIAL_TARGET_COLUMNS = tuple(f"target_inertial_{a}" for a in _AXES)  # ... and the mission's inertial ones
 
 
+def check_shapes(owner: object, shapes: dict[str, tuple[int, ...]]) -> None:
+    """Raise InvalidInputError naming the first field of ``owner`` whose shape is not ``shapes[name]`` (-1: any
+    length there); a field that is None is left out."""
+    for name, want in shapes.items():
+        value = getattr(owner, name)
+        got = np.shape(value)
+        if value is not None and (len(got) != len(want) or any(w not in (-1, g) for w, g in zip(want, got))):
+            raise InvalidInputError(f"{name}: expected shape {want}, got {got}")
+
+
 @dataclass(frozen=True)
 class TrajectoryTable:
     """The sampled motion, S samples of an n-DOF arm: ``t_s`` (S,) s; ``q_rad``, ``dq_rad_s``, ``ddq_rad_s2``
@@ -57,10 +67,8 @@ class TrajectoryTable:
         if len(self.phase) != s:
             raise InvalidInputError(f"phase: expected {s} entries, got {len(self.phase)}")
         n = self.q_rad.shape[1]
-        for name, shape in (("q_rad", (s, n)), ("dq_rad_s", (s, n)), ("ddq_rad_s2", (s, n)),
-                            ("p_base_tip", (s, 3)), ("k_base_tip", (s, 3)), ("clearance_m", (s,))):
-            if getattr(self, name).shape != shape:
-                raise InvalidInputError(f"{name}: expected shape {shape}, got {getattr(self, name).shape}")
+        check_shapes(self, {"q_rad": (s, n), "dq_rad_s": (s, n), "ddq_rad_s2": (s, n), "p_base_tip": (s, 3),
+                            "k_base_tip": (s, 3), "clearance_m": (s,)})
 
     @property
     def samples(self) -> int:
@@ -112,6 +120,14 @@ class NodeTable:
     note: tuple[str, ...]
     p_inertial_target: np.ndarray | None
     k_inertial_target: np.ndarray | None
+
+    def __post_init__(self) -> None:
+        k = len(self.label)
+        per_node = ("t_s", "position_error_m", "direction_error_rad", "clearance_m", "default_clearance_m",
+                    "inserted", "reason", "note")
+        points = ("p_target", "k_target", "p_inertial_target", "k_inertial_target")
+        check_shapes(self, {name: (k,) for name in per_node} | {name: (k, 3) for name in points}
+                     | {name: (k, -1) for name in ("q_rad", "psi_rad", "rho")})
 
     @property
     def count(self) -> int:
@@ -301,6 +317,9 @@ class SceneMesh:
 
     vertices: np.ndarray
     faces: np.ndarray
+
+    def __post_init__(self) -> None:
+        check_shapes(self, {"vertices": (-1, 3), "faces": (-1, 3)})
 
     @property
     def bounds(self) -> np.ndarray:

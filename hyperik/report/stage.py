@@ -19,7 +19,7 @@ from PIL import Image, ImageDraw, ImageFont
 
 from hyperik.kinematics.chain import Chain
 from hyperik.report import floating
-from hyperik.report.plan_files import MISSION_PHASE, PHASES, PlanFiles
+from hyperik.report.plan_files import MISSION_PHASE, PHASES, PlanFiles, check_shapes
 from hyperik.report.plots import PHASE_COLOURS
 from hyperik.report.png import figure
 from hyperik.report.view3d import (
@@ -87,8 +87,13 @@ class StageContent:
     link_radius_m: float | None = None
 
     def __post_init__(self) -> None:
+        k = 0 if self.p_target is None else len(self.p_target)
         if self.inserted is None:
-            object.__setattr__(self, "inserted", np.zeros(0 if self.p_target is None else len(self.p_target), bool))
+            object.__setattr__(self, "inserted", np.zeros(k, bool))
+        path = 0 if self.p_path is None else len(self.p_path)
+        check_shapes(self, {"arms_m": (-1, -1, 3), "base_m": (-1, 3), "p_target": (-1, 3), "inserted": (k,),
+                            "p_path": (-1, 3), "path_phase": (path,), "scene_vertices_m": (-1, 3),
+                            "scene_faces": (-1, 3)})
 
 
 @dataclass
