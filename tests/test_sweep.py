@@ -17,10 +17,9 @@ import yaml
 from hyperik.cli.main import main
 from hyperik.errors import InvalidInputError
 from hyperik.sweep import load_sweep, parse_set, run_sweep
-from hyperik.sweep.keys import parse_key, set_key
 from hyperik.sweep.record import METRICS, STATUS_ERROR, STATUS_SUCCEEDED, record_path, started_path
 from hyperik.sweep.run import CaseTask, run_case
-from hyperik.sweep.spec import Axis, Sweep, parse_values
+from hyperik.sweep.spec import Axis, Sweep, parse_key, parse_values, set_key
 
 ROOT = Path(__file__).resolve().parents[1]
 CIRCLE = ROOT / "missions" / "circle_12dof.yaml"
@@ -357,7 +356,7 @@ def test_without_dask_the_scheduler_option_names_the_extra(tmp_path, monkeypatch
 
 def test_the_plots_label_each_quantity_with_its_own_unit(local_sweep):
     from hyperik.sweep.plots import plot_against_key, plot_heatmaps
-    from hyperik.sweep.table import read_results
+    from hyperik.sweep.record import read_results
 
     results = read_results(local_sweep)
     fig = plot_against_key(results, 1)

@@ -10,10 +10,10 @@ from pathlib import Path
 from hyperik import __version__
 from hyperik.atomic import atomic_write_bytes
 from hyperik.report.html import CSS, data_uri_png, html_page
+from hyperik.sweep import record as rec
 from hyperik.sweep.plots import METRIC_AXES, draw_sweep_plots, scaled_metric
-from hyperik.sweep.record import METRICS, STATUS_ERROR, STATUS_SUCCEEDED
+from hyperik.sweep.record import METRICS, STATUS_ERROR, STATUS_SUCCEEDED, Row, SweepResults, read_results
 from hyperik.sweep.spec import value_text
-from hyperik.sweep.table import Row, SweepResults, read_results, write_table
 
 PAGE = "sweep.html"
 
@@ -36,11 +36,8 @@ def _metric_cell(row: Row, metric: str) -> str:
 def _case_rows(results: SweepResults) -> str:
     out = []
     for row in results.rows:
-        cls = ""
-        if row.record is None:
-            cls = ' class="notrun"'
-        elif row.status != STATUS_SUCCEEDED:
-            cls = ' class="bad"'
+        bad = ' class="bad"' if row.status != STATUS_SUCCEEDED else ""
+        cls = ' class="notrun"' if row.record is None else bad
         folder = (row.record or {}).get("folder")
         name = escape(row.case_id)
         if folder and (results.out_dir / folder / "report.html").is_file():
@@ -117,7 +114,7 @@ def build_sweep_report(out_dir: Path | str) -> list[Path]:
     """Rebuild ``sweep.csv``, the plots and ``sweep.html`` of the sweep folder ``out_dir`` from its
     definition and records; return the paths written."""
     out_dir = Path(out_dir)
-    table = write_table(out_dir)
+    table = rec.write_table(out_dir)
     results = read_results(out_dir)
     images = draw_sweep_plots(results)
     page = out_dir / PAGE

@@ -17,9 +17,8 @@ from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 
 from hyperik.report.png import figure, save_png
-from hyperik.sweep.record import METRICS
+from hyperik.sweep.record import METRICS, Row, SweepResults
 from hyperik.sweep.spec import value_text
-from hyperik.sweep.table import Row, SweepResults
 
 PLOTS = "plots"
 DPI = 110
@@ -38,7 +37,8 @@ METRIC_AXES = {
 LOG_METRICS = ("max_position_error_m",)
 
 
-def _note(ax, text: str) -> None:
+def _no_value(ax, metric: str) -> None:
+    text = "no value in any case" + (" (free space)" if "clearance" in metric else "")
     ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", fontsize=10, color="0.3",
             bbox={"boxstyle": "round,pad=0.6", "fc": "#f4f4f4", "ec": "0.6"})
 
@@ -89,7 +89,7 @@ def plot_against_key(results: SweepResults, index: int) -> Figure:
             if np.any(failed & np.isfinite(ys)):
                 ax.plot(xs[failed], ys[failed], "x", color=FAIL_COLOR, ms=9, mew=2)
         if not drawn:
-            _note(ax, "no value in any case" + (" (free space)" if "clearance" in metric else ""))
+            _no_value(ax, metric)
         elif metric in LOG_METRICS and all(
             v > 0 for v in (scaled_metric(r, metric) for r in results.rows) if math.isfinite(v)
         ):
@@ -160,7 +160,7 @@ def plot_heatmaps(results: SweepResults) -> Figure:
             bar_label, cmap = f"{quantity} ({unit})", "viridis"
         ax.set_title(title, fontsize=10)
         if not np.any(np.isfinite(data)):
-            _note(ax, "no value in any case" + (" (free space)" if "clearance" in m else ""))
+            _no_value(ax, m)
         else:
             finite = data[np.isfinite(data)]
             lo, hi = (0.0, 1.0) if m == "success" else (float(finite.min()), float(finite.max()))
@@ -189,10 +189,6 @@ def plot_heatmaps(results: SweepResults) -> Figure:
     return fig
 
 
-def plot_file_name(key: str) -> str:
-    return "vs_" + re.sub(r"[^A-Za-z0-9._-]+", "_", key).strip("_") + ".png"
-
-
 def draw_sweep_plots(results: SweepResults) -> dict[str, bytes]:
     """Write every plot of the sweep into ``<sweep folder>/plots``; return the PNG bytes by file name
     (``plots/vs_<key>.png`` per key, ``plots/heatmap.png`` for two keys), in page order."""
@@ -201,5 +197,6 @@ def draw_sweep_plots(results: SweepResults) -> dict[str, bytes]:
     if len(results.keys) == 2:
         figures["heatmap.png"] = plot_heatmaps(results)
     for index, key in enumerate(results.keys):
-        figures[plot_file_name(key)] = plot_against_key(results, index)
+        name = re.sub(r"[^A-Za-z0-9._-]+", "_", key).strip("_")
+        figures[f"vs_{name}.png"] = plot_against_key(results, index)
     return {f"{PLOTS}/{name}": save_png(fig, folder / name) for name, fig in figures.items()}

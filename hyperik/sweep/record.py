@@ -1,4 +1,4 @@
-"""The sweep folder on disk, and the record that makes a sweep resumable.
+"""The sweep folder on disk: the records that make a sweep resumable, and the folder read back.
 
 Layout of a sweep folder ``DIR``::
 
@@ -9,26 +9,34 @@ Layout of a sweep folder ``DIR``::
 
 A case is done only when its record exists, names the same values and (unless the case raised) its folder
 exists; anything else the next run redoes.  A run with other keys, values or mission is refused.
+
+``sweep.csv`` has a row per case: ``case``, one column per key (values as YAML flow text), ``success`` (empty
+for a case not run), ``reason`` (``error: ...`` for a case that raised, ``not run``) and the :data:`METRICS`.
 """
 
 from __future__ import annotations
 
 import contextlib
+import csv
+import io
 import json
 import shutil
 from collections.abc import Iterator
+from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
 
 from hyperik import __version__
 from hyperik.atomic import atomic_write_text
 from hyperik.errors import InvalidInputError
-from hyperik.sweep.spec import Case, Sweep, canonical_json
+from hyperik.sweep.spec import Case, Sweep, canonical_json, value_text
 
 DEFINITION = "sweep.json"
 CASES = "cases"
 RECORDS = "records"
 LOCK = ".sweep.lock"
+TABLE = "sweep.csv"
+NOT_RUN = "not run"
 FORMAT = 1
 
 STATUS_SUCCEEDED = "succeeded"
@@ -148,9 +156,8 @@ def locked(out_dir: Path) -> Iterator[None]:
             fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
 
 
-def clean_leftovers(out_dir: Path) -> list[Path]:
+def clean_leftovers(out_dir: Path) -> None:
     """Remove what interrupted runs leave: temporary case folders and files, and start markers."""
-    removed = []
     places = ((out_dir / CASES, (".*.partial", ".*.old")), (out_dir / RECORDS, (".*.tmp", "*.started")))
     for folder, patterns in places:
         for pattern in patterns:  # nothing matches in a folder that does not exist
@@ -159,5 +166,67 @@ def clean_leftovers(out_dir: Path) -> list[Path]:
                     shutil.rmtree(path, ignore_errors=True)
                 else:
                     path.unlink(missing_ok=True)
-                removed.append(path)
-    return removed
+
+
+@dataclass(frozen=True)
+class Row:
+    """One case of a sweep folder: ``record`` None when it has not run (or must run again)."""
+
+    case_id: str
+    values: tuple
+    record: dict | None = field(default=None, repr=False)
+
+    @property
+    def status(self) -> str | None:
+        return None if self.record is None else self.record.get("status")
+
+    @property
+    def success(self) -> bool | None:
+        return None if self.record is None else bool(self.record.get("success"))
+
+    @property
+    def reason(self) -> str:
+        return NOT_RUN if self.record is None else self.record.get("reason") or ""
+
+    def metric(self, name: str) -> float | None:
+        value = None if self.record is None else (self.record.get("metrics") or {}).get(name)
+        return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else None
+
+
+@dataclass(frozen=True)
+class SweepResults:
+    """A sweep folder read back: its definition (``sweep.json``), keys and one :class:`Row` per case."""
+
+    out_dir: Path
+    definition: dict = field(repr=False)
+    keys: tuple[str, ...]
+    rows: tuple[Row, ...]
+
+    @property
+    def mission_name(self) -> str:
+        return str(self.definition.get("mission_name", ""))
+
+    def key_values(self, index: int) -> list:
+        """The values of key ``index`` in the order the sweep gave them."""
+        return list(self.definition["values"][index])
+
+
+def read_results(out_dir: Path | str) -> SweepResults:
+    out_dir = Path(out_dir)
+    d = read_definition(out_dir)
+    rows = tuple(Row(c["id"], tuple(c["values"]), read_record(out_dir, c["id"], c["values"]))
+                 for c in d["cases"])
+    return SweepResults(out_dir, d, tuple(d["keys"]), rows)
+
+
+def write_table(out_dir: Path | str) -> Path:
+    """Write ``sweep.csv`` of the sweep folder ``out_dir`` atomically; return its path."""
+    results, buf, path = read_results(out_dir), io.StringIO(), Path(out_dir) / TABLE
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["case", *results.keys, "success", "reason", *METRICS])
+    for row in results.rows:
+        success = "" if row.success is None else ("true" if row.success else "false")
+        metrics = ("" if row.metric(m) is None else repr(row.metric(m)) for m in METRICS)
+        w.writerow([row.case_id, *map(value_text, row.values), success, row.reason, *metrics])
+    atomic_write_text(path, buf.getvalue())
+    return path

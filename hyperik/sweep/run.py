@@ -87,16 +87,19 @@ def case_mission_text(task: CaseTask) -> str:
     return head + yaml.safe_dump(task.mission_data, sort_keys=False, allow_unicode=True, width=110)
 
 
-def _base_record(task: CaseTask) -> dict:
+def _record(task: CaseTask, status: str, reason: str, folder: str | None, metrics: dict, started: str,
+            wall_s: float | None) -> dict:
     return {"case": task.case_id, "keys": list(task.keys), "values": task.values,
-            "host": socket.gethostname(), "pid": os.getpid()}
+            "host": socket.gethostname(), "pid": os.getpid(), "status": status,
+            "success": status == rec.STATUS_SUCCEEDED, "reason": reason, "folder": folder, "metrics": metrics,
+            "started": started, "finished": rec.now_text(), "wall_s": wall_s}
 
 
-def error_record(task: CaseTask, message: str, started: str | None = None) -> dict:
+def error_record(task: CaseTask, message: str, started: str | None = None,
+                 wall_s: float | None = None) -> dict:
     """The record of a case that raised instead of giving a plan."""
-    return {**_base_record(task), "status": rec.STATUS_ERROR, "success": False, "reason": f"error: {message}",
-            "folder": None, "metrics": dict.fromkeys(rec.METRICS), "started": started or rec.now_text(),
-            "finished": rec.now_text(), "wall_s": None}
+    return _record(task, rec.STATUS_ERROR, f"error: {message}", None, dict.fromkeys(rec.METRICS),
+                   started or rec.now_text(), wall_s)
 
 
 def run_case(task: CaseTask) -> dict:
@@ -120,13 +123,10 @@ def run_case(task: CaseTask) -> dict:
         shutil.rmtree(out / rec.CASES / other, ignore_errors=True)  # an earlier outcome of this case
         s = {**summary(plan), **run_times(plan)}
         status = rec.STATUS_SUCCEEDED if plan.success else rec.STATUS_FAILED
-        record = {**_base_record(task), "status": status, "success": bool(plan.success),
-                  "reason": plan.reason, "folder": folder.relative_to(out).as_posix(),
-                  "metrics": {k: s.get(k) for k in rec.METRICS}, "started": started,
-                  "finished": rec.now_text(), "wall_s": time.perf_counter() - t0}
+        record = _record(task, status, plan.reason, folder.relative_to(out).as_posix(),
+                         {k: s.get(k) for k in rec.METRICS}, started, time.perf_counter() - t0)
     except Exception as exc:  # noqa: BLE001 - a case's failure, whatever it is, must not stop the sweep
-        record = error_record(task, f"{type(exc).__name__}: {exc}", started)
-        record["wall_s"] = time.perf_counter() - t0
+        record = error_record(task, f"{type(exc).__name__}: {exc}", started, time.perf_counter() - t0)
     rec.write_record(out, record)
     marker.unlink(missing_ok=True)
     return record
@@ -154,8 +154,6 @@ def run_sweep(sweep: Sweep, out_dir: Path | str, *, workers: int | None = None, 
     ``progress`` is called with the :class:`Counts` whenever a case ends; ``work`` runs one case.  Writes
     ``sweep.csv`` before returning, also when interrupted.
     """
-    from hyperik.sweep.table import write_table
-
     out_dir = Path(out_dir).resolve()
     cases = sweep.cases()
     validate_cases(sweep, cases)
@@ -195,7 +193,7 @@ def run_sweep(sweep: Sweep, out_dir: Path | str, *, workers: int | None = None, 
                 elif tasks:
                     _run_local(tasks, workers or default_workers(), work, on_record, out_dir)
         finally:
-            write_table(out_dir)
+            rec.write_table(out_dir)
         for t in tasks:  # recorded by a worker whose result never came back (its pool broke meanwhile)
             found = None if t.case_id in records else rec.read_record(out_dir, t.case_id, t.values)
             if found is not None:
@@ -219,9 +217,6 @@ def _sigterm_as_interrupt() -> Iterator[None]:
         yield
     finally:
         signal.signal(signal.SIGTERM, previous)
-
-
-# ---------------------------------------------------------------------------------------------- local pool
 
 
 def _ignore_sigint() -> None:
@@ -308,9 +303,6 @@ def _run_local(tasks: list[CaseTask], workers: int, work, on_record, out_dir: Pa
             pending = [t for t in left if t not in alone]
     finally:  # every worker is stopped by now
         rec.clean_leftovers(out_dir)
-
-
-# ---------------------------------------------------------------------------------------------------- Dask
 
 
 def _connect(scheduler: str):

@@ -1,14 +1,10 @@
-"""What a sweep is: a mission, the keys it varies with their values, and the cases (their Cartesian product).
+"""What a sweep is: a mission, the keys it varies (dotted paths into the mission mapping, such as
+``trajectory.nodes[2].position_m``) with their values, and the cases (their Cartesian product).
 
-Values on the command line (``--set KEY=VALUES``), each parsed as YAML (numbers, true/false, strings, lists):
-
-- ``KEY=v1,v2,v3``: the listed values; commas inside brackets belong to the value, so
-  ``trajectory.nodes[2].position_m=[0.6,0.3,0.1],[0.6,0.3,0.2]`` gives two positions;
-- ``KEY=v1;v2``: with a semicolon the values are split at semicolons only (each value may hold commas);
-- ``KEY=lo:hi:count``: ``count`` (>= 2) evenly spaced numbers from ``lo`` to ``hi``, both included (whole
-  numbers when ``lo``, ``hi`` and the step are whole: ``manipulator.dof=8:16:5`` gives 8, 10, 12, 14, 16).
-
-A sweep file holds the same in YAML; it is told from a mission file by its top-level ``sweep`` key::
+``--set KEY=VALUES`` (each value YAML): ``v1,v2`` (commas inside brackets belong to the value), ``v1;v2``
+(split at semicolons only) or ``lo:hi:count`` (``count`` >= 2 evenly spaced numbers, both ends included; whole
+numbers when ``lo``, ``hi`` and the step are whole).  A sweep file holds the same in YAML; it is told from a
+mission file by its top-level ``sweep`` key::
 
     mission: truss_20dof.yaml          # relative to the sweep file
     sweep:                             # key: a list of values, or a text in the --set syntax
@@ -35,8 +31,9 @@ import yaml
 
 from hyperik.errors import InvalidInputError
 from hyperik.mission.load import MissionError, load_mission_dict, read_yaml
-from hyperik.mission.messages import format_path
-from hyperik.sweep.keys import KeyPath, parse_key, set_key
+from hyperik.mission.messages import format_path, key_hint
+from hyperik.mission.schema import MissionSchema
+from hyperik.mission.walk import schema_fields, schema_item_type
 
 SWEEP_FILE_KEYS = ("mission", "sweep", "out", "workers", "scheduler")
 MAX_CASES = 100_000
@@ -46,6 +43,66 @@ MAX_LISTED_PROBLEMS = 10
 _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _RANGE = re.compile(rf"\s*({_NUMBER})\s*:\s*({_NUMBER})\s*:\s*(\d+)\s*")
 _EXPONENT_FLOAT = re.compile(r"\s*[-+]?(?:\d+\.?\d*|\.\d+)[eE][-+]?\d+\s*")  # YAML 1.1 reads 1e-3 as text
+_NAME = r"[A-Za-z_][A-Za-z0-9_]*"
+_PART = re.compile(rf"({_NAME})((?:\[\d+\])*)")
+_INDEX = re.compile(r"\[(\d+)\]")
+
+KeyPath = tuple[str | int, ...]
+
+
+def parse_key(key: str) -> KeyPath:
+    """``"trajectory.nodes[2].position_m"`` -> ``("trajectory", "nodes", 2, "position_m")``."""
+    if not isinstance(key, str) or not key.strip():
+        raise InvalidInputError("sweep key: must be a dotted key path such as ik.rho_default, got nothing")
+    path: list[str | int] = []
+    for part in key.strip().split("."):
+        match = _PART.fullmatch(part)
+        if match is None:
+            raise InvalidInputError(
+                f"sweep key {key!r}: {part!r} is not a key name (letters, digits, _) with optional [index] "
+                "suffixes; write keys like ik.rho_default or trajectory.nodes[2].position_m"
+            )
+        path.append(match.group(1))
+        path.extend(int(i) for i in _INDEX.findall(match.group(2)))
+    return tuple(path)
+
+
+def set_key(data: dict, path: KeyPath, value: Any) -> None:
+    """Set ``value`` at ``path`` in the mission mapping ``data`` (in place).  Every mapping and list along the
+    path must exist, except a key the mission schema allows and the mission leaves out (or gives as empty):
+    it is created, with the mappings that hold it."""
+    key = format_path(path)
+    node: Any = data
+    schema: Any = MissionSchema
+    for i, part in enumerate(path):
+        last = i == len(path) - 1
+        here = format_path(path[:i]) or "the mission"
+        if isinstance(part, int):
+            if not isinstance(node, list):
+                raise InvalidInputError(f"sweep key {key}: {here} is not a list, so [{part}] cannot index it")
+            if part >= len(node):
+                why = f"index {part} is out of range, {here} has {len(node)} items"
+                raise InvalidInputError(f"sweep key {key}: {why}")
+            schema = schema_item_type(schema)
+        else:
+            if not isinstance(node, dict):
+                raise InvalidInputError(f"sweep key {key}: {here} is not a mapping, it has no key '{part}'")
+            fields = schema_fields(schema, node)
+            known = fields is not None and part in fields
+            if part not in node and not known:
+                hint = key_hint(part, list(fields or {}), "valid keys there")
+                why = f"no key '{part}' in {here}, and the mission schema has none there either{hint}"
+                raise InvalidInputError(f"sweep key {key}: {why}")
+            if not last and node.get(part) is None:
+                if not known or isinstance(path[i + 1], int):
+                    why = f"the mission gives no {format_path(path[: i + 1])} to look into"
+                    raise InvalidInputError(f"sweep key {key}: {why}")
+                node[part] = {}
+            schema = fields[part] if known else None
+        if last:
+            node[part] = value
+        else:
+            node = node[part]
 
 
 @dataclass(frozen=True)
@@ -60,11 +117,9 @@ class Axis:
         values = tuple(_plain(v, self.key) for v in self.values)
         if not values:
             raise InvalidInputError(f"sweep key {self.key}: no values given")
-        seen: list = []
-        for v in values:
-            if any(_same(v, s) for s in seen):
+        for i, v in enumerate(values):
+            if any(_same(v, s) for s in values[:i]):
                 raise InvalidInputError(f"sweep key {self.key}: the value {value_text(v)} is given twice")
-            seen.append(v)
         object.__setattr__(self, "values", values)
 
     @property
@@ -110,8 +165,6 @@ class Sweep:
                     raise InvalidInputError(f"sweep keys {a.key} and {b.key}: one lies inside the other")
         if self.case_count > MAX_CASES:
             raise InvalidInputError(f"sweep: {self.case_count} cases, more than the {MAX_CASES} allowed")
-        if self.workers is not None and self.workers < 1:
-            raise InvalidInputError(f"workers: must be 1 or more, got {self.workers}")
 
     @property
     def keys(self) -> tuple[str, ...]:
@@ -182,12 +235,10 @@ def _plain(value: Any, key: str) -> Any:
 
 def value_text(value: Any) -> str:
     """A value as one short line of YAML flow text: ``1.6``, ``true``, ``[0.6, 0.3, 0.1]``."""
-    if isinstance(value, float):
-        return repr(value)
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (int, str)) or value is None:
-        return "null" if value is None else str(value)
+    if isinstance(value, bool) or value is None:
+        return json.dumps(value)
+    if isinstance(value, (int, float, str)):
+        return repr(value) if isinstance(value, float) else str(value)
     return yaml.safe_dump(value, default_flow_style=True, width=10_000).strip().removesuffix("...").strip()
 
 
@@ -301,7 +352,9 @@ def load_sweep(path: Path | str, sets: list[str] | tuple[str, ...] = ()) -> Swee
             raise InvalidInputError(f"{path}: sweep: must map each key to its values, e.g. {example}")
         for key, spec in block.items():
             try:
-                axes.append(_file_axis(str(key), spec))
+                if isinstance(spec, str):
+                    spec = parse_values(spec, str(key))
+                axes.append(Axis(str(key), tuple(spec) if isinstance(spec, (list, tuple)) else (spec,)))
             except InvalidInputError as exc:
                 raise InvalidInputError(f"{path}: sweep: {exc}") from None
         out = Path(data["out"]) if data.get("out") is not None else None
@@ -319,14 +372,6 @@ def load_sweep(path: Path | str, sets: list[str] | tuple[str, ...] = ()) -> Swee
     name = _folder_name(path.stem, tuple(a.key for a in extra)) if axes else ""
     return Sweep(mission_path, mission_data, mission_path.read_text(encoding="utf-8"), tuple(axes + extra),
                  out, workers, scheduler, name)
-
-
-def _file_axis(key: str, spec: Any) -> Axis:
-    if isinstance(spec, list):
-        return Axis(key, tuple(spec))
-    if isinstance(spec, str):
-        return Axis(key, parse_values(spec, key))
-    return Axis(key, (spec,))
 
 
 def validate_cases(sweep: Sweep, cases: list[Case]) -> None:
