@@ -34,26 +34,9 @@ MOVED = {
 }
 
 
-class _Alias:
-    """Loads an old name as the new module itself (an import loader: ``create_module``, ``exec_module``;
-    importlib.abc is left out, whose import costs a command's start-up 20 ms)."""
-
-    def __init__(self, new: str) -> None:
-        self.new = new
-        self.own_spec = None
-
-    def create_module(self, spec):
-        module = importlib.import_module(self.new)
-        self.own_spec = module.__spec__
-        return module
-
-    def exec_module(self, module) -> None:
-        # the import system has just given the module the old name's spec: it keeps its own
-        module.__spec__ = self.own_spec
-
-
 class MovedModuleFinder:
-    """Finds the old module names of :data:`MOVED` and loads each as its new module, with a warning."""
+    """Finds the old module names of :data:`MOVED` and loads each as its new module itself, with a warning
+    (an import finder and loader; importlib.abc is left out, whose import costs a command's start-up 20 ms)."""
 
     def find_spec(self, fullname, path=None, target=None):
         new = MOVED.get(fullname)
@@ -64,7 +47,16 @@ class MovedModuleFinder:
             DeprecationWarning,
             stacklevel=2,
         )
-        return importlib.util.spec_from_loader(fullname, _Alias(new))
+        return importlib.util.spec_from_loader(fullname, self)
+
+    def create_module(self, spec):
+        module = importlib.import_module(MOVED[spec.name])
+        spec.loader_state = module.__spec__
+        return module
+
+    def exec_module(self, module) -> None:
+        # the import system has just given the module the old name's spec: it keeps its own
+        module.__spec__ = module.__spec__.loader_state
 
 
 def install() -> None:

@@ -1,9 +1,7 @@
-"""Work done in a forked child process beside the parent's, where that is safe (the report's animation, the
-sampling planner's calls): the child has the parent's memory as it was, so nothing is loaded again, and hands
-what ``work()`` returns back through a pipe, pickled.  Forking is done only on Linux and only while no other
-Python thread runs (another thread could hold a lock the child would need); elsewhere, or where the child
-fails, ``work()`` runs in this process when the result is asked for.  The child writes no file and leaves
-with ``os._exit``: nothing of the parent's (buffers, exit handlers) runs twice.
+"""Work done in a forked child process beside the parent's (the report's animation, the sampling planner's
+calls): the child has the parent's memory as it was and hands what ``work()`` returns back through a pipe,
+pickled.  Only on Linux and while no other Python thread runs (another could hold a lock the child needs);
+elsewhere, or where the child fails, ``work()`` runs in this process when the result is asked for.
 """
 
 from __future__ import annotations

@@ -1,9 +1,6 @@
-"""The objects alive before a piece of work (the report's), kept out of the garbage collector's passes.
-
-A plan's process holds about 230,000 objects by the time its report is drawn, and every full pass of the
-cyclic collector walked them all (0.15-0.4 s of CPU for the truss report's time plots).  Freezing before a
-fork also keeps the child from copying the parent's memory pages only to look at their objects.
-"""
+"""The objects alive before a piece of work (the report's), kept out of the garbage collector's passes: a
+plan's 230,000 objects cost each full pass 0.15-0.4 s of CPU in the truss report's time plots, and freezing
+before a fork keeps the child from copying memory pages only to look at their objects."""
 
 from __future__ import annotations
 

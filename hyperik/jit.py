@@ -1,24 +1,10 @@
-"""The one place hyperik imports numba: its compiled hot loops are decorated with :func:`njit` from here.
+"""The one place hyperik imports numba: its compiled functions are decorated with :func:`njit` from here, as
+:class:`Kernel` objects that import numba and compile (or load from the cache) on their first call.
 
-Nothing is imported or compiled at import: :func:`njit` wraps a function in a :class:`Kernel`, and numba itself is
-imported when the first kernel runs (a command that runs none, ``hyperik --help``, never pays for it).  A kernel
-compiles (or loads from the cache) on its first call, for the types it is called with; a kernel that calls
-another compiles that one inside its own compile.
-
-Compiled functions are cached on disk, so only the first run on a machine pays the compilation; a later process
-loads the machine code.  numba checks a cached function against its own source file only, yet a kernel inlines
-the compiled functions it calls from other modules: after a change to ``odd_joints.py`` the cached first pass of
-``first_pass.py`` would still run the old fitting.  So the cache lives in a directory named by a hash of every
-compiled module's source (:func:`cache_key`): any change to any of them starts a fresh cache, and the caches of
-other versions are removed.  The directory is ``__pycache__/numba-<key>`` inside the package, or
-``$XDG_CACHE_HOME/hyperik/numba-<key>`` (default ``~/.cache``) where the package is read-only;
-``HYPERIK_CACHE_DIR`` chooses another parent.
-
-Compiling is a one-time cost, not solving: :func:`compile_time_s` counts the seconds this process has spent
-compiling (numba's ``numba:compile`` events, a kernel compiled inside another counted once), and
-:func:`work_clock` is a clock that stands still meanwhile, so that the solve times it measures leave the compile
-out.  :func:`on_first_compile` registers what to do when the process starts compiling for the first time (the
-command line says so on the terminal).
+numba checks a cached function against its own source file only, yet a kernel inlines the kernels it calls
+from other modules; so the cache lives in a directory named by a hash of every compiled module's source
+(:func:`cache_key`), and the caches of other versions are removed.  The clock of compile time
+(:func:`compile_time_s`, :func:`work_clock`) lets solve times leave the compile out.
 """
 
 from __future__ import annotations
@@ -37,8 +23,7 @@ NUMBA_OPTIONS = {"cache": True, "nogil": True, "fastmath": False}
 
 
 def compiled_modules(package_dir: Path = PACKAGE_DIR) -> list[Path]:
-    """The package's modules that define compiled functions (they import :func:`njit`), in every subpackage,
-    sorted by path."""
+    """The package's modules that define compiled functions (they import :func:`njit`), sorted by path."""
     return sorted(p for p in package_dir.rglob("*.py") if MARKER in p.read_text(encoding="utf-8"))
 
 
@@ -55,6 +40,7 @@ def cache_key(paths: list[Path]) -> str:
 
 
 def _cache_parent() -> Path:
+    """``$HYPERIK_CACHE_DIR``, else the package's ``__pycache__``, else ``$XDG_CACHE_HOME/hyperik``."""
     if os.environ.get("HYPERIK_CACHE_DIR"):
         return Path(os.environ["HYPERIK_CACHE_DIR"])
     in_tree = PACKAGE_DIR / "__pycache__"
@@ -78,32 +64,12 @@ def _prepare_cache_dir() -> Path | None:
     return cache_dir
 
 
-_UNSET = object()
-_cache_dir: Path | None | object = _UNSET
-
-
-def cache_dir() -> Path | None:
-    """The cache directory of this version (:func:`_prepare_cache_dir`), prepared on the first call."""
-    global _cache_dir
-    if _cache_dir is _UNSET:
-        _cache_dir = _prepare_cache_dir()
-    return _cache_dir
-
-
-def __getattr__(name: str):
-    if name == "CACHE_DIR":  # the cache directory, as a module attribute (prepared when first asked for)
-        return cache_dir()
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+cache_dir = functools.cache(_prepare_cache_dir)  # prepared on the first call
 
 
 class Kernel:
-    """A compiled function: ``py_func`` compiled by numba with hyperik's settings (:data:`NUMBA_OPTIONS`, cached
-    in :func:`cache_dir`) when it first runs, or when a kernel that calls it compiles.
-
-    Called, it runs its numba dispatcher (:attr:`dispatcher`); any other attribute is the dispatcher's
-    (``signatures``, ``py_func``, ...).  numba sees a kernel as its dispatcher (``_numba_type_``), so kernels
-    call kernels as numba functions do.
-    """
+    """``py_func`` compiled by numba with ``options`` when it first runs (or a kernel that calls it compiles).
+    Any other attribute is its numba dispatcher's; numba sees a kernel as that one (``_numba_type_``)."""
 
     def __init__(self, py_func: Callable, options: dict) -> None:
         functools.update_wrapper(self, py_func)
@@ -113,7 +79,7 @@ class Kernel:
 
     @property
     def dispatcher(self):
-        """The numba dispatcher, made on first use (importing numba, the first time in a process)."""
+        """The numba dispatcher, made on first use."""
         if self._dispatcher is None:
             self._dispatcher = _dispatcher_of(self.py_func, self.options)
         return self._dispatcher
@@ -177,10 +143,8 @@ def _numba():
 
 def _plain_slice_errors() -> None:
     """Give numba's CPU target the plain message of its generic target for a slice assignment whose shapes
-    differ ("cannot assign slice from input of different size").  The CPU's own formats both shapes: every
-    kernel that assigns an array to a slice then compiles and links numba's string formatting, a quarter of
-    the kernels' first compile (measured: the IK's 46 s -> 33 s of CPU).  The kernels never assign slices of
-    different shapes; where numba's registry is not as expected, nothing is changed."""
+    differ: the CPU's own formats both shapes, so every kernel that assigns a slice compiles numba's string
+    formatting (a quarter of the first compile: the IK's 46 s -> 33 s of CPU)."""
     try:
         from numba.core.typing.templates import builtin_registry
         from numba.np import arrayobj
@@ -196,8 +160,8 @@ def _plain_slice_errors() -> None:
 
 
 class _CompileClock:
-    """The seconds spent inside the outermost ``numba:compile`` events of this process (a kernel compiles the
-    kernels it calls inside its own compile: those are counted once), and the callbacks of the first one."""
+    """The seconds spent inside the outermost ``numba:compile`` events of this process (a kernel compiled
+    inside another's compile is counted once), and the callbacks of the first one."""
 
     def __init__(self) -> None:
         self.depth = 0
@@ -223,14 +187,12 @@ class _CompileClock:
 
 
 _CLOCK = _CompileClock()
-
-
 _HELPER: list = []  # the compile helper of this process (hyperik.planning.compile), while it runs
 
 
 def start_helper(argv: list[str]) -> None:
     """Run ``argv`` beside this process, a helper that compiles kernels into the same cache (its output
-    dropped); :func:`wait_for_helper` waits for it, and it is ended with this process."""
+    dropped), ended with this process."""
     import atexit
     import subprocess
 
@@ -245,9 +207,7 @@ def helper_running() -> bool:
 
 
 def wait_for_helper() -> None:
-    """Wait until the compile helper (:func:`start_helper`), if there is one, has finished; what it compiled
-    is then in the cache (where it failed, this process compiles the rest itself).  The wait is compile time
-    (:func:`compile_time_s`; the :func:`work_clock` stands still meanwhile)."""
+    """Wait until the compile helper, if there is one, has finished; the wait counts as compile time."""
     while _HELPER:
         t0 = time.perf_counter()
         _HELPER.pop().wait()
@@ -274,14 +234,11 @@ def compile_time_s() -> float:
 
 
 def work_clock() -> float:
-    """A clock in seconds, like ``time.perf_counter``, that stands still while kernels compile: the difference
-    of two readings is the time taken without any compile between them."""
+    """A clock in seconds, like ``time.perf_counter``, that stands still while kernels compile."""
     return time.perf_counter() - _CLOCK.total_s
 
 
 def on_first_compile(callback: Callable[[], None]) -> None:
-    """Call ``callback()`` when this process starts compiling a kernel for the first time: never when every
-    kernel comes from the cache, nor when the first compile is over already; a callback registered twice is
-    called once."""
+    """Call ``callback()`` (once, however often registered) when this process first starts compiling."""
     if callback not in _CLOCK.first_callbacks:
         _CLOCK.first_callbacks.append(callback)

@@ -1,9 +1,6 @@
-"""The BLAS and OpenMP threads of hyperik's processes: one each, unless the user chose otherwise.
-
-hyperik's matrices are small, so a BLAS call gains nothing from more threads, while OpenBLAS's idle threads
-spin (5-7% of the CPU of a plan's transfers on a 2-core machine).  The variables take effect only before numpy
-first loads its BLAS: the command line sets them first thing, and the sweep's workers inherit them.
-"""
+"""One BLAS and OpenMP thread for hyperik's processes unless the user chose otherwise: its matrices are small,
+while OpenBLAS's idle threads spin (5-7% of the CPU of a plan's transfers on 2 cores).  The variables take
+effect only before numpy loads its BLAS: the command line sets them first, the sweep's workers inherit them."""
 
 from __future__ import annotations
 

@@ -20,10 +20,10 @@ def test_the_cache_key_changes_with_any_compiled_module(tmp_path):
 
 def test_the_package_caches_under_the_key_of_its_compiled_modules():
     key = jit.cache_key(jit.compiled_modules())
-    assert jit.CACHE_DIR is not None and jit.CACHE_DIR.name == f"numba-{key}"
+    assert jit.cache_dir() is not None and jit.cache_dir().name == f"numba-{key}"
     assert {p.name for p in jit.compiled_modules()} >= {"odd_joints.py", "first_pass.py", "backbone.py"}
     # a kernel defined in another module than the ones it calls still caches in the keyed directory
-    assert str(fit_odd._cache._cache_path).startswith(str(jit.CACHE_DIR))
+    assert str(fit_odd._cache._cache_path).startswith(str(jit.cache_dir()))
 
 
 def test_other_versions_caches_are_removed(tmp_path, monkeypatch):
