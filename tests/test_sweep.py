@@ -355,7 +355,7 @@ def test_without_dask_the_scheduler_option_names_the_extra(tmp_path, monkeypatch
 
 
 def test_the_plots_label_each_quantity_with_its_own_unit(local_sweep):
-    from hyperik.sweep.plots import plot_against_key, plot_heatmaps
+    from hyperik.sweep.page import plot_against_key, plot_heatmaps
     from hyperik.sweep.record import read_results
 
     results = read_results(local_sweep)

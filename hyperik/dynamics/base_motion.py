@@ -1,10 +1,7 @@
-"""The base's pose along a joint path q(u), integrated from the momentum equations.
-
-The base twist is linear in the joint rates (:mod:`hyperik.dynamics.momentum`), so the base's motion depends on
-the geometric path alone, not on its timing: with the rates dq/du, ``dp/du = R v``, ``dQ/du = Q (0, w) / 2``
-(v, w the twist per unit u in base coordinates, Q the attitude quaternion w x y z), by classical Runge-Kutta
-steps of equal length between consecutive output points and path knots, the quaternion normalized after each.
-A path is a piecewise cubic (:class:`PathPieces`, scipy's ``PPoly`` layout).
+"""The base's pose along a joint path q(u) (piecewise cubic, :class:`PathPieces`), integrated from the
+momentum equations: the twist is linear in the rates, so the motion depends on the path alone, not its
+timing.  With v, w the twist per unit u: ``dp/du = R v``, ``dQ/du = Q (0, w) / 2`` (Q w x y z), by classical
+Runge-Kutta steps of equal length between output points and knots, the quaternion normalized after each.
 """
 
 from __future__ import annotations
@@ -15,7 +12,7 @@ import numpy as np
 
 from hyperik.dynamics.mass import Bodies
 from hyperik.dynamics.momentum import TwistScratch, base_twist_into, twist_scratch
-from hyperik.dynamics.poses import attitude_angle_rad, quaternion_matrix_into
+from hyperik.dynamics.poses import attitude_angle_rad, identity_pose, quaternion_matrix_into
 from hyperik.errors import SolverError
 from hyperik.jit import njit
 from hyperik.kinematics.chain import ArmSpec, Chain
@@ -162,7 +159,7 @@ def path_motion(chain: Chain, bodies: Bodies, path: PathPieces, u: np.ndarray, s
     knots = breaks[(breaks > u.min()) & (breaks < u.max())]
     events, where = np.unique(np.concatenate([u, knots]), return_inverse=True)
     where = where[: u.size]
-    first = np.asarray(start if start is not None else [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0], dtype=float)
+    first = identity_pose() if start is None else np.asarray(start, dtype=float)
     path = PathPieces(breaks, np.ascontiguousarray(path.coeffs, dtype=float))
     if steps_per_piece is not None:
         piece = np.clip(np.searchsorted(breaks, events[:-1], side="right") - 1, 0, breaks.size - 2)

@@ -1,21 +1,16 @@
-"""The base's reaction to the joint motion of a free-floating servicer, by conservation of momentum.
-
-With no external force or torque and zero initial momentum, the total linear momentum P and the angular
-momentum L stay zero.  In base coordinates (the base frame, origin U1), with ``v`` the velocity of the base
-origin and ``w`` the base's angular velocity, both in base axes (the free-flyer velocity of pinocchio):
+"""The base's reaction to the joint motion of a free-floating servicer: with no external force and zero
+initial momentum, P and L stay zero.  In base coordinates (origin U1), with ``v`` the base origin's velocity
+and ``w`` the base's angular velocity, both in base axes (pinocchio's free-flyer velocity):
 
     P = M v + w x s + h_P(q, dq)                 = 0
     L = s x v + J0 w + h_L(q, dq)   (about U1)   = 0
 
-where M is the total mass, s = M c its first moment (c the centre of mass of the whole system), J0 its
-inertia about U1, and h = (h_P, h_L) the momentum of the joint rates with the base at rest.  Eliminating v:
-``Jc w = -(h_L - c x h_P)`` with Jc the system's inertia about its centre of mass, then ``v = -h_P / M + c x w``.
-
-h and the composite (M, s, J0) come from one sweep from the tip to the base (:func:`arm_momentum`): joint i
-turns every body beyond it about the axis z_{i-1} through o_{i-1}, which gives the body group's momentum
-``(z x (s+ - m+ o), J0+ z - s+ x (z x o))`` per unit rate, from its mass m+, first moment s+ and inertia J0+
-about U1.  :func:`system_momentum` computes P and L the other way, body by body from velocities propagated
-from the base outwards, as the check of a solution.
+M the total mass, s = M c its first moment, J0 its inertia about U1, h the momentum of the joint rates with
+the base at rest.  Eliminating v: ``Jc w = -(h_L - c x h_P)`` (Jc about the centre of mass), ``v = -h_P / M
++ c x w``.  h and (M, s, J0) come from one sweep from the tip (:func:`arm_momentum`): joint i turns the bodies
+beyond it (mass m+, first moment s+, J0+) about z through o, their momentum ``(z x (s+ - m+ o), J0+ z - s+ x
+(z x o))`` per unit rate.  :func:`system_momentum` computes P and L body by body from the base outwards, as
+the check.
 """
 
 from __future__ import annotations

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import hashlib
 import io
 import json
 import shutil
@@ -58,7 +59,7 @@ def definition(sweep: Sweep, cases: list[Case]) -> dict:
         "format": FORMAT,
         "mission": str(sweep.mission_path),
         "mission_name": sweep.mission_name,
-        "mission_digest": sweep.mission_digest(),
+        "mission_digest": hashlib.sha256(canonical_json(sweep.mission_data).encode("utf-8")).hexdigest(),
         "keys": list(sweep.keys),
         "values": [list(a.values) for a in sweep.axes],
         "cases": [{"id": c.case_id, "values": list(c.values)} for c in cases],

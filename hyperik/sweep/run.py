@@ -1,10 +1,7 @@
-"""Running the cases of a sweep on a local process pool (the default) or a Dask distributed cluster.
-
-Every case is a whole plan written into ``DIR/cases/<case id>``, then recorded (:mod:`hyperik.sweep.record`).
-The local pool (spawned processes, one BLAS thread each) survives a worker that dies: the cases it held run
-again, those that were running one at a time, and a case whose worker dies while it runs alone is recorded as
-an error.  Ctrl-C (or SIGTERM) stops the workers; cases not recorded by then run on the next call.  With Dask
-the sweep folder must be on a file system the workers share.
+"""Running the cases of a sweep, each a whole plan written into ``DIR/cases/<case id>`` and then recorded, on
+a local process pool or a Dask cluster (the sweep folder on a file system its workers share).  The local pool
+survives a worker that dies: the cases it held run again, those that were running one at a time (one dying
+alone is recorded as an error).  Ctrl-C or SIGTERM stops the workers; the cases not recorded run next time.
 """
 
 from __future__ import annotations
@@ -27,7 +24,7 @@ import yaml
 
 from hyperik.errors import InvalidInputError
 from hyperik.sweep import record as rec
-from hyperik.sweep.spec import Case, Sweep, validate_cases, value_text
+from hyperik.sweep.spec import Case, Sweep, validate_cases, values_text
 from hyperik.threads import one_blas_thread
 
 DASK_HINT = "pip install 'hyperik[dask]'"
@@ -82,8 +79,7 @@ class SweepRun:
 
 def case_mission_text(task: CaseTask) -> str:
     """The mission of a case as YAML, headed by where it came from."""
-    values = ", ".join(f"{k}={value_text(v)}" for k, v in zip(task.keys, task.values))
-    head = f"# Sweep case {task.case_id} of {task.mission_path}: {values}\n"
+    head = f"# Sweep case {task.case_id} of {task.mission_path}: {values_text(task.keys, task.values)}\n"
     return head + yaml.safe_dump(task.mission_data, sort_keys=False, allow_unicode=True, width=110)
 
 
@@ -148,11 +144,9 @@ def run_sweep(sweep: Sweep, out_dir: Path | str, *, workers: int | None = None, 
               ) -> SweepRun:
     """Run every case of ``sweep`` into ``out_dir`` that has no record yet (and, with ``retry_failed``, those
     whose plan failed or raised), on ``workers`` local processes (default: one per core) or on the Dask
-    scheduler at ``scheduler``.  ``with_report`` and ``animation`` are passed to each case's ``write_plan``.
-
-    An invalid case, or an ``out_dir`` holding another sweep, raises InvalidInputError and nothing runs.
-    ``progress`` is called with the :class:`Counts` whenever a case ends; ``work`` runs one case.  Writes
-    ``sweep.csv`` before returning, also when interrupted.
+    ``scheduler``; ``with_report`` and ``animation`` go to each case's ``write_plan``, ``progress`` gets the
+    :class:`Counts` whenever a case ends, ``work`` runs one case.  An invalid case, or an ``out_dir`` holding
+    another sweep, raises InvalidInputError and nothing runs.  ``sweep.csv`` is written, also when interrupted.
     """
     out_dir = Path(out_dir).resolve()
     cases = sweep.cases()
@@ -163,19 +157,16 @@ def run_sweep(sweep: Sweep, out_dir: Path | str, *, workers: int | None = None, 
     with _connect(scheduler) if scheduler else contextlib.nullcontext() as client, rec.locked(out_dir):
         rec.claim(out_dir, sweep, cases)
         rec.clean_leftovers(out_dir)
-        records, todo = {}, []
-        for case in cases:
-            old = rec.read_record(out_dir, case.case_id, list(case.values))
+        records, tasks = {}, []
+        for c in cases:
+            old = rec.read_record(out_dir, c.case_id, list(c.values))
             if old is not None and (old["status"] == rec.STATUS_SUCCEEDED or not retry_failed):
-                records[case.case_id] = old
-            else:
-                todo.append(case)
+                records[c.case_id] = old
+                continue
+            rec.record_path(out_dir, c.case_id).unlink(missing_ok=True)  # a case to run loses its old record
+            tasks.append(CaseTask(c.case_id, sweep.keys, list(c.values), c.data, str(sweep.mission_path),
+                                  str(out_dir), with_report, animation))
         skipped = tuple(records)
-        mission = str(sweep.mission_path)
-        tasks = [CaseTask(c.case_id, sweep.keys, list(c.values), c.data, mission, str(out_dir), with_report,
-                          animation) for c in todo]
-        for t in tasks:  # a case about to run again loses its old record first
-            rec.record_path(out_dir, t.case_id).unlink(missing_ok=True)
         state = {"failed": sum(r["status"] != rec.STATUS_SUCCEEDED for r in records.values())}
 
         def on_record(record: dict) -> None:

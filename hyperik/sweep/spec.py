@@ -129,10 +129,9 @@ class Axis:
 
 @dataclass(frozen=True)
 class Case:
-    """One case: its 1-based ``index`` in the product, ``case_id`` (its folder's name), the ``values`` of the
-    keys (in the axes' order) and the mission mapping with them set."""
+    """One case: ``case_id`` (its folder's name), the ``values`` of the keys (in the axes' order) and the
+    mission mapping with them set."""
 
-    index: int
     case_id: str
     values: tuple
     data: dict = field(repr=False, compare=False)
@@ -185,10 +184,6 @@ class Sweep:
         the keys' (``truss-inspection-20dof_link_radius_m``), so that sweeps of other keys do not meet."""
         return Path("results") / "sweeps" / (self.name or _folder_name(self.mission_name, self.keys))
 
-    def mission_digest(self) -> str:
-        """A hash of the mission's content (not of the file's comments and layout)."""
-        return hashlib.sha256(canonical_json(self.mission_data).encode("utf-8")).hexdigest()
-
     def cases(self) -> list[Case]:
         """Every case, the last key varying fastest; each mission mapping is a fresh copy."""
         width = max(3, len(str(self.case_count)))
@@ -197,7 +192,7 @@ class Sweep:
             data = copy.deepcopy(self.mission_data)
             for axis, value in zip(self.axes, values):
                 set_key(data, axis.path, copy.deepcopy(value))
-            out.append(Case(index, case_id(index, width, self.keys, values), tuple(values), data))
+            out.append(Case(case_id(index, width, self.keys, values), tuple(values), data))
         return out
 
 
@@ -240,6 +235,11 @@ def value_text(value: Any) -> str:
     if isinstance(value, (int, float, str)):
         return repr(value) if isinstance(value, float) else str(value)
     return yaml.safe_dump(value, default_flow_style=True, width=10_000).strip().removesuffix("...").strip()
+
+
+def values_text(keys: tuple[str, ...], values) -> str:
+    """``key=value, ...`` of a case."""
+    return ", ".join(f"{k}={value_text(v)}" for k, v in zip(keys, values))
 
 
 def case_id(index: int, width: int, keys: tuple[str, ...], values: tuple) -> str:
@@ -387,9 +387,8 @@ def validate_cases(sweep: Sweep, cases: list[Case]) -> None:
         return
     lines = [f"{len(bad)} of {len(cases)} sweep cases are not valid missions; nothing was run"]
     for case, exc in bad[:MAX_LISTED_PROBLEMS]:
-        values = ", ".join(f"{k}={value_text(v)}" for k, v in zip(sweep.keys, case.values))
         problems = "; ".join(f"{p}: {m}" if p else m for p, m in exc.problems)
-        lines.append(f"  case {case.case_id} ({values}): {problems}")
+        lines.append(f"  case {case.case_id} ({values_text(sweep.keys, case.values)}): {problems}")
     if len(bad) > MAX_LISTED_PROBLEMS:
         lines.append(f"  ... and {len(bad) - MAX_LISTED_PROBLEMS} more")
     raise InvalidInputError("\n".join(lines))
