@@ -1,10 +1,7 @@
-"""Running the cases of a sweep on a local process pool (the default) or a Dask distributed cluster.
-
-Every case is a whole plan written into ``DIR/cases/<case id>``, then recorded (:mod:`hyperik.sweep.record`).
-The local pool (spawned processes, one BLAS thread each) survives a worker that dies: the cases it held run
-again, those that were running one at a time, and a case whose worker dies while it runs alone is recorded as
-an error.  Ctrl-C (or SIGTERM) stops the workers; cases not recorded by then run on the next call.  With Dask
-the sweep folder must be on a file system the workers share.
+"""Running the cases of a sweep, each a whole plan written into ``DIR/cases/<case id>`` and then recorded, on
+a local process pool or a Dask cluster (the sweep folder on a file system its workers share).  The local pool
+survives a worker that dies: the cases it held run again, those that were running one at a time (one dying
+alone is recorded as an error).  Ctrl-C or SIGTERM stops the workers; the cases not recorded run next time.
 """
 
 from __future__ import annotations
@@ -27,7 +24,7 @@ import yaml
 
 from hyperik.errors import InvalidInputError
 from hyperik.sweep import record as rec
-from hyperik.sweep.spec import Case, Sweep, validate_cases, value_text
+from hyperik.sweep.spec import Case, Sweep, validate_cases, values_text
 from hyperik.threads import one_blas_thread
 
 DASK_HINT = "pip install 'hyperik[dask]'"
@@ -82,21 +79,23 @@ class SweepRun:
 
 def case_mission_text(task: CaseTask) -> str:
     """The mission of a case as YAML, headed by where it came from."""
-    values = ", ".join(f"{k}={value_text(v)}" for k, v in zip(task.keys, task.values))
-    head = f"# Sweep case {task.case_id} of {task.mission_path}: {values}\n"
+    head = f"# Sweep case {task.case_id} of {task.mission_path}: {values_text(task.keys, task.values)}\n"
     return head + yaml.safe_dump(task.mission_data, sort_keys=False, allow_unicode=True, width=110)
 
 
-def _base_record(task: CaseTask) -> dict:
+def _record(task: CaseTask, status: str, reason: str, folder: str | None, metrics: dict, started: str,
+            wall_s: float | None) -> dict:
     return {"case": task.case_id, "keys": list(task.keys), "values": task.values,
-            "host": socket.gethostname(), "pid": os.getpid()}
+            "host": socket.gethostname(), "pid": os.getpid(), "status": status,
+            "success": status == rec.STATUS_SUCCEEDED, "reason": reason, "folder": folder, "metrics": metrics,
+            "started": started, "finished": rec.now_text(), "wall_s": wall_s}
 
 
-def error_record(task: CaseTask, message: str, started: str | None = None) -> dict:
+def error_record(task: CaseTask, message: str, started: str | None = None,
+                 wall_s: float | None = None) -> dict:
     """The record of a case that raised instead of giving a plan."""
-    return {**_base_record(task), "status": rec.STATUS_ERROR, "success": False, "reason": f"error: {message}",
-            "folder": None, "metrics": dict.fromkeys(rec.METRICS), "started": started or rec.now_text(),
-            "finished": rec.now_text(), "wall_s": None}
+    return _record(task, rec.STATUS_ERROR, f"error: {message}", None, dict.fromkeys(rec.METRICS),
+                   started or rec.now_text(), wall_s)
 
 
 def run_case(task: CaseTask) -> dict:
@@ -120,13 +119,10 @@ def run_case(task: CaseTask) -> dict:
         shutil.rmtree(out / rec.CASES / other, ignore_errors=True)  # an earlier outcome of this case
         s = {**summary(plan), **run_times(plan)}
         status = rec.STATUS_SUCCEEDED if plan.success else rec.STATUS_FAILED
-        record = {**_base_record(task), "status": status, "success": bool(plan.success),
-                  "reason": plan.reason, "folder": folder.relative_to(out).as_posix(),
-                  "metrics": {k: s.get(k) for k in rec.METRICS}, "started": started,
-                  "finished": rec.now_text(), "wall_s": time.perf_counter() - t0}
+        record = _record(task, status, plan.reason, folder.relative_to(out).as_posix(),
+                         {k: s.get(k) for k in rec.METRICS}, started, time.perf_counter() - t0)
     except Exception as exc:  # noqa: BLE001 - a case's failure, whatever it is, must not stop the sweep
-        record = error_record(task, f"{type(exc).__name__}: {exc}", started)
-        record["wall_s"] = time.perf_counter() - t0
+        record = error_record(task, f"{type(exc).__name__}: {exc}", started, time.perf_counter() - t0)
     rec.write_record(out, record)
     marker.unlink(missing_ok=True)
     return record
@@ -148,14 +144,10 @@ def run_sweep(sweep: Sweep, out_dir: Path | str, *, workers: int | None = None, 
               ) -> SweepRun:
     """Run every case of ``sweep`` into ``out_dir`` that has no record yet (and, with ``retry_failed``, those
     whose plan failed or raised), on ``workers`` local processes (default: one per core) or on the Dask
-    scheduler at ``scheduler``.  ``with_report`` and ``animation`` are passed to each case's ``write_plan``.
-
-    An invalid case, or an ``out_dir`` holding another sweep, raises InvalidInputError and nothing runs.
-    ``progress`` is called with the :class:`Counts` whenever a case ends; ``work`` runs one case.  Writes
-    ``sweep.csv`` before returning, also when interrupted.
+    ``scheduler``; ``with_report`` and ``animation`` go to each case's ``write_plan``, ``progress`` gets the
+    :class:`Counts` whenever a case ends, ``work`` runs one case.  An invalid case, or an ``out_dir`` holding
+    another sweep, raises InvalidInputError and nothing runs.  ``sweep.csv`` is written, also when interrupted.
     """
-    from hyperik.sweep.table import write_table
-
     out_dir = Path(out_dir).resolve()
     cases = sweep.cases()
     validate_cases(sweep, cases)
@@ -165,19 +157,16 @@ def run_sweep(sweep: Sweep, out_dir: Path | str, *, workers: int | None = None, 
     with _connect(scheduler) if scheduler else contextlib.nullcontext() as client, rec.locked(out_dir):
         rec.claim(out_dir, sweep, cases)
         rec.clean_leftovers(out_dir)
-        records, todo = {}, []
-        for case in cases:
-            old = rec.read_record(out_dir, case.case_id, list(case.values))
+        records, tasks = {}, []
+        for c in cases:
+            old = rec.read_record(out_dir, c.case_id, list(c.values))
             if old is not None and (old["status"] == rec.STATUS_SUCCEEDED or not retry_failed):
-                records[case.case_id] = old
-            else:
-                todo.append(case)
+                records[c.case_id] = old
+                continue
+            rec.record_path(out_dir, c.case_id).unlink(missing_ok=True)  # a case to run loses its old record
+            tasks.append(CaseTask(c.case_id, sweep.keys, list(c.values), c.data, str(sweep.mission_path),
+                                  str(out_dir), with_report, animation))
         skipped = tuple(records)
-        mission = str(sweep.mission_path)
-        tasks = [CaseTask(c.case_id, sweep.keys, list(c.values), c.data, mission, str(out_dir), with_report,
-                          animation) for c in todo]
-        for t in tasks:  # a case about to run again loses its old record first
-            rec.record_path(out_dir, t.case_id).unlink(missing_ok=True)
         state = {"failed": sum(r["status"] != rec.STATUS_SUCCEEDED for r in records.values())}
 
         def on_record(record: dict) -> None:
@@ -195,7 +184,7 @@ def run_sweep(sweep: Sweep, out_dir: Path | str, *, workers: int | None = None, 
                 elif tasks:
                     _run_local(tasks, workers or default_workers(), work, on_record, out_dir)
         finally:
-            write_table(out_dir)
+            rec.write_table(out_dir)
         for t in tasks:  # recorded by a worker whose result never came back (its pool broke meanwhile)
             found = None if t.case_id in records else rec.read_record(out_dir, t.case_id, t.values)
             if found is not None:
@@ -219,9 +208,6 @@ def _sigterm_as_interrupt() -> Iterator[None]:
         yield
     finally:
         signal.signal(signal.SIGTERM, previous)
-
-
-# ---------------------------------------------------------------------------------------------- local pool
 
 
 def _ignore_sigint() -> None:
@@ -308,9 +294,6 @@ def _run_local(tasks: list[CaseTask], workers: int, work, on_record, out_dir: Pa
             pending = [t for t in left if t not in alone]
     finally:  # every worker is stopped by now
         rec.clean_leftovers(out_dir)
-
-
-# ---------------------------------------------------------------------------------------------------- Dask
 
 
 def _connect(scheduler: str):
