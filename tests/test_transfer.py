@@ -3,6 +3,7 @@ trajectory, and whole plans that start and end stowed."""
 
 import json
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -113,7 +114,7 @@ def test_a_blocked_approach_exits_1_naming_it_and_keeps_an_earlier_result(tmp_pa
     assert "the straight joint motion is blocked (link" in line and "against truss strut" in line
     assert line.endswith("; try: a longer trajectory.transfer_time_limit_s")
     whole = (tmp_path / "o.failed" / "failure.txt").read_text()
-    assert whole.startswith(line) and "RRTConnect found no clear path in 0.001 s (seed 0" in whole
+    assert whole.startswith(line) and "RRTConnect found no clear path in 0.001 s of CPU time (seed 0" in whole
     assert (out / "keep.txt").read_text() == "earlier"
     summary = json.loads((tmp_path / "o.failed" / "summary.json").read_text())
     assert summary["approach"]["found"] is False and len(summary["approach"]["blocked_joints_deg"]) == 20
@@ -189,6 +190,27 @@ def test_rrtconnect_restarts_with_the_next_seeds_and_records_the_one_that_found(
     # no time for a second attempt: one attempt, and it says so
     none = connect(checker, q_a, q_b, SamplingSettings(time_limit_s=1e-6, seed=7))
     assert not none.found and none.attempts == 1 and none.seed == 7
+
+
+def test_the_time_limit_counts_the_planners_cpu_time_not_the_wait_of_a_busy_machine(monkeypatch):
+    """A checker that waits 20 ms an edge (as a loaded machine makes it): the attempts end as they do without
+    the wait, though their wall time passes the limit."""
+    checker, q_a, q_b = box_problem()
+    monkeypatch.setattr(sampling, "FIRST_ATTEMPT_CHECKS", 2)
+    settings = SamplingSettings(time_limit_s=1.0, seed=7)
+    quick = connect(checker, q_a, q_b, settings)
+    motion_clear = checker.motion_clear
+
+    def waiting(a, b):
+        time.sleep(0.02)
+        return motion_clear(a, b)
+
+    monkeypatch.setattr(checker, "motion_clear", waiting)
+    t0 = time.perf_counter()
+    slow = connect(checker, q_a, q_b, settings)
+    assert time.perf_counter() - t0 > settings.time_limit_s  # the wait alone outlasts the limit
+    assert quick.found and slow.found and (slow.attempts, slow.seed) == (quick.attempts, quick.seed)
+    assert np.array_equal(slow.waypoints_rad, quick.waypoints_rad)
 
 
 def test_a_clear_straight_motion_is_taken_as_it_is_and_a_retreat_runs_backwards():

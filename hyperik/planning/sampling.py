@@ -10,7 +10,8 @@ OMPL takes a seed of 0 as 1, so hyperik's seed s is OMPL's s + 1.
 Restarts: RRTConnect's time to a path in a narrow passage is heavy-tailed, so :func:`connect` spends its time
 limit on attempts of growing length, each a fresh tree with the next seed, and records the seed that found the
 path.  An attempt's length is counted in configurations checked (``FIRST_ATTEMPT_CHECKS``, then twice the one
-before), not in seconds, so which attempt finds the path does not depend on the machine's speed.
+before), not in seconds, so which attempt finds the path does not depend on the machine's speed; the limit is the
+child's CPU time, so a machine busy with other work waits longer but finds the same path.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ SHORTEN_GAIN = 0.01  # a round that shortens the path by less than this fraction
 
 @dataclass(frozen=True)
 class SamplingSettings:
-    """How the sampling planner (:data:`PLANNER`) runs: ``time_limit_s``, ``seed``."""
+    """How the sampling planner (:data:`PLANNER`) runs: ``time_limit_s`` (CPU s of its process), ``seed``."""
 
     time_limit_s: float = 30.0
     seed: int = 0
@@ -139,9 +140,9 @@ def start_connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: n
         base, _, util = _ompl()
         space = _Space(checker)
         checks0 = checker.checks
-        deadline = time.perf_counter() + settings.time_limit_s
+        deadline = time.process_time() + settings.time_limit_s
         budget, attempts, seed = first_checks or FIRST_ATTEMPT_CHECKS, 0, settings.seed
-        while attempts == 0 or (time.perf_counter() < deadline
+        while attempts == 0 or (time.process_time() < deadline
                                 and (max_attempts is None or attempts < max_attempts)):
             seed = settings.seed + attempts
             attempts += 1
@@ -152,7 +153,7 @@ def start_connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: n
             end_checks = checker.checks + budget
 
             def done(end_checks: int = end_checks) -> bool:
-                return checker.checks >= end_checks or time.perf_counter() >= deadline
+                return checker.checks >= end_checks or time.process_time() >= deadline
 
             space.setup.solve(base.PlannerTerminationCondition(done))
             if space.setup.haveExactSolutionPath():

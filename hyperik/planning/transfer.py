@@ -81,7 +81,7 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
             if not sampled.found:
                 more = f" to {sampled.seed}, {sampled.attempts} attempts" if sampled.attempts > 1 else ""
                 why = (f"the straight joint motion is blocked ({blocked.why}), the guided retreat does not "
-                       f"get out, and {PLANNER} found no clear path in {sampling.time_limit_s:g} s "
+                       f"get out, and {PLANNER} found no clear path in {sampling.time_limit_s:g} s of CPU time "
                        f"(seed {sampling.seed}{more}, {sampled.checks} configurations checked)")
                 return Transfer(phase, False, np.zeros((0, q_out.size)), PLANNER, sampling.seed,
                                 time.perf_counter() - t0, float("nan"), float("nan"), why,

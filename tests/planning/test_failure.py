@@ -104,8 +104,8 @@ def test_a_long_reason_keeps_its_first_advice():
 
 def test_a_transfer_failure_says_what_to_try():
     reason = ("the straight joint motion is blocked (link 3 against truss strut 2: clearance -4.10 mm), the guided "
-              "retreat does not get out, and RRTConnect found no clear path in 30 s (seed 0, 3 tries with seeds 0 "
-              "to 2, 123456 configurations checked)")
+              "retreat does not get out, and RRTConnect found no clear path in 30 s of CPU time (seed 0, 3 tries "
+              "with seeds 0 to 2, 123456 configurations checked)")
     failure = transfer_failure("approach", "trajectory.start", "mission node 0", reason)
     assert len(failure.line) <= LINE_CHARS
     assert failure.line.startswith("the approach between trajectory.start and mission node 0: the straight joint")
