@@ -1,38 +1,19 @@
 """Signed clearance between the arm and its environment, and between the arm's own links.
 
-The arm is given by its axis polyline ``points`` (M+1, 3) in the base frame (m): U1..UM, then the tip T.  Link j
-(0-based in arrays) is the segment ``points[j]..points[j+1]``, a capsule of radius ``link_radius_m``.  Names meant
-for people count from 1: "link 1" is the first link, "truss strut 1" the first strut of
-:func:`hyperik.clearance.scene.truss_struts`, "box 2" the second primitive of the environment when it has no name.
-
-A clearance is the distance between the two surfaces when they are apart and minus the penetration depth when
-they overlap; it is continuous through contact and never a sentinel.  How each kind of obstacle is measured:
-
-- truss struts (round struts with a ball of the strut radius at every node, i.e. capsules) and spheres:
-  analytic segment-segment distance minus both radii.  Exact; the depth is the translational one (the
-  shortest move that separates the two).
-- boxes (compiled, :mod:`hyperik.clearance.primitives`): closed form.  Apart: the least of the distances from the link's end points to the box and from the
-  link's axis to the 12 box edges.  Axis inside or through the box: the translational depth of the axis
-  found on the separating-axis directions (3 face normals, 3 edge x axis crosses), plus the radius.  Exact.
-- cylinders (compiled, :mod:`hyperik.clearance.primitives`): apart, the (convex) signed distance of the solid cylinder minimised along the axis by golden
-  section (about 1e-11 m); axis through the cylinder, fcl's EPA depth of the capsule (GJK solver GST_INDEP,
-  signed distance on; within 1e-6 m of a brute-force minimum over directions).
-- meshes, through their own compiled tree (:mod:`hyperik.clearance.mesh_clearance`): apart, the exact distance
-  from the link's axis to the triangles minus the radius; touching or inside, minus the deepest point of the
-  axis inside (to the nearest surface) minus the radius, within 1e-5 m apart and 4e-5 m inside.  Inside means a winding number of at
-  least 1/2 in magnitude, so a mesh of overlapping closed parts (a truss exported as one STL) has the inside of
-  their union, and an open sheet has none: its clearance is the axis-to-surface distance minus the radius.
-  Where closed parts overlap, the depth is measured to the nearest surface of any of them, which may lie
-  inside the union.
-
-Self clearance is between non-adjacent links (|i - j| >= 2), analytic, both radii subtracted.
+The arm is its axis polyline ``points`` (M+1, 3) m in the base frame; link j (0-based) is ``points[j]..points[j+1]``,
+a capsule of radius ``link_radius_m``.  Names meant for people count from 1: "link 1", "truss strut 1" (of
+:func:`hyperik.clearance.scene.truss_struts`), "box 2" (the second primitive, where it has no name).  A clearance
+is the distance between the two surfaces apart and minus the penetration depth where they overlap: continuous
+through contact, never a sentinel.  Capsules (struts with a ball at every node, spheres; :mod:`hyperik.clearance.
+capsules`) and boxes are exact; cylinders by golden section apart and by fcl's EPA depth of the capsule where the
+axis enters (:mod:`hyperik.clearance.primitives`); meshes through their own tree (:mod:`hyperik.clearance.
+mesh_clearance`).  Self clearance is between non-adjacent links (|i - j| >= 2), both radii subtracted.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
@@ -47,7 +28,7 @@ from hyperik.clearance.capsules import (
     segment_distances,
     self_clearances,
 )
-from hyperik.clearance.environment import EnvironmentSpec
+from hyperik.clearance.environment import EnvironmentSpec, positive_number
 from hyperik.clearance.gradients import FD_STEP_M, end_point_gradients, perturbed_arms
 from hyperik.clearance.mesh_clearance import DISTANCE_SLACK_M, mesh_least_clearances, mesh_link_clearances
 from hyperik.clearance.primitives import (
@@ -70,52 +51,42 @@ if TYPE_CHECKING:  # fcl (cylinders) and trimesh (meshes) are imported by the sc
 TERM_PAD_M = 10 * FD_STEP_M
 DEPTH_MEMO = 4096  # penetrating links whose fcl depth a scene keeps (then it forgets them all)
 BATCH_ARMS = 1024  # arms a pass of the capped batch's boxes, cylinders and meshes measures at most
-_TINY = 1e-300
+
+
+def _over_rows(kernel, vectors: tuple, scalars: tuple = ()) -> np.ndarray:
+    """``kernel`` applied to the rows of ``vectors`` (..., 3) and ``scalars`` (...), broadcast together and
+    flattened; returns (...)."""
+    vectors = [np.asarray(x, dtype=float) for x in vectors]
+    scalars = [np.asarray(x, dtype=float) for x in scalars]
+    shape = np.broadcast_shapes(*(v.shape[:-1] for v in vectors), *(x.shape for x in scalars))
+    flat = [np.ascontiguousarray(np.broadcast_to(v, (*shape, 3)).reshape(-1, 3)) for v in vectors]
+    flat += [np.ascontiguousarray(np.broadcast_to(x, shape).reshape(-1)) for x in scalars]
+    return kernel(*flat).reshape(shape)
 
 
 def segment_segment_distance(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray) -> np.ndarray:
-    """Distance (m) between segments p1-q1 and p2-q2, arrays (..., 3) that broadcast; returns (...): the
-    compiled :func:`hyperik.clearance.capsules.segment_distances` of each pair.
-
-    The second segment may have zero length (a point); the first must not.
-    """
-    ends = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (p1, q1, p2, q2)))
-    shape = ends[0].shape[:-1]
-    flat = [np.ascontiguousarray(x.reshape(-1, 3)) for x in ends]
-    return segment_distances(*flat).reshape(shape)
+    """Distance (m) between segments p1-q1 and p2-q2, arrays (..., 3) that broadcast; returns (...).  The second
+    segment may be a point, the first not."""
+    return _over_rows(segment_distances, (p1, q1, p2, q2))
 
 
 def segment_box_signed_distance(p: np.ndarray, q: np.ndarray, half_m: np.ndarray) -> np.ndarray:
-    """Signed distance (m) from segments p-q (..., 3) to boxes |x_i| <= half_m_i (..., 3), in the box frame, arrays
-    that broadcast; returns (...): the compiled :func:`hyperik.clearance.primitives.segment_box` of each.
-
-    Positive: the distance between the segment and the box.  Negative: minus the translational penetration
-    depth of the segment (the shortest move that takes it out of the box).
-    """
-    ends = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (p, q, half_m)))
-    shape = ends[0].shape[:-1]
-    flat = [np.ascontiguousarray(x.reshape(-1, 3)) for x in ends]
-    return segment_box_distances(*flat).reshape(shape)
+    """Signed distance (m) from segments p-q (..., 3) to boxes |x_i| <= half_m_i (..., 3) in the box frame,
+    arrays that broadcast; returns (...): apart the distance, inside minus the translational depth."""
+    return _over_rows(segment_box_distances, (p, q, half_m))
 
 
 def segment_cylinder_signed_distance(p: np.ndarray, q: np.ndarray, radius_m, half_length_m) -> np.ndarray:
     """The least signed distance (m) of the points of segments p-q (..., 3) to solid cylinders about the z axis,
     centred, of ``radius_m`` and half length ``half_length_m`` (...), negative inside, arrays that broadcast;
-    returns (...): the compiled :func:`hyperik.clearance.primitives.segment_cylinder` of each (golden section,
-    never below the true least value, within about 1e-12 of the segment's length)."""
-    p, q = np.broadcast_arrays(np.asarray(p, dtype=float), np.asarray(q, dtype=float))
-    shape = np.broadcast_shapes(p.shape[:-1], np.shape(radius_m), np.shape(half_length_m))
-    p, q = (np.ascontiguousarray(np.broadcast_to(x, (*shape, 3)).reshape(-1, 3)) for x in (p, q))
-    radius = np.ascontiguousarray(np.broadcast_to(np.asarray(radius_m, dtype=float), shape).reshape(-1))
-    half = np.ascontiguousarray(np.broadcast_to(np.asarray(half_length_m, dtype=float), shape).reshape(-1))
-    return segment_cylinder_distances(p, q, radius, half).reshape(shape)
+    returns (...) (golden section: never below the true least value, within about 1e-12 of the length)."""
+    return _over_rows(segment_cylinder_distances, (p, q), (radius_m, half_length_m))
 
 
 def _rotation_z_to(d: np.ndarray) -> np.ndarray:
     """(3, 3) rotation whose third column is the unit vector along ``d`` (3,): x = helper x z normalized
-    (helper +X, or +Y where z is near +-X), y = z x x (written out on floats: numpy's cross and norm cost some
-    15 us a call, and a scene with cylinders takes one for every penetrating link; each norm is numpy's own,
-    the square root of the dot product)."""
+    (helper +X, or +Y where z is near +-X), y = z x x, written out on floats (numpy's cross and norm cost 15 us
+    a call, taken for every penetrating link; each norm is numpy's own, the square root of the dot product)."""
     n = math.sqrt(d.dot(d))
     z0, z1, z2 = float(d[0]) / n, float(d[1]) / n, float(d[2]) / n
     x = np.array([0.0, -z2, z1]) if abs(z0) < 0.9 else np.array([z2, 0.0, -z0])  # helper (1, 0, 0), else (0, 1, 0)
@@ -159,92 +130,74 @@ class Obstacles(NamedTuple):
 
 
 class CollisionScene:
-    """The obstacles of an environment, ready to answer clearance queries for an arm of capsule links.
-
-    ``base_dir`` is the folder that relative mesh paths start from (the mission file's folder).
-    """
+    """The obstacles of an environment, ready to answer clearance queries for an arm of capsule links;
+    ``base_dir`` is the folder relative mesh paths start from (the mission file's).  ``obstacles``: the
+    obstacles as the compiled functions take them (:class:`Obstacles`)."""
 
     def __init__(self, env: EnvironmentSpec, link_radius_m: float, base_dir: Path = Path(".")) -> None:
-        radius = float(link_radius_m)
-        if not np.isfinite(radius) or radius <= 0:
-            raise InvalidInputError(f"link_radius_m: must be a positive finite number, got {link_radius_m!r}")
         self.env = env
-        self.link_radius_m = radius
-        self._request = None  # fcl's, for the depth inside a cylinder
-        self._capsules: dict[float, fcl.CollisionObject] = {}
-        self._depths: dict[tuple, float] = {}  # fcl's clearance of a penetrating link, by its ends and cylinder
-        self.names: list[str] = []
-
-        caps_a, caps_b, caps_r = [], [], []
-        if env.truss is not None:
-            ends, radii = truss_struts(env.truss)
-            caps_a.extend(ends[:, 0])
-            caps_b.extend(ends[:, 1])
-            caps_r.extend(radii)
-            self.names.extend(f"truss strut {k + 1}" for k in range(len(ends)))
-        boxes, cylinders = [], []
+        self.link_radius_m = positive_number("link_radius_m", link_radius_m)
+        self._capsules: dict[float, fcl.CollisionObject] = {}  # one fcl capsule a link length
+        self._depths: dict[tuple, float] = {}  # fcl's clearance of penetrating links (by ends and cylinder)
+        self._self_pairs: dict[int, np.ndarray] = {}
+        ends, radii = truss_struts(env.truss) if env.truss is not None else (np.zeros((0, 2, 3)), np.zeros(0))
+        kinds: dict[str, list] = {"sphere": [], "box": [], "cylinder": []}
         for k, prim in enumerate(env.primitives):
             name = f"{prim.kind} {prim.name!r}" if prim.name else f"{prim.kind} {k + 1}"
-            T = prim.pose.T_base_local
-            if prim.kind == "sphere":
-                caps_a.append(T[:3, 3])
-                caps_b.append(T[:3, 3])
-                caps_r.append(prim.radius_m)
-                self.names.append(name)
-            elif prim.kind == "box":
-                boxes.append((name, T, np.array(prim.size_m) / 2.0))
-            else:
-                cylinders.append((name, T, prim.radius_m, prim.length_m))
-        self._caps = capsules(np.array(caps_a, dtype=float), np.array(caps_b, dtype=float), np.array(caps_r, dtype=float))
-
-        self._box_offset = len(self.names)
-        self.names.extend(b[0] for b in boxes)
-        self._box_T = np.array([b[1] for b in boxes], dtype=float).reshape(-1, 4, 4)
-        self._box_R = np.ascontiguousarray(self._box_T[:, :3, :3])
-        self._box_c = np.ascontiguousarray(self._box_T[:, :3, 3])
-        self._box_half = np.array([b[2] for b in boxes], dtype=float).reshape(-1, 3)
-
-        self._cyl_offset = len(self.names)
-        self.names.extend(c[0] for c in cylinders)
-        self._cyl_T = np.array([c[1] for c in cylinders], dtype=float).reshape(-1, 4, 4)
-        self._cyl_R = np.ascontiguousarray(self._cyl_T[:, :3, :3])
-        self._cyl_c = np.ascontiguousarray(self._cyl_T[:, :3, 3])
-        self._cyl_radius = np.array([c[2] for c in cylinders], dtype=float)
-        self._cyl_half = np.array([c[3] for c in cylinders], dtype=float) / 2.0
+            kinds[prim.kind].append((name, prim))
+        spheres, boxes, cylinders = kinds["sphere"], kinds["box"], kinds["cylinder"]
+        self.names = [f"truss strut {k + 1}" for k in range(len(ends))] + [name for name, _ in spheres]
+        self._box_offset = len(self.names)  # the boxes, cylinders and meshes follow in ``names``
+        self.names += [name for name, _ in boxes + cylinders]
+        centres = np.array([p.pose.T_base_local[:3, 3] for _, p in spheres], dtype=float).reshape(-1, 3)
+        caps = capsules(
+            np.concatenate([ends[:, 0], centres]),
+            np.concatenate([ends[:, 1], centres]),
+            np.concatenate([radii, [p.radius_m for _, p in spheres]]),
+        )
+        self._box_T = np.array([p.pose.T_base_local for _, p in boxes], dtype=float).reshape(-1, 4, 4)
+        self._cyl_T = np.array([p.pose.T_base_local for _, p in cylinders], dtype=float).reshape(-1, 4, 4)
+        self._request = None  # fcl's, for the depth inside a cylinder
         self._cyl_objects = []
         if cylinders:
             import fcl
 
             self._request = fcl.DistanceRequest(
-                enable_nearest_points=False, enable_signed_distance=True,
+                enable_nearest_points=False,
+                enable_signed_distance=True,
                 gjk_solver_type=fcl.GJKSolverType.GST_INDEP,
             )
             self._cyl_objects = [
-                fcl.CollisionObject(fcl.Cylinder(c[2], c[3]), fcl.Transform(c[1][:3, :3], c[1][:3, 3]))
-                for c in cylinders
+                fcl.CollisionObject(fcl.Cylinder(p.radius_m, p.length_m), fcl.Transform(T[:3, :3], T[:3, 3]))
+                for (_, p), T in zip(cylinders, self._cyl_T)
             ]
-
-        self._mesh_offset = len(self.names)
         self.meshes: list[MeshModel] = []
         if env.meshes:
             from hyperik.clearance.meshes import mesh_model
 
             self.meshes = [mesh_model(m, base_dir) for m in env.meshes]
-        self.names.extend(f"mesh {m.path}" for m in env.meshes)
-        self._self_pairs: dict[int, np.ndarray] = {}
-
-    # ----------------------------------------------------------------------------------------------------
-    # public queries
+        self.names += [f"mesh {m.path}" for m in env.meshes]
+        self.obstacles = Obstacles(
+            caps,
+            np.ascontiguousarray(self._box_T[:, :3, :3]),
+            np.ascontiguousarray(self._box_T[:, :3, 3]),
+            np.array([np.array(p.size_m) / 2.0 for _, p in boxes], dtype=float).reshape(-1, 3),
+            np.ascontiguousarray(self._cyl_T[:, :3, :3]),
+            np.ascontiguousarray(self._cyl_T[:, :3, 3]),
+            np.array([p.radius_m for _, p in cylinders], dtype=float),
+            np.array([p.length_m for _, p in cylinders], dtype=float) / 2.0,
+            tuple(m.tree for m in self.meshes) or None,
+            len(self.meshes),
+        )
+        self._has_other = bool(boxes or cylinders or self.meshes)  # obstacles other than capsules
 
     def link_clearances(self, points: np.ndarray) -> np.ndarray:
         """(M,) signed clearance (m) of each link to the environment; +inf for an empty environment."""
-        points = self._check_points(points)
-        return self._environment(points[None])[0][0]
+        return self._environment(self._check_points(points)[None])[0][0]
 
     def self_clearances(self, points: np.ndarray) -> np.ndarray:
         """(P,) signed clearance (m) of every pair of non-adjacent links, in the order of :meth:`self_pairs`."""
-        points = self._check_points(points)
-        return self._self(points[None])[0]
+        return self._self(self._check_points(points)[None])[0]
 
     def self_pairs(self, n_links: int) -> np.ndarray:
         """(P, 2) 0-based link index pairs (i, j), j >= i + 2, that self clearance checks."""
@@ -277,9 +230,7 @@ class CollisionScene:
         """(B, M + P) every term the least clearance is the minimum of, for B arms ``points`` (B, M+1, 3): each
         link's clearance to its nearest obstacle (M, +inf for an empty environment), then each pair of
         non-adjacent links (P, in the order of :meth:`self_pairs`).  m."""
-        points = np.ascontiguousarray(points, dtype=float)
-        if points.ndim != 3 or points.shape[1] < 2 or points.shape[2] != 3:
-            raise InvalidInputError(f"points: expected shape (B, M+1, 3), got {points.shape}")
+        points = _check_arms(points)
         return np.concatenate([self._environment(points)[0], self._self(points)], axis=1)
 
     def clearance_terms(
@@ -293,24 +244,16 @@ class CollisionScene:
         jac = np.ascontiguousarray(points_jac, dtype=float)
         if jac.ndim != 3 or jac.shape[:2] != points.shape:
             raise InvalidInputError(f"points_jac: expected shape ({points.shape[0]}, 3, n), got {jac.shape}")
-        pairs = self.self_pairs(points.shape[0] - 1)
-        values, gradients, link, other = capsule_terms(points, jac, self._caps, pairs, self.link_radius_m,
-                                                       float(below_m))
+        pairs, caps, r = self.self_pairs(points.shape[0] - 1), self.obstacles.caps, self.link_radius_m
+        values, gradients, link, other = capsule_terms(points, jac, caps, pairs, r, float(below_m))
         if self._has_other:
-            measured = self._other_pairs(perturbed_arms(points), float(below_m) + TERM_PAD_M)
+            measured = self._other_pairs(perturbed_arms(points), float(below_m) + TERM_PAD_M, 0.0)
             j, k = np.nonzero(measured[0] < below_m)
             values = np.concatenate([values, measured[0, j, k]])
             gradients = np.concatenate([gradients, end_point_gradients(measured, j, k, jac)])
             link = np.concatenate([link, j])
             other = np.concatenate([other, k + self._box_offset])
         return values, gradients, link, other
-
-    @cached_property
-    def obstacles(self) -> Obstacles:
-        """The obstacles as the compiled functions take them (:class:`Obstacles`)."""
-        return Obstacles(self._caps, self._box_R, self._box_c, np.ascontiguousarray(self._box_half), self._cyl_R,
-                         self._cyl_c, np.ascontiguousarray(self._cyl_radius), np.ascontiguousarray(self._cyl_half),
-                         tuple(m.tree for m in self.meshes) or None, len(self.meshes))
 
     @property
     def lipschitz_tolerance_m(self) -> float | None:
@@ -327,12 +270,14 @@ class CollisionScene:
     def bounds_m(self) -> np.ndarray | None:
         """(2, 3) the least and greatest corner of the axis-aligned box around every obstacle in the base
         frame (m), surfaces included; None for an empty environment."""
+        o = self.obstacles
+        caps = o.caps
         lows, highs = [], []
-        if len(self._caps.radius_m):
-            r = self._caps.radius_m[:, None]
-            lows.append(np.minimum(self._caps.a, self._caps.b) - r)
-            highs.append(np.maximum(self._caps.a, self._caps.b) + r)
-        half = [self._box_half, np.column_stack([self._cyl_radius, self._cyl_radius, self._cyl_half])]
+        if len(caps.radius_m):
+            r = caps.radius_m[:, None]
+            lows.append(np.minimum(caps.a, caps.b) - r)
+            highs.append(np.maximum(caps.a, caps.b) + r)
+        half = [o.box_half, np.column_stack([o.cyl_radius, o.cyl_radius, o.cyl_half])]
         for T, h in zip((self._box_T, self._cyl_T), half):
             corners = np.array(np.meshgrid([-1.0, 1.0], [-1.0, 1.0], [-1.0, 1.0])).reshape(3, -1).T  # (8, 3)
             world = np.einsum("kij,kcj->kci", T[:, :3, :3], corners[None] * h[:, None, :]) + T[:, None, :3, 3]
@@ -349,13 +294,11 @@ class CollisionScene:
     def clearance_batch(self, points: np.ndarray, cap_m: float = np.inf) -> np.ndarray:
         """(B,) least clearance (m) of each of B arms given as points (B, M+1, 3), or ``cap_m`` where that is
         smaller (the search, which seeks no clearance beyond a cap, need not measure it)."""
-        points = np.ascontiguousarray(points, dtype=float)
-        if points.ndim != 3 or points.shape[1] < 2 or points.shape[2] != 3:
-            raise InvalidInputError(f"points: expected shape (B, M+1, 3), got {points.shape}")
+        points = _check_arms(points)
         if not np.isfinite(points).all():  # (fcl would crash on a link with a NaN end)
             raise InvalidInputError("points: every coordinate must be finite")
         pairs = self.self_pairs(points.shape[1] - 1)
-        out = least_clearances(points, self._caps, pairs, self.link_radius_m, float(cap_m))
+        out = least_clearances(points, self.obstacles.caps, pairs, self.link_radius_m, float(cap_m))
         if self._has_other:  # (in parts: the penetrating links' buffers grow with arms x links x cylinders)
             for start in range(0, len(points), BATCH_ARMS):
                 part = slice(start, start + BATCH_ARMS)
@@ -381,9 +324,6 @@ class CollisionScene:
             least = np.minimum(least, mesh_least_clearances(points, mesh.tree, r, least))
         return least
 
-    # ----------------------------------------------------------------------------------------------------
-    # internals
-
     def _check_points(self, points: np.ndarray) -> np.ndarray:
         points = np.asarray(points, dtype=float)
         if points.ndim != 2 or points.shape[0] < 2 or points.shape[1] != 3:
@@ -395,70 +335,39 @@ class CollisionScene:
     def _self(self, points: np.ndarray) -> np.ndarray:
         return self_clearances(np.ascontiguousarray(points), self.self_pairs(points.shape[1] - 1), self.link_radius_m)
 
-    @property
-    def _has_other(self) -> bool:
-        """Whether the scene holds obstacles other than capsules: boxes, cylinders or meshes."""
-        return bool(len(self._box_half) or len(self._cyl_radius) or self.meshes)
-
     def _environment(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Clearance (B, M) of every link to its nearest obstacle and that obstacle's index in ``names``."""
-        best, which = link_clearances(np.ascontiguousarray(points), self._caps, self.link_radius_m)
+        """Clearance (B, M) of every link to its nearest obstacle and that obstacle's index in ``names``, every
+        value exact (the capped batch takes :meth:`_least_other`)."""
+        best, which = link_clearances(np.ascontiguousarray(points), self.obstacles.caps, self.link_radius_m)
         if self._has_other:
-            other, which_other = self._other_obstacles(points)
-            better = other < best
-            best[better], which[better] = other[better], which_other[better]
-        return best, which
-
-    def _other_obstacles(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Clearance (B, M) of every link to its nearest box, cylinder or mesh and that obstacle's index in
-        ``names`` (+inf where there is none), every value exact (the capped batch takes :meth:`_least_other`)."""
-        shape = (points.shape[0], points.shape[1] - 1)
-        best = np.full(shape, np.inf)
-        which = np.zeros(shape, dtype=int)
-
-        def merge(values: np.ndarray, offset: int) -> None:
+            values = self._other_pairs(points, np.inf, DISTANCE_SLACK_M)
             k = np.argmin(values, axis=-1)
-            v = np.take_along_axis(values, k[..., None], axis=-1)[..., 0]
-            better = v < best
-            best[better] = v[better]
-            which[better] = k[better] + offset
-
-        pts = np.ascontiguousarray(points)
-        if len(self._box_half):
-            merge(self._boxes(pts), self._box_offset)
-        if len(self._cyl_radius):
-            merge(self._cylinders(pts), self._cyl_offset)
-        for k, mesh in enumerate(self.meshes):
-            merge(mesh_link_clearances(pts, mesh.tree, self.link_radius_m, DISTANCE_SLACK_M, np.inf)[..., None],
-                  self._mesh_offset + k)
+            other = np.take_along_axis(values, k[..., None], axis=-1)[..., 0]
+            better = other < best
+            best[better], which[better] = other[better], k[better] + self._box_offset
         return best, which
 
-    def _boxes(self, points: np.ndarray, enough_m: np.ndarray | None = None) -> np.ndarray:
-        """Clearance (B, M, K_box) of the links of the arms ``points`` (B, M+1, 3) to every box; ``enough_m``
-        (B,): axis distances at least this need not be exact (:func:`hyperik.clearance.primitives.box_distances`)."""
-        enough = np.full(points.shape[0], np.inf) if enough_m is None else np.ascontiguousarray(enough_m, dtype=float)
-        return (box_distances(np.ascontiguousarray(points), self._box_R, self._box_c, self._box_half, enough)
-                - self.link_radius_m)
-
-    def _other_pairs(self, points: np.ndarray, bound_m: float) -> np.ndarray:
+    def _other_pairs(self, points: np.ndarray, bound_m: float, slack_m: float) -> np.ndarray:
         """Clearance (B, M, K) of every link of the arms ``points`` (B, M+1, 3) to each box, cylinder and mesh, in
         the order of ``names`` from the first box, exact where below ``bound_m`` (elsewhere a value not below it;
-        a mesh far from a link then costs a few boxes of its tree, not its nearest triangle); mesh distances
-        exact (no slack)."""
-        parts = [np.zeros((points.shape[0], points.shape[1] - 1, 0))]
+        a mesh far from a link then costs a few boxes of its tree, not its nearest triangle), mesh distances
+        within ``slack_m`` (0: each the distance to its nearest triangle, as finite differences want)."""
+        o, r = self.obstacles, self.link_radius_m
         pts = np.ascontiguousarray(points)
-        if len(self._box_half):
-            parts.append(self._boxes(pts, np.full(len(pts), bound_m + self.link_radius_m)))
-        if len(self._cyl_radius):
+        parts = [np.zeros((points.shape[0], points.shape[1] - 1, 0))]
+        if len(o.box_half):
+            enough = np.full(len(pts), bound_m + r)  # (axis distances at least this need not be exact)
+            parts.append(box_distances(pts, o.box_R, o.box_c, o.box_half, enough) - r)
+        if len(o.cyl_radius):
             parts.append(self._cylinders(pts))
-        parts.extend(mesh_link_clearances(pts, m.tree, self.link_radius_m, 0.0, bound_m)[..., None]
-                     for m in self.meshes)
+        parts.extend(mesh_link_clearances(pts, m.tree, r, slack_m, bound_m)[..., None] for m in self.meshes)
         return np.concatenate(parts, axis=-1)
 
     def _cylinders(self, points: np.ndarray) -> np.ndarray:
         """(B, M, K) clearance of every link of the arms ``points`` (B, M+1, 3) to every cylinder: the compiled
         distance of its axis less the radius apart, fcl's EPA depth of the capsule where the axis enters."""
-        sd = cylinder_distances(points, self._cyl_R, self._cyl_c, self._cyl_radius, self._cyl_half)
+        o = self.obstacles
+        sd = cylinder_distances(points, o.cyl_R, o.cyl_c, o.cyl_radius, o.cyl_half)
         out = sd - self.link_radius_m
         for b, j, k in np.argwhere(sd < 0.0):
             out[b, j, k] = self._penetrating(points, b, j, k)
@@ -471,26 +380,27 @@ class CollisionScene:
         key = (a.tobytes(), e.tobytes(), k)  # the links every trial of a backbone shares come again and again
         value = self._depths.get(key)
         if value is None:
+            import fcl
+
             if len(self._depths) >= DEPTH_MEMO:
                 self._depths.clear()
-            value = min(self._fcl_distance(self._capsule(a, e), self._cyl_objects[k]), -self.link_radius_m)
+            d = e - a
+            length = round(math.sqrt(d.dot(d)), 12)  # np.linalg.norm's own value, without its checks
+            transform = fcl.Transform(_rotation_z_to(d), (a + e) / 2.0)
+            capsule = self._capsules.get(length)
+            if capsule is None:  # one object a link length (an arm has one or two), moved to each link
+                capsule = fcl.CollisionObject(fcl.Capsule(self.link_radius_m, max(length, 1e-12)), transform)
+                self._capsules[length] = capsule
+            else:
+                capsule.setTransform(transform)
+            distance = fcl.distance(capsule, self._cyl_objects[k], self._request, fcl.DistanceResult())
+            value = min(float(distance), -self.link_radius_m)
             self._depths[key] = value
         return value
 
-    def _capsule(self, a: np.ndarray, b: np.ndarray) -> fcl.CollisionObject:
-        import fcl
 
-        d = b - a
-        length = math.sqrt(d.dot(d))  # np.linalg.norm's own value, without its checks
-        key = round(length, 12)
-        transform = fcl.Transform(_rotation_z_to(d), (a + b) / 2.0)
-        if key not in self._capsules:  # one object a link length (an arm has one or two), moved to each link
-            self._capsules[key] = fcl.CollisionObject(fcl.Capsule(self.link_radius_m, max(key, 1e-12)), transform)
-        else:
-            self._capsules[key].setTransform(transform)
-        return self._capsules[key]
-
-    def _fcl_distance(self, o1: fcl.CollisionObject, o2: fcl.CollisionObject) -> float:
-        import fcl
-
-        return float(fcl.distance(o1, o2, self._request, fcl.DistanceResult()))
+def _check_arms(points: np.ndarray) -> np.ndarray:
+    points = np.ascontiguousarray(points, dtype=float)
+    if points.ndim != 3 or points.shape[1] < 2 or points.shape[2] != 3:
+        raise InvalidInputError(f"points: expected shape (B, M+1, 3), got {points.shape}")
+    return points
