@@ -1,8 +1,5 @@
-"""Which backbones the clearance search searches at a node, in order: the previous node's (a slack one with its
-length following the target's distance), the slack backbones (a little longer than the distance to the target,
-so nearly straight along the start direction, where that is shorter than the default length), the default
-arm's; then those of the other settings of :func:`hyperik.kinematics.solver.candidate_parameters`, taken in
-turns from each (start direction, roll)."""
+"""Which backbones the clearance search searches at a node, in order: the previous node's, the slack ones, the
+default arm's, then those of the other candidate settings; and the wide ones of a blocked node."""
 
 from __future__ import annotations
 
@@ -21,30 +18,23 @@ from hyperik.kinematics.problem import build_problem
 from hyperik.kinematics.roots import Backbone, build_backbones
 from hyperik.kinematics.solver import candidate_parameters
 
-# Backbones a little longer than the distance to the target: nearly straight, they run along the start
-# direction instead of bowing out sideways the way the default length does for a target much nearer than the
-# arm's length.  The slack is the fraction of the distance added; each with three end-tangent weights.
+# Backbones a little longer than the distance to the target (by these fractions of it, each with three
+# end-tangent weights): nearly straight, they run along the start direction instead of bowing out sideways the
+# way the default length does for a target much nearer than the arm's length.
 SLACK_FRACTIONS = (0.01, 0.02, 0.04)
 SLACK_WEIGHTS = (1.0, 0.5, 0.0)
-
-
-def on_backbone_of(base: IKParameters, warm: IKParameters | None) -> IKParameters:
-    """``base`` on the backbone setting and first Newton start of ``warm`` (its psi and rho left out)."""
-    if warm is None:
-        return base
-    return replace(base, backbone=warm.backbone, root=None, coefficients_guess=warm.coefficients_guess)
 
 
 def warm_backbones(
     chain: Chain, target: Target, base: IKParameters, warm: IKParameters | None, q_previous: np.ndarray | None
 ) -> list[IKParameters]:
-    """The backbone settings of the previous node to search first: its own; where that was a slack backbone
-    (:func:`slack_backbones`: at most ``1 + max(SLACK_FRACTIONS)`` times the previous arm's distance to its
-    tip), first the same one with its curve length following the distance to this target, so that it stays
-    as nearly straight for a farther or nearer target."""
+    """The backbone settings of the previous node's parameters ``warm`` to search first (``base`` on its
+    backbone and first Newton start): its own; where that was a slack backbone (at most ``1 +
+    max(SLACK_FRACTIONS)`` times the previous arm's distance to its tip), first the same with its length
+    following the distance to this target, so that it stays as nearly straight."""
     if warm is None:
         return []
-    knobs = on_backbone_of(base, warm)
+    knobs = replace(base, backbone=warm.backbone, root=None, coefficients_guess=warm.coefficients_guess)
     if warm.backbone.curve_length_m is None or q_previous is None:
         return [knobs]
     d_previous = float(np.linalg.norm(forward_kinematics(chain, q_previous).p_base_tip))
@@ -57,10 +47,9 @@ def warm_backbones(
 
 
 def slack_backbones(chain: Chain, target: Target, base: IKParameters) -> Iterator[IKParameters]:
-    """Backbone settings along ``base``'s start direction that are only a little longer than the distance to
-    the target (``SLACK_FRACTIONS``), for rolls 0, pi/2, pi, -pi/2 and the end-tangent weights
-    ``SLACK_WEIGHTS``; only where that is shorter than the default length (a target nearer than the arm's
-    reach) and long enough for the equivalent links at their shortest, sqrt 2 L each."""
+    """Backbone settings along ``base``'s start direction a little longer than the distance to the target
+    (``SLACK_FRACTIONS``, ``SLACK_WEIGHTS``, rolls 0, pi/2, pi, -pi/2), where that is shorter than the default
+    length and long enough for the equivalent links at their shortest, sqrt 2 L each."""
     d = float(np.linalg.norm(target.p_base_tip))
     longest = resolved_length(chain, base)
     shortest = chain.link_length_m * RHO_MIN * chain.layout.n_groups
@@ -78,10 +67,9 @@ def slack_backbones(chain: Chain, target: Target, base: IKParameters) -> Iterato
 def node_backbones(
     chain: Chain, target: Target, base: IKParameters, first: list[IKParameters], max_settings: int
 ) -> Iterator[tuple[IKParameters, Backbone]]:
-    """(knobs, backbone) pairs to search, each backbone once: the roots of the settings in ``first`` (the warm
-    start, the slack backbones, the default arm's), then those of :func:`hyperik.kinematics.solver.
-    candidate_parameters`, taken in turns from each (start direction, roll) so that the first few differ in
-    shape, not only in length; at most ``max_settings`` of the latter are built."""
+    """(knobs, backbone) pairs to search, each backbone once: the roots of the settings in ``first``, then of
+    at most ``max_settings`` of :func:`hyperik.kinematics.solver.candidate_parameters`, taken in turns from
+    each (start direction, roll) so that the first few differ in shape, not only in length."""
     seen: list[np.ndarray] = []
     # the candidates are listed only where the search gets past the first settings (it mostly stops before)
     later = islice(_in_turns(candidate_parameters(chain, target, base)), max_settings)
@@ -99,8 +87,7 @@ def built_backbones(
     chain: Chain, knobs: IKParameters, target: Target, first_only: bool = False
 ) -> tuple[list[Backbone], tuple | None]:
     """:func:`hyperik.kinematics.roots.build_backbones` of ``knobs`` on ``chain`` for ``target``, kept for the
-    last few: a node searched again (with its step from the previous node in the objective, or unblocked)
-    builds the same backbones (most settings none)."""
+    last few (a node searched again, or unblocked, builds the same)."""
     try:
         hash((chain, knobs))
     except TypeError:  # knobs holding a list or an array, which cannot be hashed: built every time
@@ -140,17 +127,15 @@ def _in_turns(candidates: Iterator[IKParameters]) -> Iterator[IKParameters]:
 
 
 # The wider exploration of a blocked node: start directions tilted from the user's by these angles (deg), at
-# WIDE_AZIMUTHS azimuths round it, each frame rolled by 0, 90, 180 and -90 deg: 96 settings over the hemisphere
-# the first joint's limits leave (the tilt 0 frames are among the usual candidates already).
+# WIDE_AZIMUTHS azimuths round it, each rolled by WIDE_ROLLS_DEG: 96 settings over the hemisphere.
 WIDE_TILTS_DEG = (30.0, 60.0, 85.0)
 WIDE_AZIMUTHS = 8
 WIDE_ROLLS_DEG = (0.0, 90.0, 180.0, -90.0)
 
 
 def wide_settings(base: IKParameters) -> Iterator[IKParameters]:
-    """Backbone settings with start directions over the hemisphere round ``base``'s (``WIDE_TILTS_DEG`` from it at
-    ``WIDE_AZIMUTHS`` azimuths) and rolls ``WIDE_ROLLS_DEG`` from its own; ``base``'s curve length and end-tangent
-    weight, in turns: every direction at one tilt before the next tilt, every roll of a direction together."""
+    """Backbone settings with start directions over the hemisphere round ``base``'s and rolls from its own,
+    every direction at one tilt before the next tilt, the rolls of a direction together."""
     own = base.backbone
     d0 = np.asarray(own.start_direction)
     helper = np.array([0.0, 0.0, 1.0]) if abs(d0[2]) < 0.9 else np.array([0.0, 1.0, 0.0])
@@ -168,8 +153,8 @@ def wide_settings(base: IKParameters) -> Iterator[IKParameters]:
 def wide_backbones(
     chain: Chain, target: Target, base: IKParameters, seen: list[np.ndarray]
 ) -> Iterator[tuple[IKParameters, Backbone]]:
-    """(knobs, backbone) pairs of :func:`wide_settings`, the root of each setting's first Newton start, each
-    backbone once and none whose curve is in ``seen`` (sampled curves (K+1, 3), extended with those yielded)."""
+    """(knobs, backbone) pairs of :func:`wide_settings`, each setting's first root, none whose curve is in
+    ``seen`` (sampled curves (K+1, 3), extended with those yielded)."""
     for knobs in wide_settings(base):
         backbones, failure = built_backbones(chain, knobs, target, first_only=True)
         if failure is not None or not backbones:
@@ -182,9 +167,9 @@ def wide_backbones(
 
 
 def same_curve(a: np.ndarray, b: np.ndarray) -> bool:
-    """Whether two sampled curves (K+1, 3) are the same backbone: ``np.allclose(a, b, rtol=0, atol=1e-9)``, the
-    middle sample compared first on floats (as ``np.isclose`` compares it: apart by at most 1e-9 and ``b``'s
-    finite, or equal), which mostly settles it without the whole comparison (every curve starts at the base)."""
+    """Whether two sampled curves (K+1, 3) are the same backbone: ``np.allclose(a, b, rtol=0, atol=1e-9)``,
+    the middle sample compared first, as ``np.isclose`` would (it mostly settles it: every curve starts at the
+    base)."""
     middle = a.shape[0] // 2
     for x, y in zip(a[middle].tolist(), b[middle].tolist()):
         if not ((abs(x - y) <= 1e-9 and math.isfinite(y)) or x == y):

@@ -1,26 +1,6 @@
-"""Blocked nodes: a pose no arm can reach clear fails at once, and a node whose search ends below the margin is
-explored more widely and then refined in joint space.
-
-- :func:`blocked_pose`: the last link is fixed by the pose (from T - L k to T), so where it, or the tool point,
-  comes nearer an obstacle than the margin, no arm is clear: the node fails before any search, naming the
-  obstacle and what to try.
-- :func:`unblock`, where the usual search (:func:`hyperik.clearance.node.solve_node`) ends below the margin:
-  1. the backbone settings over the whole hemisphere of start directions and rolls
-     (:func:`hyperik.clearance.backbones.wide_backbones`), a first population on each and differential evolution
-     on the most promising ``WIDE_SEARCHED``, within one more search budget;
-  2. where a modal arm is now clear, it is the answer (``modal``);
-  3. otherwise the previous node's arm moved onto this pose (where there is one) and the best few distinct
-     modal arms (the search's answer and the best trial of every backbone, by the search's objective) are
-     refined in joint space (:func:`hyperik.clearance.refine.refine`), holding the
-     tool pose exactly; the refined arm keeps the joint branch nearest the previous node, and is verified by
-     forward kinematics (``modal+clearance``, psi and rho measured on the arm).  It is kept where it scores
-     better than the search's answer;
-  4. where every refined modal arm is still below the margin (a link piercing a thin panel keeps its depth
-     wherever it pierces: no gradient leads it out), up to ``RANDOM_STARTS`` random arms (joints uniform in
-     +/-``RANDOM_HALF_RANGE_RAD``, seeded by the search's seed) are projected onto the pose and refined the
-     same way, until one reaches the search's cap (``joint+clearance``).
-
-A node that needs none of this is solved exactly as before: nothing here runs for it.
+"""Blocked nodes: a pose no arm can reach clear fails at once (:func:`blocked_pose`), and a node whose search
+ends below the margin is explored more widely, then refined in joint space (:func:`unblock`).  A node that
+needs neither is solved exactly as without them: nothing here runs for it.
 """
 
 from __future__ import annotations
@@ -52,9 +32,9 @@ RANDOM_HALF_RANGE_RAD = float(np.radians(45.0))
 
 
 class Unblocked(NamedTuple):
-    """What :func:`unblock` found: the answer ``result`` (None where nothing beat the search's), its clearance
-    (m), the parameters of its modal arm (the next node's warm start), the trials it evaluated, the wide
-    backbones it searched and the refinement's steps."""
+    """What :func:`unblock` found: the answer (None where nothing beat the search's), its clearance (m), the
+    parameters of its modal arm (the next node's warm start), the trials, wide backbones and refinement
+    steps."""
 
     result: IKResult | None
     clearance_m: float
@@ -95,17 +75,26 @@ def blocked_pose(chain: Chain, target: Target, scene, margin_m: float) -> str | 
 
 
 def unblock(node, searched: list[BackboneTrials], current: IKResult, current_clearance_m: float) -> Unblocked:
-    """Explore and refine a node whose usual search ended below the margin (see the module); ``node`` is the
-    :class:`hyperik.clearance.node.NodeProblem`, ``searched`` the backbones the usual search evaluated and
-    ``current`` its answer (a verified success) of clearance ``current_clearance_m``."""
+    """Explore and refine a node whose usual search ended below the margin: ``node`` is the
+    :class:`hyperik.clearance.node.NodeProblem`, ``searched`` the backbones it evaluated, ``current`` its answer
+    (a verified success) of clearance ``current_clearance_m`` (m).
+
+    1. The backbones over the whole hemisphere of start directions and rolls (:func:`_explore`); a modal arm
+       now clear is the answer.
+    2. Otherwise the previous node's arm moved onto this pose and the best few distinct modal arms are refined
+       in joint space, holding the tool pose (:func:`hyperik.clearance.refine.refine`; ``modal+clearance``),
+       each kept where it scores better than ``current``.
+    3. Where every refined modal arm stays below the margin (a link piercing a thin panel keeps its depth
+       wherever it pierces: no gradient leads it out), up to ``RANDOM_STARTS`` random arms projected onto the
+       pose are refined the same way, until one reaches the cap (``joint+clearance``).
+    """
     chain, target, scene, base, settings, q_previous, _warm, cost = node
     q_step = q_previous if q_previous is not None else current.q_rad
     wide = _explore(node, searched, q_step)
     evaluations = sum(t.evaluations for t in wide)
     arms = _modal_arms(node, [*searched, *wide], current, current_clearance_m, q_step)
     if arms and arms[0].clearance_m >= settings.margin_m:  # a wide backbone holds a clear modal arm
-        best = arms[0]
-        return Unblocked(best.result, best.clearance_m, best.params, evaluations, len(wide), 0)
+        return Unblocked(*arms[0], evaluations, len(wide), 0)
     goal = RefineSettings(goal_m=settings.clearance_cap_m, joint_margin_rad=settings.joint_margin_rad)
     steps = 0
     best, best_value = None, arm_objective(current.q_rad, current_clearance_m, q_step, settings, cost)
@@ -124,18 +113,15 @@ def unblock(node, searched: list[BackboneTrials], current: IKResult, current_cle
             best, best_value = _Arm(result, clearance, params), value
         if reached(clearance, goal):
             break
-    if best is None:
-        return Unblocked(None, float("nan"), None, evaluations, len(wide), steps)
-    return Unblocked(best.result, best.clearance_m, best.params, evaluations, len(wide), steps)
+    return Unblocked(*(best or (None, float("nan"), None)), evaluations, len(wide), steps)
 
 
 def _with_random_starts(chain: Chain, target: Target, starts: list, current: IKResult, base: IKParameters,
                         seed: int):
-    """The refinement's starts: ``starts`` (joints, modal result, parameters, method), then up to
-    ``RANDOM_STARTS`` random arms moved onto the pose by the Newton projection of
-    :func:`hyperik.kinematics.polish.polish` (those it brings there within the limits), with the search's
-    answer ``current`` as their modal reference and its parameters on ``base`` as theirs, drawn lazily: only as
-    far as they are asked for."""
+    """The refinement's starts: ``starts`` (joints, modal result, parameters, method), then, drawn only as far
+    as asked for, up to ``RANDOM_STARTS`` random arms (joints uniform in +/-``RANDOM_HALF_RANGE_RAD``) that the
+    Newton projection of :func:`hyperik.kinematics.polish.polish` brings onto the pose within the limits, with
+    the search's answer ``current`` as their modal reference and its parameters on ``base`` as theirs."""
     yield from starts
     rng = np.random.default_rng([int(seed), 0x5EED])
     params = warm_parameters(current.parameters, base)
@@ -147,9 +133,9 @@ def _with_random_starts(chain: Chain, target: Target, starts: list, current: IKR
 
 
 def _explore(node, searched: list[BackboneTrials], q_step: np.ndarray | None) -> list[BackboneTrials]:
-    """The wide backbones (:func:`hyperik.clearance.backbones.wide_backbones`) other than those searched, each
-    with a first population of its own arm knobs, the trial nearest the previous arm and a Latin hypercube;
-    then differential evolution on the ``WIDE_SEARCHED`` most promising with the rest of one search budget."""
+    """The wide backbones (:func:`hyperik.clearance.backbones.wide_backbones`) not yet searched, each with a
+    first population (its own knobs, the trial nearest the previous arm, a Latin hypercube); then differential
+    evolution on the ``WIDE_SEARCHED`` most promising with the rest of one search budget."""
     chain, target, scene, base, settings, q_previous, _warm, cost = node
     seen = [t.backbone.p_base_curve for t in searched]
     wide: list[BackboneTrials] = []
@@ -177,9 +163,8 @@ def _modal_arms(
     node, everything: list[BackboneTrials], current: IKResult, current_clearance_m: float,
     q_step: np.ndarray | None,
 ) -> list[_Arm]:
-    """The best distinct modal arms, best first by the search's objective, at most ``REFINE_CANDIDATES``: the
-    best trial of every backbone, rebuilt and verified (:func:`hyperik.kinematics.solver.solve_on_backbone`),
-    and the search's own answer ``current``."""
+    """At most ``REFINE_CANDIDATES`` distinct modal arms: the previous node's moved onto this pose, then the
+    best trial of every backbone (rebuilt and verified) and the search's answer ``current``, best first."""
     chain, target, scene, base, settings, q_previous, _warm, cost = node
     found: list[tuple[float, int, _Arm]] = []
     own = _Arm(current, current_clearance_m, warm_parameters(current.parameters, base))
@@ -210,9 +195,8 @@ def _modal_arms(
 
 
 def _previous_arm(chain: Chain, target: Target, scene, q_previous: np.ndarray | None, own: _Arm) -> _Arm | None:
-    """The previous node's arm ``q_previous`` (n,) moved onto this node's pose by the Newton projection of
-    :func:`hyperik.kinematics.polish.polish`, with the parameters of the search's answer ``own``; None without
-    it or where the projection does not reach the pose within the limits."""
+    """The previous node's arm ``q_previous`` (n,) moved onto this node's pose (Newton projection), with the
+    parameters of the search's answer ``own``; None without it or where that leaves the limits."""
     if q_previous is None:
         return None
     ok, q, _ = polish(np.ascontiguousarray(q_previous, dtype=float), chain.spec, target.p_base_tip, target.k_base_tip)
@@ -228,10 +212,9 @@ def refined_result(
     chain: Chain, target: Target, q: np.ndarray, modal: IKResult, q_previous: np.ndarray | None,
     method: str = MODAL_CLEARANCE,
 ) -> IKResult:
-    """The verified result of a refined arm ``q`` (n,) rad that started from the modal answer ``modal`` (or,
-    ``method`` ``joint+clearance``, from a random arm, ``modal`` the search's answer whose backbone it
-    records): each joint on the branch nearest ``q_previous`` (n,) where both branches lie inside the limits
-    (the same axis points), psi and rho measured on the arm, the method ``method``."""
+    """The verified result of a refined arm ``q`` (n,) rad that started from ``modal`` (for ``joint+clearance``
+    the search's answer, whose backbone it records): the joints on the branches nearest ``q_previous`` (n,)
+    where both lie inside the limits (the same axis points), psi and rho measured on the arm."""
     points = forward_kinematics(chain, q).p_base_points
     if q_previous is not None:
         q_near, inside = joint_angles_from_points(chain, points, q_previous)

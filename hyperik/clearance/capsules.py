@@ -1,14 +1,9 @@
-"""Capsules, compiled: the distance between two segments, and the signed clearance of arms of capsule links
-against capsule obstacles (truss struts with a ball at every node, spheres) and between their own links.
-
-An arm is its axis polyline ``points`` (M+1, 3) m; link j is ``points[j]..points[j+1]``, a capsule of the link
-radius.  A capsule obstacle is a segment ``a``-``b`` (a point where they coincide) and a radius.  The clearance
-of two capsules is the distance of their segments minus both radii: exact, negative by the translational depth
-where they overlap, continuous through contact.
-
-The least clearance of an arm (:func:`least_clearances`) skips every pair that is already farther apart than
-the least clearance found so far (or than a cap, where clearance beyond it is not wanted), by a cheap lower
-bound, so that only the pairs near each other are measured exactly.
+"""Capsules, compiled: segment distances, and the signed clearance of arms of capsule links against capsule
+obstacles (truss struts with a ball at every node, spheres) and between their own links: the distance of the
+segments less both radii, exact, negative by the translational depth where they overlap.  An arm is its axis
+``points`` (M+1, 3) m, link j ``points[j]..points[j+1]``; an obstacle a segment ``a``-``b`` (a point where they
+coincide) and a radius.  The loops read points as tuples straight from their arrays (:func:`_row`), never
+through a view such as ``points[b, j]``, which is reference-counted, atomically, each time it is made.
 """
 
 from __future__ import annotations
@@ -23,10 +18,8 @@ _TINY = 1e-300
 
 
 def own_links_ceiling_m(link_length_m: float, link_radius_m: float) -> float:
-    """The most an arm's least clearance can be (m), wherever the environment is: links two apart (the nearest
-    pair of non-adjacent links, which the least clearance measures) are joined by one link, so their ends are
-    ``link_length_m`` apart and their clearance is at most ``link_length_m - 2 * link_radius_m``; a straight
-    stretch of arm has exactly that."""
+    """The most an arm's least clearance can be (m), wherever the environment is: links two apart are joined by
+    one link, so their clearance is at most ``link_length_m - 2 * link_radius_m`` (a straight arm's)."""
     return float(link_length_m) - 2.0 * float(link_radius_m)
 
 
@@ -48,12 +41,9 @@ def capsules(a: np.ndarray, b: np.ndarray, radius_m: np.ndarray) -> Capsules:
 
 @njit
 def _closest(p1: tuple, q1: tuple, p2: tuple, q2: tuple) -> tuple[float, float, float, float, float]:
-    """The closest points of the segments p1-q1 and p2-q2, each end three numbers (the second may be a point,
-    the first not): their parameters s on the first and t on the second (in [0, 1]) and the vector (3 numbers)
-    from the second's closest point to the first's.
-
-    The closest points of the two lines, s clamped to the first segment (0 for parallel lines), then t for
-    that s clamped to the second, then s again for that t: exact up to rounding."""
+    """The closest points of the segments p1-q1 and p2-q2 (the second may be a point, the first not): their
+    parameters s and t in [0, 1] and the vector (3 numbers) from the second's to the first's.  The lines'
+    closest s clamped (0 for parallel lines), t for it clamped, then s again for that t: exact to rounding."""
     d1x, d1y, d1z = q1[0] - p1[0], q1[1] - p1[1], q1[2] - p1[2]
     d2x, d2y, d2z = q2[0] - p2[0], q2[1] - p2[1], q2[2] - p2[2]
     rx, ry, rz = p1[0] - p2[0], p1[1] - p2[1], p1[2] - p2[2]
@@ -71,7 +61,6 @@ def _closest(p1: tuple, q1: tuple, p2: tuple, q2: tuple) -> tuple[float, float, 
 
 @njit
 def _distance(p1: tuple, q1: tuple, p2: tuple, q2: tuple) -> float:
-    """Distance (m) between the segments p1-q1 and p2-q2 (:func:`_closest`)."""
     _, _, gx, gy, gz = _closest(p1, q1, p2, q2)
     return np.sqrt(gx * gx + gy * gy + gz * gz)
 
@@ -81,38 +70,29 @@ def _point(v: np.ndarray) -> tuple[float, float, float]:
     return v[0], v[1], v[2]
 
 
-# The points of the loops below are read as tuples straight from their arrays (_row, _row2), never through a view
-# such as points[b, j]: a view of an array is reference-counted, atomically, each time it is made.
-
-
 @njit
 def _row(x: np.ndarray, i: int) -> tuple[float, float, float]:
-    """Row ``i`` of ``x`` (N, 3)."""
     return x[i, 0], x[i, 1], x[i, 2]
 
 
 @njit
 def _row2(x: np.ndarray, b: int, i: int) -> tuple[float, float, float]:
-    """Row ``i`` of arm ``b`` of ``x`` (B, N, 3)."""
     return x[b, i, 0], x[b, i, 1], x[b, i, 2]
 
 
 @njit
 def _link_obstacle(points: np.ndarray, b: int, j: int, caps: Capsules, k: int) -> float:
-    """The distance of link j of arm b to the segment of capsule k."""
     return _distance(_row2(points, b, j), _row2(points, b, j + 1), _row(caps.a, k), _row(caps.b, k))
 
 
 @njit
 def _link_link(points: np.ndarray, b: int, i: int, j: int) -> float:
-    """The distance of links i and j of arm b."""
     return _distance(_row2(points, b, i), _row2(points, b, i + 1), _row2(points, b, j), _row2(points, b, j + 1))
 
 
 @njit
 def segment_distances(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray) -> np.ndarray:
-    """The distances (N,) between N pairs of segments p1-q1 and p2-q2, the ends (N, 3) each (the second of a
-    pair may be a point, the first not)."""
+    """The distances (N,) between segments p1-q1 and p2-q2, ends (N, 3) each (the second may be a point)."""
     out = np.empty(p1.shape[0])
     for i in range(p1.shape[0]):
         out[i] = _distance(_row(p1, i), _row(q1, i), _row(p2, i), _row(q2, i))
@@ -152,8 +132,8 @@ def least_clearances(
 ) -> np.ndarray:
     """The least clearance (B,) of each arm ``points`` (B, M+1, 3), to the capsule obstacles and between the
     link pairs ``pairs`` (P, 2), or ``cap_m`` where it is larger (+inf: no cap).  A pair is measured only where
-    a lower bound of its clearance, the distance from one link's middle to the other segment less the link's
-    half length and both radii, lies below the least clearance found so far."""
+    a lower bound of its clearance (from one link's middle to the other segment, less that link's half length
+    and both radii) lies below the least found so far."""
     n_arms, n_links = points.shape[0], points.shape[1] - 1
     out = np.full(n_arms, cap_m)
     centre = np.empty((n_links, 3))
@@ -183,8 +163,7 @@ def least_clearances(
 
 @njit
 def _farther(c: tuple, a: tuple, b: tuple, reach: float, bound: float) -> bool:
-    """Whether every point within ``reach`` of the point ``c`` lies more than ``bound`` from the segment a-b:
-    the distance from c to the segment exceeds ``bound + reach``."""
+    """Whether every point within ``reach`` of the point ``c`` lies more than ``bound`` from the segment a-b."""
     gap = bound + reach
     if gap < 0.0:
         return True
@@ -200,8 +179,8 @@ def _farther(c: tuple, a: tuple, b: tuple, reach: float, bound: float) -> bool:
 
 @njit
 def _unit_between(g: tuple, d1: np.ndarray, d2: np.ndarray) -> tuple[float, float, float]:
-    """The unit vector along ``g`` (3 numbers), the direction from the obstacle's closest point to the link's; where
-    the two axes meet (g = 0) a direction across both, d1 x d2, or across d1 alone."""
+    """The unit vector along ``g`` (3 numbers), from the obstacle's closest point to the link's; where the two
+    axes meet (g = 0) a direction across both, d1 x d2, or across d1 alone."""
     norm = np.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
     if norm > _TINY:
         return g[0] / norm, g[1] / norm, g[2] / norm
@@ -219,8 +198,8 @@ def _unit_between(g: tuple, d1: np.ndarray, d2: np.ndarray) -> tuple[float, floa
 
 @njit
 def _add_witness(jac: np.ndarray, j: int, s: float, n: tuple, sign: float, row: np.ndarray) -> None:
-    """``row += sign n . ((1 - s) J_j + s J_j+1)`` (n,): the rate of the distance along ``n`` of the point at s on
-    link j per joint rate, the Jacobians ``jac`` (M+1, 3, n) of the axis points."""
+    """``row += sign n . ((1 - s) J_j + s J_j+1)`` (n,): the rate along ``n`` of the point at s on link j per
+    joint rate, from the axis points' Jacobians ``jac`` (M+1, 3, n)."""
     for i in range(row.shape[0]):
         a = n[0] * jac[j, 0, i] + n[1] * jac[j, 1, i] + n[2] * jac[j, 2, i]
         b = n[0] * jac[j + 1, 0, i] + n[1] * jac[j + 1, 1, i] + n[2] * jac[j + 1, 2, i]
@@ -234,12 +213,9 @@ def capsule_terms(
     """The clearance terms of one arm below ``below_m`` against the capsule obstacles and between the link pairs
     ``pairs`` (P, 2), and their joint gradients: the arm's axis ``points`` (M+1, 3) m and their Jacobians ``jac``
     (M+1, 3, n) m/rad.  Returns the values (T,) m, the gradients (T, n) m/rad, the link (T,) and what it meets
-    (T,): the capsule's index, or -1 - i for link i.
-
-    A term is the distance of the closest points less the radii; its gradient is the unit vector between them
-    applied to how the link's closest point moves (and, for a pair, less how the other link's moves): exact
-    wherever the closest points are unique.  Pairs that cannot come below ``below_m`` are skipped by the lower
-    bound of :func:`least_clearances`."""
+    (T,): the capsule's index, or -1 - i for link i.  A gradient is the unit vector between the closest points
+    applied to how the link's closest point moves (less the other link's, for a pair): exact wherever the
+    closest points are unique.  Pairs that cannot come below ``below_m`` are skipped (:func:`_farther`)."""
     n_links, n = points.shape[0] - 1, jac.shape[2]
     n_caps, n_pairs = caps.radius_m.shape[0], pairs.shape[0]
     size = n_links * n_caps + n_pairs

@@ -1,12 +1,12 @@
 """Signed clearance between the arm and its environment, and between the arm's own links.
 
-The arm is its axis polyline ``points`` (M+1, 3) m in the base frame; link j (0-based) is ``points[j]..points[j+1]``,
-a capsule of radius ``link_radius_m``.  Names meant for people count from 1: "link 1", "truss strut 1" (of
-:func:`hyperik.clearance.scene.truss_struts`), "box 2" (the second primitive, where it has no name).  A clearance
-is the distance between the two surfaces apart and minus the penetration depth where they overlap: continuous
-through contact, never a sentinel.  Capsules (struts with a ball at every node, spheres; :mod:`hyperik.clearance.
-capsules`) and boxes are exact; cylinders by golden section apart and by fcl's EPA depth of the capsule where the
-axis enters (:mod:`hyperik.clearance.primitives`); meshes through their own tree (:mod:`hyperik.clearance.
+The arm is its axis polyline ``points`` (M+1, 3) m in the base frame; link j (0-based) is
+``points[j]..points[j+1]``, a capsule of radius ``link_radius_m``.  Names meant for people count from 1: "link
+1", "truss strut 1" (of :func:`hyperik.clearance.scene.truss_struts`), "box 2" (the second primitive, having no
+name).  A clearance is the distance between the two surfaces apart and minus the penetration depth where they
+overlap: continuous through contact, never a sentinel.  Capsules (struts with a ball at every node, spheres)
+and boxes are exact; cylinders by golden section apart and by fcl's EPA depth of the capsule where the axis
+enters (:mod:`hyperik.clearance.primitives`); meshes through their own tree (:mod:`hyperik.clearance.
 mesh_clearance`).  Self clearance is between non-adjacent links (|i - j| >= 2), both radii subtracted.
 """
 
@@ -85,8 +85,8 @@ def segment_cylinder_signed_distance(p: np.ndarray, q: np.ndarray, radius_m, hal
 
 def _rotation_z_to(d: np.ndarray) -> np.ndarray:
     """(3, 3) rotation whose third column is the unit vector along ``d`` (3,): x = helper x z normalized
-    (helper +X, or +Y where z is near +-X), y = z x x, written out on floats (numpy's cross and norm cost 15 us
-    a call, taken for every penetrating link; each norm is numpy's own, the square root of the dot product)."""
+    (helper +X, or +Y where z is near +-X), y = z x x, written out on floats (numpy's cross and norm cost
+    15 us a call, taken for every penetrating link; each norm is numpy's own, the root of the dot product)."""
     n = math.sqrt(d.dot(d))
     z0, z1, z2 = float(d[0]) / n, float(d[1]) / n, float(d[2]) / n
     x = np.array([0.0, -z2, z1]) if abs(z0) < 0.9 else np.array([z2, 0.0, -z0])  # helper (1, 0, 0), else (0, 1, 0)

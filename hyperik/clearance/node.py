@@ -1,20 +1,6 @@
-"""The clearance search at one node: the modal method's free parameters turned into distance from the obstacles.
-
-:func:`solve_node` maximizes the arm's smallest signed clearance (environment and self,
-:class:`hyperik.clearance.collision.CollisionScene`) over the arm angles and equivalent links of the trials of
-one backbone after another (:mod:`hyperik.clearance.trials`, the backbones of :mod:`hyperik.clearance.
-backbones`): differential evolution on the first with half the budget (the default parameters and the warm start
-in its first population); where its best is not clear (below the margin), a first population on each further
-backbone and differential evolution on the most promising one with the rest; then a local polish of the best
-(:mod:`hyperik.clearance.optimizers`).  The seeds of every backbone include the trial nearest the previous arm
-(:meth:`~hyperik.clearance.trials.BackboneTrials.point_near_arm`).  The answer is rebuilt by the library's
-steps (:func:`hyperik.kinematics.solver.solve_on_backbone`, verified) and its clearance measured again from
-its joint positions; it is the default arm where that scores at least as well.
-
-Around the search (:mod:`hyperik.clearance.blocked`): a pose whose tool point or last link is not clear fails
-at once (``blocked``); where the search ends below the margin, the backbones over the whole hemisphere are
-explored and, where no modal arm is clear, the best few are refined in joint space (``modal+clearance``).  A
-node whose search ends clear is answered by the search alone, exactly as without them.
+"""The clearance search at one node (:func:`solve_node`): the modal method's free parameters, on one backbone
+after another, turned into distance from the obstacles; around it, the pose check and the unblocking of
+:mod:`hyperik.clearance.blocked`.  A node whose search ends clear is answered by the search alone.
 """
 
 from __future__ import annotations
@@ -44,16 +30,13 @@ class NodeSolution:
     """The answer at one node.
 
     ``result`` is the searched arm (a verified success) or the failure; ``clearance_m`` its smallest signed
-    clearance (environment and self, m; +inf without a scene, nan without an arm); ``default_result`` and
-    ``default_clearance_m`` the same for the mission's own parameters (``base``) solved by
-    :func:`hyperik.kinematics.solver.solve` with ``q_previous`` (the plain solve with ``warm`` where nothing is searched);
-    ``params`` reproduces ``result`` with :func:`hyperik.kinematics.solver.solve_with` and serves as ``warm`` at the next
-    node; ``evaluations`` counts the trials, ``backbones`` the backbones searched, ``time_s`` the wall time,
-    ``refine_steps`` the steps of the joint-space refinement (:mod:`hyperik.clearance.blocked`),
-    ``search_clearance_m`` the clearance the usual search ended at, before any unblocking (nan where nothing
-    was searched).  Where the
-    refinement found the answer (``result.parameters.method`` ``modal+clearance``), ``params`` are those of the
-    modal arm it started from: they serve the next node as ``warm``, they do not rebuild the answer.
+    clearance (m; +inf without a scene, nan without an arm); ``default_result`` and ``default_clearance_m`` the
+    same for the mission's own parameters ``base`` (the plain solve with ``warm`` where nothing is searched);
+    ``params`` rebuild ``result`` with :func:`hyperik.kinematics.solver.solve_with` and are the next node's
+    ``warm`` (where the refinement found the answer, ``modal+clearance``, those of the modal arm it started
+    from); ``evaluations`` counts the trials, ``backbones`` the backbones searched, ``time_s`` the wall time,
+    ``refine_steps`` the joint-space refinement's steps, ``search_clearance_m`` the clearance the usual search
+    ended at, before any unblocking (nan where nothing was searched).
     """
 
     result: IKResult
@@ -113,14 +96,15 @@ def solve_node(
     ``base`` holds the mission's parameters: the default arm is ``solve(chain, target, base, q_previous)``.
     ``q_previous`` (n,) rad, the previous node's joints, picks joint branches and is the reference of the
     joint step (at a first node the default arm is); ``warm``, the previous node's :attr:`NodeSolution.params`,
-    gives the backbone searched first and a seed of the search; ``cost`` adds to every trial's objective (of its
-    joints and clearance: :class:`hyperik.clearance.trials.BackboneTrials`).  Without a scene or settings this is
-    :func:`hyperik.kinematics.solver.solve` with ``warm`` and ``q_previous``.
+    gives the backbone searched first and a seed; ``cost`` adds to every trial's objective (of its joints and
+    clearance).  Without a scene or settings this is :func:`hyperik.kinematics.solver.solve` with ``warm``.
 
-    The search: differential evolution on the first backbone with half the budget; if its best is not clear
-    (below ``settings.margin_m``), a first population on each further backbone (up to ``max_backbones``) and
-    differential evolution on the most promising one with the rest; then the polish of the best.  The answer
-    is the default arm where that scores at least as well.  Before it, a pose no arm can reach clear fails
+    The search (:mod:`hyperik.clearance.backbones` in order, :mod:`hyperik.clearance.optimizers`):
+    differential evolution on the first backbone with half the budget; if its best is below
+    ``settings.margin_m``, a first population on each further backbone (up to ``max_backbones``) and
+    differential evolution on the most promising one with the rest; then the polish of the best, rebuilt
+    (:func:`hyperik.kinematics.solver.solve_on_backbone`, verified) and measured again.  The answer is the
+    default arm where that scores at least as well.  Before it, a pose no arm can reach clear fails
     (:func:`hyperik.clearance.blocked.blocked_pose`); after it, an answer below the margin is unblocked
     (:func:`hyperik.clearance.blocked.unblock`).
     """
@@ -131,10 +115,7 @@ def solve_node(
     )
     if scene is None or settings is None or n_variables == 0:
         plain = solve(chain, target, base, q_reference=q_previous, warm=warm)
-        clearance = _clearance_of(scene, plain)
-        return NodeSolution(
-            plain, clearance, plain, clearance, _plain_params(plain, base), 1, work_clock() - t_start
-        )
+        return _default_answer(plain, _clearance_of(scene, plain), base, 1, t_start, 0)
     blocked = blocked_pose(chain, target, scene, settings.margin_m)
     if blocked is not None:
         failed = IKResult.failed(Outcome.BLOCKED, blocked, 0, work_clock() - t_start)
@@ -145,20 +126,15 @@ def solve_node(
     if not answer.result.success or answer.clearance_m >= settings.margin_m:
         return answer
     found = unblock(node, searched, answer.result, answer.clearance_m)
-    evaluations = answer.evaluations + found.evaluations
-    if found.result is None:
-        return replace(answer, evaluations=evaluations, time_s=work_clock() - t_start,
-                       backbones=answer.backbones + found.backbones, refine_steps=found.refine_steps)
-    return NodeSolution(
-        found.result, found.clearance_m, answer.default_result, answer.default_clearance_m, found.params,
-        evaluations, work_clock() - t_start, answer.backbones + found.backbones, found.refine_steps,
-        answer.clearance_m,
-    )
+    if found.result is not None:
+        answer = replace(answer, result=found.result, clearance_m=found.clearance_m, params=found.params)
+    answer = replace(answer, backbones=answer.backbones + found.backbones, refine_steps=found.refine_steps)
+    return replace(answer, evaluations=answer.evaluations + found.evaluations, time_s=work_clock() - t_start)
 
 
 def _search(node: NodeProblem, t_start: float) -> tuple[list[BackboneTrials], NodeSolution]:
-    """The usual search of :func:`solve_node` (without its check of the pose and the unblocking): the backbones
-    searched, and the answer."""
+    """The usual search of :func:`solve_node` (no pose check, no unblocking): the backbones searched, and the
+    answer."""
     chain, target, scene, base, settings, q_previous, warm, cost = node
     default = solve(chain, target, base, q_reference=q_previous)
     default_clearance = _clearance_of(scene, default)
@@ -174,6 +150,9 @@ def _search(node: NodeProblem, t_start: float) -> tuple[list[BackboneTrials], No
 
     def used() -> int:
         return sum(t.evaluations for t in searched)
+
+    def fallback(count: int) -> tuple[list[BackboneTrials], NodeSolution]:
+        return searched, _default_answer(default, default_clearance, base, used(), t_start, count)
 
     for bb_knobs, backbone in node_backbones(chain, target, base, first, 2 * settings.max_backbones):
         if len(searched) >= settings.max_backbones or search_budget - used() < 10:
@@ -193,10 +172,10 @@ def _search(node: NodeProblem, t_start: float) -> tuple[list[BackboneTrials], No
             values = trials.evaluate(init)[0]
             x, f = init[int(np.argmin(values))], float(values.min())
         candidates.append((f, x, trials))
-        if f < PENALTY_M and _is_clear(trials, x, settings):
+        if f < PENALTY_M and trials.evaluate(x[None])[1][0] >= settings.margin_m:  # clear: no more backbones
             break
     if not candidates:
-        return searched, _answer(default, default_clearance, default, default_clearance, base, used(), t_start, 0)
+        return fallback(0)
     f, x, trials = min(candidates, key=lambda c: c[0])
     if len(searched) > 1 and search_budget - used() >= 10:  # the rest of the budget on the most promising
         seeds = [x] + trials.seeds(warm, q_previous)
@@ -206,7 +185,7 @@ def _search(node: NodeProblem, t_start: float) -> tuple[list[BackboneTrials], No
         x, f = POLISH[settings.polish](trials, x, f, min(polish_budget, budget - used()))
     count = len(searched)
     if f >= PENALTY_M:
-        return searched, _answer(default, default_clearance, default, default_clearance, base, used(), t_start, count)
+        return fallback(count)
     params = trials.params_of(x)
     result = solve_on_backbone(chain, target, trials.backbone, params, q_previous)
     clearance = _clearance_of(scene, result)
@@ -215,31 +194,18 @@ def _search(node: NodeProblem, t_start: float) -> tuple[list[BackboneTrials], No
         and arm_objective(default.q_rad, default_clearance, q_step, settings, cost)
         <= arm_objective(result.q_rad, clearance, q_step, settings, cost)
     ):
-        return searched, _answer(default, default_clearance, default, default_clearance, base, used(), t_start, count)
+        return fallback(count)
     return searched, NodeSolution(
         result, clearance, default, default_clearance, params, used(), work_clock() - t_start, count
     )
 
 
-def _is_clear(trials: BackboneTrials, x: np.ndarray, settings: SearchSettings) -> bool:
-    clearance = trials.evaluate(x[None])[1][0]
-    return bool(np.isfinite(clearance) and clearance >= settings.margin_m)
-
-
-def _answer(
-    result: IKResult,
-    clearance: float,
-    default: IKResult,
-    default_clearance: float,
-    base: IKParameters,
-    used: int,
-    t_start: float,
-    count: int,
+def _default_answer(
+    default: IKResult, clearance: float, base: IKParameters, used: int, t_start: float, count: int
 ) -> NodeSolution:
-    return NodeSolution(
-        result, clearance, default, default_clearance, _plain_params(result, base), used,
-        work_clock() - t_start, count,
-    )
+    """The default arm (or the plain solve) as the answer, ``base`` on its backbone the next warm start."""
+    params = _plain_params(default, base)
+    return NodeSolution(default, clearance, default, clearance, params, used, work_clock() - t_start, count)
 
 
 def load_search_kernels(

@@ -1,6 +1,5 @@
-"""The optimizers of the clearance search, over the trials of one backbone (:class:`hyperik.clearance.trials.
-BackboneTrials`): a seeded, vectorised differential evolution (scipy) with a Latin hypercube first population,
-and a local polish of its best, a batched compass search or Nelder-Mead (scipy)."""
+"""The optimizers of the clearance search over the trials of one backbone: a seeded, vectorised differential
+evolution (scipy's) from a Latin hypercube, and a local polish of its best (compass search or Nelder-Mead)."""
 
 from __future__ import annotations
 
@@ -19,11 +18,10 @@ STALL_GENERATIONS = 12  # differential evolution stops when its best has not imp
 
 
 def latin_hypercube(size: int, d: int, rng: np.random.Generator) -> np.ndarray:
-    """(size, d) Latin hypercube sample in the unit cube (McKay, Beckman and Conover 1979): each column has one
-    point in each of the ``size`` equal strata of [0, 1], in a random order, at a uniform place inside its
-    stratum.  The draws are those of ``scipy.stats.qmc.LatinHypercube(d, rng=parent).random(size)`` (scrambled,
-    strength 1, no optimization) where ``rng`` is ``parent.spawn(1)[0]``, as scipy spawns it, number for
-    number: importing scipy.stats would cost a plan 0.3-1 s."""
+    """(size, d) Latin hypercube sample in the unit cube: each column has one point at a uniform place in each
+    of the ``size`` equal strata of [0, 1], in a random order.  The draws of
+    ``scipy.stats.qmc.LatinHypercube(d, rng=parent).random(size)`` where ``rng`` is ``parent.spawn(1)[0]``,
+    number for number: importing scipy.stats would cost a plan 0.3-1 s."""
     offsets = rng.uniform(size=(size, d))
     strata = np.tile(np.arange(1, size + 1), (d, 1))
     for i in range(d):
@@ -44,9 +42,8 @@ def initial_population(bounds: np.ndarray, size: int, seeds: list[np.ndarray], s
 def _compass_polish(
     trials: BackboneTrials, x: np.ndarray, f: float, budget: int
 ) -> tuple[np.ndarray, float]:
-    """Compass search from ``x``: the 4N steps of +-s and +-s/3 along each axis are one batch (psi wrapping
-    round); move to the best if it improves, else shrink s ninefold; until the budget is spent or s is below
-    1e-4 of the bounds."""
+    """Compass search from ``x``: the 4N steps of +-s and +-s/3 along each axis one batch; move to the best if
+    it improves, else shrink s ninefold; until the budget is spent or s is below 1e-4 of the bounds."""
     bounds = np.array(trials.bounds)
     width = bounds[:, 1] - bounds[:, 0]
     step = 0.05 * width
@@ -87,12 +84,12 @@ SAMPLES = 5  # the members scipy's mutation draws for each trial (_mutate_many a
 
 
 def generation_samples(rng: np.random.Generator, index: np.ndarray, candidates: np.ndarray) -> np.ndarray:
-    """(S, 5) the members scipy's differential evolution draws for the trials of ``candidates`` (S,), number for
-    number, at once: for each candidate in turn it shuffles the population's index ``index`` (P,) in place and
-    takes its first six but the candidate, the first five of them (``DifferentialEvolutionSolver.
-    _select_samples``; four where P is 5).  Each shuffle permutes the index by a permutation that the draws
-    alone decide, so the S shuffles are the rows of one ``rng.permuted`` (the same draws, lane after lane)
-    applied in turn (:func:`shuffled_samples`); ``index`` is left as the shuffles leave it."""
+    """(S, 5) the members scipy's differential evolution draws for the trials of ``candidates`` (S,), number
+    for number, at once: for each candidate in turn it shuffles the population's index ``index`` (P,) in place
+    and takes the first five of its first six but the candidate
+    (``DifferentialEvolutionSolver._select_samples``; four where P is 5).  The draws alone decide each
+    shuffle's permutation, so the S shuffles are the rows of one ``rng.permuted`` (the same draws) applied in
+    turn (:func:`shuffled_samples`), ``index`` left shuffled."""
     n = index.size
     perms = rng.permuted(np.broadcast_to(np.arange(n), (len(candidates), n)), axis=1)
     out = np.empty((len(candidates), min(SAMPLES, n - 1)), dtype=index.dtype)
@@ -103,8 +100,8 @@ def generation_samples(rng: np.random.Generator, index: np.ndarray, candidates: 
 @njit
 def shuffled_samples(perms: np.ndarray, index: np.ndarray, candidates: np.ndarray, out: np.ndarray) -> None:
     """The shuffles of :func:`generation_samples`, compiled: for each row m of ``perms`` (S, P) in turn,
-    ``index = index[perms[m]]`` (in place) and ``out[m]`` (row of W) the first W of ``index``'s first W + 1
-    entries that are not ``candidates[m]``, in their order."""
+    ``index = index[perms[m]]`` (in place) and ``out[m]`` the first W of ``index``'s first W + 1 entries that
+    are not ``candidates[m]``."""
     n, width = index.shape[0], out.shape[1]
     current = index.copy()
     for m in range(perms.shape[0]):
@@ -127,9 +124,8 @@ def shuffled_samples(perms: np.ndarray, index: np.ndarray, candidates: np.ndarra
 def mutated(population: np.ndarray, samples: np.ndarray, scale: float, fill_point: np.ndarray,
             uniforms: np.ndarray, cross_over: float) -> tuple[np.ndarray, int]:
     """scipy's best1bin trials (P, N) in the unit cube, and how many of their variables lie outside [0, 1]:
-    member i's variable v is the mutant's, ``population[0] + scale * (population[r0] - population[r1])`` (r0, r1
-    the first two of ``samples[i]``), where ``uniforms[i, v] < cross_over`` or v is ``fill_point[i]``, else its
-    own."""
+    member i's variable v is the mutant's, ``population[0] + scale * (population[r0] - population[r1])`` (r0,
+    r1 the first two of ``samples[i]``), where ``uniforms[i, v] < cross_over`` or v is ``fill_point[i]``."""
     n_members, n = population.shape
     trial = np.empty((n_members, n))
     outside = 0
@@ -170,24 +166,22 @@ def accepted(population: np.ndarray, energies: np.ndarray, trial: np.ndarray, tr
 
 
 class _Solver(DifferentialEvolutionSolver):
-    """scipy's differential evolution (best1bin, deferred updating, no constraints) with a leaner generation: its
-    samples drawn at once (:func:`generation_samples`) instead of one shuffle a member, the trials made, accepted
-    and the best promoted by two compiled calls (:func:`mutated`, :func:`accepted`), the objective called
-    directly.  The same draws in the same order (the dither, the samples, the crossover's fill points and
-    uniforms, the redraws out of bounds, as scipy's ``__next__`` and ``_mutate_many`` draw them), the same trials,
-    the same population.  It also stops when the best has not improved by ``stall_m`` over ``stall_generations``
-    generations (:meth:`converged`), where a callback would have stopped scipy's.  The convergence a callback
-    would be given is not computed."""
+    """scipy's differential evolution, for best1bin with deferred updating and no constraints only, with a
+    leaner generation: its samples drawn at once (:func:`generation_samples`), the trials made, accepted and
+    the best promoted by two compiled calls (:func:`mutated`, :func:`accepted`), the objective called
+    directly.  The same draws in the same order as scipy's ``__next__`` and ``_mutate_many``, the same trials
+    and population.  It also stops when the best has not improved by ``stall_m`` over ``stall_generations``
+    generations, where a callback would have stopped scipy's; the convergence a callback would be given is not
+    computed."""
 
     def __init__(self, func, *args, stall_generations: int = 0, stall_m: float = 0.0, **kwargs) -> None:
         super().__init__(func, *args, **kwargs)
         self._objective = func
         self._stall = (stall_generations, stall_m)
         self._bests: list[float] = []  # the best energy after each generation
-        self._lean = self._updating == "deferred" and self.strategy == "best1bin" and not self._wrapped_constraints
 
     def __next__(self):
-        if not self._lean or np.all(np.isinf(self.population_energies)):
+        if np.all(np.isinf(self.population_energies)):  # (the first: scipy evaluates the population)
             x, fun = super().__next__()
             self._bests.append(float(self.population_energies[0]))
             return x, fun
@@ -221,11 +215,7 @@ class _Solver(DifferentialEvolutionSolver):
         uniforms = rng.uniform(size=(size, self.parameter_count))
         return samples, float(self.scale), np.asarray(fill_point, dtype=np.int64), uniforms
 
-    def _mutate_many(self, candidates):
-        if self.strategy != "best1bin":
-            return super()._mutate_many(candidates)
-        if len(candidates) != self.num_population_members or np.any(candidates != np.arange(len(candidates))):
-            return super()._mutate_many(candidates)
+    def _mutate_many(self, candidates):  # (every member, deferred updating's)
         rng = self.random_number_generator
         return mutated(self.population, *self._drawn_trials(rng, len(candidates)), self.cross_over_probability)[0]
 
@@ -254,7 +244,7 @@ def differential_evolution(
     trials: BackboneTrials, budget: int, seeds: list[np.ndarray], settings: SearchSettings, seed: int
 ) -> tuple[np.ndarray, float]:
     """Best variable vector and objective of a seeded, vectorised differential evolution within ``budget``
-    trials; it also stops when the best has not improved by 1e-6 m for ``STALL_GENERATIONS``."""
+    trials, stopping when the best has not improved by 1e-6 m for ``STALL_GENERATIONS``."""
     bounds = np.array(trials.bounds)
     size = min(max(5, settings.popsize * bounds.shape[0]), max(5, budget))
     init = initial_population(bounds, size, seeds, seed)

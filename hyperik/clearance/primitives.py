@@ -1,16 +1,11 @@
-"""Boxes and cylinders, compiled: the signed distance of a segment (a link's axis) to each.
+"""Boxes and cylinders, compiled: the signed distance of a segment (a link's axis) to each, in the obstacle's
+frame; posed obstacles come as rotations ``R`` (K, 3, 3) (columns: the local axes) and centres ``c`` (K, 3).
 
-A box is given in its own frame by its half extents (|x_i| <= half_i); a cylinder by its radius and half length
-about its local z axis, centred.  Obstacles posed in the base frame come as rotations ``R`` (K, 3, 3) (columns:
-the local axes in the base frame) and centres ``c`` (K, 3): a base point x is ``(x - c) R`` locally.
-
-- Box: apart, the least of the distances from the segment's ends to the box and from the segment to the box's
-  12 edges (exact); axis inside or through the box, minus the translational depth of the segment, found on the
-  separating-axis directions (the 3 face normals and the 3 crosses of an edge direction with the segment).
-- Cylinder: the solid cylinder's signed distance (convex) minimised along the segment by golden section, the
-  bracket shrunk to 0.618**60 of the segment (about 1e-12 of its length), from above: the value found is never
-  below the true least one.  Negative where the axis enters the cylinder (the depth of its deepest point then;
-  :class:`hyperik.clearance.collision.CollisionScene` measures a penetrating capsule's depth with fcl instead).
+- Box |x_i| <= half_i: apart, the least of the distances from the segment's ends to the box and from the
+  segment to its 12 edges; inside, minus the translational depth, found on the separating-axis directions (the
+  3 face normals, the 3 crosses of an axis with the segment).  Exact.
+- Cylinder about the local z, centred: the solid's (convex) signed distance minimised along the segment by
+  golden section to 0.618**60 of it (about 1e-12 of its length), from above: never below the true least.
 """
 
 from __future__ import annotations
@@ -27,7 +22,6 @@ _EDGE_TOL = 1e-9  # a cross of a box axis with the segment shorter than this (re
 
 @njit
 def _point_box(x0: float, x1: float, x2: float, half: np.ndarray) -> float:
-    """Distance (m) from the point (x0, x1, x2) to the box |x_i| <= half_i (0 inside)."""
     d0 = max(abs(x0) - half[0], 0.0)
     d1 = max(abs(x1) - half[1], 0.0)
     d2 = max(abs(x2) - half[2], 0.0)
@@ -36,8 +30,7 @@ def _point_box(x0: float, x1: float, x2: float, half: np.ndarray) -> float:
 
 @njit
 def segment_box(p: tuple, q: tuple, half: np.ndarray) -> float:
-    """Signed distance (m) from the segment p-q (three numbers each, in the box frame) to the box |x_i| <= half_i
-    (3,): the distance apart, minus the translational depth inside."""
+    """Signed distance (m) from the segment p-q (three numbers each) to the box |x_i| <= half_i (3,)."""
     apart = min(_point_box(p[0], p[1], p[2], half), _point_box(q[0], q[1], q[2], half))
     lo, hi = np.empty(3), np.empty(3)
     for axis in range(3):
@@ -72,7 +65,6 @@ def segment_box(p: tuple, q: tuple, half: np.ndarray) -> float:
 
 @njit
 def _point_cylinder(x0: float, x1: float, x2: float, radius_m: float, half_m: float) -> float:
-    """Signed distance (m) from the point to the solid cylinder about z (negative inside)."""
     dr = np.hypot(x0, x1) - radius_m
     dz = abs(x2) - half_m
     return np.hypot(max(dr, 0.0), max(dz, 0.0)) + min(max(dr, dz), 0.0)
@@ -85,8 +77,8 @@ def _cylinder_at(p: tuple, d: tuple, t: float, radius_m: float, half_m: float) -
 
 @njit
 def segment_cylinder(p: tuple, q: tuple, radius_m: float, half_m: float) -> float:
-    """The least signed distance (m) of the points of the segment p-q (in the cylinder's frame) to the solid
-    cylinder of ``radius_m`` and half length ``half_m`` about z, by golden section (see the module)."""
+    """The least signed distance (m) of the points of the segment p-q to the solid cylinder of ``radius_m`` and
+    half length ``half_m`` about z, by golden section."""
     d = (q[0] - p[0], q[1] - p[1], q[2] - p[2])
     best = min(_point_cylinder(p[0], p[1], p[2], radius_m, half_m), _point_cylinder(q[0], q[1], q[2], radius_m, half_m))
     lo, hi = 0.0, 1.0
@@ -120,8 +112,7 @@ def local_point(x: tuple, R: np.ndarray, c: np.ndarray, k: int) -> tuple[float, 
 @njit
 def _box_lower_bound(p: tuple, q: tuple, half: np.ndarray) -> float:
     """A lower bound (m) of the signed distance from the segment p-q to the box |x_i| <= half_i: the largest
-    gap between the segment's and the box's extents along one of the box's axes where there is one (every point
-    of the segment is at least that far from the box), else -inf (the segment may enter the box)."""
+    gap between their extents along one of the box's axes, else -inf (the segment may enter the box)."""
     gap = -np.inf
     for i in range(3):
         gap = max(gap, min(p[i], q[i]) - half[i], -half[i] - max(p[i], q[i]))
@@ -132,9 +123,9 @@ def _box_lower_bound(p: tuple, q: tuple, half: np.ndarray) -> float:
 def box_distances(points: np.ndarray, R: np.ndarray, c: np.ndarray, half: np.ndarray,
                   enough_m: np.ndarray) -> np.ndarray:
     """(B, M, K) signed distance (m) of every link axis of the arms ``points`` (B, M+1, 3) to every box (posed
-    by ``R`` (K, 3, 3), ``c`` (K, 3), half extents ``half`` (K, 3)).  Where a lower bound of a link axis's
-    distance (:func:`_box_lower_bound`) is at least ``enough_m[b]`` (B,), that bound stands for the distance:
-    no value below ``enough_m`` is missed (+inf: every distance exact)."""
+    by ``R``, ``c``, half extents ``half`` (K, 3)).  Where a lower bound (:func:`_box_lower_bound`) is at
+    least ``enough_m[b]`` (B,), it stands for the distance: no value below ``enough_m`` is missed (+inf: all
+    exact)."""
     n_arms, n_links, n_boxes = points.shape[0], points.shape[1] - 1, half.shape[0]
     out = np.empty((n_arms, n_links, n_boxes))
     for b in range(n_arms):
@@ -154,7 +145,7 @@ def box_distances(points: np.ndarray, R: np.ndarray, c: np.ndarray, half: np.nda
 def cylinder_distances(points: np.ndarray, R: np.ndarray, c: np.ndarray, radius_m: np.ndarray,
                        half_m: np.ndarray) -> np.ndarray:
     """(B, M, K) least signed distance (m) of every link axis of the arms ``points`` (B, M+1, 3) to every
-    cylinder (posed by ``R`` (K, 3, 3), ``c`` (K, 3); radii and half lengths (K,))."""
+    cylinder (posed by ``R``, ``c``; radii and half lengths (K,))."""
     n_arms, n_links, n_cyl = points.shape[0], points.shape[1] - 1, radius_m.shape[0]
     out = np.empty((n_arms, n_links, n_cyl))
     for b in range(n_arms):
@@ -171,13 +162,11 @@ def least_to_primitives(points: np.ndarray, obs, radius_m: float,
     """Each arm's least clearance (m) to the boxes and cylinders of ``obs`` (a scene's
     :class:`~hyperik.clearance.collision.Obstacles`) but where a link's axis enters a cylinder, and those links.
 
-    ``points`` (B, M+1, 3) the arms, ``radius_m`` their links' radius, ``least_m`` (B,) the least found so far
-    (their clearance to the capsules, or a cap).  Returns the least (B,) of ``least_m`` and the arm's boxes and
-    cylinders, exact wherever below (a link whose cheap lower bound is not below the least so far is not
-    measured: the bound of :func:`box_distances`, or the distance to the cylinder's axis less its radius), and the
-    penetrating links whose clearance could still go below it, as (arm, link, cylinder) (P, 3), their signed
-    distance (P,) (negative) and their signed distance to the cylinder's bounding box (radius, radius, half
-    length) (P,), which is at most the capsule's clearance plus ``radius_m`` (the box holds the cylinder)."""
+    ``points`` (B, M+1, 3) the arms, ``radius_m`` their links' radius, ``least_m`` (B,) the least so far (to
+    the capsules, or a cap).  Returns the least (B,) of ``least_m`` and the arm's boxes and cylinders, exact
+    wherever below (a link whose cheap lower bound is not below the least so far is not measured), and the
+    penetrating links that could still go below it: (arm, link, cylinder) (P, 3), their signed distance (P,)
+    (negative) and to the cylinder's bounding box (P,), at most the capsule's clearance plus ``radius_m``."""
     n_arms, n_links = points.shape[0], points.shape[1] - 1
     n_box, n_cyl = obs.box_half.shape[0], obs.cyl_radius.shape[0]
     least = least_m.copy()
@@ -217,8 +206,7 @@ def least_to_primitives(points: np.ndarray, obs, radius_m: float,
 
 @njit
 def segment_box_distances(p: np.ndarray, q: np.ndarray, half: np.ndarray) -> np.ndarray:
-    """(N,) signed distance (m) of the segments p-q (N, 3) to the boxes |x_i| <= half_i (N, 3), each in its
-    box's frame."""
+    """(N,) signed distance (m) of the segments p-q (N, 3) to boxes |x_i| <= half_i (N, 3), in their frames."""
     out = np.empty(p.shape[0])
     for i in range(p.shape[0]):
         out[i] = segment_box((p[i, 0], p[i, 1], p[i, 2]), (q[i, 0], q[i, 1], q[i, 2]), half[i])
@@ -227,8 +215,7 @@ def segment_box_distances(p: np.ndarray, q: np.ndarray, half: np.ndarray) -> np.
 
 @njit
 def segment_cylinder_distances(p: np.ndarray, q: np.ndarray, radius_m: np.ndarray, half_m: np.ndarray) -> np.ndarray:
-    """(N,) least signed distance (m) of the segments p-q (N, 3) to the cylinders (N,) about z, each in its
-    cylinder's frame."""
+    """(N,) least signed distance (m) of the segments p-q (N, 3) to cylinders (N,) about z, in their frames."""
     out = np.empty(p.shape[0])
     for i in range(p.shape[0]):
         out[i] = segment_cylinder((p[i, 0], p[i, 1], p[i, 2]), (q[i, 0], q[i, 1], q[i, 2]), radius_m[i], half_m[i])

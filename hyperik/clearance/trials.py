@@ -1,25 +1,17 @@
 """The trials of the clearance search on one backbone, and their objective.
 
-At one node the pose (T, k) is fixed; the arm angles psi_1..psi_G and the equivalent links rho_2..rho_G (with
-rho_1 what the fitting leaves over) still choose the arm's shape (paper section 4.4).  A trial is one such
-choice on a backbone built once, an exact modified-modal solution: a batch of them is one compiled pass
-(:func:`hyperik.kinematics.trial_arms.trial_arms`: the refit for its rho, the arm-angle joints for its psi, the
-joint angles) and one :meth:`~hyperik.clearance.collision.CollisionScene.clearance_batch`.
+At one node the pose is fixed; the arm angles psi_1..psi_G and the equivalent links rho_2..rho_G (rho_1 what
+the fit leaves over) still choose the arm's shape (paper section 4.4).  A trial is one such choice on a
+backbone built once; a batch of them is one compiled pass (:func:`hyperik.kinematics.trial_arms.trial_arms`)
+and one :meth:`~hyperik.clearance.collision.CollisionScene.clearance_batch`.  Its objective (m) is
 
-- The objective, in metres, is ``-min(c, cap) + deficit_weight * max(margin - c, 0) + w * |q - q_ref|`` (c the
-  clearance, ``|q - q_ref|`` the Euclidean joint step in rad from the previous node, or from the default arm at
-  a first node): beyond the cap the search only shortens the step, below the margin clearance counts heavily.
-- Joints closer than ``joint_margin_rad`` to their limits cost ``LIMIT_WEIGHT_M_PER_RAD`` per radian, so that
-  the joint spline through the nodes does not overshoot the limits.
-- A caller's ``cost`` of the trials' joints and clearance adds to it (a free-floating base's attitude drift).
-- A trial that cannot be built scores ``PENALTY_M`` plus how far it is from feasible (the backbone too short
-  for the links in L, rho_1 outside [sqrt 2, 2] in L, joints beyond their limits in rad), so the penalty always
-  slopes back towards feasible trials.
+    -min(c, cap) + deficit_weight * max(margin - c, 0) + w * |q - q_ref|
 
-With the rho adjustment, (rho_target, rho_2..rho_G) has one redundant direction (a common shift of
-rho_2..rho_G with the matching rho_target gives the same arm); the trials therefore vary the rho_2..rho_G the
-fit uses and let rho_1 follow, and :meth:`BackboneTrials.params_of` reports them as ``rho_target = rho_1``,
-``rho = rho_2..rho_G``, ``rho_adjust = False``.
+(c the clearance, |q - q_ref| the joint step in rad from the previous node, or from the default arm at a first
+node), plus ``LIMIT_WEIGHT_M_PER_RAD`` a radian a joint comes nearer its limit than ``joint_margin_rad`` (so
+that the joint spline does not overshoot them) and a caller's ``cost``.  A trial that cannot be built scores
+``PENALTY_M`` plus how far it is from feasible, which slopes back towards feasible trials.  (rho_target,
+rho_2..rho_G) has one redundant direction, a common shift: the trials vary rho_2..rho_G and let rho_1 follow.
 """
 
 from __future__ import annotations
@@ -52,9 +44,7 @@ TrialCost = Callable[[np.ndarray, np.ndarray], np.ndarray]  # (joints (B, n), cl
 
 
 class Weights(NamedTuple):
-    """The objective's settings as the compiled function takes them (:func:`objectives`): the clearance cap and
-    margin (m), the deficit weight, the joint step's weight (m/rad), the joint limits' weight (m/rad; 0: no limit
-    term) and the soft limit (rad) beyond which a joint pays it."""
+    """The objective's settings as :func:`objectives` takes them; a limit weight 0: no limit term."""
 
     cap_m: float
     margin_m: float
@@ -65,8 +55,8 @@ class Weights(NamedTuple):
 
 
 def weights(settings: SearchSettings, limit_rad: float | None = None) -> Weights:
-    """The objective's :class:`Weights` of ``settings``; with the chain's joint limit ``limit_rad``, the joint
-    limits' term (``LIMIT_WEIGHT_M_PER_RAD`` beyond the limit less ``settings.joint_margin_rad``), else none."""
+    """The objective's :class:`Weights` of ``settings``; with the chain's joint limit ``limit_rad`` (rad), the
+    joint limits' term, beyond the limit less ``settings.joint_margin_rad``."""
     s = settings
     limit_weight, soft = (0.0, np.inf) if limit_rad is None else (
         LIMIT_WEIGHT_M_PER_RAD, float(limit_rad) - s.joint_margin_rad)
@@ -99,9 +89,9 @@ def _block_sum(x: np.ndarray, start: int, n: int) -> float:
 
 @njit
 def _sum(x: np.ndarray, start: int, n: int) -> float:
-    """``x[start:start + n]`` summed in numpy's order (its pairwise summation: blocks of at most 128, each half of
-    a longer run summed alone, the halves' lengths multiples of 8), so that a compiled objective is numpy's to
-    the bit.  The halving runs on a stack of its own: numba cannot load a cached recursive function."""
+    """``x[start:start + n]`` summed in numpy's pairwise order (blocks of at most 128, a longer run halved at
+    a multiple of 8), so that a compiled objective is numpy's to the bit.  The halving runs on a stack of its
+    own: numba cannot load a cached recursive function."""
     if n <= 128:
         return _block_sum(x, start, n)
     starts, lengths = np.empty(64, np.int64), np.empty(64, np.int64)
@@ -133,10 +123,8 @@ def _sum(x: np.ndarray, start: int, n: int) -> float:
 def objectives(clearance_m: np.ndarray, q: np.ndarray, infeasible: np.ndarray, q_step: np.ndarray,
                w: Weights) -> np.ndarray:
     """The objective (B,) m of arms with clearance (B,) m, joints (B, n) rad and distance from feasible (B,)
-    (:func:`hyperik.kinematics.trial_arms.trial_arms`): ``-min(c, cap) + deficit_weight * max(margin - c, 0) +
-    w * |q - q_step|`` (no step term where ``q_step`` is empty), plus the joint limits' term, for a feasible arm;
-    ``PENALTY_M`` plus the distance for an infeasible one.  numpy's arithmetic, operation for operation (its
-    minimum, maximum and norm)."""
+    (see the module; no step term where ``q_step`` is empty), ``PENALTY_M`` plus the distance where
+    infeasible: numpy's arithmetic, operation for operation (its minimum, maximum and norm)."""
     n_arms, n = q.shape
     out = np.empty(n_arms)
     row = np.empty(n)
@@ -171,8 +159,8 @@ _NO_STEP = np.zeros(0)
 def node_objective(
     clearance_m: np.ndarray, q: np.ndarray, q_step: np.ndarray | None, settings: SearchSettings
 ) -> np.ndarray:
-    """The objective (B,) in m of feasible arms: clearance (B,) m, joints (B, n) rad, step reference (n,) or
-    None: ``-min(c, cap) + deficit_weight * max(margin - c, 0) + w * |q - q_step|`` (:func:`objectives`)."""
+    """The objective (B,) m of feasible arms, without the joint limits' term: clearance (B,) m, joints (B, n)
+    rad, step reference (n,) rad or None (:func:`objectives`)."""
     c = np.ascontiguousarray(clearance_m, dtype=float).reshape(-1)
     q = np.ascontiguousarray(np.atleast_2d(q), dtype=float)
     step = _NO_STEP if q_step is None else np.ascontiguousarray(q_step, dtype=float)
@@ -190,17 +178,17 @@ def arm_objective(
 
 
 def _fits(outcome: int, detail: int) -> bool:
-    """Whether a fit of the backbone joints (:func:`hyperik.kinematics.odd_joints.fit_odd`) placed them for its
-    rho: a success, or a leftover rho_1 outside [sqrt 2, 2] that is not the nearest of a failed adjustment."""
+    """Whether a fit of the backbone joints (:func:`hyperik.kinematics.odd_joints.fit_odd`) placed them: a
+    success, or a leftover rho_1 outside [sqrt 2, 2] that is not the nearest of a failed adjustment."""
     return outcome == Outcome.SOLVED or (outcome == Outcome.RHO and detail != ADJUSTED)
 
 
 class BackboneTrials:
-    """The trials of one backbone for one target: the joints every trial shares (T, U_M, the one-link fits)
-    computed once, and the objective of batches of variable vectors ``x`` = (psi_1..psi_G, rho_2..rho_G), as
-    far as ``settings.variables`` has them.  ``knobs`` are the parameters the backbone was built with,
-    ``q_step`` the joint-step reference, ``q_branch`` the joint branch reference; ``evaluations`` counts the
-    trials and ``best`` is the best of them (objective, x, clearance; x None before the first)."""
+    """The trials of one backbone for one target: the joints every trial shares computed once, and the
+    objective of batches of variable vectors ``x`` = (psi_1..psi_G, rho_2..rho_G), as far as
+    ``settings.variables`` has them.  ``knobs``: the parameters the backbone was built with; ``q_step``,
+    ``q_branch``: the joint step's and the joint branches' references; ``evaluations`` counts the trials,
+    ``best`` is the best (objective, x, clearance; x None before the first)."""
 
     def __init__(
         self,
@@ -245,7 +233,6 @@ class BackboneTrials:
                                 self.n_rho)
 
     def _fit(self, params: IKParameters) -> tuple:
-        """The backbone joints for the rho of ``params`` (:func:`hyperik.kinematics.odd_joints.fit_odd`)."""
         chain, target = self.chain, self.target
         base = base_points(target.p_base_tip, target.k_base_tip, chain.n_ujoints, chain.link_length_m)
         shape = params.arm_shape(self.layout.n_groups)
@@ -267,7 +254,7 @@ class BackboneTrials:
         return x
 
     def usable(self) -> bool:
-        """Whether any trial can be built: the shared joints exist, and a fixed rho fits where rho is fixed."""
+        """Whether any trial can be built: the shared joints exist, and a fixed rho fits."""
         return bool(self._usable)
 
     def point_of(self, params: IKParameters | None) -> np.ndarray | None:
@@ -289,8 +276,7 @@ class BackboneTrials:
         return psi[: self.n_psi].copy()
 
     def point_of_arm(self, q: np.ndarray | None) -> np.ndarray | None:
-        """The variable vector (N,) of an arm's own psi and rho_2..rho_G (measured on its joint positions), e.g.
-        the previous node's, or None."""
+        """The variable vector (N,) of an arm's own psi and rho_2..rho_G, measured on it, or None."""
         if q is None:
             return None
         points = forward_kinematics(self.chain, q).p_base_points
@@ -302,9 +288,7 @@ class BackboneTrials:
 
     def seeds(self, warm: IKParameters | None, q_previous: np.ndarray | None) -> list[np.ndarray]:
         """The seeds of a search on this backbone, where they exist: the trial nearest the previous arm
-        ``q_previous`` (:meth:`point_near_arm`), the backbone's own knobs', the previous node's parameters
-        ``warm``' and the previous arm's own psi and rho (:meth:`point_of_arm`); found once (a backbone searched
-        again has the same)."""
+        ``q_previous``, the backbone's own knobs', ``warm``'s and the previous arm's own; found once."""
         key = (id(warm), id(q_previous))
         if key not in self._seeds:
             found = (self.point_near_arm(q_previous), self.point_of(self.knobs), self.point_of(warm),
@@ -313,11 +297,10 @@ class BackboneTrials:
         return list(self._seeds[key][2])
 
     def point_near_arm(self, q: np.ndarray | None) -> np.ndarray | None:
-        """The variable vector (N,) of the trial on this backbone nearest an arm ``q`` (n,) rad (the previous
-        node's): its rho_2..rho_G are the arm's own, and each psi puts the even joint where it comes nearest the
-        arm's.  Unlike the arm's own psi (:meth:`point_of_arm`), this follows the arm's shape where the
-        reference planes of the arm angles differ, as they do for a nearly straight backbone through the base.
-        None without ``q``, or where the arm's rho does not fit this backbone."""
+        """The variable vector (N,) of the trial on this backbone nearest an arm ``q`` (n,) rad: the arm's rho
+        (shifted to fit), each psi putting the even joint nearest the arm's.  Unlike :meth:`point_of_arm`,
+        this follows the arm's shape where the arm angles' reference planes differ (a nearly straight backbone
+        through the base).  None without ``q``, or where the arm's rho does not fit this backbone."""
         x = self.point_of_arm(q)
         if x is None or self.n_psi == 0:
             return x
@@ -346,8 +329,7 @@ class BackboneTrials:
         return trial_arms(self.space, np.ascontiguousarray(x, dtype=float), self.chain.spec, self.ref)
 
     def arms(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Joint positions (B, M+1, 3) of trials ``x`` (B, N), and each trial's distance from feasible (B,): 0
-        for an arm inside every limit (:func:`hyperik.kinematics.trial_arms.trial_arms`)."""
+        """Joint positions (B, M+1, 3) of trials ``x`` (B, N) and their distances from feasible (B,)."""
         pts, _, infeasible = self._trials(x)
         return pts, infeasible
 
@@ -361,7 +343,6 @@ class BackboneTrials:
         good = np.flatnonzero(infeasible == 0)
         if good.size:
             every = good.size == x.shape[0]  # (mostly: then no copies of the feasible ones)
-            # clearance beyond the cap counts as the cap in the objective: it is not measured beyond it
             c = self.scene.clearance_batch(pts if every else pts[good], self.settings.clearance_cap_m)
             clearance[good] = c
         objective = objectives(clearance, q, infeasible, self._step, self._weights)
