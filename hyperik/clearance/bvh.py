@@ -1,15 +1,12 @@
 """A bounding volume hierarchy of a triangle mesh, compiled: oriented boxes for distances, and the moments the
-fast winding number needs.
+fast winding number needs (Barill et al. 2018, "Fast winding numbers for soups and clouds").
 
-The tree is built top down.  Each node holds a contiguous range of the triangles (sorted into leaf order), an
-oriented bounding box of their corners (axes from the covariance of the corners, so that a node of long thin
-triangles, a tessellated strut, gets a box as thin as the strut: an axis-aligned box of a diagonal strut would be
-mostly empty) and, for the winding number (Barill et al. 2018, "Fast winding numbers for soups and clouds"),
-the sum of its triangles' area vectors, their area-weighted centroid and the radius of a ball about that
-centroid holding all their corners.  A node of more than ``LEAF_SIZE`` triangles is split at the median of
-their centroids along the box axis where the centroids spread most, so the tree is balanced: about
-log2(F / LEAF_SIZE) levels for F triangles.  Node 0 is the root; the children of an inner node are ``left`` and
-``left + 1``.
+Built top down: each node holds a contiguous range of the triangles (sorted into leaf order), an oriented box
+of their corners (axes from the corners' covariance, so that a tessellated diagonal strut gets a box as thin as
+the strut), the sum of their area vectors, their area-weighted centroid and the radius of a ball about it
+holding all their corners.  A node of more than ``LEAF_SIZE`` triangles is split at the median of their
+centroids along the box axis where they spread most: about log2(F / LEAF_SIZE) levels.  Node 0 is the root;
+the children of an inner node are ``left`` and ``left + 1``.
 """
 
 from __future__ import annotations
@@ -27,13 +24,11 @@ MAX_DEPTH = 96  # the median split halves the triangles at every level: 2**96 tr
 class TriangleTree(NamedTuple):
     """A mesh's triangles and their tree (F triangles, N nodes), in one frame (m).
 
-    ``triangles`` (F, 3, 3): corners, in leaf order.  Per node: ``first``, ``count`` (N,) its range of triangles,
-    ``left`` (N,) its first child (-1 for a leaf), ``centre`` (N, 3), ``axes`` (N, 3, 3) (rows: unit axes) and
-    ``half_m`` (N, 3) its oriented box; ``area`` (N, 3) the sum of its triangles' area vectors (m^2, the right-hand
-    normal times the area), ``moment_centre`` (N, 3) their area-weighted centroid and ``moment_radius_m`` (N,)
-    the distance from it to the farthest corner.  ``closed``: whether every edge of the mesh bounds exactly two
-    triangles (then its inside is bounded by its triangles alone, see
-    :mod:`hyperik.clearance.mesh_clearance`)."""
+    ``triangles`` (F, 3, 3): corners, in leaf order.  Per node: ``first``, ``count`` (N,) its range of
+    triangles, ``left`` (N,) its first child (-1 for a leaf), ``centre`` (N, 3), ``axes`` (N, 3, 3) (rows: unit
+    axes) and ``half_m`` (N, 3) its oriented box; ``area`` (N, 3) the sum of its triangles' area vectors (m^2),
+    ``moment_centre`` (N, 3) their area-weighted centroid and ``moment_radius_m`` (N,) the distance from it to
+    the farthest corner.  ``closed``: whether every edge bounds exactly two triangles."""
 
     triangles: np.ndarray
     first: np.ndarray
@@ -51,8 +46,6 @@ class TriangleTree(NamedTuple):
 def build_tree(triangles: np.ndarray, closed: bool) -> TriangleTree:
     """The tree of the triangles (F, 3, 3) m (F >= 1); ``closed`` as :class:`TriangleTree` has it."""
     tri = np.ascontiguousarray(triangles, dtype=float).reshape(-1, 3, 3)
-    if len(tri) == 0:
-        raise ValueError("build_tree: no triangles")
     # a split leaves at least LEAF_SIZE // 2 triangles on each side: at most 2 F / (LEAF_SIZE // 2) nodes
     n_nodes = 2 * (len(tri) // (LEAF_SIZE // 2)) + 1
     order, first, count, left, centre, axes, half, area, mc, mr, used = _build(tri, n_nodes)
@@ -66,7 +59,7 @@ def build_tree(triangles: np.ndarray, closed: bool) -> TriangleTree:
 @njit
 def _node_frame(tri: np.ndarray, order: np.ndarray, start: int, end: int, axes: np.ndarray) -> None:
     """Unit axes (rows of ``axes`` (3, 3)) of the oriented box of triangles order[start:end]: the eigenvectors
-    of the covariance of their corners."""
+    of their corners' covariance."""
     mean = np.zeros(3)
     n = 3.0 * (end - start)
     for i in range(start, end):

@@ -1,8 +1,6 @@
-"""What surrounds the arm, as plain specifications: a generated truss, mesh files and primitives.
-
-These frozen dataclasses are the contract between the mission files (:mod:`hyperik.mission`), the geometry
-built from them (:mod:`hyperik.clearance.scene`) and the collision model (:mod:`hyperik.clearance.collision`).  Poses are given as
-an origin (m) and roll-pitch-yaw angles (rad, applied as ``Rz(yaw) Ry(pitch) Rx(roll)``) in the base frame.
+"""What surrounds the arm, as plain specifications (a generated truss, mesh files, primitives): the contract
+between the mission files, the geometry built from them and the collision model.  Poses are an origin (m) and
+roll-pitch-yaw angles (rad, applied as ``Rz(yaw) Ry(pitch) Rx(roll)``) in the base frame.
 """
 
 from __future__ import annotations
@@ -63,12 +61,8 @@ class Pose:
 
 @dataclass(frozen=True)
 class TrussSpec:
-    """A space-station style square truss of ``bays`` = (nx, ny, nz) cubic bays of edge ``bay_size_m``.
-
-    In its local frame the truss spans [0, nx a] x [0, ny a] x [0, nz a]; struts run along every bay edge
-    (longerons and battens) and, with ``diagonals``, one diagonal across every outer face of each bay.  Struts
-    are round, of radius ``strut_radius_m``.
-    """
+    """A space-station style square truss of ``bays`` = (nx, ny, nz) cubic bays of edge ``bay_size_m``: round
+    struts of ``strut_radius_m`` along every bay edge and, with ``diagonals``, across every outer bay face."""
 
     bay_size_m: float = 0.4
     bays: tuple[int, int, int] = (3, 1, 1)

@@ -1,21 +1,16 @@
-"""The clearance terms of an arm and their joint gradients: what a step in joint space does to each distance.
+"""The clearance terms of an arm and their joint gradients (m/rad): what a step in joint space does to each
+distance.  A term is one link against one obstacle, or one pair of non-adjacent links; the least clearance is
+the least term.  A gradient is the term's rate per motion of the link's two end points applied through the
+chain's point Jacobians (:mod:`hyperik.kinematics.jacobian`):
 
-A term is one link against one obstacle, or one pair of non-adjacent links (:mod:`hyperik.clearance.collision`);
-the least clearance of the arm is the least term.  Every term's gradient is the rate of the term per joint rate
-(m/rad), the rate per motion of the link's two end points (each (3,) m/m) applied through the point Jacobians
-of the chain (:mod:`hyperik.kinematics.jacobian`):
+- capsule obstacles (truss struts, spheres) and pairs of links: analytic
+  (:func:`hyperik.clearance.capsules.capsule_terms`);
+- boxes, cylinders and meshes: forward differences of ``FD_STEP_M``, all from 6 arms besides the arm itself
+  (:func:`perturbed_arms`: the even points moved along x, y or z in three, the odd points in the other three;
+  each link has one even and one odd end), measured by the scene's own clearance of each link and obstacle,
+  mesh distances exactly (no slack), so that each is the distance to its nearest triangle.
 
-- capsule obstacles (truss struts, spheres) and pairs of links: analytic.  The gradient is the unit vector
-  between the two closest points, applied to how the closest point on the link moves (compiled,
-  :func:`hyperik.clearance.capsules.capsule_terms`);
-- boxes, cylinders and meshes: the rates per end-point motion by forward differences of ``FD_STEP_M``, all of
-  them from 6 arms besides the arm itself (:func:`perturbed_arms`: the even points moved along x, y or z in three
-  of them, the odd points in the other three; each link has one even and one odd end, so each difference
-  belongs to one end), measured by the scene's own formula for the clearance of each link and obstacle.  Mesh
-  distances are measured exactly for this (no slack), so that each is the distance to its nearest triangle.
-
-The gradients are exact (to the differences' rounding) wherever the closest points are unique; where a term has
-a kink (two closest points, an axis exactly through an obstacle's centre) it is one side's.
+Exact (to the differences' rounding) wherever the closest points are unique; at a kink, one side's.
 """
 
 from __future__ import annotations
@@ -43,14 +38,6 @@ class ClearanceTerms:
     gradient_m_per_rad: np.ndarray
     link: np.ndarray
     other: np.ndarray
-
-    def __post_init__(self) -> None:
-        t = self.values_m.shape[0]
-        n = self.points_jac.shape[2]
-        if self.gradient_m_per_rad.shape != (t, n) or self.link.shape != (t,) or self.other.shape != (t,):
-            raise ValueError("ClearanceTerms: values, gradients, links and others must agree in length")
-        if self.points.shape != self.points_jac.shape[:2]:
-            raise ValueError("ClearanceTerms: points (M+1, 3) and their Jacobians (M+1, 3, n) must agree")
 
     @property
     def least_m(self) -> float:

@@ -1,30 +1,21 @@
-"""Signed clearance of arms of capsule links against a triangle mesh, compiled, through its tree
-(:mod:`hyperik.clearance.bvh`, :mod:`hyperik.clearance.mesh_queries`).
+"""Signed clearance of arms of capsule links against a triangle mesh, compiled, through its tree.
 
-A link is the segment p-q of the arm's axis with radius r; its clearance to the mesh is the least, along the
-axis, of the signed distance to the surface (negative inside), less r.  Apart, that is the distance from the
-segment to the triangles less r, exactly the capsule's distance; touching or inside it is minus the deepest point
-of the axis's inside stretches less r: continuous through contact, never a sentinel.
+A link's clearance is the least, along its axis p-q, of the signed distance to the surface (negative inside),
+less its radius r: apart, the segment's distance to the triangles less r; touching or inside, minus the
+deepest point of the axis's inside stretches less r.  Inside means a winding number of at least 1/2, so
+overlapping closed parts count as their union and an open sheet has no inside.  On a closed mesh (every edge
+bounding two triangles) the winding number is a whole number that changes by one where the axis passes through
+a triangle, so an arm needs the winding number of one point (its base, by counting the crossings from beyond
+the mesh's box) and the crossings of the links that touch the surface, all exact; on an open mesh it is
+evaluated where needed (Barill et al.'s approximation): slower, and the side may change away from the surface
+at a hole.
 
-Inside means a winding number of at least 1/2, so overlapping closed parts count as their union and an open
-sheet has no inside.  On a closed mesh (every edge bounds two triangles) the winding number is a whole number
-that changes only where the axis passes through a triangle, by one, up or down with the triangle's
-orientation; the arm's polyline carries it from link to link, so a whole arm needs the winding number of one
-point (the base, by counting the crossings of a segment from outside the mesh's box) and the crossings of the
-links that touch the surface, all exact.  On an open mesh the winding number is evaluated where needed (Barill
-et al.'s fast approximation, :func:`hyperik.clearance.mesh_queries.winding_number`): slower, and the side may
-change away from the surface where the sheet has a hole.
-
-Distances are found to within ``DISTANCE_SLACK_M`` above the exact ones (the tree opens no node that could
-be nearer by less), so a reported clearance is within 1e-5 m of the exact one apart and within 4e-5 m inside.
-The deepest point of a stretch inside is found by branch and bound on the distance to the surface: on a piece
-of the axis the distance is at most the mean of its end values plus half the piece's length, and at most the
-larger of the two end distances to the triangle nearest either end (a distance to one triangle is convex along
-a line); pieces that cannot beat the deepest point found by ``DEPTH_TOL_M`` are dropped.
-
-Queries take a bound: only clearances below it are wanted.  A link farther than the bound is not measured
-exactly (its value is then some number not below the bound), so the least clearance of the arm stays exact
-while it lies below the bound, and costs little where it does not.
+Distances are found to within ``DISTANCE_SLACK_M`` above the exact ones, so a clearance is within 1e-5 m of
+the exact one apart and 4e-5 m inside.  The deepest point of a stretch inside is found by branch and bound: on
+a piece of the axis the distance is at most the mean of its end values plus half the piece's length, and at
+most the larger of the end distances to the triangle nearest either end (a distance to one triangle is convex
+along a line); pieces that cannot beat the deepest found by ``DEPTH_TOL_M`` are dropped.  Queries take a
+bound: a link farther than it is not measured exactly (its value is then some number not below the bound).
 """
 
 from __future__ import annotations
@@ -34,13 +25,14 @@ import numpy as np
 from hyperik.clearance.bvh import TriangleTree
 from hyperik.clearance.capsules import _point
 from hyperik.clearance.mesh_queries import (
+    corners,
     point_distance,
     point_node_distance,
+    point_triangle_sq,
     segment_crossings,
     segment_distance,
     winding_number,
 )
-from hyperik.clearance.triangles import corners, point_triangle_sq
 from hyperik.jit import njit
 
 DEPTH_TOL_M = 3e-5
@@ -60,9 +52,8 @@ def _triangle_distance(x: np.ndarray, tree: TriangleTree, k: int) -> float:
 
 @njit
 def deepest(tree: TriangleTree, a: np.ndarray, b: np.ndarray, floor_m: float, slack_m: float) -> float:
-    """The largest distance (m) from a point of the segment a-b (3,) each to the mesh, within DEPTH_TOL_M (and the
-    distances' ``slack_m``), where it exceeds ``floor_m``; otherwise some value not above the largest distance (the
-    caller's bound then holds)."""
+    """The largest distance (m) from a point of the segment a-b (3,) each to the mesh, within DEPTH_TOL_M (and
+    the distances' ``slack_m``), where it exceeds ``floor_m``; otherwise some value not above it."""
     length = np.sqrt((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2 + (b[2] - a[2]) ** 2)
     da, ka = point_distance(tree, a, np.inf, slack_m)
     db, kb = point_distance(tree, b, np.inf, slack_m)
@@ -97,8 +88,8 @@ def deepest(tree: TriangleTree, a: np.ndarray, b: np.ndarray, floor_m: float, sl
 
 @njit
 def _inside(tree: TriangleTree, x: np.ndarray, winding: int) -> bool:
-    """Whether ``x`` is inside: on a closed mesh where its whole winding number ``winding`` is not 0, on an open
-    one where the winding number evaluated there exceeds 1/2 in magnitude."""
+    """Whether ``x`` is inside: on a closed mesh where its whole winding number ``winding`` is not 0, on an
+    open one where the winding number evaluated there exceeds 1/2 in magnitude."""
     if tree.closed:
         return winding != 0
     return abs(winding_number(tree, x)) > 0.5
@@ -190,10 +181,10 @@ def _arm(points: np.ndarray, b: int, tree: TriangleTree, radius_m: float, bound_
 @njit
 def mesh_link_clearances(points: np.ndarray, tree: TriangleTree, radius_m: float, slack_m: float, bound_m: float
                          ) -> np.ndarray:
-    """Clearance (B, M) m of every link of the arms ``points`` (B, M+1, 3) m to the mesh, every one exact where
-    below ``bound_m`` (+inf: all; elsewhere a value not below it), its distances to within ``slack_m``
-    (``DISTANCE_SLACK_M``; 0: the nearest triangle's own distance, smooth where it stays the nearest, as a finite
-    difference wants).  (No defaults: an omitted argument is a type of its own, a second compile.)"""
+    """Clearance (B, M) m of every link of the arms ``points`` (B, M+1, 3) m to the mesh, each exact where
+    below ``bound_m`` (+inf: all), its distances to within ``slack_m`` (0: the nearest triangle's own, smooth
+    where it stays the nearest, as a finite difference wants).  (No defaults: an omitted argument is a type of
+    its own, a second compile.)"""
     out = np.empty((points.shape[0], points.shape[1] - 1))
     for b in range(points.shape[0]):
         _arm(points, b, tree, radius_m, bound_m, False, out[b], slack_m)

@@ -1,20 +1,16 @@
-"""Queries of a triangle tree (:class:`hyperik.clearance.bvh.TriangleTree`), compiled: the distance from a
-segment or a point to the mesh, and the generalised winding number at a point.
+"""Queries of a triangle mesh and its tree (:class:`hyperik.clearance.bvh.TriangleTree`), compiled: the
+distance from a point or a segment to a triangle and to the mesh, crossings, and the generalised winding
+number.
 
 The distances descend the tree nearest box first and skip every node whose box lies farther than the nearest
-triangle found so far, or than a ``cutoff`` beyond which the caller needs no exact value: a query near the
-surface opens O(log F) nodes.  A node's lower bound for a segment is the largest gap between the projections
-of the segment and of the node's box on the box's three axes and on the three directions square to both the
-segment and one box axis (the separating directions of a segment and a box, which decide their distance unless
-a segment end is nearest to a box corner), so it stays tight for a link passing a long strut.
-
-The winding number adds the solid angles of the triangles near the point exactly and of every node farther
-than ``WINDING_BETA`` times its moment radius by its dipole, the first term of Barill et al.'s expansion:
-O(log F) terms, off by far less than the 1/2 that decides inside from outside.
-
-Inside a query the points, the boxes and the triangles are tuples (:func:`node_box`,
-:func:`hyperik.clearance.triangles.corners`): the functions applied to every node and triangle take no array,
-and so pay no reference counting.
+triangle found so far, or than a ``cutoff`` beyond which the caller needs no exact value: O(log F) nodes near
+the surface.  A node's lower bound for a segment is the largest gap between the projections of the segment and
+the box on the box's axes and on the three directions square to both the segment and one box axis, so it stays
+tight for a link passing a long strut.  The winding number adds the solid angles of the triangles near the
+point and the dipole of every node farther than ``WINDING_BETA`` times its moment radius (Barill et al.): off
+by far less than the 1/2 that decides inside.  Points, boxes and triangles are tuples (:func:`node_box`,
+:func:`corners`) so that the functions applied to every node and triangle take no array and pay no reference
+counting (a third of the time of a motion check against a mesh).
 """
 
 from __future__ import annotations
@@ -22,14 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from hyperik.clearance.bvh import MAX_DEPTH, TriangleTree
-from hyperik.clearance.capsules import _point
-from hyperik.clearance.triangles import (
-    Point,
-    corners,
-    point_triangle_sq,
-    segment_triangle_distance,
-    solid_angle,
-)
+from hyperik.clearance.capsules import _distance, _point
 from hyperik.jit import njit
 
 WINDING_BETA = 2.5
@@ -37,8 +26,96 @@ _STACK = 2 * MAX_DEPTH + 2
 _TINY = 1e-300
 _TOUCH_M = 1e-9  # a node's bound below this may still touch the segment (rounding of its box)
 
-
+Point = tuple[float, float, float]
 Box = tuple[Point, tuple[Point, Point, Point], Point]  # an oriented box: its centre, its unit axes, its half sizes
+
+
+@njit
+def corners(tri: np.ndarray, k: int) -> tuple[Point, Point, Point]:
+    """The corners of triangle ``k`` of ``tri`` (F, 3, 3)."""
+    return ((tri[k, 0, 0], tri[k, 0, 1], tri[k, 0, 2]), (tri[k, 1, 0], tri[k, 1, 1], tri[k, 1, 2]),
+            (tri[k, 2, 0], tri[k, 2, 1], tri[k, 2, 2]))
+
+
+@njit
+def point_triangle_sq(x: Point, a: Point, b: Point, c: Point) -> float:
+    """Squared distance (m^2) from the point ``x`` to the triangle a, b, c: the closest point found by the
+    triangle's Voronoi regions (vertices, edges, face), exact to rounding."""
+    ax, ay, az = a
+    abx, aby, abz = b[0] - ax, b[1] - ay, b[2] - az
+    acx, acy, acz = c[0] - ax, c[1] - ay, c[2] - az
+    apx, apy, apz = x[0] - ax, x[1] - ay, x[2] - az
+    d1 = abx * apx + aby * apy + abz * apz
+    d2 = acx * apx + acy * apy + acz * apz
+    # s, t: the closest point is a + s (b - a) + t (c - a)
+    if d1 <= 0.0 and d2 <= 0.0:
+        s, t = 0.0, 0.0
+    else:
+        bpx, bpy, bpz = apx - abx, apy - aby, apz - abz
+        d3 = abx * bpx + aby * bpy + abz * bpz
+        d4 = acx * bpx + acy * bpy + acz * bpz
+        cpx, cpy, cpz = apx - acx, apy - acy, apz - acz
+        d5 = abx * cpx + aby * cpy + abz * cpz
+        d6 = acx * cpx + acy * cpy + acz * cpz
+        vc = d1 * d4 - d3 * d2
+        vb = d5 * d2 - d1 * d6
+        va = d3 * d6 - d5 * d4
+        if d3 >= 0.0 and d4 <= d3:
+            s, t = 1.0, 0.0
+        elif d6 >= 0.0 and d5 <= d6:
+            s, t = 0.0, 1.0
+        elif vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+            s, t = d1 / max(d1 - d3, _TINY), 0.0
+        elif vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+            s, t = 0.0, d2 / max(d2 - d6, _TINY)
+        elif va <= 0.0 and d4 - d3 >= 0.0 and d5 - d6 >= 0.0:
+            w = (d4 - d3) / max((d4 - d3) + (d5 - d6), _TINY)
+            s, t = 1.0 - w, w
+        else:
+            inv = 1.0 / max(va + vb + vc, _TINY)
+            s, t = vb * inv, vc * inv
+    gx = apx - s * abx - t * acx
+    gy = apy - s * aby - t * acy
+    gz = apz - s * abz - t * acz
+    return gx * gx + gy * gy + gz * gz
+
+
+@njit
+def segment_triangle_distance(p: Point, q: Point, a: Point, b: Point, c: Point) -> float:
+    """Distance (m) from the segment p-q (not a point) to the triangle a, b, c: the least of the distances from
+    p and q to the triangle, from the segment to its edges and, where the segment crosses the triangle's plane,
+    from that crossing (two convex sets are nearest where they meet or at a point of one's boundary)."""
+    best = min(point_triangle_sq(p, a, b, c), point_triangle_sq(q, a, b, c))
+    ax, ay, az = a
+    abx, aby, abz = b[0] - ax, b[1] - ay, b[2] - az
+    acx, acy, acz = c[0] - ax, c[1] - ay, c[2] - az
+    nx, ny, nz = aby * acz - abz * acy, abz * acx - abx * acz, abx * acy - aby * acx
+    sp = nx * (p[0] - ax) + ny * (p[1] - ay) + nz * (p[2] - az)
+    sq = nx * (q[0] - ax) + ny * (q[1] - ay) + nz * (q[2] - az)
+    if (sp <= 0.0 <= sq or sq <= 0.0 <= sp) and sp != sq:
+        u = sp / (sp - sq)
+        crossing = (p[0] + u * (q[0] - p[0]), p[1] + u * (q[1] - p[1]), p[2] + u * (q[2] - p[2]))
+        best = min(best, point_triangle_sq(crossing, a, b, c))
+    d = np.sqrt(best)
+    d = min(d, _distance(p, q, a, b))
+    d = min(d, _distance(p, q, b, c))
+    return min(d, _distance(p, q, c, a))
+
+
+@njit
+def solid_angle(x: Point, a: Point, b: Point, c: Point) -> float:
+    """Signed solid angle (sr) that the triangle a, b, c subtends at the point ``x``: positive where x lies
+    behind the triangle's right-hand normal (van Oosterom and Strackee's formula)."""
+    ax, ay, az = a[0] - x[0], a[1] - x[1], a[2] - x[2]
+    bx, by, bz = b[0] - x[0], b[1] - x[1], b[2] - x[2]
+    cx, cy, cz = c[0] - x[0], c[1] - x[1], c[2] - x[2]
+    la = np.sqrt(ax * ax + ay * ay + az * az)
+    lb = np.sqrt(bx * bx + by * by + bz * bz)
+    lc = np.sqrt(cx * cx + cy * cy + cz * cz)
+    num = ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)
+    den = la * lb * lc + (ax * bx + ay * by + az * bz) * lc + (ax * cx + ay * cy + az * cz) * lb
+    den += (bx * cx + by * cy + bz * cz) * la
+    return 2.0 * np.arctan2(num, den)
 
 
 @njit
@@ -108,10 +185,9 @@ def segment_box_bound(p: Point, q: Point, box: Box) -> float:
 @njit
 def segment_distance(tree: TriangleTree, p: np.ndarray, q: np.ndarray, cutoff_m: float, slack_m: float) -> float:
     """Distance (m) from the segment p-q (3,) each (not a point) to the mesh where it is below ``cutoff_m``,
-    to within ``slack_m`` above it (a node is opened only if it could be nearer by more than that: near a
-    finely tessellated curve many triangles lie within a rounding error of the nearest); otherwise
-    ``cutoff_m``, which the distance then is not below.  A segment touching the surface (closer than 1e-9 m)
-    gets its first touching distance."""
+    to within ``slack_m`` above it (near a finely tessellated curve many triangles lie within a rounding error
+    of the nearest), else ``cutoff_m``; a segment touching the surface (nearer than 1e-9 m) gets the first
+    touching distance."""
     best = cutoff_m
     pt, qt, tri = _point(p), _point(q), tree.triangles
     nodes = np.empty(_STACK, np.int64)
@@ -229,10 +305,9 @@ def winding_numbers(tree: TriangleTree, points: np.ndarray) -> np.ndarray:
 
 @njit
 def _edge_sign(e: float, px: float, py: float, qx: float, qy: float) -> float:
-    """The edge function e = qx py - qy px of the edge P->Q about the segment's line, as seen from a line moved
-    by (epsilon, epsilon^2) in the projection plane: its sign where e is 0.  The rule is antisymmetric in P and Q,
-    so of two triangles sharing the edge exactly one counts a line through it (and one of a fan a line through
-    their common corner)."""
+    """The edge function e = qx py - qy px of the edge P->Q about the segment's line, its sign where e is 0 as
+    seen from a line moved by (epsilon, epsilon^2): antisymmetric in P and Q, so of two triangles sharing the
+    edge exactly one counts a line through it (and one of a fan a line through their common corner)."""
     if e != 0.0:
         return e
     if qy != py:
@@ -244,15 +319,12 @@ def _edge_sign(e: float, px: float, py: float, qx: float, qy: float) -> float:
 def segment_crossings(
     tree: TriangleTree, p: np.ndarray, q: np.ndarray, t_out: np.ndarray, sign_out: np.ndarray
 ) -> tuple[int, int]:
-    """Where the segment p-q (3,) each passes through the mesh: the parameters t in (0, 1] of its crossings
-    (x = p + t (q - p)) into ``t_out`` and +1 (entering: against the triangle's normal) or -1 into
-    ``sign_out``, unsorted.  Returns how many were recorded (at most len(t_out)) and the sum of all the signs:
-    on a closed mesh the change of the winding number from p to q.
-
-    The test is watertight (Woop, Benthin and Wald 2013): the corners are sheared into a frame along the
-    segment, and the three edge functions of a triangle are computed from the corners alone, so that an edge
-    shared by two triangles gets exactly opposite values in both; a line through an edge or a corner counts
-    once, by :func:`_edge_sign`.  A triangle seen edge-on (its plane holds the segment) is not crossed."""
+    """Where the segment p-q (3,) each passes through the mesh: the parameters t in (0, 1] of its crossings (x
+    = p + t (q - p)) into ``t_out`` and +1 (entering: against the triangle's normal) or -1 into ``sign_out``,
+    unsorted.  Returns how many were recorded (at most len(t_out)) and the sum of all the signs: on a closed
+    mesh the change of the winding number from p to q.  Watertight (Woop, Benthin and Wald 2013): the edge
+    functions of a triangle, sheared into a frame along the segment, come from its corners alone, so that a
+    shared edge gets exactly opposite values in both triangles; a triangle seen edge-on is not crossed."""
     d0, d1, d2 = q[0] - p[0], q[1] - p[1], q[2] - p[2]
     kz = 0
     if abs(d1) > abs(d0):

@@ -1,18 +1,13 @@
-"""The mesh files a mission brings: read once, cleaned, scaled to metres, posed, with the tree that its clearance
-queries descend (:mod:`hyperik.clearance.bvh`).
+"""The mesh files a mission brings: read once, cleaned, scaled to metres, posed, with their tree
+(:mod:`hyperik.clearance.bvh`), all kept per process (the file by the digest of its bytes, the model by that,
+the pose and the unit: reading a big mesh and building its tree takes seconds).
 
-Reading a big mesh and building its tree takes seconds, so both are kept per process: the file by the digest of
-its bytes, the posed model by that digest, the pose and the unit.  Every node, the path check, the report and
-every sweep case that a worker runs with the same file share one model; a file changed on disk has a new digest
-and is read again.
-
-Cleaning: triangles without area are dropped, and so are repeated ones (the same three corners): of a group
-the same way round one is kept, and a pair facing opposite ways (the wall between two parts that touch, as
-the caps of two struts meeting end to end at a node) cancels and goes; they bound nothing.  A surface is closed when every edge is used as often in one direction as in the other by its
-triangles: then the winding number is a whole number everywhere and inside is exact (also for closed parts that
-overlap or share edges, as CAD exports of assemblies do).  A surface that is not closed as read gets its
-triangles' orientations made consistent (trimesh's ``fix_winding``) and is checked again.  One that is still
-open gets a warning: it has an inside only where it encloses a point more than halfway.
+Cleaning drops the triangles without area and the repeated ones (the same three corners): of a group the same
+way round one is kept, and a pair facing opposite ways (the wall between two parts that touch) cancels.  A
+surface is closed when every edge is used as often in one direction as in the other: then the winding number
+is a whole number everywhere and inside is exact (also for closed parts that overlap or share edges).  A
+surface not closed as read gets its orientations made consistent (trimesh's ``fix_winding``); one still open
+gets a warning: it has an inside only where it encloses a point more than halfway.
 """
 
 from __future__ import annotations
@@ -47,9 +42,9 @@ class MeshReadError(InvalidInputError):
 
 @dataclass(frozen=True)
 class MeshModel:
-    """One mesh of a mission in the base frame (m): ``mesh`` (cleaned, posed), its ``tree``, how many triangles
-    the file holds (``file_triangles``) and how many are kept (``triangles``; the degenerate and repeated ones
-    dropped), whether the surface is ``closed`` and any ``warnings`` about it (each naming the file)."""
+    """One mesh of a mission in the base frame (m): ``mesh`` (cleaned, posed), its ``tree``, the triangles the
+    file holds (``file_triangles``) and those kept (``triangles``), whether the surface is ``closed`` and any
+    ``warnings`` about it (each naming the file)."""
 
     path: Path
     unit: str
@@ -84,9 +79,8 @@ def file_digest(path: Path) -> str:
 
 
 def read_mesh(path: Path) -> tuple[trimesh.Trimesh, str]:
-    """The mesh in the file at ``path`` as written (its own unit and frame), shared: do not change it, and its
-    digest.  Raises InvalidInputError naming the path when the file is missing, cannot be read, or holds no
-    triangles."""
+    """The mesh in the file at ``path`` as written (its own unit and frame; shared: do not change it) and its
+    digest.  InvalidInputError naming the path where the file is missing, unreadable, or without triangles."""
     path = Path(path)
     if not path.is_file():
         raise InvalidInputError(f"mesh path: file {str(path)!r} does not exist")
@@ -106,8 +100,7 @@ def read_mesh(path: Path) -> tuple[trimesh.Trimesh, str]:
 
 def mesh_model(spec: MeshSpec, base_dir: Path) -> MeshModel:
     """The model of the mesh ``spec`` names (its path taken from ``base_dir`` unless absolute): read, cleaned,
-    scaled from ``spec.unit`` to metres and posed, from the cache where the same file, pose and unit were
-    modelled before."""
+    scaled from ``spec.unit`` to metres and posed, or the cached one of the same file, pose and unit."""
     path = resolve(spec.path, base_dir)
     raw, digest = read_mesh(path)
     key = (digest, spec.pose.origin_m, spec.pose.rpy_rad, spec.unit)
@@ -146,8 +139,8 @@ def mesh_model(spec: MeshSpec, base_dir: Path) -> MeshModel:
 
 
 def _unrepeated(faces: np.ndarray) -> np.ndarray:
-    """(F,) bool: the faces (F, 3) to keep of the groups with the same three corners: the first of a group when
-    more of them go one way round than the other (the net orientation), none when as many go each way."""
+    """(F,) bool: the faces (F, 3) to keep of the groups with the same three corners: the first of a group that
+    goes the way round most of them go, none where as many go each way."""
     lowest = np.argmin(faces, axis=1)
     turned = np.take_along_axis(faces, (lowest[:, None] + np.arange(3)) % 3, axis=1)  # smallest corner first
     sign = np.where(turned[:, 1] < turned[:, 2], 1, -1)
@@ -164,8 +157,7 @@ def _unrepeated(faces: np.ndarray) -> np.ndarray:
 
 
 def _edge_balance(faces: np.ndarray) -> np.ndarray:
-    """For every edge (pair of vertices) the faces use, how many more times it is used from its lower vertex to
-    its higher than back: 0 for all edges of a closed surface."""
+    """For every edge the faces use, how many more times from its lower vertex to its higher than back."""
     a = faces.reshape(-1)
     b = np.roll(faces, -1, axis=1).reshape(-1)
     lo, hi = np.minimum(a, b), np.maximum(a, b)

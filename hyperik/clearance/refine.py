@@ -1,21 +1,18 @@
-"""The joint-space refinement of a node: where every modal backbone the search tried is blocked, the arm is moved
-in the null space of its tool pose until its least clearance is raised to the goal.
+"""The joint-space refinement of a blocked node: the arm moved in the null space of its tool pose until its least
+clearance is raised to the goal.
 
-The tool pose is five constraints (the tip's position, 3, and the tool's direction, 2: the roll about it is free),
-so an n-joint arm keeps n - 5 freedoms at a node; the modal method reaches only a low-dimensional family of them
-(its backbones, psi and rho).  From a modal arm (exact on the pose), each step solves a linear programme in the
-joint step ``dq`` and the least clearance ``t`` it reaches, to first order:
+The tool pose is five constraints (the tip, 3, and the tool direction, 2), so an n-joint arm keeps n - 5
+freedoms, of which the modal method reaches only a low-dimensional family.  From an arm on the pose each step
+solves a linear programme in the joint step ``dq`` and the least clearance ``t`` it reaches, to first order:
 
     maximize t  subject to  c_k + g_k dq >= t  for every clearance term k below the goal plus ``reach_m``
                             J_pose dq = 0  (the tip and the tool direction held)
                             |dq_i| <= trust,  the joints inside their limits less the joint margin,  t <= goal
 
-(the terms and their gradients: :func:`hyperik.clearance.gradients.clearance_terms`; every term near, not only the
-least, so that the least clearance, which is not smooth, is raised as a whole).  The step is then projected back
-onto the exact pose by Newton's method (the compiled damped least squares of :mod:`hyperik.kinematics.polish`,
-within the joint limits), and kept where the measured least clearance rose; a trust region grows after good steps
-and shrinks after poor or rejected ones.  It ends at the goal (within ``min_gain_m``), when the trust region has
-shrunk away, when the steps stall, or after ``max_steps``.  The answer is an exact joint vector on the pose, verified by forward kinematics by its caller.
+(every term near, not only the least, so that the least clearance, which is not smooth, is raised as a whole).
+The step is projected back onto the exact pose by the damped least squares of :mod:`hyperik.kinematics.polish`
+and kept where the measured least clearance rose; a trust region grows after good steps and shrinks after poor
+or rejected ones.  The answer is an exact joint vector on the pose, verified by forward kinematics by its caller.
 """
 
 from __future__ import annotations
@@ -38,9 +35,9 @@ class RefineSettings:
     below the goal plus this enter each step; ``trust_rad``: the first trust region (the largest change of one
     joint in a step), grown by ``grow`` up to ``max_trust_rad`` after a step that gained at least half its
     prediction, shrunk by ``shrink`` after one that gained less than a quarter or was rejected; it ends below
-    ``min_trust_rad``, after ``max_steps`` steps, or when a step gains less than ``min_gain_m`` ``stall_steps``
-    times running.  ``joint_margin_rad``: the joints keep this far inside their limits (where they start
-    inside)."""
+    ``min_trust_rad``, after ``max_steps`` steps, at the goal (within ``min_gain_m``) or when a step gains less
+    than ``min_gain_m`` ``stall_steps`` times running.  ``joint_margin_rad``: the joints keep this far inside
+    their limits (where they start inside)."""
 
     goal_m: float
     reach_m: float = 0.03
@@ -71,17 +68,13 @@ class RefineSettings:
 class Refinement:
     """The refined arm: joints ``q_rad`` (n,) on the pose (within the Newton projection's 1e-13), its least
     clearance ``clearance_m`` as the scene measures it, the clearance it started from, the steps taken
-    (``steps``, those kept ``accepted``) and the term evaluations (``evaluations``: one per step)."""
+    (``steps``, one evaluation of the terms each) and those kept (``accepted``)."""
 
     q_rad: np.ndarray
     clearance_m: float
     start_clearance_m: float
     steps: int
     accepted: int
-
-    @property
-    def evaluations(self) -> int:
-        return self.steps
 
 
 def reached(clearance_m: float, settings: RefineSettings) -> bool:
@@ -93,9 +86,9 @@ def _step(chain: Chain, target: Target, scene, q: np.ndarray, s: RefineSettings,
           bounds_rad: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, float] | None:
     """The linear programme's joint step (n,) and the least clearance it predicts, or None where it has none."""
     terms = clearance_terms(scene, chain, q, s.goal_m + s.reach_m)
-    n = chain.dof
     if terms.values_m.size == 0:
         return None
+    n = chain.dof
     rows = pose_rows(np.ascontiguousarray(q), chain.spec, target.p_base_tip, target.k_base_tip)
     A_eq = np.hstack([rows, np.zeros((5, 1))])
     low, high = bounds_rad
@@ -134,18 +127,12 @@ def refine(
         if step is None:
             break
         dq, predicted = step
-        if predicted <= least + 1e-9:
-            trust *= s.shrink
-            stalled += 1
-            continue
-        ok, q_new, _ = polish(np.ascontiguousarray(q + dq), chain.spec, p_tip, k_tip)
-        if not ok:
-            trust *= s.shrink
-            stalled += 1
-            continue
-        value = float(scene.clearance(forward_kinematics(chain, q_new).p_base_points))
+        ok = predicted > least + 1e-9
+        if ok:
+            ok, q_new, _ = polish(np.ascontiguousarray(q + dq), chain.spec, p_tip, k_tip)
+        value = float(scene.clearance(forward_kinematics(chain, q_new).p_base_points)) if ok else least
         gain = value - least
-        if gain <= 0.0:
+        if not ok or gain <= 0.0:  # no gain predicted, no step onto the pose, or no gain measured
             trust *= s.shrink
             stalled += 1
             continue

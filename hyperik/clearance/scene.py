@@ -1,9 +1,7 @@
-"""The geometry around the arm, built from :mod:`hyperik.clearance.environment` specifications with trimesh.
-
-Everything is returned in the base frame (m).  The truss is a set of round struts; :func:`truss_struts` gives
-their axes for the collision model, :func:`truss_mesh` their surface for display and export.  Where struts meet,
-the mesh adds a ball of the strut radius at every node, so the solid it shows is exactly the union of capsules
-(round-ended struts) that :mod:`hyperik.clearance.collision` checks against.
+"""The geometry around the arm, built from :mod:`hyperik.clearance.environment` specifications with trimesh,
+in the base frame (m): the truss's struts (their axes for the collision model; their surface, with a ball of
+the strut radius at every node, the same union of round-ended struts, for display and export), meshes,
+primitives.
 """
 
 from __future__ import annotations
@@ -33,20 +31,12 @@ def transform_points(T_base_local: np.ndarray, p_local: np.ndarray) -> np.ndarra
 def truss_struts(spec: TrussSpec) -> tuple[np.ndarray, np.ndarray]:
     """Strut axes of a truss: end points (S, 2, 3) in the base frame (m) and radii (S,) (m).
 
-    The truss of ``bays`` = (nx, ny, nz) cubic bays of edge a fills [0, nx a] x [0, ny a] x [0, nz a] in its
-    local frame; its nodes are the grid points (i a, j a, k a).  The struts, in this order:
-
-    1. one strut along every bay edge, each edge once even where bays share it: first the edges along x,
-       then along y, then along z, each group ordered by node index (i, j, k), i slowest;
-    2. with ``diagonals``, one diagonal across every bay face that lies on the outside of the truss: for the
-       faces normal to x, then y, then z, at the low side then the high side, ordered by the two in-face bay
-       indices (u, v) of the cyclic axes (x: y, z; y: z, x; z: x, y).  The diagonals zig-zag: a face with u + v
-       even runs from its (low u, low v) corner to its (high u, high v) corner, an odd one from (high u, low v)
-       to (low u, high v).
-
-    Counts: nx (ny+1)(nz+1) + (nx+1) ny (nz+1) + (nx+1)(ny+1) nz edges and 2 (ny nz + nz nx + nx ny) diagonals;
-    a 3 x 1 x 1 truss has 28 + 14 = 42 struts.
-    """
+    The truss fills [0, nx a] x [0, ny a] x [0, nz a] in its local frame, its nodes the grid points (i a, j a,
+    k a).  The struts, in this order: every bay edge once, along x, then y, then z, each group by node index
+    (i, j, k), i slowest; with ``diagonals``, one across every outer bay face, for the faces normal to x, then
+    y, then z, the low side then the high, by the in-face bay indices (u, v) of the cyclic axes (x: y, z; y:
+    z, x; z: x, y), zig-zag: u + v even from (low u, low v) to (high u, high v), odd from (high u, low v) to
+    (low u, high v).  A 3 x 1 x 1 truss has 28 edges and 14 diagonals."""
     n = np.array(spec.bays)
     a = spec.bay_size_m
     ends_local: list[tuple[np.ndarray, np.ndarray]] = []
@@ -64,8 +54,7 @@ def truss_struts(spec: TrussSpec) -> tuple[np.ndarray, np.ndarray]:
                 for u, v in product(range(n[u_axis]), range(n[v_axis])):
                     low = np.zeros(3)
                     low[axis], low[u_axis], low[v_axis] = side, u, v
-                    du = np.eye(3)[u_axis]
-                    dv = np.eye(3)[v_axis]
+                    du, dv = np.eye(3)[u_axis], np.eye(3)[v_axis]
                     if (u + v) % 2 == 0:
                         ends_local.append((low * a, (low + du + dv) * a))
                     else:
@@ -85,10 +74,9 @@ def truss_mesh(
     spec: TrussSpec, sections: int = CYLINDER_SECTIONS, node_subdivisions: int = NODE_SUBDIVISIONS
 ) -> trimesh.Trimesh:
     """Surface of the truss in the base frame: one closed cylinder of ``sections`` sides per strut and one ball
-    (an icosphere of ``node_subdivisions``) of the strut radius per node; the parts overlap, and their union
-    equals the round-ended struts of the collision model within the tessellation.  4 ``sections`` triangles a
-    strut and 20 * 4**``node_subdivisions`` a node: the 2 x 1 x 1-bay truss with diagonals (30 struts, 12 nodes)
-    at 384 sections and 4 subdivisions has 107,520 triangles."""
+    (an icosphere of ``node_subdivisions``) of the strut radius per node, overlapping: their union is the
+    collision model's round-ended struts within the tessellation (4 ``sections`` triangles a strut, 20 *
+    4**``node_subdivisions`` a node)."""
     import trimesh
 
     ends, radii = truss_struts(spec)
@@ -100,10 +88,8 @@ def truss_mesh(
 
 
 def load_mesh(spec: MeshSpec, base_dir: Path) -> trimesh.Trimesh:
-    """The mesh file of ``spec`` (path relative to ``base_dir``, the mission file's folder, unless absolute),
-    cleaned, in metres and posed in the base frame: a copy of its cached model
-    (:func:`hyperik.clearance.meshes.mesh_model`).  Raises InvalidInputError naming the path when the file is
-    missing, cannot be read, or holds no triangles."""
+    """The mesh file of ``spec`` (its path from ``base_dir``, the mission file's folder, unless absolute),
+    cleaned, in metres and posed: a copy of its cached model (:func:`hyperik.clearance.meshes.mesh_model`)."""
     from hyperik.clearance.meshes import mesh_model
 
     return mesh_model(spec, base_dir).mesh.copy()
