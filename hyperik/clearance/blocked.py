@@ -75,19 +75,13 @@ def blocked_pose(chain: Chain, target: Target, scene, margin_m: float) -> str | 
 
 
 def unblock(node, searched: list[BackboneTrials], current: IKResult, current_clearance_m: float) -> Unblocked:
-    """Explore and refine a node whose usual search ended below the margin: ``node`` is the
-    :class:`hyperik.clearance.node.NodeProblem`, ``searched`` the backbones it evaluated, ``current`` its answer
-    (a verified success) of clearance ``current_clearance_m`` (m).
-
-    1. The backbones over the whole hemisphere of start directions and rolls (:func:`_explore`); a modal arm
-       now clear is the answer.
-    2. Otherwise the previous node's arm moved onto this pose and the best few distinct modal arms are refined
-       in joint space, holding the tool pose (:func:`hyperik.clearance.refine.refine`; ``modal+clearance``),
-       each kept where it scores better than ``current``.
-    3. Where every refined modal arm stays below the margin (a link piercing a thin panel keeps its depth
-       wherever it pierces: no gradient leads it out), up to ``RANDOM_STARTS`` random arms projected onto the
-       pose are refined the same way, until one reaches the cap (``joint+clearance``).
-    """
+    """Explore and refine a node (the :class:`hyperik.clearance.node.NodeProblem` ``node``) whose usual search
+    of the backbones ``searched`` ended below the margin at ``current`` (a verified success) of clearance
+    ``current_clearance_m`` (m): the wide backbones (:func:`_explore`), a modal arm now clear the answer; else
+    the previous arm moved onto this pose and the best few distinct modal arms refined in joint space
+    (``modal+clearance``), each kept where it scores better; where all stay below the margin (a link piercing
+    a thin panel keeps its depth wherever it pierces), random arms projected onto the pose
+    (``joint+clearance``)."""
     chain, target, scene, base, settings, q_previous, _warm, cost = node
     q_step = q_previous if q_previous is not None else current.q_rad
     wide = _explore(node, searched, q_step)

@@ -48,12 +48,8 @@ def build_tree(triangles: np.ndarray, closed: bool) -> TriangleTree:
     tri = np.ascontiguousarray(triangles, dtype=float).reshape(-1, 3, 3)
     # a split leaves at least LEAF_SIZE // 2 triangles on each side: at most 2 F / (LEAF_SIZE // 2) nodes
     n_nodes = 2 * (len(tri) // (LEAF_SIZE // 2)) + 1
-    order, first, count, left, centre, axes, half, area, mc, mr, used = _build(tri, n_nodes)
-    return TriangleTree(
-        np.ascontiguousarray(tri[order]), first[:used].copy(), count[:used].copy(), left[:used].copy(),
-        centre[:used].copy(), axes[:used].copy(), half[:used].copy(), area[:used].copy(), mc[:used].copy(),
-        mr[:used].copy(), bool(closed),
-    )
+    order, *per_node, used = _build(tri, n_nodes)  # (first, count, left, centre, axes, half, area, moments)
+    return TriangleTree(np.ascontiguousarray(tri[order]), *(x[:used].copy() for x in per_node), bool(closed))
 
 
 @njit

@@ -1,13 +1,12 @@
 """Signed clearance between the arm and its environment, and between the arm's own links.
 
-The arm is its axis polyline ``points`` (M+1, 3) m in the base frame; link j (0-based) is
-``points[j]..points[j+1]``, a capsule of radius ``link_radius_m``.  Names meant for people count from 1: "link
-1", "truss strut 1" (of :func:`hyperik.clearance.scene.truss_struts`), "box 2" (the second primitive, having no
-name).  A clearance is the distance between the two surfaces apart and minus the penetration depth where they
-overlap: continuous through contact, never a sentinel.  Capsules (struts with a ball at every node, spheres)
-and boxes are exact; cylinders by golden section apart and by fcl's EPA depth of the capsule where the axis
-enters (:mod:`hyperik.clearance.primitives`); meshes through their own tree (:mod:`hyperik.clearance.
-mesh_clearance`).  Self clearance is between non-adjacent links (|i - j| >= 2), both radii subtracted.
+The arm is its axis polyline ``points`` (M+1, 3) m in the base frame, link j (0-based)
+``points[j]..points[j+1]``, a capsule of radius ``link_radius_m``; names for people count from 1 ("link 1",
+"truss strut 1", "box 2").  A clearance is the distance between the surfaces apart and minus the penetration
+depth where they overlap: continuous through contact, never a sentinel.  Capsules (struts, spheres) and boxes
+are exact; cylinders by golden section apart and fcl's EPA depth of the capsule where the axis enters; meshes
+through their own tree (:mod:`hyperik.clearance.mesh_clearance`).  Self clearance is between links at least
+two apart.
 """
 
 from __future__ import annotations
@@ -46,16 +45,13 @@ if TYPE_CHECKING:  # fcl (cylinders) and trimesh (meshes) are imported by the sc
 
     from hyperik.clearance.meshes import MeshModel
 
-# How far above a term's bound its finite differences are measured exactly: a perturbed arm's end point moves
-# FD_STEP_M, and its links' clearances by as much at most, so a term below the bound stays below this above it
-TERM_PAD_M = 10 * FD_STEP_M
+TERM_PAD_M = 10 * FD_STEP_M  # terms are exact this far above their bound (a perturbed end moves FD_STEP_M)
 DEPTH_MEMO = 4096  # penetrating links whose fcl depth a scene keeps (then it forgets them all)
 BATCH_ARMS = 1024  # arms a pass of the capped batch's boxes, cylinders and meshes measures at most
 
 
 def _over_rows(kernel, vectors: tuple, scalars: tuple = ()) -> np.ndarray:
-    """``kernel`` applied to the rows of ``vectors`` (..., 3) and ``scalars`` (...), broadcast together and
-    flattened; returns (...)."""
+    """``kernel`` over the rows of ``vectors`` (..., 3) and ``scalars`` (...), broadcast together: (...)."""
     vectors = [np.asarray(x, dtype=float) for x in vectors]
     scalars = [np.asarray(x, dtype=float) for x in scalars]
     shape = np.broadcast_shapes(*(v.shape[:-1] for v in vectors), *(x.shape for x in scalars))
@@ -84,9 +80,8 @@ def segment_cylinder_signed_distance(p: np.ndarray, q: np.ndarray, radius_m, hal
 
 
 def _rotation_z_to(d: np.ndarray) -> np.ndarray:
-    """(3, 3) rotation whose third column is the unit vector along ``d`` (3,): x = helper x z normalized
-    (helper +X, or +Y where z is near +-X), y = z x x, written out on floats (numpy's cross and norm cost
-    15 us a call, taken for every penetrating link; each norm is numpy's own, the root of the dot product)."""
+    """(3, 3) rotation whose third column is the unit vector along ``d`` (3,), x from the helper +X (+Y near
+    +-X): written out on floats, numpy's cross and norm cost 15 us a call (each norm numpy's own value)."""
     n = math.sqrt(d.dot(d))
     z0, z1, z2 = float(d[0]) / n, float(d[1]) / n, float(d[2]) / n
     x = np.array([0.0, -z2, z1]) if abs(z0) < 0.9 else np.array([z2, 0.0, -z0])  # helper (1, 0, 0), else (0, 1, 0)
@@ -111,11 +106,10 @@ class ClearanceReport:
 
 
 class Obstacles(NamedTuple):
-    """A scene's obstacles as the compiled functions take them (base frame, m): the capsules (struts and
-    spheres), the boxes (rotations ``box_R`` (K, 3, 3), centres ``box_c`` (K, 3), half extents ``box_half``
-    (K, 3)), the cylinders (``cyl_R``, ``cyl_c``, radii ``cyl_radius`` (K,), half lengths ``cyl_half`` (K,)) and
-    the ``mesh_count`` trees ``meshes``: a tuple, or None in a scene without meshes (a type of its own, for
-    which the compiled functions compile no mesh query at all: a third of the motion check's first compile)."""
+    """A scene's obstacles as the compiled functions take them (base frame, m): the capsules, the boxes
+    (rotations (K, 3, 3), centres (K, 3), half extents (K, 3)), the cylinders (rotations, centres, radii (K,),
+    half lengths (K,)) and the mesh trees: None without meshes (a type of its own, for which no mesh query is
+    compiled: a third of the motion check's first compile)."""
 
     caps: Capsules
     box_R: np.ndarray
@@ -213,8 +207,7 @@ class CollisionScene:
     def worst(self, points: np.ndarray) -> ClearanceReport:
         """Where the arm is closest to a collision: the clearance, the link and what it meets."""
         points = self._check_points(points)
-        env, which = self._environment(points[None])
-        env, which = env[0], which[0]
+        (env,), (which,) = self._environment(points[None])
         own = self._self(points[None])[0]
         best = ClearanceReport(np.inf, None, "nothing")
         if len(env) and np.isfinite(env.min()):
@@ -227,19 +220,18 @@ class CollisionScene:
         return best
 
     def clearance_terms_batch(self, points: np.ndarray) -> np.ndarray:
-        """(B, M + P) every term the least clearance is the minimum of, for B arms ``points`` (B, M+1, 3): each
-        link's clearance to its nearest obstacle (M, +inf for an empty environment), then each pair of
-        non-adjacent links (P, in the order of :meth:`self_pairs`).  m."""
+        """(B, M + P) m the terms the least clearance of B arms ``points`` (B, M+1, 3) is the minimum of: each
+        link's to its nearest obstacle (+inf for an empty environment), then each of :meth:`self_pairs`."""
         points = _check_arms(points)
         return np.concatenate([self._environment(points)[0], self._self(points)], axis=1)
 
     def clearance_terms(
         self, points: np.ndarray, points_jac: np.ndarray, below_m: float = np.inf
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """The clearance terms below ``below_m`` (m) of one arm, its axis ``points`` (M+1, 3) m and their Jacobians
-        ``points_jac`` (M+1, 3, n) m/rad, each link against each obstacle and each pair of non-adjacent links, and
-        their joint gradients (:mod:`hyperik.clearance.gradients`): (values (T,) m, gradients (T, n) m/rad, links
-        (T,), what each meets (T,): an index into ``names``, or -1 - i for link i)."""
+        """The clearance terms below ``below_m`` (m) of one arm, its axis ``points`` (M+1, 3) m with Jacobians
+        ``points_jac`` (M+1, 3, n) m/rad, and their joint gradients (:mod:`hyperik.clearance.gradients`):
+        values (T,) m, gradients (T, n) m/rad, links (T,), what each meets (T,): an index into ``names``, or
+        -1 - i for link i."""
         points = np.ascontiguousarray(self._check_points(points))
         jac = np.ascontiguousarray(points_jac, dtype=float)
         if jac.ndim != 3 or jac.shape[:2] != points.shape:
@@ -257,19 +249,18 @@ class CollisionScene:
 
     @property
     def lipschitz_tolerance_m(self) -> float | None:
-        """How far a clearance this scene reports may lie above the true one (m): a clearance moves by at most
-        as much as the arm's axis does, to within this, as the motion check's certificate assumes.  None where
-        that does not hold: an open mesh, whose inside is approximate and may change away from its surface.
-        Capsules and boxes are exact to rounding, cylinders within 1e-12 of a link's length (golden section,
-        from above), meshes within ``DISTANCE_SLACK_M``; 1e-9 m covers the rounding."""
+        """How far a clearance this scene reports may lie above the true one (m), so that it moves at most as
+        much as the arm's axis does to within this (the motion check's certificate); None for an open mesh,
+        whose inside may change away from its surface.  Capsules and boxes are exact, cylinders within 1e-12
+        of a link's length, meshes within ``DISTANCE_SLACK_M``; 1e-9 m covers the rounding."""
         if any(not m.closed for m in self.meshes):
             return None
         return 1e-9 + (DISTANCE_SLACK_M if self.meshes else 0.0)
 
     @property
     def bounds_m(self) -> np.ndarray | None:
-        """(2, 3) the least and greatest corner of the axis-aligned box around every obstacle in the base
-        frame (m), surfaces included; None for an empty environment."""
+        """(2, 3) the least and greatest corner (m) of the axis-aligned box around every obstacle's surface;
+        None for an empty environment."""
         o = self.obstacles
         caps = o.caps
         lows, highs = [], []
@@ -292,8 +283,8 @@ class CollisionScene:
         return np.array([np.concatenate(lows).min(axis=0), np.concatenate([x for x in highs if len(x)]).max(axis=0)])
 
     def clearance_batch(self, points: np.ndarray, cap_m: float = np.inf) -> np.ndarray:
-        """(B,) least clearance (m) of each of B arms given as points (B, M+1, 3), or ``cap_m`` where that is
-        smaller (the search, which seeks no clearance beyond a cap, need not measure it)."""
+        """(B,) least clearance (m) of each of B arms ``points`` (B, M+1, 3), or ``cap_m`` where that is
+        smaller (the search seeks no clearance beyond a cap)."""
         points = _check_arms(points)
         if not np.isfinite(points).all():  # (fcl would crash on a link with a NaN end)
             raise InvalidInputError("points: every coordinate must be finite")
@@ -307,9 +298,8 @@ class CollisionScene:
 
     def _least_other(self, points: np.ndarray, bound: np.ndarray) -> np.ndarray:
         """(B,) the least of ``bound`` (B,) and each arm's clearance to the boxes, cylinders and meshes, exact
-        where it goes below (:func:`hyperik.clearance.primitives.least_to_primitives`); a link whose axis enters
-        a cylinder gets fcl's depth, measured only where the link's lower bound could still go below the arm's
-        least, the arm's deepest axis first."""
+        where below; fcl's depth of a link into a cylinder is measured only where the link's lower bound could
+        still go below the arm's least, the arm's deepest axis first."""
         r = self.link_radius_m
         least, where, depth, box_bound = least_to_primitives(points, self.obstacles, r, np.array(bound, dtype=float))
         if len(where):
@@ -336,8 +326,7 @@ class CollisionScene:
         return self_clearances(np.ascontiguousarray(points), self.self_pairs(points.shape[1] - 1), self.link_radius_m)
 
     def _environment(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Clearance (B, M) of every link to its nearest obstacle and that obstacle's index in ``names``, every
-        value exact (the capped batch takes :meth:`_least_other`)."""
+        """Each link's clearance (B, M) to its nearest obstacle, exact, and its index in ``names``."""
         best, which = link_clearances(np.ascontiguousarray(points), self.obstacles.caps, self.link_radius_m)
         if self._has_other:
             values = self._other_pairs(points, np.inf, DISTANCE_SLACK_M)
@@ -348,10 +337,9 @@ class CollisionScene:
         return best, which
 
     def _other_pairs(self, points: np.ndarray, bound_m: float, slack_m: float) -> np.ndarray:
-        """Clearance (B, M, K) of every link of the arms ``points`` (B, M+1, 3) to each box, cylinder and mesh, in
-        the order of ``names`` from the first box, exact where below ``bound_m`` (elsewhere a value not below it;
-        a mesh far from a link then costs a few boxes of its tree, not its nearest triangle), mesh distances
-        within ``slack_m`` (0: each the distance to its nearest triangle, as finite differences want)."""
+        """Clearance (B, M, K) of every link of the arms ``points`` (B, M+1, 3) to each box, cylinder and mesh
+        (as in ``names``), exact where below ``bound_m`` (elsewhere a value not below it), mesh distances
+        within ``slack_m`` (0: to the nearest triangle, as finite differences want)."""
         o, r = self.obstacles, self.link_radius_m
         pts = np.ascontiguousarray(points)
         parts = [np.zeros((points.shape[0], points.shape[1] - 1, 0))]
@@ -364,8 +352,7 @@ class CollisionScene:
         return np.concatenate(parts, axis=-1)
 
     def _cylinders(self, points: np.ndarray) -> np.ndarray:
-        """(B, M, K) clearance of every link of the arms ``points`` (B, M+1, 3) to every cylinder: the compiled
-        distance of its axis less the radius apart, fcl's EPA depth of the capsule where the axis enters."""
+        """(B, M, K) clearance of every link of the arms ``points`` (B, M+1, 3) to every cylinder."""
         o = self.obstacles
         sd = cylinder_distances(points, o.cyl_R, o.cyl_c, o.cyl_radius, o.cyl_half)
         out = sd - self.link_radius_m

@@ -1,21 +1,11 @@
-"""Signed clearance of arms of capsule links against a triangle mesh, compiled, through its tree.
-
-A link's clearance is the least, along its axis p-q, of the signed distance to the surface (negative inside),
-less its radius r: apart, the segment's distance to the triangles less r; touching or inside, minus the
-deepest point of the axis's inside stretches less r.  Inside means a winding number of at least 1/2, so
-overlapping closed parts count as their union and an open sheet has no inside.  On a closed mesh (every edge
-bounding two triangles) the winding number is a whole number that changes by one where the axis passes through
-a triangle, so an arm needs the winding number of one point (its base, by counting the crossings from beyond
-the mesh's box) and the crossings of the links that touch the surface, all exact; on an open mesh it is
-evaluated where needed (Barill et al.'s approximation): slower, and the side may change away from the surface
-at a hole.
-
-Distances are found to within ``DISTANCE_SLACK_M`` above the exact ones, so a clearance is within 1e-5 m of
-the exact one apart and 4e-5 m inside.  The deepest point of a stretch inside is found by branch and bound: on
-a piece of the axis the distance is at most the mean of its end values plus half the piece's length, and at
-most the larger of the end distances to the triangle nearest either end (a distance to one triangle is convex
-along a line); pieces that cannot beat the deepest found by ``DEPTH_TOL_M`` are dropped.  Queries take a
-bound: a link farther than it is not measured exactly (its value is then some number not below the bound).
+"""Signed clearance of arms of capsule links against a triangle mesh, compiled, through its tree: apart, the
+axis's distance to the triangles less the radius; touching or inside, minus the depth of the axis's deepest
+point less the radius.  Inside is a winding number of at least 1/2 (overlapping closed parts count as their
+union, an open sheet has none).  On a closed mesh the winding number is a whole number that changes by one
+where the axis crosses a triangle, so an arm needs it at its base alone (counting the crossings from beyond the
+mesh's box), then the crossings of the links that touch the surface; on an open mesh it is evaluated where
+needed (Barill et al.'s approximation), and the side may change away from the surface at a hole.  Distances
+are within ``DISTANCE_SLACK_M`` above the exact: clearances within 1e-5 m apart and 4e-5 m inside.
 """
 
 from __future__ import annotations
@@ -26,8 +16,9 @@ from hyperik.clearance.bvh import TriangleTree
 from hyperik.clearance.capsules import _point
 from hyperik.clearance.mesh_queries import (
     corners,
+    node_box,
+    point_box_distance,
     point_distance,
-    point_node_distance,
     point_triangle_sq,
     segment_crossings,
     segment_distance,
@@ -53,7 +44,9 @@ def _triangle_distance(x: np.ndarray, tree: TriangleTree, k: int) -> float:
 @njit
 def deepest(tree: TriangleTree, a: np.ndarray, b: np.ndarray, floor_m: float, slack_m: float) -> float:
     """The largest distance (m) from a point of the segment a-b (3,) each to the mesh, within DEPTH_TOL_M (and
-    the distances' ``slack_m``), where it exceeds ``floor_m``; otherwise some value not above it."""
+    the distances' ``slack_m``), where it exceeds ``floor_m``; otherwise some value not above it.  Branch and
+    bound: on a piece of the segment the distance is at most the mean of its end values plus half the piece's
+    length, and at most the larger end distance to the triangle nearest either end (convex along a line)."""
     length = np.sqrt((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2 + (b[2] - a[2]) ** 2)
     da, ka = point_distance(tree, a, np.inf, slack_m)
     db, kb = point_distance(tree, b, np.inf, slack_m)
@@ -100,7 +93,7 @@ def point_winding(tree: TriangleTree, x: np.ndarray) -> int:
     """The whole winding number of a closed mesh at ``x`` (3,): 0 outside the root box, else the signed count of
     the crossings of a segment to x from a point beyond the box.  On an open mesh: 1 where the winding number
     exceeds 1/2, else 0."""
-    if point_node_distance(tree, np.int64(0), x) > 0.0:  # the root (an int64: a literal 0 compiles anew)
+    if point_box_distance(_point(x), node_box(tree, np.int64(0))) > 0.0:  # the root (int64: 0 compiles anew)
         return 0
     if not tree.closed:
         return 1 if abs(winding_number(tree, x)) > 0.5 else 0

@@ -144,12 +144,6 @@ def point_box_distance(x: Point, box: Box) -> float:
 
 
 @njit
-def point_node_distance(tree: TriangleTree, n: int, x: np.ndarray) -> float:
-    """Distance (m) from the point ``x`` (3,) to the box of node ``n`` (0 inside it)."""
-    return point_box_distance(_point(x), node_box(tree, n))
-
-
-@njit
 def segment_box_bound(p: Point, q: Point, box: Box) -> float:
     """A lower bound (m) of the distance from the segment p-q to the oriented ``box``: the largest projection
     gap on the box axes e_r and on the directions e_r x (q - p)."""

@@ -63,28 +63,14 @@ class MeshModel:
         }
 
 
-def resolve(path: Path, base_dir: Path) -> Path:
-    """``path`` taken from ``base_dir`` (the mission file's folder) unless absolute."""
-    path = Path(path).expanduser()
-    return path if path.is_absolute() else Path(base_dir) / path
-
-
-def file_digest(path: Path) -> str:
-    """SHA-256 of the file's bytes (hex)."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
 def read_mesh(path: Path) -> tuple[trimesh.Trimesh, str]:
     """The mesh in the file at ``path`` as written (its own unit and frame; shared: do not change it) and its
     digest.  InvalidInputError naming the path where the file is missing, unreadable, or without triangles."""
     path = Path(path)
     if not path.is_file():
         raise InvalidInputError(f"mesh path: file {str(path)!r} does not exist")
-    key = file_digest(path)
+    with open(path, "rb") as f:
+        key = hashlib.file_digest(f, "sha256").hexdigest()
     if key in _files:
         _files.move_to_end(key)
         return _files[key], key
@@ -101,7 +87,8 @@ def read_mesh(path: Path) -> tuple[trimesh.Trimesh, str]:
 def mesh_model(spec: MeshSpec, base_dir: Path) -> MeshModel:
     """The model of the mesh ``spec`` names (its path taken from ``base_dir`` unless absolute): read, cleaned,
     scaled from ``spec.unit`` to metres and posed, or the cached one of the same file, pose and unit."""
-    path = resolve(spec.path, base_dir)
+    path = Path(spec.path).expanduser()
+    path = path if path.is_absolute() else Path(base_dir) / path
     raw, digest = read_mesh(path)
     key = (digest, spec.pose.origin_m, spec.pose.rpy_rad, spec.unit)
     if key in _models:
@@ -129,8 +116,7 @@ def mesh_model(spec: MeshSpec, base_dir: Path) -> MeshModel:
             "solid given this way may be measured as a shell; close it to have it measured as a solid"
         )
         warnings = (message,)
-    scale = UNIT_M[spec.unit]
-    mesh.apply_scale(scale)
+    mesh.apply_scale(UNIT_M[spec.unit])
     mesh.apply_transform(spec.pose.T_base_local)
     model = MeshModel(path, spec.unit, mesh, build_tree(mesh.triangles, closed), file_triangles, len(mesh.faces),
                       closed, warnings)

@@ -29,14 +29,11 @@ from hyperik.kinematics.solver import solve, solve_on_backbone, warm_parameters
 class NodeSolution:
     """The answer at one node.
 
-    ``result`` is the searched arm (a verified success) or the failure; ``clearance_m`` its smallest signed
-    clearance (m; +inf without a scene, nan without an arm); ``default_result`` and ``default_clearance_m`` the
-    same for the mission's own parameters ``base`` (the plain solve with ``warm`` where nothing is searched);
-    ``params`` rebuild ``result`` with :func:`hyperik.kinematics.solver.solve_with` and are the next node's
-    ``warm`` (where the refinement found the answer, ``modal+clearance``, those of the modal arm it started
-    from); ``evaluations`` counts the trials, ``backbones`` the backbones searched, ``time_s`` the wall time,
-    ``refine_steps`` the joint-space refinement's steps, ``search_clearance_m`` the clearance the usual search
-    ended at, before any unblocking (nan where nothing was searched).
+    ``result``: the searched arm (a verified success) or the failure, of least clearance ``clearance_m`` (m;
+    +inf without a scene, nan without an arm); ``default_*``: the same for the mission's own parameters;
+    ``params`` rebuild ``result`` (:func:`hyperik.kinematics.solver.solve_with`; after a refinement, those of
+    the modal arm it started from) and are the next node's ``warm``; ``search_clearance_m``: where the usual
+    search ended, before any unblocking (nan where nothing was searched).
     """
 
     result: IKResult
@@ -93,21 +90,14 @@ def solve_node(
 ) -> NodeSolution:
     """Solve one node, searching psi and rho for clearance when both ``scene`` and ``settings`` are given.
 
-    ``base`` holds the mission's parameters: the default arm is ``solve(chain, target, base, q_previous)``.
-    ``q_previous`` (n,) rad, the previous node's joints, picks joint branches and is the reference of the
-    joint step (at a first node the default arm is); ``warm``, the previous node's :attr:`NodeSolution.params`,
-    gives the backbone searched first and a seed; ``cost`` adds to every trial's objective (of its joints and
-    clearance).  Without a scene or settings this is :func:`hyperik.kinematics.solver.solve` with ``warm``.
-
-    The search (:mod:`hyperik.clearance.backbones` in order, :mod:`hyperik.clearance.optimizers`):
-    differential evolution on the first backbone with half the budget; if its best is below
-    ``settings.margin_m``, a first population on each further backbone (up to ``max_backbones``) and
-    differential evolution on the most promising one with the rest; then the polish of the best, rebuilt
-    (:func:`hyperik.kinematics.solver.solve_on_backbone`, verified) and measured again.  The answer is the
-    default arm where that scores at least as well.  Before it, a pose no arm can reach clear fails
-    (:func:`hyperik.clearance.blocked.blocked_pose`); after it, an answer below the margin is unblocked
-    (:func:`hyperik.clearance.blocked.unblock`).
-    """
+    ``base``: the mission's parameters (the default arm's); ``q_previous`` (n,) rad: the previous node's
+    joints, the joint branches' and the joint step's reference (else the default arm); ``warm``: the previous
+    node's :attr:`NodeSolution.params`, the first backbone and a seed; ``cost``: added to every trial's
+    objective.  The search: differential evolution on the first backbone with half the budget; below the
+    margin, a first population on each further backbone and differential evolution on the most promising with
+    the rest; then the polish of the best, rebuilt (verified) and measured again, unless the default arm
+    scores at least as well.  A pose no arm reaches clear fails before it; an answer below the margin is
+    unblocked."""
     t_start = work_clock()
     g = chain.layout.n_groups
     n_variables = 0 if settings is None else g * ("psi" in settings.variables) + (
@@ -211,11 +201,9 @@ def _default_answer(
 def load_search_kernels(
     chain: Chain, target: Target, scene: CollisionScene, base: IKParameters, settings: SearchSettings
 ) -> None:
-    """Run, once each, the compiled kernels of the clearance search but the first pass's (the default arm's
-    solve): the backbones of ``base``'s setting, a few trials on the first usable one, the arm of the best of
-    them solved on it and its clearance terms with their gradients (the joint-space refinement's).  A first
-    plan on a machine runs this while another process compiles the first pass (:mod:`hyperik.planning.
-    compile`)."""
+    """Run, once each, the compiled kernels of the clearance search but the first pass's: the backbones of
+    ``base``'s setting, a few trials, the best solved on its backbone, and the clearance terms (a first plan
+    on a machine runs this while another process compiles the first pass)."""
     clearance_terms(scene, chain, np.zeros(chain.dof))  # (the straight arm)
     for knobs, backbone in node_backbones(chain, target, base, [base], 2):
         trials = BackboneTrials(chain, target, backbone, knobs, scene, settings, None, None)

@@ -39,9 +39,7 @@ def initial_population(bounds: np.ndarray, size: int, seeds: list[np.ndarray], s
     return pop
 
 
-def _compass_polish(
-    trials: BackboneTrials, x: np.ndarray, f: float, budget: int
-) -> tuple[np.ndarray, float]:
+def _compass_polish(trials: BackboneTrials, x: np.ndarray, f: float, budget: int) -> tuple[np.ndarray, float]:
     """Compass search from ``x``: the 4N steps of +-s and +-s/3 along each axis one batch; move to the best if
     it improves, else shrink s ninefold; until the budget is spent or s is below 1e-4 of the bounds."""
     bounds = np.array(trials.bounds)

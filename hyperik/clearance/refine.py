@@ -1,18 +1,14 @@
-"""The joint-space refinement of a blocked node: the arm moved in the null space of its tool pose until its least
-clearance is raised to the goal.
-
-The tool pose is five constraints (the tip, 3, and the tool direction, 2), so an n-joint arm keeps n - 5
-freedoms, of which the modal method reaches only a low-dimensional family.  From an arm on the pose each step
-solves a linear programme in the joint step ``dq`` and the least clearance ``t`` it reaches, to first order:
+"""The joint-space refinement of a blocked node: the arm moved in the null space of its tool pose (five
+constraints: n - 5 freedoms, of which the modal method reaches a low-dimensional family) until its least
+clearance reaches the goal.  Each step solves a linear programme in the joint step ``dq`` and the least
+clearance ``t`` it reaches, to first order:
 
     maximize t  subject to  c_k + g_k dq >= t  for every clearance term k below the goal plus ``reach_m``
                             J_pose dq = 0  (the tip and the tool direction held)
                             |dq_i| <= trust,  the joints inside their limits less the joint margin,  t <= goal
 
-(every term near, not only the least, so that the least clearance, which is not smooth, is raised as a whole).
-The step is projected back onto the exact pose by the damped least squares of :mod:`hyperik.kinematics.polish`
-and kept where the measured least clearance rose; a trust region grows after good steps and shrinks after poor
-or rejected ones.  The answer is an exact joint vector on the pose, verified by forward kinematics by its caller.
+(every term near, so that the least clearance, which is not smooth, is raised as a whole), is projected back
+onto the exact pose (:mod:`hyperik.kinematics.polish`) and kept where the measured least clearance rose.
 """
 
 from __future__ import annotations
@@ -31,13 +27,12 @@ from hyperik.kinematics.polish import polish, pose_rows
 
 @dataclass(frozen=True)
 class RefineSettings:
-    """How the refinement steps.  ``goal_m``: the least clearance sought (the search's cap); ``reach_m``: terms
-    below the goal plus this enter each step; ``trust_rad``: the first trust region (the largest change of one
-    joint in a step), grown by ``grow`` up to ``max_trust_rad`` after a step that gained at least half its
-    prediction, shrunk by ``shrink`` after one that gained less than a quarter or was rejected; it ends below
-    ``min_trust_rad``, after ``max_steps`` steps, at the goal (within ``min_gain_m``) or when a step gains less
-    than ``min_gain_m`` ``stall_steps`` times running.  ``joint_margin_rad``: the joints keep this far inside
-    their limits (where they start inside)."""
+    """How the refinement steps: towards ``goal_m`` (m), with the terms below it plus ``reach_m``; the largest
+    change of a joint in a step, ``trust_rad`` at first, grown by ``grow`` (up to ``max_trust_rad``) after a
+    step that gained at least half its prediction, shrunk by ``shrink`` after one that gained less than a
+    quarter or was rejected; it ends below ``min_trust_rad``, after ``max_steps``, at the goal (within
+    ``min_gain_m``) or after ``stall_steps`` steps running that gain less; the joints kept
+    ``joint_margin_rad`` inside their limits."""
 
     goal_m: float
     reach_m: float = 0.03
@@ -66,9 +61,8 @@ class RefineSettings:
 
 @dataclass(frozen=True)
 class Refinement:
-    """The refined arm: joints ``q_rad`` (n,) on the pose (within the Newton projection's 1e-13), its least
-    clearance ``clearance_m`` as the scene measures it, the clearance it started from, the steps taken
-    (``steps``, one evaluation of the terms each) and those kept (``accepted``)."""
+    """The refined arm: joints ``q_rad`` (n,) on the pose (to 1e-13), its least clearance ``clearance_m`` (m),
+    the clearance it started from, the steps taken and those kept."""
 
     q_rad: np.ndarray
     clearance_m: float
@@ -96,8 +90,7 @@ def _step(chain: Chain, target: Target, scene, q: np.ndarray, s: RefineSettings,
     A_ub = np.hstack([-terms.gradient_m_per_rad, np.ones((terms.values_m.size, 1))])
     bounds = [(max(-trust, low[i] - q[i]), min(trust, high[i] - q[i])) for i in range(n)]
     bounds.append((None, s.goal_m))
-    cost = np.zeros(n + 1)
-    cost[-1] = -1.0
+    cost = np.r_[np.zeros(n), -1.0]  # maximize t
     res = linprog(cost, A_ub=A_ub, b_ub=terms.values_m, A_eq=A_eq, b_eq=np.zeros(5), bounds=bounds,
                   method="highs")
     if res.status != 0:
@@ -105,12 +98,9 @@ def _step(chain: Chain, target: Target, scene, q: np.ndarray, s: RefineSettings,
     return np.asarray(res.x[:n]), float(res.x[n])
 
 
-def refine(
-    chain: Chain, target: Target, scene, q0: np.ndarray, settings: RefineSettings
-) -> Refinement:
-    """Raise the least clearance of the arm at ``q0`` (n,) rad, on ``target``'s pose, towards ``settings.goal_m``
-    (see the module), measured by ``scene`` (a :class:`hyperik.clearance.collision.CollisionScene` or a scene
-    with its ``clearance`` and ``clearance_terms``)."""
+def refine(chain: Chain, target: Target, scene, q0: np.ndarray, settings: RefineSettings) -> Refinement:
+    """Raise the least clearance of the arm at ``q0`` (n,) rad, on ``target``'s pose, towards
+    ``settings.goal_m``, measured by ``scene`` (any scene with ``clearance`` and ``clearance_terms``)."""
     s = settings
     q = np.array(chain.check_joints(q0), dtype=float)
     lim = chain.joint_limit_rad

@@ -18,17 +18,14 @@ class SearchSettings:
     """How :func:`solve_node` searches one node.
 
     - ``variables``: a non-empty subset of ``("psi", "rho")``: the arm angles psi_1..psi_G, and the equivalent
-      links rho_2..rho_G (in L, each in [sqrt 2, 2], rho_1 following from the fit, also in [sqrt 2, 2]).
-    - ``method``: the global stage, ``differential_evolution``; ``polish``: ``compass`` (a batched compass
-      search), ``nelder-mead`` or ``none``, run on the best trial with ``polish_fraction`` of the budget.
-    - ``seed``: the optimizer's seed (same seed, same answer); ``max_evaluations``: trials per node, all
-      backbones and the polish together; ``popsize``: population per variable.
+      links rho_2..rho_G (in L, in [sqrt 2, 2], rho_1 following from the fit).
+    - ``method``: the global stage, ``differential_evolution``; ``polish``: ``compass``, ``nelder-mead`` or
+      ``none``, run on the best trial with ``polish_fraction`` of the budget.
+    - ``seed``: same seed, same answer; ``max_evaluations``: trials per node, all backbones and the polish
+      together; ``popsize``: population per variable; ``max_backbones``: backbones searched at most.
     - ``joint_step_weight_m_per_rad``: metres of clearance one radian of joint step (Euclidean norm) is worth.
-    - ``margin_m``: the clearance that counts as clear (a backbone that reaches it ends the search over
-      backbones; below it clearance weighs ``1 + deficit_weight``); ``clearance_cap_m``: clearance beyond it is
-      not sought (then only the joint step counts).
-    - ``max_backbones``: how many backbones (the first settings' roots, then the other candidate settings) may
-      be searched.
+    - ``margin_m``: the clearance that counts as clear (it ends the search over backbones; below it clearance
+      weighs ``1 + deficit_weight``); ``clearance_cap_m``: clearance beyond it is not sought.
     - ``joint_margin_rad``: joints nearer their limits than this are penalized in the search (not forbidden).
     """
 
