@@ -1,12 +1,8 @@
-"""A bounding volume hierarchy of a triangle mesh, compiled: oriented boxes for distances, and the moments the
-fast winding number needs (Barill et al. 2018, "Fast winding numbers for soups and clouds").
-
-Built top down: each node holds a contiguous range of the triangles (sorted into leaf order), an oriented box
-of their corners (axes from the corners' covariance, so that a tessellated diagonal strut gets a box as thin as
-the strut), the sum of their area vectors, their area-weighted centroid and the radius of a ball about it
-holding all their corners.  A node of more than ``LEAF_SIZE`` triangles is split at the median of their
-centroids along the box axis where they spread most: about log2(F / LEAF_SIZE) levels.  Node 0 is the root;
-the children of an inner node are ``left`` and ``left + 1``.
+"""A bounding volume hierarchy of a triangle mesh, compiled, built top down: each node a contiguous range of
+the triangles (in leaf order), their oriented box (axes from the corners' covariance, so that a tessellated
+diagonal strut gets a box as thin as itself) and the moments the fast winding number needs (Barill et al.
+2018).  A node of more than ``LEAF_SIZE`` triangles is split at the median of their centroids along the box
+axis where they spread most.  Node 0 is the root; the children of an inner node are ``left`` and ``left + 1``.
 """
 
 from __future__ import annotations
@@ -24,11 +20,9 @@ MAX_DEPTH = 96  # the median split halves the triangles at every level: 2**96 tr
 class TriangleTree(NamedTuple):
     """A mesh's triangles and their tree (F triangles, N nodes), in one frame (m).
 
-    ``triangles`` (F, 3, 3): corners, in leaf order.  Per node: ``first``, ``count`` (N,) its range of
-    triangles, ``left`` (N,) its first child (-1 for a leaf), ``centre`` (N, 3), ``axes`` (N, 3, 3) (rows: unit
-    axes) and ``half_m`` (N, 3) its oriented box; ``area`` (N, 3) the sum of its triangles' area vectors (m^2),
-    ``moment_centre`` (N, 3) their area-weighted centroid and ``moment_radius_m`` (N,) the distance from it to
-    the farthest corner.  ``closed``: whether every edge bounds exactly two triangles."""
+    ``triangles`` (F, 3, 3): corners, in leaf order.  Per node: its range of triangles, its first child (-1
+    for a leaf), its oriented box (centre, rows of unit axes, half sizes) and moments (area vector m^2,
+    centroid, radius).  ``closed``: whether every edge bounds exactly two triangles."""
 
     triangles: np.ndarray
     first: np.ndarray

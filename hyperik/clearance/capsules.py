@@ -1,9 +1,8 @@
-"""Capsules, compiled: segment distances, and the signed clearance of arms of capsule links against capsule
-obstacles (truss struts with a ball at every node, spheres) and between their own links: the distance of the
-segments less both radii, exact, negative by the translational depth where they overlap.  An arm is its axis
-``points`` (M+1, 3) m, link j ``points[j]..points[j+1]``; an obstacle a segment ``a``-``b`` (a point where they
-coincide) and a radius.  The loops read points as tuples straight from their arrays (:func:`_row`), never
-through a view such as ``points[b, j]``, which is reference-counted, atomically, each time it is made.
+"""Capsules, compiled: segment distances, and the signed clearance of arms of capsule links (axis ``points``
+(M+1, 3) m) against capsule obstacles (a segment ``a``-``b`` and a radius: struts with a ball at every node,
+spheres) and between their own links: exact, negative by the translational depth where they overlap.  The
+loops read points as tuples straight from their arrays (:func:`_row`), never through a view such as
+``points[b, j]``, which is reference-counted, atomically, each time it is made.
 """
 
 from __future__ import annotations
@@ -210,12 +209,10 @@ def _add_witness(jac: np.ndarray, j: int, s: float, n: tuple, sign: float, row: 
 def capsule_terms(
     points: np.ndarray, jac: np.ndarray, caps: Capsules, pairs: np.ndarray, radius_m: float, below_m: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The clearance terms of one arm below ``below_m`` against the capsule obstacles and between the link pairs
-    ``pairs`` (P, 2), and their joint gradients: the arm's axis ``points`` (M+1, 3) m and their Jacobians ``jac``
-    (M+1, 3, n) m/rad.  Returns the values (T,) m, the gradients (T, n) m/rad, the link (T,) and what it meets
-    (T,): the capsule's index, or -1 - i for link i.  A gradient is the unit vector between the closest points
-    applied to how the link's closest point moves (less the other link's, for a pair): exact wherever the
-    closest points are unique.  Pairs that cannot come below ``below_m`` are skipped (:func:`_farther`)."""
+    """The clearance terms of one arm below ``below_m`` against the capsule obstacles and between the link
+    pairs ``pairs`` (P, 2), of its axis ``points`` (M+1, 3) m with Jacobians ``jac`` (M+1, 3, n) m/rad: the
+    values (T,) m, the gradients (T, n) m/rad (the unit vector between the closest points applied to how they
+    move), the link (T,) and what it meets (T,): the capsule's index, or -1 - i for link i."""
     n_links, n = points.shape[0] - 1, jac.shape[2]
     n_caps, n_pairs = caps.radius_m.shape[0], pairs.shape[0]
     size = n_links * n_caps + n_pairs

@@ -129,7 +129,6 @@ class CollisionScene:
     obstacles as the compiled functions take them (:class:`Obstacles`)."""
 
     def __init__(self, env: EnvironmentSpec, link_radius_m: float, base_dir: Path = Path(".")) -> None:
-        self.env = env
         self.link_radius_m = positive_number("link_radius_m", link_radius_m)
         self._capsules: dict[float, fcl.CollisionObject] = {}  # one fcl capsule a link length
         self._depths: dict[tuple, float] = {}  # fcl's clearance of penetrating links (by ends and cylinder)
@@ -262,25 +261,18 @@ class CollisionScene:
         """(2, 3) the least and greatest corner (m) of the axis-aligned box around every obstacle's surface;
         None for an empty environment."""
         o = self.obstacles
-        caps = o.caps
-        lows, highs = [], []
-        if len(caps.radius_m):
-            r = caps.radius_m[:, None]
-            lows.append(np.minimum(caps.a, caps.b) - r)
-            highs.append(np.maximum(caps.a, caps.b) + r)
+        r = o.caps.radius_m[:, None]
+        parts = [(np.minimum(o.caps.a, o.caps.b) - r, np.maximum(o.caps.a, o.caps.b) + r)]
+        corners = np.array(np.meshgrid([-1.0, 1.0], [-1.0, 1.0], [-1.0, 1.0])).reshape(3, -1).T  # (8, 3)
         half = [o.box_half, np.column_stack([o.cyl_radius, o.cyl_radius, o.cyl_half])]
         for T, h in zip((self._box_T, self._cyl_T), half):
-            corners = np.array(np.meshgrid([-1.0, 1.0], [-1.0, 1.0], [-1.0, 1.0])).reshape(3, -1).T  # (8, 3)
             world = np.einsum("kij,kcj->kci", T[:, :3, :3], corners[None] * h[:, None, :]) + T[:, None, :3, 3]
-            lows.append(world.reshape(-1, 3))
-            highs.append(world.reshape(-1, 3))
-        for model in self.meshes:
-            lows.append(model.mesh.bounds[:1])
-            highs.append(model.mesh.bounds[1:])
-        lows = [x for x in lows if len(x)]
+            parts.append((world.reshape(-1, 3), world.reshape(-1, 3)))
+        parts += [(m.mesh.bounds[:1], m.mesh.bounds[1:]) for m in self.meshes]
+        lows, highs = [low for low, _ in parts if len(low)], [high for _, high in parts if len(high)]
         if not lows:
             return None
-        return np.array([np.concatenate(lows).min(axis=0), np.concatenate([x for x in highs if len(x)]).max(axis=0)])
+        return np.array([np.concatenate(lows).min(axis=0), np.concatenate(highs).max(axis=0)])
 
     def clearance_batch(self, points: np.ndarray, cap_m: float = np.inf) -> np.ndarray:
         """(B,) least clearance (m) of each of B arms ``points`` (B, M+1, 3), or ``cap_m`` where that is

@@ -1,16 +1,9 @@
-"""Queries of a triangle mesh and its tree (:class:`hyperik.clearance.bvh.TriangleTree`), compiled: the
-distance from a point or a segment to a triangle and to the mesh, crossings, and the generalised winding
-number.
-
-The distances descend the tree nearest box first and skip every node whose box lies farther than the nearest
-triangle found so far, or than a ``cutoff`` beyond which the caller needs no exact value: O(log F) nodes near
-the surface.  A node's lower bound for a segment is the largest gap between the projections of the segment and
-the box on the box's axes and on the three directions square to both the segment and one box axis, so it stays
-tight for a link passing a long strut.  The winding number adds the solid angles of the triangles near the
-point and the dipole of every node farther than ``WINDING_BETA`` times its moment radius (Barill et al.): off
-by far less than the 1/2 that decides inside.  Points, boxes and triangles are tuples (:func:`node_box`,
-:func:`corners`) so that the functions applied to every node and triangle take no array and pay no reference
-counting (a third of the time of a motion check against a mesh).
+"""Queries of a triangle mesh and its tree (:class:`hyperik.clearance.bvh.TriangleTree`), compiled: distances
+from a point or a segment to a triangle and to the mesh, crossings, and the generalised winding number.  The
+distances descend the tree nearest box first, skipping every node farther than the nearest triangle so far or
+than a ``cutoff``; the winding number takes the dipole of every node far enough (Barill et al.).  Points,
+boxes and triangles are tuples (:func:`node_box`, :func:`corners`), so that the functions applied to every
+node and triangle pay no reference counting (a third of the time of a motion check against a mesh).
 """
 
 from __future__ import annotations
@@ -313,12 +306,11 @@ def _edge_sign(e: float, px: float, py: float, qx: float, qy: float) -> float:
 def segment_crossings(
     tree: TriangleTree, p: np.ndarray, q: np.ndarray, t_out: np.ndarray, sign_out: np.ndarray
 ) -> tuple[int, int]:
-    """Where the segment p-q (3,) each passes through the mesh: the parameters t in (0, 1] of its crossings (x
-    = p + t (q - p)) into ``t_out`` and +1 (entering: against the triangle's normal) or -1 into ``sign_out``,
-    unsorted.  Returns how many were recorded (at most len(t_out)) and the sum of all the signs: on a closed
-    mesh the change of the winding number from p to q.  Watertight (Woop, Benthin and Wald 2013): the edge
-    functions of a triangle, sheared into a frame along the segment, come from its corners alone, so that a
-    shared edge gets exactly opposite values in both triangles; a triangle seen edge-on is not crossed."""
+    """Where the segment p-q (3,) each passes through the mesh: the parameters t in (0, 1] of its crossings
+    (x = p + t (q - p)) into ``t_out`` and +1 (entering: against the triangle's normal) or -1 into
+    ``sign_out``, unsorted.  Returns how many were recorded (at most len(t_out)) and the sum of all the signs,
+    on a closed mesh the change of the winding number from p to q.  Watertight (Woop, Benthin and Wald 2013):
+    a shared edge gets exactly opposite edge functions in both triangles; one seen edge-on is not crossed."""
     d0, d1, d2 = q[0] - p[0], q[1] - p[1], q[2] - p[2]
     kz = 0
     if abs(d1) > abs(d0):

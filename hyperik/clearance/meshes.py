@@ -1,13 +1,9 @@
-"""The mesh files a mission brings: read once, cleaned, scaled to metres, posed, with their tree
-(:mod:`hyperik.clearance.bvh`), all kept per process (the file by the digest of its bytes, the model by that,
-the pose and the unit: reading a big mesh and building its tree takes seconds).
-
-Cleaning drops the triangles without area and the repeated ones (the same three corners): of a group the same
-way round one is kept, and a pair facing opposite ways (the wall between two parts that touch) cancels.  A
-surface is closed when every edge is used as often in one direction as in the other: then the winding number
-is a whole number everywhere and inside is exact (also for closed parts that overlap or share edges).  A
-surface not closed as read gets its orientations made consistent (trimesh's ``fix_winding``); one still open
-gets a warning: it has an inside only where it encloses a point more than halfway.
+"""The mesh files a mission brings: read once, cleaned, scaled to metres, posed, with their tree, kept per
+process (reading a big mesh and building its tree takes seconds) by the digest of the file, the pose and the
+unit.  Cleaning drops the triangles without area and the repeated ones (of a group the same way round one is
+kept; a pair facing opposite ways, the wall between two parts that touch, cancels).  A surface is closed when
+every edge is used as often each way (then inside is exact); one that is not gets its orientations made
+consistent (trimesh's ``fix_winding``), and one still open a warning.
 """
 
 from __future__ import annotations

@@ -35,7 +35,7 @@ def initial_population(bounds: np.ndarray, size: int, seeds: list[np.ndarray], s
     unit = latin_hypercube(size, bounds.shape[0], np.random.default_rng(seed).spawn(1)[0])
     pop = unit * (high - low) + low
     for i, s in enumerate(seeds[: size // 2]):
-        pop[i] = np.clip(s, bounds[:, 0], bounds[:, 1])
+        pop[i] = np.clip(s, low, high)
     return pop
 
 
@@ -63,12 +63,11 @@ def _compass_polish(trials: BackboneTrials, x: np.ndarray, f: float, budget: int
 def _nelder_mead_polish(
     trials: BackboneTrials, x: np.ndarray, f: float, budget: int
 ) -> tuple[np.ndarray, float]:
-    bounds = np.array(trials.bounds)
     res = minimize(
         lambda v: float(trials.evaluate(v[None])[0][0]),
         x,
         method="Nelder-Mead",
-        bounds=[tuple(b) for b in bounds],
+        bounds=trials.bounds,
         options={"maxfev": max(budget, 1), "xatol": 1e-5, "fatol": 1e-7},
     )
     if res.fun < f:
@@ -83,11 +82,9 @@ SAMPLES = 5  # the members scipy's mutation draws for each trial (_mutate_many a
 
 def generation_samples(rng: np.random.Generator, index: np.ndarray, candidates: np.ndarray) -> np.ndarray:
     """(S, 5) the members scipy's differential evolution draws for the trials of ``candidates`` (S,), number
-    for number, at once: for each candidate in turn it shuffles the population's index ``index`` (P,) in place
-    and takes the first five of its first six but the candidate
-    (``DifferentialEvolutionSolver._select_samples``; four where P is 5).  The draws alone decide each
-    shuffle's permutation, so the S shuffles are the rows of one ``rng.permuted`` (the same draws) applied in
-    turn (:func:`shuffled_samples`), ``index`` left shuffled."""
+    for number, at once: scipy shuffles the index ``index`` (P,) in place for each candidate and takes the
+    first five of its first six but the candidate (four where P is 5); the draws alone decide each shuffle, so
+    the S shuffles are the rows of one ``rng.permuted`` applied in turn, ``index`` left shuffled."""
     n = index.size
     perms = rng.permuted(np.broadcast_to(np.arange(n), (len(candidates), n)), axis=1)
     out = np.empty((len(candidates), min(SAMPLES, n - 1)), dtype=index.dtype)
@@ -164,13 +161,10 @@ def accepted(population: np.ndarray, energies: np.ndarray, trial: np.ndarray, tr
 
 
 class _Solver(DifferentialEvolutionSolver):
-    """scipy's differential evolution, for best1bin with deferred updating and no constraints only, with a
-    leaner generation: its samples drawn at once (:func:`generation_samples`), the trials made, accepted and
-    the best promoted by two compiled calls (:func:`mutated`, :func:`accepted`), the objective called
-    directly.  The same draws in the same order as scipy's ``__next__`` and ``_mutate_many``, the same trials
-    and population.  It also stops when the best has not improved by ``stall_m`` over ``stall_generations``
-    generations, where a callback would have stopped scipy's; the convergence a callback would be given is not
-    computed."""
+    """scipy's differential evolution (best1bin, deferred updating, no constraints) with a leaner generation:
+    the samples drawn at once, the trials made, accepted and the best promoted by two compiled calls; the same
+    draws in the same order, the same trials and population.  It also stops when the best has not improved by
+    ``stall_m`` over ``stall_generations`` generations (where a callback would have stopped scipy's)."""
 
     def __init__(self, func, *args, stall_generations: int = 0, stall_m: float = 0.0, **kwargs) -> None:
         super().__init__(func, *args, **kwargs)
@@ -206,8 +200,8 @@ class _Solver(DifferentialEvolutionSolver):
         return self.x, self.population_energies[0]
 
     def _drawn_trials(self, rng: np.random.Generator, size: int) -> tuple:
-        """The draws of one generation's mutation and crossover, in scipy's order: each member's samples, the
-        fill points, the crossover's uniforms; with the mutation's scale."""
+        """The draws of one generation's mutation and crossover, in scipy's order, and the mutation's
+        scale."""
         samples = generation_samples(rng, self._random_population_index, np.arange(size))
         fill_point = rng_integers(rng, self.parameter_count, size=size)
         uniforms = rng.uniform(size=(size, self.parameter_count))

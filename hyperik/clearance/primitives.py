@@ -1,11 +1,8 @@
 """Boxes and cylinders, compiled: the signed distance of a segment (a link's axis) to each, in the obstacle's
-frame; posed obstacles come as rotations ``R`` (K, 3, 3) (columns: the local axes) and centres ``c`` (K, 3).
-
-- Box |x_i| <= half_i: apart, the least of the distances from the segment's ends to the box and from the
-  segment to its 12 edges; inside, minus the translational depth, found on the separating-axis directions (the
-  3 face normals, the 3 crosses of an axis with the segment).  Exact.
-- Cylinder about the local z, centred: the solid's (convex) signed distance minimised along the segment by
-  golden section to 0.618**60 of it (about 1e-12 of its length), from above: never below the true least.
+frame (posed ones come as rotations ``R`` (K, 3, 3), columns the local axes, and centres ``c`` (K, 3)).  A box
+|x_i| <= half_i: apart, the least distance from the segment's ends to it and from the segment to its 12 edges;
+inside, minus the translational depth on the separating axes.  A cylinder about the local z: the solid's
+signed distance minimised along the segment by golden section (about 1e-12 of its length), never below.
 """
 
 from __future__ import annotations
@@ -159,14 +156,11 @@ def cylinder_distances(points: np.ndarray, R: np.ndarray, c: np.ndarray, radius_
 @njit
 def least_to_primitives(points: np.ndarray, obs, radius_m: float,
                         least_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Each arm's least clearance (m) to the boxes and cylinders of ``obs`` (a scene's
-    :class:`~hyperik.clearance.collision.Obstacles`) but where a link's axis enters a cylinder, and those links.
-
-    ``points`` (B, M+1, 3) the arms, ``radius_m`` their links' radius, ``least_m`` (B,) the least so far (to
-    the capsules, or a cap).  Returns the least (B,) of ``least_m`` and the arm's boxes and cylinders, exact
-    wherever below (a link whose cheap lower bound is not below the least so far is not measured), and the
-    penetrating links that could still go below it: (arm, link, cylinder) (P, 3), their signed distance (P,)
-    (negative) and to the cylinder's bounding box (P,), at most the capsule's clearance plus ``radius_m``."""
+    """The least (B,) of ``least_m`` (B,) and each arm's clearance (m) to the boxes and cylinders of ``obs``
+    (:class:`~hyperik.clearance.collision.Obstacles`), exact wherever below, for the arms ``points`` (B, M+1,
+    3) of links of ``radius_m``, but where a link's axis enters a cylinder; those links that could still go
+    below it, (arm, link, cylinder) (P, 3), their signed distance (P,) (negative) and their signed distance to
+    the cylinder's bounding box (P,) (at most the capsule's clearance plus ``radius_m``)."""
     n_arms, n_links = points.shape[0], points.shape[1] - 1
     n_box, n_cyl = obs.box_half.shape[0], obs.cyl_radius.shape[0]
     least = least_m.copy()

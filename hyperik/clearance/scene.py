@@ -112,11 +112,7 @@ def scene_mesh(env: EnvironmentSpec, base_dir: Path = Path(".")) -> trimesh.Trim
     """Everything in ``env`` as one mesh in the base frame (for export as ``scene.stl``), or None if empty."""
     import trimesh
 
-    parts = []
-    if env.truss is not None:
-        parts.append(truss_mesh(env.truss))
+    parts = [truss_mesh(env.truss)] if env.truss is not None else []
     parts.extend(load_mesh(m, base_dir) for m in env.meshes)
     parts.extend(primitive_mesh(p) for p in env.primitives)
-    if not parts:
-        return None
-    return trimesh.util.concatenate(parts)
+    return trimesh.util.concatenate(parts) if parts else None

@@ -1,17 +1,13 @@
-"""The trials of the clearance search on one backbone, and their objective.
-
-At one node the pose is fixed; the arm angles psi_1..psi_G and the equivalent links rho_2..rho_G (rho_1 what
-the fit leaves over) still choose the arm's shape (paper section 4.4).  A trial is one such choice on a
-backbone built once; a batch of them is one compiled pass (:func:`hyperik.kinematics.trial_arms.trial_arms`)
-and one :meth:`~hyperik.clearance.collision.CollisionScene.clearance_batch`.  Its objective (m) is
+"""The trials of the clearance search on one backbone (a choice of the arm angles psi_1..psi_G and the
+equivalent links rho_2..rho_G, rho_1 following from the fit: paper section 4.4), a batch of them one compiled
+pass (:func:`hyperik.kinematics.trial_arms.trial_arms`) and one clearance batch, and their objective (m):
 
     -min(c, cap) + deficit_weight * max(margin - c, 0) + w * |q - q_ref|
 
-(c the clearance, |q - q_ref| the joint step in rad from the previous node, or from the default arm at a first
-node), plus ``LIMIT_WEIGHT_M_PER_RAD`` a radian a joint comes nearer its limit than ``joint_margin_rad`` (so
-that the joint spline does not overshoot them) and a caller's ``cost``.  A trial that cannot be built scores
-``PENALTY_M`` plus how far it is from feasible, which slopes back towards feasible trials.  (rho_target,
-rho_2..rho_G) has one redundant direction, a common shift: the trials vary rho_2..rho_G and let rho_1 follow.
+(c the clearance, |q - q_ref| the joint step in rad from the previous node, or the default arm), plus
+``LIMIT_WEIGHT_M_PER_RAD`` a radian a joint comes nearer its limit than ``joint_margin_rad`` (so that the
+joint spline does not overshoot them) and a caller's ``cost``; an infeasible trial scores ``PENALTY_M`` plus
+how far it is from feasible, which slopes back towards feasible trials.
 """
 
 from __future__ import annotations
@@ -31,7 +27,7 @@ from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.kinematics.joint_angles import reference_of, wrap_angle
 from hyperik.kinematics.odd_joints import ADJUSTED, fit_down, fit_odd
 from hyperik.kinematics.outcome import Outcome
-from hyperik.kinematics.parameters import RHO_MAX, RHO_MIN, BackboneSetting, IKParameters, Target
+from hyperik.kinematics.parameters import RHO_MAX, RHO_MIN, IKParameters, Target
 from hyperik.kinematics.roots import Backbone
 from hyperik.kinematics.trial_arms import TrialSpace, trial_arms
 
@@ -184,11 +180,9 @@ def _fits(outcome: int, detail: int) -> bool:
 
 
 class BackboneTrials:
-    """The trials of one backbone for one target: the joints every trial shares computed once, and the
-    objective of batches of variable vectors ``x`` = (psi_1..psi_G, rho_2..rho_G), as far as
-    ``settings.variables`` has them.  ``knobs``: the parameters the backbone was built with; ``q_step``,
-    ``q_branch``: the joint step's and the joint branches' references; ``evaluations`` counts the trials,
-    ``best`` is the best (objective, x, clearance; x None before the first)."""
+    """The trials of one backbone (built with ``knobs``) for one target, their shared joints computed once: the
+    objective of batches of ``x`` = (psi_1..psi_G, rho_2..rho_G) as far as ``settings.variables`` has them;
+    ``evaluations`` counts the trials, ``best`` is the best (objective, x, clearance; x None before any)."""
 
     def __init__(
         self,
@@ -356,9 +350,7 @@ class BackboneTrials:
     def params_of(self, x: np.ndarray) -> IKParameters:
         """IKParameters that rebuild trial ``x`` (N,) with :func:`hyperik.kinematics.solver.solve_with`."""
         psi = x[: self.n_psi] if self.n_psi else self.space.psi_fixed
-        own = self.knobs.backbone
-        backbone = BackboneSetting(own.start_direction, own.roll_rad, self.backbone.curve_length_m,
-                                   own.end_tangent_weight)
+        backbone = replace(self.knobs.backbone, curve_length_m=self.backbone.curve_length_m)
         fields = {
             "psi_rad": tuple(float(v) for v in psi), "backbone": backbone, "root": None,
             "coefficients_guess": tuple(float(c) for c in self.backbone.coefficients[:3]),
