@@ -160,9 +160,8 @@ def _modal_arms(
     """At most ``REFINE_CANDIDATES`` distinct modal arms: the previous node's moved onto this pose, then the
     best trial of every backbone (rebuilt and verified) and the search's answer ``current``, best first."""
     chain, target, scene, base, settings, q_previous, _warm, cost = node
-    found: list[tuple[float, int, _Arm]] = []
     own = _Arm(current, current_clearance_m, warm_parameters(current.parameters, base))
-    found.append((arm_objective(current.q_rad, current_clearance_m, q_step, settings, cost), -1, own))
+    found = [(arm_objective(current.q_rad, current_clearance_m, q_step, settings, cost), -1, own)]
     for i, trials in enumerate(everything):
         f, x, _ = trials.best
         if x is None or f >= PENALTY_M:
@@ -174,10 +173,8 @@ def _modal_arms(
         clearance = float(scene.clearance(result.p_base_points))
         found.append((arm_objective(result.q_rad, clearance, q_step, settings, cost), i, _Arm(result, clearance, params)))
     found.sort(key=lambda item: (item[0], item[1]))
-    arms: list[_Arm] = []
-    previous = _previous_arm(chain, target, scene, q_previous, own)
-    if previous is not None:  # first: the previous node's arm, moved onto this pose
-        arms.append(previous)
+    previous = _previous_arm(chain, target, scene, q_previous, own)  # first: the previous arm, on this pose
+    arms = [] if previous is None else [previous]
     for _, _, arm in found:
         points = arm.result.p_base_points
         if any(np.max(np.linalg.norm(points - a.result.p_base_points, axis=1)) < DISTINCT_M for a in arms):
@@ -194,10 +191,8 @@ def _previous_arm(chain: Chain, target: Target, scene, q_previous: np.ndarray | 
     if q_previous is None:
         return None
     ok, q, _ = polish(np.ascontiguousarray(q_previous, dtype=float), chain.spec, target.p_base_tip, target.k_base_tip)
-    if not ok:
-        return None
-    result = refined_result(chain, target, q, own.result, q_previous)
-    if not result.success:
+    result = refined_result(chain, target, q, own.result, q_previous) if ok else None
+    if result is None or not result.success:
         return None
     return _Arm(result, float(scene.clearance(result.p_base_points)), own.params)
 

@@ -82,8 +82,7 @@ def truss_mesh(
     ends, radii = truss_struts(spec)
     parts = [trimesh.creation.cylinder(radius=r, segment=seg, sections=sections) for seg, r in zip(ends, radii)]
     ball = trimesh.creation.icosphere(subdivisions=node_subdivisions, radius=spec.strut_radius_m)
-    for node in truss_nodes(spec):
-        parts.append(ball.copy().apply_translation(node))
+    parts += [ball.copy().apply_translation(node) for node in truss_nodes(spec)]
     return trimesh.util.concatenate(parts)
 
 

@@ -210,18 +210,12 @@ class BackboneTrials:
         self._seeds: dict[tuple, tuple] = {}  # (id of warm, id of q_previous) -> (warm, q_previous, seeds)
         self.best: tuple[float, np.ndarray | None, float] = (np.inf, None, np.nan)  # (objective, x, clearance)
         L = chain.link_length_m
-        base = base_points(target.p_base_tip, target.k_base_tip, chain.n_ujoints, L)
-        shared = base.copy()
-        joint, shared_pos = fit_down(backbone.p_base_curve, shared, L, self.layout.top, np.zeros(0))
-        self._usable = joint == 0
-        self.rho_fixed: np.ndarray | None = None
-        fitted = np.full_like(base, np.nan)
+        shared = base_points(target.p_base_tip, target.k_base_tip, chain.n_ujoints, L)  # the one-link fits
+        ran_out, shared_pos = fit_down(backbone.p_base_curve, shared, L, self.layout.top, np.zeros(0))
         outcome, delta, points, joint, _ = self._fit(knobs)
-        if _fits(outcome, joint) and g >= 2:
-            self.rho_fixed = knobs.rho_values(g) + delta
-        if self.n_rho == 0:
-            self._usable &= outcome == Outcome.SOLVED
-            fitted = points
+        self._usable = ran_out == 0 and (self.n_rho > 0 or outcome == Outcome.SOLVED)
+        self.rho_fixed = knobs.rho_values(g) + delta if _fits(outcome, joint) and g >= 2 else None
+        fitted = points if self.n_rho == 0 else np.full_like(shared, np.nan)
         psi_fixed = np.ascontiguousarray(knobs.psi_values(g), dtype=float)
         self.space = TrialSpace(backbone.p_base_curve, shared, float(shared_pos), fitted, psi_fixed, self.n_psi,
                                 self.n_rho)
