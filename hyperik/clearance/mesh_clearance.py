@@ -42,6 +42,14 @@ def _triangle_distance(x: np.ndarray, tree: TriangleTree, k: int) -> float:
 
 
 @njit
+def _piece(a: np.ndarray, b: np.ndarray, t0: float, t1: float, x0: np.ndarray, x1: np.ndarray) -> None:
+    """The points ``x0``, ``x1`` (3,) at t0 and t1 along the segment a-b."""
+    for r in range(3):
+        x0[r] = a[r] + t0 * (b[r] - a[r])
+        x1[r] = a[r] + t1 * (b[r] - a[r])
+
+
+@njit
 def deepest(tree: TriangleTree, a: np.ndarray, b: np.ndarray, floor_m: float, slack_m: float) -> float:
     """The largest distance (m) from a point of the segment a-b (3,) each to the mesh, within DEPTH_TOL_M (and
     the distances' ``slack_m``), where it exceeds ``floor_m``; otherwise some value not above it.  Branch and
@@ -61,16 +69,13 @@ def deepest(tree: TriangleTree, a: np.ndarray, b: np.ndarray, floor_m: float, sl
         top -= 1
         t0, t1, d0, d1, k0, k1 = t0s[top], t1s[top], d0s[top], d1s[top], k0s[top], k1s[top]
         span = (t1 - t0) * length
-        for r in range(3):
-            x0[r] = a[r] + t0 * (b[r] - a[r])
-            x1[r] = a[r] + t1 * (b[r] - a[r])
+        _piece(a, b, t0, t1, x0, x1)
         upper = min(0.5 * (d0 + d1 + span), max(d0, _triangle_distance(x1, tree, k0)))
         upper = min(upper, max(d1, _triangle_distance(x0, tree, k1)))
         if upper <= max(best, floor_m) + DEPTH_TOL_M or top + 2 > _PIECES:
             continue
         tm = 0.5 * (t0 + t1)
-        for r in range(3):
-            xm[r] = a[r] + tm * (b[r] - a[r])
+        _piece(a, b, tm, tm, xm, xm)
         dm, km = point_distance(tree, xm, np.inf, slack_m)
         best = max(best, dm)
         t0s[top], t1s[top], d0s[top], d1s[top], k0s[top], k1s[top] = t0, tm, d0, dm, k0, km
@@ -103,13 +108,6 @@ def point_winding(tree: TriangleTree, x: np.ndarray) -> int:
     start[0], start[1], start[2] = x[0] + 0.5773 * reach, x[1] + 0.6181 * reach, x[2] + 0.5329 * reach
     t, s = np.empty(1), np.empty(1, np.int64)
     return segment_crossings(tree, start, x, t, s)[1]
-
-
-@njit
-def _piece(a: np.ndarray, b: np.ndarray, t0: float, t1: float, x0: np.ndarray, x1: np.ndarray) -> None:
-    for r in range(3):
-        x0[r] = a[r] + t0 * (b[r] - a[r])
-        x1[r] = a[r] + t1 * (b[r] - a[r])
 
 
 @njit
