@@ -1,30 +1,11 @@
-"""Signed clearance of arms of capsule links against a triangle mesh, compiled, through its tree
-(:mod:`hyperik.clearance.bvh`, :mod:`hyperik.clearance.mesh_queries`).
-
-A link is the segment p-q of the arm's axis with radius r; its clearance to the mesh is the least, along the
-axis, of the signed distance to the surface (negative inside), less r.  Apart, that is the distance from the
-segment to the triangles less r, exactly the capsule's distance; touching or inside it is minus the deepest point
-of the axis's inside stretches less r: continuous through contact, never a sentinel.
-
-Inside means a winding number of at least 1/2, so overlapping closed parts count as their union and an open
-sheet has no inside.  On a closed mesh (every edge bounds two triangles) the winding number is a whole number
-that changes only where the axis passes through a triangle, by one, up or down with the triangle's
-orientation; the arm's polyline carries it from link to link, so a whole arm needs the winding number of one
-point (the base, by counting the crossings of a segment from outside the mesh's box) and the crossings of the
-links that touch the surface, all exact.  On an open mesh the winding number is evaluated where needed (Barill
-et al.'s fast approximation, :func:`hyperik.clearance.mesh_queries.winding_number`): slower, and the side may
-change away from the surface where the sheet has a hole.
-
-Distances are found to within ``DISTANCE_SLACK_M`` above the exact ones (the tree opens no node that could
-be nearer by less), so a reported clearance is within 1e-5 m of the exact one apart and within 4e-5 m inside.
-The deepest point of a stretch inside is found by branch and bound on the distance to the surface: on a piece
-of the axis the distance is at most the mean of its end values plus half the piece's length, and at most the
-larger of the two end distances to the triangle nearest either end (a distance to one triangle is convex along
-a line); pieces that cannot beat the deepest point found by ``DEPTH_TOL_M`` are dropped.
-
-Queries take a bound: only clearances below it are wanted.  A link farther than the bound is not measured
-exactly (its value is then some number not below the bound), so the least clearance of the arm stays exact
-while it lies below the bound, and costs little where it does not.
+"""Signed clearance of arms of capsule links against a triangle mesh, compiled, through its tree: apart, the
+axis's distance to the triangles less the radius; touching or inside, minus the depth of the axis's deepest
+point less the radius.  Inside is a winding number of at least 1/2 (overlapping closed parts count as their
+union, an open sheet has none).  On a closed mesh the winding number is a whole number that changes by one
+where the axis crosses a triangle, so an arm needs it at its base alone (counting the crossings from beyond the
+mesh's box), then the crossings of the links that touch the surface; on an open mesh it is evaluated where
+needed (Barill et al.'s approximation), and the side may change away from the surface at a hole.  Distances
+are within ``DISTANCE_SLACK_M`` above the exact: clearances within 1e-5 m apart and 4e-5 m inside.
 """
 
 from __future__ import annotations
@@ -34,13 +15,15 @@ import numpy as np
 from hyperik.clearance.bvh import TriangleTree
 from hyperik.clearance.capsules import _point
 from hyperik.clearance.mesh_queries import (
+    corners,
+    node_box,
+    point_box_distance,
     point_distance,
-    point_node_distance,
+    point_triangle_sq,
     segment_crossings,
     segment_distance,
     winding_number,
 )
-from hyperik.clearance.triangles import corners, point_triangle_sq
 from hyperik.jit import njit
 
 DEPTH_TOL_M = 3e-5
@@ -59,10 +42,19 @@ def _triangle_distance(x: np.ndarray, tree: TriangleTree, k: int) -> float:
 
 
 @njit
+def _piece(a: np.ndarray, b: np.ndarray, t0: float, t1: float, x0: np.ndarray, x1: np.ndarray) -> None:
+    """The points ``x0``, ``x1`` (3,) at t0 and t1 along the segment a-b."""
+    for r in range(3):
+        x0[r] = a[r] + t0 * (b[r] - a[r])
+        x1[r] = a[r] + t1 * (b[r] - a[r])
+
+
+@njit
 def deepest(tree: TriangleTree, a: np.ndarray, b: np.ndarray, floor_m: float, slack_m: float) -> float:
-    """The largest distance (m) from a point of the segment a-b (3,) each to the mesh, within DEPTH_TOL_M (and the
-    distances' ``slack_m``), where it exceeds ``floor_m``; otherwise some value not above the largest distance (the
-    caller's bound then holds)."""
+    """The largest distance (m) from a point of the segment a-b (3,) each to the mesh, within DEPTH_TOL_M (and
+    the distances' ``slack_m``), where it exceeds ``floor_m``; otherwise some value not above it.  Branch and
+    bound: on a piece of the segment the distance is at most the mean of its end values plus half the piece's
+    length, and at most the larger end distance to the triangle nearest either end (convex along a line)."""
     length = np.sqrt((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2 + (b[2] - a[2]) ** 2)
     da, ka = point_distance(tree, a, np.inf, slack_m)
     db, kb = point_distance(tree, b, np.inf, slack_m)
@@ -77,16 +69,13 @@ def deepest(tree: TriangleTree, a: np.ndarray, b: np.ndarray, floor_m: float, sl
         top -= 1
         t0, t1, d0, d1, k0, k1 = t0s[top], t1s[top], d0s[top], d1s[top], k0s[top], k1s[top]
         span = (t1 - t0) * length
-        for r in range(3):
-            x0[r] = a[r] + t0 * (b[r] - a[r])
-            x1[r] = a[r] + t1 * (b[r] - a[r])
+        _piece(a, b, t0, t1, x0, x1)
         upper = min(0.5 * (d0 + d1 + span), max(d0, _triangle_distance(x1, tree, k0)))
         upper = min(upper, max(d1, _triangle_distance(x0, tree, k1)))
         if upper <= max(best, floor_m) + DEPTH_TOL_M or top + 2 > _PIECES:
             continue
         tm = 0.5 * (t0 + t1)
-        for r in range(3):
-            xm[r] = a[r] + tm * (b[r] - a[r])
+        _piece(a, b, tm, tm, xm, xm)
         dm, km = point_distance(tree, xm, np.inf, slack_m)
         best = max(best, dm)
         t0s[top], t1s[top], d0s[top], d1s[top], k0s[top], k1s[top] = t0, tm, d0, dm, k0, km
@@ -97,8 +86,8 @@ def deepest(tree: TriangleTree, a: np.ndarray, b: np.ndarray, floor_m: float, sl
 
 @njit
 def _inside(tree: TriangleTree, x: np.ndarray, winding: int) -> bool:
-    """Whether ``x`` is inside: on a closed mesh where its whole winding number ``winding`` is not 0, on an open
-    one where the winding number evaluated there exceeds 1/2 in magnitude."""
+    """Whether ``x`` is inside: on a closed mesh where its whole winding number ``winding`` is not 0, on an
+    open one where the winding number evaluated there exceeds 1/2 in magnitude."""
     if tree.closed:
         return winding != 0
     return abs(winding_number(tree, x)) > 0.5
@@ -109,7 +98,7 @@ def point_winding(tree: TriangleTree, x: np.ndarray) -> int:
     """The whole winding number of a closed mesh at ``x`` (3,): 0 outside the root box, else the signed count of
     the crossings of a segment to x from a point beyond the box.  On an open mesh: 1 where the winding number
     exceeds 1/2, else 0."""
-    if point_node_distance(tree, np.int64(0), x) > 0.0:  # the root (an int64: a literal 0 compiles anew)
+    if point_box_distance(_point(x), node_box(tree, np.int64(0))) > 0.0:  # the root (int64: 0 compiles anew)
         return 0
     if not tree.closed:
         return 1 if abs(winding_number(tree, x)) > 0.5 else 0
@@ -119,13 +108,6 @@ def point_winding(tree: TriangleTree, x: np.ndarray) -> int:
     start[0], start[1], start[2] = x[0] + 0.5773 * reach, x[1] + 0.6181 * reach, x[2] + 0.5329 * reach
     t, s = np.empty(1), np.empty(1, np.int64)
     return segment_crossings(tree, start, x, t, s)[1]
-
-
-@njit
-def _piece(a: np.ndarray, b: np.ndarray, t0: float, t1: float, x0: np.ndarray, x1: np.ndarray) -> None:
-    for r in range(3):
-        x0[r] = a[r] + t0 * (b[r] - a[r])
-        x1[r] = a[r] + t1 * (b[r] - a[r])
 
 
 @njit
@@ -190,10 +172,10 @@ def _arm(points: np.ndarray, b: int, tree: TriangleTree, radius_m: float, bound_
 @njit
 def mesh_link_clearances(points: np.ndarray, tree: TriangleTree, radius_m: float, slack_m: float, bound_m: float
                          ) -> np.ndarray:
-    """Clearance (B, M) m of every link of the arms ``points`` (B, M+1, 3) m to the mesh, every one exact where
-    below ``bound_m`` (+inf: all; elsewhere a value not below it), its distances to within ``slack_m``
-    (``DISTANCE_SLACK_M``; 0: the nearest triangle's own distance, smooth where it stays the nearest, as a finite
-    difference wants).  (No defaults: an omitted argument is a type of its own, a second compile.)"""
+    """Clearance (B, M) m of every link of the arms ``points`` (B, M+1, 3) m to the mesh, each exact where
+    below ``bound_m`` (+inf: all), its distances to within ``slack_m`` (0: the nearest triangle's own, smooth
+    where it stays the nearest, as a finite difference wants).  (No defaults: an omitted argument is a type of
+    its own, a second compile.)"""
     out = np.empty((points.shape[0], points.shape[1] - 1))
     for b in range(points.shape[0]):
         _arm(points, b, tree, radius_m, bound_m, False, out[b], slack_m)
