@@ -148,3 +148,16 @@ def test_a_moved_scene_turns_the_gradients_into_its_frame():
     assert terms.values_m.size and moved.link_radius_m == R_LINK
     empty = clearance_terms(MovedScene(None, pose), CHAIN, Q)
     assert empty.values_m.size == 0 and empty.gradient_m_per_rad.shape == (0, 24)
+
+
+def test_clearance_terms_refuse_arrays_that_do_not_agree():
+    from hyperik.clearance.gradients import ClearanceTerms
+
+    points, jac = np.zeros((5, 3)), np.zeros((5, 3, 8))
+    good = {"values_m": np.zeros(2), "gradient_m_per_rad": np.zeros((2, 8)), "link": np.zeros(2, int),
+            "other": np.zeros(2, int)}
+    assert ClearanceTerms(points, jac, **good).least_m == 0.0
+    with pytest.raises(ValueError, match="agree in length"):
+        ClearanceTerms(points, jac, **(good | {"gradient_m_per_rad": np.zeros((2, 7))}))
+    with pytest.raises(ValueError, match="Jacobians"):
+        ClearanceTerms(np.zeros((4, 3)), jac, **good)

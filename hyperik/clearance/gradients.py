@@ -32,6 +32,13 @@ class ClearanceTerms:
     link: np.ndarray
     other: np.ndarray
 
+    def __post_init__(self) -> None:
+        t, n = self.values_m.shape[0], self.points_jac.shape[2]
+        if self.gradient_m_per_rad.shape != (t, n) or self.link.shape != (t,) or self.other.shape != (t,):
+            raise ValueError("ClearanceTerms: values, gradients, links and others must agree in length")
+        if self.points.shape != self.points_jac.shape[:2]:
+            raise ValueError("ClearanceTerms: points (M+1, 3) and their Jacobians (M+1, 3, n) must agree")
+
     @property
     def least_m(self) -> float:
         """The least term (m), +inf where there is none below the bound."""
