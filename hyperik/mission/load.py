@@ -1,4 +1,5 @@
-"""Reading a mission file: YAML, validation (:mod:`hyperik.mission.schema`), then the plain model."""
+"""Reading a mission file: the YAML, each key checked on its own (:mod:`hyperik.mission.schema`), the rules
+that relate several (:mod:`hyperik.mission.rules`), every problem with its key path; then the plain model."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+from pydantic import ValidationError
 
 from hyperik.clearance.environment import EnvironmentSpec, MeshSpec, Pose, PrimitiveSpec, TrussSpec
 from hyperik.dynamics.mass import MassModel
@@ -13,8 +15,9 @@ from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain
 from hyperik.kinematics.parameters import IKParameters
 from hyperik.mission import schema as sc
+from hyperik.mission.messages import MISSING, UNKNOWN, describe, meant_path
 from hyperik.mission.model import Mission, Node, OptimizeSettings, TimingSettings
-from hyperik.mission.validation import validate
+from hyperik.mission.rules import cross_check
 
 
 class MissionError(InvalidInputError):
@@ -41,7 +44,15 @@ def load_mission_dict(data: object, source: str, base_dir: str | Path | None = N
     if not isinstance(data, dict):
         raise MissionError(source, [("", f"the top level must be a mapping of keys, got {_kind_of(data)}")])
     base = Path(base_dir) if base_dir is not None else Path(source).parent
-    schema, problems = validate(data, base)
+    try:
+        schema = sc.MissionSchema.model_validate(data, context={"base_dir": str(base)})
+    except ValidationError as exc:
+        problems = [describe(err, sc.MissionSchema) for err in exc.errors()]
+        # A misspelt required key shows as unknown; its "missing" twin adds nothing to "did you mean".
+        meant = {meant_path(msg, path) for path, msg in problems if msg.startswith(UNKNOWN)}
+        problems = [(p, m) for p, m in problems if not (m == MISSING and p in meant)]
+        raise MissionError(source, problems) from None
+    problems = cross_check(schema)
     if problems:
         raise MissionError(source, problems)
     try:
@@ -160,9 +171,7 @@ def _to_mission(m: sc.MissionSchema, source: str) -> Mission:
             base_attitude=opt.base_attitude, **weights,
         )
     timing = m.timing or sc.TimingSchema()
-    radius = arm.link_radius_m
-    if radius is None:
-        radius = sc.DEFAULT_RADIUS_OVER_LENGTH * arm.link_length_m
+    radius = arm.link_radius_m or sc.DEFAULT_RADIUS_OVER_LENGTH * arm.link_length_m  # (a given one is > 0)
     return Mission(
         name=m.name,
         seed=m.seed,

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hyperik.clearance.environment import EnvironmentSpec, positive_number
+from hyperik.clearance.environment import EnvironmentSpec
 from hyperik.clearance.settings import SearchSettings
 from hyperik.dynamics.mass import MassModel
 from hyperik.errors import InvalidInputError
@@ -16,11 +16,6 @@ from hyperik.kinematics.chain import Chain
 from hyperik.kinematics.parameters import IKParameters, Target
 
 CAP_MARGINS = 3.0  # the clearance cap of a mission's search, in clearance margins
-TIMING_MODES = ("toppra", "schedule")
-OPTIMIZE_VARIABLES = ("psi", "rho")
-OPTIMIZE_METHODS = ("differential_evolution",)
-SPACINGS = ("even", "cubic")
-TARGETS_FRAMES = ("base", "inertial")
 BASE_ATTITUDE_WEIGHT_M_PER_DEG = 1.0  # the quiet-base search: a degree of base attitude drift costs 1 m
 
 
@@ -47,8 +42,8 @@ class Node:
         t = float(self.t_s)
         if not np.isfinite(t) or t < 0:
             raise InvalidInputError(f"t_s: must be a finite time >= 0, got {self.t_s!r}")
-        if self.frame not in TARGETS_FRAMES:
-            raise InvalidInputError(f"frame: must be one of {', '.join(TARGETS_FRAMES)}, got {self.frame!r}")
+        if self.frame not in ("base", "inertial"):
+            raise InvalidInputError(f"frame: must be one of base, inertial, got {self.frame!r}")
         k = np.array(self.k_tip, dtype=float)
         if k.shape != (3,) or not np.all(np.isfinite(k)) or np.linalg.norm(k) < 1e-12:
             raise InvalidInputError(f"direction: must be a non-zero 3-vector, got {self.k_tip!r}")
@@ -73,11 +68,6 @@ class TimingSettings:
     mode: str = "toppra"
     sample_hz: float = 50.0
 
-    def __post_init__(self) -> None:
-        if self.mode not in TIMING_MODES:
-            raise InvalidInputError(f"mode: must be one of {', '.join(TIMING_MODES)}, got {self.mode!r}")
-        object.__setattr__(self, "sample_hz", positive_number("sample_hz", self.sample_hz))
-
 
 @dataclass(frozen=True)
 class OptimizeSettings:
@@ -91,36 +81,13 @@ class OptimizeSettings:
 
     enabled: bool = False
     clearance: bool = True
-    variables: tuple[str, ...] = OPTIMIZE_VARIABLES
+    variables: tuple[str, ...] = ("psi", "rho")
     method: str = "differential_evolution"
     seed: int = 0
     max_evaluations: int = 2000
     base_attitude: bool = False
     base_attitude_weight_m_per_deg: float = BASE_ATTITUDE_WEIGHT_M_PER_DEG
     joint_motion_weight_m_per_deg: float = 0.0
-
-    def __post_init__(self) -> None:
-        variables = tuple(self.variables)
-        if any(v not in OPTIMIZE_VARIABLES for v in variables) or len(set(variables)) != len(variables):
-            why = f"variables: must be distinct names out of psi, rho, got {self.variables!r}"
-            raise InvalidInputError(why)
-        if self.method not in OPTIMIZE_METHODS:
-            methods = ", ".join(OPTIMIZE_METHODS)
-            raise InvalidInputError(f"method: must be one of {methods}, got {self.method!r}")
-        if int(self.max_evaluations) < 1:
-            raise InvalidInputError(f"max_evaluations: must be >= 1, got {self.max_evaluations!r}")
-        if int(self.seed) < 0:
-            raise InvalidInputError(f"seed: must be >= 0, got {self.seed!r}")
-        object.__setattr__(self, "variables", variables)
-        for name, kind in (("enabled", bool), ("clearance", bool), ("seed", int), ("max_evaluations", int),
-                           ("base_attitude", bool)):
-            object.__setattr__(self, name, kind(getattr(self, name)))
-        attitude = positive_number("base_attitude_weight_m_per_deg", self.base_attitude_weight_m_per_deg)
-        object.__setattr__(self, "base_attitude_weight_m_per_deg", attitude)
-        weight = float(self.joint_motion_weight_m_per_deg)
-        if not np.isfinite(weight) or weight < 0:
-            raise InvalidInputError(f"joint_motion_weight_m_per_deg: must be a finite number >= 0, got {weight!r}")
-        object.__setattr__(self, "joint_motion_weight_m_per_deg", weight)
 
     def search_settings(self, margin_m: float, **overrides) -> SearchSettings | None:
         """How the clearance search searches a node for this block and the clearance margin ``margin_m`` (the
@@ -167,19 +134,8 @@ class Mission:
     targets_frame: str = "base"
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not self.name:
-            raise InvalidInputError(f"name: must be a non-empty string, got {self.name!r}")
-        if self.targets_frame not in TARGETS_FRAMES:
-            frames = ", ".join(TARGETS_FRAMES)
-            raise InvalidInputError(f"targets_frame: must be one of {frames}, got {self.targets_frame!r}")
-        if self.mass is not None and self.mass.n_links != self.chain.n_ujoints:
-            raise InvalidInputError(f"mass: has {self.mass.n_links} links, the arm {self.chain.n_ujoints}")
-        object.__setattr__(self, "source_path", Path(self.source_path))
-        for field in ("link_radius_m", "max_joint_velocity_rad_s", "max_joint_acceleration_rad_s2"):
-            object.__setattr__(self, field, positive_number(field, getattr(self, field)))
-        if self.max_path_deviation_m is not None:
-            deviation = positive_number("max_path_deviation_m", self.max_path_deviation_m)
-            object.__setattr__(self, "max_path_deviation_m", deviation)
+        # The keys' values are checked where they are read (mission.schema, mission.rules); here what the
+        # model itself holds to: the nodes in time order and read-only configurations.
         nodes = tuple(self.nodes)
         if len(nodes) < 2:
             raise InvalidInputError(f"nodes: a trajectory needs at least two nodes, got {len(nodes)}")
@@ -188,21 +144,9 @@ class Mission:
             why = f"nodes: times must start at 0 s and increase strictly, got {times.tolist()}"
             raise InvalidInputError(why)
         object.__setattr__(self, "nodes", nodes)
-        limit = positive_number("transfer_time_limit_s", self.transfer_time_limit_s)
-        object.__setattr__(self, "transfer_time_limit_s", limit)
         for key in ("start_q_rad", "end_q_rad"):
             if getattr(self, key) is not None:
-                object.__setattr__(self, key, self._configuration(key, getattr(self, key)))
-
-    def _configuration(self, key: str, value: object) -> np.ndarray:
-        """A start or end configuration (n,) rad: one finite value per joint, each within the limit."""
-        q = np.array(value, dtype=float).reshape(-1)
-        q.setflags(write=False)
-        if q.shape != (self.chain.dof,) or not np.all(np.isfinite(q)):
-            raise InvalidInputError(f"{key}: must be {self.chain.dof} finite joint angles (rad), got {value!r}")
-        if np.any(np.abs(q) > self.chain.joint_limit_rad + 1e-12):
-            raise InvalidInputError(f"{key}: every joint must be within +/-{self.chain.joint_limit_rad:g} rad")
-        return q
+                object.__setattr__(self, key, _frozen_array(key, getattr(self, key), (self.chain.dof,)))
 
     @property
     def transfers(self) -> bool:
@@ -233,10 +177,8 @@ class Mission:
 def circle_arc_angles(sweep_rad: float, segments: int, spacing: str) -> np.ndarray:
     """(W+1,) arc angles a_j (rad) from 0 to ``sweep_rad``, W = ``segments``: ``even`` a_j = sweep j / W (eq.
     35), ``cubic`` a_j = sweep (3 tau^2 - 2 tau^3), tau = j / W, starting and stopping at rest (Table 2)."""
-    if spacing not in SPACINGS:
-        raise InvalidInputError(f"spacing: must be one of {', '.join(SPACINGS)}, got {spacing!r}")
-    if int(segments) < 1:
-        raise InvalidInputError(f"segments: must be >= 1, got {segments!r}")
+    if spacing not in ("even", "cubic"):
+        raise InvalidInputError(f"spacing: must be one of even, cubic, got {spacing!r}")
     tau = np.arange(int(segments) + 1) / int(segments)
     scale = tau if spacing == "even" else 3 * tau**2 - 2 * tau**3
     return float(sweep_rad) * scale
