@@ -14,15 +14,6 @@ from hyperik.errors import InvalidInputError
 EFFORT_HELP = "Nominal torque limit, N m (default 50)."  # hyperik.kinematics.urdf.DEFAULT_EFFORT_N_M
 
 
-def _defaults() -> tuple[float, float, float]:
-    """The mission file's defaults: link radius over link length, joint limit (deg), joint speed (deg/s)."""
-    from hyperik.mission import schema
-
-    fields = schema.ManipulatorSchema.model_fields
-    return (schema.DEFAULT_RADIUS_OVER_LENGTH, float(fields["joint_limit_deg"].default),
-            float(fields["max_joint_velocity_deg_s"].default))
-
-
 def _positive(option: str, value: float | None) -> None:
     if value is not None and not (math.isfinite(value) and value > 0):
         raise InvalidInputError(f"{option}: must be a positive finite number, got {value:g}")
@@ -64,13 +55,19 @@ def export_urdf(
     else:
         if dof is None or link_length is None:
             raise InvalidInputError("--dof and --link-length: both are needed without a mission file")
-        radius_over_length, limit_deg, speed_deg_s = _defaults()
+        from hyperik.mission.schema import DEFAULT_RADIUS_OVER_LENGTH, ManipulatorSchema
+
         for option, value in options[1:]:  # (--dof is checked by the chain)
             _positive(option, value)
+        defaults = ManipulatorSchema.model_fields  # the mission file's
+        if joint_limit_deg is None:
+            joint_limit_deg = defaults["joint_limit_deg"].default
+        if max_velocity_deg_s is None:
+            max_velocity_deg_s = defaults["max_joint_velocity_deg_s"].default
         with options_named({"dof": "--dof", "link_length_m": "--link-length", "joint_limit": "--joint-limit-deg"}):
-            chain = Chain(dof, link_length, math.radians(limit_deg if joint_limit_deg is None else joint_limit_deg))
-        radius = radius_over_length * chain.link_length_m if link_radius is None else link_radius
-        speed = math.radians(speed_deg_s if max_velocity_deg_s is None else max_velocity_deg_s)
+            chain = Chain(dof, link_length, math.radians(joint_limit_deg))
+        radius = DEFAULT_RADIUS_OVER_LENGTH * chain.link_length_m if link_radius is None else link_radius
+        speed = math.radians(max_velocity_deg_s)
         if radius >= chain.link_length_m:
             raise InvalidInputError(
                 f"--link-radius: must be less than the link length {chain.link_length_m:g} m, got {radius:g}"

@@ -45,11 +45,7 @@ def run() -> None:
     code = main()
     sys.stdout.flush()
     sys.stderr.flush()
-    if threading.active_count() == 1 and not _children():
+    mp = sys.modules.get("multiprocessing")
+    if threading.active_count() == 1 and not (mp is not None and mp.active_children()):
         os._exit(code)
     sys.exit(code)
-
-
-def _children() -> bool:
-    mp = sys.modules.get("multiprocessing")
-    return bool(mp is not None and mp.active_children())

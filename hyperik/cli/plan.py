@@ -96,10 +96,8 @@ def _plan(mission: Path, out: Path | None, quiet: bool, no_report: bool, no_anim
     if traj is not None and m.timing.mode == "schedule":
         for name, ratio in (("velocity", traj.max_velocity_ratio), ("acceleration", traj.max_acceleration_ratio)):
             if ratio > 1.0:
-                typer.echo(
-                    f"hyperik: warning: the schedule exceeds the joint {name} limit by {100 * (ratio - 1):.1f}%",
-                    err=True,
-                )
+                beyond = f"the schedule exceeds the joint {name} limit by {100 * (ratio - 1):.1f}%"
+                typer.echo(f"hyperik: warning: {beyond}", err=True)
     if not result.success:
         typer.echo(f"hyperik: plan failed: {result.reason}", err=True)
         typer.echo(f"hyperik: diagnostics in {written} (the whole account in failure.txt)", err=True)

@@ -45,6 +45,7 @@ def sweep_cmd(
     invalid input, 130 when interrupted.
     """
     from hyperik.errors import InvalidInputError
+    from hyperik.jit import kernels_cached
     from hyperik.sweep.page import build_sweep_report
     from hyperik.sweep.record import STATUS_ERROR, STATUS_FAILED, STATUS_SUCCEEDED
     from hyperik.sweep.run import run_sweep
@@ -56,8 +57,6 @@ def sweep_cmd(
         raise InvalidInputError(f"--workers: must be 1 or more, got {workers}")
     dest = out or sweep.out_dir or sweep.default_out_dir
     show = not quiet and sys.stderr.isatty()
-    from hyperik.jit import kernels_cached
-
     if not kernels_cached():  # the workers compile them: say it here, where the terminal is
         announce_compile()
     options = {"workers": workers or sweep.workers, "scheduler": scheduler or sweep.scheduler,

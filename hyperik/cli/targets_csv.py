@@ -28,10 +28,9 @@ def read_targets_csv(path: Path | str) -> list[Target]:
     except (OSError, UnicodeDecodeError) as exc:
         raise InvalidInputError(f"{path}: cannot be read: {exc}") from None
     reader = csv.reader(io.StringIO(text))
-    try:
-        header = next(reader)
-    except StopIteration:
-        raise InvalidInputError(f"{path}: the file is empty; expected the header {','.join(TARGET_COLUMNS)}") from None
+    header = next(reader, None)
+    if header is None:
+        raise InvalidInputError(f"{path}: the file is empty; expected the header {','.join(TARGET_COLUMNS)}")
     header = [h.strip() for h in header]
     if tuple(header) != TARGET_COLUMNS:
         raise InvalidInputError(f"{path}: line 1: expected the header {','.join(TARGET_COLUMNS)}, got {','.join(header)}")
