@@ -25,9 +25,8 @@ LIMIT = typer.Option(90.0, "--joint-limit-deg", help="Limit of every joint, +/- 
 
 # The library's field names in its messages, and the options of fk and solve that give them.
 OPTIONS = {
-    "dof": "--dof", "link_length_m": "--link-length", "joint_limit": "--joint-limit-deg", "joints": "--joints-deg",
-    "psi": "--psi-deg", "rho": "--rho", "rho_target": "--rho-target", "position": "--position",
-    "direction": "--direction",
+    "dof": "--dof", "link_length_m": "--link-length", "joint_limit": "--joint-limit-deg", "psi": "--psi-deg",
+    "rho": "--rho", "rho_target": "--rho-target", "position": "--position", "direction": "--direction",
 }
 
 
@@ -57,8 +56,7 @@ def fk(
     q = np.radians(float_list(joints_deg, "--joints-deg"))
     if q.size != chain.dof:
         raise InvalidInputError(f"--joints-deg: expected {chain.dof} joint angles for --dof {chain.dof}, got {q.size}")
-    with options_named(OPTIONS):
-        pose = forward_kinematics(chain, q)
+    pose = forward_kinematics(chain, q)  # (finite, one per joint: nothing it could refuse)
     if as_json:
         out = {"position": pose.p_base_tip.tolist(), "direction": pose.k_base_tip.tolist(),
                "joint_positions": pose.p_base_points.tolist()}

@@ -68,12 +68,10 @@ def sweep_cmd(
     errors, not_run = result.ids_with(STATUS_ERROR), result.not_run
     if not quiet:
         planned, failed = len(result.ids_with(STATUS_SUCCEEDED)), len(result.ids_with(STATUS_FAILED))
-        typer.echo(
-            f"{sweep.mission_name}: {len(result.cases)} cases: {planned} planned, {failed} failed, "
-            f"{len(errors)} errors"
-            + (f", {len(not_run)} not run" if not_run else "")
-            + f" ({len(result.ran)} run now, {len(result.skipped)} done before)"
-        )
+        more = f", {len(not_run)} not run" if not_run else ""
+        counts = f"{planned} planned, {failed} failed, {len(errors)} errors{more}"
+        typer.echo(f"{sweep.mission_name}: {len(result.cases)} cases: {counts} ({len(result.ran)} run now, "
+                   f"{len(result.skipped)} done before)")
         typer.echo(f"results in {result.out_dir} (sweep.csv, sweep.html)")
     for case_id in errors:
         typer.echo(f"hyperik: case {case_id}: {result.records[case_id]['reason']}", err=True)
