@@ -136,14 +136,13 @@ class Mission:
     def __post_init__(self) -> None:
         # The keys' values are checked where they are read (mission.schema, mission.rules); here what the
         # model itself holds to: the nodes in time order and read-only configurations.
-        nodes = tuple(self.nodes)
-        if len(nodes) < 2:
-            raise InvalidInputError(f"nodes: a trajectory needs at least two nodes, got {len(nodes)}")
-        times = np.array([n.t_s for n in nodes])
+        object.__setattr__(self, "nodes", tuple(self.nodes))
+        if len(self.nodes) < 2:
+            raise InvalidInputError(f"nodes: a trajectory needs at least two nodes, got {len(self.nodes)}")
+        times = self.times_s
         if times[0] != 0 or np.any(np.diff(times) <= 0):
             why = f"nodes: times must start at 0 s and increase strictly, got {times.tolist()}"
             raise InvalidInputError(why)
-        object.__setattr__(self, "nodes", nodes)
         for key in ("start_q_rad", "end_q_rad"):
             if getattr(self, key) is not None:
                 object.__setattr__(self, key, _frozen_array(key, getattr(self, key), (self.chain.dof,)))
