@@ -45,6 +45,7 @@ def sweep_cmd(
     invalid input, 130 when interrupted.
     """
     from hyperik.errors import InvalidInputError
+    from hyperik.jit import kernels_cached
     from hyperik.sweep.page import build_sweep_report
     from hyperik.sweep.record import STATUS_ERROR, STATUS_FAILED, STATUS_SUCCEEDED
     from hyperik.sweep.run import run_sweep
@@ -56,8 +57,6 @@ def sweep_cmd(
         raise InvalidInputError(f"--workers: must be 1 or more, got {workers}")
     dest = out or sweep.out_dir or sweep.default_out_dir
     show = not quiet and sys.stderr.isatty()
-    from hyperik.jit import kernels_cached
-
     if not kernels_cached():  # the workers compile them: say it here, where the terminal is
         announce_compile()
     options = {"workers": workers or sweep.workers, "scheduler": scheduler or sweep.scheduler,
@@ -69,12 +68,10 @@ def sweep_cmd(
     errors, not_run = result.ids_with(STATUS_ERROR), result.not_run
     if not quiet:
         planned, failed = len(result.ids_with(STATUS_SUCCEEDED)), len(result.ids_with(STATUS_FAILED))
-        typer.echo(
-            f"{sweep.mission_name}: {len(result.cases)} cases: {planned} planned, {failed} failed, "
-            f"{len(errors)} errors"
-            + (f", {len(not_run)} not run" if not_run else "")
-            + f" ({len(result.ran)} run now, {len(result.skipped)} done before)"
-        )
+        more = f", {len(not_run)} not run" if not_run else ""
+        counts = f"{planned} planned, {failed} failed, {len(errors)} errors{more}"
+        typer.echo(f"{sweep.mission_name}: {len(result.cases)} cases: {counts} ({len(result.ran)} run now, "
+                   f"{len(result.skipped)} done before)")
         typer.echo(f"results in {result.out_dir} (sweep.csv, sweep.html)")
     for case_id in errors:
         typer.echo(f"hyperik: case {case_id}: {result.records[case_id]['reason']}", err=True)
