@@ -13,8 +13,7 @@ from hyperik.planning.failure import node_name, transfer_failure
 from hyperik.planning.motion_check import MotionChecker, path_length_rad
 from hyperik.planning.nodes import NodeSolver
 from hyperik.planning.path_check import WorstClearance
-from hyperik.planning.plan import Progress
-from hyperik.planning.result import MISSION, Plan
+from hyperik.planning.result import MISSION, Plan, Progress
 from hyperik.planning.sampling import SamplingSettings
 from hyperik.planning.trajectory import join
 from hyperik.planning.transfer import (

@@ -7,7 +7,6 @@ retreat (:mod:`hyperik.planning.phases`), and the mission planned again where th
 """
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
@@ -19,15 +18,13 @@ from hyperik.planning.connections import connect, connects, joint_limits, timed_
 from hyperik.planning.failure import Failure, connection_failure, node_failure, path_failure
 from hyperik.planning.nodes import NodeSolver, check_configurations, node_stages
 from hyperik.planning.path_check import BadSegment, PathCheck, check_path
-from hyperik.planning.result import Connection, NodePlan, Plan
+from hyperik.planning.result import Connection, NodePlan, Plan, Progress
 from hyperik.planning.timing import TimingError, time_parameterize
 from hyperik.planning.trajectory import TimedTrajectory
 
 MAX_REFINEMENT_ROUNDS = 6
 MAX_BASE_ROUNDS = 4  # plans of the mission at most, each from where the base asked the one before to start
 SEED_RETRIES = 2  # further optimizer seeds a failed plan is tried with, when the clearance search is on
-
-Progress = Callable[[str, int, int], None]  # stage, done, total
 
 
 def plan_mission(mission: Mission, progress: Progress | None = None, seed_retries: int = SEED_RETRIES) -> Plan:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -17,6 +18,7 @@ if TYPE_CHECKING:  # the transfers' modules (OMPL among them) are imported by a 
     from hyperik.planning.transfer import Transfer
 
 MISSION = "mission"  # the name of the mission's own phase, between the approach and the retreat
+Progress = Callable[[str, int, int], None]  # what a plan reports of its stages: stage, done, total
 
 
 @dataclass(frozen=True)
