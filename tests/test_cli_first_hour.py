@@ -112,11 +112,14 @@ def test_without_a_terminal_a_plan_logs_its_start_the_compile_and_its_end(tmp_pa
 
 
 def _in_a_callback(frame) -> bool:
-    """Whether ``frame`` runs inside a weakref callback, a ``__del__`` or a callback of llvmlite's C code
-    (numba loading its kernels), where Python drops an exception with "Exception ignored"."""
+    """Whether ``frame`` runs inside a weakref callback, a ``__del__``, a callback of llvmlite's C code (numba
+    loading its kernels) or a hook that ``os.fork`` calls (logging's, around a fork of the sampling planner or
+    the retreat), where Python drops an exception with "Exception ignored"."""
     while frame is not None:
         name = frame.f_code.co_filename
         if "weakref" in name or "llvmlite" in name or frame.f_code.co_name == "__del__":
+            return True
+        if name.endswith("logging/__init__.py") and frame.f_code.co_name in ("_acquireLock", "_releaseLock"):
             return True
         frame = frame.f_back
     return False
