@@ -284,8 +284,9 @@ def test_truss_plan_starts_and_ends_exactly_stowed_with_its_phases(truss_plan, t
     times = json.loads((out / "run_times.json").read_text())
     for name in ("approach", "retreat"):
         assert times["stage_times_s"][f"{name}_s"] > 0 and times["transfer_planning_s"][name] > 0
-    # the whole plan's time counts its approach and retreat (it ended before them)
-    assert times["planning_s"] >= times["stage_times_s"]["approach_s"] + times["stage_times_s"]["retreat_s"]
+    # the whole plan's time counts its approach and retreat (it ended before them), which a fixed base plans
+    # side by side
+    assert times["planning_s"] >= max(times["stage_times_s"]["approach_s"], times["stage_times_s"]["retreat_s"])
 
 
 def test_truss_approach_and_retreat_are_clear_on_dense_samples(truss_plan):
@@ -317,6 +318,34 @@ def test_truss_approach_and_retreat_are_clear_on_dense_samples(truss_plan):
         np.testing.assert_allclose(tip.p_base_tip, node.target.p_base_tip, atol=1e-9)
         np.testing.assert_allclose(tip.k_base_tip, node.target.k_base_tip, atol=1e-9)
     assert plan.min_clearance_dense_m >= mission.environment.clearance_margin_m
+
+
+def test_the_retreat_planned_beside_the_approach_is_the_one_planned_after_it(truss_plan, monkeypatch):
+    """A fixed base plans the retreat in a forked child beside the approach: the same transfer, bit for bit,
+    as planned in this process after the approach."""
+    from hyperik import forked
+    from hyperik.planning import phases
+    from hyperik.planning.base import BaseStrategy
+
+    mission, plan = truss_plan
+    started = []
+    start = forked.start
+
+    def counted(work, with_threads=False):
+        started.append(work.__name__)
+        return start(work, with_threads)
+
+    monkeypatch.setattr(phases.forked, "start", counted)
+    beside = plan_mission(mission)
+    assert started.count("retreat") == 1  # (the sampling planner's children are the others)
+    monkeypatch.setattr(BaseStrategy, "transfers_apart", False)
+    after = plan_mission(mission)
+    assert started.count("retreat") == 1  # none the second time
+    for one in (beside, after):
+        assert np.array_equal(one.retreat.waypoints_rad, plan.retreat.waypoints_rad)
+        assert np.array_equal(one.trajectory.q_rad, plan.trajectory.q_rad)
+        assert np.array_equal(one.trajectory.t_s, plan.trajectory.t_s)
+        assert one.min_clearance_dense_m == plan.min_clearance_dense_m
 
 
 def test_a_second_plan_in_the_same_process_is_the_same(truss_plan):

@@ -53,6 +53,7 @@ class BaseStrategy:
     searches = False  # whether the base asks for a search at the nodes even without a scene to clear
     connects = True  # whether its path check follows a path joined from parts (hyperik.planning.connections)
     transfer_attempts = 1  # how often a transfer is planned, each against the scene the check before gave
+    transfers_apart = True  # whether the retreat may be planned beside the approach (neither moves the mission)
     transfer_allowance_m = 0.0  # how much more margin each further attempt at a transfer plans with
 
     def __init__(self, scene) -> None:

@@ -209,6 +209,7 @@ class FloatingBase(BaseStrategy):
     or the origin; it keeps the estimated base pose and the inertial target at each node time ``t_s``."""
 
     transfer_attempts = TRANSFER_ATTEMPTS
+    transfers_apart = False  # the retreat starts where the approach and the mission leave the base
     transfer_allowance_m = TRANSFER_ALLOWANCE_M
 
     def __init__(self, mission, scene, start: np.ndarray | None = None) -> None:

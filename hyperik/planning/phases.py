@@ -7,6 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from hyperik import forked
 from hyperik.jit import work_clock
 from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.planning.failure import node_name, transfer_failure
@@ -26,19 +27,46 @@ from hyperik.planning.transfer import (
 
 
 def with_transfers(solver: NodeSolver, plan: Plan, report: Progress) -> Plan:
-    """``plan`` (a planned mission) with its approach and retreat planned, timed, checked and joined."""
+    """``plan`` (a planned mission) with its approach and retreat planned, timed, checked and joined.  Where the
+    base allows (``transfers_apart``), the retreat is planned in a forked child beside the approach: the same
+    work on the same state, so the same transfer, in the time of the longer."""
     mission = solver.mission
     sampling = _sampling(mission)
+    ends = [(phase, q) for phase, q in (("approach", mission.start_q_rad), ("retreat", mission.end_q_rad))
+            if q is not None]
+    ahead = None
+    if len(ends) == 2 and solver.base.transfers_apart:
+        def retreat() -> tuple[Transfer, float]:
+            return _timed_planned(solver, plan, "retreat", ends[1][1], sampling)[1:]
+
+        ahead = forked.start(retreat, with_threads=True)
+    try:
+        return _with_transfers(solver, plan, report, ends, sampling, ahead)
+    finally:
+        if ahead is not None:
+            ahead.stop()
+
+
+def _timed_planned(solver: NodeSolver, plan: Plan, phase: str, q_user: np.ndarray, sampling: SamplingSettings
+                   ) -> tuple[Plan, Transfer, float]:
+    """:func:`_planned` between ``q_user`` and the plan's end node of ``phase``, and its time (s)."""
+    t0 = work_clock()
+    node = plan.nodes[0 if phase == "approach" else -1].result.q_rad
+    planned, transfer = _planned(solver, plan, phase, q_user, node, sampling)
+    return planned, transfer, work_clock() - t0
+
+
+def _with_transfers(solver: NodeSolver, plan: Plan, report: Progress, ends: list, sampling: SamplingSettings,
+                    ahead: forked.Job | None) -> Plan:
     done: dict[str, Transfer] = {}
     stages = dict(plan.stage_times_s)
-    for phase, q_user in (("approach", mission.start_q_rad), ("retreat", mission.end_q_rad)):
-        if q_user is None:
-            continue
+    for phase, q_user in ends:
         report(phase, 0, 1)
-        t0 = work_clock()
         end = 0 if phase == "approach" else -1
-        plan, transfer = _planned(solver, plan, phase, q_user, plan.nodes[end].result.q_rad, sampling)
-        stages[f"{phase}_s"] = work_clock() - t0
+        if phase == "retreat" and ahead is not None:  # (the base moves no mission: the plan stays as it is)
+            transfer, stages[f"{phase}_s"] = ahead.result()
+        else:
+            plan, transfer, stages[f"{phase}_s"] = _timed_planned(solver, plan, phase, q_user, sampling)
         done[phase] = transfer
         if not plan.success:
             return replace(plan, stage_times_s=stages, **{phase: transfer})
