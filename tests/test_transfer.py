@@ -336,6 +336,7 @@ def test_the_retreat_planned_beside_the_approach_is_the_one_planned_after_it(tru
         return start(work, with_threads)
 
     monkeypatch.setattr(phases.forked, "start", counted)
+    assert forked.can_fork()  # (no other thread: the child is forked)
     beside = plan_mission(mission)
     assert started.count("retreat") == 1  # (the sampling planner's children are the others)
     monkeypatch.setattr(BaseStrategy, "transfers_apart", False)

@@ -28,8 +28,10 @@ from hyperik.planning.transfer import (
 
 def with_transfers(solver: NodeSolver, plan: Plan, report: Progress) -> Plan:
     """``plan`` (a planned mission) with its approach and retreat planned, timed, checked and joined.  Where the
-    base allows (``transfers_apart``), the retreat is planned in a forked child beside the approach: the same
-    work on the same state, so the same transfer, in the time of the longer."""
+    base allows (``transfers_apart``) and no other thread runs (:func:`hyperik.forked.can_fork`: the child
+    may load kernels and import modules, whose locks another thread could hold), the retreat is planned in a
+    forked child beside the approach: the same work on the same state, so the same transfer, in the time of
+    the longer."""
     mission = solver.mission
     sampling = _sampling(mission)
     ends = [(phase, q) for phase, q in (("approach", mission.start_q_rad), ("retreat", mission.end_q_rad))
@@ -39,7 +41,7 @@ def with_transfers(solver: NodeSolver, plan: Plan, report: Progress) -> Plan:
         def retreat() -> tuple[Transfer, float]:
             return _timed_planned(solver, plan, "retreat", ends[1][1], sampling)[1:]
 
-        ahead = forked.start(retreat, with_threads=True)
+        ahead = forked.start(retreat)
     try:
         return _with_transfers(solver, plan, report, ends, sampling, ahead)
     finally:
