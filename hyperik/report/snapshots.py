@@ -13,7 +13,7 @@ from mpl_toolkits.mplot3d.art3d import Line3DCollection
 from hyperik.errors import InvalidInputError
 from hyperik.report import floating
 from hyperik.report import stage as st
-from hyperik.report.plan_files import PlanFiles
+from hyperik.report.plan_files import PlanFiles, check_shapes
 from hyperik.report.png import figure, rendered
 from hyperik.report.view3d import ARM_COLOUR, CLASH_COLOUR, NEAR_COLOUR, clearance_colour, clearance_text
 
@@ -55,16 +55,12 @@ class NodeViews:
             raise InvalidInputError(f"arms_m: expected shape (K, M+1, 3) with K >= 1, got {arms.shape}")
         k = arms.shape[0]
         object.__setattr__(self, "arms_m", arms)
-        for name, shape, dtype in (("base_m", (k, 3), float), ("p_target", (k, 3), float),
-                                   ("k_target", (k, 3), float), ("t_s", (k,), float), ("inserted", (k,), bool),
-                                   ("clearance_m", (k,), float)):
-            value = np.asarray(getattr(self, name), dtype=dtype)
-            if value.shape != shape:
-                raise InvalidInputError(f"{name}: expected shape {shape}, got {value.shape}")
-            object.__setattr__(self, name, value)
-        if len(self.labels) != k:
-            raise InvalidInputError(f"labels: expected {k} node labels, got {len(self.labels)}")
+        for name in ("base_m", "p_target", "k_target", "t_s", "clearance_m"):
+            object.__setattr__(self, name, np.asarray(getattr(self, name), dtype=float))
+        object.__setattr__(self, "inserted", np.asarray(self.inserted, dtype=bool))
         object.__setattr__(self, "labels", tuple(self.labels))
+        check_shapes(self, {"base_m": (k, 3), "p_target": (k, 3), "k_target": (k, 3), "t_s": (k,),
+                            "inserted": (k,), "clearance_m": (k,), "labels": (k,)})
 
     @property
     def count(self) -> int:
