@@ -39,7 +39,7 @@ def with_transfers(solver: NodeSolver, plan: Plan, report: Progress) -> Plan:
     ahead = None
     if len(ends) == 2 and solver.base.transfers_apart:
         def retreat() -> tuple[Transfer, float]:
-            return _timed_planned(solver, plan, "retreat", ends[1][1], sampling)[1:]
+            return _timed_planned(solver, plan, "retreat", ends[1][1], -1, sampling)[1:]
 
         ahead = forked.start(retreat)
     try:
@@ -49,12 +49,11 @@ def with_transfers(solver: NodeSolver, plan: Plan, report: Progress) -> Plan:
             ahead.stop()
 
 
-def _timed_planned(solver: NodeSolver, plan: Plan, phase: str, q_user: np.ndarray, sampling: SamplingSettings
-                   ) -> tuple[Plan, Transfer, float]:
-    """:func:`_planned` between ``q_user`` and the plan's end node of ``phase``, and its time (s)."""
+def _timed_planned(solver: NodeSolver, plan: Plan, phase: str, q_user: np.ndarray, end: int,
+                   sampling: SamplingSettings) -> tuple[Plan, Transfer, float]:
+    """:func:`_planned` between ``q_user`` and the plan's node ``end`` (0 or -1), and its time (s)."""
     t0 = work_clock()
-    node = plan.nodes[0 if phase == "approach" else -1].result.q_rad
-    planned, transfer = _planned(solver, plan, phase, q_user, node, sampling)
+    planned, transfer = _planned(solver, plan, phase, q_user, plan.nodes[end].result.q_rad, sampling)
     return planned, transfer, work_clock() - t0
 
 
@@ -68,7 +67,7 @@ def _with_transfers(solver: NodeSolver, plan: Plan, report: Progress, ends: list
         if phase == "retreat" and ahead is not None:  # (the base moves no mission: the plan stays as it is)
             transfer, stages[f"{phase}_s"] = ahead.result()
         else:
-            plan, transfer, stages[f"{phase}_s"] = _timed_planned(solver, plan, phase, q_user, sampling)
+            plan, transfer, stages[f"{phase}_s"] = _timed_planned(solver, plan, phase, q_user, end, sampling)
         done[phase] = transfer
         if not plan.success:
             return replace(plan, stage_times_s=stages, **{phase: transfer})
