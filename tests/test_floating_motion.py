@@ -14,7 +14,7 @@ from hyperik.dynamics.poses import InertialTarget, identity_pose, pose_matrix, t
 from hyperik.errors import InvalidInputError
 from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.kinematics.parameters import Target
-from hyperik.planning.floating_scene import DriftingScene, MovedScene
+from hyperik.planning.floating_scene import DriftingScene, FollowedScene, MovedScene
 from hyperik.planning.free_floating import FloatingTargets, NodeTargets, phase_turns_rad, trajectory_motion
 from hyperik.planning.timing import time_parameterize
 from hyperik.planning.trajectory import join, path_of, path_parts
@@ -142,3 +142,50 @@ def test_a_drifting_scene_measures_each_arm_from_the_pose_of_the_nearest_referen
     expected = [MovedScene(scene, poses[k]).clearance_batch(nudged[k:k + 1])[0] for k in range(5)]
     np.testing.assert_allclose(drifting.clearance_batch(nudged), expected)
     assert drifting.clearance(nudged[3]) == pytest.approx(expected[3])
+
+
+def test_a_followed_scene_measures_a_path_where_the_base_drifts_along_it(arm):
+    chain, bodies = arm
+    scene = box_scene()
+    start = np.array([0.05, 0.0, 0.0, np.cos(0.1), 0.0, 0.0, np.sin(0.1)])
+    followed = FollowedScene(scene, start, chain, bodies)
+    path = np.linspace(0.0, 1.0, 161)[:, None] * np.array([0.0, 0.6] * 6)[None]  # every other joint to 0.6 rad
+    # the poses along it, one Runge-Kutta step a sample, are those of the path integrated finely
+    coeffs = np.zeros((4, 1, 12))
+    coeffs[2, 0], coeffs[3, 0] = path[-1] - path[0], path[0]
+    fine = path_motion(chain, bodies, PathPieces(np.array([0.0, 1.0]), coeffs), np.linspace(0.0, 1.0, 161), start)
+    poses = followed.poses_along(path)
+    assert pose_change(poses, fine.poses) < 1e-9 and fine.max_attitude_rad > 0.05
+    np.testing.assert_array_equal(poses[0], start)
+    assert pose_change(followed.after(start, path[0], path[-1])[None], fine.poses[-1:]) < 1e-6
+    # each sample measured where the base is then, not where it started
+    arms = forward_kinematics(chain, path).p_base_points
+    np.testing.assert_allclose(followed.clearances_along(path), scene.clearance_batch(to_inertial(poses, arms)))
+    assert np.max(np.abs(followed.clearances_along(path) - followed.clearance_batch(arms))) > 1e-3
+    # the frames of the start and of a later pose, one way and back
+    p = np.array([[0.3, -0.1, 0.2]])
+    np.testing.assert_allclose(followed.from_start(poses[-1], followed.to_start(poses[-1], p)), p, atol=1e-15)
+    np.testing.assert_allclose(to_inertial(start, followed.to_start(poses[-1], p)), to_inertial(poses[-1], p),
+                               atol=1e-15)
+
+
+def test_a_checker_of_a_followed_scene_finds_where_the_drift_blocks_a_path(arm):
+    from hyperik.planning.motion_check import MotionChecker
+
+    chain, bodies = arm
+    env = EnvironmentSpec(primitives=(PrimitiveSpec("box", size_m=(0.2, 0.2, 0.2), pose=Pose((0.06, 0.46, 0.28))),),
+                          clearance_margin_m=0.01)
+    scene = CollisionScene(env, 0.0225)
+    path = np.array([np.zeros(12), np.array([0.0, 0.6] * 6)])  # the tip ends 0.2 m above the box
+    still = MotionChecker(chain, MovedScene(scene, identity_pose()), 0.01)
+    followed = FollowedScene(scene, identity_pose(), chain, bodies)
+    moving = MotionChecker(chain, followed, 0.01)
+    assert moving.follows and not still.follows
+    # clear where the base held still, into the box where it drifts as the arm bends
+    assert still.first_blocked(path) is None and still.least_clearance_m(path) > 0.04
+    blocked = moving.first_blocked(path)
+    assert blocked is not None and blocked.segment == 0 and blocked.clearance_m < 0.01
+    q_dense = np.linspace(0.0, 1.0, 241)[:, None] * path[1][None]
+    assert moving.least_clearance_m(path) == pytest.approx(float(np.min(followed.clearances_along(q_dense))),
+                                                           abs=1e-12)
+    assert moving.least_clearance_m(path) < 0.0

@@ -71,6 +71,13 @@ def pinocchio_base_motion(mission, traj):
                                                                                  keepdims=True))
 
 
+@pytest.fixture(scope="module")
+def free_reference(free_plan):
+    """pinocchio's base motion along the free plan's trajectory, integrated once for the tests that use it."""
+    mission, plan, _ = free_plan
+    return pinocchio_base_motion(mission, plan.trajectory)
+
+
 def attitude_gap_rad(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     sign = np.where(np.sum(a * b, axis=1) < 0, -1.0, 1.0)[:, None]
     return 4 * np.arcsin(np.minimum(np.linalg.norm(a - sign * b, axis=1) / 2, 1.0))
@@ -157,10 +164,10 @@ def test_pinocchio_finds_no_momentum_along_the_planned_trajectory(free_plan):
     assert worst < 1e-9
 
 
-def test_the_base_attitude_is_the_one_pinocchios_equations_give(free_plan, truss_mission_plan):
+def test_the_base_attitude_is_the_one_pinocchios_equations_give(free_plan, free_reference, truss_mission_plan):
     mission, plan, out = free_plan
     traj = plan.trajectory
-    reference = pinocchio_base_motion(mission, traj)
+    reference = free_reference
     p_ref, quat_ref = reference(traj.t_s)
     header, table = read_table(out / "trajectory.csv")
     poses = table[:, [header.index(c) for c in BASE_COLUMNS]]
@@ -181,12 +188,12 @@ def test_the_base_attitude_is_the_one_pinocchios_equations_give(free_plan, truss
     assert np.max(np.abs(fixed.nodes[-1].result.q_rad - plan.nodes[-1].result.q_rad)) > 1e-3
 
 
-def test_the_margin_holds_against_the_truss_in_the_inertial_frame_on_dense_samples(free_plan):
+def test_the_margin_holds_against_the_truss_in_the_inertial_frame_on_dense_samples(free_plan, free_reference):
     mission, plan, out = free_plan
     traj = plan.trajectory
     t = np.linspace(traj.t_s[0], traj.t_s[-1], 4001)
     q = evaluate(traj, t)[0]
-    reference = pinocchio_base_motion(mission, traj)
+    reference = free_reference
     p_ref, quat_ref = reference(t)
     rot = np.array([pin.Quaternion(*qt).toRotationMatrix() for qt in quat_ref])
     pts = np.einsum("kij,kmj->kmi", rot, forward_kinematics(mission.chain, q).p_base_points) + p_ref[:, None]

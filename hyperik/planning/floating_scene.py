@@ -1,13 +1,18 @@
 """The environment as the arm on a free-floating base sees it (the arm's points moved from the base frame to
-where the base is): at one pose (:class:`MovedScene`) or drifting along a reference motion
-(:class:`DriftingScene`), as a :class:`hyperik.clearance.collision.CollisionScene` (None: free space).
+where the base is): at one pose (:class:`MovedScene`), drifting along a reference motion
+(:class:`DriftingScene`), or drifting with the arm along any path from a known pose (:class:`FollowedScene`), as
+a :class:`hyperik.clearance.collision.CollisionScene` (None: free space).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from hyperik.dynamics.base_motion import PathPieces, path_motion
 from hyperik.dynamics.poses import pose_matrix, to_inertial
+from hyperik.kinematics.chain import forward_kinematics
+
+STEP_RAD = float(np.radians(0.25))  # the largest joint motion of a Runge-Kutta step along a followed path
 
 
 class MovedScene:
@@ -93,3 +98,54 @@ class DriftingScene(MovedScene):
 
     def pose_of(self, points: np.ndarray) -> np.ndarray:
         return self.poses[self._nearest(np.asarray(points, dtype=float)[None])[0]]
+
+
+class FollowedScene(MovedScene):
+    """``scene`` seen from a base at ``pose`` (7,) where a path starts, drifting with the arm of ``chain`` on
+    ``bodies`` (no momentum) along it.  A path's samples in order are measured where the base really is
+    (:meth:`clearances_along`); a lone configuration or motion is seen from ``pose``, as by
+    :class:`MovedScene` (the compiled checks)."""
+
+    def __init__(self, scene, pose: np.ndarray, chain, bodies) -> None:
+        super().__init__(scene, pose)
+        self.chain, self.bodies = chain, bodies
+
+    def at(self, pose: np.ndarray) -> MovedScene:
+        """The obstacles seen from the base at ``pose`` (7,), held there."""
+        return MovedScene(self.scene, pose)
+
+    def to_start(self, pose: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """Points (..., 3) in the base frame at ``pose`` (7,) in the base frame where the path starts."""
+        T_start, T = pose_matrix(self.pose), pose_matrix(np.asarray(pose, dtype=float))
+        inertial = np.asarray(points, dtype=float) @ T[:3, :3].T + T[:3, 3]
+        return (inertial - T_start[:3, 3]) @ T_start[:3, :3]
+
+    def from_start(self, pose: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """Points (..., 3) in the base frame where the path starts in the base frame at ``pose`` (7,)."""
+        T_start, T = pose_matrix(self.pose), pose_matrix(np.asarray(pose, dtype=float))
+        inertial = np.asarray(points, dtype=float) @ T_start[:3, :3].T + T_start[:3, 3]
+        return (inertial - T[:3, 3]) @ T[:3, :3]
+
+    def after(self, pose: np.ndarray, q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:
+        """(7,) the base's pose after the straight joint motion ``q_a`` -> ``q_b`` (n,) from ``pose``."""
+        return self.poses_along(np.array([q_a, q_b]), pose)[-1]
+
+    def poses_along(self, q_rad: np.ndarray, start: np.ndarray | None = None) -> np.ndarray:
+        """(K, 7) the base's poses along the straight motions through ``q_rad`` (K, n), from ``start`` (default
+        ``pose``) at the first: Runge-Kutta steps of at most :data:`STEP_RAD` of joint motion."""
+        q = np.asarray(q_rad, dtype=float)
+        start = self.pose if start is None else np.asarray(start, dtype=float)
+        if len(q) < 2:
+            return np.array([start] * len(q)).reshape(-1, 7)
+        coeffs = np.zeros((4, len(q) - 1, q.shape[1]))
+        coeffs[2], coeffs[3] = np.diff(q, axis=0), q[:-1]
+        pieces = PathPieces(np.arange(len(q), dtype=float), coeffs)
+        steps = max(int(np.ceil(np.max(np.abs(coeffs[2])) / STEP_RAD)), 1)
+        return path_motion(self.chain, self.bodies, pieces, np.arange(len(q), dtype=float), start, steps).poses
+
+    def clearances_along(self, q_rad: np.ndarray, start: np.ndarray | None = None) -> np.ndarray:
+        """(K,) the clearance (m) of each sample of the path through ``q_rad`` (K, n) where the base is then."""
+        arms = forward_kinematics(self.chain, np.asarray(q_rad, dtype=float)).p_base_points
+        if self.scene is None:
+            return np.full(len(arms), np.inf)
+        return self.scene.clearance_batch(to_inertial(self.poses_along(q_rad, start), arms))

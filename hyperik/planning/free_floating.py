@@ -26,7 +26,7 @@ from hyperik.kinematics.parameters import Target
 from hyperik.kinematics.solver import solve, solve_with
 from hyperik.planning.base import BaseMotion, BaseStrategy, target_between
 from hyperik.planning.failure import node_name
-from hyperik.planning.floating_scene import DriftingScene, MovedScene
+from hyperik.planning.floating_scene import DriftingScene, FollowedScene, MovedScene
 from hyperik.planning.joint_path import joint_path
 from hyperik.planning.path_geometry import angle_between, point_between, slerp
 from hyperik.planning.result import MISSION
@@ -388,10 +388,13 @@ class FloatingBase(BaseStrategy):
         return plan.base.poses[rows[-1]]
 
     def transfer_scene(self, phase: str, plan) -> MovedScene | None:
-        """The environment seen from the base at the transfer's node."""
+        """The environment seen from the base at the transfer's node: for the retreat, which starts there,
+        followed as the base drifts along a path (:class:`FollowedScene`)."""
         if self.scene is None:
             return None
-        return MovedScene(self.scene, self.start_pose if phase == "approach" else self._transfer_start(phase, plan))
+        if phase == "approach":
+            return MovedScene(self.scene, self.start_pose)
+        return FollowedScene(self.scene, self._transfer_start(phase, plan), self.chain, self.bodies)
 
     def transfer_checked(self, phase: str, plan, transfer, retime):
         """The plan, the transfer measured where the base really is (not found below the margin; the approach

@@ -96,7 +96,8 @@ class Blocked:
 class MotionChecker:
     """The arm of ``chain`` in ``scene`` (None: free space), clear within the joint limits and at least
     ``margin_m`` from everything.  ``checks`` counts the configurations measured.  A scene with neither
-    ``obstacles`` nor ``seen_from`` is checked sample by sample (``sampled``)."""
+    ``obstacles`` nor ``seen_from`` is checked sample by sample (``sampled``); one that follows a drifting base
+    (``clearances_along``) measures a path's samples where the base is then (``follows``)."""
 
     def __init__(self, chain: Chain, scene, margin_m: float) -> None:
         self.chain = chain
@@ -106,6 +107,7 @@ class MotionChecker:
         self._limit = chain.joint_limit_rad + 1e-12
         self._model: MotionModel | None = None
         self.sampled = scene is not None and not (hasattr(scene, "obstacles") or getattr(scene, "seen_from", None))
+        self.follows = scene is not None and hasattr(scene, "clearances_along")
 
     @property
     def model(self) -> MotionModel:
@@ -140,6 +142,27 @@ class MotionChecker:
             part = q[start : start + _CHUNK]
             out[start : start + _CHUNK] = self.scene.clearance_batch(forward_kinematics(self.chain, part).p_base_points)
         return out
+
+    def clearance_along(self, q_rad: np.ndarray) -> np.ndarray:
+        """(K,) :meth:`clearance` of the samples ``q_rad`` (K, n) of one path in order: where the scene follows a
+        drifting base (``follows``), each where the base is when the arm gets there along the path."""
+        if not self.follows:
+            return self.clearance(q_rad)
+        q = np.atleast_2d(np.asarray(q_rad, dtype=float))
+        self.checks += len(q)
+        return self.scene.clearances_along(q)
+
+    def seen_at(self, scene) -> MotionChecker:
+        """This checker for ``scene``: the same obstacles seen from another pose of the base, its compiled model
+        shared but for the pose (``scene.pose``) where the obstacles hold no mesh."""
+        other = MotionChecker(self.chain, scene, self.margin_m)
+        if self.scene is not None and not len(self.model.base_winding):
+            from hyperik.dynamics.poses import pose_matrix
+
+            T = pose_matrix(np.asarray(scene.pose, dtype=float))
+            other._model = self.model._replace(R_scene_base=np.ascontiguousarray(T[:3, :3]),
+                                                p_scene_base=np.ascontiguousarray(T[:3, 3]))
+        return other
 
     def clear(self, q_rad: np.ndarray) -> np.ndarray:
         """(K,) whether each configuration (K, n) is clear."""
@@ -210,8 +233,8 @@ class MotionChecker:
         q = _writable(q_rad)
         if self.scene is None:
             return float("inf"), 0
-        if self.sampled:
-            values = self.clearance(q)
+        if self.sampled or self.follows:
+            values = self.clearance_along(q)
             k = int(np.argmin(values))
             return float(values[k]), k
         travel = np.zeros_like(q)
@@ -237,6 +260,15 @@ class MotionChecker:
         w = np.asarray(waypoints_rad, dtype=float)
         if w.ndim != 2 or w.shape[0] < 1:
             raise InvalidInputError(f"waypoints_rad: expected shape (W, n), got {w.shape}")
+        if self.follows:  # each sample where the drifting base is then
+            q, segment = path_samples(w)
+            values = self.clearance_along(q)
+            ok = (np.max(np.abs(q), axis=1) <= self._limit) & (values >= self.margin_m)
+            if np.all(ok):
+                return None
+            k = int(np.argmin(ok))
+            c = float(values[k]) if np.max(np.abs(q[k])) <= self._limit else float("nan")
+            return Blocked(int(segment[k]), q[k].copy(), c, self.describe(q[k]))
         if self.scene is None or self.sampled or len(w) == 1:
             q, segment = path_samples(w)
             ok = self.clear(q)
@@ -260,3 +292,4 @@ class MotionChecker:
     def _blocked(self, segment: int, q: np.ndarray) -> Blocked:
         c = float(self.clearance(q)[0]) if np.max(np.abs(q)) <= self._limit else float("nan")
         return Blocked(segment, q.copy(), c, self.describe(q))
+

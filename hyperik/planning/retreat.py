@@ -23,7 +23,7 @@ from hyperik.clearance.gradients import ClearanceTerms, clearance_terms
 from hyperik.clearance.primitives import segment_box_distances
 from hyperik.errors import InvalidInputError, SolverError
 from hyperik.kinematics.chain import Chain, forward_kinematics
-from hyperik.planning.motion_check import MotionChecker, path_length_rad
+from hyperik.planning.motion_check import MotionChecker, path_length_rad, segment_samples
 from hyperik.planning.path_geometry import angle_between
 
 DIRECTION_TOL_RAD = 1e-6  # a given tool direction must agree with the one of q_goal to this
@@ -121,9 +121,48 @@ def _solve_step(checker: MotionChecker, q: np.ndarray, lin: ClearanceTerms, J: n
     return None
 
 
-def _advance(checker: MotionChecker, q: np.ndarray, task_of: TaskOf) -> tuple[np.ndarray, float] | None:
+class _Way:
+    """The checks of a walk from ``q_start`` (n,) in ``scene``: one checker; where the scene follows a drifting
+    base (:class:`hyperik.planning.floating_scene.FollowedScene`), one from the base's pose at each
+    configuration reached, integrated step by step from ``q_start``."""
+
+    def __init__(self, chain: Chain, scene, margin_m: float, q_start: np.ndarray) -> None:
+        self.chain = chain
+        self.checker = MotionChecker(chain, scene, margin_m)
+        self._poses = {q_start.tobytes(): scene.pose} if self.checker.follows else None
+
+    def at(self, q: np.ndarray) -> MotionChecker:
+        """The checker of the steps from ``q`` (a configuration reached)."""
+        if self._poses is None:
+            return self.checker
+        return self.checker.seen_at(self.checker.scene.at(self._poses[q.tobytes()]))
+
+    def reached(self, q: np.ndarray, q_next: np.ndarray) -> None:
+        """Record the step ``q`` -> ``q_next`` (n,) taken."""
+        if self._poses is not None:
+            self._poses[q_next.tobytes()] = self.checker.scene.after(self._poses[q.tobytes()], q, q_next)
+
+    def to_start(self, q: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """Points (..., 3) of the base frame at ``q`` (reached) in the base frame at ``q_start``."""
+        return points if self._poses is None else self.checker.scene.to_start(self._poses[q.tobytes()], points)
+
+    def from_start(self, q: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """Points (..., 3) of the base frame at ``q_start`` in the base frame at ``q`` (reached)."""
+        return points if self._poses is None else self.checker.scene.from_start(self._poses[q.tobytes()], points)
+
+    def line_clear(self, q: np.ndarray, q_end: np.ndarray) -> bool:
+        """Whether the straight motion from ``q`` (reached) to ``q_end`` is clear on its dense samples."""
+        if self._poses is None:
+            return bool(self.checker.motions_clear(q, q_end)[0])
+        samples = segment_samples(q, q_end)
+        values = self.checker.scene.clearances_along(samples, self._poses[q.tobytes()])
+        return bool(np.max(np.abs(q_end)) <= self.chain.joint_limit_rad and np.all(values >= self.checker.margin_m))
+
+
+def _advance(way: _Way, q: np.ndarray, task_of: TaskOf) -> tuple[np.ndarray, float] | None:
     """The next configuration (n,) from ``q`` towards ``task_of(lin, scale)`` and the scale, halved while the
     segment to it is blocked; None when every halving is."""
+    checker = way.at(q)
     lin = clearance_terms(checker.scene, checker.chain, q, checker.margin_m + REACH_M)
     limit = checker.chain.joint_limit_rad
     scale = 1.0
@@ -133,6 +172,7 @@ def _advance(checker: MotionChecker, q: np.ndarray, task_of: TaskOf) -> tuple[np
             return None
         q_next = np.clip(q + dq, -limit, limit)
         if checker.motions_clear(q, q_next)[0]:
+            way.reached(q, q_next)
             return q_next, scale
         scale /= 2.0
     return None
@@ -152,7 +192,7 @@ def _polyline(vertices: np.ndarray) -> Callable[[float], np.ndarray]:
     return point
 
 
-def _lead(checker: MotionChecker, q: np.ndarray, guide: Callable[[float], np.ndarray],
+def _lead(way: _Way, q: np.ndarray, guide: Callable[[float], np.ndarray],
           done: Callable[[np.ndarray], bool]) -> tuple[list[np.ndarray], bool]:
     """Lead the tip along ``guide(s)`` (s in m, advanced by ``STEP_M`` while the tip keeps up) from ``q`` (n,)
     until ``done``, at most ``MAX_STEPS`` steps: the configurations after ``q`` and whether done."""
@@ -165,26 +205,27 @@ def _lead(checker: MotionChecker, q: np.ndarray, guide: Callable[[float], np.nda
         if k - moved > STALL_STEPS:
             return path, False
 
-        def task_of(lin: ClearanceTerms, scale: float, along: float = along) -> tuple[np.ndarray, np.ndarray]:
-            return lin.points_jac[-1], guide(along + scale * STEP_M) - lin.points[-1]
+        def task_of(lin: ClearanceTerms, scale: float, along: float = along, q: np.ndarray = q
+                    ) -> tuple[np.ndarray, np.ndarray]:
+            return lin.points_jac[-1], way.from_start(q, guide(along + scale * STEP_M)) - lin.points[-1]
 
-        stepped = _advance(checker, q, task_of)
+        stepped = _advance(way, q, task_of)
         if stepped is None:
             return path, False
         q, scale = stepped
         path.append(q)
-        tip = forward_kinematics(checker.chain, q).p_base_tip
+        tip = way.to_start(q, forward_kinematics(way.chain, q).p_base_tip)
         if np.linalg.norm(tip - guide(along + scale * STEP_M)) <= TRACK_TOL_M:
             along += scale * STEP_M
             moved = k
     return path, done(q)
 
 
-def _gather(checker: MotionChecker, q: np.ndarray, q_outside: np.ndarray) -> tuple[list[np.ndarray], bool]:
+def _gather(way: _Way, q: np.ndarray, q_outside: np.ndarray) -> tuple[list[np.ndarray], bool]:
     """Every point of the arm from ``q`` (n,) straight towards its place at ``q_outside`` (n,) (phase 3): the
     configurations reached after ``q`` and whether the segment to ``q_outside`` is clear."""
     n = q.shape[0]
-    points_out = forward_kinematics(checker.chain, q_outside).p_base_points
+    points_out = forward_kinematics(way.chain, q_outside).p_base_points
     path: list[np.ndarray] = []
 
     def task_of(lin: ClearanceTerms, scale: float) -> tuple[np.ndarray, np.ndarray]:
@@ -194,19 +235,19 @@ def _gather(checker: MotionChecker, q: np.ndarray, q_outside: np.ndarray) -> tup
 
     best_m, moved = np.inf, 0  # the farthest point's distance from its place, and when it last shrank
     for k in range(MAX_STEPS):
-        if k % LINE_EVERY == 0 and checker.motions_clear(q, q_outside)[0]:
+        if k % LINE_EVERY == 0 and way.line_clear(q, q_outside):
             return path, True
-        far_m = np.max(np.linalg.norm(forward_kinematics(checker.chain, q).p_base_points - points_out, axis=1))
+        far_m = np.max(np.linalg.norm(forward_kinematics(way.chain, q).p_base_points - points_out, axis=1))
         if far_m < best_m - TRACK_TOL_M:
             best_m, moved = far_m, k
         elif k - moved > STALL_STEPS:
             break
-        stepped = _advance(checker, q, task_of)
+        stepped = _advance(way, q, task_of)
         if stepped is None:
             break
         q = stepped[0]
         path.append(q)
-    return path, bool(checker.motions_clear(q, q_outside)[0])
+    return path, way.line_clear(q, q_outside)
 
 
 def _checked_goal(chain: Chain, scene: CollisionScene, q_goal: np.ndarray, k_goal: np.ndarray | None,
@@ -242,31 +283,31 @@ def retreat_path(chain: Chain, scene: CollisionScene, q_goal: np.ndarray, margin
     box = scene.bounds_m
     if box is None:
         return _finish(chain, scene, [q], "outside")
-    checker = MotionChecker(chain, scene, float(margin_m))
+    way = _Way(chain, scene, float(margin_m), q)
     radius = scene.link_radius_m
 
-    def outside(x: np.ndarray) -> bool:
-        points = forward_kinematics(chain, x).p_base_points
+    def outside(x: np.ndarray) -> bool:  # (the box, the guides and the points in the base frame at q_goal)
+        points = way.to_start(x, forward_kinematics(chain, x).p_base_points)
         return bool(np.all(box_clearances_m(box, points, radius) >= margin_m))
 
     path = [q]
     if outside(q):
         return _finish(chain, scene, path, "outside")
-    if q_outside is not None and checker.motions_clear(q, q_outside)[0]:
+    if q_outside is not None and way.line_clear(q, q_outside):
         return _finish(chain, scene, path + [chain.check_joints(q_outside)], "line")
     # 1. retrace the arm's axis from the tip
     trail = _polyline(forward_kinematics(chain, q).p_base_points[::-1])
 
     def tip_out(x: np.ndarray) -> bool:
-        return point_box_distance_m(box, forward_kinematics(chain, x).p_base_tip) > radius + margin_m
+        return point_box_distance_m(box, way.to_start(x, forward_kinematics(chain, x).p_base_tip)) > radius + margin_m
 
-    path += _lead(checker, q, trail, lambda x: tip_out(x) or outside(x))[0]
+    path += _lead(way, q, trail, lambda x: tip_out(x) or outside(x))[0]
     if not tip_out(path[-1]) and not outside(path[-1]):
         raise SolverError(f"retreat: the tip stalled inside the structure after {len(path) - 1} steps")
     # 2. pull the tip away from the box's centre
-    exit_m = forward_kinematics(chain, path[-1]).p_base_tip
+    exit_m = way.to_start(path[-1], forward_kinematics(chain, path[-1]).p_base_tip)
     away = (exit_m - box.mean(axis=0)) / np.linalg.norm(exit_m - box.mean(axis=0))
-    pulled, out = _lead(checker, path[-1], lambda s: exit_m + s * away, outside)
+    pulled, out = _lead(way, path[-1], lambda s: exit_m + s * away, outside)
     if q_outside is None:
         if not out:
             raise SolverError(f"retreat: a link stalled inside the structure after {len(path + pulled) - 1} "
@@ -275,7 +316,7 @@ def retreat_path(chain: Chain, scene: CollisionScene, q_goal: np.ndarray, margin
     # 3. every point towards its place at q_outside: from where the pull ended, else from the tip's exit
     q_out = chain.check_joints(q_outside)
     for start in [path + pulled, path] if pulled else [path]:
-        gathered, clear = _gather(checker, start[-1], q_out)
+        gathered, clear = _gather(way, start[-1], q_out)
         if clear:
             return _finish(chain, scene, start + gathered + [q_out], "line")
     if not out:

@@ -97,6 +97,12 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
         jobs = [start_simplify(checker, raw_path, s) for _, raw_path, s in found]
         kept = [(name, raw_path, _kept(checker, raw_path, job.result()), s)
                 for (name, raw_path, s), job in zip(found, jobs, strict=True)]
+        kept = [way for way in kept if way[2] is not None]
+        if not kept:
+            why = (f"the straight joint motion is blocked ({blocked.why}), and no way found ("
+                   f"{', '.join(name for name, _, _ in found)}) is clear where the drifting base really is")
+            return Transfer(phase, False, np.zeros((0, q_out.size)), found[0][0], sampling.seed,
+                            time.perf_counter() - t0, float("nan"), float("nan"), why, blocked_q_rad=blocked.q_rad)
         planner, raw_path, path, seed = min(kept, key=lambda way: path_length_rad(way[2]))
     if phase == "approach":
         path = path[::-1].copy()
@@ -115,10 +121,14 @@ def _guided(checker: MotionChecker, q_node: np.ndarray, q_outside: np.ndarray) -
     return found.q_rad if found.ends == "line" and checker.first_blocked(found.q_rad) is None else None
 
 
-def _kept(checker: MotionChecker, waypoints: np.ndarray, short: np.ndarray) -> np.ndarray:
-    """``short`` (a simplification of ``waypoints``) where it is clear and shorter, else ``waypoints``."""
+def _kept(checker: MotionChecker, waypoints: np.ndarray, short: np.ndarray) -> np.ndarray | None:
+    """``short`` (a simplification of ``waypoints``) where it is clear and shorter, else ``waypoints``; where
+    the checker follows a drifting base (whose motions the planners check from one pose), either only where it
+    is clear along its way, else None."""
     shorter = path_length_rad(short) < path_length_rad(waypoints)
-    return short if shorter and checker.first_blocked(short) is None else waypoints
+    if shorter and checker.first_blocked(short) is None:
+        return short
+    return waypoints if not checker.follows or checker.first_blocked(waypoints) is None else None
 
 
 def time_transfer(checker: MotionChecker, transfer: Transfer, max_velocity_rad_s: float,
@@ -165,4 +175,4 @@ def dense_check(checker: MotionChecker, traj: TimedTrajectory, max_velocity_rad_
     grid = np.arange(traj.t_s[0], traj.t_s[-1], CHECK_STEP_RAD / max_velocity_rad_s)
     t = np.union1d(traj.t_s, grid)
     q = evaluate(traj, t)[0]
-    return DenseCheck(t, q, checker.clearance(q))
+    return DenseCheck(t, q, checker.clearance_along(q))
