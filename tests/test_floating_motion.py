@@ -189,3 +189,10 @@ def test_a_checker_of_a_followed_scene_finds_where_the_drift_blocks_a_path(arm):
     assert moving.least_clearance_m(path) == pytest.approx(float(np.min(followed.clearances_along(q_dense))),
                                                            abs=1e-12)
     assert moving.least_clearance_m(path) < 0.0
+    # a way the planners found (their edges checked from one pose) is kept only where clear along its way
+    from hyperik.planning.transfer import _kept
+
+    assert _kept(moving, path, path) is None
+    assert _kept(still, path, path) is path
+    clear_way = np.array([np.zeros(12), np.array([0.0, 0.1] * 6)])
+    assert moving.first_blocked(clear_way) is None and _kept(moving, clear_way, clear_way) is clear_way
