@@ -26,7 +26,7 @@ from hyperik.planning.trajectory import TimedTrajectory, evaluate
 PHASES = ("approach", "retreat")
 TIMING_STEP_RAD = float(np.radians(3.0))  # the largest joint motion between two vertices the timing is given
 MAX_TIMING_ROUNDS = 4  # subdivisions of the vertices where the timed curve leaves the clear path
-TIMING_OPTIONS = TimingOptions(gridpoints_per_segment=10)  # the vertices are close: fewer gridpoints each
+TIMING_OPTIONS = TimingOptions(gridpoints_per_segment=5)  # the vertices are close (TIMING_STEP_RAD): few gridpoints
 PLANNING_ALLOWANCE_M = 0.002  # planned with the margin this much larger, the timed path may cut its corners
 PLANNING_LIMIT_ALLOWANCE_RAD = float(np.radians(0.5))  # and the joint limits this much narrower
 SECOND_WAY_CHECKS = 5_000  # the short attempt's checks (benchmarks/approach.py: a median 4,000 needed)
