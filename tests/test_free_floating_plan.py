@@ -238,6 +238,25 @@ def test_a_transfer_is_checked_where_the_base_really_is(free_plan):
     np.testing.assert_allclose(drifting.clearance_batch(arms), checked.dense.clearance_m, rtol=0, atol=1e-12)
 
 
+def test_a_retreat_not_found_as_the_base_drifts_is_planned_again_seen_from_where_it_starts(free_plan):
+    """Where no retreat is clear along its way against the drifting base, the base hands the planner the
+    environment seen from where the retreat starts, the first of the attempts that each plan against the drift
+    the check before measured; any other scene has no second try."""
+    from hyperik.planning.floating_scene import FollowedScene, MovedScene
+    from hyperik.planning.free_floating import FloatingBase
+
+    mission, plan, _ = free_plan
+    scene = CollisionScene(mission.environment, mission.link_radius_m, FREE.parent)
+    base = FloatingBase(mission, scene)
+    followed = base.transfer_scene("retreat", plan)
+    assert isinstance(followed, FollowedScene)
+    np.testing.assert_array_equal(followed.pose, plan.base.poses[np.flatnonzero(plan.row_phase == 1)[-1]])
+    again = base.transfer_unfound("retreat", plan, followed)
+    assert type(again) is MovedScene and again.scene is scene
+    np.testing.assert_array_equal(again.pose, followed.pose)
+    assert base.transfer_unfound("retreat", plan, again) is None
+
+
 def heavy(mission_dict: dict, mass_kg: float, inertia_kgm2: float) -> dict:
     d = copy.deepcopy(mission_dict)
     d["base"].update(mass_kg=mass_kg, inertia_kgm2=[inertia_kgm2] * 3)

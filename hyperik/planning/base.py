@@ -92,6 +92,11 @@ class BaseStrategy:
         """The scene a transfer is planned against."""
         return self.scene
 
+    def transfer_unfound(self, phase: str, plan: Plan, scene) -> object | None:
+        """The scene to plan a transfer against again where none was found against ``scene``, or None: the
+        failure stands."""
+        return None
+
     def transfer_checked(self, phase: str, plan: Plan, transfer: Transfer, retime: Retime
                          ) -> tuple[Plan, Transfer, object]:
         """The plan, the transfer checked where the environment is, the scene a further attempt uses."""

@@ -396,6 +396,12 @@ class FloatingBase(BaseStrategy):
             return MovedScene(self.scene, self.start_pose)
         return FollowedScene(self.scene, self._transfer_start(phase, plan), self.chain, self.bodies)
 
+    def transfer_unfound(self, phase: str, plan, scene) -> MovedScene | None:
+        """Where no retreat is clear along its way as the base drifts (:class:`FollowedScene`), the retreat is
+        planned against the environment seen from the base where it starts, then against the drift the check
+        of each attempt measures; else None."""
+        return MovedScene(scene.scene, scene.pose) if isinstance(scene, FollowedScene) else None
+
     def transfer_checked(self, phase: str, plan, transfer, retime):
         """The plan, the transfer measured where the base really is (not found below the margin; the approach
         first meets the mission's start, :meth:`_met_at_start`), and the drifting scene a further attempt plans

@@ -86,14 +86,19 @@ def _planned(solver: NodeSolver, plan: Plan, phase: str, q_user: np.ndarray, q_n
     (:meth:`hyperik.planning.base.BaseStrategy.transfer_checked`, which may move the mission), at most
     ``transfer_attempts`` times, each against the scene the check before gave, with a wider margin."""
     scene = solver.base.transfer_scene(phase, plan)
-    for attempt in range(solver.base.transfer_attempts):
+    attempt = 0
+    while attempt < solver.base.transfer_attempts:
         checker = solver.checker if scene is solver.scene else MotionChecker(solver.chain, scene, solver.margin_m)
         if attempt and not checker.clear(np.array([q_user, q_node])).all():
             break  # the ends are not clear in the scene the last check gave: the last attempt's failure stands
         extra_m = attempt * solver.base.transfer_allowance_m  # a wider margin each time the check finds less
         transfer = _transfer(solver, checker, phase, q_user, q_node, sampling, extra_m)
         if not transfer.found:
-            return plan, transfer
+            scene = solver.base.transfer_unfound(phase, plan, scene)
+            if scene is None:
+                return plan, transfer
+            continue  # (the base's other scene begins the attempts)
+        attempt += 1
         plan, transfer, scene = solver.base.transfer_checked(
             phase, plan, transfer, lambda t, q: _retimed(solver, t, q))
         if transfer.found or not plan.success:

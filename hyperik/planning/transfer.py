@@ -75,6 +75,11 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
         guided = _guided(checker, q_in, q_out)
         sampled = short_job.result()
         found = [] if guided is None else [("guided", guided, seed)]  # (planner, path from the node out, seed)
+        if guided is None and checker.follows and not sampled.found:  # restarts would not see the drift
+            why = (f"the straight joint motion is blocked ({blocked.why}), and neither the guided retreat nor a "
+                   f"short {PLANNER} attempt found a way as the base drifts")
+            return Transfer(phase, False, np.zeros((0, q_out.size)), PLANNER, sampling.seed,
+                            time.perf_counter() - t0, float("nan"), float("nan"), why, blocked_q_rad=blocked.q_rad)
         if guided is None:
             # the restarts' first attempt is the short one, only longer: where that found a way it is the same
             sampled = sampled if sampled.found else connect(checker, q_out, q_in, sampling)
