@@ -160,7 +160,7 @@ def test_ctrl_c_while_planning_says_so_and_writes_nothing(tmp_path, capsys, monk
         state["done"].set()
         presser.join()
         signal.signal(signal.SIGINT, previous)
-    assert code == 130
+    assert code == 130, (code, state["raised"], err)  # (what the command said, where a press was lost)
     # (in the planning, or when it is fast, in the writing of the files)
     assert re.fullmatch(r"hyperik: planning truss-inspection-20dof \(4 nodes, 20 DOF\) into .*\n"
                         r"hyperik: interrupted; the plan (was not finished|'s files were not written) and "
