@@ -8,6 +8,7 @@ from dataclasses import replace
 import numpy as np
 
 from hyperik import forked
+from hyperik.clearance.gradients import clearance_terms
 from hyperik.jit import work_clock
 from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.planning.failure import node_name, transfer_failure
@@ -15,6 +16,7 @@ from hyperik.planning.motion_check import MotionChecker, path_length_rad
 from hyperik.planning.nodes import NodeSolver
 from hyperik.planning.path_check import WorstClearance
 from hyperik.planning.result import MISSION, Plan, Progress
+from hyperik.planning.retreat import box_clearances_m
 from hyperik.planning.sampling import SamplingSettings
 from hyperik.planning.trajectory import join
 from hyperik.planning.transfer import (
@@ -36,6 +38,8 @@ def with_transfers(solver: NodeSolver, plan: Plan, report: Progress) -> Plan:
     sampling = _sampling(mission)
     ends = [(phase, q) for phase, q in (("approach", mission.start_q_rad), ("retreat", mission.end_q_rad))
             if q is not None]
+    if ends:
+        _load_transfer_kernels(solver)
     ahead = None
     if len(ends) == 2 and solver.base.transfers_apart:
         def retreat() -> tuple[Transfer, float]:
@@ -47,6 +51,15 @@ def with_transfers(solver: NodeSolver, plan: Plan, report: Progress) -> Plan:
     finally:
         if ahead is not None:
             ahead.stop()
+
+
+def _load_transfer_kernels(solver: NodeSolver) -> None:
+    """Load the transfers' compiled kernels here, once, not again in each forked child that calls them (the
+    retreat's, the sampling planner's: OMPL's edge check is called only there)."""
+    solver.checker.load_kernels()
+    if solver.scene is not None:
+        terms = clearance_terms(solver.scene, solver.chain, np.zeros(solver.chain.dof), solver.margin_m)
+        box_clearances_m(np.array([np.zeros(3), np.ones(3)]), terms.points, solver.scene.link_radius_m)
 
 
 def _timed_planned(solver: NodeSolver, plan: Plan, phase: str, q_user: np.ndarray, end: int,
