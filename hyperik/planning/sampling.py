@@ -135,6 +135,7 @@ def start_connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: n
                   first_checks: int | None = None) -> forked.Job:
     """:func:`connect` started in its forked child: the job's ``result()`` is its :class:`SampledPath`."""
     _ompl()  # imported here, not in the child
+    checker.load_kernels()  # (and the checks' kernels loaded: OMPL's edge check runs only in the children)
 
     def child() -> SampledPath:
         base, _, util = _ompl()
@@ -177,6 +178,7 @@ def simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> np
 def start_simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int) -> forked.Job:
     """:func:`simplify` started in its forked child: the job's ``result()`` is the simplified path."""
     _ompl()  # imported here, not in the child
+    checker.load_kernels()
 
     def child() -> np.ndarray:
         _, _, util = _ompl()
