@@ -8,6 +8,7 @@ import os
 import re
 import shutil
 import signal
+import sys
 import threading
 from pathlib import Path
 
@@ -127,7 +128,8 @@ def _in_a_callback(frame) -> bool:
 
 def test_ctrl_c_while_planning_says_so_and_writes_nothing(tmp_path, capsys, monkeypatch):
     """A real SIGINT amid the planning, raised as in a terminal (a process started in the background may have
-    inherited SIGINT ignored); sent again if it landed in a callback, where Python would drop it."""
+    inherited SIGINT ignored); sent again if it landed in a callback, where Python would drop it (or did:
+    ``sys.unraisablehook``)."""
     from hyperik.mission import load_mission
     from hyperik.planning.nodes import NodeSolver
 
@@ -150,7 +152,14 @@ def test_ctrl_c_while_planning_says_so_and_writes_nothing(tmp_path, capsys, monk
         while not state["done"].wait(0.05) and not state["raised"]:
             os.kill(os.getpid(), signal.SIGINT)
 
+    def dropped(unraisable) -> None:  # an interrupt Python dropped where it could not raise it: press again
+        if isinstance(unraisable.exc_value, KeyboardInterrupt):
+            state["raised"] = False
+        else:
+            sys.__unraisablehook__(unraisable)
+
     monkeypatch.setattr(NodeSolver, "solve", planning_starts)
+    monkeypatch.setattr(sys, "unraisablehook", dropped)
     previous = signal.signal(signal.SIGINT, ctrl_c)
     presser = threading.Thread(target=press)
     presser.start()
