@@ -8,6 +8,10 @@ the tip's task in least squares, every clearance term near the margin held by it
 (1) back along the arm's own axis until it is outside the box, (2) straight away from the box's centre until
 every link is, (3) with ``q_outside``, every point of the arm towards its place there until the straight
 segment to it is clear.  Deterministic: no random numbers, a fixed order of operations.
+
+In a scene that follows a drifting base (:class:`hyperik.planning.floating_scene.FollowedScene`) each step is
+seen from where the base then is, its pose integrated along the walk, and the guides and the box stay in the
+base frame where the walk began (:class:`_Way`).
 """
 
 from __future__ import annotations

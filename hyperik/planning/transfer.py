@@ -5,6 +5,8 @@ The path is the straight joint motion (``direct``) where clear; else the guided 
 (:mod:`hyperik.planning.retreat`) and a short ``RRTConnect`` attempt beside it (:data:`SECOND_WAY_CHECKS`),
 or, where the guided retreat does not get out, restarts until the time limit and one short attempt more.
 Each path found is shortened by OMPL's simplification (in forked children, at once) and the shortest kept.
+Where the checker follows a drifting base (``MotionChecker.follows``), whose motions OMPL checks from one pose,
+a path is kept only where it is clear along its way, and nothing restarts where the first two find nothing.
 The kept path is subdivided so that the timing's spline stays near it, timed by toppra, checked densely, and
 subdivided further where the spline leaves the clear path.
 """
