@@ -185,6 +185,7 @@ def test_a_checker_of_a_followed_scene_finds_where_the_drift_blocks_a_path(arm):
     assert still.first_blocked(path) is None and still.least_clearance_m(path) > 0.04
     blocked = moving.first_blocked(path)
     assert blocked is not None and blocked.segment == 0 and blocked.clearance_m < 0.01
+    assert f"{1e3 * blocked.clearance_m:.2f} mm" in blocked.why  # what blocks it, seen from where the base is
     q_dense = np.linspace(0.0, 1.0, 241)[:, None] * path[1][None]
     assert moving.least_clearance_m(path) == pytest.approx(float(np.min(followed.clearances_along(q_dense))),
                                                            abs=1e-12)

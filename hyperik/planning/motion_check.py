@@ -267,8 +267,11 @@ class MotionChecker:
             if np.all(ok):
                 return None
             k = int(np.argmin(ok))
-            c = float(values[k]) if np.max(np.abs(q[k])) <= self._limit else float("nan")
-            return Blocked(int(segment[k]), q[k].copy(), c, self.describe(q[k]))
+            if np.max(np.abs(q[k])) > self._limit:
+                return Blocked(int(segment[k]), q[k].copy(), float("nan"), self.describe(q[k]))
+            seen = self.scene.at(self.scene.poses_along(q[: k + 1])[-1])  # from where the base is there
+            why = str(seen.worst(forward_kinematics(self.chain, q[k]).p_base_points))
+            return Blocked(int(segment[k]), q[k].copy(), float(values[k]), why)
         if self.scene is None or self.sampled or len(w) == 1:
             q, segment = path_samples(w)
             ok = self.clear(q)
