@@ -80,8 +80,7 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
         if guided is None and checker.follows and not sampled.found:  # restarts would not see the drift
             why = (f"the straight joint motion is blocked ({blocked.why}), and neither the guided retreat nor a "
                    f"short {PLANNER} attempt found a way as the base drifts")
-            return Transfer(phase, False, np.zeros((0, q_out.size)), PLANNER, sampling.seed,
-                            time.perf_counter() - t0, float("nan"), float("nan"), why, blocked_q_rad=blocked.q_rad)
+            return _not_found(phase, PLANNER, sampling.seed, t0, why, blocked.q_rad)
         if guided is None:
             # the restarts' first attempt is the short one, only longer: where that found a way it is the same
             sampled = sampled if sampled.found else connect(checker, q_out, q_in, sampling)
@@ -90,9 +89,7 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
                 why = (f"the straight joint motion is blocked ({blocked.why}), the guided retreat does not "
                        f"get out, and {PLANNER} found no clear path in {sampling.time_limit_s:g} s of CPU time "
                        f"(seed {sampling.seed}{more}, {sampled.checks} configurations checked)")
-                return Transfer(phase, False, np.zeros((0, q_out.size)), PLANNER, sampling.seed,
-                                time.perf_counter() - t0, float("nan"), float("nan"), why,
-                                blocked_q_rad=blocked.q_rad)
+                return _not_found(phase, PLANNER, sampling.seed, t0, why, blocked.q_rad)
             # a way found late by restarts tends to be long: one short attempt more, with the next seed
             again = connect(checker, q_out, q_in, replace(sampling, seed=sampled.seed + 1), max_attempts=1,
                             first_checks=SECOND_WAY_CHECKS)
@@ -108,13 +105,19 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
         if not kept:
             why = (f"the straight joint motion is blocked ({blocked.why}), and no way found ("
                    f"{', '.join(name for name, _, _ in found)}) is clear where the drifting base really is")
-            return Transfer(phase, False, np.zeros((0, q_out.size)), found[0][0], sampling.seed,
-                            time.perf_counter() - t0, float("nan"), float("nan"), why, blocked_q_rad=blocked.q_rad)
+            return _not_found(phase, found[0][0], sampling.seed, t0, why, blocked.q_rad)
         planner, raw_path, path, seed = min(kept, key=lambda way: path_length_rad(way[2]))
     if phase == "approach":
         path = path[::-1].copy()
     return Transfer(phase, True, path, planner, seed, time.perf_counter() - t0, path_length_rad(raw_path),
                     path_length_rad(path))
+
+
+def _not_found(phase: str, planner: str, seed: int, t0: float, why: str, blocked_q_rad: np.ndarray) -> Transfer:
+    """The transfer of ``phase`` not found, and why: ``blocked_q_rad`` (n,) the straight motion's first blocked
+    sample, ``t0`` the start of its planning (time.perf_counter)."""
+    return Transfer(phase, False, np.zeros((0, blocked_q_rad.size)), planner, seed, time.perf_counter() - t0,
+                    float("nan"), float("nan"), why, blocked_q_rad=blocked_q_rad)
 
 
 def _guided(checker: MotionChecker, q_node: np.ndarray, q_outside: np.ndarray) -> np.ndarray | None:
