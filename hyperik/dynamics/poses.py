@@ -81,6 +81,12 @@ def to_inertial(poses: np.ndarray, points: np.ndarray) -> np.ndarray:
     return np.einsum("k...ij,k...j->k...i", T[:, :3, :3].reshape(shape), pts) + T[:, :3, 3].reshape(shape[:-1])
 
 
+def points_to_base(pose: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Inertial points (..., 3) in the base frame of one pose (7,): R^T (x - p), row by row."""
+    T = pose_matrix(pose)
+    return (np.asarray(points, dtype=float) - T[:3, 3]) @ T[:3, :3]
+
+
 def directions_to_inertial(poses: np.ndarray, directions: np.ndarray) -> np.ndarray:
     """Directions (K, 3) in the base frame at poses (K, 7) as inertial directions (turned, not moved)."""
     T = pose_matrices(np.ascontiguousarray(np.atleast_2d(poses), dtype=float))

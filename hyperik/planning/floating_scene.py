@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from hyperik.dynamics.base_motion import PathPieces, path_motion
-from hyperik.dynamics.poses import pose_matrix, to_inertial
+from hyperik.dynamics.poses import points_to_base, pose_matrix, to_inertial
 from hyperik.kinematics.chain import forward_kinematics
 
 STEP_RAD = float(np.radians(0.25))  # the largest joint motion of a Runge-Kutta step along a followed path
@@ -68,8 +68,7 @@ class MovedScene:
         if box is None:
             return None
         corners = np.array(np.meshgrid(*box.T)).reshape(3, -1).T  # (8, 3) inertial
-        T = pose_matrix(self.pose)
-        seen = (corners - T[:3, 3]) @ T[:3, :3]  # R^T (x - p), row by row
+        seen = points_to_base(self.pose, corners)
         return np.array([seen.min(axis=0), seen.max(axis=0)])
 
 
@@ -116,15 +115,11 @@ class FollowedScene(MovedScene):
 
     def to_start(self, pose: np.ndarray, points: np.ndarray) -> np.ndarray:
         """Points (..., 3) in the base frame at ``pose`` (7,) in the base frame where the path starts."""
-        T_start, T = pose_matrix(self.pose), pose_matrix(np.asarray(pose, dtype=float))
-        inertial = np.asarray(points, dtype=float) @ T[:3, :3].T + T[:3, 3]
-        return (inertial - T_start[:3, 3]) @ T_start[:3, :3]
+        return points_to_base(self.pose, to_inertial(pose, points))
 
     def from_start(self, pose: np.ndarray, points: np.ndarray) -> np.ndarray:
         """Points (..., 3) in the base frame where the path starts in the base frame at ``pose`` (7,)."""
-        T_start, T = pose_matrix(self.pose), pose_matrix(np.asarray(pose, dtype=float))
-        inertial = np.asarray(points, dtype=float) @ T_start[:3, :3].T + T_start[:3, 3]
-        return (inertial - T[:3, 3]) @ T[:3, :3]
+        return points_to_base(pose, to_inertial(self.pose, points))
 
     def after(self, pose: np.ndarray, q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:
         """(7,) the base's pose after the straight joint motion ``q_a`` -> ``q_b`` (n,) from ``pose``."""

@@ -295,4 +295,3 @@ class MotionChecker:
     def _blocked(self, segment: int, q: np.ndarray) -> Blocked:
         c = float(self.clearance(q)[0]) if np.max(np.abs(q)) <= self._limit else float("nan")
         return Blocked(segment, q.copy(), c, self.describe(q))
-
