@@ -257,6 +257,28 @@ def test_a_retreat_not_found_as_the_base_drifts_is_planned_again_seen_from_where
     assert base.transfer_unfound("retreat", plan, again) is None
 
 
+def test_the_approach_moved_untimed_ends_where_its_timed_path_leaves_the_base(free_plan):
+    """The settling of the mission and the approach moves the approach's end untimed and measures where the
+    base ends along the path its timing is given: the same pose, bit for bit, as along the timed approach;
+    and the plan's approach ends where its mission starts, in joints and in the base's pose."""
+    from hyperik.dynamics.base_motion import pose_change
+    from hyperik.planning.free_floating import START_TOLERANCE, FloatingBase
+
+    mission, plan, _ = free_plan
+    scene = CollisionScene(mission.environment, mission.link_radius_m, FREE.parent)
+    base = FloatingBase(mission, scene)
+    approach = plan.approach
+    untimed = approach.with_node_end(approach.waypoints_rad[-1])
+    assert untimed.trajectory is None and untimed.dense is None
+    np.testing.assert_array_equal(untimed.waypoints_rad, approach.waypoints_rad)
+    np.testing.assert_array_equal(base._end_of(untimed), base._end_of(approach))
+    moved = approach.with_node_end(approach.waypoints_rad[-1] + 0.01)
+    assert pose_change(base._end_of(moved)[None], base._end_of(approach)[None]) > 1e-6  # the path matters
+    np.testing.assert_array_equal(approach.waypoints_rad[-1], plan.nodes[0].result.q_rad)
+    start = plan.base.poses[np.flatnonzero(plan.row_phase == plan.phases.index("mission"))[0]]
+    assert pose_change(base._end_of(approach)[None], start[None]) < START_TOLERANCE
+
+
 def heavy(mission_dict: dict, mass_kg: float, inertia_kgm2: float) -> dict:
     d = copy.deepcopy(mission_dict)
     d["base"].update(mass_kg=mass_kg, inertia_kgm2=[inertia_kgm2] * 3)

@@ -417,17 +417,29 @@ class FloatingBase(BaseStrategy):
         return plan, checked, drifting
 
     def _end_of(self, approach) -> np.ndarray:
-        """(7,) the base's pose where the timed ``approach`` leaves it (from the inertial origin)."""
+        """(7,) the base's pose where ``approach`` leaves it (from the inertial origin): along its timed
+        trajectory, or where it is not timed yet, along the path its timing is given (the drift depends on the
+        path alone: the same pose where the timing keeps that path)."""
         traj = approach.trajectory
-        return trajectory_motion(self.chain, self.bodies, traj, traj.t_s[-1:]).poses[-1]
+        if traj is not None:
+            return trajectory_motion(self.chain, self.bodies, traj, traj.t_s[-1:]).poses[-1]
+        m = self.mission
+        spline, _ = approach.timed_path(m.max_joint_velocity_rad_s, m.max_joint_acceleration_rad_s2)
+        return path_motion(self.chain, self.bodies, PathPieces(spline.x, spline.c), np.array([0.0, 1.0, 1.0])).poses[-1]
 
     def _met_at_start(self, plan, approach, retime):
         """The plan and the approach settled until the approach ends where the mission starts, and None; or
-        why they do not meet."""
+        why they do not meet.  The approach's end is moved to the mission's node 0 untimed each round and timed
+        where they meet, its end measured again on the timed path."""
         checked = False
         for _ in range(MAX_START_ROUNDS):
             end = self._end_of(approach)
             if pose_change(end[None], self.start_pose[None]) < START_TOLERANCE:
+                if approach.trajectory is None:
+                    approach = retime(approach, approach.waypoints_rad[-1])
+                    if not approach.found:
+                        return plan, approach, f"approach, its end moved to the re-targeted node 0: {approach.reason}"
+                    continue
                 if checked:
                     return plan, approach, None
                 moved = self._settled_path(list(plan.nodes), quiet=False)  # timed and checked from there
@@ -445,9 +457,9 @@ class FloatingBase(BaseStrategy):
                         return plan, approach, f"the mission, from where the approach leaves the base: {failure[0]}"
                     plan, checked = replace(plan, nodes=tuple(nodes)), False
             if not np.array_equal(plan.nodes[0].result.q_rad, approach.waypoints_rad[-1]):
-                approach = retime(approach, plan.nodes[0].result.q_rad)
-            if not approach.found:
-                return plan, approach, f"approach, its end moved to the re-targeted node 0: {approach.reason}"
+                approach = approach.with_node_end(plan.nodes[0].result.q_rad)
+        if approach.trajectory is None:
+            approach = retime(approach, approach.waypoints_rad[-1])
         gap = pose_change(self._end_of(approach)[None], self.start_pose[None])
         return plan, approach, (f"approach: after {MAX_START_ROUNDS} rounds the mission still starts {gap:.3g} "
                                 "(m, rad) away from where the approach leaves the base")

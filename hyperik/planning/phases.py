@@ -12,7 +12,7 @@ from hyperik.clearance.gradients import clearance_terms
 from hyperik.jit import work_clock
 from hyperik.kinematics.chain import Chain, forward_kinematics
 from hyperik.planning.failure import node_name, transfer_failure
-from hyperik.planning.motion_check import MotionChecker, path_length_rad
+from hyperik.planning.motion_check import MotionChecker
 from hyperik.planning.nodes import NodeSolver
 from hyperik.planning.path_check import WorstClearance
 from hyperik.planning.result import MISSION, Plan, Progress
@@ -140,10 +140,7 @@ def _timed(solver: NodeSolver, checker: MotionChecker, transfer: Transfer) -> Tr
 
 def _retimed(solver: NodeSolver, transfer: Transfer, q_node: np.ndarray) -> Transfer:
     """``transfer`` with its node end moved to ``q_node`` (n,), timed again (the base checks clearance)."""
-    waypoints = transfer.waypoints_rad.copy()
-    waypoints[0 if transfer.phase == "retreat" else -1] = q_node
-    moved = replace(transfer, waypoints_rad=waypoints, path_length_rad=path_length_rad(waypoints))
-    return _timed(solver, MotionChecker(solver.chain, None, solver.margin_m), moved)
+    return _timed(solver, MotionChecker(solver.chain, None, solver.margin_m), transfer.with_node_end(q_node))
 
 
 def _transfer(solver: NodeSolver, checker: MotionChecker, phase: str, q_user: np.ndarray, q_node: np.ndarray,

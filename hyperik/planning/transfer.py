@@ -19,6 +19,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from hyperik.errors import SolverError
+from hyperik.planning.joint_path import joint_path
 from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad, subdivided
 from hyperik.planning.retreat import retreat_path
 from hyperik.planning.sampling import PLANNER, SamplingSettings, connect, start_connect, start_simplify
@@ -58,6 +59,21 @@ class Transfer:
     @property
     def duration_s(self) -> float:
         return self.trajectory.duration_s if self.trajectory is not None else float("nan")
+
+    def with_node_end(self, q_node_rad: np.ndarray) -> Transfer:
+        """The same path with its node end (the approach's last waypoint, the retreat's first) moved to
+        ``q_node_rad`` (n,), not yet timed."""
+        waypoints = self.waypoints_rad.copy()
+        waypoints[0 if self.phase == "retreat" else -1] = q_node_rad
+        return replace(self, waypoints_rad=waypoints, path_length_rad=path_length_rad(waypoints),
+                       trajectory=None, dense=None)
+
+    def timed_path(self, max_velocity_rad_s: float, max_acceleration_rad_s2: float) -> tuple[object, np.ndarray]:
+        """The geometric path :func:`time_transfer` times first (its vertices at most
+        :data:`TIMING_STEP_RAD` apart): the spline q(u) and u at each vertex
+        (:func:`hyperik.planning.joint_path.joint_path`)."""
+        return joint_path(subdivided(self.waypoints_rad, TIMING_STEP_RAD), max_velocity_rad_s,
+                          max_acceleration_rad_s2)
 
 
 def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray, q_node_rad: np.ndarray,
