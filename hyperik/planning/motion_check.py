@@ -24,6 +24,7 @@ from hyperik.planning.motion_kernel import (
 
 CHECK_STEP_RAD = float(np.radians(0.25))  # the largest joint motion between two samples of a dense check
 _CHUNK = 4096  # configurations measured at once
+COARSE_STRIDE = 16  # a sampled scene's motion: every this many-th sample measured first (4 deg of joint motion)
 
 
 def segment_samples(q_a: np.ndarray, q_b: np.ndarray, step_rad: float = CHECK_STEP_RAD) -> np.ndarray:
@@ -190,11 +191,21 @@ class MotionChecker:
             ok = (np.max(np.abs(q_a), axis=1) <= self._limit) & (np.max(np.abs(q_b), axis=1) <= self._limit)
             return ok, ok.copy()
         if self.sampled:
-            ok = np.array([bool(np.all(self.clear(segment_samples(a, b, step_rad)))) for a, b in zip(q_a, q_b)])
+            ok = np.array([self._samples_clear(segment_samples(a, b, step_rad)) for a, b in zip(q_a, q_b)])
             return ok, np.zeros_like(ok)
         blocked, throughout, measured = walk_motions(self.model, q_a, q_b, counts, False)
         self.checks += int(measured)
         return blocked == CLEAR, throughout
+
+    def _samples_clear(self, samples: np.ndarray) -> bool:
+        """Whether every one of a motion's samples (K, n) is clear, measured every :data:`COARSE_STRIDE`-th (and
+        the last) first: a blocked motion is found on a few of its samples, a clear one measures each once."""
+        coarse = np.zeros(len(samples), dtype=bool)
+        coarse[::COARSE_STRIDE] = True
+        coarse[-1] = True
+        if not np.all(self.clear(samples[coarse])):
+            return False
+        return bool(coarse.all() or np.all(self.clear(samples[~coarse])))
 
     def motion_clear(self, q_a_rad: np.ndarray, q_b_rad: np.ndarray) -> bool:
         """:meth:`motions_clear` of one motion q_a -> q_b (writable (n,) each) in one call: an edge's test."""

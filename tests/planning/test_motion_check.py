@@ -250,3 +250,35 @@ def test_the_least_clearance_on_samples_is_that_of_measuring_every_one(make):
         assert checker.least_clearance_m(w) == least
         fewer += measured < len(q)
     assert fewer >= 5  # the certificate spared samples
+
+
+def test_a_sampled_scenes_motion_is_clear_as_all_its_samples_say_and_a_blocked_one_stops_early():
+    """A scene with no compiled model (the obstacles seen from a drifting base) is checked sample by sample: a
+    motion is clear as every one of its dense samples says; its coarse samples are measured first, so a motion
+    into an obstacle is refused on a few of them."""
+    from hyperik.planning.floating_scene import DriftingScene
+
+    fixed = clutter_checker()
+    chain = fixed.chain
+    reference = np.array([np.zeros(chain.dof), np.full(chain.dof, 0.3)])
+    poses = np.array([[0, 0, 0, 1, 0, 0, 0], [0.01, 0, 0, np.cos(0.02), 0, 0, np.sin(0.02)]])
+    scene = DriftingScene(fixed.scene, forward_kinematics(chain, reference).p_base_points, poses)
+    checker = MotionChecker(chain, scene, MARGIN)
+    assert checker.sampled
+    rng = np.random.default_rng(5)
+    outcomes, spared = set(), 0
+    for _ in range(40):
+        a = rng.uniform(-0.7, 0.7, chain.dof)
+        b = np.clip(a + rng.normal(scale=0.4, size=chain.dof), -1.5, 1.5)
+        samples = segment_samples(a, b)
+        every = bool(checker.clear(samples).all())
+        before = checker.checks
+        assert bool(checker.motions_clear(a, b)[0]) == every
+        measured = checker.checks - before
+        assert checker.motion_clear(a, b) == every
+        if every:
+            assert measured == len(samples)
+        else:
+            spared += measured < len(samples)
+        outcomes.add(every)
+    assert outcomes == {True, False} and spared >= 5
