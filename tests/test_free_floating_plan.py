@@ -14,7 +14,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from scipy.integrate import solve_ivp
 
 from hyperik.clearance.collision import CollisionScene
 from hyperik.kinematics.chain import forward_kinematics
@@ -49,33 +48,71 @@ def pinocchio_model_of(mission):
                             mass.payload_kg)
 
 
-def pinocchio_base_motion(mission, traj):
-    """The base's pose (position, quaternion w x y z) along ``traj``, integrated in time from pinocchio's
-    centroidal momentum map with zero momentum (scipy's DOP853, tolerances 1e-12), as a dense solution."""
-    model, data = pinocchio_model_of(mission)
+RK_STEPS_PER_PIECE = 4  # classical Runge-Kutta steps between two kinks of a trajectory
+DENSE_SAMPLES = 4001  # the dense check's samples of the whole trajectory
 
-    def rate(t, y):
-        q, dq, _ = evaluate(traj, np.array([t]))
+
+def trajectory_kinks_s(traj) -> np.ndarray:
+    """(K,) the times where the joint acceleration of ``traj`` may jump: its ends, the joins of its parts and
+    each toppra gridpoint (between them the motion is smooth, and a Runge-Kutta step keeps its order)."""
+    curve = traj.curve
+    parts = list(zip(curve.curves, curve.shifts_s)) if hasattr(curve, "curves") else [(curve, 0.0)]
+    kinks = [traj.t_s[0], traj.t_s[-1], *getattr(curve, "starts_s", ())]
+    for part, shift in parts:
+        kinks.extend(getattr(part, "t_grid", np.zeros(0)) + shift)
+    return np.unique(np.clip(kinks, traj.t_s[0], traj.t_s[-1]))
+
+
+def pinocchio_base_motion(mission, traj, times_s: np.ndarray):
+    """The base's pose (position (K, 3), quaternion w x y z (K, 4)) at ``times_s`` (K,) along ``traj``,
+    integrated in time from pinocchio's centroidal momentum map with zero momentum: classical Runge-Kutta steps,
+    ``RK_STEPS_PER_PIECE`` between two kinks of the trajectory (:func:`trajectory_kinks_s`), the asked times
+    among their ends, the joints at every stage evaluated at once."""
+    model, data = pinocchio_model_of(mission)
+    kinks = trajectory_kinks_s(traj)
+    fine = (kinks[:-1, None] + np.diff(kinks)[:, None] * np.arange(RK_STEPS_PER_PIECE) / RK_STEPS_PER_PIECE).ravel()
+    grid = np.unique(np.concatenate([fine, kinks[-1:], np.asarray(times_s, dtype=float)]))
+    h = np.diff(grid)
+    q, dq, _ = evaluate(traj, np.concatenate([grid[:-1], grid[:-1] + h / 2, grid[1:]]))
+    (q0, qm, q1), (dq0, dqm, dq1) = np.split(q, 3), np.split(dq, 3)
+
+    def rate(y, q, dq):
         quat = y[3:] / np.linalg.norm(y[3:])
-        v = zero_momentum_twist(model, data, configuration(np.r_[y[:3], quat], q[0]), dq[0])
+        v = zero_momentum_twist(model, data, configuration(np.r_[y[:3], quat], q), dq)
         rot = pin.Quaternion(quat[0], quat[1], quat[2], quat[3]).toRotationMatrix()
         w, (qw, qx, qy, qz) = v[3:], quat
         dquat = 0.5 * np.array([-qx * w[0] - qy * w[1] - qz * w[2], qw * w[0] + qy * w[2] - qz * w[1],
                                 qw * w[1] + qz * w[0] - qx * w[2], qw * w[2] + qx * w[1] - qy * w[0]])
         return np.r_[rot @ v[:3], dquat]
 
-    sol = solve_ivp(rate, (traj.t_s[0], traj.t_s[-1]), [0, 0, 0, 1, 0, 0, 0], method="DOP853", rtol=1e-12,
-                    atol=1e-13, dense_output=True)
-    assert sol.success
-    return lambda t: (sol.sol(t).T[:, :3], sol.sol(t).T[:, 3:] / np.linalg.norm(sol.sol(t).T[:, 3:], axis=1,
-                                                                                 keepdims=True))
+    y = np.array([0.0, 0, 0, 1, 0, 0, 0])
+    poses = [y]
+    for k, step in enumerate(h):
+        k1 = rate(y, q0[k], dq0[k])
+        k2 = rate(y + step / 2 * k1, qm[k], dqm[k])
+        k3 = rate(y + step / 2 * k2, qm[k], dqm[k])
+        k4 = rate(y + step * k3, q1[k], dq1[k])
+        y = y + step / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        poses.append(y)
+    poses = np.array(poses)[np.searchsorted(grid, times_s)]
+    return poses[:, :3], poses[:, 3:] / np.linalg.norm(poses[:, 3:], axis=1, keepdims=True)
 
 
 @pytest.fixture(scope="module")
 def free_reference(free_plan):
-    """pinocchio's base motion along the free plan's trajectory, integrated once for the tests that use it."""
+    """pinocchio's base motion along the free plan's trajectory at its rows and ``DENSE_SAMPLES`` times spread
+    over it, integrated once for the tests that use it: a function of those times."""
     mission, plan, _ = free_plan
-    return pinocchio_base_motion(mission, plan.trajectory)
+    traj = plan.trajectory
+    times = np.union1d(traj.t_s, np.linspace(traj.t_s[0], traj.t_s[-1], DENSE_SAMPLES))
+    p, quat = pinocchio_base_motion(mission, traj, times)
+
+    def at(t_s: np.ndarray):
+        k = np.searchsorted(times, t_s)
+        assert np.array_equal(times[k], t_s)  # (only the times integrated)
+        return p[k], quat[k]
+
+    return at
 
 
 def attitude_gap_rad(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -191,7 +228,7 @@ def test_the_base_attitude_is_the_one_pinocchios_equations_give(free_plan, free_
 def test_the_margin_holds_against_the_truss_in_the_inertial_frame_on_dense_samples(free_plan, free_reference):
     mission, plan, out = free_plan
     traj = plan.trajectory
-    t = np.linspace(traj.t_s[0], traj.t_s[-1], 4001)
+    t = np.linspace(traj.t_s[0], traj.t_s[-1], DENSE_SAMPLES)
     q = evaluate(traj, t)[0]
     reference = free_reference
     p_ref, quat_ref = reference(t)
