@@ -208,8 +208,9 @@ def test_the_base_attitude_is_the_one_pinocchios_equations_give(free_plan, free_
     p_ref, quat_ref = reference(traj.t_s)
     header, table = read_table(out / "trajectory.csv")
     poses = table[:, [header.index(c) for c in BASE_COLUMNS]]
-    assert np.max(attitude_gap_rad(poses[:, 3:], quat_ref)) < 1e-6
-    assert np.max(np.linalg.norm(poses[:, :3] - p_ref, axis=1)) < 1e-6
+    # within the library's own integration tolerance (HALVING_TOLERANCE, 1e-9; 3.8e-11 measured)
+    assert np.max(attitude_gap_rad(poses[:, 3:], quat_ref)) < 1e-9
+    assert np.max(np.linalg.norm(poses[:, :3] - p_ref, axis=1)) < 1e-9
     # the inertial targets: the tool, placed by hyperik's joints on pinocchio's base, meets every mission node
     fk = forward_kinematics(mission.chain, traj.q_rad[traj.node_rows])
     rot = np.array([pin.Quaternion(*qt).toRotationMatrix() for qt in quat_ref[traj.node_rows]])
@@ -217,8 +218,8 @@ def test_the_base_attitude_is_the_one_pinocchios_equations_give(free_plan, free_
     k = np.einsum("kij,kj->ki", rot, fk.k_base_tip)
     mission_rows = [i for i, node in enumerate(plan.nodes) if not node.inserted]
     for i, node in zip(mission_rows, mission.nodes, strict=True):
-        assert np.linalg.norm(tip[i] - node.p_tip) < 1e-6
-        assert np.arccos(np.clip(k[i] @ node.k_tip, -1, 1)) < 1e-6
+        assert np.linalg.norm(tip[i] - node.p_tip) < 2e-9  # (the plan meets them within 1e-9)
+        assert np.linalg.norm(np.cross(k[i], node.k_tip)) < 2e-9  # (the sine: arccos rounds 1 - 1e-16 to 1.5e-8)
     # ... which it would miss by centimetres with the base-frame joints of the fixed-base plan
     _, fixed = truss_mission_plan
     assert plan.base.max_position_m > 0.01

@@ -50,7 +50,7 @@ def test_the_base_attitude_in_the_objective_quiets_the_base_and_keeps_the_margin
     assert quiet.base.max_target_error_m < 1e-6 and quiet.base.max_target_error_rad < 1e-6
     # the attitude the search measures is the one the plan integrates (pinocchio agrees with it too)
     _, quat_ref = pinocchio_base_motion(quiet_mission, quiet.trajectory, quiet.trajectory.t_s)
-    assert np.max(attitude_gap_rad(quiet.base.poses[:, 3:], quat_ref)) < 1e-6
+    assert np.max(attitude_gap_rad(quiet.base.poses[:, 3:], quat_ref)) < 1e-9
 
 
 def test_a_large_weight_on_joint_motion_keeps_the_joint_motion_of_the_plain_plan(light_plans):
