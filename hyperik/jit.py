@@ -91,6 +91,13 @@ class Kernel:
     def __call__(self, *args, **kwargs):
         return self.dispatcher(*args, **kwargs)
 
+    def typed(self, *args) -> Callable:
+        """The compiled function for exactly the types of ``args``, without the dispatch: its call skips typing
+        the arguments (a named tuple of arrays takes microseconds), so it must be given arguments of those very
+        types (layout, dtype and all), or it reads memory wrongly."""
+        d = self.dispatcher
+        return d.compile(tuple(d.typeof_pyval(a) for a in args))
+
     def __getattr__(self, name: str):
         if name.startswith("__") or name in ("_dispatcher", "py_func", "options"):
             raise AttributeError(name)

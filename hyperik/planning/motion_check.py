@@ -7,6 +7,7 @@ sample.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -214,6 +215,22 @@ class MotionChecker:
         clear, measured = motion_clear(self.model, q_a_rad, q_b_rad, CHECK_STEP_RAD)
         self.checks += int(measured)
         return bool(clear)
+
+    def edge_test(self, q_a_rad: np.ndarray, q_b_rad: np.ndarray) -> Callable[[], bool]:
+        """:meth:`motion_clear` of the motion between the buffers ``q_a_rad``, ``q_b_rad`` (writable, C-ordered
+        (n,) float each) as they are when it is called: the sampling planner's edge test, its kernel's dispatch
+        resolved here once for these buffers' types."""
+        if self.scene is None or self.sampled:
+            return lambda: self.motion_clear(q_a_rad, q_b_rad)
+        model = self.model
+        kernel = motion_clear.typed(model, q_a_rad, q_b_rad, CHECK_STEP_RAD)
+
+        def test() -> bool:
+            clear, measured = kernel(model, q_a_rad, q_b_rad, CHECK_STEP_RAD)
+            self.checks += int(measured)
+            return bool(clear)
+
+        return test
 
     def path_clear(self, waypoints_rad: np.ndarray, step_rad: float = CHECK_STEP_RAD) -> bool:
         """Whether the piecewise-straight path through ``waypoints_rad`` (W, n) is clear on its dense samples."""

@@ -103,12 +103,13 @@ class _Space:
             def __init__(self) -> None:
                 super().__init__(info)
                 self.a, self.b = np.empty(n), np.empty(n)
+                self.test = checker.edge_test(self.a, self.b)
 
             def checkMotion(self, s1, s2) -> bool:
                 a, b = self.a, self.b
                 for j in range(n):
                     a[j], b[j] = s1[j], s2[j]
-                return checker.motion_clear(a, b)
+                return self.test()
 
         self._motions = Motions()  # kept alive as long as OMPL holds it
         self.info.setMotionValidator(self._motions)

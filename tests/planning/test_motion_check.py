@@ -282,3 +282,23 @@ def test_a_sampled_scenes_motion_is_clear_as_all_its_samples_say_and_a_blocked_o
             spared += measured < len(samples)
         outcomes.add(every)
     assert outcomes == {True, False} and spared >= 5
+
+
+@pytest.mark.parametrize("make", [clutter_checker, truss_checker])
+def test_the_edge_test_reads_its_buffers_when_called_and_answers_as_motion_clear(make):
+    """The sampling planner's edge test (its kernel's dispatch resolved once for its two buffers) gives each
+    motion written into the buffers the answer and the count of :meth:`MotionChecker.motion_clear`."""
+    checker = make()
+    a, b = np.empty(checker.chain.dof), np.empty(checker.chain.dof)
+    test = checker.edge_test(a, b)
+    rng = np.random.default_rng(8)
+    answers = set()
+    for _ in range(30):
+        a[:], b[:] = random_path(rng, checker.chain.dof, 1)
+        before = checker.checks
+        got = test()
+        counted = checker.checks - before
+        assert got == checker.motion_clear(a.copy(), b.copy())
+        assert counted == checker.checks - before - counted
+        answers.add(got)
+    assert answers == {True, False}
