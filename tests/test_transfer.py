@@ -199,13 +199,18 @@ def test_the_time_limit_counts_the_planners_cpu_time_not_the_wait_of_a_busy_mach
     monkeypatch.setattr(sampling, "FIRST_ATTEMPT_CHECKS", 2)
     settings = SamplingSettings(time_limit_s=1.0, seed=7)
     quick = connect(checker, q_a, q_b, settings)
-    motion_clear = checker.motion_clear
+    edge_test = checker.edge_test
 
-    def waiting(a, b):
-        time.sleep(0.02)
-        return motion_clear(a, b)
+    def waiting(a, b):  # the planner's edge test, 20 ms slower
+        test = edge_test(a, b)
 
-    monkeypatch.setattr(checker, "motion_clear", waiting)
+        def slow() -> bool:
+            time.sleep(0.02)
+            return test()
+
+        return slow
+
+    monkeypatch.setattr(checker, "edge_test", waiting)
     t0 = time.perf_counter()
     slow = connect(checker, q_a, q_b, settings)
     assert time.perf_counter() - t0 > settings.time_limit_s  # the wait alone outlasts the limit
