@@ -234,6 +234,7 @@ class FloatingBase(BaseStrategy):
         self._failed: Callable | None = None
         self._replan: np.ndarray | None = None  # where the next plan should start from (replan_from)
         self._checked: dict[str, str | None] = {}  # phase -> where its last check found the least clearance
+        self._last_end: tuple[object, np.ndarray] | None = None  # (the path measured by _end_of, its end pose)
 
     def node_target(self, index: int, node, previous) -> Target:
         """Mission node ``index``'s target seen from the base pose estimated there (kept)."""
@@ -421,11 +422,17 @@ class FloatingBase(BaseStrategy):
         trajectory, or where it is not timed yet, along the path its timing is given (the drift depends on the
         path alone: the same pose where the timing keeps that path)."""
         traj = approach.trajectory
+        key = traj if traj is not None else approach.waypoints_rad  # (the same object: the same path, measured once)
+        if self._last_end is not None and self._last_end[0] is key:
+            return self._last_end[1]
         if traj is not None:
-            return trajectory_motion(self.chain, self.bodies, traj, traj.t_s[-1:]).poses[-1]
-        m = self.mission
-        spline, _ = approach.timed_path(m.max_joint_velocity_rad_s, m.max_joint_acceleration_rad_s2)
-        return path_motion(self.chain, self.bodies, PathPieces(spline.x, spline.c), np.array([0.0, 1.0, 1.0])).poses[-1]
+            end = trajectory_motion(self.chain, self.bodies, traj, traj.t_s[-1:]).poses[-1]
+        else:
+            m = self.mission
+            spline, _ = approach.timed_path(m.max_joint_velocity_rad_s, m.max_joint_acceleration_rad_s2)
+            end = path_motion(self.chain, self.bodies, PathPieces(spline.x, spline.c), np.array([0.0, 1.0, 1.0])).poses[-1]
+        self._last_end = (key, end)
+        return end
 
     def _met_at_start(self, plan, approach, retime):
         """The plan and the approach settled until the approach ends where the mission starts, and None; or
