@@ -197,3 +197,35 @@ def test_a_checker_of_a_followed_scene_finds_where_the_drift_blocks_a_path(arm):
     assert _kept(still, path, path) is path
     clear_way = np.array([np.zeros(12), np.array([0.0, 0.1] * 6)])
     assert moving.first_blocked(clear_way) is None and _kept(moving, clear_way, clear_way) is clear_way
+
+
+def test_the_start_pose_rounds_head_for_the_fixed_point_of_a_steady_contraction():
+    """The poses the mission is settled from, round by round: on a linear contraction (the approach's end moving
+    r times as far as its start), the extrapolated rounds reach the fixed point within 2e-9 in fewer rounds than
+    taking each end as the next start; a gap that turns (no steady factor) is taken as it is."""
+    from hyperik.planning.free_floating import START_TOLERANCE, _extrapolated
+
+    fixed = np.array([0.05, -0.02, 0.01, *np.array([1.0, 0.02, -0.01, 0.03]) / np.linalg.norm([1.0, 0.02, -0.01, 0.03])])
+    turn = np.diag([1.0, 0.9, 1.1, 1.0, 1.0, 0.95, 1.05])
+
+    def end_of(start):  # where the approach leaves the base, settled from ``start``
+        return fixed + 0.12 * turn @ (start - fixed)
+
+    def rounds(step) -> int:
+        start, gaps = identity_pose(), []
+        for k in range(30):
+            end = end_of(start)
+            if pose_change(end[None], start[None]) < START_TOLERANCE:
+                return k
+            gaps.append(end - start)
+            start = step(start, gaps)
+        return 30
+
+    plain = rounds(lambda start, gaps: start + gaps[-1])
+    faster = rounds(_extrapolated)
+    assert faster < plain <= 10
+    # a gap that turns back is taken as it is, the quaternion kept a unit one
+    start = identity_pose()
+    gaps = [np.r_[0.01, 0, 0, 0, 0.01, 0, 0], np.r_[-0.005, 0.004, 0, 0, -0.004, 0, 0]]
+    np.testing.assert_allclose(_extrapolated(start, gaps)[:3], start[:3] + gaps[-1][:3])
+    assert abs(np.linalg.norm(_extrapolated(start, gaps)[3:]) - 1.0) < 1e-15

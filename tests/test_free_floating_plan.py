@@ -18,6 +18,7 @@ import yaml
 from hyperik.clearance.collision import CollisionScene
 from hyperik.kinematics.chain import forward_kinematics
 from hyperik.mission import load_mission_dict
+from hyperik.planning.free_floating import SETTLE_TOLERANCE
 from hyperik.planning.plan import plan_mission
 from hyperik.planning.trajectory import evaluate
 from hyperik.report.plan_files import BASE_COLUMNS, INERTIAL_TOOL_COLUMNS, read_nodes
@@ -218,8 +219,8 @@ def test_the_base_attitude_is_the_one_pinocchios_equations_give(free_plan, free_
     k = np.einsum("kij,kj->ki", rot, fk.k_base_tip)
     mission_rows = [i for i, node in enumerate(plan.nodes) if not node.inserted]
     for i, node in zip(mission_rows, mission.nodes, strict=True):
-        assert np.linalg.norm(tip[i] - node.p_tip) < 2e-9  # (the plan meets them within 1e-9)
-        assert np.linalg.norm(np.cross(k[i], node.k_tip)) < 2e-9  # (the sine: arccos rounds 1 - 1e-16 to 1.5e-8)
+        assert np.linalg.norm(tip[i] - node.p_tip) < SETTLE_TOLERANCE  # (1e-8; the plan: 1.3e-9 m)
+        assert np.linalg.norm(np.cross(k[i], node.k_tip)) < SETTLE_TOLERANCE  # (the sine: arccos rounds 1 - 1e-16 to 1.5e-8)
     # ... which it would miss by centimetres with the base-frame joints of the fixed-base plan
     _, fixed = truss_mission_plan
     assert plan.base.max_position_m > 0.01

@@ -438,7 +438,7 @@ class FloatingBase(BaseStrategy):
         """The plan and the approach settled until the approach ends where the mission starts, and None; or
         why they do not meet.  The approach's end is moved to the mission's node 0 untimed each round and timed
         where they meet, its end measured again on the timed path."""
-        checked = False
+        checked, gaps = False, []
         for _ in range(MAX_START_ROUNDS):
             end = self._end_of(approach)
             if pose_change(end[None], self.start_pose[None]) < START_TOLERANCE:
@@ -456,7 +456,8 @@ class FloatingBase(BaseStrategy):
                 if np.array_equal(moved.nodes[0].result.q_rad, approach.waypoints_rad[-1]):
                     return plan, approach, None
             else:
-                self.start_pose = end
+                gaps.append(end - self.start_pose)
+                self.start_pose = _extrapolated(self.start_pose, gaps)
                 if self.inertial:
                     nodes, used, failure = self.settled(list(plan.nodes))
                     self.settle_rounds += used
@@ -564,6 +565,24 @@ class FloatingBase(BaseStrategy):
             if scale[0] > 0:
                 ratio = max(ratio, lin / scale[0], ang / scale[1])
         return MomentumCheck(linear, angular, ratio)
+
+
+def _extrapolated(start: np.ndarray, gaps: list[np.ndarray]) -> np.ndarray:
+    """The next pose (7,) to settle the mission from, given the ``gaps`` (7,) each between where the approach
+    left the base and where the mission was settled from, round by round, the last from ``start``: the approach's
+    end (``start + gaps[-1]``), or where the rounds head where their gaps shrink by a steady factor r below a half
+    (the fixed point of a linear contraction, ``start + gaps[-1] / (1 - r)``; the truss servicer's shrink
+    8.4-9.0 times a round).  Where it is reached is decided by the gap alone, as before."""
+    step = gaps[-1]
+    if len(gaps) >= 2:
+        before = gaps[-2]
+        r = float(step @ before) / max(float(before @ before), 1e-300)
+        steady = float(step @ before) > 0.9 * float(np.linalg.norm(step) * np.linalg.norm(before))
+        if steady and 0.0 < r < 0.5:
+            step = step / (1.0 - r)
+    pose = start + step
+    pose[3:] /= np.linalg.norm(pose[3:])
+    return pose
 
 
 def joints_of(nodes: list) -> list[np.ndarray]:
