@@ -4,8 +4,9 @@ frame at t = 0).  Each node is searched from its base pose estimated along the s
 before; the drift depends on the whole path (the system is nonholonomic), so inertial targets are re-targeted
 where the base is on the joint path through all the nodes until the tool meets each within ``SETTLE_TOLERANCE``.
 The path and the transfers are checked where the base really is, and the mission settled again from where the
-approach leaves the base until they meet within ``START_TOLERANCE`` (a fixed point: the gap shrinks 3.7 to 5
-times a round on the truss servicer).  What the base adds to the plan's files: :class:`FloatingMotion`.
+approach leaves the base until they meet within ``START_TOLERANCE`` (a fixed point: the gap shrinks 8 to 11
+times a round on the truss servicer, and the rounds head for where it ends, :func:`_extrapolated`).  What the
+base adds to the plan's files: :class:`FloatingMotion`.
 """
 
 from __future__ import annotations
@@ -572,7 +573,7 @@ def _extrapolated(start: np.ndarray, gaps: list[np.ndarray]) -> np.ndarray:
     left the base and where the mission was settled from, round by round, the last from ``start``: the approach's
     end (``start + gaps[-1]``), or where the rounds head where their gaps shrink by a steady factor r below a half
     (the fixed point of a linear contraction, ``start + gaps[-1] / (1 - r)``; the truss servicer's shrink
-    8.4-9.0 times a round).  Where it is reached is decided by the gap alone, as before."""
+    8 to 11 times a round).  Where it is reached is decided by the gap alone, as before."""
     step = gaps[-1]
     if len(gaps) >= 2:
         before = gaps[-2]
