@@ -193,10 +193,10 @@ def test_a_checker_of_a_followed_scene_finds_where_the_drift_blocks_a_path(arm):
     # a way the planners found (their edges checked from one pose) is kept only where clear along its way
     from hyperik.planning.transfer import _kept
 
-    assert _kept(moving, path, path) is None
-    assert _kept(still, path, path) is path
+    assert _kept(moving, path, path, False) is None
+    assert _kept(still, path, path, False) is path
     clear_way = np.array([np.zeros(12), np.array([0.0, 0.1] * 6)])
-    assert moving.first_blocked(clear_way) is None and _kept(moving, clear_way, clear_way) is clear_way
+    assert moving.first_blocked(clear_way) is None and _kept(moving, clear_way, clear_way, False) is clear_way
 
 
 def test_the_start_pose_rounds_head_for_the_fixed_point_of_a_steady_contraction():

@@ -379,10 +379,10 @@ def test_a_transfer_keeps_the_shorter_of_the_guided_and_the_sampled_way(truss_pl
     settings = SamplingSettings(time_limit_s=30, seed=4)
     t = plan_transfer(checker, "approach", q_out, q_node, settings)
     # both ways, as the planner finds and shortens them (a shortened way kept where clear and shorter)
-    def shortened(path, seed):
-        return transfer._kept(checker, path, simplify(checker, path, seed))
+    def shortened(path, seed, verified=False):
+        return transfer._kept(checker, path, simplify(checker, path, seed), verified)
 
-    guided = shortened(transfer._guided(checker, q_node, q_out), settings.seed)
+    guided = shortened(transfer._guided(checker, q_node, q_out), settings.seed, True)
     sampled = connect(checker, q_out, q_node, settings, max_attempts=1, first_checks=transfer.SECOND_WAY_CHECKS)
     assert sampled.attempts == 1 and sampled.checks <= transfer.SECOND_WAY_CHECKS + 2000  # one short attempt
     lengths = {"guided": path_length_rad(guided)}

@@ -115,7 +115,7 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
             found.append((PLANNER, sampled.waypoints_rad[::-1].copy(), sampled.seed))
         # every way shortened, at once (each in its own process); the shortest kept, the first where as long
         jobs = [start_simplify(checker, raw_path, s) for _, raw_path, s in found]
-        kept = [(name, raw_path, _kept(checker, raw_path, job.result()), s)
+        kept = [(name, raw_path, _kept(checker, raw_path, job.result(), name == "guided"), s)
                 for (name, raw_path, s), job in zip(found, jobs, strict=True)]
         kept = [way for way in kept if way[2] is not None]
         if not kept:
@@ -147,14 +147,16 @@ def _guided(checker: MotionChecker, q_node: np.ndarray, q_outside: np.ndarray) -
     return found.q_rad if found.ends == "line" and checker.first_blocked(found.q_rad) is None else None
 
 
-def _kept(checker: MotionChecker, waypoints: np.ndarray, short: np.ndarray) -> np.ndarray | None:
+def _kept(checker: MotionChecker, waypoints: np.ndarray, short: np.ndarray, verified: bool) -> np.ndarray | None:
     """``short`` (a simplification of ``waypoints``) where it is clear and shorter, else ``waypoints``; where
     the checker follows a drifting base (whose motions the planners check from one pose), either only where it
-    is clear along its way, else None."""
+    is clear along its way, else None.  ``verified``: ``waypoints`` was checked by ``checker`` already (the
+    guided retreat's, :func:`_guided`)."""
     shorter = path_length_rad(short) < path_length_rad(waypoints)
     if shorter and checker.first_blocked(short) is None:
         return short
-    return waypoints if not checker.follows or checker.first_blocked(waypoints) is None else None
+    clear = verified or not checker.follows or checker.first_blocked(waypoints) is None
+    return waypoints if clear else None
 
 
 def time_transfer(checker: MotionChecker, transfer: Transfer, max_velocity_rad_s: float,
