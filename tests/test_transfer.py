@@ -4,6 +4,7 @@ trajectory, and whole plans that start and end stowed."""
 import json
 import threading
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -25,10 +26,10 @@ from hyperik.planning.motion_check import (
 )
 from hyperik.planning.output import write_plan
 from hyperik.planning.plan import plan_mission
-from hyperik.planning.sampling import SamplingSettings, connect, simplify
+from hyperik.planning.sampling import SamplingSettings, connect, simplify, start_connect
 from hyperik.planning.timing import time_parameterize
 from hyperik.planning.trajectory import evaluate, join
-from hyperik.planning.transfer import dense_check, plan_transfer
+from hyperik.planning.transfer import SECOND_LOOK_WAYS, dense_check, plan_transfer
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 TRUSS = MISSIONS / "truss_20dof.yaml"
@@ -53,6 +54,15 @@ def write_mission(tmp_path, d, name="m.yaml"):
 @pytest.fixture(scope="module")
 def truss_plan(truss_mission_plan):
     return truss_mission_plan  # (conftest: planned once per test process)
+
+
+@pytest.fixture(scope="module")
+def truss_approach(truss_plan):
+    """The truss mission's approach as a problem: its checker, the node's joints and the stowed arm's."""
+    mission, plan = truss_plan
+    scene = CollisionScene(mission.environment, mission.link_radius_m, TRUSS.parent)
+    checker = MotionChecker(mission.chain, scene, mission.environment.clearance_margin_m)
+    return checker, plan.nodes[0].result.q_rad, mission.start_q_rad
 
 
 # ------------------------------------------------------------------------------------------------------------
@@ -282,7 +292,10 @@ def test_truss_plan_starts_and_ends_exactly_stowed_with_its_phases(truss_plan, t
     summary = json.loads((out / "summary.json").read_text())
     for name in ("approach", "retreat"):
         s = summary[name]
-        assert s["found"] and s["planner"] in ("direct", "guided", "RRTConnect") and s["seed"] == mission.seed
+        assert s["found"] and s["planner"] in ("direct", "guided", "RRTConnect")
+        # the seed of the attempt that found it: the mission's, or one of the second look's after it
+        seeds = range(mission.seed, mission.seed + 1 + SECOND_LOOK_WAYS) if s["planner"] == "RRTConnect" else [mission.seed]
+        assert s["seed"] in seeds
         assert s["duration_s"] > 0 and s["path_length_rad"] > 0
         assert "planning_time_s" not in s  # the machine's speed is not part of the result
     assert [p["phase"] for p in summary["phases"]] == ["approach", "mission", "retreat"]
@@ -371,11 +384,8 @@ def test_a_second_plan_in_the_same_process_is_the_same(truss_plan):
     assert np.array_equal(again.trajectory.t_s, plan.trajectory.t_s)
 
 
-def test_a_transfer_keeps_the_shorter_of_the_guided_and_the_sampled_way(truss_plan):
-    mission, plan = truss_plan
-    scene = CollisionScene(mission.environment, mission.link_radius_m, TRUSS.parent)
-    checker = MotionChecker(mission.chain, scene, mission.environment.clearance_margin_m)
-    q_node, q_out = plan.nodes[0].result.q_rad, mission.start_q_rad
+def test_a_transfer_keeps_the_shorter_of_the_guided_and_the_sampled_way(truss_approach):
+    checker, q_node, q_out = truss_approach
     settings = SamplingSettings(time_limit_s=30, seed=4)
     t = plan_transfer(checker, "approach", q_out, q_node, settings)
     # both ways, as the planner finds and shortens them (a shortened way kept where clear and shorter)
@@ -385,13 +395,42 @@ def test_a_transfer_keeps_the_shorter_of_the_guided_and_the_sampled_way(truss_pl
     guided = shortened(transfer._guided(checker, q_node, q_out), settings.seed, True)
     sampled = connect(checker, q_out, q_node, settings, max_attempts=1, first_checks=transfer.SECOND_WAY_CHECKS)
     assert sampled.attempts == 1 and sampled.checks <= transfer.SECOND_WAY_CHECKS + 2000  # one short attempt
-    lengths = {"guided": path_length_rad(guided)}
+    lengths = {("guided", settings.seed): path_length_rad(guided)}
     if sampled.found:
-        lengths["RRTConnect"] = path_length_rad(shortened(sampled.waypoints_rad[::-1].copy(), sampled.seed))
-    assert t.found and t.planner == min(lengths, key=lengths.get)
+        way = shortened(sampled.waypoints_rad[::-1].copy(), sampled.seed)
+        lengths[("RRTConnect", sampled.seed)] = path_length_rad(way)
+    # where the shortest is long against the straight motion, the second look's short attempts, each shortened
+    # in its own child, are among the ways
+    looked = min(lengths.values()) > transfer.SECOND_LOOK_RATIO * np.linalg.norm(q_out - q_node)
+    for k in range(transfer.SECOND_LOOK_WAYS if looked else 0):
+        more = start_connect(checker, q_out, q_node, replace(settings, seed=settings.seed + 1 + k), max_attempts=1,
+                             first_checks=transfer.SECOND_WAY_CHECKS, shorten=True).result()
+        if more.found:
+            way = transfer._kept(checker, more.waypoints_rad[::-1].copy(), more.shortened_rad[::-1].copy(), False)
+            lengths[("RRTConnect", more.seed)] = path_length_rad(way)
+    assert t.found and (t.planner, t.seed) == min(lengths, key=lengths.get)
     assert t.path_length_rad == pytest.approx(min(lengths.values()), abs=1e-12)
     assert checker.first_blocked(t.waypoints_rad) is None
     assert np.array_equal(t.waypoints_rad[0], q_out) and np.array_equal(t.waypoints_rad[-1], q_node)
+
+
+def test_a_long_first_look_takes_a_second_and_keeps_its_shorter_way(truss_approach, monkeypatch):
+    # the truss approach with seed 4: the first look's shortest way is 1.51 times the straight joint motion
+    checker, q_node, q_out = truss_approach
+    settings = SamplingSettings(time_limit_s=30, seed=4)
+    looked = plan_transfer(checker, "approach", q_out, q_node, settings)
+    ratio = transfer.SECOND_LOOK_RATIO
+    monkeypatch.setattr(transfer, "SECOND_LOOK_RATIO", np.inf)  # no second look
+    first = plan_transfer(checker, "approach", q_out, q_node, settings)
+    straight = np.linalg.norm(q_out - q_node)
+    assert first.seed == settings.seed and first.path_length_rad > ratio * straight
+    assert looked.seed in range(settings.seed + 1, settings.seed + 1 + transfer.SECOND_LOOK_WAYS)
+    assert looked.path_length_rad < first.path_length_rad
+    assert checker.first_blocked(looked.waypoints_rad) is None
+    # a first look short enough takes none: its way is kept as it is
+    monkeypatch.setattr(transfer, "SECOND_LOOK_RATIO", first.path_length_rad / straight)
+    again = plan_transfer(checker, "approach", q_out, q_node, settings)
+    assert again.seed == first.seed and np.array_equal(again.waypoints_rad, first.waypoints_rad)
 
 
 def test_seeds_0_and_1_draw_different_paths():

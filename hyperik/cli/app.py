@@ -20,7 +20,7 @@ app = typer.Typer(
 INTERRUPTED_EXIT = 130  # the shells' status for a process ended by SIGINT
 # About how long (s of CPU) the first plan of a machine, or of a new version, compiles the kernels: what the
 # command line says while it happens; written by benchmarks/readme_figures.py from benchmarks/results/.
-FIRST_COMPILE_ABOUT_S = 40
+FIRST_COMPILE_ABOUT_S = 45
 COMPILING = (
     f"hyperik: compiling the kernels for this machine and version of hyperik, once: about "
     f"{FIRST_COMPILE_ABOUT_S} s of CPU, longer where other work shares the cores (kept out of the solve "

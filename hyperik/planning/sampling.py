@@ -52,13 +52,15 @@ class SamplingSettings:
 @dataclass(frozen=True)
 class SampledPath:
     """What the planner found: the path's ``waypoints_rad`` (W, n) (empty when not found), the configurations
-    checked, the ``attempts`` and the ``seed`` of the last."""
+    checked, the ``attempts`` and the ``seed`` of the last; ``shortened_rad`` (V, n) that path simplified
+    (:func:`simplify`'s steps, in the same child), where the call asked for it."""
 
     found: bool
     waypoints_rad: np.ndarray
     checks: int
     attempts: int
     seed: int
+    shortened_rad: np.ndarray | None = None  # where asked for (``shorten``): the path simplified in the same child
 
 
 def _ompl():
@@ -123,6 +125,24 @@ class _Space:
     def waypoints(self, path) -> np.ndarray:
         return np.array([[path.getState(i)[j] for j in range(self.n)] for i in range(path.getStateCount())])
 
+    def simplified(self, waypoints_rad: np.ndarray) -> np.ndarray:
+        """The clear path through ``waypoints_rad`` (W, n) simplified (:func:`simplify`), its ends kept."""
+        path = self.geometric.PathGeometric(self.info)
+        for q in np.asarray(waypoints_rad, dtype=float):
+            path.append(self.state(q))
+        simplifier = self.geometric.PathSimplifier(self.info)
+        simplifier.simplifyMax(path)
+        for _ in range(SHORTEN_ROUNDS):
+            before = path.length()
+            simplifier.partialShortcutPath(path, SHORTCUT_ATTEMPTS, SHORTCUT_ATTEMPTS // 4)
+            simplifier.reduceVertices(path, SHORTCUT_ATTEMPTS, SHORTCUT_ATTEMPTS // 4)
+            simplifier.simplifyMax(path)
+            if path.length() > before * (1.0 - SHORTEN_GAIN):
+                break
+        out = self.waypoints(path)
+        out[0], out[-1] = waypoints_rad[0], waypoints_rad[-1]
+        return out
+
 
 def connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndarray,
             settings: SamplingSettings, max_attempts: int | None = None,
@@ -133,8 +153,10 @@ def connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndar
 
 def start_connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndarray,
                   settings: SamplingSettings, max_attempts: int | None = None,
-                  first_checks: int | None = None) -> forked.Job:
-    """:func:`connect` started in its forked child: the job's ``result()`` is its :class:`SampledPath`."""
+                  first_checks: int | None = None, shorten: bool = False) -> forked.Job:
+    """:func:`connect` started in its forked child: the job's ``result()`` is its :class:`SampledPath`;
+    ``shorten``: the path found is also simplified there, on the generator as the planner left it (one child,
+    not two)."""
     _ompl()  # imported here, not in the child
     checker.load_kernels()  # (and the checks' kernels loaded: OMPL's edge check runs only in the children)
 
@@ -161,7 +183,8 @@ def start_connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: n
             if space.setup.haveExactSolutionPath():
                 waypoints = space.waypoints(space.setup.getSolutionPath())
                 waypoints[0], waypoints[-1] = q_start_rad, q_goal_rad
-                return SampledPath(True, waypoints, checker.checks - checks0, attempts, seed)
+                shortened = space.simplified(waypoints) if shorten else None
+                return SampledPath(True, waypoints, checker.checks - checks0, attempts, seed, shortened)
             budget *= 2
         return SampledPath(False, np.zeros((0, space.n)), checker.checks - checks0, attempts, seed)
 
@@ -186,20 +209,6 @@ def start_simplify(checker: MotionChecker, waypoints_rad: np.ndarray, seed: int)
         space = _Space(checker)
         util.RNG.setSeed(int(seed) + 1)
         space.info.setup()
-        path = space.geometric.PathGeometric(space.info)
-        for q in np.asarray(waypoints_rad, dtype=float):
-            path.append(space.state(q))
-        simplifier = space.geometric.PathSimplifier(space.info)
-        simplifier.simplifyMax(path)
-        for _ in range(SHORTEN_ROUNDS):
-            before = path.length()
-            simplifier.partialShortcutPath(path, SHORTCUT_ATTEMPTS, SHORTCUT_ATTEMPTS // 4)
-            simplifier.reduceVertices(path, SHORTCUT_ATTEMPTS, SHORTCUT_ATTEMPTS // 4)
-            simplifier.simplifyMax(path)
-            if path.length() > before * (1.0 - SHORTEN_GAIN):
-                break
-        out = space.waypoints(path)
-        out[0], out[-1] = waypoints_rad[0], waypoints_rad[-1]
-        return out
+        return space.simplified(waypoints_rad)
 
     return forked.start(child, with_threads=True)

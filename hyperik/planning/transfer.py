@@ -5,6 +5,9 @@ The path is the straight joint motion (``direct``) where clear; else the guided 
 (:mod:`hyperik.planning.retreat`) and a short ``RRTConnect`` attempt beside it (:data:`SECOND_WAY_CHECKS`),
 or, where the guided retreat does not get out, restarts until the time limit and one short attempt more.
 Each path found is shortened by OMPL's simplification (in forked children, at once) and the shortest kept.
+Where that is longer than :data:`SECOND_LOOK_RATIO` times the straight joint motion, a second look: short
+attempts with the next seeds (:data:`SECOND_LOOK_WAYS`), each shortened in its own child, the shortest of all
+kept (benchmarks/README.md: a way RRTConnect finds is often shorter than the guided retreat's).
 Where the checker follows a drifting base (``MotionChecker.follows``), whose motions OMPL checks from one pose,
 a path is kept only where it is clear along its way, and nothing restarts where the first two find nothing.
 The kept path is subdivided so that the timing's spline stays near it, timed by toppra, checked densely, and
@@ -18,11 +21,19 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from hyperik import forked
 from hyperik.errors import SolverError
 from hyperik.planning.joint_path import joint_path
 from hyperik.planning.motion_check import CHECK_STEP_RAD, MotionChecker, path_length_rad, subdivided
 from hyperik.planning.retreat import retreat_path
-from hyperik.planning.sampling import PLANNER, SamplingSettings, connect, start_connect, start_simplify
+from hyperik.planning.sampling import (
+    PLANNER,
+    SampledPath,
+    SamplingSettings,
+    connect,
+    start_connect,
+    start_simplify,
+)
 from hyperik.planning.timing import TimingError, TimingOptions, time_parameterize
 from hyperik.planning.trajectory import TimedTrajectory, evaluate
 
@@ -33,6 +44,8 @@ TIMING_OPTIONS = TimingOptions(gridpoints_per_segment=5)  # the vertices are clo
 PLANNING_ALLOWANCE_M = 0.002  # planned with the margin this much larger, the timed path may cut its corners
 PLANNING_LIMIT_ALLOWANCE_RAD = float(np.radians(0.5))  # and the joint limits this much narrower
 SECOND_WAY_CHECKS = 5_000  # the short attempt's checks (benchmarks/approach.py: a median 4,000 needed)
+SECOND_LOOK_RATIO = 1.2  # a shortest way longer than this times the straight joint motion: a second look
+SECOND_LOOK_WAYS = 2  # its short attempts, with the seeds after the first's
 
 
 @dataclass(frozen=True)
@@ -90,43 +103,71 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
         # from the outside in: RRTConnect found paths that way where it found none the other way in 30 s
         # (benchmarks/README.md); the short attempt runs in its own process beside the guided retreat
         short_job = start_connect(checker, q_out, q_in, sampling, max_attempts=1, first_checks=SECOND_WAY_CHECKS)
-        guided = _guided(checker, q_in, q_out)
-        sampled = short_job.result()
-        found = [] if guided is None else [("guided", guided, seed)]  # (planner, path from the node out, seed)
-        if guided is None and checker.follows and not sampled.found:  # restarts would not see the drift
-            why = (f"the straight joint motion is blocked ({blocked.why}), and neither the guided retreat nor a "
-                   f"short {PLANNER} attempt found a way as the base drifts")
+        found, sampled, why = _found_ways(checker, q_in, q_out, sampling, short_job)
+        if why is not None:
+            why = f"the straight joint motion is blocked ({blocked.why}), {why}"
             return _not_found(phase, PLANNER, sampling.seed, t0, why, blocked.q_rad)
-        if guided is None:
-            # the restarts' first attempt is the short one, only longer: where that found a way it is the same
-            sampled = sampled if sampled.found else connect(checker, q_out, q_in, sampling)
-            if not sampled.found:
-                more = f" to {sampled.seed}, {sampled.attempts} attempts" if sampled.attempts > 1 else ""
-                why = (f"the straight joint motion is blocked ({blocked.why}), the guided retreat does not "
-                       f"get out, and {PLANNER} found no clear path in {sampling.time_limit_s:g} s of CPU time "
-                       f"(seed {sampling.seed}{more}, {sampled.checks} configurations checked)")
-                return _not_found(phase, PLANNER, sampling.seed, t0, why, blocked.q_rad)
-            # a way found late by restarts tends to be long: one short attempt more, with the next seed
-            again = connect(checker, q_out, q_in, replace(sampling, seed=sampled.seed + 1), max_attempts=1,
-                            first_checks=SECOND_WAY_CHECKS)
-            found.append((PLANNER, sampled.waypoints_rad[::-1].copy(), sampled.seed))  # node first
-            sampled = again
-        if sampled.found:
-            found.append((PLANNER, sampled.waypoints_rad[::-1].copy(), sampled.seed))
-        # every way shortened, at once (each in its own process); the shortest kept, the first where as long
-        jobs = [start_simplify(checker, raw_path, s) for _, raw_path, s in found]
-        kept = [(name, raw_path, _kept(checker, raw_path, job.result(), name == "guided"), s)
-                for (name, raw_path, s), job in zip(found, jobs, strict=True)]
-        kept = [way for way in kept if way[2] is not None]
+        kept = _shortened(checker, found)
+        best = min((path_length_rad(way[2]) for way in kept), default=np.inf)
+        if best > SECOND_LOOK_RATIO * float(np.linalg.norm(q_out - q_in)):
+            kept += _shortened(checker, _more_ways(checker, q_out, q_in, sampling, sampled))
         if not kept:
             why = (f"the straight joint motion is blocked ({blocked.why}), and no way found ("
-                   f"{', '.join(name for name, _, _ in found)}) is clear where the drifting base really is")
+                   f"{', '.join(way[0] for way in found)}) is clear where the drifting base really is")
             return _not_found(phase, found[0][0], sampling.seed, t0, why, blocked.q_rad)
         planner, raw_path, path, seed = min(kept, key=lambda way: path_length_rad(way[2]))
     if phase == "approach":
         path = path[::-1].copy()
     return Transfer(phase, True, path, planner, seed, time.perf_counter() - t0, path_length_rad(raw_path),
                     path_length_rad(path))
+
+
+def _found_ways(checker: MotionChecker, q_in: np.ndarray, q_out: np.ndarray, sampling: SamplingSettings,
+                short_job: forked.Job) -> tuple[list[tuple], SampledPath, str | None]:
+    """The first look's ways (planner, path from the node out, seed), the last sampling attempt, and why
+    nothing is found (a clause; else None): the guided retreat's way and the short attempt's (``short_job``);
+    where the guided retreat does not get out, restarts until the time limit and one short attempt more."""
+    guided = _guided(checker, q_in, q_out)
+    sampled = short_job.result()
+    found = [] if guided is None else [("guided", guided, sampling.seed)]
+    if guided is None and checker.follows and not sampled.found:  # restarts would not see the drift
+        return [], sampled, f"and neither the guided retreat nor a short {PLANNER} attempt found a way as the base drifts"
+    if guided is None:
+        # the restarts' first attempt is the short one, only longer: where that found a way it is the same
+        sampled = sampled if sampled.found else connect(checker, q_out, q_in, sampling)
+        if not sampled.found:
+            more = f" to {sampled.seed}, {sampled.attempts} attempts" if sampled.attempts > 1 else ""
+            return [], sampled, (f"the guided retreat does not get out, and {PLANNER} found no clear path in "
+                                 f"{sampling.time_limit_s:g} s of CPU time (seed {sampling.seed}{more}, "
+                                 f"{sampled.checks} configurations checked)")
+        # a way found late by restarts tends to be long: one short attempt more, with the next seed
+        again = connect(checker, q_out, q_in, replace(sampling, seed=sampled.seed + 1), max_attempts=1,
+                        first_checks=SECOND_WAY_CHECKS)
+        found.append((PLANNER, sampled.waypoints_rad[::-1].copy(), sampled.seed))  # node first
+        sampled = again
+    if sampled.found:
+        found.append((PLANNER, sampled.waypoints_rad[::-1].copy(), sampled.seed))
+    return found, sampled, None
+
+
+def _shortened(checker: MotionChecker, found: list[tuple]) -> list[tuple]:
+    """Every way ``found`` (planner, path from the node out, seed[, its simplification]) shortened, at once
+    (each in its own process, where not simplified already): (planner, path, shortened path, seed), those not
+    clear left out (:func:`_kept`)."""
+    jobs = [None if len(way) > 3 else start_simplify(checker, way[1], way[2]) for way in found]
+    kept = [(way[0], way[1], _kept(checker, way[1], way[3] if job is None else job.result(), way[0] == "guided"),
+             way[2]) for way, job in zip(found, jobs, strict=True)]
+    return [way for way in kept if way[2] is not None]
+
+
+def _more_ways(checker: MotionChecker, q_out: np.ndarray, q_in: np.ndarray, sampling: SamplingSettings,
+               sampled: SampledPath) -> list[tuple]:
+    """The ways of a second look (planner, path from the node out, seed, its simplification): the short
+    attempts of the :data:`SECOND_LOOK_WAYS` seeds after ``sampled``'s, each shortened in its own child."""
+    jobs = [start_connect(checker, q_out, q_in, replace(sampling, seed=sampled.seed + 1 + k), max_attempts=1,
+                          first_checks=SECOND_WAY_CHECKS, shorten=True) for k in range(SECOND_LOOK_WAYS)]
+    ways = [job.result() for job in jobs]
+    return [(PLANNER, w.waypoints_rad[::-1].copy(), w.seed, w.shortened_rad[::-1].copy()) for w in ways if w.found]
 
 
 def _not_found(phase: str, planner: str, seed: int, t0: float, why: str, blocked_q_rad: np.ndarray) -> Transfer:
