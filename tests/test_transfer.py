@@ -401,10 +401,12 @@ def test_a_transfer_keeps_the_shorter_of_the_guided_and_the_sampled_way(truss_ap
         lengths[("RRTConnect", sampled.seed)] = path_length_rad(way)
     # where the shortest is long against the straight motion, the second look's short attempts, each shortened
     # in its own child, are among the ways
-    looked = min(lengths.values()) > transfer.SECOND_LOOK_RATIO * np.linalg.norm(q_out - q_node)
+    best = min(lengths.values())
+    looked = best > transfer.SECOND_LOOK_RATIO * np.linalg.norm(q_out - q_node)
     for k in range(transfer.SECOND_LOOK_WAYS if looked else 0):
         more = start_connect(checker, q_out, q_node, replace(settings, seed=settings.seed + 1 + k), max_attempts=1,
-                             first_checks=transfer.SECOND_WAY_CHECKS, shorten=True).result()
+                             first_checks=transfer.SECOND_WAY_CHECKS,
+                             shorten=transfer.SECOND_LOOK_GIVE_UP * best).result()
         if more.found:
             way = transfer._kept(checker, more.waypoints_rad[::-1].copy(), more.shortened_rad[::-1].copy(), False)
             lengths[("RRTConnect", more.seed)] = path_length_rad(way)
@@ -431,6 +433,23 @@ def test_a_long_first_look_takes_a_second_and_keeps_its_shorter_way(truss_approa
     monkeypatch.setattr(transfer, "SECOND_LOOK_RATIO", first.path_length_rad / straight)
     again = plan_transfer(checker, "approach", q_out, q_node, settings)
     assert again.seed == first.seed and np.array_equal(again.waypoints_rad, first.waypoints_rad)
+
+
+def test_a_way_simplified_in_its_own_child_stops_after_the_first_round_where_longer_than_asked(truss_approach):
+    checker, q_node, q_out = truss_approach
+    settings = SamplingSettings(time_limit_s=30, seed=3)
+    ways = [start_connect(checker, q_out, q_node, settings, max_attempts=1, first_checks=transfer.SECOND_WAY_CHECKS,
+                          shorten=give_up).result() for give_up in (np.inf, 0.0)]
+    full, first = ways
+    assert full.found and np.array_equal(full.waypoints_rad, first.waypoints_rad)  # the same way found
+    # simplify's rounds shorten it further than its first simplifyMax alone
+    assert path_length_rad(full.shortened_rad) < path_length_rad(first.shortened_rad) < path_length_rad(full.waypoints_rad)
+    for way in ways:
+        assert np.array_equal(way.shortened_rad[[0, -1]], full.waypoints_rad[[0, -1]])
+        assert checker.first_blocked(way.shortened_rad) is None
+    # without shorten, nothing is simplified
+    plain = start_connect(checker, q_out, q_node, settings, max_attempts=1, first_checks=transfer.SECOND_WAY_CHECKS)
+    assert plain.result().shortened_rad is None
 
 
 def test_seeds_0_and_1_draw_different_paths():

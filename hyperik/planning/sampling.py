@@ -125,14 +125,16 @@ class _Space:
     def waypoints(self, path) -> np.ndarray:
         return np.array([[path.getState(i)[j] for j in range(self.n)] for i in range(path.getStateCount())])
 
-    def simplified(self, waypoints_rad: np.ndarray) -> np.ndarray:
-        """The clear path through ``waypoints_rad`` (W, n) simplified (:func:`simplify`), its ends kept."""
+    def simplified(self, waypoints_rad: np.ndarray, give_up_rad: float = np.inf) -> np.ndarray:
+        """The clear path through ``waypoints_rad`` (W, n) simplified (:func:`simplify`), its ends kept; as the
+        first ``simplifyMax`` leaves it where that is longer than ``give_up_rad`` (a way that would not be
+        kept)."""
         path = self.geometric.PathGeometric(self.info)
         for q in np.asarray(waypoints_rad, dtype=float):
             path.append(self.state(q))
         simplifier = self.geometric.PathSimplifier(self.info)
         simplifier.simplifyMax(path)
-        for _ in range(SHORTEN_ROUNDS):
+        for _ in range(SHORTEN_ROUNDS if path.length() <= give_up_rad else 0):
             before = path.length()
             simplifier.partialShortcutPath(path, SHORTCUT_ATTEMPTS, SHORTCUT_ATTEMPTS // 4)
             simplifier.reduceVertices(path, SHORTCUT_ATTEMPTS, SHORTCUT_ATTEMPTS // 4)
@@ -153,10 +155,11 @@ def connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndar
 
 def start_connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndarray,
                   settings: SamplingSettings, max_attempts: int | None = None,
-                  first_checks: int | None = None, shorten: bool = False) -> forked.Job:
+                  first_checks: int | None = None, shorten: float | None = None) -> forked.Job:
     """:func:`connect` started in its forked child: the job's ``result()`` is its :class:`SampledPath`;
-    ``shorten``: the path found is also simplified there, on the generator as the planner left it (one child,
-    not two)."""
+    ``shorten`` (rad): the path found is also simplified there, on the generator as the planner left it (one
+    child, not two), its later rounds left out where the first leaves it longer than ``shorten``
+    (:meth:`_Space.simplified`)."""
     _ompl()  # imported here, not in the child
     checker.load_kernels()  # (and the checks' kernels loaded: OMPL's edge check runs only in the children)
 
@@ -183,7 +186,7 @@ def start_connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: n
             if space.setup.haveExactSolutionPath():
                 waypoints = space.waypoints(space.setup.getSolutionPath())
                 waypoints[0], waypoints[-1] = q_start_rad, q_goal_rad
-                shortened = space.simplified(waypoints) if shorten else None
+                shortened = None if shorten is None else space.simplified(waypoints, shorten)
                 return SampledPath(True, waypoints, checker.checks - checks0, attempts, seed, shortened)
             budget *= 2
         return SampledPath(False, np.zeros((0, space.n)), checker.checks - checks0, attempts, seed)

@@ -46,6 +46,7 @@ PLANNING_LIMIT_ALLOWANCE_RAD = float(np.radians(0.5))  # and the joint limits th
 SECOND_WAY_CHECKS = 5_000  # the short attempt's checks (benchmarks/approach.py: a median 4,000 needed)
 SECOND_LOOK_RATIO = 1.2  # a shortest way longer than this times the straight joint motion: a second look
 SECOND_LOOK_WAYS = 2  # its short attempts, with the seeds after the first's
+SECOND_LOOK_GIVE_UP = 1.15  # a way its first simplification leaves this much longer than the best: no further
 
 
 @dataclass(frozen=True)
@@ -110,7 +111,7 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
         kept = _shortened(checker, found)
         best = min((path_length_rad(way[2]) for way in kept), default=np.inf)
         if best > SECOND_LOOK_RATIO * float(np.linalg.norm(q_out - q_in)):
-            kept += _shortened(checker, _more_ways(checker, q_out, q_in, sampling, sampled))
+            kept += _shortened(checker, _more_ways(checker, q_out, q_in, sampling, sampled, best))
         if not kept:
             why = (f"the straight joint motion is blocked ({blocked.why}), and no way found ("
                    f"{', '.join(way[0] for way in found)}) is clear where the drifting base really is")
@@ -131,7 +132,8 @@ def _found_ways(checker: MotionChecker, q_in: np.ndarray, q_out: np.ndarray, sam
     sampled = short_job.result()
     found = [] if guided is None else [("guided", guided, sampling.seed)]
     if guided is None and checker.follows and not sampled.found:  # restarts would not see the drift
-        return [], sampled, f"and neither the guided retreat nor a short {PLANNER} attempt found a way as the base drifts"
+        why = f"and neither the guided retreat nor a short {PLANNER} attempt found a way as the base drifts"
+        return [], sampled, why
     if guided is None:
         # the restarts' first attempt is the short one, only longer: where that found a way it is the same
         sampled = sampled if sampled.found else connect(checker, q_out, q_in, sampling)
@@ -155,19 +157,23 @@ def _shortened(checker: MotionChecker, found: list[tuple]) -> list[tuple]:
     (each in its own process, where not simplified already): (planner, path, shortened path, seed), those not
     clear left out (:func:`_kept`)."""
     jobs = [None if len(way) > 3 else start_simplify(checker, way[1], way[2]) for way in found]
-    kept = [(way[0], way[1], _kept(checker, way[1], way[3] if job is None else job.result(), way[0] == "guided"),
-             way[2]) for way, job in zip(found, jobs, strict=True)]
+    kept = [(way[0], way[1], _kept(checker, way[1], job.result() if job else way[3], way[0] == "guided"), way[2])
+            for way, job in zip(found, jobs, strict=True)]
     return [way for way in kept if way[2] is not None]
 
 
 def _more_ways(checker: MotionChecker, q_out: np.ndarray, q_in: np.ndarray, sampling: SamplingSettings,
-               sampled: SampledPath) -> list[tuple]:
+               sampled: SampledPath, best_rad: float) -> list[tuple]:
     """The ways of a second look (planner, path from the node out, seed, its simplification): the short
-    attempts of the :data:`SECOND_LOOK_WAYS` seeds after ``sampled``'s, each shortened in its own child."""
+    attempts of the :data:`SECOND_LOOK_WAYS` seeds after ``sampled``'s, each shortened in its own child, no
+    further where its first simplification leaves it :data:`SECOND_LOOK_GIVE_UP` times longer than the first
+    look's shortest, ``best_rad``."""
+    give_up_rad = SECOND_LOOK_GIVE_UP * best_rad
     jobs = [start_connect(checker, q_out, q_in, replace(sampling, seed=sampled.seed + 1 + k), max_attempts=1,
-                          first_checks=SECOND_WAY_CHECKS, shorten=True) for k in range(SECOND_LOOK_WAYS)]
+                          first_checks=SECOND_WAY_CHECKS, shorten=give_up_rad) for k in range(SECOND_LOOK_WAYS)]
     ways = [job.result() for job in jobs]
-    return [(PLANNER, w.waypoints_rad[::-1].copy(), w.seed, w.shortened_rad[::-1].copy()) for w in ways if w.found]
+    return [(PLANNER, w.waypoints_rad[::-1].copy(), w.seed, w.shortened_rad[::-1].copy())
+            for w in ways if w.found]
 
 
 def _not_found(phase: str, planner: str, seed: int, t0: float, why: str, blocked_q_rad: np.ndarray) -> Transfer:
