@@ -1,7 +1,8 @@
 """An independent check of a planned trajectory, from the plan's folder alone and without hyperik's kinematics
 or clearance code:
 
-- forward kinematics by yourdfpy on the arm's URDF (``hyperik export-urdf`` of the folder's mission.yaml): the
+- forward kinematics of the arm's URDF (``hyperik export-urdf`` of the folder's mission.yaml, read by yourdfpy,
+  its joints' origins and axes multiplied out here): the
   tool's position and direction on every row against trajectory.csv's ``ee_*`` columns, and at the mission's
   nodes against nodes.csv's targets (1e-9 m, 1e-9 rad);
 - the joint limits on every row, and the velocity and acceleration limits by finite differences of the rows
@@ -49,10 +50,45 @@ def read_trajectory(path: Path) -> tuple[list[str], np.ndarray, list[str]]:
     return [header[j] for j in numeric], data, phase
 
 
-def link_points(robot, dof: int) -> np.ndarray:
-    """(M+1, 3) the U-joints and the tool point of the URDF's current configuration."""
+def urdf_chain(robot) -> list:
+    """The URDF's joints from its base to the tool link, in order (yourdfpy's parsed model)."""
+    by_child = {j.child: j for j in robot.robot.joints}
+    chain, link = [], "tool"
+    while link != robot.base_link:
+        chain.append(by_child[link])
+        link = chain[-1].parent
+    return chain[::-1]
+
+
+def _axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    """(4, 4) rotation by ``angle`` (rad) about the unit ``axis`` (Rodrigues)."""
+    x, y, z = axis / np.linalg.norm(axis)
+    c, s, v = np.cos(angle), np.sin(angle), 1.0 - np.cos(angle)
+    T = np.eye(4)
+    T[:3, :3] = [[c + x * x * v, x * y * v - z * s, x * z * v + y * s],
+                 [y * x * v + z * s, c + y * y * v, y * z * v - x * s],
+                 [z * x * v - y * s, z * y * v + x * s, c + z * z * v]]
+    return T
+
+
+def link_frames(chain: list, q: np.ndarray) -> dict[str, np.ndarray]:
+    """(4, 4) every link's frame in the base frame for the joint values ``q`` (rad, in the joints' names'
+    order q1..qn): the URDF's own product, each joint's origin then its rotation about its axis.  (Not
+    yourdfpy's scene graph, which caches transforms: it gave a tool direction 6.1e-9 rad off this product, taken
+    in long double, on one row of a 32-DOF retreat, where hyperik's columns agreed with it to 1e-16.)"""
+    T, frames = np.eye(4), {}
+    for joint in chain:
+        T = T @ joint.origin
+        if joint.type in ("revolute", "continuous"):
+            T = T @ _axis_rotation(np.asarray(joint.axis, dtype=float), float(q[int(joint.name[1:]) - 1]))
+        frames[joint.child] = T
+    return frames
+
+
+def link_points(frames: dict[str, np.ndarray], dof: int) -> np.ndarray:
+    """(M+1, 3) the U-joints and the tool point of an arm's link frames (:func:`link_frames`)."""
     names = [f"link{2 * i + 1}" for i in range(dof // 2)] + ["tool"]
-    return np.array([robot.get_transform(name, "base")[:3, 3] for name in names])
+    return np.array([frames[name][:3, 3] for name in names])
 
 
 def along(points: np.ndarray, step_m: float) -> list[np.ndarray]:
@@ -153,21 +189,19 @@ def check(plan_dir: Path, every: int, step_mm: float, mesh_tolerance_mm: float) 
             raise SystemExit(f"{plan_dir}: mission.yaml does not export to a URDF")
         robot = yourdfpy.URDF.load(str(urdf), load_meshes=False, build_collision_scene_graph=False)
     # forward kinematics on every row
+    chain = urdf_chain(robot)
     tips, dirs, points = [], [], []
     for row in q:
-        # trimesh's scene graph under yourdfpy keeps a joint's transform where the new one is within 1e-8 of
-        # it, and consecutive rows differ by less in some joints: a configuration far from both goes between
-        robot.update_cfg(row + 1.0)
-        robot.update_cfg(row)
-        T = robot.get_transform("tool", "base")
-        tips.append(T[:3, 3])
-        dirs.append(T[:3, 0])
-        points.append(link_points(robot, dof))
+        frames = link_frames(chain, row)
+        tips.append(frames["tool"][:3, 3])
+        dirs.append(frames["tool"][:3, 0])
+        points.append(link_points(frames, dof))
     tips, dirs, points = np.array(tips), np.array(dirs), np.array(points)
     ee = table[:, [col[c] for c in ("ee_x", "ee_y", "ee_z")]]
     ek = table[:, [col[c] for c in ("ee_kx", "ee_ky", "ee_kz")]]
     if np.abs(tips - ee).max() > TOL_M or np.abs(dirs - ek).max() > TOL_RAD:
-        problems.append(f"the tool columns differ from the URDF's forward kinematics by {np.abs(tips - ee).max():.3g} m")
+        problems.append(f"the tool columns differ from the URDF's forward kinematics by {np.abs(tips - ee).max():.3g} m, "
+                        f"{np.abs(dirs - ek).max():.3g} in direction")
     nodes = list(csv.DictReader((plan_dir / "nodes.csv").read_text().splitlines()))
     for node in nodes:
         i = int(np.argmin(np.abs(t - float(node["t"]))))

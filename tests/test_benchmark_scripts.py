@@ -152,3 +152,27 @@ def test_the_clutter_benchmark_runs_both_solvers_on_one_blas_thread(tmp_path):
                              cwd=tmp_path, env=env | extra)
         assert out.returncode == 0, out.stderr
         assert out.stdout.split("\n")[-2] == expected
+
+
+def test_check_plan_multiplies_out_the_urdf_as_hyperik_poses_the_arm(tmp_path):
+    # its forward kinematics is the URDF's product, not yourdfpy's scene graph, whose cached transforms gave a
+    # tool direction 6.1e-9 rad off on one row of a 32-DOF plan (clutter-037): a coiled 32-DOF arm here
+    import numpy as np
+    import yourdfpy
+
+    from hyperik.cli.main import main
+    from hyperik.kinematics.chain import Chain, forward_kinematics
+
+    check_plan = _benchmark_module("check_plan")
+    urdf = tmp_path / "arm.urdf"
+    assert main(["export-urdf", "-o", str(urdf), "--dof", "32", "--link-length", "0.0753"]) == 0
+    robot = yourdfpy.URDF.load(str(urdf), load_meshes=False, build_collision_scene_graph=False)
+    chain_urdf = check_plan.urdf_chain(robot)
+    chain = Chain(32, 0.0753, np.radians(90.0))
+    rng = np.random.default_rng(7)
+    for q in [np.full(32, np.radians(75.0)), *rng.uniform(-1.5, 1.5, (20, 32))]:
+        frames = check_plan.link_frames(chain_urdf, q)
+        fk = forward_kinematics(chain, q)
+        np.testing.assert_allclose(frames["tool"][:3, 3], fk.p_base_tip, atol=1e-13)
+        np.testing.assert_allclose(frames["tool"][:3, 0], fk.k_base_tip, atol=1e-13)
+        np.testing.assert_allclose(check_plan.link_points(frames, 32), fk.p_base_points, atol=1e-13)
