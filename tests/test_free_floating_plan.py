@@ -18,6 +18,7 @@ import yaml
 from hyperik.clearance.collision import CollisionScene
 from hyperik.kinematics.chain import forward_kinematics
 from hyperik.mission import load_mission_dict
+from hyperik.planning import transfer
 from hyperik.planning.free_floating import SETTLE_TOLERANCE
 from hyperik.planning.plan import plan_mission
 from hyperik.planning.trajectory import evaluate
@@ -324,18 +325,21 @@ def heavy(mission_dict: dict, mass_kg: float, inertia_kgm2: float) -> dict:
     return d
 
 
-def test_a_base_of_a_million_kg_gives_the_fixed_base_plan():
+def test_a_base_of_a_million_kg_gives_the_fixed_base_plan(monkeypatch):
     """10^6 kg with the inertia of a station (1e8 kg m^2): with the targets in the base frame the plan is the
     fixed-base plan (the clearance search sees the truss moved by micrometres) and the base turns by less than
     1e-6 rad.  The approach and the mission are the fixed-base ones; the retreat, planned against the truss as
-    seen from where the mission left the base (moved by 1e-7 m), is found by the same planner, from the same
-    node to the same stowed arm, and OMPL's shortening of it may come out otherwise."""
+    seen from where the mission left the base (moved by 1e-7 m) and drifting with it, is found by the same
+    planner, from the same node to the same stowed arm, and OMPL's shortening of it may come out otherwise.  (A
+    retreat from a drifting base takes no second look: the fixed base's is planned without one here, as its
+    approach, whose first look is short enough, is anyway.)"""
     data = yaml.safe_load(FREE.read_text())
     data["trajectory"]["targets_frame"] = "base"
     fixed_data = copy.deepcopy(data)
     fixed_data["base"]["free_floating"] = False
-    fixed = plan_mission(load_mission_dict(fixed_data, str(FREE)))
     station = plan_mission(load_mission_dict(heavy(data, 1e6, 1e8), str(FREE)))
+    monkeypatch.setattr(transfer, "SECOND_LOOK_RATIO", np.inf)
+    fixed = plan_mission(load_mission_dict(fixed_data, str(FREE)))
     assert fixed.success and station.success
     assert station.phases == fixed.phases == ("approach", "mission", "retreat")
     for phase in (0, 1):

@@ -7,7 +7,9 @@ or, where the guided retreat does not get out, restarts until the time limit and
 Each path found is shortened by OMPL's simplification (in forked children, at once) and the shortest kept.
 Where that is longer than :data:`SECOND_LOOK_RATIO` times the straight joint motion, a second look: short
 attempts with the next seeds (:data:`SECOND_LOOK_WAYS`), each shortened in its own child, the shortest of all
-kept (benchmarks/README.md: a way RRTConnect finds is often shorter than the guided retreat's).
+kept (benchmarks/README.md: a way RRTConnect finds is often shorter than the guided retreat's); not where the
+checker follows a drifting base, whose kept ways are checked along their drift (the floating truss retreat's
+second look cost 0.38 s and kept no other way).
 Where the checker follows a drifting base (``MotionChecker.follows``), whose motions OMPL checks from one pose,
 a path is kept only where it is clear along its way, and nothing restarts where the first two find nothing.
 The kept path is subdivided so that the timing's spline stays near it, timed by toppra, checked densely, and
@@ -110,7 +112,7 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
             return _not_found(phase, PLANNER, sampling.seed, t0, why, blocked.q_rad)
         kept = _shortened(checker, found)
         best = min((path_length_rad(way[2]) for way in kept), default=np.inf)
-        if best > SECOND_LOOK_RATIO * float(np.linalg.norm(q_out - q_in)):
+        if not checker.follows and best > SECOND_LOOK_RATIO * float(np.linalg.norm(q_out - q_in)):
             kept += _shortened(checker, _more_ways(checker, q_out, q_in, sampling, sampled, best))
         if not kept:
             why = (f"the straight joint motion is blocked ({blocked.why}), and no way found ("
