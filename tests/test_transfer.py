@@ -406,7 +406,7 @@ def test_a_transfer_keeps_the_shorter_of_the_guided_and_the_sampled_way(truss_ap
     for k in range(transfer.SECOND_LOOK_WAYS if looked else 0):
         more = start_connect(checker, q_out, q_node, replace(settings, seed=settings.seed + 1 + k), max_attempts=1,
                              first_checks=transfer.SECOND_WAY_CHECKS,
-                             shorten=transfer.SECOND_LOOK_GIVE_UP * best).result()
+                             shorten_give_up_rad=transfer.SECOND_LOOK_GIVE_UP * best).result()
         if more.found:
             way = transfer._kept(checker, more.waypoints_rad[::-1].copy(), more.shortened_rad[::-1].copy(), False)
             lengths[("RRTConnect", more.seed)] = path_length_rad(way)
@@ -439,7 +439,7 @@ def test_a_way_simplified_in_its_own_child_stops_after_the_first_round_where_lon
     checker, q_node, q_out = truss_approach
     settings = SamplingSettings(time_limit_s=30, seed=3)
     ways = [start_connect(checker, q_out, q_node, settings, max_attempts=1, first_checks=transfer.SECOND_WAY_CHECKS,
-                          shorten=give_up).result() for give_up in (np.inf, 0.0)]
+                          shorten_give_up_rad=give_up).result() for give_up in (np.inf, 0.0)]
     full, first = ways
     assert full.found and np.array_equal(full.waypoints_rad, first.waypoints_rad)  # the same way found
     # simplify's rounds shorten it further than its first simplifyMax alone
@@ -447,7 +447,7 @@ def test_a_way_simplified_in_its_own_child_stops_after_the_first_round_where_lon
     for way in ways:
         assert np.array_equal(way.shortened_rad[[0, -1]], full.waypoints_rad[[0, -1]])
         assert checker.first_blocked(way.shortened_rad) is None
-    # without shorten, nothing is simplified
+    # without shorten_give_up_rad, nothing is simplified
     plain = start_connect(checker, q_out, q_node, settings, max_attempts=1, first_checks=transfer.SECOND_WAY_CHECKS)
     assert plain.result().shortened_rad is None
 

@@ -60,7 +60,7 @@ class SampledPath:
     checks: int
     attempts: int
     seed: int
-    shortened_rad: np.ndarray | None = None  # where asked for (``shorten``): the path simplified in the same child
+    shortened_rad: np.ndarray | None = None  # where asked for: the path simplified in the same child
 
 
 def _ompl():
@@ -155,11 +155,11 @@ def connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndar
 
 def start_connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: np.ndarray,
                   settings: SamplingSettings, max_attempts: int | None = None,
-                  first_checks: int | None = None, shorten: float | None = None) -> forked.Job:
+                  first_checks: int | None = None, shorten_give_up_rad: float | None = None) -> forked.Job:
     """:func:`connect` started in its forked child: the job's ``result()`` is its :class:`SampledPath`;
-    ``shorten`` (rad): the path found is also simplified there, on the generator as the planner left it (one
-    child, not two), its later rounds left out where the first leaves it longer than ``shorten``
-    (:meth:`_Space.simplified`)."""
+    ``shorten_give_up_rad``: the path found is also simplified there, on the generator as the planner left it
+    (one child, not two), its later rounds left out where the first leaves it longer than this (rad;
+    :meth:`_Space.simplified`); None: not simplified."""
     _ompl()  # imported here, not in the child
     checker.load_kernels()  # (and the checks' kernels loaded: OMPL's edge check runs only in the children)
 
@@ -186,7 +186,8 @@ def start_connect(checker: MotionChecker, q_start_rad: np.ndarray, q_goal_rad: n
             if space.setup.haveExactSolutionPath():
                 waypoints = space.waypoints(space.setup.getSolutionPath())
                 waypoints[0], waypoints[-1] = q_start_rad, q_goal_rad
-                shortened = None if shorten is None else space.simplified(waypoints, shorten)
+                give_up = shorten_give_up_rad
+                shortened = None if give_up is None else space.simplified(waypoints, give_up)
                 return SampledPath(True, waypoints, checker.checks - checks0, attempts, seed, shortened)
             budget *= 2
         return SampledPath(False, np.zeros((0, space.n)), checker.checks - checks0, attempts, seed)

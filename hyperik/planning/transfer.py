@@ -113,7 +113,7 @@ def plan_transfer(checker: MotionChecker, phase: str, q_outside_rad: np.ndarray,
         kept = _shortened(checker, found)
         best = min((path_length_rad(way[2]) for way in kept), default=np.inf)
         if not checker.follows and best > SECOND_LOOK_RATIO * float(np.linalg.norm(q_out - q_in)):
-            kept += _shortened(checker, _more_ways(checker, q_out, q_in, sampling, sampled, best))
+            kept += _more_ways(checker, q_out, q_in, sampling, sampled, best)
         if not kept:
             why = (f"the straight joint motion is blocked ({blocked.why}), and no way found ("
                    f"{', '.join(way[0] for way in found)}) is clear where the drifting base really is")
@@ -155,27 +155,31 @@ def _found_ways(checker: MotionChecker, q_in: np.ndarray, q_out: np.ndarray, sam
 
 
 def _shortened(checker: MotionChecker, found: list[tuple]) -> list[tuple]:
-    """Every way ``found`` (planner, path from the node out, seed[, its simplification]) shortened, at once
-    (each in its own process, where not simplified already): (planner, path, shortened path, seed), those not
-    clear left out (:func:`_kept`)."""
-    jobs = [None if len(way) > 3 else start_simplify(checker, way[1], way[2]) for way in found]
-    kept = [(way[0], way[1], _kept(checker, way[1], job.result() if job else way[3], way[0] == "guided"), way[2])
-            for way, job in zip(found, jobs, strict=True)]
+    """Every way ``found`` (planner, path from the node out, seed) shortened, at once (each in its own
+    process): (planner, path, shortened path, seed), those not clear left out (:func:`_kept`)."""
+    jobs = [start_simplify(checker, raw_path, s) for _, raw_path, s in found]
+    kept = [(name, raw_path, _kept(checker, raw_path, job.result(), name == "guided"), s)
+            for (name, raw_path, s), job in zip(found, jobs, strict=True)]
     return [way for way in kept if way[2] is not None]
 
 
 def _more_ways(checker: MotionChecker, q_out: np.ndarray, q_in: np.ndarray, sampling: SamplingSettings,
                sampled: SampledPath, best_rad: float) -> list[tuple]:
-    """The ways of a second look (planner, path from the node out, seed, its simplification): the short
-    attempts of the :data:`SECOND_LOOK_WAYS` seeds after ``sampled``'s, each shortened in its own child, no
-    further where its first simplification leaves it :data:`SECOND_LOOK_GIVE_UP` times longer than the first
-    look's shortest, ``best_rad``."""
+    """The ways of a second look, as :func:`_shortened` gives them: the short attempts of the
+    :data:`SECOND_LOOK_WAYS` seeds after ``sampled``'s, each shortened in its own child, no further where its
+    first simplification leaves it :data:`SECOND_LOOK_GIVE_UP` times longer than the first look's shortest,
+    ``best_rad``."""
     give_up_rad = SECOND_LOOK_GIVE_UP * best_rad
     jobs = [start_connect(checker, q_out, q_in, replace(sampling, seed=sampled.seed + 1 + k), max_attempts=1,
-                          first_checks=SECOND_WAY_CHECKS, shorten=give_up_rad) for k in range(SECOND_LOOK_WAYS)]
-    ways = [job.result() for job in jobs]
-    return [(PLANNER, w.waypoints_rad[::-1].copy(), w.seed, w.shortened_rad[::-1].copy())
-            for w in ways if w.found]
+                          first_checks=SECOND_WAY_CHECKS, shorten_give_up_rad=give_up_rad)
+            for k in range(SECOND_LOOK_WAYS)]
+    kept = []
+    for way in (job.result() for job in jobs):
+        if way.found:
+            raw_path = way.waypoints_rad[::-1].copy()
+            short = way.shortened_rad[::-1].copy()
+            kept.append((PLANNER, raw_path, _kept(checker, raw_path, short, False), way.seed))
+    return [way for way in kept if way[2] is not None]
 
 
 def _not_found(phase: str, planner: str, seed: int, t0: float, why: str, blocked_q_rad: np.ndarray) -> Transfer:
